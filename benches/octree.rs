@@ -70,7 +70,7 @@ fn main() -> anyhow::Result<()> {
                 report.octree.nodes.len(),
                 mib(report.octree.nodes.len() as u64 * voxgi::passes::octree::NODE_BYTES),
                 mib(report.octree_bytes + report.scratch_bytes),
-                mib(report.bricks.bytes()),
+                mib(report.bricks().bytes()),
                 mib(dense),
                 voxelize,
                 build,
@@ -98,7 +98,7 @@ fn main() -> anyhow::Result<()> {
                 "nodes_per_level": report.octree.level_sizes(),
                 "used_node_bytes": report.octree.nodes.len() as u64 * voxgi::passes::octree::NODE_BYTES,
                 "octree_bytes": report.octree_bytes, "scratch_bytes": report.scratch_bytes, "dense_bytes": dense,
-                "brick_bytes": report.bricks.bytes(), "bricks": report.bricks.bricks,
+                "brick_bytes": report.bricks().bytes(), "bricks": report.bricks().bricks,
                 "voxelize_ms": voxelize, "build_ms": build, "brick_fill_wall_ms": report.brick_fill_wall_ms,
                 "timings_ms": report.timings.iter().map(|t| (t.name.clone(), t.milliseconds)).collect::<Vec<_>>(),
             }));
@@ -142,10 +142,9 @@ fn compare_with_dense(
     let mut profiler = voxgi::vk::Profiler::new(gpu)?;
     let mut timings = Vec::new();
     for _ in 0..2 {
-        gpu.submit_and_wait(|cmd| {
-            profiler.reset(cmd);
-            voxelizer.record(cmd, &gpu_scene, &dense, &mut profiler)?;
-            builder.record(cmd, &mips, &mut profiler)
+        voxgi::vk::record_and_wait(gpu, &mut profiler, |list| {
+            voxelizer.record(list, &gpu_scene, &dense)?;
+            builder.record(list, &mips, &dense)
         })?;
         timings = profiler.read()?;
     }
@@ -174,7 +173,7 @@ fn compare_with_dense(
         }
     }
     let dense_values = builder.sampler(&mips).sample(&probes)?;
-    let octree_values = octree.brick_builder.sampler(&octree.gpu_octree, &octree.bricks).sample(&probes)?;
+    let octree_values = octree.brick_builder().sampler(octree.gpu_octree(), octree.bricks()).sample(&probes)?;
     let differences: Vec<f32> =
         dense_values.iter().zip(&octree_values).flat_map(|(d, o)| (0..4).map(move |c| (d[c] - o[c]).abs())).collect();
     Ok(Some(DenseComparison {

@@ -15,7 +15,6 @@ layout(set = 0, binding = 0) uniform sampler3D dense_mips;
 layout(set = 0, binding = 1) readonly buffer Probes { uint probe_count; uint pad0; uint pad1; uint pad2; vec4 probes[]; };
 layout(set = 0, binding = 2) writeonly buffer ProbeResults { vec4 probe_results[]; };
 
-#define dense_leaf_level push.leaf_level
 #include "dense_sample.glsl"
 
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
@@ -26,5 +25,5 @@ void main() {
         return;
     }
     vec4 probe = probes[i];  // xyz: position in grid units, w: level
-    probe_results[i] = sample_voxels(probe.xyz, uint(probe.w));
+    probe_results[i] = sample_voxels(dense_mips, probe.xyz, uint(probe.w), push.leaf_level);
 }

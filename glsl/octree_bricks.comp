@@ -30,6 +30,7 @@ void main() {
     ivec3 origin = brick_origin(node);
     uint below = push.level + 1u;
     bool emission = (push.brick_flags & VOXGI_BRICK_EMISSION) != 0u;
+    bool normals = (push.brick_flags & VOXGI_BRICK_NORMAL) != 0u;
 
     // The 27 samples read the 4^3 cells of the level below around this node (its own 8
     // children and a ring of its neighbours'): fetch each once.
@@ -70,7 +71,9 @@ void main() {
         float length_direction = length(direction);
         vec3 unit_normal = length_direction > 0.0 ? direction / length_direction : vec3(0.0);
         imageStore(albedo_bricks, origin + sample_offset, albedo);
-        imageStore(normal_bricks, origin + sample_offset, vec4(unit_normal * 0.5 + 0.5, albedo.a));
+        if (normals) {
+            imageStore(normal_bricks, origin + sample_offset, vec4(unit_normal * 0.5 + 0.5, albedo.a));
+        }
         if (emission) {
             imageStore(emission_bricks, origin + sample_offset, vec4((light / 8.0).rgb, albedo.a));
         }

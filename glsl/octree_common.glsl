@@ -9,29 +9,7 @@
 #include "constants.glsl"
 #include "voxel_types.glsl"
 
-struct OctreeLevel {
-    uint first_node;
-    uint node_count;
-    uint pad0;
-    uint pad1;
-};
-
-struct DispatchArgs {
-    uint x;
-    uint y;
-    uint z;
-    uint pad;
-};
-
-struct OctreeState {
-    uint tile_count;        // tiles requested so far, including any beyond the capacity
-    uint fragment_count;    // fragments in the list (at most its capacity)
-    uint pad0;
-    uint pad1;
-    DispatchArgs fragment_dispatch;  // one invocation per fragment
-    OctreeLevel levels[VOXGI_OCTREE_MAX_LEVELS];
-    DispatchArgs level_dispatch[VOXGI_OCTREE_MAX_LEVELS];  // one invocation per node of a level
-};
+#include "octree_types.glsl"
 
 layout(push_constant) uniform OctreePush {
     uint level;           // the level this dispatch works on
@@ -59,45 +37,7 @@ layout(set = 0, binding = 5) buffer NodeValues { uvec4 node_values[]; };
 // Per node: its cell coordinates on its level, packed 10 bits per axis.
 layout(set = 0, binding = 8) buffer NodeCells { uint node_cells[]; };
 
-const uint INVALID_NODE = 0xffffffffu;
-
-uvec3 fragment_voxel(uint position) {
-    uint mask = (1u << VOXGI_FRAGMENT_POSITION_BITS) - 1u;
-    return uvec3(position, position >> VOXGI_FRAGMENT_POSITION_BITS, position >> (2u * VOXGI_FRAGMENT_POSITION_BITS)) & mask;
-}
-
-uint pack_cell(uvec3 cell) {
-    return cell.x | (cell.y << VOXGI_FRAGMENT_POSITION_BITS) | (cell.z << (2u * VOXGI_FRAGMENT_POSITION_BITS));
-}
-
-uvec3 unpack_cell(uint packed) {
-    return fragment_voxel(packed);
-}
-
-uvec3 octant_offset(uint octant) {
-    return uvec3(octant & 1u, (octant >> 1u) & 1u, (octant >> 2u) & 1u);
-}
-
-// The node of cell `cell` on `level`, or INVALID_NODE where the octree has no such node.
-uint find_cell(uvec3 cell, uint level) {
-    uint node = 0u;
-    for (uint l = 0u; l < level && l < VOXGI_OCTREE_MAX_LEVELS; ++l) {
-        uint child = nodes[node] & ~VOXGI_NODE_FLAG;
-        if (child == 0u) {
-            return INVALID_NODE;
-        }
-        uvec3 bit = (cell >> (level - 1u - l)) & 1u;
-        node = child + (bit.x | (bit.y << 1u) | (bit.z << 2u));
-    }
-    return node;
-}
-
-// The first texel of node `node`'s 3^3 brick in the brick pool.
-ivec3 brick_origin(uint node) {
-    uvec3 brick = uvec3(node % VOXGI_BRICK_POOL_WIDTH, (node / VOXGI_BRICK_POOL_WIDTH) % VOXGI_BRICK_POOL_WIDTH,
-                        node / (VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_POOL_WIDTH));
-    return ivec3(brick * VOXGI_BRICK_SIZE);
-}
+#include "octree_nodes.glsl"
 
 // The node at `target_level` that contains voxel v, or INVALID_NODE if the path is missing
 // (only after a capacity overflow).

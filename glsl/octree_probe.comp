@@ -16,5 +16,5 @@ void main() {
         return;
     }
     vec4 probe = probes[i];  // xyz: position in grid units, w: level
-    probe_results[i] = sample_voxels(probe.xyz, uint(probe.w));
+    probe_results[i] = sample_voxels(brick_sampler, probe.xyz, uint(probe.w), push.leaf_level);
 }

@@ -3,6 +3,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "voxel_types.glsl"
+#include "material.glsl"
 
 struct VoxelizeParams {
     uint resolution;       // voxels along each axis of the cubic grid
@@ -11,15 +12,6 @@ struct VoxelizeParams {
     float emission_scale;  // emission is stored relative to this (the scene's brightest emitter)
     uint output_kind;      // VOXGI_OUTPUT_DENSE or VOXGI_OUTPUT_FRAGMENTS
     uint fragment_capacity;  // records the fragment list holds; later ones are only counted
-    uint pad0;
-    uint pad1;
-};
-
-struct GpuMaterial {
-    vec4 base_color;       // linear RGBA factor
-    vec4 emissive;         // linear RGB factor times KHR_materials_emissive_strength; w unused
-    float alpha_cutoff;
-    uint alpha_mode;       // VOXGI_ALPHA_OPAQUE or VOXGI_ALPHA_MASK
     uint pad0;
     uint pad1;
 };

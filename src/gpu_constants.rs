@@ -72,8 +72,9 @@ pub const BRICK_POOL_WIDTH: u32 = 128;
 /// Samples per brick edge: a node's corners, edge and face midpoints and centre.
 pub const BRICK_SIZE: u32 = 3;
 
-/// Bit of `OctreePush::brick_flags`: the pool has an emission image to fill.
+/// Bits of `OctreePush::brick_flags`: the pool has an emission / a normal image to fill.
 pub const BRICK_EMISSION: u32 = 1;
+pub const BRICK_NORMAL: u32 = 2;
 
 /// Material alpha modes as the shaders see them.
 pub const ALPHA_OPAQUE: u32 = 0;
@@ -104,6 +105,7 @@ pub fn glsl_header() -> String {
         ("BRICK_POOL_WIDTH", BRICK_POOL_WIDTH),
         ("BRICK_SIZE", BRICK_SIZE),
         ("BRICK_EMISSION", BRICK_EMISSION),
+        ("BRICK_NORMAL", BRICK_NORMAL),
         ("ALPHA_OPAQUE", ALPHA_OPAQUE),
         ("ALPHA_MASK", ALPHA_MASK),
     ];

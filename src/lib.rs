@@ -4,6 +4,7 @@
 //! allocator (see [`vk::Gpu::from_raw`]); [`vk::Context`] is a standalone setup for tools.
 
 pub mod error;
+pub mod gi;
 pub mod gpu_constants;
 pub mod grid;
 pub mod output;

@@ -1,17 +1,22 @@
 //! Whole jobs for the standalone tools (CLI, benchmarks, tests): a dense voxelization, or a
-//! fragment-list voxelization with its octree and brick pool. Each uploads the scene, runs once
-//! untimed (the first use of a pipeline includes the driver's own shader compile; for the octree
-//! these are the capacity-finding builds), then times repeated runs and reads the results back.
+//! voxel scene with its octree and brick pool. Each uploads the scene, runs once untimed (the
+//! first use of a pipeline includes the driver's own shader compile; for the octree these are
+//! the capacity-finding builds), then times repeated runs and reads the results back.
 
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
+use crate::gi::{StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure};
 use crate::grid::Grid;
-use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};
+use crate::passes::bricks::{BrickBuilder, BrickPool};
+use crate::passes::octree::{Octree, OctreeData};
+use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelizeStats, Voxelizer};
 use crate::scene::{GpuScene, Scene};
-use crate::vk::{Gpu, PassTiming, Profiler};
+use crate::vk::{Gpu, PassTiming, Profiler, record_and_wait};
 use crate::voxels::VoxelData;
+
+pub use crate::gi::OctreeCapacities;
 
 pub struct VoxelizeReport {
     /// Median GPU time of each pass over the timed runs.
@@ -40,10 +45,7 @@ pub fn run_voxelization(
     let mut profiler = Profiler::new(gpu)?;
     let mut samples: Vec<Vec<PassTiming>> = Vec::new();
     for run in 0..=runs.max(1) {
-        gpu.submit_and_wait(|cmd| {
-            profiler.reset(cmd);
-            voxelizer.record(cmd, &gpu_scene, &target, &mut profiler)
-        })?;
+        record_and_wait(gpu, &mut profiler, |list| voxelizer.record(list, &gpu_scene, &target))?;
         if run > 0 {
             samples.push(profiler.read()?);
         }
@@ -75,15 +77,6 @@ pub fn median_timings(samples: &[Vec<PassTiming>]) -> Vec<PassTiming> {
         .collect()
 }
 
-/// Starting capacities of the octree build; `None` picks an estimate from the grid or the
-/// fragment count. Whatever is too small is detected on the GPU and grown to the exact need.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct OctreeCapacities {
-    pub fragments: Option<u32>,
-    pub tiles: Option<u32>,
-    pub leaves: Option<u32>,
-}
-
 pub struct OctreeReport {
     /// Median GPU time of each pass (voxelization and every octree pass) over the timed runs.
     pub timings: Vec<PassTiming>,
@@ -100,20 +93,35 @@ pub struct OctreeReport {
     pub octree_bytes: u64,
     /// Fragment list, leaf accumulator and build state.
     pub scratch_bytes: u64,
-    pub octree: crate::passes::octree::OctreeData,
-    pub stats: crate::passes::voxelize::VoxelizeStats,
-    /// The brick pool, filled from the octree.
-    pub bricks: crate::passes::bricks::BrickPool,
-    pub brick_builder: crate::passes::bricks::BrickBuilder,
-    /// The octree on the GPU, for ray casting; dropped before what its build read from.
-    pub gpu_octree: crate::passes::octree::Octree,
-    _voxels: VoxelGrid,
-    _scene: GpuScene,
+    pub octree: OctreeData,
+    pub stats: VoxelizeStats,
+    pub builders: VoxelBuilders,
+    /// The octree, its bricks and the scene on the GPU, for ray casting and sampling.
+    pub voxel_scene: VoxelScene,
 }
 
-/// Voxelizes `scene` into a fragment list and builds its octree, growing the fragment list (to
-/// the exact count the GPU reports) and the node pool (at least doubling) until they fit, then
-/// times `runs` complete rebuilds.
+impl OctreeReport {
+    pub fn gpu_octree(&self) -> &Octree {
+        match &self.voxel_scene.structure {
+            VoxelStructure::Octree { octree, .. } => octree,
+            VoxelStructure::Dense { .. } => unreachable!("run_octree builds an octree"),
+        }
+    }
+
+    pub fn bricks(&self) -> &BrickPool {
+        match &self.voxel_scene.structure {
+            VoxelStructure::Octree { bricks, .. } => bricks,
+            VoxelStructure::Dense { .. } => unreachable!("run_octree builds an octree"),
+        }
+    }
+
+    pub fn brick_builder(&self) -> &BrickBuilder {
+        &self.builders.bricks
+    }
+}
+
+/// Voxelizes `scene` into a fragment list and builds its octree with every brick image (see
+/// [`VoxelScene::build`] for the capacity policy), then times `runs` complete rebuilds.
 pub fn run_octree(
     gpu: &Arc<Gpu>,
     scene: &Scene,
@@ -122,106 +130,44 @@ pub fn run_octree(
     runs: u32,
     capacities: OctreeCapacities,
 ) -> Result<OctreeReport> {
-    use crate::passes::octree::{Octree, OctreeBuilder};
-    use crate::passes::voxelize::VoxelOutput;
-
-    let gpu_scene = GpuScene::upload(gpu, scene)?;
-    let voxelizer = Voxelizer::new(gpu)?;
-    let builder = OctreeBuilder::new(gpu)?;
+    let builders = VoxelBuilders::new(gpu)?;
+    let settings = VoxelSettings {
+        resolution: grid.resolution,
+        structure: StructureKind::Octree,
+        mode,
+        normals: true,
+        capacities,
+    };
+    let voxel_scene = VoxelScene::build_in(gpu, &builders, scene, grid, &settings)?;
     let mut profiler = Profiler::new(gpu)?;
-    let n = grid.resolution;
-    let mut regrowths = 0;
-
-    // A surface covers on the order of a few n^2 voxels; the GPU count corrects the guess.
-    let mut capacity = capacities.fragments.unwrap_or_else(|| 4u32.saturating_mul(n).saturating_mul(n)).max(1);
-    let voxels = loop {
-        let voxels = VoxelGrid::with_output(
-            gpu,
-            &voxelizer,
-            &gpu_scene,
-            grid,
-            mode,
-            Attributes::ALL,
-            VoxelOutput::FragmentList { capacity },
-        )?;
-        gpu.submit_and_wait(|cmd| {
-            profiler.reset(cmd);
-            voxelizer.record(cmd, &gpu_scene, &voxels, &mut profiler)
-        })?;
-        let produced = voxels.read_stats()?.fragment_count;
-        if produced <= capacity {
-            break voxels;
-        }
-        capacity = produced;
-        regrowths += 1;
-    };
-    let fragment_count = voxels.read_stats()?.fragment_count;
-
-    let mut tiles = capacities.tiles.unwrap_or(fragment_count / 4 + 64).max(1);
-    // Leaves are the 8 children of each subdivided node one level up: about 2-3 per fragment's
-    // voxel on a surface; the GPU's leaf count corrects the guess.
-    let mut leaves = capacities.leaves.unwrap_or(fragment_count.saturating_mul(2).max(8));
-    let octree = loop {
-        let octree = Octree::new(gpu, &builder, &voxels, tiles, leaves)?;
-        gpu.submit_and_wait(|cmd| {
-            profiler.reset(cmd);
-            builder.record(cmd, &octree, &mut profiler)
-        })?;
-        let state = octree.read_state()?;
-        let needed_leaves = state.levels[octree.leaf_level as usize].node_count;
-        if state.tile_count <= tiles && needed_leaves <= leaves {
-            break octree;
-        }
-        // The GPU counts only the requests of nodes it could create, so levels below the first
-        // refusal are still unknown: grow at least geometrically to bound the retries.
-        if state.tile_count > tiles {
-            tiles = state.tile_count.max(tiles.saturating_mul(2));
-        }
-        leaves = leaves.max(needed_leaves);
-        regrowths += 1;
-    };
-
-    let brick_builder = crate::passes::bricks::BrickBuilder::new(gpu, &builder)?;
-    // Every node above the leaf level owns a brick, and those nodes are numbered first.
-    let interior_nodes = octree.read_state()?.levels[octree.leaf_level as usize].first_node;
-    let bricks =
-        crate::passes::bricks::BrickPool::new(gpu, &brick_builder, interior_nodes, scene.max_emission() > 0.0)?;
-
     let mut samples = Vec::new();
     for _ in 0..runs.max(1) {
-        gpu.submit_and_wait(|cmd| {
-            profiler.reset(cmd);
-            voxelizer.record(cmd, &gpu_scene, &voxels, &mut profiler)?;
-            builder.record(cmd, &octree, &mut profiler)?;
-            brick_builder.record(cmd, &octree, &bricks, &mut profiler)
-        })?;
+        record_and_wait(gpu, &mut profiler, |list| voxel_scene.record_build(list, &builders))?;
         samples.push(profiler.read()?);
     }
+    let VoxelStructure::Octree { voxels, octree, bricks } = &voxel_scene.structure else {
+        return Err(Error::InvalidArgument("the octree settings built another structure".into()));
+    };
     // lavapipe's timestamps miss the brick pass (its compute finishes after the closing
     // timestamp), so the fill is also timed on the host, alone in a submission.
     let started = Instant::now();
-    gpu.submit_and_wait(|cmd| {
-        profiler.reset(cmd);
-        brick_builder.record(cmd, &octree, &bricks, &mut profiler)
-    })?;
+    record_and_wait(gpu, &mut profiler, |list| builders.bricks.record(list, octree, bricks))?;
     let brick_fill_wall_ms = started.elapsed().as_secs_f64() * 1e3;
+    let stats = &voxel_scene.stats;
     Ok(OctreeReport {
         timings: median_timings(&samples),
         brick_fill_wall_ms,
         runs: samples.len() as u32,
-        fragment_count,
-        fragment_capacity: capacity,
-        tile_capacity: tiles,
-        leaf_capacity: leaves,
-        regrowths,
+        fragment_count: stats.fragment_count,
+        fragment_capacity: stats.fragment_capacity,
+        tile_capacity: stats.tile_capacity,
+        leaf_capacity: stats.leaf_capacity,
+        regrowths: stats.regrowths,
         octree_bytes: octree.bytes(),
         scratch_bytes: octree.scratch_bytes() + voxels.fragment_buffer().size,
         octree: octree.download()?,
         stats: voxels.read_stats()?,
-        bricks,
-        brick_builder,
-        gpu_octree: octree,
-        _voxels: voxels,
-        _scene: gpu_scene,
+        builders,
+        voxel_scene,
     })
 }

@@ -101,7 +101,7 @@ fn every_brick_sample_is_the_mean_of_the_cells_meeting_there() {
     // Normals: the opacity-weighted mean direction of the 8 cells, with the albedo's opacity.
     let normals = cell_values(octree, BrickAttribute::Normal);
     let albedo = cell_values(octree, BrickAttribute::Albedo);
-    let bricks = report.bricks.download(BrickAttribute::Normal).expect("brick readback");
+    let bricks = report.bricks().download(BrickAttribute::Normal).expect("brick readback");
     let mut checked = 0;
     for (level, cells) in albedo.iter().enumerate().take(octree.leaf_level as usize) {
         for (&cell, _) in cells.iter() {
@@ -137,7 +137,7 @@ fn every_brick_sample_is_the_mean_of_the_cells_meeting_there() {
 fn check_mean_bricks(report: &OctreeReport, attribute: BrickAttribute) {
     let octree = &report.octree;
     let values = cell_values(octree, attribute);
-    let bricks = report.bricks.download(attribute).expect("brick readback");
+    let bricks = report.bricks().download(attribute).expect("brick readback");
     let mut checked = 0;
     let mut stack = vec![(0usize, [0u32; 3], 0usize)];
     while let Some((node, cell, level)) = stack.pop() {
@@ -166,8 +166,8 @@ fn check_mean_bricks(report: &OctreeReport, attribute: BrickAttribute) {
             }
         }
     }
-    println!("{attribute:?}: {checked} brick samples checked over {} bricks", report.bricks.bricks);
-    assert_eq!(checked, 27 * report.bricks.bricks as usize, "every brick was checked");
+    println!("{attribute:?}: {checked} brick samples checked over {} bricks", report.bricks().bricks);
+    assert_eq!(checked, 27 * report.bricks().bricks as usize, "every brick was checked");
 }
 
 #[test]
@@ -206,7 +206,7 @@ fn filtered_lookups_are_trilinear_and_continuous_across_brick_faces() {
             }
         }
     }
-    let results = report.brick_builder.sampler(&report.gpu_octree, &report.bricks).sample(&probes).expect("probe");
+    let results = report.brick_builder().sampler(report.gpu_octree(), report.bricks()).sample(&probes).expect("probe");
     for ((probe, got), want) in probes.iter().zip(&results).zip(&expected) {
         for c in 0..4 {
             assert!((got[c] - want[c]).abs() <= FILTER_TOLERANCE, "probe {probe:?}: {got:?} vs {want:?}");
@@ -239,7 +239,7 @@ fn filtered_lookups_are_trilinear_and_continuous_across_brick_faces() {
         }
     }
     assert!(pairs.len() > 100, "the scene must have shared faces");
-    let sides = report.brick_builder.sampler(&report.gpu_octree, &report.bricks).sample(&pairs).expect("probe");
+    let sides = report.brick_builder().sampler(report.gpu_octree(), report.bricks()).sample(&pairs).expect("probe");
     for (pair, values) in pairs.chunks(2).zip(sides.chunks(2)) {
         for c in 0..4 {
             assert!((values[0][c] - values[1][c]).abs() <= FILTER_TOLERANCE, "seam at {pair:?}: {values:?}");

@@ -13,7 +13,10 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use voxgi::grid::Grid;
 use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};
 use voxgi::scene::GpuScene;
-use voxgi::vk::{Gpu, GpuDesc, Profiler, required_device_features};
+use voxgi::vk::{
+    Gpu, GpuDesc, PassList, Profiler, REQUIRED_DEVICE_EXTENSIONS, required_atomic_float_features,
+    required_device_features,
+};
 
 static ENGINE_VALIDATION_ERRORS: AtomicU32 = AtomicU32::new(0);
 
@@ -72,6 +75,8 @@ fn voxelizes_on_a_device_it_did_not_create() {
         let features = required_device_features();
         let mut features13 =
             vk::PhysicalDeviceVulkan13Features::default().synchronization2(true).dynamic_rendering(true);
+        let mut atomic_float = required_atomic_float_features();
+        let extensions: Vec<*const i8> = REQUIRED_DEVICE_EXTENSIONS.iter().map(|n| n.as_ptr()).collect();
         let priorities = [1.0];
         let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
         let device = instance
@@ -80,7 +85,9 @@ fn voxelizes_on_a_device_it_did_not_create() {
                 &vk::DeviceCreateInfo::default()
                     .queue_create_infos(&queues)
                     .enabled_features(&features)
-                    .push_next(&mut features13),
+                    .enabled_extension_names(&extensions)
+                    .push_next(&mut features13)
+                    .push_next(&mut atomic_float),
                 None,
             )
             .expect("device");
@@ -129,7 +136,10 @@ fn voxelizes_on_a_device_it_did_not_create() {
                 .expect("command buffer")[0];
             device.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default()).expect("begin");
             profiler.reset(cmd);
-            voxelizer.record(cmd, &gpu_scene, &target, &mut profiler).expect("record");
+            let mut list = PassList::new(&gpu, cmd, &mut profiler);
+            voxelizer.record(&mut list, &gpu_scene, &target).expect("record");
+            let passes = list.finish();
+            assert_eq!(passes.len(), 2, "clear and rasterize: {passes:?}");
             device.end_command_buffer(cmd).expect("end");
             let fence = device.create_fence(&vk::FenceCreateInfo::default(), None).expect("fence");
             let cmds = [cmd];

@@ -92,7 +92,7 @@ fn octree_raycast_matches_the_reference_dda() {
         // The GPU traces in leaf-grid units; the DDA walks the level's grid, so scale rays.
         let batch: Vec<RaycastRay> =
             ray_list.iter().map(|&(origin, direction)| RaycastRay { origin, direction, level, max_t: 1e9 }).collect();
-        let hits = raycaster.cast(&report.gpu_octree, &batch).expect("cast");
+        let hits = raycaster.cast(report.gpu_octree(), &batch).expect("cast");
         let (mut agree, mut ties, mut hits_seen) = (0, 0, 0);
         for (ray, hit) in ray_list.iter().zip(&hits) {
             assert_eq!(hit.exhausted, 0, "trace hit the step limit");
@@ -147,7 +147,7 @@ fn empty_octree_returns_misses_for_every_ray() {
         .into_iter()
         .map(|(origin, direction)| RaycastRay { origin, direction, level: 4, max_t: 1e9 })
         .collect();
-    let hits = raycaster.cast(&report.gpu_octree, &batch).expect("cast");
+    let hits = raycaster.cast(report.gpu_octree(), &batch).expect("cast");
     assert!(hits.iter().all(|h| !h.is_hit() && h.exhausted == 0));
     assert_no_validation_errors(&ctx);
 }
@@ -198,7 +198,7 @@ fn rays_through_lattice_corners_hit_cells_they_touch() {
         .iter()
         .map(|&(origin, direction)| RaycastRay { origin, direction, level: report.octree.leaf_level, max_t: 1e9 })
         .collect();
-    let hits = raycaster.cast(&report.gpu_octree, &batch).expect("cast");
+    let hits = raycaster.cast(report.gpu_octree(), &batch).expect("cast");
     let (mut same_as_dda, mut first_touch) = (0, 0);
     for (ray, hit) in ray_list.iter().zip(&hits) {
         assert_eq!(hit.exhausted, 0);

@@ -10,7 +10,7 @@ use voxgi::passes::sampling::VoxelSampler;
 use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};
 use voxgi::runner::{OctreeCapacities, run_octree};
 use voxgi::scene::{GpuScene, Material, Primitive, Scene, Vertex};
-use voxgi::vk::Profiler;
+use voxgi::vk::{Profiler, record_and_wait};
 
 /// Both sides filter in 8-bit textures with the sampler's fixed-point weights; the octree also
 /// rounds its brick samples once more.
@@ -52,10 +52,9 @@ fn dense_and_octree_answer_the_same_lookups() {
     let mip_builder = DenseMipBuilder::new(gpu).expect("mip builder");
     let mips = DenseMips::new(gpu, &mip_builder, &dense).expect("mips");
     let mut profiler = Profiler::new(gpu).expect("profiler");
-    gpu.submit_and_wait(|cmd| {
-        profiler.reset(cmd);
-        voxelizer.record(cmd, &gpu_scene, &dense, &mut profiler)?;
-        mip_builder.record(cmd, &mips, &mut profiler)
+    record_and_wait(gpu, &mut profiler, |list| {
+        voxelizer.record(list, &gpu_scene, &dense)?;
+        mip_builder.record(list, &mips, &dense)
     })
     .expect("dense pyramid");
 
@@ -76,7 +75,7 @@ fn dense_and_octree_answer_the_same_lookups() {
     }
     let samplers: [(&str, Box<dyn VoxelSampler + '_>); 2] = [
         ("dense", Box::new(mip_builder.sampler(&mips))),
-        ("octree", Box::new(octree.brick_builder.sampler(&octree.gpu_octree, &octree.bricks))),
+        ("octree", Box::new(octree.brick_builder().sampler(octree.gpu_octree(), octree.bricks()))),
     ];
     let answers: Vec<Vec<[f32; 4]>> = samplers.iter().map(|(_, s)| s.sample(&probes).expect("sample")).collect();
     let mut worst = 0.0f32;

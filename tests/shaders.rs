@@ -120,7 +120,7 @@ fn rust_structs_match_their_glsl_twins() {
                 pad1
             ),
         ),
-        ("GpuMaterial", rust_layout!(GpuMaterial, base_color, emissive, alpha_cutoff, alpha_mode, pad0, pad1)),
+        ("GpuMaterial", rust_layout!(GpuMaterial, base_color, emissive, alpha_cutoff, alpha_mode, metallic, roughness)),
         (
             "VoxelizeStats",
             rust_layout!(

@@ -219,8 +219,8 @@ fn octree(
         mib(octree.nodes.len() as u64 * node_bytes),
         octree.nodes.len(),
         mib(report.octree_bytes),
-        mib(report.bricks.bytes()),
-        report.bricks.bricks,
+        mib(report.bricks().bytes()),
+        report.bricks().bricks,
         mib(report.scratch_bytes),
         mib(dense)
     );
@@ -237,7 +237,7 @@ fn octree(
     if let Some(path) = &args.picture {
         let level = args.level.unwrap_or(octree.leaf_level);
         let raycaster = voxgi::passes::raycast::OctreeRaycaster::new(gpu)?;
-        voxgi::passes::raycast::octree_axis_views(&raycaster, &report.gpu_octree, octree, level)?
+        voxgi::passes::raycast::octree_axis_views(&raycaster, report.gpu_octree(), octree, level)?
             .save(path)
             .with_context(|| format!("writing {}", path.display()))?;
         println!("wrote       {} (level {})", path.display(), level.min(octree.leaf_level));

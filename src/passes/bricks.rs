@@ -12,12 +12,12 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::{Error, Result, VkResultExt};
-use crate::gpu_constants::{BRICK_EMISSION, BRICK_POOL_WIDTH, BRICK_SIZE};
+use crate::gpu_constants::{BRICK_EMISSION, BRICK_NORMAL, BRICK_POOL_WIDTH, BRICK_SIZE};
 use crate::passes::octree::{DispatchArgs, Octree, OctreeBuilder, OctreePush, OctreeState};
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::shaders;
 use crate::vk::pipeline::{PassObjects, allocate_sets, binding, descriptor_pool};
-use crate::vk::{Gpu, Image, Profiler, barrier};
+use crate::vk::{Access, Gpu, Image, PassList, Use};
 
 /// Pipelines that fill and probe brick pools.
 pub struct BrickBuilder {
@@ -42,14 +42,21 @@ pub enum BrickAttribute {
     Emission,
 }
 
+/// Which brick images a pool holds besides albedo (whose opacity every lookup needs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BrickImages {
+    pub normal: bool,
+    /// Only useful for scenes with emitters.
+    pub emission: bool,
+}
+
 /// The brick images of one octree, one texel layout for all.
 pub struct BrickPool {
     gpu: Arc<Gpu>,
     /// Bricks the pool holds: one per node above the leaf level.
     pub bricks: u32,
     pub albedo: Image,
-    pub normal: Image,
-    /// Only for scenes with emitters.
+    pub normal: Option<Image>,
     pub emission: Option<Image>,
     sampler: vk::Sampler,
     descriptor_pool: vk::DescriptorPool,
@@ -85,64 +92,47 @@ impl BrickBuilder {
         })
     }
 
-    /// Records the filling of `pool` from `octree`, whose build was recorded before.
-    pub fn record(
-        &self,
-        cmd: vk::CommandBuffer,
-        octree: &Octree,
-        pool: &BrickPool,
-        profiler: &mut Profiler,
-    ) -> Result<()> {
+    /// Records the filling of `pool` from `octree`, whose build was recorded before: one pass
+    /// of `list` per level.
+    pub fn record(&self, list: &mut PassList<'_>, octree: &Octree, pool: &BrickPool) -> Result<()> {
         let device = &self.gpu.device;
-        for image in pool.images() {
-            barrier::image_layout(
-                device,
-                cmd,
-                image.raw,
-                1,
-                (vk::ImageLayout::UNDEFINED, vk::ImageLayout::GENERAL),
-                (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_READ),
-                (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
-            );
-        }
-        let brick_flags = if pool.emission.is_some() { BRICK_EMISSION } else { 0 };
-        // SAFETY: cmd is recording outside a render pass; the sets match the layout.
-        unsafe {
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.fill);
-            device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                self.fill_layout,
-                0,
-                &[octree.descriptor_set(), pool.fill_set],
-                &[],
-            );
-        }
+        let brick_flags = if pool.emission.is_some() { BRICK_EMISSION } else { 0 }
+            | if pool.normal.is_some() { BRICK_NORMAL } else { 0 };
         for level in 0..octree.leaf_level {
-            let scope = profiler.begin(cmd, &format!("octree L{level}: bricks"))?;
-            let push = OctreePush { level, leaf_level: octree.leaf_level, brick_flags, ..Default::default() };
-            let offset =
-                (std::mem::offset_of!(OctreeState, level_dispatch) + level as usize * size_of::<DispatchArgs>()) as u64;
-            // SAFETY: the pipeline is bound; the indirect arguments lie inside the state buffer.
-            unsafe {
-                device.cmd_push_constants(
-                    cmd,
-                    self.fill_layout,
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
-                    bytemuck::bytes_of(&push),
-                );
-                device.cmd_dispatch_indirect(cmd, octree.state_buffer().raw, offset);
-            }
-            // The levels are independent; the barrier keeps each level's work inside its own
-            // timing scope (where the driver honours it) and publishes the bricks.
-            barrier::memory(
-                device,
-                cmd,
-                (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
-                (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_READ),
-            );
-            profiler.end(cmd, scope);
+            // Every brick is rewritten; each level's bricks are its own, but the list keeps
+            // levels apart so that each level's time is its own.
+            let mut uses: Vec<Use> = octree.read_uses().to_vec();
+            uses.extend(pool.images().map(|image| {
+                let written = Use::image(image, Access::ComputeWrite);
+                if level == 0 { written.discard() } else { written }
+            }));
+            list.pass(&format!("octree L{level}: bricks"), &uses, |cmd| {
+                let push = OctreePush { level, leaf_level: octree.leaf_level, brick_flags, ..Default::default() };
+                let offset = (std::mem::offset_of!(OctreeState, level_dispatch)
+                    + level as usize * size_of::<DispatchArgs>()) as u64;
+                // SAFETY: cmd is recording outside a render pass; the sets match the layout and
+                // the indirect arguments lie inside the state buffer.
+                unsafe {
+                    device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.fill);
+                    device.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::COMPUTE,
+                        self.fill_layout,
+                        0,
+                        &[octree.descriptor_set(), pool.fill_set],
+                        &[],
+                    );
+                    device.cmd_push_constants(
+                        cmd,
+                        self.fill_layout,
+                        vk::ShaderStageFlags::COMPUTE,
+                        0,
+                        bytemuck::bytes_of(&push),
+                    );
+                    device.cmd_dispatch_indirect(cmd, octree.state_buffer().raw, offset);
+                }
+                Ok(())
+            })?;
         }
         Ok(())
     }
@@ -176,9 +166,9 @@ impl VoxelSampler for OctreeSampler<'_> {
 }
 
 impl BrickPool {
-    /// A pool for `bricks` bricks (the octree's nodes above the leaf level), with an emission
-    /// image only when `with_emission`.
-    pub fn new(gpu: &Arc<Gpu>, builder: &BrickBuilder, bricks: u32, with_emission: bool) -> Result<Self> {
+    /// A pool for `bricks` bricks (the octree's nodes above the leaf level) with the albedo
+    /// image and the `optional` ones.
+    pub fn new(gpu: &Arc<Gpu>, builder: &BrickBuilder, bricks: u32, optional: BrickImages) -> Result<Self> {
         let per_layer = BRICK_POOL_WIDTH * BRICK_POOL_WIDTH;
         let layers = bricks.max(1).div_ceil(per_layer);
         let depth = layers * BRICK_SIZE;
@@ -204,8 +194,8 @@ impl BrickPool {
             )
         };
         let albedo = image("albedo bricks")?;
-        let normal = image("normal bricks")?;
-        let emission = if with_emission { Some(image("emission bricks")?) } else { None };
+        let normal = if optional.normal { Some(image("normal bricks")?) } else { None };
+        let emission = if optional.emission { Some(image("emission bricks")?) } else { None };
         let sampler_info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)
@@ -245,9 +235,12 @@ impl BrickPool {
                 image_layout: vk::ImageLayout::GENERAL,
             }]
         };
-        // Without emission the fill pass writes nothing there; the albedo view fills the binding.
-        let infos =
-            [storage(&pool.albedo), storage(&pool.normal), storage(pool.emission.as_ref().unwrap_or(&pool.albedo))];
+        // The fill pass writes no image the pool lacks; the albedo view fills those bindings.
+        let infos = [
+            storage(&pool.albedo),
+            storage(pool.normal.as_ref().unwrap_or(&pool.albedo)),
+            storage(pool.emission.as_ref().unwrap_or(&pool.albedo)),
+        ];
         let writes: Vec<_> = infos
             .iter()
             .enumerate()
@@ -264,8 +257,13 @@ impl BrickPool {
         Ok(pool)
     }
 
-    fn images(&self) -> impl Iterator<Item = &Image> {
-        [&self.albedo, &self.normal].into_iter().chain(self.emission.iter())
+    pub fn images(&self) -> impl Iterator<Item = &Image> {
+        std::iter::once(&self.albedo).chain(self.normal.iter()).chain(self.emission.iter())
+    }
+
+    /// The pool's sampler: trilinear, clamped.
+    pub fn sampler(&self) -> vk::Sampler {
+        self.sampler
     }
 
     pub fn bytes(&self) -> u64 {
@@ -275,7 +273,7 @@ impl BrickPool {
     fn image(&self, attribute: BrickAttribute) -> Option<&Image> {
         match attribute {
             BrickAttribute::Albedo => Some(&self.albedo),
-            BrickAttribute::Normal => Some(&self.normal),
+            BrickAttribute::Normal => self.normal.as_ref(),
             BrickAttribute::Emission => self.emission.as_ref(),
         }
     }

@@ -11,7 +11,7 @@ use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
 use crate::vk::pipeline::{PassObjects, allocate_sets, binding, descriptor_pool};
-use crate::vk::{Gpu, Image, Profiler, barrier};
+use crate::vk::{Access, Gpu, Image, PassList, Use};
 
 /// Twin of `DenseMipPush` in dense_mips.comp and dense_probe.comp.
 #[repr(C)]
@@ -83,47 +83,40 @@ impl DenseMipBuilder {
         })
     }
 
-    /// Records the pyramid of `mips` from its dense grid, voxelized earlier in the same order.
-    pub fn record(&self, cmd: vk::CommandBuffer, mips: &DenseMips, profiler: &mut Profiler) -> Result<()> {
+    /// Records the pyramid of `mips` from `voxels`, the dense grid it was created over,
+    /// voxelized by an earlier pass: one pass of `list` per level.
+    pub fn record(&self, list: &mut PassList<'_>, mips: &DenseMips, voxels: &VoxelGrid) -> Result<()> {
         let device = &self.gpu.device;
-        barrier::image_layout(
-            device,
-            cmd,
-            mips.image.raw,
-            mips.image.mip_levels,
-            (vk::ImageLayout::UNDEFINED, vk::ImageLayout::GENERAL),
-            (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_READ),
-            (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
-        );
-        // SAFETY: cmd is recording outside a render pass.
-        unsafe { device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.mip) };
         for (mip, &set) in mips.sets.iter().enumerate() {
             let level = mips.leaf_level - mip as u32;
-            let scope = profiler.begin(cmd, &format!("dense L{level}: mip"))?;
-            let push = DenseMipPush { level, leaf_level: mips.leaf_level, ..Default::default() };
-            let groups = (1u32 << level).div_ceil(MIP_GROUP_EDGE);
-            // SAFETY: the set matches the layout; every view it names is in GENERAL layout.
-            unsafe {
-                device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, self.mip_layout, 0, &[set], &[]);
-                device.cmd_push_constants(
-                    cmd,
-                    self.mip_layout,
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
-                    bytemuck::bytes_of(&push),
-                );
-                device.cmd_dispatch(cmd, groups, groups, groups);
-            }
-            barrier::memory(
-                device,
-                cmd,
-                (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
-                (
-                    vk::PipelineStageFlags2::ALL_COMMANDS,
-                    vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::SHADER_STORAGE_READ,
-                ),
-            );
-            profiler.end(cmd, scope);
+            let mut uses: Vec<Use> = voxels.images().map(|image| Use::image(image, Access::ComputeRead)).collect();
+            let written = Use::image(&mips.image, Access::ComputeWrite);
+            uses.push(if mip == 0 { written.discard() } else { written });
+            list.pass(&format!("dense L{level}: mip"), &uses, |cmd| {
+                let push = DenseMipPush { level, leaf_level: mips.leaf_level, ..Default::default() };
+                let groups = (1u32 << level).div_ceil(MIP_GROUP_EDGE);
+                // SAFETY: the set matches the layout; every view it names is in GENERAL layout.
+                unsafe {
+                    device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.mip);
+                    device.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::COMPUTE,
+                        self.mip_layout,
+                        0,
+                        &[set],
+                        &[],
+                    );
+                    device.cmd_push_constants(
+                        cmd,
+                        self.mip_layout,
+                        vk::ShaderStageFlags::COMPUTE,
+                        0,
+                        bytemuck::bytes_of(&push),
+                    );
+                    device.cmd_dispatch(cmd, groups, groups, groups);
+                }
+                Ok(())
+            })?;
         }
         Ok(())
     }
@@ -225,6 +218,11 @@ impl DenseMips {
 
     pub fn bytes(&self) -> u64 {
         self.image.bytes()
+    }
+
+    /// The pyramid's sampler: trilinear, transparent black outside the grid.
+    pub fn sampler(&self) -> vk::Sampler {
+        self.sampler
     }
 }
 

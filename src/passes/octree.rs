@@ -13,7 +13,7 @@ use crate::gpu_constants::{LEAF_COUNT_ALBEDO_WORDS, LEAF_SUM_WORDS, NODE_FLAG, O
 use crate::passes::voxelize::{VoxelGrid, VoxelOutput};
 use crate::shaders;
 use crate::vk::pipeline::{PassObjects, allocate_sets, binding, descriptor_pool, write_storage_buffers};
-use crate::vk::{Buffer, Gpu, Profiler, barrier};
+use crate::vk::{Access, Buffer, Gpu, PassList, Use};
 
 const MAX_LEVELS: usize = OCTREE_MAX_LEVELS as usize;
 
@@ -91,6 +91,8 @@ pub struct Octree {
     /// Leaves the accumulators hold.
     pub leaf_capacity: u32,
     fragment_capacity: u32,
+    /// The fragment list the descriptor set reads.
+    fragment_source: vk::Buffer,
     nodes: Buffer,
     values: Buffer,
     cells: Buffer,
@@ -151,83 +153,69 @@ impl OctreeBuilder {
         })
     }
 
-    /// Records the whole build of `octree` from its voxel grid's fragment list, which an earlier
-    /// command in the same or an earlier submission has filled.
-    pub fn record(&self, cmd: vk::CommandBuffer, octree: &Octree, profiler: &mut Profiler) -> Result<()> {
+    /// Records the whole build of `octree` from the fragment list of `voxels` (the grid it was
+    /// created over), which an earlier pass filled: one pass of `list` per step and level.
+    pub fn record(&self, list: &mut PassList<'_>, octree: &Octree, voxels: &VoxelGrid) -> Result<()> {
+        if octree.fragment_source != voxels.fragment_buffer().raw {
+            return Err(Error::InvalidArgument("the octree was created over a different voxel grid".into()));
+        }
         let device = &self.gpu.device;
         let leaf_level = octree.leaf_level;
         let dispatch_offset = |level: u32| {
             (std::mem::offset_of!(OctreeState, level_dispatch) + level as usize * size_of::<DispatchArgs>()) as u64
         };
         let fragment_offset = std::mem::offset_of!(OctreeState, fragment_dispatch) as u64;
-        // SAFETY: cmd is recording outside a render pass; the set matches the layout.
-        unsafe {
-            device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, self.layout, 0, &[octree.set], &[])
-        };
-        let run = |profiler: &mut Profiler, name: &str, pipeline: vk::Pipeline, level: u32, indirect: Option<u64>| {
-            let scope = profiler.begin(cmd, name)?;
-            let push = OctreePush {
-                level,
-                leaf_level,
-                tile_capacity: octree.tile_capacity,
-                fragment_capacity: octree.fragment_capacity,
-                leaf_capacity: octree.leaf_capacity,
-                ..Default::default()
-            };
-            // SAFETY: the pipeline shares the bound layout; the indirect offset lies inside the
-            // state buffer, which was created with INDIRECT_BUFFER usage.
-            unsafe {
-                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
-                device.cmd_push_constants(
-                    cmd,
-                    self.layout,
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
-                    bytemuck::bytes_of(&push),
-                );
-                match indirect {
-                    Some(offset) => device.cmd_dispatch_indirect(cmd, octree.state.raw, offset),
-                    None => device.cmd_dispatch(cmd, 1, 1, 1),
+        // Every step reads and writes the build state and the tree; the list orders them.
+        let uses = octree.build_uses(voxels);
+        let mut run = |name: &str, pipeline: vk::Pipeline, level: u32, indirect: Option<u64>| {
+            list.pass(name, &uses, |cmd| {
+                let push = OctreePush {
+                    level,
+                    leaf_level,
+                    tile_capacity: octree.tile_capacity,
+                    fragment_capacity: octree.fragment_capacity,
+                    leaf_capacity: octree.leaf_capacity,
+                    ..Default::default()
+                };
+                // SAFETY: the pipeline and the set share the layout; the indirect offset lies
+                // inside the state buffer, which was created with INDIRECT_BUFFER usage.
+                unsafe {
+                    device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
+                    device.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::COMPUTE,
+                        self.layout,
+                        0,
+                        &[octree.set],
+                        &[],
+                    );
+                    device.cmd_push_constants(
+                        cmd,
+                        self.layout,
+                        vk::ShaderStageFlags::COMPUTE,
+                        0,
+                        bytemuck::bytes_of(&push),
+                    );
+                    match indirect {
+                        Some(offset) => device.cmd_dispatch_indirect(cmd, octree.state.raw, offset),
+                        None => device.cmd_dispatch(cmd, 1, 1, 1),
+                    }
                 }
-            }
-            barrier::memory(
-                device,
-                cmd,
-                (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
-                (
-                    vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::DRAW_INDIRECT,
-                    vk::AccessFlags2::SHADER_STORAGE_READ
-                        | vk::AccessFlags2::SHADER_STORAGE_WRITE
-                        | vk::AccessFlags2::INDIRECT_COMMAND_READ,
-                ),
-            );
-            profiler.end(cmd, scope);
-            Ok::<(), Error>(())
+                Ok(())
+            })
         };
-        run(profiler, "octree: begin", self.begin, 0, None)?;
+        run("octree: begin", self.begin, 0, None)?;
         for level in 0..leaf_level {
-            run(profiler, &format!("octree L{level}: flag"), self.flag, level, Some(fragment_offset))?;
-            run(profiler, &format!("octree L{level}: allocate"), self.allocate, level, Some(dispatch_offset(level)))?;
-            run(profiler, &format!("octree L{level}: args"), self.level_args, level, None)?;
-            run(
-                profiler,
-                &format!("octree L{}: init", level + 1),
-                self.init,
-                level + 1,
-                Some(dispatch_offset(level + 1)),
-            )?;
+            run(&format!("octree L{level}: flag"), self.flag, level, Some(fragment_offset))?;
+            run(&format!("octree L{level}: allocate"), self.allocate, level, Some(dispatch_offset(level)))?;
+            run(&format!("octree L{level}: args"), self.level_args, level, None)?;
+            run(&format!("octree L{}: init", level + 1), self.init, level + 1, Some(dispatch_offset(level + 1)))?;
         }
-        run(profiler, "octree: leaf write", self.leaf_write, leaf_level, Some(fragment_offset))?;
-        run(profiler, "octree: leaf resolve", self.leaf_resolve, leaf_level, Some(dispatch_offset(leaf_level)))?;
+        run("octree: leaf write", self.leaf_write, leaf_level, Some(fragment_offset))?;
+        run("octree: leaf resolve", self.leaf_resolve, leaf_level, Some(dispatch_offset(leaf_level)))?;
         for level in (0..leaf_level).rev() {
-            run(profiler, &format!("octree L{level}: mip"), self.mip, level, Some(dispatch_offset(level)))?;
+            run(&format!("octree L{level}: mip"), self.mip, level, Some(dispatch_offset(level)))?;
         }
-        barrier::memory(
-            device,
-            cmd,
-            (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
-            (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_READ),
-        );
         Ok(())
     }
 }
@@ -308,6 +296,7 @@ impl Octree {
             tile_capacity,
             leaf_capacity,
             fragment_capacity,
+            fragment_source: voxels.fragment_buffer().raw,
             nodes,
             values,
             cells,
@@ -334,13 +323,53 @@ impl Octree {
         Ok(octree)
     }
 
+    /// What every build step reads and writes.
+    fn build_uses<'a>(&'a self, voxels: &'a VoxelGrid) -> Vec<Use<'a>> {
+        let mut uses = vec![
+            Use::buffer(voxels.stats_buffer(), Access::ComputeWrite),
+            Use::buffer(voxels.fragment_buffer(), Access::ComputeRead),
+            Use::buffer(&self.state, Access::IndirectArgs),
+        ];
+        uses.extend(self.written_buffers().map(|buffer| Use::buffer(buffer, Access::ComputeWrite)));
+        uses
+    }
+
+    fn written_buffers(&self) -> impl Iterator<Item = &Buffer> {
+        [
+            &self.nodes,
+            &self.state,
+            &self.values,
+            &self.cells,
+            &self.leaf_count_albedo,
+            &self.leaf_normal,
+            &self.leaf_emission,
+        ]
+        .into_iter()
+    }
+
+    /// What a pass that reads the finished tree (nodes, values, cells, state) declares.
+    pub fn read_uses(&self) -> [Use<'_>; 5] {
+        [
+            Use::buffer(&self.nodes, Access::ComputeRead),
+            Use::buffer(&self.values, Access::ComputeRead),
+            Use::buffer(&self.cells, Access::ComputeRead),
+            Use::buffer(&self.state, Access::ComputeRead),
+            Use::buffer(&self.state, Access::IndirectArgs),
+        ]
+    }
+
     /// Child words, one per node (for passes that traverse the octree).
     pub fn node_buffer(&self) -> &Buffer {
         &self.nodes
     }
 
-    /// The build state, whose per-level dispatch arguments later passes reuse.
-    pub(crate) fn state_buffer(&self) -> &Buffer {
+    /// Packed cell coordinates, one word per node.
+    pub fn cell_buffer(&self) -> &Buffer {
+        &self.cells
+    }
+
+    /// The build state, whose per-level ranges and dispatch arguments later passes reuse.
+    pub fn state_buffer(&self) -> &Buffer {
         &self.state
     }
 

@@ -17,7 +17,7 @@ use crate::grid::Grid;
 use crate::scene::{GpuScene, Vertex};
 use crate::shaders;
 use crate::vk::pipeline::{allocate_sets, binding, descriptor_pool, descriptor_set_layout, shader_module};
-use crate::vk::{Buffer, Gpu, Image, Profiler, barrier};
+use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 use crate::voxels::VoxelData;
 
 /// Which voxels a triangle claims.
@@ -264,24 +264,34 @@ impl Voxelizer {
         pipelines.map_err(|(_, result)| result).vk("vkCreateGraphicsPipelines").map(|p| p[0])
     }
 
-    /// Records the voxelization of `scene` into `target`: clears the target, rasterises every
-    /// draw, and leaves the images readable by any later command.
-    pub fn record(
-        &self,
-        cmd: vk::CommandBuffer,
-        scene: &GpuScene,
-        target: &VoxelGrid,
-        profiler: &mut Profiler,
-    ) -> Result<()> {
+    /// Records the voxelization of `scene` into `target` as two passes of `list`: clear the
+    /// target, then rasterise every draw.
+    pub fn record(&self, list: &mut PassList<'_>, scene: &GpuScene, target: &VoxelGrid) -> Result<()> {
         if target.material_sets.len() != scene.material_textures.len() {
             return Err(Error::InvalidArgument("the voxel grid was bound to a different scene".into()));
         }
-        let device = &self.gpu.device;
-        let clear = profiler.begin(cmd, "voxelize: clear")?;
-        target.record_clear(cmd);
-        profiler.end(cmd, clear);
+        let cleared: Vec<Use> = target
+            .images()
+            .map(|image| Use::image(image, Access::TransferWrite).discard())
+            .chain([Use::buffer(&target.stats, Access::TransferWrite)])
+            .collect();
+        list.pass("voxelize: clear", &cleared, |cmd| {
+            target.record_clear(cmd);
+            Ok(())
+        })?;
+        let written: Vec<Use> = target
+            .images()
+            .map(|image| Use::image(image, Access::GraphicsWrite))
+            .chain([
+                Use::buffer(&target.stats, Access::GraphicsWrite),
+                Use::buffer(&target.fragments, Access::GraphicsWrite),
+            ])
+            .collect();
+        list.pass("voxelize: rasterize", &written, |cmd| self.record_draws(cmd, scene, target))
+    }
 
-        let scope = profiler.begin(cmd, "voxelize: rasterize")?;
+    fn record_draws(&self, cmd: vk::CommandBuffer, scene: &GpuScene, target: &VoxelGrid) -> Result<()> {
+        let device = &self.gpu.device;
         let n = target.grid.resolution;
         let extent = vk::Extent2D { width: n, height: n };
         let rendering = vk::RenderingInfo::default()
@@ -343,16 +353,6 @@ impl Voxelizer {
         }
         // SAFETY: closes the render pass begun above.
         unsafe { device.cmd_end_rendering(cmd) };
-        profiler.end(cmd, scope);
-        barrier::memory(
-            device,
-            cmd,
-            (
-                vk::PipelineStageFlags2::FRAGMENT_SHADER | vk::PipelineStageFlags2::GEOMETRY_SHADER,
-                vk::AccessFlags2::SHADER_STORAGE_WRITE,
-            ),
-            (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_READ),
-        );
         Ok(())
     }
 }
@@ -582,25 +582,15 @@ impl VoxelGrid {
         unsafe { self.gpu.device.update_descriptor_sets(&writes, &[]) };
     }
 
-    fn images(&self) -> impl Iterator<Item = &Image> {
+    /// Every image the grid holds (occupancy, count, sums and the placeholder).
+    pub fn images(&self) -> impl Iterator<Item = &Image> {
         self.occupancy.iter().chain(self.count.iter()).chain(self.sums.iter().flatten()).chain(self.placeholder.iter())
     }
 
     fn record_clear(&self, cmd: vk::CommandBuffer) {
         let device = &self.gpu.device;
-        let clear_write = (vk::PipelineStageFlags2::CLEAR, vk::AccessFlags2::TRANSFER_WRITE);
         for image in self.images() {
-            // The old contents are cleared anyway, so every recording starts from UNDEFINED.
-            barrier::image_layout(
-                device,
-                cmd,
-                image.raw,
-                1,
-                (vk::ImageLayout::UNDEFINED, vk::ImageLayout::GENERAL),
-                (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE),
-                clear_write,
-            );
-            // SAFETY: the image is in GENERAL layout and supports transfer writes.
+            // SAFETY: the pass list put the image in GENERAL layout; it supports transfer writes.
             unsafe {
                 device.cmd_clear_color_image(
                     cmd,
@@ -613,17 +603,6 @@ impl VoxelGrid {
         }
         // SAFETY: the stats buffer was created with TRANSFER_DST.
         unsafe { device.cmd_fill_buffer(cmd, self.stats.raw, 0, vk::WHOLE_SIZE, 0) };
-        barrier::memory(
-            device,
-            cmd,
-            (vk::PipelineStageFlags2::CLEAR | vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_WRITE),
-            (
-                vk::PipelineStageFlags2::GEOMETRY_SHADER | vk::PipelineStageFlags2::FRAGMENT_SHADER,
-                vk::AccessFlags2::SHADER_STORAGE_READ
-                    | vk::AccessFlags2::SHADER_STORAGE_WRITE
-                    | vk::AccessFlags2::UNIFORM_READ,
-            ),
-        );
     }
 
     /// GPU memory held by the voxel images.

@@ -3,7 +3,14 @@
 use glam::{Mat4, Vec3, Vec4};
 
 use super::shapes::quad;
-use super::{Instance, Material, Mesh, Primitive, Scene};
+use super::{Instance, Light, Material, Mesh, Primitive, Scene};
+
+/// Where the point light hangs: just under the ceiling lamp (y = 0.98), inside the box.
+pub const LIGHT_POSITION: Vec3 = Vec3::new(0.0, 0.9, 0.0);
+/// The lamp's radiance (17, 12, 4) over its 0.5 x 0.5 area gives it an intensity of
+/// L * A = (4.25, 3, 1) straight down; the point light matches that.
+pub const LIGHT_INTENSITY: f32 = 4.25;
+pub const LIGHT_COLOR: Vec3 = Vec3::new(1.0, 12.0 / 17.0, 4.0 / 17.0);
 
 fn diffuse(name: &str, rgb: Vec3) -> Material {
     Material { name: name.into(), base_color: rgb.extend(1.0), ..Default::default() }
@@ -22,8 +29,9 @@ fn unit_box(material: usize) -> Vec<Primitive> {
     ]
 }
 
-/// The box spans [-1, 1]^3 with the open side facing +z; the light is a quad just under the
-/// ceiling. Two blocks stand on the floor, turned as in the original photograph.
+/// The box spans [-1, 1]^3 with the open side facing +z; the lamp is an emissive quad just under
+/// the ceiling with a point light below it. Two blocks stand on the floor, turned as in the
+/// original photograph.
 pub fn cornell_box() -> Scene {
     let materials = vec![
         diffuse("white", Vec3::splat(0.73)),
@@ -62,7 +70,7 @@ pub fn cornell_box() -> Scene {
             Instance { mesh: 1, transform: short },
         ],
         materials,
-        textures: Vec::new(),
-        warnings: Vec::new(),
+        lights: vec![Light::point("lamp", LIGHT_POSITION, LIGHT_COLOR, LIGHT_INTENSITY)],
+        ..Default::default()
     }
 }

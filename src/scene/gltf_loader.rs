@@ -9,7 +9,9 @@ use base64::Engine as _;
 use glam::{Mat4, Vec3, Vec4};
 use gltf::mesh::Mode;
 
-use super::{AlphaMode, Instance, Material, Mesh, Primitive, Scene, Texture, Vertex, Wrap};
+use super::{
+    AlphaMode, Camera, ColorSpace, Instance, Light, LightKind, Material, Mesh, Primitive, Scene, Texture, Vertex, Wrap,
+};
 use crate::error::{Error, Result};
 
 /// Node hierarchies deeper than this are treated as cyclic: glTF forbids cycles, and a corrupt
@@ -52,14 +54,15 @@ impl Loader {
         let mut materials =
             document.materials().map(|material| self.material(&material, &mut textures)).collect::<Result<Vec<_>>>()?;
         let default_material = materials.len();
-        materials.push(Material::default());
+        // glTF's default material is a rough metal.
+        materials.push(Material { name: "glTF default".into(), metallic: 1.0, ..Default::default() });
 
         let meshes = document
             .meshes()
             .map(|mesh| self.mesh(&mesh, &buffers, default_material, &mut warnings))
             .collect::<Result<Vec<_>>>()?;
 
-        let mut instances = Vec::new();
+        let mut placed = Placed::default();
         let roots: Vec<gltf::Node> = match document.default_scene().or_else(|| document.scenes().next()) {
             Some(scene) => scene.nodes().collect(),
             None => {
@@ -69,12 +72,22 @@ impl Loader {
             }
         };
         for root in roots {
-            self.place(&root, Mat4::IDENTITY, 0, &mut instances)?;
+            self.place(&root, Mat4::IDENTITY, 0, &mut placed, &mut warnings)?;
         }
+        placed.cameras.sort_by_key(|(index, _)| *index);
 
         let textures = textures.decode(self, document, &buffers)?;
         let name = self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        Ok(Scene { name, meshes, instances, materials, textures, warnings })
+        Ok(Scene {
+            name,
+            meshes,
+            instances: placed.instances,
+            materials,
+            textures,
+            lights: placed.lights,
+            cameras: placed.cameras.into_iter().map(|(_, camera)| camera).collect(),
+            warnings,
+        })
     }
 
     fn load_buffer(&self, buffer: &gltf::Buffer, blob: Option<&[u8]>) -> Result<Vec<u8>> {
@@ -115,9 +128,18 @@ impl Loader {
         let result = Material {
             name: material.name().unwrap_or("").to_owned(),
             base_color: Vec4::from(pbr.base_color_factor()),
-            base_color_texture: pbr.base_color_texture().map(|info| textures.use_texture(&info.texture())),
+            base_color_texture: pbr
+                .base_color_texture()
+                .map(|info| textures.use_texture(&info.texture(), ColorSpace::Srgb)),
             emissive: Vec3::from(material.emissive_factor()) * strength,
-            emissive_texture: material.emissive_texture().map(|info| textures.use_texture(&info.texture())),
+            emissive_texture: material
+                .emissive_texture()
+                .map(|info| textures.use_texture(&info.texture(), ColorSpace::Srgb)),
+            metallic: pbr.metallic_factor(),
+            roughness: pbr.roughness_factor(),
+            metallic_roughness_texture: pbr
+                .metallic_roughness_texture()
+                .map(|info| textures.use_texture(&info.texture(), ColorSpace::Linear)),
             alpha_mode: match material.alpha_mode() {
                 gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
                 gltf::material::AlphaMode::Mask => AlphaMode::Mask,
@@ -127,7 +149,8 @@ impl Loader {
             double_sided: material.double_sided(),
         };
         let element = format!("material {} '{}'", material.index().unwrap_or(0), result.name);
-        if !result.base_color.is_finite() || !result.emissive.is_finite() || !result.alpha_cutoff.is_finite() {
+        let factors = [result.alpha_cutoff, result.metallic, result.roughness];
+        if !result.base_color.is_finite() || !result.emissive.is_finite() || !factors.iter().all(|f| f.is_finite()) {
             return Err(self.error(element, "has a non-finite factor"));
         }
         Ok(result)
@@ -265,7 +288,14 @@ impl Loader {
         Ok(Primitive { vertices, indices, material })
     }
 
-    fn place(&self, node: &gltf::Node, parent: Mat4, depth: usize, instances: &mut Vec<Instance>) -> Result<()> {
+    fn place(
+        &self,
+        node: &gltf::Node,
+        parent: Mat4,
+        depth: usize,
+        placed: &mut Placed,
+        warnings: &mut Vec<String>,
+    ) -> Result<()> {
         let element = format!("node {} '{}'", node.index(), node.name().unwrap_or(""));
         if depth > MAX_NODE_DEPTH {
             return Err(self.error(element, format!("is nested deeper than {MAX_NODE_DEPTH} levels (a cycle?)")));
@@ -276,26 +306,89 @@ impl Loader {
         }
         let transform = parent * local;
         if let Some(mesh) = node.mesh() {
-            instances.push(Instance { mesh: mesh.index(), transform });
+            placed.instances.push(Instance { mesh: mesh.index(), transform });
+        }
+        if let Some(light) = node.light() {
+            placed.lights.push(self.light(&light, transform, &element)?);
+        }
+        if let Some(camera) = node.camera() {
+            match self.camera(&camera, transform, &element)? {
+                Some(placed_camera) => placed.cameras.push((camera.index(), placed_camera)),
+                None => warnings.push(format!(
+                    "{}: {element}: camera {} is orthographic; only perspective cameras are used",
+                    self.file.display(),
+                    camera.index()
+                )),
+            }
         }
         for child in node.children() {
-            self.place(&child, transform, depth + 1, instances)?;
+            self.place(&child, transform, depth + 1, placed, warnings)?;
         }
         Ok(())
     }
+
+    fn light(&self, light: &gltf::khr_lights_punctual::Light, transform: Mat4, node: &str) -> Result<Light> {
+        use gltf::khr_lights_punctual::Kind;
+        let kind = match light.kind() {
+            Kind::Point => LightKind::Point,
+            Kind::Directional => LightKind::Directional,
+            Kind::Spot { inner_cone_angle, outer_cone_angle } => LightKind::Spot { inner_cone_angle, outer_cone_angle },
+        };
+        let result = Light {
+            name: light.name().unwrap_or("").to_owned(),
+            kind,
+            color: Vec3::from(light.color()),
+            intensity: light.intensity(),
+            range: light.range(),
+            position: transform.transform_point3(Vec3::ZERO),
+            direction: transform.transform_vector3(Vec3::NEG_Z).normalize_or_zero(),
+        };
+        result
+            .validate()
+            .map_err(|message| self.error(format!("{node}: light {} '{}'", light.index(), result.name), message))?;
+        Ok(result)
+    }
+
+    /// A perspective camera placed by the node, or `None` for an orthographic one.
+    fn camera(&self, camera: &gltf::Camera, transform: Mat4, node: &str) -> Result<Option<Camera>> {
+        let gltf::camera::Projection::Perspective(perspective) = camera.projection() else {
+            return Ok(None);
+        };
+        let result = Camera {
+            name: camera.name().unwrap_or("").to_owned(),
+            position: transform.transform_point3(Vec3::ZERO),
+            forward: transform.transform_vector3(Vec3::NEG_Z).normalize_or_zero(),
+            up: transform.transform_vector3(Vec3::Y).normalize_or_zero(),
+            fov_y: perspective.yfov(),
+        };
+        result
+            .validate()
+            .map_err(|message| self.error(format!("{node}: camera {} '{}'", camera.index(), result.name), message))?;
+        Ok(Some(result))
+    }
 }
 
-/// glTF textures that materials use, numbered in order of first use.
+/// What the node hierarchy places in the world.
+#[derive(Default)]
+struct Placed {
+    instances: Vec<Instance>,
+    lights: Vec<Light>,
+    /// With the index of the glTF camera each uses, for ordering.
+    cameras: Vec<(usize, Camera)>,
+}
+
+/// glTF textures that materials use, numbered in order of first use; a texture used both as
+/// colour and as data is two textures.
 #[derive(Default)]
 struct TextureTable {
-    by_gltf_index: HashMap<usize, usize>,
-    used: Vec<usize>,
+    by_use: HashMap<(usize, ColorSpace), usize>,
+    used: Vec<(usize, ColorSpace)>,
 }
 
 impl TextureTable {
-    fn use_texture(&mut self, texture: &gltf::Texture) -> usize {
-        *self.by_gltf_index.entry(texture.index()).or_insert_with(|| {
-            self.used.push(texture.index());
+    fn use_texture(&mut self, texture: &gltf::Texture, color_space: ColorSpace) -> usize {
+        *self.by_use.entry((texture.index(), color_space)).or_insert_with(|| {
+            self.used.push((texture.index(), color_space));
             self.used.len() - 1
         })
     }
@@ -303,7 +396,7 @@ impl TextureTable {
     /// Decodes the images behind the used textures, in parallel, each image once.
     fn decode(&self, loader: &Loader, document: &gltf::Document, buffers: &[Vec<u8>]) -> Result<Vec<Texture>> {
         let gltf_textures: Vec<gltf::Texture> = document.textures().collect();
-        let mut image_indices: Vec<usize> = self.used.iter().map(|&t| gltf_textures[t].source().index()).collect();
+        let mut image_indices: Vec<usize> = self.used.iter().map(|&(t, _)| gltf_textures[t].source().index()).collect();
         image_indices.sort_unstable();
         image_indices.dedup();
         let images: Vec<gltf::Image> = document.images().collect();
@@ -336,7 +429,7 @@ impl TextureTable {
         Ok(self
             .used
             .iter()
-            .map(|&t| {
+            .map(|&(t, color_space)| {
                 let texture = &gltf_textures[t];
                 let image = &by_image[&texture.source().index()];
                 let sampler = texture.sampler();
@@ -350,6 +443,7 @@ impl TextureTable {
                     width: image.width,
                     height: image.height,
                     rgba8: image.rgba8.clone(),
+                    color_space,
                     wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
                     linear_filter: sampler.mag_filter() != Some(gltf::texture::MagFilter::Nearest),
                 }

@@ -7,12 +7,12 @@ use ash::vk;
 use glam::Mat4;
 use gpu_allocator::MemoryLocation;
 
-use super::{AlphaMode, Scene, Texture, Wrap};
+use super::{AlphaMode, ColorSpace, Scene, Texture, Wrap};
 use crate::error::{Error, Result, VkResultExt};
 use crate::gpu_constants::{ALPHA_MASK, ALPHA_OPAQUE};
 use crate::vk::{Buffer, Gpu, Image, barrier, color_layers};
 
-/// A material as the shaders read it; twin of `GpuMaterial` in glsl/voxelize_common.glsl.
+/// A material as the shaders read it; twin of `GpuMaterial` in glsl/material.glsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuMaterial {
@@ -20,8 +20,8 @@ pub struct GpuMaterial {
     pub emissive: [f32; 4],
     pub alpha_cutoff: f32,
     pub alpha_mode: u32,
-    pub pad0: u32,
-    pub pad1: u32,
+    pub metallic: f32,
+    pub roughness: f32,
 }
 
 /// One indexed draw: a primitive of an instance.
@@ -39,6 +39,7 @@ pub struct DrawCommand {
 pub struct MaterialTextures {
     pub base_color: (vk::ImageView, vk::Sampler),
     pub emissive: (vk::ImageView, vk::Sampler),
+    pub metallic_roughness: (vk::ImageView, vk::Sampler),
 }
 
 pub struct GpuScene {
@@ -50,6 +51,8 @@ pub struct GpuScene {
     pub draws: Vec<DrawCommand>,
     /// The brightest emissive channel, to normalise stored emission; 0 without emitters.
     pub max_emission: f32,
+    /// The smallest roughness any surface can have (see [`Scene::min_roughness`]).
+    pub min_roughness: f32,
     textures: Vec<Image>,
     samplers: Vec<vk::Sampler>,
 }
@@ -100,7 +103,8 @@ impl GpuScene {
                 emissive: m.emissive.extend(0.0).to_array(),
                 alpha_cutoff: m.alpha_cutoff,
                 alpha_mode: if m.alpha_mode == AlphaMode::Mask { ALPHA_MASK } else { ALPHA_OPAQUE },
-                ..Default::default()
+                metallic: m.metallic,
+                roughness: m.roughness,
             })
             .collect();
 
@@ -118,6 +122,7 @@ impl GpuScene {
             width: 1,
             height: 1,
             rgba8: Arc::new(vec![255; 4]),
+            color_space: ColorSpace::Linear,
             wrap: [Wrap::Repeat; 2],
             linear_filter: true,
         });
@@ -134,7 +139,11 @@ impl GpuScene {
         let material_textures = scene
             .materials
             .iter()
-            .map(|m| MaterialTextures { base_color: slot(m.base_color_texture), emissive: slot(m.emissive_texture) })
+            .map(|m| MaterialTextures {
+                base_color: slot(m.base_color_texture),
+                emissive: slot(m.emissive_texture),
+                metallic_roughness: slot(m.metallic_roughness_texture),
+            })
             .collect();
         Ok(Self {
             gpu: gpu.clone(),
@@ -144,6 +153,7 @@ impl GpuScene {
             material_textures,
             draws,
             max_emission: scene.max_emission(),
+            min_roughness: scene.min_roughness(),
             textures,
             samplers,
         })
@@ -195,18 +205,20 @@ fn mip_count(width: u32, height: u32) -> u32 {
     32 - width.max(height).max(1).leading_zeros()
 }
 
-/// Uploads every texture as R8G8B8A8_SRGB and fills its mip chain with linear blits, in one
-/// submission. Devices that cannot blit-filter the format get a single level.
+/// Uploads every texture as R8G8B8A8_SRGB (colour) or _UNORM (data) and fills its mip chain
+/// with linear blits, in one submission. Devices that cannot blit-filter a format get a single
+/// level.
 fn upload_textures(gpu: &Arc<Gpu>, textures: &[Texture]) -> Result<Vec<Image>> {
-    let format = vk::Format::R8G8B8A8_SRGB;
-    // SAFETY: plain query on the physical device.
-    let features = unsafe { gpu.instance.get_physical_device_format_properties(gpu.physical_device, format) }
-        .optimal_tiling_features;
-    let can_blit = features.contains(
-        vk::FormatFeatureFlags::BLIT_SRC
-            | vk::FormatFeatureFlags::BLIT_DST
-            | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR,
-    );
+    let can_blit = |format: vk::Format| {
+        // SAFETY: plain query on the physical device.
+        let features = unsafe { gpu.instance.get_physical_device_format_properties(gpu.physical_device, format) }
+            .optimal_tiling_features;
+        features.contains(
+            vk::FormatFeatureFlags::BLIT_SRC
+                | vk::FormatFeatureFlags::BLIT_DST
+                | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR,
+        )
+    };
     let max_dimension = gpu.properties.limits.max_image_dimension2_d;
     let mut images = Vec::with_capacity(textures.len());
     let mut staging = Vec::with_capacity(textures.len());
@@ -219,7 +231,11 @@ fn upload_textures(gpu: &Arc<Gpu>, textures: &[Texture]) -> Result<Vec<Image>> {
                 why: "maxImageDimension2D of the device",
             });
         }
-        let levels = if can_blit { mip_count(texture.width, texture.height) } else { 1 };
+        let format = match texture.color_space {
+            ColorSpace::Srgb => vk::Format::R8G8B8A8_SRGB,
+            ColorSpace::Linear => vk::Format::R8G8B8A8_UNORM,
+        };
+        let levels = if can_blit(format) { mip_count(texture.width, texture.height) } else { 1 };
         let extent = vk::Extent3D { width: texture.width, height: texture.height, depth: 1 };
         images.push(Image::new(
             gpu,

@@ -1,9 +1,11 @@
-//! Scenes as voxgi sees them: triangle meshes placed by instances, materials and textures.
-//! [`load_gltf`] reads glTF 2.0; [`cornell`] and [`shapes`] build scenes in code.
+//! Scenes as voxgi sees them: triangle meshes placed by instances, materials, textures, lights
+//! and cameras. [`load_gltf`] reads glTF 2.0; [`cornell`] and [`shapes`] build scenes in code.
 
+mod camera;
 pub mod cornell;
 mod gltf_loader;
 mod gpu;
+mod light;
 pub mod shapes;
 
 use std::sync::Arc;
@@ -12,8 +14,10 @@ use glam::{Mat4, Vec3, Vec4};
 
 use crate::error::{Error, Result};
 
+pub use camera::Camera;
 pub use gltf_loader::{load_gltf, load_gltf_slice};
-pub use gpu::{DrawCommand, GpuMaterial, GpuScene};
+pub use gpu::{DrawCommand, GpuMaterial, GpuScene, MaterialTextures};
+pub use light::{Light, LightKind};
 
 /// One vertex as the GPU reads it.
 #[repr(C)]
@@ -64,6 +68,10 @@ pub struct Material {
     /// Linear RGB, already multiplied by KHR_materials_emissive_strength.
     pub emissive: Vec3,
     pub emissive_texture: Option<usize>,
+    /// glTF metallic and roughness factors, multiplied by the texture's blue and green channels.
+    pub metallic: f32,
+    pub roughness: f32,
+    pub metallic_roughness_texture: Option<usize>,
     pub alpha_mode: AlphaMode,
     pub alpha_cutoff: f32,
     pub double_sided: bool,
@@ -77,6 +85,11 @@ impl Default for Material {
             base_color_texture: None,
             emissive: Vec3::ZERO,
             emissive_texture: None,
+            // A scene built in code is a rough dielectric unless it says otherwise (glTF's own
+            // default of a rough metal is applied by the loader).
+            metallic: 0.0,
+            roughness: 1.0,
+            metallic_roughness_texture: None,
             alpha_mode: AlphaMode::Opaque,
             alpha_cutoff: 0.5,
             double_sided: false,
@@ -91,14 +104,24 @@ pub enum Wrap {
     ClampToEdge,
 }
 
-/// A decoded sRGB texture with its sampler settings.
+/// How a texture's RGB bytes encode their values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ColorSpace {
+    /// Colour (base colour, emission): sRGB-encoded, decoded by the sampler.
+    Srgb,
+    /// Data (metallic-roughness): the bytes are the values.
+    Linear,
+}
+
+/// A decoded texture with its sampler settings.
 #[derive(Clone, Debug)]
 pub struct Texture {
     pub name: String,
     pub width: u32,
     pub height: u32,
-    /// Tightly packed RGBA8, sRGB-encoded colour, linear alpha.
+    /// Tightly packed RGBA8 in `color_space`, linear alpha.
     pub rgba8: Arc<Vec<u8>>,
+    pub color_space: ColorSpace,
     pub wrap: [Wrap; 2],
     pub linear_filter: bool,
 }
@@ -138,6 +161,10 @@ pub struct Scene {
     pub instances: Vec<Instance>,
     pub materials: Vec<Material>,
     pub textures: Vec<Texture>,
+    /// `KHR_lights_punctual` lights, placed in the world.
+    pub lights: Vec<Light>,
+    /// Cameras placed by nodes, in the order of the glTF camera they use.
+    pub cameras: Vec<Camera>,
     pub warnings: Vec<String>,
 }
 
@@ -149,8 +176,7 @@ impl Scene {
             meshes: vec![Mesh { name: name.into(), primitives }],
             instances: vec![Instance { mesh: 0, transform: Mat4::IDENTITY }],
             materials,
-            textures: Vec::new(),
-            warnings: Vec::new(),
+            ..Default::default()
         }
     }
 
@@ -196,6 +222,31 @@ impl Scene {
                     return Err(invalid(element(), format!("vertex {bad} has a non-finite position")));
                 }
             }
+        }
+        for (m, material) in self.materials.iter().enumerate() {
+            let element = || format!("material {m} '{}'", material.name);
+            for (what, texture) in [
+                ("base colour", material.base_color_texture),
+                ("emissive", material.emissive_texture),
+                ("metallic-roughness", material.metallic_roughness_texture),
+            ] {
+                if let Some(t) = texture.filter(|&t| t >= self.textures.len()) {
+                    return Err(invalid(element(), format!("{what} texture {t} of {}", self.textures.len())));
+                }
+            }
+            let factors = [material.metallic, material.roughness, material.alpha_cutoff];
+            if !material.base_color.is_finite()
+                || !material.emissive.is_finite()
+                || !factors.iter().all(|f| f.is_finite())
+            {
+                return Err(invalid(element(), "has a non-finite factor".into()));
+            }
+        }
+        for (i, light) in self.lights.iter().enumerate() {
+            light.validate().map_err(|message| invalid(format!("light {i} '{}'", light.name), message))?;
+        }
+        for (i, camera) in self.cameras.iter().enumerate() {
+            camera.validate().map_err(|message| invalid(format!("camera {i} '{}'", camera.name), message))?;
         }
         Ok(())
     }
@@ -248,5 +299,21 @@ impl Scene {
     /// The largest emissive channel of any material used by the scene; 0 without emitters.
     pub fn max_emission(&self) -> f32 {
         self.materials.iter().map(|m| m.emissive.max_element()).fold(0.0, f32::max)
+    }
+
+    /// The smallest roughness any surface can have: each material's factor times the smallest
+    /// green (roughness) value in its metallic-roughness texture. 1 for a scene without
+    /// materials.
+    pub fn min_roughness(&self) -> f32 {
+        self.materials
+            .iter()
+            .map(|m| {
+                let texel = m
+                    .metallic_roughness_texture
+                    .and_then(|t| self.textures.get(t))
+                    .map_or(1.0, |t| t.rgba8.chunks_exact(4).map(|p| p[1]).min().map_or(1.0, |g| f32::from(g) / 255.0));
+                m.roughness * texel
+            })
+            .fold(1.0, f32::min)
     }
 }

@@ -44,7 +44,19 @@ pub fn image_mips_layout(
     src: (vk::PipelineStageFlags2, vk::AccessFlags2),
     dst: (vk::PipelineStageFlags2, vk::AccessFlags2),
 ) {
-    let range = color_range(count).base_mip_level(first);
+    image_range_layout(device, cmd, image, color_range(count).base_mip_level(first), layouts, src, dst);
+}
+
+/// A layout transition of the subresources `range` of an image, with its memory dependency.
+pub fn image_range_layout(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
+    layouts: (vk::ImageLayout, vk::ImageLayout),
+    src: (vk::PipelineStageFlags2, vk::AccessFlags2),
+    dst: (vk::PipelineStageFlags2, vk::AccessFlags2),
+) {
     let barrier = [vk::ImageMemoryBarrier2::default()
         .src_stage_mask(src.0)
         .src_access_mask(src.1)

@@ -5,7 +5,10 @@ use std::sync::{Arc, Mutex};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
-use super::gpu::{Gpu, GpuDesc, required_device_features};
+use super::gpu::{
+    Gpu, GpuDesc, REQUIRED_DEVICE_EXTENSIONS, missing_requirements, required_atomic_float_features,
+    required_device_features,
+};
 use crate::error::{Error, Result, VkResultExt};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -149,10 +152,14 @@ impl Context {
         let features = required_device_features();
         let mut features13 =
             vk::PhysicalDeviceVulkan13Features::default().synchronization2(true).dynamic_rendering(true);
+        let mut atomic_float = required_atomic_float_features();
+        let extensions: Vec<*const i8> = REQUIRED_DEVICE_EXTENSIONS.iter().map(|name| name.as_ptr()).collect();
         let device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_features(&features)
-            .push_next(&mut features13);
+            .enabled_extension_names(&extensions)
+            .push_next(&mut features13)
+            .push_next(&mut atomic_float);
         // SAFETY: the physical device was enumerated from this instance and supports the features.
         let device = unsafe { instance.create_device(physical_device, &device_info, None) }.vk("vkCreateDevice")?;
         // SAFETY: the family was requested with one queue.
@@ -197,25 +204,16 @@ fn pick_physical_device(instance: &ash::Instance) -> Result<(vk::PhysicalDevice,
     let mut best: Option<(u32, vk::PhysicalDevice, u32)> = None;
     for physical_device in devices {
         // SAFETY: physical_device comes from this instance.
-        let (properties, features, families) = unsafe {
+        let (properties, families) = unsafe {
             (
                 instance.get_physical_device_properties(physical_device),
-                instance.get_physical_device_features(physical_device),
                 instance.get_physical_device_queue_family_properties(physical_device),
             )
         };
         let name = properties.device_name_as_c_str().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let missing = [
-            (features.geometry_shader, "geometryShader"),
-            (features.fragment_stores_and_atomics, "fragmentStoresAndAtomics"),
-            (features.vertex_pipeline_stores_and_atomics, "vertexPipelineStoresAndAtomics"),
-        ]
-        .iter()
-        .filter(|(supported, _)| *supported == vk::FALSE)
-        .map(|(_, feature)| *feature)
-        .collect::<Vec<_>>();
-        if properties.api_version < vk::API_VERSION_1_3 || !missing.is_empty() {
-            rejected.push(format!("{name}: needs Vulkan 1.3 and {missing:?}"));
+        let missing = missing_requirements(instance, physical_device);
+        if !missing.is_empty() {
+            rejected.push(format!("{name}: lacks {missing:?}"));
             continue;
         }
         let Some(family) =

@@ -1,3 +1,4 @@
+use std::ffi::CStr;
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use ash::vk;
@@ -30,11 +31,13 @@ pub struct Gpu {
     pub memory_properties: vk::PhysicalDeviceMemoryProperties,
     pub(crate) timestamp_valid_bits: u32,
     pub(crate) debug_utils: Option<ash::ext::debug_utils::Device>,
+    pub(crate) push_descriptor: ash::khr::push_descriptor::Device,
     allocator: Arc<Mutex<Allocator>>,
 }
 
 /// The device features voxgi's passes use. An engine enables these (plus Vulkan 1.3's
-/// synchronization2 and dynamicRendering) when it creates the device it hands to [`Gpu::from_raw`].
+/// synchronization2 and dynamicRendering, [`REQUIRED_DEVICE_EXTENSIONS`] and
+/// [`required_atomic_float_features`]) when it creates the device it hands to [`Gpu::from_raw`].
 pub fn required_device_features() -> vk::PhysicalDeviceFeatures {
     vk::PhysicalDeviceFeatures::default()
         .geometry_shader(true)
@@ -42,12 +45,63 @@ pub fn required_device_features() -> vk::PhysicalDeviceFeatures {
         .vertex_pipeline_stores_and_atomics(true)
 }
 
+/// Device extensions voxgi's passes use: push descriptors (passes bind the resources they are
+/// given at record time) and float atomics (light injection averages radiance per voxel).
+pub const REQUIRED_DEVICE_EXTENSIONS: [&CStr; 2] =
+    [ash::khr::push_descriptor::NAME, ash::ext::shader_atomic_float::NAME];
+
+/// The VK_EXT_shader_atomic_float feature light injection uses, to chain into device creation.
+pub fn required_atomic_float_features() -> vk::PhysicalDeviceShaderAtomicFloatFeaturesEXT<'static> {
+    vk::PhysicalDeviceShaderAtomicFloatFeaturesEXT::default().shader_buffer_float32_atomic_add(true)
+}
+
+/// What of voxgi's requirements `physical_device` lacks (empty when it has them all).
+pub fn missing_requirements(instance: &ash::Instance, physical_device: vk::PhysicalDevice) -> Vec<String> {
+    // SAFETY: plain queries on a physical device of this instance.
+    let (properties, features, extensions) = unsafe {
+        (
+            instance.get_physical_device_properties(physical_device),
+            instance.get_physical_device_features(physical_device),
+            instance.enumerate_device_extension_properties(physical_device).unwrap_or_default(),
+        )
+    };
+    let mut missing = Vec::new();
+    if properties.api_version < vk::API_VERSION_1_3 {
+        missing.push("Vulkan 1.3".to_owned());
+    }
+    for (supported, feature) in [
+        (features.geometry_shader, "geometryShader"),
+        (features.fragment_stores_and_atomics, "fragmentStoresAndAtomics"),
+        (features.vertex_pipeline_stores_and_atomics, "vertexPipelineStoresAndAtomics"),
+    ] {
+        if supported == vk::FALSE {
+            missing.push(feature.to_owned());
+        }
+    }
+    for name in REQUIRED_DEVICE_EXTENSIONS {
+        if !extensions.iter().any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == name)) {
+            missing.push(name.to_string_lossy().into_owned());
+        }
+    }
+    if missing.is_empty() {
+        let mut atomic_float = vk::PhysicalDeviceShaderAtomicFloatFeaturesEXT::default();
+        let mut query = vk::PhysicalDeviceFeatures2::default().push_next(&mut atomic_float);
+        // SAFETY: the extension is supported, so its feature struct may be chained.
+        unsafe { instance.get_physical_device_features2(physical_device, &mut query) };
+        if atomic_float.shader_buffer_float32_atomic_add == vk::FALSE {
+            missing.push("shaderBufferFloat32AtomicAdd".to_owned());
+        }
+    }
+    missing
+}
+
 impl Gpu {
     /// Wraps an engine's device.
     ///
     /// # Safety
     /// `device` must have been created from `physical_device` of `instance` with Vulkan 1.3,
-    /// [`required_device_features`], synchronization2 and dynamicRendering enabled; `queue` must
+    /// [`required_device_features`], synchronization2, dynamicRendering,
+    /// [`REQUIRED_DEVICE_EXTENSIONS`] and [`required_atomic_float_features`] enabled; `queue` must
     /// belong to `queue_family_index` of that device; `allocator` must allocate for that device.
     /// All of them must outlive the returned `Gpu` and every object created through it.
     pub unsafe fn from_raw(desc: GpuDesc) -> Result<Self> {
@@ -68,7 +122,9 @@ impl Gpu {
                 desc.queue_family_index
             )));
         }
+        let push_descriptor = ash::khr::push_descriptor::Device::new(&desc.instance, &desc.device);
         Ok(Self {
+            push_descriptor,
             instance: desc.instance,
             physical_device: desc.physical_device,
             device: desc.device,

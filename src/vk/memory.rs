@@ -1,4 +1,4 @@
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -118,14 +118,47 @@ impl Drop for Buffer {
     }
 }
 
-/// An image with one view over all its mip levels; released when dropped.
+/// What to create: a 2D, 2D-array or 3D image with its mip levels.
+#[derive(Clone, Copy, Debug)]
+pub struct ImageDesc {
+    pub image_type: vk::ImageType,
+    pub extent: vk::Extent3D,
+    pub format: vk::Format,
+    pub mip_levels: u32,
+    /// Layers of a 2D image; more than one makes a 2D array with a view per layer.
+    pub array_layers: u32,
+    pub usage: vk::ImageUsageFlags,
+}
+
+impl ImageDesc {
+    /// A single-level 2D image.
+    pub fn image_2d(width: u32, height: u32, format: vk::Format, usage: vk::ImageUsageFlags) -> Self {
+        Self {
+            image_type: vk::ImageType::TYPE_2D,
+            extent: vk::Extent3D { width, height, depth: 1 },
+            format,
+            mip_levels: 1,
+            array_layers: 1,
+            usage,
+        }
+    }
+}
+
+/// An image with one view over all its mip levels and layers (and, for arrays, one view per
+/// layer); released when dropped. It remembers the layout the commands recorded so far leave it
+/// in, so that a [`crate::vk::pass_list::PassList`] can transition it.
 pub struct Image {
     gpu: Arc<Gpu>,
     pub raw: vk::Image,
     pub view: vk::ImageView,
+    /// One 2D view per layer of an array image (empty otherwise), for rendering into a layer.
+    pub layer_views: Vec<vk::ImageView>,
     pub extent: vk::Extent3D,
     pub format: vk::Format,
     pub mip_levels: u32,
+    pub array_layers: u32,
+    pub usage: vk::ImageUsageFlags,
+    layout: Mutex<vk::ImageLayout>,
     allocation: Option<Allocation>,
 }
 
@@ -139,16 +172,20 @@ impl Image {
         mip_levels: u32,
         usage: vk::ImageUsageFlags,
     ) -> Result<Self> {
+        Self::with_desc(gpu, name, &ImageDesc { image_type, extent, format, mip_levels, array_layers: 1, usage })
+    }
+
+    pub fn with_desc(gpu: &Arc<Gpu>, name: &str, desc: &ImageDesc) -> Result<Self> {
         let device = &gpu.device;
         let info = vk::ImageCreateInfo::default()
-            .image_type(image_type)
-            .format(format)
-            .extent(extent)
-            .mip_levels(mip_levels)
-            .array_layers(1)
+            .image_type(desc.image_type)
+            .format(desc.format)
+            .extent(desc.extent)
+            .mip_levels(desc.mip_levels)
+            .array_layers(desc.array_layers)
             .samples(vk::SampleCountFlags::TYPE_1)
             .tiling(vk::ImageTiling::OPTIMAL)
-            .usage(usage)
+            .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
         // SAFETY: valid device and create info.
@@ -174,38 +211,83 @@ impl Image {
         };
         // SAFETY: the allocation satisfies the image's requirements.
         let bound = unsafe { device.bind_image_memory(raw, allocation.memory(), allocation.offset()) };
-        let view_type =
-            if image_type == vk::ImageType::TYPE_3D { vk::ImageViewType::TYPE_3D } else { vk::ImageViewType::TYPE_2D };
-        let view_info = vk::ImageViewCreateInfo::default()
-            .image(raw)
-            .view_type(view_type)
-            .format(format)
-            .subresource_range(color_range(mip_levels));
         let mut image = Self {
             gpu: gpu.clone(),
             raw,
             view: vk::ImageView::null(),
-            extent,
-            format,
-            mip_levels,
+            layer_views: Vec::new(),
+            extent: desc.extent,
+            format: desc.format,
+            mip_levels: desc.mip_levels,
+            array_layers: desc.array_layers,
+            usage: desc.usage,
+            layout: Mutex::new(vk::ImageLayout::UNDEFINED),
             allocation: Some(allocation),
         };
         bound.vk("vkBindImageMemory")?;
-        // SAFETY: the image is bound to memory; the view covers existing subresources.
-        image.view = unsafe { device.create_image_view(&view_info, None) }.vk("vkCreateImageView")?;
+        let whole_type = match (desc.image_type, desc.array_layers) {
+            (vk::ImageType::TYPE_3D, _) => vk::ImageViewType::TYPE_3D,
+            (_, 1) => vk::ImageViewType::TYPE_2D,
+            _ => vk::ImageViewType::TYPE_2D_ARRAY,
+        };
+        image.view = image.create_view(whole_type, image.subresource_range())?;
+        if desc.array_layers > 1 {
+            for layer in 0..desc.array_layers {
+                let range = image.subresource_range().base_array_layer(layer).layer_count(1);
+                let view = image.create_view(vk::ImageViewType::TYPE_2D, range)?;
+                image.layer_views.push(view);
+            }
+        }
         Ok(image)
+    }
+
+    fn create_view(&self, view_type: vk::ImageViewType, range: vk::ImageSubresourceRange) -> Result<vk::ImageView> {
+        let info = vk::ImageViewCreateInfo::default()
+            .image(self.raw)
+            .view_type(view_type)
+            .format(self.format)
+            .subresource_range(range);
+        // SAFETY: the image is bound to memory; the view covers existing subresources.
+        unsafe { self.gpu.device.create_image_view(&info, None) }.vk("vkCreateImageView")
     }
 
     pub fn bytes(&self) -> u64 {
         self.allocation.as_ref().map_or(0, |a| a.size())
     }
 
-    /// Copies mip level 0 of a 4-byte-texel image in GENERAL layout back to the host (texels x
-    /// fastest) and waits; the image is left in GENERAL. For tests, tools and readbacks, not for
-    /// frames.
+    /// The aspect of a depth format, else colour.
+    pub fn aspect(&self) -> vk::ImageAspectFlags {
+        aspect_of(self.format)
+    }
+
+    /// Every mip level and layer.
+    pub fn subresource_range(&self) -> vk::ImageSubresourceRange {
+        vk::ImageSubresourceRange::default()
+            .aspect_mask(self.aspect())
+            .base_mip_level(0)
+            .level_count(self.mip_levels)
+            .base_array_layer(0)
+            .layer_count(self.array_layers)
+    }
+
+    /// The layout the commands recorded so far leave the image in, as far as voxgi tracks it.
+    pub fn layout(&self) -> vk::ImageLayout {
+        *self.layout.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// Records that the commands recorded so far leave the image in `layout`.
+    pub(crate) fn set_layout(&self, layout: vk::ImageLayout) {
+        *self.layout.lock().unwrap_or_else(|poisoned| poisoned.into_inner()) = layout;
+    }
+
+    /// Copies mip level 0 (every layer) back to the host, texels x fastest, then layers, and
+    /// waits; the image returns to the layout it was in (GENERAL if never used). `T` is one
+    /// texel (e.g. `u32` for R32_UINT, `[f32; 4]` for R32G32B32A32_SFLOAT). For tests, tools
+    /// and readbacks, not for frames.
     pub fn download<T: bytemuck::Pod>(&self) -> Result<Vec<T>> {
         let e = self.extent;
-        let bytes = 4 * u64::from(e.width) * u64::from(e.height) * u64::from(e.depth);
+        let texels = u64::from(e.width) * u64::from(e.height) * u64::from(e.depth) * u64::from(self.array_layers);
+        let bytes = texels * size_of::<T>() as u64;
         let staging = Buffer::new(
             &self.gpu,
             "image readback",
@@ -216,11 +298,21 @@ impl Image {
         let device = &self.gpu.device;
         let written = (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_WRITE);
         let read = (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_READ);
+        let resting = match self.layout() {
+            vk::ImageLayout::UNDEFINED => vk::ImageLayout::GENERAL,
+            layout => layout,
+        };
+        let range = self.subresource_range();
         self.gpu.submit_and_wait(|cmd| {
-            let to_source = (vk::ImageLayout::GENERAL, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
-            super::barrier::image_layout(device, cmd, self.raw, 1, to_source, written, read);
-            let region = [vk::BufferImageCopy::default().image_subresource(color_layers(0)).image_extent(e)];
-            // SAFETY: the image is in TRANSFER_SRC_OPTIMAL; the buffer holds the whole level.
+            let to_source = (self.layout(), vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
+            super::barrier::image_range_layout(device, cmd, self.raw, range, to_source, written, read);
+            let layers = vk::ImageSubresourceLayers::default()
+                .aspect_mask(self.aspect())
+                .mip_level(0)
+                .base_array_layer(0)
+                .layer_count(self.array_layers);
+            let region = [vk::BufferImageCopy::default().image_subresource(layers).image_extent(e)];
+            // SAFETY: the image is in TRANSFER_SRC_OPTIMAL; the buffer holds every layer of level 0.
             unsafe {
                 device.cmd_copy_image_to_buffer(
                     cmd,
@@ -230,13 +322,24 @@ impl Image {
                     &region,
                 )
             };
-            // Back to GENERAL, where voxgi's passes expect their storage images.
-            let back = (vk::ImageLayout::TRANSFER_SRC_OPTIMAL, vk::ImageLayout::GENERAL);
-            super::barrier::image_layout(device, cmd, self.raw, 1, back, read, written);
+            let back = (vk::ImageLayout::TRANSFER_SRC_OPTIMAL, resting);
+            super::barrier::image_range_layout(device, cmd, self.raw, range, back, read, written);
             transfers_visible_to_host(device, cmd);
             Ok(())
         })?;
+        self.set_layout(resting);
         staging.read()
+    }
+}
+
+/// The aspect of images of `format`.
+pub(crate) fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
+    match format {
+        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT | vk::Format::X8_D24_UNORM_PACK32 => vk::ImageAspectFlags::DEPTH,
+        vk::Format::D16_UNORM_S8_UINT | vk::Format::D24_UNORM_S8_UINT | vk::Format::D32_SFLOAT_S8_UINT => {
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+        }
+        _ => vk::ImageAspectFlags::COLOR,
     }
 }
 
@@ -271,9 +374,12 @@ pub(crate) fn color_range(mip_levels: u32) -> vk::ImageSubresourceRange {
 
 impl Drop for Image {
     fn drop(&mut self) {
-        // SAFETY: the owner guarantees the GPU no longer uses the image or its view; a null view
+        // SAFETY: the owner guarantees the GPU no longer uses the image or its views; a null view
         // (creation failed half-way) is ignored by Vulkan.
         unsafe {
+            for &view in &self.layer_views {
+                self.gpu.device.destroy_image_view(view, None);
+            }
             self.gpu.device.destroy_image_view(self.view, None);
             self.gpu.device.destroy_image(self.raw, None);
         }

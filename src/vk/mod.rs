@@ -6,11 +6,16 @@ pub mod barrier;
 mod context;
 mod gpu;
 mod memory;
+pub mod pass_list;
 pub mod pipeline;
 mod profiler;
 
 pub use context::{Context, ContextOptions, ValidationCounts};
-pub use gpu::{Gpu, GpuDesc, required_device_features};
-pub use memory::{Buffer, Image};
+pub use gpu::{
+    Gpu, GpuDesc, REQUIRED_DEVICE_EXTENSIONS, missing_requirements, required_atomic_float_features,
+    required_device_features,
+};
+pub use memory::{Buffer, Image, ImageDesc};
 pub(crate) use memory::{color_layers, color_range};
+pub use pass_list::{Access, PassList, PassRecord, Use, record_and_wait};
 pub use profiler::{PassTiming, Profiler};

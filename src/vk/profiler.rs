@@ -6,8 +6,10 @@ use ash::vk;
 use super::gpu::Gpu;
 use crate::error::{Error, Result, VkResultExt};
 
-/// The most scopes one recording may open; each takes two timestamp queries.
-pub const MAX_SCOPES: u32 = 128;
+/// The most scopes one frame may open; each takes two timestamp queries. A GI frame over a
+/// 1024^3 octree records about 150 (the build alone takes 5 per level plus the bricks); the rest
+/// is headroom for an engine's own scopes.
+pub const MAX_SCOPES: u32 = 1024;
 
 /// Time the GPU spent in one named pass.
 #[derive(Clone, Debug, PartialEq)]
@@ -17,9 +19,16 @@ pub struct PassTiming {
 }
 
 /// Wraps each pass in a debug label and a pair of timestamps, so every recording yields
-/// per-pass GPU times. On a queue without timestamps it still labels, and times nothing.
+/// per-pass GPU times. Holds one query pool per frame in flight, so a frame's timings can be
+/// read once its own submission completed while the next one records. On a queue without
+/// timestamps it still labels, and times nothing.
 pub struct Profiler {
     gpu: Arc<Gpu>,
+    frames: Vec<FrameQueries>,
+    current: usize,
+}
+
+struct FrameQueries {
     pool: vk::QueryPool,
     scopes: Vec<String>,
 }
@@ -29,38 +38,59 @@ pub struct Profiler {
 pub struct Scope(u32);
 
 impl Profiler {
+    /// A profiler for one recording at a time (the tools' submit-and-wait).
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
-        let pool = if gpu.timestamp_valid_bits > 0 {
-            let info =
-                vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2 * MAX_SCOPES);
-            // SAFETY: valid device and create info.
-            unsafe { gpu.device.create_query_pool(&info, None) }.vk("vkCreateQueryPool")?
-        } else {
-            vk::QueryPool::null()
-        };
-        Ok(Self { gpu: gpu.clone(), pool, scopes: Vec::new() })
+        Self::with_frames_in_flight(gpu, 1)
     }
 
-    /// Starts a new recording: forgets earlier scopes and resets the queries in `cmd`.
+    /// A profiler with a query pool for each of `frames` frames in flight.
+    pub fn with_frames_in_flight(gpu: &Arc<Gpu>, frames: usize) -> Result<Self> {
+        let mut profiler = Self { gpu: gpu.clone(), frames: Vec::new(), current: 0 };
+        for _ in 0..frames.max(1) {
+            let pool = if gpu.timestamp_valid_bits > 0 {
+                let info =
+                    vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2 * MAX_SCOPES);
+                // SAFETY: valid device and create info; the pool is destroyed in Drop.
+                unsafe { gpu.device.create_query_pool(&info, None) }.vk("vkCreateQueryPool")?
+            } else {
+                vk::QueryPool::null()
+            };
+            profiler.frames.push(FrameQueries { pool, scopes: Vec::new() });
+        }
+        Ok(profiler)
+    }
+
+    /// Starts a single-frame recording: the same as `begin_frame(cmd, 0)`.
     pub fn reset(&mut self, cmd: vk::CommandBuffer) {
-        self.scopes.clear();
-        if self.pool != vk::QueryPool::null() {
-            // SAFETY: cmd is recording outside a render pass; the pool belongs to this device.
-            unsafe { self.gpu.device.cmd_reset_query_pool(cmd, self.pool, 0, 2 * MAX_SCOPES) };
+        self.begin_frame(cmd, 0);
+    }
+
+    /// Starts recording frame slot `slot` (modulo the frames in flight): forgets that slot's
+    /// earlier scopes and resets its queries in `cmd`. The slot's previous submission must have
+    /// completed.
+    pub fn begin_frame(&mut self, cmd: vk::CommandBuffer, slot: usize) {
+        self.current = slot % self.frames.len();
+        let frame = &mut self.frames[self.current];
+        frame.scopes.clear();
+        if frame.pool != vk::QueryPool::null() {
+            // SAFETY: cmd is recording outside a render pass; the pool belongs to this device and
+            // no pending submission uses this slot's queries.
+            unsafe { self.gpu.device.cmd_reset_query_pool(cmd, frame.pool, 0, 2 * MAX_SCOPES) };
         }
     }
 
     pub fn begin(&mut self, cmd: vk::CommandBuffer, name: &str) -> Result<Scope> {
-        let index = self.scopes.len() as u32;
+        let frame = &mut self.frames[self.current];
+        let index = frame.scopes.len() as u32;
         if index >= MAX_SCOPES {
             return Err(Error::Limit {
-                what: "profiler scopes in one recording",
+                what: "profiler scopes in one frame",
                 requested: u64::from(index) + 1,
                 limit: u64::from(MAX_SCOPES),
                 why: "the timestamp query pool is sized for MAX_SCOPES",
             });
         }
-        self.scopes.push(name.to_owned());
+        frame.scopes.push(name.to_owned());
         let label = CString::new(name.replace('\0', " ")).unwrap_or_default();
         self.gpu.begin_label(cmd, &label);
         self.write_timestamp(cmd, 2 * index);
@@ -73,24 +103,29 @@ impl Profiler {
     }
 
     fn write_timestamp(&self, cmd: vk::CommandBuffer, query: u32) {
-        if self.pool != vk::QueryPool::null() {
+        let pool = self.frames[self.current].pool;
+        if pool != vk::QueryPool::null() {
             // SAFETY: the query was reset in this recording and is written once.
-            unsafe {
-                self.gpu.device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, self.pool, query)
-            };
+            unsafe { self.gpu.device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, pool, query) };
         }
     }
 
-    /// The timings of the last recording, in scope order. Call after its submission completed.
+    /// The timings of the single-frame recording: `read_frame(0)`.
     pub fn read(&self) -> Result<Vec<PassTiming>> {
-        if self.pool == vk::QueryPool::null() || self.scopes.is_empty() {
+        self.read_frame(0)
+    }
+
+    /// The timings of frame slot `slot`, in scope order. Call after its submission completed.
+    pub fn read_frame(&self, slot: usize) -> Result<Vec<PassTiming>> {
+        let frame = &self.frames[slot % self.frames.len()];
+        if frame.pool == vk::QueryPool::null() || frame.scopes.is_empty() {
             return Ok(Vec::new());
         }
-        let mut ticks = vec![0u64; 2 * self.scopes.len()];
+        let mut ticks = vec![0u64; 2 * frame.scopes.len()];
         // SAFETY: every query in range was written by a completed submission.
         unsafe {
             self.gpu.device.get_query_pool_results(
-                self.pool,
+                frame.pool,
                 0,
                 &mut ticks,
                 vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
@@ -100,7 +135,7 @@ impl Profiler {
         let mask =
             if self.gpu.timestamp_valid_bits >= 64 { u64::MAX } else { (1u64 << self.gpu.timestamp_valid_bits) - 1 };
         let period_ns = f64::from(self.gpu.properties.limits.timestamp_period);
-        Ok(self
+        Ok(frame
             .scopes
             .iter()
             .enumerate()
@@ -114,7 +149,10 @@ impl Profiler {
 
 impl Drop for Profiler {
     fn drop(&mut self) {
-        // SAFETY: the pool is not in use once its results were read or the work was abandoned.
-        unsafe { self.gpu.device.destroy_query_pool(self.pool, None) };
+        for frame in &self.frames {
+            // SAFETY: the pool is not in use once its results were read or the work was
+            // abandoned; a null pool is ignored.
+            unsafe { self.gpu.device.destroy_query_pool(frame.pool, None) };
+        }
     }
 }

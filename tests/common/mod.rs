@@ -37,11 +37,8 @@ pub fn voxelize(
     let voxelizer = Voxelizer::new(gpu).expect("voxelizer");
     let target = VoxelGrid::new(gpu, &voxelizer, &gpu_scene, grid, mode, attributes).expect("voxel grid");
     let mut profiler = Profiler::new(gpu).expect("profiler");
-    gpu.submit_and_wait(|cmd| {
-        profiler.reset(cmd);
-        voxelizer.record(cmd, &gpu_scene, &target, &mut profiler)
-    })
-    .expect("voxelization");
+    voxgi::vk::record_and_wait(gpu, &mut profiler, |list| voxelizer.record(list, &gpu_scene, &target))
+        .expect("voxelization");
     let timings = profiler.read().expect("timings");
     (target.read_back().expect("readback"), timings)
 }

@@ -1,0 +1,50 @@
+// Addressing in the sparse voxel octree, for any pass that declares the child words
+// `uint nodes[]` before including this: cells, tiles and bricks. Node 0 is the root; every other
+// node lives in a tile of 8 siblings in octant order (x | y << 1 | z << 2); a node's child word
+// is 0 without children, else the index of its first child (VOXGI_NODE_FLAG marks a node the
+// build is subdividing).
+#ifndef VOXGI_OCTREE_NODES
+#define VOXGI_OCTREE_NODES
+
+const uint INVALID_NODE = 0xffffffffu;
+
+// Unpacks 10-bit x, y, z (a fragment's voxel, or a node's packed cell).
+uvec3 fragment_voxel(uint position) {
+    uint mask = (1u << VOXGI_FRAGMENT_POSITION_BITS) - 1u;
+    return uvec3(position, position >> VOXGI_FRAGMENT_POSITION_BITS, position >> (2u * VOXGI_FRAGMENT_POSITION_BITS)) & mask;
+}
+
+uint pack_cell(uvec3 cell) {
+    return cell.x | (cell.y << VOXGI_FRAGMENT_POSITION_BITS) | (cell.z << (2u * VOXGI_FRAGMENT_POSITION_BITS));
+}
+
+uvec3 unpack_cell(uint packed) {
+    return fragment_voxel(packed);
+}
+
+uvec3 octant_offset(uint octant) {
+    return uvec3(octant & 1u, (octant >> 1u) & 1u, (octant >> 2u) & 1u);
+}
+
+// The node of cell `cell` on `level`, or INVALID_NODE where the octree has no such node.
+uint find_cell(uvec3 cell, uint level) {
+    uint node = 0u;
+    for (uint l = 0u; l < level && l < VOXGI_OCTREE_MAX_LEVELS; ++l) {
+        uint child = nodes[node] & ~VOXGI_NODE_FLAG;
+        if (child == 0u) {
+            return INVALID_NODE;
+        }
+        uvec3 bit = (cell >> (level - 1u - l)) & 1u;
+        node = child + (bit.x | (bit.y << 1u) | (bit.z << 2u));
+    }
+    return node;
+}
+
+// The first texel of node `node`'s 3^3 brick in the brick pool.
+ivec3 brick_origin(uint node) {
+    uvec3 brick = uvec3(node % VOXGI_BRICK_POOL_WIDTH, (node / VOXGI_BRICK_POOL_WIDTH) % VOXGI_BRICK_POOL_WIDTH,
+                        node / (VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_POOL_WIDTH));
+    return ivec3(brick * VOXGI_BRICK_SIZE);
+}
+
+#endif

@@ -1,0 +1,286 @@
+//! Per-scene GPU state: the uploaded scene and its voxel structure (a dense grid with its
+//! pyramid, or the sparse octree with its bricks), built once and reused by every frame.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::error::{Error, Result};
+use crate::grid::Grid;
+use crate::passes::bricks::{BrickBuilder, BrickImages, BrickPool};
+use crate::passes::dense_mips::{DenseMipBuilder, DenseMips};
+use crate::passes::octree::{Octree, OctreeBuilder};
+use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, VoxelizeStats, Voxelizer};
+use crate::scene::{GpuScene, Scene};
+use crate::vk::{Gpu, PassList, PassTiming, Profiler, record_and_wait};
+
+/// Which voxel structure the frame traces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum StructureKind {
+    /// Images over the whole grid and their mip pyramid.
+    Dense,
+    /// The sparse voxel octree with its brick pool.
+    #[default]
+    Octree,
+}
+
+/// Starting capacities of the octree build; `None` picks an estimate from the grid or the
+/// fragment count. Whatever is too small is detected on the GPU and grown to the exact need.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OctreeCapacities {
+    pub fragments: Option<u32>,
+    pub tiles: Option<u32>,
+    pub leaves: Option<u32>,
+}
+
+/// How a scene is voxelized.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VoxelSettings {
+    /// Voxels along each axis of the cubic grid fitted around the scene (a power of two).
+    pub resolution: u32,
+    pub structure: StructureKind,
+    pub mode: VoxelMode,
+    /// Keep averaged normals (octree normal bricks, dense normal sums): the GI frame does not
+    /// read them.
+    pub normals: bool,
+    pub capacities: OctreeCapacities,
+}
+
+impl Default for VoxelSettings {
+    fn default() -> Self {
+        Self {
+            resolution: 128,
+            structure: StructureKind::Octree,
+            mode: VoxelMode::Conservative,
+            normals: false,
+            capacities: OctreeCapacities::default(),
+        }
+    }
+}
+
+/// The pipelines that build voxel structures. Create once per device.
+pub struct VoxelBuilders {
+    pub voxelizer: Voxelizer,
+    pub octree: OctreeBuilder,
+    pub bricks: BrickBuilder,
+    pub dense_mips: DenseMipBuilder,
+}
+
+impl VoxelBuilders {
+    pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        let octree = OctreeBuilder::new(gpu)?;
+        Ok(Self {
+            voxelizer: Voxelizer::new(gpu)?,
+            bricks: BrickBuilder::new(gpu, &octree)?,
+            octree,
+            dense_mips: DenseMipBuilder::new(gpu)?,
+        })
+    }
+}
+
+/// A built voxel structure.
+// One per scene, moved rarely: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+pub enum VoxelStructure {
+    Dense { voxels: VoxelGrid, mips: DenseMips },
+    Octree { voxels: VoxelGrid, octree: Octree, bricks: BrickPool },
+}
+
+/// What building the structure took.
+#[derive(Clone, Debug, Default)]
+pub struct BuildStats {
+    /// Voxel fragments produced (octree); 0 for the dense grid.
+    pub fragment_count: u32,
+    pub fragment_capacity: u32,
+    pub tile_capacity: u32,
+    pub leaf_capacity: u32,
+    /// Builds repeated because a capacity was too small.
+    pub regrowths: u32,
+    pub voxelize: VoxelizeStats,
+    /// Per-pass GPU times of the final build.
+    pub timings: Vec<PassTiming>,
+}
+
+/// Everything about one scene that persists across frames.
+pub struct VoxelScene {
+    pub scene: GpuScene,
+    pub grid: Grid,
+    pub structure: VoxelStructure,
+    pub stats: BuildStats,
+}
+
+impl VoxelScene {
+    /// Uploads `scene`, fits the grid around it and builds the structure, growing the fragment
+    /// list (to the exact count the GPU reports) and the node pool (at least doubling) until the
+    /// build fits. Blocks until the GPU is done: a load-time step, like a texture upload.
+    pub fn build(gpu: &Arc<Gpu>, builders: &VoxelBuilders, scene: &Scene, settings: &VoxelSettings) -> Result<Self> {
+        let grid = Grid::fit(&scene.bounds(), settings.resolution)?;
+        Self::build_in(gpu, builders, scene, grid, settings)
+    }
+
+    /// Like [`VoxelScene::build`], into a given grid.
+    pub fn build_in(
+        gpu: &Arc<Gpu>,
+        builders: &VoxelBuilders,
+        scene: &Scene,
+        grid: Grid,
+        settings: &VoxelSettings,
+    ) -> Result<Self> {
+        if !grid.resolution.is_power_of_two() {
+            return Err(Error::InvalidArgument(format!(
+                "the voxel structures need a power-of-two grid resolution, not {}",
+                grid.resolution
+            )));
+        }
+        let gpu_scene = GpuScene::upload(gpu, scene)?;
+        let emission = gpu_scene.max_emission > 0.0;
+        let mut profiler = Profiler::new(gpu)?;
+        match settings.structure {
+            StructureKind::Dense => {
+                let attributes = Attributes { albedo: true, normal: settings.normals, emission };
+                let voxels = VoxelGrid::new(gpu, &builders.voxelizer, &gpu_scene, grid, settings.mode, attributes)?;
+                let mips = DenseMips::new(gpu, &builders.dense_mips, &voxels)?;
+                let mut voxel_scene = Self {
+                    scene: gpu_scene,
+                    grid,
+                    structure: VoxelStructure::Dense { voxels, mips },
+                    stats: BuildStats::default(),
+                };
+                voxel_scene.rebuild(gpu, builders, &mut profiler)?;
+                Ok(voxel_scene)
+            }
+            StructureKind::Octree => Self::build_octree(gpu, builders, gpu_scene, grid, settings, &mut profiler),
+        }
+    }
+
+    fn build_octree(
+        gpu: &Arc<Gpu>,
+        builders: &VoxelBuilders,
+        gpu_scene: GpuScene,
+        grid: Grid,
+        settings: &VoxelSettings,
+        profiler: &mut Profiler,
+    ) -> Result<Self> {
+        let n = grid.resolution;
+        let mut stats = BuildStats::default();
+        // A surface covers on the order of a few n^2 voxels; the GPU count corrects the guess.
+        let mut capacity =
+            settings.capacities.fragments.unwrap_or_else(|| 4u32.saturating_mul(n).saturating_mul(n)).max(1);
+        let voxels = loop {
+            let voxels = VoxelGrid::with_output(
+                gpu,
+                &builders.voxelizer,
+                &gpu_scene,
+                grid,
+                settings.mode,
+                Attributes::ALL,
+                VoxelOutput::FragmentList { capacity },
+            )?;
+            record_and_wait(gpu, profiler, |list| builders.voxelizer.record(list, &gpu_scene, &voxels))?;
+            let produced = voxels.read_stats()?.fragment_count;
+            if produced <= capacity {
+                break voxels;
+            }
+            capacity = produced;
+            stats.regrowths += 1;
+        };
+        stats.fragment_count = voxels.read_stats()?.fragment_count;
+        stats.fragment_capacity = capacity;
+
+        let fragments = stats.fragment_count;
+        let mut tiles = settings.capacities.tiles.unwrap_or(fragments / 4 + 64).max(1);
+        // Leaves are the 8 children of each subdivided node one level up: about 2-3 per
+        // fragment's voxel on a surface; the GPU's leaf count corrects the guess.
+        let mut leaves = settings.capacities.leaves.unwrap_or(fragments.saturating_mul(2).max(8));
+        let octree = loop {
+            let octree = Octree::new(gpu, &builders.octree, &voxels, tiles, leaves)?;
+            record_and_wait(gpu, profiler, |list| builders.octree.record(list, &octree, &voxels))?;
+            let state = octree.read_state()?;
+            let needed_leaves = state.levels[octree.leaf_level as usize].node_count;
+            if state.tile_count <= tiles && needed_leaves <= leaves {
+                break octree;
+            }
+            // The GPU counts only the requests of nodes it could create, so levels below the
+            // first refusal are still unknown: grow at least geometrically to bound the retries.
+            if state.tile_count > tiles {
+                tiles = state.tile_count.max(tiles.saturating_mul(2));
+            }
+            leaves = leaves.max(needed_leaves);
+            stats.regrowths += 1;
+        };
+        stats.tile_capacity = tiles;
+        stats.leaf_capacity = leaves;
+        // Every node above the leaf level owns a brick, and those nodes are numbered first.
+        let interior_nodes = octree.read_state()?.levels[octree.leaf_level as usize].first_node;
+        let images = BrickImages { normal: settings.normals, emission: gpu_scene.max_emission > 0.0 };
+        let bricks = BrickPool::new(gpu, &builders.bricks, interior_nodes, images)?;
+        let mut voxel_scene =
+            Self { scene: gpu_scene, grid, structure: VoxelStructure::Octree { voxels, octree, bricks }, stats };
+        voxel_scene.rebuild(gpu, builders, profiler)?;
+        Ok(voxel_scene)
+    }
+
+    /// Runs the whole build once more (it fits now) and keeps its statistics and timings.
+    pub fn rebuild(&mut self, gpu: &Gpu, builders: &VoxelBuilders, profiler: &mut Profiler) -> Result<()> {
+        record_and_wait(gpu, profiler, |list| self.record_build(list, builders))?;
+        self.stats.timings = profiler.read()?;
+        self.stats.voxelize = self.voxels().read_stats()?;
+        Ok(())
+    }
+
+    /// Records the static build into `list`: voxelization, then the octree and its bricks or the
+    /// dense pyramid. The capacities must already fit (see [`VoxelScene::build`]).
+    pub fn record_build(&self, list: &mut PassList<'_>, builders: &VoxelBuilders) -> Result<()> {
+        builders.voxelizer.record(list, &self.scene, self.voxels())?;
+        match &self.structure {
+            VoxelStructure::Dense { voxels, mips } => builders.dense_mips.record(list, mips, voxels),
+            VoxelStructure::Octree { voxels, octree, bricks } => {
+                builders.octree.record(list, octree, voxels)?;
+                builders.bricks.record(list, octree, bricks)
+            }
+        }
+    }
+
+    /// The voxelization the structure was built from.
+    pub fn voxels(&self) -> &VoxelGrid {
+        match &self.structure {
+            VoxelStructure::Dense { voxels, .. } | VoxelStructure::Octree { voxels, .. } => voxels,
+        }
+    }
+
+    pub fn kind(&self) -> StructureKind {
+        match self.structure {
+            VoxelStructure::Dense { .. } => StructureKind::Dense,
+            VoxelStructure::Octree { .. } => StructureKind::Octree,
+        }
+    }
+
+    /// log2 of the grid resolution: the finest level (the root is level 0).
+    pub fn leaf_level(&self) -> u32 {
+        self.grid.resolution.trailing_zeros()
+    }
+
+    /// Whether any material emits light.
+    pub fn emits(&self) -> bool {
+        self.scene.max_emission > 0.0
+    }
+
+    /// GPU memory of the structure: voxel images or fragment list, nodes, bricks, pyramid.
+    pub fn bytes(&self) -> u64 {
+        match &self.structure {
+            VoxelStructure::Dense { voxels, mips } => voxels.bytes() + mips.bytes(),
+            VoxelStructure::Octree { voxels, octree, bricks } => {
+                voxels.fragment_buffer().size + octree.bytes() + octree.scratch_bytes() + bricks.bytes()
+            }
+        }
+    }
+
+    /// The image whose alpha is the filtered opacity at every level (albedo bricks, or the
+    /// dense albedo pyramid), with its sampler.
+    pub fn opacity_image(&self) -> (&crate::vk::Image, vk::Sampler) {
+        match &self.structure {
+            VoxelStructure::Dense { mips, .. } => (&mips.image, mips.sampler()),
+            VoxelStructure::Octree { bricks, .. } => (&bricks.albedo, bricks.sampler()),
+        }
+    }
+}

@@ -1,0 +1,98 @@
+//! Punctual lights (`KHR_lights_punctual`), with the extension's conventions used numerically:
+//! no photometric conversion.
+
+use glam::Vec3;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    /// Radiates C·I per steradian in every direction.
+    Point,
+    /// A point light limited to a cone around `direction`, with the extension's smooth falloff
+    /// between the inner and the outer cone angle (radians from the axis).
+    Spot { inner_cone_angle: f32, outer_cone_angle: f32 },
+    /// Parallel light along `direction` with irradiance C·I on a surface facing it.
+    Directional,
+}
+
+/// A light placed in the world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    pub name: String,
+    pub kind: LightKind,
+    /// Linear RGB colour C.
+    pub color: Vec3,
+    /// Intensity I: C·I is the radiant intensity (point, spot) per steradian or the irradiance
+    /// (directional).
+    pub intensity: f32,
+    /// Distance at which a point or spot light's window falls to zero (glTF `range`); `None`:
+    /// no cutoff.
+    pub range: Option<f32>,
+    pub position: Vec3,
+    /// Unit direction the light shines along (glTF: the node's −Z axis).
+    pub direction: Vec3,
+}
+
+impl Light {
+    pub fn point(name: &str, position: Vec3, color: Vec3, intensity: f32) -> Self {
+        Self {
+            name: name.into(),
+            kind: LightKind::Point,
+            color,
+            intensity,
+            range: None,
+            position,
+            direction: Vec3::NEG_Y,
+        }
+    }
+
+    pub fn directional(name: &str, direction: Vec3, color: Vec3, intensity: f32) -> Self {
+        Self {
+            name: name.into(),
+            kind: LightKind::Directional,
+            color,
+            intensity,
+            range: None,
+            position: Vec3::ZERO,
+            direction: direction.normalize_or_zero(),
+        }
+    }
+
+    /// Why the light cannot be used, if it cannot.
+    pub fn validate(&self) -> Result<(), String> {
+        let finite = self.color.is_finite()
+            && self.intensity.is_finite()
+            && self.position.is_finite()
+            && self.direction.is_finite()
+            && self.range.is_none_or(f32::is_finite);
+        if !finite {
+            return Err("has a non-finite colour, intensity, range, position or direction".into());
+        }
+        if self.intensity < 0.0 || self.color.min_element() < 0.0 {
+            return Err(format!("has a negative colour {} or intensity {}", self.color, self.intensity));
+        }
+        if self.range.is_some_and(|r| r <= 0.0) {
+            return Err("has a range that is not positive".into());
+        }
+        if (self.direction.length() - 1.0).abs() > 1e-3 {
+            return Err(format!("direction {} is not a unit vector", self.direction));
+        }
+        if let LightKind::Spot { inner_cone_angle, outer_cone_angle } = self.kind {
+            let valid = inner_cone_angle.is_finite()
+                && outer_cone_angle.is_finite()
+                && 0.0 <= inner_cone_angle
+                && inner_cone_angle < outer_cone_angle
+                && outer_cone_angle <= std::f32::consts::FRAC_PI_2;
+            if !valid {
+                return Err(format!(
+                    "spot cone angles {inner_cone_angle} / {outer_cone_angle} must satisfy 0 <= inner < outer <= pi/2"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Radiant power reaching the scene is zero: the light can be left out.
+    pub fn is_off(&self) -> bool {
+        self.intensity == 0.0 || self.color.max_element() == 0.0
+    }
+}
