@@ -80,6 +80,60 @@ pub const BRICK_NORMAL: u32 = 2;
 pub const ALPHA_OPAQUE: u32 = 0;
 pub const ALPHA_MASK: u32 = 1;
 
+/// Punctual light kinds as the shaders see them (`GpuLight::kind`).
+pub const LIGHT_POINT: u32 = 0;
+pub const LIGHT_SPOT: u32 = 1;
+pub const LIGHT_DIRECTIONAL: u32 = 2;
+
+/// The most lights one frame shades and injects: each takes up to six shadow and light-view
+/// layers, and 96 layers of 1024^2 maps already hold 0.75 GiB.
+pub const MAX_LIGHTS: u32 = 16;
+
+/// What the composite writes into the frame's output images (`FrameConstants::output`).
+pub const FRAME_OUTPUT_FINAL: u32 = 0;
+pub const FRAME_OUTPUT_AO: u32 = 1;
+pub const FRAME_OUTPUT_DIRECT: u32 = 2;
+pub const FRAME_OUTPUT_INDIRECT: u32 = 3;
+pub const FRAME_OUTPUT_SPECULAR: u32 = 4;
+pub const FRAME_OUTPUT_ALBEDO: u32 = 5;
+pub const FRAME_OUTPUT_NORMAL: u32 = 6;
+pub const FRAME_OUTPUT_DEPTH: u32 = 7;
+
+/// Edge of the square workgroups of the per-pixel and per-texel passes (64 invocations, a
+/// multiple of every common subgroup size).
+pub const PIXEL_GROUP_EDGE: u32 = 8;
+
+/// The most cones one diffuse gather may use: the cone layout is a fixed-size uniform array.
+pub const MAX_CONES: u32 = 64;
+
+/// A cone advances at least this far per step, in leaf voxels (half the finest lattice
+/// spacing), so that no aperture or step setting can make it stall.
+pub const MIN_CONE_STEP_VOXELS: f32 = 0.5;
+
+/// No cone travels farther than the volume's diagonal (1024 * sqrt(3) < 1774 voxels on the
+/// largest grid), and each step advances at least MIN_CONE_STEP_VOXELS, so 3548 steps end any
+/// march; the cap makes that bound explicit.
+pub const MAX_CONE_STEPS: u32 = 4096;
+
+/// Cone half-angles (radians) are clamped to at most 85 degrees, so that a hemisphere-wide cone
+/// (a single diffuse cone, or roughness 1) keeps a finite diameter (tan 85° ≈ 11.4), and to at
+/// least 0.5 degrees, the narrowest specular cone (roughness 0).
+pub const MAX_CONE_HALF_ANGLE: f32 = 85.0 * std::f32::consts::PI / 180.0;
+pub const MIN_CONE_HALF_ANGLE: f32 = 0.5 * std::f32::consts::PI / 180.0;
+
+/// A cone whose accumulated opacity reaches this sees nothing behind it.
+pub const CONE_OPACITY_STOP: f32 = 0.995;
+
+/// Texels of a light-view map that see a surface more edge-on than this cosine count as if at
+/// this angle when their radiance is averaged by area: an exactly edge-on texel would stand for
+/// an unbounded area.
+pub const INJECTION_MIN_COSINE: f32 = 0.05;
+
+/// Shadow lookups move the receiver this many shadow-map texels along its normal (the normal
+/// offset bias): enough to clear the map's own quantization and 2x2 filtering on a surface
+/// seen at up to about 70 degrees from the light, small enough not to detach contact shadows.
+pub const SHADOW_NORMAL_OFFSET_TEXELS: f32 = 1.5;
+
 /// The GLSL text of every constant above, as `#define`s.
 pub fn glsl_header() -> String {
     let constants: &[(&str, u32)] = &[
@@ -108,6 +162,29 @@ pub fn glsl_header() -> String {
         ("BRICK_NORMAL", BRICK_NORMAL),
         ("ALPHA_OPAQUE", ALPHA_OPAQUE),
         ("ALPHA_MASK", ALPHA_MASK),
+        ("LIGHT_POINT", LIGHT_POINT),
+        ("LIGHT_SPOT", LIGHT_SPOT),
+        ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
+        ("MAX_LIGHTS", MAX_LIGHTS),
+        ("FRAME_OUTPUT_FINAL", FRAME_OUTPUT_FINAL),
+        ("FRAME_OUTPUT_AO", FRAME_OUTPUT_AO),
+        ("FRAME_OUTPUT_DIRECT", FRAME_OUTPUT_DIRECT),
+        ("FRAME_OUTPUT_INDIRECT", FRAME_OUTPUT_INDIRECT),
+        ("FRAME_OUTPUT_SPECULAR", FRAME_OUTPUT_SPECULAR),
+        ("FRAME_OUTPUT_ALBEDO", FRAME_OUTPUT_ALBEDO),
+        ("FRAME_OUTPUT_NORMAL", FRAME_OUTPUT_NORMAL),
+        ("FRAME_OUTPUT_DEPTH", FRAME_OUTPUT_DEPTH),
+        ("MAX_CONES", MAX_CONES),
+        ("MAX_CONE_STEPS", MAX_CONE_STEPS),
+    ];
+    let floats: &[(&str, f32)] = &[
+        ("TRACE_MIN_DIRECTION", TRACE_MIN_DIRECTION),
+        ("MIN_CONE_STEP_VOXELS", MIN_CONE_STEP_VOXELS),
+        ("CONE_OPACITY_STOP", CONE_OPACITY_STOP),
+        ("MAX_CONE_HALF_ANGLE", MAX_CONE_HALF_ANGLE),
+        ("MIN_CONE_HALF_ANGLE", MIN_CONE_HALF_ANGLE),
+        ("INJECTION_MIN_COSINE", INJECTION_MIN_COSINE),
+        ("SHADOW_NORMAL_OFFSET_TEXELS", SHADOW_NORMAL_OFFSET_TEXELS),
     ];
     let mut text = String::from("// Generated from src/gpu_constants.rs by build.rs.\n");
     for (name, value) in constants {
@@ -116,6 +193,10 @@ pub fn glsl_header() -> String {
     // Layout qualifiers need a plain integer literal: an unsigned one makes glslang emit
     // LocalSizeId, which needs maintenance4.
     text.push_str(&format!("#define VOXGI_OCTREE_LOCAL_SIZE {OCTREE_WORKGROUP_SIZE}\n"));
-    text.push_str(&format!("#define VOXGI_TRACE_MIN_DIRECTION {TRACE_MIN_DIRECTION:e}\n"));
+    text.push_str(&format!("#define VOXGI_PIXEL_GROUP_EDGE {PIXEL_GROUP_EDGE}\n"));
+    for (name, value) in floats {
+        // {:e} keeps every digit of the f32 and always reads back as a float literal.
+        text.push_str(&format!("#define VOXGI_{name} {value:e}\n"));
+    }
     text
 }

@@ -1,5 +1,5 @@
-//! Whole jobs for the standalone tools (CLI, benchmarks, tests): a dense voxelization, or a
-//! voxel scene with its octree and brick pool. Each uploads the scene, runs once untimed (the
+//! Whole jobs for the standalone tools (CLI, benchmarks, tests): a dense voxelization, a voxel
+//! scene with its octree and brick pool, or a rendered GI frame. Each uploads the scene, runs once untimed (the
 //! first use of a pipeline includes the driver's own shader compile; for the octree these are
 //! the capacity-finding builds), then times repeated runs and reads the results back.
 
@@ -7,13 +7,16 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::gi::{StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure};
+use crate::gi::{
+    FrameTargets, GiRenderer, RenderSettings, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure,
+};
 use crate::grid::Grid;
 use crate::passes::bricks::{BrickBuilder, BrickPool};
+use crate::passes::inject::InjectStats;
 use crate::passes::octree::{Octree, OctreeData};
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelizeStats, Voxelizer};
-use crate::scene::{GpuScene, Scene};
-use crate::vk::{Gpu, PassTiming, Profiler, record_and_wait};
+use crate::scene::{Camera, GpuScene, Scene};
+use crate::vk::{Gpu, PassRecord, PassTiming, Profiler, record_and_wait};
 use crate::voxels::VoxelData;
 
 pub use crate::gi::OctreeCapacities;
@@ -169,5 +172,85 @@ pub fn run_octree(
         stats: voxels.read_stats()?,
         builders,
         voxel_scene,
+    })
+}
+
+/// A rendered GI frame with what it cost.
+pub struct RenderReport {
+    pub width: u32,
+    pub height: u32,
+    /// Host wall-clock seconds of the static build (upload, voxelization, structure).
+    pub build_seconds: f64,
+    /// GPU time of each pass of the static build.
+    pub build_timings: Vec<PassTiming>,
+    /// Median GPU time of each pass over the timed frames (every pass recorded, the lights
+    /// refreshed in each).
+    pub timings: Vec<PassTiming>,
+    pub runs: u32,
+    /// The passes of a frame, recorded or skipped with the reason.
+    pub passes: Vec<PassRecord>,
+    /// The passes of a second frame with the same camera and lights.
+    pub steady_passes: Vec<PassRecord>,
+    pub linear: Vec<[f32; 4]>,
+    pub display: Vec<[u8; 4]>,
+    pub structure_bytes: u64,
+    pub lighting_bytes: u64,
+    pub frame_bytes: u64,
+    pub inject: Option<InjectStats>,
+    pub builders: VoxelBuilders,
+    pub renderer: GiRenderer,
+    pub voxel_scene: VoxelScene,
+    pub frame: FrameTargets,
+}
+
+/// Builds the voxel scene, renders one untimed frame, then `runs` frames with the lights
+/// refreshed (so every pass of a moving-light frame is timed) and one steady frame, and reads
+/// the output back.
+pub fn run_render(
+    gpu: &Arc<Gpu>,
+    scene: &Scene,
+    voxel_settings: &VoxelSettings,
+    camera: &Camera,
+    settings: &RenderSettings,
+    runs: u32,
+) -> Result<RenderReport> {
+    let started = Instant::now();
+    let builders = VoxelBuilders::new(gpu)?;
+    let mut voxel_scene = VoxelScene::build(gpu, &builders, scene, voxel_settings)?;
+    let build_seconds = started.elapsed().as_secs_f64();
+    let renderer = GiRenderer::new(gpu)?;
+    let mut frame = FrameTargets::new(gpu)?;
+    let mut profiler = Profiler::new(gpu)?;
+    let render = |voxel_scene: &mut VoxelScene, frame: &mut FrameTargets, profiler: &mut Profiler| {
+        record_and_wait(gpu, profiler, |list| renderer.record_frame(list, voxel_scene, frame, camera, settings))
+            .map(|((), passes)| passes)
+    };
+    let passes = render(&mut voxel_scene, &mut frame, &mut profiler)?;
+    let mut samples = Vec::new();
+    for _ in 0..runs.max(1) {
+        voxel_scene.invalidate_lighting();
+        render(&mut voxel_scene, &mut frame, &mut profiler)?;
+        samples.push(profiler.read()?);
+    }
+    let steady_passes = render(&mut voxel_scene, &mut frame, &mut profiler)?;
+    Ok(RenderReport {
+        width: settings.width,
+        height: settings.height,
+        build_seconds,
+        build_timings: voxel_scene.stats.timings.clone(),
+        timings: median_timings(&samples),
+        runs: samples.len() as u32,
+        passes,
+        steady_passes,
+        linear: frame.read_linear()?,
+        display: frame.read_display()?,
+        structure_bytes: voxel_scene.bytes(),
+        lighting_bytes: voxel_scene.lighting_bytes(),
+        frame_bytes: frame.bytes(),
+        inject: voxel_scene.inject_stats()?,
+        builders,
+        renderer,
+        voxel_scene,
+        frame,
     })
 }

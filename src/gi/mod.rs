@@ -1,8 +1,19 @@
-//! The global-illumination frame: per-scene state ([`VoxelScene`]) built once, and the passes
-//! that turn it into a deferred frame with cone-traced AO, indirect diffuse and specular light.
+//! The global-illumination frame: per-scene state ([`VoxelScene`]) built once, per-frame state
+//! ([`FrameTargets`]), and the [`GiRenderer`] that records a deferred frame with cone-traced AO,
+//! indirect diffuse and specular light into a pass list.
 
+mod frame;
+mod lighting;
+mod renderer;
+mod settings;
 mod voxel_scene;
 
+pub use frame::{DISPLAY_FORMAT, FrameConstants, FrameTargets, LINEAR_FORMAT};
+pub use lighting::{GpuLight, GpuLightView, Lighting, default_sun, light_table};
+pub use renderer::{CAMERA_NEAR_FRACTION, GiRenderer};
+pub use settings::{
+    DEFAULT_AO_RADIUS_FRACTION, LightSource, MIN_SHADOW_MAP_SIZE, Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF,
+};
 pub use voxel_scene::{
     BuildStats, OctreeCapacities, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure,
 };

@@ -6,13 +6,16 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::{Error, Result};
+use crate::gi::lighting::Lighting;
 use crate::grid::Grid;
 use crate::passes::bricks::{BrickBuilder, BrickImages, BrickPool};
 use crate::passes::dense_mips::{DenseMipBuilder, DenseMips};
+use crate::passes::inject::InjectStats;
 use crate::passes::octree::{Octree, OctreeBuilder};
+use crate::passes::radiance::RadianceStorage;
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, VoxelizeStats, Voxelizer};
-use crate::scene::{GpuScene, Scene};
-use crate::vk::{Gpu, PassList, PassTiming, Profiler, record_and_wait};
+use crate::scene::{Aabb, GpuScene, Light, Scene};
+use crate::vk::{Buffer, Gpu, PassList, PassTiming, Profiler, record_and_wait};
 
 /// Which voxel structure the frame traces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -101,12 +104,22 @@ pub struct BuildStats {
     pub timings: Vec<PassTiming>,
 }
 
-/// Everything about one scene that persists across frames.
+/// Everything about one scene that persists across frames: the uploaded scene, its voxel
+/// structure, and once a frame needs them the lights' maps and the radiance storage, which are
+/// redone only when the lights change.
 pub struct VoxelScene {
     pub scene: GpuScene,
     pub grid: Grid,
     pub structure: VoxelStructure,
     pub stats: BuildStats,
+    /// The scene's own lights and bounds.
+    pub lights: Vec<Light>,
+    pub bounds: Aabb,
+    pub(crate) lighting: Option<Lighting>,
+    pub(crate) radiance: Option<RadianceStorage>,
+    /// The lights the radiance was injected from; `None` until it was.
+    pub(crate) radiance_lights: Option<Vec<Light>>,
+    pub(crate) inject_stats: Option<Buffer>,
 }
 
 impl VoxelScene {
@@ -140,16 +153,27 @@ impl VoxelScene {
                 let attributes = Attributes { albedo: true, normal: settings.normals, emission };
                 let voxels = VoxelGrid::new(gpu, &builders.voxelizer, &gpu_scene, grid, settings.mode, attributes)?;
                 let mips = DenseMips::new(gpu, &builders.dense_mips, &voxels)?;
-                let mut voxel_scene = Self {
-                    scene: gpu_scene,
-                    grid,
-                    structure: VoxelStructure::Dense { voxels, mips },
-                    stats: BuildStats::default(),
-                };
+                let mut voxel_scene =
+                    Self::new(gpu_scene, scene, grid, VoxelStructure::Dense { voxels, mips }, BuildStats::default());
                 voxel_scene.rebuild(gpu, builders, &mut profiler)?;
                 Ok(voxel_scene)
             }
-            StructureKind::Octree => Self::build_octree(gpu, builders, gpu_scene, grid, settings, &mut profiler),
+            StructureKind::Octree => Self::build_octree(gpu, builders, gpu_scene, scene, grid, settings, &mut profiler),
+        }
+    }
+
+    fn new(gpu_scene: GpuScene, scene: &Scene, grid: Grid, structure: VoxelStructure, stats: BuildStats) -> Self {
+        Self {
+            scene: gpu_scene,
+            grid,
+            structure,
+            stats,
+            lights: scene.lights.clone(),
+            bounds: scene.bounds(),
+            lighting: None,
+            radiance: None,
+            radiance_lights: None,
+            inject_stats: None,
         }
     }
 
@@ -157,6 +181,7 @@ impl VoxelScene {
         gpu: &Arc<Gpu>,
         builders: &VoxelBuilders,
         gpu_scene: GpuScene,
+        scene: &Scene,
         grid: Grid,
         settings: &VoxelSettings,
         profiler: &mut Profiler,
@@ -215,7 +240,7 @@ impl VoxelScene {
         let images = BrickImages { normal: settings.normals, emission: gpu_scene.max_emission > 0.0 };
         let bricks = BrickPool::new(gpu, &builders.bricks, interior_nodes, images)?;
         let mut voxel_scene =
-            Self { scene: gpu_scene, grid, structure: VoxelStructure::Octree { voxels, octree, bricks }, stats };
+            Self::new(gpu_scene, scene, grid, VoxelStructure::Octree { voxels, octree, bricks }, stats);
         voxel_scene.rebuild(gpu, builders, profiler)?;
         Ok(voxel_scene)
     }
@@ -272,6 +297,43 @@ impl VoxelScene {
             VoxelStructure::Octree { voxels, octree, bricks } => {
                 voxels.fragment_buffer().size + octree.bytes() + octree.scratch_bytes() + bricks.bytes()
             }
+        }
+    }
+
+    /// GPU memory of the radiance storage and the light maps (0 until a frame needed them).
+    pub fn lighting_bytes(&self) -> u64 {
+        self.radiance.as_ref().map_or(0, RadianceStorage::bytes) + self.lighting.as_ref().map_or(0, |l| l.maps.bytes())
+    }
+
+    /// Forgets the light maps and the injected radiance, so the next frame renders and injects
+    /// them again (for a scene whose geometry the caller changed, and for timing those passes).
+    pub fn invalidate_lighting(&mut self) {
+        if let Some(lighting) = &mut self.lighting {
+            lighting.maps_rendered = false;
+        }
+        self.radiance_lights = None;
+    }
+
+    /// The light maps and light table, once a frame needed them.
+    pub fn lighting(&self) -> Option<&Lighting> {
+        self.lighting.as_ref()
+    }
+
+    /// The radiance storage, once a frame needed it.
+    pub fn radiance(&self) -> Option<&RadianceStorage> {
+        self.radiance.as_ref()
+    }
+
+    /// Whether radiance storage has been allocated (only frames that need radiance do).
+    pub fn has_radiance(&self) -> bool {
+        self.radiance.is_some()
+    }
+
+    /// The counters of the last radiance update, after its frame completed.
+    pub fn inject_stats(&self) -> Result<Option<InjectStats>> {
+        match &self.inject_stats {
+            Some(buffer) => Ok(buffer.read::<InjectStats>()?.first().copied()),
+            None => Ok(None),
         }
     }
 

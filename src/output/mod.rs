@@ -1,7 +1,9 @@
 //! Files a person or another tool can read: NumPy grids with their placement, and pictures.
 
+mod frame_file;
 mod npy;
 mod picture;
 
+pub use frame_file::write_frame;
 pub use npy::{write_grid_export, write_npy_u8};
 pub use picture::{PanelView, axis_views, render_panels};

@@ -1,8 +1,15 @@
 //! One file per GPU pass.
 
 pub mod bricks;
+pub mod composite;
+pub mod cone_trace;
 pub mod dense_mips;
+pub mod direct_light;
+pub mod gbuffer;
+pub mod inject;
+pub mod light_view;
 pub mod octree;
+pub mod radiance;
 pub mod raycast;
 pub mod sampling;
 pub mod voxelize;

@@ -14,7 +14,7 @@ use crate::gpu_constants::{
     OCCUPANCY_BITS_PER_WORD, OUTPUT_DENSE, OUTPUT_FRAGMENTS,
 };
 use crate::grid::Grid;
-use crate::scene::{GpuScene, Vertex};
+use crate::scene::{GpuScene, VertexInput};
 use crate::shaders;
 use crate::vk::pipeline::{allocate_sets, binding, descriptor_pool, descriptor_set_layout, shader_module};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
@@ -214,21 +214,8 @@ impl Voxelizer {
                 vk::PipelineShaderStageCreateInfo::default().stage(stage).module(module).name(c"main")
             })
             .collect();
-        let vertex_bindings = [vk::VertexInputBindingDescription {
-            binding: 0,
-            stride: size_of::<Vertex>() as u32,
-            input_rate: vk::VertexInputRate::VERTEX,
-        }];
-        let attribute =
-            |location, format, offset| vk::VertexInputAttributeDescription { location, binding: 0, format, offset };
-        let vertex_attributes = [
-            attribute(0, vk::Format::R32G32B32_SFLOAT, std::mem::offset_of!(Vertex, position) as u32),
-            attribute(1, vk::Format::R32G32B32_SFLOAT, std::mem::offset_of!(Vertex, normal) as u32),
-            attribute(2, vk::Format::R32G32_SFLOAT, std::mem::offset_of!(Vertex, uv) as u32),
-        ];
-        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
-            .vertex_binding_descriptions(&vertex_bindings)
-            .vertex_attribute_descriptions(&vertex_attributes);
+        let vertex_input = VertexInput::new();
+        let vertex_input = vertex_input.state();
         let input_assembly =
             vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
         let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
@@ -612,6 +599,23 @@ impl VoxelGrid {
 
     /// Views of the occupancy, count and albedo-sum images of a dense grid that accumulated
     /// albedo, for passes that read them (in GENERAL layout).
+    /// Views of the occupancy, count and emission-sum images of a dense grid, each falling back
+    /// to the grid's placeholder where the grid lacks it (for passes that bind them all and read
+    /// only what exists).
+    pub(crate) fn emission_views(&self) -> (vk::ImageView, vk::ImageView, [vk::ImageView; 3]) {
+        let or_placeholder = |image: Option<&Image>| image.map_or(self.placeholder_view(), |image| image.view);
+        (
+            or_placeholder(self.occupancy.as_ref()),
+            or_placeholder(self.count.as_ref()),
+            [6, 7, 8].map(|i| or_placeholder(self.sums[i].as_ref())),
+        )
+    }
+
+    /// The occupancy image of a dense grid.
+    pub fn occupancy_image(&self) -> Option<&Image> {
+        self.occupancy.as_ref()
+    }
+
     pub(crate) fn albedo_views(&self) -> Option<(vk::ImageView, vk::ImageView, [vk::ImageView; 3])> {
         let occupancy = self.occupancy.as_ref()?.view;
         let count = self.count.as_ref()?.view;

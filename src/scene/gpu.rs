@@ -7,7 +7,7 @@ use ash::vk;
 use glam::Mat4;
 use gpu_allocator::MemoryLocation;
 
-use super::{AlphaMode, ColorSpace, Scene, Texture, Wrap};
+use super::{AlphaMode, ColorSpace, Scene, Texture, Vertex, Wrap};
 use crate::error::{Error, Result, VkResultExt};
 use crate::gpu_constants::{ALPHA_MASK, ALPHA_OPAQUE};
 use crate::vk::{Buffer, Gpu, Image, barrier, color_layers};
@@ -22,6 +22,51 @@ pub struct GpuMaterial {
     pub alpha_mode: u32,
     pub metallic: f32,
     pub roughness: f32,
+}
+
+/// How the scene's vertex buffer reads as vertex input: position, normal and uv at locations 0,
+/// 1 and 2 of binding 0.
+pub struct VertexInput {
+    bindings: [vk::VertexInputBindingDescription; 1],
+    attributes: Vec<vk::VertexInputAttributeDescription>,
+}
+
+impl VertexInput {
+    pub fn new() -> Self {
+        let attribute =
+            |location, format, offset| vk::VertexInputAttributeDescription { location, binding: 0, format, offset };
+        Self {
+            bindings: [vk::VertexInputBindingDescription {
+                binding: 0,
+                stride: size_of::<Vertex>() as u32,
+                input_rate: vk::VertexInputRate::VERTEX,
+            }],
+            attributes: vec![
+                attribute(0, vk::Format::R32G32B32_SFLOAT, std::mem::offset_of!(Vertex, position) as u32),
+                attribute(1, vk::Format::R32G32B32_SFLOAT, std::mem::offset_of!(Vertex, normal) as u32),
+                attribute(2, vk::Format::R32G32_SFLOAT, std::mem::offset_of!(Vertex, uv) as u32),
+            ],
+        }
+    }
+
+    /// Position and uv only, for passes that do not shade (shadow maps).
+    pub fn without_normals() -> Self {
+        let mut input = Self::new();
+        input.attributes.retain(|a| a.location != 1);
+        input
+    }
+
+    pub fn state(&self) -> vk::PipelineVertexInputStateCreateInfo<'_> {
+        vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(&self.bindings)
+            .vertex_attribute_descriptions(&self.attributes)
+    }
+}
+
+impl Default for VertexInput {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 /// One indexed draw: a primitive of an instance.

@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 
 pub use camera::Camera;
 pub use gltf_loader::{load_gltf, load_gltf_slice};
-pub use gpu::{DrawCommand, GpuMaterial, GpuScene, MaterialTextures};
+pub use gpu::{DrawCommand, GpuMaterial, GpuScene, MaterialTextures, VertexInput};
 pub use light::{Light, LightKind};
 
 /// One vertex as the GPU reads it.

@@ -89,6 +89,21 @@ impl Buffer {
         staging.read()
     }
 
+    /// Overwrites the start of a host-visible buffer with `data`. The GPU must not be using it.
+    pub fn write<T: bytemuck::Pod>(&mut self, data: &[T]) -> Result<()> {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let mapped = self.mapped_mut()?;
+        if bytes.len() > mapped.len() {
+            return Err(Error::InvalidArgument(format!(
+                "{} bytes do not fit a {}-byte buffer",
+                bytes.len(),
+                mapped.len()
+            )));
+        }
+        mapped[..bytes.len()].copy_from_slice(bytes);
+        Ok(())
+    }
+
     fn mapped_mut(&mut self) -> Result<&mut [u8]> {
         self.allocation
             .as_mut()
@@ -125,8 +140,10 @@ pub struct ImageDesc {
     pub extent: vk::Extent3D,
     pub format: vk::Format,
     pub mip_levels: u32,
-    /// Layers of a 2D image; more than one makes a 2D array with a view per layer.
+    /// Layers of a 2D image.
     pub array_layers: u32,
+    /// View the image as a 2D array (whatever its layer count), with a 2D view per layer.
+    pub array: bool,
     pub usage: vk::ImageUsageFlags,
 }
 
@@ -139,6 +156,7 @@ impl ImageDesc {
             format,
             mip_levels: 1,
             array_layers: 1,
+            array: false,
             usage,
         }
     }
@@ -172,7 +190,11 @@ impl Image {
         mip_levels: u32,
         usage: vk::ImageUsageFlags,
     ) -> Result<Self> {
-        Self::with_desc(gpu, name, &ImageDesc { image_type, extent, format, mip_levels, array_layers: 1, usage })
+        Self::with_desc(
+            gpu,
+            name,
+            &ImageDesc { image_type, extent, format, mip_levels, array_layers: 1, array: false, usage },
+        )
     }
 
     pub fn with_desc(gpu: &Arc<Gpu>, name: &str, desc: &ImageDesc) -> Result<Self> {
@@ -225,13 +247,13 @@ impl Image {
             allocation: Some(allocation),
         };
         bound.vk("vkBindImageMemory")?;
-        let whole_type = match (desc.image_type, desc.array_layers) {
+        let whole_type = match (desc.image_type, desc.array || desc.array_layers > 1) {
             (vk::ImageType::TYPE_3D, _) => vk::ImageViewType::TYPE_3D,
-            (_, 1) => vk::ImageViewType::TYPE_2D,
-            _ => vk::ImageViewType::TYPE_2D_ARRAY,
+            (_, false) => vk::ImageViewType::TYPE_2D,
+            (_, true) => vk::ImageViewType::TYPE_2D_ARRAY,
         };
         image.view = image.create_view(whole_type, image.subresource_range())?;
-        if desc.array_layers > 1 {
+        if whole_type == vk::ImageViewType::TYPE_2D_ARRAY {
             for layer in 0..desc.array_layers {
                 let range = image.subresource_range().base_array_layer(layer).layer_count(1);
                 let view = image.create_view(vk::ImageViewType::TYPE_2D, range)?;

@@ -100,6 +100,11 @@ impl Access {
     }
 }
 
+/// The layout a sampled image is in when a pass samples it (see the module documentation).
+pub(crate) fn sampled_layout(image: &Image) -> vk::ImageLayout {
+    Access::ComputeSampled.layout(image.usage)
+}
+
 /// One resource a pass uses, and how.
 #[derive(Clone, Copy)]
 pub struct Use<'a> {

@@ -94,6 +94,151 @@ pub fn write_storage_buffers(device: &ash::Device, set: vk::DescriptorSet, buffe
     unsafe { device.update_descriptor_sets(&writes, &[]) };
 }
 
+/// One descriptor a pass pushes when it records (VK_KHR_push_descriptor), at the binding of its
+/// position in the list.
+#[derive(Clone, Copy)]
+pub enum Descriptor<'a> {
+    Uniform(&'a crate::vk::Buffer),
+    Storage(&'a crate::vk::Buffer),
+    /// A storage image's whole view, in GENERAL layout.
+    StorageImage(&'a crate::vk::Image),
+    /// Storage image views (one mip level each, or an array binding), in GENERAL layout.
+    StorageViews(&'a [vk::ImageView]),
+    /// A sampled image, in the layout the pass list gives sampled images.
+    Sampled(&'a crate::vk::Image, vk::Sampler),
+    /// A sampled image view of `image`, in that image's sampled layout.
+    SampledView(&'a crate::vk::Image, vk::ImageView, vk::Sampler),
+    /// A static texture (uploaded once, left in SHADER_READ_ONLY_OPTIMAL) with its sampler.
+    Texture(vk::ImageView, vk::Sampler),
+    /// Nothing pushed at this binding: the pipeline does not use it.
+    Unused,
+}
+
+/// Pushes `descriptors` to bindings 0, 1, 2, ... of set 0 of `layout`.
+pub fn push_descriptors(
+    gpu: &crate::vk::Gpu,
+    cmd: vk::CommandBuffer,
+    bind_point: vk::PipelineBindPoint,
+    layout: vk::PipelineLayout,
+    descriptors: &[Descriptor<'_>],
+) {
+    let buffer_info =
+        |buffer: &crate::vk::Buffer| vk::DescriptorBufferInfo { buffer: buffer.raw, offset: 0, range: vk::WHOLE_SIZE };
+    let image_info = |view, sampler, image_layout| vk::DescriptorImageInfo { sampler, image_view: view, image_layout };
+    let sampled = |image: &crate::vk::Image| crate::vk::pass_list::sampled_layout(image);
+    // Every info lives in these vectors, which are not resized after the writes point into them.
+    let mut buffers: Vec<[vk::DescriptorBufferInfo; 1]> = Vec::with_capacity(descriptors.len());
+    let mut images: Vec<Vec<vk::DescriptorImageInfo>> = Vec::with_capacity(descriptors.len());
+    let mut kinds = Vec::with_capacity(descriptors.len());
+    for descriptor in descriptors {
+        match *descriptor {
+            Descriptor::Uniform(buffer) => {
+                buffers.push([buffer_info(buffer)]);
+                kinds.push((vk::DescriptorType::UNIFORM_BUFFER, true));
+            }
+            Descriptor::Storage(buffer) => {
+                buffers.push([buffer_info(buffer)]);
+                kinds.push((vk::DescriptorType::STORAGE_BUFFER, true));
+            }
+            Descriptor::StorageImage(image) => {
+                images.push(vec![image_info(image.view, vk::Sampler::null(), vk::ImageLayout::GENERAL)]);
+                kinds.push((vk::DescriptorType::STORAGE_IMAGE, false));
+            }
+            Descriptor::StorageViews(views) => {
+                images.push(
+                    views.iter().map(|&v| image_info(v, vk::Sampler::null(), vk::ImageLayout::GENERAL)).collect(),
+                );
+                kinds.push((vk::DescriptorType::STORAGE_IMAGE, false));
+            }
+            Descriptor::Sampled(image, sampler) => {
+                images.push(vec![image_info(image.view, sampler, sampled(image))]);
+                kinds.push((vk::DescriptorType::COMBINED_IMAGE_SAMPLER, false));
+            }
+            Descriptor::SampledView(image, view, sampler) => {
+                images.push(vec![image_info(view, sampler, sampled(image))]);
+                kinds.push((vk::DescriptorType::COMBINED_IMAGE_SAMPLER, false));
+            }
+            Descriptor::Texture(view, sampler) => {
+                images.push(vec![image_info(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
+                kinds.push((vk::DescriptorType::COMBINED_IMAGE_SAMPLER, false));
+            }
+            Descriptor::Unused => kinds.push((vk::DescriptorType::SAMPLER, false)),
+        }
+    }
+    let (mut next_buffer, mut next_image) = (0, 0);
+    let writes: Vec<vk::WriteDescriptorSet> = kinds
+        .iter()
+        .enumerate()
+        .filter(|(binding, _)| !matches!(descriptors[*binding], Descriptor::Unused))
+        .map(|(binding, &(kind, is_buffer))| {
+            let write = vk::WriteDescriptorSet::default().dst_binding(binding as u32).descriptor_type(kind);
+            if is_buffer {
+                next_buffer += 1;
+                write.buffer_info(&buffers[next_buffer - 1])
+            } else {
+                next_image += 1;
+                write.image_info(&images[next_image - 1])
+            }
+        })
+        .collect();
+    // SAFETY: cmd is recording; set 0 of the layout was created for push descriptors with these
+    // bindings, and every buffer, view and sampler named is alive for the submission.
+    unsafe { gpu.push_descriptor.cmd_push_descriptor_set(cmd, bind_point, layout, 0, &writes) };
+}
+
+/// How many workgroups a compute dispatch runs.
+#[derive(Clone, Copy)]
+pub enum Groups<'a> {
+    Direct([u32; 3]),
+    /// Read from `buffer` at `offset` (a VkDispatchIndirectCommand written on the GPU).
+    Indirect(&'a crate::vk::Buffer, u64),
+}
+
+impl Groups<'_> {
+    /// Enough `edge` x `edge` workgroups to cover a `width` x `height` image.
+    pub fn covering(width: u32, height: u32, edge: u32) -> Self {
+        Groups::Direct([width.div_ceil(edge), height.div_ceil(edge), 1])
+    }
+}
+
+/// Records one compute dispatch of a pass whose set 0 is pushed: binds `pipeline`, pushes
+/// `descriptors` and the `push` constants (if any), dispatches `groups`.
+pub fn dispatch(
+    gpu: &crate::vk::Gpu,
+    cmd: vk::CommandBuffer,
+    (pipeline, layout): (vk::Pipeline, vk::PipelineLayout),
+    descriptors: &[Descriptor<'_>],
+    push: &[u8],
+    groups: Groups<'_>,
+) {
+    let device = &gpu.device;
+    // SAFETY: cmd is recording outside a render pass; the pipeline was created with `layout`.
+    unsafe { device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline) };
+    push_descriptors(gpu, cmd, vk::PipelineBindPoint::COMPUTE, layout, descriptors);
+    // SAFETY: the layout's push range covers `push` for the compute stage; an indirect buffer
+    // was created with INDIRECT_BUFFER usage and holds the command at `offset`.
+    unsafe {
+        if !push.is_empty() {
+            device.cmd_push_constants(cmd, layout, vk::ShaderStageFlags::COMPUTE, 0, push);
+        }
+        match groups {
+            Groups::Direct([x, y, z]) => device.cmd_dispatch(cmd, x, y, z),
+            Groups::Indirect(buffer, offset) => device.cmd_dispatch_indirect(cmd, buffer.raw, offset),
+        }
+    }
+}
+
+/// What a rasterising pass's pipeline draws the scene's vertices into.
+pub(crate) struct RasterTargets<'a> {
+    pub vertex: &'a [u8],
+    pub fragment: &'a [u8],
+    pub vertex_input: vk::PipelineVertexInputStateCreateInfo<'a>,
+    pub color_formats: &'a [vk::Format],
+    pub depth_format: vk::Format,
+    /// Reverse depth: nearer is greater.
+    pub depth_compare: vk::CompareOp,
+}
+
 /// The pipelines, pipeline layouts and descriptor set layouts one pass creates, destroyed
 /// together when the pass is dropped (also when its creation fails half-way).
 pub(crate) struct PassObjects {
@@ -117,18 +262,117 @@ impl PassObjects {
         Ok(layout)
     }
 
+    /// A set layout whose descriptors are pushed when a pass records.
+    pub(crate) fn push_set_layout(
+        &mut self,
+        bindings: &[vk::DescriptorSetLayoutBinding<'_>],
+    ) -> Result<vk::DescriptorSetLayout> {
+        let info = vk::DescriptorSetLayoutCreateInfo::default()
+            .flags(vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR)
+            .bindings(bindings);
+        // SAFETY: valid device and bindings; the device enabled VK_KHR_push_descriptor.
+        let layout =
+            unsafe { self.gpu.device.create_descriptor_set_layout(&info, None) }.vk("vkCreateDescriptorSetLayout")?;
+        self.set_layouts.push(layout);
+        Ok(layout)
+    }
+
     /// A pipeline layout over `sets` with `push_bytes` of compute push constants.
     pub(crate) fn compute_layout(
         &mut self,
         sets: &[vk::DescriptorSetLayout],
         push_bytes: u32,
     ) -> Result<vk::PipelineLayout> {
-        let push = [vk::PushConstantRange::default().stage_flags(vk::ShaderStageFlags::COMPUTE).size(push_bytes)];
-        let info = vk::PipelineLayoutCreateInfo::default().set_layouts(sets).push_constant_ranges(&push);
+        self.layout(sets, vk::ShaderStageFlags::COMPUTE, push_bytes)
+    }
+
+    /// A pipeline layout over `sets` with `push_bytes` of push constants for `stages` (none when
+    /// zero).
+    pub(crate) fn layout(
+        &mut self,
+        sets: &[vk::DescriptorSetLayout],
+        stages: vk::ShaderStageFlags,
+        push_bytes: u32,
+    ) -> Result<vk::PipelineLayout> {
+        let push = [vk::PushConstantRange::default().stage_flags(stages).size(push_bytes)];
+        let ranges: &[vk::PushConstantRange] = if push_bytes == 0 { &[] } else { &push };
+        let info = vk::PipelineLayoutCreateInfo::default().set_layouts(sets).push_constant_ranges(ranges);
         // SAFETY: valid device; the set layouts are alive.
         let layout = unsafe { self.gpu.device.create_pipeline_layout(&info, None) }.vk("vkCreatePipelineLayout")?;
         self.layouts.push(layout);
         Ok(layout)
+    }
+
+    /// A graphics pipeline drawing triangle lists into `targets` with dynamic rendering, a
+    /// dynamic viewport and scissor, no culling (surfaces are two-sided) and depth test + write.
+    pub(crate) fn raster(&mut self, layout: vk::PipelineLayout, targets: &RasterTargets<'_>) -> Result<vk::Pipeline> {
+        let device = &self.gpu.device;
+        let vertex = shader_module(device, targets.vertex)?;
+        let fragment = match shader_module(device, targets.fragment) {
+            Ok(module) => module,
+            Err(e) => {
+                // SAFETY: the module is unused.
+                unsafe { device.destroy_shader_module(vertex, None) };
+                return Err(e);
+            }
+        };
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vertex)
+                .name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fragment)
+                .name(c"main"),
+        ];
+        let input_assembly =
+            vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(vk::CullModeFlags::NONE)
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        let multisample =
+            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(true)
+            .depth_write_enable(true)
+            .depth_compare_op(targets.depth_compare);
+        let blend_attachments: Vec<vk::PipelineColorBlendAttachmentState> = targets
+            .color_formats
+            .iter()
+            .map(|_| vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA))
+            .collect();
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(targets.color_formats)
+            .depth_attachment_format(targets.depth_format);
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&targets.vertex_input)
+            .input_assembly_state(&input_assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&rasterization)
+            .multisample_state(&multisample)
+            .depth_stencil_state(&depth)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(layout)
+            .push_next(&mut rendering);
+        // SAFETY: every state struct and module referenced by info lives through the call.
+        let pipelines = unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) };
+        // SAFETY: modules may be destroyed once pipeline creation returned.
+        unsafe {
+            device.destroy_shader_module(vertex, None);
+            device.destroy_shader_module(fragment, None);
+        }
+        let pipeline = pipelines.map_err(|(_, result)| result).vk("vkCreateGraphicsPipelines")?[0];
+        self.pipelines.push(pipeline);
+        Ok(pipeline)
     }
 
     pub(crate) fn compute(&mut self, layout: vk::PipelineLayout, spirv: &[u8]) -> Result<vk::Pipeline> {

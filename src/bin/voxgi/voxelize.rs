@@ -1,104 +1,19 @@
-//! The voxgi command line: voxelize a glTF scene (or the built-in Cornell box), print voxel
-//! counts and per-pass GPU timings, export the grid and a picture.
-
-use std::path::PathBuf;
+//! `voxgi voxelize`: voxel counts, memory, per-pass timings, exports and pictures.
 
 use anyhow::Context as _;
-use clap::{Parser, Subcommand, ValueEnum};
 use voxgi::grid::Grid;
 use voxgi::passes::voxelize::{Attributes, VoxelMode};
-use voxgi::scene::{Scene, cornell, load_gltf};
+use voxgi::scene::Scene;
 use voxgi::vk::{Context, ContextOptions};
 
-#[derive(Parser)]
-#[command(version, about = "Voxelization and voxel cone tracing on Vulkan")]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
+use crate::{Structure, VoxelizeArgs, load_scene};
 
-#[derive(Subcommand)]
-enum Command {
-    /// Voxelize a scene on the GPU and report counts and per-pass timings.
-    Voxelize(VoxelizeArgs),
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Mode {
-    /// Every voxel the triangle touches (26-separating).
-    Conservative,
-    /// A thinner, 6-separating surface.
-    Thin,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum Structure {
-    /// Occupancy and attribute images over the whole grid.
-    Dense,
-    /// A sparse voxel octree built on the GPU from a voxel-fragment list (power-of-two --res).
-    Octree,
-}
-
-#[derive(clap::Args)]
-struct VoxelizeArgs {
-    /// glTF 2.0 scene (.gltf or .glb); without it, the built-in Cornell box.
-    #[arg(long)]
-    scene: Option<PathBuf>,
-    /// Voxels along each axis of the cubic grid.
-    #[arg(long, default_value_t = 128)]
-    res: u32,
-    #[arg(long, value_enum, default_value_t = Mode::Conservative)]
-    mode: Mode,
-    #[arg(long, value_enum, default_value_t = Structure::Dense)]
-    structure: Structure,
-    /// With --structure octree: the level --picture shows, by primary-ray casting through the
-    /// octree on the GPU (default: the leaves).
-    #[arg(long)]
-    level: Option<u32>,
-    /// Write the occupancy grid as NumPy .npy (uint8, [x][y][z]) plus a .json with its placement.
-    #[arg(long)]
-    export: Option<PathBuf>,
-    /// Write a picture of the voxels' albedo seen along the three axes.
-    #[arg(long)]
-    picture: Option<PathBuf>,
-    /// Timed runs after the warm-up; the table shows each pass's median.
-    #[arg(long, default_value_t = 3)]
-    runs: u32,
-    /// Occupancy only: skip the albedo, normal and emission averages.
-    #[arg(long)]
-    occupancy_only: bool,
-    /// Enable the Khronos validation layer and fail on any error it reports.
-    #[arg(long)]
-    validate: bool,
-}
-
-fn main() -> anyhow::Result<()> {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        // SAFETY: single-threaded at this point; the Vulkan loader reads it later.
-        unsafe { std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir()) };
-    }
-    match Cli::parse().command {
-        Command::Voxelize(args) => voxelize(args),
-    }
-}
-
-fn voxelize(args: VoxelizeArgs) -> anyhow::Result<()> {
-    let started = std::time::Instant::now();
-    let scene: Scene = match &args.scene {
-        Some(path) => load_gltf(path)?,
-        None => cornell::cornell_box(),
-    };
-    let load_seconds = started.elapsed().as_secs_f64();
-    for warning in &scene.warnings {
-        eprintln!("warning: {warning}");
-    }
+pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
+    let (scene, load_seconds) = load_scene(args.scene.as_deref())?;
     let context = Context::new(&ContextOptions { validation: args.validate }).context("setting up Vulkan")?;
     let gpu = context.gpu();
     let grid = Grid::fit(&scene.bounds(), args.res)?;
-    let mode = match args.mode {
-        Mode::Conservative => VoxelMode::Conservative,
-        Mode::Thin => VoxelMode::Thin,
-    };
+    let mode = args.mode.voxel_mode();
     println!("device      {}", gpu.device_name());
     println!(
         "scene       {} — {} triangles, {} materials, {} textures (loaded in {:.2} s)",

@@ -1,0 +1,82 @@
+// Cone marching through the filtered voxels, for passes that include the structure's
+// `sample_structure(p, level, leaf_level, direction)` (cone_octree.glsl or cone_dense.glsl:
+// premultiplied value and opacity, seen along `direction`). Distances are in leaf voxels; the
+// grid spans [0, 2^leaf_level]^3.
+//
+// A cone of half-angle theta at distance t has diameter d = max(1, 2 t tan(theta)); it samples
+// at mip m = log2(d) (level leaf_level - m, blending the two nearest levels), clamped to
+// [1, leaf_level]: a level-L sample averages cells of 2^(leaf_level - L) voxels. Samples
+// composite front to back, c += (1 - a) a_s c_s and a += (1 - a) a_s, with the sample's opacity
+// corrected for the step length s relative to the sampled voxel size v: a_s = 1 - (1 - a)^(s/v).
+// A step is step_fraction * d, at least VOXGI_MIN_CONE_STEP_VOXELS; the march ends at
+// VOXGI_CONE_OPACITY_STOP opacity, at max_t, on leaving the volume, or after
+// VOXGI_MAX_CONE_STEPS steps, whichever comes first.
+#ifndef VOXGI_CONE
+#define VOXGI_CONE
+
+struct ConeResult {
+    vec3 radiance;          // what the cone sees (un-premultiplied values, composited)
+    float opacity;          // accumulated over the whole march
+    float near_opacity;     // accumulated up to near_t (for ambient occlusion)
+};
+
+// A sample's opacity over a step of `ratio` sampled voxels; exact at 0 and 1.
+float corrected_opacity(float opacity, float ratio) {
+    if (!(ratio > 0.0) || !(opacity > 0.0)) {
+        return 0.0;
+    }
+    return opacity >= 1.0 ? 1.0 : 1.0 - pow(1.0 - opacity, ratio);
+}
+
+// Premultiplied value and opacity at grid position p, at fractional mip m, seen along
+// `direction`.
+vec4 sample_cone(vec3 p, float mip, uint leaf_level, vec3 direction) {
+    float coarse = ceil(mip);
+    float fine = floor(mip);
+    vec4 fine_value = sample_structure(p, leaf_level - uint(fine), leaf_level, direction);
+    if (coarse == fine) {
+        return fine_value;
+    }
+    vec4 coarse_value = sample_structure(p, leaf_level - uint(coarse), leaf_level, direction);
+    return mix(fine_value, coarse_value, mip - fine);
+}
+
+ConeResult march_cone(vec3 origin, vec3 direction, float tan_half_angle, float max_t, float near_t,
+                      float step_fraction, uint leaf_level) {
+    ConeResult result = ConeResult(vec3(0.0), 0.0, 0.0);
+    float resolution = float(1u << leaf_level);
+    bool near_done = !(near_t > 0.0);
+    float t = 0.0;
+    for (uint i = 0u; i < VOXGI_MAX_CONE_STEPS; ++i) {
+        if (!(t < max_t) || result.opacity >= VOXGI_CONE_OPACITY_STOP) {
+            break;
+        }
+        vec3 p = origin + direction * t;
+        if (any(lessThan(p, vec3(0.0))) || any(greaterThan(p, vec3(resolution)))) {
+            break;  // left the volume: nothing more to see
+        }
+        float diameter = max(2.0 * t * tan_half_angle, 1.0);
+        float mip = clamp(log2(diameter), 1.0, float(leaf_level));
+        float step_length = min(max(diameter * step_fraction, VOXGI_MIN_CONE_STEP_VOXELS), max_t - t);
+        vec4 s = sample_cone(p, mip, leaf_level, direction);
+        float opacity = clamp(s.a, 0.0, 1.0);
+        float voxel = exp2(mip);
+        if (!near_done && t + step_length >= near_t) {
+            float partial = corrected_opacity(opacity, (near_t - t) / voxel);
+            result.near_opacity = result.opacity + (1.0 - result.opacity) * partial;
+            near_done = true;
+        }
+        float corrected = corrected_opacity(opacity, step_length / voxel);
+        if (opacity > 0.0) {
+            result.radiance += (1.0 - result.opacity) * corrected * (s.rgb / opacity);
+        }
+        result.opacity += (1.0 - result.opacity) * corrected;
+        t += step_length;
+    }
+    if (!near_done) {
+        result.near_opacity = result.opacity;
+    }
+    return result;
+}
+
+#endif

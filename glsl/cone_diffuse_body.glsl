@@ -1,0 +1,75 @@
+// Ambient occlusion and indirect diffuse light by cone tracing (cone_diffuse_octree.comp,
+// cone_diffuse_dense.comp): K cones over the hemisphere of each G-buffer pixel's normal, laid
+// out on the host so that cone k stands for a region of the hemisphere whose projected solid
+// angle is pi * weight_k (the weights sum to 1: the cosine integral is exact for the layout).
+// AO = sum_k weight_k (1 - opacity of cone k within ao_radius); the indirect outgoing radiance
+// is rho/pi * E with E = pi * sum_k weight_k L_k, i.e. rho * sum_k weight_k L_k.
+#extension GL_GOOGLE_include_directive : require
+#include "constants.glsl"
+#include "frame.glsl"
+#include "tangent_frame.glsl"
+
+layout(local_size_x = VOXGI_PIXEL_GROUP_EDGE, local_size_y = VOXGI_PIXEL_GROUP_EDGE) in;
+
+struct GpuCone {
+    vec4 direction;  // xyz: unit direction in the normal's frame (z along the normal); w: tan(half-angle)
+    vec4 weight;     // x: the region's projected solid angle / pi
+};
+
+layout(push_constant) uniform ConePush {
+    uint gather_radiance;  // 0: AO only (voxel_texture holds opacity), 1: AO and indirect light
+    uint faces;            // directions of the traced structure (see cone_octree / cone_dense)
+    uint pad0;
+    uint pad1;
+} push;
+
+#define cone_faces push.faces
+
+layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
+layout(set = 0, binding = 1) uniform Cones { GpuCone cones[VOXGI_MAX_CONES]; };
+layout(set = 0, binding = 2) uniform sampler2D depth_texture;
+layout(set = 0, binding = 3) uniform sampler2D normal_texture;
+layout(set = 0, binding = 4) uniform sampler2D base_texture;
+layout(set = 0, binding = 5) uniform sampler3D voxel_texture;
+layout(set = 0, binding = 6, rgba32f) uniform writeonly image2D diffuse_image;  // rgb indirect, a AO
+#ifdef VOXGI_STRUCTURE_OCTREE
+layout(set = 0, binding = 7) readonly buffer Nodes { uint nodes[]; };
+#include "cone_octree.glsl"
+#else
+layout(set = 0, binding = 8) uniform sampler3D face_texture_0;
+layout(set = 0, binding = 9) uniform sampler3D face_texture_1;
+layout(set = 0, binding = 10) uniform sampler3D face_texture_2;
+layout(set = 0, binding = 11) uniform sampler3D face_texture_3;
+layout(set = 0, binding = 12) uniform sampler3D face_texture_4;
+layout(set = 0, binding = 13) uniform sampler3D face_texture_5;
+#include "cone_dense.glsl"
+#endif
+#include "cone.glsl"
+
+void main() {
+    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
+    if (pixel.x >= int(frame.width) || pixel.y >= int(frame.height)) {
+        return;
+    }
+    float depth = texelFetch(depth_texture, pixel, 0).r;
+    if (!has_geometry(depth)) {
+        imageStore(diffuse_image, pixel, vec4(0.0, 0.0, 0.0, 1.0));
+        return;
+    }
+    vec3 n = texelFetch(normal_texture, pixel, 0).xyz;
+    vec3 origin = to_grid(frame, world_position(frame, pixel, depth)) + n * frame.cone_offset;
+    mat3 basis = tangent_frame(n);
+    bool radiance = push.gather_radiance != 0u;
+    float max_t = radiance ? frame.max_distance : min(frame.max_distance, frame.ao_radius);
+    float ao = 0.0;
+    vec3 gathered = vec3(0.0);
+    for (uint k = 0u; k < frame.cone_count && k < VOXGI_MAX_CONES; ++k) {
+        GpuCone cone = cones[k];
+        ConeResult r = march_cone(origin, basis * cone.direction.xyz, cone.direction.w, max_t, frame.ao_radius,
+                                  frame.step_fraction, frame.leaf_level);
+        ao += cone.weight.x * (1.0 - r.near_opacity);
+        gathered += cone.weight.x * r.radiance;
+    }
+    vec3 albedo = texelFetch(base_texture, pixel, 0).rgb;
+    imageStore(diffuse_image, pixel, vec4(radiance ? albedo * gathered : vec3(0.0), ao));
+}

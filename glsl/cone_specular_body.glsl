@@ -1,0 +1,70 @@
+// Specular reflection by one cone along the reflected view direction (cone_specular_octree.comp,
+// cone_specular_dense.comp). Aperture from roughness: half-angle = alpha * 90 degrees with the
+// GGX width alpha = roughness^2, clamped to [VOXGI_MIN_CONE_HALF_ANGLE, VOXGI_MAX_CONE_HALF_ANGLE];
+// the gathered radiance is weighted by Schlick's Fresnel term with
+// F0 = mix(0.04, base colour, metallic).
+#extension GL_GOOGLE_include_directive : require
+#include "constants.glsl"
+#include "frame.glsl"
+
+layout(local_size_x = VOXGI_PIXEL_GROUP_EDGE, local_size_y = VOXGI_PIXEL_GROUP_EDGE) in;
+
+layout(push_constant) uniform ConePush {
+    uint gather_radiance;  // unused: the specular cone always gathers radiance
+    uint faces;            // directions of the traced structure (see cone_octree / cone_dense)
+    uint pad0;
+    uint pad1;
+} push;
+
+#define cone_faces push.faces
+
+layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
+layout(set = 0, binding = 1) uniform sampler2D depth_texture;
+layout(set = 0, binding = 2) uniform sampler2D normal_texture;
+layout(set = 0, binding = 3) uniform sampler2D base_texture;
+layout(set = 0, binding = 4) uniform sampler2D material_texture;
+layout(set = 0, binding = 5) uniform sampler3D voxel_texture;
+layout(set = 0, binding = 6, rgba32f) uniform writeonly image2D specular_image;
+#ifdef VOXGI_STRUCTURE_OCTREE
+layout(set = 0, binding = 7) readonly buffer Nodes { uint nodes[]; };
+#include "cone_octree.glsl"
+#else
+layout(set = 0, binding = 8) uniform sampler3D face_texture_0;
+layout(set = 0, binding = 9) uniform sampler3D face_texture_1;
+layout(set = 0, binding = 10) uniform sampler3D face_texture_2;
+layout(set = 0, binding = 11) uniform sampler3D face_texture_3;
+layout(set = 0, binding = 12) uniform sampler3D face_texture_4;
+layout(set = 0, binding = 13) uniform sampler3D face_texture_5;
+#include "cone_dense.glsl"
+#endif
+#include "cone.glsl"
+
+const float HALF_PI = 1.57079632679490;
+
+void main() {
+    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
+    if (pixel.x >= int(frame.width) || pixel.y >= int(frame.height)) {
+        return;
+    }
+    float depth = texelFetch(depth_texture, pixel, 0).r;
+    if (!has_geometry(depth)) {
+        imageStore(specular_image, pixel, vec4(0.0));
+        return;
+    }
+    vec3 world = world_position(frame, pixel, depth);
+    vec3 n = texelFetch(normal_texture, pixel, 0).xyz;
+    vec3 to_eye = frame.camera_position.xyz - world;
+    vec3 v = dot(to_eye, to_eye) > 0.0 ? normalize(to_eye) : n;
+    vec3 direction = reflect(-v, n);
+    vec2 metallic_roughness = texelFetch(material_texture, pixel, 0).rg;
+    float alpha = metallic_roughness.y * metallic_roughness.y;
+    float half_angle = clamp(alpha * HALF_PI, VOXGI_MIN_CONE_HALF_ANGLE, VOXGI_MAX_CONE_HALF_ANGLE);
+    vec3 origin = to_grid(frame, world) + n * frame.cone_offset;
+    ConeResult r = march_cone(origin, direction, tan(half_angle), frame.max_distance, 0.0, frame.step_fraction,
+                              frame.leaf_level);
+    vec3 base = texelFetch(base_texture, pixel, 0).rgb;
+    vec3 f0 = mix(vec3(0.04), base, metallic_roughness.x);
+    float cosine = clamp(dot(n, v), 0.0, 1.0);
+    vec3 fresnel = f0 + (1.0 - f0) * pow(1.0 - cosine, 5.0);
+    imageStore(specular_image, pixel, vec4(fresnel * r.radiance, 1.0));
+}

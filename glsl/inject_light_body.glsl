@@ -1,0 +1,112 @@
+// Light injection (inject_light_octree.comp, inject_light_dense.comp): every texel of one light
+// view that sees a surface adds the radiance that surface reflects, rho/pi * E, to the finest
+// voxel holding it. Radiance is averaged by surface area: each texel stands for the area it
+// covers on the surface (d^2 cos^3(off-axis) / cos(incidence) for perspective views,
+// 1 / cos(incidence) for orthographic ones), so a voxel holds the area-weighted mean radiance of
+// the lit surface inside it, whatever the map's resolution. Sums and weights accumulate with
+// float atomics; the resolve pass divides.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_atomic_float : require
+#include "constants.glsl"
+#include "lights.glsl"
+#include "radiance_types.glsl"
+
+layout(local_size_x = VOXGI_PIXEL_GROUP_EDGE, local_size_y = VOXGI_PIXEL_GROUP_EDGE) in;
+
+layout(set = 0, binding = 0) readonly buffer Lights { GpuLight lights[]; };
+layout(set = 0, binding = 1) readonly buffer Views { GpuLightView views[]; };
+layout(set = 0, binding = 2) uniform sampler2DArray light_depth;
+layout(set = 0, binding = 3) uniform sampler2DArray light_normal;
+layout(set = 0, binding = 4) uniform sampler2DArray light_base;
+layout(set = 0, binding = 5) buffer Stats { InjectStats stats; };
+layout(set = 0, binding = 6) buffer SumRed { float sum_red[]; };
+layout(set = 0, binding = 7) buffer SumGreen { float sum_green[]; };
+layout(set = 0, binding = 8) buffer SumBlue { float sum_blue[]; };
+layout(set = 0, binding = 9) buffer SumWeight { float sum_weight[]; };
+
+#ifdef VOXGI_STRUCTURE_OCTREE
+#include "octree_types.glsl"
+layout(set = 0, binding = 10) readonly buffer Nodes { uint nodes[]; };
+layout(set = 0, binding = 11) readonly buffer NodeValues { uvec4 node_values[]; };
+layout(set = 0, binding = 12) readonly buffer State { OctreeState state; };
+#include "octree_nodes.glsl"
+
+// The accumulator slot of an occupied leaf voxel, or INVALID_NODE.
+uint occupied_slot(ivec3 voxel) {
+    uint node = find_cell(uvec3(voxel), push.leaf_level);
+    if (node == INVALID_NODE || node_values[node].w == 0u) {
+        return INVALID_NODE;
+    }
+    return node - state.levels[push.leaf_level].first_node;
+}
+#else
+layout(set = 0, binding = 10, r32ui) uniform readonly uimage3D occupancy;
+
+const uint INVALID_NODE = 0xffffffffu;
+
+uint occupied_slot(ivec3 voxel) {
+    uint word = imageLoad(occupancy, ivec3(voxel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), voxel.yz)).x;
+    if (((word >> uint(voxel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD))) & 1u) == 0u) {
+        return INVALID_NODE;
+    }
+    uint n = 1u << push.leaf_level;
+    return uint(voxel.x) + n * (uint(voxel.y) + n * uint(voxel.z));
+}
+#endif
+
+const float PI = 3.14159265358979;
+
+void main() {
+    ivec2 texel = ivec2(gl_GlobalInvocationID.xy);
+    if (texel.x >= int(push.map_size) || texel.y >= int(push.map_size)) {
+        return;
+    }
+    GpuLightView view = views[push.view];
+    ivec3 at = ivec3(texel, int(push.view));
+    float depth = texelFetch(light_depth, at, 0).r;
+    if (!(depth > 0.0)) {
+        return;  // the light sees nothing here
+    }
+    atomicAdd(stats.texels, 1u);
+    vec2 ndc = (vec2(texel) + 0.5) / float(push.map_size) * 2.0 - 1.0;
+    vec4 clip_point = view.inverse_view_proj * vec4(ndc, depth, 1.0);
+    vec3 p = clip_point.xyz / clip_point.w;
+    vec3 n = texelFetch(light_normal, at, 0).xyz;
+    vec3 albedo = texelFetch(light_base, at, 0).rgb;
+
+    vec3 grid = (p - push.grid_origin.xyz) / push.grid_origin.w;
+    float resolution = float(1u << push.leaf_level);
+    if (any(lessThan(grid, vec3(0.0))) || any(greaterThanEqual(grid, vec3(resolution)))) {
+        atomicAdd(stats.outside_volume, 1u);
+        return;
+    }
+    // The surface point lies in a voxel its triangle touches; where rounding puts it just
+    // outside, the voxel half a voxel into (or out of) the surface holds it.
+    uint slot = INVALID_NODE;
+    for (int attempt = 0; attempt < 3 && slot == INVALID_NODE; ++attempt) {
+        vec3 candidate = grid - n * (attempt == 1 ? 0.5 : (attempt == 2 ? -0.5 : 0.0));
+        ivec3 voxel = ivec3(floor(candidate));
+        if (all(greaterThanEqual(voxel, ivec3(0))) && all(lessThan(voxel, ivec3(int(resolution))))) {
+            slot = occupied_slot(voxel);
+        }
+    }
+    if (slot == INVALID_NODE) {
+        atomicAdd(stats.missed_voxel, 1u);
+        return;
+    }
+    vec3 to_light;
+    vec3 e = irradiance(lights[push.light], p, n, to_light);
+    vec3 radiance = albedo / PI * e;
+    float incidence = max(dot(n, to_light), VOXGI_INJECTION_MIN_COSINE);
+    float weight = 1.0 / incidence;
+    if (view.perspective != 0u) {
+        vec3 offset = p - view.eye.xyz;
+        float distance_squared = dot(offset, offset);
+        float off_axis = dot(offset, view.forward.xyz) * inversesqrt(max(distance_squared, 1e-30));
+        weight *= distance_squared * off_axis * off_axis * off_axis;
+    }
+    atomicAdd(sum_red[slot], radiance.r * weight);
+    atomicAdd(sum_green[slot], radiance.g * weight);
+    atomicAdd(sum_blue[slot], radiance.b * weight);
+    atomicAdd(sum_weight[slot], weight);
+}

@@ -1,0 +1,36 @@
+// The dense grid's radiance (premultiplied by opacity, and the opacity): an RGBA16F image of the
+// leaves (isotropic), one pyramid per face from level leaf_level - 1 up (mip m holds level
+// leaf_level - 1 - m; see filter_children), and the voxels' injection accumulators. Shared by
+// the radiance_*_dense.comp passes, which all use this one set.
+#extension GL_GOOGLE_include_directive : require
+#include "constants.glsl"
+#include "radiance_types.glsl"
+
+layout(set = 0, binding = 0, r32ui) uniform readonly uimage3D occupancy;
+layout(set = 0, binding = 1, r32ui) uniform readonly uimage3D fragment_count;
+layout(set = 0, binding = 2, r32ui) uniform readonly uimage3D emission_sum[3];
+layout(set = 0, binding = 3) readonly buffer SumRed { float sum_red[]; };
+layout(set = 0, binding = 4) readonly buffer SumGreen { float sum_green[]; };
+layout(set = 0, binding = 5) readonly buffer SumBlue { float sum_blue[]; };
+layout(set = 0, binding = 6) readonly buffer SumWeight { float sum_weight[]; };
+layout(set = 0, binding = 7, rgba16f) uniform image3D leaves;
+layout(set = 0, binding = 8, rgba16f) uniform readonly image3D finer;
+layout(set = 0, binding = 9, rgba16f) uniform writeonly image3D coarser;
+
+layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
+
+// This invocation's voxel of level `level`, or false past the level's edge.
+bool level_voxel(uint level, out ivec3 voxel) {
+    voxel = ivec3(gl_GlobalInvocationID);
+    return all(lessThan(voxel, ivec3(1 << level)));
+}
+
+bool occupied(ivec3 voxel) {
+    uint word = imageLoad(occupancy, ivec3(voxel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), voxel.yz)).x;
+    return ((word >> uint(voxel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD))) & 1u) != 0u;
+}
+
+uint slot_of(ivec3 voxel) {
+    uint n = 1u << push.leaf_level;
+    return uint(voxel.x) + n * (uint(voxel.y) + n * uint(voxel.z));
+}

@@ -1,0 +1,11 @@
+#version 450
+// Adds each occupied leaf's emitted radiance (its fragments' mean emission).
+#extension GL_GOOGLE_include_directive : require
+#include "radiance_octree.glsl"
+
+void main() {
+    uint node = level_node(push.leaf_level);
+    if (node != INVALID_NODE && occupied(node)) {
+        leaf_radiance[gl_GlobalInvocationID.x].rgb += unpackUnorm4x8(node_values[node].z).rgb * push.emission_scale;
+    }
+}

@@ -1,0 +1,11 @@
+#version 450
+// Starts the leaves' radiance over: none, with the leaf's opacity (1 where occupied).
+#extension GL_GOOGLE_include_directive : require
+#include "radiance_octree.glsl"
+
+void main() {
+    uint node = level_node(push.leaf_level);
+    if (node != INVALID_NODE) {
+        leaf_radiance[gl_GlobalInvocationID.x] = vec4(0.0, 0.0, 0.0, occupied(node) ? 1.0 : 0.0);
+    }
+}

@@ -1,0 +1,44 @@
+// The octree's radiance (premultiplied by opacity, and the opacity): one RGBA32F value per leaf
+// (isotropic) and `faces` per interior node, filtered up the levels (see filter_children), the
+// leaves' injection accumulators, and the radiance bricks: one 3D image holding the faces side
+// by side along x. Shared by the radiance_*_octree.comp passes, which all use this one set.
+#extension GL_GOOGLE_include_directive : require
+#include "constants.glsl"
+#include "octree_types.glsl"
+#include "radiance_types.glsl"
+
+layout(set = 0, binding = 0) readonly buffer Nodes { uint nodes[]; };
+layout(set = 0, binding = 1) readonly buffer NodeValues { uvec4 node_values[]; };
+layout(set = 0, binding = 2) readonly buffer NodeCells { uint node_cells[]; };
+layout(set = 0, binding = 3) readonly buffer State { OctreeState state; };
+layout(set = 0, binding = 4) buffer LeafRadiance { vec4 leaf_radiance[]; };
+layout(set = 0, binding = 5) buffer InteriorRadiance { vec4 interior_radiance[]; };
+layout(set = 0, binding = 6) readonly buffer SumRed { float sum_red[]; };
+layout(set = 0, binding = 7) readonly buffer SumGreen { float sum_green[]; };
+layout(set = 0, binding = 8) readonly buffer SumBlue { float sum_blue[]; };
+layout(set = 0, binding = 9) readonly buffer SumWeight { float sum_weight[]; };
+layout(set = 0, binding = 10, rgba16f) uniform writeonly image3D radiance_bricks;
+
+#include "octree_nodes.glsl"
+
+layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
+
+// This invocation's node on level `level` (one invocation per node, dispatched indirectly from
+// the build's per-level arguments), or INVALID_NODE past the level's end.
+uint level_node(uint level) {
+    OctreeLevel range = state.levels[level];
+    return gl_GlobalInvocationID.x < range.node_count ? range.first_node + gl_GlobalInvocationID.x : INVALID_NODE;
+}
+
+bool occupied(uint node) {
+    return node_values[node].w != 0u;
+}
+
+// A node's radiance as seen along face `face`: leaves are isotropic.
+vec4 radiance_of(uint node, uint face) {
+    uint first_leaf = state.levels[push.leaf_level].first_node;
+    if (node >= first_leaf) {
+        return leaf_radiance[node - first_leaf];
+    }
+    return interior_radiance[node * push.faces + min(face, push.faces - 1u)];
+}

@@ -1,0 +1,57 @@
+// What light injection and the radiance filter share. Twins in src/passes/inject.rs, checked by
+// tests/shaders.rs.
+#ifndef VOXGI_RADIANCE_TYPES
+#define VOXGI_RADIANCE_TYPES
+
+layout(push_constant) uniform RadiancePush {
+    vec4 grid_origin;  // world position of the grid's minimum corner; w: voxel size
+    uint view;         // the light view injected
+    uint light;        // its light
+    uint map_size;     // texels along each side of the light-view maps
+    uint leaf_level;   // log2 of the grid resolution
+    uint level;        // the level a filter pass works on
+    float emission_scale;  // stored emission is relative to this
+    uint faces;        // directions per filtered value: 6 (anisotropic) or 1 (isotropic)
+    uint face;         // the direction a dense filter pass works on
+} push;
+
+// Anisotropic filtering: face f holds what a ray travelling along axis f / 2, in the positive
+// direction for even f, sees of a cell: its two halves along that axis composited front to
+// back (premultiplied: c = c_front + (1 - a_front) c_back, a likewise), averaged over the four
+// pairs. Isotropic filtering averages the 8 children instead.
+vec4 composite_pair(vec4 front, vec4 back) {
+    return front + (1.0 - front.a) * back;
+}
+
+// The value of a cell of face `face` from its 8 children (octant order x | y << 1 | z << 2).
+vec4 filter_children(vec4 children[8], uint face, uint faces) {
+    vec4 sum = vec4(0.0);
+    if (faces == 1u) {
+        for (int c = 0; c < 8; ++c) {
+            sum += children[c];
+        }
+        return sum / 8.0;
+    }
+    uint axis = face / 2u;
+    bool positive = (face & 1u) == 0u;
+    uint bit = 1u << axis;
+    for (uint c = 0u; c < 8u; ++c) {
+        if ((c & bit) != 0u) {
+            continue;  // each pair once, from its lower child
+        }
+        vec4 low = children[c];
+        vec4 high = children[c | bit];
+        sum += positive ? composite_pair(low, high) : composite_pair(high, low);
+    }
+    return sum / 4.0;
+}
+
+// Rare events of light injection, counted so that nothing is lost silently.
+struct InjectStats {
+    uint texels;          // light-view texels that saw a surface
+    uint outside_volume;  // ... whose surface lies outside the voxel grid (skipped)
+    uint missed_voxel;    // ... whose voxel (and its neighbours along the normal) is empty
+    uint pad0;
+};
+
+#endif

@@ -1,0 +1,109 @@
+//! The voxgi command line: voxelize a glTF scene (or the built-in Cornell box) and report what it
+//! took, or render a frame of global illumination from it.
+
+mod render;
+mod voxelize;
+
+use std::path::{Path, PathBuf};
+
+use clap::{Parser, Subcommand, ValueEnum};
+use voxgi::passes::voxelize::VoxelMode;
+use voxgi::scene::{Scene, cornell, load_gltf};
+
+#[derive(Parser)]
+#[command(version, about = "Voxelization and voxel cone tracing on Vulkan")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Voxelize a scene on the GPU and report counts and per-pass timings.
+    Voxelize(VoxelizeArgs),
+    /// Render a frame of voxel cone-traced global illumination to a PNG or EXR.
+    Render(render::RenderArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Mode {
+    /// Every voxel the triangle touches (26-separating).
+    Conservative,
+    /// A thinner, 6-separating surface.
+    Thin,
+}
+
+impl Mode {
+    fn voxel_mode(self) -> VoxelMode {
+        match self {
+            Mode::Conservative => VoxelMode::Conservative,
+            Mode::Thin => VoxelMode::Thin,
+        }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Structure {
+    /// Occupancy and attribute images over the whole grid.
+    Dense,
+    /// A sparse voxel octree built on the GPU from a voxel-fragment list (power-of-two --res).
+    Octree,
+}
+
+#[derive(clap::Args)]
+struct VoxelizeArgs {
+    /// glTF 2.0 scene (.gltf or .glb); without it, the built-in Cornell box.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Voxels along each axis of the cubic grid.
+    #[arg(long, default_value_t = 128)]
+    res: u32,
+    #[arg(long, value_enum, default_value_t = Mode::Conservative)]
+    mode: Mode,
+    #[arg(long, value_enum, default_value_t = Structure::Dense)]
+    structure: Structure,
+    /// With --structure octree: the level --picture shows, by primary-ray casting through the
+    /// octree on the GPU (default: the leaves).
+    #[arg(long)]
+    level: Option<u32>,
+    /// Write the occupancy grid as NumPy .npy (uint8, [x][y][z]) plus a .json with its placement.
+    #[arg(long)]
+    export: Option<PathBuf>,
+    /// Write a picture of the voxels' albedo seen along the three axes.
+    #[arg(long)]
+    picture: Option<PathBuf>,
+    /// Timed runs after the warm-up; the table shows each pass's median.
+    #[arg(long, default_value_t = 3)]
+    runs: u32,
+    /// Occupancy only: skip the albedo, normal and emission averages.
+    #[arg(long)]
+    occupancy_only: bool,
+    /// Enable the Khronos validation layer and fail on any error it reports.
+    #[arg(long)]
+    validate: bool,
+}
+
+fn main() -> anyhow::Result<()> {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        // SAFETY: single-threaded at this point; the Vulkan loader reads it later.
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir()) };
+    }
+    match Cli::parse().command {
+        Command::Voxelize(args) => voxelize::run(args),
+        Command::Render(args) => render::run(args),
+    }
+}
+
+/// The scene at `path`, or the built-in Cornell box; prints the loader's warnings. Returns the
+/// host seconds the load took.
+fn load_scene(path: Option<&Path>) -> anyhow::Result<(Scene, f64)> {
+    let started = std::time::Instant::now();
+    let scene = match path {
+        Some(path) => load_gltf(path)?,
+        None => cornell::cornell_box(),
+    };
+    for warning in &scene.warnings {
+        eprintln!("warning: {warning}");
+    }
+    Ok((scene, started.elapsed().as_secs_f64()))
+}

@@ -1,0 +1,311 @@
+//! `voxgi render`: one frame of voxel cone-traced GI to a PNG or EXR, with the device, the
+//! settings and a per-pass GPU timing table (skipped passes shown with the reason).
+
+use std::path::PathBuf;
+
+use anyhow::{Context as _, bail};
+use clap::ValueEnum;
+use glam::Vec3;
+use voxgi::gi::{Output, RenderSettings, StructureKind, VoxelSettings};
+use voxgi::runner::{RenderReport, run_render};
+use voxgi::scene::{Camera, Scene};
+use voxgi::vk::{Context, ContextOptions, PassRecord, PassTiming};
+
+use crate::{Mode, Structure, load_scene};
+
+#[derive(Clone, Copy, ValueEnum)]
+enum OutputArg {
+    /// direct + AO x indirect + specular + emission, tone-mapped.
+    Final,
+    /// Cone-traced ambient occlusion (1 = open).
+    Ao,
+    /// Direct diffuse light, shadowed.
+    Direct,
+    /// One bounce of diffuse light gathered by cones.
+    Indirect,
+    /// The specular cone alone.
+    Specular,
+    Albedo,
+    Normal,
+    /// Distance from the camera.
+    Depth,
+}
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// glTF 2.0 scene (.gltf or .glb); without it, the built-in Cornell box.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Camera position (world units), with --camera-target.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, requires = "camera_target")]
+    camera_pos: Option<Vec3>,
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, requires = "camera_pos")]
+    camera_target: Option<Vec3>,
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,1,0")]
+    camera_up: Vec3,
+    /// The scene's N-th glTF camera (in the order of the glTF cameras).
+    #[arg(long, conflicts_with = "camera_pos")]
+    camera: Option<usize>,
+    /// Vertical field of view in degrees (default: the glTF camera's, else 45).
+    #[arg(long)]
+    fov_y: Option<f32>,
+    /// Image size, WIDTHxHEIGHT.
+    #[arg(long, value_parser = parse_size, default_value = "640x480")]
+    size: (u32, u32),
+    /// Voxels along each axis of the grid (a power of two).
+    #[arg(long, default_value_t = 128)]
+    res: u32,
+    #[arg(long, value_enum, default_value_t = Structure::Octree)]
+    structure: Structure,
+    #[arg(long, value_enum, default_value_t = Mode::Conservative)]
+    mode: Mode,
+    #[arg(long, value_enum, default_value_t = OutputArg::Final)]
+    output: OutputArg,
+    /// AO distance in world units (default: 10 % of the scene's largest extent).
+    #[arg(long)]
+    ao_radius: Option<f32>,
+    /// Diffuse cones per pixel, 1 to 64.
+    #[arg(long, default_value_t = 6)]
+    cones: u32,
+    /// Cone start offset along the normal, in voxels.
+    #[arg(long, default_value_t = 2.0)]
+    cone_offset: f32,
+    /// Cone step as a fraction of the cone's diameter.
+    #[arg(long, default_value_t = 0.5)]
+    step: f32,
+    /// How far cones travel, world units (default: the voxel volume's diagonal).
+    #[arg(long)]
+    max_distance: Option<f32>,
+    /// Exposure in stops before tone mapping.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    exposure: f32,
+    /// Texels along each side of a shadow / light-view map.
+    #[arg(long, default_value_t = 1024)]
+    shadow_size: u32,
+    /// .png (8-bit sRGB) or .exr (linear float32).
+    #[arg(long, default_value = "render.png")]
+    out: PathBuf,
+    /// Timed frames after the warm-up (each refreshes the lights, so every pass is timed).
+    #[arg(long, default_value_t = 3)]
+    runs: u32,
+    /// Enable the Khronos validation layer and fail on any error it reports.
+    #[arg(long)]
+    validate: bool,
+}
+
+fn parse_vec3(text: &str) -> Result<Vec3, String> {
+    let values: Vec<f32> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f32>().map_err(|e| format!("'{v}': {e}")))
+        .collect::<Result<_, _>>()?;
+    match values[..] {
+        [x, y, z] if values.iter().all(|v| v.is_finite()) => Ok(Vec3::new(x, y, z)),
+        _ => Err(format!("'{text}' is not three finite numbers X,Y,Z")),
+    }
+}
+
+fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(|| format!("'{text}' is not WIDTHxHEIGHT"))?;
+    let parse = |v: &str| v.trim().parse::<u32>().map_err(|e| format!("'{v}': {e}"));
+    Ok((parse(w)?, parse(h)?))
+}
+
+impl RenderArgs {
+    fn output(&self) -> Output {
+        match self.output {
+            OutputArg::Final => Output::Final,
+            OutputArg::Ao => Output::Ao,
+            OutputArg::Direct => Output::Direct,
+            OutputArg::Indirect => Output::Indirect,
+            OutputArg::Specular => Output::Specular,
+            OutputArg::Albedo => Output::Albedo,
+            OutputArg::Normal => Output::Normal,
+            OutputArg::Depth => Output::Depth,
+        }
+    }
+
+    fn camera(&self, scene: &Scene) -> anyhow::Result<Camera> {
+        let aspect = self.size.0 as f32 / self.size.1.max(1) as f32;
+        let fov = |default: f32| self.fov_y.map_or(default, f32::to_radians);
+        let camera = match (self.camera, self.camera_pos, self.camera_target) {
+            (Some(index), _, _) => {
+                let Some(camera) = scene.cameras.get(index) else {
+                    bail!("--camera {index}: the scene has {} cameras", scene.cameras.len());
+                };
+                Camera { fov_y: fov(camera.fov_y), ..camera.clone() }
+            }
+            (None, Some(position), Some(target)) => {
+                Camera::look_at(position, target, self.camera_up, fov(45f32.to_radians()))
+            }
+            _ => Camera::framing(&scene.bounds(), fov(45f32.to_radians()), aspect),
+        };
+        camera.validate().map_err(|message| anyhow::anyhow!("camera: {message}"))?;
+        Ok(camera)
+    }
+
+    fn settings(&self) -> RenderSettings {
+        RenderSettings {
+            width: self.size.0,
+            height: self.size.1,
+            output: self.output(),
+            ao_radius: self.ao_radius,
+            cones: self.cones,
+            cone_offset: self.cone_offset,
+            step: self.step,
+            max_distance: self.max_distance,
+            exposure: self.exposure,
+            shadow_map_size: self.shadow_size,
+            ..Default::default()
+        }
+    }
+}
+
+pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    let (scene, load_seconds) = load_scene(args.scene.as_deref())?;
+    let camera = args.camera(&scene)?;
+    let settings = args.settings();
+    let voxel_settings = VoxelSettings {
+        resolution: args.res,
+        structure: match args.structure {
+            Structure::Dense => StructureKind::Dense,
+            Structure::Octree => StructureKind::Octree,
+        },
+        mode: args.mode.voxel_mode(),
+        ..Default::default()
+    };
+    let context = Context::new(&ContextOptions { validation: args.validate }).context("setting up Vulkan")?;
+    let gpu = context.gpu();
+    println!("device      {}", gpu.device_name());
+    println!(
+        "scene       {} — {} triangles, {} materials, {} lights, {} cameras (loaded in {load_seconds:.2} s)",
+        scene.name,
+        scene.triangle_count(),
+        scene.materials.len(),
+        scene.lights.len(),
+        scene.cameras.len(),
+    );
+    println!(
+        "camera      {} at ({:.3}, {:.3}, {:.3}) looking ({:.3}, {:.3}, {:.3}), fov-y {:.1}°",
+        camera.name,
+        camera.position.x,
+        camera.position.y,
+        camera.position.z,
+        camera.forward.x,
+        camera.forward.y,
+        camera.forward.z,
+        camera.fov_y.to_degrees()
+    );
+    println!(
+        "settings    {}x{} {:?}, {}^3 {:?}, {} cones, offset {} voxels, step {}, exposure {:+} EV, shadow maps {}^2",
+        settings.width,
+        settings.height,
+        settings.output,
+        args.res,
+        voxel_settings.structure,
+        settings.cones,
+        settings.cone_offset,
+        settings.step,
+        settings.exposure,
+        settings.shadow_map_size
+    );
+    let report = run_render(gpu, &scene, &voxel_settings, &camera, &settings, args.runs)?;
+    print_report(&report);
+    voxgi::output::write_frame(
+        &args.out,
+        (report.width, report.height),
+        settings.output.channels(),
+        &report.linear,
+        &report.display,
+    )?;
+    println!("wrote       {}", args.out.display());
+    if args.validate {
+        anyhow::ensure!(context.validation().errors() == 0, "the validation layer reported errors");
+    }
+    Ok(())
+}
+
+fn print_report(report: &RenderReport) {
+    let mib = |bytes: u64| bytes as f64 / (1 << 20) as f64;
+    let build_ms: f64 = report.build_timings.iter().map(|t| t.milliseconds).sum();
+    println!(
+        "build       {:.2} s host wall clock, {build_ms:.1} ms GPU ({} passes: voxelization and structure, once per scene)",
+        report.build_seconds,
+        report.build_timings.len()
+    );
+    println!(
+        "memory      structure {:.1} MiB, light maps + radiance {:.1} MiB, frame {:.1} MiB",
+        mib(report.structure_bytes),
+        mib(report.lighting_bytes),
+        mib(report.frame_bytes)
+    );
+    if let Some(stats) = report.inject {
+        println!(
+            "injection   {} texels saw a surface; {} outside the voxel volume and {} without a voxel were skipped",
+            stats.texels, stats.outside_volume, stats.missed_voxel
+        );
+    }
+    println!("GPU time per frame (median of {} frames with the lights refreshed), ms:", report.runs);
+    print_passes(&report.passes, &report.timings);
+    let steady: Vec<&str> =
+        report.steady_passes.iter().filter(|p| p.skipped.is_none()).map(|p| p.name.as_str()).collect();
+    println!("with the camera and lights unchanged a frame runs: {}", steady.join(", "));
+}
+
+/// One row per pass in order; passes repeated per level or per light view are summed into one
+/// row, skipped passes are shown with their reason.
+fn print_passes(passes: &[PassRecord], timings: &[PassTiming]) {
+    let mut rows: Vec<(String, f64, u32, Option<String>)> = Vec::new();
+    let mut timed = timings.iter();
+    for pass in passes {
+        let group = group_name(&pass.name);
+        let milliseconds = if pass.skipped.is_none() { timed.next().map_or(0.0, |t| t.milliseconds) } else { 0.0 };
+        match rows
+            .iter_mut()
+            .find(|(name, _, _, skipped)| *name == group && skipped.is_none() && pass.skipped.is_none())
+        {
+            Some(row) => {
+                row.1 += milliseconds;
+                row.2 += 1;
+            }
+            None => rows.push((group, milliseconds, 1, pass.skipped.clone())),
+        }
+    }
+    let mut total = 0.0;
+    for (name, milliseconds, count, skipped) in &rows {
+        match skipped {
+            Some(reason) => println!("  {name:<40} {:>10}  ({reason})", "skipped"),
+            None => {
+                total += milliseconds;
+                let times = if *count > 1 { format!("  ({count} passes)") } else { String::new() };
+                println!("  {name:<40} {milliseconds:>10.3}{times}");
+            }
+        }
+    }
+    println!("  {:<40} {total:>10.3}", "total");
+}
+
+/// "radiance L3: mip" → "radiance: mip"; "inject light 0 view 4" → "inject light 0".
+fn group_name(name: &str) -> String {
+    let words: Vec<&str> = name.split(' ').collect();
+    let mut kept = Vec::new();
+    let mut skip_next = false;
+    for (i, word) in words.iter().enumerate() {
+        if skip_next {
+            skip_next = false;
+            continue;
+        }
+        if *word == "view" && i + 1 < words.len() {
+            skip_next = true;
+            continue;
+        }
+        let level = word.strip_prefix('L').and_then(|rest| rest.strip_suffix(':'));
+        if level.is_some_and(|l| !l.is_empty() && l.bytes().all(|b| b.is_ascii_digit())) {
+            if let Some(last) = kept.last_mut() {
+                *last = format!("{last}:");
+            }
+            continue;
+        }
+        kept.push(word.to_string());
+    }
+    kept.join(" ")
+}

@@ -1,0 +1,143 @@
+//! Per-frame state: the frame constants, the G-buffer and the frame's output images. One
+//! `FrameTargets` per frame in flight; a frame's targets must not be recorded into while an
+//! earlier submission that used them is still running.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::error::Result;
+use crate::passes::cone_trace::GpuCone;
+use crate::passes::gbuffer::GBuffer;
+use crate::vk::{Buffer, Gpu, Image, ImageDesc};
+
+/// The frame's constants as the shaders read them; twin of `FrameConstants` in glsl/frame.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameConstants {
+    pub view_proj: [[f32; 4]; 4],
+    pub inverse_view_proj: [[f32; 4]; 4],
+    /// xyz: the camera; w: distance from it to the far side of the scene.
+    pub camera_position: [f32; 4],
+    /// xyz: the grid's minimum corner; w: the voxel size.
+    pub grid_origin: [f32; 4],
+    pub width: u32,
+    pub height: u32,
+    pub leaf_level: u32,
+    pub light_count: u32,
+    /// Voxels.
+    pub cone_offset: f32,
+    pub step_fraction: f32,
+    /// Voxels.
+    pub max_distance: f32,
+    /// Voxels.
+    pub ao_radius: f32,
+    pub cone_count: u32,
+    pub output_kind: u32,
+    /// Linear multiplier before tone mapping.
+    pub exposure: f32,
+    pub emission_scale: f32,
+}
+
+/// Formats of the frame's own images.
+pub const LINEAR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+pub const DISPLAY_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+
+/// Which of a frame's lit images to keep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub(crate) struct TargetNeeds {
+    pub direct: bool,
+    pub diffuse: bool,
+    pub specular: bool,
+}
+
+pub struct FrameTargets {
+    gpu: Arc<Gpu>,
+    pub(crate) constants: Buffer,
+    pub(crate) cones: Buffer,
+    pub gbuffer: Option<GBuffer>,
+    /// Direct diffuse radiance (RGBA32F).
+    pub direct: Option<Image>,
+    /// rgb: indirect diffuse radiance, a: AO (RGBA32F).
+    pub diffuse: Option<Image>,
+    /// Specular radiance (RGBA32F).
+    pub specular: Option<Image>,
+    /// The requested output in linear values (RGBA32F; NaN where no geometry).
+    pub linear: Option<Image>,
+    /// The requested output for display: 8-bit, sRGB-encoded where lit.
+    pub display: Option<Image>,
+}
+
+impl FrameTargets {
+    /// Empty targets; the renderer allocates what each frame needs.
+    pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
+        let constants = Buffer::with_data(gpu, "frame constants", &[FrameConstants::default()], uniform)?;
+        let cones = Buffer::with_data(gpu, "cone layout", &crate::passes::cone_trace::gpu_cones(1)?, uniform)?;
+        Ok(Self {
+            gpu: gpu.clone(),
+            constants,
+            cones,
+            gbuffer: None,
+            direct: None,
+            diffuse: None,
+            specular: None,
+            linear: None,
+            display: None,
+        })
+    }
+
+    /// Allocates (or reallocates, after a resize) what a `width` x `height` frame needs and
+    /// frees the lit images it does not.
+    pub(crate) fn prepare(&mut self, width: u32, height: u32, emission: bool, needs: TargetNeeds) -> Result<()> {
+        let resized = self.gbuffer.as_ref().is_none_or(|g| g.width != width || g.height != height);
+        if resized || self.gbuffer.as_ref().is_some_and(|g| g.emission.is_some() != emission) {
+            self.gbuffer = Some(GBuffer::new(&self.gpu, width, height, emission)?);
+        }
+        let gpu = &self.gpu;
+        let image = |name: &str, format| {
+            let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
+            Image::with_desc(gpu, name, &ImageDesc::image_2d(width, height, format, usage))
+        };
+        let keep = |slot: &mut Option<Image>, needed: bool, name: &str| -> Result<()> {
+            if !needed {
+                *slot = None;
+            } else if resized || slot.is_none() {
+                *slot = Some(image(name, LINEAR_FORMAT)?);
+            }
+            Ok(())
+        };
+        keep(&mut self.direct, needs.direct, "direct light")?;
+        keep(&mut self.diffuse, needs.diffuse, "indirect diffuse and AO")?;
+        keep(&mut self.specular, needs.specular, "specular light")?;
+        keep(&mut self.linear, true, "frame output (linear)")?;
+        if resized || self.display.is_none() {
+            self.display = Some(image("frame output (display)", DISPLAY_FORMAT)?);
+        }
+        Ok(())
+    }
+
+    /// Writes this frame's constants and cone layout; the GPU must be done with the last
+    /// submission that read them.
+    pub(crate) fn write_constants(&mut self, constants: &FrameConstants, cones: &[GpuCone]) -> Result<()> {
+        self.constants.write(std::slice::from_ref(constants))?;
+        self.cones.write(cones)
+    }
+
+    /// GPU memory of the frame's images.
+    pub fn bytes(&self) -> u64 {
+        let images = [&self.direct, &self.diffuse, &self.specular, &self.linear, &self.display];
+        self.gbuffer.as_ref().map_or(0, GBuffer::bytes)
+            + images.iter().filter_map(|i| i.as_ref()).map(|i| i.bytes()).sum::<u64>()
+    }
+
+    /// The linear output read back (RGBA, rows top to bottom); after the frame completed.
+    pub fn read_linear(&self) -> Result<Vec<[f32; 4]>> {
+        self.linear.as_ref().map_or(Ok(Vec::new()), |image| image.download())
+    }
+
+    /// The display output read back (RGBA8, rows top to bottom); after the frame completed.
+    pub fn read_display(&self) -> Result<Vec<[u8; 4]>> {
+        self.display.as_ref().map_or(Ok(Vec::new()), |image| image.download())
+    }
+}

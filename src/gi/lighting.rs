@@ -1,0 +1,235 @@
+//! The lights of a frame on the GPU: the light table, one view per shadow / light-view map
+//! layer (six cube faces for point lights and wide spots, one perspective view for a spot, one
+//! orthographic view over the scene for a directional light), and the maps themselves.
+
+use std::sync::Arc;
+
+use ash::vk;
+use glam::dcamera::rh::view::look_to_mat4;
+use glam::{DMat4, DVec3, Vec3};
+
+use crate::error::{Error, Result};
+use crate::gpu_constants::{LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, MAX_LIGHTS};
+use crate::passes::direct_light::LightBuffers;
+use crate::passes::light_view::LightMaps;
+use crate::scene::{Aabb, Light, LightKind};
+use crate::vk::{Buffer, Gpu};
+
+/// A light as the shaders read it; twin of `GpuLight` in glsl/lights.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuLight {
+    pub position: [f32; 3],
+    pub kind: u32,
+    pub direction: [f32; 3],
+    /// 0: no cutoff.
+    pub range: f32,
+    /// C * I.
+    pub intensity: [f32; 3],
+    pub first_view: u32,
+    pub spot_scale: f32,
+    pub spot_offset: f32,
+    pub view_count: u32,
+    pub pad0: u32,
+}
+
+/// One light view (one map layer); twin of `GpuLightView` in glsl/lights.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuLightView {
+    pub view_proj: [[f32; 4]; 4],
+    pub inverse_view_proj: [[f32; 4]; 4],
+    pub eye: [f32; 4],
+    pub forward: [f32; 4],
+    /// World size of a texel: times the view depth for perspective views, as is otherwise.
+    pub texel_scale: f32,
+    pub perspective: u32,
+    pub light: u32,
+    pub pad0: u32,
+}
+
+/// Spots up to this half-angle (radians) get one perspective view; wider ones the six faces of
+/// a cube like a point light, since a single view's texels stretch by 1/cos^2 toward its edge
+/// (4x at 60 degrees).
+pub const MAX_SINGLE_VIEW_SPOT_ANGLE: f32 = std::f32::consts::FRAC_PI_3;
+
+/// Every view reaches this many texels past what it must cover at each edge, so 2x2 filtering
+/// at a cube face's seam reads texels of the same face.
+pub const VIEW_EDGE_TEXELS: f64 = 2.0;
+
+/// Perspective light views start at this fraction of the scene's diagonal: with reverse depth
+/// the precision hardly depends on it, and surfaces nearer to a light than this are rare.
+pub const LIGHT_NEAR_FRACTION: f64 = 1e-5;
+
+/// The light of a scene with neither punctual lights nor emissive materials: a sun from above,
+/// slightly slanted, of irradiance 3 on a surface facing it.
+pub fn default_sun() -> Light {
+    Light::directional("default sun", Vec3::new(0.25, -1.0, 0.15), Vec3::new(1.0, 0.96, 0.9), 3.0)
+}
+
+/// The light table and the views of `lights` (none of them off) over a scene within `bounds`,
+/// for maps of `size` texels.
+pub fn light_table(lights: &[Light], bounds: &Aabb, size: u32) -> (Vec<GpuLight>, Vec<GpuLightView>) {
+    let mut table = Vec::with_capacity(lights.len());
+    let mut views = Vec::new();
+    let centre = bounds.center().as_dvec3();
+    let radius = (0.5 * bounds.size().as_dvec3().length()).max(1e-30);
+    // The fraction of a view's side that its required coverage spans.
+    let inner = (f64::from(size) - 2.0 * VIEW_EDGE_TEXELS).max(1.0) / f64::from(size);
+    for (index, light) in lights.iter().enumerate() {
+        let position = light.position.as_dvec3();
+        let direction = light.direction.as_dvec3().normalize_or(DVec3::NEG_Y);
+        let first_view = views.len() as u32;
+        let mut perspective = |forward: DVec3, half_tan: f64| {
+            let half_tan = half_tan / inner;
+            let fov = 2.0 * half_tan.atan();
+            let near = (2.0 * radius * LIGHT_NEAR_FRACTION).max(1e-30);
+            let view = look_to_mat4(position, forward, any_up(forward));
+            let projection = reverse_perspective(fov, near);
+            views.push(gpu_view(projection * view, position, forward, 2.0 * half_tan / f64::from(size), true, index));
+        };
+        let (kind, spot_scale, spot_offset) = match light.kind {
+            LightKind::Directional => {
+                let half = radius / inner;
+                let eye = centre - direction * radius;
+                let view = look_to_mat4(eye, direction, any_up(direction));
+                let projection = reverse_orthographic(half, 2.0 * radius);
+                views.push(gpu_view(projection * view, eye, direction, 2.0 * half / f64::from(size), false, index));
+                (LIGHT_DIRECTIONAL, 0.0, 0.0)
+            }
+            LightKind::Point => {
+                cube_faces().into_iter().for_each(|axis| perspective(axis, 1.0));
+                (LIGHT_POINT, 0.0, 0.0)
+            }
+            LightKind::Spot { inner_cone_angle, outer_cone_angle } => {
+                if outer_cone_angle <= MAX_SINGLE_VIEW_SPOT_ANGLE {
+                    perspective(direction, f64::from(outer_cone_angle).tan());
+                } else {
+                    cube_faces().into_iter().for_each(|axis| perspective(axis, 1.0));
+                }
+                let scale = 1.0 / (inner_cone_angle.cos() - outer_cone_angle.cos()).max(1e-3);
+                (LIGHT_SPOT, scale, -outer_cone_angle.cos() * scale)
+            }
+        };
+        table.push(GpuLight {
+            position: light.position.to_array(),
+            kind,
+            direction: direction.as_vec3().to_array(),
+            range: light.range.unwrap_or(0.0),
+            intensity: (light.color * light.intensity).to_array(),
+            first_view,
+            spot_scale,
+            spot_offset,
+            view_count: views.len() as u32 - first_view,
+            pad0: 0,
+        });
+    }
+    (table, views)
+}
+
+/// The six cube faces in the order glsl/lights.glsl selects them: +x, -x, +y, -y, +z, -z.
+fn cube_faces() -> [DVec3; 6] {
+    [DVec3::X, DVec3::NEG_X, DVec3::Y, DVec3::NEG_Y, DVec3::Z, DVec3::NEG_Z]
+}
+
+fn any_up(forward: DVec3) -> DVec3 {
+    if forward.y.abs() > 0.9 { DVec3::Z } else { DVec3::Y }
+}
+
+/// Reverse-depth, infinite-far perspective with Vulkan's downward y (square views).
+fn reverse_perspective(fov: f64, near: f64) -> DMat4 {
+    let f = 1.0 / (0.5 * fov).tan();
+    DMat4::from_cols_array(&[f, 0.0, 0.0, 0.0, 0.0, -f, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, near, 0.0])
+}
+
+/// Reverse-depth orthographic projection of the box |x|, |y| <= half, depth 0..far along −z,
+/// with Vulkan's downward y: depth 1 at the eye, 0 at `far`.
+fn reverse_orthographic(half: f64, far: f64) -> DMat4 {
+    DMat4::from_cols_array(&[
+        1.0 / half,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -1.0 / half,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        1.0 / far,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+        1.0,
+    ])
+}
+
+fn gpu_view(view_proj: DMat4, eye: DVec3, forward: DVec3, texel: f64, perspective: bool, light: usize) -> GpuLightView {
+    let matrix = |m: DMat4| m.as_mat4().to_cols_array_2d();
+    GpuLightView {
+        view_proj: matrix(view_proj),
+        inverse_view_proj: matrix(view_proj.inverse()),
+        eye: eye.as_vec3().extend(1.0).to_array(),
+        forward: forward.as_vec3().extend(0.0).to_array(),
+        texel_scale: texel as f32,
+        perspective: u32::from(perspective),
+        light: light as u32,
+        pad0: 0,
+    }
+}
+
+/// The lights of a frame on the GPU, kept until they change.
+pub struct Lighting {
+    /// The lights the table and the maps describe.
+    pub lights: Vec<Light>,
+    pub table: Vec<GpuLight>,
+    pub views: Vec<GpuLightView>,
+    pub light_buffer: Buffer,
+    pub view_buffer: Buffer,
+    pub maps: LightMaps,
+    /// The maps hold the current views (they are rendered once per change of the lights).
+    pub maps_rendered: bool,
+}
+
+impl Lighting {
+    pub fn new(gpu: &Arc<Gpu>, lights: &[Light], bounds: &Aabb, map_size: u32, injection_maps: bool) -> Result<Self> {
+        if lights.len() > MAX_LIGHTS as usize {
+            return Err(Error::Limit {
+                what: "lights",
+                requested: lights.len() as u64,
+                limit: u64::from(MAX_LIGHTS),
+                why: "MAX_LIGHTS lights per frame",
+            });
+        }
+        let (table, views) = light_table(lights, bounds, map_size);
+        let max_layers = gpu.properties.limits.max_image_array_layers;
+        if views.len() as u32 > max_layers {
+            return Err(Error::Limit {
+                what: "light views",
+                requested: views.len() as u64,
+                limit: u64::from(max_layers),
+                why: "maxImageArrayLayers of the device (one layer per view)",
+            });
+        }
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        // The shaders index at least one element of each.
+        let light_buffer = Buffer::with_data(gpu, "lights", &padded(&table), storage)?;
+        let view_buffer = Buffer::with_data(gpu, "light views", &padded(&views), storage)?;
+        let maps = LightMaps::new(gpu, map_size, views.len() as u32, injection_maps)?;
+        Ok(Self { lights: lights.to_vec(), table, views, light_buffer, view_buffer, maps, maps_rendered: false })
+    }
+
+    /// Whether these are the lights, map size and maps a frame asks for.
+    pub fn matches(&self, lights: &[Light], map_size: u32, injection_maps: bool) -> bool {
+        self.lights == lights && self.maps.size == map_size && (self.maps.has_injection_maps() || !injection_maps)
+    }
+
+    pub fn buffers(&self) -> LightBuffers<'_> {
+        LightBuffers { lights: &self.light_buffer, views: &self.view_buffer, maps: &self.maps }
+    }
+}
+
+fn padded<T: bytemuck::Pod + Default>(items: &[T]) -> Vec<T> {
+    if items.is_empty() { vec![T::default()] } else { items.to_vec() }
+}

@@ -1,0 +1,366 @@
+//! The GI frame as a short list of passes: G-buffer → light views → direct light → light
+//! injection → radiance filter → cones (AO + indirect diffuse, specular) → composite. Each pass
+//! runs only when the frame's output and the scene need it, and the passes that depend only on
+//! the lights (light views, injection, filter) only when the lights changed; the pass list notes
+//! every skipped pass with its reason.
+
+use std::sync::Arc;
+
+use ash::vk;
+use glam::{DMat4, DVec3, Vec3};
+
+use crate::error::Result;
+use crate::gi::frame::{FrameConstants, FrameTargets, TargetNeeds};
+use crate::gi::lighting::{Lighting, default_sun};
+use crate::gi::settings::{DEFAULT_AO_RADIUS_FRACTION, LightSource, Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
+use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
+use crate::passes::composite::{CompositeInputs, CompositePass};
+use crate::passes::cone_trace::{ConeTracePass, TracedStructure, gpu_cones};
+use crate::passes::direct_light::DirectLightPass;
+use crate::passes::gbuffer::{EMISSION_FORMAT, GBufferPass};
+use crate::passes::inject::InjectPass;
+use crate::passes::light_view::LightViewPass;
+use crate::passes::radiance::{
+    ANISOTROPIC_FACES, DenseRadiance, OctreeRadiance, RadianceFilter, RadiancePush, RadianceStorage, RadianceTarget,
+};
+use crate::scene::{Camera, Light};
+use crate::vk::{Gpu, Image, ImageDesc, PassList};
+
+/// The camera's near plane, as a fraction of the scene's diagonal: reverse depth keeps the
+/// precision of farther surfaces whatever it is.
+pub const CAMERA_NEAR_FRACTION: f64 = 1e-5;
+
+/// The pipelines of the GI frame. Create once per device.
+pub struct GiRenderer {
+    gpu: Arc<Gpu>,
+    gbuffer: GBufferPass,
+    light_views: LightViewPass,
+    direct: DirectLightPass,
+    inject: InjectPass,
+    radiance: RadianceFilter,
+    cones: ConeTracePass,
+    composite: CompositePass,
+    /// Zero-filled stand-ins for the composite's inputs a frame does not compute.
+    no_light: Image,
+    no_emission: Image,
+}
+
+impl GiRenderer {
+    pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        let storage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST;
+        let no_light =
+            Image::with_desc(gpu, "no light", &ImageDesc::image_2d(1, 1, crate::gi::frame::LINEAR_FORMAT, storage))?;
+        let no_emission = Image::with_desc(
+            gpu,
+            "no emission",
+            &ImageDesc::image_2d(
+                1,
+                1,
+                EMISSION_FORMAT,
+                vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            ),
+        )?;
+        let mut profiler = crate::vk::Profiler::new(gpu)?;
+        crate::vk::record_and_wait(gpu, &mut profiler, |list| {
+            for image in [&no_light, &no_emission] {
+                let cleared = [crate::vk::Use::image(image, crate::vk::Access::TransferWrite).discard()];
+                list.pass("clear stand-in", &cleared, |cmd| {
+                    // SAFETY: the image is in the layout the pass list gave it for transfers.
+                    unsafe {
+                        gpu.device.cmd_clear_color_image(
+                            cmd,
+                            image.raw,
+                            image.layout(),
+                            &vk::ClearColorValue { float32: [0.0; 4] },
+                            &[image.subresource_range()],
+                        )
+                    };
+                    Ok(())
+                })?;
+            }
+            Ok(())
+        })?;
+        Ok(Self {
+            gpu: gpu.clone(),
+            gbuffer: GBufferPass::new(gpu)?,
+            light_views: LightViewPass::new(gpu)?,
+            direct: DirectLightPass::new(gpu)?,
+            inject: InjectPass::new(gpu)?,
+            radiance: RadianceFilter::new(gpu)?,
+            cones: ConeTracePass::new(gpu)?,
+            composite: CompositePass::new(gpu)?,
+            no_light,
+            no_emission,
+        })
+    }
+
+    /// Records one GI frame of `scene` seen by `camera` into `list`, using and updating the
+    /// scene's light maps and radiance and the frame's own targets (allocated here as the
+    /// settings need). Writes the frame's constants on the host: the GPU must be done with the
+    /// last submission that used `frame`, and with every earlier frame when the lights change.
+    pub fn record_frame(
+        &self,
+        list: &mut PassList<'_>,
+        scene: &mut VoxelScene,
+        frame: &mut FrameTargets,
+        camera: &Camera,
+        settings: &RenderSettings,
+    ) -> Result<()> {
+        let limits = &self.gpu.properties.limits;
+        settings.validate(
+            limits.max_image_dimension2_d.min(limits.max_framebuffer_width).min(limits.max_framebuffer_height),
+        )?;
+        camera.validate().map_err(|message| crate::Error::InvalidArgument(format!("camera: {message}")))?;
+        let output = settings.output;
+        let lights = self.frame_lights(list, scene, settings);
+        let specular = output.needs_specular()
+            && !(output == Output::Final && scene.scene.min_roughness >= SPECULAR_ROUGHNESS_CUTOFF);
+        let needs = TargetNeeds {
+            direct: output.needs_direct() && !lights.is_empty(),
+            diffuse: output.needs_diffuse_cones(),
+            specular,
+        };
+        let radiance = output.needs_radiance();
+        let light_maps = !lights.is_empty() && (needs.direct || radiance);
+        if light_maps
+            && !scene.lighting.as_ref().is_some_and(|l| l.matches(&lights, settings.shadow_map_size, radiance))
+        {
+            scene.lighting =
+                Some(Lighting::new(&self.gpu, &lights, &scene.bounds, settings.shadow_map_size, radiance)?);
+        }
+        let faces = if settings.anisotropic { ANISOTROPIC_FACES } else { 1 };
+        if radiance && scene.radiance.as_ref().is_none_or(|r| r.faces() != faces) {
+            scene.radiance = None;
+            scene.radiance = Some(self.radiance_storage(scene, faces)?);
+            scene.radiance_lights = None;
+        }
+        if radiance && scene.inject_stats.is_none() {
+            scene.inject_stats = Some(InjectPass::stats_buffer(&self.gpu)?);
+        }
+        frame.prepare(settings.width, settings.height, scene.emits(), needs)?;
+        let constants = frame_constants(scene, camera, settings, lights.len() as u32);
+        frame.write_constants(&constants, &gpu_cones(settings.cones)?)?;
+
+        let frame = &*frame;
+        let scene = &mut *scene;
+        let gbuffer = frame.gbuffer.as_ref().expect("prepared above");
+        self.gbuffer.record(list, &scene.scene, gbuffer, &frame.constants)?;
+
+        match (&mut scene.lighting, light_maps) {
+            (Some(lighting), true) if !lighting.maps_rendered => {
+                self.light_views.record(list, &scene.scene, &lighting.maps, &lighting.view_buffer)?;
+                lighting.maps_rendered = true;
+                // New maps: what was injected from the old ones is stale.
+                scene.radiance_lights = None;
+            }
+            (_, true) => list.skip("light views", "the lights did not change: their maps are reused"),
+            (_, false) if lights.is_empty() => list.skip("light views", "no lights"),
+            (_, false) => list.skip("light views", format!("{output:?} needs neither shadows nor injected light")),
+        }
+        let lighting = scene.lighting.as_ref().filter(|_| light_maps);
+
+        match (lighting, needs.direct) {
+            (Some(lighting), true) => self.direct.record(
+                list,
+                &frame.constants,
+                lighting.buffers(),
+                gbuffer,
+                frame.direct.as_ref().expect("prepared above"),
+            )?,
+            _ if !output.needs_direct() => list.skip("direct light", format!("{output:?} needs no direct light")),
+            _ => list.skip("direct light", "no lights"),
+        }
+
+        if radiance {
+            let up_to_date = scene.radiance_lights.as_deref() == Some(lights.as_slice());
+            if up_to_date {
+                list.skip("light injection and radiance filter", "the lights did not change: radiance is reused");
+            } else {
+                self.record_radiance(list, scene, lighting, &lights)?;
+                scene.radiance_lights = Some(lights.clone());
+            }
+        } else {
+            list.skip("light injection and radiance filter", format!("{output:?} needs no radiance"));
+        }
+
+        let traced = |gather: bool| -> TracedStructure<'_> {
+            let octree = match &scene.structure {
+                VoxelStructure::Octree { octree, .. } => Some(octree),
+                VoxelStructure::Dense { .. } => None,
+            };
+            match (&scene.radiance, gather) {
+                (Some(storage), true) => {
+                    let target = radiance_target(scene, storage);
+                    let (image, face_images, sampler) = target.sampled();
+                    TracedStructure { image, face_images, sampler, faces: target.faces(), octree }
+                }
+                _ => {
+                    let (image, sampler) = scene.opacity_image();
+                    TracedStructure { image, face_images: Vec::new(), sampler, faces: 0, octree }
+                }
+            }
+        };
+        if needs.diffuse {
+            let gather = output.gathers_indirect();
+            let diffuse = frame.diffuse.as_ref().expect("prepared above");
+            self.cones.record_diffuse(
+                list,
+                &frame.constants,
+                &frame.cones,
+                gbuffer,
+                &traced(gather),
+                gather,
+                diffuse,
+            )?;
+        } else {
+            list.skip("cones: AO + indirect diffuse", format!("{output:?} needs neither AO nor indirect light"));
+        }
+        if needs.specular {
+            let target = frame.specular.as_ref().expect("prepared above");
+            self.cones.record_specular(list, &frame.constants, gbuffer, &traced(true), target)?;
+        } else if output.needs_specular() {
+            list.skip(
+                "cones: specular",
+                format!(
+                    "every material is rough (roughness >= {SPECULAR_ROUGHNESS_CUTOFF}; the smoothest is {:.3})",
+                    scene.scene.min_roughness
+                ),
+            );
+        } else {
+            list.skip("cones: specular", format!("{output:?} needs no specular light"));
+        }
+
+        let inputs = CompositeInputs {
+            direct: frame.direct.as_ref().unwrap_or(&self.no_light),
+            diffuse: frame.diffuse.as_ref().unwrap_or(&self.no_light),
+            specular: frame.specular.as_ref().unwrap_or(&self.no_light),
+            emission: gbuffer.emission.as_ref().unwrap_or(&self.no_emission),
+        };
+        let targets = (frame.linear.as_ref().expect("prepared above"), frame.display.as_ref().expect("prepared above"));
+        self.composite.record(list, &frame.constants, gbuffer, inputs, targets)
+    }
+
+    /// The lights the frame uses: the settings' or the scene's (or the default sun), without
+    /// those that are off, which the list notes as skipped.
+    fn frame_lights(&self, list: &mut PassList<'_>, scene: &VoxelScene, settings: &RenderSettings) -> Vec<Light> {
+        let all = match &settings.lights {
+            LightSource::Custom(lights) => lights.clone(),
+            LightSource::Scene if scene.lights.is_empty() && !scene.emits() => vec![default_sun()],
+            LightSource::Scene => scene.lights.clone(),
+        };
+        let (off, on): (Vec<Light>, Vec<Light>) = all.into_iter().partition(Light::is_off);
+        for light in off {
+            list.skip(&format!("light '{}'", light.name), "off (zero intensity or colour)");
+        }
+        on
+    }
+
+    fn radiance_storage(&self, scene: &VoxelScene, faces: u32) -> Result<RadianceStorage> {
+        Ok(match &scene.structure {
+            VoxelStructure::Octree { octree, bricks, .. } => {
+                RadianceStorage::Octree(OctreeRadiance::new(&self.gpu, octree, bricks, faces)?)
+            }
+            VoxelStructure::Dense { voxels, .. } => {
+                RadianceStorage::Dense(DenseRadiance::new(&self.gpu, voxels, faces)?)
+            }
+        })
+    }
+
+    /// Injects every light and the emission into the leaves, then filters up the levels.
+    fn record_radiance(
+        &self,
+        list: &mut PassList<'_>,
+        scene: &VoxelScene,
+        lighting: Option<&Lighting>,
+        lights: &[Light],
+    ) -> Result<()> {
+        let Some(storage) = &scene.radiance else { return Ok(()) };
+        let target = radiance_target(scene, storage);
+        let grid = scene.grid;
+        let push = RadiancePush {
+            grid_origin: [grid.origin.x as f32, grid.origin.y as f32, grid.origin.z as f32, grid.voxel_size as f32],
+            leaf_level: scene.leaf_level(),
+            emission_scale: scene.scene.max_emission,
+            map_size: lighting.map_or(0, |l| l.maps.size),
+            ..Default::default()
+        };
+        let stats = scene.inject_stats.as_ref().expect("allocated with the radiance");
+        self.inject.record_reset(list, stats)?;
+        self.radiance.record_leaves(list, target, push)?;
+        if let Some(lighting) = lighting {
+            for (light, gpu_light) in lighting.table.iter().enumerate() {
+                self.radiance.record_clear(list, target)?;
+                for view in gpu_light.first_view..gpu_light.first_view + gpu_light.view_count {
+                    let push = RadiancePush { view, light: light as u32, ..push };
+                    self.inject.record(list, target, lighting.buffers(), stats, push)?;
+                }
+                let name = format!("radiance: resolve light {light} ('{}')", lights[light].name);
+                self.radiance.record_resolve(list, &name, target, push)?;
+            }
+        } else {
+            list.skip("light injection", "no lights");
+        }
+        if scene.emits() {
+            self.radiance.record_emission(list, target, push)?;
+        } else {
+            list.skip("radiance: emission", "no emissive material");
+        }
+        self.radiance.record_filter(list, target, push)
+    }
+}
+
+fn radiance_target<'a>(scene: &'a VoxelScene, storage: &'a RadianceStorage) -> RadianceTarget<'a> {
+    match (&scene.structure, storage) {
+        (VoxelStructure::Octree { octree, .. }, RadianceStorage::Octree(radiance)) => {
+            RadianceTarget::Octree { octree, radiance }
+        }
+        (VoxelStructure::Dense { voxels, .. }, RadianceStorage::Dense(radiance)) => {
+            RadianceTarget::Dense { voxels, radiance }
+        }
+        _ => unreachable!("radiance storage is made for the scene's structure"),
+    }
+}
+
+/// The constants of a frame of `scene` seen by `camera`.
+fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSettings, light_count: u32) -> FrameConstants {
+    let bounds = scene.bounds;
+    let diagonal = f64::from(bounds.size().length()).max(1e-30);
+    let aspect = settings.width as f32 / settings.height as f32;
+    let near = (diagonal * CAMERA_NEAR_FRACTION) as f32;
+    let view_proj = camera.projection(aspect, near.max(f32::MIN_POSITIVE)).as_dmat4() * camera.view().as_dmat4();
+    let matrix = |m: DMat4| m.as_mat4().to_cols_array_2d();
+    let corners = (0..8).map(|i| {
+        Vec3::new(
+            if i & 1 == 0 { bounds.min.x } else { bounds.max.x },
+            if i & 2 == 0 { bounds.min.y } else { bounds.max.y },
+            if i & 4 == 0 { bounds.min.z } else { bounds.max.z },
+        )
+    });
+    let far = corners.map(|c| c.distance(camera.position)).fold(0.0, f32::max);
+    let grid = scene.grid;
+    let voxel = grid.voxel_size;
+    let to_voxels = |world: f64| (world / voxel) as f32;
+    let extent = f64::from(bounds.size().max_element());
+    let ao_radius = settings.ao_radius.map_or(extent * f64::from(DEFAULT_AO_RADIUS_FRACTION), f64::from);
+    let volume_diagonal = f64::from(grid.resolution) * 3f64.sqrt();
+    let max_distance = settings.max_distance.map_or(volume_diagonal, |d| f64::from(d) / voxel);
+    let origin: DVec3 = grid.origin;
+    FrameConstants {
+        view_proj: matrix(view_proj),
+        inverse_view_proj: matrix(view_proj.inverse()),
+        camera_position: camera.position.extend(far).to_array(),
+        grid_origin: [origin.x as f32, origin.y as f32, origin.z as f32, voxel as f32],
+        width: settings.width,
+        height: settings.height,
+        leaf_level: scene.leaf_level(),
+        light_count,
+        cone_offset: settings.cone_offset,
+        step_fraction: settings.step,
+        max_distance: max_distance.min(volume_diagonal) as f32,
+        ao_radius: to_voxels(ao_radius),
+        cone_count: settings.cones,
+        output_kind: settings.output.gpu_code(),
+        exposure: settings.exposure.exp2(),
+        emission_scale: scene.scene.max_emission,
+    }
+}

@@ -1,0 +1,193 @@
+//! What a GI frame renders and how: the output, the cone settings and the lights.
+
+use crate::error::{Error, Result};
+use crate::gpu_constants::{
+    FRAME_OUTPUT_ALBEDO, FRAME_OUTPUT_AO, FRAME_OUTPUT_DEPTH, FRAME_OUTPUT_DIRECT, FRAME_OUTPUT_FINAL,
+    FRAME_OUTPUT_INDIRECT, FRAME_OUTPUT_NORMAL, FRAME_OUTPUT_SPECULAR, MAX_CONES, MAX_LIGHTS,
+};
+use crate::scene::Light;
+
+/// The default AO radius, as a fraction of the scene's largest extent.
+pub const DEFAULT_AO_RADIUS_FRACTION: f32 = 0.1;
+
+/// A scene whose every surface is at least this rough skips the specular cone in the final
+/// image: the half-angle is then at least 0.81 * 90 = 73 degrees, a lobe as wide as the diffuse
+/// gather whose Fresnel weight is 4 % for dielectrics.
+pub const SPECULAR_ROUGHNESS_CUTOFF: f32 = 0.9;
+
+/// Shadow and light-view maps are at least this large (and at most the device's 2D limit): the
+/// views leave two texels at each edge for filtering.
+pub const MIN_SHADOW_MAP_SIZE: u32 = 16;
+
+/// What the frame writes (its linear values and its display image).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Output {
+    /// direct + AO x indirect + specular + emission, tone-mapped.
+    #[default]
+    Final,
+    /// AO(p) = (1/pi) integral of V_r(p, w)(n.w) over the hemisphere: 1 fully open.
+    Ao,
+    /// The direct diffuse radiance, shadowed.
+    Direct,
+    /// The outgoing radiance of one bounce of diffuse light: rho/pi x the cone-gathered
+    /// irradiance of directly lit and emissive surfaces.
+    Indirect,
+    /// The specular term alone.
+    Specular,
+    Albedo,
+    Normal,
+    /// Distance from the camera, world units.
+    Depth,
+}
+
+impl Output {
+    pub(crate) fn gpu_code(self) -> u32 {
+        match self {
+            Output::Final => FRAME_OUTPUT_FINAL,
+            Output::Ao => FRAME_OUTPUT_AO,
+            Output::Direct => FRAME_OUTPUT_DIRECT,
+            Output::Indirect => FRAME_OUTPUT_INDIRECT,
+            Output::Specular => FRAME_OUTPUT_SPECULAR,
+            Output::Albedo => FRAME_OUTPUT_ALBEDO,
+            Output::Normal => FRAME_OUTPUT_NORMAL,
+            Output::Depth => FRAME_OUTPUT_DEPTH,
+        }
+    }
+
+    /// Values per pixel in the linear output: 1 for AO and depth, else 3.
+    pub fn channels(self) -> usize {
+        match self {
+            Output::Ao | Output::Depth => 1,
+            _ => 3,
+        }
+    }
+
+    pub(crate) fn needs_direct(self) -> bool {
+        matches!(self, Output::Final | Output::Direct)
+    }
+
+    pub(crate) fn needs_radiance(self) -> bool {
+        matches!(self, Output::Final | Output::Indirect | Output::Specular)
+    }
+
+    pub(crate) fn needs_diffuse_cones(self) -> bool {
+        matches!(self, Output::Final | Output::Ao | Output::Indirect)
+    }
+
+    pub(crate) fn gathers_indirect(self) -> bool {
+        matches!(self, Output::Final | Output::Indirect)
+    }
+
+    pub(crate) fn needs_specular(self) -> bool {
+        matches!(self, Output::Final | Output::Specular)
+    }
+}
+
+/// Where the frame's lights come from.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub enum LightSource {
+    /// The scene's lights; a scene with neither lights nor emissive materials gets
+    /// [`crate::gi::default_sun`].
+    #[default]
+    Scene,
+    /// Exactly these lights (none at all when empty).
+    Custom(Vec<Light>),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    pub output: Output,
+    /// AO counts occluders within this distance, world units; `None`:
+    /// [`DEFAULT_AO_RADIUS_FRACTION`] of the scene's largest extent.
+    pub ao_radius: Option<f32>,
+    /// Diffuse cones per pixel, 1 to [`MAX_CONES`].
+    pub cones: u32,
+    /// Cones start this far along the normal, in leaf voxels.
+    pub cone_offset: f32,
+    /// A cone step, as a fraction of the cone's diameter.
+    pub step: f32,
+    /// How far cones travel, world units; `None`: the voxel volume's diagonal.
+    pub max_distance: Option<f32>,
+    /// Exposure in stops: the linear image is multiplied by 2^exposure before tone mapping.
+    pub exposure: f32,
+    /// Texels along each side of a shadow and light-view map.
+    pub shadow_map_size: u32,
+    /// Filter radiance anisotropically (six directions per value, composited front to back
+    /// along each axis) rather than by plain averages: thin walls stay opaque at coarse levels.
+    pub anisotropic: bool,
+    pub lights: LightSource,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            width: 640,
+            height: 480,
+            output: Output::Final,
+            ao_radius: None,
+            cones: 6,
+            cone_offset: 2.0,
+            step: 0.5,
+            max_distance: None,
+            exposure: 0.0,
+            shadow_map_size: 1024,
+            anisotropic: true,
+            lights: LightSource::Scene,
+        }
+    }
+}
+
+impl RenderSettings {
+    /// Why these settings cannot be rendered, if they cannot.
+    pub fn validate(&self, max_image_size: u32) -> Result<()> {
+        let limit = |what: &'static str, requested: u64, limit: u64, why: &'static str| {
+            Err(Error::Limit { what, requested, limit, why })
+        };
+        if self.width == 0 || self.height == 0 {
+            return Err(Error::InvalidArgument(format!("image size {}x{} has no pixels", self.width, self.height)));
+        }
+        if self.width.max(self.height) > max_image_size {
+            return limit(
+                "image side",
+                u64::from(self.width.max(self.height)),
+                u64::from(max_image_size),
+                "maxImageDimension2D and maxFramebufferWidth/Height of the device",
+            );
+        }
+        if !(1..=MAX_CONES).contains(&self.cones) {
+            return limit("diffuse cones", u64::from(self.cones), u64::from(MAX_CONES), "1 to MAX_CONES cones");
+        }
+        if !(MIN_SHADOW_MAP_SIZE..=max_image_size).contains(&self.shadow_map_size) {
+            return Err(Error::InvalidArgument(format!(
+                "shadow map size {} must lie in {MIN_SHADOW_MAP_SIZE}..={max_image_size}",
+                self.shadow_map_size
+            )));
+        }
+        let positive = |name: &str, value: Option<f32>| match value {
+            Some(v) if !(v.is_finite() && v > 0.0) => {
+                Err(Error::InvalidArgument(format!("{name} {v} must be finite and positive")))
+            }
+            _ => Ok(()),
+        };
+        positive("AO radius", self.ao_radius)?;
+        positive("maximum cone distance", self.max_distance)?;
+        positive("cone step", Some(self.step))?;
+        if !(self.cone_offset.is_finite() && self.cone_offset >= 0.0) {
+            return Err(Error::InvalidArgument(format!("cone offset {} must be finite and >= 0", self.cone_offset)));
+        }
+        if !self.exposure.is_finite() {
+            return Err(Error::InvalidArgument(format!("exposure {} must be finite", self.exposure)));
+        }
+        if let LightSource::Custom(lights) = &self.lights {
+            if lights.len() > MAX_LIGHTS as usize {
+                return limit("lights", lights.len() as u64, u64::from(MAX_LIGHTS), "MAX_LIGHTS lights per frame");
+            }
+            for (i, light) in lights.iter().enumerate() {
+                light.validate().map_err(|message| Error::InvalidArgument(format!("light {i}: {message}")))?;
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,47 @@
+//! A rendered frame as a file: linear float32 OpenEXR (one channel for AO and depth, RGB
+//! otherwise; NaN where no geometry), or the 8-bit display image as PNG.
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// Writes `path` by its extension: `.exr` from `linear` (RGBA, rows top to bottom) with
+/// `channels` (1 or 3) channels, `.png` from `display` (RGBA8).
+pub fn write_frame(
+    path: &Path,
+    (width, height): (u32, u32),
+    channels: usize,
+    linear: &[[f32; 4]],
+    display: &[[u8; 4]],
+) -> Result<()> {
+    let io = |message: String| Error::Io { file: path.to_owned(), source: std::io::Error::other(message) };
+    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let (w, h) = (width as usize, height as usize);
+    match extension.as_deref() {
+        Some("exr") => {
+            if linear.len() < w * h {
+                return Err(io(format!("{} linear pixels for a {width}x{height} image", linear.len())));
+            }
+            use exr::prelude::{Image, SpecificChannels, WritableImage};
+            let written = if channels == 1 {
+                let pixels = SpecificChannels::build()
+                    .with_channel("Y")
+                    .with_pixel_fn(|position| (linear[position.1 * w + position.0][0],));
+                Image::from_channels((w, h), pixels).write().to_file(path)
+            } else {
+                exr::prelude::write_rgb_file(path, w, h, |x, y| {
+                    let p = linear[y * w + x];
+                    (p[0], p[1], p[2])
+                })
+            };
+            written.map_err(|e| io(e.to_string()))
+        }
+        Some("png") => {
+            let rgb: Vec<u8> = display.iter().take(w * h).flat_map(|p| [p[0], p[1], p[2]]).collect();
+            let picture = image::RgbImage::from_raw(width, height, rgb)
+                .ok_or_else(|| io(format!("{} display pixels for a {width}x{height} image", display.len())))?;
+            picture.save(path).map_err(|e| io(e.to_string()))
+        }
+        _ => Err(Error::InvalidArgument(format!("{}: the output must end in .png or .exr", path.display()))),
+    }
+}

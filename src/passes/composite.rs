@@ -1,0 +1,97 @@
+//! The composite (glsl/composite.comp): the requested output of the frame, in linear values
+//! (RGBA32F, NaN where no geometry) and as an 8-bit display image (exposed, ACES-tone-mapped
+//! and sRGB-encoded for lit outputs; see the shader for the visualisations).
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::error::Result;
+use crate::gpu_constants::PIXEL_GROUP_EDGE;
+use crate::passes::gbuffer::GBuffer;
+use crate::shaders;
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, dispatch};
+use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
+
+pub struct CompositePass {
+    gpu: Arc<Gpu>,
+    _objects: PassObjects,
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+}
+
+/// The lit inputs of the composite; each is a placeholder (of defined contents) when the frame
+/// did not compute it.
+#[derive(Clone, Copy)]
+pub struct CompositeInputs<'a> {
+    pub direct: &'a Image,
+    /// rgb indirect diffuse, a AO.
+    pub diffuse: &'a Image,
+    pub specular: &'a Image,
+    pub emission: &'a Image,
+}
+
+impl CompositePass {
+    pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        let compute = vk::ShaderStageFlags::COMPUTE;
+        let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let storage = vk::DescriptorType::STORAGE_IMAGE;
+        let mut objects = PassObjects::new(gpu);
+        let set_layout = objects.push_set_layout(&[
+            binding(0, vk::DescriptorType::UNIFORM_BUFFER, 1, compute),
+            binding(1, sampled, 1, compute),
+            binding(2, sampled, 1, compute),
+            binding(3, sampled, 1, compute),
+            binding(4, sampled, 1, compute),
+            binding(5, storage, 1, compute),
+            binding(6, storage, 1, compute),
+            binding(7, storage, 1, compute),
+            binding(8, storage, 1, compute),
+            binding(9, storage, 1, compute),
+        ])?;
+        let layout = objects.compute_layout(&[set_layout], 0)?;
+        let pipeline = objects.compute(layout, shaders::COMPOSITE_COMP)?;
+        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipeline })
+    }
+
+    /// Records the composite of `inputs` into `linear` (RGBA32F) and `display` (RGBA8).
+    pub fn record(
+        &self,
+        list: &mut PassList<'_>,
+        frame: &Buffer,
+        gbuffer: &GBuffer,
+        inputs: CompositeInputs<'_>,
+        (linear, display): (&Image, &Image),
+    ) -> Result<()> {
+        let mut uses = vec![
+            Use::image(&gbuffer.depth, Access::ComputeSampled),
+            Use::image(&gbuffer.normal, Access::ComputeSampled),
+            Use::image(&gbuffer.base, Access::ComputeSampled),
+            Use::image(inputs.emission, Access::ComputeSampled),
+        ];
+        // A placeholder may stand for several inputs; the list merges repeated uses.
+        uses.extend(
+            [inputs.direct, inputs.diffuse, inputs.specular].map(|input| Use::image(input, Access::ComputeRead)),
+        );
+        uses.push(Use::image(linear, Access::ComputeWrite).discard());
+        uses.push(Use::image(display, Access::ComputeWrite).discard());
+        list.pass("composite", &uses, |cmd| {
+            let nearest = gbuffer.sampler();
+            let descriptors = [
+                Descriptor::Uniform(frame),
+                Descriptor::Sampled(&gbuffer.depth, nearest),
+                Descriptor::Sampled(&gbuffer.normal, nearest),
+                Descriptor::Sampled(&gbuffer.base, nearest),
+                Descriptor::Sampled(inputs.emission, nearest),
+                Descriptor::StorageImage(inputs.direct),
+                Descriptor::StorageImage(inputs.diffuse),
+                Descriptor::StorageImage(inputs.specular),
+                Descriptor::StorageImage(linear),
+                Descriptor::StorageImage(display),
+            ];
+            let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
+            dispatch(&self.gpu, cmd, (self.pipeline, self.layout), &descriptors, &[], groups);
+            Ok(())
+        })
+    }
+}

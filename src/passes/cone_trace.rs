@@ -1,0 +1,384 @@
+//! Cone tracing (glsl/cone_*.comp with the march in glsl/cone.glsl): ambient occlusion and
+//! indirect diffuse light from K cones over each G-buffer pixel's hemisphere, and specular light
+//! from one cone along the reflected view direction, through the one sampling interface of
+//! either structure.
+//!
+//! The diffuse cone layout partitions the hemisphere into K regions of equal projected solid
+//! angle, through Malley's method: the unit disk, split into K cells of equal area (a centre
+//! disk and rings of annular sectors, or K sectors for K <= 4), lifted onto the hemisphere. Cell
+//! k's weight is exactly its projected solid angle / pi = 1/K, so the weights integrate the
+//! cosine exactly; its cone points along the cell's cosine-weighted mean direction with the
+//! half-angle whose cone has the cell's solid angle (clamped to MAX_CONE_HALF_ANGLE).
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use ash::vk;
+use glam::DVec3;
+
+use crate::error::{Error, Result};
+use crate::gpu_constants::{MAX_CONE_HALF_ANGLE, MAX_CONES, PIXEL_GROUP_EDGE};
+use crate::passes::gbuffer::GBuffer;
+use crate::passes::octree::Octree;
+use crate::shaders;
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, dispatch};
+use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
+
+/// One diffuse cone of the layout, in the normal's frame (z along the normal).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConeSpec {
+    /// Unit axis: the cosine-weighted mean direction of the cone's region.
+    pub direction: DVec3,
+    /// The region's projected solid angle / pi (the cone's weight in the cosine integral).
+    pub weight: f64,
+    /// The region's solid angle, steradians.
+    pub solid_angle: f64,
+    /// The half-angle of a cone of that solid angle, before clamping, radians.
+    pub half_angle: f64,
+}
+
+/// One region of the disk: radii r0..r1, angles phi0..phi1.
+#[derive(Clone, Copy, Debug)]
+struct DiskCell {
+    r0: f64,
+    r1: f64,
+    phi0: f64,
+    phi1: f64,
+}
+
+impl DiskCell {
+    /// The cell lifted onto the hemisphere (Malley's method: the disk's area measure is the
+    /// hemisphere's projected solid angle).
+    fn cone(self) -> ConeSpec {
+        let DiskCell { r0, r1, phi0, phi1 } = self;
+        let span = phi1 - phi0;
+        let cubes = (r1.powi(3) - r0.powi(3)) / 3.0;
+        let lift = |r: f64| (1.0 - r * r).max(0.0);
+        let mean = DVec3::new(
+            cubes * (phi1.sin() - phi0.sin()),
+            cubes * (phi0.cos() - phi1.cos()),
+            span * (lift(r0).powf(1.5) - lift(r1).powf(1.5)) / 3.0,
+        );
+        let solid_angle = span * (lift(r0).sqrt() - lift(r1).sqrt());
+        ConeSpec {
+            direction: mean.normalize(),
+            weight: (r1 * r1 - r0 * r0) * span / (2.0 * PI),
+            solid_angle,
+            half_angle: (1.0 - solid_angle / (2.0 * PI)).clamp(-1.0, 1.0).acos(),
+        }
+    }
+}
+
+/// The layout of `count` diffuse cones (see the module documentation).
+pub fn diffuse_cones(count: u32) -> Result<Vec<ConeSpec>> {
+    if !(1..=MAX_CONES).contains(&count) {
+        return Err(Error::Limit {
+            what: "diffuse cones",
+            requested: u64::from(count),
+            limit: u64::from(MAX_CONES),
+            why: "between 1 and MAX_CONES cones per pixel (the cone layout is a fixed-size uniform array)",
+        });
+    }
+    let k = f64::from(count);
+    let sectors = |n: u32, r0: f64, r1: f64, stagger: f64| {
+        (0..n).map(move |i| {
+            let width = 2.0 * PI / f64::from(n);
+            let phi0 = width * (f64::from(i) + stagger);
+            DiskCell { r0, r1, phi0, phi1: phi0 + width }
+        })
+    };
+    if count <= 4 {
+        return Ok(sectors(count, 0.0, 1.0, 0.0).map(DiskCell::cone).collect());
+    }
+    let mut cells = vec![DiskCell { r0: 0.0, r1: (1.0 / k).sqrt(), phi0: 0.0, phi1: 2.0 * PI }];
+    let mut inner_cells = 1;
+    for (ring, n) in best_rings(count - 1).into_iter().enumerate() {
+        let r0 = (f64::from(inner_cells) / k).sqrt();
+        inner_cells += n;
+        let r1 = (f64::from(inner_cells) / k).sqrt().min(1.0);
+        // Alternate rings start half a sector apart, so cell boundaries do not line up.
+        cells.extend(sectors(n, r0, r1, 0.5 * (ring % 2) as f64));
+    }
+    Ok(cells.into_iter().map(DiskCell::cone).collect())
+}
+
+/// How `cells` cells around the centre disk split into rings: of 1 to 8 rings with cells in
+/// proportion to each ring's circumference, the split whose least square cell (radial width
+/// against arc length) is squarest.
+fn best_rings(cells: u32) -> Vec<u32> {
+    let k = f64::from(cells + 1);
+    let mut best: Option<(f64, Vec<u32>)> = None;
+    for ring_count in 1..=cells.min(8) {
+        let shares: Vec<f64> = (1..=ring_count).map(|i| f64::from(2 * i + 1)).collect();
+        let total: f64 = shares.iter().sum();
+        let ideal: Vec<f64> = shares.iter().map(|s| f64::from(cells) * s / total).collect();
+        // Largest remainder: floors first, then one more cell to the largest fractions.
+        let mut counts: Vec<u32> = ideal.iter().map(|x| x.floor() as u32).collect();
+        let mut order: Vec<usize> = (0..counts.len()).collect();
+        order.sort_by(|&a, &b| (ideal[b] - ideal[b].floor()).total_cmp(&(ideal[a] - ideal[a].floor())));
+        let missing = cells - counts.iter().sum::<u32>();
+        for &i in order.iter().take(missing as usize) {
+            counts[i] += 1;
+        }
+        if counts.contains(&0) {
+            continue;
+        }
+        let mut inner = 1u32;
+        let mut worst: f64 = 1.0;
+        for &n in &counts {
+            let r0 = (f64::from(inner) / k).sqrt();
+            inner += n;
+            let r1 = (f64::from(inner) / k).sqrt();
+            let arc = PI * (r0 + r1) / f64::from(n);
+            let width = r1 - r0;
+            worst = worst.max((arc / width).max(width / arc));
+        }
+        if best.as_ref().is_none_or(|(score, _)| worst < *score) {
+            best = Some((worst, counts));
+        }
+    }
+    best.map_or_else(|| vec![cells], |(_, counts)| counts)
+}
+
+/// A cone of the layout as the shader reads it; twin of `GpuCone` in glsl/cone_diffuse_body.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuCone {
+    /// xyz: unit axis in the normal's frame; w: tan(half-angle), the half-angle clamped to
+    /// MAX_CONE_HALF_ANGLE.
+    pub direction: [f32; 4],
+    /// x: the weight.
+    pub weight: [f32; 4],
+}
+
+/// The uniform array of `count` cones (unused entries zero).
+pub fn gpu_cones(count: u32) -> Result<Vec<GpuCone>> {
+    let mut cones = vec![GpuCone::default(); MAX_CONES as usize];
+    for (slot, cone) in cones.iter_mut().zip(diffuse_cones(count)?) {
+        let tan = cone.half_angle.min(f64::from(MAX_CONE_HALF_ANGLE)).tan();
+        let d = cone.direction.as_vec3();
+        *slot = GpuCone { direction: [d.x, d.y, d.z, tan as f32], weight: [cone.weight as f32, 0.0, 0.0, 0.0] };
+    }
+    Ok(cones)
+}
+
+/// Push constants of the cone passes; twin of `ConePush` in glsl/cone_*_body.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ConePush {
+    /// 0: AO only (the traced image holds opacity); 1: AO and indirect light.
+    pub gather_radiance: u32,
+    /// Directions of the traced structure: 0 (one isotropic pyramid of every level), 1
+    /// (isotropic) or 6 (anisotropic); see glsl/cone_octree.glsl and glsl/cone_dense.glsl.
+    pub faces: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+}
+
+/// The structure a cone pass samples: an image whose alpha is the filtered opacity (and whose
+/// rgb is premultiplied radiance when gathering light): octree bricks (with the nodes) or the
+/// dense leaves or pyramid, with the dense per-face pyramids.
+#[derive(Clone)]
+pub struct TracedStructure<'a> {
+    pub image: &'a Image,
+    pub face_images: Vec<&'a Image>,
+    pub sampler: vk::Sampler,
+    pub faces: u32,
+    pub octree: Option<&'a Octree>,
+}
+
+/// Dense face textures bound (and used by the dense variants only).
+const DENSE_FACE_BINDINGS: usize = 6;
+
+impl<'a> TracedStructure<'a> {
+    fn uses(&self) -> Vec<Use<'a>> {
+        let mut uses = vec![Use::image(self.image, Access::ComputeSampled)];
+        uses.extend(self.face_images.iter().map(|image| Use::image(image, Access::ComputeSampled)));
+        if let Some(octree) = self.octree {
+            uses.push(Use::buffer(octree.node_buffer(), Access::ComputeRead));
+        }
+        uses
+    }
+
+    fn descriptors(&self, mut descriptors: Vec<Descriptor<'a>>, output: &'a Image) -> Vec<Descriptor<'a>> {
+        descriptors.push(Descriptor::Sampled(self.image, self.sampler));
+        descriptors.push(Descriptor::StorageImage(output));
+        match self.octree {
+            Some(octree) => descriptors.push(Descriptor::Storage(octree.node_buffer())),
+            None => {
+                descriptors.push(Descriptor::Unused);
+                // Every face binding is statically used; faces the structure lacks repeat one.
+                for face in 0..DENSE_FACE_BINDINGS {
+                    let image = self.face_images.get(face).or(self.face_images.first()).unwrap_or(&self.image);
+                    descriptors.push(Descriptor::Sampled(image, self.sampler));
+                }
+            }
+        }
+        descriptors
+    }
+
+    fn variant(&self) -> usize {
+        usize::from(self.octree.is_none())
+    }
+}
+
+/// The cone-tracing pipelines, for both structures. Create once per device.
+pub struct ConeTracePass {
+    gpu: Arc<Gpu>,
+    _objects: PassObjects,
+    diffuse_layout: vk::PipelineLayout,
+    specular_layout: vk::PipelineLayout,
+    /// Indexed by [`TracedStructure::variant`]: octree, dense.
+    diffuse: [vk::Pipeline; 2],
+    specular: [vk::Pipeline; 2],
+}
+
+impl ConeTracePass {
+    pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        let compute = vk::ShaderStageFlags::COMPUTE;
+        let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let uniform = vk::DescriptorType::UNIFORM_BUFFER;
+        let mut objects = PassObjects::new(gpu);
+        // Binding 7 (the octree's nodes) stays unused by the dense variants.
+        // Binding 7 (the octree's nodes) serves the octree variants, 8.. (the dense face
+        // pyramids) the dense ones.
+        let set = |objects: &mut PassObjects, second: vk::DescriptorType| {
+            let mut bindings = vec![
+                binding(0, uniform, 1, compute),
+                binding(1, second, 1, compute),
+                binding(2, sampled, 1, compute),
+                binding(3, sampled, 1, compute),
+                binding(4, sampled, 1, compute),
+                binding(5, sampled, 1, compute),
+                binding(6, vk::DescriptorType::STORAGE_IMAGE, 1, compute),
+                binding(7, vk::DescriptorType::STORAGE_BUFFER, 1, compute),
+            ];
+            bindings.extend((0..DENSE_FACE_BINDINGS as u32).map(|face| binding(8 + face, sampled, 1, compute)));
+            objects.push_set_layout(&bindings)
+        };
+        let diffuse_set = set(&mut objects, uniform)?;
+        let specular_set = set(&mut objects, sampled)?;
+        let push = size_of::<ConePush>() as u32;
+        let diffuse_layout = objects.compute_layout(&[diffuse_set], push)?;
+        let specular_layout = objects.compute_layout(&[specular_set], push)?;
+        let diffuse = [
+            objects.compute(diffuse_layout, shaders::CONE_DIFFUSE_OCTREE_COMP)?,
+            objects.compute(diffuse_layout, shaders::CONE_DIFFUSE_DENSE_COMP)?,
+        ];
+        let specular = [
+            objects.compute(specular_layout, shaders::CONE_SPECULAR_OCTREE_COMP)?,
+            objects.compute(specular_layout, shaders::CONE_SPECULAR_DENSE_COMP)?,
+        ];
+        Ok(Self { gpu: gpu.clone(), _objects: objects, diffuse_layout, specular_layout, diffuse, specular })
+    }
+
+    /// Records AO (and, when `gather_radiance`, indirect diffuse light) into `output` (RGBA32F:
+    /// rgb indirect, a AO), with the cone layout `cones` (a uniform buffer of `GpuCone`s).
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_diffuse(
+        &self,
+        list: &mut PassList<'_>,
+        frame: &Buffer,
+        cones: &Buffer,
+        gbuffer: &GBuffer,
+        structure: &TracedStructure<'_>,
+        gather_radiance: bool,
+        output: &Image,
+    ) -> Result<()> {
+        let mut uses = gbuffer.read_uses(Access::ComputeSampled);
+        uses.extend(structure.uses());
+        uses.push(Use::image(output, Access::ComputeWrite).discard());
+        let name = if gather_radiance { "cones: AO + indirect diffuse" } else { "cones: AO" };
+        list.pass(name, &uses, |cmd| {
+            let nearest = gbuffer.sampler();
+            let descriptors = structure.descriptors(
+                vec![
+                    Descriptor::Uniform(frame),
+                    Descriptor::Uniform(cones),
+                    Descriptor::Sampled(&gbuffer.depth, nearest),
+                    Descriptor::Sampled(&gbuffer.normal, nearest),
+                    Descriptor::Sampled(&gbuffer.base, nearest),
+                ],
+                output,
+            );
+            let push =
+                ConePush { gather_radiance: u32::from(gather_radiance), faces: structure.faces, ..Default::default() };
+            let pipeline = (self.diffuse[structure.variant()], self.diffuse_layout);
+            let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
+            dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
+            Ok(())
+        })
+    }
+
+    /// Records the specular cone into `output` (RGBA32F).
+    pub fn record_specular(
+        &self,
+        list: &mut PassList<'_>,
+        frame: &Buffer,
+        gbuffer: &GBuffer,
+        structure: &TracedStructure<'_>,
+        output: &Image,
+    ) -> Result<()> {
+        let mut uses = gbuffer.read_uses(Access::ComputeSampled);
+        uses.extend(structure.uses());
+        uses.push(Use::image(output, Access::ComputeWrite).discard());
+        list.pass("cones: specular", &uses, |cmd| {
+            let nearest = gbuffer.sampler();
+            let descriptors = structure.descriptors(
+                vec![
+                    Descriptor::Uniform(frame),
+                    Descriptor::Sampled(&gbuffer.depth, nearest),
+                    Descriptor::Sampled(&gbuffer.normal, nearest),
+                    Descriptor::Sampled(&gbuffer.base, nearest),
+                    Descriptor::Sampled(&gbuffer.material, nearest),
+                ],
+                output,
+            );
+            let pipeline = (self.specular[structure.variant()], self.specular_layout);
+            let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
+            let push = ConePush { gather_radiance: 1, faces: structure.faces, ..Default::default() };
+            dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
+            Ok(())
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_layout_integrates_the_cosine_exactly() {
+        for count in 1..=MAX_CONES {
+            let cones = diffuse_cones(count).expect("layout");
+            assert_eq!(cones.len(), count as usize);
+            let total: f64 = cones.iter().map(|c| c.weight).sum();
+            assert!((total - 1.0).abs() < 1e-12, "{count} cones: weights sum to {total}");
+            let solid: f64 = cones.iter().map(|c| c.solid_angle).sum();
+            assert!((solid - 2.0 * PI).abs() < 1e-9, "{count} cones cover {solid} sr");
+            for cone in &cones {
+                assert!((cone.weight - 1.0 / f64::from(count)).abs() < 1e-12, "equal weights");
+                assert!(cone.direction.z > 0.0 && (cone.direction.length() - 1.0).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn six_cones_are_a_centre_cone_and_a_ring_of_five() {
+        let cones = diffuse_cones(6).expect("layout");
+        assert!((cones[0].direction.z - 1.0).abs() < 1e-12, "the first cone looks along the normal");
+        let tilt = cones[1].direction.z.acos().to_degrees();
+        for cone in &cones[1..] {
+            assert!((cone.direction.z.acos().to_degrees() - tilt).abs() < 1e-9, "one ring");
+        }
+        assert!((35.0..60.0).contains(&tilt), "ring tilt {tilt}");
+        assert!(cones.iter().all(|c| (20.0..45.0).contains(&c.half_angle.to_degrees())));
+    }
+
+    #[test]
+    fn one_cone_is_the_hemisphere_and_the_count_is_bounded() {
+        let cone = diffuse_cones(1).expect("layout")[0];
+        assert!((cone.half_angle - PI / 2.0).abs() < 1e-12 && cone.direction.z == 1.0);
+        assert!(diffuse_cones(0).is_err() && diffuse_cones(MAX_CONES + 1).is_err());
+    }
+}

@@ -1,0 +1,81 @@
+//! Direct light (glsl/direct_light.comp): at every G-buffer pixel, the Lambertian radiance of
+//! every light's shadowed irradiance, with shadows from the light-view depth maps.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::error::Result;
+use crate::gpu_constants::PIXEL_GROUP_EDGE;
+use crate::passes::gbuffer::GBuffer;
+use crate::passes::light_view::LightMaps;
+use crate::shaders;
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, dispatch};
+use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
+
+pub struct DirectLightPass {
+    gpu: Arc<Gpu>,
+    _objects: PassObjects,
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+}
+
+/// The light buffers a pass reads (host-written, so they need no barrier).
+#[derive(Clone, Copy)]
+pub struct LightBuffers<'a> {
+    pub lights: &'a Buffer,
+    pub views: &'a Buffer,
+    pub maps: &'a LightMaps,
+}
+
+impl DirectLightPass {
+    pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        let compute = vk::ShaderStageFlags::COMPUTE;
+        let mut objects = PassObjects::new(gpu);
+        let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let storage = vk::DescriptorType::STORAGE_BUFFER;
+        let set_layout = objects.push_set_layout(&[
+            binding(0, vk::DescriptorType::UNIFORM_BUFFER, 1, compute),
+            binding(1, storage, 1, compute),
+            binding(2, storage, 1, compute),
+            binding(3, sampled, 1, compute),
+            binding(4, sampled, 1, compute),
+            binding(5, sampled, 1, compute),
+            binding(6, sampled, 1, compute),
+            binding(7, vk::DescriptorType::STORAGE_IMAGE, 1, compute),
+        ])?;
+        let layout = objects.compute_layout(&[set_layout], 0)?;
+        let pipeline = objects.compute(layout, shaders::DIRECT_LIGHT_COMP)?;
+        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipeline })
+    }
+
+    /// Records the direct light of `gbuffer` into `output` (RGBA32F).
+    pub fn record(
+        &self,
+        list: &mut PassList<'_>,
+        frame: &Buffer,
+        lights: LightBuffers<'_>,
+        gbuffer: &GBuffer,
+        output: &Image,
+    ) -> Result<()> {
+        let mut uses = gbuffer.read_uses(Access::ComputeSampled);
+        uses.push(Use::image(&lights.maps.depth, Access::ComputeSampled));
+        uses.push(Use::image(output, Access::ComputeWrite).discard());
+        list.pass("direct light", &uses, |cmd| {
+            let nearest = gbuffer.sampler();
+            let descriptors = [
+                Descriptor::Uniform(frame),
+                Descriptor::Storage(lights.lights),
+                Descriptor::Storage(lights.views),
+                Descriptor::Sampled(&gbuffer.depth, nearest),
+                Descriptor::Sampled(&gbuffer.normal, nearest),
+                Descriptor::Sampled(&gbuffer.base, nearest),
+                Descriptor::Sampled(&lights.maps.depth, lights.maps.shadow_sampler()),
+                Descriptor::StorageImage(output),
+            ];
+            let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
+            dispatch(&self.gpu, cmd, (self.pipeline, self.layout), &descriptors, &[], groups);
+            Ok(())
+        })
+    }
+}

@@ -1,0 +1,272 @@
+//! The G-buffer (glsl/gbuffer.{vert,frag}): the scene seen by a pinhole camera with dynamic
+//! rendering into depth (reverse, D32), the shading normal facing the camera, the textured base
+//! colour (alpha-masked texels discarded), metallic-roughness and, for scenes that emit, the
+//! emitted radiance.
+
+use std::sync::Arc;
+
+use ash::vk;
+use glam::{Mat3, Mat4};
+
+use crate::error::{Result, VkResultExt};
+use crate::scene::{DrawCommand, GpuScene, VertexInput};
+use crate::shaders;
+use crate::vk::pipeline::{Descriptor, PassObjects, RasterTargets, binding, push_descriptors};
+use crate::vk::{Access, Buffer, Gpu, Image, ImageDesc, PassList, Use};
+
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+pub const BASE_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+pub const MATERIAL_FORMAT: vk::Format = vk::Format::R8G8_UNORM;
+pub const EMISSION_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+
+/// Per-draw push constants of the rasterising passes; twin of `DrawPush` in glsl/draw.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DrawPush {
+    pub model: [[f32; 4]; 4],
+    pub normal_to_world: [[f32; 4]; 3],
+    pub material_index: u32,
+    /// The light view rendered (light-view pass only).
+    pub view: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+}
+
+const _: () = assert!(size_of::<DrawPush>() <= 128, "Vulkan guarantees only 128 bytes of push constants");
+
+impl DrawPush {
+    pub fn new(draw: &DrawCommand, view: u32) -> Self {
+        let normal = Mat4::from_mat3(Mat3::from_mat4(draw.transform).inverse().transpose());
+        Self {
+            model: draw.transform.to_cols_array_2d(),
+            normal_to_world: [normal.x_axis.to_array(), normal.y_axis.to_array(), normal.z_axis.to_array()],
+            material_index: draw.material,
+            view,
+            ..Default::default()
+        }
+    }
+}
+
+/// The G-buffer images of one frame.
+pub struct GBuffer {
+    gpu: Arc<Gpu>,
+    pub width: u32,
+    pub height: u32,
+    pub depth: Image,
+    pub normal: Image,
+    pub base: Image,
+    pub material: Image,
+    /// Only for scenes that emit.
+    pub emission: Option<Image>,
+    sampler: vk::Sampler,
+}
+
+impl GBuffer {
+    pub fn new(gpu: &Arc<Gpu>, width: u32, height: u32, emission: bool) -> Result<Self> {
+        let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
+        let colour = |name: &str, format| {
+            Image::with_desc(
+                gpu,
+                name,
+                &ImageDesc::image_2d(width, height, format, usage | vk::ImageUsageFlags::COLOR_ATTACHMENT),
+            )
+        };
+        let depth = Image::with_desc(
+            gpu,
+            "g-buffer depth",
+            &ImageDesc::image_2d(width, height, DEPTH_FORMAT, usage | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
+        )?;
+        let normal = colour("g-buffer normal", NORMAL_FORMAT)?;
+        let base = colour("g-buffer base colour", BASE_FORMAT)?;
+        let material = colour("g-buffer metallic-roughness", MATERIAL_FORMAT)?;
+        let emission = if emission { Some(colour("g-buffer emission", EMISSION_FORMAT)?) } else { None };
+        let sampler = nearest_sampler(gpu)?;
+        Ok(Self { gpu: gpu.clone(), width, height, depth, normal, base, material, emission, sampler })
+    }
+
+    /// Nearest, clamped: the passes that read the G-buffer fetch texels.
+    pub fn sampler(&self) -> vk::Sampler {
+        self.sampler
+    }
+
+    pub fn colour_targets(&self) -> impl Iterator<Item = &Image> {
+        [&self.normal, &self.base, &self.material].into_iter().chain(self.emission.iter())
+    }
+
+    pub fn bytes(&self) -> u64 {
+        self.depth.bytes() + self.colour_targets().map(Image::bytes).sum::<u64>()
+    }
+
+    /// What a pass that reads the G-buffer declares.
+    pub fn read_uses(&self, access: Access) -> Vec<Use<'_>> {
+        std::iter::once(&self.depth).chain(self.colour_targets()).map(|image| Use::image(image, access)).collect()
+    }
+}
+
+impl Drop for GBuffer {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU is done with the frame.
+        unsafe { self.gpu.device.destroy_sampler(self.sampler, None) };
+    }
+}
+
+/// A nearest, clamp-to-edge sampler, for images read texel by texel.
+pub(crate) fn nearest_sampler(gpu: &Gpu) -> Result<vk::Sampler> {
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(vk::Filter::NEAREST)
+        .min_filter(vk::Filter::NEAREST)
+        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+        .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE);
+    // SAFETY: valid device and create info.
+    unsafe { gpu.device.create_sampler(&info, None) }.vk("vkCreateSampler")
+}
+
+/// The G-buffer pipelines. Create once per device.
+pub struct GBufferPass {
+    gpu: Arc<Gpu>,
+    _objects: PassObjects,
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+    emissive_pipeline: vk::Pipeline,
+}
+
+const GRAPHICS: vk::ShaderStageFlags =
+    vk::ShaderStageFlags::from_raw(vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw());
+
+impl GBufferPass {
+    pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        let mut objects = PassObjects::new(gpu);
+        let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let fragment = vk::ShaderStageFlags::FRAGMENT;
+        let set_layout = objects.push_set_layout(&[
+            binding(0, vk::DescriptorType::UNIFORM_BUFFER, 1, GRAPHICS),
+            binding(1, vk::DescriptorType::STORAGE_BUFFER, 1, fragment),
+            binding(2, sampled, 1, fragment),
+            binding(3, sampled, 1, fragment),
+            binding(4, sampled, 1, fragment),
+        ])?;
+        let layout = objects.layout(&[set_layout], GRAPHICS, size_of::<DrawPush>() as u32)?;
+        let vertex_input = VertexInput::new();
+        let plain = [NORMAL_FORMAT, BASE_FORMAT, MATERIAL_FORMAT];
+        let emissive = [NORMAL_FORMAT, BASE_FORMAT, MATERIAL_FORMAT, EMISSION_FORMAT];
+        let mut targets = RasterTargets {
+            vertex: shaders::GBUFFER_VERT,
+            fragment: shaders::GBUFFER_FRAG,
+            vertex_input: vertex_input.state(),
+            color_formats: &plain,
+            depth_format: DEPTH_FORMAT,
+            depth_compare: vk::CompareOp::GREATER,
+        };
+        let pipeline = objects.raster(layout, &targets)?;
+        targets.fragment = shaders::GBUFFER_EMISSIVE_FRAG;
+        targets.color_formats = &emissive;
+        let emissive_pipeline = objects.raster(layout, &targets)?;
+        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipeline, emissive_pipeline })
+    }
+
+    /// Records the G-buffer of `scene` seen as `frame` (the frame constants) describes.
+    pub fn record(&self, list: &mut PassList<'_>, scene: &GpuScene, gbuffer: &GBuffer, frame: &Buffer) -> Result<()> {
+        let mut uses = vec![Use::image(&gbuffer.depth, Access::DepthAttachment).discard()];
+        uses.extend(gbuffer.colour_targets().map(|image| Use::image(image, Access::ColorAttachment).discard()));
+        let device = &self.gpu.device;
+        list.pass("g-buffer", &uses, |cmd| {
+            let extent = vk::Extent2D { width: gbuffer.width, height: gbuffer.height };
+            let colour = |image: &Image| {
+                vk::RenderingAttachmentInfo::default()
+                    .image_view(image.view)
+                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })
+            };
+            let colours: Vec<_> = gbuffer.colour_targets().map(colour).collect();
+            let depth = vk::RenderingAttachmentInfo::default()
+                .image_view(gbuffer.depth.view)
+                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                // Reverse depth: 0 is infinitely far.
+                .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } });
+            let rendering = vk::RenderingInfo::default()
+                .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+                .layer_count(1)
+                .color_attachments(&colours)
+                .depth_attachment(&depth);
+            let pipeline = if gbuffer.emission.is_some() { self.emissive_pipeline } else { self.pipeline };
+            // SAFETY: cmd is recording outside a render pass; the attachments are in the layouts the
+            // pass list put them in, and the scene outlives the submission.
+            unsafe {
+                device.cmd_begin_rendering(cmd, &rendering);
+                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+            }
+            set_viewport(device, cmd, extent);
+            draw_scene(&self.gpu, cmd, self.layout, scene, 0, |material| {
+                let textures = &scene.material_textures[material];
+                vec![
+                    Descriptor::Uniform(frame),
+                    Descriptor::Storage(&scene.material_buffer),
+                    Descriptor::Texture(textures.base_color.0, textures.base_color.1),
+                    Descriptor::Texture(textures.metallic_roughness.0, textures.metallic_roughness.1),
+                    Descriptor::Texture(textures.emissive.0, textures.emissive.1),
+                ]
+            });
+            // SAFETY: closes the rendering begun above.
+            unsafe { device.cmd_end_rendering(cmd) };
+            Ok(())
+        })
+    }
+}
+
+/// A viewport and scissor covering `extent`, depth range [0, 1].
+pub(crate) fn set_viewport(device: &ash::Device, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
+    let viewport = [vk::Viewport {
+        x: 0.0,
+        y: 0.0,
+        width: extent.width as f32,
+        height: extent.height as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    }];
+    let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
+    // SAFETY: cmd is recording with a pipeline whose viewport and scissor are dynamic.
+    unsafe {
+        device.cmd_set_viewport(cmd, 0, &viewport);
+        device.cmd_set_scissor(cmd, 0, &scissor);
+    }
+}
+
+/// Draws every draw of `scene` with the bound pipeline and `layout`, pushing the descriptors
+/// `descriptors_for(material)` whenever the material changes.
+pub(crate) fn draw_scene<'a>(
+    gpu: &Gpu,
+    cmd: vk::CommandBuffer,
+    layout: vk::PipelineLayout,
+    scene: &'a GpuScene,
+    view: u32,
+    descriptors_for: impl Fn(usize) -> Vec<Descriptor<'a>>,
+) {
+    let device = &gpu.device;
+    // SAFETY: inside a rendering scope with a pipeline of `layout` bound; the buffers outlive
+    // the submission.
+    unsafe {
+        device.cmd_bind_vertex_buffers(cmd, 0, &[scene.vertex_buffer.raw], &[0]);
+        device.cmd_bind_index_buffer(cmd, scene.index_buffer.raw, 0, vk::IndexType::UINT32);
+    }
+    let mut bound_material = None;
+    for draw in &scene.draws {
+        let material = draw.material as usize;
+        if bound_material != Some(material) {
+            push_descriptors(gpu, cmd, vk::PipelineBindPoint::GRAPHICS, layout, &descriptors_for(material));
+            bound_material = Some(material);
+        }
+        let push = DrawPush::new(draw, view);
+        // SAFETY: as above; the push range covers DrawPush for both stages.
+        unsafe {
+            device.cmd_push_constants(cmd, layout, GRAPHICS, 0, bytemuck::bytes_of(&push));
+            device.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, draw.vertex_offset, 0);
+        }
+    }
+}

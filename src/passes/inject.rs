@@ -1,0 +1,156 @@
+//! Light injection (glsl/inject_light_*.comp), the first of the seed's three steps: every
+//! texel of a light's light-view maps that sees a surface adds the radiance that surface
+//! reflects to the finest voxel holding it, with float atomics, averaged by surface area (see
+//! glsl/inject_light_body.glsl). Texels outside the voxel volume, and texels whose voxel is
+//! empty, are skipped and counted.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::error::Result;
+use crate::gpu_constants::PIXEL_GROUP_EDGE;
+use crate::passes::direct_light::LightBuffers;
+use crate::passes::radiance::{RadiancePush, RadianceTarget};
+use crate::shaders;
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, dispatch};
+use crate::vk::{Access, Buffer, Gpu, PassList, Use};
+
+/// Counters of one radiance update; twin of `InjectStats` in glsl/radiance_types.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct InjectStats {
+    /// Light-view texels that saw a surface.
+    pub texels: u32,
+    /// ... whose surface lies outside the voxel grid.
+    pub outside_volume: u32,
+    /// ... whose voxel (and its neighbours along the normal) is empty.
+    pub missed_voxel: u32,
+    pub pad0: u32,
+}
+
+pub struct InjectPass {
+    gpu: Arc<Gpu>,
+    _objects: PassObjects,
+    octree: (vk::Pipeline, vk::PipelineLayout),
+    dense: (vk::Pipeline, vk::PipelineLayout),
+}
+
+impl InjectPass {
+    pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        let compute = vk::ShaderStageFlags::COMPUTE;
+        let storage = vk::DescriptorType::STORAGE_BUFFER;
+        let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let mut objects = PassObjects::new(gpu);
+        let common = [
+            binding(0, storage, 1, compute),
+            binding(1, storage, 1, compute),
+            binding(2, sampled, 1, compute),
+            binding(3, sampled, 1, compute),
+            binding(4, sampled, 1, compute),
+            binding(5, storage, 1, compute),
+            binding(6, storage, 1, compute),
+            binding(7, storage, 1, compute),
+            binding(8, storage, 1, compute),
+            binding(9, storage, 1, compute),
+        ];
+        let mut octree_bindings = common.to_vec();
+        octree_bindings.extend((10..13).map(|i| binding(i, storage, 1, compute)));
+        let mut dense_bindings = common.to_vec();
+        dense_bindings.push(binding(10, vk::DescriptorType::STORAGE_IMAGE, 1, compute));
+        let push = size_of::<RadiancePush>() as u32;
+        let octree_set = objects.push_set_layout(&octree_bindings)?;
+        let octree_layout = objects.compute_layout(&[octree_set], push)?;
+        let dense_set = objects.push_set_layout(&dense_bindings)?;
+        let dense_layout = objects.compute_layout(&[dense_set], push)?;
+        let octree = (objects.compute(octree_layout, shaders::INJECT_LIGHT_OCTREE_COMP)?, octree_layout);
+        let dense = (objects.compute(dense_layout, shaders::INJECT_LIGHT_DENSE_COMP)?, dense_layout);
+        Ok(Self { gpu: gpu.clone(), _objects: objects, octree, dense })
+    }
+
+    /// A counter buffer for [`InjectPass::record`], readable by the host.
+    pub fn stats_buffer(gpu: &Arc<Gpu>) -> Result<Buffer> {
+        Buffer::new(
+            gpu,
+            "inject stats",
+            size_of::<InjectStats>() as u64,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )
+    }
+
+    /// Zeroes `stats` before a radiance update's first injection.
+    pub fn record_reset(&self, list: &mut PassList<'_>, stats: &Buffer) -> Result<()> {
+        let device = &self.gpu.device;
+        list.pass("inject: reset counters", &[Use::buffer(stats, Access::TransferWrite)], |cmd| {
+            // SAFETY: the buffer was created with TRANSFER_DST.
+            unsafe { device.cmd_fill_buffer(cmd, stats.raw, 0, vk::WHOLE_SIZE, 0) };
+            Ok(())
+        })
+    }
+
+    /// Injects the light view `push.view` of light `push.light` into the accumulators of
+    /// `target`, counting into `stats`.
+    pub fn record(
+        &self,
+        list: &mut PassList<'_>,
+        target: RadianceTarget<'_>,
+        lights: LightBuffers<'_>,
+        stats: &Buffer,
+        push: RadiancePush,
+    ) -> Result<()> {
+        let maps = lights.maps;
+        let (Some(normal), Some(base)) = (&maps.normal, &maps.base) else {
+            return Err(crate::Error::InvalidArgument(
+                "light injection needs the light-view normal and colour maps".into(),
+            ));
+        };
+        let accumulators = target.accumulators().buffers();
+        let mut uses = maps.read_uses();
+        uses.push(Use::buffer(stats, Access::ComputeWrite));
+        uses.extend(accumulators.map(|b| Use::buffer(b, Access::ComputeWrite)));
+        match target {
+            RadianceTarget::Octree { octree, .. } => uses.extend(octree.read_uses()),
+            RadianceTarget::Dense { voxels, .. } => {
+                uses.extend(voxels.occupancy_image().map(|image| Use::image(image, Access::ComputeRead)))
+            }
+        }
+        let name = format!("inject light {} view {}", push.light, push.view);
+        list.pass(&name, &uses, |cmd| {
+            let nearest = maps.nearest_sampler();
+            let mut descriptors = vec![
+                Descriptor::Storage(lights.lights),
+                Descriptor::Storage(lights.views),
+                Descriptor::Sampled(&maps.depth, nearest),
+                Descriptor::Sampled(normal, nearest),
+                Descriptor::Sampled(base, nearest),
+                Descriptor::Storage(stats),
+                Descriptor::Storage(accumulators[0]),
+                Descriptor::Storage(accumulators[1]),
+                Descriptor::Storage(accumulators[2]),
+                Descriptor::Storage(accumulators[3]),
+            ];
+            let pipeline = match target {
+                RadianceTarget::Octree { octree, .. } => {
+                    descriptors.extend([
+                        Descriptor::Storage(octree.node_buffer()),
+                        Descriptor::Storage(octree.value_buffer()),
+                        Descriptor::Storage(octree.state_buffer()),
+                    ]);
+                    self.octree
+                }
+                RadianceTarget::Dense { voxels, .. } => {
+                    let occupancy = voxels.occupancy_image().ok_or_else(|| {
+                        crate::Error::InvalidArgument("dense light injection needs a dense voxel grid".into())
+                    })?;
+                    descriptors.push(Descriptor::StorageImage(occupancy));
+                    self.dense
+                }
+            };
+            let groups = Groups::covering(push.map_size, push.map_size, PIXEL_GROUP_EDGE);
+            dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
+            Ok(())
+        })
+    }
+}

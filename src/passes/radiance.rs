@@ -1,0 +1,540 @@
+//! Radiance storage and its filter (glsl/radiance_*.comp): per-voxel accumulators that light
+//! injection fills, each leaf's resolved radiance (plus its emission), filtered up the levels
+//! premultiplied by opacity like the albedo, and for the octree a brick pool of radiance with
+//! the albedo bricks' layout. Lookups through the one sampling interface then return filtered
+//! radiance and opacity at any level.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::error::{Error, Result, VkResultExt};
+use crate::passes::bricks::BrickPool;
+use crate::passes::octree::{DispatchArgs, Octree, OctreeState};
+use crate::passes::voxelize::VoxelGrid;
+use crate::shaders;
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, dispatch};
+use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
+
+/// Radiance images hold half floats: 5.5e-4 relative precision, values up to 65504.
+pub const RADIANCE_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+
+/// Push constants of the injection and radiance passes; twin of `RadiancePush` in
+/// glsl/radiance_types.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct RadiancePush {
+    pub grid_origin: [f32; 4],
+    pub view: u32,
+    pub light: u32,
+    pub map_size: u32,
+    pub leaf_level: u32,
+    pub level: u32,
+    pub emission_scale: f32,
+    /// Directions per filtered value: 6 (anisotropic) or 1 (isotropic).
+    pub faces: u32,
+    /// The direction a dense filter pass works on.
+    pub face: u32,
+}
+
+/// Directions of anisotropic radiance: +x, -x, +y, -y, +z, -z (what a ray travelling that way
+/// sees).
+pub const ANISOTROPIC_FACES: u32 = 6;
+
+/// Per-slot float sums of injected radiance (times area weight) and of the weights.
+pub struct Accumulators {
+    pub red: Buffer,
+    pub green: Buffer,
+    pub blue: Buffer,
+    pub weight: Buffer,
+}
+
+impl Accumulators {
+    fn new(gpu: &Arc<Gpu>, slots: u64) -> Result<Self> {
+        let bytes = slots.max(1) * 4;
+        let range = u64::from(gpu.properties.limits.max_storage_buffer_range);
+        if bytes > range {
+            return Err(Error::Limit {
+                what: "radiance accumulator in bytes",
+                requested: bytes,
+                limit: range,
+                why: "maxStorageBufferRange of the device: one shader binding cannot address more",
+            });
+        }
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
+        let buffer = |name: &str| Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly);
+        Ok(Self {
+            red: buffer("radiance sum red")?,
+            green: buffer("radiance sum green")?,
+            blue: buffer("radiance sum blue")?,
+            weight: buffer("radiance weight")?,
+        })
+    }
+
+    pub fn buffers(&self) -> [&Buffer; 4] {
+        [&self.red, &self.green, &self.blue, &self.weight]
+    }
+
+    fn bytes(&self) -> u64 {
+        self.buffers().iter().map(|b| b.size).sum()
+    }
+}
+
+/// The octree's radiance: an RGBA32F value per leaf, `faces` per interior node, and a brick per
+/// interior node and face (faces side by side along x).
+pub struct OctreeRadiance {
+    gpu: Arc<Gpu>,
+    pub faces: u32,
+    pub leaf_radiance: Buffer,
+    pub interior_radiance: Buffer,
+    pub accumulators: Accumulators,
+    pub bricks: Image,
+    sampler: vk::Sampler,
+}
+
+/// The dense grid's radiance: an RGBA16F image of the leaves, and per face a pyramid from level
+/// leaf_level - 1 up (mip m holds level leaf_level - 1 - m).
+pub struct DenseRadiance {
+    gpu: Arc<Gpu>,
+    pub faces: u32,
+    pub leaves: Image,
+    pub face_pyramids: Vec<Image>,
+    /// Per face, one view per mip level.
+    level_views: Vec<Vec<vk::ImageView>>,
+    pub accumulators: Accumulators,
+    sampler: vk::Sampler,
+}
+
+/// Radiance storage for one of the two structures.
+pub enum RadianceStorage {
+    Octree(OctreeRadiance),
+    Dense(DenseRadiance),
+}
+
+/// The structure radiance is stored for, with its storage.
+#[derive(Clone, Copy)]
+pub enum RadianceTarget<'a> {
+    Octree { octree: &'a Octree, radiance: &'a OctreeRadiance },
+    Dense { voxels: &'a VoxelGrid, radiance: &'a DenseRadiance },
+}
+
+impl OctreeRadiance {
+    /// Storage for `octree` (after its build completed) with `faces` directions, with bricks
+    /// laid out like `albedo`.
+    pub fn new(gpu: &Arc<Gpu>, octree: &Octree, albedo: &BrickPool, faces: u32) -> Result<Self> {
+        let state = octree.read_state()?;
+        let leaves = state.levels[octree.leaf_level as usize];
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
+        let leaf_radiance = checked_buffer(gpu, "octree leaf radiance", u64::from(leaves.node_count) * 16, storage)?;
+        let interior = u64::from(leaves.first_node) * u64::from(faces) * 16;
+        let interior_radiance = checked_buffer(gpu, "octree interior radiance", interior, storage)?;
+        let accumulators = Accumulators::new(gpu, u64::from(leaves.node_count))?;
+        let extent = albedo.albedo.extent;
+        let width = extent.width * faces;
+        let limit = gpu.properties.limits.max_image_dimension3_d;
+        if width > limit {
+            return Err(Error::Limit {
+                what: "radiance brick image width in texels",
+                requested: u64::from(width),
+                limit: u64::from(limit),
+                why: "maxImageDimension3D of the device (the faces lie side by side)",
+            });
+        }
+        let bricks = Image::new(
+            gpu,
+            "radiance bricks",
+            vk::ImageType::TYPE_3D,
+            vk::Extent3D { width, ..extent },
+            RADIANCE_FORMAT,
+            1,
+            vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC,
+        )?;
+        let sampler = linear_sampler(gpu, vk::SamplerAddressMode::CLAMP_TO_EDGE, 1)?;
+        Ok(Self { gpu: gpu.clone(), faces, leaf_radiance, interior_radiance, accumulators, bricks, sampler })
+    }
+
+    pub fn sampler(&self) -> vk::Sampler {
+        self.sampler
+    }
+
+    pub fn bytes(&self) -> u64 {
+        self.leaf_radiance.size + self.interior_radiance.size + self.accumulators.bytes() + self.bricks.bytes()
+    }
+}
+
+/// A device-local storage buffer of `bytes`, refused beyond maxStorageBufferRange.
+fn checked_buffer(gpu: &Arc<Gpu>, name: &'static str, bytes: u64, usage: vk::BufferUsageFlags) -> Result<Buffer> {
+    let range = u64::from(gpu.properties.limits.max_storage_buffer_range);
+    if bytes > range {
+        return Err(Error::Limit {
+            what: name,
+            requested: bytes,
+            limit: range,
+            why: "maxStorageBufferRange of the device: one shader binding cannot address more",
+        });
+    }
+    Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly)
+}
+
+impl Drop for OctreeRadiance {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU is done with the storage.
+        unsafe { self.gpu.device.destroy_sampler(self.sampler, None) };
+    }
+}
+
+impl DenseRadiance {
+    pub fn new(gpu: &Arc<Gpu>, voxels: &VoxelGrid, faces: u32) -> Result<Self> {
+        let n = voxels.grid.resolution;
+        if !n.is_power_of_two() || n < 2 {
+            return Err(Error::InvalidArgument(format!("dense radiance needs a power-of-two resolution, not {n}")));
+        }
+        let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
+        let cube = |side: u32| vk::Extent3D { width: side, height: side, depth: side };
+        let leaves = Image::new(gpu, "radiance leaves", vk::ImageType::TYPE_3D, cube(n), RADIANCE_FORMAT, 1, usage)?;
+        let levels = n.trailing_zeros();
+        let mut radiance = Self {
+            gpu: gpu.clone(),
+            faces,
+            leaves,
+            face_pyramids: Vec::new(),
+            level_views: Vec::new(),
+            accumulators: Accumulators::new(gpu, u64::from(n).pow(3))?,
+            sampler: vk::Sampler::null(),
+        };
+        for face in 0..faces {
+            let name = format!("radiance pyramid face {face}");
+            let pyramid = Image::new(gpu, &name, vk::ImageType::TYPE_3D, cube(n / 2), RADIANCE_FORMAT, levels, usage)?;
+            let mut views = Vec::with_capacity(levels as usize);
+            for mip in 0..levels {
+                let info = vk::ImageViewCreateInfo::default()
+                    .image(pyramid.raw)
+                    .view_type(vk::ImageViewType::TYPE_3D)
+                    .format(RADIANCE_FORMAT)
+                    .subresource_range(crate::vk::color_range(1).base_mip_level(mip));
+                // SAFETY: the image is alive and has this mip level.
+                views.push(unsafe { gpu.device.create_image_view(&info, None) }.vk("vkCreateImageView")?);
+            }
+            radiance.level_views.push(views);
+            radiance.face_pyramids.push(pyramid);
+        }
+        radiance.sampler = linear_sampler(gpu, vk::SamplerAddressMode::CLAMP_TO_BORDER, levels + 1)?;
+        Ok(radiance)
+    }
+
+    pub fn sampler(&self) -> vk::Sampler {
+        self.sampler
+    }
+
+    pub fn bytes(&self) -> u64 {
+        self.leaves.bytes() + self.face_pyramids.iter().map(Image::bytes).sum::<u64>() + self.accumulators.bytes()
+    }
+
+    /// The storage view of `level` (below the leaves) of face `face`'s pyramid.
+    fn level_view(&self, face: u32, level: u32, leaf_level: u32) -> vk::ImageView {
+        self.level_views[face as usize][(leaf_level - 1 - level) as usize]
+    }
+}
+
+impl Drop for DenseRadiance {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU is done with the storage; null handles (creation
+        // failed half-way) are ignored.
+        unsafe {
+            self.gpu.device.destroy_sampler(self.sampler, None);
+            for &view in self.level_views.iter().flatten() {
+                self.gpu.device.destroy_image_view(view, None);
+            }
+        }
+    }
+}
+
+impl RadianceStorage {
+    pub fn bytes(&self) -> u64 {
+        match self {
+            RadianceStorage::Octree(r) => r.bytes(),
+            RadianceStorage::Dense(r) => r.bytes(),
+        }
+    }
+
+    pub fn faces(&self) -> u32 {
+        match self {
+            RadianceStorage::Octree(r) => r.faces,
+            RadianceStorage::Dense(r) => r.faces,
+        }
+    }
+}
+
+impl<'a> RadianceTarget<'a> {
+    pub fn accumulators(self) -> &'a Accumulators {
+        match self {
+            RadianceTarget::Octree { radiance, .. } => &radiance.accumulators,
+            RadianceTarget::Dense { radiance, .. } => &radiance.accumulators,
+        }
+    }
+
+    pub fn faces(self) -> u32 {
+        match self {
+            RadianceTarget::Octree { radiance, .. } => radiance.faces,
+            RadianceTarget::Dense { radiance, .. } => radiance.faces,
+        }
+    }
+
+    /// The image cone tracing samples (radiance bricks, or the dense leaves), the dense face
+    /// pyramids, and the sampler.
+    pub fn sampled(self) -> (&'a Image, Vec<&'a Image>, vk::Sampler) {
+        match self {
+            RadianceTarget::Octree { radiance, .. } => (&radiance.bricks, Vec::new(), radiance.sampler),
+            RadianceTarget::Dense { radiance, .. } => {
+                (&radiance.leaves, radiance.face_pyramids.iter().collect(), radiance.sampler)
+            }
+        }
+    }
+}
+
+/// A trilinear sampler; a border of transparent black where the address mode is a border.
+fn linear_sampler(gpu: &Gpu, address: vk::SamplerAddressMode, levels: u32) -> Result<vk::Sampler> {
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(vk::Filter::LINEAR)
+        .min_filter(vk::Filter::LINEAR)
+        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+        .address_mode_u(address)
+        .address_mode_v(address)
+        .address_mode_w(address)
+        .border_color(vk::BorderColor::FLOAT_TRANSPARENT_BLACK)
+        .max_lod(levels as f32);
+    // SAFETY: valid device and create info.
+    unsafe { gpu.device.create_sampler(&info, None) }.vk("vkCreateSampler")
+}
+
+/// The radiance filter's pipelines. Create once per device.
+pub struct RadianceFilter {
+    gpu: Arc<Gpu>,
+    _objects: PassObjects,
+    octree_layout: vk::PipelineLayout,
+    dense_layout: vk::PipelineLayout,
+    octree: [vk::Pipeline; 5],
+    dense: [vk::Pipeline; 4],
+}
+
+/// The steps of the filter, indexing the pipeline arrays.
+#[derive(Clone, Copy)]
+enum Step {
+    Leaves = 0,
+    Resolve = 1,
+    Emission = 2,
+    Mip = 3,
+    Bricks = 4,
+}
+
+/// Edge of the dense passes' 3D workgroups (local_size in radiance_dense.glsl).
+const DENSE_GROUP_EDGE: u32 = 4;
+
+fn level_dispatch_offset(level: u32) -> u64 {
+    (std::mem::offset_of!(OctreeState, level_dispatch) + level as usize * size_of::<DispatchArgs>()) as u64
+}
+
+impl RadianceFilter {
+    pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        let compute = vk::ShaderStageFlags::COMPUTE;
+        let storage = vk::DescriptorType::STORAGE_BUFFER;
+        let image = vk::DescriptorType::STORAGE_IMAGE;
+        let mut objects = PassObjects::new(gpu);
+        let mut octree_bindings: Vec<_> = (0..10).map(|i| binding(i, storage, 1, compute)).collect();
+        octree_bindings.push(binding(10, image, 1, compute));
+        let octree_set = objects.push_set_layout(&octree_bindings)?;
+        let dense_set = objects.push_set_layout(&[
+            binding(0, image, 1, compute),
+            binding(1, image, 1, compute),
+            binding(2, image, 3, compute),
+            binding(3, storage, 1, compute),
+            binding(4, storage, 1, compute),
+            binding(5, storage, 1, compute),
+            binding(6, storage, 1, compute),
+            binding(7, image, 1, compute),
+            binding(8, image, 1, compute),
+            binding(9, image, 1, compute),
+        ])?;
+        let push = size_of::<RadiancePush>() as u32;
+        let octree_layout = objects.compute_layout(&[octree_set], push)?;
+        let dense_layout = objects.compute_layout(&[dense_set], push)?;
+        let octree = [
+            objects.compute(octree_layout, shaders::RADIANCE_LEAVES_OCTREE_COMP)?,
+            objects.compute(octree_layout, shaders::RADIANCE_RESOLVE_OCTREE_COMP)?,
+            objects.compute(octree_layout, shaders::RADIANCE_EMISSION_OCTREE_COMP)?,
+            objects.compute(octree_layout, shaders::RADIANCE_MIP_OCTREE_COMP)?,
+            objects.compute(octree_layout, shaders::RADIANCE_BRICKS_OCTREE_COMP)?,
+        ];
+        let dense = [
+            objects.compute(dense_layout, shaders::RADIANCE_LEAVES_DENSE_COMP)?,
+            objects.compute(dense_layout, shaders::RADIANCE_RESOLVE_DENSE_COMP)?,
+            objects.compute(dense_layout, shaders::RADIANCE_EMISSION_DENSE_COMP)?,
+            objects.compute(dense_layout, shaders::RADIANCE_MIP_DENSE_COMP)?,
+        ];
+        Ok(Self { gpu: gpu.clone(), _objects: objects, octree_layout, dense_layout, octree, dense })
+    }
+
+    /// Starts the leaves over: no radiance, the leaf's opacity.
+    pub fn record_leaves(&self, list: &mut PassList<'_>, target: RadianceTarget<'_>, push: RadiancePush) -> Result<()> {
+        self.run(list, "radiance: leaves", target, Step::Leaves, push)
+    }
+
+    /// Clears the accumulators before a light is injected.
+    pub fn record_clear(&self, list: &mut PassList<'_>, target: RadianceTarget<'_>) -> Result<()> {
+        let accumulators = target.accumulators();
+        let uses: Vec<Use> = accumulators.buffers().iter().map(|b| Use::buffer(b, Access::TransferWrite)).collect();
+        let device = &self.gpu.device;
+        list.pass("radiance: clear accumulators", &uses, |cmd| {
+            for buffer in accumulators.buffers() {
+                // SAFETY: the buffer was created with TRANSFER_DST; 0 is +0.0 in every slot.
+                unsafe { device.cmd_fill_buffer(cmd, buffer.raw, 0, vk::WHOLE_SIZE, 0) };
+            }
+            Ok(())
+        })
+    }
+
+    /// Adds the injected light's area-weighted mean to every leaf.
+    pub fn record_resolve(
+        &self,
+        list: &mut PassList<'_>,
+        name: &str,
+        target: RadianceTarget<'_>,
+        push: RadiancePush,
+    ) -> Result<()> {
+        self.run(list, name, target, Step::Resolve, push)
+    }
+
+    /// Adds every occupied leaf's emission.
+    pub fn record_emission(
+        &self,
+        list: &mut PassList<'_>,
+        target: RadianceTarget<'_>,
+        push: RadiancePush,
+    ) -> Result<()> {
+        self.run(list, "radiance: emission", target, Step::Emission, push)
+    }
+
+    /// Filters the leaves up every level (every face), and fills the octree's radiance bricks.
+    pub fn record_filter(&self, list: &mut PassList<'_>, target: RadianceTarget<'_>, push: RadiancePush) -> Result<()> {
+        let push = RadiancePush { faces: target.faces(), ..push };
+        for level in (0..push.leaf_level).rev() {
+            let push = RadiancePush { level, ..push };
+            match target {
+                RadianceTarget::Octree { .. } => {
+                    self.run(list, &format!("radiance L{level}: mip"), target, Step::Mip, push)?
+                }
+                // One dispatch per face: each face's pyramid has its own storage views.
+                RadianceTarget::Dense { .. } => {
+                    for face in 0..push.faces {
+                        let push = RadiancePush { face, ..push };
+                        self.run(list, &format!("radiance L{level}: mip face {face}"), target, Step::Mip, push)?;
+                    }
+                }
+            }
+        }
+        if let RadianceTarget::Octree { .. } = target {
+            for level in 0..push.leaf_level {
+                let push = RadiancePush { level, ..push };
+                self.run(list, &format!("radiance L{level}: bricks"), target, Step::Bricks, push)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn run(
+        &self,
+        list: &mut PassList<'_>,
+        name: &str,
+        target: RadianceTarget<'_>,
+        step: Step,
+        push: RadiancePush,
+    ) -> Result<()> {
+        let accumulators = target.accumulators().buffers();
+        let sums = accumulators.map(|b| Use::buffer(b, Access::ComputeRead));
+        let push = RadiancePush { faces: target.faces(), ..push };
+        match target {
+            RadianceTarget::Octree { octree, radiance } => {
+                let mut uses: Vec<Use> = octree.read_uses().to_vec();
+                uses.extend(sums);
+                uses.push(Use::buffer(&radiance.leaf_radiance, Access::ComputeWrite));
+                uses.push(Use::buffer(&radiance.interior_radiance, Access::ComputeWrite));
+                if let Step::Bricks = step {
+                    let bricks = Use::image(&radiance.bricks, Access::ComputeWrite);
+                    uses.push(if push.level == 0 { bricks.discard() } else { bricks });
+                }
+                let level = if matches!(step, Step::Mip | Step::Bricks) { push.level } else { push.leaf_level };
+                list.pass(name, &uses, |cmd| {
+                    let descriptors = [
+                        Descriptor::Storage(octree.node_buffer()),
+                        Descriptor::Storage(octree.value_buffer()),
+                        Descriptor::Storage(octree.cell_buffer()),
+                        Descriptor::Storage(octree.state_buffer()),
+                        Descriptor::Storage(&radiance.leaf_radiance),
+                        Descriptor::Storage(&radiance.interior_radiance),
+                        Descriptor::Storage(accumulators[0]),
+                        Descriptor::Storage(accumulators[1]),
+                        Descriptor::Storage(accumulators[2]),
+                        Descriptor::Storage(accumulators[3]),
+                        Descriptor::StorageImage(&radiance.bricks),
+                    ];
+                    let groups = Groups::Indirect(octree.state_buffer(), level_dispatch_offset(level));
+                    let pipeline = (self.octree[step as usize], self.octree_layout);
+                    dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
+                    Ok(())
+                })
+            }
+            RadianceTarget::Dense { voxels, radiance } => {
+                let mut uses: Vec<Use> = voxels.images().map(|image| Use::image(image, Access::ComputeRead)).collect();
+                uses.extend(sums);
+                let (finer, coarser) = match step {
+                    Step::Mip => {
+                        let pyramid = &radiance.face_pyramids[push.face as usize];
+                        let finer = if push.level + 1 == push.leaf_level {
+                            uses.push(Use::image(&radiance.leaves, Access::ComputeRead));
+                            radiance.leaves.view
+                        } else {
+                            radiance.level_view(push.face, push.level + 1, push.leaf_level)
+                        };
+                        let written = Use::image(pyramid, Access::ComputeWrite);
+                        uses.push(if push.level + 1 == push.leaf_level { written.discard() } else { written });
+                        ([finer], [radiance.level_view(push.face, push.level, push.leaf_level)])
+                    }
+                    _ => {
+                        let written = Use::image(&radiance.leaves, Access::ComputeWrite);
+                        uses.push(if let Step::Leaves = step { written.discard() } else { written });
+                        ([radiance.leaves.view], [radiance.leaves.view])
+                    }
+                };
+                let (occupancy, count, emission) = voxels.emission_views();
+                let (occupancy, count, leaves) = ([occupancy], [count], [radiance.leaves.view]);
+                list.pass(name, &uses, |cmd| {
+                    let descriptors = [
+                        Descriptor::StorageViews(&occupancy),
+                        Descriptor::StorageViews(&count),
+                        Descriptor::StorageViews(&emission),
+                        Descriptor::Storage(accumulators[0]),
+                        Descriptor::Storage(accumulators[1]),
+                        Descriptor::Storage(accumulators[2]),
+                        Descriptor::Storage(accumulators[3]),
+                        Descriptor::StorageViews(&leaves),
+                        Descriptor::StorageViews(&finer),
+                        Descriptor::StorageViews(&coarser),
+                    ];
+                    let level = if let Step::Mip = step { push.level } else { push.leaf_level };
+                    let edge = (1u32 << level).div_ceil(DENSE_GROUP_EDGE);
+                    let pipeline = (self.dense[step as usize], self.dense_layout);
+                    dispatch(
+                        &self.gpu,
+                        cmd,
+                        pipeline,
+                        &descriptors,
+                        bytemuck::bytes_of(&push),
+                        Groups::Direct([edge; 3]),
+                    );
+                    Ok(())
+                })
+            }
+        }
+    }
+}
