@@ -3,14 +3,17 @@
 // premultiplied value and opacity, seen along `direction`). Distances are in leaf voxels; the
 // grid spans [0, 2^leaf_level]^3.
 //
-// A cone of half-angle theta at distance t has diameter d = max(1, 2 t tan(theta)); it samples
-// at mip m = log2(d) (level leaf_level - m, blending the two nearest levels), clamped to
-// [1, leaf_level]: a level-L sample averages cells of 2^(leaf_level - L) voxels. Samples
+// A cone of half-angle theta at distance t has diameter d = max(1, 2 t tan(theta)). It samples
+// the level whose filter spans d: a level-L lookup averages a box of one level-L cell
+// (v = 2^(leaf_level - L) voxels) around each corner of its lattice and blends the corners
+// trilinearly, a kernel 2v wide, so v = d / 2: mip m = log2(d) - 1 (level leaf_level - m,
+// blending the two nearest levels), clamped to [1, leaf_level]. Samples
 // composite front to back, c += (1 - a) a_s c_s and a += (1 - a) a_s, with the sample's opacity
 // corrected for the step length s relative to the sampled voxel size v: a_s = 1 - (1 - a)^(s/v).
-// A step is step_fraction * d, at least VOXGI_MIN_CONE_STEP_VOXELS; the march ends at
-// VOXGI_CONE_OPACITY_STOP opacity, at max_t, on leaving the volume, or after
-// VOXGI_MAX_CONE_STEPS steps, whichever comes first.
+// A step is step_fraction * d, at least VOXGI_MIN_CONE_STEP_VOXELS, and samples at its far end;
+// the march ends at VOXGI_CONE_OPACITY_STOP opacity, at max_t, past the volume's fringe (see
+// outside_falloff), or after VOXGI_MAX_CONE_STEPS steps, whichever comes first. A cone that
+// starts outside the volume sees nothing.
 #ifndef VOXGI_CONE
 #define VOXGI_CONE
 
@@ -41,27 +44,48 @@ vec4 sample_cone(vec3 p, float mip, uint leaf_level, vec3 direction) {
     return mix(fine_value, coarse_value, mip - fine);
 }
 
+// Distance along the unit `direction` from `origin` (inside the grid) to where it leaves
+// [0, resolution]^3.
+float volume_exit(vec3 origin, vec3 direction, float resolution) {
+    bvec3 moving = greaterThanEqual(abs(direction), vec3(VOXGI_TRACE_MIN_DIRECTION));
+    vec3 far_plane = mix(vec3(0.0), vec3(resolution), greaterThan(direction, vec3(0.0)));
+    vec3 t = mix(vec3(3.0e38), (far_plane - origin) / mix(vec3(1.0), direction, moving), moving);
+    return max(min(t.x, min(t.y, t.z)), 0.0);
+}
+
 ConeResult march_cone(vec3 origin, vec3 direction, float tan_half_angle, float max_t, float near_t,
                       float step_fraction, uint leaf_level) {
     ConeResult result = ConeResult(vec3(0.0), 0.0, 0.0);
     float resolution = float(1u << leaf_level);
+    if (any(lessThan(origin, vec3(0.0))) || any(greaterThan(origin, vec3(resolution)))) {
+        return result;  // starts outside the volume: sees nothing
+    }
     bool near_done = !(near_t > 0.0);
+    // One step ends exactly where the cone leaves the grid, so a wall on its boundary is
+    // sampled where its lattice value is whole; the march then goes on through the fringe.
+    float exit_t = volume_exit(origin, direction, resolution);
     float t = 0.0;
     for (uint i = 0u; i < VOXGI_MAX_CONE_STEPS; ++i) {
         if (!(t < max_t) || result.opacity >= VOXGI_CONE_OPACITY_STOP) {
             break;
         }
-        vec3 p = origin + direction * t;
-        if (any(lessThan(p, vec3(0.0))) || any(greaterThan(p, vec3(resolution)))) {
-            break;  // left the volume: nothing more to see
+        // Each step samples at its far end, with the diameter there.
+        float step_length = max(max(2.0 * t * tan_half_angle, 1.0) * step_fraction, VOXGI_MIN_CONE_STEP_VOXELS);
+        float next_t = min(t + step_length, max_t);
+        if (t < exit_t && next_t > exit_t) {
+            next_t = exit_t;
         }
-        float diameter = max(2.0 * t * tan_half_angle, 1.0);
-        float mip = clamp(log2(diameter), 1.0, float(leaf_level));
-        float step_length = min(max(diameter * step_fraction, VOXGI_MIN_CONE_STEP_VOXELS), max_t - t);
+        step_length = next_t - t;
+        float diameter = max(2.0 * next_t * tan_half_angle, 1.0);
+        float mip = clamp(log2(diameter) - 1.0, 1.0, float(leaf_level));
+        float voxel = exp2(mip);
+        vec3 p = origin + direction * next_t;
+        if (any(lessThan(p, vec3(-voxel))) || any(greaterThan(p, vec3(resolution + voxel)))) {
+            break;  // past the volume's fringe: nothing more to see
+        }
         vec4 s = sample_cone(p, mip, leaf_level, direction);
         float opacity = clamp(s.a, 0.0, 1.0);
-        float voxel = exp2(mip);
-        if (!near_done && t + step_length >= near_t) {
+        if (!near_done && next_t >= near_t) {
             float partial = corrected_opacity(opacity, (near_t - t) / voxel);
             result.near_opacity = result.opacity + (1.0 - result.opacity) * partial;
             near_done = true;
@@ -71,7 +95,7 @@ ConeResult march_cone(vec3 origin, vec3 direction, float tan_half_angle, float m
             result.radiance += (1.0 - result.opacity) * corrected * (s.rgb / opacity);
         }
         result.opacity += (1.0 - result.opacity) * corrected;
-        t += step_length;
+        t = next_t;
     }
     if (!near_done) {
         result.near_opacity = result.opacity;

@@ -1,31 +1,33 @@
-// The dense grid's lookups for cone tracing. With `cone_faces` 0, `voxel_texture` is one
-// isotropic pyramid of every level (the albedo pyramid, for AO alone). Otherwise it holds the
-// leaves, and the levels above come from one pyramid per face (1: isotropic, 6: anisotropic, see
-// radiance_types.glsl), mip 0 at level leaf_level - 1; an anisotropic lookup blends the three
-// faces the direction travels along, weighted by the squared direction components.
-#include "dense_sample.glsl"
-
-vec4 face_sample(uint face, vec3 p, uint level, uint leaf_level) {
-    uint finest = leaf_level - 1u;
-    switch (min(face, cone_faces - 1u)) {
-        case 0u: return sample_pyramid(face_texture_0, p, level, leaf_level, finest);
-        case 1u: return sample_pyramid(face_texture_1, p, level, leaf_level, finest);
-        case 2u: return sample_pyramid(face_texture_2, p, level, leaf_level, finest);
-        case 3u: return sample_pyramid(face_texture_3, p, level, leaf_level, finest);
-        case 4u: return sample_pyramid(face_texture_4, p, level, leaf_level, finest);
-        default: return sample_pyramid(face_texture_5, p, level, leaf_level, finest);
-    }
-}
+// The dense grid's lookups for cone tracing: one trilinear fetch in `voxel_texture`, a lattice
+// atlas (dense_lattice.glsl) of `cone_faces` faces (1: isotropic, 6: anisotropic, see
+// opacity.glsl) holding radiance and opacity, or with `cone_opacity_only` the directional
+// opacity alone (in red). An anisotropic lookup combines the three faces the direction travels
+// along (combine_faces).
+#include "dense_lattice.glsl"
+#include "opacity.glsl"
+#include "lattice_fringe.glsl"
 
 vec4 sample_structure(vec3 p, uint level, uint leaf_level, vec3 direction) {
-    if (cone_faces == 0u || level + 1u >= leaf_level) {
-        return sample_voxels(voxel_texture, p, level, leaf_level);
+    float spacing = float(1u << (leaf_level - level - 1u));
+    float falloff = outside_falloff(p, spacing, float(1u << leaf_level));
+    if (falloff <= 0.0) {
+        return vec4(0.0);
     }
-    if (cone_faces == 1u) {
-        return face_sample(0u, p, level, leaf_level);
+    float last = float(lattice_points(level) - 1);
+    vec3 lattice = clamp(p / spacing, vec3(0.0), vec3(last)) + 0.5;
+    vec3 size = vec3(textureSize(voxel_texture, 0));
+    vec4 value = vec4(0.0);
+    if (cone_faces <= 1u) {
+        value = textureLod(voxel_texture, (vec3(lattice_origin(0u, level, leaf_level)) + lattice) / size, 0.0);
+    } else {
+        uvec3 face = uvec3(0u, 2u, 4u) + uvec3(lessThan(direction, vec3(0.0)));
+        vec4 faces[3];
+        for (int axis = 0; axis < 3; ++axis) {
+            vec3 at = vec3(lattice_origin(face[axis], level, leaf_level)) + lattice;
+            vec4 texel_value = textureLod(voxel_texture, at / size, 0.0);
+            faces[axis] = cone_opacity_only ? vec4(0.0, 0.0, 0.0, texel_value.r) : texel_value;
+        }
+        return falloff * combine_faces(faces, direction * direction);
     }
-    vec3 weight = direction * direction;
-    uvec3 face = uvec3(0u, 2u, 4u) + uvec3(lessThan(direction, vec3(0.0)));
-    return weight.x * face_sample(face.x, p, level, leaf_level) + weight.y * face_sample(face.y, p, level, leaf_level)
-         + weight.z * face_sample(face.z, p, level, leaf_level);
+    return falloff * (cone_opacity_only ? vec4(0.0, 0.0, 0.0, value.r) : value);
 }

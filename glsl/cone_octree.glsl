@@ -1,26 +1,34 @@
 // The octree's lookups for cone tracing: bricks whose `cone_faces` faces (1: isotropic, 6:
-// anisotropic, see radiance_types.glsl) lie side by side along x in `voxel_texture`. An
-// anisotropic lookup blends the three faces the direction travels along, weighted by the
-// squared direction components (which sum to 1); the node is found once for all three.
+// anisotropic, see opacity.glsl) lie side by side along x in `voxel_texture`, holding radiance
+// and opacity, or with `cone_opacity_only` the directional opacity alone (in red). An
+// anisotropic lookup combines the three faces the direction travels along (combine_faces); the
+// node is found once for all three.
 #include "octree_nodes.glsl"
 #include "octree_sample.glsl"
+#include "opacity.glsl"
+#include "lattice_fringe.glsl"
 
 vec4 sample_structure(vec3 p, uint level, uint leaf_level, vec3 direction) {
+    float resolution = float(1u << leaf_level);
+    float falloff = outside_falloff(p, float(1u << (leaf_level - level - 1u)), resolution);
     vec3 texel;
-    if (!brick_texel(p, level, leaf_level, texel)) {
+    if (falloff <= 0.0 || !brick_texel(clamp(p, vec3(0.0), vec3(resolution)), level, leaf_level, texel)) {
         return vec4(0.0);
     }
     vec3 size = vec3(textureSize(voxel_texture, 0));
-    if (cone_faces <= 1u) {
-        return textureLod(voxel_texture, texel / size, 0.0);
-    }
-    float face_width = float(VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE);
-    vec3 weight = direction * direction;
-    uvec3 face = uvec3(0u, 2u, 4u) + uvec3(lessThan(direction, vec3(0.0)));
     vec4 value = vec4(0.0);
-    for (int axis = 0; axis < 3; ++axis) {
-        vec3 at = texel + vec3(float(face[axis]) * face_width, 0.0, 0.0);
-        value += weight[axis] * textureLod(voxel_texture, at / size, 0.0);
+    if (cone_faces <= 1u) {
+        value = textureLod(voxel_texture, texel / size, 0.0);
+    } else {
+        float face_width = float(VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE);
+        uvec3 face = uvec3(0u, 2u, 4u) + uvec3(lessThan(direction, vec3(0.0)));
+        vec4 faces[3];
+        for (int axis = 0; axis < 3; ++axis) {
+            vec3 at = texel + vec3(float(face[axis]) * face_width, 0.0, 0.0);
+            vec4 texel_value = textureLod(voxel_texture, at / size, 0.0);
+            faces[axis] = cone_opacity_only ? vec4(0.0, 0.0, 0.0, texel_value.r) : texel_value;
+        }
+        return falloff * combine_faces(faces, direction * direction);
     }
-    return value;
+    return falloff * (cone_opacity_only ? vec4(0.0, 0.0, 0.0, value.r) : value);
 }

@@ -12,11 +12,12 @@ layout(local_size_x = VOXGI_PIXEL_GROUP_EDGE, local_size_y = VOXGI_PIXEL_GROUP_E
 layout(push_constant) uniform ConePush {
     uint gather_radiance;  // unused: the specular cone always gathers radiance
     uint faces;            // directions of the traced structure (see cone_octree / cone_dense)
+    uint opacity_only;     // 1: the traced faces hold opacity alone, in red
     uint pad0;
-    uint pad1;
 } push;
 
 #define cone_faces push.faces
+#define cone_opacity_only (push.opacity_only != 0u)
 
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
 layout(set = 0, binding = 1) uniform sampler2D depth_texture;
@@ -29,12 +30,6 @@ layout(set = 0, binding = 6, rgba32f) uniform writeonly image2D specular_image;
 layout(set = 0, binding = 7) readonly buffer Nodes { uint nodes[]; };
 #include "cone_octree.glsl"
 #else
-layout(set = 0, binding = 8) uniform sampler3D face_texture_0;
-layout(set = 0, binding = 9) uniform sampler3D face_texture_1;
-layout(set = 0, binding = 10) uniform sampler3D face_texture_2;
-layout(set = 0, binding = 11) uniform sampler3D face_texture_3;
-layout(set = 0, binding = 12) uniform sampler3D face_texture_4;
-layout(set = 0, binding = 13) uniform sampler3D face_texture_5;
 #include "cone_dense.glsl"
 #endif
 #include "cone.glsl"

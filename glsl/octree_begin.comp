@@ -17,4 +17,5 @@ void main() {
     nodes[0] = 0u;
     node_cells[0] = 0u;
     node_values[0] = uvec4(0u);
+    node_opacity[0] = uvec2(0u);
 }

@@ -4,20 +4,23 @@
 // that meet there (cells the octree lacks are empty). Albedo and emission are premultiplied by
 // opacity and averaged; the normal is the opacity-weighted mean direction. Neighbouring nodes
 // compute a shared face's samples from the same 8 cells, so their bricks agree there and
-// hardware trilinear sampling shows no seams.
+// hardware trilinear sampling shows no seams. The directional opacity bricks hold, per face, the
+// opacity of a cell of this level centred at the sample, composited from the same 8 cells
+// (opacity.glsl).
 #include "octree_common.glsl"
 layout(set = 1, binding = 0, rgba8) uniform writeonly image3D albedo_bricks;
 layout(set = 1, binding = 1, rgba8) uniform writeonly image3D normal_bricks;
 layout(set = 1, binding = 2, rgba8) uniform writeonly image3D emission_bricks;
+// The directional opacity, its six faces side by side along x.
+layout(set = 1, binding = 3, r8) uniform writeonly image3D opacity_bricks;
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
-// The node value of a cell of `level`, or zeros where the octree has no such cell.
-uvec4 cell_value(ivec3 cell, uint level) {
+// The node of a cell of `level`, or INVALID_NODE where the octree has no such cell.
+uint cell_node(ivec3 cell, uint level) {
     if (any(lessThan(cell, ivec3(0))) || any(greaterThanEqual(cell, ivec3(1 << level)))) {
-        return uvec4(0u);
+        return INVALID_NODE;
     }
-    uint node = find_cell(uvec3(cell), level);
-    return node == INVALID_NODE ? uvec4(0u) : node_values[node];
+    return find_cell(uvec3(cell), level);
 }
 
 void main() {
@@ -36,18 +39,21 @@ void main() {
     // children and a ring of its neighbours'): fetch each once.
     uint first_child = nodes[node] & ~VOXGI_NODE_FLAG;
     vec4 albedo_of[64];
+    uvec2 opacity_of[64];
     vec4 emission_of[64];
     vec3 weighted_normal_of[64];
     for (int i = 0; i < 64; ++i) {
         ivec3 offset = ivec3(i & 3, (i >> 2) & 3, i >> 4);  // cell = 2 * cell - 1 + offset
         ivec3 child = offset - 1;
-        uvec4 value;
+        uint around = INVALID_NODE;
         if (all(greaterThanEqual(child, ivec3(0))) && all(lessThanEqual(child, ivec3(1)))) {
-            // One of this node's own children (zeros when the node has none).
-            value = first_child == 0u ? uvec4(0u) : node_values[first_child + uint(child.x | (child.y << 1) | (child.z << 2))];
+            // One of this node's own children (none when the node has none).
+            around = first_child == 0u ? INVALID_NODE : first_child + uint(child.x | (child.y << 1) | (child.z << 2));
         } else {
-            value = cell_value(cell * 2 - 1 + offset, below);
+            around = cell_node(cell * 2 - 1 + offset, below);
         }
+        uvec4 value = around == INVALID_NODE ? uvec4(0u) : node_values[around];
+        opacity_of[i] = around == INVALID_NODE ? uvec2(0u) : node_opacity[around];
         albedo_of[i] = unpackUnorm4x8(value.x);
         weighted_normal_of[i] = (unpackUnorm4x8(value.y).xyz * 2.0 - 1.0) * albedo_of[i].a;
         emission_of[i] = unpackUnorm4x8(value.z);
@@ -76,6 +82,15 @@ void main() {
         }
         if (emission) {
             imageStore(emission_bricks, origin + sample_offset, vec4((light / 8.0).rgb, albedo.a));
+        }
+        for (uint face = 0u; face < VOXGI_OPACITY_FACES; ++face) {
+            float children[8];
+            for (int j = 0; j < 8; ++j) {
+                ivec3 c = sample_offset + ivec3(j & 1, (j >> 1) & 1, j >> 2);
+                children[j] = unpack_opacity(opacity_of[c.x | (c.y << 2) | (c.z << 4)], face);
+            }
+            ivec3 texel = origin + sample_offset + ivec3(int(face * VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE), 0, 0);
+            imageStore(opacity_bricks, texel, vec4(filter_opacity(children, face)));
         }
     }
 }

@@ -8,6 +8,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "voxel_types.glsl"
+#include "opacity.glsl"
 
 #include "octree_types.glsl"
 
@@ -36,6 +37,8 @@ layout(set = 0, binding = 7) coherent buffer LeafEmission { uint leaf_emission[]
 layout(set = 0, binding = 5) buffer NodeValues { uvec4 node_values[]; };
 // Per node: its cell coordinates on its level, packed 10 bits per axis.
 layout(set = 0, binding = 8) buffer NodeCells { uint node_cells[]; };
+// Per node: its opacity seen along each of the six faces (see opacity.glsl), 8 bits each.
+layout(set = 0, binding = 9) buffer NodeOpacity { uvec2 node_opacity[]; };
 
 #include "octree_nodes.glsl"
 

@@ -12,6 +12,7 @@ void main() {
     uint node = level.first_node + gl_GlobalInvocationID.x;
     nodes[node] = 0u;
     node_values[node] = uvec4(0u);
+    node_opacity[node] = uvec2(0u);
     uint leaf = gl_GlobalInvocationID.x;
     if (push.level == push.leaf_level && leaf < push.leaf_capacity) {
         for (uint i = 0u; i < VOXGI_LEAF_COUNT_ALBEDO_WORDS; ++i) {

@@ -1,5 +1,5 @@
 #version 450
-// Turns each leaf's sums into its value: the means, opacity 1.
+// Turns each leaf's sums into its value: the means, opacity 1 (from every side).
 #include "octree_common.glsl"
 #include "quantize.glsl"
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
@@ -16,6 +16,7 @@ void main() {
     if (count == 0u) {
         // An empty sibling of an occupied leaf, or one beyond the accumulators.
         node_values[node] = uvec4(0u);
+        node_opacity[node] = uvec2(0u);
         return;
     }
     float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
@@ -25,4 +26,5 @@ void main() {
     vec3 emission = vec3(leaf_emission[sums], leaf_emission[sums + 1u], leaf_emission[sums + 2u]);
     node_values[node] = uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)),
                               pack_rgba8(vec4(emission * scale, 1.0)), 1u);
+    node_opacity[node] = uvec2(0xffffffffu, 0x0000ffffu);  // opaque from every side
 }

@@ -1,7 +1,8 @@
 #version 450
 // Filters the values of level `push.level` from its children (the level below is done): opacity
 // is the children's mean opacity, i.e. the covered fraction; colours are premultiplied by
-// opacity, so a plain mean keeps empty space from darkening them.
+// opacity, so a plain mean keeps empty space from darkening them. The directional opacity
+// composites the children along each face (opacity.glsl).
 #include "octree_common.glsl"
 #include "quantize.glsl"
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
@@ -14,6 +15,7 @@ void main() {
     uint node = level.first_node + gl_GlobalInvocationID.x;
     uint first_child = nodes[node] & ~VOXGI_NODE_FLAG;
     if (first_child == 0u) {
+        node_opacity[node] = uvec2(0u);
         return;  // empty, or an unfinished path after an overflow: stays zero
     }
     vec4 albedo = vec4(0.0);
@@ -34,6 +36,15 @@ void main() {
     emission /= 8.0;
     float length_normal = length(normal);
     vec3 unit_normal = length_normal > 0.0 ? normal / length_normal : vec3(0.0);
+    float faces[6];
+    for (uint face = 0u; face < VOXGI_OPACITY_FACES; ++face) {
+        float children[8];
+        for (uint c = 0u; c < 8u; ++c) {
+            children[c] = unpack_opacity(node_opacity[first_child + c], face);
+        }
+        faces[face] = filter_opacity(children, face);
+    }
+    node_opacity[node] = pack_opacity(faces);
     node_values[node] = uvec4(pack_rgba8(albedo),
                               pack_rgba8(vec4(unit_normal * 0.5 + 0.5, albedo.a)),
                               pack_rgba8(vec4(emission.rgb, albedo.a)),

@@ -2,8 +2,9 @@
 // Fills the radiance bricks of every node of level `push.level` (above the leaves), laid out
 // like the albedo bricks (octree_bricks.comp) with the faces side by side along x: for each
 // face, each of the 27 samples at the node's corners, edge and face midpoints and centre is the
-// mean of that face's values of the 8 cells of the level below that meet there (as the dense
-// pyramid's hardware filter averages them), so neighbouring bricks agree on shared faces.
+// value of a cell of this level centred there, filtered (filter_children) from the 8 cells of
+// the level below that meet there, so neighbouring bricks agree on shared faces (and the dense
+// lattice, dense_lattice.glsl, holds the same values).
 #extension GL_GOOGLE_include_directive : require
 #include "radiance_octree.glsl"
 
@@ -35,14 +36,14 @@ void main() {
     for (uint face = 0u; face < push.faces; ++face) {
         for (int i = 0; i < 27; ++i) {
             ivec3 sample_offset = ivec3(i % 3, (i / 3) % 3, i / 9);
-            vec4 sum = vec4(0.0);
+            vec4 children[8];
             for (int j = 0; j < 8; ++j) {
                 ivec3 c = sample_offset + ivec3(j & 1, (j >> 1) & 1, j >> 2);
                 uint n = around[c.x | (c.y << 2) | (c.z << 4)];
-                sum += n == INVALID_NODE ? vec4(0.0) : radiance_of(n, face);
+                children[j] = n == INVALID_NODE ? vec4(0.0) : radiance_of(n, face);
             }
             ivec3 texel = origin + sample_offset + ivec3(int(face) * face_width, 0, 0);
-            imageStore(radiance_bricks, texel, sum / 8.0);
+            imageStore(radiance_bricks, texel, filter_children(children, face, push.faces));
         }
     }
 }

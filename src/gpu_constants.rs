@@ -76,6 +76,10 @@ pub const BRICK_SIZE: u32 = 3;
 pub const BRICK_EMISSION: u32 = 1;
 pub const BRICK_NORMAL: u32 = 2;
 
+/// Directions of directional opacity and anisotropic radiance: +x, -x, +y, -y, +z, -z (what a
+/// ray travelling that way sees of a cell).
+pub const OPACITY_FACES: u32 = 6;
+
 /// Material alpha modes as the shaders see them.
 pub const ALPHA_OPAQUE: u32 = 0;
 pub const ALPHA_MASK: u32 = 1;
@@ -176,6 +180,7 @@ pub fn glsl_header() -> String {
         ("FRAME_OUTPUT_DEPTH", FRAME_OUTPUT_DEPTH),
         ("MAX_CONES", MAX_CONES),
         ("MAX_CONE_STEPS", MAX_CONE_STEPS),
+        ("OPACITY_FACES", OPACITY_FACES),
     ];
     let floats: &[(&str, f32)] = &[
         ("TRACE_MIN_DIRECTION", TRACE_MIN_DIRECTION),

@@ -204,8 +204,8 @@ pub struct RenderReport {
 }
 
 /// Builds the voxel scene, renders one untimed frame, then `runs` frames with the lights
-/// refreshed (so every pass of a moving-light frame is timed) and one steady frame, and reads
-/// the output back.
+/// refreshed (so every pass of a moving-light frame is timed; none for 0) and one steady frame,
+/// and reads the output back.
 pub fn run_render(
     gpu: &Arc<Gpu>,
     scene: &Scene,
@@ -227,7 +227,7 @@ pub fn run_render(
     };
     let passes = render(&mut voxel_scene, &mut frame, &mut profiler)?;
     let mut samples = Vec::new();
-    for _ in 0..runs.max(1) {
+    for _ in 0..runs {
         voxel_scene.invalidate_lighting();
         render(&mut voxel_scene, &mut frame, &mut profiler)?;
         samples.push(profiler.read()?);

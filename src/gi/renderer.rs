@@ -191,13 +191,10 @@ impl GiRenderer {
             match (&scene.radiance, gather) {
                 (Some(storage), true) => {
                     let target = radiance_target(scene, storage);
-                    let (image, face_images, sampler) = target.sampled();
-                    TracedStructure { image, face_images, sampler, faces: target.faces(), octree }
+                    let (image, sampler) = target.sampled();
+                    TracedStructure { image, sampler, faces: target.faces(), opacity_only: false, octree }
                 }
-                _ => {
-                    let (image, sampler) = scene.opacity_image();
-                    TracedStructure { image, face_images: Vec::new(), sampler, faces: 0, octree }
-                }
+                _ => scene.opacity(),
             }
         };
         if needs.diffuse {
@@ -208,7 +205,7 @@ impl GiRenderer {
                 &frame.constants,
                 &frame.cones,
                 gbuffer,
-                &traced(gather),
+                traced(gather),
                 gather,
                 diffuse,
             )?;
@@ -217,7 +214,7 @@ impl GiRenderer {
         }
         if needs.specular {
             let target = frame.specular.as_ref().expect("prepared above");
-            self.cones.record_specular(list, &frame.constants, gbuffer, &traced(true), target)?;
+            self.cones.record_specular(list, &frame.constants, gbuffer, traced(true), target)?;
         } else if output.needs_specular() {
             list.skip(
                 "cones: specular",

@@ -3,12 +3,12 @@
 
 use std::sync::Arc;
 
-use ash::vk;
-
 use crate::error::{Error, Result};
 use crate::gi::lighting::Lighting;
+use crate::gpu_constants::OPACITY_FACES;
 use crate::grid::Grid;
 use crate::passes::bricks::{BrickBuilder, BrickImages, BrickPool};
+use crate::passes::cone_trace::TracedStructure;
 use crate::passes::dense_mips::{DenseMipBuilder, DenseMips};
 use crate::passes::inject::InjectStats;
 use crate::passes::octree::{Octree, OctreeBuilder};
@@ -337,12 +337,24 @@ impl VoxelScene {
         }
     }
 
-    /// The image whose alpha is the filtered opacity at every level (albedo bricks, or the
-    /// dense albedo pyramid), with its sampler.
-    pub fn opacity_image(&self) -> (&crate::vk::Image, vk::Sampler) {
+    /// The static structure's directional opacity, for AO without radiance: the octree's
+    /// opacity bricks, or the dense opacity lattice.
+    pub fn opacity(&self) -> TracedStructure<'_> {
         match &self.structure {
-            VoxelStructure::Dense { mips, .. } => (&mips.image, mips.sampler()),
-            VoxelStructure::Octree { bricks, .. } => (&bricks.albedo, bricks.sampler()),
+            VoxelStructure::Dense { mips, .. } => TracedStructure {
+                image: &mips.opacity_lattice.image,
+                sampler: mips.lattice_sampler(),
+                faces: OPACITY_FACES,
+                opacity_only: true,
+                octree: None,
+            },
+            VoxelStructure::Octree { octree, bricks, .. } => TracedStructure {
+                image: &bricks.opacity,
+                sampler: bricks.sampler(),
+                faces: OPACITY_FACES,
+                opacity_only: true,
+                octree: Some(octree),
+            },
         }
     }
 }

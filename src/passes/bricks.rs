@@ -12,7 +12,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::{Error, Result, VkResultExt};
-use crate::gpu_constants::{BRICK_EMISSION, BRICK_NORMAL, BRICK_POOL_WIDTH, BRICK_SIZE};
+use crate::gpu_constants::{BRICK_EMISSION, BRICK_NORMAL, BRICK_POOL_WIDTH, BRICK_SIZE, OPACITY_FACES};
 use crate::passes::octree::{DispatchArgs, Octree, OctreeBuilder, OctreePush, OctreeState};
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::shaders;
@@ -58,6 +58,8 @@ pub struct BrickPool {
     pub albedo: Image,
     pub normal: Option<Image>,
     pub emission: Option<Image>,
+    /// Directional opacity (R8), the six faces side by side along x.
+    pub opacity: Image,
     sampler: vk::Sampler,
     descriptor_pool: vk::DescriptorPool,
     fill_set: vk::DescriptorSet,
@@ -68,7 +70,7 @@ impl BrickBuilder {
         let compute = vk::ShaderStageFlags::COMPUTE;
         let mut objects = PassObjects::new(gpu);
         let pool_set_layout = objects.set_layout(
-            &(0..3).map(|i| binding(i, vk::DescriptorType::STORAGE_IMAGE, 1, compute)).collect::<Vec<_>>(),
+            &(0..4).map(|i| binding(i, vk::DescriptorType::STORAGE_IMAGE, 1, compute)).collect::<Vec<_>>(),
         )?;
         let probe_set_layout = objects.set_layout(&[
             binding(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1, compute),
@@ -182,20 +184,31 @@ impl BrickPool {
             });
         }
         let width = BRICK_POOL_WIDTH * BRICK_SIZE;
-        let image = |name: &str| {
+        let image = |name: &str, faces: u32, format| {
             Image::new(
                 gpu,
                 name,
                 vk::ImageType::TYPE_3D,
-                vk::Extent3D { width, height: width, depth },
-                vk::Format::R8G8B8A8_UNORM,
+                vk::Extent3D { width: width * faces, height: width, depth },
+                format,
                 1,
                 vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC,
             )
         };
-        let albedo = image("albedo bricks")?;
-        let normal = if optional.normal { Some(image("normal bricks")?) } else { None };
-        let emission = if optional.emission { Some(image("emission bricks")?) } else { None };
+        let albedo = image("albedo bricks", 1, vk::Format::R8G8B8A8_UNORM)?;
+        let normal = if optional.normal { Some(image("normal bricks", 1, vk::Format::R8G8B8A8_UNORM)?) } else { None };
+        let emission =
+            if optional.emission { Some(image("emission bricks", 1, vk::Format::R8G8B8A8_UNORM)?) } else { None };
+        let opacity_width = width * OPACITY_FACES;
+        if opacity_width > limit {
+            return Err(Error::Limit {
+                what: "opacity brick image width in texels",
+                requested: u64::from(opacity_width),
+                limit: u64::from(limit),
+                why: "maxImageDimension3D of the device (the six faces lie side by side)",
+            });
+        }
+        let opacity = image("opacity bricks", OPACITY_FACES, vk::Format::R8_UNORM)?;
         let sampler_info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)
@@ -208,7 +221,7 @@ impl BrickPool {
         let descriptor_pool = match descriptor_pool(
             &gpu.device,
             1,
-            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_IMAGE, descriptor_count: 3 }],
+            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_IMAGE, descriptor_count: 4 }],
         ) {
             Ok(pool) => pool,
             Err(e) => {
@@ -223,6 +236,7 @@ impl BrickPool {
             albedo,
             normal,
             emission,
+            opacity,
             sampler,
             descriptor_pool,
             fill_set: vk::DescriptorSet::null(),
@@ -240,6 +254,7 @@ impl BrickPool {
             storage(&pool.albedo),
             storage(pool.normal.as_ref().unwrap_or(&pool.albedo)),
             storage(pool.emission.as_ref().unwrap_or(&pool.albedo)),
+            storage(&pool.opacity),
         ];
         let writes: Vec<_> = infos
             .iter()
@@ -258,7 +273,7 @@ impl BrickPool {
     }
 
     pub fn images(&self) -> impl Iterator<Item = &Image> {
-        std::iter::once(&self.albedo).chain(self.normal.iter()).chain(self.emission.iter())
+        [&self.albedo, &self.opacity].into_iter().chain(self.normal.iter()).chain(self.emission.iter())
     }
 
     /// The pool's sampler: trilinear, clamped.

@@ -168,32 +168,29 @@ pub fn gpu_cones(count: u32) -> Result<Vec<GpuCone>> {
 pub struct ConePush {
     /// 0: AO only (the traced image holds opacity); 1: AO and indirect light.
     pub gather_radiance: u32,
-    /// Directions of the traced structure: 0 (one isotropic pyramid of every level), 1
-    /// (isotropic) or 6 (anisotropic); see glsl/cone_octree.glsl and glsl/cone_dense.glsl.
+    /// Directions of the traced structure: 1 (isotropic) or 6 (anisotropic); see
+    /// glsl/cone_octree.glsl and glsl/cone_dense.glsl.
     pub faces: u32,
+    /// 1 when the traced faces hold opacity alone (in red): AO from the static structure.
+    pub opacity_only: u32,
     pub pad0: u32,
-    pub pad1: u32,
 }
 
-/// The structure a cone pass samples: an image whose alpha is the filtered opacity (and whose
-/// rgb is premultiplied radiance when gathering light): octree bricks (with the nodes) or the
-/// dense leaves or pyramid, with the dense per-face pyramids.
-#[derive(Clone)]
+/// The structure a cone pass samples: octree bricks (with the nodes) or the dense lattice atlas,
+/// the faces side by side. Radiance (premultiplied rgb, and opacity in alpha), or for AO alone
+/// the directional opacity (in red).
+#[derive(Clone, Copy)]
 pub struct TracedStructure<'a> {
     pub image: &'a Image,
-    pub face_images: Vec<&'a Image>,
     pub sampler: vk::Sampler,
     pub faces: u32,
+    pub opacity_only: bool,
     pub octree: Option<&'a Octree>,
 }
-
-/// Dense face textures bound (and used by the dense variants only).
-const DENSE_FACE_BINDINGS: usize = 6;
 
 impl<'a> TracedStructure<'a> {
     fn uses(&self) -> Vec<Use<'a>> {
         let mut uses = vec![Use::image(self.image, Access::ComputeSampled)];
-        uses.extend(self.face_images.iter().map(|image| Use::image(image, Access::ComputeSampled)));
         if let Some(octree) = self.octree {
             uses.push(Use::buffer(octree.node_buffer(), Access::ComputeRead));
         }
@@ -203,16 +200,8 @@ impl<'a> TracedStructure<'a> {
     fn descriptors(&self, mut descriptors: Vec<Descriptor<'a>>, output: &'a Image) -> Vec<Descriptor<'a>> {
         descriptors.push(Descriptor::Sampled(self.image, self.sampler));
         descriptors.push(Descriptor::StorageImage(output));
-        match self.octree {
-            Some(octree) => descriptors.push(Descriptor::Storage(octree.node_buffer())),
-            None => {
-                descriptors.push(Descriptor::Unused);
-                // Every face binding is statically used; faces the structure lacks repeat one.
-                for face in 0..DENSE_FACE_BINDINGS {
-                    let image = self.face_images.get(face).or(self.face_images.first()).unwrap_or(&self.image);
-                    descriptors.push(Descriptor::Sampled(image, self.sampler));
-                }
-            }
+        if let Some(octree) = self.octree {
+            descriptors.push(Descriptor::Storage(octree.node_buffer()));
         }
         descriptors
     }
@@ -240,10 +229,9 @@ impl ConeTracePass {
         let uniform = vk::DescriptorType::UNIFORM_BUFFER;
         let mut objects = PassObjects::new(gpu);
         // Binding 7 (the octree's nodes) stays unused by the dense variants.
-        // Binding 7 (the octree's nodes) serves the octree variants, 8.. (the dense face
-        // pyramids) the dense ones.
+        // Binding 7 (the octree's nodes) serves the octree variants only.
         let set = |objects: &mut PassObjects, second: vk::DescriptorType| {
-            let mut bindings = vec![
+            let bindings = [
                 binding(0, uniform, 1, compute),
                 binding(1, second, 1, compute),
                 binding(2, sampled, 1, compute),
@@ -253,7 +241,6 @@ impl ConeTracePass {
                 binding(6, vk::DescriptorType::STORAGE_IMAGE, 1, compute),
                 binding(7, vk::DescriptorType::STORAGE_BUFFER, 1, compute),
             ];
-            bindings.extend((0..DENSE_FACE_BINDINGS as u32).map(|face| binding(8 + face, sampled, 1, compute)));
             objects.push_set_layout(&bindings)
         };
         let diffuse_set = set(&mut objects, uniform)?;
@@ -281,7 +268,7 @@ impl ConeTracePass {
         frame: &Buffer,
         cones: &Buffer,
         gbuffer: &GBuffer,
-        structure: &TracedStructure<'_>,
+        structure: TracedStructure<'_>,
         gather_radiance: bool,
         output: &Image,
     ) -> Result<()> {
@@ -301,8 +288,12 @@ impl ConeTracePass {
                 ],
                 output,
             );
-            let push =
-                ConePush { gather_radiance: u32::from(gather_radiance), faces: structure.faces, ..Default::default() };
+            let push = ConePush {
+                gather_radiance: u32::from(gather_radiance),
+                faces: structure.faces,
+                opacity_only: u32::from(structure.opacity_only),
+                ..Default::default()
+            };
             let pipeline = (self.diffuse[structure.variant()], self.diffuse_layout);
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
@@ -316,7 +307,7 @@ impl ConeTracePass {
         list: &mut PassList<'_>,
         frame: &Buffer,
         gbuffer: &GBuffer,
-        structure: &TracedStructure<'_>,
+        structure: TracedStructure<'_>,
         output: &Image,
     ) -> Result<()> {
         let mut uses = gbuffer.read_uses(Access::ComputeSampled);
@@ -336,7 +327,12 @@ impl ConeTracePass {
             );
             let pipeline = (self.specular[structure.variant()], self.specular_layout);
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
-            let push = ConePush { gather_radiance: 1, faces: structure.faces, ..Default::default() };
+            let push = ConePush {
+                gather_radiance: 1,
+                faces: structure.faces,
+                opacity_only: u32::from(structure.opacity_only),
+                ..Default::default()
+            };
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
             Ok(())
         })

@@ -7,10 +7,12 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::{Error, Result, VkResultExt};
+use crate::gpu_constants::OPACITY_FACES;
+use crate::passes::radiance::RadiancePush;
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
-use crate::vk::pipeline::{PassObjects, allocate_sets, binding, descriptor_pool};
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, allocate_sets, binding, descriptor_pool, dispatch};
 use crate::vk::{Access, Gpu, Image, PassList, Use};
 
 /// Twin of `DenseMipPush` in dense_mips.comp and dense_probe.comp.
@@ -33,20 +35,178 @@ pub struct DenseMipBuilder {
     probe_set_layout: vk::DescriptorSetLayout,
     mip_layout: vk::PipelineLayout,
     probe_layout: vk::PipelineLayout,
+    opacity_layout: vk::PipelineLayout,
     mip: vk::Pipeline,
     probe: vk::Pipeline,
+    opacity: vk::Pipeline,
+    lattice: LatticeFill,
 }
 
-/// The pyramid of one dense grid: mip m holds level leaf_level - m.
+/// The passes that fill dense lattice atlases (glsl/dense_lattice_*.comp).
+pub struct LatticeFill {
+    gpu: Arc<Gpu>,
+    _objects: PassObjects,
+    layout: vk::PipelineLayout,
+    opacity: vk::Pipeline,
+    radiance: vk::Pipeline,
+}
+
+/// What the finest level of a dense lattice is filtered from.
+#[derive(Clone, Copy)]
+pub enum LatticeSource<'a> {
+    /// The occupancy bits (directional opacity).
+    Occupancy(&'a Image),
+    /// The radiance leaves.
+    Radiance(&'a Image),
+}
+
+/// Twin of `DenseOpacityPush` in dense_opacity.comp.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DenseOpacityPush {
+    pub level: u32,
+    pub leaf_level: u32,
+    pub face: u32,
+    pub pad0: u32,
+}
+
+/// The pyramid of one dense grid: mip m holds level leaf_level - m; and its directional opacity.
 pub struct DenseMips {
     gpu: Arc<Gpu>,
     pub leaf_level: u32,
     pub image: Image,
+    /// Per face, the opacity a ray travelling that way sees (R8), from level leaf_level - 1 up.
+    pub opacity: FacePyramids,
+    /// The directional opacity's lattice atlas, which cone tracing samples.
+    pub opacity_lattice: DenseLattice,
     level_views: Vec<vk::ImageView>,
     sampler: vk::Sampler,
+    lattice_sampler: vk::Sampler,
     pool: vk::DescriptorPool,
     /// One set per level, leaf level first.
     sets: Vec<vk::DescriptorSet>,
+}
+
+/// The lattice atlas of a dense grid (glsl/dense_lattice.glsl): for every level below the
+/// leaves and every face, the filtered values at the corners of the level's lattice, in one 3D
+/// image, so that a lookup is one trilinear fetch as in an octree brick.
+pub struct DenseLattice {
+    pub image: Image,
+    pub faces: u32,
+    pub leaf_level: u32,
+}
+
+impl DenseLattice {
+    pub fn new(gpu: &Arc<Gpu>, name: &str, resolution: u32, format: vk::Format, faces: u32) -> Result<Self> {
+        if !resolution.is_power_of_two() || resolution < 2 {
+            return Err(Error::InvalidArgument(format!(
+                "a lattice atlas needs a power-of-two resolution of at least 2, not {resolution}"
+            )));
+        }
+        let leaf_level = resolution.trailing_zeros();
+        // Face f of level L: x from f (n + 1), z from 2^(L+1) - 2 + L; levels 0 .. leaf - 1.
+        let extent = vk::Extent3D {
+            width: faces * (resolution + 1),
+            height: resolution + 1,
+            depth: 2 * resolution - 2 + leaf_level,
+        };
+        let limit = gpu.properties.limits.max_image_dimension3_d;
+        let largest = extent.width.max(extent.depth);
+        if largest > limit {
+            return Err(Error::Limit {
+                what: "dense lattice atlas side in texels",
+                requested: u64::from(largest),
+                limit: u64::from(limit),
+                why: "maxImageDimension3D of the device (faces side by side, levels stacked)",
+            });
+        }
+        let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
+        let image = Image::new(gpu, name, vk::ImageType::TYPE_3D, extent, format, 1, usage)?;
+        Ok(Self { image, faces, leaf_level })
+    }
+
+    pub fn bytes(&self) -> u64 {
+        self.image.bytes()
+    }
+
+    /// Points along each axis of level `level`'s lattice.
+    pub fn points(level: u32) -> u32 {
+        (1 << (level + 1)) + 1
+    }
+}
+
+/// One 3D pyramid per face of a dense grid, from level leaf_level - 1 (half the grid's
+/// resolution) up, each level with its own storage view: directional opacity and anisotropic
+/// radiance above the (isotropic) leaves.
+pub struct FacePyramids {
+    gpu: Arc<Gpu>,
+    pub leaf_level: u32,
+    pub images: Vec<Image>,
+    /// Per face, one view per mip level.
+    views: Vec<Vec<vk::ImageView>>,
+}
+
+impl FacePyramids {
+    pub fn new(gpu: &Arc<Gpu>, name: &str, resolution: u32, format: vk::Format, faces: u32) -> Result<Self> {
+        if !resolution.is_power_of_two() || resolution < 2 {
+            return Err(Error::InvalidArgument(format!(
+                "face pyramids need a power-of-two resolution of at least 2, not {resolution}"
+            )));
+        }
+        let leaf_level = resolution.trailing_zeros();
+        let mut pyramids = Self { gpu: gpu.clone(), leaf_level, images: Vec::new(), views: Vec::new() };
+        let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
+        let side = resolution / 2;
+        for face in 0..faces {
+            let extent = vk::Extent3D { width: side, height: side, depth: side };
+            let image = Image::new(
+                gpu,
+                &format!("{name} face {face}"),
+                vk::ImageType::TYPE_3D,
+                extent,
+                format,
+                leaf_level,
+                usage,
+            )?;
+            let mut views = Vec::with_capacity(leaf_level as usize);
+            for mip in 0..leaf_level {
+                let info = vk::ImageViewCreateInfo::default()
+                    .image(image.raw)
+                    .view_type(vk::ImageViewType::TYPE_3D)
+                    .format(format)
+                    .subresource_range(crate::vk::color_range(1).base_mip_level(mip));
+                // SAFETY: the image is alive and has this mip level.
+                views.push(unsafe { gpu.device.create_image_view(&info, None) }.vk("vkCreateImageView")?);
+            }
+            pyramids.views.push(views);
+            pyramids.images.push(image);
+        }
+        Ok(pyramids)
+    }
+
+    /// The storage view of `level` (below the leaf level) of face `face`.
+    pub fn level_view(&self, face: u32, level: u32) -> vk::ImageView {
+        self.views[face as usize][(self.leaf_level - 1 - level) as usize]
+    }
+
+    pub fn faces(&self) -> u32 {
+        self.images.len() as u32
+    }
+
+    pub fn bytes(&self) -> u64 {
+        self.images.iter().map(Image::bytes).sum()
+    }
+}
+
+impl Drop for FacePyramids {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU is done with the views.
+        unsafe {
+            for &view in self.views.iter().flatten() {
+                self.gpu.device.destroy_image_view(view, None);
+            }
+        }
+    }
 }
 
 impl DenseMipBuilder {
@@ -71,6 +231,13 @@ impl DenseMipBuilder {
         let probe_layout = objects.compute_layout(&[probe_set_layout], push)?;
         let mip = objects.compute(mip_layout, shaders::DENSE_MIPS_COMP)?;
         let probe = objects.compute(probe_layout, shaders::DENSE_PROBE_COMP)?;
+        let opacity_set = objects.push_set_layout(&[
+            binding(0, image, 1, compute),
+            binding(1, image, 1, compute),
+            binding(2, image, 1, compute),
+        ])?;
+        let opacity_layout = objects.compute_layout(&[opacity_set], size_of::<DenseOpacityPush>() as u32)?;
+        let opacity = objects.compute(opacity_layout, shaders::DENSE_OPACITY_COMP)?;
         Ok(Self {
             gpu: gpu.clone(),
             _objects: objects,
@@ -78,8 +245,11 @@ impl DenseMipBuilder {
             probe_set_layout,
             mip_layout,
             probe_layout,
+            opacity_layout,
             mip,
             probe,
+            opacity,
+            lattice: LatticeFill::new(gpu)?,
         })
     }
 
@@ -118,12 +288,120 @@ impl DenseMipBuilder {
                 Ok(())
             })?;
         }
-        Ok(())
+        self.record_opacity(list, mips, voxels)
+    }
+
+    /// The directional opacity pyramids, per level from the leaves up, per face.
+    fn record_opacity(&self, list: &mut PassList<'_>, mips: &DenseMips, voxels: &VoxelGrid) -> Result<()> {
+        let occupancy = voxels
+            .occupancy_image()
+            .ok_or_else(|| Error::InvalidArgument("the dense mips need a dense voxel grid".into()))?;
+        for level in (0..mips.leaf_level).rev() {
+            for face in 0..mips.opacity.faces() {
+                let pyramid = &mips.opacity.images[face as usize];
+                let written = Use::image(pyramid, Access::ComputeWrite);
+                let first = level + 1 == mips.leaf_level;
+                let uses =
+                    [Use::image(occupancy, Access::ComputeRead), if first { written.discard() } else { written }];
+                let finer =
+                    if first { mips.opacity.level_view(face, level) } else { mips.opacity.level_view(face, level + 1) };
+                let (occupancy_view, finer, coarser) =
+                    ([occupancy.view], [finer], [mips.opacity.level_view(face, level)]);
+                list.pass(&format!("dense L{level}: opacity face {face}"), &uses, |cmd| {
+                    let descriptors = [
+                        Descriptor::StorageViews(&occupancy_view),
+                        Descriptor::StorageViews(&finer),
+                        Descriptor::StorageViews(&coarser),
+                    ];
+                    let push = DenseOpacityPush { level, leaf_level: mips.leaf_level, face, ..Default::default() };
+                    let edge = (1u32 << level).div_ceil(MIP_GROUP_EDGE);
+                    let pipeline = (self.opacity, self.opacity_layout);
+                    dispatch(
+                        &self.gpu,
+                        cmd,
+                        pipeline,
+                        &descriptors,
+                        bytemuck::bytes_of(&push),
+                        Groups::Direct([edge; 3]),
+                    );
+                    Ok(())
+                })?;
+            }
+        }
+        self.lattice.record(list, LatticeSource::Occupancy(occupancy), &mips.opacity, &mips.opacity_lattice)
     }
 
     /// The pyramid behind the common [`VoxelSampler`] interface.
     pub fn sampler<'a>(&'a self, mips: &'a DenseMips) -> DenseSampler<'a> {
         DenseSampler { builder: self, mips }
+    }
+}
+
+impl LatticeFill {
+    pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        let compute = vk::ShaderStageFlags::COMPUTE;
+        let image = vk::DescriptorType::STORAGE_IMAGE;
+        let mut objects = PassObjects::new(gpu);
+        let set = objects.push_set_layout(&[
+            binding(0, image, 1, compute),
+            binding(1, image, 1, compute),
+            binding(2, image, 1, compute),
+        ])?;
+        let layout = objects.compute_layout(&[set], size_of::<RadiancePush>() as u32)?;
+        let opacity = objects.compute(layout, shaders::DENSE_LATTICE_OPACITY_COMP)?;
+        let radiance = objects.compute(layout, shaders::DENSE_LATTICE_RADIANCE_COMP)?;
+        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, opacity, radiance })
+    }
+
+    /// Fills every level and face of `lattice` from `cells` (a cell pyramid per face) and the
+    /// leaves below them.
+    pub fn record(
+        &self,
+        list: &mut PassList<'_>,
+        leaves: LatticeSource<'_>,
+        cells: &FacePyramids,
+        lattice: &DenseLattice,
+    ) -> Result<()> {
+        let (leaf_image, pipeline) = match leaves {
+            LatticeSource::Occupancy(image) => (image, self.opacity),
+            LatticeSource::Radiance(image) => (image, self.radiance),
+        };
+        for level in (0..lattice.leaf_level).rev() {
+            for face in 0..lattice.faces {
+                let from_leaves = level + 1 == lattice.leaf_level;
+                let written = Use::image(&lattice.image, Access::ComputeWrite);
+                let mut uses =
+                    vec![if level + 1 == lattice.leaf_level && face == 0 { written.discard() } else { written }];
+                // The cells of the level below; the leaves' own pass reads none, and binds any view.
+                let cell_view = if from_leaves {
+                    uses.push(Use::image(leaf_image, Access::ComputeRead));
+                    cells.level_view(face.min(cells.faces() - 1), level)
+                } else {
+                    uses.push(Use::image(&cells.images[face as usize], Access::ComputeRead));
+                    cells.level_view(face, level + 1)
+                };
+                let (leaf_view, cell_view) = ([leaf_image.view], [cell_view]);
+                list.pass(&format!("dense L{level}: lattice face {face}"), &uses, |cmd| {
+                    let descriptors = [
+                        Descriptor::StorageViews(&leaf_view),
+                        Descriptor::StorageViews(&cell_view),
+                        Descriptor::StorageImage(&lattice.image),
+                    ];
+                    let push = RadiancePush {
+                        level,
+                        leaf_level: lattice.leaf_level,
+                        faces: lattice.faces,
+                        face,
+                        ..Default::default()
+                    };
+                    let edge = DenseLattice::points(level).div_ceil(MIP_GROUP_EDGE);
+                    let groups = Groups::Direct([edge; 3]);
+                    dispatch(&self.gpu, cmd, (pipeline, self.layout), &descriptors, bytemuck::bytes_of(&push), groups);
+                    Ok(())
+                })?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -149,12 +427,17 @@ impl DenseMips {
             vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED,
         )?;
         let device = &gpu.device;
+        let opacity = FacePyramids::new(gpu, "dense opacity", n, vk::Format::R8_UNORM, OPACITY_FACES)?;
+        let opacity_lattice = DenseLattice::new(gpu, "dense opacity lattice", n, vk::Format::R8_UNORM, OPACITY_FACES)?;
         let mut mips = Self {
             gpu: gpu.clone(),
             leaf_level,
             image,
+            opacity,
+            opacity_lattice,
             level_views: Vec::new(),
             sampler: vk::Sampler::null(),
+            lattice_sampler: vk::Sampler::null(),
             pool: vk::DescriptorPool::null(),
             sets: Vec::new(),
         };
@@ -178,6 +461,13 @@ impl DenseMips {
             .max_lod(levels as f32);
         // SAFETY: valid device and create info.
         mips.sampler = unsafe { device.create_sampler(&sampler_info, None) }.vk("vkCreateSampler")?;
+        let lattice_info = sampler_info
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .max_lod(0.0);
+        // SAFETY: valid device and create info.
+        mips.lattice_sampler = unsafe { device.create_sampler(&lattice_info, None) }.vk("vkCreateSampler")?;
         mips.pool = descriptor_pool(
             device,
             levels,
@@ -217,12 +507,17 @@ impl DenseMips {
     }
 
     pub fn bytes(&self) -> u64 {
-        self.image.bytes()
+        self.image.bytes() + self.opacity.bytes() + self.opacity_lattice.bytes()
     }
 
     /// The pyramid's sampler: trilinear, transparent black outside the grid.
     pub fn sampler(&self) -> vk::Sampler {
         self.sampler
+    }
+
+    /// The lattice atlas's sampler: trilinear, clamped (lookups stay inside one lattice).
+    pub fn lattice_sampler(&self) -> vk::Sampler {
+        self.lattice_sampler
     }
 }
 
@@ -234,6 +529,7 @@ impl Drop for DenseMips {
             let device = &self.gpu.device;
             device.destroy_descriptor_pool(self.pool, None);
             device.destroy_sampler(self.sampler, None);
+            device.destroy_sampler(self.lattice_sampler, None);
             for &view in &self.level_views {
                 device.destroy_image_view(view, None);
             }

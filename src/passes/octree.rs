@@ -96,6 +96,7 @@ pub struct Octree {
     nodes: Buffer,
     values: Buffer,
     cells: Buffer,
+    opacity: Buffer,
     leaf_count_albedo: Buffer,
     leaf_normal: Buffer,
     leaf_emission: Buffer,
@@ -220,11 +221,12 @@ impl OctreeBuilder {
     }
 }
 
-/// Bytes per node: the child word, four value words and the packed cell coordinates.
-pub const NODE_BYTES: u64 = 4 + 16 + 4;
+/// Bytes per node: the child word, four value words, the packed cell coordinates and the
+/// directional opacity.
+pub const NODE_BYTES: u64 = 4 + 16 + 4 + 8;
 
 /// Storage buffers of the build's descriptor set (see octree_common.glsl).
-const BINDINGS: u32 = 9;
+const BINDINGS: u32 = 10;
 
 impl Octree {
     /// Allocates an octree with room for `tile_capacity` tiles and `leaf_capacity` leaves over
@@ -266,6 +268,7 @@ impl Octree {
         let nodes = Buffer::new(gpu, "octree nodes", node_capacity * 4, storage, MemoryLocation::GpuOnly)?;
         let values = Buffer::new(gpu, "octree values", node_capacity * 16, storage, MemoryLocation::GpuOnly)?;
         let cells = Buffer::new(gpu, "octree node cells", node_capacity * 4, storage, MemoryLocation::GpuOnly)?;
+        let opacity = Buffer::new(gpu, "octree node opacity", node_capacity * 8, storage, MemoryLocation::GpuOnly)?;
         let leaf_count_albedo = Buffer::new(
             gpu,
             "octree leaf count+albedo",
@@ -300,6 +303,7 @@ impl Octree {
             nodes,
             values,
             cells,
+            opacity,
             leaf_count_albedo,
             leaf_normal,
             leaf_emission,
@@ -318,6 +322,7 @@ impl Octree {
             &octree.leaf_normal,
             &octree.leaf_emission,
             &octree.cells,
+            &octree.opacity,
         ];
         write_storage_buffers(device, octree.set, &buffers);
         Ok(octree)
@@ -340,6 +345,7 @@ impl Octree {
             &self.state,
             &self.values,
             &self.cells,
+            &self.opacity,
             &self.leaf_count_albedo,
             &self.leaf_normal,
             &self.leaf_emission,
@@ -347,12 +353,13 @@ impl Octree {
         .into_iter()
     }
 
-    /// What a pass that reads the finished tree (nodes, values, cells, state) declares.
-    pub fn read_uses(&self) -> [Use<'_>; 5] {
+    /// What a pass that reads the finished tree (nodes, values, cells, opacity, state) declares.
+    pub fn read_uses(&self) -> [Use<'_>; 6] {
         [
             Use::buffer(&self.nodes, Access::ComputeRead),
             Use::buffer(&self.values, Access::ComputeRead),
             Use::buffer(&self.cells, Access::ComputeRead),
+            Use::buffer(&self.opacity, Access::ComputeRead),
             Use::buffer(&self.state, Access::ComputeRead),
             Use::buffer(&self.state, Access::IndirectArgs),
         ]
@@ -383,10 +390,10 @@ impl Octree {
         Ok(self.state.read::<OctreeState>()?.first().copied().unwrap_or_default())
     }
 
-    /// GPU memory of the node pool, node values and node cells (the leaf accumulators are build
-    /// scratch).
+    /// GPU memory of the node pool, node values, cells and opacity (the leaf accumulators are
+    /// build scratch).
     pub fn bytes(&self) -> u64 {
-        self.nodes.size + self.values.size + self.cells.size
+        self.nodes.size + self.values.size + self.cells.size + self.opacity.size
     }
 
     /// The build's descriptor set, for passes that read the octree through the same bindings

@@ -10,7 +10,9 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result, VkResultExt};
+use crate::gpu_constants::OPACITY_FACES;
 use crate::passes::bricks::BrickPool;
+use crate::passes::dense_mips::{DenseLattice, FacePyramids, LatticeFill, LatticeSource};
 use crate::passes::octree::{DispatchArgs, Octree, OctreeState};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
@@ -38,9 +40,8 @@ pub struct RadiancePush {
     pub face: u32,
 }
 
-/// Directions of anisotropic radiance: +x, -x, +y, -y, +z, -z (what a ray travelling that way
-/// sees).
-pub const ANISOTROPIC_FACES: u32 = 6;
+/// Directions of anisotropic radiance (see [`OPACITY_FACES`]).
+pub const ANISOTROPIC_FACES: u32 = OPACITY_FACES;
 
 /// Per-slot float sums of injected radiance (times area weight) and of the weights.
 pub struct Accumulators {
@@ -93,15 +94,15 @@ pub struct OctreeRadiance {
     sampler: vk::Sampler,
 }
 
-/// The dense grid's radiance: an RGBA16F image of the leaves, and per face a pyramid from level
-/// leaf_level - 1 up (mip m holds level leaf_level - 1 - m).
+/// The dense grid's radiance: an RGBA16F image of the leaves, per face a pyramid of cell values
+/// from level leaf_level - 1 up, and their lattice atlas.
 pub struct DenseRadiance {
     gpu: Arc<Gpu>,
     pub faces: u32,
     pub leaves: Image,
-    pub face_pyramids: Vec<Image>,
-    /// Per face, one view per mip level.
-    level_views: Vec<Vec<vk::ImageView>>,
+    pub face_pyramids: FacePyramids,
+    /// What cone tracing samples (dense_lattice.glsl).
+    pub lattice: DenseLattice,
     pub accumulators: Accumulators,
     sampler: vk::Sampler,
 }
@@ -187,40 +188,14 @@ impl Drop for OctreeRadiance {
 impl DenseRadiance {
     pub fn new(gpu: &Arc<Gpu>, voxels: &VoxelGrid, faces: u32) -> Result<Self> {
         let n = voxels.grid.resolution;
-        if !n.is_power_of_two() || n < 2 {
-            return Err(Error::InvalidArgument(format!("dense radiance needs a power-of-two resolution, not {n}")));
-        }
         let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
-        let cube = |side: u32| vk::Extent3D { width: side, height: side, depth: side };
-        let leaves = Image::new(gpu, "radiance leaves", vk::ImageType::TYPE_3D, cube(n), RADIANCE_FORMAT, 1, usage)?;
-        let levels = n.trailing_zeros();
-        let mut radiance = Self {
-            gpu: gpu.clone(),
-            faces,
-            leaves,
-            face_pyramids: Vec::new(),
-            level_views: Vec::new(),
-            accumulators: Accumulators::new(gpu, u64::from(n).pow(3))?,
-            sampler: vk::Sampler::null(),
-        };
-        for face in 0..faces {
-            let name = format!("radiance pyramid face {face}");
-            let pyramid = Image::new(gpu, &name, vk::ImageType::TYPE_3D, cube(n / 2), RADIANCE_FORMAT, levels, usage)?;
-            let mut views = Vec::with_capacity(levels as usize);
-            for mip in 0..levels {
-                let info = vk::ImageViewCreateInfo::default()
-                    .image(pyramid.raw)
-                    .view_type(vk::ImageViewType::TYPE_3D)
-                    .format(RADIANCE_FORMAT)
-                    .subresource_range(crate::vk::color_range(1).base_mip_level(mip));
-                // SAFETY: the image is alive and has this mip level.
-                views.push(unsafe { gpu.device.create_image_view(&info, None) }.vk("vkCreateImageView")?);
-            }
-            radiance.level_views.push(views);
-            radiance.face_pyramids.push(pyramid);
-        }
-        radiance.sampler = linear_sampler(gpu, vk::SamplerAddressMode::CLAMP_TO_BORDER, levels + 1)?;
-        Ok(radiance)
+        let cube = vk::Extent3D { width: n, height: n, depth: n };
+        let face_pyramids = FacePyramids::new(gpu, "radiance pyramid", n, RADIANCE_FORMAT, faces)?;
+        let lattice = DenseLattice::new(gpu, "radiance lattice", n, RADIANCE_FORMAT, faces)?;
+        let leaves = Image::new(gpu, "radiance leaves", vk::ImageType::TYPE_3D, cube, RADIANCE_FORMAT, 1, usage)?;
+        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3))?;
+        let sampler = linear_sampler(gpu, vk::SamplerAddressMode::CLAMP_TO_EDGE, 1)?;
+        Ok(Self { gpu: gpu.clone(), faces, leaves, face_pyramids, lattice, accumulators, sampler })
     }
 
     pub fn sampler(&self) -> vk::Sampler {
@@ -228,25 +203,14 @@ impl DenseRadiance {
     }
 
     pub fn bytes(&self) -> u64 {
-        self.leaves.bytes() + self.face_pyramids.iter().map(Image::bytes).sum::<u64>() + self.accumulators.bytes()
-    }
-
-    /// The storage view of `level` (below the leaves) of face `face`'s pyramid.
-    fn level_view(&self, face: u32, level: u32, leaf_level: u32) -> vk::ImageView {
-        self.level_views[face as usize][(leaf_level - 1 - level) as usize]
+        self.leaves.bytes() + self.face_pyramids.bytes() + self.lattice.bytes() + self.accumulators.bytes()
     }
 }
 
 impl Drop for DenseRadiance {
     fn drop(&mut self) {
-        // SAFETY: the owner guarantees the GPU is done with the storage; null handles (creation
-        // failed half-way) are ignored.
-        unsafe {
-            self.gpu.device.destroy_sampler(self.sampler, None);
-            for &view in self.level_views.iter().flatten() {
-                self.gpu.device.destroy_image_view(view, None);
-            }
-        }
+        // SAFETY: the owner guarantees the GPU is done with the storage.
+        unsafe { self.gpu.device.destroy_sampler(self.sampler, None) };
     }
 }
 
@@ -281,14 +245,11 @@ impl<'a> RadianceTarget<'a> {
         }
     }
 
-    /// The image cone tracing samples (radiance bricks, or the dense leaves), the dense face
-    /// pyramids, and the sampler.
-    pub fn sampled(self) -> (&'a Image, Vec<&'a Image>, vk::Sampler) {
+    /// The image cone tracing samples (radiance bricks, or the dense lattice) with its sampler.
+    pub fn sampled(self) -> (&'a Image, vk::Sampler) {
         match self {
-            RadianceTarget::Octree { radiance, .. } => (&radiance.bricks, Vec::new(), radiance.sampler),
-            RadianceTarget::Dense { radiance, .. } => {
-                (&radiance.leaves, radiance.face_pyramids.iter().collect(), radiance.sampler)
-            }
+            RadianceTarget::Octree { radiance, .. } => (&radiance.bricks, radiance.sampler),
+            RadianceTarget::Dense { radiance, .. } => (&radiance.lattice.image, radiance.sampler),
         }
     }
 }
@@ -316,6 +277,7 @@ pub struct RadianceFilter {
     dense_layout: vk::PipelineLayout,
     octree: [vk::Pipeline; 5],
     dense: [vk::Pipeline; 4],
+    lattice: LatticeFill,
 }
 
 /// The steps of the filter, indexing the pipeline arrays.
@@ -372,7 +334,15 @@ impl RadianceFilter {
             objects.compute(dense_layout, shaders::RADIANCE_EMISSION_DENSE_COMP)?,
             objects.compute(dense_layout, shaders::RADIANCE_MIP_DENSE_COMP)?,
         ];
-        Ok(Self { gpu: gpu.clone(), _objects: objects, octree_layout, dense_layout, octree, dense })
+        Ok(Self {
+            gpu: gpu.clone(),
+            _objects: objects,
+            octree_layout,
+            dense_layout,
+            octree,
+            dense,
+            lattice: LatticeFill::new(gpu)?,
+        })
     }
 
     /// Starts the leaves over: no radiance, the leaf's opacity.
@@ -433,13 +403,21 @@ impl RadianceFilter {
                 }
             }
         }
-        if let RadianceTarget::Octree { .. } = target {
-            for level in 0..push.leaf_level {
-                let push = RadiancePush { level, ..push };
-                self.run(list, &format!("radiance L{level}: bricks"), target, Step::Bricks, push)?;
+        match target {
+            RadianceTarget::Octree { .. } => {
+                for level in 0..push.leaf_level {
+                    let push = RadiancePush { level, ..push };
+                    self.run(list, &format!("radiance L{level}: bricks"), target, Step::Bricks, push)?;
+                }
+                Ok(())
             }
+            RadianceTarget::Dense { radiance, .. } => self.lattice.record(
+                list,
+                LatticeSource::Radiance(&radiance.leaves),
+                &radiance.face_pyramids,
+                &radiance.lattice,
+            ),
         }
-        Ok(())
     }
 
     fn run(
@@ -489,16 +467,16 @@ impl RadianceFilter {
                 uses.extend(sums);
                 let (finer, coarser) = match step {
                     Step::Mip => {
-                        let pyramid = &radiance.face_pyramids[push.face as usize];
+                        let pyramids = &radiance.face_pyramids;
                         let finer = if push.level + 1 == push.leaf_level {
                             uses.push(Use::image(&radiance.leaves, Access::ComputeRead));
                             radiance.leaves.view
                         } else {
-                            radiance.level_view(push.face, push.level + 1, push.leaf_level)
+                            pyramids.level_view(push.face, push.level + 1)
                         };
-                        let written = Use::image(pyramid, Access::ComputeWrite);
+                        let written = Use::image(&pyramids.images[push.face as usize], Access::ComputeWrite);
                         uses.push(if push.level + 1 == push.leaf_level { written.discard() } else { written });
-                        ([finer], [radiance.level_view(push.face, push.level, push.leaf_level)])
+                        ([finer], [pyramids.level_view(push.face, push.level)])
                     }
                     _ => {
                         let written = Use::image(&radiance.leaves, Access::ComputeWrite);

@@ -2,8 +2,8 @@
 
 use glam::{Mat4, Vec3, Vec4};
 
-use super::shapes::quad;
-use super::{Instance, Light, Material, Mesh, Primitive, Scene};
+use super::shapes::{closed_box, quad};
+use super::{Instance, Light, Material, Mesh, Scene};
 
 /// Where the point light hangs: just under the ceiling lamp (y = 0.98), inside the box.
 pub const LIGHT_POSITION: Vec3 = Vec3::new(0.0, 0.9, 0.0);
@@ -14,19 +14,6 @@ pub const LIGHT_COLOR: Vec3 = Vec3::new(1.0, 12.0 / 17.0, 4.0 / 17.0);
 
 fn diffuse(name: &str, rgb: Vec3) -> Material {
     Material { name: name.into(), base_color: rgb.extend(1.0), ..Default::default() }
-}
-
-/// A closed axis-aligned box of side 1 centred at the origin, faces wound outward.
-fn unit_box(material: usize) -> Vec<Primitive> {
-    let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) * 0.5;
-    vec![
-        quad([c(-1., -1., 1.), c(1., -1., 1.), c(1., 1., 1.), c(-1., 1., 1.)], material),
-        quad([c(1., -1., -1.), c(-1., -1., -1.), c(-1., 1., -1.), c(1., 1., -1.)], material),
-        quad([c(1., -1., 1.), c(1., -1., -1.), c(1., 1., -1.), c(1., 1., 1.)], material),
-        quad([c(-1., -1., -1.), c(-1., -1., 1.), c(-1., 1., 1.), c(-1., 1., -1.)], material),
-        quad([c(-1., 1., 1.), c(1., 1., 1.), c(1., 1., -1.), c(-1., 1., -1.)], material),
-        quad([c(-1., -1., -1.), c(1., -1., -1.), c(1., -1., 1.), c(-1., -1., 1.)], material),
-    ]
 }
 
 /// The box spans [-1, 1]^3 with the open side facing +z; the lamp is an emissive quad just under
@@ -62,7 +49,7 @@ pub fn cornell_box() -> Scene {
         name: "cornell_box".into(),
         meshes: vec![
             Mesh { name: "room".into(), primitives: room },
-            Mesh { name: "block".into(), primitives: unit_box(white) },
+            Mesh { name: "block".into(), primitives: vec![closed_box(Vec3::ZERO, Vec3::ONE, white)] },
         ],
         instances: vec![
             Instance { mesh: 0, transform: Mat4::IDENTITY },

@@ -88,3 +88,25 @@ pub(crate) fn quad(corners: [Vec3; 4], material: usize) -> Primitive {
         material,
     }
 }
+
+/// A closed axis-aligned box centred at `centre` with edge lengths `size`, as one primitive of
+/// six outward-facing quads with flat normals.
+pub fn closed_box(centre: Vec3, size: Vec3, material: usize) -> Primitive {
+    let c = |x: f32, y: f32, z: f32| centre + Vec3::new(x, y, z) * size * 0.5;
+    let faces = [
+        [c(-1., -1., 1.), c(1., -1., 1.), c(1., 1., 1.), c(-1., 1., 1.)],
+        [c(1., -1., -1.), c(-1., -1., -1.), c(-1., 1., -1.), c(1., 1., -1.)],
+        [c(1., -1., 1.), c(1., -1., -1.), c(1., 1., -1.), c(1., 1., 1.)],
+        [c(-1., -1., -1.), c(-1., -1., 1.), c(-1., 1., 1.), c(-1., 1., -1.)],
+        [c(-1., 1., 1.), c(1., 1., 1.), c(1., 1., -1.), c(-1., 1., -1.)],
+        [c(-1., -1., -1.), c(1., -1., -1.), c(1., -1., 1.), c(-1., -1., 1.)],
+    ];
+    let mut primitive = Primitive { material, ..Default::default() };
+    for corners in faces {
+        let face = quad(corners, material);
+        let base = primitive.vertices.len() as u32;
+        primitive.indices.extend(face.indices.iter().map(|i| base + i));
+        primitive.vertices.extend(face.vertices);
+    }
+    primitive
+}

@@ -43,6 +43,7 @@ pub fn required_device_features() -> vk::PhysicalDeviceFeatures {
         .geometry_shader(true)
         .fragment_stores_and_atomics(true)
         .vertex_pipeline_stores_and_atomics(true)
+        .shader_storage_image_extended_formats(true)
 }
 
 /// Device extensions voxgi's passes use: push descriptors (passes bind the resources they are
@@ -73,6 +74,7 @@ pub fn missing_requirements(instance: &ash::Instance, physical_device: vk::Physi
         (features.geometry_shader, "geometryShader"),
         (features.fragment_stores_and_atomics, "fragmentStoresAndAtomics"),
         (features.vertex_pipeline_stores_and_atomics, "vertexPipelineStoresAndAtomics"),
+        (features.shader_storage_image_extended_formats, "shaderStorageImageExtendedFormats"),
     ] {
         if supported == vk::FALSE {
             missing.push(feature.to_owned());

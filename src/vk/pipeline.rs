@@ -110,8 +110,6 @@ pub enum Descriptor<'a> {
     SampledView(&'a crate::vk::Image, vk::ImageView, vk::Sampler),
     /// A static texture (uploaded once, left in SHADER_READ_ONLY_OPTIMAL) with its sampler.
     Texture(vk::ImageView, vk::Sampler),
-    /// Nothing pushed at this binding: the pipeline does not use it.
-    Unused,
 }
 
 /// Pushes `descriptors` to bindings 0, 1, 2, ... of set 0 of `layout`.
@@ -162,14 +160,12 @@ pub fn push_descriptors(
                 images.push(vec![image_info(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
                 kinds.push((vk::DescriptorType::COMBINED_IMAGE_SAMPLER, false));
             }
-            Descriptor::Unused => kinds.push((vk::DescriptorType::SAMPLER, false)),
         }
     }
     let (mut next_buffer, mut next_image) = (0, 0);
     let writes: Vec<vk::WriteDescriptorSet> = kinds
         .iter()
         .enumerate()
-        .filter(|(binding, _)| !matches!(descriptors[*binding], Descriptor::Unused))
         .map(|(binding, &(kind, is_buffer))| {
             let write = vk::WriteDescriptorSet::default().dst_binding(binding as u32).descriptor_type(kind);
             if is_buffer {

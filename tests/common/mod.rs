@@ -2,6 +2,8 @@
 //! against the CPU reference.
 #![allow(dead_code)]
 
+pub mod gi;
+
 use glam::{DVec3, Vec3};
 use voxgi::grid::Grid;
 use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};

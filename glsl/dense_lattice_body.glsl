@@ -1,0 +1,36 @@
+// Fills one face of one level of a dense lattice atlas (dense_lattice.glsl): each lattice point
+// filters the 8 cells of the level below around it (composited along the face for directional
+// values, averaged for isotropic ones), cells outside the grid empty. The cells come from the
+// leaves for the level just above them, else from the face's cell pyramid.
+// The includer defines LATTICE_FORMAT (the images' format qualifier), `vec4 leaf_value(ivec3)`
+// and `vec4 stored_value(vec4 texel)`, the value a texel of the cell images stands for.
+#extension GL_GOOGLE_include_directive : require
+#include "constants.glsl"
+#include "radiance_types.glsl"
+#include "dense_lattice.glsl"
+
+layout(set = 0, binding = 1, LATTICE_FORMAT) uniform readonly image3D cells;    // the level below (a face pyramid level)
+layout(set = 0, binding = 2, LATTICE_FORMAT) uniform writeonly image3D lattice;  // the atlas
+
+layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
+
+vec4 cell_value(ivec3 cell, uint level) {
+    if (any(lessThan(cell, ivec3(0))) || any(greaterThanEqual(cell, ivec3(1 << level)))) {
+        return vec4(0.0);
+    }
+    return level == push.leaf_level ? leaf_value(cell) : stored_value(imageLoad(cells, cell));
+}
+
+void main() {
+    ivec3 point = ivec3(gl_GlobalInvocationID);
+    if (any(greaterThanEqual(point, ivec3(lattice_points(push.level))))) {
+        return;
+    }
+    uint below = push.level + 1u;
+    vec4 children[8];
+    for (int c = 0; c < 8; ++c) {
+        children[c] = cell_value(point - 1 + ivec3(c & 1, (c >> 1) & 1, c >> 2), below);
+    }
+    vec4 value = filter_children(children, push.face, push.faces);
+    imageStore(lattice, lattice_origin(push.face, push.level, push.leaf_level) + point, value);
+}

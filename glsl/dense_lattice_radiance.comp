@@ -1,0 +1,16 @@
+#version 450
+// The radiance lattice of the dense grid (see dense_lattice_body.glsl).
+#extension GL_GOOGLE_include_directive : require
+#define LATTICE_FORMAT rgba16f
+layout(set = 0, binding = 0, rgba16f) uniform readonly image3D leaves;
+vec4 leaf_value(ivec3 voxel);
+vec4 stored_value(vec4 texel);
+#include "dense_lattice_body.glsl"
+
+vec4 leaf_value(ivec3 voxel) {
+    return imageLoad(leaves, voxel);
+}
+
+vec4 stored_value(vec4 texel) {
+    return texel;
+}

@@ -1,0 +1,39 @@
+#version 450
+// The dense grid's directional opacity (opacity.glsl): level `push.level` of face `push.face`'s
+// pyramid (mip m holds level leaf_level - 1 - m) from the level below, the occupancy bits for
+// the first level above the leaves, the face's finer mip above that.
+#extension GL_GOOGLE_include_directive : require
+#include "constants.glsl"
+#include "opacity.glsl"
+
+layout(push_constant) uniform DenseOpacityPush {
+    uint level;
+    uint leaf_level;
+    uint face;
+    uint pad0;
+} push;
+
+layout(set = 0, binding = 0, r32ui) uniform readonly uimage3D occupancy;
+layout(set = 0, binding = 1, r8) uniform readonly image3D finer;
+layout(set = 0, binding = 2, r8) uniform writeonly image3D coarser;
+
+layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
+
+float occupied(ivec3 voxel) {
+    uint word = imageLoad(occupancy, ivec3(voxel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), voxel.yz)).x;
+    return float((word >> uint(voxel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD))) & 1u);
+}
+
+void main() {
+    ivec3 cell = ivec3(gl_GlobalInvocationID);
+    if (any(greaterThanEqual(cell, ivec3(1 << push.level)))) {
+        return;
+    }
+    bool from_leaves = push.level + 1u == push.leaf_level;
+    float children[8];
+    for (int c = 0; c < 8; ++c) {
+        ivec3 child = cell * 2 + ivec3(c & 1, (c >> 1) & 1, c >> 2);
+        children[c] = from_leaves ? occupied(child) : imageLoad(finer, child).r;
+    }
+    imageStore(coarser, cell, vec4(filter_opacity(children, push.face)));
+}

@@ -1,0 +1,56 @@
+// Directional opacity: what a ray travelling along each of the six faces (+x, -x, +y, -y, +z,
+// -z) sees of a cell. A leaf is opaque or empty from every side; a parent composites its two
+// children along the face's axis front to back (a = a_front + (1 - a_front) a_back) and
+// averages the four pairs, so a thin wall stays opaque along its normal at every level where an
+// average over the 8 children would fade it to 1/2, 1/4, ... The radiance filter
+// (radiance_types.glsl) does the same to premultiplied colour.
+#ifndef VOXGI_OPACITY
+#define VOXGI_OPACITY
+#extension GL_GOOGLE_include_directive : require
+#include "constants.glsl"
+
+// A parent's opacity along face `face` from its 8 children's (octant order x | y << 1 | z << 2).
+float filter_opacity(float children[8], uint face) {
+    uint bit = 1u << (face / 2u);
+    bool positive = (face & 1u) == 0u;
+    float sum = 0.0;
+    for (uint c = 0u; c < 8u; ++c) {
+        if ((c & bit) != 0u) {
+            continue;  // each pair once, from its lower child
+        }
+        float front = positive ? children[c] : children[c | bit];
+        float back = positive ? children[c | bit] : children[c];
+        sum += front + (1.0 - front) * back;
+    }
+    return sum / 4.0;
+}
+
+uvec2 pack_opacity(float faces[6]) {
+    return uvec2(packUnorm4x8(vec4(faces[0], faces[1], faces[2], faces[3])),
+                 packUnorm4x8(vec4(faces[4], faces[5], 0.0, 0.0)));
+}
+
+float unpack_opacity(uvec2 packed, uint face) {
+    return face < 4u ? unpackUnorm4x8(packed.x)[face] : unpackUnorm4x8(packed.y)[face - 4u];
+}
+
+// A lookup seen along a direction from the three faces it travels along, weighted by the
+// squared direction components w (which sum to 1). Transmittances combine geometrically,
+// T = T_x^w_x T_y^w_y T_z^w_z, so a wall crossed at any angle but edge-on stays opaque (a plain
+// weighted mean of opacities would let an oblique ray see through a wall); the colour is the
+// faces' weighted mean colour at that opacity. Values are premultiplied by opacity.
+vec4 combine_faces(vec4 faces[3], vec3 weight) {
+    float transmittance = 1.0;
+    float weighted_opacity = 0.0;
+    vec3 weighted_colour = vec3(0.0);
+    for (int axis = 0; axis < 3; ++axis) {
+        float opacity = clamp(faces[axis].a, 0.0, 1.0);
+        transmittance *= opacity >= 1.0 ? (weight[axis] > 0.0 ? 0.0 : 1.0) : pow(1.0 - opacity, weight[axis]);
+        weighted_opacity += weight[axis] * opacity;
+        weighted_colour += weight[axis] * faces[axis].rgb;
+    }
+    float opacity = 1.0 - transmittance;
+    return weighted_opacity > 0.0 ? vec4(weighted_colour * (opacity / weighted_opacity), opacity) : vec4(0.0);
+}
+
+#endif

@@ -1,0 +1,192 @@
+//! Closed-form checks of the GI frame: direct light on an open plane equals C·I·cos/d²·ρ/π
+//! (point, spot and directional lights, with the pixel-centre rays of the camera convention
+//! computed here), AO of an open plane is 1, and AO inside a closed box much smaller than the AO
+//! radius is about 0. Both voxel structures.
+
+mod common;
+
+use std::f32::consts::PI;
+
+use common::gi::{Frame, render};
+use common::*;
+use glam::{Vec3, Vec4};
+use voxgi::gi::{LightSource, Output, RenderSettings, StructureKind, VoxelSettings};
+use voxgi::scene::{Camera, Light, LightKind, Material, Primitive, Scene, Vertex};
+
+const ALBEDO: f32 = 0.6;
+/// Direct light must match the closed form this closely where the plane is unshadowed.
+const DIRECT_TOLERANCE: f32 = 0.01;
+
+/// A square of side 2 in the plane y = 0, facing up, of albedo ALBEDO.
+fn plane() -> Scene {
+    let corners =
+        [Vec3::new(-1.0, 0.0, 1.0), Vec3::new(1.0, 0.0, 1.0), Vec3::new(1.0, 0.0, -1.0), Vec3::new(-1.0, 0.0, -1.0)];
+    let vertices =
+        corners.iter().map(|p| Vertex { position: p.to_array(), normal: [0.0, 1.0, 0.0], uv: [0.0; 2] }).collect();
+    let material = Material { base_color: Vec4::new(ALBEDO, ALBEDO, ALBEDO, 1.0), ..Default::default() };
+    Scene::from_primitives(
+        "plane",
+        vec![Primitive { vertices, indices: vec![0, 1, 2, 0, 2, 3], material: 0 }],
+        vec![material],
+    )
+}
+
+fn settings(output: Output, lights: Vec<Light>) -> RenderSettings {
+    RenderSettings {
+        width: 64,
+        height: 48,
+        output,
+        shadow_map_size: 512,
+        ao_radius: Some(0.3),
+        lights: LightSource::Custom(lights),
+        ..Default::default()
+    }
+}
+
+fn voxels(structure: StructureKind) -> VoxelSettings {
+    VoxelSettings { resolution: 64, structure, ..Default::default() }
+}
+
+fn camera() -> Camera {
+    Camera::look_at(Vec3::new(0.0, 1.6, 1.9), Vec3::new(0.0, 0.0, -0.1), Vec3::Y, 50f32.to_radians())
+}
+
+/// Where pixel (x, y)'s centre ray meets the plane y = 0, if it does inside `margin` of the
+/// plane's edges.
+fn plane_point(frame: &Frame, x: usize, y: usize, margin: f32) -> Option<Vec3> {
+    let direction = frame.ray(x, y);
+    let t = -frame.camera.position.y / direction.y;
+    let p = frame.camera.position + direction * t;
+    (t > 0.0 && p.x.abs() < 1.0 - margin && p.z.abs() < 1.0 - margin).then_some(p)
+}
+
+/// Compares every plane pixel's direct light with `expected(p)`, returning how many it checked.
+fn check_direct(frame: &Frame, expected: impl Fn(Vec3) -> Vec3) -> usize {
+    let mut checked = 0;
+    for y in 0..frame.height() {
+        for x in 0..frame.width() {
+            let Some(p) = plane_point(frame, x, y, 0.05) else { continue };
+            let want = expected(p);
+            let got = Vec4::from(frame.at(x, y)).truncate();
+            if want.max_element() < 1e-3 {
+                assert!(got.max_element() < 2e-3, "pixel ({x}, {y}) at {p}: {got} where the light does not reach");
+                continue;
+            }
+            let error = ((got - want).abs() / want.max(Vec3::splat(1e-6))).max_element();
+            assert!(
+                error <= DIRECT_TOLERANCE,
+                "pixel ({x}, {y}) at {p}: {got}, expected {want} ({:.2} %)",
+                100.0 * error
+            );
+            checked += 1;
+        }
+    }
+    checked
+}
+
+#[test]
+fn direct_light_of_point_spot_and_directional_lights_matches_the_closed_form() {
+    let ctx = context();
+    let scene = plane();
+    let colour = Vec3::new(1.0, 0.8, 0.6);
+    let position = Vec3::new(0.2, 0.9, -0.1);
+    let diffuse = ALBEDO / PI;
+
+    let point = Light::point("point", position, colour, 2.0);
+    let frame = render(&ctx, &scene, &voxels(StructureKind::Octree), &camera(), &settings(Output::Direct, vec![point]));
+    let checked = check_direct(&frame, |p| {
+        let to_light = position - p;
+        colour * 2.0 * (to_light.normalize().y / to_light.length_squared()) * diffuse
+    });
+    println!("point light: {checked} pixels within {} %", DIRECT_TOLERANCE * 100.0);
+    assert!(checked > 1000);
+
+    let (inner, outer) = (20f32.to_radians(), 40f32.to_radians());
+    let spot = Light {
+        kind: LightKind::Spot { inner_cone_angle: inner, outer_cone_angle: outer },
+        direction: Vec3::new(0.1, -1.0, 0.05).normalize(),
+        ..Light::point("spot", position, colour, 3.0)
+    };
+    let frame =
+        render(&ctx, &scene, &voxels(StructureKind::Dense), &camera(), &settings(Output::Direct, vec![spot.clone()]));
+    let checked = check_direct(&frame, |p| {
+        let to_light = position - p;
+        let l = to_light.normalize();
+        // KHR_lights_punctual's recommended smooth falloff between the cone angles.
+        let cd = spot.direction.dot(-l);
+        let t = ((cd - outer.cos()) / (inner.cos() - outer.cos())).clamp(0.0, 1.0);
+        colour * 3.0 * t * t * (l.y / to_light.length_squared()) * diffuse
+    });
+    println!("spot light: {checked} pixels within {} %", DIRECT_TOLERANCE * 100.0);
+    assert!(checked > 300);
+
+    let towards = Vec3::new(-0.3, 1.0, 0.4).normalize();
+    let sun = Light::directional("sun", -towards, colour, 1.5);
+    let frame = render(&ctx, &scene, &voxels(StructureKind::Octree), &camera(), &settings(Output::Direct, vec![sun]));
+    let checked = check_direct(&frame, |_| colour * 1.5 * towards.y * diffuse);
+    assert!(checked > 1000);
+}
+
+/// An open plane's AO is 1 but for the small self-occlusion of cones whose filtered footprint
+/// reaches the plane they start from.
+const OPEN_PLANE_MIN_AO: f32 = 0.97;
+
+#[test]
+fn ao_of_an_open_plane_is_one() {
+    let ctx = context();
+    for structure in [StructureKind::Octree, StructureKind::Dense] {
+        let frame = render(&ctx, &plane(), &voxels(structure), &camera(), &settings(Output::Ao, Vec::new()));
+        let mut lowest = 1.0f32;
+        let mut checked = 0;
+        for y in 0..frame.height() {
+            for x in 0..frame.width() {
+                // Farther than the AO radius from the plane's edges: nothing else is near.
+                if plane_point(&frame, x, y, 0.35).is_some() {
+                    lowest = lowest.min(frame.at(x, y)[0]);
+                    checked += 1;
+                }
+            }
+        }
+        println!("{structure:?}: open-plane AO >= {lowest} over {checked} pixels");
+        assert!(
+            checked > 500 && (OPEN_PLANE_MIN_AO..=1.0 + 1e-6).contains(&lowest),
+            "{structure:?}: lowest AO {lowest}"
+        );
+    }
+}
+
+/// AO inside the closed box stays below these: cones leak through thin walls in voxel cone
+/// tracing (each filtered level spreads a wall's opacity over its cells; see the README's
+/// known limits), and more cones leak less. Without directional opacity the same box measured
+/// 0.92 with 6 cones.
+const CLOSED_BOX_MAX_AO: [(u32, f32); 2] = [(6, 0.3), (16, 0.15)];
+const CLOSED_BOX_MEAN_AO: f32 = 0.2;
+
+#[test]
+fn ao_inside_a_closed_box_much_smaller_than_the_radius_is_zero() {
+    let ctx = context();
+    let size = 0.2;
+    let mut scene = Scene::from_primitives(
+        "closed box",
+        vec![voxgi::scene::shapes::closed_box(Vec3::ZERO, Vec3::splat(size), 0)],
+        vec![Material::default()],
+    );
+    scene.name = "closed box".into();
+    let camera = Camera::look_at(Vec3::ZERO, Vec3::new(0.3, -0.2, -1.0), Vec3::Y, 80f32.to_radians());
+    for structure in [StructureKind::Octree, StructureKind::Dense] {
+        for (cones, limit) in CLOSED_BOX_MAX_AO {
+            let settings = RenderSettings { ao_radius: Some(10.0 * size), cones, ..settings(Output::Ao, Vec::new()) };
+            let voxels = VoxelSettings { resolution: 32, ..voxels(structure) };
+            let frame = render(&ctx, &scene, &voxels, &camera, &settings);
+            let ao: Vec<f32> = frame.report.linear.iter().map(|v| v[0]).collect();
+            assert!(ao.iter().all(|a| a.is_finite()), "every pixel sees a wall");
+            let highest = ao.iter().copied().fold(0.0f32, f32::max);
+            let mean = ao.iter().sum::<f32>() / ao.len() as f32;
+            println!("{structure:?}, {cones} cones: AO inside the box <= {highest}, mean {mean}");
+            assert!(
+                highest <= limit && mean <= CLOSED_BOX_MEAN_AO,
+                "{structure:?}, {cones} cones: AO {highest} / {mean}"
+            );
+        }
+    }
+}
