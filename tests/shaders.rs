@@ -4,8 +4,13 @@
 use std::collections::HashMap;
 use std::mem::offset_of;
 
-use voxgi::passes::dense_mips::DenseMipPush;
+use voxgi::gi::{FrameConstants, GpuLight, GpuLightView};
+use voxgi::passes::cone_trace::{ConePush, GpuCone};
+use voxgi::passes::dense_mips::{DenseMipPush, DenseOpacityPush};
+use voxgi::passes::gbuffer::DrawPush;
+use voxgi::passes::inject::InjectStats;
 use voxgi::passes::octree::{DispatchArgs, OctreeLevel, OctreePush, OctreeState};
+use voxgi::passes::radiance::RadiancePush;
 use voxgi::passes::raycast::{RaycastHit, RaycastPush, RaycastRay};
 use voxgi::passes::voxelize::{VoxelFragment, VoxelizeParams, VoxelizePush, VoxelizeStats};
 use voxgi::scene::GpuMaterial;
@@ -170,6 +175,78 @@ fn rust_structs_match_their_glsl_twins() {
         ("RaycastHit", rust_layout!(RaycastHit, t, node, level, steps, cell_x, cell_y, cell_z, exhausted)),
         ("RaycastPush", rust_layout!(RaycastPush, ray_count, leaf_level, pad0, pad1)),
         ("DenseMipPush", rust_layout!(DenseMipPush, level, leaf_level, pad0, pad1)),
+        ("DenseOpacityPush", rust_layout!(DenseOpacityPush, level, leaf_level, face, pad0)),
+        (
+            "FrameConstants",
+            rust_layout!(
+                FrameConstants,
+                view_proj,
+                inverse_view_proj,
+                camera_position,
+                grid_origin,
+                width,
+                height,
+                leaf_level,
+                light_count,
+                cone_offset,
+                step_fraction,
+                max_distance,
+                ao_radius,
+                cone_count,
+                output_kind,
+                exposure,
+                emission_scale
+            ),
+        ),
+        (
+            "GpuLight",
+            rust_layout!(
+                GpuLight,
+                position,
+                kind,
+                direction,
+                range,
+                intensity,
+                first_view,
+                spot_scale,
+                spot_offset,
+                view_count,
+                pad0
+            ),
+        ),
+        (
+            "GpuLightView",
+            rust_layout!(
+                GpuLightView,
+                view_proj,
+                inverse_view_proj,
+                eye,
+                forward,
+                texel_scale,
+                perspective,
+                light,
+                pad0
+            ),
+        ),
+        ("DrawPush", rust_layout!(DrawPush, model, normal_to_world, material_index, view, pad0, pad1)),
+        (
+            "RadiancePush",
+            rust_layout!(
+                RadiancePush,
+                grid_origin,
+                view,
+                light,
+                map_size,
+                leaf_level,
+                level,
+                emission_scale,
+                faces,
+                face
+            ),
+        ),
+        ("InjectStats", rust_layout!(InjectStats, texels, outside_volume, missed_voxel, pad0)),
+        ("GpuCone", rust_layout!(GpuCone, direction, weight)),
+        ("ConePush", rust_layout!(ConePush, gather_radiance, faces, opacity_only, pad0)),
     ];
     let mut seen = HashMap::new();
     for (module, spirv) in shaders::ALL {
@@ -180,8 +257,14 @@ fn rust_structs_match_their_glsl_twins() {
                 *seen.entry(*name).or_insert(0) += 1;
             }
         }
-        if let Some(&stride) = layouts.array_strides.get("GpuMaterial") {
-            assert_eq!(stride as usize, size_of::<GpuMaterial>(), "GpuMaterial array stride in {module}");
+        for (name, size) in [
+            ("GpuMaterial", size_of::<GpuMaterial>()),
+            ("GpuLight", size_of::<GpuLight>()),
+            ("GpuLightView", size_of::<GpuLightView>()),
+        ] {
+            if let Some(&stride) = layouts.array_strides.get(name) {
+                assert_eq!(stride as usize, size, "{name} array stride in {module}");
+            }
         }
     }
     for (name, _) in &expected {

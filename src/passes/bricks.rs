@@ -101,13 +101,10 @@ impl BrickBuilder {
         let brick_flags = if pool.emission.is_some() { BRICK_EMISSION } else { 0 }
             | if pool.normal.is_some() { BRICK_NORMAL } else { 0 };
         for level in 0..octree.leaf_level {
-            // Every brick is rewritten; each level's bricks are its own, but the list keeps
-            // levels apart so that each level's time is its own.
+            // Every used brick is rewritten (the rest stay zero); each level's bricks are its own,
+            // but the list keeps levels apart so that each level's time is its own.
             let mut uses: Vec<Use> = octree.read_uses().to_vec();
-            uses.extend(pool.images().map(|image| {
-                let written = Use::image(image, Access::ComputeWrite);
-                if level == 0 { written.discard() } else { written }
-            }));
+            uses.extend(pool.images().map(|image| Use::image(image, Access::ComputeWrite)));
             list.pass(&format!("octree L{level}: bricks"), &uses, |cmd| {
                 let push = OctreePush { level, leaf_level: octree.leaf_level, brick_flags, ..Default::default() };
                 let offset = (std::mem::offset_of!(OctreeState, level_dispatch)
@@ -192,7 +189,10 @@ impl BrickPool {
                 vk::Extent3D { width: width * faces, height: width, depth },
                 format,
                 1,
-                vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC,
+                vk::ImageUsageFlags::STORAGE
+                    | vk::ImageUsageFlags::SAMPLED
+                    | vk::ImageUsageFlags::TRANSFER_SRC
+                    | vk::ImageUsageFlags::TRANSFER_DST,
             )
         };
         let albedo = image("albedo bricks", 1, vk::Format::R8G8B8A8_UNORM)?;
@@ -209,6 +209,11 @@ impl BrickPool {
             });
         }
         let opacity = image("opacity bricks", OPACITY_FACES, vk::Format::R8_UNORM)?;
+        // Bricks past the last node are never filled, but filtered fetches at the last brick's
+        // edge reach into them.
+        for image in std::iter::once(&albedo).chain(&normal).chain(&emission).chain([&opacity]) {
+            image.clear_to_zero()?;
+        }
         let sampler_info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)

@@ -120,8 +120,14 @@ impl DenseLattice {
                 why: "maxImageDimension3D of the device (faces side by side, levels stacked)",
             });
         }
-        let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
+        let usage = vk::ImageUsageFlags::STORAGE
+            | vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::TRANSFER_SRC
+            | vk::ImageUsageFlags::TRANSFER_DST;
         let image = Image::new(gpu, name, vk::ImageType::TYPE_3D, extent, format, 1, usage)?;
+        // The atlas between the levels' lattices is never written; filtered fetches at a
+        // lattice's edge reach it.
+        image.clear_to_zero()?;
         Ok(Self { image, faces, leaf_level })
     }
 

@@ -142,6 +142,10 @@ impl OctreeRadiance {
                 why: "maxImageDimension3D of the device (the faces lie side by side)",
             });
         }
+        let usage = vk::ImageUsageFlags::STORAGE
+            | vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::TRANSFER_SRC
+            | vk::ImageUsageFlags::TRANSFER_DST;
         let bricks = Image::new(
             gpu,
             "radiance bricks",
@@ -149,8 +153,10 @@ impl OctreeRadiance {
             vk::Extent3D { width, ..extent },
             RADIANCE_FORMAT,
             1,
-            vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC,
+            usage,
         )?;
+        // Bricks past the last node are never filled; filtered fetches at an edge reach them.
+        bricks.clear_to_zero()?;
         let sampler = linear_sampler(gpu, vk::SamplerAddressMode::CLAMP_TO_EDGE, 1)?;
         Ok(Self { gpu: gpu.clone(), faces, leaf_radiance, interior_radiance, accumulators, bricks, sampler })
     }
@@ -438,8 +444,7 @@ impl RadianceFilter {
                 uses.push(Use::buffer(&radiance.leaf_radiance, Access::ComputeWrite));
                 uses.push(Use::buffer(&radiance.interior_radiance, Access::ComputeWrite));
                 if let Step::Bricks = step {
-                    let bricks = Use::image(&radiance.bricks, Access::ComputeWrite);
-                    uses.push(if push.level == 0 { bricks.discard() } else { bricks });
+                    uses.push(Use::image(&radiance.bricks, Access::ComputeWrite));
                 }
                 let level = if matches!(step, Step::Mip | Step::Bricks) { push.level } else { push.leaf_level };
                 list.pass(name, &uses, |cmd| {

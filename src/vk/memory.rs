@@ -302,6 +302,51 @@ impl Image {
         *self.layout.lock().unwrap_or_else(|poisoned| poisoned.into_inner()) = layout;
     }
 
+    /// Fills every texel with zero and waits; for images created once whose passes write only
+    /// parts of them (brick pools, lattice atlases), so that a filtered fetch at a written
+    /// region's edge never reads undefined memory. Leaves the image in GENERAL.
+    pub fn clear_to_zero(&self) -> Result<()> {
+        let device = &self.gpu.device;
+        let range = self.subresource_range();
+        let write = (vk::PipelineStageFlags2::CLEAR, vk::AccessFlags2::TRANSFER_WRITE);
+        self.gpu.submit_and_wait(|cmd| {
+            let layouts = (vk::ImageLayout::UNDEFINED, vk::ImageLayout::GENERAL);
+            super::barrier::image_range_layout(
+                device,
+                cmd,
+                self.raw,
+                range,
+                layouts,
+                (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE),
+                write,
+            );
+            // SAFETY: the image is in GENERAL layout and was created with TRANSFER_DST usage.
+            unsafe {
+                device.cmd_clear_color_image(
+                    cmd,
+                    self.raw,
+                    vk::ImageLayout::GENERAL,
+                    &vk::ClearColorValue { float32: [0.0; 4] },
+                    &[range],
+                )
+            };
+            let visible =
+                (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE);
+            super::barrier::image_range_layout(
+                device,
+                cmd,
+                self.raw,
+                range,
+                (vk::ImageLayout::GENERAL, vk::ImageLayout::GENERAL),
+                write,
+                visible,
+            );
+            Ok(())
+        })?;
+        self.set_layout(vk::ImageLayout::GENERAL);
+        Ok(())
+    }
+
     /// Copies mip level 0 (every layer) back to the host, texels x fastest, then layers, and
     /// waits; the image returns to the layout it was in (GENERAL if never used). `T` is one
     /// texel (e.g. `u32` for R32_UINT, `[f32; 4]` for R32G32B32A32_SFLOAT). For tests, tools

@@ -1,0 +1,121 @@
+//! A frame records only the passes its output and its scene need, allocates nothing else, says
+//! why it skipped the rest, and redoes only what changed: counted from the pass list.
+
+mod common;
+
+use common::gi::{Frame, render};
+use common::*;
+use glam::{Vec3, Vec4};
+use voxgi::gi::{
+    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings,
+};
+use voxgi::scene::{Camera, Light, Material, Scene, cornell};
+use voxgi::vk::{PassRecord, record_and_wait};
+
+fn voxels() -> VoxelSettings {
+    VoxelSettings { resolution: 32, ..Default::default() }
+}
+
+fn settings(output: Output) -> RenderSettings {
+    RenderSettings { width: 32, height: 32, output, shadow_map_size: 64, ..Default::default() }
+}
+
+fn frame_of(ctx: &voxgi::vk::Context, scene: &Scene, output: Output) -> Frame {
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
+    render(ctx, scene, &voxels(), &camera, &settings(output))
+}
+
+#[test]
+fn ao_alone_records_no_light_and_allocates_no_radiance() {
+    let ctx = context();
+    let frame = frame_of(&ctx, &cornell::cornell_box(), Output::Ao);
+    assert_eq!(frame.recorded(), ["g-buffer", "cones: AO", "composite"], "{:?}", frame.report.passes);
+    for skipped in ["light views", "direct light", "light injection and radiance filter", "cones: specular"] {
+        let reason = frame.skip_reason(skipped).unwrap_or_else(|| panic!("{skipped} is not noted as skipped"));
+        assert!(reason.contains("Ao needs"), "{skipped}: {reason}");
+    }
+    let scene = &frame.report.voxel_scene;
+    assert!(!scene.has_radiance() && scene.lighting().is_none(), "AO allocates no radiance and no light maps");
+    assert_eq!(scene.lighting_bytes(), 0);
+    let targets = &frame.report.frame;
+    assert!(targets.direct.is_none() && targets.specular.is_none(), "no direct or specular images for AO");
+}
+
+#[test]
+fn a_scene_without_emitters_records_no_emission_injection() {
+    let ctx = context();
+    let with = frame_of(&ctx, &cornell::cornell_box(), Output::Final);
+    assert!(with.recorded().iter().any(|p| p == "radiance: emission"));
+    let mut dark = cornell::cornell_box();
+    for material in &mut dark.materials {
+        material.emissive = Vec3::ZERO;
+    }
+    let without = frame_of(&ctx, &dark, Output::Final);
+    assert!(!without.recorded().iter().any(|p| p == "radiance: emission"));
+    assert_eq!(without.skip_reason("radiance: emission").as_deref(), Some("no emissive material"));
+    assert!(without.report.frame.gbuffer.as_ref().is_some_and(|g| g.emission.is_none()), "no emission target either");
+    assert_eq!(with.recorded().len(), without.recorded().len() + 1, "the emission pass is the only difference");
+}
+
+#[test]
+fn rough_scenes_skip_the_specular_cone_and_smooth_ones_record_it() {
+    let ctx = context();
+    let rough = frame_of(&ctx, &cornell::cornell_box(), Output::Final);
+    let reason = rough.skip_reason("cones: specular").expect("specular noted as skipped");
+    assert!(reason.contains("rough") && reason.contains("0.9"), "{reason}");
+    assert!(rough.report.frame.specular.is_none(), "no specular image is allocated");
+    let mut smooth = cornell::cornell_box();
+    smooth.materials.push(Material { base_color: Vec4::ONE, roughness: 0.3, ..Default::default() });
+    smooth.meshes[0].primitives[0].material = smooth.materials.len() - 1;
+    let frame = frame_of(&ctx, &smooth, Output::Final);
+    assert!(frame.recorded().iter().any(|p| p == "cones: specular"), "{:?}", frame.report.passes);
+}
+
+/// Which named passes of a frame were recorded.
+fn recorded(passes: &[PassRecord]) -> Vec<&str> {
+    passes.iter().filter(|p| p.skipped.is_none()).map(|p| p.name.as_str()).collect()
+}
+
+#[test]
+fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes() {
+    let ctx = context();
+    let gpu = ctx.gpu();
+    let scene = cornell::cornell_box();
+    let builders = VoxelBuilders::new(gpu).expect("builders");
+    let mut voxel_scene = VoxelScene::build(gpu, &builders, &scene, &voxels()).expect("voxel scene");
+    let renderer = GiRenderer::new(gpu).expect("renderer");
+    let mut targets = FrameTargets::new(gpu).expect("frame");
+    let mut profiler = voxgi::vk::Profiler::new(gpu).expect("profiler");
+    let mut frame = |camera: &Camera, lights: &[Light]| {
+        let settings = RenderSettings { lights: LightSource::Custom(lights.to_vec()), ..settings(Output::Final) };
+        record_and_wait(gpu, &mut profiler, |list| {
+            renderer.record_frame(list, &mut voxel_scene, &mut targets, camera, &settings)
+        })
+        .expect("frame")
+        .1
+    };
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
+    let lamp = scene.lights.clone();
+    let per_pixel = ["g-buffer", "direct light", "cones: AO + indirect diffuse", "composite"];
+
+    let first = frame(&camera, &lamp);
+    let light_dependent =
+        ["light views (6 x 64^2)", "radiance: leaves", "radiance: emission", "radiance: resolve light 0 ('lamp')"];
+    for pass in light_dependent {
+        assert!(recorded(&first).contains(&pass), "first frame lacks {pass}: {first:?}");
+    }
+    let steady = frame(&camera, &lamp);
+    assert_eq!(recorded(&steady), per_pixel, "nothing changed: {steady:?}");
+
+    let moved = Camera { position: camera.position + Vec3::new(0.3, 0.1, 0.0), ..camera.clone() };
+    assert_eq!(recorded(&frame(&moved, &lamp)), per_pixel, "the camera moved");
+
+    let mut shifted = lamp.clone();
+    shifted[0].position += Vec3::new(0.2, -0.1, 0.1);
+    let relit = frame(&moved, &shifted);
+    for pass in light_dependent {
+        assert!(recorded(&relit).contains(&pass), "a moved light redoes {pass}: {relit:?}");
+    }
+    assert_eq!(recorded(&relit).len(), recorded(&first).len(), "the same passes as the first frame");
+    assert_no_validation_errors(&ctx);
+}
