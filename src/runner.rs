@@ -16,7 +16,7 @@ use crate::passes::inject::InjectStats;
 use crate::passes::octree::{Octree, OctreeData};
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelizeStats, Voxelizer};
 use crate::scene::{Camera, GpuScene, Scene};
-use crate::vk::{Gpu, PassRecord, PassTiming, Profiler, record_and_wait};
+use crate::vk::{Gpu, PassRecord, PassTiming, Profiler, record_and_wait, record_host_timed};
 use crate::voxels::VoxelData;
 
 pub use crate::gi::OctreeCapacities;
@@ -184,8 +184,11 @@ pub struct RenderReport {
     /// GPU time of each pass of the static build.
     pub build_timings: Vec<PassTiming>,
     /// Median GPU time of each pass over the timed frames (every pass recorded, the lights
-    /// refreshed in each).
+    /// refreshed in each), by timestamps.
     pub timings: Vec<PassTiming>,
+    /// Median host wall-clock time of each pass over the same frames, each pass submitted alone:
+    /// the measure that counts on drivers whose timestamps miss work (lavapipe).
+    pub host_timings: Vec<PassTiming>,
     pub runs: u32,
     /// The passes of a frame, recorded or skipped with the reason.
     pub passes: Vec<PassRecord>,
@@ -227,10 +230,19 @@ pub fn run_render(
     };
     let passes = render(&mut voxel_scene, &mut frame, &mut profiler)?;
     let mut samples = Vec::new();
+    let mut host_samples = Vec::new();
     for _ in 0..runs {
         voxel_scene.invalidate_lighting();
-        render(&mut voxel_scene, &mut frame, &mut profiler)?;
+        let ((), records) = record_host_timed(gpu, &mut profiler, |list| {
+            renderer.record_frame(list, &mut voxel_scene, &mut frame, camera, settings)
+        })?;
         samples.push(profiler.read()?);
+        host_samples.push(
+            records
+                .iter()
+                .filter_map(|r| r.host_milliseconds.map(|ms| PassTiming { name: r.name.clone(), milliseconds: ms }))
+                .collect(),
+        );
     }
     let steady_passes = render(&mut voxel_scene, &mut frame, &mut profiler)?;
     Ok(RenderReport {
@@ -239,6 +251,7 @@ pub fn run_render(
         build_seconds,
         build_timings: voxel_scene.stats.timings.clone(),
         timings: median_timings(&samples),
+        host_timings: median_timings(&host_samples),
         runs: samples.len() as u32,
         passes,
         steady_passes,

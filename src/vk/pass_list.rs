@@ -20,7 +20,7 @@ use ash::vk;
 use super::gpu::Gpu;
 use super::memory::{Buffer, Image};
 use super::profiler::Profiler;
-use crate::error::Result;
+use crate::error::{Result, VkResultExt};
 
 /// How a pass uses a resource.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -225,11 +225,15 @@ fn dependency(
 }
 
 /// A pass that was recorded, or skipped with the reason.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct PassRecord {
     pub name: String,
     /// `None` when the pass was recorded.
     pub skipped: Option<String>,
+    /// Host wall-clock milliseconds from submitting the pass alone to its completion, for lists
+    /// made by [`PassList::host_timed`]: a measure for drivers whose timestamps miss work
+    /// (lavapipe finishes compute after the closing timestamp).
+    pub host_milliseconds: Option<f64>,
 }
 
 /// Records passes into one command buffer. See the module documentation.
@@ -239,13 +243,89 @@ pub struct PassList<'p> {
     profiler: &'p mut Profiler,
     tracked: HashMap<u64, SyncState>,
     records: Vec<PassRecord>,
+    /// Set for [`PassList::host_timed`]: each pass gets a command buffer of its own.
+    host: Option<HostTimed>,
+}
+
+/// The command pool and fence of a host-timed list.
+struct HostTimed {
+    pool: vk::CommandPool,
+    fence: vk::Fence,
 }
 
 impl<'p> PassList<'p> {
     /// A list recording into `cmd` (recording, outside a render pass), timing each pass with
     /// `profiler`, whose frame the caller has begun in `cmd`.
     pub fn new(gpu: &'p Gpu, cmd: vk::CommandBuffer, profiler: &'p mut Profiler) -> Self {
-        Self { gpu, cmd, profiler, tracked: HashMap::new(), records: Vec::new() }
+        Self { gpu, cmd, profiler, tracked: HashMap::new(), records: Vec::new(), host: None }
+    }
+
+    /// A list for tools that submits every pass alone and waits for it, timing it by the host
+    /// clock as well as by `profiler`'s timestamps (whose frame it begins). Barriers work as in
+    /// one command buffer, since submission order orders the passes.
+    pub fn host_timed(gpu: &'p Gpu, profiler: &'p mut Profiler) -> Result<Self> {
+        let device = &gpu.device;
+        let info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(gpu.queue_family_index)
+            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
+        // SAFETY: valid device; the pool and the fence are destroyed in Drop.
+        let pool = unsafe { device.create_command_pool(&info, None) }.vk("vkCreateCommandPool")?;
+        // SAFETY: as above.
+        let fence = match unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }.vk("vkCreateFence") {
+            Ok(fence) => fence,
+            Err(e) => {
+                // SAFETY: the pool is unused.
+                unsafe { device.destroy_command_pool(pool, None) };
+                return Err(e);
+            }
+        };
+        let mut list = Self {
+            gpu,
+            cmd: vk::CommandBuffer::null(),
+            profiler,
+            tracked: HashMap::new(),
+            records: Vec::new(),
+            host: Some(HostTimed { pool, fence }),
+        };
+        list.submit_alone(|list| {
+            list.profiler.reset(list.cmd);
+            Ok(())
+        })?;
+        Ok(list)
+    }
+
+    /// In a host-timed list: records `record` into a command buffer of its own, submits it and
+    /// waits; returns the host milliseconds from submission to completion.
+    fn submit_alone(&mut self, record: impl FnOnce(&mut Self) -> Result<()>) -> Result<f64> {
+        let Some(host) = &self.host else { return Ok(0.0) };
+        let (pool, fence) = (host.pool, host.fence);
+        let device = &self.gpu.device;
+        let alloc = vk::CommandBufferAllocateInfo::default().command_pool(pool).command_buffer_count(1);
+        // SAFETY: the pool belongs to this device and no buffer of it is pending.
+        let cmd = unsafe { device.allocate_command_buffers(&alloc) }.vk("vkAllocateCommandBuffers")?[0];
+        let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: cmd is a fresh primary command buffer.
+        unsafe { device.begin_command_buffer(cmd, &begin) }.vk("vkBeginCommandBuffer")?;
+        self.cmd = cmd;
+        let recorded = record(self);
+        let device = &self.gpu.device;
+        // SAFETY: cmd is recording.
+        let ended = unsafe { device.end_command_buffer(cmd) }.vk("vkEndCommandBuffer");
+        let started = std::time::Instant::now();
+        let cmds = [cmd];
+        let submit = vk::SubmitInfo::default().command_buffers(&cmds);
+        let waited = recorded.and(ended).and_then(|()| {
+            // SAFETY: cmd is executable; the fence is unsignalled and waited on before reuse.
+            unsafe {
+                device.queue_submit(self.gpu.queue, &[submit], fence).vk("vkQueueSubmit")?;
+                device.wait_for_fences(&[fence], true, u64::MAX).vk("vkWaitForFences")?;
+                device.reset_fences(&[fence]).vk("vkResetFences")
+            }
+        });
+        let elapsed = started.elapsed().as_secs_f64() * 1e3;
+        // SAFETY: the submission completed (or never happened).
+        unsafe { device.free_command_buffers(pool, &cmds) };
+        waited.map(|()| elapsed)
     }
 
     pub fn command_buffer(&self) -> vk::CommandBuffer {
@@ -260,18 +340,26 @@ impl<'p> PassList<'p> {
         uses: &[Use<'_>],
         record: impl FnOnce(vk::CommandBuffer) -> Result<()>,
     ) -> Result<()> {
-        self.barrier(uses);
-        let scope = self.profiler.begin(self.cmd, name)?;
-        let result = record(self.cmd);
-        self.profiler.end(self.cmd, scope);
-        result?;
-        self.records.push(PassRecord { name: name.to_owned(), skipped: None });
+        let body = |list: &mut Self| {
+            list.barrier(uses);
+            let scope = list.profiler.begin(list.cmd, name)?;
+            let result = record(list.cmd);
+            list.profiler.end(list.cmd, scope);
+            result
+        };
+        let host_milliseconds = if self.host.is_some() {
+            Some(self.submit_alone(body)?)
+        } else {
+            body(self)?;
+            None
+        };
+        self.records.push(PassRecord { name: name.to_owned(), skipped: None, host_milliseconds });
         Ok(())
     }
 
     /// Notes a pass that the frame does not need, with the reason.
     pub fn skip(&mut self, name: &str, reason: impl Into<String>) {
-        self.records.push(PassRecord { name: name.to_owned(), skipped: Some(reason.into()) });
+        self.records.push(PassRecord { name: name.to_owned(), skipped: Some(reason.into()), host_milliseconds: None });
     }
 
     /// Every pass recorded or skipped so far, in order.
@@ -279,8 +367,8 @@ impl<'p> PassList<'p> {
         &self.records
     }
 
-    pub fn finish(self) -> Vec<PassRecord> {
-        self.records
+    pub fn finish(mut self) -> Vec<PassRecord> {
+        std::mem::take(&mut self.records)
     }
 
     /// Records the one barrier that makes `uses` safe after everything recorded before.
@@ -367,6 +455,28 @@ impl<'p> PassList<'p> {
     }
 }
 
+impl Drop for PassList<'_> {
+    fn drop(&mut self) {
+        if let Some(host) = self.host.take() {
+            // SAFETY: every submission of the list was waited for.
+            unsafe {
+                self.gpu.device.destroy_fence(host.fence, None);
+                self.gpu.device.destroy_command_pool(host.pool, None);
+            }
+        }
+    }
+}
+
+/// Makes every write recorded before it readable by the host once the submission completes.
+fn host_visible(gpu: &Gpu, cmd: vk::CommandBuffer) {
+    super::barrier::memory(
+        &gpu.device,
+        cmd,
+        (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_WRITE),
+        (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+    );
+}
+
 /// Records a pass list into a fresh command buffer with `profiler`'s single frame, submits it
 /// and waits, with everything it wrote visible to the host. For uploads, builds and tools; an
 /// engine records its lists into its own command buffers.
@@ -380,14 +490,25 @@ pub fn record_and_wait<R>(
         let mut list = PassList::new(gpu, cmd, profiler);
         let value = record(&mut list)?;
         let records = list.finish();
-        super::barrier::memory(
-            &gpu.device,
-            cmd,
-            (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_WRITE),
-            (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
-        );
+        host_visible(gpu, cmd);
         Ok((value, records))
     })
+}
+
+/// Like [`record_and_wait`], with every pass submitted alone and timed by the host clock too
+/// (see [`PassList::host_timed`]).
+pub fn record_host_timed<R>(
+    gpu: &Gpu,
+    profiler: &mut Profiler,
+    record: impl FnOnce(&mut PassList<'_>) -> Result<R>,
+) -> Result<(R, Vec<PassRecord>)> {
+    let mut list = PassList::host_timed(gpu, profiler)?;
+    let value = record(&mut list)?;
+    list.submit_alone(|list| {
+        host_visible(list.gpu, list.cmd);
+        Ok(())
+    })?;
+    Ok((value, list.finish()))
 }
 
 #[cfg(test)]

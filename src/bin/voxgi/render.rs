@@ -244,8 +244,11 @@ fn print_report(report: &RenderReport) {
             stats.texels, stats.outside_volume, stats.missed_voxel
         );
     }
-    println!("GPU time per frame (median of {} frames with the lights refreshed), ms:", report.runs);
-    print_passes(&report.passes, &report.timings);
+    println!(
+        "time per frame, ms (median of {} frames with the lights refreshed; GPU by timestamps, host by submitting each pass alone):",
+        report.runs
+    );
+    print_passes(&report.passes, &report.timings, &report.host_timings);
     let steady: Vec<&str> =
         report.steady_passes.iter().filter(|p| p.skipped.is_none()).map(|p| p.name.as_str()).collect();
     println!("with the camera and lights unchanged a frame runs: {}", steady.join(", "));
@@ -253,35 +256,44 @@ fn print_report(report: &RenderReport) {
 
 /// One row per pass in order; passes repeated per level or per light view are summed into one
 /// row, skipped passes are shown with their reason.
-fn print_passes(passes: &[PassRecord], timings: &[PassTiming]) {
-    let mut rows: Vec<(String, f64, u32, Option<String>)> = Vec::new();
-    let mut timed = timings.iter();
+fn print_passes(passes: &[PassRecord], timings: &[PassTiming], host: &[PassTiming]) {
+    struct Row {
+        name: String,
+        gpu: f64,
+        host: f64,
+        count: u32,
+        skipped: Option<String>,
+    }
+    let mut rows: Vec<Row> = Vec::new();
+    let (mut timed, mut host_timed) = (timings.iter(), host.iter());
     for pass in passes {
-        let group = group_name(&pass.name);
-        let milliseconds = if pass.skipped.is_none() { timed.next().map_or(0.0, |t| t.milliseconds) } else { 0.0 };
-        match rows
-            .iter_mut()
-            .find(|(name, _, _, skipped)| *name == group && skipped.is_none() && pass.skipped.is_none())
-        {
+        let name = group_name(&pass.name);
+        let (gpu, host) = if pass.skipped.is_none() {
+            (timed.next().map_or(0.0, |t| t.milliseconds), host_timed.next().map_or(0.0, |t| t.milliseconds))
+        } else {
+            (0.0, 0.0)
+        };
+        match rows.iter_mut().find(|row| row.name == name && row.skipped.is_none() && pass.skipped.is_none()) {
             Some(row) => {
-                row.1 += milliseconds;
-                row.2 += 1;
+                row.gpu += gpu;
+                row.host += host;
+                row.count += 1;
             }
-            None => rows.push((group, milliseconds, 1, pass.skipped.clone())),
+            None => rows.push(Row { name, gpu, host, count: 1, skipped: pass.skipped.clone() }),
         }
     }
-    let mut total = 0.0;
-    for (name, milliseconds, count, skipped) in &rows {
-        match skipped {
-            Some(reason) => println!("  {name:<40} {:>10}  ({reason})", "skipped"),
+    println!("  {:<40} {:>10} {:>10}", "pass", "GPU", "host");
+    for row in &rows {
+        match &row.skipped {
+            Some(reason) => println!("  {:<40} {:>21}  ({reason})", row.name, "skipped"),
             None => {
-                total += milliseconds;
-                let times = if *count > 1 { format!("  ({count} passes)") } else { String::new() };
-                println!("  {name:<40} {milliseconds:>10.3}{times}");
+                let times = if row.count > 1 { format!("  ({} passes)", row.count) } else { String::new() };
+                println!("  {:<40} {:>10.3} {:>10.3}{times}", row.name, row.gpu, row.host);
             }
         }
     }
-    println!("  {:<40} {total:>10.3}", "total");
+    let total = |f: fn(&Row) -> f64| rows.iter().filter(|r| r.skipped.is_none()).map(f).sum::<f64>();
+    println!("  {:<40} {:>10.3} {:>10.3}", "total", total(|r| r.gpu), total(|r| r.host));
 }
 
 /// "radiance L3: mip" → "radiance: mip"; "inject light 0 view 4" → "inject light 0".
