@@ -217,11 +217,12 @@ pub fn run_render(
     settings: &RenderSettings,
     runs: u32,
 ) -> Result<RenderReport> {
+    let renderer = GiRenderer::new(gpu)?;
+    renderer.check(camera, settings)?;
     let started = Instant::now();
     let builders = VoxelBuilders::new(gpu)?;
     let mut voxel_scene = VoxelScene::build(gpu, &builders, scene, voxel_settings)?;
     let build_seconds = started.elapsed().as_secs_f64();
-    let renderer = GiRenderer::new(gpu)?;
     let mut frame = FrameTargets::new(gpu)?;
     let mut profiler = Profiler::new(gpu)?;
     let render = |voxel_scene: &mut VoxelScene, frame: &mut FrameTargets, profiler: &mut Profiler| {

@@ -124,3 +124,90 @@ fn octree_structure_prints_levels_memory_and_a_picture() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!output.status.success() && stderr.contains("power-of-two") && stderr.contains("48"), "{stderr}");
 }
+
+/// A small, quick `voxgi render` of the built-in Cornell box; `extra` may replace `--size`.
+fn render_args(out: &std::path::Path, extra: &[&str]) -> Command {
+    let mut command = voxgi();
+    command.args(["render", "--validate", "--res", "32", "--shadow-size", "128", "--runs", "1"]);
+    if !extra.contains(&"--size") {
+        command.args(["--size", "64x48"]);
+    }
+    command.args(extra).arg("--out").arg(out);
+    command
+}
+
+#[test]
+fn render_writes_a_png_with_the_pass_table() {
+    let png = std::env::temp_dir().join(format!("voxgi-cli-render-{}.png", std::process::id()));
+    let output = render_args(&png, &[]).output().expect("voxgi runs");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
+    for needle in ["g-buffer", "light views", "direct light", "inject light 0", "cones", "composite", "total", "host"] {
+        assert!(stdout.contains(needle), "'{needle}' missing from:\n{stdout}");
+    }
+    let picture = image::open(&png).expect("a PNG").to_rgb8();
+    assert_eq!(picture.dimensions(), (64, 48));
+    // The default camera frames the box from z = 3.54 with a 45° field of view: the red wall
+    // (x = -1, z in [-1, 1]) projects to columns 9..19 of 64 at mid-height, the green one
+    // (x = +1) to 45..55.
+    let mean = |x0: u32, x1: u32| {
+        let mut sum = [0f64; 3];
+        for y in 16..32 {
+            for x in x0..x1 {
+                let p = picture.get_pixel(x, y);
+                (0..3).for_each(|c| sum[c] += f64::from(p[c]));
+            }
+        }
+        sum
+    };
+    let (left, right) = (mean(11, 17), mean(47, 53));
+    // The warm lamp (more red than green) and the tone curve narrow the green wall's lead.
+    assert!(left[0] > 2.0 * left[1] && right[1] > 1.2 * right[0], "left {left:?} right {right:?}");
+    assert!(left[0] > right[0] && right[1] > left[1], "left {left:?} right {right:?}");
+    let _ = std::fs::remove_file(&png);
+}
+
+#[test]
+fn render_ao_to_exr_is_one_linear_channel() {
+    let exr_path = std::env::temp_dir().join(format!("voxgi-cli-ao-{}.exr", std::process::id()));
+    let output = render_args(&exr_path, &["--output", "ao", "--cones", "8"]).output().expect("voxgi runs");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
+    assert!(stdout.contains("skipped"), "AO skips the light passes with a reason:\n{stdout}");
+    let image = exr::prelude::read_first_flat_layer_from_file(&exr_path).expect("an EXR");
+    let layer = &image.layer_data;
+    assert_eq!((layer.size.width(), layer.size.height()), (64, 48));
+    assert_eq!(layer.channel_data.list.len(), 1, "AO is one channel");
+    let values: Vec<f32> = layer.channel_data.list[0].sample_data.values_as_f32().collect();
+    let seen: Vec<f32> = values.iter().copied().filter(|v| !v.is_nan()).collect();
+    assert!(seen.len() > values.len() / 2, "most pixels see the box");
+    assert!(seen.iter().all(|v| (0.0..=1.0).contains(v)), "AO lies in [0, 1]");
+    assert!(seen.iter().any(|&v| v < 0.5) && seen.iter().any(|&v| v > 0.9), "corners dark, open walls bright");
+    let _ = std::fs::remove_file(&exr_path);
+}
+
+#[test]
+fn render_refuses_bad_input_before_building() {
+    let refused = |extra: &[&str], out: &str, needles: &[&str]| {
+        let output = render_args(std::path::Path::new(out), extra).output().expect("voxgi runs");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{extra:?} was accepted");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        for needle in needles {
+            assert!(stderr.contains(needle), "'{needle}' missing from: {stderr}");
+        }
+        assert!(!String::from_utf8_lossy(&output.stdout).contains("build "), "{extra:?} built a scene first");
+    };
+    let dir = std::env::temp_dir();
+    let png = dir.join("voxgi-cli-refused.png");
+    let png = png.to_str().expect("UTF-8 temp dir");
+    refused(&["--cones", "0"], png, &["diffuse cones is 0", "limit of 64"]);
+    refused(&["--cones", "65"], png, &["diffuse cones is 65", "limit of 64"]);
+    refused(&["--camera", "3"], png, &["--camera 3", "0 cameras"]);
+    refused(&["--size", "0x10"], png, &["0x10"]);
+    refused(&["--size", "100000x10"], png, &["image side is 100000", "limit"]);
+    refused(&["--camera-pos", "0,0,1", "--camera-target", "0,0,1"], png, &["camera"]);
+    refused(&["--step", "0"], png, &["cone step 0"]);
+    refused(&[], dir.join("frame.tga").to_str().expect("UTF-8"), &["frame.tga", ".png or .exr"]);
+    assert!(!std::path::Path::new(png).exists(), "nothing written for refused input");
+}

@@ -1,6 +1,7 @@
 //! voxgi inside someone else's renderer: the test creates its own instance, device, queue,
 //! allocator and command buffer without voxgi's Context, hands them to `Gpu::from_raw`, records
-//! the voxelizer into its own command buffer, submits it itself, and tears down in its own order.
+//! the voxelizer and then a GI frame into its own command buffer, submits them itself, and tears
+//! down in its own order.
 
 mod common;
 
@@ -10,9 +11,10 @@ use std::sync::{Arc, Mutex};
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use voxgi::gi::{FrameTargets, GiRenderer, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings};
 use voxgi::grid::Grid;
 use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};
-use voxgi::scene::GpuScene;
+use voxgi::scene::{Camera, GpuScene};
 use voxgi::vk::{
     Gpu, GpuDesc, PassList, Profiler, REQUIRED_DEVICE_EXTENSIONS, required_atomic_float_features,
     required_device_features,
@@ -36,7 +38,7 @@ unsafe extern "system" fn engine_messenger(
 }
 
 #[test]
-fn voxelizes_on_a_device_it_did_not_create() {
+fn voxelizes_and_renders_on_a_device_it_did_not_create() {
     // SAFETY: every call below follows the Vulkan valid-usage rules for a single-threaded
     // setup; objects are destroyed in reverse order of creation after the device is idle.
     unsafe {
@@ -146,7 +148,6 @@ fn voxelizes_on_a_device_it_did_not_create() {
             device.queue_submit(queue, &[vk::SubmitInfo::default().command_buffers(&cmds)], fence).expect("submit");
             device.wait_for_fences(&[fence], true, u64::MAX).expect("wait");
             device.destroy_fence(fence, None);
-            device.destroy_command_pool(pool, None);
 
             let timings = profiler.read().expect("timings");
             assert!(timings.iter().any(|t| t.name == "voxelize: rasterize" && t.milliseconds > 0.0), "{timings:?}");
@@ -156,6 +157,35 @@ fn voxelizes_on_a_device_it_did_not_create() {
             let comparison = common::compare(&data, &reference, &triangles, VoxelMode::Conservative);
             assert!(comparison.real_mismatches.is_empty(), "{comparison:?}");
             assert!(comparison.gpu > 0);
+
+            // A GI frame recorded into the same engine command buffer: the static build once,
+            // then the frame's passes.
+            let builders = VoxelBuilders::new(&gpu).expect("builders");
+            let settings = VoxelSettings { resolution: 32, ..Default::default() };
+            let mut voxel_scene = VoxelScene::build(&gpu, &builders, &scene, &settings).expect("voxel scene");
+            let renderer = GiRenderer::new(&gpu).expect("renderer");
+            let mut frame = FrameTargets::new(&gpu).expect("frame");
+            let render = RenderSettings { width: 32, height: 24, shadow_map_size: 64, ..Default::default() };
+            let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 32.0 / 24.0);
+            device.reset_command_pool(pool, vk::CommandPoolResetFlags::empty()).expect("reset pool");
+            device.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default()).expect("begin");
+            profiler.reset(cmd);
+            let mut list = PassList::new(&gpu, cmd, &mut profiler);
+            renderer.record_frame(&mut list, &mut voxel_scene, &mut frame, &camera, &render).expect("record frame");
+            let passes = list.finish();
+            device.end_command_buffer(cmd).expect("end");
+            let fence = device.create_fence(&vk::FenceCreateInfo::default(), None).expect("fence");
+            device.queue_submit(queue, &[vk::SubmitInfo::default().command_buffers(&cmds)], fence).expect("submit");
+            device.wait_for_fences(&[fence], true, u64::MAX).expect("wait");
+            device.destroy_fence(fence, None);
+            let ran: Vec<&str> = passes.iter().filter(|p| p.skipped.is_none()).map(|p| p.name.as_str()).collect();
+            assert!(ran.contains(&"g-buffer") && ran.contains(&"composite"), "{ran:?}");
+            let linear = frame.read_linear().expect("linear frame");
+            let lit: Vec<&[f32; 4]> = linear.iter().filter(|p| !p[0].is_nan()).collect();
+            assert!(lit.len() > linear.len() / 2, "the framed box fills most of the image");
+            assert!(lit.iter().all(|p| p[..3].iter().all(|v| v.is_finite() && *v >= 0.0)));
+            assert!(lit.iter().any(|p| p[0] > 0.0), "the lamp lights the box");
+            device.destroy_command_pool(pool, None);
         }
         // voxgi released everything it created; the engine's objects are still its own.
         assert_eq!(Arc::strong_count(&gpu), 1, "no voxgi object outlives its use");

@@ -94,6 +94,17 @@ impl GiRenderer {
         })
     }
 
+    /// Refuses settings or a camera this device cannot render, naming the value and the limit;
+    /// `record_frame` checks the same, so calling this first only saves building a scene for a
+    /// frame that would be refused.
+    pub fn check(&self, camera: &Camera, settings: &RenderSettings) -> Result<()> {
+        let limits = &self.gpu.properties.limits;
+        settings.validate(
+            limits.max_image_dimension2_d.min(limits.max_framebuffer_width).min(limits.max_framebuffer_height),
+        )?;
+        camera.validate().map_err(|message| crate::Error::InvalidArgument(format!("camera: {message}")))
+    }
+
     /// Records one GI frame of `scene` seen by `camera` into `list`, using and updating the
     /// scene's light maps and radiance and the frame's own targets (allocated here as the
     /// settings need). Writes the frame's constants on the host: the GPU must be done with the
@@ -106,11 +117,7 @@ impl GiRenderer {
         camera: &Camera,
         settings: &RenderSettings,
     ) -> Result<()> {
-        let limits = &self.gpu.properties.limits;
-        settings.validate(
-            limits.max_image_dimension2_d.min(limits.max_framebuffer_width).min(limits.max_framebuffer_height),
-        )?;
-        camera.validate().map_err(|message| crate::Error::InvalidArgument(format!("camera: {message}")))?;
+        self.check(camera, settings)?;
         let output = settings.output;
         let lights = self.frame_lights(list, scene, settings);
         let specular = output.needs_specular()

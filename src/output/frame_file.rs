@@ -5,6 +5,26 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
+/// What a frame file holds, chosen by its extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameFormat {
+    /// Linear float32 OpenEXR.
+    Exr,
+    /// The tone-mapped 8-bit sRGB image.
+    Png,
+}
+
+impl FrameFormat {
+    /// The format `path` names, so a caller can refuse a bad name before rendering anything.
+    pub fn of(path: &Path) -> Result<Self> {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("exr") => Ok(Self::Exr),
+            Some("png") => Ok(Self::Png),
+            _ => Err(Error::InvalidArgument(format!("{}: the output must end in .png or .exr", path.display()))),
+        }
+    }
+}
+
 /// Writes `path` by its extension: `.exr` from `linear` (RGBA, rows top to bottom) with
 /// `channels` (1 or 3) channels, `.png` from `display` (RGBA8).
 pub fn write_frame(
@@ -15,10 +35,9 @@ pub fn write_frame(
     display: &[[u8; 4]],
 ) -> Result<()> {
     let io = |message: String| Error::Io { file: path.to_owned(), source: std::io::Error::other(message) };
-    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let (w, h) = (width as usize, height as usize);
-    match extension.as_deref() {
-        Some("exr") => {
+    match FrameFormat::of(path)? {
+        FrameFormat::Exr => {
             if linear.len() < w * h {
                 return Err(io(format!("{} linear pixels for a {width}x{height} image", linear.len())));
             }
@@ -36,12 +55,11 @@ pub fn write_frame(
             };
             written.map_err(|e| io(e.to_string()))
         }
-        Some("png") => {
+        FrameFormat::Png => {
             let rgb: Vec<u8> = display.iter().take(w * h).flat_map(|p| [p[0], p[1], p[2]]).collect();
             let picture = image::RgbImage::from_raw(width, height, rgb)
                 .ok_or_else(|| io(format!("{} display pixels for a {width}x{height} image", display.len())))?;
             picture.save(path).map_err(|e| io(e.to_string()))
         }
-        _ => Err(Error::InvalidArgument(format!("{}: the output must end in .png or .exr", path.display()))),
     }
 }

@@ -161,6 +161,7 @@ impl RenderArgs {
 }
 
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    voxgi::output::FrameFormat::of(&args.out)?;
     let (scene, load_seconds) = load_scene(args.scene.as_deref())?;
     let camera = args.camera(&scene)?;
     let settings = args.settings();
