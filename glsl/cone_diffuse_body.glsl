@@ -16,15 +16,7 @@ struct GpuCone {
     vec4 weight;     // x: the region's projected solid angle / pi
 };
 
-layout(push_constant) uniform ConePush {
-    uint gather_radiance;  // 0: AO only (voxel_texture holds opacity), 1: AO and indirect light
-    uint faces;            // directions of the traced structure (see cone_octree / cone_dense)
-    uint opacity_only;     // 1: the traced faces hold opacity alone, in red
-    uint pad0;
-} push;
-
-#define cone_faces push.faces
-#define cone_opacity_only (push.opacity_only != 0u)
+#include "cone_push.glsl"
 
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
 layout(set = 0, binding = 1) uniform Cones { GpuCone cones[VOXGI_MAX_CONES]; };

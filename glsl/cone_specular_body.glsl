@@ -9,15 +9,7 @@
 
 layout(local_size_x = VOXGI_PIXEL_GROUP_EDGE, local_size_y = VOXGI_PIXEL_GROUP_EDGE) in;
 
-layout(push_constant) uniform ConePush {
-    uint gather_radiance;  // unused: the specular cone always gathers radiance
-    uint faces;            // directions of the traced structure (see cone_octree / cone_dense)
-    uint opacity_only;     // 1: the traced faces hold opacity alone, in red
-    uint pad0;
-} push;
-
-#define cone_faces push.faces
-#define cone_opacity_only (push.opacity_only != 0u)
+#include "cone_push.glsl"
 
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
 layout(set = 0, binding = 1) uniform sampler2D depth_texture;

@@ -16,7 +16,7 @@ use crate::gpu_constants::{BRICK_EMISSION, BRICK_NORMAL, BRICK_POOL_WIDTH, BRICK
 use crate::passes::octree::{DispatchArgs, Octree, OctreeBuilder, OctreePush, OctreeState};
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::shaders;
-use crate::vk::pipeline::{PassObjects, allocate_sets, binding, descriptor_pool};
+use crate::vk::pipeline::{PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool};
 use crate::vk::{Access, Gpu, Image, PassList, Use};
 
 /// Pipelines that fill and probe brick pools.
@@ -72,11 +72,11 @@ impl BrickBuilder {
         let pool_set_layout = objects.set_layout(
             &(0..4).map(|i| binding(i, vk::DescriptorType::STORAGE_IMAGE, 1, compute)).collect::<Vec<_>>(),
         )?;
-        let probe_set_layout = objects.set_layout(&[
-            binding(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1, compute),
-            binding(1, vk::DescriptorType::STORAGE_BUFFER, 1, compute),
-            binding(2, vk::DescriptorType::STORAGE_BUFFER, 1, compute),
-        ])?;
+        let probe_set_layout = objects.set_layout(&compute_bindings(&[
+            vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            vk::DescriptorType::STORAGE_BUFFER,
+            vk::DescriptorType::STORAGE_BUFFER,
+        ]))?;
         let push = size_of::<OctreePush>() as u32;
         let fill_layout = objects.compute_layout(&[octree_builder.set_layout, pool_set_layout], push)?;
         let probe_layout = objects.compute_layout(&[octree_builder.set_layout, probe_set_layout], push)?;
@@ -171,49 +171,24 @@ impl BrickPool {
         let per_layer = BRICK_POOL_WIDTH * BRICK_POOL_WIDTH;
         let layers = bricks.max(1).div_ceil(per_layer);
         let depth = layers * BRICK_SIZE;
-        let limit = gpu.properties.limits.max_image_dimension3_d;
-        if depth > limit {
-            return Err(Error::Limit {
-                what: "brick pool depth in texels",
-                requested: u64::from(depth),
-                limit: u64::from(limit),
-                why: "maxImageDimension3D of the device",
-            });
-        }
         let width = BRICK_POOL_WIDTH * BRICK_SIZE;
+        // Bricks past the last node are never filled, but filtered fetches at the last brick's
+        // edge reach into them.
         let image = |name: &str, faces: u32, format| {
-            Image::new(
+            Image::zeroed_volume(
                 gpu,
                 name,
-                vk::ImageType::TYPE_3D,
                 vk::Extent3D { width: width * faces, height: width, depth },
                 format,
-                1,
-                vk::ImageUsageFlags::STORAGE
-                    | vk::ImageUsageFlags::SAMPLED
-                    | vk::ImageUsageFlags::TRANSFER_SRC
-                    | vk::ImageUsageFlags::TRANSFER_DST,
+                "brick pool side in texels",
+                "maxImageDimension3D of the device (bricks stacked in layers, directional faces side by side)",
             )
         };
         let albedo = image("albedo bricks", 1, vk::Format::R8G8B8A8_UNORM)?;
         let normal = if optional.normal { Some(image("normal bricks", 1, vk::Format::R8G8B8A8_UNORM)?) } else { None };
         let emission =
             if optional.emission { Some(image("emission bricks", 1, vk::Format::R8G8B8A8_UNORM)?) } else { None };
-        let opacity_width = width * OPACITY_FACES;
-        if opacity_width > limit {
-            return Err(Error::Limit {
-                what: "opacity brick image width in texels",
-                requested: u64::from(opacity_width),
-                limit: u64::from(limit),
-                why: "maxImageDimension3D of the device (the six faces lie side by side)",
-            });
-        }
         let opacity = image("opacity bricks", OPACITY_FACES, vk::Format::R8_UNORM)?;
-        // Bricks past the last node are never filled, but filtered fetches at the last brick's
-        // edge reach into them.
-        for image in std::iter::once(&albedo).chain(&normal).chain(&emission).chain([&opacity]) {
-            image.clear_to_zero()?;
-        }
         let sampler_info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)

@@ -10,7 +10,7 @@ use crate::error::Result;
 use crate::gpu_constants::PIXEL_GROUP_EDGE;
 use crate::passes::gbuffer::GBuffer;
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, dispatch};
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 
 pub struct CompositePass {
@@ -33,22 +33,13 @@ pub struct CompositeInputs<'a> {
 
 impl CompositePass {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
-        let compute = vk::ShaderStageFlags::COMPUTE;
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let storage = vk::DescriptorType::STORAGE_IMAGE;
         let mut objects = PassObjects::new(gpu);
-        let set_layout = objects.push_set_layout(&[
-            binding(0, vk::DescriptorType::UNIFORM_BUFFER, 1, compute),
-            binding(1, sampled, 1, compute),
-            binding(2, sampled, 1, compute),
-            binding(3, sampled, 1, compute),
-            binding(4, sampled, 1, compute),
-            binding(5, storage, 1, compute),
-            binding(6, storage, 1, compute),
-            binding(7, storage, 1, compute),
-            binding(8, storage, 1, compute),
-            binding(9, storage, 1, compute),
-        ])?;
+        let uniform = vk::DescriptorType::UNIFORM_BUFFER;
+        let set_layout = objects.push_set_layout(&compute_bindings(&[
+            uniform, sampled, sampled, sampled, sampled, storage, storage, storage, storage, storage,
+        ]))?;
         let layout = objects.compute_layout(&[set_layout], 0)?;
         let pipeline = objects.compute(layout, shaders::COMPOSITE_COMP)?;
         Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipeline })

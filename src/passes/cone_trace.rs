@@ -21,7 +21,7 @@ use crate::gpu_constants::{MAX_CONE_HALF_ANGLE, MAX_CONES, PIXEL_GROUP_EDGE};
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::octree::Octree;
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, dispatch};
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 
 /// One diffuse cone of the layout, in the normal's frame (z along the normal).
@@ -224,23 +224,22 @@ pub struct ConeTracePass {
 
 impl ConeTracePass {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
-        let compute = vk::ShaderStageFlags::COMPUTE;
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let uniform = vk::DescriptorType::UNIFORM_BUFFER;
         let mut objects = PassObjects::new(gpu);
         // Binding 7 (the octree's nodes) stays unused by the dense variants.
         // Binding 7 (the octree's nodes) serves the octree variants only.
         let set = |objects: &mut PassObjects, second: vk::DescriptorType| {
-            let bindings = [
-                binding(0, uniform, 1, compute),
-                binding(1, second, 1, compute),
-                binding(2, sampled, 1, compute),
-                binding(3, sampled, 1, compute),
-                binding(4, sampled, 1, compute),
-                binding(5, sampled, 1, compute),
-                binding(6, vk::DescriptorType::STORAGE_IMAGE, 1, compute),
-                binding(7, vk::DescriptorType::STORAGE_BUFFER, 1, compute),
-            ];
+            let bindings = compute_bindings(&[
+                uniform,
+                second,
+                sampled,
+                sampled,
+                sampled,
+                sampled,
+                vk::DescriptorType::STORAGE_IMAGE,
+                vk::DescriptorType::STORAGE_BUFFER,
+            ]);
             objects.push_set_layout(&bindings)
         };
         let diffuse_set = set(&mut objects, uniform)?;

@@ -12,7 +12,9 @@ use crate::passes::radiance::RadiancePush;
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, allocate_sets, binding, descriptor_pool, dispatch};
+use crate::vk::pipeline::{
+    Descriptor, Groups, PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool, dispatch,
+};
 use crate::vk::{Access, Gpu, Image, PassList, Use};
 
 /// Twin of `DenseMipPush` in dense_mips.comp and dense_probe.comp.
@@ -110,24 +112,16 @@ impl DenseLattice {
             height: resolution + 1,
             depth: 2 * resolution - 2 + leaf_level,
         };
-        let limit = gpu.properties.limits.max_image_dimension3_d;
-        let largest = extent.width.max(extent.depth);
-        if largest > limit {
-            return Err(Error::Limit {
-                what: "dense lattice atlas side in texels",
-                requested: u64::from(largest),
-                limit: u64::from(limit),
-                why: "maxImageDimension3D of the device (faces side by side, levels stacked)",
-            });
-        }
-        let usage = vk::ImageUsageFlags::STORAGE
-            | vk::ImageUsageFlags::SAMPLED
-            | vk::ImageUsageFlags::TRANSFER_SRC
-            | vk::ImageUsageFlags::TRANSFER_DST;
-        let image = Image::new(gpu, name, vk::ImageType::TYPE_3D, extent, format, 1, usage)?;
         // The atlas between the levels' lattices is never written; filtered fetches at a
         // lattice's edge reach it.
-        image.clear_to_zero()?;
+        let image = Image::zeroed_volume(
+            gpu,
+            name,
+            extent,
+            format,
+            "dense lattice atlas side in texels",
+            "maxImageDimension3D of the device (faces side by side, levels stacked)",
+        )?;
         Ok(Self { image, faces, leaf_level })
     }
 
@@ -227,11 +221,11 @@ impl DenseMipBuilder {
             binding(3, image, 1, compute),
             binding(4, image, 1, compute),
         ])?;
-        let probe_set_layout = objects.set_layout(&[
-            binding(0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1, compute),
-            binding(1, vk::DescriptorType::STORAGE_BUFFER, 1, compute),
-            binding(2, vk::DescriptorType::STORAGE_BUFFER, 1, compute),
-        ])?;
+        let probe_set_layout = objects.set_layout(&compute_bindings(&[
+            vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            vk::DescriptorType::STORAGE_BUFFER,
+            vk::DescriptorType::STORAGE_BUFFER,
+        ]))?;
         let push = size_of::<DenseMipPush>() as u32;
         let mip_layout = objects.compute_layout(&[mip_set_layout], push)?;
         let probe_layout = objects.compute_layout(&[probe_set_layout], push)?;

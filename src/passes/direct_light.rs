@@ -10,7 +10,7 @@ use crate::gpu_constants::PIXEL_GROUP_EDGE;
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::light_view::LightMaps;
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, dispatch};
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 
 pub struct DirectLightPass {
@@ -30,20 +30,13 @@ pub struct LightBuffers<'a> {
 
 impl DirectLightPass {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
-        let compute = vk::ShaderStageFlags::COMPUTE;
         let mut objects = PassObjects::new(gpu);
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let storage = vk::DescriptorType::STORAGE_BUFFER;
-        let set_layout = objects.push_set_layout(&[
-            binding(0, vk::DescriptorType::UNIFORM_BUFFER, 1, compute),
-            binding(1, storage, 1, compute),
-            binding(2, storage, 1, compute),
-            binding(3, sampled, 1, compute),
-            binding(4, sampled, 1, compute),
-            binding(5, sampled, 1, compute),
-            binding(6, sampled, 1, compute),
-            binding(7, vk::DescriptorType::STORAGE_IMAGE, 1, compute),
-        ])?;
+        let (uniform, image) = (vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::STORAGE_IMAGE);
+        let set_layout = objects.push_set_layout(&compute_bindings(&[
+            uniform, storage, storage, sampled, sampled, sampled, sampled, image,
+        ]))?;
         let layout = objects.compute_layout(&[set_layout], 0)?;
         let pipeline = objects.compute(layout, shaders::DIRECT_LIGHT_COMP)?;
         Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipeline })

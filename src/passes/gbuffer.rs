@@ -154,11 +154,11 @@ impl GBufferPass {
         let emissive = [NORMAL_FORMAT, BASE_FORMAT, MATERIAL_FORMAT, EMISSION_FORMAT];
         let mut targets = RasterTargets {
             vertex: shaders::GBUFFER_VERT,
+            geometry: None,
             fragment: shaders::GBUFFER_FRAG,
             vertex_input: vertex_input.state(),
             color_formats: &plain,
-            depth_format: DEPTH_FORMAT,
-            depth_compare: vk::CompareOp::GREATER,
+            depth: Some((DEPTH_FORMAT, vk::CompareOp::GREATER)),
         };
         let pipeline = objects.raster(layout, &targets)?;
         targets.fragment = shaders::GBUFFER_EMISSIVE_FRAG;

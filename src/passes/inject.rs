@@ -14,7 +14,7 @@ use crate::gpu_constants::PIXEL_GROUP_EDGE;
 use crate::passes::direct_light::LightBuffers;
 use crate::passes::radiance::{RadiancePush, RadianceTarget};
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, dispatch};
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
 use crate::vk::{Access, Buffer, Gpu, PassList, Use};
 
 /// Counters of one radiance update; twin of `InjectStats` in glsl/radiance_types.glsl.
@@ -39,26 +39,12 @@ pub struct InjectPass {
 
 impl InjectPass {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
-        let compute = vk::ShaderStageFlags::COMPUTE;
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let mut objects = PassObjects::new(gpu);
-        let common = [
-            binding(0, storage, 1, compute),
-            binding(1, storage, 1, compute),
-            binding(2, sampled, 1, compute),
-            binding(3, sampled, 1, compute),
-            binding(4, sampled, 1, compute),
-            binding(5, storage, 1, compute),
-            binding(6, storage, 1, compute),
-            binding(7, storage, 1, compute),
-            binding(8, storage, 1, compute),
-            binding(9, storage, 1, compute),
-        ];
-        let mut octree_bindings = common.to_vec();
-        octree_bindings.extend((10..13).map(|i| binding(i, storage, 1, compute)));
-        let mut dense_bindings = common.to_vec();
-        dense_bindings.push(binding(10, vk::DescriptorType::STORAGE_IMAGE, 1, compute));
+        let common = [storage, storage, sampled, sampled, sampled, storage, storage, storage, storage, storage];
+        let octree_bindings = compute_bindings(&[&common[..], &[storage; 3]].concat());
+        let dense_bindings = compute_bindings(&[&common[..], &[vk::DescriptorType::STORAGE_IMAGE]].concat());
         let push = size_of::<RadiancePush>() as u32;
         let octree_set = objects.push_set_layout(&octree_bindings)?;
         let octree_layout = objects.compute_layout(&[octree_set], push)?;

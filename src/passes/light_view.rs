@@ -141,11 +141,11 @@ impl LightViewPass {
         let maps = [NORMAL_FORMAT, BASE_FORMAT];
         let mut targets = RasterTargets {
             vertex: shaders::LIGHT_VIEW_SHADOW_VERT,
+            geometry: None,
             fragment: shaders::LIGHT_VIEW_SHADOW_FRAG,
             vertex_input: shadow_input.state(),
             color_formats: &[],
-            depth_format: DEPTH_FORMAT,
-            depth_compare: vk::CompareOp::GREATER,
+            depth: Some((DEPTH_FORMAT, vk::CompareOp::GREATER)),
         };
         let shadow_pipeline = objects.raster(layout, &targets)?;
         targets.vertex = shaders::LIGHT_VIEW_VERT;

@@ -16,7 +16,7 @@ use crate::passes::dense_mips::{DenseLattice, FacePyramids, LatticeFill, Lattice
 use crate::passes::octree::{DispatchArgs, Octree, OctreeState};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, dispatch};
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, compute_bindings, dispatch};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 
 /// Radiance images hold half floats: 5.5e-4 relative precision, values up to 65504.
@@ -132,31 +132,15 @@ impl OctreeRadiance {
         let interior_radiance = checked_buffer(gpu, "octree interior radiance", interior, storage)?;
         let accumulators = Accumulators::new(gpu, u64::from(leaves.node_count))?;
         let extent = albedo.albedo.extent;
-        let width = extent.width * faces;
-        let limit = gpu.properties.limits.max_image_dimension3_d;
-        if width > limit {
-            return Err(Error::Limit {
-                what: "radiance brick image width in texels",
-                requested: u64::from(width),
-                limit: u64::from(limit),
-                why: "maxImageDimension3D of the device (the faces lie side by side)",
-            });
-        }
-        let usage = vk::ImageUsageFlags::STORAGE
-            | vk::ImageUsageFlags::SAMPLED
-            | vk::ImageUsageFlags::TRANSFER_SRC
-            | vk::ImageUsageFlags::TRANSFER_DST;
-        let bricks = Image::new(
+        // Bricks past the last node are never filled; filtered fetches at an edge reach them.
+        let bricks = Image::zeroed_volume(
             gpu,
             "radiance bricks",
-            vk::ImageType::TYPE_3D,
-            vk::Extent3D { width, ..extent },
+            vk::Extent3D { width: extent.width * faces, ..extent },
             RADIANCE_FORMAT,
-            1,
-            usage,
+            "radiance brick image side in texels",
+            "maxImageDimension3D of the device (the faces lie side by side)",
         )?;
-        // Bricks past the last node are never filled; filtered fetches at an edge reach them.
-        bricks.clear_to_zero()?;
         let sampler = linear_sampler(gpu, vk::SamplerAddressMode::CLAMP_TO_EDGE, 1)?;
         Ok(Self { gpu: gpu.clone(), faces, leaf_radiance, interior_radiance, accumulators, bricks, sampler })
     }
@@ -309,9 +293,7 @@ impl RadianceFilter {
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let image = vk::DescriptorType::STORAGE_IMAGE;
         let mut objects = PassObjects::new(gpu);
-        let mut octree_bindings: Vec<_> = (0..10).map(|i| binding(i, storage, 1, compute)).collect();
-        octree_bindings.push(binding(10, image, 1, compute));
-        let octree_set = objects.push_set_layout(&octree_bindings)?;
+        let octree_set = objects.push_set_layout(&compute_bindings(&[&[storage; 10][..], &[image]].concat()))?;
         let dense_set = objects.push_set_layout(&[
             binding(0, image, 1, compute),
             binding(1, image, 1, compute),

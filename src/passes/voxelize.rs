@@ -16,7 +16,9 @@ use crate::gpu_constants::{
 use crate::grid::Grid;
 use crate::scene::{GpuScene, VertexInput};
 use crate::shaders;
-use crate::vk::pipeline::{allocate_sets, binding, descriptor_pool, descriptor_set_layout, shader_module};
+use crate::vk::pipeline::{
+    RasterTargets, allocate_sets, binding, descriptor_pool, descriptor_set_layout, raster_pipeline,
+};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 use crate::voxels::VoxelData;
 
@@ -202,53 +204,17 @@ impl Voxelizer {
     }
 
     fn create_pipeline(&self) -> Result<vk::Pipeline> {
-        let device = &self.gpu.device;
-        let modules = [
-            (vk::ShaderStageFlags::VERTEX, shader_module(device, shaders::VOXELIZE_VERT)?),
-            (vk::ShaderStageFlags::GEOMETRY, shader_module(device, shaders::VOXELIZE_GEOM)?),
-            (vk::ShaderStageFlags::FRAGMENT, shader_module(device, shaders::VOXELIZE_FRAG)?),
-        ];
-        let stages: Vec<_> = modules
-            .iter()
-            .map(|&(stage, module)| {
-                vk::PipelineShaderStageCreateInfo::default().stage(stage).module(module).name(c"main")
-            })
-            .collect();
         let vertex_input = VertexInput::new();
-        let vertex_input = vertex_input.state();
-        let input_assembly =
-            vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
-        let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
-            .polygon_mode(vk::PolygonMode::FILL)
-            .cull_mode(vk::CullModeFlags::NONE)
-            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
-            .line_width(1.0);
-        let multisample =
-            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
-        let blend = vk::PipelineColorBlendStateCreateInfo::default();
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-        // No attachments: the fragment shader's only outputs are image stores.
-        let mut rendering = vk::PipelineRenderingCreateInfo::default();
-        let info = vk::GraphicsPipelineCreateInfo::default()
-            .stages(&stages)
-            .vertex_input_state(&vertex_input)
-            .input_assembly_state(&input_assembly)
-            .viewport_state(&viewport)
-            .rasterization_state(&rasterization)
-            .multisample_state(&multisample)
-            .color_blend_state(&blend)
-            .dynamic_state(&dynamic)
-            .layout(self.layout)
-            .push_next(&mut rendering);
-        // SAFETY: every state struct and module referenced by info lives through the call.
-        let pipelines = unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) };
-        for (_, module) in modules {
-            // SAFETY: modules may be destroyed once pipeline creation returned.
-            unsafe { device.destroy_shader_module(module, None) };
-        }
-        pipelines.map_err(|(_, result)| result).vk("vkCreateGraphicsPipelines").map(|p| p[0])
+        let targets = RasterTargets {
+            vertex: shaders::VOXELIZE_VERT,
+            geometry: Some(shaders::VOXELIZE_GEOM),
+            fragment: shaders::VOXELIZE_FRAG,
+            vertex_input: vertex_input.state(),
+            // No attachments: the fragment shader's only outputs are image stores.
+            color_formats: &[],
+            depth: None,
+        };
+        raster_pipeline(&self.gpu.device, self.layout, &targets)
     }
 
     /// Records the voxelization of `scene` into `target` as two passes of `list`: clear the

@@ -197,6 +197,32 @@ impl Image {
         )
     }
 
+    /// A zeroed 3D image that compute passes fill in parts and samplers read (brick pools,
+    /// lattice atlases: a filtered fetch at a filled region's edge must read defined texels).
+    /// An extent beyond the device's maxImageDimension3D is refused as the limit on `what`,
+    /// with `layout` saying why the image is that large.
+    pub fn zeroed_volume(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        extent: vk::Extent3D,
+        format: vk::Format,
+        what: &'static str,
+        layout: &'static str,
+    ) -> Result<Self> {
+        let limit = gpu.properties.limits.max_image_dimension3_d;
+        let largest = extent.width.max(extent.height).max(extent.depth);
+        if largest > limit {
+            return Err(Error::Limit { what, requested: u64::from(largest), limit: u64::from(limit), why: layout });
+        }
+        let usage = vk::ImageUsageFlags::STORAGE
+            | vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::TRANSFER_SRC
+            | vk::ImageUsageFlags::TRANSFER_DST;
+        let image = Self::new(gpu, name, vk::ImageType::TYPE_3D, extent, format, 1, usage)?;
+        image.clear_to_zero()?;
+        Ok(image)
+    }
+
     pub fn with_desc(gpu: &Arc<Gpu>, name: &str, desc: &ImageDesc) -> Result<Self> {
         let device = &gpu.device;
         let info = vk::ImageCreateInfo::default()

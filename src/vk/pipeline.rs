@@ -27,6 +27,11 @@ pub fn binding(
         .stage_flags(stages)
 }
 
+/// Bindings 0, 1, 2, … of one descriptor each, of the given kinds, for a compute shader.
+pub fn compute_bindings(kinds: &[vk::DescriptorType]) -> Vec<vk::DescriptorSetLayoutBinding<'static>> {
+    (0u32..).zip(kinds).map(|(index, &kind)| binding(index, kind, 1, vk::ShaderStageFlags::COMPUTE)).collect()
+}
+
 pub fn descriptor_set_layout(
     device: &ash::Device,
     bindings: &[vk::DescriptorSetLayoutBinding<'_>],
@@ -227,12 +232,95 @@ pub fn dispatch(
 /// What a rasterising pass's pipeline draws the scene's vertices into.
 pub(crate) struct RasterTargets<'a> {
     pub vertex: &'a [u8],
+    /// Between the vertex and fragment stages, if any.
+    pub geometry: Option<&'a [u8]>,
     pub fragment: &'a [u8],
     pub vertex_input: vk::PipelineVertexInputStateCreateInfo<'a>,
     pub color_formats: &'a [vk::Format],
-    pub depth_format: vk::Format,
-    /// Reverse depth: nearer is greater.
-    pub depth_compare: vk::CompareOp,
+    /// The depth attachment and its test (reverse depth: nearer is greater), or none.
+    pub depth: Option<(vk::Format, vk::CompareOp)>,
+}
+
+/// A graphics pipeline drawing triangle lists into `targets` with dynamic rendering, a dynamic
+/// viewport and scissor, no culling (surfaces are two-sided) and, with a depth attachment,
+/// depth test + write.
+pub(crate) fn raster_pipeline(
+    device: &ash::Device,
+    layout: vk::PipelineLayout,
+    targets: &RasterTargets<'_>,
+) -> Result<vk::Pipeline> {
+    let sources = [
+        Some((vk::ShaderStageFlags::VERTEX, targets.vertex)),
+        targets.geometry.map(|code| (vk::ShaderStageFlags::GEOMETRY, code)),
+        Some((vk::ShaderStageFlags::FRAGMENT, targets.fragment)),
+    ];
+    let mut modules = Vec::with_capacity(3);
+    let destroy = |modules: &[(vk::ShaderStageFlags, vk::ShaderModule)]| {
+        for &(_, module) in modules {
+            // SAFETY: no pipeline creation uses the module any more.
+            unsafe { device.destroy_shader_module(module, None) };
+        }
+    };
+    for (stage, code) in sources.into_iter().flatten() {
+        match shader_module(device, code) {
+            Ok(module) => modules.push((stage, module)),
+            Err(e) => {
+                destroy(&modules);
+                return Err(e);
+            }
+        }
+    }
+    let stages: Vec<_> = modules
+        .iter()
+        .map(|&(stage, module)| vk::PipelineShaderStageCreateInfo::default().stage(stage).module(module).name(c"main"))
+        .collect();
+    let input_assembly =
+        vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+    let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
+        .polygon_mode(vk::PolygonMode::FILL)
+        .cull_mode(vk::CullModeFlags::NONE)
+        .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+        .line_width(1.0);
+    let multisample =
+        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let (depth_format, depth) = match targets.depth {
+        Some((format, compare)) => (
+            format,
+            vk::PipelineDepthStencilStateCreateInfo::default()
+                .depth_test_enable(true)
+                .depth_write_enable(true)
+                .depth_compare_op(compare),
+        ),
+        None => (vk::Format::UNDEFINED, vk::PipelineDepthStencilStateCreateInfo::default()),
+    };
+    let blend_attachments: Vec<vk::PipelineColorBlendAttachmentState> = targets
+        .color_formats
+        .iter()
+        .map(|_| vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA))
+        .collect();
+    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+    let mut rendering = vk::PipelineRenderingCreateInfo::default()
+        .color_attachment_formats(targets.color_formats)
+        .depth_attachment_format(depth_format);
+    let info = vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&targets.vertex_input)
+        .input_assembly_state(&input_assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&rasterization)
+        .multisample_state(&multisample)
+        .depth_stencil_state(&depth)
+        .color_blend_state(&blend)
+        .dynamic_state(&dynamic)
+        .layout(layout)
+        .push_next(&mut rendering);
+    // SAFETY: every state struct and module referenced by info lives through the call.
+    let pipelines = unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) };
+    destroy(&modules);
+    pipelines.map_err(|(_, result)| result).vk("vkCreateGraphicsPipelines").map(|p| p[0])
 }
 
 /// The pipelines, pipeline layouts and descriptor set layouts one pass creates, destroyed
@@ -299,74 +387,9 @@ impl PassObjects {
         Ok(layout)
     }
 
-    /// A graphics pipeline drawing triangle lists into `targets` with dynamic rendering, a
-    /// dynamic viewport and scissor, no culling (surfaces are two-sided) and depth test + write.
+    /// A graphics pipeline (see [`raster_pipeline`]) owned by the pass.
     pub(crate) fn raster(&mut self, layout: vk::PipelineLayout, targets: &RasterTargets<'_>) -> Result<vk::Pipeline> {
-        let device = &self.gpu.device;
-        let vertex = shader_module(device, targets.vertex)?;
-        let fragment = match shader_module(device, targets.fragment) {
-            Ok(module) => module,
-            Err(e) => {
-                // SAFETY: the module is unused.
-                unsafe { device.destroy_shader_module(vertex, None) };
-                return Err(e);
-            }
-        };
-        let stages = [
-            vk::PipelineShaderStageCreateInfo::default()
-                .stage(vk::ShaderStageFlags::VERTEX)
-                .module(vertex)
-                .name(c"main"),
-            vk::PipelineShaderStageCreateInfo::default()
-                .stage(vk::ShaderStageFlags::FRAGMENT)
-                .module(fragment)
-                .name(c"main"),
-        ];
-        let input_assembly =
-            vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
-        let rasterization = vk::PipelineRasterizationStateCreateInfo::default()
-            .polygon_mode(vk::PolygonMode::FILL)
-            .cull_mode(vk::CullModeFlags::NONE)
-            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
-            .line_width(1.0);
-        let multisample =
-            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
-        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-            .depth_test_enable(true)
-            .depth_write_enable(true)
-            .depth_compare_op(targets.depth_compare);
-        let blend_attachments: Vec<vk::PipelineColorBlendAttachmentState> = targets
-            .color_formats
-            .iter()
-            .map(|_| vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA))
-            .collect();
-        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-        let mut rendering = vk::PipelineRenderingCreateInfo::default()
-            .color_attachment_formats(targets.color_formats)
-            .depth_attachment_format(targets.depth_format);
-        let info = vk::GraphicsPipelineCreateInfo::default()
-            .stages(&stages)
-            .vertex_input_state(&targets.vertex_input)
-            .input_assembly_state(&input_assembly)
-            .viewport_state(&viewport)
-            .rasterization_state(&rasterization)
-            .multisample_state(&multisample)
-            .depth_stencil_state(&depth)
-            .color_blend_state(&blend)
-            .dynamic_state(&dynamic)
-            .layout(layout)
-            .push_next(&mut rendering);
-        // SAFETY: every state struct and module referenced by info lives through the call.
-        let pipelines = unsafe { device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) };
-        // SAFETY: modules may be destroyed once pipeline creation returned.
-        unsafe {
-            device.destroy_shader_module(vertex, None);
-            device.destroy_shader_module(fragment, None);
-        }
-        let pipeline = pipelines.map_err(|(_, result)| result).vk("vkCreateGraphicsPipelines")?[0];
+        let pipeline = raster_pipeline(&self.gpu.device, layout, targets)?;
         self.pipelines.push(pipeline);
         Ok(pipeline)
     }

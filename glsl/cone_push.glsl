@@ -1,0 +1,17 @@
+// Push constants of the cone passes (cone_diffuse_body.glsl, cone_specular_body.glsl); twin of
+// `ConePush` in src/passes/cone_trace.rs.
+#ifndef VOXGI_CONE_PUSH
+#define VOXGI_CONE_PUSH
+
+layout(push_constant) uniform ConePush {
+    uint gather_radiance;  // diffuse: 0 AO only (voxel_texture holds opacity), 1 AO and indirect
+                           // light; the specular cone always gathers radiance
+    uint faces;            // directions of the traced structure (see cone_octree / cone_dense)
+    uint opacity_only;     // 1: the traced faces hold opacity alone, in red
+    uint pad0;
+} push;
+
+#define cone_faces push.faces
+#define cone_opacity_only (push.opacity_only != 0u)
+
+#endif
