@@ -1,7 +1,8 @@
 //! Whole jobs for the standalone tools (CLI, benchmarks, tests): a dense voxelization, a voxel
-//! scene with its octree and brick pool, or a rendered GI frame. Each uploads the scene, runs once untimed (the
-//! first use of a pipeline includes the driver's own shader compile; for the octree these are
-//! the capacity-finding builds), then times repeated runs and reads the results back.
+//! scene with its octree and brick pool, or a rendered GI frame. Each uploads the scene, runs
+//! once untimed (the first use of a pipeline includes the driver's own shader compile; for the
+//! octree these are the capacity-finding builds), then times repeated runs and reads the
+//! results back.
 
 use std::sync::Arc;
 use std::time::Instant;

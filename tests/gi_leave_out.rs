@@ -3,14 +3,14 @@
 
 mod common;
 
-use common::gi::{Frame, render};
+use common::gi::{Frame, recorded, render};
 use common::*;
 use glam::{Vec3, Vec4};
 use voxgi::gi::{
     FrameTargets, GiRenderer, LightSource, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings,
 };
 use voxgi::scene::{Camera, Light, Material, Scene, cornell};
-use voxgi::vk::{PassRecord, record_and_wait};
+use voxgi::vk::record_and_wait;
 
 fn voxels() -> VoxelSettings {
     VoxelSettings { resolution: 32, ..Default::default() }
@@ -45,13 +45,13 @@ fn ao_alone_records_no_light_and_allocates_no_radiance() {
 fn a_scene_without_emitters_records_no_emission_injection() {
     let ctx = context();
     let with = frame_of(&ctx, &cornell::cornell_box(), Output::Final);
-    assert!(with.recorded().iter().any(|p| p == "radiance: emission"));
+    assert!(with.recorded().contains(&"radiance: emission"));
     let mut dark = cornell::cornell_box();
     for material in &mut dark.materials {
         material.emissive = Vec3::ZERO;
     }
     let without = frame_of(&ctx, &dark, Output::Final);
-    assert!(!without.recorded().iter().any(|p| p == "radiance: emission"));
+    assert!(!without.recorded().contains(&"radiance: emission"));
     assert_eq!(without.skip_reason("radiance: emission").as_deref(), Some("no emissive material"));
     assert!(without.report.frame.gbuffer.as_ref().is_some_and(|g| g.emission.is_none()), "no emission target either");
     assert_eq!(with.recorded().len(), without.recorded().len() + 1, "the emission pass is the only difference");
@@ -68,12 +68,7 @@ fn rough_scenes_skip_the_specular_cone_and_smooth_ones_record_it() {
     smooth.materials.push(Material { base_color: Vec4::ONE, roughness: 0.3, ..Default::default() });
     smooth.meshes[0].primitives[0].material = smooth.materials.len() - 1;
     let frame = frame_of(&ctx, &smooth, Output::Final);
-    assert!(frame.recorded().iter().any(|p| p == "cones: specular"), "{:?}", frame.report.passes);
-}
-
-/// Which named passes of a frame were recorded.
-fn recorded(passes: &[PassRecord]) -> Vec<&str> {
-    passes.iter().filter(|p| p.skipped.is_none()).map(|p| p.name.as_str()).collect()
+    assert!(frame.recorded().contains(&"cones: specular"), "{:?}", frame.report.passes);
 }
 
 #[test]

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::Result;
-use crate::passes::cone_trace::GpuCone;
+use crate::passes::cone_trace::gpu_cones;
 use crate::passes::gbuffer::GBuffer;
 use crate::vk::{Buffer, Gpu, Image, ImageDesc};
 
@@ -55,6 +55,8 @@ pub struct FrameTargets {
     gpu: Arc<Gpu>,
     pub(crate) constants: Buffer,
     pub(crate) cones: Buffer,
+    /// How many cones `cones` holds the layout of.
+    cone_count: u32,
     pub gbuffer: Option<GBuffer>,
     /// Direct diffuse radiance (RGBA32F).
     pub direct: Option<Image>,
@@ -73,11 +75,12 @@ impl FrameTargets {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         let constants = Buffer::with_data(gpu, "frame constants", &[FrameConstants::default()], uniform)?;
-        let cones = Buffer::with_data(gpu, "cone layout", &crate::passes::cone_trace::gpu_cones(1)?, uniform)?;
+        let cones = Buffer::with_data(gpu, "cone layout", &gpu_cones(1)?, uniform)?;
         Ok(Self {
             gpu: gpu.clone(),
             constants,
             cones,
+            cone_count: 1,
             gbuffer: None,
             direct: None,
             diffuse: None,
@@ -117,11 +120,15 @@ impl FrameTargets {
         Ok(())
     }
 
-    /// Writes this frame's constants and cone layout; the GPU must be done with the last
-    /// submission that read them.
-    pub(crate) fn write_constants(&mut self, constants: &FrameConstants, cones: &[GpuCone]) -> Result<()> {
+    /// Writes this frame's constants, and the cone layout when the cone count changed; the GPU
+    /// must be done with the last submission that read them.
+    pub(crate) fn write_constants(&mut self, constants: &FrameConstants) -> Result<()> {
         self.constants.write(std::slice::from_ref(constants))?;
-        self.cones.write(cones)
+        if self.cone_count != constants.cone_count {
+            self.cones.write(&gpu_cones(constants.cone_count)?)?;
+            self.cone_count = constants.cone_count;
+        }
+        Ok(())
     }
 
     /// GPU memory of the frame's images.

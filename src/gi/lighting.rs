@@ -5,6 +5,7 @@
 use std::sync::Arc;
 
 use ash::vk;
+use glam::dcamera::rh::proj::vulkan;
 use glam::dcamera::rh::view::look_to_mat4;
 use glam::{DMat4, DVec3, Vec3};
 
@@ -136,33 +137,15 @@ fn any_up(forward: DVec3) -> DVec3 {
     if forward.y.abs() > 0.9 { DVec3::Z } else { DVec3::Y }
 }
 
-/// Reverse-depth, infinite-far perspective with Vulkan's downward y (square views).
+/// Reverse-depth (1 at `near`, 0 at infinity), square perspective with Vulkan's downward y.
 fn reverse_perspective(fov: f64, near: f64) -> DMat4 {
-    let f = 1.0 / (0.5 * fov).tan();
-    DMat4::from_cols_array(&[f, 0.0, 0.0, 0.0, 0.0, -f, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, near, 0.0])
+    vulkan::perspective_infinite_reverse(fov, 1.0, near)
 }
 
 /// Reverse-depth orthographic projection of the box |x|, |y| <= half, depth 0..far along −z,
-/// with Vulkan's downward y: depth 1 at the eye, 0 at `far`.
+/// with Vulkan's downward y: depth 1 at the eye, 0 at `far` (glam's near and far swapped).
 fn reverse_orthographic(half: f64, far: f64) -> DMat4 {
-    DMat4::from_cols_array(&[
-        1.0 / half,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        -1.0 / half,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        1.0 / far,
-        0.0,
-        0.0,
-        0.0,
-        1.0,
-        1.0,
-    ])
+    vulkan::orthographic(-half, half, -half, half, far, 0.0)
 }
 
 fn gpu_view(view_proj: DMat4, eye: DVec3, forward: DVec3, texel: f64, perspective: bool, light: usize) -> GpuLightView {

@@ -15,7 +15,7 @@ use crate::gi::lighting::{Lighting, default_sun};
 use crate::gi::settings::{DEFAULT_AO_RADIUS_FRACTION, LightSource, Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
 use crate::passes::composite::{CompositeInputs, CompositePass};
-use crate::passes::cone_trace::{ConeTracePass, TracedStructure, gpu_cones};
+use crate::passes::cone_trace::{ConeTracePass, TracedStructure};
 use crate::passes::direct_light::DirectLightPass;
 use crate::passes::gbuffer::{EMISSION_FORMAT, GBufferPass};
 use crate::passes::inject::InjectPass;
@@ -60,26 +60,8 @@ impl GiRenderer {
                 vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             ),
         )?;
-        let mut profiler = crate::vk::Profiler::new(gpu)?;
-        crate::vk::record_and_wait(gpu, &mut profiler, |list| {
-            for image in [&no_light, &no_emission] {
-                let cleared = [crate::vk::Use::image(image, crate::vk::Access::TransferWrite).discard()];
-                list.pass("clear stand-in", &cleared, |cmd| {
-                    // SAFETY: the image is in the layout the pass list gave it for transfers.
-                    unsafe {
-                        gpu.device.cmd_clear_color_image(
-                            cmd,
-                            image.raw,
-                            image.layout(),
-                            &vk::ClearColorValue { float32: [0.0; 4] },
-                            &[image.subresource_range()],
-                        )
-                    };
-                    Ok(())
-                })?;
-            }
-            Ok(())
-        })?;
+        no_light.clear_to_zero()?;
+        no_emission.clear_to_zero()?;
         Ok(Self {
             gpu: gpu.clone(),
             gbuffer: GBufferPass::new(gpu)?,
@@ -137,6 +119,7 @@ impl GiRenderer {
         }
         let faces = if settings.anisotropic { ANISOTROPIC_FACES } else { 1 };
         if radiance && scene.radiance.as_ref().is_none_or(|r| r.faces() != faces) {
+            // Free the old storage before allocating its replacement.
             scene.radiance = None;
             scene.radiance = Some(self.radiance_storage(scene, faces)?);
             scene.radiance_lights = None;
@@ -146,7 +129,7 @@ impl GiRenderer {
         }
         frame.prepare(settings.width, settings.height, scene.emits(), needs)?;
         let constants = frame_constants(scene, camera, settings, lights.len() as u32);
-        frame.write_constants(&constants, &gpu_cones(settings.cones)?)?;
+        frame.write_constants(&constants)?;
 
         let frame = &*frame;
         let scene = &mut *scene;

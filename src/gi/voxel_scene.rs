@@ -191,7 +191,7 @@ impl VoxelScene {
         // A surface covers on the order of a few n^2 voxels; the GPU count corrects the guess.
         let mut capacity =
             settings.capacities.fragments.unwrap_or_else(|| 4u32.saturating_mul(n).saturating_mul(n)).max(1);
-        let voxels = loop {
+        let (voxels, produced) = loop {
             let voxels = VoxelGrid::with_output(
                 gpu,
                 &builders.voxelizer,
@@ -204,12 +204,12 @@ impl VoxelScene {
             record_and_wait(gpu, profiler, |list| builders.voxelizer.record(list, &gpu_scene, &voxels))?;
             let produced = voxels.read_stats()?.fragment_count;
             if produced <= capacity {
-                break voxels;
+                break (voxels, produced);
             }
             capacity = produced;
             stats.regrowths += 1;
         };
-        stats.fragment_count = voxels.read_stats()?.fragment_count;
+        stats.fragment_count = produced;
         stats.fragment_capacity = capacity;
 
         let fragments = stats.fragment_count;
@@ -217,13 +217,13 @@ impl VoxelScene {
         // Leaves are the 8 children of each subdivided node one level up: about 2-3 per
         // fragment's voxel on a surface; the GPU's leaf count corrects the guess.
         let mut leaves = settings.capacities.leaves.unwrap_or(fragments.saturating_mul(2).max(8));
-        let octree = loop {
+        let (octree, state) = loop {
             let octree = Octree::new(gpu, &builders.octree, &voxels, tiles, leaves)?;
             record_and_wait(gpu, profiler, |list| builders.octree.record(list, &octree, &voxels))?;
             let state = octree.read_state()?;
             let needed_leaves = state.levels[octree.leaf_level as usize].node_count;
             if state.tile_count <= tiles && needed_leaves <= leaves {
-                break octree;
+                break (octree, state);
             }
             // The GPU counts only the requests of nodes it could create, so levels below the
             // first refusal are still unknown: grow at least geometrically to bound the retries.
@@ -236,7 +236,7 @@ impl VoxelScene {
         stats.tile_capacity = tiles;
         stats.leaf_capacity = leaves;
         // Every node above the leaf level owns a brick, and those nodes are numbered first.
-        let interior_nodes = octree.read_state()?.levels[octree.leaf_level as usize].first_node;
+        let interior_nodes = state.levels[octree.leaf_level as usize].first_node;
         let images = BrickImages { normal: settings.normals, emission: gpu_scene.max_emission > 0.0 };
         let bricks = BrickPool::new(gpu, &builders.bricks, interior_nodes, images)?;
         let mut voxel_scene =

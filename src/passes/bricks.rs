@@ -11,12 +11,12 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::error::{Error, Result, VkResultExt};
+use crate::error::{Error, Result};
 use crate::gpu_constants::{BRICK_EMISSION, BRICK_NORMAL, BRICK_POOL_WIDTH, BRICK_SIZE, OPACITY_FACES};
 use crate::passes::octree::{DispatchArgs, Octree, OctreeBuilder, OctreePush, OctreeState};
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::shaders;
-use crate::vk::pipeline::{PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool};
+use crate::vk::pipeline::{PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool, sampler};
 use crate::vk::{Access, Gpu, Image, PassList, Use};
 
 /// Pipelines that fill and probe brick pools.
@@ -189,15 +189,7 @@ impl BrickPool {
         let emission =
             if optional.emission { Some(image("emission bricks", 1, vk::Format::R8G8B8A8_UNORM)?) } else { None };
         let opacity = image("opacity bricks", OPACITY_FACES, vk::Format::R8_UNORM)?;
-        let sampler_info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
-            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE);
-        // SAFETY: valid device and create info.
-        let sampler = unsafe { gpu.device.create_sampler(&sampler_info, None) }.vk("vkCreateSampler")?;
+        let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         let descriptor_pool = match descriptor_pool(
             &gpu.device,
             1,

@@ -227,7 +227,6 @@ impl ConeTracePass {
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let uniform = vk::DescriptorType::UNIFORM_BUFFER;
         let mut objects = PassObjects::new(gpu);
-        // Binding 7 (the octree's nodes) stays unused by the dense variants.
         // Binding 7 (the octree's nodes) serves the octree variants only.
         let set = |objects: &mut PassObjects, second: vk::DescriptorType| {
             let bindings = compute_bindings(&[

@@ -13,7 +13,7 @@ use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
 use crate::vk::pipeline::{
-    Descriptor, Groups, PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool, dispatch,
+    Descriptor, Groups, PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool, dispatch, sampler,
 };
 use crate::vk::{Access, Gpu, Image, PassList, Use};
 
@@ -450,24 +450,8 @@ impl DenseMips {
             // SAFETY: the image is alive and has this mip level.
             mips.level_views.push(unsafe { device.create_image_view(&info, None) }.vk("vkCreateImageView")?);
         }
-        let sampler_info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
-            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_BORDER)
-            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_BORDER)
-            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_BORDER)
-            .border_color(vk::BorderColor::FLOAT_TRANSPARENT_BLACK)
-            .max_lod(levels as f32);
-        // SAFETY: valid device and create info.
-        mips.sampler = unsafe { device.create_sampler(&sampler_info, None) }.vk("vkCreateSampler")?;
-        let lattice_info = sampler_info
-            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .max_lod(0.0);
-        // SAFETY: valid device and create info.
-        mips.lattice_sampler = unsafe { device.create_sampler(&lattice_info, None) }.vk("vkCreateSampler")?;
+        mips.sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_BORDER, levels as f32, None)?;
+        mips.lattice_sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         mips.pool = descriptor_pool(
             device,
             levels,

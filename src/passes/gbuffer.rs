@@ -6,12 +6,11 @@
 use std::sync::Arc;
 
 use ash::vk;
-use glam::{Mat3, Mat4};
 
-use crate::error::{Result, VkResultExt};
+use crate::error::Result;
 use crate::scene::{DrawCommand, GpuScene, VertexInput};
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, PassObjects, RasterTargets, binding, push_descriptors};
+use crate::vk::pipeline::{Descriptor, PassObjects, RasterTargets, binding, push_descriptors, sampler};
 use crate::vk::{Access, Buffer, Gpu, Image, ImageDesc, PassList, Use};
 
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -37,10 +36,9 @@ const _: () = assert!(size_of::<DrawPush>() <= 128, "Vulkan guarantees only 128 
 
 impl DrawPush {
     pub fn new(draw: &DrawCommand, view: u32) -> Self {
-        let normal = Mat4::from_mat3(Mat3::from_mat4(draw.transform).inverse().transpose());
         Self {
             model: draw.transform.to_cols_array_2d(),
-            normal_to_world: [normal.x_axis.to_array(), normal.y_axis.to_array(), normal.z_axis.to_array()],
+            normal_to_world: draw.normal_to_world,
             material_index: draw.material,
             view,
             ..Default::default()
@@ -113,15 +111,7 @@ impl Drop for GBuffer {
 
 /// A nearest, clamp-to-edge sampler, for images read texel by texel.
 pub(crate) fn nearest_sampler(gpu: &Gpu) -> Result<vk::Sampler> {
-    let info = vk::SamplerCreateInfo::default()
-        .mag_filter(vk::Filter::NEAREST)
-        .min_filter(vk::Filter::NEAREST)
-        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-        .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE);
-    // SAFETY: valid device and create info.
-    unsafe { gpu.device.create_sampler(&info, None) }.vk("vkCreateSampler")
+    sampler(gpu, vk::Filter::NEAREST, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)
 }
 
 /// The G-buffer pipelines. Create once per device.

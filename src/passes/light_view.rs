@@ -8,11 +8,11 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::error::{Result, VkResultExt};
+use crate::error::Result;
 use crate::passes::gbuffer::{BASE_FORMAT, DEPTH_FORMAT, DrawPush, NORMAL_FORMAT, draw_scene, set_viewport};
 use crate::scene::{GpuScene, VertexInput};
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, PassObjects, RasterTargets, binding};
+use crate::vk::pipeline::{Descriptor, PassObjects, RasterTargets, binding, sampler};
 use crate::vk::{Access, Buffer, Gpu, Image, ImageDesc, PassList, Use};
 
 /// The maps of every light view, one layer per view.
@@ -58,17 +58,8 @@ impl LightMaps {
         } else {
             (None, None)
         };
-        let shadow_info = vk::SamplerCreateInfo::default()
-            .mag_filter(vk::Filter::LINEAR)
-            .min_filter(vk::Filter::LINEAR)
-            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .compare_enable(true)
-            .compare_op(vk::CompareOp::GREATER_OR_EQUAL);
-        // SAFETY: valid device and create info.
-        let shadow_sampler = unsafe { gpu.device.create_sampler(&shadow_info, None) }.vk("vkCreateSampler")?;
+        let edge = vk::SamplerAddressMode::CLAMP_TO_EDGE;
+        let shadow_sampler = sampler(gpu, vk::Filter::LINEAR, edge, 0.0, Some(vk::CompareOp::GREATER_OR_EQUAL))?;
         let nearest_sampler = match crate::passes::gbuffer::nearest_sampler(gpu) {
             Ok(sampler) => sampler,
             Err(e) => {

@@ -249,21 +249,9 @@ impl Octree {
         }
         let leaf_level = resolution.trailing_zeros();
         let node_capacity = 1 + 8 * u64::from(tile_capacity);
-        let range = u64::from(gpu.properties.limits.max_storage_buffer_range);
         let leaf_bytes = |words: u32| u64::from(leaf_capacity).max(1) * u64::from(words) * 4;
-        for (what, bytes) in [
-            ("octree leaf accumulator in bytes", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS)),
-            ("octree node values in bytes", node_capacity * 16),
-        ] {
-            if bytes > range {
-                return Err(Error::Limit {
-                    what,
-                    requested: bytes,
-                    limit: range,
-                    why: "maxStorageBufferRange of the device: one shader binding cannot address more",
-                });
-            }
-        }
+        gpu.check_storage_range("octree leaf accumulator in bytes", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS))?;
+        gpu.check_storage_range("octree node values in bytes", node_capacity * 16)?;
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
         let nodes = Buffer::new(gpu, "octree nodes", node_capacity * 4, storage, MemoryLocation::GpuOnly)?;
         let values = Buffer::new(gpu, "octree values", node_capacity * 16, storage, MemoryLocation::GpuOnly)?;

@@ -9,14 +9,14 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use crate::error::{Error, Result, VkResultExt};
+use crate::error::Result;
 use crate::gpu_constants::OPACITY_FACES;
 use crate::passes::bricks::BrickPool;
 use crate::passes::dense_mips::{DenseLattice, FacePyramids, LatticeFill, LatticeSource};
 use crate::passes::octree::{DispatchArgs, Octree, OctreeState};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, compute_bindings, dispatch};
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, compute_bindings, dispatch, sampler};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 
 /// Radiance images hold half floats: 5.5e-4 relative precision, values up to 65504.
@@ -54,15 +54,7 @@ pub struct Accumulators {
 impl Accumulators {
     fn new(gpu: &Arc<Gpu>, slots: u64) -> Result<Self> {
         let bytes = slots.max(1) * 4;
-        let range = u64::from(gpu.properties.limits.max_storage_buffer_range);
-        if bytes > range {
-            return Err(Error::Limit {
-                what: "radiance accumulator in bytes",
-                requested: bytes,
-                limit: range,
-                why: "maxStorageBufferRange of the device: one shader binding cannot address more",
-            });
-        }
+        gpu.check_storage_range("radiance accumulator in bytes", bytes)?;
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
         let buffer = |name: &str| Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly);
         Ok(Self {
@@ -141,7 +133,7 @@ impl OctreeRadiance {
             "radiance brick image side in texels",
             "maxImageDimension3D of the device (the faces lie side by side)",
         )?;
-        let sampler = linear_sampler(gpu, vk::SamplerAddressMode::CLAMP_TO_EDGE, 1)?;
+        let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         Ok(Self { gpu: gpu.clone(), faces, leaf_radiance, interior_radiance, accumulators, bricks, sampler })
     }
 
@@ -156,15 +148,7 @@ impl OctreeRadiance {
 
 /// A device-local storage buffer of `bytes`, refused beyond maxStorageBufferRange.
 fn checked_buffer(gpu: &Arc<Gpu>, name: &'static str, bytes: u64, usage: vk::BufferUsageFlags) -> Result<Buffer> {
-    let range = u64::from(gpu.properties.limits.max_storage_buffer_range);
-    if bytes > range {
-        return Err(Error::Limit {
-            what: name,
-            requested: bytes,
-            limit: range,
-            why: "maxStorageBufferRange of the device: one shader binding cannot address more",
-        });
-    }
+    gpu.check_storage_range(name, bytes)?;
     Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly)
 }
 
@@ -184,7 +168,7 @@ impl DenseRadiance {
         let lattice = DenseLattice::new(gpu, "radiance lattice", n, RADIANCE_FORMAT, faces)?;
         let leaves = Image::new(gpu, "radiance leaves", vk::ImageType::TYPE_3D, cube, RADIANCE_FORMAT, 1, usage)?;
         let accumulators = Accumulators::new(gpu, u64::from(n).pow(3))?;
-        let sampler = linear_sampler(gpu, vk::SamplerAddressMode::CLAMP_TO_EDGE, 1)?;
+        let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         Ok(Self { gpu: gpu.clone(), faces, leaves, face_pyramids, lattice, accumulators, sampler })
     }
 
@@ -242,21 +226,6 @@ impl<'a> RadianceTarget<'a> {
             RadianceTarget::Dense { radiance, .. } => (&radiance.lattice.image, radiance.sampler),
         }
     }
-}
-
-/// A trilinear sampler; a border of transparent black where the address mode is a border.
-fn linear_sampler(gpu: &Gpu, address: vk::SamplerAddressMode, levels: u32) -> Result<vk::Sampler> {
-    let info = vk::SamplerCreateInfo::default()
-        .mag_filter(vk::Filter::LINEAR)
-        .min_filter(vk::Filter::LINEAR)
-        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-        .address_mode_u(address)
-        .address_mode_v(address)
-        .address_mode_w(address)
-        .border_color(vk::BorderColor::FLOAT_TRANSPARENT_BLACK)
-        .max_lod(levels as f32);
-    // SAFETY: valid device and create info.
-    unsafe { gpu.device.create_sampler(&info, None) }.vk("vkCreateSampler")
 }
 
 /// The radiance filter's pipelines. Create once per device.

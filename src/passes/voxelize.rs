@@ -5,7 +5,6 @@
 use std::sync::Arc;
 
 use ash::vk;
-use glam::Mat4;
 use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result, VkResultExt};
@@ -279,14 +278,9 @@ impl Voxelizer {
                     target.material_sets.len()
                 ))
             })?;
-            let normal_to_world = Mat4::from_mat3(glam::Mat3::from_mat4(draw.transform).inverse().transpose());
             let push = VoxelizePush {
                 model_to_grid: target.grid.model_to_grid(draw.transform).to_cols_array_2d(),
-                normal_to_world: [
-                    normal_to_world.x_axis.to_array(),
-                    normal_to_world.y_axis.to_array(),
-                    normal_to_world.z_axis.to_array(),
-                ],
+                normal_to_world: draw.normal_to_world,
                 material_index: draw.material,
                 ..Default::default()
             };
@@ -675,15 +669,7 @@ fn check_limits(gpu: &Gpu, resolution: u32, attributes: Attributes, output: Voxe
                 });
             }
             let bytes = u64::from(capacity) * size_of::<VoxelFragment>() as u64;
-            let range = u64::from(limits.max_storage_buffer_range);
-            if bytes > range {
-                return Err(Error::Limit {
-                    what: "voxel fragment list in bytes",
-                    requested: bytes,
-                    limit: range,
-                    why: "maxStorageBufferRange of the device: one shader binding cannot address more",
-                });
-            }
+            gpu.check_storage_range("voxel fragment list in bytes", bytes)?;
             bytes
         }
     };

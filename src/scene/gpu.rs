@@ -77,6 +77,14 @@ pub struct DrawCommand {
     pub vertex_offset: i32,
     pub material: u32,
     pub transform: Mat4,
+    /// The columns of the inverse transpose of `transform`'s 3x3 part, padded to vec4 as the
+    /// shaders' push constants take them: normals to world space.
+    pub normal_to_world: [[f32; 4]; 3],
+}
+
+fn normal_to_world(transform: Mat4) -> [[f32; 4]; 3] {
+    let normal = Mat4::from_mat3(glam::Mat3::from_mat4(transform).inverse().transpose());
+    [normal.x_axis.to_array(), normal.y_axis.to_array(), normal.z_axis.to_array()]
 }
 
 /// Texture and sampler a material samples; absent textures share a 1x1 white one.
@@ -136,6 +144,7 @@ impl GpuScene {
                         vertex_offset,
                         material,
                         transform: instance.transform,
+                        normal_to_world: normal_to_world(instance.transform),
                     },
                 )
             })

@@ -150,6 +150,21 @@ impl Gpu {
         self.allocator
     }
 
+    /// Refuses a storage buffer of `bytes` that one shader binding could not address, naming it
+    /// as `what`.
+    pub fn check_storage_range(&self, what: &'static str, bytes: u64) -> Result<()> {
+        let range = u64::from(self.properties.limits.max_storage_buffer_range);
+        if bytes > range {
+            return Err(Error::Limit {
+                what,
+                requested: bytes,
+                limit: range,
+                why: "maxStorageBufferRange of the device: one shader binding cannot address more",
+            });
+        }
+        Ok(())
+    }
+
     /// Bytes of the largest device-local heap: the budget for voxel grids.
     pub fn device_local_bytes(&self) -> u64 {
         let heaps = &self.memory_properties.memory_heaps[..self.memory_properties.memory_heap_count as usize];

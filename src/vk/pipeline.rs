@@ -13,6 +13,31 @@ pub fn shader_module(device: &ash::Device, spirv: &[u8]) -> Result<vk::ShaderMod
     unsafe { device.create_shader_module(&info, None) }.vk("vkCreateShaderModule")
 }
 
+/// A sampler with `filter` for magnification and minification, nearest mip selection up to
+/// `max_lod`, `address` on every axis (borders transparent black) and, for shadow maps, a depth
+/// comparison.
+pub(crate) fn sampler(
+    gpu: &crate::vk::Gpu,
+    filter: vk::Filter,
+    address: vk::SamplerAddressMode,
+    max_lod: f32,
+    compare: Option<vk::CompareOp>,
+) -> Result<vk::Sampler> {
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(filter)
+        .min_filter(filter)
+        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+        .address_mode_u(address)
+        .address_mode_v(address)
+        .address_mode_w(address)
+        .border_color(vk::BorderColor::FLOAT_TRANSPARENT_BLACK)
+        .max_lod(max_lod)
+        .compare_enable(compare.is_some())
+        .compare_op(compare.unwrap_or(vk::CompareOp::NEVER));
+    // SAFETY: valid device and create info.
+    unsafe { gpu.device.create_sampler(&info, None) }.vk("vkCreateSampler")
+}
+
 /// One binding of a descriptor set layout.
 pub fn binding(
     index: u32,

@@ -1,11 +1,11 @@
 //! Rendering GI frames in tests, and the pinhole camera's conventions computed independently of
 //! the renderer: which pixel sees a world point, and the ray through a pixel's centre.
 
-use glam::{Vec3, Vec4Swizzles};
+use glam::Vec3;
 use voxgi::gi::{RenderSettings, VoxelSettings};
 use voxgi::runner::{RenderReport, run_render};
 use voxgi::scene::{Camera, Scene};
-use voxgi::vk::Context;
+use voxgi::vk::{Context, PassRecord};
 
 pub struct Frame {
     pub report: RenderReport,
@@ -61,11 +61,6 @@ impl Frame {
         (x as usize, y as usize)
     }
 
-    pub fn value_at(&self, world: Vec3) -> [f32; 4] {
-        let (x, y) = self.pixel_of(world);
-        self.at(x, y)
-    }
-
     /// The output at the pixel that sees `world`, after checking with a CPU ray cast through
     /// `scene`'s triangles that the pixel's centre ray does hit the scene there (within
     /// `tolerance`), so that a test looks at the surface it means.
@@ -91,8 +86,8 @@ impl Frame {
     }
 
     /// The names of the passes the frame recorded.
-    pub fn recorded(&self) -> Vec<String> {
-        self.report.passes.iter().filter(|p| p.skipped.is_none()).map(|p| p.name.clone()).collect()
+    pub fn recorded(&self) -> Vec<&str> {
+        recorded(&self.report.passes)
     }
 
     /// The reason the frame gives for skipping the pass named `name`.
@@ -101,9 +96,9 @@ impl Frame {
     }
 }
 
-/// The mean of the rgb of `values`.
-pub fn mean_rgb(values: &[[f32; 4]]) -> Vec3 {
-    values.iter().map(|v| glam::Vec4::from(*v).xyz()).sum::<Vec3>() / values.len().max(1) as f32
+/// The names of the passes of `passes` that were recorded, in order.
+pub fn recorded(passes: &[PassRecord]) -> Vec<&str> {
+    passes.iter().filter(|p| p.skipped.is_none()).map(|p| p.name.as_str()).collect()
 }
 
 /// The distance to the nearest triangle of `scene` along the unit ray (Möller–Trumbore).
