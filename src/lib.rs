@@ -9,6 +9,7 @@ pub mod gpu_constants;
 pub mod grid;
 pub mod output;
 pub mod passes;
+#[cfg(feature = "tools")]
 pub mod reference;
 pub mod runner;
 pub mod scene;

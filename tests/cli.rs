@@ -211,3 +211,43 @@ fn render_refuses_bad_input_before_building() {
     refused(&[], dir.join("frame.tga").to_str().expect("UTF-8"), &["frame.tga", ".png or .exr"]);
     assert!(!std::path::Path::new(png).exists(), "nothing written for refused input");
 }
+
+#[test]
+fn reference_compares_a_gpu_frame_and_writes_error_maps() {
+    let dir = std::env::temp_dir().join(format!("voxgi-cli-reference-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let (gpu, reference) = (dir.join("gpu_ao.exr"), dir.join("ref_ao.exr"));
+    let rendered = voxgi()
+        .args(["render", "--output", "ao", "--size", "48x36", "--res", "32", "--runs", "0", "--out"])
+        .arg(&gpu)
+        .output()
+        .expect("voxgi runs");
+    assert!(rendered.status.success(), "{}", String::from_utf8_lossy(&rendered.stderr));
+    let compared = voxgi()
+        .args(["reference", "--output", "ao", "--size", "48x36", "--samples", "64", "--out"])
+        .arg(&reference)
+        .arg("--compare")
+        .arg(&gpu)
+        .output()
+        .expect("voxgi runs");
+    let stdout = String::from_utf8_lossy(&compared.stdout);
+    assert!(compared.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&compared.stderr));
+    assert!(stdout.contains("noise") && stdout.contains("MAE") && stdout.contains("FLIP"), "{stdout}");
+    let written = voxgi::output::read_linear_exr(&reference).expect("reference EXR");
+    assert_eq!((written.width, written.height, written.channels), (48, 36, 1));
+    assert!(written.values.iter().filter(|v| v.is_finite()).all(|v| (0.0..=1.0).contains(v)));
+    for map in ["ref_ao_flip.png", "ref_ao_error.png"] {
+        assert!(dir.join(map).exists(), "{map} written");
+    }
+    // A frame of another size is refused with both sizes named, not a panic.
+    let mismatched = voxgi()
+        .args(["reference", "--output", "ao", "--size", "40x30", "--samples", "4", "--out"])
+        .arg(dir.join("other.exr"))
+        .arg("--compare")
+        .arg(&gpu)
+        .output()
+        .expect("voxgi runs");
+    let stderr = String::from_utf8_lossy(&mismatched.stderr);
+    assert!(!mismatched.status.success() && stderr.contains("48x36") && stderr.contains("40x30"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

@@ -11,8 +11,8 @@ use glam::{DMat4, DVec3, Vec3};
 
 use crate::error::Result;
 use crate::gi::frame::{FrameConstants, FrameTargets, TargetNeeds};
-use crate::gi::lighting::{Lighting, default_sun};
-use crate::gi::settings::{DEFAULT_AO_RADIUS_FRACTION, LightSource, Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
+use crate::gi::lighting::Lighting;
+use crate::gi::settings::{Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
 use crate::passes::composite::{CompositeInputs, CompositePass};
 use crate::passes::cone_trace::{ConeTracePass, TracedStructure};
@@ -230,11 +230,7 @@ impl GiRenderer {
     /// The lights the frame uses: the settings' or the scene's (or the default sun), without
     /// those that are off, which the list notes as skipped.
     fn frame_lights(&self, list: &mut PassList<'_>, scene: &VoxelScene, settings: &RenderSettings) -> Vec<Light> {
-        let all = match &settings.lights {
-            LightSource::Custom(lights) => lights.clone(),
-            LightSource::Scene if scene.lights.is_empty() && !scene.emits() => vec![default_sun()],
-            LightSource::Scene => scene.lights.clone(),
-        };
+        let all = settings.lights.lights(&scene.lights, scene.emits());
         let (off, on): (Vec<Light>, Vec<Light>) = all.into_iter().partition(Light::is_off);
         for light in off {
             list.skip(&format!("light '{}'", light.name), "off (zero intensity or colour)");
@@ -327,8 +323,7 @@ fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSetting
     let grid = scene.grid;
     let voxel = grid.voxel_size;
     let to_voxels = |world: f64| (world / voxel) as f32;
-    let extent = f64::from(bounds.size().max_element());
-    let ao_radius = settings.ao_radius.map_or(extent * f64::from(DEFAULT_AO_RADIUS_FRACTION), f64::from);
+    let ao_radius = settings.ao_radius_within(&bounds);
     let volume_diagonal = f64::from(grid.resolution) * 3f64.sqrt();
     let max_distance = settings.max_distance.map_or(volume_diagonal, |d| f64::from(d) / voxel);
     let origin: DVec3 = grid.origin;

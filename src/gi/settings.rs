@@ -5,7 +5,7 @@ use crate::gpu_constants::{
     FRAME_OUTPUT_ALBEDO, FRAME_OUTPUT_AO, FRAME_OUTPUT_DEPTH, FRAME_OUTPUT_DIRECT, FRAME_OUTPUT_FINAL,
     FRAME_OUTPUT_INDIRECT, FRAME_OUTPUT_NORMAL, FRAME_OUTPUT_SPECULAR, MAX_CONES, MAX_LIGHTS,
 };
-use crate::scene::Light;
+use crate::scene::{Aabb, Light};
 
 /// The default AO radius, as a fraction of the scene's largest extent.
 pub const DEFAULT_AO_RADIUS_FRACTION: f32 = 0.1;
@@ -94,6 +94,18 @@ pub enum LightSource {
     Custom(Vec<Light>),
 }
 
+impl LightSource {
+    /// The lights a frame of a scene with `scene_lights` (and emissive materials if `emits`)
+    /// uses, those that are off included.
+    pub fn lights(&self, scene_lights: &[Light], emits: bool) -> Vec<Light> {
+        match self {
+            LightSource::Custom(lights) => lights.clone(),
+            LightSource::Scene if scene_lights.is_empty() && !emits => vec![crate::gi::default_sun()],
+            LightSource::Scene => scene_lights.to_vec(),
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderSettings {
     pub width: u32,
@@ -140,6 +152,12 @@ impl Default for RenderSettings {
 }
 
 impl RenderSettings {
+    /// The AO radius in world units for a scene within `bounds`.
+    pub fn ao_radius_within(&self, bounds: &Aabb) -> f64 {
+        let extent = f64::from(bounds.size().max_element());
+        self.ao_radius.map_or(extent * f64::from(DEFAULT_AO_RADIUS_FRACTION), f64::from)
+    }
+
     /// Why these settings cannot be rendered, if they cannot.
     pub fn validate(&self, max_image_size: u32) -> Result<()> {
         let limit = |what: &'static str, requested: u64, limit: u64, why: &'static str| {

@@ -63,3 +63,45 @@ pub fn write_frame(
         }
     }
 }
+
+/// A linear frame read back from an OpenEXR file written by [`write_frame`].
+#[derive(Clone, Debug)]
+pub struct LinearFrame {
+    pub width: u32,
+    pub height: u32,
+    /// 1 (Y) or 3 (R, G, B).
+    pub channels: usize,
+    /// `channels` values per pixel, rows top to bottom.
+    pub values: Vec<f32>,
+}
+
+/// Reads a one-channel (Y) or RGB float OpenEXR file.
+pub fn read_linear_exr(path: &Path) -> Result<LinearFrame> {
+    use exr::prelude::{FlatSamples, ReadChannels, ReadLayers, read};
+    let io = |message: String| Error::Io { file: path.to_owned(), source: std::io::Error::other(message) };
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| io(e.to_string()))?;
+    let layer = image.layer_data;
+    let size = layer.size;
+    let channel = |name: &str| {
+        layer.channel_data.list.iter().find(|c| c.name.to_string() == name).map(|c| match &c.sample_data {
+            FlatSamples::F32(values) => values.clone(),
+            FlatSamples::F16(values) => values.iter().map(|v| v.to_f32()).collect(),
+            FlatSamples::U32(values) => values.iter().map(|&v| v as f32).collect(),
+        })
+    };
+    let planes: Vec<Vec<f32>> = match (channel("R"), channel("G"), channel("B"), channel("Y")) {
+        (Some(r), Some(g), Some(b), _) => vec![r, g, b],
+        (_, _, _, Some(y)) => vec![y],
+        _ => return Err(io("the file has neither R, G and B nor Y channels".into())),
+    };
+    let pixels = size.0 * size.1;
+    let values = (0..pixels).flat_map(|i| planes.iter().map(move |plane| plane[i])).collect();
+    Ok(LinearFrame { width: size.0 as u32, height: size.1 as u32, channels: planes.len(), values })
+}

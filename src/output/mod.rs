@@ -4,6 +4,6 @@ mod frame_file;
 mod npy;
 mod picture;
 
-pub use frame_file::{FrameFormat, write_frame};
+pub use frame_file::{FrameFormat, LinearFrame, read_linear_exr, write_frame};
 pub use npy::{write_grid_export, write_npy_u8};
 pub use picture::{PanelView, axis_views, render_panels};

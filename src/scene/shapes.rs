@@ -76,7 +76,7 @@ pub fn icosphere(subdivisions: u32, material: usize) -> Primitive {
 }
 
 /// An axis-aligned quad as two triangles, wound so that `normal` faces out.
-pub(crate) fn quad(corners: [Vec3; 4], material: usize) -> Primitive {
+pub fn quad(corners: [Vec3; 4], material: usize) -> Primitive {
     let normal = (corners[1] - corners[0]).cross(corners[2] - corners[0]).normalize_or_zero();
     Primitive {
         vertices: corners

@@ -1,7 +1,9 @@
 //! The voxgi command line: voxelize a glTF scene (or the built-in Cornell box) and report what it
 //! took, or render a frame of global illumination from it.
 
+mod reference;
 mod render;
+mod view;
 mod voxelize;
 
 use std::path::{Path, PathBuf};
@@ -23,6 +25,9 @@ enum Command {
     Voxelize(VoxelizeArgs),
     /// Render a frame of voxel cone-traced global illumination to a PNG or EXR.
     Render(render::RenderArgs),
+    /// Ray-trace the CPU reference of an AO, direct or indirect frame (and compare a GPU frame
+    /// with it).
+    Reference(reference::ReferenceArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -91,6 +96,7 @@ fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Voxelize(args) => voxelize::run(args),
         Command::Render(args) => render::run(args),
+        Command::Reference(args) => reference::run(args),
     }
 }
 

@@ -3,14 +3,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context as _, bail};
+use anyhow::Context as _;
 use clap::ValueEnum;
-use glam::Vec3;
 use voxgi::gi::{Output, RenderSettings, StructureKind, VoxelSettings};
 use voxgi::runner::{RenderReport, run_render};
-use voxgi::scene::{Camera, Scene};
 use voxgi::vk::{Context, ContextOptions, PassRecord, PassTiming};
 
+use crate::view::ViewArgs;
 use crate::{Mode, Structure, load_scene};
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -33,25 +32,8 @@ enum OutputArg {
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
-    /// glTF 2.0 scene (.gltf or .glb); without it, the built-in Cornell box.
-    #[arg(long)]
-    scene: Option<PathBuf>,
-    /// Camera position (world units), with --camera-target.
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, requires = "camera_target")]
-    camera_pos: Option<Vec3>,
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, requires = "camera_pos")]
-    camera_target: Option<Vec3>,
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,1,0")]
-    camera_up: Vec3,
-    /// The scene's N-th glTF camera (in the order of the glTF cameras).
-    #[arg(long, conflicts_with = "camera_pos")]
-    camera: Option<usize>,
-    /// Vertical field of view in degrees (default: the glTF camera's, else 45).
-    #[arg(long)]
-    fov_y: Option<f32>,
-    /// Image size, WIDTHxHEIGHT.
-    #[arg(long, value_parser = parse_size, default_value = "640x480")]
-    size: (u32, u32),
+    #[command(flatten)]
+    view: ViewArgs,
     /// Voxels along each axis of the grid (a power of two).
     #[arg(long, default_value_t = 128)]
     res: u32,
@@ -61,9 +43,6 @@ pub struct RenderArgs {
     mode: Mode,
     #[arg(long, value_enum, default_value_t = OutputArg::Final)]
     output: OutputArg,
-    /// AO distance in world units (default: 10 % of the scene's largest extent).
-    #[arg(long)]
-    ao_radius: Option<f32>,
     /// Diffuse cones per pixel, 1 to 64.
     #[arg(long, default_value_t = 6)]
     cones: u32,
@@ -76,12 +55,13 @@ pub struct RenderArgs {
     /// How far cones travel, world units (default: the voxel volume's diagonal).
     #[arg(long)]
     max_distance: Option<f32>,
-    /// Exposure in stops before tone mapping.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    exposure: f32,
     /// Texels along each side of a shadow / light-view map.
     #[arg(long, default_value_t = 1024)]
     shadow_size: u32,
+    /// Filter radiance and opacity by plain 8-child averages instead of the six directional
+    /// values per voxel.
+    #[arg(long)]
+    isotropic: bool,
     /// .png (8-bit sRGB) or .exr (linear float32).
     #[arg(long, default_value = "render.png")]
     out: PathBuf,
@@ -91,23 +71,6 @@ pub struct RenderArgs {
     /// Enable the Khronos validation layer and fail on any error it reports.
     #[arg(long)]
     validate: bool,
-}
-
-fn parse_vec3(text: &str) -> Result<Vec3, String> {
-    let values: Vec<f32> = text
-        .split(',')
-        .map(|v| v.trim().parse::<f32>().map_err(|e| format!("'{v}': {e}")))
-        .collect::<Result<_, _>>()?;
-    match values[..] {
-        [x, y, z] if values.iter().all(|v| v.is_finite()) => Ok(Vec3::new(x, y, z)),
-        _ => Err(format!("'{text}' is not three finite numbers X,Y,Z")),
-    }
-}
-
-fn parse_size(text: &str) -> Result<(u32, u32), String> {
-    let (w, h) = text.split_once(['x', 'X']).ok_or_else(|| format!("'{text}' is not WIDTHxHEIGHT"))?;
-    let parse = |v: &str| v.trim().parse::<u32>().map_err(|e| format!("'{v}': {e}"));
-    Ok((parse(w)?, parse(h)?))
 }
 
 impl RenderArgs {
@@ -124,37 +87,19 @@ impl RenderArgs {
         }
     }
 
-    fn camera(&self, scene: &Scene) -> anyhow::Result<Camera> {
-        let aspect = self.size.0 as f32 / self.size.1.max(1) as f32;
-        let fov = |default: f32| self.fov_y.map_or(default, f32::to_radians);
-        let camera = match (self.camera, self.camera_pos, self.camera_target) {
-            (Some(index), _, _) => {
-                let Some(camera) = scene.cameras.get(index) else {
-                    bail!("--camera {index}: the scene has {} cameras", scene.cameras.len());
-                };
-                Camera { fov_y: fov(camera.fov_y), ..camera.clone() }
-            }
-            (None, Some(position), Some(target)) => {
-                Camera::look_at(position, target, self.camera_up, fov(45f32.to_radians()))
-            }
-            _ => Camera::framing(&scene.bounds(), fov(45f32.to_radians()), aspect),
-        };
-        camera.validate().map_err(|message| anyhow::anyhow!("camera: {message}"))?;
-        Ok(camera)
-    }
-
     fn settings(&self) -> RenderSettings {
         RenderSettings {
-            width: self.size.0,
-            height: self.size.1,
+            width: self.view.size.0,
+            height: self.view.size.1,
             output: self.output(),
-            ao_radius: self.ao_radius,
+            ao_radius: self.view.ao_radius,
             cones: self.cones,
             cone_offset: self.cone_offset,
             step: self.step,
             max_distance: self.max_distance,
-            exposure: self.exposure,
+            exposure: self.view.exposure,
             shadow_map_size: self.shadow_size,
+            anisotropic: !self.isotropic,
             ..Default::default()
         }
     }
@@ -162,8 +107,8 @@ impl RenderArgs {
 
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     voxgi::output::FrameFormat::of(&args.out)?;
-    let (scene, load_seconds) = load_scene(args.scene.as_deref())?;
-    let camera = args.camera(&scene)?;
+    let (scene, load_seconds) = load_scene(args.view.scene.as_deref())?;
+    let camera = args.view.camera(&scene)?;
     let settings = args.settings();
     let voxel_settings = VoxelSettings {
         resolution: args.res,

@@ -1,0 +1,168 @@
+//! `voxgi reference`: the CPU ray-traced reference of an AO, direct or indirect frame, for the
+//! same scene, camera and conventions as `voxgi render`; with `--compare`, the error of a GPU
+//! frame against it and error maps.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context as _, ensure};
+use clap::ValueEnum;
+use indicatif::{ProgressBar, ProgressStyle};
+use voxgi::gi::{LightSource, RenderSettings};
+use voxgi::output::{FrameFormat, read_linear_exr, write_frame};
+use voxgi::reference::{
+    Display, ImageError, RayScene, ReferenceImage, ReferenceNoise, ReferenceOutput, ReferenceSettings, compare,
+    magma_picture, render_with_noise,
+};
+use voxgi::scene::{Camera, Light, Scene};
+
+use crate::load_scene;
+use crate::view::ViewArgs;
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum ReferenceOutputArg {
+    Ao,
+    Direct,
+    Indirect,
+}
+
+impl ReferenceOutputArg {
+    pub fn output(self) -> ReferenceOutput {
+        match self {
+            ReferenceOutputArg::Ao => ReferenceOutput::Ao,
+            ReferenceOutputArg::Direct => ReferenceOutput::Direct,
+            ReferenceOutputArg::Indirect => ReferenceOutput::Indirect,
+        }
+    }
+}
+
+#[derive(clap::Args)]
+pub struct ReferenceArgs {
+    #[command(flatten)]
+    view: ViewArgs,
+    #[arg(long, value_enum, default_value_t = ReferenceOutputArg::Ao)]
+    output: ReferenceOutputArg,
+    /// Hemisphere directions per pixel for each of the two seeds (AO and indirect).
+    #[arg(long, default_value_t = 256)]
+    samples: u32,
+    /// The first of the two seeds whose images are averaged (their difference is the noise).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// .exr (linear float32, NaN where no geometry) or .png (tone-mapped like `render`).
+    #[arg(long, default_value = "reference.exr")]
+    out: PathBuf,
+    /// A `voxgi render --output SAME --out FILE.exr` frame of the same view: print its error
+    /// against the reference and write OUT_flip.png and OUT_error.png beside --out.
+    #[arg(long)]
+    compare: Option<PathBuf>,
+}
+
+/// The lights `voxgi render` uses for `scene` by default, without those that are off.
+pub fn frame_lights(scene: &Scene) -> Vec<Light> {
+    let lights = LightSource::Scene.lights(&scene.lights, scene.max_emission() > 0.0);
+    lights.into_iter().filter(|light| !light.is_off()).collect()
+}
+
+/// How an output is shown to FLIP: AO as it is, light tone-mapped like the GPU frame.
+pub fn display_of(output: ReferenceOutput, exposure: f32) -> Display {
+    match output {
+        ReferenceOutput::Ao => Display::Unit,
+        ReferenceOutput::Direct | ReferenceOutput::Indirect => Display::Tonemapped { exposure },
+    }
+}
+
+/// A reference frame of `scene` with a progress bar, its noise and the seconds it took.
+pub fn reference_frame(
+    scene: &Scene,
+    camera: &Camera,
+    settings: &ReferenceSettings,
+) -> (ReferenceImage, ReferenceNoise, f64) {
+    let started = Instant::now();
+    let rays = RayScene::new(scene);
+    let bar = ProgressBar::new(2 * u64::from(settings.height));
+    bar.set_style(
+        ProgressStyle::with_template("reference {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let (image, noise) = render_with_noise(&rays, camera, &frame_lights(scene), settings, &|rows| bar.inc(rows));
+    bar.finish_and_clear();
+    (image, noise, started.elapsed().as_secs_f64())
+}
+
+pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
+    let format = FrameFormat::of(&args.out)?;
+    ensure!(args.samples > 0, "--samples must be at least 1");
+    let (scene, _) = load_scene(args.view.scene.as_deref())?;
+    scene.validate()?;
+    let camera = args.view.camera(&scene)?;
+    let (width, height) = args.view.size;
+    ensure!(width > 0 && height > 0, "--size {width}x{height} has no pixels");
+    let output = args.output.output();
+    let ao_radius =
+        RenderSettings { ao_radius: args.view.ao_radius, ..Default::default() }.ao_radius_within(&scene.bounds());
+    let settings = ReferenceSettings {
+        width,
+        height,
+        output,
+        samples: args.samples,
+        seed: args.seed,
+        ao_radius: ao_radius as f32,
+    };
+    println!("device      CPU reference renderer, {} threads", rayon::current_num_threads());
+    println!("scene       {} — {} triangles", scene.name, scene.triangle_count());
+    let (image, noise, seconds) = reference_frame(&scene, &camera, &settings);
+    println!("reference   {output:?} {width}x{height}, 2 × {} directions per pixel, {seconds:.2} s", args.samples);
+    println!("noise       RMSE {:.5}, MAE {:.5} (from the two seeds' difference)", noise.rmse, noise.mae);
+    let display = display_of(output, args.view.exposure);
+    let linear: Vec<[f32; 4]> = image
+        .values
+        .chunks_exact(image.channels)
+        .map(|p| if image.channels == 1 { [p[0], p[0], p[0], 1.0] } else { [p[0], p[1], p[2], 1.0] })
+        .collect();
+    let display_pixels: Vec<[u8; 4]> = linear
+        .iter()
+        .map(|p| if p[0].is_finite() { [0, 1, 2].map(|c| display.encode(p[c])).map(Some) } else { [None; 3] })
+        .map(|[r, g, b]| [r.unwrap_or(0), g.unwrap_or(0), b.unwrap_or(0), 255])
+        .collect();
+    write_frame(&args.out, (width, height), image.channels, &linear, &display_pixels)?;
+    println!("wrote       {} ({format:?})", args.out.display());
+    if let Some(gpu_file) = &args.compare {
+        let gpu = read_linear_exr(gpu_file).with_context(|| format!("reading {}", gpu_file.display()))?;
+        ensure!(
+            (gpu.width, gpu.height, gpu.channels) == (width, height, image.channels),
+            "{}: {}x{} with {} channels, the reference is {width}x{height} with {}",
+            gpu_file.display(),
+            gpu.width,
+            gpu.height,
+            gpu.channels,
+            image.channels
+        );
+        let error = compare(&gpu.values, &image.values, image.channels, (width, height), display);
+        print_error(&error);
+        write_error_maps(&args.out, (width, height), &error)?;
+    }
+    Ok(())
+}
+
+pub fn print_error(error: &ImageError) {
+    let relative = error.relative_mean_error.map_or("n/a".into(), |r| format!("{:+.2} %", 100.0 * r));
+    println!(
+        "error       MAE {:.5}, RMSE {:.5}, mean {relative}, FLIP {:.4} over {} pixels ({} seen by only one)",
+        error.mae, error.rmse, error.flip, error.pixels, error.coverage_mismatch
+    );
+}
+
+/// OUT_flip.png (FLIP, 0 to 1) and OUT_error.png (absolute error, 0 to its 99th percentile).
+pub fn write_error_maps(out: &Path, (width, height): (u32, u32), error: &ImageError) -> anyhow::Result<()> {
+    let mut sorted: Vec<f32> = error.error_map.iter().copied().filter(|&e| e > 0.0).collect();
+    sorted.sort_by(f32::total_cmp);
+    let scale = sorted.get(sorted.len() * 99 / 100).copied().unwrap_or(1.0);
+    for (suffix, map, scale) in [("flip", &error.flip_map, 1.0), ("error", &error.error_map, scale)] {
+        let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("reference");
+        let path = out.with_file_name(format!("{stem}_{suffix}.png"));
+        let picture = image::RgbImage::from_raw(width, height, magma_picture(map, scale)).context("error map size")?;
+        picture.save(&path).with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote       {} (0 to {scale:.4})", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,272 @@
+//! The CPU reference renderer: AO, direct diffuse light with hard shadows and one bounce of
+//! indirect diffuse light, by rays against the scene's triangles, for the same camera and
+//! conventions as the GPU frame (README, "How the GI frame works"). It shares nothing with the GPU
+//! code but the scene loader.
+//!
+//! Hemisphere integrals are estimated with cosine-weighted directions from Roberts' R2
+//! low-discrepancy sequence under a random per-pixel rotation (Cranley–Patterson), so the
+//! estimate is unbiased, deterministic for a seed, and two seeds give independent estimates from
+//! which the noise is measured.
+
+use std::f32::consts::PI;
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use super::ray_scene::{RayScene, Surface};
+use crate::scene::{Camera, Light, LightKind};
+
+/// What the reference renders; each matches the GPU output of the same name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferenceOutput {
+    /// (1/π) ∫ V_r(p, ω)(n·ω) dω, 1 = open.
+    Ao,
+    /// ρ/π · E from every light, hard shadows.
+    Direct,
+    /// ρ/π · ∫ L(ω)(n·ω) dω with L the emission plus the shadowed direct diffuse radiance of the
+    /// surface each direction hits.
+    Indirect,
+}
+
+impl ReferenceOutput {
+    pub fn channels(self) -> usize {
+        match self {
+            ReferenceOutput::Ao => 1,
+            ReferenceOutput::Direct | ReferenceOutput::Indirect => 3,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct ReferenceSettings {
+    pub width: u32,
+    pub height: u32,
+    pub output: ReferenceOutput,
+    /// Hemisphere directions per pixel (AO and indirect).
+    pub samples: u32,
+    pub seed: u64,
+    /// AO counts occluders within this distance, world units.
+    pub ao_radius: f32,
+}
+
+/// A rendered image: `channels` values per pixel, row 0 at the top, NaN where the pixel sees no
+/// geometry (as in the GPU frame's linear output).
+#[derive(Clone, Debug)]
+pub struct ReferenceImage {
+    pub width: u32,
+    pub height: u32,
+    pub channels: usize,
+    pub values: Vec<f32>,
+}
+
+/// The estimated error of a reference image from its own sampling noise, measured from two
+/// independent seeds: for the image that averages them, the per-value error has the standard
+/// deviation |a − b| / 2 (each estimate's is |a − b| / √2, halved again by √2 for the mean).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ReferenceNoise {
+    pub rmse: f64,
+    pub mae: f64,
+}
+
+/// The unit ray through the centre of pixel (x, y): column x + 0.5, row y + 0.5, row 0 at the top.
+pub fn primary_ray(camera: &Camera, width: u32, height: u32, x: u32, y: u32) -> Vec3 {
+    let right = camera.forward.cross(camera.up).normalize();
+    let up = right.cross(camera.forward).normalize();
+    let tan = (0.5 * camera.fov_y).tan();
+    let aspect = width as f32 / height as f32;
+    let u = ((x as f32 + 0.5) / width as f32 * 2.0 - 1.0) * tan * aspect;
+    let v = (1.0 - (y as f32 + 0.5) / height as f32 * 2.0) * tan;
+    (camera.forward + right * u + up * v).normalize()
+}
+
+/// Renders `settings.output`; `progress` is called with 1 after each finished row.
+pub fn render(
+    scene: &RayScene,
+    camera: &Camera,
+    lights: &[Light],
+    settings: &ReferenceSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> ReferenceImage {
+    let channels = settings.output.channels();
+    let row_values = settings.width as usize * channels;
+    let mut values = vec![f32::NAN; row_values * settings.height as usize];
+    values.par_chunks_mut(row_values).enumerate().for_each(|(y, row)| {
+        for x in 0..settings.width {
+            let direction = primary_ray(camera, settings.width, settings.height, x, y as u32);
+            if let Some((_, surface)) = scene.nearest(camera.position, direction, f32::INFINITY) {
+                let pixel = u64::from(y as u32) * u64::from(settings.width) + u64::from(x);
+                let value = shade(scene, lights, settings, &surface, pixel);
+                let start = x as usize * channels;
+                row[start..start + channels].copy_from_slice(&value.to_array()[..channels]);
+            }
+        }
+        progress(1);
+    });
+    ReferenceImage { width: settings.width, height: settings.height, channels, values }
+}
+
+/// Renders with `settings.seed` and the next seed and returns their mean with its estimated
+/// noise; `progress` counts 2 × height rows.
+pub fn render_with_noise(
+    scene: &RayScene,
+    camera: &Camera,
+    lights: &[Light],
+    settings: &ReferenceSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (ReferenceImage, ReferenceNoise) {
+    let mut first = render(scene, camera, lights, settings, progress);
+    if settings.output == ReferenceOutput::Direct {
+        // Direct light has no sampling: both seeds give the same image.
+        progress(u64::from(settings.height));
+        return (first, ReferenceNoise::default());
+    }
+    let second_settings = ReferenceSettings { seed: settings.seed.wrapping_add(1), ..settings.clone() };
+    let second = render(scene, camera, lights, &second_settings, progress);
+    let (mut squared, mut absolute, mut count) = (0.0f64, 0.0f64, 0usize);
+    for (a, b) in first.values.iter_mut().zip(&second.values) {
+        if a.is_finite() && b.is_finite() {
+            let half_difference = f64::from(*a - *b) / 2.0;
+            squared += half_difference * half_difference;
+            absolute += half_difference.abs();
+            count += 1;
+            *a = 0.5 * (*a + *b);
+        }
+    }
+    let n = count.max(1) as f64;
+    (first, ReferenceNoise { rmse: (squared / n).sqrt(), mae: absolute / n })
+}
+
+fn shade(scene: &RayScene, lights: &[Light], settings: &ReferenceSettings, surface: &Surface, pixel: u64) -> Vec3 {
+    match settings.output {
+        ReferenceOutput::Direct => surface.albedo / PI * irradiance(scene, lights, surface),
+        ReferenceOutput::Ao => {
+            let open = hemisphere(surface.normal, settings, pixel)
+                .filter(|&direction| {
+                    !scene.occluded(scene.offset_origin(surface, direction), direction, settings.ao_radius)
+                })
+                .count();
+            Vec3::splat(open as f32 / settings.samples.max(1) as f32)
+        }
+        ReferenceOutput::Indirect => {
+            let gathered: Vec3 = hemisphere(surface.normal, settings, pixel)
+                .filter_map(|direction| {
+                    scene.nearest(scene.offset_origin(surface, direction), direction, f32::INFINITY)
+                })
+                .map(|(_, seen)| seen.emission + seen.albedo / PI * irradiance(scene, lights, &seen))
+                .sum();
+            // The cosine-weighted estimator of (1/π) ∫ L (n·ω) dω is the mean of L.
+            surface.albedo * gathered / settings.samples.max(1) as f32
+        }
+    }
+}
+
+/// The shadowed irradiance of every light at `surface`.
+fn irradiance(scene: &RayScene, lights: &[Light], surface: &Surface) -> Vec3 {
+    lights
+        .iter()
+        .map(|light| {
+            let (to_light, distance, strength) = match light.kind {
+                LightKind::Directional => (-light.direction, f32::INFINITY, 1.0),
+                LightKind::Point | LightKind::Spot { .. } => {
+                    let offset = light.position - surface.position;
+                    let distance = offset.length();
+                    if distance <= 0.0 {
+                        return Vec3::ZERO;
+                    }
+                    let to_light = offset / distance;
+                    let window = light.range.map_or(1.0, |range| (1.0 - (distance / range).powi(4)).clamp(0.0, 1.0));
+                    (to_light, distance, window * spot_falloff(light, to_light) / (distance * distance))
+                }
+            };
+            let cosine = surface.normal.dot(to_light);
+            if cosine <= 0.0 || strength <= 0.0 {
+                return Vec3::ZERO;
+            }
+            let origin = scene.offset_origin(surface, to_light);
+            if scene.occluded(origin, to_light, distance - scene.ray_offset) {
+                return Vec3::ZERO;
+            }
+            light.color * light.intensity * cosine * strength
+        })
+        .sum()
+}
+
+/// KHR_lights_punctual's smooth spot falloff (1 for other lights).
+fn spot_falloff(light: &Light, to_light: Vec3) -> f32 {
+    let LightKind::Spot { inner_cone_angle, outer_cone_angle } = light.kind else { return 1.0 };
+    let (cos_inner, cos_outer) = (inner_cone_angle.cos(), outer_cone_angle.cos());
+    // The extension's own floor on the falloff's width.
+    let scale = 1.0 / (cos_inner - cos_outer).max(0.001);
+    let t = (light.direction.dot(-to_light) * scale - cos_outer * scale).clamp(0.0, 1.0);
+    t * t
+}
+
+/// `settings.samples` cosine-weighted directions about the unit normal `n`.
+fn hemisphere(n: Vec3, settings: &ReferenceSettings, pixel: u64) -> impl Iterator<Item = Vec3> {
+    // Roberts' R2 sequence: the plastic number's powers give the best-spread 2D Kronecker lattice.
+    const PLASTIC: f64 = 1.324_717_957_244_746;
+    let steps = Vec2::new((1.0 / PLASTIC) as f32, (1.0 / (PLASTIC * PLASTIC)) as f32);
+    let mut state = mix(settings.seed ^ mix(pixel));
+    let rotation = Vec2::new(unit_float(&mut state), unit_float(&mut state));
+    let (tangent, bitangent) = tangent_frame(n);
+    (0..settings.samples).map(move |i| {
+        let u = (rotation + steps * i as f32).fract();
+        let disk = concentric_disk(u);
+        let z = (1.0 - disk.length_squared()).max(0.0).sqrt();
+        (tangent * disk.x + bitangent * disk.y + n * z).normalize()
+    })
+}
+
+/// Shirley and Chiu's area-preserving map of the unit square onto the unit disk.
+fn concentric_disk(u: Vec2) -> Vec2 {
+    let p = 2.0 * u - 1.0;
+    if p == Vec2::ZERO {
+        return Vec2::ZERO;
+    }
+    let (radius, angle) =
+        if p.x.abs() > p.y.abs() { (p.x, PI / 4.0 * (p.y / p.x)) } else { (p.y, PI / 2.0 - PI / 4.0 * (p.x / p.y)) };
+    radius * Vec2::new(angle.cos(), angle.sin())
+}
+
+/// Two unit vectors completing the unit `n` to an orthonormal basis (Duff et al. 2017).
+fn tangent_frame(n: Vec3) -> (Vec3, Vec3) {
+    let sign = 1f32.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), Vec3::new(b, sign + n.y * n.y * a, -n.y))
+}
+
+/// SplitMix64's finaliser: a well-mixed 64-bit hash.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+fn unit_float(state: &mut u64) -> f32 {
+    *state = mix(*state);
+    (*state >> 40) as f32 / (1u64 << 24) as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cosine_directions_integrate_the_cosine() {
+        // E[n·ω] under p(ω) = (n·ω)/π is 2/3.
+        let settings = ReferenceSettings {
+            width: 1,
+            height: 1,
+            output: ReferenceOutput::Ao,
+            samples: 4096,
+            seed: 7,
+            ao_radius: 1.0,
+        };
+        let n = Vec3::new(0.3, -0.5, 0.8).normalize();
+        let mean: f32 = hemisphere(n, &settings, 3).map(|w| w.dot(n)).sum::<f32>() / 4096.0;
+        assert!((mean - 2.0 / 3.0).abs() < 1e-3, "{mean}");
+        assert!(hemisphere(n, &settings, 3).all(|w| w.dot(n) >= -1e-6 && (w.length() - 1.0).abs() < 1e-5));
+    }
+}

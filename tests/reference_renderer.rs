@@ -1,0 +1,134 @@
+//! The CPU reference renderer against closed forms, so that the golden tests measure the cone
+//! tracer against something known to be right: AO under a parallel occluding plane, direct light
+//! from a point light, the indirect light from a square emitter (its form factor), alpha-masked
+//! holes, and the noise estimate from two seeds.
+
+use std::f64::consts::PI;
+
+use glam::Vec3;
+use voxgi::reference::{RayScene, ReferenceOutput, ReferenceSettings, render, render_with_noise};
+use voxgi::scene::shapes::quad;
+use voxgi::scene::{Camera, Light, Material, Scene};
+
+/// A floor quad [-s, s]² at y = 0 facing up, seen straight down from y = 0.5 through a 10° view.
+fn floor_scene(half_side: f32, mut extra: Vec<voxgi::scene::Primitive>, materials: Vec<Material>) -> Scene {
+    let s = half_side;
+    let v = Vec3::new;
+    let mut primitives = vec![quad([v(-s, 0.0, s), v(s, 0.0, s), v(s, 0.0, -s), v(-s, 0.0, -s)], 0)];
+    primitives.append(&mut extra);
+    let mut all = vec![Material { base_color: Vec3::splat(0.5).extend(1.0), ..Default::default() }];
+    all.extend(materials);
+    Scene::from_primitives("floor", primitives, all)
+}
+
+fn down_camera() -> Camera {
+    Camera::look_at(Vec3::new(0.0, 0.5, 0.0), Vec3::ZERO, Vec3::Z, 10f32.to_radians())
+}
+
+fn settings(output: ReferenceOutput, samples: u32, ao_radius: f32) -> ReferenceSettings {
+    ReferenceSettings { width: 8, height: 8, output, samples, seed: 3, ao_radius }
+}
+
+fn centre(values: &[f32], channels: usize) -> f32 {
+    // The mean of the central 2x2 pixels' first channel.
+    let at = |x: usize, y: usize| values[(y * 8 + x) * channels];
+    (at(3, 3) + at(4, 3) + at(3, 4) + at(4, 4)) / 4.0
+}
+
+#[test]
+fn ao_under_a_parallel_plane_is_the_squared_height_over_radius() {
+    // Directions escape within r exactly when cos θ < h / r; under the cosine density that
+    // happens with probability (h / r)².
+    let (h, r) = (0.3f32, 0.5f32);
+    let v = Vec3::new;
+    let roof = quad([v(-5.0, h, -5.0), v(5.0, h, -5.0), v(5.0, h, 5.0), v(-5.0, h, 5.0)], 0);
+    let scene = floor_scene(5.0, vec![roof], vec![]);
+    // The camera sits under the roof, looking at the floor.
+    let camera = Camera::look_at(Vec3::new(0.0, 0.2, 0.0), Vec3::ZERO, Vec3::Z, 10f32.to_radians());
+    let image = render(&RayScene::new(&scene), &camera, &[], &settings(ReferenceOutput::Ao, 4096, r), &|_| {});
+    let ao = centre(&image.values, 1);
+    let expected = (h / r).powi(2);
+    assert!((ao - expected).abs() < 0.01, "AO {ao}, closed form {expected}");
+    // With the radius below the height nothing occludes.
+    let open = render(&RayScene::new(&scene), &camera, &[], &settings(ReferenceOutput::Ao, 256, 0.29), &|_| {});
+    assert_eq!(centre(&open.values, 1), 1.0);
+}
+
+#[test]
+fn direct_light_of_a_point_light_follows_the_inverse_square_law() {
+    let scene = floor_scene(1.0, vec![], vec![]);
+    let light = Light::point("bulb", Vec3::new(0.0, 2.0, 0.0), Vec3::ONE, 8.0);
+    let image =
+        render(&RayScene::new(&scene), &down_camera(), &[light], &settings(ReferenceOutput::Direct, 1, 1.0), &|_| {});
+    // ρ/π · I cos θ / d² at the floor under the light, the pixels a few mm off centre.
+    let expected = 0.5 / std::f32::consts::PI * 8.0 / 4.0;
+    let value = centre(&image.values, 3);
+    assert!((value - expected).abs() < 1e-3 * expected, "{value} vs {expected}");
+    // A blocker between the light and the floor casts a hard shadow.
+    let v = Vec3::new;
+    let blocker = quad([v(-0.5, 1.0, -0.5), v(0.5, 1.0, -0.5), v(0.5, 1.0, 0.5), v(-0.5, 1.0, 0.5)], 0);
+    let scene = floor_scene(1.0, vec![blocker], vec![]);
+    let light = Light::point("bulb", Vec3::new(0.0, 2.0, 0.0), Vec3::ONE, 8.0);
+    let camera = Camera::look_at(Vec3::new(0.0, 0.5, 0.0), Vec3::ZERO, Vec3::Z, 10f32.to_radians());
+    let image = render(&RayScene::new(&scene), &camera, &[light], &settings(ReferenceOutput::Direct, 1, 1.0), &|_| {});
+    assert_eq!(centre(&image.values, 3), 0.0);
+}
+
+/// The form factor from a point to a parallel a × b rectangle at height h whose corner lies
+/// straight above it.
+fn corner_form_factor(a: f64, b: f64, h: f64) -> f64 {
+    let (x, y) = (a / h, b / h);
+    let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
+    (x / sx * (y / sx).atan() + y / sy * (x / sy).atan()) / (2.0 * PI)
+}
+
+#[test]
+fn indirect_light_from_a_square_emitter_matches_its_form_factor() {
+    // The floor point under the centre of an emitting square (side 2a, height h, radiance Le)
+    // has irradiance π Le F, F four corner form factors; its one-bounce outgoing radiance is
+    // ρ/π · π Le F = ρ Le F.
+    let (a, h, emission) = (0.4f32, 0.5f32, 2.0f32);
+    let v = Vec3::new;
+    let emitter = quad([v(-a, h, -a), v(a, h, -a), v(a, h, a), v(-a, h, a)], 1);
+    let glow = Material { base_color: Vec3::ZERO.extend(1.0), emissive: Vec3::splat(emission), ..Default::default() };
+    let scene = floor_scene(1.0, vec![emitter], vec![glow]);
+    let camera = Camera::look_at(Vec3::new(0.0, 0.3, 0.0), Vec3::ZERO, Vec3::Z, 5f32.to_radians());
+    let (image, noise) = render_with_noise(
+        &RayScene::new(&scene),
+        &camera,
+        &[],
+        &settings(ReferenceOutput::Indirect, 16384, 1.0),
+        &|_| {},
+    );
+    let form_factor = 4.0 * corner_form_factor(f64::from(a), f64::from(a), f64::from(h));
+    let expected = 0.5 * f64::from(emission) * form_factor;
+    let value = f64::from(centre(&image.values, 3));
+    println!("indirect {value:.5}, closed form {expected:.5}, estimated noise RMSE {:.5}", noise.rmse);
+    assert!((value - expected).abs() < 0.01 * expected, "{value} vs {expected}");
+    // The noise estimate is of the right size: a few times below the 1 % tolerance, not zero.
+    assert!(noise.rmse > 0.0 && noise.rmse < 0.01 * expected, "noise {}", noise.rmse);
+}
+
+#[test]
+fn alpha_masked_texels_are_holes_for_every_ray() {
+    use std::sync::Arc;
+    use voxgi::scene::{AlphaMode, ColorSpace, Texture, Wrap};
+    // A roof whose texture is transparent everywhere: AO under it is open.
+    let v = Vec3::new;
+    let roof = quad([v(-5.0, 0.3, -5.0), v(5.0, 0.3, -5.0), v(5.0, 0.3, 5.0), v(-5.0, 0.3, 5.0)], 1);
+    let hole =
+        Material { base_color_texture: Some(0), alpha_mode: AlphaMode::Mask, alpha_cutoff: 0.5, ..Default::default() };
+    let mut scene = floor_scene(5.0, vec![roof], vec![hole]);
+    scene.textures.push(Texture {
+        name: "clear".into(),
+        width: 2,
+        height: 2,
+        rgba8: Arc::new([255, 255, 255, 0].repeat(4)),
+        color_space: ColorSpace::Srgb,
+        wrap: [Wrap::Repeat; 2],
+        linear_filter: true,
+    });
+    let camera = Camera::look_at(Vec3::new(0.0, 0.2, 0.0), Vec3::ZERO, Vec3::Z, 10f32.to_radians());
+    let image = render(&RayScene::new(&scene), &camera, &[], &settings(ReferenceOutput::Ao, 256, 0.5), &|_| {});
+    assert_eq!(centre(&image.values, 1), 1.0);
+}
