@@ -3,6 +3,8 @@
 //! The library records into the caller's command buffers with the caller's device, queue and
 //! allocator (see [`vk::Gpu::from_raw`]); [`vk::Context`] is a standalone setup for tools.
 
+#[cfg(feature = "tools")]
+pub mod bench;
 pub mod error;
 pub mod gi;
 pub mod gpu_constants;

@@ -190,6 +190,9 @@ pub struct RenderReport {
     /// Median host wall-clock time of each pass over the same frames, each pass submitted alone:
     /// the measure that counts on drivers whose timestamps miss work (lavapipe).
     pub host_timings: Vec<PassTiming>,
+    /// Every timed frame's GPU and host times, for spreads (min, max) beside the medians.
+    pub timing_samples: Vec<Vec<PassTiming>>,
+    pub host_timing_samples: Vec<Vec<PassTiming>>,
     pub runs: u32,
     /// The passes of a frame, recorded or skipped with the reason.
     pub passes: Vec<PassRecord>,
@@ -205,6 +208,41 @@ pub struct RenderReport {
     pub renderer: GiRenderer,
     pub voxel_scene: VoxelScene,
     pub frame: FrameTargets,
+}
+
+impl RenderReport {
+    /// Renders one more frame of the same voxel scene with other frame settings (another output,
+    /// say) and reads its linear output back.
+    pub fn render_again(
+        &mut self,
+        gpu: &Arc<Gpu>,
+        camera: &Camera,
+        settings: &RenderSettings,
+    ) -> Result<Vec<[f32; 4]>> {
+        self.renderer.check(camera, settings)?;
+        let mut profiler = Profiler::new(gpu)?;
+        let (renderer, voxel_scene, frame) = (&self.renderer, &mut self.voxel_scene, &mut self.frame);
+        record_and_wait(gpu, &mut profiler, |list| renderer.record_frame(list, voxel_scene, frame, camera, settings))?;
+        frame.read_linear()
+    }
+
+    /// Host wall-clock milliseconds of each pass of the static build, each submitted alone, over
+    /// `runs` rebuilds (for drivers whose timestamps miss compute work).
+    pub fn time_build_passes(&mut self, gpu: &Arc<Gpu>, runs: u32) -> Result<Vec<Vec<PassTiming>>> {
+        let mut profiler = Profiler::new(gpu)?;
+        let mut samples = Vec::new();
+        for _ in 0..runs {
+            let (builders, voxel_scene) = (&self.builders, &self.voxel_scene);
+            let ((), records) = record_host_timed(gpu, &mut profiler, |list| voxel_scene.record_build(list, builders))?;
+            samples.push(
+                records
+                    .iter()
+                    .filter_map(|r| r.host_milliseconds.map(|ms| PassTiming { name: r.name.clone(), milliseconds: ms }))
+                    .collect(),
+            );
+        }
+        Ok(samples)
+    }
 }
 
 /// Builds the voxel scene, renders one untimed frame, then `runs` frames with the lights
@@ -255,6 +293,8 @@ pub fn run_render(
         timings: median_timings(&samples),
         host_timings: median_timings(&host_samples),
         runs: samples.len() as u32,
+        timing_samples: samples,
+        host_timing_samples: host_samples,
         passes,
         steady_passes,
         linear: frame.read_linear()?,

@@ -207,7 +207,7 @@ fn render_refuses_bad_input_before_building() {
     refused(&["--size", "0x10"], png, &["0x10"]);
     refused(&["--size", "100000x10"], png, &["image side is 100000", "limit"]);
     refused(&["--camera-pos", "0,0,1", "--camera-target", "0,0,1"], png, &["camera"]);
-    refused(&["--step", "0"], png, &["cone step 0"]);
+    refused(&["--step", "NaN"], png, &["cone step NaN"]);
     refused(&[], dir.join("frame.tga").to_str().expect("UTF-8"), &["frame.tga", ".png or .exr"]);
     assert!(!std::path::Path::new(png).exists(), "nothing written for refused input");
 }
@@ -250,4 +250,20 @@ fn reference_compares_a_gpu_frame_and_writes_error_maps() {
     let stderr = String::from_utf8_lossy(&mismatched.stderr);
     assert!(!mismatched.status.success() && stderr.contains("48x36") && stderr.contains("40x30"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+#[test]
+fn a_negative_cone_step_is_clamped_with_a_warning() {
+    let out = std::env::temp_dir().join(format!("voxgi-cli-step-{}.exr", std::process::id()));
+    let rendered = voxgi()
+        .args(["render", "--output", "ao", "--size", "32x24", "--res", "16", "--runs", "0", "--step", "-1", "--out"])
+        .arg(&out)
+        .output()
+        .expect("voxgi runs");
+    let stderr = String::from_utf8_lossy(&rendered.stderr);
+    assert!(rendered.status.success(), "{stderr}");
+    assert!(stderr.contains("cone step -1 is negative: clamped to 0"), "{stderr}");
+    let frame = voxgi::output::read_linear_exr(&out).expect("AO written");
+    let seen: Vec<f32> = frame.values.iter().copied().filter(|v| !v.is_nan()).collect();
+    assert!(!seen.is_empty() && seen.iter().all(|v| (0.0..=1.0).contains(v)), "AO in [0, 1]");
 }

@@ -3,7 +3,7 @@
 use crate::error::{Error, Result};
 use crate::gpu_constants::{
     FRAME_OUTPUT_ALBEDO, FRAME_OUTPUT_AO, FRAME_OUTPUT_DEPTH, FRAME_OUTPUT_DIRECT, FRAME_OUTPUT_FINAL,
-    FRAME_OUTPUT_INDIRECT, FRAME_OUTPUT_NORMAL, FRAME_OUTPUT_SPECULAR, MAX_CONES, MAX_LIGHTS,
+    FRAME_OUTPUT_INDIRECT, FRAME_OUTPUT_NORMAL, FRAME_OUTPUT_SPECULAR, MAX_CONES, MAX_LIGHTS, MIN_CONE_STEP_VOXELS,
 };
 use crate::scene::{Aabb, Light};
 
@@ -158,6 +158,23 @@ impl RenderSettings {
         self.ao_radius.map_or(extent * f64::from(DEFAULT_AO_RADIUS_FRACTION), f64::from)
     }
 
+    /// These settings with requests that have a nearest meaningful value moved there, and a
+    /// warning for each: a cone step below 0 becomes 0. A step of 0 marches every cone in
+    /// steps of `MIN_CONE_STEP_VOXELS` leaf voxels, the floor the GPU applies to every step.
+    pub fn clamped(mut self) -> (Self, Vec<String>) {
+        let mut warnings = Vec::new();
+        if self.step < 0.0 {
+            warnings.push(format!("cone step {} is negative: clamped to 0", self.step));
+            self.step = 0.0;
+        }
+        if self.step == 0.0 {
+            warnings.push(format!(
+                "cone step 0: every cone advances {MIN_CONE_STEP_VOXELS} leaf voxels per step, the slowest march"
+            ));
+        }
+        (self, warnings)
+    }
+
     /// Why these settings cannot be rendered, if they cannot.
     pub fn validate(&self, max_image_size: u32) -> Result<()> {
         let limit = |what: &'static str, requested: u64, limit: u64, why: &'static str| {
@@ -191,7 +208,12 @@ impl RenderSettings {
         };
         positive("AO radius", self.ao_radius)?;
         positive("maximum cone distance", self.max_distance)?;
-        positive("cone step", Some(self.step))?;
+        if !(self.step.is_finite() && self.step >= 0.0) {
+            return Err(Error::InvalidArgument(format!(
+                "cone step {} must be finite and >= 0 (see RenderSettings::clamped)",
+                self.step
+            )));
+        }
         if !(self.cone_offset.is_finite() && self.cone_offset >= 0.0) {
             return Err(Error::InvalidArgument(format!("cone offset {} must be finite and >= 0", self.cone_offset)));
         }

@@ -176,6 +176,12 @@ impl Gpu {
             .unwrap_or(0)
     }
 
+    /// Whether the device is a CPU rasterizer (lavapipe, SwiftShader): its timestamps do not
+    /// bracket compute work, so tools time passes on the host instead.
+    pub fn is_software(&self) -> bool {
+        self.properties.device_type == vk::PhysicalDeviceType::CPU
+    }
+
     pub fn device_name(&self) -> String {
         self.properties
             .device_name_as_c_str()

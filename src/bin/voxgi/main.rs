@@ -1,6 +1,7 @@
 //! The voxgi command line: voxelize a glTF scene (or the built-in Cornell box) and report what it
 //! took, or render a frame of global illumination from it.
 
+mod bench;
 mod reference;
 mod render;
 mod view;
@@ -28,6 +29,9 @@ enum Command {
     /// Ray-trace the CPU reference of an AO, direct or indirect frame (and compare a GPU frame
     /// with it).
     Reference(reference::ReferenceArgs),
+    /// Per-pass timings, error against frame time over a sweep of settings (with its Pareto
+    /// front), and build-cost scaling, as tables, JSON, CSV and plots.
+    Bench(bench::BenchArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -97,6 +101,7 @@ fn main() -> anyhow::Result<()> {
         Command::Voxelize(args) => voxelize::run(args),
         Command::Render(args) => render::run(args),
         Command::Reference(args) => reference::run(args),
+        Command::Bench(args) => bench::run(args),
     }
 }
 

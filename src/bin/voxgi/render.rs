@@ -49,8 +49,8 @@ pub struct RenderArgs {
     /// Cone start offset along the normal, in voxels.
     #[arg(long, default_value_t = 2.0)]
     cone_offset: f32,
-    /// Cone step as a fraction of the cone's diameter.
-    #[arg(long, default_value_t = 0.5)]
+    /// Cone step as a fraction of the cone's diameter (below 0: clamped to 0, with a warning).
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
     step: f32,
     /// How far cones travel, world units (default: the voxel volume's diagonal).
     #[arg(long)]
@@ -65,6 +65,14 @@ pub struct RenderArgs {
     /// .png (8-bit sRGB) or .exr (linear float32).
     #[arg(long, default_value = "render.png")]
     out: PathBuf,
+    /// Pick the cone and voxel settings from a `voxgi bench` JSON (--bench): the least error
+    /// whose frame (lights changed) fits this many milliseconds. Overrides --res, --structure,
+    /// --cones, --step, --cone-offset and --isotropic.
+    #[arg(long, requires = "bench")]
+    budget_ms: Option<f64>,
+    /// The bench.json of this scene and view that --budget-ms picks from.
+    #[arg(long, requires = "budget_ms")]
+    bench: Option<PathBuf>,
     /// Timed frames after the warm-up (each refreshes the lights, so every pass is timed).
     #[arg(long, default_value_t = 3)]
     runs: u32,
@@ -109,8 +117,8 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     voxgi::output::FrameFormat::of(&args.out)?;
     let (scene, load_seconds) = load_scene(args.view.scene.as_deref())?;
     let camera = args.view.camera(&scene)?;
-    let settings = args.settings();
-    let voxel_settings = VoxelSettings {
+    let mut settings = args.settings();
+    let mut voxel_settings = VoxelSettings {
         resolution: args.res,
         structure: match args.structure {
             Structure::Dense => StructureKind::Dense,
@@ -119,6 +127,32 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         mode: args.mode.voxel_mode(),
         ..Default::default()
     };
+    if let (Some(budget), Some(file)) = (args.budget_ms, &args.bench) {
+        let text = std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+        let sweep: serde_json::Value =
+            serde_json::from_str(&text).with_context(|| format!("{}: not JSON", file.display()))?;
+        let choice = voxgi::bench::choose(&sweep, &file.display().to_string(), budget)?;
+        println!(
+            "budget      {budget} ms: '{}' (frame {:.1} ms, mean FLIP of AO and indirect {:.4}): the least error of the {} of {} settings in {} that fit, measured on {} ({})",
+            choice.setting.label,
+            choice.frame_ms,
+            choice.score,
+            choice.fitting,
+            choice.candidates,
+            file.display(),
+            choice.device,
+            choice.scene
+        );
+        if choice.scene != scene.name {
+            eprintln!("warning: {} was measured on scene '{}', not '{}'", file.display(), choice.scene, scene.name);
+        }
+        settings = choice.setting.render_settings(&settings);
+        voxel_settings = VoxelSettings { mode: voxel_settings.mode, ..choice.setting.voxels() };
+    }
+    let (settings, warnings) = settings.clamped();
+    for warning in warnings {
+        eprintln!("warning: {warning}");
+    }
     let context = Context::new(&ContextOptions { validation: args.validate }).context("setting up Vulkan")?;
     let gpu = context.gpu();
     println!("device      {}", gpu.device_name());
@@ -146,7 +180,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         settings.width,
         settings.height,
         settings.output,
-        args.res,
+        voxel_settings.resolution,
         voxel_settings.structure,
         settings.cones,
         settings.cone_offset,

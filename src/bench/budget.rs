@@ -1,0 +1,91 @@
+//! `--budget-ms`: from a sweep's JSON for a scene, the setting with the least error whose frame
+//! time fits the budget.
+
+use serde_json::Value;
+
+use crate::error::{Error, Result};
+use crate::gi::StructureKind;
+
+use super::sweep::Setting;
+
+/// The pick and why.
+#[derive(Clone, Debug)]
+pub struct BudgetChoice {
+    pub setting: Setting,
+    pub frame_ms: f64,
+    pub score: f64,
+    /// The measured device and scene the sweep ran on.
+    pub device: String,
+    pub scene: String,
+    /// Settings in the file, and how many fit the budget.
+    pub candidates: usize,
+    pub fitting: usize,
+}
+
+fn field<'a>(value: &'a Value, key: &str, file: &str) -> Result<&'a Value> {
+    value.get(key).ok_or_else(|| Error::InvalidArgument(format!("{file}: a sweep row has no '{key}'")))
+}
+
+fn number(value: &Value, key: &str, file: &str) -> Result<f64> {
+    field(value, key, file)?
+        .as_f64()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| Error::InvalidArgument(format!("{file}: '{key}' is not a finite number")))
+}
+
+fn setting_of(value: &Value, file: &str) -> Result<Setting> {
+    let structure = match field(value, "structure", file)?.as_str() {
+        Some("octree") => StructureKind::Octree,
+        Some("dense") => StructureKind::Dense,
+        other => return Err(Error::InvalidArgument(format!("{file}: unknown structure {other:?}"))),
+    };
+    Ok(Setting {
+        label: field(value, "label", file)?.as_str().unwrap_or("").to_owned(),
+        resolution: number(value, "resolution", file)? as u32,
+        structure,
+        cones: number(value, "cones", file)? as u32,
+        step: number(value, "step", file)? as f32,
+        offset: number(value, "offset", file)? as f32,
+        anisotropic: field(value, "anisotropic", file)?.as_bool().unwrap_or(true),
+    })
+}
+
+/// Picks from `sweep` (the JSON `voxgi bench` writes, read from `file`) the least-score row
+/// whose frame time is at most `budget_ms`.
+pub fn choose(sweep: &Value, file: &str, budget_ms: f64) -> Result<BudgetChoice> {
+    let rows = sweep
+        .get("sweep")
+        .and_then(Value::as_array)
+        .ok_or_else(|| Error::InvalidArgument(format!("{file}: no 'sweep' array (write one with voxgi bench)")))?;
+    let mut best: Option<(Setting, f64, f64)> = None;
+    let mut fitting = 0;
+    for row in rows {
+        let frame_ms = number(row, "frame_ms", file)?;
+        let score = number(row, "score", file)?;
+        if frame_ms > budget_ms {
+            continue;
+        }
+        fitting += 1;
+        if best.as_ref().is_none_or(|(_, _, s)| score < *s) {
+            best = Some((setting_of(field(row, "setting", file)?, file)?, frame_ms, score));
+        }
+    }
+    let text = |key: &str| sweep.get(key).and_then(Value::as_str).unwrap_or("unknown").to_owned();
+    let Some((setting, frame_ms, score)) = best else {
+        let fastest =
+            rows.iter().filter_map(|r| r.get("frame_ms").and_then(Value::as_f64)).fold(f64::INFINITY, f64::min);
+        return Err(Error::InvalidArgument(format!(
+            "{file}: no setting fits {budget_ms} ms; the fastest measured takes {fastest:.1} ms on {}",
+            text("device")
+        )));
+    };
+    Ok(BudgetChoice {
+        setting,
+        frame_ms,
+        score,
+        device: text("device"),
+        scene: text("scene"),
+        candidates: rows.len(),
+        fitting,
+    })
+}

@@ -1,0 +1,240 @@
+//! One benchmark run of a scene and view, as `voxgi bench` and `cargo bench --bench gi` do it:
+//! the references, the per-pass table, the sweep and the scaling curves, written as a table on
+//! stdout, JSON, CSV and plots.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::{Value, json};
+
+use super::plot;
+use super::scaling::{ScalingSeries, against_resolution, against_triangles};
+use super::sweep::{References, Setting, SweepRow, measure_setting, pareto_front};
+use super::{PassTable, pass_table};
+use crate::error::{Error, Result};
+use crate::gi::{LightSource, RenderSettings};
+use crate::reference::{RayScene, ReferenceImage, ReferenceOutput, ReferenceSettings, render_with_noise};
+use crate::scene::{Camera, Scene};
+use crate::vk::Gpu;
+
+/// What to run and where to write it.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    pub out_dir: PathBuf,
+    /// Size, exposure and AO radius of every frame.
+    pub base: RenderSettings,
+    pub frames: u32,
+    /// Reference directions per pixel per seed.
+    pub samples: u32,
+    pub passes: bool,
+    /// The sweep's settings; empty skips it.
+    pub sweep: Vec<Setting>,
+    /// Scaling up to this resolution; `None` skips it.
+    pub scaling_max_resolution: Option<u32>,
+}
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    let template = format!("{what} {{bar:40}} {{pos}}/{{len}} {{msg}} ({{elapsed}}, eta {{eta}})");
+    bar.set_style(ProgressStyle::with_template(&template).unwrap_or_else(|_| ProgressStyle::default_bar()));
+    bar
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).map_err(|source| Error::Io { file: path.to_owned(), source })?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+/// The reference image of `output` for the view, with its noise, timed.
+fn reference(
+    scene: &Scene,
+    camera: &Camera,
+    options: &BenchOptions,
+    output: ReferenceOutput,
+) -> (ReferenceImage, Value) {
+    let started = Instant::now();
+    let base = &options.base;
+    let settings = ReferenceSettings {
+        width: base.width,
+        height: base.height,
+        output,
+        samples: options.samples,
+        seed: 1,
+        ao_radius: base.ao_radius_within(&scene.bounds()) as f32,
+    };
+    let lights: Vec<_> = LightSource::Scene
+        .lights(&scene.lights, scene.max_emission() > 0.0)
+        .into_iter()
+        .filter(|l| !l.is_off())
+        .collect();
+    let rays = RayScene::new(scene);
+    let progress = bar(2 * u64::from(base.height), &format!("reference {output:?}"));
+    let (image, noise) = render_with_noise(&rays, camera, &lights, &settings, &|rows| progress.inc(rows));
+    progress.finish_and_clear();
+    let seconds = started.elapsed().as_secs_f64();
+    println!(
+        "reference {output:?}: {} directions per pixel × 2 seeds, {seconds:.1} s, noise RMSE {:.5} MAE {:.5}",
+        options.samples, noise.rmse, noise.mae
+    );
+    (
+        image,
+        json!({ "samples_per_seed": options.samples, "seconds": seconds, "noise_rmse": noise.rmse, "noise_mae": noise.mae }),
+    )
+}
+
+fn sweep_csv(device: &str, rows: &[SweepRow], fronts: &[Vec<usize>; 2]) -> String {
+    let mut text = String::from(
+        "device,label,resolution,structure,cones,step,offset,anisotropic,frame_ms,steady_ms,build_ms,memory_mib,\
+         ao_mae,ao_rmse,ao_mean_error,ao_correlation,ao_flip,indirect_mae,indirect_rmse,indirect_mean_error,\
+         indirect_correlation,indirect_flip,ao_front,indirect_front\n",
+    );
+    let optional = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    for (i, r) in rows.iter().enumerate() {
+        let s = &r.setting;
+        text += &format!(
+            "\"{device}\",\"{}\",{},{:?},{},{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            s.label,
+            s.resolution,
+            s.structure,
+            s.cones,
+            s.step,
+            s.offset,
+            s.anisotropic,
+            r.frame_ms,
+            r.steady_ms,
+            r.build_ms,
+            r.memory_bytes as f64 / (1 << 20) as f64,
+            r.ao.mae,
+            r.ao.rmse,
+            optional(r.ao.relative_mean_error),
+            optional(r.ao.correlation),
+            r.ao.flip,
+            r.indirect.mae,
+            r.indirect.rmse,
+            optional(r.indirect.relative_mean_error),
+            optional(r.indirect.correlation),
+            r.indirect.flip,
+            fronts[0].contains(&i),
+            fronts[1].contains(&i),
+        );
+    }
+    text
+}
+
+fn print_sweep(rows: &[SweepRow], fronts: &[Vec<usize>; 2]) {
+    println!(
+        "{:<18} {:>9} {:>9} {:>9} {:>8} | {:>7} {:>7} {:>7} | {:>7} {:>7} {:>7}",
+        "setting", "frame ms", "steady", "build ms", "MiB", "AO MAE", "AO FLIP", "mean", "ind MAE", "ind FLIP", "mean"
+    );
+    let percent = |v: Option<f64>| v.map_or("n/a".into(), |v| format!("{:+.0}%", 100.0 * v));
+    for (i, r) in rows.iter().enumerate() {
+        let mark = |front: &Vec<usize>| if front.contains(&i) { "*" } else { " " };
+        println!(
+            "{:<18} {:>9.1} {:>9.1} {:>9.0} {:>8.1} | {:>7.4} {:>6.4}{} {:>7} | {:>7.4} {:>6.4}{} {:>7}",
+            r.setting.label,
+            r.frame_ms,
+            r.steady_ms,
+            r.build_ms,
+            r.memory_bytes as f64 / (1 << 20) as f64,
+            r.ao.mae,
+            r.ao.flip,
+            mark(&fronts[0]),
+            percent(r.ao.relative_mean_error),
+            r.indirect.mae,
+            r.indirect.flip,
+            mark(&fronts[1]),
+            percent(r.indirect.relative_mean_error),
+        );
+        for warning in &r.warnings {
+            println!("  warning: {warning}");
+        }
+    }
+    println!("* on the Pareto front of FLIP against the steady frame's time (lights unchanged)");
+}
+
+/// Runs what `options` asks for on `scene` seen by `camera` and writes it to `options.out_dir`.
+pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &BenchOptions) -> Result<Value> {
+    std::fs::create_dir_all(&options.out_dir).map_err(|source| Error::Io { file: options.out_dir.clone(), source })?;
+    let device = gpu.device_name();
+    let measure = if gpu.is_software() { "host wall clock, each pass submitted alone" } else { "GPU timestamps" };
+    println!("device: {device}; times by {measure}");
+    let mut report = json!({
+        "device": device, "time_measure": measure, "scene": scene.name, "triangles": scene.triangle_count(),
+        "camera": { "position": camera.position.to_array(), "forward": camera.forward.to_array(), "fov_y_degrees": camera.fov_y.to_degrees() },
+        "width": options.base.width, "height": options.base.height, "frames": options.frames,
+    });
+    if options.passes {
+        let default = Setting::default_frame();
+        let (table, _): (PassTable, _) =
+            pass_table(gpu, scene, &default.voxels(), camera, &default.render_settings(&options.base), options.frames)?;
+        table.print();
+        write(&options.out_dir.join("passes.csv"), &table.csv())?;
+        report["passes"] = table.json();
+    }
+    if !options.sweep.is_empty() {
+        let (ao, ao_info) = reference(scene, camera, options, ReferenceOutput::Ao);
+        let (indirect, indirect_info) = reference(scene, camera, options, ReferenceOutput::Indirect);
+        report["reference"] = json!({ "ao": ao_info, "indirect": indirect_info });
+        let references = References { ao, indirect, exposure: options.base.exposure };
+        let progress = bar(options.sweep.len() as u64, "sweep");
+        let mut rows = Vec::new();
+        let mut failures = Vec::new();
+        for setting in &options.sweep {
+            progress.set_message(setting.label.clone());
+            match measure_setting(gpu, scene, camera, &options.base, setting, &references, options.frames) {
+                Ok(row) => rows.push(row),
+                Err(e) => failures.push(json!({ "setting": setting.label, "error": e.to_string() })),
+            }
+            progress.inc(1);
+        }
+        progress.finish_and_clear();
+        let fronts = [
+            pareto_front(&rows.iter().map(|r| (r.steady_ms, r.ao.flip)).collect::<Vec<_>>()),
+            pareto_front(&rows.iter().map(|r| (r.steady_ms, r.indirect.flip)).collect::<Vec<_>>()),
+        ];
+        print_sweep(&rows, &fronts);
+        for failure in &failures {
+            println!("not measured: {} ({})", failure["setting"], failure["error"]);
+        }
+        write(&options.out_dir.join("sweep.csv"), &sweep_csv(&device, &rows, &fronts))?;
+        let time_label = if gpu.is_software() { "host wall clock, software device" } else { "GPU timestamps" };
+        let plot_file = options.out_dir.join("error_vs_time.png");
+        plot::error_against_time(
+            &plot_file,
+            &format!(
+                "{}, {}x{}: error against frame time on {device}",
+                scene.name, options.base.width, options.base.height
+            ),
+            &rows,
+            time_label,
+        )?;
+        println!("wrote {}", plot_file.display());
+        report["sweep"] = Value::Array(rows.iter().map(SweepRow::json).collect());
+        report["sweep_failures"] = Value::Array(failures);
+    }
+    if let Some(max_resolution) = options.scaling_max_resolution {
+        let progress = bar(0, "scaling");
+        let (time, memory, stopped) =
+            against_resolution(gpu, scene, max_resolution, options.frames, |m| progress.set_message(m.to_owned()))?;
+        let triangles = against_triangles(gpu, 128, options.frames, |m| progress.set_message(m.to_owned()))?;
+        progress.finish_and_clear();
+        let series: Vec<ScalingSeries> = vec![time, memory, triangles];
+        for s in &series {
+            s.print();
+        }
+        if let Some(reason) = &stopped {
+            println!("resolution scaling stopped at {reason}");
+        }
+        let plot_file = options.out_dir.join("scaling.png");
+        plot::scaling(&plot_file, &format!("{}: build cost on {device}", scene.name), &series)?;
+        println!("wrote {}", plot_file.display());
+        report["scaling"] =
+            json!({ "series": series.iter().map(ScalingSeries::json).collect::<Vec<_>>(), "stopped": stopped });
+    }
+    let text = serde_json::to_string_pretty(&report).map_err(|e| Error::InvalidArgument(e.to_string()))?;
+    write(&options.out_dir.join("bench.json"), &text)?;
+    Ok(report)
+}

@@ -1,0 +1,274 @@
+//! Error against run time: every setting of a sweep renders the final frame (timed) and its AO
+//! and indirect outputs, which are compared with the CPU reference.
+
+use std::sync::Arc;
+
+use serde_json::{Value, json};
+
+use crate::error::{Error, Result};
+use crate::gi::{Output, RenderSettings, StructureKind, VoxelSettings};
+use crate::reference::{Display, ImageError, ReferenceImage, compare};
+use crate::runner::{RenderReport, run_render};
+use crate::scene::{Camera, Scene};
+use crate::vk::{Gpu, PassTiming};
+
+/// One point of a sweep: the voxel structure and the cone settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Setting {
+    pub label: String,
+    pub resolution: u32,
+    pub structure: StructureKind,
+    pub cones: u32,
+    pub step: f32,
+    pub offset: f32,
+    pub anisotropic: bool,
+}
+
+impl Setting {
+    /// The default frame: 128³ octree, 6 cones, step 0.5, offset 2, anisotropic.
+    pub fn default_frame() -> Self {
+        let render = RenderSettings::default();
+        Self {
+            label: "default".into(),
+            resolution: VoxelSettings::default().resolution,
+            structure: StructureKind::Octree,
+            cones: render.cones,
+            step: render.step,
+            offset: render.cone_offset,
+            anisotropic: render.anisotropic,
+        }
+    }
+
+    fn varied(label: &str, change: impl FnOnce(&mut Self)) -> Self {
+        let mut setting = Self { label: label.into(), ..Self::default_frame() };
+        change(&mut setting);
+        setting
+    }
+
+    pub fn voxels(&self) -> VoxelSettings {
+        VoxelSettings { resolution: self.resolution, structure: self.structure, ..Default::default() }
+    }
+
+    /// `base` (size, lights, exposure, AO radius) with this setting's cones.
+    pub fn render_settings(&self, base: &RenderSettings) -> RenderSettings {
+        RenderSettings {
+            cones: self.cones,
+            step: self.step,
+            cone_offset: self.offset,
+            anisotropic: self.anisotropic,
+            ..base.clone()
+        }
+    }
+
+    fn json(&self) -> Value {
+        json!({
+            "label": self.label, "resolution": self.resolution,
+            "structure": match self.structure { StructureKind::Octree => "octree", StructureKind::Dense => "dense" },
+            "cones": self.cones, "step": self.step, "offset": self.offset, "anisotropic": self.anisotropic,
+        })
+    }
+}
+
+/// The standard sweep: the default frame, each lever moved alone from it (the extremes included:
+/// 1 and 64 cones, 16³ voxels, a zero and a negative step), and a few joint moves of voxel
+/// resolution and cone count, the two levers that dominate cost. Resolutions above
+/// `max_resolution` are left out.
+pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
+    let mut settings = vec![Setting::default_frame()];
+    for resolution in [16, 32, 64, 256, 512] {
+        settings.push(Setting::varied(&format!("{resolution}^3"), |s| s.resolution = resolution));
+    }
+    for resolution in [64, 128, 256] {
+        settings.push(Setting::varied(&format!("dense {resolution}^3"), |s| {
+            s.resolution = resolution;
+            s.structure = StructureKind::Dense;
+        }));
+    }
+    for cones in [1, 3, 9, 16, 32, 64] {
+        settings.push(Setting::varied(&format!("{cones} cones"), |s| s.cones = cones));
+    }
+    for step in [-1.0, 0.0, 0.25, 1.0] {
+        settings.push(Setting::varied(&format!("step {step}"), |s| s.step = step));
+    }
+    for offset in [1.0, 3.0, 4.0] {
+        settings.push(Setting::varied(&format!("offset {offset}"), |s| s.offset = offset));
+    }
+    settings.push(Setting::varied("isotropic", |s| s.anisotropic = false));
+    for (resolution, cones) in [(32, 3), (64, 3), (64, 16), (256, 16)] {
+        settings.push(Setting::varied(&format!("{resolution}^3, {cones} cones"), |s| {
+            s.resolution = resolution;
+            s.cones = cones;
+        }));
+    }
+    settings.retain(|s| s.resolution <= max_resolution);
+    settings
+}
+
+/// The error of one output against its reference.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorSummary {
+    pub mae: f64,
+    pub rmse: f64,
+    pub relative_mean_error: Option<f64>,
+    pub correlation: Option<f64>,
+    pub flip: f64,
+}
+
+impl From<&ImageError> for ErrorSummary {
+    fn from(e: &ImageError) -> Self {
+        Self {
+            mae: e.mae,
+            rmse: e.rmse,
+            relative_mean_error: e.relative_mean_error,
+            correlation: e.correlation,
+            flip: e.flip,
+        }
+    }
+}
+
+impl ErrorSummary {
+    fn json(&self) -> Value {
+        json!({
+            "mae": self.mae, "rmse": self.rmse, "relative_mean_error": self.relative_mean_error,
+            "correlation": self.correlation, "flip": self.flip,
+        })
+    }
+}
+
+/// The references a sweep compares with: AO and indirect of the same view.
+pub struct References {
+    pub ao: ReferenceImage,
+    pub indirect: ReferenceImage,
+    pub exposure: f32,
+}
+
+#[derive(Clone, Debug)]
+pub struct SweepRow {
+    pub setting: Setting,
+    pub warnings: Vec<String>,
+    pub ao: ErrorSummary,
+    pub indirect: ErrorSummary,
+    /// A frame whose lights changed (every pass), medians summed, ms.
+    pub frame_ms: f64,
+    /// A frame with the lights unchanged (G-buffer, direct light, cones, composite), ms.
+    pub steady_ms: f64,
+    /// The static build's host wall clock (upload, capacity search and build), ms.
+    pub build_ms: f64,
+    /// Structure, light maps and radiance, and frame targets on the GPU.
+    pub memory_bytes: u64,
+}
+
+impl SweepRow {
+    /// The error the budget and the combined front rank by: the mean of the AO and the indirect
+    /// FLIP.
+    pub fn score(&self) -> f64 {
+        0.5 * (self.ao.flip + self.indirect.flip)
+    }
+
+    pub fn json(&self) -> Value {
+        json!({
+            "setting": self.setting.json(), "warnings": self.warnings,
+            "ao": self.ao.json(), "indirect": self.indirect.json(), "score": self.score(),
+            "frame_ms": self.frame_ms, "steady_ms": self.steady_ms, "build_ms": self.build_ms,
+            "memory_bytes": self.memory_bytes,
+        })
+    }
+}
+
+/// The summed medians of a report's frame passes (all of them, or those a steady frame runs),
+/// in the column that measures on this device.
+fn frame_milliseconds(report: &RenderReport, host_is_the_measure: bool, steady_only: bool) -> f64 {
+    let timings: &[PassTiming] = if host_is_the_measure { &report.host_timings } else { &report.timings };
+    let steady: Vec<&str> =
+        report.steady_passes.iter().filter(|p| p.skipped.is_none()).map(|p| p.name.as_str()).collect();
+    timings.iter().filter(|t| !steady_only || steady.contains(&t.name.as_str())).map(|t| t.milliseconds).sum()
+}
+
+/// The linear output as `channels` values per pixel, checking that every pixel that sees
+/// geometry is finite.
+fn values_of(linear: &[[f32; 4]], channels: usize, what: &str) -> Result<Vec<f32>> {
+    let values: Vec<f32> = linear.iter().flat_map(|p| p[..channels].to_vec()).collect();
+    let infinite = values.iter().filter(|v| v.is_infinite()).count();
+    if infinite > 0 {
+        return Err(Error::InvalidArgument(format!("{what}: {infinite} values are infinite")));
+    }
+    Ok(values)
+}
+
+/// Renders and measures one setting; `frames` timed frames.
+pub fn measure_setting(
+    gpu: &Arc<Gpu>,
+    scene: &Scene,
+    camera: &Camera,
+    base: &RenderSettings,
+    setting: &Setting,
+    references: &References,
+    frames: u32,
+) -> Result<SweepRow> {
+    let (render, warnings) = setting.render_settings(base).clamped();
+    let final_frame = RenderSettings { output: Output::Final, ..render.clone() };
+    let mut report = run_render(gpu, scene, &setting.voxels(), camera, &final_frame, frames.max(1))?;
+    let host = gpu.is_software();
+    let (width, height) = (render.width, render.height);
+    let mut error_of = |output: Output, reference: &ReferenceImage, display: Display| -> Result<ErrorSummary> {
+        let linear = report.render_again(gpu, camera, &RenderSettings { output, ..render.clone() })?;
+        let values = values_of(&linear, output.channels(), &setting.label)?;
+        if reference.values.len() != values.len() {
+            return Err(Error::InvalidArgument(format!(
+                "the reference is {}x{}, the frame {width}x{height}",
+                reference.width, reference.height
+            )));
+        }
+        Ok(ErrorSummary::from(&compare(&values, &reference.values, output.channels(), (width, height), display)))
+    };
+    let ao = error_of(Output::Ao, &references.ao, Display::Unit)?;
+    let indirect =
+        error_of(Output::Indirect, &references.indirect, Display::Tonemapped { exposure: references.exposure })?;
+    Ok(SweepRow {
+        setting: setting.clone(),
+        warnings,
+        ao,
+        indirect,
+        frame_ms: frame_milliseconds(&report, host, false),
+        steady_ms: frame_milliseconds(&report, host, true),
+        build_ms: 1000.0 * report.build_seconds,
+        memory_bytes: report.structure_bytes + report.lighting_bytes + report.frame_bytes,
+    })
+}
+
+/// The indices of the rows on the Pareto front of (time, error): no other row is both at least
+/// as fast and at least as accurate, and better in one.
+pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| points[a].0.total_cmp(&points[b].0).then(points[a].1.total_cmp(&points[b].1)));
+    let mut front = Vec::new();
+    let mut best = f64::INFINITY;
+    for i in order {
+        if points[i].1 < best {
+            best = points[i].1;
+            front.push(i);
+        }
+    }
+    front
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_front_keeps_exactly_the_undominated_points() {
+        let points = [(1.0, 0.5), (2.0, 0.6), (3.0, 0.2), (0.5, 0.9), (3.0, 0.1), (4.0, 0.1)];
+        let mut front = pareto_front(&points);
+        front.sort();
+        assert_eq!(front, vec![0, 3, 4]);
+    }
+
+    #[test]
+    fn the_standard_sweep_holds_the_extremes() {
+        let sweep = standard_sweep(256);
+        assert!(sweep.iter().any(|s| s.cones == 1) && sweep.iter().any(|s| s.cones == 64));
+        assert!(sweep.iter().any(|s| s.resolution == 16) && sweep.iter().any(|s| s.step < 0.0));
+        assert!(sweep.iter().all(|s| s.resolution <= 256));
+    }
+}

@@ -1,0 +1,66 @@
+//! `voxgi bench`: per-pass timings, the error-against-time sweep with its Pareto front, and the
+//! scaling curves for a scene and view, as tables, JSON, CSV and plots.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use voxgi::bench::{BenchOptions, run_bench, standard_sweep};
+use voxgi::gi::RenderSettings;
+use voxgi::vk::{Context, ContextOptions};
+
+use crate::load_scene;
+use crate::view::ViewArgs;
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    #[command(flatten)]
+    view: ViewArgs,
+    /// What to run: any of passes, sweep, scaling.
+    #[arg(long, value_delimiter = ',', default_value = "passes,sweep,scaling")]
+    what: Vec<String>,
+    /// Timed frames (and rebuilds) per setting after the warm-up.
+    #[arg(long, default_value_t = 3)]
+    frames: u32,
+    /// Reference directions per pixel for each of its two seeds.
+    #[arg(long, default_value_t = 512)]
+    samples: u32,
+    /// The largest voxel resolution the sweep and the scaling curves try.
+    #[arg(long, default_value_t = 256)]
+    max_res: u32,
+    /// Where the JSON, CSV and plots go (default: target/voxgi-bench/SCENE).
+    #[arg(long)]
+    out_dir: Option<PathBuf>,
+}
+
+pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+    for what in &args.what {
+        anyhow::ensure!(
+            ["passes", "sweep", "scaling"].contains(&what.as_str()),
+            "--what {what}: expected passes, sweep or scaling"
+        );
+    }
+    let (scene, _) = load_scene(args.view.scene.as_deref())?;
+    scene.validate()?;
+    let camera = args.view.camera(&scene)?;
+    let (width, height) = args.view.size;
+    let base = RenderSettings {
+        width,
+        height,
+        ao_radius: args.view.ao_radius,
+        exposure: args.view.exposure,
+        ..Default::default()
+    };
+    let wants = |what: &str| args.what.iter().any(|w| w == what);
+    let options = BenchOptions {
+        out_dir: args.out_dir.clone().unwrap_or_else(|| PathBuf::from("target/voxgi-bench").join(&scene.name)),
+        base,
+        frames: args.frames,
+        samples: args.samples,
+        passes: wants("passes"),
+        sweep: if wants("sweep") { standard_sweep(args.max_res) } else { Vec::new() },
+        scaling_max_resolution: wants("scaling").then_some(args.max_res),
+    };
+    let context = Context::new(&ContextOptions { validation: false }).context("setting up Vulkan")?;
+    run_bench(context.gpu(), &scene, &camera, &options)?;
+    Ok(())
+}
