@@ -3,7 +3,7 @@
 //! Sponza from its first glTF camera. Writes target/voxgi-bench/SCENE/{bench.json, passes.csv,
 //! sweep.csv, error_vs_time.png, scaling.png}.
 //!
-//!   cargo bench --bench gi [-- --scenes cornell,sponza --size 160x120 --what passes,sweep,scaling
+//!   cargo bench --bench gi [-- --scenes cornell,sponza --size 160x120 --what passes,sweep,scaling,averaging,peer
 //!                              --frames 3 --samples 512 --max-res 256]
 
 mod common;
@@ -20,7 +20,7 @@ fn main() -> anyhow::Result<()> {
     let size = argument("--size", "160x120");
     let (width, height) = size.split_once('x').ok_or_else(|| anyhow::anyhow!("--size {size}: not WxH"))?;
     let (width, height): (u32, u32) = (width.parse()?, height.parse()?);
-    let what = argument("--what", "passes,sweep,scaling");
+    let what = argument("--what", "passes,sweep,scaling,averaging,peer");
     let wants = |w: &str| what.split(',').any(|x| x == w);
     let max_resolution: u32 = argument("--max-res", "256").parse()?;
     let context = Context::new(&ContextOptions { validation: false })?;
@@ -41,6 +41,8 @@ fn main() -> anyhow::Result<()> {
             passes: wants("passes"),
             sweep: if wants("sweep") { standard_sweep(max_resolution) } else { Vec::new() },
             scaling_max_resolution: wants("scaling").then_some(max_resolution),
+            averaging_resolution: wants("averaging").then_some(128),
+            peer_resolution: wants("peer").then_some(256),
         };
         run_bench(context.gpu(), &scene, &camera, &options)?;
     }

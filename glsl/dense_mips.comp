@@ -9,8 +9,8 @@
 layout(push_constant) uniform DenseMipPush {
     uint level;
     uint leaf_level;
+    uint running_mean;  // 1: albedo_sum[0] holds packed RGBA8 means, count in alpha
     uint pad0;
-    uint pad1;
 } push;
 
 layout(set = 0, binding = 0, r32ui) uniform readonly uimage3D occupancy;
@@ -36,6 +36,13 @@ void main() {
     if (push.level == push.leaf_level) {
         uint word = imageLoad(occupancy, ivec3(texel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), texel.yz)).x;
         bool occupied = ((word >> uint(texel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD))) & 1u) != 0u;
+        if (push.running_mean != 0u) {
+            uint packed = imageLoad(albedo_sum[0], texel).x;
+            bool averaged = occupied && (packed >> 24u) != 0u;
+            vec3 mean = vec3(uvec3(packed, packed >> 8u, packed >> 16u) & 0xffu) / 255.0;
+            imageStore(coarser, texel, averaged ? vec4(mean, 1.0) : vec4(0.0));
+            return;
+        }
         uint count = imageLoad(fragment_count, texel).x;
         if (!occupied || count == 0u) {
             imageStore(coarser, texel, vec4(0.0));

@@ -7,8 +7,8 @@
 layout(push_constant) uniform DenseMipPush {
     uint level;
     uint leaf_level;
+    uint running_mean;
     uint pad0;
-    uint pad1;
 } push;
 
 layout(set = 0, binding = 0) uniform sampler3D dense_mips;

@@ -1,5 +1,6 @@
 #version 450
-// Adds each occupied voxel's emitted radiance (its fragments' mean emission).
+// Adds each occupied voxel's emitted radiance (its fragments' mean emission: exact sums over the
+// count, or the packed running mean).
 #extension GL_GOOGLE_include_directive : require
 #include "radiance_dense.glsl"
 
@@ -8,13 +9,23 @@ void main() {
     if (!level_voxel(push.leaf_level, voxel) || !occupied(voxel)) {
         return;
     }
-    uint count = imageLoad(fragment_count, voxel).x;
-    if (count == 0u) {
-        return;
+    vec3 mean;
+    if (push.running_mean != 0u) {
+        uint packed = imageLoad(emission_sum[0], voxel).x;
+        if ((packed >> 24u) == 0u) {
+            return;
+        }
+        mean = vec3(uvec3(packed, packed >> 8u, packed >> 16u) & 0xffu) / 255.0;
+    } else {
+        uint count = imageLoad(fragment_count, voxel).x;
+        if (count == 0u) {
+            return;
+        }
+        vec3 sum = vec3(imageLoad(emission_sum[0], voxel).x, imageLoad(emission_sum[1], voxel).x,
+                        imageLoad(emission_sum[2], voxel).x);
+        mean = sum / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
     }
-    vec3 sum = vec3(imageLoad(emission_sum[0], voxel).x, imageLoad(emission_sum[1], voxel).x,
-                    imageLoad(emission_sum[2], voxel).x);
     vec4 value = imageLoad(leaves, voxel);
-    value.rgb += sum / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION)) * push.emission_scale;
+    value.rgb += mean * push.emission_scale;
     imageStore(leaves, voxel, value);
 }

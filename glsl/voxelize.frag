@@ -1,6 +1,7 @@
 #version 450
 // Covers every voxel of this pixel's column that the triangle touches, then accumulates the
-// voxel's attributes: occupancy by atomic OR, attribute sums gated by a saturating CAS count.
+// voxel's attributes: occupancy by atomic OR, attribute sums gated by a saturating CAS count, or
+// (VOXGI_OUTPUT_DENSE_RUNNING_MEAN) a packed RGBA8 running mean per attribute.
 #include "voxelize_common.glsl"
 #include "tri_voxel.glsl"
 #include "quantize.glsl"
@@ -17,8 +18,9 @@ layout(set = 0, binding = 1) readonly buffer Materials { GpuMaterial materials[]
 layout(set = 0, binding = 2) buffer Stats { VoxelizeStats stats; };
 layout(set = 0, binding = 3, r32ui) uniform coherent uimage3D occupancy;
 layout(set = 0, binding = 4, r32ui) uniform coherent uimage3D fragment_count;
-// Sums of quantized attributes: albedo rgb, normal xyz (offset binary), emission rgb.
-layout(set = 0, binding = 5, r32ui) uniform uimage3D attribute_sum[9];
+// Sums of quantized attributes: albedo rgb, normal xyz (offset binary), emission rgb; for a
+// running mean, attribute a's packed word in image 3a.
+layout(set = 0, binding = 5, r32ui) uniform coherent uimage3D attribute_sum[9];
 
 layout(set = 0, binding = 6) writeonly buffer Fragments { VoxelFragment fragments[]; };
 
@@ -70,6 +72,35 @@ void add_sum(int first_image, ivec3 voxel, vec3 unit_value) {
     imageAtomicAdd(attribute_sum[first_image + 0], voxel, quantize(unit_value.x));
     imageAtomicAdd(attribute_sum[first_image + 1], voxel, quantize(unit_value.y));
     imageAtomicAdd(attribute_sum[first_image + 2], voxel, quantize(unit_value.z));
+}
+
+// The running mean of the published compare-and-swap listing, made correct: the loop is bounded
+// (VOXGI_MAX_CAS_ATTEMPTS, exhaustion counted), the count saturates at
+// VOXGI_RUNNING_MEAN_COUNT_LIMIT instead of wrapping into the colour, and the rounding is
+// explicit: each update stores round(255 * (mean * count + value) / (count + 1)) per channel
+// from the unpacked 8-bit mean, so the result is the mean of the first 255 contributions in
+// arrival order up to the accumulated rounding (a contribution whose share is below half a step
+// no longer moves it).
+void add_running_mean(int image, ivec3 voxel, vec3 unit_value) {
+    uint expected = imageLoad(attribute_sum[image], voxel).x;
+    vec3 value = clamp(unit_value, 0.0, 1.0);
+    for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
+        uint count = expected >> 24u;
+        if (count >= VOXGI_RUNNING_MEAN_COUNT_LIMIT) {
+            atomicAdd(stats.count_saturated, 1u);
+            return;
+        }
+        vec3 mean = vec3(uvec3(expected, expected >> 8u, expected >> 16u) & 0xffu) / 255.0;
+        vec3 updated = (mean * float(count) + value) / float(count + 1u);
+        uvec3 q = uvec3(round(clamp(updated, 0.0, 1.0) * 255.0));
+        uint desired = q.x | (q.y << 8u) | (q.z << 16u) | ((count + 1u) << 24u);
+        uint seen = imageAtomicCompSwap(attribute_sum[image], voxel, expected, desired);
+        if (seen == expected) {
+            return;
+        }
+        expected = seen;
+    }
+    atomicAdd(stats.cas_exhausted, 1u);
 }
 
 void main() {
@@ -146,6 +177,18 @@ void main() {
         }
         imageAtomicOr(occupancy, ivec3(voxel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), voxel.yz),
                       1u << uint(voxel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD)));
+        if (params.output_kind == VOXGI_OUTPUT_DENSE_RUNNING_MEAN) {
+            if ((flags & VOXGI_ATTRIBUTE_ALBEDO) != 0u) {
+                add_running_mean(0, voxel, albedo.rgb);
+            }
+            if ((flags & VOXGI_ATTRIBUTE_NORMAL) != 0u) {
+                add_running_mean(3, voxel, normal * 0.5 + 0.5);
+            }
+            if ((flags & VOXGI_ATTRIBUTE_EMISSION) != 0u) {
+                add_running_mean(6, voxel, emission);
+            }
+            continue;
+        }
         if (flags == 0u || !claim_contribution(voxel)) {
             continue;
         }

@@ -34,6 +34,12 @@ pub const ATTRIBUTE_EMISSION: u32 = 4;
 /// Where the voxelizer writes: dense images, or one record per covered voxel in a list.
 pub const OUTPUT_DENSE: u32 = 0;
 pub const OUTPUT_FRAGMENTS: u32 = 1;
+/// Dense images holding each attribute as one packed RGBA8 running mean, its count in alpha.
+pub const OUTPUT_DENSE_RUNNING_MEAN: u32 = 2;
+
+/// A packed running mean counts its contributions in its 8-bit alpha; later ones are dropped
+/// and counted in `count_saturated`.
+pub const RUNNING_MEAN_COUNT_LIMIT: u32 = 255;
 
 /// Voxel-fragment positions pack x, y and z into 10 bits each.
 pub const FRAGMENT_POSITION_BITS: u32 = 10;
@@ -153,6 +159,8 @@ pub fn glsl_header() -> String {
         ("ATTRIBUTE_EMISSION", ATTRIBUTE_EMISSION),
         ("OUTPUT_DENSE", OUTPUT_DENSE),
         ("OUTPUT_FRAGMENTS", OUTPUT_FRAGMENTS),
+        ("OUTPUT_DENSE_RUNNING_MEAN", OUTPUT_DENSE_RUNNING_MEAN),
+        ("RUNNING_MEAN_COUNT_LIMIT", RUNNING_MEAN_COUNT_LIMIT),
         ("FRAGMENT_POSITION_BITS", FRAGMENT_POSITION_BITS),
         ("OCTREE_WORKGROUP_SIZE", OCTREE_WORKGROUP_SIZE),
         ("OCTREE_MAX_LEVELS", OCTREE_MAX_LEVELS),

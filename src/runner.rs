@@ -9,7 +9,8 @@ use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::gi::{
-    FrameTargets, GiRenderer, RenderSettings, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure,
+    Averaging, FrameTargets, GiRenderer, RenderSettings, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings,
+    VoxelStructure,
 };
 use crate::grid::Grid;
 use crate::passes::bricks::{BrickBuilder, BrickPool};
@@ -140,6 +141,7 @@ pub fn run_octree(
         structure: StructureKind::Octree,
         mode,
         normals: true,
+        averaging: Averaging::ExactSums,
         capacities,
     };
     let voxel_scene = VoxelScene::build_in(gpu, &builders, scene, grid, &settings)?;

@@ -9,6 +9,9 @@ use crate::passes::voxelize::{VoxelMode, VoxelizeStats};
 pub struct VoxelData {
     pub grid: Grid,
     pub mode: VoxelMode,
+    /// The attributes are packed running means (`VoxelOutput::DenseRunningMean`): `sums[3a]`
+    /// holds attribute a as RGBA8 with the count in alpha, and there is no `count`.
+    pub running_mean: bool,
     pub emission_scale: f32,
     /// Bit x % 32 of word (x / 32) + w (y + n z), with w = ceil(n / 32) words per row.
     pub occupancy: Vec<u32>,
@@ -59,16 +62,29 @@ impl VoxelData {
         dense
     }
 
+    /// Contributions averaged into the voxel (for a running mean: into its first attribute).
     pub fn fragment_count(&self, x: u32, y: u32, z: u32) -> u32 {
-        self.count.as_ref().map_or(0, |c| c[self.index(x, y, z)])
+        let i = self.index(x, y, z);
+        if self.running_mean {
+            return [0, 3, 6].iter().find_map(|&a| self.sums[a].as_ref()).map_or(0, |packed| packed[i] >> 24);
+        }
+        self.count.as_ref().map_or(0, |c| c[i])
     }
 
     fn mean(&self, first: usize, x: u32, y: u32, z: u32) -> Option<[f32; 3]> {
+        let i = self.index(x, y, z);
+        if self.running_mean {
+            let packed = self.sums[first].as_ref()?[i];
+            if packed >> 24 == 0 {
+                return None;
+            }
+            let channel = |c: u32| ((packed >> (8 * c)) & 0xff) as f32 / ATTRIBUTE_QUANTIZATION as f32;
+            return Some([channel(0), channel(1), channel(2)]);
+        }
         let count = self.fragment_count(x, y, z);
         if count == 0 {
             return None;
         }
-        let i = self.index(x, y, z);
         let mut mean = [0.0; 3];
         for (c, value) in mean.iter_mut().enumerate() {
             let sum = self.sums[first + c].as_ref()?[i];

@@ -174,7 +174,7 @@ fn rust_structs_match_their_glsl_twins() {
         ("RaycastRay", rust_layout!(RaycastRay, origin, level, direction, max_t)),
         ("RaycastHit", rust_layout!(RaycastHit, t, node, level, steps, cell_x, cell_y, cell_z, exhausted)),
         ("RaycastPush", rust_layout!(RaycastPush, ray_count, leaf_level, pad0, pad1)),
-        ("DenseMipPush", rust_layout!(DenseMipPush, level, leaf_level, pad0, pad1)),
+        ("DenseMipPush", rust_layout!(DenseMipPush, level, leaf_level, running_mean, pad0)),
         ("DenseOpacityPush", rust_layout!(DenseOpacityPush, level, leaf_level, face, pad0)),
         (
             "FrameConstants",
@@ -241,7 +241,8 @@ fn rust_structs_match_their_glsl_twins() {
                 level,
                 emission_scale,
                 faces,
-                face
+                face,
+                running_mean
             ),
         ),
         ("InjectStats", rust_layout!(InjectStats, texels, outside_volume, missed_voxel, pad0)),

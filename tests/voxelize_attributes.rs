@@ -96,3 +96,73 @@ fn attributes_are_left_out_when_not_requested() {
     assert!(data.sums[0].is_some() && data.sums[3].is_some() && data.sums[6].is_none());
     assert_no_validation_errors(&ctx);
 }
+
+/// Voxelizes `scene` into packed running means and reads them back.
+fn voxelize_running_mean(ctx: &voxgi::vk::Context, scene: &Scene) -> voxgi::voxels::VoxelData {
+    use voxgi::passes::voxelize::{VoxelGrid, VoxelOutput, Voxelizer};
+    let gpu = ctx.gpu();
+    let gpu_scene = voxgi::scene::GpuScene::upload(gpu, scene).expect("upload");
+    let voxelizer = Voxelizer::new(gpu).expect("voxelizer");
+    let output = VoxelOutput::DenseRunningMean;
+    let grid = VoxelGrid::with_output(
+        gpu,
+        &voxelizer,
+        &gpu_scene,
+        unit_grid(16),
+        VoxelMode::Conservative,
+        Attributes::ALL,
+        output,
+    )
+    .expect("running-mean grid");
+    let mut profiler = voxgi::vk::Profiler::new(gpu).expect("profiler");
+    voxgi::vk::record_and_wait(gpu, &mut profiler, |list| voxelizer.record(list, &gpu_scene, &grid)).expect("voxelize");
+    grid.read_back().expect("read back")
+}
+
+#[test]
+fn running_mean_saturates_its_count_instead_of_wrapping() {
+    // 300 contributions to one voxel: the 8-bit count stops at 255 (a wrapping one would read
+    // 300 mod 256 = 44 and corrupt the colour), and every dropped contribution is counted, once
+    // per attribute.
+    let ctx = context();
+    let colour = Vec3::new(0.2, 0.4, 0.6);
+    let material =
+        Material { base_color: colour.extend(1.0), emissive: Vec3::new(1.0, 0.5, 0.25), ..Default::default() };
+    let mut rng = Rng::new(5);
+    let scene = Scene::from_primitives("specks", vec![speck_triangles(300, 0, &mut rng)], vec![material]);
+    let data = voxelize_running_mean(&ctx, &scene);
+    assert_eq!(data.occupied_count(), 1);
+    assert_eq!(data.fragment_count(5, 5, 5), 255);
+    assert_eq!(data.stats.count_saturated, 3 * 45);
+    assert_eq!(data.stats.cas_exhausted, 0);
+    // One colour: every update reproduces the quantized colour exactly.
+    let albedo = data.albedo(5, 5, 5).expect("albedo");
+    for c in 0..3 {
+        assert_eq!(albedo[c], quantized(colour[c]) as f32 / 255.0, "albedo {albedo:?}");
+    }
+    assert_no_validation_errors(&ctx);
+}
+
+#[test]
+fn running_mean_of_two_colours_stays_between_them() {
+    // 180 + 120 contributions of two colours in an order the GPU picks: the running mean keeps
+    // the first 255 and rounds at every update, so it is not the exact mean; it must lie within
+    // the colours' range (and the exact sums' mean is printed beside it).
+    let ctx = context();
+    let colours = [Vec3::new(0.2, 0.4, 0.6), Vec3::new(1.0, 0.0, 0.5)];
+    let materials = (0..2).map(|i| Material { base_color: colours[i].extend(1.0), ..Default::default() }).collect();
+    let mut rng = Rng::new(99);
+    let primitives = vec![speck_triangles(180, 0, &mut rng), speck_triangles(120, 1, &mut rng)];
+    let scene = Scene::from_primitives("specks", primitives, materials);
+    let packed = voxelize_running_mean(&ctx, &scene);
+    let (exact, _) = voxelize(&ctx, &scene, unit_grid(16), VoxelMode::Conservative, Attributes::ALL);
+    let (running, mean) = (packed.albedo(5, 5, 5).expect("albedo"), exact.albedo(5, 5, 5).expect("albedo"));
+    println!("running mean {running:?}, exact mean {mean:?}");
+    for c in 0..3 {
+        let (lo, hi) = (colours[0][c].min(colours[1][c]), colours[0][c].max(colours[1][c]));
+        assert!(running[c] >= lo - 0.5 / 255.0 && running[c] <= hi + 0.5 / 255.0, "{running:?}");
+    }
+    assert_eq!(packed.fragment_count(5, 5, 5), 255);
+    assert_eq!(packed.stats.cas_exhausted, 0);
+    assert_no_validation_errors(&ctx);
+}

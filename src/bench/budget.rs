@@ -4,7 +4,7 @@
 use serde_json::Value;
 
 use crate::error::{Error, Result};
-use crate::gi::StructureKind;
+use crate::gi::{Averaging, StructureKind};
 
 use super::sweep::Setting;
 
@@ -39,7 +39,13 @@ fn setting_of(value: &Value, file: &str) -> Result<Setting> {
         Some("dense") => StructureKind::Dense,
         other => return Err(Error::InvalidArgument(format!("{file}: unknown structure {other:?}"))),
     };
+    let averaging = match value.get("averaging").and_then(Value::as_str) {
+        None | Some("exact") => Averaging::ExactSums,
+        Some("running_mean") => Averaging::RunningMean,
+        Some(other) => return Err(Error::InvalidArgument(format!("{file}: unknown averaging '{other}'"))),
+    };
     Ok(Setting {
+        averaging,
         label: field(value, "label", file)?.as_str().unwrap_or("").to_owned(),
         resolution: number(value, "resolution", file)? as u32,
         structure,

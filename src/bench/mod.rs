@@ -1,15 +1,19 @@
 //! The benchmark harness behind `voxgi bench` and `cargo bench --bench gi`: per-pass timings,
 //! error-against-time sweeps with their Pareto front, scaling curves, and the budget pick.
 
+pub mod averaging;
 pub mod budget;
 pub mod passes;
+pub mod peer;
 pub mod plot;
 pub mod run;
 pub mod scaling;
 pub mod sweep;
 
+pub use averaging::{AveragingComparison, compare_averaging};
 pub use budget::{BudgetChoice, choose};
 pub use passes::{PassRow, PassTable, Phase, Spread, pass_table};
+pub use peer::{Agreement, PeerComparison, PeerRun, compare_with_peers};
 pub use run::{BenchOptions, run_bench};
 pub use scaling::{BuildCost, Curve, ScalingSeries, against_resolution, against_triangles, power_law_exponent};
 pub use sweep::{ErrorSummary, References, Setting, SweepRow, measure_setting, pareto_front, standard_sweep};

@@ -93,6 +93,8 @@ fn panel_error_against_time(
     chart
         .configure_mesh()
         .x_desc(time_label)
+        .x_labels(6)
+        .x_label_formatter(&|v| format!("{v:.0}"))
         .y_desc("mean FLIP against the reference (lower is better)")
         .label_style((FONT_NAME, 13))
         .draw()
@@ -145,6 +147,10 @@ pub fn scaling(file: &Path, title: &str, series: &[ScalingSeries]) -> Result<()>
             .configure_mesh()
             .x_desc(&series.x_label)
             .y_desc(&series.y_label)
+            .x_labels(6)
+            .y_labels(6)
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| if *v >= 10.0 { format!("{v:.0}") } else { format!("{v:.2}") })
             .label_style((FONT_NAME, 13))
             .draw()
             .map_err(|e| plot_error(file, e))?;

@@ -33,6 +33,10 @@ pub struct BenchOptions {
     pub sweep: Vec<Setting>,
     /// Scaling up to this resolution; `None` skips it.
     pub scaling_max_resolution: Option<u32>,
+    /// Exact sums against the CAS running mean on the dense grid at this resolution.
+    pub averaging_resolution: Option<u32>,
+    /// The GPU, CPU-reference and Open3D voxelizers side by side at this resolution.
+    pub peer_resolution: Option<u32>,
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {
@@ -87,7 +91,7 @@ fn reference(
 
 fn sweep_csv(device: &str, rows: &[SweepRow], fronts: &[Vec<usize>; 2]) -> String {
     let mut text = String::from(
-        "device,label,resolution,structure,cones,step,offset,anisotropic,frame_ms,steady_ms,build_ms,memory_mib,\
+        "device,label,resolution,structure,averaging,cones,step,offset,anisotropic,frame_ms,steady_ms,build_ms,memory_mib,\
          ao_mae,ao_rmse,ao_mean_error,ao_correlation,ao_flip,indirect_mae,indirect_rmse,indirect_mean_error,\
          indirect_correlation,indirect_flip,ao_front,indirect_front\n",
     );
@@ -95,10 +99,11 @@ fn sweep_csv(device: &str, rows: &[SweepRow], fronts: &[Vec<usize>; 2]) -> Strin
     for (i, r) in rows.iter().enumerate() {
         let s = &r.setting;
         text += &format!(
-            "\"{device}\",\"{}\",{},{:?},{},{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "\"{device}\",\"{}\",{},{:?},{:?},{},{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             s.label,
             s.resolution,
             s.structure,
+            s.averaging,
             s.cones,
             s.step,
             s.offset,
@@ -233,6 +238,17 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
         println!("wrote {}", plot_file.display());
         report["scaling"] =
             json!({ "series": series.iter().map(ScalingSeries::json).collect::<Vec<_>>(), "stopped": stopped });
+    }
+    if let Some(resolution) = options.averaging_resolution {
+        let comparison = super::compare_averaging(gpu, scene, resolution, options.frames)?;
+        comparison.print();
+        report["averaging"] = comparison.json();
+    }
+    if let Some(resolution) = options.peer_resolution {
+        let comparison =
+            super::compare_with_peers(gpu, scene, resolution, options.frames, &options.out_dir.join("peer"))?;
+        comparison.print();
+        report["peer"] = comparison.json();
     }
     let text = serde_json::to_string_pretty(&report).map_err(|e| Error::InvalidArgument(e.to_string()))?;
     write(&options.out_dir.join("bench.json"), &text)?;

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
-use crate::gi::{Output, RenderSettings, StructureKind, VoxelSettings};
+use crate::gi::{Averaging, Output, RenderSettings, StructureKind, VoxelSettings};
 use crate::reference::{Display, ImageError, ReferenceImage, compare};
 use crate::runner::{RenderReport, run_render};
 use crate::scene::{Camera, Scene};
@@ -18,6 +18,8 @@ pub struct Setting {
     pub label: String,
     pub resolution: u32,
     pub structure: StructureKind,
+    /// How a dense grid averages attributes (the octree always sums exactly).
+    pub averaging: Averaging,
     pub cones: u32,
     pub step: f32,
     pub offset: f32,
@@ -32,6 +34,7 @@ impl Setting {
             label: "default".into(),
             resolution: VoxelSettings::default().resolution,
             structure: StructureKind::Octree,
+            averaging: Averaging::ExactSums,
             cones: render.cones,
             step: render.step,
             offset: render.cone_offset,
@@ -46,7 +49,12 @@ impl Setting {
     }
 
     pub fn voxels(&self) -> VoxelSettings {
-        VoxelSettings { resolution: self.resolution, structure: self.structure, ..Default::default() }
+        VoxelSettings {
+            resolution: self.resolution,
+            structure: self.structure,
+            averaging: self.averaging,
+            ..Default::default()
+        }
     }
 
     /// `base` (size, lights, exposure, AO radius) with this setting's cones.
@@ -64,6 +72,7 @@ impl Setting {
         json!({
             "label": self.label, "resolution": self.resolution,
             "structure": match self.structure { StructureKind::Octree => "octree", StructureKind::Dense => "dense" },
+            "averaging": match self.averaging { Averaging::ExactSums => "exact", Averaging::RunningMean => "running_mean" },
             "cones": self.cones, "step": self.step, "offset": self.offset, "anisotropic": self.anisotropic,
         })
     }
@@ -82,6 +91,13 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
         settings.push(Setting::varied(&format!("dense {resolution}^3"), |s| {
             s.resolution = resolution;
             s.structure = StructureKind::Dense;
+        }));
+    }
+    for resolution in [64, 128] {
+        settings.push(Setting::varied(&format!("dense {resolution}^3 CAS mean"), |s| {
+            s.resolution = resolution;
+            s.structure = StructureKind::Dense;
+            s.averaging = Averaging::RunningMean;
         }));
     }
     for cones in [1, 3, 9, 16, 32, 64] {

@@ -15,5 +15,5 @@ pub use settings::{
     DEFAULT_AO_RADIUS_FRACTION, LightSource, MIN_SHADOW_MAP_SIZE, Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF,
 };
 pub use voxel_scene::{
-    BuildStats, OctreeCapacities, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure,
+    Averaging, BuildStats, OctreeCapacities, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure,
 };

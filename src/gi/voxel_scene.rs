@@ -36,6 +36,17 @@ pub struct OctreeCapacities {
     pub leaves: Option<u32>,
 }
 
+/// How the dense grid averages each voxel's attributes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Averaging {
+    /// Exact sums of the quantized values and a count (40 bytes per voxel with all attributes).
+    #[default]
+    ExactSums,
+    /// A packed RGBA8 compare-and-swap running mean per attribute, count in alpha (4 bytes per
+    /// attribute); see `VoxelOutput::DenseRunningMean`. The octree ignores it.
+    RunningMean,
+}
+
 /// How a scene is voxelized.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VoxelSettings {
@@ -46,6 +57,8 @@ pub struct VoxelSettings {
     /// Keep averaged normals (octree normal bricks, dense normal sums): the GI frame does not
     /// read them.
     pub normals: bool,
+    /// Dense grids only.
+    pub averaging: Averaging,
     pub capacities: OctreeCapacities,
 }
 
@@ -56,6 +69,7 @@ impl Default for VoxelSettings {
             structure: StructureKind::Octree,
             mode: VoxelMode::Conservative,
             normals: false,
+            averaging: Averaging::ExactSums,
             capacities: OctreeCapacities::default(),
         }
     }
@@ -151,7 +165,19 @@ impl VoxelScene {
         match settings.structure {
             StructureKind::Dense => {
                 let attributes = Attributes { albedo: true, normal: settings.normals, emission };
-                let voxels = VoxelGrid::new(gpu, &builders.voxelizer, &gpu_scene, grid, settings.mode, attributes)?;
+                let output = match settings.averaging {
+                    Averaging::ExactSums => VoxelOutput::Dense,
+                    Averaging::RunningMean => VoxelOutput::DenseRunningMean,
+                };
+                let voxels = VoxelGrid::with_output(
+                    gpu,
+                    &builders.voxelizer,
+                    &gpu_scene,
+                    grid,
+                    settings.mode,
+                    attributes,
+                    output,
+                )?;
                 let mips = DenseMips::new(gpu, &builders.dense_mips, &voxels)?;
                 let mut voxel_scene =
                     Self::new(gpu_scene, scene, grid, VoxelStructure::Dense { voxels, mips }, BuildStats::default());

@@ -23,8 +23,9 @@ use crate::vk::{Access, Gpu, Image, PassList, Use};
 pub struct DenseMipPush {
     pub level: u32,
     pub leaf_level: u32,
+    /// 1 when the grid's albedo is a packed running mean (`VoxelOutput::DenseRunningMean`).
+    pub running_mean: u32,
     pub pad0: u32,
-    pub pad1: u32,
 }
 
 /// Edge of the mip pass's 3D workgroup (local_size in dense_mips.comp).
@@ -263,7 +264,12 @@ impl DenseMipBuilder {
             let written = Use::image(&mips.image, Access::ComputeWrite);
             uses.push(if mip == 0 { written.discard() } else { written });
             list.pass(&format!("dense L{level}: mip"), &uses, |cmd| {
-                let push = DenseMipPush { level, leaf_level: mips.leaf_level, ..Default::default() };
+                let push = DenseMipPush {
+                    level,
+                    leaf_level: mips.leaf_level,
+                    running_mean: u32::from(voxels.running_mean()),
+                    ..Default::default()
+                };
                 let groups = (1u32 << level).div_ceil(MIP_GROUP_EDGE);
                 // SAFETY: the set matches the layout; every view it names is in GENERAL layout.
                 unsafe {

@@ -38,6 +38,8 @@ pub struct RadiancePush {
     pub faces: u32,
     /// The direction a dense filter pass works on.
     pub face: u32,
+    /// 1 when the dense grid's emission is a packed running mean (`VoxelOutput::DenseRunningMean`).
+    pub running_mean: u32,
 }
 
 /// Directions of anisotropic radiance (see [`OPACITY_FACES`]).
@@ -419,6 +421,7 @@ impl RadianceFilter {
                 })
             }
             RadianceTarget::Dense { voxels, radiance } => {
+                let push = RadiancePush { running_mean: u32::from(voxels.running_mean()), ..push };
                 let mut uses: Vec<Use> = voxels.images().map(|image| Use::image(image, Access::ComputeRead)).collect();
                 uses.extend(sums);
                 let (finer, coarser) = match step {

@@ -10,7 +10,7 @@ use gpu_allocator::MemoryLocation;
 use crate::error::{Error, Result, VkResultExt};
 use crate::gpu_constants::{
     ATTRIBUTE_ALBEDO, ATTRIBUTE_EMISSION, ATTRIBUTE_NORMAL, FRAGMENT_POSITION_BITS, MODE_CONSERVATIVE, MODE_THIN,
-    OCCUPANCY_BITS_PER_WORD, OUTPUT_DENSE, OUTPUT_FRAGMENTS,
+    OCCUPANCY_BITS_PER_WORD, OUTPUT_DENSE, OUTPUT_DENSE_RUNNING_MEAN, OUTPUT_FRAGMENTS,
 };
 use crate::grid::Grid;
 use crate::scene::{GpuScene, VertexInput};
@@ -109,8 +109,15 @@ impl VoxelFragment {
 /// What a voxelization writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VoxelOutput {
-    /// Occupancy and attribute images covering the whole grid.
+    /// Occupancy and attribute images covering the whole grid: exact sums of each attribute's
+    /// quantized values and a fragment count (40 bytes per voxel with all three attributes).
     Dense,
+    /// Occupancy and one packed RGBA8 word per attribute and voxel (12 bytes with all three):
+    /// the mean kept by a bounded compare-and-swap loop, count in alpha, saturating at
+    /// `RUNNING_MEAN_COUNT_LIMIT` contributions. Every update rounds the mean to 8 bits, so it
+    /// drifts from the exact mean and stops moving once a contribution's share falls below half
+    /// a step (see glsl/voxelize.frag).
+    DenseRunningMean,
     /// One [`VoxelFragment`] per covered voxel and triangle, for the sparse octree; holds at most
     /// `capacity` records (the statistics still count the rest, so overflow is detected).
     FragmentList { capacity: u32 },
@@ -329,6 +336,14 @@ pub fn grid_bytes(resolution: u32, attributes: Attributes) -> u64 {
     4 * (words_x * n * n + per_voxel_images * n * n * n)
 }
 
+/// Bytes a running-mean voxel grid takes: occupancy and one word per attribute and voxel.
+pub fn running_mean_grid_bytes(resolution: u32, attributes: Attributes) -> u64 {
+    let n = u64::from(resolution);
+    let words_x = n.div_ceil(u64::from(OCCUPANCY_BITS_PER_WORD));
+    let images = [attributes.albedo, attributes.normal, attributes.emission].iter().filter(|&&a| a).count() as u64;
+    4 * (words_x * n * n + images * n * n * n)
+}
+
 /// Fraction of the device-local heap a voxel grid may take; the rest is left to the scene, the
 /// readback staging and the caller's own resources.
 const GRID_MEMORY_BUDGET: f64 = 0.75;
@@ -359,7 +374,8 @@ impl VoxelGrid {
     ) -> Result<Self> {
         let attributes = Attributes { emission: requested.emission && scene.max_emission > 0.0, ..requested };
         check_limits(gpu, grid.resolution, attributes, output)?;
-        let dense = output == VoxelOutput::Dense;
+        let dense = !matches!(output, VoxelOutput::FragmentList { .. });
+        let running_mean = output == VoxelOutput::DenseRunningMean;
         let n = grid.resolution;
         let usage =
             vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
@@ -375,12 +391,16 @@ impl VoxelGrid {
             )
         };
         let occupancy = if dense { Some(image("voxel occupancy", n.div_ceil(OCCUPANCY_BITS_PER_WORD))?) } else { None };
-        let count = if dense && attributes.any() { Some(image("voxel fragment count", n)?) } else { None };
+        let count =
+            if dense && !running_mean && attributes.any() { Some(image("voxel fragment count", n)?) } else { None };
         let enabled = [attributes.albedo, attributes.normal, attributes.emission];
         let names = ["albedo", "normal", "emission"];
+        // Exact sums fill slots 3a..3a+2 of attribute a; a running mean takes slot 3a alone.
         let mut sums: [Option<Image>; SUM_IMAGES] = Default::default();
         for (i, slot) in sums.iter_mut().enumerate() {
-            if dense && enabled[i / 3] {
+            if running_mean && enabled[i / 3] && i % 3 == 0 {
+                *slot = Some(image(&format!("voxel {} running mean", names[i / 3]), n)?);
+            } else if dense && !running_mean && enabled[i / 3] {
                 *slot = Some(image(&format!("voxel {} sum {}", names[i / 3], i % 3), n)?);
             }
         }
@@ -406,10 +426,14 @@ impl VoxelGrid {
             },
             attribute_flags: attributes.flags(),
             emission_scale,
-            output_kind: if dense { OUTPUT_DENSE } else { OUTPUT_FRAGMENTS },
+            output_kind: match output {
+                VoxelOutput::Dense => OUTPUT_DENSE,
+                VoxelOutput::DenseRunningMean => OUTPUT_DENSE_RUNNING_MEAN,
+                VoxelOutput::FragmentList { .. } => OUTPUT_FRAGMENTS,
+            },
             fragment_capacity: match output {
-                VoxelOutput::Dense => 0,
                 VoxelOutput::FragmentList { capacity } => capacity,
+                VoxelOutput::Dense | VoxelOutput::DenseRunningMean => 0,
             },
             ..Default::default()
         };
@@ -557,11 +581,14 @@ impl VoxelGrid {
         self.images().map(Image::bytes).sum()
     }
 
-    /// Views of the occupancy, count and albedo-sum images of a dense grid that accumulated
-    /// albedo, for passes that read them (in GENERAL layout).
-    /// Views of the occupancy, count and emission-sum images of a dense grid, each falling back
-    /// to the grid's placeholder where the grid lacks it (for passes that bind them all and read
-    /// only what exists).
+    /// Whether the attributes are packed running means rather than exact sums and a count.
+    pub fn running_mean(&self) -> bool {
+        self.output == VoxelOutput::DenseRunningMean
+    }
+
+    /// Views of the occupancy, count and emission-sum images of a dense grid (for a running
+    /// mean: the packed image first), each falling back to the grid's placeholder where the grid
+    /// lacks it (for passes that bind them all and read only what exists).
     pub(crate) fn emission_views(&self) -> (vk::ImageView, vk::ImageView, [vk::ImageView; 3]) {
         let or_placeholder = |image: Option<&Image>| image.map_or(self.placeholder_view(), |image| image.view);
         (
@@ -576,8 +603,16 @@ impl VoxelGrid {
         self.occupancy.as_ref()
     }
 
+    /// Views of the occupancy, count and albedo-sum images of a dense grid that accumulated
+    /// albedo, for passes that read them (in GENERAL layout); for a running mean, the packed
+    /// image first and the placeholder for the rest.
     pub(crate) fn albedo_views(&self) -> Option<(vk::ImageView, vk::ImageView, [vk::ImageView; 3])> {
         let occupancy = self.occupancy.as_ref()?.view;
+        if self.running_mean() {
+            let packed = self.sums[0].as_ref()?.view;
+            let placeholder = self.placeholder_view();
+            return Some((occupancy, placeholder, [packed, placeholder, placeholder]));
+        }
         let count = self.count.as_ref()?.view;
         let sums = [0, 1, 2].map(|c| self.sums[c].as_ref().map(|image| image.view));
         Some((occupancy, count, [sums[0]?, sums[1]?, sums[2]?]))
@@ -624,6 +659,7 @@ impl VoxelGrid {
         Ok(VoxelData {
             grid: self.grid,
             mode: self.mode,
+            running_mean: self.running_mean(),
             emission_scale: self.emission_scale,
             occupancy,
             count,
@@ -658,6 +694,7 @@ fn check_limits(gpu: &Gpu, resolution: u32, attributes: Attributes, output: Voxe
     }
     let bytes = match output {
         VoxelOutput::Dense => grid_bytes(resolution, attributes),
+        VoxelOutput::DenseRunningMean => running_mean_grid_bytes(resolution, attributes),
         VoxelOutput::FragmentList { capacity } => {
             let max_resolution = 1u32 << FRAGMENT_POSITION_BITS;
             if resolution > max_resolution {

@@ -15,8 +15,9 @@ use crate::view::ViewArgs;
 pub struct BenchArgs {
     #[command(flatten)]
     view: ViewArgs,
-    /// What to run: any of passes, sweep, scaling.
-    #[arg(long, value_delimiter = ',', default_value = "passes,sweep,scaling")]
+    /// What to run: any of passes, sweep, scaling, averaging (exact sums against the CAS running
+    /// mean), peer (GPU, CPU reference and Open3D voxelizers side by side).
+    #[arg(long, value_delimiter = ',', default_value = "passes,sweep,scaling,averaging,peer")]
     what: Vec<String>,
     /// Timed frames (and rebuilds) per setting after the warm-up.
     #[arg(long, default_value_t = 3)]
@@ -27,6 +28,9 @@ pub struct BenchArgs {
     /// The largest voxel resolution the sweep and the scaling curves try.
     #[arg(long, default_value_t = 256)]
     max_res: u32,
+    /// The resolution of the side-by-side voxelizations (averaging: at most 256).
+    #[arg(long, default_value_t = 256)]
+    peer_res: u32,
     /// Where the JSON, CSV and plots go (default: target/voxgi-bench/SCENE).
     #[arg(long)]
     out_dir: Option<PathBuf>,
@@ -35,8 +39,8 @@ pub struct BenchArgs {
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     for what in &args.what {
         anyhow::ensure!(
-            ["passes", "sweep", "scaling"].contains(&what.as_str()),
-            "--what {what}: expected passes, sweep or scaling"
+            ["passes", "sweep", "scaling", "averaging", "peer"].contains(&what.as_str()),
+            "--what {what}: expected passes, sweep, scaling, averaging or peer"
         );
     }
     let (scene, _) = load_scene(args.view.scene.as_deref())?;
@@ -59,6 +63,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         passes: wants("passes"),
         sweep: if wants("sweep") { standard_sweep(args.max_res) } else { Vec::new() },
         scaling_max_resolution: wants("scaling").then_some(args.max_res),
+        averaging_resolution: wants("averaging").then_some(args.peer_res.min(256)),
+        peer_resolution: wants("peer").then_some(args.peer_res),
     };
     let context = Context::new(&ContextOptions { validation: false }).context("setting up Vulkan")?;
     run_bench(context.gpu(), &scene, &camera, &options)?;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 use clap::ValueEnum;
-use voxgi::gi::{Output, RenderSettings, StructureKind, VoxelSettings};
+use voxgi::gi::{Averaging, Output, RenderSettings, StructureKind, VoxelSettings};
 use voxgi::runner::{RenderReport, run_render};
 use voxgi::vk::{Context, ContextOptions, PassRecord, PassTiming};
 
@@ -58,6 +58,10 @@ pub struct RenderArgs {
     /// Texels along each side of a shadow / light-view map.
     #[arg(long, default_value_t = 1024)]
     shadow_size: u32,
+    /// With --structure dense: average each voxel's attributes by a packed RGBA8
+    /// compare-and-swap running mean (4 bytes per attribute) instead of exact sums.
+    #[arg(long)]
+    running_mean: bool,
     /// Filter radiance and opacity by plain 8-child averages instead of the six directional
     /// values per voxel.
     #[arg(long)]
@@ -125,6 +129,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             Structure::Octree => StructureKind::Octree,
         },
         mode: args.mode.voxel_mode(),
+        averaging: if args.running_mean { Averaging::RunningMean } else { Averaging::ExactSums },
         ..Default::default()
     };
     if let (Some(budget), Some(file)) = (args.budget_ms, &args.bench) {
