@@ -18,7 +18,7 @@ use crate::passes::inject::InjectStats;
 use crate::passes::octree::{Octree, OctreeData};
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelizeStats, Voxelizer};
 use crate::scene::{Camera, GpuScene, Scene};
-use crate::vk::{Gpu, PassRecord, PassTiming, Profiler, record_and_wait, record_host_timed};
+use crate::vk::{Gpu, PassRecord, PassTiming, Profiler, host_timings, record_and_wait, record_host_timed};
 use crate::voxels::VoxelData;
 
 pub use crate::gi::OctreeCapacities;
@@ -236,12 +236,7 @@ impl RenderReport {
         for _ in 0..runs {
             let (builders, voxel_scene) = (&self.builders, &self.voxel_scene);
             let ((), records) = record_host_timed(gpu, &mut profiler, |list| voxel_scene.record_build(list, builders))?;
-            samples.push(
-                records
-                    .iter()
-                    .filter_map(|r| r.host_milliseconds.map(|ms| PassTiming { name: r.name.clone(), milliseconds: ms }))
-                    .collect(),
-            );
+            samples.push(host_timings(&records));
         }
         Ok(samples)
     }
@@ -279,12 +274,7 @@ pub fn run_render(
             renderer.record_frame(list, &mut voxel_scene, &mut frame, camera, settings)
         })?;
         samples.push(profiler.read()?);
-        host_samples.push(
-            records
-                .iter()
-                .filter_map(|r| r.host_milliseconds.map(|ms| PassTiming { name: r.name.clone(), milliseconds: ms }))
-                .collect(),
-        );
+        host_samples.push(host_timings(&records));
     }
     let steady_passes = render(&mut voxel_scene, &mut frame, &mut profiler)?;
     Ok(RenderReport {

@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::gi::{StructureKind, VoxelBuilders, VoxelScene, VoxelSettings};
 use crate::passes::voxelize::{Attributes, grid_bytes};
 use crate::scene::{Material, Scene, shapes};
-use crate::vk::{Gpu, PassTiming, Profiler, record_host_timed};
+use crate::vk::{Gpu, PassTiming, Profiler, host_timings, record_host_timed};
 
 /// One curve of a series: a value per x, and the exponent k of the fitted y ∝ x^k.
 #[derive(Clone, Debug)]
@@ -106,12 +106,7 @@ pub fn build_cost(
     for _ in 0..runs.max(1) {
         if gpu.is_software() {
             let ((), records) = record_host_timed(gpu, &mut profiler, |list| voxel_scene.record_build(list, builders))?;
-            samples.push(
-                records
-                    .iter()
-                    .filter_map(|r| r.host_milliseconds.map(|ms| PassTiming { name: r.name.clone(), milliseconds: ms }))
-                    .collect(),
-            );
+            samples.push(host_timings(&records));
         } else {
             voxel_scene.rebuild(gpu, builders, &mut profiler)?;
             samples.push(voxel_scene.stats.timings.clone());

@@ -19,7 +19,7 @@ use ash::vk;
 
 use super::gpu::Gpu;
 use super::memory::{Buffer, Image};
-use super::profiler::Profiler;
+use super::profiler::{PassTiming, Profiler};
 use crate::error::{Result, VkResultExt};
 
 /// How a pass uses a resource.
@@ -234,6 +234,14 @@ pub struct PassRecord {
     /// made by [`PassList::host_timed`]: a measure for drivers whose timestamps miss work
     /// (lavapipe finishes compute after the closing timestamp).
     pub host_milliseconds: Option<f64>,
+}
+
+/// The host times of the records a host-timed list made, as named timings.
+pub fn host_timings(records: &[PassRecord]) -> Vec<PassTiming> {
+    records
+        .iter()
+        .filter_map(|r| r.host_milliseconds.map(|milliseconds| PassTiming { name: r.name.clone(), milliseconds }))
+        .collect()
 }
 
 /// Records passes into one command buffer. See the module documentation.
