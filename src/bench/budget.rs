@@ -95,3 +95,38 @@ pub fn choose(sweep: &Value, file: &str, budget_ms: f64) -> Result<BudgetChoice>
         fitting,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    use super::*;
+
+    fn row(label: &str, frame_ms: f64, score: f64) -> Value {
+        json!({
+            "setting": { "label": label, "resolution": 64, "structure": "octree", "averaging": "exact",
+                         "cones": 6, "step": 0.5, "offset": 2.0, "anisotropic": true },
+            "frame_ms": frame_ms, "score": score,
+        })
+    }
+
+    #[test]
+    fn the_least_error_that_fits_the_budget_is_chosen() {
+        let sweep = json!({ "device": "test device", "scene": "box",
+            "sweep": [row("fast", 10.0, 0.5), row("good", 40.0, 0.2), row("best", 90.0, 0.1)] });
+        let choice = choose(&sweep, "bench.json", 50.0).expect("a setting fits");
+        assert_eq!((choice.setting.label.as_str(), choice.fitting, choice.candidates), ("good", 2, 3));
+        assert_eq!(choose(&sweep, "bench.json", 1000.0).expect("fits").setting.label, "best");
+        let none = choose(&sweep, "bench.json", 5.0).expect_err("nothing fits 5 ms").to_string();
+        assert!(none.contains("10.0 ms") && none.contains("test device"), "{none}");
+    }
+
+    #[test]
+    fn a_file_without_a_sweep_or_with_bad_rows_is_refused() {
+        let message = choose(&json!({ "passes": [] }), "bench.json", 50.0).expect_err("no sweep").to_string();
+        assert!(message.contains("bench.json") && message.contains("sweep"), "{message}");
+        let bad = json!({ "sweep": [{ "frame_ms": "slow", "score": 0.1 }] });
+        let message = choose(&bad, "bench.json", 50.0).expect_err("bad row").to_string();
+        assert!(message.contains("frame_ms"), "{message}");
+    }
+}

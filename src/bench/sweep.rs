@@ -235,7 +235,17 @@ pub fn measure_setting(
                 reference.width, reference.height
             )));
         }
-        Ok(ErrorSummary::from(&compare(&values, &reference.values, output.channels(), (width, height), display)))
+        let summary =
+            ErrorSummary::from(&compare(&values, &reference.values, output.channels(), (width, height), display));
+        let finite = [summary.mae, summary.rmse, summary.flip]
+            .into_iter()
+            .chain(summary.relative_mean_error)
+            .chain(summary.correlation)
+            .all(f64::is_finite);
+        if !finite {
+            return Err(Error::InvalidArgument(format!("{}: a non-finite error measure {summary:?}", setting.label)));
+        }
+        Ok(summary)
     };
     let ao = error_of(Output::Ao, &references.ao, Display::Unit)?;
     let indirect =
