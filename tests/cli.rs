@@ -267,3 +267,31 @@ fn a_negative_cone_step_is_clamped_with_a_warning() {
     let seen: Vec<f32> = frame.values.iter().copied().filter(|v| !v.is_nan()).collect();
     assert!(!seen.is_empty() && seen.iter().all(|v| (0.0..=1.0).contains(v)), "AO in [0, 1]");
 }
+
+#[test]
+fn bench_passes_writes_a_table_with_the_device_and_refuses_unknown_parts() {
+    let dir = std::env::temp_dir().join(format!("voxgi-cli-bench-{}", std::process::id()));
+    let run = voxgi()
+        .args(["bench", "--what", "passes", "--size", "24x18", "--frames", "1", "--out-dir"])
+        .arg(&dir)
+        .output()
+        .expect("voxgi runs");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
+    let csv = std::fs::read_to_string(dir.join("passes.csv")).expect("passes.csv");
+    let device = stdout.lines().find_map(|l| l.strip_prefix("device: ")).expect("device line");
+    let device = device.split(';').next().expect("device name");
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(rows.iter().all(|r| r.starts_with(&format!("\"{device}\""))), "device in every row");
+    for pass in
+        ["build,\"voxelize: rasterize\"", "build,\"octree L0: bricks\"", "frame,\"cones: AO + indirect diffuse\""]
+    {
+        assert!(csv.contains(pass), "{pass} in\n{csv}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("bench.json")).expect("bench.json")).expect("JSON");
+    assert!(json["passes"]["frame_ms"].as_f64().is_some_and(|ms| ms.is_finite() && ms > 0.0));
+    let refused = voxgi().args(["bench", "--what", "everything"]).output().expect("voxgi runs");
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success() && stderr.contains("--what everything"), "{stderr}");
+}

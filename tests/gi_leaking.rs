@@ -53,7 +53,7 @@ fn anisotropic_filtering_leaks_less_light_through_a_thin_wall() {
     // The reference: the right room is sealed, so its indirect light is 0 but for rays that
     // slip through the cracks where two quads meet (the intersection test is not watertight).
     let rays = RayScene::new(&scene);
-    let settings = |_: ()| ReferenceSettings {
+    let settings = ReferenceSettings {
         width: SIZE,
         height: SIZE,
         output: ReferenceOutput::Indirect,
@@ -61,9 +61,9 @@ fn anisotropic_filtering_leaks_less_light_through_a_thin_wall() {
         seed: 5,
         ao_radius: 0.2,
     };
-    let dark = reference_render(&rays, &camera_in(1.0), &lights, &settings(()), &|_| {});
+    let dark = reference_render(&rays, &camera_in(1.0), &lights, &settings, &|_| {});
     let dark_reference = mean_indirect(dark.values.iter().copied());
-    let lit = reference_render(&rays, &camera_in(-1.0), &lights, &settings(()), &|_| {});
+    let lit = reference_render(&rays, &camera_in(-1.0), &lights, &settings, &|_| {});
     let lit_reference = mean_indirect(lit.values.iter().copied());
     // A crack lets through less than this fraction of the lit room's light.
     const CRACK_LEAK: f32 = 1e-3;

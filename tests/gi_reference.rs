@@ -42,7 +42,7 @@ fn camera(scene: &Scene) -> Camera {
 }
 
 fn lights(scene: &Scene) -> Vec<Light> {
-    LightSource::Scene.lights(&scene.lights, scene.max_emission() > 0.0)
+    LightSource::Scene.lights_on(scene)
 }
 
 /// The GPU frame of `output` at the default settings, as `channels` values per pixel.

@@ -69,11 +69,7 @@ fn reference(
         seed: 1,
         ao_radius: base.ao_radius_within(&scene.bounds()) as f32,
     };
-    let lights: Vec<_> = LightSource::Scene
-        .lights(&scene.lights, scene.max_emission() > 0.0)
-        .into_iter()
-        .filter(|l| !l.is_off())
-        .collect();
+    let lights = LightSource::Scene.lights_on(scene);
     let rays = RayScene::new(scene);
     let progress = bar(2 * u64::from(base.height), &format!("reference {output:?}"));
     let (image, noise) = render_with_noise(&rays, camera, &lights, &settings, &|rows| progress.inc(rows));

@@ -5,7 +5,7 @@ use crate::gpu_constants::{
     FRAME_OUTPUT_ALBEDO, FRAME_OUTPUT_AO, FRAME_OUTPUT_DEPTH, FRAME_OUTPUT_DIRECT, FRAME_OUTPUT_FINAL,
     FRAME_OUTPUT_INDIRECT, FRAME_OUTPUT_NORMAL, FRAME_OUTPUT_SPECULAR, MAX_CONES, MAX_LIGHTS, MIN_CONE_STEP_VOXELS,
 };
-use crate::scene::{Aabb, Light};
+use crate::scene::{Aabb, Light, Scene};
 
 /// The default AO radius, as a fraction of the scene's largest extent.
 pub const DEFAULT_AO_RADIUS_FRACTION: f32 = 0.1;
@@ -103,6 +103,13 @@ impl LightSource {
             LightSource::Scene if scene_lights.is_empty() && !emits => vec![crate::gi::default_sun()],
             LightSource::Scene => scene_lights.to_vec(),
         }
+    }
+
+    /// The lights a frame of `scene` uses that are on: what an independent renderer of the
+    /// same frame must light it with.
+    pub fn lights_on(&self, scene: &Scene) -> Vec<Light> {
+        let lights = self.lights(&scene.lights, scene.max_emission() > 0.0);
+        lights.into_iter().filter(|light| !light.is_off()).collect()
     }
 }
 

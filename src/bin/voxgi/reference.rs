@@ -14,20 +14,20 @@ use voxgi::reference::{
     Display, ImageError, RayScene, ReferenceImage, ReferenceNoise, ReferenceOutput, ReferenceSettings, compare,
     magma_picture, render_with_noise,
 };
-use voxgi::scene::{Camera, Light, Scene};
+use voxgi::scene::{Camera, Scene};
 
 use crate::load_scene;
 use crate::view::ViewArgs;
 
 #[derive(Clone, Copy, ValueEnum)]
-pub enum ReferenceOutputArg {
+enum ReferenceOutputArg {
     Ao,
     Direct,
     Indirect,
 }
 
 impl ReferenceOutputArg {
-    pub fn output(self) -> ReferenceOutput {
+    fn output(self) -> ReferenceOutput {
         match self {
             ReferenceOutputArg::Ao => ReferenceOutput::Ao,
             ReferenceOutputArg::Direct => ReferenceOutput::Direct,
@@ -57,14 +57,8 @@ pub struct ReferenceArgs {
     compare: Option<PathBuf>,
 }
 
-/// The lights `voxgi render` uses for `scene` by default, without those that are off.
-pub fn frame_lights(scene: &Scene) -> Vec<Light> {
-    let lights = LightSource::Scene.lights(&scene.lights, scene.max_emission() > 0.0);
-    lights.into_iter().filter(|light| !light.is_off()).collect()
-}
-
 /// How an output is shown to FLIP: AO as it is, light tone-mapped like the GPU frame.
-pub fn display_of(output: ReferenceOutput, exposure: f32) -> Display {
+fn display_of(output: ReferenceOutput, exposure: f32) -> Display {
     match output {
         ReferenceOutput::Ao => Display::Unit,
         ReferenceOutput::Direct | ReferenceOutput::Indirect => Display::Tonemapped { exposure },
@@ -72,7 +66,7 @@ pub fn display_of(output: ReferenceOutput, exposure: f32) -> Display {
 }
 
 /// A reference frame of `scene` with a progress bar, its noise and the seconds it took.
-pub fn reference_frame(
+fn reference_frame(
     scene: &Scene,
     camera: &Camera,
     settings: &ReferenceSettings,
@@ -84,7 +78,8 @@ pub fn reference_frame(
         ProgressStyle::with_template("reference {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let (image, noise) = render_with_noise(&rays, camera, &frame_lights(scene), settings, &|rows| bar.inc(rows));
+    let (image, noise) =
+        render_with_noise(&rays, camera, &LightSource::Scene.lights_on(scene), settings, &|rows| bar.inc(rows));
     bar.finish_and_clear();
     (image, noise, started.elapsed().as_secs_f64())
 }
@@ -144,7 +139,7 @@ pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub fn print_error(error: &ImageError) {
+fn print_error(error: &ImageError) {
     let relative = error.relative_mean_error.map_or("n/a".into(), |r| format!("{:+.2} %", 100.0 * r));
     println!(
         "error       MAE {:.5}, RMSE {:.5}, mean {relative}, FLIP {:.4} over {} pixels ({} seen by only one)",
@@ -153,7 +148,7 @@ pub fn print_error(error: &ImageError) {
 }
 
 /// OUT_flip.png (FLIP, 0 to 1) and OUT_error.png (absolute error, 0 to its 99th percentile).
-pub fn write_error_maps(out: &Path, (width, height): (u32, u32), error: &ImageError) -> anyhow::Result<()> {
+fn write_error_maps(out: &Path, (width, height): (u32, u32), error: &ImageError) -> anyhow::Result<()> {
     let mut sorted: Vec<f32> = error.error_map.iter().copied().filter(|&e| e > 0.0).collect();
     sorted.sort_by(f32::total_cmp);
     let scale = sorted.get(sorted.len() * 99 / 100).copied().unwrap_or(1.0);
