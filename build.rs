@@ -3,8 +3,10 @@
 //! the file and line. Constants shared with Rust are written into a generated header.
 
 use std::fmt::Write as _;
+// Only for its link directives (see build-support/shaderc-link).
 use std::path::{Path, PathBuf};
 use std::{env, fs};
+use voxgi_shaderc_link as _;
 
 // The single source of truth for numbers that both Rust and GLSL must agree on.
 #[allow(dead_code)]
