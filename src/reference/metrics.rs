@@ -52,6 +52,10 @@ pub struct ImageError {
 }
 
 /// Compares two images of `channels` values per pixel (NaN where no geometry is seen).
+///
+/// # Panics
+/// If either slice does not hold width × height × channels values: callers check the sizes of
+/// what they read (the CLI and the sweep refuse mismatched frames with an error first).
 pub fn compare(
     test: &[f32],
     reference: &[f32],
