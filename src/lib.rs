@@ -9,10 +9,12 @@ pub mod error;
 pub mod gi;
 pub mod gpu_constants;
 pub mod grid;
+#[cfg(feature = "tools")]
 pub mod output;
 pub mod passes;
 #[cfg(feature = "tools")]
 pub mod reference;
+#[cfg(feature = "tools")]
 pub mod runner;
 pub mod scene;
 pub mod vk;

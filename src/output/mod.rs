@@ -6,4 +6,4 @@ mod picture;
 
 pub use frame_file::{FrameFormat, LinearFrame, read_linear_exr, write_frame};
 pub use npy::{write_grid_export, write_npy_u8};
-pub use picture::{PanelView, axis_views, render_panels};
+pub use picture::{PanelView, axis_views, octree_axis_views, render_panels};

@@ -1,5 +1,8 @@
 use image::{Rgb, RgbImage};
 
+use crate::error::Result;
+use crate::passes::octree::{Octree, OctreeData};
+use crate::passes::raycast::{OctreeRaycaster, RaycastRay};
 use crate::voxels::VoxelData;
 
 /// Each panel is scaled up to at least this many pixels across, so coarse grids stay legible.
@@ -74,4 +77,50 @@ pub fn render_panels(n: u32, first_hit: impl Fn(PanelView, u32, u32) -> Option<(
         }
     }
     picture
+}
+
+/// The octree at `level` seen along the three axes (and cut open at the centre planes, as in
+/// [`axis_views`]), by casting one primary ray per pixel on the GPU.
+pub fn octree_axis_views(
+    raycaster: &OctreeRaycaster,
+    octree: &Octree,
+    data: &OctreeData,
+    level: u32,
+) -> Result<image::RgbImage> {
+    let level = level.min(octree.leaf_level);
+    let n = 1u32 << level;
+    let resolution = (1u32 << octree.leaf_level) as f32;
+    let cell = resolution / n as f32;
+    let views: Vec<PanelView> =
+        [0, n / 2].into_iter().flat_map(|first_step| (0..3).map(move |axis| PanelView { axis, first_step })).collect();
+    let mut rays = Vec::with_capacity(views.len() * (n * n) as usize);
+    for view in &views {
+        // The ray starts where the view's first step begins and looks down the view axis.
+        let start = resolution - view.first_step as f32 * cell;
+        for v in 0..n {
+            for u in 0..n {
+                let (x, y, z) = view.voxel_at(n, u, v, view.first_step);
+                let mut origin = [(x as f32 + 0.5) * cell, (y as f32 + 0.5) * cell, (z as f32 + 0.5) * cell];
+                let mut direction = [0.0; 3];
+                let axis = [2, 0, 1][view.axis as usize];
+                origin[axis] = start;
+                direction[axis] = -1.0;
+                rays.push(RaycastRay { origin, level, direction, max_t: f32::MAX });
+            }
+        }
+    }
+    let hits = raycaster.cast(octree, &rays)?;
+    let index = |view: PanelView, u: u32, v: u32| {
+        let panel = views.iter().position(|w| w.axis == view.axis && w.first_step == view.first_step).unwrap_or(0);
+        panel * (n * n) as usize + (v * n + u) as usize
+    };
+    Ok(render_panels(n, |view, u, v| {
+        let hit = hits[index(view, u, v)];
+        hit.is_hit().then(|| {
+            let albedo = data.albedo(hit.node as usize);
+            let colour =
+                (albedo[3] > 0.0).then(|| [albedo[0] / albedo[3], albedo[1] / albedo[3], albedo[2] / albedo[3]]);
+            (hit.t / resolution, colour)
+        })
+    }))
 }

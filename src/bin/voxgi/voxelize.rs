@@ -152,7 +152,7 @@ fn octree(
     if let Some(path) = &args.picture {
         let level = args.level.unwrap_or(octree.leaf_level);
         let raycaster = voxgi::passes::raycast::OctreeRaycaster::new(gpu)?;
-        voxgi::passes::raycast::octree_axis_views(&raycaster, report.gpu_octree(), octree, level)?
+        voxgi::output::octree_axis_views(&raycaster, report.gpu_octree(), octree, level)?
             .save(path)
             .with_context(|| format!("writing {}", path.display()))?;
         println!("wrote       {} (level {})", path.display(), level.min(octree.leaf_level));
