@@ -91,6 +91,21 @@ impl GiRenderer {
     /// scene's light maps and radiance and the frame's own targets (allocated here as the
     /// settings need). Writes the frame's constants on the host: the GPU must be done with the
     /// last submission that used `frame`, and with every earlier frame when the lights change.
+    ///
+    /// The contract with the command buffer the list records into:
+    /// - **Queue**: one that supports graphics and compute (the G-buffer and light views are
+    ///   raster passes, everything else compute).
+    /// - **Before**: nothing. The first use of each resource waits on all earlier commands in the
+    ///   buffer (memory and execution), so whatever the caller recorded before is ordered.
+    /// - **Out**: `frame.linear` ([`crate::gi::LINEAR_FORMAT`], the requested output, NaN where
+    ///   no geometry is seen) and `frame.display` ([`crate::gi::DISPLAY_FORMAT`], tone-mapped,
+    ///   sRGB-encoded values in a UNORM image) are left in `GENERAL` layout, written by compute
+    ///   shaders; a caller that reads them (a blit to its swapchain, a sampled read) must first
+    ///   barrier from `COMPUTE_SHADER` / `SHADER_STORAGE_WRITE`. voxgi's other images stay in
+    ///   `GENERAL` too and are voxgi's alone.
+    /// - **Lifetime**: `self`, `scene` and `frame` must outlive the submission of the buffer
+    ///   (dropping them destroys their Vulkan objects at once); the list's profiler queries are
+    ///   read after that submission completes.
     pub fn record_frame(
         &self,
         list: &mut PassList<'_>,
