@@ -39,8 +39,12 @@ pub struct FrameConstants {
     pub emission_scale: f32,
 }
 
-/// Formats of the frame's own images.
+/// Format of [`FrameTargets::linear`]: the requested output's linear values, with room for NaN
+/// where no geometry is seen.
 pub const LINEAR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// Format of [`FrameTargets::display`]: a storage-writable UNORM image holding sRGB-encoded
+/// values (compute shaders cannot store to sRGB formats), ready to blit or copy to an 8-bit
+/// sRGB swapchain image.
 pub const DISPLAY_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 
 /// Which of a frame's lit images to keep.
@@ -51,12 +55,16 @@ pub(crate) struct TargetNeeds {
     pub specular: bool,
 }
 
+/// Per-frame state: the G-buffer, the lit images and the outputs, the frame's constants and cone
+/// layout. Keep one per frame in flight; images are allocated (and reallocated on a size or
+/// output change) by [`crate::gi::GiRenderer::record_frame`] as the settings need them.
 pub struct FrameTargets {
     gpu: Arc<Gpu>,
     pub(crate) constants: Buffer,
     pub(crate) cones: Buffer,
     /// How many cones `cones` holds the layout of.
     cone_count: u32,
+    /// The deferred G-buffer of the last recorded frame.
     pub gbuffer: Option<GBuffer>,
     /// Direct diffuse radiance (RGBA32F).
     pub direct: Option<Image>,

@@ -46,6 +46,7 @@ pub struct GiRenderer {
 }
 
 impl GiRenderer {
+    /// Compiles the frame's pipelines from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let storage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST;
         let no_light =

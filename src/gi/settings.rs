@@ -34,7 +34,9 @@ pub enum Output {
     Indirect,
     /// The specular term alone.
     Specular,
+    /// The G-buffer's base colour.
     Albedo,
+    /// The G-buffer's world-space normal, turned to the camera.
     Normal,
     /// Distance from the camera, world units.
     Depth,
@@ -113,10 +115,16 @@ impl LightSource {
     }
 }
 
+/// How a GI frame is rendered: its size, what it outputs, the cone settings and the lights.
+/// [`RenderSettings::validate`] says why settings cannot be rendered; [`RenderSettings::clamped`]
+/// moves requests that have a nearest meaningful value there first.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderSettings {
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
+    /// What the frame writes.
     pub output: Output,
     /// AO counts occluders within this distance, world units; `None`:
     /// [`DEFAULT_AO_RADIUS_FRACTION`] of the scene's largest extent.
@@ -136,6 +144,7 @@ pub struct RenderSettings {
     /// Filter radiance anisotropically (six directions per value, composited front to back
     /// along each axis) rather than by plain averages: thin walls stay opaque at coarse levels.
     pub anisotropic: bool,
+    /// The lights the frame uses.
     pub lights: LightSource,
 }
 

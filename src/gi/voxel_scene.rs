@@ -31,8 +31,11 @@ pub enum StructureKind {
 /// fragment count. Whatever is too small is detected on the GPU and grown to the exact need.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct OctreeCapacities {
+    /// Voxel fragments the voxelizer may write.
     pub fragments: Option<u32>,
+    /// Node tiles (8 children each) the octree may allocate.
     pub tiles: Option<u32>,
+    /// Leaves whose values the build accumulates.
     pub leaves: Option<u32>,
 }
 
@@ -52,13 +55,16 @@ pub enum Averaging {
 pub struct VoxelSettings {
     /// Voxels along each axis of the cubic grid fitted around the scene (a power of two).
     pub resolution: u32,
+    /// Dense images with a pyramid, or the sparse octree with bricks.
     pub structure: StructureKind,
+    /// Conservative (26-separating) or thin (6-separating) coverage.
     pub mode: VoxelMode,
     /// Keep averaged normals (octree normal bricks, dense normal sums): the GI frame does not
     /// read them.
     pub normals: bool,
-    /// Dense grids only.
+    /// How a dense grid averages attributes (the octree always sums exactly).
     pub averaging: Averaging,
+    /// Starting capacities of the octree build (grown on the GPU's count when too small).
     pub capacities: OctreeCapacities,
 }
 
@@ -77,13 +83,18 @@ impl Default for VoxelSettings {
 
 /// The pipelines that build voxel structures. Create once per device.
 pub struct VoxelBuilders {
+    /// The rasterizer voxelization pipeline.
     pub voxelizer: Voxelizer,
+    /// The octree's indirect-dispatch build passes.
     pub octree: OctreeBuilder,
+    /// The brick pool fill.
     pub bricks: BrickBuilder,
+    /// The dense grid's mip pyramid and directional opacity.
     pub dense_mips: DenseMipBuilder,
 }
 
 impl VoxelBuilders {
+    /// Compiles every build pipeline from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let octree = OctreeBuilder::new(gpu)?;
         Ok(Self {
@@ -99,8 +110,22 @@ impl VoxelBuilders {
 // One per scene, moved rarely: the variants' sizes do not matter.
 #[allow(clippy::large_enum_variant)]
 pub enum VoxelStructure {
-    Dense { voxels: VoxelGrid, mips: DenseMips },
-    Octree { voxels: VoxelGrid, octree: Octree, bricks: BrickPool },
+    /// Dense occupancy and attribute images with their pyramid.
+    Dense {
+        /// The voxelized grid.
+        voxels: VoxelGrid,
+        /// Its mip pyramid and directional opacity.
+        mips: DenseMips,
+    },
+    /// The sparse voxel octree with its brick pool.
+    Octree {
+        /// The voxel-fragment list the octree was built from.
+        voxels: VoxelGrid,
+        /// The node pool.
+        octree: Octree,
+        /// Filtered values in 3³ bricks for hardware trilinear lookups.
+        bricks: BrickPool,
+    },
 }
 
 /// What building the structure took.
@@ -108,11 +133,15 @@ pub enum VoxelStructure {
 pub struct BuildStats {
     /// Voxel fragments produced (octree); 0 for the dense grid.
     pub fragment_count: u32,
+    /// The capacities the final build ran with (what fitted).
     pub fragment_capacity: u32,
+    /// See `fragment_capacity`.
     pub tile_capacity: u32,
+    /// See `fragment_capacity`.
     pub leaf_capacity: u32,
     /// Builds repeated because a capacity was too small.
     pub regrowths: u32,
+    /// The voxelizer's counters of rare events (dropped triangles, saturated counts, …).
     pub voxelize: VoxelizeStats,
     /// Per-pass GPU times of the final build.
     pub timings: Vec<PassTiming>,
@@ -122,12 +151,17 @@ pub struct BuildStats {
 /// structure, and once a frame needs them the lights' maps and the radiance storage, which are
 /// redone only when the lights change.
 pub struct VoxelScene {
+    /// The scene's geometry, materials and textures on the GPU.
     pub scene: GpuScene,
+    /// The cubic voxel grid fitted around the scene.
     pub grid: Grid,
+    /// The built structure the cones trace.
     pub structure: VoxelStructure,
+    /// What the build took.
     pub stats: BuildStats,
     /// The scene's own lights and bounds.
     pub lights: Vec<Light>,
+    /// See `lights`.
     pub bounds: Aabb,
     pub(crate) lighting: Option<Lighting>,
     pub(crate) radiance: Option<RadianceStorage>,
