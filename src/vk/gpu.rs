@@ -8,12 +8,17 @@ use crate::error::{Error, Result, VkResultExt};
 
 /// Handles of the caller's Vulkan objects, for [`Gpu::from_raw`].
 pub struct GpuDesc {
+    /// The instance the device was created from (voxgi queries device properties through it).
     pub instance: ash::Instance,
+    /// The physical device of `device`.
     pub physical_device: vk::PhysicalDevice,
+    /// The logical device, created with voxgi's requirements enabled (see [`Gpu::from_raw`]).
     pub device: ash::Device,
     /// A queue that supports graphics and compute.
     pub queue: vk::Queue,
+    /// The family of `queue`: voxgi's command pools and resources are made for it.
     pub queue_family_index: u32,
+    /// The allocator voxgi allocates every buffer and image from, shared with the engine.
     pub allocator: Arc<Mutex<Allocator>>,
     /// `Some` when the instance enabled VK_EXT_debug_utils: passes then carry debug labels.
     pub debug_utils: Option<ash::ext::debug_utils::Device>,
@@ -22,12 +27,19 @@ pub struct GpuDesc {
 /// The device voxgi records for. It borrows nothing global: every object voxgi creates hangs off
 /// this handle, and voxgi never destroys the device, the queue or the allocator it was given.
 pub struct Gpu {
+    /// As given in [`GpuDesc`].
     pub instance: ash::Instance,
+    /// As given in [`GpuDesc`].
     pub physical_device: vk::PhysicalDevice,
+    /// As given in [`GpuDesc`].
     pub device: ash::Device,
+    /// As given in [`GpuDesc`]; the standalone tools submit to it.
     pub queue: vk::Queue,
+    /// As given in [`GpuDesc`].
     pub queue_family_index: u32,
+    /// The device's limits and identity, read once; voxgi checks requests against the limits.
     pub properties: vk::PhysicalDeviceProperties,
+    /// The device's memory heaps, for the memory budgets of large grids.
     pub memory_properties: vk::PhysicalDeviceMemoryProperties,
     pub(crate) timestamp_valid_bits: u32,
     pub(crate) debug_utils: Option<ash::ext::debug_utils::Device>,
@@ -182,6 +194,7 @@ impl Gpu {
         self.properties.device_type == vk::PhysicalDeviceType::CPU
     }
 
+    /// The device's name as the driver reports it (it labels every benchmark output).
     pub fn device_name(&self) -> String {
         self.properties
             .device_name_as_c_str()
