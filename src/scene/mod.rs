@@ -23,35 +23,47 @@ pub use light::{Light, LightKind};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {
+    /// Model-space position.
     pub position: [f32; 3],
     /// Zero when the source had no normal: the voxelizer then uses the geometric normal.
     pub normal: [f32; 3],
+    /// Texture coordinates, (0, 0) at the image's top-left corner (glTF).
     pub uv: [f32; 2],
 }
 
 /// An indexed triangle list with one material.
 #[derive(Clone, Debug, Default)]
 pub struct Primitive {
+    /// The vertices the indices refer to.
     pub vertices: Vec<Vertex>,
+    /// Three per triangle.
     pub indices: Vec<u32>,
+    /// Index into [`Scene::materials`].
     pub material: usize,
 }
 
+/// Primitives that are placed together.
 #[derive(Clone, Debug, Default)]
 pub struct Mesh {
+    /// A name for messages (the glTF name, or one made up).
     pub name: String,
+    /// Its parts, one material each.
     pub primitives: Vec<Primitive>,
 }
 
 /// A mesh placed in the world.
 #[derive(Clone, Copy, Debug)]
 pub struct Instance {
+    /// Index into [`Scene::meshes`].
     pub mesh: usize,
+    /// Model to world.
     pub transform: Mat4,
 }
 
+/// glTF's alpha modes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum AlphaMode {
+    /// Every texel is surface.
     Opaque,
     /// Texels with alpha below the cutoff are holes.
     Mask,
@@ -59,21 +71,30 @@ pub enum AlphaMode {
     Blend,
 }
 
+/// A glTF metallic-roughness material, as far as voxgi uses it.
 #[derive(Clone, Debug)]
 pub struct Material {
+    /// A name for messages (the glTF name, or one made up).
     pub name: String,
     /// Linear RGBA factor.
     pub base_color: Vec4,
+    /// Index into [`Scene::textures`] (sRGB), multiplied with `base_color`.
     pub base_color_texture: Option<usize>,
     /// Linear RGB, already multiplied by KHR_materials_emissive_strength.
     pub emissive: Vec3,
+    /// Index into [`Scene::textures`] (sRGB), multiplied with `emissive`.
     pub emissive_texture: Option<usize>,
     /// glTF metallic and roughness factors, multiplied by the texture's blue and green channels.
     pub metallic: f32,
+    /// glTF roughness factor (the specular cone's width is roughness²).
     pub roughness: f32,
+    /// Index into [`Scene::textures`] (linear): blue is metallic, green roughness.
     pub metallic_roughness_texture: Option<usize>,
+    /// How the base colour's alpha cuts the surface.
     pub alpha_mode: AlphaMode,
+    /// With [`AlphaMode::Mask`], texels below this alpha are holes.
     pub alpha_cutoff: f32,
+    /// glTF's flag, kept for the record: voxgi treats every surface as two-sided.
     pub double_sided: bool,
 }
 
@@ -97,10 +118,14 @@ impl Default for Material {
     }
 }
 
+/// Texture addressing outside [0, 1].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Wrap {
+    /// Tile the texture.
     Repeat,
+    /// Tile it, mirroring every other copy.
     MirroredRepeat,
+    /// Repeat the edge texels.
     ClampToEdge,
 }
 
@@ -116,38 +141,52 @@ pub enum ColorSpace {
 /// A decoded texture with its sampler settings.
 #[derive(Clone, Debug)]
 pub struct Texture {
+    /// A name for messages (the glTF name, or one made up).
     pub name: String,
+    /// Texels along x.
     pub width: u32,
+    /// Texels along y.
     pub height: u32,
     /// Tightly packed RGBA8 in `color_space`, linear alpha.
     pub rgba8: Arc<Vec<u8>>,
+    /// How `rgba8`'s colour channels are encoded.
     pub color_space: ColorSpace,
+    /// Addressing along u and v.
     pub wrap: [Wrap; 2],
+    /// Bilinear magnification (false: nearest), from the glTF sampler.
     pub linear_filter: bool,
 }
 
+/// An axis-aligned box.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {
+    /// The smallest corner.
     pub min: Vec3,
+    /// The largest corner.
     pub max: Vec3,
 }
 
 impl Aabb {
+    /// Contains nothing; growing it by a point gives that point.
     pub const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
 
+    /// Extends the box to contain `p`.
     pub fn grow(&mut self, p: Vec3) {
         self.min = self.min.min(p);
         self.max = self.max.max(p);
     }
 
+    /// Whether the box contains no point.
     pub fn is_empty(&self) -> bool {
         self.min.cmpgt(self.max).any()
     }
 
+    /// Edge lengths.
     pub fn size(&self) -> Vec3 {
         self.max - self.min
     }
 
+    /// The centre point.
     pub fn center(&self) -> Vec3 {
         (self.min + self.max) * 0.5
     }
@@ -156,15 +195,21 @@ impl Aabb {
 /// A loaded scene. Everything the loader skipped is listed in `warnings`.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
+    /// A name for messages (the glTF name, or one made up).
     pub name: String,
+    /// Meshes, placed by `instances`.
     pub meshes: Vec<Mesh>,
+    /// Every placement of a mesh in the world.
     pub instances: Vec<Instance>,
+    /// Materials the primitives index.
     pub materials: Vec<Material>,
+    /// Decoded textures the materials index.
     pub textures: Vec<Texture>,
     /// `KHR_lights_punctual` lights, placed in the world.
     pub lights: Vec<Light>,
     /// Cameras placed by nodes, in the order of the glTF camera they use.
     pub cameras: Vec<Camera>,
+    /// What the loader skipped or ignored, one line each.
     pub warnings: Vec<String>,
 }
 
@@ -257,6 +302,7 @@ impl Scene {
         self.instances.iter().filter_map(|instance| self.meshes.get(instance.mesh).map(|mesh| (instance, mesh)))
     }
 
+    /// Triangles over every placed mesh.
     pub fn triangle_count(&self) -> usize {
         self.placed_meshes().map(|(_, mesh)| mesh.primitives.iter().map(|p| p.indices.len() / 3).sum::<usize>()).sum()
     }
