@@ -9,9 +9,12 @@ use super::Aabb;
 /// Extra room around a scene framed by [`Camera::framing`], as a fraction of its size.
 const FRAMING_MARGIN: f32 = 0.05;
 
+/// A pinhole camera: position, view direction, up and vertical field of view.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
+    /// A name for messages (the glTF camera's, or how it was made).
     pub name: String,
+    /// The eye, world units.
     pub position: Vec3,
     /// Unit view direction.
     pub forward: Vec3,
@@ -43,6 +46,8 @@ impl Camera {
         camera
     }
 
+    /// Why the camera cannot be used (non-finite values, a view direction or up vector that is not
+    /// unit length, a vertical field of view outside (0, π)), if it cannot.
     pub fn validate(&self) -> Result<(), String> {
         let finite = self.position.is_finite() && self.forward.is_finite() && self.up.is_finite();
         if !finite {

@@ -10,6 +10,7 @@ pub const LIGHT_POSITION: Vec3 = Vec3::new(0.0, 0.9, 0.0);
 /// The lamp's radiance (17, 12, 4) over its 0.5 x 0.5 area gives it an intensity of
 /// L * A = (4.25, 3, 1) straight down; the point light matches that.
 pub const LIGHT_INTENSITY: f32 = 4.25;
+/// The point light's colour: the lamp's radiance (17, 12, 4) normalised to red.
 pub const LIGHT_COLOR: Vec3 = Vec3::new(1.0, 12.0 / 17.0, 4.0 / 17.0);
 
 fn diffuse(name: &str, rgb: Vec3) -> Material {

@@ -16,11 +16,17 @@ use crate::vk::{Buffer, Gpu, Image, barrier, color_layers};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuMaterial {
+    /// Linear RGBA factor.
     pub base_color: [f32; 4],
+    /// Linear RGB emission (w unused).
     pub emissive: [f32; 4],
+    /// Alpha below which a masked texel is a hole.
     pub alpha_cutoff: f32,
+    /// `VOXGI_ALPHA_*` of glsl/material.glsl.
     pub alpha_mode: u32,
+    /// glTF metallic factor.
     pub metallic: f32,
+    /// glTF roughness factor.
     pub roughness: f32,
 }
 
@@ -32,6 +38,7 @@ pub struct VertexInput {
 }
 
 impl VertexInput {
+    /// The layout of [`crate::scene::Vertex`]: position, normal, uv at locations 0, 1, 2.
     pub fn new() -> Self {
         let attribute =
             |location, format, offset| vk::VertexInputAttributeDescription { location, binding: 0, format, offset };
@@ -56,6 +63,7 @@ impl VertexInput {
         input
     }
 
+    /// The pipeline state describing it (borrows `self`).
     pub fn state(&self) -> vk::PipelineVertexInputStateCreateInfo<'_> {
         vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&self.bindings)
@@ -72,10 +80,15 @@ impl Default for VertexInput {
 /// One indexed draw: a primitive of an instance.
 #[derive(Clone, Copy, Debug)]
 pub struct DrawCommand {
+    /// First index in the shared index buffer.
     pub first_index: u32,
+    /// Indices drawn (three per triangle).
     pub index_count: u32,
+    /// Added to every index (the primitive's first vertex).
     pub vertex_offset: i32,
+    /// Index into the material buffer and the material textures.
     pub material: u32,
+    /// Model to world.
     pub transform: Mat4,
     /// The columns of the inverse transpose of `transform`'s 3x3 part, padded to vec4 as the
     /// shaders' push constants take them: normals to world space.
@@ -90,17 +103,27 @@ fn normal_to_world(transform: Mat4) -> [[f32; 4]; 3] {
 /// Texture and sampler a material samples; absent textures share a 1x1 white one.
 #[derive(Clone, Copy, Debug)]
 pub struct MaterialTextures {
+    /// Base colour (sRGB), or a white stand-in.
     pub base_color: (vk::ImageView, vk::Sampler),
+    /// Emission (sRGB), or a white stand-in.
     pub emissive: (vk::ImageView, vk::Sampler),
+    /// Metallic (blue) and roughness (green), or a white stand-in.
     pub metallic_roughness: (vk::ImageView, vk::Sampler),
 }
 
+/// A scene uploaded for drawing: one vertex buffer and one index buffer holding every
+/// primitive, the materials, their textures with mip chains, and one draw per placed primitive.
 pub struct GpuScene {
     gpu: Arc<Gpu>,
+    /// Every primitive's vertices, back to back.
     pub vertex_buffer: Buffer,
+    /// Every primitive's indices, back to back (relative to its first vertex).
     pub index_buffer: Buffer,
+    /// The [`GpuMaterial`]s.
     pub material_buffer: Buffer,
+    /// Per material, its sampled textures.
     pub material_textures: Vec<MaterialTextures>,
+    /// One per placed primitive.
     pub draws: Vec<DrawCommand>,
     /// The brightest emissive channel, to normalise stored emission; 0 without emitters.
     pub max_emission: f32,
@@ -213,6 +236,7 @@ impl GpuScene {
         })
     }
 
+    /// GPU memory held by the textures and their mip chains.
     pub fn texture_bytes(&self) -> u64 {
         self.textures.iter().map(Image::bytes).sum()
     }

@@ -3,6 +3,7 @@
 
 use glam::Vec3;
 
+/// The three `KHR_lights_punctual` types.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LightKind {
     /// Radiates C·I per steradian in every direction.
@@ -17,7 +18,9 @@ pub enum LightKind {
 /// A light placed in the world.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Light {
+    /// A name for messages.
     pub name: String,
+    /// Point, spot or directional.
     pub kind: LightKind,
     /// Linear RGB colour C.
     pub color: Vec3,
@@ -27,12 +30,14 @@ pub struct Light {
     /// Distance at which a point or spot light's window falls to zero (glTF `range`); `None`:
     /// no cutoff.
     pub range: Option<f32>,
+    /// World position (point and spot lights).
     pub position: Vec3,
     /// Unit direction the light shines along (glTF: the node's −Z axis).
     pub direction: Vec3,
 }
 
 impl Light {
+    /// A point light without a range cutoff.
     pub fn point(name: &str, position: Vec3, color: Vec3, intensity: f32) -> Self {
         Self {
             name: name.into(),
@@ -45,6 +50,7 @@ impl Light {
         }
     }
 
+    /// A directional light shining along `direction` (normalised here).
     pub fn directional(name: &str, direction: Vec3, color: Vec3, intensity: f32) -> Self {
         Self {
             name: name.into(),

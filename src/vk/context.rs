@@ -34,9 +34,11 @@ pub struct ValidationCounts {
 }
 
 impl ValidationCounts {
+    /// Messages of error severity the validation layer reported so far.
     pub fn errors(&self) -> u32 {
         self.errors.load(Ordering::SeqCst)
     }
+    /// Messages of warning severity the validation layer reported so far.
     pub fn warnings(&self) -> u32 {
         self.warnings.load(Ordering::SeqCst)
     }
@@ -82,6 +84,7 @@ unsafe extern "system" fn on_validation_message(
 }
 
 impl Context {
+    /// Creates an instance (with the validation layer and a counting messenger when asked), picks the best device that has what voxgi needs (a discrete GPU first, lavapipe last) and creates it with a graphics + compute queue and an allocator.
     pub fn new(options: &ContextOptions) -> Result<Self> {
         // SAFETY: loading the system Vulkan loader has no preconditions beyond its presence.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;
@@ -188,10 +191,12 @@ impl Context {
         }
     }
 
+    /// The device every voxgi object is created on.
     pub fn gpu(&self) -> &Arc<Gpu> {
         self.gpu.as_ref().expect("set in Context::new")
     }
 
+    /// What the validation layer has reported (all zero without validation).
     pub fn validation(&self) -> &ValidationCounts {
         &self.counts
     }
