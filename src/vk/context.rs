@@ -84,7 +84,9 @@ unsafe extern "system" fn on_validation_message(
 }
 
 impl Context {
-    /// Creates an instance (with the validation layer and a counting messenger when asked), picks the best device that has what voxgi needs (a discrete GPU first, lavapipe last) and creates it with a graphics + compute queue and an allocator.
+    /// Creates an instance (with the validation layer and a counting messenger when asked),
+    /// picks the best device that has what voxgi needs (a discrete GPU first, a CPU driver such
+    /// as lavapipe last) and creates it with a graphics + compute queue and an allocator.
     pub fn new(options: &ContextOptions) -> Result<Self> {
         // SAFETY: loading the system Vulkan loader has no preconditions beyond its presence.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;

@@ -10,12 +10,15 @@ use crate::error::{Error, Result, VkResultExt};
 /// A buffer and its memory; released when dropped. The GPU must be done with it by then.
 pub struct Buffer {
     gpu: Arc<Gpu>,
+    /// The Vulkan handle.
     pub raw: vk::Buffer,
+    /// Bytes.
     pub size: u64,
     allocation: Option<Allocation>,
 }
 
 impl Buffer {
+    /// Creates a buffer of `size` bytes in `location` memory, named `name` for debuggers.
     pub fn new(
         gpu: &Arc<Gpu>,
         name: &str,
@@ -136,14 +139,19 @@ impl Drop for Buffer {
 /// What to create: a 2D, 2D-array or 3D image with its mip levels.
 #[derive(Clone, Copy, Debug)]
 pub struct ImageDesc {
+    /// 2D or 3D.
     pub image_type: vk::ImageType,
+    /// Texels of the top level.
     pub extent: vk::Extent3D,
+    /// The texel format.
     pub format: vk::Format,
+    /// Levels, the top one included.
     pub mip_levels: u32,
     /// Layers of a 2D image.
     pub array_layers: u32,
     /// View the image as a 2D array (whatever its layer count), with a 2D view per layer.
     pub array: bool,
+    /// How the image will be used.
     pub usage: vk::ImageUsageFlags,
 }
 
@@ -167,7 +175,9 @@ impl ImageDesc {
 /// in, so that a [`crate::vk::pass_list::PassList`] can transition it.
 pub struct Image {
     gpu: Arc<Gpu>,
+    /// The Vulkan handle.
     pub raw: vk::Image,
+    /// A view of every level and layer.
     pub view: vk::ImageView,
     /// One 2D view per layer of an array image (empty otherwise), for rendering into a layer.
     pub layer_views: Vec<vk::ImageView>,
@@ -181,6 +191,7 @@ pub struct Image {
 }
 
 impl Image {
+    /// Creates a single-layer image (see [`Image::with_desc`]).
     pub fn new(
         gpu: &Arc<Gpu>,
         name: &str,
@@ -223,6 +234,8 @@ impl Image {
         Ok(image)
     }
 
+    /// Creates the image `desc` describes, with its views, in device-local memory, named `name`
+    /// for debuggers; it starts in `UNDEFINED` layout.
     pub fn with_desc(gpu: &Arc<Gpu>, name: &str, desc: &ImageDesc) -> Result<Self> {
         let device = &gpu.device;
         let info = vk::ImageCreateInfo::default()
@@ -299,6 +312,7 @@ impl Image {
         unsafe { self.gpu.device.create_image_view(&info, None) }.vk("vkCreateImageView")
     }
 
+    /// GPU memory the image's allocation holds.
     pub fn bytes(&self) -> u64 {
         self.allocation.as_ref().map_or(0, |a| a.size())
     }

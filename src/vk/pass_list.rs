@@ -120,10 +120,12 @@ enum Target<'a> {
 }
 
 impl<'a> Use<'a> {
+    /// The pass touches `buffer` this way.
     pub fn buffer(buffer: &'a Buffer, access: Access) -> Self {
         Self { target: Target::Buffer(buffer), access, discard: false }
     }
 
+    /// The pass touches `image` this way (and needs the layout `access` implies).
     pub fn image(image: &'a Image, access: Access) -> Self {
         Self { target: Target::Image(image), access, discard: false }
     }
@@ -227,6 +229,7 @@ fn dependency(
 /// A pass that was recorded, or skipped with the reason.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PassRecord {
+    /// The pass's name, also its debug label and timing name.
     pub name: String,
     /// `None` when the pass was recorded.
     pub skipped: Option<String>,
@@ -336,6 +339,7 @@ impl<'p> PassList<'p> {
         waited.map(|()| elapsed)
     }
 
+    /// The command buffer the list records into (for a host-timed list, the current pass's).
     pub fn command_buffer(&self) -> vk::CommandBuffer {
         self.cmd
     }
@@ -375,6 +379,7 @@ impl<'p> PassList<'p> {
         &self.records
     }
 
+    /// Ends the list: every pass recorded or skipped, in order, with the reasons for skipping.
     pub fn finish(mut self) -> Vec<PassRecord> {
         std::mem::take(&mut self.records)
     }

@@ -14,7 +14,9 @@ pub const MAX_SCOPES: u32 = 1024;
 /// Time the GPU spent in one named pass.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PassTiming {
+    /// The pass's name.
     pub name: String,
+    /// Time between its timestamps.
     pub milliseconds: f64,
 }
 
@@ -79,6 +81,7 @@ impl Profiler {
         }
     }
 
+    /// Opens a timed scope (a debug label and a timestamp) in `cmd`; a frame holds at most `MAX_SCOPES`.
     pub fn begin(&mut self, cmd: vk::CommandBuffer, name: &str) -> Result<Scope> {
         let frame = &mut self.frames[self.current];
         let index = frame.scopes.len() as u32;
@@ -97,6 +100,7 @@ impl Profiler {
         Ok(Scope(index))
     }
 
+    /// Closes `scope` with its second timestamp and ends its label.
     pub fn end(&mut self, cmd: vk::CommandBuffer, scope: Scope) {
         self.write_timestamp(cmd, 2 * scope.0 + 1);
         self.gpu.end_label(cmd);
