@@ -28,11 +28,14 @@ pub const ATTRIBUTE_QUANTIZATION: u32 = 255;
 
 /// Bits of `VoxelizeParams::attribute_flags`.
 pub const ATTRIBUTE_ALBEDO: u32 = 1;
+/// See `ATTRIBUTE_ALBEDO`.
 pub const ATTRIBUTE_NORMAL: u32 = 2;
+/// See `ATTRIBUTE_ALBEDO`.
 pub const ATTRIBUTE_EMISSION: u32 = 4;
 
 /// Where the voxelizer writes: dense images, or one record per covered voxel in a list.
 pub const OUTPUT_DENSE: u32 = 0;
+/// One record per covered voxel and triangle (the octree's input).
 pub const OUTPUT_FRAGMENTS: u32 = 1;
 /// Dense images holding each attribute as one packed RGBA8 running mean, its count in alpha.
 pub const OUTPUT_DENSE_RUNNING_MEAN: u32 = 2;
@@ -59,6 +62,7 @@ pub const NODE_FLAG: u32 = 0x8000_0000;
 /// sums each for normal and emission. Three buffers rather than one, so that each stays within
 /// maxStorageBufferRange (128 MiB on lavapipe) for millions of leaves.
 pub const LEAF_COUNT_ALBEDO_WORDS: u32 = 4;
+/// See `LEAF_COUNT_ALBEDO_WORDS`.
 pub const LEAF_SUM_WORDS: u32 = 3;
 
 /// A ray crosses at most 3 * 2^k cells of level k, so the cells it can step through on all
@@ -80,6 +84,7 @@ pub const BRICK_SIZE: u32 = 3;
 
 /// Bits of `OctreePush::brick_flags`: the pool has an emission / a normal image to fill.
 pub const BRICK_EMISSION: u32 = 1;
+/// See `BRICK_EMISSION`.
 pub const BRICK_NORMAL: u32 = 2;
 
 /// Directions of directional opacity and anisotropic radiance: +x, -x, +y, -y, +z, -z (what a
@@ -88,11 +93,14 @@ pub const OPACITY_FACES: u32 = 6;
 
 /// Material alpha modes as the shaders see them.
 pub const ALPHA_OPAQUE: u32 = 0;
+/// See `ALPHA_OPAQUE`.
 pub const ALPHA_MASK: u32 = 1;
 
 /// Punctual light kinds as the shaders see them (`GpuLight::kind`).
 pub const LIGHT_POINT: u32 = 0;
+/// See `LIGHT_POINT`.
 pub const LIGHT_SPOT: u32 = 1;
+/// See `LIGHT_POINT`.
 pub const LIGHT_DIRECTIONAL: u32 = 2;
 
 /// The most lights one frame shades and injects: each takes up to six shadow and light-view
@@ -101,12 +109,19 @@ pub const MAX_LIGHTS: u32 = 16;
 
 /// What the composite writes into the frame's output images (`FrameConstants::output`).
 pub const FRAME_OUTPUT_FINAL: u32 = 0;
+/// See `FRAME_OUTPUT_FINAL`.
 pub const FRAME_OUTPUT_AO: u32 = 1;
+/// See `FRAME_OUTPUT_FINAL`.
 pub const FRAME_OUTPUT_DIRECT: u32 = 2;
+/// See `FRAME_OUTPUT_FINAL`.
 pub const FRAME_OUTPUT_INDIRECT: u32 = 3;
+/// See `FRAME_OUTPUT_FINAL`.
 pub const FRAME_OUTPUT_SPECULAR: u32 = 4;
+/// See `FRAME_OUTPUT_FINAL`.
 pub const FRAME_OUTPUT_ALBEDO: u32 = 5;
+/// See `FRAME_OUTPUT_FINAL`.
 pub const FRAME_OUTPUT_NORMAL: u32 = 6;
+/// See `FRAME_OUTPUT_FINAL`.
 pub const FRAME_OUTPUT_DEPTH: u32 = 7;
 
 /// Edge of the square workgroups of the per-pixel and per-texel passes (64 invocations, a
@@ -129,6 +144,7 @@ pub const MAX_CONE_STEPS: u32 = 4096;
 /// (a single diffuse cone, or roughness 1) keeps a finite diameter (tan 85° ≈ 11.4), and to at
 /// least 0.5 degrees, the narrowest specular cone (roughness 0).
 pub const MAX_CONE_HALF_ANGLE: f32 = 85.0 * std::f32::consts::PI / 180.0;
+/// See `MAX_CONE_HALF_ANGLE`.
 pub const MIN_CONE_HALF_ANGLE: f32 = 0.5 * std::f32::consts::PI / 180.0;
 
 /// A cone whose accumulated opacity reaches this sees nothing behind it.

@@ -13,6 +13,8 @@ pub const GRID_PADDING_VOXELS: f64 = 1.5;
 /// Grids coarser than this cannot hold a padded scene.
 pub const MIN_RESOLUTION: u32 = 4;
 
+/// A cubic voxel grid placed in the world: voxel (i, j, k) spans
+/// origin + [i, i + 1] × [j, j + 1] × [k, k + 1] · voxel_size.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Grid {
     /// World position of the grid's minimum corner.
@@ -24,6 +26,9 @@ pub struct Grid {
 }
 
 impl Grid {
+    /// A grid at `origin` with `resolution` voxels of `voxel_size` per axis; refuses a
+    /// non-finite origin, a voxel size that is not finite and positive, and fewer than
+    /// [`MIN_RESOLUTION`] voxels.
     pub fn new(origin: DVec3, voxel_size: f64, resolution: u32) -> Result<Self> {
         if !(origin.is_finite() && voxel_size.is_finite() && voxel_size > 0.0) {
             return Err(Error::InvalidArgument(format!(
@@ -78,6 +83,7 @@ impl Grid {
             .collect()
     }
 
+    /// resolution³.
     pub fn voxel_count(&self) -> u64 {
         u64::from(self.resolution).pow(3)
     }

@@ -7,11 +7,14 @@ use crate::passes::voxelize::{VoxelMode, VoxelizeStats};
 /// Host copy of a voxel grid. Voxel (x, y, z) of the sum images sits at x + n (y + n z).
 #[derive(Clone, Debug)]
 pub struct VoxelData {
+    /// The grid's placement.
     pub grid: Grid,
+    /// The coverage it was voxelized with.
     pub mode: VoxelMode,
     /// The attributes are packed running means (`VoxelOutput::DenseRunningMean`): `sums[3a]`
     /// holds attribute a as RGBA8 with the count in alpha, and there is no `count`.
     pub running_mean: bool,
+    /// Stored emission is relative to this.
     pub emission_scale: f32,
     /// Bit x % 32 of word (x / 32) + w (y + n z), with w = ceil(n / 32) words per row.
     pub occupancy: Vec<u32>,
@@ -19,10 +22,12 @@ pub struct VoxelData {
     pub count: Option<Vec<u32>>,
     /// Quantized sums: albedo rgb, normal xyz (offset binary), emission rgb.
     pub sums: [Option<Vec<u32>>; 9],
+    /// The voxelizer's counters of rare events.
     pub stats: VoxelizeStats,
 }
 
 impl VoxelData {
+    /// Voxels per axis.
     pub fn resolution(&self) -> u32 {
         self.grid.resolution
     }
@@ -36,12 +41,14 @@ impl VoxelData {
         x as usize + n * (y as usize + n * z as usize)
     }
 
+    /// Whether any triangle covers voxel (x, y, z).
     pub fn is_occupied(&self, x: u32, y: u32, z: u32) -> bool {
         let n = self.grid.resolution as usize;
         let word = (x / OCCUPANCY_BITS_PER_WORD) as usize + self.words_per_row() * (y as usize + n * z as usize);
         self.occupancy[word] >> (x % OCCUPANCY_BITS_PER_WORD) & 1 == 1
     }
 
+    /// Occupied voxels in the grid.
     pub fn occupied_count(&self) -> u64 {
         self.occupancy.iter().map(|w| u64::from(w.count_ones())).sum()
     }

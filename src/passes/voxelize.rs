@@ -36,14 +36,18 @@ pub enum VoxelMode {
 /// Which averaged attributes to accumulate besides occupancy.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Attributes {
+    /// Mean base colour.
     pub albedo: bool,
+    /// Mean unit normal.
     pub normal: bool,
     /// Only allocated when the scene has emissive materials.
     pub emission: bool,
 }
 
 impl Attributes {
+    /// Every attribute (emission only where the scene emits).
     pub const ALL: Attributes = Attributes { albedo: true, normal: true, emission: true };
+    /// Occupancy alone.
     pub const NONE: Attributes = Attributes { albedo: false, normal: false, emission: false };
 
     fn flags(self) -> u32 {
@@ -61,13 +65,21 @@ impl Attributes {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct VoxelizeParams {
+    /// Voxels per axis.
     pub resolution: u32,
+    /// `MODE_CONSERVATIVE` or `MODE_THIN`.
     pub mode: u32,
+    /// `ATTRIBUTE_*` bits.
     pub attribute_flags: u32,
+    /// Stored emission is relative to this (the brightest emitter).
     pub emission_scale: f32,
+    /// `OUTPUT_*`.
     pub output_kind: u32,
+    /// Records the fragment list holds.
     pub fragment_capacity: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
+    /// Padding to the GLSL twin's size.
     pub pad1: u32,
 }
 
@@ -75,13 +87,21 @@ pub struct VoxelizeParams {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct VoxelizeStats {
+    /// Degenerate or non-finite triangles dropped.
     pub zero_area_triangles: u32,
+    /// Triangles rasterised by their bounding box because the enlarged edges met ill-conditioned.
     pub enlargement_fallbacks: u32,
+    /// Pixel columns that spanned more than `MAX_COLUMN_VOXELS` voxels (truncated).
     pub column_overflows: u32,
+    /// Contributions dropped after `MAX_CAS_ATTEMPTS` failed compare-and-swaps.
     pub cas_exhausted: u32,
+    /// Contributions dropped because a count had reached its limit.
     pub count_saturated: u32,
+    /// Fragments produced (written up to the list's capacity).
     pub fragment_count: u32,
+    /// Padding to the GLSL twin's size.
     pub pad1: u32,
+    /// Padding to the GLSL twin's size.
     pub pad2: u32,
 }
 
@@ -100,6 +120,7 @@ pub struct VoxelFragment {
 }
 
 impl VoxelFragment {
+    /// The fragment's voxel, unpacked from 10 bits per axis.
     pub fn voxel(&self) -> [u32; 3] {
         let mask = (1 << FRAGMENT_POSITION_BITS) - 1;
         [0, 1, 2].map(|axis| (self.position >> (axis * FRAGMENT_POSITION_BITS)) & mask)
@@ -120,18 +141,27 @@ pub enum VoxelOutput {
     DenseRunningMean,
     /// One [`VoxelFragment`] per covered voxel and triangle, for the sparse octree; holds at most
     /// `capacity` records (the statistics still count the rest, so overflow is detected).
-    FragmentList { capacity: u32 },
+    FragmentList {
+        /// Records the list holds.
+        capacity: u32,
+    },
 }
 
 /// Per-draw push constants; twin of `VoxelizePush` in voxelize_common.glsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct VoxelizePush {
+    /// Model space to grid units, composed in f64.
     pub model_to_grid: [[f32; 4]; 4],
+    /// The inverse transpose of the model's world matrix (columns).
     pub normal_to_world: [[f32; 4]; 3],
+    /// Index into the material buffer.
     pub material_index: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
+    /// Padding to the GLSL twin's size.
     pub pad1: u32,
+    /// Padding to the GLSL twin's size.
     pub pad2: u32,
 }
 
@@ -157,11 +187,15 @@ pub struct Voxelizer {
 /// The voxel images one voxelization writes, with the descriptor sets that bind them to a scene.
 pub struct VoxelGrid {
     gpu: Arc<Gpu>,
+    /// The grid voxelized into.
     pub grid: Grid,
+    /// Conservative or thin coverage.
     pub mode: VoxelMode,
     /// What is actually accumulated (emission is dropped for scenes without emitters).
     pub attributes: Attributes,
+    /// Stored emission is relative to this (the brightest emitter).
     pub emission_scale: f32,
+    /// Dense images, running means or a fragment list.
     pub output: VoxelOutput,
     occupancy: Option<Image>,
     count: Option<Image>,
@@ -178,6 +212,7 @@ pub struct VoxelGrid {
 }
 
 impl Voxelizer {
+    /// Compiles the voxelization pipeline.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let device = &gpu.device;
         let storage_image = vk::DescriptorType::STORAGE_IMAGE;
