@@ -20,17 +20,25 @@ use crate::vk::{Buffer, Gpu};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuLight {
+    /// World position (point and spot lights).
     pub position: [f32; 3],
+    /// `LIGHT_POINT`, `LIGHT_SPOT` or `LIGHT_DIRECTIONAL`.
     pub kind: u32,
+    /// The unit direction the light shines along.
     pub direction: [f32; 3],
     /// 0: no cutoff.
     pub range: f32,
     /// C * I.
     pub intensity: [f32; 3],
+    /// Its first layer in the light-view arrays.
     pub first_view: u32,
+    /// 1 / (cos inner − cos outer), for the spot falloff.
     pub spot_scale: f32,
+    /// −cos outer × `spot_scale`.
     pub spot_offset: f32,
+    /// 6 for a cube of views, else 1.
     pub view_count: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
 }
 
@@ -38,14 +46,21 @@ pub struct GpuLight {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuLightView {
+    /// World to clip, reverse depth.
     pub view_proj: [[f32; 4]; 4],
+    /// Clip to world.
     pub inverse_view_proj: [[f32; 4]; 4],
+    /// xyz: the view's origin (perspective views).
     pub eye: [f32; 4],
+    /// xyz: the view axis.
     pub forward: [f32; 4],
     /// World size of a texel: times the view depth for perspective views, as is otherwise.
     pub texel_scale: f32,
+    /// 1 for perspective views, 0 for orthographic ones.
     pub perspective: u32,
+    /// The light the view belongs to.
     pub light: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
 }
 
@@ -166,16 +181,24 @@ fn gpu_view(view_proj: DMat4, eye: DVec3, forward: DVec3, texel: f64, perspectiv
 pub struct Lighting {
     /// The lights the table and the maps describe.
     pub lights: Vec<Light>,
+    /// The lights as the shaders read them.
     pub table: Vec<GpuLight>,
+    /// Every light's views.
     pub views: Vec<GpuLightView>,
+    /// `table` on the GPU.
     pub light_buffer: Buffer,
+    /// `views` on the GPU.
     pub view_buffer: Buffer,
+    /// The shadow and light-view maps, a layer per view.
     pub maps: LightMaps,
     /// The maps hold the current views (they are rendered once per change of the lights).
     pub maps_rendered: bool,
 }
 
 impl Lighting {
+    /// Lays out the views of `lights` over a scene within `bounds` and allocates maps of
+    /// `map_size`² texels (with the normal and colour layers injection reads when
+    /// `injection_maps`).
     pub fn new(gpu: &Arc<Gpu>, lights: &[Light], bounds: &Aabb, map_size: u32, injection_maps: bool) -> Result<Self> {
         if lights.len() > MAX_LIGHTS as usize {
             return Err(Error::Limit {
@@ -208,6 +231,7 @@ impl Lighting {
         self.lights == lights && self.maps.size == map_size && (self.maps.has_injection_maps() || !injection_maps)
     }
 
+    /// The light table and views, for the passes that bind them.
     pub fn buffers(&self) -> LightBuffers<'_> {
         LightBuffers { lights: &self.light_buffer, views: &self.view_buffer, maps: &self.maps }
     }

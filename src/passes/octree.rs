@@ -21,9 +21,13 @@ const MAX_LEVELS: usize = OCTREE_MAX_LEVELS as usize;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct OctreeLevel {
+    /// Index of the level's first node in the pool.
     pub first_node: u32,
+    /// Nodes the level holds.
     pub node_count: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
+    /// Padding to the GLSL twin's size.
     pub pad1: u32,
 }
 
@@ -31,9 +35,13 @@ pub struct OctreeLevel {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct DispatchArgs {
+    /// Workgroups along x.
     pub x: u32,
+    /// Workgroups along y.
     pub y: u32,
+    /// Workgroups along z.
     pub z: u32,
+    /// Padding to 16 bytes.
     pub pad: u32,
 }
 
@@ -43,11 +51,17 @@ pub struct DispatchArgs {
 pub struct OctreeState {
     /// Tiles of 8 nodes requested, including any the pool could not hold.
     pub tile_count: u32,
+    /// Fragments the voxelizer wrote.
     pub fragment_count: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
+    /// Padding to the GLSL twin's size.
     pub pad1: u32,
+    /// Dispatch size over every fragment.
     pub fragment_dispatch: DispatchArgs,
+    /// Where each level's nodes are.
     pub levels: [OctreeLevel; MAX_LEVELS],
+    /// Dispatch size over each level's nodes, written by the args pass.
     pub level_dispatch: [DispatchArgs; MAX_LEVELS],
 }
 
@@ -55,13 +69,21 @@ pub struct OctreeState {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct OctreePush {
+    /// The level a pass works on.
     pub level: u32,
+    /// log2 of the grid resolution.
     pub leaf_level: u32,
+    /// Tiles the node pool holds.
     pub tile_capacity: u32,
+    /// Records the fragment list holds.
     pub fragment_capacity: u32,
+    /// Leaves the accumulators hold.
     pub leaf_capacity: u32,
+    /// `BRICK_*` bits: which optional brick images to fill.
     pub brick_flags: u32,
+    /// Padding to the GLSL twin's size.
     pub pad1: u32,
+    /// Padding to the GLSL twin's size.
     pub pad2: u32,
 }
 
@@ -108,7 +130,9 @@ pub struct Octree {
 /// An octree read back to the host.
 #[derive(Clone, Debug)]
 pub struct OctreeData {
+    /// log2 of the grid resolution.
     pub leaf_level: u32,
+    /// The build's state as the GPU left it.
     pub state: OctreeState,
     /// Child word per node (index of the first child, 0 for none).
     pub nodes: Vec<u32>,
@@ -118,6 +142,7 @@ pub struct OctreeData {
 }
 
 impl OctreeBuilder {
+    /// Compiles the build's pipelines.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let compute = vk::ShaderStageFlags::COMPUTE;
         let storage = vk::DescriptorType::STORAGE_BUFFER;
@@ -390,10 +415,12 @@ impl Octree {
         self.set
     }
 
+    /// GPU memory of the leaf accumulators and the build state.
     pub fn scratch_bytes(&self) -> u64 {
         self.leaf_count_albedo.size + self.leaf_normal.size + self.leaf_emission.size + self.state.size
     }
 
+    /// Reads the nodes in use and their values back (after the build completed).
     pub fn download(&self) -> Result<OctreeData> {
         let state = self.read_state()?;
         let used = (1 + 8 * u64::from(state.tile_count.min(self.tile_capacity))) as usize;
@@ -449,10 +476,12 @@ impl OctreeData {
         unpack_unorm4x8(self.values[node][0])
     }
 
+    /// The node's mean normal in offset binary, unpacked from RGBA8.
     pub fn normal(&self, node: usize) -> [f32; 4] {
         unpack_unorm4x8(self.values[node][1])
     }
 
+    /// The node's mean emission relative to the scene's brightest emitter, unpacked from RGBA8.
     pub fn emission(&self, node: usize) -> [f32; 4] {
         unpack_unorm4x8(self.values[node][2])
     }

@@ -19,10 +19,13 @@ use crate::vk::{Buffer, Gpu};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct RaycastRay {
+    /// Start, grid units.
     pub origin: [f32; 3],
     /// Cells of this level count as the surface (the leaf level for full detail).
     pub level: u32,
+    /// Direction of travel.
     pub direction: [f32; 3],
+    /// Farthest `t` that counts.
     pub max_t: f32,
 }
 
@@ -34,22 +37,30 @@ pub struct RaycastHit {
     pub t: f32,
     /// [`RaycastHit::MISS`] when nothing was hit.
     pub node: u32,
+    /// The level of the hit cell.
     pub level: u32,
+    /// Cells the trace stepped through.
     pub steps: u32,
+    /// The hit cell's x at its level.
     pub cell_x: u32,
+    /// The hit cell's y at its level.
     pub cell_y: u32,
+    /// The hit cell's z at its level.
     pub cell_z: u32,
     /// 1 if the trace stopped at TRACE_STEP_LIMIT.
     pub exhausted: u32,
 }
 
 impl RaycastHit {
+    /// `node` of a ray that hit nothing.
     pub const MISS: u32 = u32::MAX;
 
+    /// Whether the ray hit a cell.
     pub fn is_hit(&self) -> bool {
         self.node != Self::MISS
     }
 
+    /// The hit cell's coordinates at its level.
     pub fn cell(&self) -> [u32; 3] {
         [self.cell_x, self.cell_y, self.cell_z]
     }
@@ -59,12 +70,17 @@ impl RaycastHit {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct RaycastPush {
+    /// Rays in the buffer.
     pub ray_count: u32,
+    /// log2 of the grid resolution.
     pub leaf_level: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
+    /// Padding to the GLSL twin's size.
     pub pad1: u32,
 }
 
+/// Casts rays through a built octree on the GPU (tests and pictures).
 pub struct OctreeRaycaster {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
@@ -74,6 +90,7 @@ pub struct OctreeRaycaster {
 }
 
 impl OctreeRaycaster {
+    /// Compiles the ray-casting pipeline.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let compute = vk::ShaderStageFlags::COMPUTE;
         let mut objects = PassObjects::new(gpu);
