@@ -45,6 +45,7 @@ pub enum BrickAttribute {
 /// Which brick images a pool holds besides albedo (whose opacity every lookup needs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BrickImages {
+    /// Mean normals (the GI frame does not read them).
     pub normal: bool,
     /// Only useful for scenes with emitters.
     pub emission: bool,
@@ -55,8 +56,11 @@ pub struct BrickPool {
     gpu: Arc<Gpu>,
     /// Bricks the pool holds: one per node above the leaf level.
     pub bricks: u32,
+    /// Premultiplied albedo and opacity (RGBA8).
     pub albedo: Image,
+    /// Mean normals, when asked for.
     pub normal: Option<Image>,
+    /// Emission, for scenes with emitters.
     pub emission: Option<Image>,
     /// Directional opacity (R8), the six faces side by side along x.
     pub opacity: Image,
@@ -66,6 +70,7 @@ pub struct BrickPool {
 }
 
 impl BrickBuilder {
+    /// Compiles the brick fill, sharing the octree build's descriptor layout.
     pub fn new(gpu: &Arc<Gpu>, octree_builder: &OctreeBuilder) -> Result<Self> {
         let compute = vk::ShaderStageFlags::COMPUTE;
         let mut objects = PassObjects::new(gpu);
@@ -244,6 +249,7 @@ impl BrickPool {
         Ok(pool)
     }
 
+    /// Every image it holds.
     pub fn images(&self) -> impl Iterator<Item = &Image> {
         [&self.albedo, &self.opacity].into_iter().chain(self.normal.iter()).chain(self.emission.iter())
     }
@@ -253,6 +259,7 @@ impl BrickPool {
         self.sampler
     }
 
+    /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
         self.images().map(Image::bytes).sum()
     }
@@ -287,7 +294,9 @@ impl Drop for BrickPool {
 
 /// A brick pool read back to the host.
 pub struct BrickData {
+    /// Texels of the pool image.
     pub extent: [u32; 3],
+    /// Every texel, x fastest.
     pub texels: Vec<[u8; 4]>,
 }
 

@@ -13,6 +13,8 @@ use crate::shaders;
 use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 
+/// Combines direct light, AO × indirect, specular and emission, applies exposure and tone mapping,
+/// and writes the linear output and the display image.
 pub struct CompositePass {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
@@ -24,14 +26,18 @@ pub struct CompositePass {
 /// did not compute it.
 #[derive(Clone, Copy)]
 pub struct CompositeInputs<'a> {
+    /// Direct diffuse radiance.
     pub direct: &'a Image,
     /// rgb indirect diffuse, a AO.
     pub diffuse: &'a Image,
+    /// The specular cone's radiance.
     pub specular: &'a Image,
+    /// The G-buffer's emission.
     pub emission: &'a Image,
 }
 
 impl CompositePass {
+    /// Compiles the pass's pipelines from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let storage = vk::DescriptorType::STORAGE_IMAGE;

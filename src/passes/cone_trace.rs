@@ -173,6 +173,7 @@ pub struct ConePush {
     pub faces: u32,
     /// 1 when the traced faces hold opacity alone (in red): AO from the static structure.
     pub opacity_only: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
 }
 
@@ -181,10 +182,15 @@ pub struct ConePush {
 /// the directional opacity (in red).
 #[derive(Clone, Copy)]
 pub struct TracedStructure<'a> {
+    /// Bricks or lattice atlas.
     pub image: &'a Image,
+    /// Trilinear, clamped.
     pub sampler: vk::Sampler,
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
     pub faces: u32,
+    /// The image holds directional opacity alone (AO from the static structure).
     pub opacity_only: bool,
+    /// The octree whose nodes locate the bricks (`None` for the dense lattice).
     pub octree: Option<&'a Octree>,
 }
 
@@ -223,6 +229,7 @@ pub struct ConeTracePass {
 }
 
 impl ConeTracePass {
+    /// Compiles the pass's pipelines from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let uniform = vk::DescriptorType::UNIFORM_BUFFER;

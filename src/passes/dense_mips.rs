@@ -21,16 +21,20 @@ use crate::vk::{Access, Gpu, Image, PassList, Use};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct DenseMipPush {
+    /// The level a pass writes.
     pub level: u32,
+    /// log2 of the grid resolution.
     pub leaf_level: u32,
     /// 1 when the grid's albedo is a packed running mean (`VoxelOutput::DenseRunningMean`).
     pub running_mean: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
 }
 
 /// Edge of the mip pass's 3D workgroup (local_size in dense_mips.comp).
 const MIP_GROUP_EDGE: u32 = 4;
 
+/// Builds the dense grid's pyramid and directional opacity from its voxel images.
 pub struct DenseMipBuilder {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
@@ -67,16 +71,22 @@ pub enum LatticeSource<'a> {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct DenseOpacityPush {
+    /// The level a pass writes.
     pub level: u32,
+    /// log2 of the grid resolution.
     pub leaf_level: u32,
+    /// The direction a pass works on.
     pub face: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
 }
 
 /// The pyramid of one dense grid: mip m holds level leaf_level - m; and its directional opacity.
 pub struct DenseMips {
     gpu: Arc<Gpu>,
+    /// log2 of the grid resolution.
     pub leaf_level: u32,
+    /// Premultiplied albedo and opacity (RGBA8), mip m holding level leaf_level − m.
     pub image: Image,
     /// Per face, the opacity a ray travelling that way sees (R8), from level leaf_level - 1 up.
     pub opacity: FacePyramids,
@@ -94,12 +104,15 @@ pub struct DenseMips {
 /// leaves and every face, the filtered values at the corners of the level's lattice, in one 3D
 /// image, so that a lookup is one trilinear fetch as in an octree brick.
 pub struct DenseLattice {
+    /// The atlas: every level's corner lattice for every face.
     pub image: Image,
     pub faces: u32,
+    /// log2 of the grid resolution.
     pub leaf_level: u32,
 }
 
 impl DenseLattice {
+    /// Allocates storage for a grid of `resolution`³ with `faces` directions.
     pub fn new(gpu: &Arc<Gpu>, name: &str, resolution: u32, format: vk::Format, faces: u32) -> Result<Self> {
         if !resolution.is_power_of_two() || resolution < 2 {
             return Err(Error::InvalidArgument(format!(
@@ -126,6 +139,7 @@ impl DenseLattice {
         Ok(Self { image, faces, leaf_level })
     }
 
+    /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
         self.image.bytes()
     }
@@ -141,13 +155,16 @@ impl DenseLattice {
 /// radiance above the (isotropic) leaves.
 pub struct FacePyramids {
     gpu: Arc<Gpu>,
+    /// log2 of the grid resolution.
     pub leaf_level: u32,
+    /// One pyramid image per face.
     pub images: Vec<Image>,
     /// Per face, one view per mip level.
     views: Vec<Vec<vk::ImageView>>,
 }
 
 impl FacePyramids {
+    /// Allocates storage for a grid of `resolution`³ with `faces` directions.
     pub fn new(gpu: &Arc<Gpu>, name: &str, resolution: u32, format: vk::Format, faces: u32) -> Result<Self> {
         if !resolution.is_power_of_two() || resolution < 2 {
             return Err(Error::InvalidArgument(format!(
@@ -190,10 +207,12 @@ impl FacePyramids {
         self.views[face as usize][(self.leaf_level - 1 - level) as usize]
     }
 
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
     pub fn faces(&self) -> u32 {
         self.images.len() as u32
     }
 
+    /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
         self.images.iter().map(Image::bytes).sum()
     }
@@ -211,6 +230,7 @@ impl Drop for FacePyramids {
 }
 
 impl DenseMipBuilder {
+    /// Compiles the pass's pipelines from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let compute = vk::ShaderStageFlags::COMPUTE;
         let image = vk::DescriptorType::STORAGE_IMAGE;
@@ -344,6 +364,7 @@ impl DenseMipBuilder {
 }
 
 impl LatticeFill {
+    /// Compiles the pass's pipelines from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let compute = vk::ShaderStageFlags::COMPUTE;
         let image = vk::DescriptorType::STORAGE_IMAGE;
@@ -496,6 +517,7 @@ impl DenseMips {
         Ok(mips)
     }
 
+    /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
         self.image.bytes() + self.opacity.bytes() + self.opacity_lattice.bytes()
     }

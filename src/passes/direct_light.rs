@@ -13,6 +13,7 @@ use crate::shaders;
 use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 
+/// Shades every G-buffer pixel with every light, shadowed by the shadow maps (2×2 PCF).
 pub struct DirectLightPass {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
@@ -23,12 +24,16 @@ pub struct DirectLightPass {
 /// The light buffers a pass reads (host-written, so they need no barrier).
 #[derive(Clone, Copy)]
 pub struct LightBuffers<'a> {
+    /// The light table.
     pub lights: &'a Buffer,
+    /// The light views.
     pub views: &'a Buffer,
+    /// The shadow maps.
     pub maps: &'a LightMaps,
 }
 
 impl DirectLightPass {
+    /// Compiles the pass's pipelines from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let mut objects = PassObjects::new(gpu);
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;

@@ -13,28 +13,39 @@ use crate::shaders;
 use crate::vk::pipeline::{Descriptor, PassObjects, RasterTargets, binding, push_descriptors, sampler};
 use crate::vk::{Access, Buffer, Gpu, Image, ImageDesc, PassList, Use};
 
+/// Reverse-Z depth.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+/// World-space normal.
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+/// Base colour.
 pub const BASE_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+/// Metallic (r) and roughness (g).
 pub const MATERIAL_FORMAT: vk::Format = vk::Format::R8G8_UNORM;
+/// Emitted radiance (scenes with emitters only).
 pub const EMISSION_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 
 /// Per-draw push constants of the rasterising passes; twin of `DrawPush` in glsl/draw.glsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct DrawPush {
+    /// Model to world.
     pub model: [[f32; 4]; 4],
+    /// The inverse transpose of `model` (columns).
     pub normal_to_world: [[f32; 4]; 3],
+    /// Index into the material buffer.
     pub material_index: u32,
     /// The light view rendered (light-view pass only).
     pub view: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
+    /// Padding to the GLSL twin's size.
     pub pad1: u32,
 }
 
 const _: () = assert!(size_of::<DrawPush>() <= 128, "Vulkan guarantees only 128 bytes of push constants");
 
 impl DrawPush {
+    /// The push constants of `draw`, rendered into layer `view`.
     pub fn new(draw: &DrawCommand, view: u32) -> Self {
         Self {
             model: draw.transform.to_cols_array_2d(),
@@ -49,11 +60,17 @@ impl DrawPush {
 /// The G-buffer images of one frame.
 pub struct GBuffer {
     gpu: Arc<Gpu>,
+    /// Pixels across.
     pub width: u32,
+    /// Pixels down.
     pub height: u32,
+    /// See [`DEPTH_FORMAT`].
     pub depth: Image,
+    /// See [`NORMAL_FORMAT`].
     pub normal: Image,
+    /// See [`BASE_FORMAT`].
     pub base: Image,
+    /// See [`MATERIAL_FORMAT`].
     pub material: Image,
     /// Only for scenes that emit.
     pub emission: Option<Image>,
@@ -61,6 +78,8 @@ pub struct GBuffer {
 }
 
 impl GBuffer {
+    /// Allocates the targets for a `width` × `height` frame (with an emission target if
+    /// `emission`).
     pub fn new(gpu: &Arc<Gpu>, width: u32, height: u32, emission: bool) -> Result<Self> {
         let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
         let colour = |name: &str, format| {
@@ -88,10 +107,12 @@ impl GBuffer {
         self.sampler
     }
 
+    /// The colour attachments, in attachment order.
     pub fn colour_targets(&self) -> impl Iterator<Item = &Image> {
         [&self.normal, &self.base, &self.material].into_iter().chain(self.emission.iter())
     }
 
+    /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
         self.depth.bytes() + self.colour_targets().map(Image::bytes).sum::<u64>()
     }
@@ -127,6 +148,7 @@ const GRAPHICS: vk::ShaderStageFlags =
     vk::ShaderStageFlags::from_raw(vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw());
 
 impl GBufferPass {
+    /// Compiles the pass's pipelines from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let mut objects = PassObjects::new(gpu);
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;

@@ -27,9 +27,12 @@ pub struct InjectStats {
     pub outside_volume: u32,
     /// ... whose voxel (and its neighbours along the normal) is empty.
     pub missed_voxel: u32,
+    /// Padding to the GLSL twin's size.
     pub pad0: u32,
 }
 
+/// Adds the radiance every light-view texel sees to the voxel holding it (float atomics,
+/// area-weighted).
 pub struct InjectPass {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
@@ -38,6 +41,7 @@ pub struct InjectPass {
 }
 
 impl InjectPass {
+    /// Compiles the pass's pipelines from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;

@@ -20,11 +20,13 @@ pub struct LightMaps {
     gpu: Arc<Gpu>,
     /// Texels along each side of a map.
     pub size: u32,
+    /// One layer per light view.
     pub layers: u32,
     /// Reverse depth (1 at the near plane, 0 where the light sees nothing).
     pub depth: Image,
     /// Light-view maps for injection (absent when only shadows are needed).
     pub normal: Option<Image>,
+    /// Base colour seen by the light, for injection.
     pub base: Option<Image>,
     /// Depth comparison (GREATER_OR_EQUAL: the receiver is lit when it is at least as near as
     /// the map's surface) with linear filtering: 2x2 percentage-closer filtering.
@@ -33,6 +35,7 @@ pub struct LightMaps {
 }
 
 impl LightMaps {
+    /// Allocates `layers` maps of `size`² texels (and the injection maps if `injection`).
     pub fn new(gpu: &Arc<Gpu>, size: u32, layers: u32, injection: bool) -> Result<Self> {
         let layers = layers.max(1);
         let desc = |format, attachment| ImageDesc {
@@ -71,22 +74,27 @@ impl LightMaps {
         Ok(Self { gpu: gpu.clone(), size, layers, depth, normal, base, shadow_sampler, nearest_sampler })
     }
 
+    /// Whether the normal and colour maps exist.
     pub fn has_injection_maps(&self) -> bool {
         self.normal.is_some()
     }
 
+    /// The depth-comparison sampler of the shadow lookups (2×2 percentage-closer filtering).
     pub fn shadow_sampler(&self) -> vk::Sampler {
         self.shadow_sampler
     }
 
+    /// Point sampling, for injection's texel reads.
     pub fn nearest_sampler(&self) -> vk::Sampler {
         self.nearest_sampler
     }
 
+    /// Every image it holds.
     pub fn images(&self) -> impl Iterator<Item = &Image> {
         std::iter::once(&self.depth).chain(self.normal.iter()).chain(self.base.iter())
     }
 
+    /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
         self.images().map(Image::bytes).sum()
     }
@@ -117,6 +125,7 @@ pub struct LightViewPass {
 }
 
 impl LightViewPass {
+    /// Compiles the pass's pipelines from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let mut objects = PassObjects::new(gpu);
         let graphics = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;

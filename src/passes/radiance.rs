@@ -27,12 +27,19 @@ pub const RADIANCE_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct RadiancePush {
+    /// World position of the grid's minimum corner; w: voxel size.
     pub grid_origin: [f32; 4],
+    /// The light view injected.
     pub view: u32,
+    /// Its light.
     pub light: u32,
+    /// Texels along each side of the light-view maps.
     pub map_size: u32,
+    /// log2 of the grid resolution.
     pub leaf_level: u32,
+    /// The level a filter pass works on.
     pub level: u32,
+    /// Stored emission is relative to this.
     pub emission_scale: f32,
     /// Directions per filtered value: 6 (anisotropic) or 1 (isotropic).
     pub faces: u32,
@@ -47,9 +54,13 @@ pub const ANISOTROPIC_FACES: u32 = OPACITY_FACES;
 
 /// Per-slot float sums of injected radiance (times area weight) and of the weights.
 pub struct Accumulators {
+    /// Σ weight × red.
     pub red: Buffer,
+    /// Σ weight × green.
     pub green: Buffer,
+    /// Σ weight × blue.
     pub blue: Buffer,
+    /// Σ weight.
     pub weight: Buffer,
 }
 
@@ -67,6 +78,7 @@ impl Accumulators {
         })
     }
 
+    /// Red, green, blue and weight, in binding order.
     pub fn buffers(&self) -> [&Buffer; 4] {
         [&self.red, &self.green, &self.blue, &self.weight]
     }
@@ -80,10 +92,15 @@ impl Accumulators {
 /// interior node and face (faces side by side along x).
 pub struct OctreeRadiance {
     gpu: Arc<Gpu>,
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
     pub faces: u32,
+    /// Premultiplied radiance and opacity per leaf.
     pub leaf_radiance: Buffer,
+    /// `faces` values per interior node.
     pub interior_radiance: Buffer,
+    /// Injection's sums before the resolve.
     pub accumulators: Accumulators,
+    /// What cone tracing samples: a brick per interior node and face.
     pub bricks: Image,
     sampler: vk::Sampler,
 }
@@ -92,18 +109,24 @@ pub struct OctreeRadiance {
 /// from level leaf_level - 1 up, and their lattice atlas.
 pub struct DenseRadiance {
     gpu: Arc<Gpu>,
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
     pub faces: u32,
+    /// Radiance of every leaf voxel.
     pub leaves: Image,
+    /// Per face, the filtered levels.
     pub face_pyramids: FacePyramids,
     /// What cone tracing samples (dense_lattice.glsl).
     pub lattice: DenseLattice,
+    /// Injection's sums before the resolve.
     pub accumulators: Accumulators,
     sampler: vk::Sampler,
 }
 
 /// Radiance storage for one of the two structures.
 pub enum RadianceStorage {
+    /// For the sparse octree.
     Octree(OctreeRadiance),
+    /// For the dense grid.
     Dense(DenseRadiance),
 }
 
@@ -139,10 +162,12 @@ impl OctreeRadiance {
         Ok(Self { gpu: gpu.clone(), faces, leaf_radiance, interior_radiance, accumulators, bricks, sampler })
     }
 
+    /// The trilinear sampler cone tracing reads it with.
     pub fn sampler(&self) -> vk::Sampler {
         self.sampler
     }
 
+    /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
         self.leaf_radiance.size + self.interior_radiance.size + self.accumulators.bytes() + self.bricks.bytes()
     }
@@ -162,6 +187,7 @@ impl Drop for OctreeRadiance {
 }
 
 impl DenseRadiance {
+    /// Allocates radiance for the dense grid `voxels` with `faces` directions.
     pub fn new(gpu: &Arc<Gpu>, voxels: &VoxelGrid, faces: u32) -> Result<Self> {
         let n = voxels.grid.resolution;
         let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
@@ -174,10 +200,12 @@ impl DenseRadiance {
         Ok(Self { gpu: gpu.clone(), faces, leaves, face_pyramids, lattice, accumulators, sampler })
     }
 
+    /// The trilinear sampler cone tracing reads it with.
     pub fn sampler(&self) -> vk::Sampler {
         self.sampler
     }
 
+    /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
         self.leaves.bytes() + self.face_pyramids.bytes() + self.lattice.bytes() + self.accumulators.bytes()
     }
@@ -191,6 +219,7 @@ impl Drop for DenseRadiance {
 }
 
 impl RadianceStorage {
+    /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
         match self {
             RadianceStorage::Octree(r) => r.bytes(),
@@ -198,6 +227,7 @@ impl RadianceStorage {
         }
     }
 
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
     pub fn faces(&self) -> u32 {
         match self {
             RadianceStorage::Octree(r) => r.faces,
@@ -207,6 +237,7 @@ impl RadianceStorage {
 }
 
 impl<'a> RadianceTarget<'a> {
+    /// Injection's sums.
     pub fn accumulators(self) -> &'a Accumulators {
         match self {
             RadianceTarget::Octree { radiance, .. } => &radiance.accumulators,
@@ -214,6 +245,7 @@ impl<'a> RadianceTarget<'a> {
         }
     }
 
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
     pub fn faces(self) -> u32 {
         match self {
             RadianceTarget::Octree { radiance, .. } => radiance.faces,
@@ -259,6 +291,7 @@ fn level_dispatch_offset(level: u32) -> u64 {
 }
 
 impl RadianceFilter {
+    /// Compiles the pass's pipelines from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let compute = vk::ShaderStageFlags::COMPUTE;
         let storage = vk::DescriptorType::STORAGE_BUFFER;
