@@ -7,6 +7,8 @@
 pub mod bench;
 pub mod error;
 pub mod gi;
+/// Numbers Rust and GLSL share (limits, epsilons, loop caps, enum codes): `build.rs` writes each
+/// into the generated `constants.glsl`, so the two sides cannot drift.
 pub mod gpu_constants;
 pub mod grid;
 #[cfg(feature = "tools")]

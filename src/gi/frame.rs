@@ -15,27 +15,37 @@ use crate::vk::{Buffer, Gpu, Image, ImageDesc};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FrameConstants {
+    /// World to clip (reverse-Z).
     pub view_proj: [[f32; 4]; 4],
+    /// Clip to world, for reconstructing positions from depth.
     pub inverse_view_proj: [[f32; 4]; 4],
     /// xyz: the camera; w: distance from it to the far side of the scene.
     pub camera_position: [f32; 4],
     /// xyz: the grid's minimum corner; w: the voxel size.
     pub grid_origin: [f32; 4],
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
+    /// log2 of the voxel grid's resolution.
     pub leaf_level: u32,
+    /// Lights in the light table.
     pub light_count: u32,
     /// Voxels.
     pub cone_offset: f32,
+    /// A cone step as a fraction of its diameter.
     pub step_fraction: f32,
     /// Voxels.
     pub max_distance: f32,
     /// Voxels.
     pub ao_radius: f32,
+    /// Diffuse cones per pixel.
     pub cone_count: u32,
+    /// `FRAME_OUTPUT_*`.
     pub output_kind: u32,
     /// Linear multiplier before tone mapping.
     pub exposure: f32,
+    /// Stored emission is relative to this (the brightest emitter).
     pub emission_scale: f32,
 }
 

@@ -333,6 +333,7 @@ impl VoxelScene {
         }
     }
 
+    /// Which kind of structure this is.
     pub fn kind(&self) -> StructureKind {
         match self.structure {
             VoxelStructure::Dense { .. } => StructureKind::Dense,

@@ -106,6 +106,7 @@ pub struct DenseMips {
 pub struct DenseLattice {
     /// The atlas: every level's corner lattice for every face.
     pub image: Image,
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
     pub faces: u32,
     /// log2 of the grid resolution.
     pub leaf_level: u32,

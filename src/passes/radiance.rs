@@ -133,8 +133,20 @@ pub enum RadianceStorage {
 /// The structure radiance is stored for, with its storage.
 #[derive(Clone, Copy)]
 pub enum RadianceTarget<'a> {
-    Octree { octree: &'a Octree, radiance: &'a OctreeRadiance },
-    Dense { voxels: &'a VoxelGrid, radiance: &'a DenseRadiance },
+    /// Radiance stored for an octree.
+    Octree {
+        /// The octree.
+        octree: &'a Octree,
+        /// Its radiance.
+        radiance: &'a OctreeRadiance,
+    },
+    /// Radiance stored for a dense grid.
+    Dense {
+        /// The grid.
+        voxels: &'a VoxelGrid,
+        /// Its radiance.
+        radiance: &'a DenseRadiance,
+    },
 }
 
 impl OctreeRadiance {

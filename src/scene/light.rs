@@ -10,7 +10,12 @@ pub enum LightKind {
     Point,
     /// A point light limited to a cone around `direction`, with the extension's smooth falloff
     /// between the inner and the outer cone angle (radians from the axis).
-    Spot { inner_cone_angle: f32, outer_cone_angle: f32 },
+    Spot {
+        /// Full intensity within this angle of the axis.
+        inner_cone_angle: f32,
+        /// No light beyond this angle.
+        outer_cone_angle: f32,
+    },
     /// Parallel light along `direction` with irradiance C·I on a surface facing it.
     Directional,
 }

@@ -181,10 +181,15 @@ pub struct Image {
     pub view: vk::ImageView,
     /// One 2D view per layer of an array image (empty otherwise), for rendering into a layer.
     pub layer_views: Vec<vk::ImageView>,
+    /// Texels of the top level.
     pub extent: vk::Extent3D,
+    /// The texel format.
     pub format: vk::Format,
+    /// Levels, the top one included.
     pub mip_levels: u32,
+    /// Layers (1 but for arrays).
     pub array_layers: u32,
+    /// How it may be used.
     pub usage: vk::ImageUsageFlags,
     layout: Mutex<vk::ImageLayout>,
     allocation: Option<Allocation>,

@@ -57,6 +57,7 @@ pub fn compute_bindings(kinds: &[vk::DescriptorType]) -> Vec<vk::DescriptorSetLa
     (0u32..).zip(kinds).map(|(index, &kind)| binding(index, kind, 1, vk::ShaderStageFlags::COMPUTE)).collect()
 }
 
+/// A descriptor set layout of `bindings`.
 pub fn descriptor_set_layout(
     device: &ash::Device,
     bindings: &[vk::DescriptorSetLayoutBinding<'_>],
@@ -77,6 +78,7 @@ pub fn descriptor_pool(
     unsafe { device.create_descriptor_pool(&info, None) }.vk("vkCreateDescriptorPool")
 }
 
+/// Allocates one set per layout from `pool`.
 pub fn allocate_sets(
     device: &ash::Device,
     pool: vk::DescriptorPool,
@@ -128,7 +130,9 @@ pub fn write_storage_buffers(device: &ash::Device, set: vk::DescriptorSet, buffe
 /// position in the list.
 #[derive(Clone, Copy)]
 pub enum Descriptor<'a> {
+    /// A uniform buffer.
     Uniform(&'a crate::vk::Buffer),
+    /// A storage buffer.
     Storage(&'a crate::vk::Buffer),
     /// A storage image's whole view, in GENERAL layout.
     StorageImage(&'a crate::vk::Image),
@@ -215,6 +219,7 @@ pub fn push_descriptors(
 /// How many workgroups a compute dispatch runs.
 #[derive(Clone, Copy)]
 pub enum Groups<'a> {
+    /// This many workgroups along x, y and z.
     Direct([u32; 3]),
     /// Read from `buffer` at `offset` (a VkDispatchIndirectCommand written on the GPU).
     Indirect(&'a crate::vk::Buffer, u64),
