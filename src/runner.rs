@@ -23,17 +23,24 @@ use crate::voxels::VoxelData;
 
 pub use crate::gi::OctreeCapacities;
 
+/// A timed dense voxelization and its result.
 pub struct VoxelizeReport {
     /// Median GPU time of each pass over the timed runs.
     pub timings: Vec<PassTiming>,
+    /// Timed runs after the warm-up.
     pub runs: u32,
     /// Host wall-clock seconds for the scene upload (buffers, textures and mip chains).
     pub upload_seconds: f64,
+    /// GPU memory of the voxel images.
     pub grid_bytes: u64,
+    /// GPU memory of the scene's textures.
     pub scene_texture_bytes: u64,
+    /// The voxel grid read back.
     pub voxels: VoxelData,
 }
 
+/// Uploads `scene`, voxelizes it into `grid` once untimed and `runs` times timed, and reads the
+/// result back.
 pub fn run_voxelization(
     gpu: &Arc<Gpu>,
     scene: &Scene,
@@ -82,15 +89,21 @@ pub fn median_timings(samples: &[Vec<PassTiming>]) -> Vec<PassTiming> {
         .collect()
 }
 
+/// A timed octree build and its result.
 pub struct OctreeReport {
     /// Median GPU time of each pass (voxelization and every octree pass) over the timed runs.
     pub timings: Vec<PassTiming>,
     /// Host wall-clock milliseconds of one brick pool fill (submission and wait included).
     pub brick_fill_wall_ms: f64,
+    /// Timed runs after the warm-up.
     pub runs: u32,
+    /// Voxel fragments the voxelizer produced.
     pub fragment_count: u32,
+    /// The capacities the final build ran with.
     pub fragment_capacity: u32,
+    /// See `fragment_capacity`.
     pub tile_capacity: u32,
+    /// See `fragment_capacity`.
     pub leaf_capacity: u32,
     /// Builds repeated because a capacity was too small.
     pub regrowths: u32,
@@ -98,14 +111,18 @@ pub struct OctreeReport {
     pub octree_bytes: u64,
     /// Fragment list, leaf accumulator and build state.
     pub scratch_bytes: u64,
+    /// The octree read back.
     pub octree: OctreeData,
+    /// The voxelizer's counters of rare events.
     pub stats: VoxelizeStats,
+    /// The build pipelines (kept for further GPU work on the result).
     pub builders: VoxelBuilders,
     /// The octree, its bricks and the scene on the GPU, for ray casting and sampling.
     pub voxel_scene: VoxelScene,
 }
 
 impl OctreeReport {
+    /// The octree on the GPU.
     pub fn gpu_octree(&self) -> &Octree {
         match &self.voxel_scene.structure {
             VoxelStructure::Octree { octree, .. } => octree,
@@ -113,6 +130,7 @@ impl OctreeReport {
         }
     }
 
+    /// Its brick pool.
     pub fn bricks(&self) -> &BrickPool {
         match &self.voxel_scene.structure {
             VoxelStructure::Octree { bricks, .. } => bricks,
@@ -120,6 +138,7 @@ impl OctreeReport {
         }
     }
 
+    /// The brick fill pipeline.
     pub fn brick_builder(&self) -> &BrickBuilder {
         &self.builders.bricks
     }
@@ -180,7 +199,9 @@ pub fn run_octree(
 
 /// A rendered GI frame with what it cost.
 pub struct RenderReport {
+    /// Pixels across.
     pub width: u32,
+    /// Pixels down.
     pub height: u32,
     /// Host wall-clock seconds of the static build (upload, voxelization, structure).
     pub build_seconds: f64,
@@ -194,21 +215,33 @@ pub struct RenderReport {
     pub host_timings: Vec<PassTiming>,
     /// Every timed frame's GPU and host times, for spreads (min, max) beside the medians.
     pub timing_samples: Vec<Vec<PassTiming>>,
+    /// See `timing_samples`.
     pub host_timing_samples: Vec<Vec<PassTiming>>,
+    /// Timed runs after the warm-up.
     pub runs: u32,
     /// The passes of a frame, recorded or skipped with the reason.
     pub passes: Vec<PassRecord>,
     /// The passes of a second frame with the same camera and lights.
     pub steady_passes: Vec<PassRecord>,
+    /// The linear output, RGBA per pixel (NaN where no geometry).
     pub linear: Vec<[f32; 4]>,
+    /// The display image, RGBA8 per pixel.
     pub display: Vec<[u8; 4]>,
+    /// GPU memory of the voxel structure.
     pub structure_bytes: u64,
+    /// GPU memory of the light maps and radiance.
     pub lighting_bytes: u64,
+    /// GPU memory of the frame targets.
     pub frame_bytes: u64,
+    /// Injection's counts of skipped texels (when the frame injected).
     pub inject: Option<InjectStats>,
+    /// The build pipelines (kept for further GPU work on the result).
     pub builders: VoxelBuilders,
+    /// The frame's pipelines (kept for more frames).
     pub renderer: GiRenderer,
+    /// The built scene (kept for more frames).
     pub voxel_scene: VoxelScene,
+    /// The frame targets (kept for more frames).
     pub frame: FrameTargets,
 }
 

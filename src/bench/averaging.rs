@@ -14,23 +14,33 @@ use crate::scene::{GpuScene, Scene};
 use crate::vk::{Gpu, Profiler, record_and_wait, record_host_timed};
 use crate::voxels::VoxelData;
 
+/// One mode's cost.
 #[derive(Clone, Copy, Debug)]
 pub struct AveragingRun {
+    /// GPU memory of the voxel images.
     pub bytes: u64,
+    /// Median voxelization time.
     pub milliseconds: f64,
+    /// Contributions dropped by exhausted CAS loops.
     pub cas_exhausted: u32,
+    /// Contributions dropped at a count limit.
     pub count_saturated: u32,
 }
 
+/// Exact sums against the running mean on one grid.
 #[derive(Clone, Debug)]
 pub struct AveragingComparison {
+    /// Voxels per axis.
     pub resolution: u32,
+    /// Exact sums and a count.
     pub exact: AveragingRun,
+    /// The packed CAS running mean.
     pub running_mean: AveragingRun,
     /// Occupied voxels compared (both modes agree on occupancy).
     pub voxels: u64,
     /// |running − exact| of the albedo, over every channel of every voxel.
     pub albedo_mae: f64,
+    /// The largest |running − exact| of any channel.
     pub albedo_max: f64,
     /// Voxels whose running mean is more than one 8-bit step off in some channel.
     pub beyond_one_step: u64,
@@ -105,6 +115,7 @@ pub fn compare_averaging(gpu: &Arc<Gpu>, scene: &Scene, resolution: u32, runs: u
 }
 
 impl AveragingComparison {
+    /// Prints it as a table on stdout.
     pub fn print(&self) {
         let mib = |b: u64| b as f64 / (1 << 20) as f64;
         println!("dense {}^3 attribute averaging (albedo, normal, emission):", self.resolution);
@@ -123,6 +134,7 @@ impl AveragingComparison {
         );
     }
 
+    /// As JSON, for bench.json.
     pub fn json(&self) -> Value {
         let run = |r: &AveragingRun| json!({ "bytes": r.bytes, "ms": r.milliseconds, "cas_exhausted": r.cas_exhausted, "count_saturated": r.count_saturated });
         json!({

@@ -11,14 +11,19 @@ use super::sweep::Setting;
 /// The pick and why.
 #[derive(Clone, Debug)]
 pub struct BudgetChoice {
+    /// The setting picked.
     pub setting: Setting,
+    /// Its measured frame time (lights changed).
     pub frame_ms: f64,
+    /// Its mean FLIP of AO and indirect light.
     pub score: f64,
     /// The measured device and scene the sweep ran on.
     pub device: String,
+    /// The scene the sweep measured.
     pub scene: String,
     /// Settings in the file, and how many fit the budget.
     pub candidates: usize,
+    /// How many of them fit the budget.
     pub fitting: usize,
 }
 

@@ -12,6 +12,7 @@ use crate::runner::{RenderReport, run_render};
 use crate::scene::{Camera, Scene};
 use crate::vk::{Gpu, PassTiming};
 
+/// Whether a pass runs once per scene or every frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Phase {
     /// Once per scene: voxelization and the structure.
@@ -21,6 +22,7 @@ pub enum Phase {
 }
 
 impl Phase {
+    /// "build" or "frame".
     pub fn name(self) -> &'static str {
         match self {
             Phase::Build => "build",
@@ -32,12 +34,16 @@ impl Phase {
 /// Median, least and greatest of a set of milliseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Spread {
+    /// The median.
     pub median: f64,
+    /// The least.
     pub min: f64,
+    /// The greatest.
     pub max: f64,
 }
 
 impl Spread {
+    /// The spread of the finite values (all zero when there are none).
     pub fn of(values: &[f64]) -> Self {
         let mut sorted: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
         sorted.sort_by(f64::total_cmp);
@@ -52,9 +58,12 @@ impl Spread {
     }
 }
 
+/// One pass's times.
 #[derive(Clone, Debug)]
 pub struct PassRow {
+    /// The pass's name as the pass list records it.
     pub name: String,
+    /// Build or frame.
     pub phase: Phase,
     /// By timestamps; on a software device these miss most compute work.
     pub gpu: Spread,
@@ -62,13 +71,18 @@ pub struct PassRow {
     pub host: Spread,
 }
 
+/// Every pass of one setting, timed.
 #[derive(Clone, Debug)]
 pub struct PassTable {
+    /// The device, as its driver names it.
     pub device: String,
     /// Whether the host column is the measure (a software device).
     pub host_is_the_measure: bool,
+    /// Frames timed.
     pub frames: u32,
+    /// Rebuilds timed (host column).
     pub builds: u32,
+    /// Build passes first, then frame passes, in recording order.
     pub rows: Vec<PassRow>,
 }
 
@@ -122,10 +136,12 @@ impl PassTable {
         self.rows.iter().filter(|r| r.phase == phase).map(|r| self.measure(r).median).sum()
     }
 
+    /// The column that measures on this device: host on software devices, GPU otherwise.
     pub fn measure<'a>(&self, row: &'a PassRow) -> &'a Spread {
         if self.host_is_the_measure { &row.host } else { &row.gpu }
     }
 
+    /// Prints it as a table on stdout.
     pub fn print(&self) {
         println!("device: {}", self.device);
         if self.host_is_the_measure {
@@ -159,6 +175,7 @@ impl PassTable {
         );
     }
 
+    /// As CSV, the device in every row.
     pub fn csv(&self) -> String {
         let mut text = String::from(
             "device,phase,pass,gpu_median_ms,gpu_min_ms,gpu_max_ms,host_median_ms,host_min_ms,host_max_ms\n",
@@ -180,6 +197,7 @@ impl PassTable {
         text
     }
 
+    /// As JSON, for bench.json.
     pub fn json(&self) -> Value {
         json!({
             "device": self.device,

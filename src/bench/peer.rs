@@ -41,8 +41,11 @@ const MAX_TIE_TESTS: usize = 200_000_000;
 /// How two voxel sets agree.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Agreement {
+    /// Voxels in both sets.
     pub both: usize,
+    /// Voxels in the first set only.
     pub only_first: usize,
+    /// Voxels in the second set only.
     pub only_second: usize,
 }
 
@@ -70,30 +73,43 @@ pub enum PeerRun {
     /// set only lie within `TIE_EPSILON` of the exact overlap boundary (touched, not crossed),
     /// when there were few enough to test (`None` otherwise).
     Ran {
+        /// Open3D's voxelization time (its Python call alone).
         milliseconds: f64,
+        /// Open3D's version.
         version: String,
+        /// Voxels in Open3D's set.
         voxels: usize,
+        /// The GPU's set against Open3D's.
         agreement: Agreement,
+        /// See the variant's documentation.
         ties: Option<usize>,
     },
+    /// Why Open3D did not run.
     Unavailable(String),
 }
 
 /// Open3D's time, version and voxel set.
 type Open3dResult = std::result::Result<(f64, String, HashSet<[u32; 3]>), String>;
 
+/// The three voxelizers on the same triangles and grid.
 #[derive(Clone, Debug)]
 pub struct PeerComparison {
+    /// Voxels per axis.
     pub resolution: u32,
+    /// Triangles voxelized.
     pub triangles: usize,
     /// The GPU voxelization's passes by timestamps (the rasterizer's work is graphics, which
     /// lavapipe's timestamps do capture), median of the runs.
     pub gpu_ms: f64,
     /// The exact CPU reference, multi-threaded, wall clock.
     pub reference_ms: f64,
+    /// Voxels in the GPU's set.
     pub gpu_voxels: usize,
+    /// Voxels in the CPU reference's set.
     pub reference_voxels: usize,
+    /// The GPU's set against the reference's.
     pub gpu_vs_reference: Agreement,
+    /// Open3D's run, or why there was none.
     pub open3d: PeerRun,
 }
 
@@ -213,6 +229,7 @@ pub fn compare_with_peers(
 }
 
 impl PeerComparison {
+    /// Prints it as a table on stdout.
     pub fn print(&self) {
         println!(
             "peer voxelization at {}^3 ({} triangles, conservative, alpha masks off):",
@@ -255,6 +272,7 @@ impl PeerComparison {
         }
     }
 
+    /// As JSON, for bench.json.
     pub fn json(&self) -> Value {
         let open3d = match &self.open3d {
             PeerRun::Ran { milliseconds, version, voxels, agreement, ties } => json!({

@@ -22,12 +22,15 @@ use crate::vk::Gpu;
 /// What to run and where to write it.
 #[derive(Clone, Debug)]
 pub struct BenchOptions {
+    /// Where the JSON, CSV and plots go.
     pub out_dir: PathBuf,
     /// Size, exposure and AO radius of every frame.
     pub base: RenderSettings,
+    /// Timed frames (and rebuilds) per setting.
     pub frames: u32,
     /// Reference directions per pixel per seed.
     pub samples: u32,
+    /// Time every pass of the default setting.
     pub passes: bool,
     /// The sweep's settings; empty skips it.
     pub sweep: Vec<Setting>,

@@ -16,8 +16,11 @@ use crate::vk::{Gpu, PassTiming, Profiler, host_timings, record_host_timed};
 /// One curve of a series: a value per x, and the exponent k of the fitted y ∝ x^k.
 #[derive(Clone, Debug)]
 pub struct Curve {
+    /// What the curve measures.
     pub name: String,
+    /// One value per x of the series.
     pub values: Vec<f64>,
+    /// k of the least-squares fit y ∝ x^k on log-log axes.
     pub exponent: Option<f64>,
 }
 
@@ -27,16 +30,23 @@ impl Curve {
     }
 }
 
+/// Curves against one size (resolution or triangle count).
 #[derive(Clone, Debug)]
 pub struct ScalingSeries {
+    /// What the series shows.
     pub title: String,
+    /// The x axis.
     pub x_label: String,
+    /// The y axis.
     pub y_label: String,
+    /// The sizes measured.
     pub xs: Vec<f64>,
+    /// One curve per quantity.
     pub curves: Vec<Curve>,
 }
 
 impl ScalingSeries {
+    /// As JSON, for bench.json.
     pub fn json(&self) -> Value {
         json!({
             "title": self.title, "x_label": self.x_label, "y_label": self.y_label, "x": self.xs,
@@ -45,6 +55,7 @@ impl ScalingSeries {
         })
     }
 
+    /// Prints it as a table on stdout.
     pub fn print(&self) {
         println!("{} ({} against {}):", self.title, self.y_label, self.x_label);
         print!("  {:>10}", "x");
@@ -85,9 +96,11 @@ pub fn power_law_exponent(xs: &[f64], ys: &[f64]) -> Option<f64> {
 /// The static build's cost at one size.
 #[derive(Clone, Copy, Debug)]
 pub struct BuildCost {
+    /// Voxelization, median ms.
     pub voxelize_ms: f64,
     /// Octree levels, leaf write, mips and bricks (or the dense pyramid).
     pub structure_ms: f64,
+    /// GPU memory of the structure.
     pub structure_bytes: u64,
 }
 

@@ -15,14 +15,21 @@ use crate::vk::{Gpu, PassTiming};
 /// One point of a sweep: the voxel structure and the cone settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Setting {
+    /// How tables and plots name it.
     pub label: String,
+    /// Voxels per axis.
     pub resolution: u32,
+    /// Dense or octree.
     pub structure: StructureKind,
     /// How a dense grid averages attributes (the octree always sums exactly).
     pub averaging: Averaging,
+    /// Diffuse cones per pixel.
     pub cones: u32,
+    /// Cone step as a fraction of the diameter (clamped at 0).
     pub step: f32,
+    /// Cone start offset, leaf voxels.
     pub offset: f32,
+    /// Six directional values per voxel, or plain means.
     pub anisotropic: bool,
 }
 
@@ -48,6 +55,7 @@ impl Setting {
         setting
     }
 
+    /// The voxel settings of this setting.
     pub fn voxels(&self) -> VoxelSettings {
         VoxelSettings {
             resolution: self.resolution,
@@ -123,10 +131,15 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
 /// The error of one output against its reference.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ErrorSummary {
+    /// Mean absolute error.
     pub mae: f64,
+    /// Root mean square error.
     pub rmse: f64,
+    /// (mean − reference mean) / reference mean.
     pub relative_mean_error: Option<f64>,
+    /// Pearson correlation with the reference.
     pub correlation: Option<f64>,
+    /// Mean FLIP of the display images.
     pub flip: f64,
 }
 
@@ -153,16 +166,24 @@ impl ErrorSummary {
 
 /// The references a sweep compares with: AO and indirect of the same view.
 pub struct References {
+    /// The reference AO.
     pub ao: ReferenceImage,
+    /// The reference indirect light.
     pub indirect: ReferenceImage,
+    /// Exposure of the tone mapping FLIP sees.
     pub exposure: f32,
 }
 
+/// One setting measured.
 #[derive(Clone, Debug)]
 pub struct SweepRow {
+    /// What was measured.
     pub setting: Setting,
+    /// What clamping the setting said.
     pub warnings: Vec<String>,
+    /// The AO's error against the reference.
     pub ao: ErrorSummary,
+    /// The indirect light's error against the reference.
     pub indirect: ErrorSummary,
     /// A frame whose lights changed (every pass), medians summed, ms.
     pub frame_ms: f64,
@@ -181,6 +202,7 @@ impl SweepRow {
         0.5 * (self.ao.flip + self.indirect.flip)
     }
 
+    /// As JSON, for bench.json.
     pub fn json(&self) -> Value {
         json!({
             "setting": self.setting.json(), "warnings": self.warnings,

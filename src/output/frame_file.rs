@@ -67,7 +67,9 @@ pub fn write_frame(
 /// A linear frame read back from an OpenEXR file written by [`write_frame`].
 #[derive(Clone, Debug)]
 pub struct LinearFrame {
+    /// Pixels across.
     pub width: u32,
+    /// Pixels down.
     pub height: u32,
     /// 1 (Y) or 3 (R, G, B).
     pub channels: usize,

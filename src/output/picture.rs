@@ -35,7 +35,9 @@ pub fn axis_views(voxels: &VoxelData) -> RgbImage {
 /// +y; `first_step` is 0 for the full view and n / 2 for the cut-open one.
 #[derive(Clone, Copy, Debug)]
 pub struct PanelView {
+    /// The axis the panel looks along (0, 1, 2).
     pub axis: u32,
+    /// Voxels skipped along it before the panel starts (a cut through the grid).
     pub first_step: u32,
 }
 

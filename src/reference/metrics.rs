@@ -8,12 +8,16 @@ use nv_flip::{DEFAULT_PIXELS_PER_DEGREE, FlipImageRgb8, magma_lut};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Display {
     /// × 2^exposure, the ACES fit of Narkowicz (2015), sRGB: the GPU frame's tone mapping.
-    Tonemapped { exposure: f32 },
+    Tonemapped {
+        /// In stops.
+        exposure: f32,
+    },
     /// Values in [0, 1] (AO) shown as they are, sRGB-encoded.
     Unit,
 }
 
 impl Display {
+    /// The 8-bit sRGB value FLIP sees for a linear value.
     pub fn encode(self, value: f32) -> u8 {
         let linear = match self {
             Display::Tonemapped { exposure } => {
@@ -35,7 +39,9 @@ pub struct ImageError {
     pub pixels: usize,
     /// Pixels where exactly one of the two sees geometry.
     pub coverage_mismatch: usize,
+    /// Mean absolute error over every channel value.
     pub mae: f64,
+    /// Root mean square error over every channel value.
     pub rmse: f64,
     /// (mean(test) − mean(reference)) / mean(reference); `None` when the reference's mean is 0.
     pub relative_mean_error: Option<f64>,

@@ -28,6 +28,7 @@ struct TriangleData {
 /// What a ray sees where it hits.
 #[derive(Clone, Copy, Debug)]
 pub struct Surface {
+    /// The hit point.
     pub position: Vec3,
     /// The geometric normal, turned towards the ray's origin.
     pub geometric_normal: Vec3,
@@ -36,9 +37,11 @@ pub struct Surface {
     pub normal: Vec3,
     /// Linear base colour: factor × texture.
     pub albedo: Vec3,
+    /// Emitted radiance: factor × texture.
     pub emission: Vec3,
 }
 
+/// A scene's world triangles behind a BVH, with what is needed to shade a hit.
 pub struct RayScene<'a> {
     scene: &'a Scene,
     bvh: CwBvh,
@@ -49,6 +52,7 @@ pub struct RayScene<'a> {
 }
 
 impl<'a> RayScene<'a> {
+    /// Flattens the scene's placed meshes into world triangles and builds the BVH.
     pub fn new(scene: &'a Scene) -> Self {
         let mut triangles = Vec::with_capacity(scene.triangle_count());
         let mut data = Vec::with_capacity(scene.triangle_count());

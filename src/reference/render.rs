@@ -29,6 +29,7 @@ pub enum ReferenceOutput {
 }
 
 impl ReferenceOutput {
+    /// Values per pixel: 1 for AO, 3 otherwise.
     pub fn channels(self) -> usize {
         match self {
             ReferenceOutput::Ao => 1,
@@ -37,13 +38,18 @@ impl ReferenceOutput {
     }
 }
 
+/// What the reference renders and how well.
 #[derive(Clone, Debug)]
 pub struct ReferenceSettings {
+    /// Pixels across.
     pub width: u32,
+    /// Pixels down.
     pub height: u32,
+    /// AO, direct or indirect.
     pub output: ReferenceOutput,
     /// Hemisphere directions per pixel (AO and indirect).
     pub samples: u32,
+    /// Seeds the per-pixel rotations; the same seed gives the same image.
     pub seed: u64,
     /// AO counts occluders within this distance, world units.
     pub ao_radius: f32,
@@ -53,9 +59,13 @@ pub struct ReferenceSettings {
 /// geometry (as in the GPU frame's linear output).
 #[derive(Clone, Debug)]
 pub struct ReferenceImage {
+    /// Pixels across.
     pub width: u32,
+    /// Pixels down.
     pub height: u32,
+    /// Values per pixel.
     pub channels: usize,
+    /// `channels` values per pixel, rows top to bottom.
     pub values: Vec<f32>,
 }
 
@@ -64,7 +74,9 @@ pub struct ReferenceImage {
 /// deviation |a − b| / 2 (each estimate's is |a − b| / √2, halved again by √2 for the mean).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ReferenceNoise {
+    /// Estimated RMS error of the averaged image.
     pub rmse: f64,
+    /// Estimated mean absolute error of the averaged image.
     pub mae: f64,
 }
 

@@ -8,7 +8,9 @@ use crate::passes::voxelize::VoxelMode;
 /// One bit per voxel, x fastest: bit i of word i / 64 for i = x + n (y + n z).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ReferenceVoxels {
+    /// Voxels per axis.
     pub resolution: u32,
+    /// One bit per voxel, x fastest.
     pub bits: Vec<u64>,
     /// Triangles skipped because their area is exactly zero (the GPU drops those too).
     pub zero_area_triangles: usize,
@@ -20,16 +22,19 @@ impl ReferenceVoxels {
         Self { resolution, bits: vec![0; voxels.div_ceil(64)], zero_area_triangles: 0 }
     }
 
+    /// The bit index of voxel (x, y, z).
     pub fn index(&self, x: u32, y: u32, z: u32) -> usize {
         let n = self.resolution as usize;
         x as usize + n * (y as usize + n * z as usize)
     }
 
+    /// Whether voxel (x, y, z) is in the set.
     pub fn contains(&self, x: u32, y: u32, z: u32) -> bool {
         let i = self.index(x, y, z);
         self.bits[i / 64] >> (i % 64) & 1 == 1
     }
 
+    /// Voxels in the set.
     pub fn count(&self) -> u64 {
         self.bits.iter().map(|w| u64::from(w.count_ones())).sum()
     }
