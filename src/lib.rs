@@ -3,7 +3,8 @@
 //! The library records into the caller's command buffers with the caller's device, queue and
 //! allocator (see [`vk::Gpu::from_raw`]); [`vk::Context`] is a standalone setup for tools.
 
-// Every public item is documented; a new one without docs is a warning (and clippy fails on it).
+// Every public item is documented; one without docs is a warning, which the no-warnings rule for
+// cargo build and clippy catches.
 #![warn(missing_docs)]
 
 #[cfg(feature = "tools")]
