@@ -130,6 +130,14 @@ pub fn pass_table(
     Ok((table, report))
 }
 
+impl PassRow {
+    /// GPU median, min and max, then host median, min and max, ms.
+    fn times(&self) -> [f64; 6] {
+        let (gpu, host) = (&self.gpu, &self.host);
+        [gpu.median, gpu.min, gpu.max, host.median, host.min, host.max]
+    }
+}
+
 impl PassTable {
     /// The summed median of a phase, in the column that measures on this device.
     pub fn total(&self, phase: Phase) -> f64 {
@@ -154,17 +162,8 @@ impl PassTable {
             "phase", "pass", "GPU med", "GPU min", "GPU max", "host med", "host min", "host max"
         );
         for row in &self.rows {
-            println!(
-                "{:<6} {:<44} {:>10.3} {:>10.3} {:>10.3} {:>10.3} {:>10.3} {:>10.3}",
-                row.phase.name(),
-                row.name,
-                row.gpu.median,
-                row.gpu.min,
-                row.gpu.max,
-                row.host.median,
-                row.host.min,
-                row.host.max
-            );
+            let times: Vec<String> = row.times().iter().map(|ms| format!("{ms:>10.3}")).collect();
+            println!("{:<6} {:<44} {}", row.phase.name(), row.name, times.join(" "));
         }
         println!(
             "total: build {:.1} ms, frame {:.1} ms (medians summed; {} frames, {} builds)",
@@ -181,18 +180,8 @@ impl PassTable {
             "device,phase,pass,gpu_median_ms,gpu_min_ms,gpu_max_ms,host_median_ms,host_min_ms,host_max_ms\n",
         );
         for row in &self.rows {
-            text += &format!(
-                "\"{}\",{},\"{}\",{},{},{},{},{},{}\n",
-                self.device,
-                row.phase.name(),
-                row.name,
-                row.gpu.median,
-                row.gpu.min,
-                row.gpu.max,
-                row.host.median,
-                row.host.min,
-                row.host.max
-            );
+            let times: Vec<String> = row.times().iter().map(f64::to_string).collect();
+            text += &format!("\"{}\",{},\"{}\",{}\n", self.device, row.phase.name(), row.name, times.join(","));
         }
         text
     }
