@@ -264,15 +264,25 @@ impl RenderReport {
     /// Host wall-clock milliseconds of each pass of the static build, each submitted alone, over
     /// `runs` rebuilds (for drivers whose timestamps miss compute work).
     pub fn time_build_passes(&mut self, gpu: &Arc<Gpu>, runs: u32) -> Result<Vec<Vec<PassTiming>>> {
-        let mut profiler = Profiler::new(gpu)?;
-        let mut samples = Vec::new();
-        for _ in 0..runs {
-            let (builders, voxel_scene) = (&self.builders, &self.voxel_scene);
-            let ((), records) = record_host_timed(gpu, &mut profiler, |list| voxel_scene.record_build(list, builders))?;
-            samples.push(host_timings(&records));
-        }
-        Ok(samples)
+        time_build_on_host(gpu, &self.builders, &self.voxel_scene, runs)
     }
+}
+
+/// Host wall-clock milliseconds of each pass of `voxel_scene`'s static build, each submitted
+/// alone, over `runs` rebuilds.
+pub fn time_build_on_host(
+    gpu: &Arc<Gpu>,
+    builders: &VoxelBuilders,
+    voxel_scene: &VoxelScene,
+    runs: u32,
+) -> Result<Vec<Vec<PassTiming>>> {
+    let mut profiler = Profiler::new(gpu)?;
+    let mut samples = Vec::new();
+    for _ in 0..runs {
+        let ((), records) = record_host_timed(gpu, &mut profiler, |list| voxel_scene.record_build(list, builders))?;
+        samples.push(host_timings(&records));
+    }
+    Ok(samples)
 }
 
 /// Builds the voxel scene, renders one untimed frame, then `runs` frames with the lights

@@ -14,6 +14,6 @@ pub use averaging::{AveragingComparison, compare_averaging};
 pub use budget::{BudgetChoice, choose};
 pub use passes::{PassRow, PassTable, Phase, Spread, pass_table};
 pub use peer::{Agreement, PeerComparison, PeerRun, compare_with_peers};
-pub use run::{BenchOptions, run_bench};
+pub use run::{BenchOptions, reference_with_progress, run_bench};
 pub use scaling::{BuildCost, Curve, ScalingSeries, against_resolution, against_triangles, power_law_exponent};
 pub use sweep::{ErrorSummary, References, Setting, SweepRow, measure_setting, pareto_front, standard_sweep};

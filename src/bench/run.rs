@@ -15,7 +15,9 @@ use super::sweep::{References, Setting, SweepRow, measure_setting, pareto_front}
 use super::{PassTable, pass_table};
 use crate::error::{Error, Result};
 use crate::gi::{LightSource, RenderSettings};
-use crate::reference::{RayScene, ReferenceImage, ReferenceOutput, ReferenceSettings, render_with_noise};
+use crate::reference::{
+    RayScene, ReferenceImage, ReferenceNoise, ReferenceOutput, ReferenceSettings, render_with_noise,
+};
 use crate::scene::{Camera, Scene};
 use crate::vk::Gpu;
 
@@ -55,6 +57,22 @@ fn write(path: &Path, text: &str) -> Result<()> {
     Ok(())
 }
 
+/// The reference of `scene` with the frame's own lights, its noise and the seconds it took, with
+/// a progress bar over its rows.
+pub fn reference_with_progress(
+    scene: &Scene,
+    camera: &Camera,
+    settings: &ReferenceSettings,
+) -> (ReferenceImage, ReferenceNoise, f64) {
+    let started = Instant::now();
+    let rays = RayScene::new(scene);
+    let progress = bar(2 * u64::from(settings.height), &format!("reference {:?}", settings.output));
+    let lights = LightSource::Scene.lights_on(scene);
+    let (image, noise) = render_with_noise(&rays, camera, &lights, settings, &|rows| progress.inc(rows));
+    progress.finish_and_clear();
+    (image, noise, started.elapsed().as_secs_f64())
+}
+
 /// The reference image of `output` for the view, with its noise, timed.
 fn reference(
     scene: &Scene,
@@ -62,7 +80,6 @@ fn reference(
     options: &BenchOptions,
     output: ReferenceOutput,
 ) -> (ReferenceImage, Value) {
-    let started = Instant::now();
     let base = &options.base;
     let settings = ReferenceSettings {
         width: base.width,
@@ -72,12 +89,7 @@ fn reference(
         seed: 1,
         ao_radius: base.ao_radius_within(&scene.bounds()) as f32,
     };
-    let lights = LightSource::Scene.lights_on(scene);
-    let rays = RayScene::new(scene);
-    let progress = bar(2 * u64::from(base.height), &format!("reference {output:?}"));
-    let (image, noise) = render_with_noise(&rays, camera, &lights, &settings, &|rows| progress.inc(rows));
-    progress.finish_and_clear();
-    let seconds = started.elapsed().as_secs_f64();
+    let (image, noise, seconds) = reference_with_progress(scene, camera, &settings);
     println!(
         "reference {output:?}: {} directions per pixel × 2 seeds, {seconds:.1} s, noise RMSE {:.5} MAE {:.5}",
         options.samples, noise.rmse, noise.mae

@@ -10,8 +10,9 @@ use super::passes::Spread;
 use crate::error::Result;
 use crate::gi::{StructureKind, VoxelBuilders, VoxelScene, VoxelSettings};
 use crate::passes::voxelize::{Attributes, grid_bytes};
+use crate::runner::time_build_on_host;
 use crate::scene::{Material, Scene, shapes};
-use crate::vk::{Gpu, PassTiming, Profiler, host_timings, record_host_timed};
+use crate::vk::{Gpu, PassTiming, Profiler};
 
 /// One curve of a series: a value per x, and the exponent k of the fitted y ∝ x^k.
 #[derive(Clone, Debug)]
@@ -114,17 +115,17 @@ pub fn build_cost(
     runs: u32,
 ) -> Result<BuildCost> {
     let mut voxel_scene = VoxelScene::build(gpu, builders, scene, settings)?;
-    let mut profiler = Profiler::new(gpu)?;
-    let mut samples: Vec<Vec<PassTiming>> = Vec::new();
-    for _ in 0..runs.max(1) {
-        if gpu.is_software() {
-            let ((), records) = record_host_timed(gpu, &mut profiler, |list| voxel_scene.record_build(list, builders))?;
-            samples.push(host_timings(&records));
-        } else {
+    let samples: Vec<Vec<PassTiming>> = if gpu.is_software() {
+        time_build_on_host(gpu, builders, &voxel_scene, runs.max(1))?
+    } else {
+        let mut profiler = Profiler::new(gpu)?;
+        let mut samples = Vec::new();
+        for _ in 0..runs.max(1) {
             voxel_scene.rebuild(gpu, builders, &mut profiler)?;
             samples.push(voxel_scene.stats.timings.clone());
         }
-    }
+        samples
+    };
     let median = |voxelize: bool| {
         let totals: Vec<f64> = samples
             .iter()

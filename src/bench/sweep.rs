@@ -7,7 +7,7 @@ use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::gi::{Averaging, Output, RenderSettings, StructureKind, VoxelSettings};
-use crate::reference::{Display, ImageError, ReferenceImage, compare};
+use crate::reference::{Display, ImageError, ReferenceImage, ReferenceOutput, compare};
 use crate::runner::{RenderReport, run_render};
 use crate::scene::{Camera, Scene};
 use crate::vk::{Gpu, PassTiming};
@@ -269,9 +269,9 @@ pub fn measure_setting(
         }
         Ok(summary)
     };
-    let ao = error_of(Output::Ao, &references.ao, Display::Unit)?;
+    let ao = error_of(Output::Ao, &references.ao, ReferenceOutput::Ao.display(references.exposure))?;
     let indirect =
-        error_of(Output::Indirect, &references.indirect, Display::Tonemapped { exposure: references.exposure })?;
+        error_of(Output::Indirect, &references.indirect, ReferenceOutput::Indirect.display(references.exposure))?;
     Ok(SweepRow {
         setting: setting.clone(),
         warnings,

@@ -13,6 +13,7 @@ use std::f32::consts::PI;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+use super::metrics::Display;
 use super::ray_scene::{RayScene, Surface};
 use crate::scene::{Camera, Light, LightKind};
 
@@ -29,6 +30,14 @@ pub enum ReferenceOutput {
 }
 
 impl ReferenceOutput {
+    /// How this output is shown to FLIP: AO as it is, light tone-mapped like the GPU frame.
+    pub fn display(self, exposure: f32) -> Display {
+        match self {
+            ReferenceOutput::Ao => Display::Unit,
+            ReferenceOutput::Direct | ReferenceOutput::Indirect => Display::Tonemapped { exposure },
+        }
+    }
+
     /// Values per pixel: 1 for AO, 3 otherwise.
     pub fn channels(self) -> usize {
         match self {

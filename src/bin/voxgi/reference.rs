@@ -3,18 +3,13 @@
 //! frame against it and error maps.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use anyhow::{Context as _, ensure};
 use clap::ValueEnum;
-use indicatif::{ProgressBar, ProgressStyle};
-use voxgi::gi::{LightSource, RenderSettings};
+use voxgi::bench::reference_with_progress;
+use voxgi::gi::RenderSettings;
 use voxgi::output::{FrameFormat, read_linear_exr, write_frame};
-use voxgi::reference::{
-    Display, ImageError, RayScene, ReferenceImage, ReferenceNoise, ReferenceOutput, ReferenceSettings, compare,
-    magma_picture, render_with_noise,
-};
-use voxgi::scene::{Camera, Scene};
+use voxgi::reference::{ImageError, ReferenceOutput, ReferenceSettings, compare, magma_picture};
 
 use crate::load_scene;
 use crate::view::ViewArgs;
@@ -57,33 +52,6 @@ pub struct ReferenceArgs {
     compare: Option<PathBuf>,
 }
 
-/// How an output is shown to FLIP: AO as it is, light tone-mapped like the GPU frame.
-fn display_of(output: ReferenceOutput, exposure: f32) -> Display {
-    match output {
-        ReferenceOutput::Ao => Display::Unit,
-        ReferenceOutput::Direct | ReferenceOutput::Indirect => Display::Tonemapped { exposure },
-    }
-}
-
-/// A reference frame of `scene` with a progress bar, its noise and the seconds it took.
-fn reference_frame(
-    scene: &Scene,
-    camera: &Camera,
-    settings: &ReferenceSettings,
-) -> (ReferenceImage, ReferenceNoise, f64) {
-    let started = Instant::now();
-    let rays = RayScene::new(scene);
-    let bar = ProgressBar::new(2 * u64::from(settings.height));
-    bar.set_style(
-        ProgressStyle::with_template("reference {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let (image, noise) =
-        render_with_noise(&rays, camera, &LightSource::Scene.lights_on(scene), settings, &|rows| bar.inc(rows));
-    bar.finish_and_clear();
-    (image, noise, started.elapsed().as_secs_f64())
-}
-
 pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
     let format = FrameFormat::of(&args.out)?;
     ensure!(args.samples > 0, "--samples must be at least 1");
@@ -105,10 +73,10 @@ pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
     };
     println!("device      CPU reference renderer, {} threads", rayon::current_num_threads());
     println!("scene       {} — {} triangles", scene.name, scene.triangle_count());
-    let (image, noise, seconds) = reference_frame(&scene, &camera, &settings);
+    let (image, noise, seconds) = reference_with_progress(&scene, &camera, &settings);
     println!("reference   {output:?} {width}x{height}, 2 × {} directions per pixel, {seconds:.2} s", args.samples);
     println!("noise       RMSE {:.5}, MAE {:.5} (from the two seeds' difference)", noise.rmse, noise.mae);
-    let display = display_of(output, args.view.exposure);
+    let display = output.display(args.view.exposure);
     let linear: Vec<[f32; 4]> = image
         .values
         .chunks_exact(image.channels)
