@@ -23,7 +23,7 @@ fn main() -> anyhow::Result<()> {
     let what = argument("--what", "passes,sweep,scaling,averaging,peer");
     let wants = |w: &str| what.split(',').any(|x| x == w);
     let max_resolution: u32 = argument("--max-res", "256").parse()?;
-    let context = Context::new(&ContextOptions { validation: false })?;
+    let context = Context::new(&ContextOptions { validation: false, ..Default::default() })?;
     for name in argument("--scenes", "cornell,sponza").split(',') {
         let Some(scene) = load_scene(name) else { continue };
         let aspect = width as f32 / height as f32;

@@ -24,7 +24,7 @@ fn main() -> anyhow::Result<()> {
     let resolutions: Vec<u32> =
         argument("--res", "128,256,512").split(',').map(str::parse).collect::<Result<_, _>>()?;
     let runs: u32 = argument("--runs", "3").parse()?;
-    let context = Context::new(&ContextOptions { validation: false })?;
+    let context = Context::new(&ContextOptions { validation: false, ..Default::default() })?;
     let gpu = context.gpu();
     let device = gpu.device_name();
     println!("device: {device}");

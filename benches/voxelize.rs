@@ -22,7 +22,7 @@ fn main() -> anyhow::Result<()> {
     let modes = argument("--modes", "conservative");
     let with_reference = flag("--reference");
     let attributes = if argument("--attributes", "all") == "none" { Attributes::NONE } else { Attributes::ALL };
-    let context = Context::new(&ContextOptions { validation: false })?;
+    let context = Context::new(&ContextOptions { validation: false, ..Default::default() })?;
     let gpu = context.gpu();
     let device = gpu.device_name();
     println!("device: {device}");

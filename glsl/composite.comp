@@ -1,12 +1,13 @@
 #version 450
 // The frame's last pass: the requested output in linear values (rgb; NaN where no geometry) and
 // as an 8-bit display image. The final image is direct + AO * indirect + specular + emission
-// (AO darkens only the indirect, ambient term), exposed, tone-mapped with the ACES fit of
+// (AO darkens only the indirect, ambient term; FrameConstants::terms leaves terms out), exposed, tone-mapped with the ACES fit of
 // Narkowicz (2015) and sRGB-encoded; AO and normals are shown as their values (normals as
 // n * 0.5 + 0.5), albedo sRGB-encoded, depth as 1 - distance / scene depth.
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "frame.glsl"
+#include "display.glsl"
 
 layout(local_size_x = VOXGI_PIXEL_GROUP_EDGE, local_size_y = VOXGI_PIXEL_GROUP_EDGE) in;
 
@@ -20,15 +21,6 @@ layout(set = 0, binding = 6, rgba32f) uniform readonly image2D diffuse_image;  /
 layout(set = 0, binding = 7, rgba32f) uniform readonly image2D specular_image;
 layout(set = 0, binding = 8, rgba32f) uniform writeonly image2D linear_image;
 layout(set = 0, binding = 9, rgba8) uniform writeonly image2D display_image;
-
-vec3 aces(vec3 x) {
-    return clamp(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
-}
-
-vec3 srgb_encode(vec3 linear) {
-    vec3 c = clamp(linear, 0.0, 1.0);
-    return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, greaterThan(c, vec3(0.0031308)));
-}
 
 void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
@@ -65,8 +57,12 @@ void main() {
         } else if (kind == VOXGI_FRAME_OUTPUT_SPECULAR) {
             value = imageLoad(specular_image, pixel).rgb;
         } else {
-            value = imageLoad(direct_image, pixel).rgb + diffuse.a * diffuse.rgb + imageLoad(specular_image, pixel).rgb
-                  + texelFetch(emission_texture, pixel, 0).rgb;
+            // A term that is off was not computed: its image is a zero stand-in or stale.
+            uint terms = frame.terms;
+            float ao = (terms & VOXGI_FRAME_TERM_AO) != 0u ? diffuse.a : 1.0;
+            vec3 indirect = (terms & VOXGI_FRAME_TERM_INDIRECT) != 0u ? ao * diffuse.rgb : vec3(0.0);
+            vec3 specular = (terms & VOXGI_FRAME_TERM_SPECULAR) != 0u ? imageLoad(specular_image, pixel).rgb : vec3(0.0);
+            value = imageLoad(direct_image, pixel).rgb + indirect + specular + texelFetch(emission_texture, pixel, 0).rgb;
         }
         shown = srgb_encode(aces(value * frame.exposure));
     }

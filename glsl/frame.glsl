@@ -20,6 +20,10 @@ struct FrameConstants {
     uint output_kind;        // VOXGI_FRAME_OUTPUT_*
     float exposure;          // linear multiplier applied before tone mapping
     float emission_scale;    // voxel emission is stored relative to this
+    uint terms;              // VOXGI_FRAME_TERM_* bits: the final image's terms that are on
+    uint voxel_level;        // the level the voxel view shows
+    uint pad1;
+    uint pad2;
 };
 
 // A surface is there: reverse depth clears to 0 (infinitely far).

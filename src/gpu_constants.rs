@@ -123,6 +123,25 @@ pub const FRAME_OUTPUT_ALBEDO: u32 = 5;
 pub const FRAME_OUTPUT_NORMAL: u32 = 6;
 /// See `FRAME_OUTPUT_FINAL`.
 pub const FRAME_OUTPUT_DEPTH: u32 = 7;
+/// See `FRAME_OUTPUT_FINAL`.
+pub const FRAME_OUTPUT_VOXELS: u32 = 8;
+
+/// The voxel view's cap on cells per ray: a ray crosses at most 3n cells of an n^3 grid, and
+/// 4096 is the largest grid side a 3D image holds on the devices voxgi targets (lavapipe's
+/// maxImageDimension3D); the walk ends sooner where the ray leaves the grid.
+pub const VOXEL_VIEW_MAX_STEPS: u32 = 3 * 4096;
+/// The voxel view shows the first cell at least this opaque along the ray: coarse cells over
+/// thin surfaces are partly covered. 3/8 lies halfway between the value at the centre of a voxel
+/// of a one-voxel wall (1/2) and at the centre of the empty voxel beside it (1/4, from the corner
+/// samples it shares with the wall), so the view shows the wall's cells, not a shell around them.
+pub const VOXEL_VIEW_MIN_OPACITY: f32 = 0.375;
+
+/// Bits of `FrameConstants::terms`: the final image's terms that are on.
+pub const FRAME_TERM_AO: u32 = 1;
+/// See `FRAME_TERM_AO`.
+pub const FRAME_TERM_INDIRECT: u32 = 2;
+/// See `FRAME_TERM_AO`.
+pub const FRAME_TERM_SPECULAR: u32 = 4;
 
 /// Edge of the square workgroups of the per-pixel and per-texel passes (64 invocations, a
 /// multiple of every common subgroup size).
@@ -202,6 +221,11 @@ pub fn glsl_header() -> String {
         ("FRAME_OUTPUT_ALBEDO", FRAME_OUTPUT_ALBEDO),
         ("FRAME_OUTPUT_NORMAL", FRAME_OUTPUT_NORMAL),
         ("FRAME_OUTPUT_DEPTH", FRAME_OUTPUT_DEPTH),
+        ("FRAME_OUTPUT_VOXELS", FRAME_OUTPUT_VOXELS),
+        ("VOXEL_VIEW_MAX_STEPS", VOXEL_VIEW_MAX_STEPS),
+        ("FRAME_TERM_AO", FRAME_TERM_AO),
+        ("FRAME_TERM_INDIRECT", FRAME_TERM_INDIRECT),
+        ("FRAME_TERM_SPECULAR", FRAME_TERM_SPECULAR),
         ("MAX_CONES", MAX_CONES),
         ("MAX_CONE_STEPS", MAX_CONE_STEPS),
         ("OPACITY_FACES", OPACITY_FACES),
@@ -210,6 +234,7 @@ pub fn glsl_header() -> String {
         ("TRACE_MIN_DIRECTION", TRACE_MIN_DIRECTION),
         ("MIN_CONE_STEP_VOXELS", MIN_CONE_STEP_VOXELS),
         ("CONE_OPACITY_STOP", CONE_OPACITY_STOP),
+        ("VOXEL_VIEW_MIN_OPACITY", VOXEL_VIEW_MIN_OPACITY),
         ("MAX_CONE_HALF_ANGLE", MAX_CONE_HALF_ANGLE),
         ("MIN_CONE_HALF_ANGLE", MIN_CONE_HALF_ANGLE),
         ("INJECTION_MIN_COSINE", INJECTION_MIN_COSINE),

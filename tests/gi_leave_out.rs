@@ -7,7 +7,7 @@ use common::gi::{Frame, recorded, render};
 use common::*;
 use glam::{Vec3, Vec4};
 use voxgi::gi::{
-    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings,
+    FinalTerms, FrameTargets, GiRenderer, LightSource, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings,
 };
 use voxgi::scene::{Camera, Light, Material, Scene, cornell};
 use voxgi::vk::record_and_wait;
@@ -113,4 +113,52 @@ fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes
     }
     assert_eq!(recorded(&relit).len(), recorded(&first).len(), "the same passes as the first frame");
     assert_no_validation_errors(&ctx);
+}
+
+#[test]
+fn final_terms_that_are_off_are_not_computed_and_add_nothing() {
+    let ctx = context();
+    let mut dark = cornell::cornell_box();
+    for material in &mut dark.materials {
+        material.emissive = Vec3::ZERO;
+    }
+    let camera = Camera::framing(&dark.bounds(), 45f32.to_radians(), 1.0);
+    let direct = render(&ctx, &dark, &voxels(), &camera, &settings(Output::Direct));
+    let terms = FinalTerms { ao: true, indirect: false, specular: false };
+    let bare = render(&ctx, &dark, &voxels(), &camera, &RenderSettings { terms, ..settings(Output::Final) });
+    let recorded = bare.recorded();
+    assert!(!recorded.iter().any(|p| p.starts_with("cones") || p.starts_with("radiance")), "{recorded:?}");
+    assert!(recorded.contains(&"direct light") && recorded.contains(&"composite"), "{recorded:?}");
+    let reason = bare.skip_reason("cones: AO + indirect diffuse").expect("the cones are noted as skipped");
+    assert!(reason.contains("Final without indirect, specular"), "{reason}");
+    assert!(bare.report.frame.diffuse.is_none() && !bare.report.voxel_scene.has_radiance());
+    // Without emission, indirect and specular light the final image is the direct light.
+    let differing = (0..direct.report.linear.len())
+        .filter(|&i| {
+            let (a, b) = (direct.report.linear[i], bare.report.linear[i]);
+            (0..3).any(|c| !(a[c] == b[c] || (a[c].is_nan() && b[c].is_nan())))
+        })
+        .count();
+    assert_eq!(differing, 0, "pixels where final-without-indirect differs from direct");
+
+    // AO off with indirect on: the cones run, and the image is direct + unoccluded indirect.
+    let no_ao = FinalTerms { ao: false, indirect: true, specular: false };
+    let open = render(&ctx, &dark, &voxels(), &camera, &RenderSettings { terms: no_ao, ..settings(Output::Final) });
+    let full = render(&ctx, &dark, &voxels(), &camera, &settings(Output::Final));
+    let diffuse: Vec<[f32; 4]> = open.report.frame.diffuse.as_ref().expect("cones ran").download().expect("read");
+    let mut brighter = 0;
+    for (i, d) in diffuse.iter().enumerate() {
+        let (o, f, direct) = (open.report.linear[i], full.report.linear[i], direct.report.linear[i]);
+        if o[0].is_nan() {
+            continue;
+        }
+        for c in 0..3 {
+            assert!(
+                (o[c] - (direct[c] + d[c])).abs() <= 1e-5 * (1.0 + o[c].abs()),
+                "pixel {i}: {o:?} vs {direct:?} + {d:?}"
+            );
+        }
+        brighter += usize::from(o[0] > f[0] + 1e-6);
+    }
+    assert!(brighter > 0, "leaving AO out brightens occluded pixels");
 }

@@ -195,7 +195,11 @@ fn rust_structs_match_their_glsl_twins() {
                 cone_count,
                 output_kind,
                 exposure,
-                emission_scale
+                emission_scale,
+                terms,
+                voxel_level,
+                pad1,
+                pad2
             ),
         ),
         (

@@ -47,6 +47,14 @@ pub struct FrameConstants {
     pub exposure: f32,
     /// Stored emission is relative to this (the brightest emitter).
     pub emission_scale: f32,
+    /// `FRAME_TERM_*` bits: the final image's terms that are on.
+    pub terms: u32,
+    /// The level [`crate::gi::Output::Voxels`] shows.
+    pub voxel_level: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad1: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad2: u32,
 }
 
 /// Format of [`FrameTargets::linear`]: the requested output's linear values, with room for NaN

@@ -12,7 +12,8 @@ pub use frame::{DISPLAY_FORMAT, FrameConstants, FrameTargets, LINEAR_FORMAT};
 pub use lighting::{GpuLight, GpuLightView, Lighting, default_sun, light_table};
 pub use renderer::{CAMERA_NEAR_FRACTION, GiRenderer};
 pub use settings::{
-    DEFAULT_AO_RADIUS_FRACTION, LightSource, MIN_SHADOW_MAP_SIZE, Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF,
+    DEFAULT_AO_RADIUS_FRACTION, FinalTerms, LightSource, MIN_SHADOW_MAP_SIZE, Output, RenderSettings,
+    SPECULAR_ROUGHNESS_CUTOFF,
 };
 pub use voxel_scene::{
     Averaging, BuildStats, OctreeCapacities, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure,

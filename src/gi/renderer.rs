@@ -23,6 +23,7 @@ use crate::passes::light_view::LightViewPass;
 use crate::passes::radiance::{
     ANISOTROPIC_FACES, DenseRadiance, OctreeRadiance, RadianceFilter, RadiancePush, RadianceStorage, RadianceTarget,
 };
+use crate::passes::voxel_view::VoxelViewPass;
 use crate::scene::{Camera, Light};
 use crate::vk::{Gpu, Image, ImageDesc, PassList};
 
@@ -40,6 +41,7 @@ pub struct GiRenderer {
     radiance: RadianceFilter,
     cones: ConeTracePass,
     composite: CompositePass,
+    voxel_view: VoxelViewPass,
     /// Zero-filled stand-ins for the composite's inputs a frame does not compute.
     no_light: Image,
     no_emission: Image,
@@ -72,6 +74,7 @@ impl GiRenderer {
             radiance: RadianceFilter::new(gpu)?,
             cones: ConeTracePass::new(gpu)?,
             composite: CompositePass::new(gpu)?,
+            voxel_view: VoxelViewPass::new(gpu)?,
             no_light,
             no_emission,
         })
@@ -118,14 +121,23 @@ impl GiRenderer {
         self.check(camera, settings)?;
         let output = settings.output;
         let lights = self.frame_lights(list, scene, settings);
-        let specular = output.needs_specular()
-            && !(output == Output::Final && scene.scene.min_roughness >= SPECULAR_ROUGHNESS_CUTOFF);
+        let all_rough = output == Output::Final && scene.scene.min_roughness >= SPECULAR_ROUGHNESS_CUTOFF;
+        let specular = settings.needs_specular() && !all_rough;
         let needs = TargetNeeds {
-            direct: output.needs_direct() && !lights.is_empty(),
-            diffuse: output.needs_diffuse_cones(),
+            direct: settings.needs_direct() && !lights.is_empty(),
+            diffuse: settings.needs_diffuse_cones(),
             specular,
         };
-        let radiance = output.needs_radiance();
+        let voxel_view = output == Output::Voxels;
+        if let Some(level) = settings.voxel_level.filter(|&level| level >= scene.leaf_level()) {
+            return Err(crate::Error::Limit {
+                what: "voxel view level",
+                requested: u64::from(level),
+                limit: u64::from(scene.leaf_level().saturating_sub(1)),
+                why: "levels run from 0 (the root's cells) to the leaf level - 1 (cells of one leaf voxel)",
+            });
+        }
+        let radiance = settings.gathers_indirect() || specular || (voxel_view && (!lights.is_empty() || scene.emits()));
         let light_maps = !lights.is_empty() && (needs.direct || radiance);
         if light_maps
             && !scene.lighting.as_ref().is_some_and(|l| l.matches(&lights, settings.shadow_map_size, radiance))
@@ -150,7 +162,11 @@ impl GiRenderer {
         let frame = &*frame;
         let scene = &mut *scene;
         let gbuffer = frame.gbuffer.as_ref().expect("prepared above");
-        self.gbuffer.record(list, &scene.scene, gbuffer, &frame.constants)?;
+        if voxel_view {
+            list.skip("g-buffer", "the voxel view reads no surfaces");
+        } else {
+            self.gbuffer.record(list, &scene.scene, gbuffer, &frame.constants)?;
+        }
 
         match (&mut scene.lighting, light_maps) {
             (Some(lighting), true) if !lighting.maps_rendered => {
@@ -173,7 +189,7 @@ impl GiRenderer {
                 gbuffer,
                 frame.direct.as_ref().expect("prepared above"),
             )?,
-            _ if !output.needs_direct() => list.skip("direct light", format!("{output:?} needs no direct light")),
+            _ if !settings.needs_direct() => list.skip("direct light", format!("{output:?} needs no direct light")),
             _ => list.skip("direct light", "no lights"),
         }
 
@@ -186,7 +202,7 @@ impl GiRenderer {
                 scene.radiance_lights = Some(lights.clone());
             }
         } else {
-            list.skip("light injection and radiance filter", format!("{output:?} needs no radiance"));
+            list.skip("light injection and radiance filter", format!("{} needs no radiance", describe(settings)));
         }
 
         let traced = |gather: bool| -> TracedStructure<'_> {
@@ -204,7 +220,7 @@ impl GiRenderer {
             }
         };
         if needs.diffuse {
-            let gather = output.gathers_indirect();
+            let gather = settings.gathers_indirect();
             let diffuse = frame.diffuse.as_ref().expect("prepared above");
             self.cones.record_diffuse(
                 list,
@@ -216,12 +232,13 @@ impl GiRenderer {
                 diffuse,
             )?;
         } else {
-            list.skip("cones: AO + indirect diffuse", format!("{output:?} needs neither AO nor indirect light"));
+            let what = describe(settings);
+            list.skip("cones: AO + indirect diffuse", format!("{what} needs neither AO nor indirect light"));
         }
         if needs.specular {
             let target = frame.specular.as_ref().expect("prepared above");
             self.cones.record_specular(list, &frame.constants, gbuffer, traced(true), target)?;
-        } else if output.needs_specular() {
+        } else if settings.needs_specular() {
             list.skip(
                 "cones: specular",
                 format!(
@@ -230,16 +247,27 @@ impl GiRenderer {
                 ),
             );
         } else {
-            list.skip("cones: specular", format!("{output:?} needs no specular light"));
+            list.skip("cones: specular", format!("{} needs no specular light", describe(settings)));
         }
 
+        let targets = (frame.linear.as_ref().expect("prepared above"), frame.display.as_ref().expect("prepared above"));
+        if voxel_view {
+            list.skip("composite", "the voxel view writes the outputs");
+            let structure = traced(scene.radiance.is_some() && radiance);
+            return self.voxel_view.record(
+                list,
+                &frame.constants,
+                structure,
+                targets,
+                (settings.width, settings.height),
+            );
+        }
         let inputs = CompositeInputs {
             direct: frame.direct.as_ref().unwrap_or(&self.no_light),
             diffuse: frame.diffuse.as_ref().unwrap_or(&self.no_light),
             specular: frame.specular.as_ref().unwrap_or(&self.no_light),
             emission: gbuffer.emission.as_ref().unwrap_or(&self.no_emission),
         };
-        let targets = (frame.linear.as_ref().expect("prepared above"), frame.display.as_ref().expect("prepared above"));
         self.composite.record(list, &frame.constants, gbuffer, inputs, targets)
     }
 
@@ -308,6 +336,19 @@ impl GiRenderer {
     }
 }
 
+/// The output and, for the final image, the terms left out: what a skipped pass was not needed for.
+fn describe(settings: &RenderSettings) -> String {
+    let terms = settings.terms;
+    let off: Vec<&str> = [(terms.ao, "AO"), (terms.indirect, "indirect"), (terms.specular, "specular")]
+        .into_iter()
+        .filter_map(|(on, name)| (!on).then_some(name))
+        .collect();
+    match settings.output {
+        Output::Final if !off.is_empty() => format!("Final without {}", off.join(", ")),
+        output => format!("{output:?}"),
+    }
+}
+
 fn radiance_target<'a>(scene: &'a VoxelScene, storage: &'a RadianceStorage) -> RadianceTarget<'a> {
     match (&scene.structure, storage) {
         (VoxelStructure::Octree { octree, .. }, RadianceStorage::Octree(radiance)) => {
@@ -360,5 +401,8 @@ fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSetting
         output_kind: settings.output.gpu_code(),
         exposure: settings.exposure.exp2(),
         emission_scale: scene.scene.max_emission,
+        terms: settings.terms.gpu_bits(),
+        voxel_level: settings.voxel_level.unwrap_or(u32::MAX).min(scene.leaf_level().saturating_sub(1)),
+        ..Default::default()
     }
 }

@@ -3,7 +3,8 @@
 use crate::error::{Error, Result};
 use crate::gpu_constants::{
     FRAME_OUTPUT_ALBEDO, FRAME_OUTPUT_AO, FRAME_OUTPUT_DEPTH, FRAME_OUTPUT_DIRECT, FRAME_OUTPUT_FINAL,
-    FRAME_OUTPUT_INDIRECT, FRAME_OUTPUT_NORMAL, FRAME_OUTPUT_SPECULAR, MAX_CONES, MAX_LIGHTS, MIN_CONE_STEP_VOXELS,
+    FRAME_OUTPUT_INDIRECT, FRAME_OUTPUT_NORMAL, FRAME_OUTPUT_SPECULAR, FRAME_OUTPUT_VOXELS, FRAME_TERM_AO,
+    FRAME_TERM_INDIRECT, FRAME_TERM_SPECULAR, MAX_CONES, MAX_LIGHTS, MIN_CONE_STEP_VOXELS,
 };
 use crate::scene::{Aabb, Light, Scene};
 
@@ -40,6 +41,10 @@ pub enum Output {
     Normal,
     /// Distance from the camera, world units.
     Depth,
+    /// The traced structure itself at [`RenderSettings::voxel_level`]: each pixel shows the
+    /// first opaque cell along its ray, with the radiance the cones would gather from it (its
+    /// opacity when the frame has no light to inject).
+    Voxels,
 }
 
 impl Output {
@@ -53,6 +58,7 @@ impl Output {
             Output::Albedo => FRAME_OUTPUT_ALBEDO,
             Output::Normal => FRAME_OUTPUT_NORMAL,
             Output::Depth => FRAME_OUTPUT_DEPTH,
+            Output::Voxels => FRAME_OUTPUT_VOXELS,
         }
     }
 
@@ -66,10 +72,6 @@ impl Output {
 
     pub(crate) fn needs_direct(self) -> bool {
         matches!(self, Output::Final | Output::Direct)
-    }
-
-    pub(crate) fn needs_radiance(self) -> bool {
-        matches!(self, Output::Final | Output::Indirect | Output::Specular)
     }
 
     pub(crate) fn needs_diffuse_cones(self) -> bool {
@@ -146,6 +148,39 @@ pub struct RenderSettings {
     pub anisotropic: bool,
     /// The lights the frame uses.
     pub lights: LightSource,
+    /// Which terms the final image adds; a term that is off is not computed.
+    pub terms: FinalTerms,
+    /// The level [`Output::Voxels`] shows (0: the root's 2^3 cells; the finest is the leaf
+    /// level - 1, whose cells are leaf voxels); `None`: the finest.
+    pub voxel_level: Option<u32>,
+}
+
+/// The terms of [`Output::Final`] beyond direct light and emission, each of which can be left
+/// out to see what it contributes (the other outputs show one term and ignore this).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FinalTerms {
+    /// AO darkens the indirect light.
+    pub ao: bool,
+    /// Cone-gathered indirect diffuse light.
+    pub indirect: bool,
+    /// The specular cone.
+    pub specular: bool,
+}
+
+impl Default for FinalTerms {
+    fn default() -> Self {
+        Self { ao: true, indirect: true, specular: true }
+    }
+}
+
+impl FinalTerms {
+    /// The `FRAME_TERM_*` bits of the terms that are on.
+    pub(crate) fn gpu_bits(self) -> u32 {
+        [(self.ao, FRAME_TERM_AO), (self.indirect, FRAME_TERM_INDIRECT), (self.specular, FRAME_TERM_SPECULAR)]
+            .into_iter()
+            .filter(|(on, _)| *on)
+            .fold(0, |bits, (_, bit)| bits | bit)
+    }
 }
 
 impl Default for RenderSettings {
@@ -163,11 +198,40 @@ impl Default for RenderSettings {
             shadow_map_size: 1024,
             anisotropic: true,
             lights: LightSource::Scene,
+            terms: FinalTerms::default(),
+            voxel_level: None,
         }
     }
 }
 
 impl RenderSettings {
+    pub(crate) fn needs_direct(&self) -> bool {
+        self.output.needs_direct()
+    }
+
+    /// Indirect light in the image: the indirect output, or the final image with that term on.
+    pub(crate) fn gathers_indirect(&self) -> bool {
+        match self.output {
+            Output::Final => self.terms.indirect,
+            output => output.gathers_indirect(),
+        }
+    }
+
+    pub(crate) fn needs_diffuse_cones(&self) -> bool {
+        match self.output {
+            // AO only darkens the indirect term.
+            Output::Final => self.terms.indirect,
+            output => output.needs_diffuse_cones(),
+        }
+    }
+
+    pub(crate) fn needs_specular(&self) -> bool {
+        match self.output {
+            Output::Final => self.terms.specular,
+            output => output.needs_specular(),
+        }
+    }
+
     /// The AO radius in world units for a scene within `bounds`.
     pub fn ao_radius_within(&self, bounds: &Aabb) -> f64 {
         let extent = f64::from(bounds.size().max_element());

@@ -12,4 +12,5 @@ pub mod octree;
 pub mod radiance;
 pub mod raycast;
 pub mod sampling;
+pub mod voxel_view;
 pub mod voxelize;

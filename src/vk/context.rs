@@ -18,11 +18,16 @@ const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 pub struct ContextOptions {
     /// Enable the Khronos validation layer; creation fails if it is not installed.
     pub validation: bool,
+    /// Instance extensions beyond voxgi's own: the surface extensions a window needs.
+    pub instance_extensions: Vec<&'static CStr>,
+    /// Device extensions beyond [`REQUIRED_DEVICE_EXTENSIONS`]: VK_KHR_swapchain for a window.
+    /// A device that lacks one is passed over, with the reason in the error if none is left.
+    pub device_extensions: Vec<&'static CStr>,
 }
 
 impl Default for ContextOptions {
     fn default() -> Self {
-        Self { validation: true }
+        Self { validation: true, instance_extensions: Vec::new(), device_extensions: Vec::new() }
     }
 }
 
@@ -57,7 +62,7 @@ pub struct Context {
     messenger: Option<Messenger>,
     counts: Arc<ValidationCounts>,
     instance: ash::Instance,
-    _entry: ash::Entry,
+    entry: ash::Entry,
 }
 
 unsafe extern "system" fn on_validation_message(
@@ -111,8 +116,20 @@ impl Context {
             .engine_name(c"voxgi")
             .api_version(vk::API_VERSION_1_3);
         let layer_names: Vec<*const i8> = if options.validation { vec![VALIDATION_LAYER.as_ptr()] } else { vec![] };
-        let extension_names: Vec<*const i8> =
-            if has_debug_utils { vec![ash::ext::debug_utils::NAME.as_ptr()] } else { vec![] };
+        for &wanted in &options.instance_extensions {
+            if !extensions.iter().any(|ext| ext.extension_name_as_c_str().is_ok_and(|name| name == wanted)) {
+                return Err(Error::NoDevice(format!(
+                    "the Vulkan instance lacks the extension {}",
+                    wanted.to_string_lossy()
+                )));
+            }
+        }
+        let extension_names: Vec<*const i8> = has_debug_utils
+            .then_some(ash::ext::debug_utils::NAME)
+            .into_iter()
+            .chain(options.instance_extensions.iter().copied())
+            .map(CStr::as_ptr)
+            .collect();
         let counts = Arc::new(ValidationCounts::default());
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
             .message_severity(
@@ -136,21 +153,21 @@ impl Context {
         // SAFETY: every pointer in instance_info lives until the call returns.
         let instance = unsafe { entry.create_instance(&instance_info, None) }.vk("vkCreateInstance")?;
 
-        let mut context = Self { gpu: None, messenger: None, counts, instance, _entry: entry };
+        let mut context = Self { gpu: None, messenger: None, counts, instance, entry };
         if has_debug_utils && options.validation {
-            let loader = ash::ext::debug_utils::Instance::new(&context._entry, &context.instance);
+            let loader = ash::ext::debug_utils::Instance::new(&context.entry, &context.instance);
             // SAFETY: the instance enabled VK_EXT_debug_utils; the counts outlive the messenger.
             let handle = unsafe { loader.create_debug_utils_messenger(&messenger_info, None) }
                 .vk("vkCreateDebugUtilsMessengerEXT")?;
             context.messenger = Some(Messenger { loader, handle });
         }
-        context.gpu = Some(Arc::new(context.create_gpu(has_debug_utils)?));
+        context.gpu = Some(Arc::new(context.create_gpu(has_debug_utils, &options.device_extensions)?));
         Ok(context)
     }
 
-    fn create_gpu(&self, has_debug_utils: bool) -> Result<Gpu> {
+    fn create_gpu(&self, has_debug_utils: bool, extra_extensions: &[&'static CStr]) -> Result<Gpu> {
         let instance = &self.instance;
-        let (physical_device, queue_family_index) = pick_physical_device(instance)?;
+        let (physical_device, queue_family_index) = pick_physical_device(instance, extra_extensions)?;
         let priorities = [1.0];
         let queue_info =
             [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family_index).queue_priorities(&priorities)];
@@ -158,7 +175,8 @@ impl Context {
         let mut features13 =
             vk::PhysicalDeviceVulkan13Features::default().synchronization2(true).dynamic_rendering(true);
         let mut atomic_float = required_atomic_float_features();
-        let extensions: Vec<*const i8> = REQUIRED_DEVICE_EXTENSIONS.iter().map(|name| name.as_ptr()).collect();
+        let extensions: Vec<*const i8> =
+            REQUIRED_DEVICE_EXTENSIONS.iter().chain(extra_extensions).map(|name| name.as_ptr()).collect();
         let device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_features(&features)
@@ -198,13 +216,23 @@ impl Context {
         self.gpu.as_ref().expect("set in Context::new")
     }
 
+    /// The loaded Vulkan entry points (a window creates its surface through them).
+    pub fn entry(&self) -> &ash::Entry {
+        &self.entry
+    }
+
+    /// The instance the device was created from.
+    pub fn instance(&self) -> &ash::Instance {
+        &self.instance
+    }
+
     /// What the validation layer has reported (all zero without validation).
     pub fn validation(&self) -> &ValidationCounts {
         &self.counts
     }
 }
 
-fn pick_physical_device(instance: &ash::Instance) -> Result<(vk::PhysicalDevice, u32)> {
+fn pick_physical_device(instance: &ash::Instance, extra_extensions: &[&CStr]) -> Result<(vk::PhysicalDevice, u32)> {
     // SAFETY: plain queries on a valid instance.
     let devices = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
     let mut rejected = Vec::new();
@@ -218,7 +246,14 @@ fn pick_physical_device(instance: &ash::Instance) -> Result<(vk::PhysicalDevice,
             )
         };
         let name = properties.device_name_as_c_str().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let missing = missing_requirements(instance, physical_device);
+        let mut missing = missing_requirements(instance, physical_device);
+        // SAFETY: plain query on a physical device of this instance.
+        let available = unsafe { instance.enumerate_device_extension_properties(physical_device) }.unwrap_or_default();
+        for &wanted in extra_extensions {
+            if !available.iter().any(|e| e.extension_name_as_c_str().is_ok_and(|name| name == wanted)) {
+                missing.push(wanted.to_string_lossy().into_owned());
+            }
+        }
         if !missing.is_empty() {
             rejected.push(format!("{name}: lacks {missing:?}"));
             continue;

@@ -19,7 +19,8 @@ pub fn context() -> Context {
         // SAFETY: tests set this before any thread reads the environment through Vulkan.
         unsafe { std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir()) };
     }
-    Context::new(&ContextOptions { validation: true }).expect("Vulkan with the Khronos validation layer")
+    Context::new(&ContextOptions { validation: true, ..Default::default() })
+        .expect("Vulkan with the Khronos validation layer")
 }
 
 pub fn assert_no_validation_errors(ctx: &Context) {

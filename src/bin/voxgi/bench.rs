@@ -66,7 +66,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         averaging_resolution: wants("averaging").then_some(args.peer_res.min(256)),
         peer_resolution: wants("peer").then_some(args.peer_res),
     };
-    let context = Context::new(&ContextOptions { validation: false }).context("setting up Vulkan")?;
+    let context =
+        Context::new(&ContextOptions { validation: false, ..Default::default() }).context("setting up Vulkan")?;
     run_bench(context.gpu(), &scene, &camera, &options)?;
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! took, or render a frame of global illumination from it.
 
 mod bench;
+mod demo;
 mod reference;
 mod render;
 mod view;
@@ -26,6 +27,9 @@ enum Command {
     Voxelize(VoxelizeArgs),
     /// Render a frame of voxel cone-traced global illumination to a PNG or EXR.
     Render(render::RenderArgs),
+    /// Run the GI frame live in a window: free-fly camera, movable light, view cycle and
+    /// per-pass timings (the key map is printed at start).
+    View(demo::DemoArgs),
     /// Ray-trace the CPU reference of an AO, direct or indirect frame (and compare a GPU frame
     /// with it).
     Reference(reference::ReferenceArgs),
@@ -100,6 +104,7 @@ fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Voxelize(args) => voxelize::run(args),
         Command::Render(args) => render::run(args),
+        Command::View(args) => demo::run(args),
         Command::Reference(args) => reference::run(args),
         Command::Bench(args) => bench::run(args),
     }

@@ -4,68 +4,19 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use clap::ValueEnum;
-use voxgi::gi::{Averaging, Output, RenderSettings, StructureKind, VoxelSettings};
+use voxgi::gi::VoxelSettings;
 use voxgi::runner::{RenderReport, run_render};
 use voxgi::vk::{Context, ContextOptions, PassRecord, PassTiming};
 
-use crate::view::ViewArgs;
-use crate::{Mode, Structure, load_scene};
-
-#[derive(Clone, Copy, ValueEnum)]
-enum OutputArg {
-    /// direct + AO x indirect + specular + emission, tone-mapped.
-    Final,
-    /// Cone-traced ambient occlusion (1 = open).
-    Ao,
-    /// Direct diffuse light, shadowed.
-    Direct,
-    /// One bounce of diffuse light gathered by cones.
-    Indirect,
-    /// The specular cone alone.
-    Specular,
-    Albedo,
-    Normal,
-    /// Distance from the camera.
-    Depth,
-}
+use crate::load_scene;
+use crate::view::{GiArgs, ViewArgs};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
     #[command(flatten)]
     view: ViewArgs,
-    /// Voxels along each axis of the grid (a power of two).
-    #[arg(long, default_value_t = 128)]
-    res: u32,
-    #[arg(long, value_enum, default_value_t = Structure::Octree)]
-    structure: Structure,
-    #[arg(long, value_enum, default_value_t = Mode::Conservative)]
-    mode: Mode,
-    #[arg(long, value_enum, default_value_t = OutputArg::Final)]
-    output: OutputArg,
-    /// Diffuse cones per pixel, 1 to 64.
-    #[arg(long, default_value_t = 6)]
-    cones: u32,
-    /// Cone start offset along the normal, in voxels.
-    #[arg(long, default_value_t = 2.0)]
-    cone_offset: f32,
-    /// Cone step as a fraction of the cone's diameter (below 0: clamped to 0, with a warning).
-    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
-    step: f32,
-    /// How far cones travel, world units (default: the voxel volume's diagonal).
-    #[arg(long)]
-    max_distance: Option<f32>,
-    /// Texels along each side of a shadow / light-view map.
-    #[arg(long, default_value_t = 1024)]
-    shadow_size: u32,
-    /// With --structure dense: average each voxel's attributes by a packed RGBA8
-    /// compare-and-swap running mean (4 bytes per attribute) instead of exact sums.
-    #[arg(long)]
-    running_mean: bool,
-    /// Filter radiance and opacity by plain 8-child averages instead of the six directional
-    /// values per voxel.
-    #[arg(long)]
-    isotropic: bool,
+    #[command(flatten)]
+    gi: GiArgs,
     /// .png (8-bit sRGB) or .exr (linear float32).
     #[arg(long, default_value = "render.png")]
     out: PathBuf,
@@ -85,53 +36,12 @@ pub struct RenderArgs {
     validate: bool,
 }
 
-impl RenderArgs {
-    fn output(&self) -> Output {
-        match self.output {
-            OutputArg::Final => Output::Final,
-            OutputArg::Ao => Output::Ao,
-            OutputArg::Direct => Output::Direct,
-            OutputArg::Indirect => Output::Indirect,
-            OutputArg::Specular => Output::Specular,
-            OutputArg::Albedo => Output::Albedo,
-            OutputArg::Normal => Output::Normal,
-            OutputArg::Depth => Output::Depth,
-        }
-    }
-
-    fn settings(&self) -> RenderSettings {
-        RenderSettings {
-            width: self.view.size.0,
-            height: self.view.size.1,
-            output: self.output(),
-            ao_radius: self.view.ao_radius,
-            cones: self.cones,
-            cone_offset: self.cone_offset,
-            step: self.step,
-            max_distance: self.max_distance,
-            exposure: self.view.exposure,
-            shadow_map_size: self.shadow_size,
-            anisotropic: !self.isotropic,
-            ..Default::default()
-        }
-    }
-}
-
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     voxgi::output::FrameFormat::of(&args.out)?;
     let (scene, load_seconds) = load_scene(args.view.scene.as_deref())?;
     let camera = args.view.camera(&scene)?;
-    let mut settings = args.settings();
-    let mut voxel_settings = VoxelSettings {
-        resolution: args.res,
-        structure: match args.structure {
-            Structure::Dense => StructureKind::Dense,
-            Structure::Octree => StructureKind::Octree,
-        },
-        mode: args.mode.voxel_mode(),
-        averaging: if args.running_mean { Averaging::RunningMean } else { Averaging::ExactSums },
-        ..Default::default()
-    };
+    let mut settings = args.gi.settings(&args.view);
+    let mut voxel_settings = args.gi.voxel_settings();
     if let (Some(budget), Some(file)) = (args.budget_ms, &args.bench) {
         let text = std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
         let sweep: serde_json::Value =
@@ -158,7 +68,8 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     for warning in warnings {
         eprintln!("warning: {warning}");
     }
-    let context = Context::new(&ContextOptions { validation: args.validate }).context("setting up Vulkan")?;
+    let context = Context::new(&ContextOptions { validation: args.validate, ..Default::default() })
+        .context("setting up Vulkan")?;
     let gpu = context.gpu();
     println!("device      {}", gpu.device_name());
     println!(
@@ -282,7 +193,7 @@ fn print_passes(passes: &[PassRecord], timings: &[PassTiming], host: &[PassTimin
 }
 
 /// "radiance L3: mip" → "radiance: mip"; "inject light 0 view 4" → "inject light 0".
-fn group_name(name: &str) -> String {
+pub fn group_name(name: &str) -> String {
     let words: Vec<&str> = name.split(' ').collect();
     let mut kept = Vec::new();
     let mut skip_next = false;

@@ -1,11 +1,15 @@
-//! The arguments `render`, `reference` and `bench` share: the scene, the camera, the image size
-//! and the output conventions (AO radius, exposure).
+//! The arguments `render`, `view`, `reference` and `bench` share: the scene, the camera, the
+//! image size and the output conventions (AO radius, exposure), and the GI frame's settings.
 
 use std::path::PathBuf;
 
 use anyhow::bail;
+use clap::ValueEnum;
 use glam::Vec3;
+use voxgi::gi::{Averaging, Output, RenderSettings, StructureKind, VoxelSettings};
 use voxgi::scene::{Camera, Scene};
+
+use crate::{Mode, Structure};
 
 #[derive(clap::Args)]
 pub struct ViewArgs {
@@ -71,5 +75,115 @@ impl ViewArgs {
         };
         camera.validate().map_err(|message| anyhow::anyhow!("camera: {message}"))?;
         Ok(camera)
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum OutputArg {
+    /// direct + AO x indirect + specular + emission, tone-mapped.
+    Final,
+    /// Cone-traced ambient occlusion (1 = open).
+    Ao,
+    /// Direct diffuse light, shadowed.
+    Direct,
+    /// One bounce of diffuse light gathered by cones.
+    Indirect,
+    /// The specular cone alone.
+    Specular,
+    Albedo,
+    Normal,
+    /// Distance from the camera.
+    Depth,
+    /// The voxels the cones trace, at --voxel-level, with their radiance.
+    Voxels,
+}
+
+/// The voxel and cone settings of a GI frame, shared by `render` and `view`.
+#[derive(clap::Args)]
+pub struct GiArgs {
+    /// Voxels along each axis of the grid (a power of two).
+    #[arg(long, default_value_t = 128)]
+    pub res: u32,
+    #[arg(long, value_enum, default_value_t = Structure::Octree)]
+    structure: Structure,
+    #[arg(long, value_enum, default_value_t = Mode::Conservative)]
+    mode: Mode,
+    #[arg(long, value_enum, default_value_t = OutputArg::Final)]
+    pub output: OutputArg,
+    /// Diffuse cones per pixel, 1 to 64.
+    #[arg(long, default_value_t = 6)]
+    cones: u32,
+    /// Cone start offset along the normal, in voxels.
+    #[arg(long, default_value_t = 2.0)]
+    cone_offset: f32,
+    /// Cone step as a fraction of the cone's diameter (below 0: clamped to 0, with a warning).
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
+    step: f32,
+    /// How far cones travel, world units (default: the voxel volume's diagonal).
+    #[arg(long)]
+    max_distance: Option<f32>,
+    /// Texels along each side of a shadow / light-view map.
+    #[arg(long, default_value_t = 1024)]
+    shadow_size: u32,
+    /// With --structure dense: average each voxel's attributes by a packed RGBA8
+    /// compare-and-swap running mean (4 bytes per attribute) instead of exact sums.
+    #[arg(long)]
+    running_mean: bool,
+    /// Filter radiance and opacity by plain 8-child averages instead of the six directional
+    /// values per voxel.
+    #[arg(long)]
+    isotropic: bool,
+    /// With --output voxels: the level shown, 0 (the root's cells) to the leaf level - 1
+    /// (default: the finest).
+    #[arg(long)]
+    voxel_level: Option<u32>,
+}
+
+impl OutputArg {
+    pub fn output(self) -> Output {
+        match self {
+            OutputArg::Final => Output::Final,
+            OutputArg::Ao => Output::Ao,
+            OutputArg::Direct => Output::Direct,
+            OutputArg::Indirect => Output::Indirect,
+            OutputArg::Specular => Output::Specular,
+            OutputArg::Albedo => Output::Albedo,
+            OutputArg::Normal => Output::Normal,
+            OutputArg::Depth => Output::Depth,
+            OutputArg::Voxels => Output::Voxels,
+        }
+    }
+}
+
+impl GiArgs {
+    pub fn settings(&self, view: &ViewArgs) -> RenderSettings {
+        RenderSettings {
+            width: view.size.0,
+            height: view.size.1,
+            output: self.output.output(),
+            ao_radius: view.ao_radius,
+            cones: self.cones,
+            cone_offset: self.cone_offset,
+            step: self.step,
+            max_distance: self.max_distance,
+            exposure: view.exposure,
+            shadow_map_size: self.shadow_size,
+            anisotropic: !self.isotropic,
+            voxel_level: self.voxel_level,
+            ..Default::default()
+        }
+    }
+
+    pub fn voxel_settings(&self) -> VoxelSettings {
+        VoxelSettings {
+            resolution: self.res,
+            structure: match self.structure {
+                Structure::Dense => StructureKind::Dense,
+                Structure::Octree => StructureKind::Octree,
+            },
+            mode: self.mode.voxel_mode(),
+            averaging: if self.running_mean { Averaging::RunningMean } else { Averaging::ExactSums },
+            ..Default::default()
+        }
     }
 }

@@ -10,7 +10,8 @@ use crate::{Structure, VoxelizeArgs, load_scene};
 
 pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
     let (scene, load_seconds) = load_scene(args.scene.as_deref())?;
-    let context = Context::new(&ContextOptions { validation: args.validate }).context("setting up Vulkan")?;
+    let context = Context::new(&ContextOptions { validation: args.validate, ..Default::default() })
+        .context("setting up Vulkan")?;
     let gpu = context.gpu();
     let grid = Grid::fit(&scene.bounds(), args.res)?;
     let mode = args.mode.voxel_mode();

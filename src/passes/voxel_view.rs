@@ -1,0 +1,84 @@
+//! The voxel view (glsl/voxel_view_*.comp): primary rays walk the cells of one level of the
+//! traced structure and show the first opaque cell's radiance, so the voxels the cones see can
+//! be inspected level by level. Writes the frame's output images in place of the composite.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use crate::error::Result;
+use crate::gpu_constants::PIXEL_GROUP_EDGE;
+use crate::passes::cone_trace::{ConePush, TracedStructure};
+use crate::shaders;
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
+use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
+
+/// The voxel view's pipelines (octree, dense). Create once per device.
+pub struct VoxelViewPass {
+    gpu: Arc<Gpu>,
+    _objects: PassObjects,
+    layout: vk::PipelineLayout,
+    pipelines: [vk::Pipeline; 2],
+}
+
+impl VoxelViewPass {
+    /// Compiles the pass's pipelines from the embedded SPIR-V.
+    pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        use vk::DescriptorType as D;
+        let mut objects = PassObjects::new(gpu);
+        // Binding 4 (the octree's nodes) serves the octree variant only.
+        let set = objects.push_set_layout(&compute_bindings(&[
+            D::UNIFORM_BUFFER,
+            D::COMBINED_IMAGE_SAMPLER,
+            D::STORAGE_IMAGE,
+            D::STORAGE_IMAGE,
+            D::STORAGE_BUFFER,
+        ]))?;
+        let layout = objects.compute_layout(&[set], size_of::<ConePush>() as u32)?;
+        let pipelines = [
+            objects.compute(layout, shaders::VOXEL_VIEW_OCTREE_COMP)?,
+            objects.compute(layout, shaders::VOXEL_VIEW_DENSE_COMP)?,
+        ];
+        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipelines })
+    }
+
+    /// Records the view of `structure` at the level and camera of `frame` (the frame constants)
+    /// into the `width` x `height` output images.
+    pub fn record(
+        &self,
+        list: &mut PassList<'_>,
+        frame: &Buffer,
+        structure: TracedStructure<'_>,
+        (linear, display): (&Image, &Image),
+        (width, height): (u32, u32),
+    ) -> Result<()> {
+        let mut uses =
+            vec![Use::buffer(frame, Access::ComputeRead), Use::image(structure.image, Access::ComputeSampled)];
+        if let Some(octree) = structure.octree {
+            uses.push(Use::buffer(octree.node_buffer(), Access::ComputeRead));
+        }
+        uses.push(Use::image(linear, Access::ComputeWrite).discard());
+        uses.push(Use::image(display, Access::ComputeWrite).discard());
+        list.pass("voxel view", &uses, |cmd| {
+            let mut descriptors = vec![
+                Descriptor::Uniform(frame),
+                Descriptor::Sampled(structure.image, structure.sampler),
+                Descriptor::StorageImage(linear),
+                Descriptor::StorageImage(display),
+            ];
+            if let Some(octree) = structure.octree {
+                descriptors.push(Descriptor::Storage(octree.node_buffer()));
+            }
+            let push = ConePush {
+                gather_radiance: u32::from(!structure.opacity_only),
+                faces: structure.faces,
+                opacity_only: u32::from(structure.opacity_only),
+                pad0: 0,
+            };
+            let pipeline = self.pipelines[usize::from(structure.octree.is_none())];
+            let groups = Groups::covering(width, height, PIXEL_GROUP_EDGE);
+            dispatch(&self.gpu, cmd, (pipeline, self.layout), &descriptors, bytemuck::bytes_of(&push), groups);
+            Ok(())
+        })
+    }
+}
