@@ -76,6 +76,39 @@ fn main() {
     all.push_str("];\n");
     registry.push_str(&all);
     fs::write(out_dir.join("shaders.rs"), registry).expect("writable OUT_DIR");
+    compile_example_shaders(&compiler, &out_dir);
+}
+
+/// The example engines' own shaders (`examples/NAME/*.vert` ...), compiled to
+/// `OUT_DIR/examples/NAME/FILE.spv` for the examples to include. Absent from a packaged crate.
+fn compile_example_shaders(compiler: &shaderc::Compiler, out_dir: &Path) {
+    let examples = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("cargo sets this")).join("examples");
+    println!("cargo:rerun-if-changed=examples");
+    let Ok(entries) = fs::read_dir(&examples) else { return };
+    let mut failures = Vec::new();
+    for dir in entries.filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.is_dir()) {
+        let name = dir.file_name().and_then(|n| n.to_str()).expect("UTF-8 example name").to_owned();
+        let target = out_dir.join("examples").join(&name);
+        for path in fs::read_dir(&dir).expect("readable example").filter_map(|e| e.ok()).map(|e| e.path()) {
+            let Some(kind) = stage_of(&path) else { continue };
+            fs::create_dir_all(&target).expect("writable OUT_DIR");
+            let source = fs::read_to_string(&path).expect("readable shader");
+            let mut options = shaderc::CompileOptions::new().expect("shaderc options");
+            options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
+            options.set_warnings_as_errors();
+            match compiler.compile_into_spirv(&source, kind, &path.display().to_string(), "main", Some(&options)) {
+                Ok(artifact) => {
+                    let file_name = path.file_name().and_then(|n| n.to_str()).expect("UTF-8 shader name");
+                    fs::write(target.join(format!("{file_name}.spv")), artifact.as_binary_u8())
+                        .expect("writable OUT_DIR");
+                }
+                Err(error) => failures.push(error.to_string()),
+            }
+        }
+    }
+    if !failures.is_empty() {
+        panic!("GLSL compilation of the examples failed:\n{}", failures.join("\n"));
+    }
 }
 
 fn stage_of(path: &Path) -> Option<shaderc::ShaderKind> {

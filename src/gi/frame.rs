@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::passes::cone_trace::gpu_cones;
 use crate::passes::gbuffer::GBuffer;
 use crate::vk::{Buffer, Gpu, Image, ImageDesc};
@@ -94,6 +94,11 @@ pub struct FrameTargets {
     pub linear: Option<Image>,
     /// The requested output for display: 8-bit, sRGB-encoded where lit.
     pub display: Option<Image>,
+    /// The G-buffer is the engine's ([`FrameTargets::use_engine_gbuffer`]): voxgi neither
+    /// renders nor reallocates it.
+    engine_gbuffer: bool,
+    /// The display image is the engine's ([`FrameTargets::use_engine_display`]).
+    engine_display: bool,
 }
 
 impl FrameTargets {
@@ -113,15 +118,56 @@ impl FrameTargets {
             specular: None,
             linear: None,
             display: None,
+            engine_gbuffer: false,
+            engine_display: false,
         })
+    }
+
+    /// Makes frames read the engine's own G-buffer (see [`GBuffer::from_images`]) instead of
+    /// rendering one: the frame then skips its G-buffer pass. Frames must be of its size.
+    pub fn use_engine_gbuffer(&mut self, gbuffer: GBuffer) {
+        self.gbuffer = Some(gbuffer);
+        self.engine_gbuffer = true;
+    }
+
+    /// Makes frames write their display output into the engine's `image` (wrapped with
+    /// [`Image::from_raw`]): [`DISPLAY_FORMAT`] with STORAGE usage, of the frames' size. The
+    /// composite leaves it in GENERAL layout.
+    pub fn use_engine_display(&mut self, image: Image) -> Result<()> {
+        if image.format != DISPLAY_FORMAT || !image.usage.contains(vk::ImageUsageFlags::STORAGE) {
+            return Err(Error::InvalidArgument(format!(
+                "the engine's display image must be {DISPLAY_FORMAT:?} with STORAGE usage, not {:?} with {:?}",
+                image.format, image.usage
+            )));
+        }
+        self.display = Some(image);
+        self.engine_display = true;
+        Ok(())
+    }
+
+    /// Whether the G-buffer is the engine's.
+    pub fn has_engine_gbuffer(&self) -> bool {
+        self.engine_gbuffer
     }
 
     /// Allocates (or reallocates, after a resize) what a `width` x `height` frame needs and
     /// frees the lit images it does not.
     pub(crate) fn prepare(&mut self, width: u32, height: u32, emission: bool, needs: TargetNeeds) -> Result<()> {
         let resized = self.gbuffer.as_ref().is_none_or(|g| g.width != width || g.height != height);
-        if resized || self.gbuffer.as_ref().is_some_and(|g| g.emission.is_some() != emission) {
+        let engine_size = |what: &str, size: Option<(u32, u32)>| match size {
+            Some(size) if size != (width, height) => Err(Error::InvalidArgument(format!(
+                "the engine's {what} is {}x{}, the frame {width}x{height}",
+                size.0, size.1
+            ))),
+            _ => Ok(()),
+        };
+        if self.engine_gbuffer {
+            engine_size("G-buffer", self.gbuffer.as_ref().map(|g| (g.width, g.height)))?;
+        } else if resized || self.gbuffer.as_ref().is_some_and(|g| g.emission.is_some() != emission) {
             self.gbuffer = Some(GBuffer::new(&self.gpu, width, height, emission)?);
+        }
+        if self.engine_display {
+            engine_size("display image", self.display.as_ref().map(|d| (d.extent.width, d.extent.height)))?;
         }
         let gpu = &self.gpu;
         let image = |name: &str, format| {
@@ -140,7 +186,7 @@ impl FrameTargets {
         keep(&mut self.diffuse, needs.diffuse, "indirect diffuse and AO")?;
         keep(&mut self.specular, needs.specular, "specular light")?;
         keep(&mut self.linear, true, "frame output (linear)")?;
-        if resized || self.display.is_none() {
+        if !self.engine_display && (resized || self.display.is_none()) {
             self.display = Some(image("frame output (display)", DISPLAY_FORMAT)?);
         }
         Ok(())

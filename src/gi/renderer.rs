@@ -107,6 +107,17 @@ impl GiRenderer {
     ///   shaders; a caller that reads them (a blit to its swapchain, a sampled read) must first
     ///   barrier from `COMPUTE_SHADER` / `SHADER_STORAGE_WRITE`. voxgi's other images stay in
     ///   `GENERAL` too and are voxgi's alone.
+    /// - **An engine's G-buffer** ([`FrameTargets::use_engine_gbuffer`]): the G-buffer pass is
+    ///   skipped and the engine's images are sampled. Record the engine's raster pass into the
+    ///   buffer before this call (or submit it earlier), with depth rendered by
+    ///   [`view_projection`], and tell voxgi the layouts it left with
+    ///   [`crate::vk::Image::assume_layout`]; voxgi transitions from there and leaves them in
+    ///   `SHADER_READ_ONLY_OPTIMAL`. Which passes run still follows the scene's materials (an
+    ///   all-rough scene skips the specular cone whatever roughness the G-buffer holds). An
+    ///   engine display image ([`FrameTargets::use_engine_display`]) is written like voxgi's own.
+    /// - **Rebuilding in the same buffer**: [`VoxelScene::record_build`] recorded before this
+    ///   call re-voxelizes; call [`VoxelScene::invalidate_lighting`] with it so the frame
+    ///   re-injects light into the new structure.
     /// - **Lifetime**: `self`, `scene` and `frame` must outlive the submission of the buffer
     ///   (dropping them destroys their Vulkan objects at once); the list's profiler queries are
     ///   read after that submission completes.
@@ -164,6 +175,8 @@ impl GiRenderer {
         let gbuffer = frame.gbuffer.as_ref().expect("prepared above");
         if voxel_view {
             list.skip("g-buffer", "the voxel view reads no surfaces");
+        } else if frame.has_engine_gbuffer() {
+            list.skip("g-buffer", "the engine rendered it");
         } else {
             self.gbuffer.record(list, &scene.scene, gbuffer, &frame.constants)?;
         }
@@ -361,13 +374,26 @@ fn radiance_target<'a>(scene: &'a VoxelScene, storage: &'a RadianceStorage) -> R
     }
 }
 
+/// World to clip space as voxgi renders a `width` x `height` frame of `scene` seen by `camera`:
+/// reverse-Z (1 at the near plane, [`CAMERA_NEAR_FRACTION`] of the scene's diagonal away, 0 at
+/// infinity), y down. An engine that renders its own G-buffer ([`crate::passes::gbuffer::GBuffer::from_images`])
+/// renders its depth with this matrix, since voxgi reconstructs positions from depth with its
+/// inverse.
+pub fn view_projection(scene: &VoxelScene, camera: &Camera, width: u32, height: u32) -> glam::Mat4 {
+    view_projection_f64(scene, camera, width, height).as_mat4()
+}
+
+fn view_projection_f64(scene: &VoxelScene, camera: &Camera, width: u32, height: u32) -> DMat4 {
+    let diagonal = f64::from(scene.bounds.size().length()).max(1e-30);
+    let aspect = width as f32 / height.max(1) as f32;
+    let near = (diagonal * CAMERA_NEAR_FRACTION) as f32;
+    camera.projection(aspect, near.max(f32::MIN_POSITIVE)).as_dmat4() * camera.view().as_dmat4()
+}
+
 /// The constants of a frame of `scene` seen by `camera`.
 fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSettings, light_count: u32) -> FrameConstants {
     let bounds = scene.bounds;
-    let diagonal = f64::from(bounds.size().length()).max(1e-30);
-    let aspect = settings.width as f32 / settings.height as f32;
-    let near = (diagonal * CAMERA_NEAR_FRACTION) as f32;
-    let view_proj = camera.projection(aspect, near.max(f32::MIN_POSITIVE)).as_dmat4() * camera.view().as_dmat4();
+    let view_proj = view_projection_f64(scene, camera, settings.width, settings.height);
     let matrix = |m: DMat4| m.as_mat4().to_cols_array_2d();
     let corners = (0..8).map(|i| {
         Vec3::new(

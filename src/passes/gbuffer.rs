@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::scene::{DrawCommand, GpuScene, VertexInput};
 use crate::shaders;
 use crate::vk::pipeline::{Descriptor, PassObjects, RasterTargets, binding, push_descriptors, sampler};
@@ -98,6 +98,49 @@ impl GBuffer {
         let base = colour("g-buffer base colour", BASE_FORMAT)?;
         let material = colour("g-buffer metallic-roughness", MATERIAL_FORMAT)?;
         let emission = if emission { Some(colour("g-buffer emission", EMISSION_FORMAT)?) } else { None };
+        let sampler = nearest_sampler(gpu)?;
+        Ok(Self { gpu: gpu.clone(), width, height, depth, normal, base, material, emission, sampler })
+    }
+
+    /// A G-buffer of the engine's own images (wrapped with [`Image::from_raw`]), which the
+    /// engine renders itself: depth in [`DEPTH_FORMAT`] (reverse-Z, cleared to 0, rendered with
+    /// [`crate::gi::view_projection`]), the world-space shading normal turned towards the camera
+    /// in [`NORMAL_FORMAT`], the base colour in [`BASE_FORMAT`], metallic (r) and roughness (g)
+    /// in [`MATERIAL_FORMAT`], and optionally emitted radiance in [`EMISSION_FORMAT`]; all of
+    /// one size with SAMPLED usage. Refuses images of another format, size or usage, naming them.
+    pub fn from_images(
+        gpu: &Arc<Gpu>,
+        depth: Image,
+        normal: Image,
+        base: Image,
+        material: Image,
+        emission: Option<Image>,
+    ) -> Result<Self> {
+        let (width, height) = (depth.extent.width, depth.extent.height);
+        let expected = [
+            ("depth", &depth, DEPTH_FORMAT),
+            ("normal", &normal, NORMAL_FORMAT),
+            ("base colour", &base, BASE_FORMAT),
+            ("metallic-roughness", &material, MATERIAL_FORMAT),
+        ];
+        let emission_check = emission.as_ref().map(|image| ("emission", image, EMISSION_FORMAT));
+        for (name, image, format) in expected.into_iter().chain(emission_check) {
+            let problem = if image.format != format {
+                Some(format!("is {:?}, not {format:?}", image.format))
+            } else if (image.extent.width, image.extent.height) != (width, height) || image.extent.depth != 1 {
+                Some(format!(
+                    "is {}x{}x{}, not {width}x{height} like the depth image",
+                    image.extent.width, image.extent.height, image.extent.depth
+                ))
+            } else if !image.usage.contains(vk::ImageUsageFlags::SAMPLED) {
+                Some(format!("lacks SAMPLED usage ({:?})", image.usage))
+            } else {
+                None
+            };
+            if let Some(problem) = problem {
+                return Err(Error::InvalidArgument(format!("the engine's G-buffer {name} image {problem}")));
+            }
+        }
         let sampler = nearest_sampler(gpu)?;
         Ok(Self { gpu: gpu.clone(), width, height, depth, normal, base, material, emission, sampler })
     }

@@ -193,9 +193,52 @@ pub struct Image {
     pub usage: vk::ImageUsageFlags,
     layout: Mutex<vk::ImageLayout>,
     allocation: Option<Allocation>,
+    /// The engine's image, wrapped by [`Image::from_raw`]: voxgi never destroys it.
+    borrowed: bool,
 }
 
 impl Image {
+    /// Wraps an image the engine owns, so that voxgi's passes can read or write it (an engine's
+    /// G-buffer or output target). voxgi tracks its layout from `layout` on and never destroys
+    /// the image or its view.
+    ///
+    /// # Safety
+    /// `raw` must be an image of `gpu`'s device created with `desc`'s type, extent, format,
+    /// levels, layers and usage; `view` a view of `raw` over every level and layer of that type;
+    /// `layout` the layout the image will be in when the first voxgi command recorded with the
+    /// wrapper executes (tell voxgi of later changes the engine makes with
+    /// [`Image::assume_layout`]). Both handles must outlive the wrapper and every submission
+    /// that uses it.
+    pub unsafe fn from_raw(
+        gpu: &Arc<Gpu>,
+        raw: vk::Image,
+        view: vk::ImageView,
+        desc: &ImageDesc,
+        layout: vk::ImageLayout,
+    ) -> Self {
+        Self {
+            gpu: gpu.clone(),
+            raw,
+            view,
+            layer_views: Vec::new(),
+            extent: desc.extent,
+            format: desc.format,
+            mip_levels: desc.mip_levels,
+            array_layers: desc.array_layers,
+            usage: desc.usage,
+            layout: Mutex::new(layout),
+            allocation: None,
+            borrowed: true,
+        }
+    }
+
+    /// Tells voxgi that the engine's own commands, recorded since voxgi's last use of the image,
+    /// leave it in `layout` (for an image wrapped by [`Image::from_raw`] that the engine
+    /// renders into between frames).
+    pub fn assume_layout(&self, layout: vk::ImageLayout) {
+        self.set_layout(layout);
+    }
+
     /// Creates a single-layer image (see [`Image::with_desc`]).
     pub fn new(
         gpu: &Arc<Gpu>,
@@ -289,6 +332,7 @@ impl Image {
             usage: desc.usage,
             layout: Mutex::new(vk::ImageLayout::UNDEFINED),
             allocation: Some(allocation),
+            borrowed: false,
         };
         bound.vk("vkBindImageMemory")?;
         let whole_type = match (desc.image_type, desc.array || desc.array_layers > 1) {
@@ -486,6 +530,9 @@ pub(crate) fn color_range(mip_levels: u32) -> vk::ImageSubresourceRange {
 
 impl Drop for Image {
     fn drop(&mut self) {
+        if self.borrowed {
+            return;
+        }
         // SAFETY: the owner guarantees the GPU no longer uses the image or its views; a null view
         // (creation failed half-way) is ignored by Vulkan.
         unsafe {
