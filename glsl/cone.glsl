@@ -1,6 +1,7 @@
 // Cone marching through the filtered voxels, for passes that include the structure's
 // `sample_structure(p, level, leaf_level, direction)` (cone_octree.glsl or cone_dense.glsl:
-// premultiplied value and opacity, seen along `direction`). Distances are in leaf voxels; the
+// premultiplied value and opacity, seen along `direction`), with the dynamic objects' voxels
+// composited in (traced.glsl). Distances are in leaf voxels; the
 // grid spans [0, 2^leaf_level]^3.
 //
 // A cone of half-angle theta at distance t has diameter d = max(1, 2 t tan(theta)). It samples
@@ -16,6 +17,8 @@
 // starts outside the volume sees nothing.
 #ifndef VOXGI_CONE
 #define VOXGI_CONE
+
+#include "traced.glsl"
 
 struct ConeResult {
     vec3 radiance;          // what the cone sees (un-premultiplied values, composited)
@@ -36,11 +39,11 @@ float corrected_opacity(float opacity, float ratio) {
 vec4 sample_cone(vec3 p, float mip, uint leaf_level, vec3 direction) {
     float coarse = ceil(mip);
     float fine = floor(mip);
-    vec4 fine_value = sample_structure(p, leaf_level - uint(fine), leaf_level, direction);
+    vec4 fine_value = sample_traced(p, leaf_level - uint(fine), leaf_level, direction);
     if (coarse == fine) {
         return fine_value;
     }
-    vec4 coarse_value = sample_structure(p, leaf_level - uint(coarse), leaf_level, direction);
+    vec4 coarse_value = sample_traced(p, leaf_level - uint(coarse), leaf_level, direction);
     return mix(fine_value, coarse_value, mip - fine);
 }
 

@@ -8,7 +8,11 @@ layout(push_constant) uniform ConePush {
                            // light; the specular cone always gathers radiance
     uint faces;            // directions of the traced structure (see cone_octree / cone_dense)
     uint opacity_only;     // 1: the traced faces hold opacity alone, in red
+    uint dynamic_faces;    // directions of the dynamic objects' lattice; 0: the scene has none
+    uint dynamic_opacity_only;  // 1: that lattice holds opacity alone, in red
     uint pad0;
+    uint pad1;
+    uint pad2;
 } push;
 
 #define cone_faces push.faces

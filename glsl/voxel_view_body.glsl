@@ -1,5 +1,5 @@
 // The voxel view (voxel_view_octree.comp, voxel_view_dense.comp): the structure the cones
-// trace, seen directly. Each pixel's primary ray walks the cells of level frame.voxel_level
+// trace (with the dynamic objects' voxels), seen directly. Each pixel's primary ray walks the cells of level frame.voxel_level
 // (cubes of that level's lattice spacing, 2^(leaf_level - level - 1) leaf voxels) in order
 // (Amanatides & Woo) and stops at the first cell whose value at its centre, seen along the ray,
 // is at least VOXGI_VOXEL_VIEW_MIN_OPACITY opaque. It shows that cell's radiance (un-premultiplied,
@@ -18,12 +18,14 @@ layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
 layout(set = 0, binding = 1) uniform sampler3D voxel_texture;
 layout(set = 0, binding = 2, rgba32f) uniform writeonly image2D linear_image;
 layout(set = 0, binding = 3, rgba8) uniform writeonly image2D display_image;
+layout(set = 0, binding = 4) uniform sampler3D dynamic_texture;
 #ifdef VOXGI_STRUCTURE_OCTREE
-layout(set = 0, binding = 4) readonly buffer Nodes { uint nodes[]; };
+layout(set = 0, binding = 5) readonly buffer Nodes { uint nodes[]; };
 #include "cone_octree.glsl"
 #else
 #include "cone_dense.glsl"
 #endif
+#include "traced.glsl"
 
 // Brightness of a cell face by the axis the ray crossed: x, y, z.
 const vec3 FACE_SHADE = vec3(0.8, 1.0, 0.65);
@@ -62,7 +64,7 @@ void main() {
         vec3 t_next = t_enter + (next_edge - (origin + direction * t_enter)) / safe;
         int axis = t_near.x >= max(t_near.y, t_near.z) ? 0 : (t_near.y >= t_near.z ? 1 : 2);
         for (uint i = 0u; i < VOXGI_VOXEL_VIEW_MAX_STEPS; ++i) {
-            vec4 s = sample_structure((vec3(at) + 0.5) * cell, level, leaf_level, direction);
+            vec4 s = sample_traced((vec3(at) + 0.5) * cell, level, leaf_level, direction);
             if (s.a >= VOXGI_VOXEL_VIEW_MIN_OPACITY) {
                 float shade = FACE_SHADE[axis];
                 if (cone_opacity_only) {

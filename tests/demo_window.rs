@@ -150,3 +150,18 @@ fn a_moving_camera_reruns_the_per_pixel_passes_and_a_moving_light_also_reinjects
         assert_eq!(ran(&light, pass), (frames, frames), "{pass} with the light moving:\n{light}");
     }
 }
+
+#[test]
+fn an_animated_ball_is_revoxelized_every_frame_and_the_static_octree_never() {
+    if !has_xvfb() {
+        return;
+    }
+    let output = in_window(&["--ball", "--frames", "3", "--table-every", "1000"]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("dynamic     1 instances, animation 'orbit'"), "{stdout}");
+    for pass in ["dynamic: voxelize: rasterize", "dynamic: inject light 0", "inject light 0", "light views"] {
+        assert_eq!(ran(&stdout, pass), (3, 3), "{pass} with the ball moving:\n{stdout}");
+    }
+    let table = stdout.rsplit("ran in frames").next().unwrap_or("");
+    assert!(!table.lines().any(|l| l.trim_start().starts_with("octree")), "the static octree was rebuilt:\n{stdout}");
+}

@@ -160,7 +160,7 @@ fn scenes_built_in_code_are_validated_before_upload() {
     assert!(bad_material.validate().expect_err("material 4 of 1").to_string().contains("material 4 of 1"));
 
     let mut bad_instance = Scene::from_triangles("coded", &[triangle], Material::default());
-    bad_instance.instances.push(Instance { mesh: 3, transform: glam::Mat4::IDENTITY });
+    bad_instance.instances.push(Instance { mesh: 3, transform: glam::Mat4::IDENTITY, node: None });
     assert!(bad_instance.validate().expect_err("mesh 3 of 1").to_string().contains("instance 1"));
     assert_eq!(bad_instance.triangle_count(), 1);
 
@@ -168,4 +168,58 @@ fn scenes_built_in_code_are_validated_before_upload() {
     let error = voxgi::scene::GpuScene::upload(ctx.gpu(), &bad_index).err().expect("upload validates");
     assert!(error.to_string().contains("index 9"), "{error}");
     common::assert_no_validation_errors(&ctx);
+}
+
+/// The triangle under a node "mover" (child of a node "root" moved by +2 in y), with one
+/// animation translating "mover" from x = 0 to x = 4 over 2 s, keyframes `times`.
+fn animated_triangle_gltf(times: [f32; 2]) -> Value {
+    let mut document = triangle_gltf(&TRIANGLE, &[0, 1, 2]);
+    let keys: Vec<u8> = bytemuck::cast_slice(&times).to_vec();
+    let values: Vec<u8> = bytemuck::cast_slice(&[[0.0f32, 0.0, 0.0], [4.0, 0.0, 0.0]]).to_vec();
+    let bytes = [keys.clone(), values.clone()].concat();
+    let uri =
+        format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bytes));
+    document["buffers"].as_array_mut().expect("buffers").push(json!({"byteLength": bytes.len(), "uri": uri}));
+    document["bufferViews"].as_array_mut().expect("views").extend([
+        json!({"buffer": 1, "byteOffset": 0, "byteLength": keys.len()}),
+        json!({"buffer": 1, "byteOffset": keys.len(), "byteLength": values.len()}),
+    ]);
+    document["accessors"].as_array_mut().expect("accessors").extend([
+        json!({"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [times[0]], "max": [times[1]]}),
+        json!({"bufferView": 3, "componentType": 5126, "count": 2, "type": "VEC3"}),
+    ]);
+    document["nodes"] = json!([
+        {"name": "root", "translation": [0.0, 2.0, 0.0], "children": [1]},
+        {"name": "mover", "mesh": 0}
+    ]);
+    document["animations"] = json!([{
+        "name": "slide",
+        "samplers": [{"input": 2, "output": 3, "interpolation": "LINEAR"}],
+        "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}]
+    }]);
+    document
+}
+
+#[test]
+fn node_animations_load_and_pose_the_instances_they_drive() {
+    let scene = load(&animated_triangle_gltf([0.0, 2.0])).expect("valid document");
+    assert_eq!(scene.nodes.len(), 2);
+    assert_eq!((scene.nodes[1].name.as_str(), scene.nodes[1].parent), ("mover", Some(0)));
+    assert_eq!(scene.animations.len(), 1);
+    let animation = &scene.animations[0];
+    assert_eq!((animation.name.as_str(), animation.duration()), ("slide", 2.0));
+    let at = |time: f32| scene.pose(Some(animation), time)[0].transform_point3(glam::Vec3::ZERO);
+    assert_eq!(at(0.0), glam::Vec3::new(0.0, 2.0, 0.0), "the parent's offset holds");
+    assert_eq!(at(0.5), glam::Vec3::new(1.0, 2.0, 0.0));
+    assert_eq!(at(2.5), glam::Vec3::new(1.0, 2.0, 0.0), "the animation loops");
+    let (fixed, moving) = scene.split_dynamic(&[], Some(animation)).expect("split");
+    assert_eq!((fixed.instances.len(), moving.instances.len()), (0, 1));
+    let swept = moving.swept_bounds(Some(animation), 16);
+    assert!(swept.min.x <= 0.0 && swept.max.x >= 4.0, "the grid must reach everywhere it goes: {swept:?}");
+}
+
+#[test]
+fn unplayable_animations_are_errors_naming_the_channel() {
+    expect_error(&animated_triangle_gltf([1.0, 1.0]), &["test.gltf", "animation 0 'slide' channel 0", "increasing"]);
+    expect_error(&animated_triangle_gltf([0.0, f32::NAN]), &["animation 0 'slide' channel 0"]);
 }

@@ -251,7 +251,20 @@ fn rust_structs_match_their_glsl_twins() {
         ),
         ("InjectStats", rust_layout!(InjectStats, texels, outside_volume, missed_voxel, pad0)),
         ("GpuCone", rust_layout!(GpuCone, direction, weight)),
-        ("ConePush", rust_layout!(ConePush, gather_radiance, faces, opacity_only, pad0)),
+        (
+            "ConePush",
+            rust_layout!(
+                ConePush,
+                gather_radiance,
+                faces,
+                opacity_only,
+                dynamic_faces,
+                dynamic_opacity_only,
+                pad0,
+                pad1,
+                pad2
+            ),
+        ),
     ];
     let mut seen = HashMap::new();
     for (module, spirv) in shaders::ALL {

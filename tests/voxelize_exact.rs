@@ -109,7 +109,7 @@ fn instanced_transformed_mesh_matches_reference() {
     let mut scene = Scene::from_primitives("instances", vec![sphere], vec![Material::default()]);
     scene.meshes.push(Mesh { name: "copy".into(), primitives: scene.meshes[0].primitives.clone() });
     scene.instances = vec![
-        Instance { mesh: 0, transform: Mat4::from_translation(Vec3::new(-1.5, 0.0, 0.0)) },
+        Instance { mesh: 0, transform: Mat4::from_translation(Vec3::new(-1.5, 0.0, 0.0)), node: None },
         Instance {
             mesh: 1,
             transform: Mat4::from_scale_rotation_translation(
@@ -117,6 +117,7 @@ fn instanced_transformed_mesh_matches_reference() {
                 glam::Quat::from_rotation_z(0.7),
                 Vec3::new(1.5, 0.3, 0.0),
             ),
+            node: None,
         },
     ];
     let grid = Grid::fit(&scene.bounds(), 40).expect("grid");

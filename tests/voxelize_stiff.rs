@@ -110,7 +110,11 @@ fn non_finite_positions_are_rejected_and_overflow_on_the_gpu_is_dropped() {
     overflowing.primitives[0].indices = vec![3, 4, 5];
     scene.meshes[0].primitives[0].indices = vec![0, 1, 2];
     scene.meshes.push(overflowing);
-    scene.instances.push(voxgi::scene::Instance { mesh: 1, transform: glam::Mat4::from_scale(Vec3::splat(10.0)) });
+    scene.instances.push(voxgi::scene::Instance {
+        mesh: 1,
+        transform: glam::Mat4::from_scale(Vec3::splat(10.0)),
+        node: None,
+    });
     let (data, _) = voxelize(&ctx, &scene, unit_grid(16), VoxelMode::Conservative, Attributes::ALL);
     assert_eq!(data.stats.zero_area_triangles, 1, "the overflowing triangle is dropped");
     let only_good = Scene::from_triangles("good", &[good], Material::default());

@@ -2,12 +2,14 @@
 //! ([`FrameTargets`]), and the [`GiRenderer`] that records a deferred frame with cone-traced AO,
 //! indirect diffuse and specular light into a pass list.
 
+mod dynamic;
 mod frame;
 mod lighting;
 mod renderer;
 mod settings;
 mod voxel_scene;
 
+pub use dynamic::DynamicVoxels;
 pub use frame::{DISPLAY_FORMAT, FrameConstants, FrameTargets, LINEAR_FORMAT};
 pub use lighting::{GpuLight, GpuLightView, Lighting, default_sun, light_table};
 pub use renderer::{CAMERA_NEAR_FRACTION, GiRenderer, view_projection};

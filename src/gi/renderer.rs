@@ -24,7 +24,7 @@ use crate::passes::radiance::{
     ANISOTROPIC_FACES, DenseRadiance, OctreeRadiance, RadianceFilter, RadiancePush, RadianceStorage, RadianceTarget,
 };
 use crate::passes::voxel_view::VoxelViewPass;
-use crate::scene::{Camera, Light};
+use crate::scene::{Camera, GpuScene, Light};
 use crate::vk::{Gpu, Image, ImageDesc, PassList};
 
 /// The camera's near plane, as a fraction of the scene's diagonal: reverse depth keeps the
@@ -149,6 +149,11 @@ impl GiRenderer {
             });
         }
         let radiance = settings.gathers_indirect() || specular || (voxel_view && (!lights.is_empty() || scene.emits()));
+        if scene.dynamic.as_ref().is_some_and(|d| d.moved) {
+            // Objects that moved change the shadows and the light every voxel receives: the
+            // light views and the injection are redone (never the static structure).
+            scene.invalidate_lighting();
+        }
         let light_maps = !lights.is_empty() && (needs.direct || radiance);
         if light_maps
             && !scene.lighting.as_ref().is_some_and(|l| l.matches(&lights, settings.shadow_map_size, radiance))
@@ -163,6 +168,13 @@ impl GiRenderer {
             scene.radiance = Some(self.radiance_storage(scene, faces)?);
             scene.radiance_lights = None;
         }
+        if let Some(dynamic) =
+            scene.dynamic.as_mut().filter(|d| radiance && d.radiance.as_ref().is_none_or(|r| r.faces != faces))
+        {
+            dynamic.radiance = None;
+            dynamic.radiance = Some(DenseRadiance::new(&self.gpu, &dynamic.voxels, faces)?);
+            scene.radiance_lights = None;
+        }
         if radiance && scene.inject_stats.is_none() {
             scene.inject_stats = Some(InjectPass::stats_buffer(&self.gpu)?);
         }
@@ -172,18 +184,28 @@ impl GiRenderer {
 
         let frame = &*frame;
         let scene = &mut *scene;
+        match scene.dynamic.as_mut() {
+            Some(dynamic) if dynamic.moved => {
+                dynamic.record_voxels(list)?;
+                dynamic.moved = false;
+            }
+            Some(_) => list.skip("dynamic: voxelize", "the dynamic objects did not move"),
+            None => {}
+        }
+        let scenes: Vec<&GpuScene> =
+            std::iter::once(&scene.scene).chain(scene.dynamic.as_ref().map(|d| &d.scene)).collect();
         let gbuffer = frame.gbuffer.as_ref().expect("prepared above");
         if voxel_view {
             list.skip("g-buffer", "the voxel view reads no surfaces");
         } else if frame.has_engine_gbuffer() {
             list.skip("g-buffer", "the engine rendered it");
         } else {
-            self.gbuffer.record(list, &scene.scene, gbuffer, &frame.constants)?;
+            self.gbuffer.record(list, &scenes, gbuffer, &frame.constants)?;
         }
 
         match (&mut scene.lighting, light_maps) {
             (Some(lighting), true) if !lighting.maps_rendered => {
-                self.light_views.record(list, &scene.scene, &lighting.maps, &lighting.view_buffer)?;
+                self.light_views.record(list, &scenes, &lighting.maps, &lighting.view_buffer)?;
                 lighting.maps_rendered = true;
                 // New maps: what was injected from the old ones is stale.
                 scene.radiance_lights = None;
@@ -223,13 +245,14 @@ impl GiRenderer {
                 VoxelStructure::Octree { octree, .. } => Some(octree),
                 VoxelStructure::Dense { .. } => None,
             };
+            let dynamic = scene.dynamic.as_ref().map(|d| d.traced(gather));
             match (&scene.radiance, gather) {
                 (Some(storage), true) => {
                     let target = radiance_target(scene, storage);
                     let (image, sampler) = target.sampled();
-                    TracedStructure { image, sampler, faces: target.faces(), opacity_only: false, octree }
+                    TracedStructure { image, sampler, faces: target.faces(), opacity_only: false, octree, dynamic }
                 }
-                _ => scene.opacity(),
+                _ => TracedStructure { dynamic, ..scene.opacity() },
             }
         };
         if needs.diffuse {
@@ -306,7 +329,8 @@ impl GiRenderer {
         })
     }
 
-    /// Injects every light and the emission into the leaves, then filters up the levels.
+    /// Injects every light and the emission into the leaves of the static structure and of the
+    /// dynamic objects' voxels, then filters each up its levels.
     fn record_radiance(
         &self,
         list: &mut PassList<'_>,
@@ -315,17 +339,38 @@ impl GiRenderer {
         lights: &[Light],
     ) -> Result<()> {
         let Some(storage) = &scene.radiance else { return Ok(()) };
+        let stats = scene.inject_stats.as_ref().expect("allocated with the radiance");
+        self.inject.record_reset(list, stats)?;
         let target = radiance_target(scene, storage);
+        self.record_radiance_of(list, scene, target, scene.scene.max_emission, lighting, lights)?;
+        let Some(dynamic) = &scene.dynamic else { return Ok(()) };
+        let Some(target) = dynamic.radiance_target() else { return Ok(()) };
+        list.set_prefix(Some("dynamic"));
+        let recorded = self.record_radiance_of(list, scene, target, dynamic.scene.max_emission, lighting, lights);
+        list.set_prefix(None);
+        recorded
+    }
+
+    /// The injection, emission and filter of one radiance target whose voxels store emission
+    /// relative to `emission_scale`.
+    fn record_radiance_of(
+        &self,
+        list: &mut PassList<'_>,
+        scene: &VoxelScene,
+        target: RadianceTarget<'_>,
+        emission_scale: f32,
+        lighting: Option<&Lighting>,
+        lights: &[Light],
+    ) -> Result<()> {
         let grid = scene.grid;
         let push = RadiancePush {
             grid_origin: [grid.origin.x as f32, grid.origin.y as f32, grid.origin.z as f32, grid.voxel_size as f32],
             leaf_level: scene.leaf_level(),
-            emission_scale: scene.scene.max_emission,
+            emission_scale,
             map_size: lighting.map_or(0, |l| l.maps.size),
             ..Default::default()
         };
         let stats = scene.inject_stats.as_ref().expect("allocated with the radiance");
-        self.inject.record_reset(list, stats)?;
         self.radiance.record_leaves(list, target, push)?;
         if let Some(lighting) = lighting {
             for (light, gpu_light) in lighting.table.iter().enumerate() {
@@ -340,7 +385,7 @@ impl GiRenderer {
         } else {
             list.skip("light injection", "no lights");
         }
-        if scene.emits() {
+        if emission_scale > 0.0 {
             self.radiance.record_emission(list, target, push)?;
         } else {
             list.skip("radiance: emission", "no emissive material");

@@ -4,6 +4,7 @@
 use std::sync::Arc;
 
 use crate::error::{Error, Result};
+use crate::gi::dynamic::DynamicVoxels;
 use crate::gi::lighting::Lighting;
 use crate::gpu_constants::OPACITY_FACES;
 use crate::grid::Grid;
@@ -168,6 +169,8 @@ pub struct VoxelScene {
     /// The lights the radiance was injected from; `None` until it was.
     pub(crate) radiance_lights: Option<Vec<Light>>,
     pub(crate) inject_stats: Option<Buffer>,
+    /// The objects that move, voxelized apart after every move (see [`VoxelScene::build_with_dynamic`]).
+    pub dynamic: Option<DynamicVoxels>,
 }
 
 impl VoxelScene {
@@ -177,6 +180,26 @@ impl VoxelScene {
     pub fn build(gpu: &Arc<Gpu>, builders: &VoxelBuilders, scene: &Scene, settings: &VoxelSettings) -> Result<Self> {
         let grid = Grid::fit(&scene.bounds(), settings.resolution)?;
         Self::build_in(gpu, builders, scene, grid, settings)
+    }
+
+    /// Builds the static structure of `fixed` and readies `moving` (the dynamic objects, see
+    /// [`Scene::split_dynamic`]) to be voxelized apart every time they move
+    /// ([`DynamicVoxels::place`]), both over one grid fitted around `bounds` (which should hold
+    /// everywhere the objects go). Frames then trace both; the static structure is never rebuilt.
+    pub fn build_with_dynamic(
+        gpu: &Arc<Gpu>,
+        builders: &VoxelBuilders,
+        fixed: &Scene,
+        moving: &Scene,
+        bounds: &Aabb,
+        settings: &VoxelSettings,
+    ) -> Result<Self> {
+        let grid = Grid::fit(bounds, settings.resolution)?;
+        let mut voxel_scene = Self::build_in(gpu, builders, fixed, grid, settings)?;
+        if !moving.instances.is_empty() {
+            voxel_scene.dynamic = Some(DynamicVoxels::new(gpu, moving, grid, settings.mode)?);
+        }
+        Ok(voxel_scene)
     }
 
     /// Like [`VoxelScene::build`], into a given grid.
@@ -234,6 +257,7 @@ impl VoxelScene {
             radiance: None,
             radiance_lights: None,
             inject_stats: None,
+            dynamic: None,
         }
     }
 
@@ -351,14 +375,16 @@ impl VoxelScene {
         self.scene.max_emission > 0.0
     }
 
-    /// GPU memory of the structure: voxel images or fragment list, nodes, bricks, pyramid.
+    /// GPU memory of the structure: voxel images or fragment list, nodes, bricks, pyramid, and
+    /// the dynamic objects' voxels.
     pub fn bytes(&self) -> u64 {
-        match &self.structure {
-            VoxelStructure::Dense { voxels, mips } => voxels.bytes() + mips.bytes(),
-            VoxelStructure::Octree { voxels, octree, bricks } => {
-                voxels.fragment_buffer().size + octree.bytes() + octree.scratch_bytes() + bricks.bytes()
+        self.dynamic.as_ref().map_or(0, DynamicVoxels::bytes)
+            + match &self.structure {
+                VoxelStructure::Dense { voxels, mips } => voxels.bytes() + mips.bytes(),
+                VoxelStructure::Octree { voxels, octree, bricks } => {
+                    voxels.fragment_buffer().size + octree.bytes() + octree.scratch_bytes() + bricks.bytes()
+                }
             }
-        }
     }
 
     /// GPU memory of the radiance storage and the light maps (0 until a frame needed them).
@@ -408,6 +434,7 @@ impl VoxelScene {
                 faces: OPACITY_FACES,
                 opacity_only: true,
                 octree: None,
+                dynamic: None,
             },
             VoxelStructure::Octree { octree, bricks, .. } => TracedStructure {
                 image: &bricks.opacity,
@@ -415,6 +442,7 @@ impl VoxelScene {
                 faces: OPACITY_FACES,
                 opacity_only: true,
                 octree: Some(octree),
+                dynamic: None,
             },
         }
     }

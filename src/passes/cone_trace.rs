@@ -173,8 +173,70 @@ pub struct ConePush {
     pub faces: u32,
     /// 1 when the traced faces hold opacity alone (in red): AO from the static structure.
     pub opacity_only: u32,
+    /// Directions of the dynamic objects' lattice; 0 when the scene has none.
+    pub dynamic_faces: u32,
+    /// 1 when the dynamic lattice holds opacity alone (in red).
+    pub dynamic_opacity_only: u32,
     /// Padding to the GLSL twin's size.
     pub pad0: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad1: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad2: u32,
+}
+
+impl ConePush {
+    /// The push constants that describe `structure` (gathering radiance if `gather_radiance`).
+    pub fn for_structure(structure: &TracedStructure<'_>, gather_radiance: bool) -> Self {
+        Self {
+            gather_radiance: u32::from(gather_radiance),
+            faces: structure.faces,
+            opacity_only: u32::from(structure.opacity_only),
+            dynamic_faces: structure.dynamic.map_or(0, |d| d.faces),
+            dynamic_opacity_only: u32::from(structure.dynamic.is_some_and(|d| d.opacity_only)),
+            ..Default::default()
+        }
+    }
+}
+
+/// The dynamic objects' dense lattice (see [`crate::gi::DynamicVoxels`]), sampled beside the
+/// static structure: radiance (premultiplied) and opacity, or opacity alone (in red).
+#[derive(Clone, Copy)]
+pub struct DynamicTraced<'a> {
+    /// The lattice atlas.
+    pub image: &'a Image,
+    /// Trilinear, clamped.
+    pub sampler: vk::Sampler,
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
+    pub faces: u32,
+    /// The lattice holds opacity alone.
+    pub opacity_only: bool,
+}
+
+/// A zero 1^3 volume bound where a scene has no dynamic objects (the shaders test
+/// `dynamic_faces` before sampling it, but every binding they declare must be valid).
+pub(crate) struct NoDynamic {
+    gpu: Arc<Gpu>,
+    image: Image,
+    sampler: vk::Sampler,
+}
+
+impl NoDynamic {
+    pub(crate) fn new(gpu: &Arc<Gpu>) -> Result<Self> {
+        let one = vk::Extent3D { width: 1, height: 1, depth: 1 };
+        let image =
+            Image::zeroed_volume(gpu, "no dynamic objects", one, vk::Format::R8G8B8A8_UNORM, "stand-in", "1^3")?;
+        let sampler =
+            crate::vk::pipeline::sampler(gpu, vk::Filter::NEAREST, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
+        Ok(Self { gpu: gpu.clone(), image, sampler })
+    }
+}
+
+impl Drop for NoDynamic {
+    fn drop(&mut self) {
+        // SAFETY: the pass that owns it is dropped only after the GPU is done with it.
+        unsafe { self.gpu.device.destroy_sampler(self.sampler, None) };
+    }
 }
 
 /// The structure a cone pass samples: octree bricks (with the nodes) or the dense lattice atlas,
@@ -192,20 +254,36 @@ pub struct TracedStructure<'a> {
     pub opacity_only: bool,
     /// The octree whose nodes locate the bricks (`None` for the dense lattice).
     pub octree: Option<&'a Octree>,
+    /// The dynamic objects' voxels, sampled with the static structure; `None` without them.
+    pub dynamic: Option<DynamicTraced<'a>>,
 }
 
 impl<'a> TracedStructure<'a> {
-    fn uses(&self) -> Vec<Use<'a>> {
+    pub(crate) fn uses(&self) -> Vec<Use<'a>> {
         let mut uses = vec![Use::image(self.image, Access::ComputeSampled)];
+        if let Some(dynamic) = self.dynamic {
+            uses.push(Use::image(dynamic.image, Access::ComputeSampled));
+        }
         if let Some(octree) = self.octree {
             uses.push(Use::buffer(octree.node_buffer(), Access::ComputeRead));
         }
         uses
     }
 
-    fn descriptors(&self, mut descriptors: Vec<Descriptor<'a>>, output: &'a Image) -> Vec<Descriptor<'a>> {
+    /// `descriptors`, then the structure, the outputs, the dynamic lattice (or `stand_in`) and
+    /// the octree's nodes: the binding order of every cone-tracing shader.
+    pub(crate) fn descriptors(
+        &self,
+        mut descriptors: Vec<Descriptor<'a>>,
+        outputs: &[&'a Image],
+        stand_in: &'a NoDynamic,
+    ) -> Vec<Descriptor<'a>> {
         descriptors.push(Descriptor::Sampled(self.image, self.sampler));
-        descriptors.push(Descriptor::StorageImage(output));
+        descriptors.extend(outputs.iter().map(|output| Descriptor::StorageImage(output)));
+        descriptors.push(match self.dynamic {
+            Some(dynamic) => Descriptor::Sampled(dynamic.image, dynamic.sampler),
+            None => Descriptor::Sampled(&stand_in.image, stand_in.sampler),
+        });
         if let Some(octree) = self.octree {
             descriptors.push(Descriptor::Storage(octree.node_buffer()));
         }
@@ -226,6 +304,7 @@ pub struct ConeTracePass {
     /// Indexed by [`TracedStructure::variant`]: octree, dense.
     diffuse: [vk::Pipeline; 2],
     specular: [vk::Pipeline; 2],
+    no_dynamic: NoDynamic,
 }
 
 impl ConeTracePass {
@@ -234,7 +313,8 @@ impl ConeTracePass {
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let uniform = vk::DescriptorType::UNIFORM_BUFFER;
         let mut objects = PassObjects::new(gpu);
-        // Binding 7 (the octree's nodes) serves the octree variants only.
+        // Binding 7 is the dynamic objects' lattice; binding 8 (the octree's nodes) serves the
+        // octree variants only.
         let set = |objects: &mut PassObjects, second: vk::DescriptorType| {
             let bindings = compute_bindings(&[
                 uniform,
@@ -244,6 +324,7 @@ impl ConeTracePass {
                 sampled,
                 sampled,
                 vk::DescriptorType::STORAGE_IMAGE,
+                sampled,
                 vk::DescriptorType::STORAGE_BUFFER,
             ]);
             objects.push_set_layout(&bindings)
@@ -261,7 +342,8 @@ impl ConeTracePass {
             objects.compute(specular_layout, shaders::CONE_SPECULAR_OCTREE_COMP)?,
             objects.compute(specular_layout, shaders::CONE_SPECULAR_DENSE_COMP)?,
         ];
-        Ok(Self { gpu: gpu.clone(), _objects: objects, diffuse_layout, specular_layout, diffuse, specular })
+        let no_dynamic = NoDynamic::new(gpu)?;
+        Ok(Self { gpu: gpu.clone(), _objects: objects, diffuse_layout, specular_layout, diffuse, specular, no_dynamic })
     }
 
     /// Records AO (and, when `gather_radiance`, indirect diffuse light) into `output` (RGBA32F:
@@ -291,14 +373,10 @@ impl ConeTracePass {
                     Descriptor::Sampled(&gbuffer.normal, nearest),
                     Descriptor::Sampled(&gbuffer.base, nearest),
                 ],
-                output,
+                &[output],
+                &self.no_dynamic,
             );
-            let push = ConePush {
-                gather_radiance: u32::from(gather_radiance),
-                faces: structure.faces,
-                opacity_only: u32::from(structure.opacity_only),
-                ..Default::default()
-            };
+            let push = ConePush::for_structure(&structure, gather_radiance);
             let pipeline = (self.diffuse[structure.variant()], self.diffuse_layout);
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
@@ -328,16 +406,12 @@ impl ConeTracePass {
                     Descriptor::Sampled(&gbuffer.base, nearest),
                     Descriptor::Sampled(&gbuffer.material, nearest),
                 ],
-                output,
+                &[output],
+                &self.no_dynamic,
             );
             let pipeline = (self.specular[structure.variant()], self.specular_layout);
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
-            let push = ConePush {
-                gather_radiance: 1,
-                faces: structure.faces,
-                opacity_only: u32::from(structure.opacity_only),
-                ..Default::default()
-            };
+            let push = ConePush::for_structure(&structure, true);
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
             Ok(())
         })

@@ -222,8 +222,15 @@ impl GBufferPass {
         Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipeline, emissive_pipeline })
     }
 
-    /// Records the G-buffer of `scene` seen as `frame` (the frame constants) describes.
-    pub fn record(&self, list: &mut PassList<'_>, scene: &GpuScene, gbuffer: &GBuffer, frame: &Buffer) -> Result<()> {
+    /// Records the G-buffer of `scenes` (the static scene and its dynamic objects) seen as
+    /// `frame` (the frame constants) describes.
+    pub fn record(
+        &self,
+        list: &mut PassList<'_>,
+        scenes: &[&GpuScene],
+        gbuffer: &GBuffer,
+        frame: &Buffer,
+    ) -> Result<()> {
         let mut uses = vec![Use::image(&gbuffer.depth, Access::DepthAttachment).discard()];
         uses.extend(gbuffer.colour_targets().map(|image| Use::image(image, Access::ColorAttachment).discard()));
         let device = &self.gpu.device;
@@ -258,16 +265,18 @@ impl GBufferPass {
                 device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
             }
             set_viewport(device, cmd, extent);
-            draw_scene(&self.gpu, cmd, self.layout, scene, 0, |material| {
-                let textures = &scene.material_textures[material];
-                vec![
-                    Descriptor::Uniform(frame),
-                    Descriptor::Storage(&scene.material_buffer),
-                    Descriptor::Texture(textures.base_color.0, textures.base_color.1),
-                    Descriptor::Texture(textures.metallic_roughness.0, textures.metallic_roughness.1),
-                    Descriptor::Texture(textures.emissive.0, textures.emissive.1),
-                ]
-            });
+            for scene in scenes {
+                draw_scene(&self.gpu, cmd, self.layout, scene, 0, |material| {
+                    let textures = &scene.material_textures[material];
+                    vec![
+                        Descriptor::Uniform(frame),
+                        Descriptor::Storage(&scene.material_buffer),
+                        Descriptor::Texture(textures.base_color.0, textures.base_color.1),
+                        Descriptor::Texture(textures.metallic_roughness.0, textures.metallic_roughness.1),
+                        Descriptor::Texture(textures.emissive.0, textures.emissive.1),
+                    ]
+                });
+            }
             // SAFETY: closes the rendering begun above.
             unsafe { device.cmd_end_rendering(cmd) };
             Ok(())

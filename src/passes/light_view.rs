@@ -158,7 +158,13 @@ impl LightViewPass {
 
     /// Records every view of `views` (the GpuLightView buffer, one view per layer of `maps`)
     /// into its layer, as one pass.
-    pub fn record(&self, list: &mut PassList<'_>, scene: &GpuScene, maps: &LightMaps, views: &Buffer) -> Result<()> {
+    pub fn record(
+        &self,
+        list: &mut PassList<'_>,
+        scenes: &[&GpuScene],
+        maps: &LightMaps,
+        views: &Buffer,
+    ) -> Result<()> {
         let uses: Vec<Use> = std::iter::once(Use::image(&maps.depth, Access::DepthAttachment).discard())
             .chain(maps.normal.iter().chain(maps.base.iter()).map(|i| Use::image(i, Access::ColorAttachment).discard()))
             .collect();
@@ -202,14 +208,16 @@ impl LightViewPass {
                     device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
                 }
                 set_viewport(device, cmd, extent);
-                draw_scene(&self.gpu, cmd, self.layout, scene, layer, |material| {
-                    let texture = scene.material_textures[material].base_color;
-                    vec![
-                        Descriptor::Storage(views),
-                        Descriptor::Storage(&scene.material_buffer),
-                        Descriptor::Texture(texture.0, texture.1),
-                    ]
-                });
+                for scene in scenes {
+                    draw_scene(&self.gpu, cmd, self.layout, scene, layer, |material| {
+                        let texture = scene.material_textures[material].base_color;
+                        vec![
+                            Descriptor::Storage(views),
+                            Descriptor::Storage(&scene.material_buffer),
+                            Descriptor::Texture(texture.0, texture.1),
+                        ]
+                    });
+                }
                 // SAFETY: closes the rendering begun above.
                 unsafe { device.cmd_end_rendering(cmd) };
             }

@@ -8,7 +8,7 @@ use ash::vk;
 
 use crate::error::Result;
 use crate::gpu_constants::PIXEL_GROUP_EDGE;
-use crate::passes::cone_trace::{ConePush, TracedStructure};
+use crate::passes::cone_trace::{ConePush, NoDynamic, TracedStructure};
 use crate::shaders;
 use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
@@ -19,6 +19,7 @@ pub struct VoxelViewPass {
     _objects: PassObjects,
     layout: vk::PipelineLayout,
     pipelines: [vk::Pipeline; 2],
+    no_dynamic: NoDynamic,
 }
 
 impl VoxelViewPass {
@@ -26,12 +27,14 @@ impl VoxelViewPass {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         use vk::DescriptorType as D;
         let mut objects = PassObjects::new(gpu);
-        // Binding 4 (the octree's nodes) serves the octree variant only.
+        // Binding 4 is the dynamic objects' lattice; binding 5 (the octree's nodes) serves the
+        // octree variant only.
         let set = objects.push_set_layout(&compute_bindings(&[
             D::UNIFORM_BUFFER,
             D::COMBINED_IMAGE_SAMPLER,
             D::STORAGE_IMAGE,
             D::STORAGE_IMAGE,
+            D::COMBINED_IMAGE_SAMPLER,
             D::STORAGE_BUFFER,
         ]))?;
         let layout = objects.compute_layout(&[set], size_of::<ConePush>() as u32)?;
@@ -39,7 +42,7 @@ impl VoxelViewPass {
             objects.compute(layout, shaders::VOXEL_VIEW_OCTREE_COMP)?,
             objects.compute(layout, shaders::VOXEL_VIEW_DENSE_COMP)?,
         ];
-        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipelines })
+        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipelines, no_dynamic: NoDynamic::new(gpu)? })
     }
 
     /// Records the view of `structure` at the level and camera of `frame` (the frame constants)
@@ -60,21 +63,9 @@ impl VoxelViewPass {
         uses.push(Use::image(linear, Access::ComputeWrite).discard());
         uses.push(Use::image(display, Access::ComputeWrite).discard());
         list.pass("voxel view", &uses, |cmd| {
-            let mut descriptors = vec![
-                Descriptor::Uniform(frame),
-                Descriptor::Sampled(structure.image, structure.sampler),
-                Descriptor::StorageImage(linear),
-                Descriptor::StorageImage(display),
-            ];
-            if let Some(octree) = structure.octree {
-                descriptors.push(Descriptor::Storage(octree.node_buffer()));
-            }
-            let push = ConePush {
-                gather_radiance: u32::from(!structure.opacity_only),
-                faces: structure.faces,
-                opacity_only: u32::from(structure.opacity_only),
-                pad0: 0,
-            };
+            let descriptors =
+                structure.descriptors(vec![Descriptor::Uniform(frame)], &[linear, display], &self.no_dynamic);
+            let push = ConePush::for_structure(&structure, !structure.opacity_only);
             let pipeline = self.pipelines[usize::from(structure.octree.is_none())];
             let groups = Groups::covering(width, height, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, (pipeline, self.layout), &descriptors, bytemuck::bytes_of(&push), groups);

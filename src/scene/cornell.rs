@@ -53,12 +53,71 @@ pub fn cornell_box() -> Scene {
             Mesh { name: "block".into(), primitives: vec![closed_box(Vec3::ZERO, Vec3::ONE, white)] },
         ],
         instances: vec![
-            Instance { mesh: 0, transform: Mat4::IDENTITY },
-            Instance { mesh: 1, transform: tall },
-            Instance { mesh: 1, transform: short },
+            Instance { mesh: 0, transform: Mat4::IDENTITY, node: None },
+            Instance { mesh: 1, transform: tall, node: None },
+            Instance { mesh: 1, transform: short, node: None },
         ],
         materials,
         lights: vec![Light::point("lamp", LIGHT_POSITION, LIGHT_COLOR, LIGHT_INTENSITY)],
         ..Default::default()
     }
+}
+
+/// The radius of the glowing ball of [`cornell_box_with_ball`].
+pub const BALL_RADIUS: f32 = 0.12;
+/// The seconds the ball takes to go round.
+pub const BALL_PERIOD_SECONDS: f32 = 8.0;
+
+/// The Cornell box with a glowing green ball (glTF node "ball") that circles the floor between
+/// the blocks and the walls: a dynamic object for the demo (`voxgi view --ball`), animated by a
+/// linear translation channel in the scene's one animation, "orbit".
+pub fn cornell_box_with_ball() -> Scene {
+    let mut scene = cornell_box();
+    scene.materials.push(Material {
+        name: "glowing green".into(),
+        base_color: Vec4::new(0.05, 0.95, 0.05, 1.0),
+        emissive: Vec3::new(0.1, 2.0, 0.1),
+        ..Default::default()
+    });
+    let material = scene.materials.len() - 1;
+    scene.meshes.push(Mesh { name: "ball".into(), primitives: vec![super::shapes::icosphere(3, material)] });
+    // Round the room between the blocks and the walls (at least 0.14 from either at the
+    // ball's centre), a little above the floor.
+    let height = -1.0 + BALL_RADIUS + 0.05;
+    let path = [
+        (-0.55, 0.6),
+        (-0.86, 0.2),
+        (-0.86, -0.86),
+        (0.3, -0.86),
+        (0.86, -0.5),
+        (0.86, 0.2),
+        (0.7, 0.86),
+        (-0.2, 0.86),
+    ]
+    .map(|(x, z)| Vec3::new(x, height, z));
+    let keys = path.len() + 1;
+    let times = (0..keys).map(|k| BALL_PERIOD_SECONDS * k as f32 / path.len() as f32).collect();
+    let values = (0..keys).map(|k| path[k % path.len()].extend(0.0)).collect();
+    scene.nodes.push(super::SceneNode {
+        name: "ball".into(),
+        parent: None,
+        translation: path[0],
+        rotation: glam::Quat::IDENTITY,
+        scale: Vec3::splat(BALL_RADIUS),
+    });
+    let node = scene.nodes.len() - 1;
+    let transform = Mat4::from_scale_rotation_translation(Vec3::splat(BALL_RADIUS), glam::Quat::IDENTITY, path[0]);
+    scene.instances.push(Instance { mesh: scene.meshes.len() - 1, transform, node: Some(node) });
+    scene.animations.push(super::Animation {
+        name: "orbit".into(),
+        channels: vec![super::Channel {
+            node,
+            property: super::AnimatedProperty::Translation,
+            interpolation: super::Interpolation::Linear,
+            times,
+            values,
+        }],
+    });
+    scene.name = "cornell_box_with_ball".into();
+    scene
 }

@@ -6,13 +6,37 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use base64::Engine as _;
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Quat, Vec3, Vec4};
 use gltf::mesh::Mode;
 
 use super::{
-    AlphaMode, Camera, ColorSpace, Instance, Light, LightKind, Material, Mesh, Primitive, Scene, Texture, Vertex, Wrap,
+    AlphaMode, AnimatedProperty, Animation, Camera, Channel, ColorSpace, Instance, Interpolation, Light, LightKind,
+    Material, Mesh, Primitive, Scene, SceneNode, Texture, Vertex, Wrap,
 };
 use crate::error::{Error, Result};
+
+/// Every node's name, parent and rest transform (translation, rotation, scale).
+fn nodes(document: &gltf::Document) -> Vec<SceneNode> {
+    let mut parents = vec![None; document.nodes().len()];
+    for node in document.nodes() {
+        for child in node.children() {
+            parents[child.index()] = Some(node.index());
+        }
+    }
+    document
+        .nodes()
+        .map(|node| {
+            let (translation, rotation, scale) = node.transform().decomposed();
+            SceneNode {
+                name: node.name().unwrap_or("").to_owned(),
+                parent: parents[node.index()],
+                translation: Vec3::from(translation),
+                rotation: Quat::from_array(rotation),
+                scale: Vec3::from(scale),
+            }
+        })
+        .collect()
+}
 
 /// Node hierarchies deeper than this are treated as cyclic: glTF forbids cycles, and a corrupt
 /// file must not recurse without end.
@@ -78,10 +102,17 @@ impl Loader {
 
         let textures = textures.decode(self, document, &buffers)?;
         let name = self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let nodes = nodes(document);
+        let animations = document
+            .animations()
+            .map(|animation| self.animation(&animation, &buffers, nodes.len(), &mut warnings))
+            .collect::<Result<Vec<_>>>()?;
         Ok(Scene {
             name,
             meshes,
             instances: placed.instances,
+            nodes,
+            animations,
             materials,
             textures,
             lights: placed.lights,
@@ -306,7 +337,7 @@ impl Loader {
         }
         let transform = parent * local;
         if let Some(mesh) = node.mesh() {
-            placed.instances.push(Instance { mesh: mesh.index(), transform });
+            placed.instances.push(Instance { mesh: mesh.index(), transform, node: Some(node.index()) });
         }
         if let Some(light) = node.light() {
             placed.lights.push(self.light(&light, transform, &element)?);
@@ -325,6 +356,50 @@ impl Loader {
             self.place(&child, transform, depth + 1, placed, warnings)?;
         }
         Ok(())
+    }
+
+    /// A node animation's translation, rotation and scale channels (morph-target weights are
+    /// skipped with a warning), each checked for playable keyframes.
+    fn animation(
+        &self,
+        animation: &gltf::Animation,
+        buffers: &[Vec<u8>],
+        node_count: usize,
+        warnings: &mut Vec<String>,
+    ) -> Result<Animation> {
+        use gltf::animation::util::ReadOutputs;
+        let name = animation.name().map_or_else(|| format!("animation {}", animation.index()), str::to_owned);
+        let mut channels = Vec::new();
+        for (index, channel) in animation.channels().enumerate() {
+            let element = format!("animation {} '{name}' channel {index}", animation.index());
+            let sampler = channel.sampler();
+            self.check_accessor(&sampler.input(), buffers, &element)?;
+            self.check_accessor(&sampler.output(), buffers, &element)?;
+            let reader = channel.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
+            let times: Vec<f32> =
+                reader.read_inputs().ok_or_else(|| self.error(&element, "has no keyframe times"))?.collect();
+            let outputs = reader.read_outputs().ok_or_else(|| self.error(&element, "has no keyframe values"))?;
+            let (property, values): (AnimatedProperty, Vec<Vec4>) = match outputs {
+                ReadOutputs::Translations(t) => {
+                    (AnimatedProperty::Translation, t.map(|v| Vec3::from(v).extend(0.0)).collect())
+                }
+                ReadOutputs::Rotations(r) => (AnimatedProperty::Rotation, r.into_f32().map(Vec4::from).collect()),
+                ReadOutputs::Scales(s) => (AnimatedProperty::Scale, s.map(|v| Vec3::from(v).extend(0.0)).collect()),
+                ReadOutputs::MorphTargetWeights(_) => {
+                    warnings.push(format!("{}: {element}: morph-target weights are not played", self.file.display()));
+                    continue;
+                }
+            };
+            let interpolation = match sampler.interpolation() {
+                gltf::animation::Interpolation::Step => Interpolation::Step,
+                gltf::animation::Interpolation::Linear => Interpolation::Linear,
+                gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
+            };
+            let channel = Channel { node: channel.target().node().index(), property, interpolation, times, values };
+            channel.validate(node_count).map_err(|message| self.error(&element, message))?;
+            channels.push(channel);
+        }
+        Ok(Animation { name, channels })
     }
 
     fn light(&self, light: &gltf::khr_lights_punctual::Light, transform: Mat4, node: &str) -> Result<Light> {

@@ -88,6 +88,8 @@ pub struct DrawCommand {
     pub vertex_offset: i32,
     /// Index into the material buffer and the material textures.
     pub material: u32,
+    /// The scene instance it draws (index into `Scene::instances`).
+    pub instance: usize,
     /// Model to world.
     pub transform: Mat4,
     /// The columns of the inverse transpose of `transform`'s 3x3 part, padded to vec4 as the
@@ -159,13 +161,15 @@ impl GpuScene {
         let draws = scene
             .instances
             .iter()
-            .flat_map(|instance| {
+            .enumerate()
+            .flat_map(|(index, instance)| {
                 ranges[instance.mesh].iter().filter(|r| r.1 > 0).map(
                     move |&(first_index, index_count, vertex_offset, material)| DrawCommand {
                         first_index,
                         index_count,
                         vertex_offset,
                         material,
+                        instance: index,
                         transform: instance.transform,
                         normal_to_world: normal_to_world(instance.transform),
                     },
@@ -431,4 +435,27 @@ fn create_sampler(gpu: &Gpu, texture: &Texture, mip_levels: u32) -> Result<vk::S
         .max_lod(mip_levels as f32);
     // SAFETY: valid device and create info.
     unsafe { gpu.device.create_sampler(&info, None) }.vk("vkCreateSampler")
+}
+
+impl GpuScene {
+    /// Places the scene's instances anew (`transforms[i]` for instance i, as
+    /// [`Scene::pose`] gives them): the draws recorded from now on use them. Refuses a count
+    /// other than the scene's instances, and non-finite transforms.
+    pub fn place_instances(&mut self, transforms: &[Mat4]) -> Result<()> {
+        let instances = self.draws.iter().map(|d| d.instance + 1).max().unwrap_or(0);
+        if transforms.len() < instances {
+            return Err(crate::Error::InvalidArgument(format!(
+                "{} instance transforms for a scene of {instances} instances",
+                transforms.len()
+            )));
+        }
+        if let Some(bad) = transforms.iter().position(|t| !t.is_finite()) {
+            return Err(crate::Error::InvalidArgument(format!("instance {bad}'s transform is not finite")));
+        }
+        for draw in &mut self.draws {
+            draw.transform = transforms[draw.instance];
+            draw.normal_to_world = normal_to_world(draw.transform);
+        }
+        Ok(())
+    }
 }

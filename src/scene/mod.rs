@@ -1,6 +1,7 @@
 //! Scenes as voxgi sees them: triangle meshes placed by instances, materials, textures, lights
 //! and cameras. [`load_gltf`] reads glTF 2.0; [`cornell`] and [`shapes`] build scenes in code.
 
+mod animation;
 mod camera;
 pub mod cornell;
 mod gltf_loader;
@@ -14,6 +15,7 @@ use glam::{Mat4, Vec3, Vec4};
 
 use crate::error::{Error, Result};
 
+pub use animation::{AnimatedProperty, Animation, Channel, Interpolation, SceneNode};
 pub use camera::Camera;
 pub use gltf_loader::{load_gltf, load_gltf_slice};
 pub use gpu::{DrawCommand, GpuMaterial, GpuScene, MaterialTextures, VertexInput};
@@ -58,6 +60,8 @@ pub struct Instance {
     pub mesh: usize,
     /// Model to world.
     pub transform: Mat4,
+    /// The glTF node that places it (index into [`Scene::nodes`]), for posing and animation.
+    pub node: Option<usize>,
 }
 
 /// glTF's alpha modes.
@@ -209,6 +213,10 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Cameras placed by nodes, in the order of the glTF camera they use.
     pub cameras: Vec<Camera>,
+    /// The glTF nodes, by index (empty for scenes built in code).
+    pub nodes: Vec<SceneNode>,
+    /// The glTF node animations.
+    pub animations: Vec<Animation>,
     /// What the loader skipped or ignored, one line each.
     pub warnings: Vec<String>,
 }
@@ -219,7 +227,7 @@ impl Scene {
         Self {
             name: name.into(),
             meshes: vec![Mesh { name: name.into(), primitives }],
-            instances: vec![Instance { mesh: 0, transform: Mat4::IDENTITY }],
+            instances: vec![Instance { mesh: 0, transform: Mat4::IDENTITY, node: None }],
             materials,
             ..Default::default()
         }

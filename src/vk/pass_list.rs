@@ -256,6 +256,8 @@ pub struct PassList<'p> {
     records: Vec<PassRecord>,
     /// Set for [`PassList::host_timed`]: each pass gets a command buffer of its own.
     host: Option<HostTimed>,
+    /// Put before every pass name (see [`PassList::set_prefix`]).
+    prefix: String,
 }
 
 /// The command pool and fence of a host-timed list.
@@ -268,7 +270,7 @@ impl<'p> PassList<'p> {
     /// A list recording into `cmd` (recording, outside a render pass), timing each pass with
     /// `profiler`, whose frame the caller has begun in `cmd`.
     pub fn new(gpu: &'p Gpu, cmd: vk::CommandBuffer, profiler: &'p mut Profiler) -> Self {
-        Self { gpu, cmd, profiler, tracked: HashMap::new(), records: Vec::new(), host: None }
+        Self { gpu, cmd, profiler, tracked: HashMap::new(), records: Vec::new(), host: None, prefix: String::new() }
     }
 
     /// A list for tools that submits every pass alone and waits for it, timing it by the host
@@ -297,6 +299,7 @@ impl<'p> PassList<'p> {
             tracked: HashMap::new(),
             records: Vec::new(),
             host: Some(HostTimed { pool, fence }),
+            prefix: String::new(),
         };
         list.submit_alone(|list| {
             list.profiler.reset(list.cmd);
@@ -339,6 +342,12 @@ impl<'p> PassList<'p> {
         waited.map(|()| elapsed)
     }
 
+    /// Names the passes recorded from now on "`prefix`: name" (`None`: as they are), so that the
+    /// same passes run for another purpose (dynamic objects' voxels) show apart in tables.
+    pub fn set_prefix(&mut self, prefix: Option<&str>) {
+        self.prefix = prefix.map_or_else(String::new, |p| format!("{p}: "));
+    }
+
     /// The command buffer the list records into (for a host-timed list, the current pass's).
     pub fn command_buffer(&self) -> vk::CommandBuffer {
         self.cmd
@@ -352,6 +361,7 @@ impl<'p> PassList<'p> {
         uses: &[Use<'_>],
         record: impl FnOnce(vk::CommandBuffer) -> Result<()>,
     ) -> Result<()> {
+        let name = &format!("{}{name}", self.prefix);
         let body = |list: &mut Self| {
             list.barrier(uses);
             let scope = list.profiler.begin(list.cmd, name)?;
@@ -371,7 +381,8 @@ impl<'p> PassList<'p> {
 
     /// Notes a pass that the frame does not need, with the reason.
     pub fn skip(&mut self, name: &str, reason: impl Into<String>) {
-        self.records.push(PassRecord { name: name.to_owned(), skipped: Some(reason.into()), host_milliseconds: None });
+        let name = format!("{}{name}", self.prefix);
+        self.records.push(PassRecord { name, skipped: Some(reason.into()), host_milliseconds: None });
     }
 
     /// Every pass recorded or skipped so far, in order.

@@ -17,7 +17,7 @@ use gpu_allocator::MemoryLocation;
 use voxgi::gi::{
     FrameTargets, GiRenderer, LightSource, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings,
 };
-use voxgi::scene::Scene;
+use voxgi::scene::{Animation, Scene};
 use voxgi::vk::barrier;
 use voxgi::vk::{Buffer, Context, ContextOptions, PassList, PassRecord, Profiler};
 use winit::application::ApplicationHandler;
@@ -67,9 +67,37 @@ pub struct DemoArgs {
     /// Seconds between the per-pass tables (one more is printed at exit).
     #[arg(long, default_value_t = 5.0)]
     table_every: f64,
+    /// glTF nodes whose meshes (and their children's) are dynamic: voxelized apart, again after
+    /// every move, never rebuilding the static structure. Comma-separated or repeated.
+    #[arg(long, value_delimiter = ',')]
+    dynamic: Vec<String>,
+    /// Play the scene's N-th glTF animation (default: the first, if it has any); the nodes it
+    /// drives are dynamic.
+    #[arg(long, conflicts_with = "still")]
+    animation: Option<usize>,
+    /// Play no animation.
+    #[arg(long)]
+    still: bool,
+    /// The built-in Cornell box with a glowing ball circling the floor (a dynamic object).
+    #[arg(long, conflicts_with = "scene")]
+    ball: bool,
     /// Enable the Khronos validation layer and fail on any error it reports.
     #[arg(long)]
     validate: bool,
+}
+
+/// The animation time step of a `--frames` run, seconds: frame N shows time N × this, the
+/// same on every machine.
+const FIXED_STEP_SECONDS: f32 = 1.0 / 30.0;
+/// Times at which an animation is sampled to fit the voxel grid around every pose.
+const SWEEP_SAMPLES: u32 = 64;
+
+/// What of the scene moves, and how.
+struct Motion {
+    /// The dynamic part of the scene, posed every frame.
+    scene: Scene,
+    animation: Option<Animation>,
+    started: Instant,
 }
 
 /// What one frame in flight owns.
@@ -122,11 +150,16 @@ struct Demo {
     start_size: (u32, u32),
     error: Option<anyhow::Error>,
     scene_name: String,
+    motion: Option<Motion>,
     context: Context,
 }
 
 pub fn run(args: DemoArgs) -> anyhow::Result<()> {
-    let (scene, _) = load_scene(args.view.scene.as_deref())?;
+    let scene = if args.ball {
+        voxgi::scene::cornell::cornell_box_with_ball()
+    } else {
+        load_scene(args.view.scene.as_deref())?.0
+    };
     let camera = args.view.camera(&scene)?;
     let event_loop = EventLoop::new().context("opening the window system (is DISPLAY set?)")?;
     let display = event_loop.display_handle().context("the window system's display")?;
@@ -167,9 +200,38 @@ impl Demo {
         }
         let renderer = GiRenderer::new(&gpu)?;
         renderer.check(&camera, &base)?;
+        let animation = match (args.still, args.animation) {
+            (true, _) => None,
+            (false, Some(index)) => Some(scene.animations.get(index).cloned().with_context(|| {
+                format!("--animation {index}: the scene has {} animations", scene.animations.len())
+            })?),
+            (false, None) => scene.animations.first().cloned(),
+        };
         let started = Instant::now();
         let builders = VoxelBuilders::new(&gpu)?;
-        let voxel_scene = VoxelScene::build(&gpu, &builders, scene, &voxel_settings)?;
+        let (voxel_scene, motion) = if args.dynamic.is_empty() && animation.is_none() {
+            (VoxelScene::build(&gpu, &builders, scene, &voxel_settings)?, None)
+        } else {
+            let (fixed, moving) = scene.split_dynamic(&args.dynamic, animation.as_ref())?;
+            let mut bounds = fixed.bounds();
+            let swept = moving.swept_bounds(animation.as_ref(), SWEEP_SAMPLES);
+            if !swept.is_empty() {
+                bounds.grow(swept.min);
+                bounds.grow(swept.max);
+            }
+            println!(
+                "dynamic     {} instances{}",
+                moving.instances.len(),
+                animation.as_ref().map_or(String::new(), |a| format!(
+                    ", animation '{}' ({:.1} s)",
+                    a.name,
+                    a.duration()
+                ))
+            );
+            let voxel_scene =
+                VoxelScene::build_with_dynamic(&gpu, &builders, &fixed, &moving, &bounds, &voxel_settings)?;
+            (voxel_scene, Some(Motion { scene: moving, animation, started: Instant::now() }))
+        };
         println!("device      {}", gpu.device_name());
         println!(
             "scene       {} — {} triangles; {}^3 {:?} built in {:.2} s",
@@ -192,6 +254,13 @@ impl Demo {
         if args.move_camera {
             controls.key(KeyCode::KeyW, true, false);
         }
+        let mib = |bytes: u64| bytes as f64 / f64::from(1 << 20);
+        let dynamic_bytes = voxel_scene.dynamic.as_ref().map_or(0, voxgi::gi::DynamicVoxels::bytes);
+        println!(
+            "memory      structure {:.1} MiB, of which the dynamic objects' voxels {:.1} MiB (their radiance comes with the first lit frame)",
+            mib(voxel_scene.bytes()),
+            mib(dynamic_bytes)
+        );
         println!("keys:");
         for (keys, what) in KEY_MAP {
             println!("  {keys:<28} {what}");
@@ -220,6 +289,7 @@ impl Demo {
             start_size,
             error: None,
             scene_name: scene.name.clone(),
+            motion,
             args,
             context,
         })
@@ -317,13 +387,14 @@ impl Demo {
         let now = Instant::now();
         self.controls.advance((now - self.last_step).as_secs_f32());
         self.last_step = now;
+        let moving = self.pose_dynamic_objects()?;
         let state = self.window.as_ref().expect("checked above");
         let swapchain = state.swapchain.as_ref().expect("recreated above");
         let settings = self.frame_settings(swapchain.extent);
         let camera = self.controls.camera.clone();
-        if self.last_settings.as_ref() != Some(&settings) {
-            // The lights, the view or the terms changed: the frames in flight read what this one
-            // may rewrite (light maps, radiance).
+        if moving || self.last_settings.as_ref() != Some(&settings) {
+            // The lights, the view, the terms or the dynamic objects changed: the frames in
+            // flight read what this one may rewrite (their voxels, light maps, radiance).
             self.wait_for_frames()?;
         }
         let slot = &mut self.slots[slot_index];
@@ -379,6 +450,22 @@ impl Demo {
         self.window.as_mut().expect("checked above").stale |= stale;
         self.stats.presented();
         self.frame += 1;
+        Ok(true)
+    }
+
+    /// Places the dynamic objects at this frame's time of the animation; returns whether any
+    /// animation moves them.
+    fn pose_dynamic_objects(&mut self) -> anyhow::Result<bool> {
+        let Some(motion) = &self.motion else { return Ok(false) };
+        let Some(animation) = &motion.animation else { return Ok(false) };
+        let time = match self.args.frames {
+            Some(_) => self.frame as f32 * FIXED_STEP_SECONDS,
+            None => motion.started.elapsed().as_secs_f32(),
+        };
+        let poses = motion.scene.pose(Some(animation), time);
+        if let Some(dynamic) = self.voxel_scene.dynamic.as_mut() {
+            dynamic.place(&poses)?;
+        }
         Ok(true)
     }
 

@@ -1,0 +1,202 @@
+//! Dynamic objects: a glowing green ball moving through the Cornell box is voxelized anew into its own
+//! voxels after each move, without rebuilding the static octree, and the cones see it: its
+//! colour bleeds onto the wall it is near and it occludes the floor beside it, at each of two
+//! positions, and frame by frame as it moves; its AO is close to that of the same ball built
+//! into the static structure.
+
+mod common;
+
+use common::*;
+use glam::{Mat4, Quat, Vec3, Vec4};
+use voxgi::gi::{
+    FrameTargets, GiRenderer, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings, view_projection,
+};
+use voxgi::scene::{Camera, Instance, Material, Scene, SceneNode, cornell, shapes};
+use voxgi::vk::{PassRecord, Profiler, record_and_wait};
+
+const RADIUS: f32 = 0.3;
+const SIZE: u32 = 64;
+/// Front left (clear of the tall block) and back right (clear of the short one).
+const FRONT_LEFT: Vec3 = Vec3::new(-0.55, -0.65, 0.55);
+const BACK_RIGHT: Vec3 = Vec3::new(0.55, -0.65, -0.5);
+/// The ball glows green, so its colour on the walls stands out of the room's own bounce.
+const BALL_GLOW: Vec3 = Vec3::new(0.1, 2.0, 0.1);
+/// AO counts occluders this close (world units): the probes lie within it of the ball.
+const AO_RADIUS: f32 = 0.6;
+
+fn ball_at(centre: Vec3) -> Mat4 {
+    Mat4::from_scale_rotation_translation(Vec3::splat(RADIUS), Quat::IDENTITY, centre)
+}
+
+/// The Cornell box with a blue ball under a node named "ball" at `centre`.
+fn box_with_ball(centre: Vec3) -> Scene {
+    let mut scene = cornell::cornell_box();
+    scene.materials.push(Material {
+        name: "glowing green".into(),
+        base_color: Vec4::new(0.05, 0.95, 0.05, 1.0),
+        emissive: BALL_GLOW,
+        ..Default::default()
+    });
+    let material = scene.materials.len() - 1;
+    scene.meshes.push(voxgi::scene::Mesh { name: "ball".into(), primitives: vec![shapes::icosphere(3, material)] });
+    scene.nodes.push(SceneNode {
+        name: "ball".into(),
+        parent: None,
+        translation: centre,
+        rotation: Quat::IDENTITY,
+        scale: Vec3::splat(RADIUS),
+    });
+    scene.instances.push(Instance { mesh: scene.meshes.len() - 1, transform: ball_at(centre), node: Some(0) });
+    scene
+}
+
+struct Rig {
+    renderer: GiRenderer,
+    voxel_scene: VoxelScene,
+    frame: FrameTargets,
+    profiler: Profiler,
+    camera: Camera,
+    _builders: VoxelBuilders,
+}
+
+fn settings(output: Output) -> RenderSettings {
+    RenderSettings {
+        width: SIZE,
+        height: SIZE,
+        output,
+        shadow_map_size: 256,
+        ao_radius: Some(AO_RADIUS),
+        ..Default::default()
+    }
+}
+
+impl Rig {
+    fn new(ctx: &voxgi::vk::Context, scene: &Scene, dynamic: bool) -> Self {
+        let gpu = ctx.gpu();
+        let builders = VoxelBuilders::new(gpu).expect("builders");
+        let voxels = VoxelSettings { resolution: 64, ..Default::default() };
+        let voxel_scene = if dynamic {
+            let (fixed, moving) = scene.split_dynamic(&["ball".into()], None).expect("split");
+            VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &scene.bounds(), &voxels).expect("build")
+        } else {
+            VoxelScene::build(gpu, &builders, scene, &voxels).expect("build")
+        };
+        let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
+        Rig {
+            renderer: GiRenderer::new(gpu).expect("renderer"),
+            voxel_scene,
+            frame: FrameTargets::new(gpu).expect("targets"),
+            profiler: Profiler::new(gpu).expect("profiler"),
+            camera,
+            _builders: builders,
+        }
+    }
+
+    fn render(&mut self, ctx: &voxgi::vk::Context, output: Output) -> (Vec<[f32; 4]>, Vec<PassRecord>) {
+        let settings = settings(output);
+        let ((), passes) = record_and_wait(ctx.gpu(), &mut self.profiler, |list| {
+            self.renderer.record_frame(list, &mut self.voxel_scene, &mut self.frame, &self.camera, &settings)
+        })
+        .expect("frame");
+        (self.frame.read_linear().expect("read back"), passes)
+    }
+
+    fn move_ball(&mut self, centre: Vec3) {
+        self.voxel_scene.dynamic.as_mut().expect("dynamic objects").place(&[ball_at(centre)]).expect("place");
+    }
+
+    /// The value at the pixel that sees `world` (from the frame's own camera matrix).
+    fn at(&self, image: &[[f32; 4]], world: Vec3) -> [f32; 4] {
+        let clip = view_projection(&self.voxel_scene, &self.camera, SIZE, SIZE) * world.extend(1.0);
+        let ndc = clip.truncate() / clip.w;
+        let x = ((ndc.x + 1.0) * 0.5 * SIZE as f32) as usize;
+        let y = ((ndc.y + 1.0) * 0.5 * SIZE as f32) as usize;
+        image[y.min(SIZE as usize - 1) * SIZE as usize + x.min(SIZE as usize - 1)]
+    }
+}
+
+fn names(passes: &[PassRecord]) -> Vec<&str> {
+    passes.iter().filter(|p| p.skipped.is_none()).map(|p| p.name.as_str()).collect()
+}
+
+/// A white surface the camera sees next to the ball at `centre`: the floor in front of the
+/// front-left position, the back wall above the back-right one.
+fn probe_near(centre: Vec3) -> Vec3 {
+    if centre == FRONT_LEFT { Vec3::new(-1.0, -0.45, 0.55) } else { Vec3::new(0.55, -0.2, -1.0) }
+}
+
+/// Green over red of a surface's indirect light.
+fn green_share(value: [f32; 4]) -> f32 {
+    value[1] / value[0].max(1e-9)
+}
+
+#[test]
+fn a_moving_ball_occludes_the_floor_and_colours_the_wall_it_is_near() {
+    let ctx = context();
+    let mut rig = Rig::new(&ctx, &box_with_ball(FRONT_LEFT), true);
+    let mut measured = Vec::new();
+    for (step, centre) in [FRONT_LEFT, BACK_RIGHT].into_iter().enumerate() {
+        if step > 0 {
+            rig.move_ball(centre);
+        }
+        let (ao, passes) = rig.render(&ctx, Output::Ao);
+        let recorded = names(&passes);
+        assert!(recorded.contains(&"dynamic: voxelize: rasterize"), "{recorded:?}");
+        assert!(
+            !recorded.iter().any(|p| p.starts_with("octree") || p.starts_with("voxelize")),
+            "static rebuilt: {recorded:?}"
+        );
+        let (indirect, _) = rig.render(&ctx, Output::Indirect);
+        // Both probes in this frame: the one beside the ball and the one it left (or will go to).
+        let probes = [probe_near(FRONT_LEFT), probe_near(BACK_RIGHT)];
+        let ao_at = probes.map(|p| rig.at(&ao, p)[0]);
+        let green_at = probes.map(|p| green_share(rig.at(&indirect, p)));
+        println!("ball at {centre}: AO at the probes {ao_at:?}, green/red of their indirect light {green_at:?}");
+        measured.push((ao_at, green_at));
+        let _ = step;
+    }
+    // Frame by frame at each probe: the ball beside it occludes it and turns its light green.
+    for probe in 0..2 {
+        let (ao_with, ao_without) = (measured[probe].0[probe], measured[1 - probe].0[probe]);
+        let (green_with, green_without) = (measured[probe].1[probe], measured[1 - probe].1[probe]);
+        assert!(
+            ao_with + 0.05 < ao_without,
+            "probe {probe}: AO {ao_with} with the ball beside it, {ao_without} without"
+        );
+        assert!(
+            green_with > 1.3 * green_without,
+            "probe {probe}: green/red {green_with} with the ball, {green_without} without"
+        );
+    }
+
+    // Not moved: its voxels are reused.
+    let (_, passes) = rig.render(&ctx, Output::Ao);
+    let reason = passes.iter().find(|p| p.name == "dynamic: voxelize").and_then(|p| p.skipped.clone());
+    assert_eq!(reason.as_deref(), Some("the dynamic objects did not move"), "{passes:?}");
+    assert_no_validation_errors(&ctx);
+}
+
+#[test]
+fn a_dynamic_ball_gives_about_the_frame_of_the_same_ball_built_in() {
+    let ctx = context();
+    let scene = box_with_ball(BACK_RIGHT);
+    let (mut dynamic, mut built_in) = (Rig::new(&ctx, &scene, true), Rig::new(&ctx, &scene, false));
+    for (output, bound) in [(Output::Ao, 0.02), (Output::Indirect, 0.08)] {
+        let (a, _) = dynamic.render(&ctx, output);
+        let (b, _) = built_in.render(&ctx, output);
+        let pairs: Vec<([f32; 4], [f32; 4])> =
+            a.iter().zip(&b).filter(|(a, b)| a[0].is_finite() && b[0].is_finite()).map(|(a, b)| (*a, *b)).collect();
+        assert!(pairs.len() > (SIZE * SIZE / 2) as usize);
+        let channels = if output == Output::Ao { 1 } else { 3 };
+        let error: f32 =
+            pairs.iter().map(|(a, b)| (0..channels).map(|c| (a[c] - b[c]).abs()).sum::<f32>()).sum::<f32>();
+        let level: f32 = pairs.iter().map(|(_, b)| (0..channels).map(|c| b[c].abs()).sum::<f32>()).sum::<f32>();
+        let relative = error / level.max(1e-9);
+        println!(
+            "{output:?}, the ball dynamic against built into the octree: mean error {:.1} % of the mean",
+            relative * 100.0
+        );
+        assert!(relative < bound, "{output:?}: {relative}");
+    }
+    assert_no_validation_errors(&ctx);
+}
