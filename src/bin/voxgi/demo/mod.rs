@@ -542,6 +542,7 @@ impl ApplicationHandler for Demo {
             WindowEvent::Resized(_) => {
                 if let Some(state) = self.window.as_mut() {
                     state.stale = true;
+                    state.window.request_redraw();
                 }
             }
             WindowEvent::KeyboardInput { event, .. } => {
@@ -589,7 +590,10 @@ impl ApplicationHandler for Demo {
     }
 
     fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
-        if let Some(state) = &self.window {
+        // A minimised window (no area) waits for its restore's Resized event instead of spinning.
+        if let Some(state) =
+            self.window.as_ref().filter(|s| s.window.inner_size().width * s.window.inner_size().height > 0)
+        {
             state.window.request_redraw();
         }
     }
