@@ -93,9 +93,10 @@ fn resizing_while_frames_are_in_flight_survives() {
         return;
     }
     let shot = temp("resized.png");
+    // 100 frames asking for another size every 2: 50 resizes in a row with frames in flight.
     let output = in_window(&[
         "--frames",
-        "16",
+        "100",
         "--cycle-sizes",
         "2",
         "--move-light",
@@ -107,7 +108,7 @@ fn resizing_while_frames_are_in_flight_survives() {
         .lines()
         .find_map(|line| line.strip_prefix("swapchain   created ")?.split(' ').next()?.parse().ok())
         .unwrap_or_else(|| panic!("no swapchain count in:\n{stdout}"));
-    assert!(created >= 4, "7 resizes were asked for, the swapchain was made {created} times:\n{stdout}");
+    assert!(created >= 25, "50 resizes were asked for, the swapchain was made {created} times:\n{stdout}");
     let sizes = [(3, 4), (5, 4), (1, 2), (1, 1)].map(|(n, d)| (SIZE.0 * n / d, SIZE.1 * n / d));
     let size = rgb(&shot).dimensions();
     assert!(sizes.contains(&size), "the last frame is {size:?}, not one of the window's sizes {sizes:?}");

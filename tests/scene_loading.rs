@@ -5,41 +5,13 @@ mod common;
 
 use std::path::Path;
 
-use base64::Engine as _;
+use common::gltf_docs::{TRIANGLE, animated_triangle_gltf, triangle_gltf};
 use serde_json::{Value, json};
 use voxgi::scene::{AlphaMode, load_gltf, load_gltf_slice};
-
-/// A one-triangle glTF with an embedded buffer: positions then u32 indices.
-fn triangle_gltf(positions: &[[f32; 3]], indices: &[u32]) -> Value {
-    let mut bytes: Vec<u8> = bytemuck::cast_slice(positions).to_vec();
-    let positions_len = bytes.len();
-    bytes.extend_from_slice(bytemuck::cast_slice(indices));
-    let uri =
-        format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bytes));
-    json!({
-        "asset": {"version": "2.0"},
-        "buffers": [{"byteLength": bytes.len(), "uri": uri}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": positions_len},
-            {"buffer": 0, "byteOffset": positions_len, "byteLength": indices.len() * 4}
-        ],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": positions.len(), "type": "VEC3",
-             "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 1.0]},
-            {"bufferView": 1, "componentType": 5125, "count": indices.len(), "type": "SCALAR"}
-        ],
-        "meshes": [{"name": "tri", "primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
-        "nodes": [{"mesh": 0}],
-        "scenes": [{"nodes": [0]}],
-        "scene": 0
-    })
-}
 
 fn load(document: &Value) -> voxgi::Result<voxgi::scene::Scene> {
     load_gltf_slice(document.to_string().as_bytes(), Path::new("test.gltf"))
 }
-
-const TRIANGLE: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
 
 fn expect_error(document: &Value, needles: &[&str]) {
     let message = load(document).expect_err("the document is rejected").to_string();
@@ -168,36 +140,6 @@ fn scenes_built_in_code_are_validated_before_upload() {
     let error = voxgi::scene::GpuScene::upload(ctx.gpu(), &bad_index).err().expect("upload validates");
     assert!(error.to_string().contains("index 9"), "{error}");
     common::assert_no_validation_errors(&ctx);
-}
-
-/// The triangle under a node "mover" (child of a node "root" moved by +2 in y), with one
-/// animation translating "mover" from x = 0 to x = 4 over 2 s, keyframes `times`.
-fn animated_triangle_gltf(times: [f32; 2]) -> Value {
-    let mut document = triangle_gltf(&TRIANGLE, &[0, 1, 2]);
-    let keys: Vec<u8> = bytemuck::cast_slice(&times).to_vec();
-    let values: Vec<u8> = bytemuck::cast_slice(&[[0.0f32, 0.0, 0.0], [4.0, 0.0, 0.0]]).to_vec();
-    let bytes = [keys.clone(), values.clone()].concat();
-    let uri =
-        format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bytes));
-    document["buffers"].as_array_mut().expect("buffers").push(json!({"byteLength": bytes.len(), "uri": uri}));
-    document["bufferViews"].as_array_mut().expect("views").extend([
-        json!({"buffer": 1, "byteOffset": 0, "byteLength": keys.len()}),
-        json!({"buffer": 1, "byteOffset": keys.len(), "byteLength": values.len()}),
-    ]);
-    document["accessors"].as_array_mut().expect("accessors").extend([
-        json!({"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [times[0]], "max": [times[1]]}),
-        json!({"bufferView": 3, "componentType": 5126, "count": 2, "type": "VEC3"}),
-    ]);
-    document["nodes"] = json!([
-        {"name": "root", "translation": [0.0, 2.0, 0.0], "children": [1]},
-        {"name": "mover", "mesh": 0}
-    ]);
-    document["animations"] = json!([{
-        "name": "slide",
-        "samplers": [{"input": 2, "output": 3, "interpolation": "LINEAR"}],
-        "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}]
-    }]);
-    document
 }
 
 #[test]

@@ -52,7 +52,16 @@ pub fn load_gltf(path: &Path) -> Result<Scene> {
 /// errors.
 pub fn load_gltf_slice(bytes: &[u8], path: &Path) -> Result<Scene> {
     let loader = Loader { file: path.to_owned(), base: path.parent().map(Path::to_owned).unwrap_or_default() };
-    loader.load(bytes)
+    // The gltf crate's validation indexes some arrays unchecked and panics on a few malformed
+    // documents (found by tests/fuzz_loader.rs); a file must give an error, never a panic.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| loader.load(bytes))).unwrap_or_else(|payload| {
+        let reason = payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        Err(Error::scene(path, "document", format!("is malformed (the glTF parser failed: {reason})")))
+    })
 }
 
 struct Loader {

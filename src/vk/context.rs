@@ -18,6 +18,12 @@ const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 pub struct ContextOptions {
     /// Enable the Khronos validation layer; creation fails if it is not installed.
     pub validation: bool,
+    /// With `validation`: also synchronization validation (missing or too weak barriers between
+    /// commands are reported as errors).
+    pub synchronization_validation: bool,
+    /// With `validation`: also GPU-assisted validation (out-of-bounds descriptor accesses
+    /// checked by instrumented shaders; slow).
+    pub gpu_assisted_validation: bool,
     /// Instance extensions beyond voxgi's own: the surface extensions a window needs.
     pub instance_extensions: Vec<&'static CStr>,
     /// Device extensions beyond [`REQUIRED_DEVICE_EXTENSIONS`]: VK_KHR_swapchain for a window.
@@ -27,7 +33,13 @@ pub struct ContextOptions {
 
 impl Default for ContextOptions {
     fn default() -> Self {
-        Self { validation: true, instance_extensions: Vec::new(), device_extensions: Vec::new() }
+        Self {
+            validation: true,
+            synchronization_validation: true,
+            gpu_assisted_validation: false,
+            instance_extensions: Vec::new(),
+            device_extensions: Vec::new(),
+        }
     }
 }
 
@@ -124,9 +136,34 @@ impl Context {
                 )));
             }
         }
+        // VK_EXT_validation_features is the layer's own extension.
+        // SAFETY: plain query on a loaded entry, for a layer that is installed.
+        let layer_extensions = if options.validation {
+            unsafe { entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER)) }
+                .vk("vkEnumerateInstanceExtensionProperties")?
+        } else {
+            Vec::new()
+        };
+        let has_validation_features = layer_extensions
+            .iter()
+            .any(|ext| ext.extension_name_as_c_str().is_ok_and(|name| name == ash::ext::validation_features::NAME));
+        let mut enables = Vec::new();
+        if options.validation && options.synchronization_validation {
+            enables.push(vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION);
+        }
+        if options.validation && options.gpu_assisted_validation {
+            enables.push(vk::ValidationFeatureEnableEXT::GPU_ASSISTED);
+        }
+        if !enables.is_empty() && !has_validation_features {
+            return Err(Error::NoDevice(
+                "the validation layer lacks VK_EXT_validation_features (synchronization / GPU-assisted validation)"
+                    .into(),
+            ));
+        }
         let extension_names: Vec<*const i8> = has_debug_utils
             .then_some(ash::ext::debug_utils::NAME)
             .into_iter()
+            .chain((!enables.is_empty()).then_some(ash::ext::validation_features::NAME))
             .chain(options.instance_extensions.iter().copied())
             .map(CStr::as_ptr)
             .collect();
@@ -149,6 +186,10 @@ impl Context {
         if has_debug_utils && options.validation {
             // Also catches messages from instance creation itself.
             instance_info = instance_info.push_next(&mut messenger_info);
+        }
+        let mut validation_features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
+        if !enables.is_empty() {
+            instance_info = instance_info.push_next(&mut validation_features);
         }
         // SAFETY: every pointer in instance_info lives until the call returns.
         let instance = unsafe { entry.create_instance(&instance_info, None) }.vk("vkCreateInstance")?;

@@ -24,6 +24,17 @@ pub struct GpuDesc {
     pub debug_utils: Option<ash::ext::debug_utils::Device>,
 }
 
+/// A snapshot of the allocator's use ([`Gpu::memory_in_use`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MemoryInUse {
+    /// Live allocations (buffers and images).
+    pub allocations: usize,
+    /// Bytes those allocations take.
+    pub allocated_bytes: u64,
+    /// Bytes of device memory the allocator holds in blocks, used or not.
+    pub reserved_bytes: u64,
+}
+
 /// The device voxgi records for. It borrows nothing global: every object voxgi creates hangs off
 /// this handle, and voxgi never destroys the device, the queue or the allocator it was given.
 pub struct Gpu {
@@ -175,6 +186,17 @@ impl Gpu {
             });
         }
         Ok(())
+    }
+
+    /// What the allocator holds now (voxgi's allocations and, with a shared allocator, the
+    /// engine's): for leak checks and memory reports.
+    pub fn memory_in_use(&self) -> MemoryInUse {
+        let report = self.allocator().generate_report();
+        MemoryInUse {
+            allocations: report.allocations.len(),
+            allocated_bytes: report.total_allocated_bytes,
+            reserved_bytes: report.total_capacity_bytes,
+        }
     }
 
     /// Bytes of the largest device-local heap: the budget for voxel grids.

@@ -12,7 +12,7 @@ mod profiler;
 
 pub use context::{Context, ContextOptions, ValidationCounts};
 pub use gpu::{
-    Gpu, GpuDesc, REQUIRED_DEVICE_EXTENSIONS, missing_requirements, required_atomic_float_features,
+    Gpu, GpuDesc, MemoryInUse, REQUIRED_DEVICE_EXTENSIONS, missing_requirements, required_atomic_float_features,
     required_device_features,
 };
 pub use memory::{Buffer, Image, ImageDesc};

@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod gi;
+pub mod gltf_docs;
 
 use glam::{DVec3, Vec3};
 use voxgi::grid::Grid;

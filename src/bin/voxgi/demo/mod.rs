@@ -173,6 +173,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
         validation: args.validate,
         instance_extensions: surface_extensions,
         device_extensions: vec![ash::khr::swapchain::NAME],
+        ..Default::default()
     };
     let context = Context::new(&options).context("setting up Vulkan for a window")?;
     let mut demo = Demo::new(args, &scene, camera, context)?;
