@@ -62,7 +62,7 @@ void main() {
             float ao = (terms & VOXGI_FRAME_TERM_AO) != 0u ? diffuse.a : 1.0;
             vec3 indirect = (terms & VOXGI_FRAME_TERM_INDIRECT) != 0u ? ao * diffuse.rgb : vec3(0.0);
             vec3 specular = (terms & VOXGI_FRAME_TERM_SPECULAR) != 0u ? imageLoad(specular_image, pixel).rgb : vec3(0.0);
-            value = imageLoad(direct_image, pixel).rgb + indirect + specular + texelFetch(emission_texture, pixel, 0).rgb;
+            value = imageLoad(direct_image, pixel).rgb + indirect + specular + texelFetch(emission_texture, pixel, 0).rgb / frame.radiance_scale;
         }
         shown = srgb_encode(aces(value * frame.exposure));
     }

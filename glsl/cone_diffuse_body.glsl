@@ -59,5 +59,6 @@ void main() {
         gathered += cone.weight.x * r.radiance;
     }
     vec3 albedo = texelFetch(base_texture, pixel, 0).rgb;
-    imageStore(diffuse_image, pixel, vec4(radiance ? albedo * gathered : vec3(0.0), ao));
+    // Voxel radiance is stored scaled (FrameConstants::radiance_scale): back to physical units.
+    imageStore(diffuse_image, pixel, vec4(radiance ? albedo * gathered / frame.radiance_scale : vec3(0.0), ao));
 }

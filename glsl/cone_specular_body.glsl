@@ -54,5 +54,5 @@ void main() {
     vec3 f0 = mix(vec3(0.04), base, metallic_roughness.x);
     float cosine = clamp(dot(n, v), 0.0, 1.0);
     vec3 fresnel = f0 + (1.0 - f0) * pow(1.0 - cosine, 5.0);
-    imageStore(specular_image, pixel, vec4(fresnel * r.radiance, 1.0));
+    imageStore(specular_image, pixel, vec4(fresnel * r.radiance / frame.radiance_scale, 1.0));
 }

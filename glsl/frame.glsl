@@ -22,7 +22,7 @@ struct FrameConstants {
     float emission_scale;    // voxel emission is stored relative to this
     uint terms;              // VOXGI_FRAME_TERM_* bits: the final image's terms that are on
     uint voxel_level;        // the level the voxel view shows
-    uint pad1;
+    float radiance_scale;    // voxel radiance and G-buffer emission are stored multiplied by this
     uint pad2;
 };
 

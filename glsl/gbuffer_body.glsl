@@ -15,7 +15,7 @@ layout(location = 0) out vec4 out_normal;    // xyz: unit normal facing the came
 layout(location = 1) out vec4 out_base;      // linear base colour (sRGB-encoded target)
 layout(location = 2) out vec2 out_material;  // metallic, roughness
 #ifdef VOXGI_GBUFFER_EMISSION
-layout(location = 3) out vec4 out_emission;  // emitted radiance
+layout(location = 3) out vec4 out_emission;  // emitted radiance x FrameConstants::radiance_scale
 #endif
 
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
@@ -38,6 +38,6 @@ void main() {
     out_base = vec4(base.rgb, 1.0);
     out_material = vec2(material.metallic * metallic_roughness.b, material.roughness * metallic_roughness.g);
 #ifdef VOXGI_GBUFFER_EMISSION
-    out_emission = vec4(emissive, 1.0);
+    out_emission = vec4(emissive * frame.radiance_scale, 1.0);
 #endif
 }

@@ -26,6 +26,6 @@ void main() {
         mean = sum / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
     }
     vec4 value = imageLoad(leaves, voxel);
-    value.rgb += mean * push.emission_scale;
+    value.rgb += mean * (push.emission_scale * push.radiance_scale);
     imageStore(leaves, voxel, value);
 }

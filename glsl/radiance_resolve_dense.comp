@@ -12,7 +12,7 @@ void main() {
     float weight = sum_weight[slot];
     if (weight > 0.0) {
         vec4 value = imageLoad(leaves, voxel);
-        value.rgb += vec3(sum_red[slot], sum_green[slot], sum_blue[slot]) / weight;
+        value.rgb += vec3(sum_red[slot], sum_green[slot], sum_blue[slot]) * (push.radiance_scale / weight);
         imageStore(leaves, voxel, value);
     }
 }

@@ -14,6 +14,7 @@ layout(push_constant) uniform RadiancePush {
     uint faces;        // directions per filtered value: 6 (anisotropic) or 1 (isotropic)
     uint face;         // the direction a dense filter pass works on
     uint running_mean; // 1: the dense grid's emission is a packed running mean
+    float radiance_scale;  // radiance is stored multiplied by this (FrameConstants::radiance_scale)
 } push;
 
 // Anisotropic filtering: face f holds what a ray travelling along axis f / 2, in the positive

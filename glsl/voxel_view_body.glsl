@@ -71,7 +71,7 @@ void main() {
                     value = vec3(s.a);
                     shown.rgb = vec3(shade * s.a);
                 } else {
-                    value = s.rgb / s.a;
+                    value = s.rgb / (s.a * frame.radiance_scale);
                     shown.rgb = shade * srgb_encode(aces(value * frame.exposure));
                 }
                 break;

@@ -198,7 +198,7 @@ fn rust_structs_match_their_glsl_twins() {
                 emission_scale,
                 terms,
                 voxel_level,
-                pad1,
+                radiance_scale,
                 pad2
             ),
         ),
@@ -246,7 +246,8 @@ fn rust_structs_match_their_glsl_twins() {
                 emission_scale,
                 faces,
                 face,
-                running_mean
+                running_mean,
+                radiance_scale
             ),
         ),
         ("InjectStats", rust_layout!(InjectStats, texels, outside_volume, missed_voxel, pad0)),

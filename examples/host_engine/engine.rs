@@ -13,7 +13,9 @@ use ash::vk;
 use glam::{Mat3, Vec3};
 use gpu_allocator::MemoryLocation;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme, Allocator, AllocatorCreateDesc};
-use voxgi::gi::{FrameTargets, GiRenderer, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings, view_projection};
+use voxgi::gi::{
+    FrameTargets, GiRenderer, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings, radiance_scale, view_projection,
+};
 use voxgi::passes::gbuffer::{BASE_FORMAT, DEPTH_FORMAT, EMISSION_FORMAT, GBuffer, MATERIAL_FORMAT, NORMAL_FORMAT};
 use voxgi::scene::{Camera, Scene};
 use voxgi::vk::{Gpu, GpuDesc, ImageDesc, PassList, Profiler};
@@ -60,6 +62,7 @@ struct HostVertex {
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct CameraPush {
     view_proj: [[f32; 4]; 4],
+    /// xyz: the eye; w: the radiance scale voxgi stores emission with.
     position: [f32; 4],
 }
 
@@ -507,7 +510,7 @@ pub fn run(options: &HostOptions) -> Result<HostFrame, Failure> {
         renderer.check(&camera, &settings)?;
         let push = CameraPush {
             view_proj: view_projection(&voxel_scene, &camera, width, height).to_cols_array_2d(),
-            position: camera.position.extend(1.0).to_array(),
+            position: camera.position.extend(radiance_scale(&voxel_scene, &settings)).to_array(),
         };
         let mut recorded = Vec::new();
         for index in 0..options.frames {

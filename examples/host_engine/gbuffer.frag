@@ -1,11 +1,11 @@
 #version 450
 // The host engine's own G-buffer fragment stage, writing what voxgi reads: the unit normal
 // turned towards the camera, the linear base colour (into an sRGB target), metallic and
-// roughness, and the emitted radiance.
+// roughness, and the emitted radiance times voxgi's radiance scale.
 
 layout(push_constant) uniform Camera {
     mat4 view_proj;
-    vec4 position;
+    vec4 position;   // xyz: the eye; w: voxgi::gi::radiance_scale, which emission is stored with
 } camera;
 
 layout(location = 0) in vec3 v_world;
@@ -27,5 +27,5 @@ void main() {
     out_normal = vec4(n, 1.0);
     out_base = vec4(v_base, 1.0);
     out_material = v_material;
-    out_emission = vec4(v_emission, 1.0);
+    out_emission = vec4(v_emission * camera.position.w, 1.0);
 }

@@ -3,7 +3,7 @@
 
 layout(push_constant) uniform Camera {
     mat4 view_proj;  // voxgi::gi::view_projection: reverse-Z, y down
-    vec4 position;   // xyz: the eye
+    vec4 position;   // xyz: the eye; w: voxgi's radiance scale
 } camera;
 
 layout(location = 0) in vec3 in_position;

@@ -51,8 +51,9 @@ pub struct FrameConstants {
     pub terms: u32,
     /// The level [`crate::gi::Output::Voxels`] shows.
     pub voxel_level: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad1: u32,
+    /// Voxel radiance and G-buffer emission are stored multiplied by this
+    /// ([`crate::gi::radiance_scale`]).
+    pub radiance_scale: f32,
     /// Padding to the GLSL twin's size.
     pub pad2: u32,
 }

@@ -12,7 +12,7 @@ mod voxel_scene;
 pub use dynamic::DynamicVoxels;
 pub use frame::{DISPLAY_FORMAT, FrameConstants, FrameTargets, LINEAR_FORMAT};
 pub use lighting::{GpuLight, GpuLightView, Lighting, default_sun, light_table};
-pub use renderer::{CAMERA_NEAR_FRACTION, GiRenderer, view_projection};
+pub use renderer::{CAMERA_NEAR_FRACTION, GiRenderer, RADIANCE_REFERENCE_FRACTION, radiance_scale, view_projection};
 pub use settings::{
     DEFAULT_AO_RADIUS_FRACTION, FinalTerms, LightSource, MIN_SHADOW_MAP_SIZE, Output, RenderSettings,
     SPECULAR_ROUGHNESS_CUTOFF,

@@ -24,8 +24,43 @@ use crate::passes::radiance::{
     ANISOTROPIC_FACES, DenseRadiance, OctreeRadiance, RadianceFilter, RadiancePush, RadianceStorage, RadianceTarget,
 };
 use crate::passes::voxel_view::VoxelViewPass;
-use crate::scene::{Camera, GpuScene, Light};
+use crate::scene::{Camera, GpuScene, Light, LightKind};
 use crate::vk::{Gpu, Image, ImageDesc, PassList};
+
+/// A point or spot light sets the scale of stored radiance by the irradiance it gives at this
+/// fraction of the scene's diagonal (see [`radiance_scale`]).
+pub const RADIANCE_REFERENCE_FRACTION: f64 = 0.1;
+
+/// The factor voxgi stores voxel radiance and G-buffer emission with: 1 / the brightest of the
+/// frame's lights and emitters, so that whatever their units the brightest lands near 1 in the
+/// half floats (RGBA16F) that hold them, far from both their overflow (65504) and their
+/// subnormals (below 6e-5). A point or spot light counts as the irradiance it gives at
+/// [`RADIANCE_REFERENCE_FRACTION`] of the scene's diagonal, a sun as its irradiance, an emitter
+/// as its radiance. Outputs are in physical units again. An engine that renders its own
+/// G-buffer writes its emission multiplied by this.
+pub fn radiance_scale(scene: &VoxelScene, settings: &RenderSettings) -> f32 {
+    let lights: Vec<Light> =
+        settings.lights.lights(&scene.lights, scene.emits()).into_iter().filter(|l| !l.is_off()).collect();
+    radiance_scale_for(scene, &lights)
+}
+
+fn radiance_scale_for(scene: &VoxelScene, lights: &[Light]) -> f32 {
+    let distance = f64::from(scene.bounds.size().length()) * RADIANCE_REFERENCE_FRACTION;
+    let lit = lights.iter().map(|light| {
+        let power = f64::from(light.color.max_element()) * f64::from(light.intensity);
+        match light.kind {
+            LightKind::Directional => power,
+            LightKind::Point | LightKind::Spot { .. } => power / (distance * distance).max(f64::MIN_POSITIVE),
+        }
+    });
+    let emitted = [scene.scene.max_emission, scene.dynamic.as_ref().map_or(0.0, |d| d.scene.max_emission)];
+    let brightest = lit.chain(emitted.map(f64::from)).filter(|v| v.is_finite()).fold(0.0, f64::max);
+    if brightest > 0.0 {
+        (1.0 / brightest).clamp(f64::from(f32::MIN_POSITIVE), f64::from(f32::MAX)) as f32
+    } else {
+        1.0
+    }
+}
 
 /// The camera's near plane, as a fraction of the scene's diagonal: reverse depth keeps the
 /// precision of farther surfaces whatever it is.
@@ -179,7 +214,8 @@ impl GiRenderer {
             scene.inject_stats = Some(InjectPass::stats_buffer(&self.gpu)?);
         }
         frame.prepare(settings.width, settings.height, scene.emits(), needs)?;
-        let constants = frame_constants(scene, camera, settings, lights.len() as u32);
+        let mut constants = frame_constants(scene, camera, settings, lights.len() as u32);
+        constants.radiance_scale = radiance_scale_for(scene, &lights);
         frame.write_constants(&constants)?;
 
         let frame = &*frame;
@@ -233,7 +269,7 @@ impl GiRenderer {
             if up_to_date {
                 list.skip("light injection and radiance filter", "the lights did not change: radiance is reused");
             } else {
-                self.record_radiance(list, scene, lighting, &lights)?;
+                self.record_radiance(list, scene, lighting, &lights, constants.radiance_scale)?;
                 scene.radiance_lights = Some(lights.clone());
             }
         } else {
@@ -337,28 +373,31 @@ impl GiRenderer {
         scene: &VoxelScene,
         lighting: Option<&Lighting>,
         lights: &[Light],
+        radiance_scale: f32,
     ) -> Result<()> {
         let Some(storage) = &scene.radiance else { return Ok(()) };
         let stats = scene.inject_stats.as_ref().expect("allocated with the radiance");
         self.inject.record_reset(list, stats)?;
         let target = radiance_target(scene, storage);
-        self.record_radiance_of(list, scene, target, scene.scene.max_emission, lighting, lights)?;
+        let scales = (scene.scene.max_emission, radiance_scale);
+        self.record_radiance_of(list, scene, target, scales, lighting, lights)?;
         let Some(dynamic) = &scene.dynamic else { return Ok(()) };
         let Some(target) = dynamic.radiance_target() else { return Ok(()) };
         list.set_prefix(Some("dynamic"));
-        let recorded = self.record_radiance_of(list, scene, target, dynamic.scene.max_emission, lighting, lights);
+        let scales = (dynamic.scene.max_emission, radiance_scale);
+        let recorded = self.record_radiance_of(list, scene, target, scales, lighting, lights);
         list.set_prefix(None);
         recorded
     }
 
     /// The injection, emission and filter of one radiance target whose voxels store emission
-    /// relative to `emission_scale`.
+    /// relative to `emission_scale`, stored multiplied by `radiance_scale`.
     fn record_radiance_of(
         &self,
         list: &mut PassList<'_>,
         scene: &VoxelScene,
         target: RadianceTarget<'_>,
-        emission_scale: f32,
+        (emission_scale, radiance_scale): (f32, f32),
         lighting: Option<&Lighting>,
         lights: &[Light],
     ) -> Result<()> {
@@ -367,6 +406,7 @@ impl GiRenderer {
             grid_origin: [grid.origin.x as f32, grid.origin.y as f32, grid.origin.z as f32, grid.voxel_size as f32],
             leaf_level: scene.leaf_level(),
             emission_scale,
+            radiance_scale,
             map_size: lighting.map_or(0, |l| l.maps.size),
             ..Default::default()
         };

@@ -106,7 +106,8 @@ impl GBuffer {
     /// engine renders itself: depth in [`DEPTH_FORMAT`] (reverse-Z, cleared to 0, rendered with
     /// [`crate::gi::view_projection`]), the world-space shading normal turned towards the camera
     /// in [`NORMAL_FORMAT`], the base colour in [`BASE_FORMAT`], metallic (r) and roughness (g)
-    /// in [`MATERIAL_FORMAT`], and optionally emitted radiance in [`EMISSION_FORMAT`]; all of
+    /// in [`MATERIAL_FORMAT`], and optionally emitted radiance multiplied by
+    /// [`crate::gi::radiance_scale`] in [`EMISSION_FORMAT`]; all of
     /// one size with SAMPLED usage. Refuses images of another format, size or usage, naming them.
     pub fn from_images(
         gpu: &Arc<Gpu>,

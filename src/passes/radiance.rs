@@ -47,6 +47,9 @@ pub struct RadiancePush {
     pub face: u32,
     /// 1 when the dense grid's emission is a packed running mean (`VoxelOutput::DenseRunningMean`).
     pub running_mean: u32,
+    /// Radiance is stored multiplied by this (see [`crate::gi::radiance_scale`]), so that the
+    /// brightest light lands near 1 in the half-float storage whatever its units.
+    pub radiance_scale: f32,
 }
 
 /// Directions of anisotropic radiance (see [`OPACITY_FACES`]).

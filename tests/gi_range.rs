@@ -1,0 +1,80 @@
+//! The numerical range of light: lights and emitters from 1e-6 to 1e6 times the Cornell box's,
+//! with the exposure that compensates, and the box scaled by 1e-3 and 1e4 (its point light's
+//! intensity by the square, so the irradiance stays), give finite buffers everywhere and the same
+//! displayed image as the box itself. Voxel radiance and G-buffer emission are half floats stored
+//! relative to the brightest light (`gi::radiance_scale`), so neither overflows nor underflows.
+
+mod common;
+
+use common::gi::{Frame, assert_finite_buffers, render};
+use common::*;
+use glam::Mat4;
+use voxgi::gi::{RenderSettings, VoxelSettings};
+use voxgi::scene::{Camera, Scene, cornell};
+
+fn settings(exposure: f32) -> RenderSettings {
+    RenderSettings { width: 64, height: 48, exposure, shadow_map_size: 256, ..Default::default() }
+}
+
+fn frame_of(ctx: &voxgi::vk::Context, scene: &Scene, exposure: f32) -> Frame {
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 64.0 / 48.0);
+    let voxels = VoxelSettings { resolution: 64, ..Default::default() };
+    let frame = render(ctx, scene, &voxels, &camera, &settings(exposure));
+    assert_finite_buffers(&frame);
+    frame
+}
+
+/// Channel values of the two displayed images that differ by more than 2 of 255.
+fn differing(a: &Frame, b: &Frame) -> usize {
+    a.report
+        .display
+        .iter()
+        .zip(&b.report.display)
+        .map(|(p, q)| (0..3).filter(|&c| p[c].abs_diff(q[c]) > 2).count())
+        .sum()
+}
+
+#[test]
+fn lights_from_a_millionth_to_a_million_give_the_same_exposed_image() {
+    let ctx = context();
+    let reference = frame_of(&ctx, &cornell::cornell_box(), 0.0);
+    for factor in [1e-6f32, 1e-3, 1e3, 1e6] {
+        let mut scene = cornell::cornell_box();
+        for light in &mut scene.lights {
+            light.intensity *= factor;
+        }
+        for material in &mut scene.materials {
+            material.emissive *= factor;
+        }
+        let frame = frame_of(&ctx, &scene, -factor.log2());
+        let off = differing(&frame, &reference);
+        println!(
+            "lights x {factor:e}: {off} of {} channel values differ by more than 2",
+            reference.report.display.len() * 3
+        );
+        assert!(off * 1000 <= reference.report.display.len() * 3, "lights x {factor:e}: {off} values differ");
+    }
+}
+
+#[test]
+fn a_box_scaled_by_a_thousandth_and_by_ten_thousand_looks_the_same() {
+    let ctx = context();
+    let reference = frame_of(&ctx, &cornell::cornell_box(), 0.0);
+    for scale in [1e-3f32, 1e4] {
+        let mut scene = cornell::cornell_box();
+        for instance in &mut scene.instances {
+            instance.transform = Mat4::from_scale(glam::Vec3::splat(scale)) * instance.transform;
+        }
+        for light in &mut scene.lights {
+            light.position *= scale;
+            light.intensity *= scale * scale;
+        }
+        let frame = frame_of(&ctx, &scene, 0.0);
+        let off = differing(&frame, &reference);
+        println!(
+            "box x {scale:e}: {off} of {} channel values differ by more than 2",
+            reference.report.display.len() * 3
+        );
+        assert!(off * 1000 <= reference.report.display.len() * 3, "box x {scale:e}: {off} values differ");
+    }
+}
