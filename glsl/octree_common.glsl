@@ -39,13 +39,28 @@ layout(set = 0, binding = 5) buffer NodeValues { uvec4 node_values[]; };
 layout(set = 0, binding = 8) buffer NodeCells { uint node_cells[]; };
 // Per node: its opacity seen along each of the six faces (see opacity.glsl), 8 bits each.
 layout(set = 0, binding = 9) buffer NodeOpacity { uvec2 node_opacity[]; };
+// Per fragment: the node it lies in on the level the last flag pass worked on, so that each
+// level's pass steps one level down instead of walking from the root.
+layout(set = 0, binding = 10) buffer FragmentNodes { uint fragment_nodes[]; };
 
 #include "octree_nodes.glsl"
 
-// The node at `target_level` that contains voxel v, or INVALID_NODE if the path is missing
-// (only after a capacity overflow).
-uint descend(uvec3 v, uint target_level) {
-    return find_cell(v >> (push.leaf_level - target_level), target_level);
+// The level-`level` node that holds voxel v, one step below `parent` (the node at level - 1
+// that holds it; ignored at the root), or INVALID_NODE if that path is missing (only after a
+// capacity overflow).
+uint step_down(uint parent, uvec3 v, uint level) {
+    if (level == 0u) {
+        return 0u;
+    }
+    if (parent == INVALID_NODE) {
+        return INVALID_NODE;
+    }
+    uint first_child = nodes[parent] & ~VOXGI_NODE_FLAG;
+    if (first_child == 0u) {
+        return INVALID_NODE;
+    }
+    uvec3 bit = (v >> (push.leaf_level - level)) & 1u;
+    return first_child + (bit.x | (bit.y << 1u) | (bit.z << 2u));
 }
 
 DispatchArgs groups_for(uint invocations) {

@@ -1,5 +1,6 @@
 #version 450
-// Each fragment marks the level-`push.level` node it lies in for subdivision.
+// Each fragment marks the level-`push.level` node it lies in for subdivision, found one step
+// below the node the previous level's pass left for it (O(1) per fragment and level).
 #include "octree_common.glsl"
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
@@ -8,7 +9,8 @@ void main() {
     if (i >= state.fragment_count) {
         return;
     }
-    uint node = descend(fragment_voxel(fragments[i].position), push.level);
+    uint node = step_down(fragment_nodes[i], fragment_voxel(fragments[i].position), push.level);
+    fragment_nodes[i] = node;
     // Most fragments find their node already flagged near the root: reading first spares the
     // atomic (and its contention) for all but the first few.
     if (node != INVALID_NODE && (nodes[node] & VOXGI_NODE_FLAG) == 0u) {

@@ -31,7 +31,7 @@ void main() {
         return;
     }
     VoxelFragment fragment = fragments[i];
-    uint node = descend(fragment_voxel(fragment.position), push.leaf_level);
+    uint node = step_down(fragment_nodes[i], fragment_voxel(fragment.position), push.leaf_level);
     if (node == INVALID_NODE) {
         return;
     }

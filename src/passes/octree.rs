@@ -122,6 +122,8 @@ pub struct Octree {
     leaf_count_albedo: Buffer,
     leaf_normal: Buffer,
     leaf_emission: Buffer,
+    /// Per fragment, its node on the level last flagged: each level steps one down from it.
+    fragment_nodes: Buffer,
     state: Buffer,
     pool: vk::DescriptorPool,
     set: vk::DescriptorSet,
@@ -251,7 +253,7 @@ impl OctreeBuilder {
 pub const NODE_BYTES: u64 = 4 + 16 + 4 + 8;
 
 /// Storage buffers of the build's descriptor set (see octree_common.glsl).
-const BINDINGS: u32 = 10;
+const BINDINGS: u32 = 11;
 
 impl Octree {
     /// Allocates an octree with room for `tile_capacity` tiles and `leaf_capacity` leaves over
@@ -277,6 +279,8 @@ impl Octree {
         let leaf_bytes = |words: u32| u64::from(leaf_capacity).max(1) * u64::from(words) * 4;
         gpu.check_storage_range("octree leaf accumulator in bytes", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS))?;
         gpu.check_storage_range("octree node values in bytes", node_capacity * 16)?;
+        let fragment_node_bytes = u64::from(fragment_capacity).max(1) * 4;
+        gpu.check_storage_range("octree fragment nodes in bytes", fragment_node_bytes)?;
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
         let nodes = Buffer::new(gpu, "octree nodes", node_capacity * 4, storage, MemoryLocation::GpuOnly)?;
         let values = Buffer::new(gpu, "octree values", node_capacity * 16, storage, MemoryLocation::GpuOnly)?;
@@ -291,6 +295,8 @@ impl Octree {
         )?;
         let leaf_normal =
             Buffer::new(gpu, "octree leaf normal", leaf_bytes(LEAF_SUM_WORDS), storage, MemoryLocation::GpuOnly)?;
+        let fragment_nodes =
+            Buffer::new(gpu, "octree fragment nodes", fragment_node_bytes, storage, MemoryLocation::GpuOnly)?;
         let leaf_emission =
             Buffer::new(gpu, "octree leaf emission", leaf_bytes(LEAF_SUM_WORDS), storage, MemoryLocation::GpuOnly)?;
         let state = Buffer::new(
@@ -320,6 +326,7 @@ impl Octree {
             leaf_count_albedo,
             leaf_normal,
             leaf_emission,
+            fragment_nodes,
             state,
             pool,
             set: vk::DescriptorSet::null(),
@@ -336,6 +343,7 @@ impl Octree {
             &octree.leaf_emission,
             &octree.cells,
             &octree.opacity,
+            &octree.fragment_nodes,
         ];
         write_storage_buffers(device, octree.set, &buffers);
         Ok(octree)
@@ -362,6 +370,7 @@ impl Octree {
             &self.leaf_count_albedo,
             &self.leaf_normal,
             &self.leaf_emission,
+            &self.fragment_nodes,
         ]
         .into_iter()
     }
@@ -417,7 +426,11 @@ impl Octree {
 
     /// GPU memory of the leaf accumulators and the build state.
     pub fn scratch_bytes(&self) -> u64 {
-        self.leaf_count_albedo.size + self.leaf_normal.size + self.leaf_emission.size + self.state.size
+        self.leaf_count_albedo.size
+            + self.leaf_normal.size
+            + self.leaf_emission.size
+            + self.fragment_nodes.size
+            + self.state.size
     }
 
     /// Reads the nodes in use and their values back (after the build completed).
