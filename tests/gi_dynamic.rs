@@ -153,7 +153,6 @@ fn a_moving_ball_occludes_the_floor_and_colours_the_wall_it_is_near() {
         let green_at = probes.map(|p| green_share(rig.at(&indirect, p)));
         println!("ball at {centre}: AO at the probes {ao_at:?}, green/red of their indirect light {green_at:?}");
         measured.push((ao_at, green_at));
-        let _ = step;
     }
     // Frame by frame at each probe: the ball beside it occludes it and turns its light green.
     for probe in 0..2 {
