@@ -10,7 +10,7 @@ layout(push_constant) uniform ConePush {
     uint opacity_only;     // 1: the traced faces hold opacity alone, in red
     uint dynamic_faces;    // directions of the dynamic objects' lattice; 0: the scene has none
     uint dynamic_opacity_only;  // 1: that lattice holds opacity alone, in red
-    uint pad0;
+    uint dynamic_shift;    // the dynamic grid is 2^this times coarser than the static one
     uint pad1;
     uint pad2;
 } push;

@@ -12,8 +12,12 @@ vec4 sample_traced(vec3 p, uint level, uint leaf_level, vec3 direction) {
     if (push.dynamic_faces == 0u) {
         return fixed_value;
     }
-    vec4 moving = sample_lattice(dynamic_texture, push.dynamic_faces, push.dynamic_opacity_only != 0u, p, level,
-                                 leaf_level, direction);
+    // The dynamic grid covers the same volume with 2^shift times larger voxels: its own units,
+    // and the same physical level, clamped to its finest.
+    uint dynamic_leaf = leaf_level - push.dynamic_shift;
+    vec3 at = p / float(1u << push.dynamic_shift);
+    vec4 moving = sample_lattice(dynamic_texture, push.dynamic_faces, push.dynamic_opacity_only != 0u, at,
+                                 min(level, dynamic_leaf - 1u), dynamic_leaf, direction);
     return vec4(fixed_value.rgb + (1.0 - fixed_value.a) * moving.rgb,
                 1.0 - (1.0 - fixed_value.a) * (1.0 - moving.a));
 }

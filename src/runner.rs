@@ -162,6 +162,7 @@ pub fn run_octree(
         normals: true,
         averaging: Averaging::ExactSums,
         capacities,
+        dynamic_resolution: None,
     };
     let voxel_scene = VoxelScene::build_in(gpu, &builders, scene, grid, &settings)?;
     let mut profiler = Profiler::new(gpu)?;

@@ -72,9 +72,13 @@ fn settings(output: Output) -> RenderSettings {
 
 impl Rig {
     fn new(ctx: &voxgi::vk::Context, scene: &Scene, dynamic: bool) -> Self {
+        Self::with_dynamic_resolution(ctx, scene, dynamic, None)
+    }
+
+    fn with_dynamic_resolution(ctx: &voxgi::vk::Context, scene: &Scene, dynamic: bool, coarse: Option<u32>) -> Self {
         let gpu = ctx.gpu();
         let builders = VoxelBuilders::new(gpu).expect("builders");
-        let voxels = VoxelSettings { resolution: 64, ..Default::default() };
+        let voxels = VoxelSettings { resolution: 64, dynamic_resolution: coarse, ..Default::default() };
         let voxel_scene = if dynamic {
             let (fixed, moving) = scene.split_dynamic(&["ball".into()], None).expect("split");
             VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &scene.bounds(), &voxels).expect("build")
@@ -132,8 +136,21 @@ fn green_share(value: [f32; 4]) -> f32 {
 
 #[test]
 fn a_moving_ball_occludes_the_floor_and_colours_the_wall_it_is_near() {
+    moving_ball_at_dynamic_resolution(None);
+}
+
+#[test]
+fn a_ball_in_a_grid_half_as_fine_still_occludes_and_colours() {
+    moving_ball_at_dynamic_resolution(Some(32));
+}
+
+fn moving_ball_at_dynamic_resolution(coarse: Option<u32>) {
     let ctx = context();
-    let mut rig = Rig::new(&ctx, &box_with_ball(FRONT_LEFT), true);
+    let mut rig = Rig::with_dynamic_resolution(&ctx, &box_with_ball(FRONT_LEFT), true, coarse);
+    println!(
+        "dynamic voxels {:.1} MiB",
+        rig.voxel_scene.dynamic.as_ref().expect("ball").bytes() as f64 / f64::from(1 << 20)
+    );
     let mut measured = Vec::new();
     for (step, centre) in [FRONT_LEFT, BACK_RIGHT].into_iter().enumerate() {
         if step > 0 {

@@ -261,7 +261,7 @@ fn rust_structs_match_their_glsl_twins() {
                 opacity_only,
                 dynamic_faces,
                 dynamic_opacity_only,
-                pad0,
+                dynamic_shift,
                 pad1,
                 pad2
             ),

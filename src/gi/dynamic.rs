@@ -32,18 +32,21 @@ pub struct DynamicVoxels {
     pub(crate) radiance: Option<DenseRadiance>,
     /// Moved since their voxels were last rebuilt.
     pub(crate) moved: bool,
+    /// Their grid is 2^shift times coarser than the static one, over the same volume.
+    pub(crate) shift: u32,
 }
 
 impl DynamicVoxels {
-    /// Uploads `scene` and allocates its voxels over `grid`.
-    pub(crate) fn new(gpu: &Arc<Gpu>, scene: &Scene, grid: Grid, mode: VoxelMode) -> Result<Self> {
+    /// Uploads `scene` and allocates its voxels over `grid`, 2^`shift` times coarser than the
+    /// static grid over the same volume.
+    pub(crate) fn new(gpu: &Arc<Gpu>, scene: &Scene, grid: Grid, shift: u32, mode: VoxelMode) -> Result<Self> {
         let gpu_scene = GpuScene::upload(gpu, scene)?;
         let voxelizer = Voxelizer::new(gpu)?;
         let pyramid = DenseMipBuilder::new(gpu)?;
         let attributes = Attributes { albedo: true, normal: false, emission: gpu_scene.max_emission > 0.0 };
         let voxels = VoxelGrid::with_output(gpu, &voxelizer, &gpu_scene, grid, mode, attributes, VoxelOutput::Dense)?;
         let mips = DenseMips::new(gpu, &pyramid, &voxels)?;
-        Ok(Self { voxelizer, pyramid, scene: gpu_scene, voxels, mips, radiance: None, moved: true })
+        Ok(Self { voxelizer, pyramid, scene: gpu_scene, voxels, mips, radiance: None, moved: true, shift })
     }
 
     /// Places the objects' instances at `transforms` (one per instance of the dynamic scene);
@@ -78,12 +81,14 @@ impl DynamicVoxels {
                 sampler: radiance.sampler(),
                 faces: radiance.faces,
                 opacity_only: false,
+                shift: self.shift,
             },
             _ => DynamicTraced {
                 image: &self.mips.opacity_lattice.image,
                 sampler: self.mips.lattice_sampler(),
                 faces: OPACITY_FACES,
                 opacity_only: true,
+                shift: self.shift,
             },
         }
     }

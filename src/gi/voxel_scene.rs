@@ -67,6 +67,10 @@ pub struct VoxelSettings {
     pub averaging: Averaging,
     /// Starting capacities of the octree build (grown on the GPU's count when too small).
     pub capacities: OctreeCapacities,
+    /// Voxels per axis of the dynamic objects' own grid over the same volume (a power of two
+    /// no finer than `resolution`); `None`: `resolution`. Each halving takes an eighth of the
+    /// memory and of the per-move cost, and the cones see the objects that much coarser.
+    pub dynamic_resolution: Option<u32>,
 }
 
 impl Default for VoxelSettings {
@@ -78,6 +82,7 @@ impl Default for VoxelSettings {
             normals: false,
             averaging: Averaging::ExactSums,
             capacities: OctreeCapacities::default(),
+            dynamic_resolution: None,
         }
     }
 }
@@ -195,9 +200,18 @@ impl VoxelScene {
         settings: &VoxelSettings,
     ) -> Result<Self> {
         let grid = Grid::fit(bounds, settings.resolution)?;
+        let dynamic_resolution = settings.dynamic_resolution.unwrap_or(grid.resolution);
+        if !dynamic_resolution.is_power_of_two() || dynamic_resolution > grid.resolution {
+            return Err(Error::InvalidArgument(format!(
+                "the dynamic objects' resolution {dynamic_resolution} must be a power of two no finer than the grid's {}",
+                grid.resolution
+            )));
+        }
+        let shift = (grid.resolution / dynamic_resolution).trailing_zeros();
+        let dynamic_grid = Grid::new(grid.origin, grid.voxel_size * f64::from(1u32 << shift), dynamic_resolution)?;
         let mut voxel_scene = Self::build_in(gpu, builders, fixed, grid, settings)?;
         if !moving.instances.is_empty() {
-            voxel_scene.dynamic = Some(DynamicVoxels::new(gpu, moving, grid, settings.mode)?);
+            voxel_scene.dynamic = Some(DynamicVoxels::new(gpu, moving, dynamic_grid, shift, settings.mode)?);
         }
         Ok(voxel_scene)
     }

@@ -177,8 +177,8 @@ pub struct ConePush {
     pub dynamic_faces: u32,
     /// 1 when the dynamic lattice holds opacity alone (in red).
     pub dynamic_opacity_only: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad0: u32,
+    /// The dynamic grid is 2^this times coarser than the static one.
+    pub dynamic_shift: u32,
     /// Padding to the GLSL twin's size.
     pub pad1: u32,
     /// Padding to the GLSL twin's size.
@@ -194,6 +194,7 @@ impl ConePush {
             opacity_only: u32::from(structure.opacity_only),
             dynamic_faces: structure.dynamic.map_or(0, |d| d.faces),
             dynamic_opacity_only: u32::from(structure.dynamic.is_some_and(|d| d.opacity_only)),
+            dynamic_shift: structure.dynamic.map_or(0, |d| d.shift),
             ..Default::default()
         }
     }
@@ -211,6 +212,8 @@ pub struct DynamicTraced<'a> {
     pub faces: u32,
     /// The lattice holds opacity alone.
     pub opacity_only: bool,
+    /// Its grid is 2^shift times coarser than the static structure's.
+    pub shift: u32,
 }
 
 /// A zero 1^3 volume bound where a scene has no dynamic objects (the shaders test

@@ -78,6 +78,10 @@ pub struct DemoArgs {
     /// Play no animation.
     #[arg(long)]
     still: bool,
+    /// Voxels per axis of the dynamic objects' own grid (a power of two no finer than --res;
+    /// default --res): coarser costs an eighth per halving.
+    #[arg(long)]
+    dynamic_res: Option<u32>,
     /// The built-in Cornell box with a glowing ball circling the floor (a dynamic object).
     #[arg(long, conflicts_with = "scene")]
     ball: bool,
@@ -193,7 +197,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
 impl Demo {
     fn new(args: DemoArgs, scene: &Scene, camera: voxgi::scene::Camera, context: Context) -> anyhow::Result<Self> {
         let gpu = context.gpu().clone();
-        let voxel_settings: VoxelSettings = args.gi.voxel_settings();
+        let voxel_settings = VoxelSettings { dynamic_resolution: args.dynamic_res, ..args.gi.voxel_settings() };
         let base = args.gi.settings(&args.view);
         let (base, warnings) = base.clamped();
         for warning in warnings {
