@@ -216,6 +216,18 @@ impl Image {
         desc: &ImageDesc,
         layout: vk::ImageLayout,
     ) -> Self {
+        Self::assemble(gpu, (raw, view), desc, layout, None)
+    }
+
+    /// The image `raw` (with `view`) made as `desc` describes: voxgi's own when it comes with
+    /// its `allocation`, the engine's (never destroyed) without.
+    fn assemble(
+        gpu: &Arc<Gpu>,
+        (raw, view): (vk::Image, vk::ImageView),
+        desc: &ImageDesc,
+        layout: vk::ImageLayout,
+        allocation: Option<Allocation>,
+    ) -> Self {
         Self {
             gpu: gpu.clone(),
             raw,
@@ -227,8 +239,8 @@ impl Image {
             array_layers: desc.array_layers,
             usage: desc.usage,
             layout: Mutex::new(layout),
-            allocation: None,
-            borrowed: true,
+            borrowed: allocation.is_none(),
+            allocation,
         }
     }
 
@@ -320,20 +332,8 @@ impl Image {
         };
         // SAFETY: the allocation satisfies the image's requirements.
         let bound = unsafe { device.bind_image_memory(raw, allocation.memory(), allocation.offset()) };
-        let mut image = Self {
-            gpu: gpu.clone(),
-            raw,
-            view: vk::ImageView::null(),
-            layer_views: Vec::new(),
-            extent: desc.extent,
-            format: desc.format,
-            mip_levels: desc.mip_levels,
-            array_layers: desc.array_layers,
-            usage: desc.usage,
-            layout: Mutex::new(vk::ImageLayout::UNDEFINED),
-            allocation: Some(allocation),
-            borrowed: false,
-        };
+        let mut image =
+            Self::assemble(gpu, (raw, vk::ImageView::null()), desc, vk::ImageLayout::UNDEFINED, Some(allocation));
         bound.vk("vkBindImageMemory")?;
         let whole_type = match (desc.image_type, desc.array || desc.array_layers > 1) {
             (vk::ImageType::TYPE_3D, _) => vk::ImageViewType::TYPE_3D,
