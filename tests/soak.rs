@@ -31,9 +31,7 @@ fn two_thousand_frames_with_the_light_and_a_ball_moving_hold_memory_flat() {
     let animation = scene.animations[0].clone();
     let (fixed, moving) = scene.split_dynamic(&[], Some(&animation)).expect("split");
     let mut bounds = fixed.bounds();
-    let swept = moving.swept_bounds(Some(&animation), 64);
-    bounds.grow(swept.min);
-    bounds.grow(swept.max);
+    bounds.include(&moving.swept_bounds(Some(&animation), 64));
     let builders = VoxelBuilders::new(gpu).expect("builders");
     let voxels = VoxelSettings { resolution: 16, ..Default::default() };
     let mut voxel_scene =

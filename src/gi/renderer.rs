@@ -25,7 +25,7 @@ use crate::passes::radiance::{
 };
 use crate::passes::voxel_view::VoxelViewPass;
 use crate::scene::{Camera, GpuScene, Light, LightKind};
-use crate::vk::{Gpu, Image, ImageDesc, PassList};
+use crate::vk::{Buffer, Gpu, Image, ImageDesc, PassList};
 
 /// A point or spot light sets the scale of stored radiance by the irradiance it gives at this
 /// fraction of the scene's diagonal (see [`radiance_scale`]).
@@ -39,9 +39,12 @@ pub const RADIANCE_REFERENCE_FRACTION: f64 = 0.1;
 /// as its radiance. Outputs are in physical units again. An engine that renders its own
 /// G-buffer writes its emission multiplied by this.
 pub fn radiance_scale(scene: &VoxelScene, settings: &RenderSettings) -> f32 {
-    let lights: Vec<Light> =
-        settings.lights.lights(&scene.lights, scene.emits()).into_iter().filter(|l| !l.is_off()).collect();
-    radiance_scale_for(scene, &lights)
+    radiance_scale_for(scene, &lights_of(scene, settings).1)
+}
+
+/// The lights a frame of `scene` uses: (those that are off, those that are on).
+fn lights_of(scene: &VoxelScene, settings: &RenderSettings) -> (Vec<Light>, Vec<Light>) {
+    settings.lights.lights(&scene.lights, scene.emits()).into_iter().partition(Light::is_off)
 }
 
 fn radiance_scale_for(scene: &VoxelScene, lights: &[Light]) -> f32 {
@@ -214,8 +217,7 @@ impl GiRenderer {
             scene.inject_stats = Some(InjectPass::stats_buffer(&self.gpu)?);
         }
         frame.prepare(settings.width, settings.height, scene.emits(), needs)?;
-        let mut constants = frame_constants(scene, camera, settings, lights.len() as u32);
-        constants.radiance_scale = radiance_scale_for(scene, &lights);
+        let constants = frame_constants(scene, camera, settings, &lights);
         frame.write_constants(&constants)?;
 
         let frame = &*frame;
@@ -346,8 +348,7 @@ impl GiRenderer {
     /// The lights the frame uses: the settings' or the scene's (or the default sun), without
     /// those that are off, which the list notes as skipped.
     fn frame_lights(&self, list: &mut PassList<'_>, scene: &VoxelScene, settings: &RenderSettings) -> Vec<Light> {
-        let all = settings.lights.lights(&scene.lights, scene.emits());
-        let (off, on): (Vec<Light>, Vec<Light>) = all.into_iter().partition(Light::is_off);
+        let (off, on) = lights_of(scene, settings);
         for light in off {
             list.skip(&format!("light '{}'", light.name), "off (zero intensity or colour)");
         }
@@ -380,12 +381,12 @@ impl GiRenderer {
         self.inject.record_reset(list, stats)?;
         let target = radiance_target(scene, storage);
         let scales = (scene.scene.max_emission, radiance_scale);
-        self.record_radiance_of(list, scene, scene.grid, target, scales, lighting, lights)?;
+        self.record_radiance_of(list, stats, scene.grid, target, scales, lighting, lights)?;
         let Some(dynamic) = &scene.dynamic else { return Ok(()) };
         let Some(target) = dynamic.radiance_target() else { return Ok(()) };
         list.set_prefix(Some("dynamic"));
         let scales = (dynamic.scene.max_emission, radiance_scale);
-        let recorded = self.record_radiance_of(list, scene, dynamic.voxels.grid, target, scales, lighting, lights);
+        let recorded = self.record_radiance_of(list, stats, dynamic.voxels.grid, target, scales, lighting, lights);
         list.set_prefix(None);
         recorded
     }
@@ -396,7 +397,7 @@ impl GiRenderer {
     fn record_radiance_of(
         &self,
         list: &mut PassList<'_>,
-        scene: &VoxelScene,
+        stats: &Buffer,
         grid: crate::grid::Grid,
         target: RadianceTarget<'_>,
         (emission_scale, radiance_scale): (f32, f32),
@@ -411,7 +412,6 @@ impl GiRenderer {
             map_size: lighting.map_or(0, |l| l.maps.size),
             ..Default::default()
         };
-        let stats = scene.inject_stats.as_ref().expect("allocated with the radiance");
         self.radiance.record_leaves(list, target, push)?;
         if let Some(lighting) = lighting {
             for (light, gpu_light) in lighting.table.iter().enumerate() {
@@ -437,11 +437,7 @@ impl GiRenderer {
 
 /// The output and, for the final image, the terms left out: what a skipped pass was not needed for.
 fn describe(settings: &RenderSettings) -> String {
-    let terms = settings.terms;
-    let off: Vec<&str> = [(terms.ao, "AO"), (terms.indirect, "indirect"), (terms.specular, "specular")]
-        .into_iter()
-        .filter_map(|(on, name)| (!on).then_some(name))
-        .collect();
+    let off = settings.terms.left_out();
     match settings.output {
         Output::Final if !off.is_empty() => format!("Final without {}", off.join(", ")),
         output => format!("{output:?}"),
@@ -477,7 +473,7 @@ fn view_projection_f64(scene: &VoxelScene, camera: &Camera, width: u32, height: 
 }
 
 /// The constants of a frame of `scene` seen by `camera`.
-fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSettings, light_count: u32) -> FrameConstants {
+fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSettings, lights: &[Light]) -> FrameConstants {
     let bounds = scene.bounds;
     let view_proj = view_projection_f64(scene, camera, settings.width, settings.height);
     let matrix = |m: DMat4| m.as_mat4().to_cols_array_2d();
@@ -504,7 +500,7 @@ fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSetting
         width: settings.width,
         height: settings.height,
         leaf_level: scene.leaf_level(),
-        light_count,
+        light_count: lights.len() as u32,
         cone_offset: settings.cone_offset,
         step_fraction: settings.step,
         max_distance: max_distance.min(volume_diagonal) as f32,
@@ -515,6 +511,7 @@ fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSetting
         emission_scale: scene.scene.max_emission,
         terms: settings.terms.gpu_bits(),
         voxel_level: settings.voxel_level.unwrap_or(u32::MAX).min(scene.leaf_level().saturating_sub(1)),
+        radiance_scale: radiance_scale_for(scene, lights),
         ..Default::default()
     }
 }

@@ -174,12 +174,23 @@ impl Default for FinalTerms {
 }
 
 impl FinalTerms {
+    /// Each term with whether it is on, its name and its `FRAME_TERM_*` bit.
+    fn each(self) -> [(bool, &'static str, u32); 3] {
+        [
+            (self.ao, "AO", FRAME_TERM_AO),
+            (self.indirect, "indirect", FRAME_TERM_INDIRECT),
+            (self.specular, "specular", FRAME_TERM_SPECULAR),
+        ]
+    }
+
     /// The `FRAME_TERM_*` bits of the terms that are on.
     pub(crate) fn gpu_bits(self) -> u32 {
-        [(self.ao, FRAME_TERM_AO), (self.indirect, FRAME_TERM_INDIRECT), (self.specular, FRAME_TERM_SPECULAR)]
-            .into_iter()
-            .filter(|(on, _)| *on)
-            .fold(0, |bits, (_, bit)| bits | bit)
+        self.each().into_iter().filter(|(on, ..)| *on).fold(0, |bits, (.., bit)| bits | bit)
+    }
+
+    /// The names of the terms that are off ("AO", "indirect", "specular"), for messages.
+    pub fn left_out(self) -> Vec<&'static str> {
+        self.each().into_iter().filter(|(on, ..)| !on).map(|(_, name, _)| name).collect()
     }
 }
 

@@ -191,21 +191,7 @@ impl Scene {
         let mut bounds = Aabb::EMPTY;
         for step in 0..samples.max(1) {
             let time = duration * step as f32 / samples.max(1) as f32;
-            let posed = Scene {
-                instances: self
-                    .instances
-                    .iter()
-                    .zip(self.pose(animation, time))
-                    .map(|(instance, transform)| Instance { transform, ..*instance })
-                    .collect(),
-                meshes: self.meshes.clone(),
-                ..Default::default()
-            };
-            let posed_bounds = posed.bounds();
-            if !posed_bounds.is_empty() {
-                bounds.grow(posed_bounds.min);
-                bounds.grow(posed_bounds.max);
-            }
+            bounds.include(&self.bounds_placed(self.pose(animation, time).into_iter()));
         }
         bounds
     }

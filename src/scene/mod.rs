@@ -180,6 +180,14 @@ impl Aabb {
         self.max = self.max.max(p);
     }
 
+    /// Extends the box to contain `other` (an empty `other` changes nothing).
+    pub fn include(&mut self, other: &Aabb) {
+        if !other.is_empty() {
+            self.grow(other.min);
+            self.grow(other.max);
+        }
+    }
+
     /// Whether the box contains no point.
     pub fn is_empty(&self) -> bool {
         self.min.cmpgt(self.max).any()
@@ -339,11 +347,17 @@ impl Scene {
 
     /// World-space bounds of every instanced vertex.
     pub fn bounds(&self) -> Aabb {
+        self.bounds_placed(self.instances.iter().map(|instance| instance.transform))
+    }
+
+    /// The bounds with instance i placed by the i-th of `transforms` instead of its own.
+    pub(crate) fn bounds_placed(&self, transforms: impl Iterator<Item = Mat4>) -> Aabb {
         let mut bounds = Aabb::EMPTY;
-        for (instance, mesh) in self.placed_meshes() {
+        for (instance, transform) in self.instances.iter().zip(transforms) {
+            let Some(mesh) = self.meshes.get(instance.mesh) else { continue };
             for primitive in &mesh.primitives {
                 for vertex in primitive.indices.iter().filter_map(|&i| primitive.vertices.get(i as usize)) {
-                    bounds.grow(instance.transform.transform_point3(Vec3::from(vertex.position)));
+                    bounds.grow(transform.transform_point3(Vec3::from(vertex.position)));
                 }
             }
         }

@@ -192,9 +192,8 @@ pub struct Image {
     /// How it may be used.
     pub usage: vk::ImageUsageFlags,
     layout: Mutex<vk::ImageLayout>,
+    /// `None` for the engine's image, wrapped by [`Image::from_raw`]: voxgi never destroys it.
     allocation: Option<Allocation>,
-    /// The engine's image, wrapped by [`Image::from_raw`]: voxgi never destroys it.
-    borrowed: bool,
 }
 
 impl Image {
@@ -239,7 +238,6 @@ impl Image {
             array_layers: desc.array_layers,
             usage: desc.usage,
             layout: Mutex::new(layout),
-            borrowed: allocation.is_none(),
             allocation,
         }
     }
@@ -530,7 +528,8 @@ pub(crate) fn color_range(mip_levels: u32) -> vk::ImageSubresourceRange {
 
 impl Drop for Image {
     fn drop(&mut self) {
-        if self.borrowed {
+        if self.allocation.is_none() {
+            // The engine's image (Image::from_raw): not voxgi's to destroy.
             return;
         }
         // SAFETY: the owner guarantees the GPU no longer uses the image or its views; a null view

@@ -246,11 +246,7 @@ impl Controls {
     pub fn view_name(&self) -> String {
         match self.view {
             View::Frame(Output::Final) => {
-                let terms = self.terms;
-                let off: Vec<&str> = [(terms.ao, "AO"), (terms.indirect, "indirect"), (terms.specular, "specular")]
-                    .into_iter()
-                    .filter_map(|(on, name)| (!on).then_some(name))
-                    .collect();
+                let off = self.terms.left_out();
                 if off.is_empty() { "final".into() } else { format!("final without {}", off.join(", ")) }
             }
             View::Frame(output) => format!("{output:?}").to_lowercase(),

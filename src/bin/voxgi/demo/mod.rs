@@ -219,11 +219,7 @@ impl Demo {
         } else {
             let (fixed, moving) = scene.split_dynamic(&args.dynamic, animation.as_ref())?;
             let mut bounds = fixed.bounds();
-            let swept = moving.swept_bounds(animation.as_ref(), SWEEP_SAMPLES);
-            if !swept.is_empty() {
-                bounds.grow(swept.min);
-                bounds.grow(swept.max);
-            }
+            bounds.include(&moving.swept_bounds(animation.as_ref(), SWEEP_SAMPLES));
             println!(
                 "dynamic     {} instances{}",
                 moving.instances.len(),
