@@ -27,14 +27,13 @@ layout(set = 0, binding = 9) buffer SumWeight { float sum_weight[]; };
 #ifdef VOXGI_STRUCTURE_OCTREE
 #include "octree_types.glsl"
 layout(set = 0, binding = 10) readonly buffer Nodes { uint nodes[]; };
-layout(set = 0, binding = 11) readonly buffer NodeValues { uvec4 node_values[]; };
-layout(set = 0, binding = 12) readonly buffer State { OctreeState state; };
+layout(set = 0, binding = 11) readonly buffer State { OctreeState state; };
 #include "octree_nodes.glsl"
 
 // The accumulator slot of an occupied leaf voxel, or INVALID_NODE.
 uint occupied_slot(ivec3 voxel) {
     uint node = find_cell(uvec3(voxel), push.leaf_level);
-    if (node == INVALID_NODE || node_values[node].w == 0u) {
+    if (node == INVALID_NODE || push.node_values.at[node].w == 0u) {
         return INVALID_NODE;
     }
     return node - state.levels[push.leaf_level].first_node;

@@ -20,8 +20,8 @@ void main() {
     }
     uint first_child = 1u + 8u * tile;
     nodes[node] = first_child;
-    uvec3 cell = unpack_cell(node_cells[node]);
+    uvec3 cell = unpack_cell(push.node_cells.at[node]);
     for (uint octant = 0u; octant < 8u; ++octant) {
-        node_cells[first_child + octant] = pack_cell(cell * 2u + octant_offset(octant));
+        push.node_cells.at[first_child + octant] = pack_cell(cell * 2u + octant_offset(octant));
     }
 }

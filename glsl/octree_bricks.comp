@@ -29,7 +29,7 @@ void main() {
         return;
     }
     uint node = level.first_node + gl_GlobalInvocationID.x;
-    ivec3 cell = ivec3(unpack_cell(node_cells[node]));
+    ivec3 cell = ivec3(unpack_cell(push.node_cells.at[node]));
     ivec3 origin = brick_origin(node);
     uint below = push.level + 1u;
     bool emission = (push.brick_flags & VOXGI_BRICK_EMISSION) != 0u;
@@ -52,8 +52,8 @@ void main() {
         } else {
             around = cell_node(cell * 2 - 1 + offset, below);
         }
-        uvec4 value = around == INVALID_NODE ? uvec4(0u) : node_values[around];
-        opacity_of[i] = around == INVALID_NODE ? uvec2(0u) : node_opacity[around];
+        uvec4 value = around == INVALID_NODE ? uvec4(0u) : push.node_values.at[around];
+        opacity_of[i] = around == INVALID_NODE ? uvec2(0u) : push.node_opacity.at[around];
         albedo_of[i] = unpackUnorm4x8(value.x);
         weighted_normal_of[i] = (unpackUnorm4x8(value.y).xyz * 2.0 - 1.0) * albedo_of[i].a;
         emission_of[i] = unpackUnorm4x8(value.z);

@@ -8,6 +8,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "voxel_types.glsl"
+#include "device_arrays.glsl"
 #include "opacity.glsl"
 
 #include "octree_types.glsl"
@@ -21,27 +22,28 @@ layout(push_constant) uniform OctreePush {
     uint brick_flags;     // VOXGI_BRICK_* bits for the brick pass
     uint pad1;
     uint pad2;
+    // The arrays that grow with the scene, by address (see device_arrays.glsl):
+    FragmentArray fragments;    // the voxelizer's fragment list
+    // Per fragment: the node it lies in on the level the last flag pass worked on, so that
+    // each level's pass steps one level down instead of walking from the root.
+    UintArray fragment_nodes;
+    // Per node: albedo RGB premultiplied by opacity + opacity, normal (n * 0.5 + 0.5) +
+    // opacity, emission RGB premultiplied + opacity, and the number of leaves below.
+    Uvec4Array node_values;
+    // Per leaf (indexed from the leaf level's first node): the fragment count and albedo sums,
+    // the normal sums and the emission sums, of 8-bit quantized values.
+    UintArray leaf_count_albedo;
+    UintArray leaf_normal;
+    UintArray leaf_emission;
+    // Per node: its cell coordinates on its level, packed 10 bits per axis.
+    UintArray node_cells;
+    // Per node: its opacity seen along each of the six faces (see opacity.glsl), 8 bits each.
+    Uvec2Array node_opacity;
 } push;
 
 layout(set = 0, binding = 0) buffer VoxelizeStatsBlock { VoxelizeStats voxelize_stats; };
-layout(set = 0, binding = 1) readonly buffer Fragments { VoxelFragment fragments[]; };
-layout(set = 0, binding = 2) coherent buffer Nodes { uint nodes[]; };
-layout(set = 0, binding = 3) coherent buffer State { OctreeState state; };
-// Per leaf (indexed from the leaf level's first node): the fragment count and albedo sums, the
-// normal sums and the emission sums, of 8-bit quantized values.
-layout(set = 0, binding = 4) coherent buffer LeafCountAlbedo { uint leaf_count_albedo[]; };
-layout(set = 0, binding = 6) coherent buffer LeafNormal { uint leaf_normal[]; };
-layout(set = 0, binding = 7) coherent buffer LeafEmission { uint leaf_emission[]; };
-// Per node: albedo RGB premultiplied by opacity + opacity, normal (n * 0.5 + 0.5) + opacity,
-// emission RGB premultiplied + opacity, and the number of leaves below.
-layout(set = 0, binding = 5) buffer NodeValues { uvec4 node_values[]; };
-// Per node: its cell coordinates on its level, packed 10 bits per axis.
-layout(set = 0, binding = 8) buffer NodeCells { uint node_cells[]; };
-// Per node: its opacity seen along each of the six faces (see opacity.glsl), 8 bits each.
-layout(set = 0, binding = 9) buffer NodeOpacity { uvec2 node_opacity[]; };
-// Per fragment: the node it lies in on the level the last flag pass worked on, so that each
-// level's pass steps one level down instead of walking from the root.
-layout(set = 0, binding = 10) buffer FragmentNodes { uint fragment_nodes[]; };
+layout(set = 0, binding = 1) coherent buffer Nodes { uint nodes[]; };
+layout(set = 0, binding = 2) coherent buffer State { OctreeState state; };
 
 #include "octree_nodes.glsl"
 

@@ -9,8 +9,8 @@ void main() {
     if (i >= state.fragment_count) {
         return;
     }
-    uint node = step_down(fragment_nodes[i], fragment_voxel(fragments[i].position), push.level);
-    fragment_nodes[i] = node;
+    uint node = step_down(push.fragment_nodes.at[i], fragment_voxel(push.fragments.at[i].position), push.level);
+    push.fragment_nodes.at[i] = node;
     // Most fragments find their node already flagged near the root: reading first spares the
     // atomic (and its contention) for all but the first few.
     if (node != INVALID_NODE && (nodes[node] & VOXGI_NODE_FLAG) == 0u) {

@@ -11,16 +11,16 @@ void main() {
     }
     uint node = level.first_node + gl_GlobalInvocationID.x;
     nodes[node] = 0u;
-    node_values[node] = uvec4(0u);
-    node_opacity[node] = uvec2(0u);
+    push.node_values.at[node] = uvec4(0u);
+    push.node_opacity.at[node] = uvec2(0u);
     uint leaf = gl_GlobalInvocationID.x;
     if (push.level == push.leaf_level && leaf < push.leaf_capacity) {
         for (uint i = 0u; i < VOXGI_LEAF_COUNT_ALBEDO_WORDS; ++i) {
-            leaf_count_albedo[leaf * VOXGI_LEAF_COUNT_ALBEDO_WORDS + i] = 0u;
+            push.leaf_count_albedo.at[leaf * VOXGI_LEAF_COUNT_ALBEDO_WORDS + i] = 0u;
         }
         for (uint i = 0u; i < VOXGI_LEAF_SUM_WORDS; ++i) {
-            leaf_normal[leaf * VOXGI_LEAF_SUM_WORDS + i] = 0u;
-            leaf_emission[leaf * VOXGI_LEAF_SUM_WORDS + i] = 0u;
+            push.leaf_normal.at[leaf * VOXGI_LEAF_SUM_WORDS + i] = 0u;
+            push.leaf_emission.at[leaf * VOXGI_LEAF_SUM_WORDS + i] = 0u;
         }
     }
 }

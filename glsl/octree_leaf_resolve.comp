@@ -12,19 +12,19 @@ void main() {
     }
     uint node = level.first_node + leaf;
     uint base = leaf * VOXGI_LEAF_COUNT_ALBEDO_WORDS;
-    uint count = leaf < push.leaf_capacity ? leaf_count_albedo[base] : 0u;
+    uint count = leaf < push.leaf_capacity ? push.leaf_count_albedo.at[base] : 0u;
     if (count == 0u) {
         // An empty sibling of an occupied leaf, or one beyond the accumulators.
-        node_values[node] = uvec4(0u);
-        node_opacity[node] = uvec2(0u);
+        push.node_values.at[node] = uvec4(0u);
+        push.node_opacity.at[node] = uvec2(0u);
         return;
     }
     float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
     uint sums = leaf * VOXGI_LEAF_SUM_WORDS;
-    vec3 albedo = vec3(leaf_count_albedo[base + 1u], leaf_count_albedo[base + 2u], leaf_count_albedo[base + 3u]);
-    vec3 normal = vec3(leaf_normal[sums], leaf_normal[sums + 1u], leaf_normal[sums + 2u]);
-    vec3 emission = vec3(leaf_emission[sums], leaf_emission[sums + 1u], leaf_emission[sums + 2u]);
-    node_values[node] = uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)),
+    vec3 albedo = vec3(push.leaf_count_albedo.at[base + 1u], push.leaf_count_albedo.at[base + 2u], push.leaf_count_albedo.at[base + 3u]);
+    vec3 normal = vec3(push.leaf_normal.at[sums], push.leaf_normal.at[sums + 1u], push.leaf_normal.at[sums + 2u]);
+    vec3 emission = vec3(push.leaf_emission.at[sums], push.leaf_emission.at[sums + 1u], push.leaf_emission.at[sums + 2u]);
+    push.node_values.at[node] = uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)),
                               pack_rgba8(vec4(emission * scale, 1.0)), 1u);
-    node_opacity[node] = uvec2(0xffffffffu, 0x0000ffffu);  // opaque from every side
+    push.node_opacity.at[node] = uvec2(0xffffffffu, 0x0000ffffu);  // opaque from every side
 }

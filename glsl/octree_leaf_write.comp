@@ -5,13 +5,13 @@
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
 bool claim_contribution(uint word) {
-    uint expected = leaf_count_albedo[word];
+    uint expected = push.leaf_count_albedo.at[word];
     for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
         if (expected >= VOXGI_COUNT_LIMIT) {
             atomicAdd(voxelize_stats.count_saturated, 1u);
             return false;
         }
-        uint seen = atomicCompSwap(leaf_count_albedo[word], expected, expected + 1u);
+        uint seen = atomicCompSwap(push.leaf_count_albedo.at[word], expected, expected + 1u);
         if (seen == expected) {
             return true;
         }
@@ -30,8 +30,8 @@ void main() {
     if (i >= state.fragment_count) {
         return;
     }
-    VoxelFragment fragment = fragments[i];
-    uint node = step_down(fragment_nodes[i], fragment_voxel(fragment.position), push.leaf_level);
+    VoxelFragment fragment = push.fragments.at[i];
+    uint node = step_down(push.fragment_nodes.at[i], fragment_voxel(fragment.position), push.leaf_level);
     if (node == INVALID_NODE) {
         return;
     }
@@ -40,8 +40,8 @@ void main() {
         return;  // beyond the accumulators: the host sees the leaf count and grows them
     }
     for (uint c = 0u; c < 3u; ++c) {
-        atomicAdd(leaf_count_albedo[leaf * VOXGI_LEAF_COUNT_ALBEDO_WORDS + 1u + c], channel(fragment.albedo, c));
-        atomicAdd(leaf_normal[leaf * VOXGI_LEAF_SUM_WORDS + c], channel(fragment.normal, c));
-        atomicAdd(leaf_emission[leaf * VOXGI_LEAF_SUM_WORDS + c], channel(fragment.emission, c));
+        atomicAdd(push.leaf_count_albedo.at[leaf * VOXGI_LEAF_COUNT_ALBEDO_WORDS + 1u + c], channel(fragment.albedo, c));
+        atomicAdd(push.leaf_normal.at[leaf * VOXGI_LEAF_SUM_WORDS + c], channel(fragment.normal, c));
+        atomicAdd(push.leaf_emission.at[leaf * VOXGI_LEAF_SUM_WORDS + c], channel(fragment.emission, c));
     }
 }

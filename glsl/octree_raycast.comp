@@ -3,6 +3,7 @@
 // compare with the CPU reference DDA.
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
+#include "device_arrays.glsl"
 
 struct RaycastRay {
     vec3 origin;       // grid units
@@ -25,14 +26,12 @@ struct RaycastHit {
 layout(push_constant) uniform RaycastPush {
     uint ray_count;
     uint leaf_level;
-    uint pad0;
-    uint pad1;
+    Uvec4Array node_values;
 } push;
 
 layout(set = 0, binding = 0) readonly buffer Nodes { uint nodes[]; };
-layout(set = 0, binding = 1) readonly buffer NodeValues { uvec4 node_values[]; };
-layout(set = 0, binding = 2) readonly buffer Rays { RaycastRay rays[]; };
-layout(set = 0, binding = 3) writeonly buffer Hits { RaycastHit hits[]; };
+layout(set = 0, binding = 1) readonly buffer Rays { RaycastRay rays[]; };
+layout(set = 0, binding = 2) writeonly buffer Hits { RaycastHit hits[]; };
 
 #include "octree_trace.glsl"
 

@@ -1,5 +1,6 @@
 // Ray casting through the sparse voxel octree, for any pass that includes it. The includer
-// declares `uint nodes[]` (child words) and `uvec4 node_values[]` (w = occupied leaves below).
+// declares `uint nodes[]` (child words) and a push block `push` whose `Uvec4Array node_values`
+// holds the node values (w = occupied leaves below; see device_arrays.glsl).
 //
 // The ray is in grid units: the octree spans [0, resolution]^3. Traversal keeps the current cell
 // as integer coordinates on its level and the node path in a fixed stack, so it never
@@ -19,7 +20,7 @@ struct TraceResult {
 };
 
 bool trace_occupied(uint node) {
-    return node_values[node].w != 0u;
+    return push.node_values.at[node].w != 0u;
 }
 
 // Distance to the far face of `cell` (of edge `size`) along each axis; "never" for axes the ray

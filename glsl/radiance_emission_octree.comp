@@ -6,6 +6,6 @@
 void main() {
     uint node = level_node(push.leaf_level);
     if (node != INVALID_NODE && occupied(node)) {
-        leaf_radiance[gl_GlobalInvocationID.x].rgb += unpackUnorm4x8(node_values[node].z).rgb * (push.emission_scale * push.radiance_scale);
+        push.leaf_radiance.at[gl_GlobalInvocationID.x].rgb += unpackUnorm4x8(push.node_values.at[node].z).rgb * (push.emission_scale * push.radiance_scale);
     }
 }

@@ -6,6 +6,6 @@
 void main() {
     uint node = level_node(push.leaf_level);
     if (node != INVALID_NODE) {
-        leaf_radiance[gl_GlobalInvocationID.x] = vec4(0.0, 0.0, 0.0, occupied(node) ? 1.0 : 0.0);
+        push.leaf_radiance.at[gl_GlobalInvocationID.x] = vec4(0.0, 0.0, 0.0, occupied(node) ? 1.0 : 0.0);
     }
 }

@@ -15,6 +15,6 @@ void main() {
         for (uint c = 0u; c < 8u; ++c) {
             children[c] = first_child == 0u ? vec4(0.0) : radiance_of(first_child + c, face);
         }
-        interior_radiance[node * push.faces + face] = filter_children(children, face, push.faces);
+        push.interior_radiance.at[node * push.faces + face] = filter_children(children, face, push.faces);
     }
 }

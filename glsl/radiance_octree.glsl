@@ -8,16 +8,12 @@
 #include "radiance_types.glsl"
 
 layout(set = 0, binding = 0) readonly buffer Nodes { uint nodes[]; };
-layout(set = 0, binding = 1) readonly buffer NodeValues { uvec4 node_values[]; };
-layout(set = 0, binding = 2) readonly buffer NodeCells { uint node_cells[]; };
-layout(set = 0, binding = 3) readonly buffer State { OctreeState state; };
-layout(set = 0, binding = 4) buffer LeafRadiance { vec4 leaf_radiance[]; };
-layout(set = 0, binding = 5) buffer InteriorRadiance { vec4 interior_radiance[]; };
-layout(set = 0, binding = 6) readonly buffer SumRed { float sum_red[]; };
-layout(set = 0, binding = 7) readonly buffer SumGreen { float sum_green[]; };
-layout(set = 0, binding = 8) readonly buffer SumBlue { float sum_blue[]; };
-layout(set = 0, binding = 9) readonly buffer SumWeight { float sum_weight[]; };
-layout(set = 0, binding = 10, rgba16f) uniform writeonly image3D radiance_bricks;
+layout(set = 0, binding = 1) readonly buffer State { OctreeState state; };
+layout(set = 0, binding = 2) readonly buffer SumRed { float sum_red[]; };
+layout(set = 0, binding = 3) readonly buffer SumGreen { float sum_green[]; };
+layout(set = 0, binding = 4) readonly buffer SumBlue { float sum_blue[]; };
+layout(set = 0, binding = 5) readonly buffer SumWeight { float sum_weight[]; };
+layout(set = 0, binding = 6, rgba16f) uniform writeonly image3D radiance_bricks;
 
 #include "octree_nodes.glsl"
 
@@ -31,14 +27,14 @@ uint level_node(uint level) {
 }
 
 bool occupied(uint node) {
-    return node_values[node].w != 0u;
+    return push.node_values.at[node].w != 0u;
 }
 
 // A node's radiance as seen along face `face`: leaves are isotropic.
 vec4 radiance_of(uint node, uint face) {
     uint first_leaf = state.levels[push.leaf_level].first_node;
     if (node >= first_leaf) {
-        return leaf_radiance[node - first_leaf];
+        return push.leaf_radiance.at[node - first_leaf];
     }
-    return interior_radiance[node * push.faces + min(face, push.faces - 1u)];
+    return push.interior_radiance.at[node * push.faces + min(face, push.faces - 1u)];
 }

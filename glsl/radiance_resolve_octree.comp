@@ -10,6 +10,6 @@ void main() {
     uint slot = gl_GlobalInvocationID.x;
     float weight = sum_weight[slot];
     if (weight > 0.0) {
-        leaf_radiance[slot].rgb += vec3(sum_red[slot], sum_green[slot], sum_blue[slot]) * (push.radiance_scale / weight);
+        push.leaf_radiance.at[slot].rgb += vec3(sum_red[slot], sum_green[slot], sum_blue[slot]) * (push.radiance_scale / weight);
     }
 }

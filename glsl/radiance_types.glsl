@@ -2,6 +2,7 @@
 // tests/shaders.rs.
 #ifndef VOXGI_RADIANCE_TYPES
 #define VOXGI_RADIANCE_TYPES
+#include "device_arrays.glsl"
 
 layout(push_constant) uniform RadiancePush {
     vec4 grid_origin;  // world position of the grid's minimum corner; w: voxel size
@@ -15,6 +16,10 @@ layout(push_constant) uniform RadiancePush {
     uint face;         // the direction a dense filter pass works on
     uint running_mean; // 1: the dense grid's emission is a packed running mean
     float radiance_scale;  // radiance is stored multiplied by this (FrameConstants::radiance_scale)
+    Uvec4Array node_values;  // the octree's node values (octree passes only; see octree_common.glsl)
+    UintArray node_cells;    // and its nodes' packed cells
+    Vec4Array leaf_radiance;      // the octree's radiance: premultiplied, one value per leaf
+    Vec4Array interior_radiance;  // and `faces` per interior node (see radiance_octree.glsl)
 } push;
 
 // Anisotropic filtering: face f holds what a ray travelling along axis f / 2, in the positive

@@ -22,8 +22,6 @@ layout(set = 0, binding = 4, r32ui) uniform coherent uimage3D fragment_count;
 // running mean, attribute a's packed word in image 3a.
 layout(set = 0, binding = 5, r32ui) uniform coherent uimage3D attribute_sum[9];
 
-layout(set = 0, binding = 6) writeonly buffer Fragments { VoxelFragment fragments[]; };
-
 layout(set = 1, binding = 0) uniform sampler2D base_color_texture;
 layout(set = 1, binding = 1) uniform sampler2D emissive_texture;
 
@@ -168,7 +166,7 @@ void main() {
             uint slot = atomicAdd(stats.fragment_count, 1u);
             if (slot < params.fragment_capacity) {
                 uvec3 p = uvec3(voxel);
-                fragments[slot] = VoxelFragment(
+                params.fragments.at[slot] = VoxelFragment(
                     p.x | (p.y << VOXGI_FRAGMENT_POSITION_BITS) | (p.z << (2u * VOXGI_FRAGMENT_POSITION_BITS)),
                     pack_rgba8(vec4(albedo.rgb, 1.0)), pack_rgba8(vec4(normal * 0.5 + 0.5, 0.0)),
                     pack_rgba8(vec4(emission, 0.0)));

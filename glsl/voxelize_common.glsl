@@ -3,6 +3,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "voxel_types.glsl"
+#include "device_arrays.glsl"
 #include "material.glsl"
 
 struct VoxelizeParams {
@@ -12,8 +13,7 @@ struct VoxelizeParams {
     float emission_scale;  // emission is stored relative to this (the scene's brightest emitter)
     uint output_kind;      // VOXGI_OUTPUT_DENSE or VOXGI_OUTPUT_FRAGMENTS
     uint fragment_capacity;  // records the fragment list holds; later ones are only counted
-    uint pad0;
-    uint pad1;
+    FragmentArray fragments; // the fragment list (VOXGI_OUTPUT_FRAGMENTS only)
 };
 
 layout(push_constant) uniform VoxelizePush {

@@ -190,7 +190,7 @@ pub fn run_octree(
         leaf_capacity: stats.leaf_capacity,
         regrowths: stats.regrowths,
         octree_bytes: octree.bytes(),
-        scratch_bytes: octree.scratch_bytes() + voxels.fragment_buffer().size,
+        scratch_bytes: octree.scratch_bytes() + voxels.fragment_buffer().map_or(0, |fragments| fragments.size),
         octree: octree.download()?,
         stats: voxels.read_stats()?,
         builders,

@@ -17,7 +17,7 @@ use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};
 use voxgi::scene::{Camera, GpuScene};
 use voxgi::vk::{
     Gpu, GpuDesc, PassList, Profiler, REQUIRED_DEVICE_EXTENSIONS, required_atomic_float_features,
-    required_device_features,
+    required_device_features, required_vulkan12_features,
 };
 
 static ENGINE_VALIDATION_ERRORS: AtomicU32 = AtomicU32::new(0);
@@ -77,6 +77,7 @@ fn voxelizes_and_renders_on_a_device_it_did_not_create() {
         let features = required_device_features();
         let mut features13 =
             vk::PhysicalDeviceVulkan13Features::default().synchronization2(true).dynamic_rendering(true);
+        let mut features12 = required_vulkan12_features();
         let mut atomic_float = required_atomic_float_features();
         let extensions: Vec<*const i8> = REQUIRED_DEVICE_EXTENSIONS.iter().map(|n| n.as_ptr()).collect();
         let priorities = [1.0];
@@ -88,6 +89,7 @@ fn voxelizes_and_renders_on_a_device_it_did_not_create() {
                     .queue_create_infos(&queues)
                     .enabled_features(&features)
                     .enabled_extension_names(&extensions)
+                    .push_next(&mut features12)
                     .push_next(&mut features13)
                     .push_next(&mut atomic_float),
                 None,
@@ -100,7 +102,7 @@ fn voxelizes_and_renders_on_a_device_it_did_not_create() {
                 device: device.clone(),
                 physical_device,
                 debug_settings: Default::default(),
-                buffer_device_address: false,
+                buffer_device_address: true,
                 allocation_sizes: Default::default(),
             })
             .expect("allocator"),

@@ -121,8 +121,7 @@ fn rust_structs_match_their_glsl_twins() {
                 emission_scale,
                 output_kind,
                 fragment_capacity,
-                pad0,
-                pad1
+                fragments
             ),
         ),
         ("GpuMaterial", rust_layout!(GpuMaterial, base_color, emissive, alpha_cutoff, alpha_mode, metallic, roughness)),
@@ -168,12 +167,20 @@ fn rust_structs_match_their_glsl_twins() {
                 leaf_capacity,
                 brick_flags,
                 pad1,
-                pad2
+                pad2,
+                fragments,
+                fragment_nodes,
+                node_values,
+                leaf_count_albedo,
+                leaf_normal,
+                leaf_emission,
+                node_cells,
+                node_opacity
             ),
         ),
         ("RaycastRay", rust_layout!(RaycastRay, origin, level, direction, max_t)),
         ("RaycastHit", rust_layout!(RaycastHit, t, node, level, steps, cell_x, cell_y, cell_z, exhausted)),
-        ("RaycastPush", rust_layout!(RaycastPush, ray_count, leaf_level, pad0, pad1)),
+        ("RaycastPush", rust_layout!(RaycastPush, ray_count, leaf_level, node_values)),
         ("DenseMipPush", rust_layout!(DenseMipPush, level, leaf_level, running_mean, pad0)),
         ("DenseOpacityPush", rust_layout!(DenseOpacityPush, level, leaf_level, face, pad0)),
         (
@@ -247,7 +254,11 @@ fn rust_structs_match_their_glsl_twins() {
                 faces,
                 face,
                 running_mean,
-                radiance_scale
+                radiance_scale,
+                node_values,
+                node_cells,
+                leaf_radiance,
+                interior_radiance
             ),
         ),
         ("InjectStats", rust_layout!(InjectStats, texels, outside_volume, missed_voxel, pad0)),

@@ -144,6 +144,7 @@ impl Vulkan {
         let priorities = [1.0];
         let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
         let features = voxgi::vk::required_device_features();
+        let mut vulkan12 = voxgi::vk::required_vulkan12_features();
         let mut vulkan13 = vk::PhysicalDeviceVulkan13Features::default().synchronization2(true).dynamic_rendering(true);
         let mut atomic_float = voxgi::vk::required_atomic_float_features();
         let device_extensions: Vec<*const i8> =
@@ -152,6 +153,7 @@ impl Vulkan {
             .queue_create_infos(&queues)
             .enabled_features(&features)
             .enabled_extension_names(&device_extensions)
+            .push_next(&mut vulkan12)
             .push_next(&mut vulkan13)
             .push_next(&mut atomic_float);
         // SAFETY: the physical device supports everything requested (missing_requirements).
@@ -163,7 +165,7 @@ impl Vulkan {
             device: device.clone(),
             physical_device,
             debug_settings: Default::default(),
-            buffer_device_address: false,
+            buffer_device_address: true,
             allocation_sizes: Default::default(),
         })?;
         Ok(Self {

@@ -311,7 +311,10 @@ impl VoxelScene {
         stats.fragment_capacity = capacity;
 
         let fragments = stats.fragment_count;
-        let mut tiles = settings.capacities.tiles.unwrap_or(fragments / 4 + 64).max(1);
+        // Guesses and geometric growth stay within what the device can bind, so only a real need
+        // beyond it is refused (naming the limit).
+        let max_tiles = u32::try_from((Octree::max_nodes(gpu) - 1) / 8).unwrap_or(u32::MAX);
+        let mut tiles = settings.capacities.tiles.unwrap_or((fragments / 4 + 64).min(max_tiles)).max(1);
         // Leaves are the 8 children of each subdivided node one level up: about 2-3 per
         // fragment's voxel on a surface; the GPU's leaf count corrects the guess.
         let mut leaves = settings.capacities.leaves.unwrap_or(fragments.saturating_mul(2).max(8));
@@ -326,7 +329,7 @@ impl VoxelScene {
             // The GPU counts only the requests of nodes it could create, so levels below the
             // first refusal are still unknown: grow at least geometrically to bound the retries.
             if state.tile_count > tiles {
-                tiles = state.tile_count.max(tiles.saturating_mul(2));
+                tiles = state.tile_count.max(tiles.saturating_mul(2).min(max_tiles));
             }
             leaves = leaves.max(needed_leaves);
             stats.regrowths += 1;
@@ -396,7 +399,10 @@ impl VoxelScene {
             + match &self.structure {
                 VoxelStructure::Dense { voxels, mips } => voxels.bytes() + mips.bytes(),
                 VoxelStructure::Octree { voxels, octree, bricks } => {
-                    voxels.fragment_buffer().size + octree.bytes() + octree.scratch_bytes() + bricks.bytes()
+                    voxels.fragment_buffer().map_or(0, |fragments| fragments.size)
+                        + octree.bytes()
+                        + octree.scratch_bytes()
+                        + bricks.bytes()
                 }
             }
     }

@@ -111,7 +111,7 @@ impl BrickBuilder {
             let mut uses: Vec<Use> = octree.read_uses().to_vec();
             uses.extend(pool.images().map(|image| Use::image(image, Access::ComputeWrite)));
             list.pass(&format!("octree L{level}: bricks"), &uses, |cmd| {
-                let push = OctreePush { level, leaf_level: octree.leaf_level, brick_flags, ..Default::default() };
+                let push = octree.push(level, brick_flags);
                 let offset = (std::mem::offset_of!(OctreeState, level_dispatch)
                     + level as usize * size_of::<DispatchArgs>()) as u64;
                 // SAFETY: cmd is recording outside a render pass; the sets match the layout and
@@ -156,7 +156,7 @@ pub struct OctreeSampler<'a> {
 
 impl VoxelSampler for OctreeSampler<'_> {
     fn sample(&self, probes: &[[f32; 4]]) -> Result<Vec<[f32; 4]>> {
-        let push = OctreePush { leaf_level: self.octree.leaf_level, ..Default::default() };
+        let push = self.octree.push(0, 0);
         let sets = [self.octree.descriptor_set()];
         let probe = ProbePipeline {
             pipeline: self.builder.probe,

@@ -85,6 +85,36 @@ pub struct OctreePush {
     pub pad1: u32,
     /// Padding to the GLSL twin's size.
     pub pad2: u32,
+    /// Device address of the fragment list.
+    pub fragments: u64,
+    /// Device address of the per-fragment nodes.
+    pub fragment_nodes: u64,
+    /// Device address of the node values.
+    pub node_values: u64,
+    /// Device address of the leaves' count and albedo sums.
+    pub leaf_count_albedo: u64,
+    /// Device address of the leaves' normal sums.
+    pub leaf_normal: u64,
+    /// Device address of the leaves' emission sums.
+    pub leaf_emission: u64,
+    /// Device address of the nodes' packed cells.
+    pub node_cells: u64,
+    /// Device address of the nodes' directional opacity.
+    pub node_opacity: u64,
+}
+
+/// Device addresses of an octree's arrays that grow with the scene (see
+/// glsl/device_arrays.glsl): every pass that reads them gets them in its push constants.
+#[derive(Clone, Copy, Debug)]
+struct OctreeAddresses {
+    fragments: u64,
+    fragment_nodes: u64,
+    node_values: u64,
+    leaf_count_albedo: u64,
+    leaf_normal: u64,
+    leaf_emission: u64,
+    node_cells: u64,
+    node_opacity: u64,
 }
 
 /// The build's compute pipelines. Create once per device.
@@ -113,8 +143,9 @@ pub struct Octree {
     /// Leaves the accumulators hold.
     pub leaf_capacity: u32,
     fragment_capacity: u32,
-    /// The fragment list the descriptor set reads.
+    /// The fragment list the build reads.
     fragment_source: vk::Buffer,
+    addresses: OctreeAddresses,
     nodes: Buffer,
     values: Buffer,
     cells: Buffer,
@@ -184,7 +215,7 @@ impl OctreeBuilder {
     /// Records the whole build of `octree` from the fragment list of `voxels` (the grid it was
     /// created over), which an earlier pass filled: one pass of `list` per step and level.
     pub fn record(&self, list: &mut PassList<'_>, octree: &Octree, voxels: &VoxelGrid) -> Result<()> {
-        if octree.fragment_source != voxels.fragment_buffer().raw {
+        if voxels.fragment_buffer().map(|fragments| fragments.raw) != Some(octree.fragment_source) {
             return Err(Error::InvalidArgument("the octree was created over a different voxel grid".into()));
         }
         let device = &self.gpu.device;
@@ -197,14 +228,7 @@ impl OctreeBuilder {
         let uses = octree.build_uses(voxels);
         let mut run = |name: &str, pipeline: vk::Pipeline, level: u32, indirect: Option<u64>| {
             list.pass(name, &uses, |cmd| {
-                let push = OctreePush {
-                    level,
-                    leaf_level,
-                    tile_capacity: octree.tile_capacity,
-                    fragment_capacity: octree.fragment_capacity,
-                    leaf_capacity: octree.leaf_capacity,
-                    ..Default::default()
-                };
+                let push = octree.push(level, 0);
                 // SAFETY: the pipeline and the set share the layout; the indirect offset lies
                 // inside the state buffer, which was created with INDIRECT_BUFFER usage.
                 unsafe {
@@ -248,12 +272,16 @@ impl OctreeBuilder {
     }
 }
 
+/// Bytes of a node's child word.
+const CHILD_WORD_BYTES: u64 = 4;
+
 /// Bytes per node: the child word, four value words, the packed cell coordinates and the
 /// directional opacity.
 pub const NODE_BYTES: u64 = 4 + 16 + 4 + 8;
 
-/// Storage buffers of the build's descriptor set (see octree_common.glsl).
-const BINDINGS: u32 = 11;
+/// Storage buffers of the build's descriptor set (see octree_common.glsl); the other arrays are
+/// reached by address.
+const BINDINGS: u32 = 3;
 
 impl Octree {
     /// Allocates an octree with room for `tile_capacity` tiles and `leaf_capacity` leaves over
@@ -265,7 +293,9 @@ impl Octree {
         tile_capacity: u32,
         leaf_capacity: u32,
     ) -> Result<Self> {
-        let VoxelOutput::FragmentList { capacity: fragment_capacity } = voxels.output else {
+        let (VoxelOutput::FragmentList { capacity: fragment_capacity }, Some(fragment_list)) =
+            (voxels.output, voxels.fragment_buffer())
+        else {
             return Err(Error::InvalidArgument("the octree is built from a fragment list, not dense output".into()));
         };
         let resolution = voxels.grid.resolution;
@@ -277,28 +307,38 @@ impl Octree {
         let leaf_level = resolution.trailing_zeros();
         let node_capacity = 1 + 8 * u64::from(tile_capacity);
         let leaf_bytes = |words: u32| u64::from(leaf_capacity).max(1) * u64::from(words) * 4;
-        gpu.check_storage_range("octree leaf accumulator in bytes", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS))?;
-        gpu.check_storage_range("octree node values in bytes", node_capacity * 16)?;
         let fragment_node_bytes = u64::from(fragment_capacity).max(1) * 4;
-        gpu.check_storage_range("octree fragment nodes in bytes", fragment_node_bytes)?;
+        // Every tracing pass binds the child words: they alone limit the nodes to the range.
+        gpu.check_storage_range("octree child words in bytes", node_capacity * CHILD_WORD_BYTES)?;
+        for (what, bytes) in [
+            ("octree node values in bytes", node_capacity * 16),
+            ("octree node opacity in bytes", node_capacity * 8),
+            ("octree leaf accumulator in bytes", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS)),
+            ("octree fragment nodes in bytes", fragment_node_bytes),
+        ] {
+            gpu.check_buffer_size(what, bytes)?;
+        }
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
-        let nodes = Buffer::new(gpu, "octree nodes", node_capacity * 4, storage, MemoryLocation::GpuOnly)?;
-        let values = Buffer::new(gpu, "octree values", node_capacity * 16, storage, MemoryLocation::GpuOnly)?;
-        let cells = Buffer::new(gpu, "octree node cells", node_capacity * 4, storage, MemoryLocation::GpuOnly)?;
-        let opacity = Buffer::new(gpu, "octree node opacity", node_capacity * 8, storage, MemoryLocation::GpuOnly)?;
-        let leaf_count_albedo = Buffer::new(
-            gpu,
-            "octree leaf count+albedo",
-            leaf_bytes(LEAF_COUNT_ALBEDO_WORDS),
-            storage,
-            MemoryLocation::GpuOnly,
-        )?;
-        let leaf_normal =
-            Buffer::new(gpu, "octree leaf normal", leaf_bytes(LEAF_SUM_WORDS), storage, MemoryLocation::GpuOnly)?;
-        let fragment_nodes =
-            Buffer::new(gpu, "octree fragment nodes", fragment_node_bytes, storage, MemoryLocation::GpuOnly)?;
-        let leaf_emission =
-            Buffer::new(gpu, "octree leaf emission", leaf_bytes(LEAF_SUM_WORDS), storage, MemoryLocation::GpuOnly)?;
+        let nodes =
+            Buffer::new(gpu, "octree nodes", node_capacity * CHILD_WORD_BYTES, storage, MemoryLocation::GpuOnly)?;
+        let values = Buffer::device_array(gpu, "octree values", node_capacity * 16)?;
+        let cells = Buffer::device_array(gpu, "octree node cells", node_capacity * 4)?;
+        let opacity = Buffer::device_array(gpu, "octree node opacity", node_capacity * 8)?;
+        let leaf_count_albedo =
+            Buffer::device_array(gpu, "octree leaf count+albedo", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS))?;
+        let leaf_normal = Buffer::device_array(gpu, "octree leaf normal", leaf_bytes(LEAF_SUM_WORDS))?;
+        let fragment_nodes = Buffer::device_array(gpu, "octree fragment nodes", fragment_node_bytes)?;
+        let leaf_emission = Buffer::device_array(gpu, "octree leaf emission", leaf_bytes(LEAF_SUM_WORDS))?;
+        let addresses = OctreeAddresses {
+            fragments: fragment_list.device_address()?,
+            fragment_nodes: fragment_nodes.device_address()?,
+            node_values: values.device_address()?,
+            leaf_count_albedo: leaf_count_albedo.device_address()?,
+            leaf_normal: leaf_normal.device_address()?,
+            leaf_emission: leaf_emission.device_address()?,
+            node_cells: cells.device_address()?,
+            node_opacity: opacity.device_address()?,
+        };
         let state = Buffer::new(
             gpu,
             "octree state",
@@ -318,7 +358,8 @@ impl Octree {
             tile_capacity,
             leaf_capacity,
             fragment_capacity,
-            fragment_source: voxels.fragment_buffer().raw,
+            fragment_source: fragment_list.raw,
+            addresses,
             nodes,
             values,
             cells,
@@ -332,30 +373,59 @@ impl Octree {
             set: vk::DescriptorSet::null(),
         };
         octree.set = allocate_sets(device, pool, &[builder.set_layout])?[0];
-        let buffers = [
-            voxels.stats_buffer(),
-            voxels.fragment_buffer(),
-            &octree.nodes,
-            &octree.state,
-            &octree.leaf_count_albedo,
-            &octree.values,
-            &octree.leaf_normal,
-            &octree.leaf_emission,
-            &octree.cells,
-            &octree.opacity,
-            &octree.fragment_nodes,
-        ];
+        let buffers = [voxels.stats_buffer(), &octree.nodes, &octree.state];
         write_storage_buffers(device, octree.set, &buffers);
         Ok(octree)
+    }
+
+    /// The push constants of a build or brick pass on `level`: the capacities and the arrays'
+    /// addresses.
+    pub fn push(&self, level: u32, brick_flags: u32) -> OctreePush {
+        let a = self.addresses;
+        OctreePush {
+            level,
+            leaf_level: self.leaf_level,
+            tile_capacity: self.tile_capacity,
+            fragment_capacity: self.fragment_capacity,
+            leaf_capacity: self.leaf_capacity,
+            brick_flags,
+            pad1: 0,
+            pad2: 0,
+            fragments: a.fragments,
+            fragment_nodes: a.fragment_nodes,
+            node_values: a.node_values,
+            leaf_count_albedo: a.leaf_count_albedo,
+            leaf_normal: a.leaf_normal,
+            leaf_emission: a.leaf_emission,
+            node_cells: a.node_cells,
+            node_opacity: a.node_opacity,
+        }
+    }
+
+    /// Device address of the node values, for passes that read them (see
+    /// glsl/device_arrays.glsl).
+    pub fn node_value_address(&self) -> u64 {
+        self.addresses.node_values
+    }
+
+    /// Device address of the nodes' packed cells.
+    pub fn node_cell_address(&self) -> u64 {
+        self.addresses.node_cells
+    }
+
+    /// The most nodes an octree can hold on `gpu`: tracing passes bind the child words as one
+    /// descriptor, so they must fit maxStorageBufferRange.
+    pub fn max_nodes(gpu: &Gpu) -> u64 {
+        u64::from(gpu.properties.limits.max_storage_buffer_range) / CHILD_WORD_BYTES
     }
 
     /// What every build step reads and writes.
     fn build_uses<'a>(&'a self, voxels: &'a VoxelGrid) -> Vec<Use<'a>> {
         let mut uses = vec![
             Use::buffer(voxels.stats_buffer(), Access::ComputeWrite),
-            Use::buffer(voxels.fragment_buffer(), Access::ComputeRead),
             Use::buffer(&self.state, Access::IndirectArgs),
         ];
+        uses.extend(voxels.fragment_buffer().map(|fragments| Use::buffer(fragments, Access::ComputeRead)));
         uses.extend(self.written_buffers().map(|buffer| Use::buffer(buffer, Access::ComputeWrite)));
         uses
     }
@@ -392,19 +462,9 @@ impl Octree {
         &self.nodes
     }
 
-    /// Packed cell coordinates, one word per node.
-    pub fn cell_buffer(&self) -> &Buffer {
-        &self.cells
-    }
-
     /// The build state, whose per-level ranges and dispatch arguments later passes reuse.
     pub fn state_buffer(&self) -> &Buffer {
         &self.state
-    }
-
-    /// Node values, four words per node.
-    pub fn value_buffer(&self) -> &Buffer {
-        &self.values
     }
 
     /// The build state after the last completed build.

@@ -50,6 +50,14 @@ pub struct RadiancePush {
     /// Radiance is stored multiplied by this (see [`crate::gi::radiance_scale`]), so that the
     /// brightest light lands near 1 in the half-float storage whatever its units.
     pub radiance_scale: f32,
+    /// Device address of the octree's node values (0 for the dense grid).
+    pub node_values: u64,
+    /// Device address of the octree's packed node cells (0 for the dense grid).
+    pub node_cells: u64,
+    /// Device address of the octree's leaf radiance (0 for the dense grid).
+    pub leaf_radiance: u64,
+    /// Device address of the octree's interior radiance (0 for the dense grid).
+    pub interior_radiance: u64,
 }
 
 /// Directions of anisotropic radiance (see [`OPACITY_FACES`]).
@@ -158,10 +166,9 @@ impl OctreeRadiance {
     pub fn new(gpu: &Arc<Gpu>, octree: &Octree, albedo: &BrickPool, faces: u32) -> Result<Self> {
         let state = octree.read_state()?;
         let leaves = state.levels[octree.leaf_level as usize];
-        let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
-        let leaf_radiance = checked_buffer(gpu, "octree leaf radiance", u64::from(leaves.node_count) * 16, storage)?;
+        let leaf_radiance = Buffer::device_array(gpu, "octree leaf radiance", u64::from(leaves.node_count) * 16)?;
         let interior = u64::from(leaves.first_node) * u64::from(faces) * 16;
-        let interior_radiance = checked_buffer(gpu, "octree interior radiance", interior, storage)?;
+        let interior_radiance = Buffer::device_array(gpu, "octree interior radiance", interior)?;
         let accumulators = Accumulators::new(gpu, u64::from(leaves.node_count))?;
         let extent = albedo.albedo.extent;
         // Bricks past the last node are never filled; filtered fetches at an edge reach them.
@@ -186,12 +193,6 @@ impl OctreeRadiance {
     pub fn bytes(&self) -> u64 {
         self.leaf_radiance.size + self.interior_radiance.size + self.accumulators.bytes() + self.bricks.bytes()
     }
-}
-
-/// A device-local storage buffer of `bytes`, refused beyond maxStorageBufferRange.
-fn checked_buffer(gpu: &Arc<Gpu>, name: &'static str, bytes: u64, usage: vk::BufferUsageFlags) -> Result<Buffer> {
-    gpu.check_storage_range(name, bytes)?;
-    Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly)
 }
 
 impl Drop for OctreeRadiance {
@@ -312,7 +313,7 @@ impl RadianceFilter {
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let image = vk::DescriptorType::STORAGE_IMAGE;
         let mut objects = PassObjects::new(gpu);
-        let octree_set = objects.push_set_layout(&compute_bindings(&[&[storage; 10][..], &[image]].concat()))?;
+        let octree_set = objects.push_set_layout(&compute_bindings(&[&[storage; 6][..], &[image]].concat()))?;
         let dense_set = objects.push_set_layout(&[
             binding(0, image, 1, compute),
             binding(1, image, 1, compute),
@@ -440,6 +441,13 @@ impl RadianceFilter {
         let push = RadiancePush { faces: target.faces(), ..push };
         match target {
             RadianceTarget::Octree { octree, radiance } => {
+                let push = RadiancePush {
+                    node_values: octree.node_value_address(),
+                    node_cells: octree.node_cell_address(),
+                    leaf_radiance: radiance.leaf_radiance.device_address()?,
+                    interior_radiance: radiance.interior_radiance.device_address()?,
+                    ..push
+                };
                 let mut uses: Vec<Use> = octree.read_uses().to_vec();
                 uses.extend(sums);
                 uses.push(Use::buffer(&radiance.leaf_radiance, Access::ComputeWrite));
@@ -451,11 +459,7 @@ impl RadianceFilter {
                 list.pass(name, &uses, |cmd| {
                     let descriptors = [
                         Descriptor::Storage(octree.node_buffer()),
-                        Descriptor::Storage(octree.value_buffer()),
-                        Descriptor::Storage(octree.cell_buffer()),
                         Descriptor::Storage(octree.state_buffer()),
-                        Descriptor::Storage(&radiance.leaf_radiance),
-                        Descriptor::Storage(&radiance.interior_radiance),
                         Descriptor::Storage(accumulators[0]),
                         Descriptor::Storage(accumulators[1]),
                         Descriptor::Storage(accumulators[2]),

@@ -77,10 +77,8 @@ pub struct VoxelizeParams {
     pub output_kind: u32,
     /// Records the fragment list holds.
     pub fragment_capacity: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad0: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad1: u32,
+    /// Device address of the fragment list (0 for dense output).
+    pub fragments: u64,
 }
 
 /// Counters of rare events; twin of `VoxelizeStats` in voxelize_common.glsl.
@@ -203,8 +201,9 @@ pub struct VoxelGrid {
     /// Bound in place of attributes that are not accumulated; never written.
     placeholder: Option<Image>,
     stats: Buffer,
-    /// The fragment list; a 16-byte placeholder for dense output.
-    fragments: Buffer,
+    /// The fragment list, reached by address (see glsl/device_arrays.glsl); none for dense
+    /// output.
+    fragments: Option<Buffer>,
     _params: Buffer,
     pool: vk::DescriptorPool,
     grid_set: vk::DescriptorSet,
@@ -226,7 +225,6 @@ impl Voxelizer {
                 binding(3, storage_image, 1, frag),
                 binding(4, storage_image, 1, frag),
                 binding(5, storage_image, SUM_IMAGES as u32, frag),
-                binding(6, vk::DescriptorType::STORAGE_BUFFER, 1, frag),
             ],
         )?;
         let sampler = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
@@ -276,10 +274,8 @@ impl Voxelizer {
         let written: Vec<Use> = target
             .images()
             .map(|image| Use::image(image, Access::GraphicsWrite))
-            .chain([
-                Use::buffer(&target.stats, Access::GraphicsWrite),
-                Use::buffer(&target.fragments, Access::GraphicsWrite),
-            ])
+            .chain([Use::buffer(&target.stats, Access::GraphicsWrite)])
+            .chain(target.fragments.iter().map(|fragments| Use::buffer(fragments, Access::GraphicsWrite)))
             .collect();
         list.pass("voxelize: rasterize", &written, |cmd| self.record_draws(cmd, scene, target))
     }
@@ -453,6 +449,14 @@ impl VoxelGrid {
             None
         };
         let emission_scale = if attributes.emission { scene.max_emission } else { 1.0 };
+        let fragments = match output {
+            VoxelOutput::FragmentList { capacity } => Some(Buffer::device_array(
+                gpu,
+                "voxel fragments",
+                u64::from(capacity).max(1) * size_of::<VoxelFragment>() as u64,
+            )?),
+            VoxelOutput::Dense | VoxelOutput::DenseRunningMean => None,
+        };
         let params = VoxelizeParams {
             resolution: n,
             mode: match mode {
@@ -470,16 +474,8 @@ impl VoxelGrid {
                 VoxelOutput::FragmentList { capacity } => capacity,
                 VoxelOutput::Dense | VoxelOutput::DenseRunningMean => 0,
             },
-            ..Default::default()
+            fragments: fragments.as_ref().map(Buffer::device_address).transpose()?.unwrap_or(0),
         };
-        let fragment_bytes = u64::from(params.fragment_capacity).max(1) * size_of::<VoxelFragment>() as u64;
-        let fragments = Buffer::new(
-            gpu,
-            "voxel fragments",
-            fragment_bytes,
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::GpuOnly,
-        )?;
         let params = Buffer::with_data(gpu, "voxelize params", &[params], vk::BufferUsageFlags::UNIFORM_BUFFER)?;
         let stats = Buffer::new(
             gpu,
@@ -496,7 +492,7 @@ impl VoxelGrid {
             1 + materials,
             &[
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 3 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::STORAGE_IMAGE,
                     descriptor_count: 2 + SUM_IMAGES as u32,
@@ -546,7 +542,6 @@ impl VoxelGrid {
         let params = buffer(&self._params);
         let materials = buffer(&scene.material_buffer);
         let stats = buffer(&self.stats);
-        let fragments = buffer(&self.fragments);
         let occupancy = [storage(self.occupancy.as_ref().map_or(self.placeholder_view(), |o| o.view))];
         let count = [storage(self.count.as_ref().map_or(self.placeholder_view(), |c| c.view))];
         let sums: Vec<_> =
@@ -561,7 +556,6 @@ impl VoxelGrid {
             write(3, vk::DescriptorType::STORAGE_IMAGE).image_info(&occupancy),
             write(4, vk::DescriptorType::STORAGE_IMAGE).image_info(&count),
             write(5, vk::DescriptorType::STORAGE_IMAGE).image_info(&sums),
-            write(6, vk::DescriptorType::STORAGE_BUFFER).buffer_info(&fragments),
         ];
         let sampled: Vec<[vk::DescriptorImageInfo; 2]> = scene
             .material_textures
@@ -663,9 +657,9 @@ impl VoxelGrid {
         &self.stats
     }
 
-    /// The voxel-fragment list (a placeholder for dense output).
-    pub fn fragment_buffer(&self) -> &Buffer {
-        &self.fragments
+    /// The voxel-fragment list (none for dense output).
+    pub fn fragment_buffer(&self) -> Option<&Buffer> {
+        self.fragments.as_ref()
     }
 
     /// Copies every voxel image and the statistics back to the host. Call after the recording
@@ -741,7 +735,7 @@ fn check_limits(gpu: &Gpu, resolution: u32, attributes: Attributes, output: Voxe
                 });
             }
             let bytes = u64::from(capacity) * size_of::<VoxelFragment>() as u64;
-            gpu.check_storage_range("voxel fragment list in bytes", bytes)?;
+            gpu.check_buffer_size("voxel fragment list in bytes", bytes)?;
             bytes
         }
     };

@@ -350,6 +350,31 @@ impl Scene {
         self.bounds_placed(self.instances.iter().map(|instance| instance.transform))
     }
 
+    /// The scene's instances repeated on a `counts[0] × counts[1] × counts[2]` lattice of
+    /// copies, each shifted by a whole multiple of the bounds' size along each axis (the copies
+    /// abut): a large scene made from a real one, for limits and scaling runs. The copies share
+    /// the meshes, materials and textures; they are not animated (no node), and the lights and
+    /// cameras stay those of the original.
+    pub fn repeated(mut self, counts: [u32; 3]) -> Result<Self> {
+        if counts.contains(&0) {
+            return Err(Error::InvalidArgument(format!("{}: repeat counts {counts:?} must be at least 1", self.name)));
+        }
+        let size = self.bounds().size();
+        let originals = self.instances.clone();
+        for (i, j, k) in (0..counts[0])
+            .flat_map(|i| (0..counts[1]).flat_map(move |j| (0..counts[2]).map(move |k| (i, j, k))))
+            .skip(1)
+        {
+            let shift = Mat4::from_translation(size * Vec3::new(i as f32, j as f32, k as f32));
+            self.instances.extend(originals.iter().map(|instance| Instance {
+                mesh: instance.mesh,
+                transform: shift * instance.transform,
+                node: None,
+            }));
+        }
+        Ok(self)
+    }
+
     /// The bounds with instance i placed by the i-th of `transforms` instead of its own.
     pub(crate) fn bounds_placed(&self, transforms: impl Iterator<Item = Mat4>) -> Aabb {
         let mut bounds = Aabb::EMPTY;

@@ -7,7 +7,7 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::gpu::{
     Gpu, GpuDesc, REQUIRED_DEVICE_EXTENSIONS, missing_requirements, required_atomic_float_features,
-    required_device_features,
+    required_device_features, required_vulkan12_features,
 };
 use crate::error::{Error, Result, VkResultExt};
 
@@ -215,6 +215,7 @@ impl Context {
         let features = required_device_features();
         let mut features13 =
             vk::PhysicalDeviceVulkan13Features::default().synchronization2(true).dynamic_rendering(true);
+        let mut features12 = required_vulkan12_features();
         let mut atomic_float = required_atomic_float_features();
         let extensions: Vec<*const i8> =
             REQUIRED_DEVICE_EXTENSIONS.iter().chain(extra_extensions).map(|name| name.as_ptr()).collect();
@@ -222,6 +223,7 @@ impl Context {
             .queue_create_infos(&queue_info)
             .enabled_features(&features)
             .enabled_extension_names(&extensions)
+            .push_next(&mut features12)
             .push_next(&mut features13)
             .push_next(&mut atomic_float);
         // SAFETY: the physical device was enumerated from this instance and supports the features.
@@ -233,7 +235,7 @@ impl Context {
             device: device.clone(),
             physical_device,
             debug_settings: Default::default(),
-            buffer_device_address: false,
+            buffer_device_address: true,
             allocation_sizes: Default::default(),
         })
         .map_err(|source| Error::Allocation { what: "the allocator".into(), source })?;

@@ -52,6 +52,9 @@ pub struct Gpu {
     pub properties: vk::PhysicalDeviceProperties,
     /// The device's memory heaps, for the memory budgets of large grids.
     pub memory_properties: vk::PhysicalDeviceMemoryProperties,
+    /// The largest buffer voxgi creates: the smaller of maxBufferSize and
+    /// maxMemoryAllocationSize (one buffer, one allocation).
+    pub max_buffer_bytes: u64,
     pub(crate) timestamp_valid_bits: u32,
     pub(crate) debug_utils: Option<ash::ext::debug_utils::Device>,
     pub(crate) push_descriptor: ash::khr::push_descriptor::Device,
@@ -59,14 +62,22 @@ pub struct Gpu {
 }
 
 /// The device features voxgi's passes use. An engine enables these (plus Vulkan 1.3's
-/// synchronization2 and dynamicRendering, [`REQUIRED_DEVICE_EXTENSIONS`] and
-/// [`required_atomic_float_features`]) when it creates the device it hands to [`Gpu::from_raw`].
+/// synchronization2 and dynamicRendering, [`required_vulkan12_features`],
+/// [`REQUIRED_DEVICE_EXTENSIONS`] and [`required_atomic_float_features`]) when it creates the
+/// device it hands to [`Gpu::from_raw`].
 pub fn required_device_features() -> vk::PhysicalDeviceFeatures {
     vk::PhysicalDeviceFeatures::default()
         .geometry_shader(true)
         .fragment_stores_and_atomics(true)
         .vertex_pipeline_stores_and_atomics(true)
         .shader_storage_image_extended_formats(true)
+}
+
+/// Vulkan 1.2's bufferDeviceAddress: the arrays that grow with a scene (the fragment list, the
+/// octree's node values and leaf accumulators) are reached by address, so they are not bounded by
+/// maxStorageBufferRange (128 MiB on lavapipe), only by the buffer and allocation limits.
+pub fn required_vulkan12_features() -> vk::PhysicalDeviceVulkan12Features<'static> {
+    vk::PhysicalDeviceVulkan12Features::default().buffer_device_address(true)
 }
 
 /// Device extensions voxgi's passes use: push descriptors (passes bind the resources they are
@@ -110,11 +121,16 @@ pub fn missing_requirements(instance: &ash::Instance, physical_device: vk::Physi
     }
     if missing.is_empty() {
         let mut atomic_float = vk::PhysicalDeviceShaderAtomicFloatFeaturesEXT::default();
-        let mut query = vk::PhysicalDeviceFeatures2::default().push_next(&mut atomic_float);
-        // SAFETY: the extension is supported, so its feature struct may be chained.
+        let mut vulkan12 = vk::PhysicalDeviceVulkan12Features::default();
+        let mut query = vk::PhysicalDeviceFeatures2::default().push_next(&mut atomic_float).push_next(&mut vulkan12);
+        // SAFETY: the extension is supported and the device is Vulkan 1.3, so both feature
+        // structs may be chained.
         unsafe { instance.get_physical_device_features2(physical_device, &mut query) };
         if atomic_float.shader_buffer_float32_atomic_add == vk::FALSE {
             missing.push("shaderBufferFloat32AtomicAdd".to_owned());
+        }
+        if vulkan12.buffer_device_address == vk::FALSE {
+            missing.push("bufferDeviceAddress".to_owned());
         }
     }
     missing
@@ -126,10 +142,19 @@ impl Gpu {
     /// # Safety
     /// `device` must have been created from `physical_device` of `instance` with Vulkan 1.3,
     /// [`required_device_features`], synchronization2, dynamicRendering,
-    /// [`REQUIRED_DEVICE_EXTENSIONS`] and [`required_atomic_float_features`] enabled; `queue` must
-    /// belong to `queue_family_index` of that device; `allocator` must allocate for that device.
+    /// [`required_vulkan12_features`], [`REQUIRED_DEVICE_EXTENSIONS`] and
+    /// [`required_atomic_float_features`] enabled; `queue` must belong to `queue_family_index` of
+    /// that device; `allocator` must allocate for that device and have been created with
+    /// `buffer_device_address: true` (voxgi's large arrays are reached by address).
     /// All of them must outlive the returned `Gpu` and every object created through it.
     pub unsafe fn from_raw(desc: GpuDesc) -> Result<Self> {
+        let (mut vulkan11, mut vulkan13) =
+            (vk::PhysicalDeviceVulkan11Properties::default(), vk::PhysicalDeviceVulkan13Properties::default());
+        let mut properties2 =
+            vk::PhysicalDeviceProperties2::default().push_next(&mut vulkan11).push_next(&mut vulkan13);
+        // SAFETY: the caller guarantees a Vulkan 1.3 device, whose property structs may be chained.
+        unsafe { desc.instance.get_physical_device_properties2(desc.physical_device, &mut properties2) };
+        let max_buffer_bytes = vulkan11.max_memory_allocation_size.min(vulkan13.max_buffer_size);
         // SAFETY: the caller guarantees that the handles are valid and belong together.
         let (properties, memory_properties, families) = unsafe {
             (
@@ -157,6 +182,7 @@ impl Gpu {
             queue_family_index: desc.queue_family_index,
             properties,
             memory_properties,
+            max_buffer_bytes,
             timestamp_valid_bits: family.timestamp_valid_bits,
             debug_utils: desc.debug_utils,
             allocator: desc.allocator,
@@ -183,6 +209,19 @@ impl Gpu {
                 requested: bytes,
                 limit: range,
                 why: "maxStorageBufferRange of the device: one shader binding cannot address more",
+            });
+        }
+        Ok(())
+    }
+
+    /// Refuses one buffer of `bytes`, named `what`, beyond [`Gpu::max_buffer_bytes`].
+    pub fn check_buffer_size(&self, what: &'static str, bytes: u64) -> Result<()> {
+        if bytes > self.max_buffer_bytes {
+            return Err(Error::Limit {
+                what,
+                requested: bytes,
+                limit: self.max_buffer_bytes,
+                why: "maxBufferSize / maxMemoryAllocationSize of the device: one buffer cannot be larger",
             });
         }
         Ok(())

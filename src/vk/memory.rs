@@ -14,6 +14,9 @@ pub struct Buffer {
     pub raw: vk::Buffer,
     /// Bytes.
     pub size: u64,
+    /// Where shaders reach it through GL_EXT_buffer_reference (created with
+    /// SHADER_DEVICE_ADDRESS usage), else `None`.
+    address: Option<vk::DeviceAddress>,
     allocation: Option<Allocation>,
 }
 
@@ -49,14 +52,39 @@ impl Buffer {
                 return Err(Error::Allocation { what: format!("buffer '{name}' ({size} bytes)"), source });
             }
         };
-        let buffer = Self { gpu: gpu.clone(), raw, size, allocation: Some(allocation) };
+        let mut buffer = Self { gpu: gpu.clone(), raw, size, address: None, allocation: Some(allocation) };
         // SAFETY: the allocation satisfies the buffer's requirements and is not bound elsewhere.
         unsafe {
             let allocation = buffer.allocation.as_ref().expect("set above");
             device.bind_buffer_memory(raw, allocation.memory(), allocation.offset())
         }
         .vk("vkBindBufferMemory")?;
+        if usage.contains(vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS) {
+            // SAFETY: the buffer has SHADER_DEVICE_ADDRESS usage and its memory is bound; the
+            // device enabled bufferDeviceAddress (a voxgi requirement).
+            buffer.address =
+                Some(unsafe { device.get_buffer_device_address(&vk::BufferDeviceAddressInfo::default().buffer(raw)) });
+        }
         Ok(buffer)
+    }
+
+    /// A device-local storage buffer that shaders reach by address (see
+    /// glsl/device_arrays.glsl), refused beyond [`Gpu::max_buffer_bytes`] before anything is
+    /// allocated; unlike a descriptor, an address is not bounded by maxStorageBufferRange.
+    pub fn device_array(gpu: &Arc<Gpu>, name: &'static str, bytes: u64) -> Result<Self> {
+        gpu.check_buffer_size(name, bytes)?;
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER
+            | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS
+            | vk::BufferUsageFlags::TRANSFER_SRC
+            | vk::BufferUsageFlags::TRANSFER_DST;
+        Self::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly)
+    }
+
+    /// The address shaders reach the buffer at; an error for a buffer created without
+    /// SHADER_DEVICE_ADDRESS usage.
+    pub fn device_address(&self) -> Result<vk::DeviceAddress> {
+        self.address
+            .ok_or_else(|| Error::InvalidArgument("the buffer was created without SHADER_DEVICE_ADDRESS usage".into()))
     }
 
     /// A host-visible buffer holding `data`.

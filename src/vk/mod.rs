@@ -13,7 +13,7 @@ mod profiler;
 pub use context::{Context, ContextOptions, ValidationCounts};
 pub use gpu::{
     Gpu, GpuDesc, MemoryInUse, REQUIRED_DEVICE_EXTENSIONS, missing_requirements, required_atomic_float_features,
-    required_device_features,
+    required_device_features, required_vulkan12_features,
 };
 pub use memory::{Buffer, Image, ImageDesc};
 pub(crate) use memory::{color_layers, color_range};

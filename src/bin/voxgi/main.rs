@@ -71,6 +71,9 @@ struct VoxelizeArgs {
     /// Voxels along each axis of the cubic grid.
     #[arg(long, default_value_t = 128)]
     res: u32,
+    /// Instance the scene on an NX,NY,NZ lattice of abutting copies (e.g. 2,2,2 for 8×).
+    #[arg(long, value_delimiter = ',', value_name = "NX,NY,NZ")]
+    repeat: Option<Vec<u32>>,
     #[arg(long, value_enum, default_value_t = Mode::Conservative)]
     mode: Mode,
     #[arg(long, value_enum, default_value_t = Structure::Dense)]

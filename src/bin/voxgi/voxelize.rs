@@ -9,7 +9,11 @@ use voxgi::vk::{Context, ContextOptions};
 use crate::{Structure, VoxelizeArgs, load_scene};
 
 pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
-    let (scene, load_seconds) = load_scene(args.scene.as_deref())?;
+    let (mut scene, load_seconds) = load_scene(args.scene.as_deref())?;
+    if let Some(counts) = &args.repeat {
+        let counts: [u32; 3] = counts.as_slice().try_into().context("--repeat takes three counts: NX,NY,NZ")?;
+        scene = scene.repeated(counts)?;
+    }
     let context = Context::new(&ContextOptions { validation: args.validate, ..Default::default() })
         .context("setting up Vulkan")?;
     let gpu = context.gpu();
