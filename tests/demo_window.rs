@@ -1,5 +1,6 @@
 //! `voxgi view` in a real window under Xvfb: the presented image equals `voxgi render` of the
-//! same camera, resizing while frames are in flight survives, and the per-pass table shows that
+//! same camera, resizing while frames are in flight survives, so do minimise/restore cycles under
+//! a window manager (openbox, where installed), and the per-pass table shows that
 //! a moving camera re-runs only the per-pixel passes while a moving light re-injects too; all with
 //! the validation layer on and quiet. Skipped, with the reason, where `xvfb-run` is missing
 //! (`.ci/run` installs it).
@@ -28,10 +29,27 @@ fn voxgi(args: &[&str]) -> Command {
 }
 
 fn in_window(args: &[&str]) -> Output {
+    in_display(&[], args)
+}
+
+/// Xvfb has no window manager to minimise a window; openbox, started first in the same display,
+/// is one.
+fn has_openbox() -> bool {
+    let found = Command::new("sh").args(["-c", "command -v openbox"]).output().is_ok_and(|o| o.status.success());
+    if !found {
+        eprintln!("skipped: openbox is not installed (apt-get install openbox), so nothing would minimise");
+    }
+    found
+}
+
+/// `voxgi view` in a fresh Xvfb display, started through `launcher` (words before the binary).
+fn in_display(launcher: &[&str], args: &[&str]) -> Output {
     let _display = ONE_DISPLAY.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     let mut command = Command::new("xvfb-run");
     command
-        .args(["-a", "-s", "-screen 0 640x480x24", env!("CARGO_BIN_EXE_voxgi"), "view", "--validate"])
+        .args(["-a", "-s", "-screen 0 640x480x24"])
+        .args(launcher)
+        .args([env!("CARGO_BIN_EXE_voxgi"), "view", "--validate"])
         .args(["--size", &format!("{}x{}", SIZE.0, SIZE.1), "--res", "64", "--shadow-size", "256"])
         .args(args)
         .env("XDG_RUNTIME_DIR", std::env::temp_dir());
@@ -112,6 +130,28 @@ fn resizing_while_frames_are_in_flight_survives() {
     let sizes = [(3, 4), (5, 4), (1, 2), (1, 1)].map(|(n, d)| (SIZE.0 * n / d, SIZE.1 * n / d));
     let size = rgb(&shot).dimensions();
     assert!(sizes.contains(&size), "the last frame is {size:?}, not one of the window's sizes {sizes:?}");
+}
+
+#[test]
+fn minimise_and_restore_fifty_times_under_a_window_manager_survives() {
+    if !has_xvfb() || !has_openbox() {
+        return;
+    }
+    // 200 frames, minimising every 4th and restoring 2 frames later: 50 cycles with frames in
+    // flight, drawn on while minimised (X11 keeps the surface's size).
+    let with_openbox = ["sh", "-c", "openbox & sleep 1; exec \"$0\" \"$@\""];
+    let output = in_display(&with_openbox, &["--frames", "200", "--cycle-minimise", "2"]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let (requests, minimised): (u64, u64) = stdout
+        .lines()
+        .find_map(|line| {
+            let words: Vec<&str> = line.strip_prefix("minimised   ")?.split_whitespace().collect();
+            Some((words.first()?.parse().ok()?, words.get(7)?.parse().ok()?))
+        })
+        .unwrap_or_else(|| panic!("no minimise count in:\n{stdout}"));
+    assert_eq!(requests, 50, "{stdout}");
+    // The window manager acted: frames were drawn while the window system said minimised.
+    assert!(minimised >= 50, "the window was minimised during {minimised} frames only:\n{stdout}");
 }
 
 /// "X of Y" of the pass table's row `name`, from the last table printed.

@@ -57,6 +57,10 @@ pub struct DemoArgs {
     /// recreation while frames are in flight.
     #[arg(long)]
     cycle_sizes: Option<u64>,
+    /// Every N frames, minimise the window, and restore it N frames later (a window manager
+    /// does it; the exit line counts the frames drawn while the window was minimised).
+    #[arg(long)]
+    cycle_minimise: Option<u64>,
     /// Move the light every frame as the right arrow key does (the table then shows what a
     /// moving light costs).
     #[arg(long)]
@@ -148,6 +152,10 @@ struct Demo {
     stats: FrameStats,
     /// Swapchains created so far (the first one included).
     swapchains: u32,
+    /// Minimise requests made by --cycle-minimise, and frames drawn while the window system
+    /// reported the window minimised.
+    minimise_requests: u64,
+    minimised_frames: u64,
     frame: u64,
     last_step: Instant,
     last_title: Instant,
@@ -187,6 +195,12 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
     }
     demo.stats.print_and_reset(&demo.context.gpu().device_name(), demo.context.gpu().is_software());
     println!("swapchain   created {} times for {} frames", demo.swapchains, demo.frame);
+    if demo.args.cycle_minimise.is_some() {
+        println!(
+            "minimised   {} requests; the window was minimised during {} of {} frames",
+            demo.minimise_requests, demo.minimised_frames, demo.frame
+        );
+    }
     if demo.args.validate {
         let errors = demo.context.validation().errors();
         anyhow::ensure!(errors == 0, "the validation layer reported {errors} errors");
@@ -284,6 +298,8 @@ impl Demo {
             shift: false,
             stats: FrameStats::new(Duration::from_secs_f64(args.table_every.max(0.0))),
             swapchains: 0,
+            minimise_requests: 0,
+            minimised_frames: 0,
             frame: 0,
             last_step: Instant::now(),
             last_title: Instant::now(),
@@ -510,6 +526,16 @@ impl Demo {
                 let (w, h) = self.start_size;
                 let size = PhysicalSize::new((w * num / den).max(1), (h * num / den).max(1));
                 let _ = state.window.request_inner_size(size);
+            }
+        }
+        if let (Some(every), Some(state)) = (self.args.cycle_minimise, &self.window) {
+            if state.window.is_minimized() == Some(true) {
+                self.minimised_frames += 1;
+            }
+            if every > 0 && self.frame % every == 0 {
+                let minimise = (self.frame / every) % 2 == 1;
+                state.window.set_minimized(minimise);
+                self.minimise_requests += u64::from(minimise);
             }
         }
         if self.args.frames.is_some_and(|n| self.frame >= n) {
