@@ -43,6 +43,7 @@ fn main() -> anyhow::Result<()> {
             scaling_max_resolution: wants("scaling").then_some(max_resolution),
             averaging_resolution: wants("averaging").then_some(128),
             peer_resolution: wants("peer").then_some(256),
+            radiance_formats: wants("radiance"),
         };
         run_bench(context.gpu(), &scene, &camera, &options)?;
     }

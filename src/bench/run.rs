@@ -42,6 +42,8 @@ pub struct BenchOptions {
     pub averaging_resolution: Option<u32>,
     /// The GPU, CPU-reference and Open3D voxelizers side by side at this resolution.
     pub peer_resolution: Option<u32>,
+    /// Radiance stored as each candidate format would, against the stored RGBA16F.
+    pub radiance_formats: bool,
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {
@@ -260,6 +262,11 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
             super::compare_with_peers(gpu, scene, resolution, options.frames, &options.out_dir.join("peer"))?;
         comparison.print();
         report["peer"] = comparison.json();
+    }
+    if options.radiance_formats {
+        let study = super::compare_radiance_formats(gpu, scene, camera, &options.base)?;
+        study.print();
+        report["radiance_formats"] = study.json();
     }
     let text = serde_json::to_string_pretty(&report).map_err(|e| Error::InvalidArgument(e.to_string()))?;
     write(&options.out_dir.join("bench.json"), &text)?;

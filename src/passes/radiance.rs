@@ -19,7 +19,9 @@ use crate::shaders;
 use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, compute_bindings, dispatch, sampler};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 
-/// Radiance images hold half floats: 5.5e-4 relative precision, values up to 65504.
+/// Radiance images hold half floats: 5.5e-4 relative precision, values up to 65504, radiance and
+/// opacity in one fetch. Chosen by measurement (`voxgi bench --what radiance`): RGBA8 bands
+/// visibly; R11G11B10F needs the opacity in a second image.
 pub const RADIANCE_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 
 /// Push constants of the injection and radiance passes; twin of `RadiancePush` in
@@ -248,6 +250,15 @@ impl RadianceStorage {
         match self {
             RadianceStorage::Octree(r) => r.faces,
             RadianceStorage::Dense(r) => r.faces,
+        }
+    }
+
+    /// The image cone tracing samples ([`RADIANCE_FORMAT`]): the radiance bricks, or the dense
+    /// lattice atlas.
+    pub fn traced_image(&self) -> &Image {
+        match self {
+            RadianceStorage::Octree(r) => &r.bricks,
+            RadianceStorage::Dense(r) => &r.lattice.image,
         }
     }
 }

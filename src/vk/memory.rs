@@ -514,6 +514,57 @@ impl Image {
     }
 }
 
+impl Image {
+    /// Overwrites mip level 0 (every layer) with `texels`, laid out as [`Image::download`]
+    /// returns them, and waits; the image returns to the layout it was in. The image must have
+    /// TRANSFER_DST usage and be idle. For tools and studies, not for frames.
+    pub fn upload<T: bytemuck::Pod>(&self, texels: &[T]) -> Result<()> {
+        let e = self.extent;
+        let expected = u64::from(e.width) * u64::from(e.height) * u64::from(e.depth) * u64::from(self.array_layers);
+        if texels.len() as u64 != expected {
+            return Err(Error::InvalidArgument(format!(
+                "{} texels do not fill an image of {expected} texels",
+                texels.len()
+            )));
+        }
+        let staging = Buffer::with_data(&self.gpu, "image upload", texels, vk::BufferUsageFlags::TRANSFER_SRC)?;
+        let device = &self.gpu.device;
+        let any =
+            (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE);
+        let written = (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_WRITE);
+        let resting = match self.layout() {
+            vk::ImageLayout::UNDEFINED => vk::ImageLayout::GENERAL,
+            layout => layout,
+        };
+        let range = self.subresource_range();
+        self.gpu.submit_and_wait(|cmd| {
+            let to_destination = (self.layout(), vk::ImageLayout::TRANSFER_DST_OPTIMAL);
+            super::barrier::image_range_layout(device, cmd, self.raw, range, to_destination, any, written);
+            let layers = vk::ImageSubresourceLayers::default()
+                .aspect_mask(self.aspect())
+                .mip_level(0)
+                .base_array_layer(0)
+                .layer_count(self.array_layers);
+            let region = [vk::BufferImageCopy::default().image_subresource(layers).image_extent(e)];
+            // SAFETY: the image is in TRANSFER_DST_OPTIMAL; the buffer holds every layer of level 0.
+            unsafe {
+                device.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw,
+                    self.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &region,
+                )
+            };
+            let back = (vk::ImageLayout::TRANSFER_DST_OPTIMAL, resting);
+            super::barrier::image_range_layout(device, cmd, self.raw, range, back, written, any);
+            Ok(())
+        })?;
+        self.set_layout(resting);
+        Ok(())
+    }
+}
+
 /// The aspect of images of `format`.
 pub(crate) fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
     match format {

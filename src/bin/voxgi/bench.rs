@@ -16,7 +16,9 @@ pub struct BenchArgs {
     #[command(flatten)]
     view: ViewArgs,
     /// What to run: any of passes, sweep, scaling, averaging (exact sums against the CAS running
-    /// mean), peer (GPU, CPU reference and Open3D voxelizers side by side).
+    /// mean), peer (GPU, CPU reference and Open3D voxelizers side by side), radiance (the frame
+    /// with its radiance rounded to RGBA8 or R11G11B10F against the stored RGBA16F; not in the
+    /// default list).
     #[arg(long, value_delimiter = ',', default_value = "passes,sweep,scaling,averaging,peer")]
     what: Vec<String>,
     /// Timed frames (and rebuilds) per setting after the warm-up.
@@ -39,8 +41,8 @@ pub struct BenchArgs {
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     for what in &args.what {
         anyhow::ensure!(
-            ["passes", "sweep", "scaling", "averaging", "peer"].contains(&what.as_str()),
-            "--what {what}: expected passes, sweep, scaling, averaging or peer"
+            ["passes", "sweep", "scaling", "averaging", "peer", "radiance"].contains(&what.as_str()),
+            "--what {what}: expected passes, sweep, scaling, averaging, peer or radiance"
         );
     }
     let (scene, _) = load_scene(args.view.scene.as_deref())?;
@@ -65,6 +67,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         scaling_max_resolution: wants("scaling").then_some(args.max_res),
         averaging_resolution: wants("averaging").then_some(args.peer_res.min(256)),
         peer_resolution: wants("peer").then_some(args.peer_res),
+        radiance_formats: wants("radiance"),
     };
     let context =
         Context::new(&ContextOptions { validation: false, ..Default::default() }).context("setting up Vulkan")?;
