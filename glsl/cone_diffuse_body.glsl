@@ -27,7 +27,6 @@ layout(set = 0, binding = 5) uniform sampler3D voxel_texture;
 layout(set = 0, binding = 6, rgba32f) uniform writeonly image2D diffuse_image;  // rgb indirect, a AO
 layout(set = 0, binding = 7) uniform sampler3D dynamic_texture;
 #ifdef VOXGI_STRUCTURE_OCTREE
-layout(set = 0, binding = 8) readonly buffer Nodes { uint nodes[]; };
 #include "cone_octree.glsl"
 #else
 #include "cone_dense.glsl"

@@ -2,6 +2,7 @@
 // `ConePush` in src/passes/cone_trace.rs.
 #ifndef VOXGI_CONE_PUSH
 #define VOXGI_CONE_PUSH
+#include "device_arrays.glsl"
 
 layout(push_constant) uniform ConePush {
     uint gather_radiance;  // diffuse: 0 AO only (voxel_texture holds opacity), 1 AO and indirect
@@ -13,6 +14,7 @@ layout(push_constant) uniform ConePush {
     uint dynamic_shift;    // the dynamic grid is 2^this times coarser than the static one
     uint pad1;
     uint pad2;
+    UintArray nodes;       // the octree's child words (octree variants only; see octree_nodes.glsl)
 } push;
 
 #define cone_faces push.faces

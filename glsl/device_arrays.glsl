@@ -1,9 +1,9 @@
 // Arrays that shaders reach through buffer device addresses (GL_EXT_buffer_reference) instead of
 // descriptors. A descriptor addresses at most maxStorageBufferRange (128 MiB on lavapipe, the
 // minimum Vulkan allows); an address reaches the whole buffer, so the arrays that grow with a
-// scene's triangles and nodes (the fragment list, the octree's per-node values, cells and
+// scene's triangles and nodes (the fragment list, the octree's child words, values, cells and
 // opacity, its leaf accumulators and per-fragment nodes, and the octree's radiance) are passed as
-// addresses and are bounded only by the buffer size. The 4-byte child words stay a descriptor that every tracing pass binds.
+// addresses and are bounded only by the buffer size.
 #ifndef VOXGI_DEVICE_ARRAYS
 #define VOXGI_DEVICE_ARRAYS
 #extension GL_EXT_buffer_reference : require
@@ -13,7 +13,8 @@ layout(buffer_reference, std430, buffer_reference_align = 16) buffer FragmentArr
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer Uvec4Array { uvec4 at[]; };
 layout(buffer_reference, std430, buffer_reference_align = 8) buffer Uvec2Array { uvec2 at[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer Vec4Array { vec4 at[]; };
-// Coherent: the leaf accumulators are summed with atomics and a compare-and-swap loop.
+// Coherent: the leaf accumulators are summed with atomics and a compare-and-swap loop, and the
+// build flags child words with atomics.
 layout(buffer_reference, std430, buffer_reference_align = 4) coherent buffer UintArray { uint at[]; };
 
 #endif

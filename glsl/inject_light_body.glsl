@@ -26,8 +26,7 @@ layout(set = 0, binding = 9) buffer SumWeight { float sum_weight[]; };
 
 #ifdef VOXGI_STRUCTURE_OCTREE
 #include "octree_types.glsl"
-layout(set = 0, binding = 10) readonly buffer Nodes { uint nodes[]; };
-layout(set = 0, binding = 11) readonly buffer State { OctreeState state; };
+layout(set = 0, binding = 10) readonly buffer State { OctreeState state; };
 #include "octree_nodes.glsl"
 
 // The accumulator slot of an occupied leaf voxel, or INVALID_NODE.

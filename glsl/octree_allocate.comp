@@ -10,16 +10,16 @@ void main() {
         return;
     }
     uint node = level.first_node + gl_GlobalInvocationID.x;
-    if ((nodes[node] & VOXGI_NODE_FLAG) == 0u) {
+    if ((push.nodes.at[node] & VOXGI_NODE_FLAG) == 0u) {
         return;
     }
     uint tile = atomicAdd(state.tile_count, 1u);
     if (tile >= push.tile_capacity) {
-        nodes[node] = 0u;
+        push.nodes.at[node] = 0u;
         return;
     }
     uint first_child = 1u + 8u * tile;
-    nodes[node] = first_child;
+    push.nodes.at[node] = first_child;
     uvec3 cell = unpack_cell(push.node_cells.at[node]);
     for (uint octant = 0u; octant < 8u; ++octant) {
         push.node_cells.at[first_child + octant] = pack_cell(cell * 2u + octant_offset(octant));

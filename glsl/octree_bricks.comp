@@ -37,7 +37,7 @@ void main() {
 
     // The 27 samples read the 4^3 cells of the level below around this node (its own 8
     // children and a ring of its neighbours'): fetch each once.
-    uint first_child = nodes[node] & ~VOXGI_NODE_FLAG;
+    uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
     vec4 albedo_of[64];
     uvec2 opacity_of[64];
     vec4 emission_of[64];

@@ -23,6 +23,7 @@ layout(push_constant) uniform OctreePush {
     uint pad1;
     uint pad2;
     // The arrays that grow with the scene, by address (see device_arrays.glsl):
+    UintArray nodes;            // child words (see octree_nodes.glsl)
     FragmentArray fragments;    // the voxelizer's fragment list
     // Per fragment: the node it lies in on the level the last flag pass worked on, so that
     // each level's pass steps one level down instead of walking from the root.
@@ -42,8 +43,7 @@ layout(push_constant) uniform OctreePush {
 } push;
 
 layout(set = 0, binding = 0) buffer VoxelizeStatsBlock { VoxelizeStats voxelize_stats; };
-layout(set = 0, binding = 1) coherent buffer Nodes { uint nodes[]; };
-layout(set = 0, binding = 2) coherent buffer State { OctreeState state; };
+layout(set = 0, binding = 1) coherent buffer State { OctreeState state; };
 
 #include "octree_nodes.glsl"
 
@@ -57,7 +57,7 @@ uint step_down(uint parent, uvec3 v, uint level) {
     if (parent == INVALID_NODE) {
         return INVALID_NODE;
     }
-    uint first_child = nodes[parent] & ~VOXGI_NODE_FLAG;
+    uint first_child = push.nodes.at[parent] & ~VOXGI_NODE_FLAG;
     if (first_child == 0u) {
         return INVALID_NODE;
     }

@@ -13,7 +13,7 @@ void main() {
     push.fragment_nodes.at[i] = node;
     // Most fragments find their node already flagged near the root: reading first spares the
     // atomic (and its contention) for all but the first few.
-    if (node != INVALID_NODE && (nodes[node] & VOXGI_NODE_FLAG) == 0u) {
-        atomicOr(nodes[node], VOXGI_NODE_FLAG);
+    if (node != INVALID_NODE && (push.nodes.at[node] & VOXGI_NODE_FLAG) == 0u) {
+        atomicOr(push.nodes.at[node], VOXGI_NODE_FLAG);
     }
 }

@@ -10,7 +10,7 @@ void main() {
         return;
     }
     uint node = level.first_node + gl_GlobalInvocationID.x;
-    nodes[node] = 0u;
+    push.nodes.at[node] = 0u;
     push.node_values.at[node] = uvec4(0u);
     push.node_opacity.at[node] = uvec2(0u);
     uint leaf = gl_GlobalInvocationID.x;

@@ -13,7 +13,7 @@ void main() {
         return;
     }
     uint node = level.first_node + gl_GlobalInvocationID.x;
-    uint first_child = nodes[node] & ~VOXGI_NODE_FLAG;
+    uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
     if (first_child == 0u) {
         push.node_opacity.at[node] = uvec2(0u);
         return;  // empty, or an unfinished path after an overflow: stays zero

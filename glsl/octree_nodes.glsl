@@ -1,8 +1,8 @@
-// Addressing in the sparse voxel octree, for any pass that declares the child words
-// `uint nodes[]` before including this: cells, tiles and bricks. Node 0 is the root; every other
-// node lives in a tile of 8 siblings in octant order (x | y << 1 | z << 2); a node's child word
-// is 0 without children, else the index of its first child (VOXGI_NODE_FLAG marks a node the
-// build is subdividing).
+// Addressing in the sparse voxel octree, for any pass whose push block `push` holds the child
+// words as `UintArray nodes` (see device_arrays.glsl): cells, tiles and bricks. Node 0 is the
+// root; every other node lives in a tile of 8 siblings in octant order (x | y << 1 | z << 2);
+// a node's child word is 0 without children, else the index of its first child
+// (VOXGI_NODE_FLAG marks a node the build is subdividing).
 #ifndef VOXGI_OCTREE_NODES
 #define VOXGI_OCTREE_NODES
 
@@ -30,7 +30,7 @@ uvec3 octant_offset(uint octant) {
 uint find_cell(uvec3 cell, uint level) {
     uint node = 0u;
     for (uint l = 0u; l < level && l < VOXGI_OCTREE_MAX_LEVELS; ++l) {
-        uint child = nodes[node] & ~VOXGI_NODE_FLAG;
+        uint child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
         if (child == 0u) {
             return INVALID_NODE;
         }

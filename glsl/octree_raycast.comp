@@ -26,12 +26,12 @@ struct RaycastHit {
 layout(push_constant) uniform RaycastPush {
     uint ray_count;
     uint leaf_level;
+    UintArray nodes;
     Uvec4Array node_values;
 } push;
 
-layout(set = 0, binding = 0) readonly buffer Nodes { uint nodes[]; };
-layout(set = 0, binding = 1) readonly buffer Rays { RaycastRay rays[]; };
-layout(set = 0, binding = 2) writeonly buffer Hits { RaycastHit hits[]; };
+layout(set = 0, binding = 0) readonly buffer Rays { RaycastRay rays[]; };
+layout(set = 0, binding = 1) writeonly buffer Hits { RaycastHit hits[]; };
 
 #include "octree_trace.glsl"
 

@@ -1,6 +1,6 @@
 // Ray casting through the sparse voxel octree, for any pass that includes it. The includer
-// declares `uint nodes[]` (child words) and a push block `push` whose `Uvec4Array node_values`
-// holds the node values (w = occupied leaves below; see device_arrays.glsl).
+// declares a push block `push` holding the child words as `UintArray nodes` and the node values
+// as `Uvec4Array node_values` (w = occupied leaves below; see device_arrays.glsl).
 //
 // The ray is in grid units: the octree spans [0, resolution]^3. Traversal keeps the current cell
 // as integer coordinates on its level and the node path in a fixed stack, so it never
@@ -111,7 +111,7 @@ TraceResult trace_octree(vec3 origin, vec3 direction, uint target_level, uint le
             uvec3 upper = uvec3(mix(vec3(moving_into), vec3(coming_from), use_from));
             upper = min(upper, uvec3(1u));
             cell = cell * 2u + upper;
-            uint first_child = nodes[node] & ~VOXGI_NODE_FLAG;
+            uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
             level += 1u;
             stack[level] = first_child + (upper.x | (upper.y << 1u) | (upper.z << 2u));
             continue;
@@ -133,7 +133,7 @@ TraceResult trace_octree(vec3 origin, vec3 direction, uint target_level, uint le
             bool forward = positive[axis];
             if ((forward && bit == 0u) || (!forward && bit == 1u)) {
                 cell[axis] = forward ? cell[axis] + 1u : cell[axis] - 1u;
-                uint first_sibling = nodes[stack[level - 1u]] & ~VOXGI_NODE_FLAG;
+                uint first_sibling = push.nodes.at[stack[level - 1u]] & ~VOXGI_NODE_FLAG;
                 uvec3 octant = cell & 1u;
                 stack[level] = first_sibling + (octant.x | (octant.y << 1u) | (octant.z << 2u));
                 break;

@@ -14,7 +14,7 @@ void main() {
         return;
     }
     ivec3 cell = ivec3(unpack_cell(push.node_cells.at[node]));
-    uint first_child = nodes[node] & ~VOXGI_NODE_FLAG;
+    uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
     uint below = push.level + 1u;
     // The 4^3 cells of the level below around this node: its own 8 children and a ring of
     // its neighbours' children, each looked up once.

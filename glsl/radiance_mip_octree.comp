@@ -9,7 +9,7 @@ void main() {
     if (node == INVALID_NODE) {
         return;
     }
-    uint first_child = nodes[node] & ~VOXGI_NODE_FLAG;
+    uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
     for (uint face = 0u; face < push.faces; ++face) {
         vec4 children[8];
         for (uint c = 0u; c < 8u; ++c) {

@@ -7,13 +7,12 @@
 #include "octree_types.glsl"
 #include "radiance_types.glsl"
 
-layout(set = 0, binding = 0) readonly buffer Nodes { uint nodes[]; };
-layout(set = 0, binding = 1) readonly buffer State { OctreeState state; };
-layout(set = 0, binding = 2) readonly buffer SumRed { float sum_red[]; };
-layout(set = 0, binding = 3) readonly buffer SumGreen { float sum_green[]; };
-layout(set = 0, binding = 4) readonly buffer SumBlue { float sum_blue[]; };
-layout(set = 0, binding = 5) readonly buffer SumWeight { float sum_weight[]; };
-layout(set = 0, binding = 6, rgba16f) uniform writeonly image3D radiance_bricks;
+layout(set = 0, binding = 0) readonly buffer State { OctreeState state; };
+layout(set = 0, binding = 1) readonly buffer SumRed { float sum_red[]; };
+layout(set = 0, binding = 2) readonly buffer SumGreen { float sum_green[]; };
+layout(set = 0, binding = 3) readonly buffer SumBlue { float sum_blue[]; };
+layout(set = 0, binding = 4) readonly buffer SumWeight { float sum_weight[]; };
+layout(set = 0, binding = 5, rgba16f) uniform writeonly image3D radiance_bricks;
 
 #include "octree_nodes.glsl"
 

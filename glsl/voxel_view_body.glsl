@@ -20,7 +20,6 @@ layout(set = 0, binding = 2, rgba32f) uniform writeonly image2D linear_image;
 layout(set = 0, binding = 3, rgba8) uniform writeonly image2D display_image;
 layout(set = 0, binding = 4) uniform sampler3D dynamic_texture;
 #ifdef VOXGI_STRUCTURE_OCTREE
-layout(set = 0, binding = 5) readonly buffer Nodes { uint nodes[]; };
 #include "cone_octree.glsl"
 #else
 #include "cone_dense.glsl"

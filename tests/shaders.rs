@@ -168,6 +168,7 @@ fn rust_structs_match_their_glsl_twins() {
                 brick_flags,
                 pad1,
                 pad2,
+                nodes,
                 fragments,
                 fragment_nodes,
                 node_values,
@@ -180,7 +181,7 @@ fn rust_structs_match_their_glsl_twins() {
         ),
         ("RaycastRay", rust_layout!(RaycastRay, origin, level, direction, max_t)),
         ("RaycastHit", rust_layout!(RaycastHit, t, node, level, steps, cell_x, cell_y, cell_z, exhausted)),
-        ("RaycastPush", rust_layout!(RaycastPush, ray_count, leaf_level, node_values)),
+        ("RaycastPush", rust_layout!(RaycastPush, ray_count, leaf_level, nodes, node_values)),
         ("DenseMipPush", rust_layout!(DenseMipPush, level, leaf_level, running_mean, pad0)),
         ("DenseOpacityPush", rust_layout!(DenseOpacityPush, level, leaf_level, face, pad0)),
         (
@@ -255,6 +256,7 @@ fn rust_structs_match_their_glsl_twins() {
                 face,
                 running_mean,
                 radiance_scale,
+                nodes,
                 node_values,
                 node_cells,
                 leaf_radiance,
@@ -274,7 +276,8 @@ fn rust_structs_match_their_glsl_twins() {
                 dynamic_opacity_only,
                 dynamic_shift,
                 pad1,
-                pad2
+                pad2,
+                nodes
             ),
         ),
     ];

@@ -183,6 +183,8 @@ pub struct ConePush {
     pub pad1: u32,
     /// Padding to the GLSL twin's size.
     pub pad2: u32,
+    /// Device address of the octree's child words (0 for the dense lattice).
+    pub nodes: u64,
 }
 
 impl ConePush {
@@ -195,6 +197,7 @@ impl ConePush {
             dynamic_faces: structure.dynamic.map_or(0, |d| d.faces),
             dynamic_opacity_only: u32::from(structure.dynamic.is_some_and(|d| d.opacity_only)),
             dynamic_shift: structure.dynamic.map_or(0, |d| d.shift),
+            nodes: structure.octree.map_or(0, Octree::node_address),
             ..Default::default()
         }
     }
@@ -273,8 +276,9 @@ impl<'a> TracedStructure<'a> {
         uses
     }
 
-    /// `descriptors`, then the structure, the outputs, the dynamic lattice (or `stand_in`) and
-    /// the octree's nodes: the binding order of every cone-tracing shader.
+    /// `descriptors`, then the structure, the outputs and the dynamic lattice (or `stand_in`):
+    /// the binding order of every cone-tracing shader (the octree's child words go by address,
+    /// in [`ConePush`]).
     pub(crate) fn descriptors(
         &self,
         mut descriptors: Vec<Descriptor<'a>>,
@@ -287,9 +291,6 @@ impl<'a> TracedStructure<'a> {
             Some(dynamic) => Descriptor::Sampled(dynamic.image, dynamic.sampler),
             None => Descriptor::Sampled(&stand_in.image, stand_in.sampler),
         });
-        if let Some(octree) = self.octree {
-            descriptors.push(Descriptor::Storage(octree.node_buffer()));
-        }
         descriptors
     }
 
@@ -316,8 +317,7 @@ impl ConeTracePass {
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let uniform = vk::DescriptorType::UNIFORM_BUFFER;
         let mut objects = PassObjects::new(gpu);
-        // Binding 7 is the dynamic objects' lattice; binding 8 (the octree's nodes) serves the
-        // octree variants only.
+        // Binding 7 is the dynamic objects' lattice.
         let set = |objects: &mut PassObjects, second: vk::DescriptorType| {
             let bindings = compute_bindings(&[
                 uniform,
@@ -328,7 +328,6 @@ impl ConeTracePass {
                 sampled,
                 vk::DescriptorType::STORAGE_IMAGE,
                 sampled,
-                vk::DescriptorType::STORAGE_BUFFER,
             ]);
             objects.push_set_layout(&bindings)
         };

@@ -47,7 +47,7 @@ impl InjectPass {
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let mut objects = PassObjects::new(gpu);
         let common = [storage, storage, sampled, sampled, sampled, storage, storage, storage, storage, storage];
-        let octree_bindings = compute_bindings(&[&common[..], &[storage; 2]].concat());
+        let octree_bindings = compute_bindings(&[&common[..], &[storage]].concat());
         let dense_bindings = compute_bindings(&[&common[..], &[vk::DescriptorType::STORAGE_IMAGE]].concat());
         let push = size_of::<RadiancePush>() as u32;
         let octree_set = objects.push_set_layout(&octree_bindings)?;
@@ -124,11 +124,9 @@ impl InjectPass {
             let mut push = push;
             let pipeline = match target {
                 RadianceTarget::Octree { octree, .. } => {
+                    push.nodes = octree.node_address();
                     push.node_values = octree.node_value_address();
-                    descriptors.extend([
-                        Descriptor::Storage(octree.node_buffer()),
-                        Descriptor::Storage(octree.state_buffer()),
-                    ]);
+                    descriptors.extend([Descriptor::Storage(octree.state_buffer())]);
                     self.octree
                 }
                 RadianceTarget::Dense { voxels, .. } => {

@@ -85,6 +85,8 @@ pub struct OctreePush {
     pub pad1: u32,
     /// Padding to the GLSL twin's size.
     pub pad2: u32,
+    /// Device address of the child words.
+    pub nodes: u64,
     /// Device address of the fragment list.
     pub fragments: u64,
     /// Device address of the per-fragment nodes.
@@ -107,6 +109,7 @@ pub struct OctreePush {
 /// glsl/device_arrays.glsl): every pass that reads them gets them in its push constants.
 #[derive(Clone, Copy, Debug)]
 struct OctreeAddresses {
+    nodes: u64,
     fragments: u64,
     fragment_nodes: u64,
     node_values: u64,
@@ -275,13 +278,16 @@ impl OctreeBuilder {
 /// Bytes of a node's child word.
 const CHILD_WORD_BYTES: u64 = 4;
 
+/// Bytes of a node's values (four RGBA8 or count words).
+const NODE_VALUE_BYTES: u64 = 16;
+
 /// Bytes per node: the child word, four value words, the packed cell coordinates and the
 /// directional opacity.
 pub const NODE_BYTES: u64 = 4 + 16 + 4 + 8;
 
-/// Storage buffers of the build's descriptor set (see octree_common.glsl); the other arrays are
-/// reached by address.
-const BINDINGS: u32 = 3;
+/// Storage buffers of the build's descriptor set (see octree_common.glsl); the arrays are reached
+/// by address.
+const BINDINGS: u32 = 2;
 
 impl Octree {
     /// Allocates an octree with room for `tile_capacity` tiles and `leaf_capacity` leaves over
@@ -308,20 +314,16 @@ impl Octree {
         let node_capacity = 1 + 8 * u64::from(tile_capacity);
         let leaf_bytes = |words: u32| u64::from(leaf_capacity).max(1) * u64::from(words) * 4;
         let fragment_node_bytes = u64::from(fragment_capacity).max(1) * 4;
-        // Every tracing pass binds the child words: they alone limit the nodes to the range.
-        gpu.check_storage_range("octree child words in bytes", node_capacity * CHILD_WORD_BYTES)?;
         for (what, bytes) in [
-            ("octree node values in bytes", node_capacity * 16),
+            ("octree node values in bytes", node_capacity * NODE_VALUE_BYTES),
             ("octree node opacity in bytes", node_capacity * 8),
             ("octree leaf accumulator in bytes", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS)),
             ("octree fragment nodes in bytes", fragment_node_bytes),
         ] {
             gpu.check_buffer_size(what, bytes)?;
         }
-        let storage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
-        let nodes =
-            Buffer::new(gpu, "octree nodes", node_capacity * CHILD_WORD_BYTES, storage, MemoryLocation::GpuOnly)?;
-        let values = Buffer::device_array(gpu, "octree values", node_capacity * 16)?;
+        let nodes = Buffer::device_array(gpu, "octree nodes", node_capacity * CHILD_WORD_BYTES)?;
+        let values = Buffer::device_array(gpu, "octree values", node_capacity * NODE_VALUE_BYTES)?;
         let cells = Buffer::device_array(gpu, "octree node cells", node_capacity * 4)?;
         let opacity = Buffer::device_array(gpu, "octree node opacity", node_capacity * 8)?;
         let leaf_count_albedo =
@@ -330,6 +332,7 @@ impl Octree {
         let fragment_nodes = Buffer::device_array(gpu, "octree fragment nodes", fragment_node_bytes)?;
         let leaf_emission = Buffer::device_array(gpu, "octree leaf emission", leaf_bytes(LEAF_SUM_WORDS))?;
         let addresses = OctreeAddresses {
+            nodes: nodes.device_address()?,
             fragments: fragment_list.device_address()?,
             fragment_nodes: fragment_nodes.device_address()?,
             node_values: values.device_address()?,
@@ -373,7 +376,7 @@ impl Octree {
             set: vk::DescriptorSet::null(),
         };
         octree.set = allocate_sets(device, pool, &[builder.set_layout])?[0];
-        let buffers = [voxels.stats_buffer(), &octree.nodes, &octree.state];
+        let buffers = [voxels.stats_buffer(), &octree.state];
         write_storage_buffers(device, octree.set, &buffers);
         Ok(octree)
     }
@@ -391,6 +394,7 @@ impl Octree {
             brick_flags,
             pad1: 0,
             pad2: 0,
+            nodes: a.nodes,
             fragments: a.fragments,
             fragment_nodes: a.fragment_nodes,
             node_values: a.node_values,
@@ -402,8 +406,13 @@ impl Octree {
         }
     }
 
-    /// Device address of the node values, for passes that read them (see
+    /// Device address of the child words, for passes that traverse the octree (see
     /// glsl/device_arrays.glsl).
+    pub fn node_address(&self) -> u64 {
+        self.addresses.nodes
+    }
+
+    /// Device address of the node values, for passes that read them.
     pub fn node_value_address(&self) -> u64 {
         self.addresses.node_values
     }
@@ -413,10 +422,10 @@ impl Octree {
         self.addresses.node_cells
     }
 
-    /// The most nodes an octree can hold on `gpu`: tracing passes bind the child words as one
-    /// descriptor, so they must fit maxStorageBufferRange.
+    /// The most nodes an octree can hold on `gpu`: its largest per-node array, the values, must
+    /// fit one buffer.
     pub fn max_nodes(gpu: &Gpu) -> u64 {
-        u64::from(gpu.properties.limits.max_storage_buffer_range) / CHILD_WORD_BYTES
+        gpu.max_buffer_bytes / NODE_VALUE_BYTES
     }
 
     /// What every build step reads and writes.

@@ -52,6 +52,8 @@ pub struct RadiancePush {
     /// Radiance is stored multiplied by this (see [`crate::gi::radiance_scale`]), so that the
     /// brightest light lands near 1 in the half-float storage whatever its units.
     pub radiance_scale: f32,
+    /// Device address of the octree's child words (0 for the dense grid).
+    pub nodes: u64,
     /// Device address of the octree's node values (0 for the dense grid).
     pub node_values: u64,
     /// Device address of the octree's packed node cells (0 for the dense grid).
@@ -324,7 +326,7 @@ impl RadianceFilter {
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let image = vk::DescriptorType::STORAGE_IMAGE;
         let mut objects = PassObjects::new(gpu);
-        let octree_set = objects.push_set_layout(&compute_bindings(&[&[storage; 6][..], &[image]].concat()))?;
+        let octree_set = objects.push_set_layout(&compute_bindings(&[&[storage; 5][..], &[image]].concat()))?;
         let dense_set = objects.push_set_layout(&[
             binding(0, image, 1, compute),
             binding(1, image, 1, compute),
@@ -453,6 +455,7 @@ impl RadianceFilter {
         match target {
             RadianceTarget::Octree { octree, radiance } => {
                 let push = RadiancePush {
+                    nodes: octree.node_address(),
                     node_values: octree.node_value_address(),
                     node_cells: octree.node_cell_address(),
                     leaf_radiance: radiance.leaf_radiance.device_address()?,
@@ -469,7 +472,6 @@ impl RadianceFilter {
                 let level = if matches!(step, Step::Mip | Step::Bricks) { push.level } else { push.leaf_level };
                 list.pass(name, &uses, |cmd| {
                     let descriptors = [
-                        Descriptor::Storage(octree.node_buffer()),
                         Descriptor::Storage(octree.state_buffer()),
                         Descriptor::Storage(accumulators[0]),
                         Descriptor::Storage(accumulators[1]),

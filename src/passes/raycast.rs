@@ -74,6 +74,8 @@ pub struct RaycastPush {
     pub ray_count: u32,
     /// log2 of the grid resolution.
     pub leaf_level: u32,
+    /// Device address of the octree's child words.
+    pub nodes: u64,
     /// Device address of the octree's node values.
     pub node_values: u64,
 }
@@ -92,7 +94,7 @@ impl OctreeRaycaster {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let compute = vk::ShaderStageFlags::COMPUTE;
         let mut objects = PassObjects::new(gpu);
-        let bindings: Vec<_> = (0..3).map(|i| binding(i, vk::DescriptorType::STORAGE_BUFFER, 1, compute)).collect();
+        let bindings: Vec<_> = (0..2).map(|i| binding(i, vk::DescriptorType::STORAGE_BUFFER, 1, compute)).collect();
         let set_layout = objects.set_layout(&bindings)?;
         let layout = objects.compute_layout(&[set_layout], size_of::<RaycastPush>() as u32)?;
         let pipeline = objects.compute(layout, shaders::OCTREE_RAYCAST_COMP)?;
@@ -110,15 +112,16 @@ impl OctreeRaycaster {
         let pool = descriptor_pool(
             device,
             1,
-            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 3 }],
+            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 }],
         )?;
         let result = (|| {
             let set = allocate_sets(device, pool, &[self.set_layout])?[0];
-            let buffers = [octree.node_buffer(), &ray_buffer, &hit_buffer];
+            let buffers = [&ray_buffer, &hit_buffer];
             write_storage_buffers(device, set, &buffers);
             let push = RaycastPush {
                 ray_count: rays.len() as u32,
                 leaf_level: octree.leaf_level,
+                nodes: octree.node_address(),
                 node_values: octree.node_value_address(),
             };
             let groups = (rays.len() as u32).div_ceil(crate::gpu_constants::OCTREE_WORKGROUP_SIZE);

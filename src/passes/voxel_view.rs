@@ -27,15 +27,13 @@ impl VoxelViewPass {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         use vk::DescriptorType as D;
         let mut objects = PassObjects::new(gpu);
-        // Binding 4 is the dynamic objects' lattice; binding 5 (the octree's nodes) serves the
-        // octree variant only.
+        // Binding 4 is the dynamic objects' lattice.
         let set = objects.push_set_layout(&compute_bindings(&[
             D::UNIFORM_BUFFER,
             D::COMBINED_IMAGE_SAMPLER,
             D::STORAGE_IMAGE,
             D::STORAGE_IMAGE,
             D::COMBINED_IMAGE_SAMPLER,
-            D::STORAGE_BUFFER,
         ]))?;
         let layout = objects.compute_layout(&[set], size_of::<ConePush>() as u32)?;
         let pipelines = [
