@@ -13,6 +13,8 @@ layout(buffer_reference, std430, buffer_reference_align = 16) buffer FragmentArr
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer Uvec4Array { uvec4 at[]; };
 layout(buffer_reference, std430, buffer_reference_align = 8) buffer Uvec2Array { uvec2 at[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer Vec4Array { vec4 at[]; };
+layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer FloatArray { float at[]; };
+layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer IndexArray { uint at[]; };
 // Coherent: the leaf accumulators are summed with atomics and a compare-and-swap loop, and the
 // build flags child words with atomics.
 layout(buffer_reference, std430, buffer_reference_align = 4) coherent buffer UintArray { uint at[]; };

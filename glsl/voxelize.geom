@@ -29,61 +29,30 @@ const float ENLARGE_EPSILON_PX = 1.0 / 64.0;
 const float ENLARGE_SPIKE_LIMIT_PX = 4096.0;
 
 // Output values are undefined after EmitVertex, so every vertex writes them all again.
-vec3 triangle_position[3];
-vec3 triangle_normal[3];
-vec2 triangle_uv[3];
-vec4 triangle_bounds;
-uint triangle_axis;
-float triangle_uv_density;
+VoxelTriangle triangle;
 
 void emit(vec2 pixel_position) {
-    for (int i = 0; i < 3; ++i) {
-        g_position[i] = triangle_position[i];
-        g_normal[i] = triangle_normal[i];
-        g_uv[i] = triangle_uv[i];
-    }
-    g_bounds = triangle_bounds;
-    g_axis = triangle_axis;
-    g_uv_area_per_grid_area = triangle_uv_density;
+    g_position = triangle.position;
+    g_normal = triangle.normal;
+    g_uv = triangle.uv;
+    g_bounds = triangle.bounds;
+    g_axis = triangle.axis;
+    g_uv_area_per_grid_area = triangle.uv_area_per_grid_area;
     float scale = 2.0 / float(params.resolution);
     gl_Position = vec4(pixel_position * scale - 1.0, 0.5, 1.0);
     EmitVertex();
 }
 
-float cross2(vec2 a, vec2 b) {
-    return a.x * b.y - a.y * b.x;
-}
-
 void main() {
-    vec3 n = cross(v_grid_position[1] - v_grid_position[0], v_grid_position[2] - v_grid_position[0]);
-    float n2 = dot(n, n);
-    // Written as a negated comparison so that a NaN normal is dropped too.
-    if (!(n2 > 0.0) || isinf(n2)) {
+    VoxelTriangle t;
+    if (!setup_triangle(v_grid_position, v_normal, v_uv, t)) {
         atomicAdd(stats.zero_area_triangles, 1u);
         return;
     }
-    // Largest |n| component; ties go to the lower axis index so the choice is deterministic.
-    vec3 an = abs(n);
-    uint axis = (an.x >= an.y && an.x >= an.z) ? 0u : (an.y >= an.z ? 1u : 2u);
-
-    vec3 p[3];
-    vec2 q[3];
-    for (int i = 0; i < 3; ++i) {
-        p[i] = to_axis_frame(v_grid_position[i], axis);
-        q[i] = p[i].xy;
-    }
-    vec2 lo = min(q[0], min(q[1], q[2]));
-    vec2 hi = max(q[0], max(q[1], q[2]));
-
-    float uv_area = abs(cross2(v_uv[1] - v_uv[0], v_uv[2] - v_uv[0]));
-    for (int i = 0; i < 3; ++i) {
-        triangle_position[i] = p[i];
-        triangle_normal[i] = v_normal[i];
-        triangle_uv[i] = v_uv[i];
-    }
-    triangle_bounds = vec4(lo, hi);
-    triangle_axis = axis;
-    triangle_uv_density = uv_area / sqrt(n2);
+    triangle = t;
+    vec2 q[3] = vec2[3](t.position[0].xy, t.position[1].xy, t.position[2].xy);
+    vec2 lo = t.bounds.xy;
+    vec2 hi = t.bounds.zw;
 
     float orientation = cross2(q[1] - q[0], q[2] - q[0]) >= 0.0 ? 1.0 : -1.0;
     vec2 edge_normal[3];

@@ -14,15 +14,17 @@ struct VoxelizeParams {
     uint output_kind;      // VOXGI_OUTPUT_DENSE or VOXGI_OUTPUT_FRAGMENTS
     uint fragment_capacity;  // records the fragment list holds; later ones are only counted
     FragmentArray fragments; // the fragment list (VOXGI_OUTPUT_FRAGMENTS only)
+    FloatArray vertices;     // the scene's vertices (VOXGI_VERTEX_FLOATS each) and indices,
+    IndexArray indices;      // for the compute path
 };
 
 layout(push_constant) uniform VoxelizePush {
     mat4 model_to_grid;    // node transform followed by world-to-grid
     vec4 normal_to_world[3];  // columns of the inverse-transpose of the node transform
     uint material_index;
-    uint pad0;
-    uint pad1;
-    uint pad2;
+    uint first_index;      // compute path: the draw's first index, triangles and vertex offset
+    uint triangle_count;
+    int vertex_offset;
 } push;
 
 // The projection frame of a dominant axis: xy is the rasterised plane, z the depth.
@@ -36,4 +38,41 @@ ivec3 from_axis_frame(ivec3 p, uint axis) {
 
 vec3 from_axis_frame(vec3 p, uint axis) {
     return axis == 0u ? p.zxy : (axis == 1u ? p.yzx : p);
+}
+
+// A triangle ready to voxelize: in its dominant axis's frame, grid units.
+struct VoxelTriangle {
+    vec3 position[3];   // axis frame: xy the projected plane, z the depth
+    vec3 normal[3];     // world frame
+    vec2 uv[3];
+    vec4 bounds;        // projected triangle's box: min.xy, max.xy
+    uint axis;          // the dominant axis (0 x, 1 y, 2 z)
+    float uv_area_per_grid_area;
+};
+
+float cross2(vec2 a, vec2 b) {
+    return a.x * b.y - a.y * b.x;
+}
+
+// Chooses the dominant axis of a triangle given in grid units and projects it; false for a
+// triangle of zero or non-finite area (which both paths drop and count).
+bool setup_triangle(vec3 grid_position[3], vec3 normal[3], vec2 uv[3], out VoxelTriangle t) {
+    vec3 n = cross(grid_position[1] - grid_position[0], grid_position[2] - grid_position[0]);
+    float n2 = dot(n, n);
+    // Written as a negated comparison so that a NaN normal is dropped too.
+    if (!(n2 > 0.0) || isinf(n2)) {
+        return false;
+    }
+    // Largest |n| component; ties go to the lower axis index so the choice is deterministic.
+    vec3 an = abs(n);
+    t.axis = (an.x >= an.y && an.x >= an.z) ? 0u : (an.y >= an.z ? 1u : 2u);
+    for (int i = 0; i < 3; ++i) {
+        t.position[i] = to_axis_frame(grid_position[i], t.axis);
+        t.normal[i] = normal[i];
+        t.uv[i] = uv[i];
+    }
+    vec2 q0 = t.position[0].xy, q1 = t.position[1].xy, q2 = t.position[2].xy;
+    t.bounds = vec4(min(q0, min(q1, q2)), max(q0, max(q1, q2)));
+    t.uv_area_per_grid_area = abs(cross2(uv[1] - uv[0], uv[2] - uv[0])) / sqrt(n2);
+    return true;
 }

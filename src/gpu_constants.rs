@@ -44,6 +44,20 @@ pub const OUTPUT_DENSE_RUNNING_MEAN: u32 = 2;
 /// and counted in `count_saturated`.
 pub const RUNNING_MEAN_COUNT_LIMIT: u32 = 255;
 
+/// Invocations per workgroup of the triangle-parallel voxelizer: one triangle each (a multiple
+/// of every common subgroup size).
+pub const VOXELIZE_GROUP_SIZE: u32 = 64;
+
+/// The compute voxelizer splits each triangle's pixel columns into tiles of this many columns
+/// per side, one invocation per triangle and tile: lavapipe (llvmpipe) ends any shader loop
+/// after 65,535 iterations in all, and 8 x 8 columns of at most MAX_COLUMN_VOXELS voxels each
+/// stay two orders of magnitude below that; a real GPU balances its work better that way too.
+pub const VOXELIZE_TILE: u32 = 8;
+
+/// A scene vertex as the compute voxelizer reads it: position, normal and uv, 8 floats
+/// (`scene::Vertex`, checked at compile time).
+pub const VERTEX_FLOATS: u32 = 8;
+
 /// Voxel-fragment positions pack x, y and z into 10 bits each.
 pub const FRAGMENT_POSITION_BITS: u32 = 10;
 
@@ -197,6 +211,8 @@ pub fn glsl_header() -> String {
         ("OUTPUT_DENSE_RUNNING_MEAN", OUTPUT_DENSE_RUNNING_MEAN),
         ("RUNNING_MEAN_COUNT_LIMIT", RUNNING_MEAN_COUNT_LIMIT),
         ("FRAGMENT_POSITION_BITS", FRAGMENT_POSITION_BITS),
+        ("VERTEX_FLOATS", VERTEX_FLOATS),
+        ("VOXELIZE_TILE", VOXELIZE_TILE),
         ("OCTREE_WORKGROUP_SIZE", OCTREE_WORKGROUP_SIZE),
         ("OCTREE_MAX_LEVELS", OCTREE_MAX_LEVELS),
         ("NODE_FLAG", NODE_FLAG),
@@ -248,6 +264,7 @@ pub fn glsl_header() -> String {
     // LocalSizeId, which needs maintenance4.
     text.push_str(&format!("#define VOXGI_OCTREE_LOCAL_SIZE {OCTREE_WORKGROUP_SIZE}\n"));
     text.push_str(&format!("#define VOXGI_PIXEL_GROUP_EDGE {PIXEL_GROUP_EDGE}\n"));
+    text.push_str(&format!("#define VOXGI_VOXELIZE_GROUP_SIZE {VOXELIZE_GROUP_SIZE}\n"));
     for (name, value) in floats {
         // {:e} keeps every digit of the f32 and always reads back as a float literal.
         text.push_str(&format!("#define VOXGI_{name} {value:e}\n"));

@@ -16,16 +16,17 @@ use crate::grid::Grid;
 use crate::passes::bricks::{BrickBuilder, BrickPool};
 use crate::passes::inject::InjectStats;
 use crate::passes::octree::{Octree, OctreeData};
-use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelizeStats, Voxelizer};
+use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelPath, VoxelizeStats, Voxelizer};
 use crate::scene::{Camera, GpuScene, Scene};
-use crate::vk::{Gpu, PassRecord, PassTiming, Profiler, host_timings, record_and_wait, record_host_timed};
+use crate::vk::{Gpu, PassList, PassRecord, PassTiming, Profiler, host_timings, record_and_wait, record_host_timed};
 use crate::voxels::VoxelData;
 
 pub use crate::gi::OctreeCapacities;
 
 /// A timed dense voxelization and its result.
 pub struct VoxelizeReport {
-    /// Median GPU time of each pass over the timed runs.
+    /// Median time of each pass over the timed runs: GPU timestamps, or on a software device
+    /// (whose timestamps miss compute work) host wall clock with each pass submitted alone.
     pub timings: Vec<PassTiming>,
     /// Timed runs after the warm-up.
     pub runs: u32,
@@ -49,6 +50,19 @@ pub fn run_voxelization(
     attributes: Attributes,
     runs: u32,
 ) -> Result<VoxelizeReport> {
+    run_voxelization_on(gpu, scene, grid, mode, attributes, runs, VoxelPath::GeometryShader)
+}
+
+/// Like [`run_voxelization`], through `path`.
+pub fn run_voxelization_on(
+    gpu: &Arc<Gpu>,
+    scene: &Scene,
+    grid: Grid,
+    mode: VoxelMode,
+    attributes: Attributes,
+    runs: u32,
+    path: VoxelPath,
+) -> Result<VoxelizeReport> {
     let started = Instant::now();
     let gpu_scene = GpuScene::upload(gpu, scene)?;
     let upload_seconds = started.elapsed().as_secs_f64();
@@ -57,9 +71,15 @@ pub fn run_voxelization(
     let mut profiler = Profiler::new(gpu)?;
     let mut samples: Vec<Vec<PassTiming>> = Vec::new();
     for run in 0..=runs.max(1) {
-        record_and_wait(gpu, &mut profiler, |list| voxelizer.record(list, &gpu_scene, &target))?;
+        let record = |list: &mut PassList<'_>| voxelizer.record_path(list, &gpu_scene, &target, path);
+        let timings = if gpu.is_software() {
+            host_timings(&record_host_timed(gpu, &mut profiler, record)?.1)
+        } else {
+            record_and_wait(gpu, &mut profiler, record)?;
+            profiler.read()?
+        };
         if run > 0 {
-            samples.push(profiler.read()?);
+            samples.push(timings);
         }
     }
     let timings = median_timings(&samples);
@@ -154,6 +174,19 @@ pub fn run_octree(
     runs: u32,
     capacities: OctreeCapacities,
 ) -> Result<OctreeReport> {
+    run_octree_on(gpu, scene, grid, mode, runs, capacities, VoxelPath::GeometryShader)
+}
+
+/// Like [`run_octree`], voxelizing through `path`.
+pub fn run_octree_on(
+    gpu: &Arc<Gpu>,
+    scene: &Scene,
+    grid: Grid,
+    mode: VoxelMode,
+    runs: u32,
+    capacities: OctreeCapacities,
+    path: VoxelPath,
+) -> Result<OctreeReport> {
     let builders = VoxelBuilders::new(gpu)?;
     let settings = VoxelSettings {
         resolution: grid.resolution,
@@ -163,6 +196,7 @@ pub fn run_octree(
         averaging: Averaging::ExactSums,
         capacities,
         dynamic_resolution: None,
+        voxelizer: path,
     };
     let voxel_scene = VoxelScene::build_in(gpu, &builders, scene, grid, &settings)?;
     let mut profiler = Profiler::new(gpu)?;

@@ -12,8 +12,9 @@ use glam::{DVec3, Vec3};
 use voxgi::grid::Grid;
 use voxgi::passes::octree::OctreeData;
 use voxgi::passes::voxelize::VoxelMode;
+use voxgi::passes::voxelize::VoxelPath;
 use voxgi::reference;
-use voxgi::runner::{OctreeCapacities, OctreeReport, run_octree};
+use voxgi::runner::{OctreeCapacities, OctreeReport, run_octree, run_octree_on};
 use voxgi::scene::{Material, Primitive, Scene, Vertex};
 
 const COLOURS: [[f32; 3]; 3] = [[0.9, 0.2, 0.1], [0.1, 0.8, 0.3], [0.2, 0.3, 1.0]];
@@ -135,6 +136,40 @@ fn random_triangles_build_the_reference_octree() {
         report.tile_capacity,
         octree.level_sizes()
     );
+}
+
+#[test]
+fn both_voxelizer_paths_build_the_same_octree() {
+    let ctx = context();
+    let mut rng = Rng::new(4242);
+    let n = 64;
+    let triangles: Vec<[Vec3; 3]> = (0..300)
+        .map(|_| {
+            let a = rng.point(1.0, n as f32 - 1.0);
+            [a, a + rng.point(-20.0, 20.0), a + rng.point(-20.0, 20.0)]
+        })
+        .collect();
+    let scene = coloured_scene(&triangles);
+    let grid = unit_grid(n);
+    let build_on = |path| {
+        let report =
+            run_octree_on(ctx.gpu(), &scene, grid, VoxelMode::Conservative, 1, OctreeCapacities::default(), path)
+                .expect("octree build");
+        assert_no_validation_errors(&ctx);
+        report
+    };
+    let (rasterised, computed) = (build_on(VoxelPath::GeometryShader), build_on(VoxelPath::Compute));
+    assert_eq!(rasterised.fragment_count, computed.fragment_count, "one fragment per covered voxel and triangle");
+    // Node numbering follows the GPU's allocation order; cells and their values must agree.
+    let cells = |octree: &OctreeData| -> Vec<std::collections::BTreeMap<[u32; 3], [u32; 4]>> {
+        octree
+            .occupied_nodes()
+            .iter()
+            .map(|level| level.iter().map(|&(cell, node)| (cell, octree.values[node])).collect())
+            .collect()
+    };
+    assert_eq!(cells(&rasterised.octree), cells(&computed.octree), "every level's cells and values");
+    assert_same_cells(&computed.octree, &scene, &grid);
 }
 
 #[test]

@@ -121,7 +121,9 @@ fn rust_structs_match_their_glsl_twins() {
                 emission_scale,
                 output_kind,
                 fragment_capacity,
-                fragments
+                fragments,
+                vertices,
+                indices
             ),
         ),
         ("GpuMaterial", rust_layout!(GpuMaterial, base_color, emissive, alpha_cutoff, alpha_mode, metallic, roughness)),
@@ -139,7 +141,18 @@ fn rust_structs_match_their_glsl_twins() {
                 pad2
             ),
         ),
-        ("VoxelizePush", rust_layout!(VoxelizePush, model_to_grid, normal_to_world, material_index, pad0, pad1, pad2)),
+        (
+            "VoxelizePush",
+            rust_layout!(
+                VoxelizePush,
+                model_to_grid,
+                normal_to_world,
+                material_index,
+                first_index,
+                triangle_count,
+                vertex_offset
+            ),
+        ),
         ("VoxelFragment", rust_layout!(VoxelFragment, position, albedo, normal, emission)),
         ("OctreeLevel", rust_layout!(OctreeLevel, first_node, node_count, pad0, pad1)),
         ("DispatchArgs", rust_layout!(DispatchArgs, x, y, z, pad)),

@@ -47,14 +47,23 @@ fn triangle_far_smaller_than_a_voxel_occupies_its_voxel() {
 #[test]
 fn triangle_spanning_the_whole_grid_matches_reference() {
     let ctx = context();
-    let n = 32.0;
-    let triangles = [
-        [Vec3::new(0.0, 0.0, 0.0), Vec3::new(n, 0.3, n), Vec3::new(0.2, n, n * 0.6)],
-        [Vec3::new(-5.0, -5.0, 16.3), Vec3::new(n + 5.0, -5.0, 16.3), Vec3::new(-5.0, n + 5.0, 15.9)],
-    ];
-    let scene = Scene::from_triangles("huge", &triangles, Material::default());
-    assert_matches_reference(&ctx, &scene, unit_grid(32), VoxelMode::Conservative);
-    assert_matches_reference(&ctx, &scene, unit_grid(32), VoxelMode::Thin);
+    // At 256^3 one triangle covers tens of thousands of columns: the compute path splits them
+    // into tiles (one invocation covering them all stops early on lavapipe, whose loop limiter
+    // ends a shader's loops after 65,535 iterations, and missed most of such a triangle).
+    for resolution in [32, 256] {
+        let n = resolution as f32;
+        let triangles = [
+            [Vec3::new(0.0, 0.0, 0.0), Vec3::new(n, 0.3, n), Vec3::new(0.2, n, n * 0.6)],
+            [
+                Vec3::new(-5.0, -5.0, n / 2.0 + 0.3),
+                Vec3::new(n + 5.0, -5.0, n / 2.0 + 0.3),
+                Vec3::new(-5.0, n + 5.0, n / 2.0 - 0.1),
+            ],
+        ];
+        let scene = Scene::from_triangles("huge", &triangles, Material::default());
+        assert_matches_reference(&ctx, &scene, unit_grid(resolution), VoxelMode::Conservative);
+        assert_matches_reference(&ctx, &scene, unit_grid(resolution), VoxelMode::Thin);
+    }
 }
 
 fn scaled_sphere_scene(scale: f32) -> Scene {

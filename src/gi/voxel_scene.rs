@@ -14,7 +14,7 @@ use crate::passes::dense_mips::{DenseMipBuilder, DenseMips};
 use crate::passes::inject::InjectStats;
 use crate::passes::octree::{Octree, OctreeBuilder};
 use crate::passes::radiance::RadianceStorage;
-use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, VoxelizeStats, Voxelizer};
+use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, VoxelPath, VoxelizeStats, Voxelizer};
 use crate::scene::{Aabb, GpuScene, Light, Scene};
 use crate::vk::{Buffer, Gpu, PassList, PassTiming, Profiler, record_and_wait};
 
@@ -71,6 +71,9 @@ pub struct VoxelSettings {
     /// no finer than `resolution`); `None`: `resolution`. Each halving takes an eighth of the
     /// memory and of the per-move cost, and the cones see the objects that much coarser.
     pub dynamic_resolution: Option<u32>,
+    /// How triangles reach the voxels: the geometry-shader path or the triangle-parallel
+    /// compute path (the same voxels either way).
+    pub voxelizer: VoxelPath,
 }
 
 impl Default for VoxelSettings {
@@ -83,6 +86,7 @@ impl Default for VoxelSettings {
             averaging: Averaging::ExactSums,
             capacities: OctreeCapacities::default(),
             dynamic_resolution: None,
+            voxelizer: VoxelPath::default(),
         }
     }
 }
@@ -176,6 +180,8 @@ pub struct VoxelScene {
     pub(crate) inject_stats: Option<Buffer>,
     /// The objects that move, voxelized apart after every move (see [`VoxelScene::build_with_dynamic`]).
     pub dynamic: Option<DynamicVoxels>,
+    /// The path [`VoxelScene::record_build`] voxelizes through.
+    pub voxelizer: VoxelPath,
 }
 
 impl VoxelScene {
@@ -252,6 +258,7 @@ impl VoxelScene {
                 let mips = DenseMips::new(gpu, &builders.dense_mips, &voxels)?;
                 let mut voxel_scene =
                     Self::new(gpu_scene, scene, grid, VoxelStructure::Dense { voxels, mips }, BuildStats::default());
+                voxel_scene.voxelizer = settings.voxelizer;
                 voxel_scene.rebuild(gpu, builders, &mut profiler)?;
                 Ok(voxel_scene)
             }
@@ -272,6 +279,7 @@ impl VoxelScene {
             radiance_lights: None,
             inject_stats: None,
             dynamic: None,
+            voxelizer: VoxelPath::default(),
         }
     }
 
@@ -299,7 +307,9 @@ impl VoxelScene {
                 Attributes::ALL,
                 VoxelOutput::FragmentList { capacity },
             )?;
-            record_and_wait(gpu, profiler, |list| builders.voxelizer.record(list, &gpu_scene, &voxels))?;
+            record_and_wait(gpu, profiler, |list| {
+                builders.voxelizer.record_path(list, &gpu_scene, &voxels, settings.voxelizer)
+            })?;
             let produced = voxels.read_stats()?.fragment_count;
             if produced <= capacity {
                 break (voxels, produced);
@@ -342,6 +352,7 @@ impl VoxelScene {
         let bricks = BrickPool::new(gpu, &builders.bricks, interior_nodes, images)?;
         let mut voxel_scene =
             Self::new(gpu_scene, scene, grid, VoxelStructure::Octree { voxels, octree, bricks }, stats);
+        voxel_scene.voxelizer = settings.voxelizer;
         voxel_scene.rebuild(gpu, builders, profiler)?;
         Ok(voxel_scene)
     }
@@ -357,7 +368,7 @@ impl VoxelScene {
     /// Records the static build into `list`: voxelization, then the octree and its bricks or the
     /// dense pyramid. The capacities must already fit (see [`VoxelScene::build`]).
     pub fn record_build(&self, list: &mut PassList<'_>, builders: &VoxelBuilders) -> Result<()> {
-        builders.voxelizer.record(list, &self.scene, self.voxels())?;
+        builders.voxelizer.record_path(list, &self.scene, self.voxels(), self.voxelizer)?;
         match &self.structure {
             VoxelStructure::Dense { voxels, mips } => builders.dense_mips.record(list, mips, voxels),
             VoxelStructure::Octree { voxels, octree, bricks } => {

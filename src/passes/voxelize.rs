@@ -10,13 +10,14 @@ use gpu_allocator::MemoryLocation;
 use crate::error::{Error, Result, VkResultExt};
 use crate::gpu_constants::{
     ATTRIBUTE_ALBEDO, ATTRIBUTE_EMISSION, ATTRIBUTE_NORMAL, FRAGMENT_POSITION_BITS, MODE_CONSERVATIVE, MODE_THIN,
-    OCCUPANCY_BITS_PER_WORD, OUTPUT_DENSE, OUTPUT_DENSE_RUNNING_MEAN, OUTPUT_FRAGMENTS,
+    OCCUPANCY_BITS_PER_WORD, OUTPUT_DENSE, OUTPUT_DENSE_RUNNING_MEAN, OUTPUT_FRAGMENTS, VOXELIZE_GROUP_SIZE,
+    VOXELIZE_TILE,
 };
 use crate::grid::Grid;
 use crate::scene::{GpuScene, VertexInput};
 use crate::shaders;
 use crate::vk::pipeline::{
-    RasterTargets, allocate_sets, binding, descriptor_pool, descriptor_set_layout, raster_pipeline,
+    RasterTargets, allocate_sets, binding, compute_pipeline, descriptor_pool, descriptor_set_layout, raster_pipeline,
 };
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 use crate::voxels::VoxelData;
@@ -79,6 +80,10 @@ pub struct VoxelizeParams {
     pub fragment_capacity: u32,
     /// Device address of the fragment list (0 for dense output).
     pub fragments: u64,
+    /// Device address of the scene's vertices (the compute path reads them).
+    pub vertices: u64,
+    /// Device address of the scene's indices.
+    pub indices: u64,
 }
 
 /// Counters of rare events; twin of `VoxelizeStats` in voxelize_common.glsl.
@@ -155,12 +160,12 @@ pub struct VoxelizePush {
     pub normal_to_world: [[f32; 4]; 3],
     /// Index into the material buffer.
     pub material_index: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad0: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad1: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad2: u32,
+    /// Compute path: the draw's first index.
+    pub first_index: u32,
+    /// Compute path: the draw's triangles.
+    pub triangle_count: u32,
+    /// Compute path: added to every index of the draw.
+    pub vertex_offset: i32,
 }
 
 const _: () = assert!(size_of::<VoxelizePush>() <= 128, "Vulkan guarantees only 128 bytes of push constants");
@@ -178,8 +183,24 @@ pub struct Voxelizer {
     gpu: Arc<Gpu>,
     pipeline: vk::Pipeline,
     layout: vk::PipelineLayout,
+    compute_pipeline: vk::Pipeline,
+    compute_layout: vk::PipelineLayout,
     grid_set_layout: vk::DescriptorSetLayout,
     material_set_layout: vk::DescriptorSetLayout,
+}
+
+/// How triangles reach the voxels; both paths apply the same exact tests and write the same
+/// values (glsl/voxelize_surface.glsl).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum VoxelPath {
+    /// The rasteriser: the geometry shader picks each triangle's dominant axis and enlarges it,
+    /// one fragment per pixel column it may touch. The reference implementation.
+    #[default]
+    GeometryShader,
+    /// Triangle-parallel compute: one invocation per triangle visits every pixel column of its
+    /// projected box. Cheap for small triangles, slow for large ones (one invocation loops over
+    /// all their columns).
+    Compute,
 }
 
 /// The voxel images one voxelization writes, with the descriptor sets that bind them to a scene.
@@ -204,6 +225,8 @@ pub struct VoxelGrid {
     /// The fragment list, reached by address (see glsl/device_arrays.glsl); none for dense
     /// output.
     fragments: Option<Buffer>,
+    /// The scene's vertex and index buffers, whose addresses the parameters hold.
+    scene_geometry: [vk::Buffer; 2],
     _params: Buffer,
     pool: vk::DescriptorPool,
     grid_set: vk::DescriptorSet,
@@ -215,7 +238,8 @@ impl Voxelizer {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let device = &gpu.device;
         let storage_image = vk::DescriptorType::STORAGE_IMAGE;
-        let frag = vk::ShaderStageFlags::FRAGMENT;
+        // The compute path binds the same sets as the rasterised one.
+        let frag = vk::ShaderStageFlags::FRAGMENT | vk::ShaderStageFlags::COMPUTE;
         let grid_set_layout = descriptor_set_layout(
             device,
             &[
@@ -236,9 +260,25 @@ impl Voxelizer {
             vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts).push_constant_ranges(&push_ranges);
         // SAFETY: valid device; the set layouts were just created.
         let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
-        let mut voxelizer =
-            Self { gpu: gpu.clone(), pipeline: vk::Pipeline::null(), layout, grid_set_layout, material_set_layout };
+        let compute_ranges = [vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            .size(size_of::<VoxelizePush>() as u32)];
+        let compute_layout_info =
+            vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts).push_constant_ranges(&compute_ranges);
+        // SAFETY: valid device; the set layouts were just created.
+        let compute_layout =
+            unsafe { device.create_pipeline_layout(&compute_layout_info, None) }.vk("vkCreatePipelineLayout")?;
+        let mut voxelizer = Self {
+            gpu: gpu.clone(),
+            pipeline: vk::Pipeline::null(),
+            layout,
+            compute_pipeline: vk::Pipeline::null(),
+            compute_layout,
+            grid_set_layout,
+            material_set_layout,
+        };
         voxelizer.pipeline = voxelizer.create_pipeline()?;
+        voxelizer.compute_pipeline = compute_pipeline(device, compute_layout, shaders::VOXELIZE_COMP)?;
         Ok(voxelizer)
     }
 
@@ -257,9 +297,22 @@ impl Voxelizer {
     }
 
     /// Records the voxelization of `scene` into `target` as two passes of `list`: clear the
-    /// target, then rasterise every draw.
+    /// target, then rasterise every draw (the geometry-shader path).
     pub fn record(&self, list: &mut PassList<'_>, scene: &GpuScene, target: &VoxelGrid) -> Result<()> {
-        if target.material_sets.len() != scene.material_textures.len() {
+        self.record_path(list, scene, target, VoxelPath::GeometryShader)
+    }
+
+    /// Like [`Voxelizer::record`], through `path`.
+    pub fn record_path(
+        &self,
+        list: &mut PassList<'_>,
+        scene: &GpuScene,
+        target: &VoxelGrid,
+        path: VoxelPath,
+    ) -> Result<()> {
+        if target.material_sets.len() != scene.material_textures.len()
+            || target.scene_geometry != [scene.vertex_buffer.raw, scene.index_buffer.raw]
+        {
             return Err(Error::InvalidArgument("the voxel grid was bound to a different scene".into()));
         }
         let cleared: Vec<Use> = target
@@ -271,13 +324,68 @@ impl Voxelizer {
             target.record_clear(cmd);
             Ok(())
         })?;
+        let access = match path {
+            VoxelPath::GeometryShader => Access::GraphicsWrite,
+            VoxelPath::Compute => Access::ComputeWrite,
+        };
         let written: Vec<Use> = target
             .images()
-            .map(|image| Use::image(image, Access::GraphicsWrite))
-            .chain([Use::buffer(&target.stats, Access::GraphicsWrite)])
-            .chain(target.fragments.iter().map(|fragments| Use::buffer(fragments, Access::GraphicsWrite)))
+            .map(|image| Use::image(image, access))
+            .chain([Use::buffer(&target.stats, access)])
+            .chain(target.fragments.iter().map(|fragments| Use::buffer(fragments, access)))
             .collect();
-        list.pass("voxelize: rasterize", &written, |cmd| self.record_draws(cmd, scene, target))
+        match path {
+            VoxelPath::GeometryShader => {
+                list.pass("voxelize: rasterize", &written, |cmd| self.record_draws(cmd, scene, target))
+            }
+            VoxelPath::Compute => {
+                list.pass("voxelize: compute", &written, |cmd| self.record_dispatches(cmd, scene, target))
+            }
+        }
+    }
+
+    /// One dispatch per draw, one invocation per triangle (glsl/voxelize.comp).
+    fn record_dispatches(&self, cmd: vk::CommandBuffer, scene: &GpuScene, target: &VoxelGrid) -> Result<()> {
+        let device = &self.gpu.device;
+        let bind_point = vk::PipelineBindPoint::COMPUTE;
+        // SAFETY: cmd is recording outside a render pass; the grid set matches the layout.
+        unsafe {
+            device.cmd_bind_pipeline(cmd, bind_point, self.compute_pipeline);
+            device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 0, &[target.grid_set], &[]);
+        }
+        for draw in &scene.draws {
+            let material_set = target.material_set(draw.material)?;
+            let triangles = draw.index_count / 3;
+            if triangles == 0 {
+                continue;
+            }
+            let model_to_grid = target.grid.model_to_grid(draw.transform);
+            let tiles = column_tiles(model_to_grid, draw.max_triangle_extent, target.grid.resolution);
+            // SAFETY: the pipeline is bound; the material set matches set 1 of the layout.
+            unsafe {
+                device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 1, &[material_set], &[]);
+            }
+            // Draws beyond one dispatch's workgroup limit go in several.
+            let per_dispatch = self.gpu.properties.limits.max_compute_work_group_count[0] * VOXELIZE_GROUP_SIZE;
+            for first in (0..triangles).step_by(per_dispatch as usize) {
+                let count = (triangles - first).min(per_dispatch);
+                let push = VoxelizePush {
+                    model_to_grid: model_to_grid.to_cols_array_2d(),
+                    normal_to_world: draw.normal_to_world,
+                    material_index: draw.material,
+                    first_index: draw.first_index + 3 * first,
+                    triangle_count: count,
+                    vertex_offset: draw.vertex_offset,
+                };
+                // SAFETY: as above; the push constants fit the layout's range.
+                unsafe {
+                    let stages = vk::ShaderStageFlags::COMPUTE;
+                    device.cmd_push_constants(cmd, self.compute_layout, stages, 0, bytemuck::bytes_of(&push));
+                    device.cmd_dispatch(cmd, count.div_ceil(VOXELIZE_GROUP_SIZE), tiles, tiles);
+                }
+            }
+        }
+        Ok(())
     }
 
     fn record_draws(&self, cmd: vk::CommandBuffer, scene: &GpuScene, target: &VoxelGrid) -> Result<()> {
@@ -309,13 +417,7 @@ impl Voxelizer {
             );
         }
         for draw in &scene.draws {
-            let material_set = *target.material_sets.get(draw.material as usize).ok_or_else(|| {
-                Error::InvalidArgument(format!(
-                    "draw uses material {} of {}",
-                    draw.material,
-                    target.material_sets.len()
-                ))
-            })?;
+            let material_set = target.material_set(draw.material)?;
             let push = VoxelizePush {
                 model_to_grid: target.grid.model_to_grid(draw.transform).to_cols_array_2d(),
                 normal_to_world: draw.normal_to_world,
@@ -349,10 +451,27 @@ impl Drop for Voxelizer {
             let device = &self.gpu.device;
             device.destroy_pipeline(self.pipeline, None);
             device.destroy_pipeline_layout(self.layout, None);
+            device.destroy_pipeline(self.compute_pipeline, None);
+            device.destroy_pipeline_layout(self.compute_layout, None);
             device.destroy_descriptor_set_layout(self.grid_set_layout, None);
             device.destroy_descriptor_set_layout(self.material_set_layout, None);
         }
     }
+}
+
+/// Column tiles per axis the compute path needs for the draw's largest triangle: a model-space
+/// box side `extent` spans at most `extent` times the largest row sum of |model_to_grid| voxels
+/// along any grid axis, and a box of s voxels touches at most s + 2 columns; never more than the
+/// grid's.
+fn column_tiles(model_to_grid: glam::Mat4, extent: f32, resolution: u32) -> u32 {
+    // Rounding in the bound's own arithmetic, far above f32's epsilon.
+    const SAFETY: f32 = 1.001;
+    let m = model_to_grid.transpose();
+    let stretch =
+        [m.x_axis, m.y_axis, m.z_axis].map(|row| row.truncate().abs().element_sum()).into_iter().fold(0.0, f32::max);
+    let grid_tiles = resolution.div_ceil(VOXELIZE_TILE);
+    let columns = extent * stretch * SAFETY + 2.0;
+    if columns.is_finite() { ((columns / VOXELIZE_TILE as f32).ceil() as u32).clamp(1, grid_tiles) } else { grid_tiles }
 }
 
 /// Bytes a voxel grid of this resolution takes on the GPU, for the memory check.
@@ -475,6 +594,8 @@ impl VoxelGrid {
                 VoxelOutput::Dense | VoxelOutput::DenseRunningMean => 0,
             },
             fragments: fragments.as_ref().map(Buffer::device_address).transpose()?.unwrap_or(0),
+            vertices: scene.vertex_buffer.device_address()?,
+            indices: scene.index_buffer.device_address()?,
         };
         let params = Buffer::with_data(gpu, "voxelize params", &[params], vk::BufferUsageFlags::UNIFORM_BUFFER)?;
         let stats = Buffer::new(
@@ -516,6 +637,7 @@ impl VoxelGrid {
             placeholder,
             stats,
             fragments,
+            scene_geometry: [scene.vertex_buffer.raw, scene.index_buffer.raw],
             _params: params,
             pool,
             grid_set: vk::DescriptorSet::null(),
@@ -526,6 +648,12 @@ impl VoxelGrid {
             allocate_sets(device, pool, &vec![voxelizer.material_set_layout; materials as usize])?;
         voxel_grid.write_descriptors(scene);
         Ok(voxel_grid)
+    }
+
+    fn material_set(&self, material: u32) -> Result<vk::DescriptorSet> {
+        self.material_sets.get(material as usize).copied().ok_or_else(|| {
+            Error::InvalidArgument(format!("draw uses material {material} of {}", self.material_sets.len()))
+        })
     }
 
     fn placeholder_view(&self) -> vk::ImageView {

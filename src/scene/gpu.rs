@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use ash::vk;
-use glam::Mat4;
+use glam::{Mat4, Vec3};
 use gpu_allocator::MemoryLocation;
 
 use super::{AlphaMode, ColorSpace, Scene, Texture, Vertex, Wrap};
@@ -92,9 +92,27 @@ pub struct DrawCommand {
     pub instance: usize,
     /// Model to world.
     pub transform: Mat4,
+    /// The largest side of any of its triangles' model-space bounding boxes: the compute
+    /// voxelizer sizes its column tiles by it.
+    pub max_triangle_extent: f32,
     /// The columns of the inverse transpose of `transform`'s 3x3 part, padded to vec4 as the
     /// shaders' push constants take them: normals to world space.
     pub normal_to_world: [[f32; 4]; 3],
+}
+
+/// The largest side of any triangle's bounding box (0 without triangles); non-finite positions
+/// are the validation's business, and count as infinitely large here.
+fn max_triangle_extent(primitive: &crate::scene::Primitive) -> f32 {
+    let position = |i: &u32| primitive.vertices.get(*i as usize).map_or(Vec3::ZERO, |v| Vec3::from(v.position));
+    primitive
+        .indices
+        .chunks_exact(3)
+        .map(|t| {
+            let [a, b, c] = [position(&t[0]), position(&t[1]), position(&t[2])];
+            let side = a.max(b).max(c) - a.min(b).min(c);
+            if side.is_finite() { side.max_element() } else { f32::INFINITY }
+        })
+        .fold(0.0, f32::max)
 }
 
 fn normal_to_world(transform: Mat4) -> [[f32; 4]; 3] {
@@ -154,6 +172,7 @@ impl GpuScene {
                     primitive.indices.len() as u32,
                     vertex_offset,
                     primitive.material as u32,
+                    max_triangle_extent(primitive),
                 ));
             }
             ranges.push(mesh_ranges);
@@ -164,13 +183,14 @@ impl GpuScene {
             .enumerate()
             .flat_map(|(index, instance)| {
                 ranges[instance.mesh].iter().filter(|r| r.1 > 0).map(
-                    move |&(first_index, index_count, vertex_offset, material)| DrawCommand {
+                    move |&(first_index, index_count, vertex_offset, material, max_triangle_extent)| DrawCommand {
                         first_index,
                         index_count,
                         vertex_offset,
                         material,
                         instance: index,
                         transform: instance.transform,
+                        max_triangle_extent,
                         normal_to_world: normal_to_world(instance.transform),
                     },
                 )
@@ -189,10 +209,20 @@ impl GpuScene {
             })
             .collect();
 
-        let vertex_buffer =
-            device_buffer(gpu, "scene vertices", bytemuck::cast_slice(&vertices), vk::BufferUsageFlags::VERTEX_BUFFER)?;
-        let index_buffer =
-            device_buffer(gpu, "scene indices", bytemuck::cast_slice(&indices), vk::BufferUsageFlags::INDEX_BUFFER)?;
+        // The compute voxelizer reads both by address.
+        let addressed = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS;
+        let vertex_buffer = device_buffer(
+            gpu,
+            "scene vertices",
+            bytemuck::cast_slice(&vertices),
+            vk::BufferUsageFlags::VERTEX_BUFFER | addressed,
+        )?;
+        let index_buffer = device_buffer(
+            gpu,
+            "scene indices",
+            bytemuck::cast_slice(&indices),
+            vk::BufferUsageFlags::INDEX_BUFFER | addressed,
+        )?;
         let material_buffer =
             Buffer::with_data(gpu, "scene materials", &materials, vk::BufferUsageFlags::STORAGE_BUFFER)?;
 

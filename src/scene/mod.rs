@@ -21,6 +21,11 @@ pub use gltf_loader::{load_gltf, load_gltf_slice};
 pub use gpu::{DrawCommand, GpuMaterial, GpuScene, MaterialTextures, VertexInput};
 pub use light::{Light, LightKind};
 
+const _: () = assert!(
+    size_of::<Vertex>() == crate::gpu_constants::VERTEX_FLOATS as usize * 4,
+    "glsl/voxelize.comp reads vertices as VERTEX_FLOATS floats"
+);
+
 /// One vertex as the GPU reads it.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]

@@ -7,7 +7,7 @@ pub mod gltf_docs;
 
 use glam::{DVec3, Vec3};
 use voxgi::grid::Grid;
-use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};
+use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelPath, Voxelizer};
 use voxgi::reference::{self, ReferenceVoxels, TIE_EPSILON};
 use voxgi::scene::{GpuScene, Scene};
 use voxgi::vk::{Context, ContextOptions, PassTiming, Profiler};
@@ -28,7 +28,29 @@ pub fn assert_no_validation_errors(ctx: &Context) {
     assert_eq!(ctx.validation().errors(), 0, "the validation layer reported errors (see stderr)");
 }
 
-/// Voxelizes `scene` into `grid` and reads the result back.
+/// Voxelizes `scene` into `grid` through `path` and reads the result back.
+pub fn voxelize_on(
+    ctx: &Context,
+    scene: &Scene,
+    grid: Grid,
+    mode: VoxelMode,
+    attributes: Attributes,
+    path: VoxelPath,
+) -> (VoxelData, Vec<PassTiming>) {
+    let gpu = ctx.gpu();
+    let gpu_scene = GpuScene::upload(gpu, scene).expect("scene upload");
+    let voxelizer = Voxelizer::new(gpu).expect("voxelizer");
+    let target = VoxelGrid::new(gpu, &voxelizer, &gpu_scene, grid, mode, attributes).expect("voxel grid");
+    let mut profiler = Profiler::new(gpu).expect("profiler");
+    voxgi::vk::record_and_wait(gpu, &mut profiler, |list| voxelizer.record_path(list, &gpu_scene, &target, path))
+        .expect("voxelization");
+    let timings = profiler.read().expect("timings");
+    (target.read_back().expect("readback"), timings)
+}
+
+/// Voxelizes `scene` into `grid` on the geometry-shader path, which every test then checks, and
+/// on the compute path, which must write exactly the same occupancy, counts, sums and event
+/// counters (only the geometry shader's bounding-box fallbacks are its own).
 pub fn voxelize(
     ctx: &Context,
     scene: &Scene,
@@ -36,15 +58,33 @@ pub fn voxelize(
     mode: VoxelMode,
     attributes: Attributes,
 ) -> (VoxelData, Vec<PassTiming>) {
-    let gpu = ctx.gpu();
-    let gpu_scene = GpuScene::upload(gpu, scene).expect("scene upload");
-    let voxelizer = Voxelizer::new(gpu).expect("voxelizer");
-    let target = VoxelGrid::new(gpu, &voxelizer, &gpu_scene, grid, mode, attributes).expect("voxel grid");
-    let mut profiler = Profiler::new(gpu).expect("profiler");
-    voxgi::vk::record_and_wait(gpu, &mut profiler, |list| voxelizer.record(list, &gpu_scene, &target))
-        .expect("voxelization");
-    let timings = profiler.read().expect("timings");
-    (target.read_back().expect("readback"), timings)
+    let (rasterised, timings) = voxelize_on(ctx, scene, grid, mode, attributes, VoxelPath::GeometryShader);
+    let (computed, _) = voxelize_on(ctx, scene, grid, mode, attributes, VoxelPath::Compute);
+    assert_same_voxels(&rasterised, &computed, &scene.name);
+    (rasterised, timings)
+}
+
+/// The two paths' results are equal, word for word.
+pub fn assert_same_voxels(rasterised: &VoxelData, computed: &VoxelData, name: &str) {
+    let differing = |a: &[u32], b: &[u32]| a.iter().zip(b).filter(|(a, b)| a != b).count();
+    assert_eq!(rasterised.occupancy.len(), computed.occupancy.len());
+    let occupancy = differing(&rasterised.occupancy, &computed.occupancy);
+    assert_eq!(
+        occupancy, 0,
+        "{name}: {occupancy} occupancy words differ between the geometry-shader and compute paths"
+    );
+    if let (Some(a), Some(b)) = (&rasterised.count, &computed.count) {
+        assert_eq!(differing(a, b), 0, "{name}: fragment counts differ between the paths");
+    }
+    for (i, (a, b)) in rasterised.sums.iter().zip(&computed.sums).enumerate() {
+        if let (Some(a), Some(b)) = (a, b) {
+            assert_eq!(differing(a, b), 0, "{name}: attribute sum {i} differs between the paths");
+        }
+    }
+    let events = |s: &voxgi::passes::voxelize::VoxelizeStats| {
+        (s.zero_area_triangles, s.column_overflows, s.cas_exhausted, s.count_saturated, s.fragment_count)
+    };
+    assert_eq!(events(&rasterised.stats), events(&computed.stats), "{name}: event counters differ between the paths");
 }
 
 /// Result of comparing a GPU voxelization with the reference.

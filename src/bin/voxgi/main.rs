@@ -55,6 +55,24 @@ impl Mode {
     }
 }
 
+/// How triangles reach the voxels (`--voxelizer`).
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Voxelizer {
+    /// The geometry-shader rasteriser path (the reference).
+    Gs,
+    /// One compute invocation per triangle.
+    Compute,
+}
+
+impl Voxelizer {
+    fn path(self) -> voxgi::passes::voxelize::VoxelPath {
+        match self {
+            Voxelizer::Gs => voxgi::passes::voxelize::VoxelPath::GeometryShader,
+            Voxelizer::Compute => voxgi::passes::voxelize::VoxelPath::Compute,
+        }
+    }
+}
+
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Structure {
     /// Occupancy and attribute images over the whole grid.
@@ -78,6 +96,8 @@ struct VoxelizeArgs {
     mode: Mode,
     #[arg(long, value_enum, default_value_t = Structure::Dense)]
     structure: Structure,
+    #[arg(long, value_enum, default_value_t = Voxelizer::Gs)]
+    voxelizer: Voxelizer,
     /// With --structure octree: the level --picture shows, by primary-ray casting through the
     /// octree on the GPU (default: the leaves).
     #[arg(long)]

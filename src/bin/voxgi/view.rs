@@ -9,7 +9,7 @@ use glam::Vec3;
 use voxgi::gi::{Averaging, Output, RenderSettings, StructureKind, VoxelSettings};
 use voxgi::scene::{Camera, Scene};
 
-use crate::{Mode, Structure};
+use crate::{Mode, Structure, Voxelizer};
 
 #[derive(clap::Args)]
 pub struct ViewArgs {
@@ -108,6 +108,8 @@ pub struct GiArgs {
     structure: Structure,
     #[arg(long, value_enum, default_value_t = Mode::Conservative)]
     mode: Mode,
+    #[arg(long, value_enum, default_value_t = Voxelizer::Gs)]
+    voxelizer: Voxelizer,
     #[arg(long, value_enum, default_value_t = OutputArg::Final)]
     pub output: OutputArg,
     /// Diffuse cones per pixel, 1 to 64.
@@ -183,6 +185,7 @@ impl GiArgs {
             },
             mode: self.mode.voxel_mode(),
             averaging: if self.running_mean { Averaging::RunningMean } else { Averaging::ExactSums },
+            voxelizer: self.voxelizer.path(),
             ..Default::default()
         }
     }

@@ -33,7 +33,8 @@ pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
         return octree(&args, &scene, grid, mode, gpu, &context);
     }
     let attributes = if args.occupancy_only { Attributes::NONE } else { Attributes::ALL };
-    let report = voxgi::runner::run_voxelization(gpu, &scene, grid, mode, attributes, args.runs)?;
+    let report =
+        voxgi::runner::run_voxelization_on(gpu, &scene, grid, mode, attributes, args.runs, args.voxelizer.path())?;
     let voxels = &report.voxels;
     println!("upload      {:.2} s", report.upload_seconds);
     println!(
@@ -118,8 +119,8 @@ fn octree(
     gpu: &std::sync::Arc<voxgi::vk::Gpu>,
     context: &Context,
 ) -> anyhow::Result<()> {
-    let report =
-        voxgi::runner::run_octree(gpu, scene, grid, mode, args.runs, voxgi::runner::OctreeCapacities::default())?;
+    let capacities = voxgi::runner::OctreeCapacities::default();
+    let report = voxgi::runner::run_octree_on(gpu, scene, grid, mode, args.runs, capacities, args.voxelizer.path())?;
     let octree = &report.octree;
     println!(
         "fragments   {} voxel fragments (list capacity {}, {} regrowths of the list or the node pool)",

@@ -1,0 +1,56 @@
+#version 450
+// The triangle-parallel compute path: one invocation per triangle of a draw (x) and tile of
+// VOXGI_VOXELIZE_TILE^2 pixel columns of its projected box (y, z; the host dispatches enough
+// tiles for the draw's largest triangle, and the tiles past a triangle's box return at once).
+// It sets the triangle up as the geometry shader does and visits its tile's columns with the
+// same exact tests and writes as the geometry-shader path's fragments (voxelize_surface.glsl).
+// No rasteriser, so small triangles cost a few columns, not a raster setup and a block of
+// helper fragments each.
+#include "voxelize_common.glsl"
+#include "voxelize_surface.glsl"
+
+layout(local_size_x = VOXGI_VOXELIZE_GROUP_SIZE) in;
+
+vec3 vertex_vec3(uint base) {
+    return vec3(params.vertices.at[base], params.vertices.at[base + 1u], params.vertices.at[base + 2u]);
+}
+
+void main() {
+    uint triangle = gl_GlobalInvocationID.x;  // within the draw
+    if (triangle >= push.triangle_count) {
+        return;
+    }
+    mat3 normal_to_world = mat3(push.normal_to_world[0].xyz, push.normal_to_world[1].xyz,
+                                push.normal_to_world[2].xyz);
+    vec3 grid_position[3];
+    vec3 normal[3];
+    vec2 uv[3];
+    for (uint i = 0u; i < 3u; ++i) {
+        uint index = params.indices.at[push.first_index + 3u * triangle + i];
+        uint base = uint(int(index) + push.vertex_offset) * VOXGI_VERTEX_FLOATS;
+        grid_position[i] = (push.model_to_grid * vec4(vertex_vec3(base), 1.0)).xyz;
+        normal[i] = normal_to_world * vertex_vec3(base + 3u);
+        uv[i] = vec2(params.vertices.at[base + 6u], params.vertices.at[base + 7u]);
+    }
+    VoxelTriangle t;
+    if (!setup_triangle(grid_position, normal, uv, t)) {
+        if (gl_GlobalInvocationID.y == 0u && gl_GlobalInvocationID.z == 0u) {
+            atomicAdd(stats.zero_area_triangles, 1u);  // once per triangle, not per tile
+        }
+        return;
+    }
+    // Pixel squares [x, x + 1] that touch the box, within the grid; this invocation's tile.
+    ivec2 grid_last = ivec2(int(params.resolution) - 1);
+    ivec2 lo = clamp(ivec2(ceil(t.bounds.xy - 1.0)), ivec2(0), grid_last);
+    ivec2 hi = clamp(ivec2(floor(t.bounds.zw)), ivec2(0), grid_last);
+    ivec2 first = lo + ivec2(gl_GlobalInvocationID.yz) * int(VOXGI_VOXELIZE_TILE);
+    if (any(greaterThan(first, hi))) {
+        return;
+    }
+    ivec2 last = min(hi, first + int(VOXGI_VOXELIZE_TILE) - 1);
+    for (int y = first.y; y <= last.y; ++y) {
+        for (int x = first.x; x <= last.x; ++x) {
+            voxelize_column(t, vec2(x, y));
+        }
+    }
+}

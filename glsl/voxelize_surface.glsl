@@ -1,0 +1,198 @@
+// Voxelization of one triangle's pixel column, shared by the geometry-shader path
+// (voxelize.frag, one fragment per pixel of the enlarged triangle) and the triangle-parallel
+// compute path (voxelize.comp, one invocation per triangle looping over its pixels): covers
+// every voxel of the column that the triangle touches, then accumulates the voxel's attributes:
+// occupancy by atomic OR, attribute sums gated by a saturating CAS count, or
+// (VOXGI_OUTPUT_DENSE_RUNNING_MEAN) a packed RGBA8 running mean per attribute.
+#ifndef VOXGI_VOXELIZE_SURFACE
+#define VOXGI_VOXELIZE_SURFACE
+#include "tri_voxel.glsl"
+#include "quantize.glsl"
+
+layout(set = 0, binding = 0) uniform Params { VoxelizeParams params; };
+layout(set = 0, binding = 1) readonly buffer Materials { GpuMaterial materials[]; };
+layout(set = 0, binding = 2) buffer Stats { VoxelizeStats stats; };
+layout(set = 0, binding = 3, r32ui) uniform coherent uimage3D occupancy;
+layout(set = 0, binding = 4, r32ui) uniform coherent uimage3D fragment_count;
+// Sums of quantized attributes: albedo rgb, normal xyz (offset binary), emission rgb; for a
+// running mean, attribute a's packed word in image 3a.
+layout(set = 0, binding = 5, r32ui) uniform coherent uimage3D attribute_sum[9];
+
+layout(set = 1, binding = 0) uniform sampler2D base_color_texture;
+layout(set = 1, binding = 1) uniform sampler2D emissive_texture;
+
+// Widening of the plane's depth range, in voxels, so that rounding never loses a candidate;
+// candidates it adds are rejected by the exact test.
+const float DEPTH_RANGE_EPSILON = 1.0 / 256.0;
+
+// Barycentric coordinates of the point of the triangle nearest (in the projected plane) to p.
+vec3 clamped_barycentrics(VoxelTriangle t, vec2 p) {
+    vec2 a = t.position[0].xy, b = t.position[1].xy, c = t.position[2].xy;
+    float area = cross2(b - a, c - a);
+    vec3 w = vec3(cross2(b - p, c - p), cross2(c - p, a - p), cross2(a - p, b - p)) / area;
+    w = max(w, vec3(0.0));
+    return w / max(w.x + w.y + w.z, 1e-20);
+}
+
+// Mip level at which one texel matches one voxel of surface.
+float lod_for(VoxelTriangle t, ivec2 texture_size) {
+    float texels_per_voxel = t.uv_area_per_grid_area * float(texture_size.x) * float(texture_size.y);
+    return 0.5 * log2(max(texels_per_voxel, 1e-20));
+}
+
+// Returns false when the contribution must be dropped (count saturated, or CAS gave up).
+bool claim_contribution(ivec3 voxel) {
+    uint expected = imageLoad(fragment_count, voxel).x;
+    for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
+        if (expected >= VOXGI_COUNT_LIMIT) {
+            atomicAdd(stats.count_saturated, 1u);
+            return false;
+        }
+        uint seen = imageAtomicCompSwap(fragment_count, voxel, expected, expected + 1u);
+        if (seen == expected) {
+            return true;
+        }
+        expected = seen;
+    }
+    atomicAdd(stats.cas_exhausted, 1u);
+    return false;
+}
+
+void add_sum(int first_image, ivec3 voxel, vec3 unit_value) {
+    imageAtomicAdd(attribute_sum[first_image + 0], voxel, quantize(unit_value.x));
+    imageAtomicAdd(attribute_sum[first_image + 1], voxel, quantize(unit_value.y));
+    imageAtomicAdd(attribute_sum[first_image + 2], voxel, quantize(unit_value.z));
+}
+
+// The running mean of the published compare-and-swap listing, made correct: the loop is bounded
+// (VOXGI_MAX_CAS_ATTEMPTS, exhaustion counted), the count saturates at
+// VOXGI_RUNNING_MEAN_COUNT_LIMIT instead of wrapping into the colour, and the rounding is
+// explicit: each update stores round(255 * (mean * count + value) / (count + 1)) per channel
+// from the unpacked 8-bit mean, so the result is the mean of the first 255 contributions in
+// arrival order up to the accumulated rounding (a contribution whose share is below half a step
+// no longer moves it).
+void add_running_mean(int image, ivec3 voxel, vec3 unit_value) {
+    uint expected = imageLoad(attribute_sum[image], voxel).x;
+    vec3 value = clamp(unit_value, 0.0, 1.0);
+    for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
+        uint count = expected >> 24u;
+        if (count >= VOXGI_RUNNING_MEAN_COUNT_LIMIT) {
+            atomicAdd(stats.count_saturated, 1u);
+            return;
+        }
+        vec3 mean = vec3(uvec3(expected, expected >> 8u, expected >> 16u) & 0xffu) / 255.0;
+        vec3 updated = (mean * float(count) + value) / float(count + 1u);
+        uvec3 q = uvec3(round(clamp(updated, 0.0, 1.0) * 255.0));
+        uint desired = q.x | (q.y << 8u) | (q.z << 16u) | ((count + 1u) << 24u);
+        uint seen = imageAtomicCompSwap(attribute_sum[image], voxel, expected, desired);
+        if (seen == expected) {
+            return;
+        }
+        expected = seen;
+    }
+    atomicAdd(stats.cas_exhausted, 1u);
+}
+
+// The voxels of pixel column `pixel` (its lower corner, in the axis frame) that triangle `t`
+// touches, and their attributes.
+void voxelize_column(VoxelTriangle t, vec2 pixel) {
+    // Clip the enlarged triangle to its own box: the pixel square must touch the box.
+    if (pixel.x + 1.0 < t.bounds.x || pixel.x > t.bounds.z
+        || pixel.y + 1.0 < t.bounds.y || pixel.y > t.bounds.w) {
+        return;
+    }
+    vec3 p0 = t.position[0], p1 = t.position[1], p2 = t.position[2];
+    vec3 n = cross(p1 - p0, p2 - p0);  // |n.z| is the largest component: the dominant axis
+    vec2 centre = pixel + 0.5;
+    bool thin = params.mode == VOXGI_MODE_THIN;
+    vec3 pixel_centre = vec3(centre, 0.0);
+    if (!touches_pixel(p0 - pixel_centre, p1 - pixel_centre, p2 - pixel_centre, n, thin)) {
+        return;  // inside the enlarged triangle only
+    }
+    vec2 depth_slope = -n.xy / n.z;
+    float depth_at_centre = p0.z + dot(depth_slope, centre - p0.xy);
+    float half_span = 0.5 * (abs(depth_slope.x) + abs(depth_slope.y));
+    float depth_lo = max(depth_at_centre - half_span, min(p0.z, min(p1.z, p2.z))) - DEPTH_RANGE_EPSILON;
+    float depth_hi = min(depth_at_centre + half_span, max(p0.z, max(p1.z, p2.z))) + DEPTH_RANGE_EPSILON;
+    int last_index = int(params.resolution) - 1;
+    int first = max(int(ceil(depth_lo)) - 1, 0);
+    int last = min(int(floor(depth_hi)), last_index);
+    if (last - first + 1 > int(VOXGI_MAX_COLUMN_VOXELS)) {
+        atomicAdd(stats.column_overflows, 1u);
+        last = first + int(VOXGI_MAX_COLUMN_VOXELS) - 1;
+    }
+
+    // The surface point this pixel samples: the same for every voxel of its column.
+    GpuMaterial material = materials[push.material_index];
+    uint flags = params.attribute_flags;
+    vec3 w = clamped_barycentrics(t, centre);
+    vec2 uv = w.x * t.uv[0] + w.y * t.uv[1] + w.z * t.uv[2];
+    vec4 albedo = material.base_color;
+    if (material.alpha_mode == VOXGI_ALPHA_MASK || (flags & VOXGI_ATTRIBUTE_ALBEDO) != 0u) {
+        albedo *= textureLod(base_color_texture, uv, lod_for(t, textureSize(base_color_texture, 0)));
+    }
+    if (material.alpha_mode == VOXGI_ALPHA_MASK && albedo.a < material.alpha_cutoff) {
+        return;
+    }
+    vec3 normal = vec3(0.0);
+    if ((flags & VOXGI_ATTRIBUTE_NORMAL) != 0u) {
+        normal = w.x * t.normal[0] + w.y * t.normal[1] + w.z * t.normal[2];
+        if (!(dot(normal, normal) > 1e-12)) {
+            // No usable vertex normal: the geometric one, back in the grid frame.
+            normal = from_axis_frame(n, t.axis);
+        }
+        normal = normalize(normal);
+    }
+    vec3 emission = vec3(0.0);
+    if ((flags & VOXGI_ATTRIBUTE_EMISSION) != 0u) {
+        vec3 texel = textureLod(emissive_texture, uv, lod_for(t, textureSize(emissive_texture, 0))).rgb;
+        emission = material.emissive.rgb * texel / params.emission_scale;
+    }
+
+    for (int k = first; k <= last; ++k) {
+        vec3 voxel_centre = vec3(centre, float(k) + 0.5);
+        if (!touches_voxel_in_column(p0 - voxel_centre, p1 - voxel_centre, p2 - voxel_centre, n, thin)) {
+            continue;
+        }
+        ivec3 voxel = from_axis_frame(ivec3(ivec2(pixel), k), t.axis);
+        if (params.output_kind == VOXGI_OUTPUT_FRAGMENTS) {
+            uint slot = atomicAdd(stats.fragment_count, 1u);
+            if (slot < params.fragment_capacity) {
+                uvec3 p = uvec3(voxel);
+                params.fragments.at[slot] = VoxelFragment(
+                    p.x | (p.y << VOXGI_FRAGMENT_POSITION_BITS) | (p.z << (2u * VOXGI_FRAGMENT_POSITION_BITS)),
+                    pack_rgba8(vec4(albedo.rgb, 1.0)), pack_rgba8(vec4(normal * 0.5 + 0.5, 0.0)),
+                    pack_rgba8(vec4(emission, 0.0)));
+            }
+            continue;
+        }
+        imageAtomicOr(occupancy, ivec3(voxel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), voxel.yz),
+                      1u << uint(voxel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD)));
+        if (params.output_kind == VOXGI_OUTPUT_DENSE_RUNNING_MEAN) {
+            if ((flags & VOXGI_ATTRIBUTE_ALBEDO) != 0u) {
+                add_running_mean(0, voxel, albedo.rgb);
+            }
+            if ((flags & VOXGI_ATTRIBUTE_NORMAL) != 0u) {
+                add_running_mean(3, voxel, normal * 0.5 + 0.5);
+            }
+            if ((flags & VOXGI_ATTRIBUTE_EMISSION) != 0u) {
+                add_running_mean(6, voxel, emission);
+            }
+            continue;
+        }
+        if (flags == 0u || !claim_contribution(voxel)) {
+            continue;
+        }
+        if ((flags & VOXGI_ATTRIBUTE_ALBEDO) != 0u) {
+            add_sum(0, voxel, albedo.rgb);
+        }
+        if ((flags & VOXGI_ATTRIBUTE_NORMAL) != 0u) {
+            add_sum(3, voxel, normal * 0.5 + 0.5);
+        }
+        if ((flags & VOXGI_ATTRIBUTE_EMISSION) != 0u) {
+            add_sum(6, voxel, emission);
+        }
+    }
+}
+
+#endif
