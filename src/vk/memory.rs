@@ -467,9 +467,7 @@ impl Image {
     /// texel (e.g. `u32` for R32_UINT, `[f32; 4]` for R32G32B32A32_SFLOAT). For tests, tools
     /// and readbacks, not for frames.
     pub fn download<T: bytemuck::Pod>(&self) -> Result<Vec<T>> {
-        let e = self.extent;
-        let texels = u64::from(e.width) * u64::from(e.height) * u64::from(e.depth) * u64::from(self.array_layers);
-        let bytes = texels * size_of::<T>() as u64;
+        let bytes = self.level0_texels() * size_of::<T>() as u64;
         let staging = Buffer::new(
             &self.gpu,
             "image readback",
@@ -477,50 +475,28 @@ impl Image {
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
-        let device = &self.gpu.device;
-        let written = (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_WRITE);
         let read = (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_READ);
-        let resting = match self.layout() {
-            vk::ImageLayout::UNDEFINED => vk::ImageLayout::GENERAL,
-            layout => layout,
-        };
-        let range = self.subresource_range();
-        self.gpu.submit_and_wait(|cmd| {
-            let to_source = (self.layout(), vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
-            super::barrier::image_range_layout(device, cmd, self.raw, range, to_source, written, read);
-            let layers = vk::ImageSubresourceLayers::default()
-                .aspect_mask(self.aspect())
-                .mip_level(0)
-                .base_array_layer(0)
-                .layer_count(self.array_layers);
-            let region = [vk::BufferImageCopy::default().image_subresource(layers).image_extent(e)];
+        self.transfer_level0(vk::ImageLayout::TRANSFER_SRC_OPTIMAL, read, |cmd, region| {
             // SAFETY: the image is in TRANSFER_SRC_OPTIMAL; the buffer holds every layer of level 0.
             unsafe {
-                device.cmd_copy_image_to_buffer(
+                self.gpu.device.cmd_copy_image_to_buffer(
                     cmd,
                     self.raw,
                     vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                     staging.raw,
-                    &region,
+                    region,
                 )
             };
-            let back = (vk::ImageLayout::TRANSFER_SRC_OPTIMAL, resting);
-            super::barrier::image_range_layout(device, cmd, self.raw, range, back, read, written);
-            transfers_visible_to_host(device, cmd);
-            Ok(())
+            transfers_visible_to_host(&self.gpu.device, cmd);
         })?;
-        self.set_layout(resting);
         staging.read()
     }
-}
 
-impl Image {
     /// Overwrites mip level 0 (every layer) with `texels`, laid out as [`Image::download`]
     /// returns them, and waits; the image returns to the layout it was in. The image must have
     /// TRANSFER_DST usage and be idle. For tools and studies, not for frames.
     pub fn upload<T: bytemuck::Pod>(&self, texels: &[T]) -> Result<()> {
-        let e = self.extent;
-        let expected = u64::from(e.width) * u64::from(e.height) * u64::from(e.depth) * u64::from(self.array_layers);
+        let expected = self.level0_texels();
         if texels.len() as u64 != expected {
             return Err(Error::InvalidArgument(format!(
                 "{} texels do not fill an image of {expected} texels",
@@ -528,36 +504,52 @@ impl Image {
             )));
         }
         let staging = Buffer::with_data(&self.gpu, "image upload", texels, vk::BufferUsageFlags::TRANSFER_SRC)?;
+        let written = (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_WRITE);
+        self.transfer_level0(vk::ImageLayout::TRANSFER_DST_OPTIMAL, written, |cmd, region| {
+            // SAFETY: the image is in TRANSFER_DST_OPTIMAL; the buffer holds every layer of level 0.
+            unsafe {
+                self.gpu.device.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw,
+                    self.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    region,
+                )
+            };
+        })
+    }
+
+    fn level0_texels(&self) -> u64 {
+        let e = self.extent;
+        u64::from(e.width) * u64::from(e.height) * u64::from(e.depth) * u64::from(self.array_layers)
+    }
+
+    /// One submission that moves the image to `layout` for `access`, records `copy` with the
+    /// region of every layer of level 0, and returns it to the layout it was in (GENERAL if
+    /// never used); waits for it.
+    fn transfer_level0(
+        &self,
+        layout: vk::ImageLayout,
+        access: (vk::PipelineStageFlags2, vk::AccessFlags2),
+        copy: impl FnOnce(vk::CommandBuffer, &[vk::BufferImageCopy]),
+    ) -> Result<()> {
         let device = &self.gpu.device;
         let any =
             (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE);
-        let written = (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_WRITE);
         let resting = match self.layout() {
             vk::ImageLayout::UNDEFINED => vk::ImageLayout::GENERAL,
             layout => layout,
         };
         let range = self.subresource_range();
         self.gpu.submit_and_wait(|cmd| {
-            let to_destination = (self.layout(), vk::ImageLayout::TRANSFER_DST_OPTIMAL);
-            super::barrier::image_range_layout(device, cmd, self.raw, range, to_destination, any, written);
+            super::barrier::image_range_layout(device, cmd, self.raw, range, (self.layout(), layout), any, access);
             let layers = vk::ImageSubresourceLayers::default()
                 .aspect_mask(self.aspect())
                 .mip_level(0)
                 .base_array_layer(0)
                 .layer_count(self.array_layers);
-            let region = [vk::BufferImageCopy::default().image_subresource(layers).image_extent(e)];
-            // SAFETY: the image is in TRANSFER_DST_OPTIMAL; the buffer holds every layer of level 0.
-            unsafe {
-                device.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    self.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &region,
-                )
-            };
-            let back = (vk::ImageLayout::TRANSFER_DST_OPTIMAL, resting);
-            super::barrier::image_range_layout(device, cmd, self.raw, range, back, written, any);
+            copy(cmd, &[vk::BufferImageCopy::default().image_subresource(layers).image_extent(self.extent)]);
+            super::barrier::image_range_layout(device, cmd, self.raw, range, (layout, resting), access, any);
             Ok(())
         })?;
         self.set_layout(resting);
