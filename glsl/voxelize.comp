@@ -28,15 +28,19 @@ void main() {
     for (uint i = 0u; i < 3u; ++i) {
         uint index = params.indices.at[push.first_index + 3u * triangle + i];
         uint base = uint(int(index) + push.vertex_offset) * VOXGI_VERTEX_FLOATS;
-        grid_position[i] = (push.model_to_grid * vec4(vertex_vec3(base), 1.0)).xyz;
+        grid_position[i] = to_grid(vertex_vec3(base));
         normal[i] = normal_to_world * vertex_vec3(base + 3u);
         uv[i] = vec2(params.vertices.at[base + 6u], params.vertices.at[base + 7u]);
     }
     VoxelTriangle t;
     if (!setup_triangle(grid_position, normal, uv, t)) {
-        if (gl_GlobalInvocationID.y == 0u && gl_GlobalInvocationID.z == 0u) {
-            atomicAdd(stats.zero_area_triangles, 1u);  // once per triangle, not per tile
+        // Once per triangle, not per tile; in the hybrid split the geometry shader counts them.
+        if (gl_GlobalInvocationID.yz == uvec2(0u) && push.split_side == 0u) {
+            atomicAdd(stats.zero_area_triangles, 1u);
         }
+        return;
+    }
+    if (!takes_triangle(t, false)) {
         return;
     }
     // Pixel squares [x, x + 1] that touch the box, within the grid; this invocation's tile.

@@ -10,7 +10,7 @@ layout(location = 1) out vec3 v_normal;
 layout(location = 2) out vec2 v_uv;
 
 void main() {
-    v_grid_position = (push.model_to_grid * vec4(in_position, 1.0)).xyz;
+    v_grid_position = to_grid(in_position);
     mat3 normal_to_world = mat3(push.normal_to_world[0].xyz, push.normal_to_world[1].xyz,
                                 push.normal_to_world[2].xyz);
     v_normal = normal_to_world * in_normal;

@@ -19,13 +19,26 @@ struct VoxelizeParams {
 };
 
 layout(push_constant) uniform VoxelizePush {
-    mat4 model_to_grid;    // node transform followed by world-to-grid
+    vec4 model_to_grid[3];    // rows of the affine node transform followed by world-to-grid
     vec4 normal_to_world[3];  // columns of the inverse-transpose of the node transform
     uint material_index;
     uint first_index;      // compute path: the draw's first index, triangles and vertex offset
     uint triangle_count;
     int vertex_offset;
+    uint split_side;       // hybrid: triangles whose projected box is wider than this many
+                           // columns are the geometry shader's, the rest compute's; 0: no split
+    uint pad0;
+    uint pad1;
+    uint pad2;
 } push;
+
+// A model-space position in grid units. `precise`: both paths must compute the very same
+// value, so that they agree on every voxel and, in the hybrid split, on every triangle's side.
+vec3 to_grid(vec3 p) {
+    precise vec3 q = vec3(dot(push.model_to_grid[0], vec4(p, 1.0)), dot(push.model_to_grid[1], vec4(p, 1.0)),
+                          dot(push.model_to_grid[2], vec4(p, 1.0)));
+    return q;
+}
 
 // The projection frame of a dominant axis: xy is the rasterised plane, z the depth.
 vec3 to_axis_frame(vec3 p, uint axis) {
@@ -75,4 +88,14 @@ bool setup_triangle(vec3 grid_position[3], vec3 normal[3], vec2 uv[3], out Voxel
     t.bounds = vec4(min(q0, min(q1, q2)), max(q0, max(q1, q2)));
     t.uv_area_per_grid_area = abs(cross2(uv[1] - uv[0], uv[2] - uv[0])) / sqrt(n2);
     return true;
+}
+
+// Whether this path voxelizes `t`: every triangle without a split; with one, the geometry
+// shader (`rasterised`) takes those wider than push.split_side columns, compute the others.
+bool takes_triangle(VoxelTriangle t, bool rasterised) {
+    if (push.split_side == 0u) {
+        return true;
+    }
+    vec2 side = t.bounds.zw - t.bounds.xy;
+    return (max(side.x, side.y) > float(push.split_side)) == rasterised;
 }

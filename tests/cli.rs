@@ -284,7 +284,7 @@ fn bench_passes_writes_a_table_with_the_device_and_refuses_unknown_parts() {
     let rows: Vec<&str> = csv.lines().skip(1).collect();
     assert!(rows.iter().all(|r| r.starts_with(&format!("\"{device}\""))), "device in every row");
     for pass in
-        ["build,\"voxelize: rasterize\"", "build,\"octree L0: bricks\"", "frame,\"cones: AO + indirect diffuse\""]
+        ["build,\"voxelize: rasterize large\"", "build,\"octree L0: bricks\"", "frame,\"cones: AO + indirect diffuse\""]
     {
         assert!(csv.contains(pass), "{pass} in\n{csv}");
     }

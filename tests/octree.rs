@@ -139,7 +139,7 @@ fn random_triangles_build_the_reference_octree() {
 }
 
 #[test]
-fn both_voxelizer_paths_build_the_same_octree() {
+fn all_voxelizer_paths_build_the_same_octree() {
     let ctx = context();
     let mut rng = Rng::new(4242);
     let n = 64;
@@ -158,8 +158,6 @@ fn both_voxelizer_paths_build_the_same_octree() {
         assert_no_validation_errors(&ctx);
         report
     };
-    let (rasterised, computed) = (build_on(VoxelPath::GeometryShader), build_on(VoxelPath::Compute));
-    assert_eq!(rasterised.fragment_count, computed.fragment_count, "one fragment per covered voxel and triangle");
     // Node numbering follows the GPU's allocation order; cells and their values must agree.
     let cells = |octree: &OctreeData| -> Vec<std::collections::BTreeMap<[u32; 3], [u32; 4]>> {
         octree
@@ -168,8 +166,13 @@ fn both_voxelizer_paths_build_the_same_octree() {
             .map(|level| level.iter().map(|&(cell, node)| (cell, octree.values[node])).collect())
             .collect()
     };
-    assert_eq!(cells(&rasterised.octree), cells(&computed.octree), "every level's cells and values");
-    assert_same_cells(&computed.octree, &scene, &grid);
+    let rasterised = build_on(VoxelPath::GeometryShader);
+    for path in [VoxelPath::Compute, VoxelPath::Hybrid { split_side: 4 }] {
+        let other = build_on(path);
+        assert_eq!(rasterised.fragment_count, other.fragment_count, "{path:?}: one fragment per voxel and triangle");
+        assert_eq!(cells(&rasterised.octree), cells(&other.octree), "{path:?}: every level's cells and values");
+        assert_same_cells(&other.octree, &scene, &grid);
+    }
 }
 
 #[test]

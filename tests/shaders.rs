@@ -150,7 +150,11 @@ fn rust_structs_match_their_glsl_twins() {
                 material_index,
                 first_index,
                 triangle_count,
-                vertex_offset
+                vertex_offset,
+                split_side,
+                pad0,
+                pad1,
+                pad2
             ),
         ),
         ("VoxelFragment", rust_layout!(VoxelFragment, position, albedo, normal, emission)),

@@ -151,3 +151,21 @@ fn sponza_alpha_masks_only_remove_voxels() {
     assert!(with_masks.occupied_count() < without.occupied_count(), "masked texels produce no voxels");
     assert_no_validation_errors(&ctx);
 }
+
+#[test]
+fn sponza_voxel_sets_agree_on_every_path() {
+    let Some(dir) = shared_assets("sponza") else { return };
+    let ctx = context();
+    let scene = voxgi::scene::load_gltf(&dir.join("Sponza.gltf")).expect("Sponza loads");
+    // 64^3 runs in the tests above; here the finer grids, with alpha masks, attributes at
+    // 128^3 and occupancy at 256^3. `voxelize` asserts the compute and hybrid paths' words equal
+    // the geometry shader's.
+    for (resolution, attributes) in
+        [(128, voxgi::passes::voxelize::Attributes::ALL), (256, voxgi::passes::voxelize::Attributes::NONE)]
+    {
+        let grid = Grid::fit(&scene.bounds(), resolution).expect("grid");
+        let (data, _) = voxelize(&ctx, &scene, grid, VoxelMode::Conservative, attributes);
+        println!("Sponza {resolution}^3: {} voxels on every path", data.occupied_count());
+    }
+    assert_no_validation_errors(&ctx);
+}

@@ -154,8 +154,9 @@ pub enum VoxelOutput {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct VoxelizePush {
-    /// Model space to grid units, composed in f64.
-    pub model_to_grid: [[f32; 4]; 4],
+    /// Model space to grid units, composed in f64: the rows of the affine matrix (its last
+    /// row is always 0, 0, 0, 1).
+    pub model_to_grid: [[f32; 4]; 3],
     /// The inverse transpose of the model's world matrix (columns).
     pub normal_to_world: [[f32; 4]; 3],
     /// Index into the material buffer.
@@ -166,6 +167,25 @@ pub struct VoxelizePush {
     pub triangle_count: u32,
     /// Compute path: added to every index of the draw.
     pub vertex_offset: i32,
+    /// Hybrid: triangles whose projected box is wider than this many columns are the
+    /// geometry shader's, the others compute's; 0: no split.
+    pub split_side: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad0: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad1: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad2: u32,
+}
+
+/// The rows of the affine `model_to_grid`, as [`VoxelizePush`] takes them; an error for a
+/// projective matrix, which no glTF node produces.
+fn affine_rows(model_to_grid: glam::Mat4) -> Result<[[f32; 4]; 3]> {
+    let rows = model_to_grid.transpose();
+    if rows.w_axis != glam::Vec4::W {
+        return Err(Error::InvalidArgument(format!("a draw's transform is not affine (last row {})", rows.w_axis)));
+    }
+    Ok([rows.x_axis.to_array(), rows.y_axis.to_array(), rows.z_axis.to_array()])
 }
 
 const _: () = assert!(size_of::<VoxelizePush>() <= 128, "Vulkan guarantees only 128 bytes of push constants");
@@ -189,18 +209,35 @@ pub struct Voxelizer {
     material_set_layout: vk::DescriptorSetLayout,
 }
 
-/// How triangles reach the voxels; both paths apply the same exact tests and write the same
-/// values (glsl/voxelize_surface.glsl).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// How triangles reach the voxels; every path applies the same exact tests and writes the same
+/// values (glsl/voxelize_surface.glsl). The default is the fastest measured: the hybrid split.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VoxelPath {
     /// The rasteriser: the geometry shader picks each triangle's dominant axis and enlarges it,
     /// one fragment per pixel column it may touch. The reference implementation.
-    #[default]
     GeometryShader,
-    /// Triangle-parallel compute: one invocation per triangle visits every pixel column of its
-    /// projected box. Cheap for small triangles, slow for large ones (one invocation loops over
-    /// all their columns).
+    /// Triangle-parallel compute: one invocation per triangle and 8 x 8 tile of the pixel
+    /// columns of its projected box. Cheap for small triangles; a draw with large ones runs
+    /// every triangle with as many tiles.
     Compute,
+    /// Both, split by each triangle's projected size: triangles whose projected box is wider
+    /// than `split_side` columns are rasterised, the others computed.
+    Hybrid {
+        /// The split, in pixel columns (at least 1).
+        split_side: u32,
+    },
+}
+
+impl VoxelPath {
+    /// The default split for [`VoxelPath::Hybrid`]: the fastest of 2, 4, 8, 16 and 32 columns
+    /// for Sponza at 64³, 128³ and 256³ on lavapipe (the README's voxelizer table).
+    pub const DEFAULT_SPLIT_SIDE: u32 = 4;
+}
+
+impl Default for VoxelPath {
+    fn default() -> Self {
+        VoxelPath::Hybrid { split_side: VoxelPath::DEFAULT_SPLIT_SIDE }
+    }
 }
 
 /// The voxel images one voxelization writes, with the descriptor sets that bind them to a scene.
@@ -324,28 +361,43 @@ impl Voxelizer {
             target.record_clear(cmd);
             Ok(())
         })?;
-        let access = match path {
-            VoxelPath::GeometryShader => Access::GraphicsWrite,
-            VoxelPath::Compute => Access::ComputeWrite,
+        let written = |access: Access| -> Vec<Use> {
+            target
+                .images()
+                .map(|image| Use::image(image, access))
+                .chain([Use::buffer(&target.stats, access)])
+                .chain(target.fragments.iter().map(|fragments| Use::buffer(fragments, access)))
+                .collect()
         };
-        let written: Vec<Use> = target
-            .images()
-            .map(|image| Use::image(image, access))
-            .chain([Use::buffer(&target.stats, access)])
-            .chain(target.fragments.iter().map(|fragments| Use::buffer(fragments, access)))
-            .collect();
-        match path {
-            VoxelPath::GeometryShader => {
-                list.pass("voxelize: rasterize", &written, |cmd| self.record_draws(cmd, scene, target))
+        let (rasterised, computed) = match path {
+            VoxelPath::GeometryShader => (Some(0), None),
+            VoxelPath::Compute => (None, Some(0)),
+            VoxelPath::Hybrid { split_side: 0 } => {
+                return Err(Error::InvalidArgument("the hybrid split needs a side of at least 1 column".into()));
             }
-            VoxelPath::Compute => {
-                list.pass("voxelize: compute", &written, |cmd| self.record_dispatches(cmd, scene, target))
-            }
+            VoxelPath::Hybrid { split_side } => (Some(split_side), Some(split_side)),
+        };
+        if let Some(split_side) = rasterised {
+            let name = if split_side == 0 { "voxelize: rasterize" } else { "voxelize: rasterize large" };
+            list.pass(name, &written(Access::GraphicsWrite), |cmd| self.record_draws(cmd, scene, target, split_side))?;
         }
+        if let Some(split_side) = computed {
+            let name = if split_side == 0 { "voxelize: compute" } else { "voxelize: compute small" };
+            list.pass(name, &written(Access::ComputeWrite), |cmd| {
+                self.record_dispatches(cmd, scene, target, split_side)
+            })?;
+        }
+        Ok(())
     }
 
     /// One dispatch per draw, one invocation per triangle (glsl/voxelize.comp).
-    fn record_dispatches(&self, cmd: vk::CommandBuffer, scene: &GpuScene, target: &VoxelGrid) -> Result<()> {
+    fn record_dispatches(
+        &self,
+        cmd: vk::CommandBuffer,
+        scene: &GpuScene,
+        target: &VoxelGrid,
+        split_side: u32,
+    ) -> Result<()> {
         let device = &self.gpu.device;
         let bind_point = vk::PipelineBindPoint::COMPUTE;
         // SAFETY: cmd is recording outside a render pass; the grid set matches the layout.
@@ -360,7 +412,11 @@ impl Voxelizer {
                 continue;
             }
             let model_to_grid = target.grid.model_to_grid(draw.transform);
-            let tiles = column_tiles(model_to_grid, draw.max_triangle_extent, target.grid.resolution);
+            let mut tiles = column_tiles(model_to_grid, draw.max_triangle_extent, target.grid.resolution);
+            if split_side > 0 {
+                // The split's triangles touch at most split_side + 2 columns per axis.
+                tiles = tiles.min((split_side + 2).div_ceil(VOXELIZE_TILE));
+            }
             // SAFETY: the pipeline is bound; the material set matches set 1 of the layout.
             unsafe {
                 device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 1, &[material_set], &[]);
@@ -370,12 +426,14 @@ impl Voxelizer {
             for first in (0..triangles).step_by(per_dispatch as usize) {
                 let count = (triangles - first).min(per_dispatch);
                 let push = VoxelizePush {
-                    model_to_grid: model_to_grid.to_cols_array_2d(),
+                    model_to_grid: affine_rows(model_to_grid)?,
                     normal_to_world: draw.normal_to_world,
                     material_index: draw.material,
                     first_index: draw.first_index + 3 * first,
                     triangle_count: count,
                     vertex_offset: draw.vertex_offset,
+                    split_side,
+                    ..Default::default()
                 };
                 // SAFETY: as above; the push constants fit the layout's range.
                 unsafe {
@@ -388,7 +446,13 @@ impl Voxelizer {
         Ok(())
     }
 
-    fn record_draws(&self, cmd: vk::CommandBuffer, scene: &GpuScene, target: &VoxelGrid) -> Result<()> {
+    fn record_draws(
+        &self,
+        cmd: vk::CommandBuffer,
+        scene: &GpuScene,
+        target: &VoxelGrid,
+        split_side: u32,
+    ) -> Result<()> {
         let device = &self.gpu.device;
         let n = target.grid.resolution;
         let extent = vk::Extent2D { width: n, height: n };
@@ -419,9 +483,10 @@ impl Voxelizer {
         for draw in &scene.draws {
             let material_set = target.material_set(draw.material)?;
             let push = VoxelizePush {
-                model_to_grid: target.grid.model_to_grid(draw.transform).to_cols_array_2d(),
+                model_to_grid: affine_rows(target.grid.model_to_grid(draw.transform))?,
                 normal_to_world: draw.normal_to_world,
                 material_index: draw.material,
+                split_side,
                 ..Default::default()
             };
             // SAFETY: inside the render pass begun above, with the pipeline bound.

@@ -49,7 +49,8 @@ pub fn voxelize_on(
 }
 
 /// Voxelizes `scene` into `grid` on the geometry-shader path, which every test then checks, and
-/// on the compute path, which must write exactly the same occupancy, counts, sums and event
+/// on the compute and the hybrid paths (split at 1 column, so that most triangles of a small
+/// test scene go each way), which must write exactly the same occupancy, counts, sums and event
 /// counters (only the geometry shader's bounding-box fallbacks are its own).
 pub fn voxelize(
     ctx: &Context,
@@ -59,32 +60,35 @@ pub fn voxelize(
     attributes: Attributes,
 ) -> (VoxelData, Vec<PassTiming>) {
     let (rasterised, timings) = voxelize_on(ctx, scene, grid, mode, attributes, VoxelPath::GeometryShader);
-    let (computed, _) = voxelize_on(ctx, scene, grid, mode, attributes, VoxelPath::Compute);
-    assert_same_voxels(&rasterised, &computed, &scene.name);
+    for path in [VoxelPath::Compute, VoxelPath::Hybrid { split_side: 1 }, VoxelPath::default()] {
+        let (other, _) = voxelize_on(ctx, scene, grid, mode, attributes, path);
+        assert_same_voxels(&rasterised, &other, &format!("{} through {path:?}", scene.name));
+    }
     (rasterised, timings)
 }
 
-/// The two paths' results are equal, word for word.
+/// Two paths' results are equal, word for word.
 pub fn assert_same_voxels(rasterised: &VoxelData, computed: &VoxelData, name: &str) {
     let differing = |a: &[u32], b: &[u32]| a.iter().zip(b).filter(|(a, b)| a != b).count();
     assert_eq!(rasterised.occupancy.len(), computed.occupancy.len());
     let occupancy = differing(&rasterised.occupancy, &computed.occupancy);
-    assert_eq!(
-        occupancy, 0,
-        "{name}: {occupancy} occupancy words differ between the geometry-shader and compute paths"
-    );
+    assert_eq!(occupancy, 0, "{name}: {occupancy} occupancy words differ from the geometry-shader path");
     if let (Some(a), Some(b)) = (&rasterised.count, &computed.count) {
-        assert_eq!(differing(a, b), 0, "{name}: fragment counts differ between the paths");
+        assert_eq!(differing(a, b), 0, "{name}: fragment counts differ from the geometry-shader path");
     }
     for (i, (a, b)) in rasterised.sums.iter().zip(&computed.sums).enumerate() {
         if let (Some(a), Some(b)) = (a, b) {
-            assert_eq!(differing(a, b), 0, "{name}: attribute sum {i} differs between the paths");
+            assert_eq!(differing(a, b), 0, "{name}: attribute sum {i} differs from the geometry-shader path");
         }
     }
     let events = |s: &voxgi::passes::voxelize::VoxelizeStats| {
         (s.zero_area_triangles, s.column_overflows, s.cas_exhausted, s.count_saturated, s.fragment_count)
     };
-    assert_eq!(events(&rasterised.stats), events(&computed.stats), "{name}: event counters differ between the paths");
+    assert_eq!(
+        events(&rasterised.stats),
+        events(&computed.stats),
+        "{name}: event counters differ from the geometry-shader path"
+    );
 }
 
 /// Result of comparing a GPU voxelization with the reference.

@@ -60,15 +60,19 @@ impl Mode {
 enum Voxelizer {
     /// The geometry-shader rasteriser path (the reference).
     Gs,
-    /// One compute invocation per triangle.
+    /// One compute invocation per triangle and tile of columns.
     Compute,
+    /// Large triangles rasterised, small ones computed (see --split-side).
+    Hybrid,
 }
 
 impl Voxelizer {
-    fn path(self) -> voxgi::passes::voxelize::VoxelPath {
+    fn path(self, split_side: u32) -> voxgi::passes::voxelize::VoxelPath {
+        use voxgi::passes::voxelize::VoxelPath;
         match self {
-            Voxelizer::Gs => voxgi::passes::voxelize::VoxelPath::GeometryShader,
-            Voxelizer::Compute => voxgi::passes::voxelize::VoxelPath::Compute,
+            Voxelizer::Gs => VoxelPath::GeometryShader,
+            Voxelizer::Compute => VoxelPath::Compute,
+            Voxelizer::Hybrid => VoxelPath::Hybrid { split_side },
         }
     }
 }
@@ -96,8 +100,12 @@ struct VoxelizeArgs {
     mode: Mode,
     #[arg(long, value_enum, default_value_t = Structure::Dense)]
     structure: Structure,
-    #[arg(long, value_enum, default_value_t = Voxelizer::Gs)]
+    #[arg(long, value_enum, default_value_t = Voxelizer::Hybrid)]
     voxelizer: Voxelizer,
+    /// With --voxelizer hybrid: triangles whose projected box is wider than this many voxel
+    /// columns are rasterised, the others computed.
+    #[arg(long, default_value_t = voxgi::passes::voxelize::VoxelPath::DEFAULT_SPLIT_SIDE)]
+    split_side: u32,
     /// With --structure octree: the level --picture shows, by primary-ray casting through the
     /// octree on the GPU (default: the leaves).
     #[arg(long)]

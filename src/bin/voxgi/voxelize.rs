@@ -33,8 +33,15 @@ pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
         return octree(&args, &scene, grid, mode, gpu, &context);
     }
     let attributes = if args.occupancy_only { Attributes::NONE } else { Attributes::ALL };
-    let report =
-        voxgi::runner::run_voxelization_on(gpu, &scene, grid, mode, attributes, args.runs, args.voxelizer.path())?;
+    let report = voxgi::runner::run_voxelization_on(
+        gpu,
+        &scene,
+        grid,
+        mode,
+        attributes,
+        args.runs,
+        args.voxelizer.path(args.split_side),
+    )?;
     let voxels = &report.voxels;
     println!("upload      {:.2} s", report.upload_seconds);
     println!(
@@ -120,7 +127,15 @@ fn octree(
     context: &Context,
 ) -> anyhow::Result<()> {
     let capacities = voxgi::runner::OctreeCapacities::default();
-    let report = voxgi::runner::run_octree_on(gpu, scene, grid, mode, args.runs, capacities, args.voxelizer.path())?;
+    let report = voxgi::runner::run_octree_on(
+        gpu,
+        scene,
+        grid,
+        mode,
+        args.runs,
+        capacities,
+        args.voxelizer.path(args.split_side),
+    )?;
     let octree = &report.octree;
     println!(
         "fragments   {} voxel fragments (list capacity {}, {} regrowths of the list or the node pool)",
