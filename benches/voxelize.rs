@@ -4,14 +4,19 @@
 //! reports the GPU's disagreements with it (ties within TIE_EPSILON, and real ones), so each
 //! setting's error stands next to its cost. Writes target/voxgi-bench/voxelize.json.
 //!
+//! Every voxelizer path (`--voxelizers gs,compute,hybrid`, hybrid at its default split) runs on
+//! each setting; "voxelize ms" is the sum of its voxelization passes without the clear (GPU
+//! timestamps, or host wall clock with each pass alone on a software device).
+//!
 //!   cargo bench --bench voxelize [-- --res 128,256 --runs 3 --scenes cornell,sphere,sponza
-//!                                    --modes conservative,thin --attributes all|none --reference --opaque]
+//!                                    --modes conservative,thin --attributes all|none --reference --opaque
+//!                                    --voxelizers gs,compute,hybrid]
 
 mod common;
 
 use common::{argument, flag, load_scene, prepare_environment, write_report};
 use voxgi::grid::Grid;
-use voxgi::passes::voxelize::{Attributes, VoxelMode};
+use voxgi::passes::voxelize::{Attributes, VoxelMode, VoxelPath};
 use voxgi::scene::Scene;
 use voxgi::vk::{Context, ContextOptions};
 
@@ -22,13 +27,22 @@ fn main() -> anyhow::Result<()> {
     let modes = argument("--modes", "conservative");
     let with_reference = flag("--reference");
     let attributes = if argument("--attributes", "all") == "none" { Attributes::NONE } else { Attributes::ALL };
+    let paths = argument("--voxelizers", "gs,compute,hybrid")
+        .split(',')
+        .map(|name| match name {
+            "gs" => Ok(("gs", VoxelPath::GeometryShader)),
+            "compute" => Ok(("compute", VoxelPath::Compute)),
+            "hybrid" => Ok(("hybrid", VoxelPath::default())),
+            other => Err(anyhow::anyhow!("--voxelizers {other}: expected gs, compute or hybrid")),
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let context = Context::new(&ContextOptions { validation: false, ..Default::default() })?;
     let gpu = context.gpu();
     let device = gpu.device_name();
     println!("device: {device}");
     println!(
-        "{:<10} {:>5} {:<12} {:>9} {:>11} {:>11} {:>11} {:>10}",
-        "scene", "res", "mode", "triangles", "clear ms", "raster ms", "voxels", "MiB"
+        "{:<10} {:>5} {:<12} {:<8} {:>9} {:>11} {:>12} {:>11} {:>10}",
+        "scene", "res", "mode", "path", "triangles", "clear ms", "voxelize ms", "voxels", "MiB"
     );
     let mut rows = Vec::new();
     for name in argument("--scenes", "cornell,sphere,sponza").split(',') {
@@ -39,10 +53,12 @@ fn main() -> anyhow::Result<()> {
             scene.materials.iter_mut().for_each(|m| m.alpha_mode = voxgi::scene::AlphaMode::Opaque);
         }
         for &resolution in &resolutions {
-            for mode_name in modes.split(',') {
+            for (mode_name, &(path_name, path)) in
+                modes.split(',').flat_map(|mode| paths.iter().map(move |path| (mode, path)))
+            {
                 let mode = if mode_name == "thin" { VoxelMode::Thin } else { VoxelMode::Conservative };
                 let grid = Grid::fit(&scene.bounds(), resolution)?;
-                let report = match voxgi::runner::run_voxelization(gpu, &scene, grid, mode, attributes, runs) {
+                let report = match voxgi::runner::run_voxelization_on(gpu, &scene, grid, mode, attributes, runs, path) {
                     Ok(report) => report,
                     Err(e) => {
                         println!("{name} {resolution}: {e}");
@@ -54,24 +70,26 @@ fn main() -> anyhow::Result<()> {
                 } else {
                     (f64::NAN, (0, 0))
                 };
-                let ms = |pass: &str| {
-                    report.timings.iter().find(|t| t.name.ends_with(pass)).map_or(f64::NAN, |t| t.milliseconds)
-                };
+                let clear: f64 =
+                    report.timings.iter().filter(|t| t.name.ends_with("clear")).map(|t| t.milliseconds).sum();
+                let voxelize: f64 =
+                    report.timings.iter().filter(|t| !t.name.ends_with("clear")).map(|t| t.milliseconds).sum();
                 println!(
-                    "{:<10} {:>5} {:<12} {:>9} {:>9.2} {:>10.2} {:>9} {:>8.1} {:>11.1} {:>13}",
+                    "{:<10} {:>5} {:<12} {:<8} {:>9} {:>11.2} {:>12.2} {:>11} {:>10.1} {:>11.1} {:>13}",
                     name,
                     resolution,
                     mode_name,
+                    path_name,
                     scene.triangle_count(),
-                    ms("clear"),
-                    ms("rasterize"),
+                    clear,
+                    voxelize,
                     report.voxels.occupied_count(),
                     report.grid_bytes as f64 / (1 << 20) as f64,
                     reference_ms,
                     if with_reference { format!("{}/{}", mismatches.0, mismatches.1) } else { "-".into() }
                 );
                 rows.push(serde_json::json!({
-                    "scene": name, "resolution": resolution, "mode": mode_name, "triangles": scene.triangle_count(),
+                    "scene": name, "resolution": resolution, "mode": mode_name, "path": path_name, "triangles": scene.triangle_count(),
                     "runs": report.runs, "timings_ms": report.timings.iter().map(|t| (t.name.clone(), t.milliseconds)).collect::<Vec<_>>(),
                     "occupied": report.voxels.occupied_count(), "grid_bytes": report.grid_bytes,
                     "reference_ms": with_reference.then_some(reference_ms),
