@@ -13,8 +13,8 @@ use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
 use crate::grid::Grid;
-use crate::passes::voxelize::{Attributes, VoxelMode};
-use crate::runner::run_voxelization;
+use crate::passes::voxelize::{Attributes, VoxelMode, VoxelPath};
+use crate::runner::run_voxelization_on;
 use crate::scene::{AlphaMode, Scene};
 use crate::vk::Gpu;
 
@@ -98,9 +98,11 @@ pub struct PeerComparison {
     pub resolution: u32,
     /// Triangles voxelized.
     pub triangles: usize,
-    /// The GPU voxelization's passes by timestamps (the rasterizer's work is graphics, which
-    /// lavapipe's timestamps do capture), median of the runs.
+    /// The GPU voxelization's passes on the default (hybrid) path, median of the runs: GPU
+    /// timestamps, or on a software device host wall clock with each pass submitted alone.
     pub gpu_ms: f64,
+    /// The same through the geometry-shader path alone (the same voxels).
+    pub gpu_rasterised_ms: f64,
     /// The exact CPU reference, multi-threaded, wall clock.
     pub reference_ms: f64,
     /// Voxels in the GPU's set.
@@ -166,8 +168,11 @@ pub fn compare_with_peers(
     let mut scene = scene.clone();
     scene.materials.iter_mut().for_each(|m| m.alpha_mode = AlphaMode::Opaque);
     let grid = Grid::fit(&scene.bounds(), resolution)?;
-    let report = run_voxelization(gpu, &scene, grid, VoxelMode::Conservative, Attributes::NONE, runs)?;
+    let voxelize = |path| run_voxelization_on(gpu, &scene, grid, VoxelMode::Conservative, Attributes::NONE, runs, path);
+    let rasterised = voxelize(VoxelPath::GeometryShader)?;
+    let report = voxelize(VoxelPath::default())?;
     let gpu_ms: f64 = report.timings.iter().map(|t| t.milliseconds).sum();
+    let gpu_rasterised_ms: f64 = rasterised.timings.iter().map(|t| t.milliseconds).sum();
     let n = grid.resolution;
     let mut gpu_set = HashSet::new();
     for z in 0..n {
@@ -220,6 +225,7 @@ pub fn compare_with_peers(
         resolution: n,
         triangles: triangles.len(),
         gpu_ms,
+        gpu_rasterised_ms,
         reference_ms,
         gpu_voxels: gpu_set.len(),
         reference_voxels: reference_set.len(),
@@ -235,7 +241,8 @@ impl PeerComparison {
             "peer voxelization at {}^3 ({} triangles, conservative, alpha masks off):",
             self.resolution, self.triangles
         );
-        println!("  GPU            {:>10.1} ms  {:>9} voxels", self.gpu_ms, self.gpu_voxels);
+        println!("  GPU (hybrid)   {:>10.1} ms  {:>9} voxels", self.gpu_ms, self.gpu_voxels);
+        println!("  GPU (GS only)  {:>10.1} ms  (the same voxels)", self.gpu_rasterised_ms);
         println!(
             "  CPU reference  {:>10.1} ms  {:>9} voxels  (GPU agrees on {}, {} only GPU, {} only reference)",
             self.reference_ms,
@@ -282,7 +289,7 @@ impl PeerComparison {
             PeerRun::Unavailable(reason) => json!({ "ran": false, "reason": reason }),
         };
         json!({
-            "resolution": self.resolution, "triangles": self.triangles, "gpu_ms": self.gpu_ms,
+            "resolution": self.resolution, "triangles": self.triangles, "gpu_ms": self.gpu_ms, "gpu_rasterised_ms": self.gpu_rasterised_ms,
             "reference_ms": self.reference_ms, "gpu_voxels": self.gpu_voxels, "reference_voxels": self.reference_voxels,
             "gpu_vs_reference": self.gpu_vs_reference.json(), "open3d": open3d,
         })
