@@ -9,14 +9,19 @@
 //! samples both structures at the same random points through the one sampling interface, so
 //! the octree's error against the dense grid stands next to both structures' time and memory.
 //!
+//! Voxelization uses the default (hybrid) path. Times are GPU timestamps, or on a software
+//! device host wall clock with each pass submitted alone. Per scene, the fitted exponent k of
+//! (voxelization + octree build + bricks) ∝ res^k over the resolutions run is printed.
+//!
 //!   cargo bench --bench octree [-- --res 128,256,512 --runs 3 --scenes cornell,sphere,sponza --compare]
 
 mod common;
 
 use common::{argument, flag, load_scene, prepare_environment, write_report};
 use voxgi::grid::Grid;
+use voxgi::passes::voxelize::VoxelPath;
 use voxgi::passes::voxelize::{Attributes, VoxelMode, grid_bytes};
-use voxgi::runner::{OctreeCapacities, run_octree};
+use voxgi::runner::{OctreeCapacities, run_octree_on};
 use voxgi::vk::{Context, ContextOptions};
 
 fn main() -> anyhow::Result<()> {
@@ -45,10 +50,12 @@ fn main() -> anyhow::Result<()> {
     let mut rows = Vec::new();
     for name in argument("--scenes", "cornell,sphere,sponza").split(',') {
         let Some(scene) = load_scene(name) else { continue };
+        let mut totals: Vec<(f64, f64)> = Vec::new();
         for &resolution in &resolutions {
             let grid = Grid::fit(&scene.bounds(), resolution)?;
-            let report = match run_octree(gpu, &scene, grid, VoxelMode::Conservative, runs, OctreeCapacities::default())
-            {
+            let capacities = OctreeCapacities::default();
+            let path = VoxelPath::default();
+            let report = match run_octree_on(gpu, &scene, grid, VoxelMode::Conservative, runs, capacities, path) {
                 Ok(report) => report,
                 Err(e) => {
                     println!("{name} {resolution}: {e}");
@@ -59,6 +66,7 @@ fn main() -> anyhow::Result<()> {
                 report.timings.iter().filter(|t| t.name.starts_with("voxelize")).map(|t| t.milliseconds).sum();
             let build: f64 =
                 report.timings.iter().filter(|t| t.name.starts_with("octree")).map(|t| t.milliseconds).sum();
+            totals.push((f64::from(resolution), voxelize + build));
             let attributes = Attributes { emission: scene.max_emission() > 0.0, ..Attributes::ALL };
             let dense = grid_bytes(resolution, attributes);
             let mib = |b: u64| b as f64 / (1 << 20) as f64;
@@ -102,6 +110,10 @@ fn main() -> anyhow::Result<()> {
                 "voxelize_ms": voxelize, "build_ms": build, "brick_fill_wall_ms": report.brick_fill_wall_ms,
                 "timings_ms": report.timings.iter().map(|t| (t.name.clone(), t.milliseconds)).collect::<Vec<_>>(),
             }));
+        }
+        let (xs, ys): (Vec<f64>, Vec<f64>) = totals.into_iter().unzip();
+        if let Some(k) = voxgi::bench::power_law_exponent(&xs, &ys) {
+            println!("{name}: voxelization + octree build + bricks ∝ res^{k:.2} over {xs:?}");
         }
     }
     write_report("octree", &serde_json::json!({ "device": device, "results": rows }))?;

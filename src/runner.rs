@@ -111,7 +111,8 @@ pub fn median_timings(samples: &[Vec<PassTiming>]) -> Vec<PassTiming> {
 
 /// A timed octree build and its result.
 pub struct OctreeReport {
-    /// Median GPU time of each pass (voxelization and every octree pass) over the timed runs.
+    /// Median time of each pass (voxelization and every octree pass) over the timed runs: GPU
+    /// timestamps, or on a software device host wall clock with each pass submitted alone.
     pub timings: Vec<PassTiming>,
     /// Host wall-clock milliseconds of one brick pool fill (submission and wait included).
     pub brick_fill_wall_ms: f64,
@@ -202,8 +203,14 @@ pub fn run_octree_on(
     let mut profiler = Profiler::new(gpu)?;
     let mut samples = Vec::new();
     for _ in 0..runs.max(1) {
-        record_and_wait(gpu, &mut profiler, |list| voxel_scene.record_build(list, &builders))?;
-        samples.push(profiler.read()?);
+        // A software device's timestamps miss compute work: time each pass alone on the host.
+        let record = |list: &mut PassList<'_>| voxel_scene.record_build(list, &builders);
+        samples.push(if gpu.is_software() {
+            host_timings(&record_host_timed(gpu, &mut profiler, record)?.1)
+        } else {
+            record_and_wait(gpu, &mut profiler, record)?;
+            profiler.read()?
+        });
     }
     let VoxelStructure::Octree { voxels, octree, bricks } = &voxel_scene.structure else {
         return Err(Error::InvalidArgument("the octree settings built another structure".into()));
