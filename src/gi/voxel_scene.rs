@@ -321,9 +321,9 @@ impl VoxelScene {
         stats.fragment_capacity = capacity;
 
         let fragments = stats.fragment_count;
-        // Guesses and geometric growth stay within what the device can bind, so only a real need
-        // beyond it is refused (naming the limit).
-        let max_tiles = u32::try_from((Octree::max_nodes(gpu) - 1) / 8).unwrap_or(u32::MAX);
+        // Guesses and geometric growth stay within the nodes one buffer holds, so only a real
+        // need beyond it is refused (naming the limit).
+        let max_tiles = u32::try_from(Octree::max_nodes(gpu).saturating_sub(1) / 8).unwrap_or(u32::MAX);
         let mut tiles = settings.capacities.tiles.unwrap_or((fragments / 4 + 64).min(max_tiles)).max(1);
         // Leaves are the 8 children of each subdivided node one level up: about 2-3 per
         // fragment's voxel on a surface; the GPU's leaf count corrects the guess.
