@@ -40,8 +40,8 @@ pub struct VoxelizeReport {
     pub voxels: VoxelData,
 }
 
-/// Uploads `scene`, voxelizes it into `grid` once untimed and `runs` times timed, and reads the
-/// result back.
+/// Uploads `scene`, voxelizes it into `grid` once untimed and `runs` times timed on the
+/// geometry-shader path (the reference), and reads the result back.
 pub fn run_voxelization(
     gpu: &Arc<Gpu>,
     scene: &Scene,
@@ -165,8 +165,9 @@ impl OctreeReport {
     }
 }
 
-/// Voxelizes `scene` into a fragment list and builds its octree with every brick image (see
-/// [`VoxelScene::build`] for the capacity policy), then times `runs` complete rebuilds.
+/// Voxelizes `scene` into a fragment list on the geometry-shader path (the reference) and builds
+/// its octree with every brick image (see [`VoxelScene::build`] for the capacity policy), then
+/// times `runs` complete rebuilds.
 pub fn run_octree(
     gpu: &Arc<Gpu>,
     scene: &Scene,
