@@ -31,27 +31,30 @@ void main() {
     uint node = level.first_node + gl_GlobalInvocationID.x;
     ivec3 cell = ivec3(unpack_cell(push.node_cells.at[node]));
     ivec3 origin = brick_origin(node);
-    uint below = push.level + 1u;
     bool emission = (push.brick_flags & VOXGI_BRICK_EMISSION) != 0u;
     bool normals = (push.brick_flags & VOXGI_BRICK_NORMAL) != 0u;
 
-    // The 27 samples read the 4^3 cells of the level below around this node (its own 8
-    // children and a ring of its neighbours'): fetch each once.
-    uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
+    // The 27 samples read the 4^3 cells of the level below around this node: the children of
+    // this node and of its 26 neighbours on its own level. Find each neighbour once (a walk of
+    // push.level steps), then each cell is one child word away; fetch each cell once.
+    uint first_children[27];
+    for (int n = 0; n < 27; ++n) {
+        ivec3 offset = ivec3(n % 3, (n / 3) % 3, n / 9) - 1;
+        uint neighbour = offset == ivec3(0) ? node : cell_node(cell + offset, push.level);
+        first_children[n] = neighbour == INVALID_NODE ? 0u : push.nodes.at[neighbour] & ~VOXGI_NODE_FLAG;
+    }
     vec4 albedo_of[64];
     uvec2 opacity_of[64];
     vec4 emission_of[64];
     vec3 weighted_normal_of[64];
     for (int i = 0; i < 64; ++i) {
-        ivec3 offset = ivec3(i & 3, (i >> 2) & 3, i >> 4);  // cell = 2 * cell - 1 + offset
-        ivec3 child = offset - 1;
-        uint around = INVALID_NODE;
-        if (all(greaterThanEqual(child, ivec3(0))) && all(lessThanEqual(child, ivec3(1)))) {
-            // One of this node's own children (none when the node has none).
-            around = first_child == 0u ? INVALID_NODE : first_child + uint(child.x | (child.y << 1) | (child.z << 2));
-        } else {
-            around = cell_node(cell * 2 - 1 + offset, below);
-        }
+        // Cell 2 * cell - 1 + (i & 3, i >> 2 & 3, i >> 4) of the level below: child `bit` of
+        // the neighbour at `parent` (-1, 0 or 1 per axis).
+        ivec3 child = ivec3(i & 3, (i >> 2) & 3, i >> 4) - 1;
+        ivec3 parent = child >> 1;
+        ivec3 bit = child & 1;
+        uint first_child = first_children[(parent.x + 1) + 3 * (parent.y + 1) + 9 * (parent.z + 1)];
+        uint around = first_child == 0u ? INVALID_NODE : first_child + uint(bit.x | (bit.y << 1) | (bit.z << 2));
         uvec4 value = around == INVALID_NODE ? uvec4(0u) : push.node_values.at[around];
         opacity_of[i] = around == INVALID_NODE ? uvec2(0u) : push.node_opacity.at[around];
         albedo_of[i] = unpackUnorm4x8(value.x);
