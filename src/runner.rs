@@ -18,7 +18,9 @@ use crate::passes::inject::InjectStats;
 use crate::passes::octree::{Octree, OctreeData};
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelPath, VoxelizeStats, Voxelizer};
 use crate::scene::{Camera, GpuScene, Scene};
-use crate::vk::{Gpu, PassList, PassRecord, PassTiming, Profiler, host_timings, record_and_wait, record_host_timed};
+use crate::vk::{
+    Gpu, PassRecord, PassTiming, Profiler, host_timings, record_and_time, record_and_wait, record_host_timed,
+};
 use crate::voxels::VoxelData;
 
 pub use crate::gi::OctreeCapacities;
@@ -71,13 +73,8 @@ pub fn run_voxelization_on(
     let mut profiler = Profiler::new(gpu)?;
     let mut samples: Vec<Vec<PassTiming>> = Vec::new();
     for run in 0..=runs.max(1) {
-        let record = |list: &mut PassList<'_>| voxelizer.record_path(list, &gpu_scene, &target, path);
-        let timings = if gpu.is_software() {
-            host_timings(&record_host_timed(gpu, &mut profiler, record)?.1)
-        } else {
-            record_and_wait(gpu, &mut profiler, record)?;
-            profiler.read()?
-        };
+        let timings =
+            record_and_time(gpu, &mut profiler, |list| voxelizer.record_path(list, &gpu_scene, &target, path))?;
         if run > 0 {
             samples.push(timings);
         }
@@ -204,14 +201,7 @@ pub fn run_octree_on(
     let mut profiler = Profiler::new(gpu)?;
     let mut samples = Vec::new();
     for _ in 0..runs.max(1) {
-        // A software device's timestamps miss compute work: time each pass alone on the host.
-        let record = |list: &mut PassList<'_>| voxel_scene.record_build(list, &builders);
-        samples.push(if gpu.is_software() {
-            host_timings(&record_host_timed(gpu, &mut profiler, record)?.1)
-        } else {
-            record_and_wait(gpu, &mut profiler, record)?;
-            profiler.read()?
-        });
+        samples.push(record_and_time(gpu, &mut profiler, |list| voxel_scene.record_build(list, &builders))?);
     }
     let VoxelStructure::Octree { voxels, octree, bricks } = &voxel_scene.structure else {
         return Err(Error::InvalidArgument("the octree settings built another structure".into()));

@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::grid::Grid;
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, Voxelizer};
 use crate::scene::{GpuScene, Scene};
-use crate::vk::{Gpu, Profiler, record_and_wait, record_host_timed};
+use crate::vk::{Gpu, Profiler, record_and_time, record_and_wait};
 use crate::voxels::VoxelData;
 
 /// One mode's cost.
@@ -61,14 +61,8 @@ fn voxelize(
     record_and_wait(gpu, &mut profiler, |list| voxelizer.record(list, &gpu_scene, &target))?;
     let mut totals = Vec::new();
     for _ in 0..runs.max(1) {
-        if gpu.is_software() {
-            let ((), records) =
-                record_host_timed(gpu, &mut profiler, |list| voxelizer.record(list, &gpu_scene, &target))?;
-            totals.push(records.iter().filter_map(|r| r.host_milliseconds).sum());
-        } else {
-            record_and_wait(gpu, &mut profiler, |list| voxelizer.record(list, &gpu_scene, &target))?;
-            totals.push(profiler.read()?.iter().map(|t| t.milliseconds).sum());
-        }
+        let timings = record_and_time(gpu, &mut profiler, |list| voxelizer.record(list, &gpu_scene, &target))?;
+        totals.push(timings.iter().map(|t| t.milliseconds).sum());
     }
     let data = target.read_back()?;
     let run = AveragingRun {

@@ -17,5 +17,7 @@ pub use gpu::{
 };
 pub use memory::{Buffer, Image, ImageDesc};
 pub(crate) use memory::{color_layers, color_range};
-pub use pass_list::{Access, PassList, PassRecord, Use, host_timings, record_and_wait, record_host_timed};
+pub use pass_list::{
+    Access, PassList, PassRecord, Use, host_timings, record_and_time, record_and_wait, record_host_timed,
+};
 pub use profiler::{PassTiming, Profiler};

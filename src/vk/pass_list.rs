@@ -535,6 +535,21 @@ pub fn record_host_timed<R>(
     Ok((value, list.finish()))
 }
 
+/// Records `record`, runs it and returns each pass's time: GPU timestamps, or on a software
+/// device (whose timestamps miss compute work) the host clock with each pass submitted alone.
+pub fn record_and_time(
+    gpu: &Gpu,
+    profiler: &mut Profiler,
+    record: impl FnOnce(&mut PassList<'_>) -> Result<()>,
+) -> Result<Vec<PassTiming>> {
+    if gpu.is_software() {
+        Ok(host_timings(&record_host_timed(gpu, profiler, record)?.1))
+    } else {
+        record_and_wait(gpu, profiler, record)?;
+        profiler.read()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
