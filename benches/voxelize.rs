@@ -4,13 +4,14 @@
 //! reports the GPU's disagreements with it (ties within TIE_EPSILON, and real ones), so each
 //! setting's error stands next to its cost. Writes target/voxgi-bench/voxelize.json.
 //!
-//! Every voxelizer path (`--voxelizers gs,compute,hybrid`, hybrid at its default split) runs on
-//! each setting; "voxelize ms" is the sum of its voxelization passes without the clear (GPU
-//! timestamps, or host wall clock with each pass alone on a software device).
+//! Every voxelizer path (`--voxelizers gs,compute,hybrid`; `hybrid` at its default split,
+//! `hybrid:N` split at N columns, to find the crossover) runs on each setting; "voxelize ms" is
+//! the sum of its voxelization passes without the clear (GPU timestamps, or host wall clock with
+//! each pass alone on a software device), and "vs gs" the geometry-shader path's time over it.
 //!
 //!   cargo bench --bench voxelize [-- --res 128,256 --runs 3 --scenes cornell,sphere,sponza
 //!                                    --modes conservative,thin --attributes all|none --reference --opaque
-//!                                    --voxelizers gs,compute,hybrid]
+//!                                    --voxelizers gs,compute,hybrid,hybrid:8]
 
 mod common;
 
@@ -30,10 +31,13 @@ fn main() -> anyhow::Result<()> {
     let paths = argument("--voxelizers", "gs,compute,hybrid")
         .split(',')
         .map(|name| match name {
-            "gs" => Ok(("gs", VoxelPath::GeometryShader)),
-            "compute" => Ok(("compute", VoxelPath::Compute)),
-            "hybrid" => Ok(("hybrid", VoxelPath::default())),
-            other => Err(anyhow::anyhow!("--voxelizers {other}: expected gs, compute or hybrid")),
+            "gs" => Ok((name.to_owned(), VoxelPath::GeometryShader)),
+            "compute" => Ok((name.to_owned(), VoxelPath::Compute)),
+            "hybrid" => Ok((name.to_owned(), VoxelPath::default())),
+            other => match other.strip_prefix("hybrid:").map(str::parse::<u32>) {
+                Some(Ok(split_side)) if split_side > 0 => Ok((other.to_owned(), VoxelPath::Hybrid { split_side })),
+                _ => Err(anyhow::anyhow!("--voxelizers {other}: expected gs, compute, hybrid or hybrid:N (N >= 1)")),
+            },
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let context = Context::new(&ContextOptions { validation: false, ..Default::default() })?;
@@ -41,8 +45,9 @@ fn main() -> anyhow::Result<()> {
     let device = gpu.device_name();
     println!("device: {device}");
     println!(
-        "{:<10} {:>5} {:<12} {:<8} {:>9} {:>11} {:>12} {:>11} {:>10}",
-        "scene", "res", "mode", "path", "triangles", "clear ms", "voxelize ms", "voxels", "MiB"
+        "{:<10} {:>5} {:<12} {:<10} {:>9} {:>11} {:>12} {:>7} {:>11} {:>10} {:>11} {:>13}",
+        "scene", "res", "mode", "path", "triangles", "clear ms", "voxelize ms", "vs gs", "voxels", "MiB", "CPU ms",
+        "ties/real"
     );
     let mut rows = Vec::new();
     for name in argument("--scenes", "cornell,sphere,sponza").split(',') {
@@ -53,9 +58,11 @@ fn main() -> anyhow::Result<()> {
             scene.materials.iter_mut().for_each(|m| m.alpha_mode = voxgi::scene::AlphaMode::Opaque);
         }
         for &resolution in &resolutions {
-            for (mode_name, &(path_name, path)) in
+            let mut gs_ms = std::collections::HashMap::new();
+            for (mode_name, (path_name, path)) in
                 modes.split(',').flat_map(|mode| paths.iter().map(move |path| (mode, path)))
             {
+                let path = *path;
                 let mode = if mode_name == "thin" { VoxelMode::Thin } else { VoxelMode::Conservative };
                 let grid = Grid::fit(&scene.bounds(), resolution)?;
                 let report = match voxgi::runner::run_voxelization_on(gpu, &scene, grid, mode, attributes, runs, path) {
@@ -74,8 +81,12 @@ fn main() -> anyhow::Result<()> {
                     report.timings.iter().filter(|t| t.name.ends_with("clear")).map(|t| t.milliseconds).sum();
                 let voxelize: f64 =
                     report.timings.iter().filter(|t| !t.name.ends_with("clear")).map(|t| t.milliseconds).sum();
+                if path == VoxelPath::GeometryShader {
+                    gs_ms.insert(mode_name, voxelize);
+                }
+                let vs_gs = gs_ms.get(mode_name).map_or(f64::NAN, |gs| gs / voxelize);
                 println!(
-                    "{:<10} {:>5} {:<12} {:<8} {:>9} {:>11.2} {:>12.2} {:>11} {:>10.1} {:>11.1} {:>13}",
+                    "{:<10} {:>5} {:<12} {:<10} {:>9} {:>11.2} {:>12.2} {:>7.2} {:>11} {:>10.1} {:>11.1} {:>13}",
                     name,
                     resolution,
                     mode_name,
@@ -83,6 +94,7 @@ fn main() -> anyhow::Result<()> {
                     scene.triangle_count(),
                     clear,
                     voxelize,
+                    vs_gs,
                     report.voxels.occupied_count(),
                     report.grid_bytes as f64 / (1 << 20) as f64,
                     reference_ms,

@@ -15,6 +15,8 @@ layout(buffer_reference, std430, buffer_reference_align = 8) buffer Uvec2Array {
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer Vec4Array { vec4 at[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer FloatArray { float at[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer IndexArray { uint at[]; };
+// Written once by one pass and read by later ones (the hybrid voxelizer's triangle lists).
+layout(buffer_reference, std430, buffer_reference_align = 4) buffer WritableIndexArray { uint at[]; };
 // Coherent: the leaf accumulators are summed with atomics and a compare-and-swap loop, and the
 // build flags child words with atomics.
 layout(buffer_reference, std430, buffer_reference_align = 4) coherent buffer UintArray { uint at[]; };

@@ -1,24 +1,31 @@
 #version 450
-// The triangle-parallel compute path: one invocation per triangle of a draw (x) and tile of
-// VOXGI_VOXELIZE_TILE^2 pixel columns of its projected box (y, z; the host dispatches enough
-// tiles for the draw's largest triangle, and the tiles past a triangle's box return at once).
-// It sets the triangle up as the geometry shader does and visits its tile's columns with the
-// same exact tests and writes as the geometry-shader path's fragments (voxelize_surface.glsl).
-// No rasteriser, so small triangles cost a few columns, not a raster setup and a block of
-// helper fragments each.
+// The triangle-parallel compute path: one invocation per triangle (x) and tile of
+// VOXGI_VOXELIZE_TILE^2 pixel columns of its projected box (y, z; tiles past a triangle's box
+// return at once). Alone, it takes every triangle of a draw and the host dispatches enough tiles
+// for the draw's largest one; in the hybrid split it takes the small triangles that
+// triangle_split.comp listed, dispatched indirectly. It sets the triangle up as the geometry
+// shader does and visits its tile's columns with the same exact tests and writes as the
+// geometry-shader path's fragments (voxelize_surface.glsl). No rasteriser, so small triangles
+// cost a few columns, not a raster setup and a block of helper fragments each.
 #include "voxelize_common.glsl"
 #include "voxelize_surface.glsl"
+#include "voxelize_vertices.glsl"
 
 layout(local_size_x = VOXGI_VOXELIZE_GROUP_SIZE) in;
 
-vec3 vertex_vec3(uint base) {
-    return vec3(params.vertices.at[base], params.vertices.at[base + 1u], params.vertices.at[base + 2u]);
-}
-
 void main() {
-    uint triangle = gl_GlobalInvocationID.x;  // within the draw
-    if (triangle >= push.triangle_count) {
-        return;
+    uint triangle = gl_GlobalInvocationID.x;  // within the draw, or the unit's small list
+    uint first;
+    if (push.split_side > 0u) {
+        if (triangle >= push.split_unit.small_count) {
+            return;
+        }
+        first = push.split_unit.small_triangles.at[triangle];
+    } else {
+        if (triangle >= push.triangle_count) {
+            return;
+        }
+        first = push.first_index + 3u * triangle;
     }
     mat3 normal_to_world = mat3(push.normal_to_world[0].xyz, push.normal_to_world[1].xyz,
                                 push.normal_to_world[2].xyz);
@@ -26,34 +33,30 @@ void main() {
     vec3 normal[3];
     vec2 uv[3];
     for (uint i = 0u; i < 3u; ++i) {
-        uint index = params.indices.at[push.first_index + 3u * triangle + i];
-        uint base = uint(int(index) + push.vertex_offset) * VOXGI_VERTEX_FLOATS;
+        uint base = vertex_base(first + i);
         grid_position[i] = to_grid(vertex_vec3(base));
         normal[i] = normal_to_world * vertex_vec3(base + 3u);
         uv[i] = vec2(params.vertices.at[base + 6u], params.vertices.at[base + 7u]);
     }
     VoxelTriangle t;
     if (!setup_triangle(grid_position, normal, uv, t)) {
-        // Once per triangle, not per tile; in the hybrid split the geometry shader counts them.
+        // Once per triangle, not per tile; in the hybrid split the split pass counts them.
         if (gl_GlobalInvocationID.yz == uvec2(0u) && push.split_side == 0u) {
             atomicAdd(stats.zero_area_triangles, 1u);
         }
-        return;
-    }
-    if (!takes_triangle(t, false)) {
         return;
     }
     // Pixel squares [x, x + 1] that touch the box, within the grid; this invocation's tile.
     ivec2 grid_last = ivec2(int(params.resolution) - 1);
     ivec2 lo = clamp(ivec2(ceil(t.bounds.xy - 1.0)), ivec2(0), grid_last);
     ivec2 hi = clamp(ivec2(floor(t.bounds.zw)), ivec2(0), grid_last);
-    ivec2 first = lo + ivec2(gl_GlobalInvocationID.yz) * int(VOXGI_VOXELIZE_TILE);
-    if (any(greaterThan(first, hi))) {
+    ivec2 first_column = lo + ivec2(gl_GlobalInvocationID.yz) * int(VOXGI_VOXELIZE_TILE);
+    if (any(greaterThan(first_column, hi))) {
         return;
     }
-    ivec2 last = min(hi, first + int(VOXGI_VOXELIZE_TILE) - 1);
-    for (int y = first.y; y <= last.y; ++y) {
-        for (int x = first.x; x <= last.x; ++x) {
+    ivec2 last_column = min(hi, first_column + int(VOXGI_VOXELIZE_TILE) - 1);
+    for (int y = first_column.y; y <= last_column.y; ++y) {
+        for (int x = first_column.x; x <= last_column.x; ++x) {
             voxelize_column(t, vec2(x, y));
         }
     }

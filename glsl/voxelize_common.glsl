@@ -18,6 +18,26 @@ struct VoxelizeParams {
     IndexArray indices;      // for the compute path
 };
 
+// One unit of the hybrid split (a draw, or a slice of one past a dispatch's limit): the
+// indirect draw of its large triangles, the indirect dispatch of its small ones, and the two
+// lists they read. The host writes every field but the counts before each voxelization;
+// glsl/triangle_split.comp fills the lists and grows the counts. Twin of `SplitUnit` in
+// src/passes/triangle_split.rs.
+layout(buffer_reference, std430, buffer_reference_align = 8) buffer SplitUnit {
+    uint large_index_count;   // VkDrawIndexedIndirectCommand: three per large triangle
+    uint instance_count;
+    uint large_first_index;   // where the unit's slice of the large list starts
+    int vertex_offset;
+    uint first_instance;
+    uint small_groups;        // VkDispatchIndirectCommand: workgroups of small triangles
+    uint small_tiles_y;       // column tiles per axis a small triangle can need
+    uint small_tiles_z;
+    uint small_count;         // small triangles
+    uint pad0;
+    WritableIndexArray small_triangles;  // the unit's slice: each small triangle's first index
+    WritableIndexArray large_indices;    // the whole large list (bound as the index buffer)
+};
+
 layout(push_constant) uniform VoxelizePush {
     vec4 model_to_grid[3];    // rows of the affine node transform followed by world-to-grid
     vec4 normal_to_world[3];  // columns of the inverse-transpose of the node transform
@@ -28,8 +48,7 @@ layout(push_constant) uniform VoxelizePush {
     uint split_side;       // hybrid: triangles whose projected box is wider than this many
                            // columns are the geometry shader's, the rest compute's; 0: no split
     uint pad0;
-    uint pad1;
-    uint pad2;
+    SplitUnit split_unit;  // hybrid, split and compute passes: the unit recorded
 } push;
 
 // A model-space position in grid units. `precise`: both paths must compute the very same

@@ -16,6 +16,7 @@ use crate::grid::Grid;
 use crate::passes::bricks::{BrickBuilder, BrickPool};
 use crate::passes::inject::InjectStats;
 use crate::passes::octree::{Octree, OctreeData};
+use crate::passes::triangle_split::SplitCounts;
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelPath, VoxelizeStats, Voxelizer};
 use crate::scene::{Camera, GpuScene, Scene};
 use crate::vk::{
@@ -38,6 +39,8 @@ pub struct VoxelizeReport {
     pub grid_bytes: u64,
     /// GPU memory of the scene's textures.
     pub scene_texture_bytes: u64,
+    /// Through the hybrid path: how its split sent the triangles, and the split's memory.
+    pub split: Option<(SplitCounts, u64)>,
     /// The voxel grid read back.
     pub voxels: VoxelData,
 }
@@ -86,6 +89,7 @@ pub fn run_voxelization_on(
         upload_seconds,
         grid_bytes: target.bytes(),
         scene_texture_bytes: gpu_scene.texture_bytes(),
+        split: target.read_split_counts()?.map(|counts| (counts, target.split_bytes())),
         voxels: target.read_back()?,
     })
 }

@@ -12,6 +12,7 @@ use voxgi::passes::inject::InjectStats;
 use voxgi::passes::octree::{DispatchArgs, OctreeLevel, OctreePush, OctreeState};
 use voxgi::passes::radiance::RadiancePush;
 use voxgi::passes::raycast::{RaycastHit, RaycastPush, RaycastRay};
+use voxgi::passes::triangle_split::SplitUnit;
 use voxgi::passes::voxelize::{VoxelFragment, VoxelizeParams, VoxelizePush, VoxelizeStats};
 use voxgi::scene::GpuMaterial;
 use voxgi::shaders;
@@ -153,8 +154,25 @@ fn rust_structs_match_their_glsl_twins() {
                 vertex_offset,
                 split_side,
                 pad0,
-                pad1,
-                pad2
+                split_unit
+            ),
+        ),
+        (
+            "SplitUnit",
+            rust_layout!(
+                SplitUnit,
+                large_index_count,
+                instance_count,
+                large_first_index,
+                vertex_offset,
+                first_instance,
+                small_groups,
+                small_tiles_y,
+                small_tiles_z,
+                small_count,
+                pad0,
+                small_triangles,
+                large_indices
             ),
         ),
         ("VoxelFragment", rust_layout!(VoxelFragment, position, albedo, normal, emission)),

@@ -169,3 +169,70 @@ fn sponza_voxel_sets_agree_on_every_path() {
     }
     assert_no_validation_errors(&ctx);
 }
+
+/// The hybrid split sends every triangle one way: rasterised are exactly those whose box,
+/// projected along the dominant axis of the normal, is wider than the split; the others are
+/// computed; degenerate ones go neither way. Triangles close to either decision are left out
+/// of the scene, so the f64 expectation is unambiguous. One grid is voxelized at several
+/// splits in turn, so the lists must also start afresh each time.
+#[test]
+fn hybrid_split_sends_each_triangle_one_way() {
+    use voxgi::passes::triangle_split::SplitCounts;
+    use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelPath, Voxelizer};
+    use voxgi::scene::GpuScene;
+    use voxgi::vk::Profiler;
+
+    let splits = [1u32, 4, 9];
+    let ctx = context();
+    let mut rng = Rng::new(0x5b17);
+    let n = 64;
+    let projected_width = |t: &[Vec3; 3]| -> Option<f64> {
+        let [a, b, c] = t.map(|p| p.as_dvec3());
+        let normal = (b - a).cross(c - a).abs();
+        let mut axes = [0, 1, 2];
+        axes.sort_by(|&i, &j| normal[j].total_cmp(&normal[i]));
+        // A near tie of the two largest components could pick either axis.
+        if normal[axes[0]] < 1.01 * normal[axes[1]] {
+            return None;
+        }
+        let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+        let side = hi - lo;
+        let plane: Vec<f64> = (0..3).filter(|&i| i != axes[0]).map(|i| side[i]).collect();
+        let width = plane[0].max(plane[1]);
+        splits.iter().all(|&s| (width - f64::from(s)).abs() > 1e-3).then_some(width)
+    };
+    let mut triangles = Vec::new();
+    let mut widths = Vec::new();
+    while triangles.len() < 600 {
+        let a = rng.point(8.0, n as f32 - 8.0);
+        let size = 10f32.powf(rng.in_range(-1.0, 1.3));
+        let t = [a, a + rng.point(-size, size), a + rng.point(-size, size)];
+        if let Some(width) = projected_width(&t) {
+            triangles.push(t);
+            widths.push(width);
+        }
+    }
+    let point = Vec3::new(20.5, 20.5, 20.5);
+    triangles.push([point, point, point]);
+
+    let scene = Scene::from_triangles("split", &triangles, Material::default());
+    let gpu = ctx.gpu();
+    let gpu_scene = GpuScene::upload(gpu, &scene).expect("scene upload");
+    let voxelizer = Voxelizer::new(gpu).expect("voxelizer");
+    let target = VoxelGrid::new(gpu, &voxelizer, &gpu_scene, unit_grid(n), VoxelMode::Conservative, Attributes::NONE)
+        .expect("voxel grid");
+    assert_eq!(target.read_split_counts().expect("no split yet"), None);
+    let mut profiler = Profiler::new(gpu).expect("profiler");
+    for split_side in splits {
+        let path = VoxelPath::Hybrid { split_side };
+        voxgi::vk::record_and_wait(gpu, &mut profiler, |list| voxelizer.record_path(list, &gpu_scene, &target, path))
+            .expect("voxelization");
+        let large = widths.iter().filter(|&&w| w > f64::from(split_side)).count() as u64;
+        let expected = SplitCounts { large, small: widths.len() as u64 - large };
+        assert!(expected.large > 0 && expected.small > 0, "split {split_side}: both ways are exercised");
+        assert_eq!(target.read_split_counts().expect("counts"), Some(expected), "split at {split_side} columns");
+        assert_eq!(target.read_stats().expect("stats").zero_area_triangles, 1);
+    }
+    assert!(target.split_bytes() >= 16 * triangles.len() as u64);
+    assert_no_validation_errors(&ctx);
+}

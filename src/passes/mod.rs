@@ -12,5 +12,6 @@ pub mod octree;
 pub mod radiance;
 pub mod raycast;
 pub mod sampling;
+pub mod triangle_split;
 pub mod voxel_view;
 pub mod voxelize;

@@ -2,7 +2,7 @@
 //! fragment (box clip, exact per-voxel overlap over the column's depth range, attribute writes).
 //! See glsl/voxelize.{vert,geom,frag}.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -14,6 +14,7 @@ use crate::gpu_constants::{
     VOXELIZE_TILE,
 };
 use crate::grid::Grid;
+use crate::passes::triangle_split::{SplitCounts, SplitUnit, TriangleSplit};
 use crate::scene::{GpuScene, VertexInput};
 use crate::shaders;
 use crate::vk::pipeline::{
@@ -170,12 +171,11 @@ pub struct VoxelizePush {
     /// Hybrid: triangles whose projected box is wider than this many columns are the
     /// geometry shader's, the others compute's; 0: no split.
     pub split_side: u32,
-    /// Padding to the GLSL twin's size.
+    /// Padding to the GLSL twin's layout.
     pub pad0: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad1: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad2: u32,
+    /// Hybrid, split and compute passes: device address of the unit recorded (a
+    /// [`SplitUnit`]).
+    pub split_unit: u64,
 }
 
 /// The rows of the affine `model_to_grid`, as [`VoxelizePush`] takes them; an error for a
@@ -204,6 +204,7 @@ pub struct Voxelizer {
     pipeline: vk::Pipeline,
     layout: vk::PipelineLayout,
     compute_pipeline: vk::Pipeline,
+    split_pipeline: vk::Pipeline,
     compute_layout: vk::PipelineLayout,
     grid_set_layout: vk::DescriptorSetLayout,
     material_set_layout: vk::DescriptorSetLayout,
@@ -264,6 +265,9 @@ pub struct VoxelGrid {
     fragments: Option<Buffer>,
     /// The scene's vertex and index buffers, whose addresses the parameters hold.
     scene_geometry: [vk::Buffer; 2],
+    /// The hybrid path's triangle lists, allocated the first time the grid is voxelized
+    /// through it (16 bytes per triangle of the scene).
+    split: OnceLock<TriangleSplit>,
     _params: Buffer,
     pool: vk::DescriptorPool,
     grid_set: vk::DescriptorSet,
@@ -310,12 +314,14 @@ impl Voxelizer {
             pipeline: vk::Pipeline::null(),
             layout,
             compute_pipeline: vk::Pipeline::null(),
+            split_pipeline: vk::Pipeline::null(),
             compute_layout,
             grid_set_layout,
             material_set_layout,
         };
         voxelizer.pipeline = voxelizer.create_pipeline()?;
         voxelizer.compute_pipeline = compute_pipeline(device, compute_layout, shaders::VOXELIZE_COMP)?;
+        voxelizer.split_pipeline = compute_pipeline(device, compute_layout, shaders::TRIANGLE_SPLIT_COMP)?;
         Ok(voxelizer)
     }
 
@@ -352,14 +358,26 @@ impl Voxelizer {
         {
             return Err(Error::InvalidArgument("the voxel grid was bound to a different scene".into()));
         }
+        let split_side = match path {
+            VoxelPath::Hybrid { split_side: 0 } => {
+                return Err(Error::InvalidArgument("the hybrid split needs a side of at least 1 column".into()));
+            }
+            VoxelPath::Hybrid { split_side } => Some(split_side),
+            VoxelPath::GeometryShader | VoxelPath::Compute => None,
+        };
+        let split = split_side.map(|_| target.triangle_split(scene)).transpose()?;
         let cleared: Vec<Use> = target
             .images()
             .map(|image| Use::image(image, Access::TransferWrite).discard())
             .chain([Use::buffer(&target.stats, Access::TransferWrite)])
+            .chain(split.iter().map(|split| Use::buffer(split.unit_buffer(), Access::TransferWrite)))
             .collect();
         list.pass("voxelize: clear", &cleared, |cmd| {
             target.record_clear(cmd);
-            Ok(())
+            match (split, split_side) {
+                (Some(split), Some(side)) => split.record_reset(&self.gpu, cmd, scene, side),
+                _ => Ok(()),
+            }
         })?;
         let written = |access: Access| -> Vec<Use> {
             target
@@ -369,34 +387,93 @@ impl Voxelizer {
                 .chain(target.fragments.iter().map(|fragments| Use::buffer(fragments, access)))
                 .collect()
         };
-        let (rasterised, computed) = match path {
-            VoxelPath::GeometryShader => (Some(0), None),
-            VoxelPath::Compute => (None, Some(0)),
-            VoxelPath::Hybrid { split_side: 0 } => {
-                return Err(Error::InvalidArgument("the hybrid split needs a side of at least 1 column".into()));
+        let (Some(split), Some(split_side)) = (split, split_side) else {
+            if path == VoxelPath::GeometryShader {
+                list.pass("voxelize: rasterize", &written(Access::GraphicsWrite), |cmd| {
+                    self.record_draws(cmd, scene, target, None)
+                })?;
+            } else {
+                list.pass("voxelize: compute", &written(Access::ComputeWrite), |cmd| {
+                    self.record_dispatches(cmd, scene, target, None)
+                })?;
             }
-            VoxelPath::Hybrid { split_side } => (Some(split_side), Some(split_side)),
+            return Ok(());
         };
-        if let Some(split_side) = rasterised {
-            let name = if split_side == 0 { "voxelize: rasterize" } else { "voxelize: rasterize large" };
-            list.pass(name, &written(Access::GraphicsWrite), |cmd| self.record_draws(cmd, scene, target, split_side))?;
+        let units = split.unit_buffer();
+        let split_uses = [
+            Use::buffer(units, Access::ComputeWrite),
+            Use::buffer(split.small_triangles(), Access::ComputeWrite),
+            Use::buffer(split.large_indices(), Access::ComputeWrite),
+            Use::buffer(&target.stats, Access::ComputeWrite),
+        ];
+        list.pass("voxelize: split triangles", &split_uses, |cmd| {
+            self.record_split(cmd, scene, target, split, split_side)
+        })?;
+        let mut large_uses = written(Access::GraphicsWrite);
+        large_uses
+            .extend([Use::buffer(units, Access::IndirectArgs), Use::buffer(split.large_indices(), Access::IndexRead)]);
+        list.pass("voxelize: rasterize large", &large_uses, |cmd| {
+            self.record_draws(cmd, scene, target, Some((split, split_side)))
+        })?;
+        let mut small_uses = written(Access::ComputeWrite);
+        small_uses.extend([
+            Use::buffer(units, Access::IndirectArgs),
+            Use::buffer(units, Access::ComputeRead),
+            Use::buffer(split.small_triangles(), Access::ComputeRead),
+        ]);
+        list.pass("voxelize: compute small", &small_uses, |cmd| {
+            self.record_dispatches(cmd, scene, target, Some((split, split_side)))
+        })?;
+        Ok(())
+    }
+
+    /// The split pass: one dispatch per unit, one invocation per triangle
+    /// (glsl/triangle_split.comp).
+    fn record_split(
+        &self,
+        cmd: vk::CommandBuffer,
+        scene: &GpuScene,
+        target: &VoxelGrid,
+        split: &TriangleSplit,
+        split_side: u32,
+    ) -> Result<()> {
+        let device = &self.gpu.device;
+        let bind_point = vk::PipelineBindPoint::COMPUTE;
+        // SAFETY: cmd is recording outside a render pass; the grid set matches the layout.
+        unsafe {
+            device.cmd_bind_pipeline(cmd, bind_point, self.split_pipeline);
+            device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 0, &[target.grid_set], &[]);
         }
-        if let Some(split_side) = computed {
-            let name = if split_side == 0 { "voxelize: compute" } else { "voxelize: compute small" };
-            list.pass(name, &written(Access::ComputeWrite), |cmd| {
-                self.record_dispatches(cmd, scene, target, split_side)
-            })?;
+        for (index, unit) in split.units().iter().enumerate() {
+            let draw = &scene.draws[unit.draw];
+            let push = VoxelizePush {
+                model_to_grid: affine_rows(target.grid.model_to_grid(draw.transform))?,
+                first_index: unit.first_index,
+                triangle_count: unit.triangles,
+                vertex_offset: draw.vertex_offset,
+                split_side,
+                split_unit: split.unit_address(index)?,
+                ..Default::default()
+            };
+            // SAFETY: the pipeline is bound; the push constants fit the layout's range.
+            unsafe {
+                let stages = vk::ShaderStageFlags::COMPUTE;
+                device.cmd_push_constants(cmd, self.compute_layout, stages, 0, bytemuck::bytes_of(&push));
+                device.cmd_dispatch(cmd, unit.triangles.div_ceil(VOXELIZE_GROUP_SIZE), 1, 1);
+            }
         }
         Ok(())
     }
 
-    /// One dispatch per draw, one invocation per triangle (glsl/voxelize.comp).
+    /// The compute path (glsl/voxelize.comp): alone, one dispatch per draw and invocation per
+    /// triangle and column tile; in the split, one indirect dispatch of each unit's small
+    /// triangles.
     fn record_dispatches(
         &self,
         cmd: vk::CommandBuffer,
         scene: &GpuScene,
         target: &VoxelGrid,
-        split_side: u32,
+        split: Option<(&TriangleSplit, u32)>,
     ) -> Result<()> {
         let device = &self.gpu.device;
         let bind_point = vk::PipelineBindPoint::COMPUTE;
@@ -405,53 +482,72 @@ impl Voxelizer {
             device.cmd_bind_pipeline(cmd, bind_point, self.compute_pipeline);
             device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 0, &[target.grid_set], &[]);
         }
+        let push_for = |draw: &crate::scene::DrawCommand| -> Result<VoxelizePush> {
+            Ok(VoxelizePush {
+                model_to_grid: affine_rows(target.grid.model_to_grid(draw.transform))?,
+                normal_to_world: draw.normal_to_world,
+                material_index: draw.material,
+                vertex_offset: draw.vertex_offset,
+                ..Default::default()
+            })
+        };
+        let bind_material = |material: u32| -> Result<()> {
+            let material_set = target.material_set(material)?;
+            // SAFETY: the pipeline is bound; the material set matches set 1 of the layout.
+            unsafe { device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 1, &[material_set], &[]) };
+            Ok(())
+        };
+        let push_constants = |push: &VoxelizePush| {
+            // SAFETY: the pipeline is bound; the push constants fit the layout's range.
+            unsafe {
+                let stages = vk::ShaderStageFlags::COMPUTE;
+                device.cmd_push_constants(cmd, self.compute_layout, stages, 0, bytemuck::bytes_of(push));
+            }
+        };
+        if let Some((split, split_side)) = split {
+            for (index, unit) in split.units().iter().enumerate() {
+                let draw = &scene.draws[unit.draw];
+                bind_material(draw.material)?;
+                push_constants(&VoxelizePush { split_side, split_unit: split.unit_address(index)?, ..push_for(draw)? });
+                // SAFETY: the unit buffer has INDIRECT_BUFFER usage and holds the command.
+                unsafe {
+                    device.cmd_dispatch_indirect(cmd, split.unit_buffer().raw, TriangleSplit::dispatch_offset(index))
+                };
+            }
+            return Ok(());
+        }
         for draw in &scene.draws {
-            let material_set = target.material_set(draw.material)?;
             let triangles = draw.index_count / 3;
             if triangles == 0 {
                 continue;
             }
+            bind_material(draw.material)?;
             let model_to_grid = target.grid.model_to_grid(draw.transform);
-            let mut tiles = column_tiles(model_to_grid, draw.max_triangle_extent, target.grid.resolution);
-            if split_side > 0 {
-                // The split's triangles touch at most split_side + 2 columns per axis.
-                tiles = tiles.min((split_side + 2).div_ceil(VOXELIZE_TILE));
-            }
-            // SAFETY: the pipeline is bound; the material set matches set 1 of the layout.
-            unsafe {
-                device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 1, &[material_set], &[]);
-            }
+            let tiles = column_tiles(model_to_grid, draw.max_triangle_extent, target.grid.resolution);
             // Draws beyond one dispatch's workgroup limit go in several.
             let per_dispatch = self.gpu.properties.limits.max_compute_work_group_count[0] * VOXELIZE_GROUP_SIZE;
             for first in (0..triangles).step_by(per_dispatch as usize) {
                 let count = (triangles - first).min(per_dispatch);
-                let push = VoxelizePush {
-                    model_to_grid: affine_rows(model_to_grid)?,
-                    normal_to_world: draw.normal_to_world,
-                    material_index: draw.material,
+                push_constants(&VoxelizePush {
                     first_index: draw.first_index + 3 * first,
                     triangle_count: count,
-                    vertex_offset: draw.vertex_offset,
-                    split_side,
-                    ..Default::default()
-                };
-                // SAFETY: as above; the push constants fit the layout's range.
-                unsafe {
-                    let stages = vk::ShaderStageFlags::COMPUTE;
-                    device.cmd_push_constants(cmd, self.compute_layout, stages, 0, bytemuck::bytes_of(&push));
-                    device.cmd_dispatch(cmd, count.div_ceil(VOXELIZE_GROUP_SIZE), tiles, tiles);
-                }
+                    ..push_for(draw)?
+                });
+                // SAFETY: the pipeline and sets are bound.
+                unsafe { device.cmd_dispatch(cmd, count.div_ceil(VOXELIZE_GROUP_SIZE), tiles, tiles) };
             }
         }
         Ok(())
     }
 
+    /// The geometry-shader path: every draw, or in the split one indirect draw of each unit's
+    /// large triangles.
     fn record_draws(
         &self,
         cmd: vk::CommandBuffer,
         scene: &GpuScene,
         target: &VoxelGrid,
-        split_side: u32,
+        split: Option<(&TriangleSplit, u32)>,
     ) -> Result<()> {
         let device = &self.gpu.device;
         let n = target.grid.resolution;
@@ -462,6 +558,7 @@ impl Voxelizer {
         let viewport =
             [vk::Viewport { x: 0.0, y: 0.0, width: n as f32, height: n as f32, min_depth: 0.0, max_depth: 1.0 }];
         let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
+        let index_buffer = split.map_or(scene.index_buffer.raw, |(split, _)| split.large_indices().raw);
         // SAFETY: cmd is recording outside a render pass; every bound object outlives the
         // submission (the caller keeps scene and target alive until it completes).
         unsafe {
@@ -470,7 +567,7 @@ impl Voxelizer {
             device.cmd_set_viewport(cmd, 0, &viewport);
             device.cmd_set_scissor(cmd, 0, &scissor);
             device.cmd_bind_vertex_buffers(cmd, 0, &[scene.vertex_buffer.raw], &[0]);
-            device.cmd_bind_index_buffer(cmd, scene.index_buffer.raw, 0, vk::IndexType::UINT32);
+            device.cmd_bind_index_buffer(cmd, index_buffer, 0, vk::IndexType::UINT32);
             device.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
@@ -480,7 +577,7 @@ impl Voxelizer {
                 &[],
             );
         }
-        for draw in &scene.draws {
+        let begin_draw = |draw: &crate::scene::DrawCommand, split_side: u32| -> Result<()> {
             let material_set = target.material_set(draw.material)?;
             let push = VoxelizePush {
                 model_to_grid: affine_rows(target.grid.model_to_grid(draw.transform))?,
@@ -500,12 +597,29 @@ impl Voxelizer {
                     &[],
                 );
                 device.cmd_push_constants(cmd, self.layout, STAGES, 0, bytemuck::bytes_of(&push));
-                device.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, draw.vertex_offset, 0);
             }
-        }
-        // SAFETY: closes the render pass begun above.
+            Ok(())
+        };
+        let drawn = match split {
+            Some((split, split_side)) => split.units().iter().enumerate().try_for_each(|(index, unit)| {
+                begin_draw(&scene.draws[unit.draw], split_side)?;
+                let (buffer, offset) = (split.unit_buffer().raw, TriangleSplit::draw_offset(index));
+                let stride = size_of::<SplitUnit>() as u32;
+                // SAFETY: the unit buffer has INDIRECT_BUFFER usage and holds the command; the
+                // large list bound as the index buffer holds every index it names.
+                unsafe { device.cmd_draw_indexed_indirect(cmd, buffer, offset, 1, stride) };
+                Ok(())
+            }),
+            None => scene.draws.iter().try_for_each(|draw| {
+                begin_draw(draw, 0)?;
+                // SAFETY: inside the render pass, with the pipeline, buffers and sets bound.
+                unsafe { device.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, draw.vertex_offset, 0) };
+                Ok(())
+            }),
+        };
+        // SAFETY: closes the render pass begun above, also when a draw failed.
         unsafe { device.cmd_end_rendering(cmd) };
-        Ok(())
+        drawn
     }
 }
 
@@ -517,6 +631,7 @@ impl Drop for Voxelizer {
             device.destroy_pipeline(self.pipeline, None);
             device.destroy_pipeline_layout(self.layout, None);
             device.destroy_pipeline(self.compute_pipeline, None);
+            device.destroy_pipeline(self.split_pipeline, None);
             device.destroy_pipeline_layout(self.compute_layout, None);
             device.destroy_descriptor_set_layout(self.grid_set_layout, None);
             device.destroy_descriptor_set_layout(self.material_set_layout, None);
@@ -703,6 +818,7 @@ impl VoxelGrid {
             stats,
             fragments,
             scene_geometry: [scene.vertex_buffer.raw, scene.index_buffer.raw],
+            split: OnceLock::new(),
             _params: params,
             pool,
             grid_set: vk::DescriptorSet::null(),
@@ -713,6 +829,27 @@ impl VoxelGrid {
             allocate_sets(device, pool, &vec![voxelizer.material_set_layout; materials as usize])?;
         voxel_grid.write_descriptors(scene);
         Ok(voxel_grid)
+    }
+
+    /// The hybrid split's lists for `scene` (the grid's own), allocated on first use.
+    fn triangle_split(&self, scene: &GpuScene) -> Result<&TriangleSplit> {
+        if let Some(split) = self.split.get() {
+            return Ok(split);
+        }
+        let split = TriangleSplit::new(&self.gpu, scene)?;
+        Ok(self.split.get_or_init(|| split))
+    }
+
+    /// How the last voxelization through the hybrid path split the triangles; `None` when the
+    /// grid was never voxelized through it.
+    pub fn read_split_counts(&self) -> Result<Option<SplitCounts>> {
+        self.split.get().map(TriangleSplit::read_counts).transpose()
+    }
+
+    /// GPU memory held by the hybrid split's lists (0 until the grid is voxelized through the
+    /// hybrid path).
+    pub fn split_bytes(&self) -> u64 {
+        self.split.get().map_or(0, TriangleSplit::bytes)
     }
 
     fn material_set(&self, material: u32) -> Result<vk::DescriptorSet> {

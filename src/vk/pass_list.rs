@@ -43,6 +43,8 @@ pub enum Access {
     DepthAttachment,
     /// Indirect dispatch or draw arguments.
     IndirectArgs,
+    /// Read as the index buffer of a draw.
+    IndexRead,
     /// Source of a copy.
     TransferRead,
     /// Destination of a copy, clear or fill.
@@ -80,6 +82,7 @@ impl Access {
                 true,
             ),
             Access::IndirectArgs => (S::DRAW_INDIRECT, A::INDIRECT_COMMAND_READ, false),
+            Access::IndexRead => (S::INDEX_INPUT, A::INDEX_READ, false),
             Access::TransferRead => (S::ALL_TRANSFER, A::TRANSFER_READ, false),
             Access::TransferWrite => (S::ALL_TRANSFER, A::TRANSFER_WRITE, true),
         };

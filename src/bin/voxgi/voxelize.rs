@@ -72,6 +72,14 @@ pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
         report.grid_bytes as f64 / (1 << 20) as f64,
         report.scene_texture_bytes as f64 / (1 << 20) as f64
     );
+    if let Some((counts, bytes)) = report.split {
+        println!(
+            "split       {} large triangles rasterised, {} small computed ({:.1} MiB of lists)",
+            counts.large,
+            counts.small,
+            bytes as f64 / (1 << 20) as f64
+        );
+    }
     print_timings(&report.timings, report.runs);
 
     if let Some(path) = &args.export {

@@ -1,0 +1,76 @@
+#version 450
+// The hybrid voxelizer's first pass, one invocation per triangle of a split unit: sorts the
+// triangles by their projected size into the large ones (their three indices, for the
+// geometry-shader path's indirect draw) and the small ones (their first index position, for the
+// compute path's indirect dispatch). Each workgroup compacts its triangles by a prefix sum over
+// both flags and reserves its slices of the two lists with one atomic add each; the indirect
+// counts are those reservations. Degenerate triangles join neither list and are counted here.
+// The classification is takes_triangle() on the very values both paths compute, so every
+// triangle is voxelized exactly once.
+#include "voxelize_common.glsl"
+
+layout(local_size_x = VOXGI_VOXELIZE_GROUP_SIZE) in;
+
+layout(set = 0, binding = 0) uniform Params { VoxelizeParams params; };
+layout(set = 0, binding = 2) buffer Stats { VoxelizeStats stats; };
+
+#include "voxelize_vertices.glsl"
+
+const uint GROUP = VOXGI_VOXELIZE_GROUP_SIZE;
+
+// Running sums of (large, small) flags over the workgroup.
+shared uvec2 scan[GROUP];
+shared uint large_base;
+shared uint small_base;
+
+void main() {
+    uint local = gl_LocalInvocationID.x;
+    uint triangle = gl_GlobalInvocationID.x;
+    uint first = push.first_index + 3u * triangle;
+    uvec2 flags = uvec2(0u);
+    if (triangle < push.triangle_count) {
+        vec3 grid_position[3];
+        vec3 normal[3];
+        vec2 uv[3];
+        for (uint i = 0u; i < 3u; ++i) {
+            grid_position[i] = to_grid(vertex_vec3(vertex_base(first + i)));
+            // Only the projected box decides; normals and uvs do not enter the split.
+            normal[i] = vec3(0.0);
+            uv[i] = vec2(0.0);
+        }
+        VoxelTriangle t;
+        if (setup_triangle(grid_position, normal, uv, t)) {
+            flags = takes_triangle(t, true) ? uvec2(1u, 0u) : uvec2(0u, 1u);
+        } else {
+            atomicAdd(stats.zero_area_triangles, 1u);
+        }
+    }
+    // Inclusive Hillis-Steele scan; every invocation takes part in every barrier.
+    scan[local] = flags;
+    barrier();
+    for (uint offset = 1u; offset < GROUP; offset <<= 1u) {
+        uvec2 before = local >= offset ? scan[local - offset] : uvec2(0u);
+        barrier();
+        scan[local] += before;
+        barrier();
+    }
+    if (local == GROUP - 1u) {
+        uvec2 total = scan[local];
+        large_base = total.x > 0u ? atomicAdd(push.split_unit.large_index_count, 3u * total.x) / 3u : 0u;
+        small_base = 0u;
+        if (total.y > 0u) {
+            small_base = atomicAdd(push.split_unit.small_count, total.y);
+            atomicMax(push.split_unit.small_groups, (small_base + total.y + GROUP - 1u) / GROUP);
+        }
+    }
+    barrier();
+    uvec2 slot = scan[local] - flags;  // exclusive
+    if (flags.x != 0u) {
+        uint at = push.split_unit.large_first_index + 3u * (large_base + slot.x);
+        for (uint i = 0u; i < 3u; ++i) {
+            push.split_unit.large_indices.at[at + i] = params.indices.at[first + i];
+        }
+    } else if (flags.y != 0u) {
+        push.split_unit.small_triangles.at[small_base + slot.y] = first;
+    }
+}
