@@ -8,6 +8,7 @@
 // opacity of a cell of this level centred at the sample, composited from the same 8 cells
 // (opacity.glsl).
 #include "octree_common.glsl"
+#extension GL_EXT_control_flow_attributes : require
 layout(set = 1, binding = 0, rgba8) uniform writeonly image3D albedo_bricks;
 layout(set = 1, binding = 1, rgba8) uniform writeonly image3D normal_bricks;
 layout(set = 1, binding = 2, rgba8) uniform writeonly image3D emission_bricks;
@@ -15,12 +16,47 @@ layout(set = 1, binding = 2, rgba8) uniform writeonly image3D emission_bricks;
 layout(set = 1, binding = 3, r8) uniform writeonly image3D opacity_bricks;
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
-// The node of a cell of `level`, or INVALID_NODE where the octree has no such cell.
-uint cell_node(ivec3 cell, uint level) {
-    if (any(lessThan(cell, ivec3(0))) || any(greaterThanEqual(cell, ivec3(1 << level)))) {
+// The nodes on the path from the root to node `node` at cell `cell` of level push.level:
+// path[l] is its ancestor on level l (and the node itself from push.level on).
+uint path[VOXGI_OCTREE_MAX_LEVELS];
+
+void find_path(uint node, uvec3 cell) {
+    uint at = 0u;
+    [[unroll]] for (uint l = 0u; l < VOXGI_OCTREE_MAX_LEVELS; ++l) {
+        if (l > 0u && l <= push.level) {
+            uvec3 bit = (cell >> (push.level - l)) & 1u;
+            at = (push.nodes.at[at] & ~VOXGI_NODE_FLAG) + (bit.x | (bit.y << 1u) | (bit.z << 2u));
+        }
+        path[l] = at;
+    }
+}
+
+// The node of cell `neighbour` of push.level next to the node at `cell`, or INVALID_NODE where
+// the octree has no such cell. The two cells share their ancestors down to the level above
+// the highest coordinate bit in which they differ, so the walk starts there: one or two steps
+// for most neighbours instead of push.level.
+uint neighbour_node(ivec3 neighbour, uvec3 cell) {
+    if (any(lessThan(neighbour, ivec3(0))) || any(greaterThanEqual(neighbour, ivec3(1 << push.level)))) {
         return INVALID_NODE;
     }
-    return find_cell(uvec3(cell), level);
+    uvec3 differing = uvec3(neighbour) ^ cell;
+    int top = max(findMSB(differing.x), max(findMSB(differing.y), findMSB(differing.z)));
+    uint shared_level = uint(int(push.level) - 1 - top);
+    uint at = 0u;
+    [[unroll]] for (uint l = 0u; l < VOXGI_OCTREE_MAX_LEVELS; ++l) {
+        if (l == shared_level) {
+            at = path[l];
+        }
+    }
+    for (uint l = shared_level + 1u; l <= push.level; ++l) {
+        uint first_child = push.nodes.at[at] & ~VOXGI_NODE_FLAG;
+        if (first_child == 0u) {
+            return INVALID_NODE;
+        }
+        uvec3 bit = (uvec3(neighbour) >> (push.level - l)) & 1u;
+        at = first_child + (bit.x | (bit.y << 1u) | (bit.z << 2u));
+    }
+    return at;
 }
 
 void main() {
@@ -35,19 +71,22 @@ void main() {
     bool normals = (push.brick_flags & VOXGI_BRICK_NORMAL) != 0u;
 
     // The 27 samples read the 4^3 cells of the level below around this node: the children of
-    // this node and of its 26 neighbours on its own level. Find each neighbour once (a walk of
-    // push.level steps), then each cell is one child word away; fetch each cell once.
+    // this node and of its 26 neighbours on its own level. Find each neighbour once (from the
+    // ancestor it shares with this node), then each cell is one child word away; fetch each
+    // cell once. The loops are unrolled so that every array index is a constant: the arrays
+    // stay in registers rather than memory indexed per invocation.
+    find_path(node, uvec3(cell));
     uint first_children[27];
-    for (int n = 0; n < 27; ++n) {
+    [[unroll]] for (int n = 0; n < 27; ++n) {
         ivec3 offset = ivec3(n % 3, (n / 3) % 3, n / 9) - 1;
-        uint neighbour = offset == ivec3(0) ? node : cell_node(cell + offset, push.level);
+        uint neighbour = offset == ivec3(0) ? node : neighbour_node(cell + offset, uvec3(cell));
         first_children[n] = neighbour == INVALID_NODE ? 0u : push.nodes.at[neighbour] & ~VOXGI_NODE_FLAG;
     }
     vec4 albedo_of[64];
     uvec2 opacity_of[64];
     vec4 emission_of[64];
     vec3 weighted_normal_of[64];
-    for (int i = 0; i < 64; ++i) {
+    [[unroll]] for (int i = 0; i < 64; ++i) {
         // Cell 2 * cell - 1 + (i & 3, i >> 2 & 3, i >> 4) of the level below: child `bit` of
         // the neighbour at `parent` (-1, 0 or 1 per axis).
         ivec3 child = ivec3(i & 3, (i >> 2) & 3, i >> 4) - 1;
@@ -62,14 +101,14 @@ void main() {
         emission_of[i] = unpackUnorm4x8(value.z);
     }
 
-    for (int i = 0; i < 27; ++i) {
+    [[unroll]] for (int i = 0; i < 27; ++i) {
         ivec3 sample_offset = ivec3(i % 3, (i / 3) % 3, i / 9);
         // The sample sits where 8 cells of the level below meet: cells sample_offset + {0,1}^3
         // of the 4^3 block.
         vec4 albedo = vec4(0.0);
         vec4 light = vec4(0.0);
         vec3 direction = vec3(0.0);
-        for (int j = 0; j < 8; ++j) {
+        [[unroll]] for (int j = 0; j < 8; ++j) {
             ivec3 c = sample_offset + ivec3(j & 1, (j >> 1) & 1, j >> 2);
             int index = c.x | (c.y << 2) | (c.z << 4);
             albedo += albedo_of[index];
@@ -86,9 +125,9 @@ void main() {
         if (emission) {
             imageStore(emission_bricks, origin + sample_offset, vec4((light / 8.0).rgb, albedo.a));
         }
-        for (uint face = 0u; face < VOXGI_OPACITY_FACES; ++face) {
+        [[unroll]] for (uint face = 0u; face < VOXGI_OPACITY_FACES; ++face) {
             float children[8];
-            for (int j = 0; j < 8; ++j) {
+            [[unroll]] for (int j = 0; j < 8; ++j) {
                 ivec3 c = sample_offset + ivec3(j & 1, (j >> 1) & 1, j >> 2);
                 children[j] = unpack_opacity(opacity_of[c.x | (c.y << 2) | (c.z << 4)], face);
             }
