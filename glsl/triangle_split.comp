@@ -2,12 +2,13 @@
 // The hybrid voxelizer's first pass, one invocation per triangle of a split unit: sorts the
 // triangles by their projected size into the large ones (their three indices, for the
 // geometry-shader path's indirect draw) and the small ones (their first index position, for the
-// compute path's indirect dispatch). Each workgroup compacts its triangles by a prefix sum over
-// both flags and reserves its slices of the two lists with one atomic add each; the indirect
-// counts are those reservations. Degenerate triangles join neither list and are counted here.
-// The classification is takes_triangle() on the very values both paths compute, so every
-// triangle is voxelized exactly once.
+// compute path's indirect dispatch). Each subgroup compacts its triangles by a prefix sum over
+// both flags (ballot bit counts) and reserves its slices of the two lists with one atomic add
+// each; the indirect counts are those reservations. Degenerate triangles join neither list and
+// are counted here. The classification is takes_triangle() on the very values both paths
+// compute, so every triangle is voxelized exactly once.
 #include "voxelize_common.glsl"
+#extension GL_KHR_shader_subgroup_ballot : require
 
 layout(local_size_x = VOXGI_VOXELIZE_GROUP_SIZE) in;
 
@@ -18,13 +19,7 @@ layout(set = 0, binding = 2) buffer Stats { VoxelizeStats stats; };
 
 const uint GROUP = VOXGI_VOXELIZE_GROUP_SIZE;
 
-// Running sums of (large, small) flags over the workgroup.
-shared uvec2 scan[GROUP];
-shared uint large_base;
-shared uint small_base;
-
 void main() {
-    uint local = gl_LocalInvocationID.x;
     uint triangle = gl_GlobalInvocationID.x;
     uint first = push.first_index + 3u * triangle;
     uvec2 flags = uvec2(0u);
@@ -45,32 +40,32 @@ void main() {
             atomicAdd(stats.zero_area_triangles, 1u);
         }
     }
-    // Inclusive Hillis-Steele scan; every invocation takes part in every barrier.
-    scan[local] = flags;
-    barrier();
-    for (uint offset = 1u; offset < GROUP; offset <<= 1u) {
-        uvec2 before = local >= offset ? scan[local - offset] : uvec2(0u);
-        barrier();
-        scan[local] += before;
-        barrier();
-    }
-    if (local == GROUP - 1u) {
-        uvec2 total = scan[local];
-        large_base = total.x > 0u ? atomicAdd(push.split_unit.large_index_count, 3u * total.x) / 3u : 0u;
-        small_base = 0u;
-        if (total.y > 0u) {
-            small_base = atomicAdd(push.split_unit.small_count, total.y);
-            atomicMax(push.split_unit.small_groups, (small_base + total.y + GROUP - 1u) / GROUP);
+    // Compaction: within a subgroup the exclusive count of the set flags below an invocation
+    // is its slot (a prefix sum by ballot); one invocation reserves the subgroup's slices with
+    // one atomic add per list. No barrier: every invocation of the subgroup is still active here.
+    uvec4 large_ballot = subgroupBallot(flags.x != 0u);
+    uvec4 small_ballot = subgroupBallot(flags.y != 0u);
+    uint large_total = subgroupBallotBitCount(large_ballot);
+    uint small_total = subgroupBallotBitCount(small_ballot);
+    uint large_base = 0u;
+    uint small_base = 0u;
+    if (subgroupElect()) {
+        if (large_total > 0u) {
+            large_base = atomicAdd(push.split_unit.large_index_count, 3u * large_total) / 3u;
+        }
+        if (small_total > 0u) {
+            small_base = atomicAdd(push.split_unit.small_count, small_total);
+            atomicMax(push.split_unit.small_groups, (small_base + small_total + GROUP - 1u) / GROUP);
         }
     }
-    barrier();
-    uvec2 slot = scan[local] - flags;  // exclusive
+    large_base = subgroupBroadcastFirst(large_base);
+    small_base = subgroupBroadcastFirst(small_base);
     if (flags.x != 0u) {
-        uint at = push.split_unit.large_first_index + 3u * (large_base + slot.x);
+        uint at = push.split_unit.large_first_index + 3u * (large_base + subgroupBallotExclusiveBitCount(large_ballot));
         for (uint i = 0u; i < 3u; ++i) {
             push.split_unit.large_indices.at[at + i] = params.indices.at[first + i];
         }
     } else if (flags.y != 0u) {
-        push.split_unit.small_triangles.at[small_base + slot.y] = first;
+        push.split_unit.small_triangles.at[small_base + subgroupBallotExclusiveBitCount(small_ballot)] = first;
     }
 }

@@ -221,8 +221,10 @@ pub enum VoxelPath {
     /// columns of its projected box. Cheap for small triangles; a draw with large ones runs
     /// every triangle with as many tiles.
     Compute,
-    /// Both, split by each triangle's projected size: triangles whose projected box is wider
-    /// than `split_side` columns are rasterised, the others computed.
+    /// Both, split by each triangle's projected size: a GPU pass lists the triangles whose
+    /// projected box is wider than `split_side` columns for an indirect draw through the
+    /// rasteriser and the others for an indirect dispatch of the compute path
+    /// ([`TriangleSplit`], allocated with the grid's first hybrid voxelization).
     Hybrid {
         /// The split, in pixel columns (at least 1).
         split_side: u32,
@@ -230,8 +232,9 @@ pub enum VoxelPath {
 }
 
 impl VoxelPath {
-    /// The default split for [`VoxelPath::Hybrid`]: the fastest of 2, 4, 8, 16 and 32 columns
-    /// for Sponza at 64³, 128³ and 256³ on lavapipe (the README's voxelizer table).
+    /// The default split for [`VoxelPath::Hybrid`]: the fastest of 1, 2, 4, 8, 16 and 64
+    /// columns for Sponza at 256³, and of 2, 4 and 8 at 64³ and 128³ (within 6 % of split 2
+    /// there), on lavapipe (the README's voxelizer table).
     pub const DEFAULT_SPLIT_SIDE: u32 = 4;
 }
 
