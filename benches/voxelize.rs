@@ -46,7 +46,17 @@ fn main() -> anyhow::Result<()> {
     println!("device: {device}");
     println!(
         "{:<10} {:>5} {:<12} {:<10} {:>9} {:>11} {:>12} {:>7} {:>11} {:>10} {:>11} {:>13}",
-        "scene", "res", "mode", "path", "triangles", "clear ms", "voxelize ms", "vs gs", "voxels", "MiB", "CPU ms",
+        "scene",
+        "res",
+        "mode",
+        "path",
+        "triangles",
+        "clear ms",
+        "voxelize ms",
+        "vs gs",
+        "voxels",
+        "MiB",
+        "CPU ms",
         "ties/real"
     );
     let mut rows = Vec::new();

@@ -20,14 +20,14 @@ layout(push_constant) uniform OctreePush {
     uint fragment_capacity;
     uint leaf_capacity;   // leaves the accumulators hold
     uint brick_flags;     // VOXGI_BRICK_* bits for the brick pass
-    uint pad1;
+    uint emission;        // 1 when the fragments carry emission (the scene emits), else 0
     uint pad2;
     // The arrays that grow with the scene, by address (see device_arrays.glsl):
     UintArray nodes;            // child words (see octree_nodes.glsl)
     FragmentArray fragments;    // the voxelizer's fragment list
-    // Per fragment: the node it lies in on the level the last flag pass worked on, so that
-    // each level's pass steps one level down instead of walking from the root.
-    UintArray fragment_nodes;
+    // Which cells of each level above the leaves hold a fragment: one bit per cell in Morton
+    // order, the levels' bitmaps back to back (see occupancy_word below).
+    UintArray occupancy;
     // Per node: albedo RGB premultiplied by opacity + opacity, normal (n * 0.5 + 0.5) +
     // opacity, emission RGB premultiplied + opacity, and the number of leaves below.
     Uvec4Array node_values;
@@ -47,22 +47,34 @@ layout(set = 0, binding = 1) coherent buffer State { OctreeState state; };
 
 #include "octree_nodes.glsl"
 
-// The level-`level` node that holds voxel v, one step below `parent` (the node at level - 1
-// that holds it; ignored at the root), or INVALID_NODE if that path is missing (only after a
-// capacity overflow).
-uint step_down(uint parent, uvec3 v, uint level) {
-    if (level == 0u) {
-        return 0u;
+// Spreads the 10 bits of x to every third bit.
+uint spread_bits(uint x) {
+    x &= 0x3ffu;
+    x = (x | (x << 16u)) & 0x030000ffu;
+    x = (x | (x << 8u)) & 0x0300f00fu;
+    x = (x | (x << 4u)) & 0x030c30c3u;
+    x = (x | (x << 2u)) & 0x09249249u;
+    return x;
+}
+
+// A cell's Morton index (x | y << 1 | z << 2 per bit): a cell's 8 children are the 8
+// consecutive indices from 8 times its own.
+uint morton(uvec3 cell) {
+    return spread_bits(cell.x) | (spread_bits(cell.y) << 1u) | (spread_bits(cell.z) << 2u);
+}
+
+// Words of the occupancy bitmap of `level` (2^(3 level) bits, at least one word).
+uint occupancy_words(uint level) {
+    return level < 2u ? 1u : 1u << (3u * level - 5u);
+}
+
+// The word of the occupancy bitmaps that holds bit `index` of `level`'s.
+uint occupancy_word(uint level, uint index) {
+    uint first = 0u;
+    for (uint l = 0u; l < level; ++l) {
+        first += occupancy_words(l);
     }
-    if (parent == INVALID_NODE) {
-        return INVALID_NODE;
-    }
-    uint first_child = push.nodes.at[parent] & ~VOXGI_NODE_FLAG;
-    if (first_child == 0u) {
-        return INVALID_NODE;
-    }
-    uvec3 bit = (v >> (push.leaf_level - level)) & 1u;
-    return first_child + (bit.x | (bit.y << 1u) | (bit.z << 2u));
+    return first + index / 32u;
 }
 
 DispatchArgs groups_for(uint invocations) {

@@ -20,7 +20,9 @@ void main() {
         }
         for (uint i = 0u; i < VOXGI_LEAF_SUM_WORDS; ++i) {
             push.leaf_normal.at[leaf * VOXGI_LEAF_SUM_WORDS + i] = 0u;
-            push.leaf_emission.at[leaf * VOXGI_LEAF_SUM_WORDS + i] = 0u;
+            if (push.emission != 0u) {
+                push.leaf_emission.at[leaf * VOXGI_LEAF_SUM_WORDS + i] = 0u;
+            }
         }
     }
 }

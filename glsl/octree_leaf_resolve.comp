@@ -23,7 +23,8 @@ void main() {
     uint sums = leaf * VOXGI_LEAF_SUM_WORDS;
     vec3 albedo = vec3(push.leaf_count_albedo.at[base + 1u], push.leaf_count_albedo.at[base + 2u], push.leaf_count_albedo.at[base + 3u]);
     vec3 normal = vec3(push.leaf_normal.at[sums], push.leaf_normal.at[sums + 1u], push.leaf_normal.at[sums + 2u]);
-    vec3 emission = vec3(push.leaf_emission.at[sums], push.leaf_emission.at[sums + 1u], push.leaf_emission.at[sums + 2u]);
+    vec3 emission = push.emission == 0u ? vec3(0.0)
+                  : vec3(push.leaf_emission.at[sums], push.leaf_emission.at[sums + 1u], push.leaf_emission.at[sums + 2u]);
     push.node_values.at[node] = uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)),
                               pack_rgba8(vec4(emission * scale, 1.0)), 1u);
     push.node_opacity.at[node] = uvec2(0xffffffffu, 0x0000ffffu);  // opaque from every side

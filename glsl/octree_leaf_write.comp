@@ -31,7 +31,7 @@ void main() {
         return;
     }
     VoxelFragment fragment = push.fragments.at[i];
-    uint node = step_down(push.fragment_nodes.at[i], fragment_voxel(fragment.position), push.leaf_level);
+    uint node = find_cell(fragment_voxel(fragment.position), push.leaf_level);
     if (node == INVALID_NODE) {
         return;
     }
@@ -42,6 +42,8 @@ void main() {
     for (uint c = 0u; c < 3u; ++c) {
         atomicAdd(push.leaf_count_albedo.at[leaf * VOXGI_LEAF_COUNT_ALBEDO_WORDS + 1u + c], channel(fragment.albedo, c));
         atomicAdd(push.leaf_normal.at[leaf * VOXGI_LEAF_SUM_WORDS + c], channel(fragment.normal, c));
-        atomicAdd(push.leaf_emission.at[leaf * VOXGI_LEAF_SUM_WORDS + c], channel(fragment.emission, c));
+        if (push.emission != 0u) {
+            atomicAdd(push.leaf_emission.at[leaf * VOXGI_LEAF_SUM_WORDS + c], channel(fragment.emission, c));
+        }
     }
 }

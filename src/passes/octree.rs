@@ -1,4 +1,5 @@
-//! The sparse voxel octree, built top-down on the GPU from the voxelizer's fragment list: per
+//! The sparse voxel octree, built top-down on the GPU from the voxelizer's fragment list: one
+//! pass over the fragments marks the occupied cells of every level in a bitmap pyramid, then per
 //! level flag → allocate → init, every dispatch sized by arguments a compute pass writes on the
 //! GPU (vkCmdDispatchIndirect), no readback between levels; then leaf values from the fragments
 //! and a bottom-up filter. See glsl/octree_*.comp.
@@ -9,7 +10,9 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result};
-use crate::gpu_constants::{LEAF_COUNT_ALBEDO_WORDS, LEAF_SUM_WORDS, NODE_FLAG, OCTREE_MAX_LEVELS};
+use crate::gpu_constants::{
+    LEAF_COUNT_ALBEDO_WORDS, LEAF_SUM_WORDS, NODE_FLAG, OCTREE_MAX_LEVELS, OCTREE_WORKGROUP_SIZE,
+};
 use crate::passes::voxelize::{VoxelGrid, VoxelOutput};
 use crate::shaders;
 use crate::vk::pipeline::{PassObjects, allocate_sets, binding, descriptor_pool, write_storage_buffers};
@@ -81,16 +84,17 @@ pub struct OctreePush {
     pub leaf_capacity: u32,
     /// `BRICK_*` bits: which optional brick images to fill.
     pub brick_flags: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad1: u32,
+    /// 1 when the fragments carry emission (the scene emits): only then are the leaves'
+    /// emission sums allocated, cleared and accumulated.
+    pub emission: u32,
     /// Padding to the GLSL twin's size.
     pub pad2: u32,
     /// Device address of the child words.
     pub nodes: u64,
     /// Device address of the fragment list.
     pub fragments: u64,
-    /// Device address of the per-fragment nodes.
-    pub fragment_nodes: u64,
+    /// Device address of the occupancy bitmaps of the levels above the leaves.
+    pub occupancy: u64,
     /// Device address of the node values.
     pub node_values: u64,
     /// Device address of the leaves' count and albedo sums.
@@ -111,7 +115,7 @@ pub struct OctreePush {
 struct OctreeAddresses {
     nodes: u64,
     fragments: u64,
-    fragment_nodes: u64,
+    occupancy: u64,
     node_values: u64,
     leaf_count_albedo: u64,
     leaf_normal: u64,
@@ -127,6 +131,8 @@ pub struct OctreeBuilder {
     pub(crate) set_layout: vk::DescriptorSetLayout,
     layout: vk::PipelineLayout,
     begin: vk::Pipeline,
+    occupancy: vk::Pipeline,
+    occupancy_reduce: vk::Pipeline,
     flag: vk::Pipeline,
     allocate: vk::Pipeline,
     level_args: vk::Pipeline,
@@ -146,6 +152,8 @@ pub struct Octree {
     /// Leaves the accumulators hold.
     pub leaf_capacity: u32,
     fragment_capacity: u32,
+    /// Whether the fragments carry emission.
+    emission: bool,
     /// The fragment list the build reads.
     fragment_source: vk::Buffer,
     addresses: OctreeAddresses,
@@ -156,8 +164,9 @@ pub struct Octree {
     leaf_count_albedo: Buffer,
     leaf_normal: Buffer,
     leaf_emission: Buffer,
-    /// Per fragment, its node on the level last flagged: each level steps one down from it.
-    fragment_nodes: Buffer,
+    /// One bit per cell of every level above the leaves, set where a fragment lies: each
+    /// level's flagging reads it instead of every fragment.
+    occupancy: Buffer,
     state: Buffer,
     pool: vk::DescriptorPool,
     set: vk::DescriptorSet,
@@ -193,6 +202,8 @@ impl OctreeBuilder {
             pipeline(shaders::OCTREE_ALLOCATE_COMP)?,
             pipeline(shaders::OCTREE_LEVEL_ARGS_COMP)?,
         );
+        let (occupancy, occupancy_reduce) =
+            (pipeline(shaders::OCTREE_OCCUPANCY_COMP)?, pipeline(shaders::OCTREE_OCCUPANCY_REDUCE_COMP)?);
         let (init, leaf_write, leaf_resolve, mip) = (
             pipeline(shaders::OCTREE_INIT_COMP)?,
             pipeline(shaders::OCTREE_LEAF_WRITE_COMP)?,
@@ -205,6 +216,8 @@ impl OctreeBuilder {
             set_layout,
             layout,
             begin,
+            occupancy,
+            occupancy_reduce,
             flag,
             allocate,
             level_args,
@@ -229,7 +242,12 @@ impl OctreeBuilder {
         let fragment_offset = std::mem::offset_of!(OctreeState, fragment_dispatch) as u64;
         // Every step reads and writes the build state and the tree; the list orders them.
         let uses = octree.build_uses(voxels);
-        let mut run = |name: &str, pipeline: vk::Pipeline, level: u32, indirect: Option<u64>| {
+        list.pass("octree: clear occupancy", &[Use::buffer(&octree.occupancy, Access::TransferWrite)], |cmd| {
+            // SAFETY: the buffer was created with TRANSFER_DST usage.
+            unsafe { device.cmd_fill_buffer(cmd, octree.occupancy.raw, 0, vk::WHOLE_SIZE, 0) };
+            Ok(())
+        })?;
+        let mut run = |name: &str, pipeline: vk::Pipeline, level: u32, dispatch: Dispatch| {
             list.pass(name, &uses, |cmd| {
                 let push = octree.push(level, 0);
                 // SAFETY: the pipeline and the set share the layout; the indirect offset lies
@@ -251,28 +269,52 @@ impl OctreeBuilder {
                         0,
                         bytemuck::bytes_of(&push),
                     );
-                    match indirect {
-                        Some(offset) => device.cmd_dispatch_indirect(cmd, octree.state.raw, offset),
-                        None => device.cmd_dispatch(cmd, 1, 1, 1),
+                    match dispatch {
+                        Dispatch::Indirect(offset) => device.cmd_dispatch_indirect(cmd, octree.state.raw, offset),
+                        Dispatch::Groups(groups) => device.cmd_dispatch(cmd, groups, 1, 1),
                     }
                 }
                 Ok(())
             })
         };
-        run("octree: begin", self.begin, 0, None)?;
-        for level in 0..leaf_level {
-            run(&format!("octree L{level}: flag"), self.flag, level, Some(fragment_offset))?;
-            run(&format!("octree L{level}: allocate"), self.allocate, level, Some(dispatch_offset(level)))?;
-            run(&format!("octree L{level}: args"), self.level_args, level, None)?;
-            run(&format!("octree L{}: init", level + 1), self.init, level + 1, Some(dispatch_offset(level + 1)))?;
+        let one = Dispatch::Groups(1);
+        let levels = Dispatch::Indirect;
+        run("octree: begin", self.begin, 0, one)?;
+        if leaf_level > 0 {
+            run("octree: occupancy", self.occupancy, leaf_level, Dispatch::Indirect(fragment_offset))?;
+            for level in (0..leaf_level - 1).rev() {
+                let groups = occupancy_words(level).div_ceil(OCTREE_WORKGROUP_SIZE);
+                run(&format!("octree L{level}: occupancy"), self.occupancy_reduce, level, Dispatch::Groups(groups))?;
+            }
         }
-        run("octree: leaf write", self.leaf_write, leaf_level, Some(fragment_offset))?;
-        run("octree: leaf resolve", self.leaf_resolve, leaf_level, Some(dispatch_offset(leaf_level)))?;
+        for level in 0..leaf_level {
+            run(&format!("octree L{level}: flag"), self.flag, level, levels(dispatch_offset(level)))?;
+            run(&format!("octree L{level}: allocate"), self.allocate, level, levels(dispatch_offset(level)))?;
+            run(&format!("octree L{level}: args"), self.level_args, level, one)?;
+            run(&format!("octree L{}: init", level + 1), self.init, level + 1, levels(dispatch_offset(level + 1)))?;
+        }
+        run("octree: leaf write", self.leaf_write, leaf_level, Dispatch::Indirect(fragment_offset))?;
+        run("octree: leaf resolve", self.leaf_resolve, leaf_level, levels(dispatch_offset(leaf_level)))?;
         for level in (0..leaf_level).rev() {
-            run(&format!("octree L{level}: mip"), self.mip, level, Some(dispatch_offset(level)))?;
+            run(&format!("octree L{level}: mip"), self.mip, level, levels(dispatch_offset(level)))?;
         }
         Ok(())
     }
+}
+
+/// How a build step is dispatched.
+#[derive(Clone, Copy)]
+enum Dispatch {
+    /// From the arguments at this offset of the state buffer, written on the GPU.
+    Indirect(u64),
+    /// This many workgroups.
+    Groups(u32),
+}
+
+/// Words of the occupancy bitmap of `level` (2^(3 level) bits, at least one word); twin of
+/// `occupancy_words` in octree_common.glsl (at most 2^22 below OCTREE_MAX_LEVELS).
+fn occupancy_words(level: u32) -> u32 {
+    if level < 2 { 1 } else { 1 << (3 * level - 5) }
 }
 
 /// Bytes of a node's child word.
@@ -313,12 +355,11 @@ impl Octree {
         let leaf_level = resolution.trailing_zeros();
         let node_capacity = 1 + 8 * u64::from(tile_capacity);
         let leaf_bytes = |words: u32| u64::from(leaf_capacity).max(1) * u64::from(words) * 4;
-        let fragment_node_bytes = u64::from(fragment_capacity).max(1) * 4;
+        let occupancy_bytes = 4 * (0..leaf_level).map(|level| u64::from(occupancy_words(level))).sum::<u64>().max(1);
         for (what, bytes) in [
             ("octree node values in bytes", node_capacity * NODE_VALUE_BYTES),
             ("octree node opacity in bytes", node_capacity * 8),
             ("octree leaf accumulator in bytes", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS)),
-            ("octree fragment nodes in bytes", fragment_node_bytes),
         ] {
             gpu.check_buffer_size(what, bytes)?;
         }
@@ -329,12 +370,15 @@ impl Octree {
         let leaf_count_albedo =
             Buffer::device_array(gpu, "octree leaf count+albedo", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS))?;
         let leaf_normal = Buffer::device_array(gpu, "octree leaf normal", leaf_bytes(LEAF_SUM_WORDS))?;
-        let fragment_nodes = Buffer::device_array(gpu, "octree fragment nodes", fragment_node_bytes)?;
-        let leaf_emission = Buffer::device_array(gpu, "octree leaf emission", leaf_bytes(LEAF_SUM_WORDS))?;
+        let occupancy = Buffer::device_array(gpu, "octree occupancy", occupancy_bytes)?;
+        // Scenes without emitters accumulate no emission (see OctreePush::emission).
+        let emission = voxels.attributes.emission;
+        let emission_bytes = if emission { leaf_bytes(LEAF_SUM_WORDS) } else { 4 };
+        let leaf_emission = Buffer::device_array(gpu, "octree leaf emission", emission_bytes)?;
         let addresses = OctreeAddresses {
             nodes: nodes.device_address()?,
             fragments: fragment_list.device_address()?,
-            fragment_nodes: fragment_nodes.device_address()?,
+            occupancy: occupancy.device_address()?,
             node_values: values.device_address()?,
             leaf_count_albedo: leaf_count_albedo.device_address()?,
             leaf_normal: leaf_normal.device_address()?,
@@ -361,6 +405,7 @@ impl Octree {
             tile_capacity,
             leaf_capacity,
             fragment_capacity,
+            emission,
             fragment_source: fragment_list.raw,
             addresses,
             nodes,
@@ -370,7 +415,7 @@ impl Octree {
             leaf_count_albedo,
             leaf_normal,
             leaf_emission,
-            fragment_nodes,
+            occupancy,
             state,
             pool,
             set: vk::DescriptorSet::null(),
@@ -392,11 +437,11 @@ impl Octree {
             fragment_capacity: self.fragment_capacity,
             leaf_capacity: self.leaf_capacity,
             brick_flags,
-            pad1: 0,
+            emission: u32::from(self.emission),
             pad2: 0,
             nodes: a.nodes,
             fragments: a.fragments,
-            fragment_nodes: a.fragment_nodes,
+            occupancy: a.occupancy,
             node_values: a.node_values,
             leaf_count_albedo: a.leaf_count_albedo,
             leaf_normal: a.leaf_normal,
@@ -449,7 +494,7 @@ impl Octree {
             &self.leaf_count_albedo,
             &self.leaf_normal,
             &self.leaf_emission,
-            &self.fragment_nodes,
+            &self.occupancy,
         ]
         .into_iter()
     }
@@ -498,7 +543,7 @@ impl Octree {
         self.leaf_count_albedo.size
             + self.leaf_normal.size
             + self.leaf_emission.size
-            + self.fragment_nodes.size
+            + self.occupancy.size
             + self.state.size
     }
 
