@@ -1,6 +1,6 @@
-//! Sparse voxel octree benchmark: fragment-list voxelization and the GPU build per level (with
-//! the brick pool fill) (median
-//! of timed rebuilds after the capacity-finding builds), node counts and memory against the dense
+//! Sparse voxel octree benchmark: fragment-list voxelization, the GPU build (flag ... mips) and
+//! the brick pool fill (median of timed rebuilds after the capacity-finding builds), node counts
+//! and memory against the dense grid, and nodes and bricks against a dense 8-byte-per-voxel
 //! grid (used node bytes, and everything allocated including the fragment list and build
 //! scratch), for the Cornell box, an 82k-triangle sphere and, when present, Crytek Sponza. Writes
 //! target/voxgi-bench/octree.json.
@@ -64,9 +64,15 @@ fn main() -> anyhow::Result<()> {
             };
             let voxelize: f64 =
                 report.timings.iter().filter(|t| t.name.starts_with("voxelize")).map(|t| t.milliseconds).sum();
-            let build: f64 =
-                report.timings.iter().filter(|t| t.name.starts_with("octree")).map(|t| t.milliseconds).sum();
-            totals.push((f64::from(resolution), voxelize + build));
+            // The build (flag ... mips) apart from the brick passes, which the bricks column
+            // times as one fill.
+            let build: f64 = report
+                .timings
+                .iter()
+                .filter(|t| t.name.starts_with("octree") && !t.name.ends_with(": bricks"))
+                .map(|t| t.milliseconds)
+                .sum();
+            totals.push((f64::from(resolution), voxelize + build + report.brick_fill_wall_ms));
             let attributes = Attributes { emission: scene.max_emission() > 0.0, ..Attributes::ALL };
             let dense = grid_bytes(resolution, attributes);
             let mib = |b: u64| b as f64 / (1 << 20) as f64;
@@ -83,6 +89,15 @@ fn main() -> anyhow::Result<()> {
                 voxelize,
                 build,
                 report.brick_fill_wall_ms
+            );
+            // The yardstick: a dense grid of 8 bytes per voxel.
+            let dense_8 = 8.0 * f64::from(resolution).powi(3);
+            let node_bytes = report.octree.nodes.len() as f64 * voxgi::passes::octree::NODE_BYTES as f64;
+            println!(
+                "         against a dense 8 B/voxel grid ({:.0} MiB): nodes {:.1} %, nodes + bricks {:.1} %",
+                dense_8 / f64::from(1 << 20),
+                100.0 * node_bytes / dense_8,
+                100.0 * (node_bytes + report.bricks().bytes() as f64) / dense_8
             );
             let comparison = if flag("--compare") { compare_with_dense(gpu, &scene, grid, &report)? } else { None };
             if let Some(c) = &comparison {

@@ -11,8 +11,11 @@ void main() {
     }
     uint node = level.first_node + gl_GlobalInvocationID.x;
     push.nodes.at[node] = 0u;
-    push.node_values.at[node] = uvec4(0u);
-    push.node_opacity.at[node] = uvec2(0u);
+    if (push.level < push.leaf_level) {
+        // The leaf resolve writes every leaf's value and opacity; the mip only occupied nodes'.
+        push.node_values.at[node] = uvec4(0u);
+        push.node_opacity.at[node] = uvec2(0u);
+    }
     uint leaf = gl_GlobalInvocationID.x;
     if (push.level == push.leaf_level && leaf < push.leaf_capacity) {
         for (uint i = 0u; i < VOXGI_LEAF_COUNT_ALBEDO_WORDS; ++i) {
