@@ -1,9 +1,9 @@
 // Arrays that shaders reach through buffer device addresses (GL_EXT_buffer_reference) instead of
 // descriptors. A descriptor addresses at most maxStorageBufferRange (128 MiB on lavapipe, the
 // minimum Vulkan allows); an address reaches the whole buffer, so the arrays that grow with a
-// scene's triangles and nodes (the fragment list, the octree's child words, values, cells and
-// opacity, its leaf accumulators and per-fragment nodes, and the octree's radiance) are passed as
-// addresses and are bounded only by the buffer size.
+// scene's triangles and nodes (the fragment list, the hybrid voxelizer's triangle lists, the
+// octree's child words, values, cells and opacity, its leaf accumulators and occupancy bitmaps,
+// and the octree's radiance) are passed as addresses and are bounded only by the buffer size.
 #ifndef VOXGI_DEVICE_ARRAYS
 #define VOXGI_DEVICE_ARRAYS
 #extension GL_EXT_buffer_reference : require

@@ -233,8 +233,8 @@ pub enum VoxelPath {
 
 impl VoxelPath {
     /// The default split for [`VoxelPath::Hybrid`]: the fastest of 1, 2, 4, 8, 16 and 64
-    /// columns for Sponza at 256³, and of 2, 4 and 8 at 64³ and 128³ (within 6 % of split 2
-    /// there), on lavapipe (the README's voxelizer table).
+    /// columns for Sponza at 256³, and of 2, 4 and 8 at 64³, 128³ and 256³, on lavapipe (the
+    /// README's voxelizer table).
     pub const DEFAULT_SPLIT_SIDE: u32 = 4;
 }
 
