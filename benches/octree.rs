@@ -82,7 +82,7 @@ fn main() -> anyhow::Result<()> {
                 resolution,
                 report.fragment_count,
                 report.octree.nodes.len(),
-                mib(report.octree.nodes.len() as u64 * voxgi::passes::octree::NODE_BYTES),
+                mib(voxgi::passes::octree::node_bytes(report.octree.nodes.len() as u64)),
                 mib(report.octree_bytes + report.scratch_bytes),
                 mib(report.bricks().bytes()),
                 mib(dense),
@@ -92,7 +92,7 @@ fn main() -> anyhow::Result<()> {
             );
             // The yardstick: a dense grid of 8 bytes per voxel.
             let dense_8 = 8.0 * f64::from(resolution).powi(3);
-            let node_bytes = report.octree.nodes.len() as f64 * voxgi::passes::octree::NODE_BYTES as f64;
+            let node_bytes = voxgi::passes::octree::node_bytes(report.octree.nodes.len() as u64) as f64;
             println!(
                 "         against a dense 8 B/voxel grid ({:.0} MiB): nodes {:.1} %, nodes + bricks {:.1} %",
                 dense_8 / f64::from(1 << 20),
@@ -119,7 +119,7 @@ fn main() -> anyhow::Result<()> {
                 "scene": name, "resolution": resolution, "runs": report.runs,
                 "fragments": report.fragment_count, "nodes": report.octree.nodes.len(),
                 "nodes_per_level": report.octree.level_sizes(),
-                "used_node_bytes": report.octree.nodes.len() as u64 * voxgi::passes::octree::NODE_BYTES,
+                "used_node_bytes": voxgi::passes::octree::node_bytes(report.octree.nodes.len() as u64),
                 "octree_bytes": report.octree_bytes, "scratch_bytes": report.scratch_bytes, "dense_bytes": dense,
                 "brick_bytes": report.bricks().bytes(), "bricks": report.bricks().bricks,
                 "voxelize_ms": voxelize, "build_ms": build, "brick_fill_wall_ms": report.brick_fill_wall_ms,

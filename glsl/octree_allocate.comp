@@ -18,10 +18,6 @@ void main() {
         push.nodes.at[node] = 0u;
         return;
     }
-    uint first_child = 1u + 8u * tile;
-    push.nodes.at[node] = first_child;
-    uvec3 cell = unpack_cell(push.node_cells.at[node]);
-    for (uint octant = 0u; octant < 8u; ++octant) {
-        push.node_cells.at[first_child + octant] = pack_cell(cell * 2u + octant_offset(octant));
-    }
+    push.nodes.at[node] = 1u + 8u * tile;
+    push.node_cells.at[tile] = pack_cell(node_cell(push.node_cells, node));
 }

@@ -15,7 +15,6 @@ void main() {
     state.levels[0] = OctreeLevel(0u, 1u, 0u, 0u);
     state.level_dispatch[0] = groups_for(1u);
     push.nodes.at[0] = 0u;
-    push.node_cells.at[0] = 0u;
     push.node_values.at[0] = uvec4(0u);
     push.node_opacity.at[0] = uvec2(0u);
 }

@@ -65,7 +65,7 @@ void main() {
         return;
     }
     uint node = level.first_node + gl_GlobalInvocationID.x;
-    ivec3 cell = ivec3(unpack_cell(push.node_cells.at[node]));
+    ivec3 cell = ivec3(node_cell(push.node_cells, node));
     ivec3 origin = brick_origin(node);
     bool emission = (push.brick_flags & VOXGI_BRICK_EMISSION) != 0u;
     bool normals = (push.brick_flags & VOXGI_BRICK_NORMAL) != 0u;

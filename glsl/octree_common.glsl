@@ -36,7 +36,8 @@ layout(push_constant) uniform OctreePush {
     UintArray leaf_count_albedo;
     UintArray leaf_normal;
     UintArray leaf_emission;
-    // Per node: its cell coordinates on its level, packed 10 bits per axis.
+    // Per tile: its parent's cell coordinates, packed 10 bits per axis (node_cell in
+    // octree_nodes.glsl gives any node's).
     UintArray node_cells;
     // Per node: its opacity seen along each of the six faces (see opacity.glsl), 8 bits each.
     Uvec2Array node_opacity;

@@ -10,7 +10,7 @@ void main() {
         return;
     }
     uint node = level.first_node + gl_GlobalInvocationID.x;
-    uint index = morton(unpack_cell(push.node_cells.at[node]));
+    uint index = morton(node_cell(push.node_cells, node));
     if ((push.occupancy.at[occupancy_word(push.level, index)] & (1u << (index % 32u))) != 0u) {
         // A new node has no children yet: this invocation alone writes its word.
         push.nodes.at[node] = VOXGI_NODE_FLAG;

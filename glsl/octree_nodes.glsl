@@ -26,6 +26,17 @@ uvec3 octant_offset(uint octant) {
     return uvec3(octant & 1u, (octant >> 1u) & 1u, (octant >> 2u) & 1u);
 }
 
+// The cell of node `node` on its level. A tile's 8 nodes are the children of one parent, so
+// `tile_cells` holds the parent's packed cell once per tile (4 bytes per 8 nodes); the root's
+// cell is the origin.
+uvec3 node_cell(UintArray tile_cells, uint node) {
+    if (node == 0u) {
+        return uvec3(0u);
+    }
+    uint tile = (node - 1u) / 8u;
+    return unpack_cell(tile_cells.at[tile]) * 2u + octant_offset((node - 1u) % 8u);
+}
+
 // The node of cell `cell` on `level`, or INVALID_NODE where the octree has no such node.
 uint find_cell(uvec3 cell, uint level) {
     uint node = 0u;

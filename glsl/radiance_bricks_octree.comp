@@ -13,7 +13,7 @@ void main() {
     if (node == INVALID_NODE) {
         return;
     }
-    ivec3 cell = ivec3(unpack_cell(push.node_cells.at[node]));
+    ivec3 cell = ivec3(node_cell(push.node_cells, node));
     uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
     uint below = push.level + 1u;
     // The 4^3 cells of the level below around this node: its own 8 children and a ring of

@@ -103,7 +103,7 @@ pub struct OctreePush {
     pub leaf_normal: u64,
     /// Device address of the leaves' emission sums.
     pub leaf_emission: u64,
-    /// Device address of the nodes' packed cells.
+    /// Device address of the tiles' parent cells (see `node_cell` in octree_nodes.glsl).
     pub node_cells: u64,
     /// Device address of the nodes' directional opacity.
     pub node_opacity: u64,
@@ -323,9 +323,17 @@ const CHILD_WORD_BYTES: u64 = 4;
 /// Bytes of a node's values (four RGBA8 or count words).
 const NODE_VALUE_BYTES: u64 = 16;
 
-/// Bytes per node: the child word, four value words, the packed cell coordinates and the
-/// directional opacity.
-pub const NODE_BYTES: u64 = 4 + 16 + 4 + 8;
+/// Bytes per node: the child word, four value words and the directional opacity; each tile of 8
+/// nodes adds `TILE_BYTES` (see [`node_bytes`]).
+pub const NODE_BYTES: u64 = 4 + 16 + 8;
+
+/// Bytes per tile of 8 nodes: its parent's packed cell, from which its nodes' cells follow.
+pub const TILE_BYTES: u64 = 4;
+
+/// Memory `node_count` nodes take (the root and whole tiles).
+pub fn node_bytes(node_count: u64) -> u64 {
+    node_count * NODE_BYTES + node_count.saturating_sub(1) / 8 * TILE_BYTES
+}
 
 /// Storage buffers of the build's descriptor set (see octree_common.glsl); the arrays are reached
 /// by address.
@@ -365,7 +373,7 @@ impl Octree {
         }
         let nodes = Buffer::device_array(gpu, "octree nodes", node_capacity * CHILD_WORD_BYTES)?;
         let values = Buffer::device_array(gpu, "octree values", node_capacity * NODE_VALUE_BYTES)?;
-        let cells = Buffer::device_array(gpu, "octree node cells", node_capacity * 4)?;
+        let cells = Buffer::device_array(gpu, "octree tile cells", u64::from(tile_capacity).max(1) * TILE_BYTES)?;
         let opacity = Buffer::device_array(gpu, "octree node opacity", node_capacity * 8)?;
         let leaf_count_albedo =
             Buffer::device_array(gpu, "octree leaf count+albedo", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS))?;
@@ -462,7 +470,8 @@ impl Octree {
         self.addresses.node_values
     }
 
-    /// Device address of the nodes' packed cells.
+    /// Device address of the tiles' parent cells, from which every node's cell follows (see
+    /// `node_cell` in glsl/octree_nodes.glsl).
     pub fn node_cell_address(&self) -> u64 {
         self.addresses.node_cells
     }

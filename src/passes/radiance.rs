@@ -56,7 +56,7 @@ pub struct RadiancePush {
     pub nodes: u64,
     /// Device address of the octree's node values (0 for the dense grid).
     pub node_values: u64,
-    /// Device address of the octree's packed node cells (0 for the dense grid).
+    /// Device address of the octree's tile cells (0 for the dense grid; see `node_cell` in octree_nodes.glsl).
     pub node_cells: u64,
     /// Device address of the octree's leaf radiance (0 for the dense grid).
     pub leaf_radiance: u64,

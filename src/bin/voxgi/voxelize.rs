@@ -157,10 +157,10 @@ fn octree(
     let attributes = Attributes { emission: scene.max_emission() > 0.0, ..Attributes::ALL };
     let dense = voxgi::passes::voxelize::grid_bytes(grid.resolution, attributes);
     let mib = |bytes: u64| bytes as f64 / (1 << 20) as f64;
-    let node_bytes = voxgi::passes::octree::NODE_BYTES;
+    let (node_bytes, tile_bytes) = (voxgi::passes::octree::NODE_BYTES, voxgi::passes::octree::TILE_BYTES);
     println!(
-        "memory      octree {:.1} MiB used ({} nodes x {node_bytes} B), {:.1} MiB allocated, brick pool {:.1} MiB ({} bricks), build scratch {:.1} MiB; dense grid {:.1} MiB",
-        mib(octree.nodes.len() as u64 * node_bytes),
+        "memory      octree {:.1} MiB used ({} nodes x {node_bytes} B + {tile_bytes} B a tile), {:.1} MiB allocated, brick pool {:.1} MiB ({} bricks), build scratch {:.1} MiB; dense grid {:.1} MiB",
+        mib(voxgi::passes::octree::node_bytes(octree.nodes.len() as u64)),
         octree.nodes.len(),
         mib(report.octree_bytes),
         mib(report.bricks().bytes()),
