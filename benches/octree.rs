@@ -9,17 +9,18 @@
 //! samples both structures at the same random points through the one sampling interface, so
 //! the octree's error against the dense grid stands next to both structures' time and memory.
 //!
-//! Voxelization uses the default (hybrid) path. Times are GPU timestamps, or on a software
-//! device host wall clock with each pass submitted alone. Per scene, the fitted exponent k of
-//! (voxelization + octree build + bricks) ∝ res^k over the resolutions run is printed.
+//! Voxelization uses the default (hybrid) path, or each of `--voxelizers gs,compute,hybrid,hybrid:N`
+//! in turn. Times are GPU timestamps, or on a software device host wall clock with each pass
+//! submitted alone. Per scene and path, the fitted exponent k of (voxelization + octree build +
+//! bricks) ∝ res^k over the resolutions run is printed.
 //!
-//!   cargo bench --bench octree [-- --res 128,256,512 --runs 3 --scenes cornell,sphere,sponza --compare]
+//!   cargo bench --bench octree [-- --res 128,256,512 --runs 3 --scenes cornell,sphere,sponza --compare
+//!                                  --voxelizers gs,compute,hybrid]
 
 mod common;
 
-use common::{argument, flag, load_scene, prepare_environment, write_report};
+use common::{argument, flag, load_scene, prepare_environment, voxel_paths, write_report};
 use voxgi::grid::Grid;
-use voxgi::passes::voxelize::VoxelPath;
 use voxgi::passes::voxelize::{Attributes, VoxelMode, grid_bytes};
 use voxgi::runner::{OctreeCapacities, run_octree_on};
 use voxgi::vk::{Context, ContextOptions};
@@ -34,8 +35,9 @@ fn main() -> anyhow::Result<()> {
     let device = gpu.device_name();
     println!("device: {device}");
     println!(
-        "{:<8} {:>4} {:>10} {:>9} {:>10} {:>11} {:>10} {:>10} {:>10} {:>10} {:>10}",
+        "{:<8} {:<9} {:>4} {:>10} {:>9} {:>10} {:>11} {:>10} {:>10} {:>10} {:>10} {:>10}",
         "scene",
+        "voxelizer",
         "res",
         "fragments",
         "nodes",
@@ -47,14 +49,18 @@ fn main() -> anyhow::Result<()> {
         "build ms",
         "bricks ms"
     );
+    let paths = voxel_paths("hybrid")?;
     let mut rows = Vec::new();
-    for name in argument("--scenes", "cornell,sphere,sponza").split(',') {
+    for (name, (path_name, path)) in argument("--scenes", "cornell,sphere,sponza")
+        .split(',')
+        .flat_map(|name| paths.iter().map(move |path| (name, path)))
+    {
         let Some(scene) = load_scene(name) else { continue };
+        let path = *path;
         let mut totals: Vec<(f64, f64)> = Vec::new();
         for &resolution in &resolutions {
             let grid = Grid::fit(&scene.bounds(), resolution)?;
             let capacities = OctreeCapacities::default();
-            let path = VoxelPath::default();
             let report = match run_octree_on(gpu, &scene, grid, VoxelMode::Conservative, runs, capacities, path) {
                 Ok(report) => report,
                 Err(e) => {
@@ -77,8 +83,9 @@ fn main() -> anyhow::Result<()> {
             let dense = grid_bytes(resolution, attributes);
             let mib = |b: u64| b as f64 / (1 << 20) as f64;
             println!(
-                "{:<8} {:>4} {:>10} {:>9} {:>10.1} {:>11.1} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>10.1}",
+                "{:<8} {:<9} {:>4} {:>10} {:>9} {:>10.1} {:>11.1} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>10.1}",
                 name,
+                path_name,
                 resolution,
                 report.fragment_count,
                 report.octree.nodes.len(),
@@ -116,7 +123,7 @@ fn main() -> anyhow::Result<()> {
                     "voxelize_ms": c.voxelize_ms, "mips_ms": c.mips_ms, "bytes": c.bytes, "lookups": c.lookups,
                     "max_difference": c.max_difference, "mean_difference": c.mean_difference,
                 })),
-                "scene": name, "resolution": resolution, "runs": report.runs,
+                "scene": name, "voxelizer": path_name, "resolution": resolution, "runs": report.runs,
                 "fragments": report.fragment_count, "nodes": report.octree.nodes.len(),
                 "nodes_per_level": report.octree.level_sizes(),
                 "used_node_bytes": voxgi::passes::octree::node_bytes(report.octree.nodes.len() as u64),
@@ -128,7 +135,7 @@ fn main() -> anyhow::Result<()> {
         }
         let (xs, ys): (Vec<f64>, Vec<f64>) = totals.into_iter().unzip();
         if let Some(k) = voxgi::bench::power_law_exponent(&xs, &ys) {
-            println!("{name}: voxelization + octree build + bricks ∝ res^{k:.2} over {xs:?}");
+            println!("{name} ({path_name}): voxelization + octree build + bricks ∝ res^{k:.2} over {xs:?}");
         }
     }
     write_report("octree", &serde_json::json!({ "device": device, "results": rows }))?;

@@ -15,7 +15,7 @@
 
 mod common;
 
-use common::{argument, flag, load_scene, prepare_environment, write_report};
+use common::{argument, flag, load_scene, prepare_environment, voxel_paths, write_report};
 use voxgi::grid::Grid;
 use voxgi::passes::voxelize::{Attributes, VoxelMode, VoxelPath};
 use voxgi::scene::Scene;
@@ -28,18 +28,7 @@ fn main() -> anyhow::Result<()> {
     let modes = argument("--modes", "conservative");
     let with_reference = flag("--reference");
     let attributes = if argument("--attributes", "all") == "none" { Attributes::NONE } else { Attributes::ALL };
-    let paths = argument("--voxelizers", "gs,compute,hybrid")
-        .split(',')
-        .map(|name| match name {
-            "gs" => Ok((name.to_owned(), VoxelPath::GeometryShader)),
-            "compute" => Ok((name.to_owned(), VoxelPath::Compute)),
-            "hybrid" => Ok((name.to_owned(), VoxelPath::default())),
-            other => match other.strip_prefix("hybrid:").map(str::parse::<u32>) {
-                Some(Ok(split_side)) if split_side > 0 => Ok((other.to_owned(), VoxelPath::Hybrid { split_side })),
-                _ => Err(anyhow::anyhow!("--voxelizers {other}: expected gs, compute, hybrid or hybrid:N (N >= 1)")),
-            },
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    let paths = voxel_paths("gs,compute,hybrid")?;
     let context = Context::new(&ContextOptions { validation: false, ..Default::default() })?;
     let gpu = context.gpu();
     let device = gpu.device_name();

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use voxgi::passes::voxelize::VoxelPath;
 use voxgi::scene::{Material, Scene, cornell, shapes};
 
 /// The value after `name` on the command line, or `default`.
@@ -51,4 +52,21 @@ pub fn write_report(name: &str, report: &serde_json::Value) -> anyhow::Result<()
     std::fs::write(&out, serde_json::to_string_pretty(report)?)?;
     println!("wrote {}", out.display());
     Ok(())
+}
+
+/// The voxelizer paths `--voxelizers` names (default `default`): `gs`, `compute`, `hybrid` (its
+/// default split) or `hybrid:N` (split at N columns), each with its name.
+pub fn voxel_paths(default: &str) -> anyhow::Result<Vec<(String, VoxelPath)>> {
+    argument("--voxelizers", default)
+        .split(',')
+        .map(|name| match name {
+            "gs" => Ok((name.to_owned(), VoxelPath::GeometryShader)),
+            "compute" => Ok((name.to_owned(), VoxelPath::Compute)),
+            "hybrid" => Ok((name.to_owned(), VoxelPath::default())),
+            other => match other.strip_prefix("hybrid:").map(str::parse::<u32>) {
+                Some(Ok(split_side)) if split_side > 0 => Ok((other.to_owned(), VoxelPath::Hybrid { split_side })),
+                _ => Err(anyhow::anyhow!("--voxelizers {other}: expected gs, compute, hybrid or hybrid:N (N >= 1)")),
+            },
+        })
+        .collect()
 }
