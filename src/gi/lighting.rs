@@ -226,6 +226,28 @@ impl Lighting {
         Ok(Self { lights: lights.to_vec(), table, views, light_buffer, view_buffer, maps, maps_rendered: false })
     }
 
+    /// Takes `lights` in place when they need as many views as the current ones and the maps
+    /// fit (lights that moved or changed colour): the table and views are rewritten and the
+    /// maps marked for re-rendering, so a moving light costs no allocation. False, changing
+    /// nothing, when the lights need a new layout. The GPU must not be using the buffers.
+    pub fn update(&mut self, lights: &[Light], bounds: &Aabb, map_size: u32, injection_maps: bool) -> Result<bool> {
+        let maps_fit = self.maps.size == map_size && (self.maps.has_injection_maps() || !injection_maps);
+        if !maps_fit || lights.len() != self.lights.len() {
+            return Ok(false);
+        }
+        let (table, views) = light_table(lights, bounds, map_size);
+        if views.len() != self.views.len() {
+            return Ok(false);
+        }
+        self.light_buffer.write(&padded(&table))?;
+        self.view_buffer.write(&padded(&views))?;
+        self.lights = lights.to_vec();
+        self.table = table;
+        self.views = views;
+        self.maps_rendered = false;
+        Ok(true)
+    }
+
     /// Whether these are the lights, map size and maps a frame asks for.
     pub fn matches(&self, lights: &[Light], map_size: u32, injection_maps: bool) -> bool {
         self.lights == lights && self.maps.size == map_size && (self.maps.has_injection_maps() || !injection_maps)

@@ -193,11 +193,18 @@ impl GiRenderer {
             scene.invalidate_lighting();
         }
         let light_maps = !lights.is_empty() && (needs.direct || radiance);
-        if light_maps
-            && !scene.lighting.as_ref().is_some_and(|l| l.matches(&lights, settings.shadow_map_size, radiance))
-        {
-            scene.lighting =
-                Some(Lighting::new(&self.gpu, &lights, &scene.bounds, settings.shadow_map_size, radiance)?);
+        if light_maps {
+            let map_size = settings.shadow_map_size;
+            let kept = match scene.lighting.as_mut() {
+                Some(lighting) if lighting.matches(&lights, map_size, radiance) => true,
+                Some(lighting) => lighting.update(&lights, &scene.bounds, map_size, radiance)?,
+                None => false,
+            };
+            if !kept {
+                // Free the old maps before allocating their replacement.
+                scene.lighting = None;
+                scene.lighting = Some(Lighting::new(&self.gpu, &lights, &scene.bounds, map_size, radiance)?);
+            }
         }
         let faces = if settings.anisotropic { ANISOTROPIC_FACES } else { 1 };
         if radiance && scene.radiance.as_ref().is_none_or(|r| r.faces() != faces) {
