@@ -5,8 +5,8 @@
 // compute path's indirect dispatch). Each subgroup compacts its triangles by a prefix sum over
 // both flags (ballot bit counts) and reserves its slices of the two lists with one atomic add
 // each; the indirect counts are those reservations. Degenerate triangles join neither list and
-// are counted here. The classification is takes_triangle() on the very values both paths
-// compute, so every triangle is voxelized exactly once.
+// are counted here. The classification uses the very values both paths compute
+// (setup_triangle on the `precise` grid positions), so each triangle is voxelized once.
 #include "voxelize_common.glsl"
 #extension GL_KHR_shader_subgroup_ballot : require
 
@@ -35,7 +35,7 @@ void main() {
         }
         VoxelTriangle t;
         if (setup_triangle(grid_position, normal, uv, t)) {
-            flags = takes_triangle(t, true) ? uvec2(1u, 0u) : uvec2(0u, 1u);
+            flags = wider_than_split(t) ? uvec2(1u, 0u) : uvec2(0u, 1u);
         } else {
             atomicAdd(stats.zero_area_triangles, 1u);
         }

@@ -49,9 +49,6 @@ void main() {
         atomicAdd(stats.zero_area_triangles, 1u);
         return;
     }
-    if (!takes_triangle(t, true)) {
-        return;
-    }
     triangle = t;
     vec2 q[3] = vec2[3](t.position[0].xy, t.position[1].xy, t.position[2].xy);
     vec2 lo = t.bounds.xy;

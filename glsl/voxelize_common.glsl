@@ -45,8 +45,9 @@ layout(push_constant) uniform VoxelizePush {
     uint first_index;      // compute path: the draw's first index, triangles and vertex offset
     uint triangle_count;
     int vertex_offset;
-    uint split_side;       // hybrid: triangles whose projected box is wider than this many
-                           // columns are the geometry shader's, the rest compute's; 0: no split
+    uint split_side;       // hybrid split and compute passes: triangles whose projected box is
+                           // wider than this many columns are the geometry shader's, the rest
+                           // compute's (listed by the split); 0: every triangle of the draw
     uint pad0;
     SplitUnit split_unit;  // hybrid, split and compute passes: the unit recorded
 } push;
@@ -109,12 +110,9 @@ bool setup_triangle(vec3 grid_position[3], vec3 normal[3], vec2 uv[3], out Voxel
     return true;
 }
 
-// Whether this path voxelizes `t`: every triangle without a split; with one, the geometry
-// shader (`rasterised`) takes those wider than push.split_side columns, compute the others.
-bool takes_triangle(VoxelTriangle t, bool rasterised) {
-    if (push.split_side == 0u) {
-        return true;
-    }
+// The hybrid split's decision (triangle_split.comp): whether `t`'s projected box is wider than
+// push.split_side columns, so that the geometry shader takes it.
+bool wider_than_split(VoxelTriangle t) {
     vec2 side = t.bounds.zw - t.bounds.xy;
-    return (max(side.x, side.y) > float(push.split_side)) == rasterised;
+    return max(side.x, side.y) > float(push.split_side);
 }

@@ -11,7 +11,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result};
 use crate::gpu_constants::{VOXELIZE_GROUP_SIZE, VOXELIZE_TILE};
-use crate::scene::GpuScene;
+use crate::scene::{DrawCommand, GpuScene};
 use crate::vk::{Buffer, Gpu};
 
 /// One unit of the split: the indirect draw of its large triangles, the indirect dispatch of its
@@ -74,6 +74,30 @@ pub(crate) struct Unit {
     first_triangle: u32,
 }
 
+/// The units of `draws`: each draw's triangles in slices of as many as one dispatch covers,
+/// numbered consecutively over the scene (draws without triangles have none).
+pub(crate) fn dispatch_units(gpu: &Gpu, draws: &[DrawCommand]) -> Result<Vec<Unit>> {
+    let per_unit = gpu.properties.limits.max_compute_work_group_count[0].saturating_mul(VOXELIZE_GROUP_SIZE);
+    let mut units = Vec::new();
+    let mut first_triangle = 0u32;
+    for (draw_index, draw) in draws.iter().enumerate() {
+        let triangles = draw.index_count / 3;
+        for first in (0..triangles).step_by(per_unit as usize) {
+            let count = (triangles - first).min(per_unit);
+            units.push(Unit {
+                draw: draw_index,
+                first_index: draw.first_index + 3 * first,
+                triangles: count,
+                first_triangle,
+            });
+            first_triangle = first_triangle
+                .checked_add(count)
+                .ok_or_else(|| Error::InvalidArgument("the scene draws more than 2^32 triangles".into()))?;
+        }
+    }
+    Ok(units)
+}
+
 /// The lists and indirect commands of the hybrid split for one scene, reused by every
 /// voxelization through that path: 16 bytes per triangle and 56 per unit.
 pub struct TriangleSplit {
@@ -86,25 +110,9 @@ pub struct TriangleSplit {
 impl TriangleSplit {
     /// Allocates the lists for every triangle of `scene`.
     pub fn new(gpu: &Arc<Gpu>, scene: &GpuScene) -> Result<Self> {
-        let per_unit = gpu.properties.limits.max_compute_work_group_count[0].saturating_mul(VOXELIZE_GROUP_SIZE);
-        let mut units = Vec::new();
-        let mut first_triangle = 0u32;
-        for (draw_index, draw) in scene.draws.iter().enumerate() {
-            let triangles = draw.index_count / 3;
-            for first in (0..triangles).step_by(per_unit as usize) {
-                let count = (triangles - first).min(per_unit);
-                units.push(Unit {
-                    draw: draw_index,
-                    first_index: draw.first_index + 3 * first,
-                    triangles: count,
-                    first_triangle,
-                });
-                first_triangle = first_triangle
-                    .checked_add(count)
-                    .ok_or_else(|| Error::InvalidArgument("the scene draws more than 2^32 triangles".into()))?;
-            }
-        }
-        let triangles = u64::from(first_triangle).max(1);
+        let units = dispatch_units(gpu, &scene.draws)?;
+        let triangles =
+            units.last().map_or(0, |unit| u64::from(unit.first_triangle) + u64::from(unit.triangles)).max(1);
         let unit_bytes = (units.len().max(1) * size_of::<SplitUnit>()) as u64;
         let unit_buffer = Buffer::new(
             gpu,

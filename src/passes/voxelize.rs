@@ -14,8 +14,8 @@ use crate::gpu_constants::{
     VOXELIZE_TILE,
 };
 use crate::grid::Grid;
-use crate::passes::triangle_split::{SplitCounts, SplitUnit, TriangleSplit};
-use crate::scene::{GpuScene, VertexInput};
+use crate::passes::triangle_split::{SplitCounts, SplitUnit, TriangleSplit, dispatch_units};
+use crate::scene::{DrawCommand, GpuScene, VertexInput};
 use crate::shaders;
 use crate::vk::pipeline::{
     RasterTargets, allocate_sets, binding, compute_pipeline, descriptor_pool, descriptor_set_layout, raster_pipeline,
@@ -168,14 +168,29 @@ pub struct VoxelizePush {
     pub triangle_count: u32,
     /// Compute path: added to every index of the draw.
     pub vertex_offset: i32,
-    /// Hybrid: triangles whose projected box is wider than this many columns are the
-    /// geometry shader's, the others compute's; 0: no split.
+    /// Hybrid split and compute passes: triangles whose projected box is wider than this many
+    /// columns are the geometry shader's, the others compute's (read from the split's list);
+    /// 0: every triangle of the draw.
     pub split_side: u32,
     /// Padding to the GLSL twin's layout.
     pub pad0: u32,
     /// Hybrid, split and compute passes: device address of the unit recorded (a
     /// [`SplitUnit`]).
     pub split_unit: u64,
+}
+
+impl VoxelizePush {
+    /// The constants every pass takes from a draw: its transform into `grid`, its normal
+    /// transform, material and vertex offset.
+    fn for_draw(grid: &Grid, draw: &DrawCommand) -> Result<Self> {
+        Ok(Self {
+            model_to_grid: affine_rows(grid.model_to_grid(draw.transform))?,
+            normal_to_world: draw.normal_to_world,
+            material_index: draw.material,
+            vertex_offset: draw.vertex_offset,
+            ..Default::default()
+        })
+    }
 }
 
 /// The rows of the affine `model_to_grid`, as [`VoxelizePush`] takes them; an error for a
@@ -361,26 +376,22 @@ impl Voxelizer {
         {
             return Err(Error::InvalidArgument("the voxel grid was bound to a different scene".into()));
         }
-        let split_side = match path {
+        let split = match path {
             VoxelPath::Hybrid { split_side: 0 } => {
                 return Err(Error::InvalidArgument("the hybrid split needs a side of at least 1 column".into()));
             }
-            VoxelPath::Hybrid { split_side } => Some(split_side),
+            VoxelPath::Hybrid { split_side } => Some((target.triangle_split(scene)?, split_side)),
             VoxelPath::GeometryShader | VoxelPath::Compute => None,
         };
-        let split = split_side.map(|_| target.triangle_split(scene)).transpose()?;
         let cleared: Vec<Use> = target
             .images()
             .map(|image| Use::image(image, Access::TransferWrite).discard())
             .chain([Use::buffer(&target.stats, Access::TransferWrite)])
-            .chain(split.iter().map(|split| Use::buffer(split.unit_buffer(), Access::TransferWrite)))
+            .chain(split.iter().map(|(split, _)| Use::buffer(split.unit_buffer(), Access::TransferWrite)))
             .collect();
         list.pass("voxelize: clear", &cleared, |cmd| {
             target.record_clear(cmd);
-            match (split, split_side) {
-                (Some(split), Some(side)) => split.record_reset(&self.gpu, cmd, scene, side),
-                _ => Ok(()),
-            }
+            split.map_or(Ok(()), |(split, side)| split.record_reset(&self.gpu, cmd, scene, side))
         })?;
         let written = |access: Access| -> Vec<Use> {
             target
@@ -390,7 +401,7 @@ impl Voxelizer {
                 .chain(target.fragments.iter().map(|fragments| Use::buffer(fragments, access)))
                 .collect()
         };
-        let (Some(split), Some(split_side)) = (split, split_side) else {
+        let Some((split, split_side)) = split else {
             if path == VoxelPath::GeometryShader {
                 list.pass("voxelize: rasterize", &written(Access::GraphicsWrite), |cmd| {
                     self.record_draws(cmd, scene, target, None)
@@ -415,9 +426,7 @@ impl Voxelizer {
         let mut large_uses = written(Access::GraphicsWrite);
         large_uses
             .extend([Use::buffer(units, Access::IndirectArgs), Use::buffer(split.large_indices(), Access::IndexRead)]);
-        list.pass("voxelize: rasterize large", &large_uses, |cmd| {
-            self.record_draws(cmd, scene, target, Some((split, split_side)))
-        })?;
+        list.pass("voxelize: rasterize large", &large_uses, |cmd| self.record_draws(cmd, scene, target, Some(split)))?;
         let mut small_uses = written(Access::ComputeWrite);
         small_uses.extend([
             Use::buffer(units, Access::IndirectArgs),
@@ -428,6 +437,17 @@ impl Voxelizer {
             self.record_dispatches(cmd, scene, target, Some((split, split_side)))
         })?;
         Ok(())
+    }
+
+    /// Binds one of the compute pipelines and the grid's set.
+    fn bind_compute(&self, cmd: vk::CommandBuffer, pipeline: vk::Pipeline, target: &VoxelGrid) {
+        let device = &self.gpu.device;
+        let bind_point = vk::PipelineBindPoint::COMPUTE;
+        // SAFETY: cmd is recording outside a render pass; the grid set matches the layout.
+        unsafe {
+            device.cmd_bind_pipeline(cmd, bind_point, pipeline);
+            device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 0, &[target.grid_set], &[]);
+        }
     }
 
     /// The split pass: one dispatch per unit, one invocation per triangle
@@ -441,22 +461,14 @@ impl Voxelizer {
         split_side: u32,
     ) -> Result<()> {
         let device = &self.gpu.device;
-        let bind_point = vk::PipelineBindPoint::COMPUTE;
-        // SAFETY: cmd is recording outside a render pass; the grid set matches the layout.
-        unsafe {
-            device.cmd_bind_pipeline(cmd, bind_point, self.split_pipeline);
-            device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 0, &[target.grid_set], &[]);
-        }
+        self.bind_compute(cmd, self.split_pipeline, target);
         for (index, unit) in split.units().iter().enumerate() {
-            let draw = &scene.draws[unit.draw];
             let push = VoxelizePush {
-                model_to_grid: affine_rows(target.grid.model_to_grid(draw.transform))?,
                 first_index: unit.first_index,
                 triangle_count: unit.triangles,
-                vertex_offset: draw.vertex_offset,
                 split_side,
                 split_unit: split.unit_address(index)?,
-                ..Default::default()
+                ..VoxelizePush::for_draw(&target.grid, &scene.draws[unit.draw])?
             };
             // SAFETY: the pipeline is bound; the push constants fit the layout's range.
             unsafe {
@@ -480,20 +492,7 @@ impl Voxelizer {
     ) -> Result<()> {
         let device = &self.gpu.device;
         let bind_point = vk::PipelineBindPoint::COMPUTE;
-        // SAFETY: cmd is recording outside a render pass; the grid set matches the layout.
-        unsafe {
-            device.cmd_bind_pipeline(cmd, bind_point, self.compute_pipeline);
-            device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 0, &[target.grid_set], &[]);
-        }
-        let push_for = |draw: &crate::scene::DrawCommand| -> Result<VoxelizePush> {
-            Ok(VoxelizePush {
-                model_to_grid: affine_rows(target.grid.model_to_grid(draw.transform))?,
-                normal_to_world: draw.normal_to_world,
-                material_index: draw.material,
-                vertex_offset: draw.vertex_offset,
-                ..Default::default()
-            })
-        };
+        self.bind_compute(cmd, self.compute_pipeline, target);
         let bind_material = |material: u32| -> Result<()> {
             let material_set = target.material_set(material)?;
             // SAFETY: the pipeline is bound; the material set matches set 1 of the layout.
@@ -511,7 +510,8 @@ impl Voxelizer {
             for (index, unit) in split.units().iter().enumerate() {
                 let draw = &scene.draws[unit.draw];
                 bind_material(draw.material)?;
-                push_constants(&VoxelizePush { split_side, split_unit: split.unit_address(index)?, ..push_for(draw)? });
+                let split_unit = split.unit_address(index)?;
+                push_constants(&VoxelizePush { split_side, split_unit, ..VoxelizePush::for_draw(&target.grid, draw)? });
                 // SAFETY: the unit buffer has INDIRECT_BUFFER usage and holds the command.
                 unsafe {
                     device.cmd_dispatch_indirect(cmd, split.unit_buffer().raw, TriangleSplit::dispatch_offset(index))
@@ -519,26 +519,19 @@ impl Voxelizer {
             }
             return Ok(());
         }
-        for draw in &scene.draws {
-            let triangles = draw.index_count / 3;
-            if triangles == 0 {
-                continue;
-            }
+        // Draws beyond one dispatch's workgroup limit go in several, as the split's units do.
+        for unit in dispatch_units(&self.gpu, &scene.draws)? {
+            let draw = &scene.draws[unit.draw];
             bind_material(draw.material)?;
             let model_to_grid = target.grid.model_to_grid(draw.transform);
             let tiles = column_tiles(model_to_grid, draw.max_triangle_extent, target.grid.resolution);
-            // Draws beyond one dispatch's workgroup limit go in several.
-            let per_dispatch = self.gpu.properties.limits.max_compute_work_group_count[0] * VOXELIZE_GROUP_SIZE;
-            for first in (0..triangles).step_by(per_dispatch as usize) {
-                let count = (triangles - first).min(per_dispatch);
-                push_constants(&VoxelizePush {
-                    first_index: draw.first_index + 3 * first,
-                    triangle_count: count,
-                    ..push_for(draw)?
-                });
-                // SAFETY: the pipeline and sets are bound.
-                unsafe { device.cmd_dispatch(cmd, count.div_ceil(VOXELIZE_GROUP_SIZE), tiles, tiles) };
-            }
+            push_constants(&VoxelizePush {
+                first_index: unit.first_index,
+                triangle_count: unit.triangles,
+                ..VoxelizePush::for_draw(&target.grid, draw)?
+            });
+            // SAFETY: the pipeline and sets are bound.
+            unsafe { device.cmd_dispatch(cmd, unit.triangles.div_ceil(VOXELIZE_GROUP_SIZE), tiles, tiles) };
         }
         Ok(())
     }
@@ -550,7 +543,7 @@ impl Voxelizer {
         cmd: vk::CommandBuffer,
         scene: &GpuScene,
         target: &VoxelGrid,
-        split: Option<(&TriangleSplit, u32)>,
+        split: Option<&TriangleSplit>,
     ) -> Result<()> {
         let device = &self.gpu.device;
         let n = target.grid.resolution;
@@ -561,7 +554,7 @@ impl Voxelizer {
         let viewport =
             [vk::Viewport { x: 0.0, y: 0.0, width: n as f32, height: n as f32, min_depth: 0.0, max_depth: 1.0 }];
         let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
-        let index_buffer = split.map_or(scene.index_buffer.raw, |(split, _)| split.large_indices().raw);
+        let index_buffer = split.map_or(scene.index_buffer.raw, |split| split.large_indices().raw);
         // SAFETY: cmd is recording outside a render pass; every bound object outlives the
         // submission (the caller keeps scene and target alive until it completes).
         unsafe {
@@ -580,15 +573,9 @@ impl Voxelizer {
                 &[],
             );
         }
-        let begin_draw = |draw: &crate::scene::DrawCommand, split_side: u32| -> Result<()> {
+        let begin_draw = |draw: &DrawCommand| -> Result<()> {
             let material_set = target.material_set(draw.material)?;
-            let push = VoxelizePush {
-                model_to_grid: affine_rows(target.grid.model_to_grid(draw.transform))?,
-                normal_to_world: draw.normal_to_world,
-                material_index: draw.material,
-                split_side,
-                ..Default::default()
-            };
+            let push = VoxelizePush::for_draw(&target.grid, draw)?;
             // SAFETY: inside the render pass begun above, with the pipeline bound.
             unsafe {
                 device.cmd_bind_descriptor_sets(
@@ -604,8 +591,8 @@ impl Voxelizer {
             Ok(())
         };
         let drawn = match split {
-            Some((split, split_side)) => split.units().iter().enumerate().try_for_each(|(index, unit)| {
-                begin_draw(&scene.draws[unit.draw], split_side)?;
+            Some(split) => split.units().iter().enumerate().try_for_each(|(index, unit)| {
+                begin_draw(&scene.draws[unit.draw])?;
                 let (buffer, offset) = (split.unit_buffer().raw, TriangleSplit::draw_offset(index));
                 let stride = size_of::<SplitUnit>() as u32;
                 // SAFETY: the unit buffer has INDIRECT_BUFFER usage and holds the command; the
@@ -614,7 +601,7 @@ impl Voxelizer {
                 Ok(())
             }),
             None => scene.draws.iter().try_for_each(|draw| {
-                begin_draw(draw, 0)?;
+                begin_draw(draw)?;
                 // SAFETY: inside the render pass, with the pipeline, buffers and sets bound.
                 unsafe { device.cmd_draw_indexed(cmd, draw.index_count, 1, draw.first_index, draw.vertex_offset, 0) };
                 Ok(())
