@@ -1,8 +1,9 @@
 //! Sparse voxel octree benchmark: fragment-list voxelization, the GPU build (flag ... mips) and
 //! the brick pool fill (median of timed rebuilds after the capacity-finding builds), node counts
 //! and memory against the dense grid, and nodes and bricks against a dense 8-byte-per-voxel
-//! grid (used node bytes, and everything allocated including the fragment list and build
-//! scratch), for the Cornell box, an 82k-triangle sphere and, when present, Crytek Sponza. Writes
+//! grid (used node bytes; the bricks cone tracing reads, i.e. the directional opacity, and with
+//! them the albedo and normal bricks this bench also fills; and everything allocated including
+//! the fragment list and build scratch), for the Cornell box, an 82k-triangle sphere and, when present, Crytek Sponza. Writes
 //! target/voxgi-bench/octree.json.
 //!
 //! With `--compare`, every resolution whose dense grid fits also builds the dense pyramid and
@@ -100,10 +101,12 @@ fn main() -> anyhow::Result<()> {
             // The yardstick: a dense grid of 8 bytes per voxel.
             let dense_8 = 8.0 * f64::from(resolution).powi(3);
             let node_bytes = voxgi::passes::octree::node_bytes(report.octree.nodes.len() as u64) as f64;
+            let traced_brick_bytes = report.bricks().opacity.bytes() as f64;
             println!(
-                "         against a dense 8 B/voxel grid ({:.0} MiB): nodes {:.1} %, nodes + bricks {:.1} %",
+                "         against a dense 8 B/voxel grid ({:.0} MiB): nodes {:.1} %, nodes + traced (opacity) bricks {:.1} %, with albedo and normal bricks {:.1} %",
                 dense_8 / f64::from(1 << 20),
                 100.0 * node_bytes / dense_8,
+                100.0 * (node_bytes + traced_brick_bytes) / dense_8,
                 100.0 * (node_bytes + report.bricks().bytes() as f64) / dense_8
             );
             let comparison = if flag("--compare") { compare_with_dense(gpu, &scene, grid, &report)? } else { None };
@@ -128,7 +131,8 @@ fn main() -> anyhow::Result<()> {
                 "nodes_per_level": report.octree.level_sizes(),
                 "used_node_bytes": voxgi::passes::octree::node_bytes(report.octree.nodes.len() as u64),
                 "octree_bytes": report.octree_bytes, "scratch_bytes": report.scratch_bytes, "dense_bytes": dense,
-                "brick_bytes": report.bricks().bytes(), "bricks": report.bricks().bricks,
+                "brick_bytes": report.bricks().bytes(), "traced_brick_bytes": report.bricks().opacity.bytes(),
+                "bricks": report.bricks().bricks,
                 "voxelize_ms": voxelize, "build_ms": build, "brick_fill_wall_ms": report.brick_fill_wall_ms,
                 "timings_ms": report.timings.iter().map(|t| (t.name.clone(), t.milliseconds)).collect::<Vec<_>>(),
             }));

@@ -32,7 +32,7 @@ layout(set = 0, binding = 10) readonly buffer State { OctreeState state; };
 // The accumulator slot of an occupied leaf voxel, or INVALID_NODE.
 uint occupied_slot(ivec3 voxel) {
     uint node = find_cell(uvec3(voxel), push.leaf_level);
-    if (node == INVALID_NODE || push.node_values.at[node].w == 0u) {
+    if (node == INVALID_NODE || !node_occupied(node)) {
         return INVALID_NODE;
     }
     return node - state.levels[push.leaf_level].first_node;

@@ -69,6 +69,7 @@ void main() {
     ivec3 origin = brick_origin(node);
     bool emission = (push.brick_flags & VOXGI_BRICK_EMISSION) != 0u;
     bool normals = (push.brick_flags & VOXGI_BRICK_NORMAL) != 0u;
+    bool albedos = (push.brick_flags & VOXGI_BRICK_ALBEDO) != 0u;
 
     // The 27 samples read the 4^3 cells of the level below around this node: the children of
     // this node and of its 26 neighbours on its own level. Find each neighbour once (from the
@@ -118,7 +119,9 @@ void main() {
         albedo /= 8.0;
         float length_direction = length(direction);
         vec3 unit_normal = length_direction > 0.0 ? direction / length_direction : vec3(0.0);
-        imageStore(albedo_bricks, origin + sample_offset, albedo);
+        if (albedos) {
+            imageStore(albedo_bricks, origin + sample_offset, albedo);
+        }
         if (normals) {
             imageStore(normal_bricks, origin + sample_offset, vec4(unit_normal * 0.5 + 0.5, albedo.a));
         }

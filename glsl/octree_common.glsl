@@ -2,9 +2,12 @@
 // #[repr(C)] twins in src/passes/octree.rs, checked by tests/shaders.rs.
 //
 // Node 0 is the root; every other node lives in a tile of 8 siblings, tile t holding nodes
-// 1 + 8t .. 8 + 8t in octant order (x | y << 1 | z << 2). A node's child word is 0 for a node
-// without children, else the index of its first child, with VOXGI_NODE_FLAG set while the build
-// has marked it for subdivision. The nodes of one level are contiguous.
+// 1 + 8t .. 8 + 8t in octant order (x | y << 1 | z << 2). Child words: see octree_nodes.glsl.
+// The nodes of one level are contiguous.
+//
+// What tracing reads after the build is the child words, the tile cells and, for scenes that
+// emit, the leaves' emission; the node values and directional opacity are build scratch that
+// the brick fill turns into bricks.
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "voxel_types.glsl"
@@ -41,6 +44,9 @@ layout(push_constant) uniform OctreePush {
     UintArray node_cells;
     // Per node: its opacity seen along each of the six faces (see opacity.glsl), 8 bits each.
     Uvec2Array node_opacity;
+    // Per leaf, for scenes that emit: its mean emission (RGBA8, relative to the scene's
+    // brightest emitter), which every radiance update adds.
+    UintArray leaf_emitted;
 } push;
 
 layout(set = 0, binding = 0) buffer VoxelizeStatsBlock { VoxelizeStats voxelize_stats; };

@@ -1,5 +1,6 @@
 #version 450
-// Turns each leaf's sums into its value: the means, opacity 1 (from every side).
+// Turns each leaf's sums into its value (the means, opacity 1 from every side) and marks the
+// leaf's child word occupied (VOXGI_LEAF_OCCUPIED) or empty.
 #include "octree_common.glsl"
 #include "quantize.glsl"
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
@@ -15,6 +16,7 @@ void main() {
     uint count = leaf < push.leaf_capacity ? push.leaf_count_albedo.at[base] : 0u;
     if (count == 0u) {
         // An empty sibling of an occupied leaf, or one beyond the accumulators.
+        push.nodes.at[node] = 0u;
         push.node_values.at[node] = uvec4(0u);
         push.node_opacity.at[node] = uvec2(0u);
         return;
@@ -25,7 +27,11 @@ void main() {
     vec3 normal = vec3(push.leaf_normal.at[sums], push.leaf_normal.at[sums + 1u], push.leaf_normal.at[sums + 2u]);
     vec3 emission = push.emission == 0u ? vec3(0.0)
                   : vec3(push.leaf_emission.at[sums], push.leaf_emission.at[sums + 1u], push.leaf_emission.at[sums + 2u]);
-    push.node_values.at[node] = uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)),
-                              pack_rgba8(vec4(emission * scale, 1.0)), 1u);
+    uint emitted = pack_rgba8(vec4(emission * scale, 1.0));
+    push.nodes.at[node] = VOXGI_LEAF_OCCUPIED;
+    push.node_values.at[node] = uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)), emitted, 1u);
+    if (push.emission != 0u) {
+        push.leaf_emitted.at[leaf] = emitted;
+    }
     push.node_opacity.at[node] = uvec2(0xffffffffu, 0x0000ffffu);  // opaque from every side
 }

@@ -1,8 +1,10 @@
 // Addressing in the sparse voxel octree, for any pass whose push block `push` holds the child
 // words as `UintArray nodes` (see device_arrays.glsl): cells, tiles and bricks. Node 0 is the
 // root; every other node lives in a tile of 8 siblings in octant order (x | y << 1 | z << 2);
-// a node's child word is 0 without children, else the index of its first child
-// (VOXGI_NODE_FLAG marks a node the build is subdividing).
+// an interior node's child word is 0 without children, else the index of its first child
+// (VOXGI_NODE_FLAG marks a node the build is subdividing); a leaf's is VOXGI_LEAF_OCCUPIED where
+// it holds a fragment, else 0. The build subdivides exactly the occupied cells, so a node's word
+// is nonzero exactly when it covers a fragment (node_occupied).
 #ifndef VOXGI_OCTREE_NODES
 #define VOXGI_OCTREE_NODES
 
@@ -24,6 +26,10 @@ uvec3 unpack_cell(uint packed) {
 
 uvec3 octant_offset(uint octant) {
     return uvec3(octant & 1u, (octant >> 1u) & 1u, (octant >> 2u) & 1u);
+}
+
+bool node_occupied(uint node) {
+    return (push.nodes.at[node] & ~VOXGI_NODE_FLAG) != 0u;
 }
 
 // The cell of node `node` on its level. A tile's 8 nodes are the children of one parent, so

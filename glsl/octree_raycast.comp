@@ -27,12 +27,12 @@ layout(push_constant) uniform RaycastPush {
     uint ray_count;
     uint leaf_level;
     UintArray nodes;
-    Uvec4Array node_values;
 } push;
 
 layout(set = 0, binding = 0) readonly buffer Rays { RaycastRay rays[]; };
 layout(set = 0, binding = 1) writeonly buffer Hits { RaycastHit hits[]; };
 
+#include "octree_nodes.glsl"
 #include "octree_trace.glsl"
 
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;

@@ -1,6 +1,6 @@
 // Ray casting through the sparse voxel octree, for any pass that includes it. The includer
-// declares a push block `push` holding the child words as `UintArray nodes` and the node values
-// as `Uvec4Array node_values` (w = occupied leaves below; see device_arrays.glsl).
+// declares a push block `push` holding the child words as `UintArray nodes` (see
+// device_arrays.glsl) and includes octree_nodes.glsl.
 //
 // The ray is in grid units: the octree spans [0, resolution]^3. Traversal keeps the current cell
 // as integer coordinates on its level and the node path in a fixed stack, so it never
@@ -18,10 +18,6 @@ struct TraceResult {
     uint steps;
     bool exhausted;   // stopped at VOXGI_TRACE_STEP_LIMIT
 };
-
-bool trace_occupied(uint node) {
-    return push.node_values.at[node].w != 0u;
-}
 
 // Distance to the far face of `cell` (of edge `size`) along each axis; "never" for axes the ray
 // does not move along.
@@ -90,7 +86,7 @@ TraceResult trace_octree(vec3 origin, vec3 direction, uint target_level, uint le
         result.steps = step + 1u;
         uint node = stack[level];
         float size = resolution / float(1u << level);
-        if (trace_occupied(node)) {
+        if (node_occupied(node)) {
             if (level == target_level) {
                 result.hit = true;
                 result.t = t;

@@ -5,7 +5,7 @@
 
 void main() {
     uint node = level_node(push.leaf_level);
-    if (node != INVALID_NODE && occupied(node)) {
-        push.leaf_radiance.at[gl_GlobalInvocationID.x].rgb += unpackUnorm4x8(push.node_values.at[node].z).rgb * (push.emission_scale * push.radiance_scale);
+    if (node != INVALID_NODE && node_occupied(node)) {
+        push.leaf_radiance.at[gl_GlobalInvocationID.x].rgb += unpackUnorm4x8(push.leaf_emitted.at[gl_GlobalInvocationID.x]).rgb * (push.emission_scale * push.radiance_scale);
     }
 }

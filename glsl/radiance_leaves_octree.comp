@@ -6,6 +6,6 @@
 void main() {
     uint node = level_node(push.leaf_level);
     if (node != INVALID_NODE) {
-        push.leaf_radiance.at[gl_GlobalInvocationID.x] = vec4(0.0, 0.0, 0.0, occupied(node) ? 1.0 : 0.0);
+        push.leaf_radiance.at[gl_GlobalInvocationID.x] = vec4(0.0, 0.0, 0.0, node_occupied(node) ? 1.0 : 0.0);
     }
 }

@@ -25,10 +25,6 @@ uint level_node(uint level) {
     return gl_GlobalInvocationID.x < range.node_count ? range.first_node + gl_GlobalInvocationID.x : INVALID_NODE;
 }
 
-bool occupied(uint node) {
-    return push.node_values.at[node].w != 0u;
-}
-
 // A node's radiance as seen along face `face`: leaves are isotropic.
 vec4 radiance_of(uint node, uint face) {
     uint first_leaf = state.levels[push.leaf_level].first_node;

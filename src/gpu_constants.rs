@@ -72,6 +72,11 @@ pub const OCTREE_MAX_LEVELS: u32 = FRAGMENT_POSITION_BITS + 1;
 /// Set in a node's child word while the build has flagged it for subdivision.
 pub const NODE_FLAG: u32 = 0x8000_0000;
 
+/// A leaf's child word where the leaf holds a fragment (0 where it is an empty sibling): with an
+/// interior node's word nonzero exactly when it has children, every node's occupancy is its
+/// child word, and tracing needs no other per-node data.
+pub const LEAF_OCCUPIED: u32 = 1;
+
 /// Words per leaf in the leaf accumulators: the fragment count with the albedo sums, and three
 /// sums each for normal and emission. Three buffers rather than one, so that each stays within
 /// maxStorageBufferRange (128 MiB on lavapipe) for millions of leaves.
@@ -96,10 +101,13 @@ pub const BRICK_POOL_WIDTH: u32 = 128;
 /// Samples per brick edge: a node's corners, edge and face midpoints and centre.
 pub const BRICK_SIZE: u32 = 3;
 
-/// Bits of `OctreePush::brick_flags`: the pool has an emission / a normal image to fill.
+/// Bits of `OctreePush::brick_flags`: the pool has an emission / a normal / an albedo image to
+/// fill.
 pub const BRICK_EMISSION: u32 = 1;
 /// See `BRICK_EMISSION`.
 pub const BRICK_NORMAL: u32 = 2;
+/// See `BRICK_EMISSION`.
+pub const BRICK_ALBEDO: u32 = 4;
 
 /// Directions of directional opacity and anisotropic radiance: +x, -x, +y, -y, +z, -z (what a
 /// ray travelling that way sees of a cell).
@@ -216,6 +224,7 @@ pub fn glsl_header() -> String {
         ("OCTREE_WORKGROUP_SIZE", OCTREE_WORKGROUP_SIZE),
         ("OCTREE_MAX_LEVELS", OCTREE_MAX_LEVELS),
         ("NODE_FLAG", NODE_FLAG),
+        ("LEAF_OCCUPIED", LEAF_OCCUPIED),
         ("LEAF_COUNT_ALBEDO_WORDS", LEAF_COUNT_ALBEDO_WORDS),
         ("LEAF_SUM_WORDS", LEAF_SUM_WORDS),
         ("TRACE_STEP_LIMIT", TRACE_STEP_LIMIT),
@@ -223,6 +232,7 @@ pub fn glsl_header() -> String {
         ("BRICK_SIZE", BRICK_SIZE),
         ("BRICK_EMISSION", BRICK_EMISSION),
         ("BRICK_NORMAL", BRICK_NORMAL),
+        ("BRICK_ALBEDO", BRICK_ALBEDO),
         ("ALPHA_OPAQUE", ALPHA_OPAQUE),
         ("ALPHA_MASK", ALPHA_MASK),
         ("LIGHT_POINT", LIGHT_POINT),

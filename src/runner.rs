@@ -200,6 +200,9 @@ pub fn run_octree_on(
         capacities,
         dynamic_resolution: None,
         voxelizer: path,
+        attribute_bricks: true,
+        // The runs below record the build again and read the node values back.
+        keep_build_scratch: true,
     };
     let voxel_scene = VoxelScene::build_in(gpu, &builders, scene, grid, &settings)?;
     let mut profiler = Profiler::new(gpu)?;
@@ -301,18 +304,19 @@ impl RenderReport {
     /// Host wall-clock milliseconds of each pass of the static build, each submitted alone, over
     /// `runs` rebuilds (for drivers whose timestamps miss compute work).
     pub fn time_build_passes(&mut self, gpu: &Arc<Gpu>, runs: u32) -> Result<Vec<Vec<PassTiming>>> {
-        time_build_on_host(gpu, &self.builders, &self.voxel_scene, runs)
+        time_build_on_host(gpu, &self.builders, &mut self.voxel_scene, runs)
     }
 }
 
 /// Host wall-clock milliseconds of each pass of `voxel_scene`'s static build, each submitted
-/// alone, over `runs` rebuilds.
+/// alone, over `runs` rebuilds (its build scratch is allocated again if it was given back).
 pub fn time_build_on_host(
     gpu: &Arc<Gpu>,
     builders: &VoxelBuilders,
-    voxel_scene: &VoxelScene,
+    voxel_scene: &mut VoxelScene,
     runs: u32,
 ) -> Result<Vec<Vec<PassTiming>>> {
+    voxel_scene.restore_build_scratch()?;
     let mut profiler = Profiler::new(gpu)?;
     let mut samples = Vec::new();
     for _ in 0..runs {

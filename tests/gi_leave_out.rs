@@ -162,3 +162,48 @@ fn final_terms_that_are_off_are_not_computed_and_add_nothing() {
     }
     assert!(brighter > 0, "leaving AO out brightens occluded pixels");
 }
+
+#[test]
+fn the_octree_build_scratch_is_given_back_and_frames_never_read_it() {
+    use voxgi::gi::VoxelStructure;
+    let ctx = context();
+    let scene = cornell::cornell_box();
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
+    let kept_settings = VoxelSettings { keep_build_scratch: true, ..voxels() };
+    let kept = render(&ctx, &scene, &kept_settings, &camera, &settings(Output::Final));
+    let released = frame_of(&ctx, &scene, Output::Final);
+    let scratch = |voxel_scene: &VoxelScene| match &voxel_scene.structure {
+        VoxelStructure::Octree { octree, .. } => (octree.has_scratch(), octree.scratch_bytes()),
+        VoxelStructure::Dense { .. } => panic!("the default structure is the octree"),
+    };
+    let (kept_has, kept_bytes) = scratch(&kept.report.voxel_scene);
+    assert!(kept_has && kept_bytes > 0, "kept on request");
+    assert_eq!(scratch(&released.report.voxel_scene), (false, 0), "given back by default");
+    assert_eq!(kept.report.structure_bytes, released.report.structure_bytes + kept_bytes);
+
+    // Tracing, injection and the radiance filter read nothing the scratch held: the same frame
+    // (up to the order of the injection's float atomics).
+    let peak = kept.report.linear.iter().flatten().fold(0f32, |m, v| m.max(v.abs()));
+    let difference = kept
+        .report
+        .linear
+        .iter()
+        .zip(&released.report.linear)
+        .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
+        .fold(0f32, f32::max);
+    assert!(peak > 0.0 && difference <= 1e-4 * peak, "frames differ by {difference} (peak {peak})");
+
+    // Recording the build again needs the scratch back, and says so.
+    let gpu = ctx.gpu();
+    let builders = VoxelBuilders::new(gpu).expect("builders");
+    let mut voxel_scene = released.report.voxel_scene;
+    let mut profiler = voxgi::vk::Profiler::new(gpu).expect("profiler");
+    let refused = record_and_wait(gpu, &mut profiler, |list| voxel_scene.record_build(list, &builders));
+    let message = refused.err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(message.contains("keep_build_scratch"), "{message}");
+    voxel_scene.restore_build_scratch().expect("scratch again");
+    record_and_wait(gpu, &mut profiler, |list| voxel_scene.record_build(list, &builders)).expect("rebuilt");
+    voxel_scene.rebuild(gpu, &builders, &mut profiler).expect("rebuild");
+    assert_eq!(scratch(&voxel_scene), (false, 0), "a rebuild allocates the scratch for itself and gives it back");
+    assert_no_validation_errors(&ctx);
+}

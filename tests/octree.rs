@@ -9,6 +9,7 @@ use std::collections::BTreeSet;
 
 use common::*;
 use glam::{DVec3, Vec3};
+use voxgi::gpu_constants::LEAF_OCCUPIED;
 use voxgi::grid::Grid;
 use voxgi::passes::octree::OctreeData;
 use voxgi::passes::voxelize::VoxelMode;
@@ -85,6 +86,19 @@ fn random_triangles_build_the_reference_octree() {
     let report = build(&ctx, &scene, grid, OctreeCapacities::default());
     let octree = &report.octree;
     assert_same_cells(octree, &scene, &grid);
+
+    // Tracing sees occupancy in the child words alone: a node's word is nonzero exactly where
+    // its values count leaves below, and an occupied leaf's word is LEAF_OCCUPIED.
+    let leaf_range = octree.state.levels[octree.leaf_level as usize];
+    let first_leaf = leaf_range.first_node as usize;
+    for node in 0..first_leaf + leaf_range.node_count as usize {
+        let (word, leaves_below) = (octree.nodes[node], octree.values[node][3]);
+        assert_eq!(word != 0, leaves_below != 0, "node {node}: child word {word}, {leaves_below} leaves below");
+        if node >= first_leaf {
+            assert!(word == 0 || word == LEAF_OCCUPIED, "leaf {node}: word {word}");
+            assert_eq!(leaves_below, u32::from(word != 0), "leaf {node} counts itself");
+        }
+    }
 
     // Leaves: the mean of their fragments' quantized colours, rounded to 8 bits.
     let means = reference::colour_means(&coloured_triangles(&scene, &grid), n, VoxelMode::Conservative);

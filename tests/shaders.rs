@@ -211,12 +211,13 @@ fn rust_structs_match_their_glsl_twins() {
                 leaf_normal,
                 leaf_emission,
                 node_cells,
-                node_opacity
+                node_opacity,
+                leaf_emitted
             ),
         ),
         ("RaycastRay", rust_layout!(RaycastRay, origin, level, direction, max_t)),
         ("RaycastHit", rust_layout!(RaycastHit, t, node, level, steps, cell_x, cell_y, cell_z, exhausted)),
-        ("RaycastPush", rust_layout!(RaycastPush, ray_count, leaf_level, nodes, node_values)),
+        ("RaycastPush", rust_layout!(RaycastPush, ray_count, leaf_level, nodes)),
         ("DenseMipPush", rust_layout!(DenseMipPush, level, leaf_level, running_mean, pad0)),
         ("DenseOpacityPush", rust_layout!(DenseOpacityPush, level, leaf_level, face, pad0)),
         (
@@ -292,7 +293,7 @@ fn rust_structs_match_their_glsl_twins() {
                 running_mean,
                 radiance_scale,
                 nodes,
-                node_values,
+                leaf_emitted,
                 node_cells,
                 leaf_radiance,
                 interior_radiance

@@ -497,7 +497,10 @@ pub fn run(options: &HostOptions) -> Result<HostFrame, Failure> {
         // voxgi: pipelines, the static structure (a load-time step that submits on the queue
         // the engine gave it) and per-frame targets that are the engine's own images.
         let builders = VoxelBuilders::new(&gpu)?;
-        let mut voxel_scene = VoxelScene::build(&gpu, &builders, &scene, &VoxelSettings::default())?;
+        // The frames record the build again into the engine's command buffer, which needs the
+        // octree's build scratch kept.
+        let voxel_settings = VoxelSettings { keep_build_scratch: true, ..VoxelSettings::default() };
+        let mut voxel_scene = VoxelScene::build(&gpu, &builders, &scene, &voxel_settings)?;
         let renderer = GiRenderer::new(&gpu)?;
         let mut frame = FrameTargets::new(&gpu)?;
         let wrapped: Vec<voxgi::vk::Image> = images.iter().map(|image| image.for_voxgi(&gpu)).collect();

@@ -116,7 +116,7 @@ pub fn build_cost(
 ) -> Result<BuildCost> {
     let mut voxel_scene = VoxelScene::build(gpu, builders, scene, settings)?;
     let samples: Vec<Vec<PassTiming>> = if gpu.is_software() {
-        time_build_on_host(gpu, builders, &voxel_scene, runs.max(1))?
+        time_build_on_host(gpu, builders, &mut voxel_scene, runs.max(1))?
     } else {
         let mut profiler = Profiler::new(gpu)?;
         let mut samples = Vec::new();

@@ -154,8 +154,9 @@ impl GiRenderer {
     ///   all-rough scene skips the specular cone whatever roughness the G-buffer holds). An
     ///   engine display image ([`FrameTargets::use_engine_display`]) is written like voxgi's own.
     /// - **Rebuilding in the same buffer**: [`VoxelScene::record_build`] recorded before this
-    ///   call re-voxelizes; call [`VoxelScene::invalidate_lighting`] with it so the frame
-    ///   re-injects light into the new structure.
+    ///   call re-voxelizes (for an octree built with [`crate::gi::VoxelSettings::keep_build_scratch`]);
+    ///   call [`VoxelScene::invalidate_lighting`] with it so the frame re-injects light into the
+    ///   new structure.
     /// - **Lifetime**: `self`, `scene` and `frame` must outlive the submission of the buffer
     ///   (dropping them destroys their Vulkan objects at once); the list's profiler queries are
     ///   read after that submission completes.

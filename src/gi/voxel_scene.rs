@@ -74,6 +74,15 @@ pub struct VoxelSettings {
     /// How triangles reach the voxels: the geometry-shader path or the triangle-parallel
     /// compute path (the same voxels either way).
     pub voxelizer: VoxelPath,
+    /// Fill the octree's albedo (and, for scenes that emit, emission) bricks, for a caller
+    /// that samples them (the octree's [`crate::passes::sampling::VoxelSampler`]); the GI frame
+    /// reads only the directional opacity and radiance bricks.
+    pub attribute_bricks: bool,
+    /// Keep the octree's build scratch (node values and opacity, leaf accumulators, occupancy
+    /// bitmaps; see [`Octree::release_scratch`]) after the build, for a caller that records
+    /// [`VoxelScene::record_build`] again. Without it the scratch is given back once the bricks
+    /// are filled: frames never read it. [`VoxelScene::rebuild`] works either way.
+    pub keep_build_scratch: bool,
 }
 
 impl Default for VoxelSettings {
@@ -87,6 +96,8 @@ impl Default for VoxelSettings {
             capacities: OctreeCapacities::default(),
             dynamic_resolution: None,
             voxelizer: VoxelPath::default(),
+            attribute_bricks: false,
+            keep_build_scratch: false,
         }
     }
 }
@@ -182,6 +193,8 @@ pub struct VoxelScene {
     pub dynamic: Option<DynamicVoxels>,
     /// The path [`VoxelScene::record_build`] voxelizes through.
     pub voxelizer: VoxelPath,
+    /// See [`VoxelSettings::keep_build_scratch`].
+    keep_build_scratch: bool,
 }
 
 impl VoxelScene {
@@ -280,6 +293,7 @@ impl VoxelScene {
             inject_stats: None,
             dynamic: None,
             voxelizer: VoxelPath::default(),
+            keep_build_scratch: true,
         }
     }
 
@@ -348,26 +362,48 @@ impl VoxelScene {
         stats.leaf_capacity = leaves;
         // Every node above the leaf level owns a brick, and those nodes are numbered first.
         let interior_nodes = state.levels[octree.leaf_level as usize].first_node;
-        let images = BrickImages { normal: settings.normals, emission: gpu_scene.max_emission > 0.0 };
+        let images = BrickImages {
+            albedo: settings.attribute_bricks,
+            normal: settings.normals,
+            emission: settings.attribute_bricks && gpu_scene.max_emission > 0.0,
+        };
         let bricks = BrickPool::new(gpu, &builders.bricks, interior_nodes, images)?;
         let mut voxel_scene =
             Self::new(gpu_scene, scene, grid, VoxelStructure::Octree { voxels, octree, bricks }, stats);
         voxel_scene.voxelizer = settings.voxelizer;
+        voxel_scene.keep_build_scratch = settings.keep_build_scratch;
         voxel_scene.rebuild(gpu, builders, profiler)?;
         Ok(voxel_scene)
     }
 
-    /// Runs the whole build once more (it fits now) and keeps its statistics and timings.
+    /// Runs the whole build once more (it fits now) and keeps its statistics and timings. The
+    /// octree's build scratch is allocated for it and given back after it unless the settings
+    /// keep it.
     pub fn rebuild(&mut self, gpu: &Gpu, builders: &VoxelBuilders, profiler: &mut Profiler) -> Result<()> {
+        self.restore_build_scratch()?;
         record_and_wait(gpu, profiler, |list| self.record_build(list, builders))?;
         self.stats.timings = profiler.read()?;
         self.stats.voxelize = self.voxels().read_stats()?;
+        if !self.keep_build_scratch {
+            self.release_build_scratch();
+        }
         Ok(())
     }
 
     /// Records the static build into `list`: voxelization, then the octree and its bricks or the
-    /// dense pyramid. The capacities must already fit (see [`VoxelScene::build`]).
+    /// dense pyramid. The capacities must already fit (see [`VoxelScene::build`]), and an
+    /// octree's build scratch must be held ([`VoxelSettings::keep_build_scratch`],
+    /// [`VoxelScene::restore_build_scratch`]).
     pub fn record_build(&self, list: &mut PassList<'_>, builders: &VoxelBuilders) -> Result<()> {
+        if let VoxelStructure::Octree { octree, .. } = &self.structure
+            && !octree.has_scratch()
+        {
+            return Err(Error::InvalidArgument(
+                "recording the octree build needs its build scratch, which was given back after the build: \
+                 set VoxelSettings::keep_build_scratch or call VoxelScene::restore_build_scratch first"
+                    .into(),
+            ));
+        }
         builders.voxelizer.record_path(list, &self.scene, self.voxels(), self.voxelizer)?;
         match &self.structure {
             VoxelStructure::Dense { voxels, mips } => builders.dense_mips.record(list, mips, voxels),
@@ -375,6 +411,23 @@ impl VoxelScene {
                 builders.octree.record(list, octree, voxels)?;
                 builders.bricks.record(list, octree, bricks)
             }
+        }
+    }
+
+    /// Gives back the octree's build scratch (see [`Octree::release_scratch`]); the dense grid
+    /// has none. The caller must not have a build that uses it in flight.
+    pub fn release_build_scratch(&mut self) {
+        if let VoxelStructure::Octree { octree, .. } = &mut self.structure {
+            octree.release_scratch();
+        }
+    }
+
+    /// Allocates the octree's build scratch again, so that [`VoxelScene::record_build`] can be
+    /// recorded (a no-op while it is held, and for the dense grid).
+    pub fn restore_build_scratch(&mut self) -> Result<()> {
+        match &mut self.structure {
+            VoxelStructure::Octree { octree, .. } => octree.restore_scratch(),
+            VoxelStructure::Dense { .. } => Ok(()),
         }
     }
 

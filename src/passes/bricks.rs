@@ -1,6 +1,8 @@
-//! The octree's brick pool: a 3^3 brick per node above the leaves in one 3D RGBA8 image, so that
-//! sampling inside a node is a single hardware-trilinear fetch (glsl/octree_bricks.comp fills it,
-//! glsl/octree_sample.glsl reads it).
+//! The octree's brick pool: a 3^3 brick per node above the leaves in 3D images that share one
+//! layout, so that sampling inside a node is a single hardware-trilinear fetch
+//! (glsl/octree_bricks.comp fills them, glsl/octree_sample.glsl reads them). Cone tracing reads
+//! the directional opacity (and the radiance bricks laid out alike, see radiance.rs); the albedo,
+//! normal and emission bricks are there for callers that sample those attributes.
 //!
 //! Samples sit at a node's corners, edge and face midpoints and centre (Crassin et al. 2011).
 //! Each is the mean of the 8 cells of the level below that meet at that point, so a sample on a
@@ -12,7 +14,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::{Error, Result};
-use crate::gpu_constants::{BRICK_EMISSION, BRICK_NORMAL, BRICK_POOL_WIDTH, BRICK_SIZE, OPACITY_FACES};
+use crate::gpu_constants::{BRICK_ALBEDO, BRICK_EMISSION, BRICK_NORMAL, BRICK_POOL_WIDTH, BRICK_SIZE, OPACITY_FACES};
 use crate::passes::octree::{DispatchArgs, Octree, OctreeBuilder, OctreePush, OctreeState};
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::shaders;
@@ -42,10 +44,13 @@ pub enum BrickAttribute {
     Emission,
 }
 
-/// Which brick images a pool holds besides albedo (whose opacity every lookup needs).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which brick images a pool holds besides the directional opacity (which cone tracing reads).
+/// The GI frame reads none of them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct BrickImages {
-    /// Mean normals (the GI frame does not read them).
+    /// Premultiplied albedo and opacity ([`BrickBuilder::sampler`] samples them).
+    pub albedo: bool,
+    /// Mean normals.
     pub normal: bool,
     /// Only useful for scenes with emitters.
     pub emission: bool,
@@ -56,14 +61,20 @@ pub struct BrickPool {
     gpu: Arc<Gpu>,
     /// Bricks the pool holds: one per node above the leaf level.
     pub bricks: u32,
-    /// Premultiplied albedo and opacity (RGBA8).
-    pub albedo: Image,
+    /// Texels of one single-face brick image (the layout every image shares; images with
+    /// several faces lay them side by side along x).
+    pub extent: vk::Extent3D,
+    /// Premultiplied albedo and opacity (RGBA8), when asked for.
+    pub albedo: Option<Image>,
     /// Mean normals, when asked for.
     pub normal: Option<Image>,
-    /// Emission, for scenes with emitters.
+    /// Emission, when asked for (scenes with emitters).
     pub emission: Option<Image>,
     /// Directional opacity (R8), the six faces side by side along x.
     pub opacity: Image,
+    /// A one-texel RGBA8 image bound in place of the RGBA8 images the pool lacks (the fill
+    /// writes none of them).
+    placeholder: Option<Image>,
     sampler: vk::Sampler,
     descriptor_pool: vk::DescriptorPool,
     fill_set: vk::DescriptorSet,
@@ -103,12 +114,13 @@ impl BrickBuilder {
     /// of `list` per level.
     pub fn record(&self, list: &mut PassList<'_>, octree: &Octree, pool: &BrickPool) -> Result<()> {
         let device = &self.gpu.device;
-        let brick_flags = if pool.emission.is_some() { BRICK_EMISSION } else { 0 }
+        let brick_flags = if pool.albedo.is_some() { BRICK_ALBEDO } else { 0 }
+            | if pool.emission.is_some() { BRICK_EMISSION } else { 0 }
             | if pool.normal.is_some() { BRICK_NORMAL } else { 0 };
         for level in 0..octree.leaf_level {
             // Every used brick is rewritten (the rest stay zero); each level's bricks are its own,
             // but the list keeps levels apart so that each level's time is its own.
-            let mut uses: Vec<Use> = octree.read_uses().to_vec();
+            let mut uses = octree.brick_fill_uses()?;
             uses.extend(pool.images().map(|image| Use::image(image, Access::ComputeWrite)));
             list.pass(&format!("octree L{level}: bricks"), &uses, |cmd| {
                 let push = octree.push(level, brick_flags);
@@ -156,6 +168,9 @@ pub struct OctreeSampler<'a> {
 
 impl VoxelSampler for OctreeSampler<'_> {
     fn sample(&self, probes: &[[f32; 4]]) -> Result<Vec<[f32; 4]>> {
+        let albedo = self.pool.albedo.as_ref().ok_or_else(|| {
+            Error::InvalidArgument("sampling the octree's albedo needs a brick pool with albedo bricks".into())
+        })?;
         let push = self.octree.push(0, 0);
         let sets = [self.octree.descriptor_set()];
         let probe = ProbePipeline {
@@ -165,35 +180,52 @@ impl VoxelSampler for OctreeSampler<'_> {
             probe_set_layout: self.builder.probe_set_layout,
             push: bytemuck::bytes_of(&push),
         };
-        run_probes(&self.builder.gpu, probe, (self.pool.albedo.view, self.pool.sampler), probes)
+        run_probes(&self.builder.gpu, probe, (albedo.view, self.pool.sampler), probes)
     }
 }
 
 impl BrickPool {
-    /// A pool for `bricks` bricks (the octree's nodes above the leaf level) with the albedo
-    /// image and the `optional` ones.
+    /// A pool for `bricks` bricks (the octree's nodes above the leaf level) with the
+    /// directional opacity and the `optional` images.
     pub fn new(gpu: &Arc<Gpu>, builder: &BrickBuilder, bricks: u32, optional: BrickImages) -> Result<Self> {
         let per_layer = BRICK_POOL_WIDTH * BRICK_POOL_WIDTH;
         let layers = bricks.max(1).div_ceil(per_layer);
         let depth = layers * BRICK_SIZE;
         let width = BRICK_POOL_WIDTH * BRICK_SIZE;
+        let extent = vk::Extent3D { width, height: width, depth };
         // Bricks past the last node are never filled, but filtered fetches at the last brick's
         // edge reach into them.
         let image = |name: &str, faces: u32, format| {
             Image::zeroed_volume(
                 gpu,
                 name,
-                vk::Extent3D { width: width * faces, height: width, depth },
+                vk::Extent3D { width: width * faces, ..extent },
                 format,
                 "brick pool side in texels",
                 "maxImageDimension3D of the device (bricks stacked in layers, directional faces side by side)",
             )
         };
-        let albedo = image("albedo bricks", 1, vk::Format::R8G8B8A8_UNORM)?;
-        let normal = if optional.normal { Some(image("normal bricks", 1, vk::Format::R8G8B8A8_UNORM)?) } else { None };
-        let emission =
-            if optional.emission { Some(image("emission bricks", 1, vk::Format::R8G8B8A8_UNORM)?) } else { None };
+        let rgba8 = |wanted: bool, name: &str| -> Result<Option<Image>> {
+            if wanted { image(name, 1, vk::Format::R8G8B8A8_UNORM).map(Some) } else { Ok(None) }
+        };
+        let albedo = rgba8(optional.albedo, "albedo bricks")?;
+        let normal = rgba8(optional.normal, "normal bricks")?;
+        let emission = rgba8(optional.emission, "emission bricks")?;
         let opacity = image("opacity bricks", OPACITY_FACES, vk::Format::R8_UNORM)?;
+        let complete = albedo.is_some() && normal.is_some() && emission.is_some();
+        let one_texel = vk::Extent3D { width: 1, height: 1, depth: 1 };
+        let placeholder = if complete {
+            None
+        } else {
+            Some(Image::zeroed_volume(
+                gpu,
+                "brick placeholder",
+                one_texel,
+                vk::Format::R8G8B8A8_UNORM,
+                "brick placeholder side in texels",
+                "maxImageDimension3D of the device",
+            )?)
+        };
         let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         let descriptor_pool = match descriptor_pool(
             &gpu.device,
@@ -210,10 +242,12 @@ impl BrickPool {
         let mut pool = Self {
             gpu: gpu.clone(),
             bricks,
+            extent,
             albedo,
             normal,
             emission,
             opacity,
+            placeholder,
             sampler,
             descriptor_pool,
             fill_set: vk::DescriptorSet::null(),
@@ -226,11 +260,14 @@ impl BrickPool {
                 image_layout: vk::ImageLayout::GENERAL,
             }]
         };
-        // The fill pass writes no image the pool lacks; the albedo view fills those bindings.
+        // The fill pass writes no image the pool lacks; the placeholder fills those bindings.
+        let Some(stand_in) = pool.placeholder.as_ref().or(pool.albedo.as_ref()) else {
+            return Err(Error::InvalidArgument("a brick pool without every image has a placeholder".into()));
+        };
         let infos = [
-            storage(&pool.albedo),
-            storage(pool.normal.as_ref().unwrap_or(&pool.albedo)),
-            storage(pool.emission.as_ref().unwrap_or(&pool.albedo)),
+            storage(pool.albedo.as_ref().unwrap_or(stand_in)),
+            storage(pool.normal.as_ref().unwrap_or(stand_in)),
+            storage(pool.emission.as_ref().unwrap_or(stand_in)),
             storage(&pool.opacity),
         ];
         let writes: Vec<_> = infos
@@ -251,7 +288,15 @@ impl BrickPool {
 
     /// Every image it holds.
     pub fn images(&self) -> impl Iterator<Item = &Image> {
-        [&self.albedo, &self.opacity].into_iter().chain(self.normal.iter()).chain(self.emission.iter())
+        [
+            Some(&self.opacity),
+            self.albedo.as_ref(),
+            self.normal.as_ref(),
+            self.emission.as_ref(),
+            self.placeholder.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
     }
 
     /// The pool's sampler: trilinear, clamped.
@@ -266,7 +311,7 @@ impl BrickPool {
 
     fn image(&self, attribute: BrickAttribute) -> Option<&Image> {
         match attribute {
-            BrickAttribute::Albedo => Some(&self.albedo),
+            BrickAttribute::Albedo => self.albedo.as_ref(),
             BrickAttribute::Normal => self.normal.as_ref(),
             BrickAttribute::Emission => self.emission.as_ref(),
         }

@@ -125,7 +125,6 @@ impl InjectPass {
             let pipeline = match target {
                 RadianceTarget::Octree { octree, .. } => {
                     push.nodes = octree.node_address();
-                    push.node_values = octree.node_value_address();
                     descriptors.extend([Descriptor::Storage(octree.state_buffer())]);
                     self.octree
                 }

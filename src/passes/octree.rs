@@ -3,6 +3,11 @@
 //! level flag → allocate → init, every dispatch sized by arguments a compute pass writes on the
 //! GPU (vkCmdDispatchIndirect), no readback between levels; then leaf values from the fragments
 //! and a bottom-up filter. See glsl/octree_*.comp.
+//!
+//! Tracing reads only the child words, the tiles' cells and (for scenes that emit) the leaves'
+//! emission: 4.5 bytes per node. The node values and directional opacity that the brick fill
+//! turns into bricks, the leaf accumulators and the occupancy bitmaps are build scratch
+//! ([`Octree::release_scratch`] gives them back once the bricks are filled).
 
 use std::sync::Arc;
 
@@ -107,6 +112,8 @@ pub struct OctreePush {
     pub node_cells: u64,
     /// Device address of the nodes' directional opacity.
     pub node_opacity: u64,
+    /// Device address of the leaves' mean emission (scenes that emit; else 0).
+    pub leaf_emitted: u64,
 }
 
 /// Device addresses of an octree's arrays that grow with the scene (see
@@ -122,6 +129,7 @@ struct OctreeAddresses {
     leaf_emission: u64,
     node_cells: u64,
     node_opacity: u64,
+    leaf_emitted: u64,
 }
 
 /// The build's compute pipelines. Create once per device.
@@ -156,10 +164,22 @@ pub struct Octree {
     emission: bool,
     /// The fragment list the build reads.
     fragment_source: vk::Buffer,
-    addresses: OctreeAddresses,
+    fragment_address: u64,
     nodes: Buffer,
-    values: Buffer,
     cells: Buffer,
+    /// The leaves' mean emission, which every radiance update adds (a word where the scene
+    /// emits, else a placeholder word).
+    leaf_emitted: Buffer,
+    state: Buffer,
+    /// What only the build and the brick fill use; `None` once released.
+    scratch: Option<BuildScratch>,
+    pool: vk::DescriptorPool,
+    set: vk::DescriptorSet,
+}
+
+/// The arrays an octree build writes on its way to the child words and the bricks.
+struct BuildScratch {
+    values: Buffer,
     opacity: Buffer,
     leaf_count_albedo: Buffer,
     leaf_normal: Buffer,
@@ -167,9 +187,38 @@ pub struct Octree {
     /// One bit per cell of every level above the leaves, set where a fragment lies: each
     /// level's flagging reads it instead of every fragment.
     occupancy: Buffer,
-    state: Buffer,
-    pool: vk::DescriptorPool,
-    set: vk::DescriptorSet,
+}
+
+impl BuildScratch {
+    fn new(gpu: &Arc<Gpu>, node_capacity: u64, leaf_capacity: u32, leaf_level: u32, emission: bool) -> Result<Self> {
+        let leaf_bytes = |words: u32| u64::from(leaf_capacity).max(1) * u64::from(words) * 4;
+        let occupancy_bytes = 4 * (0..leaf_level).map(|level| u64::from(occupancy_words(level))).sum::<u64>().max(1);
+        for (what, bytes) in [
+            ("octree node values in bytes", node_capacity * NODE_VALUE_BYTES),
+            ("octree node opacity in bytes", node_capacity * NODE_OPACITY_BYTES),
+            ("octree leaf accumulator in bytes", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS)),
+        ] {
+            gpu.check_buffer_size(what, bytes)?;
+        }
+        // Scenes without emitters accumulate no emission (see OctreePush::emission).
+        let emission_bytes = if emission { leaf_bytes(LEAF_SUM_WORDS) } else { 4 };
+        Ok(Self {
+            values: Buffer::device_array(gpu, "octree values", node_capacity * NODE_VALUE_BYTES)?,
+            opacity: Buffer::device_array(gpu, "octree node opacity", node_capacity * NODE_OPACITY_BYTES)?,
+            leaf_count_albedo: Buffer::device_array(
+                gpu,
+                "octree leaf count+albedo",
+                leaf_bytes(LEAF_COUNT_ALBEDO_WORDS),
+            )?,
+            leaf_normal: Buffer::device_array(gpu, "octree leaf normal", leaf_bytes(LEAF_SUM_WORDS))?,
+            leaf_emission: Buffer::device_array(gpu, "octree leaf emission", emission_bytes)?,
+            occupancy: Buffer::device_array(gpu, "octree occupancy", occupancy_bytes)?,
+        })
+    }
+
+    fn buffers(&self) -> [&Buffer; 6] {
+        [&self.values, &self.opacity, &self.leaf_count_albedo, &self.leaf_normal, &self.leaf_emission, &self.occupancy]
+    }
 }
 
 /// An octree read back to the host.
@@ -179,7 +228,8 @@ pub struct OctreeData {
     pub leaf_level: u32,
     /// The build's state as the GPU left it.
     pub state: OctreeState,
-    /// Child word per node (index of the first child, 0 for none).
+    /// Child word per node: an interior node's first child (0 for none), `LEAF_OCCUPIED` for a
+    /// leaf that holds a fragment (0 for an empty one).
     pub nodes: Vec<u32>,
     /// Per node: premultiplied albedo + opacity, normal + opacity, premultiplied emission +
     /// opacity (each RGBA8), and the number of occupied leaves below.
@@ -234,6 +284,7 @@ impl OctreeBuilder {
         if voxels.fragment_buffer().map(|fragments| fragments.raw) != Some(octree.fragment_source) {
             return Err(Error::InvalidArgument("the octree was created over a different voxel grid".into()));
         }
+        let scratch = octree.scratch()?;
         let device = &self.gpu.device;
         let leaf_level = octree.leaf_level;
         let dispatch_offset = |level: u32| {
@@ -241,10 +292,10 @@ impl OctreeBuilder {
         };
         let fragment_offset = std::mem::offset_of!(OctreeState, fragment_dispatch) as u64;
         // Every step reads and writes the build state and the tree; the list orders them.
-        let uses = octree.build_uses(voxels);
-        list.pass("octree: clear occupancy", &[Use::buffer(&octree.occupancy, Access::TransferWrite)], |cmd| {
+        let uses = octree.build_uses(voxels, scratch);
+        list.pass("octree: clear occupancy", &[Use::buffer(&scratch.occupancy, Access::TransferWrite)], |cmd| {
             // SAFETY: the buffer was created with TRANSFER_DST usage.
-            unsafe { device.cmd_fill_buffer(cmd, octree.occupancy.raw, 0, vk::WHOLE_SIZE, 0) };
+            unsafe { device.cmd_fill_buffer(cmd, scratch.occupancy.raw, 0, vk::WHOLE_SIZE, 0) };
             Ok(())
         })?;
         let mut run = |name: &str, pipeline: vk::Pipeline, level: u32, dispatch: Dispatch| {
@@ -320,17 +371,21 @@ fn occupancy_words(level: u32) -> u32 {
 /// Bytes of a node's child word.
 const CHILD_WORD_BYTES: u64 = 4;
 
-/// Bytes of a node's values (four RGBA8 or count words).
+/// Bytes of a node's values (four RGBA8 or count words): build scratch.
 const NODE_VALUE_BYTES: u64 = 16;
 
-/// Bytes per node: the child word, four value words and the directional opacity; each tile of 8
-/// nodes adds `TILE_BYTES` (see [`node_bytes`]).
-pub const NODE_BYTES: u64 = 4 + 16 + 8;
+/// Bytes of a node's directional opacity (six 8-bit faces): build scratch.
+const NODE_OPACITY_BYTES: u64 = 8;
+
+/// Bytes per node that tracing reads: the child word; each tile of 8 nodes adds `TILE_BYTES`
+/// (see [`node_bytes`]). Values and opacity live in the bricks.
+pub const NODE_BYTES: u64 = CHILD_WORD_BYTES;
 
 /// Bytes per tile of 8 nodes: its parent's packed cell, from which its nodes' cells follow.
 pub const TILE_BYTES: u64 = 4;
 
-/// Memory `node_count` nodes take (the root and whole tiles).
+/// Memory `node_count` nodes take (the root and whole tiles), without the leaves' emission of
+/// scenes that emit.
 pub fn node_bytes(node_count: u64) -> u64 {
     node_count * NODE_BYTES + node_count.saturating_sub(1) / 8 * TILE_BYTES
 }
@@ -362,38 +417,12 @@ impl Octree {
         }
         let leaf_level = resolution.trailing_zeros();
         let node_capacity = 1 + 8 * u64::from(tile_capacity);
-        let leaf_bytes = |words: u32| u64::from(leaf_capacity).max(1) * u64::from(words) * 4;
-        let occupancy_bytes = 4 * (0..leaf_level).map(|level| u64::from(occupancy_words(level))).sum::<u64>().max(1);
-        for (what, bytes) in [
-            ("octree node values in bytes", node_capacity * NODE_VALUE_BYTES),
-            ("octree node opacity in bytes", node_capacity * 8),
-            ("octree leaf accumulator in bytes", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS)),
-        ] {
-            gpu.check_buffer_size(what, bytes)?;
-        }
-        let nodes = Buffer::device_array(gpu, "octree nodes", node_capacity * CHILD_WORD_BYTES)?;
-        let values = Buffer::device_array(gpu, "octree values", node_capacity * NODE_VALUE_BYTES)?;
-        let cells = Buffer::device_array(gpu, "octree tile cells", u64::from(tile_capacity).max(1) * TILE_BYTES)?;
-        let opacity = Buffer::device_array(gpu, "octree node opacity", node_capacity * 8)?;
-        let leaf_count_albedo =
-            Buffer::device_array(gpu, "octree leaf count+albedo", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS))?;
-        let leaf_normal = Buffer::device_array(gpu, "octree leaf normal", leaf_bytes(LEAF_SUM_WORDS))?;
-        let occupancy = Buffer::device_array(gpu, "octree occupancy", occupancy_bytes)?;
-        // Scenes without emitters accumulate no emission (see OctreePush::emission).
         let emission = voxels.attributes.emission;
-        let emission_bytes = if emission { leaf_bytes(LEAF_SUM_WORDS) } else { 4 };
-        let leaf_emission = Buffer::device_array(gpu, "octree leaf emission", emission_bytes)?;
-        let addresses = OctreeAddresses {
-            nodes: nodes.device_address()?,
-            fragments: fragment_list.device_address()?,
-            occupancy: occupancy.device_address()?,
-            node_values: values.device_address()?,
-            leaf_count_albedo: leaf_count_albedo.device_address()?,
-            leaf_normal: leaf_normal.device_address()?,
-            leaf_emission: leaf_emission.device_address()?,
-            node_cells: cells.device_address()?,
-            node_opacity: opacity.device_address()?,
-        };
+        let scratch = BuildScratch::new(gpu, node_capacity, leaf_capacity, leaf_level, emission)?;
+        let nodes = Buffer::device_array(gpu, "octree nodes", node_capacity * CHILD_WORD_BYTES)?;
+        let cells = Buffer::device_array(gpu, "octree tile cells", u64::from(tile_capacity).max(1) * TILE_BYTES)?;
+        let emitted_bytes = if emission { u64::from(leaf_capacity).max(1) * 4 } else { 4 };
+        let leaf_emitted = Buffer::device_array(gpu, "octree leaf emitted", emitted_bytes)?;
         let state = Buffer::new(
             gpu,
             "octree state",
@@ -415,16 +444,12 @@ impl Octree {
             fragment_capacity,
             emission,
             fragment_source: fragment_list.raw,
-            addresses,
+            fragment_address: fragment_list.device_address()?,
             nodes,
-            values,
             cells,
-            opacity,
-            leaf_count_albedo,
-            leaf_normal,
-            leaf_emission,
-            occupancy,
+            leaf_emitted,
             state,
+            scratch: Some(scratch),
             pool,
             set: vk::DescriptorSet::null(),
         };
@@ -437,7 +462,7 @@ impl Octree {
     /// The push constants of a build or brick pass on `level`: the capacities and the arrays'
     /// addresses.
     pub fn push(&self, level: u32, brick_flags: u32) -> OctreePush {
-        let a = self.addresses;
+        let a = self.addresses();
         OctreePush {
             level,
             leaf_level: self.leaf_level,
@@ -456,24 +481,77 @@ impl Octree {
             leaf_emission: a.leaf_emission,
             node_cells: a.node_cells,
             node_opacity: a.node_opacity,
+            leaf_emitted: a.leaf_emitted,
         }
+    }
+
+    /// The arrays' device addresses (0 for released scratch, which no pass then reads).
+    fn addresses(&self) -> OctreeAddresses {
+        let address = |buffer: Option<&Buffer>| buffer.map_or(0, |b| b.device_address().unwrap_or(0));
+        let scratch = self.scratch.as_ref();
+        OctreeAddresses {
+            nodes: address(Some(&self.nodes)),
+            fragments: self.fragment_address,
+            occupancy: address(scratch.map(|s| &s.occupancy)),
+            node_values: address(scratch.map(|s| &s.values)),
+            leaf_count_albedo: address(scratch.map(|s| &s.leaf_count_albedo)),
+            leaf_normal: address(scratch.map(|s| &s.leaf_normal)),
+            leaf_emission: address(scratch.map(|s| &s.leaf_emission)),
+            node_cells: address(Some(&self.cells)),
+            node_opacity: address(scratch.map(|s| &s.opacity)),
+            leaf_emitted: address(Some(&self.leaf_emitted)),
+        }
+    }
+
+    /// The build scratch, or an error naming why a pass that needs it cannot run.
+    fn scratch(&self) -> Result<&BuildScratch> {
+        self.scratch.as_ref().ok_or_else(|| {
+            Error::InvalidArgument(
+                "the octree's build scratch was released (Octree::release_scratch); restore it to build again".into(),
+            )
+        })
+    }
+
+    /// Gives back the build scratch (node values and opacity, leaf accumulators, occupancy
+    /// bitmaps) once the build and its brick fill have completed: tracing, light injection and
+    /// the radiance filter read none of it. [`Octree::restore_scratch`] brings it back for
+    /// another build.
+    pub fn release_scratch(&mut self) {
+        self.scratch = None;
+    }
+
+    /// Allocates the build scratch again after [`Octree::release_scratch`] (a no-op while it
+    /// is held), so that the octree can be built once more.
+    pub fn restore_scratch(&mut self) -> Result<()> {
+        if self.scratch.is_none() {
+            let node_capacity = 1 + 8 * u64::from(self.tile_capacity);
+            self.scratch =
+                Some(BuildScratch::new(&self.gpu, node_capacity, self.leaf_capacity, self.leaf_level, self.emission)?);
+        }
+        Ok(())
+    }
+
+    /// Whether the build scratch is held (see [`Octree::release_scratch`]).
+    pub fn has_scratch(&self) -> bool {
+        self.scratch.is_some()
     }
 
     /// Device address of the child words, for passes that traverse the octree (see
     /// glsl/device_arrays.glsl).
     pub fn node_address(&self) -> u64 {
-        self.addresses.nodes
+        self.addresses().nodes
     }
 
-    /// Device address of the node values, for passes that read them.
-    pub fn node_value_address(&self) -> u64 {
-        self.addresses.node_values
+    /// Device address of the leaves' mean emission (a placeholder word for scenes that do not
+    /// emit), for the radiance update.
+    pub fn leaf_emitted_address(&self) -> u64 {
+        self.addresses().leaf_emitted
     }
 
     /// Device address of the tiles' parent cells, from which every node's cell follows (see
     /// `node_cell` in glsl/octree_nodes.glsl).
     pub fn node_cell_address(&self) -> u64 {
-        self.addresses.node_cells
+        self.addresses().node_cells
     }
 
     /// The most nodes an octree can hold on `gpu`: its largest per-node array, the values, must
@@ -483,41 +561,36 @@ impl Octree {
     }
 
     /// What every build step reads and writes.
-    fn build_uses<'a>(&'a self, voxels: &'a VoxelGrid) -> Vec<Use<'a>> {
+    fn build_uses<'a>(&'a self, voxels: &'a VoxelGrid, scratch: &'a BuildScratch) -> Vec<Use<'a>> {
         let mut uses = vec![
             Use::buffer(voxels.stats_buffer(), Access::ComputeWrite),
             Use::buffer(&self.state, Access::IndirectArgs),
         ];
         uses.extend(voxels.fragment_buffer().map(|fragments| Use::buffer(fragments, Access::ComputeRead)));
-        uses.extend(self.written_buffers().map(|buffer| Use::buffer(buffer, Access::ComputeWrite)));
+        let written = [&self.nodes, &self.state, &self.cells, &self.leaf_emitted].into_iter().chain(scratch.buffers());
+        uses.extend(written.map(|buffer| Use::buffer(buffer, Access::ComputeWrite)));
         uses
     }
 
-    fn written_buffers(&self) -> impl Iterator<Item = &Buffer> {
-        [
-            &self.nodes,
-            &self.state,
-            &self.values,
-            &self.cells,
-            &self.opacity,
-            &self.leaf_count_albedo,
-            &self.leaf_normal,
-            &self.leaf_emission,
-            &self.occupancy,
-        ]
-        .into_iter()
-    }
-
-    /// What a pass that reads the finished tree (nodes, values, cells, opacity, state) declares.
-    pub fn read_uses(&self) -> [Use<'_>; 6] {
+    /// What a pass that traverses the finished tree (child words, cells, leaf emission, state)
+    /// declares.
+    pub fn read_uses(&self) -> [Use<'_>; 5] {
         [
             Use::buffer(&self.nodes, Access::ComputeRead),
-            Use::buffer(&self.values, Access::ComputeRead),
             Use::buffer(&self.cells, Access::ComputeRead),
-            Use::buffer(&self.opacity, Access::ComputeRead),
+            Use::buffer(&self.leaf_emitted, Access::ComputeRead),
             Use::buffer(&self.state, Access::ComputeRead),
             Use::buffer(&self.state, Access::IndirectArgs),
         ]
+    }
+
+    /// What the brick fill declares: the finished tree and the node values and opacity it
+    /// turns into bricks (an error once the scratch is released).
+    pub(crate) fn brick_fill_uses(&self) -> Result<Vec<Use<'_>>> {
+        let scratch = self.scratch()?;
+        let mut uses = self.read_uses().to_vec();
+        uses.extend([&scratch.values, &scratch.opacity].map(|buffer| Use::buffer(buffer, Access::ComputeRead)));
+        Ok(uses)
     }
 
     /// Child words, one per node (for passes that traverse the octree).
@@ -535,10 +608,10 @@ impl Octree {
         Ok(self.state.read::<OctreeState>()?.first().copied().unwrap_or_default())
     }
 
-    /// GPU memory of the node pool, node values, cells and opacity (the leaf accumulators are
-    /// build scratch).
+    /// GPU memory of what tracing reads: the child words, tile cells, leaf emission and the
+    /// build state (the rest is [`Octree::scratch_bytes`]).
     pub fn bytes(&self) -> u64 {
-        self.nodes.size + self.values.size + self.cells.size + self.opacity.size
+        self.nodes.size + self.cells.size + self.leaf_emitted.size + self.state.size
     }
 
     /// The build's descriptor set, for passes that read the octree through the same bindings
@@ -547,21 +620,20 @@ impl Octree {
         self.set
     }
 
-    /// GPU memory of the leaf accumulators and the build state.
+    /// GPU memory of the build scratch: node values and opacity, leaf accumulators and
+    /// occupancy bitmaps (0 once released).
     pub fn scratch_bytes(&self) -> u64 {
-        self.leaf_count_albedo.size
-            + self.leaf_normal.size
-            + self.leaf_emission.size
-            + self.occupancy.size
-            + self.state.size
+        self.scratch.as_ref().map_or(0, |scratch| scratch.buffers().iter().map(|b| b.size).sum())
     }
 
-    /// Reads the nodes in use and their values back (after the build completed).
+    /// Reads the nodes in use and their values back (after the build completed, while the
+    /// scratch is held).
     pub fn download(&self) -> Result<OctreeData> {
+        let scratch = self.scratch()?;
         let state = self.read_state()?;
         let used = (1 + 8 * u64::from(state.tile_count.min(self.tile_capacity))) as usize;
         let mut nodes: Vec<u32> = self.nodes.download()?;
-        let mut values: Vec<[u32; 4]> = self.values.download()?;
+        let mut values: Vec<[u32; 4]> = scratch.values.download()?;
         nodes.truncate(used);
         values.truncate(used);
         for word in &mut nodes {
@@ -579,13 +651,13 @@ impl Drop for Octree {
 }
 
 impl OctreeData {
-    /// Nodes that cover at least one occupied leaf, per level: (cell coordinates at that level,
-    /// node index).
+    /// Nodes that cover at least one occupied leaf as tracing sees them (a nonzero child
+    /// word), per level: (cell coordinates at that level, node index).
     pub fn occupied_nodes(&self) -> Vec<Vec<([u32; 3], usize)>> {
         let mut levels = vec![Vec::new(); self.leaf_level as usize + 1];
         let mut stack = vec![(0usize, [0u32; 3], 0u32)];
         while let Some((node, cell, level)) = stack.pop() {
-            if self.values.get(node).is_none_or(|v| v[3] == 0) {
+            if self.nodes.get(node).is_none_or(|&word| word == 0) {
                 continue;
             }
             levels[level as usize].push((cell, node));

@@ -54,8 +54,9 @@ pub struct RadiancePush {
     pub radiance_scale: f32,
     /// Device address of the octree's child words (0 for the dense grid).
     pub nodes: u64,
-    /// Device address of the octree's node values (0 for the dense grid).
-    pub node_values: u64,
+    /// Device address of the octree's leaf emission (0 for the dense grid; a placeholder
+    /// word for scenes without emitters, whose emission pass is not recorded).
+    pub leaf_emitted: u64,
     /// Device address of the octree's tile cells (0 for the dense grid; see `node_cell` in octree_nodes.glsl).
     pub node_cells: u64,
     /// Device address of the octree's leaf radiance (0 for the dense grid).
@@ -166,15 +167,15 @@ pub enum RadianceTarget<'a> {
 
 impl OctreeRadiance {
     /// Storage for `octree` (after its build completed) with `faces` directions, with bricks
-    /// laid out like `albedo`.
-    pub fn new(gpu: &Arc<Gpu>, octree: &Octree, albedo: &BrickPool, faces: u32) -> Result<Self> {
+    /// laid out like those of `pool`.
+    pub fn new(gpu: &Arc<Gpu>, octree: &Octree, pool: &BrickPool, faces: u32) -> Result<Self> {
         let state = octree.read_state()?;
         let leaves = state.levels[octree.leaf_level as usize];
         let leaf_radiance = Buffer::device_array(gpu, "octree leaf radiance", u64::from(leaves.node_count) * 16)?;
         let interior = u64::from(leaves.first_node) * u64::from(faces) * 16;
         let interior_radiance = Buffer::device_array(gpu, "octree interior radiance", interior)?;
         let accumulators = Accumulators::new(gpu, u64::from(leaves.node_count))?;
-        let extent = albedo.albedo.extent;
+        let extent = pool.extent;
         // Bricks past the last node are never filled; filtered fetches at an edge reach them.
         let bricks = Image::zeroed_volume(
             gpu,
@@ -456,7 +457,7 @@ impl RadianceFilter {
             RadianceTarget::Octree { octree, radiance } => {
                 let push = RadiancePush {
                     nodes: octree.node_address(),
-                    node_values: octree.node_value_address(),
+                    leaf_emitted: octree.leaf_emitted_address(),
                     node_cells: octree.node_cell_address(),
                     leaf_radiance: radiance.leaf_radiance.device_address()?,
                     interior_radiance: radiance.interior_radiance.device_address()?,

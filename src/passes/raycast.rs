@@ -76,8 +76,6 @@ pub struct RaycastPush {
     pub leaf_level: u32,
     /// Device address of the octree's child words.
     pub nodes: u64,
-    /// Device address of the octree's node values.
-    pub node_values: u64,
 }
 
 /// Casts rays through a built octree on the GPU (tests and pictures).
@@ -122,7 +120,6 @@ impl OctreeRaycaster {
                 ray_count: rays.len() as u32,
                 leaf_level: octree.leaf_level,
                 nodes: octree.node_address(),
-                node_values: octree.node_value_address(),
             };
             let groups = (rays.len() as u32).div_ceil(crate::gpu_constants::OCTREE_WORKGROUP_SIZE);
             dispatch_and_wait(gpu, (self.pipeline, self.layout), &[set], bytemuck::bytes_of(&push), groups)?;
