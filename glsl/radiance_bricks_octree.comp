@@ -7,40 +7,35 @@
 // lattice, dense_lattice.glsl, holds the same values).
 #extension GL_GOOGLE_include_directive : require
 #include "radiance_octree.glsl"
+#include "octree_neighbours.glsl"
 
 void main() {
     uint node = level_node(push.level);
     if (node == INVALID_NODE) {
         return;
     }
-    ivec3 cell = ivec3(node_cell(push.node_cells, node));
-    uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
-    uint below = push.level + 1u;
-    // The 4^3 cells of the level below around this node: its own 8 children and a ring of
-    // its neighbours' children, each looked up once.
+    // The 4^3 cells of the level below around this node (see octree_neighbours.glsl): found
+    // once, and each cell's value fetched once per face. Unlike the geometry brick fill, the
+    // loops over the block stay loops: unrolled over vec4 values they made this pass slower on
+    // lavapipe (Sponza 256^3: 4.1 s against 2.6-3.0 s) and its pipeline far slower to compile.
+    find_neighbour_children(node, node_cell(push.node_cells, node));
     uint around[64];
     for (int i = 0; i < 64; ++i) {
-        ivec3 offset = ivec3(i & 3, (i >> 2) & 3, i >> 4);
-        ivec3 child = offset - 1;
-        ivec3 c = cell * 2 - 1 + offset;
-        if (all(greaterThanEqual(child, ivec3(0))) && all(lessThanEqual(child, ivec3(1)))) {
-            around[i] = first_child == 0u ? INVALID_NODE : first_child + uint(child.x | (child.y << 1) | (child.z << 2));
-        } else if (any(lessThan(c, ivec3(0))) || any(greaterThanEqual(c, ivec3(1 << below)))) {
-            around[i] = INVALID_NODE;
-        } else {
-            around[i] = find_cell(uvec3(c), below);
-        }
+        around[i] = block_node(i);
     }
     ivec3 origin = brick_origin(node);
     int face_width = int(VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE);
     for (uint face = 0u; face < push.faces; ++face) {
+        vec4 value_of[64];
+        for (int i = 0; i < 64; ++i) {
+            value_of[i] = around[i] == INVALID_NODE ? vec4(0.0) : radiance_of(around[i], face);
+        }
         for (int i = 0; i < 27; ++i) {
             ivec3 sample_offset = ivec3(i % 3, (i / 3) % 3, i / 9);
             vec4 children[8];
             for (int j = 0; j < 8; ++j) {
                 ivec3 c = sample_offset + ivec3(j & 1, (j >> 1) & 1, j >> 2);
-                uint n = around[c.x | (c.y << 2) | (c.z << 4)];
-                children[j] = n == INVALID_NODE ? vec4(0.0) : radiance_of(n, face);
+                children[j] = value_of[c.x | (c.y << 2) | (c.z << 4)];
             }
             ivec3 texel = origin + sample_offset + ivec3(int(face) * face_width, 0, 0);
             imageStore(radiance_bricks, texel, filter_children(children, face, push.faces));

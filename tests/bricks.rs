@@ -1,5 +1,6 @@
 //! The brick pool against a CPU filter of the GPU octree's node values: every sample of every
-//! brick, hardware-trilinear lookups inside bricks, and continuity across shared brick faces.
+//! brick, hardware-trilinear lookups inside bricks, and continuity across shared brick faces;
+//! and the radiance bricks against a CPU filter of the GPU's filtered radiance.
 
 mod common;
 
@@ -247,4 +248,125 @@ fn filtered_lookups_are_trilinear_and_continuous_across_brick_faces() {
     }
     println!("{} filtered lookups and {} face crossings checked", probes.len(), pairs.len() / 2);
     assert_no_validation_errors(&ctx);
+}
+
+/// Every node the octree allocated, per level: cell -> node (leaf words mark occupancy, not
+/// children, so the walk stops at the leaves).
+fn allocated_nodes(octree: &OctreeData) -> Vec<HashMap<[u32; 3], usize>> {
+    let mut levels = vec![HashMap::new(); octree.leaf_level as usize + 1];
+    let mut stack = vec![(0usize, [0u32; 3], 0usize)];
+    while let Some((node, cell, level)) = stack.pop() {
+        levels[level].insert(cell, node);
+        let child = octree.nodes[node] as usize;
+        if level < octree.leaf_level as usize && child != 0 {
+            for octant in 0..8u32 {
+                let sub =
+                    [cell[0] * 2 + (octant & 1), cell[1] * 2 + (octant >> 1 & 1), cell[2] * 2 + (octant >> 2 & 1)];
+                stack.push((child + octant as usize, sub, level + 1));
+            }
+        }
+    }
+    levels
+}
+
+/// The radiance filter's rule (radiance_types.glsl `filter_children`), in f32: the mean of the
+/// 8 children, or per face the mean of the 4 child pairs along the face's axis composited front
+/// to back.
+fn filter_children(children: &[[f32; 4]; 8], face: usize, faces: usize) -> [f32; 4] {
+    let mut sum = [0f32; 4];
+    if faces == 1 {
+        for child in children {
+            (0..4).for_each(|c| sum[c] += child[c]);
+        }
+        return sum.map(|v| v / 8.0);
+    }
+    let bit = 1 << (face / 2);
+    for low in (0..8).filter(|c| c & bit == 0) {
+        let (a, b) = (children[low], children[low | bit]);
+        let (front, back) = if face % 2 == 0 { (a, b) } else { (b, a) };
+        (0..4).for_each(|c| sum[c] += front[c] + (1.0 - front[3]) * back[c]);
+    }
+    sum.map(|v| v / 4.0)
+}
+
+fn check_radiance_bricks(anisotropic: bool) {
+    use common::gi::render;
+    use voxgi::gi::{RenderSettings, VoxelSettings, VoxelStructure};
+    use voxgi::gpu_constants::{BRICK_POOL_WIDTH, BRICK_SIZE};
+    use voxgi::passes::radiance::RadianceStorage;
+    use voxgi::scene::{Camera, cornell};
+
+    let ctx = context();
+    let scene = cornell::cornell_box();
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
+    let voxels = VoxelSettings { resolution: 32, keep_build_scratch: true, ..Default::default() };
+    let settings = RenderSettings { width: 32, height: 32, shadow_map_size: 64, anisotropic, ..Default::default() };
+    let frame = render(&ctx, &scene, &voxels, &camera, &settings);
+    let voxel_scene = &frame.report.voxel_scene;
+    let VoxelStructure::Octree { octree, .. } = &voxel_scene.structure else { panic!("an octree scene") };
+    let Some(RadianceStorage::Octree(radiance)) = voxel_scene.radiance() else { panic!("octree radiance") };
+    let octree = octree.download().expect("octree readback");
+    let faces = radiance.faces as usize;
+    assert_eq!(faces, if anisotropic { 6 } else { 1 });
+    let leaf_radiance: Vec<[f32; 4]> = radiance.leaf_radiance.download().expect("leaf radiance");
+    let interior_radiance: Vec<[f32; 4]> = radiance.interior_radiance.download().expect("interior radiance");
+    let texels: Vec<[u16; 4]> = radiance.bricks.download().expect("radiance bricks");
+    let extent = radiance.bricks.extent;
+    let leaf_level = octree.leaf_level as usize;
+    let first_leaf = octree.state.levels[leaf_level].first_node as usize;
+    let levels = allocated_nodes(&octree);
+    // What the brick pass reads for a cell: the stored radiance of its node, 0 where none.
+    let value = |level: usize, cell: [i64; 3], face: usize| -> [f32; 4] {
+        let Ok(cell) = cell.map(u32::try_from).into_iter().collect::<Result<Vec<u32>, _>>() else {
+            return [0.0; 4];
+        };
+        match levels[level].get(&[cell[0], cell[1], cell[2]]) {
+            None => [0.0; 4],
+            Some(&node) if level == leaf_level => leaf_radiance[node - first_leaf],
+            Some(&node) => interior_radiance[node * faces + face.min(faces - 1)],
+        }
+    };
+    let (mut checked, mut lit) = (0usize, 0usize);
+    for (level, nodes) in levels.iter().enumerate().take(leaf_level) {
+        for (&cell, &node) in nodes {
+            let origin = [node as u32 % BRICK_POOL_WIDTH, node as u32 / BRICK_POOL_WIDTH % BRICK_POOL_WIDTH]
+                .into_iter()
+                .chain([node as u32 / (BRICK_POOL_WIDTH * BRICK_POOL_WIDTH)])
+                .map(|c| c * BRICK_SIZE)
+                .collect::<Vec<_>>();
+            for face in 0..faces {
+                for s in 0..27u32 {
+                    let offset = [s % 3, s / 3 % 3, s / 9];
+                    let children: [[f32; 4]; 8] = std::array::from_fn(|j| {
+                        let j = j as u32;
+                        let corner = [j & 1, j >> 1 & 1, j >> 2];
+                        value(level + 1, [0, 1, 2].map(|a| i64::from(cell[a] * 2 + offset[a] + corner[a]) - 1), face)
+                    });
+                    let expected = filter_children(&children, face, faces);
+                    let x = origin[0] + offset[0] + face as u32 * BRICK_POOL_WIDTH * BRICK_SIZE;
+                    let (y, z) = (origin[1] + offset[1], origin[2] + offset[2]);
+                    let texel = texels[(x + extent.width * (y + extent.height * z)) as usize];
+                    let actual = texel.map(|h| half::f16::from_bits(h).to_f32());
+                    for c in 0..4 {
+                        assert!(
+                            (actual[c] - expected[c]).abs() <= expected[c].abs() * 1e-3 + 1e-6,
+                            "level {level} cell {cell:?} face {face} sample {offset:?}: {actual:?} vs {expected:?}"
+                        );
+                    }
+                    checked += 1;
+                    lit += usize::from(expected[..3].iter().any(|&v| v > 0.0));
+                }
+            }
+        }
+    }
+    let interior_nodes = octree.state.levels[leaf_level].first_node as usize;
+    assert_eq!(checked, 27 * faces * interior_nodes, "every sample of every brick was checked");
+    assert!(lit > checked / 10, "the check saw light: {lit} of {checked} samples lit");
+    println!("{checked} radiance brick samples checked ({lit} lit), {faces} face(s)");
+}
+
+#[test]
+fn radiance_bricks_filter_the_cells_meeting_at_each_sample() {
+    check_radiance_bricks(true);
+    check_radiance_bricks(false);
 }
