@@ -173,12 +173,14 @@ fn the_octree_build_scratch_is_given_back_and_frames_never_read_it() {
     let kept = render(&ctx, &scene, &kept_settings, &camera, &settings(Output::Final));
     let released = frame_of(&ctx, &scene, Output::Final);
     let scratch = |voxel_scene: &VoxelScene| match &voxel_scene.structure {
-        VoxelStructure::Octree { octree, .. } => (octree.has_scratch(), octree.scratch_bytes()),
+        VoxelStructure::Octree { octree, voxels, .. } => {
+            (octree.has_scratch(), voxels.fragment_buffer().is_some(), voxel_scene.build_scratch_bytes())
+        }
         VoxelStructure::Dense { .. } => panic!("the default structure is the octree"),
     };
-    let (kept_has, kept_bytes) = scratch(&kept.report.voxel_scene);
-    assert!(kept_has && kept_bytes > 0, "kept on request");
-    assert_eq!(scratch(&released.report.voxel_scene), (false, 0), "given back by default");
+    let (kept_has, kept_fragments, kept_bytes) = scratch(&kept.report.voxel_scene);
+    assert!(kept_has && kept_fragments && kept_bytes > 0, "kept on request");
+    assert_eq!(scratch(&released.report.voxel_scene), (false, false, 0), "given back by default");
     assert_eq!(kept.report.structure_bytes, released.report.structure_bytes + kept_bytes);
 
     // Tracing, injection and the radiance filter read nothing the scratch held: the same frame
@@ -203,7 +205,21 @@ fn the_octree_build_scratch_is_given_back_and_frames_never_read_it() {
     assert!(message.contains("keep_build_scratch"), "{message}");
     voxel_scene.restore_build_scratch().expect("scratch again");
     record_and_wait(gpu, &mut profiler, |list| voxel_scene.record_build(list, &builders)).expect("rebuilt");
+    // Through the newly allocated fragment list, the same octree as the kept scene's.
+    let levels = |voxel_scene: &VoxelScene| match &voxel_scene.structure {
+        VoxelStructure::Octree { octree, .. } => octree.read_state().expect("octree state").levels,
+        VoxelStructure::Dense { .. } => panic!("the default structure is the octree"),
+    };
+    assert_eq!(levels(&voxel_scene), levels(&kept.report.voxel_scene), "the rebuilt octree's levels");
+    assert_eq!(
+        voxel_scene.voxels().read_stats().expect("stats").fragment_count,
+        kept.report.voxel_scene.stats.fragment_count
+    );
     voxel_scene.rebuild(gpu, &builders, &mut profiler).expect("rebuild");
-    assert_eq!(scratch(&voxel_scene), (false, 0), "a rebuild allocates the scratch for itself and gives it back");
+    assert_eq!(
+        scratch(&voxel_scene),
+        (false, false, 0),
+        "a rebuild allocates the scratch for itself and gives it back"
+    );
     assert_no_validation_errors(&ctx);
 }

@@ -78,8 +78,8 @@ pub struct VoxelSettings {
     /// that samples them (the octree's [`crate::passes::sampling::VoxelSampler`]); the GI frame
     /// reads only the directional opacity and radiance bricks.
     pub attribute_bricks: bool,
-    /// Keep the octree's build scratch (node values and opacity, leaf accumulators, occupancy
-    /// bitmaps; see [`Octree::release_scratch`]) after the build, for a caller that records
+    /// Keep the octree's build scratch (the fragment list, node values and opacity, leaf
+    /// accumulators, occupancy bitmaps; see [`Octree::release_scratch`]) after the build, for a caller that records
     /// [`VoxelScene::record_build`] again. Without it the scratch is given back once the bricks
     /// are filled: frames never read it. [`VoxelScene::rebuild`] works either way.
     pub keep_build_scratch: bool,
@@ -385,7 +385,7 @@ impl VoxelScene {
         self.stats.timings = profiler.read()?;
         self.stats.voxelize = self.voxels().read_stats()?;
         if !self.keep_build_scratch {
-            self.release_build_scratch();
+            self.release_build_scratch()?;
         }
         Ok(())
     }
@@ -395,8 +395,8 @@ impl VoxelScene {
     /// octree's build scratch must be held ([`VoxelSettings::keep_build_scratch`],
     /// [`VoxelScene::restore_build_scratch`]).
     pub fn record_build(&self, list: &mut PassList<'_>, builders: &VoxelBuilders) -> Result<()> {
-        if let VoxelStructure::Octree { octree, .. } = &self.structure
-            && !octree.has_scratch()
+        if let VoxelStructure::Octree { octree, voxels, .. } = &self.structure
+            && !(octree.has_scratch() && voxels.fragment_buffer().is_some())
         {
             return Err(Error::InvalidArgument(
                 "recording the octree build needs its build scratch, which was given back after the build: \
@@ -414,20 +414,38 @@ impl VoxelScene {
         }
     }
 
-    /// Gives back the octree's build scratch (see [`Octree::release_scratch`]); the dense grid
-    /// has none. The caller must not have a build that uses it in flight.
-    pub fn release_build_scratch(&mut self) {
-        if let VoxelStructure::Octree { octree, .. } = &mut self.structure {
+    /// Gives back the octree's build scratch and the fragment list it was built from (see
+    /// [`Octree::release_scratch`], [`VoxelGrid::release_fragments`]); the dense grid has none.
+    /// The caller must not have a build that uses them in flight.
+    pub fn release_build_scratch(&mut self) -> Result<()> {
+        if let VoxelStructure::Octree { voxels, octree, .. } = &mut self.structure {
             octree.release_scratch();
+            voxels.release_fragments()?;
+        }
+        Ok(())
+    }
+
+    /// Allocates the octree's build scratch and fragment list again, so that
+    /// [`VoxelScene::record_build`] can be recorded (a no-op while they are held, and for the
+    /// dense grid).
+    pub fn restore_build_scratch(&mut self) -> Result<()> {
+        match &mut self.structure {
+            VoxelStructure::Octree { voxels, octree, .. } => {
+                voxels.restore_fragments()?;
+                octree.restore_scratch()
+            }
+            VoxelStructure::Dense { .. } => Ok(()),
         }
     }
 
-    /// Allocates the octree's build scratch again, so that [`VoxelScene::record_build`] can be
-    /// recorded (a no-op while it is held, and for the dense grid).
-    pub fn restore_build_scratch(&mut self) -> Result<()> {
-        match &mut self.structure {
-            VoxelStructure::Octree { octree, .. } => octree.restore_scratch(),
-            VoxelStructure::Dense { .. } => Ok(()),
+    /// GPU memory that only builds use: the octree's scratch and fragment list while held (0
+    /// for the dense grid, and once given back).
+    pub fn build_scratch_bytes(&self) -> u64 {
+        match &self.structure {
+            VoxelStructure::Octree { voxels, octree, .. } => {
+                octree.scratch_bytes() + voxels.fragment_buffer().map_or(0, |fragments| fragments.size)
+            }
+            VoxelStructure::Dense { .. } => 0,
         }
     }
 

@@ -121,7 +121,6 @@ pub struct OctreePush {
 #[derive(Clone, Copy, Debug)]
 struct OctreeAddresses {
     nodes: u64,
-    fragments: u64,
     occupancy: u64,
     node_values: u64,
     leaf_count_albedo: u64,
@@ -162,9 +161,9 @@ pub struct Octree {
     fragment_capacity: u32,
     /// Whether the fragments carry emission.
     emission: bool,
-    /// The fragment list the build reads.
-    fragment_source: vk::Buffer,
-    fragment_address: u64,
+    /// The statistics buffer of the grid the octree was created over, which identifies it
+    /// (its fragment list may be given back and allocated again).
+    grid_stats: vk::Buffer,
     nodes: Buffer,
     cells: Buffer,
     /// The leaves' mean emission, which every radiance update adds (a word where the scene
@@ -281,9 +280,16 @@ impl OctreeBuilder {
     /// Records the whole build of `octree` from the fragment list of `voxels` (the grid it was
     /// created over), which an earlier pass filled: one pass of `list` per step and level.
     pub fn record(&self, list: &mut PassList<'_>, octree: &Octree, voxels: &VoxelGrid) -> Result<()> {
-        if voxels.fragment_buffer().map(|fragments| fragments.raw) != Some(octree.fragment_source) {
+        if voxels.stats_buffer().raw != octree.grid_stats {
             return Err(Error::InvalidArgument("the octree was created over a different voxel grid".into()));
         }
+        let Some(fragment_list) = voxels.fragment_buffer() else {
+            return Err(Error::InvalidArgument(
+                "the octree is built from the grid's fragment list, which was given back (VoxelGrid::restore_fragments)"
+                    .into(),
+            ));
+        };
+        let fragments = fragment_list.device_address()?;
         let scratch = octree.scratch()?;
         let device = &self.gpu.device;
         let leaf_level = octree.leaf_level;
@@ -300,7 +306,7 @@ impl OctreeBuilder {
         })?;
         let mut run = |name: &str, pipeline: vk::Pipeline, level: u32, dispatch: Dispatch| {
             list.pass(name, &uses, |cmd| {
-                let push = octree.push(level, 0);
+                let push = OctreePush { fragments, ..octree.push(level, 0) };
                 // SAFETY: the pipeline and the set share the layout; the indirect offset lies
                 // inside the state buffer, which was created with INDIRECT_BUFFER usage.
                 unsafe {
@@ -404,7 +410,7 @@ impl Octree {
         tile_capacity: u32,
         leaf_capacity: u32,
     ) -> Result<Self> {
-        let (VoxelOutput::FragmentList { capacity: fragment_capacity }, Some(fragment_list)) =
+        let (VoxelOutput::FragmentList { capacity: fragment_capacity }, Some(_)) =
             (voxels.output, voxels.fragment_buffer())
         else {
             return Err(Error::InvalidArgument("the octree is built from a fragment list, not dense output".into()));
@@ -443,8 +449,7 @@ impl Octree {
             leaf_capacity,
             fragment_capacity,
             emission,
-            fragment_source: fragment_list.raw,
-            fragment_address: fragment_list.device_address()?,
+            grid_stats: voxels.stats_buffer().raw,
             nodes,
             cells,
             leaf_emitted,
@@ -460,7 +465,8 @@ impl Octree {
     }
 
     /// The push constants of a build or brick pass on `level`: the capacities and the arrays'
-    /// addresses.
+    /// addresses (the fragment list's, which only the build reads, is 0: the build takes it
+    /// from the grid it records with).
     pub fn push(&self, level: u32, brick_flags: u32) -> OctreePush {
         let a = self.addresses();
         OctreePush {
@@ -473,7 +479,7 @@ impl Octree {
             emission: u32::from(self.emission),
             pad2: 0,
             nodes: a.nodes,
-            fragments: a.fragments,
+            fragments: 0,
             occupancy: a.occupancy,
             node_values: a.node_values,
             leaf_count_albedo: a.leaf_count_albedo,
@@ -491,7 +497,6 @@ impl Octree {
         let scratch = self.scratch.as_ref();
         OctreeAddresses {
             nodes: address(Some(&self.nodes)),
-            fragments: self.fragment_address,
             occupancy: address(scratch.map(|s| &s.occupancy)),
             node_values: address(scratch.map(|s| &s.values)),
             leaf_count_albedo: address(scratch.map(|s| &s.leaf_count_albedo)),

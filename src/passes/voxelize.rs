@@ -279,17 +279,25 @@ pub struct VoxelGrid {
     placeholder: Option<Image>,
     stats: Buffer,
     /// The fragment list, reached by address (see glsl/device_arrays.glsl); none for dense
-    /// output.
+    /// output, and none once given back ([`VoxelGrid::release_fragments`]).
     fragments: Option<Buffer>,
     /// The scene's vertex and index buffers, whose addresses the parameters hold.
     scene_geometry: [vk::Buffer; 2],
     /// The hybrid path's triangle lists, allocated the first time the grid is voxelized
     /// through it (16 bytes per triangle of the scene).
     split: OnceLock<TriangleSplit>,
-    _params: Buffer,
+    /// The parameters as uploaded to `params_buffer` (the fragment list's address changes when
+    /// the list is given back and allocated again).
+    params: VoxelizeParams,
+    params_buffer: Buffer,
     pool: vk::DescriptorPool,
     grid_set: vk::DescriptorSet,
     material_sets: Vec<vk::DescriptorSet>,
+}
+
+/// A fragment list of `capacity` records.
+fn fragment_list(gpu: &Arc<Gpu>, capacity: u32) -> Result<Buffer> {
+    Buffer::device_array(gpu, "voxel fragments", u64::from(capacity).max(1) * size_of::<VoxelFragment>() as u64)
 }
 
 impl Voxelizer {
@@ -375,6 +383,12 @@ impl Voxelizer {
             || target.scene_geometry != [scene.vertex_buffer.raw, scene.index_buffer.raw]
         {
             return Err(Error::InvalidArgument("the voxel grid was bound to a different scene".into()));
+        }
+        if matches!(target.output, VoxelOutput::FragmentList { .. }) && target.fragments.is_none() {
+            return Err(Error::InvalidArgument(
+                "the grid's fragment list was given back (VoxelGrid::release_fragments): restore it before voxelizing"
+                    .into(),
+            ));
         }
         let split = match path {
             VoxelPath::Hybrid { split_side: 0 } => {
@@ -739,11 +753,7 @@ impl VoxelGrid {
         };
         let emission_scale = if attributes.emission { scene.max_emission } else { 1.0 };
         let fragments = match output {
-            VoxelOutput::FragmentList { capacity } => Some(Buffer::device_array(
-                gpu,
-                "voxel fragments",
-                u64::from(capacity).max(1) * size_of::<VoxelFragment>() as u64,
-            )?),
+            VoxelOutput::FragmentList { capacity } => Some(fragment_list(gpu, capacity)?),
             VoxelOutput::Dense | VoxelOutput::DenseRunningMean => None,
         };
         let params = VoxelizeParams {
@@ -767,7 +777,7 @@ impl VoxelGrid {
             vertices: scene.vertex_buffer.device_address()?,
             indices: scene.index_buffer.device_address()?,
         };
-        let params = Buffer::with_data(gpu, "voxelize params", &[params], vk::BufferUsageFlags::UNIFORM_BUFFER)?;
+        let params_buffer = Buffer::with_data(gpu, "voxelize params", &[params], vk::BufferUsageFlags::UNIFORM_BUFFER)?;
         let stats = Buffer::new(
             gpu,
             "voxelize stats",
@@ -809,7 +819,8 @@ impl VoxelGrid {
             fragments,
             scene_geometry: [scene.vertex_buffer.raw, scene.index_buffer.raw],
             split: OnceLock::new(),
-            _params: params,
+            params,
+            params_buffer,
             pool,
             grid_set: vk::DescriptorSet::null(),
             material_sets: Vec::new(),
@@ -859,7 +870,7 @@ impl VoxelGrid {
             image_view: view,
             image_layout: vk::ImageLayout::GENERAL,
         };
-        let params = buffer(&self._params);
+        let params = buffer(&self.params_buffer);
         let materials = buffer(&scene.material_buffer);
         let stats = buffer(&self.stats);
         let occupancy = [storage(self.occupancy.as_ref().map_or(self.placeholder_view(), |o| o.view))];
@@ -977,9 +988,33 @@ impl VoxelGrid {
         &self.stats
     }
 
-    /// The voxel-fragment list (none for dense output).
+    /// The voxel-fragment list (none for dense output, and none once given back).
     pub fn fragment_buffer(&self) -> Option<&Buffer> {
         self.fragments.as_ref()
+    }
+
+    /// Gives back the fragment list once the structure built from it is complete (no
+    /// voxelization or build that uses it may be in flight); voxelizing again needs
+    /// [`VoxelGrid::restore_fragments`]. Dense output has none.
+    pub fn release_fragments(&mut self) -> Result<()> {
+        if self.fragments.take().is_some() {
+            // A stray access then faults at address 0 instead of reaching freed memory.
+            self.params.fragments = 0;
+            self.params_buffer.write(&[self.params])?;
+        }
+        Ok(())
+    }
+
+    /// Allocates the fragment list again after [`VoxelGrid::release_fragments`] (a no-op while
+    /// it is held, and for dense output).
+    pub fn restore_fragments(&mut self) -> Result<()> {
+        if let (VoxelOutput::FragmentList { capacity }, None) = (self.output, &self.fragments) {
+            let fragments = fragment_list(&self.gpu, capacity)?;
+            self.params.fragments = fragments.device_address()?;
+            self.params_buffer.write(&[self.params])?;
+            self.fragments = Some(fragments);
+        }
+        Ok(())
     }
 
     /// Copies every voxel image and the statistics back to the host. Call after the recording
