@@ -414,13 +414,15 @@ impl VoxelScene {
         }
     }
 
-    /// Gives back the octree's build scratch and the fragment list it was built from (see
-    /// [`Octree::release_scratch`], [`VoxelGrid::release_fragments`]); the dense grid has none.
+    /// Gives back the octree's build scratch, the fragment list it was built from and the hybrid
+    /// voxelizer's triangle lists (see [`Octree::release_scratch`],
+    /// [`VoxelGrid::release_fragments`], [`VoxelGrid::release_split`]); the dense grid has none.
     /// The caller must not have a build that uses them in flight.
     pub fn release_build_scratch(&mut self) -> Result<()> {
         if let VoxelStructure::Octree { voxels, octree, .. } = &mut self.structure {
             octree.release_scratch();
             voxels.release_fragments()?;
+            voxels.release_split();
         }
         Ok(())
     }
@@ -438,12 +440,14 @@ impl VoxelScene {
         }
     }
 
-    /// GPU memory that only builds use: the octree's scratch and fragment list while held (0
-    /// for the dense grid, and once given back).
+    /// GPU memory that only builds use: the octree's scratch, fragment list and the hybrid
+    /// voxelizer's triangle lists while held (0 for the dense grid, and once given back).
     pub fn build_scratch_bytes(&self) -> u64 {
         match &self.structure {
             VoxelStructure::Octree { voxels, octree, .. } => {
-                octree.scratch_bytes() + voxels.fragment_buffer().map_or(0, |fragments| fragments.size)
+                octree.scratch_bytes()
+                    + voxels.fragment_buffer().map_or(0, |fragments| fragments.size)
+                    + voxels.split_bytes()
             }
             VoxelStructure::Dense { .. } => 0,
         }
@@ -474,17 +478,15 @@ impl VoxelScene {
         self.scene.max_emission > 0.0
     }
 
-    /// GPU memory of the structure: voxel images or fragment list, nodes, bricks, pyramid, and
-    /// the dynamic objects' voxels.
+    /// GPU memory of the structure: voxel images or fragment list, the hybrid voxelizer's
+    /// triangle lists, nodes, bricks, pyramid, build scratch while held, and the dynamic
+    /// objects' voxels.
     pub fn bytes(&self) -> u64 {
         self.dynamic.as_ref().map_or(0, DynamicVoxels::bytes)
             + match &self.structure {
-                VoxelStructure::Dense { voxels, mips } => voxels.bytes() + mips.bytes(),
+                VoxelStructure::Dense { voxels, mips } => voxels.bytes() + voxels.split_bytes() + mips.bytes(),
                 VoxelStructure::Octree { voxels, octree, bricks } => {
-                    voxels.fragment_buffer().map_or(0, |fragments| fragments.size)
-                        + octree.bytes()
-                        + octree.scratch_bytes()
-                        + bricks.bytes()
+                    voxels.bytes() + octree.bytes() + bricks.bytes() + self.build_scratch_bytes()
                 }
             }
     }

@@ -848,9 +848,15 @@ impl VoxelGrid {
     }
 
     /// GPU memory held by the hybrid split's lists (0 until the grid is voxelized through the
-    /// hybrid path).
+    /// hybrid path, and once given back).
     pub fn split_bytes(&self) -> u64 {
         self.split.get().map_or(0, TriangleSplit::bytes)
+    }
+
+    /// Gives back the hybrid split's lists (no voxelization that uses them may be in flight);
+    /// the next voxelization through the hybrid path allocates them again.
+    pub fn release_split(&mut self) {
+        self.split.take();
     }
 
     fn material_set(&self, material: u32) -> Result<vk::DescriptorSet> {
