@@ -27,6 +27,8 @@ void main() {
     bool emission = (push.brick_flags & VOXGI_BRICK_EMISSION) != 0u;
     bool normals = (push.brick_flags & VOXGI_BRICK_NORMAL) != 0u;
     bool albedos = (push.brick_flags & VOXGI_BRICK_ALBEDO) != 0u;
+    // A pool with only the directional opacity (the GI frame's) needs no node values.
+    bool attributes = albedos || normals || emission;
 
     // The 27 samples read the 4^3 cells of the level below around this node (see
     // octree_neighbours.glsl), each fetched once.
@@ -37,7 +39,7 @@ void main() {
     vec3 weighted_normal_of[64];
     [[unroll]] for (int i = 0; i < 64; ++i) {
         uint around = block_node(i);
-        uvec4 value = around == INVALID_NODE ? uvec4(0u) : push.node_values.at[around];
+        uvec4 value = around == INVALID_NODE || !attributes ? uvec4(0u) : push.node_values.at[around];
         opacity_of[i] = around == INVALID_NODE ? uvec2(0u) : push.node_opacity.at[around];
         albedo_of[i] = unpackUnorm4x8(value.x);
         weighted_normal_of[i] = (unpackUnorm4x8(value.y).xyz * 2.0 - 1.0) * albedo_of[i].a;

@@ -293,6 +293,7 @@ fn check_radiance_bricks(anisotropic: bool) {
     use common::gi::render;
     use voxgi::gi::{RenderSettings, VoxelSettings, VoxelStructure};
     use voxgi::gpu_constants::{BRICK_POOL_WIDTH, BRICK_SIZE};
+    use voxgi::passes::bricks::brick_origin;
     use voxgi::passes::radiance::RadianceStorage;
     use voxgi::scene::{Camera, cornell};
 
@@ -317,10 +318,10 @@ fn check_radiance_bricks(anisotropic: bool) {
     let levels = allocated_nodes(&octree);
     // What the brick pass reads for a cell: the stored radiance of its node, 0 where none.
     let value = |level: usize, cell: [i64; 3], face: usize| -> [f32; 4] {
-        let Ok(cell) = cell.map(u32::try_from).into_iter().collect::<Result<Vec<u32>, _>>() else {
+        if cell.iter().any(|&c| c < 0) {
             return [0.0; 4];
-        };
-        match levels[level].get(&[cell[0], cell[1], cell[2]]) {
+        }
+        match levels[level].get(&cell.map(|c| c as u32)) {
             None => [0.0; 4],
             Some(&node) if level == leaf_level => leaf_radiance[node - first_leaf],
             Some(&node) => interior_radiance[node * faces + face.min(faces - 1)],
@@ -329,11 +330,7 @@ fn check_radiance_bricks(anisotropic: bool) {
     let (mut checked, mut lit) = (0usize, 0usize);
     for (level, nodes) in levels.iter().enumerate().take(leaf_level) {
         for (&cell, &node) in nodes {
-            let origin = [node as u32 % BRICK_POOL_WIDTH, node as u32 / BRICK_POOL_WIDTH % BRICK_POOL_WIDTH]
-                .into_iter()
-                .chain([node as u32 / (BRICK_POOL_WIDTH * BRICK_POOL_WIDTH)])
-                .map(|c| c * BRICK_SIZE)
-                .collect::<Vec<_>>();
+            let origin = brick_origin(node as u32);
             for face in 0..faces {
                 for s in 0..27u32 {
                     let offset = [s % 3, s / 3 % 3, s / 9];

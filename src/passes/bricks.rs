@@ -74,7 +74,7 @@ pub struct BrickPool {
     pub opacity: Image,
     /// A one-texel RGBA8 image bound in place of the RGBA8 images the pool lacks (the fill
     /// writes none of them).
-    placeholder: Option<Image>,
+    placeholder: Image,
     sampler: vk::Sampler,
     descriptor_pool: vk::DescriptorPool,
     fill_set: vk::DescriptorSet,
@@ -212,20 +212,14 @@ impl BrickPool {
         let normal = rgba8(optional.normal, "normal bricks")?;
         let emission = rgba8(optional.emission, "emission bricks")?;
         let opacity = image("opacity bricks", OPACITY_FACES, vk::Format::R8_UNORM)?;
-        let complete = albedo.is_some() && normal.is_some() && emission.is_some();
-        let one_texel = vk::Extent3D { width: 1, height: 1, depth: 1 };
-        let placeholder = if complete {
-            None
-        } else {
-            Some(Image::zeroed_volume(
-                gpu,
-                "brick placeholder",
-                one_texel,
-                vk::Format::R8G8B8A8_UNORM,
-                "brick placeholder side in texels",
-                "maxImageDimension3D of the device",
-            )?)
-        };
+        let placeholder = Image::zeroed_volume(
+            gpu,
+            "brick placeholder",
+            vk::Extent3D { width: 1, height: 1, depth: 1 },
+            vk::Format::R8G8B8A8_UNORM,
+            "brick placeholder side in texels",
+            "maxImageDimension3D of the device",
+        )?;
         let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         let descriptor_pool = match descriptor_pool(
             &gpu.device,
@@ -261,13 +255,11 @@ impl BrickPool {
             }]
         };
         // The fill pass writes no image the pool lacks; the placeholder fills those bindings.
-        let Some(stand_in) = pool.placeholder.as_ref().or(pool.albedo.as_ref()) else {
-            return Err(Error::InvalidArgument("a brick pool without every image has a placeholder".into()));
-        };
+        let or_placeholder = |image: &Option<Image>| storage(image.as_ref().unwrap_or(&pool.placeholder));
         let infos = [
-            storage(pool.albedo.as_ref().unwrap_or(stand_in)),
-            storage(pool.normal.as_ref().unwrap_or(stand_in)),
-            storage(pool.emission.as_ref().unwrap_or(stand_in)),
+            or_placeholder(&pool.albedo),
+            or_placeholder(&pool.normal),
+            or_placeholder(&pool.emission),
             storage(&pool.opacity),
         ];
         let writes: Vec<_> = infos
@@ -293,7 +285,7 @@ impl BrickPool {
             self.albedo.as_ref(),
             self.normal.as_ref(),
             self.emission.as_ref(),
-            self.placeholder.as_ref(),
+            Some(&self.placeholder),
         ]
         .into_iter()
         .flatten()
@@ -337,6 +329,13 @@ impl Drop for BrickPool {
     }
 }
 
+/// The first texel of node `node`'s brick in a single-face brick image; twin of `brick_origin`
+/// in glsl/octree_nodes.glsl.
+pub fn brick_origin(node: u32) -> [u32; 3] {
+    let w = BRICK_POOL_WIDTH;
+    [node % w, (node / w) % w, node / (w * w)].map(|c| c * BRICK_SIZE)
+}
+
 /// A brick pool read back to the host.
 pub struct BrickData {
     /// Texels of the pool image.
@@ -348,8 +347,7 @@ pub struct BrickData {
 impl BrickData {
     /// Sample (i, j, k) in 0..3 of the brick of `node`.
     pub fn sample(&self, node: u32, [i, j, k]: [u32; 3]) -> [f32; 4] {
-        let w = BRICK_POOL_WIDTH;
-        let origin = [node % w, (node / w) % w, node / (w * w)].map(|c| c * BRICK_SIZE);
+        let origin = brick_origin(node);
         let [x, y, z] = [origin[0] + i, origin[1] + j, origin[2] + k];
         let texel = self.texels[(x + self.extent[0] * (y + self.extent[1] * z)) as usize];
         texel.map(|c| f32::from(c) / 255.0)

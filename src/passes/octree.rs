@@ -116,19 +116,10 @@ pub struct OctreePush {
     pub leaf_emitted: u64,
 }
 
-/// Device addresses of an octree's arrays that grow with the scene (see
-/// glsl/device_arrays.glsl): every pass that reads them gets them in its push constants.
-#[derive(Clone, Copy, Debug)]
-struct OctreeAddresses {
-    nodes: u64,
-    occupancy: u64,
-    node_values: u64,
-    leaf_count_albedo: u64,
-    leaf_normal: u64,
-    leaf_emission: u64,
-    node_cells: u64,
-    node_opacity: u64,
-    leaf_emitted: u64,
+/// The device address shaders reach an octree array at (see glsl/device_arrays.glsl); every
+/// array is a [`Buffer::device_array`], which has one.
+fn address(buffer: &Buffer) -> u64 {
+    buffer.device_address().unwrap_or(0)
 }
 
 /// The build's compute pipelines. Create once per device.
@@ -390,6 +381,11 @@ pub const NODE_BYTES: u64 = CHILD_WORD_BYTES;
 /// Bytes per tile of 8 nodes: its parent's packed cell, from which its nodes' cells follow.
 pub const TILE_BYTES: u64 = 4;
 
+/// Nodes in `tiles` tiles and the root.
+fn node_capacity(tiles: u32) -> u64 {
+    1 + 8 * u64::from(tiles)
+}
+
 /// Memory `node_count` nodes take (the root and whole tiles), without the leaves' emission of
 /// scenes that emit.
 pub fn node_bytes(node_count: u64) -> u64 {
@@ -422,7 +418,7 @@ impl Octree {
             )));
         }
         let leaf_level = resolution.trailing_zeros();
-        let node_capacity = 1 + 8 * u64::from(tile_capacity);
+        let node_capacity = node_capacity(tile_capacity);
         let emission = voxels.attributes.emission;
         let scratch = BuildScratch::new(gpu, node_capacity, leaf_capacity, leaf_level, emission)?;
         let nodes = Buffer::device_array(gpu, "octree nodes", node_capacity * CHILD_WORD_BYTES)?;
@@ -468,7 +464,8 @@ impl Octree {
     /// addresses (the fragment list's, which only the build reads, is 0: the build takes it
     /// from the grid it records with).
     pub fn push(&self, level: u32, brick_flags: u32) -> OctreePush {
-        let a = self.addresses();
+        // Released scratch reads as address 0: no pass that runs without it reads those arrays.
+        let scratch = |array: fn(&BuildScratch) -> &Buffer| self.scratch.as_ref().map_or(0, |s| address(array(s)));
         OctreePush {
             level,
             leaf_level: self.leaf_level,
@@ -478,33 +475,16 @@ impl Octree {
             brick_flags,
             emission: u32::from(self.emission),
             pad2: 0,
-            nodes: a.nodes,
+            nodes: address(&self.nodes),
             fragments: 0,
-            occupancy: a.occupancy,
-            node_values: a.node_values,
-            leaf_count_albedo: a.leaf_count_albedo,
-            leaf_normal: a.leaf_normal,
-            leaf_emission: a.leaf_emission,
-            node_cells: a.node_cells,
-            node_opacity: a.node_opacity,
-            leaf_emitted: a.leaf_emitted,
-        }
-    }
-
-    /// The arrays' device addresses (0 for released scratch, which no pass then reads).
-    fn addresses(&self) -> OctreeAddresses {
-        let address = |buffer: Option<&Buffer>| buffer.map_or(0, |b| b.device_address().unwrap_or(0));
-        let scratch = self.scratch.as_ref();
-        OctreeAddresses {
-            nodes: address(Some(&self.nodes)),
-            occupancy: address(scratch.map(|s| &s.occupancy)),
-            node_values: address(scratch.map(|s| &s.values)),
-            leaf_count_albedo: address(scratch.map(|s| &s.leaf_count_albedo)),
-            leaf_normal: address(scratch.map(|s| &s.leaf_normal)),
-            leaf_emission: address(scratch.map(|s| &s.leaf_emission)),
-            node_cells: address(Some(&self.cells)),
-            node_opacity: address(scratch.map(|s| &s.opacity)),
-            leaf_emitted: address(Some(&self.leaf_emitted)),
+            occupancy: scratch(|s| &s.occupancy),
+            node_values: scratch(|s| &s.values),
+            leaf_count_albedo: scratch(|s| &s.leaf_count_albedo),
+            leaf_normal: scratch(|s| &s.leaf_normal),
+            leaf_emission: scratch(|s| &s.leaf_emission),
+            node_cells: address(&self.cells),
+            node_opacity: scratch(|s| &s.opacity),
+            leaf_emitted: address(&self.leaf_emitted),
         }
     }
 
@@ -529,7 +509,7 @@ impl Octree {
     /// is held), so that the octree can be built once more.
     pub fn restore_scratch(&mut self) -> Result<()> {
         if self.scratch.is_none() {
-            let node_capacity = 1 + 8 * u64::from(self.tile_capacity);
+            let node_capacity = node_capacity(self.tile_capacity);
             self.scratch =
                 Some(BuildScratch::new(&self.gpu, node_capacity, self.leaf_capacity, self.leaf_level, self.emission)?);
         }
@@ -544,19 +524,19 @@ impl Octree {
     /// Device address of the child words, for passes that traverse the octree (see
     /// glsl/device_arrays.glsl).
     pub fn node_address(&self) -> u64 {
-        self.addresses().nodes
+        address(&self.nodes)
     }
 
     /// Device address of the leaves' mean emission (a placeholder word for scenes that do not
     /// emit), for the radiance update.
     pub fn leaf_emitted_address(&self) -> u64 {
-        self.addresses().leaf_emitted
+        address(&self.leaf_emitted)
     }
 
     /// Device address of the tiles' parent cells, from which every node's cell follows (see
     /// `node_cell` in glsl/octree_nodes.glsl).
     pub fn node_cell_address(&self) -> u64 {
-        self.addresses().node_cells
+        address(&self.cells)
     }
 
     /// The most nodes an octree can hold on `gpu`: its largest per-node array, the values, must
@@ -636,7 +616,7 @@ impl Octree {
     pub fn download(&self) -> Result<OctreeData> {
         let scratch = self.scratch()?;
         let state = self.read_state()?;
-        let used = (1 + 8 * u64::from(state.tile_count.min(self.tile_capacity))) as usize;
+        let used = node_capacity(state.tile_count.min(self.tile_capacity)) as usize;
         let mut nodes: Vec<u32> = self.nodes.download()?;
         let mut values: Vec<[u32; 4]> = scratch.values.download()?;
         nodes.truncate(used);
