@@ -20,5 +20,9 @@ layout(buffer_reference, std430, buffer_reference_align = 4) buffer WritableInde
 // Coherent: the leaf accumulators are summed with atomics and a compare-and-swap loop, and the
 // build flags child words with atomics.
 layout(buffer_reference, std430, buffer_reference_align = 4) coherent buffer UintArray { uint at[]; };
+#ifdef VOXGI_INT64
+// Two 32-bit fields a word, added with one 64-bit atomic (the octree's leaf accumulators).
+layout(buffer_reference, std430, buffer_reference_align = 8) coherent buffer Uint64Array { uint64_t at[]; };
+#endif
 
 #endif

@@ -17,4 +17,7 @@ void main() {
     push.nodes.at[0] = 0u;
     push.node_values.at[0] = uvec4(0u);
     push.node_opacity.at[0] = uvec2(0u);
+    if (node_index_level() == 0u) {
+        push.node_index.at[0] = 0u;  // grids of 1 or 2 voxels a side: the index lists the root
+    }
 }

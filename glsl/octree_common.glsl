@@ -9,6 +9,9 @@
 // emit, the leaves' emission; the node values and directional opacity are build scratch that
 // the brick fill turns into bricks.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#extension GL_EXT_shader_atomic_int64 : require
+#define VOXGI_INT64
 #include "constants.glsl"
 #include "voxel_types.glsl"
 #include "device_arrays.glsl"
@@ -34,11 +37,12 @@ layout(push_constant) uniform OctreePush {
     // Per node: albedo RGB premultiplied by opacity + opacity, normal (n * 0.5 + 0.5) +
     // opacity, emission RGB premultiplied + opacity, and the number of leaves below.
     Uvec4Array node_values;
-    // Per leaf (indexed from the leaf level's first node): the fragment count and albedo sums,
-    // the normal sums and the emission sums, of 8-bit quantized values.
-    UintArray leaf_count_albedo;
-    UintArray leaf_normal;
-    UintArray leaf_emission;
+    // Per leaf (indexed from the leaf level's first node), VOXGI_LEAF_ACCUMULATOR_WORDS words
+    // each: the fragment count and albedo sums, the normal sums and the emission sums, of 8-bit
+    // quantized values (see leaf_field and the word layout in src/gpu_constants.rs).
+    Uint64Array leaf_count_albedo;
+    Uint64Array leaf_normal;
+    Uint64Array leaf_emission;
     // Per tile: its parent's cell coordinates, packed 10 bits per axis (node_cell in
     // octree_nodes.glsl gives any node's).
     UintArray node_cells;
@@ -47,6 +51,9 @@ layout(push_constant) uniform OctreePush {
     // Per leaf, for scenes that emit: its mean emission (RGBA8, relative to the scene's
     // brightest emitter), which every radiance update adds.
     UintArray leaf_emitted;
+    // The nodes of level node_index_level() by cell, in Morton order (INVALID_NODE where the
+    // octree has none): build scratch for the leaf write's lookups.
+    UintArray node_index;
 } push;
 
 layout(set = 0, binding = 0) buffer VoxelizeStatsBlock { VoxelizeStats voxelize_stats; };
@@ -70,6 +77,25 @@ uint morton(uvec3 cell) {
     return spread_bits(cell.x) | (spread_bits(cell.y) << 1u) | (spread_bits(cell.z) << 2u);
 }
 
+// The level the node index lists, above the leaves (see NODE_INDEX_LEVEL in src/gpu_constants.rs).
+uint node_index_level() {
+    return min(max(push.leaf_level, 1u) - 1u, VOXGI_NODE_INDEX_LEVEL);
+}
+
+// The node of cell `cell` on `level` (at or below node_index_level(), once the build has
+// initialised that level), or INVALID_NODE: one lookup in the node index and a walk of the
+// levels between, where find_cell walks from the root.
+uint find_indexed_cell(uvec3 cell, uint level) {
+    uint index_level = node_index_level();
+    uint node = push.node_index.at[morton(cell >> (level - index_level))];
+    for (uint l = index_level; l < level && node != INVALID_NODE; ++l) {
+        uint child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
+        uvec3 bit = (cell >> (level - 1u - l)) & 1u;
+        node = child == 0u ? INVALID_NODE : child + (bit.x | (bit.y << 1u) | (bit.z << 2u));
+    }
+    return node;
+}
+
 // Words of the occupancy bitmap of `level` (2^(3 level) bits, at least one word).
 uint occupancy_words(uint level) {
     return level < 2u ? 1u : 1u << (3u * level - 5u);
@@ -82,6 +108,16 @@ uint occupancy_word(uint level, uint index) {
         first += occupancy_words(l);
     }
     return first + index / 32u;
+}
+
+// The low (field 0) or high (field 1) 32 bits of a leaf accumulator word.
+uint leaf_field(uint64_t word, uint field) {
+    return uint(word >> (32u * field));
+}
+
+// Two 32-bit values as one accumulator word, low then high.
+uint64_t leaf_word(uint low, uint high) {
+    return uint64_t(low) | (uint64_t(high) << 32u);
 }
 
 DispatchArgs groups_for(uint invocations) {

@@ -1,17 +1,18 @@
 #version 450
 // Each fragment adds its attributes to its leaf: a compare-and-swap loop claims a slot in the
-// leaf's count (saturating, bounded), and only a claimed contribution adds to the sums.
+// leaf's count (saturating, bounded) and adds the red sum with it, and only a claimed
+// contribution adds the other sums. Two 32-bit fields share a 64-bit word, one atomic each.
 #include "octree_common.glsl"
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
-bool claim_contribution(uint word) {
-    uint expected = push.leaf_count_albedo.at[word];
+bool claim_contribution(uint word, uint red) {
+    uint64_t expected = push.leaf_count_albedo.at[word];
     for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
-        if (expected >= VOXGI_COUNT_LIMIT) {
+        if (leaf_field(expected, 0u) >= VOXGI_COUNT_LIMIT) {
             atomicAdd(voxelize_stats.count_saturated, 1u);
             return false;
         }
-        uint seen = atomicCompSwap(push.leaf_count_albedo.at[word], expected, expected + 1u);
+        uint64_t seen = atomicCompSwap(push.leaf_count_albedo.at[word], expected, expected + leaf_word(1u, red));
         if (seen == expected) {
             return true;
         }
@@ -25,25 +26,30 @@ uint channel(uint packed, uint c) {
     return (packed >> (8u * c)) & 0xffu;
 }
 
+// Adds an RGB value to a leaf accumulator: red and green in its first word, blue in its second.
+void add_rgb(Uint64Array sums, uint word, uint packed) {
+    atomicAdd(sums.at[word], leaf_word(channel(packed, 0u), channel(packed, 1u)));
+    atomicAdd(sums.at[word + 1u], uint64_t(channel(packed, 2u)));
+}
+
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= state.fragment_count) {
         return;
     }
     VoxelFragment fragment = push.fragments.at[i];
-    uint node = find_cell(fragment_voxel(fragment.position), push.leaf_level);
+    uint node = find_indexed_cell(fragment_voxel(fragment.position), push.leaf_level);
     if (node == INVALID_NODE) {
         return;
     }
     uint leaf = node - state.levels[push.leaf_level].first_node;
-    if (leaf >= push.leaf_capacity || !claim_contribution(leaf * VOXGI_LEAF_COUNT_ALBEDO_WORDS)) {
+    uint word = leaf * VOXGI_LEAF_ACCUMULATOR_WORDS;
+    if (leaf >= push.leaf_capacity || !claim_contribution(word, channel(fragment.albedo, 0u))) {
         return;  // beyond the accumulators: the host sees the leaf count and grows them
     }
-    for (uint c = 0u; c < 3u; ++c) {
-        atomicAdd(push.leaf_count_albedo.at[leaf * VOXGI_LEAF_COUNT_ALBEDO_WORDS + 1u + c], channel(fragment.albedo, c));
-        atomicAdd(push.leaf_normal.at[leaf * VOXGI_LEAF_SUM_WORDS + c], channel(fragment.normal, c));
-        if (push.emission != 0u) {
-            atomicAdd(push.leaf_emission.at[leaf * VOXGI_LEAF_SUM_WORDS + c], channel(fragment.emission, c));
-        }
+    atomicAdd(push.leaf_count_albedo.at[word + 1u], leaf_word(channel(fragment.albedo, 1u), channel(fragment.albedo, 2u)));
+    add_rgb(push.leaf_normal, word, fragment.normal);
+    if (push.emission != 0u) {
+        add_rgb(push.leaf_emission, word, fragment.emission);
     }
 }

@@ -77,12 +77,18 @@ pub const NODE_FLAG: u32 = 0x8000_0000;
 /// child word, and tracing needs no other per-node data.
 pub const LEAF_OCCUPIED: u32 = 1;
 
-/// Words per leaf in the leaf accumulators: the fragment count with the albedo sums, and three
-/// sums each for normal and emission. Three buffers rather than one, so that each stays within
-/// maxStorageBufferRange (128 MiB on lavapipe) for millions of leaves.
-pub const LEAF_COUNT_ALBEDO_WORDS: u32 = 4;
-/// See `LEAF_COUNT_ALBEDO_WORDS`.
-pub const LEAF_SUM_WORDS: u32 = 3;
+/// The level whose nodes the build also lists in a dense table by cell (8^6 cells, 1 MiB of
+/// scratch), for grids finer than it: the leaf write finds a fragment's leaf with one load there
+/// and a walk of the levels below, instead of a walk from the root (Sponza 256³ on lavapipe:
+/// the walk was a third of the leaf write).
+pub const NODE_INDEX_LEVEL: u32 = 6;
+
+/// 64-bit words per leaf in each leaf accumulator (count + albedo, normal, emission): two 32-bit
+/// fields a word (the fragment count with the red sum, green with blue; red with green, blue
+/// alone), so a fragment adds its attributes with 5 atomics instead of 8 (lavapipe pays for
+/// each). A 32-bit field cannot carry into its neighbour: the count stops at `COUNT_LIMIT` and
+/// 255 · `COUNT_LIMIT` < 2^32.
+pub const LEAF_ACCUMULATOR_WORDS: u32 = 2;
 
 /// A ray crosses at most 3 * 2^k cells of level k, so the cells it can step through on all
 /// levels of a 1024^3 octree number below 6 * 1024; every descent enters one of them, which
@@ -225,8 +231,8 @@ pub fn glsl_header() -> String {
         ("OCTREE_MAX_LEVELS", OCTREE_MAX_LEVELS),
         ("NODE_FLAG", NODE_FLAG),
         ("LEAF_OCCUPIED", LEAF_OCCUPIED),
-        ("LEAF_COUNT_ALBEDO_WORDS", LEAF_COUNT_ALBEDO_WORDS),
-        ("LEAF_SUM_WORDS", LEAF_SUM_WORDS),
+        ("LEAF_ACCUMULATOR_WORDS", LEAF_ACCUMULATOR_WORDS),
+        ("NODE_INDEX_LEVEL", NODE_INDEX_LEVEL),
         ("TRACE_STEP_LIMIT", TRACE_STEP_LIMIT),
         ("BRICK_POOL_WIDTH", BRICK_POOL_WIDTH),
         ("BRICK_SIZE", BRICK_SIZE),

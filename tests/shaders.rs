@@ -212,7 +212,8 @@ fn rust_structs_match_their_glsl_twins() {
                 leaf_emission,
                 node_cells,
                 node_opacity,
-                leaf_emitted
+                leaf_emitted,
+                node_index
             ),
         ),
         ("RaycastRay", rust_layout!(RaycastRay, origin, level, direction, max_t)),

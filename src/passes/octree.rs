@@ -16,7 +16,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result};
 use crate::gpu_constants::{
-    LEAF_COUNT_ALBEDO_WORDS, LEAF_SUM_WORDS, NODE_FLAG, OCTREE_MAX_LEVELS, OCTREE_WORKGROUP_SIZE,
+    LEAF_ACCUMULATOR_WORDS, NODE_FLAG, NODE_INDEX_LEVEL, OCTREE_MAX_LEVELS, OCTREE_WORKGROUP_SIZE,
 };
 use crate::passes::voxelize::{VoxelGrid, VoxelOutput};
 use crate::shaders;
@@ -114,6 +114,9 @@ pub struct OctreePush {
     pub node_opacity: u64,
     /// Device address of the leaves' mean emission (scenes that emit; else 0).
     pub leaf_emitted: u64,
+    /// Device address of the node index: level `node_index_level`'s node per cell, in Morton
+    /// order (`INVALID_NODE` where none).
+    pub node_index: u64,
 }
 
 /// The device address shaders reach an octree array at (see glsl/device_arrays.glsl); every
@@ -177,37 +180,44 @@ struct BuildScratch {
     /// One bit per cell of every level above the leaves, set where a fragment lies: each
     /// level's flagging reads it instead of every fragment.
     occupancy: Buffer,
+    /// The nodes of level `node_index_level(leaf_level)` by cell (see `NODE_INDEX_LEVEL`).
+    node_index: Buffer,
 }
 
 impl BuildScratch {
     fn new(gpu: &Arc<Gpu>, node_capacity: u64, leaf_capacity: u32, leaf_level: u32, emission: bool) -> Result<Self> {
-        let leaf_bytes = |words: u32| u64::from(leaf_capacity).max(1) * u64::from(words) * 4;
+        let leaf_bytes = u64::from(leaf_capacity).max(1) * u64::from(LEAF_ACCUMULATOR_WORDS) * 8;
         let occupancy_bytes = 4 * (0..leaf_level).map(|level| u64::from(occupancy_words(level))).sum::<u64>().max(1);
         for (what, bytes) in [
             ("octree node values in bytes", node_capacity * NODE_VALUE_BYTES),
             ("octree node opacity in bytes", node_capacity * NODE_OPACITY_BYTES),
-            ("octree leaf accumulator in bytes", leaf_bytes(LEAF_COUNT_ALBEDO_WORDS)),
+            ("octree leaf accumulator in bytes", leaf_bytes),
         ] {
             gpu.check_buffer_size(what, bytes)?;
         }
         // Scenes without emitters accumulate no emission (see OctreePush::emission).
-        let emission_bytes = if emission { leaf_bytes(LEAF_SUM_WORDS) } else { 4 };
+        let emission_bytes = if emission { leaf_bytes } else { 8 };
         Ok(Self {
             values: Buffer::device_array(gpu, "octree values", node_capacity * NODE_VALUE_BYTES)?,
             opacity: Buffer::device_array(gpu, "octree node opacity", node_capacity * NODE_OPACITY_BYTES)?,
-            leaf_count_albedo: Buffer::device_array(
-                gpu,
-                "octree leaf count+albedo",
-                leaf_bytes(LEAF_COUNT_ALBEDO_WORDS),
-            )?,
-            leaf_normal: Buffer::device_array(gpu, "octree leaf normal", leaf_bytes(LEAF_SUM_WORDS))?,
+            leaf_count_albedo: Buffer::device_array(gpu, "octree leaf count+albedo", leaf_bytes)?,
+            leaf_normal: Buffer::device_array(gpu, "octree leaf normal", leaf_bytes)?,
             leaf_emission: Buffer::device_array(gpu, "octree leaf emission", emission_bytes)?,
             occupancy: Buffer::device_array(gpu, "octree occupancy", occupancy_bytes)?,
+            node_index: Buffer::device_array(gpu, "octree node index", 4 << (3 * node_index_level(leaf_level)))?,
         })
     }
 
-    fn buffers(&self) -> [&Buffer; 6] {
-        [&self.values, &self.opacity, &self.leaf_count_albedo, &self.leaf_normal, &self.leaf_emission, &self.occupancy]
+    fn buffers(&self) -> [&Buffer; 7] {
+        [
+            &self.values,
+            &self.opacity,
+            &self.leaf_count_albedo,
+            &self.leaf_normal,
+            &self.leaf_emission,
+            &self.occupancy,
+            &self.node_index,
+        ]
     }
 }
 
@@ -290,9 +300,22 @@ impl OctreeBuilder {
         let fragment_offset = std::mem::offset_of!(OctreeState, fragment_dispatch) as u64;
         // Every step reads and writes the build state and the tree; the list orders them.
         let uses = octree.build_uses(voxels, scratch);
-        list.pass("octree: clear occupancy", &[Use::buffer(&scratch.occupancy, Access::TransferWrite)], |cmd| {
-            // SAFETY: the buffer was created with TRANSFER_DST usage.
-            unsafe { device.cmd_fill_buffer(cmd, scratch.occupancy.raw, 0, vk::WHOLE_SIZE, 0) };
+        // The accumulators are cleared here rather than by the leaf level's init: a fill runs at
+        // memory speed, and no leaf's child word is read before the leaf resolve writes it.
+        let zeroed = [&scratch.occupancy, &scratch.leaf_count_albedo, &scratch.leaf_normal, &scratch.leaf_emission];
+        let cleared: Vec<Use> = zeroed
+            .iter()
+            .chain([&&scratch.node_index])
+            .map(|buffer| Use::buffer(buffer, Access::TransferWrite))
+            .collect();
+        list.pass("octree: clear scratch", &cleared, |cmd| {
+            // SAFETY: every scratch array was created with TRANSFER_DST usage.
+            unsafe {
+                for buffer in zeroed {
+                    device.cmd_fill_buffer(cmd, buffer.raw, 0, vk::WHOLE_SIZE, 0);
+                }
+                device.cmd_fill_buffer(cmd, scratch.node_index.raw, 0, vk::WHOLE_SIZE, INVALID_NODE);
+            }
             Ok(())
         })?;
         let mut run = |name: &str, pipeline: vk::Pipeline, level: u32, dispatch: Dispatch| {
@@ -339,7 +362,9 @@ impl OctreeBuilder {
             run(&format!("octree L{level}: flag"), self.flag, level, levels(dispatch_offset(level)))?;
             run(&format!("octree L{level}: allocate"), self.allocate, level, levels(dispatch_offset(level)))?;
             run(&format!("octree L{level}: args"), self.level_args, level, one)?;
-            run(&format!("octree L{}: init", level + 1), self.init, level + 1, levels(dispatch_offset(level + 1)))?;
+            if level + 1 < leaf_level {
+                run(&format!("octree L{}: init", level + 1), self.init, level + 1, levels(dispatch_offset(level + 1)))?;
+            }
         }
         run("octree: leaf write", self.leaf_write, leaf_level, Dispatch::Indirect(fragment_offset))?;
         run("octree: leaf resolve", self.leaf_resolve, leaf_level, levels(dispatch_offset(leaf_level)))?;
@@ -357,6 +382,15 @@ enum Dispatch {
     Indirect(u64),
     /// This many workgroups.
     Groups(u32),
+}
+
+/// No node (the node index's empty entry); twin of `INVALID_NODE` in octree_nodes.glsl.
+const INVALID_NODE: u32 = u32::MAX;
+
+/// The level the node index lists, above the leaves (whose level is never initialised); twin of
+/// `node_index_level` in octree_common.glsl.
+fn node_index_level(leaf_level: u32) -> u32 {
+    leaf_level.saturating_sub(1).min(NODE_INDEX_LEVEL)
 }
 
 /// Words of the occupancy bitmap of `level` (2^(3 level) bits, at least one word); twin of
@@ -485,6 +519,7 @@ impl Octree {
             node_cells: address(&self.cells),
             node_opacity: scratch(|s| &s.opacity),
             leaf_emitted: address(&self.leaf_emitted),
+            node_index: scratch(|s| &s.node_index),
         }
     }
 

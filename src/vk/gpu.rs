@@ -71,13 +71,15 @@ pub fn required_device_features() -> vk::PhysicalDeviceFeatures {
         .fragment_stores_and_atomics(true)
         .vertex_pipeline_stores_and_atomics(true)
         .shader_storage_image_extended_formats(true)
+        .shader_int64(true)
 }
 
 /// Vulkan 1.2's bufferDeviceAddress: the arrays that grow with a scene (the fragment list, the
 /// octree's node values and leaf accumulators) are reached by address, so they are not bounded by
-/// maxStorageBufferRange (128 MiB on lavapipe), only by the buffer and allocation limits.
+/// maxStorageBufferRange (128 MiB on lavapipe), only by the buffer and allocation limits. And
+/// 64-bit buffer atomics: the octree's leaf accumulators add two 32-bit sums with one atomic.
 pub fn required_vulkan12_features() -> vk::PhysicalDeviceVulkan12Features<'static> {
-    vk::PhysicalDeviceVulkan12Features::default().buffer_device_address(true)
+    vk::PhysicalDeviceVulkan12Features::default().buffer_device_address(true).shader_buffer_int64_atomics(true)
 }
 
 /// Device extensions voxgi's passes use: push descriptors (passes bind the resources they are
@@ -109,6 +111,7 @@ pub fn missing_requirements(instance: &ash::Instance, physical_device: vk::Physi
         (features.fragment_stores_and_atomics, "fragmentStoresAndAtomics"),
         (features.vertex_pipeline_stores_and_atomics, "vertexPipelineStoresAndAtomics"),
         (features.shader_storage_image_extended_formats, "shaderStorageImageExtendedFormats"),
+        (features.shader_int64, "shaderInt64"),
     ] {
         if supported == vk::FALSE {
             missing.push(feature.to_owned());
@@ -131,6 +134,9 @@ pub fn missing_requirements(instance: &ash::Instance, physical_device: vk::Physi
         }
         if vulkan12.buffer_device_address == vk::FALSE {
             missing.push("bufferDeviceAddress".to_owned());
+        }
+        if vulkan12.shader_buffer_int64_atomics == vk::FALSE {
+            missing.push("shaderBufferInt64Atomics".to_owned());
         }
         // The hybrid voxelizer's split compacts its lists with subgroup ballots.
         let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
