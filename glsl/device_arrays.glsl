@@ -23,6 +23,8 @@ layout(buffer_reference, std430, buffer_reference_align = 4) coherent buffer Uin
 #ifdef VOXGI_INT64
 // Two 32-bit fields a word, added with one 64-bit atomic (the octree's leaf accumulators).
 layout(buffer_reference, std430, buffer_reference_align = 8) coherent buffer Uint64Array { uint64_t at[]; };
+// A uvec4 per element moved as two 64-bit components (see node_values in octree_common.glsl).
+layout(buffer_reference, std430, buffer_reference_align = 16) buffer U64vec2Array { u64vec2 at[]; };
 #endif
 
 #endif

@@ -39,8 +39,8 @@ void main() {
     vec3 weighted_normal_of[64];
     [[unroll]] for (int i = 0; i < 64; ++i) {
         uint around = block_node(i);
-        uvec4 value = around == INVALID_NODE || !attributes ? uvec4(0u) : push.node_values.at[around];
-        opacity_of[i] = around == INVALID_NODE ? uvec2(0u) : push.node_opacity.at[around];
+        uvec4 value = around == INVALID_NODE || !attributes ? uvec4(0u) : load_node_values(around);
+        opacity_of[i] = around == INVALID_NODE ? uvec2(0u) : load_node_opacity(around);
         albedo_of[i] = unpackUnorm4x8(value.x);
         weighted_normal_of[i] = (unpackUnorm4x8(value.y).xyz * 2.0 - 1.0) * albedo_of[i].a;
         emission_of[i] = unpackUnorm4x8(value.z);

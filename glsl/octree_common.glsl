@@ -36,7 +36,7 @@ layout(push_constant) uniform OctreePush {
     UintArray occupancy;
     // Per node: albedo RGB premultiplied by opacity + opacity, normal (n * 0.5 + 0.5) +
     // opacity, emission RGB premultiplied + opacity, and the number of leaves below.
-    Uvec4Array node_values;
+    U64vec2Array node_values;
     // Per leaf (indexed from the leaf level's first node), VOXGI_LEAF_ACCUMULATOR_WORDS words
     // each: the fragment count and albedo sums, the normal sums and the emission sums, of 8-bit
     // quantized values (see leaf_field and the word layout in src/gpu_constants.rs).
@@ -47,7 +47,7 @@ layout(push_constant) uniform OctreePush {
     // octree_nodes.glsl gives any node's).
     UintArray node_cells;
     // Per node: its opacity seen along each of the six faces (see opacity.glsl), 8 bits each.
-    Uvec2Array node_opacity;
+    Uint64Array node_opacity;
     // Per leaf, for scenes that emit: its mean emission (RGBA8, relative to the scene's
     // brightest emitter), which every radiance update adds.
     UintArray leaf_emitted;
@@ -108,6 +108,26 @@ uint occupancy_word(uint level, uint index) {
         first += occupancy_words(l);
     }
     return first + index / 32u;
+}
+
+// Node values and opacity are moved as 64-bit components: llvmpipe loads and stores addressed
+// memory one lane and one component at a time, so a uvec4 costs it four passes over the lanes
+// and two 64-bit halves two.
+uvec4 load_node_values(uint node) {
+    u64vec2 halves = push.node_values.at[node];
+    return uvec4(unpackUint2x32(halves.x), unpackUint2x32(halves.y));
+}
+
+void store_node_values(uint node, uvec4 values) {
+    push.node_values.at[node] = u64vec2(packUint2x32(values.xy), packUint2x32(values.zw));
+}
+
+uvec2 load_node_opacity(uint node) {
+    return unpackUint2x32(push.node_opacity.at[node]);
+}
+
+void store_node_opacity(uint node, uvec2 opacity) {
+    push.node_opacity.at[node] = packUint2x32(opacity);
 }
 
 // The low (field 0) or high (field 1) 32 bits of a leaf accumulator word.

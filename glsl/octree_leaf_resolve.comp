@@ -24,8 +24,8 @@ void main() {
     if (count == 0u) {
         // An empty sibling of an occupied leaf, or one beyond the accumulators.
         push.nodes.at[node] = 0u;
-        push.node_values.at[node] = uvec4(0u);
-        push.node_opacity.at[node] = uvec2(0u);
+        store_node_values(node, uvec4(0u));
+        store_node_opacity(node, uvec2(0u));
         return;
     }
     float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
@@ -35,9 +35,9 @@ void main() {
     vec3 emission = push.emission == 0u ? vec3(0.0) : rgb_sums(push.leaf_emission, word);
     uint emitted = pack_rgba8(vec4(emission * scale, 1.0));
     push.nodes.at[node] = VOXGI_LEAF_OCCUPIED;
-    push.node_values.at[node] = uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)), emitted, 1u);
+    store_node_values(node, uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)), emitted, 1u));
     if (push.emission != 0u) {
         push.leaf_emitted.at[leaf] = emitted;
     }
-    push.node_opacity.at[node] = uvec2(0xffffffffu, 0x0000ffffu);  // opaque from every side
+    store_node_opacity(node, uvec2(0xffffffffu, 0x0000ffffu));  // opaque from every side
 }

@@ -15,7 +15,7 @@ void main() {
     uint node = level.first_node + gl_GlobalInvocationID.x;
     uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
     if (first_child == 0u) {
-        push.node_opacity.at[node] = uvec2(0u);
+        store_node_opacity(node, uvec2(0u));
         return;  // empty, or an unfinished path after an overflow: stays zero
     }
     vec4 albedo = vec4(0.0);
@@ -23,7 +23,7 @@ void main() {
     vec3 normal = vec3(0.0);
     uint leaves = 0u;
     for (uint c = 0u; c < 8u; ++c) {
-        uvec4 child = push.node_values.at[first_child + c];
+        uvec4 child = load_node_values(first_child + c);
         vec4 child_albedo = unpackUnorm4x8(child.x);
         vec4 child_normal = unpackUnorm4x8(child.y);
         albedo += child_albedo;
@@ -40,13 +40,13 @@ void main() {
     for (uint face = 0u; face < VOXGI_OPACITY_FACES; ++face) {
         float children[8];
         for (uint c = 0u; c < 8u; ++c) {
-            children[c] = unpack_opacity(push.node_opacity.at[first_child + c], face);
+            children[c] = unpack_opacity(load_node_opacity(first_child + c), face);
         }
         faces[face] = filter_opacity(children, face);
     }
-    push.node_opacity.at[node] = pack_opacity(faces);
-    push.node_values.at[node] = uvec4(pack_rgba8(albedo),
+    store_node_opacity(node, pack_opacity(faces));
+    store_node_values(node, uvec4(pack_rgba8(albedo),
                               pack_rgba8(vec4(unit_normal * 0.5 + 0.5, albedo.a)),
                               pack_rgba8(vec4(emission.rgb, albedo.a)),
-                              leaves);
+                              leaves));
 }
