@@ -25,6 +25,13 @@ layout(buffer_reference, std430, buffer_reference_align = 4) coherent buffer Uin
 layout(buffer_reference, std430, buffer_reference_align = 8) coherent buffer Uint64Array { uint64_t at[]; };
 // A uvec4 per element moved as two 64-bit components (see node_values in octree_common.glsl).
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer U64vec2Array { u64vec2 at[]; };
+
+// Element `index` of `array`, read as two 64-bit halves: llvmpipe loads addressed memory one lane
+// and one component at a time, so this costs it two passes over the lanes instead of four.
+vec4 load_vec4(Vec4Array array, uint index) {
+    u64vec2 halves = U64vec2Array(uint64_t(array)).at[index];
+    return uintBitsToFloat(uvec4(unpackUint2x32(halves.x), unpackUint2x32(halves.y)));
+}
 #endif
 
 #endif

@@ -3,6 +3,8 @@
 // leaves' injection accumulators, and the radiance bricks: one 3D image holding the faces side
 // by side along x. Shared by the radiance_*_octree.comp passes, which all use this one set.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#define VOXGI_INT64
 #include "constants.glsl"
 #include "octree_types.glsl"
 #include "radiance_types.glsl"
@@ -29,7 +31,7 @@ uint level_node(uint level) {
 vec4 radiance_of(uint node, uint face) {
     uint first_leaf = state.levels[push.leaf_level].first_node;
     if (node >= first_leaf) {
-        return push.leaf_radiance.at[node - first_leaf];
+        return load_vec4(push.leaf_radiance, node - first_leaf);
     }
-    return push.interior_radiance.at[node * push.faces + min(face, push.faces - 1u)];
+    return load_vec4(push.interior_radiance, node * push.faces + min(face, push.faces - 1u));
 }
