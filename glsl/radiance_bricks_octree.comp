@@ -25,10 +25,15 @@ void main() {
     }
     ivec3 origin = brick_origin(node);
     int face_width = int(VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE);
+    // Leaves are isotropic: where the cells below are leaves (the finest bricks, most of them),
+    // every face reads the same 64 values, so they are fetched for the first face only.
+    bool cells_are_leaves = push.level + 1u == push.leaf_level;
+    vec4 value_of[64];
     for (uint face = 0u; face < push.faces; ++face) {
-        vec4 value_of[64];
-        for (int i = 0; i < 64; ++i) {
-            value_of[i] = around[i] == INVALID_NODE ? vec4(0.0) : radiance_of(around[i], face);
+        if (face == 0u || !cells_are_leaves) {
+            for (int i = 0; i < 64; ++i) {
+                value_of[i] = around[i] == INVALID_NODE ? vec4(0.0) : radiance_of(around[i], face);
+            }
         }
         for (int i = 0; i < 27; ++i) {
             ivec3 sample_offset = ivec3(i % 3, (i / 3) % 3, i / 9);
