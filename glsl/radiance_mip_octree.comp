@@ -10,10 +10,14 @@ void main() {
         return;
     }
     uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
+    // Leaves are isotropic: above them every face filters the same 8 values, fetched once.
+    bool children_are_leaves = push.level + 1u == push.leaf_level;
+    vec4 children[8];
     for (uint face = 0u; face < push.faces; ++face) {
-        vec4 children[8];
-        for (uint c = 0u; c < 8u; ++c) {
-            children[c] = first_child == 0u ? vec4(0.0) : radiance_of(first_child + c, face);
+        if (face == 0u || !children_are_leaves) {
+            for (uint c = 0u; c < 8u; ++c) {
+                children[c] = first_child == 0u ? vec4(0.0) : radiance_of(first_child + c, face);
+            }
         }
         push.interior_radiance.at[node * push.faces + face] = filter_children(children, face, push.faces);
     }
