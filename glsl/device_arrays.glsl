@@ -10,18 +10,17 @@
 #include "voxel_types.glsl"
 
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer FragmentArray { VoxelFragment at[]; };
-layout(buffer_reference, std430, buffer_reference_align = 16) buffer Uvec4Array { uvec4 at[]; };
-layout(buffer_reference, std430, buffer_reference_align = 8) buffer Uvec2Array { uvec2 at[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer Vec4Array { vec4 at[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer FloatArray { float at[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer IndexArray { uint at[]; };
 // Written once by one pass and read by later ones (the hybrid voxelizer's triangle lists).
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer WritableIndexArray { uint at[]; };
-// Coherent: the leaf accumulators are summed with atomics and a compare-and-swap loop, and the
-// build flags child words with atomics.
+// Coherent: the build flags child words and counts with atomics.
 layout(buffer_reference, std430, buffer_reference_align = 4) coherent buffer UintArray { uint at[]; };
 #ifdef VOXGI_INT64
-// Two 32-bit fields a word, added with one 64-bit atomic (the octree's leaf accumulators).
+// For shaders that enable the 64-bit integer types and define VOXGI_INT64 before including this.
+// Two 32-bit fields a word, added with one 64-bit atomic (the octree's leaf accumulators; coherent
+// for their compare-and-swap loop).
 layout(buffer_reference, std430, buffer_reference_align = 8) coherent buffer Uint64Array { uint64_t at[]; };
 // A uvec4 per element moved as two 64-bit components (see node_values in octree_common.glsl).
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer U64vec2Array { u64vec2 at[]; };
