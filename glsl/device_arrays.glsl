@@ -25,11 +25,19 @@ layout(buffer_reference, std430, buffer_reference_align = 8) coherent buffer Uin
 // A uvec4 per element moved as two 64-bit components (see node_values in octree_common.glsl).
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer U64vec2Array { u64vec2 at[]; };
 
+// A uvec4 as two 64-bit halves (x, y in the first) and back.
+u64vec2 pack_halves(uvec4 value) {
+    return u64vec2(packUint2x32(value.xy), packUint2x32(value.zw));
+}
+
+uvec4 unpack_halves(u64vec2 halves) {
+    return uvec4(unpackUint2x32(halves.x), unpackUint2x32(halves.y));
+}
+
 // Element `index` of `array`, read as two 64-bit halves: llvmpipe loads addressed memory one lane
 // and one component at a time, so this costs it two passes over the lanes instead of four.
 vec4 load_vec4(Vec4Array array, uint index) {
-    u64vec2 halves = U64vec2Array(uint64_t(array)).at[index];
-    return uintBitsToFloat(uvec4(unpackUint2x32(halves.x), unpackUint2x32(halves.y)));
+    return uintBitsToFloat(unpack_halves(U64vec2Array(uint64_t(array)).at[index]));
 }
 #endif
 

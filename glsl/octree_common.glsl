@@ -39,7 +39,7 @@ layout(push_constant) uniform OctreePush {
     U64vec2Array node_values;
     // Per leaf (indexed from the leaf level's first node), VOXGI_LEAF_ACCUMULATOR_WORDS words
     // each: the fragment count and albedo sums, the normal sums and the emission sums, of 8-bit
-    // quantized values (see leaf_field and the word layout in src/gpu_constants.rs).
+    // quantized values, two 32-bit fields a word (see LEAF_ACCUMULATOR_WORDS in src/gpu_constants.rs).
     Uint64Array leaf_count_albedo;
     Uint64Array leaf_normal;
     Uint64Array leaf_emission;
@@ -88,12 +88,7 @@ uint node_index_level() {
 uint find_indexed_cell(uvec3 cell, uint level) {
     uint index_level = node_index_level();
     uint node = push.node_index.at[morton(cell >> (level - index_level))];
-    for (uint l = index_level; l < level && node != INVALID_NODE; ++l) {
-        uint child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
-        uvec3 bit = (cell >> (level - 1u - l)) & 1u;
-        node = child == 0u ? INVALID_NODE : child + (bit.x | (bit.y << 1u) | (bit.z << 2u));
-    }
-    return node;
+    return node == INVALID_NODE ? INVALID_NODE : descend_to_cell(node, index_level, cell, level);
 }
 
 // Words of the occupancy bitmap of `level` (2^(3 level) bits, at least one word).
@@ -114,12 +109,11 @@ uint occupancy_word(uint level, uint index) {
 // memory one lane and one component at a time, so a uvec4 costs it four passes over the lanes
 // and two 64-bit halves two.
 uvec4 load_node_values(uint node) {
-    u64vec2 halves = push.node_values.at[node];
-    return uvec4(unpackUint2x32(halves.x), unpackUint2x32(halves.y));
+    return unpack_halves(push.node_values.at[node]);
 }
 
 void store_node_values(uint node, uvec4 values) {
-    push.node_values.at[node] = u64vec2(packUint2x32(values.xy), packUint2x32(values.zw));
+    push.node_values.at[node] = pack_halves(values);
 }
 
 uvec2 load_node_opacity(uint node) {
@@ -128,16 +122,6 @@ uvec2 load_node_opacity(uint node) {
 
 void store_node_opacity(uint node, uvec2 opacity) {
     push.node_opacity.at[node] = packUint2x32(opacity);
-}
-
-// The low (field 0) or high (field 1) 32 bits of a leaf accumulator word.
-uint leaf_field(uint64_t word, uint field) {
-    return uint(word >> (32u * field));
-}
-
-// Two 32-bit values as one accumulator word, low then high.
-uint64_t leaf_word(uint low, uint high) {
-    return uint64_t(low) | (uint64_t(high) << 32u);
 }
 
 DispatchArgs groups_for(uint invocations) {

@@ -7,8 +7,7 @@ layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
 // The RGB sums of a normal or emission accumulator (see add_rgb in octree_leaf_write.comp).
 vec3 rgb_sums(Uint64Array sums, uint word) {
-    uint64_t red_green = sums.at[word];
-    return vec3(leaf_field(red_green, 0u), leaf_field(red_green, 1u), leaf_field(sums.at[word + 1u], 0u));
+    return vec3(unpackUint2x32(sums.at[word]), unpackUint2x32(sums.at[word + 1u]).x);
 }
 
 void main() {
@@ -19,8 +18,8 @@ void main() {
     }
     uint node = level.first_node + leaf;
     uint word = leaf * VOXGI_LEAF_ACCUMULATOR_WORDS;
-    uint64_t count_red = leaf < push.leaf_capacity ? push.leaf_count_albedo.at[word] : uint64_t(0u);
-    uint count = leaf_field(count_red, 0u);
+    uvec2 count_red = leaf < push.leaf_capacity ? unpackUint2x32(push.leaf_count_albedo.at[word]) : uvec2(0u);
+    uint count = count_red.x;
     if (count == 0u) {
         // An empty sibling of an occupied leaf, or one beyond the accumulators.
         push.nodes.at[node] = 0u;
@@ -29,8 +28,7 @@ void main() {
         return;
     }
     float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
-    uint64_t green_blue = push.leaf_count_albedo.at[word + 1u];
-    vec3 albedo = vec3(leaf_field(count_red, 1u), leaf_field(green_blue, 0u), leaf_field(green_blue, 1u));
+    vec3 albedo = vec3(count_red.y, unpackUint2x32(push.leaf_count_albedo.at[word + 1u]));
     vec3 normal = rgb_sums(push.leaf_normal, word);
     vec3 emission = push.emission == 0u ? vec3(0.0) : rgb_sums(push.leaf_emission, word);
     uint emitted = pack_rgba8(vec4(emission * scale, 1.0));

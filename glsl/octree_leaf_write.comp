@@ -8,11 +8,11 @@ layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 bool claim_contribution(uint word, uint red) {
     uint64_t expected = push.leaf_count_albedo.at[word];
     for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
-        if (leaf_field(expected, 0u) >= VOXGI_COUNT_LIMIT) {
+        if (unpackUint2x32(expected).x >= VOXGI_COUNT_LIMIT) {
             atomicAdd(voxelize_stats.count_saturated, 1u);
             return false;
         }
-        uint64_t seen = atomicCompSwap(push.leaf_count_albedo.at[word], expected, expected + leaf_word(1u, red));
+        uint64_t seen = atomicCompSwap(push.leaf_count_albedo.at[word], expected, expected + packUint2x32(uvec2(1u, red)));
         if (seen == expected) {
             return true;
         }
@@ -28,7 +28,7 @@ uint channel(uint packed, uint c) {
 
 // Adds an RGB value to a leaf accumulator: red and green in its first word, blue in its second.
 void add_rgb(Uint64Array sums, uint word, uint packed) {
-    atomicAdd(sums.at[word], leaf_word(channel(packed, 0u), channel(packed, 1u)));
+    atomicAdd(sums.at[word], packUint2x32(uvec2(channel(packed, 0u), channel(packed, 1u))));
     atomicAdd(sums.at[word + 1u], uint64_t(channel(packed, 2u)));
 }
 
@@ -47,7 +47,7 @@ void main() {
     if (leaf >= push.leaf_capacity || !claim_contribution(word, channel(fragment.albedo, 0u))) {
         return;  // beyond the accumulators: the host sees the leaf count and grows them
     }
-    atomicAdd(push.leaf_count_albedo.at[word + 1u], leaf_word(channel(fragment.albedo, 1u), channel(fragment.albedo, 2u)));
+    atomicAdd(push.leaf_count_albedo.at[word + 1u], packUint2x32(uvec2(channel(fragment.albedo, 1u), channel(fragment.albedo, 2u))));
     add_rgb(push.leaf_normal, word, fragment.normal);
     if (push.emission != 0u) {
         add_rgb(push.leaf_emission, word, fragment.emission);

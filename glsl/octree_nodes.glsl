@@ -43,10 +43,10 @@ uvec3 node_cell(UintArray tile_cells, uint node) {
     return unpack_cell(tile_cells.at[tile]) * 2u + octant_offset((node - 1u) % 8u);
 }
 
-// The node of cell `cell` on `level`, or INVALID_NODE where the octree has no such node.
-uint find_cell(uvec3 cell, uint level) {
-    uint node = 0u;
-    for (uint l = 0u; l < level && l < VOXGI_OCTREE_MAX_LEVELS; ++l) {
+// The node of cell `cell` on `level`, walked down from `node`, the cell's ancestor on
+// `from_level`; INVALID_NODE where the octree has no such node.
+uint descend_to_cell(uint node, uint from_level, uvec3 cell, uint level) {
+    for (uint l = from_level; l < level && l < VOXGI_OCTREE_MAX_LEVELS; ++l) {
         uint child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
         if (child == 0u) {
             return INVALID_NODE;
@@ -55,6 +55,11 @@ uint find_cell(uvec3 cell, uint level) {
         node = child + (bit.x | (bit.y << 1u) | (bit.z << 2u));
     }
     return node;
+}
+
+// The node of cell `cell` on `level`, or INVALID_NODE where the octree has no such node.
+uint find_cell(uvec3 cell, uint level) {
+    return descend_to_cell(0u, 0u, cell, level);
 }
 
 // The first texel of node `node`'s 3^3 brick in the brick pool.

@@ -302,19 +302,18 @@ impl OctreeBuilder {
         let uses = octree.build_uses(voxels, scratch);
         // The accumulators are cleared here rather than by the leaf level's init: a fill runs at
         // memory speed, and no leaf's child word is read before the leaf resolve writes it.
-        let zeroed = [&scratch.occupancy, &scratch.leaf_count_albedo, &scratch.leaf_normal, &scratch.leaf_emission];
-        let cleared: Vec<Use> = zeroed
-            .iter()
-            .chain([&&scratch.node_index])
-            .map(|buffer| Use::buffer(buffer, Access::TransferWrite))
-            .collect();
+        let fills = [
+            (&scratch.occupancy, 0),
+            (&scratch.leaf_count_albedo, 0),
+            (&scratch.leaf_normal, 0),
+            (&scratch.leaf_emission, 0),
+            (&scratch.node_index, INVALID_NODE),
+        ];
+        let cleared: Vec<Use> = fills.iter().map(|(buffer, _)| Use::buffer(buffer, Access::TransferWrite)).collect();
         list.pass("octree: clear scratch", &cleared, |cmd| {
-            // SAFETY: every scratch array was created with TRANSFER_DST usage.
-            unsafe {
-                for buffer in zeroed {
-                    device.cmd_fill_buffer(cmd, buffer.raw, 0, vk::WHOLE_SIZE, 0);
-                }
-                device.cmd_fill_buffer(cmd, scratch.node_index.raw, 0, vk::WHOLE_SIZE, INVALID_NODE);
+            for (buffer, value) in fills {
+                // SAFETY: every scratch array was created with TRANSFER_DST usage.
+                unsafe { device.cmd_fill_buffer(cmd, buffer.raw, 0, vk::WHOLE_SIZE, value) };
             }
             Ok(())
         })?;
