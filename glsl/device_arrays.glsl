@@ -4,6 +4,9 @@
 // scene's triangles and nodes (the fragment list, the hybrid voxelizer's triangle lists, the
 // octree's child words, values, cells and opacity, its leaf accumulators and occupancy bitmaps,
 // and the octree's radiance) are passed as addresses and are bounded only by the buffer size.
+// Passes that only read such an array fetch it through a texel buffer view where they can
+// (maxTexelBufferElements counts elements, not bytes: see VOXGI_OCTREE_TEXEL_SET in
+// octree_common.glsl), which llvmpipe gathers across the lanes at once.
 #ifndef VOXGI_DEVICE_ARRAYS
 #define VOXGI_DEVICE_ARRAYS
 #extension GL_EXT_buffer_reference : require

@@ -7,6 +7,8 @@
 // hardware trilinear sampling shows no seams. The directional opacity bricks hold, per face, the
 // opacity of a cell of this level centred at the sample, composited from the same 8 cells
 // (opacity.glsl).
+// Child words, node values and opacity as texel buffers (set 1 is the brick pool's).
+#define VOXGI_OCTREE_TEXEL_SET 2
 #include "octree_common.glsl"
 #include "octree_neighbours.glsl"
 layout(set = 1, binding = 0, rgba8) uniform writeonly image3D albedo_bricks;

@@ -30,7 +30,6 @@ layout(push_constant) uniform OctreePush {
     uint pad2;
     // The arrays that grow with the scene, by address (see device_arrays.glsl):
     UintArray nodes;            // child words (see octree_nodes.glsl)
-    FragmentArray fragments;    // the voxelizer's fragment list
     // Which cells of each level above the leaves hold a fragment: one bit per cell in Morton
     // order, the levels' bitmaps back to back (see occupancy_word below).
     UintArray occupancy;
@@ -58,6 +57,23 @@ layout(push_constant) uniform OctreePush {
 
 layout(set = 0, binding = 0) buffer VoxelizeStatsBlock { VoxelizeStats voxelize_stats; };
 layout(set = 0, binding = 1) coherent buffer State { OctreeState state; };
+
+// A pass that only reads arrays an earlier pass wrote defines VOXGI_OCTREE_TEXEL_SET (the set
+// it binds them at) before including this: it then fetches them as texel buffers, which
+// llvmpipe gathers across the lanes at once, where an addressed load loops over the lanes one
+// component at a time. The bindings are `Octree::texel_descriptors` in src/passes/octree.rs.
+#ifdef VOXGI_OCTREE_TEXEL_SET
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 0) uniform usamplerBuffer child_word_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 1) uniform usamplerBuffer node_value_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 2) uniform usamplerBuffer node_opacity_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 3) uniform usamplerBuffer node_index_texels;
+// The leaf accumulators' 64-bit words as their two 32-bit fields.
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 4) uniform usamplerBuffer leaf_count_albedo_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 5) uniform usamplerBuffer leaf_normal_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 6) uniform usamplerBuffer leaf_emission_texels;
+// One VoxelFragment a texel.
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 7) uniform usamplerBuffer fragment_texels;
+#endif
 
 #include "octree_nodes.glsl"
 
@@ -87,7 +103,12 @@ uint node_index_level() {
 // levels between, where find_cell walks from the root.
 uint find_indexed_cell(uvec3 cell, uint level) {
     uint index_level = node_index_level();
-    uint node = push.node_index.at[morton(cell >> (level - index_level))];
+    uint entry = morton(cell >> (level - index_level));
+#ifdef VOXGI_OCTREE_TEXEL_SET
+    uint node = texelFetch(node_index_texels, int(entry)).x;
+#else
+    uint node = push.node_index.at[entry];
+#endif
     return node == INVALID_NODE ? INVALID_NODE : descend_to_cell(node, index_level, cell, level);
 }
 
@@ -107,9 +128,13 @@ uint occupancy_word(uint level, uint index) {
 
 // Node values and opacity are moved as 64-bit components: llvmpipe loads and stores addressed
 // memory one lane and one component at a time, so a uvec4 costs it four passes over the lanes
-// and two 64-bit halves two.
+// and two 64-bit halves two. Passes with the texel set fetch them instead.
 uvec4 load_node_values(uint node) {
+#ifdef VOXGI_OCTREE_TEXEL_SET
+    return texelFetch(node_value_texels, int(node));
+#else
     return unpack_halves(push.node_values.at[node]);
+#endif
 }
 
 void store_node_values(uint node, uvec4 values) {
@@ -117,7 +142,11 @@ void store_node_values(uint node, uvec4 values) {
 }
 
 uvec2 load_node_opacity(uint node) {
+#ifdef VOXGI_OCTREE_TEXEL_SET
+    return texelFetch(node_opacity_texels, int(node)).xy;
+#else
     return unpackUint2x32(push.node_opacity.at[node]);
+#endif
 }
 
 void store_node_opacity(uint node, uvec2 opacity) {

@@ -1,13 +1,15 @@
 #version 450
 // Turns each leaf's sums into its value (the means, opacity 1 from every side) and marks the
 // leaf's child word occupied (VOXGI_LEAF_OCCUPIED) or empty.
+// Reads the leaf accumulators as texels (see octree_common.glsl).
+#define VOXGI_OCTREE_TEXEL_SET 1
 #include "octree_common.glsl"
 #include "quantize.glsl"
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
 // The RGB sums of a normal or emission accumulator (see add_rgb in octree_leaf_write.comp).
-vec3 rgb_sums(Uint64Array sums, uint word) {
-    return vec3(unpackUint2x32(sums.at[word]), unpackUint2x32(sums.at[word + 1u]).x);
+vec3 rgb_sums(usamplerBuffer sums, uint word) {
+    return vec3(texelFetch(sums, int(word)).xy, texelFetch(sums, int(word + 1u)).x);
 }
 
 void main() {
@@ -18,7 +20,7 @@ void main() {
     }
     uint node = level.first_node + leaf;
     uint word = leaf * VOXGI_LEAF_ACCUMULATOR_WORDS;
-    uvec2 count_red = leaf < push.leaf_capacity ? unpackUint2x32(push.leaf_count_albedo.at[word]) : uvec2(0u);
+    uvec2 count_red = leaf < push.leaf_capacity ? texelFetch(leaf_count_albedo_texels, int(word)).xy : uvec2(0u);
     uint count = count_red.x;
     if (count == 0u) {
         // An empty sibling of an occupied leaf, or one beyond the accumulators.
@@ -28,9 +30,9 @@ void main() {
         return;
     }
     float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
-    vec3 albedo = vec3(count_red.y, unpackUint2x32(push.leaf_count_albedo.at[word + 1u]));
-    vec3 normal = rgb_sums(push.leaf_normal, word);
-    vec3 emission = push.emission == 0u ? vec3(0.0) : rgb_sums(push.leaf_emission, word);
+    vec3 albedo = vec3(count_red.y, texelFetch(leaf_count_albedo_texels, int(word + 1u)).xy);
+    vec3 normal = rgb_sums(leaf_normal_texels, word);
+    vec3 emission = push.emission == 0u ? vec3(0.0) : rgb_sums(leaf_emission_texels, word);
     uint emitted = pack_rgba8(vec4(emission * scale, 1.0));
     push.nodes.at[node] = VOXGI_LEAF_OCCUPIED;
     store_node_values(node, uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)), emitted, 1u));

@@ -2,6 +2,8 @@
 // Each fragment adds its attributes to its leaf: a compare-and-swap loop claims a slot in the
 // leaf's count (saturating, bounded) and adds the red sum with it, and only a claimed
 // contribution adds the other sums. Two 32-bit fields share a 64-bit word, one atomic each.
+// Reads the fragments, the node index and the child words as texels (see octree_common.glsl).
+#define VOXGI_OCTREE_TEXEL_SET 1
 #include "octree_common.glsl"
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
@@ -37,7 +39,8 @@ void main() {
     if (i >= state.fragment_count) {
         return;
     }
-    VoxelFragment fragment = push.fragments.at[i];
+    uvec4 record = texelFetch(fragment_texels, int(i));
+    VoxelFragment fragment = VoxelFragment(record.x, record.y, record.z, record.w);
     uint node = find_indexed_cell(fragment_voxel(fragment.position), push.leaf_level);
     if (node == INVALID_NODE) {
         return;

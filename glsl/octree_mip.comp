@@ -1,8 +1,11 @@
 #version 450
+#extension GL_EXT_control_flow_attributes : require
 // Filters the values of level `push.level` from its children (the level below is done): opacity
 // is the children's mean opacity, i.e. the covered fraction; colours are premultiplied by
 // opacity, so a plain mean keeps empty space from darkening them. The directional opacity
 // composites the children along each face (opacity.glsl).
+// Reads the children's child words, values and opacity as texels (see octree_common.glsl).
+#define VOXGI_OCTREE_TEXEL_SET 1
 #include "octree_common.glsl"
 #include "quantize.glsl"
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
@@ -13,7 +16,7 @@ void main() {
         return;
     }
     uint node = level.first_node + gl_GlobalInvocationID.x;
-    uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
+    uint first_child = child_word(node) & ~VOXGI_NODE_FLAG;
     if (first_child == 0u) {
         store_node_opacity(node, uvec2(0u));
         return;  // empty, or an unfinished path after an overflow: stays zero
@@ -36,11 +39,15 @@ void main() {
     emission /= 8.0;
     float length_normal = length(normal);
     vec3 unit_normal = length_normal > 0.0 ? normal / length_normal : vec3(0.0);
+    uvec2 child_opacity[8];
+    [[unroll]] for (uint c = 0u; c < 8u; ++c) {
+        child_opacity[c] = load_node_opacity(first_child + c);
+    }
     float faces[6];
-    for (uint face = 0u; face < VOXGI_OPACITY_FACES; ++face) {
+    [[unroll]] for (uint face = 0u; face < VOXGI_OPACITY_FACES; ++face) {
         float children[8];
-        for (uint c = 0u; c < 8u; ++c) {
-            children[c] = unpack_opacity(load_node_opacity(first_child + c), face);
+        [[unroll]] for (uint c = 0u; c < 8u; ++c) {
+            children[c] = unpack_opacity(child_opacity[c], face);
         }
         faces[face] = filter_opacity(children, face);
     }

@@ -24,7 +24,7 @@ void find_path(uvec3 cell) {
     [[unroll]] for (uint l = 0u; l < VOXGI_OCTREE_MAX_LEVELS; ++l) {
         if (l > 0u && l <= push.level) {
             uvec3 bit = (cell >> (push.level - l)) & 1u;
-            at = (push.nodes.at[at] & ~VOXGI_NODE_FLAG) + (bit.x | (bit.y << 1u) | (bit.z << 2u));
+            at = (child_word(at) & ~VOXGI_NODE_FLAG) + (bit.x | (bit.y << 1u) | (bit.z << 2u));
         }
         path[l] = at;
     }
@@ -47,7 +47,7 @@ uint neighbour_node(ivec3 neighbour, uvec3 cell) {
         }
     }
     for (uint l = shared_level + 1u; l <= push.level; ++l) {
-        uint first_child = push.nodes.at[at] & ~VOXGI_NODE_FLAG;
+        uint first_child = child_word(at) & ~VOXGI_NODE_FLAG;
         if (first_child == 0u) {
             return INVALID_NODE;
         }
@@ -63,7 +63,7 @@ void find_neighbour_children(uint node, uvec3 cell) {
     [[unroll]] for (int n = 0; n < 27; ++n) {
         ivec3 offset = ivec3(n % 3, (n / 3) % 3, n / 9) - 1;
         uint neighbour = offset == ivec3(0) ? node : neighbour_node(ivec3(cell) + offset, cell);
-        first_children[n] = neighbour == INVALID_NODE ? 0u : push.nodes.at[neighbour] & ~VOXGI_NODE_FLAG;
+        first_children[n] = neighbour == INVALID_NODE ? 0u : child_word(neighbour) & ~VOXGI_NODE_FLAG;
     }
 }
 

@@ -28,8 +28,18 @@ uvec3 octant_offset(uint octant) {
     return uvec3(octant & 1u, (octant >> 1u) & 1u, (octant >> 2u) & 1u);
 }
 
+// Node `node`'s child word: fetched as a texel in passes with the octree's texel set (see
+// octree_common.glsl), else by address.
+uint child_word(uint node) {
+#ifdef VOXGI_OCTREE_TEXEL_SET
+    return texelFetch(child_word_texels, int(node)).x;
+#else
+    return push.nodes.at[node];
+#endif
+}
+
 bool node_occupied(uint node) {
-    return (push.nodes.at[node] & ~VOXGI_NODE_FLAG) != 0u;
+    return (child_word(node) & ~VOXGI_NODE_FLAG) != 0u;
 }
 
 // The cell of node `node` on its level. A tile's 8 nodes are the children of one parent, so
@@ -47,7 +57,7 @@ uvec3 node_cell(UintArray tile_cells, uint node) {
 // `from_level`; INVALID_NODE where the octree has no such node.
 uint descend_to_cell(uint node, uint from_level, uvec3 cell, uint level) {
     for (uint l = from_level; l < level && l < VOXGI_OCTREE_MAX_LEVELS; ++l) {
-        uint child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
+        uint child = child_word(node) & ~VOXGI_NODE_FLAG;
         if (child == 0u) {
             return INVALID_NODE;
         }

@@ -204,7 +204,6 @@ fn rust_structs_match_their_glsl_twins() {
                 emission,
                 pad2,
                 nodes,
-                fragments,
                 occupancy,
                 node_values,
                 leaf_count_albedo,

@@ -18,7 +18,9 @@ use crate::gpu_constants::{BRICK_ALBEDO, BRICK_EMISSION, BRICK_NORMAL, BRICK_POO
 use crate::passes::octree::{DispatchArgs, Octree, OctreeBuilder, OctreePush, OctreeState};
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::shaders;
-use crate::vk::pipeline::{PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool, sampler};
+use crate::vk::pipeline::{
+    PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool, push_descriptors, sampler,
+};
 use crate::vk::{Access, Gpu, Image, PassList, Use};
 
 /// Pipelines that fill and probe brick pools.
@@ -94,7 +96,8 @@ impl BrickBuilder {
             vk::DescriptorType::STORAGE_BUFFER,
         ]))?;
         let push = size_of::<OctreePush>() as u32;
-        let fill_layout = objects.compute_layout(&[octree_builder.set_layout, pool_set_layout], push)?;
+        let fill_layout = objects
+            .compute_layout(&[octree_builder.set_layout, pool_set_layout, octree_builder.texel_set_layout], push)?;
         let probe_layout = objects.compute_layout(&[octree_builder.set_layout, probe_set_layout], push)?;
         let fill = objects.compute(fill_layout, shaders::OCTREE_BRICKS_COMP)?;
         let probe = objects.compute(probe_layout, shaders::OCTREE_PROBE_COMP)?;
@@ -122,6 +125,7 @@ impl BrickBuilder {
             // but the list keeps levels apart so that each level's time is its own.
             let mut uses = octree.brick_fill_uses()?;
             uses.extend(pool.images().map(|image| Use::image(image, Access::ComputeWrite)));
+            let texels = octree.texel_descriptors(None)?;
             list.pass(&format!("octree L{level}: bricks"), &uses, |cmd| {
                 let push = octree.push(level, brick_flags);
                 let offset = (std::mem::offset_of!(OctreeState, level_dispatch)
@@ -138,6 +142,10 @@ impl BrickBuilder {
                         &[octree.descriptor_set(), pool.fill_set],
                         &[],
                     );
+                }
+                push_descriptors(&self.gpu, cmd, vk::PipelineBindPoint::COMPUTE, (self.fill_layout, 2), &texels);
+                // SAFETY: as above.
+                unsafe {
                     device.cmd_push_constants(
                         cmd,
                         self.fill_layout,

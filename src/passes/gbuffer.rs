@@ -324,7 +324,7 @@ pub(crate) fn draw_scene<'a>(
     for draw in &scene.draws {
         let material = draw.material as usize;
         if bound_material != Some(material) {
-            push_descriptors(gpu, cmd, vk::PipelineBindPoint::GRAPHICS, layout, &descriptors_for(material));
+            push_descriptors(gpu, cmd, vk::PipelineBindPoint::GRAPHICS, (layout, 0), &descriptors_for(material));
             bound_material = Some(material);
         }
         let push = DrawPush::new(draw, view);

@@ -20,8 +20,11 @@ use crate::gpu_constants::{
 };
 use crate::passes::voxelize::{VoxelGrid, VoxelOutput};
 use crate::shaders;
-use crate::vk::pipeline::{PassObjects, allocate_sets, binding, descriptor_pool, write_storage_buffers};
-use crate::vk::{Access, Buffer, Gpu, PassList, Use};
+use crate::vk::pipeline::{
+    Descriptor, PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool, push_descriptors,
+    write_storage_buffers,
+};
+use crate::vk::{Access, Buffer, Gpu, PassList, TexelView, Use};
 
 const MAX_LEVELS: usize = OCTREE_MAX_LEVELS as usize;
 
@@ -96,8 +99,6 @@ pub struct OctreePush {
     pub pad2: u32,
     /// Device address of the child words.
     pub nodes: u64,
-    /// Device address of the fragment list.
-    pub fragments: u64,
     /// Device address of the occupancy bitmaps of the levels above the leaves.
     pub occupancy: u64,
     /// Device address of the node values.
@@ -130,6 +131,8 @@ pub struct OctreeBuilder {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
     pub(crate) set_layout: vk::DescriptorSetLayout,
+    /// The pushed set of the octree's texel buffers (see `Octree::texel_descriptors`).
+    pub(crate) texel_set_layout: vk::DescriptorSetLayout,
     layout: vk::PipelineLayout,
     begin: vk::Pipeline,
     occupancy: vk::Pipeline,
@@ -158,6 +161,8 @@ pub struct Octree {
     /// The statistics buffer of the grid the octree was created over, which identifies it
     /// (its fragment list may be given back and allocated again).
     grid_stats: vk::Buffer,
+    /// The child words as a texel buffer, for passes that only read them (dropped before them).
+    node_texels: TexelView,
     nodes: Buffer,
     cells: Buffer,
     /// The leaves' mean emission, which every radiance update adds (a word where the scene
@@ -172,6 +177,9 @@ pub struct Octree {
 
 /// The arrays an octree build writes on its way to the child words and the bricks.
 struct BuildScratch {
+    /// The arrays that passes after their writer only read, as texel buffers (see
+    /// `Octree::texel_descriptors`); dropped before the arrays they view.
+    texels: ScratchTexels,
     values: Buffer,
     opacity: Buffer,
     leaf_count_albedo: Buffer,
@@ -182,6 +190,16 @@ struct BuildScratch {
     occupancy: Buffer,
     /// The nodes of level `node_index_level(leaf_level)` by cell (see `NODE_INDEX_LEVEL`).
     node_index: Buffer,
+}
+
+/// Texel views of the build scratch, in the order of their bindings.
+struct ScratchTexels {
+    values: TexelView,
+    opacity: TexelView,
+    node_index: TexelView,
+    leaf_count_albedo: TexelView,
+    leaf_normal: TexelView,
+    leaf_emission: TexelView,
 }
 
 impl BuildScratch {
@@ -197,14 +215,36 @@ impl BuildScratch {
         }
         // Scenes without emitters accumulate no emission (see OctreePush::emission).
         let emission_bytes = if emission { leaf_bytes } else { 8 };
+        let values = Buffer::device_array(gpu, "octree values", node_capacity * NODE_VALUE_BYTES)?;
+        let opacity = Buffer::device_array(gpu, "octree node opacity", node_capacity * NODE_OPACITY_BYTES)?;
+        let leaf_count_albedo = Buffer::device_array(gpu, "octree leaf count+albedo", leaf_bytes)?;
+        let leaf_normal = Buffer::device_array(gpu, "octree leaf normal", leaf_bytes)?;
+        let leaf_emission = Buffer::device_array(gpu, "octree leaf emission", emission_bytes)?;
+        let node_index = Buffer::device_array(gpu, "octree node index", 4 << (3 * node_index_level(leaf_level)))?;
+        // A leaf accumulator word is read as its two 32-bit fields.
+        let words = |buffer: &Buffer, what| TexelView::new(buffer, what, vk::Format::R32G32_UINT, 8);
+        let texels = ScratchTexels {
+            values: TexelView::new(
+                &values,
+                "octree node values as texels",
+                vk::Format::R32G32B32A32_UINT,
+                NODE_VALUE_BYTES,
+            )?,
+            opacity: words(&opacity, "octree node opacity as texels")?,
+            node_index: TexelView::new(&node_index, "octree node index as texels", vk::Format::R32_UINT, 4)?,
+            leaf_count_albedo: words(&leaf_count_albedo, "octree leaf accumulators as texels")?,
+            leaf_normal: words(&leaf_normal, "octree leaf accumulators as texels")?,
+            leaf_emission: words(&leaf_emission, "octree leaf accumulators as texels")?,
+        };
         Ok(Self {
-            values: Buffer::device_array(gpu, "octree values", node_capacity * NODE_VALUE_BYTES)?,
-            opacity: Buffer::device_array(gpu, "octree node opacity", node_capacity * NODE_OPACITY_BYTES)?,
-            leaf_count_albedo: Buffer::device_array(gpu, "octree leaf count+albedo", leaf_bytes)?,
-            leaf_normal: Buffer::device_array(gpu, "octree leaf normal", leaf_bytes)?,
-            leaf_emission: Buffer::device_array(gpu, "octree leaf emission", emission_bytes)?,
+            texels,
+            values,
+            opacity,
+            leaf_count_albedo,
+            leaf_normal,
+            leaf_emission,
             occupancy: Buffer::device_array(gpu, "octree occupancy", occupancy_bytes)?,
-            node_index: Buffer::device_array(gpu, "octree node index", 4 << (3 * node_index_level(leaf_level)))?,
+            node_index,
         })
     }
 
@@ -244,7 +284,9 @@ impl OctreeBuilder {
         let mut objects = PassObjects::new(gpu);
         let set_layout =
             objects.set_layout(&(0..BINDINGS).map(|i| binding(i, storage, 1, compute)).collect::<Vec<_>>())?;
-        let layout = objects.compute_layout(&[set_layout], size_of::<OctreePush>() as u32)?;
+        let texel_set_layout =
+            objects.push_set_layout(&compute_bindings(&[vk::DescriptorType::UNIFORM_TEXEL_BUFFER; TEXEL_BINDINGS]))?;
+        let layout = objects.compute_layout(&[set_layout, texel_set_layout], size_of::<OctreePush>() as u32)?;
         let mut pipeline = |spirv| objects.compute(layout, spirv);
         let (begin, flag, allocate, level_args) = (
             pipeline(shaders::OCTREE_BEGIN_COMP)?,
@@ -264,6 +306,7 @@ impl OctreeBuilder {
             gpu: gpu.clone(),
             _objects: objects,
             set_layout,
+            texel_set_layout,
             layout,
             begin,
             occupancy,
@@ -284,14 +327,14 @@ impl OctreeBuilder {
         if voxels.stats_buffer().raw != octree.grid_stats {
             return Err(Error::InvalidArgument("the octree was created over a different voxel grid".into()));
         }
-        let Some(fragment_list) = voxels.fragment_buffer() else {
+        let Some(fragments) = voxels.fragment_texels() else {
             return Err(Error::InvalidArgument(
                 "the octree is built from the grid's fragment list, which was given back (VoxelGrid::restore_fragments)"
                     .into(),
             ));
         };
-        let fragments = fragment_list.device_address()?;
         let scratch = octree.scratch()?;
+        let texels = octree.texel_descriptors(Some(fragments))?;
         let device = &self.gpu.device;
         let leaf_level = octree.leaf_level;
         let dispatch_offset = |level: u32| {
@@ -319,7 +362,7 @@ impl OctreeBuilder {
         })?;
         let mut run = |name: &str, pipeline: vk::Pipeline, level: u32, dispatch: Dispatch| {
             list.pass(name, &uses, |cmd| {
-                let push = OctreePush { fragments, ..octree.push(level, 0) };
+                let push = octree.push(level, 0);
                 // SAFETY: the pipeline and the set share the layout; the indirect offset lies
                 // inside the state buffer, which was created with INDIRECT_BUFFER usage.
                 unsafe {
@@ -332,6 +375,10 @@ impl OctreeBuilder {
                         &[octree.set],
                         &[],
                     );
+                }
+                push_descriptors(&self.gpu, cmd, vk::PipelineBindPoint::COMPUTE, (self.layout, 1), &texels);
+                // SAFETY: as above.
+                unsafe {
                     device.cmd_push_constants(
                         cmd,
                         self.layout,
@@ -426,8 +473,11 @@ pub fn node_bytes(node_count: u64) -> u64 {
 }
 
 /// Storage buffers of the build's descriptor set (see octree_common.glsl); the arrays are reached
-/// by address.
+/// by address, or read through the texel set.
 const BINDINGS: u32 = 2;
+
+/// Texel buffers of the pushed set (see `Octree::texel_descriptors`).
+const TEXEL_BINDINGS: usize = 8;
 
 impl Octree {
     /// Allocates an octree with room for `tile_capacity` tiles and `leaf_capacity` leaves over
@@ -479,6 +529,12 @@ impl Octree {
             fragment_capacity,
             emission,
             grid_stats: voxels.stats_buffer().raw,
+            node_texels: TexelView::new(
+                &nodes,
+                "octree child words as texels",
+                vk::Format::R32_UINT,
+                CHILD_WORD_BYTES,
+            )?,
             nodes,
             cells,
             leaf_emitted,
@@ -494,8 +550,7 @@ impl Octree {
     }
 
     /// The push constants of a build or brick pass on `level`: the capacities and the arrays'
-    /// addresses (the fragment list's, which only the build reads, is 0: the build takes it
-    /// from the grid it records with).
+    /// addresses (the build reads the fragment list through the texel set).
     pub fn push(&self, level: u32, brick_flags: u32) -> OctreePush {
         // Released scratch reads as address 0: no pass that runs without it reads those arrays.
         let scratch = |array: fn(&BuildScratch) -> &Buffer| self.scratch.as_ref().map_or(0, |s| address(array(s)));
@@ -509,7 +564,6 @@ impl Octree {
             emission: u32::from(self.emission),
             pad2: 0,
             nodes: address(&self.nodes),
-            fragments: 0,
             occupancy: scratch(|s| &s.occupancy),
             node_values: scratch(|s| &s.values),
             leaf_count_albedo: scratch(|s| &s.leaf_count_albedo),
@@ -610,6 +664,28 @@ impl Octree {
         let mut uses = self.read_uses().to_vec();
         uses.extend([&scratch.values, &scratch.opacity].map(|buffer| Use::buffer(buffer, Access::ComputeRead)));
         Ok(uses)
+    }
+
+    /// The octree's texel buffers, bindings 0, 1, 2, ... of the set that passes reading them
+    /// push (glsl/octree_common.glsl, `VOXGI_OCTREE_TEXEL_SET`): child words, node values, node
+    /// opacity (the brick fill reads these three), node index, the three leaf accumulators and,
+    /// with `fragments`, the fragment list. An error once the scratch is released.
+    pub(crate) fn texel_descriptors<'a>(&'a self, fragments: Option<&'a TexelView>) -> Result<Vec<Descriptor<'a>>> {
+        let texels = &self.scratch()?.texels;
+        let mut descriptors: Vec<Descriptor> = [
+            &self.node_texels,
+            &texels.values,
+            &texels.opacity,
+            &texels.node_index,
+            &texels.leaf_count_albedo,
+            &texels.leaf_normal,
+            &texels.leaf_emission,
+        ]
+        .into_iter()
+        .map(Descriptor::Texels)
+        .collect();
+        descriptors.extend(fragments.map(Descriptor::Texels));
+        Ok(descriptors)
     }
 
     /// Child words, one per node (for passes that traverse the octree).

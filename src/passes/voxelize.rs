@@ -20,7 +20,7 @@ use crate::shaders;
 use crate::vk::pipeline::{
     RasterTargets, allocate_sets, binding, compute_pipeline, descriptor_pool, descriptor_set_layout, raster_pipeline,
 };
-use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
+use crate::vk::{Access, Buffer, Gpu, Image, PassList, TexelView, Use};
 use crate::voxels::VoxelData;
 
 /// Which voxels a triangle claims.
@@ -278,9 +278,9 @@ pub struct VoxelGrid {
     /// Bound in place of attributes that are not accumulated; never written.
     placeholder: Option<Image>,
     stats: Buffer,
-    /// The fragment list, reached by address (see glsl/device_arrays.glsl); none for dense
+    /// The fragment list, written by address (see glsl/device_arrays.glsl); none for dense
     /// output, and none once given back ([`VoxelGrid::release_fragments`]).
-    fragments: Option<Buffer>,
+    fragments: Option<FragmentList>,
     /// The scene's vertex and index buffers, whose addresses the parameters hold.
     scene_geometry: [vk::Buffer; 2],
     /// The hybrid path's triangle lists, allocated the first time the grid is voxelized
@@ -295,9 +295,19 @@ pub struct VoxelGrid {
     material_sets: Vec<vk::DescriptorSet>,
 }
 
+/// The voxel-fragment list and the texel view the octree build reads it through.
+struct FragmentList {
+    /// Dropped before the buffer it views.
+    texels: TexelView,
+    buffer: Buffer,
+}
+
 /// A fragment list of `capacity` records.
-fn fragment_list(gpu: &Arc<Gpu>, capacity: u32) -> Result<Buffer> {
-    Buffer::device_array(gpu, "voxel fragments", u64::from(capacity).max(1) * size_of::<VoxelFragment>() as u64)
+fn fragment_list(gpu: &Arc<Gpu>, capacity: u32) -> Result<FragmentList> {
+    let record_bytes = size_of::<VoxelFragment>() as u64;
+    let buffer = Buffer::device_array(gpu, "voxel fragments", u64::from(capacity).max(1) * record_bytes)?;
+    let texels = TexelView::new(&buffer, "voxel fragments as texels", vk::Format::R32G32B32A32_UINT, record_bytes)?;
+    Ok(FragmentList { texels, buffer })
 }
 
 impl Voxelizer {
@@ -412,7 +422,7 @@ impl Voxelizer {
                 .images()
                 .map(|image| Use::image(image, access))
                 .chain([Use::buffer(&target.stats, access)])
-                .chain(target.fragments.iter().map(|fragments| Use::buffer(fragments, access)))
+                .chain(target.fragments.iter().map(|fragments| Use::buffer(&fragments.buffer, access)))
                 .collect()
         };
         let Some((split, split_side)) = split else {
@@ -773,7 +783,7 @@ impl VoxelGrid {
                 VoxelOutput::FragmentList { capacity } => capacity,
                 VoxelOutput::Dense | VoxelOutput::DenseRunningMean => 0,
             },
-            fragments: fragments.as_ref().map(Buffer::device_address).transpose()?.unwrap_or(0),
+            fragments: fragments.as_ref().map(|list| list.buffer.device_address()).transpose()?.unwrap_or(0),
             vertices: scene.vertex_buffer.device_address()?,
             indices: scene.index_buffer.device_address()?,
         };
@@ -996,7 +1006,12 @@ impl VoxelGrid {
 
     /// The voxel-fragment list (none for dense output, and none once given back).
     pub fn fragment_buffer(&self) -> Option<&Buffer> {
-        self.fragments.as_ref()
+        self.fragments.as_ref().map(|fragments| &fragments.buffer)
+    }
+
+    /// The fragment list as a texel buffer of RGBA32UI records, for the octree build.
+    pub(crate) fn fragment_texels(&self) -> Option<&TexelView> {
+        self.fragments.as_ref().map(|fragments| &fragments.texels)
     }
 
     /// Gives back the fragment list once the structure built from it is complete (no
@@ -1016,7 +1031,7 @@ impl VoxelGrid {
     pub fn restore_fragments(&mut self) -> Result<()> {
         if let (VoxelOutput::FragmentList { capacity }, None) = (self.output, &self.fragments) {
             let fragments = fragment_list(&self.gpu, capacity)?;
-            self.params.fragments = fragments.device_address()?;
+            self.params.fragments = fragments.buffer.device_address()?;
             self.params_buffer.write(&[self.params])?;
             self.fragments = Some(fragments);
         }

@@ -75,6 +75,7 @@ impl Buffer {
         gpu.check_buffer_size(name, bytes)?;
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER
             | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS
+            | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER
             | vk::BufferUsageFlags::TRANSFER_SRC
             | vk::BufferUsageFlags::TRANSFER_DST;
         Self::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly)
@@ -151,6 +152,49 @@ impl Buffer {
             .ok_or_else(|| Error::InvalidArgument("buffer is not host-visible".into()))?;
         let len = (self.size as usize / size_of::<T>()) * size_of::<T>();
         Ok(bytemuck::pod_collect_to_vec(&bytes[..len]))
+    }
+}
+
+/// A uniform texel buffer view of a whole [`Buffer`]: read-only passes fetch an array through
+/// it with `texelFetch`, which llvmpipe gathers across the lanes in one go, where a storage or
+/// addressed load runs a loop over the lanes (see glsl/device_arrays.glsl).
+pub struct TexelView {
+    gpu: Arc<Gpu>,
+    /// The Vulkan handle.
+    pub raw: vk::BufferView,
+}
+
+impl TexelView {
+    /// A view of `buffer` as elements of `format`, `element_bytes` each; refused beyond the
+    /// device's maxTexelBufferElements, naming the array `what`.
+    pub fn new(buffer: &Buffer, what: &'static str, format: vk::Format, element_bytes: u64) -> Result<Self> {
+        let gpu = &buffer.gpu;
+        let elements = buffer.size / element_bytes;
+        let limit = u64::from(gpu.properties.limits.max_texel_buffer_elements);
+        if elements > limit {
+            return Err(Error::Limit {
+                what,
+                requested: elements,
+                limit,
+                why: "maxTexelBufferElements of the device: a read-only pass views the array as a texel buffer",
+            });
+        }
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer.raw)
+            .format(format)
+            .offset(0)
+            .range(elements.max(1) * element_bytes);
+        // SAFETY: the buffer is alive, was created with UNIFORM_TEXEL_BUFFER usage (every
+        // device array is) and holds at least `range` bytes.
+        let raw = unsafe { gpu.device.create_buffer_view(&info, None) }.vk("vkCreateBufferView")?;
+        Ok(Self { gpu: gpu.clone(), raw })
+    }
+}
+
+impl Drop for TexelView {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees no pending submission reads through the view.
+        unsafe { self.gpu.device.destroy_buffer_view(self.raw, None) };
     }
 }
 

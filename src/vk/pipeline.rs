@@ -144,14 +144,16 @@ pub enum Descriptor<'a> {
     SampledView(&'a crate::vk::Image, vk::ImageView, vk::Sampler),
     /// A static texture (uploaded once, left in SHADER_READ_ONLY_OPTIMAL) with its sampler.
     Texture(vk::ImageView, vk::Sampler),
+    /// A uniform texel buffer.
+    Texels(&'a crate::vk::TexelView),
 }
 
-/// Pushes `descriptors` to bindings 0, 1, 2, ... of set 0 of `layout`.
+/// Pushes `descriptors` to bindings 0, 1, 2, ... of set `set` of `layout`.
 pub fn push_descriptors(
     gpu: &crate::vk::Gpu,
     cmd: vk::CommandBuffer,
     bind_point: vk::PipelineBindPoint,
-    layout: vk::PipelineLayout,
+    (layout, set): (vk::PipelineLayout, u32),
     descriptors: &[Descriptor<'_>],
 ) {
     let buffer_info =
@@ -161,6 +163,7 @@ pub fn push_descriptors(
     // Every info lives in these vectors, which are not resized after the writes point into them.
     let mut buffers: Vec<[vk::DescriptorBufferInfo; 1]> = Vec::with_capacity(descriptors.len());
     let mut images: Vec<Vec<vk::DescriptorImageInfo>> = Vec::with_capacity(descriptors.len());
+    let mut texels: Vec<[vk::BufferView; 1]> = Vec::with_capacity(descriptors.len());
     let mut kinds = Vec::with_capacity(descriptors.len());
     for descriptor in descriptors {
         match *descriptor {
@@ -194,9 +197,13 @@ pub fn push_descriptors(
                 images.push(vec![image_info(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
                 kinds.push((vk::DescriptorType::COMBINED_IMAGE_SAMPLER, false));
             }
+            Descriptor::Texels(view) => {
+                texels.push([view.raw]);
+                kinds.push((vk::DescriptorType::UNIFORM_TEXEL_BUFFER, false));
+            }
         }
     }
-    let (mut next_buffer, mut next_image) = (0, 0);
+    let (mut next_buffer, mut next_image, mut next_texels) = (0, 0, 0);
     let writes: Vec<vk::WriteDescriptorSet> = kinds
         .iter()
         .enumerate()
@@ -205,15 +212,18 @@ pub fn push_descriptors(
             if is_buffer {
                 next_buffer += 1;
                 write.buffer_info(&buffers[next_buffer - 1])
+            } else if kind == vk::DescriptorType::UNIFORM_TEXEL_BUFFER {
+                next_texels += 1;
+                write.texel_buffer_view(&texels[next_texels - 1])
             } else {
                 next_image += 1;
                 write.image_info(&images[next_image - 1])
             }
         })
         .collect();
-    // SAFETY: cmd is recording; set 0 of the layout was created for push descriptors with these
-    // bindings, and every buffer, view and sampler named is alive for the submission.
-    unsafe { gpu.push_descriptor.cmd_push_descriptor_set(cmd, bind_point, layout, 0, &writes) };
+    // SAFETY: cmd is recording; set `set` of the layout was created for push descriptors with
+    // these bindings, and every buffer, view and sampler named is alive for the submission.
+    unsafe { gpu.push_descriptor.cmd_push_descriptor_set(cmd, bind_point, layout, set, &writes) };
 }
 
 /// How many workgroups a compute dispatch runs.
@@ -245,7 +255,7 @@ pub fn dispatch(
     let device = &gpu.device;
     // SAFETY: cmd is recording outside a render pass; the pipeline was created with `layout`.
     unsafe { device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline) };
-    push_descriptors(gpu, cmd, vk::PipelineBindPoint::COMPUTE, layout, descriptors);
+    push_descriptors(gpu, cmd, vk::PipelineBindPoint::COMPUTE, (layout, 0), descriptors);
     // SAFETY: the layout's push range covers `push` for the compute stage; an indirect buffer
     // was created with INDIRECT_BUFFER usage and holds the command at `offset`.
     unsafe {
