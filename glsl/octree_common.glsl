@@ -63,16 +63,16 @@ layout(set = 0, binding = 1) coherent buffer State { OctreeState state; };
 // llvmpipe gathers across the lanes at once, where an addressed load loops over the lanes one
 // component at a time. The bindings are `Octree::texel_descriptors` in src/passes/octree.rs.
 #ifdef VOXGI_OCTREE_TEXEL_SET
-layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 0) uniform usamplerBuffer child_word_texels;
-layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 1) uniform usamplerBuffer node_value_texels;
-layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 2) uniform usamplerBuffer node_opacity_texels;
-layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 3) uniform usamplerBuffer node_index_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 0, r32ui) uniform readonly uimageBuffer child_word_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 1, rgba32ui) uniform readonly uimageBuffer node_value_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 2, rg32ui) uniform readonly uimageBuffer node_opacity_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 3, r32ui) uniform readonly uimageBuffer node_index_texels;
 // The leaf accumulators' 64-bit words as their two 32-bit fields.
-layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 4) uniform usamplerBuffer leaf_count_albedo_texels;
-layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 5) uniform usamplerBuffer leaf_normal_texels;
-layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 6) uniform usamplerBuffer leaf_emission_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 4, rg32ui) uniform readonly uimageBuffer leaf_count_albedo_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 5, rg32ui) uniform readonly uimageBuffer leaf_normal_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 6, rg32ui) uniform readonly uimageBuffer leaf_emission_texels;
 // One VoxelFragment a texel.
-layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 7) uniform usamplerBuffer fragment_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 7, rgba32ui) uniform readonly uimageBuffer fragment_texels;
 #endif
 
 #include "octree_nodes.glsl"
@@ -105,7 +105,7 @@ uint find_indexed_cell(uvec3 cell, uint level) {
     uint index_level = node_index_level();
     uint entry = morton(cell >> (level - index_level));
 #ifdef VOXGI_OCTREE_TEXEL_SET
-    uint node = texelFetch(node_index_texels, int(entry)).x;
+    uint node = imageLoad(node_index_texels, int(entry)).x;
 #else
     uint node = push.node_index.at[entry];
 #endif
@@ -131,7 +131,7 @@ uint occupancy_word(uint level, uint index) {
 // and two 64-bit halves two. Passes with the texel set fetch them instead.
 uvec4 load_node_values(uint node) {
 #ifdef VOXGI_OCTREE_TEXEL_SET
-    return texelFetch(node_value_texels, int(node));
+    return imageLoad(node_value_texels, int(node));
 #else
     return unpack_halves(push.node_values.at[node]);
 #endif
@@ -143,7 +143,7 @@ void store_node_values(uint node, uvec4 values) {
 
 uvec2 load_node_opacity(uint node) {
 #ifdef VOXGI_OCTREE_TEXEL_SET
-    return texelFetch(node_opacity_texels, int(node)).xy;
+    return imageLoad(node_opacity_texels, int(node)).xy;
 #else
     return unpackUint2x32(push.node_opacity.at[node]);
 #endif

@@ -7,10 +7,9 @@
 #include "quantize.glsl"
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
-// The RGB sums of a normal or emission accumulator (see add_rgb in octree_leaf_write.comp).
-vec3 rgb_sums(usamplerBuffer sums, uint word) {
-    return vec3(texelFetch(sums, int(word)).xy, texelFetch(sums, int(word + 1u)).x);
-}
+// The RGB sums of a normal or emission accumulator: red and green in its first word, blue in
+// its second (see add_rgb in octree_leaf_write.comp).
+#define RGB_SUMS(sums, word) vec3(imageLoad(sums, int(word)).xy, imageLoad(sums, int(word + 1u)).x)
 
 void main() {
     OctreeLevel level = state.levels[push.leaf_level];
@@ -20,7 +19,7 @@ void main() {
     }
     uint node = level.first_node + leaf;
     uint word = leaf * VOXGI_LEAF_ACCUMULATOR_WORDS;
-    uvec2 count_red = leaf < push.leaf_capacity ? texelFetch(leaf_count_albedo_texels, int(word)).xy : uvec2(0u);
+    uvec2 count_red = leaf < push.leaf_capacity ? imageLoad(leaf_count_albedo_texels, int(word)).xy : uvec2(0u);
     uint count = count_red.x;
     if (count == 0u) {
         // An empty sibling of an occupied leaf, or one beyond the accumulators.
@@ -30,9 +29,9 @@ void main() {
         return;
     }
     float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
-    vec3 albedo = vec3(count_red.y, texelFetch(leaf_count_albedo_texels, int(word + 1u)).xy);
-    vec3 normal = rgb_sums(leaf_normal_texels, word);
-    vec3 emission = push.emission == 0u ? vec3(0.0) : rgb_sums(leaf_emission_texels, word);
+    vec3 albedo = vec3(count_red.y, imageLoad(leaf_count_albedo_texels, int(word + 1u)).xy);
+    vec3 normal = RGB_SUMS(leaf_normal_texels, word);
+    vec3 emission = push.emission == 0u ? vec3(0.0) : RGB_SUMS(leaf_emission_texels, word);
     uint emitted = pack_rgba8(vec4(emission * scale, 1.0));
     push.nodes.at[node] = VOXGI_LEAF_OCCUPIED;
     store_node_values(node, uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)), emitted, 1u));

@@ -39,7 +39,7 @@ void main() {
     if (i >= state.fragment_count) {
         return;
     }
-    uvec4 record = texelFetch(fragment_texels, int(i));
+    uvec4 record = imageLoad(fragment_texels, int(i));
     VoxelFragment fragment = VoxelFragment(record.x, record.y, record.z, record.w);
     uint node = find_indexed_cell(fragment_voxel(fragment.position), push.leaf_level);
     if (node == INVALID_NODE) {

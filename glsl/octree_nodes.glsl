@@ -32,7 +32,7 @@ uvec3 octant_offset(uint octant) {
 // octree_common.glsl), else by address.
 uint child_word(uint node) {
 #ifdef VOXGI_OCTREE_TEXEL_SET
-    return texelFetch(child_word_texels, int(node)).x;
+    return imageLoad(child_word_texels, int(node)).x;
 #else
     return push.nodes.at[node];
 #endif

@@ -12,7 +12,7 @@ void main() {
         return;
     }
     uint level = push.leaf_level - 1u;
-    uint index = morton(fragment_voxel(texelFetch(fragment_texels, int(i)).x) >> 1u);
+    uint index = morton(fragment_voxel(imageLoad(fragment_texels, int(i)).x) >> 1u);
     uint word = occupancy_word(level, index);
     uint bit = 1u << (index % 32u);
     // Neighbouring fragments mostly share a word already set: reading first spares the atomic.

@@ -285,7 +285,7 @@ impl OctreeBuilder {
         let set_layout =
             objects.set_layout(&(0..BINDINGS).map(|i| binding(i, storage, 1, compute)).collect::<Vec<_>>())?;
         let texel_set_layout =
-            objects.push_set_layout(&compute_bindings(&[vk::DescriptorType::UNIFORM_TEXEL_BUFFER; TEXEL_BINDINGS]))?;
+            objects.push_set_layout(&compute_bindings(&[vk::DescriptorType::STORAGE_TEXEL_BUFFER; TEXEL_BINDINGS]))?;
         let layout = objects.compute_layout(&[set_layout, texel_set_layout], size_of::<OctreePush>() as u32)?;
         let mut pipeline = |spirv| objects.compute(layout, spirv);
         let (begin, flag, allocate, level_args) = (

@@ -75,7 +75,7 @@ impl Buffer {
         gpu.check_buffer_size(name, bytes)?;
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER
             | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS
-            | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER
+            | vk::BufferUsageFlags::STORAGE_TEXEL_BUFFER
             | vk::BufferUsageFlags::TRANSFER_SRC
             | vk::BufferUsageFlags::TRANSFER_DST;
         Self::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly)
@@ -155,8 +155,8 @@ impl Buffer {
     }
 }
 
-/// A uniform texel buffer view of a whole [`Buffer`]: read-only passes fetch an array through
-/// it with `texelFetch`, which llvmpipe gathers across the lanes in one go, where a storage or
+/// A storage texel buffer view of a whole [`Buffer`]: read-only passes load an array through
+/// it with `imageLoad`, which llvmpipe gathers across the lanes in one go, where a storage or
 /// addressed load runs a loop over the lanes (see glsl/device_arrays.glsl).
 pub struct TexelView {
     gpu: Arc<Gpu>,
@@ -184,7 +184,7 @@ impl TexelView {
             .format(format)
             .offset(0)
             .range(elements.max(1) * element_bytes);
-        // SAFETY: the buffer is alive, was created with UNIFORM_TEXEL_BUFFER usage (every
+        // SAFETY: the buffer is alive, was created with STORAGE_TEXEL_BUFFER usage (every
         // device array is) and holds at least `range` bytes.
         let raw = unsafe { gpu.device.create_buffer_view(&info, None) }.vk("vkCreateBufferView")?;
         Ok(Self { gpu: gpu.clone(), raw })

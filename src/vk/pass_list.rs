@@ -25,9 +25,9 @@ use crate::error::{Result, VkResultExt};
 /// How a pass uses a resource.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Access {
-    /// Storage, uniform or texel-buffer reads in compute shaders.
+    /// Storage or uniform reads in compute shaders.
     ComputeRead,
-    /// Storage writes (and reads of any kind, atomics) in compute shaders.
+    /// Storage writes (and reads, atomics) in compute shaders.
     ComputeWrite,
     /// Sampled (filtered or fetched) in compute shaders.
     ComputeSampled,
@@ -65,12 +65,8 @@ impl Access {
         use vk::PipelineStageFlags2 as S;
         let graphics_shaders = S::VERTEX_SHADER | S::GEOMETRY_SHADER | S::FRAGMENT_SHADER;
         let (stages, access, writes) = match self {
-            Access::ComputeRead => {
-                (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ | A::UNIFORM_READ | A::SHADER_SAMPLED_READ, false)
-            }
-            Access::ComputeWrite => {
-                (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ | A::SHADER_SAMPLED_READ | A::SHADER_STORAGE_WRITE, true)
-            }
+            Access::ComputeRead => (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ | A::UNIFORM_READ, false),
+            Access::ComputeWrite => (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE, true),
             Access::ComputeSampled => (S::COMPUTE_SHADER, A::SHADER_SAMPLED_READ, false),
             Access::GraphicsRead => (graphics_shaders, A::SHADER_STORAGE_READ | A::UNIFORM_READ, false),
             Access::GraphicsWrite => {

@@ -144,7 +144,7 @@ pub enum Descriptor<'a> {
     SampledView(&'a crate::vk::Image, vk::ImageView, vk::Sampler),
     /// A static texture (uploaded once, left in SHADER_READ_ONLY_OPTIMAL) with its sampler.
     Texture(vk::ImageView, vk::Sampler),
-    /// A uniform texel buffer.
+    /// A storage texel buffer.
     Texels(&'a crate::vk::TexelView),
 }
 
@@ -199,7 +199,7 @@ pub fn push_descriptors(
             }
             Descriptor::Texels(view) => {
                 texels.push([view.raw]);
-                kinds.push((vk::DescriptorType::UNIFORM_TEXEL_BUFFER, false));
+                kinds.push((vk::DescriptorType::STORAGE_TEXEL_BUFFER, false));
             }
         }
     }
@@ -212,7 +212,7 @@ pub fn push_descriptors(
             if is_buffer {
                 next_buffer += 1;
                 write.buffer_info(&buffers[next_buffer - 1])
-            } else if kind == vk::DescriptorType::UNIFORM_TEXEL_BUFFER {
+            } else if kind == vk::DescriptorType::STORAGE_TEXEL_BUFFER {
                 next_texels += 1;
                 write.texel_buffer_view(&texels[next_texels - 1])
             } else {
