@@ -73,6 +73,7 @@ layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 5, rg32ui) uniform readonly uimag
 layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 6, rg32ui) uniform readonly uimageBuffer leaf_emission_texels;
 // One VoxelFragment a texel.
 layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 7, rgba32ui) uniform readonly uimageBuffer fragment_texels;
+#define VOXGI_CHILD_WORD_TEXELS
 #endif
 
 #include "octree_nodes.glsl"

@@ -28,10 +28,11 @@ uvec3 octant_offset(uint octant) {
     return uvec3(octant & 1u, (octant >> 1u) & 1u, (octant >> 2u) & 1u);
 }
 
-// Node `node`'s child word: fetched as a texel in passes with the octree's texel set (see
-// octree_common.glsl), else by address.
+// Node `node`'s child word: loaded from the texel buffer `child_word_texels` in passes that
+// declare it and define VOXGI_CHILD_WORD_TEXELS (octree_common.glsl, radiance_octree.glsl),
+// else by address.
 uint child_word(uint node) {
-#ifdef VOXGI_OCTREE_TEXEL_SET
+#ifdef VOXGI_CHILD_WORD_TEXELS
     return imageLoad(child_word_texels, int(node)).x;
 #else
     return push.nodes.at[node];

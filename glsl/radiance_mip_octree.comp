@@ -9,7 +9,7 @@ void main() {
     if (node == INVALID_NODE) {
         return;
     }
-    uint first_child = push.nodes.at[node] & ~VOXGI_NODE_FLAG;
+    uint first_child = child_word(node) & ~VOXGI_NODE_FLAG;
     // Leaves are isotropic: above them every face filters the same 8 values, fetched once.
     bool children_are_leaves = push.level + 1u == push.leaf_level;
     vec4 children[8];

@@ -15,6 +15,12 @@ layout(set = 0, binding = 2) readonly buffer SumGreen { float sum_green[]; };
 layout(set = 0, binding = 3) readonly buffer SumBlue { float sum_blue[]; };
 layout(set = 0, binding = 4) readonly buffer SumWeight { float sum_weight[]; };
 layout(set = 0, binding = 5, rgba16f) uniform writeonly image3D radiance_bricks;
+// What every pass here only reads, as texel buffers (see device_arrays.glsl): the child words,
+// and the leaf and interior radiance that the mip and brick fill read below the level they write.
+layout(set = 0, binding = 6, r32ui) uniform readonly uimageBuffer child_word_texels;
+layout(set = 0, binding = 7, rgba32f) uniform readonly imageBuffer leaf_radiance_texels;
+layout(set = 0, binding = 8, rgba32f) uniform readonly imageBuffer interior_radiance_texels;
+#define VOXGI_CHILD_WORD_TEXELS
 
 #include "octree_nodes.glsl"
 
@@ -31,7 +37,7 @@ uint level_node(uint level) {
 vec4 radiance_of(uint node, uint face) {
     uint first_leaf = state.levels[push.leaf_level].first_node;
     if (node >= first_leaf) {
-        return load_vec4(push.leaf_radiance, node - first_leaf);
+        return imageLoad(leaf_radiance_texels, int(node - first_leaf));
     }
-    return load_vec4(push.interior_radiance, node * push.faces + min(face, push.faces - 1u));
+    return imageLoad(interior_radiance_texels, int(node * push.faces + min(face, push.faces - 1u)));
 }

@@ -688,6 +688,11 @@ impl Octree {
         Ok(descriptors)
     }
 
+    /// The child words as a texel buffer, for passes that read them after the build.
+    pub(crate) fn child_word_texels(&self) -> &TexelView {
+        &self.node_texels
+    }
+
     /// Child words, one per node (for passes that traverse the octree).
     pub fn node_buffer(&self) -> &Buffer {
         &self.nodes

@@ -17,7 +17,7 @@ use crate::passes::octree::{DispatchArgs, Octree, OctreeState};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
 use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, compute_bindings, dispatch, sampler};
-use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
+use crate::vk::{Access, Buffer, Gpu, Image, PassList, TexelView, Use};
 
 /// Radiance images hold half floats: 5.5e-4 relative precision, values up to 65504, radiance and
 /// opacity in one fetch. Chosen by measurement (`voxgi bench --what radiance`): RGBA8 bands
@@ -110,6 +110,9 @@ pub struct OctreeRadiance {
     gpu: Arc<Gpu>,
     /// Directions per value: 6 (anisotropic) or 1 (isotropic).
     pub faces: u32,
+    /// The leaf and interior radiance as texel buffers, which the mip and the brick fill read
+    /// (see radiance_octree.glsl); dropped before the arrays they view.
+    texels: [TexelView; 2],
     /// Premultiplied radiance and opacity per leaf.
     pub leaf_radiance: Buffer,
     /// `faces` values per interior node.
@@ -174,6 +177,11 @@ impl OctreeRadiance {
         let leaf_radiance = Buffer::device_array(gpu, "octree leaf radiance", u64::from(leaves.node_count) * 16)?;
         let interior = u64::from(leaves.first_node) * u64::from(faces) * 16;
         let interior_radiance = Buffer::device_array(gpu, "octree interior radiance", interior)?;
+        let rgba32f = |buffer, what| TexelView::new(buffer, what, vk::Format::R32G32B32A32_SFLOAT, 16);
+        let texels = [
+            rgba32f(&leaf_radiance, "octree leaf radiance as texels")?,
+            rgba32f(&interior_radiance, "octree interior radiance as texels")?,
+        ];
         let accumulators = Accumulators::new(gpu, u64::from(leaves.node_count))?;
         let extent = pool.extent;
         // Bricks past the last node are never filled; filtered fetches at an edge reach them.
@@ -186,7 +194,7 @@ impl OctreeRadiance {
             "maxImageDimension3D of the device (the faces lie side by side)",
         )?;
         let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
-        Ok(Self { gpu: gpu.clone(), faces, leaf_radiance, interior_radiance, accumulators, bricks, sampler })
+        Ok(Self { gpu: gpu.clone(), faces, texels, leaf_radiance, interior_radiance, accumulators, bricks, sampler })
     }
 
     /// The trilinear sampler cone tracing reads it with.
@@ -327,7 +335,10 @@ impl RadianceFilter {
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let image = vk::DescriptorType::STORAGE_IMAGE;
         let mut objects = PassObjects::new(gpu);
-        let octree_set = objects.push_set_layout(&compute_bindings(&[&[storage; 5][..], &[image]].concat()))?;
+        // Bindings 6-8: the child words and the leaf and interior radiance as texel buffers.
+        let texels = vk::DescriptorType::STORAGE_TEXEL_BUFFER;
+        let octree_set =
+            objects.push_set_layout(&compute_bindings(&[&[storage; 5][..], &[image], &[texels; 3]].concat()))?;
         let dense_set = objects.push_set_layout(&[
             binding(0, image, 1, compute),
             binding(1, image, 1, compute),
@@ -479,6 +490,9 @@ impl RadianceFilter {
                         Descriptor::Storage(accumulators[2]),
                         Descriptor::Storage(accumulators[3]),
                         Descriptor::StorageImage(&radiance.bricks),
+                        Descriptor::Texels(octree.child_word_texels()),
+                        Descriptor::Texels(&radiance.texels[0]),
+                        Descriptor::Texels(&radiance.texels[1]),
                     ];
                     let groups = Groups::Indirect(octree.state_buffer(), level_dispatch_offset(level));
                     let pipeline = (self.octree[step as usize], self.octree_layout);

@@ -7,6 +7,10 @@ use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use super::gpu::Gpu;
 use crate::error::{Error, Result, VkResultExt};
 
+/// The smallest buffer created: zero-sized buffers are invalid in Vulkan, so an empty array
+/// still gets a handle, large enough for one element of the widest texel view (RGBA32).
+const MIN_BUFFER_BYTES: u64 = 16;
+
 /// A buffer and its memory; released when dropped. The GPU must be done with it by then.
 pub struct Buffer {
     gpu: Arc<Gpu>,
@@ -30,9 +34,10 @@ impl Buffer {
         location: MemoryLocation,
     ) -> Result<Self> {
         let device = &gpu.device;
-        // Zero-sized buffers are invalid in Vulkan; an empty input still gets a valid handle.
-        let info =
-            vk::BufferCreateInfo::default().size(size.max(4)).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        let info = vk::BufferCreateInfo::default()
+            .size(size.max(MIN_BUFFER_BYTES))
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid device and create info.
         let raw = unsafe { device.create_buffer(&info, None) }.vk("vkCreateBuffer")?;
         // SAFETY: raw was just created on this device.
