@@ -8,7 +8,9 @@
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
 bool claim_contribution(uint word, uint red) {
-    uint64_t expected = push.leaf_count_albedo.at[word];
+    // The first guess through the texel view (llvmpipe gathers it; an addressed load loops over
+    // the lanes): a stale guess only costs the compare-and-swap one more attempt.
+    uint64_t expected = packUint2x32(imageLoad(leaf_count_albedo_texels, int(word)).xy);
     for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
         if (unpackUint2x32(expected).x >= VOXGI_COUNT_LIMIT) {
             atomicAdd(voxelize_stats.count_saturated, 1u);
