@@ -14,8 +14,6 @@
 
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer FragmentArray { VoxelFragment at[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer Vec4Array { vec4 at[]; };
-layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer FloatArray { float at[]; };
-layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer IndexArray { uint at[]; };
 // Written once by one pass and read by later ones (the hybrid voxelizer's triangle lists).
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer WritableIndexArray { uint at[]; };
 // Coherent: the build flags child words and counts with atomics.

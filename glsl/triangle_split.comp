@@ -28,7 +28,7 @@ void main() {
         vec3 normal[3];
         vec2 uv[3];
         for (uint i = 0u; i < 3u; ++i) {
-            grid_position[i] = to_grid(vertex_vec3(vertex_base(first + i)));
+            grid_position[i] = to_grid(vertex_position(draw_vertex(first + i)));
             // Only the projected box decides; normals and uvs do not enter the split.
             normal[i] = vec3(0.0);
             uv[i] = vec2(0.0);
@@ -63,7 +63,7 @@ void main() {
     if (flags.x != 0u) {
         uint at = push.split_unit.large_first_index + 3u * (large_base + subgroupBallotExclusiveBitCount(large_ballot));
         for (uint i = 0u; i < 3u; ++i) {
-            push.split_unit.large_indices.at[at + i] = params.indices.at[first + i];
+            push.split_unit.large_indices.at[at + i] = imageLoad(index_texels, int(first + i)).x;
         }
     } else if (flags.y != 0u) {
         push.split_unit.small_triangles.at[small_base + subgroupBallotExclusiveBitCount(small_ballot)] = first;

@@ -33,10 +33,10 @@ void main() {
     vec3 normal[3];
     vec2 uv[3];
     for (uint i = 0u; i < 3u; ++i) {
-        uint base = vertex_base(first + i);
-        grid_position[i] = to_grid(vertex_vec3(base));
-        normal[i] = normal_to_world * vertex_vec3(base + 3u);
-        uv[i] = vec2(params.vertices.at[base + 6u], params.vertices.at[base + 7u]);
+        vec3 position, model_normal;
+        load_vertex(draw_vertex(first + i), position, model_normal, uv[i]);
+        grid_position[i] = to_grid(position);
+        normal[i] = normal_to_world * model_normal;
     }
     VoxelTriangle t;
     if (!setup_triangle(grid_position, normal, uv, t)) {

@@ -14,8 +14,6 @@ struct VoxelizeParams {
     uint output_kind;      // VOXGI_OUTPUT_DENSE or VOXGI_OUTPUT_FRAGMENTS
     uint fragment_capacity;  // records the fragment list holds; later ones are only counted
     FragmentArray fragments; // the fragment list (VOXGI_OUTPUT_FRAGMENTS only)
-    FloatArray vertices;     // the scene's vertices (VOXGI_VERTEX_FLOATS each) and indices,
-    IndexArray indices;      // for the compute path
 };
 
 // One unit of the hybrid split (a draw, or a slice of one past a dispatch's limit): the

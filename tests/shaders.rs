@@ -122,9 +122,7 @@ fn rust_structs_match_their_glsl_twins() {
                 emission_scale,
                 output_kind,
                 fragment_capacity,
-                fragments,
-                vertices,
-                indices
+                fragments
             ),
         ),
         ("GpuMaterial", rust_layout!(GpuMaterial, base_color, emissive, alpha_cutoff, alpha_mode, metallic, roughness)),

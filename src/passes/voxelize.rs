@@ -81,10 +81,6 @@ pub struct VoxelizeParams {
     pub fragment_capacity: u32,
     /// Device address of the fragment list (0 for dense output).
     pub fragments: u64,
-    /// Device address of the scene's vertices (the compute path reads them).
-    pub vertices: u64,
-    /// Device address of the scene's indices.
-    pub indices: u64,
 }
 
 /// Counters of rare events; twin of `VoxelizeStats` in voxelize_common.glsl.
@@ -326,6 +322,9 @@ impl Voxelizer {
                 binding(3, storage_image, 1, frag),
                 binding(4, storage_image, 1, frag),
                 binding(5, storage_image, SUM_IMAGES as u32, frag),
+                // The scene's vertices and indices as texel buffers, for the compute passes.
+                binding(6, vk::DescriptorType::STORAGE_TEXEL_BUFFER, 1, vk::ShaderStageFlags::COMPUTE),
+                binding(7, vk::DescriptorType::STORAGE_TEXEL_BUFFER, 1, vk::ShaderStageFlags::COMPUTE),
             ],
         )?;
         let sampler = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
@@ -784,8 +783,6 @@ impl VoxelGrid {
                 VoxelOutput::Dense | VoxelOutput::DenseRunningMean => 0,
             },
             fragments: fragments.as_ref().map(|list| list.buffer.device_address()).transpose()?.unwrap_or(0),
-            vertices: scene.vertex_buffer.device_address()?,
-            indices: scene.index_buffer.device_address()?,
         };
         let params_buffer = Buffer::with_data(gpu, "voxelize params", &[params], vk::BufferUsageFlags::UNIFORM_BUFFER)?;
         let stats = Buffer::new(
@@ -812,6 +809,7 @@ impl VoxelGrid {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                     descriptor_count: 2 * materials.max(1),
                 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_TEXEL_BUFFER, descriptor_count: 2 },
             ],
         )?;
         let mut voxel_grid = Self {
@@ -888,6 +886,7 @@ impl VoxelGrid {
         };
         let params = buffer(&self.params_buffer);
         let materials = buffer(&scene.material_buffer);
+        let (vertex_texels, index_texels) = ([scene.vertex_texels.raw], [scene.index_texels.raw]);
         let stats = buffer(&self.stats);
         let occupancy = [storage(self.occupancy.as_ref().map_or(self.placeholder_view(), |o| o.view))];
         let count = [storage(self.count.as_ref().map_or(self.placeholder_view(), |c| c.view))];
@@ -903,6 +902,8 @@ impl VoxelGrid {
             write(3, vk::DescriptorType::STORAGE_IMAGE).image_info(&occupancy),
             write(4, vk::DescriptorType::STORAGE_IMAGE).image_info(&count),
             write(5, vk::DescriptorType::STORAGE_IMAGE).image_info(&sums),
+            write(6, vk::DescriptorType::STORAGE_TEXEL_BUFFER).texel_buffer_view(&vertex_texels),
+            write(7, vk::DescriptorType::STORAGE_TEXEL_BUFFER).texel_buffer_view(&index_texels),
         ];
         let sampled: Vec<[vk::DescriptorImageInfo; 2]> = scene
             .material_textures

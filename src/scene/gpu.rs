@@ -10,7 +10,7 @@ use gpu_allocator::MemoryLocation;
 use super::{AlphaMode, ColorSpace, Scene, Texture, Vertex, Wrap};
 use crate::error::{Error, Result, VkResultExt};
 use crate::gpu_constants::{ALPHA_MASK, ALPHA_OPAQUE};
-use crate::vk::{Buffer, Gpu, Image, barrier, color_layers};
+use crate::vk::{Buffer, Gpu, Image, TexelView, barrier, color_layers};
 
 /// A material as the shaders read it; twin of `GpuMaterial` in glsl/material.glsl.
 #[repr(C)]
@@ -135,6 +135,10 @@ pub struct MaterialTextures {
 /// primitive, the materials, their textures with mip chains, and one draw per placed primitive.
 pub struct GpuScene {
     gpu: Arc<Gpu>,
+    /// The vertices (two RGBA32F texels each) and indices as texel buffers, which the compute
+    /// voxelizer reads; dropped before the buffers they view.
+    pub(crate) vertex_texels: TexelView,
+    pub(crate) index_texels: TexelView,
     /// Every primitive's vertices, back to back.
     pub vertex_buffer: Buffer,
     /// Every primitive's indices, back to back (relative to its first vertex).
@@ -209,20 +213,23 @@ impl GpuScene {
             })
             .collect();
 
-        // The compute voxelizer reads both by address.
-        let addressed = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS;
+        // The compute voxelizer reads both through texel views.
+        let texels = vk::BufferUsageFlags::STORAGE_TEXEL_BUFFER;
         let vertex_buffer = device_buffer(
             gpu,
             "scene vertices",
             bytemuck::cast_slice(&vertices),
-            vk::BufferUsageFlags::VERTEX_BUFFER | addressed,
+            vk::BufferUsageFlags::VERTEX_BUFFER | texels,
         )?;
         let index_buffer = device_buffer(
             gpu,
             "scene indices",
             bytemuck::cast_slice(&indices),
-            vk::BufferUsageFlags::INDEX_BUFFER | addressed,
+            vk::BufferUsageFlags::INDEX_BUFFER | texels,
         )?;
+        let vertex_texels =
+            TexelView::new(&vertex_buffer, "scene vertices as texels", vk::Format::R32G32B32A32_SFLOAT, 16)?;
+        let index_texels = TexelView::new(&index_buffer, "scene indices as texels", vk::Format::R32_UINT, 4)?;
         let material_buffer =
             Buffer::with_data(gpu, "scene materials", &materials, vk::BufferUsageFlags::STORAGE_BUFFER)?;
 
@@ -258,6 +265,8 @@ impl GpuScene {
             .collect();
         Ok(Self {
             gpu: gpu.clone(),
+            vertex_texels,
+            index_texels,
             vertex_buffer,
             index_buffer,
             material_buffer,
