@@ -6,7 +6,7 @@
 // and the octree's radiance) are passed as addresses and are bounded only by the buffer size.
 // Passes that only read such an array fetch it through a texel buffer view where they can
 // (maxTexelBufferElements counts elements, not bytes: see VOXGI_OCTREE_TEXEL_SET in
-// octree_common.glsl), which llvmpipe gathers across the lanes at once.
+// octree_common.glsl), which llvmpipe loads without a loop over the lanes.
 #ifndef VOXGI_DEVICE_ARRAYS
 #define VOXGI_DEVICE_ARRAYS
 #extension GL_EXT_buffer_reference : require
@@ -25,21 +25,6 @@ layout(buffer_reference, std430, buffer_reference_align = 4) coherent buffer Uin
 layout(buffer_reference, std430, buffer_reference_align = 8) coherent buffer Uint64Array { uint64_t at[]; };
 // A uvec4 per element moved as two 64-bit components (see node_values in octree_common.glsl).
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer U64vec2Array { u64vec2 at[]; };
-
-// A uvec4 as two 64-bit halves (x, y in the first) and back.
-u64vec2 pack_halves(uvec4 value) {
-    return u64vec2(packUint2x32(value.xy), packUint2x32(value.zw));
-}
-
-uvec4 unpack_halves(u64vec2 halves) {
-    return uvec4(unpackUint2x32(halves.x), unpackUint2x32(halves.y));
-}
-
-// Element `index` of `array`, read as two 64-bit halves: llvmpipe loads addressed memory one lane
-// and one component at a time, so this costs it two passes over the lanes instead of four.
-vec4 load_vec4(Vec4Array array, uint index) {
-    return uintBitsToFloat(unpack_halves(U64vec2Array(uint64_t(array)).at[index]));
-}
 #endif
 
 #endif

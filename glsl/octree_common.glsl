@@ -60,7 +60,7 @@ layout(set = 0, binding = 1) coherent buffer State { OctreeState state; };
 
 // A pass that only reads arrays an earlier pass wrote defines VOXGI_OCTREE_TEXEL_SET (the set
 // it binds them at) before including this: it then fetches them as texel buffers, which
-// llvmpipe gathers across the lanes at once, where an addressed load loops over the lanes one
+// llvmpipe loads without looping over the lanes, where an addressed load loops over them one
 // component at a time. The bindings are `Octree::texel_descriptors` in src/passes/octree.rs.
 #ifdef VOXGI_OCTREE_TEXEL_SET
 layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 0, r32ui) uniform readonly uimageBuffer child_word_texels;
@@ -99,20 +99,6 @@ uint node_index_level() {
     return min(max(push.leaf_level, 1u) - 1u, VOXGI_NODE_INDEX_LEVEL);
 }
 
-// The node of cell `cell` on `level` (at or below node_index_level(), once the build has
-// initialised that level), or INVALID_NODE: one lookup in the node index and a walk of the
-// levels between, where find_cell walks from the root.
-uint find_indexed_cell(uvec3 cell, uint level) {
-    uint index_level = node_index_level();
-    uint entry = morton(cell >> (level - index_level));
-#ifdef VOXGI_OCTREE_TEXEL_SET
-    uint node = imageLoad(node_index_texels, int(entry)).x;
-#else
-    uint node = push.node_index.at[entry];
-#endif
-    return node == INVALID_NODE ? INVALID_NODE : descend_to_cell(node, index_level, cell, level);
-}
-
 // Words of the occupancy bitmap of `level` (2^(3 level) bits, at least one word).
 uint occupancy_words(uint level) {
     return level < 2u ? 1u : 1u << (3u * level - 5u);
@@ -127,32 +113,37 @@ uint occupancy_word(uint level, uint index) {
     return first + index / 32u;
 }
 
-// Node values and opacity are moved as 64-bit components: llvmpipe loads and stores addressed
-// memory one lane and one component at a time, so a uvec4 costs it four passes over the lanes
-// and two 64-bit halves two. Passes with the texel set fetch them instead.
-uvec4 load_node_values(uint node) {
-#ifdef VOXGI_OCTREE_TEXEL_SET
-    return imageLoad(node_value_texels, int(node));
-#else
-    return unpack_halves(push.node_values.at[node]);
-#endif
-}
-
+// Node values and opacity are stored as 64-bit components: llvmpipe stores addressed memory one
+// lane and one component at a time, so a uvec4 costs it four passes over the lanes and two 64-bit
+// halves two. Passes read them through the texel set (below).
 void store_node_values(uint node, uvec4 values) {
-    push.node_values.at[node] = pack_halves(values);
-}
-
-uvec2 load_node_opacity(uint node) {
-#ifdef VOXGI_OCTREE_TEXEL_SET
-    return imageLoad(node_opacity_texels, int(node)).xy;
-#else
-    return unpackUint2x32(push.node_opacity.at[node]);
-#endif
+    push.node_values.at[node] = u64vec2(packUint2x32(values.xy), packUint2x32(values.zw));
 }
 
 void store_node_opacity(uint node, uvec2 opacity) {
     push.node_opacity.at[node] = packUint2x32(opacity);
 }
+
+#ifdef VOXGI_OCTREE_TEXEL_SET
+// What only passes with the texel set read.
+
+// The node of cell `cell` on `level` (at or below node_index_level(), once the build has
+// initialised that level), or INVALID_NODE: one lookup in the node index and a walk of the
+// levels between, where find_cell walks from the root.
+uint find_indexed_cell(uvec3 cell, uint level) {
+    uint index_level = node_index_level();
+    uint node = imageLoad(node_index_texels, int(morton(cell >> (level - index_level)))).x;
+    return node == INVALID_NODE ? INVALID_NODE : descend_to_cell(node, index_level, cell, level);
+}
+
+uvec4 load_node_values(uint node) {
+    return imageLoad(node_value_texels, int(node));
+}
+
+uvec2 load_node_opacity(uint node) {
+    return imageLoad(node_opacity_texels, int(node)).xy;
+}
+#endif
 
 DispatchArgs groups_for(uint invocations) {
     return DispatchArgs((invocations + VOXGI_OCTREE_WORKGROUP_SIZE - 1u) / VOXGI_OCTREE_WORKGROUP_SIZE, 1u, 1u, 0u);

@@ -8,7 +8,7 @@
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
 bool claim_contribution(uint word, uint red) {
-    // The first guess through the texel view (llvmpipe gathers it; an addressed load loops over
+    // The first guess through the texel view (llvmpipe loads it without the loop over
     // the lanes): a stale guess only costs the compare-and-swap one more attempt.
     uint64_t expected = packUint2x32(imageLoad(leaf_count_albedo_texels, int(word)).xy);
     for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {

@@ -1,6 +1,6 @@
 // The scene's vertices and indices as the compute passes of the voxelizer read them: through
-// texel buffers, which llvmpipe gathers across the lanes where an addressed load loops over
-// them one float at a time (see device_arrays.glsl). A vertex is VOXGI_VERTEX_FLOATS floats,
+// texel buffers, which llvmpipe loads without the loop over the lanes that an addressed load
+// costs it for every float (see device_arrays.glsl). A vertex is VOXGI_VERTEX_FLOATS floats,
 // two RGBA32F texels: position and normal.x, then normal.yz and uv.
 #ifndef VOXGI_VOXELIZE_VERTICES
 #define VOXGI_VOXELIZE_VERTICES

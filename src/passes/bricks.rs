@@ -120,12 +120,12 @@ impl BrickBuilder {
         let brick_flags = if pool.albedo.is_some() { BRICK_ALBEDO } else { 0 }
             | if pool.emission.is_some() { BRICK_EMISSION } else { 0 }
             | if pool.normal.is_some() { BRICK_NORMAL } else { 0 };
+        let texels = octree.texel_descriptors(None)?;
         for level in 0..octree.leaf_level {
             // Every used brick is rewritten (the rest stay zero); each level's bricks are its own,
             // but the list keeps levels apart so that each level's time is its own.
             let mut uses = octree.brick_fill_uses()?;
             uses.extend(pool.images().map(|image| Use::image(image, Access::ComputeWrite)));
-            let texels = octree.texel_descriptors(None)?;
             list.pass(&format!("octree L{level}: bricks"), &uses, |cmd| {
                 let push = octree.push(level, brick_flags);
                 let offset = (std::mem::offset_of!(OctreeState, level_dispatch)

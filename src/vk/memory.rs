@@ -161,8 +161,9 @@ impl Buffer {
 }
 
 /// A storage texel buffer view of a whole [`Buffer`]: read-only passes load an array through
-/// it with `imageLoad`, which llvmpipe gathers across the lanes in one go, where a storage or
-/// addressed load runs a loop over the lanes (see glsl/device_arrays.glsl).
+/// it with `imageLoad`, which llvmpipe does without the loop over the lanes that a storage or
+/// addressed load costs it (see glsl/device_arrays.glsl; measured in the README's "Texel-buffer
+/// reads").
 pub struct TexelView {
     gpu: Arc<Gpu>,
     /// The Vulkan handle.

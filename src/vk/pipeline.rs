@@ -160,64 +160,62 @@ pub fn push_descriptors(
         |buffer: &crate::vk::Buffer| vk::DescriptorBufferInfo { buffer: buffer.raw, offset: 0, range: vk::WHOLE_SIZE };
     let image_info = |view, sampler, image_layout| vk::DescriptorImageInfo { sampler, image_view: view, image_layout };
     let sampled = |image: &crate::vk::Image| crate::vk::pass_list::sampled_layout(image);
+    // Where a descriptor's info lives: its index in `buffers`, `images` or `texels`.
+    enum Info {
+        Buffer(usize),
+        Image(usize),
+        Texels(usize),
+    }
     // Every info lives in these vectors, which are not resized after the writes point into them.
     let mut buffers: Vec<[vk::DescriptorBufferInfo; 1]> = Vec::with_capacity(descriptors.len());
     let mut images: Vec<Vec<vk::DescriptorImageInfo>> = Vec::with_capacity(descriptors.len());
     let mut texels: Vec<[vk::BufferView; 1]> = Vec::with_capacity(descriptors.len());
     let mut kinds = Vec::with_capacity(descriptors.len());
     for descriptor in descriptors {
-        match *descriptor {
-            Descriptor::Uniform(buffer) => {
-                buffers.push([buffer_info(buffer)]);
-                kinds.push((vk::DescriptorType::UNIFORM_BUFFER, true));
+        let mut buffer = |info| {
+            buffers.push([info]);
+            Info::Buffer(buffers.len() - 1)
+        };
+        let mut image = |infos| {
+            images.push(infos);
+            Info::Image(images.len() - 1)
+        };
+        kinds.push(match *descriptor {
+            Descriptor::Uniform(b) => (vk::DescriptorType::UNIFORM_BUFFER, buffer(buffer_info(b))),
+            Descriptor::Storage(b) => (vk::DescriptorType::STORAGE_BUFFER, buffer(buffer_info(b))),
+            Descriptor::StorageImage(i) => (
+                vk::DescriptorType::STORAGE_IMAGE,
+                image(vec![image_info(i.view, vk::Sampler::null(), vk::ImageLayout::GENERAL)]),
+            ),
+            Descriptor::StorageViews(views) => (
+                vk::DescriptorType::STORAGE_IMAGE,
+                image(views.iter().map(|&v| image_info(v, vk::Sampler::null(), vk::ImageLayout::GENERAL)).collect()),
+            ),
+            Descriptor::Sampled(i, sampler) => {
+                (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, image(vec![image_info(i.view, sampler, sampled(i))]))
             }
-            Descriptor::Storage(buffer) => {
-                buffers.push([buffer_info(buffer)]);
-                kinds.push((vk::DescriptorType::STORAGE_BUFFER, true));
+            Descriptor::SampledView(i, view, sampler) => {
+                (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, image(vec![image_info(view, sampler, sampled(i))]))
             }
-            Descriptor::StorageImage(image) => {
-                images.push(vec![image_info(image.view, vk::Sampler::null(), vk::ImageLayout::GENERAL)]);
-                kinds.push((vk::DescriptorType::STORAGE_IMAGE, false));
-            }
-            Descriptor::StorageViews(views) => {
-                images.push(
-                    views.iter().map(|&v| image_info(v, vk::Sampler::null(), vk::ImageLayout::GENERAL)).collect(),
-                );
-                kinds.push((vk::DescriptorType::STORAGE_IMAGE, false));
-            }
-            Descriptor::Sampled(image, sampler) => {
-                images.push(vec![image_info(image.view, sampler, sampled(image))]);
-                kinds.push((vk::DescriptorType::COMBINED_IMAGE_SAMPLER, false));
-            }
-            Descriptor::SampledView(image, view, sampler) => {
-                images.push(vec![image_info(view, sampler, sampled(image))]);
-                kinds.push((vk::DescriptorType::COMBINED_IMAGE_SAMPLER, false));
-            }
-            Descriptor::Texture(view, sampler) => {
-                images.push(vec![image_info(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]);
-                kinds.push((vk::DescriptorType::COMBINED_IMAGE_SAMPLER, false));
-            }
+            Descriptor::Texture(view, sampler) => (
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                image(vec![image_info(view, sampler, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)]),
+            ),
             Descriptor::Texels(view) => {
                 texels.push([view.raw]);
-                kinds.push((vk::DescriptorType::STORAGE_TEXEL_BUFFER, false));
+                (vk::DescriptorType::STORAGE_TEXEL_BUFFER, Info::Texels(texels.len() - 1))
             }
-        }
+        });
     }
-    let (mut next_buffer, mut next_image, mut next_texels) = (0, 0, 0);
     let writes: Vec<vk::WriteDescriptorSet> = kinds
         .iter()
         .enumerate()
-        .map(|(binding, &(kind, is_buffer))| {
-            let write = vk::WriteDescriptorSet::default().dst_binding(binding as u32).descriptor_type(kind);
-            if is_buffer {
-                next_buffer += 1;
-                write.buffer_info(&buffers[next_buffer - 1])
-            } else if kind == vk::DescriptorType::STORAGE_TEXEL_BUFFER {
-                next_texels += 1;
-                write.texel_buffer_view(&texels[next_texels - 1])
-            } else {
-                next_image += 1;
-                write.image_info(&images[next_image - 1])
+        .map(|(binding, (kind, info))| {
+            let write = vk::WriteDescriptorSet::default().dst_binding(binding as u32).descriptor_type(*kind);
+            match *info {
+                Info::Buffer(i) => write.buffer_info(&buffers[i]),
+                Info::Image(i) => write.image_info(&images[i]),
+                Info::Texels(i) => write.texel_buffer_view(&texels[i]),
             }
         })
         .collect();
