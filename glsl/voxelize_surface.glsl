@@ -149,23 +149,36 @@ void voxelize_column(VoxelTriangle t, vec2 pixel) {
         emission = material.emissive.rgb * texel / params.emission_scale;
     }
 
+    // The voxels of the column the triangle touches, one bit each from `first`.
+    uint covered = 0u;
     for (int k = first; k <= last; ++k) {
         vec3 voxel_centre = vec3(centre, float(k) + 0.5);
-        if (!touches_voxel_in_column(p0 - voxel_centre, p1 - voxel_centre, p2 - voxel_centre, n, thin)) {
-            continue;
+        if (touches_voxel_in_column(p0 - voxel_centre, p1 - voxel_centre, p2 - voxel_centre, n, thin)) {
+            covered |= 1u << uint(k - first);
         }
-        ivec3 voxel = from_axis_frame(ivec3(ivec2(pixel), k), t.axis);
-        if (params.output_kind == VOXGI_OUTPUT_FRAGMENTS) {
-            uint slot = atomicAdd(stats.fragment_count, 1u);
+    }
+    if (covered == 0u) {
+        return;
+    }
+    if (params.output_kind == VOXGI_OUTPUT_FRAGMENTS) {
+        // One reservation per column, not per voxel: the fragment counter is the one word every
+        // invocation of the pass contends for.
+        uint slot = atomicAdd(stats.fragment_count, uint(bitCount(covered)));
+        uint albedo_word = pack_rgba8(vec4(albedo.rgb, 1.0));
+        uint normal_word = pack_rgba8(vec4(normal * 0.5 + 0.5, 0.0));
+        uint emission_word = pack_rgba8(vec4(emission, 0.0));
+        for (uint rest = covered; rest != 0u; rest &= rest - 1u, ++slot) {
             if (slot < params.fragment_capacity) {
-                uvec3 p = uvec3(voxel);
+                uvec3 p = uvec3(from_axis_frame(ivec3(ivec2(pixel), first + findLSB(rest)), t.axis));
                 params.fragments.at[slot] = VoxelFragment(
                     p.x | (p.y << VOXGI_FRAGMENT_POSITION_BITS) | (p.z << (2u * VOXGI_FRAGMENT_POSITION_BITS)),
-                    pack_rgba8(vec4(albedo.rgb, 1.0)), pack_rgba8(vec4(normal * 0.5 + 0.5, 0.0)),
-                    pack_rgba8(vec4(emission, 0.0)));
+                    albedo_word, normal_word, emission_word);
             }
-            continue;
         }
+        return;
+    }
+    for (uint rest = covered; rest != 0u; rest &= rest - 1u) {
+        ivec3 voxel = from_axis_frame(ivec3(ivec2(pixel), first + findLSB(rest)), t.axis);
         imageAtomicOr(occupancy, ivec3(voxel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), voxel.yz),
                       1u << uint(voxel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD)));
         if (params.output_kind == VOXGI_OUTPUT_DENSE_RUNNING_MEAN) {
