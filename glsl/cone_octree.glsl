@@ -1,8 +1,8 @@
 // The octree's lookups for cone tracing: bricks whose `cone_faces` faces (1: isotropic, 6:
 // anisotropic, see opacity.glsl) lie side by side along x in `voxel_texture`, holding radiance
-// and opacity, or with `cone_opacity_only` the directional opacity alone (in red). An
-// anisotropic lookup combines the three faces the direction travels along (combine_faces); the
-// node is found once for all three.
+// and opacity, or with `cone_opacity_only` the directional opacity alone, one texel holding it
+// along x, y and z (axis_opacity in opacity.glsl). An anisotropic lookup combines the three
+// faces the direction travels along (combine_faces); the node is found once for all three.
 #include "octree_nodes.glsl"
 #include "octree_sample.glsl"
 #include "opacity.glsl"
@@ -16,19 +16,20 @@ vec4 sample_structure(vec3 p, uint level, uint leaf_level, vec3 direction) {
         return vec4(0.0);
     }
     vec3 size = vec3(textureSize(voxel_texture, 0));
-    vec4 value = vec4(0.0);
-    if (cone_faces <= 1u) {
-        value = textureLod(voxel_texture, texel / size, 0.0);
-    } else {
-        float face_width = float(VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE);
-        uvec3 face = uvec3(0u, 2u, 4u) + uvec3(lessThan(direction, vec3(0.0)));
-        vec4 faces[3];
-        for (int axis = 0; axis < 3; ++axis) {
-            vec3 at = texel + vec3(float(face[axis]) * face_width, 0.0, 0.0);
-            vec4 texel_value = textureLod(voxel_texture, at / size, 0.0);
-            faces[axis] = cone_opacity_only ? vec4(0.0, 0.0, 0.0, texel_value.r) : texel_value;
-        }
+    if (cone_opacity_only) {
+        vec3 opacity = textureLod(voxel_texture, texel / size, 0.0).xyz;
+        vec4 faces[3] = vec4[3](vec4(vec3(0.0), opacity.x), vec4(vec3(0.0), opacity.y), vec4(vec3(0.0), opacity.z));
         return falloff * combine_faces(faces, direction * direction);
     }
-    return falloff * (cone_opacity_only ? vec4(0.0, 0.0, 0.0, value.r) : value);
+    if (cone_faces <= 1u) {
+        return falloff * textureLod(voxel_texture, texel / size, 0.0);
+    }
+    float face_width = float(VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE);
+    uvec3 face = uvec3(0u, 2u, 4u) + uvec3(lessThan(direction, vec3(0.0)));
+    vec4 faces[3];
+    for (int axis = 0; axis < 3; ++axis) {
+        vec3 at = texel + vec3(float(face[axis]) * face_width, 0.0, 0.0);
+        faces[axis] = textureLod(voxel_texture, at / size, 0.0);
+    }
+    return falloff * combine_faces(faces, direction * direction);
 }

@@ -16,7 +16,7 @@ void main() {
     state.level_dispatch[0] = groups_for(1u);
     push.nodes.at[0] = 0u;
     store_node_values(0u, uvec4(0u));
-    store_node_opacity(0u, uvec2(0u));
+    store_node_opacity(0u, 0u);
     if (node_index_level() == 0u) {
         push.node_index.at[0] = 0u;  // grids of 1 or 2 voxels a side: the index lists the root
     }

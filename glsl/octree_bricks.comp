@@ -6,7 +6,7 @@
 // compute a shared face's samples from the same 8 cells, so their bricks agree there and
 // hardware trilinear sampling shows no seams. The directional opacity bricks hold, per face, the
 // opacity of a cell of this level centred at the sample, composited from the same 8 cells
-// (opacity.glsl).
+// (opacity.glsl), one per axis.
 // Child words, node values and opacity as texel buffers (set 1 is the brick pool's).
 #define VOXGI_OCTREE_TEXEL_SET 2
 #include "octree_common.glsl"
@@ -14,8 +14,8 @@
 layout(set = 1, binding = 0, rgba8) uniform writeonly image3D albedo_bricks;
 layout(set = 1, binding = 1, rgba8) uniform writeonly image3D normal_bricks;
 layout(set = 1, binding = 2, rgba8) uniform writeonly image3D emission_bricks;
-// The directional opacity, its six faces side by side along x.
-layout(set = 1, binding = 3, r8) uniform writeonly image3D opacity_bricks;
+// The directional opacity along x, y and z in red, green and blue (axis_opacity in opacity.glsl).
+layout(set = 1, binding = 3, rgba8) uniform writeonly image3D opacity_bricks;
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
 void main() {
@@ -36,13 +36,13 @@ void main() {
     // octree_neighbours.glsl), each fetched once.
     find_neighbour_children(node, uvec3(cell));
     vec4 albedo_of[64];
-    uvec2 opacity_of[64];
+    vec3 opacity_of[64];
     vec4 emission_of[64];
     vec3 weighted_normal_of[64];
     [[unroll]] for (int i = 0; i < 64; ++i) {
         uint around = block_node(i);
         uvec4 value = around == INVALID_NODE || !attributes ? uvec4(0u) : load_node_values(around);
-        opacity_of[i] = around == INVALID_NODE ? uvec2(0u) : load_node_opacity(around);
+        opacity_of[i] = around == INVALID_NODE ? vec3(0.0) : axis_opacity(load_node_opacity(around));
         albedo_of[i] = unpackUnorm4x8(value.x);
         weighted_normal_of[i] = (unpackUnorm4x8(value.y).xyz * 2.0 - 1.0) * albedo_of[i].a;
         emission_of[i] = unpackUnorm4x8(value.z);
@@ -74,14 +74,15 @@ void main() {
         if (emission) {
             imageStore(emission_bricks, origin + sample_offset, vec4((light / 8.0).rgb, albedo.a));
         }
-        [[unroll]] for (uint face = 0u; face < VOXGI_OPACITY_FACES; ++face) {
+        vec3 opacity;
+        [[unroll]] for (uint axis = 0u; axis < 3u; ++axis) {
             float children[8];
             [[unroll]] for (int j = 0; j < 8; ++j) {
                 ivec3 c = sample_offset + ivec3(j & 1, (j >> 1) & 1, j >> 2);
-                children[j] = unpack_opacity(opacity_of[c.x | (c.y << 2) | (c.z << 4)], face);
+                children[j] = opacity_of[c.x | (c.y << 2) | (c.z << 4)][axis];
             }
-            ivec3 texel = origin + sample_offset + ivec3(int(face * VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE), 0, 0);
-            imageStore(opacity_bricks, texel, vec4(filter_opacity(children, face)));
+            opacity[axis] = filter_axis_opacity(children, axis);
         }
+        imageStore(opacity_bricks, origin + sample_offset, vec4(opacity, 0.0));
     }
 }

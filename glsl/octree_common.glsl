@@ -45,8 +45,8 @@ layout(push_constant) uniform OctreePush {
     // Per tile: its parent's cell coordinates, packed 10 bits per axis (node_cell in
     // octree_nodes.glsl gives any node's).
     UintArray node_cells;
-    // Per node: its opacity seen along each of the six faces (see opacity.glsl), 8 bits each.
-    Uint64Array node_opacity;
+    // Per node: its opacity seen along each axis (see axis_opacity in opacity.glsl).
+    UintArray node_opacity;
     // Per leaf, for scenes that emit: its mean emission (RGBA8, relative to the scene's
     // brightest emitter), which every radiance update adds.
     UintArray leaf_emitted;
@@ -65,7 +65,7 @@ layout(set = 0, binding = 1) coherent buffer State { OctreeState state; };
 #ifdef VOXGI_OCTREE_TEXEL_SET
 layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 0, r32ui) uniform readonly uimageBuffer child_word_texels;
 layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 1, rgba32ui) uniform readonly uimageBuffer node_value_texels;
-layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 2, rg32ui) uniform readonly uimageBuffer node_opacity_texels;
+layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 2, r32ui) uniform readonly uimageBuffer node_opacity_texels;
 layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 3, r32ui) uniform readonly uimageBuffer node_index_texels;
 // The leaf accumulators' 64-bit words as their two 32-bit fields.
 layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 4, rg32ui) uniform readonly uimageBuffer leaf_count_albedo_texels;
@@ -113,15 +113,15 @@ uint occupancy_word(uint level, uint index) {
     return first + index / 32u;
 }
 
-// Node values and opacity are stored as 64-bit components: llvmpipe stores addressed memory one
-// lane and one component at a time, so a uvec4 costs it four passes over the lanes and two 64-bit
-// halves two. Passes read them through the texel set (below).
+// Node values are stored as 64-bit components: llvmpipe stores addressed memory one lane and
+// one component at a time, so a uvec4 costs it four passes over the lanes and two 64-bit halves
+// two. Passes read them through the texel set (below).
 void store_node_values(uint node, uvec4 values) {
     push.node_values.at[node] = u64vec2(packUint2x32(values.xy), packUint2x32(values.zw));
 }
 
-void store_node_opacity(uint node, uvec2 opacity) {
-    push.node_opacity.at[node] = packUint2x32(opacity);
+void store_node_opacity(uint node, uint opacity) {
+    push.node_opacity.at[node] = opacity;
 }
 
 #ifdef VOXGI_OCTREE_TEXEL_SET
@@ -140,8 +140,8 @@ uvec4 load_node_values(uint node) {
     return imageLoad(node_value_texels, int(node));
 }
 
-uvec2 load_node_opacity(uint node) {
-    return imageLoad(node_opacity_texels, int(node)).xy;
+uint load_node_opacity(uint node) {
+    return imageLoad(node_opacity_texels, int(node)).x;
 }
 #endif
 

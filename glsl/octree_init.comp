@@ -13,7 +13,7 @@ void main() {
     uint node = level.first_node + gl_GlobalInvocationID.x;
     push.nodes.at[node] = 0u;
     store_node_values(node, uvec4(0u));
-    store_node_opacity(node, uvec2(0u));
+    store_node_opacity(node, 0u);
     if (push.level == node_index_level()) {
         push.node_index.at[morton(node_cell(push.node_cells, node))] = node;
     }

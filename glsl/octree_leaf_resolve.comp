@@ -25,7 +25,7 @@ void main() {
         // An empty sibling of an occupied leaf, or one beyond the accumulators.
         push.nodes.at[node] = 0u;
         store_node_values(node, uvec4(0u));
-        store_node_opacity(node, uvec2(0u));
+        store_node_opacity(node, 0u);
         return;
     }
     float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
@@ -38,5 +38,5 @@ void main() {
     if (push.emission != 0u) {
         push.leaf_emitted.at[leaf] = emitted;
     }
-    store_node_opacity(node, uvec2(0xffffffffu, 0x0000ffffu));  // opaque from every side
+    store_node_opacity(node, OPAQUE_AXIS_OPACITY);
 }

@@ -18,7 +18,7 @@ void main() {
     uint node = level.first_node + gl_GlobalInvocationID.x;
     uint first_child = child_word(node) & ~VOXGI_NODE_FLAG;
     if (first_child == 0u) {
-        store_node_opacity(node, uvec2(0u));
+        store_node_opacity(node, 0u);
         return;  // empty, or an unfinished path after an overflow: stays zero
     }
     vec4 albedo = vec4(0.0);
@@ -39,19 +39,19 @@ void main() {
     emission /= 8.0;
     float length_normal = length(normal);
     vec3 unit_normal = length_normal > 0.0 ? normal / length_normal : vec3(0.0);
-    uvec2 child_opacity[8];
+    vec3 child_opacity[8];
     [[unroll]] for (uint c = 0u; c < 8u; ++c) {
-        child_opacity[c] = load_node_opacity(first_child + c);
+        child_opacity[c] = axis_opacity(load_node_opacity(first_child + c));
     }
-    float faces[6];
-    [[unroll]] for (uint face = 0u; face < VOXGI_OPACITY_FACES; ++face) {
+    vec3 opacity;
+    [[unroll]] for (uint axis = 0u; axis < 3u; ++axis) {
         float children[8];
         [[unroll]] for (uint c = 0u; c < 8u; ++c) {
-            children[c] = unpack_opacity(child_opacity[c], face);
+            children[c] = child_opacity[c][axis];
         }
-        faces[face] = filter_opacity(children, face);
+        opacity[axis] = filter_axis_opacity(children, axis);
     }
-    store_node_opacity(node, pack_opacity(faces));
+    store_node_opacity(node, pack_axis_opacity(opacity));
     store_node_values(node, uvec4(pack_rgba8(albedo),
                               pack_rgba8(vec4(unit_normal * 0.5 + 0.5, albedo.a)),
                               pack_rgba8(vec4(emission.rgb, albedo.a)),

@@ -4,6 +4,11 @@
 // averages the four pairs, so a thin wall stays opaque along its normal at every level where an
 // average over the 8 children would fade it to 1/2, 1/4, ... The radiance filter
 // (radiance_types.glsl) does the same to premultiplied colour.
+//
+// For opacity alone the order does not matter: a_front + (1 - a_front) a_back =
+// 1 - (1 - a_front)(1 - a_back), so +a and -a see the same. The octree therefore keeps one
+// opacity per axis (RGB8 in its nodes and bricks; axis_opacity below); colour depends on the
+// order, so radiance keeps six faces.
 #ifndef VOXGI_OPACITY
 #define VOXGI_OPACITY
 #extension GL_GOOGLE_include_directive : require
@@ -25,14 +30,22 @@ float filter_opacity(float children[8], uint face) {
     return sum / 4.0;
 }
 
-uvec2 pack_opacity(float faces[6]) {
-    return uvec2(packUnorm4x8(vec4(faces[0], faces[1], faces[2], faces[3])),
-                 packUnorm4x8(vec4(faces[4], faces[5], 0.0, 0.0)));
+// A parent's opacity along axis `axis` from its 8 children's.
+float filter_axis_opacity(float children[8], uint axis) {
+    return filter_opacity(children, 2u * axis);
 }
 
-float unpack_opacity(uvec2 packed, uint face) {
-    return face < 4u ? unpackUnorm4x8(packed.x)[face] : unpackUnorm4x8(packed.y)[face - 4u];
+// An octree node's opacity along each axis: x, y, z in red, green, blue of one RGBA8 word.
+vec3 axis_opacity(uint packed) {
+    return unpackUnorm4x8(packed).xyz;
 }
+
+uint pack_axis_opacity(vec3 opacity) {
+    return packUnorm4x8(vec4(opacity, 0.0));
+}
+
+// A leaf's: opaque along every axis.
+const uint OPAQUE_AXIS_OPACITY = 0x00ffffffu;
 
 // A lookup seen along a direction from the three faces it travels along, weighted by the
 // squared direction components w (which sum to 1). Transmittances combine geometrically,

@@ -118,7 +118,8 @@ pub const BRICK_NORMAL: u32 = 2;
 pub const BRICK_ALBEDO: u32 = 4;
 
 /// Directions of directional opacity and anisotropic radiance: +x, -x, +y, -y, +z, -z (what a
-/// ray travelling that way sees of a cell).
+/// ray travelling that way sees of a cell). Opacity alone is the same along +a and -a (see
+/// glsl/opacity.glsl), so the octree keeps one per axis; radiance and the dense lattice keep six.
 pub const OPACITY_FACES: u32 = 6;
 
 /// Material alpha modes as the shaders see them.

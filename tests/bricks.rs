@@ -135,16 +135,34 @@ fn every_brick_sample_is_the_mean_of_the_cells_meeting_there() {
     assert_no_validation_errors(&ctx);
 }
 
-fn check_mean_bricks(report: &OctreeReport, attribute: BrickAttribute) {
-    let octree = &report.octree;
-    let values = cell_values(octree, attribute);
-    let bricks = report.bricks().download(attribute).expect("brick readback");
-    let mut checked = 0;
+/// Every node that has a brick (each allocated node above the leaf level, occupied or not):
+/// (node, cell, level).
+fn brick_nodes(octree: &OctreeData) -> Vec<(usize, [u32; 3], usize)> {
+    let mut nodes = Vec::new();
     let mut stack = vec![(0usize, [0u32; 3], 0usize)];
     while let Some((node, cell, level)) = stack.pop() {
         if level == octree.leaf_level as usize {
             continue;
         }
+        nodes.push((node, cell, level));
+        let child = octree.nodes[node] as usize;
+        if child != 0 {
+            for octant in 0..8u32 {
+                let sub =
+                    [cell[0] * 2 + (octant & 1), cell[1] * 2 + (octant >> 1 & 1), cell[2] * 2 + (octant >> 2 & 1)];
+                stack.push((child + octant as usize, sub, level + 1));
+            }
+        }
+    }
+    nodes
+}
+
+fn check_mean_bricks(report: &OctreeReport, attribute: BrickAttribute) {
+    let octree = &report.octree;
+    let values = cell_values(octree, attribute);
+    let bricks = report.bricks().download(attribute).expect("brick readback");
+    let mut checked = 0;
+    for (node, cell, level) in brick_nodes(octree) {
         for s in 0..27u32 {
             let offset = [s % 3, s / 3 % 3, s / 9];
             let q = [0, 1, 2].map(|a| i64::from(cell[a] * 2 + offset[a]));
@@ -158,17 +176,83 @@ fn check_mean_bricks(report: &OctreeReport, attribute: BrickAttribute) {
             }
             checked += 1;
         }
-        let child = octree.nodes[node] as usize;
-        if child != 0 {
-            for octant in 0..8u32 {
-                let sub =
-                    [cell[0] * 2 + (octant & 1), cell[1] * 2 + (octant >> 1 & 1), cell[2] * 2 + (octant >> 2 & 1)];
-                stack.push((child + octant as usize, sub, level + 1));
-            }
-        }
     }
     println!("{attribute:?}: {checked} brick samples checked over {} bricks", report.bricks().bricks);
     assert_eq!(checked, 27 * report.bricks().bricks as usize, "every brick was checked");
+}
+
+/// Opacity along `axis` of two children composited front to back (either order: a + (1 - a) b
+/// is symmetric) and averaged over the four pairs, octant order x | y << 1 | z << 2.
+fn composite_along(children: [f32; 8], axis: usize) -> f32 {
+    let bit = 1 << axis;
+    (0..8).filter(|c| c & bit == 0).map(|c| children[c] + (1.0 - children[c]) * children[c | bit]).sum::<f32>() / 4.0
+}
+
+/// Directional opacity along x, y, z of every cell of each level, from the occupied leaves
+/// alone: a leaf is opaque along every axis, a parent composites its children, and each level
+/// is kept in 8 bits as the build keeps it.
+fn axis_opacity(octree: &OctreeData) -> Vec<HashMap<[u32; 3], [f32; 3]>> {
+    let leaf_level = octree.leaf_level as usize;
+    let mut levels = vec![HashMap::new(); leaf_level + 1];
+    levels[leaf_level] = octree.occupied_nodes()[leaf_level].iter().map(|&(cell, _)| (cell, [1.0; 3])).collect();
+    for level in (0..leaf_level).rev() {
+        let parents: std::collections::HashSet<[u32; 3]> =
+            levels[level + 1].keys().map(|cell: &[u32; 3]| cell.map(|c| c / 2)).collect();
+        for parent in parents {
+            let children: [[f32; 3]; 8] = std::array::from_fn(|j| {
+                let j = j as u32;
+                let cell = [parent[0] * 2 + (j & 1), parent[1] * 2 + (j >> 1 & 1), parent[2] * 2 + (j >> 2)];
+                levels[level + 1].get(&cell).copied().unwrap_or([0.0; 3])
+            });
+            let opacity =
+                std::array::from_fn(|axis| (composite_along(children.map(|c| c[axis]), axis) * 255.0).round() / 255.0);
+            levels[level].insert(parent, opacity);
+        }
+    }
+    levels
+}
+
+#[test]
+fn opacity_bricks_composite_the_cells_meeting_at_each_sample_along_each_axis() {
+    // Upstream levels' 8-bit roundings may break ties the other way than the CPU's; each child's
+    // difference reaches its parent at most a quarter as large, so they stay below 1/255.
+    const OPACITY_TOLERANCE: f32 = SAMPLE_TOLERANCE + 1.0 / 255.0;
+    let ctx = context();
+    let report = build(&ctx);
+    let octree = &report.octree;
+    let opacity = axis_opacity(octree);
+    let bricks = report.bricks().download_opacity().expect("opacity brick readback");
+    let (mut checked, mut anisotropic) = (0usize, 0usize);
+    for (node, cell, level) in brick_nodes(octree) {
+        for s in 0..27u32 {
+            let offset = [s % 3, s / 3 % 3, s / 9];
+            let children: [[f32; 3]; 8] = std::array::from_fn(|j| {
+                let j = j as u32;
+                let corner = [j & 1, j >> 1 & 1, j >> 2];
+                let at = [0, 1, 2].map(|a| i64::from(cell[a] * 2 + offset[a] + corner[a]) - 1);
+                if at.iter().any(|&c| c < 0) {
+                    return [0.0; 3];
+                }
+                opacity[level + 1].get(&at.map(|c| c as u32)).copied().unwrap_or([0.0; 3])
+            });
+            let expected: [f32; 3] = std::array::from_fn(|axis| composite_along(children.map(|c| c[axis]), axis));
+            let actual = bricks.sample(node as u32, offset);
+            for axis in 0..3 {
+                assert!(
+                    (actual[axis] - expected[axis]).abs() <= OPACITY_TOLERANCE,
+                    "level {level} cell {cell:?} sample {offset:?} axis {axis}: {actual:?} vs {expected:?}"
+                );
+            }
+            checked += 1;
+            let spread = expected.iter().fold(0f32, |m, &v| m.max(v)) - expected.iter().fold(1f32, |m, &v| m.min(v));
+            anisotropic += usize::from(spread > 0.1);
+        }
+    }
+    assert_eq!(checked, 27 * report.bricks().bricks as usize, "every brick was checked");
+    // The axes must differ somewhere, or swapping them would pass.
+    assert!(anisotropic > 100, "samples whose axes differ by over 0.1: {anisotropic} of {checked}");
+    println!("{checked} opacity samples checked, {anisotropic} anisotropic");
+    assert_no_validation_errors(&ctx);
 }
 
 #[test]

@@ -14,7 +14,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::{Error, Result};
-use crate::gpu_constants::{BRICK_ALBEDO, BRICK_EMISSION, BRICK_NORMAL, BRICK_POOL_WIDTH, BRICK_SIZE, OPACITY_FACES};
+use crate::gpu_constants::{BRICK_ALBEDO, BRICK_EMISSION, BRICK_NORMAL, BRICK_POOL_WIDTH, BRICK_SIZE};
 use crate::passes::octree::{DispatchArgs, Octree, OctreeBuilder, OctreePush, OctreeState};
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::shaders;
@@ -72,7 +72,8 @@ pub struct BrickPool {
     pub normal: Option<Image>,
     /// Emission, when asked for (scenes with emitters).
     pub emission: Option<Image>,
-    /// Directional opacity (R8), the six faces side by side along x.
+    /// Directional opacity (RGBA8): what a ray along x, y and z sees, in red, green and blue
+    /// (the same along +a and -a; see glsl/opacity.glsl).
     pub opacity: Image,
     /// A one-texel RGBA8 image bound in place of the RGBA8 images the pool lacks (the fill
     /// writes none of them).
@@ -219,7 +220,7 @@ impl BrickPool {
         let albedo = rgba8(optional.albedo, "albedo bricks")?;
         let normal = rgba8(optional.normal, "normal bricks")?;
         let emission = rgba8(optional.emission, "emission bricks")?;
-        let opacity = image("opacity bricks", OPACITY_FACES, vk::Format::R8_UNORM)?;
+        let opacity = image("opacity bricks", 1, vk::Format::R8G8B8A8_UNORM)?;
         let placeholder = Image::zeroed_volume(
             gpu,
             "brick placeholder",
@@ -324,6 +325,13 @@ impl BrickPool {
             .ok_or_else(|| Error::InvalidArgument(format!("this pool has no {attribute:?} bricks")))?;
         let e = image.extent;
         Ok(BrickData { extent: [e.width, e.height, e.depth], texels: image.download()? })
+    }
+
+    /// The directional opacity bricks read back to the host (x, y, z in the first three
+    /// channels): for tests.
+    pub fn download_opacity(&self) -> Result<BrickData> {
+        let e = self.opacity.extent;
+        Ok(BrickData { extent: [e.width, e.height, e.depth], texels: self.opacity.download()? })
     }
 }
 

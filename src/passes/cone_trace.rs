@@ -171,7 +171,8 @@ pub struct ConePush {
     /// Directions of the traced structure: 1 (isotropic) or 6 (anisotropic); see
     /// glsl/cone_octree.glsl and glsl/cone_dense.glsl.
     pub faces: u32,
-    /// 1 when the traced faces hold opacity alone (in red): AO from the static structure.
+    /// 1 when the traced image holds directional opacity alone (AO from the static structure):
+    /// the dense lattice's six faces in red, the octree's bricks along x, y, z in red, green, blue.
     pub opacity_only: u32,
     /// Directions of the dynamic objects' lattice; 0 when the scene has none.
     pub dynamic_faces: u32,
@@ -247,7 +248,8 @@ impl Drop for NoDynamic {
 
 /// The structure a cone pass samples: octree bricks (with the nodes) or the dense lattice atlas,
 /// the faces side by side. Radiance (premultiplied rgb, and opacity in alpha), or for AO alone
-/// the directional opacity (in red).
+/// the directional opacity (the dense lattice's six faces in red; the octree's bricks hold it
+/// along x, y, z in red, green, blue, see glsl/opacity.glsl).
 #[derive(Clone, Copy)]
 pub struct TracedStructure<'a> {
     /// Bricks or lattice atlas.

@@ -230,7 +230,7 @@ impl BuildScratch {
                 vk::Format::R32G32B32A32_UINT,
                 NODE_VALUE_BYTES,
             )?,
-            opacity: words(&opacity, "octree node opacity as texels")?,
+            opacity: TexelView::new(&opacity, "octree node opacity as texels", vk::Format::R32_UINT, 4)?,
             node_index: TexelView::new(&node_index, "octree node index as texels", vk::Format::R32_UINT, 4)?,
             leaf_count_albedo: words(&leaf_count_albedo, "octree leaf accumulators as texels")?,
             leaf_normal: words(&leaf_normal, "octree leaf accumulators as texels")?,
@@ -451,8 +451,8 @@ const CHILD_WORD_BYTES: u64 = 4;
 /// Bytes of a node's values (four RGBA8 or count words): build scratch.
 const NODE_VALUE_BYTES: u64 = 16;
 
-/// Bytes of a node's directional opacity (six 8-bit faces): build scratch.
-const NODE_OPACITY_BYTES: u64 = 8;
+/// Bytes of a node's directional opacity (8 bits per axis, see glsl/opacity.glsl): build scratch.
+const NODE_OPACITY_BYTES: u64 = 4;
 
 /// Bytes per node that tracing reads: the child word; each tile of 8 nodes adds `TILE_BYTES`
 /// (see [`node_bytes`]). Values and opacity live in the bricks.
