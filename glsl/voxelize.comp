@@ -55,9 +55,10 @@ void main() {
         return;
     }
     ivec2 last_column = min(hi, first_column + int(VOXGI_VOXELIZE_TILE) - 1);
+    VoxelMaterial material = draw_material();
     for (int y = first_column.y; y <= last_column.y; ++y) {
         for (int x = first_column.x; x <= last_column.x; ++x) {
-            voxelize_column(t, vec2(x, y));
+            voxelize_column(t, material, vec2(x, y));
         }
     }
 }

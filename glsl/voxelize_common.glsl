@@ -50,6 +50,24 @@ layout(push_constant) uniform VoxelizePush {
     SplitUnit split_unit;  // hybrid, split and compute passes: the unit recorded
 } push;
 
+layout(set = 0, binding = 1) readonly buffer Materials { GpuMaterial materials[]; };
+
+// What voxelization needs of the draw's material. Loaded once per triangle (the geometry
+// shader passes it on flat, the compute path before its column loop), not once per column:
+// llvmpipe loads storage buffers lane by lane, and the per-column load was a tenth of both
+// paths' time on Sponza.
+struct VoxelMaterial {
+    vec4 base_color;
+    vec3 emissive;
+    float alpha_cutoff;
+    uint alpha_mode;
+};
+
+VoxelMaterial draw_material() {
+    GpuMaterial m = materials[push.material_index];
+    return VoxelMaterial(m.base_color, m.emissive.rgb, m.alpha_cutoff, m.alpha_mode);
+}
+
 // A model-space position in grid units. `precise`: both paths must compute the very same
 // value, so that they agree on every voxel and, in the hybrid split, on every triangle's side.
 vec3 to_grid(vec3 p) {

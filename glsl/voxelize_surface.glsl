@@ -10,7 +10,6 @@
 #include "quantize.glsl"
 
 layout(set = 0, binding = 0) uniform Params { VoxelizeParams params; };
-layout(set = 0, binding = 1) readonly buffer Materials { GpuMaterial materials[]; };
 layout(set = 0, binding = 2) buffer Stats { VoxelizeStats stats; };
 layout(set = 0, binding = 3, r32ui) uniform coherent uimage3D occupancy;
 layout(set = 0, binding = 4, r32ui) uniform coherent uimage3D fragment_count;
@@ -94,8 +93,8 @@ void add_running_mean(int image, ivec3 voxel, vec3 unit_value) {
 }
 
 // The voxels of pixel column `pixel` (its lower corner, in the axis frame) that triangle `t`
-// touches, and their attributes.
-void voxelize_column(VoxelTriangle t, vec2 pixel) {
+// of material `material` touches, and their attributes.
+void voxelize_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel) {
     // Clip the enlarged triangle to its own box: the pixel square must touch the box.
     if (pixel.x + 1.0 < t.bounds.x || pixel.x > t.bounds.z
         || pixel.y + 1.0 < t.bounds.y || pixel.y > t.bounds.w) {
@@ -123,7 +122,6 @@ void voxelize_column(VoxelTriangle t, vec2 pixel) {
     }
 
     // The surface point this pixel samples: the same for every voxel of its column.
-    GpuMaterial material = materials[push.material_index];
     uint flags = params.attribute_flags;
     vec3 w = clamped_barycentrics(t, centre);
     vec2 uv = w.x * t.uv[0] + w.y * t.uv[1] + w.z * t.uv[2];
@@ -146,7 +144,7 @@ void voxelize_column(VoxelTriangle t, vec2 pixel) {
     vec3 emission = vec3(0.0);
     if ((flags & VOXGI_ATTRIBUTE_EMISSION) != 0u) {
         vec3 texel = textureLod(emissive_texture, uv, lod_for(t, textureSize(emissive_texture, 0))).rgb;
-        emission = material.emissive.rgb * texel / params.emission_scale;
+        emission = material.emissive * texel / params.emission_scale;
     }
 
     // The voxels of the column the triangle touches, one bit each from `first`.

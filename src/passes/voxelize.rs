@@ -317,7 +317,7 @@ impl Voxelizer {
             device,
             &[
                 binding(0, vk::DescriptorType::UNIFORM_BUFFER, 1, vk::ShaderStageFlags::GEOMETRY | frag),
-                binding(1, vk::DescriptorType::STORAGE_BUFFER, 1, frag),
+                binding(1, vk::DescriptorType::STORAGE_BUFFER, 1, vk::ShaderStageFlags::GEOMETRY | frag),
                 binding(2, vk::DescriptorType::STORAGE_BUFFER, 1, vk::ShaderStageFlags::GEOMETRY | frag),
                 binding(3, storage_image, 1, frag),
                 binding(4, storage_image, 1, frag),
