@@ -92,6 +92,21 @@ void add_running_mean(int image, ivec3 voxel, vec3 unit_value) {
     atomicAdd(stats.cas_exhausted, 1u);
 }
 
+// Occupancy bits run along x, so a column along x (dominant axis 0) has all its voxels in one
+// word or two: sets the bits `covered` marks (bit j: voxel first + j along x) together.
+void mark_column_along_x(ivec2 pixel, int first, uint covered) {
+    int word = first / int(VOXGI_OCCUPANCY_BITS_PER_WORD);
+    uint shift = uint(first % int(VOXGI_OCCUPANCY_BITS_PER_WORD));
+    uint low = covered << shift;
+    uint high = shift == 0u ? 0u : covered >> (VOXGI_OCCUPANCY_BITS_PER_WORD - shift);
+    if (low != 0u) {
+        imageAtomicOr(occupancy, ivec3(word, pixel), low);
+    }
+    if (high != 0u) {
+        imageAtomicOr(occupancy, ivec3(word + 1, pixel), high);
+    }
+}
+
 // The voxels of pixel column `pixel` (its lower corner, in the axis frame) that triangle `t`
 // of material `material` touches, and their attributes.
 void voxelize_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel) {
@@ -175,10 +190,19 @@ void voxelize_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel) {
         }
         return;
     }
+    bool along_x = t.axis == 0u;
+    if (along_x) {
+        mark_column_along_x(ivec2(pixel), first, covered);
+        if (flags == 0u) {
+            return;
+        }
+    }
     for (uint rest = covered; rest != 0u; rest &= rest - 1u) {
         ivec3 voxel = from_axis_frame(ivec3(ivec2(pixel), first + findLSB(rest)), t.axis);
-        imageAtomicOr(occupancy, ivec3(voxel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), voxel.yz),
-                      1u << uint(voxel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD)));
+        if (!along_x) {
+            imageAtomicOr(occupancy, ivec3(voxel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), voxel.yz),
+                          1u << uint(voxel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD)));
+        }
         if (params.output_kind == VOXGI_OUTPUT_DENSE_RUNNING_MEAN) {
             if ((flags & VOXGI_ATTRIBUTE_ALBEDO) != 0u) {
                 add_running_mean(0, voxel, albedo.rgb);

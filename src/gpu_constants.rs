@@ -19,8 +19,9 @@ pub const COUNT_LIMIT: u32 = (1 << 24) - 1;
 /// one pixel, so a closed depth range touches at most 4 voxels; one more absorbs rounding. Larger
 /// spans (impossible unless the geometry is non-finite) are clipped and counted.
 pub const MAX_COLUMN_VOXELS: u32 = 5;
-// The voxelizer gathers a column's covered voxels as bits of one 32-bit word.
-const _: () = assert!(MAX_COLUMN_VOXELS <= 32);
+// The voxelizer gathers a column's covered voxels as bits of one 32-bit word, and sets those of
+// a column along x in at most two occupancy words.
+const _: () = assert!(MAX_COLUMN_VOXELS <= 32 && MAX_COLUMN_VOXELS <= OCCUPANCY_BITS_PER_WORD);
 
 /// Occupancy is bit-packed along x: one 32-bit word holds 32 neighbouring voxels.
 pub const OCCUPANCY_BITS_PER_WORD: u32 = 32;
