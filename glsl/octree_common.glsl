@@ -26,7 +26,8 @@ layout(push_constant) uniform OctreePush {
     uint fragment_capacity;
     uint leaf_capacity;   // leaves the accumulators hold
     uint brick_flags;     // VOXGI_BRICK_* bits for the brick pass
-    uint emission;        // 1 when the fragments carry emission (the scene emits), else 0
+    uint attributes;      // VOXGI_ATTRIBUTE_* bits: the sums the leaves accumulate (see
+                          // OctreePush::attributes in src/passes/octree.rs)
     uint pad2;
     // The arrays that grow with the scene, by address (see device_arrays.glsl):
     UintArray nodes;            // child words (see octree_nodes.glsl)

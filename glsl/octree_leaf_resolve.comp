@@ -29,13 +29,16 @@ void main() {
         return;
     }
     float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
-    vec3 albedo = vec3(count_red.y, imageLoad(leaf_count_albedo_texels, int(word + 1u)).xy);
-    vec3 normal = RGB_SUMS(leaf_normal_texels, word);
-    vec3 emission = push.emission == 0u ? vec3(0.0) : RGB_SUMS(leaf_emission_texels, word);
+    // Sums the leaves do not accumulate read as 0 (their arrays are placeholders).
+    bool emits = (push.attributes & VOXGI_ATTRIBUTE_EMISSION) != 0u;
+    vec3 albedo = (push.attributes & VOXGI_ATTRIBUTE_ALBEDO) == 0u
+                      ? vec3(0.0) : vec3(count_red.y, imageLoad(leaf_count_albedo_texels, int(word + 1u)).xy);
+    vec3 normal = (push.attributes & VOXGI_ATTRIBUTE_NORMAL) == 0u ? vec3(0.0) : RGB_SUMS(leaf_normal_texels, word);
+    vec3 emission = emits ? RGB_SUMS(leaf_emission_texels, word) : vec3(0.0);
     uint emitted = pack_rgba8(vec4(emission * scale, 1.0));
     push.nodes.at[node] = VOXGI_LEAF_OCCUPIED;
     store_node_values(node, uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)), emitted, 1u));
-    if (push.emission != 0u) {
+    if (emits) {
         push.leaf_emitted.at[leaf] = emitted;
     }
     store_node_opacity(node, OPAQUE_AXIS_OPACITY);

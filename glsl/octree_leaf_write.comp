@@ -2,6 +2,7 @@
 // Each fragment adds its attributes to its leaf: a compare-and-swap loop claims a slot in the
 // leaf's count (saturating, bounded) and adds the red sum with it, and only a claimed
 // contribution adds the other sums. Two 32-bit fields share a 64-bit word, one atomic each.
+// Only the attributes push.attributes names are added (the GI frame keeps none but emission).
 // Reads the fragments, the node index and the child words as texels (see octree_common.glsl).
 #define VOXGI_OCTREE_TEXEL_SET 1
 #include "octree_common.glsl"
@@ -36,6 +37,10 @@ void add_rgb(Uint64Array sums, uint word, uint packed) {
     atomicAdd(sums.at[word + 1u], uint64_t(channel(packed, 2u)));
 }
 
+bool accumulates(uint attribute_bits) {
+    return (push.attributes & attribute_bits) != 0u;
+}
+
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= state.fragment_count) {
@@ -49,12 +54,18 @@ void main() {
     }
     uint leaf = node - state.levels[push.leaf_level].first_node;
     uint word = leaf * VOXGI_LEAF_ACCUMULATOR_WORDS;
-    if (leaf >= push.leaf_capacity || !claim_contribution(word, channel(fragment.albedo, 0u))) {
+    bool albedo = accumulates(VOXGI_ATTRIBUTE_ALBEDO);
+    uint red = albedo ? channel(fragment.albedo, 0u) : 0u;
+    if (leaf >= push.leaf_capacity || !claim_contribution(word, red)) {
         return;  // beyond the accumulators: the host sees the leaf count and grows them
     }
-    atomicAdd(push.leaf_count_albedo.at[word + 1u], packUint2x32(uvec2(channel(fragment.albedo, 1u), channel(fragment.albedo, 2u))));
-    add_rgb(push.leaf_normal, word, fragment.normal);
-    if (push.emission != 0u) {
+    if (albedo) {
+        atomicAdd(push.leaf_count_albedo.at[word + 1u], packUint2x32(uvec2(channel(fragment.albedo, 1u), channel(fragment.albedo, 2u))));
+    }
+    if (accumulates(VOXGI_ATTRIBUTE_NORMAL)) {
+        add_rgb(push.leaf_normal, word, fragment.normal);
+    }
+    if (accumulates(VOXGI_ATTRIBUTE_EMISSION)) {
         add_rgb(push.leaf_emission, word, fragment.emission);
     }
 }

@@ -223,3 +223,56 @@ fn the_octree_build_scratch_is_given_back_and_frames_never_read_it() {
     );
     assert_no_validation_errors(&ctx);
 }
+
+#[test]
+fn the_gi_octree_averages_no_albedo_or_normals_it_has_no_bricks_for() {
+    use voxgi::gi::VoxelStructure;
+    use voxgi::gpu_constants::LEAF_ACCUMULATOR_WORDS;
+    let ctx = context();
+    let scene = cornell::cornell_box();
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
+    let gi_settings = VoxelSettings { keep_build_scratch: true, ..voxels() };
+    let with_bricks = VoxelSettings { attribute_bricks: true, normals: true, ..gi_settings.clone() };
+    let gi = render(&ctx, &scene, &gi_settings, &camera, &settings(Output::Final));
+    let full = render(&ctx, &scene, &with_bricks, &camera, &settings(Output::Final));
+    let octree = |frame: &Frame| match &frame.report.voxel_scene.structure {
+        VoxelStructure::Octree { octree, .. } => (
+            octree.download().expect("octree readback"),
+            octree.leaf_capacity,
+            frame.report.voxel_scene.build_scratch_bytes(),
+        ),
+        VoxelStructure::Dense { .. } => panic!("the default structure is the octree"),
+    };
+    let (gi_tree, gi_leaves, gi_scratch) = octree(&gi);
+    let (full_tree, full_leaves, full_scratch) = octree(&full);
+    assert_eq!(gi_tree.nodes, full_tree.nodes, "the same tree");
+    assert_eq!(gi_leaves, full_leaves);
+    // The normal sums shrink to their placeholder word; the count and albedo words stay (the
+    // count is the leaf's), and the Cornell box emits, so both keep the emission sums.
+    let normal_sums = u64::from(full_leaves) * u64::from(LEAF_ACCUMULATOR_WORDS) * 8;
+    assert_eq!(full_scratch - gi_scratch, normal_sums - 8, "scratch {full_scratch} vs {gi_scratch}");
+    let occupied: Vec<usize> = full_tree.occupied_nodes().into_iter().flatten().map(|(_, node)| node).collect();
+    assert!(occupied.iter().all(|&node| full_tree.albedo(node)[3] > 0.0), "averaged with bricks asked for");
+    let nonzero = |tree: &voxgi::passes::octree::OctreeData,
+                   value: fn(&voxgi::passes::octree::OctreeData, usize) -> [f32; 4]| {
+        occupied.iter().filter(|&&node| value(tree, node)[..3].iter().any(|&c| c > 0.0)).count()
+    };
+    assert!(nonzero(&full_tree, voxgi::passes::octree::OctreeData::albedo) > 0);
+    assert_eq!(nonzero(&gi_tree, voxgi::passes::octree::OctreeData::albedo), 0, "no albedo sums in the GI build");
+    assert_eq!(
+        (0..gi_tree.nodes.len()).map(|n| gi_tree.emission(n)).collect::<Vec<_>>(),
+        (0..full_tree.nodes.len()).map(|n| full_tree.emission(n)).collect::<Vec<_>>(),
+        "emission is averaged in both"
+    );
+    // Nothing the frame reads came from them: the same frame up to the injection's float atomics.
+    let peak = full.report.linear.iter().flatten().fold(0f32, |m, v| m.max(v.abs()));
+    let difference = full
+        .report
+        .linear
+        .iter()
+        .zip(&gi.report.linear)
+        .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
+        .fold(0f32, f32::max);
+    assert!(peak > 0.0 && difference <= 1e-4 * peak, "frames differ by {difference} (peak {peak})");
+    assert_no_validation_errors(&ctx);
+}

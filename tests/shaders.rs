@@ -199,7 +199,7 @@ fn rust_structs_match_their_glsl_twins() {
                 fragment_capacity,
                 leaf_capacity,
                 brick_flags,
-                emission,
+                attributes,
                 pad2,
                 nodes,
                 occupancy,

@@ -308,6 +308,10 @@ impl VoxelScene {
     ) -> Result<Self> {
         let n = grid.resolution;
         let mut stats = BuildStats::default();
+        // Albedo and normals are averaged only for the bricks that hold them; emission always
+        // (where the scene emits), since every radiance update adds it.
+        let octree_attributes =
+            Attributes { albedo: settings.attribute_bricks, normal: settings.normals, emission: true };
         // A surface covers on the order of a few n^2 voxels; the GPU count corrects the guess.
         let mut capacity =
             settings.capacities.fragments.unwrap_or_else(|| 4u32.saturating_mul(n).saturating_mul(n)).max(1);
@@ -318,7 +322,7 @@ impl VoxelScene {
                 &gpu_scene,
                 grid,
                 settings.mode,
-                Attributes::ALL,
+                octree_attributes,
                 VoxelOutput::FragmentList { capacity },
             )?;
             record_and_wait(gpu, profiler, |list| {

@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::gpu_constants::{
     LEAF_ACCUMULATOR_WORDS, NODE_FLAG, NODE_INDEX_LEVEL, OCTREE_MAX_LEVELS, OCTREE_WORKGROUP_SIZE,
 };
-use crate::passes::voxelize::{VoxelGrid, VoxelOutput};
+use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelOutput};
 use crate::shaders;
 use crate::vk::pipeline::{
     Descriptor, PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool, push_descriptors,
@@ -92,9 +92,10 @@ pub struct OctreePush {
     pub leaf_capacity: u32,
     /// `BRICK_*` bits: which optional brick images to fill.
     pub brick_flags: u32,
-    /// 1 when the fragments carry emission (the scene emits): only then are the leaves'
-    /// emission sums allocated, cleared and accumulated.
-    pub emission: u32,
+    /// `ATTRIBUTE_*` bits: which of the fragments' attributes the leaves accumulate (their
+    /// sums allocated, cleared and added only then): albedo and normal when their bricks are
+    /// asked for, emission when the scene emits. The count is always kept.
+    pub attributes: u32,
     /// Padding to the GLSL twin's size.
     pub pad2: u32,
     /// Device address of the child words.
@@ -156,8 +157,8 @@ pub struct Octree {
     /// Leaves the accumulators hold.
     pub leaf_capacity: u32,
     fragment_capacity: u32,
-    /// Whether the fragments carry emission.
-    emission: bool,
+    /// The fragments' attributes, which the leaves accumulate.
+    attributes: Attributes,
     /// The statistics buffer of the grid the octree was created over, which identifies it
     /// (its fragment list may be given back and allocated again).
     grid_stats: vk::Buffer,
@@ -203,7 +204,13 @@ struct ScratchTexels {
 }
 
 impl BuildScratch {
-    fn new(gpu: &Arc<Gpu>, node_capacity: u64, leaf_capacity: u32, leaf_level: u32, emission: bool) -> Result<Self> {
+    fn new(
+        gpu: &Arc<Gpu>,
+        node_capacity: u64,
+        leaf_capacity: u32,
+        leaf_level: u32,
+        attributes: Attributes,
+    ) -> Result<Self> {
         let leaf_bytes = u64::from(leaf_capacity).max(1) * u64::from(LEAF_ACCUMULATOR_WORDS) * 8;
         let occupancy_bytes = 4 * (0..leaf_level).map(|level| u64::from(occupancy_words(level))).sum::<u64>().max(1);
         for (what, bytes) in [
@@ -213,13 +220,14 @@ impl BuildScratch {
         ] {
             gpu.check_buffer_size(what, bytes)?;
         }
-        // Scenes without emitters accumulate no emission (see OctreePush::emission).
-        let emission_bytes = if emission { leaf_bytes } else { 8 };
+        // Attributes the leaves do not accumulate get a placeholder word (see
+        // OctreePush::attributes); the count and albedo sums are always there.
+        let sum_bytes = |wanted: bool| if wanted { leaf_bytes } else { 8 };
         let values = Buffer::device_array(gpu, "octree values", node_capacity * NODE_VALUE_BYTES)?;
         let opacity = Buffer::device_array(gpu, "octree node opacity", node_capacity * NODE_OPACITY_BYTES)?;
         let leaf_count_albedo = Buffer::device_array(gpu, "octree leaf count+albedo", leaf_bytes)?;
-        let leaf_normal = Buffer::device_array(gpu, "octree leaf normal", leaf_bytes)?;
-        let leaf_emission = Buffer::device_array(gpu, "octree leaf emission", emission_bytes)?;
+        let leaf_normal = Buffer::device_array(gpu, "octree leaf normal", sum_bytes(attributes.normal))?;
+        let leaf_emission = Buffer::device_array(gpu, "octree leaf emission", sum_bytes(attributes.emission))?;
         let node_index = Buffer::device_array(gpu, "octree node index", 4 << (3 * node_index_level(leaf_level)))?;
         // A leaf accumulator word is read as its two 32-bit fields.
         let words = |buffer: &Buffer, what| TexelView::new(buffer, what, vk::Format::R32G32_UINT, 8);
@@ -502,8 +510,9 @@ impl Octree {
         }
         let leaf_level = resolution.trailing_zeros();
         let node_capacity = node_capacity(tile_capacity);
-        let emission = voxels.attributes.emission;
-        let scratch = BuildScratch::new(gpu, node_capacity, leaf_capacity, leaf_level, emission)?;
+        let attributes = voxels.attributes;
+        let emission = attributes.emission;
+        let scratch = BuildScratch::new(gpu, node_capacity, leaf_capacity, leaf_level, attributes)?;
         let nodes = Buffer::device_array(gpu, "octree nodes", node_capacity * CHILD_WORD_BYTES)?;
         let cells = Buffer::device_array(gpu, "octree tile cells", u64::from(tile_capacity).max(1) * TILE_BYTES)?;
         let emitted_bytes = if emission { u64::from(leaf_capacity).max(1) * 4 } else { 4 };
@@ -527,7 +536,7 @@ impl Octree {
             tile_capacity,
             leaf_capacity,
             fragment_capacity,
-            emission,
+            attributes,
             grid_stats: voxels.stats_buffer().raw,
             node_texels: TexelView::new(
                 &nodes,
@@ -561,7 +570,7 @@ impl Octree {
             fragment_capacity: self.fragment_capacity,
             leaf_capacity: self.leaf_capacity,
             brick_flags,
-            emission: u32::from(self.emission),
+            attributes: self.attributes.flags(),
             pad2: 0,
             nodes: address(&self.nodes),
             occupancy: scratch(|s| &s.occupancy),
@@ -598,8 +607,13 @@ impl Octree {
     pub fn restore_scratch(&mut self) -> Result<()> {
         if self.scratch.is_none() {
             let node_capacity = node_capacity(self.tile_capacity);
-            self.scratch =
-                Some(BuildScratch::new(&self.gpu, node_capacity, self.leaf_capacity, self.leaf_level, self.emission)?);
+            self.scratch = Some(BuildScratch::new(
+                &self.gpu,
+                node_capacity,
+                self.leaf_capacity,
+                self.leaf_level,
+                self.attributes,
+            )?);
         }
         Ok(())
     }

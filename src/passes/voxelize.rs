@@ -52,7 +52,8 @@ impl Attributes {
     /// Occupancy alone.
     pub const NONE: Attributes = Attributes { albedo: false, normal: false, emission: false };
 
-    fn flags(self) -> u32 {
+    /// The `ATTRIBUTE_*` bits the shaders test.
+    pub(crate) fn flags(self) -> u32 {
         (if self.albedo { ATTRIBUTE_ALBEDO } else { 0 })
             | (if self.normal { ATTRIBUTE_NORMAL } else { 0 })
             | (if self.emission { ATTRIBUTE_EMISSION } else { 0 })
