@@ -232,7 +232,7 @@ fn the_gi_octree_averages_no_albedo_or_normals_it_has_no_bricks_for() {
     let scene = cornell::cornell_box();
     let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
     let gi_settings = VoxelSettings { keep_build_scratch: true, ..voxels() };
-    let with_bricks = VoxelSettings { attribute_bricks: true, normals: true, ..gi_settings.clone() };
+    let with_bricks = VoxelSettings { attribute_bricks: true, normals: true, ..gi_settings };
     let gi = render(&ctx, &scene, &gi_settings, &camera, &settings(Output::Final));
     let full = render(&ctx, &scene, &with_bricks, &camera, &settings(Output::Final));
     let octree = |frame: &Frame| match &frame.report.voxel_scene.structure {
