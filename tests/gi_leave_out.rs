@@ -25,6 +25,19 @@ fn frame_of(ctx: &voxgi::vk::Context, scene: &Scene, output: Output) -> Frame {
     render(ctx, scene, &voxels(), &camera, &settings(output))
 }
 
+/// Asserts two frames are the same up to the order of the injection's float atomics.
+fn assert_same_frame(a: &Frame, b: &Frame) {
+    let peak = a.report.linear.iter().flatten().fold(0f32, |m, v| m.max(v.abs()));
+    let difference = a
+        .report
+        .linear
+        .iter()
+        .zip(&b.report.linear)
+        .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
+        .fold(0f32, f32::max);
+    assert!(peak > 0.0 && difference <= 1e-4 * peak, "frames differ by {difference} (peak {peak})");
+}
+
 #[test]
 fn ao_alone_records_no_light_and_allocates_no_radiance() {
     let ctx = context();
@@ -183,17 +196,8 @@ fn the_octree_build_scratch_is_given_back_and_frames_never_read_it() {
     assert_eq!(scratch(&released.report.voxel_scene), (false, false, 0), "given back by default");
     assert_eq!(kept.report.structure_bytes, released.report.structure_bytes + kept_bytes);
 
-    // Tracing, injection and the radiance filter read nothing the scratch held: the same frame
-    // (up to the order of the injection's float atomics).
-    let peak = kept.report.linear.iter().flatten().fold(0f32, |m, v| m.max(v.abs()));
-    let difference = kept
-        .report
-        .linear
-        .iter()
-        .zip(&released.report.linear)
-        .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
-        .fold(0f32, f32::max);
-    assert!(peak > 0.0 && difference <= 1e-4 * peak, "frames differ by {difference} (peak {peak})");
+    // Tracing, injection and the radiance filter read nothing the scratch held.
+    assert_same_frame(&kept, &released);
 
     // Recording the build again needs the scratch back, and says so.
     let gpu = ctx.gpu();
@@ -264,15 +268,7 @@ fn the_gi_octree_averages_no_albedo_or_normals_it_has_no_bricks_for() {
         (0..full_tree.nodes.len()).map(|n| full_tree.emission(n)).collect::<Vec<_>>(),
         "emission is averaged in both"
     );
-    // Nothing the frame reads came from them: the same frame up to the injection's float atomics.
-    let peak = full.report.linear.iter().flatten().fold(0f32, |m, v| m.max(v.abs()));
-    let difference = full
-        .report
-        .linear
-        .iter()
-        .zip(&gi.report.linear)
-        .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
-        .fold(0f32, f32::max);
-    assert!(peak > 0.0 && difference <= 1e-4 * peak, "frames differ by {difference} (peak {peak})");
+    // Nothing the frame reads came from them.
+    assert_same_frame(&full, &gi);
     assert_no_validation_errors(&ctx);
 }
