@@ -249,25 +249,27 @@ fn the_gi_octree_averages_no_albedo_or_normals_it_has_no_bricks_for() {
     };
     let (gi_tree, gi_leaves, gi_scratch) = octree(&gi);
     let (full_tree, full_leaves, full_scratch) = octree(&full);
-    assert_eq!(gi_tree.nodes, full_tree.nodes, "the same tree");
     assert_eq!(gi_leaves, full_leaves);
     // The normal sums shrink to their placeholder word; the count and albedo words stay (the
     // count is the leaf's), and the Cornell box emits, so both keep the emission sums.
     let normal_sums = u64::from(full_leaves) * u64::from(LEAF_ACCUMULATOR_WORDS) * 8;
     assert_eq!(full_scratch - gi_scratch, normal_sums - 8, "scratch {full_scratch} vs {gi_scratch}");
-    let occupied: Vec<usize> = full_tree.occupied_nodes().into_iter().flatten().map(|(_, node)| node).collect();
-    assert!(occupied.iter().all(|&node| full_tree.albedo(node)[3] > 0.0), "averaged with bricks asked for");
-    let nonzero = |tree: &voxgi::passes::octree::OctreeData,
-                   value: fn(&voxgi::passes::octree::OctreeData, usize) -> [f32; 4]| {
-        occupied.iter().filter(|&&node| value(tree, node)[..3].iter().any(|&c| c > 0.0)).count()
+    // The same cells with the same emission (node numbers differ between builds: tiles are
+    // handed out by an atomic counter); albedo only where it was asked for.
+    type Cells = Vec<Vec<([u32; 3], [f32; 4], [f32; 4])>>;
+    let cells = |tree: &voxgi::passes::octree::OctreeData| -> Cells {
+        let mut levels = tree.occupied_nodes();
+        levels.iter_mut().for_each(|level| level.sort_unstable_by_key(|&(cell, _)| cell));
+        levels.iter().map(|level| level.iter().map(|&(c, n)| (c, tree.emission(n), tree.albedo(n))).collect()).collect()
     };
-    assert!(nonzero(&full_tree, voxgi::passes::octree::OctreeData::albedo) > 0);
-    assert_eq!(nonzero(&gi_tree, voxgi::passes::octree::OctreeData::albedo), 0, "no albedo sums in the GI build");
-    assert_eq!(
-        (0..gi_tree.nodes.len()).map(|n| gi_tree.emission(n)).collect::<Vec<_>>(),
-        (0..full_tree.nodes.len()).map(|n| full_tree.emission(n)).collect::<Vec<_>>(),
-        "emission is averaged in both"
-    );
+    let (gi_cells, full_cells) = (cells(&gi_tree), cells(&full_tree));
+    let without_albedo = |levels: &Cells| -> Vec<Vec<([u32; 3], [f32; 4])>> {
+        levels.iter().map(|level| level.iter().map(|&(c, e, _)| (c, e)).collect()).collect()
+    };
+    assert_eq!(without_albedo(&gi_cells), without_albedo(&full_cells), "the same cells and emission");
+    let coloured = |levels: &Cells| levels.iter().flatten().filter(|(_, _, a)| a[..3].iter().any(|&c| c > 0.0)).count();
+    assert!(coloured(&full_cells) > 0, "albedo averaged with bricks asked for");
+    assert_eq!(coloured(&gi_cells), 0, "no albedo sums in the GI build");
     // Nothing the frame reads came from them.
     assert_same_frame(&full, &gi);
     assert_no_validation_errors(&ctx);
