@@ -250,6 +250,7 @@ fn reference_compares_a_gpu_frame_and_writes_error_maps() {
     let stderr = String::from_utf8_lossy(&mismatched.stderr);
     assert!(!mismatched.status.success() && stderr.contains("48x36") && stderr.contains("40x30"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -266,6 +267,7 @@ fn a_negative_cone_step_is_clamped_with_a_warning() {
     let frame = voxgi::output::read_linear_exr(&out).expect("AO written");
     let seen: Vec<f32> = frame.values.iter().copied().filter(|v| !v.is_nan()).collect();
     assert!(!seen.is_empty() && seen.iter().all(|v| (0.0..=1.0).contains(v)), "AO in [0, 1]");
+    let _ = std::fs::remove_file(&out);
 }
 
 #[test]
@@ -294,4 +296,5 @@ fn bench_passes_writes_a_table_with_the_device_and_refuses_unknown_parts() {
     let refused = voxgi().args(["bench", "--what", "everything"]).output().expect("voxgi runs");
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert!(!refused.status.success() && stderr.contains("--what everything"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

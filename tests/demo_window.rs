@@ -65,10 +65,9 @@ fn in_display(launcher: &[&str], args: &[&str]) -> Output {
     output
 }
 
+/// A file of this test process in the temp directory; tests remove theirs once they pass.
 fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("voxgi-window-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir.join(name)
+    std::env::temp_dir().join(format!("voxgi-window-{}-{name}", std::process::id()))
 }
 
 fn rgb(path: &Path) -> image::RgbImage {
@@ -102,6 +101,7 @@ fn the_window_presents_what_render_writes() {
         let off_by_more = differences.iter().filter(|&&d| d > 2).count();
         println!("{output}: mean {mean:.1}, {off_by_more} of {} values differ by more than 2", differences.len());
         assert!(off_by_more * 1000 <= differences.len(), "{output}: {off_by_more} values differ from voxgi render");
+        let _ = (std::fs::remove_file(&shot), std::fs::remove_file(&rendered));
     }
 }
 
@@ -130,6 +130,7 @@ fn resizing_while_frames_are_in_flight_survives() {
     let sizes = [(3, 4), (5, 4), (1, 2), (1, 1)].map(|(n, d)| (SIZE.0 * n / d, SIZE.1 * n / d));
     let size = rgb(&shot).dimensions();
     assert!(sizes.contains(&size), "the last frame is {size:?}, not one of the window's sizes {sizes:?}");
+    let _ = std::fs::remove_file(&shot);
 }
 
 #[test]
