@@ -4,9 +4,9 @@
 // that meet there (cells the octree lacks are empty). Albedo and emission are premultiplied by
 // opacity and averaged; the normal is the opacity-weighted mean direction. Neighbouring nodes
 // compute a shared face's samples from the same 8 cells, so their bricks agree there and
-// hardware trilinear sampling shows no seams. The directional opacity bricks hold, per face, the
+// hardware trilinear sampling shows no seams. The directional opacity bricks hold, per axis, the
 // opacity of a cell of this level centred at the sample, composited from the same 8 cells
-// (opacity.glsl), one per axis.
+// (opacity.glsl).
 // Child words, node values and opacity as texel buffers (set 1 is the brick pool's).
 #define VOXGI_OCTREE_TEXEL_SET 2
 #include "octree_common.glsl"

@@ -146,6 +146,11 @@ uint load_node_opacity(uint node) {
 }
 #endif
 
+// Whether the leaves accumulate the VOXGI_ATTRIBUTE_* sums `attribute_bits` names.
+bool accumulates(uint attribute_bits) {
+    return (push.attributes & attribute_bits) != 0u;
+}
+
 DispatchArgs groups_for(uint invocations) {
     return DispatchArgs((invocations + VOXGI_OCTREE_WORKGROUP_SIZE - 1u) / VOXGI_OCTREE_WORKGROUP_SIZE, 1u, 1u, 0u);
 }

@@ -30,10 +30,10 @@ void main() {
     }
     float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
     // Sums the leaves do not accumulate read as 0 (their arrays are placeholders).
-    bool emits = (push.attributes & VOXGI_ATTRIBUTE_EMISSION) != 0u;
-    vec3 albedo = (push.attributes & VOXGI_ATTRIBUTE_ALBEDO) == 0u
-                      ? vec3(0.0) : vec3(count_red.y, imageLoad(leaf_count_albedo_texels, int(word + 1u)).xy);
-    vec3 normal = (push.attributes & VOXGI_ATTRIBUTE_NORMAL) == 0u ? vec3(0.0) : RGB_SUMS(leaf_normal_texels, word);
+    bool emits = accumulates(VOXGI_ATTRIBUTE_EMISSION);
+    vec3 albedo = accumulates(VOXGI_ATTRIBUTE_ALBEDO)
+                      ? vec3(count_red.y, imageLoad(leaf_count_albedo_texels, int(word + 1u)).xy) : vec3(0.0);
+    vec3 normal = accumulates(VOXGI_ATTRIBUTE_NORMAL) ? RGB_SUMS(leaf_normal_texels, word) : vec3(0.0);
     vec3 emission = emits ? RGB_SUMS(leaf_emission_texels, word) : vec3(0.0);
     uint emitted = pack_rgba8(vec4(emission * scale, 1.0));
     push.nodes.at[node] = VOXGI_LEAF_OCCUPIED;

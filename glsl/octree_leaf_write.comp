@@ -37,10 +37,6 @@ void add_rgb(Uint64Array sums, uint word, uint packed) {
     atomicAdd(sums.at[word + 1u], uint64_t(channel(packed, 2u)));
 }
 
-bool accumulates(uint attribute_bits) {
-    return (push.attributes & attribute_bits) != 0u;
-}
-
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= state.fragment_count) {

@@ -323,15 +323,13 @@ impl BrickPool {
         let image = self
             .image(attribute)
             .ok_or_else(|| Error::InvalidArgument(format!("this pool has no {attribute:?} bricks")))?;
-        let e = image.extent;
-        Ok(BrickData { extent: [e.width, e.height, e.depth], texels: image.download()? })
+        BrickData::read(image)
     }
 
     /// The directional opacity bricks read back to the host (x, y, z in the first three
     /// channels): for tests.
     pub fn download_opacity(&self) -> Result<BrickData> {
-        let e = self.opacity.extent;
-        Ok(BrickData { extent: [e.width, e.height, e.depth], texels: self.opacity.download()? })
+        BrickData::read(&self.opacity)
     }
 }
 
@@ -361,6 +359,11 @@ pub struct BrickData {
 }
 
 impl BrickData {
+    fn read(image: &Image) -> Result<Self> {
+        let e = image.extent;
+        Ok(Self { extent: [e.width, e.height, e.depth], texels: image.download()? })
+    }
+
     /// Sample (i, j, k) in 0..3 of the brick of `node`.
     pub fn sample(&self, node: u32, [i, j, k]: [u32; 3]) -> [f32; 4] {
         let origin = brick_origin(node);
