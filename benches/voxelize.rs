@@ -5,7 +5,8 @@
 //! setting's error stands next to its cost. Writes target/voxgi-bench/voxelize.json.
 //!
 //! Every voxelizer path (`--voxelizers gs,compute,hybrid`; `hybrid` at its default split,
-//! `hybrid:N` split at N columns, to find the crossover) runs on each setting; "voxelize ms" is
+//! `hybrid:N` split at N columns and `hybrid:N:M` also shared above M, to find the crossovers)
+//! runs on each setting; "voxelize ms" is
 //! the sum of its voxelization passes without the clear (GPU timestamps, or host wall clock with
 //! each pass alone on a software device), and "vs gs" the geometry-shader path's time over it.
 //!

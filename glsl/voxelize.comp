@@ -3,9 +3,10 @@
 // VOXGI_VOXELIZE_TILE^2 pixel columns of its projected box (y, z; tiles past a triangle's box
 // return at once). Alone, it takes every triangle of a draw and the host dispatches enough tiles
 // for the draw's largest one; in the hybrid split it takes the small triangles that
-// triangle_split.comp listed, dispatched indirectly. It sets the triangle up as the geometry
-// shader does and visits its tile's columns with the same exact tests and writes as the
-// geometry-shader path's fragments (voxelize_surface.glsl). No rasteriser, so small triangles
+// triangle_split.comp listed, dispatched indirectly (the mid-sized ones go to
+// voxelize_shared.comp). It sets the triangle up as the geometry shader does and visits its
+// tile's columns with the same exact tests and writes as the geometry-shader path's fragments
+// (voxelize_surface.glsl). No rasteriser, so small triangles
 // cost a few columns, not a raster setup and a block of helper fragments each.
 #include "voxelize_common.glsl"
 #include "voxelize_surface.glsl"
@@ -20,36 +21,24 @@ void main() {
         if (triangle >= push.split_unit.small_count) {
             return;
         }
-        first = push.split_unit.small_triangles.at[triangle];
+        first = push.split_unit.compute_triangles.at[triangle];
     } else {
         if (triangle >= push.triangle_count) {
             return;
         }
         first = push.first_index + 3u * triangle;
     }
-    mat3 normal_to_world = mat3(push.normal_to_world[0].xyz, push.normal_to_world[1].xyz,
-                                push.normal_to_world[2].xyz);
-    vec3 grid_position[3];
-    vec3 normal[3];
-    vec2 uv[3];
-    for (uint i = 0u; i < 3u; ++i) {
-        vec3 position, model_normal;
-        load_vertex(draw_vertex(first + i), position, model_normal, uv[i]);
-        grid_position[i] = to_grid(position);
-        normal[i] = normal_to_world * model_normal;
-    }
     VoxelTriangle t;
-    if (!setup_triangle(grid_position, normal, uv, t)) {
+    if (!load_triangle(first, t)) {
         // Once per triangle, not per tile; in the hybrid split the split pass counts them.
         if (gl_GlobalInvocationID.yz == uvec2(0u) && push.split_side == 0u) {
             atomicAdd(stats.zero_area_triangles, 1u);
         }
         return;
     }
-    // Pixel squares [x, x + 1] that touch the box, within the grid; this invocation's tile.
-    ivec2 grid_last = ivec2(int(params.resolution) - 1);
-    ivec2 lo = clamp(ivec2(ceil(t.bounds.xy - 1.0)), ivec2(0), grid_last);
-    ivec2 hi = clamp(ivec2(floor(t.bounds.zw)), ivec2(0), grid_last);
+    // This invocation's tile of the pixel columns that touch the box.
+    ivec2 lo, hi;
+    column_range(t, lo, hi);
     ivec2 first_column = lo + ivec2(gl_GlobalInvocationID.yz) * int(VOXGI_VOXELIZE_TILE);
     if (any(greaterThan(first_column, hi))) {
         return;

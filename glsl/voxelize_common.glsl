@@ -17,10 +17,10 @@ struct VoxelizeParams {
 };
 
 // One unit of the hybrid split (a draw, or a slice of one past a dispatch's limit): the
-// indirect draw of its large triangles, the indirect dispatch of its small ones, and the two
-// lists they read. The host writes every field but the counts before each voxelization;
-// glsl/triangle_split.comp fills the lists and grows the counts. Twin of `SplitUnit` in
-// src/passes/triangle_split.rs.
+// indirect draw of its large triangles, the indirect dispatches of its small and shared ones,
+// and the lists they read. The host writes every field but the counts before each
+// voxelization; glsl/triangle_split.comp fills the lists and grows the counts. Twin of
+// `SplitUnit` in src/passes/triangle_split.rs.
 layout(buffer_reference, std430, buffer_reference_align = 8) buffer SplitUnit {
     uint large_index_count;   // VkDrawIndexedIndirectCommand: three per large triangle
     uint instance_count;
@@ -30,11 +30,22 @@ layout(buffer_reference, std430, buffer_reference_align = 8) buffer SplitUnit {
     uint small_groups;        // VkDispatchIndirectCommand: workgroups of small triangles
     uint small_tiles_y;       // column tiles per axis a small triangle can need
     uint small_tiles_z;
+    uint shared_groups;       // VkDispatchIndirectCommand: workgroups of shared triangles
+    uint shared_groups_y;     // 1
+    uint shared_groups_z;     // 1
     uint small_count;         // small triangles
-    uint pad0;
-    WritableIndexArray small_triangles;  // the unit's slice: each small triangle's first index
+    uint shared_count;        // shared triangles
+    uint slice_length;        // the unit's triangles: small ones fill its slice from the front,
+                              // shared ones from the back
+    // The unit's slice of the compute list: each small or shared triangle's first index.
+    WritableIndexArray compute_triangles;
     WritableIndexArray large_indices;    // the whole large list (bound as the index buffer)
 };
+
+// Where the hybrid split sends a triangle.
+const uint SPLIT_SMALL = 0u;   // one compute invocation
+const uint SPLIT_SHARED = 1u;  // VOXGI_SHARED_LANES compute invocations
+const uint SPLIT_LARGE = 2u;   // the geometry-shader path
 
 layout(push_constant) uniform VoxelizePush {
     vec4 model_to_grid[3];    // rows of the affine node transform followed by world-to-grid
@@ -46,7 +57,8 @@ layout(push_constant) uniform VoxelizePush {
     uint split_side;       // hybrid split and compute passes: triangles whose projected box is
                            // wider than this many columns are the geometry shader's, the rest
                            // compute's (listed by the split); 0: every triangle of the draw
-    uint pad0;
+    uint shared_side;      // hybrid split: of compute's triangles, those wider than this many
+                           // columns are shared among VOXGI_SHARED_LANES invocations
     SplitUnit split_unit;  // hybrid, split and compute passes: the unit recorded
 } push;
 
@@ -126,9 +138,12 @@ bool setup_triangle(vec3 grid_position[3], vec3 normal[3], vec2 uv[3], out Voxel
     return true;
 }
 
-// The hybrid split's decision (triangle_split.comp): whether `t`'s projected box is wider than
-// push.split_side columns, so that the geometry shader takes it.
-bool wider_than_split(VoxelTriangle t) {
+// The hybrid split's decision (triangle_split.comp) by the widest side of `t`'s projected box:
+// wider than push.split_side columns, the geometry shader's; else wider than push.shared_side,
+// shared among lanes; else one invocation's.
+uint split_class(VoxelTriangle t) {
     vec2 side = t.bounds.zw - t.bounds.xy;
-    return max(side.x, side.y) > float(push.split_side);
+    float widest = max(side.x, side.y);
+    return widest > float(push.split_side) ? SPLIT_LARGE
+                                           : (widest > float(push.shared_side) ? SPLIT_SHARED : SPLIT_SMALL);
 }

@@ -28,4 +28,28 @@ void load_vertex(uint vertex, out vec3 position, out vec3 normal, out vec2 uv) {
     uv = second.zw;
 }
 
+// The triangle at index position `first` of the current draw, set up in the grid as the
+// geometry shader sets it up; false for one of zero area (setup_triangle).
+bool load_triangle(uint first, out VoxelTriangle t) {
+    mat3 normal_to_world = mat3(push.normal_to_world[0].xyz, push.normal_to_world[1].xyz,
+                                push.normal_to_world[2].xyz);
+    vec3 grid_position[3];
+    vec3 normal[3];
+    vec2 uv[3];
+    for (uint i = 0u; i < 3u; ++i) {
+        vec3 position, model_normal;
+        load_vertex(draw_vertex(first + i), position, model_normal, uv[i]);
+        grid_position[i] = to_grid(position);
+        normal[i] = normal_to_world * model_normal;
+    }
+    return setup_triangle(grid_position, normal, uv, t);
+}
+
+// The pixel squares [x, x + 1]² within the grid that touch `t`'s projected box: lo to hi.
+void column_range(VoxelTriangle t, out ivec2 lo, out ivec2 hi) {
+    ivec2 grid_last = ivec2(int(params.resolution) - 1);
+    lo = clamp(ivec2(ceil(t.bounds.xy - 1.0)), ivec2(0), grid_last);
+    hi = clamp(ivec2(floor(t.bounds.zw)), ivec2(0), grid_last);
+}
+
 #endif

@@ -57,6 +57,21 @@ pub const VOXELIZE_GROUP_SIZE: u32 = 64;
 /// stay two orders of magnitude below that; a real GPU balances its work better that way too.
 pub const VOXELIZE_TILE: u32 = 8;
 
+/// Invocations that share one mid-sized triangle of the hybrid split, each taking every
+/// SHARED_LANES-th pixel column of its box: llvmpipe's 256-bit vectors hold 8 lanes of 32 bits,
+/// so one vector walks one triangle instead of waiting on the largest of 8 (a GPU's subgroup
+/// takes several triangles side by side).
+pub const SHARED_LANES: u32 = 8;
+
+/// The widest triangle, in pixel columns, the hybrid split shares among SHARED_LANES lanes: its
+/// (64 + 2)² columns make 545 per lane and, with MAX_COLUMN_VOXELS depth steps each, a few
+/// thousand loop iterations, far from the 65,535 after which llvmpipe ends a shader loop.
+pub const MAX_SHARED_SIDE: u32 = 64;
+const _: () = assert!(
+    (MAX_SHARED_SIDE + 2) * (MAX_SHARED_SIDE + 2) / SHARED_LANES * (MAX_COLUMN_VOXELS + 1) < 65_535
+        && VOXELIZE_GROUP_SIZE % SHARED_LANES == 0
+);
+
 /// A scene vertex as the compute voxelizer reads it: position, normal and uv, 8 floats
 /// (`scene::Vertex`, checked at compile time).
 pub const VERTEX_FLOATS: u32 = 8;
@@ -231,6 +246,7 @@ pub fn glsl_header() -> String {
         ("FRAGMENT_POSITION_BITS", FRAGMENT_POSITION_BITS),
         ("VERTEX_FLOATS", VERTEX_FLOATS),
         ("VOXELIZE_TILE", VOXELIZE_TILE),
+        ("SHARED_LANES", SHARED_LANES),
         ("OCTREE_WORKGROUP_SIZE", OCTREE_WORKGROUP_SIZE),
         ("OCTREE_MAX_LEVELS", OCTREE_MAX_LEVELS),
         ("NODE_FLAG", NODE_FLAG),

@@ -181,7 +181,7 @@ fn all_voxelizer_paths_build_the_same_octree() {
             .collect()
     };
     let rasterised = build_on(VoxelPath::GeometryShader);
-    for path in [VoxelPath::Compute, VoxelPath::Hybrid { split_side: 4 }] {
+    for path in [VoxelPath::Compute, VoxelPath::Hybrid { split_side: 4, shared_side: 1 }] {
         let other = build_on(path);
         assert_eq!(rasterised.fragment_count, other.fragment_count, "{path:?}: one fragment per voxel and triangle");
         assert_eq!(cells(&rasterised.octree), cells(&other.octree), "{path:?}: every level's cells and values");

@@ -171,10 +171,11 @@ fn sponza_voxel_sets_agree_on_every_path() {
 }
 
 /// The hybrid split sends every triangle one way: rasterised are exactly those whose box,
-/// projected along the dominant axis of the normal, is wider than the split; the others are
-/// computed; degenerate ones go neither way. Triangles close to either decision are left out
-/// of the scene, so the f64 expectation is unambiguous. One grid is voxelized at several
-/// splits in turn, so the lists must also start afresh each time.
+/// projected along the dominant axis of the normal, is wider than the split side; shared among
+/// lanes those wider than the shared side but not the split; the others computed one per
+/// invocation; degenerate ones go no way. Triangles close to any decision are left out of the
+/// scene, so the f64 expectation is unambiguous. One grid is voxelized at several splits in
+/// turn, so the lists must also start afresh each time.
 #[test]
 fn hybrid_split_sends_each_triangle_one_way() {
     use voxgi::passes::triangle_split::SplitCounts;
@@ -182,7 +183,8 @@ fn hybrid_split_sends_each_triangle_one_way() {
     use voxgi::scene::GpuScene;
     use voxgi::vk::Profiler;
 
-    let splits = [1u32, 4, 9];
+    // (split side, shared side, which of large, shared and small occur).
+    let splits = [(1u32, 0u32, [true, true, false]), (9, 4, [true; 3]), (4, 4, [true, false, true])];
     let ctx = context();
     let mut rng = Rng::new(0x5b17);
     let n = 64;
@@ -199,7 +201,7 @@ fn hybrid_split_sends_each_triangle_one_way() {
         let side = hi - lo;
         let plane: Vec<f64> = (0..3).filter(|&i| i != axes[0]).map(|i| side[i]).collect();
         let width = plane[0].max(plane[1]);
-        splits.iter().all(|&s| (width - f64::from(s)).abs() > 1e-3).then_some(width)
+        splits.iter().flat_map(|&(a, b, _)| [a, b]).all(|s| (width - f64::from(s)).abs() > 1e-3).then_some(width)
     };
     let mut triangles = Vec::new();
     let mut widths = Vec::new();
@@ -223,16 +225,33 @@ fn hybrid_split_sends_each_triangle_one_way() {
         .expect("voxel grid");
     assert_eq!(target.read_split_counts().expect("no split yet"), None);
     let mut profiler = Profiler::new(gpu).expect("profiler");
-    for split_side in splits {
-        let path = VoxelPath::Hybrid { split_side };
+    for (split_side, shared_side, kinds) in splits {
+        let path = VoxelPath::Hybrid { split_side, shared_side };
         voxgi::vk::record_and_wait(gpu, &mut profiler, |list| voxelizer.record_path(list, &gpu_scene, &target, path))
             .expect("voxelization");
-        let large = widths.iter().filter(|&&w| w > f64::from(split_side)).count() as u64;
-        let expected = SplitCounts { large, small: widths.len() as u64 - large };
-        assert!(expected.large > 0 && expected.small > 0, "split {split_side}: both ways are exercised");
-        assert_eq!(target.read_split_counts().expect("counts"), Some(expected), "split at {split_side} columns");
+        let count = |keep: &dyn Fn(f64) -> bool| widths.iter().filter(|&&w| keep(w)).count() as u64;
+        let (split, shared) = (f64::from(split_side), f64::from(shared_side));
+        let expected = SplitCounts {
+            large: count(&|w| w > split),
+            shared: count(&|w| w > shared && w <= split),
+            small: count(&|w| w <= shared && w <= split),
+        };
+        assert_eq!([expected.large, expected.shared, expected.small].map(|k| k > 0), kinds, "{path:?}: {expected:?}");
+        assert_eq!(target.read_split_counts().expect("counts"), Some(expected), "{path:?}");
         assert_eq!(target.read_stats().expect("stats").zero_area_triangles, 1);
     }
     assert!(target.split_bytes() >= 16 * triangles.len() as u64);
+    // Sides the split cannot take are refused with the limit named, before anything runs.
+    let max = voxgi::gpu_constants::MAX_SHARED_SIDE;
+    for (path, limit) in [
+        (VoxelPath::Hybrid { split_side: 0, shared_side: 0 }, "at least 1 column".to_owned()),
+        (VoxelPath::Hybrid { split_side: max + 1, shared_side: 4 }, format!("at most {max} columns")),
+    ] {
+        let error = voxgi::vk::record_and_wait(gpu, &mut profiler, |list| {
+            voxelizer.record_path(list, &gpu_scene, &target, path)
+        })
+        .expect_err("refused");
+        assert!(error.to_string().contains(&limit), "{path:?}: {error}");
+    }
     assert_no_validation_errors(&ctx);
 }

@@ -55,7 +55,8 @@ pub fn write_report(name: &str, report: &serde_json::Value) -> anyhow::Result<()
 }
 
 /// The voxelizer paths `--voxelizers` names (default `default`): `gs`, `compute`, `hybrid` (its
-/// default split) or `hybrid:N` (split at N columns), each with its name.
+/// default split), `hybrid:N` (split at N columns, the default shared side) or `hybrid:N:M`
+/// (split at N, shared above M columns), each with its name.
 pub fn voxel_paths(default: &str) -> anyhow::Result<Vec<(String, VoxelPath)>> {
     argument("--voxelizers", default)
         .split(',')
@@ -63,10 +64,23 @@ pub fn voxel_paths(default: &str) -> anyhow::Result<Vec<(String, VoxelPath)>> {
             "gs" => Ok((name.to_owned(), VoxelPath::GeometryShader)),
             "compute" => Ok((name.to_owned(), VoxelPath::Compute)),
             "hybrid" => Ok((name.to_owned(), VoxelPath::default())),
-            other => match other.strip_prefix("hybrid:").map(str::parse::<u32>) {
-                Some(Ok(split_side)) if split_side > 0 => Ok((other.to_owned(), VoxelPath::Hybrid { split_side })),
-                _ => Err(anyhow::anyhow!("--voxelizers {other}: expected gs, compute, hybrid or hybrid:N (N >= 1)")),
-            },
+            other => {
+                let sides: Option<Vec<u32>> = other
+                    .strip_prefix("hybrid:")
+                    .and_then(|sides| sides.split(':').map(str::parse::<u32>).collect::<Result<_, _>>().ok());
+                match sides.as_deref() {
+                    Some(&[split_side]) if split_side > 0 => Ok((
+                        other.to_owned(),
+                        VoxelPath::Hybrid { split_side, shared_side: VoxelPath::DEFAULT_SHARED_SIDE },
+                    )),
+                    Some(&[split_side, shared_side]) if split_side > 0 => {
+                        Ok((other.to_owned(), VoxelPath::Hybrid { split_side, shared_side }))
+                    }
+                    _ => Err(anyhow::anyhow!(
+                        "--voxelizers {other}: expected gs, compute, hybrid, hybrid:N or hybrid:N:M (N >= 1)"
+                    )),
+                }
+            }
         })
         .collect()
 }

@@ -1,8 +1,9 @@
 //! The hybrid voxelizer's split (glsl/triangle_split.comp): for every draw, a GPU pass sorts the
-//! triangles by their projected size and compacts them into two lists, the large ones' indices
-//! for an indirect draw through the geometry-shader path and the small ones' positions for an
-//! indirect dispatch of the compute path. Neither path then touches a triangle of the other, and
-//! the counts never return to the host.
+//! triangles by their projected size and compacts them into lists: the large ones' indices for
+//! an indirect draw through the geometry-shader path, and the small and the mid-sized (shared)
+//! ones' positions for two indirect dispatches of the compute path, one invocation per small
+//! triangle and [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) per shared one. No path
+//! then touches another's triangle, and the counts never return to the host.
 
 use std::sync::Arc;
 
@@ -14,8 +15,9 @@ use crate::gpu_constants::{VOXELIZE_GROUP_SIZE, VOXELIZE_TILE};
 use crate::scene::{DrawCommand, GpuScene};
 use crate::vk::{Buffer, Gpu};
 
-/// One unit of the split: the indirect draw of its large triangles, the indirect dispatch of its
-/// small ones, and the lists they read. Twin of `SplitUnit` in glsl/voxelize_common.glsl.
+/// One unit of the split: the indirect draw of its large triangles, the indirect dispatches of
+/// its small and shared ones, and the lists they read. Twin of `SplitUnit` in
+/// glsl/voxelize_common.glsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SplitUnit {
@@ -35,27 +37,42 @@ pub struct SplitUnit {
     pub small_tiles_y: u32,
     /// As `small_tiles_y`.
     pub small_tiles_z: u32,
+    /// `VkDispatchIndirectCommand::x`: workgroups of shared triangles,
+    /// [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) invocations each (grown on the GPU).
+    pub shared_groups: u32,
+    /// Always 1.
+    pub shared_groups_y: u32,
+    /// Always 1.
+    pub shared_groups_z: u32,
     /// Small triangles listed (grown on the GPU).
     pub small_count: u32,
-    /// Padding to the GLSL twin's layout.
-    pub pad0: u32,
-    /// Device address of the unit's slice of the small list: each triangle's first index.
-    pub small_triangles: u64,
+    /// Shared triangles listed (grown on the GPU).
+    pub shared_count: u32,
+    /// The unit's triangles, the length of its slice of the compute list.
+    pub slice_length: u32,
+    /// Device address of the unit's slice of the compute list: each small triangle's first
+    /// index from the front, each shared one's from the back.
+    pub compute_triangles: u64,
     /// Device address of the whole large list.
     pub large_indices: u64,
 }
 
-/// How the last voxelization split the scene's triangles (degenerate ones go neither way).
+/// How the last voxelization split the scene's triangles (degenerate ones go no way).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SplitCounts {
     /// Triangles wider than the split, rasterised.
     pub large: u64,
-    /// The others, computed.
+    /// Triangles wider than the shared side but not the split, computed by
+    /// [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) invocations each.
+    pub shared: u64,
+    /// The others, computed by one invocation each.
     pub small: u64,
 }
 
-/// Byte offset of a unit's dispatch command within its [`SplitUnit`].
-const DISPATCH_OFFSET: u64 = std::mem::offset_of!(SplitUnit, small_groups) as u64;
+/// Byte offset of a unit's small-triangle dispatch command within its [`SplitUnit`].
+const SMALL_DISPATCH_OFFSET: u64 = std::mem::offset_of!(SplitUnit, small_groups) as u64;
+/// Byte offset of a unit's shared-triangle dispatch command within its [`SplitUnit`].
+const SHARED_DISPATCH_OFFSET: u64 = std::mem::offset_of!(SplitUnit, shared_groups) as u64;
 
 /// `vkCmdUpdateBuffer` copies at most this many bytes per call.
 const MAX_UPDATE_BYTES: usize = 65_536;
@@ -99,11 +116,11 @@ pub(crate) fn dispatch_units(gpu: &Gpu, draws: &[DrawCommand]) -> Result<Vec<Uni
 }
 
 /// The lists and indirect commands of the hybrid split for one scene, reused by every
-/// voxelization through that path: 16 bytes per triangle and 56 per unit.
+/// voxelization through that path: 16 bytes per triangle and 72 per unit.
 pub struct TriangleSplit {
     units: Vec<Unit>,
     unit_buffer: Buffer,
-    small_triangles: Buffer,
+    compute_triangles: Buffer,
     large_indices: Buffer,
 }
 
@@ -125,7 +142,7 @@ impl TriangleSplit {
                 | vk::BufferUsageFlags::TRANSFER_SRC,
             MemoryLocation::GpuOnly,
         )?;
-        let small_triangles = Buffer::device_array(gpu, "voxelize small triangles", 4 * triangles)?;
+        let compute_triangles = Buffer::device_array(gpu, "voxelize computed triangles", 4 * triangles)?;
         let large_bytes = 12 * triangles;
         gpu.check_buffer_size("voxelize large triangle indices in bytes", large_bytes)?;
         let large_indices = Buffer::new(
@@ -137,7 +154,7 @@ impl TriangleSplit {
                 | vk::BufferUsageFlags::INDEX_BUFFER,
             MemoryLocation::GpuOnly,
         )?;
-        Ok(Self { units, unit_buffer, small_triangles, large_indices })
+        Ok(Self { units, unit_buffer, compute_triangles, large_indices })
     }
 
     /// The units, in the order of the scene's draws.
@@ -150,9 +167,9 @@ impl TriangleSplit {
         &self.unit_buffer
     }
 
-    /// The small triangles' list.
-    pub fn small_triangles(&self) -> &Buffer {
-        &self.small_triangles
+    /// The small and shared triangles' list.
+    pub fn compute_triangles(&self) -> &Buffer {
+        &self.compute_triangles
     }
 
     /// The large triangles' indices (the index buffer of the indirect draws).
@@ -165,13 +182,14 @@ impl TriangleSplit {
         let units = self.unit_buffer.download::<SplitUnit>()?;
         Ok(units.iter().take(self.units.len()).fold(SplitCounts::default(), |counts, unit| SplitCounts {
             large: counts.large + u64::from(unit.large_index_count / 3),
+            shared: counts.shared + u64::from(unit.shared_count),
             small: counts.small + u64::from(unit.small_count),
         }))
     }
 
     /// GPU memory the split holds.
     pub fn bytes(&self) -> u64 {
-        self.unit_buffer.size + self.small_triangles.size + self.large_indices.size
+        self.unit_buffer.size + self.compute_triangles.size + self.large_indices.size
     }
 
     /// Byte offset of unit `unit`'s indirect draw command.
@@ -179,9 +197,14 @@ impl TriangleSplit {
         (unit * size_of::<SplitUnit>()) as u64
     }
 
-    /// Byte offset of unit `unit`'s indirect dispatch command.
-    pub(crate) fn dispatch_offset(unit: usize) -> u64 {
-        Self::draw_offset(unit) + DISPATCH_OFFSET
+    /// Byte offset of unit `unit`'s indirect dispatch command of small triangles.
+    pub(crate) fn small_dispatch_offset(unit: usize) -> u64 {
+        Self::draw_offset(unit) + SMALL_DISPATCH_OFFSET
+    }
+
+    /// Byte offset of unit `unit`'s indirect dispatch command of shared triangles.
+    pub(crate) fn shared_dispatch_offset(unit: usize) -> u64 {
+        Self::draw_offset(unit) + SHARED_DISPATCH_OFFSET
     }
 
     /// Device address of unit `unit`.
@@ -190,12 +213,12 @@ impl TriangleSplit {
     }
 
     /// The units as the split pass starts from: empty lists, and the fixed fields of the
-    /// commands for triangles of at most `split_side` columns.
-    fn reset_units(&self, scene: &GpuScene, split_side: u32) -> Result<Vec<SplitUnit>> {
-        let small = self.small_triangles.device_address()?;
+    /// commands, for small triangles of at most `small_side` columns.
+    fn reset_units(&self, scene: &GpuScene, small_side: u32) -> Result<Vec<SplitUnit>> {
+        let computed = self.compute_triangles.device_address()?;
         let large = self.large_indices.device_address()?;
         // A box of s columns touches at most s + 2 pixel squares per axis.
-        let tiles = (split_side + 2).div_ceil(VOXELIZE_TILE);
+        let tiles = (small_side + 2).div_ceil(VOXELIZE_TILE);
         self.units
             .iter()
             .map(|unit| {
@@ -208,7 +231,10 @@ impl TriangleSplit {
                     vertex_offset: draw.vertex_offset,
                     small_tiles_y: tiles,
                     small_tiles_z: tiles,
-                    small_triangles: small + 4 * u64::from(unit.first_triangle),
+                    shared_groups_y: 1,
+                    shared_groups_z: 1,
+                    slice_length: unit.triangles,
+                    compute_triangles: computed + 4 * u64::from(unit.first_triangle),
                     large_indices: large,
                     ..Default::default()
                 })
@@ -222,9 +248,9 @@ impl TriangleSplit {
         gpu: &Gpu,
         cmd: vk::CommandBuffer,
         scene: &GpuScene,
-        split_side: u32,
+        small_side: u32,
     ) -> Result<()> {
-        let units = self.reset_units(scene, split_side)?;
+        let units = self.reset_units(scene, small_side)?;
         let bytes: &[u8] = bytemuck::cast_slice(&units);
         let chunk = MAX_UPDATE_BYTES / size_of::<SplitUnit>() * size_of::<SplitUnit>();
         for (i, part) in bytes.chunks(chunk).enumerate() {

@@ -9,8 +9,8 @@ use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result, VkResultExt};
 use crate::gpu_constants::{
-    ATTRIBUTE_ALBEDO, ATTRIBUTE_EMISSION, ATTRIBUTE_NORMAL, FRAGMENT_POSITION_BITS, MODE_CONSERVATIVE, MODE_THIN,
-    OCCUPANCY_BITS_PER_WORD, OUTPUT_DENSE, OUTPUT_DENSE_RUNNING_MEAN, OUTPUT_FRAGMENTS, VOXELIZE_GROUP_SIZE,
+    ATTRIBUTE_ALBEDO, ATTRIBUTE_EMISSION, ATTRIBUTE_NORMAL, FRAGMENT_POSITION_BITS, MAX_SHARED_SIDE, MODE_CONSERVATIVE,
+    MODE_THIN, OCCUPANCY_BITS_PER_WORD, OUTPUT_DENSE, OUTPUT_DENSE_RUNNING_MEAN, OUTPUT_FRAGMENTS, VOXELIZE_GROUP_SIZE,
     VOXELIZE_TILE,
 };
 use crate::grid::Grid;
@@ -169,8 +169,9 @@ pub struct VoxelizePush {
     /// columns are the geometry shader's, the others compute's (read from the split's list);
     /// 0: every triangle of the draw.
     pub split_side: u32,
-    /// Padding to the GLSL twin's layout.
-    pub pad0: u32,
+    /// Hybrid split: of compute's triangles, those wider than this many columns are shared
+    /// among [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) invocations.
+    pub shared_side: u32,
     /// Hybrid, split and compute passes: device address of the unit recorded (a
     /// [`SplitUnit`]).
     pub split_unit: u64,
@@ -216,6 +217,7 @@ pub struct Voxelizer {
     pipeline: vk::Pipeline,
     layout: vk::PipelineLayout,
     compute_pipeline: vk::Pipeline,
+    shared_pipeline: vk::Pipeline,
     split_pipeline: vk::Pipeline,
     compute_layout: vk::PipelineLayout,
     grid_set_layout: vk::DescriptorSetLayout,
@@ -235,24 +237,75 @@ pub enum VoxelPath {
     Compute,
     /// Both, split by each triangle's projected size: a GPU pass lists the triangles whose
     /// projected box is wider than `split_side` columns for an indirect draw through the
-    /// rasteriser and the others for an indirect dispatch of the compute path
-    /// ([`TriangleSplit`], allocated with the grid's first hybrid voxelization).
+    /// rasteriser, those wider than `shared_side` (but not `split_side`) for an indirect
+    /// dispatch of [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) compute invocations
+    /// each, and the others for one of one invocation each ([`TriangleSplit`], allocated with
+    /// the grid's first hybrid voxelization).
     Hybrid {
-        /// The split, in pixel columns (at least 1).
+        /// Wider triangles are rasterised, in pixel columns (at least 1; at most
+        /// [`MAX_SHARED_SIDE`] while `shared_side` is below it).
         split_side: u32,
+        /// Wider triangles, up to `split_side`, are shared among lanes; at `split_side` or
+        /// above, none are.
+        shared_side: u32,
     },
 }
 
 impl VoxelPath {
-    /// The default split for [`VoxelPath::Hybrid`]: the fastest of 1, 2, 4, 8, 16 and 64
-    /// columns for Sponza at 256³, and of 2, 4 and 8 at 64³, 128³ and 256³, on lavapipe (the
-    /// README's voxelizer table).
-    pub const DEFAULT_SPLIT_SIDE: u32 = 4;
+    /// The default split for [`VoxelPath::Hybrid`]: of 8, 16, 32 and 64 columns with the
+    /// default shared side, and 4 with none shared, the fastest for Sponza at 256³ on lavapipe
+    /// (64 within the noise; the README's voxelizer section).
+    pub const DEFAULT_SPLIT_SIDE: u32 = 32;
+    /// The default shared side for [`VoxelPath::Hybrid`]: of 2, 3, 4, 6 and 8 columns at the
+    /// default split, one of the four fastest for Sponza at 256³ on lavapipe, which lie within
+    /// the noise (at 8 each small triangle needs 2 × 2 tiles and the compute pass doubles).
+    pub const DEFAULT_SHARED_SIDE: u32 = 3;
 }
 
 impl Default for VoxelPath {
     fn default() -> Self {
-        VoxelPath::Hybrid { split_side: VoxelPath::DEFAULT_SPLIT_SIDE }
+        VoxelPath::Hybrid { split_side: VoxelPath::DEFAULT_SPLIT_SIDE, shared_side: VoxelPath::DEFAULT_SHARED_SIDE }
+    }
+}
+
+/// Which of the split's compute lists a dispatch takes.
+#[derive(Clone, Copy, Debug)]
+enum ComputeList {
+    /// One invocation per triangle.
+    Small,
+    /// SHARED_LANES invocations per triangle.
+    Shared,
+}
+
+/// The sides of a validated hybrid split.
+#[derive(Clone, Copy, Debug)]
+struct SplitSides {
+    split: u32,
+    shared: u32,
+}
+
+impl SplitSides {
+    fn new(split: u32, shared: u32) -> Result<Self> {
+        if split == 0 {
+            return Err(Error::InvalidArgument("the hybrid split needs a side of at least 1 column".into()));
+        }
+        if shared < split && split > MAX_SHARED_SIDE {
+            return Err(Error::InvalidArgument(format!(
+                "the hybrid split shares triangles of at most {MAX_SHARED_SIDE} columns among lanes: a split side \
+                 of {split} columns needs a shared side of at least {split} (none shared), not {shared}"
+            )));
+        }
+        Ok(Self { split, shared })
+    }
+
+    /// The widest small triangle, in columns.
+    fn small(self) -> u32 {
+        self.split.min(self.shared)
+    }
+
+    /// Whether some triangles can be shared.
+    fn shares(self) -> bool {
+        self.shared < self.split
     }
 }
 
@@ -350,6 +403,7 @@ impl Voxelizer {
             pipeline: vk::Pipeline::null(),
             layout,
             compute_pipeline: vk::Pipeline::null(),
+            shared_pipeline: vk::Pipeline::null(),
             split_pipeline: vk::Pipeline::null(),
             compute_layout,
             grid_set_layout,
@@ -357,6 +411,7 @@ impl Voxelizer {
         };
         voxelizer.pipeline = voxelizer.create_pipeline()?;
         voxelizer.compute_pipeline = compute_pipeline(device, compute_layout, shaders::VOXELIZE_COMP)?;
+        voxelizer.shared_pipeline = compute_pipeline(device, compute_layout, shaders::VOXELIZE_SHARED_COMP)?;
         voxelizer.split_pipeline = compute_pipeline(device, compute_layout, shaders::TRIANGLE_SPLIT_COMP)?;
         Ok(voxelizer)
     }
@@ -401,10 +456,9 @@ impl Voxelizer {
             ));
         }
         let split = match path {
-            VoxelPath::Hybrid { split_side: 0 } => {
-                return Err(Error::InvalidArgument("the hybrid split needs a side of at least 1 column".into()));
+            VoxelPath::Hybrid { split_side, shared_side } => {
+                Some((target.triangle_split(scene)?, SplitSides::new(split_side, shared_side)?))
             }
-            VoxelPath::Hybrid { split_side } => Some((target.triangle_split(scene)?, split_side)),
             VoxelPath::GeometryShader | VoxelPath::Compute => None,
         };
         let cleared: Vec<Use> = target
@@ -415,7 +469,7 @@ impl Voxelizer {
             .collect();
         list.pass("voxelize: clear", &cleared, |cmd| {
             target.record_clear(cmd);
-            split.map_or(Ok(()), |(split, side)| split.record_reset(&self.gpu, cmd, scene, side))
+            split.map_or(Ok(()), |(split, sides)| split.record_reset(&self.gpu, cmd, scene, sides.small()))
         })?;
         let written = |access: Access| -> Vec<Use> {
             target
@@ -425,7 +479,7 @@ impl Voxelizer {
                 .chain(target.fragments.iter().map(|fragments| Use::buffer(&fragments.buffer, access)))
                 .collect()
         };
-        let Some((split, split_side)) = split else {
+        let Some((split, sides)) = split else {
             if path == VoxelPath::GeometryShader {
                 list.pass("voxelize: rasterize", &written(Access::GraphicsWrite), |cmd| {
                     self.record_draws(cmd, scene, target, None)
@@ -440,26 +494,29 @@ impl Voxelizer {
         let units = split.unit_buffer();
         let split_uses = [
             Use::buffer(units, Access::ComputeWrite),
-            Use::buffer(split.small_triangles(), Access::ComputeWrite),
+            Use::buffer(split.compute_triangles(), Access::ComputeWrite),
             Use::buffer(split.large_indices(), Access::ComputeWrite),
             Use::buffer(&target.stats, Access::ComputeWrite),
         ];
-        list.pass("voxelize: split triangles", &split_uses, |cmd| {
-            self.record_split(cmd, scene, target, split, split_side)
-        })?;
+        list.pass("voxelize: split triangles", &split_uses, |cmd| self.record_split(cmd, scene, target, split, sides))?;
         let mut large_uses = written(Access::GraphicsWrite);
         large_uses
             .extend([Use::buffer(units, Access::IndirectArgs), Use::buffer(split.large_indices(), Access::IndexRead)]);
         list.pass("voxelize: rasterize large", &large_uses, |cmd| self.record_draws(cmd, scene, target, Some(split)))?;
-        let mut small_uses = written(Access::ComputeWrite);
-        small_uses.extend([
+        let mut computed_uses = written(Access::ComputeWrite);
+        computed_uses.extend([
             Use::buffer(units, Access::IndirectArgs),
             Use::buffer(units, Access::ComputeRead),
-            Use::buffer(split.small_triangles(), Access::ComputeRead),
+            Use::buffer(split.compute_triangles(), Access::ComputeRead),
         ]);
-        list.pass("voxelize: compute small", &small_uses, |cmd| {
-            self.record_dispatches(cmd, scene, target, Some((split, split_side)))
+        list.pass("voxelize: compute small", &computed_uses, |cmd| {
+            self.record_dispatches(cmd, scene, target, Some((split, sides, ComputeList::Small)))
         })?;
+        if sides.shares() {
+            list.pass("voxelize: compute shared", &computed_uses, |cmd| {
+                self.record_dispatches(cmd, scene, target, Some((split, sides, ComputeList::Shared)))
+            })?;
+        }
         Ok(())
     }
 
@@ -482,7 +539,7 @@ impl Voxelizer {
         scene: &GpuScene,
         target: &VoxelGrid,
         split: &TriangleSplit,
-        split_side: u32,
+        sides: SplitSides,
     ) -> Result<()> {
         let device = &self.gpu.device;
         self.bind_compute(cmd, self.split_pipeline, target);
@@ -490,7 +547,8 @@ impl Voxelizer {
             let push = VoxelizePush {
                 first_index: unit.first_index,
                 triangle_count: unit.triangles,
-                split_side,
+                split_side: sides.split,
+                shared_side: sides.shared,
                 split_unit: split.unit_address(index)?,
                 ..VoxelizePush::for_draw(&target.grid, &scene.draws[unit.draw])?
             };
@@ -506,17 +564,21 @@ impl Voxelizer {
 
     /// The compute path (glsl/voxelize.comp): alone, one dispatch per draw and invocation per
     /// triangle and column tile; in the split, one indirect dispatch of each unit's small
-    /// triangles.
+    /// triangles, or (glsl/voxelize_shared.comp) of its shared ones.
     fn record_dispatches(
         &self,
         cmd: vk::CommandBuffer,
         scene: &GpuScene,
         target: &VoxelGrid,
-        split: Option<(&TriangleSplit, u32)>,
+        split: Option<(&TriangleSplit, SplitSides, ComputeList)>,
     ) -> Result<()> {
         let device = &self.gpu.device;
         let bind_point = vk::PipelineBindPoint::COMPUTE;
-        self.bind_compute(cmd, self.compute_pipeline, target);
+        let pipeline = match split {
+            Some((_, _, ComputeList::Shared)) => self.shared_pipeline,
+            _ => self.compute_pipeline,
+        };
+        self.bind_compute(cmd, pipeline, target);
         let bind_material = |material: u32| -> Result<()> {
             let material_set = target.material_set(material)?;
             // SAFETY: the pipeline is bound; the material set matches set 1 of the layout.
@@ -530,16 +592,23 @@ impl Voxelizer {
                 device.cmd_push_constants(cmd, self.compute_layout, stages, 0, bytemuck::bytes_of(push));
             }
         };
-        if let Some((split, split_side)) = split {
+        if let Some((split, sides, list)) = split {
             for (index, unit) in split.units().iter().enumerate() {
                 let draw = &scene.draws[unit.draw];
                 bind_material(draw.material)?;
                 let split_unit = split.unit_address(index)?;
-                push_constants(&VoxelizePush { split_side, split_unit, ..VoxelizePush::for_draw(&target.grid, draw)? });
-                // SAFETY: the unit buffer has INDIRECT_BUFFER usage and holds the command.
-                unsafe {
-                    device.cmd_dispatch_indirect(cmd, split.unit_buffer().raw, TriangleSplit::dispatch_offset(index))
+                push_constants(&VoxelizePush {
+                    split_side: sides.split,
+                    shared_side: sides.shared,
+                    split_unit,
+                    ..VoxelizePush::for_draw(&target.grid, draw)?
+                });
+                let offset = match list {
+                    ComputeList::Small => TriangleSplit::small_dispatch_offset(index),
+                    ComputeList::Shared => TriangleSplit::shared_dispatch_offset(index),
                 };
+                // SAFETY: the unit buffer has INDIRECT_BUFFER usage and holds the command.
+                unsafe { device.cmd_dispatch_indirect(cmd, split.unit_buffer().raw, offset) };
             }
             return Ok(());
         }
@@ -645,6 +714,7 @@ impl Drop for Voxelizer {
             device.destroy_pipeline(self.pipeline, None);
             device.destroy_pipeline_layout(self.layout, None);
             device.destroy_pipeline(self.compute_pipeline, None);
+            device.destroy_pipeline(self.shared_pipeline, None);
             device.destroy_pipeline(self.split_pipeline, None);
             device.destroy_pipeline_layout(self.compute_layout, None);
             device.destroy_descriptor_set_layout(self.grid_set_layout, None);

@@ -60,7 +60,9 @@ pub fn voxelize(
     attributes: Attributes,
 ) -> (VoxelData, Vec<PassTiming>) {
     let (rasterised, timings) = voxelize_on(ctx, scene, grid, mode, attributes, VoxelPath::GeometryShader);
-    for path in [VoxelPath::Compute, VoxelPath::Hybrid { split_side: 1 }, VoxelPath::default()] {
+    // Every path: compute alone; a split that shares every triangle it computes (at most a
+    // column wide) and rasterises the rest; the default split, with all three kinds.
+    for path in [VoxelPath::Compute, VoxelPath::Hybrid { split_side: 1, shared_side: 0 }, VoxelPath::default()] {
         let (other, _) = voxelize_on(ctx, scene, grid, mode, attributes, path);
         assert_same_voxels(&rasterised, &other, &format!("{} through {path:?}", scene.name));
     }

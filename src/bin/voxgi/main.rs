@@ -62,19 +62,33 @@ enum Voxelizer {
     Gs,
     /// One compute invocation per triangle and tile of columns.
     Compute,
-    /// Large triangles rasterised, small ones computed (see --split-side).
+    /// Large triangles rasterised, mid-sized and small ones computed (see --split-side and
+    /// --shared-side).
     Hybrid,
 }
 
 impl Voxelizer {
-    fn path(self, split_side: u32) -> voxgi::passes::voxelize::VoxelPath {
+    fn path(self, sides: SplitArgs) -> voxgi::passes::voxelize::VoxelPath {
         use voxgi::passes::voxelize::VoxelPath;
         match self {
             Voxelizer::Gs => VoxelPath::GeometryShader,
             Voxelizer::Compute => VoxelPath::Compute,
-            Voxelizer::Hybrid => VoxelPath::Hybrid { split_side },
+            Voxelizer::Hybrid => VoxelPath::Hybrid { split_side: sides.split_side, shared_side: sides.shared_side },
         }
     }
+}
+
+/// The hybrid voxelizer's split (`--split-side`, `--shared-side`).
+#[derive(Clone, Copy, clap::Args)]
+struct SplitArgs {
+    /// With --voxelizer hybrid: triangles whose projected box is wider than this many voxel
+    /// columns are rasterised, the others computed.
+    #[arg(long, default_value_t = voxgi::passes::voxelize::VoxelPath::DEFAULT_SPLIT_SIDE)]
+    split_side: u32,
+    /// With --voxelizer hybrid: computed triangles wider than this many voxel columns are
+    /// shared among several compute invocations, the others take one each.
+    #[arg(long, default_value_t = voxgi::passes::voxelize::VoxelPath::DEFAULT_SHARED_SIDE)]
+    shared_side: u32,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -102,10 +116,8 @@ struct VoxelizeArgs {
     structure: Structure,
     #[arg(long, value_enum, default_value_t = Voxelizer::Hybrid)]
     voxelizer: Voxelizer,
-    /// With --voxelizer hybrid: triangles whose projected box is wider than this many voxel
-    /// columns are rasterised, the others computed.
-    #[arg(long, default_value_t = voxgi::passes::voxelize::VoxelPath::DEFAULT_SPLIT_SIDE)]
-    split_side: u32,
+    #[command(flatten)]
+    split: SplitArgs,
     /// With --structure octree: the level --picture shows, by primary-ray casting through the
     /// octree on the GPU (default: the leaves).
     #[arg(long)]

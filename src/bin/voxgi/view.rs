@@ -110,10 +110,8 @@ pub struct GiArgs {
     mode: Mode,
     #[arg(long, value_enum, default_value_t = Voxelizer::Hybrid)]
     voxelizer: Voxelizer,
-    /// With --voxelizer hybrid: the split between rasterised and computed triangles, in
-    /// voxel columns.
-    #[arg(long, default_value_t = voxgi::passes::voxelize::VoxelPath::DEFAULT_SPLIT_SIDE)]
-    split_side: u32,
+    #[command(flatten)]
+    split: crate::SplitArgs,
     #[arg(long, value_enum, default_value_t = OutputArg::Final)]
     pub output: OutputArg,
     /// Diffuse cones per pixel, 1 to 64.
@@ -189,7 +187,7 @@ impl GiArgs {
             },
             mode: self.mode.voxel_mode(),
             averaging: if self.running_mean { Averaging::RunningMean } else { Averaging::ExactSums },
-            voxelizer: self.voxelizer.path(self.split_side),
+            voxelizer: self.voxelizer.path(self.split),
             ..Default::default()
         }
     }

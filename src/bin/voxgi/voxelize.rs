@@ -40,7 +40,7 @@ pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
         mode,
         attributes,
         args.runs,
-        args.voxelizer.path(args.split_side),
+        args.voxelizer.path(args.split),
     )?;
     let voxels = &report.voxels;
     println!("upload      {:.2} s", report.upload_seconds);
@@ -74,8 +74,9 @@ pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
     );
     if let Some((counts, bytes)) = report.split {
         println!(
-            "split       {} large triangles rasterised, {} small computed ({:.1} MiB of lists)",
+            "split       {} large triangles rasterised, {} shared and {} small computed ({:.1} MiB of lists)",
             counts.large,
+            counts.shared,
             counts.small,
             bytes as f64 / (1 << 20) as f64
         );
@@ -135,15 +136,8 @@ fn octree(
     context: &Context,
 ) -> anyhow::Result<()> {
     let capacities = voxgi::runner::OctreeCapacities::default();
-    let report = voxgi::runner::run_octree_on(
-        gpu,
-        scene,
-        grid,
-        mode,
-        args.runs,
-        capacities,
-        args.voxelizer.path(args.split_side),
-    )?;
+    let report =
+        voxgi::runner::run_octree_on(gpu, scene, grid, mode, args.runs, capacities, args.voxelizer.path(args.split))?;
     let octree = &report.octree;
     println!(
         "fragments   {} voxel fragments (list capacity {}, {} regrowths of the list or the node pool)",

@@ -1,0 +1,32 @@
+#version 450
+// The hybrid split's mid-sized triangles: VOXGI_SHARED_LANES consecutive invocations share one
+// triangle of those triangle_split.comp listed at the back of the unit's slice, each visiting
+// every VOXGI_SHARED_LANES-th pixel column of its box in row order, with the same setup, exact
+// tests and writes as voxelize.comp (voxelize_surface.glsl). One invocation per triangle would
+// keep a vector's lanes waiting on its largest triangle; shared, a vector walks one box.
+#include "voxelize_common.glsl"
+#include "voxelize_surface.glsl"
+#include "voxelize_vertices.glsl"
+
+layout(local_size_x = VOXGI_VOXELIZE_GROUP_SIZE) in;
+
+void main() {
+    uint shared_triangle = gl_GlobalInvocationID.x / VOXGI_SHARED_LANES;
+    int lane = int(gl_GlobalInvocationID.x % VOXGI_SHARED_LANES);
+    if (shared_triangle >= push.split_unit.shared_count) {
+        return;
+    }
+    uint first = push.split_unit.compute_triangles.at[push.split_unit.slice_length - 1u - shared_triangle];
+    VoxelTriangle t;
+    if (!load_triangle(first, t)) {
+        return;  // never listed by the split, which counts them
+    }
+    ivec2 lo, hi;
+    column_range(t, lo, hi);
+    int width = hi.x - lo.x + 1;
+    int columns = width * (hi.y - lo.y + 1);
+    VoxelMaterial material = draw_material();
+    for (int i = lane; i < columns; i += int(VOXGI_SHARED_LANES)) {
+        voxelize_column(t, material, vec2(lo.x + i % width, lo.y + i / width));
+    }
+}
