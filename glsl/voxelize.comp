@@ -45,9 +45,6 @@ void main() {
     }
     ivec2 last_column = min(hi, first_column + int(VOXGI_VOXELIZE_TILE) - 1);
     VoxelMaterial material = draw_material();
-    for (int y = first_column.y; y <= last_column.y; ++y) {
-        for (int x = first_column.x; x <= last_column.x; ++x) {
-            voxelize_column(t, material, vec2(x, y));
-        }
-    }
+    int width = last_column.x - first_column.x + 1;
+    voxelize_columns(t, material, first_column, width, width * (last_column.y - first_column.y + 1), 0, 1);
 }

@@ -26,7 +26,5 @@ void main() {
     int width = hi.x - lo.x + 1;
     int columns = width * (hi.y - lo.y + 1);
     VoxelMaterial material = draw_material();
-    for (int i = lane; i < columns; i += int(VOXGI_SHARED_LANES)) {
-        voxelize_column(t, material, vec2(lo.x + i % width, lo.y + i / width));
-    }
+    voxelize_columns(t, material, lo, width, columns, lane, int(VOXGI_SHARED_LANES));
 }

@@ -107,22 +107,28 @@ void mark_column_along_x(ivec2 pixel, int first, uint covered) {
     }
 }
 
-// The voxels of pixel column `pixel` (its lower corner, in the axis frame) that triangle `t`
-// of material `material` touches, and their attributes.
-void voxelize_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel) {
+// Whether triangle `t` touches pixel column `pixel` (its lower corner, in the axis frame) at
+// all: the depth-independent part of the exact test.
+bool touches_column(VoxelTriangle t, vec2 pixel) {
     // Clip the enlarged triangle to its own box: the pixel square must touch the box.
     if (pixel.x + 1.0 < t.bounds.x || pixel.x > t.bounds.z
         || pixel.y + 1.0 < t.bounds.y || pixel.y > t.bounds.w) {
-        return;
+        return false;
     }
+    vec3 p0 = t.position[0], p1 = t.position[1], p2 = t.position[2];
+    vec3 n = cross(p1 - p0, p2 - p0);
+    vec3 pixel_centre = vec3(pixel + 0.5, 0.0);
+    // False inside the enlarged triangle only.
+    return touches_pixel(p0 - pixel_centre, p1 - pixel_centre, p2 - pixel_centre, n, params.mode == VOXGI_MODE_THIN);
+}
+
+// The voxels of a column that `t` touches (touches_column) and their attributes, for
+// material `material`.
+void voxelize_touched_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel) {
     vec3 p0 = t.position[0], p1 = t.position[1], p2 = t.position[2];
     vec3 n = cross(p1 - p0, p2 - p0);  // |n.z| is the largest component: the dominant axis
     vec2 centre = pixel + 0.5;
     bool thin = params.mode == VOXGI_MODE_THIN;
-    vec3 pixel_centre = vec3(centre, 0.0);
-    if (!touches_pixel(p0 - pixel_centre, p1 - pixel_centre, p2 - pixel_centre, n, thin)) {
-        return;  // inside the enlarged triangle only
-    }
     vec2 depth_slope = -n.xy / n.z;
     float depth_at_centre = p0.z + dot(depth_slope, centre - p0.xy);
     float half_span = 0.5 * (abs(depth_slope.x) + abs(depth_slope.y));
@@ -226,6 +232,36 @@ void voxelize_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel) {
         }
         if ((flags & VOXGI_ATTRIBUTE_EMISSION) != 0u) {
             add_sum(6, voxel, emission);
+        }
+    }
+}
+
+// The voxels of pixel column `pixel` that triangle `t` of material `material` touches, and
+// their attributes.
+void voxelize_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel) {
+    if (touches_column(t, pixel)) {
+        voxelize_touched_column(t, material, pixel);
+    }
+}
+
+// The compute paths' walk over a box of pixel columns from `lo`, `width` wide, `count` in all,
+// in row order: columns start, start + stride, ... First the cheap 2D test marks, 32 columns
+// at a time, those the triangle touches, then the rest of the work runs on the marked ones
+// only, so a SIMD vector runs that work as often as its lanes' touched columns need rather than
+// as often as their boxes' areas (about twice as many for small triangles).
+void voxelize_columns(VoxelTriangle t, VoxelMaterial material, ivec2 lo, int width, int count, int start,
+                      int stride) {
+    for (int base = start; base < count; base += 32 * stride) {
+        uint touched = 0u;
+        for (int j = 0; j < 32 && base + j * stride < count; ++j) {
+            int i = base + j * stride;
+            if (touches_column(t, vec2(lo.x + i % width, lo.y + i / width))) {
+                touched |= 1u << uint(j);
+            }
+        }
+        for (; touched != 0u; touched &= touched - 1u) {
+            int i = base + findLSB(touched) * stride;
+            voxelize_touched_column(t, material, vec2(lo.x + i % width, lo.y + i / width));
         }
     }
 }
