@@ -17,33 +17,27 @@ struct VoxelizeParams {
 };
 
 // One unit of the hybrid split (a draw, or a slice of one past a dispatch's limit): the
-// indirect draw of its large triangles, the indirect dispatches of its small and shared ones,
-// and the lists they read. The host writes every field but the counts before each
-// voxelization; glsl/triangle_split.comp fills the lists and grows the counts. Twin of
-// `SplitUnit` in src/passes/triangle_split.rs.
+// indirect draw of its large triangles, the indirect dispatch of its shared ones, and the lists
+// they read. The host writes every field but the counts before each voxelization;
+// glsl/triangle_split.comp fills the lists and grows the counts. Twin of `SplitUnit` in
+// src/passes/triangle_split.rs.
 layout(buffer_reference, std430, buffer_reference_align = 8) buffer SplitUnit {
     uint large_index_count;   // VkDrawIndexedIndirectCommand: three per large triangle
     uint instance_count;
     uint large_first_index;   // where the unit's slice of the large list starts
     int vertex_offset;
     uint first_instance;
-    uint small_groups;        // VkDispatchIndirectCommand: workgroups of small triangles
-    uint small_tiles_y;       // column tiles per axis a small triangle can need
-    uint small_tiles_z;
     uint shared_groups;       // VkDispatchIndirectCommand: workgroups of shared triangles
     uint shared_groups_y;     // 1
     uint shared_groups_z;     // 1
-    uint small_count;         // small triangles
+    uint small_count;         // small triangles (voxelized by the split itself)
     uint shared_count;        // shared triangles
-    uint slice_length;        // the unit's triangles: small ones fill its slice from the front,
-                              // shared ones from the back
-    // The unit's slice of the compute list: each small or shared triangle's first index.
-    WritableIndexArray compute_triangles;
-    WritableIndexArray large_indices;    // the whole large list (bound as the index buffer)
+    WritableIndexArray shared_triangles;  // the unit's slice: each shared triangle's first index
+    WritableIndexArray large_indices;     // the whole large list (bound as the index buffer)
 };
 
 // Where the hybrid split sends a triangle.
-const uint SPLIT_SMALL = 0u;   // one compute invocation
+const uint SPLIT_SMALL = 0u;   // one compute invocation, in the split pass itself
 const uint SPLIT_SHARED = 1u;  // VOXGI_SHARED_LANES compute invocations
 const uint SPLIT_LARGE = 2u;   // the geometry-shader path
 
@@ -51,15 +45,15 @@ layout(push_constant) uniform VoxelizePush {
     vec4 model_to_grid[3];    // rows of the affine node transform followed by world-to-grid
     vec4 normal_to_world[3];  // columns of the inverse-transpose of the node transform
     uint material_index;
-    uint first_index;      // compute path: the draw's first index, triangles and vertex offset
+    uint first_index;      // compute and split passes: the draw's (or its unit's) first index,
+                           // triangles; every pass: its vertex offset
     uint triangle_count;
     int vertex_offset;
-    uint split_side;       // hybrid split and compute passes: triangles whose projected box is
-                           // wider than this many columns are the geometry shader's, the rest
-                           // compute's (listed by the split); 0: every triangle of the draw
-    uint shared_side;      // hybrid split: of compute's triangles, those wider than this many
-                           // columns are shared among VOXGI_SHARED_LANES invocations
-    SplitUnit split_unit;  // hybrid, split and compute passes: the unit recorded
+    uint split_side;       // hybrid split pass: triangles whose projected box is wider than this
+                           // many columns are the geometry shader's, the rest compute's
+    uint shared_side;      // hybrid split pass: of compute's triangles, those wider than this
+                           // many columns are shared among VOXGI_SHARED_LANES invocations
+    SplitUnit split_unit;  // hybrid split and shared passes: the unit recorded
 } push;
 
 layout(set = 0, binding = 1) readonly buffer Materials { GpuMaterial materials[]; };

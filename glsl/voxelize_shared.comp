@@ -1,9 +1,9 @@
 #version 450
 // The hybrid split's mid-sized triangles: VOXGI_SHARED_LANES consecutive invocations share one
-// triangle of those triangle_split.comp listed at the back of the unit's slice, each visiting
-// every VOXGI_SHARED_LANES-th pixel column of its box in row order, with the same setup, exact
-// tests and writes as voxelize.comp (voxelize_surface.glsl). One invocation per triangle would
-// keep a vector's lanes waiting on its largest triangle; shared, a vector walks one box.
+// triangle of those triangle_split.comp listed, each visiting every VOXGI_SHARED_LANES-th pixel
+// column of its box in row order, with the same setup, exact tests and writes as every compute
+// path (voxelize_surface.glsl). One invocation per triangle would keep a vector's lanes waiting
+// on its largest triangle; shared, a vector walks one box.
 #include "voxelize_common.glsl"
 #include "voxelize_surface.glsl"
 #include "voxelize_vertices.glsl"
@@ -16,7 +16,7 @@ void main() {
     if (shared_triangle >= push.split_unit.shared_count) {
         return;
     }
-    uint first = push.split_unit.compute_triangles.at[push.split_unit.slice_length - 1u - shared_triangle];
+    uint first = push.split_unit.shared_triangles.at[shared_triangle];
     VoxelTriangle t;
     if (!load_triangle(first, t)) {
         return;  // never listed by the split, which counts them

@@ -63,12 +63,14 @@ pub const VOXELIZE_TILE: u32 = 8;
 /// takes several triangles side by side).
 pub const SHARED_LANES: u32 = 8;
 
-/// The widest triangle, in pixel columns, the hybrid split shares among SHARED_LANES lanes: its
-/// (64 + 2)² columns make 545 per lane and, with MAX_COLUMN_VOXELS depth steps each, a few
-/// thousand loop iterations, far from the 65,535 after which llvmpipe ends a shader loop.
-pub const MAX_SHARED_SIDE: u32 = 64;
+/// The widest triangle, in pixel columns, the hybrid split computes (small or shared), and so
+/// its largest split side. A small triangle's one invocation walks its whole box without tiles:
+/// (64 + 2)² columns with at most 2 + 2 · MAX_COLUMN_VOXELS loop iterations each (marking, the
+/// column's work, its depth loop and its fragment bits), 52,272 in all, below the 65,535 after
+/// which llvmpipe ends a shader's loops.
+pub const MAX_COMPUTED_SIDE: u32 = 64;
 const _: () = assert!(
-    (MAX_SHARED_SIDE + 2) * (MAX_SHARED_SIDE + 2) / SHARED_LANES * (MAX_COLUMN_VOXELS + 1) < 65_535
+    (MAX_COMPUTED_SIDE + 2) * (MAX_COMPUTED_SIDE + 2) * (2 + 2 * MAX_COLUMN_VOXELS) < 65_535
         && VOXELIZE_GROUP_SIZE % SHARED_LANES == 0
 );
 

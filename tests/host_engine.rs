@@ -21,7 +21,7 @@ fn the_host_engine_renders_voxgi_s_frame_with_its_own_gbuffer() {
     assert_eq!(frame.validation_errors, 0, "the engine's own messenger counted validation errors");
     for pass in [
         "voxelize: rasterize large",
-        "voxelize: compute small",
+        "voxelize: split, compute small",
         "octree: leaf write",
         "inject light 0 view 0",
         "cones: AO + indirect diffuse",

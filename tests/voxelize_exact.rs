@@ -241,17 +241,19 @@ fn hybrid_split_sends_each_triangle_one_way() {
         assert_eq!(target.read_stats().expect("stats").zero_area_triangles, 1);
     }
     assert!(target.split_bytes() >= 16 * triangles.len() as u64);
-    // Sides the split cannot take are refused with the limit named, before anything runs.
-    let max = voxgi::gpu_constants::MAX_SHARED_SIDE;
-    for (path, limit) in [
-        (VoxelPath::Hybrid { split_side: 0, shared_side: 0 }, "at least 1 column".to_owned()),
-        (VoxelPath::Hybrid { split_side: max + 1, shared_side: 4 }, format!("at most {max} columns")),
+    // Sides the split cannot take are refused with the limits named, before anything runs.
+    let max = voxgi::gpu_constants::MAX_COMPUTED_SIDE;
+    let limits = format!("at least 1 and at most {max}");
+    for path in [
+        VoxelPath::Hybrid { split_side: 0, shared_side: 0 },
+        VoxelPath::Hybrid { split_side: max + 1, shared_side: 4 },
+        VoxelPath::Hybrid { split_side: max + 1, shared_side: max + 1 },
     ] {
         let error = voxgi::vk::record_and_wait(gpu, &mut profiler, |list| {
             voxelizer.record_path(list, &gpu_scene, &target, path)
         })
         .expect_err("refused");
-        assert!(error.to_string().contains(&limit), "{path:?}: {error}");
+        assert!(error.to_string().contains(&limits), "{path:?}: {error}");
     }
     assert_no_validation_errors(&ctx);
 }

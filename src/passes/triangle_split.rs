@@ -1,9 +1,9 @@
 //! The hybrid voxelizer's split (glsl/triangle_split.comp): for every draw, a GPU pass sorts the
-//! triangles by their projected size and compacts them into lists: the large ones' indices for
-//! an indirect draw through the geometry-shader path, and the small and the mid-sized (shared)
-//! ones' positions for two indirect dispatches of the compute path, one invocation per small
-//! triangle and [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) per shared one. No path
-//! then touches another's triangle, and the counts never return to the host.
+//! triangles by their projected size, voxelizes the small ones itself and compacts the others
+//! into lists: the large ones' indices for an indirect draw through the geometry-shader path,
+//! the mid-sized (shared) ones' positions for an indirect dispatch of
+//! [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) compute invocations each. No path then
+//! touches another's triangle, and the counts never return to the host.
 
 use std::sync::Arc;
 
@@ -11,13 +11,12 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result};
-use crate::gpu_constants::{VOXELIZE_GROUP_SIZE, VOXELIZE_TILE};
+use crate::gpu_constants::{SHARED_LANES, VOXELIZE_GROUP_SIZE};
 use crate::scene::{DrawCommand, GpuScene};
 use crate::vk::{Buffer, Gpu};
 
-/// One unit of the split: the indirect draw of its large triangles, the indirect dispatches of
-/// its small and shared ones, and the lists they read. Twin of `SplitUnit` in
-/// glsl/voxelize_common.glsl.
+/// One unit of the split: the indirect draw of its large triangles, the indirect dispatch of
+/// its shared ones, and the lists they read. Twin of `SplitUnit` in glsl/voxelize_common.glsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SplitUnit {
@@ -31,12 +30,6 @@ pub struct SplitUnit {
     pub vertex_offset: i32,
     /// Always 0.
     pub first_instance: u32,
-    /// `VkDispatchIndirectCommand::x`: workgroups of small triangles (grown on the GPU).
-    pub small_groups: u32,
-    /// Column tiles per axis a small triangle can need.
-    pub small_tiles_y: u32,
-    /// As `small_tiles_y`.
-    pub small_tiles_z: u32,
     /// `VkDispatchIndirectCommand::x`: workgroups of shared triangles,
     /// [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) invocations each (grown on the GPU).
     pub shared_groups: u32,
@@ -44,15 +37,12 @@ pub struct SplitUnit {
     pub shared_groups_y: u32,
     /// Always 1.
     pub shared_groups_z: u32,
-    /// Small triangles listed (grown on the GPU).
+    /// Small triangles, voxelized by the split itself (grown on the GPU).
     pub small_count: u32,
     /// Shared triangles listed (grown on the GPU).
     pub shared_count: u32,
-    /// The unit's triangles, the length of its slice of the compute list.
-    pub slice_length: u32,
-    /// Device address of the unit's slice of the compute list: each small triangle's first
-    /// index from the front, each shared one's from the back.
-    pub compute_triangles: u64,
+    /// Device address of the unit's slice of the shared list: each triangle's first index.
+    pub shared_triangles: u64,
     /// Device address of the whole large list.
     pub large_indices: u64,
 }
@@ -65,19 +55,17 @@ pub struct SplitCounts {
     /// Triangles wider than the shared side but not the split, computed by
     /// [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) invocations each.
     pub shared: u64,
-    /// The others, computed by one invocation each.
+    /// The others, computed by one invocation each in the split pass.
     pub small: u64,
 }
 
-/// Byte offset of a unit's small-triangle dispatch command within its [`SplitUnit`].
-const SMALL_DISPATCH_OFFSET: u64 = std::mem::offset_of!(SplitUnit, small_groups) as u64;
-/// Byte offset of a unit's shared-triangle dispatch command within its [`SplitUnit`].
-const SHARED_DISPATCH_OFFSET: u64 = std::mem::offset_of!(SplitUnit, shared_groups) as u64;
+/// Byte offset of a unit's dispatch command within its [`SplitUnit`].
+const DISPATCH_OFFSET: u64 = std::mem::offset_of!(SplitUnit, shared_groups) as u64;
 
 /// `vkCmdUpdateBuffer` copies at most this many bytes per call.
 const MAX_UPDATE_BYTES: usize = 65_536;
 
-/// A draw, or a slice of one: the triangles one split dispatch (and one small-triangle dispatch)
+/// A draw, or a slice of one: the triangles one split dispatch and one shared-triangle dispatch
 /// can cover, since a dispatch has at most `maxComputeWorkGroupCount` workgroups per axis.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Unit {
@@ -94,7 +82,9 @@ pub(crate) struct Unit {
 /// The units of `draws`: each draw's triangles in slices of as many as one dispatch covers,
 /// numbered consecutively over the scene (draws without triangles have none).
 pub(crate) fn dispatch_units(gpu: &Gpu, draws: &[DrawCommand]) -> Result<Vec<Unit>> {
-    let per_unit = gpu.properties.limits.max_compute_work_group_count[0].saturating_mul(VOXELIZE_GROUP_SIZE);
+    // Every triangle of a unit may be shared, taking SHARED_LANES invocations.
+    let per_unit =
+        gpu.properties.limits.max_compute_work_group_count[0].saturating_mul(VOXELIZE_GROUP_SIZE / SHARED_LANES);
     let mut units = Vec::new();
     let mut first_triangle = 0u32;
     for (draw_index, draw) in draws.iter().enumerate() {
@@ -116,11 +106,11 @@ pub(crate) fn dispatch_units(gpu: &Gpu, draws: &[DrawCommand]) -> Result<Vec<Uni
 }
 
 /// The lists and indirect commands of the hybrid split for one scene, reused by every
-/// voxelization through that path: 16 bytes per triangle and 72 per unit.
+/// voxelization through that path: 16 bytes per triangle and 56 per unit.
 pub struct TriangleSplit {
     units: Vec<Unit>,
     unit_buffer: Buffer,
-    compute_triangles: Buffer,
+    shared_triangles: Buffer,
     large_indices: Buffer,
 }
 
@@ -142,7 +132,7 @@ impl TriangleSplit {
                 | vk::BufferUsageFlags::TRANSFER_SRC,
             MemoryLocation::GpuOnly,
         )?;
-        let compute_triangles = Buffer::device_array(gpu, "voxelize computed triangles", 4 * triangles)?;
+        let shared_triangles = Buffer::device_array(gpu, "voxelize shared triangles", 4 * triangles)?;
         let large_bytes = 12 * triangles;
         gpu.check_buffer_size("voxelize large triangle indices in bytes", large_bytes)?;
         let large_indices = Buffer::new(
@@ -154,7 +144,7 @@ impl TriangleSplit {
                 | vk::BufferUsageFlags::INDEX_BUFFER,
             MemoryLocation::GpuOnly,
         )?;
-        Ok(Self { units, unit_buffer, compute_triangles, large_indices })
+        Ok(Self { units, unit_buffer, shared_triangles, large_indices })
     }
 
     /// The units, in the order of the scene's draws.
@@ -167,9 +157,9 @@ impl TriangleSplit {
         &self.unit_buffer
     }
 
-    /// The small and shared triangles' list.
-    pub fn compute_triangles(&self) -> &Buffer {
-        &self.compute_triangles
+    /// The shared triangles' list.
+    pub fn shared_triangles(&self) -> &Buffer {
+        &self.shared_triangles
     }
 
     /// The large triangles' indices (the index buffer of the indirect draws).
@@ -189,7 +179,7 @@ impl TriangleSplit {
 
     /// GPU memory the split holds.
     pub fn bytes(&self) -> u64 {
-        self.unit_buffer.size + self.compute_triangles.size + self.large_indices.size
+        self.unit_buffer.size + self.shared_triangles.size + self.large_indices.size
     }
 
     /// Byte offset of unit `unit`'s indirect draw command.
@@ -197,14 +187,9 @@ impl TriangleSplit {
         (unit * size_of::<SplitUnit>()) as u64
     }
 
-    /// Byte offset of unit `unit`'s indirect dispatch command of small triangles.
-    pub(crate) fn small_dispatch_offset(unit: usize) -> u64 {
-        Self::draw_offset(unit) + SMALL_DISPATCH_OFFSET
-    }
-
-    /// Byte offset of unit `unit`'s indirect dispatch command of shared triangles.
-    pub(crate) fn shared_dispatch_offset(unit: usize) -> u64 {
-        Self::draw_offset(unit) + SHARED_DISPATCH_OFFSET
+    /// Byte offset of unit `unit`'s indirect dispatch command (of its shared triangles).
+    pub(crate) fn dispatch_offset(unit: usize) -> u64 {
+        Self::draw_offset(unit) + DISPATCH_OFFSET
     }
 
     /// Device address of unit `unit`.
@@ -213,12 +198,10 @@ impl TriangleSplit {
     }
 
     /// The units as the split pass starts from: empty lists, and the fixed fields of the
-    /// commands, for small triangles of at most `small_side` columns.
-    fn reset_units(&self, scene: &GpuScene, small_side: u32) -> Result<Vec<SplitUnit>> {
-        let computed = self.compute_triangles.device_address()?;
+    /// commands.
+    fn reset_units(&self, scene: &GpuScene) -> Result<Vec<SplitUnit>> {
+        let shared = self.shared_triangles.device_address()?;
         let large = self.large_indices.device_address()?;
-        // A box of s columns touches at most s + 2 pixel squares per axis.
-        let tiles = (small_side + 2).div_ceil(VOXELIZE_TILE);
         self.units
             .iter()
             .map(|unit| {
@@ -229,12 +212,9 @@ impl TriangleSplit {
                     instance_count: 1,
                     large_first_index: 3 * unit.first_triangle,
                     vertex_offset: draw.vertex_offset,
-                    small_tiles_y: tiles,
-                    small_tiles_z: tiles,
                     shared_groups_y: 1,
                     shared_groups_z: 1,
-                    slice_length: unit.triangles,
-                    compute_triangles: computed + 4 * u64::from(unit.first_triangle),
+                    shared_triangles: shared + 4 * u64::from(unit.first_triangle),
                     large_indices: large,
                     ..Default::default()
                 })
@@ -243,14 +223,8 @@ impl TriangleSplit {
     }
 
     /// Records the reset of every unit (a transfer write of the unit buffer).
-    pub(crate) fn record_reset(
-        &self,
-        gpu: &Gpu,
-        cmd: vk::CommandBuffer,
-        scene: &GpuScene,
-        small_side: u32,
-    ) -> Result<()> {
-        let units = self.reset_units(scene, small_side)?;
+    pub(crate) fn record_reset(&self, gpu: &Gpu, cmd: vk::CommandBuffer, scene: &GpuScene) -> Result<()> {
+        let units = self.reset_units(scene)?;
         let bytes: &[u8] = bytemuck::cast_slice(&units);
         let chunk = MAX_UPDATE_BYTES / size_of::<SplitUnit>() * size_of::<SplitUnit>();
         for (i, part) in bytes.chunks(chunk).enumerate() {

@@ -9,9 +9,9 @@ use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result, VkResultExt};
 use crate::gpu_constants::{
-    ATTRIBUTE_ALBEDO, ATTRIBUTE_EMISSION, ATTRIBUTE_NORMAL, FRAGMENT_POSITION_BITS, MAX_SHARED_SIDE, MODE_CONSERVATIVE,
-    MODE_THIN, OCCUPANCY_BITS_PER_WORD, OUTPUT_DENSE, OUTPUT_DENSE_RUNNING_MEAN, OUTPUT_FRAGMENTS, VOXELIZE_GROUP_SIZE,
-    VOXELIZE_TILE,
+    ATTRIBUTE_ALBEDO, ATTRIBUTE_EMISSION, ATTRIBUTE_NORMAL, FRAGMENT_POSITION_BITS, MAX_COMPUTED_SIDE,
+    MODE_CONSERVATIVE, MODE_THIN, OCCUPANCY_BITS_PER_WORD, OUTPUT_DENSE, OUTPUT_DENSE_RUNNING_MEAN, OUTPUT_FRAGMENTS,
+    VOXELIZE_GROUP_SIZE, VOXELIZE_TILE,
 };
 use crate::grid::Grid;
 use crate::passes::triangle_split::{SplitCounts, SplitUnit, TriangleSplit, dispatch_units};
@@ -159,21 +159,19 @@ pub struct VoxelizePush {
     pub normal_to_world: [[f32; 4]; 3],
     /// Index into the material buffer.
     pub material_index: u32,
-    /// Compute path: the draw's first index.
+    /// Compute and split passes: the first index of the draw (or of its unit).
     pub first_index: u32,
-    /// Compute path: the draw's triangles.
+    /// Compute and split passes: the triangles of the draw (or of its unit).
     pub triangle_count: u32,
     /// Compute path: added to every index of the draw.
     pub vertex_offset: i32,
-    /// Hybrid split and compute passes: triangles whose projected box is wider than this many
-    /// columns are the geometry shader's, the others compute's (read from the split's list);
-    /// 0: every triangle of the draw.
+    /// Hybrid split pass: triangles whose projected box is wider than this many columns are
+    /// the geometry shader's, the others compute's.
     pub split_side: u32,
-    /// Hybrid split: of compute's triangles, those wider than this many columns are shared
+    /// Hybrid split pass: of compute's triangles, those wider than this many columns are shared
     /// among [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) invocations.
     pub shared_side: u32,
-    /// Hybrid, split and compute passes: device address of the unit recorded (a
-    /// [`SplitUnit`]).
+    /// Hybrid split and shared passes: device address of the unit recorded (a [`SplitUnit`]).
     pub split_unit: u64,
 }
 
@@ -235,15 +233,14 @@ pub enum VoxelPath {
     /// columns of its projected box. Cheap for small triangles; a draw with large ones runs
     /// every triangle with as many tiles.
     Compute,
-    /// Both, split by each triangle's projected size: a GPU pass lists the triangles whose
-    /// projected box is wider than `split_side` columns for an indirect draw through the
-    /// rasteriser, those wider than `shared_side` (but not `split_side`) for an indirect
+    /// Both, split by each triangle's projected size: a GPU compute pass lists the triangles
+    /// whose projected box is wider than `split_side` columns for an indirect draw through the
+    /// rasteriser and those wider than `shared_side` (but not `split_side`) for an indirect
     /// dispatch of [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) compute invocations
-    /// each, and the others for one of one invocation each ([`TriangleSplit`], allocated with
-    /// the grid's first hybrid voxelization).
+    /// each, and voxelizes the others itself, one invocation each ([`TriangleSplit`], allocated
+    /// with the grid's first hybrid voxelization).
     Hybrid {
-        /// Wider triangles are rasterised, in pixel columns (at least 1; at most
-        /// [`MAX_SHARED_SIDE`] while `shared_side` is below it).
+        /// Wider triangles are rasterised, in pixel columns (1 to [`MAX_COMPUTED_SIDE`]).
         split_side: u32,
         /// Wider triangles, up to `split_side`, are shared among lanes; at `split_side` or
         /// above, none are.
@@ -268,15 +265,6 @@ impl Default for VoxelPath {
     }
 }
 
-/// Which of the split's compute lists a dispatch takes.
-#[derive(Clone, Copy, Debug)]
-enum ComputeList {
-    /// One invocation per triangle.
-    Small,
-    /// SHARED_LANES invocations per triangle.
-    Shared,
-}
-
 /// The sides of a validated hybrid split.
 #[derive(Clone, Copy, Debug)]
 struct SplitSides {
@@ -286,21 +274,13 @@ struct SplitSides {
 
 impl SplitSides {
     fn new(split: u32, shared: u32) -> Result<Self> {
-        if split == 0 {
-            return Err(Error::InvalidArgument("the hybrid split needs a side of at least 1 column".into()));
-        }
-        if shared < split && split > MAX_SHARED_SIDE {
+        if !(1..=MAX_COMPUTED_SIDE).contains(&split) {
             return Err(Error::InvalidArgument(format!(
-                "the hybrid split shares triangles of at most {MAX_SHARED_SIDE} columns among lanes: a split side \
-                 of {split} columns needs a shared side of at least {split} (none shared), not {shared}"
+                "the hybrid split side is {split} columns; it must be at least 1 and at most {MAX_COMPUTED_SIDE} \
+                 (the widest triangle its compute passes walk without tiles; VoxelPath::Compute takes any)"
             )));
         }
         Ok(Self { split, shared })
-    }
-
-    /// The widest small triangle, in columns.
-    fn small(self) -> u32 {
-        self.split.min(self.shared)
     }
 
     /// Whether some triangles can be shared.
@@ -469,7 +449,7 @@ impl Voxelizer {
             .collect();
         list.pass("voxelize: clear", &cleared, |cmd| {
             target.record_clear(cmd);
-            split.map_or(Ok(()), |(split, sides)| split.record_reset(&self.gpu, cmd, scene, sides.small()))
+            split.map_or(Ok(()), |(split, _)| split.record_reset(&self.gpu, cmd, scene))
         })?;
         let written = |access: Access| -> Vec<Use> {
             target
@@ -492,29 +472,28 @@ impl Voxelizer {
             return Ok(());
         };
         let units = split.unit_buffer();
-        let split_uses = [
+        let mut split_uses = written(Access::ComputeWrite);
+        split_uses.extend([
             Use::buffer(units, Access::ComputeWrite),
-            Use::buffer(split.compute_triangles(), Access::ComputeWrite),
+            Use::buffer(split.shared_triangles(), Access::ComputeWrite),
             Use::buffer(split.large_indices(), Access::ComputeWrite),
-            Use::buffer(&target.stats, Access::ComputeWrite),
-        ];
-        list.pass("voxelize: split triangles", &split_uses, |cmd| self.record_split(cmd, scene, target, split, sides))?;
+        ]);
+        list.pass("voxelize: split, compute small", &split_uses, |cmd| {
+            self.record_split(cmd, scene, target, split, sides)
+        })?;
         let mut large_uses = written(Access::GraphicsWrite);
         large_uses
             .extend([Use::buffer(units, Access::IndirectArgs), Use::buffer(split.large_indices(), Access::IndexRead)]);
         list.pass("voxelize: rasterize large", &large_uses, |cmd| self.record_draws(cmd, scene, target, Some(split)))?;
-        let mut computed_uses = written(Access::ComputeWrite);
-        computed_uses.extend([
-            Use::buffer(units, Access::IndirectArgs),
-            Use::buffer(units, Access::ComputeRead),
-            Use::buffer(split.compute_triangles(), Access::ComputeRead),
-        ]);
-        list.pass("voxelize: compute small", &computed_uses, |cmd| {
-            self.record_dispatches(cmd, scene, target, Some((split, sides, ComputeList::Small)))
-        })?;
         if sides.shares() {
-            list.pass("voxelize: compute shared", &computed_uses, |cmd| {
-                self.record_dispatches(cmd, scene, target, Some((split, sides, ComputeList::Shared)))
+            let mut shared_uses = written(Access::ComputeWrite);
+            shared_uses.extend([
+                Use::buffer(units, Access::IndirectArgs),
+                Use::buffer(units, Access::ComputeRead),
+                Use::buffer(split.shared_triangles(), Access::ComputeRead),
+            ]);
+            list.pass("voxelize: compute shared", &shared_uses, |cmd| {
+                self.record_dispatches(cmd, scene, target, Some((split, sides)))
             })?;
         }
         Ok(())
@@ -531,8 +510,29 @@ impl Voxelizer {
         }
     }
 
-    /// The split pass: one dispatch per unit, one invocation per triangle
-    /// (glsl/triangle_split.comp).
+    /// Binds draw `draw`'s material set and pushes `push`, for the compute pipeline bound.
+    fn bind_draw(
+        &self,
+        cmd: vk::CommandBuffer,
+        target: &VoxelGrid,
+        draw: &DrawCommand,
+        push: &VoxelizePush,
+    ) -> Result<()> {
+        let device = &self.gpu.device;
+        let material_set = target.material_set(draw.material)?;
+        // SAFETY: a compute pipeline of this layout is bound; the material set matches set 1 and
+        // the push constants fit the layout's range.
+        unsafe {
+            let bind_point = vk::PipelineBindPoint::COMPUTE;
+            device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 1, &[material_set], &[]);
+            let stages = vk::ShaderStageFlags::COMPUTE;
+            device.cmd_push_constants(cmd, self.compute_layout, stages, 0, bytemuck::bytes_of(push));
+        }
+        Ok(())
+    }
+
+    /// The split pass (glsl/triangle_split.comp): one dispatch per unit, one invocation per
+    /// triangle, which lists the large and shared triangles and voxelizes the small ones.
     fn record_split(
         &self,
         cmd: vk::CommandBuffer,
@@ -541,88 +541,64 @@ impl Voxelizer {
         split: &TriangleSplit,
         sides: SplitSides,
     ) -> Result<()> {
-        let device = &self.gpu.device;
         self.bind_compute(cmd, self.split_pipeline, target);
         for (index, unit) in split.units().iter().enumerate() {
+            let draw = &scene.draws[unit.draw];
             let push = VoxelizePush {
                 first_index: unit.first_index,
                 triangle_count: unit.triangles,
                 split_side: sides.split,
                 shared_side: sides.shared,
                 split_unit: split.unit_address(index)?,
-                ..VoxelizePush::for_draw(&target.grid, &scene.draws[unit.draw])?
+                ..VoxelizePush::for_draw(&target.grid, draw)?
             };
-            // SAFETY: the pipeline is bound; the push constants fit the layout's range.
-            unsafe {
-                let stages = vk::ShaderStageFlags::COMPUTE;
-                device.cmd_push_constants(cmd, self.compute_layout, stages, 0, bytemuck::bytes_of(&push));
-                device.cmd_dispatch(cmd, unit.triangles.div_ceil(VOXELIZE_GROUP_SIZE), 1, 1);
-            }
+            self.bind_draw(cmd, target, draw, &push)?;
+            // SAFETY: the pipeline and sets are bound.
+            unsafe { self.gpu.device.cmd_dispatch(cmd, unit.triangles.div_ceil(VOXELIZE_GROUP_SIZE), 1, 1) };
         }
         Ok(())
     }
 
-    /// The compute path (glsl/voxelize.comp): alone, one dispatch per draw and invocation per
-    /// triangle and column tile; in the split, one indirect dispatch of each unit's small
-    /// triangles, or (glsl/voxelize_shared.comp) of its shared ones.
+    /// The compute paths: alone (glsl/voxelize.comp), one dispatch per draw and invocation per
+    /// triangle and column tile; in the split (glsl/voxelize_shared.comp), one indirect
+    /// dispatch of each unit's shared triangles.
     fn record_dispatches(
         &self,
         cmd: vk::CommandBuffer,
         scene: &GpuScene,
         target: &VoxelGrid,
-        split: Option<(&TriangleSplit, SplitSides, ComputeList)>,
+        split: Option<(&TriangleSplit, SplitSides)>,
     ) -> Result<()> {
         let device = &self.gpu.device;
-        let bind_point = vk::PipelineBindPoint::COMPUTE;
-        let pipeline = match split {
-            Some((_, _, ComputeList::Shared)) => self.shared_pipeline,
-            _ => self.compute_pipeline,
-        };
-        self.bind_compute(cmd, pipeline, target);
-        let bind_material = |material: u32| -> Result<()> {
-            let material_set = target.material_set(material)?;
-            // SAFETY: the pipeline is bound; the material set matches set 1 of the layout.
-            unsafe { device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 1, &[material_set], &[]) };
-            Ok(())
-        };
-        let push_constants = |push: &VoxelizePush| {
-            // SAFETY: the pipeline is bound; the push constants fit the layout's range.
-            unsafe {
-                let stages = vk::ShaderStageFlags::COMPUTE;
-                device.cmd_push_constants(cmd, self.compute_layout, stages, 0, bytemuck::bytes_of(push));
-            }
-        };
-        if let Some((split, sides, list)) = split {
+        if let Some((split, sides)) = split {
+            self.bind_compute(cmd, self.shared_pipeline, target);
             for (index, unit) in split.units().iter().enumerate() {
                 let draw = &scene.draws[unit.draw];
-                bind_material(draw.material)?;
-                let split_unit = split.unit_address(index)?;
-                push_constants(&VoxelizePush {
+                let push = VoxelizePush {
                     split_side: sides.split,
                     shared_side: sides.shared,
-                    split_unit,
+                    split_unit: split.unit_address(index)?,
                     ..VoxelizePush::for_draw(&target.grid, draw)?
-                });
-                let offset = match list {
-                    ComputeList::Small => TriangleSplit::small_dispatch_offset(index),
-                    ComputeList::Shared => TriangleSplit::shared_dispatch_offset(index),
                 };
+                self.bind_draw(cmd, target, draw, &push)?;
+                let offset = TriangleSplit::dispatch_offset(index);
                 // SAFETY: the unit buffer has INDIRECT_BUFFER usage and holds the command.
                 unsafe { device.cmd_dispatch_indirect(cmd, split.unit_buffer().raw, offset) };
             }
             return Ok(());
         }
+        self.bind_compute(cmd, self.compute_pipeline, target);
         // Draws beyond one dispatch's workgroup limit go in several, as the split's units do.
         for unit in dispatch_units(&self.gpu, &scene.draws)? {
             let draw = &scene.draws[unit.draw];
-            bind_material(draw.material)?;
             let model_to_grid = target.grid.model_to_grid(draw.transform);
             let tiles = column_tiles(model_to_grid, draw.max_triangle_extent, target.grid.resolution);
-            push_constants(&VoxelizePush {
+            let push = VoxelizePush {
                 first_index: unit.first_index,
                 triangle_count: unit.triangles,
                 ..VoxelizePush::for_draw(&target.grid, draw)?
-            });
+            };
+            self.bind_draw(cmd, target, draw, &push)?;
             // SAFETY: the pipeline and sets are bound.
             unsafe { device.cmd_dispatch(cmd, unit.triangles.div_ceil(VOXELIZE_GROUP_SIZE), tiles, tiles) };
         }
