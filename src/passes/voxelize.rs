@@ -249,14 +249,14 @@ pub enum VoxelPath {
 }
 
 impl VoxelPath {
-    /// The default split for [`VoxelPath::Hybrid`]: of 8, 16, 32 and 64 columns with the
-    /// default shared side, and 4 with none shared, the fastest for Sponza at 256³ on lavapipe
-    /// (64 within the noise; the README's voxelizer section).
-    pub const DEFAULT_SPLIT_SIDE: u32 = 32;
-    /// The default shared side for [`VoxelPath::Hybrid`]: of 2, 3, 4, 6 and 8 columns at the
-    /// default split, one of the four fastest for Sponza at 256³ on lavapipe, which lie within
-    /// the noise (at 8 each small triangle needs 2 × 2 tiles and the compute pass doubles).
-    pub const DEFAULT_SHARED_SIDE: u32 = 3;
+    /// The default split for [`VoxelPath::Hybrid`]: with the default shared side, the fastest
+    /// on average for Sponza at 256³ and 512³ on lavapipe of the sides swept (16, 32, 48, 64
+    /// columns, with shared sides of 2 to 6; those from 32 and 3 up lie within the noise, the
+    /// README's voxelizer section).
+    pub const DEFAULT_SPLIT_SIDE: u32 = 48;
+    /// The default shared side for [`VoxelPath::Hybrid`], found with
+    /// [`VoxelPath::DEFAULT_SPLIT_SIDE`].
+    pub const DEFAULT_SHARED_SIDE: u32 = 4;
 }
 
 impl Default for VoxelPath {
