@@ -182,6 +182,10 @@ void voxelize_touched_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel
     if (params.output_kind == VOXGI_OUTPUT_FRAGMENTS) {
         // One reservation per column, not per voxel: the fragment counter is the one word every
         // invocation of the pass contends for.
+        // A record's words for attributes the grid does not accumulate stay unwritten: the
+        // octree reads only those it accumulates (llvmpipe stores an addressed word lane by
+        // lane, and the GI frame's build keeps none but the position and, with emitters,
+        // emission).
         uint slot = atomicAdd(stats.fragment_count, uint(bitCount(covered)));
         uint albedo_word = pack_rgba8(vec4(albedo.rgb, 1.0));
         uint normal_word = pack_rgba8(vec4(normal * 0.5 + 0.5, 0.0));
@@ -189,9 +193,17 @@ void voxelize_touched_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel
         for (uint rest = covered; rest != 0u; rest &= rest - 1u, ++slot) {
             if (slot < params.fragment_capacity) {
                 uvec3 p = uvec3(from_axis_frame(ivec3(ivec2(pixel), first + findLSB(rest)), t.axis));
-                params.fragments.at[slot] = VoxelFragment(
-                    p.x | (p.y << VOXGI_FRAGMENT_POSITION_BITS) | (p.z << (2u * VOXGI_FRAGMENT_POSITION_BITS)),
-                    albedo_word, normal_word, emission_word);
+                params.fragments.at[slot].position =
+                    p.x | (p.y << VOXGI_FRAGMENT_POSITION_BITS) | (p.z << (2u * VOXGI_FRAGMENT_POSITION_BITS));
+                if ((flags & VOXGI_ATTRIBUTE_ALBEDO) != 0u) {
+                    params.fragments.at[slot].albedo = albedo_word;
+                }
+                if ((flags & VOXGI_ATTRIBUTE_NORMAL) != 0u) {
+                    params.fragments.at[slot].normal = normal_word;
+                }
+                if ((flags & VOXGI_ATTRIBUTE_EMISSION) != 0u) {
+                    params.fragments.at[slot].emission = emission_word;
+                }
             }
         }
         return;

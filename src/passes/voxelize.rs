@@ -106,7 +106,9 @@ pub struct VoxelizeStats {
     pub pad2: u32,
 }
 
-/// One covered voxel of one triangle; twin of `VoxelFragment` in voxelize_common.glsl.
+/// One covered voxel of one triangle; twin of `VoxelFragment` in voxelize_common.glsl. The
+/// words of attributes the grid does not accumulate ([`VoxelGrid::attributes`]) are left
+/// unwritten and hold whatever the list's memory held.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct VoxelFragment {
