@@ -75,7 +75,7 @@ pub(crate) struct Unit {
     pub first_index: u32,
     /// Its triangles.
     pub triangles: u32,
-    /// Where its slices of the two lists start, in triangles.
+    /// Where its slices of the lists start, in triangles.
     first_triangle: u32,
 }
 
