@@ -2,7 +2,7 @@
 //! triangles by their projected size, voxelizes the small ones itself and compacts the others
 //! into lists: the large ones' indices for an indirect draw through the geometry-shader path,
 //! the mid-sized (shared) ones' positions for an indirect dispatch of
-//! [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) compute invocations each. No path then
+//! [`SHARED_LANES`] compute invocations each. No path then
 //! touches another's triangle, and the counts never return to the host.
 
 use std::sync::Arc;
@@ -31,7 +31,7 @@ pub struct SplitUnit {
     /// Always 0.
     pub first_instance: u32,
     /// `VkDispatchIndirectCommand::x`: workgroups of shared triangles,
-    /// [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) invocations each (grown on the GPU).
+    /// [`SHARED_LANES`] invocations each (grown on the GPU).
     pub shared_groups: u32,
     /// Always 1.
     pub shared_groups_y: u32,
@@ -53,7 +53,7 @@ pub struct SplitCounts {
     /// Triangles wider than the split, rasterised.
     pub large: u64,
     /// Triangles wider than the shared side but not the split, computed by
-    /// [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) invocations each.
+    /// [`SHARED_LANES`] invocations each.
     pub shared: u64,
     /// The others, computed by one invocation each in the split pass.
     pub small: u64,
