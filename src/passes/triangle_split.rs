@@ -1,9 +1,9 @@
 //! The hybrid voxelizer's split (glsl/triangle_split.comp): for every draw, a GPU pass sorts the
 //! triangles by their projected size, voxelizes the small ones itself and compacts the others
 //! into lists: the large ones' indices for an indirect draw through the geometry-shader path,
-//! the mid-sized (shared) ones' positions for an indirect dispatch of
-//! [`SHARED_LANES`] compute invocations each. No path then
-//! touches another's triangle, and the counts never return to the host.
+//! the mid-sized (shared) ones' positions for an indirect dispatch of [`SHARED_LANES`] compute
+//! invocations each. No path then touches another's triangle, and the counts never return to
+//! the host.
 
 use std::sync::Arc;
 
@@ -30,8 +30,8 @@ pub struct SplitUnit {
     pub vertex_offset: i32,
     /// Always 0.
     pub first_instance: u32,
-    /// `VkDispatchIndirectCommand::x`: workgroups of shared triangles,
-    /// [`SHARED_LANES`] invocations each (grown on the GPU).
+    /// `VkDispatchIndirectCommand::x`: workgroups of shared triangles, [`SHARED_LANES`]
+    /// invocations each (grown on the GPU).
     pub shared_groups: u32,
     /// Always 1.
     pub shared_groups_y: u32,
@@ -52,8 +52,8 @@ pub struct SplitUnit {
 pub struct SplitCounts {
     /// Triangles wider than the split, rasterised.
     pub large: u64,
-    /// Triangles wider than the shared side but not the split, computed by
-    /// [`SHARED_LANES`] invocations each.
+    /// Triangles wider than the shared side but not the split, computed by [`SHARED_LANES`]
+    /// invocations each.
     pub shared: u64,
     /// The others, computed by one invocation each in the split pass.
     pub small: u64,
