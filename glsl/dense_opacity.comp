@@ -1,7 +1,7 @@
 #version 450
-// The dense grid's directional opacity (opacity.glsl): level `push.level` of face `push.face`'s
+// The dense grid's directional opacity (opacity.glsl): level `push.level` of axis `push.face`'s
 // pyramid (mip m holds level leaf_level - 1 - m) from the level below, the occupancy bits for
-// the first level above the leaves, the face's finer mip above that.
+// the first level above the leaves, the axis's finer mip above that.
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "opacity.glsl"
@@ -35,5 +35,5 @@ void main() {
         ivec3 child = cell * 2 + ivec3(c & 1, (c >> 1) & 1, c >> 2);
         children[c] = from_leaves ? occupied(child) : imageLoad(finer, child).r;
     }
-    imageStore(coarser, cell, vec4(filter_opacity(children, push.face)));
+    imageStore(coarser, cell, vec4(filter_axis_opacity(children, push.face)));
 }

@@ -1,7 +1,8 @@
 // A lookup in a dense lattice atlas (dense_lattice.glsl) of `faces` faces (1: isotropic, 6:
 // anisotropic, see opacity.glsl) holding premultiplied radiance and opacity, or with
-// `opacity_only` the directional opacity alone (in red): one trilinear fetch per face, the three
-// faces the direction travels along combined (combine_faces). Shared by the dense structure
+// `opacity_only` the directional opacity alone (in red; VOXGI_OPACITY_AXES faces, one per axis):
+// one trilinear fetch per face, the three faces the direction travels along combined
+// (combine_faces). Shared by the dense structure
 // (cone_dense.glsl) and the dynamic objects' voxels (traced.glsl).
 #ifndef VOXGI_LATTICE_SAMPLE
 #define VOXGI_LATTICE_SAMPLE
@@ -24,7 +25,9 @@ vec4 sample_lattice(sampler3D lattice, uint faces, bool opacity_only, vec3 p, ui
         vec4 value = textureLod(lattice, (vec3(lattice_origin(0u, level, leaf_level)) + at_level) / size, 0.0);
         return falloff * (opacity_only ? vec4(0.0, 0.0, 0.0, value.r) : value);
     }
-    uvec3 face = uvec3(0u, 2u, 4u) + uvec3(lessThan(direction, vec3(0.0)));
+    // Per axis, or the three of the six faces the direction travels along.
+    uvec3 face = faces == VOXGI_OPACITY_AXES ? uvec3(0u, 1u, 2u)
+                                             : uvec3(0u, 2u, 4u) + uvec3(lessThan(direction, vec3(0.0)));
     vec4 values[3];
     for (int axis = 0; axis < 3; ++axis) {
         vec3 at = vec3(lattice_origin(face[axis], level, leaf_level)) + at_level;

@@ -31,7 +31,9 @@ vec4 composite_pair(vec4 front, vec4 back) {
     return front + (1.0 - front.a) * back;
 }
 
-// The value of a cell of face `face` from its 8 children (octant order x | y << 1 | z << 2).
+// The value of a cell of face `face` of `faces` from its 8 children (octant order
+// x | y << 1 | z << 2): 1 face isotropic, VOXGI_OPACITY_AXES one per axis (opacity alone, which
+// composites the same both ways), else the six directions.
 vec4 filter_children(vec4 children[8], uint face, uint faces) {
     vec4 sum = vec4(0.0);
     if (faces == 1u) {
@@ -40,8 +42,8 @@ vec4 filter_children(vec4 children[8], uint face, uint faces) {
         }
         return sum / 8.0;
     }
-    uint axis = face / 2u;
-    bool positive = (face & 1u) == 0u;
+    uint axis = faces == VOXGI_OPACITY_AXES ? face : face / 2u;
+    bool positive = faces == VOXGI_OPACITY_AXES || (face & 1u) == 0u;
     uint bit = 1u << axis;
     for (uint c = 0u; c < 8u; ++c) {
         if ((c & bit) != 0u) {

@@ -137,8 +137,13 @@ pub const BRICK_ALBEDO: u32 = 4;
 
 /// Directions of directional opacity and anisotropic radiance: +x, -x, +y, -y, +z, -z (what a
 /// ray travelling that way sees of a cell). Opacity alone is the same along +a and -a (see
-/// glsl/opacity.glsl), so the octree keeps one per axis; radiance and the dense lattice keep six.
+/// glsl/opacity.glsl), so the octree and the dense grid keep one per axis (OPACITY_AXES);
+/// radiance keeps six.
 pub const OPACITY_FACES: u32 = 6;
+
+/// Faces of a lattice or pyramid that holds opacity alone: one per axis, x, y, z (a face count
+/// the dense structures and their lookups read as "per axis").
+pub const OPACITY_AXES: u32 = 3;
 
 /// Material alpha modes as the shaders see them.
 pub const ALPHA_OPAQUE: u32 = 0;
@@ -283,6 +288,7 @@ pub fn glsl_header() -> String {
         ("MAX_CONES", MAX_CONES),
         ("MAX_CONE_STEPS", MAX_CONE_STEPS),
         ("OPACITY_FACES", OPACITY_FACES),
+        ("OPACITY_AXES", OPACITY_AXES),
     ];
     let floats: &[(&str, f32)] = &[
         ("TRACE_MIN_DIRECTION", TRACE_MIN_DIRECTION),

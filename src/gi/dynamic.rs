@@ -8,7 +8,7 @@ use std::sync::Arc;
 use glam::Mat4;
 
 use crate::error::Result;
-use crate::gpu_constants::OPACITY_FACES;
+use crate::gpu_constants::OPACITY_AXES;
 use crate::grid::Grid;
 use crate::passes::cone_trace::DynamicTraced;
 use crate::passes::dense_mips::{DenseMipBuilder, DenseMips};
@@ -86,7 +86,7 @@ impl DynamicVoxels {
             _ => DynamicTraced {
                 image: &self.mips.opacity_lattice.image,
                 sampler: self.mips.lattice_sampler(),
-                faces: OPACITY_FACES,
+                faces: OPACITY_AXES,
                 opacity_only: true,
                 shift: self.shift,
             },

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use crate::error::{Error, Result};
 use crate::gi::dynamic::DynamicVoxels;
 use crate::gi::lighting::Lighting;
-use crate::gpu_constants::OPACITY_FACES;
+use crate::gpu_constants::{OPACITY_AXES, OPACITY_FACES};
 use crate::grid::Grid;
 use crate::passes::bricks::{BrickBuilder, BrickImages, BrickPool};
 use crate::passes::cone_trace::TracedStructure;
@@ -539,7 +539,7 @@ impl VoxelScene {
             VoxelStructure::Dense { mips, .. } => TracedStructure {
                 image: &mips.opacity_lattice.image,
                 sampler: mips.lattice_sampler(),
-                faces: OPACITY_FACES,
+                faces: OPACITY_AXES,
                 opacity_only: true,
                 octree: None,
                 dynamic: None,

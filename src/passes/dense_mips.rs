@@ -7,7 +7,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::{Error, Result, VkResultExt};
-use crate::gpu_constants::OPACITY_FACES;
+use crate::gpu_constants::OPACITY_AXES;
 use crate::passes::radiance::RadiancePush;
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::passes::voxelize::VoxelGrid;
@@ -88,9 +88,9 @@ pub struct DenseMips {
     pub leaf_level: u32,
     /// Premultiplied albedo and opacity (RGBA8), mip m holding level leaf_level − m.
     pub image: Image,
-    /// Per face, the opacity a ray travelling that way sees (R8), from level leaf_level - 1 up.
+    /// Per axis, the opacity a ray travelling along it sees (R8), from level leaf_level - 1 up.
     pub opacity: FacePyramids,
-    /// The directional opacity's lattice atlas, which cone tracing samples.
+    /// The directional opacity's lattice atlas, one face per axis, which cone tracing samples.
     pub opacity_lattice: DenseLattice,
     level_views: Vec<vk::ImageView>,
     sampler: vk::Sampler,
@@ -318,7 +318,7 @@ impl DenseMipBuilder {
         self.record_opacity(list, mips, voxels)
     }
 
-    /// The directional opacity pyramids, per level from the leaves up, per face.
+    /// The directional opacity pyramids, per level from the leaves up, per axis.
     fn record_opacity(&self, list: &mut PassList<'_>, mips: &DenseMips, voxels: &VoxelGrid) -> Result<()> {
         let occupancy = voxels
             .occupancy_image()
@@ -334,7 +334,7 @@ impl DenseMipBuilder {
                     if first { mips.opacity.level_view(face, level) } else { mips.opacity.level_view(face, level + 1) };
                 let (occupancy_view, finer, coarser) =
                     ([occupancy.view], [finer], [mips.opacity.level_view(face, level)]);
-                list.pass(&format!("dense L{level}: opacity face {face}"), &uses, |cmd| {
+                list.pass(&format!("dense L{level}: opacity axis {face}"), &uses, |cmd| {
                     let descriptors = [
                         Descriptor::StorageViews(&occupancy_view),
                         Descriptor::StorageViews(&finer),
@@ -455,8 +455,8 @@ impl DenseMips {
             vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED,
         )?;
         let device = &gpu.device;
-        let opacity = FacePyramids::new(gpu, "dense opacity", n, vk::Format::R8_UNORM, OPACITY_FACES)?;
-        let opacity_lattice = DenseLattice::new(gpu, "dense opacity lattice", n, vk::Format::R8_UNORM, OPACITY_FACES)?;
+        let opacity = FacePyramids::new(gpu, "dense opacity", n, vk::Format::R8_UNORM, OPACITY_AXES)?;
+        let opacity_lattice = DenseLattice::new(gpu, "dense opacity lattice", n, vk::Format::R8_UNORM, OPACITY_AXES)?;
         let mut mips = Self {
             gpu: gpu.clone(),
             leaf_level,
