@@ -67,7 +67,6 @@ void main() {
     } else if (side_class == SPLIT_SMALL) {
         ivec2 lo, hi;
         column_range(t, lo, hi);
-        int width = hi.x - lo.x + 1;
-        voxelize_columns(t, draw_material(), lo, width, width * (hi.y - lo.y + 1), 0, 1);
+        voxelize_columns(t, draw_material(), lo, hi, 0, 1);
     }
 }

@@ -35,7 +35,5 @@ void main() {
         return;
     }
     ivec2 last_column = min(hi, first_column + int(VOXGI_VOXELIZE_TILE) - 1);
-    VoxelMaterial material = draw_material();
-    int width = last_column.x - first_column.x + 1;
-    voxelize_columns(t, material, first_column, width, width * (last_column.y - first_column.y + 1), 0, 1);
+    voxelize_columns(t, draw_material(), first_column, last_column, 0, 1);
 }

@@ -23,8 +23,5 @@ void main() {
     }
     ivec2 lo, hi;
     column_range(t, lo, hi);
-    int width = hi.x - lo.x + 1;
-    int columns = width * (hi.y - lo.y + 1);
-    VoxelMaterial material = draw_material();
-    voxelize_columns(t, material, lo, width, columns, lane, int(VOXGI_SHARED_LANES));
+    voxelize_columns(t, draw_material(), lo, hi, lane, int(VOXGI_SHARED_LANES));
 }

@@ -256,13 +256,14 @@ void voxelize_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel) {
     }
 }
 
-// The compute paths' walk over a box of pixel columns from `lo`, `width` wide, `count` in all,
-// in row order: columns start, start + stride, ... First the cheap 2D test marks, 32 columns
-// at a time, those the triangle touches, then the rest of the work runs on the marked ones
-// only, so a SIMD vector runs that work as often as its lanes' touched columns need rather than
-// as often as their boxes' areas (about twice as many for small triangles).
-void voxelize_columns(VoxelTriangle t, VoxelMaterial material, ivec2 lo, int width, int count, int start,
-                      int stride) {
+// The compute paths' walk over the box of pixel columns from `lo` to `hi`, in row order:
+// columns start, start + stride, ... First the cheap 2D test marks, 32 columns at a time, those
+// the triangle touches, then the rest of the work runs on the marked ones only, so a SIMD
+// vector runs that work as often as its lanes' touched columns need rather than as often as
+// their boxes' areas (about twice as many for small triangles).
+void voxelize_columns(VoxelTriangle t, VoxelMaterial material, ivec2 lo, ivec2 hi, int start, int stride) {
+    int width = hi.x - lo.x + 1;
+    int count = width * (hi.y - lo.y + 1);
     for (int base = start; base < count; base += 32 * stride) {
         uint touched = 0u;
         for (int j = 0; j < 32 && base + j * stride < count; ++j) {

@@ -75,7 +75,7 @@ pub struct DenseOpacityPush {
     pub level: u32,
     /// log2 of the grid resolution.
     pub leaf_level: u32,
-    /// The direction a pass works on.
+    /// The axis a pass works on (0 x, 1 y, 2 z; the pyramids hold opacity per axis).
     pub face: u32,
     /// Padding to the GLSL twin's size.
     pub pad0: u32,
@@ -324,23 +324,24 @@ impl DenseMipBuilder {
             .occupancy_image()
             .ok_or_else(|| Error::InvalidArgument("the dense mips need a dense voxel grid".into()))?;
         for level in (0..mips.leaf_level).rev() {
-            for face in 0..mips.opacity.faces() {
-                let pyramid = &mips.opacity.images[face as usize];
+            for axis in 0..mips.opacity.faces() {
+                let pyramid = &mips.opacity.images[axis as usize];
                 let written = Use::image(pyramid, Access::ComputeWrite);
                 let first = level + 1 == mips.leaf_level;
                 let uses =
                     [Use::image(occupancy, Access::ComputeRead), if first { written.discard() } else { written }];
                 let finer =
-                    if first { mips.opacity.level_view(face, level) } else { mips.opacity.level_view(face, level + 1) };
+                    if first { mips.opacity.level_view(axis, level) } else { mips.opacity.level_view(axis, level + 1) };
                 let (occupancy_view, finer, coarser) =
-                    ([occupancy.view], [finer], [mips.opacity.level_view(face, level)]);
-                list.pass(&format!("dense L{level}: opacity axis {face}"), &uses, |cmd| {
+                    ([occupancy.view], [finer], [mips.opacity.level_view(axis, level)]);
+                list.pass(&format!("dense L{level}: opacity axis {axis}"), &uses, |cmd| {
                     let descriptors = [
                         Descriptor::StorageViews(&occupancy_view),
                         Descriptor::StorageViews(&finer),
                         Descriptor::StorageViews(&coarser),
                     ];
-                    let push = DenseOpacityPush { level, leaf_level: mips.leaf_level, face, ..Default::default() };
+                    let push =
+                        DenseOpacityPush { level, leaf_level: mips.leaf_level, face: axis, ..Default::default() };
                     let edge = (1u32 << level).div_ceil(MIP_GROUP_EDGE);
                     let pipeline = (self.opacity, self.opacity_layout);
                     dispatch(

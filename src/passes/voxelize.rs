@@ -468,7 +468,7 @@ impl Voxelizer {
                 })?;
             } else {
                 list.pass("voxelize: compute", &written(Access::ComputeWrite), |cmd| {
-                    self.record_dispatches(cmd, scene, target, None)
+                    self.record_dispatches(cmd, scene, target)
                 })?;
             }
             return Ok(());
@@ -494,9 +494,7 @@ impl Voxelizer {
                 Use::buffer(units, Access::ComputeRead),
                 Use::buffer(split.shared_triangles(), Access::ComputeRead),
             ]);
-            list.pass("voxelize: compute shared", &shared_uses, |cmd| {
-                self.record_dispatches(cmd, scene, target, Some((split, sides)))
-            })?;
+            list.pass("voxelize: compute shared", &shared_uses, |cmd| self.record_shared(cmd, scene, target, split))?;
         }
         Ok(())
     }
@@ -561,34 +559,32 @@ impl Voxelizer {
         Ok(())
     }
 
-    /// The compute paths: alone (glsl/voxelize.comp), one dispatch per draw and invocation per
-    /// triangle and column tile; in the split (glsl/voxelize_shared.comp), one indirect
-    /// dispatch of each unit's shared triangles.
-    fn record_dispatches(
+    /// The split's shared triangles (glsl/voxelize_shared.comp): one indirect dispatch per
+    /// unit.
+    fn record_shared(
         &self,
         cmd: vk::CommandBuffer,
         scene: &GpuScene,
         target: &VoxelGrid,
-        split: Option<(&TriangleSplit, SplitSides)>,
+        split: &TriangleSplit,
     ) -> Result<()> {
-        let device = &self.gpu.device;
-        if let Some((split, sides)) = split {
-            self.bind_compute(cmd, self.shared_pipeline, target);
-            for (index, unit) in split.units().iter().enumerate() {
-                let draw = &scene.draws[unit.draw];
-                let push = VoxelizePush {
-                    split_side: sides.split,
-                    shared_side: sides.shared,
-                    split_unit: split.unit_address(index)?,
-                    ..VoxelizePush::for_draw(&target.grid, draw)?
-                };
-                self.bind_draw(cmd, target, draw, &push)?;
-                let offset = TriangleSplit::dispatch_offset(index);
-                // SAFETY: the unit buffer has INDIRECT_BUFFER usage and holds the command.
-                unsafe { device.cmd_dispatch_indirect(cmd, split.unit_buffer().raw, offset) };
-            }
-            return Ok(());
+        self.bind_compute(cmd, self.shared_pipeline, target);
+        for (index, unit) in split.units().iter().enumerate() {
+            let draw = &scene.draws[unit.draw];
+            let push =
+                VoxelizePush { split_unit: split.unit_address(index)?, ..VoxelizePush::for_draw(&target.grid, draw)? };
+            self.bind_draw(cmd, target, draw, &push)?;
+            let offset = TriangleSplit::dispatch_offset(index);
+            // SAFETY: the unit buffer has INDIRECT_BUFFER usage and holds the command.
+            unsafe { self.gpu.device.cmd_dispatch_indirect(cmd, split.unit_buffer().raw, offset) };
         }
+        Ok(())
+    }
+
+    /// The compute path alone (glsl/voxelize.comp): one dispatch per draw, one invocation per
+    /// triangle and column tile.
+    fn record_dispatches(&self, cmd: vk::CommandBuffer, scene: &GpuScene, target: &VoxelGrid) -> Result<()> {
+        let device = &self.gpu.device;
         self.bind_compute(cmd, self.compute_pipeline, target);
         // Draws beyond one dispatch's workgroup limit go in several, as the split's units do.
         for unit in dispatch_units(&self.gpu, &scene.draws)? {
