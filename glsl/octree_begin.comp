@@ -6,8 +6,10 @@ layout(local_size_x = 1) in;
 void main() {
     uint fragments = min(voxelize_stats.fragment_count, push.fragment_capacity);
     state.tile_count = 0u;
+    state.crowded_leaves = 0u;
     state.fragment_count = fragments;
     state.fragment_dispatch = groups_for(fragments);
+    state.crowded_dispatch = DispatchArgs(0u, 1u, 1u, 0u);
     for (uint level = 0u; level < VOXGI_OCTREE_MAX_LEVELS; ++level) {
         state.levels[level] = OctreeLevel(0u, 0u, 0u, 0u);
         state.level_dispatch[level] = DispatchArgs(0u, 1u, 1u, 0u);

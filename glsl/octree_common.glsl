@@ -28,7 +28,7 @@ layout(push_constant) uniform OctreePush {
     uint brick_flags;     // VOXGI_BRICK_* bits for the brick pass
     uint attributes;      // VOXGI_ATTRIBUTE_* bits: the sums the leaves accumulate (see
                           // OctreePush::attributes in src/passes/octree.rs)
-    uint pad2;
+    uint crowded_capacity;  // crowded slots the build scratch holds (see leaf_accumulator.glsl)
     // The arrays that grow with the scene, by address (see device_arrays.glsl):
     UintArray nodes;            // child words (see octree_nodes.glsl)
     // Which cells of each level above the leaves hold a fragment: one bit per cell in Morton
@@ -37,12 +37,16 @@ layout(push_constant) uniform OctreePush {
     // Per node: albedo RGB premultiplied by opacity + opacity, normal (n * 0.5 + 0.5) +
     // opacity, emission RGB premultiplied + opacity, and the number of leaves below.
     U64vec2Array node_values;
-    // Per leaf (indexed from the leaf level's first node), VOXGI_LEAF_ACCUMULATOR_WORDS words
-    // each: the fragment count and albedo sums, the normal sums and the emission sums, of 8-bit
-    // quantized values, two 32-bit fields a word (see LEAF_ACCUMULATOR_WORDS in src/gpu_constants.rs).
+    // Per leaf (indexed from the leaf level's first node), one word each: the fragment count
+    // and albedo sums, the normal sums and the emission sums, of 8-bit quantized values (see
+    // leaf_accumulator.glsl).
     Uint64Array leaf_count_albedo;
     Uint64Array leaf_normal;
     Uint64Array leaf_emission;
+    // Per crowded slot, VOXGI_CROWDED_LEAF_WORDS words (see leaf_accumulator.glsl).
+    Uint64Array leaf_crowded;
+    // One bit per fragment: set by the leaf write where the fragment's leaf was full.
+    UintArray crowded_fragments;
     // Per tile: its parent's cell coordinates, packed 10 bits per axis (node_cell in
     // octree_nodes.glsl gives any node's).
     UintArray node_cells;

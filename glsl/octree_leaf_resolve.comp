@@ -5,11 +5,13 @@
 #define VOXGI_OCTREE_TEXEL_SET 1
 #include "octree_common.glsl"
 #include "quantize.glsl"
+#include "leaf_accumulator.glsl"
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
-// The RGB sums of a normal or emission accumulator: red and green in its first word, blue in
-// its second (see add_rgb in octree_leaf_write.comp).
-#define RGB_SUMS(sums, word) vec3(imageLoad(sums, int(word)).xy, imageLoad(sums, int(word + 1u)).x)
+// A leaf accumulator word, read as its two 32-bit fields.
+#define LEAF_WORD(texels, leaf) packUint2x32(imageLoad(texels, int(leaf)).xy)
+// The RGB sums of a crowded slot's pair of words (see add_crowded_rgb in octree_leaf_write.comp).
+#define CROWDED_RGB(word) vec3(unpackUint2x32(push.leaf_crowded.at[word]), unpackUint2x32(push.leaf_crowded.at[word + 1u]).x)
 
 void main() {
     OctreeLevel level = state.levels[push.leaf_level];
@@ -18,9 +20,8 @@ void main() {
         return;
     }
     uint node = level.first_node + leaf;
-    uint word = leaf * VOXGI_LEAF_ACCUMULATOR_WORDS;
-    uvec2 count_red = leaf < push.leaf_capacity ? imageLoad(leaf_count_albedo_texels, int(word)).xy : uvec2(0u);
-    uint count = count_red.x;
+    uint64_t count_albedo = leaf < push.leaf_capacity ? LEAF_WORD(leaf_count_albedo_texels, leaf) : uint64_t(0);
+    uint count = leaf_count(count_albedo);
     if (count == 0u) {
         // An empty sibling of an occupied leaf, or one beyond the accumulators.
         push.nodes.at[node] = 0u;
@@ -28,13 +29,21 @@ void main() {
         store_node_opacity(node, 0u);
         return;
     }
-    float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
     // Sums the leaves do not accumulate read as 0 (their arrays are placeholders).
     bool emits = accumulates(VOXGI_ATTRIBUTE_EMISSION);
-    vec3 albedo = accumulates(VOXGI_ATTRIBUTE_ALBEDO)
-                      ? vec3(count_red.y, imageLoad(leaf_count_albedo_texels, int(word + 1u)).xy) : vec3(0.0);
-    vec3 normal = accumulates(VOXGI_ATTRIBUTE_NORMAL) ? RGB_SUMS(leaf_normal_texels, word) : vec3(0.0);
-    vec3 emission = emits ? RGB_SUMS(leaf_emission_texels, word) : vec3(0.0);
+    vec3 albedo = vec3(leaf_sums(count_albedo));
+    vec3 normal = accumulates(VOXGI_ATTRIBUTE_NORMAL) ? vec3(leaf_sums(LEAF_WORD(leaf_normal_texels, leaf))) : vec3(0.0);
+    vec3 emission = emits ? vec3(leaf_sums(LEAF_WORD(leaf_emission_texels, leaf))) : vec3(0.0);
+    if (count == VOXGI_LEAF_MOVED) {
+        // A crowded leaf: its count and albedo moved to the slot; the slot adds to the rest.
+        uint word = crowded_slot(count_albedo) * VOXGI_CROWDED_LEAF_WORDS;
+        uvec2 count_red = unpackUint2x32(push.leaf_crowded.at[word + CROWDED_COUNT_RED]);
+        count = count_red.x;
+        albedo = vec3(count_red.y, unpackUint2x32(push.leaf_crowded.at[word + CROWDED_GREEN_BLUE]));
+        normal += CROWDED_RGB(word + CROWDED_NORMAL);
+        emission += CROWDED_RGB(word + CROWDED_EMISSION);
+    }
+    float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
     uint emitted = pack_rgba8(vec4(emission * scale, 1.0));
     push.nodes.at[node] = VOXGI_LEAF_OCCUPIED;
     store_node_values(node, uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)), emitted, 1u));

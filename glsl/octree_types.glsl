@@ -20,9 +20,10 @@ struct DispatchArgs {
 struct OctreeState {
     uint tile_count;        // tiles requested so far, including any beyond the capacity
     uint fragment_count;    // fragments in the list (at most its capacity)
-    uint pad0;
+    uint crowded_leaves;    // crowded slots handed out (see leaf_accumulator.glsl)
     uint pad1;
     DispatchArgs fragment_dispatch;  // one invocation per fragment
+    DispatchArgs crowded_dispatch;   // the fragment dispatch where any leaf is crowded, else none
     OctreeLevel levels[VOXGI_OCTREE_MAX_LEVELS];
     DispatchArgs level_dispatch[VOXGI_OCTREE_MAX_LEVELS];  // one invocation per node of a level
 };

@@ -103,12 +103,29 @@ pub const LEAF_OCCUPIED: u32 = 1;
 /// the walk was a third of the leaf write).
 pub const NODE_INDEX_LEVEL: u32 = 6;
 
-/// 64-bit words per leaf in each leaf accumulator (count + albedo, normal, emission): two 32-bit
-/// fields a word (the fragment count with the red sum, green with blue; red with green, blue
-/// alone), so a fragment adds its attributes with 5 atomics instead of 8 (lavapipe pays for
-/// each). A 32-bit field cannot carry into its neighbour: the count stops at `COUNT_LIMIT` and
-/// 255 · `COUNT_LIMIT` < 2^32.
-pub const LEAF_ACCUMULATOR_WORDS: u32 = 2;
+/// A leaf accumulator is one 64-bit word per leaf and attribute, so that a fragment adds its
+/// count and albedo with one compare-and-swap and its normal and emission with one add each
+/// (lavapipe pays for every atomic: five per fragment with 32-bit fields were half the leaf
+/// write). The count takes the low `LEAF_COUNT_BITS` bits of the count-and-albedo word;
+/// red, green and blue sums of 8-bit quantized values take `LEAF_SUM_BITS` each above it, in
+/// every accumulator.
+pub const LEAF_COUNT_BITS: u32 = 10;
+/// A leaf's packed count stops here. The fragments that find it full are left to the
+/// crowded-leaf pass, which moves the leaf's count and albedo sums to a crowded slot
+/// (`CROWDED_LEAF_WORDS`, 32-bit fields counting to `COUNT_LIMIT`) and adds theirs there. Only
+/// leaves that more than 1022 triangles cross get one (Sponza has some at 128³ and coarser), so
+/// the common leaf keeps one word per attribute and every mean stays exact.
+pub const LEAF_COUNT_LIMIT: u32 = (1 << LEAF_COUNT_BITS) - 2;
+/// The count field of a leaf moved to a crowded slot, whose index fills the bits above it.
+pub const LEAF_MOVED: u32 = LEAF_COUNT_LIMIT + 1;
+/// Bits of each channel sum in a leaf accumulator word.
+pub const LEAF_SUM_BITS: u32 = 18;
+// No field carries into its neighbour below the limit, and the fields fit one word.
+const _: () = assert!((LEAF_COUNT_LIMIT as u64) * (ATTRIBUTE_QUANTIZATION as u64) < 1 << LEAF_SUM_BITS);
+const _: () = assert!(LEAF_COUNT_BITS + 3 * LEAF_SUM_BITS <= 64 && LEAF_MOVED < 1 << LEAF_COUNT_BITS);
+/// 64-bit words of a crowded slot: count and red, green and blue albedo sums, normal red and
+/// green, normal blue, emission red and green, emission blue (two 32-bit fields a word).
+pub const CROWDED_LEAF_WORDS: u32 = 6;
 
 /// A ray crosses at most 3 * 2^k cells of level k, so the cells it can step through on all
 /// levels of a 1024^3 octree number below 6 * 1024; every descent enters one of them, which
@@ -258,7 +275,11 @@ pub fn glsl_header() -> String {
         ("OCTREE_MAX_LEVELS", OCTREE_MAX_LEVELS),
         ("NODE_FLAG", NODE_FLAG),
         ("LEAF_OCCUPIED", LEAF_OCCUPIED),
-        ("LEAF_ACCUMULATOR_WORDS", LEAF_ACCUMULATOR_WORDS),
+        ("LEAF_COUNT_BITS", LEAF_COUNT_BITS),
+        ("LEAF_COUNT_LIMIT", LEAF_COUNT_LIMIT),
+        ("LEAF_SUM_BITS", LEAF_SUM_BITS),
+        ("LEAF_MOVED", LEAF_MOVED),
+        ("CROWDED_LEAF_WORDS", CROWDED_LEAF_WORDS),
         ("NODE_INDEX_LEVEL", NODE_INDEX_LEVEL),
         ("TRACE_STEP_LIMIT", TRACE_STEP_LIMIT),
         ("BRICK_POOL_WIDTH", BRICK_POOL_WIDTH),

@@ -231,7 +231,7 @@ fn the_octree_build_scratch_is_given_back_and_frames_never_read_it() {
 #[test]
 fn the_gi_octree_averages_no_albedo_or_normals_it_has_no_bricks_for() {
     use voxgi::gi::VoxelStructure;
-    use voxgi::gpu_constants::LEAF_ACCUMULATOR_WORDS;
+    use voxgi::passes::octree::LEAF_ACCUMULATOR_BYTES;
     let ctx = context();
     let scene = cornell::cornell_box();
     let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
@@ -250,9 +250,9 @@ fn the_gi_octree_averages_no_albedo_or_normals_it_has_no_bricks_for() {
     let (gi_tree, gi_leaves, gi_scratch) = octree(&gi);
     let (full_tree, full_leaves, full_scratch) = octree(&full);
     assert_eq!(gi_leaves, full_leaves);
-    // The normal sums shrink to their placeholder word; the count and albedo words stay (the
+    // The normal sums shrink to their placeholder word; the count-and-albedo word stays (the
     // count is the leaf's), and the Cornell box emits, so both keep the emission sums.
-    let normal_sums = u64::from(full_leaves) * u64::from(LEAF_ACCUMULATOR_WORDS) * 8;
+    let normal_sums = u64::from(full_leaves) * LEAF_ACCUMULATOR_BYTES;
     assert_eq!(full_scratch - gi_scratch, normal_sums - 8, "scratch {full_scratch} vs {gi_scratch}");
     // The same cells with the same emission (node numbers differ between builds: tiles are
     // handed out by an atomic counter); albedo only where it was asked for.

@@ -9,7 +9,7 @@ use std::collections::BTreeSet;
 
 use common::*;
 use glam::{DVec3, Vec3};
-use voxgi::gpu_constants::LEAF_OCCUPIED;
+use voxgi::gpu_constants::{LEAF_COUNT_LIMIT, LEAF_OCCUPIED};
 use voxgi::grid::Grid;
 use voxgi::passes::octree::OctreeData;
 use voxgi::passes::voxelize::VoxelMode;
@@ -235,6 +235,69 @@ fn solid_subtrees_are_fully_opaque() {
     assert_eq!((levels[1].len(), cell), (1, [1, 1, 1]));
     assert_eq!(report.octree.albedo(node)[3], 1.0, "a solid subtree is opaque");
     assert_eq!(report.octree.values[node][3], 512, "all 8^3 leaves below are occupied");
+}
+
+/// `count` small triangles inside voxel `cell` of a unit grid, none within 0.2 of its faces,
+/// so that each gives that voxel alone one fragment.
+fn triangles_in_voxel(cell: Vec3, count: usize, rng: &mut Rng) -> Vec<[Vec3; 3]> {
+    (0..count).map(|_| std::array::from_fn(|_| cell + rng.point(0.2, 0.8))).collect()
+}
+
+#[test]
+fn crowded_leaves_keep_exact_means() {
+    let ctx = context();
+    let mut rng = Rng::new(4242);
+    // Leaves at and around the packed count's limit, one far beyond it: one white leaf that
+    // stops one short (every sum near the top of its field), and leaves in the three colours
+    // (albedo and emission alike) that fill it exactly and by more than twice over.
+    let limit = LEAF_COUNT_LIMIT as usize;
+    let coloured_leaves = [(Vec3::splat(5.0), limit), (Vec3::new(1.0, 6.0, 3.0), 2 * limit + 77)];
+    let coloured: Vec<[Vec3; 3]> =
+        coloured_leaves.iter().flat_map(|&(cell, count)| triangles_in_voxel(cell, count, &mut rng)).collect();
+    let material = |c: Vec3| Material { base_color: c.extend(1.0), emissive: c, ..Default::default() };
+    let mut materials: Vec<Material> = COLOURS.iter().map(|c| material(Vec3::from(*c))).collect();
+    materials.push(material(Vec3::ONE));
+    // A normal per material too: +x, +y, +z, and -z for white.
+    let normals = [Vec3::X, Vec3::Y, Vec3::Z, Vec3::NEG_Z];
+    let primitive = |triangles: Vec<[Vec3; 3]>, material: usize| {
+        let normal = normals[material].to_array();
+        let vertices: Vec<Vertex> =
+            triangles.iter().flatten().map(|p| Vertex { position: p.to_array(), normal, uv: [0.0; 2] }).collect();
+        Primitive { indices: (0..vertices.len() as u32).collect(), vertices, material }
+    };
+    let mut primitives: Vec<Primitive> =
+        (0..3).map(|m| primitive(coloured.iter().skip(m).step_by(3).copied().collect(), m)).collect();
+    primitives.push(primitive(triangles_in_voxel(Vec3::splat(2.0), limit - 1, &mut rng), 3));
+    let scene = Scene::from_primitives("crowded", primitives, materials);
+    let grid = unit_grid(8);
+    let report = build(&ctx, &scene, grid, OctreeCapacities::default());
+    assert_eq!(report.fragment_count as usize, coloured.len() + limit - 1);
+    assert_eq!((report.stats.count_saturated, report.stats.cas_exhausted), (0, 0), "no contribution dropped");
+    assert_eq!(report.octree.state.crowded_leaves, 1, "the one leaf beyond its packed count");
+    assert_same_cells(&report.octree, &scene, &grid);
+    let triangles = coloured_triangles(&scene, &grid);
+    let means = reference::colour_means(&triangles, 8, VoxelMode::Conservative);
+    // Normals are stored as n * 0.5 + 0.5: their means are those of that "colour".
+    let encoded_normals = scene.meshes[0]
+        .primitives
+        .iter()
+        .flat_map(|p| std::iter::repeat_n((normals[p.material] * 0.5 + 0.5).to_array(), p.indices.len() / 3));
+    let normal_triangles: Vec<_> = triangles.iter().map(|(t, _)| *t).zip(encoded_normals).collect();
+    let normal_means = reference::colour_means(&normal_triangles, 8, VoxelMode::Conservative);
+    let octree = &report.octree;
+    let leaves = &octree.occupied_nodes()[octree.leaf_level as usize];
+    for cell in [[2, 2, 2], [5, 5, 5], [1, 6, 3]] {
+        let &(_, node) = leaves.iter().find(|(c, _)| *c == cell).expect("occupied leaf");
+        let (colour, normal) = (means[&cell].0, normal_means[&cell].0);
+        let values = [("albedo", octree.albedo(node), colour), ("emission", octree.emission(node), colour)];
+        for (what, value, mean) in values.into_iter().chain([("normal", octree.normal(node), normal)]) {
+            for c in 0..3 {
+                let error = (f64::from(value[c]) - mean[c]).abs();
+                assert!(error <= 0.5 / 255.0 + 1e-6, "{what} of leaf {cell:?}: {value:?} vs {mean:?}");
+            }
+        }
+    }
+    assert_eq!(means[&[1, 6, 3]].1 as usize, 2 * limit + 77);
 }
 
 #[test]

@@ -16,7 +16,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result};
 use crate::gpu_constants::{
-    LEAF_ACCUMULATOR_WORDS, NODE_FLAG, NODE_INDEX_LEVEL, OCTREE_MAX_LEVELS, OCTREE_WORKGROUP_SIZE,
+    CROWDED_LEAF_WORDS, LEAF_COUNT_LIMIT, NODE_FLAG, NODE_INDEX_LEVEL, OCTREE_MAX_LEVELS, OCTREE_WORKGROUP_SIZE,
 };
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelOutput};
 use crate::shaders;
@@ -64,12 +64,14 @@ pub struct OctreeState {
     pub tile_count: u32,
     /// Fragments the voxelizer wrote.
     pub fragment_count: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad0: u32,
+    /// Crowded slots handed out: leaves whose packed count filled (see `LEAF_COUNT_LIMIT`).
+    pub crowded_leaves: u32,
     /// Padding to the GLSL twin's size.
     pub pad1: u32,
     /// Dispatch size over every fragment.
     pub fragment_dispatch: DispatchArgs,
+    /// The fragment dispatch where the leaf write marked a crowded fragment, else none.
+    pub crowded_dispatch: DispatchArgs,
     /// Where each level's nodes are.
     pub levels: [OctreeLevel; MAX_LEVELS],
     /// Dispatch size over each level's nodes, written by the args pass.
@@ -96,8 +98,8 @@ pub struct OctreePush {
     /// sums allocated, cleared and added only then): albedo and normal when their bricks are
     /// asked for, emission when the scene emits. The count is always kept.
     pub attributes: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad2: u32,
+    /// Crowded slots the build scratch holds (see `LEAF_COUNT_LIMIT`).
+    pub crowded_capacity: u32,
     /// Device address of the child words.
     pub nodes: u64,
     /// Device address of the occupancy bitmaps of the levels above the leaves.
@@ -110,6 +112,10 @@ pub struct OctreePush {
     pub leaf_normal: u64,
     /// Device address of the leaves' emission sums.
     pub leaf_emission: u64,
+    /// Device address of the crowded slots (`CROWDED_LEAF_WORDS` words each).
+    pub leaf_crowded: u64,
+    /// Device address of the crowded-fragment bits (one per fragment of the list).
+    pub crowded_fragments: u64,
     /// Device address of the tiles' parent cells (see `node_cell` in octree_nodes.glsl).
     pub node_cells: u64,
     /// Device address of the nodes' directional opacity.
@@ -143,6 +149,7 @@ pub struct OctreeBuilder {
     level_args: vk::Pipeline,
     init: vk::Pipeline,
     leaf_write: vk::Pipeline,
+    leaf_write_crowded: vk::Pipeline,
     leaf_resolve: vk::Pipeline,
     mip: vk::Pipeline,
 }
@@ -186,6 +193,10 @@ struct BuildScratch {
     leaf_count_albedo: Buffer,
     leaf_normal: Buffer,
     leaf_emission: Buffer,
+    /// The accumulators of leaves that more fragments cross than a packed count holds.
+    leaf_crowded: Buffer,
+    /// One bit per fragment of the list, set where the fragment's leaf was crowded.
+    crowded_fragments: Buffer,
     /// One bit per cell of every level above the leaves, set where a fragment lies: each
     /// level's flagging reads it instead of every fragment.
     occupancy: Buffer,
@@ -210,8 +221,9 @@ impl BuildScratch {
         leaf_capacity: u32,
         leaf_level: u32,
         attributes: Attributes,
+        fragment_capacity: u32,
     ) -> Result<Self> {
-        let leaf_bytes = u64::from(leaf_capacity).max(1) * u64::from(LEAF_ACCUMULATOR_WORDS) * 8;
+        let leaf_bytes = u64::from(leaf_capacity).max(1) * LEAF_ACCUMULATOR_BYTES;
         let occupancy_bytes = 4 * (0..leaf_level).map(|level| u64::from(occupancy_words(level))).sum::<u64>().max(1);
         for (what, bytes) in [
             ("octree node values in bytes", node_capacity * NODE_VALUE_BYTES),
@@ -222,12 +234,19 @@ impl BuildScratch {
         }
         // Attributes the leaves do not accumulate get a placeholder word (see
         // OctreePush::attributes); the count and albedo sums are always there.
-        let sum_bytes = |wanted: bool| if wanted { leaf_bytes } else { 8 };
+        let sum_bytes = |wanted: bool| if wanted { leaf_bytes } else { LEAF_ACCUMULATOR_BYTES };
         let values = Buffer::device_array(gpu, "octree values", node_capacity * NODE_VALUE_BYTES)?;
         let opacity = Buffer::device_array(gpu, "octree node opacity", node_capacity * NODE_OPACITY_BYTES)?;
         let leaf_count_albedo = Buffer::device_array(gpu, "octree leaf count+albedo", leaf_bytes)?;
         let leaf_normal = Buffer::device_array(gpu, "octree leaf normal", sum_bytes(attributes.normal))?;
         let leaf_emission = Buffer::device_array(gpu, "octree leaf emission", sum_bytes(attributes.emission))?;
+        let crowded_bytes = u64::from(crowded_capacity(fragment_capacity).max(1)) * u64::from(CROWDED_LEAF_WORDS) * 8;
+        let leaf_crowded = Buffer::device_array(gpu, "octree crowded leaves", crowded_bytes)?;
+        let crowded_fragments = Buffer::device_array(
+            gpu,
+            "octree crowded fragments",
+            u64::from(fragment_capacity.div_ceil(32).max(1)) * 4,
+        )?;
         let node_index = Buffer::device_array(gpu, "octree node index", 4 << (3 * node_index_level(leaf_level)))?;
         // A leaf accumulator word is read as its two 32-bit fields.
         let words = |buffer: &Buffer, what| TexelView::new(buffer, what, vk::Format::R32G32_UINT, 8);
@@ -251,18 +270,22 @@ impl BuildScratch {
             leaf_count_albedo,
             leaf_normal,
             leaf_emission,
+            leaf_crowded,
+            crowded_fragments,
             occupancy: Buffer::device_array(gpu, "octree occupancy", occupancy_bytes)?,
             node_index,
         })
     }
 
-    fn buffers(&self) -> [&Buffer; 7] {
+    fn buffers(&self) -> [&Buffer; 9] {
         [
             &self.values,
             &self.opacity,
             &self.leaf_count_albedo,
             &self.leaf_normal,
             &self.leaf_emission,
+            &self.leaf_crowded,
+            &self.crowded_fragments,
             &self.occupancy,
             &self.node_index,
         ]
@@ -310,6 +333,7 @@ impl OctreeBuilder {
             pipeline(shaders::OCTREE_LEAF_RESOLVE_COMP)?,
             pipeline(shaders::OCTREE_MIP_COMP)?,
         );
+        let leaf_write_crowded = pipeline(shaders::OCTREE_LEAF_WRITE_CROWDED_COMP)?;
         Ok(Self {
             gpu: gpu.clone(),
             _objects: objects,
@@ -324,6 +348,7 @@ impl OctreeBuilder {
             level_args,
             init,
             leaf_write,
+            leaf_write_crowded,
             leaf_resolve,
             mip,
         })
@@ -349,6 +374,7 @@ impl OctreeBuilder {
             (std::mem::offset_of!(OctreeState, level_dispatch) + level as usize * size_of::<DispatchArgs>()) as u64
         };
         let fragment_offset = std::mem::offset_of!(OctreeState, fragment_dispatch) as u64;
+        let crowded_offset = std::mem::offset_of!(OctreeState, crowded_dispatch) as u64;
         // Every step reads and writes the build state and the tree; the list orders them.
         let uses = octree.build_uses(voxels, scratch);
         // The accumulators are cleared here rather than by the leaf level's init: a fill runs at
@@ -358,6 +384,8 @@ impl OctreeBuilder {
             (&scratch.leaf_count_albedo, 0),
             (&scratch.leaf_normal, 0),
             (&scratch.leaf_emission, 0),
+            (&scratch.leaf_crowded, 0),
+            (&scratch.crowded_fragments, 0),
             (&scratch.node_index, INVALID_NODE),
         ];
         let cleared: Vec<Use> = fills.iter().map(|(buffer, _)| Use::buffer(buffer, Access::TransferWrite)).collect();
@@ -421,6 +449,7 @@ impl OctreeBuilder {
             }
         }
         run("octree: leaf write", self.leaf_write, leaf_level, Dispatch::Indirect(fragment_offset))?;
+        run("octree: crowded leaves", self.leaf_write_crowded, leaf_level, Dispatch::Indirect(crowded_offset))?;
         run("octree: leaf resolve", self.leaf_resolve, leaf_level, levels(dispatch_offset(leaf_level)))?;
         for level in (0..leaf_level).rev() {
             run(&format!("octree L{level}: mip"), self.mip, level, levels(dispatch_offset(level)))?;
@@ -451,6 +480,16 @@ fn node_index_level(leaf_level: u32) -> u32 {
 /// `occupancy_words` in octree_common.glsl (at most 2^22 below OCTREE_MAX_LEVELS).
 fn occupancy_words(level: u32) -> u32 {
     if level < 2 { 1 } else { 1 << (3 * level - 5) }
+}
+
+/// Bytes of a leaf's accumulator for each attribute (one 64-bit word, see `LEAF_COUNT_BITS`).
+pub const LEAF_ACCUMULATOR_BYTES: u64 = 8;
+
+/// Crowded slots for a fragment list of `fragment_capacity`: a leaf takes one only when more
+/// fragments reach it than its packed count holds, so each slot stands for more than
+/// `LEAF_COUNT_LIMIT` of the fragments and they cannot run out.
+fn crowded_capacity(fragment_capacity: u32) -> u32 {
+    fragment_capacity / LEAF_COUNT_LIMIT
 }
 
 /// Bytes of a node's child word.
@@ -512,7 +551,7 @@ impl Octree {
         let node_capacity = node_capacity(tile_capacity);
         let attributes = voxels.attributes;
         let emission = attributes.emission;
-        let scratch = BuildScratch::new(gpu, node_capacity, leaf_capacity, leaf_level, attributes)?;
+        let scratch = BuildScratch::new(gpu, node_capacity, leaf_capacity, leaf_level, attributes, fragment_capacity)?;
         let nodes = Buffer::device_array(gpu, "octree nodes", node_capacity * CHILD_WORD_BYTES)?;
         let cells = Buffer::device_array(gpu, "octree tile cells", u64::from(tile_capacity).max(1) * TILE_BYTES)?;
         let emitted_bytes = if emission { u64::from(leaf_capacity).max(1) * 4 } else { 4 };
@@ -571,13 +610,15 @@ impl Octree {
             leaf_capacity: self.leaf_capacity,
             brick_flags,
             attributes: self.attributes.flags(),
-            pad2: 0,
+            crowded_capacity: crowded_capacity(self.fragment_capacity),
             nodes: address(&self.nodes),
             occupancy: scratch(|s| &s.occupancy),
             node_values: scratch(|s| &s.values),
             leaf_count_albedo: scratch(|s| &s.leaf_count_albedo),
             leaf_normal: scratch(|s| &s.leaf_normal),
             leaf_emission: scratch(|s| &s.leaf_emission),
+            leaf_crowded: scratch(|s| &s.leaf_crowded),
+            crowded_fragments: scratch(|s| &s.crowded_fragments),
             node_cells: address(&self.cells),
             node_opacity: scratch(|s| &s.opacity),
             leaf_emitted: address(&self.leaf_emitted),
@@ -613,6 +654,7 @@ impl Octree {
                 self.leaf_capacity,
                 self.leaf_level,
                 self.attributes,
+                self.fragment_capacity,
             )?);
         }
         Ok(())

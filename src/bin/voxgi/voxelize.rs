@@ -144,6 +144,10 @@ fn octree(
         report.fragment_count, report.fragment_capacity, report.regrowths
     );
     let occupied = octree.occupied_nodes();
+    println!(
+        "leaves      {} crowded (more fragments than a packed count holds, see LEAF_COUNT_LIMIT)",
+        octree.state.crowded_leaves
+    );
     println!("level        nodes  occupied");
     for (level, (allocated, used)) in octree.level_sizes().iter().zip(&occupied).enumerate() {
         println!("  {level:>3} {allocated:>12} {:>9}", used.len());

@@ -1,0 +1,104 @@
+#version 450
+// The fragments the leaf write marked, their leaf's packed count full: the first to arrive
+// locks the leaf's count-and-albedo word, takes a crowded slot from the counter, moves the
+// count and albedo sums there (32-bit fields) and writes the slot's index into the word; every
+// marked fragment then claims its contribution in the slot and adds its sums there. Dispatched
+// over the fragment list only where the leaf write marked any (no groups otherwise).
+#define VOXGI_OCTREE_TEXEL_SET 1
+#include "octree_common.glsl"
+#include "leaf_accumulator.glsl"
+layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
+
+// The slot field of a leaf word while its mover holds it.
+const uint LOCKED_SLOT = 0xffffffffu;
+const uint NO_SLOT = LOCKED_SLOT;
+
+// Moves a full leaf (its word `full`, now locked) to a new slot. Slots cannot run out
+// (Octree::new gives one per VOXGI_LEAF_COUNT_LIMIT fragments the list holds); if they did,
+// the leaf would keep the mean of its packed count, its later fragments dropped and counted.
+uint move_leaf(uint leaf, uint64_t full) {
+    uint slot = atomicAdd(state.crowded_leaves, 1u);
+    if (slot >= push.crowded_capacity) {
+        atomicExchange(push.leaf_count_albedo.at[leaf], full);
+        atomicAdd(voxelize_stats.count_saturated, 1u);
+        return NO_SLOT;
+    }
+    uvec3 albedo = leaf_sums(full);
+    uint word = slot * VOXGI_CROWDED_LEAF_WORDS;
+    atomicAdd(push.leaf_crowded.at[word + CROWDED_COUNT_RED], packUint2x32(uvec2(leaf_count(full), albedo.r)));
+    atomicAdd(push.leaf_crowded.at[word + CROWDED_GREEN_BLUE], packUint2x32(albedo.gb));
+    atomicExchange(push.leaf_count_albedo.at[leaf], moved_leaf(slot));
+    return slot;
+}
+
+// The crowded slot of a leaf whose packed count is full, moving the leaf there first if no
+// fragment has yet.
+uint crowded_slot_of(uint leaf) {
+    for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
+        uint64_t word = push.leaf_count_albedo.at[leaf];
+        if (leaf_count(word) == VOXGI_LEAF_MOVED) {
+            uint slot = crowded_slot(word);
+            if (slot != LOCKED_SLOT) {
+                return slot;
+            }
+            continue;  // its mover is filling the slot
+        }
+        if (atomicCompSwap(push.leaf_count_albedo.at[leaf], word, moved_leaf(LOCKED_SLOT)) == word) {
+            return move_leaf(leaf, word);
+        }
+    }
+    atomicAdd(voxelize_stats.cas_exhausted, 1u);
+    return NO_SLOT;
+}
+
+// Claims a contribution in a crowded slot and adds its albedo (nothing at the slot's limit).
+bool claim_crowded(uint word, uvec3 albedo) {
+    uint64_t expected = push.leaf_crowded.at[word + CROWDED_COUNT_RED];
+    for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
+        if (unpackUint2x32(expected).x >= VOXGI_COUNT_LIMIT) {
+            atomicAdd(voxelize_stats.count_saturated, 1u);
+            return false;
+        }
+        uint64_t desired = expected + packUint2x32(uvec2(1u, albedo.r));
+        uint64_t seen = atomicCompSwap(push.leaf_crowded.at[word + CROWDED_COUNT_RED], expected, desired);
+        if (seen == expected) {
+            atomicAdd(push.leaf_crowded.at[word + CROWDED_GREEN_BLUE], packUint2x32(albedo.gb));
+            return true;
+        }
+        expected = seen;
+    }
+    atomicAdd(voxelize_stats.cas_exhausted, 1u);
+    return false;
+}
+
+// Adds an RGB value to a crowded slot's pair of words: red and green, then blue.
+void add_crowded_rgb(uint word, uint packed_rgba8) {
+    uvec3 rgb = rgb_channels(packed_rgba8);
+    atomicAdd(push.leaf_crowded.at[word], packUint2x32(rgb.rg));
+    atomicAdd(push.leaf_crowded.at[word + 1u], uint64_t(rgb.b));
+}
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= state.fragment_count || (push.crowded_fragments.at[i / 32u] & (1u << (i % 32u))) == 0u) {
+        return;
+    }
+    uvec4 record = imageLoad(fragment_texels, int(i));
+    VoxelFragment fragment = VoxelFragment(record.x, record.y, record.z, record.w);
+    uint leaf = find_indexed_cell(fragment_voxel(fragment.position), push.leaf_level) - state.levels[push.leaf_level].first_node;
+    uint slot = crowded_slot_of(leaf);
+    if (slot == NO_SLOT) {
+        return;
+    }
+    uint word = slot * VOXGI_CROWDED_LEAF_WORDS;
+    uvec3 albedo = accumulates(VOXGI_ATTRIBUTE_ALBEDO) ? rgb_channels(fragment.albedo) : uvec3(0u);
+    if (!claim_crowded(word, albedo)) {
+        return;
+    }
+    if (accumulates(VOXGI_ATTRIBUTE_NORMAL)) {
+        add_crowded_rgb(word + CROWDED_NORMAL, fragment.normal);
+    }
+    if (accumulates(VOXGI_ATTRIBUTE_EMISSION)) {
+        add_crowded_rgb(word + CROWDED_EMISSION, fragment.emission);
+    }
+}
