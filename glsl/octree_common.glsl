@@ -155,6 +155,11 @@ bool accumulates(uint attribute_bits) {
     return (push.attributes & attribute_bits) != 0u;
 }
 
+// Words of the crowded-fragment bitmap over `fragments` fragments.
+uint crowded_words(uint fragments) {
+    return (fragments + 31u) / 32u;
+}
+
 DispatchArgs groups_for(uint invocations) {
     return DispatchArgs((invocations + VOXGI_OCTREE_WORKGROUP_SIZE - 1u) / VOXGI_OCTREE_WORKGROUP_SIZE, 1u, 1u, 0u);
 }

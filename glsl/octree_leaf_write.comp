@@ -12,10 +12,10 @@
 #include "leaf_accumulator.glsl"
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
-// Leaves the fragment to the crowded-leaf pass, and has that pass dispatched over the list.
+// Leaves the fragment to the crowded-leaf pass, and has that pass dispatched over the bitmap.
 void mark_crowded(uint fragment) {
     atomicOr(push.crowded_fragments.at[fragment / 32u], 1u << (fragment % 32u));
-    atomicMax(state.crowded_dispatch.x, state.fragment_dispatch.x);
+    atomicMax(state.crowded_dispatch.x, groups_for(crowded_words(state.fragment_count)).x);
 }
 
 // Claims a contribution to `leaf` with its albedo sums.

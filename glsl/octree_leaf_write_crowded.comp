@@ -3,7 +3,7 @@
 // locks the leaf's count-and-albedo word, takes a crowded slot from the counter, moves the
 // count and albedo sums there (32-bit fields) and writes the slot's index into the word; every
 // marked fragment then claims its contribution in the slot and adds its sums there. Dispatched
-// over the fragment list only where the leaf write marked any (no groups otherwise).
+// over the bitmap only where the leaf write marked any (no groups otherwise).
 #define VOXGI_OCTREE_TEXEL_SET 1
 #include "octree_common.glsl"
 #include "leaf_accumulator.glsl"
@@ -78,11 +78,8 @@ void add_crowded_rgb(uint word, uint packed_rgba8) {
     atomicAdd(push.leaf_crowded.at[word + 1u], uint64_t(rgb.b));
 }
 
-void main() {
-    uint i = gl_GlobalInvocationID.x;
-    if (i >= state.fragment_count || (push.crowded_fragments.at[i / 32u] & (1u << (i % 32u))) == 0u) {
-        return;
-    }
+// Adds fragment `i` to its crowded leaf's slot.
+void add_crowded(uint i) {
     uvec4 record = imageLoad(fragment_texels, int(i));
     VoxelFragment fragment = VoxelFragment(record.x, record.y, record.z, record.w);
     uint leaf = find_indexed_cell(fragment_voxel(fragment.position), push.leaf_level) - state.levels[push.leaf_level].first_node;
@@ -100,5 +97,17 @@ void main() {
     }
     if (accumulates(VOXGI_ATTRIBUTE_EMISSION)) {
         add_crowded_rgb(word + CROWDED_EMISSION, fragment.emission);
+    }
+}
+
+// One invocation per bitmap word, taking its marked fragments in turn: a sweep over every
+// fragment cost as much as the leaf write's claims on lavapipe, however few were marked.
+void main() {
+    uint w = gl_GlobalInvocationID.x;
+    if (w >= crowded_words(state.fragment_count)) {
+        return;
+    }
+    for (uint marked = push.crowded_fragments.at[w]; marked != 0u; marked &= marked - 1u) {
+        add_crowded(32u * w + findLSB(marked));
     }
 }

@@ -23,7 +23,7 @@ struct OctreeState {
     uint crowded_leaves;    // crowded slots handed out (see leaf_accumulator.glsl)
     uint pad1;
     DispatchArgs fragment_dispatch;  // one invocation per fragment
-    DispatchArgs crowded_dispatch;   // the fragment dispatch where any leaf is crowded, else none
+    DispatchArgs crowded_dispatch;   // one invocation per crowded-fragment word where any is set
     OctreeLevel levels[VOXGI_OCTREE_MAX_LEVELS];
     DispatchArgs level_dispatch[VOXGI_OCTREE_MAX_LEVELS];  // one invocation per node of a level
 };

@@ -70,7 +70,8 @@ pub struct OctreeState {
     pub pad1: u32,
     /// Dispatch size over every fragment.
     pub fragment_dispatch: DispatchArgs,
-    /// The fragment dispatch where the leaf write marked a crowded fragment, else none.
+    /// One invocation per word of the crowded-fragment bitmap where the leaf write set a bit,
+    /// else none.
     pub crowded_dispatch: DispatchArgs,
     /// Where each level's nodes are.
     pub levels: [OctreeLevel; MAX_LEVELS],
