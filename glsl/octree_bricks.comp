@@ -41,8 +41,12 @@ void main() {
     vec3 weighted_normal_of[64];
     [[unroll]] for (int i = 0; i < 64; ++i) {
         uint around = block_node(i);
-        uvec4 value = around == INVALID_NODE || !attributes ? uvec4(0u) : load_node_values(around);
-        opacity_of[i] = around == INVALID_NODE ? vec3(0.0) : axis_opacity(load_node_opacity(around));
+        uvec4 value = uvec4(0u);
+        uint opacity_bits = 0u;
+        if (around != INVALID_NODE) {
+            load_node(around, push.level + 1u, attributes, value, opacity_bits);
+        }
+        opacity_of[i] = axis_opacity(opacity_bits);
         albedo_of[i] = unpackUnorm4x8(value.x);
         weighted_normal_of[i] = (unpackUnorm4x8(value.y).xyz * 2.0 - 1.0) * albedo_of[i].a;
         emission_of[i] = unpackUnorm4x8(value.z);

@@ -148,6 +148,20 @@ uvec4 load_node_values(uint node) {
 uint load_node_opacity(uint node) {
     return imageLoad(node_opacity_texels, int(node)).x;
 }
+
+// The values and directional opacity of `node` on `level`. A leaf's opacity is not stored: it
+// is opaque along every axis exactly where it is occupied, which its values' leaf count (1 or
+// 0) tells, so the leaf resolve stores one array less and readers of a leaf fetch one.
+void load_node(uint node, uint level, bool values_wanted, out uvec4 values, out uint opacity) {
+    if (level < push.leaf_level) {
+        values = values_wanted ? load_node_values(node) : uvec4(0u);
+        opacity = load_node_opacity(node);
+    } else {
+        uvec4 leaf = load_node_values(node);
+        values = values_wanted ? leaf : uvec4(0u);
+        opacity = leaf.w != 0u ? OPAQUE_AXIS_OPACITY : 0u;
+    }
+}
 #endif
 
 // Whether the leaves accumulate the VOXGI_ATTRIBUTE_* sums `attribute_bits` names.

@@ -1,6 +1,6 @@
 #version 450
-// Turns each leaf's sums into its value (the means, opacity 1 from every side) and marks the
-// leaf's child word occupied (VOXGI_LEAF_OCCUPIED) or empty.
+// Turns each leaf's sums into its value (the means) and marks the leaf's child word occupied
+// (VOXGI_LEAF_OCCUPIED, opaque from every side) or empty.
 // Reads the leaf accumulators as texels (see octree_common.glsl).
 #define VOXGI_OCTREE_TEXEL_SET 1
 #include "octree_common.glsl"
@@ -23,10 +23,10 @@ void main() {
     uint64_t count_albedo = leaf < push.leaf_capacity ? LEAF_WORD(leaf_count_albedo_texels, leaf) : uint64_t(0);
     uint count = leaf_count(count_albedo);
     if (count == 0u) {
-        // An empty sibling of an occupied leaf, or one beyond the accumulators.
+        // An empty sibling of an occupied leaf, or one beyond the accumulators. No leaf's
+        // opacity is stored (load_node in octree_common.glsl).
         push.nodes.at[node] = 0u;
         store_node_values(node, uvec4(0u));
-        store_node_opacity(node, 0u);
         return;
     }
     // Sums the leaves do not accumulate read as 0 (their arrays are placeholders).
@@ -50,5 +50,4 @@ void main() {
     if (emits) {
         push.leaf_emitted.at[leaf] = emitted;
     }
-    store_node_opacity(node, OPAQUE_AXIS_OPACITY);
 }

@@ -25,8 +25,13 @@ void main() {
     vec4 emission = vec4(0.0);
     vec3 normal = vec3(0.0);
     uint leaves = 0u;
+    uvec4 child_values[8];
+    uint child_opacity_bits[8];
     for (uint c = 0u; c < 8u; ++c) {
-        uvec4 child = load_node_values(first_child + c);
+        load_node(first_child + c, push.level + 1u, true, child_values[c], child_opacity_bits[c]);
+    }
+    for (uint c = 0u; c < 8u; ++c) {
+        uvec4 child = child_values[c];
         vec4 child_albedo = unpackUnorm4x8(child.x);
         vec4 child_normal = unpackUnorm4x8(child.y);
         albedo += child_albedo;
@@ -41,7 +46,7 @@ void main() {
     vec3 unit_normal = length_normal > 0.0 ? normal / length_normal : vec3(0.0);
     vec3 child_opacity[8];
     [[unroll]] for (uint c = 0u; c < 8u; ++c) {
-        child_opacity[c] = axis_opacity(load_node_opacity(first_child + c));
+        child_opacity[c] = axis_opacity(child_opacity_bits[c]);
     }
     vec3 opacity;
     [[unroll]] for (uint axis = 0u; axis < 3u; ++axis) {
