@@ -64,7 +64,8 @@ pub struct OctreeState {
     pub tile_count: u32,
     /// Fragments the voxelizer wrote.
     pub fragment_count: u32,
-    /// Crowded slots handed out: leaves whose packed count filled (see `LEAF_COUNT_LIMIT`).
+    /// Crowded slots handed out: leaves that more fragments reached than a packed count holds
+    /// (see `LEAF_COUNT_LIMIT`).
     pub crowded_leaves: u32,
     /// Padding to the GLSL twin's size.
     pub pad1: u32,
