@@ -28,7 +28,7 @@ layout(push_constant) uniform OctreePush {
     uint brick_flags;     // VOXGI_BRICK_* bits for the brick pass
     uint attributes;      // VOXGI_ATTRIBUTE_* bits: the sums the leaves accumulate (see
                           // OctreePush::attributes in src/passes/octree.rs)
-    uint crowded_capacity;  // crowded slots the build scratch holds (see leaf_accumulator.glsl)
+    uint pad2;
     // The arrays that grow with the scene, by address (see device_arrays.glsl):
     UintArray nodes;            // child words (see octree_nodes.glsl)
     // Which cells of each level above the leaves hold a fragment: one bit per cell in Morton

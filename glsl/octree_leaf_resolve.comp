@@ -10,8 +10,6 @@ layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
 // A leaf accumulator word, read as its two 32-bit fields.
 #define LEAF_WORD(texels, leaf) packUint2x32(imageLoad(texels, int(leaf)).xy)
-// The RGB sums of a crowded slot's pair of words (see add_crowded_rgb in octree_leaf_write.comp).
-#define CROWDED_RGB(word) vec3(unpackUint2x32(push.leaf_crowded.at[word]), unpackUint2x32(push.leaf_crowded.at[word + 1u]).x)
 
 void main() {
     OctreeLevel level = state.levels[push.leaf_level];
@@ -40,8 +38,8 @@ void main() {
         uvec2 count_red = unpackUint2x32(push.leaf_crowded.at[word + CROWDED_COUNT_RED]);
         count = count_red.x;
         albedo = vec3(count_red.y, unpackUint2x32(push.leaf_crowded.at[word + CROWDED_GREEN_BLUE]));
-        normal += CROWDED_RGB(word + CROWDED_NORMAL);
-        emission += CROWDED_RGB(word + CROWDED_EMISSION);
+        normal += crowded_rgb(word + CROWDED_NORMAL);
+        emission += crowded_rgb(word + CROWDED_EMISSION);
     }
     float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
     uint emitted = pack_rgba8(vec4(emission * scale, 1.0));

@@ -18,24 +18,16 @@ void mark_crowded(uint fragment) {
     atomicMax(state.crowded_dispatch.x, groups_for(crowded_words(state.fragment_count)).x);
 }
 
-// Claims a contribution to `leaf` with its albedo sums.
+// Claims a contribution to `leaf` with its albedo sums, or marks the fragment crowded.
 bool claim_contribution(uint leaf, uint64_t albedo_sums, uint fragment) {
-    // The first guess through the texel view (llvmpipe loads it without the loop over
-    // the lanes): a stale guess only costs the compare-and-swap one more attempt.
+    // The first guess through the texel view: llvmpipe loads it without the loop over the lanes.
     uint64_t expected = packUint2x32(imageLoad(leaf_count_albedo_texels, int(leaf)).xy);
-    for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
-        if (leaf_count(expected) >= VOXGI_LEAF_COUNT_LIMIT) {
-            mark_crowded(fragment);
-            return false;
-        }
-        uint64_t seen = atomicCompSwap(push.leaf_count_albedo.at[leaf], expected, expected + uint64_t(1) + albedo_sums);
-        if (seen == expected) {
-            return true;
-        }
-        expected = seen;
+    uint claim = claim_count(push.leaf_count_albedo, leaf, expected, uint64_t(1) + albedo_sums, LEAF_COUNT_MASK,
+                             VOXGI_LEAF_COUNT_LIMIT);
+    if (claim == CLAIM_FULL) {
+        mark_crowded(fragment);
     }
-    atomicAdd(voxelize_stats.cas_exhausted, 1u);
-    return false;
+    return claim == CLAIMED;
 }
 
 void main() {

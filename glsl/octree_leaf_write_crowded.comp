@@ -14,11 +14,11 @@ const uint LOCKED_SLOT = 0xffffffffu;
 const uint NO_SLOT = LOCKED_SLOT;
 
 // Moves a full leaf (its word `full`, now locked) to a new slot. Slots cannot run out
-// (Octree::new gives one per VOXGI_LEAF_COUNT_LIMIT fragments the list holds); if they did,
+// (crowded_capacity: one per VOXGI_LEAF_COUNT_LIMIT fragments the list holds); if they did,
 // the leaf would keep the mean of its packed count, its later fragments dropped and counted.
 uint move_leaf(uint leaf, uint64_t full) {
     uint slot = atomicAdd(state.crowded_leaves, 1u);
-    if (slot >= push.crowded_capacity) {
+    if (slot >= crowded_capacity()) {
         atomicExchange(push.leaf_count_albedo.at[leaf], full);
         atomicAdd(voxelize_stats.count_saturated, 1u);
         return NO_SLOT;
@@ -51,31 +51,19 @@ uint crowded_slot_of(uint leaf) {
     return NO_SLOT;
 }
 
-// Claims a contribution in a crowded slot and adds its albedo (nothing at the slot's limit).
+// Claims a contribution in a crowded slot and adds its albedo (nothing at the slot's limit,
+// counted).
 bool claim_crowded(uint word, uvec3 albedo) {
-    uint64_t expected = push.leaf_crowded.at[word + CROWDED_COUNT_RED];
-    for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
-        if (unpackUint2x32(expected).x >= VOXGI_COUNT_LIMIT) {
-            atomicAdd(voxelize_stats.count_saturated, 1u);
-            return false;
-        }
-        uint64_t desired = expected + packUint2x32(uvec2(1u, albedo.r));
-        uint64_t seen = atomicCompSwap(push.leaf_crowded.at[word + CROWDED_COUNT_RED], expected, desired);
-        if (seen == expected) {
-            atomicAdd(push.leaf_crowded.at[word + CROWDED_GREEN_BLUE], packUint2x32(albedo.gb));
-            return true;
-        }
-        expected = seen;
+    uint claim = claim_count(push.leaf_crowded, word + CROWDED_COUNT_RED, push.leaf_crowded.at[word + CROWDED_COUNT_RED],
+                             packUint2x32(uvec2(1u, albedo.r)), 0xffffffffu, VOXGI_COUNT_LIMIT);
+    if (claim == CLAIM_FULL) {
+        atomicAdd(voxelize_stats.count_saturated, 1u);
     }
-    atomicAdd(voxelize_stats.cas_exhausted, 1u);
-    return false;
-}
-
-// Adds an RGB value to a crowded slot's pair of words: red and green, then blue.
-void add_crowded_rgb(uint word, uint packed_rgba8) {
-    uvec3 rgb = rgb_channels(packed_rgba8);
-    atomicAdd(push.leaf_crowded.at[word], packUint2x32(rgb.rg));
-    atomicAdd(push.leaf_crowded.at[word + 1u], uint64_t(rgb.b));
+    if (claim != CLAIMED) {
+        return false;
+    }
+    atomicAdd(push.leaf_crowded.at[word + CROWDED_GREEN_BLUE], packUint2x32(albedo.gb));
+    return true;
 }
 
 // Adds fragment `i` to its crowded leaf's slot.
@@ -93,10 +81,10 @@ void add_crowded(uint i) {
         return;
     }
     if (accumulates(VOXGI_ATTRIBUTE_NORMAL)) {
-        add_crowded_rgb(word + CROWDED_NORMAL, fragment.normal);
+        add_crowded_rgb(word + CROWDED_NORMAL, rgb_channels(fragment.normal));
     }
     if (accumulates(VOXGI_ATTRIBUTE_EMISSION)) {
-        add_crowded_rgb(word + CROWDED_EMISSION, fragment.emission);
+        add_crowded_rgb(word + CROWDED_EMISSION, rgb_channels(fragment.emission));
     }
 }
 

@@ -25,13 +25,10 @@ void main() {
     vec4 emission = vec4(0.0);
     vec3 normal = vec3(0.0);
     uint leaves = 0u;
-    uvec4 child_values[8];
     uint child_opacity_bits[8];
     for (uint c = 0u; c < 8u; ++c) {
-        load_node(first_child + c, push.level + 1u, true, child_values[c], child_opacity_bits[c]);
-    }
-    for (uint c = 0u; c < 8u; ++c) {
-        uvec4 child = child_values[c];
+        uvec4 child;
+        load_node(first_child + c, push.level + 1u, true, child, child_opacity_bits[c]);
         vec4 child_albedo = unpackUnorm4x8(child.x);
         vec4 child_normal = unpackUnorm4x8(child.y);
         albedo += child_albedo;

@@ -201,7 +201,7 @@ fn rust_structs_match_their_glsl_twins() {
                 leaf_capacity,
                 brick_flags,
                 attributes,
-                crowded_capacity,
+                pad2,
                 nodes,
                 occupancy,
                 node_values,

@@ -100,8 +100,8 @@ pub struct OctreePush {
     /// sums allocated, cleared and added only then): albedo and normal when their bricks are
     /// asked for, emission when the scene emits. The count is always kept.
     pub attributes: u32,
-    /// Crowded slots the build scratch holds (see `LEAF_COUNT_LIMIT`).
-    pub crowded_capacity: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad2: u32,
     /// Device address of the child words.
     pub nodes: u64,
     /// Device address of the occupancy bitmaps of the levels above the leaves.
@@ -487,7 +487,8 @@ fn occupancy_words(level: u32) -> u32 {
 /// Bytes of a leaf's accumulator for each attribute (one 64-bit word, see `LEAF_COUNT_BITS`).
 pub const LEAF_ACCUMULATOR_BYTES: u64 = 8;
 
-/// Crowded slots for a fragment list of `fragment_capacity`: a leaf takes one only when more
+/// Crowded slots for a fragment list of `fragment_capacity` (twin of `crowded_capacity` in
+/// glsl/leaf_accumulator.glsl): a leaf takes one only when more
 /// fragments reach it than its packed count holds, so each slot stands for more than
 /// `LEAF_COUNT_LIMIT` of the fragments and they cannot run out.
 fn crowded_capacity(fragment_capacity: u32) -> u32 {
@@ -612,7 +613,7 @@ impl Octree {
             leaf_capacity: self.leaf_capacity,
             brick_flags,
             attributes: self.attributes.flags(),
-            crowded_capacity: crowded_capacity(self.fragment_capacity),
+            pad2: 0,
             nodes: address(&self.nodes),
             occupancy: scratch(|s| &s.occupancy),
             node_values: scratch(|s| &s.values),
