@@ -256,6 +256,16 @@ void voxelize_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel) {
     }
 }
 
+// Column i of a walk in row order over a box `width` columns wide whose first column is `lo`.
+// The division runs in f32: llvmpipe divides integers lane by lane, and this index is computed
+// for every column the compute paths visit. Exact while i + 0.5 < 2^22 (the product's relative
+// error, below 2^-23, stays under the 0.5 / width margin of (i + 0.5) / width to the nearest
+// integer); boxes are at most (MAX_COMPUTED_SIDE + 2)^2 columns (src/gpu_constants.rs).
+ivec2 walk_column(int i, ivec2 lo, int width, float inverse_width) {
+    int row = int((float(i) + 0.5) * inverse_width);
+    return lo + ivec2(i - row * width, row);
+}
+
 // The compute paths' walk over the box of pixel columns from `lo` to `hi`, in row order:
 // columns start, start + stride, ... First the cheap 2D test marks, 32 columns at a time, those
 // the triangle touches, then the rest of the work runs on the marked ones only, so a SIMD
@@ -264,17 +274,20 @@ void voxelize_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel) {
 void voxelize_columns(VoxelTriangle t, VoxelMaterial material, ivec2 lo, ivec2 hi, int start, int stride) {
     int width = hi.x - lo.x + 1;
     int count = width * (hi.y - lo.y + 1);
+    float inverse_width = 1.0 / float(width);
     for (int base = start; base < count; base += 32 * stride) {
         uint touched = 0u;
-        for (int j = 0; j < 32 && base + j * stride < count; ++j) {
-            int i = base + j * stride;
-            if (touches_column(t, vec2(lo.x + i % width, lo.y + i / width))) {
-                touched |= 1u << uint(j);
+        for (int j = 0; j < 32 && base + j * stride < count; j += 4) {
+            for (int u = 0; u < 4; ++u) {
+                int i = base + (j + u) * stride;
+                if (i < count && touches_column(t, vec2(walk_column(i, lo, width, inverse_width)))) {
+                    touched |= 1u << uint(j + u);
+                }
             }
         }
         for (; touched != 0u; touched &= touched - 1u) {
-            int i = base + findLSB(touched) * stride;
-            voxelize_touched_column(t, material, vec2(lo.x + i % width, lo.y + i / width));
+            ivec2 column = walk_column(base + findLSB(touched) * stride, lo, width, inverse_width);
+            voxelize_touched_column(t, material, vec2(column));
         }
     }
 }

@@ -74,6 +74,14 @@ const _: () = assert!(
         && VOXELIZE_GROUP_SIZE % SHARED_LANES == 0
 );
 
+/// The compute walks find a box's column i by dividing in f32 (`walk_column` in
+/// glsl/voxelize_surface.glsl), exact for i below this.
+const WALK_INDEX_LIMIT: u32 = 1 << 22;
+const _: () = assert!(
+    (MAX_COMPUTED_SIDE + 2) * (MAX_COMPUTED_SIDE + 2) < WALK_INDEX_LIMIT
+        && VOXELIZE_TILE * VOXELIZE_TILE < WALK_INDEX_LIMIT
+);
+
 /// A scene vertex as the compute voxelizer reads it: position, normal and uv, 8 floats
 /// (`scene::Vertex`, checked at compile time).
 pub const VERTEX_FLOATS: u32 = 8;
