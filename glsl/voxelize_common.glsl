@@ -6,13 +6,19 @@
 #include "device_arrays.glsl"
 #include "material.glsl"
 
+// What a pipeline is specialized for (`Specialization` in src/passes/voxelize.rs): a grid's
+// coverage mode, output and accumulated attributes are constants of its pipelines, not
+// parameters, because llvmpipe runs every branch a shader has, taken or not: tested at run
+// time, every column paid for every output's code (half of each path's time on Sponza).
+layout(constant_id = 0) const uint VOXELIZE_MODE = VOXGI_MODE_CONSERVATIVE;  // or VOXGI_MODE_THIN
+layout(constant_id = 1) const uint VOXELIZE_ATTRIBUTES = 0u;  // VOXGI_ATTRIBUTE_* bits accumulated
+layout(constant_id = 2) const uint VOXELIZE_OUTPUT = VOXGI_OUTPUT_DENSE;  // a VOXGI_OUTPUT_* kind
+
 struct VoxelizeParams {
     uint resolution;       // voxels along each axis of the cubic grid
-    uint mode;             // VOXGI_MODE_CONSERVATIVE or VOXGI_MODE_THIN
-    uint attribute_flags;  // VOXGI_ATTRIBUTE_* bits: which sums are accumulated
     float emission_scale;  // emission is stored relative to this (the scene's brightest emitter)
-    uint output_kind;      // VOXGI_OUTPUT_DENSE or VOXGI_OUTPUT_FRAGMENTS
     uint fragment_capacity;  // records the fragment list holds; later ones are only counted
+    uint pad0;
     FragmentArray fragments; // the fragment list (VOXGI_OUTPUT_FRAGMENTS only)
 };
 

@@ -119,7 +119,7 @@ bool touches_column(VoxelTriangle t, vec2 pixel) {
     vec3 n = cross(p1 - p0, p2 - p0);
     vec3 pixel_centre = vec3(pixel + 0.5, 0.0);
     // False inside the enlarged triangle only.
-    return touches_pixel(p0 - pixel_centre, p1 - pixel_centre, p2 - pixel_centre, n, params.mode == VOXGI_MODE_THIN);
+    return touches_pixel(p0 - pixel_centre, p1 - pixel_centre, p2 - pixel_centre, n, VOXELIZE_MODE == VOXGI_MODE_THIN);
 }
 
 // The voxels of a column that `t` touches (touches_column) and their attributes, for
@@ -128,7 +128,7 @@ void voxelize_touched_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel
     vec3 p0 = t.position[0], p1 = t.position[1], p2 = t.position[2];
     vec3 n = cross(p1 - p0, p2 - p0);  // |n.z| is the largest component: the dominant axis
     vec2 centre = pixel + 0.5;
-    bool thin = params.mode == VOXGI_MODE_THIN;
+    bool thin = VOXELIZE_MODE == VOXGI_MODE_THIN;
     vec2 depth_slope = -n.xy / n.z;
     float depth_at_centre = p0.z + dot(depth_slope, centre - p0.xy);
     float half_span = 0.5 * (abs(depth_slope.x) + abs(depth_slope.y));
@@ -143,7 +143,7 @@ void voxelize_touched_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel
     }
 
     // The surface point this pixel samples: the same for every voxel of its column.
-    uint flags = params.attribute_flags;
+    uint flags = VOXELIZE_ATTRIBUTES;
     vec3 w = clamped_barycentrics(t, centre);
     vec2 uv = w.x * t.uv[0] + w.y * t.uv[1] + w.z * t.uv[2];
     vec4 albedo = material.base_color;
@@ -179,7 +179,7 @@ void voxelize_touched_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel
     if (covered == 0u) {
         return;
     }
-    if (params.output_kind == VOXGI_OUTPUT_FRAGMENTS) {
+    if (VOXELIZE_OUTPUT == VOXGI_OUTPUT_FRAGMENTS) {
         // One reservation per column, not per voxel: the fragment counter is the one word every
         // invocation of the pass contends for.
         // A record's words for attributes the grid does not accumulate stay unwritten: the
@@ -221,7 +221,7 @@ void voxelize_touched_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel
             imageAtomicOr(occupancy, ivec3(voxel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), voxel.yz),
                           1u << uint(voxel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD)));
         }
-        if (params.output_kind == VOXGI_OUTPUT_DENSE_RUNNING_MEAN) {
+        if (VOXELIZE_OUTPUT == VOXGI_OUTPUT_DENSE_RUNNING_MEAN) {
             if ((flags & VOXGI_ATTRIBUTE_ALBEDO) != 0u) {
                 add_running_mean(0, voxel, albedo.rgb);
             }

@@ -114,16 +114,7 @@ fn rust_structs_match_their_glsl_twins() {
     let expected = [
         (
             "VoxelizeParams",
-            rust_layout!(
-                VoxelizeParams,
-                resolution,
-                mode,
-                attribute_flags,
-                emission_scale,
-                output_kind,
-                fragment_capacity,
-                fragments
-            ),
+            rust_layout!(VoxelizeParams, resolution, emission_scale, fragment_capacity, pad0, fragments),
         ),
         ("GpuMaterial", rust_layout!(GpuMaterial, base_color, emissive, alpha_cutoff, alpha_mode, metallic, roughness)),
         (

@@ -215,6 +215,7 @@ impl GBufferPass {
             vertex_input: vertex_input.state(),
             color_formats: &plain,
             depth: Some((DEPTH_FORMAT, vk::CompareOp::GREATER)),
+            constants: &[],
         };
         let pipeline = objects.raster(layout, &targets)?;
         targets.fragment = shaders::GBUFFER_EMISSIVE_FRAG;

@@ -146,6 +146,7 @@ impl LightViewPass {
             vertex_input: shadow_input.state(),
             color_formats: &[],
             depth: Some((DEPTH_FORMAT, vk::CompareOp::GREATER)),
+            constants: &[],
         };
         let shadow_pipeline = objects.raster(layout, &targets)?;
         targets.vertex = shaders::LIGHT_VIEW_VERT;

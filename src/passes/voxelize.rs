@@ -2,7 +2,8 @@
 //! fragment (box clip, exact per-voxel overlap over the column's depth range, attribute writes).
 //! See glsl/voxelize.{vert,geom,frag}.
 
-use std::sync::{Arc, OnceLock};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -18,7 +19,8 @@ use crate::passes::triangle_split::{SplitCounts, SplitUnit, TriangleSplit, dispa
 use crate::scene::{DrawCommand, GpuScene, VertexInput};
 use crate::shaders;
 use crate::vk::pipeline::{
-    RasterTargets, allocate_sets, binding, compute_pipeline, descriptor_pool, descriptor_set_layout, raster_pipeline,
+    RasterTargets, allocate_sets, binding, descriptor_pool, descriptor_set_layout, raster_pipeline,
+    specialized_compute_pipeline,
 };
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, TexelView, Use};
 use crate::voxels::VoxelData;
@@ -70,18 +72,65 @@ impl Attributes {
 pub struct VoxelizeParams {
     /// Voxels per axis.
     pub resolution: u32,
-    /// `MODE_CONSERVATIVE` or `MODE_THIN`.
-    pub mode: u32,
-    /// `ATTRIBUTE_*` bits.
-    pub attribute_flags: u32,
     /// Stored emission is relative to this (the brightest emitter).
     pub emission_scale: f32,
-    /// `OUTPUT_*`.
-    pub output_kind: u32,
     /// Records the fragment list holds.
     pub fragment_capacity: u32,
+    /// Padding to the address's alignment.
+    pub pad0: u32,
     /// Device address of the fragment list (0 for dense output).
     pub fragments: u64,
+}
+
+/// What a grid's pipelines are specialized for: the specialization constants of every
+/// voxelization shader (`VOXELIZE_MODE`, `VOXELIZE_ATTRIBUTES`, `VOXELIZE_OUTPUT` in
+/// glsl/voxelize_common.glsl). llvmpipe runs both sides of every branch, so tested at run time
+/// these cost every column the code of every output; as constants, the compiler keeps only the
+/// grid's own.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct Specialization {
+    /// `MODE_CONSERVATIVE` or `MODE_THIN`.
+    mode: u32,
+    /// `ATTRIBUTE_*` bits.
+    attribute_flags: u32,
+    /// `OUTPUT_*`.
+    output_kind: u32,
+}
+
+impl Specialization {
+    fn of(grid: &VoxelGrid) -> Self {
+        Self {
+            mode: match grid.mode {
+                VoxelMode::Conservative => MODE_CONSERVATIVE,
+                VoxelMode::Thin => MODE_THIN,
+            },
+            attribute_flags: grid.attributes.flags(),
+            output_kind: match grid.output {
+                VoxelOutput::Dense => OUTPUT_DENSE,
+                VoxelOutput::DenseRunningMean => OUTPUT_DENSE_RUNNING_MEAN,
+                VoxelOutput::FragmentList { .. } => OUTPUT_FRAGMENTS,
+            },
+        }
+    }
+
+    /// Constants 0, 1, 2 in the shaders' order.
+    fn constants(self) -> [u32; 3] {
+        [self.mode, self.attribute_flags, self.output_kind]
+    }
+}
+
+/// The voxelization shaders, each compiled per [`Specialization`] the first time a grid needs
+/// it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Shader {
+    /// The geometry-shader path (glsl/voxelize.{vert,geom,frag}).
+    Raster,
+    /// glsl/voxelize.comp.
+    Compute,
+    /// glsl/voxelize_shared.comp.
+    Shared,
+    /// glsl/triangle_split.comp.
+    Split,
 }
 
 /// Counters of rare events; twin of `VoxelizeStats` in voxelize_common.glsl.
@@ -214,12 +263,10 @@ const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
 /// The voxelization pipeline. Create once per device; record for any scene and grid.
 pub struct Voxelizer {
     gpu: Arc<Gpu>,
-    pipeline: vk::Pipeline,
     layout: vk::PipelineLayout,
-    compute_pipeline: vk::Pipeline,
-    shared_pipeline: vk::Pipeline,
-    split_pipeline: vk::Pipeline,
     compute_layout: vk::PipelineLayout,
+    /// Every pipeline compiled so far, by shader and specialization.
+    pipelines: Mutex<HashMap<(Shader, Specialization), vk::Pipeline>>,
     grid_set_layout: vk::DescriptorSetLayout,
     material_set_layout: vk::DescriptorSetLayout,
 }
@@ -343,7 +390,8 @@ fn fragment_list(gpu: &Arc<Gpu>, capacity: u32) -> Result<FragmentList> {
 }
 
 impl Voxelizer {
-    /// Compiles the voxelization pipeline.
+    /// Creates the voxelizer's layouts; each pipeline is compiled the first time a grid needs
+    /// it (see `Specialization`).
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let device = &gpu.device;
         let storage_image = vk::DescriptorType::STORAGE_IMAGE;
@@ -380,36 +428,48 @@ impl Voxelizer {
         // SAFETY: valid device; the set layouts were just created.
         let compute_layout =
             unsafe { device.create_pipeline_layout(&compute_layout_info, None) }.vk("vkCreatePipelineLayout")?;
-        let mut voxelizer = Self {
+        Ok(Self {
             gpu: gpu.clone(),
-            pipeline: vk::Pipeline::null(),
             layout,
-            compute_pipeline: vk::Pipeline::null(),
-            shared_pipeline: vk::Pipeline::null(),
-            split_pipeline: vk::Pipeline::null(),
             compute_layout,
+            pipelines: Mutex::new(HashMap::new()),
             grid_set_layout,
             material_set_layout,
-        };
-        voxelizer.pipeline = voxelizer.create_pipeline()?;
-        voxelizer.compute_pipeline = compute_pipeline(device, compute_layout, shaders::VOXELIZE_COMP)?;
-        voxelizer.shared_pipeline = compute_pipeline(device, compute_layout, shaders::VOXELIZE_SHARED_COMP)?;
-        voxelizer.split_pipeline = compute_pipeline(device, compute_layout, shaders::TRIANGLE_SPLIT_COMP)?;
-        Ok(voxelizer)
+        })
     }
 
-    fn create_pipeline(&self) -> Result<vk::Pipeline> {
-        let vertex_input = VertexInput::new();
-        let targets = RasterTargets {
-            vertex: shaders::VOXELIZE_VERT,
-            geometry: Some(shaders::VOXELIZE_GEOM),
-            fragment: shaders::VOXELIZE_FRAG,
-            vertex_input: vertex_input.state(),
-            // No attachments: the fragment shader's only outputs are image stores.
-            color_formats: &[],
-            depth: None,
+    /// `shader`'s pipeline specialized for `target`, compiled on first use.
+    fn pipeline(&self, shader: Shader, target: &VoxelGrid) -> Result<vk::Pipeline> {
+        let specialization = Specialization::of(target);
+        // A panic elsewhere cannot leave the map half-updated: an entry is inserted whole.
+        let mut pipelines = self.pipelines.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(&pipeline) = pipelines.get(&(shader, specialization)) {
+            return Ok(pipeline);
+        }
+        let device = &self.gpu.device;
+        let constants = specialization.constants();
+        let compute = |spirv| specialized_compute_pipeline(device, self.compute_layout, spirv, &constants);
+        let pipeline = match shader {
+            Shader::Raster => {
+                let vertex_input = VertexInput::new();
+                let targets = RasterTargets {
+                    vertex: shaders::VOXELIZE_VERT,
+                    geometry: Some(shaders::VOXELIZE_GEOM),
+                    fragment: shaders::VOXELIZE_FRAG,
+                    vertex_input: vertex_input.state(),
+                    // No attachments: the fragment shader's only outputs are image stores.
+                    color_formats: &[],
+                    depth: None,
+                    constants: &constants,
+                };
+                raster_pipeline(device, self.layout, &targets)?
+            }
+            Shader::Compute => compute(shaders::VOXELIZE_COMP)?,
+            Shader::Shared => compute(shaders::VOXELIZE_SHARED_COMP)?,
+            Shader::Split => compute(shaders::TRIANGLE_SPLIT_COMP)?,
         };
-        raster_pipeline(&self.gpu.device, self.layout, &targets)
+        pipelines.insert((shader, specialization), pipeline);
+        Ok(pipeline)
     }
 
     /// Records the voxelization of `scene` into `target` as two passes of `list`: clear the
@@ -500,7 +560,8 @@ impl Voxelizer {
     }
 
     /// Binds one of the compute pipelines and the grid's set.
-    fn bind_compute(&self, cmd: vk::CommandBuffer, pipeline: vk::Pipeline, target: &VoxelGrid) {
+    fn bind_compute(&self, cmd: vk::CommandBuffer, shader: Shader, target: &VoxelGrid) -> Result<()> {
+        let pipeline = self.pipeline(shader, target)?;
         let device = &self.gpu.device;
         let bind_point = vk::PipelineBindPoint::COMPUTE;
         // SAFETY: cmd is recording outside a render pass; the grid set matches the layout.
@@ -508,6 +569,7 @@ impl Voxelizer {
             device.cmd_bind_pipeline(cmd, bind_point, pipeline);
             device.cmd_bind_descriptor_sets(cmd, bind_point, self.compute_layout, 0, &[target.grid_set], &[]);
         }
+        Ok(())
     }
 
     /// Binds draw `draw`'s material set and pushes `push`, for the compute pipeline bound.
@@ -541,7 +603,7 @@ impl Voxelizer {
         split: &TriangleSplit,
         sides: SplitSides,
     ) -> Result<()> {
-        self.bind_compute(cmd, self.split_pipeline, target);
+        self.bind_compute(cmd, Shader::Split, target)?;
         for (index, unit) in split.units().iter().enumerate() {
             let draw = &scene.draws[unit.draw];
             let push = VoxelizePush {
@@ -568,7 +630,7 @@ impl Voxelizer {
         target: &VoxelGrid,
         split: &TriangleSplit,
     ) -> Result<()> {
-        self.bind_compute(cmd, self.shared_pipeline, target);
+        self.bind_compute(cmd, Shader::Shared, target)?;
         for (index, unit) in split.units().iter().enumerate() {
             let draw = &scene.draws[unit.draw];
             let push =
@@ -585,7 +647,7 @@ impl Voxelizer {
     /// triangle and column tile.
     fn record_dispatches(&self, cmd: vk::CommandBuffer, scene: &GpuScene, target: &VoxelGrid) -> Result<()> {
         let device = &self.gpu.device;
-        self.bind_compute(cmd, self.compute_pipeline, target);
+        self.bind_compute(cmd, Shader::Compute, target)?;
         // Draws beyond one dispatch's workgroup limit go in several, as the split's units do.
         for unit in dispatch_units(&self.gpu, &scene.draws)? {
             let draw = &scene.draws[unit.draw];
@@ -622,11 +684,12 @@ impl Voxelizer {
             [vk::Viewport { x: 0.0, y: 0.0, width: n as f32, height: n as f32, min_depth: 0.0, max_depth: 1.0 }];
         let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
         let index_buffer = split.map_or(scene.index_buffer.raw, |split| split.large_indices().raw);
+        let pipeline = self.pipeline(Shader::Raster, target)?;
         // SAFETY: cmd is recording outside a render pass; every bound object outlives the
         // submission (the caller keeps scene and target alive until it completes).
         unsafe {
             device.cmd_begin_rendering(cmd, &rendering);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
             device.cmd_set_viewport(cmd, 0, &viewport);
             device.cmd_set_scissor(cmd, 0, &scissor);
             device.cmd_bind_vertex_buffers(cmd, 0, &[scene.vertex_buffer.raw], &[0]);
@@ -685,11 +748,11 @@ impl Drop for Voxelizer {
         // SAFETY: the owner guarantees no submission using the pipeline is pending.
         unsafe {
             let device = &self.gpu.device;
-            device.destroy_pipeline(self.pipeline, None);
+            let pipelines = self.pipelines.get_mut().unwrap_or_else(PoisonError::into_inner);
+            for (_, pipeline) in pipelines.drain() {
+                device.destroy_pipeline(pipeline, None);
+            }
             device.destroy_pipeline_layout(self.layout, None);
-            device.destroy_pipeline(self.compute_pipeline, None);
-            device.destroy_pipeline(self.shared_pipeline, None);
-            device.destroy_pipeline(self.split_pipeline, None);
             device.destroy_pipeline_layout(self.compute_layout, None);
             device.destroy_descriptor_set_layout(self.grid_set_layout, None);
             device.destroy_descriptor_set_layout(self.material_set_layout, None);
@@ -812,21 +875,12 @@ impl VoxelGrid {
         };
         let params = VoxelizeParams {
             resolution: n,
-            mode: match mode {
-                VoxelMode::Conservative => MODE_CONSERVATIVE,
-                VoxelMode::Thin => MODE_THIN,
-            },
-            attribute_flags: attributes.flags(),
             emission_scale,
-            output_kind: match output {
-                VoxelOutput::Dense => OUTPUT_DENSE,
-                VoxelOutput::DenseRunningMean => OUTPUT_DENSE_RUNNING_MEAN,
-                VoxelOutput::FragmentList { .. } => OUTPUT_FRAGMENTS,
-            },
             fragment_capacity: match output {
                 VoxelOutput::FragmentList { capacity } => capacity,
                 VoxelOutput::Dense | VoxelOutput::DenseRunningMean => 0,
             },
+            pad0: 0,
             fragments: fragments.as_ref().map(|list| list.buffer.device_address()).transpose()?.unwrap_or(0),
         };
         let params_buffer = Buffer::with_data(gpu, "voxelize params", &[params], vk::BufferUsageFlags::UNIFORM_BUFFER)?;

@@ -94,9 +94,31 @@ pub fn allocate_sets(
 
 /// A compute pipeline from embedded SPIR-V with entry point `main`.
 pub fn compute_pipeline(device: &ash::Device, layout: vk::PipelineLayout, spirv: &[u8]) -> Result<vk::Pipeline> {
+    specialized_compute_pipeline(device, layout, spirv, &[])
+}
+
+/// The entries of `constants` as specialization constants 0, 1, 2, ... (32 bits each).
+fn specialization_entries(constants: &[u32]) -> Vec<vk::SpecializationMapEntry> {
+    (0..constants.len() as u32)
+        .map(|id| vk::SpecializationMapEntry { constant_id: id, offset: 4 * id, size: 4 })
+        .collect()
+}
+
+/// Like [`compute_pipeline`], with `constants` as its specialization constants 0, 1, 2, ...
+pub fn specialized_compute_pipeline(
+    device: &ash::Device,
+    layout: vk::PipelineLayout,
+    spirv: &[u8],
+    constants: &[u32],
+) -> Result<vk::Pipeline> {
     let module = shader_module(device, spirv)?;
-    let stage =
-        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(module).name(c"main");
+    let entries = specialization_entries(constants);
+    let specialization = vk::SpecializationInfo::default().map_entries(&entries).data(bytemuck::cast_slice(constants));
+    let stage = vk::PipelineShaderStageCreateInfo::default()
+        .stage(vk::ShaderStageFlags::COMPUTE)
+        .module(module)
+        .name(c"main")
+        .specialization_info(&specialization);
     let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout);
     // SAFETY: the module and layout are valid; the module is destroyed after creation returns.
     let pipelines = unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) };
@@ -277,6 +299,8 @@ pub(crate) struct RasterTargets<'a> {
     pub color_formats: &'a [vk::Format],
     /// The depth attachment and its test (reverse depth: nearer is greater), or none.
     pub depth: Option<(vk::Format, vk::CompareOp)>,
+    /// Specialization constants 0, 1, 2, ... of every stage.
+    pub constants: &'a [u32],
 }
 
 /// A graphics pipeline drawing triangle lists into `targets` with dynamic rendering, a dynamic
@@ -308,9 +332,18 @@ pub(crate) fn raster_pipeline(
             }
         }
     }
+    let entries = specialization_entries(targets.constants);
+    let specialization =
+        vk::SpecializationInfo::default().map_entries(&entries).data(bytemuck::cast_slice(targets.constants));
     let stages: Vec<_> = modules
         .iter()
-        .map(|&(stage, module)| vk::PipelineShaderStageCreateInfo::default().stage(stage).module(module).name(c"main"))
+        .map(|&(stage, module)| {
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(stage)
+                .module(module)
+                .name(c"main")
+                .specialization_info(&specialization)
+        })
         .collect();
     let input_assembly =
         vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
