@@ -33,9 +33,9 @@ uint level_node(uint level) {
     return gl_GlobalInvocationID.x < range.node_count ? range.first_node + gl_GlobalInvocationID.x : INVALID_NODE;
 }
 
-// A node's radiance as seen along face `face`: leaves are isotropic.
-vec4 radiance_of(uint node, uint face) {
-    uint first_leaf = state.levels[push.leaf_level].first_node;
+// A node's radiance as seen along face `face`: leaves (from node `first_leaf` on, the leaf
+// level's first node) are isotropic.
+vec4 radiance_of(uint node, uint face, uint first_leaf) {
     if (node >= first_leaf) {
         return imageLoad(leaf_radiance_texels, int(node - first_leaf));
     }

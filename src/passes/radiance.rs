@@ -4,7 +4,7 @@
 //! the albedo bricks' layout. Lookups through the one sampling interface then return filtered
 //! radiance and opacity at any level.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -16,7 +16,9 @@ use crate::passes::dense_mips::{DenseLattice, FacePyramids, LatticeFill, Lattice
 use crate::passes::octree::{DispatchArgs, Octree, OctreeState};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, binding, compute_bindings, dispatch, sampler};
+use crate::vk::pipeline::{
+    Descriptor, Groups, PassObjects, binding, compute_bindings, dispatch, sampler, specialized_compute_pipeline,
+};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, TexelView, Use};
 
 /// Radiance images hold half floats: 5.5e-4 relative precision, values up to 65504, radiance and
@@ -306,12 +308,32 @@ pub struct RadianceFilter {
     _objects: PassObjects,
     octree_layout: vk::PipelineLayout,
     dense_layout: vk::PipelineLayout,
-    octree: [vk::Pipeline; 5],
+    octree: [vk::Pipeline; 4],
+    /// The brick fill's pipelines, one per face and face count (see [`BrickFace`]), compiled the
+    /// first time a storage with that many faces is filtered.
+    bricks: Mutex<[Option<vk::Pipeline>; BrickFace::COUNT]>,
     dense: [vk::Pipeline; 4],
     lattice: LatticeFill,
 }
 
-/// The steps of the filter, indexing the pipeline arrays.
+/// One face of the radiance bricks of a storage with `faces` directions: the specialization
+/// constants of glsl/radiance_bricks_octree.comp, whose unrolled loops need both known.
+#[derive(Clone, Copy)]
+struct BrickFace {
+    faces: u32,
+    face: u32,
+}
+
+impl BrickFace {
+    /// The isotropic storage's one face, then the anisotropic storage's six.
+    const COUNT: usize = 1 + 6;
+
+    fn slot(self) -> usize {
+        if self.faces == 1 { 0 } else { 1 + self.face as usize }
+    }
+}
+
+/// The steps of the filter; the first four index the pipeline arrays.
 #[derive(Clone, Copy)]
 enum Step {
     Leaves = 0,
@@ -359,7 +381,6 @@ impl RadianceFilter {
             objects.compute(octree_layout, shaders::RADIANCE_RESOLVE_OCTREE_COMP)?,
             objects.compute(octree_layout, shaders::RADIANCE_EMISSION_OCTREE_COMP)?,
             objects.compute(octree_layout, shaders::RADIANCE_MIP_OCTREE_COMP)?,
-            objects.compute(octree_layout, shaders::RADIANCE_BRICKS_OCTREE_COMP)?,
         ];
         let dense = [
             objects.compute(dense_layout, shaders::RADIANCE_LEAVES_DENSE_COMP)?,
@@ -373,9 +394,28 @@ impl RadianceFilter {
             octree_layout,
             dense_layout,
             octree,
+            bricks: Mutex::new([None; BrickFace::COUNT]),
             dense,
             lattice: LatticeFill::new(gpu)?,
         })
+    }
+
+    /// The pipeline filling `brick_face`, compiled on first use.
+    fn brick_pipeline(&self, brick_face: BrickFace) -> Result<vk::Pipeline> {
+        // A panic elsewhere cannot leave the cache half-updated: a slot is written whole.
+        let mut bricks = self.bricks.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(pipeline) = bricks[brick_face.slot()] {
+            return Ok(pipeline);
+        }
+        let constants = [brick_face.faces, brick_face.face];
+        let pipeline = specialized_compute_pipeline(
+            &self.gpu.device,
+            self.octree_layout,
+            shaders::RADIANCE_BRICKS_OCTREE_COMP,
+            &constants,
+        )?;
+        bricks[brick_face.slot()] = Some(pipeline);
+        Ok(pipeline)
     }
 
     /// Starts the leaves over: no radiance, the leaf's opacity.
@@ -482,6 +522,13 @@ impl RadianceFilter {
                     uses.push(Use::image(&radiance.bricks, Access::ComputeWrite));
                 }
                 let level = if matches!(step, Step::Mip | Step::Bricks) { push.level } else { push.leaf_level };
+                // The brick fill runs once per face, each face's pipeline specialized for it.
+                let pipelines = match step {
+                    Step::Bricks => (0..push.faces)
+                        .map(|face| self.brick_pipeline(BrickFace { faces: push.faces, face }))
+                        .collect::<Result<Vec<_>>>()?,
+                    _ => vec![self.octree[step as usize]],
+                };
                 list.pass(name, &uses, |cmd| {
                     let descriptors = [
                         Descriptor::Storage(octree.state_buffer()),
@@ -494,9 +541,11 @@ impl RadianceFilter {
                         Descriptor::Texels(&radiance.texels[0]),
                         Descriptor::Texels(&radiance.texels[1]),
                     ];
-                    let groups = Groups::Indirect(octree.state_buffer(), level_dispatch_offset(level));
-                    let pipeline = (self.octree[step as usize], self.octree_layout);
-                    dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
+                    for &pipeline in &pipelines {
+                        let groups = Groups::Indirect(octree.state_buffer(), level_dispatch_offset(level));
+                        let pipeline = (pipeline, self.octree_layout);
+                        dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
+                    }
                     Ok(())
                 })
             }
@@ -552,6 +601,16 @@ impl RadianceFilter {
                     Ok(())
                 })
             }
+        }
+    }
+}
+
+impl Drop for RadianceFilter {
+    fn drop(&mut self) {
+        let bricks = self.bricks.get_mut().unwrap_or_else(PoisonError::into_inner);
+        for pipeline in bricks.iter().flatten() {
+            // SAFETY: the owner guarantees no submission using this filter is pending.
+            unsafe { self.gpu.device.destroy_pipeline(*pipeline, None) };
         }
     }
 }
