@@ -16,6 +16,7 @@ struct GpuCone {
     vec4 weight;     // x: the region's projected solid angle / pi
 };
 
+#define VOXGI_CONE_SPECIALIZED
 #include "cone_push.glsl"
 
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
@@ -46,7 +47,7 @@ void main() {
     vec3 n = texelFetch(normal_texture, pixel, 0).xyz;
     vec3 origin = to_grid(frame, world_position(frame, pixel, depth)) + n * frame.cone_offset;
     mat3 basis = tangent_frame(n);
-    bool radiance = push.gather_radiance != 0u;
+    bool radiance = cone_gather_radiance;
     float max_t = radiance ? frame.max_distance : min(frame.max_distance, frame.ao_radius);
     float ao = 0.0;
     vec3 gathered = vec3(0.0);

@@ -18,7 +18,28 @@ layout(push_constant) uniform ConePush {
     UintArray nodes;       // the octree's child words (octree variants only; see octree_nodes.glsl)
 } push;
 
+#ifdef VOXGI_CONE_SPECIALIZED
+// The cone passes take the traced layout as specialization constants instead (the same values as
+// the push block's; `ConePush::specialization` in src/passes/cone_trace.rs): llvmpipe runs the
+// code of a branch under a lane mask whether or not a lane takes it, so with the layout tested at
+// run time every sample paid for the fetches of every layout (isotropic, anisotropic, opacity
+// alone, and the dynamic lattice's, with or without dynamic objects).
+layout(constant_id = 0) const uint CONE_FACES = 6u;
+layout(constant_id = 1) const uint CONE_OPACITY_ONLY = 0u;
+layout(constant_id = 2) const uint CONE_DYNAMIC_FACES = 0u;
+layout(constant_id = 3) const uint CONE_DYNAMIC_OPACITY_ONLY = 0u;
+layout(constant_id = 4) const uint CONE_GATHER_RADIANCE = 1u;
+#define cone_faces CONE_FACES
+#define cone_opacity_only (CONE_OPACITY_ONLY != 0u)
+#define cone_gather_radiance (CONE_GATHER_RADIANCE != 0u)
+#define traced_dynamic_faces CONE_DYNAMIC_FACES
+#define traced_dynamic_opacity_only (CONE_DYNAMIC_OPACITY_ONLY != 0u)
+#else
 #define cone_faces push.faces
 #define cone_opacity_only (push.opacity_only != 0u)
+#define cone_gather_radiance (push.gather_radiance != 0u)
+#define traced_dynamic_faces push.dynamic_faces
+#define traced_dynamic_opacity_only (push.dynamic_opacity_only != 0u)
+#endif
 
 #endif

@@ -9,6 +9,7 @@
 
 layout(local_size_x = VOXGI_PIXEL_GROUP_EDGE, local_size_y = VOXGI_PIXEL_GROUP_EDGE) in;
 
+#define VOXGI_CONE_SPECIALIZED
 #include "cone_push.glsl"
 
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };

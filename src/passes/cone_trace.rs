@@ -10,8 +10,9 @@
 //! cosine exactly; its cone points along the cell's cosine-weighted mean direction with the
 //! half-angle whose cone has the cell's solid angle (clamped to MAX_CONE_HALF_ANGLE).
 
+use std::collections::HashMap;
 use std::f64::consts::PI;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 
 use ash::vk;
 use glam::DVec3;
@@ -21,7 +22,7 @@ use crate::gpu_constants::{MAX_CONE_HALF_ANGLE, MAX_CONES, PIXEL_GROUP_EDGE};
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::octree::Octree;
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
+use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch, specialized_compute_pipeline};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 
 /// One diffuse cone of the layout, in the normal's frame (z along the normal).
@@ -202,6 +203,12 @@ impl ConePush {
             ..Default::default()
         }
     }
+
+    /// The traced layout as the cone passes' specialization constants 0..=4 (`CONE_FACES` ...
+    /// `CONE_GATHER_RADIANCE` in glsl/cone_push.glsl), which they read instead of these fields.
+    fn specialization(&self) -> [u32; 5] {
+        [self.faces, self.opacity_only, self.dynamic_faces, self.dynamic_opacity_only, self.gather_radiance]
+    }
 }
 
 /// The dynamic objects' dense lattice (see [`crate::gi::DynamicVoxels`]), sampled beside the
@@ -307,10 +314,17 @@ pub struct ConeTracePass {
     _objects: PassObjects,
     diffuse_layout: vk::PipelineLayout,
     specular_layout: vk::PipelineLayout,
-    /// Indexed by [`TracedStructure::variant`]: octree, dense.
-    diffuse: [vk::Pipeline; 2],
-    specular: [vk::Pipeline; 2],
+    /// Compiled the first time a cone, structure ([`TracedStructure::variant`]) and traced
+    /// layout ([`ConePush::specialization`]) meet, then kept.
+    pipelines: Mutex<HashMap<(Cone, usize, [u32; 5]), vk::Pipeline>>,
     no_dynamic: NoDynamic,
+}
+
+/// The two cone passes.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+enum Cone {
+    Diffuse,
+    Specular,
 }
 
 impl ConeTracePass {
@@ -338,16 +352,40 @@ impl ConeTracePass {
         let push = size_of::<ConePush>() as u32;
         let diffuse_layout = objects.compute_layout(&[diffuse_set], push)?;
         let specular_layout = objects.compute_layout(&[specular_set], push)?;
-        let diffuse = [
-            objects.compute(diffuse_layout, shaders::CONE_DIFFUSE_OCTREE_COMP)?,
-            objects.compute(diffuse_layout, shaders::CONE_DIFFUSE_DENSE_COMP)?,
-        ];
-        let specular = [
-            objects.compute(specular_layout, shaders::CONE_SPECULAR_OCTREE_COMP)?,
-            objects.compute(specular_layout, shaders::CONE_SPECULAR_DENSE_COMP)?,
-        ];
         let no_dynamic = NoDynamic::new(gpu)?;
-        Ok(Self { gpu: gpu.clone(), _objects: objects, diffuse_layout, specular_layout, diffuse, specular, no_dynamic })
+        Ok(Self {
+            gpu: gpu.clone(),
+            _objects: objects,
+            diffuse_layout,
+            specular_layout,
+            pipelines: Mutex::new(HashMap::new()),
+            no_dynamic,
+        })
+    }
+
+    /// The pipeline of `cone` tracing `structure` as `push` describes it, compiled on first use.
+    fn pipeline(
+        &self,
+        cone: Cone,
+        structure: &TracedStructure<'_>,
+        push: &ConePush,
+    ) -> Result<(vk::Pipeline, vk::PipelineLayout)> {
+        let (layout, octree, dense) = match cone {
+            Cone::Diffuse => (self.diffuse_layout, shaders::CONE_DIFFUSE_OCTREE_COMP, shaders::CONE_DIFFUSE_DENSE_COMP),
+            Cone::Specular => {
+                (self.specular_layout, shaders::CONE_SPECULAR_OCTREE_COMP, shaders::CONE_SPECULAR_DENSE_COMP)
+            }
+        };
+        let key = (cone, structure.variant(), push.specialization());
+        // A panic elsewhere cannot leave the map half-updated: an entry is inserted whole.
+        let mut pipelines = self.pipelines.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(&pipeline) = pipelines.get(&key) {
+            return Ok((pipeline, layout));
+        }
+        let spirv = if structure.octree.is_some() { octree } else { dense };
+        let pipeline = specialized_compute_pipeline(&self.gpu.device, layout, spirv, &key.2)?;
+        pipelines.insert(key, pipeline);
+        Ok((pipeline, layout))
     }
 
     /// Records AO (and, when `gather_radiance`, indirect diffuse light) into `output` (RGBA32F:
@@ -381,7 +419,7 @@ impl ConeTracePass {
                 &self.no_dynamic,
             );
             let push = ConePush::for_structure(&structure, gather_radiance);
-            let pipeline = (self.diffuse[structure.variant()], self.diffuse_layout);
+            let pipeline = self.pipeline(Cone::Diffuse, &structure, &push)?;
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
             Ok(())
@@ -413,12 +451,22 @@ impl ConeTracePass {
                 &[output],
                 &self.no_dynamic,
             );
-            let pipeline = (self.specular[structure.variant()], self.specular_layout);
-            let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
             let push = ConePush::for_structure(&structure, true);
+            let pipeline = self.pipeline(Cone::Specular, &structure, &push)?;
+            let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
             Ok(())
         })
+    }
+}
+
+impl Drop for ConeTracePass {
+    fn drop(&mut self) {
+        let pipelines = self.pipelines.get_mut().unwrap_or_else(PoisonError::into_inner);
+        for pipeline in pipelines.values() {
+            // SAFETY: the owner guarantees no submission using these pipelines is pending.
+            unsafe { self.gpu.device.destroy_pipeline(*pipeline, None) };
+        }
     }
 }
 
