@@ -316,9 +316,12 @@ pub struct ConeTracePass {
     specular_layout: vk::PipelineLayout,
     /// Compiled the first time a cone, structure ([`TracedStructure::variant`]) and traced
     /// layout ([`ConePush::specialization`]) meet, then kept.
-    pipelines: Mutex<HashMap<(Cone, usize, [u32; 5]), vk::Pipeline>>,
+    pipelines: Mutex<HashMap<PipelineKey, vk::Pipeline>>,
     no_dynamic: NoDynamic,
 }
+
+/// A cone, a structure variant and a traced layout.
+type PipelineKey = (Cone, usize, [u32; 5]);
 
 /// The two cone passes.
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
