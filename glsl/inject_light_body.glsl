@@ -7,6 +7,7 @@
 // float atomics; the resolve pass divides.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_atomic_float : require
+#extension GL_KHR_shader_subgroup_ballot : require
 #include "constants.glsl"
 #include "lights.glsl"
 #include "radiance_types.glsl"
@@ -27,6 +28,10 @@ layout(set = 0, binding = 9) buffer SumWeight { float sum_weight[]; };
 #ifdef VOXGI_STRUCTURE_OCTREE
 #include "octree_types.glsl"
 layout(set = 0, binding = 10) readonly buffer State { OctreeState state; };
+// Every texel walks from the root to its leaf: child words through a texel buffer, which
+// llvmpipe loads as one gather rather than lane by lane as it does an address.
+layout(set = 0, binding = 11, r32ui) uniform readonly uimageBuffer child_word_texels;
+#define VOXGI_CHILD_WORD_TEXELS
 #include "octree_nodes.glsl"
 
 // The accumulator slot of an occupied leaf voxel, or INVALID_NODE.
@@ -62,10 +67,16 @@ void main() {
     GpuLightView view = views[push.view];
     ivec3 at = ivec3(texel, int(push.view));
     float depth = texelFetch(light_depth, at, 0).r;
-    if (!(depth > 0.0)) {
+    bool sees_surface = depth > 0.0;
+    // One atomic per subgroup, not per texel: every lit texel of the map would otherwise add to
+    // the same word, which the device serializes.
+    uint seeing = subgroupBallotBitCount(subgroupBallot(sees_surface));
+    if (subgroupElect() && seeing != 0u) {
+        atomicAdd(stats.texels, seeing);
+    }
+    if (!sees_surface) {
         return;  // the light sees nothing here
     }
-    atomicAdd(stats.texels, 1u);
     vec2 ndc = (vec2(texel) + 0.5) / float(push.map_size) * 2.0 - 1.0;
     vec4 clip_point = view.inverse_view_proj * vec4(ndc, depth, 1.0);
     vec3 p = clip_point.xyz / clip_point.w;

@@ -1,6 +1,6 @@
 //! The dense grid's two ways of averaging attributes side by side on one scene: exact sums with a
-//! count against the packed RGBA8 compare-and-swap running mean, as memory, voxelization time and
-//! the running mean's per-voxel error against the exact mean.
+//! count against the packed RGBA8 compare-and-swap running mean, as memory, voxelization time (on
+//! the default voxelizer path) and the running mean's per-voxel error against the exact mean.
 
 use std::sync::Arc;
 
@@ -9,7 +9,7 @@ use serde_json::{Value, json};
 use super::passes::Spread;
 use crate::error::Result;
 use crate::grid::Grid;
-use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, Voxelizer};
+use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, VoxelPath, Voxelizer};
 use crate::scene::{GpuScene, Scene};
 use crate::vk::{Gpu, Profiler, record_and_time, record_and_wait};
 use crate::voxels::VoxelData;
@@ -58,10 +58,12 @@ fn voxelize(
     let target =
         VoxelGrid::with_output(gpu, &voxelizer, &gpu_scene, grid, VoxelMode::Conservative, Attributes::ALL, output)?;
     let mut profiler = Profiler::new(gpu)?;
-    record_and_wait(gpu, &mut profiler, |list| voxelizer.record(list, &gpu_scene, &target))?;
+    record_and_wait(gpu, &mut profiler, |list| voxelizer.record_path(list, &gpu_scene, &target, VoxelPath::default()))?;
     let mut totals = Vec::new();
     for _ in 0..runs.max(1) {
-        let timings = record_and_time(gpu, &mut profiler, |list| voxelizer.record(list, &gpu_scene, &target))?;
+        let timings = record_and_time(gpu, &mut profiler, |list| {
+            voxelizer.record_path(list, &gpu_scene, &target, VoxelPath::default())
+        })?;
         totals.push(timings.iter().map(|t| t.milliseconds).sum());
     }
     let data = target.read_back()?;
@@ -112,7 +114,10 @@ impl AveragingComparison {
     /// Prints it as a table on stdout.
     pub fn print(&self) {
         let mib = |b: u64| b as f64 / (1 << 20) as f64;
-        println!("dense {}^3 attribute averaging (albedo, normal, emission):", self.resolution);
+        println!(
+            "dense {}^3 attribute averaging (albedo, normal and, with emitters, emission; the default voxelizer path):",
+            self.resolution
+        );
         for (name, run) in [("exact sums + count", &self.exact), ("CAS running mean", &self.running_mean)] {
             println!(
                 "  {name:<20} {:>8.1} MiB {:>9.1} ms  ({} CAS loops exhausted, {} contributions over the count limit)",

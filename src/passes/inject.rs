@@ -47,7 +47,8 @@ impl InjectPass {
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let mut objects = PassObjects::new(gpu);
         let common = [storage, storage, sampled, sampled, sampled, storage, storage, storage, storage, storage];
-        let octree_bindings = compute_bindings(&[&common[..], &[storage]].concat());
+        let octree_bindings =
+            compute_bindings(&[&common[..], &[storage, vk::DescriptorType::STORAGE_TEXEL_BUFFER]].concat());
         let dense_bindings = compute_bindings(&[&common[..], &[vk::DescriptorType::STORAGE_IMAGE]].concat());
         let push = size_of::<RadiancePush>() as u32;
         let octree_set = objects.push_set_layout(&octree_bindings)?;
@@ -125,7 +126,10 @@ impl InjectPass {
             let pipeline = match target {
                 RadianceTarget::Octree { octree, .. } => {
                     push.nodes = octree.node_address();
-                    descriptors.extend([Descriptor::Storage(octree.state_buffer())]);
+                    descriptors.extend([
+                        Descriptor::Storage(octree.state_buffer()),
+                        Descriptor::Texels(octree.child_word_texels()),
+                    ]);
                     self.octree
                 }
                 RadianceTarget::Dense { voxels, .. } => {
