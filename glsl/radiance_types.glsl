@@ -16,9 +16,8 @@ layout(push_constant) uniform RadiancePush {
     uint face;         // the direction a dense filter pass works on
     uint running_mean; // 1: the dense grid's emission is a packed running mean
     float radiance_scale;  // radiance is stored multiplied by this (FrameConstants::radiance_scale)
-    UintArray nodes;         // the octree's child words (octree passes only; see octree_nodes.glsl)
-    UintArray leaf_emitted;  // its leaves' emission, for scenes that emit (see octree_common.glsl)
-    UintArray node_cells;    // and its tiles' parent cells (node_cell in octree_nodes.glsl)
+    UintArray leaf_emitted;  // the octree's leaves' emission, for scenes that emit (see octree_common.glsl)
+    UintArray node_cells;    // the octree's tiles' parent cells (node_cell in octree_nodes.glsl)
     Vec4Array leaf_radiance;      // the octree's radiance: premultiplied, one value per leaf
     Vec4Array interior_radiance;  // and `faces` per interior node (see radiance_octree.glsl)
 } push;

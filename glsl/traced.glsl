@@ -1,7 +1,8 @@
 // What a cone or a voxel-view ray sees at p: the static structure (sample_structure, from
 // cone_octree.glsl or cone_dense.glsl) and, when the scene has dynamic objects
-// (traced_dynamic_faces > 0, see cone_push.glsl), their own dense lattice in `dynamic_texture`, composited with the
-// static value in front: c = c_s + (1 - a_s) c_d, a = 1 - (1 - a_s)(1 - a_d) (premultiplied).
+// (traced_dynamic_faces > 0, see cone_push.glsl), their own dense lattice in `dynamic_texture`,
+// composited with the static value in front: c = c_s + (1 - a_s) c_d,
+// a = 1 - (1 - a_s)(1 - a_d) (premultiplied).
 #ifndef VOXGI_TRACED
 #define VOXGI_TRACED
 

@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::grid::Grid;
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, VoxelPath, Voxelizer};
 use crate::scene::{GpuScene, Scene};
-use crate::vk::{Gpu, Profiler, record_and_time, record_and_wait};
+use crate::vk::{Gpu, PassList, Profiler, record_and_time, record_and_wait};
 use crate::voxels::VoxelData;
 
 /// One mode's cost.
@@ -57,13 +57,12 @@ fn voxelize(
     let voxelizer = Voxelizer::new(gpu)?;
     let target =
         VoxelGrid::with_output(gpu, &voxelizer, &gpu_scene, grid, VoxelMode::Conservative, Attributes::ALL, output)?;
+    let record = |list: &mut PassList<'_>| voxelizer.record_path(list, &gpu_scene, &target, VoxelPath::default());
     let mut profiler = Profiler::new(gpu)?;
-    record_and_wait(gpu, &mut profiler, |list| voxelizer.record_path(list, &gpu_scene, &target, VoxelPath::default()))?;
+    record_and_wait(gpu, &mut profiler, record)?;
     let mut totals = Vec::new();
     for _ in 0..runs.max(1) {
-        let timings = record_and_time(gpu, &mut profiler, |list| {
-            voxelizer.record_path(list, &gpu_scene, &target, VoxelPath::default())
-        })?;
+        let timings = record_and_time(gpu, &mut profiler, record)?;
         totals.push(timings.iter().map(|t| t.milliseconds).sum());
     }
     let data = target.read_back()?;

@@ -10,9 +10,8 @@
 //! cosine exactly; its cone points along the cell's cosine-weighted mean direction with the
 //! half-angle whose cone has the cell's solid angle (clamped to MAX_CONE_HALF_ANGLE).
 
-use std::collections::HashMap;
 use std::f64::consts::PI;
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::Arc;
 
 use ash::vk;
 use glam::DVec3;
@@ -22,7 +21,9 @@ use crate::gpu_constants::{MAX_CONE_HALF_ANGLE, MAX_CONES, PIXEL_GROUP_EDGE};
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::octree::Octree;
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch, specialized_compute_pipeline};
+use crate::vk::pipeline::{
+    Descriptor, Groups, LazyPipelines, PassObjects, compute_bindings, dispatch, specialized_compute_pipeline,
+};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 
 /// One diffuse cone of the layout, in the normal's frame (z along the normal).
@@ -316,7 +317,7 @@ pub struct ConeTracePass {
     specular_layout: vk::PipelineLayout,
     /// Compiled the first time a cone, structure ([`TracedStructure::variant`]) and traced
     /// layout ([`ConePush::specialization`]) meet, then kept.
-    pipelines: Mutex<HashMap<PipelineKey, vk::Pipeline>>,
+    pipelines: LazyPipelines<PipelineKey>,
     no_dynamic: NoDynamic,
 }
 
@@ -361,7 +362,7 @@ impl ConeTracePass {
             _objects: objects,
             diffuse_layout,
             specular_layout,
-            pipelines: Mutex::new(HashMap::new()),
+            pipelines: LazyPipelines::new(gpu),
             no_dynamic,
         })
     }
@@ -379,15 +380,11 @@ impl ConeTracePass {
                 (self.specular_layout, shaders::CONE_SPECULAR_OCTREE_COMP, shaders::CONE_SPECULAR_DENSE_COMP)
             }
         };
-        let key = (cone, structure.variant(), push.specialization());
-        // A panic elsewhere cannot leave the map half-updated: an entry is inserted whole.
-        let mut pipelines = self.pipelines.lock().unwrap_or_else(PoisonError::into_inner);
-        if let Some(&pipeline) = pipelines.get(&key) {
-            return Ok((pipeline, layout));
-        }
-        let spirv = if structure.octree.is_some() { octree } else { dense };
-        let pipeline = specialized_compute_pipeline(&self.gpu.device, layout, spirv, &key.2)?;
-        pipelines.insert(key, pipeline);
+        let constants = push.specialization();
+        let pipeline = self.pipelines.get((cone, structure.variant(), constants), || {
+            let spirv = if structure.octree.is_some() { octree } else { dense };
+            specialized_compute_pipeline(&self.gpu.device, layout, spirv, &constants)
+        })?;
         Ok((pipeline, layout))
     }
 
@@ -460,16 +457,6 @@ impl ConeTracePass {
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
             Ok(())
         })
-    }
-}
-
-impl Drop for ConeTracePass {
-    fn drop(&mut self) {
-        let pipelines = self.pipelines.get_mut().unwrap_or_else(PoisonError::into_inner);
-        for pipeline in pipelines.values() {
-            // SAFETY: the owner guarantees no submission using these pipelines is pending.
-            unsafe { self.gpu.device.destroy_pipeline(*pipeline, None) };
-        }
     }
 }
 

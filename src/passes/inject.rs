@@ -122,10 +122,8 @@ impl InjectPass {
                 Descriptor::Storage(accumulators[2]),
                 Descriptor::Storage(accumulators[3]),
             ];
-            let mut push = push;
             let pipeline = match target {
                 RadianceTarget::Octree { octree, .. } => {
-                    push.nodes = octree.node_address();
                     descriptors.extend([
                         Descriptor::Storage(octree.state_buffer()),
                         Descriptor::Texels(octree.child_word_texels()),

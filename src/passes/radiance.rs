@@ -4,7 +4,7 @@
 //! the albedo bricks' layout. Lookups through the one sampling interface then return filtered
 //! radiance and opacity at any level.
 
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::Arc;
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -17,7 +17,8 @@ use crate::passes::octree::{DispatchArgs, Octree, OctreeState};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
 use crate::vk::pipeline::{
-    Descriptor, Groups, PassObjects, binding, compute_bindings, dispatch, sampler, specialized_compute_pipeline,
+    Descriptor, Groups, LazyPipelines, PassObjects, binding, compute_bindings, dispatch, sampler,
+    specialized_compute_pipeline,
 };
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, TexelView, Use};
 
@@ -54,8 +55,6 @@ pub struct RadiancePush {
     /// Radiance is stored multiplied by this (see [`crate::gi::radiance_scale`]), so that the
     /// brightest light lands near 1 in the half-float storage whatever its units.
     pub radiance_scale: f32,
-    /// Device address of the octree's child words (0 for the dense grid).
-    pub nodes: u64,
     /// Device address of the octree's leaf emission (0 for the dense grid; a placeholder
     /// word for scenes without emitters, whose emission pass is not recorded).
     pub leaf_emitted: u64,
@@ -311,26 +310,17 @@ pub struct RadianceFilter {
     octree: [vk::Pipeline; 4],
     /// The brick fill's pipelines, one per face and face count (see [`BrickFace`]), compiled the
     /// first time a storage with that many faces is filtered.
-    bricks: Mutex<[Option<vk::Pipeline>; BrickFace::COUNT]>,
+    bricks: LazyPipelines<BrickFace>,
     dense: [vk::Pipeline; 4],
     lattice: LatticeFill,
 }
 
 /// One face of the radiance bricks of a storage with `faces` directions: the specialization
 /// constants of glsl/radiance_bricks_octree.comp, whose unrolled loops need both known.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
 struct BrickFace {
     faces: u32,
     face: u32,
-}
-
-impl BrickFace {
-    /// The isotropic storage's one face, then the anisotropic storage's six.
-    const COUNT: usize = 1 + 6;
-
-    fn slot(self) -> usize {
-        if self.faces == 1 { 0 } else { 1 + self.face as usize }
-    }
 }
 
 /// The steps of the filter; the first four index the pipeline arrays.
@@ -394,7 +384,7 @@ impl RadianceFilter {
             octree_layout,
             dense_layout,
             octree,
-            bricks: Mutex::new([None; BrickFace::COUNT]),
+            bricks: LazyPipelines::new(gpu),
             dense,
             lattice: LatticeFill::new(gpu)?,
         })
@@ -402,20 +392,15 @@ impl RadianceFilter {
 
     /// The pipeline filling `brick_face`, compiled on first use.
     fn brick_pipeline(&self, brick_face: BrickFace) -> Result<vk::Pipeline> {
-        // A panic elsewhere cannot leave the cache half-updated: a slot is written whole.
-        let mut bricks = self.bricks.lock().unwrap_or_else(PoisonError::into_inner);
-        if let Some(pipeline) = bricks[brick_face.slot()] {
-            return Ok(pipeline);
-        }
-        let constants = [brick_face.faces, brick_face.face];
-        let pipeline = specialized_compute_pipeline(
-            &self.gpu.device,
-            self.octree_layout,
-            shaders::RADIANCE_BRICKS_OCTREE_COMP,
-            &constants,
-        )?;
-        bricks[brick_face.slot()] = Some(pipeline);
-        Ok(pipeline)
+        self.bricks.get(brick_face, || {
+            let constants = [brick_face.faces, brick_face.face];
+            specialized_compute_pipeline(
+                &self.gpu.device,
+                self.octree_layout,
+                shaders::RADIANCE_BRICKS_OCTREE_COMP,
+                &constants,
+            )
+        })
     }
 
     /// Starts the leaves over: no radiance, the leaf's opacity.
@@ -507,7 +492,6 @@ impl RadianceFilter {
         match target {
             RadianceTarget::Octree { octree, radiance } => {
                 let push = RadiancePush {
-                    nodes: octree.node_address(),
                     leaf_emitted: octree.leaf_emitted_address(),
                     node_cells: octree.node_cell_address(),
                     leaf_radiance: radiance.leaf_radiance.device_address()?,
@@ -601,16 +585,6 @@ impl RadianceFilter {
                     Ok(())
                 })
             }
-        }
-    }
-}
-
-impl Drop for RadianceFilter {
-    fn drop(&mut self) {
-        let bricks = self.bricks.get_mut().unwrap_or_else(PoisonError::into_inner);
-        for pipeline in bricks.iter().flatten() {
-            // SAFETY: the owner guarantees no submission using this filter is pending.
-            unsafe { self.gpu.device.destroy_pipeline(*pipeline, None) };
         }
     }
 }

@@ -2,8 +2,7 @@
 //! fragment (box clip, exact per-voxel overlap over the column's depth range, attribute writes).
 //! See glsl/voxelize.{vert,geom,frag}.
 
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, OnceLock, PoisonError};
+use std::sync::{Arc, OnceLock};
 
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -19,7 +18,7 @@ use crate::passes::triangle_split::{SplitCounts, SplitUnit, TriangleSplit, dispa
 use crate::scene::{DrawCommand, GpuScene, VertexInput};
 use crate::shaders;
 use crate::vk::pipeline::{
-    RasterTargets, allocate_sets, binding, descriptor_pool, descriptor_set_layout, raster_pipeline,
+    LazyPipelines, RasterTargets, allocate_sets, binding, descriptor_pool, descriptor_set_layout, raster_pipeline,
     specialized_compute_pipeline,
 };
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, TexelView, Use};
@@ -266,7 +265,7 @@ pub struct Voxelizer {
     layout: vk::PipelineLayout,
     compute_layout: vk::PipelineLayout,
     /// Every pipeline compiled so far, by shader and specialization.
-    pipelines: Mutex<HashMap<(Shader, Specialization), vk::Pipeline>>,
+    pipelines: LazyPipelines<(Shader, Specialization)>,
     grid_set_layout: vk::DescriptorSetLayout,
     material_set_layout: vk::DescriptorSetLayout,
 }
@@ -432,7 +431,7 @@ impl Voxelizer {
             gpu: gpu.clone(),
             layout,
             compute_layout,
-            pipelines: Mutex::new(HashMap::new()),
+            pipelines: LazyPipelines::new(gpu),
             grid_set_layout,
             material_set_layout,
         })
@@ -441,35 +440,31 @@ impl Voxelizer {
     /// `shader`'s pipeline specialized for `target`, compiled on first use.
     fn pipeline(&self, shader: Shader, target: &VoxelGrid) -> Result<vk::Pipeline> {
         let specialization = Specialization::of(target);
-        // A panic elsewhere cannot leave the map half-updated: an entry is inserted whole.
-        let mut pipelines = self.pipelines.lock().unwrap_or_else(PoisonError::into_inner);
-        if let Some(&pipeline) = pipelines.get(&(shader, specialization)) {
-            return Ok(pipeline);
-        }
-        let device = &self.gpu.device;
-        let constants = specialization.constants();
-        let compute = |spirv| specialized_compute_pipeline(device, self.compute_layout, spirv, &constants);
-        let pipeline = match shader {
-            Shader::Raster => {
-                let vertex_input = VertexInput::new();
-                let targets = RasterTargets {
-                    vertex: shaders::VOXELIZE_VERT,
-                    geometry: Some(shaders::VOXELIZE_GEOM),
-                    fragment: shaders::VOXELIZE_FRAG,
-                    vertex_input: vertex_input.state(),
-                    // No attachments: the fragment shader's only outputs are image stores.
-                    color_formats: &[],
-                    depth: None,
-                    constants: &constants,
-                };
-                raster_pipeline(device, self.layout, &targets)?
-            }
-            Shader::Compute => compute(shaders::VOXELIZE_COMP)?,
-            Shader::Shared => compute(shaders::VOXELIZE_SHARED_COMP)?,
-            Shader::Split => compute(shaders::TRIANGLE_SPLIT_COMP)?,
-        };
-        pipelines.insert((shader, specialization), pipeline);
-        Ok(pipeline)
+        self.pipelines.get((shader, specialization), || {
+            let device = &self.gpu.device;
+            let constants = specialization.constants();
+            let compute = |spirv| specialized_compute_pipeline(device, self.compute_layout, spirv, &constants);
+            let pipeline = match shader {
+                Shader::Raster => {
+                    let vertex_input = VertexInput::new();
+                    let targets = RasterTargets {
+                        vertex: shaders::VOXELIZE_VERT,
+                        geometry: Some(shaders::VOXELIZE_GEOM),
+                        fragment: shaders::VOXELIZE_FRAG,
+                        vertex_input: vertex_input.state(),
+                        // No attachments: the fragment shader's only outputs are image stores.
+                        color_formats: &[],
+                        depth: None,
+                        constants: &constants,
+                    };
+                    raster_pipeline(device, self.layout, &targets)?
+                }
+                Shader::Compute => compute(shaders::VOXELIZE_COMP)?,
+                Shader::Shared => compute(shaders::VOXELIZE_SHARED_COMP)?,
+                Shader::Split => compute(shaders::TRIANGLE_SPLIT_COMP)?,
+            };
+            Ok(pipeline)
+        })
     }
 
     /// Records the voxelization of `scene` into `target` as two passes of `list`: clear the
@@ -745,13 +740,9 @@ impl Voxelizer {
 
 impl Drop for Voxelizer {
     fn drop(&mut self) {
-        // SAFETY: the owner guarantees no submission using the pipeline is pending.
+        // SAFETY: the owner guarantees no submission using the layouts is pending.
         unsafe {
             let device = &self.gpu.device;
-            let pipelines = self.pipelines.get_mut().unwrap_or_else(PoisonError::into_inner);
-            for (_, pipeline) in pipelines.drain() {
-                device.destroy_pipeline(pipeline, None);
-            }
             device.destroy_pipeline_layout(self.layout, None);
             device.destroy_pipeline_layout(self.compute_layout, None);
             device.destroy_descriptor_set_layout(self.grid_set_layout, None);

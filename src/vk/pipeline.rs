@@ -490,6 +490,43 @@ impl Drop for PassObjects {
     }
 }
 
+/// Pipelines compiled the first time a pass records with a given key (the specialization
+/// constants it needs) and kept until the pass is dropped. llvmpipe pays for every branch a shader
+/// has, taken or not, so passes specialize their pipelines for what a recording needs, and only the
+/// combinations a scene uses are ever compiled.
+pub(crate) struct LazyPipelines<K> {
+    gpu: std::sync::Arc<crate::vk::Gpu>,
+    pipelines: std::sync::Mutex<std::collections::HashMap<K, vk::Pipeline>>,
+}
+
+impl<K: Copy + Eq + std::hash::Hash> LazyPipelines<K> {
+    pub(crate) fn new(gpu: &std::sync::Arc<crate::vk::Gpu>) -> Self {
+        Self { gpu: gpu.clone(), pipelines: Default::default() }
+    }
+
+    /// The pipeline of `key`, made by `create` the first time it is asked for.
+    pub(crate) fn get(&self, key: K, create: impl FnOnce() -> Result<vk::Pipeline>) -> Result<vk::Pipeline> {
+        // A panic elsewhere cannot leave the map half-updated: an entry is inserted whole.
+        let mut pipelines = self.pipelines.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(&pipeline) = pipelines.get(&key) {
+            return Ok(pipeline);
+        }
+        let pipeline = create()?;
+        pipelines.insert(key, pipeline);
+        Ok(pipeline)
+    }
+}
+
+impl<K> Drop for LazyPipelines<K> {
+    fn drop(&mut self) {
+        let pipelines = self.pipelines.get_mut().unwrap_or_else(std::sync::PoisonError::into_inner);
+        for (_, pipeline) in pipelines.drain() {
+            // SAFETY: the owning pass guarantees no submission using its pipelines is pending.
+            unsafe { self.gpu.device.destroy_pipeline(pipeline, None) };
+        }
+    }
+}
+
 /// Records one compute dispatch of `groups` workgroups (after binding `pipeline`, `sets` and
 /// `push`), submits it and waits until the host can read what it wrote. For tools and tests
 /// that cast rays or probe a structure; frames record their dispatches themselves.
