@@ -16,6 +16,8 @@ layout(push_constant) uniform RadiancePush {
     uint face;         // the direction a dense filter pass works on
     uint running_mean; // 1: the dense grid's emission is a packed running mean
     float radiance_scale;  // radiance is stored multiplied by this (FrameConstants::radiance_scale)
+    uint injection_stride;  // injection takes the centre texel of each stride x stride block
+    uint pad0;
     UintArray leaf_emitted;  // the octree's leaves' emission, for scenes that emit (see octree_common.glsl)
     UintArray node_cells;    // the octree's tiles' parent cells (node_cell in octree_nodes.glsl)
     Vec4Array leaf_radiance;      // the octree's radiance: premultiplied, one value per leaf

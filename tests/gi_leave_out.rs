@@ -94,14 +94,19 @@ fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes
     let renderer = GiRenderer::new(gpu).expect("renderer");
     let mut targets = FrameTargets::new(gpu).expect("frame");
     let mut profiler = voxgi::vk::Profiler::new(gpu).expect("profiler");
-    let mut frame = |camera: &Camera, lights: &[Light]| {
-        let settings = RenderSettings { lights: LightSource::Custom(lights.to_vec()), ..settings(Output::Final) };
+    let mut frame_with_stride = |camera: &Camera, lights: &[Light], injection_stride: u32| {
+        let settings = RenderSettings {
+            lights: LightSource::Custom(lights.to_vec()),
+            injection_stride,
+            ..settings(Output::Final)
+        };
         record_and_wait(gpu, &mut profiler, |list| {
             renderer.record_frame(list, &mut voxel_scene, &mut targets, camera, &settings)
         })
         .expect("frame")
         .1
     };
+    let mut frame = |camera: &Camera, lights: &[Light]| frame_with_stride(camera, lights, 1);
     let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
     let lamp = scene.lights.clone();
     let per_pixel = ["g-buffer", "direct light", "cones: AO + indirect diffuse", "composite"];
@@ -125,6 +130,12 @@ fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes
         assert!(recorded(&relit).contains(&pass), "a moved light redoes {pass}: {relit:?}");
     }
     assert_eq!(recorded(&relit).len(), recorded(&first).len(), "the same passes as the first frame");
+
+    // Another injection stride re-injects from the maps it has, and renders no light view.
+    let restrided = frame_with_stride(&moved, &shifted, 2);
+    assert!(recorded(&restrided).contains(&"radiance: resolve light 0 ('lamp')"), "{restrided:?}");
+    assert!(!recorded(&restrided).contains(&"light views (6 x 64^2)"), "{restrided:?}");
+    assert_eq!(recorded(&frame_with_stride(&moved, &shifted, 2)), per_pixel, "nothing changed");
     assert_no_validation_errors(&ctx);
 }
 

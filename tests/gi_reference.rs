@@ -47,8 +47,13 @@ fn lights(scene: &Scene) -> Vec<Light> {
 
 /// The GPU frame of `output` at the default settings, as `channels` values per pixel.
 fn gpu_frame(scene: &Scene, output: Output) -> Vec<f32> {
+    gpu_frame_with_stride(scene, output, RenderSettings::default().injection_stride)
+}
+
+/// Like [`gpu_frame`], with light injected from every `injection_stride`-th light-view texel.
+fn gpu_frame_with_stride(scene: &Scene, output: Output, injection_stride: u32) -> Vec<f32> {
     let ctx = context();
-    let settings = RenderSettings { width: WIDTH, height: HEIGHT, output, ..Default::default() };
+    let settings = RenderSettings { width: WIDTH, height: HEIGHT, output, injection_stride, ..Default::default() };
     let frame = render(&ctx, scene, &VoxelSettings::default(), &camera(scene), &settings);
     frame.report.linear.iter().flat_map(|p| p[..output.channels()].to_vec()).collect()
 }
@@ -116,15 +121,21 @@ fn cone_traced_indirect_light_matches_the_ray_traced_reference() {
     assert!(noise < INDIRECT_MAX_MAE / 5.0, "the reference is too noisy to judge: {noise}");
     let gpu = gpu_frame(&scene, Output::Indirect);
     let display = Display::Tonemapped { exposure: 0.0 };
-    let measured = error(&gpu, &truth, 3, display);
-    describe("cone-traced indirect", &measured);
-    assert!(measured.coverage_mismatch <= measured.pixels / 500, "{} pixels disagree", measured.coverage_mismatch);
-    let mean_error = measured.relative_mean_error.expect("the reference is lit").abs();
-    assert!(measured.mae <= INDIRECT_MAX_MAE, "MAE {}", measured.mae);
-    assert!(measured.flip <= INDIRECT_MAX_FLIP, "FLIP {}", measured.flip);
-    assert!(mean_error <= INDIRECT_MAX_MEAN_ERROR, "mean off by {mean_error}");
-    let correlation = measured.correlation.unwrap_or(0.0);
-    assert!(correlation >= INDIRECT_MIN_CORRELATION, "correlation {correlation}");
+    let within_thresholds = |what: &str, frame: &[f32]| {
+        let measured = error(frame, &truth, 3, display);
+        describe(what, &measured);
+        assert!(measured.coverage_mismatch <= measured.pixels / 500, "{} pixels disagree", measured.coverage_mismatch);
+        let mean_error = measured.relative_mean_error.expect("the reference is lit").abs();
+        assert!(measured.mae <= INDIRECT_MAX_MAE, "{what}: MAE {}", measured.mae);
+        assert!(measured.flip <= INDIRECT_MAX_FLIP, "{what}: FLIP {}", measured.flip);
+        assert!(mean_error <= INDIRECT_MAX_MEAN_ERROR, "{what}: mean off by {mean_error}");
+        let correlation = measured.correlation.unwrap_or(0.0);
+        assert!(correlation >= INDIRECT_MIN_CORRELATION, "{what}: correlation {correlation}");
+    };
+    within_thresholds("cone-traced indirect", &gpu);
+    // Light injected from one texel in 4 x 4 (a sixteenth of the samples, each standing for its
+    // block's area) keeps the frame as close to the reference.
+    within_thresholds("indirect, injection stride 4", &gpu_frame_with_stride(&scene, Output::Indirect, 4));
 
     // No bounce at all, or half the gathered light, fails them.
     let dark: Vec<f32> = gpu.iter().map(|v| if v.is_finite() { 0.0 } else { *v }).collect();

@@ -58,6 +58,11 @@ fn setting_of(value: &Value, file: &str) -> Result<Setting> {
         step: number(value, "step", file)? as f32,
         offset: number(value, "offset", file)? as f32,
         anisotropic: field(value, "anisotropic", file)?.as_bool().unwrap_or(true),
+        // Sweeps written before the stride was a setting injected every texel.
+        injection_stride: match value.get("injection_stride") {
+            None => 1,
+            Some(_) => number(value, "injection_stride", file)? as u32,
+        },
     })
 }
 
@@ -124,6 +129,13 @@ mod tests {
         assert_eq!(choose(&sweep, "bench.json", 1000.0).expect("fits").setting.label, "best");
         let none = choose(&sweep, "bench.json", 5.0).expect_err("nothing fits 5 ms").to_string();
         assert!(none.contains("10.0 ms") && none.contains("test device"), "{none}");
+        // A row without a stride (written before it was a setting) injected every texel; one
+        // with it keeps it.
+        assert_eq!(choice.setting.injection_stride, 1);
+        let mut strided = row("strided", 20.0, 0.1);
+        strided["setting"]["injection_stride"] = json!(4);
+        let sweep = json!({ "sweep": [row("fast", 10.0, 0.5), strided] });
+        assert_eq!(choose(&sweep, "bench.json", 50.0).expect("fits").setting.injection_stride, 4);
     }
 
     #[test]

@@ -31,6 +31,8 @@ pub struct Setting {
     pub offset: f32,
     /// Six directional values per voxel, or plain means.
     pub anisotropic: bool,
+    /// Light injection's texel stride (see [`RenderSettings::injection_stride`]).
+    pub injection_stride: u32,
 }
 
 impl Setting {
@@ -46,6 +48,7 @@ impl Setting {
             step: render.step,
             offset: render.cone_offset,
             anisotropic: render.anisotropic,
+            injection_stride: render.injection_stride,
         }
     }
 
@@ -72,6 +75,7 @@ impl Setting {
             step: self.step,
             cone_offset: self.offset,
             anisotropic: self.anisotropic,
+            injection_stride: self.injection_stride,
             ..base.clone()
         }
     }
@@ -82,12 +86,14 @@ impl Setting {
             "structure": match self.structure { StructureKind::Octree => "octree", StructureKind::Dense => "dense" },
             "averaging": match self.averaging { Averaging::ExactSums => "exact", Averaging::RunningMean => "running_mean" },
             "cones": self.cones, "step": self.step, "offset": self.offset, "anisotropic": self.anisotropic,
+            "injection_stride": self.injection_stride,
         })
     }
 }
 
 /// The standard sweep: the default frame, each lever moved alone from it (the extremes included:
-/// 1 and 64 cones, 16³ voxels, a zero and a negative step), and a few joint moves of voxel
+/// 1 and 64 cones, 16³ voxels, a zero and a negative step; light injected from every second and
+/// fourth texel), and a few joint moves of voxel
 /// resolution and cone count, the two levers that dominate cost. Resolutions above
 /// `max_resolution` are left out.
 pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
@@ -118,6 +124,9 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
         settings.push(Setting::varied(&format!("offset {offset}"), |s| s.offset = offset));
     }
     settings.push(Setting::varied("isotropic", |s| s.anisotropic = false));
+    for stride in [2, 4] {
+        settings.push(Setting::varied(&format!("injection stride {stride}"), |s| s.injection_stride = stride));
+    }
     for (resolution, cones) in [(32, 3), (64, 3), (64, 16), (256, 16)] {
         settings.push(Setting::varied(&format!("{resolution}^3, {cones} cones"), |s| {
             s.resolution = resolution;
@@ -318,5 +327,6 @@ mod tests {
         assert!(sweep.iter().any(|s| s.cones == 1) && sweep.iter().any(|s| s.cones == 64));
         assert!(sweep.iter().any(|s| s.resolution == 16) && sweep.iter().any(|s| s.step < 0.0));
         assert!(sweep.iter().all(|s| s.resolution <= 256));
+        assert!(sweep.iter().any(|s| s.injection_stride == 4));
     }
 }

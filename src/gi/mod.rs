@@ -14,8 +14,8 @@ pub use frame::{DISPLAY_FORMAT, FrameConstants, FrameTargets, LINEAR_FORMAT};
 pub use lighting::{GpuLight, GpuLightView, Lighting, default_sun, light_table};
 pub use renderer::{CAMERA_NEAR_FRACTION, GiRenderer, RADIANCE_REFERENCE_FRACTION, radiance_scale, view_projection};
 pub use settings::{
-    DEFAULT_AO_RADIUS_FRACTION, FinalTerms, LightSource, MIN_SHADOW_MAP_SIZE, Output, RenderSettings,
-    SPECULAR_ROUGHNESS_CUTOFF,
+    DEFAULT_AO_RADIUS_FRACTION, FinalTerms, LightSource, MAX_INJECTION_STRIDE, MIN_SHADOW_MAP_SIZE, Output,
+    RenderSettings, SPECULAR_ROUGHNESS_CUTOFF,
 };
 pub use voxel_scene::{
     Averaging, BuildStats, OctreeCapacities, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure,

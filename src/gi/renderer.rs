@@ -275,12 +275,16 @@ impl GiRenderer {
         }
 
         if radiance {
-            let up_to_date = scene.radiance_lights.as_deref() == Some(lights.as_slice());
-            if up_to_date {
-                list.skip("light injection and radiance filter", "the lights did not change: radiance is reused");
+            let injected = Some((lights.clone(), settings.injection_stride));
+            if scene.radiance_lights == injected {
+                list.skip(
+                    "light injection and radiance filter",
+                    "the lights and the injection stride did not change: radiance is reused",
+                );
             } else {
-                self.record_radiance(list, scene, lighting, &lights, constants.radiance_scale)?;
-                scene.radiance_lights = Some(lights.clone());
+                let stride = settings.injection_stride;
+                self.record_radiance(list, scene, lighting, &lights, constants.radiance_scale, stride)?;
+                scene.radiance_lights = injected;
             }
         } else {
             list.skip("light injection and radiance filter", format!("{} needs no radiance", describe(settings)));
@@ -374,8 +378,9 @@ impl GiRenderer {
         })
     }
 
-    /// Injects every light and the emission into the leaves of the static structure and of the
-    /// dynamic objects' voxels, then filters each up its levels.
+    /// Injects every light (every `injection_stride`-th texel of its views) and the emission
+    /// into the leaves of the static structure and of the dynamic objects' voxels, then filters
+    /// each up its levels.
     fn record_radiance(
         &self,
         list: &mut PassList<'_>,
@@ -383,25 +388,27 @@ impl GiRenderer {
         lighting: Option<&Lighting>,
         lights: &[Light],
         radiance_scale: f32,
+        injection_stride: u32,
     ) -> Result<()> {
         let Some(storage) = &scene.radiance else { return Ok(()) };
         let stats = scene.inject_stats.as_ref().expect("allocated with the radiance");
         self.inject.record_reset(list, stats)?;
         let target = radiance_target(scene, storage);
         let scales = (scene.scene.max_emission, radiance_scale);
-        self.record_radiance_of(list, stats, scene.grid, target, scales, lighting, lights)?;
+        let sources = (lighting, lights, injection_stride);
+        self.record_radiance_of(list, stats, scene.grid, target, scales, sources)?;
         let Some(dynamic) = &scene.dynamic else { return Ok(()) };
         let Some(target) = dynamic.radiance_target() else { return Ok(()) };
         list.set_prefix(Some("dynamic"));
         let scales = (dynamic.scene.max_emission, radiance_scale);
-        let recorded = self.record_radiance_of(list, stats, dynamic.voxels.grid, target, scales, lighting, lights);
+        let recorded = self.record_radiance_of(list, stats, dynamic.voxels.grid, target, scales, sources);
         list.set_prefix(None);
         recorded
     }
 
     /// The injection, emission and filter of one radiance target over `grid` whose voxels store
-    /// emission relative to `emission_scale`, stored multiplied by `radiance_scale`.
-    #[allow(clippy::too_many_arguments)]
+    /// emission relative to `emission_scale`, stored multiplied by `radiance_scale`, with light
+    /// injected from `lights` (their maps and table in `lighting`) at `injection_stride`.
     fn record_radiance_of(
         &self,
         list: &mut PassList<'_>,
@@ -409,8 +416,7 @@ impl GiRenderer {
         grid: crate::grid::Grid,
         target: RadianceTarget<'_>,
         (emission_scale, radiance_scale): (f32, f32),
-        lighting: Option<&Lighting>,
-        lights: &[Light],
+        (lighting, lights, injection_stride): (Option<&Lighting>, &[Light], u32),
     ) -> Result<()> {
         let push = RadiancePush {
             grid_origin: [grid.origin.x as f32, grid.origin.y as f32, grid.origin.z as f32, grid.voxel_size as f32],
@@ -418,6 +424,7 @@ impl GiRenderer {
             emission_scale,
             radiance_scale,
             map_size: lighting.map_or(0, |l| l.maps.size),
+            injection_stride,
             ..Default::default()
         };
         self.radiance.record_leaves(list, target, push)?;

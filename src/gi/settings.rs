@@ -20,6 +20,11 @@ pub const SPECULAR_ROUGHNESS_CUTOFF: f32 = 0.9;
 /// views leave two texels at each edge for filtering.
 pub const MIN_SHADOW_MAP_SIZE: u32 = 16;
 
+/// Light injection samples at most every this many texels of a light-view map along each axis:
+/// past it a 1024² view of a room-sized scene leaves fewer than one sample per voxel face of a
+/// 128³ grid, and the voxels' radiance rests on single texels.
+pub const MAX_INJECTION_STRIDE: u32 = 8;
+
 /// What the frame writes (its linear values and its display image).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Output {
@@ -143,6 +148,12 @@ pub struct RenderSettings {
     pub exposure: f32,
     /// Texels along each side of a shadow and light-view map.
     pub shadow_map_size: u32,
+    /// Light injection takes the centre texel of each `injection_stride` x `injection_stride`
+    /// block of a light-view map, weighted for the block's area (1: every texel). Its cost
+    /// falls with the samples while the shadows keep the maps' full resolution; the voxels'
+    /// radiance is then a mean over fewer points of their surface (README, "Results"). 1 to
+    /// [`MAX_INJECTION_STRIDE`], dividing `shadow_map_size`.
+    pub injection_stride: u32,
     /// Filter radiance anisotropically (six directions per value, composited front to back
     /// along each axis) rather than by plain averages: thin walls stay opaque at coarse levels.
     pub anisotropic: bool,
@@ -207,6 +218,7 @@ impl Default for RenderSettings {
             max_distance: None,
             exposure: 0.0,
             shadow_map_size: 1024,
+            injection_stride: 1,
             anisotropic: true,
             lights: LightSource::Scene,
             terms: FinalTerms::default(),
@@ -291,6 +303,20 @@ impl RenderSettings {
                 self.shadow_map_size
             )));
         }
+        if !(1..=MAX_INJECTION_STRIDE).contains(&self.injection_stride) {
+            return limit(
+                "injection stride",
+                u64::from(self.injection_stride),
+                u64::from(MAX_INJECTION_STRIDE),
+                "1 to MAX_INJECTION_STRIDE texels between injected samples",
+            );
+        }
+        if self.shadow_map_size % self.injection_stride != 0 {
+            return Err(Error::InvalidArgument(format!(
+                "injection stride {} must divide the shadow map size {}, so that every sample stands for a whole block",
+                self.injection_stride, self.shadow_map_size
+            )));
+        }
         let positive = |name: &str, value: Option<f32>| match value {
             Some(v) if !(v.is_finite() && v > 0.0) => {
                 Err(Error::InvalidArgument(format!("{name} {v} must be finite and positive")))
@@ -320,5 +346,29 @@ impl RenderSettings {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_injection_stride_out_of_range_or_not_dividing_the_map_is_refused() {
+        let with = |injection_stride: u32, shadow_map_size: u32| {
+            RenderSettings { injection_stride, shadow_map_size, ..Default::default() }.validate(4096)
+        };
+        assert!(with(1, 1024).is_ok() && with(MAX_INJECTION_STRIDE, 1024).is_ok() && with(2, 1000).is_ok());
+        for (stride, size) in [(0, 1024), (MAX_INJECTION_STRIDE * 2, 1024)] {
+            let Err(Error::Limit { what, requested, limit, .. }) = with(stride, size) else {
+                panic!("stride {stride} was accepted");
+            };
+            assert_eq!(
+                (what, requested, limit),
+                ("injection stride", u64::from(stride), u64::from(MAX_INJECTION_STRIDE))
+            );
+        }
+        let message = with(3, 1024).expect_err("3 does not divide 1024").to_string();
+        assert!(message.contains("injection stride 3") && message.contains("1024"), "{message}");
     }
 }

@@ -31,8 +31,8 @@ pub struct InjectStats {
     pub pad0: u32,
 }
 
-/// Adds the radiance every light-view texel sees to the voxel holding it (float atomics,
-/// area-weighted).
+/// Adds the radiance every light-view texel sees (or every `injection_stride`-th along each
+/// axis) to the voxel holding it (float atomics, area-weighted).
 pub struct InjectPass {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
@@ -91,6 +91,12 @@ impl InjectPass {
         stats: &Buffer,
         push: RadiancePush,
     ) -> Result<()> {
+        if push.injection_stride == 0 || push.map_size % push.injection_stride != 0 {
+            return Err(crate::Error::InvalidArgument(format!(
+                "injection stride {} must be at least 1 and divide the light-view map size {}",
+                push.injection_stride, push.map_size
+            )));
+        }
         let maps = lights.maps;
         let (Some(normal), Some(base)) = (&maps.normal, &maps.base) else {
             return Err(crate::Error::InvalidArgument(
@@ -138,7 +144,8 @@ impl InjectPass {
                     self.dense
                 }
             };
-            let groups = Groups::covering(push.map_size, push.map_size, PIXEL_GROUP_EDGE);
+            let samples = push.map_size / push.injection_stride;
+            let groups = Groups::covering(samples, samples, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
             Ok(())
         })

@@ -129,6 +129,11 @@ pub struct GiArgs {
     /// Texels along each side of a shadow / light-view map.
     #[arg(long, default_value_t = 1024)]
     shadow_size: u32,
+    /// Light injection takes the centre texel of each N x N block of a light-view map (1: every
+    /// texel; N divides --shadow-size, at most 8): less injection time, a mean over fewer points
+    /// per voxel (README, "Injection stride"); shadows keep the full map.
+    #[arg(long, default_value_t = 1)]
+    injection_stride: u32,
     /// With --structure dense: average each voxel's attributes by a packed RGBA8
     /// compare-and-swap running mean (4 bytes per attribute) instead of exact sums.
     #[arg(long)]
@@ -172,6 +177,7 @@ impl GiArgs {
             max_distance: self.max_distance,
             exposure: view.exposure,
             shadow_map_size: self.shadow_size,
+            injection_stride: self.injection_stride,
             anisotropic: !self.isotropic,
             voxel_level: self.voxel_level,
             ..Default::default()
