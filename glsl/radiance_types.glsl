@@ -59,7 +59,7 @@ vec4 filter_children(vec4 children[8], uint face, uint faces) {
 
 // Rare events of light injection, counted so that nothing is lost silently.
 struct InjectStats {
-    uint texels;          // light-view texels that saw a surface
+    uint texels;          // light-view texels injected (all, or one a stride x stride block) that saw a surface
     uint outside_volume;  // ... whose surface lies outside the voxel grid (skipped)
     uint missed_voxel;    // ... whose voxel (and its neighbours along the normal) is empty
     uint pad0;

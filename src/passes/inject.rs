@@ -21,7 +21,7 @@ use crate::vk::{Access, Buffer, Gpu, PassList, Use};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct InjectStats {
-    /// Light-view texels that saw a surface.
+    /// Light-view texels injected (all, or one in `injection_stride`² of them) that saw a surface.
     pub texels: u32,
     /// ... whose surface lies outside the voxel grid.
     pub outside_volume: u32,
