@@ -4,8 +4,7 @@
 // covers on the surface (d^2 cos^3(off-axis) / cos(incidence) for perspective views,
 // 1 / cos(incidence) for orthographic ones), so a voxel holds the area-weighted mean radiance of
 // the lit surface inside it, whatever the map's resolution. Sums and weights accumulate with
-// float atomics; the resolve pass divides. With an injection stride s > 1 only the centre texel
-// of each s x s block is injected, standing for the block's area (RenderSettings::injection_stride).
+// float atomics; the resolve pass divides.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_atomic_float : require
 #extension GL_KHR_shader_subgroup_ballot : require
@@ -61,8 +60,7 @@ uint occupied_slot(ivec3 voxel) {
 const float PI = 3.14159265358979;
 
 void main() {
-    int stride = int(push.injection_stride);
-    ivec2 texel = ivec2(gl_GlobalInvocationID.xy) * stride + stride / 2;
+    ivec2 texel = ivec2(gl_GlobalInvocationID.xy);
     if (texel.x >= int(push.map_size) || texel.y >= int(push.map_size)) {
         return;
     }
@@ -109,7 +107,7 @@ void main() {
     vec3 e = irradiance(lights[push.light], p, n, to_light);
     vec3 radiance = albedo / PI * e;
     float incidence = max(dot(n, to_light), VOXGI_INJECTION_MIN_COSINE);
-    float weight = float(stride * stride) / incidence;
+    float weight = 1.0 / incidence;
     if (view.perspective != 0u) {
         vec3 offset = p - view.eye.xyz;
         float distance_squared = dot(offset, offset);

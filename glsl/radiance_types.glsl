@@ -8,7 +8,7 @@ layout(push_constant) uniform RadiancePush {
     vec4 grid_origin;  // world position of the grid's minimum corner; w: voxel size
     uint view;         // the light view injected
     uint light;        // its light
-    uint map_size;     // texels along each side of the light-view maps
+    uint map_size;     // texels along each side of the light-view injection maps
     uint leaf_level;   // log2 of the grid resolution
     uint level;        // the level a filter pass works on
     float emission_scale;  // stored emission is relative to this
@@ -16,8 +16,6 @@ layout(push_constant) uniform RadiancePush {
     uint face;         // the direction a dense filter pass works on
     uint running_mean; // 1: the dense grid's emission is a packed running mean
     float radiance_scale;  // radiance is stored multiplied by this (FrameConstants::radiance_scale)
-    uint injection_stride;  // injection takes the centre texel of each stride x stride block
-    uint pad0;
     UintArray leaf_emitted;  // the octree's leaves' emission, for scenes that emit (see octree_common.glsl)
     UintArray node_cells;    // the octree's tiles' parent cells (node_cell in octree_nodes.glsl)
     Vec4Array leaf_radiance;      // the octree's radiance: premultiplied, one value per leaf
@@ -59,7 +57,7 @@ vec4 filter_children(vec4 children[8], uint face, uint faces) {
 
 // Rare events of light injection, counted so that nothing is lost silently.
 struct InjectStats {
-    uint texels;          // light-view texels injected (all, or one a stride x stride block) that saw a surface
+    uint texels;          // injection-map texels that saw a surface
     uint outside_volume;  // ... whose surface lies outside the voxel grid (skipped)
     uint missed_voxel;    // ... whose voxel (and its neighbours along the normal) is empty
     uint pad0;

@@ -131,10 +131,12 @@ fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes
     }
     assert_eq!(recorded(&relit).len(), recorded(&first).len(), "the same passes as the first frame");
 
-    // Another injection stride re-injects from the maps it has, and renders no light view.
+    // Another injection stride renders smaller injection maps apart from the shadow maps and
+    // re-injects from them; after that, nothing changed.
     let restrided = frame_with_stride(&moved, &shifted, 2);
-    assert!(recorded(&restrided).contains(&"radiance: resolve light 0 ('lamp')"), "{restrided:?}");
-    assert!(!recorded(&restrided).contains(&"light views (6 x 64^2)"), "{restrided:?}");
+    for pass in ["light views (6 x 64^2, injection 32^2)", "radiance: resolve light 0 ('lamp')"] {
+        assert!(recorded(&restrided).contains(&pass), "a new stride redoes {pass}: {restrided:?}");
+    }
     assert_eq!(recorded(&frame_with_stride(&moved, &shifted, 2)), per_pixel, "nothing changed");
     assert_no_validation_errors(&ctx);
 }

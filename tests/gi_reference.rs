@@ -50,7 +50,8 @@ fn gpu_frame(scene: &Scene, output: Output) -> Vec<f32> {
     gpu_frame_with_stride(scene, output, RenderSettings::default().injection_stride)
 }
 
-/// Like [`gpu_frame`], with light injected from every `injection_stride`-th light-view texel.
+/// Like [`gpu_frame`], with light injected from maps `injection_stride` times smaller than the
+/// shadow maps along each side.
 fn gpu_frame_with_stride(scene: &Scene, output: Output, injection_stride: u32) -> Vec<f32> {
     let ctx = context();
     let settings = RenderSettings { width: WIDTH, height: HEIGHT, output, injection_stride, ..Default::default() };
@@ -133,8 +134,8 @@ fn cone_traced_indirect_light_matches_the_ray_traced_reference() {
         assert!(correlation >= INDIRECT_MIN_CORRELATION, "{what}: correlation {correlation}");
     };
     within_thresholds("cone-traced indirect", &gpu);
-    // Light injected from one texel in 4 x 4 (a sixteenth of the samples, each standing for its
-    // block's area) keeps the frame as close to the reference.
+    // Light injected from maps a quarter of the shadow maps' side (a sixteenth of the texels)
+    // keeps the frame as close to the reference.
     within_thresholds("indirect, injection stride 4", &gpu_frame_with_stride(&scene, Output::Indirect, 4));
 
     // No bounce at all, or half the gathered light, fails them.

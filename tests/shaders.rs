@@ -284,8 +284,6 @@ fn rust_structs_match_their_glsl_twins() {
                 face,
                 running_mean,
                 radiance_scale,
-                injection_stride,
-                pad0,
                 leaf_emitted,
                 node_cells,
                 leaf_radiance,

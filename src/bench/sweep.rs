@@ -31,7 +31,8 @@ pub struct Setting {
     pub offset: f32,
     /// Six directional values per voxel, or plain means.
     pub anisotropic: bool,
-    /// Light injection's texel stride (see [`RenderSettings::injection_stride`]).
+    /// How many times smaller the injection maps are than the shadow maps (see
+    /// [`RenderSettings::injection_stride`]).
     pub injection_stride: u32,
 }
 
@@ -92,8 +93,8 @@ impl Setting {
 }
 
 /// The standard sweep: the default frame, each lever moved alone from it (the extremes included:
-/// 1 and 64 cones, 16³ voxels, a zero and a negative step; light injected from every second and
-/// fourth texel), and a few joint moves of voxel resolution and cone count, the two levers that
+/// 1 and 64 cones, 16³ voxels, a zero and a negative step; light injected from maps a half and
+/// a quarter the shadow maps' side), and a few joint moves of voxel resolution and cone count, the two levers that
 /// dominate cost. Resolutions above `max_resolution` are left out.
 pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
     let mut settings = vec![Setting::default_frame()];

@@ -196,10 +196,16 @@ pub struct Lighting {
 }
 
 impl Lighting {
-    /// Lays out the views of `lights` over a scene within `bounds` and allocates maps of
-    /// `map_size`² texels (with the normal and colour layers injection reads when
-    /// `injection_maps`).
-    pub fn new(gpu: &Arc<Gpu>, lights: &[Light], bounds: &Aabb, map_size: u32, injection_maps: bool) -> Result<Self> {
+    /// Lays out the views of `lights` over a scene within `bounds` and allocates shadow maps of
+    /// `map_size`² texels (with the depth, normal and colour layers injection reads, of
+    /// `injection_size`², when asked for).
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        lights: &[Light],
+        bounds: &Aabb,
+        map_size: u32,
+        injection_size: Option<u32>,
+    ) -> Result<Self> {
         if lights.len() > MAX_LIGHTS as usize {
             return Err(Error::Limit {
                 what: "lights",
@@ -222,7 +228,7 @@ impl Lighting {
         // The shaders index at least one element of each.
         let light_buffer = Buffer::with_data(gpu, "lights", &padded(&table), storage)?;
         let view_buffer = Buffer::with_data(gpu, "light views", &padded(&views), storage)?;
-        let maps = LightMaps::new(gpu, map_size, views.len() as u32, injection_maps)?;
+        let maps = LightMaps::new(gpu, map_size, views.len() as u32, injection_size)?;
         Ok(Self { lights: lights.to_vec(), table, views, light_buffer, view_buffer, maps, maps_rendered: false })
     }
 
@@ -230,9 +236,14 @@ impl Lighting {
     /// fit (lights that moved or changed colour): the table and views are rewritten and the
     /// maps marked for re-rendering, so a moving light costs no allocation. False, changing
     /// nothing, when the lights need a new layout. The GPU must not be using the buffers.
-    pub fn update(&mut self, lights: &[Light], bounds: &Aabb, map_size: u32, injection_maps: bool) -> Result<bool> {
-        let maps_fit = self.maps.size == map_size && (self.maps.has_injection_maps() || !injection_maps);
-        if !maps_fit || lights.len() != self.lights.len() {
+    pub fn update(
+        &mut self,
+        lights: &[Light],
+        bounds: &Aabb,
+        map_size: u32,
+        injection_size: Option<u32>,
+    ) -> Result<bool> {
+        if !self.maps_fit(map_size, injection_size) || lights.len() != self.lights.len() {
             return Ok(false);
         }
         let (table, views) = light_table(lights, bounds, map_size);
@@ -249,8 +260,14 @@ impl Lighting {
     }
 
     /// Whether these are the lights, map size and maps a frame asks for.
-    pub fn matches(&self, lights: &[Light], map_size: u32, injection_maps: bool) -> bool {
-        self.lights == lights && self.maps.size == map_size && (self.maps.has_injection_maps() || !injection_maps)
+    pub fn matches(&self, lights: &[Light], map_size: u32, injection_size: Option<u32>) -> bool {
+        self.lights == lights && self.maps_fit(map_size, injection_size)
+    }
+
+    /// Whether the maps serve a frame that asks for these: injection maps kept for a frame that
+    /// needs only shadows do no harm.
+    fn maps_fit(&self, map_size: u32, injection_size: Option<u32>) -> bool {
+        self.maps.size == map_size && (injection_size.is_none() || self.maps.injection_maps() == injection_size)
     }
 
     /// The light table and views, for the passes that bind them.

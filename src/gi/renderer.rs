@@ -196,15 +196,16 @@ impl GiRenderer {
         let light_maps = !lights.is_empty() && (needs.direct || radiance);
         if light_maps {
             let map_size = settings.shadow_map_size;
+            let injection = radiance.then(|| map_size / settings.injection_stride);
             let kept = match scene.lighting.as_mut() {
-                Some(lighting) if lighting.matches(&lights, map_size, radiance) => true,
-                Some(lighting) => lighting.update(&lights, &scene.bounds, map_size, radiance)?,
+                Some(lighting) if lighting.matches(&lights, map_size, injection) => true,
+                Some(lighting) => lighting.update(&lights, &scene.bounds, map_size, injection)?,
                 None => false,
             };
             if !kept {
                 // Free the old maps before allocating their replacement.
                 scene.lighting = None;
-                scene.lighting = Some(Lighting::new(&self.gpu, &lights, &scene.bounds, map_size, radiance)?);
+                scene.lighting = Some(Lighting::new(&self.gpu, &lights, &scene.bounds, map_size, injection)?);
             }
         }
         let faces = if settings.anisotropic { ANISOTROPIC_FACES } else { 1 };
@@ -275,16 +276,13 @@ impl GiRenderer {
         }
 
         if radiance {
-            let injected = Some((lights.clone(), settings.injection_stride));
-            if scene.radiance_lights == injected {
-                list.skip(
-                    "light injection and radiance filter",
-                    "the lights and the injection stride did not change: radiance is reused",
-                );
+            // A change of the injection stride gave new maps above, which reset this.
+            let up_to_date = scene.radiance_lights.as_deref() == Some(lights.as_slice());
+            if up_to_date {
+                list.skip("light injection and radiance filter", "the lights did not change: radiance is reused");
             } else {
-                let stride = settings.injection_stride;
-                self.record_radiance(list, scene, lighting, &lights, constants.radiance_scale, stride)?;
-                scene.radiance_lights = injected;
+                self.record_radiance(list, scene, lighting, &lights, constants.radiance_scale)?;
+                scene.radiance_lights = Some(lights.clone());
             }
         } else {
             list.skip("light injection and radiance filter", format!("{} needs no radiance", describe(settings)));
@@ -378,9 +376,8 @@ impl GiRenderer {
         })
     }
 
-    /// Injects every light (every `injection_stride`-th texel of its views) and the emission
-    /// into the leaves of the static structure and of the dynamic objects' voxels, then filters
-    /// each up its levels.
+    /// Injects every light and the emission into the leaves of the static structure and of the
+    /// dynamic objects' voxels, then filters each up its levels.
     fn record_radiance(
         &self,
         list: &mut PassList<'_>,
@@ -388,14 +385,13 @@ impl GiRenderer {
         lighting: Option<&Lighting>,
         lights: &[Light],
         radiance_scale: f32,
-        injection_stride: u32,
     ) -> Result<()> {
         let Some(storage) = &scene.radiance else { return Ok(()) };
         let stats = scene.inject_stats.as_ref().expect("allocated with the radiance");
         self.inject.record_reset(list, stats)?;
         let target = radiance_target(scene, storage);
         let scales = (scene.scene.max_emission, radiance_scale);
-        let sources = (lighting, lights, injection_stride);
+        let sources = (lighting, lights);
         self.record_radiance_of(list, stats, scene.grid, target, scales, sources)?;
         let Some(dynamic) = &scene.dynamic else { return Ok(()) };
         let Some(target) = dynamic.radiance_target() else { return Ok(()) };
@@ -408,7 +404,7 @@ impl GiRenderer {
 
     /// The injection, emission and filter of one radiance target over `grid` whose voxels store
     /// emission relative to `emission_scale`, stored multiplied by `radiance_scale`, with light
-    /// injected from `lights` (their maps and table in `lighting`) at `injection_stride`.
+    /// injected from `lights` (their maps and table in `lighting`).
     fn record_radiance_of(
         &self,
         list: &mut PassList<'_>,
@@ -416,15 +412,14 @@ impl GiRenderer {
         grid: crate::grid::Grid,
         target: RadianceTarget<'_>,
         (emission_scale, radiance_scale): (f32, f32),
-        (lighting, lights, injection_stride): (Option<&Lighting>, &[Light], u32),
+        (lighting, lights): (Option<&Lighting>, &[Light]),
     ) -> Result<()> {
         let push = RadiancePush {
             grid_origin: [grid.origin.x as f32, grid.origin.y as f32, grid.origin.z as f32, grid.voxel_size as f32],
             leaf_level: grid.resolution.trailing_zeros(),
             emission_scale,
             radiance_scale,
-            map_size: lighting.map_or(0, |l| l.maps.size),
-            injection_stride,
+            map_size: lighting.map_or(0, |l| l.maps.injection_size),
             ..Default::default()
         };
         self.radiance.record_leaves(list, target, push)?;

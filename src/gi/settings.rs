@@ -20,8 +20,8 @@ pub const SPECULAR_ROUGHNESS_CUTOFF: f32 = 0.9;
 /// views leave two texels at each edge for filtering.
 pub const MIN_SHADOW_MAP_SIZE: u32 = 16;
 
-/// Light injection samples at most every this many texels of a light-view map along each axis:
-/// past it a 1024² view of a room-sized scene leaves fewer than one sample per voxel face of a
+/// Injection maps are at most this many times smaller along each side than the shadow maps:
+/// past it a 1024² view of a room-sized scene leaves fewer than one texel per voxel face of a
 /// 128³ grid, and the voxels' radiance rests on single texels.
 pub const MAX_INJECTION_STRIDE: u32 = 8;
 
@@ -148,10 +148,11 @@ pub struct RenderSettings {
     pub exposure: f32,
     /// Texels along each side of a shadow and light-view map.
     pub shadow_map_size: u32,
-    /// Light injection takes the centre texel of each `injection_stride` x `injection_stride`
-    /// block of a light-view map, weighted for the block's area (1: every texel). Its cost
-    /// falls with the samples while the shadows keep the maps' full resolution; the voxels'
-    /// radiance is then a mean over fewer points of their surface (README, "Results"). 1 to
+    /// Light injection reads light-view maps `injection_stride` times smaller along each side
+    /// than the shadow maps (1: the same render serves both). Above 1 the shadow maps are
+    /// rendered depth only and the injection maps apart: injection and those maps cost about
+    /// 1 / stride² as much, the shadows keep their resolution, and each voxel's radiance is a
+    /// mean over fewer points of its surface (README, "How the GI frame works"). 1 to
     /// [`MAX_INJECTION_STRIDE`], dividing `shadow_map_size`.
     pub injection_stride: u32,
     /// Filter radiance anisotropically (six directions per value, composited front to back
@@ -308,12 +309,12 @@ impl RenderSettings {
                 "injection stride",
                 u64::from(self.injection_stride),
                 u64::from(MAX_INJECTION_STRIDE),
-                "1 to MAX_INJECTION_STRIDE texels between injected samples",
+                "injection maps 1 to MAX_INJECTION_STRIDE times smaller than the shadow maps",
             );
         }
         if self.shadow_map_size % self.injection_stride != 0 {
             return Err(Error::InvalidArgument(format!(
-                "injection stride {} must divide the shadow map size {}, so that every sample stands for a whole block",
+                "injection stride {} must divide the shadow map size {}: the injection maps are that many times smaller",
                 self.injection_stride, self.shadow_map_size
             )));
         }

@@ -186,8 +186,8 @@ pub struct VoxelScene {
     pub bounds: Aabb,
     pub(crate) lighting: Option<Lighting>,
     pub(crate) radiance: Option<RadianceStorage>,
-    /// The lights the radiance was injected from, and the injection stride; `None` until it was.
-    pub(crate) radiance_lights: Option<(Vec<Light>, u32)>,
+    /// The lights the radiance was injected from; `None` until it was.
+    pub(crate) radiance_lights: Option<Vec<Light>>,
     pub(crate) inject_stats: Option<Buffer>,
     /// The objects that move, voxelized apart after every move (see [`VoxelScene::build_with_dynamic`]).
     pub dynamic: Option<DynamicVoxels>,

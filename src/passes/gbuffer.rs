@@ -238,22 +238,8 @@ impl GBufferPass {
         let device = &self.gpu.device;
         list.pass("g-buffer", &uses, |cmd| {
             let extent = vk::Extent2D { width: gbuffer.width, height: gbuffer.height };
-            let colour = |image: &Image| {
-                vk::RenderingAttachmentInfo::default()
-                    .image_view(image.view)
-                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })
-            };
-            let colours: Vec<_> = gbuffer.colour_targets().map(colour).collect();
-            let depth = vk::RenderingAttachmentInfo::default()
-                .image_view(gbuffer.depth.view)
-                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::STORE)
-                // Reverse depth: 0 is infinitely far.
-                .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } });
+            let colours: Vec<_> = gbuffer.colour_targets().map(|image| cleared_colour(image.view)).collect();
+            let depth = cleared_depth(gbuffer.depth.view);
             let rendering = vk::RenderingInfo::default()
                 .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
                 .layer_count(1)
@@ -287,6 +273,26 @@ impl GBufferPass {
 }
 
 /// A viewport and scissor covering `extent`, depth range [0, 1].
+/// A colour attachment cleared to 0 and stored.
+pub(crate) fn cleared_colour(view: vk::ImageView) -> vk::RenderingAttachmentInfo<'static> {
+    vk::RenderingAttachmentInfo::default()
+        .image_view(view)
+        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })
+}
+
+/// A reverse-depth attachment cleared to 0 (infinitely far) and stored.
+pub(crate) fn cleared_depth(view: vk::ImageView) -> vk::RenderingAttachmentInfo<'static> {
+    vk::RenderingAttachmentInfo::default()
+        .image_view(view)
+        .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } })
+}
+
 pub(crate) fn set_viewport(device: &ash::Device, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
     let viewport = [vk::Viewport {
         x: 0.0,

@@ -21,7 +21,7 @@ use crate::vk::{Access, Buffer, Gpu, PassList, Use};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct InjectStats {
-    /// Light-view texels injected (all, or one in `injection_stride`² of them) that saw a surface.
+    /// Injection-map texels that saw a surface.
     pub texels: u32,
     /// ... whose surface lies outside the voxel grid.
     pub outside_volume: u32,
@@ -31,8 +31,8 @@ pub struct InjectStats {
     pub pad0: u32,
 }
 
-/// Adds the radiance every light-view texel sees (or every `injection_stride`-th along each
-/// axis) to the voxel holding it (float atomics, area-weighted).
+/// Adds the radiance every texel of the light-view injection maps sees to the voxel holding it
+/// (float atomics, area-weighted).
 pub struct InjectPass {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
@@ -91,12 +91,6 @@ impl InjectPass {
         stats: &Buffer,
         push: RadiancePush,
     ) -> Result<()> {
-        if push.injection_stride == 0 || push.map_size % push.injection_stride != 0 {
-            return Err(crate::Error::InvalidArgument(format!(
-                "injection stride {} must be at least 1 and divide the light-view map size {}",
-                push.injection_stride, push.map_size
-            )));
-        }
         let maps = lights.maps;
         let (Some(normal), Some(base)) = (&maps.normal, &maps.base) else {
             return Err(crate::Error::InvalidArgument(
@@ -119,7 +113,7 @@ impl InjectPass {
             let mut descriptors = vec![
                 Descriptor::Storage(lights.lights),
                 Descriptor::Storage(lights.views),
-                Descriptor::Sampled(&maps.depth, nearest),
+                Descriptor::Sampled(maps.injection_depth_image(), nearest),
                 Descriptor::Sampled(normal, nearest),
                 Descriptor::Sampled(base, nearest),
                 Descriptor::Storage(stats),
@@ -144,8 +138,7 @@ impl InjectPass {
                     self.dense
                 }
             };
-            let samples = push.map_size / push.injection_stride;
-            let groups = Groups::covering(samples, samples, PIXEL_GROUP_EDGE);
+            let groups = Groups::covering(push.map_size, push.map_size, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
             Ok(())
         })

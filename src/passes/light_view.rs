@@ -2,14 +2,18 @@
 //! 2D-array maps. Depth serves as the shadow map of the direct-light pass; for light injection
 //! the same render also keeps, per texel, the normal facing the light and the base colour of the
 //! first surface the light meets (a light-view map, as in Crassin et al. 2011). The
-//! shadow-only variant renders depth alone.
+//! shadow-only variant renders depth alone. Injection maps smaller than the shadow maps
+//! (`RenderSettings::injection_stride` > 1) are a second render of their own, with their own
+//! depth, while the shadow maps are rendered depth only.
 
 use std::sync::Arc;
 
 use ash::vk;
 
 use crate::error::Result;
-use crate::passes::gbuffer::{BASE_FORMAT, DEPTH_FORMAT, DrawPush, NORMAL_FORMAT, draw_scene, set_viewport};
+use crate::passes::gbuffer::{
+    BASE_FORMAT, DEPTH_FORMAT, DrawPush, NORMAL_FORMAT, cleared_colour, cleared_depth, draw_scene, set_viewport,
+};
 use crate::scene::{GpuScene, VertexInput};
 use crate::shaders;
 use crate::vk::pipeline::{Descriptor, PassObjects, RasterTargets, binding, sampler};
@@ -24,6 +28,11 @@ pub struct LightMaps {
     pub layers: u32,
     /// Reverse depth (1 at the near plane, 0 where the light sees nothing).
     pub depth: Image,
+    /// Texels along each side of the injection maps (`size`, or a divisor of it); 0 without them.
+    pub injection_size: u32,
+    /// The injection maps' own depth when they are smaller than the shadow maps (else they
+    /// share `depth`).
+    pub injection_depth: Option<Image>,
     /// Light-view maps for injection (absent when only shadows are needed).
     pub normal: Option<Image>,
     /// Base colour seen by the light, for injection.
@@ -35,10 +44,16 @@ pub struct LightMaps {
 }
 
 impl LightMaps {
-    /// Allocates `layers` maps of `size`² texels (and the injection maps if `injection`).
-    pub fn new(gpu: &Arc<Gpu>, size: u32, layers: u32, injection: bool) -> Result<Self> {
+    /// Allocates `layers` shadow maps of `size`² texels, and injection maps of
+    /// `injection_size`² (`size` or a divisor of it) if asked for.
+    pub fn new(gpu: &Arc<Gpu>, size: u32, layers: u32, injection_size: Option<u32>) -> Result<Self> {
         let layers = layers.max(1);
-        let desc = |format, attachment| ImageDesc {
+        if let Some(injection) = injection_size.filter(|&i| i == 0 || size % i != 0) {
+            return Err(crate::Error::InvalidArgument(format!(
+                "light-view injection maps of {injection} texels must divide the shadow maps' {size}"
+            )));
+        }
+        let desc = |size: u32, format, attachment| ImageDesc {
             image_type: vk::ImageType::TYPE_2D,
             extent: vk::Extent3D { width: size, height: size, depth: 1 },
             format,
@@ -48,19 +63,25 @@ impl LightMaps {
             usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC | attachment,
         };
         let colour = vk::ImageUsageFlags::COLOR_ATTACHMENT;
-        let depth = Image::with_desc(
-            gpu,
-            "light-view depth",
-            &desc(DEPTH_FORMAT, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
-        )?;
-        let (normal, base) = if injection {
-            (
-                Some(Image::with_desc(gpu, "light-view normal", &desc(NORMAL_FORMAT, colour))?),
-                Some(Image::with_desc(gpu, "light-view base colour", &desc(BASE_FORMAT, colour))?),
-            )
-        } else {
-            (None, None)
+        let depth_target = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
+        let depth = Image::with_desc(gpu, "light-view depth", &desc(size, DEPTH_FORMAT, depth_target))?;
+        let (injection_depth, normal, base) = match injection_size {
+            Some(injection) => (
+                (injection != size)
+                    .then(|| {
+                        Image::with_desc(
+                            gpu,
+                            "light-view injection depth",
+                            &desc(injection, DEPTH_FORMAT, depth_target),
+                        )
+                    })
+                    .transpose()?,
+                Some(Image::with_desc(gpu, "light-view normal", &desc(injection, NORMAL_FORMAT, colour))?),
+                Some(Image::with_desc(gpu, "light-view base colour", &desc(injection, BASE_FORMAT, colour))?),
+            ),
+            None => (None, None, None),
         };
+        let injection_size = injection_size.unwrap_or(0);
         let edge = vk::SamplerAddressMode::CLAMP_TO_EDGE;
         let shadow_sampler = sampler(gpu, vk::Filter::LINEAR, edge, 0.0, Some(vk::CompareOp::GREATER_OR_EQUAL))?;
         let nearest_sampler = match crate::passes::gbuffer::nearest_sampler(gpu) {
@@ -71,12 +92,28 @@ impl LightMaps {
                 return Err(e);
             }
         };
-        Ok(Self { gpu: gpu.clone(), size, layers, depth, normal, base, shadow_sampler, nearest_sampler })
+        Ok(Self {
+            gpu: gpu.clone(),
+            size,
+            layers,
+            depth,
+            injection_size,
+            injection_depth,
+            normal,
+            base,
+            shadow_sampler,
+            nearest_sampler,
+        })
     }
 
-    /// Whether the normal and colour maps exist.
-    pub fn has_injection_maps(&self) -> bool {
-        self.normal.is_some()
+    /// The side of the injection maps, if they exist.
+    pub fn injection_maps(&self) -> Option<u32> {
+        self.normal.as_ref().map(|_| self.injection_size)
+    }
+
+    /// The depth the injection maps were rendered with.
+    pub fn injection_depth_image(&self) -> &Image {
+        self.injection_depth.as_ref().unwrap_or(&self.depth)
     }
 
     /// The depth-comparison sampler of the shadow lookups (2×2 percentage-closer filtering).
@@ -91,7 +128,10 @@ impl LightMaps {
 
     /// Every image it holds.
     pub fn images(&self) -> impl Iterator<Item = &Image> {
-        std::iter::once(&self.depth).chain(self.normal.iter()).chain(self.base.iter())
+        std::iter::once(&self.depth)
+            .chain(self.injection_depth.iter())
+            .chain(self.normal.iter())
+            .chain(self.base.iter())
     }
 
     /// GPU memory it holds.
@@ -158,7 +198,8 @@ impl LightViewPass {
     }
 
     /// Records every view of `views` (the GpuLightView buffer, one view per layer of `maps`)
-    /// into its layer, as one pass.
+    /// into its layer, as one pass: one render with the injection maps when they share the
+    /// shadow maps' size, else the shadow depth and then the smaller injection maps.
     pub fn record(
         &self,
         list: &mut PassList<'_>,
@@ -166,63 +207,93 @@ impl LightViewPass {
         maps: &LightMaps,
         views: &Buffer,
     ) -> Result<()> {
-        let uses: Vec<Use> = std::iter::once(Use::image(&maps.depth, Access::DepthAttachment).discard())
-            .chain(maps.normal.iter().chain(maps.base.iter()).map(|i| Use::image(i, Access::ColorAttachment).discard()))
+        let injection: Vec<&Image> = maps.normal.iter().chain(maps.base.iter()).collect();
+        let uses: Vec<Use> = std::iter::once(&maps.depth)
+            .chain(maps.injection_depth.iter())
+            .map(|image| Use::image(image, Access::DepthAttachment).discard())
+            .chain(injection.iter().map(|image| Use::image(image, Access::ColorAttachment).discard()))
             .collect();
-        let device = &self.gpu.device;
-        let name = format!("light views ({} x {}^2)", maps.layers, maps.size);
+        let name = match maps.injection_depth {
+            Some(_) => format!("light views ({} x {}^2, injection {}^2)", maps.layers, maps.size, maps.injection_size),
+            None => format!("light views ({} x {}^2)", maps.layers, maps.size),
+        };
         list.pass(&name, &uses, |cmd| {
-            let extent = vk::Extent2D { width: maps.size, height: maps.size };
-            let pipeline = if maps.has_injection_maps() { self.injection_pipeline } else { self.shadow_pipeline };
-            for layer in 0..maps.layers {
-                let view_of = |image: &Image| image.layer_views[layer as usize];
-                let colours: Vec<vk::RenderingAttachmentInfo> = maps
-                    .normal
-                    .iter()
-                    .chain(maps.base.iter())
-                    .map(|image| {
-                        vk::RenderingAttachmentInfo::default()
-                            .image_view(view_of(image))
-                            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                            .load_op(vk::AttachmentLoadOp::CLEAR)
-                            .store_op(vk::AttachmentStoreOp::STORE)
-                            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })
-                    })
-                    .collect();
-                let depth = vk::RenderingAttachmentInfo::default()
-                    .image_view(view_of(&maps.depth))
-                    .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue {
-                        depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 },
-                    });
-                let rendering = vk::RenderingInfo::default()
-                    .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
-                    .layer_count(1)
-                    .color_attachments(&colours)
-                    .depth_attachment(&depth);
-                // SAFETY: cmd is recording outside a render pass; the layer views are in the
-                // layouts the pass list put their images in.
-                unsafe {
-                    device.cmd_begin_rendering(cmd, &rendering);
-                    device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+            match (&maps.injection_depth, injection.is_empty()) {
+                (None, false) => self.render_layers(
+                    cmd,
+                    scenes,
+                    maps,
+                    views,
+                    self.injection_pipeline,
+                    maps.size,
+                    &maps.depth,
+                    &injection,
+                ),
+                (None, true) => {
+                    self.render_layers(cmd, scenes, maps, views, self.shadow_pipeline, maps.size, &maps.depth, &[])
                 }
-                set_viewport(device, cmd, extent);
-                for scene in scenes {
-                    draw_scene(&self.gpu, cmd, self.layout, scene, layer, |material| {
-                        let texture = scene.material_textures[material].base_color;
-                        vec![
-                            Descriptor::Storage(views),
-                            Descriptor::Storage(&scene.material_buffer),
-                            Descriptor::Texture(texture.0, texture.1),
-                        ]
-                    });
+                (Some(injection_depth), _) => {
+                    self.render_layers(cmd, scenes, maps, views, self.shadow_pipeline, maps.size, &maps.depth, &[]);
+                    let size = maps.injection_size;
+                    self.render_layers(
+                        cmd,
+                        scenes,
+                        maps,
+                        views,
+                        self.injection_pipeline,
+                        size,
+                        injection_depth,
+                        &injection,
+                    );
                 }
-                // SAFETY: closes the rendering begun above.
-                unsafe { device.cmd_end_rendering(cmd) };
             }
             Ok(())
         })
+    }
+
+    /// Renders every view into its layer of `depth` and `colours` (`size`² texels) with `pipeline`.
+    #[allow(clippy::too_many_arguments)]
+    fn render_layers(
+        &self,
+        cmd: vk::CommandBuffer,
+        scenes: &[&GpuScene],
+        maps: &LightMaps,
+        views: &Buffer,
+        pipeline: vk::Pipeline,
+        size: u32,
+        depth: &Image,
+        colours: &[&Image],
+    ) {
+        let device = &self.gpu.device;
+        let extent = vk::Extent2D { width: size, height: size };
+        for layer in 0..maps.layers {
+            let view_of = |image: &Image| image.layer_views[layer as usize];
+            let colour_attachments: Vec<_> = colours.iter().map(|image| cleared_colour(view_of(image))).collect();
+            let depth_attachment = cleared_depth(view_of(depth));
+            let rendering = vk::RenderingInfo::default()
+                .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+                .layer_count(1)
+                .color_attachments(&colour_attachments)
+                .depth_attachment(&depth_attachment);
+            // SAFETY: cmd is recording outside a render pass; the layer views are in the
+            // layouts the pass list put their images in.
+            unsafe {
+                device.cmd_begin_rendering(cmd, &rendering);
+                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+            }
+            set_viewport(device, cmd, extent);
+            for scene in scenes {
+                draw_scene(&self.gpu, cmd, self.layout, scene, layer, |material| {
+                    let texture = scene.material_textures[material].base_color;
+                    vec![
+                        Descriptor::Storage(views),
+                        Descriptor::Storage(&scene.material_buffer),
+                        Descriptor::Texture(texture.0, texture.1),
+                    ]
+                });
+            }
+            // SAFETY: closes the rendering begun above.
+            unsafe { device.cmd_end_rendering(cmd) };
+        }
     }
 }

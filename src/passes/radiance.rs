@@ -38,7 +38,7 @@ pub struct RadiancePush {
     pub view: u32,
     /// Its light.
     pub light: u32,
-    /// Texels along each side of the light-view maps.
+    /// Texels along each side of the light-view injection maps.
     pub map_size: u32,
     /// log2 of the grid resolution.
     pub leaf_level: u32,
@@ -55,11 +55,6 @@ pub struct RadiancePush {
     /// Radiance is stored multiplied by this (see [`crate::gi::radiance_scale`]), so that the
     /// brightest light lands near 1 in the half-float storage whatever its units.
     pub radiance_scale: f32,
-    /// Injection takes the centre texel of each `injection_stride`² block of a light-view map
-    /// (see [`crate::gi::RenderSettings::injection_stride`]).
-    pub injection_stride: u32,
-    /// Padding to the GLSL twin's layout (the device addresses below are 8-byte aligned).
-    pub pad0: u32,
     /// Device address of the octree's leaf emission (0 for the dense grid; a placeholder
     /// word for scenes without emitters, whose emission pass is not recorded).
     pub leaf_emitted: u64,

@@ -105,7 +105,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         settings.shadow_map_size
     );
     let report = run_render(gpu, &scene, &voxel_settings, &camera, &settings, args.runs)?;
-    print_report(&report, settings.injection_stride);
+    print_report(&report);
     voxgi::output::write_frame(
         &args.out,
         (report.width, report.height),
@@ -120,7 +120,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn print_report(report: &RenderReport, injection_stride: u32) {
+fn print_report(report: &RenderReport) {
     let mib = |bytes: u64| bytes as f64 / (1 << 20) as f64;
     let build_ms: f64 = report.build_timings.iter().map(|t| t.milliseconds).sum();
     println!(
@@ -135,12 +135,8 @@ fn print_report(report: &RenderReport, injection_stride: u32) {
         mib(report.frame_bytes)
     );
     if let Some(stats) = report.inject {
-        let sampled = match injection_stride {
-            1 => "texels".to_owned(),
-            stride => format!("samples (one texel in {stride}x{stride})"),
-        };
         println!(
-            "injection   {} {sampled} saw a surface; {} outside the voxel volume and {} without a voxel were skipped",
+            "injection   {} texels saw a surface; {} outside the voxel volume and {} without a voxel were skipped",
             stats.texels, stats.outside_volume, stats.missed_voxel
         );
     }

@@ -129,9 +129,9 @@ pub struct GiArgs {
     /// Texels along each side of a shadow / light-view map.
     #[arg(long, default_value_t = 1024)]
     shadow_size: u32,
-    /// Light injection takes the centre texel of each N x N block of a light-view map (1: every
-    /// texel; N divides --shadow-size, at most 8): less injection time, a mean over fewer points
-    /// per voxel (README, "Injection stride"); shadows keep the full map.
+    /// Light injection reads light-view maps N times smaller along each side than the shadow
+    /// maps (N divides --shadow-size, at most 8; 1: one render serves both): injection and its
+    /// maps cost about 1/N^2, shadows keep their resolution (README, "Injection stride").
     #[arg(long, default_value_t = 1)]
     injection_stride: u32,
     /// With --structure dense: average each voxel's attributes by a packed RGBA8
