@@ -94,8 +94,8 @@ impl Setting {
 
 /// The standard sweep: the default frame, each lever moved alone from it (the extremes included:
 /// 1 and 64 cones, 16³ voxels, a zero and a negative step; light injected from maps a half and
-/// a quarter the shadow maps' side), and a few joint moves of voxel resolution and cone count, the two levers that
-/// dominate cost. Resolutions above `max_resolution` are left out.
+/// a quarter the shadow maps' side), and a few joint moves of voxel resolution and cone count,
+/// the two levers that dominate cost. Resolutions above `max_resolution` are left out.
 pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
     let mut settings = vec![Setting::default_frame()];
     for resolution in [16, 32, 64, 256, 512] {

@@ -267,7 +267,7 @@ impl Lighting {
     /// Whether the maps serve a frame that asks for these: injection maps kept for a frame that
     /// needs only shadows do no harm.
     fn maps_fit(&self, map_size: u32, injection_size: Option<u32>) -> bool {
-        self.maps.size == map_size && (injection_size.is_none() || self.maps.injection_maps() == injection_size)
+        self.maps.size == map_size && (injection_size.is_none() || self.maps.injection_size() == injection_size)
     }
 
     /// The light table and views, for the passes that bind them.

@@ -391,20 +391,19 @@ impl GiRenderer {
         self.inject.record_reset(list, stats)?;
         let target = radiance_target(scene, storage);
         let scales = (scene.scene.max_emission, radiance_scale);
-        let sources = (lighting, lights);
-        self.record_radiance_of(list, stats, scene.grid, target, scales, sources)?;
+        self.record_radiance_of(list, stats, scene.grid, target, scales, lighting, lights)?;
         let Some(dynamic) = &scene.dynamic else { return Ok(()) };
         let Some(target) = dynamic.radiance_target() else { return Ok(()) };
         list.set_prefix(Some("dynamic"));
         let scales = (dynamic.scene.max_emission, radiance_scale);
-        let recorded = self.record_radiance_of(list, stats, dynamic.voxels.grid, target, scales, sources);
+        let recorded = self.record_radiance_of(list, stats, dynamic.voxels.grid, target, scales, lighting, lights);
         list.set_prefix(None);
         recorded
     }
 
     /// The injection, emission and filter of one radiance target over `grid` whose voxels store
-    /// emission relative to `emission_scale`, stored multiplied by `radiance_scale`, with light
-    /// injected from `lights` (their maps and table in `lighting`).
+    /// emission relative to `emission_scale`, stored multiplied by `radiance_scale`.
+    #[allow(clippy::too_many_arguments)]
     fn record_radiance_of(
         &self,
         list: &mut PassList<'_>,
@@ -412,14 +411,15 @@ impl GiRenderer {
         grid: crate::grid::Grid,
         target: RadianceTarget<'_>,
         (emission_scale, radiance_scale): (f32, f32),
-        (lighting, lights): (Option<&Lighting>, &[Light]),
+        lighting: Option<&Lighting>,
+        lights: &[Light],
     ) -> Result<()> {
         let push = RadiancePush {
             grid_origin: [grid.origin.x as f32, grid.origin.y as f32, grid.origin.z as f32, grid.voxel_size as f32],
             leaf_level: grid.resolution.trailing_zeros(),
             emission_scale,
             radiance_scale,
-            map_size: lighting.map_or(0, |l| l.maps.injection_size),
+            map_size: lighting.and_then(|l| l.maps.injection_size()).unwrap_or(0),
             ..Default::default()
         };
         self.radiance.record_leaves(list, target, push)?;

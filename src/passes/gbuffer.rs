@@ -272,7 +272,6 @@ impl GBufferPass {
     }
 }
 
-/// A viewport and scissor covering `extent`, depth range [0, 1].
 /// A colour attachment cleared to 0 and stored.
 pub(crate) fn cleared_colour(view: vk::ImageView) -> vk::RenderingAttachmentInfo<'static> {
     vk::RenderingAttachmentInfo::default()
@@ -293,6 +292,7 @@ pub(crate) fn cleared_depth(view: vk::ImageView) -> vk::RenderingAttachmentInfo<
         .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } })
 }
 
+/// A viewport and scissor covering `extent`, depth range [0, 1].
 pub(crate) fn set_viewport(device: &ash::Device, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
     let viewport = [vk::Viewport {
         x: 0.0,

@@ -28,8 +28,6 @@ pub struct LightMaps {
     pub layers: u32,
     /// Reverse depth (1 at the near plane, 0 where the light sees nothing).
     pub depth: Image,
-    /// Texels along each side of the injection maps (`size`, or a divisor of it); 0 without them.
-    pub injection_size: u32,
     /// The injection maps' own depth when they are smaller than the shadow maps (else they
     /// share `depth`).
     pub injection_depth: Option<Image>,
@@ -81,7 +79,6 @@ impl LightMaps {
             ),
             None => (None, None, None),
         };
-        let injection_size = injection_size.unwrap_or(0);
         let edge = vk::SamplerAddressMode::CLAMP_TO_EDGE;
         let shadow_sampler = sampler(gpu, vk::Filter::LINEAR, edge, 0.0, Some(vk::CompareOp::GREATER_OR_EQUAL))?;
         let nearest_sampler = match crate::passes::gbuffer::nearest_sampler(gpu) {
@@ -97,7 +94,6 @@ impl LightMaps {
             size,
             layers,
             depth,
-            injection_size,
             injection_depth,
             normal,
             base,
@@ -106,9 +102,9 @@ impl LightMaps {
         })
     }
 
-    /// The side of the injection maps, if they exist.
-    pub fn injection_maps(&self) -> Option<u32> {
-        self.normal.as_ref().map(|_| self.injection_size)
+    /// Texels along each side of the injection maps (`size` or a divisor of it), if they exist.
+    pub fn injection_size(&self) -> Option<u32> {
+        self.normal.as_ref().map(|normal| normal.extent.width)
     }
 
     /// The depth the injection maps were rendered with.
@@ -213,60 +209,40 @@ impl LightViewPass {
             .map(|image| Use::image(image, Access::DepthAttachment).discard())
             .chain(injection.iter().map(|image| Use::image(image, Access::ColorAttachment).discard()))
             .collect();
-        let name = match maps.injection_depth {
-            Some(_) => format!("light views ({} x {}^2, injection {}^2)", maps.layers, maps.size, maps.injection_size),
-            None => format!("light views ({} x {}^2)", maps.layers, maps.size),
+        let name = match (&maps.injection_depth, maps.injection_size()) {
+            (Some(_), Some(injection)) => {
+                format!("light views ({} x {}^2, injection {injection}^2)", maps.layers, maps.size)
+            }
+            _ => format!("light views ({} x {}^2)", maps.layers, maps.size),
         };
+        // The shadow depth alone unless the injection maps share it; then the injection maps.
+        let shadow_alone = (maps.injection_depth.is_some() || injection.is_empty())
+            .then(|| (self.shadow_pipeline, &maps.depth, &[][..]));
+        let with_injection =
+            maps.injection_size().map(|_| (self.injection_pipeline, maps.injection_depth_image(), &injection[..]));
         list.pass(&name, &uses, |cmd| {
-            match (&maps.injection_depth, injection.is_empty()) {
-                (None, false) => self.render_layers(
-                    cmd,
-                    scenes,
-                    maps,
-                    views,
-                    self.injection_pipeline,
-                    maps.size,
-                    &maps.depth,
-                    &injection,
-                ),
-                (None, true) => {
-                    self.render_layers(cmd, scenes, maps, views, self.shadow_pipeline, maps.size, &maps.depth, &[])
-                }
-                (Some(injection_depth), _) => {
-                    self.render_layers(cmd, scenes, maps, views, self.shadow_pipeline, maps.size, &maps.depth, &[]);
-                    let size = maps.injection_size;
-                    self.render_layers(
-                        cmd,
-                        scenes,
-                        maps,
-                        views,
-                        self.injection_pipeline,
-                        size,
-                        injection_depth,
-                        &injection,
-                    );
-                }
+            for (pipeline, depth, colours) in shadow_alone.into_iter().chain(with_injection) {
+                self.render_layers(cmd, scenes, views, maps.layers, pipeline, depth, colours);
             }
             Ok(())
         })
     }
 
-    /// Renders every view into its layer of `depth` and `colours` (`size`² texels) with `pipeline`.
+    /// Renders each of the `layers` views into its layer of `depth` and `colours` with `pipeline`.
     #[allow(clippy::too_many_arguments)]
     fn render_layers(
         &self,
         cmd: vk::CommandBuffer,
         scenes: &[&GpuScene],
-        maps: &LightMaps,
         views: &Buffer,
+        layers: u32,
         pipeline: vk::Pipeline,
-        size: u32,
         depth: &Image,
         colours: &[&Image],
     ) {
         let device = &self.gpu.device;
-        let extent = vk::Extent2D { width: size, height: size };
-        for layer in 0..maps.layers {
+        let extent = vk::Extent2D { width: depth.extent.width, height: depth.extent.height };
+        for layer in 0..layers {
             let view_of = |image: &Image| image.layer_views[layer as usize];
             let colour_attachments: Vec<_> = colours.iter().map(|image| cleared_colour(view_of(image))).collect();
             let depth_attachment = cleared_depth(view_of(depth));
