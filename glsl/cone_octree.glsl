@@ -3,6 +3,9 @@
 // and opacity, or with `cone_opacity_only` the directional opacity alone, one texel holding it
 // along x, y and z (axis_opacity in opacity.glsl). An anisotropic lookup combines the three
 // faces the direction travels along (combine_faces); the node is found once for all three.
+// Packed radiance bricks (`cone_packed_radiance`, anisotropic only) hold the colour alone: a
+// face's opacity is the same along +a and -a (opacity.glsl), so it is read from the opacity
+// bricks, laid out like one face of the radiance bricks, in one more fetch for all three faces.
 #include "octree_nodes.glsl"
 #include "octree_sample.glsl"
 #include "opacity.glsl"
@@ -30,6 +33,15 @@ vec4 sample_structure(vec3 p, uint level, uint leaf_level, vec3 direction) {
     for (int axis = 0; axis < 3; ++axis) {
         vec3 at = texel + vec3(float(face[axis]) * face_width, 0.0, 0.0);
         faces[axis] = textureLod(voxel_texture, at / size, 0.0);
+    }
+    if (cone_packed_radiance) {
+        vec3 opacity = textureLod(packed_opacity_texture, texel / vec3(textureSize(packed_opacity_texture, 0)), 0.0).xyz;
+        for (int axis = 0; axis < 3; ++axis) {
+            // Filtered from 8-bit texels, a small opacity can come out 0 where the colour's
+            // filter (in float) does not: such a face must add no colour, or combine_faces
+            // would divide it by the other faces' opacity.
+            faces[axis] = opacity[axis] > 0.0 ? vec4(faces[axis].rgb, opacity[axis]) : vec4(0.0);
+        }
     }
     return falloff * combine_faces(faces, direction * direction);
 }

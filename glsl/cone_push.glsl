@@ -13,7 +13,8 @@ layout(push_constant) uniform ConePush {
     uint dynamic_faces;    // directions of the dynamic objects' lattice; 0: the scene has none
     uint dynamic_opacity_only;  // 1: that lattice holds opacity alone, in red
     uint dynamic_shift;    // the dynamic grid is 2^this times coarser than the static one
-    uint pad1;
+    uint packed_radiance;  // 1: the traced radiance bricks hold colour alone (R11G11B10F), the
+                           // opacity is read from the octree's opacity bricks
     uint pad2;
     UintArray nodes;       // the octree's child words (octree variants only; see octree_nodes.glsl)
 } push;
@@ -29,17 +30,20 @@ layout(constant_id = 1) const uint CONE_OPACITY_ONLY = 0u;
 layout(constant_id = 2) const uint CONE_DYNAMIC_FACES = 0u;
 layout(constant_id = 3) const uint CONE_DYNAMIC_OPACITY_ONLY = 0u;
 layout(constant_id = 4) const uint CONE_GATHER_RADIANCE = 1u;
+layout(constant_id = 5) const uint CONE_PACKED_RADIANCE = 0u;
 #define cone_faces CONE_FACES
 #define cone_opacity_only (CONE_OPACITY_ONLY != 0u)
 #define cone_gather_radiance (CONE_GATHER_RADIANCE != 0u)
 #define traced_dynamic_faces CONE_DYNAMIC_FACES
 #define traced_dynamic_opacity_only (CONE_DYNAMIC_OPACITY_ONLY != 0u)
+#define cone_packed_radiance (CONE_PACKED_RADIANCE != 0u)
 #else
 #define cone_faces push.faces
 #define cone_opacity_only (push.opacity_only != 0u)
 #define cone_gather_radiance (push.gather_radiance != 0u)
 #define traced_dynamic_faces push.dynamic_faces
 #define traced_dynamic_opacity_only (push.dynamic_opacity_only != 0u)
+#define cone_packed_radiance (push.packed_radiance != 0u)
 #endif
 
 #endif

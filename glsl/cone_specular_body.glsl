@@ -20,6 +20,8 @@ layout(set = 0, binding = 4) uniform sampler2D material_texture;
 layout(set = 0, binding = 5) uniform sampler3D voxel_texture;
 layout(set = 0, binding = 6, rgba32f) uniform writeonly image2D specular_image;
 layout(set = 0, binding = 7) uniform sampler3D dynamic_texture;
+// The octree's opacity bricks, where packed radiance bricks hold no opacity (cone_octree.glsl).
+layout(set = 0, binding = 8) uniform sampler3D packed_opacity_texture;
 #ifdef VOXGI_STRUCTURE_OCTREE
 #include "cone_octree.glsl"
 #else

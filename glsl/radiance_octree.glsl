@@ -14,7 +14,13 @@ layout(set = 0, binding = 1) readonly buffer SumRed { float sum_red[]; };
 layout(set = 0, binding = 2) readonly buffer SumGreen { float sum_green[]; };
 layout(set = 0, binding = 3) readonly buffer SumBlue { float sum_blue[]; };
 layout(set = 0, binding = 4) readonly buffer SumWeight { float sum_weight[]; };
+#ifdef VOXGI_PACKED_RADIANCE_BRICKS
+layout(set = 0, binding = 5, r11f_g11f_b10f) uniform writeonly image3D radiance_bricks;  // alpha dropped
+// The octree's directional opacity bricks (x, y, z in red, green, blue), laid out like one face.
+layout(set = 0, binding = 9, rgba8) uniform readonly image3D opacity_bricks;
+#else
 layout(set = 0, binding = 5, rgba16f) uniform writeonly image3D radiance_bricks;
+#endif
 // What every pass here only reads, as texel buffers (see device_arrays.glsl): the child words,
 // and the leaf and interior radiance that the mip and brick fill read below the level they write.
 layout(set = 0, binding = 6, r32ui) uniform readonly uimageBuffer child_word_texels;

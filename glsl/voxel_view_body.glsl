@@ -19,6 +19,8 @@ layout(set = 0, binding = 1) uniform sampler3D voxel_texture;
 layout(set = 0, binding = 2, rgba32f) uniform writeonly image2D linear_image;
 layout(set = 0, binding = 3, rgba8) uniform writeonly image2D display_image;
 layout(set = 0, binding = 4) uniform sampler3D dynamic_texture;
+// The octree's opacity bricks, where packed radiance bricks hold no opacity (cone_octree.glsl).
+layout(set = 0, binding = 5) uniform sampler3D packed_opacity_texture;
 #ifdef VOXGI_STRUCTURE_OCTREE
 #include "cone_octree.glsl"
 #else

@@ -373,7 +373,28 @@ fn filter_children(children: &[[f32; 4]; 8], face: usize, faces: usize) -> [f32;
     sum.map(|v| v / 4.0)
 }
 
-fn check_radiance_bricks(anisotropic: bool) {
+/// The spacing of R11G11B10F's blue channel below its least normal value 2^-14 (5 mantissa
+/// bits), which bounds the absolute error of every channel there.
+const DENORMAL_STEP: f32 = 1.0 / (1 << 19) as f32;
+
+/// A channel of R11G11B10F: an unsigned float with 5 exponent bits (bias 15) and
+/// `mantissa_bits` (6 for red and green, 5 for blue).
+fn small_float(bits: u32, mantissa_bits: u32) -> f32 {
+    let mantissa = (bits & ((1 << mantissa_bits) - 1)) as f32 / (1u32 << mantissa_bits) as f32;
+    match bits >> mantissa_bits {
+        0 => mantissa * 2f32.powi(-14),
+        31 => f32::NAN,
+        exponent => (1.0 + mantissa) * 2f32.powi(exponent as i32 - 15),
+    }
+}
+
+/// The premultiplied colour of a B10G11R11_UFLOAT_PACK32 texel, and 1 for its opacity (the
+/// format holds none).
+fn packed_colour(texel: u32) -> [f32; 4] {
+    [small_float(texel & 0x7ff, 6), small_float(texel >> 11 & 0x7ff, 6), small_float(texel >> 22, 5), 1.0]
+}
+
+fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
     use common::gi::render;
     use voxgi::gi::{RenderSettings, VoxelSettings, VoxelStructure};
     use voxgi::gpu_constants::{BRICK_POOL_WIDTH, BRICK_SIZE};
@@ -385,17 +406,35 @@ fn check_radiance_bricks(anisotropic: bool) {
     let scene = cornell::cornell_box();
     let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
     let voxels = VoxelSettings { resolution: 32, keep_build_scratch: true, ..Default::default() };
-    let settings = RenderSettings { width: 32, height: 32, shadow_map_size: 64, anisotropic, ..Default::default() };
+    let settings = RenderSettings {
+        width: 32,
+        height: 32,
+        shadow_map_size: 64,
+        anisotropic,
+        packed_radiance,
+        ..Default::default()
+    };
     let frame = render(&ctx, &scene, &voxels, &camera, &settings);
     let voxel_scene = &frame.report.voxel_scene;
-    let VoxelStructure::Octree { octree, .. } = &voxel_scene.structure else { panic!("an octree scene") };
+    let VoxelStructure::Octree { octree, bricks, .. } = &voxel_scene.structure else { panic!("an octree scene") };
     let Some(RadianceStorage::Octree(radiance)) = voxel_scene.radiance() else { panic!("octree radiance") };
     let octree = octree.download().expect("octree readback");
     let faces = radiance.faces as usize;
     assert_eq!(faces, if anisotropic { 6 } else { 1 });
     let leaf_radiance: Vec<[f32; 4]> = radiance.leaf_radiance.download().expect("leaf radiance");
     let interior_radiance: Vec<[f32; 4]> = radiance.interior_radiance.download().expect("interior radiance");
-    let texels: Vec<[u16; 4]> = radiance.bricks.download().expect("radiance bricks");
+    assert_eq!(radiance.packed, packed_radiance);
+    // Each texel as (premultiplied colour, opacity): RGBA16F, or the packed colour.
+    let texels: Vec<[f32; 4]> = if packed_radiance {
+        let words: Vec<u32> = radiance.bricks.download().expect("radiance bricks");
+        words.into_iter().map(packed_colour).collect()
+    } else {
+        let halves: Vec<[u16; 4]> = radiance.bricks.download().expect("radiance bricks");
+        halves.into_iter().map(|texel| texel.map(|h| half::f16::from_bits(h).to_f32())).collect()
+    };
+    // Packed colour is premultiplied by the opacity bricks' 8-bit value along the face's axis.
+    let opacity_bricks: Vec<[u8; 4]> = bricks.opacity.download().expect("opacity bricks");
+    let opacity_extent = bricks.opacity.extent;
     let extent = radiance.bricks.extent;
     let leaf_level = octree.leaf_level as usize;
     let first_leaf = octree.state.levels[leaf_level].first_node as usize;
@@ -423,14 +462,25 @@ fn check_radiance_bricks(anisotropic: bool) {
                         let corner = [j & 1, j >> 1 & 1, j >> 2];
                         value(level + 1, [0, 1, 2].map(|a| i64::from(cell[a] * 2 + offset[a] + corner[a]) - 1), face)
                     });
-                    let expected = filter_children(&children, face, faces);
-                    let x = origin[0] + offset[0] + face as u32 * BRICK_POOL_WIDTH * BRICK_SIZE;
-                    let (y, z) = (origin[1] + offset[1], origin[2] + offset[2]);
-                    let texel = texels[(x + extent.width * (y + extent.height * z)) as usize];
-                    let actual = texel.map(|h| half::f16::from_bits(h).to_f32());
+                    let mut expected = filter_children(&children, face, faces);
+                    let [x, y, z] = [0, 1, 2].map(|a| origin[a] + offset[a]);
+                    // Half floats round to 2^-11 of the value; R11G11B10F's blue to within one
+                    // step of its 5-bit mantissa (2^-5), and below 2^-14 in steps of 2^-19.
+                    let (tolerance, floor) = if packed_radiance {
+                        let opacity =
+                            opacity_bricks[(x + opacity_extent.width * (y + opacity_extent.height * z)) as usize];
+                        let stored = f32::from(opacity[face / 2]) / 255.0;
+                        let scale = if expected[3] > 0.0 { stored / expected[3] } else { 0.0 };
+                        expected = [expected[0] * scale, expected[1] * scale, expected[2] * scale, 1.0];
+                        (1.0 / 32.0, DENORMAL_STEP)
+                    } else {
+                        (1e-3, 1e-6)
+                    };
+                    let x = x + face as u32 * BRICK_POOL_WIDTH * BRICK_SIZE;
+                    let actual = texels[(x + extent.width * (y + extent.height * z)) as usize];
                     for c in 0..4 {
                         assert!(
-                            (actual[c] - expected[c]).abs() <= expected[c].abs() * 1e-3 + 1e-6,
+                            (actual[c] - expected[c]).abs() <= expected[c].abs() * tolerance + floor,
                             "level {level} cell {cell:?} face {face} sample {offset:?}: {actual:?} vs {expected:?}"
                         );
                     }
@@ -443,11 +493,12 @@ fn check_radiance_bricks(anisotropic: bool) {
     let interior_nodes = octree.state.levels[leaf_level].first_node as usize;
     assert_eq!(checked, 27 * faces * interior_nodes, "every sample of every brick was checked");
     assert!(lit > checked / 10, "the check saw light: {lit} of {checked} samples lit");
-    println!("{checked} radiance brick samples checked ({lit} lit), {faces} face(s)");
+    println!("{checked} radiance brick samples checked ({lit} lit), {faces} face(s), packed: {packed_radiance}");
 }
 
 #[test]
 fn radiance_bricks_filter_the_cells_meeting_at_each_sample() {
-    check_radiance_bricks(true);
-    check_radiance_bricks(false);
+    check_radiance_bricks(true, false);
+    check_radiance_bricks(false, false);
+    check_radiance_bricks(true, true);
 }

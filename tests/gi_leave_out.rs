@@ -7,7 +7,8 @@ use common::gi::{Frame, recorded, render};
 use common::*;
 use glam::{Vec3, Vec4};
 use voxgi::gi::{
-    FinalTerms, FrameTargets, GiRenderer, LightSource, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings,
+    FinalTerms, FrameTargets, GiRenderer, LightSource, Output, RenderSettings, StructureKind, VoxelBuilders,
+    VoxelScene, VoxelSettings,
 };
 use voxgi::scene::{Camera, Light, Material, Scene, cornell};
 use voxgi::vk::record_and_wait;
@@ -138,6 +139,56 @@ fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes
         assert!(recorded(&restrided).contains(&pass), "a new stride redoes {pass}: {restrided:?}");
     }
     assert_eq!(recorded(&frame_with_stride(&moved, &shifted, 2)), per_pixel, "nothing changed");
+    assert_no_validation_errors(&ctx);
+}
+
+#[test]
+fn packed_radiance_halves_the_radiance_bricks_and_refilters() {
+    let ctx = context();
+    let gpu = ctx.gpu();
+    let scene = cornell::cornell_box();
+    let builders = VoxelBuilders::new(gpu).expect("builders");
+    let mut voxel_scene = VoxelScene::build(gpu, &builders, &scene, &voxels()).expect("voxel scene");
+    let renderer = GiRenderer::new(gpu).expect("renderer");
+    let mut targets = FrameTargets::new(gpu).expect("frame");
+    let mut profiler = voxgi::vk::Profiler::new(gpu).expect("profiler");
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
+    let mut frame = |voxel_scene: &mut VoxelScene, packed_radiance: bool| {
+        let settings = RenderSettings { packed_radiance, ..settings(Output::Final) };
+        record_and_wait(gpu, &mut profiler, |list| {
+            renderer.record_frame(list, voxel_scene, &mut targets, &camera, &settings)
+        })
+        .expect("frame")
+        .1
+    };
+    // (all radiance storage, its bricks) in bytes
+    let storage = |voxel_scene: &VoxelScene| {
+        let radiance = voxel_scene.radiance().expect("the final image gathers radiance");
+        (radiance.bytes(), radiance.traced_image().bytes())
+    };
+    frame(&mut voxel_scene, false);
+    let (rgba16f_total, rgba16f_bricks) = storage(&voxel_scene);
+    let packed = frame(&mut voxel_scene, true);
+    for pass in ["radiance: resolve light 0 ('lamp')", "radiance L0: bricks", "cones: AO + indirect diffuse"] {
+        assert!(recorded(&packed).contains(&pass), "packing the bricks redoes {pass}: {packed:?}");
+    }
+    let (packed_total, packed_bricks) = storage(&voxel_scene);
+    // 4 bytes a texel instead of 8; nothing else of the storage changes.
+    assert_eq!((packed_bricks * 2, rgba16f_total - packed_total), (rgba16f_bricks, rgba16f_bricks / 2));
+    let per_pixel = ["g-buffer", "direct light", "cones: AO + indirect diffuse", "composite"];
+    assert_eq!(recorded(&frame(&mut voxel_scene, true)), per_pixel, "nothing changed");
+    assert_no_validation_errors(&ctx);
+
+    // The dense grid's lattice has no packed form: refused by name, not ignored.
+    let dense = VoxelSettings { structure: StructureKind::Dense, ..voxels() };
+    let mut dense_scene = VoxelScene::build(gpu, &builders, &scene, &dense).expect("dense voxel scene");
+    let settings = RenderSettings { packed_radiance: true, ..settings(Output::Final) };
+    let refused = record_and_wait(gpu, &mut voxgi::vk::Profiler::new(gpu).expect("profiler"), |list| {
+        renderer.record_frame(list, &mut dense_scene, &mut targets, &camera, &settings)
+    })
+    .expect_err("packed radiance on a dense grid")
+    .to_string();
+    assert!(refused.contains("packed radiance") && refused.contains("octree"), "{refused}");
     assert_no_validation_errors(&ctx);
 }
 

@@ -47,16 +47,15 @@ fn lights(scene: &Scene) -> Vec<Light> {
 
 /// The GPU frame of `output` at the default settings, as `channels` values per pixel.
 fn gpu_frame(scene: &Scene, output: Output) -> Vec<f32> {
-    gpu_frame_with_stride(scene, output, RenderSettings::default().injection_stride)
+    gpu_frame_with(scene, RenderSettings { output, ..Default::default() })
 }
 
-/// Like [`gpu_frame`], with light injected from maps `injection_stride` times smaller than the
-/// shadow maps along each side.
-fn gpu_frame_with_stride(scene: &Scene, output: Output, injection_stride: u32) -> Vec<f32> {
+/// Like [`gpu_frame`], of `settings` (at the tests' image size).
+fn gpu_frame_with(scene: &Scene, settings: RenderSettings) -> Vec<f32> {
     let ctx = context();
-    let settings = RenderSettings { width: WIDTH, height: HEIGHT, output, injection_stride, ..Default::default() };
+    let settings = RenderSettings { width: WIDTH, height: HEIGHT, ..settings };
     let frame = render(&ctx, scene, &VoxelSettings::default(), &camera(scene), &settings);
-    frame.report.linear.iter().flat_map(|p| p[..output.channels()].to_vec()).collect()
+    frame.report.linear.iter().flat_map(|p| p[..settings.output.channels()].to_vec()).collect()
 }
 
 fn reference(scene: &Scene, output: ReferenceOutput, samples: u32) -> (Vec<f32>, f64) {
@@ -136,7 +135,12 @@ fn cone_traced_indirect_light_matches_the_ray_traced_reference() {
     within_thresholds("cone-traced indirect", &gpu);
     // Light injected from maps a quarter of the shadow maps' side (a sixteenth of the texels)
     // keeps the frame as close to the reference.
-    within_thresholds("indirect, injection stride 4", &gpu_frame_with_stride(&scene, Output::Indirect, 4));
+    let indirect = RenderSettings { output: Output::Indirect, ..Default::default() };
+    let strided = RenderSettings { injection_stride: 4, ..indirect.clone() };
+    within_thresholds("indirect, injection stride 4", &gpu_frame_with(&scene, strided));
+    // So do packed radiance bricks: colour in 32 bits, the opacity from the 8-bit opacity bricks.
+    let packed = RenderSettings { packed_radiance: true, ..indirect };
+    within_thresholds("indirect, packed radiance", &gpu_frame_with(&scene, packed));
 
     // No bounce at all, or half the gathered light, fails them.
     let dark: Vec<f32> = gpu.iter().map(|v| if v.is_finite() { 0.0 } else { *v }).collect();

@@ -302,7 +302,7 @@ fn rust_structs_match_their_glsl_twins() {
                 dynamic_faces,
                 dynamic_opacity_only,
                 dynamic_shift,
-                pad1,
+                packed_radiance,
                 pad2,
                 nodes
             ),

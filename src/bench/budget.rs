@@ -63,6 +63,13 @@ fn setting_of(value: &Value, file: &str) -> Result<Setting> {
             None => 1,
             Some(_) => number(value, "injection_stride", file)? as u32,
         },
+        // ... and kept RGBA16F radiance bricks before packing them was.
+        packed_radiance: match value.get("packed_radiance") {
+            None => false,
+            Some(packed) => packed.as_bool().ok_or_else(|| {
+                Error::InvalidArgument(format!("{file}: 'packed_radiance' is {packed}, not true or false"))
+            })?,
+        },
     })
 }
 
@@ -136,6 +143,15 @@ mod tests {
         strided["setting"]["injection_stride"] = json!(4);
         let sweep = json!({ "sweep": [row("fast", 10.0, 0.5), strided] });
         assert_eq!(choose(&sweep, "bench.json", 50.0).expect("fits").setting.injection_stride, 4);
+        // Likewise packed radiance: absent is false, present is kept, anything but a bool refused.
+        assert!(!choice.setting.packed_radiance);
+        let mut packed = row("packed", 20.0, 0.1);
+        packed["setting"]["packed_radiance"] = json!(true);
+        let sweep = json!({ "sweep": [row("fast", 10.0, 0.5), packed.clone()] });
+        assert!(choose(&sweep, "bench.json", 50.0).expect("fits").setting.packed_radiance);
+        packed["setting"]["packed_radiance"] = json!("yes");
+        let message = choose(&json!({ "sweep": [packed] }), "bench.json", 50.0).expect_err("not a bool").to_string();
+        assert!(message.contains("bench.json") && message.contains("packed_radiance"), "{message}");
     }
 
     #[test]

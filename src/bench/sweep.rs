@@ -34,6 +34,8 @@ pub struct Setting {
     /// How many times smaller the injection maps are than the shadow maps (see
     /// [`RenderSettings::injection_stride`]).
     pub injection_stride: u32,
+    /// Radiance bricks packed to colour alone (see [`RenderSettings::packed_radiance`]).
+    pub packed_radiance: bool,
 }
 
 impl Setting {
@@ -50,6 +52,7 @@ impl Setting {
             offset: render.cone_offset,
             anisotropic: render.anisotropic,
             injection_stride: render.injection_stride,
+            packed_radiance: render.packed_radiance,
         }
     }
 
@@ -77,6 +80,7 @@ impl Setting {
             cone_offset: self.offset,
             anisotropic: self.anisotropic,
             injection_stride: self.injection_stride,
+            packed_radiance: self.packed_radiance,
             ..base.clone()
         }
     }
@@ -87,14 +91,14 @@ impl Setting {
             "structure": match self.structure { StructureKind::Octree => "octree", StructureKind::Dense => "dense" },
             "averaging": match self.averaging { Averaging::ExactSums => "exact", Averaging::RunningMean => "running_mean" },
             "cones": self.cones, "step": self.step, "offset": self.offset, "anisotropic": self.anisotropic,
-            "injection_stride": self.injection_stride,
+            "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance,
         })
     }
 }
 
 /// The standard sweep: the default frame, each lever moved alone from it (the extremes included:
 /// 1 and 64 cones, 16³ voxels, a zero and a negative step; light injected from maps a half and
-/// a quarter the shadow maps' side), and a few joint moves of voxel resolution and cone count,
+/// a quarter the shadow maps' side; packed radiance bricks), and a few joint moves of voxel resolution and cone count,
 /// the two levers that dominate cost. Resolutions above `max_resolution` are left out.
 pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
     let mut settings = vec![Setting::default_frame()];
@@ -127,6 +131,7 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
     for stride in [2, 4] {
         settings.push(Setting::varied(&format!("injection stride {stride}"), |s| s.injection_stride = stride));
     }
+    settings.push(Setting::varied("packed radiance", |s| s.packed_radiance = true));
     for (resolution, cones) in [(32, 3), (64, 3), (64, 16), (256, 16)] {
         settings.push(Setting::varied(&format!("{resolution}^3, {cones} cones"), |s| {
             s.resolution = resolution;
@@ -328,5 +333,6 @@ mod tests {
         assert!(sweep.iter().any(|s| s.resolution == 16) && sweep.iter().any(|s| s.step < 0.0));
         assert!(sweep.iter().all(|s| s.resolution <= 256));
         assert!(sweep.iter().any(|s| s.injection_stride == 4));
+        assert!(sweep.iter().any(|s| s.packed_radiance && s.structure == StructureKind::Octree));
     }
 }

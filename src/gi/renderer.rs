@@ -9,7 +9,7 @@ use std::sync::Arc;
 use ash::vk;
 use glam::{DMat4, DVec3, Vec3};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::gi::frame::{FrameConstants, FrameTargets, TargetNeeds};
 use crate::gi::lighting::Lighting;
 use crate::gi::settings::{Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
@@ -209,10 +209,16 @@ impl GiRenderer {
             }
         }
         let faces = if settings.anisotropic { ANISOTROPIC_FACES } else { 1 };
-        if radiance && scene.radiance.as_ref().is_none_or(|r| r.faces() != faces) {
+        let packed = settings.packed_radiance;
+        if packed && matches!(scene.structure, VoxelStructure::Dense { .. }) {
+            return Err(Error::InvalidArgument(
+                "packed radiance is an octree option: the dense grid's radiance lattice stays RGBA16F".into(),
+            ));
+        }
+        if radiance && scene.radiance.as_ref().is_none_or(|r| r.faces() != faces || r.packed() != packed) {
             // Free the old storage before allocating its replacement.
             scene.radiance = None;
-            scene.radiance = Some(self.radiance_storage(scene, faces)?);
+            scene.radiance = Some(self.radiance_storage(scene, faces, packed)?);
             scene.radiance_lights = None;
         }
         if let Some(dynamic) =
@@ -298,7 +304,12 @@ impl GiRenderer {
                 (Some(storage), true) => {
                     let target = radiance_target(scene, storage);
                     let (image, sampler) = target.sampled();
-                    TracedStructure { image, sampler, faces: target.faces(), opacity_only: false, octree, dynamic }
+                    let packed_opacity = match (&scene.structure, storage.packed()) {
+                        (VoxelStructure::Octree { bricks, .. }, true) => Some((&bricks.opacity, bricks.sampler())),
+                        _ => None,
+                    };
+                    let faces = target.faces();
+                    TracedStructure { image, sampler, faces, opacity_only: false, octree, dynamic, packed_opacity }
                 }
                 _ => TracedStructure { dynamic, ..scene.opacity() },
             }
@@ -365,10 +376,10 @@ impl GiRenderer {
         on
     }
 
-    fn radiance_storage(&self, scene: &VoxelScene, faces: u32) -> Result<RadianceStorage> {
+    fn radiance_storage(&self, scene: &VoxelScene, faces: u32, packed: bool) -> Result<RadianceStorage> {
         Ok(match &scene.structure {
             VoxelStructure::Octree { octree, bricks, .. } => {
-                RadianceStorage::Octree(OctreeRadiance::new(&self.gpu, octree, bricks, faces)?)
+                RadianceStorage::Octree(OctreeRadiance::new(&self.gpu, octree, bricks, faces, packed)?)
             }
             VoxelStructure::Dense { voxels, .. } => {
                 RadianceStorage::Dense(DenseRadiance::new(&self.gpu, voxels, faces)?)
@@ -456,8 +467,8 @@ fn describe(settings: &RenderSettings) -> String {
 
 fn radiance_target<'a>(scene: &'a VoxelScene, storage: &'a RadianceStorage) -> RadianceTarget<'a> {
     match (&scene.structure, storage) {
-        (VoxelStructure::Octree { octree, .. }, RadianceStorage::Octree(radiance)) => {
-            RadianceTarget::Octree { octree, radiance }
+        (VoxelStructure::Octree { octree, bricks, .. }, RadianceStorage::Octree(radiance)) => {
+            RadianceTarget::Octree { octree, radiance, opacity_bricks: &bricks.opacity }
         }
         (VoxelStructure::Dense { voxels, .. }, RadianceStorage::Dense(radiance)) => {
             RadianceTarget::Dense { voxels, radiance }

@@ -158,6 +158,12 @@ pub struct RenderSettings {
     /// Filter radiance anisotropically (six directions per value, composited front to back
     /// along each axis) rather than by plain averages: thin walls stay opaque at coarse levels.
     pub anisotropic: bool,
+    /// Keep the octree's radiance bricks packed: premultiplied colour alone in 32 bits
+    /// (R11G11B10F) instead of colour and opacity in 64 (RGBA16F), the opacity read from the
+    /// directional opacity bricks in one more fetch per sample; the bricks take half the memory.
+    /// Needs `anisotropic` and the octree (the dense lattice stays RGBA16F). README, "How the
+    /// GI frame works".
+    pub packed_radiance: bool,
     /// The lights the frame uses.
     pub lights: LightSource,
     /// Which terms the final image adds; a term that is off is not computed.
@@ -221,6 +227,7 @@ impl Default for RenderSettings {
             shadow_map_size: 1024,
             injection_stride: 1,
             anisotropic: true,
+            packed_radiance: false,
             lights: LightSource::Scene,
             terms: FinalTerms::default(),
             voxel_level: None,
@@ -318,6 +325,13 @@ impl RenderSettings {
                 self.injection_stride, self.shadow_map_size
             )));
         }
+        if self.packed_radiance && !self.anisotropic {
+            return Err(Error::InvalidArgument(
+                "packed radiance needs anisotropic radiance: the opacity it leaves out is read from the directional \
+                 opacity bricks, which isotropic radiance does not match"
+                    .into(),
+            ));
+        }
         let positive = |name: &str, value: Option<f32>| match value {
             Some(v) if !(v.is_finite() && v > 0.0) => {
                 Err(Error::InvalidArgument(format!("{name} {v} must be finite and positive")))
@@ -371,5 +385,15 @@ mod tests {
         }
         let message = with(3, 1024).expect_err("3 does not divide 1024").to_string();
         assert!(message.contains("injection stride 3") && message.contains("1024"), "{message}");
+    }
+
+    #[test]
+    fn packed_radiance_needs_anisotropic_radiance() {
+        let with = |packed_radiance: bool, anisotropic: bool| {
+            RenderSettings { packed_radiance, anisotropic, ..Default::default() }.validate(4096)
+        };
+        assert!(with(true, true).is_ok() && with(false, false).is_ok());
+        let message = with(true, false).expect_err("packed isotropic radiance").to_string();
+        assert!(message.contains("packed radiance") && message.contains("anisotropic"), "{message}");
     }
 }

@@ -543,6 +543,7 @@ impl VoxelScene {
                 opacity_only: true,
                 octree: None,
                 dynamic: None,
+                packed_opacity: None,
             },
             VoxelStructure::Octree { octree, bricks, .. } => TracedStructure {
                 image: &bricks.opacity,
@@ -551,6 +552,7 @@ impl VoxelScene {
                 opacity_only: true,
                 octree: Some(octree),
                 dynamic: None,
+                packed_opacity: None,
             },
         }
     }

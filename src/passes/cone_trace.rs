@@ -182,8 +182,9 @@ pub struct ConePush {
     pub dynamic_opacity_only: u32,
     /// The dynamic grid is 2^this times coarser than the static one.
     pub dynamic_shift: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad1: u32,
+    /// 1 when the traced radiance bricks are packed (colour alone, R11G11B10F) and the opacity
+    /// is read from the octree's opacity bricks ([`TracedStructure::packed_opacity`]).
+    pub packed_radiance: u32,
     /// Padding to the GLSL twin's size.
     pub pad2: u32,
     /// Device address of the octree's child words (0 for the dense lattice).
@@ -200,15 +201,23 @@ impl ConePush {
             dynamic_faces: structure.dynamic.map_or(0, |d| d.faces),
             dynamic_opacity_only: u32::from(structure.dynamic.is_some_and(|d| d.opacity_only)),
             dynamic_shift: structure.dynamic.map_or(0, |d| d.shift),
+            packed_radiance: u32::from(structure.packed_opacity.is_some()),
             nodes: structure.octree.map_or(0, Octree::node_address),
             ..Default::default()
         }
     }
 
-    /// The traced layout as the cone passes' specialization constants 0..=4 (`CONE_FACES` ...
-    /// `CONE_GATHER_RADIANCE` in glsl/cone_push.glsl), which they read instead of these fields.
-    fn specialization(&self) -> [u32; 5] {
-        [self.faces, self.opacity_only, self.dynamic_faces, self.dynamic_opacity_only, self.gather_radiance]
+    /// The traced layout as the cone passes' specialization constants 0..=5 (`CONE_FACES` ...
+    /// `CONE_PACKED_RADIANCE` in glsl/cone_push.glsl), which they read instead of these fields.
+    fn specialization(&self) -> [u32; 6] {
+        [
+            self.faces,
+            self.opacity_only,
+            self.dynamic_faces,
+            self.dynamic_opacity_only,
+            self.gather_radiance,
+            self.packed_radiance,
+        ]
     }
 }
 
@@ -228,8 +237,9 @@ pub struct DynamicTraced<'a> {
     pub shift: u32,
 }
 
-/// A zero 1^3 volume bound where a scene has no dynamic objects (the shaders test
-/// `dynamic_faces` before sampling it, but every binding they declare must be valid).
+/// A zero 1^3 volume bound where a scene has no dynamic objects, and where the radiance bricks
+/// are not packed (the shaders test `dynamic_faces` and the packing before sampling it, but
+/// every binding they declare must be valid).
 pub(crate) struct NoDynamic {
     gpu: Arc<Gpu>,
     image: Image,
@@ -272,6 +282,9 @@ pub struct TracedStructure<'a> {
     pub octree: Option<&'a Octree>,
     /// The dynamic objects' voxels, sampled with the static structure; `None` without them.
     pub dynamic: Option<DynamicTraced<'a>>,
+    /// With packed radiance bricks (colour alone): the octree's opacity bricks and their
+    /// sampler, which give each face its opacity. `None` where the traced image holds opacity.
+    pub packed_opacity: Option<(&'a Image, vk::Sampler)>,
 }
 
 impl<'a> TracedStructure<'a> {
@@ -280,14 +293,17 @@ impl<'a> TracedStructure<'a> {
         if let Some(dynamic) = self.dynamic {
             uses.push(Use::image(dynamic.image, Access::ComputeSampled));
         }
+        if let Some((opacity, _)) = self.packed_opacity {
+            uses.push(Use::image(opacity, Access::ComputeSampled));
+        }
         if let Some(octree) = self.octree {
             uses.push(Use::buffer(octree.node_buffer(), Access::ComputeRead));
         }
         uses
     }
 
-    /// `descriptors`, then the structure, the outputs and the dynamic lattice (or `stand_in`):
-    /// the binding order of every cone-tracing shader (the octree's child words go by address,
+    /// `descriptors`, then the structure, the outputs, the dynamic lattice and the opacity bricks
+    /// of packed radiance (each absent one `stand_in`): the binding order of every cone-tracing shader (the octree's child words go by address,
     /// in [`ConePush`]).
     pub(crate) fn descriptors(
         &self,
@@ -299,6 +315,10 @@ impl<'a> TracedStructure<'a> {
         descriptors.extend(outputs.iter().map(|output| Descriptor::StorageImage(output)));
         descriptors.push(match self.dynamic {
             Some(dynamic) => Descriptor::Sampled(dynamic.image, dynamic.sampler),
+            None => Descriptor::Sampled(&stand_in.image, stand_in.sampler),
+        });
+        descriptors.push(match self.packed_opacity {
+            Some((opacity, sampler)) => Descriptor::Sampled(opacity, sampler),
             None => Descriptor::Sampled(&stand_in.image, stand_in.sampler),
         });
         descriptors
@@ -322,7 +342,7 @@ pub struct ConeTracePass {
 }
 
 /// A cone, a structure variant and a traced layout.
-type PipelineKey = (Cone, usize, [u32; 5]);
+type PipelineKey = (Cone, usize, [u32; 6]);
 
 /// The two cone passes.
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
@@ -337,7 +357,7 @@ impl ConeTracePass {
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let uniform = vk::DescriptorType::UNIFORM_BUFFER;
         let mut objects = PassObjects::new(gpu);
-        // Binding 7 is the dynamic objects' lattice.
+        // Binding 7 is the dynamic objects' lattice, 8 the opacity bricks of packed radiance.
         let set = |objects: &mut PassObjects, second: vk::DescriptorType| {
             let bindings = compute_bindings(&[
                 uniform,
@@ -347,6 +367,7 @@ impl ConeTracePass {
                 sampled,
                 sampled,
                 vk::DescriptorType::STORAGE_IMAGE,
+                sampled,
                 sampled,
             ]);
             objects.push_set_layout(&bindings)

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::gpu_constants::OPACITY_FACES;
 use crate::passes::bricks::BrickPool;
 use crate::passes::dense_mips::{DenseLattice, FacePyramids, LatticeFill, LatticeSource};
@@ -24,8 +24,14 @@ use crate::vk::{Access, Buffer, Gpu, Image, PassList, TexelView, Use};
 
 /// Radiance images hold half floats: 5.5e-4 relative precision, values up to 65504, radiance and
 /// opacity in one fetch. Chosen by measurement (`voxgi bench --what radiance`): RGBA8 bands
-/// visibly; R11G11B10F needs the opacity in a second image.
+/// visibly; R11G11B10F holds no opacity (see [`PACKED_RADIANCE_FORMAT`]).
 pub const RADIANCE_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+
+/// Packed radiance bricks (`RenderSettings::packed_radiance`): premultiplied colour alone in 32
+/// bits (6-bit mantissas for red and green, 5 for blue), half the bricks' memory. A face's
+/// opacity is the same seen along +a and -a, so the cones read it from the octree's opacity
+/// bricks, which have the layout of one face (README, "How the GI frame works", step 5).
+pub const PACKED_RADIANCE_FORMAT: vk::Format = vk::Format::B10G11R11_UFLOAT_PACK32;
 
 /// Push constants of the injection and radiance passes; twin of `RadiancePush` in
 /// glsl/radiance_types.glsl.
@@ -120,8 +126,11 @@ pub struct OctreeRadiance {
     pub interior_radiance: Buffer,
     /// Injection's sums before the resolve.
     pub accumulators: Accumulators,
-    /// What cone tracing samples: a brick per interior node and face.
+    /// What cone tracing samples: a brick per interior node and face, [`RADIANCE_FORMAT`] or
+    /// (when `packed`) [`PACKED_RADIANCE_FORMAT`].
     pub bricks: Image,
+    /// The bricks hold colour alone; the opacity comes from the octree's opacity bricks.
+    pub packed: bool,
     sampler: vk::Sampler,
 }
 
@@ -159,6 +168,9 @@ pub enum RadianceTarget<'a> {
         octree: &'a Octree,
         /// Its radiance.
         radiance: &'a OctreeRadiance,
+        /// Its directional opacity bricks ([`BrickPool::opacity`]), whose opacity packed
+        /// radiance bricks are premultiplied by.
+        opacity_bricks: &'a Image,
     },
     /// Radiance stored for a dense grid.
     Dense {
@@ -171,8 +183,22 @@ pub enum RadianceTarget<'a> {
 
 impl OctreeRadiance {
     /// Storage for `octree` (after its build completed) with `faces` directions, with bricks
-    /// laid out like those of `pool`.
-    pub fn new(gpu: &Arc<Gpu>, octree: &Octree, pool: &BrickPool, faces: u32) -> Result<Self> {
+    /// laid out like those of `pool`, packed (colour alone, [`PACKED_RADIANCE_FORMAT`]) if
+    /// `packed`: that needs six faces, since only the anisotropic faces' opacity is the opacity
+    /// bricks'.
+    pub fn new(gpu: &Arc<Gpu>, octree: &Octree, pool: &BrickPool, faces: u32, packed: bool) -> Result<Self> {
+        if packed && faces != OPACITY_FACES {
+            return Err(Error::InvalidArgument(format!(
+                "packed radiance needs anisotropic radiance ({OPACITY_FACES} faces, not {faces}): the opacity it \
+                 leaves out is read from the directional opacity bricks"
+            )));
+        }
+        let format = if packed { PACKED_RADIANCE_FORMAT } else { RADIANCE_FORMAT };
+        gpu.check_format_features(
+            format,
+            vk::FormatFeatureFlags::STORAGE_IMAGE | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR,
+            "radiance bricks",
+        )?;
         let state = octree.read_state()?;
         let leaves = state.levels[octree.leaf_level as usize];
         let leaf_radiance = Buffer::device_array(gpu, "octree leaf radiance", u64::from(leaves.node_count) * 16)?;
@@ -190,12 +216,22 @@ impl OctreeRadiance {
             gpu,
             "radiance bricks",
             vk::Extent3D { width: extent.width * faces, ..extent },
-            RADIANCE_FORMAT,
+            format,
             "radiance brick image side in texels",
             "maxImageDimension3D of the device (the faces lie side by side)",
         )?;
         let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
-        Ok(Self { gpu: gpu.clone(), faces, texels, leaf_radiance, interior_radiance, accumulators, bricks, sampler })
+        Ok(Self {
+            gpu: gpu.clone(),
+            faces,
+            texels,
+            leaf_radiance,
+            interior_radiance,
+            accumulators,
+            bricks,
+            packed,
+            sampler,
+        })
     }
 
     /// The trilinear sampler cone tracing reads it with.
@@ -265,8 +301,13 @@ impl RadianceStorage {
         }
     }
 
-    /// The image cone tracing samples ([`RADIANCE_FORMAT`]): the radiance bricks, or the dense
-    /// lattice atlas.
+    /// Whether the octree's radiance bricks are packed (colour alone); never for the dense grid.
+    pub fn packed(&self) -> bool {
+        matches!(self, RadianceStorage::Octree(r) if r.packed)
+    }
+
+    /// The image cone tracing samples ([`RADIANCE_FORMAT`], or [`PACKED_RADIANCE_FORMAT`] for
+    /// packed bricks): the radiance bricks, or the dense lattice atlas.
     pub fn traced_image(&self) -> &Image {
         match self {
             RadianceStorage::Octree(r) => &r.bricks,
@@ -316,11 +357,13 @@ pub struct RadianceFilter {
 }
 
 /// One face of the radiance bricks of a storage with `faces` directions: the specialization
-/// constants of glsl/radiance_bricks_octree.comp, whose unrolled loops need both known.
+/// constants of glsl/radiance_bricks_octree.comp, whose unrolled loops need both known, and
+/// whether the bricks are packed (glsl/radiance_bricks_octree_packed.comp).
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 struct BrickFace {
     faces: u32,
     face: u32,
+    packed: bool,
 }
 
 /// The steps of the filter; the first four index the pipeline arrays.
@@ -347,10 +390,11 @@ impl RadianceFilter {
         let storage = vk::DescriptorType::STORAGE_BUFFER;
         let image = vk::DescriptorType::STORAGE_IMAGE;
         let mut objects = PassObjects::new(gpu);
-        // Bindings 6-8: the child words and the leaf and interior radiance as texel buffers.
+        // Bindings 6-8: the child words and the leaf and interior radiance as texel buffers; 9:
+        // the opacity bricks, which only the packed brick fill reads.
         let texels = vk::DescriptorType::STORAGE_TEXEL_BUFFER;
-        let octree_set =
-            objects.push_set_layout(&compute_bindings(&[&[storage; 5][..], &[image], &[texels; 3]].concat()))?;
+        let octree_set = objects
+            .push_set_layout(&compute_bindings(&[&[storage; 5][..], &[image], &[texels; 3], &[image]].concat()))?;
         let dense_set = objects.push_set_layout(&[
             binding(0, image, 1, compute),
             binding(1, image, 1, compute),
@@ -394,12 +438,12 @@ impl RadianceFilter {
     fn brick_pipeline(&self, brick_face: BrickFace) -> Result<vk::Pipeline> {
         self.bricks.get(brick_face, || {
             let constants = [brick_face.faces, brick_face.face];
-            specialized_compute_pipeline(
-                &self.gpu.device,
-                self.octree_layout,
-                shaders::RADIANCE_BRICKS_OCTREE_COMP,
-                &constants,
-            )
+            let spirv = if brick_face.packed {
+                shaders::RADIANCE_BRICKS_OCTREE_PACKED_COMP
+            } else {
+                shaders::RADIANCE_BRICKS_OCTREE_COMP
+            };
+            specialized_compute_pipeline(&self.gpu.device, self.octree_layout, spirv, &constants)
         })
     }
 
@@ -490,7 +534,7 @@ impl RadianceFilter {
         let sums = accumulators.map(|b| Use::buffer(b, Access::ComputeRead));
         let push = RadiancePush { faces: target.faces(), ..push };
         match target {
-            RadianceTarget::Octree { octree, radiance } => {
+            RadianceTarget::Octree { octree, radiance, opacity_bricks } => {
                 let push = RadiancePush {
                     leaf_emitted: octree.leaf_emitted_address(),
                     node_cells: octree.node_cell_address(),
@@ -502,19 +546,23 @@ impl RadianceFilter {
                 uses.extend(sums);
                 uses.push(Use::buffer(&radiance.leaf_radiance, Access::ComputeWrite));
                 uses.push(Use::buffer(&radiance.interior_radiance, Access::ComputeWrite));
+                let packed_fill = matches!(step, Step::Bricks) && radiance.packed;
                 if let Step::Bricks = step {
                     uses.push(Use::image(&radiance.bricks, Access::ComputeWrite));
+                }
+                if packed_fill {
+                    uses.push(Use::image(opacity_bricks, Access::ComputeRead));
                 }
                 let level = if matches!(step, Step::Mip | Step::Bricks) { push.level } else { push.leaf_level };
                 // The brick fill runs once per face, each face's pipeline specialized for it.
                 let pipelines = match step {
                     Step::Bricks => (0..push.faces)
-                        .map(|face| self.brick_pipeline(BrickFace { faces: push.faces, face }))
+                        .map(|face| self.brick_pipeline(BrickFace { faces: push.faces, face, packed: radiance.packed }))
                         .collect::<Result<Vec<_>>>()?,
                     _ => vec![self.octree[step as usize]],
                 };
                 list.pass(name, &uses, |cmd| {
-                    let descriptors = [
+                    let mut descriptors = vec![
                         Descriptor::Storage(octree.state_buffer()),
                         Descriptor::Storage(accumulators[0]),
                         Descriptor::Storage(accumulators[1]),
@@ -525,6 +573,9 @@ impl RadianceFilter {
                         Descriptor::Texels(&radiance.texels[0]),
                         Descriptor::Texels(&radiance.texels[1]),
                     ];
+                    if packed_fill {
+                        descriptors.push(Descriptor::StorageImage(opacity_bricks));
+                    }
                     for &pipeline in &pipelines {
                         let groups = Groups::Indirect(octree.state_buffer(), level_dispatch_offset(level));
                         let pipeline = (pipeline, self.octree_layout);

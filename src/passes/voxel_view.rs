@@ -27,12 +27,13 @@ impl VoxelViewPass {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         use vk::DescriptorType as D;
         let mut objects = PassObjects::new(gpu);
-        // Binding 4 is the dynamic objects' lattice.
+        // Binding 4 is the dynamic objects' lattice, 5 the opacity bricks of packed radiance.
         let set = objects.push_set_layout(&compute_bindings(&[
             D::UNIFORM_BUFFER,
             D::COMBINED_IMAGE_SAMPLER,
             D::STORAGE_IMAGE,
             D::STORAGE_IMAGE,
+            D::COMBINED_IMAGE_SAMPLER,
             D::COMBINED_IMAGE_SAMPLER,
         ]))?;
         let layout = objects.compute_layout(&[set], size_of::<ConePush>() as u32)?;
@@ -53,11 +54,8 @@ impl VoxelViewPass {
         (linear, display): (&Image, &Image),
         (width, height): (u32, u32),
     ) -> Result<()> {
-        let mut uses =
-            vec![Use::buffer(frame, Access::ComputeRead), Use::image(structure.image, Access::ComputeSampled)];
-        if let Some(octree) = structure.octree {
-            uses.push(Use::buffer(octree.node_buffer(), Access::ComputeRead));
-        }
+        let mut uses = vec![Use::buffer(frame, Access::ComputeRead)];
+        uses.extend(structure.uses());
         uses.push(Use::image(linear, Access::ComputeWrite).discard());
         uses.push(Use::image(display, Access::ComputeWrite).discard());
         list.pass("voxel view", &uses, |cmd| {

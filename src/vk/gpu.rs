@@ -231,6 +231,24 @@ impl Gpu {
         Ok(())
     }
 
+    /// An error naming `what` and `format` unless optimally tiled images of `format` have
+    /// `features` on this device (formats beyond those Vulkan requires everywhere).
+    pub fn check_format_features(
+        &self,
+        format: vk::Format,
+        features: vk::FormatFeatureFlags,
+        what: &str,
+    ) -> Result<()> {
+        // SAFETY: a plain query on the physical device the instance enumerated.
+        let supported = unsafe {
+            self.instance.get_physical_device_format_properties(self.physical_device, format).optimal_tiling_features
+        };
+        if supported.contains(features) {
+            return Ok(());
+        }
+        Err(Error::NoDevice(format!("{what}: the device's {format:?} images lack {:?}", features & !supported)))
+    }
+
     /// Refuses one buffer of `bytes`, named `what`, beyond [`Gpu::max_buffer_bytes`].
     pub fn check_buffer_size(&self, what: &'static str, bytes: u64) -> Result<()> {
         if bytes > self.max_buffer_bytes {

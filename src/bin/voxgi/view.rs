@@ -142,6 +142,10 @@ pub struct GiArgs {
     /// values per voxel.
     #[arg(long)]
     isotropic: bool,
+    /// Octree only: keep the radiance bricks packed (colour alone, R11G11B10F, half their memory),
+    /// the opacity read from the directional opacity bricks (README, "Packed radiance").
+    #[arg(long)]
+    packed_radiance: bool,
     /// With --output voxels: the level shown, 0 (the root's cells) to the leaf level - 1
     /// (default: the finest).
     #[arg(long)]
@@ -179,6 +183,7 @@ impl GiArgs {
             shadow_map_size: self.shadow_size,
             injection_stride: self.injection_stride,
             anisotropic: !self.isotropic,
+            packed_radiance: self.packed_radiance,
             voxel_level: self.voxel_level,
             ..Default::default()
         }
