@@ -85,16 +85,36 @@ fn rough_scenes_skip_the_specular_cone_and_smooth_ones_record_it() {
     assert!(frame.recorded().contains(&"cones: specular"), "{:?}", frame.report.passes);
 }
 
+/// What a test that records its frames itself holds: the Cornell box, its voxel scene at
+/// [`voxels`], the builders (for more scenes), a renderer, frame targets and a profiler.
+struct FrameRig {
+    scene: Scene,
+    builders: VoxelBuilders,
+    voxel_scene: VoxelScene,
+    renderer: GiRenderer,
+    targets: FrameTargets,
+    profiler: voxgi::vk::Profiler,
+}
+
+fn frame_rig(gpu: &std::sync::Arc<voxgi::vk::Gpu>) -> FrameRig {
+    let scene = cornell::cornell_box();
+    let builders = VoxelBuilders::new(gpu).expect("builders");
+    let voxel_scene = VoxelScene::build(gpu, &builders, &scene, &voxels()).expect("voxel scene");
+    FrameRig {
+        scene,
+        builders,
+        voxel_scene,
+        renderer: GiRenderer::new(gpu).expect("renderer"),
+        targets: FrameTargets::new(gpu).expect("frame"),
+        profiler: voxgi::vk::Profiler::new(gpu).expect("profiler"),
+    }
+}
+
 #[test]
 fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes() {
     let ctx = context();
     let gpu = ctx.gpu();
-    let scene = cornell::cornell_box();
-    let builders = VoxelBuilders::new(gpu).expect("builders");
-    let mut voxel_scene = VoxelScene::build(gpu, &builders, &scene, &voxels()).expect("voxel scene");
-    let renderer = GiRenderer::new(gpu).expect("renderer");
-    let mut targets = FrameTargets::new(gpu).expect("frame");
-    let mut profiler = voxgi::vk::Profiler::new(gpu).expect("profiler");
+    let FrameRig { scene, mut voxel_scene, renderer, mut targets, mut profiler, .. } = frame_rig(gpu);
     let mut frame_with_stride = |camera: &Camera, lights: &[Light], injection_stride: u32| {
         let settings = RenderSettings {
             lights: LightSource::Custom(lights.to_vec()),
@@ -146,12 +166,7 @@ fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes
 fn packed_radiance_halves_the_radiance_bricks_and_refilters() {
     let ctx = context();
     let gpu = ctx.gpu();
-    let scene = cornell::cornell_box();
-    let builders = VoxelBuilders::new(gpu).expect("builders");
-    let mut voxel_scene = VoxelScene::build(gpu, &builders, &scene, &voxels()).expect("voxel scene");
-    let renderer = GiRenderer::new(gpu).expect("renderer");
-    let mut targets = FrameTargets::new(gpu).expect("frame");
-    let mut profiler = voxgi::vk::Profiler::new(gpu).expect("profiler");
+    let FrameRig { scene, builders, mut voxel_scene, renderer, mut targets, mut profiler } = frame_rig(gpu);
     let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
     let mut frame = |voxel_scene: &mut VoxelScene, packed_radiance: bool| {
         let settings = RenderSettings { packed_radiance, ..settings(Output::Final) };
