@@ -303,8 +303,8 @@ impl<'a> TracedStructure<'a> {
     }
 
     /// `descriptors`, then the structure, the outputs, the dynamic lattice and the opacity bricks
-    /// of packed radiance (each absent one `stand_in`): the binding order of every cone-tracing shader (the octree's child words go by address,
-    /// in [`ConePush`]).
+    /// of packed radiance (each absent one `stand_in`): the binding order of every cone-tracing
+    /// shader (the octree's child words go by address, in [`ConePush`]).
     pub(crate) fn descriptors(
         &self,
         mut descriptors: Vec<Descriptor<'a>>,

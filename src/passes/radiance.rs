@@ -187,9 +187,9 @@ impl OctreeRadiance {
     /// `packed`: that needs six faces, since only the anisotropic faces' opacity is the opacity
     /// bricks'.
     pub fn new(gpu: &Arc<Gpu>, octree: &Octree, pool: &BrickPool, faces: u32, packed: bool) -> Result<Self> {
-        if packed && faces != OPACITY_FACES {
+        if packed && faces != ANISOTROPIC_FACES {
             return Err(Error::InvalidArgument(format!(
-                "packed radiance needs anisotropic radiance ({OPACITY_FACES} faces, not {faces}): the opacity it \
+                "packed radiance needs anisotropic radiance ({ANISOTROPIC_FACES} faces, not {faces}): the opacity it \
                  leaves out is read from the directional opacity bricks"
             )));
         }
