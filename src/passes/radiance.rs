@@ -562,7 +562,10 @@ impl RadianceFilter {
                     _ => vec![self.octree[step as usize]],
                 };
                 list.pass(name, &uses, |cmd| {
-                    let mut descriptors = vec![
+                    // Every binding of the set is pushed, the opacity bricks too where only the
+                    // packed fill reads them (and declares that read above): a binding left
+                    // unwritten leaves the driver's copy of the set partly uninitialized.
+                    let descriptors = [
                         Descriptor::Storage(octree.state_buffer()),
                         Descriptor::Storage(accumulators[0]),
                         Descriptor::Storage(accumulators[1]),
@@ -572,10 +575,8 @@ impl RadianceFilter {
                         Descriptor::Texels(octree.child_word_texels()),
                         Descriptor::Texels(&radiance.texels[0]),
                         Descriptor::Texels(&radiance.texels[1]),
+                        Descriptor::StorageImage(opacity_bricks),
                     ];
-                    if packed_fill {
-                        descriptors.push(Descriptor::StorageImage(opacity_bricks));
-                    }
                     for &pipeline in &pipelines {
                         let groups = Groups::Indirect(octree.state_buffer(), level_dispatch_offset(level));
                         let pipeline = (pipeline, self.octree_layout);
