@@ -12,11 +12,15 @@ layout(push_constant) uniform ConePush {
                            // faces, in red; octree: x, y, z in red, green, blue)
     uint dynamic_faces;    // directions of the dynamic objects' lattice; 0: the scene has none
     uint dynamic_opacity_only;  // 1: that lattice holds opacity alone, in red
-    uint dynamic_shift;    // the dynamic grid is 2^this times coarser than the static one
+    uint dynamic_shift;    // the dynamic grid's voxels are 2^this times the static grid's
     uint packed_radiance;  // 1: the traced radiance bricks hold colour alone (R11G11B10F), the
                            // opacity is read from the octree's opacity bricks
-    uint pad2;
+    uint dynamic_levels_above;  // the static grid's root is this many levels above the dynamic
+                                // grid's, which covers a region of it
     UintArray nodes;       // the octree's child words (octree variants only; see octree_nodes.glsl)
+    uint pad3[2];
+    uvec4 dynamic_offset;  // xyz: the dynamic grid's minimum corner, in its voxels from the static
+                           // grid's origin
 } push;
 
 #ifdef VOXGI_CONE_SPECIALIZED

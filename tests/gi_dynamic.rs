@@ -11,7 +11,7 @@ use glam::{Mat4, Quat, Vec3, Vec4};
 use voxgi::gi::{
     FrameTargets, GiRenderer, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings, view_projection,
 };
-use voxgi::scene::{Camera, Instance, Material, Scene, SceneNode, cornell, shapes};
+use voxgi::scene::{Aabb, Camera, Instance, Material, Scene, SceneNode, cornell, shapes};
 use voxgi::vk::{PassRecord, Profiler, record_and_wait};
 
 const RADIUS: f32 = 0.3;
@@ -50,6 +50,22 @@ fn box_with_ball(centre: Vec3) -> Scene {
     scene
 }
 
+/// How the ball is made dynamic: its grid's resolution over the whole volume and the bounds it
+/// moves in.
+struct Moving {
+    coarse: Option<u32>,
+    bounds: Aabb,
+}
+
+/// The bounds of the ball at each of `centres`.
+fn ball_bounds(centres: &[Vec3]) -> Aabb {
+    let mut bounds = Aabb::EMPTY;
+    for &centre in centres {
+        bounds.include(&Aabb { min: centre - RADIUS, max: centre + RADIUS });
+    }
+    bounds
+}
+
 struct Rig {
     renderer: GiRenderer,
     voxel_scene: VoxelScene,
@@ -72,16 +88,19 @@ fn settings(output: Output) -> RenderSettings {
 
 impl Rig {
     fn new(ctx: &voxgi::vk::Context, scene: &Scene, dynamic: bool) -> Self {
-        Self::with_dynamic_resolution(ctx, scene, dynamic, None)
+        Self::with_dynamic(ctx, scene, dynamic.then_some(Moving { coarse: None, bounds: scene.bounds() }))
     }
 
-    fn with_dynamic_resolution(ctx: &voxgi::vk::Context, scene: &Scene, dynamic: bool, coarse: Option<u32>) -> Self {
+    /// With `moving`, the ball is dynamic, its grid covering the region around `moving.bounds`.
+    fn with_dynamic(ctx: &voxgi::vk::Context, scene: &Scene, moving: Option<Moving>) -> Self {
         let gpu = ctx.gpu();
         let builders = VoxelBuilders::new(gpu).expect("builders");
+        let coarse = moving.as_ref().and_then(|m| m.coarse);
         let voxels = VoxelSettings { resolution: 64, dynamic_resolution: coarse, ..Default::default() };
-        let voxel_scene = if dynamic {
-            let (fixed, moving) = scene.split_dynamic(&["ball".into()], None).expect("split");
-            VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &scene.bounds(), &voxels).expect("build")
+        let voxel_scene = if let Some(Moving { bounds, .. }) = moving {
+            let (fixed, ball) = scene.split_dynamic(&["ball".into()], None).expect("split");
+            VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &ball, &scene.bounds(), &bounds, &voxels)
+                .expect("build")
         } else {
             VoxelScene::build(gpu, &builders, scene, &voxels).expect("build")
         };
@@ -146,7 +165,9 @@ fn a_ball_in_a_grid_half_as_fine_still_occludes_and_colours() {
 
 fn moving_ball_at_dynamic_resolution(coarse: Option<u32>) {
     let ctx = context();
-    let mut rig = Rig::with_dynamic_resolution(&ctx, &box_with_ball(FRONT_LEFT), true, coarse);
+    let scene = box_with_ball(FRONT_LEFT);
+    let mut rig =
+        Rig::with_dynamic(&ctx, &scene, Some(Moving { coarse, bounds: ball_bounds(&[FRONT_LEFT, BACK_RIGHT]) }));
     println!(
         "dynamic voxels {:.1} MiB",
         rig.voxel_scene.dynamic.as_ref().expect("ball").bytes() as f64 / f64::from(1 << 20)
@@ -192,27 +213,73 @@ fn moving_ball_at_dynamic_resolution(coarse: Option<u32>) {
     assert_no_validation_errors(&ctx);
 }
 
+/// Mean absolute difference of `a` from `b` over their first `channels` channels, relative to
+/// `b`'s mean (pixels that see the background, NaN, left out).
+fn relative_difference(a: &[[f32; 4]], b: &[[f32; 4]], channels: usize) -> f32 {
+    let pairs: Vec<([f32; 4], [f32; 4])> =
+        a.iter().zip(b).filter(|(a, b)| a[0].is_finite() && b[0].is_finite()).map(|(a, b)| (*a, *b)).collect();
+    assert!(pairs.len() > (SIZE * SIZE / 2) as usize);
+    let error: f32 = pairs.iter().map(|(a, b)| (0..channels).map(|c| (a[c] - b[c]).abs()).sum::<f32>()).sum::<f32>();
+    let level: f32 = pairs.iter().map(|(_, b)| (0..channels).map(|c| b[c].abs()).sum::<f32>()).sum::<f32>();
+    error / level.max(1e-9)
+}
+
 #[test]
 fn a_dynamic_ball_gives_about_the_frame_of_the_same_ball_built_in() {
     let ctx = context();
     let scene = box_with_ball(BACK_RIGHT);
-    let (mut dynamic, mut built_in) = (Rig::new(&ctx, &scene, true), Rig::new(&ctx, &scene, false));
+    let mut built_in = Rig::new(&ctx, &scene, false);
+    // Its grid over the whole volume, and over the region around it alone.
+    let tight = Moving { coarse: None, bounds: ball_bounds(&[BACK_RIGHT]) };
+    let mut dynamic = [Rig::new(&ctx, &scene, true), Rig::with_dynamic(&ctx, &scene, Some(tight))];
     for (output, bound) in [(Output::Ao, 0.02), (Output::Indirect, 0.08)] {
-        let (a, _) = dynamic.render(&ctx, output);
         let (b, _) = built_in.render(&ctx, output);
-        let pairs: Vec<([f32; 4], [f32; 4])> =
-            a.iter().zip(&b).filter(|(a, b)| a[0].is_finite() && b[0].is_finite()).map(|(a, b)| (*a, *b)).collect();
-        assert!(pairs.len() > (SIZE * SIZE / 2) as usize);
-        let channels = if output == Output::Ao { 1 } else { 3 };
-        let error: f32 =
-            pairs.iter().map(|(a, b)| (0..channels).map(|c| (a[c] - b[c]).abs()).sum::<f32>()).sum::<f32>();
-        let level: f32 = pairs.iter().map(|(_, b)| (0..channels).map(|c| b[c].abs()).sum::<f32>()).sum::<f32>();
-        let relative = error / level.max(1e-9);
+        for (rig, grid) in dynamic.iter_mut().zip(["the whole volume", "the ball's region"]) {
+            let (a, _) = rig.render(&ctx, output);
+            let relative = relative_difference(&a, &b, if output == Output::Ao { 1 } else { 3 });
+            println!(
+                "{output:?}, the ball dynamic over {grid} against built into the octree: mean error {:.1} % of the mean",
+                relative * 100.0
+            );
+            assert!(relative < bound, "{output:?}, {grid}: {relative}");
+        }
+    }
+    assert_no_validation_errors(&ctx);
+}
+
+#[test]
+fn a_ball_moving_in_a_corner_gets_a_grid_of_that_corner_alone() {
+    let ctx = context();
+    let scene = box_with_ball(FRONT_LEFT);
+    let nearby = FRONT_LEFT + Vec3::new(0.15, 0.0, -0.1);
+    let mut whole = Rig::new(&ctx, &scene, true);
+    let mut corner =
+        Rig::with_dynamic(&ctx, &scene, Some(Moving { coarse: None, bounds: ball_bounds(&[FRONT_LEFT, nearby]) }));
+    let [whole_voxels, corner_voxels] = [&whole, &corner].map(|rig| rig.voxel_scene.dynamic.as_ref().expect("ball"));
+    // The box spans 2 units in 64 - 3 voxels (Grid::fit's padding); the ball's two places at most
+    // 0.75 units, 23 voxels, 25 on whole voxels, and 2 more each side: 29 → a 32^3 region, an
+    // eighth of the volume.
+    assert_eq!(whole_voxels.voxels.grid.resolution, 64);
+    assert_eq!(corner_voxels.voxels.grid.resolution, 32);
+    let (whole_bytes, corner_bytes) = (whole_voxels.bytes(), corner_voxels.bytes());
+    println!("dynamic voxels over the whole volume {whole_bytes} B, over the ball's corner {corner_bytes} B");
+    assert!(8 * corner_bytes <= whole_bytes + whole_bytes / 8, "{corner_bytes} B against {whole_bytes} B");
+
+    for centre in [FRONT_LEFT, nearby] {
+        whole.move_ball(centre);
+        corner.move_ball(centre);
+        let (a, _) = corner.render(&ctx, Output::Ao);
+        let (b, _) = whole.render(&ctx, Output::Ao);
+        let relative = relative_difference(&a, &b, 1);
         println!(
-            "{output:?}, the ball dynamic against built into the octree: mean error {:.1} % of the mean",
+            "AO with the ball at {centre}: the corner's grid against the whole volume's {:.2} %",
             relative * 100.0
         );
-        assert!(relative < bound, "{output:?}: {relative}");
+        assert!(relative < 0.01, "{centre}: {relative}");
     }
+    // Beyond the bounds it was built for: refused, naming the limit.
+    let far = corner.voxel_scene.dynamic.as_mut().expect("ball").place(&[ball_at(BACK_RIGHT)]);
+    let message = far.expect_err("placed outside its grid").to_string();
+    assert!(message.contains("reach outside their grid"), "{message}");
     assert_no_validation_errors(&ctx);
 }

@@ -303,8 +303,10 @@ fn rust_structs_match_their_glsl_twins() {
                 dynamic_opacity_only,
                 dynamic_shift,
                 packed_radiance,
-                pad2,
-                nodes
+                dynamic_levels_above,
+                nodes,
+                pad3,
+                dynamic_offset
             ),
         ),
     ];

@@ -1,20 +1,21 @@
 //! Dynamic objects: instances that move (named by the caller, or driven by a glTF animation).
-//! They are voxelized again after every move into a dense grid of their own, over the same grid
-//! as the static structure, with their own opacity lattice and radiance; the cones sample both
-//! structures and composite them, and the static structure is never rebuilt.
+//! They are voxelized again after every move into a dense grid of their own, a region of the
+//! static structure's grid that holds everywhere they go (see [`Grid::region`]), with their own
+//! opacity lattice and radiance; the cones sample both structures and composite them, and the
+//! static structure is never rebuilt.
 
 use std::sync::Arc;
 
-use glam::Mat4;
+use glam::{DVec3, Mat4, Vec3};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::gpu_constants::OPACITY_AXES;
-use crate::grid::Grid;
+use crate::grid::{Grid, Region};
 use crate::passes::cone_trace::DynamicTraced;
 use crate::passes::dense_mips::{DenseMipBuilder, DenseMips};
 use crate::passes::radiance::{DenseRadiance, RadianceTarget};
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, Voxelizer};
-use crate::scene::{GpuScene, Scene};
+use crate::scene::{Aabb, GpuScene, Scene};
 use crate::vk::{Gpu, PassList};
 
 /// The dynamic objects of a [`crate::gi::VoxelScene`] on the GPU, with the pipelines that
@@ -24,7 +25,7 @@ pub struct DynamicVoxels {
     pyramid: DenseMipBuilder,
     /// Their geometry and materials, placed where they were last moved to.
     pub scene: GpuScene,
-    /// Their dense voxels, over the static structure's grid.
+    /// Their dense voxels, over a region of the static structure's grid.
     pub voxels: VoxelGrid,
     /// The opacity lattice (and attribute pyramid) of those voxels.
     pub mips: DenseMips,
@@ -32,26 +33,66 @@ pub struct DynamicVoxels {
     pub(crate) radiance: Option<DenseRadiance>,
     /// Moved since their voxels were last rebuilt.
     pub(crate) moved: bool,
-    /// Their grid is 2^shift times coarser than the static one, over the same volume.
-    pub(crate) shift: u32,
+    /// Where their grid lies in the static one.
+    pub(crate) region: Region,
+    /// Each instance's vertex positions in its own space, to check that a placement stays
+    /// inside their grid.
+    instance_points: Vec<Vec<Vec3>>,
 }
 
 impl DynamicVoxels {
-    /// Uploads `scene` and allocates its voxels over `grid`, 2^`shift` times coarser than the
-    /// static grid over the same volume.
-    pub(crate) fn new(gpu: &Arc<Gpu>, scene: &Scene, grid: Grid, shift: u32, mode: VoxelMode) -> Result<Self> {
+    /// Uploads `scene` and allocates its voxels over `grid`, which lies at `region` of the
+    /// static grid.
+    pub(crate) fn new(gpu: &Arc<Gpu>, scene: &Scene, grid: Grid, region: Region, mode: VoxelMode) -> Result<Self> {
         let gpu_scene = GpuScene::upload(gpu, scene)?;
         let voxelizer = Voxelizer::new(gpu)?;
         let pyramid = DenseMipBuilder::new(gpu)?;
         let attributes = Attributes { albedo: true, normal: false, emission: gpu_scene.max_emission > 0.0 };
         let voxels = VoxelGrid::with_output(gpu, &voxelizer, &gpu_scene, grid, mode, attributes, VoxelOutput::Dense)?;
         let mips = DenseMips::new(gpu, &pyramid, &voxels)?;
-        Ok(Self { voxelizer, pyramid, scene: gpu_scene, voxels, mips, radiance: None, moved: true, shift })
+        let instance_points = scene
+            .instances
+            .iter()
+            .map(|instance| {
+                let primitives = scene.meshes.get(instance.mesh).map_or(&[][..], |mesh| &mesh.primitives[..]);
+                primitives.iter().flat_map(|p| p.vertices.iter().map(|v| Vec3::from(v.position))).collect()
+            })
+            .collect();
+        Ok(Self {
+            voxelizer,
+            pyramid,
+            scene: gpu_scene,
+            voxels,
+            mips,
+            radiance: None,
+            moved: true,
+            region,
+            instance_points,
+        })
     }
 
     /// Places the objects' instances at `transforms` (one per instance of the dynamic scene);
-    /// the next frame re-voxelizes them and re-injects light.
+    /// the next frame re-voxelizes them and re-injects light. A placement that reaches outside
+    /// their grid (the bounds they were built for) is refused, naming both boxes.
     pub fn place(&mut self, transforms: &[Mat4]) -> Result<()> {
+        let mut placed = Aabb::EMPTY;
+        for (points, transform) in self.instance_points.iter().zip(transforms) {
+            for &point in points {
+                placed.grow(transform.transform_point3(point));
+            }
+        }
+        let grid = self.voxels.grid;
+        let (low, high) = (grid.origin, grid.origin + DVec3::splat(grid.voxel_size * f64::from(grid.resolution)));
+        let inside =
+            placed.is_empty() || (placed.min.as_dvec3().cmpge(low).all() && placed.max.as_dvec3().cmple(high).all());
+        // A transform that is not finite is named by place_instances instead.
+        if !inside && transforms.iter().all(Mat4::is_finite) {
+            return Err(Error::InvalidArgument(format!(
+                "the dynamic objects placed at {:?}..{:?} reach outside their grid {low:?}..{high:?}: build the scene \
+                 with moving bounds that hold everywhere they go",
+                placed.min, placed.max
+            )));
+        }
         self.scene.place_instances(transforms)?;
         self.moved = true;
         Ok(())
@@ -81,16 +122,22 @@ impl DynamicVoxels {
                 sampler: radiance.sampler(),
                 faces: radiance.faces,
                 opacity_only: false,
-                shift: self.shift,
+                region: self.region,
             },
             _ => DynamicTraced {
                 image: &self.mips.opacity_lattice.image,
                 sampler: self.mips.lattice_sampler(),
                 faces: OPACITY_AXES,
                 opacity_only: true,
-                shift: self.shift,
+                region: self.region,
             },
         }
+    }
+
+    /// Voxels per axis of their grid's voxel size over the static structure's whole volume, of
+    /// which their grid covers a region.
+    pub fn volume_resolution(&self) -> u32 {
+        self.voxels.grid.resolution << self.region.levels_above
     }
 
     /// GPU memory they hold.

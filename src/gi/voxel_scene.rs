@@ -67,9 +67,10 @@ pub struct VoxelSettings {
     pub averaging: Averaging,
     /// Starting capacities of the octree build (grown on the GPU's count when too small).
     pub capacities: OctreeCapacities,
-    /// Voxels per axis of the dynamic objects' own grid over the same volume (a power of two
-    /// no finer than `resolution`); `None`: `resolution`. Each halving takes an eighth of the
-    /// memory and of the per-move cost, and the cones see the objects that much coarser.
+    /// Voxels per axis of a dynamic objects' grid over the whole volume (a power of two no finer
+    /// than `resolution`), of which their own grid covers the region they move in; `None`:
+    /// `resolution`. Each halving takes an eighth of the memory and of the per-move cost, and
+    /// the cones see the objects that much coarser.
     pub dynamic_resolution: Option<u32>,
     /// How triangles reach the voxels: the geometry-shader path or the triangle-parallel
     /// compute path (the same voxels either way).
@@ -208,14 +209,18 @@ impl VoxelScene {
 
     /// Builds the static structure of `fixed` and readies `moving` (the dynamic objects, see
     /// [`Scene::split_dynamic`]) to be voxelized apart every time they move
-    /// ([`DynamicVoxels::place`]), both over one grid fitted around `bounds` (which should hold
-    /// everywhere the objects go). Frames then trace both; the static structure is never rebuilt.
+    /// ([`DynamicVoxels::place`]). The grid is fitted around `bounds`; the objects' own grid
+    /// covers only the region of it around `moving_bounds`, which must hold everywhere they go
+    /// (their swept bounds, [`Scene::swept_bounds`], for an animation; `bounds` where the
+    /// caller moves them anywhere): a placement outside it is refused. Frames then trace both;
+    /// the static structure is never rebuilt.
     pub fn build_with_dynamic(
         gpu: &Arc<Gpu>,
         builders: &VoxelBuilders,
         fixed: &Scene,
         moving: &Scene,
         bounds: &Aabb,
+        moving_bounds: &Aabb,
         settings: &VoxelSettings,
     ) -> Result<Self> {
         let grid = Grid::fit(bounds, settings.resolution)?;
@@ -227,10 +232,10 @@ impl VoxelScene {
             )));
         }
         let shift = (grid.resolution / dynamic_resolution).trailing_zeros();
-        let dynamic_grid = Grid::new(grid.origin, grid.voxel_size * f64::from(1u32 << shift), dynamic_resolution)?;
+        let region = if moving.instances.is_empty() { None } else { Some(grid.region(moving_bounds, shift)?) };
         let mut voxel_scene = Self::build_in(gpu, builders, fixed, grid, settings)?;
-        if !moving.instances.is_empty() {
-            voxel_scene.dynamic = Some(DynamicVoxels::new(gpu, moving, dynamic_grid, shift, settings.mode)?);
+        if let Some((dynamic_grid, region)) = region {
+            voxel_scene.dynamic = Some(DynamicVoxels::new(gpu, moving, dynamic_grid, region, settings.mode)?);
         }
         Ok(voxel_scene)
     }

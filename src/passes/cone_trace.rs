@@ -18,6 +18,7 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::gpu_constants::{MAX_CONE_HALF_ANGLE, MAX_CONES, PIXEL_GROUP_EDGE};
+use crate::grid::Region;
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::octree::Octree;
 use crate::shaders;
@@ -180,15 +181,21 @@ pub struct ConePush {
     pub dynamic_faces: u32,
     /// 1 when the dynamic lattice holds opacity alone (in red).
     pub dynamic_opacity_only: u32,
-    /// The dynamic grid is 2^this times coarser than the static one.
+    /// The dynamic grid's voxels are 2^this times the static grid's.
     pub dynamic_shift: u32,
     /// 1 when the traced radiance bricks are packed (colour alone, R11G11B10F) and the opacity
     /// is read from the octree's opacity bricks ([`TracedStructure::packed_opacity`]).
     pub packed_radiance: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad2: u32,
+    /// The static grid's root is this many levels coarser than the dynamic grid's (which
+    /// covers a region of it, see [`crate::grid::Region`]).
+    pub dynamic_levels_above: u32,
     /// Device address of the octree's child words (0 for the dense lattice).
     pub nodes: u64,
+    /// Padding to the alignment of `dynamic_offset`.
+    pub pad3: [u32; 2],
+    /// x, y, z: the dynamic grid's minimum corner in its own voxels from the static grid's
+    /// origin; w: unused.
+    pub dynamic_offset: [u32; 4],
 }
 
 impl ConePush {
@@ -200,7 +207,12 @@ impl ConePush {
             opacity_only: u32::from(structure.opacity_only),
             dynamic_faces: structure.dynamic.map_or(0, |d| d.faces),
             dynamic_opacity_only: u32::from(structure.dynamic.is_some_and(|d| d.opacity_only)),
-            dynamic_shift: structure.dynamic.map_or(0, |d| d.shift),
+            dynamic_shift: structure.dynamic.map_or(0, |d| d.region.shift),
+            dynamic_levels_above: structure.dynamic.map_or(0, |d| d.region.levels_above),
+            dynamic_offset: structure.dynamic.map_or([0; 4], |d| {
+                let [x, y, z] = d.region.offset;
+                [x, y, z, 0]
+            }),
             packed_radiance: u32::from(structure.packed_opacity.is_some()),
             nodes: structure.octree.map_or(0, Octree::node_address),
             ..Default::default()
@@ -233,8 +245,8 @@ pub struct DynamicTraced<'a> {
     pub faces: u32,
     /// The lattice holds opacity alone.
     pub opacity_only: bool,
-    /// Its grid is 2^shift times coarser than the static structure's.
-    pub shift: u32,
+    /// Where its grid lies in the static structure's.
+    pub region: Region,
 }
 
 /// A zero 1^3 volume bound where a scene has no dynamic objects, and where the radiance bricks

@@ -232,8 +232,10 @@ impl Demo {
             (VoxelScene::build(&gpu, &builders, scene, &voxel_settings)?, None)
         } else {
             let (fixed, moving) = scene.split_dynamic(&args.dynamic, animation.as_ref())?;
+            // Objects named dynamic without an animation stay where they are.
+            let swept = moving.swept_bounds(animation.as_ref(), SWEEP_SAMPLES);
             let mut bounds = fixed.bounds();
-            bounds.include(&moving.swept_bounds(animation.as_ref(), SWEEP_SAMPLES));
+            bounds.include(&swept);
             println!(
                 "dynamic     {} instances{}",
                 moving.instances.len(),
@@ -244,7 +246,7 @@ impl Demo {
                 ))
             );
             let voxel_scene =
-                VoxelScene::build_with_dynamic(&gpu, &builders, &fixed, &moving, &bounds, &voxel_settings)?;
+                VoxelScene::build_with_dynamic(&gpu, &builders, &fixed, &moving, &bounds, &swept, &voxel_settings)?;
             (voxel_scene, Some(Motion { scene: moving, animation, started: Instant::now() }))
         };
         println!("device      {}", gpu.device_name());
@@ -271,8 +273,11 @@ impl Demo {
         }
         let mib = |bytes: u64| bytes as f64 / f64::from(1 << 20);
         let dynamic_bytes = voxel_scene.dynamic.as_ref().map_or(0, voxgi::gi::DynamicVoxels::bytes);
+        let dynamic_grid = voxel_scene.dynamic.as_ref().map_or(String::new(), |d| {
+            format!(" over a {}^3 region of {}^3", d.voxels.grid.resolution, d.volume_resolution())
+        });
         println!(
-            "memory      structure {:.1} MiB, of which the dynamic objects' voxels {:.1} MiB (their radiance comes with the first lit frame)",
+            "memory      structure {:.1} MiB, of which the dynamic objects' voxels {:.3} MiB{dynamic_grid} (their radiance comes with the first lit frame)",
             mib(voxel_scene.bytes()),
             mib(dynamic_bytes)
         );
