@@ -281,5 +281,14 @@ fn a_ball_moving_in_a_corner_gets_a_grid_of_that_corner_alone() {
     let far = corner.voxel_scene.dynamic.as_mut().expect("ball").place(&[ball_at(BACK_RIGHT)]);
     let message = far.expect_err("placed outside its grid").to_string();
     assert!(message.contains("reach outside their grid"), "{message}");
+    // Bounds that do not hold the ball where it rests are refused at the build.
+    let (fixed, ball) = scene.split_dynamic(&["ball".into()], None).expect("split");
+    let builders = VoxelBuilders::new(ctx.gpu()).expect("builders");
+    let settings = VoxelSettings { resolution: 64, ..Default::default() };
+    let elsewhere = ball_bounds(&[BACK_RIGHT]);
+    let built =
+        VoxelScene::build_with_dynamic(ctx.gpu(), &builders, &fixed, &ball, &scene.bounds(), &elsewhere, &settings);
+    let message = built.err().expect("built with bounds away from the ball").to_string();
+    assert!(message.contains("reach outside their grid"), "{message}");
     assert_no_validation_errors(&ctx);
 }

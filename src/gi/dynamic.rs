@@ -42,7 +42,7 @@ pub struct DynamicVoxels {
 
 impl DynamicVoxels {
     /// Uploads `scene` and allocates its voxels over `grid`, which lies at `region` of the
-    /// static grid.
+    /// static grid (see [`check_inside`] for where the scene rests).
     pub(crate) fn new(gpu: &Arc<Gpu>, scene: &Scene, grid: Grid, region: Region, mode: VoxelMode) -> Result<Self> {
         let gpu_scene = GpuScene::upload(gpu, scene)?;
         let voxelizer = Voxelizer::new(gpu)?;
@@ -81,17 +81,9 @@ impl DynamicVoxels {
                 placed.grow(transform.transform_point3(point));
             }
         }
-        let grid = self.voxels.grid;
-        let (low, high) = (grid.origin, grid.origin + DVec3::splat(grid.voxel_size * f64::from(grid.resolution)));
-        let inside =
-            placed.is_empty() || (placed.min.as_dvec3().cmpge(low).all() && placed.max.as_dvec3().cmple(high).all());
         // A transform that is not finite is named by place_instances instead.
-        if !inside && transforms.iter().all(Mat4::is_finite) {
-            return Err(Error::InvalidArgument(format!(
-                "the dynamic objects placed at {:?}..{:?} reach outside their grid {low:?}..{high:?}: build the scene \
-                 with moving bounds that hold everywhere they go",
-                placed.min, placed.max
-            )));
+        if transforms.iter().all(Mat4::is_finite) {
+            check_inside(&placed, &self.voxels.grid)?;
         }
         self.scene.place_instances(transforms)?;
         self.moved = true;
@@ -144,4 +136,19 @@ impl DynamicVoxels {
     pub fn bytes(&self) -> u64 {
         self.voxels.bytes() + self.mips.bytes() + self.radiance.as_ref().map_or(0, DenseRadiance::bytes)
     }
+}
+
+/// Refuses objects `placed` (their bounds) that reach outside `grid`, naming both boxes.
+pub(crate) fn check_inside(placed: &Aabb, grid: &Grid) -> Result<()> {
+    let (low, high) = (grid.origin, grid.origin + DVec3::splat(grid.voxel_size * f64::from(grid.resolution)));
+    let inside =
+        placed.is_empty() || (placed.min.as_dvec3().cmpge(low).all() && placed.max.as_dvec3().cmple(high).all());
+    if inside {
+        return Ok(());
+    }
+    Err(Error::InvalidArgument(format!(
+        "the dynamic objects placed at {:?}..{:?} reach outside their grid {low:?}..{high:?}: build the scene with \
+         moving bounds that hold everywhere they go",
+        placed.min, placed.max
+    )))
 }

@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use crate::error::{Error, Result};
-use crate::gi::dynamic::DynamicVoxels;
+use crate::gi::dynamic::{DynamicVoxels, check_inside};
 use crate::gi::lighting::Lighting;
 use crate::gpu_constants::{OPACITY_AXES, OPACITY_FACES};
 use crate::grid::Grid;
@@ -233,6 +233,9 @@ impl VoxelScene {
         }
         let shift = (grid.resolution / dynamic_resolution).trailing_zeros();
         let region = if moving.instances.is_empty() { None } else { Some(grid.region(moving_bounds, shift)?) };
+        if let Some((dynamic_grid, _)) = &region {
+            check_inside(&moving.bounds(), dynamic_grid)?;
+        }
         let mut voxel_scene = Self::build_in(gpu, builders, fixed, grid, settings)?;
         if let Some((dynamic_grid, region)) = region {
             voxel_scene.dynamic = Some(DynamicVoxels::new(gpu, moving, dynamic_grid, region, settings.mode)?);
