@@ -104,40 +104,60 @@ impl Grid {
         u64::from(self.resolution).pow(3)
     }
 
-    /// The smallest power-of-two cube of voxels 2^`shift` times this grid's (which must divide
-    /// its resolution) that holds `bounds` with [`REGION_PADDING_VOXELS`] around it, on this
-    /// grid's voxel lattice and inside it. Refuses bounds that are empty, not finite or outside
-    /// the grid.
-    pub fn region(&self, bounds: &Aabb, shift: u32) -> Result<(Grid, Region)> {
-        let parent = self.resolution.checked_shr(shift).filter(|r| r << shift == self.resolution && *r > 0);
-        let Some(parent) = parent else {
-            return Err(Error::InvalidArgument(format!(
-                "a region 2^{shift} times coarser does not divide the grid's {} voxels",
+    /// Voxels per axis of this grid 2^`shift` times coarser (the shift must divide its
+    /// resolution).
+    fn coarser_resolution(&self, shift: u32) -> Result<u32> {
+        let coarser = self.resolution.checked_shr(shift).filter(|r| r << shift == self.resolution && *r > 0);
+        coarser.ok_or_else(|| {
+            Error::InvalidArgument(format!(
+                "voxels 2^{shift} times the grid's do not divide its {} voxels",
                 self.resolution
-            )));
-        };
-        let voxel_size = self.voxel_size * f64::from(1u32 << shift);
-        let (min, max) =
-            ((bounds.min.as_dvec3() - self.origin) / voxel_size, (bounds.max.as_dvec3() - self.origin) / voxel_size);
-        let inside = min.cmple(DVec3::splat(f64::from(parent))).all() && max.cmpge(DVec3::ZERO).all();
-        if !(bounds.min.is_finite() && bounds.max.is_finite()) || bounds.is_empty() || !inside {
+            ))
+        })
+    }
+
+    /// Voxels per axis of the smallest power-of-two cube of voxels 2^`shift` times this grid's
+    /// that holds objects `size` wide (world units, along any axis) wherever
+    /// [`Grid::region_around`] centres it, with [`REGION_PADDING_VOXELS`] free around them
+    /// (one more voxel for the centring's rounding); at most this grid's volume.
+    pub fn region_resolution(&self, size: f64, shift: u32) -> Result<u32> {
+        let coarser = self.coarser_resolution(shift)?;
+        if !(size.is_finite() && size >= 0.0) {
+            return Err(Error::InvalidArgument(format!("dynamic objects {size} units wide: not a size")));
+        }
+        let voxels =
+            (size / (self.voxel_size * f64::from(1u32 << shift))).ceil() + (2 * REGION_PADDING_VOXELS + 1) as f64;
+        let voxels = voxels.min(f64::from(coarser)) as u32;
+        Ok(voxels.next_power_of_two().clamp(MIN_RESOLUTION.min(coarser), coarser))
+    }
+
+    /// The cube of `resolution` voxels 2^`shift` times this grid's, on this grid's voxel lattice
+    /// and inside it, centred on `bounds` (slid back inside where it would reach past the
+    /// grid's side). Refuses bounds that are empty, not finite, or not inside that cube.
+    pub fn region_around(&self, bounds: &Aabb, resolution: u32, shift: u32) -> Result<(Grid, Region)> {
+        let coarser = self.coarser_resolution(shift)?;
+        if !(resolution.is_power_of_two() && resolution <= coarser) {
             return Err(Error::InvalidArgument(format!(
-                "the region {:?}..{:?} is empty, not finite or outside the grid {:?}..{:?}",
-                bounds.min,
-                bounds.max,
-                self.origin,
-                self.origin + DVec3::splat(self.voxel_size * f64::from(self.resolution))
+                "a region of {resolution} voxels: not a power of two up to the grid's {coarser}"
             )));
         }
-        let first = |v: f64| (v.floor() as i64 - REGION_PADDING_VOXELS).clamp(0, i64::from(parent));
-        let end = |v: f64| (v.ceil() as i64 + REGION_PADDING_VOXELS).clamp(0, i64::from(parent));
-        let (first, end) = ([first(min.x), first(min.y), first(min.z)], [end(max.x), end(max.y), end(max.z)]);
-        let extent = (0..3).map(|axis| end[axis] - first[axis]).max().unwrap_or(1).max(1) as u32;
-        let resolution = extent.next_power_of_two().clamp(MIN_RESOLUTION.min(parent), parent);
-        // Slid back where the cube would reach past the grid's far side.
-        let offset = first.map(|f| f.min(i64::from(parent - resolution)) as u32);
+        let voxel_size = self.voxel_size * f64::from(1u32 << shift);
+        let finite = bounds.min.is_finite() && bounds.max.is_finite() && !bounds.is_empty();
+        let centre = (bounds.min.as_dvec3() + bounds.max.as_dvec3()) * 0.5;
+        let first = ((centre - self.origin) / voxel_size - f64::from(resolution) / 2.0).floor();
+        let last = i64::from(coarser - resolution);
+        let offset = first.to_array().map(|f| if f.is_finite() { (f as i64).clamp(0, last) as u32 } else { 0 });
         let origin = self.origin + DVec3::from_array(offset.map(f64::from)) * voxel_size;
-        let region = Region { shift, offset, levels_above: (parent / resolution).trailing_zeros() };
+        let high = origin + DVec3::splat(voxel_size * f64::from(resolution));
+        let inside = bounds.min.as_dvec3().cmpge(origin).all() && bounds.max.as_dvec3().cmple(high).all();
+        if !(finite && inside) {
+            return Err(Error::InvalidArgument(format!(
+                "objects placed at {:?}..{:?} do not fit the {resolution}^3 region {origin:?}..{high:?} of the grid \
+                 (they are larger than the size they were built for, or outside the grid)",
+                bounds.min, bounds.max
+            )));
+        }
+        let region = Region { shift, offset, levels_above: (coarser / resolution).trailing_zeros() };
         Ok((Grid::new(origin, voxel_size, resolution)?, region))
     }
 }
@@ -153,40 +173,43 @@ mod tests {
     }
 
     #[test]
-    fn a_region_is_the_padded_power_of_two_cube_around_its_bounds() {
-        // x spans voxels 32.4..38.4 of 0.25 (shift 1): 30..41 with the padding, 11 → 16.
+    fn a_region_holds_the_objects_size_with_its_padding() {
+        // 1.5 units are 6 voxels of 0.25 (shift 1); 2 free each side and 1 for rounding: 11 → 16.
+        assert_eq!(grid().region_resolution(1.5, 1).expect("size"), 16);
+        assert_eq!(grid().region_resolution(0.0, 0).expect("size"), 8);
+        // Never more than the grid's volume.
+        assert_eq!(grid().region_resolution(100.0, 2).expect("size"), 32);
+        assert!(grid().region_resolution(f64::NAN, 0).is_err());
+        assert!(grid().region_resolution(1.0, 8).is_err());
+    }
+
+    #[test]
+    fn a_region_is_centred_on_its_objects_on_the_grids_lattice() {
         let bounds = Aabb { min: Vec3::new(0.1, -2.0, 3.0), max: Vec3::new(1.6, -1.0, 3.5) };
-        let (region_grid, region) = grid().region(&bounds, 1).expect("region");
-        assert_eq!(region_grid.resolution, 16);
-        assert_eq!(region_grid.voxel_size, 0.25);
-        assert_eq!(region, Region { shift: 1, offset: [30, 22, 42], levels_above: 2 });
-        assert_eq!(region_grid.origin, DVec3::new(-0.5, -2.5, 2.5));
-        let (lo, hi) = (region_grid.origin, region_grid.origin + DVec3::splat(16.0 * 0.25));
-        assert!(lo.cmple(bounds.min.as_dvec3()).all() && hi.cmpge(bounds.max.as_dvec3()).all());
-    }
-
-    #[test]
-    fn a_region_stays_inside_its_grid() {
-        // Reaches past the far corner: slid back to end on the grid's side.
-        let bounds = Aabb { min: Vec3::splat(7.0), max: Vec3::splat(7.9) };
-        let (region_grid, region) = grid().region(&bounds, 0).expect("region");
-        assert_eq!(region_grid.resolution, 16);
+        let (region_grid, region) = grid().region_around(&bounds, 16, 1).expect("region");
+        // Centre (0.85, -1.5, 3.25) is voxel (35.4, 26, 45) of 0.25 from -8; 8 back, floored.
+        assert_eq!(region, Region { shift: 1, offset: [27, 18, 37], levels_above: 2 });
+        assert_eq!((region_grid.resolution, region_grid.voxel_size), (16, 0.25));
+        assert_eq!(region_grid.origin, DVec3::new(-1.25, -3.5, 1.25));
+        // Past the far corner: slid back to end on the grid's side.
+        let corner = Aabb { min: Vec3::splat(7.0), max: Vec3::splat(7.9) };
+        let (_, region) = grid().region_around(&corner, 16, 0).expect("region");
         assert_eq!(region.offset, [112; 3]);
-        // The whole grid's bounds give the whole grid.
+        // The whole volume.
         let all = Aabb { min: Vec3::splat(-8.0), max: Vec3::splat(8.0) };
-        let (whole, region) = grid().region(&all, 2).expect("region");
-        assert_eq!(
-            (whole.resolution, whole.origin, region.levels_above, region.offset),
-            (32, grid().origin, 0, [0; 3])
-        );
+        let (whole, region) = grid().region_around(&all, 32, 2).expect("region");
+        assert_eq!((whole.origin, region.levels_above, region.offset), (grid().origin, 0, [0; 3]));
     }
 
     #[test]
-    fn a_region_outside_the_grid_or_empty_is_refused() {
+    fn objects_too_large_for_their_region_or_outside_the_grid_are_refused() {
+        let big = Aabb { min: Vec3::ZERO, max: Vec3::new(2.1, 0.1, 0.1) };
+        assert!(grid().region_around(&big, 16, 0).is_err());
         let outside = Aabb { min: Vec3::splat(9.0), max: Vec3::splat(10.0) };
-        assert!(grid().region(&outside, 0).is_err());
-        assert!(grid().region(&Aabb::EMPTY, 0).is_err());
-        assert!(grid().region(&Aabb { min: Vec3::ZERO, max: Vec3::ONE }, 3).is_ok());
-        assert!(grid().region(&Aabb { min: Vec3::ZERO, max: Vec3::ONE }, 8).is_err());
+        assert!(grid().region_around(&outside, 16, 0).is_err());
+        assert!(grid().region_around(&Aabb::EMPTY, 16, 0).is_err());
+        let unit = Aabb { min: Vec3::ZERO, max: Vec3::ONE };
+        assert!(grid().region_around(&unit, 12, 0).is_err());
+        assert!(grid().region_around(&unit, 16, 0).is_ok());
     }
 }

@@ -50,20 +50,23 @@ fn box_with_ball(centre: Vec3) -> Scene {
     scene
 }
 
-/// How the ball is made dynamic: its grid's resolution over the whole volume and the bounds it
-/// moves in.
-struct Moving {
-    coarse: Option<u32>,
-    bounds: Aabb,
+/// How wide the ball's own grid is: the whole volume, or the ball's own width (a region that
+/// follows it).
+#[derive(Clone, Copy, Debug)]
+enum Reach {
+    Volume,
+    Ball,
 }
 
-/// The bounds of the ball at each of `centres`.
-fn ball_bounds(centres: &[Vec3]) -> Aabb {
-    let mut bounds = Aabb::EMPTY;
-    for &centre in centres {
-        bounds.include(&Aabb { min: centre - RADIUS, max: centre + RADIUS });
-    }
-    bounds
+/// How the ball is made dynamic: its grid's resolution over the whole volume and its width.
+struct Moving {
+    coarse: Option<u32>,
+    reach: Reach,
+}
+
+/// The bounds of the ball at `centre`.
+fn ball_bounds(centre: Vec3) -> Aabb {
+    Aabb { min: centre - RADIUS, max: centre + RADIUS }
 }
 
 struct Rig {
@@ -88,18 +91,22 @@ fn settings(output: Output) -> RenderSettings {
 
 impl Rig {
     fn new(ctx: &voxgi::vk::Context, scene: &Scene, dynamic: bool) -> Self {
-        Self::with_dynamic(ctx, scene, dynamic.then_some(Moving { coarse: None, bounds: scene.bounds() }))
+        Self::with_dynamic(ctx, scene, dynamic.then_some(Moving { coarse: None, reach: Reach::Volume }))
     }
 
-    /// With `moving`, the ball is dynamic, its grid covering the region around `moving.bounds`.
+    /// With `moving`, the ball is dynamic.
     fn with_dynamic(ctx: &voxgi::vk::Context, scene: &Scene, moving: Option<Moving>) -> Self {
         let gpu = ctx.gpu();
         let builders = VoxelBuilders::new(gpu).expect("builders");
         let coarse = moving.as_ref().and_then(|m| m.coarse);
         let voxels = VoxelSettings { resolution: 64, dynamic_resolution: coarse, ..Default::default() };
-        let voxel_scene = if let Some(Moving { bounds, .. }) = moving {
+        let voxel_scene = if let Some(Moving { reach, .. }) = moving {
             let (fixed, ball) = scene.split_dynamic(&["ball".into()], None).expect("split");
-            VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &ball, &scene.bounds(), &bounds, &voxels)
+            let width = match reach {
+                Reach::Volume => scene.bounds().size().length(),
+                Reach::Ball => ball.placed_width(None, 1),
+            };
+            VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &ball, &scene.bounds(), width, &voxels)
                 .expect("build")
         } else {
             VoxelScene::build(gpu, &builders, scene, &voxels).expect("build")
@@ -166,8 +173,7 @@ fn a_ball_in_a_grid_half_as_fine_still_occludes_and_colours() {
 fn moving_ball_at_dynamic_resolution(coarse: Option<u32>) {
     let ctx = context();
     let scene = box_with_ball(FRONT_LEFT);
-    let mut rig =
-        Rig::with_dynamic(&ctx, &scene, Some(Moving { coarse, bounds: ball_bounds(&[FRONT_LEFT, BACK_RIGHT]) }));
+    let mut rig = Rig::with_dynamic(&ctx, &scene, Some(Moving { coarse, reach: Reach::Ball }));
     println!(
         "dynamic voxels {:.1} MiB",
         rig.voxel_scene.dynamic.as_ref().expect("ball").bytes() as f64 / f64::from(1 << 20)
@@ -229,9 +235,9 @@ fn a_dynamic_ball_gives_about_the_frame_of_the_same_ball_built_in() {
     let ctx = context();
     let scene = box_with_ball(BACK_RIGHT);
     let mut built_in = Rig::new(&ctx, &scene, false);
-    // Its grid over the whole volume, and over the region around it alone.
-    let tight = Moving { coarse: None, bounds: ball_bounds(&[BACK_RIGHT]) };
-    let mut dynamic = [Rig::new(&ctx, &scene, true), Rig::with_dynamic(&ctx, &scene, Some(tight))];
+    // Its grid over the whole volume, and over a region around it alone.
+    let own = Moving { coarse: None, reach: Reach::Ball };
+    let mut dynamic = [Rig::new(&ctx, &scene, true), Rig::with_dynamic(&ctx, &scene, Some(own))];
     for (output, bound) in [(Output::Ao, 0.02), (Output::Indirect, 0.08)] {
         let (b, _) = built_in.render(&ctx, output);
         for (rig, grid) in dynamic.iter_mut().zip(["the whole volume", "the ball's region"]) {
@@ -248,47 +254,51 @@ fn a_dynamic_ball_gives_about_the_frame_of_the_same_ball_built_in() {
 }
 
 #[test]
-fn a_ball_moving_in_a_corner_gets_a_grid_of_that_corner_alone() {
+fn a_ball_gets_a_grid_of_its_own_width_that_follows_it() {
     let ctx = context();
     let scene = box_with_ball(FRONT_LEFT);
-    let nearby = FRONT_LEFT + Vec3::new(0.15, 0.0, -0.1);
     let mut whole = Rig::new(&ctx, &scene, true);
-    let mut corner =
-        Rig::with_dynamic(&ctx, &scene, Some(Moving { coarse: None, bounds: ball_bounds(&[FRONT_LEFT, nearby]) }));
-    let [whole_voxels, corner_voxels] = [&whole, &corner].map(|rig| rig.voxel_scene.dynamic.as_ref().expect("ball"));
-    // The box spans 2 units in 64 - 3 voxels (Grid::fit's padding); the ball's two places at most
-    // 0.75 units, 23 voxels, 25 on whole voxels, and 2 more each side: 29 → a 32^3 region, an
-    // eighth of the volume.
+    let mut own = Rig::with_dynamic(&ctx, &scene, Some(Moving { coarse: None, reach: Reach::Ball }));
+    let [whole_voxels, own_voxels] = [&whole, &own].map(|rig| rig.voxel_scene.dynamic.as_ref().expect("ball"));
+    // The box spans 2 units in 64 - 3 voxels (Grid::fit's padding); the ball 0.6 units, 19 voxels
+    // rounded up, 2 free each side and 1 for the centring: 24 → a 32^3 region, an eighth of the
+    // volume.
     assert_eq!(whole_voxels.voxels.grid.resolution, 64);
-    assert_eq!(corner_voxels.voxels.grid.resolution, 32);
-    let (whole_bytes, corner_bytes) = (whole_voxels.bytes(), corner_voxels.bytes());
-    println!("dynamic voxels over the whole volume {whole_bytes} B, over the ball's corner {corner_bytes} B");
-    assert!(8 * corner_bytes <= whole_bytes + whole_bytes / 8, "{corner_bytes} B against {whole_bytes} B");
+    assert_eq!(own_voxels.voxels.grid.resolution, 32);
+    let (whole_bytes, own_bytes) = (whole_voxels.bytes(), own_voxels.bytes());
+    println!("dynamic voxels over the whole volume {whole_bytes} B, over the ball's own region {own_bytes} B");
+    assert!(8 * own_bytes <= whole_bytes + whole_bytes / 8, "{own_bytes} B against {whole_bytes} B");
 
-    for centre in [FRONT_LEFT, nearby] {
+    let mut origins = Vec::new();
+    for centre in [FRONT_LEFT, BACK_RIGHT] {
         whole.move_ball(centre);
-        corner.move_ball(centre);
-        let (a, _) = corner.render(&ctx, Output::Ao);
+        own.move_ball(centre);
+        let grid = own.voxel_scene.dynamic.as_ref().expect("ball").voxels.grid;
+        let far = grid.origin + glam::DVec3::splat(grid.voxel_size * f64::from(grid.resolution));
+        let ball = ball_bounds(centre);
+        assert!(grid.origin.cmple(ball.min.as_dvec3()).all() && far.cmpge(ball.max.as_dvec3()).all(), "{grid:?}");
+        origins.push(grid.origin);
+        let (a, _) = own.render(&ctx, Output::Ao);
         let (b, _) = whole.render(&ctx, Output::Ao);
         let relative = relative_difference(&a, &b, 1);
         println!(
-            "AO with the ball at {centre}: the corner's grid against the whole volume's {:.2} %",
+            "AO with the ball at {centre}: its own region against the whole volume's grid {:.4} %",
             relative * 100.0
         );
         assert!(relative < 0.01, "{centre}: {relative}");
     }
-    // Beyond the bounds it was built for: refused, naming the limit.
-    let far = corner.voxel_scene.dynamic.as_mut().expect("ball").place(&[ball_at(BACK_RIGHT)]);
-    let message = far.expect_err("placed outside its grid").to_string();
-    assert!(message.contains("reach outside their grid"), "{message}");
-    // Bounds that do not hold the ball where it rests are refused at the build.
+    assert_ne!(origins[0], origins[1], "the region did not follow the ball");
+    // Wider than the grid was built for: refused, naming the limit.
+    let inflated = Mat4::from_scale_rotation_translation(Vec3::splat(3.0 * RADIUS), Quat::IDENTITY, FRONT_LEFT);
+    let refused = own.voxel_scene.dynamic.as_mut().expect("ball").place(&[inflated]);
+    let message = refused.expect_err("placed wider than its grid").to_string();
+    assert!(message.contains("do not fit the 32^3 region"), "{message}");
+    // A width too small for the ball where it rests is refused at the build.
     let (fixed, ball) = scene.split_dynamic(&["ball".into()], None).expect("split");
     let builders = VoxelBuilders::new(ctx.gpu()).expect("builders");
     let settings = VoxelSettings { resolution: 64, ..Default::default() };
-    let elsewhere = ball_bounds(&[BACK_RIGHT]);
-    let built =
-        VoxelScene::build_with_dynamic(ctx.gpu(), &builders, &fixed, &ball, &scene.bounds(), &elsewhere, &settings);
-    let message = built.err().expect("built with bounds away from the ball").to_string();
-    assert!(message.contains("reach outside their grid"), "{message}");
+    let built = VoxelScene::build_with_dynamic(ctx.gpu(), &builders, &fixed, &ball, &scene.bounds(), 0.0, &settings);
+    let message = built.err().expect("built narrower than the ball").to_string();
+    assert!(message.contains("do not fit"), "{message}");
     assert_no_validation_errors(&ctx);
 }

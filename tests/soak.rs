@@ -30,13 +30,13 @@ fn two_thousand_frames_with_the_light_and_a_ball_moving_hold_memory_flat() {
     let scene = cornell::cornell_box_with_ball();
     let animation = scene.animations[0].clone();
     let (fixed, moving) = scene.split_dynamic(&[], Some(&animation)).expect("split");
-    let swept = moving.swept_bounds(Some(&animation), 64);
     let mut bounds = fixed.bounds();
-    bounds.include(&swept);
+    bounds.include(&moving.swept_bounds(Some(&animation), 64));
+    let width = moving.placed_width(Some(&animation), 64);
     let builders = VoxelBuilders::new(gpu).expect("builders");
     let voxels = VoxelSettings { resolution: 16, ..Default::default() };
     let mut voxel_scene =
-        VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, &swept, &voxels).expect("build");
+        VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &voxels).expect("build");
     let renderer = GiRenderer::new(gpu).expect("renderer");
     let mut frame = FrameTargets::new(gpu).expect("targets");
     let mut profiler = Profiler::new(gpu).expect("profiler");

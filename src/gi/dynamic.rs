@@ -1,14 +1,14 @@
 //! Dynamic objects: instances that move (named by the caller, or driven by a glTF animation).
 //! They are voxelized again after every move into a dense grid of their own, a region of the
-//! static structure's grid that holds everywhere they go (see [`Grid::region`]), with their own
-//! opacity lattice and radiance; the cones sample both structures and composite them, and the
-//! static structure is never rebuilt.
+//! static structure's grid that follows them (centred on them at every move, see
+//! [`Grid::region_around`]), with their own opacity lattice and radiance; the cones sample both
+//! structures and composite them, and the static structure is never rebuilt.
 
 use std::sync::Arc;
 
-use glam::{DVec3, Mat4, Vec3};
+use glam::{Mat4, Vec3};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::gpu_constants::OPACITY_AXES;
 use crate::grid::{Grid, Region};
 use crate::passes::cone_trace::DynamicTraced;
@@ -25,7 +25,8 @@ pub struct DynamicVoxels {
     pyramid: DenseMipBuilder,
     /// Their geometry and materials, placed where they were last moved to.
     pub scene: GpuScene,
-    /// Their dense voxels, over a region of the static structure's grid.
+    /// Their dense voxels, over a region of the static structure's grid (placed where they
+    /// were last moved to).
     pub voxels: VoxelGrid,
     /// The opacity lattice (and attribute pyramid) of those voxels.
     pub mips: DenseMips,
@@ -35,15 +36,24 @@ pub struct DynamicVoxels {
     pub(crate) moved: bool,
     /// Where their grid lies in the static one.
     pub(crate) region: Region,
-    /// Each instance's vertex positions in its own space, to check that a placement stays
-    /// inside their grid.
+    /// The static structure's grid, in which their region moves.
+    parent: Grid,
+    /// Each instance's vertex positions in its own space, for the bounds of a placement.
     instance_points: Vec<Vec<Vec3>>,
 }
 
 impl DynamicVoxels {
-    /// Uploads `scene` and allocates its voxels over `grid`, which lies at `region` of the
-    /// static grid (see [`check_inside`] for where the scene rests).
-    pub(crate) fn new(gpu: &Arc<Gpu>, scene: &Scene, grid: Grid, region: Region, mode: VoxelMode) -> Result<Self> {
+    /// Uploads `scene` and allocates its voxels over a region of `parent` (the static grid)
+    /// `resolution` voxels of 2^`shift` times its own wide, centred on the scene where it rests.
+    pub(crate) fn new(
+        gpu: &Arc<Gpu>,
+        scene: &Scene,
+        parent: Grid,
+        resolution: u32,
+        shift: u32,
+        mode: VoxelMode,
+    ) -> Result<Self> {
+        let (grid, region) = parent.region_around(&scene.bounds(), resolution, shift)?;
         let gpu_scene = GpuScene::upload(gpu, scene)?;
         let voxelizer = Voxelizer::new(gpu)?;
         let pyramid = DenseMipBuilder::new(gpu)?;
@@ -67,13 +77,15 @@ impl DynamicVoxels {
             radiance: None,
             moved: true,
             region,
+            parent,
             instance_points,
         })
     }
 
-    /// Places the objects' instances at `transforms` (one per instance of the dynamic scene);
-    /// the next frame re-voxelizes them and re-injects light. A placement that reaches outside
-    /// their grid (the bounds they were built for) is refused, naming both boxes.
+    /// Places the objects' instances at `transforms` (one per instance of the dynamic scene)
+    /// and centres their grid on them; the next frame re-voxelizes them and re-injects light. A
+    /// placement wider than the grid they were built for (or outside the static grid) is
+    /// refused, naming both boxes.
     pub fn place(&mut self, transforms: &[Mat4]) -> Result<()> {
         let mut placed = Aabb::EMPTY;
         for (points, transform) in self.instance_points.iter().zip(transforms) {
@@ -81,11 +93,18 @@ impl DynamicVoxels {
                 placed.grow(transform.transform_point3(point));
             }
         }
-        // A transform that is not finite is named by place_instances instead.
-        if transforms.iter().all(Mat4::is_finite) {
-            check_inside(&placed, &self.voxels.grid)?;
-        }
+        // A transform that is not finite is named by place_instances instead; a scene without
+        // vertices stays where its grid is.
+        let region = if transforms.iter().all(Mat4::is_finite) && !placed.is_empty() {
+            Some(self.parent.region_around(&placed, self.voxels.grid.resolution, self.region.shift)?)
+        } else {
+            None
+        };
         self.scene.place_instances(transforms)?;
+        if let Some((grid, region)) = region {
+            self.voxels.grid = grid;
+            self.region = region;
+        }
         self.moved = true;
         Ok(())
     }
@@ -136,19 +155,4 @@ impl DynamicVoxels {
     pub fn bytes(&self) -> u64 {
         self.voxels.bytes() + self.mips.bytes() + self.radiance.as_ref().map_or(0, DenseRadiance::bytes)
     }
-}
-
-/// Refuses objects `placed` (their bounds) that reach outside `grid`, naming both boxes.
-pub(crate) fn check_inside(placed: &Aabb, grid: &Grid) -> Result<()> {
-    let (low, high) = (grid.origin, grid.origin + DVec3::splat(grid.voxel_size * f64::from(grid.resolution)));
-    let inside =
-        placed.is_empty() || (placed.min.as_dvec3().cmpge(low).all() && placed.max.as_dvec3().cmple(high).all());
-    if inside {
-        return Ok(());
-    }
-    Err(Error::InvalidArgument(format!(
-        "the dynamic objects placed at {:?}..{:?} reach outside their grid {low:?}..{high:?}: build the scene with \
-         moving bounds that hold everywhere they go",
-        placed.min, placed.max
-    )))
 }

@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use crate::error::{Error, Result};
-use crate::gi::dynamic::{DynamicVoxels, check_inside};
+use crate::gi::dynamic::DynamicVoxels;
 use crate::gi::lighting::Lighting;
 use crate::gpu_constants::{OPACITY_AXES, OPACITY_FACES};
 use crate::grid::Grid;
@@ -68,7 +68,7 @@ pub struct VoxelSettings {
     /// Starting capacities of the octree build (grown on the GPU's count when too small).
     pub capacities: OctreeCapacities,
     /// Voxels per axis of a dynamic objects' grid over the whole volume (a power of two no finer
-    /// than `resolution`), of which their own grid covers the region they move in; `None`:
+    /// than `resolution`), of which their own grid covers the region around them; `None`:
     /// `resolution`. Each halving takes an eighth of the memory and of the per-move cost, and
     /// the cones see the objects that much coarser.
     pub dynamic_resolution: Option<u32>,
@@ -209,18 +209,18 @@ impl VoxelScene {
 
     /// Builds the static structure of `fixed` and readies `moving` (the dynamic objects, see
     /// [`Scene::split_dynamic`]) to be voxelized apart every time they move
-    /// ([`DynamicVoxels::place`]). The grid is fitted around `bounds`; the objects' own grid
-    /// covers only the region of it around `moving_bounds`, which must hold everywhere they go
-    /// (their swept bounds, [`Scene::swept_bounds`], for an animation; `bounds` where the
-    /// caller moves them anywhere): a placement outside it is refused. Frames then trace both;
-    /// the static structure is never rebuilt.
+    /// ([`DynamicVoxels::place`]), over a grid fitted around `bounds` (which should hold
+    /// everywhere they go). Their own grid is a region of it that follows them, wide enough for
+    /// objects `moving_width` wide along any axis ([`Scene::placed_width`] of their animation, or
+    /// at rest where they are moved rigidly; a placement wider is refused). Frames then trace
+    /// both; the static structure is never rebuilt.
     pub fn build_with_dynamic(
         gpu: &Arc<Gpu>,
         builders: &VoxelBuilders,
         fixed: &Scene,
         moving: &Scene,
         bounds: &Aabb,
-        moving_bounds: &Aabb,
+        moving_width: f32,
         settings: &VoxelSettings,
     ) -> Result<Self> {
         let grid = Grid::fit(bounds, settings.resolution)?;
@@ -232,13 +232,15 @@ impl VoxelScene {
             )));
         }
         let shift = (grid.resolution / dynamic_resolution).trailing_zeros();
-        let region = if moving.instances.is_empty() { None } else { Some(grid.region(moving_bounds, shift)?) };
-        if let Some((dynamic_grid, _)) = &region {
-            check_inside(&moving.bounds(), dynamic_grid)?;
+        let region_resolution = grid.region_resolution(f64::from(moving_width), shift)?;
+        if !moving.instances.is_empty() {
+            // Refused before the static build where they do not fit where they rest.
+            grid.region_around(&moving.bounds(), region_resolution, shift)?;
         }
         let mut voxel_scene = Self::build_in(gpu, builders, fixed, grid, settings)?;
-        if let Some((dynamic_grid, region)) = region {
-            voxel_scene.dynamic = Some(DynamicVoxels::new(gpu, moving, dynamic_grid, region, settings.mode)?);
+        if !moving.instances.is_empty() {
+            let dynamic = DynamicVoxels::new(gpu, moving, grid, region_resolution, shift, settings.mode)?;
+            voxel_scene.dynamic = Some(dynamic);
         }
         Ok(voxel_scene)
     }

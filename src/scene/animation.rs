@@ -196,6 +196,24 @@ impl Scene {
         bounds
     }
 
+    /// The width of the smallest sphere around its bounds' centre that holds the scene, the
+    /// largest over `animation` sampled at `samples` evenly spaced times (at rest without one):
+    /// however the scene is then turned and moved as a whole, its bounds are no wider than this
+    /// along any axis. Sizes the dynamic objects' grid ([`crate::gi::VoxelScene::build_with_dynamic`]).
+    pub fn placed_width(&self, animation: Option<&Animation>, samples: u32) -> f32 {
+        let duration = animation.map_or(0.0, Animation::duration);
+        let mut width = 0.0f32;
+        for step in 0..samples.max(1) {
+            let time = duration * step as f32 / samples.max(1) as f32;
+            let transforms = self.pose(animation, time);
+            let centre = self.bounds_placed(transforms.iter().copied()).center();
+            let mut radius = 0.0f32;
+            self.for_each_placed_vertex(transforms.into_iter(), |p| radius = radius.max(p.distance(centre)));
+            width = width.max(2.0 * radius);
+        }
+        width
+    }
+
     /// Splits the scene into its static part and its dynamic part: the instances under (or at) a
     /// node named in `names` or driven by `animation`. Each part keeps only the materials and
     /// textures it uses; the dynamic part keeps the nodes, for [`Scene::pose`]. A name that

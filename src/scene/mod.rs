@@ -383,15 +383,21 @@ impl Scene {
     /// The bounds with instance i placed by the i-th of `transforms` instead of its own.
     pub(crate) fn bounds_placed(&self, transforms: impl Iterator<Item = Mat4>) -> Aabb {
         let mut bounds = Aabb::EMPTY;
+        self.for_each_placed_vertex(transforms, |p| bounds.grow(p));
+        bounds
+    }
+
+    /// Calls `visit` with every vertex a triangle uses, each instance placed by its transform
+    /// of `transforms`.
+    pub(crate) fn for_each_placed_vertex(&self, transforms: impl Iterator<Item = Mat4>, mut visit: impl FnMut(Vec3)) {
         for (instance, transform) in self.instances.iter().zip(transforms) {
             let Some(mesh) = self.meshes.get(instance.mesh) else { continue };
             for primitive in &mesh.primitives {
                 for vertex in primitive.indices.iter().filter_map(|&i| primitive.vertices.get(i as usize)) {
-                    bounds.grow(transform.transform_point3(Vec3::from(vertex.position)));
+                    visit(transform.transform_point3(Vec3::from(vertex.position)));
                 }
             }
         }
-        bounds
     }
 
     /// The largest emissive channel of any material used by the scene; 0 without emitters.

@@ -232,10 +232,9 @@ impl Demo {
             (VoxelScene::build(&gpu, &builders, scene, &voxel_settings)?, None)
         } else {
             let (fixed, moving) = scene.split_dynamic(&args.dynamic, animation.as_ref())?;
-            // Objects named dynamic without an animation stay where they are.
-            let swept = moving.swept_bounds(animation.as_ref(), SWEEP_SAMPLES);
             let mut bounds = fixed.bounds();
-            bounds.include(&swept);
+            bounds.include(&moving.swept_bounds(animation.as_ref(), SWEEP_SAMPLES));
+            let width = moving.placed_width(animation.as_ref(), SWEEP_SAMPLES);
             println!(
                 "dynamic     {} instances{}",
                 moving.instances.len(),
@@ -246,7 +245,7 @@ impl Demo {
                 ))
             );
             let voxel_scene =
-                VoxelScene::build_with_dynamic(&gpu, &builders, &fixed, &moving, &bounds, &swept, &voxel_settings)?;
+                VoxelScene::build_with_dynamic(&gpu, &builders, &fixed, &moving, &bounds, width, &voxel_settings)?;
             (voxel_scene, Some(Motion { scene: moving, animation, started: Instant::now() }))
         };
         println!("device      {}", gpu.device_name());
