@@ -158,6 +158,10 @@ fn node_animations_load_and_pose_the_instances_they_drive() {
     assert_eq!((fixed.instances.len(), moving.instances.len()), (0, 1));
     let swept = moving.swept_bounds(Some(animation), 16);
     assert!(swept.min.x <= 0.0 && swept.max.x >= 4.0, "the grid must reach everywhere it goes: {swept:?}");
+    // Sliding keeps it as wide as the triangle (0,0,0), (1,0,0), (0,1,0): all three corners lie
+    // √½ from its bounds' centre (½, ½, 0), so the sphere around it is √2 wide.
+    let width = moving.placed_width(Some(animation), 16);
+    assert!((width - 2f32.sqrt()).abs() < 1e-6, "{width}");
 }
 
 #[test]
