@@ -60,7 +60,7 @@ uint occupied_slot(ivec3 voxel) {
 const float PI = 3.14159265358979;
 
 void main() {
-    ivec2 texel = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 texel = ivec2(gl_GlobalInvocationID.xy + push.first_texel);
     if (texel.x >= int(push.map_size) || texel.y >= int(push.map_size)) {
         return;
     }

@@ -20,6 +20,7 @@ layout(push_constant) uniform RadiancePush {
     UintArray node_cells;    // the octree's tiles' parent cells (node_cell in octree_nodes.glsl)
     Vec4Array leaf_radiance;      // the octree's radiance: premultiplied, one value per leaf
     Vec4Array interior_radiance;  // and `faces` per interior node (see radiance_octree.glsl)
+    uvec2 first_texel;  // the corner of the light-view rectangle an injection pass covers
 } push;
 
 // Anisotropic filtering: face f holds what a ray travelling along axis f / 2, in the positive

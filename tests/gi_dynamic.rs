@@ -302,3 +302,29 @@ fn a_ball_gets_a_grid_of_its_own_width_that_follows_it() {
     assert!(message.contains("do not fit"), "{message}");
     assert_no_validation_errors(&ctx);
 }
+
+#[test]
+fn a_ball_in_its_own_region_is_lit_as_in_the_whole_volume() {
+    let ctx = context();
+    // Not glowing: all the ball's radiance is the lamp's light injected into its voxels, from
+    // the light-view texels its region projects to (the views that cannot see it are skipped).
+    let mut scene = box_with_ball(FRONT_LEFT);
+    scene.materials.last_mut().expect("the ball's material").emissive = Vec3::ZERO;
+    let mut whole = Rig::new(&ctx, &scene, true);
+    let mut own = Rig::with_dynamic(&ctx, &scene, Some(Moving { coarse: None, reach: Reach::Ball }));
+    let (a, passes) = own.render(&ctx, Output::Voxels);
+    let (b, _) = whole.render(&ctx, Output::Voxels);
+    let skipped = passes
+        .iter()
+        .filter(|p| {
+            p.name.starts_with("dynamic: inject") && p.skipped.as_deref() == Some("the grid lies outside the view")
+        })
+        .count();
+    assert!(skipped > 0, "{:?}", names(&passes));
+    // The same texels add the same radiance to the same voxels (the region is on the volume's
+    // voxel lattice), so only the float atomics' order may differ: relative 1e-6 a sum.
+    let relative = relative_difference(&a, &b, 3);
+    println!("the voxels seen, the ball in its own region against the whole volume: {:.4} %", relative * 100.0);
+    assert!(relative < 1e-4, "{relative}");
+    assert_no_validation_errors(&ctx);
+}

@@ -287,7 +287,8 @@ fn rust_structs_match_their_glsl_twins() {
                 leaf_emitted,
                 node_cells,
                 leaf_radiance,
-                interior_radiance
+                interior_radiance,
+                first_texel
             ),
         ),
         ("InjectStats", rust_layout!(InjectStats, texels, outside_volume, missed_voxel, pad0)),

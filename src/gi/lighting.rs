@@ -7,10 +7,11 @@ use std::sync::Arc;
 use ash::vk;
 use glam::dcamera::rh::proj::vulkan;
 use glam::dcamera::rh::view::look_to_mat4;
-use glam::{DMat4, DVec3, Vec3};
+use glam::{DMat4, DVec2, DVec3, Vec3};
 
 use crate::error::{Error, Result};
 use crate::gpu_constants::{LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, MAX_LIGHTS};
+use crate::grid::Grid;
 use crate::passes::direct_light::LightBuffers;
 use crate::passes::light_view::LightMaps;
 use crate::scene::{Aabb, Light, LightKind};
@@ -62,6 +63,43 @@ pub struct GpuLightView {
     pub light: u32,
     /// Padding to the GLSL twin's size.
     pub pad0: u32,
+}
+
+/// Texels added on each side of the rectangle a grid projects to in a light view, for the
+/// rounding between a texel's centre and the surface point reconstructed from it.
+const VIEW_RECT_MARGIN_TEXELS: f64 = 1.0;
+
+impl GpuLightView {
+    /// The texels of this view's `map_size`² maps that can see a point of `grid`'s volume, as
+    /// `[first x, first y, end x, end y]`: the rectangle the volume's eight corners project to,
+    /// [`VIEW_RECT_MARGIN_TEXELS`] wider each side; the whole map where the volume reaches behind
+    /// a perspective view's eye (its projection is then unbounded); `None` where it falls outside
+    /// the map or wholly behind the eye. Light injection covers only that rectangle.
+    pub fn texels_seeing(&self, grid: &Grid, map_size: u32) -> Option<[u32; 4]> {
+        let view_proj = glam::Mat4::from_cols_array_2d(&self.view_proj).as_dmat4();
+        let extent = grid.voxel_size * f64::from(grid.resolution);
+        let size = f64::from(map_size);
+        let (mut low, mut high) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        let mut behind = 0;
+        for corner in 0..8 {
+            let offset = DVec3::new(f64::from(corner & 1), f64::from((corner >> 1) & 1), f64::from(corner >> 2));
+            let clip = view_proj * (grid.origin + offset * extent).extend(1.0);
+            if clip.w <= 0.0 {
+                behind += 1;
+                continue;
+            }
+            let texel = (clip.truncate().truncate() / clip.w + 1.0) * 0.5 * size;
+            (low, high) = (low.min(texel), high.max(texel));
+        }
+        match behind {
+            0 => {}
+            8 => return None,
+            _ => return Some([0, 0, map_size, map_size]),
+        }
+        let first = (low - VIEW_RECT_MARGIN_TEXELS).floor().clamp(DVec2::ZERO, DVec2::splat(size));
+        let end = (high + VIEW_RECT_MARGIN_TEXELS).ceil().clamp(DVec2::ZERO, DVec2::splat(size));
+        (first.cmplt(end).all()).then(|| [first.x as u32, first.y as u32, end.x as u32, end.y as u32])
+    }
 }
 
 /// Spots up to this half-angle (radians) get one perspective view; wider ones the six faces of
@@ -278,4 +316,42 @@ impl Lighting {
 
 fn padded<T: bytemuck::Pod + Default>(items: &[T]) -> Vec<T> {
     if items.is_empty() { vec![T::default()] } else { items.to_vec() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn view(view_proj: glam::Mat4) -> GpuLightView {
+        GpuLightView { view_proj: view_proj.to_cols_array_2d(), ..Default::default() }
+    }
+
+    #[test]
+    fn injection_covers_the_texels_a_grid_projects_to() {
+        // Clip = world: x, y in [-1, 1] span the 64-texel map.
+        let identity = view(glam::Mat4::IDENTITY);
+        let grid = Grid::new(DVec3::new(0.0, -0.5, 0.0), 0.125, 4).expect("grid");
+        // x 0..0.5 → texels 32..48, y -0.5..0 → 16..32, a texel more each side.
+        assert_eq!(identity.texels_seeing(&grid, 64), Some([31, 15, 49, 33]));
+        // Past the map's side: clamped; wholly beyond it: nothing to inject.
+        let edge = Grid::new(DVec3::new(0.9, 0.9, 0.0), 0.125, 4).expect("grid");
+        assert_eq!(identity.texels_seeing(&edge, 64), Some([59, 59, 64, 64]));
+        let beyond = Grid::new(DVec3::new(2.0, 0.0, 0.0), 0.125, 4).expect("grid");
+        assert_eq!(identity.texels_seeing(&beyond, 64), None);
+        // A 90° perspective view down -z (w = -z) with the grid around its eye: every texel may
+        // see it.
+        let perspective = view(glam::Mat4::from_cols(
+            glam::Vec4::X,
+            glam::Vec4::Y,
+            glam::Vec4::new(0.0, 0.0, 0.0, -1.0),
+            glam::Vec4::new(0.0, 0.0, 1.0, 0.0),
+        ));
+        let around = Grid::new(DVec3::splat(-1.0), 0.5, 4).expect("grid");
+        assert_eq!(perspective.texels_seeing(&around, 64), Some([0, 0, 64, 64]));
+        // x, y 0..0.5 at z -2..-2.5: ndc 0..0.25, texels 32..40, a texel more each side.
+        let ahead = Grid::new(DVec3::new(0.0, 0.0, -2.5), 0.125, 4).expect("grid");
+        assert_eq!(perspective.texels_seeing(&ahead, 64), Some([31, 31, 41, 41]));
+        let behind = Grid::new(DVec3::new(0.0, 0.0, 2.0), 0.125, 4).expect("grid");
+        assert_eq!(perspective.texels_seeing(&behind, 64), None);
+    }
 }

@@ -439,7 +439,12 @@ impl GiRenderer {
                 self.radiance.record_clear(list, target)?;
                 for view in gpu_light.first_view..gpu_light.first_view + gpu_light.view_count {
                     let push = RadiancePush { view, light: light as u32, ..push };
-                    self.inject.record(list, target, lighting.buffers(), stats, push)?;
+                    match lighting.views[view as usize].texels_seeing(&grid, push.map_size) {
+                        Some(texels) => self.inject.record(list, target, lighting.buffers(), stats, push, texels)?,
+                        None => {
+                            list.skip(&format!("inject light {light} view {view}"), "the grid lies outside the view")
+                        }
+                    }
                 }
                 let name = format!("radiance: resolve light {light} ('{}')", lights[light].name);
                 self.radiance.record_resolve(list, &name, target, push)?;

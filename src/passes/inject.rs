@@ -1,8 +1,9 @@
 //! Light injection (glsl/inject_light_*.comp), the first of the seed's three steps: every
 //! texel of a light's light-view maps that sees a surface adds the radiance that surface
 //! reflects to the finest voxel holding it, with float atomics, averaged by surface area (see
-//! glsl/inject_light_body.glsl). Texels outside the voxel volume, and texels whose voxel is
-//! empty, are skipped and counted.
+//! glsl/inject_light_body.glsl). Each pass covers the rectangle of the map that the target's
+//! grid projects to (texels beyond it cannot see the grid's volume); texels inside it whose
+//! surface lies outside the volume, and texels whose voxel is empty, are skipped and counted.
 
 use std::sync::Arc;
 
@@ -21,7 +22,7 @@ use crate::vk::{Access, Buffer, Gpu, PassList, Use};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct InjectStats {
-    /// Injection-map texels that saw a surface.
+    /// Injection-map texels that saw a surface (of the rectangles the passes covered).
     pub texels: u32,
     /// ... whose surface lies outside the voxel grid.
     pub outside_volume: u32,
@@ -81,8 +82,8 @@ impl InjectPass {
         })
     }
 
-    /// Injects the light view `push.view` of light `push.light` into the accumulators of
-    /// `target`, counting into `stats`.
+    /// Injects the texels `[first x, first y, end x, end y]` of the light view `push.view` of
+    /// light `push.light` into the accumulators of `target`, counting into `stats`.
     pub fn record(
         &self,
         list: &mut PassList<'_>,
@@ -90,6 +91,7 @@ impl InjectPass {
         lights: LightBuffers<'_>,
         stats: &Buffer,
         push: RadiancePush,
+        texels: [u32; 4],
     ) -> Result<()> {
         let maps = lights.maps;
         let (Some(normal), Some(base)) = (&maps.normal, &maps.base) else {
@@ -138,7 +140,10 @@ impl InjectPass {
                     self.dense
                 }
             };
-            let groups = Groups::covering(push.map_size, push.map_size, PIXEL_GROUP_EDGE);
+            let [first_x, first_y, end_x, end_y] = texels.map(|t| t.min(push.map_size));
+            let push = RadiancePush { first_texel: [first_x, first_y], ..push };
+            let groups =
+                Groups::covering(end_x.saturating_sub(first_x), end_y.saturating_sub(first_y), PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
             Ok(())
         })

@@ -70,6 +70,9 @@ pub struct RadiancePush {
     pub leaf_radiance: u64,
     /// Device address of the octree's interior radiance (0 for the dense grid).
     pub interior_radiance: u64,
+    /// The first texel an injection pass covers (the corner of the rectangle the grid's volume
+    /// projects to in its light view).
+    pub first_texel: [u32; 2],
 }
 
 /// Directions of anisotropic radiance (see [`OPACITY_FACES`]).
