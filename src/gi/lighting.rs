@@ -98,7 +98,7 @@ impl GpuLightView {
         }
         let first = (low - VIEW_RECT_MARGIN_TEXELS).floor().clamp(DVec2::ZERO, DVec2::splat(size));
         let end = (high + VIEW_RECT_MARGIN_TEXELS).ceil().clamp(DVec2::ZERO, DVec2::splat(size));
-        (first.cmplt(end).all()).then(|| [first.x as u32, first.y as u32, end.x as u32, end.y as u32])
+        first.cmplt(end).all().then_some([first.x as u32, first.y as u32, end.x as u32, end.y as u32])
     }
 }
 
