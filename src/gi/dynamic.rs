@@ -38,7 +38,8 @@ pub struct DynamicVoxels {
     pub(crate) region: Region,
     /// The static structure's grid, in which their region moves.
     parent: Grid,
-    /// Each instance's vertex positions in its own space, for the bounds of a placement.
+    /// Each instance's vertex positions in its own space (those its triangles use, as
+    /// [`Scene::bounds`] counts them), for the bounds of a placement.
     instance_points: Vec<Vec<Vec3>>,
 }
 
@@ -60,14 +61,7 @@ impl DynamicVoxels {
         let attributes = Attributes { albedo: true, normal: false, emission: gpu_scene.max_emission > 0.0 };
         let voxels = VoxelGrid::with_output(gpu, &voxelizer, &gpu_scene, grid, mode, attributes, VoxelOutput::Dense)?;
         let mips = DenseMips::new(gpu, &pyramid, &voxels)?;
-        let instance_points = scene
-            .instances
-            .iter()
-            .map(|instance| {
-                let primitives = scene.meshes.get(instance.mesh).map_or(&[][..], |mesh| &mesh.primitives[..]);
-                primitives.iter().flat_map(|p| p.vertices.iter().map(|v| Vec3::from(v.position))).collect()
-            })
-            .collect();
+        let instance_points = scene.instances.iter().map(|instance| triangle_points(scene, instance.mesh)).collect();
         Ok(Self {
             voxelizer,
             pyramid,
@@ -155,4 +149,19 @@ impl DynamicVoxels {
     pub fn bytes(&self) -> u64 {
         self.voxels.bytes() + self.mips.bytes() + self.radiance.as_ref().map_or(0, DenseRadiance::bytes)
     }
+}
+
+/// The positions of the vertices that the triangles of mesh `mesh` use, each once.
+fn triangle_points(scene: &Scene, mesh: usize) -> Vec<Vec3> {
+    let mut points = Vec::new();
+    for primitive in scene.meshes.get(mesh).map_or(&[][..], |mesh| &mesh.primitives[..]) {
+        let mut used = vec![false; primitive.vertices.len()];
+        for &index in &primitive.indices {
+            if let Some(seen) = used.get_mut(index as usize).filter(|seen| !**seen) {
+                *seen = true;
+                points.push(Vec3::from(primitive.vertices[index as usize].position));
+            }
+        }
+    }
+    points
 }
