@@ -1,22 +1,24 @@
-//! Host memory over many frames: 330 GI frames of the Cornell box with the lamp circling and
+//! Host memory over many frames: 730 GI frames of the Cornell box with the lamp circling and
 //! the glowing ball moving (every frame re-voxelizes the ball, re-renders the light views and
 //! re-injects both structures) leave the process's resident memory where it was after the
-//! first 30. Its own binary, so no other test's memory shares the process; the validation
+//! first 130. Its own binary, so no other test's memory shares the process; the validation
 //! layer is on without synchronization validation, whose records of each one-shot submission
 //! (Vulkan-ValidationLayers 1.3.239) grow about 0.3 MB a frame on their own.
 
-use glam::Vec3;
-use voxgi::gi::{
-    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings,
-};
-use voxgi::scene::{Camera, Light, cornell};
-use voxgi::vk::{Context, ContextOptions, Profiler, record_and_wait};
+mod common;
 
-const WARM_UP: u32 = 30;
-const FRAMES: u32 = 330;
-/// Resident growth allowed over the frames after the warm-up: the allocator's and driver's
-/// caches settle within a few MiB, while a leak of 16 KB a frame would exceed it.
-const GROWTH_LIMIT_BYTES: u64 = 4 << 20;
+use common::moving_ball::MovingBall;
+use voxgi::vk::{Context, ContextOptions};
+
+/// Frames before the resident memory is read the first time: the driver's and the allocator's
+/// caches grow by a few MiB over the first hundred or so (a 1,230-frame release run: 229.0 MiB
+/// at frame 30, 229.6 at 330, 229.9 from 630 on).
+const WARM_UP: u32 = 130;
+const FRAMES: u32 = 730;
+/// Resident growth allowed over the 600 frames after the warm-up: glibc's per-thread arenas
+/// move by up to a few MiB between runs (0 to 2.2 MiB over 300 frames in four runs), while a
+/// leak of 14 KB a frame would exceed it.
+const GROWTH_LIMIT_BYTES: u64 = 8 << 20;
 
 /// VmRSS of this process, in bytes.
 fn resident_bytes() -> Option<u64> {
@@ -38,40 +40,10 @@ fn frames_with_the_light_and_a_ball_moving_hold_host_memory_flat() {
     }
     let options = ContextOptions { synchronization_validation: false, ..Default::default() };
     let ctx = Context::new(&options).expect("Vulkan with the Khronos validation layer");
-    let gpu = ctx.gpu();
-    let scene = cornell::cornell_box_with_ball();
-    let animation = scene.animations[0].clone();
-    let (fixed, moving) = scene.split_dynamic(&[], Some(&animation)).expect("split");
-    let mut bounds = fixed.bounds();
-    bounds.include(&moving.swept_bounds(Some(&animation), 64));
-    let width = moving.placed_width(Some(&animation), 64);
-    let builders = VoxelBuilders::new(gpu).expect("builders");
-    let voxels = VoxelSettings { resolution: 16, ..Default::default() };
-    let mut voxel_scene =
-        VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &voxels).expect("build");
-    let renderer = GiRenderer::new(gpu).expect("renderer");
-    let mut frame = FrameTargets::new(gpu).expect("targets");
-    let mut profiler = Profiler::new(gpu).expect("profiler");
-    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
-    let lamp = scene.lights[0].clone();
+    let mut rig = MovingBall::new(ctx.gpu());
     let mut warm = 0;
     for index in 0..FRAMES {
-        let t = index as f32 / 30.0;
-        let lights =
-            vec![Light { position: lamp.position + Vec3::new(0.4 * t.cos(), 0.0, 0.4 * t.sin()), ..lamp.clone() }];
-        let settings = RenderSettings {
-            width: 16,
-            height: 16,
-            output: Output::Final,
-            shadow_map_size: 16,
-            lights: LightSource::Custom(lights),
-            ..Default::default()
-        };
-        voxel_scene.dynamic.as_mut().expect("the ball").place(&moving.pose(Some(&animation), t)).expect("place");
-        record_and_wait(gpu, &mut profiler, |list| {
-            renderer.record_frame(list, &mut voxel_scene, &mut frame, &camera, &settings)
-        })
-        .unwrap_or_else(|e| panic!("frame {index}: {e}"));
+        rig.render(index);
         if index + 1 == WARM_UP {
             warm = resident_bytes().expect("resident memory");
         }

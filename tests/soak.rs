@@ -9,12 +9,7 @@ mod common;
 
 use std::time::Instant;
 
-use glam::Vec3;
-use voxgi::gi::{
-    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings,
-};
-use voxgi::scene::{Camera, Light, cornell};
-use voxgi::vk::{Profiler, record_and_wait};
+use common::moving_ball::MovingBall;
 
 const FRAMES: u32 = 2000;
 /// Frames before the memory is expected to stay flat (first-use allocations: light maps,
@@ -27,42 +22,13 @@ const WINDOW: usize = 200;
 fn two_thousand_frames_with_the_light_and_a_ball_moving_hold_memory_flat() {
     let ctx = common::context();
     let gpu = ctx.gpu();
-    let scene = cornell::cornell_box_with_ball();
-    let animation = scene.animations[0].clone();
-    let (fixed, moving) = scene.split_dynamic(&[], Some(&animation)).expect("split");
-    let mut bounds = fixed.bounds();
-    bounds.include(&moving.swept_bounds(Some(&animation), 64));
-    let width = moving.placed_width(Some(&animation), 64);
-    let builders = VoxelBuilders::new(gpu).expect("builders");
-    let voxels = VoxelSettings { resolution: 16, ..Default::default() };
-    let mut voxel_scene =
-        VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &voxels).expect("build");
-    let renderer = GiRenderer::new(gpu).expect("renderer");
-    let mut frame = FrameTargets::new(gpu).expect("targets");
-    let mut profiler = Profiler::new(gpu).expect("profiler");
-    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
-    let lamp = scene.lights[0].clone();
+    let mut rig = MovingBall::new(gpu);
 
     let mut warm = None;
     let mut times = Vec::with_capacity(FRAMES as usize);
     for index in 0..FRAMES {
-        let t = index as f32 / 30.0;
-        let lights =
-            vec![Light { position: lamp.position + Vec3::new(0.4 * t.cos(), 0.0, 0.4 * t.sin()), ..lamp.clone() }];
-        let settings = RenderSettings {
-            width: 16,
-            height: 16,
-            output: Output::Final,
-            shadow_map_size: 16,
-            lights: LightSource::Custom(lights),
-            ..Default::default()
-        };
-        voxel_scene.dynamic.as_mut().expect("the ball").place(&moving.pose(Some(&animation), t)).expect("place");
         let started = Instant::now();
-        record_and_wait(gpu, &mut profiler, |list| {
-            renderer.record_frame(list, &mut voxel_scene, &mut frame, &camera, &settings)
-        })
-        .unwrap_or_else(|e| panic!("frame {index}: {e}"));
+        rig.render(index);
         times.push(started.elapsed().as_secs_f64() * 1e3);
         let memory = gpu.memory_in_use();
         match warm {
@@ -72,7 +38,7 @@ fn two_thousand_frames_with_the_light_and_a_ball_moving_hold_memory_flat() {
         }
         assert_eq!(ctx.validation().errors(), 0, "frame {index}: validation errors");
         if index % 500 == 499 {
-            let linear = frame.read_linear().expect("read back");
+            let linear = rig.frame.read_linear().expect("read back");
             assert!(linear.iter().all(|p| p[..3].iter().all(|v| v.is_finite() || v.is_nan())), "frame {index}: Inf");
             assert!(linear.iter().any(|p| p[0].is_finite() && p[0] > 0.0), "frame {index}: black");
         }

@@ -4,6 +4,7 @@
 
 pub mod gi;
 pub mod gltf_docs;
+pub mod moving_ball;
 
 use glam::{DVec3, Vec3};
 use voxgi::grid::Grid;
