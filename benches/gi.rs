@@ -3,14 +3,18 @@
 //! Sponza from its first glTF camera. Writes target/voxgi-bench/SCENE/{bench.json, passes.csv,
 //! sweep.csv, error_vs_time.png, scaling.png}.
 //!
-//!   cargo bench --bench gi [-- --scenes cornell,sponza --size 160x120 --what passes,sweep,scaling,averaging,peer
+//!   cargo bench --bench gi [-- --scenes cornell,sponza,ball --size 160x120
+//!                              --what passes,sweep,scaling,averaging,peer,radiance,dynamic
 //!                              --frames 3 --samples 512 --max-res 256]
+//!
+//! `ball` is the Cornell box with its glowing ball, whose animation `dynamic` plays (the dynamic
+//! objects' grid over the whole volume against their own region, at 128³ or --max-res).
 
 mod common;
 
 use common::{argument, load_scene, prepare_environment};
 use std::path::PathBuf;
-use voxgi::bench::{BenchOptions, run_bench, standard_sweep};
+use voxgi::bench::{BenchOptions, DYNAMIC_STUDY_RESOLUTION, run_bench, standard_sweep};
 use voxgi::gi::RenderSettings;
 use voxgi::scene::Camera;
 use voxgi::vk::{Context, ContextOptions};
@@ -44,6 +48,7 @@ fn main() -> anyhow::Result<()> {
             averaging_resolution: wants("averaging").then_some(128),
             peer_resolution: wants("peer").then_some(256),
             radiance_formats: wants("radiance"),
+            dynamic_resolution: wants("dynamic").then_some(max_resolution.min(DYNAMIC_STUDY_RESOLUTION)),
         };
         run_bench(context.gpu(), &scene, &camera, &options)?;
     }

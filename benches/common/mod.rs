@@ -21,6 +21,7 @@ pub fn flag(name: &str) -> bool {
 pub fn load_scene(name: &str) -> Option<Scene> {
     match name {
         "cornell" => Some(cornell::cornell_box()),
+        "ball" => Some(cornell::cornell_box_with_ball()),
         "sphere" => Some(Scene::from_primitives("sphere", vec![shapes::icosphere(6, 0)], vec![Material::default()])),
         "sponza" => {
             let path = std::env::var_os("VOXGI_ASSETS")

@@ -3,6 +3,7 @@
 
 pub mod averaging;
 pub mod budget;
+pub mod dynamic;
 pub mod passes;
 pub mod peer;
 pub mod plot;
@@ -13,6 +14,7 @@ pub mod sweep;
 
 pub use averaging::{AveragingComparison, compare_averaging};
 pub use budget::{BudgetChoice, choose};
+pub use dynamic::{DYNAMIC_STUDY_RESOLUTION, DynamicGridRow, DynamicGridStudy, compare_dynamic_grids};
 pub use passes::{PassRow, PassTable, Phase, Spread, pass_table};
 pub use peer::{Agreement, PeerComparison, PeerRun, compare_with_peers};
 pub use radiance_format::{RadianceFormatStudy, StorageFormat, compare_radiance_formats};

@@ -53,7 +53,7 @@ impl Spread {
         Self { median, min, max }
     }
 
-    fn json(&self) -> Value {
+    pub(crate) fn json(&self) -> Value {
         json!({ "median_ms": self.median, "min_ms": self.min, "max_ms": self.max })
     }
 }

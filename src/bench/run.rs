@@ -44,6 +44,9 @@ pub struct BenchOptions {
     pub peer_resolution: Option<u32>,
     /// Radiance stored as each candidate format would, against the stored RGBA16F.
     pub radiance_formats: bool,
+    /// The dynamic objects' grid over the whole volume against their own region, at this
+    /// resolution, for a scene with an animation; `None` skips it.
+    pub dynamic_resolution: Option<u32>,
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {
@@ -267,6 +270,15 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
         let study = super::compare_radiance_formats(gpu, scene, camera, &options.base)?;
         study.print();
         report["radiance_formats"] = study.json();
+    }
+    if let Some(resolution) = options.dynamic_resolution {
+        match super::compare_dynamic_grids(gpu, scene, camera, &options.base, resolution, options.frames)? {
+            Some(study) => {
+                study.print();
+                report["dynamic"] = study.json();
+            }
+            None => println!("dynamic objects: skipped ('{}' has no animation to move them)", scene.name),
+        }
     }
     let text = serde_json::to_string_pretty(&report).map_err(|e| Error::InvalidArgument(e.to_string()))?;
     write(&options.out_dir.join("bench.json"), &text)?;

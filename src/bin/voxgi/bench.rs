@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use voxgi::bench::{BenchOptions, run_bench, standard_sweep};
+use voxgi::bench::{BenchOptions, DYNAMIC_STUDY_RESOLUTION, run_bench, standard_sweep};
 use voxgi::gi::RenderSettings;
 use voxgi::vk::{Context, ContextOptions};
 
@@ -18,9 +18,15 @@ pub struct BenchArgs {
     /// What to run: any of passes, sweep, scaling, averaging (exact sums against the CAS running
     /// mean), peer (GPU, CPU reference and Open3D voxelizers side by side), radiance (the frame
     /// with its radiance rounded to RGBA8 or R11G11B10F against the stored RGBA16F; not in the
+    /// default list), dynamic (the dynamic objects' grid over the whole volume against their own
+    /// region, moved every frame: needs a scene with an animation, e.g. --ball; not in the
     /// default list).
     #[arg(long, value_delimiter = ',', default_value = "passes,sweep,scaling,averaging,peer")]
     what: Vec<String>,
+    /// The built-in Cornell box with a glowing ball circling the floor (a dynamic object)
+    /// instead of --scene.
+    #[arg(long)]
+    ball: bool,
     /// Timed frames (and rebuilds) per setting after the warm-up.
     #[arg(long, default_value_t = 3)]
     frames: u32,
@@ -41,11 +47,15 @@ pub struct BenchArgs {
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     for what in &args.what {
         anyhow::ensure!(
-            ["passes", "sweep", "scaling", "averaging", "peer", "radiance"].contains(&what.as_str()),
-            "--what {what}: expected passes, sweep, scaling, averaging, peer or radiance"
+            ["passes", "sweep", "scaling", "averaging", "peer", "radiance", "dynamic"].contains(&what.as_str()),
+            "--what {what}: expected passes, sweep, scaling, averaging, peer, radiance or dynamic"
         );
     }
-    let (scene, _) = load_scene(args.view.scene.as_deref())?;
+    let scene = if args.ball {
+        voxgi::scene::cornell::cornell_box_with_ball()
+    } else {
+        load_scene(args.view.scene.as_deref())?.0
+    };
     scene.validate()?;
     let camera = args.view.camera(&scene)?;
     let (width, height) = args.view.size;
@@ -68,6 +78,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         averaging_resolution: wants("averaging").then_some(args.peer_res.min(256)),
         peer_resolution: wants("peer").then_some(args.peer_res),
         radiance_formats: wants("radiance"),
+        dynamic_resolution: wants("dynamic").then_some(args.max_res.min(DYNAMIC_STUDY_RESOLUTION)),
     };
     let context =
         Context::new(&ContextOptions { validation: false, ..Default::default() }).context("setting up Vulkan")?;

@@ -1,0 +1,157 @@
+//! The dynamic objects' grid over the whole volume against a region as wide as they are that
+//! follows them ([`crate::grid::Grid::region_around`]): the host time of a frame in which they
+//! moved (so the light views and both structures' injection re-run), the memory of their
+//! voxels, and how far the two frames differ.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use serde_json::{Value, json};
+
+use super::passes::Spread;
+use crate::error::Result;
+use crate::gi::{FrameTargets, GiRenderer, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings};
+use crate::scene::{Camera, Scene};
+use crate::vk::{Gpu, Profiler, record_and_wait};
+
+/// The static grid's resolution the study runs at by default (at most the bench's largest):
+/// the built-in ball's figures in the README were measured there.
+pub const DYNAMIC_STUDY_RESOLUTION: u32 = 128;
+
+/// Animation time between two timed frames, seconds: far enough for the objects to move.
+const SECONDS_PER_FRAME: f32 = 0.25;
+/// Poses sampled for the swept bounds and the objects' width.
+const SWEEP_SAMPLES: u32 = 64;
+
+/// One grid's figures.
+#[derive(Clone, Debug)]
+pub struct DynamicGridRow {
+    /// "whole volume" or "own region".
+    pub grid: &'static str,
+    /// Voxels per axis of the objects' grid.
+    pub resolution: u32,
+    /// Voxels per axis of their voxel size over the static grid's volume.
+    pub volume_resolution: u32,
+    /// GPU memory of their voxels, pyramid and radiance.
+    pub bytes: u64,
+    /// Host time of each frame they moved in.
+    pub frame: Spread,
+}
+
+/// What [`compare_dynamic_grids`] measured.
+#[derive(Clone, Debug)]
+pub struct DynamicGridStudy {
+    /// The static grid's resolution.
+    pub resolution: u32,
+    /// The whole volume's grid, then the region's.
+    pub rows: [DynamicGridRow; 2],
+    /// Mean |region − whole| of the last frame's linear colour, over the whole volume's mean.
+    pub relative_difference: f64,
+}
+
+/// Renders the nodes `scene`'s first animation drives as dynamic objects at `resolution`, with
+/// their grid over the whole volume and over their own region, `frames` moved frames each
+/// after a warm-up frame. `None` where the scene has no animation.
+pub fn compare_dynamic_grids(
+    gpu: &Arc<Gpu>,
+    scene: &Scene,
+    camera: &Camera,
+    base: &RenderSettings,
+    resolution: u32,
+    frames: u32,
+) -> Result<Option<DynamicGridStudy>> {
+    let Some(animation) = scene.animations.first() else { return Ok(None) };
+    let (fixed, moving) = scene.split_dynamic(&[], Some(animation))?;
+    let mut bounds = fixed.bounds();
+    bounds.include(&moving.swept_bounds(Some(animation), SWEEP_SAMPLES));
+    let widths =
+        [("whole volume", bounds.size().length()), ("own region", moving.placed_width(Some(animation), SWEEP_SAMPLES))];
+    let builders = VoxelBuilders::new(gpu)?;
+    let renderer = GiRenderer::new(gpu)?;
+    let mut profiler = Profiler::new(gpu)?;
+    let mut rows = Vec::new();
+    let mut images = Vec::new();
+    for (grid, width) in widths {
+        let settings = VoxelSettings { resolution, ..Default::default() };
+        let mut voxel_scene =
+            VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &settings)?;
+        let mut frame = FrameTargets::new(gpu)?;
+        let mut times = Vec::new();
+        for index in 0..=frames {
+            if let Some(dynamic) = voxel_scene.dynamic.as_mut() {
+                dynamic.place(&moving.pose(Some(animation), index as f32 * SECONDS_PER_FRAME))?;
+            }
+            let started = Instant::now();
+            record_and_wait(gpu, &mut profiler, |list| {
+                renderer.record_frame(list, &mut voxel_scene, &mut frame, camera, base)
+            })?;
+            if index > 0 {
+                times.push(started.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+        let dynamic = voxel_scene.dynamic.as_ref();
+        rows.push(DynamicGridRow {
+            grid,
+            resolution: dynamic.map_or(0, |d| d.voxels.grid.resolution),
+            volume_resolution: dynamic.map_or(0, |d| d.volume_resolution()),
+            bytes: dynamic.map_or(0, |d| d.bytes()),
+            frame: Spread::of(&times),
+        });
+        images.push(frame.read_linear()?);
+    }
+    let (error, level) = images[1].iter().zip(&images[0]).filter(|(a, b)| a[0].is_finite() && b[0].is_finite()).fold(
+        (0.0, 0.0),
+        |(error, level), (a, b)| {
+            let channels = 0..3;
+            (
+                error + channels.clone().map(|c| f64::from((a[c] - b[c]).abs())).sum::<f64>(),
+                level + channels.map(|c| f64::from(b[c].abs())).sum::<f64>(),
+            )
+        },
+    );
+    let [whole, own]: [DynamicGridRow; 2] =
+        rows.try_into().map_err(|_| crate::Error::InvalidArgument("two grids".into()))?;
+    Ok(Some(DynamicGridStudy { resolution, rows: [whole, own], relative_difference: error / f64::max(level, 1e-30) }))
+}
+
+impl DynamicGridStudy {
+    /// Prints it as a table on stdout.
+    pub fn print(&self) {
+        println!("dynamic objects at {}^3, frames in which they moved (host clock):", self.resolution);
+        println!("  {:<14} {:>10} {:>12} {:>28}", "their grid", "voxels", "memory MiB", "frame ms (median, min..max)");
+        for row in &self.rows {
+            println!(
+                "  {:<14} {:>4}^3/{:<4} {:>12.2} {:>10.1} ({:.1}..{:.1})",
+                row.grid,
+                row.resolution,
+                row.volume_resolution,
+                row.bytes as f64 / f64::from(1 << 20),
+                row.frame.median,
+                row.frame.min,
+                row.frame.max
+            );
+        }
+        let [whole, own] = &self.rows;
+        println!(
+            "  own region / whole volume: memory {:.3}, frame {:.2}; last frames differ by {:.3} % of the mean",
+            own.bytes as f64 / whole.bytes.max(1) as f64,
+            own.frame.median / whole.frame.median.max(1e-9),
+            self.relative_difference * 100.0
+        );
+    }
+
+    /// As JSON, for bench.json.
+    pub fn json(&self) -> Value {
+        let rows: Vec<Value> = self
+            .rows
+            .iter()
+            .map(|row| {
+                json!({
+                    "grid": row.grid, "resolution": row.resolution, "volume_resolution": row.volume_resolution,
+                    "bytes": row.bytes, "frame": row.frame.json(),
+                })
+            })
+            .collect();
+        json!({ "resolution": self.resolution, "rows": rows, "relative_difference": self.relative_difference })
+    }
+}
