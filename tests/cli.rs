@@ -298,3 +298,27 @@ fn bench_passes_writes_a_table_with_the_device_and_refuses_unknown_parts() {
     assert!(!refused.status.success() && stderr.contains("--what everything"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn bench_dynamic_times_the_balls_two_grids_and_skips_a_scene_without_animation() {
+    let dir = std::env::temp_dir().join(format!("voxgi-cli-bench-dynamic-{}", std::process::id()));
+    let args = ["bench", "--what", "dynamic", "--size", "16x16", "--frames", "1", "--max-res", "16", "--out-dir"];
+    let run = voxgi().args(args).arg(&dir).arg("--ball").output().expect("voxgi runs");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("bench.json")).expect("bench.json")).expect("JSON");
+    let rows = &json["dynamic"]["rows"];
+    // The box spans 2 units in 16 - 3 voxels; the ball 0.24 units, 2 voxels rounded up, 2 free
+    // each side and 1 for the centring: 7 → an 8³ region of the 16³ volume.
+    assert_eq!((rows[0]["resolution"].as_u64(), rows[1]["resolution"].as_u64()), (Some(16), Some(8)), "{json}");
+    let bytes = [0, 1].map(|row| rows[row]["bytes"].as_u64().expect("bytes"));
+    assert!(4 * bytes[1] < bytes[0], "{bytes:?}");
+    for row in 0..2 {
+        assert!(rows[row]["frame"]["median_ms"].as_f64().is_some_and(|ms| ms.is_finite() && ms > 0.0), "{json}");
+    }
+    let plain = voxgi().args(args).arg(&dir).output().expect("voxgi runs");
+    let stdout = String::from_utf8_lossy(&plain.stdout);
+    assert!(plain.status.success() && stdout.contains("has no animation to move them"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
