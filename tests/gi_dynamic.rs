@@ -328,3 +328,46 @@ fn a_ball_in_its_own_region_is_lit_as_in_the_whole_volume() {
     assert!(relative < 1e-4, "{relative}");
     assert_no_validation_errors(&ctx);
 }
+
+/// A ball a third the size of the others, at `centre`.
+fn small_ball_at(centre: Vec3) -> Mat4 {
+    Mat4::from_scale_rotation_translation(Vec3::splat(RADIUS / 3.0), Quat::IDENTITY, centre)
+}
+
+#[test]
+fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
+    let ctx = context();
+    // A small ball (a 16³ region, 0.52 units wide) by the red wall, which the lamp's -x view
+    // sees, moves to the front right corner, which that view cannot see (all of its region lies
+    // at x > 0): only the view's memory of where the ball was makes it render again. Views that
+    // see neither region (the +y one: both lie below the lamp) are left alone.
+    let (by_the_wall, in_the_corner) = (Vec3::new(-0.7, 0.5, 0.0), Vec3::new(0.65, -0.75, 0.65));
+    let small_ball_scene = |centre: Vec3| {
+        let mut scene = box_with_ball(centre);
+        scene.nodes[0].scale = Vec3::splat(RADIUS / 3.0);
+        scene.instances.last_mut().expect("the ball").transform = small_ball_at(centre);
+        scene
+    };
+    let own = || Some(Moving { coarse: None, reach: Reach::Ball });
+    let mut moved = Rig::with_dynamic(&ctx, &small_ball_scene(by_the_wall), own());
+    let mut built_there = Rig::with_dynamic(&ctx, &small_ball_scene(in_the_corner), own());
+    assert_eq!(moved.voxel_scene.dynamic.as_ref().expect("ball").voxels.grid.resolution, 16);
+    let (_, first) = moved.render(&ctx, Output::Final);
+    assert!(names(&first).contains(&"light views (6 x 256^2)"), "{:?}", names(&first));
+    moved.voxel_scene.dynamic.as_mut().expect("ball").place(&[small_ball_at(in_the_corner)]).expect("place");
+    let (after, passes) = moved.render(&ctx, Output::Final);
+    let light_views: Vec<&str> = names(&passes).into_iter().filter(|name| name.starts_with("light views")).collect();
+    println!("after the move: {light_views:?}");
+    assert!(light_views.len() == 1 && light_views[0].contains(" of 6 x 256^2"), "{light_views:?}");
+    // The view left alone sees neither place, so it holds what a fresh render would: the frame
+    // is the one of the ball built where it moved to, up to the float atomics' order.
+    let (fresh, _) = built_there.render(&ctx, Output::Final);
+    let relative = relative_difference(&after, &fresh, 3);
+    println!("the moved ball's frame against the ball built there: {:.4} %", relative * 100.0);
+    assert!(relative < 1e-4, "{relative}");
+    // Not moved: no view is rendered again.
+    let (_, still) = moved.render(&ctx, Output::Final);
+    let reason = still.iter().find(|p| p.name == "light views").and_then(|p| p.skipped.clone());
+    assert_eq!(reason.as_deref(), Some("the lights did not change: their maps are reused"), "{still:?}");
+    assert_no_validation_errors(&ctx);
+}

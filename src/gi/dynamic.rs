@@ -34,6 +34,8 @@ pub struct DynamicVoxels {
     pub(crate) radiance: Option<DenseRadiance>,
     /// Moved since their voxels were last rebuilt.
     pub(crate) moved: bool,
+    /// Their grid when the light views last rendered them.
+    pub(crate) lit_at: Option<Grid>,
     /// Where their grid lies in the static one.
     pub(crate) region: Region,
     /// The static structure's grid, in which their region moves.
@@ -70,6 +72,7 @@ impl DynamicVoxels {
             mips,
             radiance: None,
             moved: true,
+            lit_at: None,
             region,
             parent,
             instance_points,

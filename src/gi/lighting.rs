@@ -231,6 +231,9 @@ pub struct Lighting {
     pub maps: LightMaps,
     /// The maps hold the current views (they are rendered once per change of the lights).
     pub maps_rendered: bool,
+    /// Grids of dynamic objects whose shadows the maps no longer hold (where they were when the
+    /// maps were rendered, and where they are now): the views that see one are rendered again.
+    stale_regions: Vec<Grid>,
 }
 
 impl Lighting {
@@ -267,7 +270,16 @@ impl Lighting {
         let light_buffer = Buffer::with_data(gpu, "lights", &padded(&table), storage)?;
         let view_buffer = Buffer::with_data(gpu, "light views", &padded(&views), storage)?;
         let maps = LightMaps::new(gpu, map_size, views.len() as u32, injection_size)?;
-        Ok(Self { lights: lights.to_vec(), table, views, light_buffer, view_buffer, maps, maps_rendered: false })
+        Ok(Self {
+            lights: lights.to_vec(),
+            table,
+            views,
+            light_buffer,
+            view_buffer,
+            maps,
+            maps_rendered: false,
+            stale_regions: Vec::new(),
+        })
     }
 
     /// Takes `lights` in place when they need as many views as the current ones and the maps
@@ -295,6 +307,40 @@ impl Lighting {
         self.views = views;
         self.maps_rendered = false;
         Ok(true)
+    }
+
+    /// Dynamic objects moved from the grid `was` (where they were when the maps were last
+    /// rendered; `None`: unknown) to `is`: the views that see either are rendered again.
+    pub(crate) fn mark_moved(&mut self, was: Option<Grid>, is: Grid) {
+        match was {
+            Some(was) if self.maps_rendered => self.stale_regions.extend([was, is]),
+            _ => self.maps_rendered = false,
+        }
+    }
+
+    /// The views (layers) the next render must draw: every one when the maps do not hold the
+    /// current lights, else those that see a grid of [`Lighting::mark_moved`]; none when the
+    /// maps are current.
+    pub(crate) fn views_to_render(&self) -> Vec<u32> {
+        let all = 0..self.views.len() as u32;
+        if !self.maps_rendered {
+            return all.collect();
+        }
+        let sees = |view: &GpuLightView| {
+            self.stale_regions.iter().any(|grid| view.texels_seeing(grid, self.maps.size).is_some())
+        };
+        all.filter(|&view| sees(&self.views[view as usize])).collect()
+    }
+
+    /// Whether dynamic objects moved since the maps were rendered.
+    pub(crate) fn has_stale_regions(&self) -> bool {
+        !self.stale_regions.is_empty()
+    }
+
+    /// The maps hold the current lights and dynamic objects.
+    pub(crate) fn mark_rendered(&mut self) {
+        self.maps_rendered = true;
+        self.stale_regions.clear();
     }
 
     /// Whether these are the lights, map size and maps a frame asks for.

@@ -188,10 +188,14 @@ impl GiRenderer {
             });
         }
         let radiance = settings.gathers_indirect() || specular || (voxel_view && (!lights.is_empty() || scene.emits()));
-        if scene.dynamic.as_ref().is_some_and(|d| d.moved) {
-            // Objects that moved change the shadows and the light every voxel receives: the
-            // light views and the injection are redone (never the static structure).
-            scene.invalidate_lighting();
+        if let Some(dynamic) = scene.dynamic.as_ref().filter(|d| d.moved) {
+            // Objects that moved change the light every voxel receives and the shadows of the
+            // views that see where they were or are: those views are rendered again and the
+            // injection redone (never the static structure).
+            scene.radiance_lights = None;
+            if let Some(lighting) = scene.lighting.as_mut() {
+                lighting.mark_moved(dynamic.lit_at, dynamic.voxels.grid);
+            }
         }
         let light_maps = !lights.is_empty() && (needs.direct || radiance);
         if light_maps {
@@ -256,16 +260,27 @@ impl GiRenderer {
             self.gbuffer.record(list, &scenes, gbuffer, &frame.constants)?;
         }
 
-        match (&mut scene.lighting, light_maps) {
-            (Some(lighting), true) if !lighting.maps_rendered => {
-                self.light_views.record(list, &scenes, &lighting.maps, &lighting.view_buffer)?;
-                lighting.maps_rendered = true;
+        let views = scene.lighting.as_ref().filter(|_| light_maps).map(Lighting::views_to_render);
+        match (&mut scene.lighting, views) {
+            (Some(lighting), Some(views)) if !views.is_empty() => {
+                self.light_views.record(list, &scenes, &lighting.maps, &lighting.view_buffer, &views)?;
+                lighting.mark_rendered();
+                if let Some(dynamic) = scene.dynamic.as_mut() {
+                    dynamic.lit_at = Some(dynamic.voxels.grid);
+                }
                 // New maps: what was injected from the old ones is stale.
                 scene.radiance_lights = None;
             }
-            (_, true) => list.skip("light views", "the lights did not change: their maps are reused"),
-            (_, false) if lights.is_empty() => list.skip("light views", "no lights"),
-            (_, false) => list.skip("light views", format!("{output:?} needs neither shadows nor injected light")),
+            (Some(lighting), Some(_)) if lighting.has_stale_regions() => {
+                lighting.mark_rendered();
+                if let Some(dynamic) = scene.dynamic.as_mut() {
+                    dynamic.lit_at = Some(dynamic.voxels.grid);
+                }
+                list.skip("light views", "no view sees where the dynamic objects were or are")
+            }
+            (_, Some(_)) => list.skip("light views", "the lights did not change: their maps are reused"),
+            (_, None) if lights.is_empty() => list.skip("light views", "no lights"),
+            (_, None) => list.skip("light views", format!("{output:?} needs neither shadows nor injected light")),
         }
         let lighting = scene.lighting.as_ref().filter(|_| light_maps);
 

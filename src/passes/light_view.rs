@@ -193,27 +193,34 @@ impl LightViewPass {
         Ok(Self { gpu: gpu.clone(), _objects: objects, layout, shadow_pipeline, injection_pipeline })
     }
 
-    /// Records every view of `views` (the GpuLightView buffer, one view per layer of `maps`)
-    /// into its layer, as one pass: one render with the injection maps when they share the
-    /// shadow maps' size, else the shadow depth and then the smaller injection maps.
+    /// Records the views `layers` of `views` (the GpuLightView buffer, one view per layer of
+    /// `maps`) into their layers, as one pass: one render with the injection maps when they
+    /// share the shadow maps' size, else the shadow depth and then the smaller injection maps.
+    /// The other layers keep what they hold.
     pub fn record(
         &self,
         list: &mut PassList<'_>,
         scenes: &[&GpuScene],
         maps: &LightMaps,
         views: &Buffer,
+        layers: &[u32],
     ) -> Result<()> {
         let injection: Vec<&Image> = maps.normal.iter().chain(maps.base.iter()).collect();
+        // Every layer rewritten: what the images held need not be kept.
+        let whole = layers.len() as u32 == maps.layers;
+        let written =
+            |image, access| if whole { Use::image(image, access).discard() } else { Use::image(image, access) };
         let uses: Vec<Use> = std::iter::once(&maps.depth)
             .chain(maps.injection_depth.iter())
-            .map(|image| Use::image(image, Access::DepthAttachment).discard())
-            .chain(injection.iter().map(|image| Use::image(image, Access::ColorAttachment).discard()))
+            .map(|image| written(image, Access::DepthAttachment))
+            .chain(injection.iter().map(|image| written(image, Access::ColorAttachment)))
             .collect();
+        let count = if whole { maps.layers.to_string() } else { format!("{} of {}", layers.len(), maps.layers) };
         let name = match (&maps.injection_depth, maps.injection_size()) {
             (Some(_), Some(injection)) => {
-                format!("light views ({} x {}^2, injection {injection}^2)", maps.layers, maps.size)
+                format!("light views ({count} x {}^2, injection {injection}^2)", maps.size)
             }
-            _ => format!("light views ({} x {}^2)", maps.layers, maps.size),
+            _ => format!("light views ({count} x {}^2)", maps.size),
         };
         // The shadow depth alone unless the injection maps share it; then the injection maps.
         let shadow_alone = (maps.injection_depth.is_some() || injection.is_empty())
@@ -222,27 +229,27 @@ impl LightViewPass {
             maps.injection_size().map(|_| (self.injection_pipeline, maps.injection_depth_image(), &injection[..]));
         list.pass(&name, &uses, |cmd| {
             for (pipeline, depth, colours) in shadow_alone.into_iter().chain(with_injection) {
-                self.render_layers(cmd, scenes, views, maps.layers, pipeline, depth, colours);
+                self.render_layers(cmd, scenes, views, layers, pipeline, depth, colours);
             }
             Ok(())
         })
     }
 
-    /// Renders each of the `layers` views into its layer of `depth` and `colours` with `pipeline`.
+    /// Renders each view of `layers` into its layer of `depth` and `colours` with `pipeline`.
     #[allow(clippy::too_many_arguments)]
     fn render_layers(
         &self,
         cmd: vk::CommandBuffer,
         scenes: &[&GpuScene],
         views: &Buffer,
-        layers: u32,
+        layers: &[u32],
         pipeline: vk::Pipeline,
         depth: &Image,
         colours: &[&Image],
     ) {
         let device = &self.gpu.device;
         let extent = vk::Extent2D { width: depth.extent.width, height: depth.extent.height };
-        for layer in 0..layers {
+        for &layer in layers {
             let view_of = |image: &Image| image.layer_views[layer as usize];
             let colour_attachments: Vec<_> = colours.iter().map(|image| cleared_colour(view_of(image))).collect();
             let depth_attachment = cleared_depth(view_of(depth));
