@@ -13,11 +13,12 @@ pub const GRID_PADDING_VOXELS: f64 = 1.5;
 /// Grids coarser than this cannot hold a padded scene.
 pub const MIN_RESOLUTION: u32 = 4;
 
-/// Empty voxels kept around a [`Grid::region`] on every side: [`GRID_PADDING_VOXELS`] rounded
-/// up to whole voxels, so that the region stays on its parent's voxel lattice.
-pub const REGION_PADDING_VOXELS: i64 = 2;
+/// Empty voxels kept around the objects of a [`Grid::region_around`] region on every side:
+/// [`GRID_PADDING_VOXELS`] rounded up to whole voxels, since the region lies on its parent's
+/// voxel lattice.
+pub const REGION_PADDING_VOXELS: u32 = 2;
 
-/// Where a [`Grid::region`] lies in its parent grid.
+/// Where a [`Grid::region_around`] region lies in its parent grid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Region {
     /// Its voxels are 2^shift times the parent's.
@@ -126,7 +127,7 @@ impl Grid {
             return Err(Error::InvalidArgument(format!("dynamic objects {size} units wide: not a size")));
         }
         let voxels =
-            (size / (self.voxel_size * f64::from(1u32 << shift))).ceil() + (2 * REGION_PADDING_VOXELS + 1) as f64;
+            (size / (self.voxel_size * f64::from(1u32 << shift))).ceil() + f64::from(2 * REGION_PADDING_VOXELS + 1);
         let voxels = voxels.min(f64::from(coarser)) as u32;
         Ok(voxels.next_power_of_two().clamp(MIN_RESOLUTION.min(coarser), coarser))
     }

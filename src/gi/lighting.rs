@@ -72,7 +72,7 @@ const VIEW_RECT_MARGIN_TEXELS: f64 = 1.0;
 impl GpuLightView {
     /// The texels of this view's `map_size`² maps that can see a point of `grid`'s volume, as
     /// `[first x, first y, end x, end y]`: the rectangle the volume's eight corners project to,
-    /// [`VIEW_RECT_MARGIN_TEXELS`] wider each side; the whole map where the volume reaches behind
+    /// a texel wider each side (for rounding); the whole map where the volume reaches behind
     /// a perspective view's eye (its projection is then unbounded); `None` where it falls outside
     /// the map or wholly behind the eye. Light injection covers only that rectangle.
     pub fn texels_seeing(&self, grid: &Grid, map_size: u32) -> Option<[u32; 4]> {
@@ -229,7 +229,9 @@ pub struct Lighting {
     pub view_buffer: Buffer,
     /// The shadow and light-view maps, a layer per view.
     pub maps: LightMaps,
-    /// The maps hold the current views (they are rendered once per change of the lights).
+    /// The maps hold the current views (they are rendered once per change of the lights;
+    /// dynamic objects that moved since are noted apart, and the views that see them drawn
+    /// again).
     pub maps_rendered: bool,
     /// Grids of dynamic objects whose shadows the maps no longer hold (where they were when the
     /// maps were rendered, and where they are now): the views that see one are rendered again.
