@@ -354,6 +354,12 @@ fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     assert_eq!(moved.voxel_scene.dynamic.as_ref().expect("ball").voxels.grid.resolution, 16);
     let (_, first) = moved.render(&ctx, Output::Final);
     assert!(names(&first).contains(&"light views (6 x 256^2)"), "{:?}", names(&first));
+    // On the way, a frame that needs no light maps (AO alone): they stay as they were, and the
+    // next lit frame still knows where they last saw the ball.
+    let on_the_way = Vec3::new(0.0, -0.75, 0.65);
+    moved.voxel_scene.dynamic.as_mut().expect("ball").place(&[small_ball_at(on_the_way)]).expect("place");
+    let (_, ao_only) = moved.render(&ctx, Output::Ao);
+    assert!(!names(&ao_only).iter().any(|name| name.starts_with("light views")), "{:?}", names(&ao_only));
     moved.voxel_scene.dynamic.as_mut().expect("ball").place(&[small_ball_at(in_the_corner)]).expect("place");
     let (after, passes) = moved.render(&ctx, Output::Final);
     let light_views: Vec<&str> = names(&passes).into_iter().filter(|name| name.starts_with("light views")).collect();

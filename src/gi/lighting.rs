@@ -233,8 +233,9 @@ pub struct Lighting {
     /// dynamic objects that moved since are noted apart, and the views that see them drawn
     /// again).
     pub maps_rendered: bool,
-    /// Grids of dynamic objects whose shadows the maps no longer hold (where they were when the
-    /// maps were rendered, and where they are now): the views that see one are rendered again.
+    /// The grids of dynamic objects whose shadows the maps no longer hold (where they were when
+    /// the maps were rendered, and where they are now): the views that see one are rendered
+    /// again.
     stale_regions: Vec<Grid>,
 }
 
@@ -312,10 +313,11 @@ impl Lighting {
     }
 
     /// Dynamic objects moved from the grid `was` (where they were when the maps were last
-    /// rendered; `None`: unknown) to `is`: the views that see either are rendered again.
+    /// rendered; `None`: unknown) to `is`: the views that see either are rendered again. Where
+    /// they went in between does not matter, so a later move replaces this one.
     pub(crate) fn mark_moved(&mut self, was: Option<Grid>, is: Grid) {
         match was {
-            Some(was) if self.maps_rendered => self.stale_regions.extend([was, is]),
+            Some(was) if self.maps_rendered => self.stale_regions = vec![was, is],
             _ => self.maps_rendered = false,
         }
     }
