@@ -64,14 +64,10 @@ pub fn compare_dynamic_grids(
     let (fixed, moving) = scene.split_dynamic(&[], Some(animation))?;
     let mut bounds = fixed.bounds();
     bounds.include(&moving.swept_bounds(Some(animation), SWEEP_SAMPLES));
-    let widths =
-        [("whole volume", bounds.size().length()), ("own region", moving.placed_width(Some(animation), SWEEP_SAMPLES))];
     let builders = VoxelBuilders::new(gpu)?;
     let renderer = GiRenderer::new(gpu)?;
     let mut profiler = Profiler::new(gpu)?;
-    let mut rows = Vec::new();
-    let mut images = Vec::new();
-    for (grid, width) in widths {
+    let mut measure = |grid: &'static str, width: f32| -> Result<(DynamicGridRow, Vec<[f32; 4]>)> {
         let settings = VoxelSettings { resolution, ..Default::default() };
         let mut voxel_scene =
             VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &settings)?;
@@ -90,28 +86,27 @@ pub fn compare_dynamic_grids(
             }
         }
         let dynamic = voxel_scene.dynamic.as_ref();
-        rows.push(DynamicGridRow {
+        let row = DynamicGridRow {
             grid,
             resolution: dynamic.map_or(0, |d| d.voxels.grid.resolution),
             volume_resolution: dynamic.map_or(0, |d| d.volume_resolution()),
             bytes: dynamic.map_or(0, |d| d.bytes()),
             frame: Spread::of(&times),
-        });
-        images.push(frame.read_linear()?);
-    }
-    let (error, level) = images[1].iter().zip(&images[0]).filter(|(a, b)| a[0].is_finite() && b[0].is_finite()).fold(
-        (0.0, 0.0),
-        |(error, level), (a, b)| {
-            let channels = 0..3;
-            (
-                error + channels.clone().map(|c| f64::from((a[c] - b[c]).abs())).sum::<f64>(),
-                level + channels.map(|c| f64::from(b[c].abs())).sum::<f64>(),
-            )
-        },
-    );
-    let [whole, own]: [DynamicGridRow; 2] =
-        rows.try_into().map_err(|_| crate::Error::InvalidArgument("two grids".into()))?;
-    Ok(Some(DynamicGridStudy { resolution, rows: [whole, own], relative_difference: error / f64::max(level, 1e-30) }))
+        };
+        Ok((row, frame.read_linear()?))
+    };
+    let (whole, whole_image) = measure("whole volume", bounds.size().length())?;
+    let (own, own_image) = measure("own region", moving.placed_width(Some(animation), SWEEP_SAMPLES))?;
+    let relative_difference = relative_difference(&own_image, &whole_image);
+    Ok(Some(DynamicGridStudy { resolution, rows: [whole, own], relative_difference }))
+}
+
+/// Mean |a − b| over the colour of the pixels both saw, relative to b's mean.
+fn relative_difference(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
+    let seen = || a.iter().zip(b).filter(|(a, b)| a[0].is_finite() && b[0].is_finite());
+    let error: f64 = seen().flat_map(|(a, b)| (0..3).map(move |c| f64::from((a[c] - b[c]).abs()))).sum();
+    let level: f64 = seen().flat_map(|(_, b)| (0..3).map(move |c| f64::from(b[c].abs()))).sum();
+    error / level.max(1e-30)
 }
 
 impl DynamicGridStudy {

@@ -6,7 +6,7 @@
 
 use std::sync::Arc;
 
-use glam::{Mat4, Vec3};
+use glam::Mat4;
 
 use crate::error::Result;
 use crate::gpu_constants::OPACITY_AXES;
@@ -15,7 +15,7 @@ use crate::passes::cone_trace::DynamicTraced;
 use crate::passes::dense_mips::{DenseMipBuilder, DenseMips};
 use crate::passes::radiance::{DenseRadiance, RadianceTarget};
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, Voxelizer};
-use crate::scene::{Aabb, GpuScene, Scene};
+use crate::scene::{GpuScene, Scene};
 use crate::vk::{Gpu, PassList};
 
 /// The dynamic objects of a [`crate::gi::VoxelScene`] on the GPU, with the pipelines that
@@ -34,36 +34,32 @@ pub struct DynamicVoxels {
     pub(crate) radiance: Option<DenseRadiance>,
     /// Moved since their voxels were last rebuilt.
     pub(crate) moved: bool,
-    /// Their grid when the light views last rendered them.
-    pub(crate) lit_at: Option<Grid>,
     /// Where their grid lies in the static one.
     pub(crate) region: Region,
     /// The static structure's grid, in which their region moves.
     parent: Grid,
-    /// Each instance's vertex positions in its own space (those its triangles use, as
-    /// [`Scene::bounds`] counts them), for the bounds of a placement.
-    instance_points: Vec<Vec<Vec3>>,
+    /// Their meshes and instances alone (no materials or textures), for the bounds of a
+    /// placement ([`Scene::bounds_placed`]).
+    geometry: Scene,
 }
 
 impl DynamicVoxels {
-    /// Uploads `scene` and allocates its voxels over a region of `parent` (the static grid)
-    /// `resolution` voxels of 2^`shift` times its own wide, centred on the scene where it rests.
+    /// Uploads `scene` and allocates its voxels over `grid`, which lies at `region` of `parent`
+    /// (the static grid; see [`Grid::region_around`]).
     pub(crate) fn new(
         gpu: &Arc<Gpu>,
         scene: &Scene,
         parent: Grid,
-        resolution: u32,
-        shift: u32,
+        (grid, region): (Grid, Region),
         mode: VoxelMode,
     ) -> Result<Self> {
-        let (grid, region) = parent.region_around(&scene.bounds(), resolution, shift)?;
         let gpu_scene = GpuScene::upload(gpu, scene)?;
         let voxelizer = Voxelizer::new(gpu)?;
         let pyramid = DenseMipBuilder::new(gpu)?;
         let attributes = Attributes { albedo: true, normal: false, emission: gpu_scene.max_emission > 0.0 };
         let voxels = VoxelGrid::with_output(gpu, &voxelizer, &gpu_scene, grid, mode, attributes, VoxelOutput::Dense)?;
         let mips = DenseMips::new(gpu, &pyramid, &voxels)?;
-        let instance_points = scene.instances.iter().map(|instance| triangle_points(scene, instance.mesh)).collect();
+        let geometry = Scene { meshes: scene.meshes.clone(), instances: scene.instances.clone(), ..Default::default() };
         Ok(Self {
             voxelizer,
             pyramid,
@@ -72,10 +68,9 @@ impl DynamicVoxels {
             mips,
             radiance: None,
             moved: true,
-            lit_at: None,
             region,
             parent,
-            instance_points,
+            geometry,
         })
     }
 
@@ -84,12 +79,7 @@ impl DynamicVoxels {
     /// placement wider than the grid they were built for (or outside the static grid) is
     /// refused, naming both boxes.
     pub fn place(&mut self, transforms: &[Mat4]) -> Result<()> {
-        let mut placed = Aabb::EMPTY;
-        for (points, transform) in self.instance_points.iter().zip(transforms) {
-            for &point in points {
-                placed.grow(transform.transform_point3(point));
-            }
-        }
+        let placed = self.geometry.bounds_placed(transforms.iter().copied());
         // A transform that is not finite is named by place_instances instead; a scene without
         // vertices stays where its grid is.
         let region = if transforms.iter().all(Mat4::is_finite) && !placed.is_empty() {
@@ -152,19 +142,4 @@ impl DynamicVoxels {
     pub fn bytes(&self) -> u64 {
         self.voxels.bytes() + self.mips.bytes() + self.radiance.as_ref().map_or(0, DenseRadiance::bytes)
     }
-}
-
-/// The positions of the vertices that the triangles of mesh `mesh` use, each once.
-fn triangle_points(scene: &Scene, mesh: usize) -> Vec<Vec3> {
-    let mut points = Vec::new();
-    for primitive in scene.meshes.get(mesh).map_or(&[][..], |mesh| &mesh.primitives[..]) {
-        let mut used = vec![false; primitive.vertices.len()];
-        for &index in &primitive.indices {
-            if let Some(seen) = used.get_mut(index as usize).filter(|seen| !**seen) {
-                *seen = true;
-                points.push(Vec3::from(primitive.vertices[index as usize].position));
-            }
-        }
-    }
-    points
 }

@@ -233,10 +233,11 @@ pub struct Lighting {
     /// dynamic objects that moved since are noted apart, and the views that see them drawn
     /// again).
     pub maps_rendered: bool,
-    /// The grids of dynamic objects whose shadows the maps no longer hold (where they were when
-    /// the maps were rendered, and where they are now): the views that see one are rendered
-    /// again.
-    stale_regions: Vec<Grid>,
+    /// The dynamic objects' grid when the maps were last rendered.
+    objects_seen_at: Option<Grid>,
+    /// Where the dynamic objects were when the maps were rendered and where they are now, once
+    /// they moved: the views that see either are rendered again.
+    objects_moved: Option<[Grid; 2]>,
 }
 
 impl Lighting {
@@ -281,7 +282,8 @@ impl Lighting {
             view_buffer,
             maps,
             maps_rendered: false,
-            stale_regions: Vec::new(),
+            objects_seen_at: None,
+            objects_moved: None,
         })
     }
 
@@ -312,39 +314,41 @@ impl Lighting {
         Ok(true)
     }
 
-    /// Dynamic objects moved from the grid `was` (where they were when the maps were last
-    /// rendered; `None`: unknown) to `is`: the views that see either are rendered again. Where
-    /// they went in between does not matter, so a later move replaces this one.
-    pub(crate) fn mark_moved(&mut self, was: Option<Grid>, is: Grid) {
-        match was {
-            Some(was) if self.maps_rendered => self.stale_regions = vec![was, is],
+    /// Dynamic objects moved to the grid `is`: the views that see it or where the maps last saw
+    /// them are rendered again (all of them where the maps never saw them). Where they went in
+    /// between does not matter, so a later move replaces this one.
+    pub(crate) fn mark_moved(&mut self, is: Grid) {
+        match self.objects_seen_at {
+            Some(was) if self.maps_rendered => self.objects_moved = Some([was, is]),
             _ => self.maps_rendered = false,
         }
     }
 
-    /// The views (layers) the next render must draw: every one when the maps do not hold the
-    /// current lights, else those that see a grid of [`Lighting::mark_moved`]; none when the
-    /// maps are current.
+    /// Whether the maps must be rendered again: the lights changed, or dynamic objects moved.
+    pub(crate) fn needs_render(&self) -> bool {
+        !self.maps_rendered || self.objects_moved.is_some()
+    }
+
+    /// The views (layers) the next render draws: every one when the maps do not hold the
+    /// current lights, else those that see a grid of [`Lighting::mark_moved`].
     pub(crate) fn views_to_render(&self) -> Vec<u32> {
         let all = 0..self.views.len() as u32;
-        if !self.maps_rendered {
-            return all.collect();
+        match self.objects_moved {
+            Some(grids) if self.maps_rendered => all
+                .filter(|&view| {
+                    let view = &self.views[view as usize];
+                    grids.iter().any(|grid| view.texels_seeing(grid, self.maps.size).is_some())
+                })
+                .collect(),
+            _ => all.collect(),
         }
-        let sees = |view: &GpuLightView| {
-            self.stale_regions.iter().any(|grid| view.texels_seeing(grid, self.maps.size).is_some())
-        };
-        all.filter(|&view| sees(&self.views[view as usize])).collect()
     }
 
-    /// Whether dynamic objects moved since the maps were rendered.
-    pub(crate) fn has_stale_regions(&self) -> bool {
-        !self.stale_regions.is_empty()
-    }
-
-    /// The maps hold the current lights and dynamic objects.
-    pub(crate) fn mark_rendered(&mut self) {
+    /// The maps hold the current lights, and the dynamic objects where their grid `objects` is.
+    pub(crate) fn mark_rendered(&mut self, objects: Option<Grid>) {
         self.maps_rendered = true;
-        self.stale_regions.clear();
+        self.objects_seen_at = objects;
+        self.objects_moved = None;
     }
 
     /// Whether these are the lights, map size and maps a frame asks for.

@@ -194,7 +194,7 @@ impl GiRenderer {
             // injection redone (never the static structure).
             scene.radiance_lights = None;
             if let Some(lighting) = scene.lighting.as_mut() {
-                lighting.mark_moved(dynamic.lit_at, dynamic.voxels.grid);
+                lighting.mark_moved(dynamic.voxels.grid);
             }
         }
         let light_maps = !lights.is_empty() && (needs.direct || radiance);
@@ -260,27 +260,21 @@ impl GiRenderer {
             self.gbuffer.record(list, &scenes, gbuffer, &frame.constants)?;
         }
 
-        let views = scene.lighting.as_ref().filter(|_| light_maps).map(Lighting::views_to_render);
-        match (&mut scene.lighting, views) {
-            (Some(lighting), Some(views)) if !views.is_empty() => {
-                self.light_views.record(list, &scenes, &lighting.maps, &lighting.view_buffer, &views)?;
-                lighting.mark_rendered();
-                if let Some(dynamic) = scene.dynamic.as_mut() {
-                    dynamic.lit_at = Some(dynamic.voxels.grid);
+        match (&mut scene.lighting, light_maps) {
+            (Some(lighting), true) if lighting.needs_render() => {
+                let views = lighting.views_to_render();
+                if views.is_empty() {
+                    list.skip("light views", "no view sees where the dynamic objects were or are");
+                } else {
+                    self.light_views.record(list, &scenes, &lighting.maps, &lighting.view_buffer, &views)?;
+                    // New maps: what was injected from the old ones is stale.
+                    scene.radiance_lights = None;
                 }
-                // New maps: what was injected from the old ones is stale.
-                scene.radiance_lights = None;
+                lighting.mark_rendered(scene.dynamic.as_ref().map(|d| d.voxels.grid));
             }
-            (Some(lighting), Some(_)) if lighting.has_stale_regions() => {
-                lighting.mark_rendered();
-                if let Some(dynamic) = scene.dynamic.as_mut() {
-                    dynamic.lit_at = Some(dynamic.voxels.grid);
-                }
-                list.skip("light views", "no view sees where the dynamic objects were or are")
-            }
-            (_, Some(_)) => list.skip("light views", "the lights did not change: their maps are reused"),
-            (_, None) if lights.is_empty() => list.skip("light views", "no lights"),
-            (_, None) => list.skip("light views", format!("{output:?} needs neither shadows nor injected light")),
+            (_, true) => list.skip("light views", "the lights did not change: their maps are reused"),
+            (_, false) if lights.is_empty() => list.skip("light views", "no lights"),
+            (_, false) => list.skip("light views", format!("{output:?} needs neither shadows nor injected light")),
         }
         let lighting = scene.lighting.as_ref().filter(|_| light_maps);
 

@@ -233,14 +233,16 @@ impl VoxelScene {
         }
         let shift = (grid.resolution / dynamic_resolution).trailing_zeros();
         let region_resolution = grid.region_resolution(f64::from(moving_width), shift)?;
-        if !moving.instances.is_empty() {
-            // Refused before the static build where they do not fit where they rest.
-            grid.region_around(&moving.bounds(), region_resolution, shift)?;
-        }
+        // Centred on them where they rest, and refused before the static build where they do
+        // not fit there.
+        let region = if moving.instances.is_empty() {
+            None
+        } else {
+            Some(grid.region_around(&moving.bounds(), region_resolution, shift)?)
+        };
         let mut voxel_scene = Self::build_in(gpu, builders, fixed, grid, settings)?;
-        if !moving.instances.is_empty() {
-            let dynamic = DynamicVoxels::new(gpu, moving, grid, region_resolution, shift, settings.mode)?;
-            voxel_scene.dynamic = Some(dynamic);
+        if let Some(region) = region {
+            voxel_scene.dynamic = Some(DynamicVoxels::new(gpu, moving, grid, region, settings.mode)?);
         }
         Ok(voxel_scene)
     }
