@@ -114,8 +114,9 @@ void main() {
         float off_axis = dot(offset, view.forward.xyz) * inversesqrt(max(distance_squared, 1e-30));
         weight *= distance_squared * off_axis * off_axis * off_axis;
     }
-    atomicAdd(sum_red[slot], radiance.r * weight);
-    atomicAdd(sum_green[slot], radiance.g * weight);
-    atomicAdd(sum_blue[slot], radiance.b * weight);
-    atomicAdd(sum_weight[slot], weight);
+    uint sum = push.sum_set * push.sum_stride + slot;
+    atomicAdd(sum_red[sum], radiance.r * weight);
+    atomicAdd(sum_green[sum], radiance.g * weight);
+    atomicAdd(sum_blue[sum], radiance.b * weight);
+    atomicAdd(sum_weight[sum], weight);
 }

@@ -21,6 +21,10 @@ layout(push_constant) uniform RadiancePush {
     Vec4Array leaf_radiance;      // the octree's radiance: premultiplied, one value per leaf
     Vec4Array interior_radiance;  // and `faces` per interior node (see radiance_octree.glsl)
     uvec2 first_texel;  // the corner of the light-view rectangle an injection pass covers
+    uint sum_set;       // the accumulator set an injection adds to, the first one a resolve reads
+    uint sum_sets;      // sets a resolve adds up (one per view of its light where kept per view)
+    uint sum_stride;    // slots per accumulator set
+    uint pad0;
 } push;
 
 // Anisotropic filtering: face f holds what a ray travelling along axis f / 2, in the positive

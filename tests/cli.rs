@@ -300,7 +300,7 @@ fn bench_passes_writes_a_table_with_the_device_and_refuses_unknown_parts() {
 }
 
 #[test]
-fn bench_dynamic_times_the_balls_two_grids_and_skips_a_scene_without_animation() {
+fn bench_dynamic_times_the_balls_grids_and_static_sums_and_skips_a_scene_without_animation() {
     let dir = std::env::temp_dir().join(format!("voxgi-cli-bench-dynamic-{}", std::process::id()));
     let args = ["bench", "--what", "dynamic", "--size", "16x16", "--frames", "1", "--max-res", "16", "--out-dir"];
     let run = voxgi().args(args).arg(&dir).arg("--ball").output().expect("voxgi runs");
@@ -314,9 +314,13 @@ fn bench_dynamic_times_the_balls_two_grids_and_skips_a_scene_without_animation()
     assert_eq!((rows[0]["resolution"].as_u64(), rows[1]["resolution"].as_u64()), (Some(16), Some(8)), "{json}");
     let bytes = [0, 1].map(|row| rows[row]["bytes"].as_u64().expect("bytes"));
     assert!(4 * bytes[1] < bytes[0], "{bytes:?}");
-    for row in 0..2 {
+    for row in 0..3 {
         assert!(rows[row]["frame"]["median_ms"].as_f64().is_some_and(|ms| ms.is_finite() && ms > 0.0), "{json}");
     }
+    // The lamp, a point light, has six views: sums kept per view take six sets of one.
+    let sums = [1, 2].map(|row| rows[row]["sum_bytes"].as_u64().expect("sum bytes"));
+    assert!(sums[1] > 0 && sums[0] == 6 * sums[1], "{sums:?}");
+    assert_eq!(rows[2]["resolution"], rows[1]["resolution"], "{json}");
     let plain = voxgi().args(args).arg(&dir).output().expect("voxgi runs");
     let stdout = String::from_utf8_lossy(&plain.stdout);
     assert!(plain.status.success() && stdout.contains("has no animation to move them"), "{stdout}");

@@ -123,9 +123,12 @@ impl Rig {
     }
 
     fn render(&mut self, ctx: &voxgi::vk::Context, output: Output) -> (Vec<[f32; 4]>, Vec<PassRecord>) {
-        let settings = settings(output);
+        self.render_with(ctx, &settings(output))
+    }
+
+    fn render_with(&mut self, ctx: &voxgi::vk::Context, settings: &RenderSettings) -> (Vec<[f32; 4]>, Vec<PassRecord>) {
         let ((), passes) = record_and_wait(ctx.gpu(), &mut self.profiler, |list| {
-            self.renderer.record_frame(list, &mut self.voxel_scene, &mut self.frame, &self.camera, &settings)
+            self.renderer.record_frame(list, &mut self.voxel_scene, &mut self.frame, &self.camera, settings)
         })
         .expect("frame");
         (self.frame.read_linear().expect("read back"), passes)
@@ -351,20 +354,47 @@ fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     let own = || Some(Moving { coarse: None, reach: Reach::Ball });
     let mut moved = Rig::with_dynamic(&ctx, &small_ball_scene(by_the_wall), own());
     let mut built_there = Rig::with_dynamic(&ctx, &small_ball_scene(in_the_corner), own());
+    // The same moves with one set of injection sums, every view injected again after a move.
+    let mut one_set = Rig::with_dynamic(&ctx, &small_ball_scene(by_the_wall), own());
+    let one_set_settings = |output| RenderSettings { view_sums: false, ..settings(output) };
     assert_eq!(moved.voxel_scene.dynamic.as_ref().expect("ball").voxels.grid.resolution, 16);
     let (_, first) = moved.render(&ctx, Output::Final);
+    one_set.render_with(&ctx, &one_set_settings(Output::Final));
     assert!(names(&first).contains(&"light views (6 x 256^2)"), "{:?}", names(&first));
     // On the way, a frame that needs no light maps (AO alone): they stay as they were, and the
     // next lit frame still knows where they last saw the ball.
     let on_the_way = Vec3::new(0.0, -0.75, 0.65);
-    moved.voxel_scene.dynamic.as_mut().expect("ball").place(&[small_ball_at(on_the_way)]).expect("place");
+    for rig in [&mut moved, &mut one_set] {
+        rig.voxel_scene.dynamic.as_mut().expect("ball").place(&[small_ball_at(on_the_way)]).expect("place");
+    }
     let (_, ao_only) = moved.render(&ctx, Output::Ao);
+    one_set.render_with(&ctx, &one_set_settings(Output::Ao));
     assert!(!names(&ao_only).iter().any(|name| name.starts_with("light views")), "{:?}", names(&ao_only));
-    moved.voxel_scene.dynamic.as_mut().expect("ball").place(&[small_ball_at(in_the_corner)]).expect("place");
+    for rig in [&mut moved, &mut one_set] {
+        rig.voxel_scene.dynamic.as_mut().expect("ball").place(&[small_ball_at(in_the_corner)]).expect("place");
+    }
     let (after, passes) = moved.render(&ctx, Output::Final);
+    let (after_one_set, one_set_passes) = one_set.render_with(&ctx, &one_set_settings(Output::Final));
     let light_views: Vec<&str> = names(&passes).into_iter().filter(|name| name.starts_with("light views")).collect();
     println!("after the move: {light_views:?}");
     assert!(light_views.len() == 1 && light_views[0].contains(" of 6 x 256^2"), "{light_views:?}");
+    // The static structure's sums are kept per view: only the views drawn again are injected
+    // again, the others' sums kept (the static grid, the whole box, is in every view).
+    let drawn: usize =
+        light_views[0]["light views (".len()..].split(' ').next().and_then(|n| n.parse().ok()).expect("count");
+    let static_injection = |passes: &[PassRecord], skipped: Option<&str>| {
+        passes.iter().filter(|p| p.name.starts_with("inject light 0 view") && p.skipped.as_deref() == skipped).count()
+    };
+    let kept = static_injection(&passes, Some("its sums are kept: the view's maps did not change"));
+    assert_eq!((static_injection(&passes, None), kept), (drawn, 6 - drawn), "{passes:?}");
+    assert_eq!(static_injection(&one_set_passes, None), 6, "{one_set_passes:?}");
+    let sets = |rig: &Rig| rig.voxel_scene.radiance().expect("radiance").accumulators().sets;
+    assert_eq!((sets(&moved), sets(&one_set)), (6, 1));
+    // Injecting the changed views alone gives the frame of injecting them all, up to the float
+    // atomics' order.
+    let relative = relative_difference(&after, &after_one_set, 3);
+    println!("sums kept per view against one set injected again: {:.5} %", relative * 100.0);
+    assert!(relative < 1e-5, "{relative}");
     // The view left alone sees neither place, so it holds what a fresh render would: the frame
     // is the one of the ball built where it moved to, up to the float atomics' order.
     let (fresh, _) = built_there.render(&ctx, Output::Final);

@@ -288,7 +288,11 @@ fn rust_structs_match_their_glsl_twins() {
                 node_cells,
                 leaf_radiance,
                 interior_radiance,
-                first_texel
+                first_texel,
+                sum_set,
+                sum_sets,
+                sum_stride,
+                pad0
             ),
         ),
         ("InjectStats", rust_layout!(InjectStats, texels, outside_volume, missed_voxel, pad0)),

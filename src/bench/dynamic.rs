@@ -1,7 +1,9 @@
 //! The dynamic objects' grid over the whole volume against a region as wide as they are that
-//! follows them ([`crate::grid::Grid::region_around`]): the host time of a frame in which they
-//! moved (so the light views and both structures' injection re-run), the memory of their
-//! voxels, and how far the two frames differ.
+//! follows them ([`crate::grid::Grid::region_around`]), and in that region the static
+//! structure's injection sums kept per light view against one set
+//! ([`RenderSettings::view_sums`]): the host time of a frame in which they moved (so the light
+//! views that see them and the injection re-run), the memory of their voxels and of the static
+//! sums, and how far the frames differ.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -26,7 +28,7 @@ const SWEEP_SAMPLES: u32 = 64;
 /// One grid's figures.
 #[derive(Clone, Debug)]
 pub struct DynamicGridRow {
-    /// "whole volume" or "own region".
+    /// "whole volume", "own region" or "own region, one sum set".
     pub grid: &'static str,
     /// Voxels per axis of the objects' grid.
     pub resolution: u32,
@@ -34,6 +36,8 @@ pub struct DynamicGridRow {
     pub volume_resolution: u32,
     /// GPU memory of their voxels, pyramid and radiance.
     pub bytes: u64,
+    /// GPU memory of the static structure's injection sums.
+    pub sum_bytes: u64,
     /// Host time of each frame they moved in.
     pub frame: Spread,
 }
@@ -43,15 +47,18 @@ pub struct DynamicGridRow {
 pub struct DynamicGridStudy {
     /// The static grid's resolution.
     pub resolution: u32,
-    /// The whole volume's grid, then the region's.
-    pub rows: [DynamicGridRow; 2],
+    /// The whole volume's grid, the region's, and the region's with one set of static sums.
+    pub rows: [DynamicGridRow; 3],
     /// Mean |region − whole| of the last frame's linear colour, over the whole volume's mean.
     pub relative_difference: f64,
+    /// Mean |sums per view − one set| of the last frame's linear colour, over the latter's mean.
+    pub view_sums_difference: f64,
 }
 
 /// Renders the nodes `scene`'s first animation drives as dynamic objects at `resolution`, with
-/// their grid over the whole volume and over their own region, `frames` moved frames each
-/// after a warm-up frame. `None` where the scene has no animation.
+/// their grid over the whole volume, over their own region, and over it with one set of static
+/// injection sums, `frames` moved frames each after a warm-up frame. `None` where the scene
+/// has no animation.
 pub fn compare_dynamic_grids(
     gpu: &Arc<Gpu>,
     scene: &Scene,
@@ -67,8 +74,9 @@ pub fn compare_dynamic_grids(
     let builders = VoxelBuilders::new(gpu)?;
     let renderer = GiRenderer::new(gpu)?;
     let mut profiler = Profiler::new(gpu)?;
-    let mut measure = |grid: &'static str, width: f32| -> Result<(DynamicGridRow, Vec<[f32; 4]>)> {
+    let mut measure = |grid: &'static str, width: f32, view_sums: bool| -> Result<(DynamicGridRow, Vec<[f32; 4]>)> {
         let settings = VoxelSettings { resolution, ..Default::default() };
+        let render = RenderSettings { view_sums, ..base.clone() };
         let mut voxel_scene =
             VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &settings)?;
         let mut frame = FrameTargets::new(gpu)?;
@@ -79,7 +87,7 @@ pub fn compare_dynamic_grids(
             }
             let started = Instant::now();
             record_and_wait(gpu, &mut profiler, |list| {
-                renderer.record_frame(list, &mut voxel_scene, &mut frame, camera, base)
+                renderer.record_frame(list, &mut voxel_scene, &mut frame, camera, &render)
             })?;
             if index > 0 {
                 times.push(started.elapsed().as_secs_f64() * 1e3);
@@ -91,14 +99,21 @@ pub fn compare_dynamic_grids(
             resolution: dynamic.map_or(0, |d| d.voxels.grid.resolution),
             volume_resolution: dynamic.map_or(0, |d| d.volume_resolution()),
             bytes: dynamic.map_or(0, |d| d.bytes()),
+            sum_bytes: voxel_scene.radiance().map_or(0, |r| r.accumulators().bytes()),
             frame: Spread::of(&times),
         };
         Ok((row, frame.read_linear()?))
     };
-    let (whole, whole_image) = measure("whole volume", bounds.size().length())?;
-    let (own, own_image) = measure("own region", moving.placed_width(Some(animation), SWEEP_SAMPLES))?;
-    let relative_difference = relative_difference(&own_image, &whole_image);
-    Ok(Some(DynamicGridStudy { resolution, rows: [whole, own], relative_difference }))
+    let (whole, whole_image) = measure("whole volume", bounds.size().length(), true)?;
+    let width = moving.placed_width(Some(animation), SWEEP_SAMPLES);
+    let (own, own_image) = measure("own region", width, true)?;
+    let (one_set, one_set_image) = measure("own region, one sum set", width, false)?;
+    Ok(Some(DynamicGridStudy {
+        resolution,
+        rows: [whole, own, one_set],
+        relative_difference: relative_difference(&own_image, &whole_image),
+        view_sums_difference: relative_difference(&own_image, &one_set_image),
+    }))
 }
 
 /// Mean |a − b| over the colour of the pixels both saw, relative to b's mean.
@@ -113,25 +128,36 @@ impl DynamicGridStudy {
     /// Prints it as a table on stdout.
     pub fn print(&self) {
         println!("dynamic objects at {}^3, frames in which they moved (host clock):", self.resolution);
-        println!("  {:<14} {:>10} {:>12} {:>28}", "their grid", "voxels", "memory MiB", "frame ms (median, min..max)");
+        println!(
+            "  {:<24} {:>10} {:>12} {:>16} {:>28}",
+            "their grid", "voxels", "memory MiB", "static sums MiB", "frame ms (median, min..max)"
+        );
+        let mib = |bytes: u64| bytes as f64 / f64::from(1 << 20);
         for row in &self.rows {
             println!(
-                "  {:<14} {:>4}^3/{:<4} {:>12.2} {:>10.1} ({:.1}..{:.1})",
+                "  {:<24} {:>4}^3/{:<4} {:>12.2} {:>15.2} {:>10.1} ({:.1}..{:.1})",
                 row.grid,
                 row.resolution,
                 row.volume_resolution,
-                row.bytes as f64 / f64::from(1 << 20),
+                mib(row.bytes),
+                mib(row.sum_bytes),
                 row.frame.median,
                 row.frame.min,
                 row.frame.max
             );
         }
-        let [whole, own] = &self.rows;
+        let [whole, own, one_set] = &self.rows;
         println!(
             "  own region / whole volume: memory {:.3}, frame {:.2}; last frames differ by {:.3} % of the mean",
             own.bytes as f64 / whole.bytes.max(1) as f64,
             own.frame.median / whole.frame.median.max(1e-9),
             self.relative_difference * 100.0
+        );
+        println!(
+            "  sums per view / one sum set: static sums {:.2}, frame {:.2}; last frames differ by {:.5} % of the mean",
+            own.sum_bytes as f64 / one_set.sum_bytes.max(1) as f64,
+            own.frame.median / one_set.frame.median.max(1e-9),
+            self.view_sums_difference * 100.0
         );
     }
 
@@ -143,10 +169,13 @@ impl DynamicGridStudy {
             .map(|row| {
                 json!({
                     "grid": row.grid, "resolution": row.resolution, "volume_resolution": row.volume_resolution,
-                    "bytes": row.bytes, "frame": row.frame.json(),
+                    "bytes": row.bytes, "sum_bytes": row.sum_bytes, "frame": row.frame.json(),
                 })
             })
             .collect();
-        json!({ "resolution": self.resolution, "rows": rows, "relative_difference": self.relative_difference })
+        json!({
+            "resolution": self.resolution, "rows": rows, "relative_difference": self.relative_difference,
+            "view_sums_difference": self.view_sums_difference,
+        })
     }
 }

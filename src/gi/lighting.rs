@@ -3,6 +3,7 @@
 //! orthographic view over the scene for a directional light), and the maps themselves.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use ash::vk;
 use glam::dcamera::rh::proj::vulkan;
@@ -238,7 +239,13 @@ pub struct Lighting {
     /// Where the dynamic objects were when the maps were rendered and where they are now, once
     /// they moved: the views that see either are rendered again.
     objects_moved: Option<[Grid; 2]>,
+    /// Per view, the revision of its maps (0: never drawn).
+    revisions: Vec<u64>,
 }
+
+/// The next revision of a light view's maps: numbers no earlier drawing of any view, of any
+/// `Lighting`, had, so that sums injected from a view's maps tell whether they are still its.
+static NEXT_REVISION: AtomicU64 = AtomicU64::new(1);
 
 impl Lighting {
     /// Lays out the views of `lights` over a scene within `bounds` and allocates shadow maps of
@@ -274,6 +281,7 @@ impl Lighting {
         let light_buffer = Buffer::with_data(gpu, "lights", &padded(&table), storage)?;
         let view_buffer = Buffer::with_data(gpu, "light views", &padded(&views), storage)?;
         let maps = LightMaps::new(gpu, map_size, views.len() as u32, injection_size)?;
+        let revisions = vec![0; views.len()];
         Ok(Self {
             lights: lights.to_vec(),
             table,
@@ -284,6 +292,7 @@ impl Lighting {
             maps_rendered: false,
             objects_seen_at: None,
             objects_moved: None,
+            revisions,
         })
     }
 
@@ -344,11 +353,21 @@ impl Lighting {
         }
     }
 
-    /// The maps hold the current lights, and the dynamic objects where their grid `objects` is.
-    pub(crate) fn mark_rendered(&mut self, objects: Option<Grid>) {
+    /// The maps hold the current lights, and the dynamic objects where their grid `objects` is;
+    /// `drawn` are the views the render drew ([`Lighting::views_to_render`]).
+    pub(crate) fn mark_rendered(&mut self, objects: Option<Grid>, drawn: &[u32]) {
+        for &view in drawn {
+            self.revisions[view as usize] = NEXT_REVISION.fetch_add(1, Ordering::Relaxed);
+        }
         self.maps_rendered = true;
         self.objects_seen_at = objects;
         self.objects_moved = None;
+    }
+
+    /// Per view, the revision of its maps: a number no earlier drawing of any view had, new
+    /// each time the view is drawn (0: never drawn).
+    pub(crate) fn revisions(&self) -> &[u64] {
+        &self.revisions
     }
 
     /// Whether these are the lights, map size and maps a frame asks for.

@@ -225,6 +225,11 @@ impl GiRenderer {
             scene.radiance = Some(self.radiance_storage(scene, faces, packed)?);
             scene.radiance_lights = None;
         }
+        let kept_view_sums = settings.view_sums && keeps_view_sums(scene) && light_maps;
+        if let Some(storage) = scene.radiance.as_mut().filter(|_| radiance) {
+            let views = scene.lighting.as_ref().map_or(1, |l| l.views.len() as u32);
+            storage.set_accumulator_sets(if kept_view_sums { views } else { 1 })?;
+        }
         if let Some(dynamic) =
             scene.dynamic.as_mut().filter(|d| radiance && d.radiance.as_ref().is_none_or(|r| r.faces != faces))
         {
@@ -270,7 +275,7 @@ impl GiRenderer {
                     // New maps: what was injected from the old ones is stale.
                     scene.radiance_lights = None;
                 }
-                lighting.mark_rendered(scene.dynamic.as_ref().map(|d| d.voxels.grid));
+                lighting.mark_rendered(scene.dynamic.as_ref().map(|d| d.voxels.grid), &views);
             }
             (_, true) => list.skip("light views", "the lights did not change: their maps are reused"),
             (_, false) if lights.is_empty() => list.skip("light views", "no lights"),
@@ -296,8 +301,17 @@ impl GiRenderer {
             if up_to_date {
                 list.skip("light injection and radiance filter", "the lights did not change: radiance is reused");
             } else {
-                self.record_radiance(list, scene, lighting, &lights, constants.radiance_scale)?;
+                self.record_radiance(list, scene, lighting, &lights, constants.radiance_scale, kept_view_sums)?;
                 scene.radiance_lights = Some(lights.clone());
+                if let Some(storage) = scene.radiance.as_mut() {
+                    let injected = &mut storage.accumulators_mut().injected;
+                    match scene.lighting.as_ref().filter(|_| kept_view_sums) {
+                        // Every view whose maps changed was injected again above.
+                        Some(lighting) => *injected = lighting.revisions().to_vec(),
+                        // One set, taken by each light in turn: it holds no view's sums alone.
+                        None => injected.fill(0),
+                    }
+                }
             }
         } else {
             list.skip("light injection and radiance filter", format!("{} needs no radiance", describe(settings)));
@@ -397,7 +411,9 @@ impl GiRenderer {
     }
 
     /// Injects every light and the emission into the leaves of the static structure and of the
-    /// dynamic objects' voxels, then filters each up its levels.
+    /// dynamic objects' voxels, then filters each up its levels. With `kept_view_sums` the
+    /// static structure's sums are kept per light view, and only the views whose maps changed
+    /// since they were injected are injected again.
     fn record_radiance(
         &self,
         list: &mut PassList<'_>,
@@ -405,24 +421,30 @@ impl GiRenderer {
         lighting: Option<&Lighting>,
         lights: &[Light],
         radiance_scale: f32,
+        kept_view_sums: bool,
     ) -> Result<()> {
         let Some(storage) = &scene.radiance else { return Ok(()) };
         let stats = scene.inject_stats.as_ref().expect("allocated with the radiance");
         self.inject.record_reset(list, stats)?;
         let target = radiance_target(scene, storage);
         let scales = (scene.scene.max_emission, radiance_scale);
-        self.record_radiance_of(list, stats, scene.grid, target, scales, lighting, lights)?;
+        let kept = kept_view_sums.then_some(storage.accumulators().injected.as_slice());
+        self.record_radiance_of(list, stats, scene.grid, target, scales, (lighting, lights), kept)?;
         let Some(dynamic) = &scene.dynamic else { return Ok(()) };
         let Some(target) = dynamic.radiance_target() else { return Ok(()) };
         list.set_prefix(Some("dynamic"));
         let scales = (dynamic.scene.max_emission, radiance_scale);
-        let recorded = self.record_radiance_of(list, stats, dynamic.voxels.grid, target, scales, lighting, lights);
+        let recorded =
+            self.record_radiance_of(list, stats, dynamic.voxels.grid, target, scales, (lighting, lights), None);
         list.set_prefix(None);
         recorded
     }
 
     /// The injection, emission and filter of one radiance target over `grid` whose voxels store
-    /// emission relative to `emission_scale`, stored multiplied by `radiance_scale`.
+    /// emission relative to `emission_scale`, stored multiplied by `radiance_scale`. `kept`:
+    /// the target's sums are kept per light view, set `v` injected from revision `kept[v]` of
+    /// view `v`'s maps; views whose maps have that revision still are not injected again.
+    /// Otherwise one set takes each light's views in turn.
     #[allow(clippy::too_many_arguments)]
     fn record_radiance_of(
         &self,
@@ -431,8 +453,8 @@ impl GiRenderer {
         grid: crate::grid::Grid,
         target: RadianceTarget<'_>,
         (emission_scale, radiance_scale): (f32, f32),
-        lighting: Option<&Lighting>,
-        lights: &[Light],
+        (lighting, lights): (Option<&Lighting>, &[Light]),
+        kept: Option<&[u64]>,
     ) -> Result<()> {
         let push = RadiancePush {
             grid_origin: [grid.origin.x as f32, grid.origin.y as f32, grid.origin.z as f32, grid.voxel_size as f32],
@@ -440,23 +462,42 @@ impl GiRenderer {
             emission_scale,
             radiance_scale,
             map_size: lighting.and_then(|l| l.maps.injection_size()).unwrap_or(0),
+            sum_sets: 1,
+            // Below 2^30: the sets' bytes (slots × sets × 4) fit one storage buffer range.
+            sum_stride: target.accumulators().slots as u32,
             ..Default::default()
         };
         self.radiance.record_leaves(list, target, push)?;
         if let Some(lighting) = lighting {
+            let revisions = lighting.revisions();
             for (light, gpu_light) in lighting.table.iter().enumerate() {
-                self.radiance.record_clear(list, target)?;
-                for view in gpu_light.first_view..gpu_light.first_view + gpu_light.view_count {
-                    let push = RadiancePush { view, light: light as u32, ..push };
+                let views = gpu_light.first_view..gpu_light.first_view + gpu_light.view_count;
+                if kept.is_none() {
+                    self.radiance.record_clear(list, target, 0..1)?;
+                }
+                for view in views.clone() {
+                    let name = format!("inject light {light} view {view}");
+                    let mut push = RadiancePush { view, light: light as u32, ..push };
+                    if let Some(kept) = kept {
+                        let revision = revisions.get(view as usize).copied().unwrap_or(0);
+                        if revision != 0 && kept.get(view as usize) == Some(&revision) {
+                            list.skip(&name, "its sums are kept: the view's maps did not change");
+                            continue;
+                        }
+                        self.radiance.record_clear(list, target, view..view + 1)?;
+                        push.sum_set = view;
+                    }
                     match lighting.views[view as usize].texels_seeing(&grid, push.map_size) {
                         Some(texels) => self.inject.record(list, target, lighting.buffers(), stats, push, texels)?,
-                        None => {
-                            list.skip(&format!("inject light {light} view {view}"), "the grid lies outside the view")
-                        }
+                        None => list.skip(&name, "the grid lies outside the view"),
                     }
                 }
+                let sums = match kept {
+                    Some(_) => RadiancePush { sum_set: views.start, sum_sets: gpu_light.view_count, ..push },
+                    None => push,
+                };
                 let name = format!("radiance: resolve light {light} ('{}')", lights[light].name);
-                self.radiance.record_resolve(list, &name, target, push)?;
+                self.radiance.record_resolve(list, &name, target, RadiancePush { light: light as u32, ..sums })?;
             }
         } else {
             list.skip("light injection", "no lights");
@@ -468,6 +509,15 @@ impl GiRenderer {
         }
         self.radiance.record_filter(list, target, push)
     }
+}
+
+/// Whether the static structure's injection sums can be kept per light view
+/// ([`RenderSettings::view_sums`]): for scenes with dynamic objects, whose moves change only the
+/// maps of the views that see them, and for the octree, whose sums are per occupied leaf (the
+/// dense grid's are per voxel of the volume, six sets of which a point light would need:
+/// 192 MiB at 128³).
+fn keeps_view_sums(scene: &VoxelScene) -> bool {
+    scene.dynamic.is_some() && matches!(scene.structure, VoxelStructure::Octree { .. })
 }
 
 /// The output and, for the final image, the terms left out: what a skipped pass was not needed for.

@@ -164,6 +164,11 @@ pub struct RenderSettings {
     /// Needs `anisotropic` and the octree (the dense lattice stays RGBA16F). README, "How the
     /// GI frame works".
     pub packed_radiance: bool,
+    /// For a scene with dynamic objects and an octree: keep the static structure's injection
+    /// sums per light view (16 bytes per occupied leaf and view rather than per leaf), so that
+    /// a move injects again only the views whose maps it changed. Off: one set of sums, and
+    /// every view injected again after every move. Either way the frame is the same.
+    pub view_sums: bool,
     /// The lights the frame uses.
     pub lights: LightSource,
     /// Which terms the final image adds; a term that is off is not computed.
@@ -228,6 +233,7 @@ impl Default for RenderSettings {
             injection_stride: 1,
             anisotropic: true,
             packed_radiance: false,
+            view_sums: true,
             lights: LightSource::Scene,
             terms: FinalTerms::default(),
             voxel_level: None,

@@ -518,6 +518,9 @@ impl VoxelScene {
         if let Some(lighting) = &mut self.lighting {
             lighting.maps_rendered = false;
         }
+        if let Some(radiance) = &mut self.radiance {
+            radiance.accumulators_mut().injected.fill(0);
+        }
         self.radiance_lights = None;
     }
 

@@ -4,6 +4,7 @@
 //! the albedo bricks' layout. Lookups through the one sampling interface then return filtered
 //! radiance and opacity at any level.
 
+use std::ops::Range;
 use std::sync::Arc;
 
 use ash::vk;
@@ -73,12 +74,24 @@ pub struct RadiancePush {
     /// The first texel an injection pass covers (the corner of the rectangle the grid's volume
     /// projects to in its light view).
     pub first_texel: [u32; 2],
+    /// The accumulator set an injection pass adds to, and the first one a resolve reads.
+    pub sum_set: u32,
+    /// Accumulator sets a resolve adds up: one, or one per view of its light where the sums
+    /// are kept per view (see [`Accumulators`]).
+    pub sum_sets: u32,
+    /// Slots per accumulator set.
+    pub sum_stride: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad0: u32,
 }
 
 /// Directions of anisotropic radiance (see [`OPACITY_FACES`]).
 pub const ANISOTROPIC_FACES: u32 = OPACITY_FACES;
 
-/// Per-slot float sums of injected radiance (times area weight) and of the weights.
+/// Per-slot float sums of injected radiance (times area weight) and of the weights, in `sets`
+/// sets of `slots` each: one set that every light's views add to in turn (cleared before each
+/// light), or one set per light view, kept between updates so that only the views whose maps
+/// changed are injected again (float sums cannot take a view's old contribution back out).
 pub struct Accumulators {
     /// Σ weight × red.
     pub red: Buffer,
@@ -88,11 +101,18 @@ pub struct Accumulators {
     pub blue: Buffer,
     /// Σ weight.
     pub weight: Buffer,
+    /// Slots per set (a leaf or voxel each).
+    pub slots: u64,
+    /// Sets of `slots`.
+    pub sets: u32,
+    /// Per set kept per view, the revision of the view's maps it was injected from (0: none);
+    /// the renderer keeps it.
+    pub injected: Vec<u64>,
 }
 
 impl Accumulators {
-    fn new(gpu: &Arc<Gpu>, slots: u64) -> Result<Self> {
-        let bytes = slots.max(1) * 4;
+    fn new(gpu: &Arc<Gpu>, slots: u64, sets: u32) -> Result<Self> {
+        let bytes = slots.max(1) * u64::from(sets.max(1)) * 4;
         gpu.check_storage_range("radiance accumulator in bytes", bytes)?;
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
         let buffer = |name: &str| Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly);
@@ -101,6 +121,9 @@ impl Accumulators {
             green: buffer("radiance sum green")?,
             blue: buffer("radiance sum blue")?,
             weight: buffer("radiance weight")?,
+            slots: slots.max(1),
+            sets: sets.max(1),
+            injected: vec![0; sets.max(1) as usize],
         })
     }
 
@@ -109,7 +132,8 @@ impl Accumulators {
         [&self.red, &self.green, &self.blue, &self.weight]
     }
 
-    fn bytes(&self) -> u64 {
+    /// GPU memory they hold.
+    pub fn bytes(&self) -> u64 {
         self.buffers().iter().map(|b| b.size).sum()
     }
 }
@@ -212,7 +236,7 @@ impl OctreeRadiance {
             rgba32f(&leaf_radiance, "octree leaf radiance as texels")?,
             rgba32f(&interior_radiance, "octree interior radiance as texels")?,
         ];
-        let accumulators = Accumulators::new(gpu, u64::from(leaves.node_count))?;
+        let accumulators = Accumulators::new(gpu, u64::from(leaves.node_count), 1)?;
         let extent = pool.extent;
         // Bricks past the last node are never filled; filtered fetches at an edge reach them.
         let bricks = Image::zeroed_volume(
@@ -264,7 +288,7 @@ impl DenseRadiance {
         let face_pyramids = FacePyramids::new(gpu, "radiance pyramid", n, RADIANCE_FORMAT, faces)?;
         let lattice = DenseLattice::new(gpu, "radiance lattice", n, RADIANCE_FORMAT, faces)?;
         let leaves = Image::new(gpu, "radiance leaves", vk::ImageType::TYPE_3D, cube, RADIANCE_FORMAT, 1, usage)?;
-        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3))?;
+        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3), 1)?;
         let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         Ok(Self { gpu: gpu.clone(), faces, leaves, face_pyramids, lattice, accumulators, sampler })
     }
@@ -288,6 +312,34 @@ impl Drop for DenseRadiance {
 }
 
 impl RadianceStorage {
+    /// Injection's sums.
+    pub fn accumulators(&self) -> &Accumulators {
+        match self {
+            RadianceStorage::Octree(r) => &r.accumulators,
+            RadianceStorage::Dense(r) => &r.accumulators,
+        }
+    }
+
+    /// Injection's sums, for the renderer to note what they hold.
+    pub fn accumulators_mut(&mut self) -> &mut Accumulators {
+        match self {
+            RadianceStorage::Octree(r) => &mut r.accumulators,
+            RadianceStorage::Dense(r) => &mut r.accumulators,
+        }
+    }
+
+    /// Gives the sums `sets` sets, none injected yet, where they have another number.
+    pub fn set_accumulator_sets(&mut self, sets: u32) -> Result<()> {
+        let (gpu, accumulators) = match self {
+            RadianceStorage::Octree(r) => (&r.gpu, &mut r.accumulators),
+            RadianceStorage::Dense(r) => (&r.gpu, &mut r.accumulators),
+        };
+        if accumulators.sets != sets.max(1) {
+            *accumulators = Accumulators::new(gpu, accumulators.slots, sets)?;
+        }
+        Ok(())
+    }
+
     /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
         match self {
@@ -455,21 +507,32 @@ impl RadianceFilter {
         self.run(list, "radiance: leaves", target, Step::Leaves, push)
     }
 
-    /// Clears the accumulators before a light is injected.
-    pub fn record_clear(&self, list: &mut PassList<'_>, target: RadianceTarget<'_>) -> Result<()> {
+    /// Clears the accumulator sets `sets` before views are injected into them.
+    pub fn record_clear(&self, list: &mut PassList<'_>, target: RadianceTarget<'_>, sets: Range<u32>) -> Result<()> {
         let accumulators = target.accumulators();
         let uses: Vec<Use> = accumulators.buffers().iter().map(|b| Use::buffer(b, Access::TransferWrite)).collect();
         let device = &self.gpu.device;
+        if sets.is_empty() || sets.end > accumulators.sets {
+            return Err(Error::InvalidArgument(format!(
+                "accumulator sets {sets:?} to clear, of {} (an empty range or past the last)",
+                accumulators.sets
+            )));
+        }
+        let set_bytes = accumulators.slots * 4;
+        let (offset, size) = (u64::from(sets.start) * set_bytes, u64::from(sets.end - sets.start) * set_bytes);
         list.pass("radiance: clear accumulators", &uses, |cmd| {
             for buffer in accumulators.buffers() {
-                // SAFETY: the buffer was created with TRANSFER_DST; 0 is +0.0 in every slot.
-                unsafe { device.cmd_fill_buffer(cmd, buffer.raw, 0, vk::WHOLE_SIZE, 0) };
+                // SAFETY: the buffer was created with TRANSFER_DST, and holds `accumulators.sets`
+                // sets of `set_bytes` (a multiple of 4); 0 is +0.0 in every slot.
+                unsafe { device.cmd_fill_buffer(cmd, buffer.raw, offset, size, 0) };
             }
             Ok(())
         })
     }
 
-    /// Adds the injected light's area-weighted mean to every leaf.
+    /// Adds a light's area-weighted mean to every leaf: its sums in the `push.sum_sets`
+    /// accumulator sets from `push.sum_set` (one per view of the light where they are kept per
+    /// view) added up.
     pub fn record_resolve(
         &self,
         list: &mut PassList<'_>,

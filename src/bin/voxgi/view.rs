@@ -146,6 +146,10 @@ pub struct GiArgs {
     /// the opacity read from the directional opacity bricks (README, "Packed radiance").
     #[arg(long)]
     packed_radiance: bool,
+    /// With dynamic objects (octree): one set of light-injection sums, every light view injected
+    /// again after a move, instead of sums kept per view (README, "Dynamic objects").
+    #[arg(long)]
+    no_view_sums: bool,
     /// With --output voxels: the level shown, 0 (the root's cells) to the leaf level - 1
     /// (default: the finest).
     #[arg(long)]
@@ -184,6 +188,7 @@ impl GiArgs {
             injection_stride: self.injection_stride,
             anisotropic: !self.isotropic,
             packed_radiance: self.packed_radiance,
+            view_sums: !self.no_view_sums,
             voxel_level: self.voxel_level,
             ..Default::default()
         }
