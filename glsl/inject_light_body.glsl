@@ -4,10 +4,19 @@
 // covers on the surface (d^2 cos^3(off-axis) / cos(incidence) for perspective views,
 // 1 / cos(incidence) for orthographic ones), so a voxel holds the area-weighted mean radiance of
 // the lit surface inside it, whatever the map's resolution. Sums and weights accumulate with
-// float atomics; the resolve pass divides.
+// float atomics, or (VOXGI_FIXED_POINT_SUMS, sums kept per view) as 64-bit fixed-point
+// integers, whose sums do not depend on their order, so a pass with `sum_negate` takes a
+// texel's contribution back out exactly; the resolve pass divides.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_atomic_float : require
 #extension GL_KHR_shader_subgroup_ballot : require
+#ifdef VOXGI_FIXED_POINT_SUMS
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#extension GL_EXT_shader_atomic_int64 : require
+#define VOXGI_SUM uint64_t
+#else
+#define VOXGI_SUM float
+#endif
 #include "constants.glsl"
 #include "lights.glsl"
 #include "radiance_types.glsl"
@@ -20,10 +29,10 @@ layout(set = 0, binding = 2) uniform sampler2DArray light_depth;
 layout(set = 0, binding = 3) uniform sampler2DArray light_normal;
 layout(set = 0, binding = 4) uniform sampler2DArray light_base;
 layout(set = 0, binding = 5) buffer Stats { InjectStats stats; };
-layout(set = 0, binding = 6) buffer SumRed { float sum_red[]; };
-layout(set = 0, binding = 7) buffer SumGreen { float sum_green[]; };
-layout(set = 0, binding = 8) buffer SumBlue { float sum_blue[]; };
-layout(set = 0, binding = 9) buffer SumWeight { float sum_weight[]; };
+layout(set = 0, binding = 6) buffer SumRed { VOXGI_SUM sum_red[]; };
+layout(set = 0, binding = 7) buffer SumGreen { VOXGI_SUM sum_green[]; };
+layout(set = 0, binding = 8) buffer SumBlue { VOXGI_SUM sum_blue[]; };
+layout(set = 0, binding = 9) buffer SumWeight { VOXGI_SUM sum_weight[]; };
 
 #ifdef VOXGI_STRUCTURE_OCTREE
 #include "octree_types.glsl"
@@ -59,6 +68,18 @@ uint occupied_slot(ivec3 voxel) {
 
 const float PI = 3.14159265358979;
 
+#ifdef VOXGI_FIXED_POINT_SUMS
+// `value` in fixed-point units of `scale`, clamped to VOXGI_FIXED_SUM_TEXEL_LIMIT (the host's
+// scales keep every contribution below it; `clamped` notes one that was not), negated for a
+// pass that takes contributions back out (two's complement: the sums wrap back exactly).
+uint64_t fixed_point(float value, float scale, inout bool clamped) {
+    float units = value * scale;
+    clamped = clamped || units > VOXGI_FIXED_SUM_TEXEL_LIMIT;
+    uint64_t q = uint64_t(min(units, VOXGI_FIXED_SUM_TEXEL_LIMIT) + 0.5);
+    return push.sum_negate != 0u ? -q : q;
+}
+#endif
+
 void main() {
     ivec2 texel = ivec2(gl_GlobalInvocationID.xy + push.first_texel);
     if (texel.x >= int(push.map_size) || texel.y >= int(push.map_size)) {
@@ -71,7 +92,10 @@ void main() {
     // One atomic per subgroup, not per texel: every lit texel of the map would otherwise add to
     // the same word, which the device serializes.
     uint seeing = subgroupBallotBitCount(subgroupBallot(sees_surface));
-    if (subgroupElect() && seeing != 0u) {
+    // A pass that takes contributions back out counts nothing: its texels were counted when
+    // they went in.
+    bool counts = push.sum_negate == 0u;
+    if (subgroupElect() && seeing != 0u && counts) {
         atomicAdd(stats.texels, seeing);
     }
     if (!sees_surface) {
@@ -86,7 +110,9 @@ void main() {
     vec3 grid = (p - push.grid_origin.xyz) / push.grid_origin.w;
     float resolution = float(1u << push.leaf_level);
     if (any(lessThan(grid, vec3(0.0))) || any(greaterThanEqual(grid, vec3(resolution)))) {
-        atomicAdd(stats.outside_volume, 1u);
+        if (counts) {
+            atomicAdd(stats.outside_volume, 1u);
+        }
         return;
     }
     // The surface point lies in a voxel its triangle touches; where rounding puts it just
@@ -100,7 +126,9 @@ void main() {
         }
     }
     if (slot == INVALID_NODE) {
-        atomicAdd(stats.missed_voxel, 1u);
+        if (counts) {
+            atomicAdd(stats.missed_voxel, 1u);
+        }
         return;
     }
     vec3 to_light;
@@ -115,8 +143,19 @@ void main() {
         weight *= distance_squared * off_axis * off_axis * off_axis;
     }
     uint sum = push.sum_set * push.sum_stride + slot;
+#ifdef VOXGI_FIXED_POINT_SUMS
+    bool clamped = false;
+    atomicAdd(sum_red[sum], fixed_point(radiance.r * weight, push.sum_scale.x, clamped));
+    atomicAdd(sum_green[sum], fixed_point(radiance.g * weight, push.sum_scale.x, clamped));
+    atomicAdd(sum_blue[sum], fixed_point(radiance.b * weight, push.sum_scale.x, clamped));
+    atomicAdd(sum_weight[sum], fixed_point(weight, push.sum_scale.y, clamped));
+    if (clamped) {
+        atomicAdd(stats.sums_clamped, 1u);
+    }
+#else
     atomicAdd(sum_red[sum], radiance.r * weight);
     atomicAdd(sum_green[sum], radiance.g * weight);
     atomicAdd(sum_blue[sum], radiance.b * weight);
     atomicAdd(sum_weight[sum], weight);
+#endif
 }

@@ -10,10 +10,17 @@
 #include "radiance_types.glsl"
 
 layout(set = 0, binding = 0) readonly buffer State { OctreeState state; };
-layout(set = 0, binding = 1) readonly buffer SumRed { float sum_red[]; };
-layout(set = 0, binding = 2) readonly buffer SumGreen { float sum_green[]; };
-layout(set = 0, binding = 3) readonly buffer SumBlue { float sum_blue[]; };
-layout(set = 0, binding = 4) readonly buffer SumWeight { float sum_weight[]; };
+// The injection sums: floats, or 64-bit fixed-point integers where they are kept per light view
+// (radiance_resolve_octree_fixed.comp; see inject_light_body.glsl).
+#ifdef VOXGI_FIXED_POINT_SUMS
+#define VOXGI_SUM uint64_t
+#else
+#define VOXGI_SUM float
+#endif
+layout(set = 0, binding = 1) readonly buffer SumRed { VOXGI_SUM sum_red[]; };
+layout(set = 0, binding = 2) readonly buffer SumGreen { VOXGI_SUM sum_green[]; };
+layout(set = 0, binding = 3) readonly buffer SumBlue { VOXGI_SUM sum_blue[]; };
+layout(set = 0, binding = 4) readonly buffer SumWeight { VOXGI_SUM sum_weight[]; };
 #ifdef VOXGI_PACKED_RADIANCE_BRICKS
 layout(set = 0, binding = 5, r11f_g11f_b10f) uniform writeonly image3D radiance_bricks;  // alpha dropped
 // The octree's directional opacity bricks (x, y, z in red, green, blue), laid out like one face.

@@ -1,18 +1,28 @@
 // A light's injected sums for one slot, as the resolve passes read them: the push constants'
 // `sum_sets` accumulator sets from `sum_set` added up (one set, or one per view of the light
-// where the sums are kept per view). Include after the header that declares sum_red, sum_green,
-// sum_blue and sum_weight.
+// where the sums are kept per view, then in fixed point: VOXGI_FIXED_POINT_SUMS). Include after
+// the header that declares sum_red, sum_green, sum_blue and sum_weight.
 #ifndef VOXGI_RADIANCE_SUMS
 #define VOXGI_RADIANCE_SUMS
 
 // xyz: Σ weight × radiance; w: Σ weight.
 vec4 injected_sums(uint slot) {
+#ifdef VOXGI_FIXED_POINT_SUMS
+    u64vec4 total = u64vec4(0ul);
+    for (uint set = push.sum_set; set < push.sum_set + push.sum_sets; ++set) {
+        uint i = set * push.sum_stride + slot;
+        total += u64vec4(sum_red[i], sum_green[i], sum_blue[i], sum_weight[i]);
+    }
+    // Every set's sum is a sum of non-negative contributions, so below 2^63.
+    return vec4(i64vec4(total)) / push.sum_scale.xxxy;
+#else
     vec4 total = vec4(0.0);
     for (uint set = push.sum_set; set < push.sum_set + push.sum_sets; ++set) {
         uint i = set * push.sum_stride + slot;
         total += vec4(sum_red[i], sum_green[i], sum_blue[i], sum_weight[i]);
     }
     return total;
+#endif
 }
 
 #endif

@@ -24,7 +24,8 @@ layout(push_constant) uniform RadiancePush {
     uint sum_set;       // the accumulator set an injection adds to, the first one a resolve reads
     uint sum_sets;      // sets a resolve adds up (one per view of its light where kept per view)
     uint sum_stride;    // slots per accumulator set
-    uint pad0;
+    uint sum_negate;    // 1: an injection pass takes its texels' contributions back out
+    vec2 sum_scale;     // fixed-point sums (kept per view): units per radiance x weight, per weight
 } push;
 
 // Anisotropic filtering: face f holds what a ray travelling along axis f / 2, in the positive
@@ -65,7 +66,7 @@ struct InjectStats {
     uint texels;          // injection-map texels that saw a surface
     uint outside_volume;  // ... whose surface lies outside the voxel grid (skipped)
     uint missed_voxel;    // ... whose voxel (and its neighbours along the normal) is empty
-    uint pad0;
+    uint sums_clamped;    // ... whose fixed-point contribution reached VOXGI_FIXED_SUM_LIMIT
 };
 
 #endif

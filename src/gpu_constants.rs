@@ -253,6 +253,12 @@ pub const CONE_OPACITY_STOP: f32 = 0.995;
 /// an unbounded area.
 pub const INJECTION_MIN_COSINE: f32 = 0.05;
 
+/// The largest fixed-point contribution one texel makes to an injection sum kept per light view
+/// (the host scales each light's bounds on radiance × weight and on weight to it): sums of
+/// every texel of a 32768² map, 2^30 of them, stay below 2^62, and a contribution at its bound
+/// keeps 32 bits.
+pub const FIXED_SUM_TEXEL_LIMIT: f32 = 4_294_967_296.0;
+
 /// Shadow lookups move the receiver this many shadow-map texels along its normal (the normal
 /// offset bias): enough to clear the map's own quantization and 2x2 filtering on a surface
 /// seen at up to about 70 degrees from the light, small enough not to detach contact shadows.
@@ -328,6 +334,7 @@ pub fn glsl_header() -> String {
         ("MIN_CONE_HALF_ANGLE", MIN_CONE_HALF_ANGLE),
         ("INJECTION_MIN_COSINE", INJECTION_MIN_COSINE),
         ("SHADOW_NORMAL_OFFSET_TEXELS", SHADOW_NORMAL_OFFSET_TEXELS),
+        ("FIXED_SUM_TEXEL_LIMIT", FIXED_SUM_TEXEL_LIMIT),
     ];
     let mut text = String::from("// Generated from src/gpu_constants.rs by build.rs.\n");
     for (name, value) in constants {

@@ -377,30 +377,44 @@ fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     let (after_one_set, one_set_passes) = one_set.render_with(&ctx, &one_set_settings(Output::Final));
     let light_views: Vec<&str> = names(&passes).into_iter().filter(|name| name.starts_with("light views")).collect();
     println!("after the move: {light_views:?}");
-    assert!(light_views.len() == 1 && light_views[0].contains(" of 6 x 256^2"), "{light_views:?}");
+    // Each view drawn again only over the texels that see where the ball was or is.
+    let counts: Vec<usize> =
+        light_views[0].split(|c: char| !c.is_ascii_digit()).filter_map(|n| n.parse().ok()).collect();
+    assert!(light_views.len() == 1 && light_views[0].ends_with(" in part x 256^2)"), "{light_views:?}");
+    let (drawn, of, in_part) = (counts[0], counts[1], counts[2]);
+    assert_eq!((of, in_part), (6, drawn), "{light_views:?}");
     // The static structure's sums are kept per view: only the views drawn again are injected
-    // again, the others' sums kept (the static grid, the whole box, is in every view).
-    let drawn: usize =
-        light_views[0]["light views (".len()..].split(' ').next().and_then(|n| n.parse().ok()).expect("count");
-    let static_injection = |passes: &[PassRecord], skipped: Option<&str>| {
-        passes.iter().filter(|p| p.name.starts_with("inject light 0 view") && p.skipped.as_deref() == skipped).count()
+    // again, over the part drawn once that part's old contributions were taken back out, or
+    // whole; the others' sums are kept (the static grid, the whole box, is in every view).
+    let static_passes = |passes: &[PassRecord], verb: &str, skipped: Option<&str>| {
+        let prefix = format!("{verb} light 0 view");
+        passes.iter().filter(|p| p.name.starts_with(&prefix) && p.skipped.as_deref() == skipped).count()
     };
-    let kept = static_injection(&passes, Some("its sums are kept: the view's maps did not change"));
-    assert_eq!((static_injection(&passes, None), kept), (drawn, 6 - drawn), "{passes:?}");
-    assert_eq!(static_injection(&one_set_passes, None), 6, "{one_set_passes:?}");
+    let kept = static_passes(&passes, "inject", Some("its sums are kept: the view's maps did not change"));
+    assert_eq!((static_passes(&passes, "inject", None), kept), (drawn, 6 - drawn), "{passes:?}");
+    // A part taken out and added back costs about twice its texels, so views whose part is half
+    // of what they inject or more are injected again whole instead.
+    let taken_back = static_passes(&passes, "take back", None);
+    println!("views drawn again: {drawn}, of which updated in part: {taken_back}");
+    assert!((1..=drawn).contains(&taken_back), "{passes:?}");
+    assert_eq!(static_passes(&one_set_passes, "inject", None), 6, "{one_set_passes:?}");
+    let stats = moved.voxel_scene.inject_stats().expect("stats").expect("injected");
+    assert_eq!(stats.sums_clamped, 0, "{stats:?}");
     let sets = |rig: &Rig| rig.voxel_scene.radiance().expect("radiance").accumulators().sets;
     assert_eq!((sets(&moved), sets(&one_set)), (6, 1));
-    // Injecting the changed views alone gives the frame of injecting them all, up to the float
-    // atomics' order.
+    // Injecting the changed parts alone gives the frame of injecting every view again, up to the
+    // float atomics' order of one set (and the fixed point of the kept sums).
     let relative = relative_difference(&after, &after_one_set, 3);
     println!("sums kept per view against one set injected again: {:.5} %", relative * 100.0);
     assert!(relative < 1e-5, "{relative}");
-    // The view left alone sees neither place, so it holds what a fresh render would: the frame
-    // is the one of the ball built where it moved to, up to the float atomics' order.
+    // The view left alone sees neither place, and the texels outside the parts drawn again see
+    // the ball neither then nor now, so the maps hold what a fresh render would; the kept sums
+    // are integers, whose sums do not depend on their order, so the frame is the one of the
+    // ball built where it moved to up to the float atomics' order in the ball's own grid.
     let (fresh, _) = built_there.render(&ctx, Output::Final);
     let relative = relative_difference(&after, &fresh, 3);
-    println!("the moved ball's frame against the ball built there: {:.4} %", relative * 100.0);
-    assert!(relative < 1e-4, "{relative}");
+    println!("the moved ball's frame against the ball built there: {:.6} %", relative * 100.0);
+    assert!(relative < 1e-6, "{relative}");
     // Not moved: no view is rendered again.
     let (_, still) = moved.render(&ctx, Output::Final);
     let reason = still.iter().find(|p| p.name == "light views").and_then(|p| p.skipped.clone());

@@ -292,10 +292,11 @@ fn rust_structs_match_their_glsl_twins() {
                 sum_set,
                 sum_sets,
                 sum_stride,
-                pad0
+                sum_negate,
+                sum_scale
             ),
         ),
-        ("InjectStats", rust_layout!(InjectStats, texels, outside_volume, missed_voxel, pad0)),
+        ("InjectStats", rust_layout!(InjectStats, texels, outside_volume, missed_voxel, sums_clamped)),
         ("GpuCone", rust_layout!(GpuCone, direction, weight)),
         (
             "ConePush",

@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 use crate::gpu_constants::{LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, MAX_LIGHTS};
 use crate::grid::Grid;
 use crate::passes::direct_light::LightBuffers;
-use crate::passes::light_view::LightMaps;
+use crate::passes::light_view::{LayerArea, LightMaps};
 use crate::scene::{Aabb, Light, LightKind};
 use crate::vk::{Buffer, Gpu};
 
@@ -338,26 +338,36 @@ impl Lighting {
         !self.maps_rendered || self.objects_moved.is_some()
     }
 
-    /// The views (layers) the next render draws: every one when the maps do not hold the
-    /// current lights, else those that see a grid of [`Lighting::mark_moved`].
-    pub(crate) fn views_to_render(&self) -> Vec<u32> {
+    /// What the next render draws: every view whole when the maps do not hold the current
+    /// lights, else the views that see a grid of [`Lighting::mark_moved`], each only over the
+    /// texels that see either grid (no other texel's ray can meet the objects, then or now).
+    pub(crate) fn areas_to_render(&self) -> Vec<LayerArea> {
         let all = 0..self.views.len() as u32;
-        match self.objects_moved {
-            Some(grids) if self.maps_rendered => all
-                .filter(|&view| {
-                    let view = &self.views[view as usize];
-                    grids.iter().any(|grid| view.texels_seeing(grid, self.maps.size).is_some())
-                })
-                .collect(),
-            _ => all.collect(),
-        }
+        let Some(grids) = self.objects_moved.filter(|_| self.maps_rendered) else {
+            return all.map(|layer| LayerArea { layer, texels: None }).collect();
+        };
+        all.filter_map(|layer| {
+            let view = &self.views[layer as usize];
+            let seeing = |size: u32| {
+                grids
+                    .iter()
+                    .filter_map(|grid| view.texels_seeing(grid, size))
+                    .reduce(|a, b| [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])])
+            };
+            let shadow = seeing(self.maps.size)?;
+            // Where the injection maps are smaller, their own texels (none, at worst, for a
+            // sliver the smaller map rounds away).
+            let injection = self.maps.injection_size().map_or(Some(shadow), seeing).unwrap_or([0; 4]);
+            Some(LayerArea { layer, texels: Some([shadow, injection]) })
+        })
+        .collect()
     }
 
     /// The maps hold the current lights, and the dynamic objects where their grid `objects` is;
-    /// `drawn` are the views the render drew ([`Lighting::views_to_render`]).
-    pub(crate) fn mark_rendered(&mut self, objects: Option<Grid>, drawn: &[u32]) {
-        for &view in drawn {
-            self.revisions[view as usize] = NEXT_REVISION.fetch_add(1, Ordering::Relaxed);
+    /// `drawn` is what the render drew ([`Lighting::areas_to_render`]).
+    pub(crate) fn mark_rendered(&mut self, objects: Option<Grid>, drawn: &[LayerArea]) {
+        for area in drawn {
+            self.revisions[area.layer as usize] = NEXT_REVISION.fetch_add(1, Ordering::Relaxed);
         }
         self.maps_rendered = true;
         self.objects_seen_at = objects;

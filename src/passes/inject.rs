@@ -28,8 +28,9 @@ pub struct InjectStats {
     pub outside_volume: u32,
     /// ... whose voxel (and its neighbours along the normal) is empty.
     pub missed_voxel: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad0: u32,
+    /// ... whose fixed-point contribution reached `FIXED_SUM_TEXEL_LIMIT` and was clamped
+    /// (none while the light's bounds hold; see `fixed_sum_scales` in the renderer).
+    pub sums_clamped: u32,
 }
 
 /// Adds the radiance every texel of the light-view injection maps sees to the voxel holding it
@@ -38,6 +39,8 @@ pub struct InjectPass {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
     octree: (vk::Pipeline, vk::PipelineLayout),
+    /// Into the octree's fixed-point sums kept per light view.
+    octree_fixed: (vk::Pipeline, vk::PipelineLayout),
     dense: (vk::Pipeline, vk::PipelineLayout),
 }
 
@@ -57,8 +60,9 @@ impl InjectPass {
         let dense_set = objects.push_set_layout(&dense_bindings)?;
         let dense_layout = objects.compute_layout(&[dense_set], push)?;
         let octree = (objects.compute(octree_layout, shaders::INJECT_LIGHT_OCTREE_COMP)?, octree_layout);
+        let octree_fixed = (objects.compute(octree_layout, shaders::INJECT_LIGHT_OCTREE_FIXED_COMP)?, octree_layout);
         let dense = (objects.compute(dense_layout, shaders::INJECT_LIGHT_DENSE_COMP)?, dense_layout);
-        Ok(Self { gpu: gpu.clone(), _objects: objects, octree, dense })
+        Ok(Self { gpu: gpu.clone(), _objects: objects, octree, octree_fixed, dense })
     }
 
     /// A counter buffer for [`InjectPass::record`], readable by the host.
@@ -83,7 +87,8 @@ impl InjectPass {
     }
 
     /// Injects the texels `[first x, first y, end x, end y]` of the light view `push.view` of
-    /// light `push.light` into the accumulators of `target`, counting into `stats`.
+    /// light `push.light` into the accumulators of `target` (set `push.sum_set`), counting into
+    /// `stats`; with `push.sum_negate` (fixed-point sums) takes their contributions back out.
     pub fn record(
         &self,
         list: &mut PassList<'_>,
@@ -109,7 +114,13 @@ impl InjectPass {
                 uses.extend(voxels.occupancy_image().map(|image| Use::image(image, Access::ComputeRead)))
             }
         }
-        let name = format!("inject light {} view {}", push.light, push.view);
+        if push.sum_negate != 0 && !target.accumulators().fixed_point {
+            return Err(crate::Error::InvalidArgument(
+                "only fixed-point injection sums can take contributions back out".into(),
+            ));
+        }
+        let verb = if push.sum_negate != 0 { "take back" } else { "inject" };
+        let name = format!("{verb} light {} view {}", push.light, push.view);
         list.pass(&name, &uses, |cmd| {
             let nearest = maps.nearest_sampler();
             let mut descriptors = vec![
@@ -130,7 +141,7 @@ impl InjectPass {
                         Descriptor::Storage(octree.state_buffer()),
                         Descriptor::Texels(octree.child_word_texels()),
                     ]);
-                    self.octree
+                    if target.accumulators().fixed_point { self.octree_fixed } else { self.octree }
                 }
                 RadianceTarget::Dense { voxels, .. } => {
                     let occupancy = voxels.occupancy_image().ok_or_else(|| {

@@ -151,6 +151,17 @@ impl Drop for LightMaps {
     }
 }
 
+/// A layer for [`LightViewPass::record`] to draw: all of it, or only the texels `[first x,
+/// first y, end x, end y]` of the shadow maps (`texels[0]`) and of the injection maps
+/// (`texels[1]`; the same where they share the shadow maps' size), the rest kept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LayerArea {
+    /// The layer (light view).
+    pub layer: u32,
+    /// The part drawn; `None`: all of it.
+    pub texels: Option<[[u32; 4]; 2]>,
+}
+
 /// The light-view pipelines. Create once per device.
 pub struct LightViewPass {
     gpu: Arc<Gpu>,
@@ -193,21 +204,22 @@ impl LightViewPass {
         Ok(Self { gpu: gpu.clone(), _objects: objects, layout, shadow_pipeline, injection_pipeline })
     }
 
-    /// Records the views `layers` of `views` (the GpuLightView buffer, one view per layer of
-    /// `maps`) into their layers, as one pass: one render with the injection maps when they
-    /// share the shadow maps' size, else the shadow depth and then the smaller injection maps.
-    /// The other layers keep what they hold.
+    /// Records the views of `layers` (areas of them) from `views` (the GpuLightView buffer, one
+    /// view per layer of `maps`) into their layers, as one pass: one render with the injection
+    /// maps when they share the shadow maps' size, else the shadow depth and then the smaller
+    /// injection maps. The other layers, and the texels outside a layer's area, keep what they
+    /// hold.
     pub fn record(
         &self,
         list: &mut PassList<'_>,
         scenes: &[&GpuScene],
         maps: &LightMaps,
         views: &Buffer,
-        layers: &[u32],
+        layers: &[LayerArea],
     ) -> Result<()> {
         let injection: Vec<&Image> = maps.normal.iter().chain(maps.base.iter()).collect();
         // Every layer rewritten: what the images held need not be kept.
-        let whole = layers.len() as u32 == maps.layers;
+        let whole = layers.len() as u32 == maps.layers && layers.iter().all(|area| area.texels.is_none());
         let written =
             |image, access| if whole { Use::image(image, access).discard() } else { Use::image(image, access) };
         let uses: Vec<Use> = std::iter::once(&maps.depth)
@@ -215,7 +227,12 @@ impl LightViewPass {
             .map(|image| written(image, Access::DepthAttachment))
             .chain(injection.iter().map(|image| written(image, Access::ColorAttachment)))
             .collect();
-        let count = if whole { maps.layers.to_string() } else { format!("{} of {}", layers.len(), maps.layers) };
+        let parts = layers.iter().filter(|area| area.texels.is_some()).count();
+        let count = match (whole, parts) {
+            (true, _) => maps.layers.to_string(),
+            (false, 0) => format!("{} of {}", layers.len(), maps.layers),
+            (false, _) => format!("{} of {}, {parts} in part", layers.len(), maps.layers),
+        };
         let name = match (&maps.injection_depth, maps.injection_size()) {
             (Some(_), Some(injection)) => {
                 format!("light views ({count} x {}^2, injection {injection}^2)", maps.size)
@@ -224,37 +241,54 @@ impl LightViewPass {
         };
         // The shadow depth alone unless the injection maps share it; then the injection maps.
         let shadow_alone = (maps.injection_depth.is_some() || injection.is_empty())
-            .then(|| (self.shadow_pipeline, &maps.depth, &[][..]));
+            .then(|| (self.shadow_pipeline, &maps.depth, &[][..], 0));
         let with_injection =
-            maps.injection_size().map(|_| (self.injection_pipeline, maps.injection_depth_image(), &injection[..]));
+            maps.injection_size().map(|_| (self.injection_pipeline, maps.injection_depth_image(), &injection[..], 1));
         list.pass(&name, &uses, |cmd| {
-            for (pipeline, depth, colours) in shadow_alone.into_iter().chain(with_injection) {
-                self.render_layers(cmd, scenes, views, layers, pipeline, depth, colours);
+            for (pipeline, depth, colours, part) in shadow_alone.into_iter().chain(with_injection) {
+                self.render_layers(cmd, scenes, views, layers, pipeline, (depth, colours), part);
             }
             Ok(())
         })
     }
 
-    /// Renders each view of `layers` into its layer of `depth` and `colours` with `pipeline`.
+    /// Renders each view of `layers` into its layer of `depth` and `colours` with `pipeline`,
+    /// within the areas' texels `[part]` where they have an area.
     #[allow(clippy::too_many_arguments)]
     fn render_layers(
         &self,
         cmd: vk::CommandBuffer,
         scenes: &[&GpuScene],
         views: &Buffer,
-        layers: &[u32],
+        layers: &[LayerArea],
         pipeline: vk::Pipeline,
-        depth: &Image,
-        colours: &[&Image],
+        (depth, colours): (&Image, &[&Image]),
+        part: usize,
     ) {
         let device = &self.gpu.device;
         let extent = vk::Extent2D { width: depth.extent.width, height: depth.extent.height };
-        for &layer in layers {
+        for area in layers {
+            let layer = area.layer;
+            // The render area bounds the clear and the stores as well as the drawing (the
+            // scissor): texels outside it keep what they held.
+            let rect = match area.texels.map(|texels| texels[part]) {
+                Some([x0, y0, x1, y1]) => vk::Rect2D {
+                    offset: vk::Offset2D { x: x0.min(extent.width) as i32, y: y0.min(extent.height) as i32 },
+                    extent: vk::Extent2D {
+                        width: x1.min(extent.width).saturating_sub(x0),
+                        height: y1.min(extent.height).saturating_sub(y0),
+                    },
+                },
+                None => vk::Rect2D { offset: vk::Offset2D::default(), extent },
+            };
+            if rect.extent.width == 0 || rect.extent.height == 0 {
+                continue;
+            }
             let view_of = |image: &Image| image.layer_views[layer as usize];
             let colour_attachments: Vec<_> = colours.iter().map(|image| cleared_colour(view_of(image))).collect();
             let depth_attachment = cleared_depth(view_of(depth));
             let rendering = vk::RenderingInfo::default()
-                .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+                .render_area(rect)
                 .layer_count(1)
                 .color_attachments(&colour_attachments)
                 .depth_attachment(&depth_attachment);
@@ -265,6 +299,8 @@ impl LightViewPass {
                 device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
             }
             set_viewport(device, cmd, extent);
+            // SAFETY: as above; the scissor is dynamic state of both pipelines.
+            unsafe { device.cmd_set_scissor(cmd, 0, &[rect]) };
             for scene in scenes {
                 draw_scene(&self.gpu, cmd, self.layout, scene, layer, |material| {
                     let texture = scene.material_textures[material].base_color;

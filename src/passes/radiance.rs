@@ -81,17 +81,21 @@ pub struct RadiancePush {
     pub sum_sets: u32,
     /// Slots per accumulator set.
     pub sum_stride: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad0: u32,
+    /// 1: an injection pass takes its texels' contributions back out (fixed-point sums only).
+    pub sum_negate: u32,
+    /// Fixed-point sums (kept per view): units per radiance × weight, and per weight.
+    pub sum_scale: [f32; 2],
 }
 
 /// Directions of anisotropic radiance (see [`OPACITY_FACES`]).
 pub const ANISOTROPIC_FACES: u32 = OPACITY_FACES;
 
-/// Per-slot float sums of injected radiance (times area weight) and of the weights, in `sets`
-/// sets of `slots` each: one set that every light's views add to in turn (cleared before each
-/// light), or one set per light view, kept between updates so that only the views whose maps
-/// changed are injected again (float sums cannot take a view's old contribution back out).
+/// Per-slot sums of injected radiance (times area weight) and of the weights, in `sets` sets of
+/// `slots` each: one set of floats that every light's views add to in turn (cleared before
+/// each light), or one set per light view in 64-bit fixed point (`fixed_point`), kept between
+/// updates: only the views whose maps changed are injected again, and where a view was drawn
+/// again in part, only that part's old contributions are taken back out (exactly: integer sums
+/// do not depend on their order) and its new ones added.
 pub struct Accumulators {
     /// Σ weight × red.
     pub red: Buffer,
@@ -105,14 +109,17 @@ pub struct Accumulators {
     pub slots: u64,
     /// Sets of `slots`.
     pub sets: u32,
+    /// 64-bit fixed-point sums (the octree's, kept per view) rather than floats.
+    pub fixed_point: bool,
     /// Per set kept per view, the revision of the view's maps it was injected from (0: none);
     /// the renderer keeps it.
     pub injected: Vec<u64>,
 }
 
 impl Accumulators {
-    fn new(gpu: &Arc<Gpu>, slots: u64, sets: u32) -> Result<Self> {
-        let bytes = slots.max(1) * u64::from(sets.max(1)) * 4;
+    fn new(gpu: &Arc<Gpu>, slots: u64, sets: u32, fixed_point: bool) -> Result<Self> {
+        let element: u64 = if fixed_point { 8 } else { 4 };
+        let bytes = slots.max(1) * u64::from(sets.max(1)) * element;
         gpu.check_storage_range("radiance accumulator in bytes", bytes)?;
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
         let buffer = |name: &str| Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly);
@@ -123,6 +130,7 @@ impl Accumulators {
             weight: buffer("radiance weight")?,
             slots: slots.max(1),
             sets: sets.max(1),
+            fixed_point,
             injected: vec![0; sets.max(1) as usize],
         })
     }
@@ -236,7 +244,7 @@ impl OctreeRadiance {
             rgba32f(&leaf_radiance, "octree leaf radiance as texels")?,
             rgba32f(&interior_radiance, "octree interior radiance as texels")?,
         ];
-        let accumulators = Accumulators::new(gpu, u64::from(leaves.node_count), 1)?;
+        let accumulators = Accumulators::new(gpu, u64::from(leaves.node_count), 1, false)?;
         let extent = pool.extent;
         // Bricks past the last node are never filled; filtered fetches at an edge reach them.
         let bricks = Image::zeroed_volume(
@@ -288,7 +296,7 @@ impl DenseRadiance {
         let face_pyramids = FacePyramids::new(gpu, "radiance pyramid", n, RADIANCE_FORMAT, faces)?;
         let lattice = DenseLattice::new(gpu, "radiance lattice", n, RADIANCE_FORMAT, faces)?;
         let leaves = Image::new(gpu, "radiance leaves", vk::ImageType::TYPE_3D, cube, RADIANCE_FORMAT, 1, usage)?;
-        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3), 1)?;
+        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3), 1, false)?;
         let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         Ok(Self { gpu: gpu.clone(), faces, leaves, face_pyramids, lattice, accumulators, sampler })
     }
@@ -328,14 +336,21 @@ impl RadianceStorage {
         }
     }
 
-    /// Gives the sums `sets` sets, none injected yet, where they have another number.
-    pub fn set_accumulator_sets(&mut self, sets: u32) -> Result<()> {
+    /// Gives the sums one set of floats, or (`per_view`, the octree only) `views` sets in
+    /// fixed point, none injected yet, where they are not that already.
+    pub fn set_accumulator_sets(&mut self, per_view: bool, views: u32) -> Result<()> {
         let (gpu, accumulators) = match self {
             RadianceStorage::Octree(r) => (&r.gpu, &mut r.accumulators),
+            RadianceStorage::Dense(_) if per_view => {
+                return Err(Error::InvalidArgument(
+                    "injection sums kept per light view are an octree option: the dense grid's are per voxel".into(),
+                ));
+            }
             RadianceStorage::Dense(r) => (&r.gpu, &mut r.accumulators),
         };
-        if accumulators.sets != sets.max(1) {
-            *accumulators = Accumulators::new(gpu, accumulators.slots, sets)?;
+        let sets = if per_view { views.max(1) } else { 1 };
+        if accumulators.sets != sets || accumulators.fixed_point != per_view {
+            *accumulators = Accumulators::new(gpu, accumulators.slots, sets, per_view)?;
         }
         Ok(())
     }
@@ -404,6 +419,8 @@ pub struct RadianceFilter {
     octree_layout: vk::PipelineLayout,
     dense_layout: vk::PipelineLayout,
     octree: [vk::Pipeline; 4],
+    /// The octree's resolve of fixed-point sums kept per light view.
+    octree_resolve_fixed: vk::Pipeline,
     /// The brick fill's pipelines, one per face and face count (see [`BrickFace`]), compiled the
     /// first time a storage with that many faces is filtered.
     bricks: LazyPipelines<BrickFace>,
@@ -471,6 +488,7 @@ impl RadianceFilter {
             objects.compute(octree_layout, shaders::RADIANCE_EMISSION_OCTREE_COMP)?,
             objects.compute(octree_layout, shaders::RADIANCE_MIP_OCTREE_COMP)?,
         ];
+        let octree_resolve_fixed = objects.compute(octree_layout, shaders::RADIANCE_RESOLVE_OCTREE_FIXED_COMP)?;
         let dense = [
             objects.compute(dense_layout, shaders::RADIANCE_LEAVES_DENSE_COMP)?,
             objects.compute(dense_layout, shaders::RADIANCE_RESOLVE_DENSE_COMP)?,
@@ -483,6 +501,7 @@ impl RadianceFilter {
             octree_layout,
             dense_layout,
             octree,
+            octree_resolve_fixed,
             bricks: LazyPipelines::new(gpu),
             dense,
             lattice: LatticeFill::new(gpu)?,
@@ -518,12 +537,12 @@ impl RadianceFilter {
                 accumulators.sets
             )));
         }
-        let set_bytes = accumulators.slots * 4;
+        let set_bytes = accumulators.slots * if accumulators.fixed_point { 8 } else { 4 };
         let (offset, size) = (u64::from(sets.start) * set_bytes, u64::from(sets.end - sets.start) * set_bytes);
         list.pass("radiance: clear accumulators", &uses, |cmd| {
             for buffer in accumulators.buffers() {
                 // SAFETY: the buffer was created with TRANSFER_DST, and holds `accumulators.sets`
-                // sets of `set_bytes` (a multiple of 4); 0 is +0.0 in every slot.
+                // sets of `set_bytes` (a multiple of 4); 0 is +0.0 or integer 0 in every slot.
                 unsafe { device.cmd_fill_buffer(cmd, buffer.raw, offset, size, 0) };
             }
             Ok(())
@@ -625,6 +644,7 @@ impl RadianceFilter {
                     Step::Bricks => (0..push.faces)
                         .map(|face| self.brick_pipeline(BrickFace { faces: push.faces, face, packed: radiance.packed }))
                         .collect::<Result<Vec<_>>>()?,
+                    Step::Resolve if target.accumulators().fixed_point => vec![self.octree_resolve_fixed],
                     _ => vec![self.octree[step as usize]],
                 };
                 list.pass(name, &uses, |cmd| {

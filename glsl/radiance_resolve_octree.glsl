@@ -1,0 +1,15 @@
+// Adds one light's injected radiance to each leaf: the area-weighted mean of its texels
+// (radiance_resolve_octree.comp, and radiance_resolve_octree_fixed.comp for sums kept per view).
+#include "radiance_octree.glsl"
+#include "radiance_sums.glsl"
+
+void main() {
+    if (level_node(push.leaf_level) == INVALID_NODE) {
+        return;
+    }
+    uint slot = gl_GlobalInvocationID.x;
+    vec4 sums = injected_sums(slot);
+    if (sums.w > 0.0) {
+        push.leaf_radiance.at[slot].rgb += sums.rgb * (push.radiance_scale / sums.w);
+    }
+}
