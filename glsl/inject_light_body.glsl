@@ -5,11 +5,14 @@
 // 1 / cos(incidence) for orthographic ones), so a voxel holds the area-weighted mean radiance of
 // the lit surface inside it, whatever the map's resolution. Sums and weights accumulate with
 // float atomics, or (VOXGI_FIXED_POINT_SUMS, sums kept per view) as 64-bit fixed-point
-// integers, whose sums do not depend on their order, so a pass with `sum_negate` takes a
-// texel's contribution back out exactly; the resolve pass divides.
+// integers, whose sums do not depend on their order, so a pass with VOXGI_INJECT_TAKE_BACK
+// takes a texel's contribution back out exactly, and one with VOXGI_INJECT_MARK_CHANGED grows
+// the box of changed leaves that the radiance filter then limits itself to; the resolve pass
+// divides.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_atomic_float : require
 #extension GL_KHR_shader_subgroup_ballot : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
 #ifdef VOXGI_FIXED_POINT_SUMS
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_EXT_shader_atomic_int64 : require
@@ -76,7 +79,7 @@ uint64_t fixed_point(float value, float scale, inout bool clamped) {
     float units = value * scale;
     clamped = clamped || units > VOXGI_FIXED_SUM_TEXEL_LIMIT;
     uint64_t q = uint64_t(min(units, VOXGI_FIXED_SUM_TEXEL_LIMIT) + 0.5);
-    return push.sum_negate != 0u ? -q : q;
+    return (push.flags & VOXGI_INJECT_TAKE_BACK) != 0u ? -q : q;
 }
 #endif
 
@@ -94,7 +97,7 @@ void main() {
     uint seeing = subgroupBallotBitCount(subgroupBallot(sees_surface));
     // A pass that takes contributions back out counts nothing: its texels were counted when
     // they went in.
-    bool counts = push.sum_negate == 0u;
+    bool counts = (push.flags & VOXGI_INJECT_TAKE_BACK) == 0u;
     if (subgroupElect() && seeing != 0u && counts) {
         atomicAdd(stats.texels, seeing);
     }
@@ -118,9 +121,10 @@ void main() {
     // The surface point lies in a voxel its triangle touches; where rounding puts it just
     // outside, the voxel half a voxel into (or out of) the surface holds it.
     uint slot = INVALID_NODE;
+    ivec3 voxel = ivec3(0);
     for (int attempt = 0; attempt < 3 && slot == INVALID_NODE; ++attempt) {
         vec3 candidate = grid - n * (attempt == 1 ? 0.5 : (attempt == 2 ? -0.5 : 0.0));
-        ivec3 voxel = ivec3(floor(candidate));
+        voxel = ivec3(floor(candidate));
         if (all(greaterThanEqual(voxel, ivec3(0))) && all(lessThan(voxel, ivec3(int(resolution))))) {
             slot = occupied_slot(voxel);
         }
@@ -151,6 +155,19 @@ void main() {
     atomicAdd(sum_weight[sum], fixed_point(weight, push.sum_scale.y, clamped));
     if (clamped) {
         atomicAdd(stats.sums_clamped, 1u);
+    }
+    if ((push.flags & VOXGI_INJECT_MARK_CHANGED) != 0u) {
+        // One box update per subgroup: every texel of the pass would contend for these words.
+        uvec3 lo = subgroupMin(uvec3(voxel));
+        uvec3 hi = subgroupMax(uvec3(voxel));
+        if (subgroupElect()) {
+            atomicMin(push.changed_box.at[0], lo.x);
+            atomicMin(push.changed_box.at[1], lo.y);
+            atomicMin(push.changed_box.at[2], lo.z);
+            atomicMax(push.changed_box.at[3], hi.x);
+            atomicMax(push.changed_box.at[4], hi.y);
+            atomicMax(push.changed_box.at[5], hi.z);
+        }
     }
 #else
     atomicAdd(sum_red[sum], radiance.r * weight);

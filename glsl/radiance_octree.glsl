@@ -46,6 +46,14 @@ uint level_node(uint level) {
     return gl_GlobalInvocationID.x < range.node_count ? range.first_node + gl_GlobalInvocationID.x : INVALID_NODE;
 }
 
+// Whether this update recomputes node `node` of level `level`: always, or with
+// VOXGI_RADIANCE_CHANGED_ONLY where its cell widened by `margin` cells meets the box of changed
+// leaves (the other nodes keep what the last update gave them).
+bool updates(uint node, uint level, uint margin) {
+    return (push.flags & VOXGI_RADIANCE_CHANGED_ONLY) == 0u
+        || meets_changed_box(node_cell(push.node_cells, node), level, margin);
+}
+
 // A node's radiance as seen along face `face`: leaves (from node `first_leaf` on, the leaf
 // level's first node) are isotropic.
 vec4 radiance_of(uint node, uint face, uint first_leaf) {

@@ -4,7 +4,8 @@
 #include "radiance_sums.glsl"
 
 void main() {
-    if (level_node(push.leaf_level) == INVALID_NODE) {
+    uint node = level_node(push.leaf_level);
+    if (node == INVALID_NODE || !updates(node, push.leaf_level, 0u)) {
         return;
     }
     uint slot = gl_GlobalInvocationID.x;

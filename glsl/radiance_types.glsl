@@ -24,9 +24,23 @@ layout(push_constant) uniform RadiancePush {
     uint sum_set;       // the accumulator set an injection adds to, the first one a resolve reads
     uint sum_sets;      // sets a resolve adds up (one per view of its light where kept per view)
     uint sum_stride;    // slots per accumulator set
-    uint sum_negate;    // 1: an injection pass takes its texels' contributions back out
+    uint flags;         // VOXGI_INJECT_TAKE_BACK, VOXGI_INJECT_MARK_CHANGED, VOXGI_RADIANCE_CHANGED_ONLY
     vec2 sum_scale;     // fixed-point sums (kept per view): units per radiance x weight, per weight
+    UintArray changed_box;  // leaves changed since the last update: min xyz, max xyz (leaf cells)
 } push;
+
+// Whether a node of level `level` whose cell is `cell` can depend on a leaf in the changed box:
+// its cell widened by `margin` cells of its level each side (a brick reads the cells of the
+// level below around its node) meets the box.
+bool meets_changed_box(uvec3 cell, uint level, uint margin) {
+    uint shift = push.leaf_level - level;
+    uvec3 lo = uvec3(push.changed_box.at[0], push.changed_box.at[1], push.changed_box.at[2]);
+    uvec3 hi = uvec3(push.changed_box.at[3], push.changed_box.at[4], push.changed_box.at[5]);
+    // In leaf cells, as signed values: the widened cell may start below 0.
+    ivec3 first = (ivec3(cell) - int(margin)) << shift;
+    ivec3 last = ((ivec3(cell) + int(margin) + 1) << shift) - 1;
+    return all(lessThanEqual(ivec3(lo), last)) && all(greaterThanEqual(ivec3(hi), first)) && all(lessThanEqual(lo, hi));
+}
 
 // Anisotropic filtering: face f holds what a ray travelling along axis f / 2, in the positive
 // direction for even f, sees of a cell: its two halves along that axis composited front to

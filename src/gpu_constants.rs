@@ -259,6 +259,17 @@ pub const INJECTION_MIN_COSINE: f32 = 0.05;
 /// keeps 32 bits.
 pub const FIXED_SUM_TEXEL_LIMIT: f32 = 4_294_967_296.0;
 
+/// `RadiancePush::flags` of an injection pass that takes its texels' contributions back out of
+/// fixed-point sums kept per light view.
+pub const INJECT_TAKE_BACK: u32 = 1;
+/// `RadiancePush::flags` of an injection pass that grows the box of changed leaves by the
+/// leaves its texels reach.
+pub const INJECT_MARK_CHANGED: u32 = 2;
+/// `RadiancePush::flags` of a radiance pass (leaves, resolve, emission, mip, bricks) that
+/// updates only the nodes whose values can depend on a leaf in the box of changed leaves, the
+/// others keeping what the last update gave them.
+pub const RADIANCE_CHANGED_ONLY: u32 = 4;
+
 /// Shadow lookups move the receiver this many shadow-map texels along its normal (the normal
 /// offset bias): enough to clear the map's own quantization and 2x2 filtering on a surface
 /// seen at up to about 70 degrees from the light, small enough not to detach contact shadows.
@@ -307,6 +318,9 @@ pub fn glsl_header() -> String {
         ("LIGHT_SPOT", LIGHT_SPOT),
         ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
         ("MAX_LIGHTS", MAX_LIGHTS),
+        ("INJECT_TAKE_BACK", INJECT_TAKE_BACK),
+        ("INJECT_MARK_CHANGED", INJECT_MARK_CHANGED),
+        ("RADIANCE_CHANGED_ONLY", RADIANCE_CHANGED_ONLY),
         ("FRAME_OUTPUT_FINAL", FRAME_OUTPUT_FINAL),
         ("FRAME_OUTPUT_AO", FRAME_OUTPUT_AO),
         ("FRAME_OUTPUT_DIRECT", FRAME_OUTPUT_DIRECT),

@@ -337,6 +337,19 @@ fn small_ball_at(centre: Vec3) -> Mat4 {
     Mat4::from_scale_rotation_translation(Vec3::splat(RADIUS / 3.0), Quat::IDENTITY, centre)
 }
 
+/// The box with a ball a third of the usual size at `centre`.
+fn small_ball_scene(centre: Vec3) -> Scene {
+    let mut scene = box_with_ball(centre);
+    scene.nodes[0].scale = Vec3::splat(RADIUS / 3.0);
+    scene.instances.last_mut().expect("the ball").transform = small_ball_at(centre);
+    scene
+}
+
+/// The passes named `prefix` … that ran, and those skipped for `reason`.
+fn count_passes(passes: &[PassRecord], prefix: &str, reason: Option<&str>) -> usize {
+    passes.iter().filter(|p| p.name.starts_with(prefix) && p.skipped.as_deref() == reason).count()
+}
+
 #[test]
 fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     let ctx = context();
@@ -345,12 +358,6 @@ fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     // at x > 0): only the view's memory of where the ball was makes it render again. Views that
     // see neither region (the +y one: both lie below the lamp) are left alone.
     let (by_the_wall, in_the_corner) = (Vec3::new(-0.7, 0.5, 0.0), Vec3::new(0.65, -0.75, 0.65));
-    let small_ball_scene = |centre: Vec3| {
-        let mut scene = box_with_ball(centre);
-        scene.nodes[0].scale = Vec3::splat(RADIUS / 3.0);
-        scene.instances.last_mut().expect("the ball").transform = small_ball_at(centre);
-        scene
-    };
     let own = || Some(Moving { coarse: None, reach: Reach::Ball });
     let mut moved = Rig::with_dynamic(&ctx, &small_ball_scene(by_the_wall), own());
     let mut built_there = Rig::with_dynamic(&ctx, &small_ball_scene(in_the_corner), own());
@@ -419,5 +426,49 @@ fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     let (_, still) = moved.render(&ctx, Output::Final);
     let reason = still.iter().find(|p| p.name == "light views").and_then(|p| p.skipped.clone());
     assert_eq!(reason.as_deref(), Some("the lights did not change: their maps are reused"), "{still:?}");
+    assert_no_validation_errors(&ctx);
+}
+
+#[test]
+fn small_moves_update_the_static_radiance_only_where_the_ball_changed_it() {
+    let ctx = context();
+    // The small ball on the floor, far below the lamp, moves a little twice: each move draws the
+    // views that see it only over the texels that see where it was or is, takes that part's old
+    // light out of the static sums and adds its new light, and the filter recomputes only the
+    // nodes that depend on the leaves those texels reach.
+    let places = [Vec3::new(0.6, -0.75, 0.6), Vec3::new(0.45, -0.75, 0.6), Vec3::new(0.45, -0.75, 0.45)];
+    let own = || Some(Moving { coarse: None, reach: Reach::Ball });
+    let mut moved = Rig::with_dynamic(&ctx, &small_ball_scene(places[0]), own());
+    let mut one_set = Rig::with_dynamic(&ctx, &small_ball_scene(places[0]), own());
+    let one_set_settings = RenderSettings { view_sums: false, ..settings(Output::Final) };
+    moved.render(&ctx, Output::Final);
+    one_set.render_with(&ctx, &one_set_settings);
+    for &place in &places[1..] {
+        for rig in [&mut moved, &mut one_set] {
+            rig.voxel_scene.dynamic.as_mut().expect("ball").place(&[small_ball_at(place)]).expect("place");
+        }
+        let (after, passes) = moved.render(&ctx, Output::Final);
+        let (after_one_set, _) = one_set.render_with(&ctx, &one_set_settings);
+        let drawn =
+            6 - count_passes(&passes, "inject light 0 view", Some("its sums are kept: the view's maps did not change"));
+        let in_part = count_passes(&passes, "take back light 0 view", None);
+        let changed_only = count_passes(&passes, "radiance L", None)
+            == passes
+                .iter()
+                .filter(|p| p.name.starts_with("radiance L") && p.name.ends_with("(changed leaves)"))
+                .count();
+        println!(
+            "ball at {place}: {drawn} views drawn again, {in_part} in part; filter over the changed leaves only: {changed_only}"
+        );
+        assert!(drawn > 0 && in_part == drawn && changed_only, "{passes:?}");
+        let relative = relative_difference(&after, &after_one_set, 3);
+        println!("  against one set of sums injected again whole: {:.6} %", relative * 100.0);
+        assert!(relative < 1e-5, "{relative}");
+    }
+    let (last, _) = moved.render(&ctx, Output::Final);
+    let (fresh, _) = Rig::with_dynamic(&ctx, &small_ball_scene(places[2]), own()).render(&ctx, Output::Final);
+    let relative = relative_difference(&last, &fresh, 3);
+    println!("after both moves, against the ball built there: {:.6} %", relative * 100.0);
+    assert!(relative < 1e-6, "{relative}");
     assert_no_validation_errors(&ctx);
 }

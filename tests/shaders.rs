@@ -292,8 +292,9 @@ fn rust_structs_match_their_glsl_twins() {
                 sum_set,
                 sum_sets,
                 sum_stride,
-                sum_negate,
-                sum_scale
+                flags,
+                sum_scale,
+                changed_box
             ),
         ),
         ("InjectStats", rust_layout!(InjectStats, texels, outside_volume, missed_voxel, sums_clamped)),

@@ -14,7 +14,10 @@ use crate::gi::frame::{FrameConstants, FrameTargets, TargetNeeds};
 use crate::gi::lighting::{GpuLight, Lighting};
 use crate::gi::settings::{Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
-use crate::gpu_constants::{FIXED_SUM_TEXEL_LIMIT, INJECTION_MIN_COSINE, LIGHT_DIRECTIONAL};
+use crate::gpu_constants::{
+    FIXED_SUM_TEXEL_LIMIT, INJECT_MARK_CHANGED, INJECT_TAKE_BACK, INJECTION_MIN_COSINE, LIGHT_DIRECTIONAL,
+    RADIANCE_CHANGED_ONLY,
+};
 use crate::grid::Grid;
 use crate::passes::composite::{CompositeInputs, CompositePass};
 use crate::passes::cone_trace::{ConeTracePass, TracedStructure};
@@ -447,7 +450,10 @@ impl GiRenderer {
             if revision == 0 || injected.get(view as usize) != Some(&revision) {
                 continue;
             }
-            let push = RadiancePush { sum_negate: 1, ..injection_push(grid, target, lighting, view) };
+            let push = RadiancePush {
+                flags: INJECT_TAKE_BACK | INJECT_MARK_CHANGED,
+                ..injection_push(grid, target, lighting, view)
+            };
             let whole = lighting.views[view as usize].texels_seeing(&grid, push.map_size);
             let area = |[x0, y0, x1, y1]: [u32; 4]| u64::from(x1.saturating_sub(x0)) * u64::from(y1.saturating_sub(y0));
             if whole.is_none_or(|whole| 2 * area(texels) >= area(whole)) {
@@ -493,8 +499,9 @@ impl GiRenderer {
 
     /// The injection, emission and filter of one radiance target over `grid` whose voxels store
     /// emission relative to `emission_scale`, stored multiplied by `radiance_scale`. With `kept`
-    /// the target's sums are kept per light view; otherwise one set takes each light's views in
-    /// turn.
+    /// the target's sums are kept per light view; where no view is injected whole again, the
+    /// filter recomputes only what depends on the leaves the update changed. Otherwise one set
+    /// takes each light's views in turn.
     #[allow(clippy::too_many_arguments)]
     fn record_radiance_of(
         &self,
@@ -506,7 +513,19 @@ impl GiRenderer {
         (lighting, lights): (Option<&Lighting>, &[Light]),
         kept: Option<KeptSums<'_>>,
     ) -> Result<()> {
-        let push = RadiancePush { emission_scale, radiance_scale, ..radiance_push(grid, target, lighting) };
+        let updates: Vec<ViewUpdate> = match (kept, lighting) {
+            (Some(kept), Some(lighting)) => {
+                (0..lighting.views.len() as u32).map(|v| kept.update(lighting, v)).collect()
+            }
+            _ => Vec::new(),
+        };
+        let changed_only = kept.is_some() && !updates.iter().any(|u| matches!(u, ViewUpdate::Whole));
+        let push = RadiancePush {
+            emission_scale,
+            radiance_scale,
+            flags: if changed_only { RADIANCE_CHANGED_ONLY } else { 0 },
+            ..radiance_push(grid, target, lighting)
+        };
         self.radiance.record_leaves(list, target, push)?;
         if let Some(lighting) = lighting {
             for (light, gpu_light) in lighting.table.iter().enumerate() {
@@ -516,26 +535,24 @@ impl GiRenderer {
                 }
                 for view in views.clone() {
                     let name = format!("inject light {light} view {view}");
-                    let mut push = RadiancePush { view, light: light as u32, ..push };
-                    if let Some(kept) = kept {
-                        push = RadiancePush {
-                            emission_scale,
-                            radiance_scale,
-                            ..injection_push(grid, target, lighting, view)
-                        };
-                        if let Some(&(_, texels)) = kept.redrawn_in_place.iter().find(|(v, _)| *v == view) {
-                            self.inject.record(list, target, lighting.buffers(), stats, push, texels)?;
-                            continue;
+                    let mut inject = RadiancePush { view, light: light as u32, flags: 0, ..push };
+                    if kept.is_some() {
+                        inject = injection_push(grid, target, lighting, view);
+                        match updates[view as usize] {
+                            ViewUpdate::Kept => {
+                                list.skip(&name, "its sums are kept: the view's maps did not change");
+                                continue;
+                            }
+                            ViewUpdate::InPart(texels) => {
+                                let inject = RadiancePush { flags: INJECT_MARK_CHANGED, ..inject };
+                                self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?;
+                                continue;
+                            }
+                            ViewUpdate::Whole => self.radiance.record_clear(list, target, view..view + 1)?,
                         }
-                        let revision = lighting.revisions()[view as usize];
-                        if revision != 0 && kept.injected.get(view as usize) == Some(&revision) {
-                            list.skip(&name, "its sums are kept: the view's maps did not change");
-                            continue;
-                        }
-                        self.radiance.record_clear(list, target, view..view + 1)?;
                     }
-                    match lighting.views[view as usize].texels_seeing(&grid, push.map_size) {
-                        Some(texels) => self.inject.record(list, target, lighting.buffers(), stats, push, texels)?,
+                    match lighting.views[view as usize].texels_seeing(&grid, inject.map_size) {
+                        Some(texels) => self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?,
                         None => list.skip(&name, "the grid lies outside the view"),
                     }
                 }
@@ -559,8 +576,21 @@ impl GiRenderer {
         } else {
             list.skip("radiance: emission", "no emissive material");
         }
-        self.radiance.record_filter(list, target, push)
+        self.radiance.record_filter(list, target, push)?;
+        self.radiance.record_forget_changes(list, target)
     }
+}
+
+/// What an update of sums kept per view does with a view.
+#[derive(Clone, Copy)]
+enum ViewUpdate {
+    /// Its set holds its current maps.
+    Kept,
+    /// It was drawn again over these injection-map texels, whose old contributions were taken
+    /// out: their new ones are added.
+    InPart([u32; 4]),
+    /// Its set is cleared and the view injected again whole.
+    Whole,
 }
 
 /// Whether the static structure's injection sums can be kept per light view
@@ -578,6 +608,21 @@ fn keeps_view_sums(scene: &VoxelScene) -> bool {
 struct KeptSums<'a> {
     injected: &'a [u64],
     redrawn_in_place: &'a [(u32, [u32; 4])],
+}
+
+impl KeptSums<'_> {
+    /// What this update does with `view`.
+    fn update(&self, lighting: &Lighting, view: u32) -> ViewUpdate {
+        if let Some(&(_, texels)) = self.redrawn_in_place.iter().find(|(v, _)| *v == view) {
+            return ViewUpdate::InPart(texels);
+        }
+        let revision = lighting.revisions()[view as usize];
+        if revision != 0 && self.injected.get(view as usize) == Some(&revision) {
+            ViewUpdate::Kept
+        } else {
+            ViewUpdate::Whole
+        }
+    }
 }
 
 /// What every injection and radiance pass over `grid` and `target` shares.

@@ -165,9 +165,11 @@ pub struct RenderSettings {
     /// GI frame works".
     pub packed_radiance: bool,
     /// For a scene with dynamic objects and an octree: keep the static structure's injection
-    /// sums per light view (16 bytes per occupied leaf and view rather than per leaf), so that
-    /// a move injects again only the views whose maps it changed. Off: one set of sums, and
-    /// every view injected again after every move. Either way the frame is the same.
+    /// sums per light view, in 64-bit fixed point (32 bytes per occupied leaf and view rather
+    /// than 16 per leaf), so that a move draws, injects and filters again only the parts of the
+    /// views and of the structure it changed. Off: one set of float sums, every view injected
+    /// again whole and the structure filtered whole after every move. The frame is the same up
+    /// to rounding.
     pub view_sums: bool,
     /// The lights the frame uses.
     pub lights: LightSource,

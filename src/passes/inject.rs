@@ -11,7 +11,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::error::Result;
-use crate::gpu_constants::PIXEL_GROUP_EDGE;
+use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK, PIXEL_GROUP_EDGE};
 use crate::passes::direct_light::LightBuffers;
 use crate::passes::radiance::{RadiancePush, RadianceTarget};
 use crate::shaders;
@@ -88,7 +88,8 @@ impl InjectPass {
 
     /// Injects the texels `[first x, first y, end x, end y]` of the light view `push.view` of
     /// light `push.light` into the accumulators of `target` (set `push.sum_set`), counting into
-    /// `stats`; with `push.sum_negate` (fixed-point sums) takes their contributions back out.
+    /// `stats`; with the flag `INJECT_TAKE_BACK` (fixed-point sums) takes their contributions
+    /// back out, with `INJECT_MARK_CHANGED` grows the box of changed leaves.
     pub fn record(
         &self,
         list: &mut PassList<'_>,
@@ -108,18 +109,21 @@ impl InjectPass {
         let mut uses = maps.read_uses();
         uses.push(Use::buffer(stats, Access::ComputeWrite));
         uses.extend(accumulators.map(|b| Use::buffer(b, Access::ComputeWrite)));
+        let changed = target.accumulators().changed.as_ref();
+        uses.extend(changed.map(|box_| Use::buffer(box_, Access::ComputeWrite)));
         match target {
             RadianceTarget::Octree { octree, .. } => uses.extend(octree.read_uses()),
             RadianceTarget::Dense { voxels, .. } => {
                 uses.extend(voxels.occupancy_image().map(|image| Use::image(image, Access::ComputeRead)))
             }
         }
-        if push.sum_negate != 0 && !target.accumulators().fixed_point {
+        let take_back = push.flags & INJECT_TAKE_BACK != 0;
+        if push.flags & (INJECT_TAKE_BACK | INJECT_MARK_CHANGED) != 0 && !target.accumulators().fixed_point {
             return Err(crate::Error::InvalidArgument(
-                "only fixed-point injection sums can take contributions back out".into(),
+                "only fixed-point injection sums can take contributions back out or mark what changed".into(),
             ));
         }
-        let verb = if push.sum_negate != 0 { "take back" } else { "inject" };
+        let verb = if take_back { "take back" } else { "inject" };
         let name = format!("{verb} light {} view {}", push.light, push.view);
         list.pass(&name, &uses, |cmd| {
             let nearest = maps.nearest_sampler();
@@ -152,7 +156,8 @@ impl InjectPass {
                 }
             };
             let [first_x, first_y, end_x, end_y] = texels.map(|t| t.min(push.map_size));
-            let push = RadiancePush { first_texel: [first_x, first_y], ..push };
+            let changed_box = target.accumulators().changed_box_address()?;
+            let push = RadiancePush { first_texel: [first_x, first_y], changed_box, ..push };
             let groups =
                 Groups::covering(end_x.saturating_sub(first_x), end_y.saturating_sub(first_y), PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);

@@ -12,6 +12,9 @@ use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result};
 use crate::gpu_constants::OPACITY_FACES;
+use crate::gpu_constants::RADIANCE_CHANGED_ONLY;
+#[cfg(doc)]
+use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK};
 use crate::passes::bricks::BrickPool;
 use crate::passes::dense_mips::{DenseLattice, FacePyramids, LatticeFill, LatticeSource};
 use crate::passes::octree::{DispatchArgs, Octree, OctreeState};
@@ -81,10 +84,14 @@ pub struct RadiancePush {
     pub sum_sets: u32,
     /// Slots per accumulator set.
     pub sum_stride: u32,
-    /// 1: an injection pass takes its texels' contributions back out (fixed-point sums only).
-    pub sum_negate: u32,
+    /// [`INJECT_TAKE_BACK`], [`INJECT_MARK_CHANGED`] (injection into fixed-point sums) and
+    /// [`RADIANCE_CHANGED_ONLY`] (the octree's radiance passes).
+    pub flags: u32,
     /// Fixed-point sums (kept per view): units per radiance × weight, and per weight.
     pub sum_scale: [f32; 2],
+    /// Device address of the box of leaves changed since the last update ([`Accumulators::changed`];
+    /// 0 without one).
+    pub changed_box: u64,
 }
 
 /// Directions of anisotropic radiance (see [`OPACITY_FACES`]).
@@ -114,7 +121,15 @@ pub struct Accumulators {
     /// Per set kept per view, the revision of the view's maps it was injected from (0: none);
     /// the renderer keeps it.
     pub injected: Vec<u64>,
+    /// With fixed-point sums: the box of the leaves whose sums changed since the last update
+    /// (six words, min xyz then max xyz in leaf cells; empty: min above max), which injection
+    /// passes with [`INJECT_MARK_CHANGED`] grow, so that the update's filter can recompute only
+    /// what depends on them.
+    pub changed: Option<Buffer>,
 }
+
+/// The box of changed leaves when none changed: min above max.
+const NO_CHANGED_LEAVES: [u32; 6] = [u32::MAX, u32::MAX, u32::MAX, 0, 0, 0];
 
 impl Accumulators {
     fn new(gpu: &Arc<Gpu>, slots: u64, sets: u32, fixed_point: bool) -> Result<Self> {
@@ -132,12 +147,25 @@ impl Accumulators {
             sets: sets.max(1),
             fixed_point,
             injected: vec![0; sets.max(1) as usize],
+            changed: fixed_point
+                .then(|| {
+                    let usage = vk::BufferUsageFlags::STORAGE_BUFFER
+                        | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS
+                        | vk::BufferUsageFlags::TRANSFER_DST;
+                    Buffer::with_data(gpu, "changed leaves box", &NO_CHANGED_LEAVES, usage)
+                })
+                .transpose()?,
         })
     }
 
     /// Red, green, blue and weight, in binding order.
     pub fn buffers(&self) -> [&Buffer; 4] {
         [&self.red, &self.green, &self.blue, &self.weight]
+    }
+
+    /// The address of [`Accumulators::changed`] for [`RadiancePush::changed_box`], 0 without it.
+    pub fn changed_box_address(&self) -> Result<u64> {
+        self.changed.as_ref().map_or(Ok(0), Buffer::device_address)
     }
 
     /// GPU memory they hold.
@@ -549,6 +577,20 @@ impl RadianceFilter {
         })
     }
 
+    /// Empties the box of changed leaves (fixed-point sums) once an update has used it.
+    pub fn record_forget_changes(&self, list: &mut PassList<'_>, target: RadianceTarget<'_>) -> Result<()> {
+        let Some(changed) = &target.accumulators().changed else { return Ok(()) };
+        let device = &self.gpu.device;
+        list.pass("radiance: forget the changed leaves", &[Use::buffer(changed, Access::TransferWrite)], |cmd| {
+            // SAFETY: the buffer was created with TRANSFER_DST and holds the six words.
+            unsafe {
+                device.cmd_fill_buffer(cmd, changed.raw, 0, 12, NO_CHANGED_LEAVES[0]);
+                device.cmd_fill_buffer(cmd, changed.raw, 12, 12, NO_CHANGED_LEAVES[3]);
+            }
+            Ok(())
+        })
+    }
+
     /// Adds a light's area-weighted mean to every leaf: its sums in the `push.sum_sets`
     /// accumulator sets from `push.sum_set` (one per view of the light where they are kept per
     /// view) added up.
@@ -618,9 +660,18 @@ impl RadianceFilter {
         let accumulators = target.accumulators().buffers();
         let sums = accumulators.map(|b| Use::buffer(b, Access::ComputeRead));
         let push = RadiancePush { faces: target.faces(), ..push };
+        let changed_only;
+        let name = if push.flags & RADIANCE_CHANGED_ONLY != 0 {
+            changed_only = format!("{name} (changed leaves)");
+            changed_only.as_str()
+        } else {
+            name
+        };
         match target {
             RadianceTarget::Octree { octree, radiance, opacity_bricks } => {
+                let changed = target.accumulators().changed.as_ref();
                 let push = RadiancePush {
+                    changed_box: target.accumulators().changed_box_address()?,
                     leaf_emitted: octree.leaf_emitted_address(),
                     node_cells: octree.node_cell_address(),
                     leaf_radiance: radiance.leaf_radiance.device_address()?,
@@ -629,6 +680,7 @@ impl RadianceFilter {
                 };
                 let mut uses: Vec<Use> = octree.read_uses().to_vec();
                 uses.extend(sums);
+                uses.extend(changed.map(|box_| Use::buffer(box_, Access::ComputeRead)));
                 uses.push(Use::buffer(&radiance.leaf_radiance, Access::ComputeWrite));
                 uses.push(Use::buffer(&radiance.interior_radiance, Access::ComputeWrite));
                 let packed_fill = matches!(step, Step::Bricks) && radiance.packed;

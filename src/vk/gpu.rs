@@ -138,16 +138,18 @@ pub fn missing_requirements(instance: &ash::Instance, physical_device: vk::Physi
         if vulkan12.shader_buffer_int64_atomics == vk::FALSE {
             missing.push("shaderBufferInt64Atomics".to_owned());
         }
-        // The hybrid voxelizer's split compacts its lists with subgroup ballots.
+        // The hybrid voxelizer's split compacts its lists with subgroup ballots; light injection
+        // reduces the box of the leaves it changed over a subgroup.
         let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
         let mut properties2 = vk::PhysicalDeviceProperties2::default().push_next(&mut subgroup);
         // SAFETY: a Vulkan 1.3 device; the subgroup properties are core since 1.1.
         unsafe { instance.get_physical_device_properties2(physical_device, &mut properties2) };
-        let ballot = vk::SubgroupFeatureFlags::BASIC | vk::SubgroupFeatureFlags::BALLOT;
+        let ballot =
+            vk::SubgroupFeatureFlags::BASIC | vk::SubgroupFeatureFlags::BALLOT | vk::SubgroupFeatureFlags::ARITHMETIC;
         if !subgroup.supported_stages.contains(vk::ShaderStageFlags::COMPUTE)
             || !subgroup.supported_operations.contains(ballot)
         {
-            missing.push("subgroup ballot operations in compute shaders".to_owned());
+            missing.push("subgroup ballot and arithmetic operations in compute shaders".to_owned());
         }
     }
     missing
