@@ -468,8 +468,8 @@ impl GiRenderer {
     /// Injects every light and the emission into the leaves of the static structure and of the
     /// dynamic objects' voxels, then filters each up its levels. With `kept`, the static
     /// structure's sums are kept per light view (in fixed point), and only the views whose maps
-    /// changed since they were injected are injected again: the views in `kept` whole, those
-    /// drawn again in part only over that part (taken back out before it was drawn).
+    /// changed since they were injected are injected again: those `kept` lists (drawn again in
+    /// part, that part taken out before the drawing) over their part, the others whole.
     fn record_radiance(
         &self,
         list: &mut PassList<'_>,
