@@ -21,8 +21,7 @@ layout(constant_id = 1) const uint BRICK_FACE = 0u;
 
 void main() {
     uint node = level_node(push.level);
-    // A brick's samples filter the cells of the level below within half a cell of its node.
-    if (node == INVALID_NODE || !updates(node, push.level, 1u)) {
+    if (node == INVALID_NODE) {
         return;
     }
     // The 4^3 cells of the level below around this node (see octree_neighbours.glsl), each

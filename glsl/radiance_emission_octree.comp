@@ -5,7 +5,8 @@
 
 void main() {
     uint node = level_node(push.leaf_level);
-    if (node != INVALID_NODE && node_occupied(node) && updates(node, push.leaf_level, 0u)) {
-        push.leaf_radiance.at[gl_GlobalInvocationID.x].rgb += unpackUnorm4x8(push.leaf_emitted.at[gl_GlobalInvocationID.x]).rgb * (push.emission_scale * push.radiance_scale);
+    if (node != INVALID_NODE && node_occupied(node)) {
+        uint slot = leaf_slot(node);
+        push.leaf_radiance.at[slot].rgb += unpackUnorm4x8(push.leaf_emitted.at[slot]).rgb * (push.emission_scale * push.radiance_scale);
     }
 }

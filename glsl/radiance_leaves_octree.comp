@@ -5,7 +5,7 @@
 
 void main() {
     uint node = level_node(push.leaf_level);
-    if (node != INVALID_NODE && updates(node, push.leaf_level, 0u)) {
-        push.leaf_radiance.at[gl_GlobalInvocationID.x] = vec4(0.0, 0.0, 0.0, node_occupied(node) ? 1.0 : 0.0);
+    if (node != INVALID_NODE) {
+        push.leaf_radiance.at[leaf_slot(node)] = vec4(0.0, 0.0, 0.0, node_occupied(node) ? 1.0 : 0.0);
     }
 }

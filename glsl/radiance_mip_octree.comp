@@ -6,7 +6,7 @@
 
 void main() {
     uint node = level_node(push.level);
-    if (node == INVALID_NODE || !updates(node, push.level, 0u)) {
+    if (node == INVALID_NODE) {
         return;
     }
     uint first_child = child_word(node) & ~VOXGI_NODE_FLAG;

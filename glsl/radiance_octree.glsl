@@ -40,18 +40,22 @@ layout(set = 0, binding = 8, rgba32f) uniform readonly imageBuffer interior_radi
 layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 
 // This invocation's node on level `level` (one invocation per node, dispatched indirectly from
-// the build's per-level arguments), or INVALID_NODE past the level's end.
+// the build's per-level arguments; with VOXGI_RADIANCE_CHANGED_ONLY one per node of the level's
+// list of nodes to update, radiance_changed_octree.comp), or INVALID_NODE past the level's end.
 uint level_node(uint level) {
     OctreeLevel range = state.levels[level];
+    if ((push.flags & VOXGI_RADIANCE_CHANGED_ONLY) != 0u) {
+        uint count = push.changed_box.at[CHANGED_LEVEL_ARGS + 4u * level + 3u];
+        return gl_GlobalInvocationID.x < count
+            ? push.changed_box.at[CHANGED_NODES + range.first_node + gl_GlobalInvocationID.x]
+            : INVALID_NODE;
+    }
     return gl_GlobalInvocationID.x < range.node_count ? range.first_node + gl_GlobalInvocationID.x : INVALID_NODE;
 }
 
-// Whether this update recomputes node `node` of level `level`: always, or with
-// VOXGI_RADIANCE_CHANGED_ONLY where its cell widened by `margin` cells meets the box of changed
-// leaves (the other nodes keep what the last update gave them).
-bool updates(uint node, uint level, uint margin) {
-    return (push.flags & VOXGI_RADIANCE_CHANGED_ONLY) == 0u
-        || meets_changed_box(node_cell(push.node_cells, node), level, margin);
+// The slot of leaf `node` in the per-leaf arrays.
+uint leaf_slot(uint node) {
+    return node - state.levels[push.leaf_level].first_node;
 }
 
 // A node's radiance as seen along face `face`: leaves (from node `first_leaf` on, the leaf

@@ -5,10 +5,10 @@
 
 void main() {
     uint node = level_node(push.leaf_level);
-    if (node == INVALID_NODE || !updates(node, push.leaf_level, 0u)) {
+    if (node == INVALID_NODE) {
         return;
     }
-    uint slot = gl_GlobalInvocationID.x;
+    uint slot = leaf_slot(node);
     vec4 sums = injected_sums(slot);
     if (sums.w > 0.0) {
         push.leaf_radiance.at[slot].rgb += sums.rgb * (push.radiance_scale / sums.w);

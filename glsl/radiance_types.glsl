@@ -26,8 +26,15 @@ layout(push_constant) uniform RadiancePush {
     uint sum_stride;    // slots per accumulator set
     uint flags;         // VOXGI_INJECT_TAKE_BACK, VOXGI_INJECT_MARK_CHANGED, VOXGI_RADIANCE_CHANGED_ONLY
     vec2 sum_scale;     // fixed-point sums (kept per view): units per radiance x weight, per weight
-    UintArray changed_box;  // leaves changed since the last update: min xyz, max xyz (leaf cells)
+    UintArray changed_box;  // leaves changed since the last update, and the nodes to update (below)
 } push;
+
+// The words of `changed_box` (Accumulators::changed): the box of leaves changed since the last
+// update (min xyz, max xyz in leaf cells; empty: min above max), per level the dispatch of its
+// nodes to update (x, y, z) and their count, then those nodes, level by level from the level's
+// first node.
+const uint CHANGED_LEVEL_ARGS = 8u;
+const uint CHANGED_NODES = CHANGED_LEVEL_ARGS + 4u * VOXGI_OCTREE_MAX_LEVELS;
 
 // Whether a node of level `level` whose cell is `cell` can depend on a leaf in the changed box:
 // its cell widened by `margin` cells of its level each side (a brick reads the cells of the

@@ -452,11 +452,11 @@ fn small_moves_update_the_static_radiance_only_where_the_ball_changed_it() {
         let drawn =
             6 - count_passes(&passes, "inject light 0 view", Some("its sums are kept: the view's maps did not change"));
         let in_part = count_passes(&passes, "take back light 0 view", None);
-        let changed_only = count_passes(&passes, "radiance L", None)
-            == passes
-                .iter()
-                .filter(|p| p.name.starts_with("radiance L") && p.name.ends_with("(changed leaves)"))
-                .count();
+        let filter: Vec<&str> = names(&passes)
+            .into_iter()
+            .filter(|name| name.starts_with("radiance") && (name.contains(": mip") || name.contains(": bricks")))
+            .collect();
+        let changed_only = !filter.is_empty() && filter.iter().all(|name| name.ends_with(" (changed leaves)"));
         println!(
             "ball at {place}: {drawn} views drawn again, {in_part} in part; filter over the changed leaves only: {changed_only}"
         );

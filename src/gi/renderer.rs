@@ -520,64 +520,93 @@ impl GiRenderer {
             _ => Vec::new(),
         };
         let changed_only = kept.is_some() && !updates.iter().any(|u| matches!(u, ViewUpdate::Whole));
-        let push = RadiancePush {
-            emission_scale,
-            radiance_scale,
-            flags: if changed_only { RADIANCE_CHANGED_ONLY } else { 0 },
-            ..radiance_push(grid, target, lighting)
-        };
-        self.radiance.record_leaves(list, target, push)?;
-        if let Some(lighting) = lighting {
-            for (light, gpu_light) in lighting.table.iter().enumerate() {
-                let views = gpu_light.first_view..gpu_light.first_view + gpu_light.view_count;
-                if kept.is_none() {
-                    self.radiance.record_clear(list, target, 0..1)?;
+        let push = RadiancePush { emission_scale, radiance_scale, ..radiance_push(grid, target, lighting) };
+        let filter = RadiancePush { flags: if changed_only { RADIANCE_CHANGED_ONLY } else { 0 }, ..push };
+        match (lighting, kept) {
+            // Sums kept per view: every view into its own set first, then the leaves over
+            // (where only some changed, those alone), then each light's sets resolved.
+            (Some(lighting), Some(_)) => {
+                for view in 0..lighting.views.len() as u32 {
+                    self.record_view_update(list, stats, grid, target, lighting, view, updates[view as usize])?;
                 }
-                for view in views.clone() {
-                    let name = format!("inject light {light} view {view}");
-                    let mut inject = RadiancePush { view, light: light as u32, flags: 0, ..push };
-                    if kept.is_some() {
-                        inject = injection_push(grid, target, lighting, view);
-                        match updates[view as usize] {
-                            ViewUpdate::Kept => {
-                                list.skip(&name, "its sums are kept: the view's maps did not change");
-                                continue;
-                            }
-                            ViewUpdate::InPart(texels) => {
-                                let inject = RadiancePush { flags: INJECT_MARK_CHANGED, ..inject };
-                                self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?;
-                                continue;
-                            }
-                            ViewUpdate::Whole => self.radiance.record_clear(list, target, view..view + 1)?,
-                        }
-                    }
-                    match lighting.views[view as usize].texels_seeing(&grid, inject.map_size) {
-                        Some(texels) => self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?,
-                        None => list.skip(&name, "the grid lies outside the view"),
-                    }
+                if changed_only {
+                    self.radiance.record_changed_nodes(list, target, filter)?;
                 }
-                let sums = match kept {
-                    Some(_) => RadiancePush {
-                        sum_set: views.start,
+                self.radiance.record_leaves(list, target, filter)?;
+                for (light, gpu_light) in lighting.table.iter().enumerate() {
+                    let sums = RadiancePush {
+                        light: light as u32,
+                        sum_set: gpu_light.first_view,
                         sum_sets: gpu_light.view_count,
                         sum_scale: fixed_sum_scales(gpu_light, &grid),
-                        ..push
-                    },
-                    None => push,
-                };
-                let name = format!("radiance: resolve light {light} ('{}')", lights[light].name);
-                self.radiance.record_resolve(list, &name, target, RadiancePush { light: light as u32, ..sums })?;
+                        ..filter
+                    };
+                    let name = format!("radiance: resolve light {light} ('{}')", lights[light].name);
+                    self.radiance.record_resolve(list, &name, target, sums)?;
+                }
             }
-        } else {
-            list.skip("light injection", "no lights");
+            // One set: each light cleared, injected and resolved in turn.
+            (Some(lighting), None) => {
+                self.radiance.record_leaves(list, target, push)?;
+                for (light, gpu_light) in lighting.table.iter().enumerate() {
+                    self.radiance.record_clear(list, target, 0..1)?;
+                    for view in gpu_light.first_view..gpu_light.first_view + gpu_light.view_count {
+                        let inject = RadiancePush { view, light: light as u32, ..push };
+                        match lighting.views[view as usize].texels_seeing(&grid, inject.map_size) {
+                            Some(texels) => {
+                                self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?
+                            }
+                            None => list
+                                .skip(&format!("inject light {light} view {view}"), "the grid lies outside the view"),
+                        }
+                    }
+                    let name = format!("radiance: resolve light {light} ('{}')", lights[light].name);
+                    self.radiance.record_resolve(list, &name, target, RadiancePush { light: light as u32, ..push })?;
+                }
+            }
+            (None, _) => {
+                self.radiance.record_leaves(list, target, push)?;
+                list.skip("light injection", "no lights");
+            }
         }
         if emission_scale > 0.0 {
-            self.radiance.record_emission(list, target, push)?;
+            self.radiance.record_emission(list, target, filter)?;
         } else {
             list.skip("radiance: emission", "no emissive material");
         }
-        self.radiance.record_filter(list, target, push)?;
+        self.radiance.record_filter(list, target, filter)?;
         self.radiance.record_forget_changes(list, target)
+    }
+
+    /// Brings `view`'s set of `target`'s sums kept per view up to date as `update` says.
+    #[allow(clippy::too_many_arguments)]
+    fn record_view_update(
+        &self,
+        list: &mut PassList<'_>,
+        stats: &Buffer,
+        grid: Grid,
+        target: RadianceTarget<'_>,
+        lighting: &Lighting,
+        view: u32,
+        update: ViewUpdate,
+    ) -> Result<()> {
+        let inject = injection_push(grid, target, lighting, view);
+        let name = format!("inject light {} view {view}", inject.light);
+        match update {
+            ViewUpdate::Kept => list.skip(&name, "its sums are kept: the view's maps did not change"),
+            ViewUpdate::InPart(texels) => {
+                let inject = RadiancePush { flags: INJECT_MARK_CHANGED, ..inject };
+                self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?;
+            }
+            ViewUpdate::Whole => {
+                self.radiance.record_clear(list, target, view..view + 1)?;
+                match lighting.views[view as usize].texels_seeing(&grid, inject.map_size) {
+                    Some(texels) => self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?,
+                    None => list.skip(&name, "the grid lies outside the view"),
+                }
+            }
+        }
+        Ok(())
     }
 }
 

@@ -11,10 +11,10 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result};
-use crate::gpu_constants::OPACITY_FACES;
 use crate::gpu_constants::RADIANCE_CHANGED_ONLY;
 #[cfg(doc)]
 use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK};
+use crate::gpu_constants::{OCTREE_MAX_LEVELS, OPACITY_FACES};
 use crate::passes::bricks::BrickPool;
 use crate::passes::dense_mips::{DenseLattice, FacePyramids, LatticeFill, LatticeSource};
 use crate::passes::octree::{DispatchArgs, Octree, OctreeState};
@@ -116,23 +116,68 @@ pub struct Accumulators {
     pub slots: u64,
     /// Sets of `slots`.
     pub sets: u32,
+    /// The octree's nodes (0 for the dense grid).
+    pub nodes: u64,
     /// 64-bit fixed-point sums (the octree's, kept per view) rather than floats.
     pub fixed_point: bool,
     /// Per set kept per view, the revision of the view's maps it was injected from (0: none);
     /// the renderer keeps it.
     pub injected: Vec<u64>,
-    /// With fixed-point sums: the box of the leaves whose sums changed since the last update
-    /// (six words, min xyz then max xyz in leaf cells; empty: min above max), which injection
-    /// passes with [`INJECT_MARK_CHANGED`] grow, so that the update's filter can recompute only
-    /// what depends on them.
+    /// With fixed-point sums (the octree's): the box of the leaves whose sums changed since the
+    /// last update (six words, min xyz then max xyz in leaf cells; empty: min above max), which
+    /// injection passes with [`INJECT_MARK_CHANGED`] grow, then per level the dispatch and count
+    /// of the nodes an update over the changed leaves recomputes and, from word
+    /// [`CHANGED_NODES_WORD`], those nodes, each level's from its first node's index
+    /// (glsl/radiance_types.glsl).
     pub changed: Option<Buffer>,
 }
 
 /// The box of changed leaves when none changed: min above max.
 const NO_CHANGED_LEAVES: [u32; 6] = [u32::MAX, u32::MAX, u32::MAX, 0, 0, 0];
 
+/// The first word of [`Accumulators::changed`]'s per-level dispatches (after the box and two
+/// words of padding); `CHANGED_LEVEL_ARGS` in glsl/radiance_types.glsl.
+const CHANGED_LEVEL_ARGS_WORD: u64 = 8;
+
+/// The first word of [`Accumulators::changed`]'s lists of nodes to update; `CHANGED_NODES` in
+/// glsl/radiance_types.glsl.
+pub const CHANGED_NODES_WORD: u64 = CHANGED_LEVEL_ARGS_WORD + 4 * OCTREE_MAX_LEVELS as u64;
+
+/// [`Accumulators::changed`] for an octree of `nodes` nodes, the box empty.
+fn changed_leaves(gpu: &Arc<Gpu>, nodes: u64) -> Result<Buffer> {
+    let name = "changed leaves and nodes";
+    let bytes = (CHANGED_NODES_WORD + nodes) * 4;
+    gpu.check_buffer_size(name, bytes)?;
+    let usage = vk::BufferUsageFlags::STORAGE_BUFFER
+        | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS
+        | vk::BufferUsageFlags::INDIRECT_BUFFER
+        | vk::BufferUsageFlags::TRANSFER_DST;
+    let changed = Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly)?;
+    gpu.submit_and_wait(|cmd| {
+        // SAFETY: the buffer was created with TRANSFER_DST and holds the box's six words.
+        unsafe { forget_changes(&gpu.device, cmd, &changed) };
+        Ok(())
+    })?;
+    Ok(changed)
+}
+
+/// Records the emptying of `changed`'s box.
+///
+/// # Safety
+/// `cmd` is recording outside a render pass; `changed` was created with TRANSFER_DST and is
+/// at least 24 bytes.
+unsafe fn forget_changes(device: &ash::Device, cmd: vk::CommandBuffer, changed: &Buffer) {
+    // SAFETY: as the caller guarantees.
+    unsafe {
+        device.cmd_fill_buffer(cmd, changed.raw, 0, 12, NO_CHANGED_LEAVES[0]);
+        device.cmd_fill_buffer(cmd, changed.raw, 12, 12, NO_CHANGED_LEAVES[3]);
+    }
+}
+
 impl Accumulators {
-    fn new(gpu: &Arc<Gpu>, slots: u64, sets: u32, fixed_point: bool) -> Result<Self> {
+    /// `nodes`: the octree's node count, which the fixed-point sums' lists of changed nodes
+    /// take (0 for the dense grid, which has no such sums).
+    fn new(gpu: &Arc<Gpu>, slots: u64, sets: u32, fixed_point: bool, nodes: u64) -> Result<Self> {
         let element: u64 = if fixed_point { 8 } else { 4 };
         let bytes = slots.max(1) * u64::from(sets.max(1)) * element;
         gpu.check_storage_range("radiance accumulator in bytes", bytes)?;
@@ -147,14 +192,8 @@ impl Accumulators {
             sets: sets.max(1),
             fixed_point,
             injected: vec![0; sets.max(1) as usize],
-            changed: fixed_point
-                .then(|| {
-                    let usage = vk::BufferUsageFlags::STORAGE_BUFFER
-                        | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS
-                        | vk::BufferUsageFlags::TRANSFER_DST;
-                    Buffer::with_data(gpu, "changed leaves box", &NO_CHANGED_LEAVES, usage)
-                })
-                .transpose()?,
+            nodes,
+            changed: fixed_point.then(|| changed_leaves(gpu, nodes)).transpose()?,
         })
     }
 
@@ -168,9 +207,9 @@ impl Accumulators {
         self.changed.as_ref().map_or(Ok(0), Buffer::device_address)
     }
 
-    /// GPU memory they hold.
+    /// GPU memory they hold, with the changed leaves and nodes.
     pub fn bytes(&self) -> u64 {
-        self.buffers().iter().map(|b| b.size).sum()
+        self.buffers().iter().map(|b| b.size).sum::<u64>() + self.changed.as_ref().map_or(0, |b| b.size)
     }
 }
 
@@ -272,7 +311,13 @@ impl OctreeRadiance {
             rgba32f(&leaf_radiance, "octree leaf radiance as texels")?,
             rgba32f(&interior_radiance, "octree interior radiance as texels")?,
         ];
-        let accumulators = Accumulators::new(gpu, u64::from(leaves.node_count), 1, false)?;
+        let accumulators = Accumulators::new(
+            gpu,
+            u64::from(leaves.node_count),
+            1,
+            false,
+            u64::from(leaves.first_node + leaves.node_count),
+        )?;
         let extent = pool.extent;
         // Bricks past the last node are never filled; filtered fetches at an edge reach them.
         let bricks = Image::zeroed_volume(
@@ -324,7 +369,7 @@ impl DenseRadiance {
         let face_pyramids = FacePyramids::new(gpu, "radiance pyramid", n, RADIANCE_FORMAT, faces)?;
         let lattice = DenseLattice::new(gpu, "radiance lattice", n, RADIANCE_FORMAT, faces)?;
         let leaves = Image::new(gpu, "radiance leaves", vk::ImageType::TYPE_3D, cube, RADIANCE_FORMAT, 1, usage)?;
-        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3), 1, false)?;
+        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3), 1, false, 0)?;
         let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         Ok(Self { gpu: gpu.clone(), faces, leaves, face_pyramids, lattice, accumulators, sampler })
     }
@@ -378,7 +423,7 @@ impl RadianceStorage {
         };
         let sets = if per_view { views.max(1) } else { 1 };
         if accumulators.sets != sets || accumulators.fixed_point != per_view {
-            *accumulators = Accumulators::new(gpu, accumulators.slots, sets, per_view)?;
+            *accumulators = Accumulators::new(gpu, accumulators.slots, sets, per_view, accumulators.nodes)?;
         }
         Ok(())
     }
@@ -449,6 +494,8 @@ pub struct RadianceFilter {
     octree: [vk::Pipeline; 4],
     /// The octree's resolve of fixed-point sums kept per light view.
     octree_resolve_fixed: vk::Pipeline,
+    /// The octree's listing of the nodes an update over the changed leaves recomputes.
+    octree_changed_nodes: vk::Pipeline,
     /// The brick fill's pipelines, one per face and face count (see [`BrickFace`]), compiled the
     /// first time a storage with that many faces is filtered.
     bricks: LazyPipelines<BrickFace>,
@@ -474,6 +521,8 @@ enum Step {
     Emission = 2,
     Mip = 3,
     Bricks = 4,
+    /// The octree's list of nodes to update (radiance_changed_octree.comp).
+    ChangedNodes = 5,
 }
 
 /// Edge of the dense passes' 3D workgroups (local_size in radiance_dense.glsl).
@@ -517,6 +566,7 @@ impl RadianceFilter {
             objects.compute(octree_layout, shaders::RADIANCE_MIP_OCTREE_COMP)?,
         ];
         let octree_resolve_fixed = objects.compute(octree_layout, shaders::RADIANCE_RESOLVE_OCTREE_FIXED_COMP)?;
+        let octree_changed_nodes = objects.compute(octree_layout, shaders::RADIANCE_CHANGED_OCTREE_COMP)?;
         let dense = [
             objects.compute(dense_layout, shaders::RADIANCE_LEAVES_DENSE_COMP)?,
             objects.compute(dense_layout, shaders::RADIANCE_RESOLVE_DENSE_COMP)?,
@@ -530,6 +580,7 @@ impl RadianceFilter {
             dense_layout,
             octree,
             octree_resolve_fixed,
+            octree_changed_nodes,
             bricks: LazyPipelines::new(gpu),
             dense,
             lattice: LatticeFill::new(gpu)?,
@@ -582,13 +633,42 @@ impl RadianceFilter {
         let Some(changed) = &target.accumulators().changed else { return Ok(()) };
         let device = &self.gpu.device;
         list.pass("radiance: forget the changed leaves", &[Use::buffer(changed, Access::TransferWrite)], |cmd| {
-            // SAFETY: the buffer was created with TRANSFER_DST and holds the six words.
-            unsafe {
-                device.cmd_fill_buffer(cmd, changed.raw, 0, 12, NO_CHANGED_LEAVES[0]);
-                device.cmd_fill_buffer(cmd, changed.raw, 12, 12, NO_CHANGED_LEAVES[3]);
-            }
+            // SAFETY: the buffer was created with TRANSFER_DST and holds the box.
+            unsafe { forget_changes(device, cmd, changed) };
             Ok(())
         })
+    }
+
+    /// Lists, level by level, the nodes an update over the changed leaves recomputes (those
+    /// whose cell, widened by one cell of their level, meets the box of changed leaves), for
+    /// the passes recorded with [`RADIANCE_CHANGED_ONLY`] to dispatch over. The octree's
+    /// fixed-point sums only.
+    pub fn record_changed_nodes(
+        &self,
+        list: &mut PassList<'_>,
+        target: RadianceTarget<'_>,
+        push: RadiancePush,
+    ) -> Result<()> {
+        let Some(changed) = &target.accumulators().changed else {
+            return Err(Error::InvalidArgument("only the octree's fixed-point sums list changed nodes".into()));
+        };
+        let device = &self.gpu.device;
+        // Per level: no workgroups along x yet (the listing raises it), one along y and z, none listed.
+        let cleared: Vec<u32> = (0..OCTREE_MAX_LEVELS).flat_map(|_| [0, 1, 1, 0]).collect();
+        list.pass("radiance: changed nodes: reset", &[Use::buffer(changed, Access::TransferWrite)], |cmd| {
+            // SAFETY: the buffer was created with TRANSFER_DST and holds the per-level words
+            // from CHANGED_LEVEL_ARGS_WORD; the data is under 65536 bytes and a multiple of 4.
+            unsafe {
+                device.cmd_update_buffer(cmd, changed.raw, CHANGED_LEVEL_ARGS_WORD * 4, bytemuck::cast_slice(&cleared))
+            };
+            Ok(())
+        })?;
+        let push = RadiancePush { flags: 0, ..push };
+        for level in 0..=push.leaf_level {
+            let push = RadiancePush { level, ..push };
+            self.run(list, &format!("radiance L{level}: changed nodes"), target, Step::ChangedNodes, push)?;
+        }
+        Ok(())
     }
 
     /// Adds a light's area-weighted mean to every leaf: its sums in the `push.sum_sets`
@@ -680,7 +760,12 @@ impl RadianceFilter {
                 };
                 let mut uses: Vec<Use> = octree.read_uses().to_vec();
                 uses.extend(sums);
-                uses.extend(changed.map(|box_| Use::buffer(box_, Access::ComputeRead)));
+                let listing = matches!(step, Step::ChangedNodes);
+                let changed_access = if listing { Access::ComputeWrite } else { Access::ComputeRead };
+                uses.extend(changed.map(|box_| Use::buffer(box_, changed_access)));
+                if let Some(changed) = changed.filter(|_| push.flags & RADIANCE_CHANGED_ONLY != 0) {
+                    uses.push(Use::buffer(changed, Access::IndirectArgs));
+                }
                 uses.push(Use::buffer(&radiance.leaf_radiance, Access::ComputeWrite));
                 uses.push(Use::buffer(&radiance.interior_radiance, Access::ComputeWrite));
                 let packed_fill = matches!(step, Step::Bricks) && radiance.packed;
@@ -690,13 +775,25 @@ impl RadianceFilter {
                 if packed_fill {
                     uses.push(Use::image(opacity_bricks, Access::ComputeRead));
                 }
-                let level = if matches!(step, Step::Mip | Step::Bricks) { push.level } else { push.leaf_level };
+                let level = if matches!(step, Step::Mip | Step::Bricks | Step::ChangedNodes) {
+                    push.level
+                } else {
+                    push.leaf_level
+                };
+                // Over the level's list of nodes to update, or over all its nodes.
+                let groups = match changed {
+                    Some(changed) if push.flags & RADIANCE_CHANGED_ONLY != 0 => {
+                        Groups::Indirect(changed, (CHANGED_LEVEL_ARGS_WORD + 4 * u64::from(level)) * 4)
+                    }
+                    _ => Groups::Indirect(octree.state_buffer(), level_dispatch_offset(level)),
+                };
                 // The brick fill runs once per face, each face's pipeline specialized for it.
                 let pipelines = match step {
                     Step::Bricks => (0..push.faces)
                         .map(|face| self.brick_pipeline(BrickFace { faces: push.faces, face, packed: radiance.packed }))
                         .collect::<Result<Vec<_>>>()?,
                     Step::Resolve if target.accumulators().fixed_point => vec![self.octree_resolve_fixed],
+                    Step::ChangedNodes => vec![self.octree_changed_nodes],
                     _ => vec![self.octree[step as usize]],
                 };
                 list.pass(name, &uses, |cmd| {
@@ -716,7 +813,6 @@ impl RadianceFilter {
                         Descriptor::StorageImage(opacity_bricks),
                     ];
                     for &pipeline in &pipelines {
-                        let groups = Groups::Indirect(octree.state_buffer(), level_dispatch_offset(level));
                         let pipeline = (pipeline, self.octree_layout);
                         dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
                     }
