@@ -5,6 +5,7 @@
 mod dynamic;
 mod frame;
 mod lighting;
+mod radiance_update;
 mod renderer;
 mod settings;
 mod voxel_scene;

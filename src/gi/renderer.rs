@@ -11,26 +11,20 @@ use glam::{DMat4, DVec3, Vec3};
 
 use crate::error::{Error, Result};
 use crate::gi::frame::{FrameConstants, FrameTargets, TargetNeeds};
-use crate::gi::lighting::{GpuLight, Lighting};
+use crate::gi::lighting::Lighting;
+use crate::gi::radiance_update::{RadianceUpdate, keeps_view_sums, radiance_target, radiance_target_of};
 use crate::gi::settings::{Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
-use crate::gpu_constants::{
-    FIXED_SUM_TEXEL_LIMIT, INJECT_MARK_CHANGED, INJECT_TAKE_BACK, INJECTION_MIN_COSINE, LIGHT_DIRECTIONAL,
-    RADIANCE_CHANGED_ONLY,
-};
-use crate::grid::Grid;
 use crate::passes::composite::{CompositeInputs, CompositePass};
 use crate::passes::cone_trace::{ConeTracePass, TracedStructure};
 use crate::passes::direct_light::DirectLightPass;
 use crate::passes::gbuffer::{EMISSION_FORMAT, GBufferPass};
 use crate::passes::inject::InjectPass;
-use crate::passes::light_view::{LayerArea, LightViewPass};
-use crate::passes::radiance::{
-    ANISOTROPIC_FACES, DenseRadiance, OctreeRadiance, RadianceFilter, RadiancePush, RadianceStorage, RadianceTarget,
-};
+use crate::passes::light_view::LightViewPass;
+use crate::passes::radiance::{ANISOTROPIC_FACES, DenseRadiance, OctreeRadiance, RadianceStorage};
 use crate::passes::voxel_view::VoxelViewPass;
 use crate::scene::{Camera, GpuScene, Light, LightKind};
-use crate::vk::{Buffer, Gpu, Image, ImageDesc, PassList};
+use crate::vk::{Gpu, Image, ImageDesc, PassList};
 
 /// A point or spot light sets the scale of stored radiance by the irradiance it gives at this
 /// fraction of the scene's diagonal (see [`radiance_scale`]).
@@ -80,8 +74,7 @@ pub struct GiRenderer {
     gbuffer: GBufferPass,
     light_views: LightViewPass,
     direct: DirectLightPass,
-    inject: InjectPass,
-    radiance: RadianceFilter,
+    radiance: RadianceUpdate,
     cones: ConeTracePass,
     composite: CompositePass,
     voxel_view: VoxelViewPass,
@@ -113,8 +106,7 @@ impl GiRenderer {
             gbuffer: GBufferPass::new(gpu)?,
             light_views: LightViewPass::new(gpu)?,
             direct: DirectLightPass::new(gpu)?,
-            inject: InjectPass::new(gpu)?,
-            radiance: RadianceFilter::new(gpu)?,
+            radiance: RadianceUpdate::new(gpu)?,
             cones: ConeTracePass::new(gpu)?,
             composite: CompositePass::new(gpu)?,
             voxel_view: VoxelViewPass::new(gpu)?,
@@ -283,7 +275,7 @@ impl GiRenderer {
                         if radiance && kept_view_sums {
                             let target = radiance_target_of(&scene.structure, storage);
                             redrawn_in_place =
-                                self.record_take_back(list, stats, scene.grid, target, lighting, &areas)?;
+                                self.radiance.record_take_back(list, stats, scene.grid, target, lighting, &areas)?;
                         }
                     }
                     self.light_views.record(list, &scenes, &lighting.maps, &lighting.view_buffer, &areas)?;
@@ -317,7 +309,7 @@ impl GiRenderer {
                 list.skip("light injection and radiance filter", "the lights did not change: radiance is reused");
             } else {
                 let kept = kept_view_sums.then_some(redrawn_in_place.as_slice());
-                self.record_radiance(list, scene, lighting, &lights, constants.radiance_scale, kept)?;
+                self.radiance.record(list, scene, lighting, &lights, constants.radiance_scale, kept)?;
                 scene.radiance_lights = Some(lights.clone());
                 if let Some(storage) = scene.radiance.as_mut() {
                     let injected = &mut storage.accumulators_mut().injected;
@@ -425,287 +417,6 @@ impl GiRenderer {
             }
         })
     }
-
-    /// Takes out of `target`'s sums kept per view the contributions of the parts of the views
-    /// `areas` draws again in part, where a view's set holds its current maps and the part is
-    /// less than half of what the view injects (taking a part out and adding it back costs
-    /// about twice the part; a view injected whole again costs its whole rectangle); returns
-    /// those views with their parts' injection-map texels, which the injection adds back once
-    /// drawn.
-    fn record_take_back(
-        &self,
-        list: &mut PassList<'_>,
-        stats: &Buffer,
-        grid: Grid,
-        target: RadianceTarget<'_>,
-        lighting: &Lighting,
-        areas: &[LayerArea],
-    ) -> Result<Vec<(u32, [u32; 4])>> {
-        let injected = &target.accumulators().injected;
-        let mut taken = Vec::new();
-        for area in areas {
-            let Some([_, texels]) = area.texels else { continue };
-            let view = area.layer;
-            let revision = lighting.revisions()[view as usize];
-            if revision == 0 || injected.get(view as usize) != Some(&revision) {
-                continue;
-            }
-            let push = RadiancePush {
-                flags: INJECT_TAKE_BACK | INJECT_MARK_CHANGED,
-                ..injection_push(grid, target, lighting, view)
-            };
-            let whole = lighting.views[view as usize].texels_seeing(&grid, push.map_size);
-            let area = |[x0, y0, x1, y1]: [u32; 4]| u64::from(x1.saturating_sub(x0)) * u64::from(y1.saturating_sub(y0));
-            if whole.is_none_or(|whole| 2 * area(texels) >= area(whole)) {
-                continue;
-            }
-            self.inject.record(list, target, lighting.buffers(), stats, push, texels)?;
-            taken.push((view, texels));
-        }
-        Ok(taken)
-    }
-
-    /// Injects every light and the emission into the leaves of the static structure and of the
-    /// dynamic objects' voxels, then filters each up its levels. With `kept`, the static
-    /// structure's sums are kept per light view (in fixed point), and only the views whose maps
-    /// changed since they were injected are injected again: those `kept` lists (drawn again in
-    /// part, that part taken out before the drawing) over their part, the others whole.
-    fn record_radiance(
-        &self,
-        list: &mut PassList<'_>,
-        scene: &VoxelScene,
-        lighting: Option<&Lighting>,
-        lights: &[Light],
-        radiance_scale: f32,
-        kept: Option<&[(u32, [u32; 4])]>,
-    ) -> Result<()> {
-        let Some(storage) = &scene.radiance else { return Ok(()) };
-        let stats = scene.inject_stats.as_ref().expect("allocated with the radiance");
-        self.inject.record_reset(list, stats)?;
-        let target = radiance_target(scene, storage);
-        let scales = (scene.scene.max_emission, radiance_scale);
-        let kept =
-            kept.map(|redrawn_in_place| KeptSums { injected: &storage.accumulators().injected, redrawn_in_place });
-        self.record_radiance_of(list, stats, scene.grid, target, scales, (lighting, lights), kept)?;
-        let Some(dynamic) = &scene.dynamic else { return Ok(()) };
-        let Some(target) = dynamic.radiance_target() else { return Ok(()) };
-        list.set_prefix(Some("dynamic"));
-        let scales = (dynamic.scene.max_emission, radiance_scale);
-        let recorded =
-            self.record_radiance_of(list, stats, dynamic.voxels.grid, target, scales, (lighting, lights), None);
-        list.set_prefix(None);
-        recorded
-    }
-
-    /// The injection, emission and filter of one radiance target over `grid` whose voxels store
-    /// emission relative to `emission_scale`, stored multiplied by `radiance_scale`. With `kept`
-    /// the target's sums are kept per light view; where no view is injected whole again, the
-    /// filter recomputes only what depends on the leaves the update changed. Otherwise one set
-    /// takes each light's views in turn.
-    #[allow(clippy::too_many_arguments)]
-    fn record_radiance_of(
-        &self,
-        list: &mut PassList<'_>,
-        stats: &Buffer,
-        grid: Grid,
-        target: RadianceTarget<'_>,
-        (emission_scale, radiance_scale): (f32, f32),
-        (lighting, lights): (Option<&Lighting>, &[Light]),
-        kept: Option<KeptSums<'_>>,
-    ) -> Result<()> {
-        let updates: Vec<ViewUpdate> = match (kept, lighting) {
-            (Some(kept), Some(lighting)) => {
-                (0..lighting.views.len() as u32).map(|v| kept.update(lighting, v)).collect()
-            }
-            _ => Vec::new(),
-        };
-        let changed_only = kept.is_some() && !updates.iter().any(|u| matches!(u, ViewUpdate::Whole));
-        let push = RadiancePush { emission_scale, radiance_scale, ..radiance_push(grid, target, lighting) };
-        let filter = RadiancePush { flags: if changed_only { RADIANCE_CHANGED_ONLY } else { 0 }, ..push };
-        match (lighting, kept) {
-            // Sums kept per view: every view into its own set first, then the leaves over
-            // (where only some changed, those alone), then each light's sets resolved.
-            (Some(lighting), Some(_)) => {
-                for view in 0..lighting.views.len() as u32 {
-                    self.record_view_update(list, stats, grid, target, lighting, view, updates[view as usize])?;
-                }
-                if changed_only {
-                    self.radiance.record_changed_nodes(list, target, filter)?;
-                }
-                self.radiance.record_leaves(list, target, filter)?;
-                for (light, gpu_light) in lighting.table.iter().enumerate() {
-                    let sums = RadiancePush {
-                        light: light as u32,
-                        sum_set: gpu_light.first_view,
-                        sum_sets: gpu_light.view_count,
-                        sum_scale: fixed_sum_scales(gpu_light, &grid),
-                        ..filter
-                    };
-                    let name = format!("radiance: resolve light {light} ('{}')", lights[light].name);
-                    self.radiance.record_resolve(list, &name, target, sums)?;
-                }
-            }
-            // One set: each light cleared, injected and resolved in turn.
-            (Some(lighting), None) => {
-                self.radiance.record_leaves(list, target, push)?;
-                for (light, gpu_light) in lighting.table.iter().enumerate() {
-                    self.radiance.record_clear(list, target, 0..1)?;
-                    for view in gpu_light.first_view..gpu_light.first_view + gpu_light.view_count {
-                        let inject = RadiancePush { view, light: light as u32, ..push };
-                        match lighting.views[view as usize].texels_seeing(&grid, inject.map_size) {
-                            Some(texels) => {
-                                self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?
-                            }
-                            None => list
-                                .skip(&format!("inject light {light} view {view}"), "the grid lies outside the view"),
-                        }
-                    }
-                    let name = format!("radiance: resolve light {light} ('{}')", lights[light].name);
-                    self.radiance.record_resolve(list, &name, target, RadiancePush { light: light as u32, ..push })?;
-                }
-            }
-            (None, _) => {
-                self.radiance.record_leaves(list, target, push)?;
-                list.skip("light injection", "no lights");
-            }
-        }
-        if emission_scale > 0.0 {
-            self.radiance.record_emission(list, target, filter)?;
-        } else {
-            list.skip("radiance: emission", "no emissive material");
-        }
-        self.radiance.record_filter(list, target, filter)?;
-        self.radiance.record_forget_changes(list, target)
-    }
-
-    /// Brings `view`'s set of `target`'s sums kept per view up to date as `update` says.
-    #[allow(clippy::too_many_arguments)]
-    fn record_view_update(
-        &self,
-        list: &mut PassList<'_>,
-        stats: &Buffer,
-        grid: Grid,
-        target: RadianceTarget<'_>,
-        lighting: &Lighting,
-        view: u32,
-        update: ViewUpdate,
-    ) -> Result<()> {
-        let inject = injection_push(grid, target, lighting, view);
-        let name = format!("inject light {} view {view}", inject.light);
-        match update {
-            ViewUpdate::Kept => list.skip(&name, "its sums are kept: the view's maps did not change"),
-            ViewUpdate::InPart(texels) => {
-                let inject = RadiancePush { flags: INJECT_MARK_CHANGED, ..inject };
-                self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?;
-            }
-            ViewUpdate::Whole => {
-                self.radiance.record_clear(list, target, view..view + 1)?;
-                match lighting.views[view as usize].texels_seeing(&grid, inject.map_size) {
-                    Some(texels) => self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?,
-                    None => list.skip(&name, "the grid lies outside the view"),
-                }
-            }
-        }
-        Ok(())
-    }
-}
-
-/// What an update of sums kept per view does with a view.
-#[derive(Clone, Copy)]
-enum ViewUpdate {
-    /// Its set holds its current maps.
-    Kept,
-    /// It was drawn again over these injection-map texels, whose old contributions were taken
-    /// out: their new ones are added.
-    InPart([u32; 4]),
-    /// Its set is cleared and the view injected again whole.
-    Whole,
-}
-
-/// Whether the static structure's injection sums can be kept per light view
-/// ([`RenderSettings::view_sums`]): for scenes with dynamic objects, whose moves change only the
-/// maps of the views that see them, and for the octree, whose sums are per occupied leaf (the
-/// dense grid's are per voxel of the volume: six sets of them, for a point light, would take
-/// 384 MiB at 128³ in fixed point).
-fn keeps_view_sums(scene: &VoxelScene) -> bool {
-    scene.dynamic.is_some() && matches!(scene.structure, VoxelStructure::Octree { .. })
-}
-
-/// The static structure's injection sums kept per light view: the revision of its view's maps
-/// each set was injected from, and the views drawn again in part whose old part was taken out.
-#[derive(Clone, Copy)]
-struct KeptSums<'a> {
-    injected: &'a [u64],
-    redrawn_in_place: &'a [(u32, [u32; 4])],
-}
-
-impl KeptSums<'_> {
-    /// What this update does with `view`.
-    fn update(&self, lighting: &Lighting, view: u32) -> ViewUpdate {
-        if let Some(&(_, texels)) = self.redrawn_in_place.iter().find(|(v, _)| *v == view) {
-            return ViewUpdate::InPart(texels);
-        }
-        let revision = lighting.revisions()[view as usize];
-        if revision != 0 && self.injected.get(view as usize) == Some(&revision) {
-            ViewUpdate::Kept
-        } else {
-            ViewUpdate::Whole
-        }
-    }
-}
-
-/// What every injection and radiance pass over `grid` and `target` shares.
-fn radiance_push(grid: Grid, target: RadianceTarget<'_>, lighting: Option<&Lighting>) -> RadiancePush {
-    RadiancePush {
-        grid_origin: [grid.origin.x as f32, grid.origin.y as f32, grid.origin.z as f32, grid.voxel_size as f32],
-        leaf_level: grid.resolution.trailing_zeros(),
-        map_size: lighting.and_then(|l| l.maps.injection_size()).unwrap_or(0),
-        sum_sets: 1,
-        // Below 2^30: the sets' bytes (slots × sets × 8 at most) fit one storage buffer range.
-        sum_stride: target.accumulators().slots as u32,
-        ..Default::default()
-    }
-}
-
-/// The injection of `view` into its own set of `target`'s sums kept per view.
-fn injection_push(grid: Grid, target: RadianceTarget<'_>, lighting: &Lighting, view: u32) -> RadiancePush {
-    let light = lighting.views[view as usize].light;
-    RadiancePush {
-        view,
-        light,
-        sum_set: view,
-        sum_scale: fixed_sum_scales(&lighting.table[light as usize], &grid),
-        ..radiance_push(grid, target, Some(lighting))
-    }
-}
-
-/// The fixed-point scales of `light`'s injection sums kept per view over `grid`: units per
-/// radiance × weight and per weight, such that one texel adds at most
-/// [`FIXED_SUM_TEXEL_LIMIT`] units, at twice the bounds (for rounding): radiance × weight is
-/// at most ρ/π · I (ρ ≤ 1, the colour maps being UNORM; a point or spot light's 1/d² falls
-/// against the weight's d² and the incidence cosine against its inverse; a sun's irradiance
-/// the same without the d²), the weight at most d² / [`INJECTION_MIN_COSINE`] with d the
-/// distance from the light to the grid's farthest corner (1 / `INJECTION_MIN_COSINE` for a
-/// sun's orthographic view).
-fn fixed_sum_scales(light: &GpuLight, grid: &Grid) -> [f32; 2] {
-    let intensity = light.intensity.iter().fold(0.0f64, |max, &c| max.max(f64::from(c)));
-    let value_bound = 2.0 * intensity / std::f64::consts::PI;
-    let distance_squared = if light.kind == LIGHT_DIRECTIONAL {
-        1.0
-    } else {
-        let position = glam::Vec3::from(light.position).as_dvec3();
-        let extent = grid.voxel_size * f64::from(grid.resolution);
-        (0..8)
-            .map(|corner| {
-                let offset = DVec3::new(f64::from(corner & 1), f64::from((corner >> 1) & 1), f64::from(corner >> 2));
-                (grid.origin + offset * extent).distance_squared(position)
-            })
-            .fold(0.0, f64::max)
-    };
-    let weight_bound = 2.0 * distance_squared / f64::from(INJECTION_MIN_COSINE);
-    let limit = f64::from(FIXED_SUM_TEXEL_LIMIT);
-    let scale = |bound: f64| (limit / bound.max(f64::MIN_POSITIVE)).min(f64::from(f32::MAX)) as f32;
-    [scale(value_bound), scale(weight_bound)]
 }
 
 /// The output and, for the final image, the terms left out: what a skipped pass was not needed for.
@@ -714,22 +425,6 @@ fn describe(settings: &RenderSettings) -> String {
     match settings.output {
         Output::Final if !off.is_empty() => format!("Final without {}", off.join(", ")),
         output => format!("{output:?}"),
-    }
-}
-
-fn radiance_target<'a>(scene: &'a VoxelScene, storage: &'a RadianceStorage) -> RadianceTarget<'a> {
-    radiance_target_of(&scene.structure, storage)
-}
-
-fn radiance_target_of<'a>(structure: &'a VoxelStructure, storage: &'a RadianceStorage) -> RadianceTarget<'a> {
-    match (structure, storage) {
-        (VoxelStructure::Octree { octree, bricks, .. }, RadianceStorage::Octree(radiance)) => {
-            RadianceTarget::Octree { octree, radiance, opacity_bricks: &bricks.opacity }
-        }
-        (VoxelStructure::Dense { voxels, .. }, RadianceStorage::Dense(radiance)) => {
-            RadianceTarget::Dense { voxels, radiance }
-        }
-        _ => unreachable!("radiance storage is made for the scene's structure"),
     }
 }
 
@@ -790,29 +485,5 @@ fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSetting
         voxel_level: settings.voxel_level.unwrap_or(u32::MAX).min(scene.leaf_level().saturating_sub(1)),
         radiance_scale: radiance_scale_for(scene, lights),
         ..Default::default()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn fixed_sum_scales_put_a_lights_bounds_at_the_texel_limit() {
-        let limit = f64::from(FIXED_SUM_TEXEL_LIMIT);
-        // A unit grid from the origin; a point light at its minimum corner: the farthest corner
-        // lies √3 away.
-        let grid = Grid::new(DVec3::ZERO, 0.25, 4).expect("grid");
-        let point =
-            GpuLight { intensity: [2.0, 1.0, 0.5], kind: crate::gpu_constants::LIGHT_POINT, ..Default::default() };
-        let [value, weight] = fixed_sum_scales(&point, &grid).map(f64::from);
-        let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-6;
-        assert!(close(value, limit / (2.0 * 2.0 / std::f64::consts::PI)), "{value}");
-        assert!(close(weight, limit / (2.0 * 3.0 / f64::from(INJECTION_MIN_COSINE))), "{weight}");
-        // A sun: the weight's bound is the incidence floor alone.
-        let sun = GpuLight { intensity: [3.0; 3], kind: LIGHT_DIRECTIONAL, ..Default::default() };
-        let [value, weight] = fixed_sum_scales(&sun, &grid).map(f64::from);
-        assert!(close(value, limit / (2.0 * 3.0 / std::f64::consts::PI)), "{value}");
-        assert!(close(weight, limit / (2.0 / f64::from(INJECTION_MIN_COSINE))), "{weight}");
     }
 }
