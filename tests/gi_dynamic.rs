@@ -435,40 +435,49 @@ fn small_moves_update_the_static_radiance_only_where_the_ball_changed_it() {
     // The small ball on the floor, far below the lamp, moves a little twice: each move draws the
     // views that see it only over the texels that see where it was or is, takes that part's old
     // light out of the static sums and adds its new light, and the filter recomputes only the
-    // nodes that depend on the leaves those texels reach.
+    // nodes that depend on the leaves those texels reach. With injection maps as large as the
+    // shadow maps, and half as large (drawn apart, each over its own texels).
     let places = [Vec3::new(0.6, -0.75, 0.6), Vec3::new(0.45, -0.75, 0.6), Vec3::new(0.45, -0.75, 0.45)];
     let own = || Some(Moving { coarse: None, reach: Reach::Ball });
-    let mut moved = Rig::with_dynamic(&ctx, &small_ball_scene(places[0]), own());
-    let mut one_set = Rig::with_dynamic(&ctx, &small_ball_scene(places[0]), own());
-    let one_set_settings = RenderSettings { view_sums: false, ..settings(Output::Final) };
-    moved.render(&ctx, Output::Final);
-    one_set.render_with(&ctx, &one_set_settings);
-    for &place in &places[1..] {
-        for rig in [&mut moved, &mut one_set] {
-            rig.voxel_scene.dynamic.as_mut().expect("ball").place(&[small_ball_at(place)]).expect("place");
+    for injection_stride in [1, 2] {
+        let kept = RenderSettings { injection_stride, ..settings(Output::Final) };
+        let one_set_settings = RenderSettings { view_sums: false, ..kept.clone() };
+        let mut moved = Rig::with_dynamic(&ctx, &small_ball_scene(places[0]), own());
+        let mut one_set = Rig::with_dynamic(&ctx, &small_ball_scene(places[0]), own());
+        moved.render_with(&ctx, &kept);
+        one_set.render_with(&ctx, &one_set_settings);
+        for &place in &places[1..] {
+            for rig in [&mut moved, &mut one_set] {
+                rig.voxel_scene.dynamic.as_mut().expect("ball").place(&[small_ball_at(place)]).expect("place");
+            }
+            let (after, passes) = moved.render_with(&ctx, &kept);
+            let (after_one_set, _) = one_set.render_with(&ctx, &one_set_settings);
+            let kept_reason = Some("its sums are kept: the view's maps did not change");
+            let drawn = 6 - count_passes(&passes, "inject light 0 view", kept_reason);
+            let in_part = count_passes(&passes, "take back light 0 view", None);
+            let filter: Vec<&str> = names(&passes)
+                .into_iter()
+                .filter(|name| name.starts_with("radiance") && (name.contains(": mip") || name.contains(": bricks")))
+                .collect();
+            let changed_only = !filter.is_empty() && filter.iter().all(|name| name.ends_with(" (changed leaves)"));
+            println!(
+                "stride {injection_stride}, ball at {place}: {drawn} views drawn again, {in_part} in part; \
+                 filter over the changed leaves only: {changed_only}"
+            );
+            assert!(drawn > 0 && in_part == drawn && changed_only, "{passes:?}");
+            let relative = relative_difference(&after, &after_one_set, 3);
+            println!("  against one set of sums injected again whole: {:.6} %", relative * 100.0);
+            assert!(relative < 1e-5, "{relative}");
         }
-        let (after, passes) = moved.render(&ctx, Output::Final);
-        let (after_one_set, _) = one_set.render_with(&ctx, &one_set_settings);
-        let drawn =
-            6 - count_passes(&passes, "inject light 0 view", Some("its sums are kept: the view's maps did not change"));
-        let in_part = count_passes(&passes, "take back light 0 view", None);
-        let filter: Vec<&str> = names(&passes)
-            .into_iter()
-            .filter(|name| name.starts_with("radiance") && (name.contains(": mip") || name.contains(": bricks")))
-            .collect();
-        let changed_only = !filter.is_empty() && filter.iter().all(|name| name.ends_with(" (changed leaves)"));
+        let (last, _) = moved.render_with(&ctx, &kept);
+        let mut built_there = Rig::with_dynamic(&ctx, &small_ball_scene(places[2]), own());
+        let (fresh, _) = built_there.render_with(&ctx, &kept);
+        let relative = relative_difference(&last, &fresh, 3);
         println!(
-            "ball at {place}: {drawn} views drawn again, {in_part} in part; filter over the changed leaves only: {changed_only}"
+            "stride {injection_stride}: after both moves, against the ball built there: {:.6} %",
+            relative * 100.0
         );
-        assert!(drawn > 0 && in_part == drawn && changed_only, "{passes:?}");
-        let relative = relative_difference(&after, &after_one_set, 3);
-        println!("  against one set of sums injected again whole: {:.6} %", relative * 100.0);
-        assert!(relative < 1e-5, "{relative}");
+        assert!(relative < 1e-6, "{relative}");
     }
-    let (last, _) = moved.render(&ctx, Output::Final);
-    let (fresh, _) = Rig::with_dynamic(&ctx, &small_ball_scene(places[2]), own()).render(&ctx, Output::Final);
-    let relative = relative_difference(&last, &fresh, 3);
-    println!("after both moves, against the ball built there: {:.6} %", relative * 100.0);
-    assert!(relative < 1e-6, "{relative}");
     assert_no_validation_errors(&ctx);
 }

@@ -740,13 +740,9 @@ impl RadianceFilter {
         let accumulators = target.accumulators().buffers();
         let sums = accumulators.map(|b| Use::buffer(b, Access::ComputeRead));
         let push = RadiancePush { faces: target.faces(), ..push };
-        let changed_only;
-        let name = if push.flags & RADIANCE_CHANGED_ONLY != 0 {
-            changed_only = format!("{name} (changed leaves)");
-            changed_only.as_str()
-        } else {
-            name
-        };
+        let name =
+            if push.flags & RADIANCE_CHANGED_ONLY != 0 { format!("{name} (changed leaves)") } else { name.into() };
+        let name = name.as_str();
         match target {
             RadianceTarget::Octree { octree, radiance, opacity_bricks } => {
                 let changed = target.accumulators().changed.as_ref();
