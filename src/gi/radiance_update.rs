@@ -22,6 +22,14 @@ use crate::passes::radiance::{RadianceFilter, RadiancePush, RadianceStorage, Rad
 use crate::scene::Light;
 use crate::vk::{Buffer, Gpu, PassList};
 
+/// A view's part updated in place costs about this many times its texels (taken out, then
+/// added back); where that reaches the texels the whole view injects, it is injected whole.
+const IN_PLACE_COST: u64 = 2;
+
+/// The fixed-point scales put one texel's contribution at most at [`FIXED_SUM_TEXEL_LIMIT`]
+/// for bounds this many times the closed-form ones, room for the shader's f32 rounding.
+const FIXED_SUM_BOUND_MARGIN: f64 = 2.0;
+
 /// The injection and filter pipelines.
 pub(crate) struct RadianceUpdate {
     inject: InjectPass,
@@ -34,11 +42,9 @@ impl RadianceUpdate {
     }
 
     /// Takes out of `target`'s sums kept per view the contributions of the parts of the views
-    /// `areas` draws again in part, where a view's set holds its current maps and the part is
-    /// less than half of what the view injects (taking a part out and adding it back costs
-    /// about twice the part; a view injected whole again costs its whole rectangle); returns
-    /// those views with their parts' injection-map texels, which the injection adds back once
-    /// drawn.
+    /// `areas` draws again in part, where a view's set holds its current maps and the part
+    /// costs less in place than the whole view ([`IN_PLACE_COST`]); returns those views with
+    /// their parts' injection-map texels, which the injection adds back once drawn.
     pub(crate) fn record_take_back(
         &self,
         list: &mut PassList<'_>,
@@ -63,7 +69,7 @@ impl RadianceUpdate {
             };
             let whole = lighting.views[view as usize].texels_seeing(&grid, push.map_size);
             let area = |[x0, y0, x1, y1]: [u32; 4]| u64::from(x1.saturating_sub(x0)) * u64::from(y1.saturating_sub(y0));
-            if whole.is_none_or(|whole| 2 * area(texels) >= area(whole)) {
+            if whole.is_none_or(|whole| IN_PLACE_COST * area(texels) >= area(whole)) {
                 continue;
             }
             self.inject.record(list, target, lighting.buffers(), stats, push, texels)?;
@@ -287,15 +293,15 @@ fn injection_push(grid: Grid, target: RadianceTarget<'_>, lighting: &Lighting, v
 
 /// The fixed-point scales of `light`'s injection sums kept per view over `grid`: units per
 /// radiance × weight and per weight, such that one texel adds at most
-/// [`FIXED_SUM_TEXEL_LIMIT`] units, at twice the bounds (for rounding): radiance × weight is
-/// at most ρ/π · I (ρ ≤ 1, the colour maps being UNORM; a point or spot light's 1/d² falls
-/// against the weight's d² and the incidence cosine against its inverse; a sun's irradiance
-/// the same without the d²), the weight at most d² / [`INJECTION_MIN_COSINE`] with d the
-/// distance from the light to the grid's farthest corner (1 / `INJECTION_MIN_COSINE` for a
-/// sun's orthographic view).
+/// [`FIXED_SUM_TEXEL_LIMIT`] units at [`FIXED_SUM_BOUND_MARGIN`] times the bounds.
+/// Radiance × weight is at most ρ/π · I (ρ ≤ 1, the colour maps being UNORM; a point or spot
+/// light's 1/d² falls against the weight's d² and the incidence cosine against its inverse; a
+/// sun's irradiance the same without the d²); the weight at most d² / [`INJECTION_MIN_COSINE`]
+/// with d the distance from the light to the grid's farthest corner (1 /
+/// `INJECTION_MIN_COSINE` for a sun's orthographic view).
 fn fixed_sum_scales(light: &GpuLight, grid: &Grid) -> [f32; 2] {
     let intensity = light.intensity.iter().fold(0.0f64, |max, &c| max.max(f64::from(c)));
-    let value_bound = 2.0 * intensity / std::f64::consts::PI;
+    let value_bound = FIXED_SUM_BOUND_MARGIN * intensity / std::f64::consts::PI;
     let distance_squared = if light.kind == LIGHT_DIRECTIONAL {
         1.0
     } else {
@@ -308,7 +314,7 @@ fn fixed_sum_scales(light: &GpuLight, grid: &Grid) -> [f32; 2] {
             })
             .fold(0.0, f64::max)
     };
-    let weight_bound = 2.0 * distance_squared / f64::from(INJECTION_MIN_COSINE);
+    let weight_bound = FIXED_SUM_BOUND_MARGIN * distance_squared / f64::from(INJECTION_MIN_COSINE);
     let limit = f64::from(FIXED_SUM_TEXEL_LIMIT);
     let scale = |bound: f64| (limit / bound.max(f64::MIN_POSITIVE)).min(f64::from(f32::MAX)) as f32;
     [scale(value_bound), scale(weight_bound)]
@@ -347,12 +353,12 @@ mod tests {
             GpuLight { intensity: [2.0, 1.0, 0.5], kind: crate::gpu_constants::LIGHT_POINT, ..Default::default() };
         let [value, weight] = fixed_sum_scales(&point, &grid).map(f64::from);
         let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-6;
-        assert!(close(value, limit / (2.0 * 2.0 / std::f64::consts::PI)), "{value}");
-        assert!(close(weight, limit / (2.0 * 3.0 / f64::from(INJECTION_MIN_COSINE))), "{weight}");
+        assert!(close(value, limit / (FIXED_SUM_BOUND_MARGIN * 2.0 / std::f64::consts::PI)), "{value}");
+        assert!(close(weight, limit / (FIXED_SUM_BOUND_MARGIN * 3.0 / f64::from(INJECTION_MIN_COSINE))), "{weight}");
         // A sun: the weight's bound is the incidence floor alone.
         let sun = GpuLight { intensity: [3.0; 3], kind: LIGHT_DIRECTIONAL, ..Default::default() };
         let [value, weight] = fixed_sum_scales(&sun, &grid).map(f64::from);
-        assert!(close(value, limit / (2.0 * 3.0 / std::f64::consts::PI)), "{value}");
-        assert!(close(weight, limit / (2.0 / f64::from(INJECTION_MIN_COSINE))), "{weight}");
+        assert!(close(value, limit / (FIXED_SUM_BOUND_MARGIN * 3.0 / std::f64::consts::PI)), "{value}");
+        assert!(close(weight, limit / (FIXED_SUM_BOUND_MARGIN / f64::from(INJECTION_MIN_COSINE))), "{weight}");
     }
 }
