@@ -30,6 +30,23 @@ const IN_PLACE_COST: u64 = 2;
 /// for bounds this many times the closed-form ones, room for the shader's f32 rounding.
 const FIXED_SUM_BOUND_MARGIN: f64 = 2.0;
 
+/// One radiance target's injection from the views of `lighting`, counted into `stats`.
+#[derive(Clone, Copy)]
+pub(crate) struct Injection<'a> {
+    pub(crate) stats: &'a Buffer,
+    pub(crate) grid: Grid,
+    pub(crate) target: RadianceTarget<'a>,
+    pub(crate) lighting: &'a Lighting,
+}
+
+impl Injection<'_> {
+    /// Whether `view`'s set of the target's sums kept per view holds the view's current maps.
+    fn holds_current_maps(&self, view: u32) -> bool {
+        let revision = self.lighting.revisions()[view as usize];
+        revision != 0 && self.target.accumulators().injected.get(view as usize) == Some(&revision)
+    }
+}
+
 /// The injection and filter pipelines.
 pub(crate) struct RadianceUpdate {
     inject: InjectPass,
@@ -48,31 +65,23 @@ impl RadianceUpdate {
     pub(crate) fn record_take_back(
         &self,
         list: &mut PassList<'_>,
-        stats: &Buffer,
-        grid: Grid,
-        target: RadianceTarget<'_>,
-        lighting: &Lighting,
+        into: Injection<'_>,
         areas: &[LayerArea],
     ) -> Result<Vec<(u32, [u32; 4])>> {
-        let injected = &target.accumulators().injected;
         let mut taken = Vec::new();
         for area in areas {
             let Some([_, texels]) = area.texels else { continue };
             let view = area.layer;
-            let revision = lighting.revisions()[view as usize];
-            if revision == 0 || injected.get(view as usize) != Some(&revision) {
+            if !into.holds_current_maps(view) {
                 continue;
             }
-            let push = RadiancePush {
-                flags: INJECT_TAKE_BACK | INJECT_MARK_CHANGED,
-                ..injection_push(grid, target, lighting, view)
-            };
-            let whole = lighting.views[view as usize].texels_seeing(&grid, push.map_size);
+            let push = RadiancePush { flags: INJECT_TAKE_BACK | INJECT_MARK_CHANGED, ..injection_push(into, view) };
+            let whole = into.lighting.views[view as usize].texels_seeing(&into.grid, push.map_size);
             let area = |[x0, y0, x1, y1]: [u32; 4]| u64::from(x1.saturating_sub(x0)) * u64::from(y1.saturating_sub(y0));
             if whole.is_none_or(|whole| IN_PLACE_COST * area(texels) >= area(whole)) {
                 continue;
             }
-            self.inject.record(list, target, lighting.buffers(), stats, push, texels)?;
+            self.inject.record(list, into.target, into.lighting.buffers(), into.stats, push, texels)?;
             taken.push((view, texels));
         }
         Ok(taken)
@@ -97,8 +106,6 @@ impl RadianceUpdate {
         self.inject.record_reset(list, stats)?;
         let target = radiance_target(scene, storage);
         let scales = (scene.scene.max_emission, radiance_scale);
-        let kept =
-            kept.map(|redrawn_in_place| KeptSums { injected: &storage.accumulators().injected, redrawn_in_place });
         self.record_target(list, stats, scene.grid, target, scales, (lighting, lights), kept)?;
         let Some(dynamic) = &scene.dynamic else { return Ok(()) };
         let Some(target) = dynamic.radiance_target() else { return Ok(()) };
@@ -111,7 +118,8 @@ impl RadianceUpdate {
 
     /// The injection, emission and filter of one radiance target over `grid` whose voxels store
     /// emission relative to `emission_scale`, stored multiplied by `radiance_scale`. With `kept`
-    /// the target's sums are kept per light view; where no view is injected whole again, the
+    /// (the views drawn again in part whose old part was taken out) the target's sums are kept
+    /// per light view; where no view is injected whole again, the
     /// filter recomputes only what depends on the leaves the update changed. Otherwise one set
     /// takes each light's views in turn.
     #[allow(clippy::too_many_arguments)]
@@ -123,23 +131,25 @@ impl RadianceUpdate {
         target: RadianceTarget<'_>,
         (emission_scale, radiance_scale): (f32, f32),
         (lighting, lights): (Option<&Lighting>, &[Light]),
-        kept: Option<KeptSums<'_>>,
+        kept: Option<&[(u32, [u32; 4])]>,
     ) -> Result<()> {
-        let updates: Vec<ViewUpdate> = match (kept, lighting) {
-            (Some(kept), Some(lighting)) => {
-                (0..lighting.views.len() as u32).map(|v| kept.update(lighting, v)).collect()
+        let into = lighting.map(|lighting| Injection { stats, grid, target, lighting });
+        let updates: Vec<ViewUpdate> = match (kept, into) {
+            (Some(redrawn_in_place), Some(into)) => {
+                (0..into.lighting.views.len() as u32).map(|v| view_update(into, redrawn_in_place, v)).collect()
             }
             _ => Vec::new(),
         };
         let changed_only = kept.is_some() && !updates.iter().any(|u| matches!(u, ViewUpdate::Whole));
         let push = RadiancePush { emission_scale, radiance_scale, ..radiance_push(grid, target, lighting) };
         let filter = RadiancePush { flags: if changed_only { RADIANCE_CHANGED_ONLY } else { 0 }, ..push };
-        match (lighting, kept) {
+        match (into, kept) {
             // Sums kept per view: every view into its own set first, then the leaves over
             // (where only some changed, those alone), then each light's sets resolved.
-            (Some(lighting), Some(_)) => {
+            (Some(into), Some(_)) => {
+                let lighting = into.lighting;
                 for view in 0..lighting.views.len() as u32 {
-                    self.record_view_update(list, stats, grid, target, lighting, view, updates[view as usize])?;
+                    self.record_view_update(list, into, view, updates[view as usize])?;
                 }
                 if changed_only {
                     self.filter.record_changed_nodes(list, target, filter)?;
@@ -158,19 +168,12 @@ impl RadianceUpdate {
                 }
             }
             // One set: each light cleared, injected and resolved in turn.
-            (Some(lighting), None) => {
+            (Some(into), None) => {
                 self.filter.record_leaves(list, target, push)?;
-                for (light, gpu_light) in lighting.table.iter().enumerate() {
+                for (light, gpu_light) in into.lighting.table.iter().enumerate() {
                     self.filter.record_clear(list, target, 0..1)?;
                     for view in gpu_light.first_view..gpu_light.first_view + gpu_light.view_count {
-                        let inject = RadiancePush { view, light: light as u32, ..push };
-                        match lighting.views[view as usize].texels_seeing(&grid, inject.map_size) {
-                            Some(texels) => {
-                                self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?
-                            }
-                            None => list
-                                .skip(&format!("inject light {light} view {view}"), "the grid lies outside the view"),
-                        }
+                        self.record_view(list, into, RadiancePush { view, light: light as u32, ..push })?;
                     }
                     let name = format!("radiance: resolve light {light} ('{}')", lights[light].name);
                     self.filter.record_resolve(list, &name, target, RadiancePush { light: light as u32, ..push })?;
@@ -190,35 +193,41 @@ impl RadianceUpdate {
         self.filter.record_forget_changes(list, target)
     }
 
-    /// Brings `view`'s set of `target`'s sums kept per view up to date as `update` says.
-    #[allow(clippy::too_many_arguments)]
+    /// Brings `view`'s set of the target's sums kept per view up to date as `update` says.
     fn record_view_update(
         &self,
         list: &mut PassList<'_>,
-        stats: &Buffer,
-        grid: Grid,
-        target: RadianceTarget<'_>,
-        lighting: &Lighting,
+        into: Injection<'_>,
         view: u32,
         update: ViewUpdate,
     ) -> Result<()> {
-        let inject = injection_push(grid, target, lighting, view);
-        let name = format!("inject light {} view {view}", inject.light);
+        let inject = injection_push(into, view);
         match update {
-            ViewUpdate::Kept => list.skip(&name, "its sums are kept: the view's maps did not change"),
+            ViewUpdate::Kept => list.skip(
+                &format!("inject light {} view {view}", inject.light),
+                "its sums are kept: the view's maps did not change",
+            ),
             ViewUpdate::InPart(texels) => {
                 let inject = RadiancePush { flags: INJECT_MARK_CHANGED, ..inject };
-                self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?;
+                self.inject.record(list, into.target, into.lighting.buffers(), into.stats, inject, texels)?;
             }
             ViewUpdate::Whole => {
-                self.filter.record_clear(list, target, view..view + 1)?;
-                match lighting.views[view as usize].texels_seeing(&grid, inject.map_size) {
-                    Some(texels) => self.inject.record(list, target, lighting.buffers(), stats, inject, texels)?,
-                    None => list.skip(&name, "the grid lies outside the view"),
-                }
+                self.filter.record_clear(list, into.target, view..view + 1)?;
+                self.record_view(list, into, inject)?;
             }
         }
         Ok(())
+    }
+
+    /// Injects all of view `push.view` that can see the target's grid.
+    fn record_view(&self, list: &mut PassList<'_>, into: Injection<'_>, push: RadiancePush) -> Result<()> {
+        match into.lighting.views[push.view as usize].texels_seeing(&into.grid, push.map_size) {
+            Some(texels) => self.inject.record(list, into.target, into.lighting.buffers(), into.stats, push, texels),
+            None => {
+                list.skip(&format!("inject light {} view {}", push.light, push.view), "the grid lies outside the view");
+                Ok(())
+            }
+        }
     }
 }
 
@@ -243,26 +252,13 @@ pub(crate) fn keeps_view_sums(scene: &VoxelScene) -> bool {
     scene.dynamic.is_some() && matches!(scene.structure, VoxelStructure::Octree { .. })
 }
 
-/// The static structure's injection sums kept per light view: the revision of its view's maps
-/// each set was injected from, and the views drawn again in part whose old part was taken out.
-#[derive(Clone, Copy)]
-struct KeptSums<'a> {
-    injected: &'a [u64],
-    redrawn_in_place: &'a [(u32, [u32; 4])],
-}
-
-impl KeptSums<'_> {
-    /// What this update does with `view`.
-    fn update(&self, lighting: &Lighting, view: u32) -> ViewUpdate {
-        if let Some(&(_, texels)) = self.redrawn_in_place.iter().find(|(v, _)| *v == view) {
-            return ViewUpdate::InPart(texels);
-        }
-        let revision = lighting.revisions()[view as usize];
-        if revision != 0 && self.injected.get(view as usize) == Some(&revision) {
-            ViewUpdate::Kept
-        } else {
-            ViewUpdate::Whole
-        }
+/// What an update of sums kept per view does with `view`, given the views drawn again in part
+/// whose old part was taken out.
+fn view_update(into: Injection<'_>, redrawn_in_place: &[(u32, [u32; 4])], view: u32) -> ViewUpdate {
+    match redrawn_in_place.iter().find(|(v, _)| *v == view) {
+        Some(&(_, texels)) => ViewUpdate::InPart(texels),
+        None if into.holds_current_maps(view) => ViewUpdate::Kept,
+        None => ViewUpdate::Whole,
     }
 }
 
@@ -279,15 +275,15 @@ fn radiance_push(grid: Grid, target: RadianceTarget<'_>, lighting: Option<&Light
     }
 }
 
-/// The injection of `view` into its own set of `target`'s sums kept per view.
-fn injection_push(grid: Grid, target: RadianceTarget<'_>, lighting: &Lighting, view: u32) -> RadiancePush {
-    let light = lighting.views[view as usize].light;
+/// The injection of `view` into its own set of the target's sums kept per view.
+fn injection_push(into: Injection<'_>, view: u32) -> RadiancePush {
+    let light = into.lighting.views[view as usize].light;
     RadiancePush {
         view,
         light,
         sum_set: view,
-        sum_scale: fixed_sum_scales(&lighting.table[light as usize], &grid),
-        ..radiance_push(grid, target, Some(lighting))
+        sum_scale: fixed_sum_scales(&into.lighting.table[light as usize], &into.grid),
+        ..radiance_push(into.grid, into.target, Some(into.lighting))
     }
 }
 

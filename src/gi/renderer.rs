@@ -12,7 +12,7 @@ use glam::{DMat4, DVec3, Vec3};
 use crate::error::{Error, Result};
 use crate::gi::frame::{FrameConstants, FrameTargets, TargetNeeds};
 use crate::gi::lighting::Lighting;
-use crate::gi::radiance_update::{RadianceUpdate, keeps_view_sums, radiance_target, radiance_target_of};
+use crate::gi::radiance_update::{Injection, RadianceUpdate, keeps_view_sums, radiance_target, radiance_target_of};
 use crate::gi::settings::{Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
 use crate::passes::composite::{CompositeInputs, CompositePass};
@@ -274,8 +274,8 @@ impl GiRenderer {
                     if let (Some(storage), Some(stats)) = (&scene.radiance, &scene.inject_stats) {
                         if radiance && kept_view_sums {
                             let target = radiance_target_of(&scene.structure, storage);
-                            redrawn_in_place =
-                                self.radiance.record_take_back(list, stats, scene.grid, target, lighting, &areas)?;
+                            let into = Injection { stats, grid: scene.grid, target, lighting };
+                            redrawn_in_place = self.radiance.record_take_back(list, into, &areas)?;
                         }
                     }
                     self.light_views.record(list, &scenes, &lighting.maps, &lighting.view_buffer, &areas)?;
