@@ -9,8 +9,8 @@
 layout(local_size_x = VOXGI_PIXEL_GROUP_EDGE, local_size_y = VOXGI_PIXEL_GROUP_EDGE) in;
 
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
-layout(set = 0, binding = 1) readonly buffer Lights { GpuLight lights[]; };
-layout(set = 0, binding = 2) readonly buffer Views { GpuLightView views[]; };
+layout(set = 0, binding = 1) uniform Lights { GpuLight lights[VOXGI_MAX_LIGHTS]; };
+layout(set = 0, binding = 2) uniform Views { GpuLightView views[VOXGI_MAX_LIGHT_VIEWS]; };
 layout(set = 0, binding = 3) uniform sampler2D depth_texture;
 layout(set = 0, binding = 4) uniform sampler2D normal_texture;
 layout(set = 0, binding = 5) uniform sampler2D base_texture;

@@ -6,10 +6,7 @@
 layout(push_constant) uniform DrawPush {
     mat4 model;               // the instance's transform
     vec4 normal_to_world[3];  // columns of its inverse-transpose
-    uint material_index;
     uint view;                // the light view rendered (light-view pass)
-    uint pad0;
-    uint pad1;
 } push;
 
 mat3 normal_matrix() {

@@ -19,13 +19,12 @@ layout(location = 3) out vec4 out_emission;  // emitted radiance x FrameConstant
 #endif
 
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
-layout(set = 0, binding = 1) readonly buffer Materials { GpuMaterial materials[]; };
+layout(set = 0, binding = 1) uniform Material { GpuMaterial material; };  // the draw's
 layout(set = 0, binding = 2) uniform sampler2D base_color_texture;
 layout(set = 0, binding = 3) uniform sampler2D metallic_roughness_texture;
 layout(set = 0, binding = 4) uniform sampler2D emissive_texture;
 
 void main() {
-    GpuMaterial material = materials[push.material_index];
     // Every implicit-derivative lookup before the discard, in uniform control flow.
     vec4 base = material.base_color * texture(base_color_texture, v_uv);
     vec4 metallic_roughness = texture(metallic_roughness_texture, v_uv);

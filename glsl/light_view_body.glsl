@@ -19,12 +19,11 @@ layout(location = 0) out vec4 out_normal;  // xyz: unit normal facing the light
 layout(location = 1) out vec4 out_base;    // linear base colour (sRGB-encoded target)
 #endif
 
-layout(set = 0, binding = 0) readonly buffer Views { GpuLightView views[]; };
-layout(set = 0, binding = 1) readonly buffer Materials { GpuMaterial materials[]; };
+layout(set = 0, binding = 0) uniform Views { GpuLightView views[VOXGI_MAX_LIGHT_VIEWS]; };
+layout(set = 0, binding = 1) uniform Material { GpuMaterial material; };  // the draw's
 layout(set = 0, binding = 2) uniform sampler2D base_color_texture;
 
 void main() {
-    GpuMaterial material = materials[push.material_index];
     vec4 base = material.base_color * texture(base_color_texture, v_uv);
 #ifndef VOXGI_SHADOW_ONLY
     GpuLightView view = views[push.view];

@@ -16,7 +16,7 @@ layout(location = 1) out vec3 v_normal;
 #endif
 layout(location = 2) out vec2 v_uv;
 
-layout(set = 0, binding = 0) readonly buffer Views { GpuLightView views[]; };
+layout(set = 0, binding = 0) uniform Views { GpuLightView views[VOXGI_MAX_LIGHT_VIEWS]; };
 
 void main() {
     vec4 world = push.model * vec4(in_position, 1.0);

@@ -186,6 +186,22 @@ pub const LIGHT_DIRECTIONAL: u32 = 2;
 /// layers, and 96 layers of 1024^2 maps already hold 0.75 GiB.
 pub const MAX_LIGHTS: u32 = 16;
 
+/// Views a light takes at most (a point light's cube faces, or a wide spot's).
+pub const MAX_VIEWS_PER_LIGHT: u32 = 6;
+
+/// The light-view table's entries: the shaders read it as a uniform buffer of this many views,
+/// so that a view indexed by a push constant is one load for all invocations, not one per
+/// invocation as llvmpipe loads a storage buffer.
+pub const MAX_LIGHT_VIEWS: u32 = MAX_LIGHTS * MAX_VIEWS_PER_LIGHT;
+
+/// Bytes of one `GpuLightView` (src/gi/lighting.rs asserts its size), so that the device check
+/// can ask for the table's uniform range.
+pub const LIGHT_VIEW_BYTES: u32 = 176;
+
+/// The uniform range the light-view table needs: 16,896 bytes, above Vulkan's guaranteed
+/// 16,384 (desktop and mobile devices offer 64 KiB or more); the device check asks for it.
+pub const LIGHT_VIEW_TABLE_BYTES: u32 = MAX_LIGHT_VIEWS * LIGHT_VIEW_BYTES;
+
 /// What the composite writes into the frame's output images (`FrameConstants::output`).
 pub const FRAME_OUTPUT_FINAL: u32 = 0;
 /// See `FRAME_OUTPUT_FINAL`.
@@ -318,6 +334,7 @@ pub fn glsl_header() -> String {
         ("LIGHT_SPOT", LIGHT_SPOT),
         ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
         ("MAX_LIGHTS", MAX_LIGHTS),
+        ("MAX_LIGHT_VIEWS", MAX_LIGHT_VIEWS),
         ("INJECT_TAKE_BACK", INJECT_TAKE_BACK),
         ("INJECT_MARK_CHANGED", INJECT_MARK_CHANGED),
         ("RADIANCE_CHANGED_ONLY", RADIANCE_CHANGED_ONLY),

@@ -36,7 +36,7 @@ fn every_module_passes_spirv_val() {
 }
 
 /// Struct layouts declared in a SPIR-V module: name → (member names, member offsets), plus the
-/// array strides of runtime arrays of each struct.
+/// array strides of (sized or runtime) arrays of each struct.
 #[derive(Default)]
 struct Layouts {
     structs: HashMap<String, (Vec<String>, Vec<u32>)>,
@@ -51,6 +51,7 @@ fn literal_string(words: &[u32]) -> String {
 fn reflect(spirv: &[u8]) -> Layouts {
     const OP_NAME: u32 = 5;
     const OP_MEMBER_NAME: u32 = 6;
+    const OP_TYPE_ARRAY: u32 = 28;
     const OP_TYPE_RUNTIME_ARRAY: u32 = 29;
     const OP_DECORATE: u32 = 71;
     const OP_MEMBER_DECORATE: u32 = 72;
@@ -62,7 +63,7 @@ fn reflect(spirv: &[u8]) -> Layouts {
     let mut member_names: HashMap<u32, Vec<(u32, String)>> = HashMap::new();
     let mut offsets: HashMap<u32, Vec<(u32, u32)>> = HashMap::new();
     let mut strides = HashMap::new();
-    let mut runtime_arrays = Vec::new();
+    let mut arrays = Vec::new();
     let mut at = 5;
     while at < words.len() {
         let (count, opcode) = ((words[at] >> 16) as usize, words[at] & 0xffff);
@@ -80,7 +81,7 @@ fn reflect(spirv: &[u8]) -> Layouts {
             OP_DECORATE if operands[1] == DECORATION_ARRAY_STRIDE => {
                 strides.insert(operands[0], operands[2]);
             }
-            OP_TYPE_RUNTIME_ARRAY => runtime_arrays.push((operands[0], operands[1])),
+            OP_TYPE_ARRAY | OP_TYPE_RUNTIME_ARRAY => arrays.push((operands[0], operands[1])),
             _ => {}
         }
         at += count.max(1);
@@ -95,7 +96,7 @@ fn reflect(spirv: &[u8]) -> Layouts {
             (members.into_iter().map(|(_, n)| n).collect(), member_offsets.into_iter().map(|(_, o)| o).collect()),
         );
     }
-    for (array, element) in runtime_arrays {
+    for (array, element) in arrays {
         if let (Some(name), Some(&stride)) = (names.get(&element), strides.get(&array)) {
             layouts.array_strides.insert(name.clone(), stride);
         }
@@ -137,12 +138,12 @@ fn rust_structs_match_their_glsl_twins() {
                 VoxelizePush,
                 model_to_grid,
                 normal_to_world,
-                material_index,
                 first_index,
                 triangle_count,
                 vertex_offset,
                 split_side,
                 shared_side,
+                pad0,
                 split_unit
             ),
         ),
@@ -268,7 +269,7 @@ fn rust_structs_match_their_glsl_twins() {
                 pad0
             ),
         ),
-        ("DrawPush", rust_layout!(DrawPush, model, normal_to_world, material_index, view, pad0, pad1)),
+        ("DrawPush", rust_layout!(DrawPush, model, normal_to_world, view)),
         (
             "RadiancePush",
             rust_layout!(
@@ -326,17 +327,14 @@ fn rust_structs_match_their_glsl_twins() {
                 *seen.entry(*name).or_insert(0) += 1;
             }
         }
-        for (name, size) in [
-            ("GpuMaterial", size_of::<GpuMaterial>()),
-            ("GpuLight", size_of::<GpuLight>()),
-            ("GpuLightView", size_of::<GpuLightView>()),
-        ] {
+        for (name, size) in [("GpuLight", size_of::<GpuLight>()), ("GpuLightView", size_of::<GpuLightView>())] {
             if let Some(&stride) = layouts.array_strides.get(name) {
                 assert_eq!(stride as usize, size, "{name} array stride in {module}");
+                *seen.entry(name).or_insert(0) += 1;
             }
         }
     }
-    for (name, _) in &expected {
+    for name in expected.iter().map(|(name, _)| *name).chain(["GpuLight", "GpuLightView"]) {
         assert!(seen.contains_key(name), "no shader declares {name}: the check would be vacuous");
     }
 }

@@ -11,7 +11,9 @@ use glam::dcamera::rh::view::look_to_mat4;
 use glam::{DMat4, DVec2, DVec3, Vec3};
 
 use crate::error::{Error, Result};
-use crate::gpu_constants::{LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, MAX_LIGHTS};
+use crate::gpu_constants::{
+    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, LIGHT_VIEW_BYTES, MAX_LIGHT_VIEWS, MAX_LIGHTS, MAX_VIEWS_PER_LIGHT,
+};
 use crate::grid::Grid;
 use crate::passes::direct_light::LightBuffers;
 use crate::passes::light_view::{LayerArea, LightMaps};
@@ -65,6 +67,8 @@ pub struct GpuLightView {
     /// Padding to the GLSL twin's size.
     pub pad0: u32,
 }
+
+const _: () = assert!(size_of::<GpuLightView>() == LIGHT_VIEW_BYTES as usize);
 
 /// Texels added on each side of the rectangle a grid projects to in a light view, for the
 /// rounding between a texel's centre and the surface point reconstructed from it.
@@ -182,8 +186,9 @@ pub fn light_table(lights: &[Light], bounds: &Aabb, size: u32) -> (Vec<GpuLight>
     (table, views)
 }
 
-/// The six cube faces in the order glsl/lights.glsl selects them: +x, -x, +y, -y, +z, -z.
-fn cube_faces() -> [DVec3; 6] {
+/// The six cube faces in the order glsl/lights.glsl selects them: +x, -x, +y, -y, +z, -z. They
+/// are the most views a light takes, so MAX_LIGHTS lights fit the view table.
+fn cube_faces() -> [DVec3; MAX_VIEWS_PER_LIGHT as usize] {
     [DVec3::X, DVec3::NEG_X, DVec3::Y, DVec3::NEG_Y, DVec3::Z, DVec3::NEG_Z]
 }
 
@@ -276,10 +281,9 @@ impl Lighting {
                 why: "maxImageArrayLayers of the device (one layer per view)",
             });
         }
-        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        // The shaders index at least one element of each.
-        let light_buffer = Buffer::with_data(gpu, "lights", &padded(&table), storage)?;
-        let view_buffer = Buffer::with_data(gpu, "light views", &padded(&views), storage)?;
+        let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
+        let light_buffer = Buffer::with_data(gpu, "lights", &full_table(&table, MAX_LIGHTS), uniform)?;
+        let view_buffer = Buffer::with_data(gpu, "light views", &full_table(&views, MAX_LIGHT_VIEWS), uniform)?;
         let maps = LightMaps::new(gpu, map_size, views.len() as u32, injection_size)?;
         let revisions = vec![0; views.len()];
         Ok(Self {
@@ -314,8 +318,8 @@ impl Lighting {
         if views.len() != self.views.len() {
             return Ok(false);
         }
-        self.light_buffer.write(&padded(&table))?;
-        self.view_buffer.write(&padded(&views))?;
+        self.light_buffer.write(&full_table(&table, MAX_LIGHTS))?;
+        self.view_buffer.write(&full_table(&views, MAX_LIGHT_VIEWS))?;
         self.lights = lights.to_vec();
         self.table = table;
         self.views = views;
@@ -397,8 +401,12 @@ impl Lighting {
     }
 }
 
-fn padded<T: bytemuck::Pod + Default>(items: &[T]) -> Vec<T> {
-    if items.is_empty() { vec![T::default()] } else { items.to_vec() }
+/// `items` followed by defaults up to `entries`: the shaders declare the tables as uniform
+/// blocks of that many entries, and a uniform binding covers its whole block.
+fn full_table<T: bytemuck::Pod + Default>(items: &[T], entries: u32) -> Vec<T> {
+    let mut table = items.to_vec();
+    table.resize(entries as usize, T::default());
+    table
 }
 
 #[cfg(test)]

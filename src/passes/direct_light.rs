@@ -37,10 +37,9 @@ impl DirectLightPass {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let mut objects = PassObjects::new(gpu);
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-        let storage = vk::DescriptorType::STORAGE_BUFFER;
         let (uniform, image) = (vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::STORAGE_IMAGE);
         let set_layout = objects.push_set_layout(&compute_bindings(&[
-            uniform, storage, storage, sampled, sampled, sampled, sampled, image,
+            uniform, uniform, uniform, sampled, sampled, sampled, sampled, image,
         ]))?;
         let layout = objects.compute_layout(&[set_layout], 0)?;
         let pipeline = objects.compute(layout, shaders::DIRECT_LIGHT_COMP)?;
@@ -63,8 +62,8 @@ impl DirectLightPass {
             let nearest = gbuffer.sampler();
             let descriptors = [
                 Descriptor::Uniform(frame),
-                Descriptor::Storage(lights.lights),
-                Descriptor::Storage(lights.views),
+                Descriptor::Uniform(lights.lights),
+                Descriptor::Uniform(lights.views),
                 Descriptor::Sampled(&gbuffer.depth, nearest),
                 Descriptor::Sampled(&gbuffer.normal, nearest),
                 Descriptor::Sampled(&gbuffer.base, nearest),

@@ -32,14 +32,8 @@ pub struct DrawPush {
     pub model: [[f32; 4]; 4],
     /// The inverse transpose of `model` (columns).
     pub normal_to_world: [[f32; 4]; 3],
-    /// Index into the material buffer.
-    pub material_index: u32,
     /// The light view rendered (light-view pass only).
     pub view: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad0: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad1: u32,
 }
 
 const _: () = assert!(size_of::<DrawPush>() <= 128, "Vulkan guarantees only 128 bytes of push constants");
@@ -47,13 +41,7 @@ const _: () = assert!(size_of::<DrawPush>() <= 128, "Vulkan guarantees only 128 
 impl DrawPush {
     /// The push constants of `draw`, rendered into layer `view`.
     pub fn new(draw: &DrawCommand, view: u32) -> Self {
-        Self {
-            model: draw.transform.to_cols_array_2d(),
-            normal_to_world: draw.normal_to_world,
-            material_index: draw.material,
-            view,
-            ..Default::default()
-        }
+        Self { model: draw.transform.to_cols_array_2d(), normal_to_world: draw.normal_to_world, view }
     }
 }
 
@@ -199,7 +187,7 @@ impl GBufferPass {
         let fragment = vk::ShaderStageFlags::FRAGMENT;
         let set_layout = objects.push_set_layout(&[
             binding(0, vk::DescriptorType::UNIFORM_BUFFER, 1, GRAPHICS),
-            binding(1, vk::DescriptorType::STORAGE_BUFFER, 1, fragment),
+            binding(1, vk::DescriptorType::UNIFORM_BUFFER, 1, fragment),
             binding(2, sampled, 1, fragment),
             binding(3, sampled, 1, fragment),
             binding(4, sampled, 1, fragment),
@@ -258,7 +246,7 @@ impl GBufferPass {
                     let textures = &scene.material_textures[material];
                     vec![
                         Descriptor::Uniform(frame),
-                        Descriptor::Storage(&scene.material_buffer),
+                        scene.material_uniform(material),
                         Descriptor::Texture(textures.base_color.0, textures.base_color.1),
                         Descriptor::Texture(textures.metallic_roughness.0, textures.metallic_roughness.1),
                         Descriptor::Texture(textures.emissive.0, textures.emissive.1),

@@ -47,10 +47,10 @@ pub struct InjectPass {
 impl InjectPass {
     /// Compiles the pass's pipelines from the embedded SPIR-V.
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
-        let storage = vk::DescriptorType::STORAGE_BUFFER;
+        let (uniform, storage) = (vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::STORAGE_BUFFER);
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let mut objects = PassObjects::new(gpu);
-        let common = [storage, storage, sampled, sampled, sampled, storage, storage, storage, storage, storage];
+        let common = [uniform, uniform, sampled, sampled, sampled, storage, storage, storage, storage, storage];
         let octree_bindings =
             compute_bindings(&[&common[..], &[storage, vk::DescriptorType::STORAGE_TEXEL_BUFFER]].concat());
         let dense_bindings = compute_bindings(&[&common[..], &[vk::DescriptorType::STORAGE_IMAGE]].concat());
@@ -128,8 +128,8 @@ impl InjectPass {
         list.pass(&name, &uses, |cmd| {
             let nearest = maps.nearest_sampler();
             let mut descriptors = vec![
-                Descriptor::Storage(lights.lights),
-                Descriptor::Storage(lights.views),
+                Descriptor::Uniform(lights.lights),
+                Descriptor::Uniform(lights.views),
                 Descriptor::Sampled(maps.injection_depth_image(), nearest),
                 Descriptor::Sampled(normal, nearest),
                 Descriptor::Sampled(base, nearest),

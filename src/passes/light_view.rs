@@ -178,8 +178,8 @@ impl LightViewPass {
         let graphics = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         let fragment = vk::ShaderStageFlags::FRAGMENT;
         let set_layout = objects.push_set_layout(&[
-            binding(0, vk::DescriptorType::STORAGE_BUFFER, 1, graphics),
-            binding(1, vk::DescriptorType::STORAGE_BUFFER, 1, fragment),
+            binding(0, vk::DescriptorType::UNIFORM_BUFFER, 1, graphics),
+            binding(1, vk::DescriptorType::UNIFORM_BUFFER, 1, fragment),
             binding(2, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1, fragment),
         ])?;
         let layout = objects.layout(&[set_layout], graphics, size_of::<DrawPush>() as u32)?;
@@ -305,8 +305,8 @@ impl LightViewPass {
                 draw_scene(&self.gpu, cmd, self.layout, scene, layer, |material| {
                     let texture = scene.material_textures[material].base_color;
                     vec![
-                        Descriptor::Storage(views),
-                        Descriptor::Storage(&scene.material_buffer),
+                        Descriptor::Uniform(views),
+                        scene.material_uniform(material),
                         Descriptor::Texture(texture.0, texture.1),
                     ]
                 });

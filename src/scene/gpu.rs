@@ -10,6 +10,7 @@ use gpu_allocator::MemoryLocation;
 use super::{AlphaMode, ColorSpace, Scene, Texture, Vertex, Wrap};
 use crate::error::{Error, Result, VkResultExt};
 use crate::gpu_constants::{ALPHA_MASK, ALPHA_OPAQUE};
+use crate::vk::pipeline::Descriptor;
 use crate::vk::{Buffer, Gpu, Image, TexelView, barrier, color_layers};
 
 /// A material as the shaders read it; twin of `GpuMaterial` in glsl/material.glsl.
@@ -28,6 +29,13 @@ pub struct GpuMaterial {
     pub metallic: f32,
     /// glTF roughness factor.
     pub roughness: f32,
+}
+
+/// Bytes from one material to the next in the material buffer: a `GpuMaterial` rounded up to
+/// the device's minUniformBufferOffsetAlignment (a power of two, at most 256).
+fn material_stride(gpu: &Gpu) -> u64 {
+    let alignment = gpu.properties.limits.min_uniform_buffer_offset_alignment.max(1);
+    (size_of::<GpuMaterial>() as u64).next_multiple_of(alignment)
 }
 
 /// How the scene's vertex buffer reads as vertex input: position, normal and uv at locations 0,
@@ -143,8 +151,11 @@ pub struct GpuScene {
     pub vertex_buffer: Buffer,
     /// Every primitive's indices, back to back (relative to its first vertex).
     pub index_buffer: Buffer,
-    /// The [`GpuMaterial`]s.
+    /// The [`GpuMaterial`]s, one every `material_stride` bytes.
     pub material_buffer: Buffer,
+    /// Bytes from one material to the next: the device's uniform offset alignment or more, so
+    /// that a draw binds its material as a uniform block of its own.
+    pub material_stride: u64,
     /// Per material, its sampled textures.
     pub material_textures: Vec<MaterialTextures>,
     /// One per placed primitive.
@@ -230,8 +241,13 @@ impl GpuScene {
         let vertex_texels =
             TexelView::new(&vertex_buffer, "scene vertices as texels", vk::Format::R32G32B32A32_SFLOAT, 16)?;
         let index_texels = TexelView::new(&index_buffer, "scene indices as texels", vk::Format::R32_UINT, 4)?;
+        let material_stride = material_stride(gpu);
+        let mut material_bytes = vec![0u8; materials.len() * material_stride as usize];
+        for (slot, material) in material_bytes.chunks_exact_mut(material_stride as usize).zip(&materials) {
+            slot[..size_of::<GpuMaterial>()].copy_from_slice(bytemuck::bytes_of(material));
+        }
         let material_buffer =
-            Buffer::with_data(gpu, "scene materials", &materials, vk::BufferUsageFlags::STORAGE_BUFFER)?;
+            Buffer::with_data(gpu, "scene materials", &material_bytes, vk::BufferUsageFlags::UNIFORM_BUFFER)?;
 
         let mut sources: Vec<Texture> = scene.textures.clone();
         // glTF multiplies factors by textures, so an absent texture reads as white.
@@ -270,6 +286,7 @@ impl GpuScene {
             vertex_buffer,
             index_buffer,
             material_buffer,
+            material_stride,
             material_textures,
             draws,
             max_emission: scene.max_emission(),
@@ -477,6 +494,24 @@ fn create_sampler(gpu: &Gpu, texture: &Texture, mip_levels: u32) -> Result<vk::S
 }
 
 impl GpuScene {
+    /// Material `material` as a uniform block of its own: a draw's shaders read their material
+    /// with one load for all their invocations (indexed in a storage buffer, llvmpipe loads it
+    /// invocation by invocation).
+    pub fn material_uniform(&self, material: usize) -> Descriptor<'_> {
+        let block = self.material_block(material);
+        Descriptor::UniformRange(&self.material_buffer, block.offset, block.range)
+    }
+
+    /// Where material `material` lies in the material buffer, for a descriptor set's uniform
+    /// binding (see [`GpuScene::material_uniform`]).
+    pub fn material_block(&self, material: usize) -> vk::DescriptorBufferInfo {
+        vk::DescriptorBufferInfo {
+            buffer: self.material_buffer.raw,
+            offset: material as u64 * self.material_stride,
+            range: size_of::<GpuMaterial>() as u64,
+        }
+    }
+
     /// Places the scene's instances anew (`transforms[i]` for instance i, as
     /// [`Scene::pose`] gives them): the draws recorded from now on use them. Refuses a count
     /// other than the scene's instances, and non-finite transforms.

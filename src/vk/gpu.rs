@@ -117,6 +117,11 @@ pub fn missing_requirements(instance: &ash::Instance, physical_device: vk::Physi
             missing.push(feature.to_owned());
         }
     }
+    // The light-view table is one uniform block (gpu_constants::LIGHT_VIEW_TABLE_BYTES).
+    let table_bytes = crate::gpu_constants::LIGHT_VIEW_TABLE_BYTES;
+    if properties.limits.max_uniform_buffer_range < table_bytes {
+        missing.push(format!("maxUniformBufferRange of {table_bytes} bytes (the light-view table)"));
+    }
     for name in REQUIRED_DEVICE_EXTENSIONS {
         if !extensions.iter().any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == name)) {
             missing.push(name.to_string_lossy().into_owned());

@@ -154,6 +154,9 @@ pub fn write_storage_buffers(device: &ash::Device, set: vk::DescriptorSet, buffe
 pub enum Descriptor<'a> {
     /// A uniform buffer.
     Uniform(&'a crate::vk::Buffer),
+    /// `size` bytes of a uniform buffer from `offset` (a multiple of the device's
+    /// minUniformBufferOffsetAlignment): one element of a table bound as its own block.
+    UniformRange(&'a crate::vk::Buffer, vk::DeviceSize, vk::DeviceSize),
     /// A storage buffer.
     Storage(&'a crate::vk::Buffer),
     /// A storage image's whole view, in GENERAL layout.
@@ -204,6 +207,9 @@ pub fn push_descriptors(
         };
         kinds.push(match *descriptor {
             Descriptor::Uniform(b) => (vk::DescriptorType::UNIFORM_BUFFER, buffer(buffer_info(b))),
+            Descriptor::UniformRange(b, offset, range) => {
+                (vk::DescriptorType::UNIFORM_BUFFER, buffer(vk::DescriptorBufferInfo { buffer: b.raw, offset, range }))
+            }
             Descriptor::Storage(b) => (vk::DescriptorType::STORAGE_BUFFER, buffer(buffer_info(b))),
             Descriptor::StorageImage(i) => (
                 vk::DescriptorType::STORAGE_IMAGE,
