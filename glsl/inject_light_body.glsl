@@ -39,7 +39,7 @@ layout(set = 0, binding = 9) buffer SumWeight { VOXGI_SUM sum_weight[]; };
 
 #ifdef VOXGI_STRUCTURE_OCTREE
 #include "octree_types.glsl"
-layout(set = 0, binding = 10) readonly buffer State { OctreeState state; };
+layout(set = 0, binding = 10) uniform State { OctreeState state; };  // see radiance_octree.glsl
 // Every texel walks from the root to its leaf: child words through a texel buffer, which
 // llvmpipe loads as one gather rather than lane by lane as it does an address.
 layout(set = 0, binding = 11, r32ui) uniform readonly uimageBuffer child_word_texels;

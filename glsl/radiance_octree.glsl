@@ -9,7 +9,9 @@
 #include "octree_types.glsl"
 #include "radiance_types.glsl"
 
-layout(set = 0, binding = 0) readonly buffer State { OctreeState state; };
+// The build's state as a uniform block: its level ranges, indexed by push constants, are one
+// load for all invocations (a storage buffer llvmpipe loads invocation by invocation).
+layout(set = 0, binding = 0) uniform State { OctreeState state; };
 // The injection sums: floats, or 64-bit fixed-point integers where they are kept per light view
 // (radiance_resolve_octree_fixed.comp; see inject_light_body.glsl).
 #ifdef VOXGI_FIXED_POINT_SUMS

@@ -52,7 +52,7 @@ impl InjectPass {
         let mut objects = PassObjects::new(gpu);
         let common = [uniform, uniform, sampled, sampled, sampled, storage, storage, storage, storage, storage];
         let octree_bindings =
-            compute_bindings(&[&common[..], &[storage, vk::DescriptorType::STORAGE_TEXEL_BUFFER]].concat());
+            compute_bindings(&[&common[..], &[uniform, vk::DescriptorType::STORAGE_TEXEL_BUFFER]].concat());
         let dense_bindings = compute_bindings(&[&common[..], &[vk::DescriptorType::STORAGE_IMAGE]].concat());
         let push = size_of::<RadiancePush>() as u32;
         let octree_set = objects.push_set_layout(&octree_bindings)?;
@@ -142,7 +142,7 @@ impl InjectPass {
             let pipeline = match target {
                 RadianceTarget::Octree { octree, .. } => {
                     descriptors.extend([
-                        Descriptor::Storage(octree.state_buffer()),
+                        Descriptor::Uniform(octree.state_buffer()),
                         Descriptor::Texels(octree.child_word_texels()),
                     ]);
                     if target.accumulators().fixed_point { self.octree_fixed } else { self.octree }

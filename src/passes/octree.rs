@@ -563,7 +563,10 @@ impl Octree {
             gpu,
             "octree state",
             size_of::<OctreeState>() as u64,
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::INDIRECT_BUFFER,
+            // The radiance passes and light injection read it as a uniform block.
+            vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::INDIRECT_BUFFER
+                | vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::GpuToCpu,
         )?;
         let device = &gpu.device;

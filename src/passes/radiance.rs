@@ -542,8 +542,11 @@ impl RadianceFilter {
         // Bindings 6-8: the child words and the leaf and interior radiance as texel buffers; 9:
         // the opacity bricks, which only the packed brick fill reads.
         let texels = vk::DescriptorType::STORAGE_TEXEL_BUFFER;
-        let octree_set = objects
-            .push_set_layout(&compute_bindings(&[&[storage; 5][..], &[image], &[texels; 3], &[image]].concat()))?;
+        // Binding 0: the octree's state, a uniform block.
+        let uniform = vk::DescriptorType::UNIFORM_BUFFER;
+        let octree_set = objects.push_set_layout(&compute_bindings(
+            &[&[uniform][..], &[storage; 4], &[image], &[texels; 3], &[image]].concat(),
+        ))?;
         let dense_set = objects.push_set_layout(&[
             binding(0, image, 1, compute),
             binding(1, image, 1, compute),
@@ -797,7 +800,7 @@ impl RadianceFilter {
                     // packed fill reads them (and declares that read above): a binding left
                     // unwritten leaves the driver's copy of the set partly uninitialized.
                     let descriptors = [
-                        Descriptor::Storage(octree.state_buffer()),
+                        Descriptor::Uniform(octree.state_buffer()),
                         Descriptor::Storage(accumulators[0]),
                         Descriptor::Storage(accumulators[1]),
                         Descriptor::Storage(accumulators[2]),
