@@ -16,6 +16,9 @@ layout(location = 6) flat out vec2 g_uv[3];
 layout(location = 9) flat out vec4 g_bounds;       // projected triangle's box: min.xy, max.xy
 layout(location = 10) flat out uint g_axis;
 layout(location = 11) flat out float g_uv_area_per_grid_area;
+layout(location = 12) flat out vec4 g_base_color;  // the draw's material (VoxelMaterial)
+layout(location = 13) flat out vec4 g_emissive_cutoff;
+layout(location = 14) flat out uint g_alpha_mode;
 
 layout(set = 0, binding = 0) uniform Params { VoxelizeParams params; };
 layout(set = 0, binding = 2) buffer Stats { VoxelizeStats stats; };
@@ -30,6 +33,7 @@ const float ENLARGE_SPIKE_LIMIT_PX = 4096.0;
 
 // Output values are undefined after EmitVertex, so every vertex writes them all again.
 VoxelTriangle triangle;
+VoxelMaterial material;
 
 void emit(vec2 pixel_position) {
     g_position = triangle.position;
@@ -38,6 +42,9 @@ void emit(vec2 pixel_position) {
     g_bounds = triangle.bounds;
     g_axis = triangle.axis;
     g_uv_area_per_grid_area = triangle.uv_area_per_grid_area;
+    g_base_color = material.base_color;
+    g_emissive_cutoff = vec4(material.emissive, material.alpha_cutoff);
+    g_alpha_mode = material.alpha_mode;
     float scale = 2.0 / float(params.resolution);
     gl_Position = vec4(pixel_position * scale - 1.0, 0.5, 1.0);
     EmitVertex();
@@ -50,6 +57,7 @@ void main() {
         return;
     }
     triangle = t;
+    material = draw_material();
     vec2 q[3] = vec2[3](t.position[0].xy, t.position[1].xy, t.position[2].xy);
     vec2 lo = t.bounds.xy;
     vec2 hi = t.bounds.zw;

@@ -50,6 +50,7 @@ const uint SPLIT_LARGE = 2u;   // the geometry-shader path
 layout(push_constant) uniform VoxelizePush {
     vec4 model_to_grid[3];    // rows of the affine node transform followed by world-to-grid
     vec4 normal_to_world[3];  // columns of the inverse-transpose of the node transform
+    uint material_index;
     uint first_index;      // compute and split passes: the draw's (or its unit's) first index,
                            // triangles; every pass: its vertex offset
     uint triangle_count;
@@ -58,18 +59,15 @@ layout(push_constant) uniform VoxelizePush {
                            // many columns are the geometry shader's, the rest compute's
     uint shared_side;      // hybrid split pass: of compute's triangles, those wider than this
                            // many columns are shared among VOXGI_SHARED_LANES invocations
-    uint pad0;
     SplitUnit split_unit;  // hybrid split and shared passes: the unit recorded
 } push;
 
-// The draw's material, in its material set: a uniform block, which llvmpipe loads once for
-// all of a vector's invocations (a storage buffer it loads lane by lane: read per column, that
-// was a tenth of both paths' time on Sponza). The fragment and compute stages read it; read in
-// the geometry stage instead, this per-draw binding made lavapipe's rasterised pass 3x slower
-// (Sponza at 256^3: 48 -> 171 ms).
-layout(set = 1, binding = 2) uniform Material { GpuMaterial material; } draw;
+layout(set = 0, binding = 1) readonly buffer Materials { GpuMaterial materials[]; };
 
-// What voxelization needs of the draw's material.
+// What voxelization needs of the draw's material. Loaded once per triangle (the geometry
+// shader passes it on flat, the compute path before its column loop), not once per column:
+// llvmpipe loads storage buffers lane by lane, and the per-column load was a tenth of both
+// paths' time on Sponza.
 struct VoxelMaterial {
     vec4 base_color;
     vec3 emissive;
@@ -78,7 +76,7 @@ struct VoxelMaterial {
 };
 
 VoxelMaterial draw_material() {
-    GpuMaterial m = draw.material;
+    GpuMaterial m = materials[push.material_index];
     return VoxelMaterial(m.base_color, m.emissive.rgb, m.alpha_cutoff, m.alpha_mode);
 }
 

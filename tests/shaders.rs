@@ -138,12 +138,12 @@ fn rust_structs_match_their_glsl_twins() {
                 VoxelizePush,
                 model_to_grid,
                 normal_to_world,
+                material_index,
                 first_index,
                 triangle_count,
                 vertex_offset,
                 split_side,
                 shared_side,
-                pad0,
                 split_unit
             ),
         ),

@@ -207,6 +207,8 @@ pub struct VoxelizePush {
     pub model_to_grid: [[f32; 4]; 3],
     /// The inverse transpose of the model's world matrix (columns).
     pub normal_to_world: [[f32; 4]; 3],
+    /// Index into the material buffer.
+    pub material_index: u32,
     /// Compute and split passes: the first index of the draw (or of its unit).
     pub first_index: u32,
     /// Compute and split passes: the triangles of the draw (or of its unit).
@@ -219,8 +221,6 @@ pub struct VoxelizePush {
     /// Hybrid split pass: of compute's triangles, those wider than this many columns are shared
     /// among [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) invocations.
     pub shared_side: u32,
-    /// Padding: `split_unit` is 8-byte aligned.
-    pub pad0: u32,
     /// Hybrid split and shared passes: device address of the unit recorded (a [`SplitUnit`]).
     pub split_unit: u64,
 }
@@ -232,6 +232,7 @@ impl VoxelizePush {
         Ok(Self {
             model_to_grid: affine_rows(grid.model_to_grid(draw.transform))?,
             normal_to_world: draw.normal_to_world,
+            material_index: draw.material,
             vertex_offset: draw.vertex_offset,
             ..Default::default()
         })
@@ -399,6 +400,7 @@ impl Voxelizer {
             device,
             &[
                 binding(0, vk::DescriptorType::UNIFORM_BUFFER, 1, vk::ShaderStageFlags::GEOMETRY | frag),
+                binding(1, vk::DescriptorType::STORAGE_BUFFER, 1, vk::ShaderStageFlags::GEOMETRY | frag),
                 binding(2, vk::DescriptorType::STORAGE_BUFFER, 1, vk::ShaderStageFlags::GEOMETRY | frag),
                 binding(3, storage_image, 1, frag),
                 binding(4, storage_image, 1, frag),
@@ -409,15 +411,8 @@ impl Voxelizer {
             ],
         )?;
         let sampler = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-        // A set per material: its textures and the material itself as a uniform block.
-        let material_set_layout = descriptor_set_layout(
-            device,
-            &[
-                binding(0, sampler, 1, frag),
-                binding(1, sampler, 1, frag),
-                binding(2, vk::DescriptorType::UNIFORM_BUFFER, 1, frag),
-            ],
-        )?;
+        let material_set_layout =
+            descriptor_set_layout(device, &[binding(0, sampler, 1, frag), binding(1, sampler, 1, frag)])?;
         let set_layouts = [grid_set_layout, material_set_layout];
         let push_ranges = [vk::PushConstantRange::default().stage_flags(STAGES).size(size_of::<VoxelizePush>() as u32)];
         let layout_info =
@@ -894,8 +889,8 @@ impl VoxelGrid {
             device,
             1 + materials,
             &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 + materials },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 1 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::STORAGE_IMAGE,
                     descriptor_count: 2 + SUM_IMAGES as u32,
@@ -980,6 +975,7 @@ impl VoxelGrid {
             image_layout: vk::ImageLayout::GENERAL,
         };
         let params = buffer(&self.params_buffer);
+        let materials = buffer(&scene.material_buffer);
         let (vertex_texels, index_texels) = ([scene.vertex_texels.raw], [scene.index_texels.raw]);
         let stats = buffer(&self.stats);
         let occupancy = [storage(self.occupancy.as_ref().map_or(self.placeholder_view(), |o| o.view))];
@@ -991,6 +987,7 @@ impl VoxelGrid {
         };
         let mut writes = vec![
             write(0, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&params),
+            write(1, vk::DescriptorType::STORAGE_BUFFER).buffer_info(&materials),
             write(2, vk::DescriptorType::STORAGE_BUFFER).buffer_info(&stats),
             write(3, vk::DescriptorType::STORAGE_IMAGE).image_info(&occupancy),
             write(4, vk::DescriptorType::STORAGE_IMAGE).image_info(&count),
@@ -1010,13 +1007,14 @@ impl VoxelGrid {
                 [info(t.base_color), info(t.emissive)]
             })
             .collect();
-        let blocks: Vec<_> = (0..self.material_sets.len()).map(|m| [scene.material_block(m)]).collect();
-        for ((set, infos), block) in self.material_sets.iter().zip(&sampled).zip(&blocks) {
-            let write = vk::WriteDescriptorSet::default().dst_set(*set);
+        for (set, infos) in self.material_sets.iter().zip(&sampled) {
             writes.push(
-                write.dst_binding(0).descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(infos),
+                vk::WriteDescriptorSet::default()
+                    .dst_set(*set)
+                    .dst_binding(0)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(infos),
             );
-            writes.push(write.dst_binding(2).descriptor_type(vk::DescriptorType::UNIFORM_BUFFER).buffer_info(block));
         }
         // SAFETY: every set, buffer and view referenced is alive and matches its binding.
         unsafe { self.gpu.device.update_descriptor_sets(&writes, &[]) };

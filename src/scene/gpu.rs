@@ -151,11 +151,15 @@ pub struct GpuScene {
     pub vertex_buffer: Buffer,
     /// Every primitive's indices, back to back (relative to its first vertex).
     pub index_buffer: Buffer,
-    /// The [`GpuMaterial`]s, one every `material_stride` bytes.
+    /// The [`GpuMaterial`]s, back to back, for the voxelizer's storage-buffer reads.
     pub material_buffer: Buffer,
-    /// Bytes from one material to the next: the device's uniform offset alignment or more, so
-    /// that a draw binds its material as a uniform block of its own.
-    pub material_stride: u64,
+    /// The same materials one every `material_stride` bytes (the device's uniform offset
+    /// alignment or more), so that a draw of the G-buffer and light-view passes binds its
+    /// material as a uniform block of its own. The voxelizer keeps the storage buffer, which it
+    /// reads once per triangle: from a uniform block, its occupancy-only voxelization of Sponza
+    /// ran 15x slower on lavapipe (with attributes it did not; why was not found).
+    material_blocks: Buffer,
+    material_stride: u64,
     /// Per material, its sampled textures.
     pub material_textures: Vec<MaterialTextures>,
     /// One per placed primitive.
@@ -241,13 +245,15 @@ impl GpuScene {
         let vertex_texels =
             TexelView::new(&vertex_buffer, "scene vertices as texels", vk::Format::R32G32B32A32_SFLOAT, 16)?;
         let index_texels = TexelView::new(&index_buffer, "scene indices as texels", vk::Format::R32_UINT, 4)?;
+        let material_buffer =
+            Buffer::with_data(gpu, "scene materials", &materials, vk::BufferUsageFlags::STORAGE_BUFFER)?;
         let material_stride = material_stride(gpu);
         let mut material_bytes = vec![0u8; materials.len() * material_stride as usize];
         for (slot, material) in material_bytes.chunks_exact_mut(material_stride as usize).zip(&materials) {
             slot[..size_of::<GpuMaterial>()].copy_from_slice(bytemuck::bytes_of(material));
         }
-        let material_buffer =
-            Buffer::with_data(gpu, "scene materials", &material_bytes, vk::BufferUsageFlags::UNIFORM_BUFFER)?;
+        let material_blocks =
+            Buffer::with_data(gpu, "scene material blocks", &material_bytes, vk::BufferUsageFlags::UNIFORM_BUFFER)?;
 
         let mut sources: Vec<Texture> = scene.textures.clone();
         // glTF multiplies factors by textures, so an absent texture reads as white.
@@ -286,6 +292,7 @@ impl GpuScene {
             vertex_buffer,
             index_buffer,
             material_buffer,
+            material_blocks,
             material_stride,
             material_textures,
             draws,
@@ -498,18 +505,8 @@ impl GpuScene {
     /// with one load for all their invocations (indexed in a storage buffer, llvmpipe loads it
     /// invocation by invocation).
     pub fn material_uniform(&self, material: usize) -> Descriptor<'_> {
-        let block = self.material_block(material);
-        Descriptor::UniformRange(&self.material_buffer, block.offset, block.range)
-    }
-
-    /// Where material `material` lies in the material buffer, for a descriptor set's uniform
-    /// binding (see [`GpuScene::material_uniform`]).
-    pub fn material_block(&self, material: usize) -> vk::DescriptorBufferInfo {
-        vk::DescriptorBufferInfo {
-            buffer: self.material_buffer.raw,
-            offset: material as u64 * self.material_stride,
-            range: size_of::<GpuMaterial>() as u64,
-        }
+        let offset = material as u64 * self.material_stride;
+        Descriptor::UniformRange(&self.material_blocks, offset, size_of::<GpuMaterial>() as u64)
     }
 
     /// Places the scene's instances anew (`transforms[i]` for instance i, as
