@@ -164,3 +164,50 @@ fn a_mirror_floor_reflects_the_walls_through_the_specular_cone() {
         assert!(right[1] > 1.5 * right[0] && right[1] > 0.02, "{structure:?}: the green wall in the floor: {right:?}");
     }
 }
+
+#[test]
+fn a_full_light_table_of_sixteen_lamps_lights_the_box_as_one() {
+    // MAX_LIGHTS point lights fill the light-view table (six views each, MAX_LIGHT_VIEWS in
+    // all). Sixteen lamps of a sixteenth the intensity, where the one lamp is, cast the same
+    // shadows, and direct and indirect light are linear in intensity: both frames must equal
+    // the one lamp's to rounding, so every view of every entry was drawn and injected (one lamp
+    // of the sixteen left out would take a sixteenth, 6 %, away).
+    const LAMPS: usize = voxgi::gpu_constants::MAX_LIGHTS as usize;
+    let ctx = context();
+    let scene = cornell::cornell_box();
+    let lamp = scene.lights[0].clone();
+    assert!(matches!(lamp.kind, voxgi::scene::LightKind::Point), "the box's lamp takes six views");
+    let shared = Light { intensity: lamp.intensity / LAMPS as f32, ..lamp.clone() };
+    let camera = camera(&scene);
+    // Relative to the brightest value: the direct light sums sixteen floats; the indirect light
+    // also passes through the RGBA16F radiance bricks, where values a few float steps apart can
+    // round one half-float step (2^-11 relative) apart.
+    for (output, tolerance) in [(Output::Direct, 1e-5), (Output::Indirect, 2f32.powi(-10))] {
+        let frame = |lights: Vec<Light>| {
+            let settings =
+                RenderSettings { lights: LightSource::Custom(lights), shadow_map_size: 64, ..settings(output) };
+            render(&ctx, &scene, &voxels(StructureKind::Octree), &camera, &settings).report.linear
+        };
+        let one = frame(vec![lamp.clone()]);
+        let sixteen = frame(vec![shared.clone(); LAMPS]);
+        let brightest = one.iter().filter(|v| v[0].is_finite()).map(|v| v[0]).fold(0.0f32, f32::max);
+        assert!(brightest > 0.01, "{output:?}: the lamp lights the box ({brightest})");
+        let worst = one
+            .iter()
+            .zip(&sixteen)
+            .filter(|(a, _)| a[0].is_finite())
+            .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+            .fold(0.0f32, f32::max);
+        println!(
+            "{output:?}: one lamp against sixteen sixteenths, largest difference {worst:e} (brightest {brightest})"
+        );
+        assert!(worst <= tolerance * brightest, "{output:?}: {worst} apart");
+    }
+    let seventeen = RenderSettings { lights: LightSource::Custom(vec![shared; LAMPS + 1]), ..settings(Output::Direct) };
+    let refused = voxgi::runner::run_render(ctx.gpu(), &scene, &voxels(StructureKind::Octree), &camera, &seventeen, 0);
+    let Err(voxgi::Error::Limit { what, limit, .. }) = refused else {
+        panic!("{} lights: not refused with a limit", LAMPS + 1)
+    };
+    assert_eq!((what, limit), ("lights", LAMPS as u64));
+    assert_no_validation_errors(&ctx);
+}
