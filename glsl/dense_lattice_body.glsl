@@ -14,6 +14,13 @@ layout(set = 0, binding = 2, LATTICE_FORMAT) uniform writeonly image3D lattice; 
 
 layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
 
+// How many faces the lattice holds and the one this pipeline fills: constants, so that the
+// filter's indices into the 8 children are constants and the children stay in registers
+// (indexed at run time, llvmpipe keeps the array in memory: a face of the dynamic ball's 17^3
+// radiance lattice took 9.7 against 2.9 ms so).
+layout(constant_id = 0) const uint LATTICE_FACES = 6u;
+layout(constant_id = 1) const uint LATTICE_FACE = 0u;
+
 vec4 cell_value(ivec3 cell, uint level) {
     if (any(lessThan(cell, ivec3(0))) || any(greaterThanEqual(cell, ivec3(1 << level)))) {
         return vec4(0.0);
@@ -31,6 +38,6 @@ void main() {
     for (int c = 0; c < 8; ++c) {
         children[c] = cell_value(point - 1 + ivec3(c & 1, (c >> 1) & 1, c >> 2), below);
     }
-    vec4 value = filter_children(children, push.face, push.faces);
-    imageStore(lattice, lattice_origin(push.face, push.level, push.leaf_level) + point, value);
+    vec4 value = filter_children(children, LATTICE_FACE, LATTICE_FACES);
+    imageStore(lattice, lattice_origin(LATTICE_FACE, push.level, push.leaf_level) + point, value);
 }

@@ -13,7 +13,8 @@ use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
 use crate::vk::pipeline::{
-    Descriptor, Groups, PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool, dispatch, sampler,
+    Descriptor, Groups, LazyPipelines, PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool,
+    dispatch, sampler, specialized_compute_pipeline,
 };
 use crate::vk::{Access, Gpu, Image, PassList, Use};
 
@@ -49,13 +50,21 @@ pub struct DenseMipBuilder {
     lattice: LatticeFill,
 }
 
-/// The passes that fill dense lattice atlases (glsl/dense_lattice_*.comp).
+/// The passes that fill dense lattice atlases (glsl/dense_lattice_*.comp), a pipeline per
+/// source, face count and face (specialization constants), compiled on first use.
 pub struct LatticeFill {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
     layout: vk::PipelineLayout,
-    opacity: vk::Pipeline,
-    radiance: vk::Pipeline,
+    pipelines: LazyPipelines<LatticeFace>,
+}
+
+/// The specialization of a lattice pipeline: what it filters from, and face `face` of `faces`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+struct LatticeFace {
+    radiance: bool,
+    faces: u32,
+    face: u32,
 }
 
 /// What the finest level of a dense lattice is filtered from.
@@ -377,9 +386,15 @@ impl LatticeFill {
             binding(2, image, 1, compute),
         ])?;
         let layout = objects.compute_layout(&[set], size_of::<RadiancePush>() as u32)?;
-        let opacity = objects.compute(layout, shaders::DENSE_LATTICE_OPACITY_COMP)?;
-        let radiance = objects.compute(layout, shaders::DENSE_LATTICE_RADIANCE_COMP)?;
-        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, opacity, radiance })
+        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipelines: LazyPipelines::new(gpu) })
+    }
+
+    fn pipeline(&self, key: LatticeFace) -> Result<vk::Pipeline> {
+        self.pipelines.get(key, || {
+            let spirv =
+                if key.radiance { shaders::DENSE_LATTICE_RADIANCE_COMP } else { shaders::DENSE_LATTICE_OPACITY_COMP };
+            specialized_compute_pipeline(&self.gpu.device, self.layout, spirv, &[key.faces, key.face])
+        })
     }
 
     /// Fills every level and face of `lattice` from `cells` (a cell pyramid per face) and the
@@ -391,12 +406,13 @@ impl LatticeFill {
         cells: &FacePyramids,
         lattice: &DenseLattice,
     ) -> Result<()> {
-        let (leaf_image, pipeline) = match leaves {
-            LatticeSource::Occupancy(image) => (image, self.opacity),
-            LatticeSource::Radiance(image) => (image, self.radiance),
+        let (leaf_image, radiance) = match leaves {
+            LatticeSource::Occupancy(image) => (image, false),
+            LatticeSource::Radiance(image) => (image, true),
         };
         for level in (0..lattice.leaf_level).rev() {
             for face in 0..lattice.faces {
+                let pipeline = self.pipeline(LatticeFace { radiance, faces: lattice.faces, face })?;
                 let from_leaves = level + 1 == lattice.leaf_level;
                 let written = Use::image(&lattice.image, Access::ComputeWrite);
                 let mut uses =
