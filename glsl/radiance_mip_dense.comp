@@ -4,6 +4,11 @@
 #extension GL_GOOGLE_include_directive : require
 #include "radiance_dense.glsl"
 
+// The pyramid's faces and the one this pipeline filters: constants, so that the filter indexes
+// its 8 children with constants (see radiance_mip_octree.comp).
+layout(constant_id = 0) const uint MIP_FACES = 6u;
+layout(constant_id = 1) const uint MIP_FACE = 0u;
+
 void main() {
     ivec3 voxel;
     if (!level_voxel(push.level, voxel)) {
@@ -13,5 +18,5 @@ void main() {
     for (int j = 0; j < 8; ++j) {
         children[j] = imageLoad(finer, voxel * 2 + ivec3(j & 1, (j >> 1) & 1, j >> 2));
     }
-    imageStore(coarser, voxel, filter_children(children, push.face, push.faces));
+    imageStore(coarser, voxel, filter_children(children, MIP_FACE, MIP_FACES));
 }

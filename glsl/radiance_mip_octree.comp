@@ -3,6 +3,12 @@
 // every face (see filter_children): premultiplied by opacity, so empty space does not darken it.
 #extension GL_GOOGLE_include_directive : require
 #include "radiance_octree.glsl"
+#extension GL_EXT_control_flow_attributes : require
+
+// The storage's faces (6 anisotropic, 1 isotropic): a constant, so that the face loop unrolls
+// and the filter indexes its 8 children with constants (indexed at run time, llvmpipe keeps
+// the array in memory: Sponza's mips at 256^3 took 104-121 against 22 ms so).
+layout(constant_id = 0) const uint MIP_FACES = 6u;
 
 void main() {
     uint node = level_node(push.level);
@@ -14,12 +20,12 @@ void main() {
     bool children_are_leaves = push.level + 1u == push.leaf_level;
     uint first_leaf = state.levels[push.leaf_level].first_node;
     vec4 children[8];
-    for (uint face = 0u; face < push.faces; ++face) {
+    [[unroll]] for (uint face = 0u; face < MIP_FACES; ++face) {
         if (face == 0u || !children_are_leaves) {
             for (uint c = 0u; c < 8u; ++c) {
                 children[c] = first_child == 0u ? vec4(0.0) : radiance_of(first_child + c, face, first_leaf);
             }
         }
-        push.interior_radiance.at[node * push.faces + face] = filter_children(children, face, push.faces);
+        push.interior_radiance.at[node * MIP_FACES + face] = filter_children(children, face, MIP_FACES);
     }
 }

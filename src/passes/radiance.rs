@@ -491,7 +491,12 @@ pub struct RadianceFilter {
     _objects: PassObjects,
     octree_layout: vk::PipelineLayout,
     dense_layout: vk::PipelineLayout,
-    octree: [vk::Pipeline; 4],
+    /// The octree's leaves, resolve and emission passes.
+    octree: [vk::Pipeline; 3],
+    /// The octree's mip, one pipeline per face count (a specialization constant, so that its
+    /// loop over the faces unrolls), compiled the first time a storage with that many faces is
+    /// filtered.
+    octree_mips: LazyPipelines<u32>,
     /// The octree's resolve of fixed-point sums kept per light view.
     octree_resolve_fixed: vk::Pipeline,
     /// The octree's listing of the nodes an update over the changed leaves recomputes.
@@ -499,7 +504,10 @@ pub struct RadianceFilter {
     /// The brick fill's pipelines, one per face and face count (see [`BrickFace`]), compiled the
     /// first time a storage with that many faces is filtered.
     bricks: LazyPipelines<BrickFace>,
-    dense: [vk::Pipeline; 4],
+    /// The dense grid's leaves, resolve and emission passes.
+    dense: [vk::Pipeline; 3],
+    /// The dense grid's mip, one pipeline per face count and face (specialization constants).
+    dense_mips: LazyPipelines<(u32, u32)>,
     lattice: LatticeFill,
 }
 
@@ -566,7 +574,6 @@ impl RadianceFilter {
             objects.compute(octree_layout, shaders::RADIANCE_LEAVES_OCTREE_COMP)?,
             objects.compute(octree_layout, shaders::RADIANCE_RESOLVE_OCTREE_COMP)?,
             objects.compute(octree_layout, shaders::RADIANCE_EMISSION_OCTREE_COMP)?,
-            objects.compute(octree_layout, shaders::RADIANCE_MIP_OCTREE_COMP)?,
         ];
         let octree_resolve_fixed = objects.compute(octree_layout, shaders::RADIANCE_RESOLVE_OCTREE_FIXED_COMP)?;
         let octree_changed_nodes = objects.compute(octree_layout, shaders::RADIANCE_CHANGED_OCTREE_COMP)?;
@@ -574,7 +581,6 @@ impl RadianceFilter {
             objects.compute(dense_layout, shaders::RADIANCE_LEAVES_DENSE_COMP)?,
             objects.compute(dense_layout, shaders::RADIANCE_RESOLVE_DENSE_COMP)?,
             objects.compute(dense_layout, shaders::RADIANCE_EMISSION_DENSE_COMP)?,
-            objects.compute(dense_layout, shaders::RADIANCE_MIP_DENSE_COMP)?,
         ];
         Ok(Self {
             gpu: gpu.clone(),
@@ -582,11 +588,33 @@ impl RadianceFilter {
             octree_layout,
             dense_layout,
             octree,
+            octree_mips: LazyPipelines::new(gpu),
             octree_resolve_fixed,
             octree_changed_nodes,
             bricks: LazyPipelines::new(gpu),
             dense,
+            dense_mips: LazyPipelines::new(gpu),
             lattice: LatticeFill::new(gpu)?,
+        })
+    }
+
+    /// The octree mip for a storage of `faces` faces, compiled on first use.
+    fn octree_mip(&self, faces: u32) -> Result<vk::Pipeline> {
+        self.octree_mips.get(faces, || {
+            specialized_compute_pipeline(
+                &self.gpu.device,
+                self.octree_layout,
+                shaders::RADIANCE_MIP_OCTREE_COMP,
+                &[faces],
+            )
+        })
+    }
+
+    /// The dense mip of face `face` of `faces`, compiled on first use.
+    fn dense_mip(&self, faces: u32, face: u32) -> Result<vk::Pipeline> {
+        self.dense_mips.get((faces, face), || {
+            let spirv = shaders::RADIANCE_MIP_DENSE_COMP;
+            specialized_compute_pipeline(&self.gpu.device, self.dense_layout, spirv, &[faces, face])
         })
     }
 
@@ -793,6 +821,7 @@ impl RadianceFilter {
                         .collect::<Result<Vec<_>>>()?,
                     Step::Resolve if target.accumulators().fixed_point => vec![self.octree_resolve_fixed],
                     Step::ChangedNodes => vec![self.octree_changed_nodes],
+                    Step::Mip => vec![self.octree_mip(push.faces)?],
                     _ => vec![self.octree[step as usize]],
                 };
                 list.pass(name, &uses, |cmd| {
@@ -858,7 +887,11 @@ impl RadianceFilter {
                     ];
                     let level = if let Step::Mip = step { push.level } else { push.leaf_level };
                     let edge = (1u32 << level).div_ceil(DENSE_GROUP_EDGE);
-                    let pipeline = (self.dense[step as usize], self.dense_layout);
+                    let pipeline = match step {
+                        Step::Mip => self.dense_mip(push.faces, push.face)?,
+                        _ => self.dense[step as usize],
+                    };
+                    let pipeline = (pipeline, self.dense_layout);
                     dispatch(
                         &self.gpu,
                         cmd,
