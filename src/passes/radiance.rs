@@ -521,7 +521,7 @@ struct BrickFace {
     packed: bool,
 }
 
-/// The steps of the filter; the first four index the pipeline arrays.
+/// The steps of the filter; the first three index the pipeline arrays.
 #[derive(Clone, Copy)]
 enum Step {
     Leaves = 0,
