@@ -17,7 +17,7 @@ void main() {
     if (listed_count == 0u) {
         return;
     }
-    uint args = CHANGED_LEVEL_ARGS + 4u * push.level;
+    uint args = VOXGI_CHANGED_LEVEL_ARGS_WORD + 4u * push.level;
     uint first = 0u;
     if (subgroupElect()) {
         first = atomicAdd(push.changed_box.at[args + 3u], listed_count);
@@ -27,6 +27,6 @@ void main() {
     first = subgroupBroadcastFirst(first);
     if (listed) {
         uint at = first + subgroupBallotExclusiveBitCount(ballot);
-        push.changed_box.at[CHANGED_NODES + state.levels[push.level].first_node + at] = node;
+        push.changed_box.at[VOXGI_CHANGED_NODES_WORD + state.levels[push.level].first_node + at] = node;
     }
 }

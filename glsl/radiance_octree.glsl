@@ -47,9 +47,9 @@ layout(local_size_x = VOXGI_OCTREE_LOCAL_SIZE) in;
 uint level_node(uint level) {
     OctreeLevel range = state.levels[level];
     if ((push.flags & VOXGI_RADIANCE_CHANGED_ONLY) != 0u) {
-        uint count = push.changed_box.at[CHANGED_LEVEL_ARGS + 4u * level + 3u];
+        uint count = push.changed_box.at[VOXGI_CHANGED_LEVEL_ARGS_WORD + 4u * level + 3u];
         return gl_GlobalInvocationID.x < count
-            ? push.changed_box.at[CHANGED_NODES + range.first_node + gl_GlobalInvocationID.x]
+            ? push.changed_box.at[VOXGI_CHANGED_NODES_WORD + range.first_node + gl_GlobalInvocationID.x]
             : INVALID_NODE;
     }
     return gl_GlobalInvocationID.x < range.node_count ? range.first_node + gl_GlobalInvocationID.x : INVALID_NODE;

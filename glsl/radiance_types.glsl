@@ -30,11 +30,10 @@ layout(push_constant) uniform RadiancePush {
 } push;
 
 // The words of `changed_box` (Accumulators::changed): the box of leaves changed since the last
-// update (min xyz, max xyz in leaf cells; empty: min above max), per level the dispatch of its
-// nodes to update (x, y, z) and their count, then those nodes, level by level from the level's
-// first node.
-const uint CHANGED_LEVEL_ARGS = 8u;
-const uint CHANGED_NODES = CHANGED_LEVEL_ARGS + 4u * VOXGI_OCTREE_MAX_LEVELS;
+// update (min xyz, max xyz in leaf cells; empty: min above max), from word
+// VOXGI_CHANGED_LEVEL_ARGS_WORD per level the dispatch of its nodes to update (x, y, z) and
+// their count, then from VOXGI_CHANGED_NODES_WORD those nodes, each level's from its first
+// node's index.
 
 // Whether a node of level `level` whose cell is `cell` can depend on a leaf in the changed box:
 // its cell widened by `margin` cells of its level each side (a brick reads the cells of the

@@ -286,6 +286,14 @@ pub const INJECT_MARK_CHANGED: u32 = 2;
 /// others keeping what the last update gave them.
 pub const RADIANCE_CHANGED_ONLY: u32 = 4;
 
+/// Word of the changed-leaves buffer (`Accumulators::changed`) where the per-level dispatches
+/// of the nodes to update begin (x, y, z and a count per level), after the box of changed
+/// leaves (six words) and two words of padding.
+pub const CHANGED_LEVEL_ARGS_WORD: u32 = 8;
+/// Word of the changed-leaves buffer where the lists of nodes to update begin, each level's
+/// from its first node's index.
+pub const CHANGED_NODES_WORD: u32 = CHANGED_LEVEL_ARGS_WORD + 4 * OCTREE_MAX_LEVELS;
+
 /// Shadow lookups move the receiver this many shadow-map texels along its normal (the normal
 /// offset bias): enough to clear the map's own quantization and 2x2 filtering on a surface
 /// seen at up to about 70 degrees from the light, small enough not to detach contact shadows.
@@ -338,6 +346,8 @@ pub fn glsl_header() -> String {
         ("INJECT_TAKE_BACK", INJECT_TAKE_BACK),
         ("INJECT_MARK_CHANGED", INJECT_MARK_CHANGED),
         ("RADIANCE_CHANGED_ONLY", RADIANCE_CHANGED_ONLY),
+        ("CHANGED_LEVEL_ARGS_WORD", CHANGED_LEVEL_ARGS_WORD),
+        ("CHANGED_NODES_WORD", CHANGED_NODES_WORD),
         ("FRAME_OUTPUT_FINAL", FRAME_OUTPUT_FINAL),
         ("FRAME_OUTPUT_AO", FRAME_OUTPUT_AO),
         ("FRAME_OUTPUT_DIRECT", FRAME_OUTPUT_DIRECT),

@@ -11,7 +11,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::error::{Error, Result};
-use crate::gpu_constants::RADIANCE_CHANGED_ONLY;
+use crate::gpu_constants::{CHANGED_LEVEL_ARGS_WORD, CHANGED_NODES_WORD, RADIANCE_CHANGED_ONLY};
 #[cfg(doc)]
 use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK};
 use crate::gpu_constants::{OCTREE_MAX_LEVELS, OPACITY_FACES};
@@ -135,18 +135,10 @@ pub struct Accumulators {
 /// The box of changed leaves when none changed: min above max.
 const NO_CHANGED_LEAVES: [u32; 6] = [u32::MAX, u32::MAX, u32::MAX, 0, 0, 0];
 
-/// The first word of [`Accumulators::changed`]'s per-level dispatches (after the box and two
-/// words of padding); `CHANGED_LEVEL_ARGS` in glsl/radiance_types.glsl.
-const CHANGED_LEVEL_ARGS_WORD: u64 = 8;
-
-/// The first word of [`Accumulators::changed`]'s lists of nodes to update; `CHANGED_NODES` in
-/// glsl/radiance_types.glsl.
-pub const CHANGED_NODES_WORD: u64 = CHANGED_LEVEL_ARGS_WORD + 4 * OCTREE_MAX_LEVELS as u64;
-
 /// [`Accumulators::changed`] for an octree of `nodes` nodes, the box empty.
 fn changed_leaves(gpu: &Arc<Gpu>, nodes: u64) -> Result<Buffer> {
     let name = "changed leaves and nodes";
-    let bytes = (CHANGED_NODES_WORD + nodes) * 4;
+    let bytes = (u64::from(CHANGED_NODES_WORD) + nodes) * 4;
     gpu.check_buffer_size(name, bytes)?;
     let usage = vk::BufferUsageFlags::STORAGE_BUFFER
         | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS
@@ -690,7 +682,12 @@ impl RadianceFilter {
             // SAFETY: the buffer was created with TRANSFER_DST and holds the per-level words
             // from CHANGED_LEVEL_ARGS_WORD; the data is under 65536 bytes and a multiple of 4.
             unsafe {
-                device.cmd_update_buffer(cmd, changed.raw, CHANGED_LEVEL_ARGS_WORD * 4, bytemuck::cast_slice(&cleared))
+                device.cmd_update_buffer(
+                    cmd,
+                    changed.raw,
+                    u64::from(CHANGED_LEVEL_ARGS_WORD) * 4,
+                    bytemuck::cast_slice(&cleared),
+                )
             };
             Ok(())
         })?;
@@ -810,7 +807,7 @@ impl RadianceFilter {
                 // Over the level's list of nodes to update, or over all its nodes.
                 let groups = match changed {
                     Some(changed) if push.flags & RADIANCE_CHANGED_ONLY != 0 => {
-                        Groups::Indirect(changed, (CHANGED_LEVEL_ARGS_WORD + 4 * u64::from(level)) * 4)
+                        Groups::Indirect(changed, u64::from(CHANGED_LEVEL_ARGS_WORD + 4 * level) * 4)
                     }
                     _ => Groups::Indirect(octree.state_buffer(), level_dispatch_offset(level)),
                 };
