@@ -1,9 +1,11 @@
 //! Host memory over many frames: 730 GI frames of the Cornell box with the lamp circling and
 //! the glowing ball moving (every frame re-voxelizes the ball, re-renders the light views and
 //! re-injects both structures) leave the process's resident memory where it was after the
-//! first 130. Its own binary, so no other test's memory shares the process; the validation
-//! layer is on without synchronization validation, whose records of each one-shot submission
-//! (Vulkan-ValidationLayers 1.3.239) grow about 0.3 MB a frame on their own.
+//! first 130. Its own binary, so no other test's memory shares the process. The validation
+//! layer runs with synchronization validation, as in every test: it keeps records of every
+//! command buffer it saw (Vulkan-ValidationLayers 1.3.239, 313 KiB a frame here when each
+//! submission had a command buffer of its own), so this also checks that `Gpu::submit_and_wait`
+//! reuses its command buffer.
 
 mod common;
 
@@ -38,8 +40,7 @@ fn frames_with_the_light_and_a_ball_moving_hold_host_memory_flat() {
         // SAFETY: set before any thread reads the environment through Vulkan.
         unsafe { std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir()) };
     }
-    let options = ContextOptions { synchronization_validation: false, ..Default::default() };
-    let ctx = Context::new(&options).expect("Vulkan with the Khronos validation layer");
+    let ctx = Context::new(&ContextOptions::default()).expect("Vulkan with the Khronos validation layer");
     let mut rig = MovingBall::new(ctx.gpu());
     let mut warm = 0;
     for index in 0..FRAMES {

@@ -4,7 +4,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use ash::vk;
 use gpu_allocator::vulkan::Allocator;
 
-use crate::error::{Error, Result, VkResultExt};
+use super::one_shot::OneShot;
+use crate::error::{Error, Result};
 
 /// Handles of the caller's Vulkan objects, for [`Gpu::from_raw`].
 pub struct GpuDesc {
@@ -59,6 +60,8 @@ pub struct Gpu {
     pub(crate) debug_utils: Option<ash::ext::debug_utils::Device>,
     pub(crate) push_descriptor: ash::khr::push_descriptor::Device,
     allocator: Arc<Mutex<Allocator>>,
+    /// Idle command buffers of [`Gpu::submit_and_wait`], destroyed with the `Gpu`.
+    one_shots: Mutex<Vec<OneShot>>,
 }
 
 /// The device features voxgi's passes use. An engine enables these (plus Vulkan 1.3's
@@ -210,6 +213,7 @@ impl Gpu {
             timestamp_valid_bits: family.timestamp_valid_bits,
             debug_utils: desc.debug_utils,
             allocator: desc.allocator,
+            one_shots: Mutex::new(Vec::new()),
         })
     }
 
@@ -219,8 +223,9 @@ impl Gpu {
         self.allocator.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
+    /// Drops this `Gpu` (and the command buffers it kept), handing back the allocator.
     pub(crate) fn into_allocator(self) -> Arc<Mutex<Allocator>> {
-        self.allocator
+        Arc::clone(&self.allocator)
     }
 
     /// Refuses a storage buffer of `bytes` that one shader binding could not address, naming it
@@ -305,47 +310,34 @@ impl Gpu {
             .unwrap_or_else(|_| "unnamed device".into())
     }
 
-    /// Records with `record` into a fresh command buffer, submits it and waits. For uploads,
+    /// Records with `record` into a command buffer, submits it and waits. For uploads,
     /// readbacks and the standalone tools; an engine records voxgi's passes into its own buffers.
+    /// The command buffer is kept and reset for the next call rather than destroyed (see
+    /// src/vk/one_shot.rs for why); a call made from inside `record` takes one of its own.
     pub fn submit_and_wait<R>(&self, record: impl FnOnce(vk::CommandBuffer) -> Result<R>) -> Result<R> {
         let device = &self.device;
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(self.queue_family_index)
-            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
-        // SAFETY: the device is valid; the pool is destroyed below on every path.
-        let pool = unsafe { device.create_command_pool(&pool_info, None) }.vk("vkCreateCommandPool")?;
-        let result = (|| {
-            let alloc_info = vk::CommandBufferAllocateInfo::default()
-                .command_pool(pool)
-                .level(vk::CommandBufferLevel::PRIMARY)
-                .command_buffer_count(1);
-            // SAFETY: the pool was just created on this device.
-            let cmd = unsafe { device.allocate_command_buffers(&alloc_info) }.vk("vkAllocateCommandBuffers")?[0];
-            let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            // SAFETY: cmd is a fresh primary command buffer.
-            unsafe { device.begin_command_buffer(cmd, &begin) }.vk("vkBeginCommandBuffer")?;
-            let value = record(cmd)?;
-            // SAFETY: cmd is in the recording state.
-            unsafe { device.end_command_buffer(cmd) }.vk("vkEndCommandBuffer")?;
-            // SAFETY: the device is valid; the fence is destroyed below.
-            let fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }.vk("vkCreateFence")?;
-            let cmds = [cmd];
-            let submit = vk::SubmitInfo::default().command_buffers(&cmds);
-            // SAFETY: cmd is executable, the queue belongs to this device, and we wait on the
-            // fence before anything it uses is released.
-            let waited = unsafe {
-                device
-                    .queue_submit(self.queue, &[submit], fence)
-                    .vk("vkQueueSubmit")
-                    .and_then(|()| device.wait_for_fences(&[fence], true, u64::MAX).vk("vkWaitForFences"))
-            };
-            // SAFETY: the fence is signalled or was never submitted.
-            unsafe { device.destroy_fence(fence, None) };
-            waited.map(|()| value)
-        })();
-        // SAFETY: no command buffer of the pool is pending any more.
-        unsafe { device.destroy_command_pool(pool, None) };
-        result
+        let taken = self.one_shots.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).pop();
+        let one_shot = match taken {
+            Some(one_shot) => one_shot,
+            None => OneShot::new(device, self.queue_family_index)?,
+        };
+        let recorded = one_shot.begin(device).and_then(record).and_then(|value| one_shot.end(device).map(|()| value));
+        let value = match recorded {
+            Ok(value) => value,
+            Err(e) => {
+                self.keep_one_shot(one_shot);
+                return Err(e);
+            }
+        };
+        // A failed submission or wait may leave the command buffer pending: it is then neither
+        // reused nor destroyed (the device is most likely lost).
+        one_shot.submit_and_wait(device, self.queue)?;
+        self.keep_one_shot(one_shot);
+        Ok(value)
+    }
+
+    fn keep_one_shot(&self, one_shot: OneShot) {
+        self.one_shots.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).push(one_shot);
     }
 
     /// Opens a debug label region when the instance has VK_EXT_debug_utils.
@@ -362,5 +354,48 @@ impl Gpu {
             // SAFETY: cmd is recording and has an open label region.
             unsafe { debug_utils.cmd_end_debug_utils_label(cmd) };
         }
+    }
+}
+
+impl Drop for Gpu {
+    fn drop(&mut self) {
+        let one_shots = std::mem::take(self.one_shots.get_mut().unwrap_or_else(|poisoned| poisoned.into_inner()));
+        for one_shot in one_shots {
+            one_shot.destroy(&self.device);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vk::{Context, ContextOptions};
+
+    fn idle_one_shots(gpu: &Gpu) -> usize {
+        gpu.one_shots.lock().map(|kept| kept.len()).unwrap_or(0)
+    }
+
+    #[test]
+    fn submissions_reuse_one_command_buffer_and_a_nested_one_gets_its_own() {
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+            // SAFETY: set before any thread reads the environment through Vulkan.
+            unsafe { std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir()) };
+        }
+        let ctx = Context::new(&ContextOptions::default()).expect("Vulkan with the Khronos validation layer");
+        let gpu = ctx.gpu();
+        let first = gpu.submit_and_wait(Ok).expect("first submission");
+        for _ in 0..3 {
+            assert_eq!(gpu.submit_and_wait(Ok).expect("submission"), first, "the command buffer is reused");
+            assert_eq!(idle_one_shots(gpu), 1, "one command buffer kept between submissions");
+        }
+        let (outer, inner) =
+            gpu.submit_and_wait(|outer| Ok((outer, gpu.submit_and_wait(Ok)?))).expect("nested submissions");
+        assert_ne!(outer, inner, "a submission recorded inside another one has its own command buffer");
+        assert_eq!(idle_one_shots(gpu), 2, "both are kept for later submissions");
+        let failed = gpu.submit_and_wait(|_| -> Result<()> { Err(Error::InvalidArgument("refused".into())) });
+        assert!(failed.is_err(), "a failed recording is reported");
+        assert_eq!(gpu.submit_and_wait(|_| Ok(7)).expect("after a failed recording"), 7);
+        assert_eq!(idle_one_shots(gpu), 2, "a failed recording gives its command buffer back");
+        assert_eq!(ctx.validation().errors(), 0, "the validation layer reported errors");
     }
 }

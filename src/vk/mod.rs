@@ -6,6 +6,7 @@ pub mod barrier;
 mod context;
 mod gpu;
 mod memory;
+mod one_shot;
 pub mod pass_list;
 pub mod pipeline;
 mod profiler;

@@ -19,8 +19,9 @@ use ash::vk;
 
 use super::gpu::Gpu;
 use super::memory::{Buffer, Image};
+use super::one_shot::OneShot;
 use super::profiler::{PassTiming, Profiler};
-use crate::error::{Result, VkResultExt};
+use crate::error::Result;
 
 /// How a pass uses a resource.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -257,16 +258,10 @@ pub struct PassList<'p> {
     profiler: &'p mut Profiler,
     tracked: HashMap<u64, SyncState>,
     records: Vec<PassRecord>,
-    /// Set for [`PassList::host_timed`]: each pass gets a command buffer of its own.
-    host: Option<HostTimed>,
+    /// Set for [`PassList::host_timed`]: each pass is submitted alone, through this.
+    host: Option<OneShot>,
     /// Put before every pass name (see [`PassList::set_prefix`]).
     prefix: String,
-}
-
-/// The command pool and fence of a host-timed list.
-struct HostTimed {
-    pool: vk::CommandPool,
-    fence: vk::Fence,
 }
 
 impl<'p> PassList<'p> {
@@ -280,28 +275,14 @@ impl<'p> PassList<'p> {
     /// clock as well as by `profiler`'s timestamps (whose frame it begins). Barriers work as in
     /// one command buffer, since submission order orders the passes.
     pub fn host_timed(gpu: &'p Gpu, profiler: &'p mut Profiler) -> Result<Self> {
-        let device = &gpu.device;
-        let info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(gpu.queue_family_index)
-            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
-        // SAFETY: valid device; the pool and the fence are destroyed in Drop.
-        let pool = unsafe { device.create_command_pool(&info, None) }.vk("vkCreateCommandPool")?;
-        // SAFETY: as above.
-        let fence = match unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }.vk("vkCreateFence") {
-            Ok(fence) => fence,
-            Err(e) => {
-                // SAFETY: the pool is unused.
-                unsafe { device.destroy_command_pool(pool, None) };
-                return Err(e);
-            }
-        };
+        let one_shot = OneShot::new(&gpu.device, gpu.queue_family_index)?;
         let mut list = Self {
             gpu,
             cmd: vk::CommandBuffer::null(),
             profiler,
             tracked: HashMap::new(),
             records: Vec::new(),
-            host: Some(HostTimed { pool, fence }),
+            host: Some(one_shot),
             prefix: String::new(),
         };
         list.submit_alone(|list| {
@@ -311,38 +292,22 @@ impl<'p> PassList<'p> {
         Ok(list)
     }
 
-    /// In a host-timed list: records `record` into a command buffer of its own, submits it and
+    /// In a host-timed list: records `record` into the list's command buffer, submits it and
     /// waits; returns the host milliseconds from submission to completion.
     fn submit_alone(&mut self, record: impl FnOnce(&mut Self) -> Result<()>) -> Result<f64> {
         let Some(host) = &self.host else { return Ok(0.0) };
-        let (pool, fence) = (host.pool, host.fence);
-        let device = &self.gpu.device;
-        let alloc = vk::CommandBufferAllocateInfo::default().command_pool(pool).command_buffer_count(1);
-        // SAFETY: the pool belongs to this device and no buffer of it is pending.
-        let cmd = unsafe { device.allocate_command_buffers(&alloc) }.vk("vkAllocateCommandBuffers")?[0];
-        let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: cmd is a fresh primary command buffer.
-        unsafe { device.begin_command_buffer(cmd, &begin) }.vk("vkBeginCommandBuffer")?;
-        self.cmd = cmd;
-        let recorded = record(self);
-        let device = &self.gpu.device;
-        // SAFETY: cmd is recording.
-        let ended = unsafe { device.end_command_buffer(cmd) }.vk("vkEndCommandBuffer");
+        self.cmd = host.begin(&self.gpu.device)?;
+        record(self)?;
+        let (device, queue) = (&self.gpu.device, self.gpu.queue);
+        let Some(host) = &self.host else { return Ok(0.0) };
+        host.end(device)?;
         let started = std::time::Instant::now();
-        let cmds = [cmd];
-        let submit = vk::SubmitInfo::default().command_buffers(&cmds);
-        let waited = recorded.and(ended).and_then(|()| {
-            // SAFETY: cmd is executable; the fence is unsignalled and waited on before reuse.
-            unsafe {
-                device.queue_submit(self.gpu.queue, &[submit], fence).vk("vkQueueSubmit")?;
-                device.wait_for_fences(&[fence], true, u64::MAX).vk("vkWaitForFences")?;
-                device.reset_fences(&[fence]).vk("vkResetFences")
-            }
-        });
-        let elapsed = started.elapsed().as_secs_f64() * 1e3;
-        // SAFETY: the submission completed (or never happened).
-        unsafe { device.free_command_buffers(pool, &cmds) };
-        waited.map(|()| elapsed)
+        if let Err(e) = host.submit_and_wait(device, queue) {
+            // The submission may be pending: the command buffer is neither reused nor destroyed.
+            self.host = None;
+            return Err(e);
+        }
+        Ok(started.elapsed().as_secs_f64() * 1e3)
     }
 
     /// Names the passes recorded from now on "`prefix`: name" (`None`: as they are), so that the
@@ -485,11 +450,8 @@ impl<'p> PassList<'p> {
 impl Drop for PassList<'_> {
     fn drop(&mut self) {
         if let Some(host) = self.host.take() {
-            // SAFETY: every submission of the list was waited for.
-            unsafe {
-                self.gpu.device.destroy_fence(host.fence, None);
-                self.gpu.device.destroy_command_pool(host.pool, None);
-            }
+            // Every submission of the list was waited for.
+            host.destroy(&self.gpu.device);
         }
     }
 }
