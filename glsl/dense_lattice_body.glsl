@@ -20,12 +20,16 @@ layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
 // radiance lattice took 9.7 against 2.9 ms so).
 layout(constant_id = 0) const uint LATTICE_FACES = 6u;
 layout(constant_id = 1) const uint LATTICE_FACE = 0u;
+// Whether the level below is the leaves (the finest lattice level, most of the points): a
+// constant, because llvmpipe runs both sides of a branch, so a run-time choice loaded every
+// child from both the leaves and the cell images.
+layout(constant_id = 2) const bool LATTICE_FROM_LEAVES = false;
 
 vec4 cell_value(ivec3 cell, uint level) {
     if (any(lessThan(cell, ivec3(0))) || any(greaterThanEqual(cell, ivec3(1 << level)))) {
         return vec4(0.0);
     }
-    return level == push.leaf_level ? leaf_value(cell) : stored_value(imageLoad(cells, cell));
+    return LATTICE_FROM_LEAVES ? leaf_value(cell) : stored_value(imageLoad(cells, cell));
 }
 
 void main() {

@@ -51,7 +51,7 @@ pub struct DenseMipBuilder {
 }
 
 /// The passes that fill dense lattice atlases (glsl/dense_lattice_*.comp), a pipeline per
-/// source, face count and face (specialization constants), compiled on first use.
+/// source, face count, face and level kind (leaves or cells below; specialization constants), compiled on first use.
 pub struct LatticeFill {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
@@ -59,12 +59,14 @@ pub struct LatticeFill {
     pipelines: LazyPipelines<LatticeFace>,
 }
 
-/// The specialization of a lattice pipeline: what it filters from, and face `face` of `faces`.
+/// The specialization of a lattice pipeline: what it filters from, face `face` of `faces`, and
+/// whether the level below is the leaves (the finest lattice level) or a level of the cells.
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 struct LatticeFace {
     radiance: bool,
     faces: u32,
     face: u32,
+    from_leaves: bool,
 }
 
 /// What the finest level of a dense lattice is filtered from.
@@ -393,7 +395,8 @@ impl LatticeFill {
         self.pipelines.get(key, || {
             let spirv =
                 if key.radiance { shaders::DENSE_LATTICE_RADIANCE_COMP } else { shaders::DENSE_LATTICE_OPACITY_COMP };
-            specialized_compute_pipeline(&self.gpu.device, self.layout, spirv, &[key.faces, key.face])
+            let constants = [key.faces, key.face, u32::from(key.from_leaves)];
+            specialized_compute_pipeline(&self.gpu.device, self.layout, spirv, &constants)
         })
     }
 
@@ -412,11 +415,10 @@ impl LatticeFill {
         };
         for level in (0..lattice.leaf_level).rev() {
             for face in 0..lattice.faces {
-                let pipeline = self.pipeline(LatticeFace { radiance, faces: lattice.faces, face })?;
                 let from_leaves = level + 1 == lattice.leaf_level;
+                let pipeline = self.pipeline(LatticeFace { radiance, faces: lattice.faces, face, from_leaves })?;
                 let written = Use::image(&lattice.image, Access::ComputeWrite);
-                let mut uses =
-                    vec![if level + 1 == lattice.leaf_level && face == 0 { written.discard() } else { written }];
+                let mut uses = vec![if from_leaves && face == 0 { written.discard() } else { written }];
                 // The cells of the level below; the leaves' own pass reads none, and binds any view.
                 let cell_view = if from_leaves {
                     uses.push(Use::image(leaf_image, Access::ComputeRead));
