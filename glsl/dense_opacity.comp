@@ -1,5 +1,5 @@
 #version 450
-// The dense grid's directional opacity (opacity.glsl): level `push.level` of axis `push.face`'s
+// The dense grid's directional opacity (opacity.glsl): level `push.level` of one axis's
 // pyramid (mip m holds level leaf_level - 1 - m) from the level below, the occupancy bits for
 // the first level above the leaves, the axis's finer mip above that.
 #extension GL_GOOGLE_include_directive : require
@@ -9,9 +9,13 @@
 layout(push_constant) uniform DenseOpacityPush {
     uint level;
     uint leaf_level;
-    uint face;
-    uint pad0;
 } push;
+
+// The axis this pipeline filters along and whether the level below is the leaves: constants,
+// so that the filter indexes its 8 children with constants (indexed at run time, llvmpipe keeps
+// the array in memory) and only one source is loaded (llvmpipe runs both sides of a branch).
+layout(constant_id = 0) const uint OPACITY_AXIS = 0u;
+layout(constant_id = 1) const bool OPACITY_FROM_LEAVES = false;
 
 layout(set = 0, binding = 0, r32ui) uniform readonly uimage3D occupancy;
 layout(set = 0, binding = 1, r8) uniform readonly image3D finer;
@@ -29,11 +33,10 @@ void main() {
     if (any(greaterThanEqual(cell, ivec3(1 << push.level)))) {
         return;
     }
-    bool from_leaves = push.level + 1u == push.leaf_level;
     float children[8];
     for (int c = 0; c < 8; ++c) {
         ivec3 child = cell * 2 + ivec3(c & 1, (c >> 1) & 1, c >> 2);
-        children[c] = from_leaves ? occupied(child) : imageLoad(finer, child).r;
+        children[c] = OPACITY_FROM_LEAVES ? occupied(child) : imageLoad(finer, child).r;
     }
-    imageStore(coarser, cell, vec4(filter_axis_opacity(children, push.face)));
+    imageStore(coarser, cell, vec4(filter_axis_opacity(children, OPACITY_AXIS)));
 }

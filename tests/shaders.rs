@@ -212,7 +212,7 @@ fn rust_structs_match_their_glsl_twins() {
         ("RaycastHit", rust_layout!(RaycastHit, t, node, level, steps, cell_x, cell_y, cell_z, exhausted)),
         ("RaycastPush", rust_layout!(RaycastPush, ray_count, leaf_level, nodes)),
         ("DenseMipPush", rust_layout!(DenseMipPush, level, leaf_level, running_mean, pad0)),
-        ("DenseOpacityPush", rust_layout!(DenseOpacityPush, level, leaf_level, face, pad0)),
+        ("DenseOpacityPush", rust_layout!(DenseOpacityPush, level, leaf_level)),
         (
             "FrameConstants",
             rust_layout!(

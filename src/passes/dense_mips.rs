@@ -46,7 +46,8 @@ pub struct DenseMipBuilder {
     opacity_layout: vk::PipelineLayout,
     mip: vk::Pipeline,
     probe: vk::Pipeline,
-    opacity: vk::Pipeline,
+    /// Per axis and source (specialization constants), compiled on first use.
+    opacity: LazyPipelines<OpacityPass>,
     lattice: LatticeFill,
 }
 
@@ -78,7 +79,8 @@ pub enum LatticeSource<'a> {
     Radiance(&'a Image),
 }
 
-/// Twin of `DenseOpacityPush` in dense_opacity.comp.
+/// Twin of `DenseOpacityPush` in dense_opacity.comp (the axis and the source are the
+/// pipeline's specialization, [`OpacityPass`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct DenseOpacityPush {
@@ -86,10 +88,14 @@ pub struct DenseOpacityPush {
     pub level: u32,
     /// log2 of the grid resolution.
     pub leaf_level: u32,
-    /// The axis a pass works on (0 x, 1 y, 2 z; the pyramids hold opacity per axis).
-    pub face: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad0: u32,
+}
+
+/// The specialization of a directional-opacity pipeline: the axis it filters along and whether
+/// the level below is the leaves (the occupancy bits) or the axis's finer mip.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+struct OpacityPass {
+    axis: u32,
+    from_leaves: bool,
 }
 
 /// The pyramid of one dense grid: mip m holds level leaf_level - m; and its directional opacity.
@@ -270,7 +276,6 @@ impl DenseMipBuilder {
             binding(2, image, 1, compute),
         ])?;
         let opacity_layout = objects.compute_layout(&[opacity_set], size_of::<DenseOpacityPush>() as u32)?;
-        let opacity = objects.compute(opacity_layout, shaders::DENSE_OPACITY_COMP)?;
         Ok(Self {
             gpu: gpu.clone(),
             _objects: objects,
@@ -281,7 +286,7 @@ impl DenseMipBuilder {
             opacity_layout,
             mip,
             probe,
-            opacity,
+            opacity: LazyPipelines::new(gpu),
             lattice: LatticeFill::new(gpu)?,
         })
     }
@@ -345,20 +350,28 @@ impl DenseMipBuilder {
                     if first { mips.opacity.level_view(axis, level) } else { mips.opacity.level_view(axis, level + 1) };
                 let (occupancy_view, finer, coarser) =
                     ([occupancy.view], [finer], [mips.opacity.level_view(axis, level)]);
+                let key = OpacityPass { axis, from_leaves: first };
+                let pipeline = self.opacity.get(key, || {
+                    let constants = [key.axis, u32::from(key.from_leaves)];
+                    specialized_compute_pipeline(
+                        &self.gpu.device,
+                        self.opacity_layout,
+                        shaders::DENSE_OPACITY_COMP,
+                        &constants,
+                    )
+                })?;
                 list.pass(&format!("dense L{level}: opacity axis {axis}"), &uses, |cmd| {
                     let descriptors = [
                         Descriptor::StorageViews(&occupancy_view),
                         Descriptor::StorageViews(&finer),
                         Descriptor::StorageViews(&coarser),
                     ];
-                    let push =
-                        DenseOpacityPush { level, leaf_level: mips.leaf_level, face: axis, ..Default::default() };
+                    let push = DenseOpacityPush { level, leaf_level: mips.leaf_level };
                     let edge = (1u32 << level).div_ceil(MIP_GROUP_EDGE);
-                    let pipeline = (self.opacity, self.opacity_layout);
                     dispatch(
                         &self.gpu,
                         cmd,
-                        pipeline,
+                        (pipeline, self.opacity_layout),
                         &descriptors,
                         bytemuck::bytes_of(&push),
                         Groups::Direct([edge; 3]),
