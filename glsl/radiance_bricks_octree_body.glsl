@@ -18,6 +18,10 @@
 // this pass 2.6-3.0 s at Sponza 256^3.
 layout(constant_id = 0) const uint BRICK_FACES = 6u;
 layout(constant_id = 1) const uint BRICK_FACE = 0u;
+// Whether the level below is the leaves (this is the level above them, most of the nodes): a
+// constant, so that each of the 64 cells is one fetch, where radiance_of's run-time test made
+// llvmpipe fetch both the leaf and the interior texel.
+layout(constant_id = 2) const bool BRICK_FROM_LEAVES = false;
 
 void main() {
     uint node = level_node(push.level);
@@ -31,7 +35,8 @@ void main() {
     vec4 value_of[64];
     [[unroll]] for (int i = 0; i < 64; ++i) {
         uint around = block_node(i);
-        value_of[i] = around == INVALID_NODE ? vec4(0.0) : radiance_of(around, BRICK_FACE, first_leaf);
+        value_of[i] = around == INVALID_NODE ? vec4(0.0)
+                      : (BRICK_FROM_LEAVES ? leaf_radiance_of(around, first_leaf) : interior_radiance_of(around, BRICK_FACE));
     }
     ivec3 origin = brick_origin(node) + ivec3(int(BRICK_FACE * VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE), 0, 0);
     [[unroll]] for (int i = 0; i < 27; ++i) {

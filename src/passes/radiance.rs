@@ -505,11 +505,13 @@ pub struct RadianceFilter {
 
 /// One face of the radiance bricks of a storage with `faces` directions: the specialization
 /// constants of glsl/radiance_bricks_octree.comp, whose unrolled loops need both known, and
-/// whether the bricks are packed (glsl/radiance_bricks_octree_packed.comp).
+/// whether the level below is the leaves; and whether the bricks are packed
+/// (glsl/radiance_bricks_octree_packed.comp).
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 struct BrickFace {
     faces: u32,
     face: u32,
+    from_leaves: bool,
     packed: bool,
 }
 
@@ -613,7 +615,7 @@ impl RadianceFilter {
     /// The pipeline filling `brick_face`, compiled on first use.
     fn brick_pipeline(&self, brick_face: BrickFace) -> Result<vk::Pipeline> {
         self.bricks.get(brick_face, || {
-            let constants = [brick_face.faces, brick_face.face];
+            let constants = [brick_face.faces, brick_face.face, u32::from(brick_face.from_leaves)];
             let spirv = if brick_face.packed {
                 shaders::RADIANCE_BRICKS_OCTREE_PACKED_COMP
             } else {
@@ -814,7 +816,15 @@ impl RadianceFilter {
                 // The brick fill runs once per face, each face's pipeline specialized for it.
                 let pipelines = match step {
                     Step::Bricks => (0..push.faces)
-                        .map(|face| self.brick_pipeline(BrickFace { faces: push.faces, face, packed: radiance.packed }))
+                        .map(|face| {
+                            let from_leaves = push.level + 1 == push.leaf_level;
+                            self.brick_pipeline(BrickFace {
+                                faces: push.faces,
+                                face,
+                                from_leaves,
+                                packed: radiance.packed,
+                            })
+                        })
                         .collect::<Result<Vec<_>>>()?,
                     Step::Resolve if target.accumulators().fixed_point => vec![self.octree_resolve_fixed],
                     Step::ChangedNodes => vec![self.octree_changed_nodes],
