@@ -486,9 +486,9 @@ pub struct RadianceFilter {
     /// The octree's leaves, resolve and emission passes.
     octree: [vk::Pipeline; 3],
     /// The octree's mip, one pipeline per face count (a specialization constant, so that its
-    /// loop over the faces unrolls), compiled the first time a storage with that many faces is
-    /// filtered.
-    octree_mips: LazyPipelines<u32>,
+    /// loop over the faces unrolls) and per kind of children (leaves or not), compiled the first
+    /// time it is needed.
+    octree_mips: LazyPipelines<(u32, bool)>,
     /// The octree's resolve of fixed-point sums kept per light view.
     octree_resolve_fixed: vk::Pipeline,
     /// The octree's listing of the nodes an update over the changed leaves recomputes.
@@ -592,14 +592,15 @@ impl RadianceFilter {
         })
     }
 
-    /// The octree mip for a storage of `faces` faces, compiled on first use.
-    fn octree_mip(&self, faces: u32) -> Result<vk::Pipeline> {
-        self.octree_mips.get(faces, || {
+    /// The octree mip for a storage of `faces` faces, of the level above the leaves or of one
+    /// above that, compiled on first use.
+    fn octree_mip(&self, faces: u32, from_leaves: bool) -> Result<vk::Pipeline> {
+        self.octree_mips.get((faces, from_leaves), || {
             specialized_compute_pipeline(
                 &self.gpu.device,
                 self.octree_layout,
                 shaders::RADIANCE_MIP_OCTREE_COMP,
-                &[faces],
+                &[faces, u32::from(from_leaves)],
             )
         })
     }
@@ -828,7 +829,7 @@ impl RadianceFilter {
                         .collect::<Result<Vec<_>>>()?,
                     Step::Resolve if target.accumulators().fixed_point => vec![self.octree_resolve_fixed],
                     Step::ChangedNodes => vec![self.octree_changed_nodes],
-                    Step::Mip => vec![self.octree_mip(push.faces)?],
+                    Step::Mip => vec![self.octree_mip(push.faces, push.level + 1 == push.leaf_level)?],
                     _ => vec![self.octree[step as usize]],
                 };
                 list.pass(name, &uses, |cmd| {
