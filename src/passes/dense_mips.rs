@@ -80,7 +80,7 @@ pub enum LatticeSource<'a> {
 }
 
 /// Twin of `DenseOpacityPush` in dense_opacity.comp (the axis and the source are the
-/// pipeline's specialization, [`OpacityPass`]).
+/// pipeline's specialization constants).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct DenseOpacityPush {
