@@ -52,7 +52,8 @@ pub struct DenseMipBuilder {
 }
 
 /// The passes that fill dense lattice atlases (glsl/dense_lattice_*.comp), a pipeline per
-/// source, face count, face and level kind (leaves or cells below; specialization constants), compiled on first use.
+/// source, face count, face and kind of level below (leaves or cells; specialization
+/// constants), compiled on first use.
 pub struct LatticeFill {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
