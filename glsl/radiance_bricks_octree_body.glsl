@@ -19,7 +19,7 @@
 layout(constant_id = 0) const uint BRICK_FACES = 6u;
 layout(constant_id = 1) const uint BRICK_FACE = 0u;
 // Whether the level below is the leaves (this is the level above them, most of the nodes): a
-// constant, so that each of the 64 cells is one fetch, where radiance_of's run-time test made
+// constant, so that each of the 64 cells is one fetch, where a run-time leaf test made
 // llvmpipe fetch both the leaf and the interior texel.
 layout(constant_id = 2) const bool BRICK_FROM_LEAVES = false;
 

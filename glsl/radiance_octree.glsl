@@ -61,20 +61,13 @@ uint leaf_slot(uint node) {
 }
 
 // A leaf's radiance (leaves, from node `first_leaf` on, the leaf level's first node, are
-// isotropic) and an interior node's as seen along face `face`.
+// isotropic) and an interior node's as seen along face `face`: two functions, not one with a
+// run-time test, since llvmpipe runs both sides of a branch, and every pass that reads them
+// knows which kind it reads (a specialization constant).
 vec4 leaf_radiance_of(uint node, uint first_leaf) {
     return imageLoad(leaf_radiance_texels, int(node - first_leaf));
 }
 
 vec4 interior_radiance_of(uint node, uint face) {
     return imageLoad(interior_radiance_texels, int(node * push.faces + min(face, push.faces - 1u)));
-}
-
-// A node's radiance as seen along face `face`, leaf or not. llvmpipe runs both sides of the
-// test, so a pass that knows which kind it reads calls one of the two above.
-vec4 radiance_of(uint node, uint face, uint first_leaf) {
-    if (node >= first_leaf) {
-        return leaf_radiance_of(node, first_leaf);
-    }
-    return interior_radiance_of(node, face);
 }

@@ -3,7 +3,7 @@
 //! re-injects both structures) leave the process's resident memory where it was after the
 //! first 130. Its own binary, so no other test's memory shares the process. The validation
 //! layer runs with synchronization validation, as in every test: it keeps records of every
-//! command buffer it saw (Vulkan-ValidationLayers 1.3.239, 313 KiB a frame here when each
+//! command buffer it saw (Vulkan-ValidationLayers 1.3.239, 312 KiB a frame here when each
 //! submission had a command buffer of its own), so this also checks that `Gpu::submit_and_wait`
 //! reuses its command buffer.
 

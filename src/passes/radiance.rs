@@ -814,22 +814,19 @@ impl RadianceFilter {
                     }
                     _ => Groups::Indirect(octree.state_buffer(), level_dispatch_offset(level)),
                 };
-                // The brick fill runs once per face, each face's pipeline specialized for it.
+                // The brick fill runs once per face, each face's pipeline specialized for it; it
+                // and the mip also for whether the level below is the leaves.
+                let from_leaves = push.level + 1 == push.leaf_level;
                 let pipelines = match step {
                     Step::Bricks => (0..push.faces)
                         .map(|face| {
-                            let from_leaves = push.level + 1 == push.leaf_level;
-                            self.brick_pipeline(BrickFace {
-                                faces: push.faces,
-                                face,
-                                from_leaves,
-                                packed: radiance.packed,
-                            })
+                            let packed = radiance.packed;
+                            self.brick_pipeline(BrickFace { faces: push.faces, face, from_leaves, packed })
                         })
                         .collect::<Result<Vec<_>>>()?,
                     Step::Resolve if target.accumulators().fixed_point => vec![self.octree_resolve_fixed],
                     Step::ChangedNodes => vec![self.octree_changed_nodes],
-                    Step::Mip => vec![self.octree_mip(push.faces, push.level + 1 == push.leaf_level)?],
+                    Step::Mip => vec![self.octree_mip(push.faces, from_leaves)?],
                     _ => vec![self.octree[step as usize]],
                 };
                 list.pass(name, &uses, |cmd| {

@@ -5,8 +5,8 @@
 //! Kept and reset rather than created and destroyed per submission. The Khronos validation layer
 //! (Vulkan-ValidationLayers 1.3.239) keeps a record of every command buffer, and of its debug
 //! labels, until the command buffer is destroyed: with a command pool destroyed after every
-//! submission, its records grew 313 KiB a frame under synchronization validation, and its label
-//! tracking corrupted the heap in about one 730-frame run in four (README, Reliability). A
+//! submission, its records grew 312 KiB a frame under synchronization validation, and its label
+//! tracking corrupted the heap in 16 of 89 730-frame runs (README, Reliability). A
 //! command buffer that lives as long as its owner is never destroyed mid-run.
 
 use ash::vk;
