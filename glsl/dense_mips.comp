@@ -5,19 +5,17 @@
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "quantize.glsl"
+#include "dense_sums.glsl"
 
-layout(push_constant) uniform DenseMipPush {
-    uint level;
-    uint leaf_level;
-    uint running_mean;  // 1: albedo_sum[0] holds packed RGBA8 means, count in alpha
-    uint pad0;
-} push;
+#include "dense_mip_push.glsl"
 
 layout(set = 0, binding = 0, r32ui) uniform readonly uimage3D occupancy;
 layout(set = 0, binding = 1, r32ui) uniform readonly uimage3D fragment_count;
-layout(set = 0, binding = 2, r32ui) uniform readonly uimage3D albedo_sum[3];
+layout(set = 0, binding = 2, r32ui) uniform readonly uimage3D albedo_mean;
 layout(set = 0, binding = 3, rgba8) uniform readonly image3D finer;
 layout(set = 0, binding = 4, rgba8) uniform writeonly image3D coarser;
+// The voxels' sum records (dense_sums.glsl), voxel x + n (y + n z), albedo first in each.
+layout(set = 0, binding = 5, rgba32ui) uniform readonly uimageBuffer albedo_sums;
 
 layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
 
@@ -37,7 +35,7 @@ void main() {
         uint word = imageLoad(occupancy, ivec3(texel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), texel.yz)).x;
         bool occupied = ((word >> uint(texel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD))) & 1u) != 0u;
         if (push.running_mean != 0u) {
-            uint packed = imageLoad(albedo_sum[0], texel).x;
+            uint packed = imageLoad(albedo_mean, texel).x;
             bool averaged = occupied && (packed >> 24u) != 0u;
             vec3 mean = vec3(uvec3(packed, packed >> 8u, packed >> 16u) & 0xffu) / 255.0;
             imageStore(coarser, texel, averaged ? vec4(mean, 1.0) : vec4(0.0));
@@ -49,8 +47,8 @@ void main() {
             return;
         }
         float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
-        vec3 albedo = vec3(imageLoad(albedo_sum[0], texel).x, imageLoad(albedo_sum[1], texel).x,
-                           imageLoad(albedo_sum[2], texel).x);
+        uint slot = uint(texel.x + size * (texel.y + size * texel.z));
+        vec3 albedo = vec3(DENSE_SUMS(albedo_sums, push.sum_fields * slot));
         store_quantized(texel, vec4(albedo * scale, 1.0));
         return;
     }

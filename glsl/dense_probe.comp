@@ -4,12 +4,7 @@
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 
-layout(push_constant) uniform DenseMipPush {
-    uint level;
-    uint leaf_level;
-    uint running_mean;
-    uint pad0;
-} push;
+#include "dense_mip_push.glsl"
 
 layout(set = 0, binding = 0) uniform sampler3D dense_mips;
 layout(set = 0, binding = 1) readonly buffer Probes { uint probe_count; uint pad0; uint pad1; uint pad2; vec4 probes[]; };

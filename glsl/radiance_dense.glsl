@@ -8,7 +8,7 @@
 
 layout(set = 0, binding = 0, r32ui) uniform readonly uimage3D occupancy;
 layout(set = 0, binding = 1, r32ui) uniform readonly uimage3D fragment_count;
-layout(set = 0, binding = 2, r32ui) uniform readonly uimage3D emission_sum[3];
+layout(set = 0, binding = 2, r32ui) uniform readonly uimage3D emission_mean;  // packed running mean
 layout(set = 0, binding = 3) readonly buffer SumRed { float sum_red[]; };
 layout(set = 0, binding = 4) readonly buffer SumGreen { float sum_green[]; };
 layout(set = 0, binding = 5) readonly buffer SumBlue { float sum_blue[]; };
@@ -16,6 +16,8 @@ layout(set = 0, binding = 6) readonly buffer SumWeight { float sum_weight[]; };
 layout(set = 0, binding = 7, rgba16f) uniform image3D leaves;
 layout(set = 0, binding = 8, rgba16f) uniform readonly image3D finer;
 layout(set = 0, binding = 9, rgba16f) uniform writeonly image3D coarser;
+// The voxels' emission sums (dense_sums.glsl), voxel slot_of(voxel).
+layout(set = 0, binding = 10, rgba32ui) uniform readonly uimageBuffer emission_sums;
 
 layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
 

@@ -3,6 +3,7 @@
 // count, or the packed running mean).
 #extension GL_GOOGLE_include_directive : require
 #include "radiance_dense.glsl"
+#include "dense_sums.glsl"
 
 void main() {
     ivec3 voxel;
@@ -11,7 +12,7 @@ void main() {
     }
     vec3 mean;
     if (push.running_mean != 0u) {
-        uint packed = imageLoad(emission_sum[0], voxel).x;
+        uint packed = imageLoad(emission_mean, voxel).x;
         if ((packed >> 24u) == 0u) {
             return;
         }
@@ -21,8 +22,7 @@ void main() {
         if (count == 0u) {
             return;
         }
-        vec3 sum = vec3(imageLoad(emission_sum[0], voxel).x, imageLoad(emission_sum[1], voxel).x,
-                        imageLoad(emission_sum[2], voxel).x);
+        vec3 sum = vec3(DENSE_SUMS(emission_sums, 3u * slot_of(voxel)));  // a record of its own
         mean = sum / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
     }
     vec4 value = imageLoad(leaves, voxel);

@@ -1,6 +1,9 @@
 // Interface shared by the voxelization stages. Every struct here has a #[repr(C)] twin in
 // src/passes/voxelize.rs; tests/gpu_layout.rs compares their offsets through SPIR-V reflection.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#extension GL_EXT_shader_atomic_int64 : require
+#define VOXGI_INT64
 #include "constants.glsl"
 #include "voxel_types.glsl"
 #include "device_arrays.glsl"
@@ -20,6 +23,10 @@ struct VoxelizeParams {
     uint fragment_capacity;  // records the fragment list holds; later ones are only counted
     uint pad0;
     FragmentArray fragments; // the fragment list (VOXGI_OUTPUT_FRAGMENTS only)
+    // VOXGI_OUTPUT_DENSE: the sums of the accumulated attributes, three 32-bit words each per
+    // voxel (dense_sums.glsl): albedo and normal side by side in one record, emission apart.
+    UintArray surface_sums;
+    UintArray emission_sums;
 };
 
 // One unit of the hybrid split (a draw, or a slice of one past a dispatch's limit): the

@@ -13,9 +13,9 @@ layout(set = 0, binding = 0) uniform Params { VoxelizeParams params; };
 layout(set = 0, binding = 2) buffer Stats { VoxelizeStats stats; };
 layout(set = 0, binding = 3, r32ui) uniform coherent uimage3D occupancy;
 layout(set = 0, binding = 4, r32ui) uniform coherent uimage3D fragment_count;
-// Sums of quantized attributes: albedo rgb, normal xyz (offset binary), emission rgb; for a
-// running mean, attribute a's packed word in image 3a.
-layout(set = 0, binding = 5, r32ui) uniform coherent uimage3D attribute_sum[9];
+// VOXGI_OUTPUT_DENSE_RUNNING_MEAN: each attribute's packed running mean (albedo, normal,
+// emission). Exact sums (VOXGI_OUTPUT_DENSE) are the words at params.sums.
+layout(set = 0, binding = 5, r32ui) uniform coherent uimage3D running_mean[3];
 
 layout(set = 1, binding = 0) uniform sampler2D base_color_texture;
 layout(set = 1, binding = 1) uniform sampler2D emissive_texture;
@@ -39,28 +39,70 @@ float lod_for(VoxelTriangle t, ivec2 texture_size) {
     return 0.5 * log2(max(texels_per_voxel, 1e-20));
 }
 
-// Returns false when the contribution must be dropped (count saturated, or CAS gave up).
-bool claim_contribution(ivec3 voxel) {
+// What claim_contribution found.
+const uint CLAIMED_FIRST = 0u;  // the count went from 0 to 1: the voxel's first contribution
+const uint CLAIMED = 1u;        // a later contribution
+const uint NOT_CLAIMED = 2u;    // dropped: the count was saturated, or every attempt lost
+
+// Counts a contribution to `voxel` by a bounded compare-and-swap loop, saturating at
+// VOXGI_COUNT_LIMIT (below which no channel sum overflows its 32 bits).
+uint claim_contribution(ivec3 voxel) {
     uint expected = imageLoad(fragment_count, voxel).x;
     for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
         if (expected >= VOXGI_COUNT_LIMIT) {
             atomicAdd(stats.count_saturated, 1u);
-            return false;
+            return NOT_CLAIMED;
         }
         uint seen = imageAtomicCompSwap(fragment_count, voxel, expected, expected + 1u);
         if (seen == expected) {
-            return true;
+            return expected == 0u ? CLAIMED_FIRST : CLAIMED;
         }
         expected = seen;
     }
     atomicAdd(stats.cas_exhausted, 1u);
-    return false;
+    return NOT_CLAIMED;
 }
 
-void add_sum(int first_image, ivec3 voxel, vec3 unit_value) {
-    imageAtomicAdd(attribute_sum[first_image + 0], voxel, quantize(unit_value.x));
-    imageAtomicAdd(attribute_sum[first_image + 1], voxel, quantize(unit_value.y));
-    imageAtomicAdd(attribute_sum[first_image + 2], voxel, quantize(unit_value.z));
+// Adds two sums at word `first` (even) of `words` with one 64-bit add: below the count limit
+// neither 32-bit sum carries into the other.
+void add_pair(UintArray words, uint first, uvec2 values) {
+    atomicAdd(Uint64Array(uint64_t(words) + 4ul * first).at[0], packUint2x32(values));
+}
+
+// Adds one attribute's quantized RGB value to the three sums at word 3 slot of a record of one
+// attribute: the two that share an aligned 64-bit word by one add (an even slot's red and
+// green, an odd one's green and blue), the third alone.
+void add_rgb(UintArray words, uint slot, uvec3 q) {
+    bool odd = (slot & 1u) != 0u;
+    add_pair(words, 3u * slot + (odd ? 1u : 0u), odd ? q.yz : q.xy);
+    atomicAdd(words.at[odd ? 3u * slot : 3u * slot + 2u], odd ? q.x : q.z);
+}
+
+uvec3 quantize_rgb(vec3 unit_value) {
+    return uvec3(quantize(unit_value.x), quantize(unit_value.y), quantize(unit_value.z));
+}
+
+// Adds a contribution's quantized attributes to the sums of `voxel`. Albedo and normal share a
+// record, so with both its six words at 6 slot take three 64-bit adds; emission, and albedo or
+// normal alone, take two atomics (add_rgb), not three. On lavapipe the adds were most of the
+// dense voxelization's attribute cost, and one record keeps them to about one cache line.
+void add_sums(ivec3 voxel, uint flags, vec3 albedo, vec3 normal, vec3 emission) {
+    uint n = params.resolution;
+    uint slot = uint(voxel.x) + n * (uint(voxel.y) + n * uint(voxel.z));
+    bool has_albedo = (flags & VOXGI_ATTRIBUTE_ALBEDO) != 0u;
+    bool has_normal = (flags & VOXGI_ATTRIBUTE_NORMAL) != 0u;
+    uvec3 a = quantize_rgb(albedo);
+    uvec3 m = quantize_rgb(normal * 0.5 + 0.5);
+    if (has_albedo && has_normal) {
+        add_pair(params.surface_sums, 6u * slot, a.xy);
+        add_pair(params.surface_sums, 6u * slot + 2u, uvec2(a.z, m.x));
+        add_pair(params.surface_sums, 6u * slot + 4u, m.yz);
+    } else if (has_albedo || has_normal) {
+        add_rgb(params.surface_sums, slot, has_albedo ? a : m);
+    }
+    if ((flags & VOXGI_ATTRIBUTE_EMISSION) != 0u) {
+        add_rgb(params.emission_sums, slot, quantize_rgb(emission));
+    }
 }
 
 // The running mean of the published compare-and-swap listing, made correct: the loop is bounded
@@ -70,8 +112,8 @@ void add_sum(int first_image, ivec3 voxel, vec3 unit_value) {
 // from the unpacked 8-bit mean, so the result is the mean of the first 255 contributions in
 // arrival order up to the accumulated rounding (a contribution whose share is below half a step
 // no longer moves it).
-void add_running_mean(int image, ivec3 voxel, vec3 unit_value) {
-    uint expected = imageLoad(attribute_sum[image], voxel).x;
+void add_running_mean(int which, ivec3 voxel, vec3 unit_value) {
+    uint expected = imageLoad(running_mean[which], voxel).x;
     vec3 value = clamp(unit_value, 0.0, 1.0);
     for (uint attempt = 0u; attempt < VOXGI_MAX_CAS_ATTEMPTS; ++attempt) {
         uint count = expected >> 24u;
@@ -83,7 +125,7 @@ void add_running_mean(int image, ivec3 voxel, vec3 unit_value) {
         vec3 updated = (mean * float(count) + value) / float(count + 1u);
         uvec3 q = uvec3(round(clamp(updated, 0.0, 1.0) * 255.0));
         uint desired = q.x | (q.y << 8u) | (q.z << 16u) | ((count + 1u) << 24u);
-        uint seen = imageAtomicCompSwap(attribute_sum[image], voxel, expected, desired);
+        uint seen = imageAtomicCompSwap(running_mean[which], voxel, expected, desired);
         if (seen == expected) {
             return;
         }
@@ -215,9 +257,14 @@ void voxelize_touched_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel
             return;
         }
     }
+    // With a count, only the voxel's first contribution sets its occupancy bit: a count above
+    // 0 means the one that took it from 0 did (a contribution that found the count saturated,
+    // or lost every attempt, lost to others that claimed it).
+    bool counted = VOXELIZE_OUTPUT == VOXGI_OUTPUT_DENSE && flags != 0u;
     for (uint rest = covered; rest != 0u; rest &= rest - 1u) {
         ivec3 voxel = from_axis_frame(ivec3(ivec2(pixel), first + findLSB(rest)), t.axis);
-        if (!along_x) {
+        uint claim = counted ? claim_contribution(voxel) : NOT_CLAIMED;
+        if (!along_x && (!counted || claim == CLAIMED_FIRST)) {
             imageAtomicOr(occupancy, ivec3(voxel.x / int(VOXGI_OCCUPANCY_BITS_PER_WORD), voxel.yz),
                           1u << uint(voxel.x % int(VOXGI_OCCUPANCY_BITS_PER_WORD)));
         }
@@ -226,25 +273,17 @@ void voxelize_touched_column(VoxelTriangle t, VoxelMaterial material, vec2 pixel
                 add_running_mean(0, voxel, albedo.rgb);
             }
             if ((flags & VOXGI_ATTRIBUTE_NORMAL) != 0u) {
-                add_running_mean(3, voxel, normal * 0.5 + 0.5);
+                add_running_mean(1, voxel, normal * 0.5 + 0.5);
             }
             if ((flags & VOXGI_ATTRIBUTE_EMISSION) != 0u) {
-                add_running_mean(6, voxel, emission);
+                add_running_mean(2, voxel, emission);
             }
             continue;
         }
-        if (flags == 0u || !claim_contribution(voxel)) {
+        if (claim == NOT_CLAIMED) {
             continue;
         }
-        if ((flags & VOXGI_ATTRIBUTE_ALBEDO) != 0u) {
-            add_sum(0, voxel, albedo.rgb);
-        }
-        if ((flags & VOXGI_ATTRIBUTE_NORMAL) != 0u) {
-            add_sum(3, voxel, normal * 0.5 + 0.5);
-        }
-        if ((flags & VOXGI_ATTRIBUTE_EMISSION) != 0u) {
-            add_sum(6, voxel, emission);
-        }
+        add_sums(voxel, flags, albedo.rgb, normal, emission);
     }
 }
 

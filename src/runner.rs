@@ -35,7 +35,7 @@ pub struct VoxelizeReport {
     pub runs: u32,
     /// Host wall-clock seconds for the scene upload (buffers, textures and mip chains).
     pub upload_seconds: f64,
-    /// GPU memory of the voxel images.
+    /// GPU memory of the voxel grid (images and sums).
     pub grid_bytes: u64,
     /// GPU memory of the scene's textures.
     pub scene_texture_bytes: u64,

@@ -115,7 +115,16 @@ fn rust_structs_match_their_glsl_twins() {
     let expected = [
         (
             "VoxelizeParams",
-            rust_layout!(VoxelizeParams, resolution, emission_scale, fragment_capacity, pad0, fragments),
+            rust_layout!(
+                VoxelizeParams,
+                resolution,
+                emission_scale,
+                fragment_capacity,
+                pad0,
+                fragments,
+                surface_sums,
+                emission_sums
+            ),
         ),
         ("GpuMaterial", rust_layout!(GpuMaterial, base_color, emissive, alpha_cutoff, alpha_mode, metallic, roughness)),
         (
@@ -211,7 +220,7 @@ fn rust_structs_match_their_glsl_twins() {
         ("RaycastRay", rust_layout!(RaycastRay, origin, level, direction, max_t)),
         ("RaycastHit", rust_layout!(RaycastHit, t, node, level, steps, cell_x, cell_y, cell_z, exhausted)),
         ("RaycastPush", rust_layout!(RaycastPush, ray_count, leaf_level, nodes)),
-        ("DenseMipPush", rust_layout!(DenseMipPush, level, leaf_level, running_mean, pad0)),
+        ("DenseMipPush", rust_layout!(DenseMipPush, level, leaf_level, running_mean, sum_fields)),
         ("DenseOpacityPush", rust_layout!(DenseOpacityPush, level, leaf_level)),
         (
             "FrameConstants",

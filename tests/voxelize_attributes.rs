@@ -1,5 +1,6 @@
 //! Attribute averages: many fragments in one voxel give the exact mean of their quantized
-//! values, far past the 255 and 65,535 counts where narrow counters wrap.
+//! values, far past the 255 and 65,535 counts where narrow counters wrap, whichever attributes
+//! share the voxel's sum record and whichever of its words pair up in 64-bit adds.
 
 mod common;
 
@@ -9,11 +10,14 @@ use voxgi::gpu_constants::ATTRIBUTE_QUANTIZATION;
 use voxgi::passes::voxelize::{Attributes, VoxelMode};
 use voxgi::scene::{Material, Primitive, Scene, Vertex};
 
-/// `count` tiny triangles strictly inside voxel (5, 5, 5) of a unit grid, facing +z.
-fn speck_triangles(count: usize, material: usize, rng: &mut Rng) -> Primitive {
+/// The voxel the specks of most tests lie in (its index in the grid, 5 + 16 (5 + 16 5), is odd).
+const SPECK_VOXEL: [u32; 3] = [5, 5, 5];
+
+/// `count` tiny triangles strictly inside voxel `voxel` of a unit grid, facing +z.
+fn specks_in(voxel: [u32; 3], count: usize, material: usize, rng: &mut Rng) -> Primitive {
     let mut vertices = Vec::with_capacity(3 * count);
     for _ in 0..count {
-        let a = Vec3::new(5.2, 5.2, 5.2) + rng.point(0.0, 0.5);
+        let a = Vec3::from_array(voxel.map(|c| c as f32 + 0.2)) + rng.point(0.0, 0.5);
         for corner in [a, a + Vec3::new(0.05, 0.0, 0.0), a + Vec3::new(0.0, 0.05, 0.0)] {
             vertices.push(Vertex { position: corner.to_array(), normal: [0.0, 0.0, 1.0], uv: [0.0; 2] });
         }
@@ -25,27 +29,38 @@ fn quantized(c: f32) -> u64 {
     (c.clamp(0.0, 1.0) * ATTRIBUTE_QUANTIZATION as f32).round() as u64
 }
 
-fn check_mean(counts: [usize; 2]) {
+fn speck_triangles(count: usize, material: usize, rng: &mut Rng) -> Primitive {
+    specks_in(SPECK_VOXEL, count, material, rng)
+}
+
+/// Voxelizes `counts` specks of two materials in `voxel` of a 16³ grid, accumulating
+/// `attributes`, and checks every accumulated mean against the exact mean of the quantized
+/// contributions.
+fn check_mean_in(voxel: [u32; 3], counts: [usize; 2], attributes: Attributes) {
     let ctx = context();
+    let [x, y, z] = voxel;
     let colours = [Vec3::new(0.2, 0.4, 0.6), Vec3::new(1.0, 0.0, 0.5)];
     let emissions = [Vec3::new(2.0, 0.0, 1.0), Vec3::new(0.0, 4.0, 0.5)];
     let materials = (0..2)
         .map(|i| Material { base_color: colours[i].extend(1.0), emissive: emissions[i], ..Default::default() })
         .collect();
     let mut rng = Rng::new(99);
-    let primitives = (0..2).map(|i| speck_triangles(counts[i], i, &mut rng)).collect();
+    let primitives = (0..2).map(|i| specks_in(voxel, counts[i], i, &mut rng)).collect();
     let scene = Scene::from_primitives("specks", primitives, materials);
-    let (data, _) = voxelize(&ctx, &scene, unit_grid(16), VoxelMode::Conservative, Attributes::ALL);
+    let (data, _) = voxelize(&ctx, &scene, unit_grid(16), VoxelMode::Conservative, attributes);
 
     let total = (counts[0] + counts[1]) as u64;
     assert_eq!(data.occupied_count(), 1, "every speck lies inside one voxel");
-    assert_eq!(u64::from(data.fragment_count(5, 5, 5)), total, "no contribution lost or double counted");
+    assert_eq!(u64::from(data.fragment_count(x, y, z)), total, "no contribution lost or double counted");
     assert_eq!(data.stats.count_saturated + data.stats.cas_exhausted, 0);
-    let albedo = data.albedo(5, 5, 5).expect("the voxel has albedo");
-    let emission = data.emission(5, 5, 5).expect("the voxel has emission");
-    let normal = data.normal(5, 5, 5).expect("the voxel has a normal");
+    let accumulated = [data.albedo(x, y, z), data.normal(x, y, z), data.emission(x, y, z)].map(|m| m.is_some());
+    assert_eq!(accumulated, [attributes.albedo, attributes.normal, attributes.emission], "what is averaged");
+    let unit = [0.0f32; 3];
+    let albedo = data.albedo(x, y, z).unwrap_or(unit);
+    let emission = data.emission(x, y, z).unwrap_or(unit);
+    let normal = data.normal(x, y, z);
     let scale = scene.max_emission();
-    for c in 0..3 {
+    for c in (0..3).filter(|_| attributes.albedo) {
         // Exact expectation: the mean of the quantized contributions.
         let sum = counts[0] as u64 * quantized(colours[0][c]) + counts[1] as u64 * quantized(colours[1][c]);
         let expected = sum as f64 / total as f64 / f64::from(ATTRIBUTE_QUANTIZATION);
@@ -54,23 +69,46 @@ fn check_mean(counts: [usize; 2]) {
         let true_mean =
             (counts[0] as f64 * f64::from(colours[0][c]) + counts[1] as f64 * f64::from(colours[1][c])) / total as f64;
         assert!((f64::from(albedo[c]) - true_mean).abs() <= 0.5 / 255.0 + 1e-6);
+        assert!(albedo[c].is_finite());
+    }
+    for c in (0..3).filter(|_| attributes.emission) {
         let true_emission = (counts[0] as f64 * f64::from(emissions[0][c])
             + counts[1] as f64 * f64::from(emissions[1][c]))
             / total as f64;
         assert!((f64::from(emission[c]) - true_emission).abs() <= 0.5 / 255.0 * f64::from(scale) + 1e-5);
-        assert!(albedo[c].is_finite() && emission[c].is_finite());
+        assert!(emission[c].is_finite());
     }
     // Normals (0, 0, 1) in offset binary: quantized (0.5, 0.5, 1.0) and back.
     let q = |v: f32| f64::from(quantized(v * 0.5 + 0.5) as u32) / 255.0 * 2.0 - 1.0;
-    for (c, expected) in [q(0.0), q(0.0), q(1.0)].into_iter().enumerate() {
-        assert!((f64::from(normal[c]) - expected).abs() < 1e-6, "normal {normal:?}");
+    if let Some(normal) = normal {
+        for (c, expected) in [q(0.0), q(0.0), q(1.0)].into_iter().enumerate() {
+            assert!((f64::from(normal[c]) - expected).abs() < 1e-6, "normal {normal:?}");
+        }
     }
     assert_no_validation_errors(&ctx);
+}
+
+fn check_mean(counts: [usize; 2]) {
+    check_mean_in(SPECK_VOXEL, counts, Attributes::ALL);
 }
 
 #[test]
 fn mean_of_300_fragments_is_exact() {
     check_mean([180, 120]);
+}
+
+/// A voxel's sums of one attribute are three words from 3 × its index: an even voxel pairs red
+/// with green in one 64-bit add, an odd one green with blue; albedo with normal fill six words
+/// and pair up alike in every voxel. Each layout, at an even and an odd voxel.
+#[test]
+fn means_are_exact_in_every_record_layout_and_either_parity() {
+    let albedo_only = Attributes { albedo: true, normal: false, emission: false };
+    let normal_and_emission = Attributes { albedo: false, normal: true, emission: true };
+    for attributes in [Attributes::ALL, albedo_only, normal_and_emission] {
+        for voxel in [[4, 5, 5], [5, 5, 5], [0, 0, 0], [15, 15, 15]] {
+            check_mean_in(voxel, [30, 21], attributes);
+        }
+    }
 }
 
 #[test]

@@ -17,7 +17,7 @@ use crate::voxels::VoxelData;
 /// One mode's cost.
 #[derive(Clone, Copy, Debug)]
 pub struct AveragingRun {
-    /// GPU memory of the voxel images.
+    /// GPU memory of the voxel grid (images and sums).
     pub bytes: u64,
     /// Median voxelization time.
     pub milliseconds: f64,

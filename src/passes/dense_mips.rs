@@ -28,14 +28,14 @@ pub struct DenseMipPush {
     pub leaf_level: u32,
     /// 1 when the grid's albedo is a packed running mean (`VoxelOutput::DenseRunningMean`).
     pub running_mean: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad0: u32,
+    /// Words per voxel of the albedo's sum record (see `SumWords` in passes::voxelize).
+    pub sum_fields: u32,
 }
 
 /// Edge of the mip pass's 3D workgroup (local_size in dense_mips.comp).
 const MIP_GROUP_EDGE: u32 = 4;
 
-/// Builds the dense grid's pyramid and directional opacity from its voxel images.
+/// Builds the dense grid's pyramid and directional opacity from its voxel images and sums.
 pub struct DenseMipBuilder {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
@@ -116,6 +116,8 @@ pub struct DenseMips {
     pool: vk::DescriptorPool,
     /// One set per level, leaf level first.
     sets: Vec<vk::DescriptorSet>,
+    /// Words per voxel of the grid's albedo sum record.
+    sum_fields: u32,
 }
 
 /// The lattice atlas of a dense grid (glsl/dense_lattice.glsl): for every level below the
@@ -257,9 +259,10 @@ impl DenseMipBuilder {
         let mip_set_layout = objects.set_layout(&[
             binding(0, image, 1, compute),
             binding(1, image, 1, compute),
-            binding(2, image, 3, compute),
+            binding(2, image, 1, compute),
             binding(3, image, 1, compute),
             binding(4, image, 1, compute),
+            binding(5, vk::DescriptorType::STORAGE_TEXEL_BUFFER, 1, compute),
         ])?;
         let probe_set_layout = objects.set_layout(&compute_bindings(&[
             vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -298,7 +301,7 @@ impl DenseMipBuilder {
         let device = &self.gpu.device;
         for (mip, &set) in mips.sets.iter().enumerate() {
             let level = mips.leaf_level - mip as u32;
-            let mut uses: Vec<Use> = voxels.images().map(|image| Use::image(image, Access::ComputeRead)).collect();
+            let mut uses: Vec<Use> = voxels.dense_uses(Access::ComputeRead).collect();
             let written = Use::image(&mips.image, Access::ComputeWrite);
             uses.push(if mip == 0 { written.discard() } else { written });
             list.pass(&format!("dense L{level}: mip"), &uses, |cmd| {
@@ -306,7 +309,7 @@ impl DenseMipBuilder {
                     level,
                     leaf_level: mips.leaf_level,
                     running_mean: u32::from(voxels.running_mean()),
-                    ..Default::default()
+                    sum_fields: mips.sum_fields,
                 };
                 let groups = (1u32 << level).div_ceil(MIP_GROUP_EDGE);
                 // SAFETY: the set matches the layout; every view it names is in GENERAL layout.
@@ -469,7 +472,7 @@ impl LatticeFill {
 impl DenseMips {
     /// A pyramid over `voxels`, a dense grid with albedo and a power-of-two resolution.
     pub fn new(gpu: &Arc<Gpu>, builder: &DenseMipBuilder, voxels: &VoxelGrid) -> Result<Self> {
-        let (occupancy, count, sums) = voxels
+        let albedo = voxels
             .albedo_views()
             .ok_or_else(|| Error::InvalidArgument("the dense mips need a dense grid with albedo".into()))?;
         let n = voxels.grid.resolution;
@@ -501,6 +504,7 @@ impl DenseMips {
             lattice_sampler: vk::Sampler::null(),
             pool: vk::DescriptorPool::null(),
             sets: Vec::new(),
+            sum_fields: albedo.sum_fields,
         };
         for mip in 0..levels {
             let info = vk::ImageViewCreateInfo::default()
@@ -516,7 +520,10 @@ impl DenseMips {
         mips.pool = descriptor_pool(
             device,
             levels,
-            &[vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_IMAGE, descriptor_count: 7 * levels }],
+            &[
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_IMAGE, descriptor_count: 5 * levels },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_TEXEL_BUFFER, descriptor_count: levels },
+            ],
         )?;
         mips.sets = allocate_sets(device, mips.pool, &vec![builder.mip_set_layout; levels as usize])?;
         let storage = |view| {
@@ -526,12 +533,13 @@ impl DenseMips {
                 image_layout: vk::ImageLayout::GENERAL,
             }]
         };
-        let sum_infos = sums.map(|view| storage(view)[0]);
+        let sums = [albedo.sums.raw];
         for (mip, &set) in mips.sets.iter().enumerate() {
             // The leaf pass reads no finer level; it gets its own view there, never loaded.
             let finer = storage(mips.level_views[mip.saturating_sub(1)]);
             let coarser = storage(mips.level_views[mip]);
-            let (occupancy, count) = (storage(occupancy), storage(count));
+            let (occupancy, count, running_mean) =
+                (storage(albedo.occupancy), storage(albedo.count), storage(albedo.running_mean));
             let write = |binding: u32| {
                 vk::WriteDescriptorSet::default()
                     .dst_set(set)
@@ -541,9 +549,10 @@ impl DenseMips {
             let writes = [
                 write(0).image_info(&occupancy),
                 write(1).image_info(&count),
-                write(2).image_info(&sum_infos),
+                write(2).image_info(&running_mean),
                 write(3).image_info(&finer),
                 write(4).image_info(&coarser),
+                write(5).descriptor_type(vk::DescriptorType::STORAGE_TEXEL_BUFFER).texel_buffer_view(&sums),
             ];
             // SAFETY: the set and every view are alive and match the layout.
             unsafe { device.update_descriptor_sets(&writes, &[]) };

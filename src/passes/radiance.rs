@@ -552,7 +552,7 @@ impl RadianceFilter {
         let dense_set = objects.push_set_layout(&[
             binding(0, image, 1, compute),
             binding(1, image, 1, compute),
-            binding(2, image, 3, compute),
+            binding(2, image, 1, compute),
             binding(3, storage, 1, compute),
             binding(4, storage, 1, compute),
             binding(5, storage, 1, compute),
@@ -560,6 +560,7 @@ impl RadianceFilter {
             binding(7, image, 1, compute),
             binding(8, image, 1, compute),
             binding(9, image, 1, compute),
+            binding(10, vk::DescriptorType::STORAGE_TEXEL_BUFFER, 1, compute),
         ])?;
         let push = size_of::<RadiancePush>() as u32;
         let octree_layout = objects.compute_layout(&[octree_set], push)?;
@@ -854,7 +855,7 @@ impl RadianceFilter {
             }
             RadianceTarget::Dense { voxels, radiance } => {
                 let push = RadiancePush { running_mean: u32::from(voxels.running_mean()), ..push };
-                let mut uses: Vec<Use> = voxels.images().map(|image| Use::image(image, Access::ComputeRead)).collect();
+                let mut uses: Vec<Use> = voxels.dense_uses(Access::ComputeRead).collect();
                 uses.extend(sums);
                 let (finer, coarser) = match step {
                     Step::Mip => {
@@ -875,13 +876,14 @@ impl RadianceFilter {
                         ([radiance.leaves.view], [radiance.leaves.view])
                     }
                 };
-                let (occupancy, count, emission) = voxels.emission_views();
-                let (occupancy, count, leaves) = ([occupancy], [count], [radiance.leaves.view]);
+                let emission = voxels.emission_views();
+                let (occupancy, count, running_mean, leaves) =
+                    ([emission.occupancy], [emission.count], [emission.running_mean], [radiance.leaves.view]);
                 list.pass(name, &uses, |cmd| {
                     let descriptors = [
                         Descriptor::StorageViews(&occupancy),
                         Descriptor::StorageViews(&count),
-                        Descriptor::StorageViews(&emission),
+                        Descriptor::StorageViews(&running_mean),
                         Descriptor::Storage(accumulators[0]),
                         Descriptor::Storage(accumulators[1]),
                         Descriptor::Storage(accumulators[2]),
@@ -889,6 +891,7 @@ impl RadianceFilter {
                         Descriptor::StorageViews(&leaves),
                         Descriptor::StorageViews(&finer),
                         Descriptor::StorageViews(&coarser),
+                        Descriptor::Texels(emission.sums),
                     ];
                     let level = if let Step::Mip = step { push.level } else { push.leaf_level };
                     let edge = (1u32 << level).div_ceil(DENSE_GROUP_EDGE);

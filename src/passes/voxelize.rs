@@ -79,6 +79,10 @@ pub struct VoxelizeParams {
     pub pad0: u32,
     /// Device address of the fragment list (0 for dense output).
     pub fragments: u64,
+    /// Device address of the dense grid's albedo and normal sums (0 where neither is summed).
+    pub surface_sums: u64,
+    /// Device address of its emission sums (0 where not summed).
+    pub emission_sums: u64,
 }
 
 /// What a grid's pipelines are specialized for: the specialization constants of every
@@ -181,8 +185,9 @@ impl VoxelFragment {
 /// What a voxelization writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VoxelOutput {
-    /// Occupancy and attribute images covering the whole grid: exact sums of each attribute's
-    /// quantized values and a fragment count (40 bytes per voxel with all three attributes).
+    /// Occupancy and a fragment count image covering the whole grid, and the exact sums of each
+    /// accumulated attribute's quantized channels, three 32-bit words a voxel, albedo and
+    /// normal side by side in one record (40 bytes per voxel with all three attributes).
     Dense,
     /// Occupancy and one packed RGBA8 word per attribute and voxel (12 bytes with all three):
     /// the mean kept by a bounded compare-and-swap loop, count in alpha, saturating at
@@ -251,8 +256,8 @@ fn affine_rows(model_to_grid: glam::Mat4) -> Result<[[f32; 4]; 3]> {
 
 const _: () = assert!(size_of::<VoxelizePush>() <= 128, "Vulkan guarantees only 128 bytes of push constants");
 
-/// Sum images per attribute (three channels each): albedo, normal, emission.
-const SUM_IMAGES: usize = 9;
+/// Attributes a dense grid may average: albedo, normal, emission.
+const ATTRIBUTES: usize = 3;
 const STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
     vk::ShaderStageFlags::VERTEX.as_raw()
         | vk::ShaderStageFlags::GEOMETRY.as_raw()
@@ -337,7 +342,8 @@ impl SplitSides {
     }
 }
 
-/// The voxel images one voxelization writes, with the descriptor sets that bind them to a scene.
+/// The voxel images and sums one voxelization writes, with the descriptor sets that bind them
+/// to a scene.
 pub struct VoxelGrid {
     gpu: Arc<Gpu>,
     /// The grid voxelized into.
@@ -352,9 +358,14 @@ pub struct VoxelGrid {
     pub output: VoxelOutput,
     occupancy: Option<Image>,
     count: Option<Image>,
-    sums: [Option<Image>; SUM_IMAGES],
-    /// Bound in place of attributes that are not accumulated; never written.
+    /// `VoxelOutput::DenseRunningMean`: each attribute's packed running mean.
+    running_means: [Option<Image>; ATTRIBUTES],
+    /// `VoxelOutput::Dense`: the albedo and normal sums, and the emission sums.
+    sums: [Option<SumWords>; SUM_BUFFERS],
+    /// Bound in place of images that are not accumulated; never written.
     placeholder: Option<Image>,
+    /// Bound in place of sums that are not accumulated; never written.
+    placeholder_sums: SumWords,
     stats: Buffer,
     /// The fragment list, written by address (see glsl/device_arrays.glsl); none for dense
     /// output, and none once given back ([`VoxelGrid::release_fragments`]).
@@ -371,6 +382,61 @@ pub struct VoxelGrid {
     pool: vk::DescriptorPool,
     grid_set: vk::DescriptorSet,
     material_sets: Vec<vk::DescriptorSet>,
+}
+
+/// Sum buffers of a dense grid: the surface's (albedo and normal, side by side, the ones a
+/// contribution adds together) and the emission's, apart (its own readers read only it).
+const SUM_BUFFERS: usize = 2;
+
+/// A dense grid's sums of the attributes of one sum buffer: per voxel (x + n (y + n z)) a record
+/// of `fields` 32-bit words, each attribute's red, green and blue sums of its quantized
+/// contributions, which the voxelizer adds two at a time where they share an aligned 64-bit
+/// word (see glsl/voxelize_surface.glsl); and the texel view of RGBA32UI elements that
+/// read-only passes load them through (glsl/dense_sums.glsl). Side by side, one contribution's
+/// adds touch one record rather than a word in each of six images.
+pub(crate) struct SumWords {
+    /// Dropped before the buffer it views.
+    pub(crate) texels: TexelView,
+    pub(crate) buffer: Buffer,
+    /// Words per voxel: 3 per attribute.
+    pub(crate) fields: u32,
+}
+
+/// What a pass reading one attribute of a dense grid binds (`VoxelGrid::albedo_views`,
+/// `VoxelGrid::emission_views`).
+pub(crate) struct DenseAttributeViews<'a> {
+    /// The occupancy bits.
+    pub(crate) occupancy: vk::ImageView,
+    /// The fragment count (exact sums only).
+    pub(crate) count: vk::ImageView,
+    /// The packed running mean (`VoxelOutput::DenseRunningMean` only).
+    pub(crate) running_mean: vk::ImageView,
+    /// The sums as RGBA32UI texels (exact sums only; see glsl/dense_sums.glsl); the attribute
+    /// is the first of each record.
+    pub(crate) sums: &'a TexelView,
+    /// Words per voxel of that record.
+    pub(crate) sum_fields: u32,
+}
+
+/// Bytes of one voxel's sums of one attribute.
+const SUM_BYTES: u64 = 12;
+/// Bytes of an element of the sums' texel view: an attribute's sums straddle at most two.
+const SUM_TEXEL_BYTES: u64 = 16;
+
+/// Texel-view elements of a sum buffer of `attributes` attributes over `voxels` voxels: whole
+/// elements, and one spare, since a reader loads the two elements an attribute's sums may
+/// straddle, also past the last voxel's.
+fn sum_texels(voxels: u64, attributes: u64) -> u64 {
+    (voxels * attributes * SUM_BYTES).div_ceil(SUM_TEXEL_BYTES) + 1
+}
+
+impl SumWords {
+    fn new(gpu: &Arc<Gpu>, name: &'static str, voxels: u64, attributes: u32) -> Result<Self> {
+        let bytes = sum_texels(voxels, u64::from(attributes)) * SUM_TEXEL_BYTES;
+        let buffer = Buffer::device_array(gpu, name, bytes)?;
+        let texels = TexelView::new(&buffer, name, vk::Format::R32G32B32A32_UINT, SUM_TEXEL_BYTES)?;
+        Ok(Self { texels, buffer, fields: 3 * attributes })
+    }
 }
 
 /// The voxel-fragment list and the texel view the octree build reads it through.
@@ -404,7 +470,7 @@ impl Voxelizer {
                 binding(2, vk::DescriptorType::STORAGE_BUFFER, 1, vk::ShaderStageFlags::GEOMETRY | frag),
                 binding(3, storage_image, 1, frag),
                 binding(4, storage_image, 1, frag),
-                binding(5, storage_image, SUM_IMAGES as u32, frag),
+                binding(5, storage_image, ATTRIBUTES as u32, frag),
                 // The scene's vertices and indices as texel buffers, for the compute passes.
                 binding(6, vk::DescriptorType::STORAGE_TEXEL_BUFFER, 1, vk::ShaderStageFlags::COMPUTE),
                 binding(7, vk::DescriptorType::STORAGE_TEXEL_BUFFER, 1, vk::ShaderStageFlags::COMPUTE),
@@ -501,6 +567,7 @@ impl Voxelizer {
         let cleared: Vec<Use> = target
             .images()
             .map(|image| Use::image(image, Access::TransferWrite).discard())
+            .chain(target.sum_buffers().map(|buffer| Use::buffer(buffer, Access::TransferWrite)))
             .chain([Use::buffer(&target.stats, Access::TransferWrite)])
             .chain(split.iter().map(|(split, _)| Use::buffer(split.unit_buffer(), Access::TransferWrite)))
             .collect();
@@ -510,8 +577,7 @@ impl Voxelizer {
         })?;
         let written = |access: Access| -> Vec<Use> {
             target
-                .images()
-                .map(|image| Use::image(image, access))
+                .dense_uses(access)
                 .chain([Use::buffer(&target.stats, access)])
                 .chain(target.fragments.iter().map(|fragments| Use::buffer(&fragments.buffer, access)))
                 .collect()
@@ -766,16 +832,18 @@ fn column_tiles(model_to_grid: glam::Mat4, extent: f32, resolution: u32) -> u32 
     if columns.is_finite() { ((columns / VOXELIZE_TILE as f32).ceil() as u32).clamp(1, grid_tiles) } else { grid_tiles }
 }
 
-/// Bytes a voxel grid of this resolution takes on the GPU, for the memory check.
+/// Bytes a voxel grid of this resolution takes on the GPU, for the memory check: occupancy,
+/// and with attributes a 4-byte count and three 4-byte sums per attribute and voxel.
 pub fn grid_bytes(resolution: u32, attributes: Attributes) -> u64 {
     let n = u64::from(resolution);
     let words_x = n.div_ceil(u64::from(OCCUPANCY_BITS_PER_WORD));
-    let per_voxel_images = if attributes.any() {
-        1 + 3 * [attributes.albedo, attributes.normal, attributes.emission].iter().filter(|&&a| a).count() as u64
+    let per_voxel = if attributes.any() {
+        4 + SUM_BYTES
+            * [attributes.albedo, attributes.normal, attributes.emission].iter().filter(|&&a| a).count() as u64
     } else {
         0
     };
-    4 * (words_x * n * n + per_voxel_images * n * n * n)
+    4 * words_x * n * n + per_voxel * n * n * n
 }
 
 /// Bytes a running-mean voxel grid takes: occupancy and one word per attribute and voxel.
@@ -837,16 +905,25 @@ impl VoxelGrid {
             if dense && !running_mean && attributes.any() { Some(image("voxel fragment count", n)?) } else { None };
         let enabled = [attributes.albedo, attributes.normal, attributes.emission];
         let names = ["albedo", "normal", "emission"];
-        // Exact sums fill slots 3a..3a+2 of attribute a; a running mean takes slot 3a alone.
-        let mut sums: [Option<Image>; SUM_IMAGES] = Default::default();
-        for (i, slot) in sums.iter_mut().enumerate() {
-            if running_mean && enabled[i / 3] && i % 3 == 0 {
-                *slot = Some(image(&format!("voxel {} running mean", names[i / 3]), n)?);
-            } else if dense && !running_mean && enabled[i / 3] {
-                *slot = Some(image(&format!("voxel {} sum {}", names[i / 3], i % 3), n)?);
+        let mut running_means: [Option<Image>; ATTRIBUTES] = Default::default();
+        for a in 0..ATTRIBUTES {
+            if running_mean && enabled[a] {
+                running_means[a] = Some(image(&format!("voxel {} running mean", names[a]), n)?);
             }
         }
-        let placeholder = if occupancy.is_none() || count.is_none() || sums.iter().any(Option::is_none) {
+        let mut sums: [Option<SumWords>; SUM_BUFFERS] = Default::default();
+        if dense && !running_mean {
+            let voxels = u64::from(n).pow(3);
+            let surface = u32::from(attributes.albedo) + u32::from(attributes.normal);
+            if surface > 0 {
+                sums[0] = Some(SumWords::new(gpu, "voxel albedo and normal sums", voxels, surface)?);
+            }
+            if attributes.emission {
+                sums[1] = Some(SumWords::new(gpu, "voxel emission sums", voxels, 1)?);
+            }
+        }
+        let placeholder_sums = SumWords::new(gpu, "voxel placeholder sums", 1, 1)?;
+        let placeholder = if occupancy.is_none() || count.is_none() || running_means.iter().any(Option::is_none) {
             Some(Image::new(
                 gpu,
                 "voxel placeholder",
@@ -864,7 +941,7 @@ impl VoxelGrid {
             VoxelOutput::FragmentList { capacity } => Some(fragment_list(gpu, capacity)?),
             VoxelOutput::Dense | VoxelOutput::DenseRunningMean => None,
         };
-        let params = VoxelizeParams {
+        let mut params = VoxelizeParams {
             resolution: n,
             emission_scale,
             fragment_capacity: match output {
@@ -873,7 +950,14 @@ impl VoxelGrid {
             },
             pad0: 0,
             fragments: fragments.as_ref().map(|list| list.buffer.device_address()).transpose()?.unwrap_or(0),
+            ..Default::default()
         };
+        let addresses = [&mut params.surface_sums, &mut params.emission_sums];
+        for (address, words) in addresses.into_iter().zip(&sums) {
+            if let Some(words) = words {
+                *address = words.buffer.device_address()?;
+            }
+        }
         let params_buffer = Buffer::with_data(gpu, "voxelize params", &[params], vk::BufferUsageFlags::UNIFORM_BUFFER)?;
         let stats = Buffer::new(
             gpu,
@@ -893,7 +977,7 @@ impl VoxelGrid {
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::STORAGE_IMAGE,
-                    descriptor_count: 2 + SUM_IMAGES as u32,
+                    descriptor_count: 2 + ATTRIBUTES as u32,
                 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -911,8 +995,10 @@ impl VoxelGrid {
             output,
             occupancy,
             count,
+            running_means,
             sums,
             placeholder,
+            placeholder_sums,
             stats,
             fragments,
             scene_geometry: [scene.vertex_buffer.raw, scene.index_buffer.raw],
@@ -980,8 +1066,11 @@ impl VoxelGrid {
         let stats = buffer(&self.stats);
         let occupancy = [storage(self.occupancy.as_ref().map_or(self.placeholder_view(), |o| o.view))];
         let count = [storage(self.count.as_ref().map_or(self.placeholder_view(), |c| c.view))];
-        let sums: Vec<_> =
-            self.sums.iter().map(|s| storage(s.as_ref().map_or(self.placeholder_view(), |s| s.view))).collect();
+        let running_means: Vec<_> = self
+            .running_means
+            .iter()
+            .map(|image| storage(image.as_ref().map_or(self.placeholder_view(), |image| image.view)))
+            .collect();
         let write = |binding: u32, kind: vk::DescriptorType| {
             vk::WriteDescriptorSet::default().dst_set(self.grid_set).dst_binding(binding).descriptor_type(kind)
         };
@@ -991,7 +1080,7 @@ impl VoxelGrid {
             write(2, vk::DescriptorType::STORAGE_BUFFER).buffer_info(&stats),
             write(3, vk::DescriptorType::STORAGE_IMAGE).image_info(&occupancy),
             write(4, vk::DescriptorType::STORAGE_IMAGE).image_info(&count),
-            write(5, vk::DescriptorType::STORAGE_IMAGE).image_info(&sums),
+            write(5, vk::DescriptorType::STORAGE_IMAGE).image_info(&running_means),
             write(6, vk::DescriptorType::STORAGE_TEXEL_BUFFER).texel_buffer_view(&vertex_texels),
             write(7, vk::DescriptorType::STORAGE_TEXEL_BUFFER).texel_buffer_view(&index_texels),
         ];
@@ -1020,9 +1109,25 @@ impl VoxelGrid {
         unsafe { self.gpu.device.update_descriptor_sets(&writes, &[]) };
     }
 
-    /// Every image the grid holds (occupancy, count, sums and the placeholder).
+    /// Every image the grid holds (occupancy, count, running means and the placeholder).
     pub fn images(&self) -> impl Iterator<Item = &Image> {
-        self.occupancy.iter().chain(self.count.iter()).chain(self.sums.iter().flatten()).chain(self.placeholder.iter())
+        self.occupancy
+            .iter()
+            .chain(self.count.iter())
+            .chain(self.running_means.iter().flatten())
+            .chain(self.placeholder.iter())
+    }
+
+    /// Every buffer of sums the grid holds, with the placeholder.
+    pub fn sum_buffers(&self) -> impl Iterator<Item = &Buffer> {
+        self.sums.iter().flatten().chain([&self.placeholder_sums]).map(|words| &words.buffer)
+    }
+
+    /// What a pass that reads the dense grid's images and sums with `access` uses.
+    pub(crate) fn dense_uses(&self, access: Access) -> impl Iterator<Item = Use<'_>> {
+        self.images()
+            .map(move |image| Use::image(image, access))
+            .chain(self.sum_buffers().map(move |b| Use::buffer(b, access)))
     }
 
     fn record_clear(&self, cmd: vk::CommandBuffer) {
@@ -1039,13 +1144,15 @@ impl VoxelGrid {
                 )
             };
         }
-        // SAFETY: the stats buffer was created with TRANSFER_DST.
-        unsafe { device.cmd_fill_buffer(cmd, self.stats.raw, 0, vk::WHOLE_SIZE, 0) };
+        for buffer in self.sum_buffers().chain([&self.stats]) {
+            // SAFETY: the stats and sum buffers were created with TRANSFER_DST.
+            unsafe { device.cmd_fill_buffer(cmd, buffer.raw, 0, vk::WHOLE_SIZE, 0) };
+        }
     }
 
-    /// GPU memory held by the voxel images.
+    /// GPU memory held by the voxel images and sums.
     pub fn bytes(&self) -> u64 {
-        self.images().map(Image::bytes).sum()
+        self.images().map(Image::bytes).sum::<u64>() + self.sum_buffers().map(|buffer| buffer.size).sum::<u64>()
     }
 
     /// Whether the attributes are packed running means rather than exact sums and a count.
@@ -1053,16 +1160,26 @@ impl VoxelGrid {
         self.output == VoxelOutput::DenseRunningMean
     }
 
-    /// Views of the occupancy, count and emission-sum images of a dense grid (for a running
-    /// mean: the packed image first), each falling back to the grid's placeholder where the grid
-    /// lacks it (for passes that bind them all and read only what exists).
-    pub(crate) fn emission_views(&self) -> (vk::ImageView, vk::ImageView, [vk::ImageView; 3]) {
+    /// What passes that read a dense grid's attribute `attribute` (0 albedo, 2 emission; each
+    /// the first of its sum buffer `buffer`) bind: the occupancy and count images, the
+    /// running-mean image and the sums, each falling back to the grid's placeholder where the
+    /// grid lacks it (for passes that bind them all and read only what exists).
+    fn attribute_views(&self, attribute: usize, buffer: usize) -> DenseAttributeViews<'_> {
         let or_placeholder = |image: Option<&Image>| image.map_or(self.placeholder_view(), |image| image.view);
-        (
-            or_placeholder(self.occupancy.as_ref()),
-            or_placeholder(self.count.as_ref()),
-            [6, 7, 8].map(|i| or_placeholder(self.sums[i].as_ref())),
-        )
+        let sums = self.sums[buffer].as_ref().unwrap_or(&self.placeholder_sums);
+        DenseAttributeViews {
+            occupancy: or_placeholder(self.occupancy.as_ref()),
+            count: or_placeholder(self.count.as_ref()),
+            running_mean: or_placeholder(self.running_means[attribute].as_ref()),
+            sums: &sums.texels,
+            sum_fields: sums.fields,
+        }
+    }
+
+    /// The views for the emission (see `attribute_views`); its sums are a record of their own
+    /// (3 words a voxel).
+    pub(crate) fn emission_views(&self) -> DenseAttributeViews<'_> {
+        self.attribute_views(2, 1)
     }
 
     /// The occupancy image of a dense grid.
@@ -1070,19 +1187,11 @@ impl VoxelGrid {
         self.occupancy.as_ref()
     }
 
-    /// Views of the occupancy, count and albedo-sum images of a dense grid that accumulated
-    /// albedo, for passes that read them (in GENERAL layout); for a running mean, the packed
-    /// image first and the placeholder for the rest.
-    pub(crate) fn albedo_views(&self) -> Option<(vk::ImageView, vk::ImageView, [vk::ImageView; 3])> {
-        let occupancy = self.occupancy.as_ref()?.view;
-        if self.running_mean() {
-            let packed = self.sums[0].as_ref()?.view;
-            let placeholder = self.placeholder_view();
-            return Some((occupancy, placeholder, [packed, placeholder, placeholder]));
-        }
-        let count = self.count.as_ref()?.view;
-        let sums = [0, 1, 2].map(|c| self.sums[c].as_ref().map(|image| image.view));
-        Some((occupancy, count, [sums[0]?, sums[1]?, sums[2]?]))
+    /// The views for the albedo of a dense grid that accumulated it (see `attribute_views`).
+    pub(crate) fn albedo_views(&self) -> Option<DenseAttributeViews<'_>> {
+        // Albedo, when summed, is the first attribute of the surface record.
+        let accumulated = self.attributes.albedo && (self.sums[0].is_some() || self.running_means[0].is_some());
+        (self.occupancy.is_some() && accumulated).then(|| self.attribute_views(0, 0))
     }
 
     /// The statistics of the last completed voxelization.
@@ -1129,26 +1238,37 @@ impl VoxelGrid {
         Ok(())
     }
 
-    /// Copies every voxel image and the statistics back to the host. Call after the recording
-    /// that voxelized into this grid completed.
+    /// Copies every voxel image, the sums and the statistics back to the host. Call after
+    /// the recording that voxelized into this grid completed.
     pub fn read_back(&self) -> Result<VoxelData> {
-        let images: Vec<&Image> =
-            self.occupancy.iter().chain(self.count.iter()).chain(self.sums.iter().flatten()).collect();
-        if images.is_empty() {
+        let Some(occupancy) = &self.occupancy else {
             return Err(Error::InvalidArgument(
                 "read_back needs dense output; this grid writes a fragment list".into(),
             ));
-        }
-        let mut words = images.iter().map(|image| image.download::<u32>());
-        let occupancy = words.next().expect("occupancy is always read")?;
-        let count = match self.count {
-            Some(_) => Some(words.next().expect("count staged")?),
-            None => None,
         };
-        let mut sums: [Option<Vec<u32>>; SUM_IMAGES] = Default::default();
-        for (slot, image) in sums.iter_mut().zip(&self.sums) {
-            if image.is_some() {
-                *slot = Some(words.next().expect("sum staged")?);
+        let occupancy = occupancy.download::<u32>()?;
+        let count = self.count.as_ref().map(Image::download::<u32>).transpose()?;
+        let mut sums: [Option<Vec<u32>>; 3 * ATTRIBUTES] = Default::default();
+        for a in 0..ATTRIBUTES {
+            if let Some(packed) = &self.running_means[a] {
+                sums[3 * a] = Some(packed.download::<u32>()?);
+            }
+        }
+        // Each record holds its attributes in order, albedo before normal.
+        let held = [[self.attributes.albedo, self.attributes.normal], [self.attributes.emission, false]];
+        let first_attribute = [0, 2];
+        for ((words, held), first) in self.sums.iter().zip(held).zip(first_attribute) {
+            let Some(words) = words else { continue };
+            let fields = words.fields as usize;
+            let records = words.buffer.download::<u32>()?;
+            let voxels = (self.grid.resolution as usize).pow(3);
+            let mut field = 0;
+            for a in (0..2).filter(|&a| held[a]) {
+                for c in 0..3 {
+                    let of_voxel = |record: &[u32]| record[field + c];
+                    sums[3 * (first + a) + c] = Some(records.chunks_exact(fields).take(voxels).map(of_voxel).collect());
+                }
+                field += 3;
             }
         }
         let stats = self.stats.read::<VoxelizeStats>()?.first().copied().unwrap_or_default();
@@ -1189,7 +1309,20 @@ fn check_limits(gpu: &Gpu, resolution: u32, attributes: Attributes, output: Voxe
         });
     }
     let bytes = match output {
-        VoxelOutput::Dense => grid_bytes(resolution, attributes),
+        VoxelOutput::Dense => {
+            let surface = u64::from(attributes.albedo) + u64::from(attributes.normal);
+            let elements = sum_texels(u64::from(resolution).pow(3), surface.max(u64::from(attributes.emission)));
+            let limit = u64::from(limits.max_texel_buffer_elements);
+            if attributes.any() && elements > limit {
+                return Err(Error::Limit {
+                    what: "16-byte texels of a dense grid's albedo and normal sums",
+                    requested: elements,
+                    limit,
+                    why: "maxTexelBufferElements of the device: the filters read the sums through a texel buffer",
+                });
+            }
+            grid_bytes(resolution, attributes)
+        }
         VoxelOutput::DenseRunningMean => running_mean_grid_bytes(resolution, attributes),
         VoxelOutput::FragmentList { capacity } => {
             let max_resolution = 1u32 << FRAGMENT_POSITION_BITS;

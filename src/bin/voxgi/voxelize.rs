@@ -68,7 +68,7 @@ pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
         stats.cas_exhausted
     );
     println!(
-        "memory      voxel images {:.1} MiB, scene textures {:.1} MiB",
+        "memory      voxel grid {:.1} MiB, scene textures {:.1} MiB",
         report.grid_bytes as f64 / (1 << 20) as f64,
         report.scene_texture_bytes as f64 / (1 << 20) as f64
     );
