@@ -1,5 +1,5 @@
 // Interface shared by the voxelization stages. Every struct here has a #[repr(C)] twin in
-// src/passes/voxelize.rs; tests/gpu_layout.rs compares their offsets through SPIR-V reflection.
+// src/passes/voxelize.rs; tests/shaders.rs compares their offsets through SPIR-V reflection.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_EXT_shader_atomic_int64 : require

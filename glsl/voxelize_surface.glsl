@@ -14,7 +14,8 @@ layout(set = 0, binding = 2) buffer Stats { VoxelizeStats stats; };
 layout(set = 0, binding = 3, r32ui) uniform coherent uimage3D occupancy;
 layout(set = 0, binding = 4, r32ui) uniform coherent uimage3D fragment_count;
 // VOXGI_OUTPUT_DENSE_RUNNING_MEAN: each attribute's packed running mean (albedo, normal,
-// emission). Exact sums (VOXGI_OUTPUT_DENSE) are the words at params.sums.
+// emission). Exact sums (VOXGI_OUTPUT_DENSE) are the records at params.surface_sums and
+// params.emission_sums.
 layout(set = 0, binding = 5, r32ui) uniform coherent uimage3D running_mean[3];
 
 layout(set = 1, binding = 0) uniform sampler2D base_color_texture;
