@@ -1315,7 +1315,7 @@ fn check_limits(gpu: &Gpu, resolution: u32, attributes: Attributes, output: Voxe
             let limit = u64::from(limits.max_texel_buffer_elements);
             if attributes.any() && elements > limit {
                 return Err(Error::Limit {
-                    what: "16-byte texels of a dense grid's albedo and normal sums",
+                    what: "16-byte texels of a dense grid's sum records",
                     requested: elements,
                     limit,
                     why: "maxTexelBufferElements of the device: the filters read the sums through a texel buffer",
