@@ -388,8 +388,16 @@ pub struct VoxelGrid {
 /// contribution adds together) and the emission's, apart (its own readers read only it).
 const SUM_BUFFERS: usize = 2;
 
+/// The attributes (0 albedo, 1 normal, 2 emission) each sum buffer's records hold, in their
+/// order in the record, for a grid accumulating `attributes`: the one statement of the layout
+/// that glsl/voxelize_surface.glsl (`add_sums`) writes and the readers read.
+fn sum_records(attributes: Attributes) -> [Vec<usize>; SUM_BUFFERS] {
+    let held = |candidates: &[(bool, usize)]| candidates.iter().filter(|(held, _)| *held).map(|&(_, a)| a).collect();
+    [held(&[(attributes.albedo, 0), (attributes.normal, 1)]), held(&[(attributes.emission, 2)])]
+}
+
 /// A dense grid's sums of the attributes of one sum buffer: per voxel (x + n (y + n z)) a record
-/// of `fields` 32-bit words, each attribute's red, green and blue sums of its quantized
+/// of 3 32-bit words per attribute held, each attribute's red, green and blue sums of its quantized
 /// contributions, which the voxelizer adds two at a time where they share an aligned 64-bit
 /// word (see glsl/voxelize_surface.glsl); and the texel view of RGBA32UI elements that
 /// read-only passes load them through (glsl/dense_sums.glsl). Side by side, one contribution's
@@ -398,8 +406,8 @@ pub(crate) struct SumWords {
     /// Dropped before the buffer it views.
     pub(crate) texels: TexelView,
     pub(crate) buffer: Buffer,
-    /// Words per voxel: 3 per attribute.
-    pub(crate) fields: u32,
+    /// The attributes a record holds, in order (see `sum_records`).
+    attributes: Vec<usize>,
 }
 
 /// What a pass reading one attribute of a dense grid binds (`VoxelGrid::albedo_views`,
@@ -431,11 +439,16 @@ fn sum_texels(voxels: u64, attributes: u64) -> u64 {
 }
 
 impl SumWords {
-    fn new(gpu: &Arc<Gpu>, name: &'static str, voxels: u64, attributes: u32) -> Result<Self> {
-        let bytes = sum_texels(voxels, u64::from(attributes)) * SUM_TEXEL_BYTES;
+    fn new(gpu: &Arc<Gpu>, name: &'static str, voxels: u64, attributes: Vec<usize>) -> Result<Self> {
+        let bytes = sum_texels(voxels, attributes.len() as u64) * SUM_TEXEL_BYTES;
         let buffer = Buffer::device_array(gpu, name, bytes)?;
         let texels = TexelView::new(&buffer, name, vk::Format::R32G32B32A32_UINT, SUM_TEXEL_BYTES)?;
-        Ok(Self { texels, buffer, fields: 3 * attributes })
+        Ok(Self { texels, buffer, attributes })
+    }
+
+    /// Words per voxel.
+    fn fields(&self) -> u32 {
+        3 * self.attributes.len() as u32
     }
 }
 
@@ -913,16 +926,14 @@ impl VoxelGrid {
         }
         let mut sums: [Option<SumWords>; SUM_BUFFERS] = Default::default();
         if dense && !running_mean {
-            let voxels = u64::from(n).pow(3);
-            let surface = u32::from(attributes.albedo) + u32::from(attributes.normal);
-            if surface > 0 {
-                sums[0] = Some(SumWords::new(gpu, "voxel albedo and normal sums", voxels, surface)?);
-            }
-            if attributes.emission {
-                sums[1] = Some(SumWords::new(gpu, "voxel emission sums", voxels, 1)?);
+            let names = ["voxel albedo and normal sums", "voxel emission sums"];
+            for ((slot, held), name) in sums.iter_mut().zip(sum_records(attributes)).zip(names) {
+                if !held.is_empty() {
+                    *slot = Some(SumWords::new(gpu, name, u64::from(n).pow(3), held)?);
+                }
             }
         }
-        let placeholder_sums = SumWords::new(gpu, "voxel placeholder sums", 1, 1)?;
+        let placeholder_sums = SumWords::new(gpu, "voxel placeholder sums", 1, vec![0])?;
         let placeholder = if occupancy.is_none() || count.is_none() || running_means.iter().any(Option::is_none) {
             Some(Image::new(
                 gpu,
@@ -1172,7 +1183,7 @@ impl VoxelGrid {
             count: or_placeholder(self.count.as_ref()),
             running_mean: or_placeholder(self.running_means[attribute].as_ref()),
             sums: &sums.texels,
-            sum_fields: sums.fields,
+            sum_fields: sums.fields(),
         }
     }
 
@@ -1254,21 +1265,15 @@ impl VoxelGrid {
                 sums[3 * a] = Some(packed.download::<u32>()?);
             }
         }
-        // Each record holds its attributes in order, albedo before normal.
-        let held = [[self.attributes.albedo, self.attributes.normal], [self.attributes.emission, false]];
-        let first_attribute = [0, 2];
-        for ((words, held), first) in self.sums.iter().zip(held).zip(first_attribute) {
-            let Some(words) = words else { continue };
-            let fields = words.fields as usize;
+        let voxels = (self.grid.resolution as usize).pow(3);
+        for words in self.sums.iter().flatten() {
             let records = words.buffer.download::<u32>()?;
-            let voxels = (self.grid.resolution as usize).pow(3);
-            let mut field = 0;
-            for a in (0..2).filter(|&a| held[a]) {
+            let fields = words.fields() as usize;
+            for (position, &a) in words.attributes.iter().enumerate() {
                 for c in 0..3 {
-                    let of_voxel = |record: &[u32]| record[field + c];
-                    sums[3 * (first + a) + c] = Some(records.chunks_exact(fields).take(voxels).map(of_voxel).collect());
+                    let of_voxel = |record: &[u32]| record[3 * position + c];
+                    sums[3 * a + c] = Some(records.chunks_exact(fields).take(voxels).map(of_voxel).collect());
                 }
-                field += 3;
             }
         }
         let stats = self.stats.read::<VoxelizeStats>()?.first().copied().unwrap_or_default();
@@ -1310,8 +1315,8 @@ fn check_limits(gpu: &Gpu, resolution: u32, attributes: Attributes, output: Voxe
     }
     let bytes = match output {
         VoxelOutput::Dense => {
-            let surface = u64::from(attributes.albedo) + u64::from(attributes.normal);
-            let elements = sum_texels(u64::from(resolution).pow(3), surface.max(u64::from(attributes.emission)));
+            let widest = sum_records(attributes).iter().map(Vec::len).max().unwrap_or(0);
+            let elements = sum_texels(u64::from(resolution).pow(3), widest as u64);
             let limit = u64::from(limits.max_texel_buffer_elements);
             if attributes.any() && elements > limit {
                 return Err(Error::Limit {
