@@ -7,7 +7,9 @@ pub mod dynamic;
 pub mod passes;
 pub mod peer;
 pub mod plot;
+pub mod provenance;
 pub mod radiance_format;
+pub mod report;
 pub mod run;
 pub mod scaling;
 pub mod sweep;
@@ -18,6 +20,7 @@ pub use dynamic::{DYNAMIC_STUDY_RESOLUTION, DynamicGridRow, DynamicGridStudy, co
 pub use passes::{PassRow, PassTable, Phase, Spread, pass_table};
 pub use peer::{Agreement, PeerComparison, PeerRun, compare_with_peers};
 pub use radiance_format::{RadianceFormatStudy, StorageFormat, compare_radiance_formats};
+pub use report::{CommittedRun, committed_runs, results_block};
 pub use run::{BenchOptions, reference_with_progress, run_bench};
 pub use scaling::{BuildCost, Curve, ScalingSeries, against_resolution, against_triangles, power_law_exponent};
 pub use sweep::{ErrorSummary, References, Setting, SweepRow, measure_setting, pareto_front, standard_sweep};

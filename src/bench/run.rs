@@ -187,6 +187,9 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
         "camera": { "position": camera.position.to_array(), "forward": camera.forward.to_array(), "fov_y_degrees": camera.fov_y.to_degrees() },
         "width": options.base.width, "height": options.base.height, "frames": options.frames,
     });
+    if let (Value::Object(report), Value::Object(provenance)) = (&mut report, super::provenance::provenance()) {
+        report.extend(provenance);
+    }
     if options.passes {
         let default = Setting::default_frame();
         let (table, _): (PassTable, _) =

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use voxgi::bench::{BenchOptions, DYNAMIC_STUDY_RESOLUTION, run_bench, standard_sweep};
+use voxgi::bench::{BenchOptions, DYNAMIC_STUDY_RESOLUTION, committed_runs, results_block, run_bench, standard_sweep};
 use voxgi::gi::RenderSettings;
 use voxgi::vk::{Context, ContextOptions};
 
@@ -42,9 +42,17 @@ pub struct BenchArgs {
     /// Where the JSON, CSV and plots go (default: target/voxgi-bench/SCENE).
     #[arg(long)]
     out_dir: Option<PathBuf>,
+    /// Print the README's results block from the committed runs below this folder
+    /// (`DEVICE/SCENE/bench.json`, e.g. benches/results) instead of measuring anything.
+    #[arg(long, value_name = "RESULTS_DIR")]
+    report: Option<PathBuf>,
 }
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+    if let Some(root) = &args.report {
+        print!("{}", results_block(&committed_runs(root)?)?);
+        return Ok(());
+    }
     for what in &args.what {
         anyhow::ensure!(
             ["passes", "sweep", "scaling", "averaging", "peer", "radiance", "dynamic"].contains(&what.as_str()),
