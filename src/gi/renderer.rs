@@ -1,8 +1,10 @@
-//! The GI frame as a short list of passes: G-buffer → light views → direct light → light
-//! injection → radiance filter → cones (AO + indirect diffuse, specular) → composite. Each pass
-//! runs only when the frame's output and the scene need it, and the passes that depend only on
-//! the lights (light views, injection, filter) only when the lights changed; the pass list notes
-//! every skipped pass with its reason.
+//! The GI frame in two steps: [`GiRenderer::record_frame`] first *prepares* (decides from the
+//! output, the scene and the lights which passes run, with the reason for each one skipped, and
+//! (re)allocates the light maps, radiance storage and frame targets that needs), then *records*
+//! the frame as its list of passes: dynamic voxels → G-buffer → light views → direct light →
+//! injection and radiance filter → cones (AO + indirect diffuse, specular) → composite. The
+//! passes that depend only on the lights (light views, injection, filter) run only when the
+//! lights changed; the pass list notes every skipped pass with its reason.
 
 use std::sync::Arc;
 
@@ -20,6 +22,7 @@ use crate::passes::cone_trace::{ConeTracePass, TracedStructure};
 use crate::passes::direct_light::DirectLightPass;
 use crate::passes::gbuffer::{EMISSION_FORMAT, GBufferPass};
 use crate::passes::inject::InjectPass;
+use crate::passes::light_view::LayerArea;
 use crate::passes::light_view::LightViewPass;
 use crate::passes::radiance::{ANISOTROPIC_FACES, DenseRadiance, OctreeRadiance, RadianceStorage};
 use crate::passes::voxel_view::VoxelViewPass;
@@ -165,6 +168,61 @@ impl GiRenderer {
         camera: &Camera,
         settings: &RenderSettings,
     ) -> Result<()> {
+        let plan = self.prepare(list, scene, frame, camera, settings)?;
+        let frame = &*frame;
+        let gbuffer = frame.gbuffer.as_ref().expect("prepared");
+        let dynamic_step = plan.dynamic_voxels.as_ref();
+        dynamic_step
+            .map_or(Ok(()), |step| step.run(list, "dynamic: voxelize", |list| record_dynamic_voxels(list, scene)))?;
+        let scenes: Vec<&GpuScene> =
+            std::iter::once(&scene.scene).chain(scene.dynamic.as_ref().map(|d| &d.scene)).collect();
+        plan.gbuffer.run(list, "g-buffer", |list| self.gbuffer.record(list, &scenes, gbuffer, &frame.constants))?;
+        let redrawn_in_place =
+            plan.light_views.run(list, "light views", |list| self.record_light_views(list, scene, &plan))?;
+        if let (Some(lighting), Some(areas)) = (scene.lighting.as_mut(), &plan.light_view_areas) {
+            lighting.mark_rendered(scene.dynamic.as_ref().map(|d| d.voxels.grid), areas);
+        }
+        let lighting = scene.lighting.as_ref().filter(|_| plan.light_maps);
+        plan.direct.run(list, "direct light", |list| {
+            let lights = lighting.expect("direct light needs the light maps").buffers();
+            self.direct.record(list, &frame.constants, lights, gbuffer, frame.direct.as_ref().expect("prepared"))
+        })?;
+        let name = "light injection and radiance filter";
+        plan.radiance.run(list, name, |list| self.record_radiance(list, scene, &plan, &redrawn_in_place))?;
+        plan.diffuse.run(list, "cones: AO + indirect diffuse", |list| {
+            let (traced, target) = (traced(scene, plan.gather), frame.diffuse.as_ref().expect("prepared"));
+            self.cones.record_diffuse(list, &frame.constants, &frame.cones, gbuffer, traced, plan.gather, target)
+        })?;
+        plan.specular.run(list, "cones: specular", |list| {
+            let target = frame.specular.as_ref().expect("prepared");
+            self.cones.record_specular(list, &frame.constants, gbuffer, traced(scene, true), target)
+        })?;
+        let targets = (frame.linear.as_ref().expect("prepared"), frame.display.as_ref().expect("prepared"));
+        if let Some(radiance) = plan.voxel_view {
+            list.skip("composite", "the voxel view writes the outputs");
+            let size = (settings.width, settings.height);
+            return self.voxel_view.record(list, &frame.constants, traced(scene, radiance), targets, size);
+        }
+        let inputs = CompositeInputs {
+            direct: frame.direct.as_ref().unwrap_or(&self.no_light),
+            diffuse: frame.diffuse.as_ref().unwrap_or(&self.no_light),
+            specular: frame.specular.as_ref().unwrap_or(&self.no_light),
+            emission: gbuffer.emission.as_ref().unwrap_or(&self.no_emission),
+        };
+        self.composite.record(list, &frame.constants, gbuffer, inputs, targets)
+    }
+
+    /// Decides what the frame records (each pass's step, with the reason for a skip) and
+    /// (re)allocates what it needs: the light maps, the radiance storage and its accumulators,
+    /// the injection statistics and the frame's targets; writes the frame's constants.
+    fn prepare(
+        &self,
+        list: &mut PassList<'_>,
+        scene: &mut VoxelScene,
+        frame: &mut FrameTargets,
+        camera: &Camera,
+        settings: &RenderSettings,
+    ) -> Result<FramePlan> {
         self.check(camera, settings)?;
         let output = settings.output;
         let lights = self.frame_lights(list, scene, settings);
@@ -196,18 +254,7 @@ impl GiRenderer {
         }
         let light_maps = !lights.is_empty() && (needs.direct || radiance);
         if light_maps {
-            let map_size = settings.shadow_map_size;
-            let injection = radiance.then(|| map_size / settings.injection_stride);
-            let kept = match scene.lighting.as_mut() {
-                Some(lighting) if lighting.matches(&lights, map_size, injection) => true,
-                Some(lighting) => lighting.update(&lights, &scene.bounds, map_size, injection)?,
-                None => false,
-            };
-            if !kept {
-                // Free the old maps before allocating their replacement.
-                scene.lighting = None;
-                scene.lighting = Some(Lighting::new(&self.gpu, &lights, &scene.bounds, map_size, injection)?);
-            }
+            self.prepare_light_maps(scene, settings, &lights, radiance)?;
         }
         let faces = if settings.anisotropic { ANISOTROPIC_FACES } else { 1 };
         let packed = settings.packed_radiance;
@@ -216,185 +263,166 @@ impl GiRenderer {
                 "packed radiance is an octree option: the dense grid's radiance lattice stays RGBA16F".into(),
             ));
         }
-        if radiance && scene.radiance.as_ref().is_none_or(|r| r.faces() != faces || r.packed() != packed) {
-            // Free the old storage before allocating its replacement.
-            scene.radiance = None;
-            scene.radiance = Some(self.radiance_storage(scene, faces, packed)?);
-            scene.radiance_lights = None;
-        }
         let kept_view_sums = settings.view_sums && keeps_view_sums(scene) && light_maps;
-        if let Some(storage) = scene.radiance.as_mut().filter(|_| radiance) {
-            let views = scene.lighting.as_ref().map_or(1, |l| l.views.len() as u32);
-            storage.set_accumulator_sets(kept_view_sums, views)?;
-        }
-        if let Some(dynamic) =
-            scene.dynamic.as_mut().filter(|d| radiance && d.radiance.as_ref().is_none_or(|r| r.faces != faces))
-        {
-            dynamic.radiance = None;
-            dynamic.radiance = Some(DenseRadiance::new(&self.gpu, &dynamic.voxels, faces)?);
-            scene.radiance_lights = None;
-        }
-        if radiance && scene.inject_stats.is_none() {
-            scene.inject_stats = Some(InjectPass::stats_buffer(&self.gpu)?);
+        if radiance {
+            self.prepare_radiance(scene, faces, packed, kept_view_sums)?;
         }
         frame.prepare(settings.width, settings.height, scene.emits(), needs)?;
         let constants = frame_constants(scene, camera, settings, &lights);
         frame.write_constants(&constants)?;
 
-        let frame = &*frame;
-        let scene = &mut *scene;
-        match scene.dynamic.as_mut() {
-            Some(dynamic) if dynamic.moved => {
-                dynamic.record_voxels(list)?;
-                dynamic.moved = false;
-            }
-            Some(_) => list.skip("dynamic: voxelize", "the dynamic objects did not move"),
-            None => {}
+        let light_view_areas =
+            scene.lighting.as_ref().filter(|l| light_maps && l.needs_render()).map(Lighting::areas_to_render);
+        let light_views = match &light_view_areas {
+            Some(areas) if areas.is_empty() => Step::Skip("no view sees where the dynamic objects were or are".into()),
+            Some(_) => Step::Record,
+            None if light_maps => Step::Skip("the lights did not change: their maps are reused".into()),
+            None if lights.is_empty() => Step::Skip("no lights".into()),
+            None => Step::Skip(format!("{output:?} needs neither shadows nor injected light")),
+        };
+        // New maps make what was injected from the old ones stale.
+        let up_to_date = scene.radiance_lights.as_deref() == Some(lights.as_slice()) && light_views != Step::Record;
+        let what = describe(settings);
+        Ok(FramePlan {
+            radiance_scale: constants.radiance_scale,
+            light_maps,
+            needs_radiance: radiance,
+            kept_view_sums,
+            gather: settings.gathers_indirect(),
+            voxel_view: voxel_view.then_some(scene.radiance.is_some() && radiance),
+            dynamic_voxels: scene
+                .dynamic
+                .as_ref()
+                .map(|dynamic| Step::unless(dynamic.moved, || "the dynamic objects did not move".into())),
+            gbuffer: match () {
+                _ if voxel_view => Step::Skip("the voxel view reads no surfaces".into()),
+                _ if frame.has_engine_gbuffer() => Step::Skip("the engine rendered it".into()),
+                _ => Step::Record,
+            },
+            light_views,
+            light_view_areas,
+            direct: match () {
+                _ if needs.direct => Step::Record,
+                _ if !settings.needs_direct() => Step::Skip(format!("{output:?} needs no direct light")),
+                _ => Step::Skip("no lights".into()),
+            },
+            radiance: match () {
+                _ if !radiance => Step::Skip(format!("{what} needs no radiance")),
+                _ if up_to_date => Step::Skip("the lights did not change: radiance is reused".into()),
+                _ => Step::Record,
+            },
+            diffuse: Step::unless(needs.diffuse, || format!("{what} needs neither AO nor indirect light")),
+            specular: match () {
+                _ if needs.specular => Step::Record,
+                _ if settings.needs_specular() => Step::Skip(format!(
+                    "every material is rough (roughness >= {SPECULAR_ROUGHNESS_CUTOFF}; the smoothest is {:.3})",
+                    scene.scene.min_roughness
+                )),
+                _ => Step::Skip(format!("{what} needs no specular light")),
+            },
+            lights,
+        })
+    }
+
+    /// Keeps the scene's light maps when they match the frame's lights and sizes, rewrites them
+    /// in place where they can be, and otherwise makes new ones.
+    fn prepare_light_maps(
+        &self,
+        scene: &mut VoxelScene,
+        settings: &RenderSettings,
+        lights: &[Light],
+        radiance: bool,
+    ) -> Result<()> {
+        let map_size = settings.shadow_map_size;
+        let injection = radiance.then(|| map_size / settings.injection_stride);
+        let kept = match scene.lighting.as_mut() {
+            Some(lighting) if lighting.matches(lights, map_size, injection) => true,
+            Some(lighting) => lighting.update(lights, &scene.bounds, map_size, injection)?,
+            None => false,
+        };
+        if !kept {
+            // Free the old maps before allocating their replacement.
+            scene.lighting = None;
+            scene.lighting = Some(Lighting::new(&self.gpu, lights, &scene.bounds, map_size, injection)?);
+        }
+        Ok(())
+    }
+
+    /// Allocates the radiance storage of the structure (and of the dynamic objects) for `faces`
+    /// directions where it has another layout, its accumulator sets, and the injection
+    /// statistics; radiance in new storage is stale.
+    fn prepare_radiance(&self, scene: &mut VoxelScene, faces: u32, packed: bool, kept_view_sums: bool) -> Result<()> {
+        if scene.radiance.as_ref().is_none_or(|r| r.faces() != faces || r.packed() != packed) {
+            // Free the old storage before allocating its replacement.
+            scene.radiance = None;
+            scene.radiance = Some(self.radiance_storage(scene, faces, packed)?);
+            scene.radiance_lights = None;
+        }
+        if let Some(storage) = scene.radiance.as_mut() {
+            let views = scene.lighting.as_ref().map_or(1, |l| l.views.len() as u32);
+            storage.set_accumulator_sets(kept_view_sums, views)?;
+        }
+        if let Some(dynamic) = scene.dynamic.as_mut().filter(|d| d.radiance.as_ref().is_none_or(|r| r.faces != faces)) {
+            dynamic.radiance = None;
+            dynamic.radiance = Some(DenseRadiance::new(&self.gpu, &dynamic.voxels, faces)?);
+            scene.radiance_lights = None;
+        }
+        if scene.inject_stats.is_none() {
+            scene.inject_stats = Some(InjectPass::stats_buffer(&self.gpu)?);
+        }
+        Ok(())
+    }
+
+    /// Renders the light views the lights' change needs, first taking the old part of each view
+    /// drawn again in part out of the static sums kept per view; returns those views with their
+    /// parts, whose new contributions the injection adds.
+    fn record_light_views(
+        &self,
+        list: &mut PassList<'_>,
+        scene: &mut VoxelScene,
+        plan: &FramePlan,
+    ) -> Result<Vec<(u32, [u32; 4])>> {
+        let (Some(lighting), Some(areas)) = (scene.lighting.as_ref(), plan.light_view_areas.as_ref()) else {
+            return Ok(Vec::new());
+        };
+        let mut redrawn_in_place = Vec::new();
+        if let (Some(storage), Some(stats), true) =
+            (&scene.radiance, &scene.inject_stats, plan.needs_radiance && plan.kept_view_sums)
+        {
+            let target = radiance_target_of(&scene.structure, storage);
+            let into = Injection { stats, grid: scene.grid, target, lighting };
+            redrawn_in_place = self.radiance.record_take_back(list, into, areas)?;
         }
         let scenes: Vec<&GpuScene> =
             std::iter::once(&scene.scene).chain(scene.dynamic.as_ref().map(|d| &d.scene)).collect();
-        let gbuffer = frame.gbuffer.as_ref().expect("prepared above");
-        if voxel_view {
-            list.skip("g-buffer", "the voxel view reads no surfaces");
-        } else if frame.has_engine_gbuffer() {
-            list.skip("g-buffer", "the engine rendered it");
-        } else {
-            self.gbuffer.record(list, &scenes, gbuffer, &frame.constants)?;
-        }
+        self.light_views.record(list, &scenes, &lighting.maps, &lighting.view_buffer, areas)?;
+        scene.radiance_lights = None;
+        Ok(redrawn_in_place)
+    }
 
-        // Views drawn again in part whose old part was taken out of the static sums (kept per
-        // view) before the drawing; its new part is added with the injection below.
-        let mut redrawn_in_place = Vec::new();
-        match (&mut scene.lighting, light_maps) {
-            (Some(lighting), true) if lighting.needs_render() => {
-                let areas = lighting.areas_to_render();
-                if areas.is_empty() {
-                    list.skip("light views", "no view sees where the dynamic objects were or are");
-                } else {
-                    if let (Some(storage), Some(stats)) = (&scene.radiance, &scene.inject_stats) {
-                        if radiance && kept_view_sums {
-                            let target = radiance_target_of(&scene.structure, storage);
-                            let into = Injection { stats, grid: scene.grid, target, lighting };
-                            redrawn_in_place = self.radiance.record_take_back(list, into, &areas)?;
-                        }
-                    }
-                    self.light_views.record(list, &scenes, &lighting.maps, &lighting.view_buffer, &areas)?;
-                    // New maps: what was injected from the old ones is stale.
-                    scene.radiance_lights = None;
-                }
-                lighting.mark_rendered(scene.dynamic.as_ref().map(|d| d.voxels.grid), &areas);
+    /// Injects the frame's lights into the structures' radiance and filters it, and notes which
+    /// lights (and, with sums kept per view, which views' maps) it holds.
+    fn record_radiance(
+        &self,
+        list: &mut PassList<'_>,
+        scene: &mut VoxelScene,
+        plan: &FramePlan,
+        redrawn_in_place: &[(u32, [u32; 4])],
+    ) -> Result<()> {
+        let lighting = scene.lighting.as_ref().filter(|_| plan.light_maps);
+        let kept = plan.kept_view_sums.then_some(redrawn_in_place);
+        self.radiance.record(list, scene, lighting, &plan.lights, plan.radiance_scale, kept)?;
+        scene.radiance_lights = Some(plan.lights.clone());
+        if let Some(storage) = scene.radiance.as_mut() {
+            let injected = &mut storage.accumulators_mut().injected;
+            match scene.lighting.as_ref().filter(|_| plan.kept_view_sums) {
+                // Every view whose maps changed was injected again above.
+                Some(lighting) => *injected = lighting.revisions().to_vec(),
+                // One set, taken by each light in turn: it holds no view's sums alone.
+                None => injected.fill(0),
             }
-            (_, true) => list.skip("light views", "the lights did not change: their maps are reused"),
-            (_, false) if lights.is_empty() => list.skip("light views", "no lights"),
-            (_, false) => list.skip("light views", format!("{output:?} needs neither shadows nor injected light")),
         }
-        let lighting = scene.lighting.as_ref().filter(|_| light_maps);
-
-        match (lighting, needs.direct) {
-            (Some(lighting), true) => self.direct.record(
-                list,
-                &frame.constants,
-                lighting.buffers(),
-                gbuffer,
-                frame.direct.as_ref().expect("prepared above"),
-            )?,
-            _ if !settings.needs_direct() => list.skip("direct light", format!("{output:?} needs no direct light")),
-            _ => list.skip("direct light", "no lights"),
-        }
-
-        if radiance {
-            // A change of the injection stride gave new maps above, which reset this.
-            let up_to_date = scene.radiance_lights.as_deref() == Some(lights.as_slice());
-            if up_to_date {
-                list.skip("light injection and radiance filter", "the lights did not change: radiance is reused");
-            } else {
-                let kept = kept_view_sums.then_some(redrawn_in_place.as_slice());
-                self.radiance.record(list, scene, lighting, &lights, constants.radiance_scale, kept)?;
-                scene.radiance_lights = Some(lights.clone());
-                if let Some(storage) = scene.radiance.as_mut() {
-                    let injected = &mut storage.accumulators_mut().injected;
-                    match scene.lighting.as_ref().filter(|_| kept_view_sums) {
-                        // Every view whose maps changed was injected again above.
-                        Some(lighting) => *injected = lighting.revisions().to_vec(),
-                        // One set, taken by each light in turn: it holds no view's sums alone.
-                        None => injected.fill(0),
-                    }
-                }
-            }
-        } else {
-            list.skip("light injection and radiance filter", format!("{} needs no radiance", describe(settings)));
-        }
-
-        let traced = |gather: bool| -> TracedStructure<'_> {
-            let octree = match &scene.structure {
-                VoxelStructure::Octree { octree, .. } => Some(octree),
-                VoxelStructure::Dense { .. } => None,
-            };
-            let dynamic = scene.dynamic.as_ref().map(|d| d.traced(gather));
-            match (&scene.radiance, gather) {
-                (Some(storage), true) => {
-                    let target = radiance_target(scene, storage);
-                    let (image, sampler) = target.sampled();
-                    let packed_opacity = match (&scene.structure, storage.packed()) {
-                        (VoxelStructure::Octree { bricks, .. }, true) => Some((&bricks.opacity, bricks.sampler())),
-                        _ => None,
-                    };
-                    let faces = target.faces();
-                    TracedStructure { image, sampler, faces, opacity_only: false, octree, dynamic, packed_opacity }
-                }
-                _ => TracedStructure { dynamic, ..scene.opacity() },
-            }
-        };
-        if needs.diffuse {
-            let gather = settings.gathers_indirect();
-            let diffuse = frame.diffuse.as_ref().expect("prepared above");
-            self.cones.record_diffuse(
-                list,
-                &frame.constants,
-                &frame.cones,
-                gbuffer,
-                traced(gather),
-                gather,
-                diffuse,
-            )?;
-        } else {
-            let what = describe(settings);
-            list.skip("cones: AO + indirect diffuse", format!("{what} needs neither AO nor indirect light"));
-        }
-        if needs.specular {
-            let target = frame.specular.as_ref().expect("prepared above");
-            self.cones.record_specular(list, &frame.constants, gbuffer, traced(true), target)?;
-        } else if settings.needs_specular() {
-            list.skip(
-                "cones: specular",
-                format!(
-                    "every material is rough (roughness >= {SPECULAR_ROUGHNESS_CUTOFF}; the smoothest is {:.3})",
-                    scene.scene.min_roughness
-                ),
-            );
-        } else {
-            list.skip("cones: specular", format!("{} needs no specular light", describe(settings)));
-        }
-
-        let targets = (frame.linear.as_ref().expect("prepared above"), frame.display.as_ref().expect("prepared above"));
-        if voxel_view {
-            list.skip("composite", "the voxel view writes the outputs");
-            let structure = traced(scene.radiance.is_some() && radiance);
-            return self.voxel_view.record(
-                list,
-                &frame.constants,
-                structure,
-                targets,
-                (settings.width, settings.height),
-            );
-        }
-        let inputs = CompositeInputs {
-            direct: frame.direct.as_ref().unwrap_or(&self.no_light),
-            diffuse: frame.diffuse.as_ref().unwrap_or(&self.no_light),
-            specular: frame.specular.as_ref().unwrap_or(&self.no_light),
-            emission: gbuffer.emission.as_ref().unwrap_or(&self.no_emission),
-        };
-        self.composite.record(list, &frame.constants, gbuffer, inputs, targets)
+        Ok(())
     }
 
     /// The lights the frame uses: the settings' or the scene's (or the default sun), without
@@ -416,6 +444,97 @@ impl GiRenderer {
                 RadianceStorage::Dense(DenseRadiance::new(&self.gpu, voxels, faces)?)
             }
         })
+    }
+}
+
+/// Whether a pass of the frame is recorded, and if not, why: the frame's skips as data.
+#[derive(Clone, Debug, PartialEq, Eq)]
+enum Step {
+    Record,
+    Skip(String),
+}
+
+impl Step {
+    /// Recorded where `record` holds, else skipped for `why`.
+    fn unless(record: bool, why: impl FnOnce() -> String) -> Self {
+        if record { Step::Record } else { Step::Skip(why()) }
+    }
+
+    /// Records the pass `name` by `record`, or notes it in the list as skipped (giving `T`'s
+    /// default).
+    fn run<T: Default>(
+        &self,
+        list: &mut PassList<'_>,
+        name: &str,
+        record: impl FnOnce(&mut PassList<'_>) -> Result<T>,
+    ) -> Result<T> {
+        match self {
+            Step::Record => record(list),
+            Step::Skip(why) => {
+                list.skip(name, why.clone());
+                Ok(T::default())
+            }
+        }
+    }
+}
+
+/// What one frame records, decided by [`GiRenderer::prepare`] before anything is.
+struct FramePlan {
+    /// The lights that are on.
+    lights: Vec<Light>,
+    /// See [`radiance_scale`].
+    radiance_scale: f32,
+    /// The frame reads shadow or light-view maps.
+    light_maps: bool,
+    /// The frame reads radiance (indirect or specular light, or the lit voxel view).
+    needs_radiance: bool,
+    /// The static structure's injection sums are kept per light view.
+    kept_view_sums: bool,
+    /// The diffuse cones gather radiance, not opacity alone.
+    gather: bool,
+    /// For the voxel view, whether it shows radiance; `None` for every other output.
+    voxel_view: Option<bool>,
+    /// The light views to draw (whole or in part) where the maps need it.
+    light_view_areas: Option<Vec<LayerArea>>,
+    /// `None` without dynamic objects.
+    dynamic_voxels: Option<Step>,
+    gbuffer: Step,
+    light_views: Step,
+    direct: Step,
+    radiance: Step,
+    diffuse: Step,
+    specular: Step,
+}
+
+/// Voxelizes the dynamic objects where they are now.
+fn record_dynamic_voxels(list: &mut PassList<'_>, scene: &mut VoxelScene) -> Result<()> {
+    if let Some(dynamic) = scene.dynamic.as_mut() {
+        dynamic.record_voxels(list)?;
+        dynamic.moved = false;
+    }
+    Ok(())
+}
+
+/// What the cones trace in `scene`: its radiance where `gather` and the frame keeps it, else
+/// its directional opacity; with the dynamic objects' voxels.
+fn traced(scene: &VoxelScene, gather: bool) -> TracedStructure<'_> {
+    let octree = match &scene.structure {
+        VoxelStructure::Octree { octree, .. } => Some(octree),
+        VoxelStructure::Dense { .. } => None,
+    };
+    let dynamic = scene.dynamic.as_ref().map(|d| d.traced(gather));
+    match (&scene.radiance, gather) {
+        (Some(storage), true) => {
+            let target = radiance_target(scene, storage);
+            let (image, sampler) = target.sampled();
+            let packed_opacity = match (&scene.structure, storage.packed()) {
+                (VoxelStructure::Octree { bricks, .. }, true) => Some((&bricks.opacity, bricks.sampler())),
+                _ => None,
+            };
+            let faces = target.faces();
+            TracedStructure { image, sampler, faces, opacity_only: false, octree, dynamic, packed_opacity }
+        }
+        _ => TracedStructure { dynamic, ..scene.opacity() },
     }
 }
 
