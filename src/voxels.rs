@@ -1,8 +1,43 @@
-//! A voxelization read back to the host: occupancy bits and averaged attributes.
+//! A voxelization's plain data: the coverage mode, the voxelizer's event counters, and a grid
+//! read back to the host (occupancy bits and averaged attributes).
 
 use crate::gpu_constants::{ATTRIBUTE_QUANTIZATION, OCCUPANCY_BITS_PER_WORD};
 use crate::grid::Grid;
-use crate::passes::voxelize::{VoxelMode, VoxelizeStats};
+
+/// Which voxels a triangle claims.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "tools", derive(clap::ValueEnum))]
+pub enum VoxelMode {
+    /// Every voxel whose closed cube the triangle touches: 26-separating, equal to the exact
+    /// triangle/box test.
+    #[default]
+    Conservative,
+    /// Voxels whose inscribed octahedron the triangle touches: 6-separating and thinner, about
+    /// one voxel per covered pixel of the dominant projection.
+    Thin,
+}
+
+/// Counters of rare events; twin of `VoxelizeStats` in voxelize_common.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct VoxelizeStats {
+    /// Degenerate or non-finite triangles dropped.
+    pub zero_area_triangles: u32,
+    /// Triangles rasterised by their bounding box because the enlarged edges met ill-conditioned.
+    pub enlargement_fallbacks: u32,
+    /// Pixel columns that spanned more than `MAX_COLUMN_VOXELS` voxels (truncated).
+    pub column_overflows: u32,
+    /// Contributions dropped after `MAX_CAS_ATTEMPTS` failed compare-and-swaps.
+    pub cas_exhausted: u32,
+    /// Contributions dropped because a count had reached its limit.
+    pub count_saturated: u32,
+    /// Fragments produced (written up to the list's capacity).
+    pub fragment_count: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad1: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad2: u32,
+}
 
 /// Host copy of a voxel grid. Voxel (x, y, z) of the sum images sits at x + n (y + n z).
 #[derive(Clone, Debug)]

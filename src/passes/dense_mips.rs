@@ -8,7 +8,7 @@ use ash::vk;
 
 use crate::error::{Error, Result, VkResultExt};
 use crate::gpu_constants::OPACITY_AXES;
-use crate::passes::radiance::RadiancePush;
+use crate::passes::radiance_push::RadiancePush;
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;

@@ -10,6 +10,7 @@ pub mod inject;
 pub mod light_view;
 pub mod octree;
 pub mod radiance;
+pub mod radiance_push;
 pub mod raycast;
 pub mod sampling;
 pub mod triangle_split;

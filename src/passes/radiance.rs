@@ -1,8 +1,35 @@
-//! Radiance storage and its filter (glsl/radiance_*.comp): per-voxel accumulators that light
-//! injection fills, each leaf's resolved radiance (plus its emission), filtered up the levels
-//! premultiplied by opacity like the albedo, and for the octree a brick pool of radiance with
-//! the albedo bricks' layout. Lookups through the one sampling interface then return filtered
-//! radiance and opacity at any level.
+//! Radiance storage and its filter (`glsl/radiance_*.comp`): per-voxel accumulators that light
+//! injection fills ([`crate::passes::inject`]), each leaf's resolved radiance plus its
+//! emission, filtered up the levels premultiplied by opacity like the albedo. Lookups through
+//! the one sampling interface then return filtered radiance and opacity at any level.
+//!
+//! **Anisotropic** by default: every value is kept for the six axis directions, a parent
+//! compositing its two children along each direction front to back and averaging the four pairs
+//! (`glsl/opacity.glsl`), so a one-voxel wall stays opaque along its normal at every level where
+//! an 8-child mean fades it to ½, ¼, … The isotropic filter (one plain mean) is an option.
+//!
+//! Filtered values live where the sampling interface reads them: the octree's radiance bricks
+//! (RGBA16F, the six faces side by side, the layout of [`crate::passes::bricks`]) or, for the
+//! dense grid, a **lattice atlas**, every level's corner lattice in one 3D image, so both are one
+//! hardware trilinear fetch per face. The brick fill finds a node's 4³ surrounding cells as the
+//! geometry brick fill does and reads the child words, leaf and interior radiance through storage
+//! texel buffers. Each face is a dispatch of a pipeline specialized for it (`BRICK_FACES`,
+//! `BRICK_FACE`, `BRICK_FROM_LEAVES`; the mips `MIP_FACES`, `MIP_FROM_LEAVES`; the dense lattice
+//! `LATTICE_FROM_LEAVES`), so its loops unroll with constant indices and the block stays in
+//! registers, which llvmpipe does not do for arrays indexed at run time.
+//!
+//! **Packed radiance** ([`crate::gi::RenderSettings::packed_radiance`]; octree, anisotropic):
+//! the bricks hold the premultiplied colour alone in R11G11B10F (`PACKED_RADIANCE_FORMAT`, 4
+//! bytes a texel instead of 8), since a face's opacity is the same along +a and −a and the
+//! directional opacity bricks already hold it per axis. The packed fill premultiplies each
+//! sample's colour by the opacity brick's 8-bit value, not its own float opacity, so a colour
+//! vanishes wherever its opacity is 0, and a face whose filtered opacity is 0 adds no colour
+//! (`glsl/cone_octree.glsl`): without that guard a colour was divided by another face's small
+//! opacity.
+//!
+//! After a dynamic object moved, with sums kept per view, a pass per level lists the nodes whose
+//! cell (widened by one cell of its level) meets the box of the leaves the update reached, and
+//! the resolve, emission, mip and brick passes dispatch indirectly over those lists alone.
 
 use std::ops::Range;
 use std::sync::Arc;
@@ -18,6 +45,7 @@ use crate::gpu_constants::{OCTREE_MAX_LEVELS, OPACITY_FACES};
 use crate::passes::bricks::BrickPool;
 use crate::passes::dense_mips::{DenseLattice, FacePyramids, LatticeFill, LatticeSource};
 use crate::passes::octree::{DispatchArgs, Octree, OctreeState};
+pub use crate::passes::radiance_push::RadiancePush;
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
 use crate::vk::pipeline::{
@@ -34,65 +62,8 @@ pub const RADIANCE_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 /// Packed radiance bricks (`RenderSettings::packed_radiance`): premultiplied colour alone in 32
 /// bits (6-bit mantissas for red and green, 5 for blue), half the bricks' memory. A face's
 /// opacity is the same seen along +a and -a, so the cones read it from the octree's opacity
-/// bricks, which have the layout of one face (README, "How the GI frame works", step 5).
+/// bricks, which have the layout of one face (see the module docs).
 pub const PACKED_RADIANCE_FORMAT: vk::Format = vk::Format::B10G11R11_UFLOAT_PACK32;
-
-/// Push constants of the injection and radiance passes; twin of `RadiancePush` in
-/// glsl/radiance_types.glsl.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct RadiancePush {
-    /// World position of the grid's minimum corner; w: voxel size.
-    pub grid_origin: [f32; 4],
-    /// The light view injected.
-    pub view: u32,
-    /// Its light.
-    pub light: u32,
-    /// Texels along each side of the light-view injection maps.
-    pub map_size: u32,
-    /// log2 of the grid resolution.
-    pub leaf_level: u32,
-    /// The level a filter pass works on.
-    pub level: u32,
-    /// Stored emission is relative to this.
-    pub emission_scale: f32,
-    /// Directions per filtered value: 6 (anisotropic) or 1 (isotropic).
-    pub faces: u32,
-    /// The direction a dense filter pass works on.
-    pub face: u32,
-    /// 1 when the dense grid's emission is a packed running mean (`VoxelOutput::DenseRunningMean`).
-    pub running_mean: u32,
-    /// Radiance is stored multiplied by this (see [`crate::gi::radiance_scale`]), so that the
-    /// brightest light lands near 1 in the half-float storage whatever its units.
-    pub radiance_scale: f32,
-    /// Device address of the octree's leaf emission (0 for the dense grid; a placeholder
-    /// word for scenes without emitters, whose emission pass is not recorded).
-    pub leaf_emitted: u64,
-    /// Device address of the octree's tile cells (0 for the dense grid; see `node_cell` in octree_nodes.glsl).
-    pub node_cells: u64,
-    /// Device address of the octree's leaf radiance (0 for the dense grid).
-    pub leaf_radiance: u64,
-    /// Device address of the octree's interior radiance (0 for the dense grid).
-    pub interior_radiance: u64,
-    /// The first texel an injection pass covers (the corner of the rectangle the grid's volume
-    /// projects to in its light view).
-    pub first_texel: [u32; 2],
-    /// The accumulator set an injection pass adds to, and the first one a resolve reads.
-    pub sum_set: u32,
-    /// Accumulator sets a resolve adds up: one, or one per view of its light where the sums
-    /// are kept per view (see [`Accumulators`]).
-    pub sum_sets: u32,
-    /// Slots per accumulator set.
-    pub sum_stride: u32,
-    /// [`INJECT_TAKE_BACK`], [`INJECT_MARK_CHANGED`] (injection into fixed-point sums) and
-    /// [`RADIANCE_CHANGED_ONLY`] (the octree's radiance passes).
-    pub flags: u32,
-    /// Fixed-point sums (kept per view): units per radiance × weight, and per weight.
-    pub sum_scale: [f32; 2],
-    /// Device address of the box of leaves changed since the last update ([`Accumulators::changed`];
-    /// 0 without one).
-    pub changed_box: u64,
-}
 
 /// Directions of anisotropic radiance (see [`OPACITY_FACES`]).
 pub const ANISOTROPIC_FACES: u32 = OPACITY_FACES;

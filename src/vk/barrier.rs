@@ -1,8 +1,18 @@
-//! Synchronization2 barriers, spelled out at each pass boundary instead of a render graph.
+//! Synchronization2 barrier helpers: the pass list ([`super::PassList`]) derives each barrier
+//! from the passes' declared uses and records it with these; image uploads and one-shot copies
+//! use them directly.
 
 use ash::vk;
 
-use super::memory::color_range;
+/// All mip levels of a single-layer colour image.
+pub(crate) fn color_range(mip_levels: u32) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange::default()
+        .aspect_mask(vk::ImageAspectFlags::COLOR)
+        .base_mip_level(0)
+        .level_count(mip_levels)
+        .base_array_layer(0)
+        .layer_count(1)
+}
 
 /// A global memory dependency: writes in `src` become visible to accesses in `dst`.
 pub fn memory(

@@ -1,3 +1,9 @@
+//! Buffers, images and texel views on the `gpu-allocator` heap. Arrays that grow with a scene
+//! are one buffer each, reached by buffer device address ([`Buffer::device_array`]), so they are
+//! bounded by [`super::Gpu::max_buffer_bytes`] rather than by `maxStorageBufferRange`; what a pass
+//! only reads it may load through a [`TexelView`], bounded by `maxTexelBufferElements`. Both
+//! limits are checked when an array is made, and a request beyond them is refused by name.
+
 use std::sync::{Arc, Mutex};
 
 use ash::vk;
@@ -162,8 +168,7 @@ impl Buffer {
 
 /// A storage texel buffer view of a whole [`Buffer`]: read-only passes load an array through
 /// it with `imageLoad`, which llvmpipe does without the loop over the lanes that a storage or
-/// addressed load costs it (see glsl/device_arrays.glsl; measured in the README's "Texel-buffer
-/// reads").
+/// addressed load costs it (see glsl/device_arrays.glsl and [`crate::passes::octree`]).
 pub struct TexelView {
     gpu: Arc<Gpu>,
     /// The Vulkan handle.
@@ -633,16 +638,6 @@ pub(crate) fn color_layers(mip: u32) -> vk::ImageSubresourceLayers {
     vk::ImageSubresourceLayers::default()
         .aspect_mask(vk::ImageAspectFlags::COLOR)
         .mip_level(mip)
-        .base_array_layer(0)
-        .layer_count(1)
-}
-
-/// All mip levels of a single-layer colour image.
-pub(crate) fn color_range(mip_levels: u32) -> vk::ImageSubresourceRange {
-    vk::ImageSubresourceRange::default()
-        .aspect_mask(vk::ImageAspectFlags::COLOR)
-        .base_mip_level(0)
-        .level_count(mip_levels)
         .base_array_layer(0)
         .layer_count(1)
 }

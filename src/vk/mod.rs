@@ -11,13 +11,14 @@ pub mod pass_list;
 pub mod pipeline;
 mod profiler;
 
+pub(crate) use barrier::color_range;
 pub use context::{Context, ContextOptions, ValidationCounts};
 pub use gpu::{
     Gpu, GpuDesc, MemoryInUse, REQUIRED_DEVICE_EXTENSIONS, missing_requirements, required_atomic_float_features,
     required_device_features, required_vulkan12_features,
 };
+pub(crate) use memory::color_layers;
 pub use memory::{Buffer, Image, ImageDesc, TexelView};
-pub(crate) use memory::{color_layers, color_range};
 pub use pass_list::{
     Access, PassList, PassRecord, Use, host_timings, record_and_time, record_and_wait, record_host_timed,
 };
