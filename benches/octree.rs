@@ -23,7 +23,7 @@ mod common;
 use common::{argument, flag, load_scene, prepare_environment, voxel_paths, write_report};
 use voxgi::grid::Grid;
 use voxgi::passes::voxelize::{Attributes, VoxelMode, grid_bytes};
-use voxgi::runner::{OctreeCapacities, run_octree_on};
+use voxgi::runner::{OctreeCapacities, OctreeRun, run_octree};
 use voxgi::vk::{Context, ContextOptions};
 
 fn main() -> anyhow::Result<()> {
@@ -62,7 +62,8 @@ fn main() -> anyhow::Result<()> {
         for &resolution in &resolutions {
             let grid = Grid::fit(&scene.bounds(), resolution)?;
             let capacities = OctreeCapacities::default();
-            let report = match run_octree_on(gpu, &scene, grid, VoxelMode::Conservative, runs, capacities, path) {
+            let run = OctreeRun { capacities, path, runs, ..OctreeRun::new(grid) };
+            let report = match run_octree(gpu, &scene, &run) {
                 Ok(report) => report,
                 Err(e) => {
                     println!("{name} {resolution}: {e}");

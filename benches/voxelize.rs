@@ -65,7 +65,14 @@ fn main() -> anyhow::Result<()> {
                 let path = *path;
                 let mode = if mode_name == "thin" { VoxelMode::Thin } else { VoxelMode::Conservative };
                 let grid = Grid::fit(&scene.bounds(), resolution)?;
-                let report = match voxgi::runner::run_voxelization_on(gpu, &scene, grid, mode, attributes, runs, path) {
+                let run = voxgi::runner::VoxelizationRun {
+                    mode,
+                    attributes,
+                    path,
+                    runs,
+                    ..voxgi::runner::VoxelizationRun::new(grid)
+                };
+                let report = match voxgi::runner::run_voxelization(gpu, &scene, &run) {
                     Ok(report) => report,
                     Err(e) => {
                         println!("{name} {resolution}: {e}");

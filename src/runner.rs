@@ -45,29 +45,39 @@ pub struct VoxelizeReport {
     pub voxels: VoxelData,
 }
 
-/// Uploads `scene`, voxelizes it into `grid` once untimed and `runs` times timed on the
-/// geometry-shader path (the reference), and reads the result back.
-pub fn run_voxelization(
-    gpu: &Arc<Gpu>,
-    scene: &Scene,
-    grid: Grid,
-    mode: VoxelMode,
-    attributes: Attributes,
-    runs: u32,
-) -> Result<VoxelizeReport> {
-    run_voxelization_on(gpu, scene, grid, mode, attributes, runs, VoxelPath::GeometryShader)
+/// What [`run_voxelization`] runs.
+#[derive(Clone, Copy, Debug)]
+pub struct VoxelizationRun {
+    /// The grid voxelized into.
+    pub grid: Grid,
+    /// Conservative or thin coverage.
+    pub mode: VoxelMode,
+    /// The attributes averaged besides occupancy.
+    pub attributes: Attributes,
+    /// How triangles reach the voxels.
+    pub path: VoxelPath,
+    /// Timed runs after the untimed one.
+    pub runs: u32,
 }
 
-/// Like [`run_voxelization`], through `path`.
-pub fn run_voxelization_on(
-    gpu: &Arc<Gpu>,
-    scene: &Scene,
-    grid: Grid,
-    mode: VoxelMode,
-    attributes: Attributes,
-    runs: u32,
-    path: VoxelPath,
-) -> Result<VoxelizeReport> {
+impl VoxelizationRun {
+    /// One timed conservative voxelization of every attribute into `grid` on the
+    /// geometry-shader path (the reference).
+    pub fn new(grid: Grid) -> Self {
+        Self {
+            grid,
+            mode: VoxelMode::Conservative,
+            attributes: Attributes::ALL,
+            path: VoxelPath::GeometryShader,
+            runs: 1,
+        }
+    }
+}
+
+/// Uploads `scene`, voxelizes it as `run` says once untimed and `run.runs` times timed, and reads
+/// the result back.
+pub fn run_voxelization(gpu: &Arc<Gpu>, scene: &Scene, run: &VoxelizationRun) -> Result<VoxelizeReport> {
+    let VoxelizationRun { grid, mode, attributes, path, runs } = *run;
     let started = Instant::now();
     let gpu_scene = GpuScene::upload(gpu, scene)?;
     let upload_seconds = started.elapsed().as_secs_f64();
@@ -166,30 +176,40 @@ impl OctreeReport {
     }
 }
 
-/// Voxelizes `scene` into a fragment list on the geometry-shader path (the reference) and builds
-/// its octree with every brick image (see [`VoxelScene::build`] for the capacity policy), then
-/// times `runs` complete rebuilds.
-pub fn run_octree(
-    gpu: &Arc<Gpu>,
-    scene: &Scene,
-    grid: Grid,
-    mode: VoxelMode,
-    runs: u32,
-    capacities: OctreeCapacities,
-) -> Result<OctreeReport> {
-    run_octree_on(gpu, scene, grid, mode, runs, capacities, VoxelPath::GeometryShader)
+/// What [`run_octree`] runs.
+#[derive(Clone, Copy, Debug)]
+pub struct OctreeRun {
+    /// The grid voxelized into (a power-of-two resolution).
+    pub grid: Grid,
+    /// Conservative or thin coverage.
+    pub mode: VoxelMode,
+    /// Starting capacities of the build (grown on the GPU's count when too small).
+    pub capacities: OctreeCapacities,
+    /// How triangles reach the voxels.
+    pub path: VoxelPath,
+    /// Complete rebuilds timed after the first build.
+    pub runs: u32,
 }
 
-/// Like [`run_octree`], voxelizing through `path`.
-pub fn run_octree_on(
-    gpu: &Arc<Gpu>,
-    scene: &Scene,
-    grid: Grid,
-    mode: VoxelMode,
-    runs: u32,
-    capacities: OctreeCapacities,
-    path: VoxelPath,
-) -> Result<OctreeReport> {
+impl OctreeRun {
+    /// One timed conservative build into `grid` from the estimated capacities, voxelized on the
+    /// geometry-shader path (the reference).
+    pub fn new(grid: Grid) -> Self {
+        Self {
+            grid,
+            mode: VoxelMode::Conservative,
+            capacities: OctreeCapacities::default(),
+            path: VoxelPath::GeometryShader,
+            runs: 1,
+        }
+    }
+}
+
+/// Voxelizes `scene` into a fragment list and builds its octree with every brick image (see
+/// [`VoxelScene::build`] for the capacity policy) as `run` says, then times `run.runs` complete
+/// rebuilds.
+pub fn run_octree(gpu: &Arc<Gpu>, scene: &Scene, run: &OctreeRun) -> Result<OctreeReport> {
+    let OctreeRun { grid, mode, capacities, path, runs } = *run;
     let builders = VoxelBuilders::new(gpu)?;
     let settings = VoxelSettings {
         resolution: grid.resolution,

@@ -11,8 +11,7 @@ use glam::Vec3;
 use voxgi::passes::bricks::BrickAttribute;
 use voxgi::passes::octree::OctreeData;
 use voxgi::passes::sampling::VoxelSampler;
-use voxgi::passes::voxelize::VoxelMode;
-use voxgi::runner::{OctreeCapacities, OctreeReport, run_octree};
+use voxgi::runner::{OctreeReport, OctreeRun, run_octree};
 use voxgi::scene::{Material, Primitive, Scene, Vertex};
 
 /// Sample tolerance: one 8-bit rounding of the stored sample.
@@ -87,8 +86,7 @@ fn corner_value(values: &[HashMap<[u32; 3], [f32; 4]>], level: usize, q: [i64; 3
 }
 
 fn build(ctx: &voxgi::vk::Context) -> OctreeReport {
-    run_octree(ctx.gpu(), &scene(), unit_grid(32), VoxelMode::Conservative, 1, OctreeCapacities::default())
-        .expect("octree")
+    run_octree(ctx.gpu(), &scene(), &OctreeRun::new(unit_grid(32))).expect("octree")
 }
 
 #[test]

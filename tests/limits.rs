@@ -10,11 +10,11 @@ use std::collections::HashSet;
 use common::*;
 use glam::Vec3;
 use voxgi::Error;
-use voxgi::gi::{OctreeCapacities, VoxelBuilders};
+use voxgi::gi::VoxelBuilders;
 use voxgi::passes::octree::Octree;
 use voxgi::passes::voxelize::{Attributes, VoxelFragment, VoxelGrid, VoxelMode, VoxelOutput};
 use voxgi::reference;
-use voxgi::runner::run_octree;
+use voxgi::runner::{OctreeRun, run_octree};
 use voxgi::scene::{GpuScene, Material, Primitive, Scene, Vertex};
 use voxgi::vk::{Profiler, record_and_wait};
 
@@ -78,8 +78,7 @@ fn a_fragment_list_beyond_the_storage_range_builds_the_exact_octree() {
     let half = || square.iter().copied().cycle().take(copies).collect::<Vec<_>>();
     let scene = scene_of("stacked squares", &[(RED, half()), (BLUE, half())]);
 
-    let report = run_octree(ctx.gpu(), &scene, grid, VoxelMode::Conservative, 1, OctreeCapacities::default())
-        .expect("octree over a large fragment list");
+    let report = run_octree(ctx.gpu(), &scene, &OctreeRun::new(grid)).expect("octree over a large fragment list");
     assert_no_validation_errors(&ctx);
     let expected_fragments = copies as u64 * per_square;
     assert_eq!(u64::from(report.fragment_count), expected_fragments, "every fragment written once");

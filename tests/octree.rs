@@ -15,7 +15,7 @@ use voxgi::passes::octree::OctreeData;
 use voxgi::passes::voxelize::VoxelMode;
 use voxgi::passes::voxelize::VoxelPath;
 use voxgi::reference;
-use voxgi::runner::{OctreeCapacities, OctreeReport, run_octree, run_octree_on};
+use voxgi::runner::{OctreeCapacities, OctreeReport, OctreeRun, run_octree};
 use voxgi::scene::{Material, Primitive, Scene, Vertex};
 
 const COLOURS: [[f32; 3]; 3] = [[0.9, 0.2, 0.1], [0.1, 0.8, 0.3], [0.2, 0.3, 1.0]];
@@ -50,7 +50,7 @@ fn coloured_triangles(scene: &Scene, grid: &Grid) -> Vec<([DVec3; 3], [f32; 3])>
 }
 
 fn build(ctx: &voxgi::vk::Context, scene: &Scene, grid: Grid, capacities: OctreeCapacities) -> OctreeReport {
-    let report = run_octree(ctx.gpu(), scene, grid, VoxelMode::Conservative, 1, capacities).expect("octree build");
+    let report = run_octree(ctx.gpu(), scene, &OctreeRun { capacities, ..OctreeRun::new(grid) }).expect("octree build");
     assert_no_validation_errors(ctx);
     report
 }
@@ -166,9 +166,7 @@ fn all_voxelizer_paths_build_the_same_octree() {
     let scene = coloured_scene(&triangles);
     let grid = unit_grid(n);
     let build_on = |path| {
-        let report =
-            run_octree_on(ctx.gpu(), &scene, grid, VoxelMode::Conservative, 1, OctreeCapacities::default(), path)
-                .expect("octree build");
+        let report = run_octree(ctx.gpu(), &scene, &OctreeRun { path, ..OctreeRun::new(grid) }).expect("octree build");
         assert_no_validation_errors(&ctx);
         report
     };
@@ -355,8 +353,7 @@ fn deepest_level_the_fragment_positions_allow() {
         let parents: BTreeSet<[u32; 3]> = levels[10].iter().map(|v| v.map(|c| c >> (10 - level))).collect();
         assert_eq!(levels[level], parents, "level {level}");
     }
-    let too_deep =
-        run_octree(ctx.gpu(), &scene, unit_grid(2048), VoxelMode::Conservative, 1, OctreeCapacities::default());
+    let too_deep = run_octree(ctx.gpu(), &scene, &OctreeRun::new(unit_grid(2048)));
     let message = too_deep.err().expect("2048 needs 11-bit positions").to_string();
     assert!(message.contains("2048") && message.contains("limit"), "{message}");
 }

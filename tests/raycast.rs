@@ -10,7 +10,7 @@ use glam::{DVec3, Vec3};
 use voxgi::passes::raycast::{OctreeRaycaster, RaycastRay};
 use voxgi::passes::voxelize::VoxelMode;
 use voxgi::reference;
-use voxgi::runner::{OctreeCapacities, run_octree};
+use voxgi::runner::{OctreeRun, run_octree};
 use voxgi::scene::{Material, Scene};
 
 /// Distances agree within this, in voxels (f32 on the GPU against f64).
@@ -79,8 +79,7 @@ fn octree_raycast_matches_the_reference_dda() {
         .collect();
     let scene = Scene::from_triangles("raycast", &triangles, Material::default());
     let grid = unit_grid(n);
-    let report =
-        run_octree(ctx.gpu(), &scene, grid, VoxelMode::Conservative, 1, OctreeCapacities::default()).expect("octree");
+    let report = run_octree(ctx.gpu(), &scene, &OctreeRun::new(grid)).expect("octree");
     let reference = reference::voxelize(&grid.grid_triangles(&scene), n, VoxelMode::Conservative);
     let raycaster = OctreeRaycaster::new(ctx.gpu()).expect("raycaster");
     let mut ray_list = rays(n as f32, &mut rng);
@@ -139,8 +138,7 @@ fn empty_octree_returns_misses_for_every_ray() {
     let ctx = context();
     let a = Vec3::splat(3.0);
     let scene = Scene::from_triangles("empty", &[[a, a, a]], Material::default());
-    let report = run_octree(ctx.gpu(), &scene, unit_grid(16), VoxelMode::Conservative, 1, OctreeCapacities::default())
-        .expect("octree");
+    let report = run_octree(ctx.gpu(), &scene, &OctreeRun::new(unit_grid(16))).expect("octree");
     let raycaster = OctreeRaycaster::new(ctx.gpu()).expect("raycaster");
     let mut rng = Rng::new(8);
     let batch: Vec<RaycastRay> = rays(16.0, &mut rng)
@@ -188,8 +186,7 @@ fn rays_through_lattice_corners_hit_cells_they_touch() {
         .collect();
     let scene = Scene::from_triangles("corners", &triangles, Material::default());
     let grid = unit_grid(n);
-    let report =
-        run_octree(ctx.gpu(), &scene, grid, VoxelMode::Conservative, 1, OctreeCapacities::default()).expect("octree");
+    let report = run_octree(ctx.gpu(), &scene, &OctreeRun::new(grid)).expect("octree");
     let reference = reference::voxelize(&grid.grid_triangles(&scene), n, VoxelMode::Conservative);
     let (_, cells) = reference::downsample(&reference, report.octree.leaf_level);
     let raycaster = OctreeRaycaster::new(ctx.gpu()).expect("raycaster");

@@ -8,7 +8,7 @@ use glam::Vec3;
 use voxgi::passes::dense_mips::{DenseMipBuilder, DenseMips};
 use voxgi::passes::sampling::VoxelSampler;
 use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};
-use voxgi::runner::{OctreeCapacities, run_octree};
+use voxgi::runner::{OctreeRun, run_octree};
 use voxgi::scene::{GpuScene, Material, Primitive, Scene, Vertex};
 use voxgi::vk::{Profiler, record_and_wait};
 
@@ -42,8 +42,7 @@ fn dense_and_octree_answer_the_same_lookups() {
     let gpu = ctx.gpu();
     let scene = scene();
     let grid = unit_grid(32);
-    let octree =
-        run_octree(gpu, &scene, grid, VoxelMode::Conservative, 1, OctreeCapacities::default()).expect("octree");
+    let octree = run_octree(gpu, &scene, &OctreeRun::new(grid)).expect("octree");
 
     let gpu_scene = GpuScene::upload(gpu, &scene).expect("upload");
     let voxelizer = Voxelizer::new(gpu).expect("voxelizer");

@@ -14,7 +14,7 @@ use serde_json::{Value, json};
 use crate::error::{Error, Result};
 use crate::grid::Grid;
 use crate::passes::voxelize::{Attributes, VoxelMode, VoxelPath};
-use crate::runner::run_voxelization_on;
+use crate::runner::{VoxelizationRun, run_voxelization};
 use crate::scene::{AlphaMode, Scene};
 use crate::vk::Gpu;
 
@@ -168,7 +168,10 @@ pub fn compare_with_peers(
     let mut scene = scene.clone();
     scene.materials.iter_mut().for_each(|m| m.alpha_mode = AlphaMode::Opaque);
     let grid = Grid::fit(&scene.bounds(), resolution)?;
-    let voxelize = |path| run_voxelization_on(gpu, &scene, grid, VoxelMode::Conservative, Attributes::NONE, runs, path);
+    let voxelize = |path| {
+        let run = VoxelizationRun { attributes: Attributes::NONE, path, runs, ..VoxelizationRun::new(grid) };
+        run_voxelization(gpu, &scene, &run)
+    };
     let rasterised = voxelize(VoxelPath::GeometryShader)?;
     let report = voxelize(VoxelPath::default())?;
     let gpu_ms: f64 = report.timings.iter().map(|t| t.milliseconds).sum();

@@ -27,6 +27,7 @@ pub const MAX_INJECTION_STRIDE: u32 = 8;
 
 /// What the frame writes (its linear values and its display image).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "tools", derive(clap::ValueEnum))]
 pub enum Output {
     /// direct + AO x indirect + specular + emission, tone-mapped.
     #[default]
@@ -46,8 +47,8 @@ pub enum Output {
     Normal,
     /// Distance from the camera, world units.
     Depth,
-    /// The traced structure itself at [`RenderSettings::voxel_level`]: each pixel shows the
-    /// first opaque cell along its ray, with the radiance the cones would gather from it (its
+    /// The traced structure itself at `RenderSettings::voxel_level` (`--voxel-level`): each
+    /// pixel shows the first opaque cell along its ray, with the radiance the cones would gather from it (its
     /// opacity when the frame has no light to inject).
     Voxels,
 }
@@ -152,7 +153,7 @@ pub struct RenderSettings {
     /// than the shadow maps (1: the same render serves both). Above 1 the shadow maps are
     /// rendered depth only and the injection maps apart: injection and those maps cost about
     /// 1 / stride² as much, the shadows keep their resolution, and each voxel's radiance is a
-    /// mean over fewer points of its surface (README, "How the GI frame works"). 1 to
+    /// mean over fewer points of its surface ([`crate::passes::light_view`]). 1 to
     /// [`MAX_INJECTION_STRIDE`], dividing `shadow_map_size`.
     pub injection_stride: u32,
     /// Filter radiance anisotropically (six directions per value, composited front to back
@@ -161,8 +162,8 @@ pub struct RenderSettings {
     /// Keep the octree's radiance bricks packed: premultiplied colour alone in 32 bits
     /// (R11G11B10F) instead of colour and opacity in 64 (RGBA16F), the opacity read from the
     /// directional opacity bricks in one more fetch per sample; the bricks take half the memory.
-    /// Needs `anisotropic` and the octree (the dense lattice stays RGBA16F). README, "How the
-    /// GI frame works".
+    /// Needs `anisotropic` and the octree (the dense lattice stays RGBA16F); see
+    /// [`crate::passes::radiance`].
     pub packed_radiance: bool,
     /// For a scene with dynamic objects and an octree: keep the static structure's injection
     /// sums per light view, in 64-bit fixed point (32 bytes per occupied leaf and view rather

@@ -20,10 +20,12 @@ use crate::vk::{Buffer, Gpu, PassList, PassTiming, Profiler, record_and_wait};
 
 /// Which voxel structure the frame traces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "tools", derive(clap::ValueEnum))]
 pub enum StructureKind {
     /// Images over the whole grid and their mip pyramid.
     Dense,
-    /// The sparse voxel octree with its brick pool.
+    /// The sparse voxel octree with its brick pool, built on the GPU from a voxel-fragment list
+    /// (power-of-two resolutions).
     #[default]
     Octree,
 }

@@ -1,12 +1,31 @@
 //! The CPU reference renderer: AO, direct diffuse light with hard shadows and one bounce of
 //! indirect diffuse light, by rays against the scene's triangles, for the same camera and
-//! conventions as the GPU frame (README, "How the GI frame works"). It shares nothing with the GPU
-//! code but the scene loader.
+//! conventions as the GPU frame ([`crate::gi`]). It shares nothing with the GPU code but the
+//! scene loader. The world triangles go into a compressed wide BVH (`obvhs`), rows render in
+//! parallel (`rayon`), and every pixel's result depends only on the seed and the pixel, so a
+//! render is deterministic whatever the thread count.
 //!
-//! Hemisphere integrals are estimated with cosine-weighted directions from Roberts' R2
-//! low-discrepancy sequence under a random per-pixel rotation (Cranley–Patterson), so the
-//! estimate is unbiased, deterministic for a seed, and two seeds give independent estimates from
-//! which the noise is measured.
+//! - **Primary rays** through each pixel's centre; a pixel whose ray hits nothing is NaN, as in
+//!   the GPU's linear output. Surfaces are two-sided (the interpolated normal is turned to the
+//!   ray's side); alpha-masked texels are holes for every ray. Textures are sampled bilinearly at
+//!   full resolution (the G-buffer uses mip maps, so on minified textures the albedos differ
+//!   slightly).
+//! - **AO**: N cosine-distributed directions; AO is the fraction that hits nothing within r (the
+//!   cosine-weighted estimator of (1/π)∫V_r(n·ω)dω).
+//! - **Direct**: ρ/π · Σ E over the lights, each tested by one shadow ray (hard shadows; the GPU
+//!   filters its shadow maps 2×2).
+//! - **Indirect**: N cosine directions; each hit contributes its emission plus its own shadowed
+//!   direct diffuse radiance ρ_q/π · E(q), and the pixel's value is ρ_p times their mean. Nothing
+//!   comes from directions that escape (no sky), and there is no second bounce, as on the GPU.
+//! - **Sampling**: Roberts' R2 low-discrepancy sequence under a per-pixel random rotation
+//!   (Cranley–Patterson, from SplitMix64 of the seed and the pixel), mapped to the disk by Shirley
+//!   and Chiu's concentric map and lifted to the hemisphere (Malley). Randomised, it is unbiased;
+//!   two seeds give independent estimates, the reference is their mean, and the mean's per-value
+//!   error has standard deviation |a − b| / 2.
+//! - Secondary rays start `RAY_OFFSET_FRACTION` = 1e-5 of the scene's diagonal off the surface
+//!   along its geometric normal.
+//!
+//! The reference itself is checked against closed forms in `tests/reference_renderer.rs`.
 
 use std::f32::consts::PI;
 
@@ -18,7 +37,7 @@ use super::ray_scene::{RayScene, Surface};
 use crate::scene::{Camera, Light, LightKind};
 
 /// What the reference renders; each matches the GPU output of the same name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum ReferenceOutput {
     /// (1/π) ∫ V_r(p, ω)(n·ω) dω, 1 = open.
     Ao,

@@ -11,6 +11,7 @@ mod voxelize;
 use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand, ValueEnum};
+use voxgi::gi::StructureKind;
 use voxgi::passes::voxelize::VoxelMode;
 use voxgi::scene::{Scene, cornell, load_gltf};
 
@@ -36,23 +37,6 @@ enum Command {
     /// Per-pass timings, error against frame time over a sweep of settings (with its Pareto
     /// front), and build-cost scaling, as tables, JSON, CSV and plots.
     Bench(bench::BenchArgs),
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Mode {
-    /// Every voxel the triangle touches (26-separating).
-    Conservative,
-    /// A thinner, 6-separating surface.
-    Thin,
-}
-
-impl Mode {
-    fn voxel_mode(self) -> VoxelMode {
-        match self {
-            Mode::Conservative => VoxelMode::Conservative,
-            Mode::Thin => VoxelMode::Thin,
-        }
-    }
 }
 
 /// How triangles reach the voxels (`--voxelizer`).
@@ -91,14 +75,6 @@ struct SplitArgs {
     shared_side: u32,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum Structure {
-    /// Occupancy and attribute images over the whole grid.
-    Dense,
-    /// A sparse voxel octree built on the GPU from a voxel-fragment list (power-of-two --res).
-    Octree,
-}
-
 #[derive(clap::Args)]
 struct VoxelizeArgs {
     /// glTF 2.0 scene (.gltf or .glb); without it, the built-in Cornell box.
@@ -110,10 +86,10 @@ struct VoxelizeArgs {
     /// Instance the scene on an NX,NY,NZ lattice of abutting copies (e.g. 2,2,2 for 8×).
     #[arg(long, value_delimiter = ',', value_name = "NX,NY,NZ")]
     repeat: Option<Vec<u32>>,
-    #[arg(long, value_enum, default_value_t = Mode::Conservative)]
-    mode: Mode,
-    #[arg(long, value_enum, default_value_t = Structure::Dense)]
-    structure: Structure,
+    #[arg(long, value_enum, default_value_t = VoxelMode::Conservative)]
+    mode: VoxelMode,
+    #[arg(long, value_enum, default_value_t = StructureKind::Dense)]
+    structure: StructureKind,
     #[arg(long, value_enum, default_value_t = Voxelizer::Hybrid)]
     voxelizer: Voxelizer,
     #[command(flatten)]

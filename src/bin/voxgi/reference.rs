@@ -5,7 +5,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, ensure};
-use clap::ValueEnum;
 use voxgi::bench::reference_with_progress;
 use voxgi::gi::RenderSettings;
 use voxgi::output::{FrameFormat, read_linear_exr, write_frame};
@@ -14,29 +13,12 @@ use voxgi::reference::{ImageError, ReferenceOutput, ReferenceSettings, compare, 
 use crate::load_scene;
 use crate::view::ViewArgs;
 
-#[derive(Clone, Copy, ValueEnum)]
-enum ReferenceOutputArg {
-    Ao,
-    Direct,
-    Indirect,
-}
-
-impl ReferenceOutputArg {
-    fn output(self) -> ReferenceOutput {
-        match self {
-            ReferenceOutputArg::Ao => ReferenceOutput::Ao,
-            ReferenceOutputArg::Direct => ReferenceOutput::Direct,
-            ReferenceOutputArg::Indirect => ReferenceOutput::Indirect,
-        }
-    }
-}
-
 #[derive(clap::Args)]
 pub struct ReferenceArgs {
     #[command(flatten)]
     view: ViewArgs,
-    #[arg(long, value_enum, default_value_t = ReferenceOutputArg::Ao)]
-    output: ReferenceOutputArg,
+    #[arg(long, value_enum, default_value_t = ReferenceOutput::Ao)]
+    output: ReferenceOutput,
     /// Hemisphere directions per pixel for each of the two seeds (AO and indirect).
     #[arg(long, default_value_t = 256)]
     samples: u32,
@@ -60,7 +42,7 @@ pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
     let camera = args.view.camera(&scene)?;
     let (width, height) = args.view.size;
     ensure!(width > 0 && height > 0, "--size {width}x{height} has no pixels");
-    let output = args.output.output();
+    let output = args.output;
     let ao_radius =
         RenderSettings { ao_radius: args.view.ao_radius, ..Default::default() }.ao_radius_within(&scene.bounds());
     let settings = ReferenceSettings {

@@ -4,12 +4,13 @@
 use std::path::PathBuf;
 
 use anyhow::bail;
-use clap::ValueEnum;
+
 use glam::Vec3;
 use voxgi::gi::{Averaging, Output, RenderSettings, StructureKind, VoxelSettings};
+use voxgi::passes::voxelize::VoxelMode;
 use voxgi::scene::{Camera, Scene};
 
-use crate::{Mode, Structure, Voxelizer};
+use crate::Voxelizer;
 
 #[derive(clap::Args)]
 pub struct ViewArgs {
@@ -78,42 +79,22 @@ impl ViewArgs {
     }
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-pub enum OutputArg {
-    /// direct + AO x indirect + specular + emission, tone-mapped.
-    Final,
-    /// Cone-traced ambient occlusion (1 = open).
-    Ao,
-    /// Direct diffuse light, shadowed.
-    Direct,
-    /// One bounce of diffuse light gathered by cones.
-    Indirect,
-    /// The specular cone alone.
-    Specular,
-    Albedo,
-    Normal,
-    /// Distance from the camera.
-    Depth,
-    /// The voxels the cones trace, at --voxel-level, with their radiance.
-    Voxels,
-}
-
 /// The voxel and cone settings of a GI frame, shared by `render` and `view`.
 #[derive(clap::Args)]
 pub struct GiArgs {
     /// Voxels along each axis of the grid (a power of two).
     #[arg(long, default_value_t = 128)]
     pub res: u32,
-    #[arg(long, value_enum, default_value_t = Structure::Octree)]
-    structure: Structure,
-    #[arg(long, value_enum, default_value_t = Mode::Conservative)]
-    mode: Mode,
+    #[arg(long, value_enum, default_value_t = StructureKind::Octree)]
+    structure: StructureKind,
+    #[arg(long, value_enum, default_value_t = VoxelMode::Conservative)]
+    mode: VoxelMode,
     #[arg(long, value_enum, default_value_t = Voxelizer::Hybrid)]
     voxelizer: Voxelizer,
     #[command(flatten)]
     split: crate::SplitArgs,
-    #[arg(long, value_enum, default_value_t = OutputArg::Final)]
-    pub output: OutputArg,
+    #[arg(long, value_enum, default_value_t = Output::Final)]
+    pub output: Output,
     /// Diffuse cones per pixel, 1 to 64.
     #[arg(long, default_value_t = 6)]
     cones: u32,
@@ -131,7 +112,7 @@ pub struct GiArgs {
     shadow_size: u32,
     /// Light injection reads light-view maps N times smaller along each side than the shadow
     /// maps (N divides --shadow-size, at most 8; 1: one render serves both): injection and its
-    /// maps cost about 1/N^2, shadows keep their resolution (README, "Injection stride").
+    /// maps cost about 1/N^2, shadows keep their resolution.
     #[arg(long, default_value_t = 1)]
     injection_stride: u32,
     /// With --structure dense: average each voxel's attributes by a packed RGBA8
@@ -143,11 +124,11 @@ pub struct GiArgs {
     #[arg(long)]
     isotropic: bool,
     /// Octree only: keep the radiance bricks packed (colour alone, R11G11B10F, half their memory),
-    /// the opacity read from the directional opacity bricks (README, "Packed radiance").
+    /// the opacity read from the directional opacity bricks.
     #[arg(long)]
     packed_radiance: bool,
     /// With dynamic objects (octree): one set of light-injection sums, every light view injected
-    /// again after a move, instead of sums kept per view (README, "Dynamic objects").
+    /// again after a move, instead of sums kept per view.
     #[arg(long)]
     no_view_sums: bool,
     /// With --output voxels: the level shown, 0 (the root's cells) to the leaf level - 1
@@ -156,28 +137,12 @@ pub struct GiArgs {
     voxel_level: Option<u32>,
 }
 
-impl OutputArg {
-    pub fn output(self) -> Output {
-        match self {
-            OutputArg::Final => Output::Final,
-            OutputArg::Ao => Output::Ao,
-            OutputArg::Direct => Output::Direct,
-            OutputArg::Indirect => Output::Indirect,
-            OutputArg::Specular => Output::Specular,
-            OutputArg::Albedo => Output::Albedo,
-            OutputArg::Normal => Output::Normal,
-            OutputArg::Depth => Output::Depth,
-            OutputArg::Voxels => Output::Voxels,
-        }
-    }
-}
-
 impl GiArgs {
     pub fn settings(&self, view: &ViewArgs) -> RenderSettings {
         RenderSettings {
             width: view.size.0,
             height: view.size.1,
-            output: self.output.output(),
+            output: self.output,
             ao_radius: view.ao_radius,
             cones: self.cones,
             cone_offset: self.cone_offset,
@@ -197,11 +162,8 @@ impl GiArgs {
     pub fn voxel_settings(&self) -> VoxelSettings {
         VoxelSettings {
             resolution: self.res,
-            structure: match self.structure {
-                Structure::Dense => StructureKind::Dense,
-                Structure::Octree => StructureKind::Octree,
-            },
-            mode: self.mode.voxel_mode(),
+            structure: self.structure,
+            mode: self.mode,
             averaging: if self.running_mean { Averaging::RunningMean } else { Averaging::ExactSums },
             voxelizer: self.voxelizer.path(self.split),
             ..Default::default()

@@ -1,12 +1,14 @@
 //! `voxgi voxelize`: voxel counts, memory, per-pass timings, exports and pictures.
 
 use anyhow::Context as _;
+use voxgi::gi::StructureKind;
 use voxgi::grid::Grid;
 use voxgi::passes::voxelize::{Attributes, VoxelMode};
+use voxgi::runner::{OctreeRun, VoxelizationRun};
 use voxgi::scene::Scene;
 use voxgi::vk::{Context, ContextOptions};
 
-use crate::{Structure, VoxelizeArgs, load_scene};
+use crate::{VoxelizeArgs, load_scene};
 
 pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
     let (mut scene, load_seconds) = load_scene(args.scene.as_deref())?;
@@ -18,7 +20,7 @@ pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
         .context("setting up Vulkan")?;
     let gpu = context.gpu();
     let grid = Grid::fit(&scene.bounds(), args.res)?;
-    let mode = args.mode.voxel_mode();
+    let mode = args.mode;
     println!("device      {}", gpu.device_name());
     println!(
         "scene       {} — {} triangles, {} materials, {} textures (loaded in {:.2} s)",
@@ -28,20 +30,14 @@ pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
         scene.textures.len(),
         load_seconds,
     );
-    if args.structure == Structure::Octree {
+    if args.structure == StructureKind::Octree {
         anyhow::ensure!(args.export.is_none(), "--export writes the dense grid; use --structure dense");
         return octree(&args, &scene, grid, mode, gpu, &context);
     }
     let attributes = if args.occupancy_only { Attributes::NONE } else { Attributes::ALL };
-    let report = voxgi::runner::run_voxelization_on(
-        gpu,
-        &scene,
-        grid,
-        mode,
-        attributes,
-        args.runs,
-        args.voxelizer.path(args.split),
-    )?;
+    let path = args.voxelizer.path(args.split);
+    let run = voxgi::runner::VoxelizationRun { mode, attributes, path, runs: args.runs, ..VoxelizationRun::new(grid) };
+    let report = voxgi::runner::run_voxelization(gpu, &scene, &run)?;
     let voxels = &report.voxels;
     println!("upload      {:.2} s", report.upload_seconds);
     println!(
@@ -135,9 +131,9 @@ fn octree(
     gpu: &std::sync::Arc<voxgi::vk::Gpu>,
     context: &Context,
 ) -> anyhow::Result<()> {
-    let capacities = voxgi::runner::OctreeCapacities::default();
-    let report =
-        voxgi::runner::run_octree_on(gpu, scene, grid, mode, args.runs, capacities, args.voxelizer.path(args.split))?;
+    let path = args.voxelizer.path(args.split);
+    let run = OctreeRun { mode, path, runs: args.runs, ..OctreeRun::new(grid) };
+    let report = voxgi::runner::run_octree(gpu, scene, &run)?;
     let octree = &report.octree;
     println!(
         "fragments   {} voxel fragments (list capacity {}, {} regrowths of the list or the node pool)",

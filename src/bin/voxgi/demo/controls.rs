@@ -23,7 +23,7 @@ const MIN_SUN_ELEVATION: f32 = 0.05;
 /// The frame's longest step for the controls (seconds): a stall does not teleport the camera.
 const MAX_STEP_SECONDS: f32 = 0.1;
 
-/// The key map, printed at start and in the README.
+/// The key map, printed at start (the README lists the same keys).
 pub const KEY_MAP: &[(&str, &str)] = &[
     ("W A S D", "move forward / left / back / right"),
     ("Q E", "move down / up"),

@@ -32,7 +32,7 @@ use self::controls::{Controls, KEY_MAP, Request, View};
 use self::swapchain::Swapchain;
 use self::timings::FrameStats;
 use crate::load_scene;
-use crate::view::{GiArgs, OutputArg, ViewArgs};
+use crate::view::{GiArgs, ViewArgs};
 
 /// Frames the CPU records ahead of the GPU: one recording while the other renders.
 const FRAMES_IN_FLIGHT: usize = 2;
@@ -259,8 +259,8 @@ impl Demo {
         );
         let lights = base.lights.lights(&scene.lights, scene.max_emission() > 0.0);
         let view = match args.gi.output {
-            OutputArg::Voxels => View::Voxels,
-            other => View::Frame(other.output()),
+            Output::Voxels => View::Voxels,
+            other => View::Frame(other),
         };
         let mut controls =
             Controls::new(camera, lights, view, scene.bounds(), voxel_scene.leaf_level(), base.voxel_level);
