@@ -75,10 +75,12 @@ fn text<'a>(value: &'a Value, path: &[&str], run: &str) -> Result<&'a str> {
 
 /// Milliseconds with a thousands separator and no decimals (0.1 ms resolution below 10 ms).
 fn milliseconds(ms: f64) -> String {
-    if ms < 10.0 {
-        return format!("{ms:.1}");
-    }
-    let whole = format!("{:.0}", ms);
+    if ms < 10.0 { format!("{ms:.1}") } else { thousands(ms) }
+}
+
+/// A whole number with a thousands separator.
+fn thousands(value: f64) -> String {
+    let whole = format!("{value:.0}");
     let mut grouped = String::new();
     for (i, digit) in whole.chars().enumerate() {
         if i > 0 && (whole.len() - i) % 3 == 0 {
@@ -109,7 +111,7 @@ pub fn results_block(runs: &[CommittedRun]) -> Result<String> {
         writeln!(
             out,
             "- `benches/results/{name}`: {} triangles, {}×{}, reference {} directions per pixel and seed; commit {}, {}.",
-            number(r, &["triangles"], name)?,
+            thousands(number(r, &["triangles"], name)?),
             number(r, &["width"], name)?,
             number(r, &["height"], name)?,
             number(r, &["reference", "ao", "samples_per_seed"], name)?,
@@ -151,7 +153,7 @@ pub fn results_block(runs: &[CommittedRun]) -> Result<String> {
             writeln!(
                 out,
                 "| {scene} | {} | {} | {} | {} | {:.0} | {:.3} | {} | {:.3} | {} | {:+.0} % |",
-                text(row, &["setting", "label"], name)?.replace('^', ""),
+                text(row, &["setting", "label"], name)?.replace("^3", "³"),
                 milliseconds(number(row, &["frame_ms"], name)?),
                 milliseconds(number(row, &["steady_ms"], name)?),
                 milliseconds(number(row, &["build_ms"], name)?),
@@ -200,14 +202,16 @@ mod tests {
             "triangles": 12, "width": 16, "height": 8, "commit": "0123456789abcdef", "date": "2026-12-24",
             "reference": { "ao": { "samples_per_seed": 64 } },
             "sweep": [row("default", 10.0, 0.3, 0.3), row("slow and worse", 20.0, 0.4, 0.4), row("fast", 5.0, 0.5, 0.5),
-                      row("best ao", 30.0, 0.1, 0.6)] });
+                      row("best ao", 30.0, 0.1, 0.6), row("16^3", 4.0, 0.9, 0.9)] });
         let block = results_block(&[CommittedRun { folder: "dev/box".into(), report }]).unwrap();
         assert!(block.starts_with(BLOCK_START) && block.trim_end().ends_with(BLOCK_END), "{block}");
         assert!(block.contains("Measured on test device (times: GPU timestamps)."), "{block}");
         assert!(block.contains("commit 0123456789, 2026-12-24"), "{block}");
-        assert!(block.contains("| box | default | 1,234 | 10.0 | 5.0 | 3 | 0.100 | 0.300 ★ |"), "{block}");
+        assert!(block.contains("| box | default | 1,234 | 10 | 5.0 | 3 | 0.100 | 0.300 ★ |"), "{block}");
         assert!(block.contains("| box | fast |") && block.contains("| box | best ao |"), "{block}");
+        assert!(block.contains("| box | 16³ |"), "{block}");
         assert!(!block.contains("slow and worse"), "{block}");
         assert_eq!(milliseconds(1_234_567.0), "1,234,567");
+        assert_eq!(thousands(262_087.0), "262,087");
     }
 }
