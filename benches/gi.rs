@@ -35,7 +35,7 @@ fn main() -> anyhow::Result<()> {
             Some(camera) => camera.clone(),
             None => Camera::framing(&scene.bounds(), 45f32.to_radians(), aspect),
         };
-        // Sponza is lit by the default sun alone; +2 EV shows its bounce as the README does.
+        // Sponza is lit by the default sun alone; +2 EV shows its bounce.
         let exposure = if scene.lights.is_empty() && scene.max_emission() == 0.0 { 2.0 } else { 0.0 };
         let options = BenchOptions {
             out_dir: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/voxgi-bench").join(&scene.name),

@@ -156,8 +156,7 @@ fn ao_of_an_open_plane_is_one() {
 }
 
 /// AO inside the closed box stays below these: cones leak through thin walls in voxel cone
-/// tracing (each filtered level spreads a wall's opacity over its cells; see the README's
-/// known limits), and more cones leak less. Without directional opacity the same box measured
+/// tracing (each filtered level spreads a wall's opacity over its cells), and more cones leak less. Without directional opacity the same box measured
 /// 0.92 with 6 cones.
 const CLOSED_BOX_MAX_AO: [(u32, f32); 2] = [(6, 0.3), (16, 0.15)];
 const CLOSED_BOX_MEAN_AO: f32 = 0.2;

@@ -3,8 +3,7 @@
 //! same camera and conventions.
 //!
 //! The thresholds sit between the error measured at the default settings and the error of the
-//! same frame with a deliberately broken cone tracer (each glsl change tried, the numbers are
-//! in the README, "Tests"): mip level one too coarse (m = log2 d) fails AO (MAE 0.22) and
+//! same frame with a deliberately broken cone tracer (each glsl change tried): mip level one too coarse (m = log2 d) fails AO (MAE 0.22) and
 //! indirect (MAE 0.080, FLIP 0.55, mean −34 %); one too fine (m = log2 d − 2) fails indirect
 //! (MAE 0.12, correlation 0.53); cone weights × 6/5 fail AO (MAE 0.16).
 
@@ -26,7 +25,7 @@ const INDIRECT_SAMPLES: u32 = 1024;
 
 /// Measured at 128³ with 6 cones (lavapipe): MAE 0.066, FLIP 0.17, correlation 0.85. The
 /// correlation bound is what rejects AO = 1 everywhere, whose MAE (0.062) is as low: the cone
-/// tracer over-occludes by 7 % on average (README, "Known limits").
+/// tracer over-occludes by 7 % on average.
 const AO_MAX_MAE: f64 = 0.09;
 const AO_MAX_FLIP: f64 = 0.24;
 const AO_MIN_CORRELATION: f64 = 0.8;

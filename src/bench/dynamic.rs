@@ -17,7 +17,7 @@ use crate::scene::{Camera, Scene};
 use crate::vk::{Gpu, Profiler, record_and_wait};
 
 /// The static grid's resolution the study runs at by default (at most the bench's largest):
-/// the built-in ball's figures in the README were measured there.
+/// the dynamic objects' memory and time it reports are comparable across runs there.
 pub const DYNAMIC_STUDY_RESOLUTION: u32 = 128;
 
 /// Animation time between two timed frames, seconds: far enough for the objects to move.

@@ -1,8 +1,49 @@
-//! Dynamic objects: instances that move (named by the caller, or driven by a glTF animation).
-//! They are voxelized again after every move into a dense grid of their own, a region of the
-//! static structure's grid that follows them (centred on them at every move, see
-//! [`Grid::region_around`]), with their own opacity lattice and radiance; the cones sample both
-//! structures and composite them, and the static structure is never rebuilt.
+//! Dynamic objects: instances that move (named by the caller, or driven by a glTF node
+//! animation), voxelized again after every move while the static structure is never rebuilt.
+//!
+//! ```ignore
+//! let animation = &scene.animations[0];
+//! let (fixed, moving) = scene.split_dynamic(&["door".into()], Some(animation))?;
+//! let mut bounds = fixed.bounds();
+//! bounds.include(&moving.swept_bounds(Some(animation), 64));
+//! let width = moving.placed_width(Some(animation), 64);
+//! let mut voxel_scene = VoxelScene::build_with_dynamic(&gpu, &builders, &fixed, &moving, &bounds, width, &settings)?;
+//! // every frame the objects moved:
+//! if let Some(dynamic) = voxel_scene.dynamic.as_mut() {
+//!     dynamic.place(&moving.pose(Some(animation), time))?;
+//! }
+//! renderer.record_frame(&mut list, &mut voxel_scene, &mut frame, &camera, &render_settings)?;
+//! ```
+//!
+//! **Their grid is as wide as they are and follows them.** The objects' width
+//! ([`crate::scene::Scene::placed_width`]: the diameter of the sphere around their bounds' centre
+//! that holds them, the largest over their animation's sampled poses, so no rigid turn makes them
+//! wider along an axis) gives the smallest power-of-two cube of their voxels that holds it with 2
+//! voxels free each side and one for rounding ([`Grid::region_resolution`]). Every
+//! [`DynamicVoxels::place`] centres the cube on the placed objects, on the static grid's lattice
+//! and inside it ([`Grid::region_around`]); a placement that does not fit is refused, naming both
+//! boxes. The objects may have coarser voxels of their own
+//! ([`crate::gi::VoxelSettings::dynamic_resolution`]); the cones look them up at the same
+//! physical level, clamped to the coarser grid's finest.
+//!
+//! The region keeps its own dense grid, opacity lattice and radiance. Every cone and voxel-view
+//! lookup composites the two structures (`glsl/traced.glsl`: static in front,
+//! c = c_s + (1 − a_s) c_d, a = 1 − (1 − a_s)(1 − a_d)); a cone wider than the whole region sees
+//! its root spread over the wider cell (8^−k of it, k levels above the root).
+//!
+//! **A move renders again only the light views that see it**:
+//! [`crate::gi::Lighting`] notes the region where the maps last saw the objects and where they
+//! are now, and the light-view pass draws only those views, and of them only the texels that see
+//! either region. **And injects again only what those views changed** (octree, sums kept per
+//! view, see [`crate::passes::inject`]): before drawing, that part's old contributions are taken
+//! out of the view's sums (the same texels injected negated, which cancels exactly), and after it
+//! the new ones are added; a view whose part is half of what it injects or more is cleared and
+//! injected whole instead. Both passes grow a box of the leaves they reached, and the filter
+//! recomputes only the nodes that box reaches ([`crate::passes::radiance`]). Each view's maps
+//! carry a revision, and each set the revision it was injected from, so a view drawn while no
+//! radiance was needed is injected whole at the next update. The cost is memory: 32 bytes per
+//! occupied-leaf slot and view instead of 16 per slot. The dense grid keeps one float set (its
+//! sums are per voxel of the volume).
 
 use std::sync::Arc;
 

@@ -1,6 +1,56 @@
 //! The global-illumination frame: per-scene state ([`VoxelScene`]) built once, per-frame state
 //! ([`FrameTargets`]), and the [`GiRenderer`] that records a deferred frame with cone-traced AO,
 //! indirect diffuse and specular light into a pass list.
+//!
+//! # The frame
+//!
+//! [`GiRenderer::record_frame`] first decides what the frame needs and allocates it, then
+//! records the passes, one module each in [`crate::passes`] with its shaders in `glsl/`:
+//!
+//! | pass | module | runs |
+//! |---|---|---|
+//! | dynamic: voxelize | [`crate::passes::voxelize`] | after the dynamic objects moved |
+//! | g-buffer | [`crate::passes::gbuffer`] | every frame, unless the engine renders its own |
+//! | light views | [`crate::passes::light_view`] | when the lights (or what they see) changed |
+//! | direct light | [`crate::passes::direct_light`] | when the output shows direct light |
+//! | inject, radiance: resolve, emission, mip, bricks | [`crate::passes::inject`], [`crate::passes::radiance`] | when the lights changed and the output needs radiance |
+//! | cones: AO + indirect diffuse, specular | [`crate::passes::cone_trace`] | as the output needs |
+//! | composite (or the voxel view) | [`crate::passes::composite`], [`crate::passes::voxel_view`] | every frame |
+//!
+//! The static structure (voxelization, octree and bricks or dense pyramid, with directional
+//! opacity) belongs to [`VoxelScene`] and is built once. Light maps and radiance are per scene
+//! too, refreshed only when the lights differ from those they were made with; the G-buffer and
+//! the lit images are per frame. Each pass declares what it reads and writes, and the pass list
+//! ([`crate::vk::PassList`]) derives the barriers, the debug label and the timestamp pair.
+//!
+//! **Left out when not needed**, each skipped pass listed with its reason: `Output::Ao` records
+//! no light views, injection or radiance filter and allocates no light maps or radiance (AO
+//! traces the static directional opacity); direct, albedo, normal and depth outputs record no
+//! cones; a scene without emissive materials records no emission pass and gets no emission
+//! target or bricks; when every material's roughness is at least [`SPECULAR_ROUGHNESS_CUTOFF`]
+//! the specular cone is skipped (its lobe would be as wide as the diffuse cones'); a frame whose
+//! lights are unchanged skips the light views, injection and filter (`tests/gi_leave_out.rs`).
+//!
+//! # Conventions
+//!
+//! So that results can be checked against an independent renderer (the tests do): pinhole
+//! camera, vertical field of view, up +Y by default, image row 0 at the top, pixel (r, c) the ray
+//! through (c + 0.5, r + 0.5). AO(p) = (1/π) ∫ V_r(p, ω)(n·ω) dω over n's hemisphere, binary
+//! visibility within the AO radius r, 1 = open; n is the interpolated normal turned to the
+//! camera's side (surfaces are two-sided and back faces occlude). `KHR_lights_punctual`
+//! intensity is used numerically: a point or spot light of colour C and intensity I gives
+//! irradiance C·I·max(0, n·l)/d² (`range` cuts off only where given, spot cones as the extension
+//! specifies), a directional light C·I·max(0, n·l). Diffuse is Lambertian, ρ/π · E. `direct` is
+//! the shadowed direct diffuse radiance, `indirect` the outgoing radiance of one diffuse bounce
+//! (directly lit and emissive surfaces seen by the cones), `specular` the specular cone alone.
+//! A scene with neither punctual lights nor emissive materials gets [`default_sun`]; the built-in
+//! Cornell box has a point light just under its ceiling lamp.
+//!
+//! Voxel radiance and G-buffer emission are RGBA16F stored relative to the brightest light or
+//! emitter ([`radiance_scale`]), so lights from 1e−6 to 1e6 stay within half floats
+//! (`tests/gi_range.rs`). RGBA16F was chosen by measurement (`voxgi bench --what radiance`):
+//! RGBA8 bands visibly, and R11G11B10F needs the opacity elsewhere (which
+//! [`RenderSettings::packed_radiance`] takes from the directional opacity bricks).
 
 mod dynamic;
 mod frame;

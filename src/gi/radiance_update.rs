@@ -2,7 +2,7 @@
 //! and the filter up the levels, for the static structure and the dynamic objects' voxels. For
 //! a scene with dynamic objects and an octree, the static structure's injection sums are kept
 //! per light view in 64-bit fixed point, so that a move takes out and adds back only the parts
-//! of the views it changed and filters only the nodes those reach (README, "Dynamic objects").
+//! of the views it changed and filters only the nodes those reach ([`crate::gi::DynamicVoxels`]).
 
 use std::sync::Arc;
 

@@ -1,3 +1,7 @@
+//! NumPy `.npy` export of a voxel grid's occupancy (uint8, shape `(N, N, N)`, indexed
+//! `[x][y][z]`), with a `.json` beside it holding the grid's origin and voxel size: voxel
+//! `(i, j, k)` spans `origin + [i, i+1] × [j, j+1] × [k, k+1] · voxel_size`.
+
 use std::io::Write;
 use std::path::Path;
 

@@ -1,3 +1,6 @@
+//! Pictures of voxels: the dense grid seen along each axis, and an octree level rendered by one
+//! primary ray per pixel through [`crate::passes::raycast`].
+
 use image::{Rgb, RgbImage};
 
 use crate::error::Result;

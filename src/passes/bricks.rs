@@ -1,13 +1,26 @@
-//! The octree's brick pool: a 3^3 brick per node above the leaves in 3D images that share one
-//! layout, so that sampling inside a node is a single hardware-trilinear fetch
-//! (glsl/octree_bricks.comp fills them, glsl/octree_sample.glsl reads them). Cone tracing reads
-//! the directional opacity (and the radiance bricks laid out alike, see radiance.rs); the albedo,
-//! normal and emission bricks are there for callers that sample those attributes.
+//! The octree's brick pool: a 3³ brick per node above the leaves in 3D images that share one
+//! layout (`BRICK_POOL_WIDTH`² bricks per layer), so sampling inside a node is one hardware
+//! trilinear fetch (`glsl/octree_bricks.comp` fills them, `glsl/octree_sample.glsl` reads them).
+//! Every octree has the directional opacity bricks (RGBA8: what a ray along x, y and z sees, the
+//! same along +a and −a), which AO cones read; the radiance bricks ([`crate::passes::radiance`])
+//! are laid out alike. Albedo, emission (for scenes that emit) and normal bricks exist only on
+//! request ([`crate::gi::VoxelSettings::attribute_bricks`], `normals`), for callers that sample
+//! them; the GI frame reads none of them.
 //!
 //! Samples sit at a node's corners, edge and face midpoints and centre (Crassin et al. 2011).
-//! Each is the mean of the 8 cells of the level below that meet at that point, so a sample on a
-//! face shared by two nodes has one value in both bricks: no seams. Values are premultiplied
-//! albedo and opacity; cells the octree left unsubdivided count as empty.
+//! Each is the mean of the 8 cells of the level below that meet at that point (premultiplied
+//! albedo and emission; the opacity-weighted mean direction for normals), so two nodes sharing a
+//! face hold the same values on it and trilinear filtering is continuous across nodes; regions
+//! the octree never subdivided read as empty. The finest bricks (level leaf − 1) interpolate
+//! between voxel corners. Corner samples instead of 2³ + borders keep a brick at 27 texels with
+//! no neighbour copy pass: shared samples are computed, not copied.
+//!
+//! One invocation fills one brick: it finds the node's 26 same-level neighbours, each walked from
+//! the ancestor it shares with the node (`glsl/octree_neighbours.glsl`: one or two steps for
+//! most), reads the 4³ cells of the level below as their children and computes the 27 samples.
+//! Its loops are unrolled so every index into the 4³ block is a constant and the block stays in
+//! registers. A workgroup per brick sharing the block in shared memory was 2× slower on
+//! lavapipe, whose barriers are expensive.
 
 use std::sync::Arc;
 

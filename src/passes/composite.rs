@@ -1,6 +1,8 @@
-//! The composite (glsl/composite.comp): the requested output of the frame, in linear values
-//! (RGBA32F, NaN where no geometry) and as an 8-bit display image (exposed, ACES-tone-mapped
-//! and sRGB-encoded for lit outputs; see the shader for the visualisations).
+//! The composite (`glsl/composite.comp`): direct + AO × indirect + specular + emission (AO
+//! darkens only the indirect, ambient term), × 2^exposure, tone-mapped with the ACES fit of
+//! Narkowicz (2015) and sRGB-encoded into the 8-bit display image; the linear image (RGBA32F,
+//! NaN where no geometry) holds the requested output untone-mapped. See the shader for the
+//! visualisations of AO, normals and depth.
 
 use std::sync::Arc;
 

@@ -1,14 +1,48 @@
-//! Cone tracing (glsl/cone_*.comp with the march in glsl/cone.glsl): ambient occlusion and
+//! Cone tracing (`glsl/cone_*.comp` with the march in `glsl/cone.glsl`): ambient occlusion and
 //! indirect diffuse light from K cones over each G-buffer pixel's hemisphere, and specular light
 //! from one cone along the reflected view direction, through the one sampling interface of
 //! either structure.
 //!
-//! The diffuse cone layout partitions the hemisphere into K regions of equal projected solid
-//! angle, through Malley's method: the unit disk, split into K cells of equal area (a centre
-//! disk and rings of annular sectors, or K sectors for K <= 4), lifted onto the hemisphere. Cell
-//! k's weight is exactly its projected solid angle / pi = 1/K, so the weights integrate the
-//! cosine exactly; its cone points along the cell's cosine-weighted mean direction with the
-//! half-angle whose cone has the cell's solid angle (clamped to MAX_CONE_HALF_ANGLE).
+//! # The march
+//!
+//! Positions are in leaf voxels. A cone of half-angle θ starts `cone_offset` voxels along the
+//! normal; at distance t its diameter is d = max(1, 2t·tan θ) and it samples mip
+//! m = log2(d) − 1 (the level whose lattice filter, two cells wide, spans d; two levels
+//! blended), clamped to the structure's levels. An anisotropic lookup takes the three faces the
+//! direction travels along, weighted by the direction's squared components, and combines their
+//! opacity as transmittances, ∏(1 − α_f)^w_f (an average would let a wall seen at 45° leak).
+//! Samples composite front to back, c += (1 − α)·α_s·c_s and α += (1 − α)·α_s, with α_s
+//! corrected for the step length s relative to the sampled voxel size v:
+//! α_s = 1 − (1 − α_v)^(s/v). The step is `step` × d, at least `MIN_CONE_STEP_VOXELS` = 0.5; the
+//! march stops at opacity `CONE_OPACITY_STOP` = 0.995, at the maximum distance, one lattice
+//! spacing past the volume's boundary (the lattice fades to empty there, so walls on the boundary
+//! are crossed as fully as inner ones), or after `MAX_CONE_STEPS` = 4096 steps, which no setting
+//! can reach otherwise.
+//!
+//! # The diffuse layout
+//!
+//! Malley's method: the unit disk is split into K cells of equal area (a centre disk and rings of
+//! annular sectors, or K sectors for K ≤ 4), lifted onto the hemisphere. The disk's area measure
+//! is the projected solid angle, so every cell's weight is exactly 1/K and the weights integrate
+//! the cosine exactly. Cone k points along its cell's cosine-weighted mean direction with the
+//! half-angle of a cone of the cell's solid angle (at most `MAX_CONE_HALF_ANGLE` = 85°). K = 6:
+//! one cone along the normal (half-angle 24.1°) and five at 48.9° from it (35.2°). The layout is
+//! placed around the normal by a fixed, singularity-free tangent frame (Duff et al. 2017), the
+//! same for every pixel with that normal: no jitter, so no noise and no temporal filter.
+//!
+//! - **AO** = Σ_k (1/K)(1 − α_k(r)), α_k(r) the opacity cone k gathered within the AO radius r.
+//! - **Indirect diffuse** = ρ · Σ_k (1/K) L_k (that is ρ/π · E with E = π Σ_k (1/K) L_k), L_k the
+//!   radiance cone k gathered over its whole march.
+//! - **Specular**: one cone along the reflected view direction with half-angle α · 90°,
+//!   α = roughness² (the GGX width), clamped to [0.5°, 85°], weighted by Schlick's Fresnel with
+//!   F0 = mix(0.04, base colour, metallic).
+//!
+//! # Pipelines per traced layout
+//!
+//! The structure's faces (1, 3 for opacity alone, 6), whether it holds opacity alone, the dynamic
+//! lattice's faces and opacity-only flag, and whether the diffuse pass gathers radiance are
+//! specialization constants (`glsl/cone_push.glsl`); [`ConeTracePass`] compiles a pipeline for
+//! each layout the first time it traces one, so a sample pays only for its layout's fetches.
 
 use std::f64::consts::PI;
 use std::sync::Arc;

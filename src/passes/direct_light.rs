@@ -1,5 +1,7 @@
-//! Direct light (glsl/direct_light.comp): at every G-buffer pixel, the Lambertian radiance of
-//! every light's shadowed irradiance, with shadows from the light-view depth maps.
+//! Direct light (`glsl/direct_light.comp`): at every G-buffer pixel, Lambertian ρ/π · E from
+//! every light, shadowed by 2×2 hardware PCF on the light-view depth maps. The bias is a normal
+//! offset alone: the receiver moves `SHADOW_NORMAL_OFFSET_TEXELS` = 1.5 shadow texels (the
+//! texel's world size at the receiver's depth) along its normal before the lookup; no depth bias.
 
 use std::sync::Arc;
 

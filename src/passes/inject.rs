@@ -1,9 +1,36 @@
-//! Light injection (glsl/inject_light_*.comp), the first of the seed's three steps: every
-//! texel of a light's light-view maps that sees a surface adds the radiance that surface
-//! reflects to the finest voxel holding it, with float atomics, averaged by surface area (see
-//! glsl/inject_light_body.glsl). Each pass covers the rectangle of the map that the target's
-//! grid projects to (texels beyond it cannot see the grid's volume); texels inside it whose
-//! surface lies outside the volume, and texels whose voxel is empty, are skipped and counted.
+//! Light injection (`glsl/inject_light_*.comp`, the body in `glsl/inject_light_body.glsl`):
+//! every texel of a light's light-view maps that sees a surface adds the radiance that surface
+//! reflects, ρ/π · E, to the finest voxel holding its world position, with float atomics; a
+//! resolve pass divides ([`crate::passes::radiance`]).
+//!
+//! **Averaged by area**: each texel is weighted by the surface area it stands for
+//! (d² cos³(off-axis) / cos(incidence) for perspective views, 1 / cos(incidence) for orthographic
+//! ones, the cosine floored at `INJECTION_MIN_COSINE` = 0.05), so a voxel holds the
+//! area-weighted mean radiance of its lit surface whatever the map resolution, and a voxel lit by
+//! several views is not counted twice.
+//!
+//! **Only the texels that can see the grid**: each view's pass covers the rectangle the target
+//! grid's eight corners project to, a texel wider each side
+//! ([`crate::gi::GpuLightView::texels_seeing`]); the whole map where the grid reaches behind a
+//! perspective view's eye, and no pass where it lies wholly behind or beside the view. Texels in
+//! the rectangle whose surface lies outside the volume, or whose voxel the structure does not
+//! hold, are skipped and counted. Each texel finds its leaf by walking the octree from the root
+//! through a texel buffer of child words; the count of lit texels is added once per subgroup.
+//!
+//! What every invocation of a pass reads at one index (the light and light-view tables, the
+//! octree's level ranges) comes from uniform blocks, not storage buffers: llvmpipe loads a
+//! storage buffer at a push-constant index once per invocation and a uniform block once per
+//! vector. The view table is a block of `MAX_LIGHT_VIEWS` = 96 views (16,896 bytes, a device
+//! requirement above Vulkan's guaranteed 16 KiB).
+//!
+//! **Fixed-point sums kept per view** (scenes with dynamic objects, octree;
+//! [`crate::gi::RenderSettings::view_sums`]): the static structure's sums are 64-bit integers,
+//! one set per light view (`inject_light_octree_fixed.comp`), so a move can take a view's old
+//! contribution out exactly and add the new one ([`crate::gi`]'s dynamic objects). Each light's
+//! scales put one texel's largest possible contribution at `FIXED_SUM_TEXEL_LIMIT` = 2³² units
+//! (radiance × weight is at most ρ/π · I, since a point light's 1/d² falls against the weight's
+//! d² and the incidence cosine against its inverse), so every map's sums stay below 2⁶² and
+//! integer sums do not depend on their order.
 
 use std::sync::Arc;
 

@@ -1,10 +1,19 @@
-//! Light views (glsl/light_view.{vert,frag}): the scene rendered from each light into layers of
-//! 2D-array maps. Depth serves as the shadow map of the direct-light pass; for light injection
-//! the same render also keeps, per texel, the normal facing the light and the base colour of the
-//! first surface the light meets (a light-view map, as in Crassin et al. 2011). The
-//! shadow-only variant renders depth alone. Injection maps smaller than the shadow maps
-//! (`RenderSettings::injection_stride` > 1) are a second render of their own, with their own
-//! depth, while the shadow maps are rendered depth only.
+//! Light views (`glsl/light_view.{vert,frag}`): the scene rendered from each light into layers
+//! of 2D-array maps. Six 90° views for a point light; one perspective view for a spot light up
+//! to a 60° outer cone (six beyond, since one view's texels stretch by 1/cos² towards its edge);
+//! one orthographic view over the scene's bounding sphere for a directional light. Lights with
+//! zero intensity or colour are off: no views.
+//!
+//! Depth serves as the shadow map of the direct-light pass; for light injection the same render
+//! keeps, per texel, the normal facing the light and the base colour of the first surface the
+//! light meets (a light-view map, as in Crassin et al. 2011). With an injection stride N > 1
+//! ([`crate::gi::RenderSettings::injection_stride`]) the shadow maps are rendered depth only and
+//! the injection maps, N times smaller along each side, by a second render of their own, so
+//! shadows keep their resolution while injection reads N² fewer texels.
+//!
+//! A render can be limited to areas of layers ([`LayerArea`]): after a dynamic object moved only
+//! the texels of the views that see where it was or is are cleared and drawn again (the render
+//! area and scissor bound both), and the other texels keep their contents.
 
 use std::sync::Arc;
 

@@ -1,6 +1,14 @@
-//! Casts batches of rays through a sparse voxel octree on the GPU (glsl/octree_raycast.comp with
-//! the shared traversal in glsl/octree_trace.glsl): primary rays for pictures, and the rays the
-//! tests compare with the CPU reference DDA.
+//! Casts batches of rays through a sparse voxel octree on the GPU (`glsl/octree_raycast.comp`
+//! with the shared traversal in `glsl/octree_trace.glsl`): primary rays for pictures, and the
+//! rays the tests compare with the CPU reference DDA.
+//!
+//! The traversal keeps integer cell coordinates and a fixed node stack: it descends into the
+//! child the ray is in, steps to a sibling by flipping the exit axis's index bit, and pops when
+//! the bit shows the step leaves the parent. Direction components below `TRACE_MIN_DIRECTION` do
+//! not move (no inf, no 0·inf), −0.0 counts as negative, and `TRACE_STEP_LIMIT` bounds every
+//! trace. At an edge or corner (exit distances tied) it steps the axis whose crossed plane is the
+//! coarsest octree boundary first, then the lowest axis; the reference DDA does the same, which is
+//! what makes a hierarchical walk and a flat one visit the same cells.
 
 use std::sync::Arc;
 

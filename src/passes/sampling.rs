@@ -1,7 +1,11 @@
 //! One sampling interface over both voxel structures: premultiplied albedo and opacity at any
 //! point and level, filtered the same way (trilinear over the level's corner lattice), so passes
 //! and benchmarks can swap the dense grid for the octree and compare them on error and time. The
-//! GLSL side is `sample_voxels` in glsl/octree_sample.glsl and glsl/dense_sample.glsl.
+//! GLSL side is `sample_voxels` in `glsl/octree_sample.glsl` (one fetch in the node's brick) and
+//! `glsl/dense_sample.glsl` (8 corner fetches of the dense pyramid, quantized like the octree's
+//! node values). Where the octree never subdivided a region it answers empty, while the dense
+//! pyramid still blends the corner values of occupied neighbours: the two agree wherever the
+//! octree has the level's node.
 
 use std::sync::Arc;
 

@@ -1,6 +1,10 @@
-//! How far an image is from a reference: mean absolute error, RMSE, the relative error of the
-//! mean, and NVIDIA's FLIP on the display images, all over the pixels where both see geometry;
-//! with error maps to look at.
+//! How far an image is from a reference, over the pixels where both see geometry (pixels seen by
+//! only one are counted): MAE and RMSE over every channel value, the relative error of the mean
+//! (mean(test) − mean(ref)) / mean(ref), Pearson's correlation of the values (does the test put
+//! light and shadow where the reference does, whatever its bias), and the mean of NVIDIA's FLIP
+//! (`nv-flip`, 67 pixels per degree) between the display images: light tone-mapped as the GPU
+//! frame does (× 2^exposure, ACES, sRGB), AO shown as its value, sRGB-encoded; with error maps to
+//! look at.
 
 use nv_flip::{DEFAULT_PIXELS_PER_DEGREE, FlipImageRgb8, magma_lut};
 

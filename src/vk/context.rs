@@ -1,3 +1,13 @@
+//! A standalone Vulkan setup for the tools and tests: an instance with the Khronos validation
+//! layer and a counting messenger (every test asserts its error count is 0), a device that
+//! prefers a real GPU and falls back to lavapipe, with voxgi's requirements enabled.
+//!
+//! Synchronization validation is on by default ([`ContextOptions::synchronization_validation`];
+//! `tests/sync_validation.rs` shows it catches an undeclared hazard). GPU-assisted validation is
+//! off by default: it is slow, and on lavapipe the 1.3.239 layer's instrumented SPIR-V of one
+//! renderer shader fails to compile and it reports the octree build's first in-bounds 16-byte
+//! store as out of bounds.
+
 use std::ffi::{CStr, c_void};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};

@@ -1,3 +1,8 @@
+//! [`Gpu`]: the device voxgi records with, either the caller's ([`Gpu::from_raw`]: an engine's
+//! instance, device, queue and `gpu-allocator`) or a [`super::Context`]'s; with the properties
+//! and limits voxgi checks requests against, and what a device must offer
+//! ([`missing_requirements`]).
+
 use std::ffi::CStr;
 use std::sync::{Arc, Mutex, MutexGuard};
 

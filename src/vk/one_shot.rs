@@ -6,7 +6,7 @@
 //! (Vulkan-ValidationLayers 1.3.239) keeps a record of every command buffer, and of its debug
 //! labels, until the command buffer is destroyed: with a command pool destroyed after every
 //! submission, its records grew 312 KiB a frame under synchronization validation, and its label
-//! tracking corrupted the heap in 16 of 89 730-frame runs (README, Reliability). A
+//! tracking corrupted the heap in long runs (`tests/host_memory.rs`). A
 //! command buffer that lives as long as its owner is never destroyed mid-run.
 
 use ash::vk;

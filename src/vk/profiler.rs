@@ -1,3 +1,8 @@
+//! Per-pass GPU timings: a timestamp pair and a debug label around every pass the pass list
+//! records, read back as named milliseconds once the frame's submission completed, with query
+//! pools per frame in flight. (lavapipe's timestamps miss most compute work; the host-timed pass
+//! list submits each pass alone instead.)
+
 use std::ffi::CString;
 use std::sync::Arc;
 
