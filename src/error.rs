@@ -64,6 +64,21 @@ pub enum Error {
     /// A setting or argument that cannot be used, with the reason.
     #[error("invalid argument: {0}")]
     InvalidArgument(String),
+    /// A shader declares a descriptor its pipeline layout does not bind as it wants (a
+    /// programming error inside voxgi, caught when the pipeline is created).
+    #[error("shader {shader}: set {set} binding {binding} is {shader_wants} in the shader, {layout_has} in its layout")]
+    ShaderInterface {
+        /// The shader's source file.
+        shader: String,
+        /// The descriptor set.
+        set: u32,
+        /// The binding within it.
+        binding: u32,
+        /// What the shader declares.
+        shader_wants: String,
+        /// What the layout binds there.
+        layout_has: String,
+    },
 }
 
 /// The library's result type.

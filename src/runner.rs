@@ -9,8 +9,8 @@ use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::gi::{
-    Averaging, FrameTargets, GiRenderer, RenderSettings, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings,
-    VoxelStructure,
+    Averaging, FrameTargets, GiRenderer, RenderSettings, SceneLighting, StructureKind, VoxelBuilders, VoxelScene,
+    VoxelSettings, VoxelStructure,
 };
 use crate::grid::Grid;
 use crate::passes::bricks::{BrickBuilder, BrickPool};
@@ -301,6 +301,8 @@ pub struct RenderReport {
     pub renderer: GiRenderer,
     /// The built scene (kept for more frames).
     pub voxel_scene: VoxelScene,
+    /// Its light maps and radiance (kept for more frames).
+    pub lighting: SceneLighting,
     /// The frame targets (kept for more frames).
     pub frame: FrameTargets,
 }
@@ -316,8 +318,11 @@ impl RenderReport {
     ) -> Result<Vec<[f32; 4]>> {
         self.renderer.check(camera, settings)?;
         let mut profiler = Profiler::new(gpu)?;
-        let (renderer, voxel_scene, frame) = (&self.renderer, &mut self.voxel_scene, &mut self.frame);
-        record_and_wait(gpu, &mut profiler, |list| renderer.record_frame(list, voxel_scene, frame, camera, settings))?;
+        let (renderer, voxel_scene, frame) = (&self.renderer, &self.voxel_scene, &mut self.frame);
+        let lighting = &mut self.lighting;
+        record_and_wait(gpu, &mut profiler, |list| {
+            renderer.record_frame(list, voxel_scene, lighting, frame, camera, settings)
+        })?;
         frame.read_linear()
     }
 
@@ -361,26 +366,29 @@ pub fn run_render(
     renderer.check(camera, settings)?;
     let started = Instant::now();
     let builders = VoxelBuilders::new(gpu)?;
-    let mut voxel_scene = VoxelScene::build(gpu, &builders, scene, voxel_settings)?;
+    let voxel_scene = VoxelScene::build(gpu, &builders, scene, voxel_settings)?;
     let build_seconds = started.elapsed().as_secs_f64();
+    let mut lighting = SceneLighting::default();
     let mut frame = FrameTargets::new(gpu)?;
     let mut profiler = Profiler::new(gpu)?;
-    let render = |voxel_scene: &mut VoxelScene, frame: &mut FrameTargets, profiler: &mut Profiler| {
-        record_and_wait(gpu, profiler, |list| renderer.record_frame(list, voxel_scene, frame, camera, settings))
-            .map(|((), passes)| passes)
+    let render = |lighting: &mut SceneLighting, frame: &mut FrameTargets, profiler: &mut Profiler| {
+        record_and_wait(gpu, profiler, |list| {
+            renderer.record_frame(list, &voxel_scene, lighting, frame, camera, settings)
+        })
+        .map(|((), passes)| passes)
     };
-    let passes = render(&mut voxel_scene, &mut frame, &mut profiler)?;
+    let passes = render(&mut lighting, &mut frame, &mut profiler)?;
     let mut samples = Vec::new();
     let mut host_samples = Vec::new();
     for _ in 0..runs {
-        voxel_scene.invalidate_lighting();
+        lighting.invalidate();
         let ((), records) = record_host_timed(gpu, &mut profiler, |list| {
-            renderer.record_frame(list, &mut voxel_scene, &mut frame, camera, settings)
+            renderer.record_frame(list, &voxel_scene, &mut lighting, &mut frame, camera, settings)
         })?;
         samples.push(profiler.read()?);
         host_samples.push(host_timings(&records));
     }
-    let steady_passes = render(&mut voxel_scene, &mut frame, &mut profiler)?;
+    let steady_passes = render(&mut lighting, &mut frame, &mut profiler)?;
     Ok(RenderReport {
         width: settings.width,
         height: settings.height,
@@ -396,12 +404,13 @@ pub fn run_render(
         linear: frame.read_linear()?,
         display: frame.read_display()?,
         structure_bytes: voxel_scene.bytes(),
-        lighting_bytes: voxel_scene.lighting_bytes(),
+        lighting_bytes: lighting.bytes(),
         frame_bytes: frame.bytes(),
-        inject: voxel_scene.inject_stats()?,
+        inject: lighting.inject_stats()?,
         builders,
         renderer,
         voxel_scene,
+        lighting,
         frame,
     })
 }

@@ -415,7 +415,7 @@ fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
     let frame = render(&ctx, &scene, &voxels, &camera, &settings);
     let voxel_scene = &frame.report.voxel_scene;
     let VoxelStructure::Octree { octree, bricks, .. } = &voxel_scene.structure else { panic!("an octree scene") };
-    let Some(RadianceStorage::Octree(radiance)) = voxel_scene.radiance() else { panic!("octree radiance") };
+    let Some(RadianceStorage::Octree(radiance)) = frame.report.lighting.radiance() else { panic!("octree radiance") };
     let octree = octree.download().expect("octree readback");
     let faces = radiance.faces as usize;
     assert_eq!(faces, if anisotropic { 6 } else { 1 });

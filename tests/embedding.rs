@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex};
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
-use voxgi::gi::{FrameTargets, GiRenderer, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings};
+use voxgi::gi::{FrameTargets, GiRenderer, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene, VoxelSettings};
 use voxgi::grid::Grid;
 use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};
 use voxgi::scene::{Camera, GpuScene};
@@ -164,7 +164,8 @@ fn voxelizes_and_renders_on_a_device_it_did_not_create() {
             // then the frame's passes.
             let builders = VoxelBuilders::new(&gpu).expect("builders");
             let settings = VoxelSettings { resolution: 32, ..Default::default() };
-            let mut voxel_scene = VoxelScene::build(&gpu, &builders, &scene, &settings).expect("voxel scene");
+            let voxel_scene = VoxelScene::build(&gpu, &builders, &scene, &settings).expect("voxel scene");
+            let mut lighting = SceneLighting::default();
             let renderer = GiRenderer::new(&gpu).expect("renderer");
             let mut frame = FrameTargets::new(&gpu).expect("frame");
             let render = RenderSettings { width: 32, height: 24, shadow_map_size: 64, ..Default::default() };
@@ -173,7 +174,9 @@ fn voxelizes_and_renders_on_a_device_it_did_not_create() {
             device.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default()).expect("begin");
             profiler.reset(cmd);
             let mut list = PassList::new(&gpu, cmd, &mut profiler);
-            renderer.record_frame(&mut list, &mut voxel_scene, &mut frame, &camera, &render).expect("record frame");
+            renderer
+                .record_frame(&mut list, &voxel_scene, &mut lighting, &mut frame, &camera, &render)
+                .expect("record frame");
             let passes = list.finish();
             device.end_command_buffer(cmd).expect("end");
             let fence = device.create_fence(&vk::FenceCreateInfo::default(), None).expect("fence");

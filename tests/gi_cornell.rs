@@ -8,8 +8,8 @@ use common::gi::{Frame, render};
 use common::*;
 use glam::Vec3;
 use voxgi::gi::{
-    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, StructureKind, VoxelBuilders, VoxelScene,
-    VoxelSettings,
+    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, StructureKind, VoxelBuilders,
+    VoxelScene, VoxelSettings,
 };
 use voxgi::scene::{Camera, Light, Scene, cornell};
 use voxgi::vk::record_and_wait;
@@ -107,7 +107,8 @@ fn without_light_or_emission_the_indirect_light_is_zero() {
     let lamp = scene.lights[0].clone();
     for structure in STRUCTURES {
         let builders = VoxelBuilders::new(gpu).expect("builders");
-        let mut voxel_scene = VoxelScene::build(gpu, &builders, &scene, &voxels(structure)).expect("voxel scene");
+        let voxel_scene = VoxelScene::build(gpu, &builders, &scene, &voxels(structure)).expect("voxel scene");
+        let mut lighting = SceneLighting::default();
         let renderer = GiRenderer::new(gpu).expect("renderer");
         let mut frame = FrameTargets::new(gpu).expect("frame");
         let mut profiler = voxgi::vk::Profiler::new(gpu).expect("profiler");
@@ -115,7 +116,7 @@ fn without_light_or_emission_the_indirect_light_is_zero() {
         let mut draw = |lights: Vec<Light>| {
             let settings = RenderSettings { lights: LightSource::Custom(lights), ..settings(Output::Indirect) };
             let ((), passes) = record_and_wait(gpu, &mut profiler, |list| {
-                renderer.record_frame(list, &mut voxel_scene, &mut frame, &camera, &settings)
+                renderer.record_frame(list, &voxel_scene, &mut lighting, &mut frame, &camera, &settings)
             })
             .expect("frame");
             (frame.read_linear().expect("readback"), passes)

@@ -9,7 +9,8 @@ mod common;
 use common::*;
 use glam::{Mat4, Quat, Vec3, Vec4};
 use voxgi::gi::{
-    FrameTargets, GiRenderer, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings, view_projection,
+    FrameTargets, GiRenderer, Output, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene, VoxelSettings,
+    view_projection,
 };
 use voxgi::scene::{Aabb, Camera, Instance, Material, Scene, SceneNode, cornell, shapes};
 use voxgi::vk::{PassRecord, Profiler, record_and_wait};
@@ -72,6 +73,7 @@ fn ball_bounds(centre: Vec3) -> Aabb {
 struct Rig {
     renderer: GiRenderer,
     voxel_scene: VoxelScene,
+    lighting: SceneLighting,
     frame: FrameTargets,
     profiler: Profiler,
     camera: Camera,
@@ -115,6 +117,7 @@ impl Rig {
         Rig {
             renderer: GiRenderer::new(gpu).expect("renderer"),
             voxel_scene,
+            lighting: SceneLighting::default(),
             frame: FrameTargets::new(gpu).expect("targets"),
             profiler: Profiler::new(gpu).expect("profiler"),
             camera,
@@ -128,7 +131,14 @@ impl Rig {
 
     fn render_with(&mut self, ctx: &voxgi::vk::Context, settings: &RenderSettings) -> (Vec<[f32; 4]>, Vec<PassRecord>) {
         let ((), passes) = record_and_wait(ctx.gpu(), &mut self.profiler, |list| {
-            self.renderer.record_frame(list, &mut self.voxel_scene, &mut self.frame, &self.camera, settings)
+            self.renderer.record_frame(
+                list,
+                &self.voxel_scene,
+                &mut self.lighting,
+                &mut self.frame,
+                &self.camera,
+                settings,
+            )
         })
         .expect("frame");
         (self.frame.read_linear().expect("read back"), passes)
@@ -405,9 +415,9 @@ fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     println!("views drawn again: {drawn}, of which updated in part: {taken_back}");
     assert!((1..=drawn).contains(&taken_back), "{passes:?}");
     assert_eq!(static_passes(&one_set_passes, "inject", None), 6, "{one_set_passes:?}");
-    let stats = moved.voxel_scene.inject_stats().expect("stats").expect("injected");
+    let stats = moved.lighting.inject_stats().expect("stats").expect("injected");
     assert_eq!(stats.sums_clamped, 0, "{stats:?}");
-    let sets = |rig: &Rig| rig.voxel_scene.radiance().expect("radiance").accumulators().sets;
+    let sets = |rig: &Rig| rig.lighting.radiance().expect("radiance").accumulators().sets;
     assert_eq!((sets(&moved), sets(&one_set)), (6, 1));
     // Injecting the changed parts alone gives the frame of injecting every view again, up to the
     // float atomics' order of one set (and the fixed point of the kept sums).

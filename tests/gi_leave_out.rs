@@ -7,8 +7,8 @@ use common::gi::{Frame, recorded, render};
 use common::*;
 use glam::{Vec3, Vec4};
 use voxgi::gi::{
-    FinalTerms, FrameTargets, GiRenderer, LightSource, Output, RenderSettings, StructureKind, VoxelBuilders,
-    VoxelScene, VoxelSettings,
+    FinalTerms, FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, StructureKind,
+    VoxelBuilders, VoxelScene, VoxelSettings,
 };
 use voxgi::scene::{Camera, Light, Material, Scene, cornell};
 use voxgi::vk::record_and_wait;
@@ -48,9 +48,9 @@ fn ao_alone_records_no_light_and_allocates_no_radiance() {
         let reason = frame.skip_reason(skipped).unwrap_or_else(|| panic!("{skipped} is not noted as skipped"));
         assert!(reason.contains("Ao needs"), "{skipped}: {reason}");
     }
-    let scene = &frame.report.voxel_scene;
-    assert!(!scene.has_radiance() && scene.lighting().is_none(), "AO allocates no radiance and no light maps");
-    assert_eq!(scene.lighting_bytes(), 0);
+    let lighting = &frame.report.lighting;
+    assert!(!lighting.has_radiance() && lighting.maps().is_none(), "AO allocates no radiance and no light maps");
+    assert_eq!(lighting.bytes(), 0);
     let targets = &frame.report.frame;
     assert!(targets.direct.is_none() && targets.specular.is_none(), "no direct or specular images for AO");
 }
@@ -91,6 +91,7 @@ struct FrameRig {
     scene: Scene,
     builders: VoxelBuilders,
     voxel_scene: VoxelScene,
+    lighting: SceneLighting,
     renderer: GiRenderer,
     targets: FrameTargets,
     profiler: voxgi::vk::Profiler,
@@ -104,6 +105,7 @@ fn frame_rig(gpu: &std::sync::Arc<voxgi::vk::Gpu>) -> FrameRig {
         scene,
         builders,
         voxel_scene,
+        lighting: SceneLighting::default(),
         renderer: GiRenderer::new(gpu).expect("renderer"),
         targets: FrameTargets::new(gpu).expect("frame"),
         profiler: voxgi::vk::Profiler::new(gpu).expect("profiler"),
@@ -114,7 +116,7 @@ fn frame_rig(gpu: &std::sync::Arc<voxgi::vk::Gpu>) -> FrameRig {
 fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes() {
     let ctx = context();
     let gpu = ctx.gpu();
-    let FrameRig { scene, mut voxel_scene, renderer, mut targets, mut profiler, .. } = frame_rig(gpu);
+    let FrameRig { scene, voxel_scene, mut lighting, renderer, mut targets, mut profiler, .. } = frame_rig(gpu);
     let mut frame_with_stride = |camera: &Camera, lights: &[Light], injection_stride: u32| {
         let settings = RenderSettings {
             lights: LightSource::Custom(lights.to_vec()),
@@ -122,7 +124,7 @@ fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes
             ..settings(Output::Final)
         };
         record_and_wait(gpu, &mut profiler, |list| {
-            renderer.record_frame(list, &mut voxel_scene, &mut targets, camera, &settings)
+            renderer.record_frame(list, &voxel_scene, &mut lighting, &mut targets, camera, &settings)
         })
         .expect("frame")
         .1
@@ -166,40 +168,40 @@ fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes
 fn packed_radiance_halves_the_radiance_bricks_and_refilters() {
     let ctx = context();
     let gpu = ctx.gpu();
-    let FrameRig { scene, builders, mut voxel_scene, renderer, mut targets, mut profiler } = frame_rig(gpu);
+    let FrameRig { scene, builders, voxel_scene, mut lighting, renderer, mut targets, mut profiler } = frame_rig(gpu);
     let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
-    let mut frame = |voxel_scene: &mut VoxelScene, packed_radiance: bool| {
+    let mut frame = |lighting: &mut SceneLighting, packed_radiance: bool| {
         let settings = RenderSettings { packed_radiance, ..settings(Output::Final) };
         record_and_wait(gpu, &mut profiler, |list| {
-            renderer.record_frame(list, voxel_scene, &mut targets, &camera, &settings)
+            renderer.record_frame(list, &voxel_scene, lighting, &mut targets, &camera, &settings)
         })
         .expect("frame")
         .1
     };
     // (all radiance storage, its bricks) in bytes
-    let storage = |voxel_scene: &VoxelScene| {
-        let radiance = voxel_scene.radiance().expect("the final image gathers radiance");
+    let storage = |lighting: &SceneLighting| {
+        let radiance = lighting.radiance().expect("the final image gathers radiance");
         (radiance.bytes(), radiance.traced_image().bytes())
     };
-    frame(&mut voxel_scene, false);
-    let (rgba16f_total, rgba16f_bricks) = storage(&voxel_scene);
-    let packed = frame(&mut voxel_scene, true);
+    frame(&mut lighting, false);
+    let (rgba16f_total, rgba16f_bricks) = storage(&lighting);
+    let packed = frame(&mut lighting, true);
     for pass in ["radiance: resolve light 0 ('lamp')", "radiance L0: bricks", "cones: AO + indirect diffuse"] {
         assert!(recorded(&packed).contains(&pass), "packing the bricks redoes {pass}: {packed:?}");
     }
-    let (packed_total, packed_bricks) = storage(&voxel_scene);
+    let (packed_total, packed_bricks) = storage(&lighting);
     // 4 bytes a texel instead of 8; nothing else of the storage changes.
     assert_eq!((packed_bricks * 2, rgba16f_total - packed_total), (rgba16f_bricks, rgba16f_bricks / 2));
     let per_pixel = ["g-buffer", "direct light", "cones: AO + indirect diffuse", "composite"];
-    assert_eq!(recorded(&frame(&mut voxel_scene, true)), per_pixel, "nothing changed");
+    assert_eq!(recorded(&frame(&mut lighting, true)), per_pixel, "nothing changed");
     assert_no_validation_errors(&ctx);
 
     // The dense grid's lattice has no packed form: refused by name, not ignored.
     let dense = VoxelSettings { structure: StructureKind::Dense, ..voxels() };
-    let mut dense_scene = VoxelScene::build(gpu, &builders, &scene, &dense).expect("dense voxel scene");
+    let dense_scene = VoxelScene::build(gpu, &builders, &scene, &dense).expect("dense voxel scene");
     let settings = RenderSettings { packed_radiance: true, ..settings(Output::Final) };
     let refused = record_and_wait(gpu, &mut voxgi::vk::Profiler::new(gpu).expect("profiler"), |list| {
-        renderer.record_frame(list, &mut dense_scene, &mut targets, &camera, &settings)
+        renderer.record_frame(list, &dense_scene, &mut SceneLighting::default(), &mut targets, &camera, &settings)
     })
     .expect_err("packed radiance on a dense grid")
     .to_string();
@@ -223,7 +225,7 @@ fn final_terms_that_are_off_are_not_computed_and_add_nothing() {
     assert!(recorded.contains(&"direct light") && recorded.contains(&"composite"), "{recorded:?}");
     let reason = bare.skip_reason("cones: AO + indirect diffuse").expect("the cones are noted as skipped");
     assert!(reason.contains("Final without indirect, specular"), "{reason}");
-    assert!(bare.report.frame.diffuse.is_none() && !bare.report.voxel_scene.has_radiance());
+    assert!(bare.report.frame.diffuse.is_none() && !bare.report.lighting.has_radiance());
     // Without emission, indirect and specular light the final image is the direct light.
     let differing = (0..direct.report.linear.len())
         .filter(|&i| {

@@ -1,5 +1,9 @@
-//! Every embedded SPIR-V module passes the SPIR-V validator, and every GPU struct's Rust twin
-//! has the same member names at the same offsets as the GLSL that the shaders were built from.
+//! Every embedded SPIR-V module passes the SPIR-V validator; every GPU struct's Rust twin has
+//! the same member names at the same offsets as the GLSL that the shaders were built from; every
+//! module's descriptors reflect to types voxgi binds, each set and binding once; and a pipeline
+//! layout that disagrees with its shader's descriptors is refused when the pipeline is made.
+
+mod common;
 
 use std::collections::HashMap;
 use std::mem::offset_of;
@@ -346,4 +350,59 @@ fn rust_structs_match_their_glsl_twins() {
     for name in expected.iter().map(|(name, _)| *name).chain(["GpuLight", "GpuLightView"]) {
         assert!(seen.contains_key(name), "no shader declares {name}: the check would be vacuous");
     }
+}
+
+#[test]
+fn every_shader_declares_descriptors_voxgi_binds_once_each() {
+    let mut declared = 0;
+    for (module, spirv) in shaders::ALL {
+        let bindings = voxgi::vk::reflect::shader_bindings(spirv).unwrap_or_else(|e| panic!("{module}: {e}"));
+        let mut places: Vec<(u32, u32)> = bindings.iter().map(|b| (b.set, b.binding)).collect();
+        places.sort();
+        let count = places.len();
+        places.dedup();
+        assert_eq!(places.len(), count, "{module} declares a set and binding twice: {bindings:?}");
+        declared += count;
+    }
+    assert!(declared > 100, "only {declared} descriptors reflected: the reflection would be vacuous");
+}
+
+/// The pipeline helpers check a shader's descriptors against its layout when they make the
+/// pipeline: the composite's own layout passes; the same layout with binding 1 a storage image
+/// instead of a sampler (a binding renumbered on one side) is refused, naming the shader, the
+/// binding and both types. Every pipeline voxgi makes goes through the same check, so every GPU
+/// test that makes a pipeline fails on such drift.
+#[test]
+fn a_layout_that_disagrees_with_its_shader_is_refused_when_the_pipeline_is_made() {
+    use ash::vk;
+    use voxgi::vk::pipeline::{compute_bindings, compute_pipeline, descriptor_set_layout, pipeline_layout};
+    let ctx = common::context();
+    let gpu = ctx.gpu();
+    let (uniform, sampled, storage) = (
+        vk::DescriptorType::UNIFORM_BUFFER,
+        vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        vk::DescriptorType::STORAGE_IMAGE,
+    );
+    let right = [uniform, sampled, sampled, sampled, sampled, storage, storage, storage, storage, storage];
+    let mut wrong = right;
+    wrong[1] = storage;
+    let made = |kinds: &[vk::DescriptorType]| {
+        let set = descriptor_set_layout(gpu, &compute_bindings(kinds)).expect("set layout");
+        let layout = pipeline_layout(gpu, &[set], &[]).expect("pipeline layout");
+        let pipeline = compute_pipeline(gpu, layout, shaders::COMPOSITE_COMP);
+        // SAFETY: nothing uses these objects; the pipeline, if made, is destroyed first.
+        unsafe {
+            if let Ok(pipeline) = pipeline {
+                gpu.device.destroy_pipeline(pipeline, None);
+            }
+            gpu.device.destroy_pipeline_layout(layout, None);
+            gpu.device.destroy_descriptor_set_layout(set, None);
+        }
+        pipeline.map(|_| ())
+    };
+    made(&right).expect("the composite's own layout");
+    let refused = made(&wrong).expect_err("a storage image where the shader samples").to_string();
+    assert!(refused.contains("composite.comp") && refused.contains("binding 1"), "{refused}");
+    assert!(refused.contains("COMBINED_IMAGE_SAMPLER") && refused.contains("STORAGE_IMAGE"), "{refused}");
+    common::assert_no_validation_errors(&ctx);
 }

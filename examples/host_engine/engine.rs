@@ -14,7 +14,8 @@ use glam::{Mat3, Vec3};
 use gpu_allocator::MemoryLocation;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme, Allocator, AllocatorCreateDesc};
 use voxgi::gi::{
-    FrameTargets, GiRenderer, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings, radiance_scale, view_projection,
+    FrameTargets, GiRenderer, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene, VoxelSettings, radiance_scale,
+    view_projection,
 };
 use voxgi::passes::gbuffer::{BASE_FORMAT, DEPTH_FORMAT, EMISSION_FORMAT, GBuffer, MATERIAL_FORMAT, NORMAL_FORMAT};
 use voxgi::scene::{Camera, Scene};
@@ -500,7 +501,8 @@ pub fn run(options: &HostOptions) -> Result<HostFrame, Failure> {
         // The frames record the build again into the engine's command buffer, which needs the
         // octree's build scratch kept.
         let voxel_settings = VoxelSettings { keep_build_scratch: true, ..VoxelSettings::default() };
-        let mut voxel_scene = VoxelScene::build(&gpu, &builders, &scene, &voxel_settings)?;
+        let voxel_scene = VoxelScene::build(&gpu, &builders, &scene, &voxel_settings)?;
+        let mut lighting = SceneLighting::default();
         let renderer = GiRenderer::new(&gpu)?;
         let mut frame = FrameTargets::new(&gpu)?;
         let wrapped: Vec<voxgi::vk::Image> = images.iter().map(|image| image.for_voxgi(&gpu)).collect();
@@ -545,9 +547,9 @@ pub fn run(options: &HostOptions) -> Result<HostFrame, Failure> {
             let mut list = PassList::new(&gpu, cmd, &mut profiler);
             if index == 0 || options.revoxelize_every_frame {
                 voxel_scene.record_build(&mut list, &builders)?;
-                voxel_scene.invalidate_lighting();
+                lighting.invalidate();
             }
-            renderer.record_frame(&mut list, &mut voxel_scene, &mut frame, &camera, &settings)?;
+            renderer.record_frame(&mut list, &voxel_scene, &mut lighting, &mut frame, &camera, &settings)?;
             let passes = list.finish();
             recorded = passes.iter().filter(|p| p.skipped.is_none()).map(|p| p.name.clone()).collect();
             let display = frame.display.as_ref().ok_or("the engine's output")?;

@@ -12,7 +12,7 @@ use serde_json::{Value, json};
 
 use super::passes::Spread;
 use crate::error::Result;
-use crate::gi::{FrameTargets, GiRenderer, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings};
+use crate::gi::{FrameTargets, GiRenderer, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene, VoxelSettings};
 use crate::scene::{Camera, Scene};
 use crate::vk::{Gpu, Profiler, record_and_wait};
 
@@ -79,6 +79,7 @@ pub fn compare_dynamic_grids(
         let render = RenderSettings { view_sums, ..base.clone() };
         let mut voxel_scene =
             VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &settings)?;
+        let mut lighting = SceneLighting::default();
         let mut frame = FrameTargets::new(gpu)?;
         let mut times = Vec::new();
         for index in 0..=frames {
@@ -87,7 +88,7 @@ pub fn compare_dynamic_grids(
             }
             let started = Instant::now();
             record_and_wait(gpu, &mut profiler, |list| {
-                renderer.record_frame(list, &mut voxel_scene, &mut frame, camera, &render)
+                renderer.record_frame(list, &voxel_scene, &mut lighting, &mut frame, camera, &render)
             })?;
             if index > 0 {
                 times.push(started.elapsed().as_secs_f64() * 1e3);
@@ -98,8 +99,8 @@ pub fn compare_dynamic_grids(
             grid,
             resolution: dynamic.map_or(0, |d| d.voxels.grid.resolution),
             volume_resolution: dynamic.map_or(0, |d| d.volume_resolution()),
-            bytes: dynamic.map_or(0, |d| d.bytes()),
-            sum_bytes: voxel_scene.radiance().map_or(0, |r| r.accumulators().bytes()),
+            bytes: dynamic.map_or(0, |d| d.bytes()) + lighting.dynamic_radiance.as_ref().map_or(0, |r| r.bytes()),
+            sum_bytes: lighting.radiance().map_or(0, |r| r.accumulators().bytes()),
             frame: Spread::of(&times),
         };
         Ok((row, frame.read_linear()?))

@@ -11,7 +11,9 @@ use half::f16;
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
-use crate::gi::{FrameTargets, GiRenderer, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings};
+use crate::gi::{
+    FrameTargets, GiRenderer, Output, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene, VoxelSettings,
+};
 use crate::scene::{Camera, Scene};
 use crate::vk::{Gpu, Image, Profiler, record_and_wait};
 
@@ -135,8 +137,8 @@ fn output_error(reference: &[[u8; 4]], other: &[[u8; 4]]) -> OutputError {
     }
 }
 
-fn traced_image<'a>(voxel_scene: &'a VoxelScene, scene: &Scene) -> Result<&'a Image> {
-    voxel_scene
+fn traced_image<'a>(lighting: &'a SceneLighting, scene: &Scene) -> Result<&'a Image> {
+    lighting
         .radiance()
         .map(|radiance| radiance.traced_image())
         .ok_or_else(|| Error::InvalidArgument(format!("{}: the frame stored no radiance to study", scene.name)))
@@ -152,13 +154,14 @@ pub fn compare_radiance_formats(
 ) -> Result<RadianceFormatStudy> {
     let renderer = GiRenderer::new(gpu)?;
     let builders = VoxelBuilders::new(gpu)?;
-    let mut voxel_scene = VoxelScene::build(gpu, &builders, scene, &VoxelSettings::default())?;
+    let voxel_scene = VoxelScene::build(gpu, &builders, scene, &VoxelSettings::default())?;
+    let mut lighting = SceneLighting::default();
     let mut frame = FrameTargets::new(gpu)?;
     let mut profiler = Profiler::new(gpu)?;
-    let mut render = |voxel_scene: &mut VoxelScene, output: Output, first: bool| {
+    let mut render = |lighting: &mut SceneLighting, output: Output, first: bool| {
         let settings = RenderSettings { output, ..base.clone() };
         let ((), passes) = record_and_wait(gpu, &mut profiler, |list| {
-            renderer.record_frame(list, voxel_scene, &mut frame, camera, &settings)
+            renderer.record_frame(list, &voxel_scene, lighting, &mut frame, camera, &settings)
         })?;
         let injected = passes.iter().any(|p| p.name.starts_with("inject light") && p.skipped.is_none());
         if injected && !first {
@@ -168,8 +171,8 @@ pub fn compare_radiance_formats(
         }
         frame.read_display()
     };
-    let reference = [render(&mut voxel_scene, Output::Final, true)?, render(&mut voxel_scene, Output::Indirect, true)?];
-    let stored: Vec<[u16; 4]> = traced_image(&voxel_scene, scene)?.download()?;
+    let reference = [render(&mut lighting, Output::Final, true)?, render(&mut lighting, Output::Indirect, true)?];
+    let stored: Vec<[u16; 4]> = traced_image(&lighting, scene)?.download()?;
     let values: Vec<[f32; 4]> = stored.iter().map(|t| t.map(|h| f16::from_bits(h).to_f32())).collect();
     let largest = values.iter().flat_map(|t| t.iter().take(3)).fold(0.0f32, |m, &v| m.max(v));
     let mut rows = Vec::new();
@@ -188,9 +191,8 @@ pub fn compare_radiance_formats(
             }
         }
         let halves: Vec<[u16; 4]> = rounded.iter().map(|t| t.map(|v| f16::from_f32(v).to_bits())).collect();
-        traced_image(&voxel_scene, scene)?.upload(&halves)?;
-        let outputs =
-            [render(&mut voxel_scene, Output::Final, false)?, render(&mut voxel_scene, Output::Indirect, false)?];
+        traced_image(&lighting, scene)?.upload(&halves)?;
+        let outputs = [render(&mut lighting, Output::Final, false)?, render(&mut lighting, Output::Indirect, false)?];
         rows.push(FormatRow {
             format,
             mib: values.len() as f64 * f64::from(format.bytes()) / (1 << 20) as f64,
@@ -200,7 +202,7 @@ pub fn compare_radiance_formats(
             indirect: output_error(&reference[1], &outputs[1]),
         });
     }
-    traced_image(&voxel_scene, scene)?.upload(&stored)?;
+    traced_image(&lighting, scene)?.upload(&stored)?;
     Ok(RadianceFormatStudy { texels: values.len() as u64, rows })
 }
 

@@ -12,7 +12,7 @@
 //! if let Some(dynamic) = voxel_scene.dynamic.as_mut() {
 //!     dynamic.place(&moving.pose(Some(animation), time))?;
 //! }
-//! renderer.record_frame(&mut list, &mut voxel_scene, &mut frame, &camera, &render_settings)?;
+//! renderer.record_frame(&mut list, &voxel_scene, &mut lighting, &mut frame, &camera, &render_settings)?;
 //! ```
 //!
 //! **Their grid is as wide as they are and follows them.** The objects' width
@@ -71,10 +71,9 @@ pub struct DynamicVoxels {
     pub voxels: VoxelGrid,
     /// The opacity lattice (and attribute pyramid) of those voxels.
     pub mips: DenseMips,
-    /// Their radiance, once a frame needs it.
-    pub(crate) radiance: Option<DenseRadiance>,
-    /// Moved since their voxels were last rebuilt.
-    pub(crate) moved: bool,
+    /// Counts their placements: a frame rebuilds their voxels when it differs from the one
+    /// the voxels were last rebuilt for.
+    placement: u64,
     /// Where their grid lies in the static one.
     pub(crate) region: Region,
     /// The static structure's grid, in which their region moves.
@@ -101,18 +100,7 @@ impl DynamicVoxels {
         let voxels = VoxelGrid::with_output(gpu, &voxelizer, &gpu_scene, grid, mode, attributes, VoxelOutput::Dense)?;
         let mips = DenseMips::new(gpu, &pyramid, &voxels)?;
         let geometry = Scene { meshes: scene.meshes.clone(), instances: scene.instances.clone(), ..Default::default() };
-        Ok(Self {
-            voxelizer,
-            pyramid,
-            scene: gpu_scene,
-            voxels,
-            mips,
-            radiance: None,
-            moved: true,
-            region,
-            parent,
-            geometry,
-        })
+        Ok(Self { voxelizer, pyramid, scene: gpu_scene, voxels, mips, placement: 1, region, parent, geometry })
     }
 
     /// Places the objects' instances at `transforms` (one per instance of the dynamic scene)
@@ -133,7 +121,7 @@ impl DynamicVoxels {
             self.voxels.grid = grid;
             self.region = region;
         }
-        self.moved = true;
+        self.placement += 1;
         Ok(())
     }
 
@@ -148,14 +136,20 @@ impl DynamicVoxels {
         recorded
     }
 
-    /// Their radiance storage as a target of injection and filtering.
-    pub(crate) fn radiance_target(&self) -> Option<RadianceTarget<'_>> {
-        self.radiance.as_ref().map(|radiance| RadianceTarget::Dense { voxels: &self.voxels, radiance })
+    /// Which placement they are at: a new number after every [`DynamicVoxels::place`].
+    pub fn placement(&self) -> u64 {
+        self.placement
     }
 
-    /// What the cones sample of them: radiance when `gather` and injected, else opacity.
-    pub(crate) fn traced(&self, gather: bool) -> DynamicTraced<'_> {
-        match (&self.radiance, gather) {
+    /// `radiance` (theirs, of a [`crate::gi::SceneLighting`]) as a target of injection and
+    /// filtering.
+    pub(crate) fn radiance_target<'a>(&'a self, radiance: &'a DenseRadiance) -> RadianceTarget<'a> {
+        RadianceTarget::Dense { voxels: &self.voxels, radiance }
+    }
+
+    /// What the cones sample of them: `radiance` when `gather`, else opacity.
+    pub(crate) fn traced<'a>(&'a self, radiance: Option<&'a DenseRadiance>, gather: bool) -> DynamicTraced<'a> {
+        match (radiance, gather) {
             (Some(radiance), true) => DynamicTraced {
                 image: &radiance.lattice.image,
                 sampler: radiance.sampler(),
@@ -179,8 +173,8 @@ impl DynamicVoxels {
         self.voxels.grid.resolution << self.region.levels_above
     }
 
-    /// GPU memory they hold.
+    /// GPU memory their voxels hold (their radiance is the scene lighting's).
     pub fn bytes(&self) -> u64 {
-        self.voxels.bytes() + self.mips.bytes() + self.radiance.as_ref().map_or(0, DenseRadiance::bytes)
+        self.voxels.bytes() + self.mips.bytes()
     }
 }

@@ -1,14 +1,30 @@
-//! Per-frame state: the frame constants, the G-buffer and the frame's output images. One
-//! `FrameTargets` per frame in flight; a frame's targets must not be recorded into while an
-//! earlier submission that used them is still running.
+//! Per-frame state: the frame constants and light tables, the G-buffer and the frame's output
+//! images, and what the frame replaced of the scene's lighting. One `FrameTargets` per frame in
+//! flight; a frame's targets must not be recorded into while an earlier submission that used
+//! them is still running.
+//!
+//! **Frames in flight without stalls.** Everything the host writes for a frame (its constants,
+//! cone layout and light tables) is the frame's own, so recording frame N + 1 never rewrites
+//! what frame N reads. The scene's shared GPU state (light maps, radiance) is written only by GPU
+//! passes, which the pass list orders after every earlier submission on the queue. Shared state
+//! that a frame *replaces* (new light maps for another number of views, radiance storage of
+//! another layout) may still be read by earlier frames in flight, so the frame keeps it
+//! ([`FrameTargets::retire`]) and drops it the next time it is prepared, when by the contract of
+//! [`crate::gi::GiRenderer::record_frame`] its previous submission, and so every earlier one,
+//! has completed: a per-frame deletion queue.
 
 use std::sync::Arc;
 
 use ash::vk;
 
 use crate::error::{Error, Result};
+use crate::gi::lighting::{GpuLight, GpuLightView, Lighting, full_table};
+use crate::gpu_constants::{MAX_LIGHT_VIEWS, MAX_LIGHTS};
 use crate::passes::cone_trace::gpu_cones;
 use crate::passes::gbuffer::GBuffer;
+use crate::passes::light_view::LightBuffers;
+use crate::passes::light_view::LightMaps;
+use crate::passes::radiance::{Accumulators, DenseRadiance, RadianceStorage};
 use crate::vk::{Buffer, Gpu, Image, ImageDesc};
 
 /// The frame's constants as the shaders read them; twin of `FrameConstants` in glsl/frame.glsl.
@@ -74,8 +90,17 @@ pub(crate) struct TargetNeeds {
     pub specular: bool,
 }
 
-/// Per-frame state: the G-buffer, the lit images and the outputs, the frame's constants and cone
-/// layout. Keep one per frame in flight; images are allocated (and reallocated on a size or
+/// Shared lighting state a frame replaced while earlier frames in flight may still read it.
+#[expect(dead_code, reason = "held only to be dropped once no frame in flight can read it")]
+pub(crate) enum Retired {
+    LightMaps(Lighting),
+    Radiance(RadianceStorage),
+    DynamicRadiance(DenseRadiance),
+    Accumulators(Accumulators),
+}
+
+/// Per-frame state: the G-buffer, the lit images and the outputs, the frame's constants, cone
+/// layout and light tables. Keep one per frame in flight; images are allocated (and reallocated on a size or
 /// output change) by [`crate::gi::GiRenderer::record_frame`] as the settings need them.
 pub struct FrameTargets {
     gpu: Arc<Gpu>,
@@ -100,6 +125,11 @@ pub struct FrameTargets {
     engine_gbuffer: bool,
     /// The display image is the engine's ([`FrameTargets::use_engine_display`]).
     engine_display: bool,
+    /// The frame's copy of the light table and the light views (uniform blocks), once a frame
+    /// read light maps.
+    light_tables: Option<[Buffer; 2]>,
+    /// What this frame replaced of the scene's lighting, dropped when it is next prepared.
+    retired: Vec<Retired>,
 }
 
 impl FrameTargets {
@@ -121,6 +151,8 @@ impl FrameTargets {
             display: None,
             engine_gbuffer: false,
             engine_display: false,
+            light_tables: None,
+            retired: Vec::new(),
         })
     }
 
@@ -191,6 +223,41 @@ impl FrameTargets {
             self.display = Some(image("frame output (display)", DISPLAY_FORMAT)?);
         }
         Ok(())
+    }
+
+    /// Keeps `retired` (shared state this frame replaced) until the frame is next prepared.
+    pub(crate) fn retire(&mut self, retired: Retired) {
+        self.retired.push(retired);
+    }
+
+    /// Drops what the frame retired when it was last recorded: its previous submission, and so
+    /// every earlier one, has completed.
+    pub(crate) fn release_retired(&mut self) {
+        self.retired.clear();
+    }
+
+    /// Writes the frame's copy of the light table and views (allocated the first time).
+    pub(crate) fn write_light_tables(&mut self, table: &[GpuLight], views: &[GpuLightView]) -> Result<()> {
+        let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
+        let (table, views) = (full_table(table, MAX_LIGHTS), full_table(views, MAX_LIGHT_VIEWS));
+        match &mut self.light_tables {
+            Some([lights, view_buffer]) => {
+                lights.write(&table)?;
+                view_buffer.write(&views)?;
+            }
+            None => {
+                let lights = Buffer::with_data(&self.gpu, "lights", &table, uniform)?;
+                let view_buffer = Buffer::with_data(&self.gpu, "light views", &views, uniform)?;
+                self.light_tables = Some([lights, view_buffer]);
+            }
+        }
+        Ok(())
+    }
+
+    /// The frame's light tables with `maps`, for the passes that read them.
+    pub(crate) fn light_buffers<'a>(&'a self, maps: &'a LightMaps) -> LightBuffers<'a> {
+        let [lights, views] = self.light_tables.as_ref().expect("written by the frame that reads light maps");
+        LightBuffers { lights, views, maps }
     }
 
     /// Writes this frame's constants, and the cone layout when the cone count changed; the GPU

@@ -5,20 +5,18 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use ash::vk;
 use glam::dcamera::rh::proj::vulkan;
 use glam::dcamera::rh::view::look_to_mat4;
 use glam::{DMat4, DVec2, DVec3, Vec3};
 
 use crate::error::{Error, Result};
 use crate::gpu_constants::{
-    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, LIGHT_VIEW_BYTES, MAX_LIGHT_VIEWS, MAX_LIGHTS, MAX_VIEWS_PER_LIGHT,
+    LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, LIGHT_VIEW_BYTES, MAX_LIGHTS, MAX_VIEWS_PER_LIGHT,
 };
 use crate::grid::Grid;
-use crate::passes::direct_light::LightBuffers;
 use crate::passes::light_view::{LayerArea, LightMaps};
 use crate::scene::{Aabb, Light, LightKind};
-use crate::vk::{Buffer, Gpu};
+use crate::vk::Gpu;
 
 /// A light as the shaders read it; twin of `GpuLight` in glsl/lights.glsl.
 #[repr(C)]
@@ -227,12 +225,8 @@ pub struct Lighting {
     pub lights: Vec<Light>,
     /// The lights as the shaders read them.
     pub table: Vec<GpuLight>,
-    /// Every light's views.
+    /// Every light's views (each frame writes its own copy of both tables for the GPU).
     pub views: Vec<GpuLightView>,
-    /// `table` on the GPU.
-    pub light_buffer: Buffer,
-    /// `views` on the GPU.
-    pub view_buffer: Buffer,
     /// The shadow and light-view maps, a layer per view.
     pub maps: LightMaps,
     /// The maps hold the current views (they are rendered once per change of the lights;
@@ -281,17 +275,12 @@ impl Lighting {
                 why: "maxImageArrayLayers of the device (one layer per view)",
             });
         }
-        let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
-        let light_buffer = Buffer::with_data(gpu, "lights", &full_table(&table, MAX_LIGHTS), uniform)?;
-        let view_buffer = Buffer::with_data(gpu, "light views", &full_table(&views, MAX_LIGHT_VIEWS), uniform)?;
         let maps = LightMaps::new(gpu, map_size, views.len() as u32, injection_size)?;
         let revisions = vec![0; views.len()];
         Ok(Self {
             lights: lights.to_vec(),
             table,
             views,
-            light_buffer,
-            view_buffer,
             maps,
             maps_rendered: false,
             objects_seen_at: None,
@@ -303,7 +292,8 @@ impl Lighting {
     /// Takes `lights` in place when they need as many views as the current ones and the maps
     /// fit (lights that moved or changed colour): the table and views are rewritten and the
     /// maps marked for re-rendering, so a moving light costs no allocation. False, changing
-    /// nothing, when the lights need a new layout. The GPU must not be using the buffers.
+    /// nothing, when the lights need a new layout. Only host memory is written: each frame
+    /// copies the tables into its own buffers.
     pub fn update(
         &mut self,
         lights: &[Light],
@@ -318,8 +308,6 @@ impl Lighting {
         if views.len() != self.views.len() {
             return Ok(false);
         }
-        self.light_buffer.write(&full_table(&table, MAX_LIGHTS))?;
-        self.view_buffer.write(&full_table(&views, MAX_LIGHT_VIEWS))?;
         self.lights = lights.to_vec();
         self.table = table;
         self.views = views;
@@ -394,16 +382,11 @@ impl Lighting {
     fn maps_fit(&self, map_size: u32, injection_size: Option<u32>) -> bool {
         self.maps.size == map_size && (injection_size.is_none() || self.maps.injection_size() == injection_size)
     }
-
-    /// The light table and views, for the passes that bind them.
-    pub fn buffers(&self) -> LightBuffers<'_> {
-        LightBuffers { lights: &self.light_buffer, views: &self.view_buffer, maps: &self.maps }
-    }
 }
 
 /// `items` followed by defaults up to `entries`: the shaders declare the tables as uniform
 /// blocks of that many entries, and a uniform binding covers its whole block.
-fn full_table<T: bytemuck::Pod + Default>(items: &[T], entries: u32) -> Vec<T> {
+pub(crate) fn full_table<T: bytemuck::Pod + Default>(items: &[T], entries: u32) -> Vec<T> {
     let mut table = items.to_vec();
     table.resize(entries as usize, T::default());
     table

@@ -18,9 +18,11 @@
 //! | composite (or the voxel view) | [`crate::passes::composite`], [`crate::passes::voxel_view`] | every frame |
 //!
 //! The static structure (voxelization, octree and bricks or dense pyramid, with directional
-//! opacity) belongs to [`VoxelScene`] and is built once. Light maps and radiance are per scene
-//! too, refreshed only when the lights differ from those they were made with; the G-buffer and
-//! the lit images are per frame. Each pass declares what it reads and writes, and the pass list
+//! opacity, and the dynamic objects' voxels) is a [`VoxelScene`], built once and only read by a
+//! frame. What the lights make of it (light maps and tables, radiance storage, injection sums
+//! and statistics) is a [`SceneLighting`], refreshed only when the lights, the settings or the
+//! dynamic objects differ from those it was made with; the G-buffer and the lit images are per
+//! frame ([`FrameTargets`]). Each pass declares what it reads and writes, and the pass list
 //! ([`crate::vk::PassList`]) derives the barriers, the debug label and the timestamp pair.
 //!
 //! **Left out when not needed**, each skipped pass listed with its reason: `Output::Ao` records
@@ -57,6 +59,7 @@ mod frame;
 mod lighting;
 mod radiance_update;
 mod renderer;
+mod scene_lighting;
 mod settings;
 mod voxel_scene;
 
@@ -64,6 +67,7 @@ pub use dynamic::DynamicVoxels;
 pub use frame::{DISPLAY_FORMAT, FrameConstants, FrameTargets, LINEAR_FORMAT};
 pub use lighting::{GpuLight, GpuLightView, Lighting, default_sun, light_table};
 pub use renderer::{CAMERA_NEAR_FRACTION, GiRenderer, RADIANCE_REFERENCE_FRACTION, radiance_scale, view_projection};
+pub use scene_lighting::SceneLighting;
 pub use settings::{
     DEFAULT_AO_RADIUS_FRACTION, FinalTerms, LightSource, MAX_INJECTION_STRIDE, MIN_SHADOW_MAP_SIZE, Output,
     RenderSettings, SPECULAR_ROUGHNESS_CUTOFF,

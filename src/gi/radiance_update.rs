@@ -10,6 +10,7 @@ use glam::DVec3;
 
 use crate::error::Result;
 use crate::gi::lighting::{GpuLight, Lighting};
+use crate::gi::scene_lighting::SceneLighting;
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
 use crate::gpu_constants::{
     FIXED_SUM_TEXEL_LIMIT, INJECT_MARK_CHANGED, INJECT_TAKE_BACK, INJECTION_MIN_COSINE, LIGHT_DIRECTIONAL,
@@ -18,6 +19,7 @@ use crate::gpu_constants::{
 use crate::grid::Grid;
 use crate::passes::inject::InjectPass;
 use crate::passes::light_view::LayerArea;
+use crate::passes::light_view::LightBuffers;
 use crate::passes::radiance::{RadianceFilter, RadiancePush, RadianceStorage, RadianceTarget};
 use crate::scene::Light;
 use crate::vk::{Buffer, Gpu, PassList};
@@ -37,6 +39,8 @@ pub(crate) struct Injection<'a> {
     pub(crate) grid: Grid,
     pub(crate) target: RadianceTarget<'a>,
     pub(crate) lighting: &'a Lighting,
+    /// The frame's light tables with `lighting`'s maps.
+    pub(crate) buffers: LightBuffers<'a>,
 }
 
 impl Injection<'_> {
@@ -81,34 +85,35 @@ impl RadianceUpdate {
             if whole.is_none_or(|whole| IN_PLACE_COST * area(texels) >= area(whole)) {
                 continue;
             }
-            self.inject.record(list, into.target, into.lighting.buffers(), into.stats, push, texels)?;
+            self.inject.record(list, into.target, into.buffers, into.stats, push, texels)?;
             taken.push((view, texels));
         }
         Ok(taken)
     }
 
-    /// Injects every light and the emission into the leaves of the static structure and of the
-    /// dynamic objects' voxels, then filters each up its levels. With `kept`, the static
+    /// Injects every light of `lighting` and the emission into the leaves of the static
+    /// structure and of the dynamic objects' voxels (their radiance in `state`), then filters
+    /// each up its levels. With `kept`, the static
     /// structure's sums are kept per light view (in fixed point), and only the views whose maps
     /// changed since they were injected are injected again: those `kept` lists (drawn again in
     /// part, that part taken out before the drawing) over their part, the others whole.
     pub(crate) fn record(
         &self,
         list: &mut PassList<'_>,
-        scene: &VoxelScene,
-        lighting: Option<&Lighting>,
+        (scene, state): (&VoxelScene, &SceneLighting),
+        lighting: Option<(&Lighting, LightBuffers<'_>)>,
         lights: &[Light],
         radiance_scale: f32,
         kept: Option<&[(u32, [u32; 4])]>,
     ) -> Result<()> {
-        let Some(storage) = &scene.radiance else { return Ok(()) };
-        let stats = scene.inject_stats.as_ref().expect("allocated with the radiance");
+        let Some(storage) = &state.radiance else { return Ok(()) };
+        let stats = state.inject_stats.as_ref().expect("allocated with the radiance");
         self.inject.record_reset(list, stats)?;
         let target = radiance_target(scene, storage);
         let scales = (scene.scene.max_emission, radiance_scale);
         self.record_target(list, stats, scene.grid, target, scales, (lighting, lights), kept)?;
-        let Some(dynamic) = &scene.dynamic else { return Ok(()) };
-        let Some(target) = dynamic.radiance_target() else { return Ok(()) };
+        let (Some(dynamic), Some(radiance)) = (&scene.dynamic, &state.dynamic_radiance) else { return Ok(()) };
+        let target = dynamic.radiance_target(radiance);
         list.set_prefix(Some("dynamic"));
         let scales = (dynamic.scene.max_emission, radiance_scale);
         let recorded = self.record_target(list, stats, dynamic.voxels.grid, target, scales, (lighting, lights), None);
@@ -130,10 +135,10 @@ impl RadianceUpdate {
         grid: Grid,
         target: RadianceTarget<'_>,
         (emission_scale, radiance_scale): (f32, f32),
-        (lighting, lights): (Option<&Lighting>, &[Light]),
+        (lighting, lights): (Option<(&Lighting, LightBuffers<'_>)>, &[Light]),
         kept: Option<&[(u32, [u32; 4])]>,
     ) -> Result<()> {
-        let into = lighting.map(|lighting| Injection { stats, grid, target, lighting });
+        let into = lighting.map(|(lighting, buffers)| Injection { stats, grid, target, lighting, buffers });
         let updates: Vec<ViewUpdate> = match (kept, into) {
             (Some(redrawn_in_place), Some(into)) => {
                 (0..into.lighting.views.len() as u32).map(|v| view_update(into, redrawn_in_place, v)).collect()
@@ -141,7 +146,8 @@ impl RadianceUpdate {
             _ => Vec::new(),
         };
         let changed_only = kept.is_some() && !updates.iter().any(|u| matches!(u, ViewUpdate::Whole));
-        let push = RadiancePush { emission_scale, radiance_scale, ..radiance_push(grid, target, lighting) };
+        let push =
+            RadiancePush { emission_scale, radiance_scale, ..radiance_push(grid, target, lighting.map(|(l, _)| l)) };
         let filter = RadiancePush { flags: if changed_only { RADIANCE_CHANGED_ONLY } else { 0 }, ..push };
         match (into, kept) {
             // Sums kept per view: every view into its own set first, then the leaves over
@@ -209,7 +215,7 @@ impl RadianceUpdate {
             ),
             ViewUpdate::InPart(texels) => {
                 let inject = RadiancePush { flags: INJECT_MARK_CHANGED, ..inject };
-                self.inject.record(list, into.target, into.lighting.buffers(), into.stats, inject, texels)?;
+                self.inject.record(list, into.target, into.buffers, into.stats, inject, texels)?;
             }
             ViewUpdate::Whole => {
                 self.filter.record_clear(list, into.target, view..view + 1)?;
@@ -222,7 +228,7 @@ impl RadianceUpdate {
     /// Injects all of view `push.view` that can see the target's grid.
     fn record_view(&self, list: &mut PassList<'_>, into: Injection<'_>, push: RadiancePush) -> Result<()> {
         match into.lighting.views[push.view as usize].texels_seeing(&into.grid, push.map_size) {
-            Some(texels) => self.inject.record(list, into.target, into.lighting.buffers(), into.stats, push, texels),
+            Some(texels) => self.inject.record(list, into.target, into.buffers, into.stats, push, texels),
             None => {
                 list.skip(&format!("inject light {} view {}", push.light, push.view), "the grid lies outside the view");
                 Ok(())

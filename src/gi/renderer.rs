@@ -12,9 +12,10 @@ use ash::vk;
 use glam::{DMat4, DVec3, Vec3};
 
 use crate::error::{Error, Result};
-use crate::gi::frame::{FrameConstants, FrameTargets, TargetNeeds};
+use crate::gi::frame::{FrameConstants, FrameTargets, Retired, TargetNeeds};
 use crate::gi::lighting::Lighting;
 use crate::gi::radiance_update::{Injection, RadianceUpdate, keeps_view_sums, radiance_target, radiance_target_of};
+use crate::gi::scene_lighting::SceneLighting;
 use crate::gi::settings::{Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
 use crate::passes::composite::{CompositeInputs, CompositePass};
@@ -130,9 +131,14 @@ impl GiRenderer {
     }
 
     /// Records one GI frame of `scene` seen by `camera` into `list`, using and updating the
-    /// scene's light maps and radiance and the frame's own targets (allocated here as the
-    /// settings need). Writes the frame's constants on the host: the GPU must be done with the
-    /// last submission that used `frame`, and with every earlier frame when the lights change.
+    /// scene's `lighting` (light maps and radiance) and the frame's own targets (allocated here
+    /// as the settings need); `scene` itself is only read. Writes the frame's constants and
+    /// light tables on the host, so the GPU must be done with the last submission that used
+    /// `frame` (keep one `FrameTargets` per frame in flight), and nothing more: earlier frames
+    /// still in flight are never waited for. Frames must be submitted in the order they were
+    /// recorded, to one queue (or the caller orders them likewise); the first use of each shared
+    /// resource in a frame waits for the earlier frames' work, and storage a frame replaces is
+    /// dropped only when `frame` is next prepared (see [`crate::gi::FrameTargets`]).
     ///
     /// The contract with the command buffer the list records into:
     /// - **Queue**: one that supports graphics and compute (the G-buffer and light views are
@@ -155,53 +161,59 @@ impl GiRenderer {
     ///   engine display image ([`FrameTargets::use_engine_display`]) is written like voxgi's own.
     /// - **Rebuilding in the same buffer**: [`VoxelScene::record_build`] recorded before this
     ///   call re-voxelizes (for an octree built with [`crate::gi::VoxelSettings::keep_build_scratch`]);
-    ///   call [`VoxelScene::invalidate_lighting`] with it so the frame re-injects light into the
-    ///   new structure.
-    /// - **Lifetime**: `self`, `scene` and `frame` must outlive the submission of the buffer
+    ///   call [`SceneLighting::invalidate`] with it so the frame re-injects light into the new
+    ///   structure.
+    /// - **Lifetime**: `self`, `scene`, `lighting` and `frame` must outlive the submission of the buffer
     ///   (dropping them destroys their Vulkan objects at once); the list's profiler queries are
     ///   read after that submission completes.
     pub fn record_frame(
         &self,
         list: &mut PassList<'_>,
-        scene: &mut VoxelScene,
+        scene: &VoxelScene,
+        lighting: &mut SceneLighting,
         frame: &mut FrameTargets,
         camera: &Camera,
         settings: &RenderSettings,
     ) -> Result<()> {
-        let plan = self.prepare(list, scene, frame, camera, settings)?;
+        let plan = self.prepare(list, scene, lighting, frame, camera, settings)?;
         let frame = &*frame;
         let gbuffer = frame.gbuffer.as_ref().expect("prepared");
-        let dynamic_step = plan.dynamic_voxels.as_ref();
-        dynamic_step
-            .map_or(Ok(()), |step| step.run(list, "dynamic: voxelize", |list| record_dynamic_voxels(list, scene)))?;
+        if let (Some(step), Some(dynamic)) = (&plan.dynamic_voxels, &scene.dynamic) {
+            step.run(list, "dynamic: voxelize", |list| dynamic.record_voxels(list))?;
+            lighting.voxelized_placement = Some(dynamic.placement());
+        }
         let scenes: Vec<&GpuScene> =
             std::iter::once(&scene.scene).chain(scene.dynamic.as_ref().map(|d| &d.scene)).collect();
         plan.gbuffer.run(list, "g-buffer", |list| self.gbuffer.record(list, &scenes, gbuffer, &frame.constants))?;
-        let redrawn_in_place =
-            plan.light_views.run(list, "light views", |list| self.record_light_views(list, scene, &plan))?;
-        if let (Some(lighting), Some(areas)) = (scene.lighting.as_mut(), &plan.light_view_areas) {
-            lighting.mark_rendered(scene.dynamic.as_ref().map(|d| d.voxels.grid), areas);
+        let redrawn_in_place = plan
+            .light_views
+            .run(list, "light views", |list| self.record_light_views(list, scene, lighting, frame, &plan))?;
+        if let (Some(maps), Some(areas)) = (lighting.maps.as_mut(), &plan.light_view_areas) {
+            maps.mark_rendered(scene.dynamic.as_ref().map(|d| d.voxels.grid), areas);
         }
-        let lighting = scene.lighting.as_ref().filter(|_| plan.light_maps);
         plan.direct.run(list, "direct light", |list| {
-            let lights = lighting.expect("direct light needs the light maps").buffers();
+            let maps = lighting.maps.as_ref().expect("direct light needs the light maps");
+            let lights = frame.light_buffers(&maps.maps);
             self.direct.record(list, &frame.constants, lights, gbuffer, frame.direct.as_ref().expect("prepared"))
         })?;
         let name = "light injection and radiance filter";
-        plan.radiance.run(list, name, |list| self.record_radiance(list, scene, &plan, &redrawn_in_place))?;
+        let radiance_inputs = (scene, frame, &redrawn_in_place[..]);
+        plan.radiance.run(list, name, |list| self.record_radiance(list, lighting, radiance_inputs, &plan))?;
+        let lighting = &*lighting;
         plan.diffuse.run(list, "cones: AO + indirect diffuse", |list| {
-            let (traced, target) = (traced(scene, plan.gather), frame.diffuse.as_ref().expect("prepared"));
+            let traced = traced(scene, lighting, plan.gather);
+            let target = frame.diffuse.as_ref().expect("prepared");
             self.cones.record_diffuse(list, &frame.constants, &frame.cones, gbuffer, traced, plan.gather, target)
         })?;
         plan.specular.run(list, "cones: specular", |list| {
             let target = frame.specular.as_ref().expect("prepared");
-            self.cones.record_specular(list, &frame.constants, gbuffer, traced(scene, true), target)
+            self.cones.record_specular(list, &frame.constants, gbuffer, traced(scene, lighting, true), target)
         })?;
         let targets = (frame.linear.as_ref().expect("prepared"), frame.display.as_ref().expect("prepared"));
         if let Some(radiance) = plan.voxel_view {
             list.skip("composite", "the voxel view writes the outputs");
-            let size = (settings.width, settings.height);
-            return self.voxel_view.record(list, &frame.constants, traced(scene, radiance), targets, size);
+            let (size, traced) = ((settings.width, settings.height), traced(scene, lighting, radiance));
+            return self.voxel_view.record(list, &frame.constants, traced, targets, size);
         }
         let inputs = CompositeInputs {
             direct: frame.direct.as_ref().unwrap_or(&self.no_light),
@@ -218,12 +230,14 @@ impl GiRenderer {
     fn prepare(
         &self,
         list: &mut PassList<'_>,
-        scene: &mut VoxelScene,
+        scene: &VoxelScene,
+        lighting: &mut SceneLighting,
         frame: &mut FrameTargets,
         camera: &Camera,
         settings: &RenderSettings,
     ) -> Result<FramePlan> {
         self.check(camera, settings)?;
+        frame.release_retired();
         let output = settings.output;
         let lights = self.frame_lights(list, scene, settings);
         let all_rough = output == Output::Final && scene.scene.min_roughness >= SPECULAR_ROUGHNESS_CUTOFF;
@@ -243,18 +257,19 @@ impl GiRenderer {
             });
         }
         let radiance = settings.gathers_indirect() || specular || (voxel_view && (!lights.is_empty() || scene.emits()));
-        if let Some(dynamic) = scene.dynamic.as_ref().filter(|d| d.moved) {
+        let moved = scene.dynamic.as_ref().filter(|d| lighting.voxelized_placement != Some(d.placement()));
+        if let Some(dynamic) = moved {
             // Objects that moved change the light every voxel receives and the shadows of the
             // views that see where they were or are: those views are rendered again and the
             // injection redone (never the static structure).
-            scene.radiance_lights = None;
-            if let Some(lighting) = scene.lighting.as_mut() {
-                lighting.mark_moved(dynamic.voxels.grid);
+            lighting.radiance_lights = None;
+            if let Some(maps) = lighting.maps.as_mut() {
+                maps.mark_moved(dynamic.voxels.grid);
             }
         }
         let light_maps = !lights.is_empty() && (needs.direct || radiance);
         if light_maps {
-            self.prepare_light_maps(scene, settings, &lights, radiance)?;
+            self.prepare_light_maps(scene, lighting, frame, settings, &lights, radiance)?;
         }
         let faces = if settings.anisotropic { ANISOTROPIC_FACES } else { 1 };
         let packed = settings.packed_radiance;
@@ -265,14 +280,14 @@ impl GiRenderer {
         }
         let kept_view_sums = settings.view_sums && keeps_view_sums(scene) && light_maps;
         if radiance {
-            self.prepare_radiance(scene, faces, packed, kept_view_sums)?;
+            self.prepare_radiance(scene, lighting, frame, faces, packed, kept_view_sums)?;
         }
         frame.prepare(settings.width, settings.height, scene.emits(), needs)?;
         let constants = frame_constants(scene, camera, settings, &lights);
         frame.write_constants(&constants)?;
 
         let light_view_areas =
-            scene.lighting.as_ref().filter(|l| light_maps && l.needs_render()).map(Lighting::areas_to_render);
+            lighting.maps.as_ref().filter(|l| light_maps && l.needs_render()).map(Lighting::areas_to_render);
         let light_views = match &light_view_areas {
             Some(areas) if areas.is_empty() => Step::Skip("no view sees where the dynamic objects were or are".into()),
             Some(_) => Step::Record,
@@ -281,7 +296,7 @@ impl GiRenderer {
             None => Step::Skip(format!("{output:?} needs neither shadows nor injected light")),
         };
         // New maps make what was injected from the old ones stale.
-        let up_to_date = scene.radiance_lights.as_deref() == Some(lights.as_slice()) && light_views != Step::Record;
+        let up_to_date = lighting.radiance_lights.as_deref() == Some(lights.as_slice()) && light_views != Step::Record;
         let what = describe(settings);
         Ok(FramePlan {
             radiance_scale: constants.radiance_scale,
@@ -289,11 +304,11 @@ impl GiRenderer {
             needs_radiance: radiance,
             kept_view_sums,
             gather: settings.gathers_indirect(),
-            voxel_view: voxel_view.then_some(scene.radiance.is_some() && radiance),
+            voxel_view: voxel_view.then_some(lighting.radiance.is_some() && radiance),
             dynamic_voxels: scene
                 .dynamic
                 .as_ref()
-                .map(|dynamic| Step::unless(dynamic.moved, || "the dynamic objects did not move".into())),
+                .map(|_| Step::unless(moved.is_some(), || "the dynamic objects did not move".into())),
             gbuffer: match () {
                 _ if voxel_view => Step::Skip("the voxel view reads no surfaces".into()),
                 _ if frame.has_engine_gbuffer() => Step::Skip("the engine rendered it".into()),
@@ -328,47 +343,66 @@ impl GiRenderer {
     /// in place where they can be, and otherwise makes new ones.
     fn prepare_light_maps(
         &self,
-        scene: &mut VoxelScene,
+        scene: &VoxelScene,
+        lighting: &mut SceneLighting,
+        frame: &mut FrameTargets,
         settings: &RenderSettings,
         lights: &[Light],
         radiance: bool,
     ) -> Result<()> {
         let map_size = settings.shadow_map_size;
         let injection = radiance.then(|| map_size / settings.injection_stride);
-        let kept = match scene.lighting.as_mut() {
-            Some(lighting) if lighting.matches(lights, map_size, injection) => true,
-            Some(lighting) => lighting.update(lights, &scene.bounds, map_size, injection)?,
+        let kept = match lighting.maps.as_mut() {
+            Some(maps) if maps.matches(lights, map_size, injection) => true,
+            Some(maps) => maps.update(lights, &scene.bounds, map_size, injection)?,
             None => false,
         };
         if !kept {
-            // Free the old maps before allocating their replacement.
-            scene.lighting = None;
-            scene.lighting = Some(Lighting::new(&self.gpu, lights, &scene.bounds, map_size, injection)?);
+            if let Some(old) = lighting.maps.take() {
+                frame.retire(Retired::LightMaps(old));
+            }
+            lighting.maps = Some(Lighting::new(&self.gpu, lights, &scene.bounds, map_size, injection)?);
         }
-        Ok(())
+        let maps = lighting.maps.as_ref().expect("made above");
+        frame.write_light_tables(&maps.table, &maps.views)
     }
 
     /// Allocates the radiance storage of the structure (and of the dynamic objects) for `faces`
     /// directions where it has another layout, its accumulator sets, and the injection
     /// statistics; radiance in new storage is stale.
-    fn prepare_radiance(&self, scene: &mut VoxelScene, faces: u32, packed: bool, kept_view_sums: bool) -> Result<()> {
-        if scene.radiance.as_ref().is_none_or(|r| r.faces() != faces || r.packed() != packed) {
-            // Free the old storage before allocating its replacement.
-            scene.radiance = None;
-            scene.radiance = Some(self.radiance_storage(scene, faces, packed)?);
-            scene.radiance_lights = None;
+    fn prepare_radiance(
+        &self,
+        scene: &VoxelScene,
+        lighting: &mut SceneLighting,
+        frame: &mut FrameTargets,
+        faces: u32,
+        packed: bool,
+        kept_view_sums: bool,
+    ) -> Result<()> {
+        if lighting.radiance.as_ref().is_none_or(|r| r.faces() != faces || r.packed() != packed) {
+            if let Some(old) = lighting.radiance.take() {
+                frame.retire(Retired::Radiance(old));
+            }
+            lighting.radiance = Some(self.radiance_storage(scene, faces, packed)?);
+            lighting.radiance_lights = None;
         }
-        if let Some(storage) = scene.radiance.as_mut() {
-            let views = scene.lighting.as_ref().map_or(1, |l| l.views.len() as u32);
-            storage.set_accumulator_sets(kept_view_sums, views)?;
+        if let Some(storage) = lighting.radiance.as_mut() {
+            let views = lighting.maps.as_ref().map_or(1, |l| l.views.len() as u32);
+            if let Some(old) = storage.set_accumulator_sets(kept_view_sums, views)? {
+                frame.retire(Retired::Accumulators(old));
+            }
         }
-        if let Some(dynamic) = scene.dynamic.as_mut().filter(|d| d.radiance.as_ref().is_none_or(|r| r.faces != faces)) {
-            dynamic.radiance = None;
-            dynamic.radiance = Some(DenseRadiance::new(&self.gpu, &dynamic.voxels, faces)?);
-            scene.radiance_lights = None;
+        if let Some(dynamic) = scene.dynamic.as_ref() {
+            if lighting.dynamic_radiance.as_ref().is_none_or(|r| r.faces != faces) {
+                if let Some(old) = lighting.dynamic_radiance.take() {
+                    frame.retire(Retired::DynamicRadiance(old));
+                }
+                lighting.dynamic_radiance = Some(DenseRadiance::new(&self.gpu, &dynamic.voxels, faces)?);
+                lighting.radiance_lights = None;
+            }
         }
-        if scene.inject_stats.is_none() {
-            scene.inject_stats = Some(InjectPass::stats_buffer(&self.gpu)?);
+        if lighting.inject_stats.is_none() {
+            lighting.inject_stats = Some(InjectPass::stats_buffer(&self.gpu)?);
         }
         Ok(())
     }
@@ -379,24 +413,27 @@ impl GiRenderer {
     fn record_light_views(
         &self,
         list: &mut PassList<'_>,
-        scene: &mut VoxelScene,
+        scene: &VoxelScene,
+        lighting: &mut SceneLighting,
+        frame: &FrameTargets,
         plan: &FramePlan,
     ) -> Result<Vec<(u32, [u32; 4])>> {
-        let (Some(lighting), Some(areas)) = (scene.lighting.as_ref(), plan.light_view_areas.as_ref()) else {
+        let (Some(maps), Some(areas)) = (lighting.maps.as_ref(), plan.light_view_areas.as_ref()) else {
             return Ok(Vec::new());
         };
         let mut redrawn_in_place = Vec::new();
         if let (Some(storage), Some(stats), true) =
-            (&scene.radiance, &scene.inject_stats, plan.needs_radiance && plan.kept_view_sums)
+            (&lighting.radiance, &lighting.inject_stats, plan.needs_radiance && plan.kept_view_sums)
         {
             let target = radiance_target_of(&scene.structure, storage);
-            let into = Injection { stats, grid: scene.grid, target, lighting };
+            let buffers = frame.light_buffers(&maps.maps);
+            let into = Injection { stats, grid: scene.grid, target, lighting: maps, buffers };
             redrawn_in_place = self.radiance.record_take_back(list, into, areas)?;
         }
         let scenes: Vec<&GpuScene> =
             std::iter::once(&scene.scene).chain(scene.dynamic.as_ref().map(|d| &d.scene)).collect();
-        self.light_views.record(list, &scenes, &lighting.maps, &lighting.view_buffer, areas)?;
-        scene.radiance_lights = None;
+        self.light_views.record(list, &scenes, frame.light_buffers(&maps.maps), areas)?;
+        lighting.radiance_lights = None;
         Ok(redrawn_in_place)
     }
 
@@ -405,19 +442,20 @@ impl GiRenderer {
     fn record_radiance(
         &self,
         list: &mut PassList<'_>,
-        scene: &mut VoxelScene,
+        lighting: &mut SceneLighting,
+        (scene, frame, redrawn_in_place): (&VoxelScene, &FrameTargets, &[(u32, [u32; 4])]),
         plan: &FramePlan,
-        redrawn_in_place: &[(u32, [u32; 4])],
     ) -> Result<()> {
-        let lighting = scene.lighting.as_ref().filter(|_| plan.light_maps);
+        let maps = lighting.maps.as_ref().filter(|_| plan.light_maps).map(|l| (l, frame.light_buffers(&l.maps)));
         let kept = plan.kept_view_sums.then_some(redrawn_in_place);
-        self.radiance.record(list, scene, lighting, &plan.lights, plan.radiance_scale, kept)?;
-        scene.radiance_lights = Some(plan.lights.clone());
-        if let Some(storage) = scene.radiance.as_mut() {
+        self.radiance.record(list, (scene, lighting), maps, &plan.lights, plan.radiance_scale, kept)?;
+        lighting.radiance_lights = Some(plan.lights.clone());
+        let revisions = lighting.maps.as_ref().filter(|_| plan.kept_view_sums).map(|l| l.revisions().to_vec());
+        if let Some(storage) = lighting.radiance.as_mut() {
             let injected = &mut storage.accumulators_mut().injected;
-            match scene.lighting.as_ref().filter(|_| plan.kept_view_sums) {
+            match revisions {
                 // Every view whose maps changed was injected again above.
-                Some(lighting) => *injected = lighting.revisions().to_vec(),
+                Some(revisions) => *injected = revisions,
                 // One set, taken by each light in turn: it holds no view's sums alone.
                 None => injected.fill(0),
             }
@@ -506,24 +544,15 @@ struct FramePlan {
     specular: Step,
 }
 
-/// Voxelizes the dynamic objects where they are now.
-fn record_dynamic_voxels(list: &mut PassList<'_>, scene: &mut VoxelScene) -> Result<()> {
-    if let Some(dynamic) = scene.dynamic.as_mut() {
-        dynamic.record_voxels(list)?;
-        dynamic.moved = false;
-    }
-    Ok(())
-}
-
-/// What the cones trace in `scene`: its radiance where `gather` and the frame keeps it, else
-/// its directional opacity; with the dynamic objects' voxels.
-fn traced(scene: &VoxelScene, gather: bool) -> TracedStructure<'_> {
+/// What the cones trace in `scene`: its radiance (in `lighting`) where `gather` and the frame
+/// keeps it, else its directional opacity; with the dynamic objects' voxels.
+fn traced<'a>(scene: &'a VoxelScene, lighting: &'a SceneLighting, gather: bool) -> TracedStructure<'a> {
     let octree = match &scene.structure {
         VoxelStructure::Octree { octree, .. } => Some(octree),
         VoxelStructure::Dense { .. } => None,
     };
-    let dynamic = scene.dynamic.as_ref().map(|d| d.traced(gather));
-    match (&scene.radiance, gather) {
+    let dynamic = scene.dynamic.as_ref().map(|d| d.traced(lighting.dynamic_radiance.as_ref(), gather));
+    match (&lighting.radiance, gather) {
         (Some(storage), true) => {
             let target = radiance_target(scene, storage);
             let (image, sampler) = target.sampled();

@@ -1,22 +1,19 @@
 //! Per-scene GPU state: the uploaded scene and its voxel structure (a dense grid with its
-//! pyramid, or the sparse octree with its bricks), built once and reused by every frame.
+//! pyramid, or the sparse octree with its bricks), built once and read by every frame.
 
 use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::gi::dynamic::DynamicVoxels;
-use crate::gi::lighting::Lighting;
 use crate::gpu_constants::{OPACITY_AXES, OPACITY_FACES};
 use crate::grid::Grid;
 use crate::passes::bricks::{BrickBuilder, BrickImages, BrickPool};
 use crate::passes::cone_trace::TracedStructure;
 use crate::passes::dense_mips::{DenseMipBuilder, DenseMips};
-use crate::passes::inject::InjectStats;
 use crate::passes::octree::{Octree, OctreeBuilder};
-use crate::passes::radiance::RadianceStorage;
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, VoxelPath, VoxelizeStats, Voxelizer};
 use crate::scene::{Aabb, GpuScene, Light, Scene};
-use crate::vk::{Buffer, Gpu, PassList, PassTiming, Profiler, record_and_wait};
+use crate::vk::{Gpu, PassList, PassTiming, Profiler, record_and_wait};
 
 /// Which voxel structure the frame traces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -171,9 +168,9 @@ pub struct BuildStats {
     pub timings: Vec<PassTiming>,
 }
 
-/// Everything about one scene that persists across frames: the uploaded scene, its voxel
-/// structure, and once a frame needs them the lights' maps and the radiance storage, which are
-/// redone only when the lights change.
+/// The static structure of one scene: the uploaded scene, its voxel structure and its dynamic
+/// objects' voxels, built once. A frame only reads it; what the lights make of it (maps,
+/// radiance) is a [`crate::gi::SceneLighting`].
 pub struct VoxelScene {
     /// The scene's geometry, materials and textures on the GPU.
     pub scene: GpuScene,
@@ -187,11 +184,6 @@ pub struct VoxelScene {
     pub lights: Vec<Light>,
     /// See `lights`.
     pub bounds: Aabb,
-    pub(crate) lighting: Option<Lighting>,
-    pub(crate) radiance: Option<RadianceStorage>,
-    /// The lights the radiance was injected from; `None` until it was.
-    pub(crate) radiance_lights: Option<Vec<Light>>,
-    pub(crate) inject_stats: Option<Buffer>,
     /// The objects that move, voxelized apart after every move (see [`VoxelScene::build_with_dynamic`]).
     pub dynamic: Option<DynamicVoxels>,
     /// The path [`VoxelScene::record_build`] voxelizes through.
@@ -301,10 +293,6 @@ impl VoxelScene {
             stats,
             lights: scene.lights.clone(),
             bounds: scene.bounds(),
-            lighting: None,
-            radiance: None,
-            radiance_lights: None,
-            inject_stats: None,
             dynamic: None,
             voxelizer: VoxelPath::default(),
             keep_build_scratch: true,
@@ -507,46 +495,6 @@ impl VoxelScene {
                     voxels.bytes() + octree.bytes() + bricks.bytes() + self.build_scratch_bytes()
                 }
             }
-    }
-
-    /// GPU memory of the radiance storage and the light maps (0 until a frame needed them).
-    pub fn lighting_bytes(&self) -> u64 {
-        self.radiance.as_ref().map_or(0, RadianceStorage::bytes) + self.lighting.as_ref().map_or(0, |l| l.maps.bytes())
-    }
-
-    /// Forgets the light maps and the injected radiance, so the next frame renders and injects
-    /// them again (for a scene whose geometry the caller changed, and for timing those passes).
-    pub fn invalidate_lighting(&mut self) {
-        if let Some(lighting) = &mut self.lighting {
-            lighting.maps_rendered = false;
-        }
-        if let Some(radiance) = &mut self.radiance {
-            radiance.accumulators_mut().injected.fill(0);
-        }
-        self.radiance_lights = None;
-    }
-
-    /// The light maps and light table, once a frame needed them.
-    pub fn lighting(&self) -> Option<&Lighting> {
-        self.lighting.as_ref()
-    }
-
-    /// The radiance storage, once a frame needed it.
-    pub fn radiance(&self) -> Option<&RadianceStorage> {
-        self.radiance.as_ref()
-    }
-
-    /// Whether radiance storage has been allocated (only frames that need radiance do).
-    pub fn has_radiance(&self) -> bool {
-        self.radiance.is_some()
-    }
-
-    /// The counters of the last radiance update, after its frame completed.
-    pub fn inject_stats(&self) -> Result<Option<InjectStats>> {
-        match &self.inject_stats {
-            Some(buffer) => Ok(buffer.read::<InjectStats>()?.first().copied()),
-            None => Ok(None),
-        }
     }
 
     /// The static structure's directional opacity, for AO without radiance: the octree's

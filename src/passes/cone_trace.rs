@@ -450,7 +450,7 @@ impl ConeTracePass {
         let constants = push.specialization();
         let pipeline = self.pipelines.get((cone, structure.variant(), constants), || {
             let spirv = if structure.octree.is_some() { octree } else { dense };
-            specialized_compute_pipeline(&self.gpu.device, layout, spirv, &constants)
+            specialized_compute_pipeline(&self.gpu, layout, spirv, &constants)
         })?;
         Ok((pipeline, layout))
     }

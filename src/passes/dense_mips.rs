@@ -358,7 +358,7 @@ impl DenseMipBuilder {
                 let pipeline = self.opacity.get(key, || {
                     let constants = [key.axis, u32::from(key.from_leaves)];
                     specialized_compute_pipeline(
-                        &self.gpu.device,
+                        &self.gpu,
                         self.opacity_layout,
                         shaders::DENSE_OPACITY_COMP,
                         &constants,
@@ -413,7 +413,7 @@ impl LatticeFill {
             let spirv =
                 if key.radiance { shaders::DENSE_LATTICE_RADIANCE_COMP } else { shaders::DENSE_LATTICE_OPACITY_COMP };
             let constants = [key.faces, key.face, u32::from(key.from_leaves)];
-            specialized_compute_pipeline(&self.gpu.device, self.layout, spirv, &constants)
+            specialized_compute_pipeline(&self.gpu, self.layout, spirv, &constants)
         })
     }
 

@@ -10,7 +10,7 @@ use ash::vk;
 use crate::error::Result;
 use crate::gpu_constants::PIXEL_GROUP_EDGE;
 use crate::passes::gbuffer::GBuffer;
-use crate::passes::light_view::LightMaps;
+use crate::passes::light_view::LightBuffers;
 use crate::shaders;
 use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
@@ -21,17 +21,6 @@ pub struct DirectLightPass {
     _objects: PassObjects,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
-}
-
-/// The light buffers a pass reads (host-written, so they need no barrier).
-#[derive(Clone, Copy)]
-pub struct LightBuffers<'a> {
-    /// The light table.
-    pub lights: &'a Buffer,
-    /// The light views.
-    pub views: &'a Buffer,
-    /// The shadow maps.
-    pub maps: &'a LightMaps,
 }
 
 impl DirectLightPass {

@@ -39,7 +39,7 @@ use gpu_allocator::MemoryLocation;
 
 use crate::error::Result;
 use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK, PIXEL_GROUP_EDGE};
-use crate::passes::direct_light::LightBuffers;
+use crate::passes::light_view::LightBuffers;
 use crate::passes::radiance::{RadiancePush, RadianceTarget};
 use crate::shaders;
 use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};

@@ -28,6 +28,18 @@ use crate::shaders;
 use crate::vk::pipeline::{Descriptor, PassObjects, RasterTargets, binding, sampler};
 use crate::vk::{Access, Buffer, Gpu, Image, ImageDesc, PassList, Use};
 
+/// The light tables and maps a pass reads: the tables are the frame's own, host-written (so
+/// they need no barrier), the maps the scene's.
+#[derive(Clone, Copy)]
+pub struct LightBuffers<'a> {
+    /// The light table.
+    pub lights: &'a Buffer,
+    /// The light views.
+    pub views: &'a Buffer,
+    /// The shadow maps.
+    pub maps: &'a LightMaps,
+}
+
 /// The maps of every light view, one layer per view.
 pub struct LightMaps {
     gpu: Arc<Gpu>,
@@ -222,10 +234,10 @@ impl LightViewPass {
         &self,
         list: &mut PassList<'_>,
         scenes: &[&GpuScene],
-        maps: &LightMaps,
-        views: &Buffer,
+        lights: LightBuffers<'_>,
         layers: &[LayerArea],
     ) -> Result<()> {
+        let (maps, views) = (lights.maps, lights.views);
         let injection: Vec<&Image> = maps.normal.iter().chain(maps.base.iter()).collect();
         // Every layer rewritten: what the images held need not be kept.
         let whole = layers.len() as u32 == maps.layers && layers.iter().all(|area| area.texels.is_none());

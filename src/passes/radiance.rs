@@ -373,8 +373,9 @@ impl RadianceStorage {
     }
 
     /// Gives the sums one set of floats, or (`per_view`, the octree only) `views` sets in
-    /// fixed point, none injected yet, where they are not that already.
-    pub fn set_accumulator_sets(&mut self, per_view: bool, views: u32) -> Result<()> {
+    /// fixed point, none injected yet, where they are not that already; returns the sums it
+    /// replaced, which earlier frames in flight may still use.
+    pub fn set_accumulator_sets(&mut self, per_view: bool, views: u32) -> Result<Option<Accumulators>> {
         let (gpu, accumulators) = match self {
             RadianceStorage::Octree(r) => (&r.gpu, &mut r.accumulators),
             RadianceStorage::Dense(_) if per_view => {
@@ -386,9 +387,10 @@ impl RadianceStorage {
         };
         let sets = if per_view { views.max(1) } else { 1 };
         if accumulators.sets != sets || accumulators.fixed_point != per_view {
-            *accumulators = Accumulators::new(gpu, accumulators.slots, sets, per_view, accumulators.nodes)?;
+            let new = Accumulators::new(gpu, accumulators.slots, sets, per_view, accumulators.nodes)?;
+            return Ok(Some(std::mem::replace(accumulators, new)));
         }
-        Ok(())
+        Ok(None)
     }
 
     /// GPU memory it holds.
@@ -569,7 +571,7 @@ impl RadianceFilter {
     fn octree_mip(&self, faces: u32, from_leaves: bool) -> Result<vk::Pipeline> {
         self.octree_mips.get((faces, from_leaves), || {
             specialized_compute_pipeline(
-                &self.gpu.device,
+                &self.gpu,
                 self.octree_layout,
                 shaders::RADIANCE_MIP_OCTREE_COMP,
                 &[faces, u32::from(from_leaves)],
@@ -581,7 +583,7 @@ impl RadianceFilter {
     fn dense_mip(&self, faces: u32, face: u32) -> Result<vk::Pipeline> {
         self.dense_mips.get((faces, face), || {
             let spirv = shaders::RADIANCE_MIP_DENSE_COMP;
-            specialized_compute_pipeline(&self.gpu.device, self.dense_layout, spirv, &[faces, face])
+            specialized_compute_pipeline(&self.gpu, self.dense_layout, spirv, &[faces, face])
         })
     }
 
@@ -594,7 +596,7 @@ impl RadianceFilter {
             } else {
                 shaders::RADIANCE_BRICKS_OCTREE_COMP
             };
-            specialized_compute_pipeline(&self.gpu.device, self.octree_layout, spirv, &constants)
+            specialized_compute_pipeline(&self.gpu, self.octree_layout, spirv, &constants)
         })
     }
 

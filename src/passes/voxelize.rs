@@ -105,7 +105,7 @@ use std::sync::{Arc, OnceLock};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use crate::error::{Error, Result, VkResultExt};
+use crate::error::{Error, Result};
 use crate::gpu_constants::{
     ATTRIBUTE_ALBEDO, ATTRIBUTE_EMISSION, ATTRIBUTE_NORMAL, FRAGMENT_POSITION_BITS, MAX_COMPUTED_SIDE,
     MODE_CONSERVATIVE, MODE_THIN, OCCUPANCY_BITS_PER_WORD, OUTPUT_DENSE, OUTPUT_DENSE_RUNNING_MEAN, OUTPUT_FRAGMENTS,
@@ -116,8 +116,8 @@ use crate::passes::triangle_split::{SplitCounts, SplitUnit, TriangleSplit, dispa
 use crate::scene::{DrawCommand, GpuScene, VertexInput};
 use crate::shaders;
 use crate::vk::pipeline::{
-    LazyPipelines, RasterTargets, allocate_sets, binding, descriptor_pool, descriptor_set_layout, raster_pipeline,
-    specialized_compute_pipeline,
+    LazyPipelines, RasterTargets, allocate_sets, binding, descriptor_pool, descriptor_set_layout, pipeline_layout,
+    raster_pipeline, specialized_compute_pipeline,
 };
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, TexelView, Use};
 use crate::voxels::VoxelData;
@@ -535,12 +535,11 @@ impl Voxelizer {
     /// Creates the voxelizer's layouts; each pipeline is compiled the first time a grid needs
     /// it (see `Specialization`).
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
-        let device = &gpu.device;
         let storage_image = vk::DescriptorType::STORAGE_IMAGE;
         // The compute path binds the same sets as the rasterised one.
         let frag = vk::ShaderStageFlags::FRAGMENT | vk::ShaderStageFlags::COMPUTE;
         let grid_set_layout = descriptor_set_layout(
-            device,
+            gpu,
             &[
                 binding(0, vk::DescriptorType::UNIFORM_BUFFER, 1, vk::ShaderStageFlags::GEOMETRY | frag),
                 binding(1, vk::DescriptorType::STORAGE_BUFFER, 1, vk::ShaderStageFlags::GEOMETRY | frag),
@@ -555,21 +554,14 @@ impl Voxelizer {
         )?;
         let sampler = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let material_set_layout =
-            descriptor_set_layout(device, &[binding(0, sampler, 1, frag), binding(1, sampler, 1, frag)])?;
+            descriptor_set_layout(gpu, &[binding(0, sampler, 1, frag), binding(1, sampler, 1, frag)])?;
         let set_layouts = [grid_set_layout, material_set_layout];
         let push_ranges = [vk::PushConstantRange::default().stage_flags(STAGES).size(size_of::<VoxelizePush>() as u32)];
-        let layout_info =
-            vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts).push_constant_ranges(&push_ranges);
-        // SAFETY: valid device; the set layouts were just created.
-        let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
+        let layout = pipeline_layout(gpu, &set_layouts, &push_ranges)?;
         let compute_ranges = [vk::PushConstantRange::default()
             .stage_flags(vk::ShaderStageFlags::COMPUTE)
             .size(size_of::<VoxelizePush>() as u32)];
-        let compute_layout_info =
-            vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts).push_constant_ranges(&compute_ranges);
-        // SAFETY: valid device; the set layouts were just created.
-        let compute_layout =
-            unsafe { device.create_pipeline_layout(&compute_layout_info, None) }.vk("vkCreatePipelineLayout")?;
+        let compute_layout = pipeline_layout(gpu, &set_layouts, &compute_ranges)?;
         Ok(Self {
             gpu: gpu.clone(),
             layout,
@@ -584,9 +576,9 @@ impl Voxelizer {
     fn pipeline(&self, shader: Shader, target: &VoxelGrid) -> Result<vk::Pipeline> {
         let specialization = Specialization::of(target);
         self.pipelines.get((shader, specialization), || {
-            let device = &self.gpu.device;
+            let gpu = &self.gpu;
             let constants = specialization.constants();
-            let compute = |spirv| specialized_compute_pipeline(device, self.compute_layout, spirv, &constants);
+            let compute = |spirv| specialized_compute_pipeline(gpu, self.compute_layout, spirv, &constants);
             let pipeline = match shader {
                 Shader::Raster => {
                     let vertex_input = VertexInput::new();
@@ -600,7 +592,7 @@ impl Voxelizer {
                         depth: None,
                         constants: &constants,
                     };
-                    raster_pipeline(device, self.layout, &targets)?
+                    raster_pipeline(gpu, self.layout, &targets)?
                 }
                 Shader::Compute => compute(shaders::VOXELIZE_COMP)?,
                 Shader::Shared => compute(shaders::VOXELIZE_SHARED_COMP)?,

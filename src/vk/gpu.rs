@@ -3,7 +3,9 @@
 //! and limits voxgi checks requests against, and what a device must offer
 //! ([`missing_requirements`]).
 
+use std::collections::HashMap;
 use std::ffi::CStr;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use ash::vk;
@@ -67,6 +69,20 @@ pub struct Gpu {
     allocator: Arc<Mutex<Allocator>>,
     /// Idle command buffers of [`Gpu::submit_and_wait`], destroyed with the `Gpu`.
     one_shots: Mutex<Vec<OneShot>>,
+    /// Submissions voxgi made and waited for ([`Gpu::submit_and_wait`]).
+    waited_submissions: AtomicU64,
+    /// The bindings of the descriptor set layouts and the sets of the pipeline layouts voxgi
+    /// made, so that each pipeline's shaders are checked against its layout when it is created
+    /// (see [`super::reflect`]). A handle the driver reuses after a destruction is registered
+    /// anew.
+    pub(crate) interfaces: Mutex<LayoutInterfaces>,
+}
+
+/// See [`Gpu::interfaces`](Gpu).
+#[derive(Default)]
+pub(crate) struct LayoutInterfaces {
+    pub(crate) sets: HashMap<vk::DescriptorSetLayout, Vec<vk::DescriptorSetLayoutBinding<'static>>>,
+    pub(crate) layouts: HashMap<vk::PipelineLayout, Vec<vk::DescriptorSetLayout>>,
 }
 
 /// The device features voxgi's passes use. An engine enables these (plus Vulkan 1.3's
@@ -219,6 +235,8 @@ impl Gpu {
             debug_utils: desc.debug_utils,
             allocator: desc.allocator,
             one_shots: Mutex::new(Vec::new()),
+            waited_submissions: AtomicU64::new(0),
+            interfaces: Mutex::new(LayoutInterfaces::default()),
         })
     }
 
@@ -336,9 +354,17 @@ impl Gpu {
         };
         // A failed submission or wait may leave the command buffer pending: it is then neither
         // reused nor destroyed (the device is most likely lost).
+        self.waited_submissions.fetch_add(1, Ordering::Relaxed);
         one_shot.submit_and_wait(device, self.queue)?;
         self.keep_one_shot(one_shot);
         Ok(value)
+    }
+
+    /// How many submissions voxgi has made on this device and waited for (uploads, clears of new
+    /// storage, readbacks): a frame that allocates nothing makes none, so frames in flight never
+    /// stall on voxgi.
+    pub fn waited_submissions(&self) -> u64 {
+        self.waited_submissions.load(Ordering::Relaxed)
     }
 
     fn keep_one_shot(&self, one_shot: OneShot) {

@@ -10,6 +10,7 @@ mod one_shot;
 pub mod pass_list;
 pub mod pipeline;
 mod profiler;
+pub mod reflect;
 
 pub(crate) use barrier::color_range;
 pub use context::{Context, ContextOptions, ValidationCounts};

@@ -59,12 +59,52 @@ pub fn compute_bindings(kinds: &[vk::DescriptorType]) -> Vec<vk::DescriptorSetLa
 
 /// A descriptor set layout of `bindings`.
 pub fn descriptor_set_layout(
-    device: &ash::Device,
+    gpu: &crate::vk::Gpu,
     bindings: &[vk::DescriptorSetLayoutBinding<'_>],
 ) -> Result<vk::DescriptorSetLayout> {
     let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(bindings);
     // SAFETY: valid device and bindings.
-    unsafe { device.create_descriptor_set_layout(&info, None) }.vk("vkCreateDescriptorSetLayout")
+    let layout = unsafe { gpu.device.create_descriptor_set_layout(&info, None) }.vk("vkCreateDescriptorSetLayout")?;
+    register_set_layout(gpu, layout, bindings);
+    Ok(layout)
+}
+
+/// Notes `layout`'s bindings, against which the shaders of pipelines using it are checked.
+fn register_set_layout(
+    gpu: &crate::vk::Gpu,
+    layout: vk::DescriptorSetLayout,
+    bindings: &[vk::DescriptorSetLayoutBinding<'_>],
+) {
+    let copies = bindings.iter().map(|b| binding(b.binding, b.descriptor_type, b.descriptor_count, b.stage_flags));
+    let mut interfaces = gpu.interfaces.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    interfaces.sets.insert(layout, copies.collect());
+}
+
+/// A pipeline layout over the set layouts `sets` with `push` ranges, noted with its sets.
+pub fn pipeline_layout(
+    gpu: &crate::vk::Gpu,
+    sets: &[vk::DescriptorSetLayout],
+    push: &[vk::PushConstantRange],
+) -> Result<vk::PipelineLayout> {
+    let info = vk::PipelineLayoutCreateInfo::default().set_layouts(sets).push_constant_ranges(push);
+    // SAFETY: valid device; the set layouts are alive.
+    let layout = unsafe { gpu.device.create_pipeline_layout(&info, None) }.vk("vkCreatePipelineLayout")?;
+    let mut interfaces = gpu.interfaces.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    interfaces.layouts.insert(layout, sets.to_vec());
+    Ok(layout)
+}
+
+/// Checks that `layout` binds every descriptor `spirv` declares (see [`super::reflect`]).
+fn check_shader(gpu: &crate::vk::Gpu, layout: vk::PipelineLayout, spirv: &[u8]) -> Result<()> {
+    let name =
+        crate::shaders::ALL.iter().find(|(_, code)| *code == spirv).map_or("an embedded shader", |(name, _)| name);
+    let interfaces = gpu.interfaces.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    let sets = interfaces.layouts.get(&layout).ok_or_else(|| {
+        Error::InvalidArgument(format!("{name}: its pipeline layout was not made through voxgi's pipeline helpers"))
+    })?;
+    let bindings: Vec<&[vk::DescriptorSetLayoutBinding<'_>]> =
+        sets.iter().map(|set| interfaces.sets.get(set).map_or(&[][..], Vec::as_slice)).collect();
+    super::reflect::check_interface(name, spirv, &bindings)
 }
 
 /// A pool that holds exactly `sets` sets with the given descriptor totals.
@@ -93,8 +133,8 @@ pub fn allocate_sets(
 }
 
 /// A compute pipeline from embedded SPIR-V with entry point `main`.
-pub fn compute_pipeline(device: &ash::Device, layout: vk::PipelineLayout, spirv: &[u8]) -> Result<vk::Pipeline> {
-    specialized_compute_pipeline(device, layout, spirv, &[])
+pub fn compute_pipeline(gpu: &crate::vk::Gpu, layout: vk::PipelineLayout, spirv: &[u8]) -> Result<vk::Pipeline> {
+    specialized_compute_pipeline(gpu, layout, spirv, &[])
 }
 
 /// The entries of `constants` as specialization constants 0, 1, 2, ... (32 bits each).
@@ -105,12 +145,15 @@ fn specialization_entries(constants: &[u32]) -> Vec<vk::SpecializationMapEntry> 
 }
 
 /// Like [`compute_pipeline`], with `constants` as its specialization constants 0, 1, 2, ...
+/// The shader's descriptors are checked against `layout` first.
 pub fn specialized_compute_pipeline(
-    device: &ash::Device,
+    gpu: &crate::vk::Gpu,
     layout: vk::PipelineLayout,
     spirv: &[u8],
     constants: &[u32],
 ) -> Result<vk::Pipeline> {
+    check_shader(gpu, layout, spirv)?;
+    let device = &gpu.device;
     let module = shader_module(device, spirv)?;
     let entries = specialization_entries(constants);
     let specialization = vk::SpecializationInfo::default().map_entries(&entries).data(bytemuck::cast_slice(constants));
@@ -313,15 +356,19 @@ pub(crate) struct RasterTargets<'a> {
 /// viewport and scissor, no culling (surfaces are two-sided) and, with a depth attachment,
 /// depth test + write.
 pub(crate) fn raster_pipeline(
-    device: &ash::Device,
+    gpu: &crate::vk::Gpu,
     layout: vk::PipelineLayout,
     targets: &RasterTargets<'_>,
 ) -> Result<vk::Pipeline> {
+    let device = &gpu.device;
     let sources = [
         Some((vk::ShaderStageFlags::VERTEX, targets.vertex)),
         targets.geometry.map(|code| (vk::ShaderStageFlags::GEOMETRY, code)),
         Some((vk::ShaderStageFlags::FRAGMENT, targets.fragment)),
     ];
+    for (_, code) in sources.iter().flatten() {
+        check_shader(gpu, layout, code)?;
+    }
     let mut modules = Vec::with_capacity(3);
     let destroy = |modules: &[(vk::ShaderStageFlags, vk::ShaderModule)]| {
         for &(_, module) in modules {
@@ -418,7 +465,7 @@ impl PassObjects {
         &mut self,
         bindings: &[vk::DescriptorSetLayoutBinding<'_>],
     ) -> Result<vk::DescriptorSetLayout> {
-        let layout = descriptor_set_layout(&self.gpu.device, bindings)?;
+        let layout = descriptor_set_layout(&self.gpu, bindings)?;
         self.set_layouts.push(layout);
         Ok(layout)
     }
@@ -434,6 +481,7 @@ impl PassObjects {
         // SAFETY: valid device and bindings; the device enabled VK_KHR_push_descriptor.
         let layout =
             unsafe { self.gpu.device.create_descriptor_set_layout(&info, None) }.vk("vkCreateDescriptorSetLayout")?;
+        register_set_layout(&self.gpu, layout, bindings);
         self.set_layouts.push(layout);
         Ok(layout)
     }
@@ -457,22 +505,20 @@ impl PassObjects {
     ) -> Result<vk::PipelineLayout> {
         let push = [vk::PushConstantRange::default().stage_flags(stages).size(push_bytes)];
         let ranges: &[vk::PushConstantRange] = if push_bytes == 0 { &[] } else { &push };
-        let info = vk::PipelineLayoutCreateInfo::default().set_layouts(sets).push_constant_ranges(ranges);
-        // SAFETY: valid device; the set layouts are alive.
-        let layout = unsafe { self.gpu.device.create_pipeline_layout(&info, None) }.vk("vkCreatePipelineLayout")?;
+        let layout = pipeline_layout(&self.gpu, sets, ranges)?;
         self.layouts.push(layout);
         Ok(layout)
     }
 
     /// A graphics pipeline (see [`raster_pipeline`]) owned by the pass.
     pub(crate) fn raster(&mut self, layout: vk::PipelineLayout, targets: &RasterTargets<'_>) -> Result<vk::Pipeline> {
-        let pipeline = raster_pipeline(&self.gpu.device, layout, targets)?;
+        let pipeline = raster_pipeline(&self.gpu, layout, targets)?;
         self.pipelines.push(pipeline);
         Ok(pipeline)
     }
 
     pub(crate) fn compute(&mut self, layout: vk::PipelineLayout, spirv: &[u8]) -> Result<vk::Pipeline> {
-        let pipeline = compute_pipeline(&self.gpu.device, layout, spirv)?;
+        let pipeline = compute_pipeline(&self.gpu, layout, spirv)?;
         self.pipelines.push(pipeline);
         Ok(pipeline)
     }

@@ -169,14 +169,14 @@ pub fn assert_finite_buffers(frame: &Frame) {
     }
     assert!(depth.iter().all(|d| d.is_finite() && (0.0..=1.0).contains(d)), "depth out of [0, 1]");
     let scene = &report.voxel_scene;
-    if let Some(lighting) = scene.lighting() {
+    if let Some(lighting) = report.lighting.maps() {
         let depth: Vec<f32> = lighting.maps.depth.download().expect("light depth");
         assert!(depth.iter().all(|d| d.is_finite()), "light-view depth holds NaN or Inf");
         if let Some(normal) = &lighting.maps.normal {
             halves(normal, "light-view normal");
         }
     }
-    match scene.radiance() {
+    match report.lighting.radiance() {
         Some(RadianceStorage::Octree(radiance)) => {
             for (buffer, what) in
                 [(&radiance.leaf_radiance, "leaf radiance"), (&radiance.interior_radiance, "interior radiance")]

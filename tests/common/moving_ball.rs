@@ -6,7 +6,8 @@ use std::sync::Arc;
 
 use glam::Vec3;
 use voxgi::gi::{
-    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings,
+    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene,
+    VoxelSettings,
 };
 use voxgi::scene::{Animation, Camera, Light, Scene, cornell};
 use voxgi::vk::{Gpu, Profiler, record_and_wait};
@@ -21,6 +22,7 @@ pub struct MovingBall {
     lamp: Light,
     camera: Camera,
     voxel_scene: VoxelScene,
+    lighting: SceneLighting,
     renderer: GiRenderer,
     pub frame: FrameTargets,
     profiler: Profiler,
@@ -46,6 +48,7 @@ impl MovingBall {
             moving,
             animation,
             voxel_scene,
+            lighting: SceneLighting::default(),
             renderer: GiRenderer::new(gpu).expect("renderer"),
             frame: FrameTargets::new(gpu).expect("targets"),
             profiler: Profiler::new(gpu).expect("profiler"),
@@ -70,9 +73,9 @@ impl MovingBall {
         let pose = self.moving.pose(Some(&self.animation), t);
         self.voxel_scene.dynamic.as_mut().expect("the ball").place(&pose).expect("place");
         let (renderer, camera) = (&self.renderer, &self.camera);
-        let (voxel_scene, frame) = (&mut self.voxel_scene, &mut self.frame);
+        let (voxel_scene, lighting, frame) = (&self.voxel_scene, &mut self.lighting, &mut self.frame);
         record_and_wait(&self.gpu, &mut self.profiler, |list| {
-            renderer.record_frame(list, voxel_scene, frame, camera, &settings)
+            renderer.record_frame(list, voxel_scene, lighting, frame, camera, &settings)
         })
         .unwrap_or_else(|e| panic!("frame {index}: {e}"));
     }

@@ -1,5 +1,6 @@
 //! `voxgi view`: the GI frame every frame in a window. Two frames in flight (each with its own
-//! command buffer, fence, acquire semaphore, frame targets and profiler queries), FIFO present,
+//! command buffer, fence, acquire semaphore, frame targets and profiler queries), never waited
+//! for when the lights, the view or the dynamic objects change, FIFO present,
 //! the swapchain recreated on resize, minimise/restore and out-of-date or suboptimal presents.
 //! A free-fly camera, light controls, a view cycle and live per-pass timings; `--frames N
 //! --screenshot F.png` renders N frames, saves the last presented image and exits.
@@ -15,7 +16,8 @@ use anyhow::{Context as _, bail};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use voxgi::gi::{
-    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, VoxelBuilders, VoxelScene, VoxelSettings,
+    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene,
+    VoxelSettings,
 };
 use voxgi::scene::{Animation, Scene};
 use voxgi::vk::barrier;
@@ -141,11 +143,10 @@ struct Demo {
     profiler: Profiler,
     renderer: GiRenderer,
     voxel_scene: VoxelScene,
+    /// The scene's light maps and radiance, shared by the frames in flight.
+    lighting: SceneLighting,
     _builders: VoxelBuilders,
     base: RenderSettings,
-    /// The settings of the last recorded frame: a change other than the camera's waits for the
-    /// frames in flight, which read the scene's light maps and radiance.
-    last_settings: Option<RenderSettings>,
     controls: Controls,
     /// A shift key is held (for Shift+V).
     shift: bool,
@@ -295,9 +296,9 @@ impl Demo {
             profiler: Profiler::with_frames_in_flight(&gpu, FRAMES_IN_FLIGHT)?,
             renderer,
             voxel_scene,
+            lighting: SceneLighting::default(),
             _builders: builders,
             base,
-            last_settings: None,
             controls,
             shift: false,
             stats: FrameStats::new(Duration::from_secs_f64(args.table_every.max(0.0))),
@@ -408,16 +409,14 @@ impl Demo {
         let now = Instant::now();
         self.controls.advance((now - self.last_step).as_secs_f32());
         self.last_step = now;
-        let moving = self.pose_dynamic_objects()?;
+        self.pose_dynamic_objects()?;
         let state = self.window.as_ref().expect("checked above");
         let swapchain = state.swapchain.as_ref().expect("recreated above");
         let settings = self.frame_settings(swapchain.extent);
         let camera = self.controls.camera.clone();
-        if moving || self.last_settings.as_ref() != Some(&settings) {
-            // The lights, the view, the terms or the dynamic objects changed: the frames in
-            // flight read what this one may rewrite (their voxels, light maps, radiance).
-            self.wait_for_frames()?;
-        }
+        // A change of lights, view or terms, or a move of the dynamic objects, needs no wait:
+        // what the host writes for a frame is the frame's own, and what the frame replaces of
+        // the scene's lighting its slot keeps until the slot is reused.
         let slot = &mut self.slots[slot_index];
         let Some((image_index, _suboptimal)) = swapchain.acquire(slot.acquired)? else {
             self.window.as_mut().expect("checked above").stale = true;
@@ -434,7 +433,14 @@ impl Demo {
         }
         self.profiler.begin_frame(slot.cmd, slot_index);
         let mut list = PassList::new(&gpu, slot.cmd, &mut self.profiler);
-        self.renderer.record_frame(&mut list, &mut self.voxel_scene, &mut slot.targets, &camera, &settings)?;
+        self.renderer.record_frame(
+            &mut list,
+            &self.voxel_scene,
+            &mut self.lighting,
+            &mut slot.targets,
+            &camera,
+            &settings,
+        )?;
         slot.passes = list.finish();
         let display = slot.targets.display.as_ref().context("the frame has a display image")?;
         let screenshot = if last_frame && self.args.screenshot.is_some() {
@@ -466,7 +472,6 @@ impl Demo {
             device.queue_submit2(gpu.queue, &[submit], slot.done).context("vkQueueSubmit2")?;
         }
         slot.submitted = true;
-        self.last_settings = Some(settings);
         let stale = swapchain.present(gpu.queue, image_index)?;
         self.window.as_mut().expect("checked above").stale |= stale;
         self.stats.presented();
@@ -474,11 +479,10 @@ impl Demo {
         Ok(true)
     }
 
-    /// Places the dynamic objects at this frame's time of the animation; returns whether any
-    /// animation moves them.
-    fn pose_dynamic_objects(&mut self) -> anyhow::Result<bool> {
-        let Some(motion) = &self.motion else { return Ok(false) };
-        let Some(animation) = &motion.animation else { return Ok(false) };
+    /// Places the dynamic objects at this frame's time of their animation.
+    fn pose_dynamic_objects(&mut self) -> anyhow::Result<()> {
+        let Some(motion) = &self.motion else { return Ok(()) };
+        let Some(animation) = &motion.animation else { return Ok(()) };
         let time = match self.args.frames {
             Some(_) => self.frame as f32 * FIXED_STEP_SECONDS,
             None => motion.started.elapsed().as_secs_f32(),
@@ -487,7 +491,7 @@ impl Demo {
         if let Some(dynamic) = self.voxel_scene.dynamic.as_mut() {
             dynamic.place(&poses)?;
         }
-        Ok(true)
+        Ok(())
     }
 
     /// Waits for slot `index`'s last submission, records its timings and writes its screenshot.
