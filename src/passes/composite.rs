@@ -12,8 +12,8 @@ use crate::error::Result;
 use crate::gpu_constants::PIXEL_GROUP_EDGE;
 use crate::passes::gbuffer::GBuffer;
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
-use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
+use crate::vk::pipeline::{Bound, Groups, PassObjects, bind, compute_bindings, dispatch};
+use crate::vk::{Buffer, Gpu, Image, PassList};
 
 /// Combines direct light, AO × indirect, specular and emission, applies exposure and tone mapping,
 /// and writes the linear output and the display image.
@@ -62,32 +62,21 @@ impl CompositePass {
         inputs: CompositeInputs<'_>,
         (linear, display): (&Image, &Image),
     ) -> Result<()> {
-        let mut uses = vec![
-            Use::image(&gbuffer.depth, Access::ComputeSampled),
-            Use::image(&gbuffer.normal, Access::ComputeSampled),
-            Use::image(&gbuffer.base, Access::ComputeSampled),
-            Use::image(inputs.emission, Access::ComputeSampled),
-        ];
+        let nearest = gbuffer.sampler();
         // A placeholder may stand for several inputs; the list merges repeated uses.
-        uses.extend(
-            [inputs.direct, inputs.diffuse, inputs.specular].map(|input| Use::image(input, Access::ComputeRead)),
-        );
-        uses.push(Use::image(linear, Access::ComputeWrite).discard());
-        uses.push(Use::image(display, Access::ComputeWrite).discard());
+        let (uses, descriptors) = bind(&[
+            Bound::host_uniform(frame),
+            Bound::sampled(&gbuffer.depth, nearest),
+            Bound::sampled(&gbuffer.normal, nearest),
+            Bound::sampled(&gbuffer.base, nearest),
+            Bound::sampled(inputs.emission, nearest),
+            Bound::storage_read(inputs.direct),
+            Bound::storage_read(inputs.diffuse),
+            Bound::storage_read(inputs.specular),
+            Bound::storage_overwritten(linear),
+            Bound::storage_overwritten(display),
+        ]);
         list.pass("composite", &uses, |cmd| {
-            let nearest = gbuffer.sampler();
-            let descriptors = [
-                Descriptor::Uniform(frame),
-                Descriptor::Sampled(&gbuffer.depth, nearest),
-                Descriptor::Sampled(&gbuffer.normal, nearest),
-                Descriptor::Sampled(&gbuffer.base, nearest),
-                Descriptor::Sampled(inputs.emission, nearest),
-                Descriptor::StorageImage(inputs.direct),
-                Descriptor::StorageImage(inputs.diffuse),
-                Descriptor::StorageImage(inputs.specular),
-                Descriptor::StorageImage(linear),
-                Descriptor::StorageImage(display),
-            ];
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, (self.pipeline, self.layout), &descriptors, &[], groups);
             Ok(())

@@ -57,7 +57,8 @@ use crate::passes::gbuffer::GBuffer;
 use crate::passes::octree::Octree;
 use crate::shaders;
 use crate::vk::pipeline::{
-    Descriptor, Groups, LazyPipelines, PassObjects, compute_bindings, dispatch, specialized_compute_pipeline,
+    Bound, Descriptor, Groups, LazyPipelines, PassObjects, bind, compute_bindings, dispatch,
+    specialized_compute_pipeline,
 };
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
 
@@ -334,40 +335,25 @@ pub struct TracedStructure<'a> {
 }
 
 impl<'a> TracedStructure<'a> {
-    pub(crate) fn uses(&self) -> Vec<Use<'a>> {
-        let mut uses = vec![Use::image(self.image, Access::ComputeSampled)];
-        if let Some(dynamic) = self.dynamic {
-            uses.push(Use::image(dynamic.image, Access::ComputeSampled));
-        }
-        if let Some((opacity, _)) = self.packed_opacity {
-            uses.push(Use::image(opacity, Access::ComputeSampled));
-        }
-        if let Some(octree) = self.octree {
-            uses.push(Use::buffer(octree.node_buffer(), Access::ComputeRead));
-        }
-        uses
-    }
-
-    /// `descriptors`, then the structure, the outputs, the dynamic lattice and the opacity bricks
-    /// of packed radiance (each absent one `stand_in`): the binding order of every cone-tracing
-    /// shader (the octree's child words go by address, in [`ConePush`]).
-    pub(crate) fn descriptors(
+    /// The uses and descriptors of a pass that traces the structure: `head`, then the structure,
+    /// the `outputs` (overwritten), the dynamic lattice and the opacity bricks of packed radiance
+    /// (each absent one `stand_in`), the binding order of every cone-tracing shader; and the
+    /// octree's child words, which the shaders reach by address (in [`ConePush`]).
+    pub(crate) fn bind(
         &self,
-        mut descriptors: Vec<Descriptor<'a>>,
+        head: &[Bound<'a>],
         outputs: &[&'a Image],
         stand_in: &'a NoDynamic,
-    ) -> Vec<Descriptor<'a>> {
-        descriptors.push(Descriptor::Sampled(self.image, self.sampler));
-        descriptors.extend(outputs.iter().map(|output| Descriptor::StorageImage(output)));
-        descriptors.push(match self.dynamic {
-            Some(dynamic) => Descriptor::Sampled(dynamic.image, dynamic.sampler),
-            None => Descriptor::Sampled(&stand_in.image, stand_in.sampler),
-        });
-        descriptors.push(match self.packed_opacity {
-            Some((opacity, sampler)) => Descriptor::Sampled(opacity, sampler),
-            None => Descriptor::Sampled(&stand_in.image, stand_in.sampler),
-        });
-        descriptors
+    ) -> (Vec<Use<'a>>, Vec<Descriptor<'a>>) {
+        let mut bound = head.to_vec();
+        bound.push(Bound::sampled(self.image, self.sampler));
+        bound.extend(outputs.iter().map(|output| Bound::storage_overwritten(output)));
+        let absent = Bound::constant_sampled(&stand_in.image, stand_in.sampler);
+        bound.push(self.dynamic.map_or(absent, |dynamic| Bound::sampled(dynamic.image, dynamic.sampler)));
+        bound.push(self.packed_opacity.map_or(absent, |(opacity, sampler)| Bound::sampled(opacity, sampler)));
+        let (mut uses, descriptors) = bind(&bound);
+        uses.extend(self.octree.map(|octree| Use::buffer(octree.node_buffer(), Access::ComputeRead)));
+        (uses, descriptors)
     }
 
     fn variant(&self) -> usize {
@@ -468,23 +454,18 @@ impl ConeTracePass {
         gather_radiance: bool,
         output: &Image,
     ) -> Result<()> {
-        let mut uses = gbuffer.read_uses(Access::ComputeSampled);
-        uses.extend(structure.uses());
-        uses.push(Use::image(output, Access::ComputeWrite).discard());
+        let nearest = gbuffer.sampler();
+        let head = [
+            Bound::host_uniform(frame),
+            Bound::host_uniform(cones),
+            Bound::sampled(&gbuffer.depth, nearest),
+            Bound::sampled(&gbuffer.normal, nearest),
+            Bound::sampled(&gbuffer.base, nearest),
+        ];
+        let (mut uses, descriptors) = structure.bind(&head, &[output], &self.no_dynamic);
+        uses.extend(gbuffer.hand_back_uses());
         let name = if gather_radiance { "cones: AO + indirect diffuse" } else { "cones: AO" };
         list.pass(name, &uses, |cmd| {
-            let nearest = gbuffer.sampler();
-            let descriptors = structure.descriptors(
-                vec![
-                    Descriptor::Uniform(frame),
-                    Descriptor::Uniform(cones),
-                    Descriptor::Sampled(&gbuffer.depth, nearest),
-                    Descriptor::Sampled(&gbuffer.normal, nearest),
-                    Descriptor::Sampled(&gbuffer.base, nearest),
-                ],
-                &[output],
-                &self.no_dynamic,
-            );
             let push = ConePush::for_structure(&structure, gather_radiance);
             let pipeline = self.pipeline(Cone::Diffuse, &structure, &push)?;
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
@@ -502,22 +483,17 @@ impl ConeTracePass {
         structure: TracedStructure<'_>,
         output: &Image,
     ) -> Result<()> {
-        let mut uses = gbuffer.read_uses(Access::ComputeSampled);
-        uses.extend(structure.uses());
-        uses.push(Use::image(output, Access::ComputeWrite).discard());
+        let nearest = gbuffer.sampler();
+        let head = [
+            Bound::host_uniform(frame),
+            Bound::sampled(&gbuffer.depth, nearest),
+            Bound::sampled(&gbuffer.normal, nearest),
+            Bound::sampled(&gbuffer.base, nearest),
+            Bound::sampled(&gbuffer.material, nearest),
+        ];
+        let (mut uses, descriptors) = structure.bind(&head, &[output], &self.no_dynamic);
+        uses.extend(gbuffer.hand_back_uses());
         list.pass("cones: specular", &uses, |cmd| {
-            let nearest = gbuffer.sampler();
-            let descriptors = structure.descriptors(
-                vec![
-                    Descriptor::Uniform(frame),
-                    Descriptor::Sampled(&gbuffer.depth, nearest),
-                    Descriptor::Sampled(&gbuffer.normal, nearest),
-                    Descriptor::Sampled(&gbuffer.base, nearest),
-                    Descriptor::Sampled(&gbuffer.material, nearest),
-                ],
-                &[output],
-                &self.no_dynamic,
-            );
             let push = ConePush::for_structure(&structure, true);
             let pipeline = self.pipeline(Cone::Specular, &structure, &push)?;
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);

@@ -12,8 +12,8 @@ use crate::gpu_constants::PIXEL_GROUP_EDGE;
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::light_view::LightBuffers;
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
-use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
+use crate::vk::pipeline::{Bound, Groups, PassObjects, bind, compute_bindings, dispatch};
+use crate::vk::{Buffer, Gpu, Image, PassList};
 
 /// Shades every G-buffer pixel with every light, shadowed by the shadow maps (2×2 PCF).
 pub struct DirectLightPass {
@@ -46,21 +46,19 @@ impl DirectLightPass {
         gbuffer: &GBuffer,
         output: &Image,
     ) -> Result<()> {
-        let mut uses = gbuffer.read_uses(Access::ComputeSampled);
-        uses.push(Use::image(&lights.maps.depth, Access::ComputeSampled));
-        uses.push(Use::image(output, Access::ComputeWrite).discard());
+        let nearest = gbuffer.sampler();
+        let (uses, descriptors) = bind(&[
+            Bound::host_uniform(frame),
+            Bound::host_uniform(lights.lights),
+            Bound::host_uniform(lights.views),
+            Bound::sampled(&gbuffer.depth, nearest),
+            Bound::sampled(&gbuffer.normal, nearest),
+            Bound::sampled(&gbuffer.base, nearest),
+            Bound::sampled(&lights.maps.depth, lights.maps.shadow_sampler()),
+            Bound::storage_overwritten(output),
+        ]);
+        let uses = [uses, gbuffer.hand_back_uses()].concat();
         list.pass("direct light", &uses, |cmd| {
-            let nearest = gbuffer.sampler();
-            let descriptors = [
-                Descriptor::Uniform(frame),
-                Descriptor::Uniform(lights.lights),
-                Descriptor::Uniform(lights.views),
-                Descriptor::Sampled(&gbuffer.depth, nearest),
-                Descriptor::Sampled(&gbuffer.normal, nearest),
-                Descriptor::Sampled(&gbuffer.base, nearest),
-                Descriptor::Sampled(&lights.maps.depth, lights.maps.shadow_sampler()),
-                Descriptor::StorageImage(output),
-            ];
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, (self.pipeline, self.layout), &descriptors, &[], groups);
             Ok(())

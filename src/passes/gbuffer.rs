@@ -149,9 +149,13 @@ impl GBuffer {
         self.depth.bytes() + self.colour_targets().map(Image::bytes).sum::<u64>()
     }
 
-    /// What a pass that reads the G-buffer declares.
-    pub fn read_uses(&self, access: Access) -> Vec<Use<'_>> {
-        std::iter::once(&self.depth).chain(self.colour_targets()).map(|image| Use::image(image, access)).collect()
+    /// Every G-buffer image as sampled by compute, which the passes that sample the G-buffer
+    /// (direct light, the cones) declare besides what they bind: so the images an engine hands
+    /// voxgi all end in the layout the contract of [`crate::gi::GiRenderer::record_frame`] names,
+    /// whichever of them the frame reads.
+    pub fn hand_back_uses(&self) -> Vec<Use<'_>> {
+        let images = std::iter::once(&self.depth).chain(self.colour_targets());
+        images.map(|image| Use::image(image, Access::ComputeSampled)).collect()
     }
 }
 

@@ -10,8 +10,8 @@ use crate::error::Result;
 use crate::gpu_constants::PIXEL_GROUP_EDGE;
 use crate::passes::cone_trace::{ConePush, NoDynamic, TracedStructure};
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
-use crate::vk::{Access, Buffer, Gpu, Image, PassList, Use};
+use crate::vk::pipeline::{Bound, Groups, PassObjects, compute_bindings, dispatch};
+use crate::vk::{Buffer, Gpu, Image, PassList};
 
 /// The voxel view's pipelines (octree, dense). Create once per device.
 pub struct VoxelViewPass {
@@ -54,13 +54,8 @@ impl VoxelViewPass {
         (linear, display): (&Image, &Image),
         (width, height): (u32, u32),
     ) -> Result<()> {
-        let mut uses = vec![Use::buffer(frame, Access::ComputeRead)];
-        uses.extend(structure.uses());
-        uses.push(Use::image(linear, Access::ComputeWrite).discard());
-        uses.push(Use::image(display, Access::ComputeWrite).discard());
+        let (uses, descriptors) = structure.bind(&[Bound::host_uniform(frame)], &[linear, display], &self.no_dynamic);
         list.pass("voxel view", &uses, |cmd| {
-            let descriptors =
-                structure.descriptors(vec![Descriptor::Uniform(frame)], &[linear, display], &self.no_dynamic);
             let push = ConePush::for_structure(&structure, !structure.opacity_only);
             let pipeline = self.pipelines[usize::from(structure.octree.is_none())];
             let groups = Groups::covering(width, height, PIXEL_GROUP_EDGE);

@@ -3,6 +3,7 @@
 use ash::vk;
 
 use crate::error::{Error, Result, VkResultExt};
+use crate::vk::{Access, Use};
 
 /// A shader module from embedded SPIR-V (see `shaders`).
 pub fn shader_module(device: &ash::Device, spirv: &[u8]) -> Result<vk::ShaderModule> {
@@ -214,6 +215,51 @@ pub enum Descriptor<'a> {
     Texture(vk::ImageView, vk::Sampler),
     /// A storage texel buffer.
     Texels(&'a crate::vk::TexelView),
+}
+
+/// A resource a pass binds, declared once: the descriptor its shader finds at the binding of
+/// the declaration's position, and how the pass uses it, from which the pass list derives the
+/// barrier. So a pass cannot bind one image and synchronize another.
+#[derive(Clone, Copy)]
+pub struct Bound<'a> {
+    descriptor: Descriptor<'a>,
+    /// `None` for what the host writes before the submission (uniform constants): no barrier.
+    used: Option<Use<'a>>,
+}
+
+impl<'a> Bound<'a> {
+    /// A uniform buffer the host writes before the submission (visible to the GPU without a
+    /// barrier).
+    pub fn host_uniform(buffer: &'a crate::vk::Buffer) -> Self {
+        Self { descriptor: Descriptor::Uniform(buffer), used: None }
+    }
+
+    /// An image sampled by compute shaders through `sampler`.
+    pub fn sampled(image: &'a crate::vk::Image, sampler: vk::Sampler) -> Self {
+        Self { descriptor: Descriptor::Sampled(image, sampler), used: Some(Use::image(image, Access::ComputeSampled)) }
+    }
+
+    /// An image written once when it was made and only sampled since (a stand-in for an absent
+    /// input): no barrier.
+    pub fn constant_sampled(image: &'a crate::vk::Image, sampler: vk::Sampler) -> Self {
+        Self { descriptor: Descriptor::Sampled(image, sampler), used: None }
+    }
+
+    /// A storage image compute shaders load from.
+    pub fn storage_read(image: &'a crate::vk::Image) -> Self {
+        Self { descriptor: Descriptor::StorageImage(image), used: Some(Use::image(image, Access::ComputeRead)) }
+    }
+
+    /// A storage image compute shaders overwrite whole (its earlier contents need not be kept).
+    pub fn storage_overwritten(image: &'a crate::vk::Image) -> Self {
+        let used = Use::image(image, Access::ComputeWrite).discard();
+        Self { descriptor: Descriptor::StorageImage(image), used: Some(used) }
+    }
+}
+
+/// The uses (for the pass list's barrier) and the descriptors (bindings 0, 1, 2, ...) of `bound`.
+pub fn bind<'a>(bound: &[Bound<'a>]) -> (Vec<Use<'a>>, Vec<Descriptor<'a>>) {
+    (bound.iter().filter_map(|b| b.used).collect(), bound.iter().map(|b| b.descriptor).collect())
 }
 
 /// Pushes `descriptors` to bindings 0, 1, 2, ... of set `set` of `layout`.
