@@ -13,7 +13,7 @@ use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
 use crate::vk::pipeline::{
-    Descriptor, Groups, LazyPipelines, PassObjects, allocate_sets, binding, compute_bindings, descriptor_pool,
+    Bound, Groups, LazyPipelines, PassObjects, allocate_sets, bind, binding, compute_bindings, descriptor_pool,
     dispatch, sampler, specialized_compute_pipeline,
 };
 use crate::vk::{Access, Gpu, Image, PassList, Use};
@@ -346,14 +346,24 @@ impl DenseMipBuilder {
         for level in (0..mips.leaf_level).rev() {
             for axis in 0..mips.opacity.faces() {
                 let pyramid = &mips.opacity.images[axis as usize];
-                let written = Use::image(pyramid, Access::ComputeWrite);
                 let first = level + 1 == mips.leaf_level;
-                let uses =
-                    [Use::image(occupancy, Access::ComputeRead), if first { written.discard() } else { written }];
-                let finer =
-                    if first { mips.opacity.level_view(axis, level) } else { mips.opacity.level_view(axis, level + 1) };
-                let (occupancy_view, finer, coarser) =
-                    ([occupancy.view], [finer], [mips.opacity.level_view(axis, level)]);
+                let (occupancy_view, finer, coarser) = (
+                    [occupancy.view],
+                    [mips.opacity.level_view(axis, if first { level } else { level + 1 })],
+                    [mips.opacity.level_view(axis, level)],
+                );
+                let written = Bound::storage_views(pyramid, &coarser, Access::ComputeWrite);
+                // The finer level is the pyramid's own (written by the pass before); above the
+                // leaves the shader reads the occupancy instead and the binding holds any view.
+                let (uses, descriptors) = bind(&[
+                    Bound::storage_views(occupancy, &occupancy_view, Access::ComputeRead),
+                    if first {
+                        Bound::unread_views(&finer)
+                    } else {
+                        Bound::storage_views(pyramid, &finer, Access::ComputeWrite)
+                    },
+                    if first { written.discard() } else { written },
+                ]);
                 let key = OpacityPass { axis, from_leaves: first };
                 let pipeline = self.opacity.get(key, || {
                     let constants = [key.axis, u32::from(key.from_leaves)];
@@ -365,11 +375,6 @@ impl DenseMipBuilder {
                     )
                 })?;
                 list.pass(&format!("dense L{level}: opacity axis {axis}"), &uses, |cmd| {
-                    let descriptors = [
-                        Descriptor::StorageViews(&occupancy_view),
-                        Descriptor::StorageViews(&finer),
-                        Descriptor::StorageViews(&coarser),
-                    ];
                     let push = DenseOpacityPush { level, leaf_level: mips.leaf_level };
                     let edge = (1u32 << level).div_ceil(MIP_GROUP_EDGE);
                     dispatch(
@@ -434,23 +439,24 @@ impl LatticeFill {
             for face in 0..lattice.faces {
                 let from_leaves = level + 1 == lattice.leaf_level;
                 let pipeline = self.pipeline(LatticeFace { radiance, faces: lattice.faces, face, from_leaves })?;
-                let written = Use::image(&lattice.image, Access::ComputeWrite);
-                let mut uses = vec![if from_leaves && face == 0 { written.discard() } else { written }];
-                // The cells of the level below; the leaves' own pass reads none, and binds any view.
+                let written = Bound::storage_image(&lattice.image, Access::ComputeWrite);
+                let written = if from_leaves && face == 0 { written.discard() } else { written };
+                // Above the leaves the pass reads the leaves and no cells (the binding holds any
+                // view); higher up the cells of the level below and no leaves.
                 let cell_view = if from_leaves {
-                    uses.push(Use::image(leaf_image, Access::ComputeRead));
-                    cells.level_view(face.min(cells.faces() - 1), level)
+                    [cells.level_view(face.min(cells.faces() - 1), level)]
                 } else {
-                    uses.push(Use::image(&cells.images[face as usize], Access::ComputeRead));
-                    cells.level_view(face, level + 1)
+                    [cells.level_view(face, level + 1)]
                 };
-                let (leaf_view, cell_view) = ([leaf_image.view], [cell_view]);
+                let leaf_view = [leaf_image.view];
+                let (leaves, cell_level) = if from_leaves {
+                    (Bound::storage_views(leaf_image, &leaf_view, Access::ComputeRead), Bound::unread_views(&cell_view))
+                } else {
+                    let cell_image = &cells.images[face as usize];
+                    (Bound::unread_views(&leaf_view), Bound::storage_views(cell_image, &cell_view, Access::ComputeRead))
+                };
+                let (uses, descriptors) = bind(&[leaves, cell_level, written]);
                 list.pass(&format!("dense L{level}: lattice face {face}"), &uses, |cmd| {
-                    let descriptors = [
-                        Descriptor::StorageViews(&leaf_view),
-                        Descriptor::StorageViews(&cell_view),
-                        Descriptor::StorageImage(&lattice.image),
-                    ];
                     let push = RadiancePush {
                         level,
                         leaf_level: lattice.leaf_level,

@@ -42,7 +42,7 @@ use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK, PIXEL_GROUP_ED
 use crate::passes::light_view::LightBuffers;
 use crate::passes::radiance::{RadiancePush, RadianceTarget};
 use crate::shaders;
-use crate::vk::pipeline::{Descriptor, Groups, PassObjects, compute_bindings, dispatch};
+use crate::vk::pipeline::{Bound, Groups, PassObjects, bind, compute_bindings, dispatch};
 use crate::vk::{Access, Buffer, Gpu, PassList, Use};
 
 /// Counters of one radiance update; twin of `InjectStats` in glsl/radiance_types.glsl.
@@ -133,17 +133,35 @@ impl InjectPass {
             ));
         };
         let accumulators = target.accumulators().buffers();
-        let mut uses = maps.read_uses();
-        uses.push(Use::buffer(stats, Access::ComputeWrite));
-        uses.extend(accumulators.map(|b| Use::buffer(b, Access::ComputeWrite)));
+        let nearest = maps.nearest_sampler();
+        let mut bound = vec![
+            Bound::host_uniform(lights.lights),
+            Bound::host_uniform(lights.views),
+            Bound::sampled(maps.injection_depth_image(), nearest),
+            Bound::sampled(normal, nearest),
+            Bound::sampled(base, nearest),
+            Bound::storage_buffer(stats, Access::ComputeWrite),
+        ];
+        bound.extend(accumulators.map(|sums| Bound::storage_buffer(sums, Access::ComputeWrite)));
+        // Reached by address: the box of changed leaves.
         let changed = target.accumulators().changed.as_ref();
-        uses.extend(changed.map(|box_| Use::buffer(box_, Access::ComputeWrite)));
-        match target {
-            RadianceTarget::Octree { octree, .. } => uses.extend(octree.read_uses()),
-            RadianceTarget::Dense { voxels, .. } => {
-                uses.extend(voxels.occupancy_image().map(|image| Use::image(image, Access::ComputeRead)))
+        let by_address = changed.map(|box_| Use::buffer(box_, Access::ComputeWrite));
+        let pipeline = match target {
+            RadianceTarget::Octree { octree, .. } => {
+                bound.push(Bound::uniform(octree.state_buffer()));
+                bound.push(Bound::texels(octree.child_word_texels(), octree.node_buffer(), Access::ComputeRead));
+                if target.accumulators().fixed_point { self.octree_fixed } else { self.octree }
             }
-        }
+            RadianceTarget::Dense { voxels, .. } => {
+                let occupancy = voxels.occupancy_image().ok_or_else(|| {
+                    crate::Error::InvalidArgument("dense light injection needs a dense voxel grid".into())
+                })?;
+                bound.push(Bound::storage_image(occupancy, Access::ComputeRead));
+                self.dense
+            }
+        };
+        let (mut uses, descriptors) = bind(&bound);
+        uses.extend(by_address);
         let take_back = push.flags & INJECT_TAKE_BACK != 0;
         if push.flags & (INJECT_TAKE_BACK | INJECT_MARK_CHANGED) != 0 && !target.accumulators().fixed_point {
             return Err(crate::Error::InvalidArgument(
@@ -153,35 +171,6 @@ impl InjectPass {
         let verb = if take_back { "take back" } else { "inject" };
         let name = format!("{verb} light {} view {}", push.light, push.view);
         list.pass(&name, &uses, |cmd| {
-            let nearest = maps.nearest_sampler();
-            let mut descriptors = vec![
-                Descriptor::Uniform(lights.lights),
-                Descriptor::Uniform(lights.views),
-                Descriptor::Sampled(maps.injection_depth_image(), nearest),
-                Descriptor::Sampled(normal, nearest),
-                Descriptor::Sampled(base, nearest),
-                Descriptor::Storage(stats),
-                Descriptor::Storage(accumulators[0]),
-                Descriptor::Storage(accumulators[1]),
-                Descriptor::Storage(accumulators[2]),
-                Descriptor::Storage(accumulators[3]),
-            ];
-            let pipeline = match target {
-                RadianceTarget::Octree { octree, .. } => {
-                    descriptors.extend([
-                        Descriptor::Uniform(octree.state_buffer()),
-                        Descriptor::Texels(octree.child_word_texels()),
-                    ]);
-                    if target.accumulators().fixed_point { self.octree_fixed } else { self.octree }
-                }
-                RadianceTarget::Dense { voxels, .. } => {
-                    let occupancy = voxels.occupancy_image().ok_or_else(|| {
-                        crate::Error::InvalidArgument("dense light injection needs a dense voxel grid".into())
-                    })?;
-                    descriptors.push(Descriptor::StorageImage(occupancy));
-                    self.dense
-                }
-            };
             let [first_x, first_y, end_x, end_y] = texels.map(|t| t.min(push.map_size));
             let changed_box = target.accumulators().changed_box_address()?;
             let push = RadiancePush { first_texel: [first_x, first_y], changed_box, ..push };

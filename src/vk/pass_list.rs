@@ -12,6 +12,13 @@
 //! Images with STORAGE usage stay in GENERAL for storage, sampled and transfer access alike, so
 //! a structure that is filled by compute and then sampled every frame never changes layout;
 //! other images use the optimal layout of each access.
+//!
+//! A compute pass that pushes descriptors can declare each bound resource once, as a
+//! [`crate::vk::pipeline::Bound`]: its descriptor (at the binding of its position) and its use
+//! come from the one declaration ([`crate::vk::pipeline::bind`]), and only what the shaders reach
+//! by buffer device address is declared as a bare [`Use`]. Because a resource's first use waits
+//! on all earlier commands of the queue, frames submitted one after another are ordered on the
+//! GPU without waits on the host (see [`crate::gi::FrameTargets`]).
 
 use std::collections::HashMap;
 

@@ -250,6 +250,43 @@ impl<'a> Bound<'a> {
         Self { descriptor: Descriptor::StorageImage(image), used: Some(Use::image(image, Access::ComputeRead)) }
     }
 
+    /// A uniform buffer an earlier pass wrote on the GPU (the octree's build state).
+    pub fn uniform(buffer: &'a crate::vk::Buffer) -> Self {
+        Self { descriptor: Descriptor::Uniform(buffer), used: Some(Use::buffer(buffer, Access::ComputeRead)) }
+    }
+
+    /// A storage buffer compute shaders use as `access` says.
+    pub fn storage_buffer(buffer: &'a crate::vk::Buffer, access: Access) -> Self {
+        Self { descriptor: Descriptor::Storage(buffer), used: Some(Use::buffer(buffer, access)) }
+    }
+
+    /// A storage texel buffer `view` of `buffer`, used as `access` says.
+    pub fn texels(view: &'a crate::vk::TexelView, buffer: &'a crate::vk::Buffer, access: Access) -> Self {
+        Self { descriptor: Descriptor::Texels(view), used: Some(Use::buffer(buffer, access)) }
+    }
+
+    /// Storage views (mip levels or layers) of `image`, used as `access` says.
+    pub fn storage_views(image: &'a crate::vk::Image, views: &'a [vk::ImageView], access: Access) -> Self {
+        Self { descriptor: Descriptor::StorageViews(views), used: Some(Use::image(image, access)) }
+    }
+
+    /// Storage views a shader variant binds but does not read (its binding must still hold a
+    /// valid descriptor): no barrier.
+    pub fn unread_views(views: &'a [vk::ImageView]) -> Self {
+        Self { descriptor: Descriptor::StorageViews(views), used: None }
+    }
+
+    /// A storage image compute shaders use as `access` says.
+    pub fn storage_image(image: &'a crate::vk::Image, access: Access) -> Self {
+        Self { descriptor: Descriptor::StorageImage(image), used: Some(Use::image(image, access)) }
+    }
+
+    /// The same, its earlier contents not kept (see [`Use::discard`]).
+    pub fn discard(mut self) -> Self {
+        self.used = self.used.map(Use::discard);
+        self
+    }
+
     /// A storage image compute shaders overwrite whole (its earlier contents need not be kept).
     pub fn storage_overwritten(image: &'a crate::vk::Image) -> Self {
         let used = Use::image(image, Access::ComputeWrite).discard();
