@@ -152,12 +152,12 @@ pub fn results_block(runs: &[CommittedRun]) -> Result<String> {
             let star = |on: bool, value: String| if on { format!("{value} ★") } else { value };
             writeln!(
                 out,
-                "| {scene} | {} | {} | {} | {} | {:.0} | {:.3} | {} | {:.3} | {} | {:+.0} % |",
+                "| {scene} | {} | {} | {} | {} | {} | {:.3} | {} | {:.3} | {} | {:+.0} % |",
                 text(row, &["setting", "label"], name)?.replace("^3", "³"),
                 milliseconds(number(row, &["frame_ms"], name)?),
                 milliseconds(number(row, &["steady_ms"], name)?),
                 milliseconds(number(row, &["build_ms"], name)?),
-                number(row, &["memory_bytes"], name)? / f64::from(1u32 << 20),
+                thousands(number(row, &["memory_bytes"], name)? / f64::from(1u32 << 20)),
                 number(row, &["ao", "mae"], name)?,
                 star(ao_front.contains(&i), format!("{:.3}", number(row, &["ao", "flip"], name)?)),
                 number(row, &["indirect", "mae"], name)?,
