@@ -4,7 +4,7 @@
 //! # The rasterizer path (`glsl/voxelize.{vert,geom,frag}`)
 //!
 //! 1. **Vertex**: positions to grid units (voxel `(i, j, k)` spans `[i, i+1]³`), one f32 matrix
-//!    per draw composed in f64 ([`Grid::model_to_grid`]).
+//!    per draw composed in f64 ([`Grid::model_to_grid`](crate::grid::Grid::model_to_grid)).
 //! 2. **Geometry**: the triangle's geometric normal picks the dominant axis (largest `|n|`
 //!    component, ties to the lower axis; zero-area and non-finite triangles are dropped and
 //!    counted). The triangle is projected onto that grid plane and each edge pushed out by the

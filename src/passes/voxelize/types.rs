@@ -60,7 +60,7 @@ pub struct VoxelizeParams {
 }
 
 /// One covered voxel of one triangle; twin of `VoxelFragment` in voxelize_common.glsl. The
-/// words of attributes the grid does not accumulate ([`VoxelGrid::attributes`]) are left
+/// words of attributes the grid does not accumulate ([`VoxelGrid::attributes`](super::VoxelGrid::attributes)) are left
 /// unwritten and hold whatever the list's memory held.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -127,7 +127,7 @@ pub struct VoxelizePush {
     /// Hybrid split pass: of compute's triangles, those wider than this many columns are shared
     /// among [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) invocations.
     pub shared_side: u32,
-    /// Hybrid split and shared passes: device address of the unit recorded (a [`SplitUnit`]).
+    /// Hybrid split and shared passes: device address of the unit recorded (a [`SplitUnit`](crate::passes::triangle_split::SplitUnit)).
     pub split_unit: u64,
 }
 
@@ -180,7 +180,7 @@ pub enum VoxelPath {
     /// whose projected box is wider than `split_side` columns for an indirect draw through the
     /// rasteriser and those wider than `shared_side` (but not `split_side`) for an indirect
     /// dispatch of [`SHARED_LANES`](crate::gpu_constants::SHARED_LANES) compute invocations
-    /// each, and voxelizes the others itself, one invocation each ([`TriangleSplit`], allocated
+    /// each, and voxelizes the others itself, one invocation each ([`TriangleSplit`](crate::passes::triangle_split::TriangleSplit), allocated
     /// with the grid's first hybrid voxelization).
     Hybrid {
         /// Wider triangles are rasterised, in pixel columns (1 to [`MAX_COMPUTED_SIDE`]).
