@@ -49,7 +49,7 @@ pub use crate::passes::radiance_push::RadiancePush;
 use crate::passes::voxelize::VoxelGrid;
 use crate::shaders;
 use crate::vk::pipeline::{
-    Descriptor, Groups, LazyPipelines, PassObjects, binding, compute_bindings, dispatch, sampler,
+    Bound, Groups, LazyPipelines, PassObjects, bind, binding, compute_bindings, dispatch, sampler,
     specialized_compute_pipeline,
 };
 use crate::vk::{Access, Buffer, Gpu, Image, PassList, TexelView, Use};
@@ -743,7 +743,7 @@ impl RadianceFilter {
         push: RadiancePush,
     ) -> Result<()> {
         let accumulators = target.accumulators().buffers();
-        let sums = accumulators.map(|b| Use::buffer(b, Access::ComputeRead));
+        let sums = accumulators.map(|b| Bound::storage_buffer(b, Access::ComputeRead));
         let push = RadiancePush { faces: target.faces(), ..push };
         let name =
             if push.flags & RADIANCE_CHANGED_ONLY != 0 { format!("{name} (changed leaves)") } else { name.into() };
@@ -759,22 +759,36 @@ impl RadianceFilter {
                     interior_radiance: radiance.interior_radiance.device_address()?,
                     ..push
                 };
-                let mut uses: Vec<Use> = octree.read_uses().to_vec();
-                uses.extend(sums);
+                let packed_fill = matches!(step, Step::Bricks) && radiance.packed;
+                // Every binding of the set is pushed, the opacity bricks too where only the packed
+                // fill reads them: a binding left unwritten leaves the driver's copy of the set
+                // partly uninitialized.
+                let mut bound = vec![Bound::uniform(octree.state_buffer())];
+                bound.extend(sums);
+                bound.extend([
+                    match step {
+                        Step::Bricks => Bound::storage_image(&radiance.bricks, Access::ComputeWrite),
+                        _ => Bound::unread_image(&radiance.bricks),
+                    },
+                    Bound::texels(octree.child_word_texels(), octree.node_buffer(), Access::ComputeRead),
+                    // Read through the views, written by address.
+                    Bound::texels(&radiance.texels[0], &radiance.leaf_radiance, Access::ComputeWrite),
+                    Bound::texels(&radiance.texels[1], &radiance.interior_radiance, Access::ComputeWrite),
+                    if packed_fill {
+                        Bound::storage_image(opacity_bricks, Access::ComputeRead)
+                    } else {
+                        Bound::unread_image(opacity_bricks)
+                    },
+                ]);
+                let (mut uses, descriptors) = bind(&bound);
+                // Not bound: the tree's cells and leaf emission (by address), its dispatch
+                // arguments, and the box and lists of changed leaves.
+                uses.extend(octree.read_uses());
                 let listing = matches!(step, Step::ChangedNodes);
                 let changed_access = if listing { Access::ComputeWrite } else { Access::ComputeRead };
                 uses.extend(changed.map(|box_| Use::buffer(box_, changed_access)));
                 if let Some(changed) = changed.filter(|_| push.flags & RADIANCE_CHANGED_ONLY != 0) {
                     uses.push(Use::buffer(changed, Access::IndirectArgs));
-                }
-                uses.push(Use::buffer(&radiance.leaf_radiance, Access::ComputeWrite));
-                uses.push(Use::buffer(&radiance.interior_radiance, Access::ComputeWrite));
-                let packed_fill = matches!(step, Step::Bricks) && radiance.packed;
-                if let Step::Bricks = step {
-                    uses.push(Use::image(&radiance.bricks, Access::ComputeWrite));
-                }
-                if packed_fill {
-                    uses.push(Use::image(opacity_bricks, Access::ComputeRead));
                 }
                 let level = if matches!(step, Step::Mip | Step::Bricks | Step::ChangedNodes) {
                     push.level
@@ -804,21 +818,6 @@ impl RadianceFilter {
                     _ => vec![self.octree[step as usize]],
                 };
                 list.pass(name, &uses, |cmd| {
-                    // Every binding of the set is pushed, the opacity bricks too where only the
-                    // packed fill reads them (and declares that read above): a binding left
-                    // unwritten leaves the driver's copy of the set partly uninitialized.
-                    let descriptors = [
-                        Descriptor::Uniform(octree.state_buffer()),
-                        Descriptor::Storage(accumulators[0]),
-                        Descriptor::Storage(accumulators[1]),
-                        Descriptor::Storage(accumulators[2]),
-                        Descriptor::Storage(accumulators[3]),
-                        Descriptor::StorageImage(&radiance.bricks),
-                        Descriptor::Texels(octree.child_word_texels()),
-                        Descriptor::Texels(&radiance.texels[0]),
-                        Descriptor::Texels(&radiance.texels[1]),
-                        Descriptor::StorageImage(opacity_bricks),
-                    ];
                     for &pipeline in &pipelines {
                         let pipeline = (pipeline, self.octree_layout);
                         dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
@@ -828,44 +827,49 @@ impl RadianceFilter {
             }
             RadianceTarget::Dense { voxels, radiance } => {
                 let push = RadiancePush { running_mean: u32::from(voxels.running_mean()), ..push };
-                let mut uses: Vec<Use> = voxels.dense_uses(Access::ComputeRead).collect();
-                uses.extend(sums);
-                let (finer, coarser) = match step {
+                let leaves = &radiance.leaves;
+                let leaf_view = [leaves.view];
+                let from_leaves = push.level + 1 == push.leaf_level;
+                let pyramid = &radiance.face_pyramids.images[push.face as usize];
+                let (finer_view, coarser_view) = match step {
                     Step::Mip => {
                         let pyramids = &radiance.face_pyramids;
-                        let finer = if push.level + 1 == push.leaf_level {
-                            uses.push(Use::image(&radiance.leaves, Access::ComputeRead));
-                            radiance.leaves.view
-                        } else {
-                            pyramids.level_view(push.face, push.level + 1)
-                        };
-                        let written = Use::image(&pyramids.images[push.face as usize], Access::ComputeWrite);
-                        uses.push(if push.level + 1 == push.leaf_level { written.discard() } else { written });
+                        let finer =
+                            if from_leaves { leaves.view } else { pyramids.level_view(push.face, push.level + 1) };
                         ([finer], [pyramids.level_view(push.face, push.level)])
                     }
+                    _ => ([leaves.view], [leaves.view]),
+                };
+                // The leaves, the finer and the coarser level: a mip reads the level below (the
+                // leaves, or the pyramid it writes) and writes its own; the other steps write
+                // the leaves, bound in all three places.
+                let [leaf_binding, finer, coarser] = match step {
+                    Step::Mip if from_leaves => [
+                        Bound::storage_views(leaves, &leaf_view, Access::ComputeRead),
+                        Bound::storage_views(leaves, &finer_view, Access::ComputeRead),
+                        Bound::storage_views(pyramid, &coarser_view, Access::ComputeWrite).discard(),
+                    ],
+                    Step::Mip => [
+                        Bound::unread_views(&leaf_view),
+                        Bound::storage_views(pyramid, &finer_view, Access::ComputeWrite),
+                        Bound::storage_views(pyramid, &coarser_view, Access::ComputeWrite),
+                    ],
                     _ => {
-                        let written = Use::image(&radiance.leaves, Access::ComputeWrite);
-                        uses.push(if let Step::Leaves = step { written.discard() } else { written });
-                        ([radiance.leaves.view], [radiance.leaves.view])
+                        let written = |views| {
+                            let bound = Bound::storage_views(leaves, views, Access::ComputeWrite);
+                            if let Step::Leaves = step { bound.discard() } else { bound }
+                        };
+                        [written(&leaf_view), written(&finer_view), written(&coarser_view)]
                     }
                 };
                 let emission = voxels.emission_views();
-                let (occupancy, count, running_mean, leaves) =
-                    ([emission.occupancy], [emission.count], [emission.running_mean], [radiance.leaves.view]);
+                let emission = emission.bindings();
+                let (emission_images, emission_sums) = emission.bound();
+                let mut bound = emission_images.to_vec();
+                bound.extend(sums);
+                bound.extend([leaf_binding, finer, coarser, emission_sums]);
+                let (uses, descriptors) = bind(&bound);
                 list.pass(name, &uses, |cmd| {
-                    let descriptors = [
-                        Descriptor::StorageViews(&occupancy),
-                        Descriptor::StorageViews(&count),
-                        Descriptor::StorageViews(&running_mean),
-                        Descriptor::Storage(accumulators[0]),
-                        Descriptor::Storage(accumulators[1]),
-                        Descriptor::Storage(accumulators[2]),
-                        Descriptor::Storage(accumulators[3]),
-                        Descriptor::StorageViews(&leaves),
-                        Descriptor::StorageViews(&finer),
-                        Descriptor::StorageViews(&coarser),
-                        Descriptor::Texels(emission.sums),
-                    ];
                     let level = if let Step::Mip = step { push.level } else { push.leaf_level };
                     let edge = (1u32 << level).div_ceil(DENSE_GROUP_EDGE);
                     let pipeline = match step {

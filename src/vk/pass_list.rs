@@ -13,10 +13,13 @@
 //! a structure that is filled by compute and then sampled every frame never changes layout;
 //! other images use the optimal layout of each access.
 //!
-//! A compute pass that pushes descriptors can declare each bound resource once, as a
-//! [`crate::vk::pipeline::Bound`]: its descriptor (at the binding of its position) and its use
-//! come from the one declaration ([`crate::vk::pipeline::bind`]), and only what the shaders reach
-//! by buffer device address is declared as a bare [`Use`]. Because a resource's first use waits
+//! A compute pass declares each resource it binds once, as a [`crate::vk::pipeline::Bound`]:
+//! its descriptor (at the binding of its position) and its use come from the one declaration
+//! ([`crate::vk::pipeline::bind`]), and only what the shaders reach by buffer device address or
+//! as dispatch arguments is declared as a bare [`Use`]. The octree build, whose every step reads
+//! and writes the tree, declares it once for all its steps beside the texel set it pushes
+//! (`Octree::build_uses`); raster passes bind only host-written uniforms and static textures,
+//! which need no barrier. Because a resource's first use waits
 //! on all earlier commands of the queue, frames submitted one after another are ordered on the
 //! GPU without waits on the host (see [`crate::gi::FrameTargets`]).
 

@@ -276,6 +276,11 @@ impl<'a> Bound<'a> {
         Self { descriptor: Descriptor::StorageViews(views), used: None }
     }
 
+    /// A storage image a shader variant binds but does not touch: no barrier.
+    pub fn unread_image(image: &'a crate::vk::Image) -> Self {
+        Self { descriptor: Descriptor::StorageImage(image), used: None }
+    }
+
     /// A storage image compute shaders use as `access` says.
     pub fn storage_image(image: &'a crate::vk::Image, access: Access) -> Self {
         Self { descriptor: Descriptor::StorageImage(image), used: Some(Use::image(image, access)) }

@@ -13,7 +13,7 @@ use crate::gpu_constants::{FRAGMENT_POSITION_BITS, OCCUPANCY_BITS_PER_WORD};
 use crate::grid::Grid;
 use crate::passes::triangle_split::{SplitCounts, TriangleSplit};
 use crate::scene::GpuScene;
-use crate::vk::pipeline::{allocate_sets, descriptor_pool};
+use crate::vk::pipeline::{Bound, allocate_sets, descriptor_pool};
 use crate::vk::{Access, Buffer, Gpu, Image, TexelView, Use};
 use crate::voxels::{VoxelMode, VoxelizeStats};
 
@@ -99,6 +99,44 @@ pub(crate) struct DenseAttributeViews<'a> {
     pub(crate) sums: &'a TexelView,
     /// Words per voxel of that record.
     pub(crate) sum_fields: u32,
+    /// The images behind occupancy, count and running mean (`None` where the view is the
+    /// placeholder's), and the buffer behind the sums.
+    images: [Option<&'a Image>; 3],
+    sums_buffer: &'a Buffer,
+}
+
+/// A reader's bindings of one dense attribute: its occupancy, count and running-mean views and
+/// its sums' texels, each read (a placeholder view, which nothing writes, bound without a use).
+pub(crate) struct DenseAttributeBindings<'a> {
+    views: [[vk::ImageView; 1]; 3],
+    images: [Option<&'a Image>; 3],
+    sums: &'a TexelView,
+    sums_buffer: &'a Buffer,
+}
+
+impl DenseAttributeViews<'_> {
+    /// The bindings a compute pass that reads the attribute declares (see
+    /// [`DenseAttributeBindings::bound`]).
+    pub(crate) fn bindings(&self) -> DenseAttributeBindings<'_> {
+        DenseAttributeBindings {
+            views: [[self.occupancy], [self.count], [self.running_mean]],
+            images: self.images,
+            sums: self.sums,
+            sums_buffer: self.sums_buffer,
+        }
+    }
+}
+
+impl DenseAttributeBindings<'_> {
+    /// Occupancy, count and running mean, then (separately, since shaders bind them later) the
+    /// sums' texels.
+    pub(crate) fn bound(&self) -> ([Bound<'_>; 3], Bound<'_>) {
+        let view = |i: usize| match self.images[i] {
+            Some(image) => Bound::storage_views(image, &self.views[i], Access::ComputeRead),
+            None => Bound::unread_views(&self.views[i]),
+        };
+        ([view(0), view(1), view(2)], Bound::texels(self.sums, self.sums_buffer, Access::ComputeRead))
+    }
 }
 
 /// Bytes of one voxel's sums of one attribute.
@@ -481,6 +519,8 @@ impl VoxelGrid {
             running_mean: or_placeholder(self.running_means[attribute].as_ref()),
             sums: &sums.texels,
             sum_fields: sums.fields(),
+            images: [self.occupancy.as_ref(), self.count.as_ref(), self.running_means[attribute].as_ref()],
+            sums_buffer: &sums.buffer,
         }
     }
 
