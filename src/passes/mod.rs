@@ -1,4 +1,5 @@
-//! One file per GPU pass.
+//! One module per GPU pass; the larger ones (voxelize, octree, radiance) are folders of a few
+//! files by concern: their types, storage, recording and readback.
 
 pub mod bricks;
 pub mod composite;

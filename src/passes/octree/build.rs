@@ -1,0 +1,127 @@
+//! Recording the build: begin, occupancy, flag, allocate, args and init per level, leaf write,
+//! crowded leaves, resolve and mips, every dispatch sized on the GPU.
+
+use ash::vk;
+
+use super::pipelines::OctreeBuilder;
+use super::storage::Octree;
+use super::types::*;
+use crate::error::{Error, Result};
+use crate::gpu_constants::OCTREE_WORKGROUP_SIZE;
+use crate::passes::voxelize::VoxelGrid;
+use crate::vk::pipeline::push_descriptors;
+use crate::vk::{Access, PassList, Use};
+
+impl OctreeBuilder {
+    /// Records the whole build of `octree` from the fragment list of `voxels` (the grid it was
+    /// created over), which an earlier pass filled: one pass of `list` per step and level.
+    pub fn record(&self, list: &mut PassList<'_>, octree: &Octree, voxels: &VoxelGrid) -> Result<()> {
+        if voxels.stats_buffer().raw != octree.grid_stats {
+            return Err(Error::InvalidArgument("the octree was created over a different voxel grid".into()));
+        }
+        let Some(fragments) = voxels.fragment_texels() else {
+            return Err(Error::InvalidArgument(
+                "the octree is built from the grid's fragment list, which was given back (VoxelGrid::restore_fragments)"
+                    .into(),
+            ));
+        };
+        let scratch = octree.scratch()?;
+        let texels = octree.texel_descriptors(Some(fragments))?;
+        let device = &self.gpu.device;
+        let leaf_level = octree.leaf_level;
+        let dispatch_offset = |level: u32| {
+            (std::mem::offset_of!(OctreeState, level_dispatch) + level as usize * size_of::<DispatchArgs>()) as u64
+        };
+        let fragment_offset = std::mem::offset_of!(OctreeState, fragment_dispatch) as u64;
+        let crowded_offset = std::mem::offset_of!(OctreeState, crowded_dispatch) as u64;
+        // Every step reads and writes the build state and the tree; the list orders them.
+        let uses = octree.build_uses(voxels, scratch);
+        // The accumulators are cleared here rather than by the leaf level's init: a fill runs at
+        // memory speed, and no leaf's child word is read before the leaf resolve writes it.
+        let fills = [
+            (&scratch.occupancy, 0),
+            (&scratch.leaf_count_albedo, 0),
+            (&scratch.leaf_normal, 0),
+            (&scratch.leaf_emission, 0),
+            (&scratch.leaf_crowded, 0),
+            (&scratch.crowded_fragments, 0),
+            (&scratch.node_index, INVALID_NODE),
+        ];
+        let cleared: Vec<Use> = fills.iter().map(|(buffer, _)| Use::buffer(buffer, Access::TransferWrite)).collect();
+        list.pass("octree: clear scratch", &cleared, |cmd| {
+            for (buffer, value) in fills {
+                // SAFETY: every scratch array was created with TRANSFER_DST usage.
+                unsafe { device.cmd_fill_buffer(cmd, buffer.raw, 0, vk::WHOLE_SIZE, value) };
+            }
+            Ok(())
+        })?;
+        let mut run = |name: &str, pipeline: vk::Pipeline, level: u32, dispatch: Dispatch| {
+            list.pass(name, &uses, |cmd| {
+                let push = octree.push(level, 0);
+                // SAFETY: the pipeline and the set share the layout; the indirect offset lies
+                // inside the state buffer, which was created with INDIRECT_BUFFER usage.
+                unsafe {
+                    device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
+                    device.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::COMPUTE,
+                        self.layout,
+                        0,
+                        &[octree.set],
+                        &[],
+                    );
+                }
+                push_descriptors(&self.gpu, cmd, vk::PipelineBindPoint::COMPUTE, (self.layout, 1), &texels);
+                // SAFETY: as above.
+                unsafe {
+                    device.cmd_push_constants(
+                        cmd,
+                        self.layout,
+                        vk::ShaderStageFlags::COMPUTE,
+                        0,
+                        bytemuck::bytes_of(&push),
+                    );
+                    match dispatch {
+                        Dispatch::Indirect(offset) => device.cmd_dispatch_indirect(cmd, octree.state.raw, offset),
+                        Dispatch::Groups(groups) => device.cmd_dispatch(cmd, groups, 1, 1),
+                    }
+                }
+                Ok(())
+            })
+        };
+        let one = Dispatch::Groups(1);
+        let levels = Dispatch::Indirect;
+        run("octree: begin", self.begin, 0, one)?;
+        if leaf_level > 0 {
+            run("octree: occupancy", self.occupancy, leaf_level, Dispatch::Indirect(fragment_offset))?;
+            for level in (0..leaf_level - 1).rev() {
+                let groups = occupancy_words(level).div_ceil(OCTREE_WORKGROUP_SIZE);
+                run(&format!("octree L{level}: occupancy"), self.occupancy_reduce, level, Dispatch::Groups(groups))?;
+            }
+        }
+        for level in 0..leaf_level {
+            run(&format!("octree L{level}: flag"), self.flag, level, levels(dispatch_offset(level)))?;
+            run(&format!("octree L{level}: allocate"), self.allocate, level, levels(dispatch_offset(level)))?;
+            run(&format!("octree L{level}: args"), self.level_args, level, one)?;
+            if level + 1 < leaf_level {
+                run(&format!("octree L{}: init", level + 1), self.init, level + 1, levels(dispatch_offset(level + 1)))?;
+            }
+        }
+        run("octree: leaf write", self.leaf_write, leaf_level, Dispatch::Indirect(fragment_offset))?;
+        run("octree: crowded leaves", self.leaf_write_crowded, leaf_level, Dispatch::Indirect(crowded_offset))?;
+        run("octree: leaf resolve", self.leaf_resolve, leaf_level, levels(dispatch_offset(leaf_level)))?;
+        for level in (0..leaf_level).rev() {
+            run(&format!("octree L{level}: mip"), self.mip, level, levels(dispatch_offset(level)))?;
+        }
+        Ok(())
+    }
+}
+
+/// How a build step is dispatched.
+#[derive(Clone, Copy)]
+enum Dispatch {
+    /// From the arguments at this offset of the state buffer, written on the GPU.
+    Indirect(u64),
+    /// This many workgroups.
+    Groups(u32),
+}

@@ -1,0 +1,415 @@
+//! Radiance storage: the injection sums, the octree's leaf and interior radiance with its
+//! bricks, the dense grid's leaves, pyramids and lattice, and the target a pass works on.
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::error::{Error, Result};
+use crate::gpu_constants::CHANGED_NODES_WORD;
+use crate::gpu_constants::OPACITY_FACES;
+#[cfg(doc)]
+use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK};
+use crate::passes::bricks::BrickPool;
+use crate::passes::dense_mips::{DenseLattice, FacePyramids};
+use crate::passes::octree::Octree;
+use crate::passes::voxelize::VoxelGrid;
+use crate::vk::pipeline::sampler;
+use crate::vk::{Buffer, Gpu, Image, TexelView};
+
+/// Radiance images hold half floats: 5.5e-4 relative precision, values up to 65504, radiance and
+/// opacity in one fetch. Chosen by measurement (`voxgi bench --what radiance`): RGBA8 bands
+/// visibly; R11G11B10F holds no opacity (see [`PACKED_RADIANCE_FORMAT`]).
+pub const RADIANCE_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+
+/// Packed radiance bricks (`RenderSettings::packed_radiance`): premultiplied colour alone in 32
+/// bits (6-bit mantissas for red and green, 5 for blue), half the bricks' memory. A face's
+/// opacity is the same seen along +a and -a, so the cones read it from the octree's opacity
+/// bricks, which have the layout of one face (see the module docs).
+pub const PACKED_RADIANCE_FORMAT: vk::Format = vk::Format::B10G11R11_UFLOAT_PACK32;
+
+/// Directions of anisotropic radiance (see [`OPACITY_FACES`]).
+pub const ANISOTROPIC_FACES: u32 = OPACITY_FACES;
+
+/// Per-slot sums of injected radiance (times area weight) and of the weights, in `sets` sets of
+/// `slots` each: one set of floats that every light's views add to in turn (cleared before
+/// each light), or one set per light view in 64-bit fixed point (`fixed_point`), kept between
+/// updates: only the views whose maps changed are injected again, and where a view was drawn
+/// again in part, only that part's old contributions are taken back out (exactly: integer sums
+/// do not depend on their order) and its new ones added.
+pub struct Accumulators {
+    /// Σ weight × red.
+    pub red: Buffer,
+    /// Σ weight × green.
+    pub green: Buffer,
+    /// Σ weight × blue.
+    pub blue: Buffer,
+    /// Σ weight.
+    pub weight: Buffer,
+    /// Slots per set (a leaf or voxel each).
+    pub slots: u64,
+    /// Sets of `slots`.
+    pub sets: u32,
+    /// The octree's nodes (0 for the dense grid).
+    pub nodes: u64,
+    /// 64-bit fixed-point sums (the octree's, kept per view) rather than floats.
+    pub fixed_point: bool,
+    /// Per set kept per view, the revision of the view's maps it was injected from (0: none);
+    /// the renderer keeps it.
+    pub injected: Vec<u64>,
+    /// With fixed-point sums (the octree's): the box of the leaves whose sums changed since the
+    /// last update (six words, min xyz then max xyz in leaf cells; empty: min above max), which
+    /// injection passes with [`INJECT_MARK_CHANGED`] grow, then per level the dispatch and count
+    /// of the nodes an update over the changed leaves recomputes and, from word
+    /// [`CHANGED_NODES_WORD`], those nodes, each level's from its first node's index
+    /// (glsl/radiance_types.glsl).
+    pub changed: Option<Buffer>,
+}
+
+/// The box of changed leaves when none changed: min above max.
+const NO_CHANGED_LEAVES: [u32; 6] = [u32::MAX, u32::MAX, u32::MAX, 0, 0, 0];
+
+/// [`Accumulators::changed`] for an octree of `nodes` nodes, the box empty.
+fn changed_leaves(gpu: &Arc<Gpu>, nodes: u64) -> Result<Buffer> {
+    let name = "changed leaves and nodes";
+    let bytes = (u64::from(CHANGED_NODES_WORD) + nodes) * 4;
+    gpu.check_buffer_size(name, bytes)?;
+    let usage = vk::BufferUsageFlags::STORAGE_BUFFER
+        | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS
+        | vk::BufferUsageFlags::INDIRECT_BUFFER
+        | vk::BufferUsageFlags::TRANSFER_DST;
+    let changed = Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly)?;
+    gpu.submit_and_wait(|cmd| {
+        // SAFETY: the buffer was created with TRANSFER_DST and holds the box's six words.
+        unsafe { forget_changes(&gpu.device, cmd, &changed) };
+        Ok(())
+    })?;
+    Ok(changed)
+}
+
+/// Records the emptying of `changed`'s box.
+///
+/// # Safety
+/// `cmd` is recording outside a render pass; `changed` was created with TRANSFER_DST and is
+/// at least 24 bytes.
+pub(super) unsafe fn forget_changes(device: &ash::Device, cmd: vk::CommandBuffer, changed: &Buffer) {
+    // SAFETY: as the caller guarantees.
+    unsafe {
+        device.cmd_fill_buffer(cmd, changed.raw, 0, 12, NO_CHANGED_LEAVES[0]);
+        device.cmd_fill_buffer(cmd, changed.raw, 12, 12, NO_CHANGED_LEAVES[3]);
+    }
+}
+
+impl Accumulators {
+    /// `nodes`: the octree's node count, which the fixed-point sums' lists of changed nodes
+    /// take (0 for the dense grid, which has no such sums).
+    fn new(gpu: &Arc<Gpu>, slots: u64, sets: u32, fixed_point: bool, nodes: u64) -> Result<Self> {
+        let element: u64 = if fixed_point { 8 } else { 4 };
+        let bytes = slots.max(1) * u64::from(sets.max(1)) * element;
+        gpu.check_storage_range("radiance accumulator in bytes", bytes)?;
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
+        let buffer = |name: &str| Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly);
+        Ok(Self {
+            red: buffer("radiance sum red")?,
+            green: buffer("radiance sum green")?,
+            blue: buffer("radiance sum blue")?,
+            weight: buffer("radiance weight")?,
+            slots: slots.max(1),
+            sets: sets.max(1),
+            fixed_point,
+            injected: vec![0; sets.max(1) as usize],
+            nodes,
+            changed: fixed_point.then(|| changed_leaves(gpu, nodes)).transpose()?,
+        })
+    }
+
+    /// Red, green, blue and weight, in binding order.
+    pub fn buffers(&self) -> [&Buffer; 4] {
+        [&self.red, &self.green, &self.blue, &self.weight]
+    }
+
+    /// The address of [`Accumulators::changed`] for [`RadiancePush::changed_box`](crate::passes::radiance_push::RadiancePush::changed_box), 0 without it.
+    pub fn changed_box_address(&self) -> Result<u64> {
+        self.changed.as_ref().map_or(Ok(0), Buffer::device_address)
+    }
+
+    /// GPU memory they hold, with the changed leaves and nodes.
+    pub fn bytes(&self) -> u64 {
+        self.buffers().iter().map(|b| b.size).sum::<u64>() + self.changed.as_ref().map_or(0, |b| b.size)
+    }
+}
+
+/// The octree's radiance: an RGBA32F value per leaf, `faces` per interior node, and a brick per
+/// interior node and face (faces side by side along x).
+pub struct OctreeRadiance {
+    gpu: Arc<Gpu>,
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
+    pub faces: u32,
+    /// The leaf and interior radiance as texel buffers, which the mip and the brick fill read
+    /// (see radiance_octree.glsl); dropped before the arrays they view.
+    pub(super) texels: [TexelView; 2],
+    /// Premultiplied radiance and opacity per leaf.
+    pub leaf_radiance: Buffer,
+    /// `faces` values per interior node.
+    pub interior_radiance: Buffer,
+    /// Injection's sums before the resolve.
+    pub accumulators: Accumulators,
+    /// What cone tracing samples: a brick per interior node and face, [`RADIANCE_FORMAT`] or
+    /// (when `packed`) [`PACKED_RADIANCE_FORMAT`].
+    pub bricks: Image,
+    /// The bricks hold colour alone; the opacity comes from the octree's opacity bricks.
+    pub packed: bool,
+    sampler: vk::Sampler,
+}
+
+/// The dense grid's radiance: an RGBA16F image of the leaves, per face a pyramid of cell values
+/// from level leaf_level - 1 up, and their lattice atlas.
+pub struct DenseRadiance {
+    gpu: Arc<Gpu>,
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
+    pub faces: u32,
+    /// Radiance of every leaf voxel.
+    pub leaves: Image,
+    /// Per face, the filtered levels.
+    pub face_pyramids: FacePyramids,
+    /// What cone tracing samples (dense_lattice.glsl).
+    pub lattice: DenseLattice,
+    /// Injection's sums before the resolve.
+    pub accumulators: Accumulators,
+    sampler: vk::Sampler,
+}
+
+/// Radiance storage for one of the two structures.
+pub enum RadianceStorage {
+    /// For the sparse octree.
+    Octree(OctreeRadiance),
+    /// For the dense grid.
+    Dense(DenseRadiance),
+}
+
+/// The structure radiance is stored for, with its storage.
+#[derive(Clone, Copy)]
+pub enum RadianceTarget<'a> {
+    /// Radiance stored for an octree.
+    Octree {
+        /// The octree.
+        octree: &'a Octree,
+        /// Its radiance.
+        radiance: &'a OctreeRadiance,
+        /// Its directional opacity bricks ([`BrickPool::opacity`]), whose opacity packed
+        /// radiance bricks are premultiplied by.
+        opacity_bricks: &'a Image,
+    },
+    /// Radiance stored for a dense grid.
+    Dense {
+        /// The grid.
+        voxels: &'a VoxelGrid,
+        /// Its radiance.
+        radiance: &'a DenseRadiance,
+    },
+}
+
+impl OctreeRadiance {
+    /// Storage for `octree` (after its build completed) with `faces` directions, with bricks
+    /// laid out like those of `pool`, packed (colour alone, [`PACKED_RADIANCE_FORMAT`]) if
+    /// `packed`: that needs six faces, since only the anisotropic faces' opacity is the opacity
+    /// bricks'.
+    pub fn new(gpu: &Arc<Gpu>, octree: &Octree, pool: &BrickPool, faces: u32, packed: bool) -> Result<Self> {
+        if packed && faces != ANISOTROPIC_FACES {
+            return Err(Error::InvalidArgument(format!(
+                "packed radiance needs anisotropic radiance ({ANISOTROPIC_FACES} faces, not {faces}): the opacity it \
+                 leaves out is read from the directional opacity bricks"
+            )));
+        }
+        let format = if packed { PACKED_RADIANCE_FORMAT } else { RADIANCE_FORMAT };
+        gpu.check_format_features(
+            format,
+            vk::FormatFeatureFlags::STORAGE_IMAGE | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR,
+            "radiance bricks",
+        )?;
+        let state = octree.read_state()?;
+        let leaves = state.levels[octree.leaf_level as usize];
+        let leaf_radiance = Buffer::device_array(gpu, "octree leaf radiance", u64::from(leaves.node_count) * 16)?;
+        let interior = u64::from(leaves.first_node) * u64::from(faces) * 16;
+        let interior_radiance = Buffer::device_array(gpu, "octree interior radiance", interior)?;
+        let rgba32f = |buffer, what| TexelView::new(buffer, what, vk::Format::R32G32B32A32_SFLOAT, 16);
+        let texels = [
+            rgba32f(&leaf_radiance, "octree leaf radiance as texels")?,
+            rgba32f(&interior_radiance, "octree interior radiance as texels")?,
+        ];
+        let accumulators = Accumulators::new(
+            gpu,
+            u64::from(leaves.node_count),
+            1,
+            false,
+            u64::from(leaves.first_node + leaves.node_count),
+        )?;
+        let extent = pool.extent;
+        // Bricks past the last node are never filled; filtered fetches at an edge reach them.
+        let bricks = Image::zeroed_volume(
+            gpu,
+            "radiance bricks",
+            vk::Extent3D { width: extent.width * faces, ..extent },
+            format,
+            "radiance brick image side in texels",
+            "maxImageDimension3D of the device (the faces lie side by side)",
+        )?;
+        let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
+        Ok(Self {
+            gpu: gpu.clone(),
+            faces,
+            texels,
+            leaf_radiance,
+            interior_radiance,
+            accumulators,
+            bricks,
+            packed,
+            sampler,
+        })
+    }
+
+    /// The trilinear sampler cone tracing reads it with.
+    pub fn sampler(&self) -> vk::Sampler {
+        self.sampler
+    }
+
+    /// GPU memory it holds.
+    pub fn bytes(&self) -> u64 {
+        self.leaf_radiance.size + self.interior_radiance.size + self.accumulators.bytes() + self.bricks.bytes()
+    }
+}
+
+impl Drop for OctreeRadiance {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU is done with the storage.
+        unsafe { self.gpu.device.destroy_sampler(self.sampler, None) };
+    }
+}
+
+impl DenseRadiance {
+    /// Allocates radiance for the dense grid `voxels` with `faces` directions.
+    pub fn new(gpu: &Arc<Gpu>, voxels: &VoxelGrid, faces: u32) -> Result<Self> {
+        let n = voxels.grid.resolution;
+        let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
+        let cube = vk::Extent3D { width: n, height: n, depth: n };
+        let face_pyramids = FacePyramids::new(gpu, "radiance pyramid", n, RADIANCE_FORMAT, faces)?;
+        let lattice = DenseLattice::new(gpu, "radiance lattice", n, RADIANCE_FORMAT, faces)?;
+        let leaves = Image::new(gpu, "radiance leaves", vk::ImageType::TYPE_3D, cube, RADIANCE_FORMAT, 1, usage)?;
+        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3), 1, false, 0)?;
+        let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
+        Ok(Self { gpu: gpu.clone(), faces, leaves, face_pyramids, lattice, accumulators, sampler })
+    }
+
+    /// The trilinear sampler cone tracing reads it with.
+    pub fn sampler(&self) -> vk::Sampler {
+        self.sampler
+    }
+
+    /// GPU memory it holds.
+    pub fn bytes(&self) -> u64 {
+        self.leaves.bytes() + self.face_pyramids.bytes() + self.lattice.bytes() + self.accumulators.bytes()
+    }
+}
+
+impl Drop for DenseRadiance {
+    fn drop(&mut self) {
+        // SAFETY: the owner guarantees the GPU is done with the storage.
+        unsafe { self.gpu.device.destroy_sampler(self.sampler, None) };
+    }
+}
+
+impl RadianceStorage {
+    /// Injection's sums.
+    pub fn accumulators(&self) -> &Accumulators {
+        match self {
+            RadianceStorage::Octree(r) => &r.accumulators,
+            RadianceStorage::Dense(r) => &r.accumulators,
+        }
+    }
+
+    /// Injection's sums, for the renderer to note what they hold.
+    pub fn accumulators_mut(&mut self) -> &mut Accumulators {
+        match self {
+            RadianceStorage::Octree(r) => &mut r.accumulators,
+            RadianceStorage::Dense(r) => &mut r.accumulators,
+        }
+    }
+
+    /// Gives the sums one set of floats, or (`per_view`, the octree only) `views` sets in
+    /// fixed point, none injected yet, where they are not that already; returns the sums it
+    /// replaced, which earlier frames in flight may still use.
+    pub fn set_accumulator_sets(&mut self, per_view: bool, views: u32) -> Result<Option<Accumulators>> {
+        let (gpu, accumulators) = match self {
+            RadianceStorage::Octree(r) => (&r.gpu, &mut r.accumulators),
+            RadianceStorage::Dense(_) if per_view => {
+                return Err(Error::InvalidArgument(
+                    "injection sums kept per light view are an octree option: the dense grid's are per voxel".into(),
+                ));
+            }
+            RadianceStorage::Dense(r) => (&r.gpu, &mut r.accumulators),
+        };
+        let sets = if per_view { views.max(1) } else { 1 };
+        if accumulators.sets != sets || accumulators.fixed_point != per_view {
+            let new = Accumulators::new(gpu, accumulators.slots, sets, per_view, accumulators.nodes)?;
+            return Ok(Some(std::mem::replace(accumulators, new)));
+        }
+        Ok(None)
+    }
+
+    /// GPU memory it holds.
+    pub fn bytes(&self) -> u64 {
+        match self {
+            RadianceStorage::Octree(r) => r.bytes(),
+            RadianceStorage::Dense(r) => r.bytes(),
+        }
+    }
+
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
+    pub fn faces(&self) -> u32 {
+        match self {
+            RadianceStorage::Octree(r) => r.faces,
+            RadianceStorage::Dense(r) => r.faces,
+        }
+    }
+
+    /// Whether the octree's radiance bricks are packed (colour alone); never for the dense grid.
+    pub fn packed(&self) -> bool {
+        matches!(self, RadianceStorage::Octree(r) if r.packed)
+    }
+
+    /// The image cone tracing samples ([`RADIANCE_FORMAT`], or [`PACKED_RADIANCE_FORMAT`] for
+    /// packed bricks): the radiance bricks, or the dense lattice atlas.
+    pub fn traced_image(&self) -> &Image {
+        match self {
+            RadianceStorage::Octree(r) => &r.bricks,
+            RadianceStorage::Dense(r) => &r.lattice.image,
+        }
+    }
+}
+
+impl<'a> RadianceTarget<'a> {
+    /// Injection's sums.
+    pub fn accumulators(self) -> &'a Accumulators {
+        match self {
+            RadianceTarget::Octree { radiance, .. } => &radiance.accumulators,
+            RadianceTarget::Dense { radiance, .. } => &radiance.accumulators,
+        }
+    }
+
+    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
+    pub fn faces(self) -> u32 {
+        match self {
+            RadianceTarget::Octree { radiance, .. } => radiance.faces,
+            RadianceTarget::Dense { radiance, .. } => radiance.faces,
+        }
+    }
+
+    /// The image cone tracing samples (radiance bricks, or the dense lattice) with its sampler.
+    pub fn sampled(self) -> (&'a Image, vk::Sampler) {
+        match self {
+            RadianceTarget::Octree { radiance, .. } => (&radiance.bricks, radiance.sampler),
+            RadianceTarget::Dense { radiance, .. } => (&radiance.lattice.image, radiance.sampler),
+        }
+    }
+}
