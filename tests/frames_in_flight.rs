@@ -17,14 +17,14 @@ mod common;
 use std::sync::Arc;
 
 use ash::vk;
+use common::moving_ball::{BallScene, ball_scene};
 use common::{assert_no_validation_errors, context};
 use glam::Vec3;
 use gpu_allocator::MemoryLocation;
 use voxgi::gi::{
     FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene,
-    VoxelSettings,
 };
-use voxgi::scene::{Animation, Camera, Light, LightKind, Scene, cornell};
+use voxgi::scene::{Animation, Camera, Light, LightKind, Scene};
 use voxgi::vk::{Access, Buffer, Gpu, PassList, Profiler, Use, record_and_wait};
 
 const SIZE: u32 = 24;
@@ -59,22 +59,13 @@ struct Rig {
 
 impl Rig {
     fn new(gpu: &Arc<Gpu>) -> Self {
-        let scene = cornell::cornell_box_with_ball();
-        let animation = scene.animations[0].clone();
-        let (fixed, moving) = scene.split_dynamic(&[], Some(&animation)).expect("split");
-        let mut bounds = fixed.bounds();
-        bounds.include(&moving.swept_bounds(Some(&animation), 64));
-        let width = moving.placed_width(Some(&animation), 64);
-        let builders = VoxelBuilders::new(gpu).expect("builders");
-        let voxels = VoxelSettings { resolution: 32, ..Default::default() };
-        let voxel_scene =
-            VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &voxels).expect("build");
+        let BallScene { voxel_scene, moving, animation, lamp, camera, builders } = ball_scene(gpu, 32);
         Self {
             voxel_scene,
             lighting: SceneLighting::default(),
             renderer: GiRenderer::new(gpu).expect("renderer"),
-            lamp: scene.lights[0].clone(),
-            camera: Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0),
+            lamp,
+            camera,
             moving,
             animation,
             _builders: builders,

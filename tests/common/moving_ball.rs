@@ -29,22 +29,40 @@ pub struct MovingBall {
     _builders: VoxelBuilders,
 }
 
+/// The Cornell box with its glowing ball as a dynamic object, built at `resolution`³: the
+/// static structure, the ball's scene and animation, the lamp and a camera framing the box.
+pub struct BallScene {
+    pub voxel_scene: VoxelScene,
+    pub moving: Scene,
+    pub animation: Animation,
+    pub lamp: Light,
+    pub camera: Camera,
+    pub builders: VoxelBuilders,
+}
+
+pub fn ball_scene(gpu: &Arc<Gpu>, resolution: u32) -> BallScene {
+    let scene = cornell::cornell_box_with_ball();
+    let animation = scene.animations[0].clone();
+    let (fixed, moving) = scene.split_dynamic(&[], Some(&animation)).expect("split");
+    let mut bounds = fixed.bounds();
+    bounds.include(&moving.swept_bounds(Some(&animation), 64));
+    let width = moving.placed_width(Some(&animation), 64);
+    let builders = VoxelBuilders::new(gpu).expect("builders");
+    let voxels = VoxelSettings { resolution, ..Default::default() };
+    let voxel_scene =
+        VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &voxels).expect("build");
+    let lamp = scene.lights[0].clone();
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
+    BallScene { voxel_scene, moving, animation, lamp, camera, builders }
+}
+
 impl MovingBall {
     pub fn new(gpu: &Arc<Gpu>) -> Self {
-        let scene = cornell::cornell_box_with_ball();
-        let animation = scene.animations[0].clone();
-        let (fixed, moving) = scene.split_dynamic(&[], Some(&animation)).expect("split");
-        let mut bounds = fixed.bounds();
-        bounds.include(&moving.swept_bounds(Some(&animation), 64));
-        let width = moving.placed_width(Some(&animation), 64);
-        let builders = VoxelBuilders::new(gpu).expect("builders");
-        let voxels = VoxelSettings { resolution: 16, ..Default::default() };
-        let voxel_scene =
-            VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &voxels).expect("build");
+        let BallScene { voxel_scene, moving, animation, lamp, camera, builders } = ball_scene(gpu, 16);
         Self {
             gpu: gpu.clone(),
-            lamp: scene.lights[0].clone(),
-            camera: Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0),
+            lamp,
+            camera,
             moving,
             animation,
             voxel_scene,
