@@ -4,7 +4,7 @@
 //! and date, every picture and file it links to exists, and it stays a users' page of at most
 //! 300 lines. No GPU is needed.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use voxgi::bench::report::{BLOCK_END, BLOCK_START};
 use voxgi::bench::{committed_runs, results_block};
@@ -55,7 +55,7 @@ fn the_readme_is_a_short_page_whose_links_exist() {
         rest = &rest[open + 2..];
         let target = &rest[..rest.find(')').expect("a link's closing parenthesis")];
         if !target.contains("://") && !target.starts_with('#') {
-            assert!(Path::new(&root().join(target)).exists(), "README links to {target}, which is not there");
+            assert!(root().join(target).exists(), "README links to {target}, which is not there");
             checked += 1;
         }
     }

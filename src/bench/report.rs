@@ -141,7 +141,8 @@ pub fn results_block(runs: &[CommittedRun]) -> Result<String> {
         let (ao_front, indirect_front) = (pareto_front(&ao_points), pareto_front(&indirect_points));
         let mut shown: Vec<usize> = ao_front.iter().chain(&indirect_front).copied().collect();
         shown.retain(|&i| text(&rows[i], &["setting", "label"], name).is_ok_and(|l| l != "default"));
-        shown.sort_by(|&a, &b| ao_points[a].0.total_cmp(&ao_points[b].0));
+        // By steady time; the index breaks ties, so a row on both fronts is adjacent to itself.
+        shown.sort_by(|&a, &b| ao_points[a].0.total_cmp(&ao_points[b].0).then(a.cmp(&b)));
         shown.dedup();
         let default = rows
             .iter()

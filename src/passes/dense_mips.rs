@@ -545,7 +545,7 @@ impl DenseMips {
             let finer = storage(mips.level_views[mip.saturating_sub(1)]);
             let coarser = storage(mips.level_views[mip]);
             let (occupancy, count, running_mean) =
-                (storage(albedo.occupancy), storage(albedo.count), storage(albedo.running_mean));
+                (storage(albedo.occupancy[0]), storage(albedo.count[0]), storage(albedo.running_mean[0]));
             let write = |binding: u32| {
                 vk::WriteDescriptorSet::default()
                     .dst_set(set)

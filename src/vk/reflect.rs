@@ -35,7 +35,6 @@ const OP_TYPE_POINTER: u32 = 32;
 const OP_CONSTANT: u32 = 43;
 const OP_VARIABLE: u32 = 59;
 const OP_DECORATE: u32 = 71;
-const DECORATION_BLOCK: u32 = 2;
 const DECORATION_BUFFER_BLOCK: u32 = 3;
 const DECORATION_BINDING: u32 = 33;
 const DECORATION_DESCRIPTOR_SET: u32 = 34;
@@ -69,6 +68,15 @@ enum Type {
     },
 }
 
+/// The decorations of an id that the interface reads.
+#[derive(Clone, Copy, Default)]
+struct Decorations {
+    set: Option<u32>,
+    binding: Option<u32>,
+    /// A struct declared as an SSBO in the older form (`Uniform` storage + `BufferBlock`).
+    buffer_block: bool,
+}
+
 /// Every descriptor `spirv` declares, in declaration order.
 pub fn shader_bindings(spirv: &[u8]) -> Result<Vec<ShaderBinding>> {
     let malformed = |what: &str| Error::InvalidArgument(format!("SPIR-V module: {what}"));
@@ -81,7 +89,7 @@ pub fn shader_bindings(spirv: &[u8]) -> Result<Vec<ShaderBinding>> {
     }
     let mut types: HashMap<u32, Type> = HashMap::new();
     let mut constants: HashMap<u32, u32> = HashMap::new();
-    let mut decorations: HashMap<u32, (Option<u32>, Option<u32>, bool, bool)> = HashMap::new();
+    let mut decorations: HashMap<u32, Decorations> = HashMap::new();
     let mut variables: Vec<(u32, u32, u32)> = Vec::new();
     let mut at = 5;
     while at < words.len() {
@@ -121,10 +129,9 @@ pub fn shader_bindings(spirv: &[u8]) -> Result<Vec<ShaderBinding>> {
             OP_DECORATE => {
                 let entry = decorations.entry(operand(0)?).or_default();
                 match operand(1)? {
-                    DECORATION_DESCRIPTOR_SET => entry.0 = Some(operand(2)?),
-                    DECORATION_BINDING => entry.1 = Some(operand(2)?),
-                    DECORATION_BLOCK => entry.2 = true,
-                    DECORATION_BUFFER_BLOCK => entry.3 = true,
+                    DECORATION_DESCRIPTOR_SET => entry.set = Some(operand(2)?),
+                    DECORATION_BINDING => entry.binding = Some(operand(2)?),
+                    DECORATION_BUFFER_BLOCK => entry.buffer_block = true,
                     _ => {}
                 }
             }
@@ -134,7 +141,9 @@ pub fn shader_bindings(spirv: &[u8]) -> Result<Vec<ShaderBinding>> {
     }
     let mut bindings = Vec::new();
     for (pointer, id, storage) in variables {
-        let Some((Some(set), Some(binding), ..)) = decorations.get(&id).copied() else { continue };
+        let Some(Decorations { set: Some(set), binding: Some(binding), .. }) = decorations.get(&id).copied() else {
+            continue;
+        };
         if ![STORAGE_UNIFORM_CONSTANT, STORAGE_UNIFORM, STORAGE_STORAGE_BUFFER].contains(&storage) {
             continue;
         }
@@ -146,9 +155,9 @@ pub fn shader_bindings(spirv: &[u8]) -> Result<Vec<ShaderBinding>> {
             Some(Type::RuntimeArray { element }) => (element, 1),
             _ => (pointee, 1),
         };
-        let block = decorations.get(&element).copied().unwrap_or_default();
+        let buffer_block = decorations.get(&element).is_some_and(|d| d.buffer_block);
         let kind = match (storage, types.get(&element).copied()) {
-            (STORAGE_UNIFORM, Some(Type::Struct)) if block.3 => vk::DescriptorType::STORAGE_BUFFER,
+            (STORAGE_UNIFORM, Some(Type::Struct)) if buffer_block => vk::DescriptorType::STORAGE_BUFFER,
             (STORAGE_UNIFORM, Some(Type::Struct)) => vk::DescriptorType::UNIFORM_BUFFER,
             (STORAGE_STORAGE_BUFFER, _) => vk::DescriptorType::STORAGE_BUFFER,
             (_, Some(Type::SampledImage)) => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,

@@ -434,7 +434,6 @@ impl RadianceFilter {
                     }
                 };
                 let emission = voxels.emission_views();
-                let emission = emission.bindings();
                 let (emission_images, emission_sums) = emission.bound();
                 let mut bound = emission_images.to_vec();
                 bound.extend(sums);

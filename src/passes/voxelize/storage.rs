@@ -89,11 +89,11 @@ pub(crate) struct SumWords {
 /// `VoxelGrid::emission_views`).
 pub(crate) struct DenseAttributeViews<'a> {
     /// The occupancy bits.
-    pub(crate) occupancy: vk::ImageView,
+    pub(crate) occupancy: [vk::ImageView; 1],
     /// The fragment count (exact sums only).
-    pub(crate) count: vk::ImageView,
+    pub(crate) count: [vk::ImageView; 1],
     /// The packed running mean (`VoxelOutput::DenseRunningMean` only).
-    pub(crate) running_mean: vk::ImageView,
+    pub(crate) running_mean: [vk::ImageView; 1],
     /// The sums as RGBA32UI texels (exact sums only; see glsl/dense_sums.glsl); the attribute
     /// is the first of each record.
     pub(crate) sums: &'a TexelView,
@@ -105,35 +105,15 @@ pub(crate) struct DenseAttributeViews<'a> {
     sums_buffer: &'a Buffer,
 }
 
-/// A reader's bindings of one dense attribute: its occupancy, count and running-mean views and
-/// its sums' texels, each read (a placeholder view, which nothing writes, bound without a use).
-pub(crate) struct DenseAttributeBindings<'a> {
-    views: [[vk::ImageView; 1]; 3],
-    images: [Option<&'a Image>; 3],
-    sums: &'a TexelView,
-    sums_buffer: &'a Buffer,
-}
-
 impl DenseAttributeViews<'_> {
-    /// The bindings a compute pass that reads the attribute declares (see
-    /// [`DenseAttributeBindings::bound`]).
-    pub(crate) fn bindings(&self) -> DenseAttributeBindings<'_> {
-        DenseAttributeBindings {
-            views: [[self.occupancy], [self.count], [self.running_mean]],
-            images: self.images,
-            sums: self.sums,
-            sums_buffer: self.sums_buffer,
-        }
-    }
-}
-
-impl DenseAttributeBindings<'_> {
-    /// Occupancy, count and running mean, then (separately, since shaders bind them later) the
-    /// sums' texels.
+    /// What a compute pass reading the attribute binds: occupancy, count and running mean
+    /// (each read; a placeholder view, which nothing writes, bound without a use), then
+    /// (separately, since shaders bind them later) the sums' texels.
     pub(crate) fn bound(&self) -> ([Bound<'_>; 3], Bound<'_>) {
+        let views = [&self.occupancy, &self.count, &self.running_mean];
         let view = |i: usize| match self.images[i] {
-            Some(image) => Bound::storage_views(image, &self.views[i], Access::ComputeRead),
-            None => Bound::unread_views(&self.views[i]),
+            Some(image) => Bound::storage_views(image, views[i], Access::ComputeRead),
+            None => Bound::unread_views(views[i]),
         };
         ([view(0), view(1), view(2)], Bound::texels(self.sums, self.sums_buffer, Access::ComputeRead))
     }
@@ -514,9 +494,9 @@ impl VoxelGrid {
         let or_placeholder = |image: Option<&Image>| image.map_or(self.placeholder_view(), |image| image.view);
         let sums = self.sums[buffer].as_ref().unwrap_or(&self.placeholder_sums);
         DenseAttributeViews {
-            occupancy: or_placeholder(self.occupancy.as_ref()),
-            count: or_placeholder(self.count.as_ref()),
-            running_mean: or_placeholder(self.running_means[attribute].as_ref()),
+            occupancy: [or_placeholder(self.occupancy.as_ref())],
+            count: [or_placeholder(self.count.as_ref())],
+            running_mean: [or_placeholder(self.running_means[attribute].as_ref())],
             sums: &sums.texels,
             sum_fields: sums.fields(),
             images: [self.occupancy.as_ref(), self.count.as_ref(), self.running_means[attribute].as_ref()],
