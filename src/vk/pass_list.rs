@@ -16,10 +16,9 @@
 //! A compute pass declares each resource it binds once, as a [`crate::vk::pipeline::Bound`]:
 //! its descriptor (at the binding of its position) and its use come from the one declaration
 //! ([`crate::vk::pipeline::bind`]), and only what the shaders reach by buffer device address or
-//! as dispatch arguments is declared as a bare [`Use`]. The octree build, whose every step reads
-//! and writes the tree, declares it once for all its steps beside the texel set it pushes
-//! (`Octree::build_uses`); raster passes bind only host-written uniforms and static textures,
-//! which need no barrier. Because a resource's first use waits
+//! as dispatch arguments is declared as a bare [`Use`]: the octree build's steps, which reach the
+//! tree by address, each declare what their shader reads and writes; raster passes bind only
+//! host-written uniforms and static textures, which need no barrier. Because a resource's first use waits
 //! on all earlier commands of the queue, frames submitted one after another are ordered on the
 //! GPU without waits on the host (see [`crate::gi::FrameTargets`]).
 

@@ -19,7 +19,7 @@ impl OctreeBuilder {
         if voxels.stats_buffer().raw != octree.grid_stats {
             return Err(Error::InvalidArgument("the octree was created over a different voxel grid".into()));
         }
-        let Some(fragments) = voxels.fragment_texels() else {
+        let (Some(fragments), Some(fragment_list)) = (voxels.fragment_texels(), voxels.fragment_buffer()) else {
             return Err(Error::InvalidArgument(
                 "the octree is built from the grid's fragment list, which was given back (VoxelGrid::restore_fragments)"
                     .into(),
@@ -34,8 +34,6 @@ impl OctreeBuilder {
         };
         let fragment_offset = std::mem::offset_of!(OctreeState, fragment_dispatch) as u64;
         let crowded_offset = std::mem::offset_of!(OctreeState, crowded_dispatch) as u64;
-        // Every step reads and writes the build state and the tree; the list orders them.
-        let uses = octree.build_uses(voxels, scratch);
         // The accumulators are cleared here rather than by the leaf level's init: a fill runs at
         // memory speed, and no leaf's child word is read before the leaf resolve writes it.
         let fills = [
@@ -55,8 +53,8 @@ impl OctreeBuilder {
             }
             Ok(())
         })?;
-        let mut run = |name: &str, pipeline: vk::Pipeline, level: u32, dispatch: Dispatch| {
-            list.pass(name, &uses, |cmd| {
+        let mut run = |name: &str, pipeline: vk::Pipeline, level: u32, dispatch: Dispatch, uses: &[Use]| {
+            list.pass(name, uses, |cmd| {
                 let push = octree.push(level, 0);
                 // SAFETY: the pipeline and the set share the layout; the indirect offset lies
                 // inside the state buffer, which was created with INDIRECT_BUFFER usage.
@@ -89,29 +87,84 @@ impl OctreeBuilder {
                 Ok(())
             })
         };
+        // What each step's shader reads and writes (glsl/octree_*.comp), so the barriers between
+        // steps are the real dependencies. Indirect steps also read their arguments from the state.
+        let read = |buffer| Use::buffer(buffer, Access::ComputeRead);
+        let write = |buffer| Use::buffer(buffer, Access::ComputeWrite);
+        let args = Use::buffer(&octree.state, Access::IndirectArgs);
+        let (stats, state, nodes, cells) = (voxels.stats_buffer(), &octree.state, &octree.nodes, &octree.cells);
+        let (values, opacity, node_index, occupancy) =
+            (&scratch.values, &scratch.opacity, &scratch.node_index, &scratch.occupancy);
+        let begin = [read(stats), write(state), write(nodes), write(values), write(opacity), write(node_index)];
+        let mark_occupancy = [args, read(state), read(fragment_list), write(occupancy)];
+        let reduce_occupancy = [write(occupancy)];
+        let flag = [args, read(state), read(cells), read(occupancy), write(nodes)];
+        let allocate = [args, write(state), write(nodes), write(cells)];
+        let level_args = [write(state)];
+        let init = [args, read(state), read(cells), write(nodes), write(node_index), write(values), write(opacity)];
+        let leaf_write = [
+            args,
+            write(state),
+            write(stats),
+            read(fragment_list),
+            read(nodes),
+            read(node_index),
+            write(&scratch.leaf_count_albedo),
+            write(&scratch.leaf_normal),
+            write(&scratch.leaf_emission),
+            write(&scratch.crowded_fragments),
+        ];
+        let crowded = [
+            args,
+            write(state),
+            write(stats),
+            read(fragment_list),
+            read(nodes),
+            read(node_index),
+            read(&scratch.crowded_fragments),
+            write(&scratch.leaf_count_albedo),
+            write(&scratch.leaf_crowded),
+        ];
+        let resolve = [
+            args,
+            read(state),
+            read(&scratch.leaf_count_albedo),
+            read(&scratch.leaf_normal),
+            read(&scratch.leaf_emission),
+            read(&scratch.leaf_crowded),
+            write(nodes),
+            write(&octree.leaf_emitted),
+            write(values),
+        ];
+        let mip = [args, read(state), read(nodes), write(values), write(opacity)];
         let one = Dispatch::Groups(1);
         let levels = Dispatch::Indirect;
-        run("octree: begin", self.begin, 0, one)?;
+        run("octree: begin", self.begin, 0, one, &begin)?;
         if leaf_level > 0 {
-            run("octree: occupancy", self.occupancy, leaf_level, Dispatch::Indirect(fragment_offset))?;
+            let fragments = Dispatch::Indirect(fragment_offset);
+            run("octree: occupancy", self.occupancy, leaf_level, fragments, &mark_occupancy)?;
             for level in (0..leaf_level - 1).rev() {
-                let groups = occupancy_words(level).div_ceil(OCTREE_WORKGROUP_SIZE);
-                run(&format!("octree L{level}: occupancy"), self.occupancy_reduce, level, Dispatch::Groups(groups))?;
+                let groups = Dispatch::Groups(occupancy_words(level).div_ceil(OCTREE_WORKGROUP_SIZE));
+                run(&format!("octree L{level}: occupancy"), self.occupancy_reduce, level, groups, &reduce_occupancy)?;
             }
         }
         for level in 0..leaf_level {
-            run(&format!("octree L{level}: flag"), self.flag, level, levels(dispatch_offset(level)))?;
-            run(&format!("octree L{level}: allocate"), self.allocate, level, levels(dispatch_offset(level)))?;
-            run(&format!("octree L{level}: args"), self.level_args, level, one)?;
+            let nodes = levels(dispatch_offset(level));
+            run(&format!("octree L{level}: flag"), self.flag, level, nodes, &flag)?;
+            run(&format!("octree L{level}: allocate"), self.allocate, level, nodes, &allocate)?;
+            run(&format!("octree L{level}: args"), self.level_args, level, one, &level_args)?;
             if level + 1 < leaf_level {
-                run(&format!("octree L{}: init", level + 1), self.init, level + 1, levels(dispatch_offset(level + 1)))?;
+                let children = levels(dispatch_offset(level + 1));
+                run(&format!("octree L{}: init", level + 1), self.init, level + 1, children, &init)?;
             }
         }
-        run("octree: leaf write", self.leaf_write, leaf_level, Dispatch::Indirect(fragment_offset))?;
-        run("octree: crowded leaves", self.leaf_write_crowded, leaf_level, Dispatch::Indirect(crowded_offset))?;
-        run("octree: leaf resolve", self.leaf_resolve, leaf_level, levels(dispatch_offset(leaf_level)))?;
+        let fragments = Dispatch::Indirect(fragment_offset);
+        run("octree: leaf write", self.leaf_write, leaf_level, fragments, &leaf_write)?;
+        let crowded_leaves = Dispatch::Indirect(crowded_offset);
+        run("octree: crowded leaves", self.leaf_write_crowded, leaf_level, crowded_leaves, &crowded)?;
+        run("octree: leaf resolve", self.leaf_resolve, leaf_level, levels(dispatch_offset(leaf_level)), &resolve)?;
         for level in (0..leaf_level).rev() {
-            run(&format!("octree L{level}: mip"), self.mip, level, levels(dispatch_offset(level)))?;
+            run(&format!("octree L{level}: mip"), self.mip, level, levels(dispatch_offset(level)), &mip)?;
         }
         Ok(())
     }

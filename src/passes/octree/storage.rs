@@ -318,18 +318,6 @@ impl Octree {
         gpu.max_buffer_bytes / NODE_VALUE_BYTES
     }
 
-    /// What every build step reads and writes.
-    pub(super) fn build_uses<'a>(&'a self, voxels: &'a VoxelGrid, scratch: &'a BuildScratch) -> Vec<Use<'a>> {
-        let mut uses = vec![
-            Use::buffer(voxels.stats_buffer(), Access::ComputeWrite),
-            Use::buffer(&self.state, Access::IndirectArgs),
-        ];
-        uses.extend(voxels.fragment_buffer().map(|fragments| Use::buffer(fragments, Access::ComputeRead)));
-        let written = [&self.nodes, &self.state, &self.cells, &self.leaf_emitted].into_iter().chain(scratch.buffers());
-        uses.extend(written.map(|buffer| Use::buffer(buffer, Access::ComputeWrite)));
-        uses
-    }
-
     /// What a pass that traverses the finished tree (child words, cells, leaf emission, state)
     /// declares.
     pub fn read_uses(&self) -> [Use<'_>; 5] {
