@@ -11,7 +11,9 @@
 // blending the two nearest levels), clamped to [1, leaf_level]. Samples
 // composite front to back, c += (1 - a) a_s c_s and a += (1 - a) a_s, with the sample's opacity
 // corrected for the step length s relative to the sampled voxel size v: a_s = 1 - (1 - a)^(s/v).
-// A step is step_fraction * d, at least VOXGI_MIN_CONE_STEP_VOXELS, and samples at its far end;
+// With clipped kernels (see kernel_span) the span 2v may be narrower than d, near the surface the
+// cone starts from and, for AO, near near_t.
+// A step is step_fraction * 2v, at least VOXGI_MIN_CONE_STEP_VOXELS, and samples at its far end;
 // the march ends at VOXGI_CONE_OPACITY_STOP opacity, at max_t, past the volume's fringe (see
 // outside_falloff), or after VOXGI_MAX_CONE_STEPS steps, whichever comes first. A cone that
 // starts outside the volume sees nothing.
@@ -56,14 +58,49 @@ float volume_exit(vec3 origin, vec3 direction, float resolution) {
     return max(min(t.x, min(t.y, t.z)), 0.0);
 }
 
-ConeResult march_cone(vec3 origin, vec3 direction, float tan_half_angle, float max_t, float near_t,
+// Where a cone starts and how its kernels are kept clear of what it must not see.
+struct ConeStart {
+    vec3 origin;          // grid position, already offset from the surface
+    vec3 surface_normal;  // the surface's unit normal
+    float height;         // how far the origin is from the surface along the normal, voxels
+    bool clip_kernels;    // keep kernels above the surface and, for AO, inside near_t
+};
+
+// The width (2v, v the sampled cell) of the lattice filter a sample at distance t takes: the
+// cone's diameter there, and with clipped kernels no wider than keeps the kernel, which
+// reaches VOXGI_CONE_KERNEL_REACH cells from its centre along each axis, above the surface the
+// cone starts from (less the voxelization's thickness) and, while end_t > 0, short of end_t.
+float kernel_span(ConeStart start, float t, float tan_half_angle, vec3 direction, float end_t) {
+    float span = max(2.0 * t * tan_half_angle, 1.0);
+    if (!start.clip_kernels) {
+        return span;
+    }
+    // An axis-aligned cube of half-width w reaches w * |u|_1 along a unit vector u.
+    float height = start.height + t * dot(direction, start.surface_normal) - VOXGI_CONE_SURFACE_THICKNESS;
+    span = min(span, 2.0 * max(height, 0.0) / (VOXGI_CONE_KERNEL_REACH * dot(abs(start.surface_normal), vec3(1.0))));
+    if (end_t > 0.0) {
+        span = min(span, 2.0 * max(end_t - t, 0.0) / (VOXGI_CONE_KERNEL_REACH * dot(abs(direction), vec3(1.0))));
+    }
+    return span;
+}
+
+// The start of a cone from the surface at `world` with unit normal `n`; `clippable`: whether the
+// frame's VOXGI_FRAME_CONE_CLIP_KERNELS applies to it (see march_cone's callers).
+ConeStart cone_start(FrameConstants frame, vec3 world, vec3 n, bool clippable) {
+    return ConeStart(to_grid(frame, world) + n * frame.cone_offset, n, frame.cone_offset,
+                     clippable && (frame.cone_flags & VOXGI_FRAME_CONE_CLIP_KERNELS) != 0u);
+}
+
+ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, float max_t, float near_t,
                       float step_fraction, uint leaf_level) {
+    vec3 origin = start.origin;
     ConeResult result = ConeResult(vec3(0.0), 0.0, 0.0);
     float resolution = float(1u << leaf_level);
     if (any(lessThan(origin, vec3(0.0))) || any(greaterThan(origin, vec3(resolution)))) {
         return result;  // starts outside the volume: sees nothing
     }
     bool near_done = !(near_t > 0.0);
+    float forward_reach = VOXGI_CONE_KERNEL_REACH * dot(abs(direction), vec3(1.0));
     // One step ends exactly where the cone leaves the grid, so a wall on its boundary is
     // sampled where its lattice value is whole; the march then goes on through the fringe.
     float exit_t = volume_exit(origin, direction, resolution);
@@ -72,17 +109,22 @@ ConeResult march_cone(vec3 origin, vec3 direction, float tan_half_angle, float m
         if (!(t < max_t) || result.opacity >= VOXGI_CONE_OPACITY_STOP) {
             break;
         }
-        // Each step samples at its far end, with the diameter there.
-        float step_length = max(max(2.0 * t * tan_half_angle, 1.0) * step_fraction, VOXGI_MIN_CONE_STEP_VOXELS);
+        // Each step samples at its far end, with the span there.
+        float end_t = near_done ? 0.0 : near_t;
+        float step_length = max(max(kernel_span(start, t, tan_half_angle, direction, end_t), 1.0) * step_fraction,
+                                VOXGI_MIN_CONE_STEP_VOXELS);
         float next_t = min(t + step_length, max_t);
         if (t < exit_t && next_t > exit_t) {
             next_t = exit_t;
         }
         step_length = next_t - t;
-        float diameter = max(2.0 * next_t * tan_half_angle, 1.0);
-        float mip = clamp(log2(diameter) - 1.0, 1.0, float(leaf_level));
+        float span = max(kernel_span(start, next_t, tan_half_angle, direction, end_t), 1.0);
+        float mip = clamp(log2(span) - 1.0, 1.0, float(leaf_level));
         float voxel = exp2(mip);
-        vec3 p = origin + direction * next_t;
+        // Before near_t the finest kernel may still reach past it: such a sample moves back
+        // until its kernel ends at near_t (it still stands for the step).
+        float sample_t = near_done || !start.clip_kernels ? next_t : clamp(near_t - forward_reach * voxel, t, next_t);
+        vec3 p = origin + direction * sample_t;
         if (any(lessThan(p, vec3(-voxel))) || any(greaterThan(p, vec3(resolution + voxel)))) {
             break;  // past the volume's fringe: nothing more to see
         }

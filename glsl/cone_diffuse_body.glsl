@@ -47,15 +47,17 @@ void main() {
         return;
     }
     vec3 n = texelFetch(normal_texture, pixel, 0).xyz;
-    vec3 origin = to_grid(frame, world_position(frame, pixel, depth)) + n * frame.cone_offset;
-    mat3 basis = tangent_frame(n);
     bool radiance = cone_gather_radiance;
+    // Clipped kernels measure AO closer to the truth but gather radiance with less smoothing
+    // (see src/passes/cone_trace.rs): they apply where the pass gathers AO alone.
+    ConeStart start = cone_start(frame, world_position(frame, pixel, depth), n, !radiance);
+    mat3 basis = tangent_frame(n);
     float max_t = radiance ? frame.max_distance : min(frame.max_distance, frame.ao_radius);
     float ao = 0.0;
     vec3 gathered = vec3(0.0);
     for (uint k = 0u; k < frame.cone_count && k < VOXGI_MAX_CONES; ++k) {
         GpuCone cone = cones[k];
-        ConeResult r = march_cone(origin, basis * cone.direction.xyz, cone.direction.w, max_t, frame.ao_radius,
+        ConeResult r = march_cone(start, basis * cone.direction.xyz, cone.direction.w, max_t, frame.ao_radius,
                                   frame.step_fraction, frame.leaf_level);
         ao += cone.weight.x * (1.0 - r.near_opacity);
         gathered += cone.weight.x * r.radiance;

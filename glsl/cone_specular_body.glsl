@@ -49,8 +49,8 @@ void main() {
     vec2 metallic_roughness = texelFetch(material_texture, pixel, 0).rg;
     float alpha = metallic_roughness.y * metallic_roughness.y;
     float half_angle = clamp(alpha * HALF_PI, VOXGI_MIN_CONE_HALF_ANGLE, VOXGI_MAX_CONE_HALF_ANGLE);
-    vec3 origin = to_grid(frame, world) + n * frame.cone_offset;
-    ConeResult r = march_cone(origin, direction, tan(half_angle), frame.max_distance, 0.0, frame.step_fraction,
+    ConeStart start = cone_start(frame, world, n, false);  // radiance: unclipped, as the diffuse light
+    ConeResult r = march_cone(start, direction, tan(half_angle), frame.max_distance, 0.0, frame.step_fraction,
                               frame.leaf_level);
     vec3 base = texelFetch(base_texture, pixel, 0).rgb;
     vec3 f0 = mix(vec3(0.04), base, metallic_roughness.x);

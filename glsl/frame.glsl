@@ -23,7 +23,7 @@ struct FrameConstants {
     uint terms;              // VOXGI_FRAME_TERM_* bits: the final image's terms that are on
     uint voxel_level;        // the level the voxel view shows
     float radiance_scale;    // voxel radiance and G-buffer emission are stored multiplied by this
-    uint pad2;
+    uint cone_flags;         // VOXGI_FRAME_CONE_* bits
 };
 
 // A surface is there: reverse depth clears to 0 (infinitely far).

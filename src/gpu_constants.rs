@@ -261,6 +261,19 @@ pub const MAX_CONE_HALF_ANGLE: f32 = 85.0 * std::f32::consts::PI / 180.0;
 /// See `MAX_CONE_HALF_ANGLE`.
 pub const MIN_CONE_HALF_ANGLE: f32 = 0.5 * std::f32::consts::PI / 180.0;
 
+/// `FrameConstants::cone_flags` bit: cone samples clip their kernels (see
+/// `RenderSettings::clip_kernels`).
+pub const FRAME_CONE_CLIP_KERNELS: u32 = 1;
+
+/// How far a cone sample's lattice filter reaches from its centre along each axis, in cells of
+/// the sampled level: it blends the lattice corners within one cell trilinearly, and each
+/// corner's value is the mean of a one-cell box around it, so 1 + 1/2.
+pub const CONE_KERNEL_REACH: f32 = 1.5;
+
+/// How far beyond a surface its voxels reach, in leaf voxels: a conservative voxel touching the
+/// surface may lie wholly on its far side, one voxel deep.
+pub const CONE_SURFACE_THICKNESS: f32 = 1.0;
+
 /// A cone whose accumulated opacity reaches this sees nothing behind it.
 pub const CONE_OPACITY_STOP: f32 = 0.995;
 
@@ -362,6 +375,7 @@ pub fn glsl_header() -> String {
         ("FRAME_TERM_INDIRECT", FRAME_TERM_INDIRECT),
         ("FRAME_TERM_SPECULAR", FRAME_TERM_SPECULAR),
         ("MAX_CONES", MAX_CONES),
+        ("FRAME_CONE_CLIP_KERNELS", FRAME_CONE_CLIP_KERNELS),
         ("MAX_CONE_STEPS", MAX_CONE_STEPS),
         ("OPACITY_FACES", OPACITY_FACES),
         ("OPACITY_AXES", OPACITY_AXES),
@@ -370,6 +384,8 @@ pub fn glsl_header() -> String {
         ("TRACE_MIN_DIRECTION", TRACE_MIN_DIRECTION),
         ("MIN_CONE_STEP_VOXELS", MIN_CONE_STEP_VOXELS),
         ("CONE_OPACITY_STOP", CONE_OPACITY_STOP),
+        ("CONE_KERNEL_REACH", CONE_KERNEL_REACH),
+        ("CONE_SURFACE_THICKNESS", CONE_SURFACE_THICKNESS),
         ("VOXEL_VIEW_MIN_OPACITY", VOXEL_VIEW_MIN_OPACITY),
         ("MAX_CONE_HALF_ANGLE", MAX_CONE_HALF_ANGLE),
         ("MIN_CONE_HALF_ANGLE", MIN_CONE_HALF_ANGLE),

@@ -1,6 +1,8 @@
 //! Closed-form checks of the GI frame: direct light on an open plane equals C·I·cos/d²·ρ/π
 //! (point, spot and directional lights, with the pixel-centre rays of the camera convention
-//! computed here), AO of an open plane is 1, and AO inside a closed box much smaller than the AO
+//! computed here), AO of an open plane is 1 (and, the negative control, not with kernels as wide
+//! as the cone), AO of a plane under a ceiling just beyond the AO radius is 1 (not with unclipped
+//! kernels either), and AO inside a closed box much smaller than the AO
 //! radius is about 0. Both voxel structures.
 
 mod common;
@@ -19,16 +21,19 @@ const DIRECT_TOLERANCE: f32 = 0.01;
 
 /// A square of side 2 in the plane y = 0, facing up, of albedo ALBEDO.
 fn plane() -> Scene {
+    Scene::from_primitives("plane", vec![plane_primitive()], vec![plane_material()])
+}
+
+fn plane_primitive() -> Primitive {
     let corners =
         [Vec3::new(-1.0, 0.0, 1.0), Vec3::new(1.0, 0.0, 1.0), Vec3::new(1.0, 0.0, -1.0), Vec3::new(-1.0, 0.0, -1.0)];
     let vertices =
         corners.iter().map(|p| Vertex { position: p.to_array(), normal: [0.0, 1.0, 0.0], uv: [0.0; 2] }).collect();
-    let material = Material { base_color: Vec4::new(ALBEDO, ALBEDO, ALBEDO, 1.0), ..Default::default() };
-    Scene::from_primitives(
-        "plane",
-        vec![Primitive { vertices, indices: vec![0, 1, 2, 0, 2, 3], material: 0 }],
-        vec![material],
-    )
+    Primitive { vertices, indices: vec![0, 1, 2, 0, 2, 3], material: 0 }
+}
+
+fn plane_material() -> Material {
+    Material { base_color: Vec4::new(ALBEDO, ALBEDO, ALBEDO, 1.0), ..Default::default() }
 }
 
 fn settings(output: Output, lights: Vec<Light>) -> RenderSettings {
@@ -127,32 +132,79 @@ fn direct_light_of_point_spot_and_directional_lights_matches_the_closed_form() {
     assert!(checked > 1000);
 }
 
-/// An open plane's AO is 1 but for the small self-occlusion of cones whose filtered footprint
-/// reaches the plane they start from.
-const OPEN_PLANE_MIN_AO: f32 = 0.97;
+/// An open plane's AO is 1: with clipped kernels no cone sample's filter reaches below the plane
+/// the cones start from, so what is left is rounding.
+const OPEN_PLANE_MIN_AO: f32 = 0.995;
+
+/// The lowest AO of the pixels that see the plane y = 0 farther than `margin` from its edges.
+fn lowest_plane_ao(frame: &Frame, margin: f32) -> (f32, usize) {
+    let mut lowest = 1.0f32;
+    let mut checked = 0;
+    for y in 0..frame.height() {
+        for x in 0..frame.width() {
+            if plane_point(frame, x, y, margin).is_some() {
+                lowest = lowest.min(frame.at(x, y)[0]);
+                checked += 1;
+            }
+        }
+    }
+    (lowest, checked)
+}
 
 #[test]
 fn ao_of_an_open_plane_is_one() {
     let ctx = context();
     for structure in [StructureKind::Octree, StructureKind::Dense] {
-        let frame = render(&ctx, &plane(), &voxels(structure), &camera(), &settings(Output::Ao, Vec::new()));
-        let mut lowest = 1.0f32;
-        let mut checked = 0;
-        for y in 0..frame.height() {
-            for x in 0..frame.width() {
-                // Farther than the AO radius from the plane's edges: nothing else is near.
-                if plane_point(&frame, x, y, 0.35).is_some() {
-                    lowest = lowest.min(frame.at(x, y)[0]);
-                    checked += 1;
-                }
-            }
+        for resolution in [64, 128] {
+            let voxels = VoxelSettings { resolution, ..voxels(structure) };
+            let frame = render(&ctx, &plane(), &voxels, &camera(), &settings(Output::Ao, Vec::new()));
+            // Farther than the AO radius from the plane's edges: nothing else is near.
+            let (lowest, checked) = lowest_plane_ao(&frame, 0.35);
+            println!("{structure:?} {resolution}^3: open-plane AO >= {lowest} over {checked} pixels");
+            assert!(
+                checked > 500 && (OPEN_PLANE_MIN_AO..=1.0 + 1e-6).contains(&lowest),
+                "{structure:?} {resolution}^3: lowest AO {lowest}"
+            );
         }
-        println!("{structure:?}: open-plane AO >= {lowest} over {checked} pixels");
-        assert!(
-            checked > 500 && (OPEN_PLANE_MIN_AO..=1.0 + 1e-6).contains(&lowest),
-            "{structure:?}: lowest AO {lowest}"
-        );
     }
+    // The negative control: kernels as wide as the cone reach the plane and darken it, the more
+    // the more voxels the AO radius spans.
+    let voxels = VoxelSettings { resolution: 128, ..voxels(StructureKind::Octree) };
+    let unclipped = RenderSettings { clip_kernels: false, ..settings(Output::Ao, Vec::new()) };
+    let (lowest, _) = lowest_plane_ao(&render(&ctx, &plane(), &voxels, &camera(), &unclipped), 0.35);
+    println!("unclipped kernels, 128^3: open-plane AO >= {lowest}");
+    assert!(lowest < OPEN_PLANE_MIN_AO, "unclipped kernels should occlude the plane they start from: {lowest}");
+}
+
+/// AO of the plane under a parallel ceiling just beyond the AO radius (every ray leaves the
+/// radius before it meets the ceiling, so the closed form is 1), at least this.
+const CEILING_BEYOND_RADIUS_MIN_AO: f32 = 0.98;
+
+#[test]
+fn ao_under_a_ceiling_beyond_the_radius_is_one() {
+    let ctx = context();
+    let radius = 0.3;
+    let ceiling_height = radius + 0.15;
+    let ceiling = [(-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (1.0, 1.0)].map(|(x, z)| Vec3::new(x, ceiling_height, z));
+    let scene = Scene::from_primitives(
+        "plane under a ceiling",
+        vec![plane_primitive(), voxgi::scene::shapes::quad(ceiling, 0)],
+        vec![plane_material()],
+    );
+    // Seen from below the ceiling, looking down at the floor.
+    let camera = Camera::look_at(Vec3::new(0.0, 0.4, 0.6), Vec3::new(0.0, 0.0, -0.2), Vec3::Y, 60f32.to_radians());
+    let mut results = Vec::new();
+    for clip_kernels in [true, false] {
+        let settings = RenderSettings { clip_kernels, ao_radius: Some(radius), ..settings(Output::Ao, Vec::new()) };
+        let voxels = VoxelSettings { resolution: 64, ..voxels(StructureKind::Octree) };
+        let (lowest, checked) = lowest_plane_ao(&render(&ctx, &scene, &voxels, &camera, &settings), 0.35);
+        println!("clipped kernels {clip_kernels}: AO under the ceiling >= {lowest} over {checked} pixels");
+        assert!(checked > 300, "{checked} floor pixels");
+        results.push(lowest);
+    }
+    assert!(results[0] >= CEILING_BEYOND_RADIUS_MIN_AO, "clipped kernels: lowest AO {}", results[0]);
+    // The negative control: a cone's kernel near the end of the radius reaches the ceiling.
+    assert!(results[1] < CEILING_BEYOND_RADIUS_MIN_AO, "unclipped kernels: lowest AO {}", results[1]);
 }
 
 /// AO inside the closed box stays below these: cones leak through thin walls in voxel cone

@@ -249,7 +249,7 @@ fn rust_structs_match_their_glsl_twins() {
                 terms,
                 voxel_level,
                 radiance_scale,
-                pad2
+                cone_flags
             ),
         ),
         (

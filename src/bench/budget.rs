@@ -58,6 +58,13 @@ fn setting_of(value: &Value, file: &str) -> Result<Setting> {
         step: number(value, "step", file)? as f32,
         offset: number(value, "offset", file)? as f32,
         anisotropic: field(value, "anisotropic", file)?.as_bool().unwrap_or(true),
+        // Sweeps written before kernels were clipped sampled the cone's diameter throughout.
+        clip_kernels: match value.get("clip_kernels") {
+            None => false,
+            Some(clip) => clip.as_bool().ok_or_else(|| {
+                Error::InvalidArgument(format!("{file}: 'clip_kernels' is {clip}, not true or false"))
+            })?,
+        },
         // Sweeps written before the stride was a setting injected every texel.
         injection_stride: match value.get("injection_stride") {
             None => 1,

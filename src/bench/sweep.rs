@@ -31,6 +31,8 @@ pub struct Setting {
     pub offset: f32,
     /// Six directional values per voxel, or plain means.
     pub anisotropic: bool,
+    /// Cone samples clip their kernels (see [`RenderSettings::clip_kernels`]).
+    pub clip_kernels: bool,
     /// How many times smaller the injection maps are than the shadow maps (see
     /// [`RenderSettings::injection_stride`]).
     pub injection_stride: u32,
@@ -51,6 +53,7 @@ impl Setting {
             step: render.step,
             offset: render.cone_offset,
             anisotropic: render.anisotropic,
+            clip_kernels: render.clip_kernels,
             injection_stride: render.injection_stride,
             packed_radiance: render.packed_radiance,
         }
@@ -79,6 +82,7 @@ impl Setting {
             step: self.step,
             cone_offset: self.offset,
             anisotropic: self.anisotropic,
+            clip_kernels: self.clip_kernels,
             injection_stride: self.injection_stride,
             packed_radiance: self.packed_radiance,
             ..base.clone()
@@ -91,7 +95,7 @@ impl Setting {
             "structure": match self.structure { StructureKind::Octree => "octree", StructureKind::Dense => "dense" },
             "averaging": match self.averaging { Averaging::ExactSums => "exact", Averaging::RunningMean => "running_mean" },
             "cones": self.cones, "step": self.step, "offset": self.offset, "anisotropic": self.anisotropic,
-            "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance,
+            "clip_kernels": self.clip_kernels, "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance,
         })
     }
 }
@@ -128,6 +132,13 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
         settings.push(Setting::varied(&format!("offset {offset}"), |s| s.offset = offset));
     }
     settings.push(Setting::varied("isotropic", |s| s.anisotropic = false));
+    settings.push(Setting::varied("unclipped kernels", |s| s.clip_kernels = false));
+    for resolution in [256, 512] {
+        settings.push(Setting::varied(&format!("{resolution}^3 unclipped"), |s| {
+            s.resolution = resolution;
+            s.clip_kernels = false;
+        }));
+    }
     for stride in [2, 4] {
         settings.push(Setting::varied(&format!("injection stride {stride}"), |s| s.injection_stride = stride));
     }

@@ -70,8 +70,8 @@ pub struct FrameConstants {
     /// Voxel radiance and G-buffer emission are stored multiplied by this
     /// ([`crate::gi::radiance_scale`]).
     pub radiance_scale: f32,
-    /// Padding to the GLSL twin's size.
-    pub pad2: u32,
+    /// `FRAME_CONE_*` bits.
+    pub cone_flags: u32,
 }
 
 /// Format of [`FrameTargets::linear`]: the requested output's linear values, with room for NaN

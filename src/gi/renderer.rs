@@ -18,6 +18,7 @@ use crate::gi::radiance_update::{Injection, RadianceUpdate, keeps_view_sums, rad
 use crate::gi::scene_lighting::SceneLighting;
 use crate::gi::settings::{Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
+use crate::gpu_constants::FRAME_CONE_CLIP_KERNELS;
 use crate::passes::composite::{CompositeInputs, CompositePass};
 use crate::passes::cone_trace::{ConeTracePass, TracedStructure};
 use crate::passes::direct_light::DirectLightPass;
@@ -632,6 +633,6 @@ fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSetting
         terms: settings.terms.gpu_bits(),
         voxel_level: settings.voxel_level.unwrap_or(u32::MAX).min(scene.leaf_level().saturating_sub(1)),
         radiance_scale: radiance_scale_for(scene, lights),
-        ..Default::default()
+        cone_flags: if settings.clip_kernels { FRAME_CONE_CLIP_KERNELS } else { 0 },
     }
 }

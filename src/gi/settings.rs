@@ -143,6 +143,13 @@ pub struct RenderSettings {
     pub cone_offset: f32,
     /// A cone step, as a fraction of the cone's diameter.
     pub step: f32,
+    /// Clip each AO cone sample's filter kernel: no wider than keeps it above the surface the
+    /// cone starts from (so a flat surface does not occlude itself) and short of the AO radius
+    /// (so occluders beyond it do not count); the clipped samples are finer and their steps
+    /// shorter. It applies where AO is gathered alone ([`Output::Ao`]); marches that gather
+    /// radiance keep the cone's diameter (see [`crate::passes::cone_trace`]). Off: every sample
+    /// takes the cone's diameter.
+    pub clip_kernels: bool,
     /// How far cones travel, world units; `None`: the voxel volume's diagonal.
     pub max_distance: Option<f32>,
     /// Exposure in stops: the linear image is multiplied by 2^exposure before tone mapping.
@@ -230,6 +237,7 @@ impl Default for RenderSettings {
             cones: 6,
             cone_offset: 2.0,
             step: 0.5,
+            clip_kernels: true,
             max_distance: None,
             exposure: 0.0,
             shadow_map_size: 1024,

@@ -13,11 +13,37 @@
 //! opacity as transmittances, ∏(1 − α_f)^w_f (an average would let a wall seen at 45° leak).
 //! Samples composite front to back, c += (1 − α)·α_s·c_s and α += (1 − α)·α_s, with α_s
 //! corrected for the step length s relative to the sampled voxel size v:
-//! α_s = 1 − (1 − α_v)^(s/v). The step is `step` × d, at least `MIN_CONE_STEP_VOXELS` = 0.5; the
+//! α_s = 1 − (1 − α_v)^(s/v). The step is `step` × 2v, at least `MIN_CONE_STEP_VOXELS` = 0.5; the
 //! march stops at opacity `CONE_OPACITY_STOP` = 0.995, at the maximum distance, one lattice
 //! spacing past the volume's boundary (the lattice fades to empty there, so walls on the boundary
 //! are crossed as fully as inner ones), or after `MAX_CONE_STEPS` = 4096 steps, which no setting
 //! can reach otherwise.
+//!
+//! # Clipped kernels
+//!
+//! A sample's filter is not the cone's cross-section: it is axis-aligned and reaches
+//! `CONE_KERNEL_REACH` = 1.5 cells from its centre along each axis (trilinear over corners one
+//! cell apart, each corner a one-cell box), so a cone beside the surface it starts from — the
+//! five outer cones of the default layout come within 6° of the horizon — filters that
+//! surface's own voxels into its samples, and near the end of the AO radius a sample counts
+//! occluders up to 1.5 cells beyond it. Both darken AO by amounts that grow with the radius in
+//! voxels (a flat floor under a 3 m radius read 0.79 at 256³). With
+//! [`crate::gi::RenderSettings::clip_kernels`] (the default) a sample takes v = min(d/2, v_s,
+//! v_r): v_s keeps the kernel above the start surface's plane, less the voxelization's
+//! `CONE_SURFACE_THICKNESS` = 1 voxel (h − 1 ≥ 1.5·v·|n|₁, h the sample's height above the
+//! surface, |n|₁ how far an axis-aligned cube reaches along the normal n), and while the cone is
+//! inside the AO radius r, v_r keeps it short of r (r − t ≥ 1.5·v·|u|₁ along the cone's
+//! direction u); a sample whose level cannot go finer (v = 2) moves back until its kernel ends
+//! at r. Clipped samples are finer, so their steps are shorter. An open plane's AO is then 1,
+//! and occluders just beyond the radius are not counted (`tests/gi_analytic.rs`); a concave
+//! crease still darkens, since the other wall is not the start surface.
+//!
+//! Clipping applies where the diffuse pass gathers AO alone (the AO output). A march that also
+//! gathers radiance, and the specular cone, keep the cone-wide kernels: the finer samples near
+//! the surface resolve the per-voxel radiance of the walls beside it into blotches (on the
+//! Cornell box the indirect MAE rose from 0.072 to 0.108 while its mean bias fell from −29 % to
+//! −9 %), so the final frame's AO is still the unclipped one until opacity and radiance take
+//! kernels of their own.
 //!
 //! # The diffuse layout
 //!

@@ -123,6 +123,10 @@ pub struct GiArgs {
     /// values per voxel.
     #[arg(long)]
     isotropic: bool,
+    /// AO cone samples take the cone's diameter, even where their filter reaches below the
+    /// surface the cone starts from or past the AO radius (see `RenderSettings::clip_kernels`).
+    #[arg(long)]
+    unclipped_kernels: bool,
     /// Octree only: keep the radiance bricks packed (colour alone, R11G11B10F, half their memory),
     /// the opacity read from the directional opacity bricks.
     #[arg(long)]
@@ -152,6 +156,7 @@ impl GiArgs {
             shadow_map_size: self.shadow_size,
             injection_stride: self.injection_stride,
             anisotropic: !self.isotropic,
+            clip_kernels: !self.unclipped_kernels,
             packed_radiance: self.packed_radiance,
             view_sums: !self.no_view_sums,
             voxel_level: self.voxel_level,
