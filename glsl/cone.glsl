@@ -66,29 +66,43 @@ struct ConeStart {
     bool clip_kernels;    // keep kernels above the surface and, for AO, inside near_t
 };
 
+// What a march needs to clip its kernels, computed once per cone.
+struct ConeKernels {
+    bool clip;
+    float height;         // the origin's height above the start surface, less its voxels' thickness
+    float rise;           // the cone's direction along the surface normal
+    float normal_reach;   // how far a kernel of half-width 1 reaches along the normal
+    float forward_reach;  // ... and along the cone
+};
+
+ConeKernels cone_kernels(ConeStart start, vec3 direction) {
+    // An axis-aligned cube of half-width w reaches w * |u|_1 along a unit vector u.
+    return ConeKernels(start.clip_kernels, start.height - VOXGI_CONE_SURFACE_THICKNESS,
+                       dot(direction, start.surface_normal),
+                       VOXGI_CONE_KERNEL_REACH * dot(abs(start.surface_normal), vec3(1.0)),
+                       VOXGI_CONE_KERNEL_REACH * dot(abs(direction), vec3(1.0)));
+}
+
 // The width (2v, v the sampled cell) of the lattice filter a sample at distance t takes: the
 // cone's diameter there, and with clipped kernels no wider than keeps the kernel, which
 // reaches VOXGI_CONE_KERNEL_REACH cells from its centre along each axis, above the surface the
 // cone starts from (less the voxelization's thickness) and, while end_t > 0, short of end_t.
-float kernel_span(ConeStart start, float t, float tan_half_angle, vec3 direction, float end_t) {
+float kernel_span(ConeKernels kernels, float t, float tan_half_angle, float end_t) {
     float span = max(2.0 * t * tan_half_angle, 1.0);
-    if (!start.clip_kernels) {
+    if (!kernels.clip) {
         return span;
     }
-    // An axis-aligned cube of half-width w reaches w * |u|_1 along a unit vector u.
-    float height = start.height + t * dot(direction, start.surface_normal) - VOXGI_CONE_SURFACE_THICKNESS;
-    span = min(span, 2.0 * max(height, 0.0) / (VOXGI_CONE_KERNEL_REACH * dot(abs(start.surface_normal), vec3(1.0))));
+    span = min(span, 2.0 * max(kernels.height + t * kernels.rise, 0.0) / kernels.normal_reach);
     if (end_t > 0.0) {
-        span = min(span, 2.0 * max(end_t - t, 0.0) / (VOXGI_CONE_KERNEL_REACH * dot(abs(direction), vec3(1.0))));
+        span = min(span, 2.0 * max(end_t - t, 0.0) / kernels.forward_reach);
     }
     return span;
 }
 
-// The start of a cone from the surface at `world` with unit normal `n`; `clippable`: whether the
-// frame's VOXGI_FRAME_CONE_CLIP_KERNELS applies to it (see march_cone's callers).
-ConeStart cone_start(FrameConstants frame, vec3 world, vec3 n, bool clippable) {
-    return ConeStart(to_grid(frame, world) + n * frame.cone_offset, n, frame.cone_offset,
-                     clippable && (frame.cone_flags & VOXGI_FRAME_CONE_CLIP_KERNELS) != 0u);
+// The start of a cone from the surface at `world` with unit normal `n`, its kernels unclipped
+// (the diffuse pass clips them where FrameConstants::cone_flags says so).
+ConeStart cone_start(FrameConstants frame, vec3 world, vec3 n) {
+    return ConeStart(to_grid(frame, world) + n * frame.cone_offset, n, frame.cone_offset, false);
 }
 
 ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, float max_t, float near_t,
@@ -100,7 +114,7 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
         return result;  // starts outside the volume: sees nothing
     }
     bool near_done = !(near_t > 0.0);
-    float forward_reach = VOXGI_CONE_KERNEL_REACH * dot(abs(direction), vec3(1.0));
+    ConeKernels kernels = cone_kernels(start, direction);
     // One step ends exactly where the cone leaves the grid, so a wall on its boundary is
     // sampled where its lattice value is whole; the march then goes on through the fringe.
     float exit_t = volume_exit(origin, direction, resolution);
@@ -111,19 +125,19 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
         }
         // Each step samples at its far end, with the span there.
         float end_t = near_done ? 0.0 : near_t;
-        float step_length = max(max(kernel_span(start, t, tan_half_angle, direction, end_t), 1.0) * step_fraction,
+        float step_length = max(max(kernel_span(kernels, t, tan_half_angle, end_t), 1.0) * step_fraction,
                                 VOXGI_MIN_CONE_STEP_VOXELS);
         float next_t = min(t + step_length, max_t);
         if (t < exit_t && next_t > exit_t) {
             next_t = exit_t;
         }
         step_length = next_t - t;
-        float span = max(kernel_span(start, next_t, tan_half_angle, direction, end_t), 1.0);
+        float span = max(kernel_span(kernels, next_t, tan_half_angle, end_t), 1.0);
         float mip = clamp(log2(span) - 1.0, 1.0, float(leaf_level));
         float voxel = exp2(mip);
         // Before near_t the finest kernel may still reach past it: such a sample moves back
         // until its kernel ends at near_t (it still stands for the step).
-        float sample_t = near_done || !start.clip_kernels ? next_t : clamp(near_t - forward_reach * voxel, t, next_t);
+        float sample_t = near_done || !kernels.clip ? next_t : clamp(near_t - kernels.forward_reach * voxel, t, next_t);
         vec3 p = origin + direction * sample_t;
         if (any(lessThan(p, vec3(-voxel))) || any(greaterThan(p, vec3(resolution + voxel)))) {
             break;  // past the volume's fringe: nothing more to see

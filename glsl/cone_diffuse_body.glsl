@@ -47,11 +47,10 @@ void main() {
         return;
     }
     vec3 n = texelFetch(normal_texture, pixel, 0).xyz;
-    bool radiance = cone_gather_radiance;
-    // Clipped kernels measure AO closer to the truth but gather radiance with less smoothing
-    // (see src/passes/cone_trace.rs): they apply where the pass gathers AO alone.
-    ConeStart start = cone_start(frame, world_position(frame, pixel, depth), n, !radiance);
+    ConeStart start = cone_start(frame, world_position(frame, pixel, depth), n);
+    start.clip_kernels = (frame.cone_flags & VOXGI_FRAME_CONE_CLIP_KERNELS) != 0u;
     mat3 basis = tangent_frame(n);
+    bool radiance = cone_gather_radiance;
     float max_t = radiance ? frame.max_distance : min(frame.max_distance, frame.ao_radius);
     float ao = 0.0;
     vec3 gathered = vec3(0.0);

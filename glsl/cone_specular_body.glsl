@@ -49,7 +49,7 @@ void main() {
     vec2 metallic_roughness = texelFetch(material_texture, pixel, 0).rg;
     float alpha = metallic_roughness.y * metallic_roughness.y;
     float half_angle = clamp(alpha * HALF_PI, VOXGI_MIN_CONE_HALF_ANGLE, VOXGI_MAX_CONE_HALF_ANGLE);
-    ConeStart start = cone_start(frame, world, n, false);  // radiance: unclipped, as the diffuse light
+    ConeStart start = cone_start(frame, world, n);
     ConeResult r = march_cone(start, direction, tan(half_angle), frame.max_distance, 0.0, frame.step_fraction,
                               frame.leaf_level);
     vec3 base = texelFetch(base_texture, pixel, 0).rgb;

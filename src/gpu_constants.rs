@@ -261,8 +261,8 @@ pub const MAX_CONE_HALF_ANGLE: f32 = 85.0 * std::f32::consts::PI / 180.0;
 /// See `MAX_CONE_HALF_ANGLE`.
 pub const MIN_CONE_HALF_ANGLE: f32 = 0.5 * std::f32::consts::PI / 180.0;
 
-/// `FrameConstants::cone_flags` bit: cone samples clip their kernels (see
-/// `RenderSettings::clip_kernels`).
+/// `FrameConstants::cone_flags` bit: the diffuse pass's cones, which then gather AO alone, clip
+/// their kernels (see `RenderSettings::clip_kernels`).
 pub const FRAME_CONE_CLIP_KERNELS: u32 = 1;
 
 /// How far a cone sample's lattice filter reaches from its centre along each axis, in cells of

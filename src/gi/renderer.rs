@@ -633,6 +633,7 @@ fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSetting
         terms: settings.terms.gpu_bits(),
         voxel_level: settings.voxel_level.unwrap_or(u32::MAX).min(scene.leaf_level().saturating_sub(1)),
         radiance_scale: radiance_scale_for(scene, lights),
-        cone_flags: if settings.clip_kernels { FRAME_CONE_CLIP_KERNELS } else { 0 },
+        // Clipped kernels are for AO alone (see RenderSettings::clip_kernels).
+        cone_flags: if settings.clip_kernels && !settings.gathers_indirect() { FRAME_CONE_CLIP_KERNELS } else { 0 },
     }
 }

@@ -146,7 +146,8 @@ pub struct RenderSettings {
     /// Clip each AO cone sample's filter kernel: no wider than keeps it above the surface the
     /// cone starts from (so a flat surface does not occlude itself) and short of the AO radius
     /// (so occluders beyond it do not count); the clipped samples are finer and their steps
-    /// shorter. It applies where AO is gathered alone ([`Output::Ao`]); marches that gather
+    /// shorter. It applies where AO is gathered alone ([`Output::Ao`], or [`Output::Final`]
+    /// without the indirect term); marches that gather
     /// radiance keep the cone's diameter (see [`crate::passes::cone_trace`]). Off: every sample
     /// takes the cone's diameter.
     pub clip_kernels: bool,

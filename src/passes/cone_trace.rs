@@ -38,7 +38,8 @@
 //! and occluders just beyond the radius are not counted (`tests/gi_analytic.rs`); a concave
 //! crease still darkens, since the other wall is not the start surface.
 //!
-//! Clipping applies where the diffuse pass gathers AO alone (the AO output). A march that also
+//! Clipping applies where the diffuse pass gathers AO alone (the AO output, or a final frame
+//! without the indirect term; the host sets `FRAME_CONE_CLIP_KERNELS` only then). A march that also
 //! gathers radiance, and the specular cone, keep the cone-wide kernels: the finer samples near
 //! the surface resolve the per-voxel radiance of the walls beside it into blotches (on the
 //! Cornell box the indirect MAE rose from 0.072 to 0.108 while its mean bias fell from −29 % to

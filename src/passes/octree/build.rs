@@ -102,29 +102,24 @@ impl OctreeBuilder {
         let allocate = [args, write(state), write(nodes), write(cells)];
         let level_args = [write(state)];
         let init = [args, read(state), read(cells), write(nodes), write(node_index), write(values), write(opacity)];
+        // Both leaf writes find each fragment's leaf through the node index and count into the
+        // state and the voxelizer's statistics.
+        let find_leaves = [args, write(state), write(stats), read(fragment_list), read(nodes), read(node_index)];
         let leaf_write = [
-            args,
-            write(state),
-            write(stats),
-            read(fragment_list),
-            read(nodes),
-            read(node_index),
-            write(&scratch.leaf_count_albedo),
-            write(&scratch.leaf_normal),
-            write(&scratch.leaf_emission),
-            write(&scratch.crowded_fragments),
-        ];
+            &find_leaves[..],
+            &[
+                write(&scratch.leaf_count_albedo),
+                write(&scratch.leaf_normal),
+                write(&scratch.leaf_emission),
+                write(&scratch.crowded_fragments),
+            ],
+        ]
+        .concat();
         let crowded = [
-            args,
-            write(state),
-            write(stats),
-            read(fragment_list),
-            read(nodes),
-            read(node_index),
-            read(&scratch.crowded_fragments),
-            write(&scratch.leaf_count_albedo),
-            write(&scratch.leaf_crowded),
-        ];
+            &find_leaves[..],
+            &[read(&scratch.crowded_fragments), write(&scratch.leaf_count_albedo), write(&scratch.leaf_crowded)],
+        ]
+        .concat();
         let resolve = [
             args,
             read(state),
