@@ -20,7 +20,8 @@ struct GpuCone {
 #include "cone_push.glsl"
 
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
-layout(set = 0, binding = 1) uniform Cones { GpuCone cones[VOXGI_MAX_CONES]; };
+// Interleaved: VOXGI_INTERLEAVE_EDGE^2 copies of the layout, copy l's cone k at l * cone_count + k.
+layout(set = 0, binding = 1) readonly buffer Cones { GpuCone cones[]; };
 layout(set = 0, binding = 2) uniform sampler2D depth_texture;
 layout(set = 0, binding = 3) uniform sampler2D normal_texture;
 layout(set = 0, binding = 4) uniform sampler2D base_texture;
@@ -50,12 +51,17 @@ void main() {
     ConeStart start = cone_start(frame, world_position(frame, pixel, depth), n);
     start.clip_kernels = (frame.cone_flags & VOXGI_FRAME_CONE_CLIP_KERNELS) != 0u;
     mat3 basis = tangent_frame(n);
+    uint copy = 0u;
+    if ((frame.cone_flags & VOXGI_FRAME_CONE_INTERLEAVED) != 0u) {
+        uvec2 place = uvec2(pixel) % VOXGI_INTERLEAVE_EDGE;
+        copy = place.x + VOXGI_INTERLEAVE_EDGE * place.y;
+    }
     bool radiance = cone_gather_radiance;
     float max_t = radiance ? frame.max_distance : min(frame.max_distance, frame.ao_radius);
     float ao = 0.0;
     vec3 gathered = vec3(0.0);
     for (uint k = 0u; k < frame.cone_count && k < VOXGI_MAX_CONES; ++k) {
-        GpuCone cone = cones[k];
+        GpuCone cone = cones[copy * frame.cone_count + k];
         ConeResult r = march_cone(start, basis * cone.direction.xyz, cone.direction.w, max_t, frame.ao_radius,
                                   frame.step_fraction, frame.leaf_level);
         ao += cone.weight.x * (1.0 - r.near_opacity);

@@ -242,8 +242,25 @@ pub const FRAME_TERM_SPECULAR: u32 = 4;
 /// multiple of every common subgroup size).
 pub const PIXEL_GROUP_EDGE: u32 = 8;
 
-/// The most cones one diffuse gather may use: the cone layout is a fixed-size uniform array.
+/// The most cones one diffuse gather may use: the cone layouts are a fixed-size array.
 pub const MAX_CONES: u32 = 64;
+
+/// Interleaved cones: each pixel of an `INTERLEAVE_EDGE` x `INTERLEAVE_EDGE` tile traces its own
+/// stratified copy of the diffuse layout, and the diffuse filter's window (one pixel wider than
+/// the tile, its end rows and columns at half weight) weights every copy equally. 16 copies of
+/// 6 cones act like 96 directions; a wider tile needs a wider window, which blurs more.
+pub const INTERLEAVE_EDGE: u32 = 4;
+/// The layouts of a tile (see `INTERLEAVE_EDGE`).
+pub const INTERLEAVED_LAYOUTS: u32 = INTERLEAVE_EDGE * INTERLEAVE_EDGE;
+
+/// The diffuse filter gives a neighbour no weight once it lies this many leaf voxels off the
+/// pixel's tangent plane (linearly less up to there): the gathered light varies on the scale of
+/// voxels, so points closer than one to the plane share it, and a surface a voxel in front of
+/// another (a silhouette) does not.
+pub const FILTER_PLANE_TOLERANCE: f32 = 1.0;
+/// The diffuse filter weights a neighbour by the cosine between its normal and the pixel's to
+/// this power: 0.76 at 15°, 0.32 at 30°, nothing across a right-angled crease.
+pub const FILTER_NORMAL_POWER: f32 = 8.0;
 
 /// A cone advances at least this far per step, in leaf voxels (half the finest lattice
 /// spacing), so that no aperture or step setting can make it stall.
@@ -261,9 +278,12 @@ pub const MAX_CONE_HALF_ANGLE: f32 = 85.0 * std::f32::consts::PI / 180.0;
 /// See `MAX_CONE_HALF_ANGLE`.
 pub const MIN_CONE_HALF_ANGLE: f32 = 0.5 * std::f32::consts::PI / 180.0;
 
-/// `FrameConstants::cone_flags` bit: the diffuse pass's cones, which then gather AO alone, clip
-/// their kernels (see `RenderSettings::clip_kernels`).
+/// `FrameConstants::cone_flags` bit: the diffuse pass's cones clip their kernels (see
+/// `RenderSettings::clip_kernels`).
 pub const FRAME_CONE_CLIP_KERNELS: u32 = 1;
+/// `FrameConstants::cone_flags` bit: each pixel traces the layout copy of its place in the
+/// interleave tile (see `RenderSettings::interleaved_cones`).
+pub const FRAME_CONE_INTERLEAVED: u32 = 2;
 
 /// How far a cone sample's lattice filter reaches from its centre along each axis, in cells of
 /// the sampled level: it blends the lattice corners within one cell trilinearly, and each
@@ -376,6 +396,8 @@ pub fn glsl_header() -> String {
         ("FRAME_TERM_SPECULAR", FRAME_TERM_SPECULAR),
         ("MAX_CONES", MAX_CONES),
         ("FRAME_CONE_CLIP_KERNELS", FRAME_CONE_CLIP_KERNELS),
+        ("FRAME_CONE_INTERLEAVED", FRAME_CONE_INTERLEAVED),
+        ("INTERLEAVE_EDGE", INTERLEAVE_EDGE),
         ("MAX_CONE_STEPS", MAX_CONE_STEPS),
         ("OPACITY_FACES", OPACITY_FACES),
         ("OPACITY_AXES", OPACITY_AXES),
@@ -386,6 +408,8 @@ pub fn glsl_header() -> String {
         ("CONE_OPACITY_STOP", CONE_OPACITY_STOP),
         ("CONE_KERNEL_REACH", CONE_KERNEL_REACH),
         ("CONE_SURFACE_THICKNESS", CONE_SURFACE_THICKNESS),
+        ("FILTER_PLANE_TOLERANCE", FILTER_PLANE_TOLERANCE),
+        ("FILTER_NORMAL_POWER", FILTER_NORMAL_POWER),
         ("VOXEL_VIEW_MIN_OPACITY", VOXEL_VIEW_MIN_OPACITY),
         ("MAX_CONE_HALF_ANGLE", MAX_CONE_HALF_ANGLE),
         ("MIN_CONE_HALF_ANGLE", MIN_CONE_HALF_ANGLE),

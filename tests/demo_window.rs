@@ -180,7 +180,7 @@ fn a_moving_camera_reruns_the_per_pixel_passes_and_a_moving_light_also_reinjects
     let frames = 5;
     let camera = in_window(&["--frames", "5", "--move-camera", "--table-every", "1000"]);
     let camera = String::from_utf8_lossy(&camera.stdout);
-    for pass in ["g-buffer", "direct light", "cones: AO + indirect diffuse", "composite"] {
+    for pass in ["g-buffer", "direct light", "cones: AO + indirect diffuse", "diffuse filter", "composite"] {
         assert_eq!(ran(&camera, pass), (frames, frames), "{pass} with the camera moving:\n{camera}");
     }
     for pass in ["light views", "inject light 0", "radiance: mip"] {

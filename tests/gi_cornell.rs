@@ -1,5 +1,5 @@
 //! The built-in Cornell box through the whole GI frame, on both voxel structures: colour bleeding
-//! from the red and green walls, AO in the corners and beside the blocks, no indirect light
+//! from the red and green walls as strong as the CPU ray-traced reference's, AO in the corners and beside the blocks, no indirect light
 //! without a light or emission, and a mirror floor reflecting the walls through the specular cone.
 
 mod common;
@@ -11,6 +11,7 @@ use voxgi::gi::{
     FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, StructureKind, VoxelBuilders,
     VoxelScene, VoxelSettings,
 };
+use voxgi::reference::{RayScene, ReferenceOutput, ReferenceSettings, render_with_noise};
 use voxgi::scene::{Camera, Light, Scene, cornell};
 use voxgi::vk::record_and_wait;
 
@@ -42,8 +43,11 @@ fn red_over_green(frame: &Frame, scene: &Scene, world: Vec3) -> f32 {
 fn the_red_and_green_walls_bleed_onto_the_floor_and_the_back_wall() {
     let ctx = context();
     let scene = cornell::cornell_box();
+    let camera = camera(&scene);
+    let settings = settings(Output::Indirect);
+    let reference = reference_indirect(&scene, &camera, &settings);
     for structure in STRUCTURES {
-        let frame = render(&ctx, &scene, &voxels(structure), &camera(&scene), &settings(Output::Indirect));
+        let frame = render(&ctx, &scene, &voxels(structure), &camera, &settings);
         // Mirror pairs of white surfaces, one near each coloured wall: the direct light is
         // symmetric, so any difference in colour comes from the bounce.
         for (surface, red_side, green_side) in [
@@ -53,12 +57,19 @@ fn the_red_and_green_walls_bleed_onto_the_floor_and_the_back_wall() {
             let near_red = red_over_green(&frame, &scene, red_side);
             let near_green = red_over_green(&frame, &scene, green_side);
             let bleed = near_red / near_green;
+            let truth = reference_red_over_green(&frame, &reference, red_side)
+                / reference_red_over_green(&frame, &reference, green_side);
             println!(
-                "{structure:?} {surface}: R/G {near_red:.3} near the red wall, {near_green:.3} near the green wall ({bleed:.2}x)"
+                "{structure:?} {surface}: R/G {near_red:.3} near the red wall, {near_green:.3} near the green wall ({bleed:.2}x; reference {truth:.2}x)"
             );
             // A white surface lit by the warm lamp has R/G = 17/12 without bounce; the walls
-            // push it clearly apart, but not past the walls' own colours (R/G 9.7 and 0.31).
-            assert!(bleed > BLEED_MIN_RATIO, "{structure:?} {surface}: {bleed:.3}");
+            // push it apart as far as the ray-traced bounce does, give or take, and not past
+            // the walls' own colours (R/G 9.7 and 0.31).
+            let (least, most) = (1.0 + BLEED_SHARE.0 * (truth - 1.0), 1.0 + BLEED_SHARE.1 * (truth - 1.0));
+            assert!(
+                (least..=most).contains(&bleed),
+                "{structure:?} {surface}: {bleed:.3} outside {least:.3}..{most:.3}"
+            );
             assert!(
                 near_red < 0.63 / 0.065 && near_green > 0.14 / 0.45,
                 "{structure:?} {surface}: beyond the wall colours"
@@ -67,9 +78,41 @@ fn the_red_and_green_walls_bleed_onto_the_floor_and_the_back_wall() {
     }
 }
 
-/// The indirect R/G near the red wall over that near the green wall must exceed this: a bounce
-/// that a viewer sees.
-const BLEED_MIN_RATIO: f32 = 1.3;
+/// The indirect R/G near the red wall over that near the green wall, less 1, must lie within
+/// these fractions of the ray-traced reference's: measured (lavapipe, 64³) 1.06 of it on the back
+/// wall (1.37x against 1.35x) and 2.0 on the floor near the open front (1.22x against 1.11x),
+/// both structures.
+const BLEED_SHARE: (f32, f32) = (0.5, 2.5);
+
+/// Hemisphere directions per pixel for each of the reference's two seeds.
+const REFERENCE_SAMPLES: u32 = 1024;
+
+/// The CPU ray-traced indirect light of the frame `settings` describes (rgb per pixel).
+fn reference_indirect(scene: &Scene, camera: &Camera, settings: &RenderSettings) -> Vec<f32> {
+    let reference = ReferenceSettings {
+        width: settings.width,
+        height: settings.height,
+        output: ReferenceOutput::Indirect,
+        samples: REFERENCE_SAMPLES,
+        seed: 3,
+        ao_radius: 1.0,
+    };
+    let lights = LightSource::Scene.lights_on(scene);
+    render_with_noise(&RayScene::new(scene), camera, &lights, &reference, &|_| {}).0.values
+}
+
+/// R / G of the reference's mean over the 3 × 3 pixels around the one that sees `world` in `frame`.
+fn reference_red_over_green(frame: &Frame, reference: &[f32], world: Vec3) -> f32 {
+    let (x, y) = frame.pixel_of(world);
+    let (mut red, mut green) = (0.0, 0.0);
+    for (dx, dy) in (-1..=1).flat_map(|dx| (-1..=1).map(move |dy| (dx, dy))) {
+        let (px, py) = ((x as i64 + dx) as usize, (y as i64 + dy) as usize);
+        let i = 3 * (py * frame.width() + px);
+        red += reference[i];
+        green += reference[i + 1];
+    }
+    red / green
+}
 
 #[test]
 fn ao_is_lower_in_corners_and_beside_the_blocks_than_on_the_open_floor() {

@@ -43,7 +43,7 @@ fn assert_same_frame(a: &Frame, b: &Frame) {
 fn ao_alone_records_no_light_and_allocates_no_radiance() {
     let ctx = context();
     let frame = frame_of(&ctx, &cornell::cornell_box(), Output::Ao);
-    assert_eq!(frame.recorded(), ["g-buffer", "cones: AO", "composite"], "{:?}", frame.report.passes);
+    assert_eq!(frame.recorded(), ["g-buffer", "cones: AO", "diffuse filter", "composite"], "{:?}", frame.report.passes);
     for skipped in ["light views", "direct light", "light injection and radiance filter", "cones: specular"] {
         let reason = frame.skip_reason(skipped).unwrap_or_else(|| panic!("{skipped} is not noted as skipped"));
         assert!(reason.contains("Ao needs"), "{skipped}: {reason}");
@@ -132,7 +132,7 @@ fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes
     let mut frame = |camera: &Camera, lights: &[Light]| frame_with_stride(camera, lights, 1);
     let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
     let lamp = scene.lights.clone();
-    let per_pixel = ["g-buffer", "direct light", "cones: AO + indirect diffuse", "composite"];
+    let per_pixel = ["g-buffer", "direct light", "cones: AO + indirect diffuse", "diffuse filter", "composite"];
 
     let first = frame(&camera, &lamp);
     let light_dependent =
@@ -192,7 +192,7 @@ fn packed_radiance_halves_the_radiance_bricks_and_refilters() {
     let (packed_total, packed_bricks) = storage(&lighting);
     // 4 bytes a texel instead of 8; nothing else of the storage changes.
     assert_eq!((packed_bricks * 2, rgba16f_total - packed_total), (rgba16f_bricks, rgba16f_bricks / 2));
-    let per_pixel = ["g-buffer", "direct light", "cones: AO + indirect diffuse", "composite"];
+    let per_pixel = ["g-buffer", "direct light", "cones: AO + indirect diffuse", "diffuse filter", "composite"];
     assert_eq!(recorded(&frame(&mut lighting, true)), per_pixel, "nothing changed");
     assert_no_validation_errors(&ctx);
 

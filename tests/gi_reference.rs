@@ -3,9 +3,10 @@
 //! same camera and conventions.
 //!
 //! The thresholds sit between the error measured at the default settings and the error of the
-//! same frame with a deliberately broken cone tracer (each glsl change tried): mip level one too coarse (m = log2 d) fails AO (MAE 0.22) and
-//! indirect (MAE 0.080, FLIP 0.55, mean −34 %); one too fine (m = log2 d − 2) fails indirect
-//! (MAE 0.12, correlation 0.53); cone weights × 6/5 fail AO (MAE 0.16).
+//! same frame with a deliberately broken cone tracer (each glsl change tried): mip level one too
+//! coarse (m = log2 d) fails AO (MAE 0.079, FLIP 0.18) and indirect (MAE 0.067, mean −30 %); one
+//! too fine (m = log2 d − 2) fails indirect (MAE 0.066, correlation 0.75); AO = 1 everywhere and
+//! AO × 6/5, no indirect light and half of it fail as computed here.
 
 mod common;
 
@@ -23,18 +24,16 @@ const HEIGHT: u32 = 96;
 const AO_SAMPLES: u32 = 256;
 const INDIRECT_SAMPLES: u32 = 1024;
 
-/// Measured at 128³ with 6 cones (lavapipe): MAE 0.066, FLIP 0.17, correlation 0.85. The
-/// correlation bound is what rejects AO = 1 everywhere, whose MAE (0.062) is as low: the cone
-/// tracer over-occludes by 7 % on average.
-const AO_MAX_MAE: f64 = 0.09;
-const AO_MAX_FLIP: f64 = 0.24;
-const AO_MIN_CORRELATION: f64 = 0.8;
-/// Measured: MAE 0.062, FLIP 0.43, mean −26 %, correlation 0.77: cones lose light through
-/// partly opaque coarse cells and at their offset start.
-const INDIRECT_MAX_MAE: f64 = 0.07;
-const INDIRECT_MAX_FLIP: f64 = 0.49;
-const INDIRECT_MAX_MEAN_ERROR: f64 = 0.30;
-const INDIRECT_MIN_CORRELATION: f64 = 0.75;
+/// Measured at 128³ with 6 cones (lavapipe): MAE 0.026, FLIP 0.068, mean −2.2 %, correlation
+/// 0.91. AO = 1 everywhere scores MAE 0.062 and FLIP 0.14.
+const AO_MAX_MAE: f64 = 0.045;
+const AO_MAX_FLIP: f64 = 0.1;
+const AO_MIN_CORRELATION: f64 = 0.88;
+/// Measured: MAE 0.047, FLIP 0.34, mean −9.4 %, correlation 0.84.
+const INDIRECT_MAX_MAE: f64 = 0.06;
+const INDIRECT_MAX_FLIP: f64 = 0.4;
+const INDIRECT_MAX_MEAN_ERROR: f64 = 0.15;
+const INDIRECT_MIN_CORRELATION: f64 = 0.8;
 
 fn camera(scene: &Scene) -> Camera {
     Camera::framing(&scene.bounds(), 45f32.to_radians(), WIDTH as f32 / HEIGHT as f32)

@@ -65,6 +65,13 @@ fn setting_of(value: &Value, file: &str) -> Result<Setting> {
                 Error::InvalidArgument(format!("{file}: 'clip_kernels' is {clip}, not true or false"))
             })?,
         },
+        // ... and traced one layout for every pixel before cones were interleaved.
+        interleaved_cones: match value.get("interleaved_cones") {
+            None => false,
+            Some(interleaved) => interleaved.as_bool().ok_or_else(|| {
+                Error::InvalidArgument(format!("{file}: 'interleaved_cones' is {interleaved}, not true or false"))
+            })?,
+        },
         // Sweeps written before the stride was a setting injected every texel.
         injection_stride: match value.get("injection_stride") {
             None => 1,

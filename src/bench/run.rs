@@ -108,14 +108,14 @@ fn reference(
 fn sweep_csv(device: &str, rows: &[SweepRow], fronts: &[Vec<usize>; 2]) -> String {
     let mut text = String::from(
         "device,label,resolution,structure,averaging,cones,step,offset,anisotropic,frame_ms,steady_ms,build_ms,memory_mib,\
-         ao_mae,ao_rmse,ao_mean_error,ao_correlation,ao_flip,indirect_mae,indirect_rmse,indirect_mean_error,\
+         ao_mae,ao_rmse,ao_mean_error,ao_correlation,ao_flip,indirect_mae,indirect_relative_mae,indirect_rmse,indirect_mean_error,\
          indirect_correlation,indirect_flip,ao_front,indirect_front\n",
     );
     let optional = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
     for (i, r) in rows.iter().enumerate() {
         let s = &r.setting;
         text += &format!(
-            "\"{device}\",\"{}\",{},{:?},{:?},{},{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "\"{device}\",\"{}\",{},{:?},{:?},{},{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             s.label,
             s.resolution,
             s.structure,
@@ -134,6 +134,7 @@ fn sweep_csv(device: &str, rows: &[SweepRow], fronts: &[Vec<usize>; 2]) -> Strin
             optional(r.ao.correlation),
             r.ao.flip,
             r.indirect.mae,
+            optional(r.indirect.relative_mae),
             r.indirect.rmse,
             optional(r.indirect.relative_mean_error),
             optional(r.indirect.correlation),

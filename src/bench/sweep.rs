@@ -33,6 +33,9 @@ pub struct Setting {
     pub anisotropic: bool,
     /// Cone samples clip their kernels (see [`RenderSettings::clip_kernels`]).
     pub clip_kernels: bool,
+    /// Each pixel of a tile traces its own copy of the layout, filtered (see
+    /// [`RenderSettings::interleaved_cones`]).
+    pub interleaved_cones: bool,
     /// How many times smaller the injection maps are than the shadow maps (see
     /// [`RenderSettings::injection_stride`]).
     pub injection_stride: u32,
@@ -54,6 +57,7 @@ impl Setting {
             offset: render.cone_offset,
             anisotropic: render.anisotropic,
             clip_kernels: render.clip_kernels,
+            interleaved_cones: render.interleaved_cones,
             injection_stride: render.injection_stride,
             packed_radiance: render.packed_radiance,
         }
@@ -83,6 +87,7 @@ impl Setting {
             cone_offset: self.offset,
             anisotropic: self.anisotropic,
             clip_kernels: self.clip_kernels,
+            interleaved_cones: self.interleaved_cones,
             injection_stride: self.injection_stride,
             packed_radiance: self.packed_radiance,
             ..base.clone()
@@ -95,7 +100,7 @@ impl Setting {
             "structure": match self.structure { StructureKind::Octree => "octree", StructureKind::Dense => "dense" },
             "averaging": match self.averaging { Averaging::ExactSums => "exact", Averaging::RunningMean => "running_mean" },
             "cones": self.cones, "step": self.step, "offset": self.offset, "anisotropic": self.anisotropic,
-            "clip_kernels": self.clip_kernels, "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance,
+            "clip_kernels": self.clip_kernels, "interleaved_cones": self.interleaved_cones, "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance,
         })
     }
 }
@@ -133,6 +138,11 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
     }
     settings.push(Setting::varied("isotropic", |s| s.anisotropic = false));
     settings.push(Setting::varied("unclipped kernels", |s| s.clip_kernels = false));
+    settings.push(Setting::varied("fixed cones", |s| s.interleaved_cones = false));
+    settings.push(Setting::varied("fixed, unclipped", |s| {
+        s.interleaved_cones = false;
+        s.clip_kernels = false;
+    }));
     for resolution in [256, 512] {
         settings.push(Setting::varied(&format!("{resolution}^3 unclipped"), |s| {
             s.resolution = resolution;
@@ -162,6 +172,8 @@ pub struct ErrorSummary {
     pub rmse: f64,
     /// (mean − reference mean) / reference mean.
     pub relative_mean_error: Option<f64>,
+    /// MAE / mean |reference|.
+    pub relative_mae: Option<f64>,
     /// Pearson correlation with the reference.
     pub correlation: Option<f64>,
     /// Mean FLIP of the display images.
@@ -174,6 +186,7 @@ impl From<&ImageError> for ErrorSummary {
             mae: e.mae,
             rmse: e.rmse,
             relative_mean_error: e.relative_mean_error,
+            relative_mae: e.relative_mae,
             correlation: e.correlation,
             flip: e.flip,
         }
@@ -183,7 +196,7 @@ impl From<&ImageError> for ErrorSummary {
 impl ErrorSummary {
     fn json(&self) -> Value {
         json!({
-            "mae": self.mae, "rmse": self.rmse, "relative_mean_error": self.relative_mean_error,
+            "mae": self.mae, "rmse": self.rmse, "relative_mean_error": self.relative_mean_error, "relative_mae": self.relative_mae,
             "correlation": self.correlation, "flip": self.flip,
         })
     }

@@ -19,8 +19,8 @@ use ash::vk;
 
 use crate::error::{Error, Result};
 use crate::gi::lighting::{GpuLight, GpuLightView, Lighting, full_table};
-use crate::gpu_constants::{MAX_LIGHT_VIEWS, MAX_LIGHTS};
-use crate::passes::cone_trace::gpu_cones;
+use crate::gpu_constants::{FRAME_CONE_INTERLEAVED, MAX_LIGHT_VIEWS, MAX_LIGHTS};
+use crate::passes::cone_trace::{GPU_CONE_CAPACITY, GpuCone, gpu_cones};
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::light_view::LightBuffers;
 use crate::passes::light_view::LightMaps;
@@ -87,6 +87,8 @@ pub const DISPLAY_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 pub(crate) struct TargetNeeds {
     pub direct: bool,
     pub diffuse: bool,
+    /// The cones are interleaved: they write `interleaved`, which the diffuse filter reads.
+    pub interleaved: bool,
     pub specular: bool,
 }
 
@@ -106,14 +108,17 @@ pub struct FrameTargets {
     gpu: Arc<Gpu>,
     pub(crate) constants: Buffer,
     pub(crate) cones: Buffer,
-    /// How many cones `cones` holds the layout of.
-    cone_count: u32,
+    /// The cone count and interleaving `cones` holds the layouts of.
+    cone_layout: (u32, bool),
     /// The deferred G-buffer of the last recorded frame.
     pub gbuffer: Option<GBuffer>,
     /// Direct diffuse radiance (RGBA32F).
     pub direct: Option<Image>,
     /// rgb: indirect diffuse radiance, a: AO (RGBA32F).
     pub diffuse: Option<Image>,
+    /// The same as each pixel's own copy of an interleaved cone layout traced it, before the
+    /// diffuse filter (RGBA32F).
+    pub interleaved: Option<Image>,
     /// Specular radiance (RGBA32F).
     pub specular: Option<Image>,
     /// The requested output in linear values (RGBA32F; NaN where no geometry).
@@ -137,15 +142,18 @@ impl FrameTargets {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let uniform = vk::BufferUsageFlags::UNIFORM_BUFFER;
         let constants = Buffer::with_data(gpu, "frame constants", &[FrameConstants::default()], uniform)?;
-        let cones = Buffer::with_data(gpu, "cone layout", &gpu_cones(1)?, uniform)?;
+        let mut layouts = gpu_cones(1, false)?;
+        layouts.resize(GPU_CONE_CAPACITY, GpuCone::default());
+        let cones = Buffer::with_data(gpu, "cone layouts", &layouts, vk::BufferUsageFlags::STORAGE_BUFFER)?;
         Ok(Self {
             gpu: gpu.clone(),
             constants,
             cones,
-            cone_count: 1,
+            cone_layout: (1, false),
             gbuffer: None,
             direct: None,
             diffuse: None,
+            interleaved: None,
             specular: None,
             linear: None,
             display: None,
@@ -217,6 +225,7 @@ impl FrameTargets {
         };
         keep(&mut self.direct, needs.direct, "direct light")?;
         keep(&mut self.diffuse, needs.diffuse, "indirect diffuse and AO")?;
+        keep(&mut self.interleaved, needs.interleaved, "interleaved indirect diffuse and AO")?;
         keep(&mut self.specular, needs.specular, "specular light")?;
         keep(&mut self.linear, true, "frame output (linear)")?;
         if !self.engine_display && (resized || self.display.is_none()) {
@@ -260,20 +269,21 @@ impl FrameTargets {
         LightBuffers { lights, views, maps }
     }
 
-    /// Writes this frame's constants, and the cone layout when the cone count changed; the GPU
-    /// must be done with the last submission that read them.
+    /// Writes this frame's constants, and the cone layouts when the cone count or interleaving
+    /// changed; the GPU must be done with the last submission that read them.
     pub(crate) fn write_constants(&mut self, constants: &FrameConstants) -> Result<()> {
         self.constants.write(std::slice::from_ref(constants))?;
-        if self.cone_count != constants.cone_count {
-            self.cones.write(&gpu_cones(constants.cone_count)?)?;
-            self.cone_count = constants.cone_count;
+        let layout = (constants.cone_count, constants.cone_flags & FRAME_CONE_INTERLEAVED != 0);
+        if self.cone_layout != layout {
+            self.cones.write(&gpu_cones(layout.0, layout.1)?)?;
+            self.cone_layout = layout;
         }
         Ok(())
     }
 
     /// GPU memory of the frame's images.
     pub fn bytes(&self) -> u64 {
-        let images = [&self.direct, &self.diffuse, &self.specular, &self.linear, &self.display];
+        let images = [&self.direct, &self.diffuse, &self.interleaved, &self.specular, &self.linear, &self.display];
         self.gbuffer.as_ref().map_or(0, GBuffer::bytes)
             + images.iter().filter_map(|i| i.as_ref()).map(|i| i.bytes()).sum::<u64>()
     }

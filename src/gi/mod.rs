@@ -15,6 +15,7 @@
 //! | direct light | [`crate::passes::direct_light`] | when the output shows direct light |
 //! | inject, radiance: resolve, emission, mip, bricks | [`crate::passes::inject`], [`crate::passes::radiance`] | when the lights changed and the output needs radiance |
 //! | cones: AO + indirect diffuse, specular | [`crate::passes::cone_trace`] | as the output needs |
+//! | diffuse filter | [`crate::passes::diffuse_filter`] | after the diffuse cones, when they are interleaved |
 //! | composite (or the voxel view) | [`crate::passes::composite`], [`crate::passes::voxel_view`] | every frame |
 //!
 //! The static structure (voxelization, octree and bricks or dense pyramid, with directional
@@ -28,7 +29,8 @@
 //! **Left out when not needed**, each skipped pass listed with its reason: `Output::Ao` records
 //! no light views, injection or radiance filter and allocates no light maps or radiance (AO
 //! traces the static directional opacity); direct, albedo, normal and depth outputs record no
-//! cones; a scene without emissive materials records no emission pass and gets no emission
+//! cones, and one layout for every pixel (`RenderSettings::interleaved_cones` off) no diffuse
+//! filter and no image for it; a scene without emissive materials records no emission pass and gets no emission
 //! target or bricks; when every material's roughness is at least [`SPECULAR_ROUGHNESS_CUTOFF`]
 //! the specular cone is skipped (its lobe would be as wide as the diffuse cones'); a frame whose
 //! lights are unchanged skips the light views, injection and filter (`tests/gi_leave_out.rs`).

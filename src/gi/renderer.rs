@@ -18,9 +18,10 @@ use crate::gi::radiance_update::{Injection, RadianceUpdate, keeps_view_sums, rad
 use crate::gi::scene_lighting::SceneLighting;
 use crate::gi::settings::{Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
-use crate::gpu_constants::FRAME_CONE_CLIP_KERNELS;
+use crate::gpu_constants::{FRAME_CONE_CLIP_KERNELS, FRAME_CONE_INTERLEAVED};
 use crate::passes::composite::{CompositeInputs, CompositePass};
 use crate::passes::cone_trace::{ConeTracePass, TracedStructure};
+use crate::passes::diffuse_filter::DiffuseFilterPass;
 use crate::passes::direct_light::DirectLightPass;
 use crate::passes::gbuffer::{EMISSION_FORMAT, GBufferPass};
 use crate::passes::inject::InjectPass;
@@ -81,6 +82,7 @@ pub struct GiRenderer {
     direct: DirectLightPass,
     radiance: RadianceUpdate,
     cones: ConeTracePass,
+    diffuse_filter: DiffuseFilterPass,
     composite: CompositePass,
     voxel_view: VoxelViewPass,
     /// Zero-filled stand-ins for the composite's inputs a frame does not compute.
@@ -113,6 +115,7 @@ impl GiRenderer {
             direct: DirectLightPass::new(gpu)?,
             radiance: RadianceUpdate::new(gpu)?,
             cones: ConeTracePass::new(gpu)?,
+            diffuse_filter: DiffuseFilterPass::new(gpu)?,
             composite: CompositePass::new(gpu)?,
             voxel_view: VoxelViewPass::new(gpu)?,
             no_light,
@@ -203,8 +206,13 @@ impl GiRenderer {
         let lighting = &*lighting;
         plan.diffuse.run(list, "cones: AO + indirect diffuse", |list| {
             let traced = traced(scene, lighting, plan.gather);
-            let target = frame.diffuse.as_ref().expect("prepared");
+            let target = frame.interleaved.as_ref().or(frame.diffuse.as_ref()).expect("prepared");
             self.cones.record_diffuse(list, &frame.constants, &frame.cones, gbuffer, traced, plan.gather, target)
+        })?;
+        plan.diffuse_filter.run(list, "diffuse filter", |list| {
+            let (interleaved, target) = (frame.interleaved.as_ref(), frame.diffuse.as_ref());
+            let (interleaved, target) = (interleaved.expect("prepared"), target.expect("prepared"));
+            self.diffuse_filter.record(list, &frame.constants, gbuffer, interleaved, target)
         })?;
         plan.specular.run(list, "cones: specular", |list| {
             let target = frame.specular.as_ref().expect("prepared");
@@ -246,6 +254,7 @@ impl GiRenderer {
         let needs = TargetNeeds {
             direct: settings.needs_direct() && !lights.is_empty(),
             diffuse: settings.needs_diffuse_cones(),
+            interleaved: settings.needs_diffuse_cones() && settings.interleaved_cones,
             specular,
         };
         let voxel_view = output == Output::Voxels;
@@ -328,6 +337,11 @@ impl GiRenderer {
                 _ => Step::Record,
             },
             diffuse: Step::unless(needs.diffuse, || format!("{what} needs neither AO nor indirect light")),
+            diffuse_filter: match () {
+                _ if needs.interleaved => Step::Record,
+                _ if needs.diffuse => Step::Skip("the cones are not interleaved".into()),
+                _ => Step::Skip(format!("{what} needs neither AO nor indirect light")),
+            },
             specular: match () {
                 _ if needs.specular => Step::Record,
                 _ if settings.needs_specular() => Step::Skip(format!(
@@ -542,6 +556,7 @@ struct FramePlan {
     direct: Step,
     radiance: Step,
     diffuse: Step,
+    diffuse_filter: Step,
     specular: Step,
 }
 
@@ -575,6 +590,16 @@ fn describe(settings: &RenderSettings) -> String {
         Output::Final if !off.is_empty() => format!("Final without {}", off.join(", ")),
         output => format!("{output:?}"),
     }
+}
+
+/// The frame's `FRAME_CONE_*` bits. A march that gathers radiance clips its kernels only when
+/// the cones are interleaved: with one layout for every pixel the finer samples beside the
+/// start surface resolve the walls' per-voxel radiance into blotches that nothing smooths (see
+/// [`crate::passes::cone_trace`]).
+fn cone_flags(settings: &RenderSettings) -> u32 {
+    let clip = settings.clip_kernels && (settings.interleaved_cones || !settings.gathers_indirect());
+    let clip_bit = if clip { FRAME_CONE_CLIP_KERNELS } else { 0 };
+    clip_bit | if settings.interleaved_cones { FRAME_CONE_INTERLEAVED } else { 0 }
 }
 
 /// World to clip space as voxgi renders a `width` x `height` frame of `scene` seen by `camera`:
@@ -633,7 +658,6 @@ fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSetting
         terms: settings.terms.gpu_bits(),
         voxel_level: settings.voxel_level.unwrap_or(u32::MAX).min(scene.leaf_level().saturating_sub(1)),
         radiance_scale: radiance_scale_for(scene, lights),
-        // Clipped kernels are for AO alone (see RenderSettings::clip_kernels).
-        cone_flags: if settings.clip_kernels && !settings.gathers_indirect() { FRAME_CONE_CLIP_KERNELS } else { 0 },
+        cone_flags: cone_flags(settings),
     }
 }

@@ -143,14 +143,18 @@ pub struct RenderSettings {
     pub cone_offset: f32,
     /// A cone step, as a fraction of the cone's diameter.
     pub step: f32,
-    /// Clip each AO cone sample's filter kernel: no wider than keeps it above the surface the
-    /// cone starts from (so a flat surface does not occlude itself) and short of the AO radius
-    /// (so occluders beyond it do not count); the clipped samples are finer and their steps
-    /// shorter. It applies where AO is gathered alone ([`Output::Ao`], or [`Output::Final`]
-    /// without the indirect term); marches that gather
-    /// radiance keep the cone's diameter (see [`crate::passes::cone_trace`]). Off: every sample
-    /// takes the cone's diameter.
+    /// Clip each diffuse cone sample's filter kernel: no wider than keeps it above the surface
+    /// the cone starts from (so a flat surface does not occlude itself) and, for AO, short of
+    /// the AO radius (so occluders beyond it do not count); the clipped samples are finer and
+    /// their steps shorter. Marches that gather radiance clip only with `interleaved_cones`
+    /// (see [`crate::passes::cone_trace`]). Off: every sample takes the cone's diameter.
     pub clip_kernels: bool,
+    /// Each pixel of a 4 x 4 tile traces its own stratified copy of the diffuse cone layout,
+    /// and a depth- and normal-aware filter averages the copies back together
+    /// ([`crate::passes::diffuse_filter`]): 6 cones act like 96 directions, without the
+    /// fixed layout's images of bright surfaces. Off: every pixel traces the same layout and
+    /// nothing is filtered.
+    pub interleaved_cones: bool,
     /// How far cones travel, world units; `None`: the voxel volume's diagonal.
     pub max_distance: Option<f32>,
     /// Exposure in stops: the linear image is multiplied by 2^exposure before tone mapping.
@@ -239,6 +243,7 @@ impl Default for RenderSettings {
             cone_offset: 2.0,
             step: 0.5,
             clip_kernels: true,
+            interleaved_cones: true,
             max_distance: None,
             exposure: 0.0,
             shadow_map_size: 1024,

@@ -38,13 +38,12 @@
 //! and occluders just beyond the radius are not counted (`tests/gi_analytic.rs`); a concave
 //! crease still darkens, since the other wall is not the start surface.
 //!
-//! Clipping applies where the diffuse pass gathers AO alone (the AO output, or a final frame
-//! without the indirect term; the host sets `FRAME_CONE_CLIP_KERNELS` only then). A march that also
-//! gathers radiance, and the specular cone, keep the cone-wide kernels: the finer samples near
-//! the surface resolve the per-voxel radiance of the walls beside it into blotches (on the
+//! With interleaved cones (below) every diffuse march clips. With one layout for every pixel
+//! ([`crate::gi::RenderSettings::interleaved_cones`] off) only a march that gathers AO alone
+//! does (the host sets `FRAME_CONE_CLIP_KERNELS` then): there the finer samples beside the
+//! surface resolve the nearby walls' radiance into blotches that nothing smooths (on the
 //! Cornell box the indirect MAE rose from 0.072 to 0.108 while its mean bias fell from −29 % to
-//! −9 %), so the final frame's AO is still the unclipped one until opacity and radiance take
-//! kernels of their own.
+//! −9 %). The specular cone keeps cone-wide kernels.
 //!
 //! # The diffuse layout
 //!
@@ -54,8 +53,7 @@
 //! the cosine exactly. Cone k points along its cell's cosine-weighted mean direction with the
 //! half-angle of a cone of the cell's solid angle (at most `MAX_CONE_HALF_ANGLE` = 85°). K = 6:
 //! one cone along the normal (half-angle 24.1°) and five at 48.9° from it (35.2°). The layout is
-//! placed around the normal by a fixed, singularity-free tangent frame (Duff et al. 2017), the
-//! same for every pixel with that normal: no jitter, so no noise and no temporal filter.
+//! placed around the normal by a fixed, singularity-free tangent frame (Duff et al. 2017).
 //!
 //! - **AO** = Σ_k (1/K)(1 − α_k(r)), α_k(r) the opacity cone k gathered within the AO radius r.
 //! - **Indirect diffuse** = ρ · Σ_k (1/K) L_k (that is ρ/π · E with E = π Σ_k (1/K) L_k), L_k the
@@ -63,6 +61,21 @@
 //! - **Specular**: one cone along the reflected view direction with half-angle α · 90°,
 //!   α = roughness² (the GGX width), clamped to [0.5°, 85°], weighted by Schlick's Fresnel with
 //!   F0 = mix(0.04, base colour, metallic).
+//!
+//! # Interleaved cones
+//!
+//! A cone's response to a small bright surface is the sample kernel's profile, peaked on its
+//! axis and near zero at its rim, so with one layout for every pixel a lamp is imaged as K
+//! bright blobs on the surfaces that see it, and the light between the cones' axes is missed.
+//! With [`crate::gi::RenderSettings::interleaved_cones`] (the default) each pixel of an
+//! `INTERLEAVE_EDGE`² = 4 × 4 tile traces its own copy of the layout ([`interleaved_axes`]):
+//! cone k's axis moves to a stratified point of its own cell (R2 points, offset per cone), over
+//! the cell's angle and the middle `INTERLEAVE_RADIAL_SPREAD` = half of its area along the
+//! radius, keeping the cone's weight and half-angle, so each copy still integrates the cosine
+//! exactly. [`crate::passes::diffuse_filter`] then averages the 16 copies back together with
+//! depth and normal weights: 6 cones act like 96 directions. The frame stays deterministic (no
+//! noise from frame to frame, no temporal filter); what a pixel's rejected neighbours leave of
+//! the tile's pattern shows at silhouettes and creases.
 //!
 //! # Pipelines per traced layout
 //!
@@ -78,7 +91,7 @@ use ash::vk;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
-use crate::gpu_constants::{MAX_CONE_HALF_ANGLE, MAX_CONES, PIXEL_GROUP_EDGE};
+use crate::gpu_constants::{INTERLEAVED_LAYOUTS, MAX_CONE_HALF_ANGLE, MAX_CONES, PIXEL_GROUP_EDGE};
 use crate::grid::Region;
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::octree::Octree;
@@ -100,15 +113,22 @@ pub struct ConeSpec {
     pub solid_angle: f64,
     /// The half-angle of a cone of that solid angle, before clamping, radians.
     pub half_angle: f64,
+    /// The region: a cell of the unit disk that Malley's method lifts onto the hemisphere.
+    pub cell: DiskCell,
 }
 
-/// One region of the disk: radii r0..r1, angles phi0..phi1.
-#[derive(Clone, Copy, Debug)]
-struct DiskCell {
-    r0: f64,
-    r1: f64,
-    phi0: f64,
-    phi1: f64,
+/// One region of the unit disk: radii `r0..r1`, angles `phi0..phi1` (radians, from the tangent
+/// frame's x axis towards its y axis).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DiskCell {
+    /// Inner radius.
+    pub r0: f64,
+    /// Outer radius.
+    pub r1: f64,
+    /// First angle.
+    pub phi0: f64,
+    /// Last angle.
+    pub phi1: f64,
 }
 
 impl DiskCell {
@@ -130,8 +150,50 @@ impl DiskCell {
             weight: (r1 * r1 - r0 * r0) * span / (2.0 * PI),
             solid_angle,
             half_angle: (1.0 - solid_angle / (2.0 * PI)).clamp(-1.0, 1.0).acos(),
+            cell: self,
         }
     }
+
+    /// The point of the cell at fractions (`radial`, `angular`) of its area along its radius
+    /// and of its angle, lifted onto the hemisphere.
+    fn lifted(self, radial: f64, angular: f64) -> DVec3 {
+        let r = (self.r0 * self.r0 + radial * (self.r1 * self.r1 - self.r0 * self.r0)).sqrt();
+        let phi = self.phi0 + angular * (self.phi1 - self.phi0);
+        DVec3::new(r * phi.cos(), r * phi.sin(), (1.0 - r * r).max(0.0).sqrt())
+    }
+}
+
+/// How much of each cell's area, along its radius, the interleaved copies of its cone's axis
+/// spread over: the middle half. Over the whole cell, the outer ring's axes come within a few
+/// degrees of the horizon, where even the finest kernel of a sample beside the start surface
+/// takes in that surface (an emissive square above a floor read 16 % dark, against 0.5 % with
+/// the middle half).
+pub const INTERLEAVE_RADIAL_SPREAD: f64 = 0.5;
+
+/// Point `n` of Roberts' R2 sequence (the plastic number's low-discrepancy lattice in the unit
+/// square): any 16 consecutive points are stratified.
+fn r2_point(n: u32) -> (f64, f64) {
+    const PLASTIC: f64 = 1.324_717_957_244_746;
+    let n = f64::from(n);
+    ((0.5 + n / PLASTIC).fract(), (0.5 + n / (PLASTIC * PLASTIC)).fract())
+}
+
+/// The axes of cone `index` of `cones` in each of the `INTERLEAVED_LAYOUTS` copies of the layout:
+/// stratified over its cell (R2 points, offset per cone so that cones do not move in step), in
+/// the cell's middle `INTERLEAVE_RADIAL_SPREAD` along its radius and over its whole angle. The
+/// cone keeps its half-angle and weight, so every copy still integrates the cosine exactly. A
+/// single cone is the whole hemisphere and stays on the normal.
+pub fn interleaved_axes(cones: &[ConeSpec], index: usize) -> Vec<DVec3> {
+    let cone = &cones[index];
+    (0..INTERLEAVED_LAYOUTS)
+        .map(|layout| {
+            if cones.len() == 1 {
+                return cone.direction;
+            }
+            let (u, v) = r2_point(layout + INTERLEAVED_LAYOUTS * index as u32);
+            cone.cell.lifted(0.5 + INTERLEAVE_RADIAL_SPREAD * (u - 0.5), v)
+        })
+        .collect()
 }
 
 /// The layout of `count` diffuse cones (see the module documentation).
@@ -205,7 +267,7 @@ fn best_rings(cells: u32) -> Vec<u32> {
     best.map_or_else(|| vec![cells], |(_, counts)| counts)
 }
 
-/// A cone of the layout as the shader reads it; twin of `GpuCone` in glsl/cone_diffuse_body.glsl.
+/// A cone of a layout as the shader reads it; twin of `GpuCone` in glsl/cone_diffuse_body.glsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuCone {
@@ -216,15 +278,25 @@ pub struct GpuCone {
     pub weight: [f32; 4],
 }
 
-/// The uniform array of `count` cones (unused entries zero).
-pub fn gpu_cones(count: u32) -> Result<Vec<GpuCone>> {
-    let mut cones = vec![GpuCone::default(); MAX_CONES as usize];
-    for (slot, cone) in cones.iter_mut().zip(diffuse_cones(count)?) {
+/// Entries of the cone layout buffer: `INTERLEAVED_LAYOUTS` layouts of up to `MAX_CONES` cones.
+pub const GPU_CONE_CAPACITY: usize = (MAX_CONES * INTERLEAVED_LAYOUTS) as usize;
+
+/// The layout buffer's contents for `count` cones: with `interleaved`, the `INTERLEAVED_LAYOUTS`
+/// copies one after the other (copy l's cone k at l·count + k); without, the layout itself.
+pub fn gpu_cones(count: u32, interleaved: bool) -> Result<Vec<GpuCone>> {
+    let cones = diffuse_cones(count)?;
+    let gpu_cone = |cone: &ConeSpec, axis: DVec3| {
         let tan = cone.half_angle.min(f64::from(MAX_CONE_HALF_ANGLE)).tan();
-        let d = cone.direction.as_vec3();
-        *slot = GpuCone { direction: [d.x, d.y, d.z, tan as f32], weight: [cone.weight as f32, 0.0, 0.0, 0.0] };
+        let d = axis.as_vec3();
+        GpuCone { direction: [d.x, d.y, d.z, tan as f32], weight: [cone.weight as f32, 0.0, 0.0, 0.0] }
+    };
+    if !interleaved {
+        return Ok(cones.iter().map(|cone| gpu_cone(cone, cone.direction)).collect());
     }
-    Ok(cones)
+    let axes: Vec<Vec<DVec3>> = (0..cones.len()).map(|k| interleaved_axes(&cones, k)).collect();
+    Ok((0..INTERLEAVED_LAYOUTS as usize)
+        .flat_map(|layout| cones.iter().zip(&axes).map(move |(cone, axes)| gpu_cone(cone, axes[layout])))
+        .collect())
 }
 
 /// Push constants of the cone passes; twin of `ConePush` in glsl/cone_*_body.glsl.
@@ -431,7 +503,7 @@ impl ConeTracePass {
             ]);
             objects.push_set_layout(&bindings)
         };
-        let diffuse_set = set(&mut objects, uniform)?;
+        let diffuse_set = set(&mut objects, vk::DescriptorType::STORAGE_BUFFER)?;
         let specular_set = set(&mut objects, sampled)?;
         let push = size_of::<ConePush>() as u32;
         let diffuse_layout = objects.compute_layout(&[diffuse_set], push)?;
@@ -469,7 +541,8 @@ impl ConeTracePass {
     }
 
     /// Records AO (and, when `gather_radiance`, indirect diffuse light) into `output` (RGBA32F:
-    /// rgb indirect, a AO), with the cone layout `cones` (a uniform buffer of `GpuCone`s).
+    /// rgb indirect, a AO), with the cone layouts `cones` (a storage buffer of `GpuCone`s, see
+    /// [`gpu_cones`]).
     #[allow(clippy::too_many_arguments)]
     pub fn record_diffuse(
         &self,
@@ -484,7 +557,7 @@ impl ConeTracePass {
         let nearest = gbuffer.sampler();
         let head = [
             Bound::host_uniform(frame),
-            Bound::host_uniform(cones),
+            Bound::host_storage(cones),
             Bound::sampled(&gbuffer.depth, nearest),
             Bound::sampled(&gbuffer.normal, nearest),
             Bound::sampled(&gbuffer.base, nearest),
@@ -532,6 +605,8 @@ impl ConeTracePass {
 
 #[cfg(test)]
 mod tests {
+    use glam::Vec3;
+
     use super::*;
 
     #[test]
@@ -560,6 +635,55 @@ mod tests {
         }
         assert!((35.0..60.0).contains(&tilt), "ring tilt {tilt}");
         assert!(cones.iter().all(|c| (20.0..45.0).contains(&c.half_angle.to_degrees())));
+    }
+
+    #[test]
+    fn interleaved_copies_stay_in_their_cells_and_spread_over_them() {
+        for count in 2..=MAX_CONES {
+            let cones = diffuse_cones(count).expect("layout");
+            for (k, cone) in cones.iter().enumerate() {
+                let cell = cone.cell;
+                let axes = interleaved_axes(&cones, k);
+                assert_eq!(axes.len(), INTERLEAVED_LAYOUTS as usize);
+                let (mut lowest, mut highest) = (f64::MAX, f64::MIN);
+                for axis in &axes {
+                    assert!((axis.length() - 1.0).abs() < 1e-12 && axis.z > 0.0, "{count} cones: {axis}");
+                    // Back onto the disk: the fraction of the cell's area inside the axis's radius.
+                    let r2 = axis.x * axis.x + axis.y * axis.y;
+                    let radial = (r2 - cell.r0 * cell.r0) / (cell.r1 * cell.r1 - cell.r0 * cell.r0);
+                    let spread = INTERLEAVE_RADIAL_SPREAD / 2.0;
+                    assert!((0.5 - spread - 1e-9..=0.5 + spread + 1e-9).contains(&radial), "{count}/{k}: {radial}");
+                    let mut phi = axis.y.atan2(axis.x) - cell.phi0;
+                    phi = phi.rem_euclid(2.0 * PI);
+                    let angular = phi / (cell.phi1 - cell.phi0);
+                    assert!((-1e-9..=1.0 + 1e-9).contains(&angular), "{count}/{k}: angle fraction {angular}");
+                    lowest = lowest.min(angular);
+                    highest = highest.max(angular);
+                }
+                // 16 stratified points cover the cell's angle, not a corner of it.
+                assert!(lowest < 0.2 && highest > 0.8, "{count}/{k}: angles {lowest}..{highest}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_gpu_copies_follow_one_another_and_one_cone_stays_on_the_normal() {
+        let layouts = gpu_cones(6, true).expect("layouts");
+        assert_eq!(layouts.len(), 6 * INTERLEAVED_LAYOUTS as usize);
+        assert!(
+            layouts.len() <= GPU_CONE_CAPACITY && gpu_cones(MAX_CONES, true).expect("all").len() == GPU_CONE_CAPACITY
+        );
+        let cones = diffuse_cones(6).expect("layout");
+        for (k, cone) in cones.iter().enumerate() {
+            for (copy, axis) in interleaved_axes(&cones, k).iter().enumerate() {
+                let gpu = layouts[copy * 6 + k];
+                assert!((Vec3::from_slice(&gpu.direction[..3]) - axis.as_vec3()).length() < 1e-6);
+                assert_eq!(gpu.weight[0], cone.weight as f32, "every copy keeps the weights");
+            }
+        }
+        assert_eq!(gpu_cones(6, false).expect("fixed").len(), 6);
+        let single = diffuse_cones(1).expect("one cone");
+        assert!(interleaved_axes(&single, 0).iter().all(|axis| (*axis - DVec3::Z).length() < 1e-12));
     }
 
     #[test]

@@ -5,6 +5,7 @@ pub mod bricks;
 pub mod composite;
 pub mod cone_trace;
 pub mod dense_mips;
+pub mod diffuse_filter;
 pub mod direct_light;
 pub mod gbuffer;
 pub mod inject;

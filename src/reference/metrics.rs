@@ -49,6 +49,9 @@ pub struct ImageError {
     pub rmse: f64,
     /// (mean(test) − mean(reference)) / mean(reference); `None` when the reference's mean is 0.
     pub relative_mean_error: Option<f64>,
+    /// MAE / mean(|reference|): the error of light whatever its units; `None` when the
+    /// reference is 0 everywhere.
+    pub relative_mae: Option<f64>,
     /// Pearson correlation of the two images' values: whether the test image puts light and
     /// shadow where the reference does, whatever its overall bias; `None` when either image is
     /// constant.
@@ -80,6 +83,7 @@ pub fn compare(
     let mut error_map = vec![0.0f32; pixel_count];
     let (mut pixels, mut mismatch) = (0usize, 0usize);
     let (mut absolute, mut squared, mut test_sum, mut reference_sum) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let mut reference_magnitude = 0.0f64;
     let (mut test_squares, mut reference_squares, mut products) = (0.0f64, 0.0f64, 0.0f64);
     let (mut test_rgb, mut reference_rgb) = (vec![0u8; pixel_count * 3], vec![0u8; pixel_count * 3]);
     for i in 0..pixel_count {
@@ -100,6 +104,7 @@ pub fn compare(
             squared += difference * difference;
             test_sum += f64::from(*a);
             reference_sum += f64::from(*b);
+            reference_magnitude += f64::from(*b).abs();
             test_squares += f64::from(*a) * f64::from(*a);
             reference_squares += f64::from(*b) * f64::from(*b);
             products += f64::from(*a) * f64::from(*b);
@@ -147,6 +152,7 @@ pub fn compare(
         mae: absolute / values,
         rmse: (squared / values).sqrt(),
         relative_mean_error: (reference_sum != 0.0).then(|| (test_sum - reference_sum) / reference_sum),
+        relative_mae: (reference_magnitude > 0.0).then(|| absolute / reference_magnitude),
         flip: flip_sum / pixels.max(1) as f64,
         flip_map,
         error_map,

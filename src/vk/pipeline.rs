@@ -234,6 +234,12 @@ impl<'a> Bound<'a> {
         Self { descriptor: Descriptor::Uniform(buffer), used: None }
     }
 
+    /// A storage buffer the host writes before the submission and shaders only read: no
+    /// barrier.
+    pub fn host_storage(buffer: &'a crate::vk::Buffer) -> Self {
+        Self { descriptor: Descriptor::Storage(buffer), used: None }
+    }
+
     /// An image sampled by compute shaders through `sampler`.
     pub fn sampled(image: &'a crate::vk::Image, sampler: vk::Sampler) -> Self {
         Self { descriptor: Descriptor::Sampled(image, sampler), used: Some(Use::image(image, Access::ComputeSampled)) }

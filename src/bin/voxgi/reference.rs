@@ -92,8 +92,9 @@ pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
 fn print_error(error: &ImageError) {
     let relative = error.relative_mean_error.map_or("n/a".into(), |r| format!("{:+.2} %", 100.0 * r));
     let correlation = error.correlation.map_or("n/a".into(), |c| format!("{c:.3}"));
+    let relative_mae = error.relative_mae.map_or("n/a".into(), |r| format!("{r:.3}"));
     println!(
-        "error       MAE {:.5}, RMSE {:.5}, mean {relative}, correlation {correlation}, FLIP {:.4} over {} pixels ({} seen by only one)",
+        "error       MAE {:.5} (relative {relative_mae}), RMSE {:.5}, mean {relative}, correlation {correlation}, FLIP {:.4} over {} pixels ({} seen by only one)",
         error.mae, error.rmse, error.flip, error.pixels, error.coverage_mismatch
     );
 }

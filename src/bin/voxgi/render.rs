@@ -22,7 +22,7 @@ pub struct RenderArgs {
     out: PathBuf,
     /// Pick the cone and voxel settings from a `voxgi bench` JSON (--bench): the least error
     /// whose frame (lights changed) fits this many milliseconds. Overrides --res, --structure,
-    /// --cones, --step, --cone-offset, --isotropic and --unclipped-kernels.
+    /// --cones, --step, --cone-offset, --isotropic, --unclipped-kernels and --fixed-cones.
     #[arg(long, requires = "bench")]
     budget_ms: Option<f64>,
     /// The bench.json of this scene and view that --budget-ms picks from.

@@ -123,10 +123,14 @@ pub struct GiArgs {
     /// values per voxel.
     #[arg(long)]
     isotropic: bool,
-    /// AO cone samples take the cone's diameter, even where their filter reaches below the
+    /// Diffuse cone samples take the cone's diameter, even where their filter reaches below the
     /// surface the cone starts from or past the AO radius (see `RenderSettings::clip_kernels`).
     #[arg(long)]
     unclipped_kernels: bool,
+    /// Every pixel traces the same diffuse cone layout, unfiltered, instead of its own copy of
+    /// it in a 4x4 tile averaged by the diffuse filter (see `RenderSettings::interleaved_cones`).
+    #[arg(long)]
+    fixed_cones: bool,
     /// Octree only: keep the radiance bricks packed (colour alone, R11G11B10F, half their memory),
     /// the opacity read from the directional opacity bricks.
     #[arg(long)]
@@ -157,6 +161,7 @@ impl GiArgs {
             injection_stride: self.injection_stride,
             anisotropic: !self.isotropic,
             clip_kernels: !self.unclipped_kernels,
+            interleaved_cones: !self.fixed_cones,
             packed_radiance: self.packed_radiance,
             view_sums: !self.no_view_sums,
             voxel_level: self.voxel_level,
