@@ -6,13 +6,16 @@
 //
 // A cone of half-angle theta at distance t has diameter d = max(1, 2 t tan(theta)). It samples
 // the level whose filter spans d: a level-L lookup averages a box of one level-L cell
-// (v = 2^(leaf_level - L) voxels) around each corner of its lattice and blends the corners
-// trilinearly, a kernel 2v wide, so v = d / 2: mip m = log2(d) - 1 (level leaf_level - m,
-// blending the two nearest levels), clamped to [1, leaf_level]. Samples
+// (v = 2^(leaf_level - L) voxels) around each corner of its lattice, whose corners lie half a
+// cell apart, and blends the corners trilinearly, a kernel 2v wide (reaching
+// VOXGI_CONE_KERNEL_REACH = 1 cell from its centre), so v = d / 2: mip m = log2(d) - 1 (level
+// leaf_level - m, blending the two nearest levels), clamped to [VOXGI_CONE_FINEST_MIP,
+// leaf_level]. Samples
 // composite front to back, c += (1 - a) a_s c_s and a += (1 - a) a_s, with the sample's opacity
 // corrected for the step length s relative to the sampled voxel size v: a_s = 1 - (1 - a)^(s/v).
-// With clipped kernels (see kernel_span) the span 2v may be narrower than d, near the surface the
-// cone starts from and, for AO, near near_t.
+// With clipped kernels (see sample_mip) the kernel may be narrower than d, near the surface the
+// cone starts from and, for AO, near near_t; where even the finest would reach below the start
+// surface, the cone takes no sample.
 // A step is step_fraction * 2v, at least VOXGI_MIN_CONE_STEP_VOXELS, and samples at its far end;
 // the march ends at VOXGI_CONE_OPACITY_STOP opacity, at max_t, past the volume's fringe (see
 // outside_falloff), or after VOXGI_MAX_CONE_STEPS steps, whichever comes first. A cone that
@@ -83,20 +86,48 @@ ConeKernels cone_kernels(ConeStart start, vec3 direction) {
                        VOXGI_CONE_KERNEL_REACH * dot(abs(direction), vec3(1.0)));
 }
 
+// The widest lattice filter (2v) a sample at distance t can take and stay clear of the voxels of
+// the surface the cone starts from: the kernel reaches VOXGI_CONE_KERNEL_REACH cells from its
+// centre along each axis, and those voxels VOXGI_CONE_SURFACE_THICKNESS above the surface.
+float surface_span(ConeKernels kernels, float t) {
+    return 2.0 * max(kernels.height + t * kernels.rise, 0.0) / kernels.normal_reach;
+}
+
 // The width (2v, v the sampled cell) of the lattice filter a sample at distance t takes: the
-// cone's diameter there, and with clipped kernels no wider than keeps the kernel, which
-// reaches VOXGI_CONE_KERNEL_REACH cells from its centre along each axis, above the surface the
-// cone starts from (less the voxelization's thickness) and, while end_t > 0, short of end_t.
+// cone's diameter there, and with clipped kernels no wider than keeps it clear of the start
+// surface's voxels (surface_span) and, while end_t > 0, short of end_t.
 float kernel_span(ConeKernels kernels, float t, float tan_half_angle, float end_t) {
     float span = max(2.0 * t * tan_half_angle, 1.0);
     if (!kernels.clip) {
         return span;
     }
-    span = min(span, 2.0 * max(kernels.height + t * kernels.rise, 0.0) / kernels.normal_reach);
+    span = min(span, surface_span(kernels, t));
     if (end_t > 0.0) {
         span = min(span, 2.0 * max(end_t - t, 0.0) / kernels.forward_reach);
     }
     return span;
+}
+
+// Whether even the finest kernel a sample at distance t can take reaches below the plane of the
+// surface the cone starts from.
+bool below_start_plane(ConeKernels kernels, float t) {
+    float height = kernels.height + VOXGI_CONE_SURFACE_THICKNESS + t * kernels.rise;
+    return height < exp2(VOXGI_CONE_FINEST_MIP) * kernels.normal_reach;
+}
+
+// The mip a sample at distance t takes: the cone's (log2 of half its kernel_span), and with
+// clipped kernels no coarser than keeps it clear, in whole levels: a fractional mip blends in
+// the next coarser level, whose kernel reaches twice as far.
+float sample_mip(ConeKernels kernels, float t, float tan_half_angle, float end_t) {
+    float cone = log2(max(2.0 * t * tan_half_angle, 1.0)) - 1.0;
+    if (!kernels.clip) {
+        return cone;
+    }
+    float clear = surface_span(kernels, t);
+    if (end_t > 0.0) {
+        clear = min(clear, 2.0 * max(end_t - t, 0.0) / kernels.forward_reach);
+    }
+    return min(cone, floor(log2(max(clear, 1e-30)) - 1.0));
 }
 
 // The start of a cone from the surface at `world` with unit normal `n`, its kernels unclipped
@@ -132,8 +163,14 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
             next_t = exit_t;
         }
         step_length = next_t - t;
-        float span = max(kernel_span(kernels, next_t, tan_half_angle, end_t), 1.0);
-        float mip = clamp(log2(span) - 1.0, 1.0, float(leaf_level));
+        if (kernels.clip && below_start_plane(kernels, next_t)) {
+            // Even the finest kernel would reach below the start surface: the cone sees nothing
+            // here (a sample there counted the surface as its own occluder, and as a source of
+            // its own light).
+            t = next_t;
+            continue;
+        }
+        float mip = clamp(sample_mip(kernels, next_t, tan_half_angle, end_t), VOXGI_CONE_FINEST_MIP, float(leaf_level));
         float voxel = exp2(mip);
         // Before near_t the finest kernel may still reach past it: such a sample moves back
         // until its kernel ends at near_t (it still stands for the step).

@@ -286,13 +286,17 @@ pub const FRAME_CONE_CLIP_KERNELS: u32 = 1;
 pub const FRAME_CONE_INTERLEAVED: u32 = 2;
 
 /// How far a cone sample's lattice filter reaches from its centre along each axis, in cells of
-/// the sampled level: it blends the lattice corners within one cell trilinearly, and each
-/// corner's value is the mean of a one-cell box around it, so 1 + 1/2.
-pub const CONE_KERNEL_REACH: f32 = 1.5;
+/// the sampled level: it blends lattice corners half a cell apart trilinearly, and each corner's
+/// value is the mean of a one-cell box around it, so 1/2 + 1/2.
+pub const CONE_KERNEL_REACH: f32 = 1.0;
 
 /// How far beyond a surface its voxels reach, in leaf voxels: a conservative voxel touching the
 /// surface may lie wholly on its far side, one voxel deep.
 pub const CONE_SURFACE_THICKNESS: f32 = 1.0;
+
+/// The finest mip a cone sample takes: level leaf − 1, whose bricks interpolate between voxel
+/// corners (the octree keeps no bricks for its leaves).
+pub const CONE_FINEST_MIP: f32 = 1.0;
 
 /// A cone whose accumulated opacity reaches this sees nothing behind it.
 pub const CONE_OPACITY_STOP: f32 = 0.995;
@@ -406,6 +410,7 @@ pub fn glsl_header() -> String {
         ("TRACE_MIN_DIRECTION", TRACE_MIN_DIRECTION),
         ("MIN_CONE_STEP_VOXELS", MIN_CONE_STEP_VOXELS),
         ("CONE_OPACITY_STOP", CONE_OPACITY_STOP),
+        ("CONE_FINEST_MIP", CONE_FINEST_MIP),
         ("CONE_KERNEL_REACH", CONE_KERNEL_REACH),
         ("CONE_SURFACE_THICKNESS", CONE_SURFACE_THICKNESS),
         ("FILTER_PLANE_TOLERANCE", FILTER_PLANE_TOLERANCE),

@@ -79,8 +79,8 @@ fn the_red_and_green_walls_bleed_onto_the_floor_and_the_back_wall() {
 }
 
 /// The indirect R/G near the red wall over that near the green wall, less 1, must lie within
-/// these fractions of the ray-traced reference's: measured (lavapipe, 64³) 1.06 of it on the back
-/// wall (1.37x against 1.35x) and 2.0 on the floor near the open front (1.22x against 1.11x),
+/// these fractions of the ray-traced reference's: measured (lavapipe, 64³) 1.0 of it on the back
+/// wall (1.35x against 1.35x) and 1.9 on the floor near the open front (1.21x against 1.11x),
 /// both structures.
 const BLEED_SHARE: (f32, f32) = (0.5, 2.5);
 

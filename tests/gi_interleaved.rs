@@ -22,8 +22,8 @@ const HEIGHT: u32 = 72;
 /// Hemisphere directions per pixel for each of the reference's two seeds.
 const SAMPLES: u32 = 2048;
 
-/// Measured (lavapipe, 128³): interleaved relative MAE 0.21, mean −0.3 %; one fixed layout
-/// 0.33, mean −24 %.
+/// Measured (lavapipe, 128³): interleaved relative MAE 0.25, mean −2.4 %; one fixed layout
+/// 0.32, mean −24 %.
 const MAX_RELATIVE_MAE: f64 = 0.3;
 const MAX_MEAN_ERROR: f64 = 0.1;
 

@@ -24,12 +24,12 @@ const HEIGHT: u32 = 96;
 const AO_SAMPLES: u32 = 256;
 const INDIRECT_SAMPLES: u32 = 1024;
 
-/// Measured at 128³ with 6 cones (lavapipe): MAE 0.026, FLIP 0.068, mean −2.2 %, correlation
+/// Measured at 128³ with 6 cones (lavapipe): MAE 0.024, FLIP 0.061, mean −1.9 %, correlation
 /// 0.91. AO = 1 everywhere scores MAE 0.062 and FLIP 0.14.
 const AO_MAX_MAE: f64 = 0.045;
 const AO_MAX_FLIP: f64 = 0.1;
 const AO_MIN_CORRELATION: f64 = 0.88;
-/// Measured: MAE 0.047, FLIP 0.34, mean −9.4 %, correlation 0.84.
+/// Measured: MAE 0.043, FLIP 0.34, mean −8.6 %, correlation 0.85.
 const INDIRECT_MAX_MAE: f64 = 0.06;
 const INDIRECT_MAX_FLIP: f64 = 0.4;
 const INDIRECT_MAX_MEAN_ERROR: f64 = 0.15;

@@ -22,21 +22,25 @@
 //! # Clipped kernels
 //!
 //! A sample's filter is not the cone's cross-section: it is axis-aligned and reaches
-//! `CONE_KERNEL_REACH` = 1.5 cells from its centre along each axis (trilinear over corners one
-//! cell apart, each corner a one-cell box), so a cone beside the surface it starts from — the
-//! five outer cones of the default layout come within 6° of the horizon — filters that
-//! surface's own voxels into its samples, and near the end of the AO radius a sample counts
-//! occluders up to 1.5 cells beyond it. Both darken AO by amounts that grow with the radius in
-//! voxels (a flat floor under a 3 m radius read 0.79 at 256³). With
-//! [`crate::gi::RenderSettings::clip_kernels`] (the default) a sample takes v = min(d/2, v_s,
-//! v_r): v_s keeps the kernel above the start surface's plane, less the voxelization's
-//! `CONE_SURFACE_THICKNESS` = 1 voxel (h − 1 ≥ 1.5·v·|n|₁, h the sample's height above the
-//! surface, |n|₁ how far an axis-aligned cube reaches along the normal n), and while the cone is
-//! inside the AO radius r, v_r keeps it short of r (r − t ≥ 1.5·v·|u|₁ along the cone's
-//! direction u); a sample whose level cannot go finer (v = 2) moves back until its kernel ends
-//! at r. Clipped samples are finer, so their steps are shorter. An open plane's AO is then 1,
-//! and occluders just beyond the radius are not counted (`tests/gi_analytic.rs`); a concave
-//! crease still darkens, since the other wall is not the start surface.
+//! `CONE_KERNEL_REACH` = 1 cell of its level from its centre along each axis (trilinear over
+//! corners half a cell apart, each corner a one-cell box), and a fractional mip blends in the
+//! next coarser level, whose kernel reaches twice as far. So a cone beside the surface it starts
+//! from — the five outer cones of the default layout come within 6° of the horizon — filters
+//! that surface's own voxels into its samples, and near the end of the AO radius a sample counts
+//! occluders beyond it. Both darken AO by amounts that grow with the radius in voxels (a flat
+//! floor under a 3 m radius read 0.79 at 256³). With [`crate::gi::RenderSettings::clip_kernels`]
+//! (the default) a sample takes the mip min(m_d, ⌊log2 min(v_s, v_r)⌋), whole levels where the
+//! bound applies so that no blended level reaches further: v_s keeps the kernel above the start
+//! surface's voxels, `CONE_SURFACE_THICKNESS` = 1 voxel above its plane (h − 1 ≥ v·|n|₁, h the
+//! sample's height above the surface, |n|₁ how far an axis-aligned cube reaches along the
+//! normal n), and while the cone is inside the AO radius r, v_r keeps it short of r
+//! (r − t ≥ v·|u|₁ along the cone's direction u); a sample whose level cannot go finer
+//! (`CONE_FINEST_MIP`: v = 2) moves back until its kernel ends at r. Where even the finest
+//! kernel would reach below the start surface's plane (the first voxel or two of a grazing
+//! cone) the cone takes no sample: the surface would otherwise be its own occluder and light.
+//! Clipped samples are finer, so their steps are shorter. An open plane's AO is then 1, and
+//! occluders just beyond the radius are not counted (`tests/gi_analytic.rs`); a concave crease
+//! still darkens, since the other wall is not the start surface.
 //!
 //! With interleaved cones (below) every diffuse march clips. With one layout for every pixel
 //! ([`crate::gi::RenderSettings::interleaved_cones`] off) only a march that gathers AO alone
