@@ -1,6 +1,6 @@
 //! Golden tests: the cone tracer's AO and indirect diffuse on the built-in Cornell box (with its
-//! lamp) at the default settings, against the CPU ray-traced reference rendered here with the
-//! same camera and conventions.
+//! lamp), and its specular light on the box with a glossy metal floor, at the default settings,
+//! against the CPU ray-traced reference rendered here with the same camera and conventions.
 //!
 //! The thresholds sit between the error measured at the default settings and the error of the
 //! same frame with a deliberately broken cone tracer (each glsl change tried): mip level one too
@@ -12,9 +12,10 @@ mod common;
 
 use common::gi::render;
 use common::*;
+use glam::Vec4;
 use voxgi::gi::{LightSource, Output, RenderSettings, VoxelSettings};
 use voxgi::reference::{Display, ImageError, RayScene, ReferenceOutput, ReferenceSettings, compare, render_with_noise};
-use voxgi::scene::{Camera, Light, Scene, cornell};
+use voxgi::scene::{Camera, Light, Material, Scene, cornell};
 
 const WIDTH: u32 = 128;
 const HEIGHT: u32 = 96;
@@ -35,6 +36,9 @@ const INDIRECT_MAX_FLIP: f64 = 0.4;
 const INDIRECT_MAX_MEAN_ERROR: f64 = 0.15;
 const INDIRECT_MIN_CORRELATION: f64 = 0.8;
 
+/// Directions per pixel for each seed of the specular reference.
+const SPECULAR_SAMPLES: u32 = 512;
+
 fn camera(scene: &Scene) -> Camera {
     Camera::framing(&scene.bounds(), 45f32.to_radians(), WIDTH as f32 / HEIGHT as f32)
 }
@@ -54,6 +58,21 @@ fn gpu_frame_with(scene: &Scene, settings: RenderSettings) -> Vec<f32> {
     let settings = RenderSettings { width: WIDTH, height: HEIGHT, ..settings };
     let frame = render(&ctx, scene, &VoxelSettings::default(), &camera(scene), &settings);
     frame.report.linear.iter().flat_map(|p| p[..settings.output.channels()].to_vec()).collect()
+}
+
+/// The Cornell box with its floor a glossy white metal (roughness `roughness`).
+fn glossy_floor_box(roughness: f32) -> Scene {
+    let mut scene = cornell::cornell_box();
+    let floor = scene.materials.len();
+    scene.materials.push(Material {
+        name: "glossy floor".into(),
+        base_color: Vec4::new(0.9, 0.9, 0.9, 1.0),
+        metallic: 1.0,
+        roughness,
+        ..Default::default()
+    });
+    scene.meshes[0].primitives[0].material = floor;
+    scene
 }
 
 fn reference(scene: &Scene, output: ReferenceOutput, samples: u32) -> (Vec<f32>, f64) {
@@ -155,4 +174,81 @@ fn cone_traced_indirect_light_matches_the_ray_traced_reference() {
             "{what} passes the thresholds"
         );
     }
+}
+
+#[test]
+fn cone_traced_specular_light_on_a_glossy_floor_matches_the_ray_traced_reference() {
+    for (roughness, max_relative_mae, max_mean_error) in SPECULAR_LIMITS {
+        let scene = glossy_floor_box(roughness);
+        // Two seeds, so that the reference's own noise over the floor is known.
+        let [first, second] = [11, 12].map(|seed| specular_reference(&scene, seed));
+        let mut truth: Vec<f32> = first.iter().zip(&second).map(|(a, b)| 0.5 * (a + b)).collect();
+        let mut gpu = gpu_frame(&scene, Output::Specular);
+        // Only the glossy floor: the rough walls' wide lobes are a different question.
+        let floor = floor_pixels(&scene);
+        let (mut noise, mut values) = (0.0f64, 0usize);
+        for (i, on_floor) in floor.iter().enumerate() {
+            if *on_floor {
+                for c in 3 * i..3 * i + 3 {
+                    noise += f64::from((first[c] - second[c]).abs() / 2.0);
+                    values += 1;
+                }
+            } else {
+                truth[3 * i..3 * i + 3].fill(f32::NAN);
+                gpu[3 * i..3 * i + 3].fill(f32::NAN);
+            }
+        }
+        let noise = noise / values.max(1) as f64;
+        let display = Display::Tonemapped { exposure: 0.0 };
+        let measured = error(&gpu, &truth, 3, display);
+        describe(&format!("cone-traced specular on the floor, roughness {roughness}"), &measured);
+        let relative_mae = measured.relative_mae.expect("the floor reflects the lit walls");
+        let noise_share = noise / (measured.mae / relative_mae);
+        println!("relative MAE {relative_mae:.3}; the reference's noise {noise_share:.4} of its mean");
+        assert!(measured.pixels > 800, "{} floor pixels", measured.pixels);
+        assert!(noise_share < max_relative_mae / 5.0, "the reference is too noisy to judge");
+        let fails = |e: &ImageError| {
+            e.relative_mae.unwrap_or(f64::INFINITY) > max_relative_mae
+                || e.relative_mean_error.unwrap_or(f64::INFINITY).abs() > max_mean_error
+        };
+        assert!(!fails(&measured), "roughness {roughness}: relative MAE {relative_mae}");
+        // Half the reflection, or none, fails them.
+        for (what, factor) in [("specular × 1/2", 0.5), ("no specular", 0.0)] {
+            let wrong: Vec<f32> = gpu.iter().map(|v| v * factor).collect();
+            assert!(fails(&error(&wrong, &truth, 3, display)), "{what} passes at roughness {roughness}");
+        }
+    }
+}
+
+/// The floor's roughness in the specular golden test with the relative MAE and mean error its
+/// reflection must stay within. Measured (lavapipe, 128³): roughness 0.1 (a near mirror)
+/// relative MAE 0.18, mean −2.5 %; roughness 0.4 (a glossy blur) 0.41, mean −29 %: a relative
+/// MAE of 0.25 holds for the first only.
+const SPECULAR_LIMITS: [(f32, f64, f64); 2] = [(0.1, 0.25, 0.1), (0.4, 0.5, 0.35)];
+
+/// The reference's specular image of `scene` from one seed.
+fn specular_reference(scene: &Scene, seed: u64) -> Vec<f32> {
+    let settings = ReferenceSettings {
+        width: WIDTH,
+        height: HEIGHT,
+        output: ReferenceOutput::Specular,
+        samples: SPECULAR_SAMPLES,
+        seed,
+        ao_radius: 1.0,
+    };
+    voxgi::reference::render(&RayScene::new(scene), &camera(scene), &lights(scene), &settings, &|_| {}).values
+}
+
+/// Which pixels of the test frame see the floor (y = −1), by a CPU ray cast.
+fn floor_pixels(scene: &Scene) -> Vec<bool> {
+    let camera = camera(scene);
+    let rays = RayScene::new(scene);
+    (0..HEIGHT)
+        .flat_map(|y| (0..WIDTH).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let direction = voxgi::reference::primary_ray(&camera, WIDTH, HEIGHT, x, y);
+            rays.nearest(camera.position, direction, f32::INFINITY)
+                .is_some_and(|(_, surface)| surface.position.y < -1.0 + 1e-3)
+        })
+        .collect()
 }

@@ -1,7 +1,8 @@
 //! The CPU reference renderer against closed forms, so that the golden tests measure the cone
 //! tracer against something known to be right: AO under a parallel occluding plane, direct light
-//! from a point light, the indirect light from a square emitter (its form factor), alpha-masked
-//! holes, and the noise estimate from two seeds.
+//! from a point light, the indirect light from a square emitter (its form factor), the specular
+//! light of a glossy metal under a large emitter and under half of one, alpha-masked holes, and
+//! the noise estimate from two seeds.
 
 use std::f64::consts::PI;
 
@@ -107,6 +108,43 @@ fn indirect_light_from_a_square_emitter_matches_its_form_factor() {
     assert!((value - expected).abs() < 0.01 * expected, "{value} vs {expected}");
     // The noise estimate is of the right size: a few times below the 1 % tolerance, not zero.
     assert!(noise.rmse > 0.0 && noise.rmse < 0.01 * expected, "noise {}", noise.rmse);
+}
+
+#[test]
+fn specular_light_of_a_glossy_metal_is_fresnel_times_what_its_cone_sees() {
+    // Seen straight down, a metal floor (F0 = its base colour, n·v = 1) reflects along the
+    // normal with a cone of half-angle α·90°, α = roughness²; directions are uniform in the
+    // cone's solid angle. An emitter of radiance Le over the whole cone gives F0·Le; one that
+    // covers only x > 0 takes exactly half the cone (the plane x = 0 holds its axis): F0·Le/2.
+    let (base, roughness, height, emission) = (0.8f32, 0.6f32, 0.4f32, 3.0f32);
+    let v = Vec3::new;
+    let floor = quad([v(-1.0, 0.0, 1.0), v(1.0, 0.0, 1.0), v(1.0, 0.0, -1.0), v(-1.0, 0.0, -1.0)], 0);
+    let metal = Material { base_color: Vec3::splat(base).extend(1.0), metallic: 1.0, roughness, ..Default::default() };
+    let glow = Material { base_color: Vec3::ZERO.extend(1.0), emissive: Vec3::splat(emission), ..Default::default() };
+    let half_angle = f64::from(roughness * roughness) * PI / 2.0;
+    // Wide enough that the cone from every pixel's floor point stays inside it.
+    let reach = 2.0 * height * half_angle.tan() as f32 + 0.1;
+    for (x0, share) in [(-reach, 1.0), (0.0, 0.5)] {
+        let emitter =
+            quad([v(x0, height, -reach), v(reach, height, -reach), v(reach, height, reach), v(x0, height, reach)], 1);
+        let scene =
+            Scene::from_primitives("glossy floor", vec![floor.clone(), emitter], vec![metal.clone(), glow.clone()]);
+        let camera = Camera::look_at(Vec3::new(0.0, 0.3, 0.0), Vec3::ZERO, Vec3::Z, 1f32.to_radians());
+        let (image, noise) = render_with_noise(
+            &RayScene::new(&scene),
+            &camera,
+            &[],
+            &settings(ReferenceOutput::Specular, 16384, 1.0),
+            &|_| {},
+        );
+        let expected = f64::from(base * emission) * share;
+        let value = f64::from(centre(&image.values, 3));
+        println!(
+            "specular {value:.5} under {share} of the cone, closed form {expected:.5}, noise RMSE {:.5}",
+            noise.rmse
+        );
+        assert!((value - expected).abs() < 0.01 * expected, "{value} vs {expected}");
+    }
 }
 
 #[test]

@@ -39,6 +39,10 @@ pub struct Surface {
     pub albedo: Vec3,
     /// Emitted radiance: factor × texture.
     pub emission: Vec3,
+    /// Metallic: factor × the metallic-roughness texture's blue channel.
+    pub metallic: f32,
+    /// Roughness: factor × its green channel.
+    pub roughness: f32,
 }
 
 /// A scene's world triangles behind a BVH, with what is needed to shade a hit.
@@ -152,12 +156,15 @@ impl<'a> RayScene<'a> {
         let material = &self.scene.materials[data.material];
         let uv = data.uvs[0] * weights.x + data.uvs[1] * weights.y + data.uvs[2] * weights.z;
         let texel = |texture: Option<usize>| texture.map_or(Vec4::ONE, |t| sample(&self.scene.textures[t], uv));
+        let metallic_roughness = texel(material.metallic_roughness_texture);
         Surface {
             position,
             geometric_normal,
             normal,
             albedo: material.base_color.truncate() * texel(material.base_color_texture).truncate(),
             emission: material.emissive * texel(material.emissive_texture).truncate(),
+            metallic: material.metallic * metallic_roughness.z,
+            roughness: material.roughness * metallic_roughness.y,
         }
     }
 

@@ -17,6 +17,12 @@
 //! - **Indirect**: N cosine directions; each hit contributes its emission plus its own shadowed
 //!   direct diffuse radiance ρ_q/π · E(q), and the pixel's value is ρ_p times their mean. Nothing
 //!   comes from directions that escape (no sky), and there is no second bounce, as on the GPU.
+//! - **Specular**: the GPU's lobe convention, F(n·v) times the mean radiance (as for indirect:
+//!   emission plus shadowed direct diffuse) over the cone about the mirror direction with
+//!   half-angle α · 90°, α = roughness² clamped as the GPU clamps it, F Schlick's with
+//!   F0 = mix(0.04, base colour, metallic); N directions uniform in the cone's solid angle, those
+//!   below the surface counting as dark (the surface hides them). Roughness 0 is a mirror cone
+//!   of `MIN_CONE_HALF_ANGLE`.
 //! - **Sampling**: Roberts' R2 low-discrepancy sequence under a per-pixel random rotation
 //!   (Cranley–Patterson, from SplitMix64 of the seed and the pixel), mapped to the disk by Shirley
 //!   and Chiu's concentric map and lifted to the hemisphere (Malley). Randomised, it is unbiased;
@@ -34,6 +40,7 @@ use rayon::prelude::*;
 
 use super::metrics::Display;
 use super::ray_scene::{RayScene, Surface};
+use crate::gpu_constants::{MAX_CONE_HALF_ANGLE, MIN_CONE_HALF_ANGLE};
 use crate::scene::{Camera, Light, LightKind};
 
 /// What the reference renders; each matches the GPU output of the same name.
@@ -46,6 +53,8 @@ pub enum ReferenceOutput {
     /// ρ/π · ∫ L(ω)(n·ω) dω with L the emission plus the shadowed direct diffuse radiance of the
     /// surface each direction hits.
     Indirect,
+    /// F(n·v) × the mean of that L over the specular cone (see the module documentation).
+    Specular,
 }
 
 impl ReferenceOutput {
@@ -53,7 +62,9 @@ impl ReferenceOutput {
     pub fn display(self, exposure: f32) -> Display {
         match self {
             ReferenceOutput::Ao => Display::Unit,
-            ReferenceOutput::Direct | ReferenceOutput::Indirect => Display::Tonemapped { exposure },
+            ReferenceOutput::Direct | ReferenceOutput::Indirect | ReferenceOutput::Specular => {
+                Display::Tonemapped { exposure }
+            }
         }
     }
 
@@ -61,7 +72,7 @@ impl ReferenceOutput {
     pub fn channels(self) -> usize {
         match self {
             ReferenceOutput::Ao => 1,
-            ReferenceOutput::Direct | ReferenceOutput::Indirect => 3,
+            ReferenceOutput::Direct | ReferenceOutput::Indirect | ReferenceOutput::Specular => 3,
         }
     }
 }
@@ -75,7 +86,7 @@ pub struct ReferenceSettings {
     pub height: u32,
     /// AO, direct or indirect.
     pub output: ReferenceOutput,
-    /// Hemisphere directions per pixel (AO and indirect).
+    /// Directions per pixel (AO, indirect and specular).
     pub samples: u32,
     /// Seeds the per-pixel rotations; the same seed gives the same image.
     pub seed: u64,
@@ -135,7 +146,7 @@ pub fn render(
             let direction = primary_ray(camera, settings.width, settings.height, x, y as u32);
             if let Some((_, surface)) = scene.nearest(camera.position, direction, f32::INFINITY) {
                 let pixel = u64::from(y as u32) * u64::from(settings.width) + u64::from(x);
-                let value = shade(scene, lights, settings, &surface, pixel);
+                let value = shade(scene, lights, settings, &surface, -direction, pixel);
                 let start = x as usize * channels;
                 row[start..start + channels].copy_from_slice(&value.to_array()[..channels]);
             }
@@ -176,7 +187,22 @@ pub fn render_with_noise(
     (first, ReferenceNoise { rmse: (squared / n).sqrt(), mae: absolute / n })
 }
 
-fn shade(scene: &RayScene, lights: &[Light], settings: &ReferenceSettings, surface: &Surface, pixel: u64) -> Vec3 {
+/// The radiance a surface seen along a ray sends back: its emission and shadowed direct diffuse
+/// light (no sky where the ray escapes).
+fn seen_radiance(scene: &RayScene, lights: &[Light], surface: &Surface, direction: Vec3) -> Vec3 {
+    scene
+        .nearest(scene.offset_origin(surface, direction), direction, f32::INFINITY)
+        .map_or(Vec3::ZERO, |(_, seen)| seen.emission + seen.albedo / PI * irradiance(scene, lights, &seen))
+}
+
+fn shade(
+    scene: &RayScene,
+    lights: &[Light],
+    settings: &ReferenceSettings,
+    surface: &Surface,
+    to_eye: Vec3,
+    pixel: u64,
+) -> Vec3 {
     match settings.output {
         ReferenceOutput::Direct => surface.albedo / PI * irradiance(scene, lights, surface),
         ReferenceOutput::Ao => {
@@ -189,13 +215,23 @@ fn shade(scene: &RayScene, lights: &[Light], settings: &ReferenceSettings, surfa
         }
         ReferenceOutput::Indirect => {
             let gathered: Vec3 = hemisphere(surface.normal, settings, pixel)
-                .filter_map(|direction| {
-                    scene.nearest(scene.offset_origin(surface, direction), direction, f32::INFINITY)
-                })
-                .map(|(_, seen)| seen.emission + seen.albedo / PI * irradiance(scene, lights, &seen))
+                .map(|direction| seen_radiance(scene, lights, surface, direction))
                 .sum();
             // The cosine-weighted estimator of (1/π) ∫ L (n·ω) dω is the mean of L.
             surface.albedo * gathered / settings.samples.max(1) as f32
+        }
+        ReferenceOutput::Specular => {
+            let n = surface.normal;
+            let mirror = 2.0 * n.dot(to_eye) * n - to_eye;
+            let alpha = surface.roughness * surface.roughness;
+            let half_angle = (alpha * PI / 2.0).clamp(MIN_CONE_HALF_ANGLE, MAX_CONE_HALF_ANGLE);
+            let gathered: Vec3 = cone(mirror, half_angle, settings, pixel)
+                .filter(|direction| direction.dot(surface.geometric_normal) > 0.0)
+                .map(|direction| seen_radiance(scene, lights, surface, direction))
+                .sum();
+            let f0 = Vec3::splat(0.04).lerp(surface.albedo, surface.metallic);
+            let fresnel = f0 + (Vec3::ONE - f0) * (1.0 - n.dot(to_eye).clamp(0.0, 1.0)).powi(5);
+            fresnel * gathered / settings.samples.max(1) as f32
         }
     }
 }
@@ -241,19 +277,36 @@ fn spot_falloff(light: &Light, to_light: Vec3) -> f32 {
     t * t
 }
 
-/// `settings.samples` cosine-weighted directions about the unit normal `n`.
-fn hemisphere(n: Vec3, settings: &ReferenceSettings, pixel: u64) -> impl Iterator<Item = Vec3> {
-    // Roberts' R2 sequence: the plastic number's powers give the best-spread 2D Kronecker lattice.
+/// `settings.samples` points of the unit square: Roberts' R2 sequence (the plastic number's powers
+/// give the best-spread 2D Kronecker lattice) under the pixel's random rotation.
+fn square_points(settings: &ReferenceSettings, pixel: u64) -> impl Iterator<Item = Vec2> {
     const PLASTIC: f64 = 1.324_717_957_244_746;
     let steps = Vec2::new((1.0 / PLASTIC) as f32, (1.0 / (PLASTIC * PLASTIC)) as f32);
     let mut state = mix(settings.seed ^ mix(pixel));
     let rotation = Vec2::new(unit_float(&mut state), unit_float(&mut state));
+    (0..settings.samples).map(move |i| (rotation + steps * i as f32).fract())
+}
+
+/// `settings.samples` cosine-weighted directions about the unit normal `n`.
+fn hemisphere(n: Vec3, settings: &ReferenceSettings, pixel: u64) -> impl Iterator<Item = Vec3> {
     let (tangent, bitangent) = tangent_frame(n);
-    (0..settings.samples).map(move |i| {
-        let u = (rotation + steps * i as f32).fract();
+    square_points(settings, pixel).map(move |u| {
         let disk = concentric_disk(u);
         let z = (1.0 - disk.length_squared()).max(0.0).sqrt();
         (tangent * disk.x + bitangent * disk.y + n * z).normalize()
+    })
+}
+
+/// `settings.samples` directions uniform in the solid angle of the cone of `half_angle` about the
+/// unit `axis`.
+fn cone(axis: Vec3, half_angle: f32, settings: &ReferenceSettings, pixel: u64) -> impl Iterator<Item = Vec3> {
+    let (tangent, bitangent) = tangent_frame(axis);
+    let lowest = half_angle.cos();
+    square_points(settings, pixel).map(move |u| {
+        let cosine = 1.0 - u.x * (1.0 - lowest);
+        let sine = (1.0 - cosine * cosine).max(0.0).sqrt();
+        let (s, c) = (2.0 * PI * u.y).sin_cos();
+        (tangent * (sine * c) + bitangent * (sine * s) + axis * cosine).normalize()
     })
 }
 
@@ -308,5 +361,25 @@ mod tests {
         let mean: f32 = hemisphere(n, &settings, 3).map(|w| w.dot(n)).sum::<f32>() / 4096.0;
         assert!((mean - 2.0 / 3.0).abs() < 1e-3, "{mean}");
         assert!(hemisphere(n, &settings, 3).all(|w| w.dot(n) >= -1e-6 && (w.length() - 1.0).abs() < 1e-5));
+    }
+
+    #[test]
+    fn cone_directions_are_uniform_in_the_cones_solid_angle() {
+        // Uniform in solid angle within half-angle θ: E[cos] = (1 + cos θ) / 2, and every
+        // direction inside.
+        let settings = ReferenceSettings {
+            width: 1,
+            height: 1,
+            output: ReferenceOutput::Specular,
+            samples: 4096,
+            seed: 2,
+            ao_radius: 1.0,
+        };
+        let axis = Vec3::new(-0.2, 0.9, 0.4).normalize();
+        let half_angle = 0.6f32;
+        let directions: Vec<Vec3> = cone(axis, half_angle, &settings, 5).collect();
+        let mean = directions.iter().map(|w| w.dot(axis)).sum::<f32>() / 4096.0;
+        assert!((mean - (1.0 + half_angle.cos()) / 2.0).abs() < 1e-3, "{mean}");
+        assert!(directions.iter().all(|w| w.dot(axis) >= half_angle.cos() - 1e-5 && (w.length() - 1.0).abs() < 1e-5));
     }
 }

@@ -1,4 +1,4 @@
-//! `voxgi reference`: the CPU ray-traced reference of an AO, direct or indirect frame, for the
+//! `voxgi reference`: the CPU ray-traced reference of an AO, direct, indirect or specular frame, for the
 //! same scene, camera and conventions as `voxgi render`; with `--compare`, the error of a GPU
 //! frame against it and error maps.
 
@@ -19,7 +19,7 @@ pub struct ReferenceArgs {
     view: ViewArgs,
     #[arg(long, value_enum, default_value_t = ReferenceOutput::Ao)]
     output: ReferenceOutput,
-    /// Hemisphere directions per pixel for each of the two seeds (AO and indirect).
+    /// Directions per pixel for each of the two seeds (AO, indirect and specular).
     #[arg(long, default_value_t = 256)]
     samples: u32,
     /// The first of the two seeds whose images are averaged (their difference is the noise).
