@@ -44,7 +44,8 @@ pub struct Setting {
 }
 
 impl Setting {
-    /// The default frame: 128³ octree, 6 cones, step 0.5, offset 2, anisotropic.
+    /// The default frame: 128³ octree, 6 cones, step 0.5, offset 2, anisotropic, clipped
+    /// kernels, interleaved cones.
     pub fn default_frame() -> Self {
         let render = RenderSettings::default();
         Self {

@@ -99,7 +99,7 @@ pub struct GiArgs {
     #[arg(long, default_value_t = 6)]
     cones: u32,
     /// Cone start offset along the normal, in voxels.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = RenderSettings::default().cone_offset)]
     cone_offset: f32,
     /// Cone step as a fraction of the cone's diameter (below 0: clamped to 0, with a warning).
     #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
