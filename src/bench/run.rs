@@ -14,7 +14,7 @@ use super::scaling::{ScalingSeries, against_resolution, against_triangles};
 use super::sweep::{References, Setting, SweepRow, measure_setting, pareto_front};
 use super::{PassTable, pass_table};
 use crate::error::{Error, Result};
-use crate::gi::{LightSource, RenderSettings};
+use crate::gi::{LightSource, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::reference::{
     RayScene, ReferenceImage, ReferenceNoise, ReferenceOutput, ReferenceSettings, render_with_noise,
 };
@@ -109,13 +109,13 @@ fn sweep_csv(device: &str, rows: &[SweepRow], fronts: &[Vec<usize>; 2]) -> Strin
     let mut text = String::from(
         "device,label,resolution,structure,averaging,cones,step,offset,anisotropic,frame_ms,steady_ms,build_ms,memory_mib,\
          ao_mae,ao_rmse,ao_mean_error,ao_correlation,ao_flip,indirect_mae,indirect_relative_mae,indirect_rmse,indirect_mean_error,\
-         indirect_correlation,indirect_flip,ao_front,indirect_front\n",
+         indirect_correlation,indirect_flip,specular_relative_mae,specular_mean_error,specular_flip,ao_front,indirect_front\n",
     );
     let optional = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
     for (i, r) in rows.iter().enumerate() {
         let s = &r.setting;
         text += &format!(
-            "\"{device}\",\"{}\",{},{:?},{:?},{},{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "\"{device}\",\"{}\",{},{:?},{:?},{},{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             s.label,
             s.resolution,
             s.structure,
@@ -139,6 +139,9 @@ fn sweep_csv(device: &str, rows: &[SweepRow], fronts: &[Vec<usize>; 2]) -> Strin
             optional(r.indirect.relative_mean_error),
             optional(r.indirect.correlation),
             r.indirect.flip,
+            optional(r.specular.and_then(|e| e.relative_mae)),
+            optional(r.specular.and_then(|e| e.relative_mean_error)),
+            optional(r.specular.map(|e| e.flip)),
             fronts[0].contains(&i),
             fronts[1].contains(&i),
         );
@@ -202,8 +205,15 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
     if !options.sweep.is_empty() {
         let (ao, ao_info) = reference(scene, camera, options, ReferenceOutput::Ao);
         let (indirect, indirect_info) = reference(scene, camera, options, ReferenceOutput::Indirect);
-        report["reference"] = json!({ "ao": ao_info, "indirect": indirect_info });
-        let references = References { ao, indirect, exposure: options.base.exposure };
+        let glossy = scene.min_roughness() < SPECULAR_ROUGHNESS_CUTOFF;
+        let (specular, specular_info) = if glossy {
+            let (image, info) = reference(scene, camera, options, ReferenceOutput::Specular);
+            (Some(image), info)
+        } else {
+            (None, Value::Null)
+        };
+        report["reference"] = json!({ "ao": ao_info, "indirect": indirect_info, "specular": specular_info });
+        let references = References { ao, indirect, specular, exposure: options.base.exposure };
         let progress = bar(options.sweep.len() as u64, "sweep");
         let mut rows = Vec::new();
         let mut failures = Vec::new();

@@ -1,5 +1,6 @@
 //! Error against run time: every setting of a sweep renders the final frame (timed) and its AO
-//! and indirect outputs, which are compared with the CPU reference.
+//! and indirect outputs (and its specular output, for a scene with glossy materials), which are
+//! compared with the CPU reference.
 
 use std::sync::Arc;
 
@@ -203,12 +204,15 @@ impl ErrorSummary {
     }
 }
 
-/// The references a sweep compares with: AO and indirect of the same view.
+/// The references a sweep compares with: AO, indirect and specular light of the same view.
 pub struct References {
     /// The reference AO.
     pub ao: ReferenceImage,
     /// The reference indirect light.
     pub indirect: ReferenceImage,
+    /// The reference specular light; `None` for a scene whose every material is too rough for
+    /// the specular cone (see [`crate::gi::SPECULAR_ROUGHNESS_CUTOFF`]).
+    pub specular: Option<ReferenceImage>,
     /// Exposure of the tone mapping FLIP sees.
     pub exposure: f32,
 }
@@ -224,6 +228,8 @@ pub struct SweepRow {
     pub ao: ErrorSummary,
     /// The indirect light's error against the reference.
     pub indirect: ErrorSummary,
+    /// The specular light's, where the scene has one.
+    pub specular: Option<ErrorSummary>,
     /// A frame whose lights changed (every pass), medians summed, ms.
     pub frame_ms: f64,
     /// A frame with the lights unchanged (G-buffer, direct light, cones, composite), ms.
@@ -245,7 +251,8 @@ impl SweepRow {
     pub fn json(&self) -> Value {
         json!({
             "setting": self.setting.json(), "warnings": self.warnings,
-            "ao": self.ao.json(), "indirect": self.indirect.json(), "score": self.score(),
+            "ao": self.ao.json(), "indirect": self.indirect.json(),
+            "specular": self.specular.as_ref().map(ErrorSummary::json), "score": self.score(),
             "frame_ms": self.frame_ms, "steady_ms": self.steady_ms, "build_ms": self.build_ms,
             "memory_bytes": self.memory_bytes,
         })
@@ -311,11 +318,14 @@ pub fn measure_setting(
     let ao = error_of(Output::Ao, &references.ao, ReferenceOutput::Ao.display(references.exposure))?;
     let indirect =
         error_of(Output::Indirect, &references.indirect, ReferenceOutput::Indirect.display(references.exposure))?;
+    let specular_display = ReferenceOutput::Specular.display(references.exposure);
+    let specular = references.specular.as_ref().map(|r| error_of(Output::Specular, r, specular_display)).transpose()?;
     Ok(SweepRow {
         setting: setting.clone(),
         warnings,
         ao,
         indirect,
+        specular,
         frame_ms: frame_milliseconds(&report, host, false),
         steady_ms: frame_milliseconds(&report, host, true),
         build_ms: 1000.0 * report.build_seconds,
