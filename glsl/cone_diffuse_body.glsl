@@ -3,7 +3,9 @@
 // out on the host so that cone k stands for a region of the hemisphere whose projected solid
 // angle is pi * weight_k (the weights sum to 1: the cosine integral is exact for the layout).
 // AO = sum_k weight_k (1 - opacity of cone k within ao_radius); the indirect outgoing radiance
-// is rho/pi * E with E = pi * sum_k weight_k L_k, i.e. rho * sum_k weight_k L_k.
+// is rho/pi * E with E = pi * sum_k weight_k L_k, i.e. rho * sum_k weight_k L_k. With
+// interleaved cones each pixel of a VOXGI_INTERLEAVE_EDGE^2 tile traces its own copy of the
+// layout, which the diffuse filter (diffuse_filter.comp) averages back together.
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "frame.glsl"

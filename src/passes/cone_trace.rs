@@ -207,7 +207,7 @@ pub fn diffuse_cones(count: u32) -> Result<Vec<ConeSpec>> {
             what: "diffuse cones",
             requested: u64::from(count),
             limit: u64::from(MAX_CONES),
-            why: "between 1 and MAX_CONES cones per pixel (the cone layout is a fixed-size uniform array)",
+            why: "between 1 and MAX_CONES cones per pixel (the cone layouts are a fixed-size array)",
         });
     }
     let k = f64::from(count);
@@ -282,7 +282,7 @@ pub struct GpuCone {
     pub weight: [f32; 4],
 }
 
-/// Entries of the cone layout buffer: `INTERLEAVED_LAYOUTS` layouts of up to `MAX_CONES` cones.
+/// Entries of the cone layouts' buffer: `INTERLEAVED_LAYOUTS` layouts of up to `MAX_CONES` cones.
 pub const GPU_CONE_CAPACITY: usize = (MAX_CONES * INTERLEAVED_LAYOUTS) as usize;
 
 /// The layout buffer's contents for `count` cones: with `interleaved`, the `INTERLEAVED_LAYOUTS`
