@@ -29,6 +29,8 @@ struct ConeResult {
     vec3 radiance;          // what the cone sees (un-premultiplied values, composited)
     float opacity;          // accumulated over the whole march
     float near_opacity;     // accumulated up to near_t (for ambient occlusion)
+    float near_weighted;    // the same with each occluder weighted by 1 - t / near_t, as seen
+                            // through what lies in front of it (AO with distance falloff)
 };
 
 // A sample's opacity over a step of `ratio` sampled voxels; exact at 0 and 1.
@@ -139,7 +141,7 @@ ConeStart cone_start(FrameConstants frame, vec3 world, vec3 n) {
 ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, float max_t, float near_t,
                       float step_fraction, uint leaf_level) {
     vec3 origin = start.origin;
-    ConeResult result = ConeResult(vec3(0.0), 0.0, 0.0);
+    ConeResult result = ConeResult(vec3(0.0), 0.0, 0.0, 0.0);
     float resolution = float(1u << leaf_level);
     if (any(lessThan(origin, vec3(0.0))) || any(greaterThan(origin, vec3(resolution)))) {
         return result;  // starts outside the volume: sees nothing
@@ -181,12 +183,17 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
         }
         vec4 s = sample_cone(p, mip, leaf_level, direction);
         float opacity = clamp(s.a, 0.0, 1.0);
-        if (!near_done && next_t >= near_t) {
-            float partial = corrected_opacity(opacity, (near_t - t) / voxel);
-            result.near_opacity = result.opacity + (1.0 - result.opacity) * partial;
-            near_done = true;
-        }
         float corrected = corrected_opacity(opacity, step_length / voxel);
+        if (!near_done) {
+            bool last = next_t >= near_t;
+            float within = last ? corrected_opacity(opacity, (near_t - t) / voxel) : corrected;
+            float falloff = max(1.0 - sample_t / near_t, 0.0);
+            result.near_weighted += (1.0 - result.opacity) * falloff * within;
+            if (last) {
+                result.near_opacity = result.opacity + (1.0 - result.opacity) * within;
+                near_done = true;
+            }
+        }
         if (opacity > 0.0) {
             result.radiance += (1.0 - result.opacity) * corrected * (s.rgb / opacity);
         }

@@ -2,7 +2,8 @@
 // cone_diffuse_dense.comp): K cones over the hemisphere of each G-buffer pixel's normal, laid
 // out on the host so that cone k stands for a region of the hemisphere whose projected solid
 // angle is pi * weight_k (the weights sum to 1: the cosine integral is exact for the layout).
-// AO = sum_k weight_k (1 - opacity of cone k within ao_radius); the indirect outgoing radiance
+// AO = sum_k weight_k (1 - opacity of cone k within ao_radius) (with FRAME_CONE_AO_FALLOFF each
+// occluder weighted by 1 - distance / ao_radius); the indirect outgoing radiance
 // is rho/pi * E with E = pi * sum_k weight_k L_k, i.e. rho * sum_k weight_k L_k. With
 // interleaved cones each pixel of a VOXGI_INTERLEAVE_EDGE^2 tile traces its own copy of the
 // layout, which the diffuse filter (diffuse_filter.comp) averages back together.
@@ -59,6 +60,7 @@ void main() {
         copy = place.x + VOXGI_INTERLEAVE_EDGE * place.y;
     }
     bool radiance = cone_gather_radiance;
+    bool ao_falloff = (frame.cone_flags & VOXGI_FRAME_CONE_AO_FALLOFF) != 0u;
     float max_t = radiance ? frame.max_distance : min(frame.max_distance, frame.ao_radius);
     float ao = 0.0;
     vec3 gathered = vec3(0.0);
@@ -66,7 +68,7 @@ void main() {
         GpuCone cone = cones[copy * frame.cone_count + k];
         ConeResult r = march_cone(start, basis * cone.direction.xyz, cone.direction.w, max_t, frame.ao_radius,
                                   frame.step_fraction, frame.leaf_level);
-        ao += cone.weight.x * (1.0 - r.near_opacity);
+        ao += cone.weight.x * (1.0 - (ao_falloff ? r.near_weighted : r.near_opacity));
         gathered += cone.weight.x * r.radiance;
     }
     vec3 albedo = texelFetch(base_texture, pixel, 0).rgb;

@@ -284,6 +284,9 @@ pub const FRAME_CONE_CLIP_KERNELS: u32 = 1;
 /// `FrameConstants::cone_flags` bit: each pixel traces the layout copy of its place in the
 /// interleave tile (see `RenderSettings::interleaved_cones`).
 pub const FRAME_CONE_INTERLEAVED: u32 = 2;
+/// `FrameConstants::cone_flags` bit: AO weights each occluder by its distance (see
+/// `RenderSettings::ao_falloff`).
+pub const FRAME_CONE_AO_FALLOFF: u32 = 4;
 
 /// How far a cone sample's lattice filter reaches from its centre along each axis, in cells of
 /// the sampled level: it blends lattice corners half a cell apart trilinearly, and each corner's
@@ -401,6 +404,7 @@ pub fn glsl_header() -> String {
         ("MAX_CONES", MAX_CONES),
         ("FRAME_CONE_CLIP_KERNELS", FRAME_CONE_CLIP_KERNELS),
         ("FRAME_CONE_INTERLEAVED", FRAME_CONE_INTERLEAVED),
+        ("FRAME_CONE_AO_FALLOFF", FRAME_CONE_AO_FALLOFF),
         ("INTERLEAVE_EDGE", INTERLEAVE_EDGE),
         ("MAX_CONE_STEPS", MAX_CONE_STEPS),
         ("OPACITY_FACES", OPACITY_FACES),

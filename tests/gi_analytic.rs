@@ -2,7 +2,8 @@
 //! (point, spot and directional lights, with the pixel-centre rays of the camera convention
 //! computed here), AO of an open plane is 1 (and, the negative control, not with kernels as wide
 //! as the cone), AO of a plane under a ceiling just beyond the AO radius is 1 (not with unclipped
-//! kernels either), and AO inside a closed box much smaller than the AO
+//! kernels either), AO under a ceiling at half the radius (binary and with distance falloff),
+//! and AO inside a closed box much smaller than the AO
 //! radius is about 0. Both voxel structures.
 
 mod common;
@@ -205,6 +206,45 @@ fn ao_under_a_ceiling_beyond_the_radius_is_one() {
     assert!(results[0] >= CEILING_BEYOND_RADIUS_MIN_AO, "clipped kernels: lowest AO {}", results[0]);
     // The negative control: a cone's kernel near the end of the radius reaches the ceiling.
     assert!(results[1] < CEILING_BEYOND_RADIUS_MIN_AO, "unclipped kernels: lowest AO {}", results[1]);
+}
+
+/// AO of a plane under a parallel ceiling at half the AO radius must come within these of the
+/// closed forms, binary k² = 0.25 and with distance falloff 1 − (1 − k)² = 0.75 (k = 1/2).
+/// Measured (lavapipe, 128³): 0.39 binary — cones see partly through the one-voxel ceiling near
+/// the end of the radius, where binary AO counts it whole — and 0.743 with falloff, which
+/// weights those occluders little.
+const CEILING_WITHIN_RADIUS_TOLERANCE: [f32; 2] = [0.16, 0.03];
+
+#[test]
+fn ao_under_a_ceiling_at_half_the_radius_follows_both_closed_forms() {
+    let ctx = context();
+    let radius = 0.3;
+    let k = 0.5f32;
+    let ceiling = [(-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (1.0, 1.0)].map(|(x, z)| Vec3::new(x, k * radius, z));
+    let scene = Scene::from_primitives(
+        "plane under a low ceiling",
+        vec![plane_primitive(), voxgi::scene::shapes::quad(ceiling, 0)],
+        vec![plane_material()],
+    );
+    let camera = Camera::look_at(Vec3::new(0.0, 0.12, 0.3), Vec3::new(0.0, 0.0, -0.3), Vec3::Y, 60f32.to_radians());
+    let cases = [(false, k * k), (true, 1.0 - (1.0 - k) * (1.0 - k))];
+    for ((ao_falloff, expected), tolerance) in cases.into_iter().zip(CEILING_WITHIN_RADIUS_TOLERANCE) {
+        let settings = RenderSettings { ao_falloff, ao_radius: Some(radius), ..settings(Output::Ao, Vec::new()) };
+        let voxels = VoxelSettings { resolution: 128, ..voxels(StructureKind::Octree) };
+        let frame = render(&ctx, &scene, &voxels, &camera, &settings);
+        let mut values = Vec::new();
+        for y in 0..frame.height() {
+            for x in 0..frame.width() {
+                if plane_point(&frame, x, y, 0.35).is_some() {
+                    values.push(frame.at(x, y)[0]);
+                }
+            }
+        }
+        let mean = values.iter().sum::<f32>() / values.len().max(1) as f32;
+        println!("falloff {ao_falloff}: AO {mean:.3} over {} pixels, closed form {expected:.3}", values.len());
+        assert!(values.len() > 300, "{} floor pixels", values.len());
+        assert!((mean - expected).abs() <= tolerance, "falloff {ao_falloff}: AO {mean}");
+    }
 }
 
 /// AO inside the closed box stays below these: cones leak through thin walls in voxel cone

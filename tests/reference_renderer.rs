@@ -1,5 +1,6 @@
 //! The CPU reference renderer against closed forms, so that the golden tests measure the cone
-//! tracer against something known to be right: AO under a parallel occluding plane, direct light
+//! tracer against something known to be right: AO under a parallel occluding plane (binary and
+//! with distance falloff), direct light
 //! from a point light, the indirect light from a square emitter (its form factor), the specular
 //! light of a glossy metal under a large emitter and under half of one, alpha-masked holes, and
 //! the noise estimate from two seeds.
@@ -53,6 +54,12 @@ fn ao_under_a_parallel_plane_is_the_squared_height_over_radius() {
     // With the radius below the height nothing occludes.
     let open = render(&RayScene::new(&scene), &camera, &[], &settings(ReferenceOutput::Ao, 256, 0.29), &|_| {});
     assert_eq!(centre(&open.values, 1), 1.0);
+    // With distance falloff f(d) = 1 − d/r the occlusion is ∫ 2c (1 − k/c) dc from c = k to 1,
+    // k = h/r, that is (1 − k)².
+    let falloff = render(&RayScene::new(&scene), &camera, &[], &settings(ReferenceOutput::AoFalloff, 4096, r), &|_| {});
+    let ao = centre(&falloff.values, 1);
+    let expected = 1.0 - (1.0 - h / r).powi(2);
+    assert!((ao - expected).abs() < 0.01, "AO with falloff {ao}, closed form {expected}");
 }
 
 #[test]

@@ -18,7 +18,7 @@ use crate::gi::radiance_update::{Injection, RadianceUpdate, keeps_view_sums, rad
 use crate::gi::scene_lighting::SceneLighting;
 use crate::gi::settings::{Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
-use crate::gpu_constants::{FRAME_CONE_CLIP_KERNELS, FRAME_CONE_INTERLEAVED};
+use crate::gpu_constants::{FRAME_CONE_AO_FALLOFF, FRAME_CONE_CLIP_KERNELS, FRAME_CONE_INTERLEAVED};
 use crate::passes::composite::{CompositeInputs, CompositePass};
 use crate::passes::cone_trace::{ConeTracePass, TracedStructure};
 use crate::passes::diffuse_filter::DiffuseFilterPass;
@@ -599,7 +599,8 @@ fn describe(settings: &RenderSettings) -> String {
 fn cone_flags(settings: &RenderSettings) -> u32 {
     let clip = settings.clip_kernels && (settings.interleaved_cones || !settings.gathers_indirect());
     let clip_bit = if clip { FRAME_CONE_CLIP_KERNELS } else { 0 };
-    clip_bit | if settings.interleaved_cones { FRAME_CONE_INTERLEAVED } else { 0 }
+    let falloff_bit = if settings.ao_falloff { FRAME_CONE_AO_FALLOFF } else { 0 };
+    clip_bit | falloff_bit | if settings.interleaved_cones { FRAME_CONE_INTERLEAVED } else { 0 }
 }
 
 /// World to clip space as voxgi renders a `width` x `height` frame of `scene` seen by `camera`:

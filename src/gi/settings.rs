@@ -155,6 +155,12 @@ pub struct RenderSettings {
     /// fixed layout's images of bright surfaces. Off: every pixel traces the same layout and
     /// nothing is filtered.
     pub interleaved_cones: bool,
+    /// AO weights each occluder by its distance, f(r) = 1 − r / R (R the AO radius), as seen
+    /// through what lies in front of it: AO = 1 − (1/π)∫ f(r(ω)) (n·ω) dω with r(ω) the first
+    /// hit, so occluders fade in as they come within the radius instead of appearing at it
+    /// (`voxgi reference --output ao-falloff` renders the same). Off: every occluder within R
+    /// counts whole.
+    pub ao_falloff: bool,
     /// How far cones travel, world units; `None`: the voxel volume's diagonal.
     pub max_distance: Option<f32>,
     /// Exposure in stops: the linear image is multiplied by 2^exposure before tone mapping.
@@ -244,6 +250,7 @@ impl Default for RenderSettings {
             step: 0.5,
             clip_kernels: true,
             interleaved_cones: true,
+            ao_falloff: false,
             max_distance: None,
             exposure: 0.0,
             shadow_map_size: 1024,

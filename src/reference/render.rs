@@ -11,7 +11,8 @@
 //!   full resolution (the G-buffer uses mip maps, so on minified textures the albedos differ
 //!   slightly).
 //! - **AO**: N cosine-distributed directions; AO is the fraction that hits nothing within r (the
-//!   cosine-weighted estimator of (1/π)∫V_r(n·ω)dω).
+//!   cosine-weighted estimator of (1/π)∫V_r(n·ω)dω); with distance falloff, 1 − the mean of
+//!   1 − d/r over the directions whose first hit lies at d < r.
 //! - **Direct**: ρ/π · Σ E over the lights, each tested by one shadow ray (hard shadows; the GPU
 //!   filters its shadow maps 2×2).
 //! - **Indirect**: N cosine directions; each hit contributes its emission plus its own shadowed
@@ -48,6 +49,9 @@ use crate::scene::{Camera, Light, LightKind};
 pub enum ReferenceOutput {
     /// (1/π) ∫ V_r(p, ω)(n·ω) dω, 1 = open.
     Ao,
+    /// 1 − (1/π) ∫ f(r(ω))(n·ω) dω, r(ω) the distance to the first hit, f(r) = 1 − r/R within
+    /// the AO radius R and 0 beyond (`RenderSettings::ao_falloff`).
+    AoFalloff,
     /// ρ/π · E from every light, hard shadows.
     Direct,
     /// ρ/π · ∫ L(ω)(n·ω) dω with L the emission plus the shadowed direct diffuse radiance of the
@@ -61,7 +65,7 @@ impl ReferenceOutput {
     /// How this output is shown to FLIP: AO as it is, light tone-mapped like the GPU frame.
     pub fn display(self, exposure: f32) -> Display {
         match self {
-            ReferenceOutput::Ao => Display::Unit,
+            ReferenceOutput::Ao | ReferenceOutput::AoFalloff => Display::Unit,
             ReferenceOutput::Direct | ReferenceOutput::Indirect | ReferenceOutput::Specular => {
                 Display::Tonemapped { exposure }
             }
@@ -71,7 +75,7 @@ impl ReferenceOutput {
     /// Values per pixel: 1 for AO, 3 otherwise.
     pub fn channels(self) -> usize {
         match self {
-            ReferenceOutput::Ao => 1,
+            ReferenceOutput::Ao | ReferenceOutput::AoFalloff => 1,
             ReferenceOutput::Direct | ReferenceOutput::Indirect | ReferenceOutput::Specular => 3,
         }
     }
@@ -212,6 +216,14 @@ fn shade(
                 })
                 .count();
             Vec3::splat(open as f32 / settings.samples.max(1) as f32)
+        }
+        ReferenceOutput::AoFalloff => {
+            let radius = settings.ao_radius;
+            let occlusion: f32 = hemisphere(surface.normal, settings, pixel)
+                .filter_map(|direction| scene.nearest(scene.offset_origin(surface, direction), direction, radius))
+                .map(|(distance, _)| (1.0 - distance / radius).max(0.0))
+                .sum();
+            Vec3::splat(1.0 - occlusion / settings.samples.max(1) as f32)
         }
         ReferenceOutput::Indirect => {
             let gathered: Vec3 = hemisphere(surface.normal, settings, pixel)

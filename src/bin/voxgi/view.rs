@@ -131,6 +131,9 @@ pub struct GiArgs {
     /// it in a 4x4 tile averaged by the diffuse filter (see `RenderSettings::interleaved_cones`).
     #[arg(long)]
     fixed_cones: bool,
+    /// AO weights each occluder by 1 - distance / AO radius (see `RenderSettings::ao_falloff`).
+    #[arg(long)]
+    ao_falloff: bool,
     /// Octree only: keep the radiance bricks packed (colour alone, R11G11B10F, half their memory),
     /// the opacity read from the directional opacity bricks.
     #[arg(long)]
@@ -162,6 +165,7 @@ impl GiArgs {
             anisotropic: !self.isotropic,
             clip_kernels: !self.unclipped_kernels,
             interleaved_cones: !self.fixed_cones,
+            ao_falloff: self.ao_falloff,
             packed_radiance: self.packed_radiance,
             view_sums: !self.no_view_sums,
             voxel_level: self.voxel_level,
