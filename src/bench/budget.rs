@@ -72,6 +72,13 @@ fn setting_of(value: &Value, file: &str) -> Result<Setting> {
                 Error::InvalidArgument(format!("{file}: 'interleaved_cones' is {interleaved}, not true or false"))
             })?,
         },
+        // ... and counted every occluder within the AO radius whole.
+        ao_falloff: match value.get("ao_falloff") {
+            None => false,
+            Some(falloff) => falloff.as_bool().ok_or_else(|| {
+                Error::InvalidArgument(format!("{file}: 'ao_falloff' is {falloff}, not true or false"))
+            })?,
+        },
         // Sweeps written before the stride was a setting injected every texel.
         injection_stride: match value.get("injection_stride") {
             None => 1,
@@ -99,7 +106,9 @@ pub fn choose(sweep: &Value, file: &str, budget_ms: f64) -> Result<BudgetChoice>
     for row in rows {
         let frame_ms = number(row, "frame_ms", file)?;
         let score = number(row, "score", file)?;
-        if frame_ms > budget_ms {
+        // A budget trades speed for error within one AO definition: distance falloff is another.
+        let falloff = row.get("setting").and_then(|s| s.get("ao_falloff")).and_then(Value::as_bool) == Some(true);
+        if frame_ms > budget_ms || falloff {
             continue;
         }
         fitting += 1;
@@ -166,6 +175,17 @@ mod tests {
         packed["setting"]["packed_radiance"] = json!("yes");
         let message = choose(&json!({ "sweep": [packed] }), "bench.json", 50.0).expect_err("not a bool").to_string();
         assert!(message.contains("bench.json") && message.contains("packed_radiance"), "{message}");
+    }
+
+    #[test]
+    fn a_setting_with_ao_falloff_is_never_chosen() {
+        // Its AO was measured against another definition's reference: not comparable.
+        let mut falloff = row("falloff", 10.0, 0.01);
+        falloff["setting"]["ao_falloff"] = json!(true);
+        let sweep = json!({ "sweep": [falloff, row("binary", 20.0, 0.2)] });
+        let choice = choose(&sweep, "bench.json", 50.0).expect("the binary row fits");
+        assert_eq!((choice.setting.label.as_str(), choice.fitting), ("binary", 1));
+        assert!(!choice.setting.ao_falloff);
     }
 
     #[test]

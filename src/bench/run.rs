@@ -212,8 +212,16 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
         } else {
             (None, Value::Null)
         };
-        report["reference"] = json!({ "ao": ao_info, "indirect": indirect_info, "specular": specular_info });
-        let references = References { ao, indirect, specular, exposure: options.base.exposure };
+        let (ao_falloff, ao_falloff_info) = if options.sweep.iter().any(|s| s.ao_falloff) {
+            let (image, info) = reference(scene, camera, options, ReferenceOutput::AoFalloff);
+            (Some(image), info)
+        } else {
+            (None, Value::Null)
+        };
+        report["reference"] = json!({
+            "ao": ao_info, "ao_falloff": ao_falloff_info, "indirect": indirect_info, "specular": specular_info,
+        });
+        let references = References { ao, ao_falloff, indirect, specular, exposure: options.base.exposure };
         let progress = bar(options.sweep.len() as u64, "sweep");
         let mut rows = Vec::new();
         let mut failures = Vec::new();
@@ -227,7 +235,13 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
         }
         progress.finish_and_clear();
         let fronts = [
-            pareto_front(&rows.iter().map(|r| (r.steady_ms, r.ao.flip)).collect::<Vec<_>>()),
+            // AO with distance falloff is another quantity: it is not on the AO front.
+            pareto_front(
+                &rows
+                    .iter()
+                    .map(|r| (r.steady_ms, if r.setting.ao_falloff { f64::INFINITY } else { r.ao.flip }))
+                    .collect::<Vec<_>>(),
+            ),
             pareto_front(&rows.iter().map(|r| (r.steady_ms, r.indirect.flip)).collect::<Vec<_>>()),
         ];
         print_sweep(&rows, &fronts);

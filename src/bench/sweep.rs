@@ -37,6 +37,9 @@ pub struct Setting {
     /// Each pixel of a tile traces its own copy of the layout, filtered (see
     /// [`RenderSettings::interleaved_cones`]).
     pub interleaved_cones: bool,
+    /// AO weights occluders by distance (see [`RenderSettings::ao_falloff`]); its AO is compared
+    /// with the reference of the same definition.
+    pub ao_falloff: bool,
     /// How many times smaller the injection maps are than the shadow maps (see
     /// [`RenderSettings::injection_stride`]).
     pub injection_stride: u32,
@@ -60,6 +63,7 @@ impl Setting {
             anisotropic: render.anisotropic,
             clip_kernels: render.clip_kernels,
             interleaved_cones: render.interleaved_cones,
+            ao_falloff: render.ao_falloff,
             injection_stride: render.injection_stride,
             packed_radiance: render.packed_radiance,
         }
@@ -90,6 +94,7 @@ impl Setting {
             anisotropic: self.anisotropic,
             clip_kernels: self.clip_kernels,
             interleaved_cones: self.interleaved_cones,
+            ao_falloff: self.ao_falloff,
             injection_stride: self.injection_stride,
             packed_radiance: self.packed_radiance,
             ..base.clone()
@@ -102,7 +107,7 @@ impl Setting {
             "structure": match self.structure { StructureKind::Octree => "octree", StructureKind::Dense => "dense" },
             "averaging": match self.averaging { Averaging::ExactSums => "exact", Averaging::RunningMean => "running_mean" },
             "cones": self.cones, "step": self.step, "offset": self.offset, "anisotropic": self.anisotropic,
-            "clip_kernels": self.clip_kernels, "interleaved_cones": self.interleaved_cones, "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance,
+            "clip_kernels": self.clip_kernels, "interleaved_cones": self.interleaved_cones, "ao_falloff": self.ao_falloff, "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance,
         })
     }
 }
@@ -141,6 +146,7 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
     settings.push(Setting::varied("isotropic", |s| s.anisotropic = false));
     settings.push(Setting::varied("unclipped kernels", |s| s.clip_kernels = false));
     settings.push(Setting::varied("fixed cones", |s| s.interleaved_cones = false));
+    settings.push(Setting::varied("AO falloff", |s| s.ao_falloff = true));
     settings.push(Setting::varied("fixed, unclipped", |s| {
         s.interleaved_cones = false;
         s.clip_kernels = false;
@@ -208,6 +214,9 @@ impl ErrorSummary {
 pub struct References {
     /// The reference AO.
     pub ao: ReferenceImage,
+    /// The reference AO with distance falloff, for the settings that use it (`None` where none
+    /// does).
+    pub ao_falloff: Option<ReferenceImage>,
     /// The reference indirect light.
     pub indirect: ReferenceImage,
     /// The reference specular light; `None` for a scene whose every material is too rough for
@@ -315,7 +324,14 @@ pub fn measure_setting(
         }
         Ok(summary)
     };
-    let ao = error_of(Output::Ao, &references.ao, ReferenceOutput::Ao.display(references.exposure))?;
+    let ao_reference = match (setting.ao_falloff, &references.ao_falloff) {
+        (false, _) => &references.ao,
+        (true, Some(falloff)) => falloff,
+        (true, None) => {
+            return Err(Error::InvalidArgument(format!("{}: no AO falloff reference was rendered", setting.label)));
+        }
+    };
+    let ao = error_of(Output::Ao, ao_reference, ReferenceOutput::Ao.display(references.exposure))?;
     let indirect =
         error_of(Output::Indirect, &references.indirect, ReferenceOutput::Indirect.display(references.exposure))?;
     let specular_display = ReferenceOutput::Specular.display(references.exposure);
