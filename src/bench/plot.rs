@@ -66,7 +66,10 @@ pub fn error_against_time(file: &Path, title: &str, rows: &[SweepRow], time_labe
             (r.frame_ms, r.indirect.flip)
         }),
     ];
-    for (panel, (name, frame, axis)) in panels.iter().zip(outputs) {
+    // AO with distance falloff is another quantity than the other rows' AO: not in the AO panel.
+    let binary_ao: Vec<SweepRow> = rows.iter().filter(|r| !r.setting.ao_falloff).cloned().collect();
+    for (i, (panel, (name, frame, axis))) in panels.iter().zip(outputs).enumerate() {
+        let rows = if i == 0 { &binary_ao[..] } else { rows };
         let points: Vec<(f64, f64)> = rows.iter().map(axis).collect();
         panel_error_against_time(file, panel, name, rows, &points, &format!("{frame} ms, {time_label}"))?;
     }

@@ -136,7 +136,12 @@ pub fn results_block(runs: &[CommittedRun]) -> Result<String> {
         let point = |row: &Value, what: &str| -> Result<(f64, f64)> {
             Ok((number(row, &["steady_ms"], name)?, number(row, &[what, "flip"], name)?))
         };
-        let ao_points = rows.iter().map(|row| point(row, "ao")).collect::<Result<Vec<_>>>()?;
+        // AO with distance falloff is another quantity: it is not on the AO front.
+        let falloff = |row: &Value| row["setting"]["ao_falloff"].as_bool() == Some(true);
+        let ao_points = rows
+            .iter()
+            .map(|row| point(row, "ao").map(|(t, e)| (t, if falloff(row) { f64::INFINITY } else { e })))
+            .collect::<Result<Vec<_>>>()?;
         let indirect_points = rows.iter().map(|row| point(row, "indirect")).collect::<Result<Vec<_>>>()?;
         let (ao_front, indirect_front) = (pareto_front(&ao_points), pareto_front(&indirect_points));
         let mut shown: Vec<usize> = ao_front.iter().chain(&indirect_front).copied().collect();
