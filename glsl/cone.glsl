@@ -95,19 +95,21 @@ float surface_span(ConeKernels kernels, float t) {
     return 2.0 * max(kernels.height + t * kernels.rise, 0.0) / kernels.normal_reach;
 }
 
-// The width (2v, v the sampled cell) of the lattice filter a sample at distance t takes: the
-// cone's diameter there, and with clipped kernels no wider than keeps it clear of the start
+// The widest lattice filter (2v) a clipped sample at distance t may take: clear of the start
 // surface's voxels (surface_span) and, while end_t > 0, short of end_t.
+float clear_span(ConeKernels kernels, float t, float end_t) {
+    float clear = surface_span(kernels, t);
+    if (end_t > 0.0) {
+        clear = min(clear, 2.0 * max(end_t - t, 0.0) / kernels.forward_reach);
+    }
+    return clear;
+}
+
+// The width (2v, v the sampled cell) of the lattice filter a sample at distance t takes: the
+// cone's diameter there, and with clipped kernels no wider than clear_span.
 float kernel_span(ConeKernels kernels, float t, float tan_half_angle, float end_t) {
     float span = max(2.0 * t * tan_half_angle, 1.0);
-    if (!kernels.clip) {
-        return span;
-    }
-    span = min(span, surface_span(kernels, t));
-    if (end_t > 0.0) {
-        span = min(span, 2.0 * max(end_t - t, 0.0) / kernels.forward_reach);
-    }
-    return span;
+    return kernels.clip ? min(span, clear_span(kernels, t, end_t)) : span;
 }
 
 // Whether even the finest kernel a sample at distance t can take reaches below the plane of the
@@ -117,19 +119,15 @@ bool below_start_plane(ConeKernels kernels, float t) {
     return height < exp2(VOXGI_CONE_FINEST_MIP) * kernels.normal_reach;
 }
 
-// The mip a sample at distance t takes: the cone's (log2 of half its kernel_span), and with
-// clipped kernels no coarser than keeps it clear, in whole levels: a fractional mip blends in
+// The mip a sample at distance t takes: the cone's (log2 of half its diameter), and with clipped
+// kernels no coarser than keeps it within clear_span, in whole levels: a fractional mip blends in
 // the next coarser level, whose kernel reaches twice as far.
 float sample_mip(ConeKernels kernels, float t, float tan_half_angle, float end_t) {
     float cone = log2(max(2.0 * t * tan_half_angle, 1.0)) - 1.0;
     if (!kernels.clip) {
         return cone;
     }
-    float clear = surface_span(kernels, t);
-    if (end_t > 0.0) {
-        clear = min(clear, 2.0 * max(end_t - t, 0.0) / kernels.forward_reach);
-    }
-    return min(cone, floor(log2(max(clear, 1e-30)) - 1.0));
+    return min(cone, floor(log2(max(clear_span(kernels, t, end_t), 1e-30)) - 1.0));
 }
 
 // The start of a cone from the surface at `world` with unit normal `n`, its kernels unclipped

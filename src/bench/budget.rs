@@ -31,6 +31,14 @@ fn field<'a>(value: &'a Value, key: &str, file: &str) -> Result<&'a Value> {
     value.get(key).ok_or_else(|| Error::InvalidArgument(format!("{file}: a sweep row has no '{key}'")))
 }
 
+/// A flag a sweep row may lack (written before the flag existed): off then; anything but a bool
+/// is refused.
+fn flag(value: &Value, key: &str, file: &str) -> Result<bool> {
+    value.get(key).map_or(Ok(false), |v| {
+        v.as_bool().ok_or_else(|| Error::InvalidArgument(format!("{file}: '{key}' is {v}, not true or false")))
+    })
+}
+
 fn number(value: &Value, key: &str, file: &str) -> Result<f64> {
     field(value, key, file)?
         .as_f64()
@@ -59,38 +67,18 @@ fn setting_of(value: &Value, file: &str) -> Result<Setting> {
         offset: number(value, "offset", file)? as f32,
         anisotropic: field(value, "anisotropic", file)?.as_bool().unwrap_or(true),
         // Sweeps written before kernels were clipped sampled the cone's diameter throughout.
-        clip_kernels: match value.get("clip_kernels") {
-            None => false,
-            Some(clip) => clip.as_bool().ok_or_else(|| {
-                Error::InvalidArgument(format!("{file}: 'clip_kernels' is {clip}, not true or false"))
-            })?,
-        },
+        clip_kernels: flag(value, "clip_kernels", file)?,
         // ... and traced one layout for every pixel before cones were interleaved.
-        interleaved_cones: match value.get("interleaved_cones") {
-            None => false,
-            Some(interleaved) => interleaved.as_bool().ok_or_else(|| {
-                Error::InvalidArgument(format!("{file}: 'interleaved_cones' is {interleaved}, not true or false"))
-            })?,
-        },
+        interleaved_cones: flag(value, "interleaved_cones", file)?,
         // ... and counted every occluder within the AO radius whole.
-        ao_falloff: match value.get("ao_falloff") {
-            None => false,
-            Some(falloff) => falloff.as_bool().ok_or_else(|| {
-                Error::InvalidArgument(format!("{file}: 'ao_falloff' is {falloff}, not true or false"))
-            })?,
-        },
+        ao_falloff: flag(value, "ao_falloff", file)?,
         // Sweeps written before the stride was a setting injected every texel.
         injection_stride: match value.get("injection_stride") {
             None => 1,
             Some(_) => number(value, "injection_stride", file)? as u32,
         },
         // ... and kept RGBA16F radiance bricks before packing them was.
-        packed_radiance: match value.get("packed_radiance") {
-            None => false,
-            Some(packed) => packed.as_bool().ok_or_else(|| {
-                Error::InvalidArgument(format!("{file}: 'packed_radiance' is {packed}, not true or false"))
-            })?,
-        },
+        packed_radiance: flag(value, "packed_radiance", file)?,
     })
 }
 

@@ -46,8 +46,8 @@
 //! ([`crate::gi::RenderSettings::interleaved_cones`] off) only a march that gathers AO alone
 //! does (the host sets `FRAME_CONE_CLIP_KERNELS` then): there the finer samples beside the
 //! surface resolve the nearby walls' radiance into blotches that nothing smooths (on the
-//! Cornell box the indirect MAE rose from 0.072 to 0.108 while its mean bias fell from −29 % to
-//! −9 %). The specular cone keeps cone-wide kernels.
+//! Cornell box, clipping there raised the indirect MAE from 0.072 to 0.094 while its mean bias
+//! fell from −29 % to −14 %). The specular cone keeps cone-wide kernels.
 //!
 //! # The diffuse layout
 //!
@@ -170,8 +170,9 @@ impl DiskCell {
 /// How much of each cell's area, along its radius, the interleaved copies of its cone's axis
 /// spread over: the middle half. Over the whole cell, the outer ring's axes come within a few
 /// degrees of the horizon, where even the finest kernel of a sample beside the start surface
-/// takes in that surface (an emissive square above a floor read 16 % dark, against 0.5 % with
-/// the middle half).
+/// takes in that surface: an emissive square above a floor read 15 % dark, against 2 % with the
+/// middle half (whose relative MAE is higher, 0.27 against 0.22: the narrower spread leaves
+/// more of the layout's pattern).
 pub const INTERLEAVE_RADIAL_SPREAD: f64 = 0.5;
 
 /// Point `n` of Roberts' R2 sequence (the plastic number's low-discrepancy lattice in the unit
