@@ -54,8 +54,10 @@ uint occupied_slot(ivec3 voxel) {
     }
     return node - state.levels[push.leaf_level].first_node;
 }
+layout(set = 0, binding = 12) buffer SumLobe { VOXGI_SUM sum_lobe[]; };
 #else
 layout(set = 0, binding = 10, r32ui) uniform readonly uimage3D occupancy;
+layout(set = 0, binding = 11) buffer SumLobe { VOXGI_SUM sum_lobe[]; };
 
 const uint INVALID_NODE = 0xffffffffu;
 
@@ -79,6 +81,14 @@ uint64_t fixed_point(float value, float scale, inout bool clamped) {
     float units = value * scale;
     clamped = clamped || units > VOXGI_FIXED_SUM_TEXEL_LIMIT;
     uint64_t q = uint64_t(min(units, VOXGI_FIXED_SUM_TEXEL_LIMIT) + 0.5);
+    return (push.flags & VOXGI_INJECT_TAKE_BACK) != 0u ? -q : q;
+}
+
+// fixed_point for a value of either sign (a lobe's components), in two's complement.
+uint64_t signed_fixed_point(float value, float scale, inout bool clamped) {
+    float units = value * scale;
+    clamped = clamped || abs(units) > VOXGI_FIXED_SUM_TEXEL_LIMIT;
+    uint64_t q = uint64_t(int64_t(round(clamp(units, -VOXGI_FIXED_SUM_TEXEL_LIMIT, VOXGI_FIXED_SUM_TEXEL_LIMIT))));
     return (push.flags & VOXGI_INJECT_TAKE_BACK) != 0u ? -q : q;
 }
 #endif
@@ -147,8 +157,17 @@ void main() {
         weight *= distance_squared * off_axis * off_axis * off_axis;
     }
     uint sum = push.sum_set * push.sum_stride + slot;
+    // The lit-side lobe: the lit surface's normal weighted like its radiance (by the mean of
+    // its channels), three sums per slot.
+    bool lobes = (push.flags & VOXGI_RADIANCE_LIT_SIDE_LOBES) != 0u;
+    vec3 lobe = n * ((radiance.r + radiance.g + radiance.b) / 3.0 * weight);
 #ifdef VOXGI_FIXED_POINT_SUMS
     bool clamped = false;
+    if (lobes) {
+        for (uint axis = 0u; axis < 3u; ++axis) {
+            atomicAdd(sum_lobe[3u * sum + axis], signed_fixed_point(lobe[axis], push.sum_scale.x, clamped));
+        }
+    }
     atomicAdd(sum_red[sum], fixed_point(radiance.r * weight, push.sum_scale.x, clamped));
     atomicAdd(sum_green[sum], fixed_point(radiance.g * weight, push.sum_scale.x, clamped));
     atomicAdd(sum_blue[sum], fixed_point(radiance.b * weight, push.sum_scale.x, clamped));
@@ -170,6 +189,11 @@ void main() {
         }
     }
 #else
+    if (lobes) {
+        for (uint axis = 0u; axis < 3u; ++axis) {
+            atomicAdd(sum_lobe[3u * sum + axis], lobe[axis]);
+        }
+    }
     atomicAdd(sum_red[sum], radiance.r * weight);
     atomicAdd(sum_green[sum], radiance.g * weight);
     atomicAdd(sum_blue[sum], radiance.b * weight);

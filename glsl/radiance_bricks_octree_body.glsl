@@ -22,6 +22,9 @@ layout(constant_id = 1) const uint BRICK_FACE = 0u;
 // constant, so that each of the 64 cells is one fetch, where a run-time leaf test made
 // llvmpipe fetch both the leaf and the interior texel.
 layout(constant_id = 2) const bool BRICK_FROM_LEAVES = false;
+// Whether the leaves keep lit-side lobes (see radiance_mip_octree.comp); only with
+// BRICK_FROM_LEAVES.
+layout(constant_id = 3) const bool BRICK_LOBES = false;
 
 void main() {
     uint node = level_node(push.level);
@@ -37,6 +40,9 @@ void main() {
         uint around = block_node(i);
         value_of[i] = around == INVALID_NODE ? vec4(0.0)
                       : (BRICK_FROM_LEAVES ? leaf_radiance_of(around, first_leaf) : interior_radiance_of(around, BRICK_FACE));
+        if (BRICK_LOBES && around != INVALID_NODE) {
+            value_of[i].rgb *= lit_side_share(leaf_lobes[around - first_leaf], value_of[i].rgb, BRICK_FACE);
+        }
     }
     ivec3 origin = brick_origin(node) + ivec3(int(BRICK_FACE * VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE), 0, 0);
     [[unroll]] for (int i = 0; i < 27; ++i) {

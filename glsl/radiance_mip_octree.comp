@@ -14,6 +14,9 @@ layout(constant_id = 0) const uint MIP_FACES = 6u;
 // alone (llvmpipe runs both sides of a branch: a run-time test fetched them for every face,
 // from both the leaf and the interior arrays).
 layout(constant_id = 1) const bool MIP_FROM_LEAVES = false;
+// Whether the leaves keep lit-side lobes (RenderSettings::lit_side_lobes), which shape what
+// each face sees of them (lit_side_share); only with MIP_FROM_LEAVES.
+layout(constant_id = 2) const bool MIP_LOBES = false;
 
 void main() {
     uint node = level_node(push.level);
@@ -24,14 +27,24 @@ void main() {
     // Leaves are isotropic: above them every face filters the same 8 values, fetched once.
     uint first_leaf = state.levels[push.leaf_level].first_node;
     vec4 children[8];
+    vec4 lobes[8];
     [[unroll]] for (uint face = 0u; face < MIP_FACES; ++face) {
         if (face == 0u || !MIP_FROM_LEAVES) {
             for (uint c = 0u; c < 8u; ++c) {
                 uint child = first_child + c;
                 children[c] = first_child == 0u ? vec4(0.0)
                               : (MIP_FROM_LEAVES ? leaf_radiance_of(child, first_leaf) : interior_radiance_of(child, face));
+                if (MIP_LOBES) {
+                    lobes[c] = first_child == 0u ? vec4(0.0) : leaf_lobes[child - first_leaf];
+                }
             }
         }
-        push.interior_radiance.at[node * MIP_FACES + face] = filter_children(children, face, MIP_FACES);
+        vec4 seen[8] = children;
+        if (MIP_LOBES) {
+            for (uint c = 0u; c < 8u; ++c) {
+                seen[c].rgb *= lit_side_share(lobes[c], children[c].rgb, face);
+            }
+        }
+        push.interior_radiance.at[node * MIP_FACES + face] = filter_children(seen, face, MIP_FACES);
     }
 }

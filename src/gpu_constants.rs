@@ -325,6 +325,17 @@ pub const INJECT_MARK_CHANGED: u32 = 2;
 /// updates only the nodes whose values can depend on a leaf in the box of changed leaves, the
 /// others keeping what the last update gave them.
 pub const RADIANCE_CHANGED_ONLY: u32 = 4;
+/// `RadiancePush::flags` of an injection, leaves or resolve pass into storage that keeps lit-side
+/// lobes (`RenderSettings::lit_side_lobes`): injection adds each texel's normal to the lobe
+/// sums, the leaves pass clears the leaves' lobes and the resolve adds to them.
+pub const RADIANCE_LIT_SIDE_LOBES: u32 = 8;
+
+/// The share of a flat lit surface's radiance that a leaf with lit-side lobes sends along a
+/// face perpendicular to the surface (1 toward the lit side, 0 behind it). Below 1 the thin-wall
+/// test leaks less (1.5, 9.7 and 14 % of the lit room's light at 0, ½ and 1), but every surface
+/// seen obliquely darkens, since a cone sees it partly through the faces along it: the Cornell
+/// box's indirect light is 17, 22 and 27 % dark at 1, ¾ and ½.
+pub const LOBE_SIDE_SHARE: f32 = 1.0;
 
 /// Word of the changed-leaves buffer (`Accumulators::changed`) where the per-level dispatches
 /// of the nodes to update begin (x, y, z and a count per level), after the box of changed
@@ -386,6 +397,7 @@ pub fn glsl_header() -> String {
         ("INJECT_TAKE_BACK", INJECT_TAKE_BACK),
         ("INJECT_MARK_CHANGED", INJECT_MARK_CHANGED),
         ("RADIANCE_CHANGED_ONLY", RADIANCE_CHANGED_ONLY),
+        ("RADIANCE_LIT_SIDE_LOBES", RADIANCE_LIT_SIDE_LOBES),
         ("CHANGED_LEVEL_ARGS_WORD", CHANGED_LEVEL_ARGS_WORD),
         ("CHANGED_NODES_WORD", CHANGED_NODES_WORD),
         ("FRAME_OUTPUT_FINAL", FRAME_OUTPUT_FINAL),
@@ -425,6 +437,7 @@ pub fn glsl_header() -> String {
         ("INJECTION_MIN_COSINE", INJECTION_MIN_COSINE),
         ("SHADOW_NORMAL_OFFSET_TEXELS", SHADOW_NORMAL_OFFSET_TEXELS),
         ("FIXED_SUM_TEXEL_LIMIT", FIXED_SUM_TEXEL_LIMIT),
+        ("LOBE_SIDE_SHARE", LOBE_SIDE_SHARE),
     ];
     let mut text = String::from("// Generated from src/gpu_constants.rs by build.rs.\n");
     for (name, value) in constants {

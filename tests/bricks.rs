@@ -1,6 +1,7 @@
 //! The brick pool against a CPU filter of the GPU octree's node values: every sample of every
 //! brick, hardware-trilinear lookups inside bricks, and continuity across shared brick faces;
-//! and the radiance bricks against a CPU filter of the GPU's filtered radiance.
+//! and the radiance bricks against a CPU filter of the GPU's filtered radiance, and the level
+//! above the leaves against a CPU filter of the leaves shaped by their lit-side lobes.
 
 mod common;
 
@@ -392,6 +393,29 @@ fn packed_colour(texel: u32) -> [f32; 4] {
     [small_float(texel & 0x7ff, 6), small_float(texel >> 11 & 0x7ff, 6), small_float(texel >> 22, 5), 1.0]
 }
 
+/// The share of a leaf's radiance that a ray along face `face` sees, from its lit-side lobe:
+/// the CPU twin of `lit_side_share` in glsl/radiance_octree.glsl.
+fn lit_side_share(lobe: [f32; 4], radiance: [f32; 4], face: usize) -> f32 {
+    use voxgi::gpu_constants::LOBE_SIDE_SHARE;
+    let mean = (radiance[0] + radiance[1] + radiance[2]) / 3.0;
+    if mean <= 0.0 {
+        return 1.0;
+    }
+    let mut m = Vec3::new(lobe[0], lobe[1], lobe[2]) / mean;
+    let mut r = m.length();
+    if r > 1.0 {
+        m /= r;
+        r = 1.0;
+    }
+    let toward = if face % 2 == 0 { -m[face / 2] } else { m[face / 2] };
+    let facing = if toward >= 0.0 {
+        LOBE_SIDE_SHARE * r + (1.0 - LOBE_SIDE_SHARE) * toward
+    } else {
+        LOBE_SIDE_SHARE * (r + toward)
+    };
+    1.0 - r + facing
+}
+
 fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
     use common::gi::render;
     use voxgi::gi::{RenderSettings, VoxelSettings, VoxelStructure};
@@ -422,6 +446,9 @@ fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
     let leaf_radiance: Vec<[f32; 4]> = radiance.leaf_radiance.download().expect("leaf radiance");
     let interior_radiance: Vec<[f32; 4]> = radiance.interior_radiance.download().expect("interior radiance");
     assert_eq!(radiance.packed, packed_radiance);
+    // The default keeps lit-side lobes with anisotropic radiance.
+    assert_eq!(radiance.lit_side_lobes, anisotropic);
+    let leaf_lobes: Vec<[f32; 4]> = radiance.leaf_lobes.download().expect("leaf lobes");
     // Each texel as (premultiplied colour, opacity): RGBA16F, or the packed colour.
     let texels: Vec<[f32; 4]> = if packed_radiance {
         let words: Vec<u32> = radiance.bricks.download().expect("radiance bricks");
@@ -437,6 +464,15 @@ fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
     let leaf_level = octree.leaf_level as usize;
     let first_leaf = octree.state.levels[leaf_level].first_node as usize;
     let levels = allocated_nodes(&octree);
+    // A leaf as a ray along `face` sees it: shaped by its lobe where the storage keeps them.
+    let leaf_seen = |node: usize, face: usize| -> [f32; 4] {
+        let mut value = leaf_radiance[node - first_leaf];
+        if radiance.lit_side_lobes {
+            let share = lit_side_share(leaf_lobes[node - first_leaf], value, face);
+            (0..3).for_each(|c| value[c] *= share);
+        }
+        value
+    };
     // What the brick pass reads for a cell: the stored radiance of its node, 0 where none.
     let value = |level: usize, cell: [i64; 3], face: usize| -> [f32; 4] {
         if cell.iter().any(|&c| c < 0) {
@@ -444,10 +480,43 @@ fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
         }
         match levels[level].get(&cell.map(|c| c as u32)) {
             None => [0.0; 4],
-            Some(&node) if level == leaf_level => leaf_radiance[node - first_leaf],
+            Some(&node) if level == leaf_level => leaf_seen(node, face),
             Some(&node) => interior_radiance[node * faces + face.min(faces - 1)],
         }
     };
+    if radiance.lit_side_lobes {
+        // The walls are flat and axis-aligned: most lit leaves hold one lit side, their lobe
+        // along an axis at nearly the radiance's own size.
+        let lit: Vec<usize> =
+            (0..leaf_radiance.len()).filter(|&i| leaf_radiance[i][..3].iter().any(|&v| v > 0.0)).collect();
+        let one_sided = lit
+            .iter()
+            .filter(|&&i| {
+                let mean = leaf_radiance[i][..3].iter().sum::<f32>() / 3.0;
+                leaf_lobes[i][..3].iter().any(|&v| v.abs() > 0.9 * mean)
+            })
+            .count();
+        assert!(2 * one_sided > lit.len(), "{one_sided} of {} lit leaves hold a one-sided lobe", lit.len());
+        // The mip of the level above the leaves: each face filters its 8 leaves as seen along it.
+        let above = leaf_level - 1;
+        for (&cell, &node) in &levels[above] {
+            for face in 0..faces {
+                let children: [[f32; 4]; 8] = std::array::from_fn(|j| {
+                    let j = j as u32;
+                    let corner = [j & 1, j >> 1 & 1, j >> 2];
+                    value(leaf_level, [0, 1, 2].map(|a| i64::from(cell[a] * 2 + corner[a])), face)
+                });
+                let expected = filter_children(&children, face, faces);
+                let actual = interior_radiance[node * faces + face];
+                for c in 0..4 {
+                    assert!(
+                        (actual[c] - expected[c]).abs() <= expected[c].abs() * 1e-5 + 1e-7,
+                        "mip above the leaves, cell {cell:?} face {face}: {actual:?} vs {expected:?}"
+                    );
+                }
+            }
+        }
+    }
     let (mut checked, mut lit) = (0usize, 0usize);
     for (level, nodes) in levels.iter().enumerate().take(leaf_level) {
         for (&cell, &node) in nodes {

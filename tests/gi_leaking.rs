@@ -1,8 +1,10 @@
 //! Light leaking through a thin wall, the most reported defect of voxel cone tracing: two sealed
 //! rooms share a wall one triangle thin; a point light burns in the left room. The ray-traced
 //! reference has exactly no light in the right room. The cone tracer leaks some, because the
-//! wall's voxels hold the lit side's radiance; anisotropic filtering, which keeps the wall opaque
-//! along its normal at coarse levels, must leak less than plain averages.
+//! wall's voxels hold the lit side's radiance: anisotropic filtering, which keeps the wall opaque
+//! along its normal at coarse levels, must leak less than plain averages, and lit-side lobes,
+//! which keep the wall's leaves from radiating toward the side they were not lit from, less
+//! again, without darkening the lit room against the reference.
 
 mod common;
 
@@ -47,7 +49,7 @@ fn mean_indirect(values: impl Iterator<Item = f32>) -> f32 {
 }
 
 #[test]
-fn anisotropic_filtering_leaks_less_light_through_a_thin_wall() {
+fn anisotropic_filtering_and_lit_side_lobes_leak_less_light_through_a_thin_wall() {
     let scene = two_rooms();
     let lights = LightSource::Scene.lights(&scene.lights, false);
     // The reference: the right room is sealed, so its indirect light is 0 but for rays that
@@ -71,8 +73,10 @@ fn anisotropic_filtering_leaks_less_light_through_a_thin_wall() {
 
     let ctx = context();
     let voxels = VoxelSettings { resolution: 64, ..Default::default() };
+    let variants = [("isotropic", false, false), ("anisotropic", true, false), ("lit-side lobes", true, true)];
     let mut leaks = Vec::new();
-    for anisotropic in [true, false] {
+    let mut lit_errors = Vec::new();
+    for (name, anisotropic, lit_side_lobes) in variants {
         let frame = |sign: f32| {
             let settings = RenderSettings {
                 width: SIZE,
@@ -80,6 +84,7 @@ fn anisotropic_filtering_leaks_less_light_through_a_thin_wall() {
                 output: Output::Indirect,
                 shadow_map_size: 256,
                 anisotropic,
+                lit_side_lobes,
                 ..Default::default()
             };
             let frame = render(&ctx, &scene, &voxels, &camera_in(sign), &settings);
@@ -88,10 +93,23 @@ fn anisotropic_filtering_leaks_less_light_through_a_thin_wall() {
         let (lit_room, dark_room) = (frame(-1.0), frame(1.0));
         let leak = dark_room / lit_room;
         println!(
-            "anisotropic {anisotropic}: lit room {lit_room:.4} (reference {lit_reference:.4}), dark room {dark_room:.5}: {:.1} % leaks",
+            "{name}: lit room {lit_room:.4} (reference {lit_reference:.4}), dark room {dark_room:.5}: {:.1} % leaks",
             100.0 * leak
         );
         leaks.push(leak);
+        lit_errors.push((lit_room - lit_reference).abs() / lit_reference);
     }
-    assert!(leaks[0] < leaks[1], "anisotropic {:.4} vs isotropic {:.4}", leaks[0], leaks[1]);
+    assert!(leaks[1] < leaks[0], "anisotropic {:.4} vs isotropic {:.4}", leaks[1], leaks[0]);
+    // The lobes darken the wall's faces toward the dark room; what still leaks is the wall's
+    // voxel seen along the wall from inside the dark room, which holds the lit side's radiance.
+    const LOBE_LEAK_FRACTION: f32 = 0.75;
+    assert!(leaks[2] < LOBE_LEAK_FRACTION * leaks[1], "lit-side lobes {:.4} vs anisotropic {:.4}", leaks[2], leaks[1]);
+    // The lit room sees the lit sides, which the lobes leave as they were.
+    const LIT_ROOM_TOLERANCE: f32 = 0.01;
+    assert!(
+        lit_errors[2] <= lit_errors[1] + LIT_ROOM_TOLERANCE,
+        "lit room against the reference: {:.3} with lobes, {:.3} without",
+        lit_errors[2],
+        lit_errors[1]
+    );
 }

@@ -66,7 +66,9 @@ fn setting_of(value: &Value, file: &str) -> Result<Setting> {
         step: number(value, "step", file)? as f32,
         offset: number(value, "offset", file)? as f32,
         anisotropic: field(value, "anisotropic", file)?.as_bool().unwrap_or(true),
-        // Sweeps written before kernels were clipped sampled the cone's diameter throughout.
+        // Sweeps written before leaves had lit-side lobes radiated isotropically.
+        lit_side_lobes: flag(value, "lit_side_lobes", file)?,
+        // ... and before kernels were clipped sampled the cone's diameter throughout.
         clip_kernels: flag(value, "clip_kernels", file)?,
         // ... and traced one layout for every pixel before cones were interleaved.
         interleaved_cones: flag(value, "interleaved_cones", file)?,

@@ -32,6 +32,9 @@ pub struct Setting {
     pub offset: f32,
     /// Six directional values per voxel, or plain means.
     pub anisotropic: bool,
+    /// Octree leaves radiate toward the side they were lit from (see
+    /// [`RenderSettings::lit_side_lobes`]).
+    pub lit_side_lobes: bool,
     /// Cone samples clip their kernels (see [`RenderSettings::clip_kernels`]).
     pub clip_kernels: bool,
     /// Each pixel of a tile traces its own copy of the layout, filtered (see
@@ -48,8 +51,8 @@ pub struct Setting {
 }
 
 impl Setting {
-    /// The default frame: 128³ octree, 6 cones, step 0.5, offset 2, anisotropic, clipped
-    /// kernels, interleaved cones.
+    /// The default frame: 128³ octree, 6 cones, step 0.5, offset 2, anisotropic with lit-side
+    /// lobes, clipped kernels, interleaved cones.
     pub fn default_frame() -> Self {
         let render = RenderSettings::default();
         Self {
@@ -61,6 +64,7 @@ impl Setting {
             step: render.step,
             offset: render.cone_offset,
             anisotropic: render.anisotropic,
+            lit_side_lobes: render.lit_side_lobes,
             clip_kernels: render.clip_kernels,
             interleaved_cones: render.interleaved_cones,
             ao_falloff: render.ao_falloff,
@@ -92,6 +96,7 @@ impl Setting {
             step: self.step,
             cone_offset: self.offset,
             anisotropic: self.anisotropic,
+            lit_side_lobes: self.lit_side_lobes,
             clip_kernels: self.clip_kernels,
             interleaved_cones: self.interleaved_cones,
             ao_falloff: self.ao_falloff,
@@ -107,7 +112,7 @@ impl Setting {
             "structure": match self.structure { StructureKind::Octree => "octree", StructureKind::Dense => "dense" },
             "averaging": match self.averaging { Averaging::ExactSums => "exact", Averaging::RunningMean => "running_mean" },
             "cones": self.cones, "step": self.step, "offset": self.offset, "anisotropic": self.anisotropic,
-            "clip_kernels": self.clip_kernels, "interleaved_cones": self.interleaved_cones, "ao_falloff": self.ao_falloff, "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance,
+            "lit_side_lobes": self.lit_side_lobes, "clip_kernels": self.clip_kernels, "interleaved_cones": self.interleaved_cones, "ao_falloff": self.ao_falloff, "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance,
         })
     }
 }
@@ -144,6 +149,7 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
         settings.push(Setting::varied(&format!("offset {offset}"), |s| s.offset = offset));
     }
     settings.push(Setting::varied("isotropic", |s| s.anisotropic = false));
+    settings.push(Setting::varied("no lit-side lobes", |s| s.lit_side_lobes = false));
     settings.push(Setting::varied("unclipped kernels", |s| s.clip_kernels = false));
     settings.push(Setting::varied("fixed cones", |s| s.interleaved_cones = false));
     settings.push(Setting::varied("AO falloff", |s| s.ao_falloff = true));

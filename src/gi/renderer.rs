@@ -283,6 +283,10 @@ impl GiRenderer {
         }
         let faces = if settings.anisotropic { ANISOTROPIC_FACES } else { 1 };
         let packed = settings.packed_radiance;
+        // Isotropic radiance and the dense grid keep no lobes (see RenderSettings::lit_side_lobes).
+        let octree = matches!(scene.structure, VoxelStructure::Octree { .. });
+        let lit_side_lobes = settings.lit_side_lobes && settings.anisotropic && octree;
+        let layout = RadianceLayout { faces, packed, lit_side_lobes };
         if packed && matches!(scene.structure, VoxelStructure::Dense { .. }) {
             return Err(Error::InvalidArgument(
                 "packed radiance is an octree option: the dense grid's radiance lattice stays RGBA16F".into(),
@@ -290,7 +294,7 @@ impl GiRenderer {
         }
         let kept_view_sums = settings.view_sums && keeps_view_sums(scene) && light_maps;
         if radiance {
-            self.prepare_radiance(scene, lighting, frame, faces, packed, kept_view_sums)?;
+            self.prepare_radiance(scene, lighting, frame, layout, kept_view_sums)?;
         }
         frame.prepare(settings.width, settings.height, scene.emits(), needs)?;
         let constants = frame_constants(scene, camera, settings, &lights);
@@ -390,15 +394,18 @@ impl GiRenderer {
         scene: &VoxelScene,
         lighting: &mut SceneLighting,
         frame: &mut FrameTargets,
-        faces: u32,
-        packed: bool,
+        layout: RadianceLayout,
         kept_view_sums: bool,
     ) -> Result<()> {
-        if lighting.radiance.as_ref().is_none_or(|r| r.faces() != faces || r.packed() != packed) {
+        let faces = layout.faces;
+        let stale = |r: &RadianceStorage| {
+            r.faces() != faces || r.packed() != layout.packed || r.lit_side_lobes() != layout.lit_side_lobes
+        };
+        if lighting.radiance.as_ref().is_none_or(stale) {
             if let Some(old) = lighting.radiance.take() {
                 frame.retire(Retired::Radiance(old));
             }
-            lighting.radiance = Some(self.radiance_storage(scene, faces, packed)?);
+            lighting.radiance = Some(self.radiance_storage(scene, layout)?);
             lighting.radiance_lights = None;
         }
         if let Some(storage) = lighting.radiance.as_mut() {
@@ -488,16 +495,25 @@ impl GiRenderer {
         on
     }
 
-    fn radiance_storage(&self, scene: &VoxelScene, faces: u32, packed: bool) -> Result<RadianceStorage> {
+    fn radiance_storage(&self, scene: &VoxelScene, layout: RadianceLayout) -> Result<RadianceStorage> {
+        let RadianceLayout { faces, packed, lit_side_lobes } = layout;
         Ok(match &scene.structure {
             VoxelStructure::Octree { octree, bricks, .. } => {
-                RadianceStorage::Octree(OctreeRadiance::new(&self.gpu, octree, bricks, faces, packed)?)
+                RadianceStorage::Octree(OctreeRadiance::new(&self.gpu, octree, bricks, faces, packed, lit_side_lobes)?)
             }
             VoxelStructure::Dense { voxels, .. } => {
                 RadianceStorage::Dense(DenseRadiance::new(&self.gpu, voxels, faces)?)
             }
         })
     }
+}
+
+/// What the radiance storage holds: directions per value, packed bricks, lit-side lobes.
+#[derive(Clone, Copy)]
+struct RadianceLayout {
+    faces: u32,
+    packed: bool,
+    lit_side_lobes: bool,
 }
 
 /// Whether a pass of the frame is recorded, and if not, why: the frame's skips as data.

@@ -177,6 +177,14 @@ pub struct RenderSettings {
     /// Filter radiance anisotropically (six directions per value, composited front to back
     /// along each axis) rather than by plain averages: thin walls stay opaque at coarse levels.
     pub anisotropic: bool,
+    /// Give each octree leaf a lit-side lobe: the mean normal of the surface light was injected
+    /// from, weighted like its radiance, which shapes what the six faces of the level above see
+    /// of the leaf (its radiance toward the side it was lit from, none behind it; see
+    /// `lit_side_share` in glsl/radiance_octree.glsl), so a wall one voxel thin does not shine
+    /// its lit side into the room behind it. With `anisotropic` radiance in the octree;
+    /// isotropic radiance and the dense grid (dynamic objects' too) keep isotropic leaves. 16 bytes per leaf and 12 (24 in fixed point) per
+    /// leaf and sum set.
+    pub lit_side_lobes: bool,
     /// Keep the octree's radiance bricks packed: premultiplied colour alone in 32 bits
     /// (R11G11B10F) instead of colour and opacity in 64 (RGBA16F), the opacity read from the
     /// directional opacity bricks in one more fetch per sample; the bricks take half the memory.
@@ -256,6 +264,7 @@ impl Default for RenderSettings {
             shadow_map_size: 1024,
             injection_stride: 1,
             anisotropic: true,
+            lit_side_lobes: true,
             packed_radiance: false,
             view_sums: true,
             lights: LightSource::Scene,

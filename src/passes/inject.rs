@@ -9,6 +9,11 @@
 //! area-weighted mean radiance of its lit surface whatever the map resolution, and a voxel lit by
 //! several views is not counted twice.
 //!
+//! **Lit-side lobes** (octree, [`crate::gi::RenderSettings::lit_side_lobes`]): each texel also
+//! adds its surface normal, weighted like its radiance (by the mean of its channels), to three
+//! lobe sums of its voxel, which the resolve turns into the leaf's lit-side lobe
+//! ([`crate::passes::radiance`]); in fixed point these are signed, in two's complement.
+//!
 //! **Only the texels that can see the grid**: each view's pass covers the rectangle the target
 //! grid's eight corners project to, a texel wider each side
 //! ([`crate::gi::GpuLightView::texels_seeing`]); the whole map where the grid reaches behind a
@@ -38,7 +43,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::error::Result;
-use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK, PIXEL_GROUP_EDGE};
+use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK, PIXEL_GROUP_EDGE, RADIANCE_LIT_SIDE_LOBES};
 use crate::passes::light_view::LightBuffers;
 use crate::passes::radiance::{RadiancePush, RadianceTarget};
 use crate::shaders;
@@ -78,9 +83,10 @@ impl InjectPass {
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let mut objects = PassObjects::new(gpu);
         let common = [uniform, uniform, sampled, sampled, sampled, storage, storage, storage, storage, storage];
+        // Last: the lit-side lobe sums.
         let octree_bindings =
-            compute_bindings(&[&common[..], &[uniform, vk::DescriptorType::STORAGE_TEXEL_BUFFER]].concat());
-        let dense_bindings = compute_bindings(&[&common[..], &[vk::DescriptorType::STORAGE_IMAGE]].concat());
+            compute_bindings(&[&common[..], &[uniform, vk::DescriptorType::STORAGE_TEXEL_BUFFER, storage]].concat());
+        let dense_bindings = compute_bindings(&[&common[..], &[vk::DescriptorType::STORAGE_IMAGE, storage]].concat());
         let push = size_of::<RadiancePush>() as u32;
         let octree_set = objects.push_set_layout(&octree_bindings)?;
         let octree_layout = objects.compute_layout(&[octree_set], push)?;
@@ -160,6 +166,9 @@ impl InjectPass {
                 self.dense
             }
         };
+        bound.push(Bound::storage_buffer(&target.accumulators().lobe, Access::ComputeWrite));
+        let lobe_flag = if target.lit_side_lobes() { RADIANCE_LIT_SIDE_LOBES } else { 0 };
+        let push = RadiancePush { flags: push.flags | lobe_flag, ..push };
         let (mut uses, descriptors) = bind(&bound);
         uses.extend(by_address);
         let take_back = push.flags & INJECT_TAKE_BACK != 0;

@@ -22,8 +22,9 @@ pub struct RenderArgs {
     out: PathBuf,
     /// Pick the cone and voxel settings from a `voxgi bench` JSON (--bench): the least error
     /// whose frame (lights changed) fits this many milliseconds. Overrides --res, --structure,
-    /// --cones, --step, --cone-offset, --isotropic, --unclipped-kernels, --fixed-cones and
-    /// --ao-falloff (settings with AO falloff are not chosen: they measure another AO).
+    /// --cones, --step, --cone-offset, --isotropic, --no-lit-side-lobes, --unclipped-kernels,
+    /// --fixed-cones and --ao-falloff (settings with AO falloff are not chosen: they measure
+    /// another AO).
     #[arg(long, requires = "bench")]
     budget_ms: Option<f64>,
     /// The bench.json of this scene and view that --budget-ms picks from.

@@ -123,6 +123,10 @@ pub struct GiArgs {
     /// values per voxel.
     #[arg(long)]
     isotropic: bool,
+    /// Octree leaves radiate isotropically instead of toward the side they were lit from (see
+    /// `RenderSettings::lit_side_lobes`).
+    #[arg(long)]
+    no_lit_side_lobes: bool,
     /// Diffuse cone samples take the cone's diameter, even where their filter reaches below the
     /// surface the cone starts from or past the AO radius (see `RenderSettings::clip_kernels`).
     #[arg(long)]
@@ -163,6 +167,7 @@ impl GiArgs {
             shadow_map_size: self.shadow_size,
             injection_stride: self.injection_stride,
             anisotropic: !self.isotropic,
+            lit_side_lobes: !self.no_lit_side_lobes,
             clip_kernels: !self.unclipped_kernels,
             interleaved_cones: !self.fixed_cones,
             ao_falloff: self.ao_falloff,

@@ -9,7 +9,7 @@ use ash::vk;
 use super::storage::*;
 use crate::error::{Error, Result};
 use crate::gpu_constants::OCTREE_MAX_LEVELS;
-use crate::gpu_constants::{CHANGED_LEVEL_ARGS_WORD, RADIANCE_CHANGED_ONLY};
+use crate::gpu_constants::{CHANGED_LEVEL_ARGS_WORD, RADIANCE_CHANGED_ONLY, RADIANCE_LIT_SIDE_LOBES};
 #[cfg(doc)]
 use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK};
 use crate::passes::dense_mips::{LatticeFill, LatticeSource};
@@ -19,7 +19,7 @@ use crate::shaders;
 use crate::vk::pipeline::{
     Bound, Groups, LazyPipelines, PassObjects, bind, binding, compute_bindings, dispatch, specialized_compute_pipeline,
 };
-use crate::vk::{Access, Gpu, PassList, Use};
+use crate::vk::{Access, Buffer, Gpu, PassList, Use};
 
 /// The radiance filter's pipelines. Create once per device.
 pub struct RadianceFilter {
@@ -32,7 +32,7 @@ pub struct RadianceFilter {
     /// The octree's mip, one pipeline per face count (a specialization constant, so that its
     /// loop over the faces unrolls) and per kind of children (leaves or not), compiled the first
     /// time it is needed.
-    octree_mips: LazyPipelines<(u32, bool)>,
+    octree_mips: LazyPipelines<OctreeMip>,
     /// The octree's resolve of fixed-point sums kept per light view.
     octree_resolve_fixed: vk::Pipeline,
     /// The octree's listing of the nodes an update over the changed leaves recomputes.
@@ -47,15 +47,25 @@ pub struct RadianceFilter {
     lattice: LatticeFill,
 }
 
+/// The specialization constants of glsl/radiance_mip_octree.comp: the storage's faces,
+/// whether the level below is the leaves, and whether those keep lit-side lobes.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+struct OctreeMip {
+    faces: u32,
+    from_leaves: bool,
+    lobes: bool,
+}
+
 /// One face of the radiance bricks of a storage with `faces` directions: the specialization
-/// constants of glsl/radiance_bricks_octree.comp, whose unrolled loops need both known, and
-/// whether the level below is the leaves; and whether the bricks are packed
-/// (glsl/radiance_bricks_octree_packed.comp).
+/// constants of glsl/radiance_bricks_octree.comp, whose unrolled loops need both known,
+/// whether the level below is the leaves and whether those keep lit-side lobes; and whether
+/// the bricks are packed (glsl/radiance_bricks_octree_packed.comp).
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 struct BrickFace {
     faces: u32,
     face: u32,
     from_leaves: bool,
+    lobes: bool,
     packed: bool,
 }
 
@@ -86,12 +96,13 @@ impl RadianceFilter {
         let image = vk::DescriptorType::STORAGE_IMAGE;
         let mut objects = PassObjects::new(gpu);
         // Bindings 6-8: the child words and the leaf and interior radiance as texel buffers; 9:
-        // the opacity bricks, which only the packed brick fill reads.
+        // the opacity bricks, which only the packed brick fill reads; 10, 11: the lobe sums and
+        // the leaves' lobes.
         let texels = vk::DescriptorType::STORAGE_TEXEL_BUFFER;
         // Binding 0: the octree's state, a uniform block.
         let uniform = vk::DescriptorType::UNIFORM_BUFFER;
         let octree_set = objects.push_set_layout(&compute_bindings(
-            &[&[uniform][..], &[storage; 4], &[image], &[texels; 3], &[image]].concat(),
+            &[&[uniform][..], &[storage; 4], &[image], &[texels; 3], &[image], &[storage; 2]].concat(),
         ))?;
         let dense_set = objects.push_set_layout(&[
             binding(0, image, 1, compute),
@@ -139,13 +150,13 @@ impl RadianceFilter {
 
     /// The octree mip for a storage of `faces` faces, of the level above the leaves or of one
     /// above that, compiled on first use.
-    fn octree_mip(&self, faces: u32, from_leaves: bool) -> Result<vk::Pipeline> {
-        self.octree_mips.get((faces, from_leaves), || {
+    fn octree_mip(&self, mip: OctreeMip) -> Result<vk::Pipeline> {
+        self.octree_mips.get(mip, || {
             specialized_compute_pipeline(
                 &self.gpu,
                 self.octree_layout,
                 shaders::RADIANCE_MIP_OCTREE_COMP,
-                &[faces, u32::from(from_leaves)],
+                &[mip.faces, u32::from(mip.from_leaves), u32::from(mip.lobes)],
             )
         })
     }
@@ -161,7 +172,8 @@ impl RadianceFilter {
     /// The pipeline filling `brick_face`, compiled on first use.
     fn brick_pipeline(&self, brick_face: BrickFace) -> Result<vk::Pipeline> {
         self.bricks.get(brick_face, || {
-            let constants = [brick_face.faces, brick_face.face, u32::from(brick_face.from_leaves)];
+            let constants =
+                [brick_face.faces, brick_face.face, u32::from(brick_face.from_leaves), u32::from(brick_face.lobes)];
             let spirv = if brick_face.packed {
                 shaders::RADIANCE_BRICKS_OCTREE_PACKED_COMP
             } else {
@@ -179,7 +191,6 @@ impl RadianceFilter {
     /// Clears the accumulator sets `sets` before views are injected into them.
     pub fn record_clear(&self, list: &mut PassList<'_>, target: RadianceTarget<'_>, sets: Range<u32>) -> Result<()> {
         let accumulators = target.accumulators();
-        let uses: Vec<Use> = accumulators.buffers().iter().map(|b| Use::buffer(b, Access::TransferWrite)).collect();
         let device = &self.gpu.device;
         if sets.is_empty() || sets.end > accumulators.sets {
             return Err(Error::InvalidArgument(format!(
@@ -188,9 +199,15 @@ impl RadianceFilter {
             )));
         }
         let set_bytes = accumulators.slots * if accumulators.fixed_point { 8 } else { 4 };
-        let (offset, size) = (u64::from(sets.start) * set_bytes, u64::from(sets.end - sets.start) * set_bytes);
+        // The lobe sums hold three values per slot.
+        let mut cleared: Vec<(&Buffer, u64)> = accumulators.buffers().map(|b| (b, set_bytes)).to_vec();
+        if accumulators.lobes {
+            cleared.push((&accumulators.lobe, 3 * set_bytes));
+        }
+        let uses: Vec<Use> = cleared.iter().map(|(b, _)| Use::buffer(b, Access::TransferWrite)).collect();
         list.pass("radiance: clear accumulators", &uses, |cmd| {
-            for buffer in accumulators.buffers() {
+            for &(buffer, set_bytes) in &cleared {
+                let (offset, size) = (u64::from(sets.start) * set_bytes, u64::from(sets.end - sets.start) * set_bytes);
                 // SAFETY: the buffer was created with TRANSFER_DST, and holds `accumulators.sets`
                 // sets of `set_bytes` (a multiple of 4); 0 is +0.0 or integer 0 in every slot.
                 unsafe { device.cmd_fill_buffer(cmd, buffer.raw, offset, size, 0) };
@@ -322,7 +339,10 @@ impl RadianceFilter {
         match target {
             RadianceTarget::Octree { octree, radiance, opacity_bricks } => {
                 let changed = target.accumulators().changed.as_ref();
+                let lobes = radiance.lit_side_lobes;
+                let lobe_flag = if lobes { RADIANCE_LIT_SIDE_LOBES } else { 0 };
                 let push = RadiancePush {
+                    flags: push.flags | lobe_flag,
                     changed_box: target.accumulators().changed_box_address()?,
                     leaf_emitted: octree.leaf_emitted_address(),
                     node_cells: octree.node_cell_address(),
@@ -350,6 +370,13 @@ impl RadianceFilter {
                     } else {
                         Bound::unread_image(opacity_bricks)
                     },
+                    Bound::storage_buffer(&target.accumulators().lobe, Access::ComputeRead),
+                    match step {
+                        Step::Leaves | Step::Resolve => {
+                            Bound::storage_buffer(&radiance.leaf_lobes, Access::ComputeWrite)
+                        }
+                        _ => Bound::storage_buffer(&radiance.leaf_lobes, Access::ComputeRead),
+                    },
                 ]);
                 let (mut uses, descriptors) = bind(&bound);
                 // Not bound: the tree's cells and leaf emission (by address), its dispatch
@@ -376,16 +403,17 @@ impl RadianceFilter {
                 // The brick fill runs once per face, each face's pipeline specialized for it; it
                 // and the mip also for whether the level below is the leaves.
                 let from_leaves = push.level + 1 == push.leaf_level;
+                let lobes = lobes && from_leaves;
                 let pipelines = match step {
                     Step::Bricks => (0..push.faces)
                         .map(|face| {
                             let packed = radiance.packed;
-                            self.brick_pipeline(BrickFace { faces: push.faces, face, from_leaves, packed })
+                            self.brick_pipeline(BrickFace { faces: push.faces, face, from_leaves, lobes, packed })
                         })
                         .collect::<Result<Vec<_>>>()?,
                     Step::Resolve if target.accumulators().fixed_point => vec![self.octree_resolve_fixed],
                     Step::ChangedNodes => vec![self.octree_changed_nodes],
-                    Step::Mip => vec![self.octree_mip(push.faces, from_leaves)?],
+                    Step::Mip => vec![self.octree_mip(OctreeMip { faces: push.faces, from_leaves, lobes })?],
                     _ => vec![self.octree[step as usize]],
                 };
                 list.pass(name, &uses, |cmd| {

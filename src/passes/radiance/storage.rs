@@ -47,6 +47,11 @@ pub struct Accumulators {
     pub blue: Buffer,
     /// Σ weight.
     pub weight: Buffer,
+    /// Σ weight × lit-side lobe, three per slot, where the storage keeps lobes (`lobes`; one
+    /// element otherwise, which the passes bind but never touch).
+    pub lobe: Buffer,
+    /// Whether `lobe` holds sums.
+    pub lobes: bool,
     /// Slots per set (a leaf or voxel each).
     pub slots: u64,
     /// Sets of `slots`.
@@ -104,17 +109,23 @@ pub(super) unsafe fn forget_changes(device: &ash::Device, cmd: vk::CommandBuffer
 impl Accumulators {
     /// `nodes`: the octree's node count, which the fixed-point sums' lists of changed nodes
     /// take (0 for the dense grid, which has no such sums).
-    fn new(gpu: &Arc<Gpu>, slots: u64, sets: u32, fixed_point: bool, nodes: u64) -> Result<Self> {
+    /// `lobes`: also sum lit-side lobes.
+    fn new(gpu: &Arc<Gpu>, slots: u64, sets: u32, fixed_point: bool, nodes: u64, lobes: bool) -> Result<Self> {
         let element: u64 = if fixed_point { 8 } else { 4 };
         let bytes = slots.max(1) * u64::from(sets.max(1)) * element;
         gpu.check_storage_range("radiance accumulator in bytes", bytes)?;
+        let lobe_bytes = if lobes { 3 * bytes } else { element };
+        gpu.check_storage_range("lit-side lobe sums in bytes", lobe_bytes)?;
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
-        let buffer = |name: &str| Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly);
+        let sized = |name: &str, bytes| Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly);
+        let buffer = |name: &str| sized(name, bytes);
         Ok(Self {
             red: buffer("radiance sum red")?,
             green: buffer("radiance sum green")?,
             blue: buffer("radiance sum blue")?,
             weight: buffer("radiance weight")?,
+            lobe: sized("lit-side lobe sums", lobe_bytes)?,
+            lobes,
             slots: slots.max(1),
             sets: sets.max(1),
             fixed_point,
@@ -124,9 +135,15 @@ impl Accumulators {
         })
     }
 
-    /// Red, green, blue and weight, in binding order.
+    /// Red, green, blue and weight, in binding order (the lobe sums are bound apart, after
+    /// each pass's other bindings).
     pub fn buffers(&self) -> [&Buffer; 4] {
         [&self.red, &self.green, &self.blue, &self.weight]
+    }
+
+    /// The sums every buffer holds: [`Accumulators::buffers`] and the lobe sums.
+    fn all_buffers(&self) -> [&Buffer; 5] {
+        [&self.red, &self.green, &self.blue, &self.weight, &self.lobe]
     }
 
     /// The address of [`Accumulators::changed`] for [`RadiancePush::changed_box`](crate::passes::radiance_push::RadiancePush::changed_box), 0 without it.
@@ -136,7 +153,7 @@ impl Accumulators {
 
     /// GPU memory they hold, with the changed leaves and nodes.
     pub fn bytes(&self) -> u64 {
-        self.buffers().iter().map(|b| b.size).sum::<u64>() + self.changed.as_ref().map_or(0, |b| b.size)
+        self.all_buffers().iter().map(|b| b.size).sum::<u64>() + self.changed.as_ref().map_or(0, |b| b.size)
     }
 }
 
@@ -151,6 +168,11 @@ pub struct OctreeRadiance {
     pub(super) texels: [TexelView; 2],
     /// Premultiplied radiance and opacity per leaf.
     pub leaf_radiance: Buffer,
+    /// Per leaf its lit-side lobe (xyz; see `lit_side_share` in glsl/radiance_octree.glsl),
+    /// where `lit_side_lobes`; one placeholder value otherwise.
+    pub leaf_lobes: Buffer,
+    /// Whether leaves keep lit-side lobes, which shape the six faces of the level above them.
+    pub lit_side_lobes: bool,
     /// `faces` values per interior node.
     pub interior_radiance: Buffer,
     /// Injection's sums before the resolve.
@@ -214,12 +236,25 @@ impl OctreeRadiance {
     /// Storage for `octree` (after its build completed) with `faces` directions, with bricks
     /// laid out like those of `pool`, packed (colour alone, [`PACKED_RADIANCE_FORMAT`]) if
     /// `packed`: that needs six faces, since only the anisotropic faces' opacity is the opacity
-    /// bricks'.
-    pub fn new(gpu: &Arc<Gpu>, octree: &Octree, pool: &BrickPool, faces: u32, packed: bool) -> Result<Self> {
+    /// bricks'; with lit-side lobes if `lit_side_lobes`, which also need six faces.
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        octree: &Octree,
+        pool: &BrickPool,
+        faces: u32,
+        packed: bool,
+        lit_side_lobes: bool,
+    ) -> Result<Self> {
         if packed && faces != ANISOTROPIC_FACES {
             return Err(Error::InvalidArgument(format!(
                 "packed radiance needs anisotropic radiance ({ANISOTROPIC_FACES} faces, not {faces}): the opacity it \
                  leaves out is read from the directional opacity bricks"
+            )));
+        }
+        if lit_side_lobes && faces != ANISOTROPIC_FACES {
+            return Err(Error::InvalidArgument(format!(
+                "lit-side lobes need anisotropic radiance ({ANISOTROPIC_FACES} faces, not {faces}): they shape what \
+                 each face sees of a leaf"
             )));
         }
         let format = if packed { PACKED_RADIANCE_FORMAT } else { RADIANCE_FORMAT };
@@ -231,6 +266,8 @@ impl OctreeRadiance {
         let state = octree.read_state()?;
         let leaves = state.levels[octree.leaf_level as usize];
         let leaf_radiance = Buffer::device_array(gpu, "octree leaf radiance", u64::from(leaves.node_count) * 16)?;
+        let lobe_leaves = if lit_side_lobes { u64::from(leaves.node_count) } else { 1 };
+        let leaf_lobes = Buffer::device_array(gpu, "octree leaf lobes", lobe_leaves * 16)?;
         let interior = u64::from(leaves.first_node) * u64::from(faces) * 16;
         let interior_radiance = Buffer::device_array(gpu, "octree interior radiance", interior)?;
         let rgba32f = |buffer, what| TexelView::new(buffer, what, vk::Format::R32G32B32A32_SFLOAT, 16);
@@ -244,6 +281,7 @@ impl OctreeRadiance {
             1,
             false,
             u64::from(leaves.first_node + leaves.node_count),
+            lit_side_lobes,
         )?;
         let extent = pool.extent;
         // Bricks past the last node are never filled; filtered fetches at an edge reach them.
@@ -261,6 +299,8 @@ impl OctreeRadiance {
             faces,
             texels,
             leaf_radiance,
+            leaf_lobes,
+            lit_side_lobes,
             interior_radiance,
             accumulators,
             bricks,
@@ -276,7 +316,11 @@ impl OctreeRadiance {
 
     /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
-        self.leaf_radiance.size + self.interior_radiance.size + self.accumulators.bytes() + self.bricks.bytes()
+        self.leaf_radiance.size
+            + self.leaf_lobes.size
+            + self.interior_radiance.size
+            + self.accumulators.bytes()
+            + self.bricks.bytes()
     }
 }
 
@@ -296,7 +340,7 @@ impl DenseRadiance {
         let face_pyramids = FacePyramids::new(gpu, "radiance pyramid", n, RADIANCE_FORMAT, faces)?;
         let lattice = DenseLattice::new(gpu, "radiance lattice", n, RADIANCE_FORMAT, faces)?;
         let leaves = Image::new(gpu, "radiance leaves", vk::ImageType::TYPE_3D, cube, RADIANCE_FORMAT, 1, usage)?;
-        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3), 1, false, 0)?;
+        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3), 1, false, 0, false)?;
         let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         Ok(Self { gpu: gpu.clone(), faces, leaves, face_pyramids, lattice, accumulators, sampler })
     }
@@ -351,7 +395,8 @@ impl RadianceStorage {
         };
         let sets = if per_view { views.max(1) } else { 1 };
         if accumulators.sets != sets || accumulators.fixed_point != per_view {
-            let new = Accumulators::new(gpu, accumulators.slots, sets, per_view, accumulators.nodes)?;
+            let lobes = accumulators.lobes;
+            let new = Accumulators::new(gpu, accumulators.slots, sets, per_view, accumulators.nodes, lobes)?;
             return Ok(Some(std::mem::replace(accumulators, new)));
         }
         Ok(None)
@@ -376,6 +421,11 @@ impl RadianceStorage {
     /// Whether the octree's radiance bricks are packed (colour alone); never for the dense grid.
     pub fn packed(&self) -> bool {
         matches!(self, RadianceStorage::Octree(r) if r.packed)
+    }
+
+    /// Whether the octree's leaves keep lit-side lobes; never for the dense grid.
+    pub fn lit_side_lobes(&self) -> bool {
+        matches!(self, RadianceStorage::Octree(r) if r.lit_side_lobes)
     }
 
     /// The image cone tracing samples ([`RADIANCE_FORMAT`], or [`PACKED_RADIANCE_FORMAT`] for
@@ -403,6 +453,11 @@ impl<'a> RadianceTarget<'a> {
             RadianceTarget::Octree { radiance, .. } => radiance.faces,
             RadianceTarget::Dense { radiance, .. } => radiance.faces,
         }
+    }
+
+    /// Whether the octree's leaves keep lit-side lobes; never for the dense grid.
+    pub fn lit_side_lobes(self) -> bool {
+        matches!(self, RadianceTarget::Octree { radiance, .. } if radiance.lit_side_lobes)
     }
 
     /// The image cone tracing samples (radiance bricks, or the dense lattice) with its sampler.
