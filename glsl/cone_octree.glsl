@@ -1,5 +1,6 @@
 // The octree's lookups for cone tracing: bricks whose `cone_faces` faces (1: isotropic, 6:
-// anisotropic, see opacity.glsl) lie side by side along x in `voxel_texture`, holding radiance
+// anisotropic, see opacity.glsl; 7: with the lit-side lobe, whose share toward the cone's
+// origin scales the colour, lobe_share) lie side by side along x in `voxel_texture`, holding radiance
 // and opacity, or with `cone_opacity_only` the directional opacity alone, one texel holding it
 // along x, y and z (axis_opacity in opacity.glsl). An anisotropic lookup combines the three
 // faces the direction travels along (combine_faces); the node is found once for all three.
@@ -43,5 +44,10 @@ vec4 sample_structure(vec3 p, uint level, uint leaf_level, vec3 direction) {
             faces[axis] = opacity[axis] > 0.0 ? vec4(faces[axis].rgb, opacity[axis]) : vec4(0.0);
         }
     }
-    return falloff * combine_faces(faces, direction * direction);
+    vec4 combined = combine_faces(faces, direction * direction);
+    if (cone_faces == VOXGI_LOBED_FACES) {
+        vec4 lobe = textureLod(voxel_texture, (texel + vec3(float(VOXGI_LOBE_FACE) * face_width, 0.0, 0.0)) / size, 0.0);
+        combined.rgb *= lobe_share(lobe, direction);
+    }
+    return falloff * combined;
 }

@@ -1,5 +1,6 @@
 // A lookup in a dense lattice atlas (dense_lattice.glsl) of `faces` faces (1: isotropic, 6:
-// anisotropic, see opacity.glsl) holding premultiplied radiance and opacity, or with
+// anisotropic, see opacity.glsl; 7: with the lit-side lobe, lobe_share) holding premultiplied
+// radiance and opacity, or with
 // `opacity_only` the directional opacity alone (in red; VOXGI_OPACITY_AXES faces, one per axis):
 // one trilinear fetch per face, the three faces the direction travels along combined
 // (combine_faces). Shared by the dense structure
@@ -34,7 +35,12 @@ vec4 sample_lattice(sampler3D lattice, uint faces, bool opacity_only, vec3 p, ui
         vec4 texel_value = textureLod(lattice, at / size, 0.0);
         values[axis] = opacity_only ? vec4(0.0, 0.0, 0.0, texel_value.r) : texel_value;
     }
-    return falloff * combine_faces(values, direction * direction);
+    vec4 combined = combine_faces(values, direction * direction);
+    if (faces == VOXGI_LOBED_FACES) {
+        vec3 at = vec3(lattice_origin(VOXGI_LOBE_FACE, level, leaf_level)) + at_level;
+        combined.rgb *= lobe_share(textureLod(lattice, at / size, 0.0), direction);
+    }
+    return falloff * combined;
 }
 
 #endif

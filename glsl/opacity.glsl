@@ -66,4 +66,24 @@ vec4 combine_faces(vec4 faces[3], vec3 weight) {
     return weighted_opacity > 0.0 ? vec4(weighted_colour * (opacity / weighted_opacity), opacity) : vec4(0.0);
 }
 
+// The share of a lookup's radiance that travels back toward the cone's origin, from its lobe
+// (the lobe face of lobed radiance, VOXGI_LOBED_FACES): xyz over w is the mean normal m of the
+// lit surface there, whose length r says how much its normals agree. Lit on one side (r = 1),
+// the surface sends its radiance to the viewers above its plane (the share rising over
+// VOXGI_LOBE_RAMP_COSINE of the cosine toward the viewer) and none to those in or behind it;
+// normals that disagree (a corner, a two-sided lit surface, a coarse cell) and radiance
+// without a lobe (emission, which adds to w alone) blend toward the isotropic share 1.
+float lobe_share(vec4 lobe, vec3 direction) {
+    if (lobe.w <= 0.0) {
+        return 1.0;
+    }
+    vec3 m = lobe.xyz / lobe.w;
+    float r = length(m);
+    if (r <= 0.0) {
+        return 1.0;
+    }
+    float toward = dot(m / r, -direction);
+    return 1.0 - min(r, 1.0) * (1.0 - clamp(toward / VOXGI_LOBE_RAMP_COSINE, 0.0, 1.0));
+}
+
 #endif

@@ -11,7 +11,7 @@
 #include "radiance_octree.glsl"
 #include "octree_neighbours.glsl"
 
-// How many faces the storage keeps (6 anisotropic, 1 isotropic) and the one this pipeline
+// How many faces the storage keeps (6 anisotropic, 7 with the lobe, 1 isotropic) and the one this pipeline
 // fills: constants, so that with the loops unrolled every index into the 4^3 block and into a
 // sample's 8 children is a constant and both stay in registers. llvmpipe keeps an array indexed
 // at run time in memory, and one invocation filling all six faces (a runtime face in a loop) took
@@ -22,9 +22,6 @@ layout(constant_id = 1) const uint BRICK_FACE = 0u;
 // constant, so that each of the 64 cells is one fetch, where a run-time leaf test made
 // llvmpipe fetch both the leaf and the interior texel.
 layout(constant_id = 2) const bool BRICK_FROM_LEAVES = false;
-// Whether the leaves keep lit-side lobes (see radiance_mip_octree.comp); only with
-// BRICK_FROM_LEAVES.
-layout(constant_id = 3) const bool BRICK_LOBES = false;
 
 void main() {
     uint node = level_node(push.level);
@@ -40,8 +37,8 @@ void main() {
         uint around = block_node(i);
         value_of[i] = around == INVALID_NODE ? vec4(0.0)
                       : (BRICK_FROM_LEAVES ? leaf_radiance_of(around, first_leaf) : interior_radiance_of(around, BRICK_FACE));
-        if (BRICK_LOBES && around != INVALID_NODE) {
-            value_of[i].rgb *= lit_side_share(leaf_lobes[around - first_leaf], value_of[i].rgb, BRICK_FACE);
+        if (BRICK_FROM_LEAVES && BRICK_FACE == VOXGI_LOBE_FACE && around != INVALID_NODE) {
+            value_of[i] = leaf_lobe_value(around, first_leaf, value_of[i]);  // lobed radiance
         }
     }
     ivec3 origin = brick_origin(node) + ivec3(int(BRICK_FACE * VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE), 0, 0);

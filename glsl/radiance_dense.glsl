@@ -18,6 +18,10 @@ layout(set = 0, binding = 8, rgba16f) uniform readonly image3D finer;
 layout(set = 0, binding = 9, rgba16f) uniform writeonly image3D coarser;
 // The voxels' emission sums (dense_sums.glsl), voxel slot_of(voxel).
 layout(set = 0, binding = 10, rgba32ui) uniform readonly uimageBuffer emission_sums;
+// The lit-side lobes' injection sums (three per voxel) and each voxel's lobe (xyz), where the
+// storage keeps them (RenderSettings::lit_side_lobes; placeholders otherwise).
+layout(set = 0, binding = 11) readonly buffer SumLobe { float sum_lobe[]; };
+layout(set = 0, binding = 12, rgba16f) uniform image3D lobes;
 
 layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
 

@@ -8,6 +8,9 @@
 // its 8 children with constants (see radiance_mip_octree.comp).
 layout(constant_id = 0) const uint MIP_FACES = 6u;
 layout(constant_id = 1) const uint MIP_FACE = 0u;
+// Whether the level below is the leaves: the lobe face of lobed radiance then filters the
+// voxels' lobes, with the mean of their radiance's channels in w (see radiance_octree.glsl).
+layout(constant_id = 2) const bool MIP_FROM_LEAVES = false;
 
 void main() {
     ivec3 voxel;
@@ -16,7 +19,11 @@ void main() {
     }
     vec4 children[8];
     for (int j = 0; j < 8; ++j) {
-        children[j] = imageLoad(finer, voxel * 2 + ivec3(j & 1, (j >> 1) & 1, j >> 2));
+        ivec3 child = voxel * 2 + ivec3(j & 1, (j >> 1) & 1, j >> 2);
+        children[j] = imageLoad(finer, child);
+        if (MIP_FROM_LEAVES && MIP_FACE == VOXGI_LOBE_FACE) {
+            children[j] = vec4(imageLoad(lobes, child).xyz, (children[j].r + children[j].g + children[j].b) / 3.0);
+        }
     }
     imageStore(coarser, voxel, filter_children(children, MIP_FACE, MIP_FACES));
 }

@@ -5,7 +5,7 @@
 #include "radiance_octree.glsl"
 #extension GL_EXT_control_flow_attributes : require
 
-// The storage's faces (6 anisotropic, 1 isotropic): a constant, so that the face loop unrolls
+// The storage's faces (6 anisotropic, 7 with the lobe, 1 isotropic): a constant, so that the face loop unrolls
 // and the filter indexes its 8 children with constants (indexed at run time, llvmpipe keeps
 // the array in memory: Sponza's mips at 256^3 took 104-121 against 22 ms so).
 layout(constant_id = 0) const uint MIP_FACES = 6u;
@@ -14,9 +14,6 @@ layout(constant_id = 0) const uint MIP_FACES = 6u;
 // alone (llvmpipe runs both sides of a branch: a run-time test fetched them for every face,
 // from both the leaf and the interior arrays).
 layout(constant_id = 1) const bool MIP_FROM_LEAVES = false;
-// Whether the leaves keep lit-side lobes (RenderSettings::lit_side_lobes), which shape what
-// each face sees of them (lit_side_share); only with MIP_FROM_LEAVES.
-layout(constant_id = 2) const bool MIP_LOBES = false;
 
 void main() {
     uint node = level_node(push.level);
@@ -27,24 +24,21 @@ void main() {
     // Leaves are isotropic: above them every face filters the same 8 values, fetched once.
     uint first_leaf = state.levels[push.leaf_level].first_node;
     vec4 children[8];
-    vec4 lobes[8];
     [[unroll]] for (uint face = 0u; face < MIP_FACES; ++face) {
         if (face == 0u || !MIP_FROM_LEAVES) {
             for (uint c = 0u; c < 8u; ++c) {
                 uint child = first_child + c;
                 children[c] = first_child == 0u ? vec4(0.0)
                               : (MIP_FROM_LEAVES ? leaf_radiance_of(child, first_leaf) : interior_radiance_of(child, face));
-                if (MIP_LOBES) {
-                    lobes[c] = first_child == 0u ? vec4(0.0) : leaf_lobes[child - first_leaf];
-                }
             }
         }
-        vec4 seen[8] = children;
-        if (MIP_LOBES) {
+        vec4 filtered[8] = children;
+        if (MIP_FROM_LEAVES && face == VOXGI_LOBE_FACE) {
+            // Lobed radiance (MIP_FACES is VOXGI_LOBED_FACES): the leaves' lobes.
             for (uint c = 0u; c < 8u; ++c) {
-                seen[c].rgb *= lit_side_share(lobes[c], children[c].rgb, face);
+                filtered[c] = first_child == 0u ? vec4(0.0) : leaf_lobe_value(first_child + c, first_leaf, children[c]);
             }
         }
-        push.interior_radiance.at[node * MIP_FACES + face] = filter_children(seen, face, MIP_FACES);
+        push.interior_radiance.at[node * MIP_FACES + face] = filter_children(filtered, face, MIP_FACES);
     }
 }

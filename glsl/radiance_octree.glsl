@@ -37,7 +37,7 @@ layout(set = 0, binding = 7, rgba32f) uniform readonly imageBuffer leaf_radiance
 layout(set = 0, binding = 8, rgba32f) uniform readonly imageBuffer interior_radiance_texels;
 // The lit-side lobes' injection sums (three per slot) and each leaf's lobe, where the storage
 // keeps them (RenderSettings::lit_side_lobes; placeholders otherwise): xyz the lit surface's
-// normal weighted like its radiance, in the units of the leaf's radiance (see lit_side_share).
+// normal weighted like its radiance, in the units of the leaf's radiance.
 layout(set = 0, binding = 10) readonly buffer SumLobe { VOXGI_SUM sum_lobe[]; };
 layout(set = 0, binding = 11) buffer LeafLobes { vec4 leaf_lobes[]; };
 #define VOXGI_CHILD_WORD_TEXELS
@@ -77,28 +77,9 @@ vec4 interior_radiance_of(uint node, uint face) {
     return imageLoad(interior_radiance_texels, int(node * push.faces + min(face, push.faces - 1u)));
 }
 
-// The share of a leaf's radiance `radiance` seen by a ray travelling along face `face` (axis
-// face / 2, positive for even faces), from its lit-side lobe `lobe`: the lobe over the
-// radiance's channel mean is the lit surface's mean normal m, whose length r says how much the
-// normals agree. A surface lit on one side (r = 1) sends its radiance toward the side it faces
-// (share 1 along its normal), VOXGI_LOBE_SIDE_SHARE of it along itself and none behind it;
-// normals that disagree (r < 1: a voxel holding a corner, a curved or two-sided lit surface)
-// blend toward the isotropic share 1, and radiance without a lobe (emission) counts as r = 0.
-float lit_side_share(vec4 lobe, vec3 radiance, uint face) {
-    float mean = (radiance.r + radiance.g + radiance.b) / 3.0;
-    if (mean <= 0.0) {
-        return 1.0;
-    }
-    vec3 m = lobe.xyz / mean;
-    float r = length(m);
-    if (r > 1.0) {
-        m /= r;
-        r = 1.0;
-    }
-    uint axis = face / 2u;
-    float toward = (face & 1u) == 0u ? -m[axis] : m[axis];  // m · (-travel), in [-r, r]
-    float facing = toward >= 0.0 ? VOXGI_LOBE_SIDE_SHARE * r + (1.0 - VOXGI_LOBE_SIDE_SHARE) * toward
-                                 : VOXGI_LOBE_SIDE_SHARE * (r + toward);
-    return 1.0 - r + facing;
+// A leaf's value on the lobe face (VOXGI_LOBE_FACE) of lobed radiance: its lobe, and in w its
+// radiance's channel mean, which the lobe is measured against wherever the two are filtered
+// together (lobe_share in opacity.glsl).
+vec4 leaf_lobe_value(uint node, uint first_leaf, vec4 radiance) {
+    return vec4(leaf_lobes[node - first_leaf].xyz, (radiance.r + radiance.g + radiance.b) / 3.0);
 }
-

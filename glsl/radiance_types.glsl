@@ -58,10 +58,11 @@ vec4 composite_pair(vec4 front, vec4 back) {
 
 // The value of a cell of face `face` of `faces` from its 8 children (octant order
 // x | y << 1 | z << 2): 1 face isotropic, VOXGI_OPACITY_AXES one per axis (opacity alone, which
-// composites the same both ways), else the six directions.
+// composites the same both ways), else the six directions, and with VOXGI_LOBED_FACES the lobe
+// face VOXGI_LOBE_FACE, averaged like isotropic values.
 vec4 filter_children(vec4 children[8], uint face, uint faces) {
     vec4 sum = vec4(0.0);
-    if (faces == 1u) {
+    if (faces == 1u || face == VOXGI_LOBE_FACE) {
         for (int c = 0; c < 8; ++c) {
             sum += children[c];
         }

@@ -330,12 +330,22 @@ pub const RADIANCE_CHANGED_ONLY: u32 = 4;
 /// sums, the leaves pass clears the leaves' lobes and the resolve adds to them.
 pub const RADIANCE_LIT_SIDE_LOBES: u32 = 8;
 
-/// The share of a flat lit surface's radiance that a leaf with lit-side lobes sends along a
-/// face perpendicular to the surface (1 toward the lit side, 0 behind it). Below 1 the thin-wall
-/// test leaks less (1.5, 9.7 and 14 % of the lit room's light at 0, ½ and 1), but every surface
-/// seen obliquely darkens, since a cone sees it partly through the faces along it: the Cornell
-/// box's indirect light is 17, 22 and 27 % dark at 1, ¾ and ½.
-pub const LOBE_SIDE_SHARE: f32 = 1.0;
+/// Values per node and brick of anisotropic radiance with lit-side lobes: the six faces and,
+/// as face [`LOBE_FACE`], the lobe (xyz the lit surface's normal weighted like its radiance, w
+/// the radiance's channel mean, both averaged over the cell).
+pub const LOBED_FACES: u32 = OPACITY_FACES + 1;
+/// The face of lobed radiance that holds the lobe.
+pub const LOBE_FACE: u32 = OPACITY_FACES;
+
+/// A lobe's share of radiance toward a viewer rises from 0 for a viewer in the lit surface's
+/// plane to 1 for one this far above it (the cosine between the mean normal and the way back to
+/// the viewer; 0.1: 5.7°): a ramp rather than a step, so that a cone turning across a surface's
+/// plane does not jump from none of its light to all of it. A viewer in or behind the plane sees
+/// none, which keeps a one-voxel wall's lit side out of the room its voxel reaches into. Measured
+/// over 0.05, 0.1, 0.2 and 0.5: wider ramps darken the Cornell box (indirect light 19, 19.5, 21
+/// and 25 % dark) and Sponza (15, 16, 19 and 28 %); the first three leak 4.1, 3.7 and 3.1 % in
+/// the thin-wall test.
+pub const LOBE_RAMP_COSINE: f32 = 0.1;
 
 /// Word of the changed-leaves buffer (`Accumulators::changed`) where the per-level dispatches
 /// of the nodes to update begin (x, y, z and a count per level), after the box of changed
@@ -421,6 +431,8 @@ pub fn glsl_header() -> String {
         ("MAX_CONE_STEPS", MAX_CONE_STEPS),
         ("OPACITY_FACES", OPACITY_FACES),
         ("OPACITY_AXES", OPACITY_AXES),
+        ("LOBED_FACES", LOBED_FACES),
+        ("LOBE_FACE", LOBE_FACE),
     ];
     let floats: &[(&str, f32)] = &[
         ("TRACE_MIN_DIRECTION", TRACE_MIN_DIRECTION),
@@ -437,7 +449,7 @@ pub fn glsl_header() -> String {
         ("INJECTION_MIN_COSINE", INJECTION_MIN_COSINE),
         ("SHADOW_NORMAL_OFFSET_TEXELS", SHADOW_NORMAL_OFFSET_TEXELS),
         ("FIXED_SUM_TEXEL_LIMIT", FIXED_SUM_TEXEL_LIMIT),
-        ("LOBE_SIDE_SHARE", LOBE_SIDE_SHARE),
+        ("LOBE_RAMP_COSINE", LOBE_RAMP_COSINE),
     ];
     let mut text = String::from("// Generated from src/gpu_constants.rs by build.rs.\n");
     for (name, value) in constants {

@@ -9,6 +9,7 @@ use std::collections::HashMap;
 
 use common::*;
 use glam::Vec3;
+use voxgi::gpu_constants::LOBE_FACE;
 use voxgi::passes::bricks::BrickAttribute;
 use voxgi::passes::octree::OctreeData;
 use voxgi::passes::sampling::VoxelSampler;
@@ -353,11 +354,11 @@ fn allocated_nodes(octree: &OctreeData) -> Vec<HashMap<[u32; 3], usize>> {
 }
 
 /// The radiance filter's rule (radiance_types.glsl `filter_children`), in f32: the mean of the
-/// 8 children, or per face the mean of the 4 child pairs along the face's axis composited front
-/// to back.
+/// 8 children (isotropic values and the lobe face), or per face the mean of the 4 child pairs
+/// along the face's axis composited front to back.
 fn filter_children(children: &[[f32; 4]; 8], face: usize, faces: usize) -> [f32; 4] {
     let mut sum = [0f32; 4];
-    if faces == 1 {
+    if faces == 1 || face == LOBE_FACE as usize {
         for child in children {
             (0..4).for_each(|c| sum[c] += child[c]);
         }
@@ -393,33 +394,10 @@ fn packed_colour(texel: u32) -> [f32; 4] {
     [small_float(texel & 0x7ff, 6), small_float(texel >> 11 & 0x7ff, 6), small_float(texel >> 22, 5), 1.0]
 }
 
-/// The share of a leaf's radiance that a ray along face `face` sees, from its lit-side lobe:
-/// the CPU twin of `lit_side_share` in glsl/radiance_octree.glsl.
-fn lit_side_share(lobe: [f32; 4], radiance: [f32; 4], face: usize) -> f32 {
-    use voxgi::gpu_constants::LOBE_SIDE_SHARE;
-    let mean = (radiance[0] + radiance[1] + radiance[2]) / 3.0;
-    if mean <= 0.0 {
-        return 1.0;
-    }
-    let mut m = Vec3::new(lobe[0], lobe[1], lobe[2]) / mean;
-    let mut r = m.length();
-    if r > 1.0 {
-        m /= r;
-        r = 1.0;
-    }
-    let toward = if face % 2 == 0 { -m[face / 2] } else { m[face / 2] };
-    let facing = if toward >= 0.0 {
-        LOBE_SIDE_SHARE * r + (1.0 - LOBE_SIDE_SHARE) * toward
-    } else {
-        LOBE_SIDE_SHARE * (r + toward)
-    };
-    1.0 - r + facing
-}
-
 fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
     use common::gi::render;
     use voxgi::gi::{RenderSettings, VoxelSettings, VoxelStructure};
-    use voxgi::gpu_constants::{BRICK_POOL_WIDTH, BRICK_SIZE};
+    use voxgi::gpu_constants::{BRICK_POOL_WIDTH, BRICK_SIZE, LOBED_FACES};
     use voxgi::passes::bricks::brick_origin;
     use voxgi::passes::radiance::RadianceStorage;
     use voxgi::scene::{Camera, cornell};
@@ -442,12 +420,23 @@ fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
     let Some(RadianceStorage::Octree(radiance)) = frame.report.lighting.radiance() else { panic!("octree radiance") };
     let octree = octree.download().expect("octree readback");
     let faces = radiance.faces as usize;
-    assert_eq!(faces, if anisotropic { 6 } else { 1 });
+    // The default keeps lit-side lobes with anisotropic radiance, as a seventh face, where the
+    // bricks are not packed.
+    let lobed = anisotropic && !packed_radiance;
+    assert_eq!(
+        faces,
+        if lobed {
+            LOBED_FACES as usize
+        } else if anisotropic {
+            6
+        } else {
+            1
+        }
+    );
     let leaf_radiance: Vec<[f32; 4]> = radiance.leaf_radiance.download().expect("leaf radiance");
     let interior_radiance: Vec<[f32; 4]> = radiance.interior_radiance.download().expect("interior radiance");
     assert_eq!(radiance.packed, packed_radiance);
-    // The default keeps lit-side lobes with anisotropic radiance.
-    assert_eq!(radiance.lit_side_lobes, anisotropic);
+    assert_eq!(radiance.lit_side_lobes, lobed);
     let leaf_lobes: Vec<[f32; 4]> = radiance.leaf_lobes.download().expect("leaf lobes");
     // Each texel as (premultiplied colour, opacity): RGBA16F, or the packed colour.
     let texels: Vec<[f32; 4]> = if packed_radiance {
@@ -464,12 +453,12 @@ fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
     let leaf_level = octree.leaf_level as usize;
     let first_leaf = octree.state.levels[leaf_level].first_node as usize;
     let levels = allocated_nodes(&octree);
-    // A leaf as a ray along `face` sees it: shaped by its lobe where the storage keeps them.
-    let leaf_seen = |node: usize, face: usize| -> [f32; 4] {
-        let mut value = leaf_radiance[node - first_leaf];
-        if radiance.lit_side_lobes {
-            let share = lit_side_share(leaf_lobes[node - first_leaf], value, face);
-            (0..3).for_each(|c| value[c] *= share);
+    // A leaf as the lobe face holds it: its lobe, and the mean of its radiance's channels.
+    let leaf_value = |node: usize, face: usize| -> [f32; 4] {
+        let value = leaf_radiance[node - first_leaf];
+        if face == LOBE_FACE as usize {
+            let lobe = leaf_lobes[node - first_leaf];
+            return [lobe[0], lobe[1], lobe[2], (value[0] + value[1] + value[2]) / 3.0];
         }
         value
     };
@@ -480,7 +469,7 @@ fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
         }
         match levels[level].get(&cell.map(|c| c as u32)) {
             None => [0.0; 4],
-            Some(&node) if level == leaf_level => leaf_seen(node, face),
+            Some(&node) if level == leaf_level => leaf_value(node, face),
             Some(&node) => interior_radiance[node * faces + face.min(faces - 1)],
         }
     };
@@ -497,7 +486,8 @@ fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
             })
             .count();
         assert!(2 * one_sided > lit.len(), "{one_sided} of {} lit leaves hold a one-sided lobe", lit.len());
-        // The mip of the level above the leaves: each face filters its 8 leaves as seen along it.
+        // The mip of the level above the leaves: the six faces filter the leaves' radiance, the
+        // lobe face their lobes.
         let above = leaf_level - 1;
         for (&cell, &node) in &levels[above] {
             for face in 0..faces {

@@ -171,7 +171,9 @@ fn packed_radiance_halves_the_radiance_bricks_and_refilters() {
     let FrameRig { scene, builders, voxel_scene, mut lighting, renderer, mut targets, mut profiler } = frame_rig(gpu);
     let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
     let mut frame = |lighting: &mut SceneLighting, packed_radiance: bool| {
-        let settings = RenderSettings { packed_radiance, ..settings(Output::Final) };
+        // Packed radiance keeps no lit-side lobes (its format holds no signed lobe): both
+        // frames go without, so that the bricks' format is all that changes.
+        let settings = RenderSettings { packed_radiance, lit_side_lobes: false, ..settings(Output::Final) };
         record_and_wait(gpu, &mut profiler, |list| {
             renderer.record_frame(list, &voxel_scene, lighting, &mut targets, &camera, &settings)
         })
@@ -206,6 +208,29 @@ fn packed_radiance_halves_the_radiance_bricks_and_refilters() {
     .expect_err("packed radiance on a dense grid")
     .to_string();
     assert!(refused.contains("packed radiance") && refused.contains("octree"), "{refused}");
+    assert_no_validation_errors(&ctx);
+}
+
+#[test]
+fn lit_side_lobes_are_allocated_only_where_kept() {
+    use voxgi::passes::radiance::RadianceStorage;
+    let ctx = context();
+    let scene = cornell::cornell_box();
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
+    for lit_side_lobes in [true, false] {
+        let settings = RenderSettings { lit_side_lobes, ..settings(Output::Indirect) };
+        let frame = render(&ctx, &scene, &voxels(), &camera, &settings);
+        let Some(RadianceStorage::Octree(radiance)) = frame.report.lighting.radiance() else {
+            panic!("octree radiance")
+        };
+        let leaves = radiance.leaf_radiance.size / 16;
+        let lobe_sums = radiance.accumulators.lobe.size;
+        let sums = radiance.accumulators.weight.size;
+        // With lobes: a seventh value per node, a lobe per leaf and three sums per sum; without,
+        // six values and one placeholder value each.
+        let expected = if lit_side_lobes { (7, leaves * 16, 3 * sums) } else { (6, 16, 4) };
+        assert_eq!((radiance.faces, radiance.leaf_lobes.size, lobe_sums), expected, "lobes {lit_side_lobes}");
+    }
     assert_no_validation_errors(&ctx);
 }
 

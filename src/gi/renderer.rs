@@ -27,7 +27,7 @@ use crate::passes::gbuffer::{EMISSION_FORMAT, GBufferPass};
 use crate::passes::inject::InjectPass;
 use crate::passes::light_view::LayerArea;
 use crate::passes::light_view::LightViewPass;
-use crate::passes::radiance::{ANISOTROPIC_FACES, DenseRadiance, OctreeRadiance, RadianceStorage};
+use crate::passes::radiance::{ANISOTROPIC_FACES, DenseRadiance, LOBED_FACES, OctreeRadiance, RadianceStorage};
 use crate::passes::voxel_view::VoxelViewPass;
 use crate::scene::{Camera, GpuScene, Light, LightKind};
 use crate::vk::{Gpu, Image, ImageDesc, PassList};
@@ -281,12 +281,11 @@ impl GiRenderer {
         if light_maps {
             self.prepare_light_maps(scene, lighting, frame, settings, &lights, radiance)?;
         }
-        let faces = if settings.anisotropic { ANISOTROPIC_FACES } else { 1 };
+        let directions = if settings.anisotropic { ANISOTROPIC_FACES } else { 1 };
         let packed = settings.packed_radiance;
-        // Isotropic radiance and the dense grid keep no lobes (see RenderSettings::lit_side_lobes).
-        let octree = matches!(scene.structure, VoxelStructure::Octree { .. });
-        let lit_side_lobes = settings.lit_side_lobes && settings.anisotropic && octree;
-        let layout = RadianceLayout { faces, packed, lit_side_lobes };
+        // Lobes with anisotropic, unpacked radiance (see RenderSettings::lit_side_lobes).
+        let lobed = settings.lit_side_lobes && settings.anisotropic && !packed;
+        let layout = RadianceLayout { faces: if lobed { LOBED_FACES } else { directions }, directions, packed };
         if packed && matches!(scene.structure, VoxelStructure::Dense { .. }) {
             return Err(Error::InvalidArgument(
                 "packed radiance is an octree option: the dense grid's radiance lattice stays RGBA16F".into(),
@@ -397,10 +396,8 @@ impl GiRenderer {
         layout: RadianceLayout,
         kept_view_sums: bool,
     ) -> Result<()> {
-        let faces = layout.faces;
-        let stale = |r: &RadianceStorage| {
-            r.faces() != faces || r.packed() != layout.packed || r.lit_side_lobes() != layout.lit_side_lobes
-        };
+        let (faces, directions) = (layout.faces, layout.directions);
+        let stale = |r: &RadianceStorage| r.faces() != faces || r.packed() != layout.packed;
         if lighting.radiance.as_ref().is_none_or(stale) {
             if let Some(old) = lighting.radiance.take() {
                 frame.retire(Retired::Radiance(old));
@@ -415,11 +412,11 @@ impl GiRenderer {
             }
         }
         if let Some(dynamic) = scene.dynamic.as_ref() {
-            if lighting.dynamic_radiance.as_ref().is_none_or(|r| r.faces != faces) {
+            if lighting.dynamic_radiance.as_ref().is_none_or(|r| r.faces != directions) {
                 if let Some(old) = lighting.dynamic_radiance.take() {
                     frame.retire(Retired::DynamicRadiance(old));
                 }
-                lighting.dynamic_radiance = Some(DenseRadiance::new(&self.gpu, &dynamic.voxels, faces)?);
+                lighting.dynamic_radiance = Some(DenseRadiance::new(&self.gpu, &dynamic.voxels, directions)?);
                 lighting.radiance_lights = None;
             }
         }
@@ -496,10 +493,10 @@ impl GiRenderer {
     }
 
     fn radiance_storage(&self, scene: &VoxelScene, layout: RadianceLayout) -> Result<RadianceStorage> {
-        let RadianceLayout { faces, packed, lit_side_lobes } = layout;
+        let RadianceLayout { faces, packed, .. } = layout;
         Ok(match &scene.structure {
             VoxelStructure::Octree { octree, bricks, .. } => {
-                RadianceStorage::Octree(OctreeRadiance::new(&self.gpu, octree, bricks, faces, packed, lit_side_lobes)?)
+                RadianceStorage::Octree(OctreeRadiance::new(&self.gpu, octree, bricks, faces, packed)?)
             }
             VoxelStructure::Dense { voxels, .. } => {
                 RadianceStorage::Dense(DenseRadiance::new(&self.gpu, voxels, faces)?)
@@ -508,12 +505,14 @@ impl GiRenderer {
     }
 }
 
-/// What the radiance storage holds: directions per value, packed bricks, lit-side lobes.
+/// What the radiance storage holds: values per node (the directions, and the lobe where the
+/// octree keeps lit-side lobes), directions (the dynamic objects' grid keeps no lobes), packed
+/// bricks.
 #[derive(Clone, Copy)]
 struct RadianceLayout {
     faces: u32,
+    directions: u32,
     packed: bool,
-    lit_side_lobes: bool,
 }
 
 /// Whether a pass of the frame is recorded, and if not, why: the frame's skips as data.

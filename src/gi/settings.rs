@@ -177,13 +177,15 @@ pub struct RenderSettings {
     /// Filter radiance anisotropically (six directions per value, composited front to back
     /// along each axis) rather than by plain averages: thin walls stay opaque at coarse levels.
     pub anisotropic: bool,
-    /// Give each octree leaf a lit-side lobe: the mean normal of the surface light was injected
-    /// from, weighted like its radiance, which shapes what the six faces of the level above see
-    /// of the leaf (its radiance toward the side it was lit from, none behind it; see
-    /// `lit_side_share` in glsl/radiance_octree.glsl), so a wall one voxel thin does not shine
-    /// its lit side into the room behind it. With `anisotropic` radiance in the octree;
-    /// isotropic radiance and the dense grid (dynamic objects' too) keep isotropic leaves. 16 bytes per leaf and 12 (24 in fixed point) per
-    /// leaf and sum set.
+    /// Keep lit-side lobes: per voxel the mean normal of the surface light was injected from,
+    /// weighted like its radiance and filtered up the levels with it, and a cone sample sees
+    /// the radiance only from in front of that surface (`lobe_share` in glsl/opacity.glsl;
+    /// see [`crate::passes::radiance`]), so a wall one voxel thin does not shine its lit side
+    /// into the room behind it. With `anisotropic`, unpacked radiance; packed and isotropic
+    /// radiance and dynamic objects' grid keep none. A seventh value per cell of every level
+    /// (bricks, dense lattice), the leaves' lobes (16 bytes per octree leaf, 8 per dense voxel)
+    /// and their sums (12 bytes per voxel and sum set, 24 in fixed point), and one more fetch
+    /// per radiance sample.
     pub lit_side_lobes: bool,
     /// Keep the octree's radiance bricks packed: premultiplied colour alone in 32 bits
     /// (R11G11B10F) instead of colour and opacity in 64 (RGBA16F), the opacity read from the

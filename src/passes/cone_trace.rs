@@ -10,7 +10,9 @@
 //! m = log2(d) − 1 (the level whose lattice filter, two cells wide, spans d; two levels
 //! blended), clamped to the structure's levels. An anisotropic lookup takes the three faces the
 //! direction travels along, weighted by the direction's squared components, and combines their
-//! opacity as transmittances, ∏(1 − α_f)^w_f (an average would let a wall seen at 45° leak).
+//! opacity as transmittances, ∏(1 − α_f)^w_f (an average would let a wall seen at 45° leak);
+//! with lit-side lobes its colour is scaled by the lobe's share toward the cone's origin
+//! ([`crate::passes::radiance`]).
 //! Samples composite front to back, c += (1 − α)·α_s·c_s and α += (1 − α)·α_s, with α_s
 //! corrected for the step length s relative to the sampled voxel size v:
 //! α_s = 1 − (1 − α_v)^(s/v). The step is `step` × 2v, at least `MIN_CONE_STEP_VOXELS` = 0.5; the
@@ -83,7 +85,7 @@
 //!
 //! # Pipelines per traced layout
 //!
-//! The structure's faces (1, 3 for opacity alone, 6), whether it holds opacity alone, the dynamic
+//! The structure's faces (1, 3 for opacity alone, 6, 7 with lit-side lobes), whether it holds opacity alone, the dynamic
 //! lattice's faces and opacity-only flag, and whether the diffuse pass gathers radiance are
 //! specialization constants (`glsl/cone_push.glsl`); [`ConeTracePass`] compiles a pipeline for
 //! each layout the first time it traces one, so a sample pays only for its layout's fetches.

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::error::{Error, Result, VkResultExt};
-use crate::gpu_constants::OPACITY_AXES;
+use crate::gpu_constants::{LOBED_FACES, OPACITY_AXES};
 use crate::passes::radiance_push::RadiancePush;
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::passes::voxelize::VoxelGrid;
@@ -76,8 +76,9 @@ struct LatticeFace {
 pub enum LatticeSource<'a> {
     /// The occupancy bits (directional opacity).
     Occupancy(&'a Image),
-    /// The radiance leaves.
-    Radiance(&'a Image),
+    /// The radiance leaves, and their lit-side lobes where the lattice keeps them (its lobe
+    /// face, [`crate::gpu_constants::LOBE_FACE`]).
+    Radiance(&'a Image, Option<&'a Image>),
 }
 
 /// Twin of `DenseOpacityPush` in dense_opacity.comp (the axis and the source are the
@@ -408,6 +409,7 @@ impl LatticeFill {
             binding(0, image, 1, compute),
             binding(1, image, 1, compute),
             binding(2, image, 1, compute),
+            binding(3, image, 1, compute),
         ])?;
         let layout = objects.compute_layout(&[set], size_of::<RadiancePush>() as u32)?;
         Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipelines: LazyPipelines::new(gpu) })
@@ -431,10 +433,17 @@ impl LatticeFill {
         cells: &FacePyramids,
         lattice: &DenseLattice,
     ) -> Result<()> {
-        let (leaf_image, radiance) = match leaves {
-            LatticeSource::Occupancy(image) => (image, false),
-            LatticeSource::Radiance(image) => (image, true),
+        let (leaf_image, lobes, radiance) = match leaves {
+            LatticeSource::Occupancy(image) => (image, None, false),
+            LatticeSource::Radiance(image, lobes) => (image, lobes, true),
         };
+        if lobes.is_some() != (lattice.faces == LOBED_FACES) {
+            return Err(Error::InvalidArgument(format!(
+                "a lattice of {} faces filled with{} lobes: the lobe face needs them, and only it",
+                lattice.faces,
+                if lobes.is_some() { "" } else { "out" }
+            )));
+        }
         for level in (0..lattice.leaf_level).rev() {
             for face in 0..lattice.faces {
                 let from_leaves = level + 1 == lattice.leaf_level;
@@ -455,7 +464,14 @@ impl LatticeFill {
                     let cell_image = &cells.images[face as usize];
                     (Bound::unread_views(&leaf_view), Bound::storage_views(cell_image, &cell_view, Access::ComputeRead))
                 };
-                let (uses, descriptors) = bind(&[leaves, cell_level, written]);
+                // The leaves' lobes, which the lobe face above the leaves reads and every radiance
+                // pass's shader names (the binding holds the leaves' view where there are none).
+                let lobe_view = [lobes.map_or(leaf_image.view, |l| l.view)];
+                let lobe_binding = match lobes {
+                    Some(lobes) => Bound::storage_views(lobes, &lobe_view, Access::ComputeRead),
+                    None => Bound::unread_views(&lobe_view),
+                };
+                let (uses, descriptors) = bind(&[leaves, cell_level, written, lobe_binding]);
                 list.pass(&format!("dense L{level}: lattice face {face}"), &uses, |cmd| {
                     let push = RadiancePush {
                         level,

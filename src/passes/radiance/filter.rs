@@ -32,7 +32,7 @@ pub struct RadianceFilter {
     /// The octree's mip, one pipeline per face count (a specialization constant, so that its
     /// loop over the faces unrolls) and per kind of children (leaves or not), compiled the first
     /// time it is needed.
-    octree_mips: LazyPipelines<OctreeMip>,
+    octree_mips: LazyPipelines<(u32, bool)>,
     /// The octree's resolve of fixed-point sums kept per light view.
     octree_resolve_fixed: vk::Pipeline,
     /// The octree's listing of the nodes an update over the changed leaves recomputes.
@@ -42,30 +42,21 @@ pub struct RadianceFilter {
     bricks: LazyPipelines<BrickFace>,
     /// The dense grid's leaves, resolve and emission passes.
     dense: [vk::Pipeline; 3],
-    /// The dense grid's mip, one pipeline per face count and face (specialization constants).
-    dense_mips: LazyPipelines<(u32, u32)>,
+    /// The dense grid's mip, one pipeline per face count, face and kind of level below
+    /// (specialization constants).
+    dense_mips: LazyPipelines<(u32, u32, bool)>,
     lattice: LatticeFill,
 }
 
-/// The specialization constants of glsl/radiance_mip_octree.comp: the storage's faces,
-/// whether the level below is the leaves, and whether those keep lit-side lobes.
-#[derive(Clone, Copy, PartialEq, Eq, Hash)]
-struct OctreeMip {
-    faces: u32,
-    from_leaves: bool,
-    lobes: bool,
-}
-
 /// One face of the radiance bricks of a storage with `faces` directions: the specialization
-/// constants of glsl/radiance_bricks_octree.comp, whose unrolled loops need both known,
-/// whether the level below is the leaves and whether those keep lit-side lobes; and whether
-/// the bricks are packed (glsl/radiance_bricks_octree_packed.comp).
+/// constants of glsl/radiance_bricks_octree.comp, whose unrolled loops need both known, and
+/// whether the level below is the leaves; and whether the bricks are packed
+/// (glsl/radiance_bricks_octree_packed.comp).
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 struct BrickFace {
     faces: u32,
     face: u32,
     from_leaves: bool,
-    lobes: bool,
     packed: bool,
 }
 
@@ -116,6 +107,9 @@ impl RadianceFilter {
             binding(8, image, 1, compute),
             binding(9, image, 1, compute),
             binding(10, vk::DescriptorType::STORAGE_TEXEL_BUFFER, 1, compute),
+            // The lobe sums and the voxels' lobes.
+            binding(11, storage, 1, compute),
+            binding(12, image, 1, compute),
         ])?;
         let push = size_of::<RadiancePush>() as u32;
         let octree_layout = objects.compute_layout(&[octree_set], push)?;
@@ -150,30 +144,30 @@ impl RadianceFilter {
 
     /// The octree mip for a storage of `faces` faces, of the level above the leaves or of one
     /// above that, compiled on first use.
-    fn octree_mip(&self, mip: OctreeMip) -> Result<vk::Pipeline> {
-        self.octree_mips.get(mip, || {
+    fn octree_mip(&self, faces: u32, from_leaves: bool) -> Result<vk::Pipeline> {
+        self.octree_mips.get((faces, from_leaves), || {
             specialized_compute_pipeline(
                 &self.gpu,
                 self.octree_layout,
                 shaders::RADIANCE_MIP_OCTREE_COMP,
-                &[mip.faces, u32::from(mip.from_leaves), u32::from(mip.lobes)],
+                &[faces, u32::from(from_leaves)],
             )
         })
     }
 
-    /// The dense mip of face `face` of `faces`, compiled on first use.
-    fn dense_mip(&self, faces: u32, face: u32) -> Result<vk::Pipeline> {
-        self.dense_mips.get((faces, face), || {
+    /// The dense mip of face `face` of `faces`, of the level above the leaves or of one above
+    /// that, compiled on first use.
+    fn dense_mip(&self, faces: u32, face: u32, from_leaves: bool) -> Result<vk::Pipeline> {
+        self.dense_mips.get((faces, face, from_leaves), || {
             let spirv = shaders::RADIANCE_MIP_DENSE_COMP;
-            specialized_compute_pipeline(&self.gpu, self.dense_layout, spirv, &[faces, face])
+            specialized_compute_pipeline(&self.gpu, self.dense_layout, spirv, &[faces, face, u32::from(from_leaves)])
         })
     }
 
     /// The pipeline filling `brick_face`, compiled on first use.
     fn brick_pipeline(&self, brick_face: BrickFace) -> Result<vk::Pipeline> {
         self.bricks.get(brick_face, || {
-            let constants =
-                [brick_face.faces, brick_face.face, u32::from(brick_face.from_leaves), u32::from(brick_face.lobes)];
+            let constants = [brick_face.faces, brick_face.face, u32::from(brick_face.from_leaves)];
             let spirv = if brick_face.packed {
                 shaders::RADIANCE_BRICKS_OCTREE_PACKED_COMP
             } else {
@@ -315,7 +309,7 @@ impl RadianceFilter {
             }
             RadianceTarget::Dense { radiance, .. } => self.lattice.record(
                 list,
-                LatticeSource::Radiance(&radiance.leaves),
+                LatticeSource::Radiance(&radiance.leaves, radiance.lobes.as_ref()),
                 &radiance.face_pyramids,
                 &radiance.lattice,
             ),
@@ -339,8 +333,7 @@ impl RadianceFilter {
         match target {
             RadianceTarget::Octree { octree, radiance, opacity_bricks } => {
                 let changed = target.accumulators().changed.as_ref();
-                let lobes = radiance.lit_side_lobes;
-                let lobe_flag = if lobes { RADIANCE_LIT_SIDE_LOBES } else { 0 };
+                let lobe_flag = if radiance.lit_side_lobes { RADIANCE_LIT_SIDE_LOBES } else { 0 };
                 let push = RadiancePush {
                     flags: push.flags | lobe_flag,
                     changed_box: target.accumulators().changed_box_address()?,
@@ -403,17 +396,16 @@ impl RadianceFilter {
                 // The brick fill runs once per face, each face's pipeline specialized for it; it
                 // and the mip also for whether the level below is the leaves.
                 let from_leaves = push.level + 1 == push.leaf_level;
-                let lobes = lobes && from_leaves;
                 let pipelines = match step {
                     Step::Bricks => (0..push.faces)
                         .map(|face| {
                             let packed = radiance.packed;
-                            self.brick_pipeline(BrickFace { faces: push.faces, face, from_leaves, lobes, packed })
+                            self.brick_pipeline(BrickFace { faces: push.faces, face, from_leaves, packed })
                         })
                         .collect::<Result<Vec<_>>>()?,
                     Step::Resolve if target.accumulators().fixed_point => vec![self.octree_resolve_fixed],
                     Step::ChangedNodes => vec![self.octree_changed_nodes],
-                    Step::Mip => vec![self.octree_mip(OctreeMip { faces: push.faces, from_leaves, lobes })?],
+                    Step::Mip => vec![self.octree_mip(push.faces, from_leaves)?],
                     _ => vec![self.octree[step as usize]],
                 };
                 list.pass(name, &uses, |cmd| {
@@ -425,7 +417,12 @@ impl RadianceFilter {
                 })
             }
             RadianceTarget::Dense { voxels, radiance } => {
-                let push = RadiancePush { running_mean: u32::from(voxels.running_mean()), ..push };
+                let lobe_flag = if radiance.lobes.is_some() { RADIANCE_LIT_SIDE_LOBES } else { 0 };
+                let push = RadiancePush {
+                    running_mean: u32::from(voxels.running_mean()),
+                    flags: push.flags | lobe_flag,
+                    ..push
+                };
                 let leaves = &radiance.leaves;
                 let leaf_view = [leaves.view];
                 let from_leaves = push.level + 1 == push.leaf_level;
@@ -463,15 +460,29 @@ impl RadianceFilter {
                 };
                 let emission = voxels.emission_views();
                 let (emission_images, emission_sums) = emission.bound();
+                // The voxels' lobes: written by the leaves and resolve passes, read by the lobe
+                // face's mip above the leaves, and declared read by every mip, whose shader
+                // names them whatever its face (the binding holds the leaves' view where there
+                // are none).
+                let lobe_view = [radiance.lobes.as_ref().map_or(leaves.view, |l| l.view)];
+                let lobes = match (&radiance.lobes, step) {
+                    (Some(lobes), Step::Leaves | Step::Resolve) => {
+                        Bound::storage_views(lobes, &lobe_view, Access::ComputeWrite)
+                    }
+                    (Some(lobes), Step::Mip) => Bound::storage_views(lobes, &lobe_view, Access::ComputeRead),
+                    _ => Bound::unread_views(&lobe_view),
+                };
                 let mut bound = emission_images.to_vec();
                 bound.extend(sums);
                 bound.extend([leaf_binding, finer, coarser, emission_sums]);
+                bound.push(Bound::storage_buffer(&target.accumulators().lobe, Access::ComputeRead));
+                bound.push(lobes);
                 let (uses, descriptors) = bind(&bound);
                 list.pass(name, &uses, |cmd| {
                     let level = if let Step::Mip = step { push.level } else { push.leaf_level };
                     let edge = (1u32 << level).div_ceil(DENSE_GROUP_EDGE);
                     let pipeline = match step {
-                        Step::Mip => self.dense_mip(push.faces, push.face)?,
+                        Step::Mip => self.dense_mip(push.faces, push.face, from_leaves)?,
                         _ => self.dense[step as usize],
                     };
                     let pipeline = (pipeline, self.dense_layout);

@@ -8,19 +8,24 @@
 //! (`glsl/opacity.glsl`), so a one-voxel wall stays opaque along its normal at every level where
 //! an 8-child mean fades it to ½, ¼, … The isotropic filter (one plain mean) is an option.
 //!
-//! **Lit-side lobes** ([`crate::gi::RenderSettings::lit_side_lobes`]; octree, anisotropic, on
-//! by default): leaves are isotropic values, so a one-voxel wall lit on one side would show that
-//! side's radiance to the room behind it. Injection also sums each texel's normal weighted like
-//! its radiance (three more sums per slot; signed fixed point where sums are kept per view), the
-//! resolve turns them into a lobe per leaf, and where the level above the leaves composites its
-//! faces, each leaf's colour is scaled by its share toward the face's viewer (`lit_side_share`
-//! in `glsl/radiance_octree.glsl`): 1 toward the lit side, none behind it, `LOBE_SIDE_SHARE`
-//! along it, blended toward 1 as the normals in the voxel disagree (a corner, a two-sided lit
-//! surface) and for emitted radiance, which has no lobe. Opacity is left alone. The side share
-//! is 1: any less darkens every surface seen obliquely, since a cone sees a floor at 45° half
-//! through the faces along it (the Cornell box's indirect light 27 % dark at ½), so the wall's
-//! voxel still shows its lit radiance to a ray that runs along the wall inside it
-//! (`tests/gi_leaking.rs`).
+//! **Lit-side lobes** ([`crate::gi::RenderSettings::lit_side_lobes`]; anisotropic, unpacked, both
+//! structures; on by default), the seed's voxel lobes (a direction, and a spread from its length)
+//! evaluated toward the cone's origin, with a clamped ramp rather than a Gaussian: a leaf is one
+//! isotropic value, so a one-voxel wall lit on one side would show that side's radiance to the room
+//! behind it. Injection also sums each texel's normal weighted like its radiance (three more sums
+//! per slot; signed fixed point where sums are kept per view), the resolve turns them into a lobe
+//! per leaf (xyz; the dense grid's in an RGBA16F image), and the storage keeps a seventh value per
+//! node and brick or lattice point, [`LOBED_FACES`]: the lobe, with the mean of the radiance's
+//! channels in w, both averaged over the children like isotropic values, so the mean normal xyz / w
+//! shortens where normals disagree (Toksvig's variance from the mean length). A cone sample scales
+//! its colour by the lobe's share toward the cone's origin (`lobe_share` in `glsl/opacity.glsl`):
+//! all of it for viewers above the lit surface's plane, none for those in or behind it, blended
+//! toward all as the mean normal shortens; emitted radiance has no lobe. Opacity is left alone. One
+//! more fetch per radiance sample, a seventh more brick memory.
+//!
+//! Measured (lavapipe): the thin-wall test leaks under 4 % of the lit room's light with lobes
+//! (either structure), 22 % without (`tests/gi_leaking.rs`); the sweep's "no lit-side lobes" row
+//! shows the rest (`benches/results`).
 //!
 //! Filtered values live where the sampling interface reads them: the octree's radiance bricks
 //! (RGBA16F, the six faces side by side, the layout of [`crate::passes::bricks`]) or, for the
@@ -28,8 +33,7 @@
 //! hardware trilinear fetch per face. The brick fill finds a node's 4³ surrounding cells as the
 //! geometry brick fill does and reads the child words, leaf and interior radiance through storage
 //! texel buffers. Each face is a dispatch of a pipeline specialized for it (`BRICK_FACES`,
-//! `BRICK_FACE`, `BRICK_FROM_LEAVES`, `BRICK_LOBES`; the mips `MIP_FACES`, `MIP_FROM_LEAVES`,
-//! `MIP_LOBES`; the dense lattice
+//! `BRICK_FACE`, `BRICK_FROM_LEAVES`; the mips `MIP_FACES`, `MIP_FROM_LEAVES`; the dense lattice
 //! `LATTICE_FROM_LEAVES`), so its loops unroll with constant indices and the block stays in
 //! registers, which llvmpipe does not do for arrays indexed at run time.
 //!
@@ -52,6 +56,6 @@ mod storage;
 pub use crate::passes::radiance_push::RadiancePush;
 pub use filter::RadianceFilter;
 pub use storage::{
-    ANISOTROPIC_FACES, Accumulators, DenseRadiance, OctreeRadiance, PACKED_RADIANCE_FORMAT, RADIANCE_FORMAT,
-    RadianceStorage, RadianceTarget,
+    ANISOTROPIC_FACES, Accumulators, DenseRadiance, LOBED_FACES, OctreeRadiance, PACKED_RADIANCE_FORMAT,
+    RADIANCE_FORMAT, RadianceStorage, RadianceTarget,
 };

@@ -32,6 +32,8 @@ pub const PACKED_RADIANCE_FORMAT: vk::Format = vk::Format::B10G11R11_UFLOAT_PACK
 /// Directions of anisotropic radiance (see [`OPACITY_FACES`]).
 pub const ANISOTROPIC_FACES: u32 = OPACITY_FACES;
 
+pub use crate::gpu_constants::LOBED_FACES;
+
 /// Per-slot sums of injected radiance (times area weight) and of the weights, in `sets` sets of
 /// `slots` each: one set of floats that every light's views add to in turn (cleared before
 /// each light), or one set per light view in 64-bit fixed point (`fixed_point`), kept between
@@ -161,17 +163,18 @@ impl Accumulators {
 /// interior node and face (faces side by side along x).
 pub struct OctreeRadiance {
     gpu: Arc<Gpu>,
-    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
+    /// Values per interior node and brick: 6 (anisotropic), 7 (anisotropic with lit-side lobes)
+    /// or 1 (isotropic).
     pub faces: u32,
     /// The leaf and interior radiance as texel buffers, which the mip and the brick fill read
     /// (see radiance_octree.glsl); dropped before the arrays they view.
     pub(super) texels: [TexelView; 2],
     /// Premultiplied radiance and opacity per leaf.
     pub leaf_radiance: Buffer,
-    /// Per leaf its lit-side lobe (xyz; see `lit_side_share` in glsl/radiance_octree.glsl),
-    /// where `lit_side_lobes`; one placeholder value otherwise.
+    /// Per leaf its lit-side lobe (xyz; see `lobe_share` in glsl/opacity.glsl), where
+    /// `lit_side_lobes`; one placeholder value otherwise.
     pub leaf_lobes: Buffer,
-    /// Whether leaves keep lit-side lobes, which shape the six faces of the level above them.
+    /// Whether it keeps lit-side lobes (`faces` is [`LOBED_FACES`]).
     pub lit_side_lobes: bool,
     /// `faces` values per interior node.
     pub interior_radiance: Buffer,
@@ -189,10 +192,12 @@ pub struct OctreeRadiance {
 /// from level leaf_level - 1 up, and their lattice atlas.
 pub struct DenseRadiance {
     gpu: Arc<Gpu>,
-    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
+    /// Values per voxel of a level: 6 (anisotropic), 7 (with lit-side lobes) or 1 (isotropic).
     pub faces: u32,
     /// Radiance of every leaf voxel.
     pub leaves: Image,
+    /// Every leaf voxel's lit-side lobe (RGBA16F, xyz), where `faces` is [`LOBED_FACES`].
+    pub lobes: Option<Image>,
     /// Per face, the filtered levels.
     pub face_pyramids: FacePyramids,
     /// What cone tracing samples (dense_lattice.glsl).
@@ -232,31 +237,30 @@ pub enum RadianceTarget<'a> {
     },
 }
 
+/// Radiance keeps 1 (isotropic), [`ANISOTROPIC_FACES`] or [`LOBED_FACES`] values per cell.
+fn check_faces(faces: u32) -> Result<()> {
+    if [1, ANISOTROPIC_FACES, LOBED_FACES].contains(&faces) {
+        return Ok(());
+    }
+    Err(Error::InvalidArgument(format!("radiance has 1, {ANISOTROPIC_FACES} or {LOBED_FACES} faces, not {faces}")))
+}
+
 impl OctreeRadiance {
     /// Storage for `octree` (after its build completed) with `faces` directions, with bricks
     /// laid out like those of `pool`, packed (colour alone, [`PACKED_RADIANCE_FORMAT`]) if
     /// `packed`: that needs six faces, since only the anisotropic faces' opacity is the opacity
-    /// bricks'; with lit-side lobes if `lit_side_lobes`, which also need six faces.
-    pub fn new(
-        gpu: &Arc<Gpu>,
-        octree: &Octree,
-        pool: &BrickPool,
-        faces: u32,
-        packed: bool,
-        lit_side_lobes: bool,
-    ) -> Result<Self> {
+    /// bricks'. [`LOBED_FACES`] keeps lit-side lobes: a lobe per leaf and, after the six faces,
+    /// a lobe face per interior node and brick.
+    pub fn new(gpu: &Arc<Gpu>, octree: &Octree, pool: &BrickPool, faces: u32, packed: bool) -> Result<Self> {
         if packed && faces != ANISOTROPIC_FACES {
             return Err(Error::InvalidArgument(format!(
-                "packed radiance needs anisotropic radiance ({ANISOTROPIC_FACES} faces, not {faces}): the opacity it \
-                 leaves out is read from the directional opacity bricks"
+                "packed radiance needs anisotropic radiance ({ANISOTROPIC_FACES} faces, not {faces}) without lobes: \
+                 the opacity it leaves out is read from the directional opacity bricks, and its format holds no \
+                 signed lobe"
             )));
         }
-        if lit_side_lobes && faces != ANISOTROPIC_FACES {
-            return Err(Error::InvalidArgument(format!(
-                "lit-side lobes need anisotropic radiance ({ANISOTROPIC_FACES} faces, not {faces}): they shape what \
-                 each face sees of a leaf"
-            )));
-        }
+        check_faces(faces)?;
+        let lit_side_lobes = faces == LOBED_FACES;
         let format = if packed { PACKED_RADIANCE_FORMAT } else { RADIANCE_FORMAT };
         gpu.check_format_features(
             format,
@@ -332,17 +336,22 @@ impl Drop for OctreeRadiance {
 }
 
 impl DenseRadiance {
-    /// Allocates radiance for the dense grid `voxels` with `faces` directions.
+    /// Allocates radiance for the dense grid `voxels` with `faces` values per voxel (1, 6, or
+    /// [`LOBED_FACES`]: with lit-side lobes).
     pub fn new(gpu: &Arc<Gpu>, voxels: &VoxelGrid, faces: u32) -> Result<Self> {
+        check_faces(faces)?;
         let n = voxels.grid.resolution;
         let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
         let cube = vk::Extent3D { width: n, height: n, depth: n };
         let face_pyramids = FacePyramids::new(gpu, "radiance pyramid", n, RADIANCE_FORMAT, faces)?;
         let lattice = DenseLattice::new(gpu, "radiance lattice", n, RADIANCE_FORMAT, faces)?;
-        let leaves = Image::new(gpu, "radiance leaves", vk::ImageType::TYPE_3D, cube, RADIANCE_FORMAT, 1, usage)?;
-        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3), 1, false, 0, false)?;
+        let image = |name| Image::new(gpu, name, vk::ImageType::TYPE_3D, cube, RADIANCE_FORMAT, 1, usage);
+        let leaves = image("radiance leaves")?;
+        let lobed = faces == LOBED_FACES;
+        let lobes = lobed.then(|| image("radiance lobes")).transpose()?;
+        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3), 1, false, 0, lobed)?;
         let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
-        Ok(Self { gpu: gpu.clone(), faces, leaves, face_pyramids, lattice, accumulators, sampler })
+        Ok(Self { gpu: gpu.clone(), faces, leaves, lobes, face_pyramids, lattice, accumulators, sampler })
     }
 
     /// The trilinear sampler cone tracing reads it with.
@@ -352,7 +361,11 @@ impl DenseRadiance {
 
     /// GPU memory it holds.
     pub fn bytes(&self) -> u64 {
-        self.leaves.bytes() + self.face_pyramids.bytes() + self.lattice.bytes() + self.accumulators.bytes()
+        self.leaves.bytes()
+            + self.lobes.as_ref().map_or(0, Image::bytes)
+            + self.face_pyramids.bytes()
+            + self.lattice.bytes()
+            + self.accumulators.bytes()
     }
 }
 
@@ -410,7 +423,7 @@ impl RadianceStorage {
         }
     }
 
-    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
+    /// Values per node: 6 (anisotropic), 7 (with lit-side lobes) or 1 (isotropic).
     pub fn faces(&self) -> u32 {
         match self {
             RadianceStorage::Octree(r) => r.faces,
@@ -421,11 +434,6 @@ impl RadianceStorage {
     /// Whether the octree's radiance bricks are packed (colour alone); never for the dense grid.
     pub fn packed(&self) -> bool {
         matches!(self, RadianceStorage::Octree(r) if r.packed)
-    }
-
-    /// Whether the octree's leaves keep lit-side lobes; never for the dense grid.
-    pub fn lit_side_lobes(&self) -> bool {
-        matches!(self, RadianceStorage::Octree(r) if r.lit_side_lobes)
     }
 
     /// The image cone tracing samples ([`RADIANCE_FORMAT`], or [`PACKED_RADIANCE_FORMAT`] for
@@ -447,7 +455,7 @@ impl<'a> RadianceTarget<'a> {
         }
     }
 
-    /// Directions per value: 6 (anisotropic) or 1 (isotropic).
+    /// Values per node: 6 (anisotropic), 7 (with lit-side lobes) or 1 (isotropic).
     pub fn faces(self) -> u32 {
         match self {
             RadianceTarget::Octree { radiance, .. } => radiance.faces,
@@ -455,9 +463,9 @@ impl<'a> RadianceTarget<'a> {
         }
     }
 
-    /// Whether the octree's leaves keep lit-side lobes; never for the dense grid.
+    /// Whether it keeps lit-side lobes.
     pub fn lit_side_lobes(self) -> bool {
-        matches!(self, RadianceTarget::Octree { radiance, .. } if radiance.lit_side_lobes)
+        self.faces() == LOBED_FACES
     }
 
     /// The image cone tracing samples (radiance bricks, or the dense lattice) with its sampler.
