@@ -15,7 +15,8 @@
 // corrected for the step length s relative to the sampled voxel size v: a_s = 1 - (1 - a)^(s/v).
 // With clipped kernels (see sample_mip) the kernel may be narrower than d, near the surface the
 // cone starts from and, for AO, near near_t; where even the finest would reach below the start
-// surface, the cone takes no sample.
+// surface, the cone takes no sample but probes the structure's leaf there (leaf_occupied,
+// cone_octree.glsl / cone_dense.glsl) and stops on an occupied one above the surface's voxels.
 // A step is step_fraction * 2v, at least VOXGI_MIN_CONE_STEP_VOXELS, and samples at its far end;
 // the march ends at VOXGI_CONE_OPACITY_STOP opacity, at max_t, past the volume's fringe (see
 // outside_falloff), or after VOXGI_MAX_CONE_STEPS steps, whichever comes first. A cone that
@@ -130,10 +131,10 @@ float sample_mip(ConeKernels kernels, float t, float tan_half_angle, float end_t
     return min(cone, floor(log2(max(clear_span(kernels, t, end_t), 1e-30)) - 1.0));
 }
 
-// The start of a cone from the surface at `world` with unit normal `n`, its kernels unclipped
-// (the diffuse pass clips them where FrameConstants::cone_flags says so).
-ConeStart cone_start(FrameConstants frame, vec3 world, vec3 n) {
-    return ConeStart(to_grid(frame, world) + n * frame.cone_offset, n, frame.cone_offset, false);
+// The start of a cone `offset` voxels from the surface at `world` with unit normal `n`, its
+// kernels unclipped (the diffuse pass clips them where FrameConstants::cone_flags says so).
+ConeStart cone_start(FrameConstants frame, vec3 world, vec3 n, float offset) {
+    return ConeStart(to_grid(frame, world) + n * offset, n, offset, false);
 }
 
 ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, float max_t, float near_t,
@@ -164,9 +165,26 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
         }
         step_length = next_t - t;
         if (kernels.clip && below_start_plane(kernels, next_t)) {
-            // Even the finest kernel would reach below the start surface: the cone sees nothing
-            // here (a sample there counted the surface as its own occluder, and as a source of
-            // its own light).
+            // Even the finest kernel would reach below the start surface: the cone takes no
+            // sample here (one counted the surface as its own occluder, and as a source of its
+            // own light), but probes the leaf at the step's end: above the surface's voxels, an
+            // occupied one is another surface (a crease's other wall), which stops the cone.
+            vec3 q = origin + direction * next_t;
+            float above = kernels.height + VOXGI_CONE_SURFACE_THICKNESS + next_t * kernels.rise;
+            if (above > kernels.normal_reach && leaf_occupied(q, leaf_level)) {
+                vec4 s = sample_cone(q, VOXGI_CONE_FINEST_MIP, leaf_level, direction);
+                float a = clamp(s.a, 0.0, 1.0);
+                if (!near_done) {
+                    result.near_weighted += (1.0 - result.opacity) * max(1.0 - next_t / near_t, 0.0);
+                    result.near_opacity = 1.0;
+                    near_done = true;
+                }
+                if (a > 0.0) {
+                    result.radiance += (1.0 - result.opacity) * (s.rgb / a);
+                }
+                result.opacity = 1.0;
+                break;
+            }
             t = next_t;
             continue;
         }

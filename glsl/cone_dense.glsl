@@ -6,3 +6,20 @@
 vec4 sample_structure(vec3 p, uint level, uint leaf_level, vec3 direction) {
     return sample_lattice(voxel_texture, cone_faces, cone_opacity_only, p, level, leaf_level, direction);
 }
+
+#ifdef VOXGI_CONE_OCCUPANCY_BINDING
+// The grid's occupancy bits (VOXGI_OCCUPANCY_BITS_PER_WORD voxels along x per word), which the
+// cone marches probe (cone.glsl).
+layout(set = 0, binding = VOXGI_CONE_OCCUPANCY_BINDING, r32ui) uniform readonly uimage3D occupancy;
+
+// Whether the voxel holding grid position p is occupied.
+bool leaf_occupied(vec3 p, uint leaf_level) {
+    if (any(lessThan(p, vec3(0.0))) || any(greaterThanEqual(p, vec3(float(1u << leaf_level))))) {
+        return false;
+    }
+    ivec3 voxel = ivec3(p);
+    int bits = int(VOXGI_OCCUPANCY_BITS_PER_WORD);
+    uint word = imageLoad(occupancy, ivec3(voxel.x / bits, voxel.yz)).x;
+    return ((word >> uint(voxel.x % bits)) & 1u) != 0u;
+}
+#endif

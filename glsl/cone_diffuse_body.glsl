@@ -36,6 +36,8 @@ layout(set = 0, binding = 8) uniform sampler3D packed_opacity_texture;
 #ifdef VOXGI_STRUCTURE_OCTREE
 #include "cone_octree.glsl"
 #else
+// The dense grid's occupancy, which the cone marches probe (cone_dense.glsl, cone.glsl).
+#define VOXGI_CONE_OCCUPANCY_BINDING 9
 #include "cone_dense.glsl"
 #endif
 #include "cone.glsl"
@@ -51,7 +53,7 @@ void main() {
         return;
     }
     vec3 n = texelFetch(normal_texture, pixel, 0).xyz;
-    ConeStart start = cone_start(frame, world_position(frame, pixel, depth), n);
+    ConeStart start = cone_start(frame, world_position(frame, pixel, depth), n, frame.cone_offset);
     start.clip_kernels = (frame.cone_flags & VOXGI_FRAME_CONE_CLIP_KERNELS) != 0u;
     mat3 basis = tangent_frame(n);
     uint copy = 0u;

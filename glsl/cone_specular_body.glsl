@@ -25,6 +25,8 @@ layout(set = 0, binding = 8) uniform sampler3D packed_opacity_texture;
 #ifdef VOXGI_STRUCTURE_OCTREE
 #include "cone_octree.glsl"
 #else
+// The dense grid's occupancy, which the cone marches probe (cone_dense.glsl, cone.glsl).
+#define VOXGI_CONE_OCCUPANCY_BINDING 9
 #include "cone_dense.glsl"
 #endif
 #include "cone.glsl"
@@ -49,7 +51,7 @@ void main() {
     vec2 metallic_roughness = texelFetch(material_texture, pixel, 0).rg;
     float alpha = metallic_roughness.y * metallic_roughness.y;
     float half_angle = clamp(alpha * HALF_PI, VOXGI_MIN_CONE_HALF_ANGLE, VOXGI_MAX_CONE_HALF_ANGLE);
-    ConeStart start = cone_start(frame, world, n);
+    ConeStart start = cone_start(frame, world, n, frame.specular_offset);
     ConeResult r = march_cone(start, direction, tan(half_angle), frame.max_distance, 0.0, frame.step_fraction,
                               frame.leaf_level);
     vec3 base = texelFetch(base_texture, pixel, 0).rgb;

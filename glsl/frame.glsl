@@ -12,7 +12,7 @@ struct FrameConstants {
     uint height;
     uint leaf_level;         // log2 of the grid resolution
     uint light_count;
-    float cone_offset;       // cones start this far along the normal, voxels
+    float cone_offset;       // diffuse cones start this far along the normal, voxels
     float step_fraction;     // a cone step is this fraction of the cone's diameter
     float max_distance;      // how far cones travel, voxels
     float ao_radius;         // AO counts occluders closer than this, voxels
@@ -24,6 +24,10 @@ struct FrameConstants {
     uint voxel_level;        // the level the voxel view shows
     float radiance_scale;    // voxel radiance and G-buffer emission are stored multiplied by this
     uint cone_flags;         // VOXGI_FRAME_CONE_* bits
+    float specular_offset;   // the specular cone starts this far along the normal, voxels
+    uint pad0;               // (std140 would give an array of three a 16-byte stride)
+    uint pad1;
+    uint pad2;
 };
 
 // A surface is there: reverse depth clears to 0 (infinitely far).

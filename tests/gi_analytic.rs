@@ -210,10 +210,10 @@ fn ao_under_a_ceiling_beyond_the_radius_is_one() {
 
 /// AO of a plane under a parallel ceiling at half the AO radius must come within these of the
 /// closed forms, binary k² = 0.25 and with distance falloff 1 − (1 − k)² = 0.75 (k = 1/2).
-/// Measured (lavapipe, 128³): 0.39 binary — cones see partly through the one-voxel ceiling near
-/// the end of the radius, where binary AO counts it whole — and 0.743 with falloff, which
+/// Measured (lavapipe, 128³): 0.295 binary — cones see partly through the one-voxel ceiling
+/// near the end of the radius, where binary AO counts it whole — and 0.777 with falloff, which
 /// weights those occluders little.
-const CEILING_WITHIN_RADIUS_TOLERANCE: [f32; 2] = [0.16, 0.03];
+const CEILING_WITHIN_RADIUS_TOLERANCE: [f32; 2] = [0.07, 0.04];
 
 #[test]
 fn ao_under_a_ceiling_at_half_the_radius_follows_both_closed_forms() {
@@ -248,8 +248,10 @@ fn ao_under_a_ceiling_at_half_the_radius_follows_both_closed_forms() {
 }
 
 /// AO inside the closed box stays below these: cones leak through thin walls in voxel cone
-/// tracing (each filtered level spreads a wall's opacity over its cells), and more cones leak less. Without directional opacity the same box measured
-/// 0.92 with 6 cones.
+/// tracing (each filtered level spreads a wall's opacity over its cells), and more cones leak
+/// less. Without directional opacity the same box measured 0.92 with 6 cones; without the leaf
+/// probe over a cone's skipped first steps (see `RenderSettings::cone_offset`), 0.23 with 16,
+/// the cones near each crease passing the other wall. Measured: 0.135 and 0.082.
 const CLOSED_BOX_MAX_AO: [(u32, f32); 2] = [(6, 0.3), (16, 0.15)];
 const CLOSED_BOX_MEAN_AO: f32 = 0.2;
 

@@ -249,7 +249,11 @@ fn rust_structs_match_their_glsl_twins() {
                 terms,
                 voxel_level,
                 radiance_scale,
-                cone_flags
+                cone_flags,
+                specular_offset,
+                pad0,
+                pad1,
+                pad2
             ),
         ),
         (

@@ -28,7 +28,7 @@ pub struct Setting {
     pub cones: u32,
     /// Cone step as a fraction of the diameter (clamped at 0).
     pub step: f32,
-    /// Cone start offset, leaf voxels.
+    /// Diffuse cones' start offset, leaf voxels.
     pub offset: f32,
     /// Six directional values per voxel, or plain means.
     pub anisotropic: bool,
@@ -51,7 +51,7 @@ pub struct Setting {
 }
 
 impl Setting {
-    /// The default frame: 128³ octree, 6 cones, step 0.5, offset 2, anisotropic with lit-side
+    /// The default frame: 128³ octree, 6 cones, step 0.5, offset 1, anisotropic with lit-side
     /// lobes, clipped kernels, interleaved cones.
     pub fn default_frame() -> Self {
         let render = RenderSettings::default();
@@ -145,7 +145,7 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
     for step in [-1.0, 0.0, 0.25, 1.0] {
         settings.push(Setting::varied(&format!("step {step}"), |s| s.step = step));
     }
-    for offset in [1.0, 3.0, 4.0] {
+    for offset in [0.5, 2.0, 3.0] {
         settings.push(Setting::varied(&format!("offset {offset}"), |s| s.offset = offset));
     }
     settings.push(Setting::varied("isotropic", |s| s.anisotropic = false));

@@ -72,6 +72,14 @@ pub struct FrameConstants {
     pub radiance_scale: f32,
     /// `FRAME_CONE_*` bits.
     pub cone_flags: u32,
+    /// Voxels.
+    pub specular_offset: f32,
+    /// Padding to the GLSL twin's size.
+    pub pad0: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad1: u32,
+    /// Padding to the GLSL twin's size.
+    pub pad2: u32,
 }
 
 /// Format of [`FrameTargets::linear`]: the requested output's linear values, with room for NaN

@@ -592,7 +592,8 @@ fn traced<'a>(scene: &'a VoxelScene, lighting: &'a SceneLighting, gather: bool) 
                 _ => None,
             };
             let faces = target.faces();
-            TracedStructure { image, sampler, faces, opacity_only: false, octree, dynamic, packed_opacity }
+            let occupancy = scene.opacity().occupancy;
+            TracedStructure { image, sampler, faces, opacity_only: false, octree, dynamic, packed_opacity, occupancy }
         }
         _ => TracedStructure { dynamic, ..scene.opacity() },
     }
@@ -675,5 +676,9 @@ fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSetting
         voxel_level: settings.voxel_level.unwrap_or(u32::MAX).min(scene.leaf_level().saturating_sub(1)),
         radiance_scale: radiance_scale_for(scene, lights),
         cone_flags: cone_flags(settings),
+        specular_offset: settings.specular_offset,
+        pad0: 0,
+        pad1: 0,
+        pad2: 0,
     }
 }

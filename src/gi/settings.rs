@@ -139,8 +139,14 @@ pub struct RenderSettings {
     pub ao_radius: Option<f32>,
     /// Diffuse cones per pixel, 1 to [`MAX_CONES`].
     pub cones: u32,
-    /// Cones start this far along the normal, in leaf voxels.
+    /// Diffuse cones start this far along the normal, in leaf voxels. With clipped kernels the
+    /// first samples of a cone that rises slowly are skipped until even the finest kernel
+    /// clears the start surface's voxels; over those steps the cone probes the leaves it
+    /// passes, so an occluder beside the surface (a crease's other wall) still stops it.
     pub cone_offset: f32,
+    /// The specular cone starts this far along the normal, in leaf voxels. Its kernels are not
+    /// clipped, so nearer starts let its first samples see the surface's own voxels.
+    pub specular_offset: f32,
     /// A cone step, as a fraction of the cone's diameter.
     pub step: f32,
     /// Clip each diffuse cone sample's filter kernel: no wider than keeps it above the surface
@@ -256,7 +262,8 @@ impl Default for RenderSettings {
             output: Output::Final,
             ao_radius: None,
             cones: 6,
-            cone_offset: 2.0,
+            cone_offset: 1.0,
+            specular_offset: 2.0,
             step: 0.5,
             clip_kernels: true,
             interleaved_cones: true,
@@ -389,6 +396,12 @@ impl RenderSettings {
         }
         if !(self.cone_offset.is_finite() && self.cone_offset >= 0.0) {
             return Err(Error::InvalidArgument(format!("cone offset {} must be finite and >= 0", self.cone_offset)));
+        }
+        if !(self.specular_offset.is_finite() && self.specular_offset >= 0.0) {
+            return Err(Error::InvalidArgument(format!(
+                "specular offset {} must be finite and >= 0",
+                self.specular_offset
+            )));
         }
         if !self.exposure.is_finite() {
             return Err(Error::InvalidArgument(format!("exposure {} must be finite", self.exposure)));

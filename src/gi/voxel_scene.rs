@@ -501,7 +501,7 @@ impl VoxelScene {
     /// opacity bricks, or the dense opacity lattice.
     pub fn opacity(&self) -> TracedStructure<'_> {
         match &self.structure {
-            VoxelStructure::Dense { mips, .. } => TracedStructure {
+            VoxelStructure::Dense { voxels, mips } => TracedStructure {
                 image: &mips.opacity_lattice.image,
                 sampler: mips.lattice_sampler(),
                 faces: OPACITY_AXES,
@@ -509,6 +509,7 @@ impl VoxelScene {
                 octree: None,
                 dynamic: None,
                 packed_opacity: None,
+                occupancy: voxels.occupancy_image(),
             },
             VoxelStructure::Octree { octree, bricks, .. } => TracedStructure {
                 image: &bricks.opacity,
@@ -518,6 +519,7 @@ impl VoxelScene {
                 octree: Some(octree),
                 dynamic: None,
                 packed_opacity: None,
+                occupancy: None,
             },
         }
     }

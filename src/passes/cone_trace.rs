@@ -5,8 +5,8 @@
 //!
 //! # The march
 //!
-//! Positions are in leaf voxels. A cone of half-angle θ starts `cone_offset` voxels along the
-//! normal; at distance t its diameter is d = max(1, 2t·tan θ) and it samples mip
+//! Positions are in leaf voxels. A diffuse cone of half-angle θ starts `cone_offset` voxels
+//! (default 1) along the normal, the specular cone `specular_offset` (2); at distance t its diameter is d = max(1, 2t·tan θ) and it samples mip
 //! m = log2(d) − 1 (the level whose lattice filter, two cells wide, spans d; two levels
 //! blended), clamped to the structure's levels. An anisotropic lookup takes the three faces the
 //! direction travels along, weighted by the direction's squared components, and combines their
@@ -40,6 +40,10 @@
 //! (`CONE_FINEST_MIP`: v = 2) moves back until its kernel ends at r. Where even the finest
 //! kernel would reach below the start surface's plane (the first voxel or two of a grazing
 //! cone) the cone takes no sample: the surface would otherwise be its own occluder and light.
+//! Over those steps it probes the leaf holding each step's end instead (the octree's nodes, the
+//! dense grid's occupancy bits) once that point is higher above the plane than the surface's
+//! voxels reach (|n|₁): an occupied leaf there is another surface, a crease's other wall, and
+//! the cone stops on it, opaque, with the radiance of its finest lookup there.
 //! Clipped samples are finer, so their steps are shorter. An open plane's AO is then 1, and
 //! occluders just beyond the radius are not counted (`tests/gi_analytic.rs`); a concave crease
 //! still darkens, since the other wall is not the start surface.
@@ -438,13 +442,18 @@ pub struct TracedStructure<'a> {
     /// With packed radiance bricks (colour alone): the octree's opacity bricks and their
     /// sampler, which give each face its opacity. `None` where the traced image holds opacity.
     pub packed_opacity: Option<(&'a Image, vk::Sampler)>,
+    /// The dense grid's occupancy bits, which a diffuse march probes where its first kernels
+    /// would reach its own surface (the octree's cones walk its nodes instead); `None` for the
+    /// octree.
+    pub occupancy: Option<&'a Image>,
 }
 
 impl<'a> TracedStructure<'a> {
     /// The uses and descriptors of a pass that traces the structure: `head`, then the structure,
     /// the `outputs` (overwritten), the dynamic lattice and the opacity bricks of packed radiance
-    /// (each absent one `stand_in`), the binding order of every cone-tracing shader; and the
-    /// octree's child words, which the shaders reach by address (in [`ConePush`]).
+    /// (each absent one `stand_in`) and the dense grid's occupancy (absent, the first output's
+    /// view, never read), the binding order of every cone-tracing shader; and the octree's child
+    /// words, which the shaders reach by address (in [`ConePush`]).
     pub(crate) fn bind(
         &self,
         head: &[Bound<'a>],
@@ -457,6 +466,11 @@ impl<'a> TracedStructure<'a> {
         let absent = Bound::constant_sampled(&stand_in.image, stand_in.sampler);
         bound.push(self.dynamic.map_or(absent, |dynamic| Bound::sampled(dynamic.image, dynamic.sampler)));
         bound.push(self.packed_opacity.map_or(absent, |(opacity, sampler)| Bound::sampled(opacity, sampler)));
+        bound.push(match (self.occupancy, outputs.first()) {
+            (Some(occupancy), _) => Bound::storage_read(occupancy),
+            (None, Some(output)) => Bound::unread_image(output),
+            (None, None) => Bound::unread_image(self.image),
+        });
         let (mut uses, descriptors) = bind(&bound);
         uses.extend(self.octree.map(|octree| Use::buffer(octree.node_buffer(), Access::ComputeRead)));
         (uses, descriptors)
@@ -495,7 +509,8 @@ impl ConeTracePass {
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let uniform = vk::DescriptorType::UNIFORM_BUFFER;
         let mut objects = PassObjects::new(gpu);
-        // Binding 7 is the dynamic objects' lattice, 8 the opacity bricks of packed radiance.
+        // Binding 7 is the dynamic objects' lattice, 8 the opacity bricks of packed radiance, 9
+        // the dense grid's occupancy.
         let set = |objects: &mut PassObjects, second: vk::DescriptorType| {
             let bindings = compute_bindings(&[
                 uniform,
@@ -507,6 +522,7 @@ impl ConeTracePass {
                 vk::DescriptorType::STORAGE_IMAGE,
                 sampled,
                 sampled,
+                vk::DescriptorType::STORAGE_IMAGE,
             ]);
             objects.push_set_layout(&bindings)
         };

@@ -27,7 +27,8 @@ impl VoxelViewPass {
     pub fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         use vk::DescriptorType as D;
         let mut objects = PassObjects::new(gpu);
-        // Binding 4 is the dynamic objects' lattice, 5 the opacity bricks of packed radiance.
+        // Binding 4 is the dynamic objects' lattice, 5 the opacity bricks of packed radiance, 6
+        // the dense grid's occupancy, which only the cone marches read.
         let set = objects.push_set_layout(&compute_bindings(&[
             D::UNIFORM_BUFFER,
             D::COMBINED_IMAGE_SAMPLER,
@@ -35,6 +36,7 @@ impl VoxelViewPass {
             D::STORAGE_IMAGE,
             D::COMBINED_IMAGE_SAMPLER,
             D::COMBINED_IMAGE_SAMPLER,
+            D::STORAGE_IMAGE,
         ]))?;
         let layout = objects.compute_layout(&[set], size_of::<ConePush>() as u32)?;
         let pipelines = [

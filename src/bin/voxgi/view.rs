@@ -98,9 +98,12 @@ pub struct GiArgs {
     /// Diffuse cones per pixel, 1 to 64.
     #[arg(long, default_value_t = 6)]
     cones: u32,
-    /// Cone start offset along the normal, in voxels.
+    /// Diffuse cones' start offset along the normal, in voxels.
     #[arg(long, default_value_t = RenderSettings::default().cone_offset)]
     cone_offset: f32,
+    /// The specular cone's start offset along the normal, in voxels.
+    #[arg(long, default_value_t = RenderSettings::default().specular_offset)]
+    specular_offset: f32,
     /// Cone step as a fraction of the cone's diameter (below 0: clamped to 0, with a warning).
     #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
     step: f32,
@@ -161,6 +164,7 @@ impl GiArgs {
             ao_radius: view.ao_radius,
             cones: self.cones,
             cone_offset: self.cone_offset,
+            specular_offset: self.specular_offset,
             step: self.step,
             max_distance: self.max_distance,
             exposure: view.exposure,
