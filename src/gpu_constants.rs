@@ -342,7 +342,7 @@ pub const LOBE_FACE: u32 = OPACITY_FACES;
 /// the viewer; 0.1: 5.7°): a ramp rather than a step, so that a cone turning across a surface's
 /// plane does not jump from none of its light to all of it. A viewer in or behind the plane sees
 /// none, which keeps a one-voxel wall's lit side out of the room its voxel reaches into. Measured
-/// over 0.05, 0.1, 0.2 and 0.5: wider ramps darken the Cornell box (indirect light 19, 19.5, 21
+/// over 0.05, 0.1, 0.2 and 0.5 (cones starting 2 voxels off the surface): wider ramps darken the Cornell box (indirect light 19, 19.5, 21
 /// and 25 % dark) and Sponza (15, 16, 19 and 28 %); the first three leak 4.1, 3.7 and 3.1 % in
 /// the thin-wall test.
 pub const LOBE_RAMP_COSINE: f32 = 0.1;
