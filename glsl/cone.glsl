@@ -171,7 +171,8 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
             // occupied one is another surface (a crease's other wall), which stops the cone.
             vec3 q = origin + direction * next_t;
             float above = kernels.height + VOXGI_CONE_SURFACE_THICKNESS + next_t * kernels.rise;
-            if (above > kernels.normal_reach && leaf_occupied(q, leaf_level)) {
+            bool inside = all(greaterThanEqual(q, vec3(0.0))) && all(lessThan(q, vec3(resolution)));
+            if (above > kernels.normal_reach && inside && leaf_occupied(q, leaf_level)) {
                 vec4 s = sample_cone(q, VOXGI_CONE_FINEST_MIP, leaf_level, direction);
                 float a = clamp(s.a, 0.0, 1.0);
                 if (!near_done) {

@@ -12,11 +12,8 @@ vec4 sample_structure(vec3 p, uint level, uint leaf_level, vec3 direction) {
 // cone marches probe (cone.glsl).
 layout(set = 0, binding = VOXGI_CONE_OCCUPANCY_BINDING, r32ui) uniform readonly uimage3D occupancy;
 
-// Whether the voxel holding grid position p is occupied.
+// Whether the voxel holding grid position p (inside the grid) is occupied.
 bool leaf_occupied(vec3 p, uint leaf_level) {
-    if (any(lessThan(p, vec3(0.0))) || any(greaterThanEqual(p, vec3(float(1u << leaf_level))))) {
-        return false;
-    }
     ivec3 voxel = ivec3(p);
     int bits = int(VOXGI_OCCUPANCY_BITS_PER_WORD);
     uint word = imageLoad(occupancy, ivec3(voxel.x / bits, voxel.yz)).x;

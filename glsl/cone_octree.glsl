@@ -52,11 +52,9 @@ vec4 sample_structure(vec3 p, uint level, uint leaf_level, vec3 direction) {
     return falloff * combined;
 }
 
-// Whether the leaf voxel holding grid position p is occupied (walked from the root).
+// Whether the leaf voxel holding grid position p (inside the grid) is occupied (walked from the
+// root).
 bool leaf_occupied(vec3 p, uint leaf_level) {
-    if (any(lessThan(p, vec3(0.0))) || any(greaterThanEqual(p, vec3(float(1u << leaf_level))))) {
-        return false;
-    }
     uint node = find_cell(uvec3(p), leaf_level);
     return node != INVALID_NODE && node_occupied(node);
 }

@@ -11,11 +11,7 @@ vec4 stored_value(vec4 texel);
 
 vec4 leaf_value(ivec3 voxel) {
     vec4 value = imageLoad(leaves, voxel);
-    if (LATTICE_FACE == VOXGI_LOBE_FACE) {
-        // The lobe, with the mean of the radiance's channels in w (see radiance_octree.glsl).
-        return vec4(imageLoad(lobes, voxel).xyz, (value.r + value.g + value.b) / 3.0);
-    }
-    return value;
+    return LATTICE_FACE == VOXGI_LOBE_FACE ? lobe_face_value(imageLoad(lobes, voxel).xyz, value) : value;
 }
 
 vec4 stored_value(vec4 texel) {

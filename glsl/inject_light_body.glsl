@@ -74,22 +74,16 @@ uint occupied_slot(ivec3 voxel) {
 const float PI = 3.14159265358979;
 
 #ifdef VOXGI_FIXED_POINT_SUMS
-// `value` in fixed-point units of `scale`, clamped to VOXGI_FIXED_SUM_TEXEL_LIMIT (the host's
-// scales keep every contribution below it; `clamped` notes one that was not), negated for a
-// pass that takes contributions back out (two's complement: the sums wrap back exactly).
+// `value` (of either sign: a lobe's components may be negative) in fixed-point units of
+// `scale`, its size clamped to VOXGI_FIXED_SUM_TEXEL_LIMIT (the host's scales keep every
+// contribution below it; `clamped` notes one that was not), in two's complement, negated for a
+// pass that takes contributions back out (the sums wrap back exactly).
 uint64_t fixed_point(float value, float scale, inout bool clamped) {
     float units = value * scale;
-    clamped = clamped || units > VOXGI_FIXED_SUM_TEXEL_LIMIT;
-    uint64_t q = uint64_t(min(units, VOXGI_FIXED_SUM_TEXEL_LIMIT) + 0.5);
-    return (push.flags & VOXGI_INJECT_TAKE_BACK) != 0u ? -q : q;
-}
-
-// fixed_point for a value of either sign (a lobe's components), in two's complement.
-uint64_t signed_fixed_point(float value, float scale, inout bool clamped) {
-    float units = value * scale;
     clamped = clamped || abs(units) > VOXGI_FIXED_SUM_TEXEL_LIMIT;
-    uint64_t q = uint64_t(int64_t(round(clamp(units, -VOXGI_FIXED_SUM_TEXEL_LIMIT, VOXGI_FIXED_SUM_TEXEL_LIMIT))));
-    return (push.flags & VOXGI_INJECT_TAKE_BACK) != 0u ? -q : q;
+    uint64_t q = uint64_t(min(abs(units), VOXGI_FIXED_SUM_TEXEL_LIMIT) + 0.5);
+    bool negated = (units < 0.0) != ((push.flags & VOXGI_INJECT_TAKE_BACK) != 0u);
+    return negated ? -q : q;
 }
 #endif
 
@@ -160,12 +154,12 @@ void main() {
     // The lit-side lobe: the lit surface's normal weighted like its radiance (by the mean of
     // its channels), three sums per slot.
     bool lobes = (push.flags & VOXGI_RADIANCE_LIT_SIDE_LOBES) != 0u;
-    vec3 lobe = n * ((radiance.r + radiance.g + radiance.b) / 3.0 * weight);
+    vec3 lobe = n * (channel_mean(radiance) * weight);
 #ifdef VOXGI_FIXED_POINT_SUMS
     bool clamped = false;
     if (lobes) {
         for (uint axis = 0u; axis < 3u; ++axis) {
-            atomicAdd(sum_lobe[3u * sum + axis], signed_fixed_point(lobe[axis], push.sum_scale.x, clamped));
+            atomicAdd(sum_lobe[3u * sum + axis], fixed_point(lobe[axis], push.sum_scale.x, clamped));
         }
     }
     atomicAdd(sum_red[sum], fixed_point(radiance.r * weight, push.sum_scale.x, clamped));

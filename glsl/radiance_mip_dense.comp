@@ -9,7 +9,7 @@
 layout(constant_id = 0) const uint MIP_FACES = 6u;
 layout(constant_id = 1) const uint MIP_FACE = 0u;
 // Whether the level below is the leaves: the lobe face of lobed radiance then filters the
-// voxels' lobes, with the mean of their radiance's channels in w (see radiance_octree.glsl).
+// voxels' lobes (lobe_face_value in radiance_types.glsl).
 layout(constant_id = 2) const bool MIP_FROM_LEAVES = false;
 
 void main() {
@@ -22,7 +22,7 @@ void main() {
         ivec3 child = voxel * 2 + ivec3(j & 1, (j >> 1) & 1, j >> 2);
         children[j] = imageLoad(finer, child);
         if (MIP_FROM_LEAVES && MIP_FACE == VOXGI_LOBE_FACE) {
-            children[j] = vec4(imageLoad(lobes, child).xyz, (children[j].r + children[j].g + children[j].b) / 3.0);
+            children[j] = lobe_face_value(imageLoad(lobes, child).xyz, children[j]);
         }
     }
     imageStore(coarser, voxel, filter_children(children, MIP_FACE, MIP_FACES));

@@ -77,9 +77,7 @@ vec4 interior_radiance_of(uint node, uint face) {
     return imageLoad(interior_radiance_texels, int(node * push.faces + min(face, push.faces - 1u)));
 }
 
-// A leaf's value on the lobe face (VOXGI_LOBE_FACE) of lobed radiance: its lobe, and in w its
-// radiance's channel mean, which the lobe is measured against wherever the two are filtered
-// together (lobe_share in opacity.glsl).
+// Leaf `node`'s value on the lobe face, its radiance being `radiance` (lobe_face_value).
 vec4 leaf_lobe_value(uint node, uint first_leaf, vec4 radiance) {
-    return vec4(leaf_lobes[node - first_leaf].xyz, (radiance.r + radiance.g + radiance.b) / 3.0);
+    return lobe_face_value(leaf_lobes[node - first_leaf].xyz, radiance);
 }

@@ -15,8 +15,7 @@ void main() {
         value.rgb += sums.rgb * (push.radiance_scale / sums.w);
         imageStore(leaves, voxel, value);
         if ((push.flags & VOXGI_RADIANCE_LIT_SIDE_LOBES) != 0u) {
-            uint i = 3u * (push.sum_set * push.sum_stride + slot_of(voxel));
-            vec3 lobe = vec3(sum_lobe[i], sum_lobe[i + 1u], sum_lobe[i + 2u]) * (push.radiance_scale / sums.w);
+            vec3 lobe = injected_lobe(slot_of(voxel)) * (push.radiance_scale / sums.w);
             imageStore(lobes, voxel, imageLoad(lobes, voxel) + vec4(lobe, 0.0));
         }
     }

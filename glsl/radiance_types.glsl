@@ -48,6 +48,18 @@ bool meets_changed_box(uvec3 cell, uint level, uint margin) {
     return all(lessThanEqual(ivec3(lo), last)) && all(greaterThanEqual(ivec3(hi), first)) && all(lessThanEqual(lo, hi));
 }
 
+// The mean of a radiance's channels: what a lit-side lobe is weighted by, and measured against.
+float channel_mean(vec3 radiance) {
+    return (radiance.r + radiance.g + radiance.b) / 3.0;
+}
+
+// A leaf's value on the lobe face (VOXGI_LOBE_FACE) of lobed radiance: its lobe `lobe`, and in
+// w its radiance's channel mean, which the lobe is measured against wherever the two are
+// filtered together (lobe_share in opacity.glsl).
+vec4 lobe_face_value(vec3 lobe, vec4 radiance) {
+    return vec4(lobe, channel_mean(radiance.rgb));
+}
+
 // Anisotropic filtering: face f holds what a ray travelling along axis f / 2, in the positive
 // direction for even f, sees of a cell: its two halves along that axis composited front to
 // back (premultiplied: c = c_front + (1 - a_front) c_back, a likewise), averaged over the four

@@ -436,7 +436,7 @@ fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
     let leaf_radiance: Vec<[f32; 4]> = radiance.leaf_radiance.download().expect("leaf radiance");
     let interior_radiance: Vec<[f32; 4]> = radiance.interior_radiance.download().expect("interior radiance");
     assert_eq!(radiance.packed, packed_radiance);
-    assert_eq!(radiance.lit_side_lobes, lobed);
+    assert_eq!(radiance.lit_side_lobes(), lobed);
     let leaf_lobes: Vec<[f32; 4]> = radiance.leaf_lobes.download().expect("leaf lobes");
     // Each texel as (premultiplied colour, opacity): RGBA16F, or the packed colour.
     let texels: Vec<[f32; 4]> = if packed_radiance {
@@ -473,7 +473,7 @@ fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
             Some(&node) => interior_radiance[node * faces + face.min(faces - 1)],
         }
     };
-    if radiance.lit_side_lobes {
+    if radiance.lit_side_lobes() {
         // The walls are flat and axis-aligned: most lit leaves hold one lit side, their lobe
         // along an axis at nearly the radiance's own size.
         let lit: Vec<usize> =

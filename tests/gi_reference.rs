@@ -31,8 +31,9 @@ const AO_MAX_MAE: f64 = 0.045;
 const AO_MAX_FLIP: f64 = 0.1;
 const AO_MIN_CORRELATION: f64 = 0.88;
 /// Measured: MAE 0.044, FLIP 0.34, mean −13.7 %, correlation 0.86. Lit-side lobes darken the
-/// box by about 4 %: its cones no longer gather the radiance of voxels they see from behind,
-/// among them the surface they start from, whose opacity they still see.
+/// box (the bench's 160×120 sweep: −15 % with them, −9.5 % without): its cones no longer gather
+/// the radiance of voxels they see from behind, among them the surface they start from, whose
+/// opacity they still see.
 const INDIRECT_MAX_MAE: f64 = 0.06;
 const INDIRECT_MAX_FLIP: f64 = 0.4;
 const INDIRECT_MAX_MEAN_ERROR: f64 = 0.17;

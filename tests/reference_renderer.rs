@@ -31,6 +31,14 @@ fn settings(output: ReferenceOutput, samples: u32, ao_radius: f32) -> ReferenceS
     ReferenceSettings { width: 8, height: 8, output, samples, seed: 3, ao_radius }
 }
 
+/// The centre (see `centre`) of `output` of `scene` seen by `camera` lit by its emitters alone,
+/// at 16384 directions per pixel, and the noise RMSE its two seeds estimate.
+fn centre_with_noise(scene: &Scene, camera: &Camera, output: ReferenceOutput) -> (f64, f64) {
+    let settings = settings(output, 16384, 1.0);
+    let (image, noise) = render_with_noise(&RayScene::new(scene), camera, &[], &settings, &|_| {});
+    (f64::from(centre(&image.values, 3)), noise.rmse)
+}
+
 fn centre(values: &[f32], channels: usize) -> f32 {
     // The mean of the central 2x2 pixels' first channel.
     let at = |x: usize, y: usize| values[(y * 8 + x) * channels];
@@ -101,20 +109,13 @@ fn indirect_light_from_a_square_emitter_matches_its_form_factor() {
     let glow = Material { base_color: Vec3::ZERO.extend(1.0), emissive: Vec3::splat(emission), ..Default::default() };
     let scene = floor_scene(1.0, vec![emitter], vec![glow]);
     let camera = Camera::look_at(Vec3::new(0.0, 0.3, 0.0), Vec3::ZERO, Vec3::Z, 5f32.to_radians());
-    let (image, noise) = render_with_noise(
-        &RayScene::new(&scene),
-        &camera,
-        &[],
-        &settings(ReferenceOutput::Indirect, 16384, 1.0),
-        &|_| {},
-    );
+    let (value, noise) = centre_with_noise(&scene, &camera, ReferenceOutput::Indirect);
     let form_factor = 4.0 * corner_form_factor(f64::from(a), f64::from(a), f64::from(h));
     let expected = 0.5 * f64::from(emission) * form_factor;
-    let value = f64::from(centre(&image.values, 3));
-    println!("indirect {value:.5}, closed form {expected:.5}, estimated noise RMSE {:.5}", noise.rmse);
+    println!("indirect {value:.5}, closed form {expected:.5}, estimated noise RMSE {noise:.5}");
     assert!((value - expected).abs() < 0.01 * expected, "{value} vs {expected}");
     // The noise estimate is of the right size: a few times below the 1 % tolerance, not zero.
-    assert!(noise.rmse > 0.0 && noise.rmse < 0.01 * expected, "noise {}", noise.rmse);
+    assert!(noise > 0.0 && noise < 0.01 * expected, "noise {noise}");
 }
 
 #[test]
@@ -137,19 +138,9 @@ fn specular_light_of_a_glossy_metal_is_fresnel_times_what_its_cone_sees() {
         let scene =
             Scene::from_primitives("glossy floor", vec![floor.clone(), emitter], vec![metal.clone(), glow.clone()]);
         let camera = Camera::look_at(Vec3::new(0.0, 0.3, 0.0), Vec3::ZERO, Vec3::Z, 1f32.to_radians());
-        let (image, noise) = render_with_noise(
-            &RayScene::new(&scene),
-            &camera,
-            &[],
-            &settings(ReferenceOutput::Specular, 16384, 1.0),
-            &|_| {},
-        );
+        let (value, noise) = centre_with_noise(&scene, &camera, ReferenceOutput::Specular);
         let expected = f64::from(base * emission) * share;
-        let value = f64::from(centre(&image.values, 3));
-        println!(
-            "specular {value:.5} under {share} of the cone, closed form {expected:.5}, noise RMSE {:.5}",
-            noise.rmse
-        );
+        println!("specular {value:.5} under {share} of the cone, closed form {expected:.5}, noise RMSE {noise:.5}");
         assert!((value - expected).abs() < 0.01 * expected, "{value} vs {expected}");
     }
 }

@@ -326,16 +326,15 @@ impl RadianceFilter {
     ) -> Result<()> {
         let accumulators = target.accumulators().buffers();
         let sums = accumulators.map(|b| Bound::storage_buffer(b, Access::ComputeRead));
-        let push = RadiancePush { faces: target.faces(), ..push };
+        let lobe_flag = if target.lit_side_lobes() { RADIANCE_LIT_SIDE_LOBES } else { 0 };
+        let push = RadiancePush { faces: target.faces(), flags: push.flags | lobe_flag, ..push };
         let name =
             if push.flags & RADIANCE_CHANGED_ONLY != 0 { format!("{name} (changed leaves)") } else { name.into() };
         let name = name.as_str();
         match target {
             RadianceTarget::Octree { octree, radiance, opacity_bricks } => {
                 let changed = target.accumulators().changed.as_ref();
-                let lobe_flag = if radiance.lit_side_lobes { RADIANCE_LIT_SIDE_LOBES } else { 0 };
                 let push = RadiancePush {
-                    flags: push.flags | lobe_flag,
                     changed_box: target.accumulators().changed_box_address()?,
                     leaf_emitted: octree.leaf_emitted_address(),
                     node_cells: octree.node_cell_address(),
@@ -417,12 +416,7 @@ impl RadianceFilter {
                 })
             }
             RadianceTarget::Dense { voxels, radiance } => {
-                let lobe_flag = if radiance.lobes.is_some() { RADIANCE_LIT_SIDE_LOBES } else { 0 };
-                let push = RadiancePush {
-                    running_mean: u32::from(voxels.running_mean()),
-                    flags: push.flags | lobe_flag,
-                    ..push
-                };
+                let push = RadiancePush { running_mean: u32::from(voxels.running_mean()), ..push };
                 let leaves = &radiance.leaves;
                 let leaf_view = [leaves.view];
                 let from_leaves = push.level + 1 == push.leaf_level;

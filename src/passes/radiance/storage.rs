@@ -171,11 +171,9 @@ pub struct OctreeRadiance {
     pub(super) texels: [TexelView; 2],
     /// Premultiplied radiance and opacity per leaf.
     pub leaf_radiance: Buffer,
-    /// Per leaf its lit-side lobe (xyz; see `lobe_share` in glsl/opacity.glsl), where
-    /// `lit_side_lobes`; one placeholder value otherwise.
+    /// Per leaf its lit-side lobe (xyz; see `lobe_share` in glsl/opacity.glsl), where it keeps
+    /// them ([`OctreeRadiance::lit_side_lobes`]); one placeholder value otherwise.
     pub leaf_lobes: Buffer,
-    /// Whether it keeps lit-side lobes (`faces` is [`LOBED_FACES`]).
-    pub lit_side_lobes: bool,
     /// `faces` values per interior node.
     pub interior_radiance: Buffer,
     /// Injection's sums before the resolve.
@@ -304,13 +302,17 @@ impl OctreeRadiance {
             texels,
             leaf_radiance,
             leaf_lobes,
-            lit_side_lobes,
             interior_radiance,
             accumulators,
             bricks,
             packed,
             sampler,
         })
+    }
+
+    /// Whether it keeps lit-side lobes (`faces` is [`LOBED_FACES`]).
+    pub fn lit_side_lobes(&self) -> bool {
+        self.faces == LOBED_FACES
     }
 
     /// The trilinear sampler cone tracing reads it with.
