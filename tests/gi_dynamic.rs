@@ -24,6 +24,12 @@ const BACK_RIGHT: Vec3 = Vec3::new(0.55, -0.65, -0.5);
 const BALL_GLOW: Vec3 = Vec3::new(0.1, 2.0, 0.1);
 /// AO counts occluders this close (world units): the probes lie within it of the ball.
 const AO_RADIUS: f32 = 0.6;
+/// How far apart (relative, summed over the pixels) two frames that should be the same may lie
+/// when the only difference is the order of float atomics: voxelization's averages, the one-set
+/// and the ball's injection sums. One scene built twice measured up to 2e-6 apart with lavapipe on
+/// 8 threads (LP_NUM_THREADS; near 1e-7 on 2); a light-view texel left stale or a sum left in
+/// moves the frame by far more, which each test's negative control shows.
+const ATOMICS_ORDER_NOISE: f32 = 1e-5;
 
 fn ball_at(centre: Vec3) -> Mat4 {
     Mat4::from_scale_rotation_translation(Vec3::splat(RADIUS), Quat::IDENTITY, centre)
@@ -375,7 +381,7 @@ fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     let mut one_set = Rig::with_dynamic(&ctx, &small_ball_scene(by_the_wall), own());
     let one_set_settings = |output| RenderSettings { view_sums: false, ..settings(output) };
     assert_eq!(moved.voxel_scene.dynamic.as_ref().expect("ball").voxels.grid.resolution, 16);
-    let (_, first) = moved.render(&ctx, Output::Final);
+    let (before, first) = moved.render(&ctx, Output::Final);
     one_set.render_with(&ctx, &one_set_settings(Output::Final));
     assert!(names(&first).contains(&"light views (6 x 256^2)"), "{:?}", names(&first));
     // On the way, a frame that needs no light maps (AO alone): they stay as they were, and the
@@ -423,7 +429,7 @@ fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     // float atomics' order of one set (and the fixed point of the kept sums).
     let relative = relative_difference(&after, &after_one_set, 3);
     println!("sums kept per view against one set injected again: {:.5} %", relative * 100.0);
-    assert!(relative < 1e-5, "{relative}");
+    assert!(relative < ATOMICS_ORDER_NOISE, "{relative}");
     // The view left alone sees neither place, and the texels outside the parts drawn again see
     // the ball neither then nor now, so the maps hold what a fresh render would; the kept sums
     // are integers, whose sums do not depend on their order, so the frame is the one of the
@@ -431,7 +437,11 @@ fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     let (fresh, _) = built_there.render(&ctx, Output::Final);
     let relative = relative_difference(&after, &fresh, 3);
     println!("the moved ball's frame against the ball built there: {:.6} %", relative * 100.0);
-    assert!(relative < 1e-6, "{relative}");
+    assert!(relative < ATOMICS_ORDER_NOISE, "{relative}");
+    // Negative control: the move itself changes the frame by far more than that noise.
+    let moved_by = relative_difference(&before, &fresh, 3);
+    println!("the frame before the move against the ball built there: {:.4} %", moved_by * 100.0);
+    assert!(moved_by > 100.0 * ATOMICS_ORDER_NOISE, "{moved_by}");
     // Not moved: no view is rendered again.
     let (_, still) = moved.render(&ctx, Output::Final);
     let reason = still.iter().find(|p| p.name == "light views").and_then(|p| p.skipped.clone());
@@ -454,7 +464,7 @@ fn small_moves_update_the_static_radiance_only_where_the_ball_changed_it() {
         let one_set_settings = RenderSettings { view_sums: false, ..kept.clone() };
         let mut moved = Rig::with_dynamic(&ctx, &small_ball_scene(places[0]), own());
         let mut one_set = Rig::with_dynamic(&ctx, &small_ball_scene(places[0]), own());
-        moved.render_with(&ctx, &kept);
+        let (before, _) = moved.render_with(&ctx, &kept);
         one_set.render_with(&ctx, &one_set_settings);
         for &place in &places[1..] {
             for rig in [&mut moved, &mut one_set] {
@@ -477,7 +487,7 @@ fn small_moves_update_the_static_radiance_only_where_the_ball_changed_it() {
             assert!(drawn > 0 && in_part == drawn && changed_only, "{passes:?}");
             let relative = relative_difference(&after, &after_one_set, 3);
             println!("  against one set of sums injected again whole: {:.6} %", relative * 100.0);
-            assert!(relative < 1e-5, "{relative}");
+            assert!(relative < ATOMICS_ORDER_NOISE, "{relative}");
         }
         let (last, _) = moved.render_with(&ctx, &kept);
         let mut built_there = Rig::with_dynamic(&ctx, &small_ball_scene(places[2]), own());
@@ -487,7 +497,11 @@ fn small_moves_update_the_static_radiance_only_where_the_ball_changed_it() {
             "stride {injection_stride}: after both moves, against the ball built there: {:.6} %",
             relative * 100.0
         );
-        assert!(relative < 1e-6, "{relative}");
+        assert!(relative < ATOMICS_ORDER_NOISE, "{relative}");
+        // Negative control: the two small moves change the frame by far more than that noise.
+        let moved_by = relative_difference(&before, &fresh, 3);
+        println!("stride {injection_stride}: before the moves against the ball built there: {:.4} %", moved_by * 100.0);
+        assert!(moved_by > 100.0 * ATOMICS_ORDER_NOISE, "{moved_by}");
     }
     assert_no_validation_errors(&ctx);
 }
