@@ -20,7 +20,8 @@
 // A step is step_fraction * 2v, at least VOXGI_MIN_CONE_STEP_VOXELS, and samples at its far end;
 // the march ends at VOXGI_CONE_OPACITY_STOP opacity, at max_t, past the volume's fringe (see
 // outside_falloff), or after VOXGI_MAX_CONE_STEPS steps, whichever comes first. A cone that
-// starts outside the volume sees nothing.
+// starts outside the volume sees nothing in it. Where it leaves the volume or reaches max_t,
+// the transmittance left is what the sky is seen through (ConeResult::escaped).
 #ifndef VOXGI_CONE
 #define VOXGI_CONE
 
@@ -32,6 +33,9 @@ struct ConeResult {
     float near_opacity;     // accumulated up to near_t (for ambient occlusion)
     float near_weighted;    // the same with each occluder weighted by 1 - t / near_t, as seen
                             // through what lies in front of it (AO with distance falloff)
+    float escaped;          // the transmittance left where the march went out of the volume or
+                            // reached max_t (what the sky is seen through); 0 where it stopped
+                            // on opacity or on the step cap
 };
 
 // A sample's opacity over a step of `ratio` sampled voxels; exact at 0 and 1.
@@ -140,11 +144,13 @@ ConeStart cone_start(FrameConstants frame, vec3 world, vec3 n, float offset) {
 ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, float max_t, float near_t,
                       float step_fraction, uint leaf_level) {
     vec3 origin = start.origin;
-    ConeResult result = ConeResult(vec3(0.0), 0.0, 0.0, 0.0);
+    ConeResult result = ConeResult(vec3(0.0), 0.0, 0.0, 0.0, 0.0);
     float resolution = float(1u << leaf_level);
     if (any(lessThan(origin, vec3(0.0))) || any(greaterThan(origin, vec3(resolution)))) {
-        return result;  // starts outside the volume: sees nothing
+        result.escaped = 1.0;
+        return result;  // starts outside the volume: sees nothing in it, only the sky
     }
+    bool left_volume = false;
     bool near_done = !(near_t > 0.0);
     ConeKernels kernels = cone_kernels(start, direction);
     // One step ends exactly where the cone leaves the grid, so a wall on its boundary is
@@ -196,7 +202,8 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
         float sample_t = near_done || !kernels.clip ? next_t : clamp(near_t - kernels.forward_reach * voxel, t, next_t);
         vec3 p = origin + direction * sample_t;
         if (any(lessThan(p, vec3(-voxel))) || any(greaterThan(p, vec3(resolution + voxel)))) {
-            break;  // past the volume's fringe: nothing more to see
+            left_volume = true;
+            break;  // past the volume's fringe: nothing more to see in it
         }
         vec4 s = sample_cone(p, mip, leaf_level, direction);
         float opacity = clamp(s.a, 0.0, 1.0);
@@ -219,6 +226,9 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
     }
     if (!near_done) {
         result.near_opacity = result.opacity;
+    }
+    if (result.opacity < VOXGI_CONE_OPACITY_STOP && (left_volume || !(t < max_t))) {
+        result.escaped = 1.0 - result.opacity;
     }
     return result;
 }

@@ -4,7 +4,8 @@
 // angle is pi * weight_k (the weights sum to 1: the cosine integral is exact for the layout).
 // AO = sum_k weight_k (1 - opacity of cone k within ao_radius) (with FRAME_CONE_AO_FALLOFF each
 // occluder weighted by 1 - distance / ao_radius); the indirect outgoing radiance
-// is rho/pi * E with E = pi * sum_k weight_k L_k, i.e. rho * sum_k weight_k L_k. With
+// is rho/pi * E with E = pi * sum_k weight_k L_k, i.e. rho * sum_k weight_k L_k, L_k with the sky
+// seen through the transmittance cone k leaves the volume with (sky.glsl), where one is set. With
 // interleaved cones each pixel of a VOXGI_INTERLEAVE_EDGE^2 tile traces its own copy of the
 // layout, which the diffuse filter (diffuse_filter.comp) averages back together.
 #extension GL_GOOGLE_include_directive : require
@@ -41,6 +42,8 @@ layout(set = 0, binding = 8) uniform sampler3D packed_opacity_texture;
 #include "cone_dense.glsl"
 #endif
 #include "cone.glsl"
+layout(set = 0, binding = 10) uniform sampler2D sky_texture;
+#include "sky.glsl"
 
 void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
@@ -66,14 +69,21 @@ void main() {
     float max_t = radiance ? frame.max_distance : min(frame.max_distance, frame.ao_radius);
     float ao = 0.0;
     vec3 gathered = vec3(0.0);
+    vec3 sky = vec3(0.0);
     for (uint k = 0u; k < frame.cone_count && k < VOXGI_MAX_CONES; ++k) {
         GpuCone cone = cones[copy * frame.cone_count + k];
-        ConeResult r = march_cone(start, basis * cone.direction.xyz, cone.direction.w, max_t, frame.ao_radius,
-                                  frame.step_fraction, frame.leaf_level);
+        vec3 direction = basis * cone.direction.xyz;
+        ConeResult r = march_cone(start, direction, cone.direction.w, max_t, frame.ao_radius, frame.step_fraction,
+                                  frame.leaf_level);
         ao += cone.weight.x * (1.0 - (ao_falloff ? r.near_weighted : r.near_opacity));
         gathered += cone.weight.x * r.radiance;
+        if (cone_sky && r.escaped > 0.0) {
+            sky += cone.weight.x * r.escaped * sky_radiance(direction, cone.direction.w);
+        }
     }
     vec3 albedo = texelFetch(base_texture, pixel, 0).rgb;
-    // Voxel radiance is stored scaled (FrameConstants::radiance_scale): back to physical units.
-    imageStore(diffuse_image, pixel, vec4(radiance ? albedo * gathered / frame.radiance_scale : vec3(0.0), ao));
+    // Voxel radiance is stored scaled (FrameConstants::radiance_scale): back to physical units;
+    // the sky is sampled in them.
+    vec3 indirect = albedo * (gathered / frame.radiance_scale + sky);
+    imageStore(diffuse_image, pixel, vec4(radiance ? indirect : vec3(0.0), ao));
 }

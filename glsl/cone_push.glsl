@@ -18,7 +18,8 @@ layout(push_constant) uniform ConePush {
     uint dynamic_levels_above;  // the static grid's root is this many levels above the dynamic
                                 // grid's, which covers a region of it
     UintArray nodes;       // the octree's child words (octree variants only; see octree_nodes.glsl)
-    uint pad3[2];
+    uint sky;              // 1: cones that leave the volume gather the sky (sky.glsl)
+    uint pad3;
     uvec4 dynamic_offset;  // xyz: the dynamic grid's minimum corner, in its voxels from the static
                            // grid's origin
 } push;
@@ -35,12 +36,14 @@ layout(constant_id = 2) const uint CONE_DYNAMIC_FACES = 0u;
 layout(constant_id = 3) const uint CONE_DYNAMIC_OPACITY_ONLY = 0u;
 layout(constant_id = 4) const uint CONE_GATHER_RADIANCE = 1u;
 layout(constant_id = 5) const uint CONE_PACKED_RADIANCE = 0u;
+layout(constant_id = 6) const uint CONE_SKY = 0u;
 #define cone_faces CONE_FACES
 #define cone_opacity_only (CONE_OPACITY_ONLY != 0u)
 #define cone_gather_radiance (CONE_GATHER_RADIANCE != 0u)
 #define traced_dynamic_faces CONE_DYNAMIC_FACES
 #define traced_dynamic_opacity_only (CONE_DYNAMIC_OPACITY_ONLY != 0u)
 #define cone_packed_radiance (CONE_PACKED_RADIANCE != 0u)
+#define cone_sky (CONE_SKY != 0u)
 #else
 #define cone_faces push.faces
 #define cone_opacity_only (push.opacity_only != 0u)
@@ -48,6 +51,7 @@ layout(constant_id = 5) const uint CONE_PACKED_RADIANCE = 0u;
 #define traced_dynamic_faces push.dynamic_faces
 #define traced_dynamic_opacity_only (push.dynamic_opacity_only != 0u)
 #define cone_packed_radiance (push.packed_radiance != 0u)
+#define cone_sky (push.sky != 0u)
 #endif
 
 #endif

@@ -1,7 +1,8 @@
 // Specular reflection by one cone along the reflected view direction (cone_specular_octree.comp,
 // cone_specular_dense.comp). Aperture from roughness: half-angle = alpha * 90 degrees with the
 // GGX width alpha = roughness^2, clamped to [VOXGI_MIN_CONE_HALF_ANGLE, VOXGI_MAX_CONE_HALF_ANGLE];
-// the gathered radiance is weighted by Schlick's Fresnel term with
+// the gathered radiance (with the sky seen through what the cone leaves the volume with, where one
+// is set) is weighted by Schlick's Fresnel term with
 // F0 = mix(0.04, base colour, metallic).
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
@@ -30,6 +31,8 @@ layout(set = 0, binding = 8) uniform sampler3D packed_opacity_texture;
 #include "cone_dense.glsl"
 #endif
 #include "cone.glsl"
+layout(set = 0, binding = 10) uniform sampler2D sky_texture;
+#include "sky.glsl"
 
 const float HALF_PI = 1.57079632679490;
 
@@ -52,11 +55,16 @@ void main() {
     float alpha = metallic_roughness.y * metallic_roughness.y;
     float half_angle = clamp(alpha * HALF_PI, VOXGI_MIN_CONE_HALF_ANGLE, VOXGI_MAX_CONE_HALF_ANGLE);
     ConeStart start = cone_start(frame, world, n, frame.specular_offset);
-    ConeResult r = march_cone(start, direction, tan(half_angle), frame.max_distance, 0.0, frame.step_fraction,
-                              frame.leaf_level);
+    float tan_half_angle = tan(half_angle);
+    ConeResult r =
+        march_cone(start, direction, tan_half_angle, frame.max_distance, 0.0, frame.step_fraction, frame.leaf_level);
+    vec3 seen = r.radiance / frame.radiance_scale;
+    if (cone_sky && r.escaped > 0.0) {
+        seen += r.escaped * sky_radiance(direction, tan_half_angle);
+    }
     vec3 base = texelFetch(base_texture, pixel, 0).rgb;
     vec3 f0 = mix(vec3(0.04), base, metallic_roughness.x);
     float cosine = clamp(dot(n, v), 0.0, 1.0);
     vec3 fresnel = f0 + (1.0 - f0) * pow(1.0 - cosine, 5.0);
-    imageStore(specular_image, pixel, vec4(fresnel * r.radiance / frame.radiance_scale, 1.0));
+    imageStore(specular_image, pixel, vec4(fresnel * seen, 1.0));
 }

@@ -25,8 +25,8 @@ struct FrameConstants {
     float radiance_scale;    // voxel radiance and G-buffer emission are stored multiplied by this
     uint cone_flags;         // VOXGI_FRAME_CONE_* bits
     float specular_offset;   // the specular cone starts this far along the normal, voxels
-    uint pad0;               // (std140 would give an array of three a 16-byte stride)
-    uint pad1;
+    float sky_scale;         // a sampled sky texel times this is the sky's radiance; 0: no sky
+    uint pad1;               // (std140 would give an array of two a 16-byte stride)
     uint pad2;
 };
 

@@ -209,6 +209,10 @@ fn render_refuses_bad_input_before_building() {
     refused(&["--camera-pos", "0,0,1", "--camera-target", "0,0,1"], png, &["camera"]);
     refused(&["--step", "NaN"], png, &["cone step NaN"]);
     refused(&[], dir.join("frame.tga").to_str().expect("UTF-8"), &["frame.tga", ".png or .exr"]);
+    refused(&["--sky", "/no/such/sky.hdr"], png, &["--sky /no/such/sky.hdr", "sky.hdr"]);
+    refused(&["--sky", "sky.png"], png, &["sky.png", ".hdr or .exr"]);
+    refused(&["--sky", "1,1,1", "--sky-intensity", "-2"], png, &["--sky-intensity -2", "not negative"]);
+    refused(&["--sun", "0,-1,0"], png, &["--sun", "cornell_box", "1 punctual lights"]);
     assert!(!std::path::Path::new(png).exists(), "nothing written for refused input");
 }
 

@@ -96,6 +96,7 @@ fn reference_indirect(scene: &Scene, camera: &Camera, settings: &RenderSettings)
         samples: REFERENCE_SAMPLES,
         seed: 3,
         ao_radius: 1.0,
+        sky: None,
     };
     let lights = LightSource::Scene.lights_on(scene);
     render_with_noise(&RayScene::new(scene), camera, &lights, &reference, &|_| {}).0.values

@@ -78,6 +78,7 @@ fn interleaved_cones_see_a_small_lamp_as_the_reference_does() {
         samples: SAMPLES,
         seed: 5,
         ao_radius: 1.0,
+        sky: None,
     };
     let (truth, noise) = render_with_noise(&RayScene::new(&scene), &camera(), &[], &settings, &|_| {});
     let error =

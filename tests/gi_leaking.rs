@@ -51,7 +51,7 @@ fn mean_indirect(values: impl Iterator<Item = f32>) -> f32 {
 #[test]
 fn anisotropic_filtering_and_lit_side_lobes_leak_less_light_through_a_thin_wall() {
     let scene = two_rooms();
-    let lights = LightSource::Scene.lights(&scene.lights, false);
+    let lights = LightSource::Scene.lights(&scene.lights);
     // The reference: the right room is sealed, so its indirect light is 0 but for rays that
     // slip through the cracks where two quads meet (the intersection test is not watertight).
     let rays = RayScene::new(&scene);
@@ -62,6 +62,7 @@ fn anisotropic_filtering_and_lit_side_lobes_leak_less_light_through_a_thin_wall(
         samples: 64,
         seed: 5,
         ao_radius: 0.2,
+        sky: None,
     };
     let dark = reference_render(&rays, &camera_in(1.0), &lights, &settings, &|_| {});
     let dark_reference = mean_indirect(dark.values.iter().copied());

@@ -1,5 +1,6 @@
 //! A frame records only the passes its output and its scene need, allocates nothing else, says
-//! why it skipped the rest, and redoes only what changed: counted from the pass list.
+//! why it skipped the rest, and redoes only what changed: counted from the pass list. A sky map
+//! is uploaded only for frames that gather light from it.
 
 mod common;
 
@@ -7,10 +8,10 @@ use common::gi::{Frame, recorded, render};
 use common::*;
 use glam::{Vec3, Vec4};
 use voxgi::gi::{
-    FinalTerms, FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, StructureKind,
+    FinalTerms, FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, SkySource, StructureKind,
     VoxelBuilders, VoxelScene, VoxelSettings,
 };
-use voxgi::scene::{Camera, Light, Material, Scene, cornell};
+use voxgi::scene::{Camera, Light, Material, Scene, Sky, cornell};
 use voxgi::vk::record_and_wait;
 
 fn voxels() -> VoxelSettings {
@@ -161,6 +162,41 @@ fn a_moving_light_reinjects_and_a_moving_camera_reruns_only_the_per_pixel_passes
         assert!(recorded(&restrided).contains(&pass), "a new stride redoes {pass}: {restrided:?}");
     }
     assert_eq!(recorded(&frame_with_stride(&moved, &shifted, 2)), per_pixel, "nothing changed");
+    assert_no_validation_errors(&ctx);
+}
+
+#[test]
+fn a_sky_is_uploaded_only_for_frames_that_gather_light_and_redoes_no_light_pass() {
+    let ctx = context();
+    let gpu = ctx.gpu();
+    let FrameRig { scene, voxel_scene, mut lighting, renderer, mut targets, mut profiler, .. } = frame_rig(gpu);
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0);
+    let sky = Sky::uniform(Vec3::new(0.2, 0.3, 0.5)).expect("sky");
+    let mut frame = |lighting: &mut SceneLighting, output: Output, sky: Option<&Sky>| {
+        let sky = sky.cloned().map_or(SkySource::None, SkySource::Custom);
+        let settings = RenderSettings { sky, ..settings(output) };
+        record_and_wait(gpu, &mut profiler, |list| {
+            renderer.record_frame(list, &voxel_scene, lighting, &mut targets, &camera, &settings)
+        })
+        .expect("frame")
+        .1
+    };
+    frame(&mut lighting, Output::Ao, Some(&sky));
+    assert!(!lighting.has_sky() && lighting.bytes() == 0, "AO gathers no sky");
+    frame(&mut lighting, Output::Final, None);
+    let without = lighting.bytes();
+    assert!(!lighting.has_sky());
+    frame(&mut lighting, Output::Final, Some(&sky));
+    assert!(lighting.has_sky() && lighting.bytes() > without, "the final frame gathers the sky");
+    // The sky is not in the voxels: another intensity or another sky reruns the per-pixel
+    // passes alone.
+    let per_pixel = ["g-buffer", "direct light", "cones: AO + indirect diffuse", "diffuse filter", "composite"];
+    let brighter = sky.clone().with_intensity(3.0);
+    assert_eq!(recorded(&frame(&mut lighting, Output::Final, Some(&brighter))), per_pixel);
+    let other = Sky::uniform(Vec3::ONE).expect("sky");
+    assert_eq!(recorded(&frame(&mut lighting, Output::Final, Some(&other))), per_pixel);
+    frame(&mut lighting, Output::Final, None);
+    assert!(!lighting.has_sky() && lighting.bytes() == without, "a frame without a sky keeps none");
     assert_no_validation_errors(&ctx);
 }
 

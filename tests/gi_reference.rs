@@ -80,7 +80,7 @@ fn glossy_floor_box(roughness: f32) -> Scene {
 
 fn reference(scene: &Scene, output: ReferenceOutput, samples: u32) -> (Vec<f32>, f64) {
     let ao_radius = RenderSettings::default().ao_radius_within(&scene.bounds()) as f32;
-    let settings = ReferenceSettings { width: WIDTH, height: HEIGHT, output, samples, seed: 11, ao_radius };
+    let settings = ReferenceSettings { width: WIDTH, height: HEIGHT, output, samples, seed: 11, ao_radius, sky: None };
     let rays = RayScene::new(scene);
     let (image, noise) = render_with_noise(&rays, &camera(scene), &lights(scene), &settings, &|_| {});
     (image.values, noise.mae)
@@ -238,6 +238,7 @@ fn specular_reference(scene: &Scene, seed: u64) -> Vec<f32> {
         samples: SPECULAR_SAMPLES,
         seed,
         ao_radius: 1.0,
+        sky: None,
     };
     voxgi::reference::render(&RayScene::new(scene), &camera(scene), &lights(scene), &settings, &|_| {}).values
 }

@@ -3,14 +3,15 @@
 //! with distance falloff), direct light
 //! from a point light, the indirect light from a square emitter (its form factor), the specular
 //! light of a glossy metal under a large emitter and under half of one, alpha-masked holes, and
-//! the noise estimate from two seeds.
+//! the noise estimate from two seeds; a uniform sky's irradiance πL on an open plane, and under a
+//! roof with a hole ρL times the AO of an unbounded radius.
 
 use std::f64::consts::PI;
 
 use glam::Vec3;
 use voxgi::reference::{RayScene, ReferenceOutput, ReferenceSettings, render, render_with_noise};
 use voxgi::scene::shapes::quad;
-use voxgi::scene::{Camera, Light, Material, Scene};
+use voxgi::scene::{Camera, Light, Material, Scene, Sky};
 
 /// A floor quad [-s, s]² at y = 0 facing up, seen straight down from y = 0.5 through a 10° view.
 fn floor_scene(half_side: f32, mut extra: Vec<voxgi::scene::Primitive>, materials: Vec<Material>) -> Scene {
@@ -28,7 +29,7 @@ fn down_camera() -> Camera {
 }
 
 fn settings(output: ReferenceOutput, samples: u32, ao_radius: f32) -> ReferenceSettings {
-    ReferenceSettings { width: 8, height: 8, output, samples, seed: 3, ao_radius }
+    ReferenceSettings { width: 8, height: 8, output, samples, seed: 3, ao_radius, sky: None }
 }
 
 /// The centre (see `centre`) of `output` of `scene` seen by `camera` lit by its emitters alone,
@@ -68,6 +69,41 @@ fn ao_under_a_parallel_plane_is_the_squared_height_over_radius() {
     let ao = centre(&falloff.values, 1);
     let expected = 1.0 - (1.0 - h / r).powi(2);
     assert!((ao - expected).abs() < 0.01, "AO with falloff {ao}, closed form {expected}");
+}
+
+#[test]
+fn a_uniform_sky_gives_a_plane_the_irradiance_pi_l_through_what_it_sees_open() {
+    // An open plane under a sky of radiance L receives E = πL: its indirect light is ρ/π · πL.
+    let sky = Sky::uniform(Vec3::new(0.4, 0.7, 1.0)).expect("sky").with_intensity(2.0);
+    let with_sky = |output, samples, ao_radius| ReferenceSettings {
+        sky: Some(sky.clone()),
+        ..settings(output, samples, ao_radius)
+    };
+    let scene = floor_scene(1.0, vec![], vec![]);
+    let image =
+        render(&RayScene::new(&scene), &down_camera(), &[], &with_sky(ReferenceOutput::Indirect, 64, 1.0), &|_| {});
+    let expected = 0.5 * Vec3::new(0.8, 1.4, 2.0);
+    for pixel in image.values.chunks_exact(3) {
+        assert!((Vec3::from_slice(pixel) - expected).abs().max_element() < 1e-5, "{pixel:?}, closed form {expected}");
+    }
+    // Under a roof with a hole, a direction brings L exactly where it escapes: the indirect
+    // light is ρL times the AO of an unbounded radius, direction by direction (the same seed
+    // draws the same directions).
+    let v = Vec3::new;
+    let roof = |x0: f32, x1: f32| quad([v(x0, 0.3, -5.0), v(x1, 0.3, -5.0), v(x1, 0.3, 5.0), v(x0, 0.3, 5.0)], 0);
+    let scene = floor_scene(5.0, vec![roof(-5.0, -0.1), roof(0.2, 5.0)], vec![]);
+    let camera = Camera::look_at(Vec3::new(0.0, 0.2, 0.0), Vec3::ZERO, Vec3::Z, 10f32.to_radians());
+    let rays = RayScene::new(&scene);
+    let indirect = render(&rays, &camera, &[], &with_sky(ReferenceOutput::Indirect, 256, 1e3), &|_| {});
+    let ao = render(&rays, &camera, &[], &with_sky(ReferenceOutput::Ao, 256, 1e3), &|_| {});
+    let albedo_times_sky = 0.5 * 2.0 * 0.7;
+    for (pixel, open) in indirect.values.chunks_exact(3).zip(&ao.values) {
+        assert!((pixel[1] - albedo_times_sky * open).abs() < 1e-5, "{} against {open}", pixel[1]);
+        assert!((0.05..0.95).contains(open), "the hole shows: {open}");
+    }
+    // Without a sky, escaping directions bring nothing.
+    let dark = render(&rays, &camera, &[], &settings(ReferenceOutput::Indirect, 64, 1.0), &|_| {});
+    assert!(dark.values.iter().all(|&v| v == 0.0));
 }
 
 #[test]

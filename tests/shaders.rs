@@ -251,7 +251,7 @@ fn rust_structs_match_their_glsl_twins() {
                 radiance_scale,
                 cone_flags,
                 specular_offset,
-                pad0,
+                sky_scale,
                 pad1,
                 pad2
             ),
@@ -330,6 +330,7 @@ fn rust_structs_match_their_glsl_twins() {
                 packed_radiance,
                 dynamic_levels_above,
                 nodes,
+                sky,
                 pad3,
                 dynamic_offset
             ),

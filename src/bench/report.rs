@@ -108,9 +108,11 @@ pub fn results_block(runs: &[CommittedRun]) -> Result<String> {
     for run in runs {
         let r = &run.report;
         let name = &run.folder;
+        // Runs before the light was recorded say nothing of it.
+        let light = r["light"].as_str().map_or(String::new(), |light| format!(", lit by {light}"));
         writeln!(
             out,
-            "- `benches/results/{name}`: {} triangles, {}×{}, reference {} directions per pixel and seed; commit {}, {}.",
+            "- `benches/results/{name}`: {} triangles, {}×{}{light}, reference {} directions per pixel and seed; commit {}, {}.",
             thousands(number(r, &["triangles"], name)?),
             number(r, &["width"], name)?,
             number(r, &["height"], name)?,

@@ -18,7 +18,7 @@ use crate::gi::{LightSource, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::reference::{
     RayScene, ReferenceImage, ReferenceNoise, ReferenceOutput, ReferenceSettings, render_with_noise,
 };
-use crate::scene::{Camera, Scene};
+use crate::scene::{Camera, LightKind, Scene};
 use crate::vk::Gpu;
 
 /// What to run and where to write it.
@@ -62,17 +62,18 @@ fn write(path: &Path, text: &str) -> Result<()> {
     Ok(())
 }
 
-/// The reference of `scene` with the frame's own lights, its noise and the seconds it took, with
-/// a progress bar over its rows.
+/// The reference of `scene` lit by `lights` (the frame's own: [`LightSource::lights_on`]), its
+/// noise and the seconds it took, with a progress bar over its rows.
 pub fn reference_with_progress(
     scene: &Scene,
     camera: &Camera,
+    lights: &LightSource,
     settings: &ReferenceSettings,
 ) -> (ReferenceImage, ReferenceNoise, f64) {
     let started = Instant::now();
     let rays = RayScene::new(scene);
     let progress = bar(2 * u64::from(settings.height), &format!("reference {:?}", settings.output));
-    let lights = LightSource::Scene.lights_on(scene);
+    let lights = lights.lights_on(scene);
     let (image, noise) = render_with_noise(&rays, camera, &lights, settings, &|rows| progress.inc(rows));
     progress.finish_and_clear();
     (image, noise, started.elapsed().as_secs_f64())
@@ -93,8 +94,9 @@ fn reference(
         samples: options.samples,
         seed: 1,
         ao_radius: base.ao_radius_within(&scene.bounds()) as f32,
+        sky: base.sky.sky(&base.lights, &scene.lights),
     };
-    let (image, noise, seconds) = reference_with_progress(scene, camera, &settings);
+    let (image, noise, seconds) = reference_with_progress(scene, camera, &base.lights, &settings);
     println!(
         "reference {output:?}: {} directions per pixel × 2 seeds, {seconds:.1} s, noise RMSE {:.5} MAE {:.5}",
         options.samples, noise.rmse, noise.mae
@@ -180,6 +182,28 @@ fn print_sweep(rows: &[SweepRow], fronts: &[Vec<usize>; 2]) {
     println!("* on the Pareto front of FLIP against the steady frame's time (lights unchanged)");
 }
 
+/// The frame's lights and sky in words, for the report: "the lamp (point) and no sky".
+fn light_description(scene: &Scene, base: &RenderSettings) -> String {
+    let lights: Vec<String> = base
+        .lights
+        .lights_on(scene)
+        .iter()
+        .map(|light| match light.kind {
+            LightKind::Directional => {
+                let d = light.direction;
+                format!("'{}' (sun along {:.2},{:.2},{:.2})", light.name, d.x, d.y, d.z)
+            }
+            LightKind::Point => format!("'{}' (point)", light.name),
+            LightKind::Spot { .. } => format!("'{}' (spot)", light.name),
+        })
+        .collect();
+    let lights = if lights.is_empty() { "no lights".to_string() } else { lights.join(", ") };
+    match base.sky.sky(&base.lights, &scene.lights) {
+        Some(sky) => format!("{lights} and the {} at {}", sky.map.name, sky.intensity),
+        None => format!("{lights} and no sky"),
+    }
+}
+
 /// Runs what `options` asks for on `scene` seen by `camera` and writes it to `options.out_dir`.
 pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &BenchOptions) -> Result<Value> {
     std::fs::create_dir_all(&options.out_dir).map_err(|source| Error::Io { file: options.out_dir.clone(), source })?;
@@ -190,6 +214,7 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
         "device": device, "time_measure": measure, "scene": scene.name, "triangles": scene.triangle_count(),
         "camera": { "position": camera.position.to_array(), "forward": camera.forward.to_array(), "fov_y_degrees": camera.fov_y.to_degrees() },
         "width": options.base.width, "height": options.base.height, "frames": options.frames,
+        "light": light_description(scene, &options.base),
     });
     if let (Value::Object(report), Value::Object(provenance)) = (&mut report, super::provenance::provenance()) {
         report.extend(provenance);

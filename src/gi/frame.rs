@@ -25,6 +25,7 @@ use crate::passes::gbuffer::GBuffer;
 use crate::passes::light_view::LightBuffers;
 use crate::passes::light_view::LightMaps;
 use crate::passes::radiance::{Accumulators, DenseRadiance, RadianceStorage};
+use crate::passes::sky::SkyTexture;
 use crate::vk::{Buffer, Gpu, Image, ImageDesc};
 
 /// The frame's constants as the shaders read them; twin of `FrameConstants` in glsl/frame.glsl.
@@ -74,8 +75,9 @@ pub struct FrameConstants {
     pub cone_flags: u32,
     /// Voxels.
     pub specular_offset: f32,
-    /// Padding to the GLSL twin's size.
-    pub pad0: u32,
+    /// A sampled sky texel times this is the sky's radiance, physical units
+    /// ([`crate::passes::sky::SkyTexture::radiance_scale`]); 0 without a sky.
+    pub sky_scale: f32,
     /// Padding to the GLSL twin's size.
     pub pad1: u32,
     /// Padding to the GLSL twin's size.
@@ -107,6 +109,7 @@ pub(crate) enum Retired {
     Radiance(RadianceStorage),
     DynamicRadiance(DenseRadiance),
     Accumulators(Accumulators),
+    Sky(SkyTexture),
 }
 
 /// Per-frame state: the G-buffer, the lit images and the outputs, the frame's constants, cone

@@ -15,7 +15,7 @@ use crate::gpu_constants::{
 };
 use crate::grid::Grid;
 use crate::passes::light_view::{LayerArea, LightMaps};
-use crate::scene::{Aabb, Light, LightKind};
+use crate::scene::{Aabb, Light, LightKind, Sky};
 use crate::vk::Gpu;
 
 /// A light as the shaders read it; twin of `GpuLight` in glsl/lights.glsl.
@@ -118,10 +118,17 @@ pub const VIEW_EDGE_TEXELS: f64 = 2.0;
 /// the precision hardly depends on it, and surfaces nearer to a light than this are rare.
 pub const LIGHT_NEAR_FRACTION: f64 = 1e-5;
 
-/// The light of a scene with neither punctual lights nor emissive materials: a sun from above,
-/// slightly slanted, of irradiance 3 on a surface facing it.
+/// The light of a scene without punctual lights: a sun of irradiance 3 on a surface facing it,
+/// 58° high, from above and behind the default camera ([`crate::scene::Camera::framing`] looks
+/// along −Z) and a little to its right, so that what that camera frames is lit from the front
+/// and the top and shaded on one side.
 pub fn default_sun() -> Light {
-    Light::directional("default sun", Vec3::new(0.25, -1.0, 0.15), Vec3::new(1.0, 0.96, 0.9), 3.0)
+    Light::directional("default sun", Vec3::new(-0.3, -1.0, -0.55), Vec3::new(1.0, 0.96, 0.9), 3.0)
+}
+
+/// The sky that comes with [`default_sun`]: a clear [`Sky::daylight`] for that sun.
+pub fn default_sky() -> Sky {
+    Sky::daylight(default_sun().direction).expect("the daylight sky's radiance is finite")
 }
 
 /// The light table and the views of `lights` (none of them off) over a scene within `bounds`,

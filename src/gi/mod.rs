@@ -32,7 +32,9 @@
 //! cones, and one layout for every pixel (`RenderSettings::interleaved_cones` off) no diffuse
 //! filter and no image for it; a scene without emissive materials records no emission pass and gets no emission
 //! target or bricks; when every material's roughness is at least [`SPECULAR_ROUGHNESS_CUTOFF`]
-//! the specular cone is skipped (its lobe would be as wide as the diffuse cones'); a frame whose
+//! the specular cone is skipped (its lobe would be as wide as the diffuse cones'); a sky map is
+//! uploaded only for frames that gather light and dropped once the settings name no sky, and
+//! changing it or its intensity redoes no light pass; a frame whose
 //! lights are unchanged skips the light views, injection and filter (`tests/gi_leave_out.rs`).
 //!
 //! # Conventions
@@ -46,9 +48,14 @@
 //! irradiance C·I·max(0, n·l)/d² (`range` cuts off only where given, spot cones as the extension
 //! specifies), a directional light C·I·max(0, n·l). Diffuse is Lambertian, ρ/π · E. `direct` is
 //! the shadowed direct diffuse radiance, `indirect` the outgoing radiance of one diffuse bounce
-//! (directly lit and emissive surfaces seen by the cones), `specular` the specular cone alone.
-//! A scene with neither punctual lights nor emissive materials gets [`default_sun`]; the built-in
-//! Cornell box has a point light just under its ceiling lamp.
+//! (directly lit and emissive surfaces seen by the cones, and the sky where they leave the
+//! volume), `specular` the specular cone alone. The sky ([`RenderSettings::sky`],
+//! [`crate::scene::Sky`]) is radiance by direction, gathered only by cones that leave the voxel
+//! volume or reach their maximum distance, through the transmittance they have left; AO stays the
+//! occlusion within its radius.
+//! A scene without punctual lights (glTF has no core sun or sky) gets [`default_sun`] and
+//! [`default_sky`], whether or not it has emissive materials; the built-in Cornell box has a
+//! point light just under its ceiling lamp, and no sky.
 //!
 //! Voxel radiance and G-buffer emission are RGBA16F stored relative to the brightest light or
 //! emitter ([`radiance_scale`]), so lights from 1e−6 to 1e6 stay within half floats
@@ -67,12 +74,12 @@ mod voxel_scene;
 
 pub use dynamic::DynamicVoxels;
 pub use frame::{DISPLAY_FORMAT, FrameConstants, FrameTargets, LINEAR_FORMAT};
-pub use lighting::{GpuLight, GpuLightView, Lighting, default_sun, light_table};
+pub use lighting::{GpuLight, GpuLightView, Lighting, default_sky, default_sun, light_table};
 pub use renderer::{CAMERA_NEAR_FRACTION, GiRenderer, RADIANCE_REFERENCE_FRACTION, radiance_scale, view_projection};
 pub use scene_lighting::SceneLighting;
 pub use settings::{
     DEFAULT_AO_RADIUS_FRACTION, FinalTerms, LightSource, MAX_INJECTION_STRIDE, MIN_SHADOW_MAP_SIZE, Output,
-    RenderSettings, SPECULAR_ROUGHNESS_CUTOFF,
+    RenderSettings, SPECULAR_ROUGHNESS_CUTOFF, SkySource,
 };
 pub use voxel_scene::{
     Averaging, BuildStats, OctreeCapacities, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure,

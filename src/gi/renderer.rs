@@ -28,8 +28,9 @@ use crate::passes::inject::InjectPass;
 use crate::passes::light_view::LayerArea;
 use crate::passes::light_view::LightViewPass;
 use crate::passes::radiance::{ANISOTROPIC_FACES, DenseRadiance, LOBED_FACES, OctreeRadiance, RadianceStorage};
+use crate::passes::sky::SkyTexture;
 use crate::passes::voxel_view::VoxelViewPass;
-use crate::scene::{Camera, GpuScene, Light, LightKind};
+use crate::scene::{Camera, GpuScene, Light, LightKind, Sky};
 use crate::vk::{Gpu, Image, ImageDesc, PassList};
 
 /// A point or spot light sets the scale of stored radiance by the irradiance it gives at this
@@ -49,7 +50,7 @@ pub fn radiance_scale(scene: &VoxelScene, settings: &RenderSettings) -> f32 {
 
 /// The lights a frame of `scene` uses: (those that are off, those that are on).
 fn lights_of(scene: &VoxelScene, settings: &RenderSettings) -> (Vec<Light>, Vec<Light>) {
-    settings.lights.lights(&scene.lights, scene.emits()).into_iter().partition(Light::is_off)
+    settings.lights.lights(&scene.lights).into_iter().partition(Light::is_off)
 }
 
 fn radiance_scale_for(scene: &VoxelScene, lights: &[Light]) -> f32 {
@@ -207,7 +208,8 @@ impl GiRenderer {
         plan.diffuse.run(list, "cones: AO + indirect diffuse", |list| {
             let traced = traced(scene, lighting, plan.gather);
             let target = frame.interleaved.as_ref().or(frame.diffuse.as_ref()).expect("prepared");
-            self.cones.record_diffuse(list, &frame.constants, &frame.cones, gbuffer, traced, plan.gather, target)
+            let sky = lighting.sky.as_ref().filter(|_| plan.sky);
+            self.cones.record_diffuse(list, &frame.constants, &frame.cones, gbuffer, traced, plan.gather, sky, target)
         })?;
         plan.diffuse_filter.run(list, "diffuse filter", |list| {
             let (interleaved, target) = (frame.interleaved.as_ref(), frame.diffuse.as_ref());
@@ -216,7 +218,8 @@ impl GiRenderer {
         })?;
         plan.specular.run(list, "cones: specular", |list| {
             let target = frame.specular.as_ref().expect("prepared");
-            self.cones.record_specular(list, &frame.constants, gbuffer, traced(scene, lighting, true), target)
+            let sky = lighting.sky.as_ref().filter(|_| plan.sky);
+            self.cones.record_specular(list, &frame.constants, gbuffer, traced(scene, lighting, true), sky, target)
         })?;
         let targets = (frame.linear.as_ref().expect("prepared"), frame.display.as_ref().expect("prepared"));
         if let Some(radiance) = plan.voxel_view {
@@ -296,7 +299,11 @@ impl GiRenderer {
             self.prepare_radiance(scene, lighting, frame, layout, kept_view_sums)?;
         }
         frame.prepare(settings.width, settings.height, scene.emits(), needs)?;
-        let constants = frame_constants(scene, camera, settings, &lights);
+        let set_sky = settings.sky.sky(&settings.lights, &scene.lights);
+        let sky = set_sky.as_ref().filter(|_| settings.gathers_indirect() || specular);
+        prepare_sky(&self.gpu, lighting, frame, set_sky.as_ref(), sky)?;
+        let sky_scale = sky.zip(lighting.sky.as_ref()).map_or(0.0, |(sky, texture)| texture.radiance_scale(sky));
+        let constants = frame_constants(scene, camera, settings, &lights, sky_scale);
         frame.write_constants(&constants)?;
 
         let light_view_areas =
@@ -317,6 +324,7 @@ impl GiRenderer {
             needs_radiance: radiance,
             kept_view_sums,
             gather: settings.gathers_indirect(),
+            sky: sky.is_some(),
             voxel_view: voxel_view.then_some(lighting.radiance.is_some() && radiance),
             dynamic_voxels: scene
                 .dynamic
@@ -560,6 +568,8 @@ struct FramePlan {
     kept_view_sums: bool,
     /// The diffuse cones gather radiance, not opacity alone.
     gather: bool,
+    /// The cones that gather radiance gather the sky too (its texture is in the lighting).
+    sky: bool,
     /// For the voxel view, whether it shows radiance; `None` for every other output.
     voxel_view: Option<bool>,
     /// The light views to draw (whole or in part) where the maps need it.
@@ -573,6 +583,31 @@ struct FramePlan {
     diffuse: Step,
     diffuse_filter: Step,
     specular: Step,
+}
+
+/// Uploads the sky the frame's cones gather (`needed`) unless the lighting holds its map already;
+/// drops the lighting's sky texture once the settings name no sky (`set`), keeping it while a
+/// frame that gathers no light (AO alone) leaves it unused. The texture replaced is retired, as
+/// earlier frames in flight may still sample it.
+fn prepare_sky(
+    gpu: &Arc<Gpu>,
+    lighting: &mut SceneLighting,
+    frame: &mut FrameTargets,
+    set: Option<&Sky>,
+    needed: Option<&Sky>,
+) -> Result<()> {
+    let stale = match (needed, set, &lighting.sky) {
+        (Some(sky), _, Some(texture)) => !texture.holds(sky),
+        (None, None, Some(_)) => true,
+        _ => false,
+    };
+    if stale {
+        frame.retire(Retired::Sky(lighting.sky.take().expect("stale")));
+    }
+    if let (Some(sky), None) = (needed, &lighting.sky) {
+        lighting.sky = Some(SkyTexture::new(gpu, sky)?);
+    }
+    Ok(())
 }
 
 /// What the cones trace in `scene`: its radiance (in `lighting`) where `gather` and the frame
@@ -636,7 +671,13 @@ fn view_projection_f64(scene: &VoxelScene, camera: &Camera, width: u32, height: 
 }
 
 /// The constants of a frame of `scene` seen by `camera`.
-fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSettings, lights: &[Light]) -> FrameConstants {
+fn frame_constants(
+    scene: &VoxelScene,
+    camera: &Camera,
+    settings: &RenderSettings,
+    lights: &[Light],
+    sky_scale: f32,
+) -> FrameConstants {
     let bounds = scene.bounds;
     let view_proj = view_projection_f64(scene, camera, settings.width, settings.height);
     let matrix = |m: DMat4| m.as_mat4().to_cols_array_2d();
@@ -677,7 +718,7 @@ fn frame_constants(scene: &VoxelScene, camera: &Camera, settings: &RenderSetting
         radiance_scale: radiance_scale_for(scene, lights),
         cone_flags: cone_flags(settings),
         specular_offset: settings.specular_offset,
-        pad0: 0,
+        sky_scale,
         pad1: 0,
         pad2: 0,
     }

@@ -1,7 +1,7 @@
 //! The lights-dependent state of one scene, apart from its static structure
 //! ([`crate::gi::VoxelScene`], which a frame only reads): the light maps and tables, the radiance
 //! storage of the structure and of the dynamic objects with its accumulators, the injection
-//! statistics, and what they hold (which lights, which placement of the dynamic objects). A frame
+//! statistics, the sky map, and what they hold (which lights, which placement of the dynamic objects). A frame
 //! ([`crate::gi::GiRenderer::record_frame`]) brings it up to date when the lights, the settings
 //! or the dynamic objects changed and reuses it otherwise.
 
@@ -9,6 +9,7 @@ use crate::error::Result;
 use crate::gi::lighting::Lighting;
 use crate::passes::inject::InjectStats;
 use crate::passes::radiance::{DenseRadiance, RadianceStorage};
+use crate::passes::sky::SkyTexture;
 use crate::scene::Light;
 use crate::vk::Buffer;
 
@@ -26,16 +27,19 @@ pub struct SceneLighting {
     pub(crate) radiance_lights: Option<Vec<Light>>,
     /// The injection's counters (texels outside the volume, texels whose voxel is empty).
     pub(crate) inject_stats: Option<Buffer>,
+    /// The sky's map on the GPU, once a frame gathered a sky.
+    pub(crate) sky: Option<SkyTexture>,
     /// The placement of the dynamic objects their voxels were last rebuilt for
     /// ([`crate::gi::DynamicVoxels::placement`]); `None` before the first.
     pub(crate) voxelized_placement: Option<u64>,
 }
 
 impl SceneLighting {
-    /// GPU memory of the radiance storage (the dynamic objects' included) and the light maps (0
-    /// until a frame needed them).
+    /// GPU memory of the radiance storage (the dynamic objects' included), the light maps and
+    /// the sky map (0 until a frame needed them).
     pub fn bytes(&self) -> u64 {
         self.radiance.as_ref().map_or(0, RadianceStorage::bytes)
+            + self.sky.as_ref().map_or(0, SkyTexture::bytes)
             + self.dynamic_radiance.as_ref().map_or(0, DenseRadiance::bytes)
             + self.maps.as_ref().map_or(0, |l| l.maps.bytes())
     }
@@ -60,6 +64,11 @@ impl SceneLighting {
     /// The static structure's radiance storage, once a frame needed it.
     pub fn radiance(&self) -> Option<&RadianceStorage> {
         self.radiance.as_ref()
+    }
+
+    /// Whether a sky map has been uploaded (only frames that gather light from a sky do).
+    pub fn has_sky(&self) -> bool {
+        self.sky.is_some()
     }
 
     /// Whether radiance storage has been allocated (only frames that need radiance do).

@@ -6,7 +6,7 @@ use crate::gpu_constants::{
     FRAME_OUTPUT_INDIRECT, FRAME_OUTPUT_NORMAL, FRAME_OUTPUT_SPECULAR, FRAME_OUTPUT_VOXELS, FRAME_TERM_AO,
     FRAME_TERM_INDIRECT, FRAME_TERM_SPECULAR, MAX_CONES, MAX_LIGHTS, MIN_CONE_STEP_VOXELS,
 };
-use crate::scene::{Aabb, Light, Scene};
+use crate::scene::{Aabb, Light, Scene, Sky};
 
 /// The default AO radius, as a fraction of the scene's largest extent.
 pub const DEFAULT_AO_RADIUS_FRACTION: f32 = 0.1;
@@ -96,8 +96,9 @@ impl Output {
 /// Where the frame's lights come from.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub enum LightSource {
-    /// The scene's lights; a scene with neither lights nor emissive materials gets
-    /// [`crate::gi::default_sun`].
+    /// The scene's lights; a scene without punctual lights (glTF has no core sun or sky) gets
+    /// [`crate::gi::default_sun`], whether or not it has emissive materials, and with
+    /// [`SkySource::Scene`] the [`crate::gi::default_sky`].
     #[default]
     Scene,
     /// Exactly these lights (none at all when empty).
@@ -105,12 +106,11 @@ pub enum LightSource {
 }
 
 impl LightSource {
-    /// The lights a frame of a scene with `scene_lights` (and emissive materials if `emits`)
-    /// uses, those that are off included.
-    pub fn lights(&self, scene_lights: &[Light], emits: bool) -> Vec<Light> {
+    /// The lights a frame of a scene with `scene_lights` uses, those that are off included.
+    pub fn lights(&self, scene_lights: &[Light]) -> Vec<Light> {
         match self {
             LightSource::Custom(lights) => lights.clone(),
-            LightSource::Scene if scene_lights.is_empty() && !emits => vec![crate::gi::default_sun()],
+            _ if self.is_default_sun(scene_lights) => vec![crate::gi::default_sun()],
             LightSource::Scene => scene_lights.to_vec(),
         }
     }
@@ -118,8 +118,37 @@ impl LightSource {
     /// The lights a frame of `scene` uses that are on: what an independent renderer of the
     /// same frame must light it with.
     pub fn lights_on(&self, scene: &Scene) -> Vec<Light> {
-        let lights = self.lights(&scene.lights, scene.max_emission() > 0.0);
-        lights.into_iter().filter(|light| !light.is_off()).collect()
+        self.lights(&scene.lights).into_iter().filter(|light| !light.is_off()).collect()
+    }
+
+    /// Whether a scene with `scene_lights` is lit by the default sun.
+    fn is_default_sun(&self, scene_lights: &[Light]) -> bool {
+        matches!(self, LightSource::Scene) && scene_lights.is_empty()
+    }
+}
+
+/// Where the frame's sky comes from.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub enum SkySource {
+    /// The sky that comes with the default sun: [`crate::gi::default_sky`] where the frame's
+    /// lights are the default sun ([`LightSource::Scene`] of a scene without punctual lights),
+    /// none otherwise.
+    #[default]
+    Scene,
+    /// No sky: nothing comes from outside the scene.
+    None,
+    /// This sky.
+    Custom(Sky),
+}
+
+impl SkySource {
+    /// The sky of a frame lit by `lights` of a scene with `scene_lights`.
+    pub fn sky(&self, lights: &LightSource, scene_lights: &[Light]) -> Option<Sky> {
+        match self {
+            SkySource::Scene => lights.is_default_sun(scene_lights).then(crate::gi::default_sky),
+            SkySource::None => None,
+            SkySource::Custom(sky) => Some(sky.clone()),
+        }
     }
 }
 
@@ -208,6 +237,12 @@ pub struct RenderSettings {
     pub view_sums: bool,
     /// The lights the frame uses.
     pub lights: LightSource,
+    /// The radiance from outside the scene: cones that leave the volume, or reach the end of
+    /// their march, with transmittance left gather it along their direction, filtered to their
+    /// aperture (indirect diffuse and specular; AO stays the occlusion within its radius).
+    /// Without one ([`SkySource::None`], or the default of a scene with lights) nothing comes
+    /// from outside, and no sky map is uploaded or sampled.
+    pub sky: SkySource,
     /// Which terms the final image adds; a term that is off is not computed.
     pub terms: FinalTerms,
     /// The level [`Output::Voxels`] shows (0: the root's 2^3 cells; the finest is the leaf
@@ -277,6 +312,7 @@ impl Default for RenderSettings {
             packed_radiance: false,
             view_sums: true,
             lights: LightSource::Scene,
+            sky: SkySource::Scene,
             terms: FinalTerms::default(),
             voxel_level: None,
         }
@@ -406,6 +442,9 @@ impl RenderSettings {
         if !self.exposure.is_finite() {
             return Err(Error::InvalidArgument(format!("exposure {} must be finite", self.exposure)));
         }
+        if let SkySource::Custom(sky) = &self.sky {
+            sky.validate()?;
+        }
         if let LightSource::Custom(lights) = &self.lights {
             if lights.len() > MAX_LIGHTS as usize {
                 return limit("lights", lights.len() as u64, u64::from(MAX_LIGHTS), "MAX_LIGHTS lights per frame");
@@ -439,6 +478,20 @@ mod tests {
         }
         let message = with(3, 1024).expect_err("3 does not divide 1024").to_string();
         assert!(message.contains("injection stride 3") && message.contains("1024"), "{message}");
+    }
+
+    #[test]
+    fn a_scene_without_punctual_lights_gets_the_default_sun_and_its_sky_whatever_it_emits() {
+        let lamp = Light::point("lamp", glam::Vec3::Y, glam::Vec3::ONE, 1.0);
+        assert_eq!(LightSource::Scene.lights(&[]), vec![crate::gi::default_sun()]);
+        assert_eq!(LightSource::Scene.lights(std::slice::from_ref(&lamp)), vec![lamp.clone()]);
+        assert_eq!(SkySource::Scene.sky(&LightSource::Scene, &[]), Some(crate::gi::default_sky()));
+        // The default sky comes only with the default sun.
+        assert_eq!(SkySource::Scene.sky(&LightSource::Scene, std::slice::from_ref(&lamp)), None);
+        assert_eq!(SkySource::Scene.sky(&LightSource::Custom(Vec::new()), &[]), None);
+        assert_eq!(SkySource::None.sky(&LightSource::Scene, &[]), None);
+        let sky = Sky::uniform(glam::Vec3::ONE).expect("sky");
+        assert_eq!(SkySource::Custom(sky.clone()).sky(&LightSource::Custom(vec![lamp]), &[]), Some(sky));
     }
 
     #[test]

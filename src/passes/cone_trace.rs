@@ -19,7 +19,10 @@
 //! march stops at opacity `CONE_OPACITY_STOP` = 0.995, at the maximum distance, one lattice
 //! spacing past the volume's boundary (the lattice fades to empty there, so walls on the boundary
 //! are crossed as fully as inner ones), or after `MAX_CONE_STEPS` = 4096 steps, which no setting
-//! can reach otherwise.
+//! can reach otherwise. A cone that leaves the volume or reaches the maximum distance sees the
+//! sky, where one is set, through the transmittance it has left: the sky map's mean over the
+//! cone's solid angle ([`crate::passes::sky`], `glsl/sky.glsl`) times (1 − α). A cone that stops
+//! on opacity or on the step cap sees none.
 //!
 //! # Clipped kernels
 //!
@@ -105,6 +108,8 @@ use crate::gpu_constants::{INTERLEAVED_LAYOUTS, MAX_CONE_HALF_ANGLE, MAX_CONES, 
 use crate::grid::Region;
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::octree::Octree;
+use crate::passes::sky::SkyTexture;
+use crate::scene::Sky;
 use crate::shaders;
 use crate::vk::pipeline::{
     Bound, Descriptor, Groups, LazyPipelines, PassObjects, bind, compute_bindings, dispatch,
@@ -336,18 +341,22 @@ pub struct ConePush {
     pub dynamic_levels_above: u32,
     /// Device address of the octree's child words (0 for the dense lattice).
     pub nodes: u64,
+    /// 1 when cones that leave the volume gather the sky (binding 10).
+    pub sky: u32,
     /// Padding to the alignment of `dynamic_offset`.
-    pub pad3: [u32; 2],
+    pub pad3: u32,
     /// x, y, z: the dynamic grid's minimum corner in its own voxels from the static grid's
     /// origin; w: unused.
     pub dynamic_offset: [u32; 4],
 }
 
 impl ConePush {
-    /// The push constants that describe `structure` (gathering radiance if `gather_radiance`).
-    pub fn for_structure(structure: &TracedStructure<'_>, gather_radiance: bool) -> Self {
+    /// The push constants that describe `structure` (gathering radiance if `gather_radiance`,
+    /// and the sky where cones leave the volume if `sky`).
+    pub fn for_structure(structure: &TracedStructure<'_>, gather_radiance: bool, sky: bool) -> Self {
         Self {
             gather_radiance: u32::from(gather_radiance),
+            sky: u32::from(sky),
             faces: structure.faces,
             opacity_only: u32::from(structure.opacity_only),
             dynamic_faces: structure.dynamic.map_or(0, |d| d.faces),
@@ -364,9 +373,9 @@ impl ConePush {
         }
     }
 
-    /// The traced layout as the cone passes' specialization constants 0..=5 (`CONE_FACES` ...
-    /// `CONE_PACKED_RADIANCE` in glsl/cone_push.glsl), which they read instead of these fields.
-    fn specialization(&self) -> [u32; 6] {
+    /// The traced layout as the cone passes' specialization constants 0..=6 (`CONE_FACES` ...
+    /// `CONE_SKY` in glsl/cone_push.glsl), which they read instead of these fields.
+    fn specialization(&self) -> [u32; 7] {
         [
             self.faces,
             self.opacity_only,
@@ -374,6 +383,7 @@ impl ConePush {
             self.dynamic_opacity_only,
             self.gather_radiance,
             self.packed_radiance,
+            self.sky,
         ]
     }
 }
@@ -394,27 +404,35 @@ pub struct DynamicTraced<'a> {
     pub region: Region,
 }
 
-/// A zero 1^3 volume bound where a scene has no dynamic objects, and where the radiance bricks
-/// are not packed (the shaders test `dynamic_faces` and the packing before sampling it, but
-/// every binding they declare must be valid).
-pub(crate) struct NoDynamic {
+/// Zero images bound where an input is absent (the shaders test for it before sampling, but
+/// every binding they declare must be valid): a 1^3 volume where a scene has no dynamic
+/// objects and where the radiance bricks are not packed, a black sky where no sky is set.
+pub(crate) struct StandIns {
     gpu: Arc<Gpu>,
-    image: Image,
+    volume: Image,
+    sky: SkyTexture,
     sampler: vk::Sampler,
 }
 
-impl NoDynamic {
+impl StandIns {
     pub(crate) fn new(gpu: &Arc<Gpu>) -> Result<Self> {
         let one = vk::Extent3D { width: 1, height: 1, depth: 1 };
-        let image =
+        let volume =
             Image::zeroed_volume(gpu, "no dynamic objects", one, vk::Format::R8G8B8A8_UNORM, "stand-in", "1^3")?;
+        let sky = SkyTexture::new(gpu, &Sky::uniform(glam::Vec3::ZERO)?)?;
         let sampler =
             crate::vk::pipeline::sampler(gpu, vk::Filter::NEAREST, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
-        Ok(Self { gpu: gpu.clone(), image, sampler })
+        Ok(Self { gpu: gpu.clone(), volume, sky, sampler })
+    }
+
+    /// `sky`'s texture, or the stand-in without one.
+    fn sky<'a>(&'a self, sky: Option<&'a SkyTexture>) -> Bound<'a> {
+        let sky = sky.unwrap_or(&self.sky);
+        Bound::texture(sky.image.view, sky.sampler)
     }
 }
 
-impl Drop for NoDynamic {
+impl Drop for StandIns {
     fn drop(&mut self) {
         // SAFETY: the pass that owns it is dropped only after the GPU is done with it.
         unsafe { self.gpu.device.destroy_sampler(self.sampler, None) };
@@ -451,19 +469,20 @@ pub struct TracedStructure<'a> {
 impl<'a> TracedStructure<'a> {
     /// The uses and descriptors of a pass that traces the structure: `head`, then the structure,
     /// the `outputs` (overwritten), the dynamic lattice and the opacity bricks of packed radiance
-    /// (each absent one `stand_in`) and the dense grid's occupancy (absent, the first output's
-    /// view, never read), the binding order of every cone-tracing shader; and the octree's child
+    /// (each absent one `stand_in`), the dense grid's occupancy (absent, the first output's
+    /// view, never read) and the sky (absent, a stand-in), the binding order of every cone-tracing shader; and the octree's child
     /// words, which the shaders reach by address (in [`ConePush`]).
     pub(crate) fn bind(
         &self,
         head: &[Bound<'a>],
         outputs: &[&'a Image],
-        stand_in: &'a NoDynamic,
+        stand_in: &'a StandIns,
+        sky: Option<&'a SkyTexture>,
     ) -> (Vec<Use<'a>>, Vec<Descriptor<'a>>) {
         let mut bound = head.to_vec();
         bound.push(Bound::sampled(self.image, self.sampler));
         bound.extend(outputs.iter().map(|output| Bound::storage_overwritten(output)));
-        let absent = Bound::constant_sampled(&stand_in.image, stand_in.sampler);
+        let absent = Bound::constant_sampled(&stand_in.volume, stand_in.sampler);
         bound.push(self.dynamic.map_or(absent, |dynamic| Bound::sampled(dynamic.image, dynamic.sampler)));
         bound.push(self.packed_opacity.map_or(absent, |(opacity, sampler)| Bound::sampled(opacity, sampler)));
         bound.push(match (self.occupancy, outputs.first()) {
@@ -471,6 +490,7 @@ impl<'a> TracedStructure<'a> {
             (None, Some(output)) => Bound::unread_image(output),
             (None, None) => Bound::unread_image(self.image),
         });
+        bound.push(stand_in.sky(sky));
         let (mut uses, descriptors) = bind(&bound);
         uses.extend(self.octree.map(|octree| Use::buffer(octree.node_buffer(), Access::ComputeRead)));
         (uses, descriptors)
@@ -490,11 +510,11 @@ pub struct ConeTracePass {
     /// Compiled the first time a cone, structure ([`TracedStructure::variant`]) and traced
     /// layout ([`ConePush::specialization`]) meet, then kept.
     pipelines: LazyPipelines<PipelineKey>,
-    no_dynamic: NoDynamic,
+    stand_ins: StandIns,
 }
 
 /// A cone, a structure variant and a traced layout.
-type PipelineKey = (Cone, usize, [u32; 6]);
+type PipelineKey = (Cone, usize, [u32; 7]);
 
 /// The two cone passes.
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
@@ -510,7 +530,7 @@ impl ConeTracePass {
         let uniform = vk::DescriptorType::UNIFORM_BUFFER;
         let mut objects = PassObjects::new(gpu);
         // Binding 7 is the dynamic objects' lattice, 8 the opacity bricks of packed radiance, 9
-        // the dense grid's occupancy.
+        // the dense grid's occupancy, 10 the sky.
         let set = |objects: &mut PassObjects, second: vk::DescriptorType| {
             let bindings = compute_bindings(&[
                 uniform,
@@ -523,6 +543,7 @@ impl ConeTracePass {
                 sampled,
                 sampled,
                 vk::DescriptorType::STORAGE_IMAGE,
+                sampled,
             ]);
             objects.push_set_layout(&bindings)
         };
@@ -531,14 +552,14 @@ impl ConeTracePass {
         let push = size_of::<ConePush>() as u32;
         let diffuse_layout = objects.compute_layout(&[diffuse_set], push)?;
         let specular_layout = objects.compute_layout(&[specular_set], push)?;
-        let no_dynamic = NoDynamic::new(gpu)?;
+        let stand_ins = StandIns::new(gpu)?;
         Ok(Self {
             gpu: gpu.clone(),
             _objects: objects,
             diffuse_layout,
             specular_layout,
             pipelines: LazyPipelines::new(gpu),
-            no_dynamic,
+            stand_ins,
         })
     }
 
@@ -575,6 +596,7 @@ impl ConeTracePass {
         gbuffer: &GBuffer,
         structure: TracedStructure<'_>,
         gather_radiance: bool,
+        sky: Option<&SkyTexture>,
         output: &Image,
     ) -> Result<()> {
         let nearest = gbuffer.sampler();
@@ -585,11 +607,12 @@ impl ConeTracePass {
             Bound::sampled(&gbuffer.normal, nearest),
             Bound::sampled(&gbuffer.base, nearest),
         ];
-        let (mut uses, descriptors) = structure.bind(&head, &[output], &self.no_dynamic);
+        let sky = sky.filter(|_| gather_radiance);
+        let (mut uses, descriptors) = structure.bind(&head, &[output], &self.stand_ins, sky);
         uses.extend(gbuffer.hand_back_uses());
         let name = if gather_radiance { "cones: AO + indirect diffuse" } else { "cones: AO" };
         list.pass(name, &uses, |cmd| {
-            let push = ConePush::for_structure(&structure, gather_radiance);
+            let push = ConePush::for_structure(&structure, gather_radiance, sky.is_some());
             let pipeline = self.pipeline(Cone::Diffuse, &structure, &push)?;
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);
@@ -604,6 +627,7 @@ impl ConeTracePass {
         frame: &Buffer,
         gbuffer: &GBuffer,
         structure: TracedStructure<'_>,
+        sky: Option<&SkyTexture>,
         output: &Image,
     ) -> Result<()> {
         let nearest = gbuffer.sampler();
@@ -614,10 +638,10 @@ impl ConeTracePass {
             Bound::sampled(&gbuffer.base, nearest),
             Bound::sampled(&gbuffer.material, nearest),
         ];
-        let (mut uses, descriptors) = structure.bind(&head, &[output], &self.no_dynamic);
+        let (mut uses, descriptors) = structure.bind(&head, &[output], &self.stand_ins, sky);
         uses.extend(gbuffer.hand_back_uses());
         list.pass("cones: specular", &uses, |cmd| {
-            let push = ConePush::for_structure(&structure, true);
+            let push = ConePush::for_structure(&structure, true, sky.is_some());
             let pipeline = self.pipeline(Cone::Specular, &structure, &push)?;
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, pipeline, &descriptors, bytemuck::bytes_of(&push), groups);

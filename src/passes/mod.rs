@@ -15,6 +15,7 @@ pub mod radiance;
 pub mod radiance_push;
 pub mod raycast;
 pub mod sampling;
+pub mod sky;
 pub mod triangle_split;
 pub mod voxel_view;
 pub mod voxelize;

@@ -8,7 +8,7 @@ use ash::vk;
 
 use crate::error::Result;
 use crate::gpu_constants::PIXEL_GROUP_EDGE;
-use crate::passes::cone_trace::{ConePush, NoDynamic, TracedStructure};
+use crate::passes::cone_trace::{ConePush, StandIns, TracedStructure};
 use crate::shaders;
 use crate::vk::pipeline::{Bound, Groups, PassObjects, compute_bindings, dispatch};
 use crate::vk::{Buffer, Gpu, Image, PassList};
@@ -19,7 +19,7 @@ pub struct VoxelViewPass {
     _objects: PassObjects,
     layout: vk::PipelineLayout,
     pipelines: [vk::Pipeline; 2],
-    no_dynamic: NoDynamic,
+    stand_ins: StandIns,
 }
 
 impl VoxelViewPass {
@@ -28,7 +28,7 @@ impl VoxelViewPass {
         use vk::DescriptorType as D;
         let mut objects = PassObjects::new(gpu);
         // Binding 4 is the dynamic objects' lattice, 5 the opacity bricks of packed radiance, 6
-        // the dense grid's occupancy, which only the cone marches read.
+        // the dense grid's occupancy and 7 the sky, which only the cone marches read.
         let set = objects.push_set_layout(&compute_bindings(&[
             D::UNIFORM_BUFFER,
             D::COMBINED_IMAGE_SAMPLER,
@@ -37,13 +37,14 @@ impl VoxelViewPass {
             D::COMBINED_IMAGE_SAMPLER,
             D::COMBINED_IMAGE_SAMPLER,
             D::STORAGE_IMAGE,
+            D::COMBINED_IMAGE_SAMPLER,
         ]))?;
         let layout = objects.compute_layout(&[set], size_of::<ConePush>() as u32)?;
         let pipelines = [
             objects.compute(layout, shaders::VOXEL_VIEW_OCTREE_COMP)?,
             objects.compute(layout, shaders::VOXEL_VIEW_DENSE_COMP)?,
         ];
-        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipelines, no_dynamic: NoDynamic::new(gpu)? })
+        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipelines, stand_ins: StandIns::new(gpu)? })
     }
 
     /// Records the view of `structure` at the level and camera of `frame` (the frame constants)
@@ -56,9 +57,10 @@ impl VoxelViewPass {
         (linear, display): (&Image, &Image),
         (width, height): (u32, u32),
     ) -> Result<()> {
-        let (uses, descriptors) = structure.bind(&[Bound::host_uniform(frame)], &[linear, display], &self.no_dynamic);
+        let (uses, descriptors) =
+            structure.bind(&[Bound::host_uniform(frame)], &[linear, display], &self.stand_ins, None);
         list.pass("voxel view", &uses, |cmd| {
-            let push = ConePush::for_structure(&structure, !structure.opacity_only);
+            let push = ConePush::for_structure(&structure, !structure.opacity_only, false);
             let pipeline = self.pipelines[usize::from(structure.octree.is_none())];
             let groups = Groups::covering(width, height, PIXEL_GROUP_EDGE);
             dispatch(&self.gpu, cmd, (pipeline, self.layout), &descriptors, bytemuck::bytes_of(&push), groups);

@@ -16,11 +16,13 @@
 //! - **Direct**: ρ/π · Σ E over the lights, each tested by one shadow ray (hard shadows; the GPU
 //!   filters its shadow maps 2×2).
 //! - **Indirect**: N cosine directions; each hit contributes its emission plus its own shadowed
-//!   direct diffuse radiance ρ_q/π · E(q), and the pixel's value is ρ_p times their mean. Nothing
-//!   comes from directions that escape (no sky), and there is no second bounce, as on the GPU.
+//!   direct diffuse radiance ρ_q/π · E(q), and the pixel's value is ρ_p times their mean. A
+//!   direction that escapes brings the sky's radiance along it ([`Sky::radiance`], the map at
+//!   full resolution), or nothing without a sky; there is no second bounce, as on the GPU.
 //! - **Specular**: the GPU's lobe convention, F(n·v) times the mean radiance (as for indirect:
 //!   emission plus shadowed direct diffuse) over the cone about the mirror direction with
-//!   half-angle α · 90°, α = roughness² clamped as the GPU clamps it, F Schlick's with
+//!   half-angle α · 90°, α = roughness² clamped as the GPU clamps it (the sky where directions
+//!   escape), F Schlick's with
 //!   F0 = mix(0.04, base colour, metallic); N directions uniform in the cone's solid angle, those
 //!   below the surface counting as dark (the surface hides them). Roughness 0 is a mirror cone
 //!   of `MIN_CONE_HALF_ANGLE`.
@@ -42,7 +44,7 @@ use rayon::prelude::*;
 use super::metrics::Display;
 use super::ray_scene::{RayScene, Surface};
 use crate::gpu_constants::{MAX_CONE_HALF_ANGLE, MIN_CONE_HALF_ANGLE};
-use crate::scene::{Camera, Light, LightKind};
+use crate::scene::{Camera, Light, LightKind, Sky};
 
 /// What the reference renders; each matches the GPU output of the same name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -96,6 +98,8 @@ pub struct ReferenceSettings {
     pub seed: u64,
     /// AO counts occluders within this distance, world units.
     pub ao_radius: f32,
+    /// What a ray that leaves the scene sees (indirect and specular); `None`: nothing.
+    pub sky: Option<Sky>,
 }
 
 /// A rendered image: `channels` values per pixel, row 0 at the top, NaN where the pixel sees no
@@ -191,12 +195,13 @@ pub fn render_with_noise(
     (first, ReferenceNoise { rmse: (squared / n).sqrt(), mae: absolute / n })
 }
 
-/// The radiance a surface seen along a ray sends back: its emission and shadowed direct diffuse
-/// light (no sky where the ray escapes).
-fn seen_radiance(scene: &RayScene, lights: &[Light], surface: &Surface, direction: Vec3) -> Vec3 {
-    scene
-        .nearest(scene.offset_origin(surface, direction), direction, f32::INFINITY)
-        .map_or(Vec3::ZERO, |(_, seen)| seen.emission + seen.albedo / PI * irradiance(scene, lights, &seen))
+/// The radiance a ray from `surface` along `direction` brings back: the emission and shadowed
+/// direct diffuse light of the surface it hits, or the sky where it leaves the scene.
+fn seen_radiance(scene: &RayScene, lights: &[Light], sky: Option<&Sky>, surface: &Surface, direction: Vec3) -> Vec3 {
+    match scene.nearest(scene.offset_origin(surface, direction), direction, f32::INFINITY) {
+        Some((_, seen)) => seen.emission + seen.albedo / PI * irradiance(scene, lights, &seen),
+        None => sky.map_or(Vec3::ZERO, |sky| sky.radiance(direction)),
+    }
 }
 
 fn shade(
@@ -227,7 +232,7 @@ fn shade(
         }
         ReferenceOutput::Indirect => {
             let gathered: Vec3 = hemisphere(surface.normal, settings, pixel)
-                .map(|direction| seen_radiance(scene, lights, surface, direction))
+                .map(|direction| seen_radiance(scene, lights, settings.sky.as_ref(), surface, direction))
                 .sum();
             // The cosine-weighted estimator of (1/π) ∫ L (n·ω) dω is the mean of L.
             surface.albedo * gathered / settings.samples.max(1) as f32
@@ -239,7 +244,7 @@ fn shade(
             let half_angle = (alpha * PI / 2.0).clamp(MIN_CONE_HALF_ANGLE, MAX_CONE_HALF_ANGLE);
             let gathered: Vec3 = cone(mirror, half_angle, settings, pixel)
                 .filter(|direction| direction.dot(surface.geometric_normal) > 0.0)
-                .map(|direction| seen_radiance(scene, lights, surface, direction))
+                .map(|direction| seen_radiance(scene, lights, settings.sky.as_ref(), surface, direction))
                 .sum();
             let f0 = Vec3::splat(0.04).lerp(surface.albedo, surface.metallic);
             let fresnel = f0 + (Vec3::ONE - f0) * (1.0 - n.dot(to_eye).clamp(0.0, 1.0)).powi(5);
@@ -368,6 +373,7 @@ mod tests {
             samples: 4096,
             seed: 7,
             ao_radius: 1.0,
+            sky: None,
         };
         let n = Vec3::new(0.3, -0.5, 0.8).normalize();
         let mean: f32 = hemisphere(n, &settings, 3).map(|w| w.dot(n)).sum::<f32>() / 4096.0;
@@ -386,6 +392,7 @@ mod tests {
             samples: 4096,
             seed: 2,
             ao_radius: 1.0,
+            sky: None,
         };
         let axis = Vec3::new(-0.2, 0.9, 0.4).normalize();
         let half_angle = 0.6f32;

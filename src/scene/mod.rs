@@ -1,5 +1,5 @@
-//! Scenes as voxgi sees them: triangle meshes placed by instances, materials, textures, lights
-//! and cameras. [`load_gltf`] reads glTF 2.0; [`cornell`] and [`shapes`] build scenes in code.
+//! Scenes as voxgi sees them: triangle meshes placed by instances, materials, textures, lights,
+//! cameras and the sky. [`load_gltf`] reads glTF 2.0; [`cornell`] and [`shapes`] build scenes in code.
 
 mod animation;
 mod camera;
@@ -8,6 +8,7 @@ mod gltf_loader;
 mod gpu;
 mod light;
 pub mod shapes;
+mod sky;
 
 use std::sync::Arc;
 
@@ -20,6 +21,7 @@ pub use camera::Camera;
 pub use gltf_loader::{load_gltf, load_gltf_slice};
 pub use gpu::{DrawCommand, GpuMaterial, GpuScene, MaterialTextures, VertexInput};
 pub use light::{Light, LightKind};
+pub use sky::{MAX_SKY_HEIGHT, Sky, SkyLevel, SkyMap, sky_direction, sky_uv};
 
 const _: () = assert!(
     size_of::<Vertex>() == crate::gpu_constants::VERTEX_FLOATS as usize * 4,

@@ -251,6 +251,12 @@ impl<'a> Bound<'a> {
         Self { descriptor: Descriptor::Sampled(image, sampler), used: None }
     }
 
+    /// A static texture (uploaded once and left in SHADER_READ_ONLY_OPTIMAL) sampled through
+    /// `sampler`: no barrier.
+    pub fn texture(view: vk::ImageView, sampler: vk::Sampler) -> Self {
+        Self { descriptor: Descriptor::Texture(view, sampler), used: None }
+    }
+
     /// A storage image compute shaders load from.
     pub fn storage_read(image: &'a crate::vk::Image) -> Self {
         Self { descriptor: Descriptor::StorageImage(image), used: Some(Use::image(image, Access::ComputeRead)) }

@@ -72,6 +72,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         height,
         ao_radius: args.view.ao_radius,
         exposure: args.view.exposure,
+        lights: args.view.lights(&scene)?,
+        sky: args.view.sky(&scene)?,
         ..Default::default()
     };
     let wants = |what: &str| args.what.iter().any(|w| w == what);

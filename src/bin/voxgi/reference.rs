@@ -45,6 +45,7 @@ pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
     let output = args.output;
     let ao_radius =
         RenderSettings { ao_radius: args.view.ao_radius, ..Default::default() }.ao_radius_within(&scene.bounds());
+    let lights = args.view.lights(&scene)?;
     let settings = ReferenceSettings {
         width,
         height,
@@ -52,10 +53,11 @@ pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
         samples: args.samples,
         seed: args.seed,
         ao_radius: ao_radius as f32,
+        sky: args.view.sky(&scene)?.sky(&lights, &scene.lights),
     };
     println!("device      CPU reference renderer, {} threads", rayon::current_num_threads());
     println!("scene       {} — {} triangles", scene.name, scene.triangle_count());
-    let (image, noise, seconds) = reference_with_progress(&scene, &camera, &settings);
+    let (image, noise, seconds) = reference_with_progress(&scene, &camera, &lights, &settings);
     println!("reference   {output:?} {width}x{height}, 2 × {} directions per pixel, {seconds:.2} s", args.samples);
     println!("noise       RMSE {:.5}, MAE {:.5} (from the two seeds' difference)", noise.rmse, noise.mae);
     let display = output.display(args.view.exposure);

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context as _;
-use voxgi::gi::VoxelSettings;
+use voxgi::gi::{RenderSettings, VoxelSettings};
 use voxgi::runner::{RenderReport, run_render};
 use voxgi::vk::{Context, ContextOptions, PassRecord, PassTiming};
 
@@ -42,7 +42,11 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     voxgi::output::FrameFormat::of(&args.out)?;
     let (scene, load_seconds) = load_scene(args.view.scene.as_deref())?;
     let camera = args.view.camera(&scene)?;
-    let mut settings = args.gi.settings(&args.view);
+    let mut settings = RenderSettings {
+        lights: args.view.lights(&scene)?,
+        sky: args.view.sky(&scene)?,
+        ..args.gi.settings(&args.view)
+    };
     let mut voxel_settings = args.gi.voxel_settings();
     if let (Some(budget), Some(file)) = (args.budget_ms, &args.bench) {
         let text = std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;

@@ -1,14 +1,15 @@
 //! The arguments `render`, `view`, `reference` and `bench` share: the scene, the camera, the
-//! image size and the output conventions (AO radius, exposure), and the GI frame's settings.
+//! image size and the output conventions (AO radius, exposure, sky), and the GI frame's settings.
 
 use std::path::PathBuf;
 
-use anyhow::bail;
+use anyhow::{Context as _, bail};
 
 use glam::Vec3;
-use voxgi::gi::{Averaging, Output, RenderSettings, StructureKind, VoxelSettings};
+use voxgi::gi::{Averaging, LightSource, Output, RenderSettings, SkySource, StructureKind, VoxelSettings, default_sun};
+use voxgi::output::read_sky;
 use voxgi::passes::voxelize::VoxelMode;
-use voxgi::scene::{Camera, Scene};
+use voxgi::scene::{Camera, Light, LightKind, Scene, Sky};
 
 use crate::Voxelizer;
 
@@ -39,6 +40,24 @@ pub struct ViewArgs {
     /// Exposure in stops before tone mapping.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub exposure: f32,
+    /// Light from outside the scene, gathered by the cones that leave it: R,G,B (one radiance
+    /// everywhere), `daylight` (a clear sky whose glow follows the scene's first sun, else the
+    /// default sun), or an equirectangular .hdr or .exr image (row 0 at the zenith). Default: a
+    /// scene without punctual lights gets the default sun and its daylight sky, others no sky.
+    #[arg(long)]
+    sky: Option<String>,
+    /// Multiplies the sky's radiance.
+    #[arg(long, default_value_t = 1.0, requires = "sky", allow_hyphen_values = true)]
+    sky_intensity: f32,
+    /// A scene without punctual lights gets no default sun and no default sky (emitters, and
+    /// --sky if given, are its only light).
+    #[arg(long)]
+    no_default_light: bool,
+    /// The direction X,Y,Z the default sun's light travels in, instead of the default (from
+    /// above and behind the default camera); its daylight sky follows it. For scenes without
+    /// punctual lights.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, conflicts_with = "no_default_light")]
+    sun: Option<Vec3>,
 }
 
 fn parse_vec3(text: &str) -> Result<Vec3, String> {
@@ -59,6 +78,46 @@ fn parse_size(text: &str) -> Result<(u32, u32), String> {
 }
 
 impl ViewArgs {
+    /// The lights: the scene's, with the default sun (along `--sun` if given) unless
+    /// `--no-default-light`.
+    pub fn lights(&self, scene: &Scene) -> anyhow::Result<LightSource> {
+        Ok(match self.sun {
+            Some(_) if !scene.lights.is_empty() => bail!(
+                "--sun replaces the default sun, and {} has {} punctual lights of its own",
+                scene.name,
+                scene.lights.len()
+            ),
+            Some(direction) if direction.length() < 1e-6 => bail!("--sun {direction} has no direction"),
+            Some(direction) => LightSource::Custom(vec![Light { direction: direction.normalize(), ..default_sun() }]),
+            None if self.no_default_light => LightSource::Custom(scene.lights.clone()),
+            None => LightSource::Scene,
+        })
+    }
+
+    /// The sky `--sky` names, at `--sky-intensity`; without it the default sun's sky (for
+    /// `--sun`, if given) where the scene gets the default sun, unless `--no-default-light`.
+    pub fn sky(&self, scene: &Scene) -> anyhow::Result<SkySource> {
+        let Some(text) = self.sky.as_deref() else {
+            return Ok(match self.sun {
+                Some(direction) => SkySource::Custom(Sky::daylight(direction)?),
+                None if self.no_default_light => SkySource::None,
+                None => SkySource::Scene,
+            });
+        };
+        let sky = if text == "daylight" {
+            let lights = self.lights(scene)?.lights_on(scene);
+            let sun = lights.iter().find(|light| light.kind == LightKind::Directional);
+            Sky::daylight(sun.map_or(default_sun().direction, |sun| sun.direction))?
+        } else if let Ok(radiance) = parse_vec3(text) {
+            Sky::uniform(radiance)?
+        } else {
+            read_sky(std::path::Path::new(text)).with_context(|| format!("--sky {text}"))?
+        };
+        let sky = sky.with_intensity(self.sky_intensity);
+        sky.validate().with_context(|| format!("--sky-intensity {}", self.sky_intensity))?;
+        Ok(SkySource::Custom(sky))
+    }
+
     pub fn camera(&self, scene: &Scene) -> anyhow::Result<Camera> {
         let aspect = self.size.0 as f32 / self.size.1.max(1) as f32;
         let fov = |default: f32| self.fov_y.map_or(default, f32::to_radians);

@@ -16,7 +16,7 @@ use anyhow::{Context as _, bail};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use voxgi::gi::{
-    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene,
+    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, SkySource, VoxelBuilders, VoxelScene,
     VoxelSettings,
 };
 use voxgi::scene::{Animation, Scene};
@@ -213,7 +213,11 @@ impl Demo {
     fn new(args: DemoArgs, scene: &Scene, camera: voxgi::scene::Camera, context: Context) -> anyhow::Result<Self> {
         let gpu = context.gpu().clone();
         let voxel_settings = VoxelSettings { dynamic_resolution: args.dynamic_res, ..args.gi.voxel_settings() };
-        let base = args.gi.settings(&args.view);
+        let lights = args.view.lights(scene)?;
+        // Resolved once: the frames pass the lights the controls move as custom lights, which
+        // would take the default sun's sky away.
+        let sky = args.view.sky(scene)?.sky(&lights, &scene.lights).map_or(SkySource::None, SkySource::Custom);
+        let base = RenderSettings { lights, sky, ..args.gi.settings(&args.view) };
         let (base, warnings) = base.clamped();
         for warning in warnings {
             eprintln!("warning: {warning}");
@@ -258,7 +262,7 @@ impl Demo {
             voxel_settings.structure,
             started.elapsed().as_secs_f64()
         );
-        let lights = base.lights.lights(&scene.lights, scene.max_emission() > 0.0);
+        let lights = base.lights.lights(&scene.lights);
         let view = match args.gi.output {
             Output::Voxels => View::Voxels,
             other => View::Frame(other),
