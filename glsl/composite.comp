@@ -3,7 +3,8 @@
 // as an 8-bit display image. The final image is direct + AO * indirect + specular + emission
 // (AO darkens only the indirect, ambient term; FrameConstants::terms leaves terms out), exposed, tone-mapped with the ACES fit of
 // Narkowicz (2015) and sRGB-encoded; AO and normals are shown as their values (normals as
-// n * 0.5 + 0.5), albedo sRGB-encoded, depth as 1 - distance / scene depth.
+// n * 0.5 + 0.5), albedo sRGB-encoded, depth as 1 - distance / scene depth. Where no geometry is
+// seen the final image shows the sky (its finest level), if the frame gathers one.
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "frame.glsl"
@@ -21,6 +22,8 @@ layout(set = 0, binding = 6, rgba32f) uniform readonly image2D diffuse_image;  /
 layout(set = 0, binding = 7, rgba32f) uniform readonly image2D specular_image;
 layout(set = 0, binding = 8, rgba32f) uniform writeonly image2D linear_image;
 layout(set = 0, binding = 9, rgba8) uniform writeonly image2D display_image;
+layout(set = 0, binding = 10) uniform sampler2D sky_texture;
+#include "sky.glsl"
 
 void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
@@ -29,8 +32,13 @@ void main() {
     }
     float depth = texelFetch(depth_texture, pixel, 0).r;
     if (!has_geometry(depth)) {
+        // The final image shows the sky where a frame gathers one; the linear output keeps NaN.
+        vec3 background = vec3(0.0);
+        if (frame.output_kind == VOXGI_FRAME_OUTPUT_FINAL && frame.sky_scale > 0.0) {
+            background = srgb_encode(aces(sky_radiance(view_direction(frame, pixel), 0.0) * frame.exposure));
+        }
         imageStore(linear_image, pixel, vec4(vec3(not_a_number()), 1.0));
-        imageStore(display_image, pixel, vec4(0.0, 0.0, 0.0, 1.0));
+        imageStore(display_image, pixel, vec4(background, 1.0));
         return;
     }
     uint kind = frame.output_kind;

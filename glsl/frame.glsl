@@ -42,6 +42,12 @@ vec3 world_position(FrameConstants frame, ivec2 pixel, float depth) {
     return p.xyz / p.w;
 }
 
+// The unit direction of the ray through the centre of pixel `pixel` (any finite reverse depth
+// lies on it).
+vec3 view_direction(FrameConstants frame, ivec2 pixel) {
+    return normalize(world_position(frame, pixel, 0.5) - frame.camera_position.xyz);
+}
+
 // World position to grid units (leaf voxel (i, j, k) spans [i, i + 1] x [j, j + 1] x [k, k + 1]).
 vec3 to_grid(FrameConstants frame, vec3 world) {
     return (world - frame.grid_origin.xyz) / frame.grid_origin.w;

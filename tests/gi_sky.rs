@@ -11,6 +11,7 @@
 //!   direction (r, g, b = ½ + ½·d), where a map mirrored or rotated from the reference's
 //!   (`sky_uv` in Rust and in glsl/sky.glsl) would put the wrong colour in every reflection.
 //!   Lights are off in both: the sky is the only light.
+//! - The final image shows the sky (tone-mapped) where it sees no geometry, black without one.
 //! - Defaults: a scene without punctual lights, emissive or not, is lit by the default sun and
 //!   sky, and a box seen face-on by the default camera is lit on the face it shows.
 
@@ -297,4 +298,30 @@ fn a_glowing_box_without_lights_seen_face_on_is_lit_by_the_default_sun_and_sky()
     let dark = render(&ctx, &scene, &voxels, &camera, &unlit);
     let front = dark.seen_at(&scene, Vec3::new(0.0, 0.0, 0.5), 0.05);
     assert!(front[..3].iter().all(|&c| c == 0.0), "no lights, no default sky: {front:?}");
+}
+
+/// Narkowicz's ACES fit and the sRGB transfer function, as the display image encodes light.
+fn displayed(linear: f32) -> f32 {
+    let x = linear;
+    let toned = (x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0);
+    if toned <= 0.0031308 { 12.92 * toned } else { 1.055 * toned.powf(1.0 / 2.4) - 0.055 }
+}
+
+#[test]
+fn the_final_image_shows_the_sky_where_it_sees_no_geometry() {
+    let ctx = context();
+    let scene = plane(matte());
+    let voxels = voxels(StructureKind::Octree);
+    let frame = render(&ctx, &scene, &voxels, &camera(), &settings(Output::Final, Some(uniform(1.0))));
+    // The camera looks down at the plane: its top row sees past the plane's far edge.
+    let background: Vec<usize> = (0..WIDTH as usize).filter(|&x| !frame.at(x, 0)[0].is_finite()).collect();
+    assert!(background.len() == WIDTH as usize, "the top row sees no geometry");
+    let expected = SKY.to_array().map(|c| (displayed(c) * 255.0).round());
+    for &x in &background {
+        let shown = frame.report.display[x];
+        assert!((0..3).all(|c| (f32::from(shown[c]) - expected[c]).abs() <= 1.0), "{shown:?} against {expected:?}");
+    }
+    // Without a sky the background is black.
+    let dark = render(&ctx, &scene, &voxels, &camera(), &settings(Output::Final, None));
+    assert!(background.iter().all(|&x| dark.report.display[x][..3] == [0, 0, 0]));
 }

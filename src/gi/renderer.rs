@@ -233,7 +233,8 @@ impl GiRenderer {
             specular: frame.specular.as_ref().unwrap_or(&self.no_light),
             emission: gbuffer.emission.as_ref().unwrap_or(&self.no_emission),
         };
-        self.composite.record(list, &frame.constants, gbuffer, inputs, targets)
+        let sky = lighting.sky.as_ref().filter(|_| plan.sky);
+        self.composite.record(list, &frame.constants, gbuffer, inputs, sky, targets)
     }
 
     /// Decides what the frame records (each pass's step, with the reason for a skip) and
