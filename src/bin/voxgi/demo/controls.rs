@@ -1,5 +1,5 @@
 //! The demo's controls as plain state: a free-fly camera, the light being moved, the view shown
-//! and the final image's terms. Input events set held keys; `advance` applies them over a
+//! and the final image's terms and sky. Input events set held keys; `advance` applies them over a
 //! frame's time.
 
 use glam::{Quat, Vec3};
@@ -34,6 +34,7 @@ pub const KEY_MAP: &[(&str, &str)] = &[
     ("V / Shift+V", "next / previous view"),
     ("[ ]", "voxel level of the voxel view: coarser / finer"),
     ("1 2 3", "final image: toggle AO, indirect diffuse, specular"),
+    ("K", "toggle the sky"),
     ("P", "print the per-pass table now"),
     ("Esc", "quit"),
 ];
@@ -100,6 +101,8 @@ pub struct Controls {
     finest: u32,
     /// The final image's terms.
     pub terms: FinalTerms,
+    /// The sky (where one is set) lights the frame.
+    pub sky: bool,
     held: Held,
     looking: bool,
     speed: f32,
@@ -128,6 +131,7 @@ impl Controls {
             voxel_level: voxel_level.unwrap_or(finest).min(finest),
             finest,
             terms: FinalTerms::default(),
+            sky: true,
             held: Held::default(),
             looking: false,
             speed,
@@ -163,6 +167,7 @@ impl Controls {
             KeyCode::Digit1 => self.terms.ao = !self.terms.ao,
             KeyCode::Digit2 => self.terms.indirect = !self.terms.indirect,
             KeyCode::Digit3 => self.terms.specular = !self.terms.specular,
+            KeyCode::KeyK => self.sky = !self.sky,
             KeyCode::KeyP => return Request::PrintTable,
             KeyCode::Escape => return Request::Quit,
             _ => {}
@@ -246,7 +251,10 @@ impl Controls {
     pub fn view_name(&self) -> String {
         match self.view {
             View::Frame(Output::Final) => {
-                let off = self.terms.left_out();
+                let mut off = self.terms.left_out();
+                if !self.sky {
+                    off.push("sky");
+                }
                 if off.is_empty() { "final".into() } else { format!("final without {}", off.join(", ")) }
             }
             View::Frame(output) => format!("{output:?}").to_lowercase(),
@@ -318,6 +326,17 @@ mod tests {
         assert!((-sun.y - MIN_SUN_ELEVATION.sin()).abs() < 1e-4, "{sun}");
         assert!((sun.length() - 1.0).abs() < 1e-5);
         assert!(!controls().advance(0.1), "no arrow held: the lights did not move");
+    }
+
+    #[test]
+    fn k_toggles_the_sky_and_the_title_says_so() {
+        let mut c = controls();
+        assert!(c.sky && c.view_name() == "final");
+        c.key(KeyCode::KeyK, true, false);
+        assert!(!c.sky && c.view_name() == "final without sky", "{}", c.view_name());
+        c.key(KeyCode::KeyK, false, false);
+        c.key(KeyCode::KeyK, true, false);
+        assert!(c.sky);
     }
 
     #[test]

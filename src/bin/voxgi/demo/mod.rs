@@ -389,6 +389,7 @@ impl Demo {
             voxel_level,
             terms: self.controls.terms,
             lights: LightSource::Custom(self.controls.lights.clone()),
+            sky: if self.controls.sky { self.base.sky.clone() } else { SkySource::None },
             ..self.base.clone()
         }
     }
