@@ -388,7 +388,7 @@ fn a_layout_that_disagrees_with_its_shader_is_refused_when_the_pipeline_is_made(
         vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
         vk::DescriptorType::STORAGE_IMAGE,
     );
-    let right = [uniform, sampled, sampled, sampled, sampled, storage, storage, storage, storage, storage];
+    let right = [uniform, sampled, sampled, sampled, sampled, storage, storage, storage, storage, storage, sampled];
     let mut wrong = right;
     wrong[1] = storage;
     let made = |kinds: &[vk::DescriptorType]| {

@@ -212,7 +212,7 @@ mod tests {
     use crate::shaders;
 
     #[test]
-    fn the_composite_shader_declares_its_ten_bindings() {
+    fn the_composite_shader_declares_its_eleven_bindings() {
         let bindings = shader_bindings(shaders::COMPOSITE_COMP).expect("reflect");
         let kinds: Vec<(u32, vk::DescriptorType)> = bindings.iter().map(|b| (b.binding, b.kind)).collect();
         let (uniform, sampled, storage) = (
@@ -223,6 +223,7 @@ mod tests {
         let mut expected = vec![(0, uniform)];
         expected.extend((1..5).map(|b| (b, sampled)));
         expected.extend((5..10).map(|b| (b, storage)));
+        expected.push((10, sampled));
         let mut sorted = kinds.clone();
         sorted.sort_by_key(|&(binding, _)| binding);
         assert_eq!(sorted, expected);
@@ -232,7 +233,11 @@ mod tests {
     #[test]
     fn a_wrong_binding_is_named() {
         let stage = vk::ShaderStageFlags::COMPUTE;
-        let kinds = [vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::STORAGE_IMAGE];
+        // The composite's layout with binding 1 (a sampled image in the shader) a storage image.
+        let (sampled, storage) = (vk::DescriptorType::COMBINED_IMAGE_SAMPLER, vk::DescriptorType::STORAGE_IMAGE);
+        let mut kinds = vec![vk::DescriptorType::UNIFORM_BUFFER, storage, sampled, sampled, sampled];
+        kinds.extend([storage; 5]);
+        kinds.push(sampled);
         let bindings: Vec<_> =
             (0u32..).zip(kinds).map(|(i, kind)| super::super::pipeline::binding(i, kind, 1, stage)).collect();
         let error = check_interface("composite.comp", shaders::COMPOSITE_COMP, &[&bindings]).expect_err("mismatch");
