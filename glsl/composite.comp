@@ -1,6 +1,7 @@
 #version 450
 // The frame's last pass: the requested output in linear values (rgb; NaN where no geometry) and
-// as an 8-bit display image. The final image is direct + AO * indirect + specular + emission
+// as an 8-bit display image. The final image is direct + AO * indirect + specular + emission,
+// indirect the albedo times the diffuse cones' mean incoming radiance
 // (AO darkens only the indirect, ambient term; FrameConstants::terms leaves terms out), exposed, tone-mapped with the ACES fit of
 // Narkowicz (2015) and sRGB-encoded; AO and normals are shown as their values (normals as
 // n * 0.5 + 0.5), albedo sRGB-encoded, depth as 1 - distance / scene depth. Where no geometry is
@@ -18,7 +19,8 @@ layout(set = 0, binding = 2) uniform sampler2D normal_texture;
 layout(set = 0, binding = 3) uniform sampler2D base_texture;
 layout(set = 0, binding = 4) uniform sampler2D emission_texture;
 layout(set = 0, binding = 5, rgba32f) uniform readonly image2D direct_image;
-layout(set = 0, binding = 6, rgba32f) uniform readonly image2D diffuse_image;  // rgb indirect, a AO
+// rgb: the mean incoming radiance the diffuse cones gathered; a: AO.
+layout(set = 0, binding = 6, rgba32f) uniform readonly image2D diffuse_image;
 layout(set = 0, binding = 7, rgba32f) uniform readonly image2D specular_image;
 layout(set = 0, binding = 8, rgba32f) uniform writeonly image2D linear_image;
 layout(set = 0, binding = 9, rgba8) uniform writeonly image2D display_image;
@@ -58,6 +60,8 @@ void main() {
         shown = vec3(1.0 - value.x / max(frame.camera_position.w, 1e-30));
     } else {
         vec4 diffuse = imageLoad(diffuse_image, pixel);
+        // Lambertian: the outgoing indirect radiance is rho times the mean incoming radiance.
+        diffuse.rgb *= texelFetch(base_texture, pixel, 0).rgb;
         if (kind == VOXGI_FRAME_OUTPUT_DIRECT) {
             value = imageLoad(direct_image, pixel).rgb;
         } else if (kind == VOXGI_FRAME_OUTPUT_INDIRECT) {

@@ -5,7 +5,9 @@
 // AO = sum_k weight_k (1 - opacity of cone k within ao_radius) (with FRAME_CONE_AO_FALLOFF each
 // occluder weighted by 1 - distance / ao_radius); the indirect outgoing radiance
 // is rho/pi * E with E = pi * sum_k weight_k L_k, i.e. rho * sum_k weight_k L_k, L_k with the sky
-// seen through the transmittance cone k leaves the volume with (sky.glsl), where one is set. With
+// seen through the transmittance cone k leaves the volume with (sky.glsl), where one is set: this
+// pass writes the mean incoming radiance sum_k weight_k L_k and the composite multiplies it by
+// rho. With
 // interleaved cones each pixel of a VOXGI_INTERLEAVE_EDGE^2 tile traces its own copy of the
 // layout, which the diffuse filter (diffuse_filter.comp) averages back together.
 #extension GL_GOOGLE_include_directive : require
@@ -28,21 +30,21 @@ layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
 layout(set = 0, binding = 1) readonly buffer Cones { GpuCone cones[]; };
 layout(set = 0, binding = 2) uniform sampler2D depth_texture;
 layout(set = 0, binding = 3) uniform sampler2D normal_texture;
-layout(set = 0, binding = 4) uniform sampler2D base_texture;
-layout(set = 0, binding = 5) uniform sampler3D voxel_texture;
-layout(set = 0, binding = 6, rgba32f) uniform writeonly image2D diffuse_image;  // rgb indirect, a AO
-layout(set = 0, binding = 7) uniform sampler3D dynamic_texture;
+layout(set = 0, binding = 4) uniform sampler3D voxel_texture;
+// rgb: the mean incoming radiance sum_k weight_k L_k (the composite multiplies by the albedo); a: AO.
+layout(set = 0, binding = 5, rgba32f) uniform writeonly image2D diffuse_image;
+layout(set = 0, binding = 6) uniform sampler3D dynamic_texture;
 // The octree's opacity bricks, where packed radiance bricks hold no opacity (cone_octree.glsl).
-layout(set = 0, binding = 8) uniform sampler3D packed_opacity_texture;
+layout(set = 0, binding = 7) uniform sampler3D packed_opacity_texture;
 #ifdef VOXGI_STRUCTURE_OCTREE
 #include "cone_octree.glsl"
 #else
 // The dense grid's occupancy, which the cone marches probe (cone_dense.glsl, cone.glsl).
-#define VOXGI_CONE_OCCUPANCY_BINDING 9
+#define VOXGI_CONE_OCCUPANCY_BINDING 8
 #include "cone_dense.glsl"
 #endif
 #include "cone.glsl"
-layout(set = 0, binding = 10) uniform sampler2D sky_texture;
+layout(set = 0, binding = 9) uniform sampler2D sky_texture;
 #include "sky.glsl"
 
 void main() {
@@ -81,9 +83,9 @@ void main() {
             sky += cone.weight.x * r.escaped * sky_radiance(direction, cone.direction.w);
         }
     }
-    vec3 albedo = texelFetch(base_texture, pixel, 0).rgb;
     // Voxel radiance is stored scaled (FrameConstants::radiance_scale): back to physical units;
-    // the sky is sampled in them.
-    vec3 indirect = albedo * (gathered / frame.radiance_scale + sky);
-    imageStore(diffuse_image, pixel, vec4(radiance ? indirect : vec3(0.0), ao));
+    // the sky is sampled in them. The albedo is left to the composite, so the diffuse filter
+    // averages light, not texture, and the specular cone of a rough surface can reuse it.
+    vec3 incoming = gathered / frame.radiance_scale + sky;
+    imageStore(diffuse_image, pixel, vec4(radiance ? incoming : vec3(0.0), ao));
 }

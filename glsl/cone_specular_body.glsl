@@ -1,6 +1,8 @@
 // Specular reflection by one cone along the reflected view direction (cone_specular_octree.comp,
 // cone_specular_dense.comp). Aperture from roughness: half-angle = alpha * 90 degrees with the
 // GGX width alpha = roughness^2, clamped to [VOXGI_MIN_CONE_HALF_ANGLE, VOXGI_MAX_CONE_HALF_ANGLE];
+// lobes wider than VOXGI_WIDE_LOBE_START blend to the diffuse cones' mean incoming radiance times
+// the share of the lobe above the surface;
 // the gathered radiance (with the sky seen through what the cone leaves the volume with, where one
 // is set) is weighted by Schlick's Fresnel term with
 // F0 = mix(0.04, base colour, metallic).
@@ -33,8 +35,32 @@ layout(set = 0, binding = 8) uniform sampler3D packed_opacity_texture;
 #include "cone.glsl"
 layout(set = 0, binding = 10) uniform sampler2D sky_texture;
 #include "sky.glsl"
+// The diffuse cones' mean incoming radiance (rgb) at each pixel (cone_diffuse_body.glsl, filtered),
+// which a lobe wider than those cones takes instead of its own cone.
+layout(set = 0, binding = 11, rgba32f) uniform readonly image2D incoming_image;
 
 const float HALF_PI = 1.57079632679490;
+const float PI = 3.14159265358979;
+
+// The fraction of the solid angle of a cone of half-angle `half_angle` about the unit `axis` that
+// lies above the plane of the unit normal `n`: the overlap of two spherical caps (Tovchigrechko
+// and Vakser 2001), the plane's side a cap of half-angle pi/2.
+float above_fraction(vec3 axis, vec3 n, float half_angle) {
+    float cos_gamma = clamp(dot(axis, n), -1.0, 1.0);
+    float gamma = acos(cos_gamma);
+    if (gamma + half_angle <= HALF_PI) {
+        return 1.0;
+    }
+    if (gamma - half_angle >= HALF_PI) {
+        return 0.0;
+    }
+    float s = sin(half_angle);
+    float c = cos(half_angle);
+    float sin_gamma = sqrt(max(1.0 - cos_gamma * cos_gamma, 1e-12));
+    float overlap = 2.0 * (PI - acos(clamp(cos_gamma / s, -1.0, 1.0)) -
+                           c * acos(clamp(-cos_gamma * c / (sin_gamma * s), -1.0, 1.0)));
+    return clamp(overlap / (2.0 * PI * (1.0 - c)), 0.0, 1.0);
+}
 
 void main() {
     ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
@@ -56,11 +82,21 @@ void main() {
     float half_angle = clamp(alpha * HALF_PI, VOXGI_MIN_CONE_HALF_ANGLE, VOXGI_MAX_CONE_HALF_ANGLE);
     ConeStart start = cone_start(frame, world, n, frame.specular_offset);
     float tan_half_angle = tan(half_angle);
-    ConeResult r =
-        march_cone(start, direction, tan_half_angle, frame.max_distance, 0.0, frame.step_fraction, frame.leaf_level);
-    vec3 seen = r.radiance / frame.radiance_scale;
-    if (cone_sky && r.escaped > 0.0) {
-        seen += r.escaped * sky_radiance(direction, tan_half_angle);
+    // A wide lobe takes the diffuse cones' light (see VOXGI_WIDE_LOBE_START), the full width none
+    // of its own cone's.
+    float wide = smoothstep(VOXGI_WIDE_LOBE_START, VOXGI_WIDE_LOBE_FULL, half_angle);
+    vec3 seen = vec3(0.0);
+    if (wide < 1.0) {
+        ConeResult r = march_cone(start, direction, tan_half_angle, frame.max_distance, 0.0, frame.step_fraction,
+                                  frame.leaf_level);
+        seen = r.radiance / frame.radiance_scale;
+        if (cone_sky && r.escaped > 0.0) {
+            seen += r.escaped * sky_radiance(direction, tan_half_angle);
+        }
+    }
+    if (wide > 0.0) {
+        vec3 gathered = imageLoad(incoming_image, pixel).rgb * above_fraction(direction, n, half_angle);
+        seen = mix(seen, gathered, wide);
     }
     vec3 base = texelFetch(base_texture, pixel, 0).rgb;
     vec3 f0 = mix(vec3(0.04), base, metallic_roughness.x);

@@ -5,7 +5,8 @@
 // neighbour counts only where it shows the same surface: weighted down by how far it lies off
 // this pixel's tangent plane (to zero at VOXGI_FILTER_PLANE_TOLERANCE voxels) and by how far
 // its normal turns (the cosine to the power VOXGI_FILTER_NORMAL_POWER), so light does not
-// bleed across silhouettes and creases. Pixels without geometry pass through.
+// bleed across silhouettes and creases. Pixels without geometry pass through. It averages light
+// before the albedo multiplies it (in the composite), so textures keep their detail.
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "frame.glsl"
@@ -15,7 +16,7 @@ layout(local_size_x = VOXGI_PIXEL_GROUP_EDGE, local_size_y = VOXGI_PIXEL_GROUP_E
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
 layout(set = 0, binding = 1) uniform sampler2D depth_texture;
 layout(set = 0, binding = 2) uniform sampler2D normal_texture;
-layout(set = 0, binding = 3, rgba32f) uniform readonly image2D interleaved_image;  // rgb indirect, a AO
+layout(set = 0, binding = 3, rgba32f) uniform readonly image2D interleaved_image;  // rgb incoming light, a AO
 layout(set = 0, binding = 4, rgba32f) uniform writeonly image2D diffuse_image;
 
 const int REACH = int(VOXGI_INTERLEAVE_EDGE) / 2;

@@ -278,6 +278,16 @@ pub const MAX_CONE_HALF_ANGLE: f32 = 85.0 * std::f32::consts::PI / 180.0;
 /// See `MAX_CONE_HALF_ANGLE`.
 pub const MIN_CONE_HALF_ANGLE: f32 = 0.5 * std::f32::consts::PI / 180.0;
 
+/// A specular lobe whose half-angle (radians) lies between these blends from its own cone to the
+/// diffuse cones' mean incoming radiance, cut to the part of the lobe above the surface; from the
+/// second on it traces no cone. A single cone as wide as the diffuse layout's ring (35°) samples
+/// as coarsely as those cones do, and wider ones see the sky through coarse cells: Sponza under
+/// a uniform sky alone measured specular relative MAE 8.5, +823 %, with one cone for every lobe,
+/// and 0.82, −70 % with the blend (the diffuse cones' own error there is −59 %).
+pub const WIDE_LOBE_START: f32 = 30.0 * std::f32::consts::PI / 180.0;
+/// See `WIDE_LOBE_START`.
+pub const WIDE_LOBE_FULL: f32 = 50.0 * std::f32::consts::PI / 180.0;
+
 /// `FrameConstants::cone_flags` bit: the diffuse pass's cones clip their kernels (see
 /// `RenderSettings::clip_kernels`).
 pub const FRAME_CONE_CLIP_KERNELS: u32 = 1;
@@ -446,6 +456,8 @@ pub fn glsl_header() -> String {
         ("VOXEL_VIEW_MIN_OPACITY", VOXEL_VIEW_MIN_OPACITY),
         ("MAX_CONE_HALF_ANGLE", MAX_CONE_HALF_ANGLE),
         ("MIN_CONE_HALF_ANGLE", MIN_CONE_HALF_ANGLE),
+        ("WIDE_LOBE_START", WIDE_LOBE_START),
+        ("WIDE_LOBE_FULL", WIDE_LOBE_FULL),
         ("INJECTION_MIN_COSINE", INJECTION_MIN_COSINE),
         ("SHADOW_NORMAL_OFFSET_TEXELS", SHADOW_NORMAL_OFFSET_TEXELS),
         ("FIXED_SUM_TEXEL_LIMIT", FIXED_SUM_TEXEL_LIMIT),

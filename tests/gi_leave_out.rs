@@ -296,10 +296,12 @@ fn final_terms_that_are_off_are_not_computed_and_add_nothing() {
         .count();
     assert_eq!(differing, 0, "pixels where final-without-indirect differs from direct");
 
-    // AO off with indirect on: the cones run, and the image is direct + unoccluded indirect.
+    // AO off with indirect on: the cones run, and the image is direct + unoccluded indirect, the
+    // albedo times the light the cones gathered.
     let no_ao = FinalTerms { ao: false, indirect: true, specular: false };
     let open = render(&ctx, &dark, &voxels(), &camera, &RenderSettings { terms: no_ao, ..settings(Output::Final) });
     let full = render(&ctx, &dark, &voxels(), &camera, &settings(Output::Final));
+    let albedo = render(&ctx, &dark, &voxels(), &camera, &settings(Output::Albedo));
     let diffuse: Vec<[f32; 4]> = open.report.frame.diffuse.as_ref().expect("cones ran").download().expect("read");
     let mut brighter = 0;
     for (i, d) in diffuse.iter().enumerate() {
@@ -307,10 +309,11 @@ fn final_terms_that_are_off_are_not_computed_and_add_nothing() {
         if o[0].is_nan() {
             continue;
         }
+        let rho = albedo.report.linear[i];
         for c in 0..3 {
             assert!(
-                (o[c] - (direct[c] + d[c])).abs() <= 1e-5 * (1.0 + o[c].abs()),
-                "pixel {i}: {o:?} vs {direct:?} + {d:?}"
+                (o[c] - (direct[c] + rho[c] * d[c])).abs() <= 1e-5 * (1.0 + o[c].abs()),
+                "pixel {i}: {o:?} vs {direct:?} + {rho:?} x {d:?}"
             );
         }
         brighter += usize::from(o[0] > f[0] + 1e-6);

@@ -29,7 +29,8 @@
 //! **Left out when not needed**, each skipped pass listed with its reason: `Output::Ao` records
 //! no light views, injection or radiance filter and allocates no light maps or radiance (AO
 //! traces the static directional opacity); direct, albedo, normal and depth outputs record no
-//! cones, and one layout for every pixel (`RenderSettings::interleaved_cones` off) no diffuse
+//! cones (the specular output records the diffuse cones too: its wide lobes take their light),
+//! and one layout for every pixel (`RenderSettings::interleaved_cones` off) no diffuse
 //! filter and no image for it; a scene without emissive materials records no emission pass and gets no emission
 //! target or bricks; when every material's roughness is at least [`SPECULAR_ROUGHNESS_CUTOFF`]
 //! the specular cone is skipped (its lobe would be as wide as the diffuse cones'); a sky map is

@@ -219,7 +219,9 @@ impl GiRenderer {
         plan.specular.run(list, "cones: specular", |list| {
             let target = frame.specular.as_ref().expect("prepared");
             let sky = lighting.sky.as_ref().filter(|_| plan.sky);
-            self.cones.record_specular(list, &frame.constants, gbuffer, traced(scene, lighting, true), sky, target)
+            let incoming = frame.diffuse.as_ref().expect("the specular cone needs the diffuse cones");
+            let traced = traced(scene, lighting, true);
+            self.cones.record_specular(list, &frame.constants, gbuffer, traced, sky, incoming, target)
         })?;
         let targets = (frame.linear.as_ref().expect("prepared"), frame.display.as_ref().expect("prepared"));
         if let Some(radiance) = plan.voxel_view {
@@ -255,10 +257,13 @@ impl GiRenderer {
         let lights = self.frame_lights(list, scene, settings);
         let all_rough = output == Output::Final && scene.scene.min_roughness >= SPECULAR_ROUGHNESS_CUTOFF;
         let specular = settings.needs_specular() && !all_rough;
+        // The specular cone's wide lobes take the diffuse cones' light (see passes::cone_trace).
+        let diffuse = settings.needs_diffuse_cones() || specular;
+        let gather = settings.gathers_indirect() || specular;
         let needs = TargetNeeds {
             direct: settings.needs_direct() && !lights.is_empty(),
-            diffuse: settings.needs_diffuse_cones(),
-            interleaved: settings.needs_diffuse_cones() && settings.interleaved_cones,
+            diffuse,
+            interleaved: diffuse && settings.interleaved_cones,
             specular,
         };
         let voxel_view = output == Output::Voxels;
@@ -301,7 +306,7 @@ impl GiRenderer {
         }
         frame.prepare(settings.width, settings.height, scene.emits(), needs)?;
         let set_sky = settings.sky.sky(&settings.lights, &scene.lights);
-        let sky = set_sky.as_ref().filter(|_| settings.gathers_indirect() || specular);
+        let sky = set_sky.as_ref().filter(|_| gather);
         prepare_sky(&self.gpu, lighting, frame, set_sky.as_ref(), sky)?;
         let sky_scale = sky.zip(lighting.sky.as_ref()).map_or(0.0, |(sky, texture)| texture.radiance_scale(sky));
         let constants = frame_constants(scene, camera, settings, &lights, sky_scale);
@@ -324,7 +329,7 @@ impl GiRenderer {
             light_maps,
             needs_radiance: radiance,
             kept_view_sums,
-            gather: settings.gathers_indirect(),
+            gather,
             sky: sky.is_some(),
             voxel_view: voxel_view.then_some(lighting.radiance.is_some() && radiance),
             dynamic_voxels: scene

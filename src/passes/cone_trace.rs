@@ -70,10 +70,16 @@
 //!
 //! - **AO** = Σ_k (1/K)(1 − α_k(r)), α_k(r) the opacity cone k gathered within the AO radius r.
 //! - **Indirect diffuse** = ρ · Σ_k (1/K) L_k (that is ρ/π · E with E = π Σ_k (1/K) L_k), L_k the
-//!   radiance cone k gathered over its whole march.
+//!   radiance cone k gathered over its whole march. The pass writes the mean incoming radiance
+//!   Σ_k (1/K) L_k; the diffuse filter averages it and the composite multiplies by ρ, so the
+//!   filter smooths light, not texture.
 //! - **Specular**: one cone along the reflected view direction with half-angle α · 90°,
 //!   α = roughness² (the GGX width), clamped to [0.5°, 85°], weighted by Schlick's Fresnel with
-//!   F0 = mix(0.04, base colour, metallic).
+//!   F0 = mix(0.04, base colour, metallic). A lobe wider than `WIDE_LOBE_START` = 30° blends, up
+//!   to `WIDE_LOBE_FULL` = 50°, to the diffuse cones' mean incoming radiance times the share of
+//!   the lobe's solid angle above the surface (two spherical caps' overlap): one cone that wide
+//!   samples coarse cells along a single axis and lets the sky through them, where the lobe's
+//!   directions meet walls.
 //!
 //! # Interleaved cones
 //!
@@ -529,26 +535,17 @@ impl ConeTracePass {
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let uniform = vk::DescriptorType::UNIFORM_BUFFER;
         let mut objects = PassObjects::new(gpu);
-        // Binding 7 is the dynamic objects' lattice, 8 the opacity bricks of packed radiance, 9
-        // the dense grid's occupancy, 10 the sky.
-        let set = |objects: &mut PassObjects, second: vk::DescriptorType| {
-            let bindings = compute_bindings(&[
-                uniform,
-                second,
-                sampled,
-                sampled,
-                sampled,
-                sampled,
-                vk::DescriptorType::STORAGE_IMAGE,
-                sampled,
-                sampled,
-                vk::DescriptorType::STORAGE_IMAGE,
-                sampled,
-            ]);
-            objects.push_set_layout(&bindings)
-        };
-        let diffuse_set = set(&mut objects, vk::DescriptorType::STORAGE_BUFFER)?;
-        let specular_set = set(&mut objects, sampled)?;
+        let storage = vk::DescriptorType::STORAGE_IMAGE;
+        // The head (see record_diffuse and record_specular), then the structure, the output, the
+        // dynamic objects' lattice, the opacity bricks of packed radiance, the dense grid's
+        // occupancy and the sky (TracedStructure::bind); the specular pass then reads the diffuse
+        // cones' light.
+        let traced = [sampled, storage, sampled, sampled, storage, sampled];
+        let diffuse_head = [uniform, vk::DescriptorType::STORAGE_BUFFER, sampled, sampled];
+        let specular_head = [uniform, sampled, sampled, sampled, sampled];
+        let diffuse_set = objects.push_set_layout(&compute_bindings(&[&diffuse_head[..], &traced].concat()))?;
+        let specular_set =
+            objects.push_set_layout(&compute_bindings(&[&specular_head[..], &traced, &[storage]].concat()))?;
         let push = size_of::<ConePush>() as u32;
         let diffuse_layout = objects.compute_layout(&[diffuse_set], push)?;
         let specular_layout = objects.compute_layout(&[specular_set], push)?;
@@ -584,9 +581,9 @@ impl ConeTracePass {
         Ok((pipeline, layout))
     }
 
-    /// Records AO (and, when `gather_radiance`, indirect diffuse light) into `output` (RGBA32F:
-    /// rgb indirect, a AO), with the cone layouts `cones` (a storage buffer of `GpuCone`s, see
-    /// [`gpu_cones`]).
+    /// Records AO (and, when `gather_radiance`, the mean incoming radiance of indirect diffuse
+    /// light, which the composite multiplies by the albedo) into `output` (RGBA32F: rgb light,
+    /// a AO), with the cone layouts `cones` (a storage buffer of `GpuCone`s, see [`gpu_cones`]).
     #[allow(clippy::too_many_arguments)]
     pub fn record_diffuse(
         &self,
@@ -605,7 +602,6 @@ impl ConeTracePass {
             Bound::host_storage(cones),
             Bound::sampled(&gbuffer.depth, nearest),
             Bound::sampled(&gbuffer.normal, nearest),
-            Bound::sampled(&gbuffer.base, nearest),
         ];
         let sky = sky.filter(|_| gather_radiance);
         let (mut uses, descriptors) = structure.bind(&head, &[output], &self.stand_ins, sky);
@@ -620,7 +616,10 @@ impl ConeTracePass {
         })
     }
 
-    /// Records the specular cone into `output` (RGBA32F).
+    /// Records the specular cone into `output` (RGBA32F); lobes wider than `WIDE_LOBE_START`
+    /// take the diffuse cones' light from `incoming` (what [`ConeTracePass::record_diffuse`]
+    /// gathered, filtered).
+    #[allow(clippy::too_many_arguments)]
     pub fn record_specular(
         &self,
         list: &mut PassList<'_>,
@@ -628,6 +627,7 @@ impl ConeTracePass {
         gbuffer: &GBuffer,
         structure: TracedStructure<'_>,
         sky: Option<&SkyTexture>,
+        incoming: &Image,
         output: &Image,
     ) -> Result<()> {
         let nearest = gbuffer.sampler();
@@ -638,7 +638,10 @@ impl ConeTracePass {
             Bound::sampled(&gbuffer.base, nearest),
             Bound::sampled(&gbuffer.material, nearest),
         ];
-        let (mut uses, descriptors) = structure.bind(&head, &[output], &self.stand_ins, sky);
+        let (mut uses, mut descriptors) = structure.bind(&head, &[output], &self.stand_ins, sky);
+        let (incoming_uses, incoming_descriptor) = bind(&[Bound::storage_read(incoming)]);
+        uses.extend(incoming_uses);
+        descriptors.extend(incoming_descriptor);
         uses.extend(gbuffer.hand_back_uses());
         list.pass("cones: specular", &uses, |cmd| {
             let push = ConePush::for_structure(&structure, true, sky.is_some());
