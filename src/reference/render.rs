@@ -57,7 +57,7 @@ pub enum ReferenceOutput {
     /// ρ/π · E from every light, hard shadows.
     Direct,
     /// ρ/π · ∫ L(ω)(n·ω) dω with L the emission plus the shadowed direct diffuse radiance of the
-    /// surface each direction hits.
+    /// surface each direction hits, or the sky's radiance where it hits nothing.
     Indirect,
     /// F(n·v) × the mean of that L over the specular cone (see the module documentation).
     Specular,
