@@ -1,6 +1,7 @@
 //! Extreme settings stay finite and terminate: 1 and 64 cones, cone apertures near 0° and near
 //! 180°, cone offsets of 0 and beyond the volume, a camera inside geometry and one far outside
-//! the volume, grazing views, 1x1 and 4096x16 images, grids of 16^3 and the largest that fits.
+//! the volume, grazing views, 1x1 and 4096x16 images, grids of 16^3 and the largest that fits,
+//! skies of intensity 0 and 1e6 and a daylight sky with its sun at the horizon.
 //! Every buffer is read back and checked for NaN and Inf, on both structures.
 
 mod common;
@@ -8,8 +9,8 @@ mod common;
 use common::gi::{assert_finite_buffers, render};
 use common::*;
 use glam::{Vec3, Vec4};
-use voxgi::gi::{Output, RenderSettings, StructureKind, VoxelSettings};
-use voxgi::scene::{Camera, Material, Scene, cornell};
+use voxgi::gi::{LightSource, Output, RenderSettings, SkySource, StructureKind, VoxelSettings};
+use voxgi::scene::{Camera, Light, Material, Scene, Sky, cornell};
 
 const STRUCTURES: [StructureKind; 2] = [StructureKind::Octree, StructureKind::Dense];
 
@@ -166,4 +167,20 @@ fn a_16_cubed_grid_and_the_largest_that_fits() {
         assert!(largest.is_some(), "{structure:?}: no grid fits");
         assert_no_validation_errors(&ctx);
     }
+}
+
+#[test]
+fn skies_of_intensity_zero_and_a_million_and_a_sun_at_the_horizon() {
+    let ctx = context();
+    let scene = cornell_with_mirror(0.3);
+    let uniform = Sky::uniform(Vec3::new(0.3, 0.5, 1.0)).expect("sky");
+    for intensity in [0.0, 1e6] {
+        let sky = SkySource::Custom(uniform.clone().with_intensity(intensity));
+        check(&ctx, &scene, &framing(&scene), &RenderSettings { sky, ..settings() }, &format!("sky x {intensity}"));
+    }
+    let horizon = Vec3::new(1.0, 0.0, 0.0);
+    let sun = Light::directional("sun at the horizon", horizon, Vec3::ONE, 3.0);
+    let sky = SkySource::Custom(Sky::daylight(horizon).expect("sky"));
+    let at_the_horizon = RenderSettings { lights: LightSource::Custom(vec![sun]), sky, ..settings() };
+    check(&ctx, &scene, &framing(&scene), &at_the_horizon, "a sun at the horizon with its daylight sky");
 }

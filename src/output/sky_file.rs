@@ -31,3 +31,35 @@ pub fn read_sky(path: &Path) -> Result<Sky> {
     };
     Sky::from_equirect(&name, width, height, &texels)
 }
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+
+    #[test]
+    fn hdr_and_exr_skies_read_back_as_written_with_the_zenith_on_row_0() {
+        let (width, height) = (8u32, 4u32);
+        let (upper, lower) = ([0.5f32, 1.0, 2.0], [0.125f32, 0.25, 0.0625]);
+        let texel = |i: u32| if i / width < height / 2 { upper } else { lower };
+        let dir = std::env::temp_dir();
+        let hdr = dir.join(format!("voxgi-sky-{}.hdr", std::process::id()));
+        let pixels: Vec<f32> = (0..width * height).flat_map(texel).collect();
+        image::Rgb32FImage::from_raw(width, height, pixels).expect("pixels").save(&hdr).expect("write .hdr");
+        let exr = dir.join(format!("voxgi-sky-{}.exr", std::process::id()));
+        let linear: Vec<[f32; 4]> = (0..width * height).map(texel).map(|[r, g, b]| [r, g, b, 1.0]).collect();
+        let display = vec![[0u8; 4]; linear.len()];
+        crate::output::write_frame(&exr, (width, height), 3, &linear, &display).expect("write .exr");
+        for path in [&hdr, &exr] {
+            let sky = read_sky(path).expect("a sky");
+            // RGBE keeps 8 bits of mantissa for the largest channel.
+            let close = |got: Vec3, want: [f32; 3]| (got - Vec3::from(want)).abs().max_element() <= 0.01 * 2.0;
+            assert!(close(sky.radiance(Vec3::Y), upper), "{}: zenith {}", path.display(), sky.radiance(Vec3::Y));
+            assert!(close(sky.radiance(Vec3::NEG_Y), lower), "{}: nadir {}", path.display(), sky.radiance(Vec3::NEG_Y));
+            let _ = std::fs::remove_file(path);
+        }
+        let error = read_sky(&dir.join("sky.png")).expect_err("not a sky format").to_string();
+        assert!(error.contains("sky.png") && error.contains(".hdr or .exr"), "{error}");
+    }
+}
