@@ -1,6 +1,6 @@
 //! The sky map on the GPU ([`crate::scene::Sky`]): its whole mip chain uploaded once as an
 //! RGBA16F equirectangular texture, sampled by the cone passes (`glsl/sky.glsl`) where a cone
-//! leaves the volume with transmittance left.
+//! leaves the volume with transmittance left, and by the composite behind the final image.
 //!
 //! Texels are stored divided by the map's brightest component, so every value lies in [0, 1],
 //! where half floats keep 11 significant bits down to 6e-5 of the brightest (an HDR sky's dim

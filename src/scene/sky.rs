@@ -22,7 +22,7 @@ use crate::error::{Error, Result};
 
 /// The tallest level 0 a sky map keeps (its width is twice this): 512 × 256 texels resolve the
 /// narrowest specular cone's footprint (0.5°, `MIN_CONE_HALF_ANGLE`) to within a texel of 0.7°,
-/// in 2.7 MB of half floats with the mip chain.
+/// in 1.4 MB of half floats with the mip chain.
 pub const MAX_SKY_HEIGHT: u32 = 256;
 
 /// The height of level 0 of the analytic daylight sky: its gradient and glow vary over tens of
