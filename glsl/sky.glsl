@@ -16,7 +16,7 @@ vec2 sky_uv(vec3 d) {
 
 // The sky's mean radiance (physical units) over a cone about the unit direction d of tangent
 // of half-angle `tan_half_angle`: the level whose horizon texels span the cone's solid angle,
-// 1/2 log2(solid angle / texel solid angle), blended with the next (`Sky::filtered` on the host).
+// 1/2 log2(solid angle / texel solid angle), blended with the next.
 vec3 sky_radiance(vec3 d, float tan_half_angle) {
     float cos_half = inversesqrt(1.0 + tan_half_angle * tan_half_angle);
     float solid_angle = 2.0 * SKY_PI * (1.0 - cos_half);

@@ -126,9 +126,14 @@ pub fn default_sun() -> Light {
     Light::directional("default sun", Vec3::new(-0.3, -1.0, -0.55), Vec3::new(1.0, 0.96, 0.9), 3.0)
 }
 
-/// The sky that comes with [`default_sun`]: a clear [`Sky::daylight`] for that sun.
+/// The sky that comes with [`default_sun`]: a clear [`Sky::daylight`] for that sun. Made once
+/// per process, so every frame that resolves it shares one map and the lighting recognises it by
+/// identity rather than rebuilding and comparing it.
 pub fn default_sky() -> Sky {
-    Sky::daylight(default_sun().direction).expect("the daylight sky's radiance is finite")
+    static DEFAULT_SKY: std::sync::OnceLock<Sky> = std::sync::OnceLock::new();
+    DEFAULT_SKY
+        .get_or_init(|| Sky::daylight(default_sun().direction).expect("the daylight sky's radiance is finite"))
+        .clone()
 }
 
 /// The light table and the views of `lights` (none of them off) over a scene within `bounds`,

@@ -13,8 +13,7 @@ use ash::vk;
 
 use crate::error::{Result, VkResultExt};
 use crate::scene::{Sky, SkyMap};
-use crate::vk::color_layers;
-use crate::vk::{Buffer, Gpu, Image, barrier};
+use crate::vk::{Gpu, Image};
 
 /// The sky texture's format: filterable on every Vulkan device.
 pub const SKY_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -43,56 +42,18 @@ impl SkyTexture {
         let levels = map.levels.len() as u32;
         let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
         let image = Image::new(gpu, &map.name, vk::ImageType::TYPE_2D, extent, SKY_FORMAT, levels, usage)?;
-        let mut texels: Vec<[half::f16; 4]> = Vec::new();
-        let mut regions = Vec::with_capacity(map.levels.len());
-        for (mip, level) in map.levels.iter().enumerate() {
-            let offset = (texels.len() * size_of::<[half::f16; 4]>()) as u64;
-            regions.push(
-                vk::BufferImageCopy::default()
-                    .buffer_offset(offset)
-                    .image_subresource(color_layers(mip as u32))
-                    .image_extent(vk::Extent3D { width: level.width, height: level.height, depth: 1 }),
-            );
-            texels.extend(level.texels.iter().map(|t| {
-                let [r, g, b] = t.map(|c| half::f16::from_f32(c / texel_scale));
-                [r, g, b, half::f16::ONE]
-            }));
-        }
-        let staging = Buffer::with_data(gpu, "sky staging", &texels, vk::BufferUsageFlags::TRANSFER_SRC)?;
-        let device = &gpu.device;
-        gpu.submit_and_wait(|cmd| {
-            barrier::image_layout(
-                device,
-                cmd,
-                image.raw,
-                levels,
-                (vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
-                (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE),
-                (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_WRITE),
-            );
-            // SAFETY: each region lies within the staging buffer, which holds every level; the
-            // image is in TRANSFER_DST_OPTIMAL.
-            unsafe {
-                device.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &regions,
-                )
-            };
-            barrier::image_layout(
-                device,
-                cmd,
-                image.raw,
-                levels,
-                (vk::ImageLayout::TRANSFER_DST_OPTIMAL, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-                (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_WRITE),
-                (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_SAMPLED_READ),
-            );
-            Ok(())
-        })?;
-        image.assume_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+        let texels: Vec<Vec<[half::f16; 4]>> = map
+            .levels
+            .iter()
+            .map(|level| {
+                let stored = |t: &[f32; 3]| {
+                    let [r, g, b] = t.map(|c| half::f16::from_f32(c / texel_scale));
+                    [r, g, b, half::f16::ONE]
+                };
+                level.texels.iter().map(stored).collect()
+            })
+            .collect();
+        image.upload_levels(&texels)?;
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)
@@ -102,7 +63,7 @@ impl SkyTexture {
             .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .max_lod(levels as f32);
         // SAFETY: valid device and create info.
-        let sampler = unsafe { device.create_sampler(&info, None) }.vk("vkCreateSampler")?;
+        let sampler = unsafe { gpu.device.create_sampler(&info, None) }.vk("vkCreateSampler")?;
         Ok(Self { gpu: gpu.clone(), image, sampler, map, texel_scale })
     }
 

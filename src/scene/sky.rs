@@ -107,12 +107,6 @@ impl SkyMap {
     pub fn brightest(&self) -> f32 {
         self.levels[0].texels.iter().flatten().copied().fold(0.0, f32::max)
     }
-
-    /// The solid angle of one texel of level 0 at the horizon, steradians.
-    pub fn texel_solid_angle(&self) -> f32 {
-        let top = &self.levels[0];
-        2.0 * PI * PI / (top.width * top.height) as f32
-    }
 }
 
 /// The radiance that comes from outside the scene: a map ([`SkyMap`]) times an intensity.
@@ -245,18 +239,6 @@ impl Sky {
     pub fn radiance(&self, d: Vec3) -> Vec3 {
         self.intensity * self.map.levels[0].bilinear(sky_uv(d))
     }
-
-    /// The mean radiance over a cone of `solid_angle` steradians about `d`, as the GPU's cones
-    /// take it: the level whose texels at the horizon span the cone
-    /// (½ log2(solid angle / texel solid angle)), two levels blended.
-    pub fn filtered(&self, d: Vec3, solid_angle: f32) -> Vec3 {
-        let levels = &self.map.levels;
-        let lod = (0.5 * (solid_angle / self.map.texel_solid_angle()).max(1e-30).log2())
-            .clamp(0.0, (levels.len() - 1) as f32);
-        let (fine, coarse) = (lod.floor() as usize, lod.ceil() as usize);
-        let uv = sky_uv(d);
-        self.intensity * levels[fine].bilinear(uv).lerp(levels[coarse].bilinear(uv), lod - lod.floor())
-    }
 }
 
 #[cfg(test)]
@@ -275,11 +257,10 @@ mod tests {
     }
 
     #[test]
-    fn a_uniform_sky_is_uniform_at_every_level_and_aperture() {
+    fn a_uniform_sky_is_uniform_at_every_level() {
         let sky = Sky::uniform(Vec3::new(0.5, 1.0, 2.0)).expect("sky").with_intensity(3.0);
         for d in [Vec3::X, Vec3::NEG_Y, Vec3::new(0.3, 0.4, -0.866).normalize()] {
             assert!((sky.radiance(d) - Vec3::new(1.5, 3.0, 6.0)).length() < 1e-6);
-            assert!((sky.filtered(d, 2.0) - Vec3::new(1.5, 3.0, 6.0)).length() < 1e-6);
         }
         assert_eq!(sky.map.levels.len(), 2);
     }

@@ -574,6 +574,71 @@ impl Image {
         })
     }
 
+    /// Fills every mip level of a 2D image from `levels` (level 0 first, each width × height
+    /// texels of that level) through one staging buffer, in one submission that it waits for,
+    /// and leaves the image in SHADER_READ_ONLY_OPTIMAL for compute shaders to sample: a static
+    /// texture (bound as [`crate::vk::pipeline::Descriptor::Texture`]). The image must be new,
+    /// have TRANSFER_DST usage and as many levels as `levels` holds.
+    pub fn upload_levels<T: bytemuck::Pod>(&self, levels: &[Vec<T>]) -> Result<()> {
+        if levels.len() != self.mip_levels as usize {
+            return Err(Error::InvalidArgument(format!(
+                "{} levels for an image of {} mip levels",
+                levels.len(),
+                self.mip_levels
+            )));
+        }
+        let mut regions = Vec::with_capacity(levels.len());
+        let mut offset = 0u64;
+        for (mip, texels) in (0u32..).zip(levels) {
+            let extent = vk::Extent3D {
+                width: (self.extent.width >> mip).max(1),
+                height: (self.extent.height >> mip).max(1),
+                depth: 1,
+            };
+            if texels.len() as u64 != u64::from(extent.width) * u64::from(extent.height) {
+                return Err(Error::InvalidArgument(format!(
+                    "{} texels for level {mip} of {} x {}",
+                    texels.len(),
+                    extent.width,
+                    extent.height
+                )));
+            }
+            regions.push(
+                vk::BufferImageCopy::default()
+                    .buffer_offset(offset)
+                    .image_subresource(color_layers(mip))
+                    .image_extent(extent),
+            );
+            offset += (texels.len() * size_of::<T>()) as u64;
+        }
+        let all: Vec<T> = levels.concat();
+        let staging = Buffer::with_data(&self.gpu, "texture staging", &all, vk::BufferUsageFlags::TRANSFER_SRC)?;
+        let device = &self.gpu.device;
+        let written = (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_WRITE);
+        self.gpu.submit_and_wait(|cmd| {
+            let none = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
+            let to_transfer = (vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL);
+            super::barrier::image_layout(device, cmd, self.raw, self.mip_levels, to_transfer, none, written);
+            // SAFETY: each region lies within the staging buffer, which holds every level; the
+            // image is in TRANSFER_DST_OPTIMAL.
+            unsafe {
+                device.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw,
+                    self.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &regions,
+                )
+            };
+            let sampled = (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_SAMPLED_READ);
+            let to_sampled = (vk::ImageLayout::TRANSFER_DST_OPTIMAL, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+            super::barrier::image_layout(device, cmd, self.raw, self.mip_levels, to_sampled, written, sampled);
+            Ok(())
+        })?;
+        self.set_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+        Ok(())
+    }
+
     fn level0_texels(&self) -> u64 {
         let e = self.extent;
         u64::from(e.width) * u64::from(e.height) * u64::from(e.depth) * u64::from(self.array_layers)
