@@ -40,6 +40,7 @@ fn main() -> anyhow::Result<()> {
         let options = BenchOptions {
             out_dir: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/voxgi-bench").join(&scene.name),
             base: RenderSettings { width, height, exposure, ..Default::default() },
+            reference_bounces: voxgi::reference::ReferenceBounces::default(),
             frames: argument("--frames", "3").parse()?,
             samples: argument("--samples", "512").parse()?,
             passes: wants("passes"),

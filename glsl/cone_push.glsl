@@ -4,7 +4,13 @@
 #define VOXGI_CONE_PUSH
 #include "device_arrays.glsl"
 
-layout(push_constant) uniform ConePush {
+// The bounce pass's block (VOXGI_BOUNCE_PUSH) is the cone passes' with the leaves' arrays after.
+#ifdef VOXGI_BOUNCE_PUSH
+#define VOXGI_CONE_PUSH_BLOCK BouncePush
+#else
+#define VOXGI_CONE_PUSH_BLOCK ConePush
+#endif
+layout(push_constant) uniform VOXGI_CONE_PUSH_BLOCK {
     uint gather_radiance;  // diffuse: 0 AO only (voxel_texture holds opacity), 1 AO and indirect
                            // light; the specular cone always gathers radiance
     uint faces;            // directions of the traced structure (see cone_octree / cone_dense)
@@ -22,6 +28,19 @@ layout(push_constant) uniform ConePush {
     uint pad3;
     uvec4 dynamic_offset;  // xyz: the dynamic grid's minimum corner, in its voxels from the static
                            // grid's origin
+#ifdef VOXGI_BOUNCE_PUSH
+    // The bounce pass's arrays (bounce_octree.comp; `BouncePush` in src/passes/bounce.rs), per
+    // leaf from the leaf level's first node: the tiles' cells (node_cell in octree_nodes.glsl),
+    // the leaves' surfaces (two words each: albedo and normal * 0.5 + 0.5, RGBA8), their
+    // direct radiance and lobes (the injection's and the emission's, kept), and the radiance and
+    // lobes the pass writes.
+    UintArray node_cells;
+    UintArray leaf_surfaces;
+    Vec4Array leaf_direct;
+    Vec4Array lobe_direct;
+    Vec4Array leaf_radiance;
+    Vec4Array leaf_lobes;
+#endif
 } push;
 
 #ifdef VOXGI_CONE_SPECIALIZED

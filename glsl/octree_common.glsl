@@ -28,7 +28,8 @@ layout(push_constant) uniform OctreePush {
     uint brick_flags;     // VOXGI_BRICK_* bits for the brick pass
     uint attributes;      // VOXGI_ATTRIBUTE_* bits: the sums the leaves accumulate (see
                           // OctreePush::attributes in src/passes/octree.rs)
-    uint pad2;
+    uint keeps_surfaces;  // 1: the leaf resolve writes each leaf's surface after the emission in
+                          // leaf_emitted (leaf_surface_word)
     // The arrays that grow with the scene, by address (see device_arrays.glsl):
     UintArray nodes;            // child words (see octree_nodes.glsl)
     // Which cells of each level above the leaves hold a fragment: one bit per cell in Morton
@@ -53,7 +54,9 @@ layout(push_constant) uniform OctreePush {
     // Per node: its opacity seen along each axis (see axis_opacity in opacity.glsl).
     UintArray node_opacity;
     // Per leaf, for scenes that emit: its mean emission (RGBA8, relative to the scene's
-    // brightest emitter), which every radiance update adds.
+    // brightest emitter), which every radiance update adds; then, where the octree keeps them
+    // (keeps_surfaces, for light bounced between the voxels), each leaf's surface: its mean
+    // albedo and its mean normal * 0.5 + 0.5, RGBA8, two words (leaf_surface_word).
     UintArray leaf_emitted;
     // The nodes of level node_index_level() by cell, in Morton order (INVALID_NODE where the
     // octree has none): build scratch for the leaf write's lookups.
@@ -82,6 +85,12 @@ layout(set = VOXGI_OCTREE_TEXEL_SET, binding = 7, rgba32ui) uniform readonly uim
 #endif
 
 #include "octree_nodes.glsl"
+
+// The first of leaf `leaf`'s two surface words in leaf_emitted: after the emission's words,
+// where the leaves accumulate emission (Octree::leaf_surface_address in src/passes/octree).
+uint leaf_surface_word(uint leaf) {
+    return ((push.attributes & VOXGI_ATTRIBUTE_EMISSION) != 0u ? push.leaf_capacity : 0u) + 2u * leaf;
+}
 
 // Spreads the 10 bits of x to every third bit.
 uint spread_bits(uint x) {

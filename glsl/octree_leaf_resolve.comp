@@ -43,8 +43,14 @@ void main() {
     }
     float scale = 1.0 / (float(count) * float(VOXGI_ATTRIBUTE_QUANTIZATION));
     uint emitted = pack_rgba8(vec4(emission * scale, 1.0));
+    uint packed_albedo = pack_rgba8(vec4(albedo * scale, 1.0));
+    uint packed_normal = pack_rgba8(vec4(normal * scale, 1.0));
     push.nodes.at[node] = VOXGI_LEAF_OCCUPIED;
-    store_node_values(node, uvec4(pack_rgba8(vec4(albedo * scale, 1.0)), pack_rgba8(vec4(normal * scale, 1.0)), emitted, 1u));
+    store_node_values(node, uvec4(packed_albedo, packed_normal, emitted, 1u));
+    if (push.keeps_surfaces != 0u) {
+        push.leaf_emitted.at[leaf_surface_word(leaf)] = packed_albedo;
+        push.leaf_emitted.at[leaf_surface_word(leaf) + 1u] = packed_normal;
+    }
     if (emits) {
         push.leaf_emitted.at[leaf] = emitted;
     }

@@ -253,6 +253,12 @@ pub const INTERLEAVE_EDGE: u32 = 4;
 /// The layouts of a tile (see `INTERLEAVE_EDGE`).
 pub const INTERLEAVED_LAYOUTS: u32 = INTERLEAVE_EDGE * INTERLEAVE_EDGE;
 
+/// A leaf gathers a bounce of light only where the mean of its fragments' unit normals is at
+/// least this long: a leaf whose fragments face opposite ways (a wall thinner than a voxel, lit
+/// from both sides) has no hemisphere of its own, and keeps its direct light alone. Two faces at
+/// a right angle (an edge's leaf) give 0.71; opposite ones 0.
+pub const BOUNCE_MIN_NORMAL_LENGTH: f32 = 0.25;
+
 /// The diffuse filter gives a neighbour no weight once it lies this many leaf voxels off the
 /// pixel's tangent plane (linearly less up to there): the gathered light varies on the scale of
 /// voxels, so points closer than one to the plane share it, and a surface a voxel in front of
@@ -462,6 +468,7 @@ pub fn glsl_header() -> String {
         ("SHADOW_NORMAL_OFFSET_TEXELS", SHADOW_NORMAL_OFFSET_TEXELS),
         ("FIXED_SUM_TEXEL_LIMIT", FIXED_SUM_TEXEL_LIMIT),
         ("LOBE_RAMP_COSINE", LOBE_RAMP_COSINE),
+        ("BOUNCE_MIN_NORMAL_LENGTH", BOUNCE_MIN_NORMAL_LENGTH),
     ];
     let mut text = String::from("// Generated from src/gpu_constants.rs by build.rs.\n");
     for (name, value) in constants {

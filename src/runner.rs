@@ -223,6 +223,7 @@ pub fn run_octree(gpu: &Arc<Gpu>, scene: &Scene, run: &OctreeRun) -> Result<Octr
         attribute_bricks: true,
         // The runs below record the build again and read the node values back.
         keep_build_scratch: true,
+        leaf_surfaces: false,
     };
     let voxel_scene = VoxelScene::build_in(gpu, &builders, scene, grid, &settings)?;
     let mut profiler = Profiler::new(gpu)?;

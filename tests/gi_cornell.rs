@@ -11,7 +11,7 @@ use voxgi::gi::{
     FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, StructureKind, VoxelBuilders,
     VoxelScene, VoxelSettings,
 };
-use voxgi::reference::{RayScene, ReferenceOutput, ReferenceSettings, render_with_noise};
+use voxgi::reference::{RayScene, ReferenceBounces, ReferenceOutput, ReferenceSettings, render_with_noise};
 use voxgi::scene::{Camera, Light, Scene, cornell};
 use voxgi::vk::record_and_wait;
 
@@ -97,6 +97,7 @@ fn reference_indirect(scene: &Scene, camera: &Camera, settings: &RenderSettings)
         seed: 3,
         ao_radius: 1.0,
         sky: None,
+        bounces: ReferenceBounces::Count(1),
     };
     let lights = LightSource::Scene.lights_on(scene);
     render_with_noise(&RayScene::new(scene), camera, &lights, &reference, &|_| {}).0.values

@@ -13,7 +13,9 @@ use common::gi::render;
 use common::*;
 use glam::{Vec3, Vec4};
 use voxgi::gi::{LightSource, Output, RenderSettings, VoxelSettings};
-use voxgi::reference::{Display, ImageError, RayScene, ReferenceOutput, ReferenceSettings, compare, render_with_noise};
+use voxgi::reference::{
+    Display, ImageError, RayScene, ReferenceBounces, ReferenceOutput, ReferenceSettings, compare, render_with_noise,
+};
 use voxgi::scene::shapes::quad;
 use voxgi::scene::{Camera, Material, Scene};
 
@@ -79,6 +81,7 @@ fn interleaved_cones_see_a_small_lamp_as_the_reference_does() {
         seed: 5,
         ao_radius: 1.0,
         sky: None,
+        bounces: ReferenceBounces::Count(1),
     };
     let (truth, noise) = render_with_noise(&RayScene::new(&scene), &camera(), &[], &settings, &|_| {});
     let error =

@@ -12,7 +12,7 @@ use common::gi::render;
 use common::*;
 use glam::Vec3;
 use voxgi::gi::{LightSource, Output, RenderSettings, StructureKind, VoxelSettings};
-use voxgi::reference::{RayScene, ReferenceOutput, ReferenceSettings, render as reference_render};
+use voxgi::reference::{RayScene, ReferenceBounces, ReferenceOutput, ReferenceSettings, render as reference_render};
 use voxgi::scene::shapes::quad;
 use voxgi::scene::{Camera, Light, Material, Scene};
 
@@ -63,6 +63,7 @@ fn anisotropic_filtering_and_lit_side_lobes_leak_less_light_through_a_thin_wall(
         seed: 5,
         ao_radius: 0.2,
         sky: None,
+        bounces: ReferenceBounces::Count(1),
     };
     let dark = reference_render(&rays, &camera_in(1.0), &lights, &settings, &|_| {});
     let dark_reference = mean_indirect(dark.values.iter().copied());

@@ -14,7 +14,9 @@ use common::gi::render;
 use common::*;
 use glam::Vec4;
 use voxgi::gi::{LightSource, Output, RenderSettings, VoxelSettings};
-use voxgi::reference::{Display, ImageError, RayScene, ReferenceOutput, ReferenceSettings, compare, render_with_noise};
+use voxgi::reference::{
+    Display, ImageError, RayScene, ReferenceBounces, ReferenceOutput, ReferenceSettings, compare, render_with_noise,
+};
 use voxgi::scene::{Camera, Light, Material, Scene, cornell};
 
 const WIDTH: u32 = 128;
@@ -80,7 +82,16 @@ fn glossy_floor_box(roughness: f32) -> Scene {
 
 fn reference(scene: &Scene, output: ReferenceOutput, samples: u32) -> (Vec<f32>, f64) {
     let ao_radius = RenderSettings::default().ao_radius_within(&scene.bounds()) as f32;
-    let settings = ReferenceSettings { width: WIDTH, height: HEIGHT, output, samples, seed: 11, ao_radius, sky: None };
+    let settings = ReferenceSettings {
+        width: WIDTH,
+        height: HEIGHT,
+        output,
+        samples,
+        seed: 11,
+        ao_radius,
+        sky: None,
+        bounces: ReferenceBounces::Count(1),
+    };
     let rays = RayScene::new(scene);
     let (image, noise) = render_with_noise(&rays, &camera(scene), &lights(scene), &settings, &|_| {});
     (image.values, noise.mae)
@@ -239,6 +250,7 @@ fn specular_reference(scene: &Scene, seed: u64) -> Vec<f32> {
         seed,
         ao_radius: 1.0,
         sky: None,
+        bounces: ReferenceBounces::Count(1),
     };
     voxgi::reference::render(&RayScene::new(scene), &camera(scene), &lights(scene), &settings, &|_| {}).values
 }

@@ -21,7 +21,9 @@ use common::gi::{Frame, render};
 use common::*;
 use glam::{Vec2, Vec3, Vec4};
 use voxgi::gi::{LightSource, Output, RenderSettings, SkySource, StructureKind, VoxelSettings};
-use voxgi::reference::{Display, RayScene, ReferenceOutput, ReferenceSettings, compare, render_with_noise};
+use voxgi::reference::{
+    Display, RayScene, ReferenceBounces, ReferenceOutput, ReferenceSettings, compare, render_with_noise,
+};
 use voxgi::scene::{Camera, Material, Primitive, Scene, Sky, Vertex, shapes, sky_direction};
 
 const WIDTH: u32 = 64;
@@ -200,6 +202,7 @@ fn frame_and_reference(scene: &Scene, output: Output, sky: &Sky, samples: u32) -
         seed: 5,
         ao_radius: 1.0,
         sky: Some(sky.clone()),
+        bounces: ReferenceBounces::Count(1),
     };
     let (image, noise) = render_with_noise(&RayScene::new(scene), &camera(), &[], &reference, &|_| {});
     (gpu, image.values, noise.mae)

@@ -180,7 +180,7 @@ fn node_values_beyond_the_storage_range_build_the_exact_octree() {
     )
     .expect("fragment list");
     let tile_capacity = tiles(&occupied) as u32;
-    let octree = Octree::new(gpu, &builders.octree, &voxels, tile_capacity, 8 * capacity).expect("octree");
+    let octree = Octree::new(gpu, &builders.octree, &voxels, (tile_capacity, 8 * capacity), false).expect("octree");
     let mut profiler = Profiler::new(gpu).expect("profiler");
     record_and_wait(gpu, &mut profiler, |list| {
         builders.voxelizer.record(list, &gpu_scene, &voxels)?;

@@ -4,13 +4,16 @@
 //! from a point light, the indirect light from a square emitter (its form factor), the specular
 //! light of a glossy metal under a large emitter and under half of one, alpha-masked holes, and
 //! the noise estimate from two seeds; a uniform sky's irradiance πL on an open plane, and under a
-//! roof with a hole ρL times the AO of an unbounded radius.
+//! roof with a hole ρL times the AO of an unbounded radius; bounces in a white furnace (a closed
+//! box whose walls all emit Le with albedo ρ: every direction sees the same radiance, so B
+//! bounces give exactly Le Σ_{k=1..B} ρ^k, and every bounce Le ρ/(1 − ρ)), with extra bounces
+//! adding nothing on an open plane that sees only the sky.
 
 use std::f64::consts::PI;
 
 use glam::Vec3;
-use voxgi::reference::{RayScene, ReferenceOutput, ReferenceSettings, render, render_with_noise};
-use voxgi::scene::shapes::quad;
+use voxgi::reference::{RayScene, ReferenceBounces, ReferenceOutput, ReferenceSettings, render, render_with_noise};
+use voxgi::scene::shapes::{closed_box, quad};
 use voxgi::scene::{Camera, Light, Material, Scene, Sky};
 
 /// A floor quad [-s, s]² at y = 0 facing up, seen straight down from y = 0.5 through a 10° view.
@@ -29,7 +32,16 @@ fn down_camera() -> Camera {
 }
 
 fn settings(output: ReferenceOutput, samples: u32, ao_radius: f32) -> ReferenceSettings {
-    ReferenceSettings { width: 8, height: 8, output, samples, seed: 3, ao_radius, sky: None }
+    ReferenceSettings {
+        width: 8,
+        height: 8,
+        output,
+        samples,
+        seed: 3,
+        ao_radius,
+        sky: None,
+        bounces: ReferenceBounces::Count(1),
+    }
 }
 
 /// The centre (see `centre`) of `output` of `scene` seen by `camera` lit by its emitters alone,
@@ -203,4 +215,63 @@ fn alpha_masked_texels_are_holes_for_every_ray() {
     let camera = Camera::look_at(Vec3::new(0.0, 0.2, 0.0), Vec3::ZERO, Vec3::Z, 10f32.to_radians());
     let image = render(&RayScene::new(&scene), &camera, &[], &settings(ReferenceOutput::Ao, 256, 0.5), &|_| {});
     assert_eq!(centre(&image.values, 1), 1.0);
+}
+
+/// The indirect light seen from inside a closed box whose walls all emit `emission` with albedo
+/// `albedo`, after `bounces`, at `samples` directions per pixel: the mean over the pixels and
+/// the largest deviation from it.
+fn furnace(albedo: f32, emission: f32, bounces: ReferenceBounces, samples: u32) -> (f64, f64) {
+    let wall =
+        Material { base_color: Vec3::splat(albedo).extend(1.0), emissive: Vec3::splat(emission), ..Default::default() };
+    let scene = Scene::from_primitives("furnace", vec![closed_box(Vec3::ZERO, Vec3::ONE, 0)], vec![wall]);
+    let camera = Camera::look_at(Vec3::new(0.0, 0.0, 0.3), Vec3::new(0.1, -0.2, -0.5), Vec3::Y, 60f32.to_radians());
+    let settings = ReferenceSettings { bounces, ..settings(ReferenceOutput::Indirect, samples, 1.0) };
+    let image = render(&RayScene::new(&scene), &camera, &[], &settings, &|_| {});
+    let values: Vec<f64> = image.values.iter().map(|&v| f64::from(v)).collect();
+    assert!(values.iter().all(|v| v.is_finite()), "the camera sees walls everywhere");
+    let mean = values.iter().sum::<f64>() / values.len() as f64;
+    (mean, values.iter().map(|v| (v - mean).abs()).fold(0.0, f64::max))
+}
+
+#[test]
+fn a_white_furnace_sums_the_geometric_series_bounce_by_bounce() {
+    let (albedo, emission) = (0.7f64, 2.0f64);
+    for count in [1, 2, 3, 8] {
+        let expected: f64 = (1..=count).map(|k| emission * albedo.powi(k)).sum();
+        let (mean, spread) = furnace(albedo as f32, emission as f32, ReferenceBounces::Count(count as u32), 4);
+        // Every path brings back the same value: no sampling noise, float rounding alone.
+        assert!(
+            (mean / expected - 1.0).abs() < 1e-5 && spread < 1e-5 * expected,
+            "{count}: {mean} ± {spread} against {expected}"
+        );
+    }
+    // Every bounce, by Russian roulette: unbiased, so the mean over 64 × 64 paths lies within a
+    // few of its standard errors of the series' sum (the roulette's weights 1/ρ spread it).
+    let expected = emission * albedo / (1.0 - albedo);
+    let (mean, _) = furnace(albedo as f32, emission as f32, ReferenceBounces::All, 64);
+    assert!((mean / expected - 1.0).abs() < 0.02, "every bounce: {mean} against {expected}");
+    // A count short of it is measurably less: the control that the series' tail is there.
+    let (eight, _) = furnace(albedo as f32, emission as f32, ReferenceBounces::Count(8), 4);
+    assert!(eight < 0.95 * expected, "8 bounces {eight} against every bounce {expected}");
+    // Albedo 1: every count stays finite and grows by Le per bounce; every bounce ends at the
+    // path cap (MAX_PATH_REFLECTIONS), finite too. Over 64 reflections a path now and then
+    // slips out between two of the box's triangles (measured: 0.6 % of the light).
+    let (white, _) = furnace(1.0, 1.0, ReferenceBounces::Count(8), 4);
+    assert!((white - 8.0).abs() < 1e-4, "albedo 1, 8 bounces: {white}");
+    let (capped, _) = furnace(1.0, 1.0, ReferenceBounces::All, 4);
+    let cap = f64::from(voxgi::reference::MAX_PATH_REFLECTIONS);
+    assert!(capped.is_finite() && capped <= cap && capped > 0.98 * cap, "albedo 1, every bounce: {capped}");
+}
+
+#[test]
+fn bounces_add_nothing_where_a_surface_sees_only_the_sky() {
+    // An open plane's every direction escapes: ρL, whatever the count.
+    let sky = Sky::uniform(Vec3::splat(0.8)).expect("sky");
+    let scene = floor_scene(1.0, vec![], vec![]);
+    for bounces in [ReferenceBounces::Count(1), ReferenceBounces::Count(4), ReferenceBounces::All] {
+        let settings =
+            ReferenceSettings { sky: Some(sky.clone()), bounces, ..settings(ReferenceOutput::Indirect, 64, 1.0) };
+        let image = render(&RayScene::new(&scene), &down_camera(), &[], &settings, &|_| {});
+        assert!(image.values.iter().all(|&v| (v - 0.4).abs() < 1e-5), "{bounces:?}");
+    }
 }

@@ -9,6 +9,7 @@ use std::collections::HashMap;
 use std::mem::offset_of;
 
 use voxgi::gi::{FrameConstants, GpuLight, GpuLightView};
+use voxgi::passes::bounce::BouncePush;
 use voxgi::passes::cone_trace::{ConePush, GpuCone};
 use voxgi::passes::dense_mips::{DenseMipPush, DenseOpacityPush};
 use voxgi::passes::gbuffer::DrawPush;
@@ -114,6 +115,32 @@ macro_rules! rust_layout {
     };
 }
 
+/// `BouncePush` as GLSL declares it: `ConePush`'s members, then the leaves' arrays.
+fn bounce_push_layout() -> (Vec<String>, Vec<u32>) {
+    let (mut names, mut offsets) = rust_layout!(
+        ConePush,
+        gather_radiance,
+        faces,
+        opacity_only,
+        dynamic_faces,
+        dynamic_opacity_only,
+        dynamic_shift,
+        packed_radiance,
+        dynamic_levels_above,
+        nodes,
+        sky,
+        pad3,
+        dynamic_offset
+    );
+    let cone = offset_of!(BouncePush, cone) as u32;
+    offsets.iter_mut().for_each(|offset| *offset += cone);
+    let (more_names, more_offsets) =
+        rust_layout!(BouncePush, node_cells, leaf_surfaces, leaf_direct, lobe_direct, leaf_radiance, leaf_lobes);
+    names.extend(more_names);
+    offsets.extend(more_offsets);
+    (names, offsets)
+}
+
 #[test]
 fn rust_structs_match_their_glsl_twins() {
     let expected = [
@@ -206,7 +233,7 @@ fn rust_structs_match_their_glsl_twins() {
                 leaf_capacity,
                 brick_flags,
                 attributes,
-                pad2,
+                keeps_surfaces,
                 nodes,
                 occupancy,
                 node_values,
@@ -335,6 +362,7 @@ fn rust_structs_match_their_glsl_twins() {
                 dynamic_offset
             ),
         ),
+        ("BouncePush", bounce_push_layout()),
     ];
     let mut seen = HashMap::new();
     for (module, spirv) in shaders::ALL {

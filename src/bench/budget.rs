@@ -81,6 +81,11 @@ fn setting_of(value: &Value, file: &str) -> Result<Setting> {
         },
         // ... and kept RGBA16F radiance bricks before packing them was.
         packed_radiance: flag(value, "packed_radiance", file)?,
+        // ... and bounced the light once before bounces were a setting; null: the bench's own.
+        bounces: match value.get("bounces") {
+            None | Some(Value::Null) => None,
+            Some(_) => Some(number(value, "bounces", file)? as u32),
+        },
     })
 }
 

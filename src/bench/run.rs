@@ -16,7 +16,7 @@ use super::{PassTable, pass_table};
 use crate::error::{Error, Result};
 use crate::gi::{LightSource, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::reference::{
-    RayScene, ReferenceImage, ReferenceNoise, ReferenceOutput, ReferenceSettings, render_with_noise,
+    RayScene, ReferenceBounces, ReferenceImage, ReferenceNoise, ReferenceOutput, ReferenceSettings, render_with_noise,
 };
 use crate::scene::{Camera, LightKind, Scene};
 use crate::vk::Gpu;
@@ -26,8 +26,10 @@ use crate::vk::Gpu;
 pub struct BenchOptions {
     /// Where the JSON, CSV and plots go.
     pub out_dir: PathBuf,
-    /// Size, exposure and AO radius of every frame.
+    /// Size, exposure, AO radius, lights, sky and bounces of every frame.
     pub base: RenderSettings,
+    /// The diffuse reflections every reference follows (`base.bounces`, or every one).
+    pub reference_bounces: ReferenceBounces,
     /// Timed frames (and rebuilds) per setting.
     pub frames: u32,
     /// Reference directions per pixel per seed.
@@ -95,6 +97,7 @@ fn reference(
         seed: 1,
         ao_radius: base.ao_radius_within(&scene.bounds()) as f32,
         sky: base.sky.sky(&base.lights, &scene.lights),
+        bounces: options.reference_bounces,
     };
     let (image, noise, seconds) = reference_with_progress(scene, camera, &base.lights, &settings);
     println!(
@@ -183,7 +186,7 @@ fn print_sweep(rows: &[SweepRow], fronts: &[Vec<usize>; 2]) {
 }
 
 /// The frame's lights and sky in words, for the report: "the lamp (point) and no sky".
-fn light_description(scene: &Scene, base: &RenderSettings) -> String {
+fn light_description(scene: &Scene, base: &RenderSettings, reference_bounces: ReferenceBounces) -> String {
     let lights: Vec<String> = base
         .lights
         .lights_on(scene)
@@ -198,10 +201,17 @@ fn light_description(scene: &Scene, base: &RenderSettings) -> String {
         })
         .collect();
     let lights = if lights.is_empty() { "no lights".to_string() } else { lights.join(", ") };
-    match base.sky.sky(&base.lights, &scene.lights) {
-        Some(sky) => format!("{lights} and the {} at {}", sky.map.name, sky.intensity),
-        None => format!("{lights} and no sky"),
-    }
+    let sky = match base.sky.sky(&base.lights, &scene.lights) {
+        Some(sky) => format!("the {} at {}", sky.map.name, sky.intensity),
+        None => "no sky".to_string(),
+    };
+    let bounces = match (base.bounces, reference_bounces) {
+        (1, ReferenceBounces::Count(1)) => String::new(),
+        (gpu, ReferenceBounces::Count(reference)) if gpu == reference => format!(", {gpu} bounces"),
+        (gpu, ReferenceBounces::Count(reference)) => format!(", {gpu} bounces (the reference {reference})"),
+        (gpu, ReferenceBounces::All) => format!(", {gpu} bounces (the reference every one)"),
+    };
+    format!("{lights} and {sky}{bounces}")
 }
 
 /// Runs what `options` asks for on `scene` seen by `camera` and writes it to `options.out_dir`.
@@ -214,15 +224,16 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
         "device": device, "time_measure": measure, "scene": scene.name, "triangles": scene.triangle_count(),
         "camera": { "position": camera.position.to_array(), "forward": camera.forward.to_array(), "fov_y_degrees": camera.fov_y.to_degrees() },
         "width": options.base.width, "height": options.base.height, "frames": options.frames,
-        "light": light_description(scene, &options.base),
+        "light": light_description(scene, &options.base, options.reference_bounces),
     });
     if let (Value::Object(report), Value::Object(provenance)) = (&mut report, super::provenance::provenance()) {
         report.extend(provenance);
     }
     if options.passes {
         let default = Setting::default_frame();
+        let render = default.render_settings(&options.base);
         let (table, _): (PassTable, _) =
-            pass_table(gpu, scene, &default.voxels(), camera, &default.render_settings(&options.base), options.frames)?;
+            pass_table(gpu, scene, &default.voxels(&render), camera, &render, options.frames)?;
         table.print();
         write(&options.out_dir.join("passes.csv"), &table.csv())?;
         report["passes"] = table.json();

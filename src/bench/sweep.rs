@@ -48,6 +48,9 @@ pub struct Setting {
     pub injection_stride: u32,
     /// Radiance bricks packed to colour alone (see [`RenderSettings::packed_radiance`]).
     pub packed_radiance: bool,
+    /// Bounces (see [`RenderSettings::bounces`]); `None`: the bench's own (1 on the dense grid,
+    /// which has none).
+    pub bounces: Option<u32>,
 }
 
 impl Setting {
@@ -70,6 +73,7 @@ impl Setting {
             ao_falloff: render.ao_falloff,
             injection_stride: render.injection_stride,
             packed_radiance: render.packed_radiance,
+            bounces: None,
         }
     }
 
@@ -79,12 +83,14 @@ impl Setting {
         setting
     }
 
-    /// The voxel settings of this setting.
-    pub fn voxels(&self) -> VoxelSettings {
+    /// The voxel settings of this setting for frames rendered with `render` (the octree's leaves
+    /// keep their surfaces where it bounces the light).
+    pub fn voxels(&self, render: &RenderSettings) -> VoxelSettings {
         VoxelSettings {
             resolution: self.resolution,
             structure: self.structure,
             averaging: self.averaging,
+            leaf_surfaces: render.bounces > 1,
             ..Default::default()
         }
     }
@@ -102,6 +108,10 @@ impl Setting {
             ao_falloff: self.ao_falloff,
             injection_stride: self.injection_stride,
             packed_radiance: self.packed_radiance,
+            bounces: match self.structure {
+                StructureKind::Octree => self.bounces.unwrap_or(base.bounces),
+                StructureKind::Dense => 1,
+            },
             ..base.clone()
         }
     }
@@ -112,7 +122,7 @@ impl Setting {
             "structure": match self.structure { StructureKind::Octree => "octree", StructureKind::Dense => "dense" },
             "averaging": match self.averaging { Averaging::ExactSums => "exact", Averaging::RunningMean => "running_mean" },
             "cones": self.cones, "step": self.step, "offset": self.offset, "anisotropic": self.anisotropic,
-            "lit_side_lobes": self.lit_side_lobes, "clip_kernels": self.clip_kernels, "interleaved_cones": self.interleaved_cones, "ao_falloff": self.ao_falloff, "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance,
+            "lit_side_lobes": self.lit_side_lobes, "clip_kernels": self.clip_kernels, "interleaved_cones": self.interleaved_cones, "ao_falloff": self.ao_falloff, "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance, "bounces": self.bounces,
         })
     }
 }
@@ -167,6 +177,10 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
         settings.push(Setting::varied(&format!("injection stride {stride}"), |s| s.injection_stride = stride));
     }
     settings.push(Setting::varied("packed radiance", |s| s.packed_radiance = true));
+    for bounces in [1, 2, 4] {
+        let label = if bounces == 1 { "1 bounce".to_string() } else { format!("{bounces} bounces") };
+        settings.push(Setting::varied(&label, |s| s.bounces = Some(bounces)));
+    }
     for (resolution, cones) in [(32, 3), (64, 3), (64, 16), (256, 16)] {
         settings.push(Setting::varied(&format!("{resolution}^3, {cones} cones"), |s| {
             s.resolution = resolution;
@@ -306,7 +320,7 @@ pub fn measure_setting(
 ) -> Result<SweepRow> {
     let (render, warnings) = setting.render_settings(base).clamped();
     let final_frame = RenderSettings { output: Output::Final, ..render.clone() };
-    let mut report = run_render(gpu, scene, &setting.voxels(), camera, &final_frame, frames.max(1))?;
+    let mut report = run_render(gpu, scene, &setting.voxels(&render), camera, &final_frame, frames.max(1))?;
     let host = gpu.is_software();
     let (width, height) = (render.width, render.height);
     let mut error_of = |output: Output, reference: &ReferenceImage, display: Display| -> Result<ErrorSummary> {

@@ -14,6 +14,7 @@
 //! | light views | [`crate::passes::light_view`] | when the lights (or what they see) changed |
 //! | direct light | [`crate::passes::direct_light`] | when the output shows direct light |
 //! | inject, radiance: resolve, emission, mip, bricks | [`crate::passes::inject`], [`crate::passes::radiance`] | when the lights changed and the output needs radiance |
+//! | bounces: bounce N, mip, bricks | [`crate::passes::bounce`] | with [`RenderSettings::bounces`] above 1, after the radiance or when the sky or the cones changed |
 //! | cones: AO + indirect diffuse, specular | [`crate::passes::cone_trace`] | as the output needs |
 //! | diffuse filter | [`crate::passes::diffuse_filter`] | after the diffuse cones, when they are interleaved |
 //! | composite (or the voxel view) | [`crate::passes::composite`], [`crate::passes::voxel_view`] | every frame |
@@ -31,7 +32,8 @@
 //! traces the static directional opacity); direct, albedo, normal and depth outputs record no
 //! cones (the specular output records the diffuse cones too: its wide lobes take their light),
 //! and one layout for every pixel (`RenderSettings::interleaved_cones` off) no diffuse
-//! filter and no image for it; a scene without emissive materials records no emission pass and gets no emission
+//! filter and no image for it; one bounce records no bounce pass and keeps no copy of the direct
+//! light; a scene without emissive materials records no emission pass and gets no emission
 //! target or bricks; when every material's roughness is at least [`SPECULAR_ROUGHNESS_CUTOFF`]
 //! the specular cone is skipped (its lobe would be as wide as the diffuse cones'); a sky map is
 //! uploaded only for frames that gather light and dropped once the settings name no sky, and
@@ -48,9 +50,11 @@
 //! intensity is used numerically: a point or spot light of colour C and intensity I gives
 //! irradiance C·I·max(0, n·l)/d² (`range` cuts off only where given, spot cones as the extension
 //! specifies), a directional light C·I·max(0, n·l). Diffuse is Lambertian, ρ/π · E. `direct` is
-//! the shadowed direct diffuse radiance, `indirect` the outgoing radiance of one diffuse bounce
-//! (directly lit and emissive surfaces seen by the cones, and the sky where they leave the
-//! volume), `specular` the specular cone alone. The sky ([`RenderSettings::sky`],
+//! the shadowed direct diffuse radiance, `indirect` everything the diffuse cones gather: the
+//! directly lit and emissive surfaces they see, the sky where they leave the volume, and with
+//! [`RenderSettings::bounces`] B > 1 what those surfaces reflect of the light they gather
+//! themselves, B − 1 times over (B counts the diffuse reflections between a source and the
+//! pixel's surface, as the reference's `--bounces` does); `specular` the specular cone alone. The sky ([`RenderSettings::sky`],
 //! [`crate::scene::Sky`]) is radiance by direction, gathered only by cones that leave the voxel
 //! volume or reach their maximum distance, through the transmittance they have left; AO stays the
 //! occlusion within its radius.
@@ -79,8 +83,8 @@ pub use lighting::{GpuLight, GpuLightView, Lighting, default_sky, default_sun, l
 pub use renderer::{CAMERA_NEAR_FRACTION, GiRenderer, RADIANCE_REFERENCE_FRACTION, radiance_scale, view_projection};
 pub use scene_lighting::SceneLighting;
 pub use settings::{
-    DEFAULT_AO_RADIUS_FRACTION, FinalTerms, LightSource, MAX_INJECTION_STRIDE, MIN_SHADOW_MAP_SIZE, Output,
-    RenderSettings, SPECULAR_ROUGHNESS_CUTOFF, SkySource,
+    DEFAULT_AO_RADIUS_FRACTION, FinalTerms, LightSource, MAX_BOUNCES, MAX_INJECTION_STRIDE, MIN_SHADOW_MAP_SIZE,
+    Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF, SkySource,
 };
 pub use voxel_scene::{
     Averaging, BuildStats, OctreeCapacities, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure,

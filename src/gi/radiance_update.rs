@@ -17,10 +17,13 @@ use crate::gpu_constants::{
     RADIANCE_CHANGED_ONLY,
 };
 use crate::grid::Grid;
+use crate::passes::bounce::BouncePass;
+use crate::passes::cone_trace::TracedStructure;
 use crate::passes::inject::InjectPass;
 use crate::passes::light_view::LayerArea;
 use crate::passes::light_view::LightBuffers;
 use crate::passes::radiance::{RadianceFilter, RadiancePush, RadianceStorage, RadianceTarget};
+use crate::passes::sky::SkyTexture;
 use crate::scene::Light;
 use crate::vk::{Buffer, Gpu, PassList};
 
@@ -51,15 +54,59 @@ impl Injection<'_> {
     }
 }
 
-/// The injection and filter pipelines.
+/// The views drawn again in part whose old part was taken out, with their parts' texels.
+type RedrawnInPlace<'a> = &'a [(u32, [u32; 4])];
+
+/// The injection, filter and bounce pipelines.
 pub(crate) struct RadianceUpdate {
     inject: InjectPass,
     filter: RadianceFilter,
+    bounce: BouncePass,
 }
 
 impl RadianceUpdate {
     pub(crate) fn new(gpu: &Arc<Gpu>) -> Result<Self> {
-        Ok(Self { inject: InjectPass::new(gpu)?, filter: RadianceFilter::new(gpu)? })
+        Ok(Self { inject: InjectPass::new(gpu)?, filter: RadianceFilter::new(gpu)?, bounce: BouncePass::new(gpu)? })
+    }
+
+    /// Bounces `bounces` (of 2 to the count; the leaves hold the bounce before the first) of
+    /// the light between the static structure's voxels, each filtered up the levels
+    /// ([`crate::passes::bounce`]), from the direct light the last update kept, after putting
+    /// that light back into the leaves where `restore`; `traced` is the structure's radiance as
+    /// the cones see it, `frame` the frame's constants and cone layouts.
+    pub(crate) fn record_bounces(
+        &self,
+        list: &mut PassList<'_>,
+        (scene, state): (&VoxelScene, &SceneLighting),
+        (restore, bounces): (bool, std::ops::RangeInclusive<u32>),
+        frame: (&Buffer, &Buffer),
+        traced: TracedStructure<'_>,
+        sky: Option<&SkyTexture>,
+    ) -> Result<()> {
+        let (VoxelStructure::Octree { octree, .. }, Some(storage @ RadianceStorage::Octree(radiance))) =
+            (&scene.structure, &state.radiance)
+        else {
+            return Err(crate::Error::InvalidArgument(
+                "bounces above 1 are an octree option: the dense grid keeps no leaf surfaces".into(),
+            ));
+        };
+        let target = radiance_target(scene, storage);
+        let push = radiance_push(scene.grid, target, None);
+        if restore {
+            self.bounce.record_restore_direct(list, radiance)?;
+            list.set_prefix(Some("bounce 1"));
+            let filtered = self.filter.record_filter(list, target, push);
+            list.set_prefix(None);
+            filtered?;
+        }
+        for bounce in bounces {
+            self.bounce.record(list, bounce, frame, octree, radiance, traced, sky)?;
+            list.set_prefix(Some(&format!("bounce {bounce}")));
+            let filtered = self.filter.record_filter(list, target, push);
+            list.set_prefix(None);
+            filtered?;
+        }
+        Ok(())
     }
 
     /// Takes out of `target`'s sums kept per view the contributions of the parts of the views
@@ -96,7 +143,9 @@ impl RadianceUpdate {
     /// each up its levels. With `kept`, the static
     /// structure's sums are kept per light view (in fixed point), and only the views whose maps
     /// changed since they were injected are injected again: those `kept` lists (drawn again in
-    /// part, that part taken out before the drawing) over their part, the others whole.
+    /// part, that part taken out before the drawing) over their part, the others whole. Where
+    /// the storage keeps the direct light for bounces, every leaf is resolved again (a bounce
+    /// changes them all) and their direct light copied apart.
     pub(crate) fn record(
         &self,
         list: &mut PassList<'_>,
@@ -104,19 +153,26 @@ impl RadianceUpdate {
         lighting: Option<(&Lighting, LightBuffers<'_>)>,
         lights: &[Light],
         radiance_scale: f32,
-        kept: Option<&[(u32, [u32; 4])]>,
+        kept: Option<RedrawnInPlace<'_>>,
     ) -> Result<()> {
         let Some(storage) = &state.radiance else { return Ok(()) };
         let stats = state.inject_stats.as_ref().expect("allocated with the radiance");
         self.inject.record_reset(list, stats)?;
         let target = radiance_target(scene, storage);
         let scales = (scene.scene.max_emission, radiance_scale);
-        self.record_target(list, stats, scene.grid, target, scales, (lighting, lights), kept)?;
+        let every_leaf = storage.keeps_direct();
+        self.record_target(list, stats, scene.grid, target, scales, (lighting, lights), (kept, every_leaf))?;
+        if let RadianceStorage::Octree(radiance @ crate::passes::radiance::OctreeRadiance { direct: Some(_), .. }) =
+            storage
+        {
+            self.bounce.record_keep_direct(list, radiance)?;
+        }
         let (Some(dynamic), Some(radiance)) = (&scene.dynamic, &state.dynamic_radiance) else { return Ok(()) };
         let target = dynamic.radiance_target(radiance);
         list.set_prefix(Some("dynamic"));
         let scales = (dynamic.scene.max_emission, radiance_scale);
-        let recorded = self.record_target(list, stats, dynamic.voxels.grid, target, scales, (lighting, lights), None);
+        let recorded =
+            self.record_target(list, stats, dynamic.voxels.grid, target, scales, (lighting, lights), (None, false));
         list.set_prefix(None);
         recorded
     }
@@ -125,8 +181,8 @@ impl RadianceUpdate {
     /// emission relative to `emission_scale`, stored multiplied by `radiance_scale`. With `kept`
     /// (the views drawn again in part whose old part was taken out) the target's sums are kept
     /// per light view; where no view is injected whole again, the
-    /// filter recomputes only what depends on the leaves the update changed. Otherwise one set
-    /// takes each light's views in turn.
+    /// filter recomputes only what depends on the leaves the update changed, unless
+    /// `every_leaf`. Otherwise one set takes each light's views in turn.
     #[allow(clippy::too_many_arguments)]
     fn record_target(
         &self,
@@ -136,7 +192,7 @@ impl RadianceUpdate {
         target: RadianceTarget<'_>,
         (emission_scale, radiance_scale): (f32, f32),
         (lighting, lights): (Option<(&Lighting, LightBuffers<'_>)>, &[Light]),
-        kept: Option<&[(u32, [u32; 4])]>,
+        (kept, every_leaf): (Option<RedrawnInPlace<'_>>, bool),
     ) -> Result<()> {
         let into = lighting.map(|(lighting, buffers)| Injection { stats, grid, target, lighting, buffers });
         let updates: Vec<ViewUpdate> = match (kept, into) {
@@ -145,7 +201,7 @@ impl RadianceUpdate {
             }
             _ => Vec::new(),
         };
-        let changed_only = kept.is_some() && !updates.iter().any(|u| matches!(u, ViewUpdate::Whole));
+        let changed_only = kept.is_some() && !every_leaf && !updates.iter().any(|u| matches!(u, ViewUpdate::Whole));
         let push =
             RadiancePush { emission_scale, radiance_scale, ..radiance_push(grid, target, lighting.map(|(l, _)| l)) };
         let filter = RadiancePush { flags: if changed_only { RADIANCE_CHANGED_ONLY } else { 0 }, ..push };
@@ -260,7 +316,7 @@ pub(crate) fn keeps_view_sums(scene: &VoxelScene) -> bool {
 
 /// What an update of sums kept per view does with `view`, given the views drawn again in part
 /// whose old part was taken out.
-fn view_update(into: Injection<'_>, redrawn_in_place: &[(u32, [u32; 4])], view: u32) -> ViewUpdate {
+fn view_update(into: Injection<'_>, redrawn_in_place: RedrawnInPlace<'_>, view: u32) -> ViewUpdate {
     match redrawn_in_place.iter().find(|(v, _)| *v == view) {
         Some(&(_, texels)) => ViewUpdate::InPart(texels),
         None if into.holds_current_maps(view) => ViewUpdate::Kept,

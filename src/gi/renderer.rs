@@ -2,9 +2,10 @@
 //! output, the scene and the lights which passes run, with the reason for each one skipped, and
 //! (re)allocates the light maps, radiance storage and frame targets that needs), then *records*
 //! the frame as its list of passes: dynamic voxels → G-buffer → light views → direct light →
-//! injection and radiance filter → cones (AO + indirect diffuse, specular) → composite. The
-//! passes that depend only on the lights (light views, injection, filter) run only when the
-//! lights changed; the pass list notes every skipped pass with its reason.
+//! injection and radiance filter → bounces → cones (AO + indirect diffuse, specular) →
+//! composite. The passes that depend only on the lights (light views, injection, filter) run
+//! only when the lights changed, the bounces when those or the sky or the cones did; the pass
+//! list notes every skipped pass with its reason.
 
 use std::sync::Arc;
 
@@ -15,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::gi::frame::{FrameConstants, FrameTargets, Retired, TargetNeeds};
 use crate::gi::lighting::Lighting;
 use crate::gi::radiance_update::{Injection, RadianceUpdate, keeps_view_sums, radiance_target, radiance_target_of};
-use crate::gi::scene_lighting::SceneLighting;
+use crate::gi::scene_lighting::{BounceKey, Bounced, SceneLighting};
 use crate::gi::settings::{Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
 use crate::gpu_constants::{FRAME_CONE_AO_FALLOFF, FRAME_CONE_CLIP_KERNELS, FRAME_CONE_INTERLEAVED};
@@ -204,7 +205,15 @@ impl GiRenderer {
         let name = "light injection and radiance filter";
         let radiance_inputs = (scene, frame, &redrawn_in_place[..]);
         plan.radiance.run(list, name, |list| self.record_radiance(list, lighting, radiance_inputs, &plan))?;
+        lighting.bounced = plan.bounce_work.as_ref().map(|work| Bounced { key: work.key.clone(), done: work.last });
         let lighting = &*lighting;
+        plan.bounces.run(list, "bounces", |list| {
+            let work = plan.bounce_work.as_ref().expect("recorded only with bounces");
+            let (traced, sky) = (traced(scene, lighting, true), lighting.sky.as_ref().filter(|_| plan.sky));
+            let frame_inputs = (&frame.constants, &frame.cones);
+            let bounces = (work.restore, work.first..=work.last);
+            self.radiance.record_bounces(list, (scene, lighting), bounces, frame_inputs, traced, sky)
+        })?;
         plan.diffuse.run(list, "cones: AO + indirect diffuse", |list| {
             let traced = traced(scene, lighting, plan.gather);
             let target = frame.interleaved.as_ref().or(frame.diffuse.as_ref()).expect("prepared");
@@ -294,7 +303,29 @@ impl GiRenderer {
         let packed = settings.packed_radiance;
         // Lobes with anisotropic, unpacked radiance (see RenderSettings::lit_side_lobes).
         let lobed = settings.lit_side_lobes && settings.anisotropic && !packed;
-        let layout = RadianceLayout { faces: if lobed { LOBED_FACES } else { directions }, directions, packed };
+        // Bounces change only frames that read the voxels' radiance.
+        let bounces = if radiance { settings.bounces } else { 1 };
+        if bounces > 1 {
+            match &scene.structure {
+                VoxelStructure::Dense { .. } => {
+                    return Err(Error::InvalidArgument(format!(
+                        "{bounces} bounces: bounces above 1 are an octree option (the dense grid keeps no leaf surfaces)"
+                    )));
+                }
+                VoxelStructure::Octree { octree, .. } if !octree.keeps_surfaces() => {
+                    return Err(Error::InvalidArgument(format!(
+                        "{bounces} bounces need the leaves' surfaces: build the scene with VoxelSettings::leaf_surfaces"
+                    )));
+                }
+                VoxelStructure::Octree { .. } => {}
+            }
+        }
+        let layout = RadianceLayout {
+            faces: if lobed { LOBED_FACES } else { directions },
+            directions,
+            packed,
+            bounces: bounces > 1,
+        };
         if packed && matches!(scene.structure, VoxelStructure::Dense { .. }) {
             return Err(Error::InvalidArgument(
                 "packed radiance is an octree option: the dense grid's radiance lattice stays RGBA16F".into(),
@@ -324,6 +355,32 @@ impl GiRenderer {
         // New maps make what was injected from the old ones stale.
         let up_to_date = lighting.radiance_lights.as_deref() == Some(lights.as_slice()) && light_views != Step::Record;
         let what = describe(settings);
+        let radiance_step = match () {
+            _ if !radiance => Step::Skip(format!("{what} needs no radiance")),
+            _ if up_to_date => Step::Skip("the lights did not change: radiance is reused".into()),
+            _ => Step::Record,
+        };
+        let bounce_work = (bounces > 1).then(|| {
+            let key = BounceKey::new(bounces, &constants, sky);
+            // The leaves hold the direct light after an injection, the bounces done for the
+            // same key otherwise; for another key (the sky or the cones changed) the direct
+            // light is restored first.
+            let done = match &lighting.bounced {
+                _ if radiance_step == Step::Record => 1,
+                Some(held) if held.key == key => held.done,
+                _ => 0,
+            };
+            let last = settings.bounces_per_frame.map_or(bounces, |k| (done.max(1) + k).min(bounces));
+            BounceWork { key, restore: done == 0, first: done.max(1) + 1, last }
+        });
+        let bounce_step = match &bounce_work {
+            _ if !radiance => Step::Skip(format!("{what} needs no radiance")),
+            None => Step::Skip("one bounce: the cones gather the light the voxels reflect directly".into()),
+            Some(work) if work.first <= work.last => Step::Record,
+            Some(_) => {
+                Step::Skip(format!("the light, the sky and the cones did not change: the {bounces} bounces are reused"))
+            }
+        };
         Ok(FramePlan {
             radiance_scale: constants.radiance_scale,
             light_maps,
@@ -348,11 +405,9 @@ impl GiRenderer {
                 _ if !settings.needs_direct() => Step::Skip(format!("{output:?} needs no direct light")),
                 _ => Step::Skip("no lights".into()),
             },
-            radiance: match () {
-                _ if !radiance => Step::Skip(format!("{what} needs no radiance")),
-                _ if up_to_date => Step::Skip("the lights did not change: radiance is reused".into()),
-                _ => Step::Record,
-            },
+            radiance: radiance_step,
+            bounces: bounce_step,
+            bounce_work,
             diffuse: Step::unless(needs.diffuse, || format!("{what} needs neither AO nor indirect light")),
             diffuse_filter: match () {
                 _ if needs.interleaved => Step::Record,
@@ -411,7 +466,9 @@ impl GiRenderer {
         kept_view_sums: bool,
     ) -> Result<()> {
         let (faces, directions) = (layout.faces, layout.directions);
-        let stale = |r: &RadianceStorage| r.faces() != faces || r.packed() != layout.packed;
+        let stale = |r: &RadianceStorage| {
+            r.faces() != faces || r.packed() != layout.packed || r.keeps_direct() != layout.bounces
+        };
         if lighting.radiance.as_ref().is_none_or(stale) {
             if let Some(old) = lighting.radiance.take() {
                 frame.retire(Retired::Radiance(old));
@@ -508,9 +565,15 @@ impl GiRenderer {
 
     fn radiance_storage(&self, scene: &VoxelScene, layout: RadianceLayout) -> Result<RadianceStorage> {
         let RadianceLayout { faces, packed, .. } = layout;
+        if layout.bounces && matches!(scene.structure, VoxelStructure::Dense { .. }) {
+            return Err(Error::InvalidArgument(
+                "bounces above 1 are an octree option: the dense grid keeps no leaf surfaces".into(),
+            ));
+        }
         Ok(match &scene.structure {
             VoxelStructure::Octree { octree, bricks, .. } => {
-                RadianceStorage::Octree(OctreeRadiance::new(&self.gpu, octree, bricks, faces, packed)?)
+                let options = (packed, layout.bounces);
+                RadianceStorage::Octree(OctreeRadiance::new(&self.gpu, octree, bricks, faces, options)?)
             }
             VoxelStructure::Dense { voxels, .. } => {
                 RadianceStorage::Dense(DenseRadiance::new(&self.gpu, voxels, faces)?)
@@ -521,12 +584,22 @@ impl GiRenderer {
 
 /// What the radiance storage holds: values per node (the directions, and the lobe where the
 /// octree keeps lit-side lobes), directions (the dynamic objects' grid keeps no lobes), packed
-/// bricks.
+/// bricks, the direct light kept apart for bounces.
 #[derive(Clone, Copy)]
 struct RadianceLayout {
     faces: u32,
     directions: u32,
     packed: bool,
+    bounces: bool,
+}
+
+/// The bounces a frame records: `first..=last` (none where `first > last`), gathered with
+/// `key`, after restoring the leaves' direct light where they hold bounces made with another.
+struct BounceWork {
+    key: BounceKey,
+    restore: bool,
+    first: u32,
+    last: u32,
 }
 
 /// Whether a pass of the frame is recorded, and if not, why: the frame's skips as data.
@@ -586,6 +659,10 @@ struct FramePlan {
     light_views: Step,
     direct: Step,
     radiance: Step,
+    /// The bounces this frame adds (of 2 to [`RenderSettings::bounces`]).
+    bounces: Step,
+    /// `None` with one bounce.
+    bounce_work: Option<BounceWork>,
     diffuse: Step,
     diffuse_filter: Step,
     specular: Step,

@@ -5,12 +5,15 @@
 //! ([`crate::gi::GiRenderer::record_frame`]) brings it up to date when the lights, the settings
 //! or the dynamic objects changed and reuses it otherwise.
 
+use std::sync::Arc;
+
 use crate::error::Result;
+use crate::gi::frame::FrameConstants;
 use crate::gi::lighting::Lighting;
 use crate::passes::inject::InjectStats;
 use crate::passes::radiance::{DenseRadiance, RadianceStorage};
 use crate::passes::sky::SkyTexture;
-use crate::scene::Light;
+use crate::scene::{Light, Sky, SkyMap};
 use crate::vk::Buffer;
 
 /// A scene's light maps and radiance; one per [`crate::gi::VoxelScene`] that frames render.
@@ -32,6 +35,54 @@ pub struct SceneLighting {
     /// The placement of the dynamic objects their voxels were last rebuilt for
     /// ([`crate::gi::DynamicVoxels::placement`]); `None` before the first.
     pub(crate) voxelized_placement: Option<u64>,
+    /// What the radiance's bounces were last gathered with and how many are done; `None` with
+    /// one bounce.
+    pub(crate) bounced: Option<Bounced>,
+}
+
+/// The bounces the static structure's radiance holds.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Bounced {
+    /// What they were gathered with.
+    pub(crate) key: BounceKey,
+    /// Bounces done (1: the direct light alone), at most `key`'s count.
+    pub(crate) done: u32,
+}
+
+/// What light bounced between the voxels depends on beyond the direct light: the count, the
+/// cones that gather it (the frame constants they read) and the sky they see.
+#[derive(Clone, Debug)]
+pub(crate) struct BounceKey {
+    bounces: u32,
+    /// Cone count, offset, step, maximum distance, flags, sky and radiance scales (bits).
+    cones: [u32; 7],
+    sky: Option<Arc<SkyMap>>,
+}
+
+impl BounceKey {
+    pub(crate) fn new(bounces: u32, constants: &FrameConstants, sky: Option<&Sky>) -> Self {
+        let c = constants;
+        let cones = [
+            c.cone_count,
+            c.cone_offset.to_bits(),
+            c.step_fraction.to_bits(),
+            c.max_distance.to_bits(),
+            c.cone_flags,
+            c.sky_scale.to_bits(),
+            c.radiance_scale.to_bits(),
+        ];
+        Self { bounces, cones, sky: sky.map(|sky| sky.map.clone()) }
+    }
+}
+
+impl PartialEq for BounceKey {
+    fn eq(&self, other: &Self) -> bool {
+        let same_sky = match (&self.sky, &other.sky) {
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b) || a == b,
+            (a, b) => a.is_none() && b.is_none(),
+        };
+        self.bounces == other.bounces && self.cones == other.cones && same_sky
+    }
 }
 
 impl SceneLighting {

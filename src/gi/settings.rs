@@ -25,6 +25,11 @@ pub const MIN_SHADOW_MAP_SIZE: u32 = 16;
 /// 128³ grid, and the voxels' radiance rests on single texels.
 pub const MAX_INJECTION_STRIDE: u32 = 8;
 
+/// The most bounces [`RenderSettings::bounces`] takes: each is one more pass of cones from
+/// every occupied leaf and one more filter up the levels, run whenever the light changes, and
+/// past 8 what a bounce adds is ρ^8 of the light, under 2 % for albedos up to 0.6.
+pub const MAX_BOUNCES: u32 = 8;
+
 /// What the frame writes (its linear values and its display image).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "tools", derive(clap::ValueEnum))]
@@ -248,6 +253,19 @@ pub struct RenderSettings {
     /// The level [`Output::Voxels`] shows (0: the root's 2^3 cells; the finest is the leaf
     /// level - 1, whose cells are leaf voxels); `None`: the finest.
     pub voxel_level: Option<u32>,
+    /// Diffuse reflections between a light (or the sky) and the surfaces the cones light, 1 to
+    /// [`MAX_BOUNCES`]: 1 gathers the light the voxels reflect directly; each more is one pass
+    /// of the diffuse cones from every occupied leaf of the octree, along its mean normal, whose
+    /// radiance becomes its direct light plus ρ × what it gathered ([`crate::passes::bounce`]),
+    /// recorded with the radiance update when the light, the sky or the cone settings change
+    /// (steady frames pay nothing). Needs the octree built with
+    /// [`crate::gi::VoxelSettings::leaf_surfaces`].
+    pub bounces: u32,
+    /// With `Some(k)`, the bounces after a change of the light are spread over frames, k per
+    /// frame, each frame's cones seeing those done so far (the light converges in
+    /// ⌈(bounces − 1) / k⌉ frames, each paying k bounces); `None`: all of them in the frame of
+    /// the change.
+    pub bounces_per_frame: Option<u32>,
 }
 
 /// The terms of [`Output::Final`] beyond direct light and emission, each of which can be left
@@ -315,6 +333,8 @@ impl Default for RenderSettings {
             sky: SkySource::Scene,
             terms: FinalTerms::default(),
             voxel_level: None,
+            bounces: 1,
+            bounces_per_frame: None,
         }
     }
 }
@@ -385,6 +405,19 @@ impl RenderSettings {
                 u64::from(max_image_size),
                 "maxImageDimension2D and maxFramebufferWidth/Height of the device",
             );
+        }
+        if !(1..=MAX_BOUNCES).contains(&self.bounces) {
+            return limit(
+                "bounces",
+                u64::from(self.bounces),
+                u64::from(MAX_BOUNCES),
+                "1 (the light the voxels reflect directly; for none, leave the indirect term out) to MAX_BOUNCES",
+            );
+        }
+        if self.bounces_per_frame == Some(0) {
+            return Err(Error::InvalidArgument(
+                "bounces per frame must be at least 1 (None: every bounce in the frame of a light change)".into(),
+            ));
         }
         if !(1..=MAX_CONES).contains(&self.cones) {
             return limit("diffuse cones", u64::from(self.cones), u64::from(MAX_CONES), "1 to MAX_CONES cones");

@@ -83,6 +83,10 @@ pub struct VoxelSettings {
     /// [`VoxelScene::record_build`] again. Without it the scratch is given back once the bricks
     /// are filled: frames never read it. [`VoxelScene::rebuild`] works either way.
     pub keep_build_scratch: bool,
+    /// Keep each octree leaf's mean albedo and normal after the build (8 bytes a leaf; the
+    /// leaves then accumulate both), which light bounced between the voxels needs
+    /// ([`crate::gi::RenderSettings::bounces`] above 1). The dense grid has no bounces.
+    pub leaf_surfaces: bool,
 }
 
 impl Default for VoxelSettings {
@@ -98,6 +102,7 @@ impl Default for VoxelSettings {
             voxelizer: VoxelPath::default(),
             attribute_bricks: false,
             keep_build_scratch: false,
+            leaf_surfaces: false,
         }
     }
 }
@@ -312,8 +317,11 @@ impl VoxelScene {
         let mut stats = BuildStats::default();
         // Albedo and normals are averaged only for the bricks that hold them; emission always
         // (where the scene emits), since every radiance update adds it.
-        let octree_attributes =
-            Attributes { albedo: settings.attribute_bricks, normal: settings.normals, emission: true };
+        let octree_attributes = Attributes {
+            albedo: settings.attribute_bricks || settings.leaf_surfaces,
+            normal: settings.normals || settings.leaf_surfaces,
+            emission: true,
+        };
         // A surface covers on the order of a few n^2 voxels; the GPU count corrects the guess.
         let mut capacity =
             settings.capacities.fragments.unwrap_or_else(|| 4u32.saturating_mul(n).saturating_mul(n)).max(1);
@@ -349,7 +357,7 @@ impl VoxelScene {
         // fragment's voxel on a surface; the GPU's leaf count corrects the guess.
         let mut leaves = settings.capacities.leaves.unwrap_or(fragments.saturating_mul(2).max(8));
         let (octree, state) = loop {
-            let octree = Octree::new(gpu, &builders.octree, &voxels, tiles, leaves)?;
+            let octree = Octree::new(gpu, &builders.octree, &voxels, (tiles, leaves), settings.leaf_surfaces)?;
             record_and_wait(gpu, profiler, |list| builders.octree.record(list, &octree, &voxels))?;
             let state = octree.read_state()?;
             let needed_leaves = state.levels[octree.leaf_level as usize].node_count;

@@ -28,7 +28,7 @@ use ash::vk;
 
 use crate::error::{Error, Result};
 use crate::gpu_constants::{BRICK_ALBEDO, BRICK_EMISSION, BRICK_NORMAL, BRICK_POOL_WIDTH, BRICK_SIZE};
-use crate::passes::octree::{DispatchArgs, Octree, OctreeBuilder, OctreePush, OctreeState};
+use crate::passes::octree::{Octree, OctreeBuilder, OctreePush, OctreeState};
 use crate::passes::sampling::{ProbePipeline, VoxelSampler, run_probes};
 use crate::shaders;
 use crate::vk::pipeline::{
@@ -142,8 +142,7 @@ impl BrickBuilder {
             uses.extend(pool.images().map(|image| Use::image(image, Access::ComputeWrite)));
             list.pass(&format!("octree L{level}: bricks"), &uses, |cmd| {
                 let push = octree.push(level, brick_flags);
-                let offset = (std::mem::offset_of!(OctreeState, level_dispatch)
-                    + level as usize * size_of::<DispatchArgs>()) as u64;
+                let offset = OctreeState::level_dispatch_offset(level);
                 // SAFETY: cmd is recording outside a render pass; the sets match the layout and
                 // the indirect arguments lie inside the state buffer.
                 unsafe {

@@ -381,7 +381,7 @@ impl ConePush {
 
     /// The traced layout as the cone passes' specialization constants 0..=6 (`CONE_FACES` ...
     /// `CONE_SKY` in glsl/cone_push.glsl), which they read instead of these fields.
-    fn specialization(&self) -> [u32; 7] {
+    pub(crate) fn specialization(&self) -> [u32; 7] {
         [
             self.faces,
             self.opacity_only,

@@ -1,6 +1,7 @@
 //! One module per GPU pass; the larger ones (voxelize, octree, radiance) are folders of a few
 //! files by concern: their types, storage, recording and readback.
 
+pub mod bounce;
 pub mod bricks;
 pub mod composite;
 pub mod cone_trace;

@@ -14,7 +14,8 @@ pub use metrics::{Display, ImageError, compare, magma_picture};
 pub use octree::{colour_means, octree_levels};
 pub use ray_scene::{RAY_OFFSET_FRACTION, RayScene, Surface};
 pub use render::{
-    ReferenceImage, ReferenceNoise, ReferenceOutput, ReferenceSettings, primary_ray, render, render_with_noise,
+    MAX_PATH_REFLECTIONS, ROULETTE_START, ReferenceBounces, ReferenceImage, ReferenceNoise, ReferenceOutput,
+    ReferenceSettings, primary_ray, render, render_with_noise,
 };
 pub use tri_box::{TIE_EPSILON, triangle_voxel_margin};
 pub use voxelizer::{ReferenceVoxels, voxel_margin, voxelize};

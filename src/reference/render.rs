@@ -18,9 +18,16 @@
 //! - **Indirect**: N cosine directions; each hit contributes its emission plus its own shadowed
 //!   direct diffuse radiance ρ_q/π · E(q), and the pixel's value is ρ_p times their mean. A
 //!   direction that escapes brings the sky's radiance along it ([`Sky::radiance`], the map at
-//!   full resolution), or nothing without a sky; there is no second bounce, as on the GPU.
+//!   full resolution), or nothing without a sky. With [`ReferenceBounces::Count`] B > 1 a hit
+//!   also reflects the light it gathers itself: the path goes on from it along one more cosine
+//!   direction (ρ_q times what that brings back, the hit's own B − 1 bounces), so B counts the
+//!   diffuse reflections between a source and the pixel's surface, as the GPU's
+//!   `RenderSettings::bounces` does. [`ReferenceBounces::All`] goes on without a count, ended
+//!   by Russian roulette from the `ROULETTE_START`-th reflection on (survival probability the
+//!   albedo's largest channel, its inverse as weight: unbiased), and at the latest after
+//!   `MAX_PATH_REFLECTIONS`.
 //! - **Specular**: the GPU's lobe convention, F(n·v) times the mean radiance (as for indirect:
-//!   emission plus shadowed direct diffuse) over the cone about the mirror direction with
+//!   emission plus shadowed direct diffuse, and the bounces) over the cone about the mirror direction with
 //!   half-angle α · 90°, α = roughness² clamped as the GPU clamps it (the sky where directions
 //!   escape), F Schlick's with
 //!   F0 = mix(0.04, base colour, metallic); N directions uniform in the cone's solid angle, those
@@ -57,7 +64,8 @@ pub enum ReferenceOutput {
     /// ρ/π · E from every light, hard shadows.
     Direct,
     /// ρ/π · ∫ L(ω)(n·ω) dω with L the emission plus the shadowed direct diffuse radiance of the
-    /// surface each direction hits, or the sky's radiance where it hits nothing.
+    /// surface each direction hits (plus what it reflects of its own gathered light, with
+    /// bounces), or the sky's radiance where it hits nothing.
     Indirect,
     /// F(n·v) × the mean of that L over the specular cone (see the module documentation).
     Specular,
@@ -100,6 +108,102 @@ pub struct ReferenceSettings {
     pub ao_radius: f32,
     /// What a ray that leaves the scene sees (indirect and specular); `None`: nothing.
     pub sky: Option<Sky>,
+    /// Diffuse reflections between a light and the pixel's surface (indirect and specular).
+    pub bounces: ReferenceBounces,
+}
+
+/// How many diffuse reflections the reference follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferenceBounces {
+    /// This many (at least 1: the light a hit reflects directly; 1 is the GPU's default).
+    Count(u32),
+    /// Every one, paths ended by Russian roulette (see the module documentation).
+    All,
+}
+
+impl Default for ReferenceBounces {
+    fn default() -> Self {
+        ReferenceBounces::Count(1)
+    }
+}
+
+impl std::str::FromStr for ReferenceBounces {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        match text {
+            "all" => Ok(ReferenceBounces::All),
+            count => match count.parse::<u32>() {
+                Ok(0) | Err(_) => Err(format!("bounces: a count from 1 or `all`, not '{text}'")),
+                Ok(count) => Ok(ReferenceBounces::Count(count)),
+            },
+        }
+    }
+}
+
+/// [`ReferenceBounces::All`]'s paths meet Russian roulette from this reflection on: the first
+/// ones, which carry most of the light, are followed whole (less noise).
+pub const ROULETTE_START: u32 = 3;
+
+/// No path goes past this many reflections, whatever the roulette says: with albedo 1 it would
+/// never end. What it leaves out is at most ρ^64 of the light, 0.99^64 = 53 % for an albedo of
+/// 0.99 and below 1e-3 for ρ ≤ 0.9 (every real scene's albedos).
+pub const MAX_PATH_REFLECTIONS: u32 = 64;
+
+/// The roulette's survival probability never falls below this, so that a dark albedo does not
+/// make a few surviving paths carry huge weights (the probability is the albedo's largest
+/// channel otherwise).
+const MIN_SURVIVAL: f32 = 0.05;
+
+/// The state of one path past its first hit: the reflections it may still take and its random
+/// stream (SplitMix64 of the seed, the pixel and the sample).
+struct Path {
+    /// Reflections left; `None`: every one (Russian roulette).
+    left: Option<u32>,
+    /// Reflections taken so far.
+    taken: u32,
+    random: u64,
+}
+
+impl Path {
+    fn new(settings: &ReferenceSettings, pixel: u64, sample: u32) -> Self {
+        let left = match settings.bounces {
+            ReferenceBounces::Count(count) => Some(count.saturating_sub(1)),
+            ReferenceBounces::All => None,
+        };
+        // Hashed once more than the pixel's rotation (square_points), so the streams differ.
+        let random = mix(settings.seed ^ mix(mix(pixel) ^ u64::from(sample).rotate_left(32)));
+        Path { left, taken: 0, random }
+    }
+
+    /// Whether the path reflects once more off a surface of `albedo`, and the weight that
+    /// reflection carries (the roulette's inverse survival probability).
+    fn reflect(&mut self, albedo: Vec3) -> Option<f32> {
+        let weight = match self.left {
+            Some(0) => return None,
+            Some(left) => {
+                self.left = Some(left - 1);
+                1.0
+            }
+            None if self.taken + 1 >= MAX_PATH_REFLECTIONS => return None,
+            None if self.taken + 1 >= ROULETTE_START => {
+                let survival = albedo.max_element().clamp(MIN_SURVIVAL, 1.0);
+                if unit_float(&mut self.random) >= survival {
+                    return None;
+                }
+                1.0 / survival
+            }
+            None => 1.0,
+        };
+        self.taken += 1;
+        Some(weight)
+    }
+
+    /// A cosine-weighted direction about the unit normal `n`.
+    fn direction(&mut self, n: Vec3) -> Vec3 {
+        let u = Vec2::new(unit_float(&mut self.random), unit_float(&mut self.random));
+        lift(n, u)
+    }
 }
 
 /// A rendered image: `channels` values per pixel, row 0 at the top, NaN where the pixel sees no
@@ -196,11 +300,33 @@ pub fn render_with_noise(
 }
 
 /// The radiance a ray from `surface` along `direction` brings back: the emission and shadowed
-/// direct diffuse light of the surface it hits, or the sky where it leaves the scene.
-fn seen_radiance(scene: &RayScene, lights: &[Light], sky: Option<&Sky>, surface: &Surface, direction: Vec3) -> Vec3 {
-    match scene.nearest(scene.offset_origin(surface, direction), direction, f32::INFINITY) {
-        Some((_, seen)) => seen.emission + seen.albedo / PI * irradiance(scene, lights, &seen),
-        None => sky.map_or(Vec3::ZERO, |sky| sky.radiance(direction)),
+/// direct diffuse light of the surface it hits, and what that surface reflects of the light it
+/// gathers while `path` has reflections left; or the sky where it leaves the scene.
+fn seen_radiance(
+    scene: &RayScene,
+    lights: &[Light],
+    sky: Option<&Sky>,
+    surface: &Surface,
+    direction: Vec3,
+    path: &mut Path,
+) -> Vec3 {
+    let mut from = *surface;
+    let mut direction = direction;
+    let mut throughput = Vec3::ONE;
+    let mut radiance = Vec3::ZERO;
+    loop {
+        match scene.nearest(scene.offset_origin(&from, direction), direction, f32::INFINITY) {
+            Some((_, seen)) => {
+                radiance += throughput * (seen.emission + seen.albedo / PI * irradiance(scene, lights, &seen));
+                let Some(weight) = path.reflect(seen.albedo) else { return radiance };
+                // Cosine-weighted: the reflected radiance's estimator is ρ times what the one
+                // direction brings back.
+                throughput *= seen.albedo * weight;
+                direction = path.direction(seen.normal);
+                from = seen;
+            }
+            None => return radiance + throughput * sky.map_or(Vec3::ZERO, |sky| sky.radiance(direction)),
+        }
     }
 }
 
@@ -232,7 +358,11 @@ fn shade(
         }
         ReferenceOutput::Indirect => {
             let gathered: Vec3 = hemisphere(surface.normal, settings, pixel)
-                .map(|direction| seen_radiance(scene, lights, settings.sky.as_ref(), surface, direction))
+                .zip(0..)
+                .map(|(direction, sample)| {
+                    let path = &mut Path::new(settings, pixel, sample);
+                    seen_radiance(scene, lights, settings.sky.as_ref(), surface, direction, path)
+                })
                 .sum();
             // The cosine-weighted estimator of (1/π) ∫ L (n·ω) dω is the mean of L.
             surface.albedo * gathered / settings.samples.max(1) as f32
@@ -243,8 +373,12 @@ fn shade(
             let alpha = surface.roughness * surface.roughness;
             let half_angle = (alpha * PI / 2.0).clamp(MIN_CONE_HALF_ANGLE, MAX_CONE_HALF_ANGLE);
             let gathered: Vec3 = cone(mirror, half_angle, settings, pixel)
-                .filter(|direction| direction.dot(surface.geometric_normal) > 0.0)
-                .map(|direction| seen_radiance(scene, lights, settings.sky.as_ref(), surface, direction))
+                .zip(0..)
+                .filter(|(direction, _)| direction.dot(surface.geometric_normal) > 0.0)
+                .map(|(direction, sample)| {
+                    let path = &mut Path::new(settings, pixel, sample);
+                    seen_radiance(scene, lights, settings.sky.as_ref(), surface, direction, path)
+                })
                 .sum();
             let f0 = Vec3::splat(0.04).lerp(surface.albedo, surface.metallic);
             let fresnel = f0 + (Vec3::ONE - f0) * (1.0 - n.dot(to_eye).clamp(0.0, 1.0)).powi(5);
@@ -306,12 +440,16 @@ fn square_points(settings: &ReferenceSettings, pixel: u64) -> impl Iterator<Item
 
 /// `settings.samples` cosine-weighted directions about the unit normal `n`.
 fn hemisphere(n: Vec3, settings: &ReferenceSettings, pixel: u64) -> impl Iterator<Item = Vec3> {
+    square_points(settings, pixel).map(move |u| lift(n, u))
+}
+
+/// The point `u` of the unit square as a cosine-weighted direction about the unit normal `n`
+/// (the concentric disk lifted onto the hemisphere).
+fn lift(n: Vec3, u: Vec2) -> Vec3 {
     let (tangent, bitangent) = tangent_frame(n);
-    square_points(settings, pixel).map(move |u| {
-        let disk = concentric_disk(u);
-        let z = (1.0 - disk.length_squared()).max(0.0).sqrt();
-        (tangent * disk.x + bitangent * disk.y + n * z).normalize()
-    })
+    let disk = concentric_disk(u);
+    let z = (1.0 - disk.length_squared()).max(0.0).sqrt();
+    (tangent * disk.x + bitangent * disk.y + n * z).normalize()
 }
 
 /// `settings.samples` directions uniform in the solid angle of the cone of `half_angle` about the
@@ -374,6 +512,7 @@ mod tests {
             seed: 7,
             ao_radius: 1.0,
             sky: None,
+            bounces: ReferenceBounces::Count(1),
         };
         let n = Vec3::new(0.3, -0.5, 0.8).normalize();
         let mean: f32 = hemisphere(n, &settings, 3).map(|w| w.dot(n)).sum::<f32>() / 4096.0;
@@ -393,6 +532,7 @@ mod tests {
             seed: 2,
             ao_radius: 1.0,
             sky: None,
+            bounces: ReferenceBounces::Count(1),
         };
         let axis = Vec3::new(-0.2, 0.9, 0.4).normalize();
         let half_angle = 0.6f32;

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 use voxgi::bench::{BenchOptions, DYNAMIC_STUDY_RESOLUTION, committed_runs, results_block, run_bench, standard_sweep};
 use voxgi::gi::RenderSettings;
+use voxgi::reference::ReferenceBounces;
 use voxgi::vk::{Context, ContextOptions};
 
 use crate::load_scene;
@@ -74,12 +75,17 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         exposure: args.view.exposure,
         lights: args.view.lights(&scene)?,
         sky: args.view.sky(&scene)?,
+        bounces: match args.view.reference_bounces() {
+            ReferenceBounces::Count(count) => count,
+            ReferenceBounces::All => RenderSettings::default().bounces,
+        },
         ..Default::default()
     };
     let wants = |what: &str| args.what.iter().any(|w| w == what);
     let options = BenchOptions {
         out_dir: args.out_dir.clone().unwrap_or_else(|| PathBuf::from("target/voxgi-bench").join(&scene.name)),
         base,
+        reference_bounces: args.view.reference_bounces(),
         frames: args.frames,
         samples: args.samples,
         passes: wants("passes"),

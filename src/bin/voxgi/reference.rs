@@ -54,6 +54,7 @@ pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
         seed: args.seed,
         ao_radius: ao_radius as f32,
         sky: args.view.sky(&scene)?.sky(&lights, &scene.lights),
+        bounces: args.view.reference_bounces(),
     };
     println!("device      CPU reference renderer, {} threads", rayon::current_num_threads());
     println!("scene       {} — {} triangles", scene.name, scene.triangle_count());

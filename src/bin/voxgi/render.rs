@@ -45,9 +45,9 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let mut settings = RenderSettings {
         lights: args.view.lights(&scene)?,
         sky: args.view.sky(&scene)?,
-        ..args.gi.settings(&args.view)
+        ..args.gi.settings(&args.view)?
     };
-    let mut voxel_settings = args.gi.voxel_settings();
+    let mut voxel_settings = args.gi.voxel_settings(&args.view);
     if let (Some(budget), Some(file)) = (args.budget_ms, &args.bench) {
         let text = std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
         let sweep: serde_json::Value =
@@ -68,7 +68,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             eprintln!("warning: {} was measured on scene '{}', not '{}'", file.display(), choice.scene, scene.name);
         }
         settings = choice.setting.render_settings(&settings);
-        voxel_settings = VoxelSettings { mode: voxel_settings.mode, ..choice.setting.voxels() };
+        voxel_settings = VoxelSettings { mode: voxel_settings.mode, ..choice.setting.voxels(&settings) };
     }
     let (settings, warnings) = settings.clamped();
     for warning in warnings {

@@ -6,9 +6,12 @@ use std::path::PathBuf;
 use anyhow::{Context as _, bail};
 
 use glam::Vec3;
-use voxgi::gi::{Averaging, LightSource, Output, RenderSettings, SkySource, StructureKind, VoxelSettings, default_sun};
+use voxgi::gi::{
+    Averaging, LightSource, MAX_BOUNCES, Output, RenderSettings, SkySource, StructureKind, VoxelSettings, default_sun,
+};
 use voxgi::output::read_sky;
 use voxgi::passes::voxelize::VoxelMode;
+use voxgi::reference::ReferenceBounces;
 use voxgi::scene::{Camera, Light, LightKind, Scene, Sky};
 
 use crate::Voxelizer;
@@ -58,6 +61,12 @@ pub struct ViewArgs {
     /// punctual lights.
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, conflicts_with = "no_default_light")]
     sun: Option<Vec3>,
+    /// Diffuse reflections between a light and the surfaces the cones light: 1 (the light a
+    /// surface reflects directly) up to 8 on the GPU, each one more pass of cones from every
+    /// voxel, run when the light changes; `all` for the reference alone. Default 1 (`view`: 2,
+    /// one per frame).
+    #[arg(long)]
+    bounces: Option<ReferenceBounces>,
 }
 
 fn parse_vec3(text: &str) -> Result<Vec3, String> {
@@ -78,6 +87,22 @@ fn parse_size(text: &str) -> Result<(u32, u32), String> {
 }
 
 impl ViewArgs {
+    /// `--bounces` for the GPU frame, which takes a count (`default` without the option).
+    pub fn gpu_bounces(&self, default: u32) -> anyhow::Result<u32> {
+        match self.bounces {
+            None => Ok(default),
+            Some(ReferenceBounces::Count(count)) => Ok(count),
+            Some(ReferenceBounces::All) => {
+                bail!("--bounces all: the GPU frame takes a count, 1 to {MAX_BOUNCES}; `all` is the reference's")
+            }
+        }
+    }
+
+    /// `--bounces` for the reference (1 without the option).
+    pub fn reference_bounces(&self) -> ReferenceBounces {
+        self.bounces.unwrap_or_default()
+    }
+
     /// The lights: the scene's, with the default sun (along `--sun` if given) unless
     /// `--no-default-light`.
     pub fn lights(&self, scene: &Scene) -> anyhow::Result<LightSource> {
@@ -215,8 +240,8 @@ pub struct GiArgs {
 }
 
 impl GiArgs {
-    pub fn settings(&self, view: &ViewArgs) -> RenderSettings {
-        RenderSettings {
+    pub fn settings(&self, view: &ViewArgs) -> anyhow::Result<RenderSettings> {
+        Ok(RenderSettings {
             width: view.size.0,
             height: view.size.1,
             output: self.output,
@@ -237,12 +262,15 @@ impl GiArgs {
             packed_radiance: self.packed_radiance,
             view_sums: !self.no_view_sums,
             voxel_level: self.voxel_level,
+            bounces: view.gpu_bounces(RenderSettings::default().bounces)?,
             ..Default::default()
-        }
+        })
     }
 
-    pub fn voxel_settings(&self) -> VoxelSettings {
+    /// The voxel settings; the leaves keep their surfaces where `view` asks for bounces.
+    pub fn voxel_settings(&self, view: &ViewArgs) -> VoxelSettings {
         VoxelSettings {
+            leaf_surfaces: matches!(view.bounces, Some(ReferenceBounces::Count(count)) if count > 1),
             resolution: self.res,
             structure: self.structure,
             mode: self.mode,

@@ -29,9 +29,7 @@ impl OctreeBuilder {
         let texels = octree.texel_descriptors(Some(fragments))?;
         let device = &self.gpu.device;
         let leaf_level = octree.leaf_level;
-        let dispatch_offset = |level: u32| {
-            (std::mem::offset_of!(OctreeState, level_dispatch) + level as usize * size_of::<DispatchArgs>()) as u64
-        };
+        let dispatch_offset = OctreeState::level_dispatch_offset;
         let fragment_offset = std::mem::offset_of!(OctreeState, fragment_dispatch) as u64;
         let crowded_offset = std::mem::offset_of!(OctreeState, crowded_dispatch) as u64;
         // The accumulators are cleared here rather than by the leaf level's init: a fill runs at

@@ -33,9 +33,12 @@ pub struct Octree {
     pub(super) node_texels: TexelView,
     pub(super) nodes: Buffer,
     pub(super) cells: Buffer,
-    /// The leaves' mean emission, which every radiance update adds (a word where the scene
-    /// emits, else a placeholder word).
+    /// The leaves' mean emission, which every radiance update adds (a word each where the
+    /// scene emits), then, where kept (`keeps_surfaces`), each leaf's mean albedo and normal
+    /// (RGBA8, two words), for light bounced between the voxels; a placeholder word where
+    /// neither.
     pub(super) leaf_emitted: Buffer,
+    pub(super) keeps_surfaces: bool,
     pub(super) state: Buffer,
     /// What only the build and the brick fill use; `None` once released.
     pub(super) scratch: Option<BuildScratch>,
@@ -154,13 +157,15 @@ impl BuildScratch {
 
 impl Octree {
     /// Allocates an octree with room for `tile_capacity` tiles and `leaf_capacity` leaves over
-    /// `voxels`' fragment list.
+    /// `voxels`' fragment list; with `keeps_surfaces`, each leaf's mean albedo and normal are
+    /// kept after the build (8 bytes a leaf), which light bounced between the voxels reads
+    /// (`voxels` must then accumulate albedo and normals).
     pub fn new(
         gpu: &Arc<Gpu>,
         builder: &OctreeBuilder,
         voxels: &VoxelGrid,
-        tile_capacity: u32,
-        leaf_capacity: u32,
+        (tile_capacity, leaf_capacity): (u32, u32),
+        keeps_surfaces: bool,
     ) -> Result<Self> {
         let (VoxelOutput::FragmentList { capacity: fragment_capacity }, Some(_)) =
             (voxels.output, voxels.fragment_buffer())
@@ -180,8 +185,16 @@ impl Octree {
         let scratch = BuildScratch::new(gpu, node_capacity, leaf_capacity, leaf_level, attributes, fragment_capacity)?;
         let nodes = Buffer::device_array(gpu, "octree nodes", node_capacity * CHILD_WORD_BYTES)?;
         let cells = Buffer::device_array(gpu, "octree tile cells", u64::from(tile_capacity).max(1) * TILE_BYTES)?;
-        let emitted_bytes = if emission { u64::from(leaf_capacity).max(1) * 4 } else { 4 };
-        let leaf_emitted = Buffer::device_array(gpu, "octree leaf emitted", emitted_bytes)?;
+        if keeps_surfaces && !(attributes.albedo && attributes.normal) {
+            return Err(Error::InvalidArgument(
+                "an octree that keeps its leaves' surfaces needs a grid that accumulates albedo and normals".into(),
+            ));
+        }
+        // The emission's words, then the surfaces' (leaf_surface_word in octree_common.glsl).
+        let emitted_bytes = if emission { u64::from(leaf_capacity) * 4 } else { 0 };
+        let surface_bytes = if keeps_surfaces { u64::from(leaf_capacity) * 8 } else { 0 };
+        let leaf_emitted =
+            Buffer::device_array(gpu, "octree leaf emission and surfaces", (emitted_bytes + surface_bytes).max(4))?;
         let state = Buffer::new(
             gpu,
             "octree state",
@@ -215,6 +228,7 @@ impl Octree {
             nodes,
             cells,
             leaf_emitted,
+            keeps_surfaces,
             state,
             scratch: Some(scratch),
             pool,
@@ -239,7 +253,7 @@ impl Octree {
             leaf_capacity: self.leaf_capacity,
             brick_flags,
             attributes: self.attributes.flags(),
-            pad2: 0,
+            keeps_surfaces: u32::from(self.keeps_surfaces),
             nodes: address(&self.nodes),
             occupancy: scratch(|s| &s.occupancy),
             node_values: scratch(|s| &s.values),
@@ -306,6 +320,24 @@ impl Octree {
         address(&self.leaf_emitted)
     }
 
+    /// Whether the leaves' surfaces are kept (see [`Octree::new`]).
+    pub fn keeps_surfaces(&self) -> bool {
+        self.keeps_surfaces
+    }
+
+    /// Device address of the leaves' surfaces (two RGBA8 words a leaf: mean albedo, mean
+    /// normal × 0.5 + 0.5), where kept: they follow the leaves' emission words.
+    pub fn leaf_surface_address(&self) -> u64 {
+        let emission_words = if self.attributes.emission { u64::from(self.leaf_capacity) } else { 0 };
+        address(&self.leaf_emitted) + 4 * emission_words
+    }
+
+    /// The leaves' emission and surface words (see [`Octree::leaf_surface_address`]), for
+    /// readback.
+    pub fn leaf_words(&self) -> &Buffer {
+        &self.leaf_emitted
+    }
+
     /// Device address of the tiles' parent cells, from which every node's cell follows (see
     /// `node_cell` in glsl/octree_nodes.glsl).
     pub fn node_cell_address(&self) -> u64 {
@@ -318,8 +350,8 @@ impl Octree {
         gpu.max_buffer_bytes / NODE_VALUE_BYTES
     }
 
-    /// What a pass that traverses the finished tree (child words, cells, leaf emission, state)
-    /// declares.
+    /// What a pass that traverses the finished tree (child words, cells, leaf emission and
+    /// surfaces, state) declares.
     pub fn read_uses(&self) -> [Use<'_>; 5] {
         [
             Use::buffer(&self.nodes, Access::ComputeRead),
@@ -381,8 +413,8 @@ impl Octree {
         Ok(self.state.read::<OctreeState>()?.first().copied().unwrap_or_default())
     }
 
-    /// GPU memory of what tracing reads: the child words, tile cells, leaf emission and the
-    /// build state (the rest is [`Octree::scratch_bytes`]).
+    /// GPU memory of what tracing reads: the child words, tile cells, leaf emission (and
+    /// surfaces, where kept) and the build state (the rest is [`Octree::scratch_bytes`]).
     pub fn bytes(&self) -> u64 {
         self.nodes.size + self.cells.size + self.leaf_emitted.size + self.state.size
     }

@@ -58,6 +58,14 @@ pub struct OctreeState {
     pub level_dispatch: [DispatchArgs; MAX_LEVELS],
 }
 
+impl OctreeState {
+    /// Where in the state buffer the dispatch over `level`'s nodes lies, for passes that
+    /// dispatch one invocation per node of a level indirectly.
+    pub fn level_dispatch_offset(level: u32) -> u64 {
+        (std::mem::offset_of!(OctreeState, level_dispatch) + level as usize * size_of::<DispatchArgs>()) as u64
+    }
+}
+
 /// Twin of `OctreePush`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -78,8 +86,9 @@ pub struct OctreePush {
     /// sums allocated, cleared and added only then): albedo and normal when their bricks are
     /// asked for, emission when the scene emits. The count is always kept.
     pub attributes: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad2: u32,
+    /// 1: the leaf resolve writes each leaf's surface after the leaves' emission in
+    /// `leaf_emitted` (see [`crate::passes::octree::Octree::leaf_surface_address`]).
+    pub keeps_surfaces: u32,
     /// Device address of the child words.
     pub nodes: u64,
     /// Device address of the occupancy bitmaps of the levels above the leaves.
@@ -100,7 +109,7 @@ pub struct OctreePush {
     pub node_cells: u64,
     /// Device address of the nodes' directional opacity.
     pub node_opacity: u64,
-    /// Device address of the leaves' mean emission (scenes that emit; else 0).
+    /// Device address of the leaves' mean emission (scenes that emit) and surfaces (where kept).
     pub leaf_emitted: u64,
     /// Device address of the node index: level `node_index_level`'s node per cell, in Morton
     /// order (`INVALID_NODE` where none).

@@ -13,7 +13,7 @@ use crate::gpu_constants::{CHANGED_LEVEL_ARGS_WORD, RADIANCE_CHANGED_ONLY, RADIA
 #[cfg(doc)]
 use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK};
 use crate::passes::dense_mips::{LatticeFill, LatticeSource};
-use crate::passes::octree::{DispatchArgs, OctreeState};
+use crate::passes::octree::OctreeState;
 use crate::passes::radiance_push::RadiancePush;
 use crate::shaders;
 use crate::vk::pipeline::{
@@ -74,10 +74,6 @@ enum Step {
 
 /// Edge of the dense passes' 3D workgroups (local_size in radiance_dense.glsl).
 const DENSE_GROUP_EDGE: u32 = 4;
-
-fn level_dispatch_offset(level: u32) -> u64 {
-    (std::mem::offset_of!(OctreeState, level_dispatch) + level as usize * size_of::<DispatchArgs>()) as u64
-}
 
 impl RadianceFilter {
     /// Compiles the pass's pipelines from the embedded SPIR-V.
@@ -390,7 +386,7 @@ impl RadianceFilter {
                     Some(changed) if push.flags & RADIANCE_CHANGED_ONLY != 0 => {
                         Groups::Indirect(changed, u64::from(CHANGED_LEVEL_ARGS_WORD + 4 * level) * 4)
                     }
-                    _ => Groups::Indirect(octree.state_buffer(), level_dispatch_offset(level)),
+                    _ => Groups::Indirect(octree.state_buffer(), OctreeState::level_dispatch_offset(level)),
                 };
                 // The brick fill runs once per face, each face's pipeline specialized for it; it
                 // and the mip also for whether the level below is the leaves.

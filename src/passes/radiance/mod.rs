@@ -56,6 +56,6 @@ mod storage;
 pub use crate::passes::radiance_push::RadiancePush;
 pub use filter::RadianceFilter;
 pub use storage::{
-    ANISOTROPIC_FACES, Accumulators, DenseRadiance, LOBED_FACES, OctreeRadiance, PACKED_RADIANCE_FORMAT,
+    ANISOTROPIC_FACES, Accumulators, DenseRadiance, DirectLight, LOBED_FACES, OctreeRadiance, PACKED_RADIANCE_FORMAT,
     RADIANCE_FORMAT, RadianceStorage, RadianceTarget,
 };

@@ -183,7 +183,19 @@ pub struct OctreeRadiance {
     pub bricks: Image,
     /// The bricks hold colour alone; the opacity comes from the octree's opacity bricks.
     pub packed: bool,
+    /// Where light bounces between the voxels: each leaf's direct light, which every bounce
+    /// adds its gathered light to ([`crate::passes::bounce`]).
+    pub direct: Option<Box<DirectLight>>,
     sampler: vk::Sampler,
+}
+
+/// The leaves' direct light (injected and emitted), kept while bounces rewrite their radiance:
+/// a copy of the leaf radiance and, where the storage keeps them, of the lit-side lobes.
+pub struct DirectLight {
+    /// Premultiplied radiance and opacity per leaf.
+    pub radiance: Buffer,
+    /// Per leaf its lit-side lobe, where the storage keeps lobes; one placeholder value otherwise.
+    pub lobes: Buffer,
 }
 
 /// The dense grid's radiance: an RGBA16F image of the leaves, per face a pyramid of cell values
@@ -248,8 +260,15 @@ impl OctreeRadiance {
     /// laid out like those of `pool`, packed (colour alone, [`PACKED_RADIANCE_FORMAT`]) if
     /// `packed`: that needs six faces, since only the anisotropic faces' opacity is the opacity
     /// bricks'. [`LOBED_FACES`] keeps lit-side lobes: a lobe per leaf and, after the six faces,
-    /// a lobe face per interior node and brick.
-    pub fn new(gpu: &Arc<Gpu>, octree: &Octree, pool: &BrickPool, faces: u32, packed: bool) -> Result<Self> {
+    /// a lobe face per interior node and brick. With `bounces`, the leaves' direct light is kept
+    /// apart too ([`OctreeRadiance::direct`]).
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        octree: &Octree,
+        pool: &BrickPool,
+        faces: u32,
+        (packed, bounces): (bool, bool),
+    ) -> Result<Self> {
         if packed && faces != ANISOTROPIC_FACES {
             return Err(Error::InvalidArgument(format!(
                 "packed radiance needs anisotropic radiance ({ANISOTROPIC_FACES} faces, not {faces}) without lobes: \
@@ -270,6 +289,14 @@ impl OctreeRadiance {
         let leaf_radiance = Buffer::device_array(gpu, "octree leaf radiance", u64::from(leaves.node_count) * 16)?;
         let lobe_leaves = if lit_side_lobes { u64::from(leaves.node_count) } else { 1 };
         let leaf_lobes = Buffer::device_array(gpu, "octree leaf lobes", lobe_leaves * 16)?;
+        let direct = bounces
+            .then(|| -> Result<Box<DirectLight>> {
+                Ok(Box::new(DirectLight {
+                    radiance: Buffer::device_array(gpu, "octree leaf direct light", leaf_radiance.size)?,
+                    lobes: Buffer::device_array(gpu, "octree leaf direct lobes", leaf_lobes.size)?,
+                }))
+            })
+            .transpose()?;
         let interior = u64::from(leaves.first_node) * u64::from(faces) * 16;
         let interior_radiance = Buffer::device_array(gpu, "octree interior radiance", interior)?;
         let rgba32f = |buffer, what| TexelView::new(buffer, what, vk::Format::R32G32B32A32_SFLOAT, 16);
@@ -306,6 +333,7 @@ impl OctreeRadiance {
             accumulators,
             bricks,
             packed,
+            direct,
             sampler,
         })
     }
@@ -324,6 +352,7 @@ impl OctreeRadiance {
     pub fn bytes(&self) -> u64 {
         self.leaf_radiance.size
             + self.leaf_lobes.size
+            + self.direct.as_ref().map_or(0, |d| d.radiance.size + d.lobes.size)
             + self.interior_radiance.size
             + self.accumulators.bytes()
             + self.bricks.bytes()
@@ -436,6 +465,11 @@ impl RadianceStorage {
     /// Whether the octree's radiance bricks are packed (colour alone); never for the dense grid.
     pub fn packed(&self) -> bool {
         matches!(self, RadianceStorage::Octree(r) if r.packed)
+    }
+
+    /// Whether it keeps the leaves' direct light apart for bounces; never for the dense grid.
+    pub fn keeps_direct(&self) -> bool {
+        matches!(self, RadianceStorage::Octree(r) if r.direct.is_some())
     }
 
     /// The image cone tracing samples ([`RADIANCE_FORMAT`], or [`PACKED_RADIANCE_FORMAT`] for

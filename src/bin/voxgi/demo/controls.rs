@@ -35,6 +35,7 @@ pub const KEY_MAP: &[(&str, &str)] = &[
     ("[ ]", "voxel level of the voxel view: coarser / finer"),
     ("1 2 3", "final image: toggle AO, indirect diffuse, specular"),
     ("K", "toggle the sky"),
+    ("B", "toggle the bounces (--bounces, default 2) against one"),
     ("P", "print the per-pass table now"),
     ("Esc", "quit"),
 ];
@@ -103,6 +104,8 @@ pub struct Controls {
     pub terms: FinalTerms,
     /// The sky (where one is set) lights the frame.
     pub sky: bool,
+    /// The light bounces as often as the settings say (else once).
+    pub bounces: bool,
     held: Held,
     looking: bool,
     speed: f32,
@@ -132,6 +135,7 @@ impl Controls {
             finest,
             terms: FinalTerms::default(),
             sky: true,
+            bounces: true,
             held: Held::default(),
             looking: false,
             speed,
@@ -168,6 +172,7 @@ impl Controls {
             KeyCode::Digit2 => self.terms.indirect = !self.terms.indirect,
             KeyCode::Digit3 => self.terms.specular = !self.terms.specular,
             KeyCode::KeyK => self.sky = !self.sky,
+            KeyCode::KeyB => self.bounces = !self.bounces,
             KeyCode::KeyP => return Request::PrintTable,
             KeyCode::Escape => return Request::Quit,
             _ => {}
@@ -255,6 +260,9 @@ impl Controls {
                 if !self.sky {
                     off.push("sky");
                 }
+                if !self.bounces {
+                    off.push("bounces");
+                }
                 if off.is_empty() { "final".into() } else { format!("final without {}", off.join(", ")) }
             }
             View::Frame(output) => format!("{output:?}").to_lowercase(),
@@ -337,6 +345,16 @@ mod tests {
         c.key(KeyCode::KeyK, false, false);
         c.key(KeyCode::KeyK, true, false);
         assert!(c.sky);
+    }
+
+    #[test]
+    fn b_toggles_the_bounces_and_the_title_says_so() {
+        let mut c = controls();
+        assert!(c.bounces);
+        c.key(KeyCode::KeyB, true, false);
+        assert!(!c.bounces && c.view_name() == "final without bounces", "{}", c.view_name());
+        c.key(KeyCode::KeyB, true, false);
+        assert!(c.bounces && c.view_name() == "final");
     }
 
     #[test]

@@ -40,6 +40,10 @@ use crate::view::{GiArgs, ViewArgs};
 const FRAMES_IN_FLIGHT: usize = 2;
 /// How often the window title's figures are refreshed, seconds.
 const TITLE_INTERVAL_SECONDS: f64 = 0.5;
+/// Bounces the demo starts with (without --bounces): the second bounce lights what the sun and
+/// sky reach only through another surface (Sponza's arcades, its shaded floor), and its cost,
+/// one bounce a frame after each light change, is one more cone pass over the voxels.
+const DEMO_BOUNCES: u32 = 2;
 /// The sizes `--cycle-sizes` steps through, as fractions of the starting size.
 const CYCLE_SCALES: [(u32, u32); 4] = [(3, 4), (5, 4), (1, 2), (1, 1)];
 
@@ -212,12 +216,25 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
 impl Demo {
     fn new(args: DemoArgs, scene: &Scene, camera: voxgi::scene::Camera, context: Context) -> anyhow::Result<Self> {
         let gpu = context.gpu().clone();
-        let voxel_settings = VoxelSettings { dynamic_resolution: args.dynamic_res, ..args.gi.voxel_settings() };
+        // The leaves keep their surfaces whatever the count, so that B can turn bounces on.
+        let voxel_settings = VoxelSettings {
+            dynamic_resolution: args.dynamic_res,
+            leaf_surfaces: true,
+            ..args.gi.voxel_settings(&args.view)
+        };
         let lights = args.view.lights(scene)?;
         // Resolved once: the frames pass the lights the controls move as custom lights, which
         // would take the default sun's sky away.
         let sky = args.view.sky(scene)?.sky(&lights, &scene.lights).map_or(SkySource::None, SkySource::Custom);
-        let base = RenderSettings { lights, sky, ..args.gi.settings(&args.view) };
+        let base = RenderSettings {
+            lights,
+            sky,
+            bounces: args.view.gpu_bounces(DEMO_BOUNCES)?,
+            // A light moved by the arrows relights the scene every frame: one bounce a frame
+            // keeps those frames' cost that of one bounce.
+            bounces_per_frame: Some(1),
+            ..args.gi.settings(&args.view)?
+        };
         let (base, warnings) = base.clamped();
         for warning in warnings {
             eprintln!("warning: {warning}");
@@ -390,6 +407,7 @@ impl Demo {
             terms: self.controls.terms,
             lights: LightSource::Custom(self.controls.lights.clone()),
             sky: if self.controls.sky { self.base.sky.clone() } else { SkySource::None },
+            bounces: if self.controls.bounces { self.base.bounces } else { 1 },
             ..self.base.clone()
         }
     }
