@@ -213,6 +213,9 @@ fn render_refuses_bad_input_before_building() {
     refused(&["--sky", "sky.png"], png, &["sky.png", ".hdr or .exr"]);
     refused(&["--sky", "1,1,1", "--sky-intensity", "-2"], png, &["--sky-intensity -2", "not negative"]);
     refused(&["--sun", "0,-1,0"], png, &["--sun", "cornell_box", "1 punctual lights"]);
+    refused(&["--bounces", "0"], png, &["bounces", "'0'"]);
+    refused(&["--bounces", "9"], png, &["bounces is 9", "limit of 8"]);
+    refused(&["--bounces", "all"], png, &["--bounces all", "the reference's"]);
     assert!(!std::path::Path::new(png).exists(), "nothing written for refused input");
 }
 
