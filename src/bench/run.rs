@@ -205,11 +205,12 @@ fn light_description(scene: &Scene, base: &RenderSettings, reference_bounces: Re
         Some(sky) => format!("the {} at {}", sky.map.name, sky.intensity),
         None => "no sky".to_string(),
     };
+    let count = |n: u32| if n == 1 { "1 bounce".to_string() } else { format!("{n} bounces") };
     let bounces = match (base.bounces, reference_bounces) {
         (1, ReferenceBounces::Count(1)) => String::new(),
-        (gpu, ReferenceBounces::Count(reference)) if gpu == reference => format!(", {gpu} bounces"),
-        (gpu, ReferenceBounces::Count(reference)) => format!(", {gpu} bounces (the reference {reference})"),
-        (gpu, ReferenceBounces::All) => format!(", {gpu} bounces (the reference every one)"),
+        (gpu, ReferenceBounces::Count(reference)) if gpu == reference => format!(", {}", count(gpu)),
+        (gpu, ReferenceBounces::Count(reference)) => format!(", {} (the reference {reference})", count(gpu)),
+        (gpu, ReferenceBounces::All) => format!(", {} (the reference every one)", count(gpu)),
     };
     format!("{lights} and {sky}{bounces}")
 }
