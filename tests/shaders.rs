@@ -115,9 +115,9 @@ macro_rules! rust_layout {
     };
 }
 
-/// `BouncePush` as GLSL declares it: `ConePush`'s members, then the leaves' arrays.
-fn bounce_push_layout() -> (Vec<String>, Vec<u32>) {
-    let (mut names, mut offsets) = rust_layout!(
+/// `ConePush`'s members as GLSL declares them.
+fn cone_push_layout() -> (Vec<String>, Vec<u32>) {
+    rust_layout!(
         ConePush,
         gather_radiance,
         faces,
@@ -131,7 +131,12 @@ fn bounce_push_layout() -> (Vec<String>, Vec<u32>) {
         sky,
         pad3,
         dynamic_offset
-    );
+    )
+}
+
+/// `BouncePush` as GLSL declares it: `ConePush`'s members, then the leaves' arrays.
+fn bounce_push_layout() -> (Vec<String>, Vec<u32>) {
+    let (mut names, mut offsets) = cone_push_layout();
     let cone = offset_of!(BouncePush, cone) as u32;
     offsets.iter_mut().for_each(|offset| *offset += cone);
     let (more_names, more_offsets) =
@@ -344,24 +349,7 @@ fn rust_structs_match_their_glsl_twins() {
         ),
         ("InjectStats", rust_layout!(InjectStats, texels, outside_volume, missed_voxel, sums_clamped)),
         ("GpuCone", rust_layout!(GpuCone, direction, weight)),
-        (
-            "ConePush",
-            rust_layout!(
-                ConePush,
-                gather_radiance,
-                faces,
-                opacity_only,
-                dynamic_faces,
-                dynamic_opacity_only,
-                dynamic_shift,
-                packed_radiance,
-                dynamic_levels_above,
-                nodes,
-                sky,
-                pad3,
-                dynamic_offset
-            ),
-        ),
+        ("ConePush", cone_push_layout()),
         ("BouncePush", bounce_push_layout()),
     ];
     let mut seen = HashMap::new();
