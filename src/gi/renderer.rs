@@ -564,12 +564,8 @@ impl GiRenderer {
     }
 
     fn radiance_storage(&self, scene: &VoxelScene, layout: RadianceLayout) -> Result<RadianceStorage> {
+        // The dense grid has no bounces: `prepare` refused them before.
         let RadianceLayout { faces, packed, .. } = layout;
-        if layout.bounces && matches!(scene.structure, VoxelStructure::Dense { .. }) {
-            return Err(Error::InvalidArgument(
-                "bounces above 1 are an octree option: the dense grid keeps no leaf surfaces".into(),
-            ));
-        }
         Ok(match &scene.structure {
             VoxelStructure::Octree { octree, bricks, .. } => {
                 let options = (packed, layout.bounces);
