@@ -91,6 +91,8 @@ pub struct SkyMap {
     pub name: String,
     /// Level 0 (`2h × h`) down to 1 × 1.
     pub levels: Vec<SkyLevel>,
+    /// For [`Sky::daylight`], the direction of the sun it was made for (its glow faces it).
+    pub daylight_sun: Option<Vec3>,
 }
 
 impl SkyMap {
@@ -100,7 +102,7 @@ impl SkyMap {
             let next = levels.last().map(SkyLevel::coarser).into_iter();
             levels.extend(next);
         }
-        SkyMap { name, levels }
+        SkyMap { name, levels, daylight_sun: None }
     }
 
     /// The largest radiance component in the map (what the GPU's half floats are scaled by).
@@ -170,7 +172,8 @@ impl Sky {
                 radiance(sky_direction(uv)).to_array()
             })
             .collect();
-        Sky::checked(SkyMap::with_top("daylight sky".into(), SkyLevel { width, height, texels }))
+        let map = SkyMap::with_top("daylight sky".into(), SkyLevel { width, height, texels });
+        Sky::checked(SkyMap { daylight_sun: Some(sun_direction), ..map })
     }
 
     /// An equirectangular image (`width` × `height` linear RGB radiances, row 0 at the zenith,
@@ -302,6 +305,9 @@ mod tests {
         assert!(sky.radiance(Vec3::NEG_Y).max_element() < 0.5 * zenith.max_element());
         let toward = Vec3::new(0.0, 0.5, 0.866);
         assert!(sky.radiance(toward).length() > 1.5 * sky.radiance(Vec3::new(0.0, 0.5, -0.866)).length());
+        // It names its sun, which the demo follows when the sun moves; other skies name none.
+        assert_eq!(sky.map.daylight_sun, Some(sun));
+        assert_eq!(Sky::uniform(Vec3::ONE).expect("sky").map.daylight_sun, None);
     }
 
     #[test]

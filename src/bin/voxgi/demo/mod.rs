@@ -224,7 +224,8 @@ impl Demo {
         };
         let lights = args.view.lights(scene)?;
         // Resolved once: the frames pass the lights the controls move as custom lights, which
-        // would take the default sun's sky away.
+        // would take the default sun's sky away; a daylight sky is made again when its sun moves
+        // (follow_the_sun).
         let sky = args.view.sky(scene)?.sky(&lights, &scene.lights).map_or(SkySource::None, SkySource::Custom);
         let base = RenderSettings {
             lights,
@@ -394,6 +395,19 @@ impl Demo {
         Ok(true)
     }
 
+    /// Makes a daylight sky again for the moved sun (the first directional light), so that its
+    /// glow stays where the sun is; other skies stay as they are.
+    fn follow_the_sun(&mut self) -> anyhow::Result<()> {
+        let SkySource::Custom(sky) = &self.base.sky else { return Ok(()) };
+        let Some(made_for) = sky.map.daylight_sun else { return Ok(()) };
+        let sun = self.controls.lights.iter().find(|light| light.kind == voxgi::scene::LightKind::Directional);
+        if let Some(sun) = sun.filter(|sun| sun.direction != made_for) {
+            let followed = voxgi::scene::Sky::daylight(sun.direction)?.with_intensity(sky.intensity);
+            self.base.sky = SkySource::Custom(followed);
+        }
+        Ok(())
+    }
+
     fn frame_settings(&self, extent: vk::Extent2D) -> RenderSettings {
         let (output, voxel_level) = match self.controls.view {
             View::Frame(output) => (output, self.base.voxel_level),
@@ -430,7 +444,9 @@ impl Demo {
         self.finish_slot(slot_index)?;
 
         let now = Instant::now();
-        self.controls.advance((now - self.last_step).as_secs_f32());
+        if self.controls.advance((now - self.last_step).as_secs_f32()) {
+            self.follow_the_sun()?;
+        }
         self.last_step = now;
         self.pose_dynamic_objects()?;
         let state = self.window.as_ref().expect("checked above");
