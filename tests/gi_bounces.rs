@@ -1,7 +1,8 @@
 //! Light bounced between the voxels (`RenderSettings::bounces`).
 //!
 //! - The leaves keep their surfaces: in a closed room every occupied leaf holds the walls'
-//!   albedo, and its mean normal faces into the room (axis-aligned on a face's interior).
+//!   albedo, and its mean normal is that of its faces (a unit axis on a face's interior, shorter
+//!   on an edge or a corner); that it faces into the room, the furnace's bounces show.
 //! - Closed form, a white furnace: inside a closed room whose walls all emit Le with albedo ρ,
 //!   every direction sees the same radiance, so after B bounces the indirect light is
 //!   Le Σ_{k=1..B} ρ^k (the reference reaches it exactly, `tests/reference_renderer.rs`). The
@@ -102,7 +103,7 @@ fn furnace_mean(albedo: f32, emission: f32, bounces: u32) -> f64 {
 }
 
 #[test]
-fn the_leaves_keep_their_albedo_and_a_normal_facing_into_the_room() {
+fn the_leaves_keep_their_albedo_and_the_mean_normal_of_their_faces() {
     let ctx = context();
     let albedo = 0.6;
     let frame = render(&ctx, &furnace(albedo, 1.0), &voxels(), &inside(), &settings(2));
@@ -138,8 +139,7 @@ fn the_leaves_keep_their_albedo_and_a_normal_facing_into_the_room() {
         occupied > 1000 && axis_aligned * 10 > occupied * 8,
         "{axis_aligned} of {occupied} leaves on a face's interior"
     );
-    // Inward: from a leaf on the floor the normal points up, and so on; checked through the
-    // bounce itself below (a normal facing out of the room would gather nothing).
+    // Which way they face, the furnace's bounces show: a normal out of the room gathers nothing.
     assert_no_validation_errors(&ctx);
 }
 
@@ -169,7 +169,8 @@ fn white_and_black_walls_stay_bounded() {
     let one = furnace_mean(1.0, 1.0, 1);
     println!("albedo 1: 1 bounce {one:.3}, {MAX_BOUNCES} bounces {white:.3}");
     assert!(white.is_finite() && white < f64::from(MAX_BOUNCES) && white > 4.0 * one, "albedo 1, 8 bounces: {white}");
-    // Albedo 0 reflects nothing, however often.
+    // Albedo 0 reflects nothing, however often: exactly 0, which a NaN or an infinity anywhere
+    // in the bounced voxels would spoil.
     assert_eq!(furnace_mean(0.0, 1.0, MAX_BOUNCES), 0.0);
 }
 

@@ -5,15 +5,13 @@
 //! ([`crate::gi::GiRenderer::record_frame`]) brings it up to date when the lights, the settings
 //! or the dynamic objects changed and reuses it otherwise.
 
-use std::sync::Arc;
-
 use crate::error::Result;
 use crate::gi::frame::FrameConstants;
 use crate::gi::lighting::Lighting;
 use crate::passes::inject::InjectStats;
 use crate::passes::radiance::{DenseRadiance, RadianceStorage};
 use crate::passes::sky::SkyTexture;
-use crate::scene::{Light, Sky, SkyMap};
+use crate::scene::{Light, Sky};
 use crate::vk::Buffer;
 
 /// A scene's light maps and radiance; one per [`crate::gi::VoxelScene`] that frames render.
@@ -41,7 +39,7 @@ pub struct SceneLighting {
 }
 
 /// The bounces the static structure's radiance holds.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub(crate) struct Bounced {
     /// What they were gathered with.
     pub(crate) key: BounceKey,
@@ -51,12 +49,12 @@ pub(crate) struct Bounced {
 
 /// What light bounced between the voxels depends on beyond the direct light: the count, the
 /// cones that gather it (the frame constants they read) and the sky they see.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub(crate) struct BounceKey {
     bounces: u32,
     /// Cone count, offset, step, maximum distance, flags, sky and radiance scales (bits).
     cones: [u32; 7],
-    sky: Option<Arc<SkyMap>>,
+    sky: Option<Sky>,
 }
 
 impl BounceKey {
@@ -71,17 +69,7 @@ impl BounceKey {
             c.sky_scale.to_bits(),
             c.radiance_scale.to_bits(),
         ];
-        Self { bounces, cones, sky: sky.map(|sky| sky.map.clone()) }
-    }
-}
-
-impl PartialEq for BounceKey {
-    fn eq(&self, other: &Self) -> bool {
-        let same_sky = match (&self.sky, &other.sky) {
-            (Some(a), Some(b)) => Arc::ptr_eq(a, b) || a == b,
-            (a, b) => a.is_none() && b.is_none(),
-        };
-        self.bounces == other.bounces && self.cones == other.cones && same_sky
+        Self { bounces, cones, sky: sky.cloned() }
     }
 }
 

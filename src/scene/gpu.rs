@@ -396,27 +396,9 @@ fn upload_textures(gpu: &Arc<Gpu>, textures: &[Texture]) -> Result<Vec<Image>> {
     let device = &gpu.device;
     gpu.submit_and_wait(|cmd| {
         for (image, source) in images.iter().zip(&staging) {
-            barrier::image_layout(
-                device,
-                cmd,
-                image.raw,
-                image.mip_levels,
-                (vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
-                (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE),
-                (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_WRITE),
-            );
+            // The staging buffer holds level 0's width * height * 4 bytes.
             let region = [vk::BufferImageCopy::default().image_subresource(color_layers(0)).image_extent(image.extent)];
-            // SAFETY: the staging buffer holds width * height * 4 bytes; the image is in
-            // TRANSFER_DST_OPTIMAL.
-            unsafe {
-                device.cmd_copy_buffer_to_image(
-                    cmd,
-                    source.raw,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &region,
-                )
-            };
+            image.record_first_copy(cmd, source, &region);
             record_mip_chain(device, cmd, image);
         }
         Ok(())

@@ -614,22 +614,9 @@ impl Image {
         let all: Vec<T> = levels.concat();
         let staging = Buffer::with_data(&self.gpu, "texture staging", &all, vk::BufferUsageFlags::TRANSFER_SRC)?;
         let device = &self.gpu.device;
-        let written = (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_WRITE);
         self.gpu.submit_and_wait(|cmd| {
-            let none = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
-            let to_transfer = (vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL);
-            super::barrier::image_layout(device, cmd, self.raw, self.mip_levels, to_transfer, none, written);
-            // SAFETY: each region lies within the staging buffer, which holds every level; the
-            // image is in TRANSFER_DST_OPTIMAL.
-            unsafe {
-                device.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    self.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &regions,
-                )
-            };
+            self.record_first_copy(cmd, &staging, &regions);
+            let written = (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_WRITE);
             let sampled = (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_SAMPLED_READ);
             let to_sampled = (vk::ImageLayout::TRANSFER_DST_OPTIMAL, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
             super::barrier::image_layout(device, cmd, self.raw, self.mip_levels, to_sampled, written, sampled);
@@ -637,6 +624,22 @@ impl Image {
         })?;
         self.set_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
         Ok(())
+    }
+
+    /// Records the first write of this new image: every level to TRANSFER_DST_OPTIMAL (its
+    /// contents undefined before), then the copy of `regions` from `staging`, which must hold
+    /// them (the image having TRANSFER_DST usage). The image is left in TRANSFER_DST_OPTIMAL,
+    /// the transfer's writes not yet made visible.
+    pub(crate) fn record_first_copy(&self, cmd: vk::CommandBuffer, staging: &Buffer, regions: &[vk::BufferImageCopy]) {
+        let device = &self.gpu.device;
+        let none = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
+        let written = (vk::PipelineStageFlags2::ALL_TRANSFER, vk::AccessFlags2::TRANSFER_WRITE);
+        let to_transfer = (vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL);
+        super::barrier::image_layout(device, cmd, self.raw, self.mip_levels, to_transfer, none, written);
+        // SAFETY: the caller's regions lie within `staging`; the image is in TRANSFER_DST_OPTIMAL.
+        unsafe {
+            device.cmd_copy_buffer_to_image(cmd, staging.raw, self.raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, regions)
+        };
     }
 
     fn level0_texels(&self) -> u64 {
