@@ -18,7 +18,8 @@ struct GpuLight {
     float spot_scale;     // 1 / (cos(inner) - cos(outer)), for spots
     float spot_offset;    // -cos(outer) * spot_scale
     uint view_count;      // 6 for a cube of views, else 1
-    uint pad0;
+    float size;           // a sphere's radius (world units) or a sun's angular diameter (radians);
+                          // 0: a point or parallel light
 };
 
 struct GpuLightView {

@@ -320,6 +320,27 @@ pub const CONE_FINEST_MIP: f32 = 1.0;
 /// A cone whose accumulated opacity reaches this sees nothing behind it.
 pub const CONE_OPACITY_STOP: f32 = 0.995;
 
+/// A soft-shadow cone starts this many leaf voxels towards its light (beyond the diffuse cones'
+/// offset along the normal): from a point beside a crease its first kernels would otherwise
+/// take in the other wall, a dark line along every crease of a room. Occluders nearer the
+/// receiver than that go unseen (a lamp 1.3 voxels under its ceiling casts no shadow there).
+pub const SHADOW_CONE_LIGHT_OFFSET: f32 = 2.0;
+
+/// A soft-shadow cone's step, as a fraction of its sample's filter width (the diffuse cones
+/// take `RenderSettings::step`, 0.5): an occluder's coverage is its largest sample, which
+/// coarser steps would miss.
+pub const SHADOW_CONE_STEP: f32 = 0.25;
+
+/// A soft-shadow cone samples the mip of a cone this much wider than the light's: a sample's
+/// trilinear filter has a tent profile across an edge, whose slope at its centre, 1/w for a
+/// half-width w, matches that of a disk's covered fraction, 2/(πr), at w = πr/2. With the
+/// light's own width the penumbrae came out about half as wide as the reference's.
+pub const SHADOW_CONE_WIDENING: f32 = std::f32::consts::FRAC_PI_2;
+
+/// A soft-shadow cone's samples at or below this opacity separate one occluder from the next
+/// (see `glsl/direct_light_body.glsl`).
+pub const SHADOW_CONE_GAP_OPACITY: f32 = 0.01;
+
 /// Texels of a light-view map that see a surface more edge-on than this cosine count as if at
 /// this angle when their radiance is averaged by area: an exactly edge-on texel would stand for
 /// an unbounded area.
@@ -454,6 +475,10 @@ pub fn glsl_header() -> String {
         ("TRACE_MIN_DIRECTION", TRACE_MIN_DIRECTION),
         ("MIN_CONE_STEP_VOXELS", MIN_CONE_STEP_VOXELS),
         ("CONE_OPACITY_STOP", CONE_OPACITY_STOP),
+        ("SHADOW_CONE_LIGHT_OFFSET", SHADOW_CONE_LIGHT_OFFSET),
+        ("SHADOW_CONE_STEP", SHADOW_CONE_STEP),
+        ("SHADOW_CONE_WIDENING", SHADOW_CONE_WIDENING),
+        ("SHADOW_CONE_GAP_OPACITY", SHADOW_CONE_GAP_OPACITY),
         ("CONE_FINEST_MIP", CONE_FINEST_MIP),
         ("CONE_KERNEL_REACH", CONE_KERNEL_REACH),
         ("CONE_SURFACE_THICKNESS", CONE_SURFACE_THICKNESS),

@@ -216,6 +216,9 @@ fn render_refuses_bad_input_before_building() {
     refused(&["--bounces", "0"], png, &["bounces", "'0'"]);
     refused(&["--bounces", "9"], png, &["bounces is 9", "limit of 8"]);
     refused(&["--bounces", "all"], png, &["--bounces all", "the reference's"]);
+    refused(&["--soft-shadows"], png, &["--soft-shadows", "--sun-angle DEG or --light-radius M"]);
+    refused(&["--sun-angle", "1"], png, &["--sun-angle", "none of the frame's 1 lights is a directional light"]);
+    refused(&["--light-radius", "-1"], png, &["light 'lamp'", "negative size"]);
     assert!(!std::path::Path::new(png).exists(), "nothing written for refused input");
 }
 

@@ -301,7 +301,7 @@ fn rust_structs_match_their_glsl_twins() {
                 spot_scale,
                 spot_offset,
                 view_count,
-                pad0
+                size
             ),
         ),
         (

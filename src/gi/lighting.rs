@@ -40,8 +40,8 @@ pub struct GpuLight {
     pub spot_offset: f32,
     /// 6 for a cube of views, else 1.
     pub view_count: u32,
-    /// Padding to the GLSL twin's size.
-    pub pad0: u32,
+    /// [`Light::size`]: a sphere's radius, world units, or a sun's angular diameter, radians.
+    pub size: f32,
 }
 
 /// One light view (one map layer); twin of `GpuLightView` in glsl/lights.glsl.
@@ -190,7 +190,7 @@ pub fn light_table(lights: &[Light], bounds: &Aabb, size: u32) -> (Vec<GpuLight>
             spot_scale,
             spot_offset,
             view_count: views.len() as u32 - first_view,
-            pad0: 0,
+            size: light.size,
         });
     }
     (table, views)

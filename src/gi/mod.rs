@@ -12,7 +12,7 @@
 //! | dynamic: voxelize | [`crate::passes::voxelize`] | after the dynamic objects moved |
 //! | g-buffer | [`crate::passes::gbuffer`] | every frame, unless the engine renders its own |
 //! | light views | [`crate::passes::light_view`] | when the lights (or what they see) changed |
-//! | direct light | [`crate::passes::direct_light`] | when the output shows direct light |
+//! | direct light (or direct light: cone-traced soft shadows) | [`crate::passes::direct_light`] | when the output shows direct light; the cones with [`RenderSettings::soft_shadows`] and a light with a size |
 //! | inject, radiance: resolve, emission, mip, bricks | [`crate::passes::inject`], [`crate::passes::radiance`] | when the lights changed and the output needs radiance |
 //! | bounces: bounce N, mip, bricks | [`crate::passes::bounce`] | with [`RenderSettings::bounces`] above 1, after the radiance or when the sky or the cones changed |
 //! | cones: AO + indirect diffuse, specular | [`crate::passes::cone_trace`] | as the output needs |
@@ -49,8 +49,10 @@
 //! camera's side (surfaces are two-sided and back faces occlude). `KHR_lights_punctual`
 //! intensity is used numerically: a point or spot light of colour C and intensity I gives
 //! irradiance C·I·max(0, n·l)/d² (`range` cuts off only where given, spot cones as the extension
-//! specifies), a directional light C·I·max(0, n·l). Diffuse is Lambertian, ρ/π · E. `direct` is
-//! the shadowed direct diffuse radiance, `indirect` everything the diffuse cones gather: the
+//! specifies), a directional light C·I·max(0, n·l). A light's size ([`crate::scene::Light::size`]:
+//! a sphere's radius, a sun's angular diameter) only shadows: a surface that sees it all gets
+//! that irradiance, one that sees a fraction of the solid angle it subtends that fraction.
+//! Diffuse is Lambertian, ρ/π · E. `direct` is the shadowed direct diffuse radiance, `indirect` everything the diffuse cones gather: the
 //! directly lit and emissive surfaces they see, the sky where they leave the volume, and with
 //! [`RenderSettings::bounces`] B > 1 what those surfaces reflect of the light they gather
 //! themselves, B − 1 times over (B counts the diffuse reflections between a source and the

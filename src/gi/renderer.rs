@@ -1,7 +1,8 @@
 //! The GI frame in two steps: [`GiRenderer::record_frame`] first *prepares* (decides from the
 //! output, the scene and the lights which passes run, with the reason for each one skipped, and
 //! (re)allocates the light maps, radiance storage and frame targets that needs), then *records*
-//! the frame as its list of passes: dynamic voxels → G-buffer → light views → direct light →
+//! the frame as its list of passes: dynamic voxels → G-buffer → light views → direct light
+//! (shadow maps, or cones for lights with a size) →
 //! injection and radiance filter → bounces → cones (AO + indirect diffuse, specular) →
 //! composite. The passes that depend only on the lights (light views, injection, filter) run
 //! only when the lights changed, the bounces when those or the sky or the cones did; the pass
@@ -199,8 +200,19 @@ impl GiRenderer {
         }
         plan.direct.run(list, "direct light", |list| {
             let maps = lighting.maps.as_ref().expect("direct light needs the light maps");
-            let lights = frame.light_buffers(&maps.maps);
-            self.direct.record(list, &frame.constants, lights, gbuffer, frame.direct.as_ref().expect("prepared"))
+            let (lights, target) = (frame.light_buffers(&maps.maps), frame.direct.as_ref().expect("prepared"));
+            match &plan.soft_shadows {
+                Step::Record => {
+                    let opacity = (traced(scene, lighting, false), self.cones.stand_ins());
+                    self.direct.record_soft(list, &frame.constants, lights, gbuffer, opacity, target)
+                }
+                Step::Skip(why) => {
+                    if settings.soft_shadows {
+                        list.skip("direct light: cone-traced soft shadows", why.clone());
+                    }
+                    self.direct.record(list, &frame.constants, lights, gbuffer, target)
+                }
+            }
         })?;
         let name = "light injection and radiance filter";
         let radiance_inputs = (scene, frame, &redrawn_in_place[..]);
@@ -404,6 +416,13 @@ impl GiRenderer {
                 _ if needs.direct => Step::Record,
                 _ if !settings.needs_direct() => Step::Skip(format!("{output:?} needs no direct light")),
                 _ => Step::Skip("no lights".into()),
+            },
+            soft_shadows: match () {
+                _ if !settings.soft_shadows => Step::Skip("soft shadows are off".into()),
+                _ if lights.iter().all(|light| light.size <= 0.0) => {
+                    Step::Skip("no light has a size: the shadow maps shade every one".into())
+                }
+                _ => Step::Record,
             },
             radiance: radiance_step,
             bounces: bounce_step,
@@ -654,6 +673,8 @@ struct FramePlan {
     gbuffer: Step,
     light_views: Step,
     direct: Step,
+    /// Within the direct light: whether the lights with a size are shadowed by cones.
+    soft_shadows: Step,
     radiance: Step,
     /// The bounces this frame adds (of 2 to [`RenderSettings::bounces`]).
     bounces: Step,

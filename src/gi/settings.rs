@@ -266,6 +266,12 @@ pub struct RenderSettings {
     /// ⌈(bounces − 1) / k⌉ frames, each paying k bounces); `None`: all of them in the frame of
     /// the change.
     pub bounces_per_frame: Option<u32>,
+    /// Shadow the direct light of each light with a size ([`Light::size`]: a sphere's radius,
+    /// a sun's angular diameter) by a cone through the voxels' opacity towards it, whose
+    /// transmittance is the fraction of the light a surface sees: penumbrae that widen with the
+    /// distance to the occluder ([`crate::passes::direct_light`]). Lights of no size, and the
+    /// light injected into the voxels, keep the shadow maps. Off: every light's shadow maps.
+    pub soft_shadows: bool,
 }
 
 /// The terms of [`Output::Final`] beyond direct light and emission, each of which can be left
@@ -335,6 +341,7 @@ impl Default for RenderSettings {
             voxel_level: None,
             bounces: 1,
             bounces_per_frame: None,
+            soft_shadows: false,
         }
     }
 }
@@ -483,7 +490,9 @@ impl RenderSettings {
                 return limit("lights", lights.len() as u64, u64::from(MAX_LIGHTS), "MAX_LIGHTS lights per frame");
             }
             for (i, light) in lights.iter().enumerate() {
-                light.validate().map_err(|message| Error::InvalidArgument(format!("light {i}: {message}")))?;
+                light
+                    .validate()
+                    .map_err(|message| Error::InvalidArgument(format!("light {i} '{}' {message}", light.name)))?;
             }
         }
         Ok(())

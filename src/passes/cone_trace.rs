@@ -560,6 +560,11 @@ impl ConeTracePass {
         })
     }
 
+    /// The zero images bound where a traced input is absent, for other passes that trace cones.
+    pub(crate) fn stand_ins(&self) -> &StandIns {
+        &self.stand_ins
+    }
+
     /// The pipeline of `cone` tracing `structure` as `push` describes it, compiled on first use.
     fn pipeline(
         &self,

@@ -1,7 +1,21 @@
-//! Direct light (`glsl/direct_light.comp`): at every G-buffer pixel, Lambertian ρ/π · E from
-//! every light, shadowed by 2×2 hardware PCF on the light-view depth maps. The bias is a normal
-//! offset alone: the receiver moves `SHADOW_NORMAL_OFFSET_TEXELS` = 1.5 shadow texels (the
+//! Direct light (`glsl/direct_light_body.glsl`): at every G-buffer pixel, Lambertian ρ/π · E
+//! from every light, shadowed by 2×2 hardware PCF on the light-view depth maps. The bias is a
+//! normal offset alone: the receiver moves `SHADOW_NORMAL_OFFSET_TEXELS` = 1.5 shadow texels (the
 //! texel's world size at the receiver's depth) along its normal before the lookup; no depth bias.
+//!
+//! # Soft shadows
+//!
+//! [`DirectLightPass::record_soft`] shadows a light with a size ([`crate::scene::Light::size`])
+//! by a cone instead: from the surface (`cone_offset` voxels along its normal, kernels clipped to
+//! stay above it, as the diffuse cones start; see [`crate::passes::cone_trace`]) towards the
+//! light's centre, with the half-angle the light subtends there (half a sun's angular diameter;
+//! asin(r / d) for a sphere of radius r at distance d), through the voxels' directional opacity
+//! and the dynamic objects' (the structure AO traces), to the sphere's near side or out of the
+//! volume. The visibility is 1 − α / `CONE_OPACITY_STOP` (α the opacity gathered, the stop
+//! opacity none), the fraction of the light the cone sees: the light's shape shades nothing
+//! else, so a surface that sees it all gets the punctual light's irradiance. Lights of no size
+//! keep their shadow maps. The cone's width never falls below one voxel, so a penumbra is at
+//! least a voxel wide and what is thinner than the voxels' opacity lets light through.
 
 use std::sync::Arc;
 
@@ -9,18 +23,25 @@ use ash::vk;
 
 use crate::error::Result;
 use crate::gpu_constants::PIXEL_GROUP_EDGE;
+use crate::passes::cone_trace::{ConePush, StandIns, TracedStructure};
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::light_view::LightBuffers;
 use crate::shaders;
-use crate::vk::pipeline::{Bound, Groups, PassObjects, bind, compute_bindings, dispatch};
+use crate::vk::pipeline::{
+    Bound, Groups, LazyPipelines, PassObjects, bind, compute_bindings, dispatch, specialized_compute_pipeline,
+};
 use crate::vk::{Buffer, Gpu, Image, PassList};
 
-/// Shades every G-buffer pixel with every light, shadowed by the shadow maps (2×2 PCF).
+/// Shades every G-buffer pixel with every light, shadowed by the shadow maps (2×2 PCF) or, for
+/// lights with a size, by cones.
 pub struct DirectLightPass {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
+    soft_layout: vk::PipelineLayout,
+    /// Compiled the first time a structure variant and traced layout meet, then kept.
+    soft_pipelines: LazyPipelines<(bool, [u32; 7])>,
 }
 
 impl DirectLightPass {
@@ -29,12 +50,22 @@ impl DirectLightPass {
         let mut objects = PassObjects::new(gpu);
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let (uniform, image) = (vk::DescriptorType::UNIFORM_BUFFER, vk::DescriptorType::STORAGE_IMAGE);
-        let set_layout = objects.push_set_layout(&compute_bindings(&[
-            uniform, uniform, uniform, sampled, sampled, sampled, sampled, image,
-        ]))?;
+        let head = [uniform, uniform, uniform, sampled, sampled, sampled, sampled];
+        let set_layout = objects.push_set_layout(&compute_bindings(&[&head[..], &[image]].concat()))?;
         let layout = objects.compute_layout(&[set_layout], 0)?;
         let pipeline = objects.compute(layout, shaders::DIRECT_LIGHT_COMP)?;
-        Ok(Self { gpu: gpu.clone(), _objects: objects, layout, pipeline })
+        // The head, then the traced structure in the cone passes' order (TracedStructure::bind).
+        let traced = [sampled, image, sampled, sampled, image, sampled];
+        let soft_set = objects.push_set_layout(&compute_bindings(&[&head[..], &traced].concat()))?;
+        let soft_layout = objects.compute_layout(&[soft_set], size_of::<ConePush>() as u32)?;
+        Ok(Self {
+            gpu: gpu.clone(),
+            _objects: objects,
+            layout,
+            pipeline,
+            soft_layout,
+            soft_pipelines: LazyPipelines::new(gpu),
+        })
     }
 
     /// Records the direct light of `gbuffer` into `output` (RGBA32F).
@@ -46,17 +77,8 @@ impl DirectLightPass {
         gbuffer: &GBuffer,
         output: &Image,
     ) -> Result<()> {
-        let nearest = gbuffer.sampler();
-        let (uses, descriptors) = bind(&[
-            Bound::host_uniform(frame),
-            Bound::host_uniform(lights.lights),
-            Bound::host_uniform(lights.views),
-            Bound::sampled(&gbuffer.depth, nearest),
-            Bound::sampled(&gbuffer.normal, nearest),
-            Bound::sampled(&gbuffer.base, nearest),
-            Bound::sampled(&lights.maps.depth, lights.maps.shadow_sampler()),
-            Bound::storage_overwritten(output),
-        ]);
+        let (uses, descriptors) =
+            bind(&[&head(frame, &lights, gbuffer)[..], &[Bound::storage_overwritten(output)]].concat());
         let uses = [uses, gbuffer.hand_back_uses()].concat();
         list.pass("direct light", &uses, |cmd| {
             let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
@@ -64,4 +86,49 @@ impl DirectLightPass {
             Ok(())
         })
     }
+
+    /// Records the direct light of `gbuffer` into `output` (RGBA32F), the lights with a size
+    /// shadowed by cones through `structure`'s opacity (see the module documentation), with the
+    /// cone passes' `stand_ins` bound where an input is absent.
+    pub(crate) fn record_soft(
+        &self,
+        list: &mut PassList<'_>,
+        frame: &Buffer,
+        lights: LightBuffers<'_>,
+        gbuffer: &GBuffer,
+        (structure, stand_ins): (TracedStructure<'_>, &StandIns),
+        output: &Image,
+    ) -> Result<()> {
+        let head = head(frame, &lights, gbuffer);
+        let (mut uses, descriptors) = structure.bind(&head, &[output], stand_ins, None);
+        uses.extend(gbuffer.hand_back_uses());
+        list.pass("direct light: cone-traced soft shadows", &uses, |cmd| {
+            let push = ConePush::for_structure(&structure, false, false);
+            let constants = push.specialization();
+            let octree = structure.octree.is_some();
+            let pipeline = self.soft_pipelines.get((octree, constants), || {
+                let spirv =
+                    if octree { shaders::DIRECT_LIGHT_SOFT_OCTREE_COMP } else { shaders::DIRECT_LIGHT_SOFT_DENSE_COMP };
+                specialized_compute_pipeline(&self.gpu, self.soft_layout, spirv, &constants)
+            })?;
+            let groups = Groups::covering(gbuffer.width, gbuffer.height, PIXEL_GROUP_EDGE);
+            dispatch(&self.gpu, cmd, (pipeline, self.soft_layout), &descriptors, bytemuck::bytes_of(&push), groups);
+            Ok(())
+        })
+    }
+}
+
+/// The bindings both variants start with: the frame, the light tables, the G-buffer's depth,
+/// normal and base colour, the shadow maps.
+fn head<'a>(frame: &'a Buffer, lights: &LightBuffers<'a>, gbuffer: &'a GBuffer) -> [Bound<'a>; 7] {
+    let nearest = gbuffer.sampler();
+    [
+        Bound::host_uniform(frame),
+        Bound::host_uniform(lights.lights),
+        Bound::host_uniform(lights.views),
+        Bound::sampled(&gbuffer.depth, nearest),
+        Bound::sampled(&gbuffer.normal, nearest),
+        Bound::sampled(&gbuffer.base, nearest),
+        Bound::sampled(&lights.maps.depth, lights.maps.shadow_sampler()),
+    ]
 }

@@ -1,5 +1,5 @@
-//! The CPU reference renderer: AO, direct diffuse light with hard shadows and one bounce of
-//! indirect diffuse light, by rays against the scene's triangles, for the same camera and
+//! The CPU reference renderer: AO, direct diffuse light (hard shadows, or soft ones of lights
+//! with a size), indirect diffuse light of one bounce or more, and specular light, by rays against the scene's triangles, for the same camera and
 //! conventions as the GPU frame ([`crate::gi`]). It shares nothing with the GPU code but the
 //! scene loader. The world triangles go into a compressed wide BVH (`obvhs`), rows render in
 //! parallel (`rayon`), and every pixel's result depends only on the seed and the pixel, so a
@@ -14,7 +14,12 @@
 //!   cosine-weighted estimator of (1/π)∫V_r(n·ω)dω); with distance falloff, 1 − the mean of
 //!   1 − d/r over the directions whose first hit lies at d < r.
 //! - **Direct**: ρ/π · Σ E over the lights, each tested by one shadow ray (hard shadows; the GPU
-//!   filters its shadow maps 2×2).
+//!   filters its shadow maps 2×2). A light with a size ([`Light::size`]: a sphere, a sun's
+//!   disk) is an area light: E is the punctual light's irradiance times the fraction of the
+//!   solid angle it subtends that the surface sees, by N directions uniform in that cone
+//!   (stratified as below; those under the surface's plane hidden), each traced to the sphere's
+//!   near side or without end for a sun. The hits of indirect and specular paths take one such
+//!   direction each, from the path's stream.
 //! - **Indirect**: N cosine directions; each hit contributes its emission plus its own shadowed
 //!   direct diffuse radiance ρ_q/π · E(q), and the pixel's value is ρ_p times their mean. A
 //!   direction that escapes brings the sky's radiance along it ([`Sky::radiance`], the map at
@@ -278,8 +283,9 @@ pub fn render_with_noise(
     progress: &(dyn Fn(u64) + Sync),
 ) -> (ReferenceImage, ReferenceNoise) {
     let mut first = render(scene, camera, lights, settings, progress);
-    if settings.output == ReferenceOutput::Direct {
-        // Direct light has no sampling: both seeds give the same image.
+    if settings.output == ReferenceOutput::Direct && lights.iter().all(|light| light.size <= 0.0) {
+        // Direct light from points and parallel lights has no sampling: both seeds give the
+        // same image.
         progress(u64::from(settings.height));
         return (first, ReferenceNoise::default());
     }
@@ -317,7 +323,8 @@ fn seen_radiance(
     loop {
         match scene.nearest(scene.offset_origin(&from, direction), direction, f32::INFINITY) {
             Some((_, seen)) => {
-                radiance += throughput * (seen.emission + seen.albedo / PI * irradiance(scene, lights, &seen));
+                let light = irradiance(scene, lights, &seen, &mut LightSampling::Path(path));
+                radiance += throughput * (seen.emission + seen.albedo / PI * light);
                 let Some(weight) = path.reflect(seen.albedo) else { return radiance };
                 // Cosine-weighted: the reflected radiance's estimator is ρ times what the one
                 // direction brings back.
@@ -339,7 +346,9 @@ fn shade(
     pixel: u64,
 ) -> Vec3 {
     match settings.output {
-        ReferenceOutput::Direct => surface.albedo / PI * irradiance(scene, lights, surface),
+        ReferenceOutput::Direct => {
+            surface.albedo / PI * irradiance(scene, lights, surface, &mut LightSampling::Pixel(settings, pixel))
+        }
         ReferenceOutput::Ao => {
             let open = hemisphere(surface.normal, settings, pixel)
                 .filter(|&direction| {
@@ -387,8 +396,20 @@ fn shade(
     }
 }
 
-/// The shadowed irradiance of every light at `surface`.
-fn irradiance(scene: &RayScene, lights: &[Light], surface: &Surface) -> Vec3 {
+/// Which directions a light with a size is sampled along: the pixel's stratified set (the
+/// direct output), or one from a path's random stream (the light at the hits of indirect and
+/// specular paths: unbiased, its noise averaged over the paths).
+enum LightSampling<'a> {
+    Pixel(&'a ReferenceSettings, u64),
+    Path(&'a mut Path),
+}
+
+/// The shadowed irradiance of every light at `surface`: C·I times the light's falloff and
+/// n·l towards its centre, times the fraction of it the surface sees. For a point or parallel
+/// light that is one shadow ray; for a light with a size ([`Light::size`]), the fraction of the
+/// directions `sampling` draws uniformly in the solid angle the light subtends that reach it
+/// (a direction below the surface's plane counts as hidden: the surface itself covers it).
+fn irradiance(scene: &RayScene, lights: &[Light], surface: &Surface, sampling: &mut LightSampling<'_>) -> Vec3 {
     lights
         .iter()
         .map(|light| {
@@ -409,13 +430,55 @@ fn irradiance(scene: &RayScene, lights: &[Light], surface: &Surface) -> Vec3 {
             if cosine <= 0.0 || strength <= 0.0 {
                 return Vec3::ZERO;
             }
-            let origin = scene.offset_origin(surface, to_light);
-            if scene.occluded(origin, to_light, distance - scene.ray_offset) {
-                return Vec3::ZERO;
-            }
-            light.color * light.intensity * cosine * strength
+            let visibility = if light.size > 0.0 {
+                light_visibility(scene, light, surface, (to_light, distance), sampling)
+            } else {
+                let origin = scene.offset_origin(surface, to_light);
+                if scene.occluded(origin, to_light, distance - scene.ray_offset) { 0.0 } else { 1.0 }
+            };
+            light.color * light.intensity * cosine * strength * visibility
         })
         .sum()
+}
+
+/// The fraction of `light` (of some size; its centre along the unit `to_light`, `distance`
+/// away) that `surface` sees, over the directions `sampling` draws in the light's cone.
+fn light_visibility(
+    scene: &RayScene,
+    light: &Light,
+    surface: &Surface,
+    (to_light, distance): (Vec3, f32),
+    sampling: &mut LightSampling<'_>,
+) -> f32 {
+    if light.kind != LightKind::Directional && distance <= light.size {
+        return 1.0; // inside the sphere: it is all around
+    }
+    let half_angle = light.subtended_half_angle(distance);
+    let reaches = |direction: Vec3| {
+        if direction.dot(surface.geometric_normal) <= 0.0 {
+            return false;
+        }
+        // How far the direction travels to the sphere's near side (a sun: without end).
+        let length = match light.kind {
+            LightKind::Directional => f32::INFINITY,
+            LightKind::Point | LightKind::Spot { .. } => {
+                let along = direction.dot(to_light) * distance;
+                let squared = (along * along - (distance * distance - light.size * light.size)).max(0.0);
+                (along - squared.sqrt()).max(0.0) - scene.ray_offset
+            }
+        };
+        !scene.occluded(scene.offset_origin(surface, direction), direction, length)
+    };
+    match sampling {
+        LightSampling::Pixel(settings, pixel) => {
+            let count = cone(to_light, half_angle, settings, *pixel).filter(|&direction| reaches(direction)).count();
+            count as f32 / settings.samples.max(1) as f32
+        }
+        LightSampling::Path(path) => {
+            let u = Vec2::new(unit_float(&mut path.random), unit_float(&mut path.random));
+            if reaches(cone_direction(to_light, half_angle, u)) { 1.0 } else { 0.0 }
+        }
+    }
 }
 
 /// KHR_lights_punctual's smooth spot falloff (1 for other lights).
@@ -455,14 +518,17 @@ fn lift(n: Vec3, u: Vec2) -> Vec3 {
 /// `settings.samples` directions uniform in the solid angle of the cone of `half_angle` about the
 /// unit `axis`.
 fn cone(axis: Vec3, half_angle: f32, settings: &ReferenceSettings, pixel: u64) -> impl Iterator<Item = Vec3> {
+    square_points(settings, pixel).map(move |u| cone_direction(axis, half_angle, u))
+}
+
+/// The point `u` of the unit square as a direction in the cone of `half_angle` about the unit
+/// `axis`, uniform in solid angle.
+fn cone_direction(axis: Vec3, half_angle: f32, u: Vec2) -> Vec3 {
     let (tangent, bitangent) = tangent_frame(axis);
-    let lowest = half_angle.cos();
-    square_points(settings, pixel).map(move |u| {
-        let cosine = 1.0 - u.x * (1.0 - lowest);
-        let sine = (1.0 - cosine * cosine).max(0.0).sqrt();
-        let (s, c) = (2.0 * PI * u.y).sin_cos();
-        (tangent * (sine * c) + bitangent * (sine * s) + axis * cosine).normalize()
-    })
+    let cosine = 1.0 - u.x * (1.0 - half_angle.cos());
+    let sine = (1.0 - cosine * cosine).max(0.0).sqrt();
+    let (s, c) = (2.0 * PI * u.y).sin_cos();
+    (tangent * (sine * c) + bitangent * (sine * s) + axis * cosine).normalize()
 }
 
 /// Shirley and Chiu's area-preserving map of the unit square onto the unit disk.

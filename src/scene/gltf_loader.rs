@@ -426,6 +426,7 @@ impl Loader {
             range: light.range(),
             position: transform.transform_point3(Vec3::ZERO),
             direction: transform.transform_vector3(Vec3::NEG_Z).normalize_or_zero(),
+            size: 0.0,
         };
         result
             .validate()

@@ -39,7 +39,18 @@ pub struct Light {
     pub position: Vec3,
     /// Unit direction the light shines along (glTF: the node's −Z axis).
     pub direction: Vec3,
+    /// How large the light is, which softens its shadows and nothing else (a surface that sees
+    /// all of it gets the punctual light's irradiance): the radius of a sphere, world units, for
+    /// point and spot lights; the angular diameter, radians, for a directional light (the sun's
+    /// is 0.0093). 0: a point or parallel light, whose shadows are hard. glTF has no such
+    /// property: loaded lights are points.
+    pub size: f32,
 }
+
+/// A directional light's angular diameter is at most this (π/2, radians): a light wider than
+/// a quarter of the sky is a sky, and a cone-traced shadow that wide would sample coarse cells
+/// along one axis.
+pub const MAX_LIGHT_ANGULAR_DIAMETER: f32 = std::f32::consts::FRAC_PI_2;
 
 impl Light {
     /// A point light without a range cutoff.
@@ -52,6 +63,7 @@ impl Light {
             range: None,
             position,
             direction: Vec3::NEG_Y,
+            size: 0.0,
         }
     }
 
@@ -65,6 +77,7 @@ impl Light {
             range: None,
             position: Vec3::ZERO,
             direction: direction.normalize_or_zero(),
+            size: 0.0,
         }
     }
 
@@ -74,15 +87,26 @@ impl Light {
             && self.intensity.is_finite()
             && self.position.is_finite()
             && self.direction.is_finite()
+            && self.size.is_finite()
             && self.range.is_none_or(f32::is_finite);
         if !finite {
-            return Err("has a non-finite colour, intensity, range, position or direction".into());
+            return Err("has a non-finite colour, intensity, range, position, direction or size".into());
         }
         if self.intensity < 0.0 || self.color.min_element() < 0.0 {
             return Err(format!("has a negative colour {} or intensity {}", self.color, self.intensity));
         }
         if self.range.is_some_and(|r| r <= 0.0) {
             return Err("has a range that is not positive".into());
+        }
+        if self.size < 0.0 {
+            return Err(format!("has a negative size {}", self.size));
+        }
+        if self.kind == LightKind::Directional && self.size > MAX_LIGHT_ANGULAR_DIAMETER {
+            return Err(format!(
+                "angular diameter {:.1}° exceeds {:.0}° (MAX_LIGHT_ANGULAR_DIAMETER: a light that wide is a sky)",
+                self.size.to_degrees(),
+                MAX_LIGHT_ANGULAR_DIAMETER.to_degrees()
+            ));
         }
         if (self.direction.length() - 1.0).abs() > 1e-3 {
             return Err(format!("direction {} is not a unit vector", self.direction));
@@ -100,6 +124,17 @@ impl Light {
             }
         }
         Ok(())
+    }
+
+    /// The half-angle of the cone of directions from a point `distance` away towards the light
+    /// (its centre, for a sphere): half the angular diameter of a directional light, asin(r / d)
+    /// for a sphere of radius r (π/2 from inside it); 0 for a point or parallel light.
+    pub fn subtended_half_angle(&self, distance: f32) -> f32 {
+        match self.kind {
+            LightKind::Directional => 0.5 * self.size,
+            LightKind::Point | LightKind::Spot { .. } if self.size <= 0.0 => 0.0,
+            LightKind::Point | LightKind::Spot { .. } => (self.size / distance).min(1.0).asin(),
+        }
     }
 
     /// Radiant power reaching the scene is zero: the light can be left out.

@@ -20,7 +20,7 @@ pub use animation::{AnimatedProperty, Animation, Channel, Interpolation, SceneNo
 pub use camera::Camera;
 pub use gltf_loader::{load_gltf, load_gltf_slice};
 pub use gpu::{DrawCommand, GpuMaterial, GpuScene, MaterialTextures, VertexInput};
-pub use light::{Light, LightKind};
+pub use light::{Light, LightKind, MAX_LIGHT_ANGULAR_DIAMETER};
 pub use sky::{MAX_SKY_HEIGHT, Sky, SkyLevel, SkyMap, sky_direction, sky_uv};
 
 const _: () = assert!(

@@ -7,7 +7,8 @@ use anyhow::{Context as _, bail};
 
 use glam::Vec3;
 use voxgi::gi::{
-    Averaging, LightSource, MAX_BOUNCES, Output, RenderSettings, SkySource, StructureKind, VoxelSettings, default_sun,
+    Averaging, LightSource, MAX_BOUNCES, Output, RenderSettings, SkySource, StructureKind, VoxelSettings, default_sky,
+    default_sun,
 };
 use voxgi::output::read_sky;
 use voxgi::passes::voxelize::VoxelMode;
@@ -67,6 +68,16 @@ pub struct ViewArgs {
     /// one per frame).
     #[arg(long)]
     bounces: Option<ReferenceBounces>,
+    /// The angular diameter in degrees of the directional lights (the scene's, or the default
+    /// sun; the sun's is 0.53), up to 90: the reference renders them as disks, and
+    /// --soft-shadows traces their shadows by cones. Default 0: parallel light, hard shadows.
+    #[arg(long, allow_hyphen_values = true)]
+    sun_angle: Option<f32>,
+    /// The radius in world units of the point and spot lights, which become spheres: the
+    /// reference renders them as such, and --soft-shadows traces their shadows by cones.
+    /// Default 0: points, hard shadows.
+    #[arg(long, allow_hyphen_values = true)]
+    light_radius: Option<f32>,
 }
 
 fn parse_vec3(text: &str) -> Result<Vec3, String> {
@@ -103,9 +114,43 @@ impl ViewArgs {
         self.bounces.unwrap_or_default()
     }
 
+    /// Whether `--sun-angle` or `--light-radius` gives lights a size.
+    pub fn sizes_lights(&self) -> bool {
+        self.sun_angle.is_some() || self.light_radius.is_some()
+    }
+
     /// The lights: the scene's, with the default sun (along `--sun` if given) unless
-    /// `--no-default-light`.
+    /// `--no-default-light`; the sizes `--sun-angle` and `--light-radius` give them.
     pub fn lights(&self, scene: &Scene) -> anyhow::Result<LightSource> {
+        let source = self.light_source(scene)?;
+        if !self.sizes_lights() {
+            return Ok(source);
+        }
+        let mut lights = source.lights(&scene.lights);
+        let sized = |kind: &LightKind| match kind {
+            LightKind::Directional => self.sun_angle.map(f32::to_radians),
+            LightKind::Point | LightKind::Spot { .. } => self.light_radius,
+        };
+        for (option, directional) in [("--sun-angle", true), ("--light-radius", false)] {
+            let given = if directional { self.sun_angle.is_some() } else { self.light_radius.is_some() };
+            let kinds = |light: &Light| (light.kind == LightKind::Directional) == directional;
+            if given && !lights.iter().any(kinds) {
+                let what = if directional { "directional" } else { "point or spot" };
+                bail!("{option}: none of the frame's {} lights is a {what} light", lights.len());
+            }
+        }
+        for light in &mut lights {
+            if let Some(size) = sized(&light.kind) {
+                light.size = size;
+                light.validate().map_err(|message| {
+                    anyhow::anyhow!("--sun-angle / --light-radius: light '{}' {message}", light.name)
+                })?;
+            }
+        }
+        Ok(LightSource::Custom(lights))
+    }
+
+    fn light_source(&self, scene: &Scene) -> anyhow::Result<LightSource> {
         Ok(match self.sun {
             Some(_) if !scene.lights.is_empty() => bail!(
                 "--sun replaces the default sun, and {} has {} punctual lights of its own",
@@ -126,6 +171,9 @@ impl ViewArgs {
             return Ok(match self.sun {
                 Some(direction) => SkySource::Custom(Sky::daylight(direction)?),
                 None if self.no_default_light => SkySource::None,
+                // Sized lights are a custom list (see `lights`), which the default sky does not
+                // follow by itself.
+                None if self.sizes_lights() && scene.lights.is_empty() => SkySource::Custom(default_sky().clone()),
                 None => SkySource::Scene,
             });
         };
@@ -237,10 +285,17 @@ pub struct GiArgs {
     /// (default: the finest).
     #[arg(long)]
     voxel_level: Option<u32>,
+    /// Shadow the lights given a size (--sun-angle, --light-radius) by cones through the
+    /// voxels' opacity: penumbrae that widen with the distance to the occluder.
+    #[arg(long)]
+    pub soft_shadows: bool,
 }
 
 impl GiArgs {
     pub fn settings(&self, view: &ViewArgs) -> anyhow::Result<RenderSettings> {
+        if self.soft_shadows && !view.sizes_lights() {
+            bail!("--soft-shadows shades the lights that have a size: give --sun-angle DEG or --light-radius M");
+        }
         Ok(RenderSettings {
             width: view.size.0,
             height: view.size.1,
@@ -263,6 +318,7 @@ impl GiArgs {
             view_sums: !self.no_view_sums,
             voxel_level: self.voxel_level,
             bounces: view.gpu_bounces(RenderSettings::default().bounces)?,
+            soft_shadows: self.soft_shadows,
             ..Default::default()
         })
     }

@@ -36,6 +36,7 @@ pub const KEY_MAP: &[(&str, &str)] = &[
     ("1 2 3", "final image: toggle AO, indirect diffuse, specular"),
     ("K", "toggle the sky"),
     ("B", "toggle the bounces (--bounces, default 2) against one"),
+    ("H", "toggle cone-traced soft shadows (lights given a size: --sun-angle, --light-radius)"),
     ("P", "print the per-pass table now"),
     ("Esc", "quit"),
 ];
@@ -83,6 +84,8 @@ pub enum Request {
     None,
     /// Print the per-pass table now.
     PrintTable,
+    /// Print this line: why a key did nothing.
+    Note(&'static str),
     /// Close the window.
     Quit,
 }
@@ -106,6 +109,8 @@ pub struct Controls {
     pub sky: bool,
     /// The light bounces as often as the settings say (else once).
     pub bounces: bool,
+    /// Lights with a size are shadowed by cones (`RenderSettings::soft_shadows`).
+    pub soft_shadows: bool,
     held: Held,
     looking: bool,
     speed: f32,
@@ -136,6 +141,7 @@ impl Controls {
             terms: FinalTerms::default(),
             sky: true,
             bounces: true,
+            soft_shadows: false,
             held: Held::default(),
             looking: false,
             speed,
@@ -173,6 +179,12 @@ impl Controls {
             KeyCode::Digit3 => self.terms.specular = !self.terms.specular,
             KeyCode::KeyK => self.sky = !self.sky,
             KeyCode::KeyB => self.bounces = !self.bounces,
+            KeyCode::KeyH if self.lights.iter().all(|light| light.size <= 0.0) => {
+                return Request::Note(
+                    "soft shadows need a light with a size: start with --sun-angle or --light-radius",
+                );
+            }
+            KeyCode::KeyH => self.soft_shadows = !self.soft_shadows,
             KeyCode::KeyP => return Request::PrintTable,
             KeyCode::Escape => return Request::Quit,
             _ => {}
@@ -263,7 +275,8 @@ impl Controls {
                 if !self.bounces {
                     off.push("bounces");
                 }
-                if off.is_empty() { "final".into() } else { format!("final without {}", off.join(", ")) }
+                let name = if off.is_empty() { "final".into() } else { format!("final without {}", off.join(", ")) };
+                if self.soft_shadows { format!("{name}, soft shadows") } else { name }
             }
             View::Frame(output) => format!("{output:?}").to_lowercase(),
             View::Voxels => format!("voxels at level {} (finest {})", self.voxel_level, self.finest),
@@ -345,6 +358,17 @@ mod tests {
         c.key(KeyCode::KeyK, false, false);
         c.key(KeyCode::KeyK, true, false);
         assert!(c.sky);
+    }
+
+    #[test]
+    fn h_toggles_soft_shadows_only_where_a_light_has_a_size() {
+        let mut c = controls();
+        assert!(matches!(c.key(KeyCode::KeyH, true, false), Request::Note(_)) && !c.soft_shadows);
+        c.lights[1].size = 0.1;
+        c.key(KeyCode::KeyH, true, false);
+        assert!(c.soft_shadows && c.view_name() == "final, soft shadows", "{}", c.view_name());
+        c.key(KeyCode::KeyH, true, false);
+        assert!(!c.soft_shadows && c.view_name() == "final");
     }
 
     #[test]

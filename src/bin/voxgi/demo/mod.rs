@@ -287,6 +287,7 @@ impl Demo {
         };
         let mut controls =
             Controls::new(camera, lights, view, scene.bounds(), voxel_scene.leaf_level(), base.voxel_level);
+        controls.soft_shadows = base.soft_shadows;
         if args.move_light {
             controls.key(KeyCode::ArrowRight, true, false);
         }
@@ -422,6 +423,7 @@ impl Demo {
             lights: LightSource::Custom(self.controls.lights.clone()),
             sky: if self.controls.sky { self.base.sky.clone() } else { SkySource::None },
             bounces: if self.controls.bounces { self.base.bounces } else { 1 },
+            soft_shadows: self.controls.soft_shadows,
             ..self.base.clone()
         }
     }
@@ -631,6 +633,7 @@ impl ApplicationHandler for Demo {
                             let gpu = self.context.gpu();
                             self.stats.print_and_reset(&gpu.device_name(), gpu.is_software());
                         }
+                        Request::Note(note) => eprintln!("{note}"),
                         Request::Quit => event_loop.exit(),
                     }
                 }

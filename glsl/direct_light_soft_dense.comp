@@ -1,0 +1,6 @@
+#version 450
+// Direct diffuse light, lights with a size shadowed by cones through the dense grid (see
+// direct_light_body.glsl).
+#extension GL_GOOGLE_include_directive : require
+#define VOXGI_SOFT_SHADOWS
+#include "direct_light_body.glsl"
