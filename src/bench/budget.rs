@@ -81,6 +81,8 @@ fn setting_of(value: &Value, file: &str) -> Result<Setting> {
         },
         // ... and kept RGBA16F radiance bricks before packing them was.
         packed_radiance: flag(value, "packed_radiance", file)?,
+        // ... and shadowed every light by its shadow maps before lights had a size.
+        soft_shadows: flag(value, "soft_shadows", file)?,
         // ... and bounced the light once before bounces were a setting; null: the bench's own.
         bounces: match value.get("bounces") {
             None | Some(Value::Null) => None,

@@ -114,13 +114,14 @@ fn sweep_csv(device: &str, rows: &[SweepRow], fronts: &[Vec<usize>; 2]) -> Strin
     let mut text = String::from(
         "device,label,resolution,structure,averaging,cones,step,offset,anisotropic,frame_ms,steady_ms,build_ms,memory_mib,\
          ao_mae,ao_rmse,ao_mean_error,ao_correlation,ao_flip,indirect_mae,indirect_relative_mae,indirect_rmse,indirect_mean_error,\
-         indirect_correlation,indirect_flip,specular_relative_mae,specular_mean_error,specular_flip,ao_front,indirect_front\n",
+         indirect_correlation,indirect_flip,specular_relative_mae,specular_mean_error,specular_flip,direct_relative_mae,\
+         direct_mean_error,direct_flip,ao_front,indirect_front\n",
     );
     let optional = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
     for (i, r) in rows.iter().enumerate() {
         let s = &r.setting;
         text += &format!(
-            "\"{device}\",\"{}\",{},{:?},{:?},{},{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "\"{device}\",\"{}\",{},{:?},{:?},{},{},{},{},{},{},{},{:.2},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             s.label,
             s.resolution,
             s.structure,
@@ -147,6 +148,9 @@ fn sweep_csv(device: &str, rows: &[SweepRow], fronts: &[Vec<usize>; 2]) -> Strin
             optional(r.specular.and_then(|e| e.relative_mae)),
             optional(r.specular.and_then(|e| e.relative_mean_error)),
             optional(r.specular.map(|e| e.flip)),
+            optional(r.direct.and_then(|e| e.relative_mae)),
+            optional(r.direct.and_then(|e| e.relative_mean_error)),
+            optional(r.direct.map(|e| e.flip)),
             fronts[0].contains(&i),
             fronts[1].contains(&i),
         );
@@ -183,6 +187,24 @@ fn print_sweep(rows: &[SweepRow], fronts: &[Vec<usize>; 2]) {
         }
     }
     println!("* on the Pareto front of FLIP against the steady frame's time (lights unchanged)");
+    if rows.iter().any(|r| r.direct.is_some()) {
+        println!(
+            "{:<18} {:>9} | {:>7} {:>7} {:>7}  (direct light, lights with a size)",
+            "setting", "steady", "rel MAE", "FLIP", "mean"
+        );
+        for r in rows.iter().filter(|r| r.setting.soft_shadows || r.setting.label == "default") {
+            let Some(direct) = r.direct else { continue };
+            let relative = direct.relative_mae.map_or("n/a".into(), |v| format!("{v:.4}"));
+            println!(
+                "{:<18} {:>9.1} | {:>7} {:>7.4} {:>7}",
+                r.setting.label,
+                r.steady_ms,
+                relative,
+                direct.flip,
+                percent(direct.relative_mean_error)
+            );
+        }
+    }
 }
 
 /// The frame's lights and sky in words, for the report: "the lamp (point) and no sky".
@@ -249,6 +271,14 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
         } else {
             (None, Value::Null)
         };
+        // Soft shadows change the direct light alone, and only that of lights with a size.
+        let sized = options.base.lights.lights_on(scene).iter().any(|light| light.size > 0.0);
+        let (direct, direct_info) = if sized {
+            let (image, info) = reference(scene, camera, options, ReferenceOutput::Direct);
+            (Some(image), info)
+        } else {
+            (None, Value::Null)
+        };
         let (ao_falloff, ao_falloff_info) = if options.sweep.iter().any(|s| s.ao_falloff) {
             let (image, info) = reference(scene, camera, options, ReferenceOutput::AoFalloff);
             (Some(image), info)
@@ -257,12 +287,19 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
         };
         report["reference"] = json!({
             "ao": ao_info, "ao_falloff": ao_falloff_info, "indirect": indirect_info, "specular": specular_info,
+            "direct": direct_info,
         });
-        let references = References { ao, ao_falloff, indirect, specular, exposure: options.base.exposure };
+        let references = References { ao, ao_falloff, indirect, specular, direct, exposure: options.base.exposure };
         let progress = bar(options.sweep.len() as u64, "sweep");
         let mut rows = Vec::new();
         let mut failures = Vec::new();
         for setting in &options.sweep {
+            if setting.soft_shadows && !sized {
+                let why = "no light has a size (--sun-angle, --light-radius): the frame is the default's";
+                failures.push(json!({ "setting": setting.label, "error": why }));
+                progress.inc(1);
+                continue;
+            }
             progress.set_message(setting.label.clone());
             match measure_setting(gpu, scene, camera, &options.base, setting, &references, options.frames) {
                 Ok(row) => rows.push(row),

@@ -48,6 +48,8 @@ pub struct Setting {
     pub injection_stride: u32,
     /// Radiance bricks packed to colour alone (see [`RenderSettings::packed_radiance`]).
     pub packed_radiance: bool,
+    /// Lights with a size are shadowed by cones (see [`RenderSettings::soft_shadows`]).
+    pub soft_shadows: bool,
     /// Bounces (see [`RenderSettings::bounces`]); `None`: the bench's own (1 on the dense grid,
     /// which has none).
     pub bounces: Option<u32>,
@@ -73,6 +75,7 @@ impl Setting {
             ao_falloff: render.ao_falloff,
             injection_stride: render.injection_stride,
             packed_radiance: render.packed_radiance,
+            soft_shadows: render.soft_shadows,
             bounces: None,
         }
     }
@@ -108,6 +111,7 @@ impl Setting {
             ao_falloff: self.ao_falloff,
             injection_stride: self.injection_stride,
             packed_radiance: self.packed_radiance,
+            soft_shadows: self.soft_shadows,
             bounces: match self.structure {
                 StructureKind::Octree => self.bounces.unwrap_or(base.bounces),
                 StructureKind::Dense => 1,
@@ -122,14 +126,15 @@ impl Setting {
             "structure": match self.structure { StructureKind::Octree => "octree", StructureKind::Dense => "dense" },
             "averaging": match self.averaging { Averaging::ExactSums => "exact", Averaging::RunningMean => "running_mean" },
             "cones": self.cones, "step": self.step, "offset": self.offset, "anisotropic": self.anisotropic,
-            "lit_side_lobes": self.lit_side_lobes, "clip_kernels": self.clip_kernels, "interleaved_cones": self.interleaved_cones, "ao_falloff": self.ao_falloff, "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance, "bounces": self.bounces,
+            "lit_side_lobes": self.lit_side_lobes, "clip_kernels": self.clip_kernels, "interleaved_cones": self.interleaved_cones, "ao_falloff": self.ao_falloff, "injection_stride": self.injection_stride, "packed_radiance": self.packed_radiance, "soft_shadows": self.soft_shadows, "bounces": self.bounces,
         })
     }
 }
 
 /// The standard sweep: the default frame, each lever moved alone from it (the extremes included:
 /// 1 and 64 cones, 16³ voxels, a zero and a negative step; light injected from maps a half and
-/// a quarter the shadow maps' side; packed radiance bricks), and a few joint moves of voxel resolution and cone count,
+/// a quarter the shadow maps' side; packed radiance bricks; cone-traced soft shadows, measured
+/// where a light has a size), and a few joint moves of voxel resolution and cone count,
 /// the two levers that dominate cost. Resolutions above `max_resolution` are left out.
 pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
     let mut settings = vec![Setting::default_frame()];
@@ -177,6 +182,7 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
         settings.push(Setting::varied(&format!("injection stride {stride}"), |s| s.injection_stride = stride));
     }
     settings.push(Setting::varied("packed radiance", |s| s.packed_radiance = true));
+    settings.push(Setting::varied("soft shadows", |s| s.soft_shadows = true));
     for bounces in [1, 2, 4] {
         let label = if bounces == 1 { "1 bounce".to_string() } else { format!("{bounces} bounces") };
         settings.push(Setting::varied(&label, |s| s.bounces = Some(bounces)));
@@ -230,7 +236,7 @@ impl ErrorSummary {
     }
 }
 
-/// The references a sweep compares with: AO, indirect and specular light of the same view.
+/// The references a sweep compares with: AO, indirect, specular and direct light of the same view.
 pub struct References {
     /// The reference AO.
     pub ao: ReferenceImage,
@@ -242,6 +248,9 @@ pub struct References {
     /// The reference specular light; `None` for a scene whose every material is too rough for
     /// the specular cone (see [`crate::gi::SPECULAR_ROUGHNESS_CUTOFF`]).
     pub specular: Option<ReferenceImage>,
+    /// The reference direct light, where a light has a size (its soft shadows are then a
+    /// setting); `None` otherwise.
+    pub direct: Option<ReferenceImage>,
     /// Exposure of the tone mapping FLIP sees.
     pub exposure: f32,
 }
@@ -259,6 +268,8 @@ pub struct SweepRow {
     pub indirect: ErrorSummary,
     /// The specular light's, where the scene has one.
     pub specular: Option<ErrorSummary>,
+    /// The direct light's, where a light has a size.
+    pub direct: Option<ErrorSummary>,
     /// A frame whose lights changed (every pass), medians summed, ms.
     pub frame_ms: f64,
     /// A frame with the lights unchanged (G-buffer, direct light, cones, composite), ms.
@@ -281,7 +292,8 @@ impl SweepRow {
         json!({
             "setting": self.setting.json(), "warnings": self.warnings,
             "ao": self.ao.json(), "indirect": self.indirect.json(),
-            "specular": self.specular.as_ref().map(ErrorSummary::json), "score": self.score(),
+            "specular": self.specular.as_ref().map(ErrorSummary::json),
+            "direct": self.direct.as_ref().map(ErrorSummary::json), "score": self.score(),
             "frame_ms": self.frame_ms, "steady_ms": self.steady_ms, "build_ms": self.build_ms,
             "memory_bytes": self.memory_bytes,
         })
@@ -356,12 +368,15 @@ pub fn measure_setting(
         error_of(Output::Indirect, &references.indirect, ReferenceOutput::Indirect.display(references.exposure))?;
     let specular_display = ReferenceOutput::Specular.display(references.exposure);
     let specular = references.specular.as_ref().map(|r| error_of(Output::Specular, r, specular_display)).transpose()?;
+    let direct_display = ReferenceOutput::Direct.display(references.exposure);
+    let direct = references.direct.as_ref().map(|r| error_of(Output::Direct, r, direct_display)).transpose()?;
     Ok(SweepRow {
         setting: setting.clone(),
         warnings,
         ao,
         indirect,
         specular,
+        direct,
         frame_ms: frame_milliseconds(&report, host, false),
         steady_ms: frame_milliseconds(&report, host, true),
         build_ms: 1000.0 * report.build_seconds,
@@ -405,5 +420,6 @@ mod tests {
         assert!(sweep.iter().all(|s| s.resolution <= 256));
         assert!(sweep.iter().any(|s| s.injection_stride == 4));
         assert!(sweep.iter().any(|s| s.packed_radiance && s.structure == StructureKind::Octree));
+        assert!(sweep.iter().any(|s| s.soft_shadows) && !Setting::default_frame().soft_shadows);
     }
 }
