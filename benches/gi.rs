@@ -50,6 +50,7 @@ fn main() -> anyhow::Result<()> {
             peer_resolution: wants("peer").then_some(256),
             radiance_formats: wants("radiance"),
             dynamic_resolution: wants("dynamic").then_some(max_resolution.min(DYNAMIC_STUDY_RESOLUTION)),
+            flicker: None,
         };
         run_bench(context.gpu(), &scene, &camera, &options)?;
     }

@@ -2,6 +2,14 @@
 //! lights, sky and bounces is the same to the bit (the steady frame runs the per-pixel passes
 //! alone, none of which sums with atomics), on both structures; the negative control is the same
 //! frame with the camera moved by a hundredth of a voxel, which changes it.
+//! - Frames that change no more than the scene does (`voxgi::bench::measure_flicker`): over the
+//!   Cornell box with its glowing ball, the camera, the lamp and the ball creeping a quarter voxel
+//!   a frame (32³, 48 × 36, 5 frames), voxgi's AO changes from frame to frame at most
+//!   `MAX_CHANGE_RATIO` times as much as the ray-traced reference's over the sequence and at
+//!   most `MAX_FRAME_CHANGE_RATIO` times at its worst frame (the targets); every moving
+//!   frame changes, and the last one drawn again with nothing moved changes not at all, AO and
+//!   indirect light. The indirect light's own ratio needs a reference of thousands of directions
+//!   per pixel to rise above its noise, which `voxgi bench --what flicker` renders.
 //!
 //! Two builds of one scene are not the same to the bit (the octree's nodes are numbered by
 //! atomic allocation, and float injection sums follow the atomics' order): `tests/gi_dynamic.rs`
@@ -11,6 +19,7 @@ mod common;
 
 use common::*;
 use glam::Vec3;
+use voxgi::bench::measure_flicker;
 use voxgi::gi::{
     FrameTargets, GiRenderer, Output, RenderSettings, SceneLighting, SkySource, StructureKind, VoxelBuilders,
     VoxelScene, VoxelSettings,
@@ -73,4 +82,36 @@ fn a_still_frame_repeated_is_the_same_to_the_bit() {
         assert!(changed * 10 > first.len(), "{structure:?}: the nudged camera changed only {changed} values");
     }
     assert_no_validation_errors(&ctx);
+}
+
+/// voxgi's change over a creeping sequence is at most this many times the reference's (the
+/// issue's target). Measured (lavapipe, 32³): AO 1.48.
+const MAX_CHANGE_RATIO: f64 = 1.5;
+/// ... and at the worst frame at most this many times. Measured: AO 1.56.
+const MAX_FRAME_CHANGE_RATIO: f64 = 3.0;
+
+#[test]
+fn a_creeping_sequence_changes_no_more_than_the_reference_does() {
+    let ctx = context();
+    let scene = cornell::cornell_box_with_ball();
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 48.0 / 36.0);
+    let base = RenderSettings { width: 48, height: 36, shadow_map_size: 256, ..Default::default() };
+    let study = measure_flicker(ctx.gpu(), &scene, &camera, &base, (32, 5, 512)).expect("flicker").expect("animated");
+    assert_no_validation_errors(&ctx);
+    for output in &study.outputs {
+        println!(
+            "{}: change {:?}, reference's {:?}, ratio {:.3}, worst {:.3}, still {:e}",
+            output.output,
+            output.change,
+            output.reference_change,
+            output.ratio(),
+            output.worst_ratio(),
+            output.still_change
+        );
+        assert_eq!(output.still_change, 0.0, "{}: the still frame changed", output.output);
+        assert!(output.change.iter().all(|&c| c > 0.0), "{}: a moving frame did not change", output.output);
+    }
+    let ao = study.outputs.iter().find(|o| o.output == "AO").expect("AO");
+    assert!(ao.ratio() <= MAX_CHANGE_RATIO, "AO changes {:.3} times the reference's", ao.ratio());
+    assert!(ao.worst_ratio() <= MAX_FRAME_CHANGE_RATIO, "AO's worst frame {:.3}", ao.worst_ratio());
 }

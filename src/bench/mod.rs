@@ -1,9 +1,11 @@
 //! The benchmark harness behind `voxgi bench` and `cargo bench --bench gi`: per-pass timings,
-//! error-against-time sweeps with their Pareto front, scaling curves, and the budget pick.
+//! error-against-time sweeps with their Pareto front, scaling curves, flicker against the
+//! reference's frame-to-frame change, and the budget pick.
 
 pub mod averaging;
 pub mod budget;
 pub mod dynamic;
+pub mod flicker;
 pub mod passes;
 pub mod peer;
 pub mod plot;
@@ -17,6 +19,7 @@ pub mod sweep;
 pub use averaging::{AveragingComparison, compare_averaging};
 pub use budget::{BudgetChoice, choose};
 pub use dynamic::{DYNAMIC_STUDY_RESOLUTION, DynamicGridRow, DynamicGridStudy, compare_dynamic_grids};
+pub use flicker::{CREEP_VOXELS, FlickerStudy, OutputFlicker, measure_flicker};
 pub use passes::{PassRow, PassTable, Phase, Spread, pass_table};
 pub use peer::{Agreement, PeerComparison, PeerRun, compare_with_peers};
 pub use radiance_format::{RadianceFormatStudy, StorageFormat, compare_radiance_formats};

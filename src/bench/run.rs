@@ -49,6 +49,9 @@ pub struct BenchOptions {
     /// The dynamic objects' grid over the whole volume against their own region, at this
     /// resolution, for a scene with an animation; `None` skips it.
     pub dynamic_resolution: Option<u32>,
+    /// Flicker over a creeping sequence (see [`super::flicker`]) at this resolution and this
+    /// many frames, for a scene with an animation; `None` skips it.
+    pub flicker: Option<(u32, u32)>,
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {
@@ -380,6 +383,16 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
                 report["dynamic"] = study.json();
             }
             None => println!("dynamic objects: skipped ('{}' has no animation to move them)", scene.name),
+        }
+    }
+    if let Some((resolution, frames)) = options.flicker {
+        let sizes = (resolution, frames, options.samples);
+        match super::measure_flicker(gpu, scene, camera, &options.base, sizes)? {
+            Some(study) => {
+                study.print();
+                report["flicker"] = study.json();
+            }
+            None => println!("flicker: skipped ('{}' has no animation to move its objects)", scene.name),
         }
     }
     let text = serde_json::to_string_pretty(&report).map_err(|e| Error::InvalidArgument(e.to_string()))?;

@@ -21,13 +21,18 @@ pub struct BenchArgs {
     /// with its radiance rounded to RGBA8 or R11G11B10F against the stored RGBA16F; not in the
     /// default list), dynamic (the dynamic objects' grid over the whole volume against their own
     /// region, moved every frame: needs a scene with an animation, e.g. --ball; not in the
-    /// default list).
+    /// default list), flicker (voxgi's frame-to-frame change against the reference's over a
+    /// sequence that creeps a quarter voxel a frame: needs an animation; not in the default
+    /// list).
     #[arg(long, value_delimiter = ',', default_value = "passes,sweep,scaling,averaging,peer")]
     what: Vec<String>,
     /// The built-in Cornell box with a glowing ball circling the floor (a dynamic object)
     /// instead of --scene.
     #[arg(long)]
     ball: bool,
+    /// Frames of the flicker sequence.
+    #[arg(long, default_value_t = 12)]
+    flicker_frames: u32,
     /// Timed frames (and rebuilds) per setting after the warm-up.
     #[arg(long, default_value_t = 3)]
     frames: u32,
@@ -56,8 +61,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     }
     for what in &args.what {
         anyhow::ensure!(
-            ["passes", "sweep", "scaling", "averaging", "peer", "radiance", "dynamic"].contains(&what.as_str()),
-            "--what {what}: expected passes, sweep, scaling, averaging, peer, radiance or dynamic"
+            ["passes", "sweep", "scaling", "averaging", "peer", "radiance", "dynamic", "flicker"]
+                .contains(&what.as_str()),
+            "--what {what}: expected passes, sweep, scaling, averaging, peer, radiance, dynamic or flicker"
         );
     }
     let scene = if args.ball {
@@ -95,6 +101,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         peer_resolution: wants("peer").then_some(args.peer_res),
         radiance_formats: wants("radiance"),
         dynamic_resolution: wants("dynamic").then_some(args.max_res.min(DYNAMIC_STUDY_RESOLUTION)),
+        flicker: wants("flicker").then_some((args.max_res.min(DYNAMIC_STUDY_RESOLUTION), args.flicker_frames)),
     };
     let context =
         Context::new(&ContextOptions { validation: false, ..Default::default() }).context("setting up Vulkan")?;

@@ -1,0 +1,305 @@
+//! Flicker: how much the frame changes from one frame to the next against how much the
+//! ray-traced reference of the same frames changes. Over a sequence in which the camera creeps
+//! sideways, the first point or spot light slides and the dynamic objects move along the scene's
+//! first animation, each by `CREEP_VOXELS` of a leaf voxel per frame, both renderers draw AO and
+//! the indirect light of every frame; a frame's change is the mean |frame − previous frame| over
+//! the pixels every image sees, relative to the reference's mean there. Change the reference does
+//! not have is boiling or popping: the study reports the ratio of voxgi's change to the
+//! reference's, summed over the sequence and at its worst frame, and the mean |Δvoxgi − Δreference|
+//! (the part of voxgi's change that is not the scene's). The last frame is then drawn again with
+//! nothing moved, where any change at all is flicker. The reference's own change includes its
+//! sampling noise, which differs from frame to frame as the scene moves; the study gives that
+//! noise beside it.
+
+use std::sync::Arc;
+
+use glam::Vec3;
+use serde_json::{Value, json};
+
+use crate::error::{Error, Result};
+use crate::gi::{
+    FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene,
+    VoxelSettings,
+};
+use crate::reference::{RayScene, ReferenceOutput, ReferenceSettings, render_with_noise};
+use crate::scene::{Animation, Camera, LightKind, Scene};
+use crate::vk::{Gpu, Profiler, record_and_wait};
+
+/// How far the camera, the light and the dynamic objects move each frame, in leaf voxels: a
+/// quarter voxel, the creep at which voxelized motion turns from smooth to stepwise.
+pub const CREEP_VOXELS: f64 = 0.25;
+
+/// Poses sampled for the swept bounds and the objects' width.
+const SWEEP_SAMPLES: u32 = 64;
+
+/// Animation time over which the objects' speed is taken, seconds.
+const SPEED_INTERVAL: f32 = 0.01;
+
+/// The outputs whose change is measured.
+const OUTPUTS: [(Output, ReferenceOutput, &str); 2] =
+    [(Output::Indirect, ReferenceOutput::Indirect, "indirect"), (Output::Ao, ReferenceOutput::Ao, "AO")];
+
+/// One output's change over the sequence.
+#[derive(Clone, Debug)]
+pub struct OutputFlicker {
+    /// "indirect" or "AO".
+    pub output: &'static str,
+    /// voxgi's change of each frame from the one before (frames 1..), relative to the
+    /// reference's mean.
+    pub change: Vec<f64>,
+    /// The reference's change of the same frames.
+    pub reference_change: Vec<f64>,
+    /// Mean |Δvoxgi − Δreference| of each frame, relative to the reference's mean.
+    pub excess: Vec<f64>,
+    /// The reference's estimated noise (mean absolute error of one frame) relative to its mean:
+    /// about √2 times this of its change is noise.
+    pub reference_noise: f64,
+    /// voxgi's change when the last frame is drawn again with nothing moved (0: bit-identical).
+    pub still_change: f64,
+}
+
+impl OutputFlicker {
+    /// Σ voxgi's change / Σ the reference's.
+    pub fn ratio(&self) -> f64 {
+        self.change.iter().sum::<f64>() / self.reference_change.iter().sum::<f64>().max(1e-30)
+    }
+
+    /// The largest frame's voxgi change / the reference's change of that frame.
+    pub fn worst_ratio(&self) -> f64 {
+        self.change.iter().zip(&self.reference_change).map(|(a, b)| a / b.max(1e-30)).fold(0.0, f64::max)
+    }
+
+    /// The mean of [`OutputFlicker::excess`].
+    pub fn mean_excess(&self) -> f64 {
+        self.excess.iter().sum::<f64>() / self.excess.len().max(1) as f64
+    }
+}
+
+/// What [`measure_flicker`] measured.
+#[derive(Clone, Debug)]
+pub struct FlickerStudy {
+    /// The static grid's resolution.
+    pub resolution: u32,
+    /// Frames drawn (changes measured: one fewer).
+    pub frames: u32,
+    /// Animation time between frames, seconds.
+    pub seconds_per_frame: f32,
+    /// The light that slides, if any point or spot light does.
+    pub moving_light: Option<String>,
+    /// Indirect light and AO.
+    pub outputs: Vec<OutputFlicker>,
+}
+
+/// The sequence of the module documentation on `scene` (its first animation drives the dynamic
+/// objects) seen from `camera` with `base`'s lights, sky and size, at `resolution`, `frames`
+/// frames, the reference taking `samples` directions per pixel and seed. `None` where the scene
+/// has no animation.
+pub fn measure_flicker(
+    gpu: &Arc<Gpu>,
+    scene: &Scene,
+    camera: &Camera,
+    base: &RenderSettings,
+    (resolution, frames, samples): (u32, u32, u32),
+) -> Result<Option<FlickerStudy>> {
+    let Some(animation) = scene.animations.first() else { return Ok(None) };
+    if frames < 2 {
+        return Err(Error::InvalidArgument(format!("flicker: {frames} frames make no change to measure")));
+    }
+    let (fixed, moving) = scene.split_dynamic(&[], Some(animation))?;
+    let mut bounds = fixed.bounds();
+    bounds.include(&moving.swept_bounds(Some(animation), SWEEP_SAMPLES));
+    let builders = VoxelBuilders::new(gpu)?;
+    let settings = VoxelSettings { resolution, ..Default::default() };
+    let width = moving.placed_width(Some(animation), SWEEP_SAMPLES);
+    let mut voxel_scene = VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &settings)?;
+    let step = CREEP_VOXELS * voxel_scene.grid.voxel_size;
+    let seconds_per_frame = seconds_per_step(&moving, animation, step as f32);
+    let lights = base.lights.lights_on(scene);
+    let moving_light = lights.iter().position(|l| l.kind != LightKind::Directional);
+    let right = camera.forward.cross(camera.up).normalize_or_zero();
+    let renderer = GiRenderer::new(gpu)?;
+    let mut profiler = Profiler::new(gpu)?;
+    let mut lighting = SceneLighting::default();
+    let mut targets = FrameTargets::new(gpu)?;
+    // Per frame and output: voxgi's image and the reference's (one value per pixel).
+    let mut images: Vec<Vec<(Vec<f32>, Vec<f32>)>> = Vec::new();
+    let mut noise = [0.0f64; OUTPUTS.len()];
+    let mut still = [0.0f64; OUTPUTS.len()];
+    for index in 0..=frames {
+        // The last pass draws the last frame again, nothing moved.
+        let k = index.min(frames - 1);
+        let time = k as f32 * seconds_per_frame;
+        let offset = (step * f64::from(k)) as f32;
+        let frame_camera = Camera { position: camera.position + right * offset, ..camera.clone() };
+        let mut frame_lights = lights.clone();
+        if let Some(i) = moving_light {
+            frame_lights[i].position += Vec3::X * offset;
+        }
+        if let Some(dynamic) = voxel_scene.dynamic.as_mut() {
+            dynamic.place(&moving.pose(Some(animation), time))?;
+        }
+        let mut gpu_images = Vec::new();
+        for (output, ..) in OUTPUTS {
+            let render = RenderSettings { output, lights: LightSource::Custom(frame_lights.clone()), ..base.clone() };
+            record_and_wait(gpu, &mut profiler, |list| {
+                renderer.record_frame(list, &voxel_scene, &mut lighting, &mut targets, &frame_camera, &render)
+            })?;
+            gpu_images.push(values(&targets.read_linear()?, output));
+        }
+        if index == frames {
+            for (o, image) in gpu_images.iter().enumerate() {
+                let (last, reference) = &images[images.len() - 1][o];
+                still[o] = relative_change(image, last, reference);
+            }
+            break;
+        }
+        let posed = posed_scene(scene, animation, time);
+        let rays = RayScene::new(&posed);
+        let mut frame_images = Vec::new();
+        for ((_, reference_output, _), gpu_image) in OUTPUTS.iter().zip(gpu_images) {
+            let reference = ReferenceSettings {
+                width: base.width,
+                height: base.height,
+                output: *reference_output,
+                samples,
+                seed: 1,
+                ao_radius: base.ao_radius_within(&scene.bounds()) as f32,
+                sky: base.sky.sky(&base.lights, &scene.lights),
+                bounces: crate::reference::ReferenceBounces::Count(base.bounces),
+            };
+            let (image, image_noise) = render_with_noise(&rays, &frame_camera, &frame_lights, &reference, &|_| {});
+            let channels = image.channels;
+            let reference_values = luminance(&image.values, channels);
+            let o = frame_images.len();
+            noise[o] += image_noise.mae / mean_abs(&reference_values).max(1e-30) / f64::from(frames);
+            frame_images.push((gpu_image, reference_values));
+        }
+        images.push(frame_images);
+    }
+    let outputs = OUTPUTS
+        .iter()
+        .enumerate()
+        .map(|(o, (_, _, name))| {
+            let pairs = images.windows(2).map(|pair| (&pair[0][o], &pair[1][o]));
+            let (mut change, mut reference_change, mut excess) = (Vec::new(), Vec::new(), Vec::new());
+            for ((gpu_before, reference_before), (gpu_now, reference_now)) in pairs {
+                let seen = seen_everywhere(&[gpu_before, reference_before, gpu_now, reference_now]);
+                let level = seen.iter().map(|&i| f64::from(reference_now[i].abs())).sum::<f64>().max(1e-30);
+                let sum = |f: &dyn Fn(usize) -> f32| seen.iter().map(|&i| f64::from(f(i).abs())).sum::<f64>() / level;
+                change.push(sum(&|i| gpu_now[i] - gpu_before[i]));
+                reference_change.push(sum(&|i| reference_now[i] - reference_before[i]));
+                excess.push(sum(&|i| (gpu_now[i] - gpu_before[i]) - (reference_now[i] - reference_before[i])));
+            }
+            OutputFlicker {
+                output: name,
+                change,
+                reference_change,
+                excess,
+                reference_noise: noise[o],
+                still_change: still[o],
+            }
+        })
+        .collect();
+    Ok(Some(FlickerStudy {
+        resolution,
+        frames,
+        seconds_per_frame,
+        moving_light: moving_light.map(|i| lights[i].name.clone()),
+        outputs,
+    }))
+}
+
+/// The animation time in which the dynamic objects' first instance moves `distance` (world
+/// units), from its speed at the start; 0 where it does not move.
+fn seconds_per_step(moving: &Scene, animation: &Animation, distance: f32) -> f32 {
+    let at = |time: f32| moving.pose(Some(animation), time).first().map_or(Vec3::ZERO, |m| m.w_axis.truncate());
+    let speed = at(SPEED_INTERVAL).distance(at(0.0)) / SPEED_INTERVAL;
+    if speed > 0.0 { distance / speed } else { 0.0 }
+}
+
+/// `scene` with its instances where `animation` puts them at `time`.
+fn posed_scene(scene: &Scene, animation: &Animation, time: f32) -> Scene {
+    let mut posed = scene.clone();
+    for (instance, transform) in posed.instances.iter_mut().zip(scene.pose(Some(animation), time)) {
+        instance.transform = transform;
+    }
+    posed
+}
+
+/// One value per pixel of the frame's linear output: AO, or the mean of the colour.
+fn values(linear: &[[f32; 4]], output: Output) -> Vec<f32> {
+    linear.iter().map(|p| if output.channels() == 1 { p[0] } else { (p[0] + p[1] + p[2]) / 3.0 }).collect()
+}
+
+/// One value per pixel of `channels`-valued `values`: the value, or the mean of the colour.
+fn luminance(values: &[f32], channels: usize) -> Vec<f32> {
+    values.chunks_exact(channels).map(|p| p.iter().sum::<f32>() / channels as f32).collect()
+}
+
+fn mean_abs(values: &[f32]) -> f64 {
+    let finite: Vec<f64> = values.iter().filter(|v| v.is_finite()).map(|v| f64::from(v.abs())).collect();
+    finite.iter().sum::<f64>() / finite.len().max(1) as f64
+}
+
+/// The pixels every image sees (finite).
+fn seen_everywhere(images: &[&[f32]]) -> Vec<usize> {
+    (0..images[0].len()).filter(|&i| images.iter().all(|image| image[i].is_finite())).collect()
+}
+
+/// Mean |a − b| over the pixels all three see, relative to `reference`'s mean there.
+fn relative_change(a: &[f32], b: &[f32], reference: &[f32]) -> f64 {
+    let seen = seen_everywhere(&[a, b, reference]);
+    let level = seen.iter().map(|&i| f64::from(reference[i].abs())).sum::<f64>().max(1e-30);
+    seen.iter().map(|&i| f64::from((a[i] - b[i]).abs())).sum::<f64>() / level
+}
+
+impl FlickerStudy {
+    /// Prints it as a table on stdout.
+    pub fn print(&self) {
+        println!(
+            "flicker at {}^3 over {} frames ({} voxel a frame: camera, {}, dynamic objects {:.4} s of animation):",
+            self.resolution,
+            self.frames,
+            CREEP_VOXELS,
+            self.moving_light.as_deref().map_or("no light".to_string(), |l| format!("light '{l}'")),
+            self.seconds_per_frame
+        );
+        println!(
+            "  {:<9} {:>12} {:>14} {:>7} {:>7} {:>12} {:>16} {:>13}",
+            "output", "voxgi change", "reference's", "ratio", "worst", "excess", "reference noise", "still change"
+        );
+        for o in &self.outputs {
+            let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+            println!(
+                "  {:<9} {:>12.5} {:>14.5} {:>7.2} {:>7.2} {:>12.5} {:>16.5} {:>13.2e}",
+                o.output,
+                mean(&o.change),
+                mean(&o.reference_change),
+                o.ratio(),
+                o.worst_ratio(),
+                o.mean_excess(),
+                o.reference_noise,
+                o.still_change
+            );
+        }
+    }
+
+    /// As JSON, for bench.json.
+    pub fn json(&self) -> Value {
+        let outputs: Vec<Value> = self
+            .outputs
+            .iter()
+            .map(|o| {
+                json!({
+                    "output": o.output, "change": o.change, "reference_change": o.reference_change,
+                    "excess": o.excess, "ratio": o.ratio(), "worst_ratio": o.worst_ratio(),
+                    "reference_noise": o.reference_noise, "still_change": o.still_change,
+                })
+            })
+            .collect();
+        json!({
+            "resolution": self.resolution, "frames": self.frames, "creep_voxels": CREEP_VOXELS,
+            "seconds_per_frame": self.seconds_per_frame, "moving_light": self.moving_light, "outputs": outputs,
+        })
+    }
+}
