@@ -127,24 +127,23 @@ impl ViewArgs {
             return Ok(source);
         }
         let mut lights = source.lights(&scene.lights);
-        let sized = |kind: &LightKind| match kind {
-            LightKind::Directional => self.sun_angle.map(f32::to_radians),
-            LightKind::Point | LightKind::Spot { .. } => self.light_radius,
-        };
-        for (option, directional) in [("--sun-angle", true), ("--light-radius", false)] {
-            let given = if directional { self.sun_angle.is_some() } else { self.light_radius.is_some() };
-            let kinds = |light: &Light| (light.kind == LightKind::Directional) == directional;
-            if given && !lights.iter().any(kinds) {
-                let what = if directional { "directional" } else { "point or spot" };
-                bail!("{option}: none of the frame's {} lights is a {what} light", lights.len());
-            }
+        let is_sun = |light: &Light| light.kind == LightKind::Directional;
+        let count = lights.len();
+        if self.sun_angle.is_some() && !lights.iter().any(is_sun) {
+            bail!("--sun-angle: none of the frame's {count} lights is a directional light");
+        }
+        if self.light_radius.is_some() && lights.iter().all(is_sun) {
+            bail!("--light-radius: none of the frame's {count} lights is a point or spot light");
         }
         for light in &mut lights {
-            if let Some(size) = sized(&light.kind) {
+            let (option, size) = if is_sun(light) {
+                ("--sun-angle", self.sun_angle.map(f32::to_radians))
+            } else {
+                ("--light-radius", self.light_radius)
+            };
+            if let Some(size) = size {
                 light.size = size;
-                light.validate().map_err(|message| {
-                    anyhow::anyhow!("--sun-angle / --light-radius: light '{}' {message}", light.name)
-                })?;
+                light.validate().map_err(|message| anyhow::anyhow!("{option}: light '{}' {message}", light.name))?;
             }
         }
         Ok(LightSource::Custom(lights))
