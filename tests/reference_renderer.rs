@@ -7,7 +7,9 @@
 //! roof with a hole ρL times the AO of an unbounded radius; bounces in a white furnace (a closed
 //! box whose walls all emit Le with albedo ρ: every direction sees the same radiance, so B
 //! bounces give exactly Le Σ_{k=1..B} ρ^k, and every bounce Le ρ/(1 − ρ)), with extra bounces
-//! adding nothing on an open plane that sees only the sky.
+//! adding nothing on an open plane that sees only the sky; a sun with a size over an open plane,
+//! high (the punctual light's irradiance) and half set (the share of its disk above the horizon,
+//! by a one-dimensional quadrature of the cone).
 
 use std::f64::consts::PI;
 
@@ -136,6 +138,55 @@ fn direct_light_of_a_point_light_follows_the_inverse_square_law() {
     let camera = Camera::look_at(Vec3::new(0.0, 0.5, 0.0), Vec3::ZERO, Vec3::Z, 10f32.to_radians());
     let image = render(&RayScene::new(&scene), &camera, &[light], &settings(ReferenceOutput::Direct, 1, 1.0), &|_| {});
     assert_eq!(centre(&image.values, 3), 0.0);
+}
+
+/// The share of the solid angle of a cone of half-angle `half_angle`, its axis `elevation` above a
+/// plane, that lies above the plane: for each angle α from the axis (its cosine uniform
+/// over the cone), the share of azimuths φ with cos γ cos α + sin γ sin α cos φ > 0, γ the axis's
+/// angle from the plane's normal.
+fn cone_share_above_plane(half_angle: f64, elevation: f64) -> f64 {
+    const STEPS: usize = 100_000;
+    let gamma = PI / 2.0 - elevation;
+    let lowest = half_angle.cos();
+    let mut share = 0.0;
+    for i in 0..STEPS {
+        let cos_alpha = 1.0 - (i as f64 + 0.5) / STEPS as f64 * (1.0 - lowest);
+        let sin_alpha = (1.0 - cos_alpha * cos_alpha).sqrt();
+        let bound = -gamma.cos() * cos_alpha / (gamma.sin() * sin_alpha).max(1e-300);
+        share += bound.clamp(-1.0, 1.0).acos() / PI;
+    }
+    share / STEPS as f64
+}
+
+#[test]
+fn a_sun_with_a_size_lights_an_open_plane_with_the_share_of_its_disk_above_the_horizon() {
+    let scene = floor_scene(1.0, vec![], vec![]);
+    let half_angle = 20f64.to_radians();
+    for elevation_degrees in [60.0f64, 10.0] {
+        let elevation = elevation_degrees.to_radians();
+        let to_sun = Vec3::new(elevation.cos() as f32, elevation.sin() as f32, 0.0);
+        let sun = Light { size: (2.0 * half_angle) as f32, ..Light::directional("sun", -to_sun, Vec3::ONE, 3.0) };
+        let (image, noise) = render_with_noise(
+            &RayScene::new(&scene),
+            &down_camera(),
+            &[sun],
+            &settings(ReferenceOutput::Direct, 4096, 1.0),
+            &|_| {},
+        );
+        let share = cone_share_above_plane(half_angle, elevation);
+        let expected = 0.5 / PI * 3.0 * elevation.sin() * share;
+        let value = f64::from(centre(&image.values, 3));
+        println!(
+            "elevation {elevation_degrees}°: {value:.5} against {expected:.5} (share {share:.4}), noise {:.1e}",
+            noise.rmse
+        );
+        assert!((value - expected).abs() <= 0.01 * expected, "elevation {elevation_degrees}°: {value} vs {expected}");
+        if elevation > half_angle {
+            assert!((share - 1.0).abs() < 1e-9, "a sun wholly above the horizon: share {share}");
+        } else {
+            assert!(share < 0.9, "the control: half set, share {share}");
+        }
+    }
 }
 
 /// The form factor from a point to a parallel a × b rectangle at height h whose corner lies
