@@ -39,6 +39,7 @@ layout(set = 0, binding = 10) uniform sampler3D packed_opacity_texture;
 #include "cone_dense.glsl"
 #endif
 #include "cone.glsl"
+#include "cone_above.glsl"
 
 // The transmittance of a shadow cone of `tan_half_angle` from `start` along `direction`, to max_t
 // voxels. Opacity here is the share of the cone's cross-section an occluder covers, not a
@@ -93,7 +94,7 @@ float shadow_transmittance(ConeStart start, vec3 direction, float tan_half_angle
 // The fraction of a light of some size that p (normal n) sees, `to_light` the unit direction
 // towards its centre: the transmittance of a cone VOXGI_SHADOW_CONE_WIDENING times the light's
 // width, from VOXGI_SHADOW_CONE_LIGHT_OFFSET voxels towards the light, rescaled so that the
-// march's stop opacity is none.
+// march's stop opacity is none, times the share of the light above the surface's plane.
 float cone_visibility(GpuLight light, vec3 p, vec3 n, vec3 to_light) {
     float voxel = frame.grid_origin.w;
     float half_angle;
@@ -114,7 +115,9 @@ float cone_visibility(GpuLight light, vec3 p, vec3 n, vec3 to_light) {
     ConeStart start = ConeStart(origin, n, frame.cone_offset + along * dot(to_light, n), true);
     float tan_half_angle = tan(half_angle) * VOXGI_SHADOW_CONE_WIDENING;
     float visible = shadow_transmittance(start, to_light, tan_half_angle, max_t - along, frame.leaf_level);
-    return clamp((visible - (1.0 - VOXGI_CONE_OPACITY_STOP)) / VOXGI_CONE_OPACITY_STOP, 0.0, 1.0);
+    // The part of the light below the surface's plane is hidden by the surface itself.
+    float above = above_fraction(to_light, n, half_angle);
+    return above * clamp((visible - (1.0 - VOXGI_CONE_OPACITY_STOP)) / VOXGI_CONE_OPACITY_STOP, 0.0, 1.0);
 }
 #else
 layout(set = 0, binding = 7, rgba32f) uniform writeonly image2D direct_image;

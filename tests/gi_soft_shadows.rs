@@ -10,6 +10,8 @@
 //! - Left out: soft shadows with no light of a size record the shadow-mapped pass and note the
 //!   cone-traced one skipped, and the other way round.
 //! - Refused: a negative, non-finite or (for a sun) wider than 90° size, naming the light.
+//! - A sun 40° wide 10° above the horizon: on the floor upwind of the slab both see the share of
+//!   its disk above the horizon (0.80 by quadrature), not all of it.
 //! - Extreme: a sun at the horizon, a receiver inside its sphere light, a size of 1e-6: finite,
 //!   within [0, the unshadowed light].
 //!
@@ -225,6 +227,34 @@ const SOFT_ERROR: f64 = 0.09;
 /// The shadow maps' error over the same pixels is at least this many times the cones'.
 /// Measured: 0.153 under the sun, 0.149 under the sphere (2.2 to 2.8 times).
 const CONTROL_RATIO: f64 = 1.8;
+
+#[test]
+fn a_half_set_sun_is_seen_only_above_the_horizon() {
+    let ctx = context();
+    let scene = slab_over_floor();
+    let elevation = 10f32.to_radians();
+    let to_sun = Vec3::new(-elevation.cos(), elevation.sin(), 0.0);
+    let sun = Light { size: 40f32.to_radians(), ..Light::directional("low sun", -to_sun, Vec3::ONE, 3.0) };
+    // Upwind of the slab (on its −x side, the sun's) nothing but the floor hides the sun.
+    let pixels: Vec<(usize, Vec3)> = floor_pixels(&scene).into_iter().filter(|(_, p)| p.x < -0.4).collect();
+    let exact: Vec<f32> = pixels.iter().map(|&(_, point)| quadrature_visibility(&sun, point)).collect();
+    let share = exact.iter().sum::<f32>() / exact.len() as f32;
+    assert!((0.75..0.85).contains(&share), "the control: the disk's share above the horizon is {share}");
+    let truth = visibilities(&sun, &reference(&sun, &scene, 256), &pixels);
+    let voxels = VoxelSettings { resolution: 64, ..Default::default() };
+    let frame = render(&ctx, &scene, &voxels, &camera(), &settings(&sun, true));
+    let values: Vec<f32> = frame.report.linear.iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
+    let seen = visibilities(&sun, &values, &pixels);
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+    println!("share {share:.4}: reference {:.4}, cones {:.4} over {} pixels", mean(&truth), mean(&seen), pixels.len());
+    assert!((mean(&truth) - share).abs() < 0.01, "reference {:.4} against {share:.4}", mean(&truth));
+    assert!((mean(&seen) - share).abs() < HORIZON_TOLERANCE, "cones {:.4} against {share:.4}", mean(&seen));
+}
+
+/// The cones' mean visibility of the half-set sun lies this close to its share above the
+/// horizon. Measured (lavapipe, 64³): 0.797 against a share of 0.802 (the reference 0.802;
+/// without the share the cones saw 0.994 of the sun).
+const HORIZON_TOLERANCE: f32 = 0.05;
 
 #[test]
 fn soft_shadows_are_recorded_only_for_lights_with_a_size() {

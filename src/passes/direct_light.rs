@@ -6,16 +6,29 @@
 //! # Soft shadows
 //!
 //! [`DirectLightPass::record_soft`] shadows a light with a size ([`crate::scene::Light::size`])
-//! by a cone instead: from the surface (`cone_offset` voxels along its normal, kernels clipped to
-//! stay above it, as the diffuse cones start; see [`crate::passes::cone_trace`]) towards the
-//! light's centre, with the half-angle the light subtends there (half a sun's angular diameter;
-//! asin(r / d) for a sphere of radius r at distance d), through the voxels' directional opacity
-//! and the dynamic objects' (the structure AO traces), to the sphere's near side or out of the
-//! volume. The visibility is 1 − α / `CONE_OPACITY_STOP` (α the opacity gathered, the stop
-//! opacity none), the fraction of the light the cone sees: the light's shape shades nothing
-//! else, so a surface that sees it all gets the punctual light's irradiance. Lights of no size
-//! keep their shadow maps. The cone's width never falls below one voxel, so a penumbra is at
-//! least a voxel wide and what is thinner than the voxels' opacity lets light through.
+//! by a cone instead, towards the light's centre with the half-angle the light subtends (half a
+//! sun's angular diameter; asin(r / d) for a sphere of radius r at distance d), through the
+//! voxels' directional opacity and the dynamic objects' (the structure AO traces), to the
+//! sphere's near side or out of the volume:
+//!
+//! - It starts `cone_offset` voxels along the normal and `SHADOW_CONE_LIGHT_OFFSET` = 2 more
+//!   towards the light, its kernels clipped to stay above the surface as the diffuse cones'
+//!   are ([`crate::passes::cone_trace`]); where even the finest would reach below it, it
+//!   probes the leaves instead. Without the offset towards the light, a point beside a crease
+//!   took the other wall into its first kernels.
+//! - It samples the mip of a cone `SHADOW_CONE_WIDENING` = π/2 wider than the light's: across
+//!   an edge a trilinear kernel's tent is that much steeper than a disk's covered fraction.
+//! - Its opacity is coverage, not density: each occluder (a run of samples above
+//!   `SHADOW_CONE_GAP_OPACITY`) passes one minus its largest sample, and separate occluders
+//!   multiply; compositing every sample would count a thick occluder once per voxel of depth.
+//!   Steps are `SHADOW_CONE_STEP` = 0.25 of the cone's width.
+//!
+//! The visibility is that transmittance (rescaled so that the march's stop opacity is none)
+//! times the share of the light's cone above the surface's plane (two spherical caps' overlap;
+//! the surface hides the rest, as in the reference). The light's shape shades nothing else: a
+//! surface that sees it all gets the punctual light's irradiance. Lights of no size keep their
+//! shadow maps. A penumbra is at least a voxel wide, the conservative voxels make occluders a
+//! voxel larger, and occluders nearer the receiver than the start offset go unseen.
 
 use std::sync::Arc;
 
