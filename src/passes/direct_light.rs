@@ -5,8 +5,8 @@
 //!
 //! # Soft shadows
 //!
-//! [`DirectLightPass::record_soft`] shadows a light with a size ([`crate::scene::Light::size`])
-//! by a cone instead, towards the light's centre with the half-angle the light subtends (half a
+//! With [`crate::gi::RenderSettings::soft_shadows`] the pass shadows a light with a size
+//! ([`crate::scene::Light::size`]) by a cone instead, towards the light's centre with the half-angle the light subtends (half a
 //! sun's angular diameter; asin(r / d) for a sphere of radius r at distance d), through the
 //! voxels' directional opacity and the dynamic objects' (the structure AO traces), to the
 //! sphere's near side or out of the volume:
