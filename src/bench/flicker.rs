@@ -16,12 +16,13 @@ use std::sync::Arc;
 use glam::Vec3;
 use serde_json::{Value, json};
 
+use super::run::reference_settings;
 use crate::error::{Error, Result};
 use crate::gi::{
     FrameTargets, GiRenderer, LightSource, Output, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene,
     VoxelSettings,
 };
-use crate::reference::{RayScene, ReferenceOutput, ReferenceSettings, render_with_noise};
+use crate::reference::{RayScene, ReferenceBounces, ReferenceOutput, render_with_noise};
 use crate::scene::{Animation, Camera, LightKind, Scene};
 use crate::vk::{Gpu, Profiler, record_and_wait};
 
@@ -121,83 +122,74 @@ pub fn measure_flicker(
     let mut profiler = Profiler::new(gpu)?;
     let mut lighting = SceneLighting::default();
     let mut targets = FrameTargets::new(gpu)?;
-    // Per frame and output: voxgi's image and the reference's (one value per pixel).
-    let mut images: Vec<Vec<(Vec<f32>, Vec<f32>)>> = Vec::new();
-    let mut noise = [0.0f64; OUTPUTS.len()];
-    let mut still = [0.0f64; OUTPUTS.len()];
-    for index in 0..=frames {
-        // The last pass draws the last frame again, nothing moved.
-        let k = index.min(frames - 1);
-        let time = k as f32 * seconds_per_frame;
+    // Frame k: the animation time, the camera and the lights, each moved k steps.
+    let frame_at = |k: u32| {
         let offset = (step * f64::from(k)) as f32;
-        let frame_camera = Camera { position: camera.position + right * offset, ..camera.clone() };
         let mut frame_lights = lights.clone();
         if let Some(i) = moving_light {
             frame_lights[i].position += Vec3::X * offset;
         }
+        (
+            k as f32 * seconds_per_frame,
+            Camera { position: camera.position + right * offset, ..camera.clone() },
+            frame_lights,
+        )
+    };
+    // voxgi's images of frame k, one value per pixel and output.
+    let mut draw = |k: u32| -> Result<Vec<Vec<f32>>> {
+        let (time, frame_camera, frame_lights) = frame_at(k);
         if let Some(dynamic) = voxel_scene.dynamic.as_mut() {
             dynamic.place(&moving.pose(Some(animation), time))?;
         }
-        let mut gpu_images = Vec::new();
+        let mut images = Vec::new();
         for (output, ..) in OUTPUTS {
             let render = RenderSettings { output, lights: LightSource::Custom(frame_lights.clone()), ..base.clone() };
             record_and_wait(gpu, &mut profiler, |list| {
                 renderer.record_frame(list, &voxel_scene, &mut lighting, &mut targets, &frame_camera, &render)
             })?;
-            gpu_images.push(values(&targets.read_linear()?, output));
+            images.push(values(&targets.read_linear()?, output));
         }
-        if index == frames {
-            for (o, image) in gpu_images.iter().enumerate() {
-                let (last, reference) = &images[images.len() - 1][o];
-                still[o] = relative_change(image, last, reference);
-            }
-            break;
-        }
+        Ok(images)
+    };
+    // Per frame and output: voxgi's image and the reference's.
+    let mut images: Vec<Vec<(Vec<f32>, Vec<f32>)>> = Vec::new();
+    let mut noise = [0.0f64; OUTPUTS.len()];
+    for k in 0..frames {
+        let gpu_images = draw(k)?;
+        let (time, frame_camera, frame_lights) = frame_at(k);
         let posed = posed_scene(scene, animation, time);
         let rays = RayScene::new(&posed);
         let mut frame_images = Vec::new();
-        for ((_, reference_output, _), gpu_image) in OUTPUTS.iter().zip(gpu_images) {
-            let reference = ReferenceSettings {
-                width: base.width,
-                height: base.height,
-                output: *reference_output,
-                samples,
-                seed: 1,
-                ao_radius: base.ao_radius_within(&scene.bounds()) as f32,
-                sky: base.sky.sky(&base.lights, &scene.lights),
-                bounces: crate::reference::ReferenceBounces::Count(base.bounces),
-            };
+        for (o, ((_, output, _), gpu_image)) in OUTPUTS.iter().zip(gpu_images).enumerate() {
+            let bounces = ReferenceBounces::Count(base.bounces);
+            let reference = reference_settings(scene, base, *output, samples, bounces);
             let (image, image_noise) = render_with_noise(&rays, &frame_camera, &frame_lights, &reference, &|_| {});
-            let channels = image.channels;
-            let reference_values = luminance(&image.values, channels);
-            let o = frame_images.len();
+            let reference_values = luminance(&image.values, image.channels);
             noise[o] += image_noise.mae / mean_abs(&reference_values).max(1e-30) / f64::from(frames);
             frame_images.push((gpu_image, reference_values));
         }
         images.push(frame_images);
     }
+    // The last frame drawn again, nothing moved.
+    let again = draw(frames - 1)?;
+    let last = images.last().expect("at least two frames");
     let outputs = OUTPUTS
         .iter()
         .enumerate()
         .map(|(o, (_, _, name))| {
-            let pairs = images.windows(2).map(|pair| (&pair[0][o], &pair[1][o]));
             let (mut change, mut reference_change, mut excess) = (Vec::new(), Vec::new(), Vec::new());
-            for ((gpu_before, reference_before), (gpu_now, reference_now)) in pairs {
+            for pair in images.windows(2) {
+                let ((gpu_before, reference_before), (gpu_now, reference_now)) = (&pair[0][o], &pair[1][o]);
                 let seen = seen_everywhere(&[gpu_before, reference_before, gpu_now, reference_now]);
-                let level = seen.iter().map(|&i| f64::from(reference_now[i].abs())).sum::<f64>().max(1e-30);
-                let sum = |f: &dyn Fn(usize) -> f32| seen.iter().map(|&i| f64::from(f(i).abs())).sum::<f64>() / level;
-                change.push(sum(&|i| gpu_now[i] - gpu_before[i]));
-                reference_change.push(sum(&|i| reference_now[i] - reference_before[i]));
-                excess.push(sum(&|i| (gpu_now[i] - gpu_before[i]) - (reference_now[i] - reference_before[i])));
+                let relative = |difference: &dyn Fn(usize) -> f32| relative_mean(&seen, reference_now, difference);
+                change.push(relative(&|i| gpu_now[i] - gpu_before[i]));
+                reference_change.push(relative(&|i| reference_now[i] - reference_before[i]));
+                excess.push(relative(&|i| (gpu_now[i] - gpu_before[i]) - (reference_now[i] - reference_before[i])));
             }
-            OutputFlicker {
-                output: name,
-                change,
-                reference_change,
-                excess,
-                reference_noise: noise[o],
-                still_change: still[o],
-            }
+            let (drawn, reference) = &last[o];
+            let seen = seen_everywhere(&[&again[o], drawn, reference]);
+            let still_change = relative_mean(&seen, reference, &|i| again[o][i] - drawn[i]);
+            OutputFlicker { output: name, change, reference_change, excess, reference_noise: noise[o], still_change }
         })
         .collect();
     Ok(Some(FlickerStudy {
@@ -246,11 +238,10 @@ fn seen_everywhere(images: &[&[f32]]) -> Vec<usize> {
     (0..images[0].len()).filter(|&i| images.iter().all(|image| image[i].is_finite())).collect()
 }
 
-/// Mean |a − b| over the pixels all three see, relative to `reference`'s mean there.
-fn relative_change(a: &[f32], b: &[f32], reference: &[f32]) -> f64 {
-    let seen = seen_everywhere(&[a, b, reference]);
+/// Mean |`difference`| over the pixels `seen`, relative to `reference`'s mean there.
+fn relative_mean(seen: &[usize], reference: &[f32], difference: &dyn Fn(usize) -> f32) -> f64 {
     let level = seen.iter().map(|&i| f64::from(reference[i].abs())).sum::<f64>().max(1e-30);
-    seen.iter().map(|&i| f64::from((a[i] - b[i]).abs())).sum::<f64>() / level
+    seen.iter().map(|&i| f64::from(difference(i).abs())).sum::<f64>() / level
 }
 
 impl FlickerStudy {

@@ -84,6 +84,27 @@ pub fn reference_with_progress(
     (image, noise, started.elapsed().as_secs_f64())
 }
 
+/// The reference's settings for `output` of a frame of `scene` that `base` renders: the same size,
+/// AO radius and sky, `samples` directions per pixel and seed, `bounces`.
+pub(super) fn reference_settings(
+    scene: &Scene,
+    base: &RenderSettings,
+    output: ReferenceOutput,
+    samples: u32,
+    bounces: ReferenceBounces,
+) -> ReferenceSettings {
+    ReferenceSettings {
+        width: base.width,
+        height: base.height,
+        output,
+        samples,
+        seed: 1,
+        ao_radius: base.ao_radius_within(&scene.bounds()) as f32,
+        sky: base.sky.sky(&base.lights, &scene.lights),
+        bounces,
+    }
+}
+
 /// The reference image of `output` for the view, with its noise, timed.
 fn reference(
     scene: &Scene,
@@ -92,16 +113,7 @@ fn reference(
     output: ReferenceOutput,
 ) -> (ReferenceImage, Value) {
     let base = &options.base;
-    let settings = ReferenceSettings {
-        width: base.width,
-        height: base.height,
-        output,
-        samples: options.samples,
-        seed: 1,
-        ao_radius: base.ao_radius_within(&scene.bounds()) as f32,
-        sky: base.sky.sky(&base.lights, &scene.lights),
-        bounces: options.reference_bounces,
-    };
+    let settings = reference_settings(scene, base, output, options.samples, options.reference_bounces);
     let (image, noise, seconds) = reference_with_progress(scene, camera, &base.lights, &settings);
     println!(
         "reference {output:?}: {} directions per pixel × 2 seeds, {seconds:.1} s, noise RMSE {:.5} MAE {:.5}",

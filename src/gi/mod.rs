@@ -52,12 +52,13 @@
 //! specifies), a directional light C·I·max(0, n·l). A light's size ([`crate::scene::Light::size`]:
 //! a sphere's radius, a sun's angular diameter) only shadows: a surface that sees it all gets
 //! that irradiance, one that sees a fraction of the solid angle it subtends that fraction.
-//! Diffuse is Lambertian, ρ/π · E. `direct` is the shadowed direct diffuse radiance, `indirect` everything the diffuse cones gather: the
-//! directly lit and emissive surfaces they see, the sky where they leave the volume, and with
-//! [`RenderSettings::bounces`] B > 1 what those surfaces reflect of the light they gather
-//! themselves, B − 1 times over (B counts the diffuse reflections between a source and the
-//! pixel's surface, as the reference's `--bounces` does); `specular` the specular cone alone. The sky ([`RenderSettings::sky`],
-//! [`crate::scene::Sky`]) is radiance by direction, gathered only by cones that leave the voxel
+//! Diffuse is Lambertian, ρ/π · E. `direct` is the shadowed direct diffuse radiance, `indirect`
+//! everything the diffuse cones gather: the directly lit and emissive surfaces they see, the sky
+//! where they leave the volume, and with [`RenderSettings::bounces`] B > 1 what those surfaces
+//! reflect of the light they gather themselves, B − 1 times over (B counts the diffuse
+//! reflections between a source and the pixel's surface, as the reference's `--bounces` does);
+//! `specular` the specular cone alone. The sky ([`RenderSettings::sky`], [`crate::scene::Sky`]) is
+//! radiance by direction, gathered only by cones that leave the voxel
 //! volume or reach their maximum distance, through the transmittance they have left; AO stays the
 //! occlusion within its radius.
 //! A scene without punctual lights (glTF has no core sun or sky) gets [`default_sun`] and

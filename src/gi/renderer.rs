@@ -202,12 +202,12 @@ impl GiRenderer {
             let maps = lighting.maps.as_ref().expect("direct light needs the light maps");
             let (lights, target) = (frame.light_buffers(&maps.maps), frame.direct.as_ref().expect("prepared"));
             match &plan.soft_shadows {
-                Step::Record => {
+                Some(Step::Record) => {
                     let opacity = (traced(scene, lighting, false), self.cones.stand_ins());
                     self.direct.record_soft(list, &frame.constants, lights, gbuffer, opacity, target)
                 }
-                Step::Skip(why) => {
-                    if settings.soft_shadows {
+                skipped => {
+                    if let Some(Step::Skip(why)) = skipped {
                         list.skip("direct light: cone-traced soft shadows", why.clone());
                     }
                     self.direct.record(list, &frame.constants, lights, gbuffer, target)
@@ -417,13 +417,10 @@ impl GiRenderer {
                 _ if !settings.needs_direct() => Step::Skip(format!("{output:?} needs no direct light")),
                 _ => Step::Skip("no lights".into()),
             },
-            soft_shadows: match () {
-                _ if !settings.soft_shadows => Step::Skip("soft shadows are off".into()),
-                _ if lights.iter().all(|light| light.size <= 0.0) => {
-                    Step::Skip("no light has a size: the shadow maps shade every one".into())
-                }
-                _ => Step::Record,
-            },
+            soft_shadows: settings.soft_shadows.then(|| {
+                let sized = lights.iter().any(|light| light.size > 0.0);
+                Step::unless(sized, || "no light has a size: the shadow maps shade every one".into())
+            }),
             radiance: radiance_step,
             bounces: bounce_step,
             bounce_work,
@@ -673,8 +670,9 @@ struct FramePlan {
     gbuffer: Step,
     light_views: Step,
     direct: Step,
-    /// Within the direct light: whether the lights with a size are shadowed by cones.
-    soft_shadows: Step,
+    /// Within the direct light, with soft shadows asked for: whether the lights with a size are
+    /// shadowed by cones. `None`: they are not asked for.
+    soft_shadows: Option<Step>,
     radiance: Step,
     /// The bounces this frame adds (of 2 to [`RenderSettings::bounces`]).
     bounces: Step,

@@ -1,6 +1,7 @@
 //! The CPU reference renderer: AO, direct diffuse light (hard shadows, or soft ones of lights
-//! with a size), indirect diffuse light of one bounce or more, and specular light, by rays against the scene's triangles, for the same camera and
-//! conventions as the GPU frame ([`crate::gi`]). It shares nothing with the GPU code but the
+//! with a size), indirect diffuse light of one bounce or more, and specular light, by rays
+//! against the scene's triangles, for the same camera and conventions as the GPU frame
+//! ([`crate::gi`]). It shares nothing with the GPU code but the
 //! scene loader. The world triangles go into a compressed wide BVH (`obvhs`), rows render in
 //! parallel (`rayon`), and every pixel's result depends only on the seed and the pixel, so a
 //! render is deterministic whatever the thread count.

@@ -172,7 +172,7 @@ impl ViewArgs {
                 None if self.no_default_light => SkySource::None,
                 // Sized lights are a custom list (see `lights`), which the default sky does not
                 // follow by itself.
-                None if self.sizes_lights() && scene.lights.is_empty() => SkySource::Custom(default_sky().clone()),
+                None if self.sizes_lights() && scene.lights.is_empty() => SkySource::Custom(default_sky()),
                 None => SkySource::Scene,
             });
         };
