@@ -66,6 +66,13 @@ layout(push_constant) uniform OctreePush {
 layout(set = 0, binding = 0) buffer VoxelizeStatsBlock { VoxelizeStats voxelize_stats; };
 layout(set = 0, binding = 1) coherent buffer State { OctreeState state; };
 
+// The level's flag, tile offsets and allocate passes define VOXGI_OCTREE_GROUP_TILES as the set
+// they push it in, after the texel buffers (`Octree::texel_descriptors`): per workgroup of the
+// level's dispatch, the nodes it flagged, then the first tile they take. Build scratch.
+#ifdef VOXGI_OCTREE_GROUP_TILES
+layout(set = VOXGI_OCTREE_GROUP_TILES, binding = 8) buffer GroupTiles { uint group_tiles[]; };
+#endif
+
 // A pass that only reads arrays an earlier pass wrote defines VOXGI_OCTREE_TEXEL_SET (the set
 // it binds them at) before including this: it then fetches them as texel buffers, which
 // llvmpipe loads without looping over the lanes, where an addressed load loops over them one

@@ -93,6 +93,15 @@ pub const FRAGMENT_POSITION_BITS: u32 = 10;
 /// subgroup size).
 pub const OCTREE_WORKGROUP_SIZE: u32 = 64;
 
+/// Invocations of the one workgroup that turns a level's per-workgroup counts of flagged nodes
+/// into tile offsets: each sums a run of `groups / 256` counts, so the largest level one
+/// dispatch covers (65,535 workgroups, 4.2 million nodes) costs each invocation 256 loads, and
+/// the runs' sums take 8 scan steps in shared memory.
+pub const TILE_SCAN_WORKGROUP_SIZE: u32 = 256;
+
+const _: () =
+    assert!(OCTREE_WORKGROUP_SIZE % 32 == 0, "the allocate pass keeps one bit per invocation in 32-bit words");
+
 /// Octree levels the build supports: the root plus one level per halving of a 1024^3 grid, the
 /// largest fragment positions can address.
 pub const OCTREE_MAX_LEVELS: u32 = FRAGMENT_POSITION_BITS + 1;
@@ -503,6 +512,7 @@ pub fn glsl_header() -> String {
     // LocalSizeId, which needs maintenance4.
     text.push_str(&format!("#define VOXGI_OCTREE_LOCAL_SIZE {OCTREE_WORKGROUP_SIZE}\n"));
     text.push_str(&format!("#define VOXGI_PIXEL_GROUP_EDGE {PIXEL_GROUP_EDGE}\n"));
+    text.push_str(&format!("#define VOXGI_TILE_SCAN_LOCAL_SIZE {TILE_SCAN_WORKGROUP_SIZE}\n"));
     text.push_str(&format!("#define VOXGI_VOXELIZE_GROUP_SIZE {VOXELIZE_GROUP_SIZE}\n"));
     for (name, value) in floats {
         // {:e} keeps every digit of the f32 and always reads back as a float literal.

@@ -26,12 +26,10 @@ const BALL_GLOW: Vec3 = Vec3::new(0.1, 2.0, 0.1);
 const AO_RADIUS: f32 = 0.6;
 /// How far apart (relative, summed over the pixels) two frames that should be the same may lie
 /// when the only difference is the order of GPU atomics: the float injection sums (one set, and
-/// the ball's grid) and, we take it, where the octree's allocation puts each brick (their AO
-/// differs too, which the sampler's sub-texel weights at another brick position would explain;
-/// not checked further). One scene
-/// built twice measured up to 2e-6 apart with lavapipe on 8 threads (LP_NUM_THREADS; near 1e-7
-/// on 2); a light-view texel left stale or a sum left in moves the frame by far more, which each
-/// test's negative control shows.
+/// the ball's grid), or float sums against the fixed-point sums kept per view. One scene built
+/// twice measured up to 2e-6 apart with lavapipe on 8 threads (LP_NUM_THREADS; near 1e-7 on 2);
+/// a light-view texel left stale or a sum left in moves the frame by far more, which each test's
+/// negative control shows.
 const ATOMICS_ORDER_NOISE: f32 = 1e-5;
 
 fn ball_at(centre: Vec3) -> Mat4 {

@@ -11,9 +11,12 @@
 //!   indirect light. The indirect light's own ratio needs a reference of thousands of directions
 //!   per pixel to rise above its noise, which `voxgi bench --what flicker` renders.
 //!
-//! Two builds of one scene are not the same to the bit (the octree's nodes are numbered by
-//! atomic allocation, and float injection sums follow the atomics' order): `tests/gi_dynamic.rs`
-//! bounds that difference.
+//! - The same frame rendered by two processes is the same to the bit: `voxgi render` twice, on
+//!   `LP_NUM_THREADS` = 8 so that lavapipe runs the workgroups in another order each time, AO,
+//!   indirect light and the final image of the Cornell box at 64³ (the octree numbers its nodes
+//!   in Morton order, whatever order its allocating workgroups run in: `tests/octree.rs`). The
+//!   control: two different frames written the same way differ. Before the nodes were ordered,
+//!   every run of these frames differed from the one before.
 
 mod common;
 
@@ -82,6 +85,30 @@ fn a_still_frame_repeated_is_the_same_to_the_bit() {
         assert!(changed * 10 > first.len(), "{structure:?}: the nudged camera changed only {changed} values");
     }
     assert_no_validation_errors(&ctx);
+}
+
+#[test]
+fn two_processes_render_the_same_frame_to_the_bit() {
+    let dir = std::env::temp_dir().join(format!("voxgi-two-processes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let render = |output: &str, run: usize, resolution: &str| {
+        let file = dir.join(format!("{output}-{resolution}-{run}.exr"));
+        let result = std::process::Command::new(env!("CARGO_BIN_EXE_voxgi"))
+            .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+            .env("LP_NUM_THREADS", "8")
+            .args(["render", "--validate", "--size", "160x120", "--res", resolution, "--output", output, "--out"])
+            .arg(&file)
+            .output()
+            .expect("voxgi runs");
+        assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+        std::fs::read(&file).expect("frame written")
+    };
+    for output in ["ao", "indirect", "final"] {
+        let first = render(output, 1, "64");
+        assert!(render(output, 2, "64") == first, "{output}: the second process's frame differs from the first's");
+        assert!(render(output, 1, "32") != first, "{output}: the control, another grid, wrote the same file");
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// voxgi's change over a creeping sequence is at most this many times the reference's (the

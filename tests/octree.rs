@@ -1,6 +1,7 @@
 //! The GPU-built sparse voxel octree against a CPU octree from the exact reference voxelization:
 //! the same occupied cells at every level, leaf values equal to the fragments' means, interior
-//! levels equal to the box filter of the leaves; and the edge cases of an empty scene, a single
+//! levels equal to the box filter of the leaves; every node where Morton order puts it, so that
+//! builds repeat exactly; and the edge cases of an empty scene, a single
 //! triangle, solid subtrees, capacity overflow and the deepest level.
 
 mod common;
@@ -152,6 +153,68 @@ fn random_triangles_build_the_reference_octree() {
     );
 }
 
+/// Bit i of each coordinate at bits 3i, 3i + 1, 3i + 2: x, y, z.
+fn morton(cell: [u32; 3]) -> u64 {
+    (0..10).map(|bit| (0..3).map(|axis| u64::from(cell[axis] >> bit & 1) << (3 * bit + axis)).sum::<u64>()).sum()
+}
+
+#[test]
+fn nodes_lie_in_morton_order_so_every_build_is_the_same() {
+    // Enough nodes a level for many workgroups of the flag and allocate passes, which run in
+    // any order: the tiles must still follow the nodes' order.
+    let ctx = context();
+    let mut rng = Rng::new(808);
+    let n = 64;
+    let triangles: Vec<[Vec3; 3]> = (0..400)
+        .map(|_| {
+            let a = rng.point(1.0, n as f32 - 1.0);
+            [a, a + rng.point(-6.0, 6.0), a + rng.point(-6.0, 6.0)]
+        })
+        .collect();
+    let scene = coloured_scene(&triangles);
+    let grid = unit_grid(n);
+    let first = build(&ctx, &scene, grid, OctreeCapacities::default());
+    let octree = &first.octree;
+
+    // Where each occupied cell's node must be if the root's tile is in octant order and every
+    // level's flagged nodes take their tiles in Morton order of their cells.
+    let reference = reference::voxelize(&grid.grid_triangles(&scene), n, VoxelMode::Conservative);
+    let occupied = reference::octree_levels(&reference);
+    let mut expected = vec![([0u32; 3], 0usize)];
+    let (mut level_first, mut level_count) = (0usize, 1usize);
+    let mut expected_levels = vec![expected.clone()];
+    for parents in occupied.iter().take(octree.leaf_level as usize) {
+        let mut ordered: Vec<[u32; 3]> = parents.iter().copied().collect();
+        ordered.sort_by_key(|&cell| morton(cell));
+        let next_first = level_first + level_count;
+        expected = occupied[expected_levels.len()]
+            .iter()
+            .map(|&cell| {
+                let parent = cell.map(|c| c / 2);
+                let rank = ordered.binary_search_by_key(&morton(parent), |&p| morton(p)).expect("parent occupied");
+                let octant = (cell[0] & 1) | (cell[1] & 1) << 1 | (cell[2] & 1) << 2;
+                (cell, next_first + 8 * rank + octant as usize)
+            })
+            .collect();
+        expected.sort();
+        expected_levels.push(expected.clone());
+        (level_first, level_count) = (next_first, 8 * ordered.len());
+    }
+    let mut workgroups = 0;
+    for (level, (mut actual, expected)) in octree.occupied_nodes().into_iter().zip(&expected_levels).enumerate() {
+        actual.sort();
+        assert_eq!(&actual, expected, "level {level}: (cell, node) of every occupied cell");
+        let nodes = octree.state.levels[level].node_count;
+        assert_eq!(nodes as usize, if level == 0 { 1 } else { 8 * occupied[level - 1].len() }, "level {level}");
+        workgroups = workgroups.max(nodes.div_ceil(voxgi::gpu_constants::OCTREE_WORKGROUP_SIZE));
+    }
+    assert!(workgroups >= 16, "a level spans {workgroups} workgroups");
+
+    let second = build(&ctx, &scene, grid, OctreeCapacities::default());
+    assert_eq!(second.octree.nodes, octree.nodes, "child words of a second build");
+    assert_eq!(second.octree.values, octree.values, "node values of a second build");
+}
+
 #[test]
 fn all_voxelizer_paths_build_the_same_octree() {
     let ctx = context();
@@ -170,7 +233,8 @@ fn all_voxelizer_paths_build_the_same_octree() {
         assert_no_validation_errors(&ctx);
         report
     };
-    // Node numbering follows the GPU's allocation order; cells and their values must agree.
+    // The voxelizers list their fragments in other orders; the nodes lie in Morton order
+    // whatever that order, so cells, values and the child words themselves must agree.
     let cells = |octree: &OctreeData| -> Vec<std::collections::BTreeMap<[u32; 3], [u32; 4]>> {
         octree
             .occupied_nodes()
@@ -183,6 +247,7 @@ fn all_voxelizer_paths_build_the_same_octree() {
         let other = build_on(path);
         assert_eq!(rasterised.fragment_count, other.fragment_count, "{path:?}: one fragment per voxel and triangle");
         assert_eq!(cells(&rasterised.octree), cells(&other.octree), "{path:?}: every level's cells and values");
+        assert_eq!(rasterised.octree.nodes, other.octree.nodes, "{path:?}: the child words");
         assert_same_cells(&other.octree, &scene, &grid);
     }
 }

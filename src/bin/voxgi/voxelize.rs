@@ -96,9 +96,9 @@ pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
 /// Prints the passes in order; per-level octree passes ("octree L3: flag") go into one table row
 /// per level instead.
 fn print_timings(timings: &[voxgi::vk::PassTiming], runs: u32) {
-    const LEVEL_PASSES: [&str; 6] = ["flag", "allocate", "args", "init", "mip", "bricks"];
+    const LEVEL_PASSES: [&str; 7] = ["flag", "tile offsets", "allocate", "args", "init", "mip", "bricks"];
     println!("GPU time (median of {runs} runs after a warm-up), ms:");
-    let mut levels: std::collections::BTreeMap<u32, [f64; 6]> = Default::default();
+    let mut levels: std::collections::BTreeMap<u32, [f64; LEVEL_PASSES.len()]> = Default::default();
     for pass in timings {
         let per_level =
             pass.name.strip_prefix("octree L").and_then(|rest| rest.split_once(": ")).and_then(|(level, name)| {
@@ -110,10 +110,8 @@ fn print_timings(timings: &[voxgi::vk::PassTiming], runs: u32) {
         }
     }
     if !levels.is_empty() {
-        println!(
-            "  octree level {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
-            "flag", "allocate", "args", "init", "mip", "bricks"
-        );
+        let header: Vec<String> = LEVEL_PASSES.iter().map(|name| format!("{:>9}", name.replace("tile ", ""))).collect();
+        println!("  octree level {}", header.join(" "));
         for (level, row) in &levels {
             let cells: Vec<String> = row.iter().map(|ms| format!("{ms:>9.3}")).collect();
             println!("  {level:>12} {}", cells.join(" "));

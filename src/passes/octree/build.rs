@@ -1,5 +1,5 @@
-//! Recording the build: begin, occupancy, flag, allocate, args and init per level, leaf write,
-//! crowded leaves, resolve and mips, every dispatch sized on the GPU.
+//! Recording the build: begin, occupancy, flag, tile offsets, allocate, args and init per level,
+//! leaf write, crowded leaves, resolve and mips, every dispatch sized on the GPU.
 
 use ash::vk;
 
@@ -26,7 +26,7 @@ impl OctreeBuilder {
             ));
         };
         let scratch = octree.scratch()?;
-        let texels = octree.texel_descriptors(Some(fragments))?;
+        let texels = octree.build_descriptors(fragments)?;
         let device = &self.gpu.device;
         let leaf_level = octree.leaf_level;
         let dispatch_offset = OctreeState::level_dispatch_offset;
@@ -96,8 +96,10 @@ impl OctreeBuilder {
         let begin = [read(stats), write(state), write(nodes), write(values), write(opacity), write(node_index)];
         let mark_occupancy = [args, read(state), read(fragment_list), write(occupancy)];
         let reduce_occupancy = [write(occupancy)];
-        let flag = [args, read(state), read(cells), read(occupancy), write(nodes)];
-        let allocate = [args, write(state), write(nodes), write(cells)];
+        let group_tiles = &scratch.group_tiles;
+        let flag = [args, read(state), read(cells), read(occupancy), write(nodes), write(group_tiles)];
+        let tile_offsets = [write(state), write(group_tiles)];
+        let allocate = [args, read(state), read(group_tiles), write(nodes), write(cells)];
         let level_args = [write(state)];
         let init = [args, read(state), read(cells), write(nodes), write(node_index), write(values), write(opacity)];
         // Both leaf writes find each fragment's leaf through the node index and count into the
@@ -144,6 +146,7 @@ impl OctreeBuilder {
         for level in 0..leaf_level {
             let nodes = levels(dispatch_offset(level));
             run(&format!("octree L{level}: flag"), self.flag, level, nodes, &flag)?;
+            run(&format!("octree L{level}: tile offsets"), self.tile_offsets, level, one, &tile_offsets)?;
             run(&format!("octree L{level}: allocate"), self.allocate, level, nodes, &allocate)?;
             run(&format!("octree L{level}: args"), self.level_args, level, one, &level_args)?;
             if level + 1 < leaf_level {

@@ -24,11 +24,19 @@
 //!    bit one level above the leaves in a Morton-order bitmap (a cell's 8 children are one byte
 //!    of the finer level's bitmap); `Lk: occupancy` reduces it to every coarser level.
 //! 3. Per level: `flag` (one invocation per node: mark it when its cell's bit is set, so
-//!    O(nodes) per level, not O(fragments)), `allocate` (a flagged node takes a tile from an
-//!    atomic counter: one add per subgroup, each node's offset from a ballot), `args` (one
-//!    invocation: the next level's node range and dispatch size) and `init` (clears the new
-//!    level). Every dispatch but `begin` and `args` is `vkCmdDispatchIndirect` on arguments those
-//!    two wrote on the GPU.
+//!    O(nodes) per level, not O(fragments); each workgroup counts what it marked), `tile
+//!    offsets` (one workgroup: a prefix sum of those counts gives each workgroup its first
+//!    tile), `allocate` (a flagged node takes its workgroup's first tile plus the marked nodes
+//!    before it there), `args` (one invocation: the next level's node range and dispatch size)
+//!    and `init` (clears the new level). Every dispatch but `begin`, `tile offsets` and `args` is
+//!    `vkCmdDispatchIndirect` on arguments written on the GPU.
+//!
+//!    Tiles follow the nodes' order, not the order in which workgroups reach an atomic counter:
+//!    the root's children lie in octant order, so every level lies in Morton order of its cells
+//!    and the same scene builds the same node array, bit for bit, on any run. That matters past
+//!    the nodes: bricks sit in the pool by node index, and a brick elsewhere in the pool is
+//!    sampled with other rounding, so an allocation in arrival order makes two runs' frames
+//!    differ in their last bits.
 //! 4. `leaf write`, per fragment: one load from the node index (the nodes of level
 //!    `NODE_INDEX_LEVEL` by cell in Morton order) and a walk of the levels below to its leaf. Each
 //!    accumulator is one 64-bit word per leaf (`glsl/leaf_accumulator.glsl`): a 10-bit count (in

@@ -22,6 +22,7 @@ pub struct OctreeBuilder {
     pub(super) occupancy: vk::Pipeline,
     pub(super) occupancy_reduce: vk::Pipeline,
     pub(super) flag: vk::Pipeline,
+    pub(super) tile_offsets: vk::Pipeline,
     pub(super) allocate: vk::Pipeline,
     pub(super) level_args: vk::Pipeline,
     pub(super) init: vk::Pipeline,
@@ -39,13 +40,15 @@ impl OctreeBuilder {
         let mut objects = PassObjects::new(gpu);
         let set_layout =
             objects.set_layout(&(0..BINDINGS).map(|i| binding(i, storage, 1, compute)).collect::<Vec<_>>())?;
-        let texel_set_layout =
-            objects.push_set_layout(&compute_bindings(&[vk::DescriptorType::STORAGE_TEXEL_BUFFER; TEXEL_BINDINGS]))?;
+        let mut pushed = [vk::DescriptorType::STORAGE_TEXEL_BUFFER; TEXEL_BINDINGS + 1];
+        pushed[TEXEL_BINDINGS] = storage;
+        let texel_set_layout = objects.push_set_layout(&compute_bindings(&pushed))?;
         let layout = objects.compute_layout(&[set_layout, texel_set_layout], size_of::<OctreePush>() as u32)?;
         let mut pipeline = |spirv| objects.compute(layout, spirv);
-        let (begin, flag, allocate, level_args) = (
+        let (begin, flag, tile_offsets, allocate, level_args) = (
             pipeline(shaders::OCTREE_BEGIN_COMP)?,
             pipeline(shaders::OCTREE_FLAG_COMP)?,
+            pipeline(shaders::OCTREE_TILE_OFFSETS_COMP)?,
             pipeline(shaders::OCTREE_ALLOCATE_COMP)?,
             pipeline(shaders::OCTREE_LEVEL_ARGS_COMP)?,
         );
@@ -68,6 +71,7 @@ impl OctreeBuilder {
             occupancy,
             occupancy_reduce,
             flag,
+            tile_offsets,
             allocate,
             level_args,
             init,

@@ -9,7 +9,7 @@ use gpu_allocator::MemoryLocation;
 use super::pipelines::OctreeBuilder;
 use super::types::*;
 use crate::error::{Error, Result};
-use crate::gpu_constants::CROWDED_LEAF_WORDS;
+use crate::gpu_constants::{CROWDED_LEAF_WORDS, OCTREE_WORKGROUP_SIZE};
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelOutput};
 use crate::vk::pipeline::{Descriptor, allocate_sets, descriptor_pool, write_storage_buffers};
 use crate::vk::{Access, Buffer, Gpu, TexelView, Use};
@@ -65,6 +65,9 @@ pub(super) struct BuildScratch {
     pub(super) occupancy: Buffer,
     /// The nodes of level `node_index_level(leaf_level)` by cell (see `NODE_INDEX_LEVEL`).
     pub(super) node_index: Buffer,
+    /// Per workgroup of a level's flag and allocate dispatches: the nodes it flagged, then the
+    /// first tile they take (glsl/octree_tile_offsets.comp).
+    pub(super) group_tiles: Buffer,
 }
 
 /// Texel views of the build scratch, in the order of their bindings.
@@ -111,6 +114,12 @@ impl BuildScratch {
             u64::from(fragment_capacity.div_ceil(32).max(1)) * 4,
         )?;
         let node_index = Buffer::device_array(gpu, "octree node index", 4 << (3 * node_index_level(leaf_level)))?;
+        // A level holds at most the pool's nodes.
+        let group_tiles = Buffer::device_array(
+            gpu,
+            "octree group tiles",
+            4 * node_capacity.div_ceil(u64::from(OCTREE_WORKGROUP_SIZE)),
+        )?;
         // A leaf accumulator word is read as its two 32-bit fields.
         let words = |buffer: &Buffer, what| TexelView::new(buffer, what, vk::Format::R32G32_UINT, 8);
         let texels = ScratchTexels {
@@ -137,10 +146,11 @@ impl BuildScratch {
             crowded_fragments,
             occupancy: Buffer::device_array(gpu, "octree occupancy", occupancy_bytes)?,
             node_index,
+            group_tiles,
         })
     }
 
-    fn buffers(&self) -> [&Buffer; 9] {
+    fn buffers(&self) -> [&Buffer; 10] {
         [
             &self.values,
             &self.opacity,
@@ -151,6 +161,7 @@ impl BuildScratch {
             &self.crowded_fragments,
             &self.occupancy,
             &self.node_index,
+            &self.group_tiles,
         ]
     }
 }
@@ -390,6 +401,14 @@ impl Octree {
         .map(Descriptor::Texels)
         .collect();
         descriptors.extend(fragments.map(Descriptor::Texels));
+        Ok(descriptors)
+    }
+
+    /// What the build pushes: the texel buffers with the fragment list, then the per-workgroup
+    /// tile counts (`GROUP_TILES` in glsl/octree_common.glsl).
+    pub(super) fn build_descriptors<'a>(&'a self, fragments: &'a TexelView) -> Result<Vec<Descriptor<'a>>> {
+        let mut descriptors = self.texel_descriptors(Some(fragments))?;
+        descriptors.push(Descriptor::Storage(&self.scratch()?.group_tiles));
         Ok(descriptors)
     }
 

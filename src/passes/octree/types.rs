@@ -179,5 +179,6 @@ pub fn node_bytes(node_count: u64) -> u64 {
 /// by address, or read through the texel set.
 pub(super) const BINDINGS: u32 = 2;
 
-/// Texel buffers of the pushed set (see `Octree::texel_descriptors`).
+/// Texel buffers of the pushed set (see `Octree::texel_descriptors`); the build pushes its
+/// per-workgroup tile counts after them (`GROUP_TILES` in glsl/octree_common.glsl).
 pub(super) const TEXEL_BINDINGS: usize = 8;
