@@ -51,6 +51,7 @@ fn main() -> anyhow::Result<()> {
             radiance_formats: wants("radiance"),
             dynamic_resolution: wants("dynamic").then_some(max_resolution.min(DYNAMIC_STUDY_RESOLUTION)),
             flicker: None,
+            flicker_temporal_blend: None,
         };
         run_bench(context.gpu(), &scene, &camera, &options)?;
     }

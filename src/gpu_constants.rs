@@ -268,6 +268,22 @@ pub const INTERLEAVED_LAYOUTS: u32 = INTERLEAVE_EDGE * INTERLEAVE_EDGE;
 /// a right angle (an edge's leaf) give 0.71; opposite ones 0.
 pub const BOUNCE_MIN_NORMAL_LENGTH: f32 = 0.25;
 
+/// The temporal filter takes a history pixel only where its surface lies within this many leaf
+/// voxels of the pixel's tangent plane: reprojection onto the same plane is exact whatever the
+/// camera did, so the tolerance only has to absorb a curved surface's bulge across a pixel; a
+/// surface that moved half a voxel along its normal (a dynamic object) starts its history anew.
+pub const TEMPORAL_PLANE_TOLERANCE: f32 = 0.5;
+/// The temporal filter trusts a history found with at least this much of its bilinear weight:
+/// below it the point lies at the edge of what the history saw, where one corner's value would
+/// be smeared over the pixel.
+pub const TEMPORAL_MIN_WEIGHT: f32 = 0.25;
+/// `TemporalPush::flags`: the history holds a frame (0 for the first frame after an
+/// allocation, a resize or `FrameTargets::reset_history`).
+pub const TEMPORAL_HISTORY: u32 = 1;
+/// `TemporalPush::flags`: the camera is where the history's was, so each pixel takes its own
+/// history without resampling.
+pub const TEMPORAL_STILL: u32 = 2;
+
 /// The diffuse filter gives a neighbour no weight once it lies this many leaf voxels off the
 /// pixel's tangent plane (linearly less up to there): the gathered light varies on the scale of
 /// voxels, so points closer than one to the plane share it, and a surface a voxel in front of
@@ -479,6 +495,8 @@ pub fn glsl_header() -> String {
         ("OPACITY_AXES", OPACITY_AXES),
         ("LOBED_FACES", LOBED_FACES),
         ("LOBE_FACE", LOBE_FACE),
+        ("TEMPORAL_HISTORY", TEMPORAL_HISTORY),
+        ("TEMPORAL_STILL", TEMPORAL_STILL),
     ];
     let floats: &[(&str, f32)] = &[
         ("TRACE_MIN_DIRECTION", TRACE_MIN_DIRECTION),
@@ -492,6 +510,8 @@ pub fn glsl_header() -> String {
         ("CONE_KERNEL_REACH", CONE_KERNEL_REACH),
         ("CONE_SURFACE_THICKNESS", CONE_SURFACE_THICKNESS),
         ("FILTER_PLANE_TOLERANCE", FILTER_PLANE_TOLERANCE),
+        ("TEMPORAL_PLANE_TOLERANCE", TEMPORAL_PLANE_TOLERANCE),
+        ("TEMPORAL_MIN_WEIGHT", TEMPORAL_MIN_WEIGHT),
         ("FILTER_NORMAL_POWER", FILTER_NORMAL_POWER),
         ("VOXEL_VIEW_MIN_OPACITY", VOXEL_VIEW_MIN_OPACITY),
         ("MAX_CONE_HALF_ANGLE", MAX_CONE_HALF_ANGLE),

@@ -8,7 +8,10 @@
 //!   `MAX_CHANGE_RATIO` times as much as the ray-traced reference's over the sequence and at
 //!   most `MAX_FRAME_CHANGE_RATIO` times at its worst frame (the targets); every moving
 //!   frame changes, and the last one drawn again with nothing moved changes not at all, AO and
-//!   indirect light. The indirect light's own ratio needs a reference of thousands of directions
+//!   indirect light. Through the temporal filter (blend `TEMPORAL_BLEND`) the AO changes less
+//!   than unfiltered, its error against the reference at most `MAX_TEMPORAL_ERROR_RATIO` times
+//!   the unfiltered frames' (its lag), and the redrawn still frame changes less than any moving
+//!   one (the history converging). The indirect light's own ratio needs a reference of thousands of directions
 //!   per pixel to rise above its noise, which `voxgi bench --what flicker` renders.
 //!
 //! - The same frame rendered by two processes is the same to the bit: `voxgi render` twice, on
@@ -116,29 +119,50 @@ fn two_processes_render_the_same_frame_to_the_bit() {
 const MAX_CHANGE_RATIO: f64 = 1.5;
 /// ... and at the worst frame at most this many times. Measured: AO 1.56.
 const MAX_FRAME_CHANGE_RATIO: f64 = 3.0;
+/// The temporal filter's blend in the creeping sequence.
+const TEMPORAL_BLEND: f32 = 0.25;
+/// The filtered AO's mean error against the reference over the sequence is at most this many
+/// times the unfiltered frames' (the price of its lag). Measured (lavapipe, 32³): 1.09.
+const MAX_TEMPORAL_ERROR_RATIO: f64 = 1.2;
 
 #[test]
 fn a_creeping_sequence_changes_no_more_than_the_reference_does() {
     let ctx = context();
     let scene = cornell::cornell_box_with_ball();
     let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 48.0 / 36.0);
-    let base = RenderSettings { width: 48, height: 36, shadow_map_size: 256, ..Default::default() };
+    let temporal_blend = Some(TEMPORAL_BLEND);
+    let base = RenderSettings { width: 48, height: 36, shadow_map_size: 256, temporal_blend, ..Default::default() };
     let study = measure_flicker(ctx.gpu(), &scene, &camera, &base, (32, 5, 512)).expect("flicker").expect("animated");
     assert_no_validation_errors(&ctx);
     for output in &study.outputs {
         println!(
-            "{}: change {:?}, reference's {:?}, ratio {:.3}, worst {:.3}, still {:e}",
+            "{} {}: change {:?}, reference's {:?}, ratio {:.3}, worst {:.3}, still {:e}, error {:.4}",
+            output.variant,
             output.output,
             output.change,
             output.reference_change,
             output.ratio(),
             output.worst_ratio(),
-            output.still_change
+            output.still_change,
+            output.mean_error()
         );
-        assert_eq!(output.still_change, 0.0, "{}: the still frame changed", output.output);
         assert!(output.change.iter().all(|&c| c > 0.0), "{}: a moving frame did not change", output.output);
     }
-    let ao = study.outputs.iter().find(|o| o.output == "AO").expect("AO");
+    let find = |variant: &str, output: &str| {
+        study.outputs.iter().find(|o| o.variant.starts_with(variant) && o.output == output).expect("measured")
+    };
+    for output in ["AO", "indirect"] {
+        assert_eq!(find("unfiltered", output).still_change, 0.0, "{output}: the still frame changed");
+    }
+    let ao = find("unfiltered", "AO");
     assert!(ao.ratio() <= MAX_CHANGE_RATIO, "AO changes {:.3} times the reference's", ao.ratio());
     assert!(ao.worst_ratio() <= MAX_FRAME_CHANGE_RATIO, "AO's worst frame {:.3}", ao.worst_ratio());
+    // The temporal filter: less change than the frames it filters, for little more error.
+    let filtered = find("temporal", "AO");
+    assert!(filtered.ratio() < ao.ratio(), "filtered AO changes {:.3} times the reference's", filtered.ratio());
+    let lag = filtered.mean_error() / ao.mean_error();
+    assert!(lag <= MAX_TEMPORAL_ERROR_RATIO, "the filter's lag: AO error {lag:.3} times the unfiltered frames'");
+    // Once nothing moves the history converges: the redrawn frame changes less than a moving one.
+    let moving_change = filtered.change.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(filtered.still_change < moving_change, "{} >= {moving_change}", filtered.still_change);
 }

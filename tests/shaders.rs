@@ -17,6 +17,7 @@ use voxgi::passes::inject::InjectStats;
 use voxgi::passes::octree::{DispatchArgs, OctreeLevel, OctreePush, OctreeState};
 use voxgi::passes::radiance::RadiancePush;
 use voxgi::passes::raycast::{RaycastHit, RaycastPush, RaycastRay};
+use voxgi::passes::temporal::TemporalPush;
 use voxgi::passes::triangle_split::SplitUnit;
 use voxgi::passes::voxelize::{VoxelFragment, VoxelizeParams, VoxelizePush, VoxelizeStats};
 use voxgi::scene::GpuMaterial;
@@ -351,6 +352,7 @@ fn rust_structs_match_their_glsl_twins() {
         ("GpuCone", rust_layout!(GpuCone, direction, weight)),
         ("ConePush", cone_push_layout()),
         ("BouncePush", bounce_push_layout()),
+        ("TemporalPush", rust_layout!(TemporalPush, history_view_proj, blend, flags, pad0, pad1)),
     ];
     let mut seen = HashMap::new();
     for (module, spirv) in shaders::ALL {

@@ -40,11 +40,13 @@ const SPEED_INTERVAL: f32 = 0.01;
 const OUTPUTS: [(Output, ReferenceOutput, &str); 2] =
     [(Output::Indirect, ReferenceOutput::Indirect, "indirect"), (Output::Ao, ReferenceOutput::Ao, "AO")];
 
-/// One output's change over the sequence.
+/// One output's change over the sequence, as one variant of the frame drew it.
 #[derive(Clone, Debug)]
 pub struct OutputFlicker {
     /// "indirect" or "AO".
     pub output: &'static str,
+    /// "unfiltered", or the temporal filter's "temporal blend B".
+    pub variant: String,
     /// voxgi's change of each frame from the one before (frames 1..), relative to the
     /// reference's mean.
     pub change: Vec<f64>,
@@ -57,6 +59,9 @@ pub struct OutputFlicker {
     pub reference_noise: f64,
     /// voxgi's change when the last frame is drawn again with nothing moved (0: bit-identical).
     pub still_change: f64,
+    /// Mean |voxgi − reference| of each frame, relative to the reference's mean: what a
+    /// temporal filter's lag costs in accuracy.
+    pub error: Vec<f64>,
 }
 
 impl OutputFlicker {
@@ -74,6 +79,11 @@ impl OutputFlicker {
     pub fn mean_excess(&self) -> f64 {
         self.excess.iter().sum::<f64>() / self.excess.len().max(1) as f64
     }
+
+    /// The mean of [`OutputFlicker::error`].
+    pub fn mean_error(&self) -> f64 {
+        self.error.iter().sum::<f64>() / self.error.len().max(1) as f64
+    }
 }
 
 /// What [`measure_flicker`] measured.
@@ -87,14 +97,17 @@ pub struct FlickerStudy {
     pub seconds_per_frame: f32,
     /// The light that slides, if any point or spot light does.
     pub moving_light: Option<String>,
-    /// Indirect light and AO.
+    /// Indirect light and AO, unfiltered, then (where the settings blend frames) through the
+    /// temporal filter.
     pub outputs: Vec<OutputFlicker>,
 }
 
 /// The sequence of the module documentation on `scene` (its first animation drives the dynamic
 /// objects) seen from `camera` with `base`'s lights, sky and size, at `resolution`, `frames`
-/// frames, the reference taking `samples` directions per pixel and seed. `None` where the scene
-/// has no animation.
+/// frames, the reference taking `samples` directions per pixel and seed; voxgi's frames drawn
+/// unfiltered and, where `base` has a temporal blend, through the temporal filter too (each
+/// variant and output with targets, and so a history, of its own). `None` where the scene has
+/// no animation.
 pub fn measure_flicker(
     gpu: &Arc<Gpu>,
     scene: &Scene,
@@ -121,7 +134,13 @@ pub fn measure_flicker(
     let renderer = GiRenderer::new(gpu)?;
     let mut profiler = Profiler::new(gpu)?;
     let mut lighting = SceneLighting::default();
-    let mut targets = FrameTargets::new(gpu)?;
+    let unfiltered = RenderSettings { temporal_blend: None, ..base.clone() };
+    let mut variants = vec![("unfiltered".to_string(), unfiltered)];
+    variants.extend(base.temporal_blend.map(|blend| (format!("temporal blend {blend}"), base.clone())));
+    let mut targets = Vec::new();
+    for _ in 0..variants.len() * OUTPUTS.len() {
+        targets.push(FrameTargets::new(gpu)?);
+    }
     // Frame k: the animation time, the camera and the lights, each moved k steps.
     let frame_at = |k: u32| {
         let offset = (step * f64::from(k)) as f32;
@@ -135,63 +154,85 @@ pub fn measure_flicker(
             frame_lights,
         )
     };
-    // voxgi's images of frame k, one value per pixel and output.
+    // voxgi's images of frame k, one value per pixel, per variant and output.
     let mut draw = |k: u32| -> Result<Vec<Vec<f32>>> {
         let (time, frame_camera, frame_lights) = frame_at(k);
         if let Some(dynamic) = voxel_scene.dynamic.as_mut() {
             dynamic.place(&moving.pose(Some(animation), time))?;
         }
         let mut images = Vec::new();
-        for (output, ..) in OUTPUTS {
-            let render = RenderSettings { output, lights: LightSource::Custom(frame_lights.clone()), ..base.clone() };
+        let drawn =
+            variants.iter().flat_map(|(_, settings)| OUTPUTS.iter().map(move |(output, ..)| (settings, *output)));
+        for ((settings, output), targets) in drawn.zip(&mut targets) {
+            let render =
+                RenderSettings { output, lights: LightSource::Custom(frame_lights.clone()), ..settings.clone() };
             record_and_wait(gpu, &mut profiler, |list| {
-                renderer.record_frame(list, &voxel_scene, &mut lighting, &mut targets, &frame_camera, &render)
+                renderer.record_frame(list, &voxel_scene, &mut lighting, targets, &frame_camera, &render)
             })?;
             images.push(values(&targets.read_linear()?, output));
         }
         Ok(images)
     };
-    // Per frame and output: voxgi's image and the reference's.
-    let mut images: Vec<Vec<(Vec<f32>, Vec<f32>)>> = Vec::new();
+    let mut images: Vec<FrameImages> = Vec::new();
     let mut noise = [0.0f64; OUTPUTS.len()];
     for k in 0..frames {
         let gpu_images = draw(k)?;
         let (time, frame_camera, frame_lights) = frame_at(k);
         let posed = posed_scene(scene, animation, time);
         let rays = RayScene::new(&posed);
-        let mut frame_images = Vec::new();
-        for (o, ((_, output, _), gpu_image)) in OUTPUTS.iter().zip(gpu_images).enumerate() {
+        let mut reference_images = Vec::new();
+        for (o, (_, output, _)) in OUTPUTS.iter().enumerate() {
             let bounces = ReferenceBounces::Count(base.bounces);
             let reference = reference_settings(scene, base, *output, samples, bounces);
             let (image, image_noise) = render_with_noise(&rays, &frame_camera, &frame_lights, &reference, &|_| {});
             let reference_values = luminance(&image.values, image.channels);
             noise[o] += image_noise.mae / mean_abs(&reference_values).max(1e-30) / f64::from(frames);
-            frame_images.push((gpu_image, reference_values));
+            reference_images.push(reference_values);
         }
-        images.push(frame_images);
+        images.push(FrameImages { voxgi: gpu_images, reference: reference_images });
     }
     // The last frame drawn again, nothing moved.
     let again = draw(frames - 1)?;
-    let last = images.last().expect("at least two frames");
-    let outputs = OUTPUTS
-        .iter()
-        .enumerate()
-        .map(|(o, (_, _, name))| {
+    let FrameImages { voxgi: last, reference: last_reference } = images.last().expect("at least two frames");
+    let mut outputs = Vec::new();
+    for (v, (variant, _)) in variants.iter().enumerate() {
+        for (o, (_, _, name)) in OUTPUTS.iter().enumerate() {
+            let drawn = v * OUTPUTS.len() + o;
             let (mut change, mut reference_change, mut excess) = (Vec::new(), Vec::new(), Vec::new());
             for pair in images.windows(2) {
-                let ((gpu_before, reference_before), (gpu_now, reference_now)) = (&pair[0][o], &pair[1][o]);
+                let (gpu_before, reference_before) = (&pair[0].voxgi[drawn], &pair[0].reference[o]);
+                let (gpu_now, reference_now) = (&pair[1].voxgi[drawn], &pair[1].reference[o]);
                 let seen = seen_everywhere(&[gpu_before, reference_before, gpu_now, reference_now]);
                 let relative = |difference: &dyn Fn(usize) -> f32| relative_mean(&seen, reference_now, difference);
                 change.push(relative(&|i| gpu_now[i] - gpu_before[i]));
                 reference_change.push(relative(&|i| reference_now[i] - reference_before[i]));
                 excess.push(relative(&|i| (gpu_now[i] - gpu_before[i]) - (reference_now[i] - reference_before[i])));
             }
-            let (drawn, reference) = &last[o];
-            let seen = seen_everywhere(&[&again[o], drawn, reference]);
-            let still_change = relative_mean(&seen, reference, &|i| again[o][i] - drawn[i]);
-            OutputFlicker { output: name, change, reference_change, excess, reference_noise: noise[o], still_change }
-        })
-        .collect();
+            let error = images
+                .iter()
+                .map(|frame| {
+                    let (gpu, reference) = (&frame.voxgi[drawn], &frame.reference[o]);
+                    let seen = seen_everywhere(&[gpu, reference]);
+                    relative_mean(&seen, reference, &|i| gpu[i] - reference[i])
+                })
+                .collect();
+            let (drawn_last, reference) = (&last[drawn], &last_reference[o]);
+            let seen = seen_everywhere(&[&again[drawn], drawn_last, reference]);
+            let still_change = relative_mean(&seen, reference, &|i| again[drawn][i] - drawn_last[i]);
+            let reference_noise = noise[o];
+            let variant = variant.clone();
+            outputs.push(OutputFlicker {
+                output: name,
+                variant,
+                change,
+                reference_change,
+                excess,
+                reference_noise,
+                still_change,
+                error,
+            });
+        }
+    }
     Ok(Some(FlickerStudy {
         resolution,
         frames,
@@ -199,6 +240,13 @@ pub fn measure_flicker(
         moving_light: moving_light.map(|i| lights[i].name.clone()),
         outputs,
     }))
+}
+
+/// One frame of the sequence: voxgi's images (per variant, then output) and the reference's
+/// (per output), one value per pixel.
+struct FrameImages {
+    voxgi: Vec<Vec<f32>>,
+    reference: Vec<Vec<f32>>,
 }
 
 /// The animation time in which the dynamic objects' first instance moves `distance` (world
@@ -256,13 +304,23 @@ impl FlickerStudy {
             self.seconds_per_frame
         );
         println!(
-            "  {:<9} {:>12} {:>14} {:>7} {:>7} {:>12} {:>16} {:>13}",
-            "output", "voxgi change", "reference's", "ratio", "worst", "excess", "reference noise", "still change"
+            "  {:<22} {:<9} {:>12} {:>14} {:>7} {:>7} {:>12} {:>16} {:>13} {:>9}",
+            "variant",
+            "output",
+            "voxgi change",
+            "reference's",
+            "ratio",
+            "worst",
+            "excess",
+            "reference noise",
+            "still change",
+            "error"
         );
         for o in &self.outputs {
             let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
             println!(
-                "  {:<9} {:>12.5} {:>14.5} {:>7.2} {:>7.2} {:>12.5} {:>16.5} {:>13.2e}",
+                "  {:<22} {:<9} {:>12.5} {:>14.5} {:>7.2} {:>7.2} {:>12.5} {:>16.5} {:>13.2e} {:>9.4}",
+                o.variant,
                 o.output,
                 mean(&o.change),
                 mean(&o.reference_change),
@@ -270,7 +328,8 @@ impl FlickerStudy {
                 o.worst_ratio(),
                 o.mean_excess(),
                 o.reference_noise,
-                o.still_change
+                o.still_change,
+                o.mean_error()
             );
         }
     }
@@ -282,9 +341,10 @@ impl FlickerStudy {
             .iter()
             .map(|o| {
                 json!({
-                    "output": o.output, "change": o.change, "reference_change": o.reference_change,
-                    "excess": o.excess, "ratio": o.ratio(), "worst_ratio": o.worst_ratio(),
-                    "reference_noise": o.reference_noise, "still_change": o.still_change,
+                    "output": o.output, "variant": o.variant, "change": o.change,
+                    "reference_change": o.reference_change, "excess": o.excess, "ratio": o.ratio(),
+                    "worst_ratio": o.worst_ratio(), "reference_noise": o.reference_noise,
+                    "still_change": o.still_change, "error": o.error, "mean_error": o.mean_error(),
                 })
             })
             .collect();

@@ -52,6 +52,9 @@ pub struct BenchOptions {
     /// Flicker over a creeping sequence (see [`super::flicker`]) at this resolution and this
     /// many frames, for a scene with an animation; `None` skips it.
     pub flicker: Option<(u32, u32)>,
+    /// The flicker sequence is also drawn through the temporal filter with this blend (see
+    /// [`RenderSettings::temporal_blend`]); every other study's frames stand alone.
+    pub flicker_temporal_blend: Option<f32>,
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {
@@ -399,7 +402,8 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
     }
     if let Some((resolution, frames)) = options.flicker {
         let sizes = (resolution, frames, options.samples);
-        match super::measure_flicker(gpu, scene, camera, &options.base, sizes)? {
+        let base = RenderSettings { temporal_blend: options.flicker_temporal_blend, ..options.base.clone() };
+        match super::measure_flicker(gpu, scene, camera, &base, sizes)? {
             Some(study) => {
                 study.print();
                 report["flicker"] = study.json();

@@ -12,6 +12,11 @@
 //! ([`FrameTargets::retire`]) and drops it the next time it is prepared, when by the contract of
 //! [`crate::gi::GiRenderer::record_frame`] its previous submission, and so every earlier one,
 //! has completed: a per-frame deletion queue.
+//!
+//! **The temporal filter's history** ([`crate::passes::temporal`]) is the targets' own: two
+//! sets of images, one holding the last frame these targets drew, the other written by the
+//! next, so frames in flight never share one; with N frames in flight each set of targets blends
+//! with the frame it drew N frames before, reprojected from that frame's camera.
 
 use std::sync::Arc;
 
@@ -19,13 +24,14 @@ use ash::vk;
 
 use crate::error::{Error, Result};
 use crate::gi::lighting::{GpuLight, GpuLightView, Lighting, full_table};
-use crate::gpu_constants::{FRAME_CONE_INTERLEAVED, MAX_LIGHT_VIEWS, MAX_LIGHTS};
+use crate::gpu_constants::{FRAME_CONE_INTERLEAVED, MAX_LIGHT_VIEWS, MAX_LIGHTS, TEMPORAL_HISTORY, TEMPORAL_STILL};
 use crate::passes::cone_trace::{GPU_CONE_CAPACITY, GpuCone, gpu_cones};
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::light_view::LightBuffers;
 use crate::passes::light_view::LightMaps;
 use crate::passes::radiance::{Accumulators, DenseRadiance, RadianceStorage};
 use crate::passes::sky::SkyTexture;
+use crate::passes::temporal::{HistoryImages, TemporalPush};
 use crate::vk::{Buffer, Gpu, Image, ImageDesc};
 
 /// The frame's constants as the shaders read them; twin of `FrameConstants` in glsl/frame.glsl.
@@ -100,6 +106,18 @@ pub(crate) struct TargetNeeds {
     /// The cones are interleaved: they write `interleaved`, which the diffuse filter reads.
     pub interleaved: bool,
     pub specular: bool,
+    /// AO and indirect light are blended with a history (`RenderSettings::temporal_blend`).
+    pub temporal: bool,
+}
+
+/// The temporal filter's two history sets: one holds the last frame recorded with these
+/// targets, the next frame's filter writes the other.
+pub(crate) struct TemporalHistory {
+    sets: [HistoryImages; 2],
+    /// The set holding the last frame.
+    held_set: usize,
+    /// World to clip of the frame the history holds; `None` until one is recorded.
+    held_view: Option<[[f32; 4]; 4]>,
 }
 
 /// Shared lighting state a frame replaced while earlier frames in flight may still read it.
@@ -136,6 +154,8 @@ pub struct FrameTargets {
     pub linear: Option<Image>,
     /// The requested output for display: 8-bit, sRGB-encoded where lit.
     pub display: Option<Image>,
+    /// The temporal filter's history, with the filter on.
+    temporal: Option<TemporalHistory>,
     /// The G-buffer is the engine's ([`FrameTargets::use_engine_gbuffer`]): voxgi neither
     /// renders nor reallocates it.
     engine_gbuffer: bool,
@@ -168,6 +188,7 @@ impl FrameTargets {
             specular: None,
             linear: None,
             display: None,
+            temporal: None,
             engine_gbuffer: false,
             engine_display: false,
             light_tables: None,
@@ -239,10 +260,50 @@ impl FrameTargets {
         keep(&mut self.interleaved, needs.interleaved, "interleaved indirect diffuse and AO")?;
         keep(&mut self.specular, needs.specular, "specular light")?;
         keep(&mut self.linear, true, "frame output (linear)")?;
+        if !needs.temporal {
+            self.temporal = None;
+        } else if resized || self.temporal.is_none() {
+            let history = |which: &str| -> Result<HistoryImages> {
+                Ok(HistoryImages {
+                    diffuse: image(&format!("temporal history {which} (AO and indirect light)"), LINEAR_FORMAT)?,
+                    surface: image(&format!("temporal history {which} (surfaces)"), LINEAR_FORMAT)?,
+                })
+            };
+            let sets = [history("A")?, history("B")?];
+            self.temporal = Some(TemporalHistory { sets, held_set: 0, held_view: None });
+        }
         if !self.engine_display && (resized || self.display.is_none()) {
             self.display = Some(image("frame output (display)", DISPLAY_FORMAT)?);
         }
         Ok(())
+    }
+
+    /// Forgets the temporal filter's history, so that the next frame stands alone: for a cut to
+    /// another camera, another scene, or light that changed at once.
+    pub fn reset_history(&mut self) {
+        if let Some(history) = &mut self.temporal {
+            history.held_view = None;
+        }
+    }
+
+    /// The temporal filter's push constants for a frame seen through `view_proj`, where the
+    /// filter is on; the history then holds that frame once it is recorded.
+    pub(crate) fn advance_history(&mut self, view_proj: [[f32; 4]; 4], blend: f32) -> Option<TemporalPush> {
+        let history = self.temporal.as_mut()?;
+        let held = history.held_view.replace(view_proj);
+        let flags = match held {
+            Some(held) if held == view_proj => TEMPORAL_HISTORY | TEMPORAL_STILL,
+            Some(_) => TEMPORAL_HISTORY,
+            None => 0,
+        };
+        history.held_set = 1 - history.held_set;
+        Some(TemporalPush { history_view_proj: held.unwrap_or(view_proj), blend, flags, ..Default::default() })
+    }
+
+    /// The history the frame last advanced to reads and the set it writes.
+    pub(crate) fn history_sets(&self) -> Option<(&HistoryImages, &HistoryImages)> {
+        let history = self.temporal.as_ref()?;
+        Some((&history.sets[1 - history.held_set], &history.sets[history.held_set]))
     }
 
     /// Keeps `retired` (shared state this frame replaced) until the frame is next prepared.
@@ -295,8 +356,10 @@ impl FrameTargets {
     /// GPU memory of the frame's images.
     pub fn bytes(&self) -> u64 {
         let images = [&self.direct, &self.diffuse, &self.interleaved, &self.specular, &self.linear, &self.display];
+        let history = self.temporal.iter().flat_map(|h| &h.sets).map(|set| set.diffuse.bytes() + set.surface.bytes());
         self.gbuffer.as_ref().map_or(0, GBuffer::bytes)
             + images.iter().filter_map(|i| i.as_ref()).map(|i| i.bytes()).sum::<u64>()
+            + history.sum::<u64>()
     }
 
     /// The linear output read back (RGBA, rows top to bottom); after the frame completed.

@@ -17,6 +17,7 @@
 //! | bounces: bounce N, mip, bricks | [`crate::passes::bounce`] | with [`RenderSettings::bounces`] above 1, after the radiance or when the sky or the cones changed |
 //! | cones: AO + indirect diffuse, specular | [`crate::passes::cone_trace`] | as the output needs |
 //! | diffuse filter | [`crate::passes::diffuse_filter`] | after the diffuse cones, when they are interleaved |
+//! | temporal filter | [`crate::passes::temporal`] | after them, with [`RenderSettings::temporal_blend`] |
 //! | composite (or the voxel view) | [`crate::passes::composite`], [`crate::passes::voxel_view`] | every frame |
 //!
 //! The static structure (voxelization, octree and bricks or dense pyramid, with directional
@@ -32,7 +33,7 @@
 //! traces the static directional opacity); direct, albedo, normal and depth outputs record no
 //! cones (the specular output records the diffuse cones too: its wide lobes take their light),
 //! and one layout for every pixel (`RenderSettings::interleaved_cones` off) no diffuse
-//! filter and no image for it; one bounce records no bounce pass and keeps no copy of the direct
+//! filter and no image for it; no temporal blend, no temporal filter and no history; one bounce records no bounce pass and keeps no copy of the direct
 //! light; a scene without emissive materials records no emission pass and gets no emission
 //! target or bricks; when every material's roughness is at least [`SPECULAR_ROUGHNESS_CUTOFF`]
 //! the specular cone is skipped (its lobe would be as wide as the diffuse cones'); a sky map is

@@ -31,6 +31,7 @@ use crate::passes::light_view::LayerArea;
 use crate::passes::light_view::LightViewPass;
 use crate::passes::radiance::{ANISOTROPIC_FACES, DenseRadiance, LOBED_FACES, OctreeRadiance, RadianceStorage};
 use crate::passes::sky::SkyTexture;
+use crate::passes::temporal::{TemporalPass, TemporalPush};
 use crate::passes::voxel_view::VoxelViewPass;
 use crate::scene::{Camera, GpuScene, Light, LightKind, Sky};
 use crate::vk::{Gpu, Image, ImageDesc, PassList};
@@ -86,6 +87,7 @@ pub struct GiRenderer {
     radiance: RadianceUpdate,
     cones: ConeTracePass,
     diffuse_filter: DiffuseFilterPass,
+    temporal: TemporalPass,
     composite: CompositePass,
     voxel_view: VoxelViewPass,
     /// Zero-filled stand-ins for the composite's inputs a frame does not compute.
@@ -119,6 +121,7 @@ impl GiRenderer {
             radiance: RadianceUpdate::new(gpu)?,
             cones: ConeTracePass::new(gpu)?,
             diffuse_filter: DiffuseFilterPass::new(gpu)?,
+            temporal: TemporalPass::new(gpu)?,
             composite: CompositePass::new(gpu)?,
             voxel_view: VoxelViewPass::new(gpu)?,
             no_light,
@@ -237,6 +240,14 @@ impl GiRenderer {
             let (interleaved, target) = (interleaved.expect("prepared"), target.expect("prepared"));
             self.diffuse_filter.record(list, &frame.constants, gbuffer, interleaved, target)
         })?;
+        if let Some(step) = &plan.temporal {
+            step.run(list, "temporal filter", |list| {
+                let (diffuse, sets) = (frame.diffuse.as_ref().expect("prepared"), frame.history_sets());
+                let push = plan.temporal_push.expect("advanced with the history");
+                let sets = sets.expect("prepared with the filter");
+                self.temporal.record(list, &frame.constants, gbuffer, diffuse, sets, push)
+            })?;
+        }
         plan.specular.run(list, "cones: specular", |list| {
             let target = frame.specular.as_ref().expect("prepared");
             let sky = lighting.sky.as_ref().filter(|_| plan.sky);
@@ -286,6 +297,7 @@ impl GiRenderer {
             diffuse,
             interleaved: diffuse && settings.interleaved_cones,
             specular,
+            temporal: diffuse && settings.temporal_blend.is_some(),
         };
         let voxel_view = output == Output::Voxels;
         if let Some(level) = settings.voxel_level.filter(|&level| level >= scene.leaf_level()) {
@@ -354,6 +366,7 @@ impl GiRenderer {
         let sky_scale = sky.zip(lighting.sky.as_ref()).map_or(0.0, |(sky, texture)| texture.radiance_scale(sky));
         let constants = frame_constants(scene, camera, settings, &lights, sky_scale);
         frame.write_constants(&constants)?;
+        let temporal_push = settings.temporal_blend.and_then(|blend| frame.advance_history(constants.view_proj, blend));
 
         let light_view_areas =
             lighting.maps.as_ref().filter(|l| light_maps && l.needs_render()).map(Lighting::areas_to_render);
@@ -430,6 +443,10 @@ impl GiRenderer {
                 _ if needs.diffuse => Step::Skip("the cones are not interleaved".into()),
                 _ => Step::Skip(format!("{what} needs neither AO nor indirect light")),
             },
+            temporal: settings
+                .temporal_blend
+                .map(|_| Step::unless(needs.temporal, || format!("{what} needs neither AO nor indirect light"))),
+            temporal_push,
             specular: match () {
                 _ if needs.specular => Step::Record,
                 _ if settings.needs_specular() => Step::Skip(format!(
@@ -680,6 +697,10 @@ struct FramePlan {
     bounce_work: Option<BounceWork>,
     diffuse: Step,
     diffuse_filter: Step,
+    /// With a temporal blend asked for: whether the frame has AO or indirect light to blend.
+    temporal: Option<Step>,
+    /// The temporal filter's push constants, where it runs.
+    temporal_push: Option<TemporalPush>,
     specular: Step,
 }
 

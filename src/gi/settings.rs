@@ -272,6 +272,12 @@ pub struct RenderSettings {
     /// distance to the occluder ([`crate::passes::direct_light`]). Lights of no size, and the
     /// light injected into the voxels, keep the shadow maps. Off: every light's shadow maps.
     pub soft_shadows: bool,
+    /// With `Some(blend)`, AO and indirect light are blended over frames: each frame's value
+    /// weighs `blend` (in (0, 1]) against the history the same [`crate::gi::FrameTargets`] drew,
+    /// reprojected to the new camera and dropped where it saw another surface
+    /// ([`crate::passes::temporal`]). Light that changes reaches its new value by
+    /// (1 − blend)^frames. `None`: every frame stands alone.
+    pub temporal_blend: Option<f32>,
 }
 
 /// The terms of [`Output::Final`] beyond direct light and emission, each of which can be left
@@ -342,6 +348,7 @@ impl Default for RenderSettings {
             bounces: 1,
             bounces_per_frame: None,
             soft_shadows: false,
+            temporal_blend: None,
         }
     }
 }
@@ -420,6 +427,11 @@ impl RenderSettings {
                 u64::from(MAX_BOUNCES),
                 "1 (the light the voxels reflect directly; for none, leave the indirect term out) to MAX_BOUNCES",
             );
+        }
+        if let Some(blend) = self.temporal_blend.filter(|blend| !(*blend > 0.0 && *blend <= 1.0)) {
+            return Err(Error::InvalidArgument(format!(
+                "temporal blend {blend} must lie in (0, 1]: the new frame's weight against the history (1: no history)"
+            )));
         }
         if self.bounces_per_frame == Some(0) {
             return Err(Error::InvalidArgument(

@@ -17,6 +17,7 @@ pub mod radiance_push;
 pub mod raycast;
 pub mod sampling;
 pub mod sky;
+pub mod temporal;
 pub mod triangle_split;
 pub mod voxel_view;
 pub mod voxelize;

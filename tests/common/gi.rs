@@ -76,13 +76,7 @@ impl Frame {
 
     /// The unit ray through the centre of pixel (x, y): column x + 0.5, row y + 0.5.
     pub fn ray(&self, x: usize, y: usize) -> Vec3 {
-        let c = &self.camera;
-        let right = c.forward.cross(c.up).normalize();
-        let tan = (0.5 * c.fov_y).tan();
-        let aspect = self.width() as f32 / self.height() as f32;
-        let u = ((x as f32 + 0.5) / self.width() as f32 * 2.0 - 1.0) * tan * aspect;
-        let v = (1.0 - (y as f32 + 0.5) / self.height() as f32 * 2.0) * tan;
-        (c.forward + right * u + c.up * v).normalize()
+        pixel_ray(&self.camera, (self.width(), self.height()), (x, y))
     }
 
     /// The names of the passes the frame recorded.
@@ -94,6 +88,17 @@ impl Frame {
     pub fn skip_reason(&self, name: &str) -> Option<String> {
         self.report.passes.iter().find(|p| p.name == name).and_then(|p| p.skipped.clone())
     }
+}
+
+/// The unit ray of `camera` through the centre of pixel (x, y) of a `size` image: column
+/// x + 0.5, row y + 0.5.
+pub fn pixel_ray(camera: &Camera, (width, height): (usize, usize), (x, y): (usize, usize)) -> Vec3 {
+    let right = camera.forward.cross(camera.up).normalize();
+    let tan = (0.5 * camera.fov_y).tan();
+    let aspect = width as f32 / height as f32;
+    let u = ((x as f32 + 0.5) / width as f32 * 2.0 - 1.0) * tan * aspect;
+    let v = (1.0 - (y as f32 + 0.5) / height as f32 * 2.0) * tan;
+    (camera.forward + right * u + camera.up * v).normalize()
 }
 
 /// The names of the passes of `passes` that were recorded, in order.

@@ -33,6 +33,10 @@ pub struct BenchArgs {
     /// Frames of the flicker sequence.
     #[arg(long, default_value_t = 12)]
     flicker_frames: u32,
+    /// The flicker sequence is also drawn through the temporal filter, each frame weighing
+    /// BLEND (0 < BLEND <= 1) against the history.
+    #[arg(long, value_name = "BLEND")]
+    temporal: Option<f32>,
     /// Timed frames (and rebuilds) per setting after the warm-up.
     #[arg(long, default_value_t = 3)]
     frames: u32,
@@ -102,6 +106,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         radiance_formats: wants("radiance"),
         dynamic_resolution: wants("dynamic").then_some(args.max_res.min(DYNAMIC_STUDY_RESOLUTION)),
         flicker: wants("flicker").then_some((args.max_res.min(DYNAMIC_STUDY_RESOLUTION), args.flicker_frames)),
+        flicker_temporal_blend: args.temporal,
     };
     let context =
         Context::new(&ContextOptions { validation: false, ..Default::default() }).context("setting up Vulkan")?;

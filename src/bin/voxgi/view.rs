@@ -288,6 +288,12 @@ pub struct GiArgs {
     /// voxels' opacity: penumbrae that widen with the distance to the occluder.
     #[arg(long)]
     pub soft_shadows: bool,
+    /// Blend AO and indirect light over frames: each frame weighs BLEND (0 < BLEND <= 1)
+    /// against the last one's, reprojected to the new camera and dropped where it saw another
+    /// surface (`view`; `render`'s timed frames repeat one view, which the filter leaves as it
+    /// is, so there it is only timed).
+    #[arg(long, value_name = "BLEND")]
+    pub temporal: Option<f32>,
 }
 
 impl GiArgs {
@@ -318,6 +324,7 @@ impl GiArgs {
             voxel_level: self.voxel_level,
             bounces: view.gpu_bounces(RenderSettings::default().bounces)?,
             soft_shadows: self.soft_shadows,
+            temporal_blend: self.temporal,
             ..Default::default()
         })
     }

@@ -37,6 +37,7 @@ pub const KEY_MAP: &[(&str, &str)] = &[
     ("K", "toggle the sky"),
     ("B", "toggle the bounces (--bounces, default 2) against one"),
     ("H", "toggle cone-traced soft shadows (lights given a size: --sun-angle, --light-radius)"),
+    ("T", "toggle the temporal filter of AO and indirect light (--temporal BLEND)"),
     ("P", "print the per-pass table now"),
     ("Esc", "quit"),
 ];
@@ -111,6 +112,8 @@ pub struct Controls {
     pub bounces: bool,
     /// Lights with a size are shadowed by cones (`RenderSettings::soft_shadows`).
     pub soft_shadows: bool,
+    /// AO and indirect light are blended over frames (`RenderSettings::temporal_blend`).
+    pub temporal: bool,
     held: Held,
     looking: bool,
     speed: f32,
@@ -142,6 +145,7 @@ impl Controls {
             sky: true,
             bounces: true,
             soft_shadows: false,
+            temporal: true,
             held: Held::default(),
             looking: false,
             speed,
@@ -185,6 +189,7 @@ impl Controls {
                 );
             }
             KeyCode::KeyH => self.soft_shadows = !self.soft_shadows,
+            KeyCode::KeyT => self.temporal = !self.temporal,
             KeyCode::KeyP => return Request::PrintTable,
             KeyCode::Escape => return Request::Quit,
             _ => {}
@@ -274,6 +279,9 @@ impl Controls {
                 }
                 if !self.bounces {
                     off.push("bounces");
+                }
+                if !self.temporal {
+                    off.push("temporal filter");
                 }
                 let name = if off.is_empty() { "final".into() } else { format!("final without {}", off.join(", ")) };
                 if self.soft_shadows { format!("{name}, soft shadows") } else { name }
@@ -379,6 +387,16 @@ mod tests {
         assert!(!c.bounces && c.view_name() == "final without bounces", "{}", c.view_name());
         c.key(KeyCode::KeyB, true, false);
         assert!(c.bounces && c.view_name() == "final");
+    }
+
+    #[test]
+    fn t_toggles_the_temporal_filter_and_the_title_says_so() {
+        let mut c = controls();
+        assert!(c.temporal);
+        c.key(KeyCode::KeyT, true, false);
+        assert!(!c.temporal && c.view_name() == "final without temporal filter", "{}", c.view_name());
+        c.key(KeyCode::KeyT, true, false);
+        assert!(c.temporal && c.view_name() == "final");
     }
 
     #[test]

@@ -44,6 +44,11 @@ const TITLE_INTERVAL_SECONDS: f64 = 0.5;
 /// sky reach only through another surface (Sponza's arcades, its shaded floor), and its cost,
 /// one bounce a frame after each light change, is one more cone pass over the voxels.
 const DEMO_BOUNCES: u32 = 2;
+/// The demo's temporal blend unless --temporal gives one: each frame weighs a quarter, so a
+/// change of the light settles to 5 % in 10 frames, and in the flicker study (Cornell box with
+/// the ball, 128³, 160×120) AO changes 0.95 times as much as the reference's from frame to frame
+/// where unfiltered frames change 1.62 times (0.5: 1.17 times).
+const DEMO_TEMPORAL_BLEND: f32 = 0.25;
 /// The sizes `--cycle-sizes` steps through, as fractions of the starting size.
 const CYCLE_SCALES: [(u32, u32); 4] = [(3, 4), (5, 4), (1, 2), (1, 1)];
 
@@ -236,6 +241,7 @@ impl Demo {
             bounces_per_frame: Some(1),
             ..args.gi.settings(&args.view)?
         };
+        let base = RenderSettings { temporal_blend: base.temporal_blend.or(Some(DEMO_TEMPORAL_BLEND)), ..base };
         let (base, warnings) = base.clamped();
         for warning in warnings {
             eprintln!("warning: {warning}");
@@ -424,6 +430,7 @@ impl Demo {
             sky: if self.controls.sky { self.base.sky.clone() } else { SkySource::None },
             bounces: if self.controls.bounces { self.base.bounces } else { 1 },
             soft_shadows: self.controls.soft_shadows,
+            temporal_blend: self.base.temporal_blend.filter(|_| self.controls.temporal),
             ..self.base.clone()
         }
     }
