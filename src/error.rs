@@ -61,6 +61,18 @@ pub enum Error {
         /// Where the limit comes from.
         why: &'static str,
     },
+    /// A request below the least a setting or format allows.
+    #[error("{what} is {requested}, below the minimum of {minimum}: {why}")]
+    Minimum {
+        /// The quantity requested.
+        what: &'static str,
+        /// How much was requested.
+        requested: u64,
+        /// The least there may be.
+        minimum: u64,
+        /// Where the minimum comes from.
+        why: &'static str,
+    },
     /// A setting or argument that cannot be used, with the reason.
     #[error("invalid argument: {0}")]
     InvalidArgument(String),

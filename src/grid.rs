@@ -53,11 +53,11 @@ impl Grid {
             )));
         }
         if resolution < MIN_RESOLUTION {
-            return Err(Error::Limit {
+            return Err(Error::Minimum {
                 what: "grid resolution",
                 requested: u64::from(resolution),
-                limit: u64::from(MIN_RESOLUTION),
-                why: "a coarser grid cannot hold a padded scene (the limit is a minimum)",
+                minimum: u64::from(MIN_RESOLUTION),
+                why: "a coarser grid cannot hold a padded scene",
             });
         }
         Ok(Self { origin, voxel_size, resolution })

@@ -201,7 +201,10 @@ fn render_refuses_bad_input_before_building() {
     let dir = std::env::temp_dir();
     let png = dir.join("voxgi-cli-refused.png");
     let png = png.to_str().expect("UTF-8 temp dir");
-    refused(&["--cones", "0"], png, &["diffuse cones is 0", "limit of 64"]);
+    refused(&["--cones", "0"], png, &["diffuse cones is 0", "below the minimum of 1"]);
+    refused(&["--fov-y", "180"], png, &["field of view 180°", "between 0° and 180°"]);
+    refused(&["--temporal", "0"], png, &["temporal blend 0", "(0, 1]"]);
+    refused(&[], "/no/such/folder/frame.png", &["/no/such/folder/frame.png", "/no/such/folder", "does not exist"]);
     refused(&["--cones", "65"], png, &["diffuse cones is 65", "limit of 64"]);
     refused(&["--camera", "3"], png, &["--camera 3", "0 cameras"]);
     refused(&["--size", "0x10"], png, &["0x10"]);
@@ -220,6 +223,16 @@ fn render_refuses_bad_input_before_building() {
     refused(&["--sun-angle", "1"], png, &["--sun-angle", "none of the frame's 1 lights is a directional light"]);
     refused(&["--light-radius", "-1"], png, &["light 'lamp'", "negative size"]);
     assert!(!std::path::Path::new(png).exists(), "nothing written for refused input");
+    let output = voxgi().args(["voxelize", "--res", "3"]).output().expect("voxgi runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success() && stderr.contains("grid resolution is 3, below the minimum of 4"), "{stderr}");
+    // An error is one line, its cause not repeated.
+    let output = render_args(std::path::Path::new(png), &["--scene", "/no/such/scene.gltf"]).output().expect("runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let errors: Vec<&str> = stderr.lines().filter(|line| line.starts_with("error: ")).collect();
+    assert_eq!(errors.len(), 1, "{stderr}");
+    assert_eq!(errors[0].matches("/no/such/scene.gltf").count(), 1, "{stderr}");
+    assert!(!stderr.contains("Caused by"), "{stderr}");
 }
 
 #[test]

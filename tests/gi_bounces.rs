@@ -328,9 +328,10 @@ fn bounce_settings_out_of_range_are_refused_by_name() {
     let gpu = ctx.gpu();
     let camera = inside();
     let renderer = GiRenderer::new(gpu).expect("renderer");
-    for bounces in [0, MAX_BOUNCES + 1] {
+    let limit = format!("limit of {MAX_BOUNCES}");
+    for (bounces, bound) in [(0, "below the minimum of 1"), (MAX_BOUNCES + 1, limit.as_str())] {
         let error = renderer.check(&camera, &settings(bounces)).expect_err("refused").to_string();
-        assert!(error.contains("bounces") && error.contains(&MAX_BOUNCES.to_string()), "{error}");
+        assert!(error.contains(&format!("bounces is {bounces}")) && error.contains(bound), "{error}");
     }
     let error = renderer
         .check(&camera, &RenderSettings { bounces_per_frame: Some(0), ..settings(2) })

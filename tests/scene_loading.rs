@@ -1,5 +1,7 @@
 //! glTF loading: the real assets load with the expected counts, and bad input gives a clear
-//! error naming the file and the element, never a panic.
+//! error naming the file and the element, never a panic; a file that is not glTF 2.0 (text, an
+//! HTML page, an image, glTF 1.0, a truncated or version-1 binary) is named for what it is in
+//! one line.
 
 mod common;
 
@@ -87,6 +89,45 @@ fn malformed_json_is_an_error() {
     assert!(message.contains("broken.gltf") && message.contains("document"), "{message}");
     let message = load_gltf(Path::new("/nonexistent/scene.gltf")).expect_err("rejected").to_string();
     assert!(message.contains("/nonexistent/scene.gltf"), "{message}");
+}
+
+#[test]
+fn files_that_are_not_gltf_2_are_named_for_what_they_are() {
+    let refused = |bytes: &[u8], name: &str, needles: &[&str]| {
+        let message = load_gltf_slice(bytes, Path::new(name)).expect_err("rejected").to_string();
+        assert!(message.contains(name) && !message.contains('\n'), "one line naming the file: {message}");
+        for needle in needles {
+            assert!(message.contains(needle), "'{message}' should mention '{needle}'");
+        }
+    };
+    refused(b"hello world\n", "notes.gltf", &["not a glTF file", "starts with \"hello world\\n\""]);
+    refused(b"<!DOCTYPE html><html><body>Not Found", "model.glb", &["an HTML page", "<!DOCTYPE html>"]);
+    refused(b"\x89PNG\r\n\x1a\n", "picture.gltf", &["not a glTF file", "\\x89PNG"]);
+    refused(b"  ", "blank.gltf", &["is empty"]);
+    let version_1 = json!({"asset": {"version": "1.0"}, "scenes": {"defaultScene": {"nodes": []}}});
+    refused(version_1.to_string().as_bytes(), "old.gltf", &["asset.version", "glTF 1.0 is not supported"]);
+    // One that the 2.0 parser accepts by chance still says which version it is.
+    let lenient = json!({"asset": {"version": "1.0"}});
+    refused(lenient.to_string().as_bytes(), "old.gltf", &["glTF 1.0 is not supported"]);
+    let mut glb = b"glTF".to_vec();
+    glb.extend(1u32.to_le_bytes());
+    glb.extend(20u32.to_le_bytes());
+    glb.extend([0u8; 8]);
+    refused(&glb, "old.glb", &["binary glTF version 1"]);
+    glb[4..8].copy_from_slice(&2u32.to_le_bytes());
+    glb[8..12].copy_from_slice(&4000u32.to_le_bytes());
+    refused(&glb, "cut.glb", &["truncated .glb", "4000 bytes", "the file has 20"]);
+    refused(b"glTF\x02\x00", "stub.glb", &["truncated .glb", "12-byte header"]);
+    // A byte-order mark before the JSON is fine.
+    let valid = triangle_gltf(&TRIANGLE, &[0, 1, 2]).to_string();
+    let with_bom = [&b"\xef\xbb\xbf"[..], valid.as_bytes()].concat();
+    assert_eq!(load_gltf_slice(&with_bom, Path::new("bom.gltf")).expect("loads").triangle_count(), 1);
+    // The sample glTF 1.0 file, where present.
+    if let Some(dir) = common::shared_assets("gltf-samples") {
+        let file = dir.join("CesiumMilkTruck-glTF1/CesiumMilkTruck.gltf");
+        let message = load_gltf(&file).expect_err("glTF 1.0").to_string();
+        assert!(message.contains("CesiumMilkTruck.gltf") && message.contains("glTF 1.0 is not supported"), "{message}");
+    }
 }
 
 #[test]

@@ -409,6 +409,14 @@ impl RenderSettings {
         let limit = |what: &'static str, requested: u64, limit: u64, why: &'static str| {
             Err(Error::Limit { what, requested, limit, why })
         };
+        // A count that must lie in 1..=limit: below it is a minimum's error, above a limit's.
+        let count = |what: &'static str, requested: u32, limit: u32, why: &'static str| {
+            let requested_wide = u64::from(requested);
+            match requested {
+                0 => Err(Error::Minimum { what, requested: 0, minimum: 1, why }),
+                _ => Err(Error::Limit { what, requested: requested_wide, limit: u64::from(limit), why }),
+            }
+        };
         if self.width == 0 || self.height == 0 {
             return Err(Error::InvalidArgument(format!("image size {}x{} has no pixels", self.width, self.height)));
         }
@@ -421,10 +429,10 @@ impl RenderSettings {
             );
         }
         if !(1..=MAX_BOUNCES).contains(&self.bounces) {
-            return limit(
+            return count(
                 "bounces",
-                u64::from(self.bounces),
-                u64::from(MAX_BOUNCES),
+                self.bounces,
+                MAX_BOUNCES,
                 "1 (the light the voxels reflect directly; for none, leave the indirect term out) to MAX_BOUNCES",
             );
         }
@@ -439,7 +447,7 @@ impl RenderSettings {
             ));
         }
         if !(1..=MAX_CONES).contains(&self.cones) {
-            return limit("diffuse cones", u64::from(self.cones), u64::from(MAX_CONES), "1 to MAX_CONES cones");
+            return count("diffuse cones", self.cones, MAX_CONES, "1 to MAX_CONES cones");
         }
         if !(MIN_SHADOW_MAP_SIZE..=max_image_size).contains(&self.shadow_map_size) {
             return Err(Error::InvalidArgument(format!(
@@ -448,10 +456,10 @@ impl RenderSettings {
             )));
         }
         if !(1..=MAX_INJECTION_STRIDE).contains(&self.injection_stride) {
-            return limit(
+            return count(
                 "injection stride",
-                u64::from(self.injection_stride),
-                u64::from(MAX_INJECTION_STRIDE),
+                self.injection_stride,
+                MAX_INJECTION_STRIDE,
                 "injection maps 1 to MAX_INJECTION_STRIDE times smaller than the shadow maps",
             );
         }

@@ -57,7 +57,11 @@ impl Camera {
             return Err("needs a unit view direction and an up vector not parallel to it".into());
         }
         if !(self.fov_y > 0.0 && self.fov_y < std::f32::consts::PI) {
-            return Err(format!("vertical field of view {} rad must lie in (0, pi)", self.fov_y));
+            return Err(format!(
+                "vertical field of view {}° ({} rad) must lie strictly between 0° and 180°",
+                self.fov_y.to_degrees(),
+                self.fov_y
+            ));
         }
         Ok(())
     }

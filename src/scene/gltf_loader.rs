@@ -38,6 +38,26 @@ fn nodes(document: &gltf::Document) -> Vec<SceneNode> {
         .collect()
 }
 
+/// The first four bytes of a binary glTF.
+const GLB_MAGIC: &[u8; 4] = b"glTF";
+
+/// The UTF-8 byte-order mark some editors put before a JSON glTF's `{`.
+const UTF8_BOM: &[u8; 3] = b"\xef\xbb\xbf";
+
+/// Bytes of a file that is not glTF shown in the error (escaped): enough to recognise it.
+const FILE_START_SHOWN: usize = 24;
+
+/// `asset.version` of a JSON document the glTF 2.0 parser refused, if it has one (glTF 1.0
+/// files also wrote it as a number).
+fn json_asset_version(bytes: &[u8]) -> Option<String> {
+    let value: gltf::json::Value = gltf::json::deserialize::from_slice(bytes).ok()?;
+    let version = value.get("asset")?.get("version")?;
+    match version.as_str() {
+        Some(text) => Some(text.to_owned()),
+        None => version.as_f64().map(|number| format!("{number:.1}")),
+    }
+}
+
 /// Node hierarchies deeper than this are treated as cyclic: glTF forbids cycles, and a corrupt
 /// file must not recurse without end.
 const MAX_NODE_DEPTH: usize = 512;
@@ -75,7 +95,23 @@ impl Loader {
     }
 
     fn load(&self, bytes: &[u8]) -> Result<Scene> {
-        let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| self.error("document", e.to_string()))?;
+        // glTF's JSON has no byte-order mark, but some editors write one: it is skipped.
+        let bytes = bytes.strip_prefix(UTF8_BOM).unwrap_or(bytes);
+        self.check_container(bytes)?;
+        let parsed = gltf::Gltf::from_slice(bytes);
+        // A document of another glTF version fails or passes the 2.0 parser by chance: its
+        // asset.version says why either way.
+        let version = match &parsed {
+            Ok(gltf) => Some(gltf.document.as_json().asset.version.clone()),
+            Err(_) => json_asset_version(bytes),
+        };
+        if let Some(version) = version.filter(|v| !v.starts_with("2.")) {
+            return Err(self.error(
+                "asset.version",
+                format!("is \"{version}\": glTF {version} is not supported (voxgi reads glTF 2.0)"),
+            ));
+        }
+        let gltf = parsed.map_err(|e| self.error("document", e.to_string()))?;
         let document = &gltf.document;
         let buffers = document
             .buffers()
@@ -128,6 +164,43 @@ impl Loader {
             cameras: placed.cameras.into_iter().map(|(_, camera)| camera).collect(),
             warnings,
         })
+    }
+
+    /// Refuses what is not a glTF container by its first bytes: a binary glTF is "glTF", its
+    /// version (2) and its length (at most the file's); a JSON glTF opens with `{` (after white
+    /// space); anything else (an HTML page saved as .glb, an image) is named with the text it
+    /// starts with.
+    fn check_container(&self, bytes: &[u8]) -> Result<()> {
+        if let Some(header) = bytes.strip_prefix(GLB_MAGIC) {
+            let word = |at: usize| header.get(at..at + 4).map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]));
+            let (Some(version), Some(length)) = (word(0), word(4)) else {
+                let message = format!("is a truncated .glb: {} bytes, less than its 12-byte header", bytes.len());
+                return Err(self.error("file", message));
+            };
+            if version != 2 {
+                return Err(self.error("file", format!("is binary glTF version {version}: voxgi reads glTF 2.0")));
+            }
+            if length as usize > bytes.len() {
+                let message =
+                    format!("is a truncated .glb: its header says {length} bytes, the file has {}", bytes.len());
+                return Err(self.error("file", message));
+            }
+            return Ok(());
+        }
+        let text = bytes.trim_ascii_start();
+        if text.starts_with(b"{") {
+            return Ok(());
+        }
+        let start: String = text.iter().take(FILE_START_SHOWN).flat_map(|b| b.escape_ascii()).map(char::from).collect();
+        let opening = text.iter().take(16).map(u8::to_ascii_lowercase).collect::<Vec<_>>();
+        let what = if opening.starts_with(b"<!doctype html") || opening.starts_with(b"<html") {
+            "an HTML page, not a glTF file"
+        } else if text.is_empty() {
+            return Err(self.error("file", "is empty: not a glTF file"));
+        } else {
+            "not a glTF file"
+        };
+        Err(self.error("file", format!("is {what}: it starts with \"{start}\"")))
     }
 
     fn load_buffer(&self, buffer: &gltf::Buffer, blob: Option<&[u8]>) -> Result<Vec<u8>> {

@@ -115,18 +115,41 @@ struct VoxelizeArgs {
     validate: bool,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
         // SAFETY: single-threaded at this point; the Vulkan loader reads it later.
         unsafe { std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir()) };
     }
-    match Cli::parse().command {
+    let ran = match Cli::parse().command {
         Command::Voxelize(args) => voxelize::run(args),
         Command::Render(args) => render::run(args),
         Command::View(args) => demo::run(args),
         Command::Reference(args) => reference::run(args),
         Command::Bench(args) => bench::run(args),
+    };
+    match ran {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {}", one_line(&error));
+            // The backtrace only where asked for (RUST_BACKTRACE), after the message.
+            if std::env::var_os("RUST_BACKTRACE").is_some_and(|value| value != "0") {
+                eprintln!("{}", error.backtrace());
+            }
+            std::process::ExitCode::FAILURE
+        }
     }
+}
+
+/// The error and each cause its message does not already say, on one line: voxgi's errors
+/// name the file and quote their source, which a chain printed cause by cause would repeat.
+fn one_line(error: &anyhow::Error) -> String {
+    let mut text = error.to_string();
+    for cause in error.chain().skip(1).map(ToString::to_string) {
+        if !text.contains(&cause) {
+            text = format!("{text}: {cause}");
+        }
+    }
+    text
 }
 
 /// The scene at `path`, or the built-in Cornell box; prints the loader's warnings. Returns the

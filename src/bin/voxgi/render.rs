@@ -40,6 +40,10 @@ pub struct RenderArgs {
 
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     voxgi::output::FrameFormat::of(&args.out)?;
+    // Checked before the frame is rendered, not when it is written.
+    if let Some(folder) = args.out.parent().filter(|folder| !folder.as_os_str().is_empty() && !folder.is_dir()) {
+        anyhow::bail!("--out {}: the folder {} does not exist", args.out.display(), folder.display());
+    }
     let (scene, load_seconds) = load_scene(args.view.scene.as_deref())?;
     let camera = args.view.camera(&scene)?;
     let mut settings = RenderSettings {
