@@ -7,7 +7,8 @@ mod common;
 
 use std::path::Path;
 
-use common::gltf_docs::{TRIANGLE, animated_triangle_gltf, triangle_gltf};
+use common::gltf_docs::{TRIANGLE, animated_triangle_gltf, textured_triangle_gltf, triangle_gltf};
+use glam::{Mat3, Vec3};
 use serde_json::{Value, json};
 use voxgi::scene::{AlphaMode, load_gltf, load_gltf_slice};
 
@@ -89,6 +90,40 @@ fn malformed_json_is_an_error() {
     assert!(message.contains("broken.gltf") && message.contains("document"), "{message}");
     let message = load_gltf(Path::new("/nonexistent/scene.gltf")).expect_err("rejected").to_string();
     assert!(message.contains("/nonexistent/scene.gltf"), "{message}");
+}
+
+#[test]
+fn texture_transforms_move_the_texture_coordinates_as_the_extension_says() {
+    // The extension's matrix, translation · rotation · scale, written as its GLSL does
+    // (column-major: mat3(cos, -sin, 0, sin, cos, 0, 0, 0, 1)).
+    let expected = |uv: [f32; 2], offset: [f32; 2], rotation: f32, scale: [f32; 2]| {
+        let (sin, cos) = rotation.sin_cos();
+        let translation = Mat3::from_cols(Vec3::X, Vec3::Y, Vec3::new(offset[0], offset[1], 1.0));
+        let turn = Mat3::from_cols(Vec3::new(cos, -sin, 0.0), Vec3::new(sin, cos, 0.0), Vec3::Z);
+        let scaling = Mat3::from_diagonal(Vec3::new(scale[0], scale[1], 1.0));
+        (translation * turn * scaling * Vec3::new(uv[0], uv[1], 1.0)).truncate()
+    };
+    let (set0, set1) = ([[0.0f32, 0.0], [1.0, 0.0], [0.0, 1.0]], [[0.5f32, 0.5], [0.75, 0.5], [0.5, 1.0]]);
+    let (offset, rotation, scale) = ([0.25f32, -0.5], 0.7f32, [2.0f32, 3.0]);
+    for (override_set, set) in [(None, set0), (Some(1), set1)] {
+        let mut transform = json!({"offset": offset, "rotation": rotation, "scale": scale});
+        if let Some(tex_coord) = override_set {
+            transform["texCoord"] = json!(tex_coord);
+        }
+        let scene = load(&textured_triangle_gltf(transform)).expect("loads");
+        let vertices = &scene.meshes[0].primitives[0].vertices;
+        for (vertex, uv) in vertices.iter().zip(set) {
+            let want = expected(uv, offset, rotation, scale);
+            let got = glam::Vec2::from(vertex.uv);
+            assert!((got - want).length() < 1e-5, "set {override_set:?}: {uv:?} -> {got}, expected {want}");
+        }
+    }
+    // Without the extension the coordinates are the file's.
+    let mut plain = textured_triangle_gltf(json!({}));
+    plain["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] = json!({});
+    let scene = load(&plain).expect("loads");
+    let uvs: Vec<[f32; 2]> = scene.meshes[0].primitives[0].vertices.iter().map(|v| v.uv).collect();
+    assert_eq!(uvs, set0);
 }
 
 #[test]

@@ -1,5 +1,10 @@
 //! glTF 2.0 → [`Scene`]. Every failure names the file and the element; what is sensible to skip
 //! (points and lines, unusable normals) is skipped and listed in `Scene::warnings`.
+//!
+//! Extensions read: `KHR_lights_punctual`, `KHR_materials_emissive_strength` and
+//! `KHR_texture_transform`. A vertex keeps one set of texture coordinates, the base colour
+//! texture's, moved by that texture's transform when it has one (which may also pick the set);
+//! a material's other textures are sampled with the same coordinates.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -36,6 +41,27 @@ fn nodes(document: &gltf::Document) -> Vec<SceneNode> {
             }
         })
         .collect()
+}
+
+/// A `KHR_texture_transform`: texture coordinates scaled, rotated by `rotation` radians about
+/// the origin (u towards v: counter-clockwise in the texture's space, whose v runs down), then
+/// offset, as the extension's matrix translation · rotation · scale does.
+struct UvTransform {
+    offset: [f32; 2],
+    rotation: f32,
+    scale: [f32; 2],
+}
+
+impl UvTransform {
+    fn of(transform: &gltf::texture::TextureTransform) -> Self {
+        Self { offset: transform.offset(), rotation: transform.rotation(), scale: transform.scale() }
+    }
+
+    fn apply(&self, [u, v]: [f32; 2]) -> [f32; 2] {
+        let (sin, cos) = self.rotation.sin_cos();
+        let (x, y) = (u * self.scale[0], v * self.scale[1]);
+        [cos * x + sin * y + self.offset[0], -sin * x + cos * y + self.offset[1]]
+    }
 }
 
 /// The first four bytes of a binary glTF.
@@ -347,9 +373,23 @@ impl Loader {
             return Err(self.error(element, format!("vertex {bad} has a non-finite position {:?}", positions[bad])));
         }
         let mut normals: Vec<[f32; 3]> = reader.read_normals().map(Iterator::collect).unwrap_or_default();
-        let tex_set = primitive.material().pbr_metallic_roughness().base_color_texture().map_or(0, |t| t.tex_coord());
+        // One set of texture coordinates per vertex: the base colour texture's, through its
+        // KHR_texture_transform (which may pick another set).
+        let base_colour = primitive.material().pbr_metallic_roughness().base_color_texture();
+        let transform = base_colour.as_ref().and_then(|info| info.texture_transform());
+        let tex_set = transform
+            .as_ref()
+            .and_then(|t| t.tex_coord())
+            .or(base_colour.as_ref().map(|info| info.tex_coord()))
+            .unwrap_or(0);
         let mut uvs: Vec<[f32; 2]> =
             reader.read_tex_coords(tex_set).map(|t| t.into_f32().collect()).unwrap_or_default();
+        if let Some(transform) = &transform {
+            let uv_transform = UvTransform::of(transform);
+            for uv in &mut uvs {
+                *uv = uv_transform.apply(*uv);
+            }
+        }
         let unusable_normals = normals.iter().filter(|n| !n.iter().all(|c| c.is_finite())).count();
         let unusable_uvs = uvs.iter().filter(|uv| !uv.iter().all(|c| c.is_finite())).count();
         if unusable_normals + unusable_uvs > 0 {

@@ -64,3 +64,41 @@ pub fn animated_triangle_gltf(times: [f32; 2]) -> Value {
     }]);
     document
 }
+
+/// The triangle with two sets of texture coordinates and a 2 × 2 base colour texture whose
+/// reference carries `transform` as its KHR_texture_transform.
+pub fn textured_triangle_gltf(transform: Value) -> Value {
+    let mut document = triangle_gltf(&TRIANGLE, &[0, 1, 2]);
+    let (set0, set1) = ([[0.0f32, 0.0], [1.0, 0.0], [0.0, 1.0]], [[0.5f32, 0.5], [0.75, 0.5], [0.5, 1.0]]);
+    let bytes = [bytemuck::cast_slice::<_, u8>(&set0), bytemuck::cast_slice(&set1)].concat();
+    document["buffers"]
+        .as_array_mut()
+        .expect("buffers")
+        .push(json!({"byteLength": bytes.len(), "uri": data_uri(&bytes)}));
+    document["bufferViews"].as_array_mut().expect("views").extend([
+        json!({"buffer": 1, "byteOffset": 0, "byteLength": 24}),
+        json!({"buffer": 1, "byteOffset": 24, "byteLength": 24}),
+    ]);
+    document["accessors"].as_array_mut().expect("accessors").extend([
+        json!({"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC2"}),
+        json!({"bufferView": 3, "componentType": 5126, "count": 3, "type": "VEC2"}),
+    ]);
+    let primitive = &mut document["meshes"][0]["primitives"][0];
+    primitive["attributes"]["TEXCOORD_0"] = json!(2);
+    primitive["attributes"]["TEXCOORD_1"] = json!(3);
+    primitive["material"] = json!(0);
+    let mut png = Vec::new();
+    image::RgbaImage::from_pixel(2, 2, image::Rgba([200, 100, 50, 255]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .expect("PNG");
+    document["images"] = json!([{"uri": format!("data:image/png;base64,{}", base64_of(&png))}]);
+    document["textures"] = json!([{"source": 0}]);
+    document["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {
+        "index": 0, "texCoord": 0, "extensions": {"KHR_texture_transform": transform}}}}]);
+    document["extensionsUsed"] = json!(["KHR_texture_transform"]);
+    document
+}
+
+fn base64_of(bytes: &[u8]) -> String {
+    base64::engine::general_purpose::STANDARD.encode(bytes)
+}
