@@ -7,6 +7,8 @@ use glam::DVec3;
 use voxgi::grid::Grid;
 use voxgi::passes::voxelize::VoxelMode;
 
+mod common;
+
 fn voxgi() -> Command {
     let mut command = Command::new(env!("CARGO_BIN_EXE_voxgi"));
     command.env("XDG_RUNTIME_DIR", std::env::temp_dir());
@@ -223,6 +225,35 @@ fn render_refuses_bad_input_before_building() {
     refused(&["--sun-angle", "1"], png, &["--sun-angle", "none of the frame's 1 lights is a directional light"]);
     refused(&["--light-radius", "-1"], png, &["light 'lamp'", "negative size"]);
     assert!(!std::path::Path::new(png).exists(), "nothing written for refused input");
+    // A texture that cannot be read: a warning naming it, and with --strict a refusal.
+    let scene = dir.join(format!("voxgi-cli-missing-texture-{}.gltf", std::process::id()));
+    let mut document = common::gltf_docs::triangle_gltf(&common::gltf_docs::TRIANGLE, &[0, 1, 2]);
+    document["images"] = serde_json::json!([{"uri": "no-such-texture.png"}]);
+    document["textures"] = serde_json::json!([{"source": 0}]);
+    document["materials"] = serde_json::json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+    document["meshes"][0]["primitives"][0]["material"] = serde_json::json!(0);
+    std::fs::write(&scene, document.to_string()).expect("scene written");
+    let voxelize = |strict: bool| {
+        let mut command = voxgi();
+        command.args(["voxelize", "--res", "8", "--runs", "1", "--scene"]).arg(&scene);
+        if strict {
+            command.arg("--strict");
+        }
+        command.output().expect("voxgi runs")
+    };
+    let lenient = voxelize(false);
+    let stderr = String::from_utf8_lossy(&lenient.stderr);
+    assert!(
+        lenient.status.success() && stderr.contains("warning:") && stderr.contains("no-such-texture.png"),
+        "{stderr}"
+    );
+    let strict = voxelize(true);
+    let stderr = String::from_utf8_lossy(&strict.stderr);
+    assert!(
+        !strict.status.success() && stderr.contains("--strict") && stderr.contains("no-such-texture.png"),
+        "{stderr}"
+    );
+    std::fs::remove_file(&scene).ok();
     let output = voxgi().args(["voxelize", "--res", "3"]).output().expect("voxgi runs");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(!output.status.success() && stderr.contains("grid resolution is 3, below the minimum of 4"), "{stderr}");

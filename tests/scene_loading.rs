@@ -75,13 +75,21 @@ fn short_buffer_and_overlong_accessor_are_errors() {
 }
 
 #[test]
-fn missing_image_is_an_error() {
+fn a_missing_image_is_a_warning_and_its_material_keeps_its_factor() {
     let mut document = triangle_gltf(&TRIANGLE, &[0, 1, 2]);
     document["images"] = json!([{"uri": "missing.png"}]);
     document["textures"] = json!([{"source": 0}]);
-    document["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+    document["materials"] =
+        json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "baseColorFactor": [0.2, 0.4, 0.6, 1.0]}}]);
     document["meshes"][0]["primitives"][0]["material"] = json!(0);
-    expect_error(&document, &["test.gltf", "image 0", "missing.png"]);
+    let scene = load(&document).expect("loads without the texture");
+    assert_eq!(scene.warnings.len(), 1, "{:?}", scene.warnings);
+    for needle in ["test.gltf", "image 0", "missing.png", "factors alone"] {
+        assert!(scene.warnings[0].contains(needle), "'{}' should mention '{needle}'", scene.warnings[0]);
+    }
+    assert!(scene.textures.is_empty());
+    let material = &scene.materials[0];
+    assert_eq!((material.base_color_texture, material.base_color.to_array()), (None, [0.2, 0.4, 0.6, 1.0]));
 }
 
 #[test]

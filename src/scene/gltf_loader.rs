@@ -171,7 +171,16 @@ impl Loader {
         }
         placed.cameras.sort_by_key(|(index, _)| *index);
 
-        let textures = textures.decode(self, document, &buffers)?;
+        let (textures, kept) = textures.decode(self, document, &buffers, &mut warnings);
+        for material in &mut materials {
+            for slot in [
+                &mut material.base_color_texture,
+                &mut material.emissive_texture,
+                &mut material.metallic_roughness_texture,
+            ] {
+                *slot = slot.and_then(|used| kept[used]);
+            }
+        }
         let name = self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let nodes = nodes(document);
         let animations = document
@@ -591,8 +600,17 @@ impl TextureTable {
         })
     }
 
-    /// Decodes the images behind the used textures, in parallel, each image once.
-    fn decode(&self, loader: &Loader, document: &gltf::Document, buffers: &[Vec<u8>]) -> Result<Vec<Texture>> {
+    /// Decodes the images behind the used textures, in parallel, each image once. An image that
+    /// cannot be read or decoded is a warning: its textures are left out, and the returned
+    /// table (per used texture, its index among those kept) tells the materials, which then
+    /// take their factors alone.
+    fn decode(
+        &self,
+        loader: &Loader,
+        document: &gltf::Document,
+        buffers: &[Vec<u8>],
+        warnings: &mut Vec<String>,
+    ) -> (Vec<Texture>, Vec<Option<usize>>) {
         let gltf_textures: Vec<gltf::Texture> = document.textures().collect();
         let mut image_indices: Vec<usize> = self.used.iter().map(|&(t, _)| gltf_textures[t].source().index()).collect();
         image_indices.sort_unstable();
@@ -621,15 +639,23 @@ impl TextureTable {
         });
         let mut by_image = HashMap::new();
         for result in decoded {
-            let (index, image) = result?;
-            by_image.insert(index, image);
+            match result {
+                Ok((index, image)) => {
+                    by_image.insert(index, image);
+                }
+                Err(error) => warnings.push(format!("{error}: the materials that use it take their factors alone")),
+            }
         }
-        Ok(self
-            .used
-            .iter()
-            .map(|&(t, color_space)| {
-                let texture = &gltf_textures[t];
-                let image = &by_image[&texture.source().index()];
+        let mut kept = Vec::with_capacity(self.used.len());
+        let mut textures = Vec::new();
+        for &(t, color_space) in &self.used {
+            let texture = &gltf_textures[t];
+            let Some(image) = by_image.get(&texture.source().index()) else {
+                kept.push(None);
+                continue;
+            };
+            kept.push(Some(textures.len()));
+            textures.push({
                 let sampler = texture.sampler();
                 let wrap = |mode: gltf::texture::WrappingMode| match mode {
                     gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
@@ -645,8 +671,9 @@ impl TextureTable {
                     wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
                     linear_filter: sampler.mag_filter() != Some(gltf::texture::MagFilter::Nearest),
                 }
-            })
-            .collect())
+            });
+        }
+        (textures, kept)
     }
 }
 
@@ -658,7 +685,11 @@ struct DecodedImage {
 
 impl Loader {
     fn decode_image(&self, image: &gltf::Image, buffers: &[Vec<u8>]) -> Result<DecodedImage> {
-        let element = format!("image {} '{}'", image.index(), image.name().unwrap_or(""));
+        let uri = match image.source() {
+            gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => format!(" ({uri})"),
+            _ => String::new(),
+        };
+        let element = format!("image {} '{}'{uri}", image.index(), image.name().unwrap_or(""));
         let encoded = match image.source() {
             gltf::image::Source::View { view, .. } => {
                 let data = &buffers[view.buffer().index()];

@@ -73,7 +73,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let scene = if args.ball {
         voxgi::scene::cornell::cornell_box_with_ball()
     } else {
-        load_scene(args.view.scene.as_deref())?.0
+        load_scene(args.view.scene.as_deref(), args.view.strict)?.0
     };
     scene.validate()?;
     let camera = args.view.camera(&scene)?;

@@ -80,6 +80,10 @@ struct VoxelizeArgs {
     /// glTF 2.0 scene (.gltf or .glb); without it, the built-in Cornell box.
     #[arg(long)]
     scene: Option<PathBuf>,
+    /// Refuse a scene the loader warned about (a texture it could not read, points or lines it
+    /// skipped) instead of going on without what it left out.
+    #[arg(long)]
+    strict: bool,
     /// Voxels along each axis of the cubic grid.
     #[arg(long, default_value_t = 128)]
     res: u32,
@@ -154,12 +158,17 @@ fn one_line(error: &anyhow::Error) -> String {
 
 /// The scene at `path`, or the built-in Cornell box; prints the loader's warnings. Returns the
 /// host seconds the load took.
-fn load_scene(path: Option<&Path>) -> anyhow::Result<(Scene, f64)> {
+fn load_scene(path: Option<&Path>, strict: bool) -> anyhow::Result<(Scene, f64)> {
     let started = std::time::Instant::now();
     let scene = match path {
         Some(path) => load_gltf(path)?,
         None => cornell::cornell_box(),
     };
+    if let (true, Some(first)) = (strict, scene.warnings.first()) {
+        let more = scene.warnings.len() - 1;
+        let others = if more > 0 { format!(" (and {more} more)") } else { String::new() };
+        anyhow::bail!("--strict: {first}{others}");
+    }
     for warning in &scene.warnings {
         eprintln!("warning: {warning}");
     }

@@ -37,7 +37,7 @@ pub struct ReferenceArgs {
 pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
     let format = FrameFormat::of(&args.out)?;
     ensure!(args.samples > 0, "--samples must be at least 1");
-    let (scene, _) = load_scene(args.view.scene.as_deref())?;
+    let (scene, _) = load_scene(args.view.scene.as_deref(), args.view.strict)?;
     scene.validate()?;
     let camera = args.view.camera(&scene)?;
     let (width, height) = args.view.size;

@@ -44,7 +44,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     if let Some(folder) = args.out.parent().filter(|folder| !folder.as_os_str().is_empty() && !folder.is_dir()) {
         anyhow::bail!("--out {}: the folder {} does not exist", args.out.display(), folder.display());
     }
-    let (scene, load_seconds) = load_scene(args.view.scene.as_deref())?;
+    let (scene, load_seconds) = load_scene(args.view.scene.as_deref(), args.view.strict)?;
     let camera = args.view.camera(&scene)?;
     let mut settings = RenderSettings {
         lights: args.view.lights(&scene)?,

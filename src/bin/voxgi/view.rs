@@ -22,6 +22,10 @@ pub struct ViewArgs {
     /// glTF 2.0 scene (.gltf or .glb); without it, the built-in Cornell box.
     #[arg(long)]
     pub scene: Option<PathBuf>,
+    /// Refuse a scene the loader warned about (a texture it could not read, points or lines it
+    /// skipped) instead of going on without what it left out.
+    #[arg(long)]
+    pub strict: bool,
     /// Camera position (world units), with --camera-target.
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, requires = "camera_target")]
     camera_pos: Option<Vec3>,

@@ -11,7 +11,7 @@ use voxgi::vk::{Context, ContextOptions};
 use crate::{VoxelizeArgs, load_scene};
 
 pub fn run(args: VoxelizeArgs) -> anyhow::Result<()> {
-    let (mut scene, load_seconds) = load_scene(args.scene.as_deref())?;
+    let (mut scene, load_seconds) = load_scene(args.scene.as_deref(), args.strict)?;
     if let Some(counts) = &args.repeat {
         let counts: [u32; 3] = counts.as_slice().try_into().context("--repeat takes three counts: NX,NY,NZ")?;
         scene = scene.repeated(counts)?;

@@ -180,7 +180,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
     let scene = if args.ball {
         voxgi::scene::cornell::cornell_box_with_ball()
     } else {
-        load_scene(args.view.scene.as_deref())?.0
+        load_scene(args.view.scene.as_deref(), args.view.strict)?.0
     };
     let camera = args.view.camera(&scene)?;
     let event_loop = EventLoop::new().context("opening the window system (is DISPLAY set?)")?;
