@@ -529,15 +529,17 @@ mod tests {
             RenderSettings { injection_stride, shadow_map_size, ..Default::default() }.validate(4096)
         };
         assert!(with(1, 1024).is_ok() && with(MAX_INJECTION_STRIDE, 1024).is_ok() && with(2, 1000).is_ok());
-        for (stride, size) in [(0, 1024), (MAX_INJECTION_STRIDE * 2, 1024)] {
-            let Err(Error::Limit { what, requested, limit, .. }) = with(stride, size) else {
-                panic!("stride {stride} was accepted");
-            };
-            assert_eq!(
-                (what, requested, limit),
-                ("injection stride", u64::from(stride), u64::from(MAX_INJECTION_STRIDE))
-            );
-        }
+        let Err(Error::Minimum { what, requested, minimum, .. }) = with(0, 1024) else {
+            panic!("stride 0 was accepted or refused as beyond a limit");
+        };
+        assert_eq!((what, requested, minimum), ("injection stride", 0, 1));
+        let Err(Error::Limit { what, requested, limit, .. }) = with(MAX_INJECTION_STRIDE * 2, 1024) else {
+            panic!("stride {} was accepted", MAX_INJECTION_STRIDE * 2);
+        };
+        assert_eq!(
+            (what, requested, limit),
+            ("injection stride", u64::from(MAX_INJECTION_STRIDE * 2), u64::from(MAX_INJECTION_STRIDE))
+        );
         let message = with(3, 1024).expect_err("3 does not divide 1024").to_string();
         assert!(message.contains("injection stride 3") && message.contains("1024"), "{message}");
     }
