@@ -4,7 +4,7 @@
 // covers on the surface (d^2 cos^3(off-axis) / cos(incidence) for perspective views,
 // 1 / cos(incidence) for orthographic ones), so a voxel holds the area-weighted mean radiance of
 // the lit surface inside it, whatever the map's resolution. Sums and weights accumulate with
-// float atomics, or (VOXGI_FIXED_POINT_SUMS, sums kept per view) as 64-bit fixed-point
+// float atomics (the dense grid) or (VOXGI_FIXED_POINT_SUMS, the octree) as 64-bit fixed-point
 // integers, whose sums do not depend on their order, so a pass with VOXGI_INJECT_TAKE_BACK
 // takes a texel's contribution back out exactly, and one with VOXGI_INJECT_MARK_CHANGED grows
 // the box of changed leaves that the radiance filter then limits itself to; the resolve pass

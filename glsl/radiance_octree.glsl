@@ -12,13 +12,10 @@
 // The build's state as a uniform block: its level ranges, indexed by push constants, are one
 // load for all invocations (a storage buffer llvmpipe loads invocation by invocation).
 layout(set = 0, binding = 0) uniform State { OctreeState state; };
-// The injection sums: floats, or 64-bit fixed-point integers where they are kept per light view
-// (radiance_resolve_octree_fixed.comp; see inject_light_body.glsl).
-#ifdef VOXGI_FIXED_POINT_SUMS
+// The injection sums: 64-bit fixed-point integers, whose totals do not depend on the order of
+// the atomics that add them (see inject_light_body.glsl).
+#define VOXGI_FIXED_POINT_SUMS
 #define VOXGI_SUM uint64_t
-#else
-#define VOXGI_SUM float
-#endif
 layout(set = 0, binding = 1) readonly buffer SumRed { VOXGI_SUM sum_red[]; };
 layout(set = 0, binding = 2) readonly buffer SumGreen { VOXGI_SUM sum_green[]; };
 layout(set = 0, binding = 3) readonly buffer SumBlue { VOXGI_SUM sum_blue[]; };

@@ -1,5 +1,5 @@
-// Adds one light's injected radiance to each leaf: the area-weighted mean of its texels
-// (radiance_resolve_octree.comp, and radiance_resolve_octree_fixed.comp for sums kept per view).
+// Adds one light's injected radiance to each leaf: the area-weighted mean of its texels, from
+// its fixed-point sums (radiance_resolve_octree.comp).
 #include "radiance_octree.glsl"
 #include "radiance_sums.glsl"
 

@@ -371,12 +371,11 @@ fn bench_dynamic_times_the_balls_grids_and_static_sums_and_skips_a_scene_without
     for row in 0..3 {
         assert!(rows[row]["frame"]["median_ms"].as_f64().is_some_and(|ms| ms.is_finite() && ms > 0.0), "{json}");
     }
-    // The lamp, a point light, has six views: sums kept per view take six sets of one, each
-    // of 64-bit fixed-point values instead of floats, and a word per node (a leaf slot is one
-    // of eight nodes of a tile, and the levels above add a seventh of that) to list the
-    // changed ones.
+    // The lamp, a point light, has six views: sums kept per view take six sets of one (both of
+    // 64-bit fixed-point values), and a word per node (a leaf slot is one of eight nodes of a
+    // tile, and the levels above add a seventh of that) to list the changed ones.
     let sums = [1, 2].map(|row| rows[row]["sum_bytes"].as_u64().expect("sum bytes"));
-    assert!(sums[1] > 0 && sums[0] > 12 * sums[1] && sums[0] < 13 * sums[1], "{sums:?}");
+    assert!(sums[1] > 0 && sums[0] > 6 * sums[1] && sums[0] < 7 * sums[1], "{sums:?}");
     assert_eq!(rows[2]["resolution"], rows[1]["resolution"], "{json}");
     let plain = voxgi().args(args).arg(&dir).output().expect("voxgi runs");
     let stdout = String::from_utf8_lossy(&plain.stdout);

@@ -294,8 +294,8 @@ fn bounces_spread_over_frames_reach_the_light_of_all_at_once() {
     assert_no_validation_errors(&ctx);
 }
 
-/// Two builds of one scene differ by the order of the injection's float atomics (see
-/// `tests/gi_dynamic.rs`); two frames of one build, as here, differ by that of the filter's.
+/// Two frames of one build may differ by the order of the filter's atomics; the octree's
+/// injection sums are fixed point (see `tests/gi_dynamic.rs`).
 const ATOMICS_ORDER_NOISE: f32 = 1e-5;
 
 #[test]

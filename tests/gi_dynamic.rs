@@ -25,8 +25,8 @@ const BALL_GLOW: Vec3 = Vec3::new(0.1, 2.0, 0.1);
 /// AO counts occluders this close (world units): the probes lie within it of the ball.
 const AO_RADIUS: f32 = 0.6;
 /// How far apart (relative, summed over the pixels) two frames that should be the same may lie
-/// when the only difference is the order of GPU atomics: the float injection sums (one set, and
-/// the ball's grid), or float sums against the fixed-point sums kept per view. One scene built
+/// when the only difference is the order of GPU atomics: the float injection sums of the ball's
+/// grid (the static octree's are fixed point, per view or in one set). One scene built
 /// twice measured up to 2e-6 apart with lavapipe on 8 threads (LP_NUM_THREADS; near 1e-7 on 2);
 /// a light-view texel left stale or a sum left in moves the frame by far more, which each test's
 /// negative control shows.
@@ -427,7 +427,7 @@ fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     let sets = |rig: &Rig| rig.lighting.radiance().expect("radiance").accumulators().sets;
     assert_eq!((sets(&moved), sets(&one_set)), (6, 1));
     // Injecting the changed parts alone gives the frame of injecting every view again, up to the
-    // float atomics' order of one set (and the fixed point of the kept sums).
+    // float atomics' order in the ball's grid (both static sums are fixed point, in the same units).
     let relative = relative_difference(&after, &after_one_set, 3);
     println!("sums kept per view against one set injected again: {:.5} %", relative * 100.0);
     assert!(relative < ATOMICS_ORDER_NOISE, "{relative}");

@@ -27,7 +27,7 @@ fn frame_of(ctx: &voxgi::vk::Context, scene: &Scene, output: Output) -> Frame {
     render(ctx, scene, &voxels(), &camera, &settings(output))
 }
 
-/// Asserts two frames are the same up to the order of the injection's float atomics.
+/// Asserts two frames are the same up to the order of float atomics (the dense grid's injection).
 fn assert_same_frame(a: &Frame, b: &Frame) {
     let peak = a.report.linear.iter().flatten().fold(0f32, |m, v| m.max(v.abs()));
     let difference = a
@@ -263,8 +263,9 @@ fn lit_side_lobes_are_allocated_only_where_kept() {
         let lobe_sums = radiance.accumulators.lobe.size;
         let sums = radiance.accumulators.weight.size;
         // With lobes: a seventh value per node, a lobe per leaf and three sums per sum; without,
-        // six values and one placeholder value each.
-        let expected = if lit_side_lobes { (7, leaves * 16, 3 * sums) } else { (6, 16, 4) };
+        // six values and one placeholder value each (one 64-bit fixed-point sum).
+        assert_eq!(sums, radiance.accumulators.slots * 8, "a 64-bit sum per slot");
+        let expected = if lit_side_lobes { (7, leaves * 16, 3 * sums) } else { (6, 16, 8) };
         assert_eq!((radiance.faces, radiance.leaf_lobes.size, lobe_sums), expected, "lobes {lit_side_lobes}");
     }
     assert_no_validation_errors(&ctx);

@@ -234,11 +234,15 @@ impl RadianceUpdate {
                 self.filter.record_leaves(list, target, push)?;
                 for (light, gpu_light) in into.lighting.table.iter().enumerate() {
                     self.filter.record_clear(list, target, 0..1)?;
+                    // The octree's sums are fixed point in this light's units (the dense grid's
+                    // floats ignore the scales).
+                    let light_push =
+                        RadiancePush { light: light as u32, sum_scale: fixed_sum_scales(gpu_light, &grid), ..push };
                     for view in gpu_light.first_view..gpu_light.first_view + gpu_light.view_count {
-                        self.record_view(list, into, RadiancePush { view, light: light as u32, ..push })?;
+                        self.record_view(list, into, RadiancePush { view, ..light_push })?;
                     }
                     let name = format!("radiance: resolve light {light} ('{}')", lights[light].name);
-                    self.filter.record_resolve(list, &name, target, RadiancePush { light: light as u32, ..push })?;
+                    self.filter.record_resolve(list, &name, target, light_push)?;
                 }
             }
             (None, _) => {
@@ -349,7 +353,7 @@ fn injection_push(into: Injection<'_>, view: u32) -> RadiancePush {
     }
 }
 
-/// The fixed-point scales of `light`'s injection sums kept per view over `grid`: units per
+/// The fixed-point scales of `light`'s injection sums (the octree's) over `grid`: units per
 /// radiance × weight and per weight, such that one texel adds at most
 /// [`FIXED_SUM_TEXEL_LIMIT`] units at [`FIXED_SUM_BOUND_MARGIN`] times the bounds.
 /// Radiance × weight is at most ρ/π · I (ρ ≤ 1, the colour maps being UNORM; a point or spot

@@ -234,11 +234,11 @@ pub struct RenderSettings {
     /// [`crate::passes::radiance`].
     pub packed_radiance: bool,
     /// For a scene with dynamic objects and an octree: keep the static structure's injection
-    /// sums per light view, in 64-bit fixed point (32 bytes per occupied leaf and view rather
-    /// than 16 per leaf), so that a move draws, injects and filters again only the parts of the
-    /// views and of the structure it changed. Off: one set of float sums, every view injected
-    /// again whole and the structure filtered whole after every move. The frame is the same up
-    /// to rounding.
+    /// sums per light view (32 bytes per occupied leaf and view rather than 32 per leaf), so
+    /// that a move draws, injects and filters again only the parts of the views and of the
+    /// structure it changed. Off: one set of sums, every view injected again whole and the
+    /// structure filtered whole after every move. Both are 64-bit fixed point in each light's
+    /// units, so the static structure's light is the same to the bit either way.
     pub view_sums: bool,
     /// The lights the frame uses.
     pub lights: LightSource,

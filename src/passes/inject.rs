@@ -1,7 +1,8 @@
 //! Light injection (`glsl/inject_light_*.comp`, the body in `glsl/inject_light_body.glsl`):
 //! every texel of a light's light-view maps that sees a surface adds the radiance that surface
-//! reflects, ρ/π · E, to the finest voxel holding its world position, with float atomics; a
-//! resolve pass divides ([`crate::passes::radiance`]).
+//! reflects, ρ/π · E, to the finest voxel holding its world position, with atomics (64-bit
+//! fixed point into the octree, floats into the dense grid); a resolve pass divides
+//! ([`crate::passes::radiance`]).
 //!
 //! **Averaged by area**: each texel is weighted by the surface area it stands for
 //! (d² cos³(off-axis) / cos(incidence) for perspective views, 1 / cos(incidence) for orthographic
@@ -28,14 +29,17 @@
 //! vector. The view table is a block of `MAX_LIGHT_VIEWS` = 96 views (16,896 bytes, a device
 //! requirement above Vulkan's guaranteed 16 KiB).
 //!
-//! **Fixed-point sums kept per view** (scenes with dynamic objects, octree;
-//! [`crate::gi::RenderSettings::view_sums`]): the static structure's sums are 64-bit integers,
-//! one set per light view (`inject_light_octree_fixed.comp`), so a move can take a view's old
-//! contribution out exactly and add the new one ([`crate::gi`]'s dynamic objects). Each light's
-//! scales put one texel's largest possible contribution at `FIXED_SUM_TEXEL_LIMIT` = 2³² units
-//! (radiance × weight is at most ρ/π · I, since a point light's 1/d² falls against the weight's
-//! d² and the incidence cosine against its inverse), so every map's sums stay below 2⁶² and
-//! integer sums do not depend on their order.
+//! **Fixed-point sums** (the octree): 64-bit integers, whose totals do not depend on the order
+//! the atomics add in, so the same frame is the same to the bit on every run and device
+//! scheduling. Each light's scales put one texel's largest possible contribution at
+//! `FIXED_SUM_TEXEL_LIMIT` = 2³² units (radiance × weight is at most ρ/π · I, since a point
+//! light's 1/d² falls against the weight's d² and the incidence cosine against its inverse), so
+//! every map's sums stay below 2⁶². One set is injected and resolved light by light, each in its
+//! own units; scenes with dynamic objects keep one set per light view
+//! ([`crate::gi::RenderSettings::view_sums`]), so a move can take a view's old contribution out
+//! exactly and add the new one ([`crate::gi`]'s dynamic objects). The dense grid's sums stay
+//! floats (a sum per voxel of the whole grid, where 8 bytes would double their memory), whose
+//! totals follow the atomics' order.
 
 use std::sync::Arc;
 
@@ -66,13 +70,12 @@ pub struct InjectStats {
 }
 
 /// Adds the radiance every texel of the light-view injection maps sees to the voxel holding it
-/// (float atomics, area-weighted).
+/// (atomics, area-weighted).
 pub struct InjectPass {
     gpu: Arc<Gpu>,
     _objects: PassObjects,
+    /// Into the octree's fixed-point sums.
     octree: (vk::Pipeline, vk::PipelineLayout),
-    /// Into the octree's fixed-point sums kept per light view.
-    octree_fixed: (vk::Pipeline, vk::PipelineLayout),
     dense: (vk::Pipeline, vk::PipelineLayout),
 }
 
@@ -93,9 +96,8 @@ impl InjectPass {
         let dense_set = objects.push_set_layout(&dense_bindings)?;
         let dense_layout = objects.compute_layout(&[dense_set], push)?;
         let octree = (objects.compute(octree_layout, shaders::INJECT_LIGHT_OCTREE_COMP)?, octree_layout);
-        let octree_fixed = (objects.compute(octree_layout, shaders::INJECT_LIGHT_OCTREE_FIXED_COMP)?, octree_layout);
         let dense = (objects.compute(dense_layout, shaders::INJECT_LIGHT_DENSE_COMP)?, dense_layout);
-        Ok(Self { gpu: gpu.clone(), _objects: objects, octree, octree_fixed, dense })
+        Ok(Self { gpu: gpu.clone(), _objects: objects, octree, dense })
     }
 
     /// A counter buffer for [`InjectPass::record`], readable by the host.
@@ -156,7 +158,7 @@ impl InjectPass {
             RadianceTarget::Octree { octree, .. } => {
                 bound.push(Bound::uniform(octree.state_buffer()));
                 bound.push(Bound::texels(octree.child_word_texels(), octree.node_buffer(), Access::ComputeRead));
-                if target.accumulators().fixed_point { self.octree_fixed } else { self.octree }
+                self.octree
             }
             RadianceTarget::Dense { voxels, .. } => {
                 let occupancy = voxels.occupancy_image().ok_or_else(|| {
@@ -172,9 +174,9 @@ impl InjectPass {
         let (mut uses, descriptors) = bind(&bound);
         uses.extend(by_address);
         let take_back = push.flags & INJECT_TAKE_BACK != 0;
-        if push.flags & (INJECT_TAKE_BACK | INJECT_MARK_CHANGED) != 0 && !target.accumulators().fixed_point {
+        if push.flags & (INJECT_TAKE_BACK | INJECT_MARK_CHANGED) != 0 && target.accumulators().changed.is_none() {
             return Err(crate::Error::InvalidArgument(
-                "only fixed-point injection sums can take contributions back out or mark what changed".into(),
+                "only injection sums kept per light view can take contributions back out or mark what changed".into(),
             ));
         }
         let verb = if take_back { "take back" } else { "inject" };

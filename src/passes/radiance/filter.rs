@@ -33,8 +33,6 @@ pub struct RadianceFilter {
     /// loop over the faces unrolls) and per kind of children (leaves or not), compiled the first
     /// time it is needed.
     octree_mips: LazyPipelines<(u32, bool)>,
-    /// The octree's resolve of fixed-point sums kept per light view.
-    octree_resolve_fixed: vk::Pipeline,
     /// The octree's listing of the nodes an update over the changed leaves recomputes.
     octree_changed_nodes: vk::Pipeline,
     /// The brick fill's pipelines, one per face and face count (see [`BrickFace`]), compiled the
@@ -115,7 +113,6 @@ impl RadianceFilter {
             objects.compute(octree_layout, shaders::RADIANCE_RESOLVE_OCTREE_COMP)?,
             objects.compute(octree_layout, shaders::RADIANCE_EMISSION_OCTREE_COMP)?,
         ];
-        let octree_resolve_fixed = objects.compute(octree_layout, shaders::RADIANCE_RESOLVE_OCTREE_FIXED_COMP)?;
         let octree_changed_nodes = objects.compute(octree_layout, shaders::RADIANCE_CHANGED_OCTREE_COMP)?;
         let dense = [
             objects.compute(dense_layout, shaders::RADIANCE_LEAVES_DENSE_COMP)?,
@@ -129,7 +126,6 @@ impl RadianceFilter {
             dense_layout,
             octree,
             octree_mips: LazyPipelines::new(gpu),
-            octree_resolve_fixed,
             octree_changed_nodes,
             bricks: LazyPipelines::new(gpu),
             dense,
@@ -398,7 +394,6 @@ impl RadianceFilter {
                             self.brick_pipeline(BrickFace { faces: push.faces, face, from_leaves, packed })
                         })
                         .collect::<Result<Vec<_>>>()?,
-                    Step::Resolve if target.accumulators().fixed_point => vec![self.octree_resolve_fixed],
                     Step::ChangedNodes => vec![self.octree_changed_nodes],
                     Step::Mip => vec![self.octree_mip(push.faces, from_leaves)?],
                     _ => vec![self.octree[step as usize]],

@@ -35,11 +35,13 @@ pub const ANISOTROPIC_FACES: u32 = OPACITY_FACES;
 pub use crate::gpu_constants::LOBED_FACES;
 
 /// Per-slot sums of injected radiance (times area weight) and of the weights, in `sets` sets of
-/// `slots` each: one set of floats that every light's views add to in turn (cleared before
-/// each light), or one set per light view in 64-bit fixed point (`fixed_point`), kept between
-/// updates: only the views whose maps changed are injected again, and where a view was drawn
-/// again in part, only that part's old contributions are taken back out (exactly: integer sums
-/// do not depend on their order) and its new ones added.
+/// `slots` each: one set that every light's views add to in turn (cleared before each light),
+/// or one set per light view, kept between updates: only the views whose maps changed are
+/// injected again, and where a view was drawn again in part, only that part's old contributions
+/// are taken back out and its new ones added. The octree's sums are 64-bit fixed point
+/// (`fixed_point`), whose totals do not depend on the order the atomics add in, so a frame is
+/// the same to the bit on every run and a contribution taken back out leaves exactly what was
+/// there; the dense grid's are floats (four bytes a sum where its slots are every voxel).
 pub struct Accumulators {
     /// Σ weight × red.
     pub red: Buffer,
@@ -60,12 +62,12 @@ pub struct Accumulators {
     pub sets: u32,
     /// The octree's nodes (0 for the dense grid).
     pub nodes: u64,
-    /// 64-bit fixed-point sums (the octree's, kept per view) rather than floats.
+    /// 64-bit fixed-point sums (the octree's) rather than floats.
     pub fixed_point: bool,
     /// Per set kept per view, the revision of the view's maps it was injected from (0: none);
     /// the renderer keeps it.
     pub injected: Vec<u64>,
-    /// With fixed-point sums (the octree's): the box of the leaves whose sums changed since the
+    /// With sums kept per view (the octree's): the box of the leaves whose sums changed since the
     /// last update (six words, min xyz then max xyz in leaf cells; empty: min above max), which
     /// injection passes with [`INJECT_MARK_CHANGED`] grow, then per level the dispatch and count
     /// of the nodes an update over the changed leaves recomputes and, from word
@@ -109,10 +111,17 @@ pub(super) unsafe fn forget_changes(device: &ash::Device, cmd: vk::CommandBuffer
 }
 
 impl Accumulators {
-    /// `nodes`: the octree's node count, which the fixed-point sums' lists of changed nodes
-    /// take (0 for the dense grid, which has no such sums).
+    /// `kept_per_view`: the sets are the light views' (with the box of changed leaves).
+    /// `nodes`: the octree's node count, which the lists of changed nodes take (0 for the dense
+    /// grid, whose sums are floats and never kept per view).
     /// `lobes`: also sum lit-side lobes.
-    fn new(gpu: &Arc<Gpu>, slots: u64, sets: u32, fixed_point: bool, nodes: u64, lobes: bool) -> Result<Self> {
+    fn new(
+        gpu: &Arc<Gpu>,
+        (slots, sets): (u64, u32),
+        (fixed_point, kept_per_view): (bool, bool),
+        nodes: u64,
+        lobes: bool,
+    ) -> Result<Self> {
         let element: u64 = if fixed_point { 8 } else { 4 };
         let bytes = slots.max(1) * u64::from(sets.max(1)) * element;
         gpu.check_storage_range("radiance accumulator in bytes", bytes)?;
@@ -133,7 +142,7 @@ impl Accumulators {
             fixed_point,
             injected: vec![0; sets.max(1) as usize],
             nodes,
-            changed: fixed_point.then(|| changed_leaves(gpu, nodes)).transpose()?,
+            changed: kept_per_view.then(|| changed_leaves(gpu, nodes)).transpose()?,
         })
     }
 
@@ -306,9 +315,8 @@ impl OctreeRadiance {
         ];
         let accumulators = Accumulators::new(
             gpu,
-            u64::from(leaves.node_count),
-            1,
-            false,
+            (u64::from(leaves.node_count), 1),
+            (true, false),
             u64::from(leaves.first_node + leaves.node_count),
             lit_side_lobes,
         )?;
@@ -380,7 +388,7 @@ impl DenseRadiance {
         let leaves = image("radiance leaves")?;
         let lobed = faces == LOBED_FACES;
         let lobes = lobed.then(|| image("radiance lobes")).transpose()?;
-        let accumulators = Accumulators::new(gpu, u64::from(n).pow(3), 1, false, 0, lobed)?;
+        let accumulators = Accumulators::new(gpu, (u64::from(n).pow(3), 1), (false, false), 0, lobed)?;
         let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         Ok(Self { gpu: gpu.clone(), faces, leaves, lobes, face_pyramids, lattice, accumulators, sampler })
     }
@@ -424,9 +432,9 @@ impl RadianceStorage {
         }
     }
 
-    /// Gives the sums one set of floats, or (`per_view`, the octree only) `views` sets in
-    /// fixed point, none injected yet, where they are not that already; returns the sums it
-    /// replaced, which earlier frames in flight may still use.
+    /// Gives the sums one set, or (`per_view`, the octree only) `views` sets, none injected
+    /// yet, where they are not that already; returns the sums it replaced, which earlier frames
+    /// in flight may still use.
     pub fn set_accumulator_sets(&mut self, per_view: bool, views: u32) -> Result<Option<Accumulators>> {
         let (gpu, accumulators) = match self {
             RadianceStorage::Octree(r) => (&r.gpu, &mut r.accumulators),
@@ -438,9 +446,10 @@ impl RadianceStorage {
             RadianceStorage::Dense(r) => (&r.gpu, &mut r.accumulators),
         };
         let sets = if per_view { views.max(1) } else { 1 };
-        if accumulators.sets != sets || accumulators.fixed_point != per_view {
-            let lobes = accumulators.lobes;
-            let new = Accumulators::new(gpu, accumulators.slots, sets, per_view, accumulators.nodes, lobes)?;
+        if accumulators.sets != sets || accumulators.changed.is_some() != per_view {
+            let (lobes, fixed_point) = (accumulators.lobes, accumulators.fixed_point);
+            let new =
+                Accumulators::new(gpu, (accumulators.slots, sets), (fixed_point, per_view), accumulators.nodes, lobes)?;
             return Ok(Some(std::mem::replace(accumulators, new)));
         }
         Ok(None)
