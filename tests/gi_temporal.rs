@@ -2,7 +2,8 @@
 //! closed form, on the Cornell box at 32³:
 //! - A still camera: the first frame (no history) and its repeats equal the unfiltered frame
 //!   to the bit; after the lamp moves, each pixel is its own history + blend · (new − history),
-//!   computed here from the two unfiltered frames.
+//!   computed here from the two unfiltered frames; a frame of another output than the history's
+//!   equals its unfiltered frame.
 //! - A camera moved sideways by `SHIFT_PIXELS` pixels of the back wall, against a CPU model of
 //!   the filter on the box's walls: each wall pixel's point projected into the history's image,
 //!   the four history pixels around it weighted bilinearly where a CPU ray cast finds them on
@@ -119,6 +120,13 @@ fn a_still_camera_blends_each_pixel_with_its_own_history() {
         assert!(close(*got, blended(*old, *new)), "{got:?}: history {old:?}, new {new:?}");
     }
     assert!(checked > 1000 && changed * 2 > checked, "{changed} of {checked} pixels changed with the lamp");
+
+    // Another output holds other values in the same images: its first frame stands alone.
+    let ao = RenderSettings { output: Output::Ao, ..with(&moved, Some(BLEND)) };
+    let (_, first_ao) = rig.frame(&ctx, &mut filtered, &camera, &ao);
+    let (_, plain_ao) =
+        rig.frame(&ctx, &mut unfiltered, &camera, &RenderSettings { temporal_blend: None, ..ao.clone() });
+    assert_eq!(bits(&first_ao), bits(&plain_ao), "the first AO frame after indirect ones");
     assert_no_validation_errors(&ctx);
 }
 

@@ -116,8 +116,18 @@ pub(crate) struct TemporalHistory {
     sets: [HistoryImages; 2],
     /// The set holding the last frame.
     held_set: usize,
-    /// World to clip of the frame the history holds; `None` until one is recorded.
-    held_view: Option<[[f32; 4]; 4]>,
+    /// What the history holds; `None` until a frame is recorded.
+    held: Option<HistoryKey>,
+}
+
+/// What a history holds: the world to clip of the frame it was drawn from, and what that
+/// frame's AO and indirect light were (its output and final terms): a history of another
+/// output or terms holds other values and is not blended with.
+#[derive(Clone, Copy, PartialEq)]
+pub(crate) struct HistoryKey {
+    pub view_proj: [[f32; 4]; 4],
+    pub output_kind: u32,
+    pub terms: u32,
 }
 
 /// Shared lighting state a frame replaced while earlier frames in flight may still read it.
@@ -270,7 +280,7 @@ impl FrameTargets {
                 })
             };
             let sets = [history("A")?, history("B")?];
-            self.temporal = Some(TemporalHistory { sets, held_set: 0, held_view: None });
+            self.temporal = Some(TemporalHistory { sets, held_set: 0, held: None });
         }
         if !self.engine_display && (resized || self.display.is_none()) {
             self.display = Some(image("frame output (display)", DISPLAY_FORMAT)?);
@@ -279,25 +289,28 @@ impl FrameTargets {
     }
 
     /// Forgets the temporal filter's history, so that the next frame stands alone: for a cut to
-    /// another camera, another scene, or light that changed at once.
+    /// another camera, another scene, or light that changed at once. (A frame of another output
+    /// or other final terms than the history's stands alone by itself.)
     pub fn reset_history(&mut self) {
         if let Some(history) = &mut self.temporal {
-            history.held_view = None;
+            history.held = None;
         }
     }
 
-    /// The temporal filter's push constants for a frame seen through `view_proj`, where the
-    /// filter is on; the history then holds that frame once it is recorded.
-    pub(crate) fn advance_history(&mut self, view_proj: [[f32; 4]; 4], blend: f32) -> Option<TemporalPush> {
+    /// The temporal filter's push constants for the frame `key` says, where the filter is on;
+    /// the history then holds that frame once it is recorded.
+    pub(crate) fn advance_history(&mut self, key: HistoryKey, blend: f32) -> Option<TemporalPush> {
         let history = self.temporal.as_mut()?;
-        let held = history.held_view.replace(view_proj);
-        let flags = match held {
-            Some(held) if held == view_proj => TEMPORAL_HISTORY | TEMPORAL_STILL,
-            Some(_) => TEMPORAL_HISTORY,
-            None => 0,
+        let held = history.held.replace(key);
+        let (flags, history_view_proj) = match held {
+            Some(held) if held == key => (TEMPORAL_HISTORY | TEMPORAL_STILL, held.view_proj),
+            Some(held) if (held.output_kind, held.terms) == (key.output_kind, key.terms) => {
+                (TEMPORAL_HISTORY, held.view_proj)
+            }
+            _ => (0, key.view_proj),
         };
         history.held_set = 1 - history.held_set;
-        Some(TemporalPush { history_view_proj: held.unwrap_or(view_proj), blend, flags, ..Default::default() })
+        Some(TemporalPush { history_view_proj, blend, flags, ..Default::default() })
     }
 
     /// The history the frame last advanced to reads and the set it writes.

@@ -14,7 +14,7 @@ use ash::vk;
 use glam::{DMat4, DVec3, Vec3};
 
 use crate::error::{Error, Result};
-use crate::gi::frame::{FrameConstants, FrameTargets, Retired, TargetNeeds};
+use crate::gi::frame::{FrameConstants, FrameTargets, HistoryKey, Retired, TargetNeeds};
 use crate::gi::lighting::Lighting;
 use crate::gi::radiance_update::{Injection, RadianceUpdate, keeps_view_sums, radiance_target, radiance_target_of};
 use crate::gi::scene_lighting::{BounceKey, Bounced, SceneLighting};
@@ -366,7 +366,9 @@ impl GiRenderer {
         let sky_scale = sky.zip(lighting.sky.as_ref()).map_or(0.0, |(sky, texture)| texture.radiance_scale(sky));
         let constants = frame_constants(scene, camera, settings, &lights, sky_scale);
         frame.write_constants(&constants)?;
-        let temporal_push = settings.temporal_blend.and_then(|blend| frame.advance_history(constants.view_proj, blend));
+        let key =
+            HistoryKey { view_proj: constants.view_proj, output_kind: constants.output_kind, terms: constants.terms };
+        let temporal_push = settings.temporal_blend.and_then(|blend| frame.advance_history(key, blend));
 
         let light_view_areas =
             lighting.maps.as_ref().filter(|l| light_maps && l.needs_render()).map(Lighting::areas_to_render);
