@@ -1,6 +1,6 @@
 //! Seeded fuzzing of the glTF loader, the upload and the voxelizer: real documents (built in
-//! code, one of them textured through a `KHR_texture_transform`, and the shared Cornell box
-//! when present), as .gltf text and as .glb, mutated — JSON
+//! code, one of them textured through a `KHR_texture_transform`, one with a sparse accessor,
+//! and the shared Cornell box when present), as .gltf text and as .glb, mutated — JSON
 //! values swapped for extremes or other types, fields dropped, nodes made their own children,
 //! deep hierarchies, accessor counts and offsets near `u32::MAX`, NaN / Inf / huge floats written
 //! into the buffers, text and binary truncated, random bytes. Each case must load or be refused
@@ -15,7 +15,9 @@ use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use common::gltf_docs::{TRIANGLE, animated_triangle_gltf, data_uri, textured_triangle_gltf, triangle_gltf};
+use common::gltf_docs::{
+    TRIANGLE, animated_triangle_gltf, data_uri, sparse_triangle_gltf, textured_triangle_gltf, triangle_gltf,
+};
 use serde_json::{Value, json};
 use voxgi::grid::Grid;
 use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};
@@ -88,11 +90,16 @@ struct Seed {
 fn seeds() -> Vec<Seed> {
     let transform = json!({"offset": [0.25, -0.5], "rotation": 0.7, "scale": [2.0, 3.0], "texCoord": 1});
     // The generated documents embed their buffers already; take them out to mutate as bytes.
-    let mut seeds: Vec<Seed> =
-        [triangle_gltf(&TRIANGLE, &[0, 1, 2]), animated_triangle_gltf([0.0, 2.0]), textured_triangle_gltf(transform)]
-            .into_iter()
-            .map(separate)
-            .collect();
+    let sparse = sparse_triangle_gltf(true, &[0, 2], &[[1.0, 1.0, 0.0], [-1.0, 0.5, 0.0]], 2);
+    let mut seeds: Vec<Seed> = [
+        triangle_gltf(&TRIANGLE, &[0, 1, 2]),
+        animated_triangle_gltf([0.0, 2.0]),
+        textured_triangle_gltf(transform),
+        sparse,
+    ]
+    .into_iter()
+    .map(separate)
+    .collect();
     if let Some(dir) = common::shared_assets("cornell_box") {
         let text = std::fs::read_to_string(dir.join("CornellBox-Original.gltf")).expect("the shared Cornell box");
         let json: Value = serde_json::from_str(&text).expect("valid JSON");

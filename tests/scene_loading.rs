@@ -7,7 +7,9 @@ mod common;
 
 use std::path::Path;
 
-use common::gltf_docs::{TRIANGLE, animated_triangle_gltf, textured_triangle_gltf, triangle_gltf};
+use common::gltf_docs::{
+    TRIANGLE, animated_triangle_gltf, sparse_triangle_gltf, textured_triangle_gltf, triangle_gltf,
+};
 use glam::{Mat3, Vec3};
 use serde_json::{Value, json};
 use voxgi::scene::{AlphaMode, load_gltf, load_gltf_slice};
@@ -132,6 +134,34 @@ fn texture_transforms_move_the_texture_coordinates_as_the_extension_says() {
     let scene = load(&plain).expect("loads");
     let uvs: Vec<[f32; 2]> = scene.meshes[0].primitives[0].vertices.iter().map(|v| v.uv).collect();
     assert_eq!(uvs, set0);
+}
+
+#[test]
+fn sparse_accessors_replace_the_elements_they_name() {
+    let positions = |document: &Value| -> Vec<[f32; 3]> {
+        load(document).expect("loads").meshes[0].primitives[0].vertices.iter().map(|v| v.position).collect()
+    };
+    let raised = [0.0, 2.0, 0.0];
+    let mut expected = TRIANGLE;
+    expected[2] = raised;
+    assert_eq!(positions(&sparse_triangle_gltf(true, &[2], &[raised], 1)), expected);
+    // Without a bufferView the elements start from zero.
+    assert_eq!(positions(&sparse_triangle_gltf(false, &[1], &[raised], 1)), [[0.0; 3], raised, [0.0; 3]]);
+    let moved = [[1.0, 1.0, 0.0], [-1.0, 0.5, 0.0]];
+    assert_eq!(positions(&sparse_triangle_gltf(true, &[0, 2], &moved, 2)), [moved[0], TRIANGLE[1], moved[1]]);
+    // Indices that fall back or run past the elements, and more values than elements, are refused.
+    expect_error(&sparse_triangle_gltf(true, &[2, 1], &moved, 2), &["test.gltf", "sparse indices", "must increase"]);
+    expect_error(&sparse_triangle_gltf(true, &[3], &[raised], 1), &["sparse indices", "index 0 is 3", "below 3"]);
+    let too_many = sparse_triangle_gltf(true, &[0, 1, 2, 3], &[raised; 4], 4);
+    expect_error(&too_many, &["sparse", "replaces 4 of the accessor's 3 elements"]);
+    // The shared sample, where present.
+    if let Some(dir) = common::shared_assets("gltf-samples") {
+        let scene =
+            load_gltf(&dir.join("SimpleSparseAccessor/glTF-Embedded/SimpleSparseAccessor.gltf")).expect("loads");
+        let heights: Vec<f32> = scene.meshes[0].primitives[0].vertices.iter().map(|v| v.position[1]).collect();
+        println!("SimpleSparseAccessor: {} triangles, heights {heights:?}", scene.triangle_count());
+        assert!(heights.iter().any(|&y| y > 1.0), "the sparse values raise some vertices: {heights:?}");
+    }
 }
 
 #[test]

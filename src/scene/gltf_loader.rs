@@ -4,7 +4,8 @@
 //! Extensions read: `KHR_lights_punctual`, `KHR_materials_emissive_strength` and
 //! `KHR_texture_transform`. A vertex keeps one set of texture coordinates, the base colour
 //! texture's, moved by that texture's transform when it has one (which may also pick the set);
-//! a material's other textures are sampled with the same coordinates.
+//! a material's other textures are sampled with the same coordinates. Sparse accessors are read
+//! (from zeros where they have no bufferView), their indices checked to rise and stay in range.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -328,33 +329,74 @@ impl Loader {
         Ok(Mesh { name, primitives })
     }
 
+    /// Checks that what the reader will slice lies inside the buffers: the accessor's elements
+    /// in its bufferView and, for a sparse accessor, its indices and values in theirs (a sparse
+    /// accessor without a bufferView starts from zeros).
     fn check_accessor(&self, accessor: &gltf::Accessor, buffers: &[Vec<u8>], element: &str) -> Result<()> {
         let element = format!("{element}: accessor {}", accessor.index());
-        if accessor.sparse().is_some() {
-            return Err(self.error(element, "sparse accessors are not supported"));
+        let sparse = accessor.sparse();
+        match accessor.view() {
+            Some(view) => {
+                self.check_elements(buffers, &element, &view, (accessor.offset(), accessor.size()), accessor.count())?
+            }
+            None if sparse.is_none() => return Err(self.error(element, "has no bufferView")),
+            None => {}
         }
-        let Some(view) = accessor.view() else {
-            return Err(self.error(element, "has no bufferView"));
-        };
+        if let Some(sparse) = sparse {
+            let element = format!("{element}: sparse");
+            if sparse.count() == 0 || sparse.count() > accessor.count() {
+                let message = format!("replaces {} of the accessor's {} elements", sparse.count(), accessor.count());
+                return Err(self.error(element, format!("{message}: from 1 to all of them")));
+            }
+            let (indices, values) = (sparse.indices(), sparse.values());
+            let index = (indices.offset(), indices.index_type().size());
+            self.check_elements(buffers, &format!("{element} indices"), &indices.view(), index, sparse.count())?;
+            let value = (values.offset(), accessor.size());
+            self.check_elements(buffers, &format!("{element} values"), &values.view(), value, sparse.count())?;
+            // The reader substitutes values while the indices rise in step with the elements:
+            // indices that fall back or run past the end would be dropped without a word.
+            let view = indices.view();
+            let data = &buffers[view.buffer().index()][view.offset()..view.offset() + view.length()];
+            let stride = view.stride().unwrap_or(index.1);
+            let mut previous = None;
+            for i in 0..sparse.count() {
+                let at = index.0 + i * stride;
+                let bytes = &data[at..at + index.1];
+                let value = bytes.iter().rev().fold(0usize, |sum, &byte| (sum << 8) | usize::from(byte));
+                if value >= accessor.count() || previous.is_some_and(|p| value <= p) {
+                    let message =
+                        format!("index {i} is {value}: indices must increase and lie below {}", accessor.count());
+                    return Err(self.error(format!("{element} indices"), message));
+                }
+                previous = Some(value);
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that `count` elements of `size` bytes from `offset` fit `view`, and `view` its
+    /// buffer.
+    fn check_elements(
+        &self,
+        buffers: &[Vec<u8>],
+        element: &str,
+        view: &gltf::buffer::View,
+        (offset, size): (usize, usize),
+        count: usize,
+    ) -> Result<()> {
         let data_len = buffers[view.buffer().index()].len();
         let view_end = view.offset().checked_add(view.length());
         if view_end.is_none_or(|end| end > data_len) {
             return Err(self.error(element, format!("bufferView {} runs past the end of its buffer", view.index())));
         }
-        if accessor.count() > 0 {
-            let stride = view.stride().unwrap_or(accessor.size());
-            let needed = (accessor.count() - 1)
-                .checked_mul(stride)
-                .and_then(|n| n.checked_add(accessor.offset() + accessor.size()));
+        if count > 0 {
+            let stride = view.stride().unwrap_or(size);
+            let needed =
+                (count - 1).checked_mul(stride).and_then(|n| n.checked_add(offset)).and_then(|n| n.checked_add(size));
             if needed.is_none_or(|n| n > view.length()) {
                 return Err(self.error(
                     element,
-                    format!(
-                        "{} elements do not fit in bufferView {} ({} bytes)",
-                        accessor.count(),
-                        view.index(),
-                        view.length()
-                    ),
+                    format!("{count} elements do not fit in bufferView {} ({} bytes)", view.index(), view.length()),
                 ));
             }
         }

@@ -102,3 +102,25 @@ pub fn textured_triangle_gltf(transform: Value) -> Value {
 fn base64_of(bytes: &[u8]) -> String {
     base64::engine::general_purpose::STANDARD.encode(bytes)
 }
+
+/// The triangle whose positions accessor (with its bufferView, or without: zeros) has sparse
+/// `indices` (u32) replaced by `values`.
+pub fn sparse_triangle_gltf(with_base: bool, indices: &[u32], values: &[[f32; 3]], count: usize) -> Value {
+    let mut document = triangle_gltf(&TRIANGLE, &[0, 1, 2]);
+    let bytes = [bytemuck::cast_slice::<_, u8>(indices), bytemuck::cast_slice(values)].concat();
+    let uri = data_uri(&bytes);
+    document["buffers"].as_array_mut().expect("buffers").push(json!({"byteLength": bytes.len(), "uri": uri}));
+    document["bufferViews"].as_array_mut().expect("views").extend([
+        json!({"buffer": 1, "byteOffset": 0, "byteLength": indices.len() * 4}),
+        json!({"buffer": 1, "byteOffset": indices.len() * 4, "byteLength": values.len() * 12}),
+    ]);
+    let positions = &mut document["accessors"][0];
+    positions["sparse"] = json!({"count": count, "indices": {"bufferView": 2, "componentType": 5125},
+                                 "values": {"bufferView": 3}});
+    positions["max"] = json!([2.0, 2.0, 2.0]);
+    positions["min"] = json!([-2.0, -2.0, -2.0]);
+    if !with_base {
+        positions.as_object_mut().expect("accessor").remove("bufferView");
+    }
+    document
+}
