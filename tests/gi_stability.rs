@@ -31,25 +31,19 @@ use voxgi::gi::{
     VoxelScene, VoxelSettings,
 };
 use voxgi::scene::{Camera, Sky, cornell};
-use voxgi::vk::{Context, Profiler, record_and_wait};
+use voxgi::vk::Context;
 
-/// Records and runs one frame; its recorded passes and linear output.
+/// Records and runs one frame; the names of its recorded passes and its linear output's bits.
 fn frame(
     ctx: &Context,
     renderer: &GiRenderer,
-    (voxel_scene, lighting, targets): (&VoxelScene, &mut SceneLighting, &mut FrameTargets),
+    state: (&VoxelScene, &mut SceneLighting, &mut FrameTargets),
     camera: &Camera,
     settings: &RenderSettings,
 ) -> (Vec<String>, Vec<u32>) {
-    let mut profiler = Profiler::new(ctx.gpu()).expect("profiler");
-    let passes = record_and_wait(ctx.gpu(), &mut profiler, |list| {
-        renderer.record_frame(list, voxel_scene, lighting, targets, camera, settings)
-    })
-    .expect("frame")
-    .1;
+    let (passes, linear) = common::gi::record_frame(ctx, renderer, state, camera, settings);
     let recorded = common::gi::recorded(&passes).into_iter().map(String::from).collect();
-    let bits = targets.read_linear().expect("linear output").iter().flat_map(|p| p.map(f32::to_bits)).collect();
-    (recorded, bits)
+    (recorded, linear.iter().flat_map(|p| p.map(f32::to_bits)).collect())
 }
 
 #[test]

@@ -26,7 +26,7 @@ use voxgi::gi::{
 };
 use voxgi::gpu_constants::{TEMPORAL_MIN_WEIGHT, TEMPORAL_PLANE_TOLERANCE};
 use voxgi::scene::{Camera, Scene, cornell};
-use voxgi::vk::{Context, PassRecord, Profiler, record_and_wait};
+use voxgi::vk::{Context, PassRecord};
 
 const SIZE: u32 = 48;
 const BLEND: f32 = 0.25;
@@ -56,12 +56,8 @@ impl Rig {
         camera: &Camera,
         settings: &RenderSettings,
     ) -> (Vec<PassRecord>, Vec<[f32; 4]>) {
-        let mut profiler = Profiler::new(ctx.gpu()).expect("profiler");
-        let (_, passes) = record_and_wait(ctx.gpu(), &mut profiler, |list| {
-            self.renderer.record_frame(list, &self.voxel_scene, &mut self.lighting, targets, camera, settings)
-        })
-        .expect("frame");
-        (passes, targets.read_linear().expect("linear output"))
+        let state = (&self.voxel_scene, &mut self.lighting, targets);
+        common::gi::record_frame(ctx, &self.renderer, state, camera, settings)
     }
 }
 

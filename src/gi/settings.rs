@@ -410,12 +410,9 @@ impl RenderSettings {
             Err(Error::Limit { what, requested, limit, why })
         };
         // A count that must lie in 1..=limit: below it is a minimum's error, above a limit's.
-        let count = |what: &'static str, requested: u32, limit: u32, why: &'static str| {
-            let requested_wide = u64::from(requested);
-            match requested {
-                0 => Err(Error::Minimum { what, requested: 0, minimum: 1, why }),
-                _ => Err(Error::Limit { what, requested: requested_wide, limit: u64::from(limit), why }),
-            }
+        let count = |what: &'static str, requested: u32, limit: u32, why: &'static str| match requested {
+            0 => Err(Error::Minimum { what, requested: 0, minimum: 1, why }),
+            _ => Err(Error::Limit { what, requested: u64::from(requested), limit: u64::from(limit), why }),
         };
         if self.width == 0 || self.height == 0 {
             return Err(Error::InvalidArgument(format!("image size {}x{} has no pixels", self.width, self.height)));

@@ -228,8 +228,9 @@ impl Loader {
             return Ok(());
         }
         let start: String = text.iter().take(FILE_START_SHOWN).flat_map(|b| b.escape_ascii()).map(char::from).collect();
-        let opening = text.iter().take(16).map(u8::to_ascii_lowercase).collect::<Vec<_>>();
-        let what = if opening.starts_with(b"<!doctype html") || opening.starts_with(b"<html") {
+        const HTML_OPENINGS: [&[u8]; 2] = [b"<!doctype html", b"<html"];
+        let opens = |opening: &[u8]| text.get(..opening.len()).is_some_and(|start| start.eq_ignore_ascii_case(opening));
+        let what = if HTML_OPENINGS.iter().any(|opening| opens(opening)) {
             "an HTML page, not a glTF file"
         } else if text.is_empty() {
             return Err(self.error("file", "is empty: not a glTF file"));

@@ -2,10 +2,10 @@
 //! the renderer: which pixel sees a world point, and the ray through a pixel's centre.
 
 use glam::Vec3;
-use voxgi::gi::{RenderSettings, VoxelSettings};
+use voxgi::gi::{FrameTargets, GiRenderer, RenderSettings, SceneLighting, VoxelScene, VoxelSettings};
 use voxgi::runner::{RenderReport, run_render};
 use voxgi::scene::{Camera, Scene};
-use voxgi::vk::{Context, PassRecord};
+use voxgi::vk::{Context, PassRecord, Profiler, record_and_wait};
 
 pub struct Frame {
     pub report: RenderReport,
@@ -99,6 +99,23 @@ pub fn pixel_ray(camera: &Camera, (width, height): (usize, usize), (x, y): (usiz
     let u = ((x as f32 + 0.5) / width as f32 * 2.0 - 1.0) * tan * aspect;
     let v = (1.0 - (y as f32 + 0.5) / height as f32 * 2.0) * tan;
     (camera.forward + right * u + camera.up * v).normalize()
+}
+
+/// Records one frame of `renderer` into `targets` (with the scene's state kept between calls),
+/// waits for it and reads it back: its passes and its linear output.
+pub fn record_frame(
+    ctx: &Context,
+    renderer: &GiRenderer,
+    (voxel_scene, lighting, targets): (&VoxelScene, &mut SceneLighting, &mut FrameTargets),
+    camera: &Camera,
+    settings: &RenderSettings,
+) -> (Vec<PassRecord>, Vec<[f32; 4]>) {
+    let mut profiler = Profiler::new(ctx.gpu()).expect("profiler");
+    let (_, passes) = record_and_wait(ctx.gpu(), &mut profiler, |list| {
+        renderer.record_frame(list, voxel_scene, lighting, targets, camera, settings)
+    })
+    .expect("frame");
+    (passes, targets.read_linear().expect("linear output"))
 }
 
 /// The names of the passes of `passes` that were recorded, in order.
