@@ -204,6 +204,47 @@ fn files_that_are_not_gltf_2_are_named_for_what_they_are() {
 }
 
 #[test]
+fn a_required_extension_the_loader_does_not_read_is_named_in_one_line() {
+    // A Draco-compressed triangle: its position accessor keeps the extension's data, no bufferView.
+    let mut draco = triangle_gltf(&TRIANGLE, &[0, 1, 2]);
+    draco["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+    draco["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+    draco["accessors"][0].as_object_mut().expect("an accessor").remove("bufferView");
+    let check = |message: String| {
+        assert!(!message.contains('\n') && !message.contains("Missing data"), "one line: {message}");
+        for needle in ["extensionsRequired", "KHR_draco_mesh_compression", "does not read"] {
+            assert!(message.contains(needle), "'{message}' should mention '{needle}'");
+        }
+    };
+    check(load(&draco).expect_err("refused").to_string());
+    // The same in a .glb's JSON chunk.
+    let mut json = draco.to_string().into_bytes();
+    json.resize(json.len().next_multiple_of(4), b' ');
+    let mut glb = b"glTF".to_vec();
+    glb.extend(2u32.to_le_bytes());
+    glb.extend((20 + json.len() as u32).to_le_bytes());
+    glb.extend((json.len() as u32).to_le_bytes());
+    glb.extend(b"JSON");
+    glb.extend(&json);
+    let message = load_gltf_slice(&glb, Path::new("draco.glb")).expect_err("refused").to_string();
+    assert!(message.contains("draco.glb"), "{message}");
+    check(message);
+    // Required extensions the loader reads still load.
+    let mut lights = triangle_gltf(&TRIANGLE, &[0, 1, 2]);
+    lights["extensionsRequired"] = json!(["KHR_texture_transform"]);
+    lights["extensionsUsed"] = json!(["KHR_texture_transform"]);
+    assert_eq!(load(&lights).expect("loads").triangle_count(), 1);
+    // The Draco samples, where present.
+    if let Some(dir) = common::shared_assets("gltf-samples") {
+        for file in
+            ["Box/Box.glb", "BoxTextured-aleph/BoxTextured.glb", "2CylinderEngine/glTF-Draco/2CylinderEngine.gltf"]
+        {
+            check(load_gltf(&dir.join(file)).expect_err("Draco").to_string());
+        }
+    }
+}
+
+#[test]
 fn sponza_loads_with_its_materials() {
     let Some(dir) = common::shared_assets("sponza") else { return };
     let scene = load_gltf(&dir.join("Sponza.gltf")).expect("Sponza loads");

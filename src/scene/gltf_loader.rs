@@ -6,6 +6,8 @@
 //! texture's, moved by that texture's transform when it has one (which may also pick the set);
 //! a material's other textures are sampled with the same coordinates. Sparse accessors are read
 //! (from zeros where they have no bufferView), their indices checked to rise and stay in range.
+//! A file that requires any other extension (Draco mesh compression, say) is refused with that
+//! extension's name.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -74,15 +76,37 @@ const UTF8_BOM: &[u8; 3] = b"\xef\xbb\xbf";
 /// Bytes of a file that is not glTF shown in the error (escaped): enough to recognise it.
 const FILE_START_SHOWN: usize = 24;
 
-/// `asset.version` of a JSON document the glTF 2.0 parser refused, if it has one (glTF 1.0
-/// files also wrote it as a number).
-fn json_asset_version(bytes: &[u8]) -> Option<String> {
-    let value: gltf::json::Value = gltf::json::deserialize::from_slice(bytes).ok()?;
-    let version = value.get("asset")?.get("version")?;
+/// The document's JSON (a .glb's JSON chunk) as a plain value, read without the glTF 2.0
+/// schema: what the schema's validation would report less clearly is read from it.
+fn raw_json(bytes: &[u8]) -> Option<gltf::json::Value> {
+    let json = if bytes.starts_with(GLB_MAGIC) {
+        gltf::Glb::from_slice(bytes).ok()?.json
+    } else {
+        std::borrow::Cow::Borrowed(bytes)
+    };
+    gltf::json::deserialize::from_slice(&json).ok()
+}
+
+/// `asset.version` of a document the glTF 2.0 parser refused, if it has one (glTF 1.0 files
+/// also wrote it as a number).
+fn asset_version(json: &gltf::json::Value) -> Option<String> {
+    let version = json.get("asset")?.get("version")?;
     match version.as_str() {
         Some(text) => Some(text.to_owned()),
         None => version.as_f64().map(|number| format!("{number:.1}")),
     }
+}
+
+/// The first of a document's `extensionsRequired` that the loader does not read. The schema's
+/// validation reports it too, but after an error for every element the extension stores
+/// elsewhere (a Draco-compressed accessor has no bufferView).
+fn unread_required_extension(json: &gltf::json::Value) -> Option<String> {
+    let required = json.get("extensionsRequired")?.as_array()?;
+    required
+        .iter()
+        .filter_map(|name| name.as_str())
+        .find(|name| !gltf::json::extensions::ENABLED_EXTENSIONS.contains(name))
+        .map(str::to_owned)
 }
 
 /// Node hierarchies deeper than this are treated as cyclic: glTF forbids cycles, and a corrupt
@@ -128,14 +152,22 @@ impl Loader {
         let parsed = gltf::Gltf::from_slice(bytes);
         // A document of another glTF version fails or passes the 2.0 parser by chance: its
         // asset.version says why either way.
+        let raw = if parsed.is_err() { raw_json(bytes) } else { None };
         let version = match &parsed {
             Ok(gltf) => Some(gltf.document.as_json().asset.version.clone()),
-            Err(_) => json_asset_version(bytes),
+            Err(_) => raw.as_ref().and_then(asset_version),
         };
         if let Some(version) = version.filter(|v| !v.starts_with("2.")) {
             return Err(self.error(
                 "asset.version",
                 format!("is \"{version}\": glTF {version} is not supported (voxgi reads glTF 2.0)"),
+            ));
+        }
+        if let Some(extension) = raw.as_ref().and_then(unread_required_extension) {
+            let read = gltf::json::extensions::ENABLED_EXTENSIONS.join(", ");
+            return Err(self.error(
+                "extensionsRequired",
+                format!("names {extension}, which voxgi does not read (it reads {read})"),
             ));
         }
         let gltf = parsed.map_err(|e| self.error("document", e.to_string()))?;
