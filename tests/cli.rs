@@ -208,7 +208,7 @@ fn render_refuses_bad_input_before_building() {
     refused(&["--temporal", "0"], png, &["temporal blend 0", "(0, 1]"]);
     refused(&[], "/no/such/folder/frame.png", &["/no/such/folder/frame.png", "/no/such/folder", "does not exist"]);
     refused(&["--cones", "65"], png, &["diffuse cones is 65", "limit of 64"]);
-    refused(&["--camera", "3"], png, &["--camera 3", "0 cameras"]);
+    refused(&["--camera", "3"], png, &["--camera 3", "cornell_box has one camera, --camera 0"]);
     refused(&["--size", "0x10"], png, &["0x10"]);
     refused(&["--size", "100000x10"], png, &["image side is 100000", "limit"]);
     refused(&["--camera-pos", "0,0,1", "--camera-target", "0,0,1"], png, &["camera"]);

@@ -119,9 +119,10 @@ pub const VIEW_EDGE_TEXELS: f64 = 2.0;
 pub const LIGHT_NEAR_FRACTION: f64 = 1e-5;
 
 /// The light of a scene without punctual lights: a sun of irradiance 3 on a surface facing it,
-/// 58° high, from above and behind the default camera ([`crate::scene::Camera::framing`] looks
-/// along −Z) and a little to its right, so that what that camera frames is lit from the front
-/// and the top and shaded on one side.
+/// 58° high, from +Z turned 29° toward +X: from above and behind the view a scene without
+/// cameras gets ([`crate::scene::Camera::overview`], from 30° round), and a little above and
+/// to the right of one framed from +Z ([`crate::scene::Camera::framing`]), so that what either
+/// sees is lit from the front and the top.
 pub fn default_sun() -> Light {
     Light::directional("default sun", Vec3::new(-0.3, -1.0, -0.55), Vec3::new(1.0, 0.96, 0.9), 3.0)
 }

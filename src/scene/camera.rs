@@ -6,8 +6,16 @@ use glam::{Mat4, Vec3};
 
 use super::Aabb;
 
-/// Extra room around a scene framed by [`Camera::framing`], as a fraction of its size.
+/// Extra room around a scene framed by [`Camera::framing`] or [`Camera::overview`], as a
+/// fraction of its size.
 const FRAMING_MARGIN: f32 = 0.05;
+
+/// [`Camera::overview`]'s angle round +Y from +Z toward +X, near the default sun's (29°), so
+/// that the sun lights the faces the view sees.
+const OVERVIEW_AZIMUTH_DEGREES: f32 = 30.0;
+/// [`Camera::overview`]'s height above the horizontal: a model lying flat is seen from above,
+/// one standing up from the front and side.
+const OVERVIEW_ELEVATION_DEGREES: f32 = 30.0;
 
 /// A pinhole camera: position, view direction, up and vertical field of view.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,6 +54,30 @@ impl Camera {
         camera
     }
 
+    /// A raised three-quarter view of `bounds` (from +Z turned toward +X by
+    /// `OVERVIEW_AZIMUTH_DEGREES`, raised by `OVERVIEW_ELEVATION_DEGREES`), at the least distance
+    /// at which every corner of the box, grown by the framing margin, lies inside the image at
+    /// `aspect` = width / height. A model lying flat or facing any axis is seen.
+    pub fn overview(bounds: &Aabb, fov_y: f32, aspect: f32) -> Self {
+        let (azimuth, elevation) = (OVERVIEW_AZIMUTH_DEGREES.to_radians(), OVERVIEW_ELEVATION_DEGREES.to_radians());
+        let back = Vec3::new(azimuth.sin() * elevation.cos(), elevation.sin(), azimuth.cos() * elevation.cos());
+        let right = Vec3::Y.cross(back).normalize();
+        let up = back.cross(right);
+        let tan_y = (fov_y * 0.5).tan();
+        let tan_x = tan_y * aspect.max(1e-6);
+        let centre = bounds.center();
+        let half = 0.5 * bounds.size() * (1.0 + FRAMING_MARGIN);
+        // A corner at p from the centre lies at depth d − p·back from an eye d along `back`,
+        // inside the image where |p·right| ≤ depth·tan_x and |p·up| ≤ depth·tan_y.
+        let corners = (0..8).map(|i| half * Vec3::new(sign(i & 1), sign(i & 2), sign(i & 4)));
+        let distance = corners
+            .map(|p| p.dot(back) + (p.dot(right).abs() / tan_x).max(p.dot(up).abs() / tan_y))
+            .fold(0.0, f32::max);
+        let mut camera = Self::look_at(centre + back * distance, centre, Vec3::Y, fov_y);
+        camera.name = "overview".into();
+        camera
+    }
+
     /// Why the camera cannot be used (non-finite values, a view direction or up vector that is not
     /// unit length, a vertical field of view outside (0, π)), if it cannot.
     pub fn validate(&self) -> Result<(), String> {
@@ -75,5 +107,41 @@ impl Camera {
     /// and Vulkan's downward y, so framebuffer row 0 is the top of the image.
     pub fn projection(&self, aspect: f32, near: f32) -> Mat4 {
         vulkan::perspective_infinite_reverse(self.fov_y, aspect, near)
+    }
+}
+
+fn sign(bit: u32) -> f32 {
+    if bit == 0 { -1.0 } else { 1.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every corner of the box projects into the image, and the tightest one reaches its edge
+    /// (to the margin): the closed form's distance, not a guess.
+    #[test]
+    fn the_overview_fits_the_box_to_the_image() {
+        for (min, max, aspect) in [
+            (Vec3::new(-1.0, -1.0, -1.0), Vec3::ONE, 4.0 / 3.0),
+            (Vec3::new(-3.0, 0.0, -2.0), Vec3::new(3.0, 0.01, 2.0), 1.0),
+            (Vec3::new(10.0, 5.0, 0.0), Vec3::new(10.5, 9.0, 0.2), 0.5),
+        ] {
+            let bounds = Aabb { min, max };
+            let camera = Camera::overview(&bounds, 45f32.to_radians(), aspect);
+            assert!(camera.validate().is_ok());
+            let clip = camera.projection(aspect, 1e-3) * camera.view();
+            let grown = 0.5 * bounds.size() * (1.0 + FRAMING_MARGIN);
+            let mut widest = 0.0f32;
+            for i in 0..8 {
+                let corner = bounds.center() + grown * Vec3::new(sign(i & 1), sign(i & 2), sign(i & 4));
+                let p = clip * corner.extend(1.0);
+                let (x, y) = (p.x / p.w, p.y / p.w);
+                assert!(p.w > 0.0 && x.abs() <= 1.0 + 1e-4 && y.abs() <= 1.0 + 1e-4, "{corner} at ({x}, {y})");
+                widest = widest.max(x.abs()).max(y.abs());
+            }
+            assert!(widest > 1.0 - 1e-4, "the tightest corner reaches the edge: {widest}");
+            assert!(camera.forward.y < 0.0, "looks down");
+        }
     }
 }

@@ -3,7 +3,7 @@
 use glam::{Mat4, Vec3, Vec4};
 
 use super::shapes::{closed_box, quad};
-use super::{Instance, Light, Material, Mesh, Scene};
+use super::{Camera, Instance, Light, Material, Mesh, Scene};
 
 /// Where the point light hangs: just under the ceiling lamp (y = 0.98), inside the box.
 pub const LIGHT_POSITION: Vec3 = Vec3::new(0.0, 0.9, 0.0);
@@ -19,7 +19,7 @@ fn diffuse(name: &str, rgb: Vec3) -> Material {
 
 /// The box spans [-1, 1]^3 with the open side facing +z; the lamp is an emissive quad just under
 /// the ceiling with a point light below it. Two blocks stand on the floor, turned as in the
-/// original photograph.
+/// original photograph. Its one camera looks in through the open side.
 pub fn cornell_box() -> Scene {
     let materials = vec![
         diffuse("white", Vec3::splat(0.73)),
@@ -59,8 +59,16 @@ pub fn cornell_box() -> Scene {
         ],
         materials,
         lights: vec![Light::point("lamp", LIGHT_POSITION, LIGHT_COLOR, LIGHT_INTENSITY)],
+        cameras: vec![front_camera()],
         ..Default::default()
     }
+}
+
+/// The classic view through the open side: the box's front face fills the height of a
+/// landscape image (45° vertical field of view).
+fn front_camera() -> Camera {
+    let bounds = super::Aabb { min: Vec3::splat(-1.0), max: Vec3::ONE };
+    Camera { name: "front".into(), ..Camera::framing(&bounds, 45f32.to_radians(), 1.0) }
 }
 
 /// The radius of the glowing ball of [`cornell_box_with_ball`].

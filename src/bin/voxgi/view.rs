@@ -33,7 +33,8 @@ pub struct ViewArgs {
     camera_target: Option<Vec3>,
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,1,0")]
     camera_up: Vec3,
-    /// The scene's N-th glTF camera (in the order of the glTF cameras).
+    /// The scene's N-th glTF camera (in the order of the glTF cameras). Default: the first, if
+    /// the scene has one, else a raised three-quarter view of the scene's bounds.
     #[arg(long, conflicts_with = "camera_pos")]
     camera: Option<usize>,
     /// Vertical field of view in degrees (default: the glTF camera's, else 45).
@@ -62,7 +63,7 @@ pub struct ViewArgs {
     #[arg(long)]
     no_default_light: bool,
     /// The direction X,Y,Z the default sun's light travels in, instead of the default (from
-    /// above and behind the default camera); its daylight sky follows it. For scenes without
+    /// above, behind a camera on +Z); its daylight sky follows it. For scenes without
     /// punctual lights.
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, conflicts_with = "no_default_light")]
     sun: Option<Vec3>,
@@ -200,14 +201,21 @@ impl ViewArgs {
         let camera = match (self.camera, self.camera_pos, self.camera_target) {
             (Some(index), _, _) => {
                 let Some(camera) = scene.cameras.get(index) else {
-                    bail!("--camera {index}: the scene has {} cameras", scene.cameras.len());
+                    match scene.cameras.len() {
+                        0 => bail!("--camera {index}: {} has no cameras", scene.name),
+                        1 => bail!("--camera {index}: {} has one camera, --camera 0", scene.name),
+                        count => bail!("--camera {index}: {} has {count} cameras, 0 to {}", scene.name, count - 1),
+                    }
                 };
                 Camera { fov_y: fov(camera.fov_y), ..camera.clone() }
             }
             (None, Some(position), Some(target)) => {
                 Camera::look_at(position, target, self.camera_up, fov(45f32.to_radians()))
             }
-            _ => Camera::framing(&scene.bounds(), fov(45f32.to_radians()), aspect),
+            _ => match scene.cameras.first() {
+                Some(camera) => Camera { fov_y: fov(camera.fov_y), ..camera.clone() },
+                None => Camera::overview(&scene.bounds(), fov(45f32.to_radians()), aspect),
+            },
         };
         camera.validate().map_err(|message| anyhow::anyhow!("camera: {message}"))?;
         Ok(camera)
