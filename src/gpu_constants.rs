@@ -421,6 +421,36 @@ pub const CHANGED_NODES_WORD: u32 = CHANGED_LEVEL_ARGS_WORD + 4 * OCTREE_MAX_LEV
 /// offset bias): enough to clear the map's own quantization and 2x2 filtering on a surface
 /// seen at up to about 70 degrees from the light, small enough not to detach contact shadows.
 pub const SHADOW_NORMAL_OFFSET_TEXELS: f32 = 1.5;
+/// The auto-exposure histogram (`passes::exposure`) counts pixels in this many bins of log2
+/// luminance, `EXPOSURE_BIN_STOPS` wide from `EXPOSURE_LOG2_MIN` up: a quarter stop each, over
+/// 64 stops (2e-10 to 4e9), so that light a million times dimmer or brighter than the Cornell
+/// box's (whose lit half is near 2^-1) is measured, not clipped at an end.
+pub const EXPOSURE_BINS: u32 = 256;
+/// See `EXPOSURE_BINS`.
+pub const EXPOSURE_BIN_STOPS: f32 = 0.25;
+/// See `EXPOSURE_BINS`; darker pixels (black included) count in the first bin, brighter ones
+/// in the last.
+pub const EXPOSURE_LOG2_MIN: f32 = -32.0;
+/// One histogram workgroup covers a tile of this many pixels per side, 8 x 8 per invocation of
+/// its 16 x 16: the key pass then sums at most (16,384 / 128)^2 = 16,384 tiles per bin, under
+/// lavapipe's 65,535 iterations per shader loop at the largest image side.
+pub const EXPOSURE_TILE_EDGE: u32 = 128;
+/// See `EXPOSURE_TILE_EDGE`.
+pub const EXPOSURE_GROUP_EDGE: u32 = 16;
+// Each invocation takes the same number of a tile's pixels.
+const _: () = assert!(EXPOSURE_TILE_EDGE % EXPOSURE_GROUP_EDGE == 0);
+/// Auto exposure exposes the pixels between these fractions of the luminance order (the
+/// brighter half, less the brightest 5 %: lamps, emitters, sunlit highlights) to
+/// `EXPOSURE_KEY`: what a picture is about is usually what its light falls on, and a scene
+/// mostly in shadow (a point light in a large room) is not exposed for its shadows, which
+/// would burn out what the light reaches.
+pub const EXPOSURE_LOW_FRACTION: f32 = 0.5;
+/// See `EXPOSURE_LOW_FRACTION`.
+pub const EXPOSURE_HIGH_FRACTION: f32 = 0.95;
+/// The linear value auto exposure brings the geometric mean of the pixels it weighs to: shown
+/// at about 0.7 after the ACES fit and sRGB, so that the lit half of a picture sits a little
+/// above middle grey and its shadows below (0.18 put sunlit white at 0.56, a dull picture).
+pub const EXPOSURE_KEY: f32 = 0.3;
 
 /// The GLSL text of every constant above, as `#define`s.
 pub fn glsl_header() -> String {
@@ -497,6 +527,9 @@ pub fn glsl_header() -> String {
         ("LOBE_FACE", LOBE_FACE),
         ("TEMPORAL_HISTORY", TEMPORAL_HISTORY),
         ("TEMPORAL_STILL", TEMPORAL_STILL),
+        ("EXPOSURE_BINS", EXPOSURE_BINS),
+        ("EXPOSURE_TILE_EDGE", EXPOSURE_TILE_EDGE),
+        ("EXPOSURE_GROUP_EDGE", EXPOSURE_GROUP_EDGE),
     ];
     let floats: &[(&str, f32)] = &[
         ("TRACE_MIN_DIRECTION", TRACE_MIN_DIRECTION),
@@ -523,6 +556,11 @@ pub fn glsl_header() -> String {
         ("FIXED_SUM_TEXEL_LIMIT", FIXED_SUM_TEXEL_LIMIT),
         ("LOBE_RAMP_COSINE", LOBE_RAMP_COSINE),
         ("BOUNCE_MIN_NORMAL_LENGTH", BOUNCE_MIN_NORMAL_LENGTH),
+        ("EXPOSURE_BIN_STOPS", EXPOSURE_BIN_STOPS),
+        ("EXPOSURE_LOG2_MIN", EXPOSURE_LOG2_MIN),
+        ("EXPOSURE_LOW_FRACTION", EXPOSURE_LOW_FRACTION),
+        ("EXPOSURE_HIGH_FRACTION", EXPOSURE_HIGH_FRACTION),
+        ("EXPOSURE_KEY", EXPOSURE_KEY),
     ];
     let mut text = String::from("// Generated from src/gpu_constants.rs by build.rs.\n");
     for (name, value) in constants {
@@ -534,6 +572,8 @@ pub fn glsl_header() -> String {
     text.push_str(&format!("#define VOXGI_PIXEL_GROUP_EDGE {PIXEL_GROUP_EDGE}\n"));
     text.push_str(&format!("#define VOXGI_TILE_SCAN_LOCAL_SIZE {TILE_SCAN_WORKGROUP_SIZE}\n"));
     text.push_str(&format!("#define VOXGI_VOXELIZE_GROUP_SIZE {VOXELIZE_GROUP_SIZE}\n"));
+    text.push_str(&format!("#define VOXGI_EXPOSURE_GROUP_LOCAL_SIZE {EXPOSURE_GROUP_EDGE}\n"));
+    text.push_str(&format!("#define VOXGI_EXPOSURE_KEY_LOCAL_SIZE {EXPOSURE_BINS}\n"));
     for (name, value) in floats {
         // {:e} keeps every digit of the f32 and always reads back as a float literal.
         text.push_str(&format!("#define VOXGI_{name} {value:e}\n"));

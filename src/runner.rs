@@ -288,6 +288,8 @@ pub struct RenderReport {
     pub linear: Vec<[f32; 4]>,
     /// The display image, RGBA8 per pixel.
     pub display: Vec<[u8; 4]>,
+    /// The exposure the frame measured, with auto exposure.
+    pub exposure: Option<crate::passes::exposure::ExposureReading>,
     /// GPU memory of the voxel structure.
     pub structure_bytes: u64,
     /// GPU memory of the light maps and radiance.
@@ -404,6 +406,7 @@ pub fn run_render(
         steady_passes,
         linear: frame.read_linear()?,
         display: frame.read_display()?,
+        exposure: frame.exposure_reading()?,
         structure_bytes: voxel_scene.bytes(),
         lighting_bytes: lighting.bytes(),
         frame_bytes: frame.bytes(),

@@ -144,7 +144,9 @@ fn render_writes_a_png_with_the_pass_table() {
     let output = render_args(&png, &[]).output().expect("voxgi runs");
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&output.stderr));
-    for needle in ["g-buffer", "light views", "direct light", "inject light 0", "cones", "composite", "total", "host"] {
+    let passes = ["g-buffer", "light views", "direct light", "inject light 0", "cones", "composite", "total", "host"];
+    // The default exposure is measured from the frame, and printed.
+    for needle in passes.into_iter().chain(["exposure: histogram", "display", "exposure    auto: "]) {
         assert!(stdout.contains(needle), "'{needle}' missing from:\n{stdout}");
     }
     let picture = image::open(&png).expect("a PNG").to_rgb8();
@@ -208,7 +210,9 @@ fn render_refuses_bad_input_before_building() {
     refused(&["--temporal", "0"], png, &["temporal blend 0", "(0, 1]"]);
     refused(&[], "/no/such/folder/frame.png", &["/no/such/folder/frame.png", "/no/such/folder", "does not exist"]);
     refused(&["--cones", "65"], png, &["diffuse cones is 65", "limit of 64"]);
-    refused(&["--camera", "3"], png, &["--camera 3", "cornell_box has one camera, --camera 0"]);
+    refused(&["--exposure", "autumn"], png, &["'autumn'", "auto+EV"]);
+    refused(&["--exposure", "inf"], png, &["'inf'", "finite number of stops"]);
+    refused(&["--camera", "3"], png, &["--camera 3", "cornell_box has one perspective camera, --camera 0"]);
     refused(&["--size", "0x10"], png, &["0x10"]);
     refused(&["--size", "100000x10"], png, &["image side is 100000", "limit"]);
     refused(&["--camera-pos", "0,0,1", "--camera-target", "0,0,1"], png, &["camera"]);

@@ -3,13 +3,18 @@
 //! intensity by the square, so the irradiance stays), give finite buffers everywhere and the same
 //! displayed image as the box itself. Voxel radiance and G-buffer emission are half floats stored
 //! relative to the brightest light (`gi::radiance_scale`), so neither overflows nor underflows.
+//! Auto exposure measures what the CPU rule (`passes::exposure::measure_exposure`) measures on
+//! the frame's linear output read back, shows the output at that exposure, and absorbs the same
+//! range of light with no compensation; it records its passes only for outputs that are light.
 
 mod common;
 
 use common::gi::{Frame, assert_finite_buffers, render};
 use common::*;
 use glam::Mat4;
-use voxgi::gi::{RenderSettings, VoxelSettings};
+use voxgi::gi::{Output, RenderSettings, VoxelSettings};
+use voxgi::passes::exposure::measure_exposure;
+use voxgi::reference::Display;
 use voxgi::scene::{Camera, Scene, cornell};
 
 fn settings(exposure: f32) -> RenderSettings {
@@ -77,4 +82,57 @@ fn a_box_scaled_by_a_thousandth_and_by_ten_thousand_looks_the_same() {
         );
         assert!(off * 1000 <= reference.report.display.len() * 3, "box x {scale:e}: {off} values differ");
     }
+}
+
+fn auto_exposed(ctx: &voxgi::vk::Context, scene: &Scene, output: Output) -> Frame {
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 64.0 / 48.0);
+    let voxels = VoxelSettings { resolution: 64, ..Default::default() };
+    let settings = RenderSettings { auto_exposure: true, output, ..settings(0.0) };
+    let frame = render(ctx, scene, &voxels, &camera, &settings);
+    assert_finite_buffers(&frame);
+    frame
+}
+
+#[test]
+fn auto_exposure_measures_as_its_cpu_twin_and_absorbs_a_million_times_the_light() {
+    let ctx = context();
+    let base = auto_exposed(&ctx, &cornell::cornell_box(), Output::Final);
+    let reading = base.report.exposure.expect("auto exposure reads back");
+    let linear = &base.report.linear;
+    let cpu = measure_exposure(linear.iter().map(|p| [p[0], p[1], p[2]]), 0.0);
+    println!("GPU reading {reading:?}, CPU {cpu:?}");
+    assert_eq!(reading.pixels, cpu.pixels, "the pixels that see geometry");
+    assert!(cpu.pixels > 0 && (reading.ev - cpu.ev).abs() < 0.01, "GPU {reading:?} against CPU {cpu:?}");
+    // The display is the linear output at the measured exposure.
+    let shown = Display::Tonemapped { exposure: reading.ev };
+    for (value, pixel) in linear.iter().zip(&base.report.display).filter(|(v, _)| !v[0].is_nan()) {
+        for c in 0..3 {
+            assert!(shown.encode(value[c]).abs_diff(pixel[c]) <= 1, "{value:?} shown as {pixel:?} at {reading:?}");
+        }
+    }
+    let passes = base.recorded();
+    let composite = passes.iter().position(|&p| p == "composite").expect("composite");
+    assert_eq!(passes[composite..], ["composite", "exposure: histogram", "exposure: key", "display"], "{passes:?}");
+    for factor in [1e-6f32, 1e6] {
+        let mut scene = cornell::cornell_box();
+        for light in &mut scene.lights {
+            light.intensity *= factor;
+        }
+        for material in &mut scene.materials {
+            material.emissive *= factor;
+        }
+        let frame = auto_exposed(&ctx, &scene, Output::Final);
+        let ev = frame.report.exposure.expect("read back").ev;
+        let off = differing(&frame, &base);
+        println!(
+            "lights x {factor:e}: {ev:+.3} EV (base {:+.3}), {off} channel values differ by more than 2",
+            reading.ev
+        );
+        assert!((ev - (reading.ev - factor.log2())).abs() < 0.05, "lights x {factor:e}: {ev} EV");
+        assert!(off * 1000 <= base.report.display.len() * 3, "lights x {factor:e}: {off} values differ");
+    }
+    // AO is shown as its value: nothing is measured.
+    let ao = auto_exposed(&ctx, &cornell::cornell_box(), Output::Ao);
+    assert!(ao.report.exposure.is_none());
+    assert!(!ao.recorded().iter().any(|p| p.starts_with("exposure") || *p == "display"), "{:?}", ao.recorded());
 }

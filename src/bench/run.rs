@@ -15,6 +15,7 @@ use super::sweep::{References, Setting, SweepRow, measure_setting, pareto_front}
 use super::{PassTable, pass_table};
 use crate::error::{Error, Result};
 use crate::gi::{LightSource, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
+use crate::passes::exposure::measure_exposure;
 use crate::reference::{
     RayScene, ReferenceBounces, ReferenceImage, ReferenceNoise, ReferenceOutput, ReferenceSettings, render_with_noise,
 };
@@ -257,6 +258,11 @@ fn light_description(scene: &Scene, base: &RenderSettings, reference_bounces: Re
 
 /// Runs what `options` asks for on `scene` seen by `camera` and writes it to `options.out_dir`.
 pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &BenchOptions) -> Result<Value> {
+    // Every setting's display is scored at one exposure: with auto exposure, the one measured
+    // from the reference's indirect light; the timed frames measure none.
+    let auto_exposure = options.base.auto_exposure;
+    let options =
+        &BenchOptions { base: RenderSettings { auto_exposure: false, ..options.base.clone() }, ..options.clone() };
     std::fs::create_dir_all(&options.out_dir).map_err(|source| Error::Io { file: options.out_dir.clone(), source })?;
     let device = gpu.device_name();
     let measure = if gpu.is_software() { "host wall clock, each pass submitted alone" } else { "GPU timestamps" };
@@ -307,7 +313,14 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
             "ao": ao_info, "ao_falloff": ao_falloff_info, "indirect": indirect_info, "specular": specular_info,
             "direct": direct_info,
         });
-        let references = References { ao, ao_falloff, indirect, specular, direct, exposure: options.base.exposure };
+        let exposure = if auto_exposure {
+            let pixels = indirect.values.chunks_exact(indirect.channels).map(|p| [p[0], p[1], p[2]]);
+            measure_exposure(pixels, options.base.exposure).ev
+        } else {
+            options.base.exposure
+        };
+        report["exposure_ev"] = json!(exposure);
+        let references = References { ao, ao_falloff, indirect, specular, direct, exposure };
         let progress = bar(options.sweep.len() as u64, "sweep");
         let mut rows = Vec::new();
         let mut failures = Vec::new();

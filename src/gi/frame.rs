@@ -26,6 +26,7 @@ use crate::error::{Error, Result};
 use crate::gi::lighting::{GpuLight, GpuLightView, Lighting, full_table};
 use crate::gpu_constants::{FRAME_CONE_INTERLEAVED, MAX_LIGHT_VIEWS, MAX_LIGHTS, TEMPORAL_HISTORY, TEMPORAL_STILL};
 use crate::passes::cone_trace::{GPU_CONE_CAPACITY, GpuCone, gpu_cones};
+use crate::passes::exposure::{ExposureReading, ExposureTargets};
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::light_view::LightBuffers;
 use crate::passes::light_view::LightMaps;
@@ -108,6 +109,8 @@ pub(crate) struct TargetNeeds {
     pub specular: bool,
     /// AO and indirect light are blended with a history (`RenderSettings::temporal_blend`).
     pub temporal: bool,
+    /// The frame measures its exposure (`RenderSettings::auto_exposure`, a lit output).
+    pub exposure: bool,
 }
 
 /// The temporal filter's two history sets: one holds the last frame recorded with these
@@ -166,6 +169,8 @@ pub struct FrameTargets {
     pub display: Option<Image>,
     /// The temporal filter's history, with the filter on.
     temporal: Option<TemporalHistory>,
+    /// Auto exposure's histograms and reading, with it on.
+    pub(crate) exposure: Option<ExposureTargets>,
     /// The G-buffer is the engine's ([`FrameTargets::use_engine_gbuffer`]): voxgi neither
     /// renders nor reallocates it.
     engine_gbuffer: bool,
@@ -199,6 +204,7 @@ impl FrameTargets {
             linear: None,
             display: None,
             temporal: None,
+            exposure: None,
             engine_gbuffer: false,
             engine_display: false,
             light_tables: None,
@@ -281,6 +287,11 @@ impl FrameTargets {
             };
             let sets = [history("A")?, history("B")?];
             self.temporal = Some(TemporalHistory { sets, held_set: 0, held: None });
+        }
+        if !needs.exposure {
+            self.exposure = None;
+        } else if resized || self.exposure.is_none() {
+            self.exposure = Some(ExposureTargets::new(gpu, width, height)?);
         }
         if !self.engine_display && (resized || self.display.is_none()) {
             self.display = Some(image("frame output (display)", DISPLAY_FORMAT)?);
@@ -373,6 +384,13 @@ impl FrameTargets {
         self.gbuffer.as_ref().map_or(0, GBuffer::bytes)
             + images.iter().filter_map(|i| i.as_ref()).map(|i| i.bytes()).sum::<u64>()
             + history.sum::<u64>()
+            + self.exposure.as_ref().map_or(0, ExposureTargets::bytes)
+    }
+
+    /// The exposure the last frame measured, with auto exposure on (after the frame completed).
+    pub fn exposure_reading(&self) -> Result<Option<ExposureReading>> {
+        let Some(exposure) = &self.exposure else { return Ok(None) };
+        Ok(exposure.reading.download::<ExposureReading>()?.first().copied())
     }
 
     /// The linear output read back (RGBA, rows top to bottom); after the frame completed.

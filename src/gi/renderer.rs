@@ -4,7 +4,7 @@
 //! the frame as its list of passes: dynamic voxels → G-buffer → light views → direct light
 //! (shadow maps, or cones for lights with a size) →
 //! injection and radiance filter → bounces → cones (AO + indirect diffuse, specular) →
-//! composite. The passes that depend only on the lights (light views, injection, filter) run
+//! composite (→ exposure and display, with auto exposure). The passes that depend only on the lights (light views, injection, filter) run
 //! only when the lights changed, the bounces when those or the sky or the cones did; the pass
 //! list notes every skipped pass with its reason.
 
@@ -21,10 +21,12 @@ use crate::gi::scene_lighting::{BounceKey, Bounced, SceneLighting};
 use crate::gi::settings::{Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
 use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
 use crate::gpu_constants::{FRAME_CONE_AO_FALLOFF, FRAME_CONE_CLIP_KERNELS, FRAME_CONE_INTERLEAVED};
-use crate::passes::composite::{CompositeInputs, CompositePass};
+use crate::passes::composite::{CompositeInputs, CompositePass, Shown};
 use crate::passes::cone_trace::{ConeTracePass, TracedStructure};
 use crate::passes::diffuse_filter::DiffuseFilterPass;
 use crate::passes::direct_light::DirectLightPass;
+use crate::passes::display::DisplayPass;
+use crate::passes::exposure::ExposurePass;
 use crate::passes::gbuffer::{EMISSION_FORMAT, GBufferPass};
 use crate::passes::inject::InjectPass;
 use crate::passes::light_view::LayerArea;
@@ -89,6 +91,8 @@ pub struct GiRenderer {
     diffuse_filter: DiffuseFilterPass,
     temporal: TemporalPass,
     composite: CompositePass,
+    exposure: ExposurePass,
+    display: DisplayPass,
     voxel_view: VoxelViewPass,
     /// Zero-filled stand-ins for the composite's inputs a frame does not compute.
     no_light: Image,
@@ -123,6 +127,8 @@ impl GiRenderer {
             diffuse_filter: DiffuseFilterPass::new(gpu)?,
             temporal: TemporalPass::new(gpu)?,
             composite: CompositePass::new(gpu)?,
+            exposure: ExposurePass::new(gpu)?,
+            display: DisplayPass::new(gpu)?,
             voxel_view: VoxelViewPass::new(gpu)?,
             no_light,
             no_emission,
@@ -267,8 +273,14 @@ impl GiRenderer {
             specular: frame.specular.as_ref().unwrap_or(&self.no_light),
             emission: gbuffer.emission.as_ref().unwrap_or(&self.no_emission),
         };
-        let sky = lighting.sky.as_ref().filter(|_| plan.sky);
-        self.composite.record(list, &frame.constants, gbuffer, inputs, sky, targets)
+        let shown = Shown { display: targets.1, sky: lighting.sky.as_ref().filter(|_| plan.sky) };
+        let Some(exposure) = &frame.exposure else {
+            return self.composite.record(list, &frame.constants, gbuffer, inputs, targets.0, Some(shown));
+        };
+        self.composite.record(list, &frame.constants, gbuffer, inputs, targets.0, None)?;
+        self.exposure.record(list, &frame.constants, targets.0, exposure)?;
+        let no_sky = self.composite.no_sky();
+        self.display.record(list, &frame.constants, (targets.0, &exposure.reading), shown, no_sky)
     }
 
     /// Decides what the frame records (each pass's step, with the reason for a skip) and
@@ -298,6 +310,7 @@ impl GiRenderer {
             interleaved: diffuse && settings.interleaved_cones,
             specular,
             temporal: diffuse && settings.temporal_blend.is_some(),
+            exposure: settings.auto_exposure && output.is_light(),
         };
         let voxel_view = output == Output::Voxels;
         if let Some(level) = settings.voxel_level.filter(|&level| level >= scene.leaf_level()) {

@@ -96,6 +96,12 @@ impl Output {
     pub(crate) fn needs_specular(self) -> bool {
         matches!(self, Output::Final | Output::Specular)
     }
+
+    /// Whether the output is light (final, direct, indirect, specular): exposed and tone-mapped
+    /// for display, where the others are shown as their values.
+    pub fn is_light(self) -> bool {
+        matches!(self, Output::Final | Output::Direct | Output::Indirect | Output::Specular)
+    }
 }
 
 /// Where the frame's lights come from.
@@ -203,8 +209,16 @@ pub struct RenderSettings {
     pub ao_falloff: bool,
     /// How far cones travel, world units; `None`: the voxel volume's diagonal.
     pub max_distance: Option<f32>,
-    /// Exposure in stops: the linear image is multiplied by 2^exposure before tone mapping.
+    /// Exposure in stops: the linear image is multiplied by 2^exposure before tone mapping;
+    /// with `auto_exposure`, the compensation added to the measured exposure.
     pub exposure: f32,
+    /// The frame measures its exposure from its own light (outputs that are light: final,
+    /// direct, indirect, specular; not the voxel view): the geometric mean luminance of the
+    /// brighter half of the pixels that see geometry, less their brightest 5 %, is brought to
+    /// 0.3 (shown at about 0.7), `exposure` stops on top; see [`crate::passes::exposure`]. It costs
+    /// two small passes and a display pass after the composite; the reading is in
+    /// [`crate::gi::FrameTargets::exposure_reading`]. Off: `exposure` alone.
+    pub auto_exposure: bool,
     /// Texels along each side of a shadow and light-view map.
     pub shadow_map_size: u32,
     /// Light injection reads light-view maps `injection_stride` times smaller along each side
@@ -335,6 +349,7 @@ impl Default for RenderSettings {
             ao_falloff: false,
             max_distance: None,
             exposure: 0.0,
+            auto_exposure: false,
             shadow_map_size: 1024,
             injection_stride: 1,
             anisotropic: true,

@@ -8,6 +8,8 @@ pub mod cone_trace;
 pub mod dense_mips;
 pub mod diffuse_filter;
 pub mod direct_light;
+pub mod display;
+pub mod exposure;
 pub mod gbuffer;
 pub mod inject;
 pub mod light_view;

@@ -88,6 +88,11 @@ impl ReferenceOutput {
         }
     }
 
+    /// Whether the output is light (exposed and tone-mapped for display), not AO.
+    pub fn is_light(self) -> bool {
+        self.channels() == 3
+    }
+
     /// Values per pixel: 1 for AO, 3 otherwise.
     pub fn channels(self) -> usize {
         match self {

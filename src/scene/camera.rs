@@ -10,6 +10,10 @@ use super::Aabb;
 /// fraction of its size.
 const FRAMING_MARGIN: f32 = 0.05;
 
+/// The vertical field of view of a camera voxgi places itself ([`Camera::overview`], a look-at
+/// from the command line): a normal lens's.
+pub const DEFAULT_FOV_Y_DEGREES: f32 = 45.0;
+
 /// [`Camera::overview`]'s angle round +Y from +Z toward +X, near the default sun's (29°), so
 /// that the sun lights the faces the view sees.
 const OVERVIEW_AZIMUTH_DEGREES: f32 = 30.0;

@@ -17,7 +17,7 @@ use glam::{Mat4, Vec3, Vec4};
 use crate::error::{Error, Result};
 
 pub use animation::{AnimatedProperty, Animation, Channel, Interpolation, SceneNode};
-pub use camera::Camera;
+pub use camera::{Camera, DEFAULT_FOV_Y_DEGREES};
 pub use gltf_loader::{load_gltf, load_gltf_slice};
 pub use gpu::{DrawCommand, GpuMaterial, GpuScene, MaterialTextures, VertexInput};
 pub use light::{Light, LightKind, MAX_LIGHT_ANGULAR_DIAMETER};
@@ -355,6 +355,17 @@ impl Scene {
     /// World-space bounds of every instanced vertex.
     pub fn bounds(&self) -> Aabb {
         self.bounds_placed(self.instances.iter().map(|instance| instance.transform))
+    }
+
+    /// The view a scene opens on, as glTF viewers choose it: its first camera, else a raised
+    /// three-quarter view of its bounds ([`Camera::overview`]) for an image of `aspect` =
+    /// width / height; `fov_y` (radians) replaces the camera's field of view, or the 45° of
+    /// the overview.
+    pub fn default_camera(&self, aspect: f32, fov_y: Option<f32>) -> Camera {
+        match self.cameras.first() {
+            Some(camera) => Camera { fov_y: fov_y.unwrap_or(camera.fov_y), ..camera.clone() },
+            None => Camera::overview(&self.bounds(), fov_y.unwrap_or(DEFAULT_FOV_Y_DEGREES.to_radians()), aspect),
+        }
     }
 
     /// The scene's instances repeated on a `counts[0] × counts[1] × counts[2]` lattice of

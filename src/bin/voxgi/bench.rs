@@ -82,7 +82,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         width,
         height,
         ao_radius: args.view.ao_radius,
-        exposure: args.view.exposure,
+        exposure: args.view.exposure.stops(),
+        auto_exposure: args.view.exposure.is_auto(),
         lights: args.view.lights(&scene)?,
         sky: args.view.sky(&scene)?,
         bounces: match args.view.reference_bounces() {

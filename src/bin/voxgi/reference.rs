@@ -8,10 +8,11 @@ use anyhow::{Context as _, ensure};
 use voxgi::bench::reference_with_progress;
 use voxgi::gi::RenderSettings;
 use voxgi::output::{FrameFormat, read_linear_exr, write_frame};
+use voxgi::passes::exposure::measure_exposure;
 use voxgi::reference::{ImageError, ReferenceOutput, ReferenceSettings, compare, magma_picture};
 
 use crate::load_scene;
-use crate::view::ViewArgs;
+use crate::view::{Exposure, ViewArgs};
 
 #[derive(clap::Args)]
 pub struct ReferenceArgs {
@@ -61,7 +62,16 @@ pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
     let (image, noise, seconds) = reference_with_progress(&scene, &camera, &lights, &settings);
     println!("reference   {output:?} {width}x{height}, 2 × {} directions per pixel, {seconds:.2} s", args.samples);
     println!("noise       RMSE {:.5}, MAE {:.5} (from the two seeds' difference)", noise.rmse, noise.mae);
-    let display = output.display(args.view.exposure);
+    let exposure = match args.view.exposure {
+        Exposure::Auto(compensation) if output.is_light() => {
+            let pixels = image.values.chunks_exact(image.channels).map(|p| [p[0], p[1], p[2]]);
+            let reading = measure_exposure(pixels, compensation);
+            println!("exposure    auto: {:+.2} EV", reading.ev);
+            reading.ev
+        }
+        exposure => exposure.stops(),
+    };
+    let display = output.display(exposure);
     let linear: Vec<[f32; 4]> = image
         .values
         .chunks_exact(image.channels)

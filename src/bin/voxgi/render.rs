@@ -102,7 +102,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         camera.fov_y.to_degrees()
     );
     println!(
-        "settings    {}x{} {:?}, {}^3 {:?}, {} cones, offset {} voxels, step {}, exposure {:+} EV, shadow maps {}^2",
+        "settings    {}x{} {:?}, {}^3 {:?}, {} cones, offset {} voxels, step {}, exposure {}{:+} EV, shadow maps {}^2",
         settings.width,
         settings.height,
         settings.output,
@@ -111,11 +111,18 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         settings.cones,
         settings.cone_offset,
         settings.step,
+        if settings.auto_exposure { "auto " } else { "" },
         settings.exposure,
         settings.shadow_map_size
     );
     let report = run_render(gpu, &scene, &voxel_settings, &camera, &settings, args.runs)?;
     print_report(&report);
+    if let Some(reading) = report.exposure {
+        println!(
+            "exposure    auto: {:+.2} EV (the weighed pixels' mean log2 luminance {:.2}, over {} pixels that see geometry)",
+            reading.ev, reading.mean_log2_luminance, reading.pixels
+        );
+    }
     voxgi::output::write_frame(
         &args.out,
         (report.width, report.height),

@@ -13,7 +13,7 @@ use voxgi::gi::{
 use voxgi::output::read_sky;
 use voxgi::passes::voxelize::VoxelMode;
 use voxgi::reference::ReferenceBounces;
-use voxgi::scene::{Camera, Light, LightKind, Scene, Sky};
+use voxgi::scene::{Camera, DEFAULT_FOV_Y_DEGREES, Light, LightKind, Scene, Sky};
 
 use crate::Voxelizer;
 
@@ -46,9 +46,11 @@ pub struct ViewArgs {
     /// AO distance in world units (default: 10 % of the scene's largest extent).
     #[arg(long)]
     pub ao_radius: Option<f32>,
-    /// Exposure in stops before tone mapping.
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    pub exposure: f32,
+    /// Exposure before tone mapping: `auto` (measured from the frame's light: the brighter half
+    /// of what it sees, less its highlights, shown at about 0.7), `auto+EV` / `auto-EV` (with
+    /// compensation), or a fixed number of stops.
+    #[arg(long, value_parser = parse_exposure, default_value = "auto", allow_hyphen_values = true)]
+    pub exposure: Exposure,
     /// Light from outside the scene, gathered by the cones that leave it: R,G,B (one radiance
     /// everywhere), `daylight` (a clear sky whose glow follows the scene's first sun, else the
     /// default sun), or an equirectangular .hdr or .exr image (row 0 at the zenith). Default: a
@@ -93,6 +95,39 @@ fn parse_vec3(text: &str) -> Result<Vec3, String> {
     match values[..] {
         [x, y, z] if values.iter().all(|v| v.is_finite()) => Ok(Vec3::new(x, y, z)),
         _ => Err(format!("'{text}' is not three finite numbers X,Y,Z")),
+    }
+}
+
+/// `--exposure`: measured with a compensation, or fixed, in stops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Exposure {
+    Auto(f32),
+    Fixed(f32),
+}
+
+impl Exposure {
+    /// The stops `RenderSettings::exposure` takes (the compensation for auto).
+    pub fn stops(self) -> f32 {
+        match self {
+            Exposure::Auto(stops) | Exposure::Fixed(stops) => stops,
+        }
+    }
+
+    pub fn is_auto(self) -> bool {
+        matches!(self, Exposure::Auto(_))
+    }
+}
+
+fn parse_exposure(text: &str) -> Result<Exposure, String> {
+    let number = |v: &str| match v.trim().parse::<f32>() {
+        Ok(stops) if stops.is_finite() => Ok(stops),
+        _ => Err(format!("'{text}' is not `auto`, `auto+EV`, `auto-EV` or a finite number of stops")),
+    };
+    match text.strip_prefix("auto") {
+        Some("") => Ok(Exposure::Auto(0.0)),
+        Some(compensation) if compensation.starts_with(['+', '-']) => Ok(Exposure::Auto(number(compensation)?)),
+        Some(_) => Err(format!("'{text}' is not `auto`, `auto+EV`, `auto-EV` or a finite number of stops")),
+        None => Ok(Exposure::Fixed(number(text)?)),
     }
 }
 
@@ -202,20 +237,24 @@ impl ViewArgs {
             (Some(index), _, _) => {
                 let Some(camera) = scene.cameras.get(index) else {
                     match scene.cameras.len() {
-                        0 => bail!("--camera {index}: {} has no cameras", scene.name),
-                        1 => bail!("--camera {index}: {} has one camera, --camera 0", scene.name),
-                        count => bail!("--camera {index}: {} has {count} cameras, 0 to {}", scene.name, count - 1),
+                        // Orthographic cameras are skipped by the loader (with a warning).
+                        0 => bail!("--camera {index}: {} has no perspective cameras", scene.name),
+                        1 => bail!("--camera {index}: {} has one perspective camera, --camera 0", scene.name),
+                        count => {
+                            bail!(
+                                "--camera {index}: {} has {count} perspective cameras, 0 to {}",
+                                scene.name,
+                                count - 1
+                            )
+                        }
                     }
                 };
                 Camera { fov_y: fov(camera.fov_y), ..camera.clone() }
             }
             (None, Some(position), Some(target)) => {
-                Camera::look_at(position, target, self.camera_up, fov(45f32.to_radians()))
+                Camera::look_at(position, target, self.camera_up, fov(DEFAULT_FOV_Y_DEGREES.to_radians()))
             }
-            _ => match scene.cameras.first() {
-                Some(camera) => Camera { fov_y: fov(camera.fov_y), ..camera.clone() },
-                None => Camera::overview(&scene.bounds(), fov(45f32.to_radians()), aspect),
-            },
+            _ => scene.default_camera(aspect, self.fov_y.map(f32::to_radians)),
         };
         camera.validate().map_err(|message| anyhow::anyhow!("camera: {message}"))?;
         Ok(camera)
@@ -323,7 +362,8 @@ impl GiArgs {
             specular_offset: self.specular_offset,
             step: self.step,
             max_distance: self.max_distance,
-            exposure: view.exposure,
+            exposure: view.exposure.stops(),
+            auto_exposure: view.exposure.is_auto(),
             shadow_map_size: self.shadow_size,
             injection_stride: self.injection_stride,
             anisotropic: !self.isotropic,
