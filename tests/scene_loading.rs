@@ -8,7 +8,8 @@ mod common;
 use std::path::Path;
 
 use common::gltf_docs::{
-    TRIANGLE, animated_triangle_gltf, sparse_triangle_gltf, textured_triangle_gltf, triangle_gltf,
+    TRIANGLE, animated_triangle_gltf, bent_strip_gltf, morphed_triangle_gltf, sparse_triangle_gltf,
+    textured_triangle_gltf, triangle_gltf,
 };
 use glam::{Mat3, Vec3};
 use serde_json::{Value, json};
@@ -240,6 +241,93 @@ fn a_required_extension_the_loader_does_not_read_is_named_in_one_line() {
             ["Box/Box.glb", "BoxTextured-aleph/BoxTextured.glb", "2CylinderEngine/glTF-Draco/2CylinderEngine.gltf"]
         {
             check(load_gltf(&dir.join(file)).expect_err("Draco").to_string());
+        }
+    }
+}
+
+#[test]
+fn morph_targets_are_blended_by_the_mesh_weights_or_the_nodes_own() {
+    // Each instance's vertex 2, in world space, and its normal.
+    let apex = |document: &Value| -> Vec<([f32; 3], [f32; 3])> {
+        let scene = load(document).expect("loads");
+        scene
+            .instances
+            .iter()
+            .map(|instance| {
+                let vertex = scene.meshes[instance.mesh].primitives[0].vertices[2];
+                (instance.transform.transform_point3(Vec3::from(vertex.position)).to_array(), vertex.normal)
+            })
+            .collect()
+    };
+    // The mesh's weight 0.5 raises the apex by half the target's 1 on both instances.
+    let half = apex(&morphed_triangle_gltf(Some(&[0.5]), None));
+    assert_eq!(half, [([0.0, 1.0, 0.5], [0.0, 0.5, 1.0]), ([5.0, 1.0, 0.5], [0.0, 0.5, 1.0])]);
+    // The second node's own weight 1 raises its copy by 1, the first keeps the mesh's.
+    let own = apex(&morphed_triangle_gltf(Some(&[0.5]), Some(&[1.0])));
+    assert_eq!(own, [([0.0, 1.0, 0.5], [0.0, 0.5, 1.0]), ([5.0, 1.0, 1.0], [0.0, 1.0, 1.0])]);
+    // Without weights every target is at 0.
+    assert_eq!(apex(&morphed_triangle_gltf(None, None))[0], ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]));
+    // Weights that do not match the targets, or are not finite, are refused by name.
+    expect_error(
+        &morphed_triangle_gltf(Some(&[0.5, 0.5]), None),
+        &["primitive 0", "1 morph targets", "2 morph weights"],
+    );
+    let mut infinite = morphed_triangle_gltf(Some(&[0.5]), None);
+    infinite["meshes"][0]["weights"] = json!([1e39]);
+    expect_error(&infinite, &["primitive 0", "non-finite morph weight"]);
+    // The shared sample: its default weights of 0.5 move the vertices that its targets move.
+    if let Some(dir) = common::shared_assets("gltf-samples") {
+        let file = dir.join("MorphPrimitivesTest/glTF/MorphPrimitivesTest.gltf");
+        let scene = load_gltf(&file).expect("loads");
+        let json: Value = serde_json::from_slice(&std::fs::read(&file).expect("readable")).expect("JSON");
+        let mut unweighted = json.clone();
+        for mesh in unweighted["meshes"].as_array_mut().expect("meshes") {
+            mesh.as_object_mut().expect("a mesh").remove("weights");
+        }
+        let base = load_gltf_slice(unweighted.to_string().as_bytes(), &file).expect("loads without weights");
+        let moved = scene.meshes.iter().zip(&base.meshes).flat_map(|(m, b)| m.primitives.iter().zip(&b.primitives));
+        let moved =
+            moved.flat_map(|(p, q)| p.vertices.iter().zip(&q.vertices)).filter(|(v, w)| v.position != w.position);
+        let count = moved.count();
+        println!("MorphPrimitivesTest: {count} vertices moved by the default weights {}", json["meshes"][0]["weights"]);
+        assert!(count > 0, "the default weights move vertices");
+    }
+}
+
+#[test]
+fn a_skinned_strip_is_bent_by_its_joints_at_rest() {
+    let scene = load(&bent_strip_gltf()).expect("loads");
+    assert_eq!(scene.instances.len(), 1);
+    let instance = &scene.instances[0];
+    assert_eq!(instance.transform, glam::Mat4::IDENTITY, "placed by its joints alone, not its node's +100");
+    assert_eq!(instance.node, None, "not moved with its node");
+    // Closed form: the hip's vertices stay; the knee's, (x, 2), turn 90° about (0, 1) to
+    // (-1, 1 + x); those at the knee, (x, 1), go halfway to (0, 1 + x).
+    let expected = [[-0.1, 0.0], [0.1, 0.0], [-0.05, 0.95], [0.05, 1.05], [-1.0, 0.9], [-1.0, 1.1]];
+    let vertices = &scene.meshes[instance.mesh].primitives[0].vertices;
+    for (vertex, [x, y]) in vertices.iter().zip(expected) {
+        let [px, py, pz] = vertex.position;
+        assert!(
+            (px - x).abs() < 1e-5 && (py - y).abs() < 1e-5 && pz.abs() < 1e-6,
+            "{:?} should be ({x}, {y}, 0)",
+            vertex.position
+        );
+    }
+    // A joint that the skin does not have, and missing weights, are refused by name.
+    let mut stray = bent_strip_gltf();
+    stray["skins"][0]["joints"] = json!([1]);
+    stray["accessors"][4]["count"] = json!(1);
+    expect_error(&stray, &["primitive 0", "names joint 1 of its skin's 1"]);
+    let mut unweighted = bent_strip_gltf();
+    unweighted["meshes"][0]["primitives"][0]["attributes"].as_object_mut().expect("attributes").remove("WEIGHTS_0");
+    expect_error(&unweighted, &["primitive 0", "no JOINTS_0 and WEIGHTS_0"]);
+    // The shared skinned samples, where present: each is posed where its joints put it.
+    if let Some(dir) = common::shared_assets("gltf-samples") {
+        for file in ["RiggedSimple/RiggedSimple.glb", "CesiumMan/CesiumMan.glb", "Fox/Fox.glb"] {
+            let scene = load_gltf(&dir.join(file)).expect("loads");
+            let bounds = scene.bounds();
+            println!("{file}: {} triangles, posed bounds {:?} to {:?}", scene.triangle_count(), bounds.min, bounds.max);
+            assert!(bounds.size().min_element() > 0.0 && bounds.size().is_finite(), "{file}: {bounds:?}");
         }
     }
 }

@@ -139,6 +139,13 @@ impl Channel {
     }
 }
 
+/// World transform of every node at its rest transform.
+pub(crate) fn rest_world_transforms(nodes: &[SceneNode]) -> Vec<Mat4> {
+    let local: Vec<Mat4> =
+        nodes.iter().map(|n| Mat4::from_scale_rotation_translation(n.scale, n.rotation, n.translation)).collect();
+    world_transforms(nodes, &local)
+}
+
 /// World transform of every node with the nodes' local transforms given.
 fn world_transforms(nodes: &[SceneNode], local: &[Mat4]) -> Vec<Mat4> {
     let mut world: Vec<Option<Mat4>> = vec![None; nodes.len()];

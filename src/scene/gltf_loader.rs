@@ -8,6 +8,10 @@
 //! (from zeros where they have no bufferView), their indices checked to rise and stay in range.
 //! A file that requires any other extension (Draco mesh compression, say) is refused with that
 //! extension's name.
+//! Morph targets are blended at load by the mesh's weights (or by a node's own, which gives that
+//! node a copy of the mesh); animated weights are not played (a warning says so). A skinned mesh
+//! is posed at load by its joints at their rest transforms, in world space (its own node's
+//! transform ignored, as glTF requires); animations of its joints are not played (a warning).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -17,6 +21,7 @@ use base64::Engine as _;
 use glam::{Mat4, Quat, Vec3, Vec4};
 use gltf::mesh::Mode;
 
+use super::animation::rest_world_transforms;
 use super::{
     AlphaMode, AnimatedProperty, Animation, Camera, Channel, ColorSpace, Instance, Interpolation, Light, LightKind,
     Material, Mesh, Primitive, Scene, SceneNode, Texture, Vertex, Wrap,
@@ -44,6 +49,11 @@ fn nodes(document: &gltf::Document) -> Vec<SceneNode> {
             }
         })
         .collect()
+}
+
+/// Whether a primitive's mode draws triangles (the loader skips points and lines).
+fn has_triangles(mode: Mode) -> bool {
+    matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan)
 }
 
 /// A `KHR_texture_transform`: texture coordinates scaled, rotated by `rotation` radians about
@@ -185,12 +195,33 @@ impl Loader {
         // glTF's default material is a rough metal.
         materials.push(Material { name: "glTF default".into(), metallic: 1.0, ..Default::default() });
 
-        let meshes = document
+        let mut meshes = document
             .meshes()
-            .map(|mesh| self.mesh(&mesh, &buffers, default_material, &mut warnings))
+            .map(|mesh| self.mesh(&mesh, &buffers, default_material, mesh.weights().unwrap_or(&[]), &mut warnings))
             .collect::<Result<Vec<_>>>()?;
-
         let mut placed = Placed::default();
+        let nodes = nodes(document);
+        let rest = rest_world_transforms(&nodes);
+        for node in document.nodes() {
+            let Some(mesh) = node.mesh() else { continue };
+            // A node's own morph weights replace its mesh's: it gets a copy blended by them.
+            let own_weights = node.weights().filter(|&weights| mesh.weights() != Some(weights));
+            if own_weights.is_none() && node.skin().is_none() {
+                continue;
+            }
+            let mut copy = match own_weights {
+                Some(weights) => self.mesh(&mesh, &buffers, default_material, weights, &mut warnings)?,
+                None => meshes[mesh.index()].clone(),
+            };
+            copy.name = format!("{} (node {})", copy.name, node.index());
+            if let Some(skin) = node.skin() {
+                self.pose_skin(&skin, &mesh, &buffers, &rest, &mut copy)?;
+            }
+            let skinned = node.skin().is_some();
+            placed.own_meshes.insert(node.index(), OwnMesh { mesh: meshes.len(), skinned });
+            meshes.push(copy);
+        }
+
         let roots: Vec<gltf::Node> = match document.default_scene().or_else(|| document.scenes().next()) {
             Some(scene) => scene.nodes().collect(),
             None => {
@@ -215,11 +246,22 @@ impl Loader {
             }
         }
         let name = self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let nodes = nodes(document);
         let animations = document
             .animations()
             .map(|animation| self.animation(&animation, &buffers, nodes.len(), &mut warnings))
             .collect::<Result<Vec<_>>>()?;
+        for skin in document.skins() {
+            let joints: Vec<usize> = skin.joints().map(|joint| joint.index()).collect();
+            let animated = animations.iter().flat_map(|a| &a.channels).any(|c| joints.contains(&c.node));
+            if animated {
+                warnings.push(format!(
+                    "{}: skin {} '{}': its joints are animated, but the meshes it skins stay at the rest pose",
+                    self.file.display(),
+                    skin.index(),
+                    skin.name().unwrap_or("")
+                ));
+            }
+        }
         Ok(Scene {
             name,
             meshes,
@@ -338,26 +380,26 @@ impl Loader {
         Ok(result)
     }
 
+    /// A mesh, its morph targets blended by `weights` (the mesh's own, or those of a node that
+    /// sets other weights; none: every target at 0).
     fn mesh(
         &self,
         mesh: &gltf::Mesh,
         buffers: &[Vec<u8>],
         default_material: usize,
+        weights: &[f32],
         warnings: &mut Vec<String>,
     ) -> Result<Mesh> {
         let name = mesh.name().unwrap_or("").to_owned();
         let mut primitives = Vec::new();
         for primitive in mesh.primitives() {
             let element = format!("mesh {} '{}' primitive {}", mesh.index(), name, primitive.index());
-            match primitive.mode() {
-                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => {}
-                other => {
-                    warnings
-                        .push(format!("{}: {element}: skipped, mode {other:?} has no triangles", self.file.display()));
-                    continue;
-                }
+            if !has_triangles(primitive.mode()) {
+                let mode = primitive.mode();
+                warnings.push(format!("{}: {element}: skipped, mode {mode:?} has no triangles", self.file.display()));
+                continue;
             }
-            primitives.push(self.primitive(&primitive, buffers, default_material, &element, warnings)?);
+            primitives.push(self.primitive(&primitive, buffers, (default_material, weights), &element, warnings)?);
         }
         Ok(Mesh { name, primitives })
     }
@@ -440,7 +482,7 @@ impl Loader {
         &self,
         primitive: &gltf::Primitive,
         buffers: &[Vec<u8>],
-        default_material: usize,
+        (default_material, weights): (usize, &[f32]),
         element: &str,
         warnings: &mut Vec<String>,
     ) -> Result<Primitive> {
@@ -451,12 +493,13 @@ impl Loader {
             self.check_accessor(&indices, buffers, element)?;
         }
         let reader = primitive.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
-        let positions: Vec<[f32; 3]> =
+        let mut positions: Vec<[f32; 3]> =
             reader.read_positions().ok_or_else(|| self.error(element, "has no POSITION attribute"))?.collect();
+        let mut normals: Vec<[f32; 3]> = reader.read_normals().map(Iterator::collect).unwrap_or_default();
+        self.morph(primitive, buffers, weights, element, (&mut positions, &mut normals))?;
         if let Some(bad) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
             return Err(self.error(element, format!("vertex {bad} has a non-finite position {:?}", positions[bad])));
         }
-        let mut normals: Vec<[f32; 3]> = reader.read_normals().map(Iterator::collect).unwrap_or_default();
         // One set of texture coordinates per vertex: the base colour texture's, through its
         // KHR_texture_transform (which may pick another set).
         let base_colour = primitive.material().pbr_metallic_roughness().base_color_texture();
@@ -525,6 +568,142 @@ impl Loader {
         Ok(Primitive { vertices, indices, material })
     }
 
+    /// Adds each morph target's displacements of the positions and normals, times its weight.
+    /// A primitive has as many targets as its mesh has weights (when it has weights at all);
+    /// a target's displacements number the vertices.
+    fn morph(
+        &self,
+        primitive: &gltf::Primitive,
+        buffers: &[Vec<u8>],
+        weights: &[f32],
+        element: &str,
+        (positions, normals): (&mut [[f32; 3]], &mut [[f32; 3]]),
+    ) -> Result<()> {
+        let targets = primitive.morph_targets().len();
+        if weights.is_empty() || targets == 0 {
+            return Ok(());
+        }
+        if weights.len() != targets {
+            return Err(self.error(
+                element,
+                format!("has {targets} morph targets, but {} morph weights apply to it", weights.len()),
+            ));
+        }
+        if let Some(bad) = weights.iter().find(|w| !w.is_finite()) {
+            return Err(self.error(element, format!("has a non-finite morph weight {bad}")));
+        }
+        for (index, target) in primitive.morph_targets().enumerate() {
+            let element = format!("{element} morph target {index}");
+            for accessor in [target.positions(), target.normals()].into_iter().flatten() {
+                self.check_accessor(&accessor, buffers, &element)?;
+            }
+        }
+        let reader = primitive.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
+        for (index, (&weight, (moved, turned, _))) in weights.iter().zip(reader.read_morph_targets()).enumerate() {
+            if weight == 0.0 {
+                continue;
+            }
+            let element = format!("{element} morph target {index}");
+            let displaced =
+                [(moved.map(|d| d.collect::<Vec<_>>()), &mut *positions), (turned.map(|d| d.collect()), &mut *normals)];
+            for (displacements, values) in displaced {
+                let Some(displacements) = displacements else { continue };
+                if displacements.len() != values.len() && !values.is_empty() {
+                    return Err(
+                        self.error(&element, format!("displaces {} vertices of {}", displacements.len(), values.len()))
+                    );
+                }
+                for (value, displacement) in values.iter_mut().zip(&displacements) {
+                    for c in 0..3 {
+                        value[c] += weight * displacement[c];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Moves `posed` (a copy of `mesh`'s loaded primitives) to where `skin`'s joints put it at
+    /// their rest transforms (`rest`: every node's world transform): each vertex by the blend of
+    /// its joints' world transform × inverse bind matrix, weighted by its weights (normalised;
+    /// a vertex without weight stays), normals by the blend's inverse transpose.
+    fn pose_skin(
+        &self,
+        skin: &gltf::Skin,
+        mesh: &gltf::Mesh,
+        buffers: &[Vec<u8>],
+        rest: &[Mat4],
+        posed: &mut Mesh,
+    ) -> Result<()> {
+        let skin_element = format!("skin {} '{}'", skin.index(), skin.name().unwrap_or(""));
+        if let Some(accessor) = skin.inverse_bind_matrices() {
+            self.check_accessor(&accessor, buffers, &skin_element)?;
+        }
+        let reader = skin.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
+        let inverse_binds: Vec<Mat4> = match reader.read_inverse_bind_matrices() {
+            Some(matrices) => matrices.map(|m| Mat4::from_cols_array_2d(&m)).collect(),
+            None => vec![Mat4::IDENTITY; skin.joints().len()],
+        };
+        if inverse_binds.len() < skin.joints().len() {
+            let message =
+                format!("has {} joints but {} inverse bind matrices", skin.joints().len(), inverse_binds.len());
+            return Err(self.error(skin_element, message));
+        }
+        let joints: Vec<Mat4> =
+            skin.joints().zip(&inverse_binds).map(|(joint, bind)| rest[joint.index()] * *bind).collect();
+        if joints.iter().any(|m| !m.is_finite()) {
+            return Err(self.error(skin_element, "has a non-finite joint or inverse bind matrix"));
+        }
+        let primitives = mesh.primitives().filter(|p| has_triangles(p.mode()));
+        for (primitive, posed) in primitives.zip(&mut posed.primitives) {
+            let element =
+                format!("mesh {} '{}' primitive {}", mesh.index(), mesh.name().unwrap_or(""), primitive.index());
+            for (semantic, accessor) in primitive.attributes() {
+                if matches!(semantic, gltf::Semantic::Joints(0) | gltf::Semantic::Weights(0)) {
+                    self.check_accessor(&accessor, buffers, &element)?;
+                }
+            }
+            let reader = primitive.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
+            let (Some(vertex_joints), Some(vertex_weights)) = (reader.read_joints(0), reader.read_weights(0)) else {
+                return Err(
+                    self.error(element, format!("is skinned by {skin_element} but has no JOINTS_0 and WEIGHTS_0"))
+                );
+            };
+            let vertex_joints: Vec<[u16; 4]> = vertex_joints.into_u16().collect();
+            let vertex_weights: Vec<[f32; 4]> = vertex_weights.into_f32().collect();
+            let count = posed.vertices.len();
+            if vertex_joints.len() != count || vertex_weights.len() != count {
+                let message = format!(
+                    "has {count} vertices but {} joints and {} weights",
+                    vertex_joints.len(),
+                    vertex_weights.len()
+                );
+                return Err(self.error(element, message));
+            }
+            for (index, vertex) in posed.vertices.iter_mut().enumerate() {
+                let mut blend = Mat4::ZERO;
+                let total: f32 = vertex_weights[index].iter().sum();
+                if !(total > 0.0 && total.is_finite()) {
+                    continue;
+                }
+                for (&joint, &weight) in vertex_joints[index].iter().zip(&vertex_weights[index]) {
+                    if weight == 0.0 {
+                        continue;
+                    }
+                    let Some(matrix) = joints.get(usize::from(joint)) else {
+                        let message = format!("vertex {index} names joint {joint} of its skin's {}", joints.len());
+                        return Err(self.error(element, message));
+                    };
+                    blend += *matrix * (weight / total);
+                }
+                vertex.position = blend.transform_point3(Vec3::from(vertex.position)).to_array();
+                let normal = blend.inverse().transpose().transform_vector3(Vec3::from(vertex.normal));
+                vertex.normal = normal.normalize_or_zero().to_array();
+            }
+        }
+        Ok(())
+    }
+
     fn place(
         &self,
         node: &gltf::Node,
@@ -543,7 +722,14 @@ impl Loader {
         }
         let transform = parent * local;
         if let Some(mesh) = node.mesh() {
-            placed.instances.push(Instance { mesh: mesh.index(), transform, node: Some(node.index()) });
+            let instance = match placed.own_meshes.get(&node.index()) {
+                // A skinned mesh is placed by its joints alone (the glTF rule), in world space,
+                // and is not moved with its node.
+                Some(own) if own.skinned => Instance { mesh: own.mesh, transform: Mat4::IDENTITY, node: None },
+                Some(own) => Instance { mesh: own.mesh, transform, node: Some(node.index()) },
+                None => Instance { mesh: mesh.index(), transform, node: Some(node.index()) },
+            };
+            placed.instances.push(instance);
         }
         if let Some(light) = node.light() {
             placed.lights.push(self.light(&light, transform, &element)?);
@@ -650,9 +836,17 @@ impl Loader {
     }
 }
 
+/// A node's own copy of its mesh: blended by the node's own morph weights, or skinned.
+struct OwnMesh {
+    mesh: usize,
+    skinned: bool,
+}
+
 /// What the node hierarchy places in the world.
 #[derive(Default)]
 struct Placed {
+    /// The nodes that instance a copy of their mesh of their own.
+    own_meshes: HashMap<usize, OwnMesh>,
     instances: Vec<Instance>,
     lights: Vec<Light>,
     /// With the index of the glTF camera each uses, for ordering.

@@ -124,3 +124,90 @@ pub fn sparse_triangle_gltf(with_base: bool, indices: &[u32], values: &[[f32; 3]
     }
     document
 }
+
+/// The triangle with one morph target that raises vertex 2 by 1 in z and turns its normal,
+/// the mesh's weights `mesh_weights`; a second node instances the mesh with `node_weights`.
+pub fn morphed_triangle_gltf(mesh_weights: Option<&[f32]>, node_weights: Option<&[f32]>) -> Value {
+    let mut document = triangle_gltf(&TRIANGLE, &[0, 1, 2]);
+    let normals = [[0.0f32, 0.0, 1.0]; 3];
+    let moved = [[0.0f32, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+    let turned = [[0.0f32, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let bytes =
+        [bytemuck::cast_slice::<_, u8>(&normals), bytemuck::cast_slice(&moved), bytemuck::cast_slice(&turned)].concat();
+    document["buffers"]
+        .as_array_mut()
+        .expect("buffers")
+        .push(json!({"byteLength": bytes.len(), "uri": data_uri(&bytes)}));
+    for (i, max) in [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]].iter().enumerate() {
+        document["bufferViews"]
+            .as_array_mut()
+            .expect("views")
+            .push(json!({"buffer": 1, "byteOffset": 36 * i, "byteLength": 36}));
+        document["accessors"].as_array_mut().expect("accessors").push(json!({
+            "bufferView": 2 + i, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": max
+        }));
+    }
+    let mesh = &mut document["meshes"][0];
+    mesh["primitives"][0]["attributes"]["NORMAL"] = json!(2);
+    mesh["primitives"][0]["targets"] = json!([{"POSITION": 3, "NORMAL": 4}]);
+    if let Some(weights) = mesh_weights {
+        mesh["weights"] = json!(weights);
+    }
+    let mut node = json!({"mesh": 0, "translation": [5.0, 0.0, 0.0]});
+    if let Some(weights) = node_weights {
+        node["weights"] = json!(weights);
+    }
+    document["nodes"].as_array_mut().expect("nodes").push(node);
+    document["scenes"][0]["nodes"] = json!([0, 1]);
+    document
+}
+
+/// A strip 0.2 wide along +y from 0 to 2, skinned by two joints: "hip" at the origin and
+/// "knee" at y = 1, turned 90° about +z at rest; the vertices at y = 0 follow the hip, those
+/// at y = 2 the knee, those at y = 1 both by half. The inverse bind matrices are those of the
+/// straight strip. The mesh's own node is moved by +100 in x (which skinning ignores).
+pub fn bent_strip_gltf() -> Value {
+    let positions: Vec<[f32; 3]> = [0.0f32, 1.0, 2.0].iter().flat_map(|&y| [[-0.1, y, 0.0], [0.1, y, 0.0]]).collect();
+    let indices: Vec<u32> = vec![0, 1, 3, 0, 3, 2, 2, 3, 5, 2, 5, 4];
+    let mut document = triangle_gltf(&positions, &indices);
+    let joints: Vec<[u16; 4]> = vec![[0, 1, 0, 0]; 6];
+    let weights: Vec<[f32; 4]> =
+        [[1.0, 0.0, 0.0, 0.0], [0.5, 0.5, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]].iter().flat_map(|&w| [w, w]).collect();
+    let inverse_binds: [[f32; 16]; 2] = [
+        [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -1.0, 0.0, 1.0],
+    ];
+    let parts: [&[u8]; 3] =
+        [bytemuck::cast_slice(&joints), bytemuck::cast_slice(&weights), bytemuck::cast_slice(&inverse_binds)];
+    let bytes = parts.concat();
+    document["buffers"]
+        .as_array_mut()
+        .expect("buffers")
+        .push(json!({"byteLength": bytes.len(), "uri": data_uri(&bytes)}));
+    let views =
+        [(0, parts[0].len()), (parts[0].len(), parts[1].len()), (parts[0].len() + parts[1].len(), parts[2].len())];
+    for (offset, length) in views {
+        document["bufferViews"]
+            .as_array_mut()
+            .expect("views")
+            .push(json!({"buffer": 1, "byteOffset": offset, "byteLength": length}));
+    }
+    document["accessors"].as_array_mut().expect("accessors").extend([
+        json!({"bufferView": 2, "componentType": 5123, "count": 6, "type": "VEC4"}),
+        json!({"bufferView": 3, "componentType": 5126, "count": 6, "type": "VEC4"}),
+        json!({"bufferView": 4, "componentType": 5126, "count": 2, "type": "MAT4"}),
+    ]);
+    document["accessors"][0]["max"] = json!([0.1, 2.0, 0.0]);
+    document["accessors"][0]["min"] = json!([-0.1, 0.0, 0.0]);
+    document["meshes"][0]["primitives"][0]["attributes"]["JOINTS_0"] = json!(2);
+    document["meshes"][0]["primitives"][0]["attributes"]["WEIGHTS_0"] = json!(3);
+    let turned = std::f32::consts::FRAC_1_SQRT_2;
+    document["nodes"] = json!([
+        {"mesh": 0, "skin": 0, "translation": [100.0, 0.0, 0.0]},
+        {"name": "hip", "children": [2]},
+        {"name": "knee", "translation": [0.0, 1.0, 0.0], "rotation": [0.0, 0.0, turned, turned]}
+    ]);
+    document["skins"] = json!([{"joints": [1, 2], "inverseBindMatrices": 4, "skeleton": 1}]);
+    document["scenes"][0]["nodes"] = json!([0, 1]);
+    document
+}
