@@ -1,5 +1,18 @@
-//! Punctual lights (`KHR_lights_punctual`), with the extension's conventions used numerically:
-//! no photometric conversion.
+//! Punctual lights (`KHR_lights_punctual`).
+//!
+//! **Units.** The extension gives point and spot intensities in candela (lm/sr) and
+//! directional ones in lux (lm/m²). voxgi uses the numbers as they are, in one consistent
+//! photometric scale: a point light of I cd lights a surface facing it at distance d with
+//! E = C·I / d² lux, a sun of I lux with E = C·I, and a diffuse surface of albedo ρ then has
+//! the luminance ρE/π in nits (cd/m²) — the unit of every linear output, of the sky's
+//! radiance, and of emissive materials (glTF leaves `emissiveFactor` × `KHR_materials_emissive_strength`
+//! without a unit; voxgi reads it as nits). No conversion factor exists anywhere to drift: the
+//! shaders, the injection and the reference renderer all compute E from C·I alone. Luminance
+//! spans many orders between files — a 6,830-lux sun leaves a white wall near 2,000 nits, a
+//! 1-cd lamp 3 m away 0.035 — which auto exposure absorbs
+//! ([`crate::gi::RenderSettings::auto_exposure`]), and which voxgi stores relative to the
+//! brightest light so that its half floats neither overflow nor underflow
+//! ([`crate::gi::radiance_scale`]).
 
 use glam::Vec3;
 
