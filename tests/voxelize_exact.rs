@@ -125,6 +125,30 @@ fn instanced_transformed_mesh_matches_reference() {
 }
 
 #[test]
+fn blended_surfaces_count_where_they_are_more_opaque_than_not() {
+    use voxgi::scene::{AlphaMode, BLEND_COVERAGE_CUTOFF};
+    let ctx = context();
+    let n = 16;
+    let v = Vec3::new;
+    let wall = |x: f32| {
+        [[v(x, 2.0, 2.0), v(x, 14.0, 2.0), v(x, 2.0, 14.0)], [v(x, 14.0, 14.0), v(x, 2.0, 14.0), v(x, 14.0, 2.0)]]
+    };
+    let blended = |alpha: f32| Material {
+        base_color: Vec3::ONE.extend(alpha),
+        alpha_mode: AlphaMode::Blend,
+        ..Default::default()
+    };
+    let faint = Scene::from_triangles("faint", &wall(4.5), blended(BLEND_COVERAGE_CUTOFF - 0.1));
+    let (data, _) =
+        voxelize(&ctx, &faint, unit_grid(n), VoxelMode::Conservative, voxgi::passes::voxelize::Attributes::NONE);
+    assert_eq!(data.occupied_count(), 0, "a wall of alpha 0.4 leaves no voxel");
+    // At the cutoff the wall is there, voxel for voxel as the exact reference says.
+    let solid = Scene::from_triangles("solid", &wall(4.5), blended(BLEND_COVERAGE_CUTOFF));
+    assert_matches_reference(&ctx, &solid, unit_grid(n), VoxelMode::Conservative);
+    assert_no_validation_errors(&ctx);
+}
+
+#[test]
 fn sponza_without_alpha_masks_matches_reference() {
     let Some(dir) = shared_assets("sponza") else { return };
     let ctx = context();

@@ -11,7 +11,7 @@ use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 
-use crate::scene::{AlphaMode, ColorSpace, Scene, Texture, Wrap};
+use crate::scene::{ColorSpace, Scene, Texture, Wrap};
 
 /// Secondary rays start this far (a fraction of the scene's bounding diagonal) off the surface
 /// along its geometric normal: far above f32 rounding at the hit (≈ 1e-7 of the coordinates),
@@ -84,18 +84,16 @@ impl<'a> RayScene<'a> {
         Self { scene, bvh, triangles, data, ray_offset }
     }
 
-    /// Whether a hit at `t` on triangle `index` falls on a hole of an alpha-masked material.
+    /// Whether a hit at `t` on triangle `index` falls on a hole of a masked or blended material.
     fn is_hole(&self, index: usize, ray: &Ray, t: f32) -> bool {
         let material = &self.scene.materials[self.data[index].material];
-        if material.alpha_mode != AlphaMode::Mask {
-            return false;
-        }
+        let Some(cutoff) = material.coverage_cutoff() else { return false };
         let point = Vec3::from(ray.origin + ray.direction * t);
         let alpha = material.base_color.w
             * material
                 .base_color_texture
                 .map_or(1.0, |texture| sample(&self.scene.textures[texture], self.uv(index, point)).w);
-        alpha < material.alpha_cutoff
+        alpha < cutoff
     }
 
     fn barycentric(&self, index: usize, point: Vec3) -> Vec3 {

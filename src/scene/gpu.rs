@@ -7,7 +7,7 @@ use ash::vk;
 use glam::{Mat4, Vec3};
 use gpu_allocator::MemoryLocation;
 
-use super::{AlphaMode, ColorSpace, Scene, Texture, Vertex, Wrap};
+use super::{ColorSpace, Scene, Texture, Vertex, Wrap};
 use crate::error::{Error, Result, VkResultExt};
 use crate::gpu_constants::{ALPHA_MASK, ALPHA_OPAQUE};
 use crate::vk::pipeline::Descriptor;
@@ -221,8 +221,8 @@ impl GpuScene {
             .map(|m| GpuMaterial {
                 base_color: m.base_color.to_array(),
                 emissive: m.emissive.extend(0.0).to_array(),
-                alpha_cutoff: m.alpha_cutoff,
-                alpha_mode: if m.alpha_mode == AlphaMode::Mask { ALPHA_MASK } else { ALPHA_OPAQUE },
+                alpha_cutoff: m.coverage_cutoff().unwrap_or(m.alpha_cutoff),
+                alpha_mode: if m.coverage_cutoff().is_some() { ALPHA_MASK } else { ALPHA_OPAQUE },
                 metallic: m.metallic,
                 roughness: m.roughness,
             })

@@ -78,9 +78,15 @@ pub enum AlphaMode {
     Opaque,
     /// Texels with alpha below the cutoff are holes.
     Mask,
-    /// Voxelized as opaque: a voxel is either there or not.
+    /// Covered where alpha reaches [`BLEND_COVERAGE_CUTOFF`], a hole elsewhere, in the voxels,
+    /// the G-buffer and the reference alike: a voxel is either there or not, and a deferred
+    /// frame has one surface per pixel, so a blended surface counts where it is more opaque
+    /// than not ([`Material::coverage_cutoff`]).
     Blend,
 }
+
+/// Alpha from which an [`AlphaMode::Blend`] surface counts as there (see [`AlphaMode::Blend`]).
+pub const BLEND_COVERAGE_CUTOFF: f32 = 0.5;
 
 /// A glTF metallic-roughness material, as far as voxgi uses it.
 #[derive(Clone, Debug)]
@@ -107,6 +113,18 @@ pub struct Material {
     pub alpha_cutoff: f32,
     /// glTF's flag, kept for the record: voxgi treats every surface as two-sided.
     pub double_sided: bool,
+}
+
+impl Material {
+    /// The alpha below which the surface is a hole: the cutoff with [`AlphaMode::Mask`],
+    /// [`BLEND_COVERAGE_CUTOFF`] with [`AlphaMode::Blend`]; `None` for an opaque material.
+    pub fn coverage_cutoff(&self) -> Option<f32> {
+        match self.alpha_mode {
+            AlphaMode::Opaque => None,
+            AlphaMode::Mask => Some(self.alpha_cutoff),
+            AlphaMode::Blend => Some(BLEND_COVERAGE_CUTOFF),
+        }
+    }
 }
 
 impl Default for Material {

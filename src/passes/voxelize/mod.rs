@@ -44,7 +44,8 @@
 //! voxel pairs red with green, an odd one green with blue). Readers load the records through an
 //! RGBA32UI texel view (`glsl/dense_sums.glsl`), so a dense grid with albedo and normals is
 //! bounded by `maxTexelBufferElements` (refused by name beyond). Emission is stored relative to
-//! the scene's brightest emitter; alpha-masked texels produce no voxel. One 21-bit sum per
+//! the scene's brightest emitter; alpha-masked texels produce no voxel, and neither do blended
+//! ones below half opacity ([`crate::scene::AlphaMode::Blend`]). One 21-bit sum per
 //! 64-bit word (one add per attribute) was rejected: it caps a voxel at 8,224 contributions.
 //!
 //! [`VoxelOutput::DenseRunningMean`] is the published packed scheme made correct: one `r32ui`
