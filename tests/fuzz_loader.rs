@@ -1,6 +1,7 @@
 //! Seeded fuzzing of the glTF loader, the upload and the voxelizer: real documents (built in
 //! code, one of them textured through a `KHR_texture_transform`, one with a sparse accessor,
-//! and the shared Cornell box when present), as .gltf text and as .glb, mutated — JSON
+//! one with morph targets and node weights, one skinned, and the shared Cornell box when
+//! present), as .gltf text and as .glb, mutated — JSON
 //! values swapped for extremes or other types, fields dropped, nodes made their own children,
 //! deep hierarchies, accessor counts and offsets near `u32::MAX`, NaN / Inf / huge floats written
 //! into the buffers, text and binary truncated, random bytes. Each case must load or be refused
@@ -16,7 +17,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use common::gltf_docs::{
-    TRIANGLE, animated_triangle_gltf, data_uri, sparse_triangle_gltf, textured_triangle_gltf, triangle_gltf,
+    TRIANGLE, animated_triangle_gltf, bent_strip_gltf, data_uri, morphed_triangle_gltf, sparse_triangle_gltf,
+    textured_triangle_gltf, triangle_gltf,
 };
 use serde_json::{Value, json};
 use voxgi::grid::Grid;
@@ -96,6 +98,8 @@ fn seeds() -> Vec<Seed> {
         animated_triangle_gltf([0.0, 2.0]),
         textured_triangle_gltf(transform),
         sparse,
+        morphed_triangle_gltf(Some(&[0.5]), Some(&[1.0])),
+        bent_strip_gltf(),
     ]
     .into_iter()
     .map(separate)
