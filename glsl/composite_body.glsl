@@ -48,7 +48,7 @@ void main() {
     } else if (kind == VOXGI_FRAME_OUTPUT_NORMAL) {
         value = texelFetch(normal_texture, pixel, 0).xyz;
     } else if (kind == VOXGI_FRAME_OUTPUT_DEPTH) {
-        value = vec3(distance(world_position(frame, pixel, depth), frame.camera_position.xyz));
+        value = vec3(distance(world_position(frame, pixel, depth), ray_origin(frame, pixel)));
     } else {
         vec4 diffuse = imageLoad(diffuse_image, pixel);
         // Lambertian: the outgoing indirect radiance is rho times the mean incoming radiance.

@@ -55,7 +55,7 @@ void main() {
     }
     vec3 world = world_position(frame, pixel, depth);
     vec3 n = texelFetch(normal_texture, pixel, 0).xyz;
-    vec3 to_eye = frame.camera_position.xyz - world;
+    vec3 to_eye = ray_origin(frame, pixel) - world;
     vec3 v = dot(to_eye, to_eye) > 0.0 ? normalize(to_eye) : n;
     vec3 direction = reflect(-v, n);
     vec2 metallic_roughness = texelFetch(material_texture, pixel, 0).rg;

@@ -26,8 +26,8 @@ struct FrameConstants {
     uint cone_flags;         // VOXGI_FRAME_CONE_* bits
     float specular_offset;   // the specular cone starts this far along the normal, voxels
     float sky_scale;         // a sampled sky texel times this is the sky's radiance; 0: no sky
-    uint pad1;               // (std140 would give an array of two a 16-byte stride)
-    uint pad2;
+    uint orthographic;       // 1: parallel rays, each from its pixel on the near plane; 0: from the camera
+    uint pad2;               // (std140 would give an array of two a 16-byte stride)
 };
 
 // A surface is there: reverse depth clears to 0 (infinitely far).
@@ -42,10 +42,16 @@ vec3 world_position(FrameConstants frame, ivec2 pixel, float depth) {
     return p.xyz / p.w;
 }
 
+// Where the ray through the centre of pixel `pixel` starts: the camera, or (orthographic) the
+// pixel's point on the near plane.
+vec3 ray_origin(FrameConstants frame, ivec2 pixel) {
+    return frame.orthographic != 0u ? world_position(frame, pixel, 1.0) : frame.camera_position.xyz;
+}
+
 // The unit direction of the ray through the centre of pixel `pixel` (any finite reverse depth
 // lies on it).
 vec3 view_direction(FrameConstants frame, ivec2 pixel) {
-    return normalize(world_position(frame, pixel, 0.5) - frame.camera_position.xyz);
+    return normalize(world_position(frame, pixel, 0.5) - ray_origin(frame, pixel));
 }
 
 // World position to grid units (leaf voxel (i, j, k) spans [i, i + 1] x [j, j + 1] x [k, k + 1]).

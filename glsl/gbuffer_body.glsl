@@ -29,7 +29,7 @@ void main() {
     vec4 base = material.base_color * texture(base_color_texture, v_uv);
     vec4 metallic_roughness = texture(metallic_roughness_texture, v_uv);
     vec3 emissive = material.emissive.rgb * texture(emissive_texture, v_uv).rgb;
-    vec3 n = facing_normal(v_normal, v_world, frame.camera_position.xyz - v_world);
+    vec3 n = facing_normal(v_normal, v_world, ray_origin(frame, ivec2(gl_FragCoord.xy)) - v_world);
     if (masked_out(material, base.a)) {
         discard;
     }

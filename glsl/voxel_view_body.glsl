@@ -37,7 +37,7 @@ void main() {
         return;
     }
     // Reverse depth: 1 at the near plane, 0.5 at twice its distance.
-    vec3 origin = to_grid(frame, frame.camera_position.xyz);
+    vec3 origin = to_grid(frame, ray_origin(frame, pixel));
     vec3 direction = normalize(to_grid(frame, world_position(frame, pixel, 0.5)) -
                                to_grid(frame, world_position(frame, pixel, 1.0)));
     uint leaf_level = frame.leaf_level;

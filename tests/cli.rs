@@ -212,7 +212,7 @@ fn render_refuses_bad_input_before_building() {
     refused(&["--cones", "65"], png, &["diffuse cones is 65", "limit of 64"]);
     refused(&["--exposure", "autumn"], png, &["'autumn'", "auto+EV"]);
     refused(&["--exposure", "inf"], png, &["'inf'", "finite number of stops"]);
-    refused(&["--camera", "3"], png, &["--camera 3", "cornell_box has one perspective camera, --camera 0"]);
+    refused(&["--camera", "3"], png, &["--camera 3", "cornell_box has one camera, --camera 0"]);
     refused(&["--size", "0x10"], png, &["0x10"]);
     refused(&["--size", "100000x10"], png, &["image side is 100000", "limit"]);
     refused(&["--camera-pos", "0,0,1", "--camera-target", "0,0,1"], png, &["camera"]);

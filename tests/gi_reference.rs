@@ -262,9 +262,8 @@ fn floor_pixels(scene: &Scene) -> Vec<bool> {
     (0..HEIGHT)
         .flat_map(|y| (0..WIDTH).map(move |x| (x, y)))
         .map(|(x, y)| {
-            let direction = voxgi::reference::primary_ray(&camera, WIDTH, HEIGHT, x, y);
-            rays.nearest(camera.position, direction, f32::INFINITY)
-                .is_some_and(|(_, surface)| surface.position.y < -1.0 + 1e-3)
+            let (origin, direction) = voxgi::reference::primary_ray(&camera, WIDTH, HEIGHT, x, y);
+            rays.nearest(origin, direction, f32::INFINITY).is_some_and(|(_, surface)| surface.position.y < -1.0 + 1e-3)
         })
         .collect()
 }

@@ -93,7 +93,7 @@ fn floor_pixels(scene: &Scene) -> Vec<(usize, Vec3)> {
     let mut pixels = Vec::new();
     for y in 0..HEIGHT {
         for x in 0..WIDTH {
-            let ray = primary_ray(&camera, WIDTH, HEIGHT, x, y);
+            let (_, ray) = primary_ray(&camera, WIDTH, HEIGHT, x, y);
             if ray.y >= 0.0 {
                 continue;
             }

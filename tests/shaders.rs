@@ -286,7 +286,7 @@ fn rust_structs_match_their_glsl_twins() {
                 cone_flags,
                 specular_offset,
                 sky_scale,
-                pad1,
+                orthographic,
                 pad2
             ),
         ),

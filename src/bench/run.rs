@@ -269,7 +269,7 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
     println!("device: {device}; times by {measure}");
     let mut report = json!({
         "device": device, "time_measure": measure, "scene": scene.name, "triangles": scene.triangle_count(),
-        "camera": { "position": camera.position.to_array(), "forward": camera.forward.to_array(), "fov_y_degrees": camera.fov_y.to_degrees() },
+        "camera": { "position": camera.position.to_array(), "forward": camera.forward.to_array(), "fov_y_degrees": camera.fov_y.to_degrees(), "orthographic_half_height": camera.orthographic },
         "width": options.base.width, "height": options.base.height, "frames": options.frames,
         "light": light_description(scene, &options.base, options.reference_bounces),
     });

@@ -85,8 +85,8 @@ pub struct FrameConstants {
     /// A sampled sky texel times this is the sky's radiance, physical units
     /// ([`crate::passes::sky::SkyTexture::radiance_scale`]); 0 without a sky.
     pub sky_scale: f32,
-    /// Padding to the GLSL twin's size.
-    pub pad1: u32,
+    /// 1 for an orthographic camera: parallel rays, each from its pixel on the near plane.
+    pub orthographic: u32,
     /// Padding to the GLSL twin's size.
     pub pad2: u32,
 }

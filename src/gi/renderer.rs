@@ -790,7 +790,7 @@ fn cone_flags(settings: &RenderSettings) -> u32 {
 
 /// World to clip space as voxgi renders a `width` x `height` frame of `scene` seen by `camera`:
 /// reverse-Z (1 at the near plane, [`CAMERA_NEAR_FRACTION`] of the scene's diagonal away, 0 at
-/// infinity), y down. An engine that renders its own G-buffer ([`crate::passes::gbuffer::GBuffer::from_images`])
+/// infinity, or for an orthographic camera just past the scene's farthest corner), y down. An engine that renders its own G-buffer ([`crate::passes::gbuffer::GBuffer::from_images`])
 /// renders its depth with this matrix, since voxgi reconstructs positions from depth with its
 /// inverse.
 pub fn view_projection(scene: &VoxelScene, camera: &Camera, width: u32, height: u32) -> glam::Mat4 {
@@ -800,8 +800,26 @@ pub fn view_projection(scene: &VoxelScene, camera: &Camera, width: u32, height: 
 fn view_projection_f64(scene: &VoxelScene, camera: &Camera, width: u32, height: u32) -> DMat4 {
     let diagonal = f64::from(scene.bounds.size().length()).max(1e-30);
     let aspect = width as f32 / height.max(1) as f32;
-    let near = (diagonal * CAMERA_NEAR_FRACTION) as f32;
-    camera.projection(aspect, near.max(f32::MIN_POSITIVE)).as_dmat4() * camera.view().as_dmat4()
+    let near = ((diagonal * CAMERA_NEAR_FRACTION) as f32).max(f32::MIN_POSITIVE);
+    // An orthographic view's far plane lies past the scene's farthest corner, so that no surface
+    // lands on depth 0 (no geometry).
+    let deepest = bounds_corners(&scene.bounds).map(|c| (c - camera.position).dot(camera.forward)).fold(0.0, f32::max);
+    let far = deepest + (diagonal * ORTHOGRAPHIC_FAR_MARGIN_FRACTION) as f32;
+    camera.projection(aspect, near, far).as_dmat4() * camera.view().as_dmat4()
+}
+
+/// An orthographic view's far plane lies this fraction of the scene's diagonal past its
+/// farthest corner.
+const ORTHOGRAPHIC_FAR_MARGIN_FRACTION: f64 = 1e-3;
+
+fn bounds_corners(bounds: &crate::scene::Aabb) -> impl Iterator<Item = Vec3> + '_ {
+    (0..8).map(|i| {
+        Vec3::new(
+            if i & 1 == 0 { bounds.min.x } else { bounds.max.x },
+            if i & 2 == 0 { bounds.min.y } else { bounds.max.y },
+            if i & 4 == 0 { bounds.min.z } else { bounds.max.z },
+        )
+    })
 }
 
 /// The constants of a frame of `scene` seen by `camera`.
@@ -815,14 +833,7 @@ fn frame_constants(
     let bounds = scene.bounds;
     let view_proj = view_projection_f64(scene, camera, settings.width, settings.height);
     let matrix = |m: DMat4| m.as_mat4().to_cols_array_2d();
-    let corners = (0..8).map(|i| {
-        Vec3::new(
-            if i & 1 == 0 { bounds.min.x } else { bounds.max.x },
-            if i & 2 == 0 { bounds.min.y } else { bounds.max.y },
-            if i & 4 == 0 { bounds.min.z } else { bounds.max.z },
-        )
-    });
-    let far = corners.map(|c| c.distance(camera.position)).fold(0.0, f32::max);
+    let far = bounds_corners(&bounds).map(|c| c.distance(camera.position)).fold(0.0, f32::max);
     let grid = scene.grid;
     let voxel = grid.voxel_size;
     let to_voxels = |world: f64| (world / voxel) as f32;
@@ -853,7 +864,7 @@ fn frame_constants(
         cone_flags: cone_flags(settings),
         specular_offset: settings.specular_offset,
         sky_scale,
-        pad1: 0,
+        orthographic: u32::from(camera.orthographic.is_some()),
         pad2: 0,
     }
 }

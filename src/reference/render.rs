@@ -242,15 +242,22 @@ pub struct ReferenceNoise {
     pub mae: f64,
 }
 
-/// The unit ray through the centre of pixel (x, y): column x + 0.5, row y + 0.5, row 0 at the top.
-pub fn primary_ray(camera: &Camera, width: u32, height: u32, x: u32, y: u32) -> Vec3 {
+/// The ray through the centre of pixel (x, y) (column x + 0.5, row y + 0.5, row 0 at the top):
+/// its origin and unit direction. A perspective camera's rays start at the camera; an
+/// orthographic camera's are parallel to its view, each from its pixel on the camera's plane.
+pub fn primary_ray(camera: &Camera, width: u32, height: u32, x: u32, y: u32) -> (Vec3, Vec3) {
     let right = camera.forward.cross(camera.up).normalize();
     let up = right.cross(camera.forward).normalize();
-    let tan = (0.5 * camera.fov_y).tan();
     let aspect = width as f32 / height as f32;
-    let u = ((x as f32 + 0.5) / width as f32 * 2.0 - 1.0) * tan * aspect;
-    let v = (1.0 - (y as f32 + 0.5) / height as f32 * 2.0) * tan;
-    (camera.forward + right * u + up * v).normalize()
+    let u = (x as f32 + 0.5) / width as f32 * 2.0 - 1.0;
+    let v = 1.0 - (y as f32 + 0.5) / height as f32 * 2.0;
+    match camera.orthographic {
+        Some(half_height) => (camera.position + (right * u * aspect + up * v) * half_height, camera.forward),
+        None => {
+            let tan = (0.5 * camera.fov_y).tan();
+            (camera.position, (camera.forward + (right * u * aspect + up * v) * tan).normalize())
+        }
+    }
 }
 
 /// Renders `settings.output`; `progress` is called with 1 after each finished row.
@@ -266,8 +273,8 @@ pub fn render(
     let mut values = vec![f32::NAN; row_values * settings.height as usize];
     values.par_chunks_mut(row_values).enumerate().for_each(|(y, row)| {
         for x in 0..settings.width {
-            let direction = primary_ray(camera, settings.width, settings.height, x, y as u32);
-            if let Some((_, surface)) = scene.nearest(camera.position, direction, f32::INFINITY) {
+            let (origin, direction) = primary_ray(camera, settings.width, settings.height, x, y as u32);
+            if let Some((_, surface)) = scene.nearest(origin, direction, f32::INFINITY) {
                 let pixel = u64::from(y as u32) * u64::from(settings.width) + u64::from(x);
                 let value = shade(scene, lights, settings, &surface, -direction, pixel);
                 let start = x as usize * channels;

@@ -1,5 +1,8 @@
-//! A pinhole camera: vertical field of view, +Y up by default, image row 0 at the top, pixel
-//! (r, c) looking through the pixel centre (c + 0.5, r + 0.5).
+//! A pinhole camera (vertical field of view) or an orthographic one (half the view's height):
+//! +Y up by default, image row 0 at the top, pixel (r, c) looking through the pixel centre
+//! (c + 0.5, r + 0.5). An orthographic camera's rays are parallel to its view direction, each
+//! starting on the near plane at its pixel; the view's width is its height × the image's
+//! aspect, as a perspective camera's field of view is.
 
 use glam::camera::rh::{proj::vulkan, view};
 use glam::{Mat4, Vec3};
@@ -32,8 +35,11 @@ pub struct Camera {
     pub forward: Vec3,
     /// Unit up direction, orthogonal to `forward`.
     pub up: Vec3,
-    /// Vertical field of view, radians.
+    /// Vertical field of view, radians (a perspective camera's).
     pub fov_y: f32,
+    /// An orthographic camera: half the view's height, world units (glTF `ymag`); `fov_y` is
+    /// then not used. `None`: perspective.
+    pub orthographic: Option<f32>,
 }
 
 impl Camera {
@@ -41,7 +47,7 @@ impl Camera {
     pub fn look_at(position: Vec3, target: Vec3, up: Vec3, fov_y: f32) -> Self {
         let forward = (target - position).normalize_or_zero();
         let up = (up - forward * up.dot(forward)).normalize_or_zero();
-        Self { name: "look-at".into(), position, forward, up, fov_y }
+        Self { name: "look-at".into(), position, forward, up, fov_y, orthographic: None }
     }
 
     /// Looks along −Z at the centre of `bounds` from where the box's +Z face fills the image
@@ -92,6 +98,12 @@ impl Camera {
         if (self.forward.length() - 1.0).abs() > 1e-3 || (self.up.length() - 1.0).abs() > 1e-3 {
             return Err("needs a unit view direction and an up vector not parallel to it".into());
         }
+        if let Some(half_height) = self.orthographic {
+            if !(half_height > 0.0 && half_height.is_finite()) {
+                return Err(format!("orthographic half height {half_height} must be positive and finite"));
+            }
+            return Ok(());
+        }
         if !(self.fov_y > 0.0 && self.fov_y < std::f32::consts::PI) {
             return Err(format!(
                 "vertical field of view {}° ({} rad) must lie strictly between 0° and 180°",
@@ -107,10 +119,19 @@ impl Camera {
         view::look_to_mat4(self.position, self.forward, self.up)
     }
 
-    /// View to clip for a `width` / `height` image: reverse depth (1 at `near`, 0 at infinity)
-    /// and Vulkan's downward y, so framebuffer row 0 is the top of the image.
-    pub fn projection(&self, aspect: f32, near: f32) -> Mat4 {
-        vulkan::perspective_infinite_reverse(self.fov_y, aspect, near)
+    /// View to clip for a `width` / `height` image: reverse depth (1 at `near`; 0 at infinity
+    /// in perspective, at `far` for an orthographic camera) and Vulkan's downward y, so
+    /// framebuffer row 0 is the top of the image.
+    pub fn projection(&self, aspect: f32, near: f32, far: f32) -> Mat4 {
+        match self.orthographic {
+            Some(half_height) => {
+                let half_width = half_height * aspect;
+                let far = far.max(near * 2.0).max(near + f32::EPSILON);
+                // Near and far swapped: the near plane lands at depth 1, the far one at 0.
+                vulkan::orthographic(-half_width, half_width, -half_height, half_height, far, near)
+            }
+            None => vulkan::perspective_infinite_reverse(self.fov_y, aspect, near),
+        }
     }
 }
 
@@ -134,7 +155,7 @@ mod tests {
             let bounds = Aabb { min, max };
             let camera = Camera::overview(&bounds, 45f32.to_radians(), aspect);
             assert!(camera.validate().is_ok());
-            let clip = camera.projection(aspect, 1e-3) * camera.view();
+            let clip = camera.projection(aspect, 1e-3, 1e3) * camera.view();
             let grown = 0.5 * bounds.size() * (1.0 + FRAMING_MARGIN);
             let mut widest = 0.0f32;
             for i in 0..8 {
@@ -147,5 +168,23 @@ mod tests {
             assert!(widest > 1.0 - 1e-4, "the tightest corner reaches the edge: {widest}");
             assert!(camera.forward.y < 0.0, "looks down");
         }
+    }
+
+    /// An orthographic view maps its rectangle to the image and its near and far planes to
+    /// reverse depths 1 and 0, y down.
+    #[test]
+    fn an_orthographic_projection_is_the_view_rectangle_in_reverse_depth() {
+        let camera = Camera { orthographic: Some(2.0), ..Camera::look_at(Vec3::ZERO, Vec3::NEG_Z, Vec3::Y, 1.0) };
+        assert!(camera.validate().is_ok());
+        let clip = camera.projection(1.5, 0.5, 10.0) * camera.view();
+        let ndc = |p: Vec3| {
+            let c = clip * p.extend(1.0);
+            c.truncate() / c.w
+        };
+        let close = |a: Vec3, b: Vec3| (a - b).abs().max_element() < 1e-5;
+        assert!(close(ndc(Vec3::new(3.0, 2.0, -0.5)), Vec3::new(1.0, -1.0, 1.0)), "{}", ndc(Vec3::new(3.0, 2.0, -0.5)));
+        assert!(close(ndc(Vec3::new(-3.0, -2.0, -10.0)), Vec3::new(-1.0, 1.0, 0.0)));
+        assert!(Camera { orthographic: Some(0.0), ..camera.clone() }.validate().is_err());
+        assert!(Camera { orthographic: Some(f32::INFINITY), ..camera }.validate().is_err());
     }
 }

@@ -231,7 +231,7 @@ impl Loader {
             }
         };
         for root in roots {
-            self.place(&root, Mat4::IDENTITY, 0, &mut placed, &mut warnings)?;
+            self.place(&root, Mat4::IDENTITY, 0, &mut placed)?;
         }
         placed.cameras.sort_by_key(|(index, _)| *index);
 
@@ -704,14 +704,7 @@ impl Loader {
         Ok(())
     }
 
-    fn place(
-        &self,
-        node: &gltf::Node,
-        parent: Mat4,
-        depth: usize,
-        placed: &mut Placed,
-        warnings: &mut Vec<String>,
-    ) -> Result<()> {
+    fn place(&self, node: &gltf::Node, parent: Mat4, depth: usize, placed: &mut Placed) -> Result<()> {
         let element = format!("node {} '{}'", node.index(), node.name().unwrap_or(""));
         if depth > MAX_NODE_DEPTH {
             return Err(self.error(element, format!("is nested deeper than {MAX_NODE_DEPTH} levels (a cycle?)")));
@@ -735,17 +728,10 @@ impl Loader {
             placed.lights.push(self.light(&light, transform, &element)?);
         }
         if let Some(camera) = node.camera() {
-            match self.camera(&camera, transform, &element)? {
-                Some(placed_camera) => placed.cameras.push((camera.index(), placed_camera)),
-                None => warnings.push(format!(
-                    "{}: {element}: camera {} is orthographic; only perspective cameras are used",
-                    self.file.display(),
-                    camera.index()
-                )),
-            }
+            placed.cameras.push((camera.index(), self.camera(&camera, transform, &element)?));
         }
         for child in node.children() {
-            self.place(&child, transform, depth + 1, placed, warnings)?;
+            self.place(&child, transform, depth + 1, placed)?;
         }
         Ok(())
     }
@@ -817,22 +803,27 @@ impl Loader {
         Ok(result)
     }
 
-    /// A perspective camera placed by the node, or `None` for an orthographic one.
-    fn camera(&self, camera: &gltf::Camera, transform: Mat4, node: &str) -> Result<Option<Camera>> {
-        let gltf::camera::Projection::Perspective(perspective) = camera.projection() else {
-            return Ok(None);
+    /// A perspective or orthographic camera placed by the node (glTF's `aspectRatio` and
+    /// `xmag` give way to the image's aspect, its `znear` and `zfar` to the scene's extent).
+    fn camera(&self, camera: &gltf::Camera, transform: Mat4, node: &str) -> Result<Camera> {
+        let (fov_y, orthographic) = match camera.projection() {
+            gltf::camera::Projection::Perspective(perspective) => (perspective.yfov(), None),
+            gltf::camera::Projection::Orthographic(orthographic) => {
+                (crate::scene::DEFAULT_FOV_Y_DEGREES.to_radians(), Some(orthographic.ymag()))
+            }
         };
         let result = Camera {
             name: camera.name().unwrap_or("").to_owned(),
             position: transform.transform_point3(Vec3::ZERO),
             forward: transform.transform_vector3(Vec3::NEG_Z).normalize_or_zero(),
             up: transform.transform_vector3(Vec3::Y).normalize_or_zero(),
-            fov_y: perspective.yfov(),
+            fov_y,
+            orthographic,
         };
         result
             .validate()
             .map_err(|message| self.error(format!("{node}: camera {} '{}'", camera.index(), result.name), message))?;
-        Ok(Some(result))
+        Ok(result)
     }
 }
 

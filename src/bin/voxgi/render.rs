@@ -90,8 +90,12 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         scene.lights.len(),
         scene.cameras.len(),
     );
+    let lens = match camera.orthographic {
+        Some(half_height) => format!("orthographic, half height {half_height}"),
+        None => format!("fov-y {:.1}°", camera.fov_y.to_degrees()),
+    };
     println!(
-        "camera      {} at ({:.3}, {:.3}, {:.3}) looking ({:.3}, {:.3}, {:.3}), fov-y {:.1}°",
+        "camera      {} at ({:.3}, {:.3}, {:.3}) looking ({:.3}, {:.3}, {:.3}), {lens}",
         camera.name,
         camera.position.x,
         camera.position.y,
@@ -99,7 +103,6 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         camera.forward.x,
         camera.forward.y,
         camera.forward.z,
-        camera.fov_y.to_degrees()
     );
     println!(
         "settings    {}x{} {:?}, {}^3 {:?}, {} cones, offset {} voxels, step {}, exposure {}{:+} EV, shadow maps {}^2",

@@ -237,16 +237,9 @@ impl ViewArgs {
             (Some(index), _, _) => {
                 let Some(camera) = scene.cameras.get(index) else {
                     match scene.cameras.len() {
-                        // Orthographic cameras are skipped by the loader (with a warning).
-                        0 => bail!("--camera {index}: {} has no perspective cameras", scene.name),
-                        1 => bail!("--camera {index}: {} has one perspective camera, --camera 0", scene.name),
-                        count => {
-                            bail!(
-                                "--camera {index}: {} has {count} perspective cameras, 0 to {}",
-                                scene.name,
-                                count - 1
-                            )
-                        }
+                        0 => bail!("--camera {index}: {} has no cameras", scene.name),
+                        1 => bail!("--camera {index}: {} has one camera, --camera 0", scene.name),
+                        count => bail!("--camera {index}: {} has {count} cameras, 0 to {}", scene.name, count - 1),
                     }
                 };
                 Camera { fov_y: fov(camera.fov_y), ..camera.clone() }
@@ -256,6 +249,9 @@ impl ViewArgs {
             }
             _ => scene.default_camera(aspect, self.fov_y.map(f32::to_radians)),
         };
+        if let (Some(degrees), Some(_)) = (self.fov_y, camera.orthographic) {
+            bail!("--fov-y {degrees}: camera '{}' is orthographic, it has no field of view", camera.name);
+        }
         camera.validate().map_err(|message| anyhow::anyhow!("camera: {message}"))?;
         Ok(camera)
     }
