@@ -333,6 +333,24 @@ fn a_skinned_strip_is_bent_by_its_joints_at_rest() {
 }
 
 #[test]
+fn the_ktx2_sample_textures_decode() {
+    let Some(dir) = common::shared_assets("gltf-samples") else { return };
+    // Its metallic-roughness texture is a Zstandard-supercompressed R8G8B8 KTX2 (the base colour
+    // a JPEG; its normal and anisotropy KTX2 maps voxgi does not use).
+    let scene = load_gltf(&dir.join("AnisotropyBarnLamp/AnisotropyBarnLamp.gltf")).expect("loads");
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    let sizes: Vec<(u32, u32)> = scene.textures.iter().map(|t| (t.width, t.height)).collect();
+    println!("AnisotropyBarnLamp: textures {sizes:?}");
+    // The metallic-roughness texture is one of them, and not flat.
+    let material =
+        scene.materials.iter().find(|m| m.metallic_roughness_texture.is_some()).expect("a textured material");
+    let texture = &scene.textures[material.metallic_roughness_texture.expect("checked")];
+    assert_eq!((texture.width, texture.height), (512, 512));
+    let greens: std::collections::HashSet<u8> = texture.rgba8.chunks_exact(4).map(|t| t[1]).collect();
+    assert!(greens.len() > 16, "the roughness channel varies: {} values", greens.len());
+}
+
+#[test]
 fn sponza_loads_with_its_materials() {
     let Some(dir) = common::shared_assets("sponza") else { return };
     let scene = load_gltf(&dir.join("Sponza.gltf")).expect("Sponza loads");

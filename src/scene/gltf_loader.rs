@@ -8,6 +8,8 @@
 //! (from zeros where they have no bufferView), their indices checked to rise and stay in range.
 //! A file that requires any other extension (Draco mesh compression, say) is refused with that
 //! extension's name.
+//! Images are PNG, JPEG or KTX2 ([`super::ktx2_image`]: uncompressed 8-bit formats, raw or
+//! Zstandard-supercompressed; Basis Universal is refused by name, with a warning).
 //! Morph targets are blended at load by the mesh's weights (or by a node's own, which gives that
 //! node a copy of the mesh); animated weights are not played (a warning says so). A skinned mesh
 //! is posed at load by its joints at their rest transforms, in world space (its own node's
@@ -22,6 +24,7 @@ use glam::{Mat4, Quat, Vec3, Vec4};
 use gltf::mesh::Mode;
 
 use super::animation::rest_world_transforms;
+use super::ktx2_image::{KTX2_MAGIC, decode_ktx2};
 use super::{
     AlphaMode, AnimatedProperty, Animation, Camera, Channel, ColorSpace, Instance, Interpolation, Light, LightKind,
     Material, Mesh, Primitive, Scene, SceneNode, Texture, Vertex, Wrap,
@@ -959,6 +962,10 @@ impl Loader {
             }
             gltf::image::Source::Uri { uri, .. } => self.read_uri(uri, &element)?,
         };
+        if encoded.starts_with(&KTX2_MAGIC) {
+            let image = decode_ktx2(&encoded).map_err(|why| self.error(&element, format!("a KTX2 image, {why}")))?;
+            return Ok(DecodedImage { width: image.width, height: image.height, rgba8: Arc::new(image.rgba8) });
+        }
         let decoded =
             image::load_from_memory(&encoded).map_err(|e| self.error(&element, format!("cannot decode: {e}")))?;
         let rgba = decoded.to_rgba8();

@@ -6,6 +6,7 @@ mod camera;
 pub mod cornell;
 mod gltf_loader;
 mod gpu;
+mod ktx2_image;
 mod light;
 pub mod shapes;
 mod sky;
