@@ -6,7 +6,6 @@ mod camera;
 pub mod cornell;
 mod gltf_loader;
 mod gpu;
-mod ktx2_image;
 mod light;
 pub mod shapes;
 mod sky;

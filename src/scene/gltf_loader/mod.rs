@@ -8,7 +8,7 @@
 //! (from zeros where they have no bufferView), their indices checked to rise and stay in range.
 //! A file that requires any other extension (Draco mesh compression, say) is refused with that
 //! extension's name.
-//! Images are PNG, JPEG or KTX2 ([`super::ktx2_image`]: uncompressed 8-bit formats, raw or
+//! Images are PNG, JPEG or KTX2 ([`ktx2_image`]: uncompressed 8-bit formats, raw or
 //! Zstandard-supercompressed; Basis Universal is refused by name, with a warning).
 //! Morph targets are blended at load by the mesh's weights (or by a node's own, which gives that
 //! node a copy of the mesh); animated weights are not played (a warning says so). A skinned mesh
@@ -17,19 +17,23 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use base64::Engine as _;
 use glam::{Mat4, Quat, Vec3, Vec4};
 use gltf::mesh::Mode;
 
 use super::animation::rest_world_transforms;
-use super::ktx2_image::{KTX2_MAGIC, decode_ktx2};
 use super::{
     AlphaMode, AnimatedProperty, Animation, Camera, Channel, ColorSpace, Instance, Interpolation, Light, LightKind,
-    Material, Mesh, Primitive, Scene, SceneNode, Texture, Vertex, Wrap,
+    Material, Mesh, Primitive, Scene, SceneNode, Vertex,
 };
 use crate::error::{Error, Result};
+
+mod deform;
+mod ktx2_image;
+mod textures;
+
+use textures::TextureTable;
 
 /// Every node's name, parent and rest transform (translation, rotation, scale).
 fn nodes(document: &gltf::Document) -> Vec<SceneNode> {
@@ -571,142 +575,6 @@ impl Loader {
         Ok(Primitive { vertices, indices, material })
     }
 
-    /// Adds each morph target's displacements of the positions and normals, times its weight.
-    /// A primitive has as many targets as its mesh has weights (when it has weights at all);
-    /// a target's displacements number the vertices.
-    fn morph(
-        &self,
-        primitive: &gltf::Primitive,
-        buffers: &[Vec<u8>],
-        weights: &[f32],
-        element: &str,
-        (positions, normals): (&mut [[f32; 3]], &mut [[f32; 3]]),
-    ) -> Result<()> {
-        let targets = primitive.morph_targets().len();
-        if weights.is_empty() || targets == 0 {
-            return Ok(());
-        }
-        if weights.len() != targets {
-            return Err(self.error(
-                element,
-                format!("has {targets} morph targets, but {} morph weights apply to it", weights.len()),
-            ));
-        }
-        if let Some(bad) = weights.iter().find(|w| !w.is_finite()) {
-            return Err(self.error(element, format!("has a non-finite morph weight {bad}")));
-        }
-        for (index, target) in primitive.morph_targets().enumerate() {
-            let element = format!("{element} morph target {index}");
-            for accessor in [target.positions(), target.normals()].into_iter().flatten() {
-                self.check_accessor(&accessor, buffers, &element)?;
-            }
-        }
-        let reader = primitive.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
-        for (index, (&weight, (moved, turned, _))) in weights.iter().zip(reader.read_morph_targets()).enumerate() {
-            if weight == 0.0 {
-                continue;
-            }
-            let element = format!("{element} morph target {index}");
-            let displaced =
-                [(moved.map(|d| d.collect::<Vec<_>>()), &mut *positions), (turned.map(|d| d.collect()), &mut *normals)];
-            for (displacements, values) in displaced {
-                let Some(displacements) = displacements else { continue };
-                if displacements.len() != values.len() && !values.is_empty() {
-                    return Err(
-                        self.error(&element, format!("displaces {} vertices of {}", displacements.len(), values.len()))
-                    );
-                }
-                for (value, displacement) in values.iter_mut().zip(&displacements) {
-                    for c in 0..3 {
-                        value[c] += weight * displacement[c];
-                    }
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Moves `posed` (a copy of `mesh`'s loaded primitives) to where `skin`'s joints put it at
-    /// their rest transforms (`rest`: every node's world transform): each vertex by the blend of
-    /// its joints' world transform × inverse bind matrix, weighted by its weights (normalised;
-    /// a vertex without weight stays), normals by the blend's inverse transpose.
-    fn pose_skin(
-        &self,
-        skin: &gltf::Skin,
-        mesh: &gltf::Mesh,
-        buffers: &[Vec<u8>],
-        rest: &[Mat4],
-        posed: &mut Mesh,
-    ) -> Result<()> {
-        let skin_element = format!("skin {} '{}'", skin.index(), skin.name().unwrap_or(""));
-        if let Some(accessor) = skin.inverse_bind_matrices() {
-            self.check_accessor(&accessor, buffers, &skin_element)?;
-        }
-        let reader = skin.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
-        let inverse_binds: Vec<Mat4> = match reader.read_inverse_bind_matrices() {
-            Some(matrices) => matrices.map(|m| Mat4::from_cols_array_2d(&m)).collect(),
-            None => vec![Mat4::IDENTITY; skin.joints().len()],
-        };
-        if inverse_binds.len() < skin.joints().len() {
-            let message =
-                format!("has {} joints but {} inverse bind matrices", skin.joints().len(), inverse_binds.len());
-            return Err(self.error(skin_element, message));
-        }
-        let joints: Vec<Mat4> =
-            skin.joints().zip(&inverse_binds).map(|(joint, bind)| rest[joint.index()] * *bind).collect();
-        if joints.iter().any(|m| !m.is_finite()) {
-            return Err(self.error(skin_element, "has a non-finite joint or inverse bind matrix"));
-        }
-        let primitives = mesh.primitives().filter(|p| has_triangles(p.mode()));
-        for (primitive, posed) in primitives.zip(&mut posed.primitives) {
-            let element =
-                format!("mesh {} '{}' primitive {}", mesh.index(), mesh.name().unwrap_or(""), primitive.index());
-            for (semantic, accessor) in primitive.attributes() {
-                if matches!(semantic, gltf::Semantic::Joints(0) | gltf::Semantic::Weights(0)) {
-                    self.check_accessor(&accessor, buffers, &element)?;
-                }
-            }
-            let reader = primitive.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
-            let (Some(vertex_joints), Some(vertex_weights)) = (reader.read_joints(0), reader.read_weights(0)) else {
-                return Err(
-                    self.error(element, format!("is skinned by {skin_element} but has no JOINTS_0 and WEIGHTS_0"))
-                );
-            };
-            let vertex_joints: Vec<[u16; 4]> = vertex_joints.into_u16().collect();
-            let vertex_weights: Vec<[f32; 4]> = vertex_weights.into_f32().collect();
-            let count = posed.vertices.len();
-            if vertex_joints.len() != count || vertex_weights.len() != count {
-                let message = format!(
-                    "has {count} vertices but {} joints and {} weights",
-                    vertex_joints.len(),
-                    vertex_weights.len()
-                );
-                return Err(self.error(element, message));
-            }
-            for (index, vertex) in posed.vertices.iter_mut().enumerate() {
-                let mut blend = Mat4::ZERO;
-                let total: f32 = vertex_weights[index].iter().sum();
-                if !(total > 0.0 && total.is_finite()) {
-                    continue;
-                }
-                for (&joint, &weight) in vertex_joints[index].iter().zip(&vertex_weights[index]) {
-                    if weight == 0.0 {
-                        continue;
-                    }
-                    let Some(matrix) = joints.get(usize::from(joint)) else {
-                        let message = format!("vertex {index} names joint {joint} of its skin's {}", joints.len());
-                        return Err(self.error(element, message));
-                    };
-                    blend += *matrix * (weight / total);
-                }
-                vertex.position = blend.transform_point3(Vec3::from(vertex.position)).to_array();
-                let normal = blend.inverse().transpose().transform_vector3(Vec3::from(vertex.normal));
-                vertex.normal = normal.normalize_or_zero().to_array();
-            }
-        }
-        Ok(())
-    }
-
     fn place(&self, node: &gltf::Node, parent: Mat4, depth: usize, placed: &mut Placed) -> Result<()> {
         let element = format!("node {} '{}'", node.index(), node.name().unwrap_or(""));
         if depth > MAX_NODE_DEPTH {
@@ -845,132 +713,6 @@ struct Placed {
     lights: Vec<Light>,
     /// With the index of the glTF camera each uses, for ordering.
     cameras: Vec<(usize, Camera)>,
-}
-
-/// glTF textures that materials use, numbered in order of first use; a texture used both as
-/// colour and as data is two textures.
-#[derive(Default)]
-struct TextureTable {
-    by_use: HashMap<(usize, ColorSpace), usize>,
-    used: Vec<(usize, ColorSpace)>,
-}
-
-impl TextureTable {
-    fn use_texture(&mut self, texture: &gltf::Texture, color_space: ColorSpace) -> usize {
-        *self.by_use.entry((texture.index(), color_space)).or_insert_with(|| {
-            self.used.push((texture.index(), color_space));
-            self.used.len() - 1
-        })
-    }
-
-    /// Decodes the images behind the used textures, in parallel, each image once. An image that
-    /// cannot be read or decoded is a warning: its textures are left out, and the returned
-    /// table (per used texture, its index among those kept) tells the materials, which then
-    /// take their factors alone.
-    fn decode(
-        &self,
-        loader: &Loader,
-        document: &gltf::Document,
-        buffers: &[Vec<u8>],
-        warnings: &mut Vec<String>,
-    ) -> (Vec<Texture>, Vec<Option<usize>>) {
-        let gltf_textures: Vec<gltf::Texture> = document.textures().collect();
-        let mut image_indices: Vec<usize> = self.used.iter().map(|&(t, _)| gltf_textures[t].source().index()).collect();
-        image_indices.sort_unstable();
-        image_indices.dedup();
-        let images: Vec<gltf::Image> = document.images().collect();
-        let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let decoded: Vec<Result<(usize, DecodedImage)>> = std::thread::scope(|scope| {
-            let chunks: Vec<Vec<usize>> =
-                (0..workers).map(|w| image_indices.iter().copied().skip(w).step_by(workers).collect()).collect();
-            let handles: Vec<_> = chunks
-                .into_iter()
-                .map(|chunk| {
-                    let images = &images;
-                    scope.spawn(move || {
-                        chunk
-                            .into_iter()
-                            .map(|i| loader.decode_image(&images[i], buffers).map(|d| (i, d)))
-                            .collect::<Vec<_>>()
-                    })
-                })
-                .collect();
-            handles
-                .into_iter()
-                .flat_map(|h| h.join().unwrap_or_else(|_| vec![Err(loader.error("image", "decoder panicked"))]))
-                .collect()
-        });
-        let mut by_image = HashMap::new();
-        for result in decoded {
-            match result {
-                Ok((index, image)) => {
-                    by_image.insert(index, image);
-                }
-                Err(error) => warnings.push(format!("{error}: the materials that use it take their factors alone")),
-            }
-        }
-        let mut kept = Vec::with_capacity(self.used.len());
-        let mut textures = Vec::new();
-        for &(t, color_space) in &self.used {
-            let texture = &gltf_textures[t];
-            let Some(image) = by_image.get(&texture.source().index()) else {
-                kept.push(None);
-                continue;
-            };
-            kept.push(Some(textures.len()));
-            textures.push({
-                let sampler = texture.sampler();
-                let wrap = |mode: gltf::texture::WrappingMode| match mode {
-                    gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
-                    gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
-                    gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
-                };
-                Texture {
-                    name: texture.name().or(texture.source().name()).unwrap_or("").to_owned(),
-                    width: image.width,
-                    height: image.height,
-                    rgba8: image.rgba8.clone(),
-                    color_space,
-                    wrap: [wrap(sampler.wrap_s()), wrap(sampler.wrap_t())],
-                    linear_filter: sampler.mag_filter() != Some(gltf::texture::MagFilter::Nearest),
-                }
-            });
-        }
-        (textures, kept)
-    }
-}
-
-struct DecodedImage {
-    width: u32,
-    height: u32,
-    rgba8: Arc<Vec<u8>>,
-}
-
-impl Loader {
-    fn decode_image(&self, image: &gltf::Image, buffers: &[Vec<u8>]) -> Result<DecodedImage> {
-        let uri = match image.source() {
-            gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => format!(" ({uri})"),
-            _ => String::new(),
-        };
-        let element = format!("image {} '{}'{uri}", image.index(), image.name().unwrap_or(""));
-        let encoded = match image.source() {
-            gltf::image::Source::View { view, .. } => {
-                let data = &buffers[view.buffer().index()];
-                data.get(view.offset()..view.offset() + view.length())
-                    .ok_or_else(|| self.error(&element, "bufferView runs past the end of its buffer"))?
-                    .to_vec()
-            }
-            gltf::image::Source::Uri { uri, .. } => self.read_uri(uri, &element)?,
-        };
-        if encoded.starts_with(&KTX2_MAGIC) {
-            let image = decode_ktx2(&encoded).map_err(|why| self.error(&element, format!("a KTX2 image, {why}")))?;
-            return Ok(DecodedImage { width: image.width, height: image.height, rgba8: Arc::new(image.rgba8) });
-        }
-        let decoded =
-            image::load_from_memory(&encoded).map_err(|e| self.error(&element, format!("cannot decode: {e}")))?;
-        let rgba = decoded.to_rgba8();
-        Ok(DecodedImage { width: rgba.width(), height: rgba.height(), rgba8: Arc::new(rgba.into_raw()) })
-    }
 }
 
 /// Undoes %XX escapes in a relative URI.
