@@ -3,7 +3,8 @@
 // exposes the mean log2 luminance of the pixels between EXPOSURE_LOW_FRACTION and
 // EXPOSURE_HIGH_FRACTION of the luminance order to EXPOSURE_KEY, plus the frame's exposure
 // (the compensation, a multiplier) on top. Without a pixel that sees geometry the compensation
-// alone is applied. The CPU twin is passes::exposure::measure_exposure.
+// alone is applied. With adaptation, the frame moves push.adaptation of the way from the last
+// reading. The CPU twin is passes::exposure::measure_exposure.
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "frame.glsl"
@@ -11,9 +12,14 @@
 
 layout(local_size_x = VOXGI_EXPOSURE_KEY_LOCAL_SIZE) in;
 
+layout(push_constant) uniform ExposurePush {
+    float adaptation;  // the share of the step from the last reading that this frame takes
+    uint has_last;     // 1: `reading` holds the exposure an earlier frame applied
+} push;
+
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
 layout(set = 0, binding = 1, std430) readonly buffer TileBins { uint tile_bins[]; };
-layout(set = 0, binding = 2, std430) writeonly buffer Exposure { ExposureReading reading; };
+layout(set = 0, binding = 2, std430) buffer Exposure { ExposureReading reading; };
 
 shared uint bins[VOXGI_EXPOSURE_BINS];
 
@@ -48,5 +54,9 @@ void main() {
     }
     float mean = weight > 0.0 ? weighted / weight : log2(VOXGI_EXPOSURE_KEY);
     float ev = log2(VOXGI_EXPOSURE_KEY) - mean + log2(frame.exposure);
+    if (push.has_last != 0u) {
+        float last = reading.ev;
+        ev = last + push.adaptation * (ev - last);
+    }
     reading = ExposureReading(ev, exp2(ev), mean, total);
 }

@@ -5,14 +5,17 @@
 //! relative to the brightest light (`gi::radiance_scale`), so neither overflows nor underflows.
 //! Auto exposure measures what the CPU rule (`passes::exposure::measure_exposure`) measures on
 //! the frame's linear output read back, shows the output at that exposure, and absorbs the same
-//! range of light with no compensation; it records its passes only for outputs that are light.
+//! range of light with no compensation; it records its passes only for outputs that are light;
+//! adapting, each frame takes its set share of the step toward the measure (a closed form).
 
 mod common;
 
 use common::gi::{Frame, assert_finite_buffers, render};
 use common::*;
 use glam::Mat4;
-use voxgi::gi::{Output, RenderSettings, VoxelSettings};
+use voxgi::gi::{
+    FrameTargets, GiRenderer, Output, RenderSettings, SceneLighting, VoxelBuilders, VoxelScene, VoxelSettings,
+};
 use voxgi::passes::exposure::measure_exposure;
 use voxgi::reference::Display;
 use voxgi::scene::{Camera, Scene, cornell};
@@ -135,4 +138,44 @@ fn auto_exposure_measures_as_its_cpu_twin_and_absorbs_a_million_times_the_light(
     let ao = auto_exposed(&ctx, &cornell::cornell_box(), Output::Ao);
     assert!(ao.report.exposure.is_none());
     assert!(!ao.recorded().iter().any(|p| p.starts_with("exposure") || *p == "display"), "{:?}", ao.recorded());
+}
+
+#[test]
+fn adapting_exposure_takes_its_share_of_the_step_each_frame() {
+    let ctx = context();
+    let gpu = ctx.gpu();
+    let scene = cornell::cornell_box();
+    let builders = VoxelBuilders::new(gpu).expect("builders");
+    let voxels = VoxelSettings { resolution: 32, ..Default::default() };
+    let voxel_scene = VoxelScene::build(gpu, &builders, &scene, &voxels).expect("voxel scene");
+    let renderer = GiRenderer::new(gpu).expect("renderer");
+    let mut lighting = SceneLighting::default();
+    let mut targets = FrameTargets::new(gpu).expect("targets");
+    let camera = Camera::framing(&scene.bounds(), 45f32.to_radians(), 64.0 / 48.0);
+    let rate = 0.25;
+    let mut ev = |targets: &mut FrameTargets, compensation: f32| {
+        let settings = RenderSettings {
+            auto_exposure: true,
+            exposure_adaptation: Some(rate),
+            exposure: compensation,
+            ..settings(0.0)
+        };
+        common::gi::record_frame(&ctx, &renderer, (&voxel_scene, &mut lighting, targets), &camera, &settings);
+        targets.exposure_reading().expect("read back").expect("auto exposure").ev
+    };
+    // The first frame takes its own measure.
+    let first = ev(&mut targets, 0.0);
+    // Two stops of compensation move the target by exactly 2 (the light is the same): each frame
+    // takes a quarter of what is left of the step.
+    for k in 1..=4 {
+        let expected = first + 2.0 * (1.0 - (1.0 - rate).powi(k));
+        let got = ev(&mut targets, 2.0);
+        println!("frame {k}: {got:+.4} EV, closed form {expected:+.4}");
+        assert!((got - expected).abs() < 1e-4, "frame {k}: {got} EV, expected {expected}");
+    }
+    // A cut starts anew.
+    targets.reset_history();
+    let cut = ev(&mut targets, 2.0);
+    assert!((cut - (first + 2.0)).abs() < 1e-4, "after a reset: {cut} EV, expected {}", first + 2.0);
+    common::assert_no_validation_errors(&ctx);
 }

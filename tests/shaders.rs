@@ -12,7 +12,7 @@ use voxgi::gi::{FrameConstants, GpuLight, GpuLightView};
 use voxgi::passes::bounce::BouncePush;
 use voxgi::passes::cone_trace::{ConePush, GpuCone};
 use voxgi::passes::dense_mips::{DenseMipPush, DenseOpacityPush};
-use voxgi::passes::exposure::ExposureReading;
+use voxgi::passes::exposure::{ExposurePush, ExposureReading};
 use voxgi::passes::gbuffer::DrawPush;
 use voxgi::passes::inject::InjectStats;
 use voxgi::passes::octree::{DispatchArgs, OctreeLevel, OctreePush, OctreeState};
@@ -355,6 +355,7 @@ fn rust_structs_match_their_glsl_twins() {
         ("BouncePush", bounce_push_layout()),
         ("TemporalPush", rust_layout!(TemporalPush, history_view_proj, blend, flags, pad0, pad1)),
         ("ExposureReading", rust_layout!(ExposureReading, ev, multiplier, mean_log2_luminance, pixels)),
+        ("ExposurePush", rust_layout!(ExposurePush, adaptation, has_last)),
     ];
     let mut seen = HashMap::new();
     for (module, spirv) in shaders::ALL {

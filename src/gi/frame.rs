@@ -26,7 +26,7 @@ use crate::error::{Error, Result};
 use crate::gi::lighting::{GpuLight, GpuLightView, Lighting, full_table};
 use crate::gpu_constants::{FRAME_CONE_INTERLEAVED, MAX_LIGHT_VIEWS, MAX_LIGHTS, TEMPORAL_HISTORY, TEMPORAL_STILL};
 use crate::passes::cone_trace::{GPU_CONE_CAPACITY, GpuCone, gpu_cones};
-use crate::passes::exposure::{ExposureReading, ExposureTargets};
+use crate::passes::exposure::{ExposurePush, ExposureReading, ExposureTargets};
 use crate::passes::gbuffer::GBuffer;
 use crate::passes::light_view::LightBuffers;
 use crate::passes::light_view::LightMaps;
@@ -299,13 +299,26 @@ impl FrameTargets {
         Ok(())
     }
 
-    /// Forgets the temporal filter's history, so that the next frame stands alone: for a cut to
-    /// another camera, another scene, or light that changed at once. (A frame of another output
+    /// Forgets the temporal filter's history and the last exposure, so that the next frame
+    /// stands alone: for a cut to another camera, another scene, or light that changed at once. (A frame of another output
     /// or other final terms than the history's stands alone by itself.)
     pub fn reset_history(&mut self) {
         if let Some(history) = &mut self.temporal {
             history.held = None;
         }
+        if let Some(exposure) = &mut self.exposure {
+            exposure.has_last = false;
+        }
+    }
+
+    /// The exposure key pass's push constants, with auto exposure on: adapting at
+    /// `adaptation` (`None`: at once) from the last frame's reading where these targets hold
+    /// one; the reading then holds this frame's.
+    pub(crate) fn advance_exposure(&mut self, adaptation: Option<f32>) -> Option<ExposurePush> {
+        let exposure = self.exposure.as_mut()?;
+        let push = ExposurePush { adaptation: adaptation.unwrap_or(1.0), has_last: u32::from(exposure.has_last) };
+        exposure.has_last = true;
+        Some(push)
     }
 
     /// The temporal filter's push constants for the frame `key` says, where the filter is on;

@@ -26,7 +26,7 @@ use crate::passes::cone_trace::{ConeTracePass, TracedStructure};
 use crate::passes::diffuse_filter::DiffuseFilterPass;
 use crate::passes::direct_light::DirectLightPass;
 use crate::passes::display::DisplayPass;
-use crate::passes::exposure::ExposurePass;
+use crate::passes::exposure::{ExposurePass, ExposurePush};
 use crate::passes::gbuffer::{EMISSION_FORMAT, GBufferPass};
 use crate::passes::inject::InjectPass;
 use crate::passes::light_view::LayerArea;
@@ -278,7 +278,8 @@ impl GiRenderer {
             return self.composite.record(list, &frame.constants, gbuffer, inputs, targets.0, Some(shown));
         };
         self.composite.record(list, &frame.constants, gbuffer, inputs, targets.0, None)?;
-        self.exposure.record(list, &frame.constants, targets.0, exposure)?;
+        let push = plan.exposure_push.expect("advanced with the exposure targets");
+        self.exposure.record(list, &frame.constants, targets.0, exposure, push)?;
         let no_sky = self.composite.no_sky();
         self.display.record(list, &frame.constants, (targets.0, &exposure.reading), shown, no_sky)
     }
@@ -382,6 +383,7 @@ impl GiRenderer {
         let key =
             HistoryKey { view_proj: constants.view_proj, output_kind: constants.output_kind, terms: constants.terms };
         let temporal_push = settings.temporal_blend.and_then(|blend| frame.advance_history(key, blend));
+        let exposure_push = frame.advance_exposure(settings.exposure_adaptation);
 
         let light_view_areas =
             lighting.maps.as_ref().filter(|l| light_maps && l.needs_render()).map(Lighting::areas_to_render);
@@ -462,6 +464,7 @@ impl GiRenderer {
                 .temporal_blend
                 .map(|_| Step::unless(needs.temporal, || format!("{what} needs neither AO nor indirect light"))),
             temporal_push,
+            exposure_push,
             specular: match () {
                 _ if needs.specular => Step::Record,
                 _ if settings.needs_specular() => Step::Skip(format!(
@@ -716,6 +719,8 @@ struct FramePlan {
     temporal: Option<Step>,
     /// The temporal filter's push constants, where it runs.
     temporal_push: Option<TemporalPush>,
+    /// The exposure key pass's push constants, with auto exposure.
+    exposure_push: Option<ExposurePush>,
     specular: Step,
 }
 

@@ -219,6 +219,14 @@ pub struct RenderSettings {
     /// two small passes and a display pass after the composite; the reading is in
     /// [`crate::gi::FrameTargets::exposure_reading`]. Off: `exposure` alone.
     pub auto_exposure: bool,
+    /// With auto exposure and `Some(rate)` (in (0, 1]), each frame moves its exposure `rate` of
+    /// the way, in stops, from the last one the same [`crate::gi::FrameTargets`] applied toward
+    /// what it measures, as eyes adapt: a camera turning from a sunlit wall to a shaded arcade
+    /// brightens over frames instead of at once (after k frames, (1 − rate)^k of the step is
+    /// left). The first frame after an allocation, a resize or
+    /// [`crate::gi::FrameTargets::reset_history`] takes its own measure. `None`: every frame its
+    /// own measure.
+    pub exposure_adaptation: Option<f32>,
     /// Texels along each side of a shadow and light-view map.
     pub shadow_map_size: u32,
     /// Light injection reads light-view maps `injection_stride` times smaller along each side
@@ -350,6 +358,7 @@ impl Default for RenderSettings {
             max_distance: None,
             exposure: 0.0,
             auto_exposure: false,
+            exposure_adaptation: None,
             shadow_map_size: 1024,
             injection_stride: 1,
             anisotropic: true,
@@ -447,6 +456,11 @@ impl RenderSettings {
                 MAX_BOUNCES,
                 "1 (the light the voxels reflect directly; for none, leave the indirect term out) to MAX_BOUNCES",
             );
+        }
+        if let Some(rate) = self.exposure_adaptation.filter(|rate| !(*rate > 0.0 && *rate <= 1.0)) {
+            return Err(Error::InvalidArgument(format!(
+                "exposure adaptation {rate} must lie in (0, 1]: the share of the step a frame takes (1: at once)"
+            )));
         }
         if let Some(blend) = self.temporal_blend.filter(|blend| !(*blend > 0.0 && *blend <= 1.0)) {
             return Err(Error::InvalidArgument(format!(

@@ -11,8 +11,9 @@
 //!    the exposure is the one that brings that mean to `EXPOSURE_KEY` (0.3, shown at 0.7), plus
 //!    [`crate::gi::RenderSettings::exposure`] as compensation.
 //!
-//! No atomics cross workgroups and nothing is cleared: a frame's exposure is the same to the bit
-//! from run to run. The display pass ([`crate::passes::display`]) then shows the output at the
+//! With [`crate::gi::RenderSettings::exposure_adaptation`] the key pass moves the exposure only
+//! part of the way from the last frame's, which the reading buffer keeps. No atomics cross
+//! workgroups and nothing is cleared: a frame's exposure is the same to the bit from run to run. The display pass ([`crate::passes::display`]) then shows the output at the
 //! measured exposure; [`measure_exposure`] is the rule on the CPU, for images read back and for
 //! the reference renderer.
 
@@ -72,12 +73,25 @@ pub fn measure_exposure(linear: impl IntoIterator<Item = [f32; 3]>, compensation
     ExposureReading { ev, multiplier: ev.exp2(), mean_log2_luminance: mean, pixels: total }
 }
 
+/// The key pass's push constants; twin of `ExposurePush` in glsl/exposure_key.comp.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ExposurePush {
+    /// The share of the step from the last reading to this frame's measure that the frame takes
+    /// (1: all of it).
+    pub adaptation: f32,
+    /// 1 where the reading holds the exposure an earlier frame applied, 0 for the first.
+    pub has_last: u32,
+}
+
 /// The buffers of a frame's auto exposure: the tiles' histograms and the reading.
 pub struct ExposureTargets {
     tile_bins: Buffer,
     /// The [`ExposureReading`] the key pass writes (device-local; read back with
-    /// [`Buffer::download`]).
+    /// [`Buffer::download`]); the next frame adapts from it.
     pub reading: Buffer,
+    /// `reading` holds a frame's exposure.
+    pub(crate) has_last: bool,
 }
 
 impl ExposureTargets {
@@ -90,7 +104,7 @@ impl ExposureTargets {
         let usage = storage | vk::BufferUsageFlags::TRANSFER_SRC;
         let size = size_of::<ExposureReading>() as u64;
         let reading = Buffer::new(gpu, "exposure reading", size, usage, MemoryLocation::GpuOnly)?;
-        Ok(Self { tile_bins, reading })
+        Ok(Self { tile_bins, reading, has_last: false })
     }
 
     /// GPU memory of the buffers.
@@ -117,18 +131,20 @@ impl ExposurePass {
         let histogram_layout = objects.compute_layout(&[histogram_set], 0)?;
         let histogram = (objects.compute(histogram_layout, shaders::EXPOSURE_HISTOGRAM_COMP)?, histogram_layout);
         let key_set = objects.push_set_layout(&compute_bindings(&[uniform, storage_buffer, storage_buffer]))?;
-        let key_layout = objects.compute_layout(&[key_set], 0)?;
+        let key_layout = objects.compute_layout(&[key_set], size_of::<ExposurePush>() as u32)?;
         let key = (objects.compute(key_layout, shaders::EXPOSURE_KEY_COMP)?, key_layout);
         Ok(Self { gpu: gpu.clone(), _objects: objects, histogram, key })
     }
 
-    /// Records the measurement of `linear` (the composite's output) into `targets.reading`.
+    /// Records the measurement of `linear` (the composite's output) into `targets.reading`,
+    /// adapting from the reading it holds as `push` says.
     pub fn record(
         &self,
         list: &mut PassList<'_>,
         frame: &Buffer,
         linear: &Image,
         targets: &ExposureTargets,
+        push: ExposurePush,
     ) -> Result<()> {
         let (width, height) = (linear.extent.width, linear.extent.height);
         let (uses, descriptors) = bind(&[
@@ -144,10 +160,10 @@ impl ExposurePass {
         let (uses, descriptors) = bind(&[
             Bound::host_uniform(frame),
             Bound::storage_buffer(&targets.tile_bins, Access::ComputeRead),
-            Bound::storage_buffer(&targets.reading, Access::ComputeWrite).discard(),
+            Bound::storage_buffer(&targets.reading, Access::ComputeWrite),
         ]);
         list.pass("exposure: key", &uses, |cmd| {
-            dispatch(&self.gpu, cmd, self.key, &descriptors, &[], Groups::Direct([1, 1, 1]));
+            dispatch(&self.gpu, cmd, self.key, &descriptors, bytemuck::bytes_of(&push), Groups::Direct([1, 1, 1]));
             Ok(())
         })
     }

@@ -49,6 +49,9 @@ const DEMO_BOUNCES: u32 = 2;
 /// the ball, 128³, 160×120) AO changes 0.95 times as much as the reference's from frame to frame
 /// where unfiltered frames change 1.62 times (0.5: 1.17 times).
 const DEMO_TEMPORAL_BLEND: f32 = 0.25;
+/// The share of the step toward its measured exposure a demo frame takes (auto exposure): at
+/// 30 frames a second, nine tenths of a change in about 0.7 s, as eyes adapt.
+const DEMO_EXPOSURE_ADAPTATION: f32 = 0.1;
 /// The sizes `--cycle-sizes` steps through, as fractions of the starting size.
 const CYCLE_SCALES: [(u32, u32); 4] = [(3, 4), (5, 4), (1, 2), (1, 1)];
 
@@ -241,7 +244,11 @@ impl Demo {
             bounces_per_frame: Some(1),
             ..args.gi.settings(&args.view)?
         };
-        let base = RenderSettings { temporal_blend: base.temporal_blend.or(Some(DEMO_TEMPORAL_BLEND)), ..base };
+        let base = RenderSettings {
+            temporal_blend: base.temporal_blend.or(Some(DEMO_TEMPORAL_BLEND)),
+            exposure_adaptation: Some(DEMO_EXPOSURE_ADAPTATION),
+            ..base
+        };
         let (base, warnings) = base.clamped();
         for warning in warnings {
             eprintln!("warning: {warning}");
