@@ -211,6 +211,8 @@ fn render_refuses_bad_input_before_building() {
     refused(&[], "/no/such/folder/frame.png", &["/no/such/folder/frame.png", "/no/such/folder", "does not exist"]);
     refused(&["--cones", "65"], png, &["diffuse cones is 65", "limit of 64"]);
     refused(&["--exposure", "autumn"], png, &["'autumn'", "auto+EV"]);
+    refused(&["--animation", "0", "--time", "1"], png, &["--animation 0", "cornell_box has 0 animations"]);
+    refused(&["--animation", "0"], png, &["--time"]);
     refused(&["--exposure", "inf"], png, &["'inf'", "finite number of stops"]);
     refused(&["--camera", "3"], png, &["--camera 3", "cornell_box has one camera, --camera 0"]);
     refused(&["--size", "0x10"], png, &["0x10"]);

@@ -295,7 +295,7 @@ fn morph_targets_are_blended_by_the_mesh_weights_or_the_nodes_own() {
 }
 
 #[test]
-fn a_skinned_strip_is_bent_by_its_joints_at_rest() {
+fn a_skinned_strip_is_bent_by_its_joints_at_rest_and_at_a_time() {
     let scene = load(&bent_strip_gltf()).expect("loads");
     assert_eq!(scene.instances.len(), 1);
     let instance = &scene.instances[0];
@@ -313,6 +313,36 @@ fn a_skinned_strip_is_bent_by_its_joints_at_rest() {
             vertex.position
         );
     }
+    // Posed at a time of its animation: straight at 0 s; at 0.5 s the knee at 45°, so the knee's
+    // vertices (x, 2) turn about (0, 1) to (x c − s, 1 + x s + c) and those at the knee go
+    // halfway, to ((x + x c) / 2, 1 + x s / 2), with c = s = cos 45°; without one, the rest pose.
+    let (c, s) = (std::f32::consts::FRAC_1_SQRT_2, std::f32::consts::FRAC_1_SQRT_2);
+    let straight = [[-0.1, 0.0], [0.1, 0.0], [-0.1, 1.0], [0.1, 1.0], [-0.1, 2.0], [0.1, 2.0]];
+    let half: Vec<[f32; 2]> = [-0.1f32, 0.1, -0.1, 0.1, -0.1, 0.1]
+        .iter()
+        .enumerate()
+        .map(|(i, &x)| match i / 2 {
+            0 => [x, 0.0],
+            1 => [0.5 * (x + x * c), 1.0 + 0.5 * x * s],
+            _ => [x * c - s, 1.0 + x * s + c],
+        })
+        .collect();
+    let animation = scene.animations.first().expect("the bend");
+    for (animation, time, expected) in
+        [(Some(animation), 0.0, straight.to_vec()), (Some(animation), 0.5, half), (None, 0.0, expected.to_vec())]
+    {
+        let posed = scene.posed(animation, time);
+        let vertices = &posed.meshes[instance.mesh].primitives[0].vertices;
+        for (vertex, [x, y]) in vertices.iter().zip(expected) {
+            let [px, py, _] = vertex.position;
+            assert!(
+                (px - x).abs() < 1e-5 && (py - y).abs() < 1e-5,
+                "at {time} s: {:?} should be ({x}, {y})",
+                vertex.position
+            );
+        }
+    }
+    assert!(scene.warnings.iter().any(|w| w.contains("does not play skins")), "{:?}", scene.warnings);
     // A joint that the skin does not have, and missing weights, are refused by name.
     let mut stray = bent_strip_gltf();
     stray["skins"][0]["joints"] = json!([1]);

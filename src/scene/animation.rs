@@ -169,6 +169,13 @@ impl Scene {
     /// The instances' model-to-world transforms at `time` seconds into `animation` (looped over
     /// its duration); instances without a node keep their transform.
     pub fn pose(&self, animation: Option<&Animation>, time: f32) -> Vec<Mat4> {
+        let world = self.node_world_transforms(animation, time);
+        self.instances.iter().map(|instance| instance.node.map_or(instance.transform, |node| world[node])).collect()
+    }
+
+    /// Every node's world transform at `time` seconds into `animation` (looped over its
+    /// duration), at rest without one.
+    pub fn node_world_transforms(&self, animation: Option<&Animation>, time: f32) -> Vec<Mat4> {
         let mut translation: Vec<Vec3> = self.nodes.iter().map(|n| n.translation).collect();
         let mut rotation: Vec<Quat> = self.nodes.iter().map(|n| n.rotation).collect();
         let mut scale: Vec<Vec3> = self.nodes.iter().map(|n| n.scale).collect();
@@ -187,8 +194,7 @@ impl Scene {
         let local: Vec<Mat4> = (0..self.nodes.len())
             .map(|i| Mat4::from_scale_rotation_translation(scale[i], rotation[i], translation[i]))
             .collect();
-        let world = world_transforms(&self.nodes, &local);
-        self.instances.iter().map(|instance| instance.node.map_or(instance.transform, |node| world[node])).collect()
+        world_transforms(&self.nodes, &local)
     }
 
     /// The bounds of the scene over `animation`, sampled at `samples` evenly spaced times of its

@@ -8,6 +8,7 @@ mod gltf_loader;
 mod gpu;
 mod light;
 pub mod shapes;
+mod skin;
 mod sky;
 
 use std::sync::Arc;
@@ -21,6 +22,7 @@ pub use camera::{Camera, DEFAULT_FOV_Y_DEGREES};
 pub use gltf_loader::{load_gltf, load_gltf_slice};
 pub use gpu::{DrawCommand, GpuMaterial, GpuScene, MaterialTextures, VertexInput};
 pub use light::{Light, LightKind, MAX_LIGHT_ANGULAR_DIAMETER};
+pub use skin::Skin;
 pub use sky::{MAX_SKY_HEIGHT, Sky, SkyLevel, SkyMap, sky_direction, sky_uv};
 
 const _: () = assert!(
@@ -250,6 +252,8 @@ pub struct Scene {
     pub nodes: Vec<SceneNode>,
     /// The glTF node animations.
     pub animations: Vec<Animation>,
+    /// Skinned meshes, posed at rest; [`Scene::posed`] poses them at a time of an animation.
+    pub skins: Vec<Skin>,
     /// What the loader skipped or ignored, one line each.
     pub warnings: Vec<String>,
 }

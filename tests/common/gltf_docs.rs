@@ -165,7 +165,8 @@ pub fn morphed_triangle_gltf(mesh_weights: Option<&[f32]>, node_weights: Option<
 /// A strip 0.2 wide along +y from 0 to 2, skinned by two joints: "hip" at the origin and
 /// "knee" at y = 1, turned 90° about +z at rest; the vertices at y = 0 follow the hip, those
 /// at y = 2 the knee, those at y = 1 both by half. The inverse bind matrices are those of the
-/// straight strip. The mesh's own node is moved by +100 in x (which skinning ignores).
+/// straight strip. The mesh's own node is moved by +100 in x (which skinning ignores). Its one
+/// animation turns the knee linearly from straight (0 s) to 90° (1 s).
 pub fn bent_strip_gltf() -> Value {
     let positions: Vec<[f32; 3]> = [0.0f32, 1.0, 2.0].iter().flat_map(|&y| [[-0.1, y, 0.0], [0.1, y, 0.0]]).collect();
     let indices: Vec<u32> = vec![0, 1, 3, 0, 3, 2, 2, 3, 5, 2, 5, 4];
@@ -208,6 +209,25 @@ pub fn bent_strip_gltf() -> Value {
         {"name": "knee", "translation": [0.0, 1.0, 0.0], "rotation": [0.0, 0.0, turned, turned]}
     ]);
     document["skins"] = json!([{"joints": [1, 2], "inverseBindMatrices": 4, "skeleton": 1}]);
+    let keys: Vec<u8> = [
+        bytemuck::cast_slice::<f32, u8>(&[0.0, 1.0]),
+        bytemuck::cast_slice(&[0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, turned, turned]),
+    ]
+    .concat();
+    document["buffers"]
+        .as_array_mut()
+        .expect("buffers")
+        .push(json!({"byteLength": keys.len(), "uri": data_uri(&keys)}));
+    document["bufferViews"].as_array_mut().expect("views").extend([
+        json!({"buffer": 2, "byteOffset": 0, "byteLength": 8}),
+        json!({"buffer": 2, "byteOffset": 8, "byteLength": 32}),
+    ]);
+    document["accessors"].as_array_mut().expect("accessors").extend([
+        json!({"bufferView": 5, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [1.0]}),
+        json!({"bufferView": 6, "componentType": 5126, "count": 2, "type": "VEC4"}),
+    ]);
+    document["animations"] = json!([{"name": "bend", "samplers": [{"input": 5, "output": 6}],
+        "channels": [{"sampler": 0, "target": {"node": 2, "path": "rotation"}}]}]);
     document["scenes"][0]["nodes"] = json!([0, 1]);
     document
 }

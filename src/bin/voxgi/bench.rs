@@ -75,6 +75,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     } else {
         load_scene(args.view.scene.as_deref(), args.view.strict)?.0
     };
+    let scene = args.view.posed(scene)?;
     scene.validate()?;
     let camera = args.view.camera(&scene)?;
     let (width, height) = args.view.size;

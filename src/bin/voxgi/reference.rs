@@ -39,6 +39,7 @@ pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
     let format = FrameFormat::of(&args.out)?;
     ensure!(args.samples > 0, "--samples must be at least 1");
     let (scene, _) = load_scene(args.view.scene.as_deref(), args.view.strict)?;
+    let scene = args.view.posed(scene)?;
     scene.validate()?;
     let camera = args.view.camera(&scene)?;
     let (width, height) = args.view.size;

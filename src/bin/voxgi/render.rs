@@ -45,6 +45,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         anyhow::bail!("--out {}: the folder {} does not exist", args.out.display(), folder.display());
     }
     let (scene, load_seconds) = load_scene(args.view.scene.as_deref(), args.view.strict)?;
+    let scene = args.view.posed(scene)?;
     let camera = args.view.camera(&scene)?;
     let mut settings = RenderSettings {
         lights: args.view.lights(&scene)?,

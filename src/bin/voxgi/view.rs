@@ -37,6 +37,13 @@ pub struct ViewArgs {
     /// the scene has one, else a raised three-quarter view of the scene's bounds.
     #[arg(long, conflicts_with = "camera_pos")]
     camera: Option<usize>,
+    /// Pose the scene standing still at --time seconds into its N-th glTF animation: the nodes
+    /// it moves and the skinned meshes their joints move.
+    #[arg(long, requires = "time")]
+    animation: Option<usize>,
+    /// Seconds into --animation (looped over its duration).
+    #[arg(long, requires = "animation", allow_hyphen_values = true)]
+    time: Option<f32>,
     /// Vertical field of view in degrees (default: the glTF camera's, else 45).
     #[arg(long)]
     fov_y: Option<f32>,
@@ -228,6 +235,18 @@ impl ViewArgs {
         let sky = sky.with_intensity(self.sky_intensity);
         sky.validate().with_context(|| format!("--sky-intensity {}", self.sky_intensity))?;
         Ok(SkySource::Custom(sky))
+    }
+
+    /// `scene` posed at `--time` into `--animation`, or as it is without them.
+    pub fn posed(&self, scene: Scene) -> anyhow::Result<Scene> {
+        let (Some(index), Some(time)) = (self.animation, self.time) else { return Ok(scene) };
+        let Some(animation) = scene.animations.get(index) else {
+            bail!("--animation {index}: {} has {} animations", scene.name, scene.animations.len());
+        };
+        if !time.is_finite() {
+            bail!("--time {time}: not a finite number of seconds");
+        }
+        Ok(scene.posed(Some(animation), time))
     }
 
     pub fn camera(&self, scene: &Scene) -> anyhow::Result<Camera> {

@@ -1,11 +1,11 @@
 //! The loader's deformations, applied at load: morph targets blended by their weights, and
 //! skinned meshes posed by their joints at rest.
 
-use glam::{Mat4, Vec3};
+use glam::Mat4;
 
 use super::{Loader, has_triangles};
 use crate::error::Result;
-use crate::scene::Mesh;
+use crate::scene::{Mesh, Skin};
 
 impl Loader {
     /// Adds each morph target's displacements of the positions and normals, times its weight.
@@ -63,39 +63,41 @@ impl Loader {
         Ok(())
     }
 
-    /// Moves `posed` (a copy of `mesh`'s loaded primitives) to where `skin`'s joints put it at
-    /// their rest transforms (`rest`: every node's world transform): each vertex by the blend of
-    /// its joints' world transform × inverse bind matrix, weighted by its weights (normalised;
-    /// a vertex without weight stays), normals by the blend's inverse transpose.
+    /// The [`Skin`] of `posed` (a copy of `mesh`'s loaded primitives, `posed_index` in the
+    /// scene's meshes), which it then poses at the joints' rest transforms (`rest`: every node's
+    /// world transform). Each vertex's weights are normalised (a vertex without weight stays);
+    /// a joint the skin lacks, a skinned primitive without JOINTS_0 / WEIGHTS_0 and non-finite
+    /// matrices are refused.
     pub(super) fn pose_skin(
         &self,
         skin: &gltf::Skin,
-        mesh: &gltf::Mesh,
+        (mesh, posed_index): (&gltf::Mesh, usize),
         buffers: &[Vec<u8>],
         rest: &[Mat4],
         posed: &mut Mesh,
-    ) -> Result<()> {
+    ) -> Result<Skin> {
         let skin_element = format!("skin {} '{}'", skin.index(), skin.name().unwrap_or(""));
         if let Some(accessor) = skin.inverse_bind_matrices() {
             self.check_accessor(&accessor, buffers, &skin_element)?;
         }
         let reader = skin.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
-        let inverse_binds: Vec<Mat4> = match reader.read_inverse_bind_matrices() {
+        let joints: Vec<usize> = skin.joints().map(|joint| joint.index()).collect();
+        let mut inverse_binds: Vec<Mat4> = match reader.read_inverse_bind_matrices() {
             Some(matrices) => matrices.map(|m| Mat4::from_cols_array_2d(&m)).collect(),
-            None => vec![Mat4::IDENTITY; skin.joints().len()],
+            None => vec![Mat4::IDENTITY; joints.len()],
         };
-        if inverse_binds.len() < skin.joints().len() {
-            let message =
-                format!("has {} joints but {} inverse bind matrices", skin.joints().len(), inverse_binds.len());
+        if inverse_binds.len() < joints.len() {
+            let message = format!("has {} joints but {} inverse bind matrices", joints.len(), inverse_binds.len());
             return Err(self.error(skin_element, message));
         }
-        let joints: Vec<Mat4> =
-            skin.joints().zip(&inverse_binds).map(|(joint, bind)| rest[joint.index()] * *bind).collect();
-        if joints.iter().any(|m| !m.is_finite()) {
+        inverse_binds.truncate(joints.len());
+        let at_rest = joints.iter().zip(&inverse_binds).map(|(&joint, bind)| rest.get(joint).map(|w| *w * *bind));
+        if at_rest.into_iter().any(|m| !m.is_some_and(|m| m.is_finite())) {
             return Err(self.error(skin_element, "has a non-finite joint or inverse bind matrix"));
         }
+        let mut influences = Vec::new();
         let primitives = mesh.primitives().filter(|p| has_triangles(p.mode()));
-        for (primitive, posed) in primitives.zip(&mut posed.primitives) {
+        for (primitive, posed) in primitives.zip(&posed.primitives) {
             let element =
                 format!("mesh {} '{}' primitive {}", mesh.index(), mesh.name().unwrap_or(""), primitive.index());
             for (semantic, accessor) in primitive.attributes() {
@@ -120,27 +122,27 @@ impl Loader {
                 );
                 return Err(self.error(element, message));
             }
-            for (index, vertex) in posed.vertices.iter_mut().enumerate() {
-                let mut blend = Mat4::ZERO;
-                let total: f32 = vertex_weights[index].iter().sum();
+            let mut primitive_influences = Vec::with_capacity(count);
+            for (index, (vertex_joints, weights)) in vertex_joints.into_iter().zip(vertex_weights).enumerate() {
+                let total: f32 = weights.iter().sum();
                 if !(total > 0.0 && total.is_finite()) {
+                    primitive_influences.push(([0; 4], [0.0; 4]));
                     continue;
                 }
-                for (&joint, &weight) in vertex_joints[index].iter().zip(&vertex_weights[index]) {
-                    if weight == 0.0 {
-                        continue;
-                    }
-                    let Some(matrix) = joints.get(usize::from(joint)) else {
+                for (&joint, &weight) in vertex_joints.iter().zip(&weights) {
+                    if weight != 0.0 && usize::from(joint) >= joints.len() {
                         let message = format!("vertex {index} names joint {joint} of its skin's {}", joints.len());
                         return Err(self.error(element, message));
-                    };
-                    blend += *matrix * (weight / total);
+                    }
                 }
-                vertex.position = blend.transform_point3(Vec3::from(vertex.position)).to_array();
-                let normal = blend.inverse().transpose().transform_vector3(Vec3::from(vertex.normal));
-                vertex.normal = normal.normalize_or_zero().to_array();
+                primitive_influences.push((vertex_joints, weights.map(|w| w / total)));
             }
+            influences.push(primitive_influences);
         }
-        Ok(())
+        let bound = posed.primitives.iter().map(|p| p.vertices.clone()).collect();
+        let name = skin.name().map_or_else(|| format!("skin {}", skin.index()), str::to_owned);
+        let skin = Skin { name, mesh: posed_index, joints, inverse_binds, bound, influences };
+        skin.pose_into(rest, posed);
+        Ok(skin)
     }
 }

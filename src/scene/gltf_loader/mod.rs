@@ -13,7 +13,8 @@
 //! Morph targets are blended at load by the mesh's weights (or by a node's own, which gives that
 //! node a copy of the mesh); animated weights are not played (a warning says so). A skinned mesh
 //! is posed at load by its joints at their rest transforms, in world space (its own node's
-//! transform ignored, as glTF requires); animations of its joints are not played (a warning).
+//! transform ignored, as glTF requires), and keeps its binding ([`crate::scene::Skin`]) so that
+//! [`Scene::posed`] can pose it at a time of an animation; skins are not played (a warning).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -209,6 +210,7 @@ impl Loader {
         let mut placed = Placed::default();
         let nodes = nodes(document);
         let rest = rest_world_transforms(&nodes);
+        let mut skins = Vec::new();
         for node in document.nodes() {
             let Some(mesh) = node.mesh() else { continue };
             // A node's own morph weights replace its mesh's: it gets a copy blended by them.
@@ -222,7 +224,7 @@ impl Loader {
             };
             copy.name = format!("{} (node {})", copy.name, node.index());
             if let Some(skin) = node.skin() {
-                self.pose_skin(&skin, &mesh, &buffers, &rest, &mut copy)?;
+                skins.push(self.pose_skin(&skin, (&mesh, meshes.len()), &buffers, &rest, &mut copy)?);
             }
             let skinned = node.skin().is_some();
             placed.own_meshes.insert(node.index(), OwnMesh { mesh: meshes.len(), skinned });
@@ -262,7 +264,7 @@ impl Loader {
             let animated = animations.iter().flat_map(|a| &a.channels).any(|c| joints.contains(&c.node));
             if animated {
                 warnings.push(format!(
-                    "{}: skin {} '{}': its joints are animated, but the meshes it skins stay at the rest pose",
+                    "{}: skin {} '{}': its joints are animated, but voxgi does not play skins: the meshes it skins stand at rest unless the scene is posed at a time",
                     self.file.display(),
                     skin.index(),
                     skin.name().unwrap_or("")
@@ -275,6 +277,7 @@ impl Loader {
             instances: placed.instances,
             nodes,
             animations,
+            skins,
             materials,
             textures,
             lights: placed.lights,
