@@ -4,14 +4,14 @@
 //! the frame as its list of passes: dynamic voxels → G-buffer → light views → direct light
 //! (shadow maps, or cones for lights with a size) →
 //! injection and radiance filter → bounces → cones (AO + indirect diffuse, specular) →
-//! composite (→ exposure and display, with auto exposure). The passes that depend only on the lights (light views, injection, filter) run
-//! only when the lights changed, the bounces when those or the sky or the cones did; the pass
-//! list notes every skipped pass with its reason.
+//! composite (→ exposure and display, with auto exposure). The passes that depend only on the
+//! lights (light views, injection, filter) run only when the lights changed, the bounces when
+//! those or the sky or the cones did; the pass list notes every skipped pass with its reason.
 
 use std::sync::Arc;
 
 use ash::vk;
-use glam::{DMat4, DVec3, Vec3};
+use glam::{DMat4, DVec3};
 
 use crate::error::{Error, Result};
 use crate::gi::frame::{FrameConstants, FrameTargets, HistoryKey, Retired, TargetNeeds};
@@ -795,7 +795,8 @@ fn cone_flags(settings: &RenderSettings) -> u32 {
 
 /// World to clip space as voxgi renders a `width` x `height` frame of `scene` seen by `camera`:
 /// reverse-Z (1 at the near plane, [`CAMERA_NEAR_FRACTION`] of the scene's diagonal away, 0 at
-/// infinity, or for an orthographic camera just past the scene's farthest corner), y down. An engine that renders its own G-buffer ([`crate::passes::gbuffer::GBuffer::from_images`])
+/// infinity, or for an orthographic camera just past the scene's farthest corner), y down. An
+/// engine that renders its own G-buffer ([`crate::passes::gbuffer::GBuffer::from_images`])
 /// renders its depth with this matrix, since voxgi reconstructs positions from depth with its
 /// inverse.
 pub fn view_projection(scene: &VoxelScene, camera: &Camera, width: u32, height: u32) -> glam::Mat4 {
@@ -808,7 +809,8 @@ fn view_projection_f64(scene: &VoxelScene, camera: &Camera, width: u32, height: 
     let near = ((diagonal * CAMERA_NEAR_FRACTION) as f32).max(f32::MIN_POSITIVE);
     // An orthographic view's far plane lies past the scene's farthest corner, so that no surface
     // lands on depth 0 (no geometry).
-    let deepest = bounds_corners(&scene.bounds).map(|c| (c - camera.position).dot(camera.forward)).fold(0.0, f32::max);
+    let deepest =
+        scene.bounds.corners().into_iter().map(|c| (c - camera.position).dot(camera.forward)).fold(0.0, f32::max);
     let far = deepest + (diagonal * ORTHOGRAPHIC_FAR_MARGIN_FRACTION) as f32;
     camera.projection(aspect, near, far).as_dmat4() * camera.view().as_dmat4()
 }
@@ -816,16 +818,6 @@ fn view_projection_f64(scene: &VoxelScene, camera: &Camera, width: u32, height: 
 /// An orthographic view's far plane lies this fraction of the scene's diagonal past its
 /// farthest corner.
 const ORTHOGRAPHIC_FAR_MARGIN_FRACTION: f64 = 1e-3;
-
-fn bounds_corners(bounds: &crate::scene::Aabb) -> impl Iterator<Item = Vec3> + '_ {
-    (0..8).map(|i| {
-        Vec3::new(
-            if i & 1 == 0 { bounds.min.x } else { bounds.max.x },
-            if i & 2 == 0 { bounds.min.y } else { bounds.max.y },
-            if i & 4 == 0 { bounds.min.z } else { bounds.max.z },
-        )
-    })
-}
 
 /// The constants of a frame of `scene` seen by `camera`.
 fn frame_constants(
@@ -838,7 +830,7 @@ fn frame_constants(
     let bounds = scene.bounds;
     let view_proj = view_projection_f64(scene, camera, settings.width, settings.height);
     let matrix = |m: DMat4| m.as_mat4().to_cols_array_2d();
-    let far = bounds_corners(&bounds).map(|c| c.distance(camera.position)).fold(0.0, f32::max);
+    let far = bounds.corners().into_iter().map(|c| c.distance(camera.position)).fold(0.0, f32::max);
     let grid = scene.grid;
     let voxel = grid.voxel_size;
     let to_voxels = |world: f64| (world / voxel) as f32;

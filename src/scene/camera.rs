@@ -76,11 +76,13 @@ impl Camera {
         let tan_y = (fov_y * 0.5).tan();
         let tan_x = tan_y * aspect.max(1e-6);
         let centre = bounds.center();
-        let half = 0.5 * bounds.size() * (1.0 + FRAMING_MARGIN);
+        let grown = (1.0 + FRAMING_MARGIN) * 0.5 * bounds.size();
+        let grown = Aabb { min: -grown, max: grown };
         // A corner at p from the centre lies at depth d − p·back from an eye d along `back`,
         // inside the image where |p·right| ≤ depth·tan_x and |p·up| ≤ depth·tan_y.
-        let corners = (0..8).map(|i| half * Vec3::new(sign(i & 1), sign(i & 2), sign(i & 4)));
-        let distance = corners
+        let distance = grown
+            .corners()
+            .into_iter()
             .map(|p| p.dot(back) + (p.dot(right).abs() / tan_x).max(p.dot(up).abs() / tan_y))
             .fold(0.0, f32::max);
         let mut camera = Self::look_at(centre + back * distance, centre, Vec3::Y, fov_y);
@@ -135,10 +137,6 @@ impl Camera {
     }
 }
 
-fn sign(bit: u32) -> f32 {
-    if bit == 0 { -1.0 } else { 1.0 }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -157,9 +155,9 @@ mod tests {
             assert!(camera.validate().is_ok());
             let clip = camera.projection(aspect, 1e-3, 1e3) * camera.view();
             let grown = 0.5 * bounds.size() * (1.0 + FRAMING_MARGIN);
+            let grown = Aabb { min: bounds.center() - grown, max: bounds.center() + grown };
             let mut widest = 0.0f32;
-            for i in 0..8 {
-                let corner = bounds.center() + grown * Vec3::new(sign(i & 1), sign(i & 2), sign(i & 4));
+            for corner in grown.corners() {
                 let p = clip * corner.extend(1.0);
                 let (x, y) = (p.x / p.w, p.y / p.w);
                 assert!(p.w > 0.0 && x.abs() <= 1.0 + 1e-4 && y.abs() <= 1.0 + 1e-4, "{corner} at ({x}, {y})");
