@@ -3,7 +3,7 @@
 // exposes the mean log2 luminance of the pixels between EXPOSURE_LOW_FRACTION and
 // EXPOSURE_HIGH_FRACTION of the luminance order to EXPOSURE_KEY, plus the frame's exposure
 // (the compensation, a multiplier) on top. Without a pixel that sees geometry the compensation
-// alone is applied. With adaptation, the frame moves push.adaptation of the way from the last
+// alone is applied, and so it is where they all see black. With adaptation, the frame moves push.adaptation of the way from the last
 // reading. The CPU twin is passes::exposure::measure_exposure.
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
@@ -35,16 +35,18 @@ void main() {
     if (bin != 0u) {
         return;
     }
-    uint total = 0u;
-    for (uint b = 0u; b < VOXGI_EXPOSURE_BINS; ++b) {
-        total += bins[b];
+    // The first bin holds black (and what rounds to it): it tells nothing of the light and is
+    // not weighed.
+    uint lit = 0u;
+    for (uint b = 1u; b < VOXGI_EXPOSURE_BINS; ++b) {
+        lit += bins[b];
     }
-    float low = VOXGI_EXPOSURE_LOW_FRACTION * float(total);
-    float high = VOXGI_EXPOSURE_HIGH_FRACTION * float(total);
+    float low = VOXGI_EXPOSURE_LOW_FRACTION * float(lit);
+    float high = VOXGI_EXPOSURE_HIGH_FRACTION * float(lit);
     float below = 0.0;
     float weight = 0.0;
     float weighted = 0.0;
-    for (uint b = 0u; b < VOXGI_EXPOSURE_BINS; ++b) {
+    for (uint b = 1u; b < VOXGI_EXPOSURE_BINS; ++b) {
         float above = below + float(bins[b]);
         // The part of this bin's pixels that lies in [low, high] of the order.
         float inside = max(min(above, high) - max(below, low), 0.0);
@@ -58,5 +60,5 @@ void main() {
         float last = reading.ev;
         ev = last + push.adaptation * (ev - last);
     }
-    reading = ExposureReading(ev, exp2(ev), mean, total);
+    reading = ExposureReading(ev, exp2(ev), mean, bins[0] + lit);
 }

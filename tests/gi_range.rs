@@ -134,6 +134,12 @@ fn auto_exposure_measures_as_its_cpu_twin_and_absorbs_a_million_times_the_light(
         assert!((ev - (reading.ev - factor.log2())).abs() < 0.05, "lights x {factor:e}: {ev} EV");
         assert!(off * 1000 <= base.report.display.len() * 3, "lights x {factor:e}: {off} values differ");
     }
+    // A frame that sees only black is not brightened: the compensation alone.
+    let mut dark = cornell::cornell_box();
+    dark.lights.iter_mut().for_each(|light| light.intensity = 0.0);
+    dark.materials.iter_mut().for_each(|material| material.emissive = glam::Vec3::ZERO);
+    let black = auto_exposed(&ctx, &dark, Output::Final).report.exposure.expect("read back");
+    assert_eq!((black.ev, black.pixels), (0.0, reading.pixels), "{black:?}");
     // AO is shown as its value: nothing is measured.
     let ao = auto_exposed(&ctx, &cornell::cornell_box(), Output::Ao);
     assert!(ao.report.exposure.is_none());

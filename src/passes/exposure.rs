@@ -7,7 +7,9 @@
 //!    luminance (Rec. 709), `EXPOSURE_BIN_STOPS` wide, and writes its tile's row whole;
 //! 2. **key** (`glsl/exposure_key.comp`): one workgroup sums the rows and takes the mean log2
 //!    luminance of the pixels between `EXPOSURE_LOW_FRACTION` and `EXPOSURE_HIGH_FRACTION` of
-//!    the luminance order (the brighter half, less the brightest 5 %), bins at their centres;
+//!    the luminance order (the brighter half, less the brightest 5 %), bins at their centres,
+//!    black pixels (the first bin) left out: they tell nothing of the light, and a frame that
+//!    sees only black is not brightened by 2^30;
 //!    the exposure is the one that brings that mean to `EXPOSURE_KEY` (0.3, shown at 0.7), plus
 //!    [`crate::gi::RenderSettings::exposure`] as compensation.
 //!
@@ -58,10 +60,11 @@ pub fn measure_exposure(linear: impl IntoIterator<Item = [f32; 3]>, compensation
         let stops = luminance(rgb).max(EXPOSURE_LOG2_MIN.exp2()).log2() - EXPOSURE_LOG2_MIN;
         bins[(stops / EXPOSURE_BIN_STOPS).floor().clamp(0.0, (EXPOSURE_BINS - 1) as f32) as usize] += 1;
     }
-    let total: u32 = bins.iter().sum();
-    let (low, high) = (EXPOSURE_LOW_FRACTION * total as f32, EXPOSURE_HIGH_FRACTION * total as f32);
+    // The first bin holds black, which tells nothing of the light.
+    let lit: u32 = bins[1..].iter().sum();
+    let (low, high) = (EXPOSURE_LOW_FRACTION * lit as f32, EXPOSURE_HIGH_FRACTION * lit as f32);
     let (mut below, mut weight, mut weighted) = (0.0f32, 0.0f32, 0.0f32);
-    for (bin, &count) in bins.iter().enumerate() {
+    for (bin, &count) in bins.iter().enumerate().skip(1) {
         let above = below + count as f32;
         let inside = (above.min(high) - below.max(low)).max(0.0);
         weight += inside;
@@ -70,7 +73,7 @@ pub fn measure_exposure(linear: impl IntoIterator<Item = [f32; 3]>, compensation
     }
     let mean = if weight > 0.0 { weighted / weight } else { EXPOSURE_KEY.log2() };
     let ev = EXPOSURE_KEY.log2() - mean + compensation;
-    ExposureReading { ev, multiplier: ev.exp2(), mean_log2_luminance: mean, pixels: total }
+    ExposureReading { ev, multiplier: ev.exp2(), mean_log2_luminance: mean, pixels: bins[0] + lit }
 }
 
 /// The key pass's push constants; twin of `ExposurePush` in glsl/exposure_key.comp.
@@ -196,14 +199,17 @@ mod tests {
 
     #[test]
     fn the_dark_half_and_the_brightest_twentieth_do_not_move_the_exposure() {
-        // 50 black pixels, 45 at 1.2, 5 lamps at 1e4: the weighed pixels are the 45.
-        let mut image = vec![[0.0f32; 3]; 50];
+        // 50 dark pixels, 45 at 1.2, 5 lamps at 1e4: the weighed pixels are the 45.
+        let mut image = vec![[1e-3f32; 3]; 50];
         image.extend(vec![[1.2; 3]; 45]);
         image.extend(vec![[1e4; 3]; 5]);
         let reading = measure_exposure(image, 0.0);
         assert!((reading.mean_log2_luminance - centre(luminance([1.2; 3]))).abs() < 1e-4, "{reading:?}");
-        // Luminance past the histogram's ends counts in its end bins.
+        // Luminance past the histogram's top counts in its last bin.
         let extremes = measure_exposure([[0.0; 3], [1e30; 3]], 0.0);
         assert!(extremes.ev.is_finite() && extremes.pixels == 2, "{extremes:?}");
+        // Black tells nothing: a black frame takes the compensation alone.
+        let black = measure_exposure([[0.0; 3]; 10], 0.5);
+        assert_eq!((black.ev, black.pixels), (0.5, 10));
     }
 }
