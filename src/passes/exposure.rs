@@ -7,17 +7,18 @@
 //!    luminance (Rec. 709), `EXPOSURE_BIN_STOPS` wide, and writes its tile's row whole;
 //! 2. **key** (`glsl/exposure_key.comp`): one workgroup sums the rows and takes the mean log2
 //!    luminance of the pixels between `EXPOSURE_LOW_FRACTION` and `EXPOSURE_HIGH_FRACTION` of
-//!    the luminance order (the brighter half, less the brightest 5 %), bins at their centres,
-//!    black pixels (the first bin) left out: they tell nothing of the light, and a frame that
-//!    sees only black is not brightened by 2^30;
-//!    the exposure is the one that brings that mean to `EXPOSURE_KEY` (0.3, shown at 0.7), plus
-//!    [`crate::gi::RenderSettings::exposure`] as compensation.
+//!    the luminance order (the brighter half, less the brightest 5 %), bins at their centres;
+//!    black pixels (the first bin) are left out, as they tell nothing of the light (a frame
+//!    that sees only black is not brightened by 2^30). The exposure is the one that brings that
+//!    mean to `EXPOSURE_KEY` (0.3, shown at 0.7), plus [`crate::gi::RenderSettings::exposure`]
+//!    as compensation.
 //!
 //! With [`crate::gi::RenderSettings::exposure_adaptation`] the key pass moves the exposure only
 //! part of the way from the last frame's, which the reading buffer keeps. No atomics cross
-//! workgroups and nothing is cleared: a frame's exposure is the same to the bit from run to run. The display pass ([`crate::passes::display`]) then shows the output at the
-//! measured exposure; [`measure_exposure`] is the rule on the CPU, for images read back and for
-//! the reference renderer.
+//! workgroups and nothing is cleared: a frame's exposure is the same to the bit from run to
+//! run. The display pass ([`crate::passes::display`]) then shows the output at the measured
+//! exposure; [`measure_exposure`] is the rule on the CPU, for images read back and for the
+//! reference renderer.
 
 use std::sync::Arc;
 
