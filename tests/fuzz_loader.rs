@@ -1,6 +1,6 @@
 //! Seeded fuzzing of the glTF loader, the upload and the voxelizer: real documents (built in
 //! code, one of them textured through a `KHR_texture_transform`, one with a sparse accessor,
-//! one with morph targets and node weights, one skinned, and the shared Cornell box when
+//! one with morph targets and node weights, one whose weights are animated, one skinned, and the shared Cornell box when
 //! present), as .gltf text and as .glb, mutated — JSON
 //! values swapped for extremes or other types, fields dropped, nodes made their own children,
 //! deep hierarchies, accessor counts and offsets near `u32::MAX`, NaN / Inf / huge floats written
@@ -17,8 +17,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use common::gltf_docs::{
-    TRIANGLE, animated_triangle_gltf, bent_strip_gltf, data_uri, morphed_triangle_gltf, sparse_triangle_gltf,
-    textured_triangle_gltf, triangle_gltf,
+    TRIANGLE, animated_morph_gltf, animated_triangle_gltf, bent_strip_gltf, data_uri, morphed_triangle_gltf,
+    sparse_triangle_gltf, textured_triangle_gltf, triangle_gltf,
 };
 use serde_json::{Value, json};
 use voxgi::grid::Grid;
@@ -99,6 +99,7 @@ fn seeds() -> Vec<Seed> {
         textured_triangle_gltf(transform),
         sparse,
         morphed_triangle_gltf(Some(&[0.5]), Some(&[1.0])),
+        animated_morph_gltf(),
         bent_strip_gltf(),
     ]
     .into_iter()

@@ -8,8 +8,8 @@ mod common;
 use std::path::Path;
 
 use common::gltf_docs::{
-    TRIANGLE, animated_triangle_gltf, bent_strip_gltf, morphed_triangle_gltf, sparse_triangle_gltf,
-    textured_triangle_gltf, triangle_gltf,
+    TRIANGLE, animated_morph_gltf, animated_triangle_gltf, bent_strip_gltf, morphed_triangle_gltf,
+    sparse_triangle_gltf, textured_triangle_gltf, triangle_gltf,
 };
 use glam::{Mat3, Vec3};
 use serde_json::{Value, json};
@@ -275,6 +275,19 @@ fn morph_targets_are_blended_by_the_mesh_weights_or_the_nodes_own() {
     let mut infinite = morphed_triangle_gltf(Some(&[0.5]), None);
     infinite["meshes"][0]["weights"] = json!([1e39]);
     expect_error(&infinite, &["primitive 0", "non-finite morph weight"]);
+    // Weights an animation drives blend the node's own copy at a time: the second node's
+    // weight runs from 0 to 1 over 2 s, so its apex stands at 0.25 after 0.5 s; the first
+    // node keeps the mesh's 0.5.
+    let scene = load(&animated_morph_gltf()).expect("loads");
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    let animation = scene.animations.first().expect("the animation");
+    assert_eq!(animation.duration(), 2.0);
+    for (time, z) in [(0.0, 0.0), (0.5, 0.25), (1.5, 0.75)] {
+        let posed = scene.posed(Some(animation), time);
+        let apexes: Vec<f32> =
+            posed.instances.iter().map(|i| posed.meshes[i.mesh].primitives[0].vertices[2].position[2]).collect();
+        assert_eq!(apexes, [0.5, z], "at {time} s");
+    }
     // The shared sample: its default weights of 0.5 move the vertices that its targets move.
     if let Some(dir) = common::shared_assets("gltf-samples") {
         let file = dir.join("MorphPrimitivesTest/glTF/MorphPrimitivesTest.gltf");
@@ -291,6 +304,21 @@ fn morph_targets_are_blended_by_the_mesh_weights_or_the_nodes_own() {
         let count = moved.count();
         println!("MorphPrimitivesTest: {count} vertices moved by the default weights {}", json["meshes"][0]["weights"]);
         assert!(count > 0, "the default weights move vertices");
+        // AnimatedMorphCube's animation drives its weights: posed halfway, its vertices move.
+        let cube = load_gltf(&dir.join("AnimatedMorphCube/glTF/AnimatedMorphCube.gltf")).expect("loads");
+        let animation = cube.animations.first().expect("its animation");
+        let posed = cube.posed(Some(animation), 0.5 * animation.duration());
+        let vertices = |scene: &voxgi::scene::Scene| -> Vec<[f32; 3]> {
+            scene
+                .meshes
+                .iter()
+                .flat_map(|m| &m.primitives)
+                .flat_map(|p| p.vertices.iter().map(|v| v.position))
+                .collect()
+        };
+        let moved = vertices(&posed).iter().zip(vertices(&cube)).filter(|(a, b)| **a != *b).count();
+        println!("AnimatedMorphCube: {moved} vertices moved halfway through its animation");
+        assert!(moved > 0 && cube.warnings.is_empty(), "{moved} moved; {:?}", cube.warnings);
     }
 }
 

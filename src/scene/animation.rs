@@ -60,6 +60,84 @@ pub struct Channel {
     pub values: Vec<Vec4>,
 }
 
+/// The morph-target weights of one node's mesh, animated (glTF path `weights`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WeightsChannel {
+    /// The node whose mesh's weights it drives.
+    pub node: usize,
+    /// How it interpolates (linearly per weight for `Linear`).
+    pub interpolation: Interpolation,
+    /// Keyframe times, seconds, strictly increasing.
+    pub times: Vec<f32>,
+    /// `targets` weights per keyframe (three sets for cubic splines: in-tangents, values,
+    /// out-tangents).
+    pub weights: Vec<f32>,
+    /// Morph targets of the mesh: weights per set.
+    pub targets: usize,
+}
+
+impl WeightsChannel {
+    /// The weights at `time` (clamped to the keyframes).
+    pub fn sample(&self, time: f32) -> Vec<f32> {
+        let n = self.targets;
+        let cubic = self.interpolation == Interpolation::CubicSpline;
+        let set = |key: usize, part: usize| -> &[f32] {
+            let start = if cubic { (3 * key + part) * n } else { key * n };
+            self.weights.get(start..start + n).unwrap_or(&[])
+        };
+        let value = |key: usize| set(key, 1).to_vec();
+        let (Some(&first), Some(&last)) = (self.times.first(), self.times.last()) else { return vec![0.0; n] };
+        if time <= first {
+            return value(0);
+        }
+        if time >= last {
+            return value(self.times.len() - 1);
+        }
+        let next = self.times.partition_point(|&t| t <= time);
+        let key = next - 1;
+        let span = self.times[next] - self.times[key];
+        let s = (time - self.times[key]) / span;
+        match self.interpolation {
+            Interpolation::Step => value(key),
+            Interpolation::Linear => set(key, 1).iter().zip(set(next, 1)).map(|(a, b)| a + s * (b - a)).collect(),
+            Interpolation::CubicSpline => {
+                let (s2, s3) = (s * s, s * s * s);
+                (0..n)
+                    .map(|i| {
+                        let (p0, m0, p1, m1) =
+                            (set(key, 1)[i], set(key, 2)[i] * span, set(next, 1)[i], set(next, 0)[i] * span);
+                        p0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+                            + m0 * (s3 - 2.0 * s2 + s)
+                            + p1 * (-2.0 * s3 + 3.0 * s2)
+                            + m1 * (s3 - s2)
+                    })
+                    .collect()
+            }
+        }
+    }
+
+    /// Why the channel cannot be played, if it cannot (as [`Channel::validate`]).
+    pub fn validate(&self, node_count: usize) -> std::result::Result<(), String> {
+        if self.node >= node_count {
+            return Err(format!("targets node {}, of {node_count}", self.node));
+        }
+        if self.times.is_empty() || self.targets == 0 {
+            return Err("has no keyframes or no weights".into());
+        }
+        if self.times.iter().any(|t| !t.is_finite()) || self.times.windows(2).any(|w| w[0] >= w[1]) {
+            return Err("keyframe times are not finite and strictly increasing".into());
+        }
+        let per_key = if self.interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+        if self.weights.len() != per_key * self.targets * self.times.len() {
+            return Err(format!("has {} weights for {} keyframes", self.weights.len(), self.times.len()));
+        }
+        if self.weights.iter().any(|w| !w.is_finite()) {
+            return Err("has a non-finite weight".into());
+        }
+        Ok(())
+    }
+}
+
 /// A glTF animation: channels played together.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Animation {
@@ -67,12 +145,21 @@ pub struct Animation {
     pub name: String,
     /// What it drives.
     pub channels: Vec<Channel>,
+    /// The morph-target weights it drives (posed by [`Scene::posed`], not played).
+    pub weights: Vec<WeightsChannel>,
 }
 
 impl Animation {
+    /// `time` looped over the animation's duration (0 for an animation of one instant).
+    pub fn looped(&self, time: f32) -> f32 {
+        let duration = self.duration();
+        if duration > 0.0 { time.rem_euclid(duration) } else { 0.0 }
+    }
+
     /// The time of its last keyframe.
     pub fn duration(&self) -> f32 {
-        self.channels.iter().filter_map(|c| c.times.last().copied()).fold(0.0, f32::max)
+        let times = self.channels.iter().map(|c| &c.times).chain(self.weights.iter().map(|c| &c.times));
+        times.filter_map(|times| times.last().copied()).fold(0.0, f32::max)
     }
 }
 
@@ -180,8 +267,7 @@ impl Scene {
         let mut rotation: Vec<Quat> = self.nodes.iter().map(|n| n.rotation).collect();
         let mut scale: Vec<Vec3> = self.nodes.iter().map(|n| n.scale).collect();
         if let Some(animation) = animation {
-            let duration = animation.duration();
-            let t = if duration > 0.0 { time.rem_euclid(duration) } else { 0.0 };
+            let t = animation.looped(time);
             for channel in &animation.channels {
                 let value = channel.sample(t);
                 match channel.property {
@@ -384,6 +470,7 @@ mod tests {
                 Interpolation::Linear,
                 vec![Vec4::new(1.0, 0.0, 0.0, 0.0), Vec4::new(3.0, 0.0, 0.0, 0.0)],
             )],
+            weights: Vec::new(),
         };
         let pose = scene.pose(Some(&animation), 1.0);
         assert_eq!(pose[1].transform_point3(Vec3::ZERO), Vec3::new(2.0, 1.0, 0.0), "parent moved, child follows");

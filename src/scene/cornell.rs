@@ -125,6 +125,7 @@ pub fn cornell_box_with_ball() -> Scene {
             times,
             values,
         }],
+        weights: Vec::new(),
     });
     scene.name = "cornell_box_with_ball".into();
     scene

@@ -7,6 +7,7 @@ pub mod cornell;
 mod gltf_loader;
 mod gpu;
 mod light;
+mod morph;
 pub mod shapes;
 mod skin;
 mod sky;
@@ -17,11 +18,12 @@ use glam::{Mat4, Vec3, Vec4};
 
 use crate::error::{Error, Result};
 
-pub use animation::{AnimatedProperty, Animation, Channel, Interpolation, SceneNode};
+pub use animation::{AnimatedProperty, Animation, Channel, Interpolation, SceneNode, WeightsChannel};
 pub use camera::{Camera, DEFAULT_FOV_Y_DEGREES};
 pub use gltf_loader::{load_gltf, load_gltf_slice};
 pub use gpu::{DrawCommand, GpuMaterial, GpuScene, MaterialTextures, VertexInput};
 pub use light::{Light, LightKind, MAX_LIGHT_ANGULAR_DIAMETER};
+pub use morph::{Morph, MorphTarget};
 pub use skin::Skin;
 pub use sky::{MAX_SKY_HEIGHT, Sky, SkyLevel, SkyMap, sky_direction, sky_uv};
 
@@ -265,6 +267,9 @@ pub struct Scene {
     pub animations: Vec<Animation>,
     /// Skinned meshes, posed at rest; [`Scene::posed`] poses them at a time of an animation.
     pub skins: Vec<Skin>,
+    /// The morphed meshes of nodes whose weights an animation drives, blended by their default
+    /// weights; [`Scene::posed`] blends them by the animation's at a time.
+    pub morphs: Vec<Morph>,
     /// What the loader skipped or ignored, one line each.
     pub warnings: Vec<String>,
 }

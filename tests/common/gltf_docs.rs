@@ -231,3 +231,27 @@ pub fn bent_strip_gltf() -> Value {
     document["scenes"][0]["nodes"] = json!([0, 1]);
     document
 }
+
+/// [`morphed_triangle_gltf`] with the mesh's weight 0.5 and an animation that drives the
+/// second node's weight linearly from 0 (0 s) to 1 (2 s).
+pub fn animated_morph_gltf() -> Value {
+    let mut document = morphed_triangle_gltf(Some(&[0.5]), None);
+    let keys: Vec<u8> = [bytemuck::cast_slice::<f32, u8>(&[0.0, 2.0]), bytemuck::cast_slice(&[0.0f32, 1.0])].concat();
+    document["buffers"]
+        .as_array_mut()
+        .expect("buffers")
+        .push(json!({"byteLength": keys.len(), "uri": data_uri(&keys)}));
+    let views = document["bufferViews"].as_array().expect("views").len();
+    document["bufferViews"].as_array_mut().expect("views").extend([
+        json!({"buffer": 2, "byteOffset": 0, "byteLength": 8}),
+        json!({"buffer": 2, "byteOffset": 8, "byteLength": 8}),
+    ]);
+    let accessors = document["accessors"].as_array().expect("accessors").len();
+    document["accessors"].as_array_mut().expect("accessors").extend([
+        json!({"bufferView": views, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [2.0]}),
+        json!({"bufferView": views + 1, "componentType": 5126, "count": 2, "type": "SCALAR"}),
+    ]);
+    document["animations"] = json!([{"samplers": [{"input": accessors, "output": accessors + 1}],
+        "channels": [{"sampler": 0, "target": {"node": 1, "path": "weights"}}]}]);
+    document
+}

@@ -38,7 +38,7 @@ pub struct ViewArgs {
     #[arg(long, conflicts_with = "camera_pos")]
     camera: Option<usize>,
     /// Pose the scene standing still at --time seconds into its N-th glTF animation: the nodes
-    /// it moves and the skinned meshes their joints move.
+    /// it moves, the morph weights it drives and the skinned meshes their joints move.
     #[arg(long, requires = "time")]
     animation: Option<usize>,
     /// Seconds into --animation (looped over its duration).

@@ -1,11 +1,12 @@
 //! The loader's deformations, applied at load: morph targets blended by their weights, and
-//! skinned meshes posed by their joints at rest.
+//! skinned meshes posed by their joints at rest; both kept posable at a time where an animation
+//! drives them ([`Morph`], [`Skin`]).
 
 use glam::Mat4;
 
 use super::{Loader, has_triangles};
 use crate::error::Result;
-use crate::scene::{Mesh, Skin};
+use crate::scene::{Mesh, Morph, MorphTarget, Skin};
 
 impl Loader {
     /// Adds each morph target's displacements of the positions and normals, times its weight.
@@ -61,6 +62,48 @@ impl Loader {
             }
         }
         Ok(())
+    }
+
+    /// The [`Morph`] of `node`'s copy of `mesh` (`copy` in the scene's meshes), whose weights an
+    /// animation drives: the mesh without its targets, and each target's displacements, which
+    /// number the vertices or none.
+    pub(super) fn morph_binding(
+        &self,
+        node: &gltf::Node,
+        mesh: &gltf::Mesh,
+        buffers: &[Vec<u8>],
+        (default_material, copy): (usize, usize),
+    ) -> Result<Morph> {
+        // The skipped primitives were warned about when the mesh itself was loaded.
+        let unmorphed = self.mesh(mesh, buffers, default_material, &[], &mut Vec::new())?;
+        let mut targets = Vec::new();
+        let primitives = mesh.primitives().filter(|p| has_triangles(p.mode()));
+        for (primitive, loaded) in primitives.zip(&unmorphed.primitives) {
+            let element =
+                format!("mesh {} '{}' primitive {}", mesh.index(), mesh.name().unwrap_or(""), primitive.index());
+            for (index, target) in primitive.morph_targets().enumerate() {
+                for accessor in [target.positions(), target.normals()].into_iter().flatten() {
+                    self.check_accessor(&accessor, buffers, &format!("{element} morph target {index}"))?;
+                }
+            }
+            let reader = primitive.reader(|buffer| buffers.get(buffer.index()).map(Vec::as_slice));
+            let mut primitive_targets = Vec::new();
+            for (index, (moved, turned, _)) in reader.read_morph_targets().enumerate() {
+                let target = MorphTarget {
+                    positions: moved.map(Iterator::collect).unwrap_or_default(),
+                    normals: turned.map(Iterator::collect).unwrap_or_default(),
+                };
+                let count = loaded.vertices.len();
+                if [&target.positions, &target.normals].iter().any(|d| !d.is_empty() && d.len() != count) {
+                    let message = format!("displaces other than its primitive's {count} vertices");
+                    return Err(self.error(format!("{element} morph target {index}"), message));
+                }
+                primitive_targets.push(target);
+            }
+            targets.push(primitive_targets);
+        }
+        let base = unmorphed.primitives.into_iter().map(|p| p.vertices).collect();
+        Ok(Morph { mesh: copy, node: node.index(), base, targets })
     }
 
     /// The [`Skin`] of `posed` (a copy of `mesh`'s loaded primitives, `posed_index` in the

@@ -11,7 +11,8 @@
 //! Images are PNG, JPEG or KTX2 ([`ktx2_image`]: uncompressed 8-bit formats, raw or
 //! Zstandard-supercompressed; Basis Universal is refused by name, with a warning).
 //! Morph targets are blended at load by the mesh's weights (or by a node's own, which gives that
-//! node a copy of the mesh); animated weights are not played (a warning says so). A skinned mesh
+//! node a copy of the mesh); a node whose weights an animation drives keeps its mesh posable
+//! ([`crate::scene::Morph`]) for [`Scene::posed`], which blends them at a time (not played). A skinned mesh
 //! is posed at load by its joints at their rest transforms, in world space (its own node's
 //! transform ignored, as glTF requires), and keeps its binding ([`crate::scene::Skin`]) so that
 //! [`Scene::posed`] can pose it at a time of an animation; skins are not played (a warning).
@@ -26,7 +27,7 @@ use gltf::mesh::Mode;
 use super::animation::rest_world_transforms;
 use super::{
     AlphaMode, AnimatedProperty, Animation, Camera, Channel, ColorSpace, Instance, Interpolation, Light, LightKind,
-    Material, Mesh, Primitive, Scene, SceneNode, Vertex,
+    Material, Mesh, Primitive, Scene, SceneNode, Vertex, WeightsChannel,
 };
 use crate::error::{Error, Result};
 
@@ -57,6 +58,14 @@ fn nodes(document: &gltf::Document) -> Vec<SceneNode> {
             }
         })
         .collect()
+}
+
+fn interpolation_of(interpolation: gltf::animation::Interpolation) -> Interpolation {
+    match interpolation {
+        gltf::animation::Interpolation::Step => Interpolation::Step,
+        gltf::animation::Interpolation::Linear => Interpolation::Linear,
+        gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
+    }
 }
 
 /// Whether a primitive's mode draws triangles (the loader skips points and lines).
@@ -210,13 +219,25 @@ impl Loader {
         let mut placed = Placed::default();
         let nodes = nodes(document);
         let rest = rest_world_transforms(&nodes);
-        let mut skins = Vec::new();
+        let (mut skins, mut morphs) = (Vec::new(), Vec::new());
+        // Nodes whose morph weights an animation drives.
+        let weighted: Vec<usize> = document
+            .animations()
+            .flat_map(|animation| animation.channels().collect::<Vec<_>>())
+            .filter(|channel| channel.target().property() == gltf::animation::Property::MorphTargetWeights)
+            .map(|channel| channel.target().node().index())
+            .collect();
         for node in document.nodes() {
             let Some(mesh) = node.mesh() else { continue };
-            // A node's own morph weights replace its mesh's: it gets a copy blended by them.
+            // A node's own morph weights replace its mesh's: it gets a copy blended by them, as
+            // does one whose weights are animated, or that is skinned.
             let own_weights = node.weights().filter(|&weights| mesh.weights() != Some(weights));
-            if own_weights.is_none() && node.skin().is_none() {
+            let animated = weighted.contains(&node.index());
+            if own_weights.is_none() && !animated && node.skin().is_none() {
                 continue;
+            }
+            if animated {
+                morphs.push(self.morph_binding(&node, &mesh, &buffers, (default_material, meshes.len()))?);
             }
             let mut copy = match own_weights {
                 Some(weights) => self.mesh(&mesh, &buffers, default_material, weights, &mut warnings)?,
@@ -257,7 +278,7 @@ impl Loader {
         let name = self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let animations = document
             .animations()
-            .map(|animation| self.animation(&animation, &buffers, nodes.len(), &mut warnings))
+            .map(|animation| self.animation(&animation, &buffers, nodes.len()))
             .collect::<Result<Vec<_>>>()?;
         for skin in document.skins() {
             let joints: Vec<usize> = skin.joints().map(|joint| joint.index()).collect();
@@ -278,6 +299,7 @@ impl Loader {
             nodes,
             animations,
             skins,
+            morphs,
             materials,
             textures,
             lights: placed.lights,
@@ -612,16 +634,10 @@ impl Loader {
 
     /// A node animation's translation, rotation and scale channels (morph-target weights are
     /// skipped with a warning), each checked for playable keyframes.
-    fn animation(
-        &self,
-        animation: &gltf::Animation,
-        buffers: &[Vec<u8>],
-        node_count: usize,
-        warnings: &mut Vec<String>,
-    ) -> Result<Animation> {
+    fn animation(&self, animation: &gltf::Animation, buffers: &[Vec<u8>], node_count: usize) -> Result<Animation> {
         use gltf::animation::util::ReadOutputs;
         let name = animation.name().map_or_else(|| format!("animation {}", animation.index()), str::to_owned);
-        let mut channels = Vec::new();
+        let (mut channels, mut morph_weights) = (Vec::new(), Vec::new());
         for (index, channel) in animation.channels().enumerate() {
             let element = format!("animation {} '{name}' channel {index}", animation.index());
             let sampler = channel.sampler();
@@ -637,21 +653,29 @@ impl Loader {
                 }
                 ReadOutputs::Rotations(r) => (AnimatedProperty::Rotation, r.into_f32().map(Vec4::from).collect()),
                 ReadOutputs::Scales(s) => (AnimatedProperty::Scale, s.map(|v| Vec3::from(v).extend(0.0)).collect()),
-                ReadOutputs::MorphTargetWeights(_) => {
-                    warnings.push(format!("{}: {element}: morph-target weights are not played", self.file.display()));
+                ReadOutputs::MorphTargetWeights(read) => {
+                    let node = channel.target().node();
+                    let targets =
+                        node.mesh().and_then(|m| m.primitives().next()).map_or(0, |p| p.morph_targets().len());
+                    let interpolation = interpolation_of(sampler.interpolation());
+                    let weights = WeightsChannel {
+                        node: node.index(),
+                        interpolation,
+                        times,
+                        weights: read.into_f32().collect(),
+                        targets,
+                    };
+                    weights.validate(node_count).map_err(|message| self.error(&element, message))?;
+                    morph_weights.push(weights);
                     continue;
                 }
             };
-            let interpolation = match sampler.interpolation() {
-                gltf::animation::Interpolation::Step => Interpolation::Step,
-                gltf::animation::Interpolation::Linear => Interpolation::Linear,
-                gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
-            };
+            let interpolation = interpolation_of(sampler.interpolation());
             let channel = Channel { node: channel.target().node().index(), property, interpolation, times, values };
             channel.validate(node_count).map_err(|message| self.error(&element, message))?;
             channels.push(channel);
         }
-        Ok(Animation { name, channels })
+        Ok(Animation { name, channels, weights: morph_weights })
     }
 
     fn light(&self, light: &gltf::khr_lights_punctual::Light, transform: Mat4, node: &str) -> Result<Light> {
