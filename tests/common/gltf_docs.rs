@@ -11,6 +11,27 @@ pub fn data_uri(bytes: &[u8]) -> String {
     format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes))
 }
 
+/// Appends one embedded buffer holding `parts` one after another, each as its own bufferView
+/// (every part a multiple of 4 bytes long, so each view stays aligned); returns the index of
+/// the first new view.
+pub fn append_buffer(document: &mut Value, parts: &[&[u8]]) -> usize {
+    let bytes = parts.concat();
+    let buffer = document["buffers"].as_array().map_or(0, Vec::len);
+    document["buffers"]
+        .as_array_mut()
+        .expect("buffers")
+        .push(json!({"byteLength": bytes.len(), "uri": data_uri(&bytes)}));
+    let first = document["bufferViews"].as_array().map_or(0, Vec::len);
+    let mut offset = 0;
+    for part in parts {
+        assert!(part.len() % 4 == 0, "a part of {} bytes would misalign the next view", part.len());
+        let view = json!({"buffer": buffer, "byteOffset": offset, "byteLength": part.len()});
+        document["bufferViews"].as_array_mut().expect("views").push(view);
+        offset += part.len();
+    }
+    first
+}
+
 /// A one-triangle glTF with an embedded buffer: positions then u32 indices.
 pub fn triangle_gltf(positions: &[[f32; 3]], indices: &[u32]) -> Value {
     let mut bytes: Vec<u8> = bytemuck::cast_slice(positions).to_vec();
@@ -40,15 +61,8 @@ pub fn triangle_gltf(positions: &[[f32; 3]], indices: &[u32]) -> Value {
 /// animation translating "mover" from x = 0 to x = 4 over 2 s, keyframes `times`.
 pub fn animated_triangle_gltf(times: [f32; 2]) -> Value {
     let mut document = triangle_gltf(&TRIANGLE, &[0, 1, 2]);
-    let keys: Vec<u8> = bytemuck::cast_slice(&times).to_vec();
-    let values: Vec<u8> = bytemuck::cast_slice(&[[0.0f32, 0.0, 0.0], [4.0, 0.0, 0.0]]).to_vec();
-    let bytes = [keys.clone(), values.clone()].concat();
-    let uri = data_uri(&bytes);
-    document["buffers"].as_array_mut().expect("buffers").push(json!({"byteLength": bytes.len(), "uri": uri}));
-    document["bufferViews"].as_array_mut().expect("views").extend([
-        json!({"buffer": 1, "byteOffset": 0, "byteLength": keys.len()}),
-        json!({"buffer": 1, "byteOffset": keys.len(), "byteLength": values.len()}),
-    ]);
+    let values = [[0.0f32, 0.0, 0.0], [4.0, 0.0, 0.0]];
+    append_buffer(&mut document, &[bytemuck::cast_slice(&times), bytemuck::cast_slice(&values)]);
     document["accessors"].as_array_mut().expect("accessors").extend([
         json!({"bufferView": 2, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [times[0]], "max": [times[1]]}),
         json!({"bufferView": 3, "componentType": 5126, "count": 2, "type": "VEC3"}),
@@ -70,15 +84,7 @@ pub fn animated_triangle_gltf(times: [f32; 2]) -> Value {
 pub fn textured_triangle_gltf(transform: Value) -> Value {
     let mut document = triangle_gltf(&TRIANGLE, &[0, 1, 2]);
     let (set0, set1) = ([[0.0f32, 0.0], [1.0, 0.0], [0.0, 1.0]], [[0.5f32, 0.5], [0.75, 0.5], [0.5, 1.0]]);
-    let bytes = [bytemuck::cast_slice::<_, u8>(&set0), bytemuck::cast_slice(&set1)].concat();
-    document["buffers"]
-        .as_array_mut()
-        .expect("buffers")
-        .push(json!({"byteLength": bytes.len(), "uri": data_uri(&bytes)}));
-    document["bufferViews"].as_array_mut().expect("views").extend([
-        json!({"buffer": 1, "byteOffset": 0, "byteLength": 24}),
-        json!({"buffer": 1, "byteOffset": 24, "byteLength": 24}),
-    ]);
+    append_buffer(&mut document, &[bytemuck::cast_slice(&set0), bytemuck::cast_slice(&set1)]);
     document["accessors"].as_array_mut().expect("accessors").extend([
         json!({"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC2"}),
         json!({"bufferView": 3, "componentType": 5126, "count": 3, "type": "VEC2"}),
@@ -107,13 +113,7 @@ fn base64_of(bytes: &[u8]) -> String {
 /// `indices` (u32) replaced by `values`.
 pub fn sparse_triangle_gltf(with_base: bool, indices: &[u32], values: &[[f32; 3]], count: usize) -> Value {
     let mut document = triangle_gltf(&TRIANGLE, &[0, 1, 2]);
-    let bytes = [bytemuck::cast_slice::<_, u8>(indices), bytemuck::cast_slice(values)].concat();
-    let uri = data_uri(&bytes);
-    document["buffers"].as_array_mut().expect("buffers").push(json!({"byteLength": bytes.len(), "uri": uri}));
-    document["bufferViews"].as_array_mut().expect("views").extend([
-        json!({"buffer": 1, "byteOffset": 0, "byteLength": indices.len() * 4}),
-        json!({"buffer": 1, "byteOffset": indices.len() * 4, "byteLength": values.len() * 12}),
-    ]);
+    append_buffer(&mut document, &[bytemuck::cast_slice(indices), bytemuck::cast_slice(values)]);
     let positions = &mut document["accessors"][0];
     positions["sparse"] = json!({"count": count, "indices": {"bufferView": 2, "componentType": 5125},
                                  "values": {"bufferView": 3}});
@@ -132,19 +132,13 @@ pub fn morphed_triangle_gltf(mesh_weights: Option<&[f32]>, node_weights: Option<
     let normals = [[0.0f32, 0.0, 1.0]; 3];
     let moved = [[0.0f32, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
     let turned = [[0.0f32, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-    let bytes =
-        [bytemuck::cast_slice::<_, u8>(&normals), bytemuck::cast_slice(&moved), bytemuck::cast_slice(&turned)].concat();
-    document["buffers"]
-        .as_array_mut()
-        .expect("buffers")
-        .push(json!({"byteLength": bytes.len(), "uri": data_uri(&bytes)}));
+    let first = append_buffer(
+        &mut document,
+        &[bytemuck::cast_slice(&normals), bytemuck::cast_slice(&moved), bytemuck::cast_slice(&turned)],
+    );
     for (i, max) in [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]].iter().enumerate() {
-        document["bufferViews"]
-            .as_array_mut()
-            .expect("views")
-            .push(json!({"buffer": 1, "byteOffset": 36 * i, "byteLength": 36}));
         document["accessors"].as_array_mut().expect("accessors").push(json!({
-            "bufferView": 2 + i, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": max
+            "bufferView": first + i, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": max
         }));
     }
     let mesh = &mut document["meshes"][0];
@@ -180,19 +174,7 @@ pub fn bent_strip_gltf() -> Value {
     ];
     let parts: [&[u8]; 3] =
         [bytemuck::cast_slice(&joints), bytemuck::cast_slice(&weights), bytemuck::cast_slice(&inverse_binds)];
-    let bytes = parts.concat();
-    document["buffers"]
-        .as_array_mut()
-        .expect("buffers")
-        .push(json!({"byteLength": bytes.len(), "uri": data_uri(&bytes)}));
-    let views =
-        [(0, parts[0].len()), (parts[0].len(), parts[1].len()), (parts[0].len() + parts[1].len(), parts[2].len())];
-    for (offset, length) in views {
-        document["bufferViews"]
-            .as_array_mut()
-            .expect("views")
-            .push(json!({"buffer": 1, "byteOffset": offset, "byteLength": length}));
-    }
+    append_buffer(&mut document, &parts);
     document["accessors"].as_array_mut().expect("accessors").extend([
         json!({"bufferView": 2, "componentType": 5123, "count": 6, "type": "VEC4"}),
         json!({"bufferView": 3, "componentType": 5126, "count": 6, "type": "VEC4"}),
@@ -209,19 +191,8 @@ pub fn bent_strip_gltf() -> Value {
         {"name": "knee", "translation": [0.0, 1.0, 0.0], "rotation": [0.0, 0.0, turned, turned]}
     ]);
     document["skins"] = json!([{"joints": [1, 2], "inverseBindMatrices": 4, "skeleton": 1}]);
-    let keys: Vec<u8> = [
-        bytemuck::cast_slice::<f32, u8>(&[0.0, 1.0]),
-        bytemuck::cast_slice(&[0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, turned, turned]),
-    ]
-    .concat();
-    document["buffers"]
-        .as_array_mut()
-        .expect("buffers")
-        .push(json!({"byteLength": keys.len(), "uri": data_uri(&keys)}));
-    document["bufferViews"].as_array_mut().expect("views").extend([
-        json!({"buffer": 2, "byteOffset": 0, "byteLength": 8}),
-        json!({"buffer": 2, "byteOffset": 8, "byteLength": 32}),
-    ]);
+    let rotations = [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, turned, turned];
+    append_buffer(&mut document, &[bytemuck::cast_slice(&[0.0f32, 1.0]), bytemuck::cast_slice(&rotations)]);
     document["accessors"].as_array_mut().expect("accessors").extend([
         json!({"bufferView": 5, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [1.0]}),
         json!({"bufferView": 6, "componentType": 5126, "count": 2, "type": "VEC4"}),
@@ -236,16 +207,8 @@ pub fn bent_strip_gltf() -> Value {
 /// second node's weight linearly from 0 (0 s) to 1 (2 s).
 pub fn animated_morph_gltf() -> Value {
     let mut document = morphed_triangle_gltf(Some(&[0.5]), None);
-    let keys: Vec<u8> = [bytemuck::cast_slice::<f32, u8>(&[0.0, 2.0]), bytemuck::cast_slice(&[0.0f32, 1.0])].concat();
-    document["buffers"]
-        .as_array_mut()
-        .expect("buffers")
-        .push(json!({"byteLength": keys.len(), "uri": data_uri(&keys)}));
-    let views = document["bufferViews"].as_array().expect("views").len();
-    document["bufferViews"].as_array_mut().expect("views").extend([
-        json!({"buffer": 2, "byteOffset": 0, "byteLength": 8}),
-        json!({"buffer": 2, "byteOffset": 8, "byteLength": 8}),
-    ]);
+    let views =
+        append_buffer(&mut document, &[bytemuck::cast_slice(&[0.0f32, 2.0]), bytemuck::cast_slice(&[0.0f32, 1.0])]);
     let accessors = document["accessors"].as_array().expect("accessors").len();
     document["accessors"].as_array_mut().expect("accessors").extend([
         json!({"bufferView": views, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [2.0]}),
