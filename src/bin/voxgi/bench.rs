@@ -10,12 +10,14 @@ use voxgi::reference::ReferenceBounces;
 use voxgi::vk::{Context, ContextOptions};
 
 use crate::load_scene;
-use crate::view::ViewArgs;
+use crate::view::{PoseArgs, ViewArgs};
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
     #[command(flatten)]
     view: ViewArgs,
+    #[command(flatten)]
+    pose: PoseArgs,
     /// What to run: any of passes, sweep, scaling, averaging (exact sums against the CAS running
     /// mean), peer (GPU, CPU reference and Open3D voxelizers side by side), radiance (the frame
     /// with its radiance rounded to RGBA8 or R11G11B10F against the stored RGBA16F; not in the
@@ -75,7 +77,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     } else {
         load_scene(args.view.scene.as_deref(), args.view.strict)?.0
     };
-    let scene = args.view.posed(scene)?;
+    let scene = args.pose.posed(scene)?;
     scene.validate()?;
     let camera = args.view.camera(&scene)?;
     let (width, height) = args.view.size;

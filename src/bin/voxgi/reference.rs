@@ -12,12 +12,14 @@ use voxgi::passes::exposure::measure_exposure;
 use voxgi::reference::{ImageError, ReferenceOutput, ReferenceSettings, compare, magma_picture};
 
 use crate::load_scene;
-use crate::view::{Exposure, ViewArgs};
+use crate::view::{Exposure, PoseArgs, ViewArgs};
 
 #[derive(clap::Args)]
 pub struct ReferenceArgs {
     #[command(flatten)]
     view: ViewArgs,
+    #[command(flatten)]
+    pose: PoseArgs,
     #[arg(long, value_enum, default_value_t = ReferenceOutput::Ao)]
     output: ReferenceOutput,
     /// Directions per pixel for each of the two seeds (AO, indirect and specular).
@@ -39,7 +41,7 @@ pub fn run(args: ReferenceArgs) -> anyhow::Result<()> {
     let format = FrameFormat::of(&args.out)?;
     ensure!(args.samples > 0, "--samples must be at least 1");
     let (scene, _) = load_scene(args.view.scene.as_deref(), args.view.strict)?;
-    let scene = args.view.posed(scene)?;
+    let scene = args.pose.posed(scene)?;
     scene.validate()?;
     let camera = args.view.camera(&scene)?;
     let (width, height) = args.view.size;

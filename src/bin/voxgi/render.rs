@@ -9,12 +9,14 @@ use voxgi::runner::{RenderReport, run_render};
 use voxgi::vk::{Context, ContextOptions, PassRecord, PassTiming};
 
 use crate::load_scene;
-use crate::view::{GiArgs, ViewArgs};
+use crate::view::{GiArgs, PoseArgs, ViewArgs};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
     #[command(flatten)]
     view: ViewArgs,
+    #[command(flatten)]
+    pose: PoseArgs,
     #[command(flatten)]
     gi: GiArgs,
     /// .png (8-bit sRGB) or .exr (linear float32).
@@ -45,7 +47,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         anyhow::bail!("--out {}: the folder {} does not exist", args.out.display(), folder.display());
     }
     let (scene, load_seconds) = load_scene(args.view.scene.as_deref(), args.view.strict)?;
-    let scene = args.view.posed(scene)?;
+    let scene = args.pose.posed(scene)?;
     let camera = args.view.camera(&scene)?;
     let mut settings = RenderSettings {
         lights: args.view.lights(&scene)?,

@@ -37,13 +37,6 @@ pub struct ViewArgs {
     /// the scene has one, else a raised three-quarter view of the scene's bounds.
     #[arg(long, conflicts_with = "camera_pos")]
     camera: Option<usize>,
-    /// Pose the scene standing still at --time seconds into its N-th glTF animation: the nodes
-    /// it moves, the morph weights it drives and the skinned meshes their joints move.
-    #[arg(long, requires = "time")]
-    animation: Option<usize>,
-    /// Seconds into --animation (looped over its duration).
-    #[arg(long, requires = "animation", allow_hyphen_values = true)]
-    time: Option<f32>,
     /// Vertical field of view in degrees (default: the glTF camera's, else 45).
     #[arg(long)]
     fov_y: Option<f32>,
@@ -237,18 +230,6 @@ impl ViewArgs {
         Ok(SkySource::Custom(sky))
     }
 
-    /// `scene` posed at `--time` into `--animation`, or as it is without them.
-    pub fn posed(&self, scene: Scene) -> anyhow::Result<Scene> {
-        let (Some(index), Some(time)) = (self.animation, self.time) else { return Ok(scene) };
-        let Some(animation) = scene.animations.get(index) else {
-            bail!("--animation {index}: {} has {} animations", scene.name, scene.animations.len());
-        };
-        if !time.is_finite() {
-            bail!("--time {time}: not a finite number of seconds");
-        }
-        Ok(scene.posed(Some(animation), time))
-    }
-
     pub fn camera(&self, scene: &Scene) -> anyhow::Result<Camera> {
         let aspect = self.size.0 as f32 / self.size.1.max(1) as f32;
         let fov = |default: f32| self.fov_y.map_or(default, f32::to_radians);
@@ -273,6 +254,33 @@ impl ViewArgs {
         }
         camera.validate().map_err(|message| anyhow::anyhow!("camera: {message}"))?;
         Ok(camera)
+    }
+}
+
+/// A scene standing still at a time of one of its animations, for `render`, `reference` and
+/// `bench` (`view` plays its animation instead).
+#[derive(clap::Args)]
+pub struct PoseArgs {
+    /// Pose the scene standing still at --time seconds into its N-th glTF animation: the nodes
+    /// it moves, the morph weights it drives and the skinned meshes their joints move.
+    #[arg(long, requires = "time")]
+    animation: Option<usize>,
+    /// Seconds into --animation (looped over its duration).
+    #[arg(long, requires = "animation", allow_hyphen_values = true)]
+    time: Option<f32>,
+}
+
+impl PoseArgs {
+    /// `scene` posed at `--time` into `--animation`, or as it is without them.
+    pub fn posed(&self, scene: Scene) -> anyhow::Result<Scene> {
+        let (Some(index), Some(time)) = (self.animation, self.time) else { return Ok(scene) };
+        let Some(animation) = scene.animations.get(index) else {
+            bail!("--animation {index}: {} has {} animations", scene.name, scene.animations.len());
+        };
+        if !time.is_finite() {
+            bail!("--time {time}: not a finite number of seconds");
+        }
+        Ok(scene.posed(Some(animation), time))
     }
 }
 

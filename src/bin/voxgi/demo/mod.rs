@@ -185,7 +185,6 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
     } else {
         load_scene(args.view.scene.as_deref(), args.view.strict)?.0
     };
-    let scene = args.view.posed(scene)?;
     let camera = args.view.camera(&scene)?;
     let event_loop = EventLoop::new().context("opening the window system (is DISPLAY set?)")?;
     let display = event_loop.display_handle().context("the window system's display")?;
