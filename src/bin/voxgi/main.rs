@@ -174,3 +174,15 @@ fn load_scene(path: Option<&Path>, strict: bool) -> anyhow::Result<(Scene, f64)>
     }
     Ok((scene, started.elapsed().as_secs_f64()))
 }
+
+#[cfg(test)]
+mod tests {
+    /// clap checks a command's definition (unique argument names, requirements that name real
+    /// arguments) only in debug builds, as it parses: this checks every subcommand before any
+    /// is run (under `cargo test`, the README's debug build; a release build skips the checks).
+    #[test]
+    fn every_command_is_well_formed() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
+    }
+}
