@@ -300,8 +300,9 @@ impl FrameTargets {
     }
 
     /// Forgets the temporal filter's history and the last exposure, so that the next frame
-    /// stands alone: for a cut to another camera, another scene, or light that changed at once. (A frame of another output
-    /// or other final terms than the history's stands alone by itself.)
+    /// stands alone: for a cut to another camera, another scene, or light that changed at once.
+    /// (A frame of another output or other final terms than the history's stands alone by
+    /// itself.)
     pub fn reset_history(&mut self) {
         if let Some(history) = &mut self.temporal {
             history.held = None;

@@ -4,7 +4,7 @@
 
 use glam::{Mat4, Quat, Vec3, Vec4};
 
-use super::{Aabb, Instance, Scene};
+use super::{Aabb, Instance, Scene, Skin};
 use crate::error::{Error, Result};
 
 /// A glTF node, for posing: its name, its parent and its rest transform.
@@ -60,6 +60,26 @@ pub struct Channel {
     pub values: Vec<Vec4>,
 }
 
+/// Where `time` falls among strictly increasing keyframe `times`: the key before it, the key
+/// after, how far between them (0 to 1) and the span in seconds; `None` before the first or from
+/// the last key on (the value is then the end key's).
+fn keyframe_step(times: &[f32], time: f32) -> Option<(usize, usize, f32, f32)> {
+    let (&first, &last) = times.first().zip(times.last())?;
+    if time <= first || time >= last {
+        return None;
+    }
+    let next = times.partition_point(|&t| t <= time);
+    let key = next - 1;
+    let span = times[next] - times[key];
+    Some((key, next, (time - times[key]) / span, span))
+}
+
+/// The cubic Hermite basis at `s`: the weights of p0, m0, p1, m1 (tangents scaled by the span).
+fn hermite(s: f32) -> [f32; 4] {
+    let (s2, s3) = (s * s, s * s * s);
+    [2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2]
+}
+
 /// The morph-target weights of one node's mesh, animated (glTF path `weights`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct WeightsChannel {
@@ -85,33 +105,20 @@ impl WeightsChannel {
             let start = if cubic { (3 * key + part) * n } else { key * n };
             self.weights.get(start..start + n).unwrap_or(&[])
         };
-        let value = |key: usize| set(key, 1).to_vec();
-        let (Some(&first), Some(&last)) = (self.times.first(), self.times.last()) else { return vec![0.0; n] };
-        if time <= first {
-            return value(0);
+        if self.times.is_empty() {
+            return vec![0.0; n];
         }
-        if time >= last {
-            return value(self.times.len() - 1);
-        }
-        let next = self.times.partition_point(|&t| t <= time);
-        let key = next - 1;
-        let span = self.times[next] - self.times[key];
-        let s = (time - self.times[key]) / span;
+        let Some((key, next, s, span)) = keyframe_step(&self.times, time) else {
+            let end = if time <= self.times[0] { 0 } else { self.times.len() - 1 };
+            return set(end, 1).to_vec();
+        };
         match self.interpolation {
-            Interpolation::Step => value(key),
+            Interpolation::Step => set(key, 1).to_vec(),
             Interpolation::Linear => set(key, 1).iter().zip(set(next, 1)).map(|(a, b)| a + s * (b - a)).collect(),
             Interpolation::CubicSpline => {
-                let (s2, s3) = (s * s, s * s * s);
-                (0..n)
-                    .map(|i| {
-                        let (p0, m0, p1, m1) =
-                            (set(key, 1)[i], set(key, 2)[i] * span, set(next, 1)[i], set(next, 0)[i] * span);
-                        p0 * (2.0 * s3 - 3.0 * s2 + 1.0)
-                            + m0 * (s3 - 2.0 * s2 + s)
-                            + p1 * (-2.0 * s3 + 3.0 * s2)
-                            + m1 * (s3 - s2)
-                    })
-                    .collect()
+                let [h0, h1, h2, h3] = hermite(s);
+                let (p0, m0, p1, m1) = (set(key, 1), set(key, 2), set(next, 1), set(next, 0));
+                (0..n).map(|i| p0[i] * h0 + m0[i] * span * h1 + p1[i] * h2 + m1[i] * span * h3).collect()
             }
         }
     }
@@ -171,17 +178,12 @@ impl Channel {
             Interpolation::CubicSpline => self.values[3 * key + 1],
             _ => self.values[key],
         };
-        let Some((&first, &last)) = times.first().zip(times.last()) else { return Vec4::ZERO };
-        if time <= first {
-            return value(0);
+        if times.is_empty() {
+            return Vec4::ZERO;
         }
-        if time >= last {
-            return value(times.len() - 1);
-        }
-        let next = times.partition_point(|&t| t <= time);
-        let key = next - 1;
-        let span = times[next] - times[key];
-        let s = (time - times[key]) / span;
+        let Some((key, next, s, span)) = keyframe_step(times, time) else {
+            return value(if time <= times[0] { 0 } else { times.len() - 1 });
+        };
         let rotation = self.property == AnimatedProperty::Rotation;
         let mixed = match self.interpolation {
             Interpolation::Step => value(key),
@@ -191,13 +193,9 @@ impl Channel {
             }
             Interpolation::Linear => value(key).lerp(value(next), s),
             Interpolation::CubicSpline => {
-                let (p0, m0) = (value(key), self.values[3 * key + 2] * span);
-                let (p1, m1) = (value(next), self.values[3 * next] * span);
-                let (s2, s3) = (s * s, s * s * s);
-                p0 * (2.0 * s3 - 3.0 * s2 + 1.0)
-                    + m0 * (s3 - 2.0 * s2 + s)
-                    + p1 * (-2.0 * s3 + 3.0 * s2)
-                    + m1 * (s3 - s2)
+                let [h0, h1, h2, h3] = hermite(s);
+                let (m0, m1) = (self.values[3 * key + 2] * span, self.values[3 * next] * span);
+                value(key) * h0 + m0 * h1 + value(next) * h2 + m1 * h3
             }
         };
         if rotation { Vec4::from(Quat::from_vec4(mixed).normalize()) } else { mixed }
@@ -397,6 +395,37 @@ impl Scene {
             part_scene.instances.push(Instance { mesh, ..instance });
         }
         part_scene
+    }
+
+    /// The scene at `time` seconds into `animation` (looped over its duration), standing still:
+    /// its instances where the animation puts their nodes, its skinned meshes posed by their
+    /// joints there. `None`: at rest.
+    pub fn posed(&self, animation: Option<&Animation>, time: f32) -> Scene {
+        let mut posed = self.clone();
+        for (instance, transform) in posed.instances.iter_mut().zip(self.pose(animation, time)) {
+            instance.transform = transform;
+        }
+        let mut morphed = Vec::new();
+        for morph in &self.morphs {
+            let Some(animation) = animation else { continue };
+            let channel = animation.weights.iter().find(|channel| channel.node == morph.node);
+            if let (Some(channel), Some(mesh)) = (channel, posed.meshes.get_mut(morph.mesh)) {
+                morph.blend_into(&channel.sample(animation.looped(time)), mesh);
+                morphed.push(morph.mesh);
+            }
+        }
+        let world = self.node_world_transforms(animation, time);
+        for skin in &self.skins {
+            let Some(mesh) = posed.meshes.get_mut(skin.mesh) else { continue };
+            if morphed.contains(&skin.mesh) {
+                // Skinned from the blend of this time (model space) rather than the bound pose.
+                let bound = mesh.primitives.iter().map(|p| p.vertices.clone()).collect();
+                Skin { bound, ..skin.clone() }.pose_into(&world, mesh);
+            } else {
+                skin.pose_into(&world, mesh);
+            }
+        }
+        posed
     }
 }
 

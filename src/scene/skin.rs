@@ -1,11 +1,10 @@
 //! Skinned meshes, kept posable: a [`Skin`] holds its mesh's vertices as bound and each vertex's
 //! joints and weights, so that the mesh can be posed by its joints' world transforms at rest
-//! (the loader does so) or at any time of an animation ([`Scene::posed`], which also blends the
-//! animated morph weights, before skinning).
+//! (the loader does so) or at any time of an animation ([`super::Scene::posed`]).
 
 use glam::{Mat4, Vec3};
 
-use super::{Animation, Mesh, Scene, Vertex};
+use super::{Mesh, Vertex};
 
 /// A skinned mesh: the joints that move it and how each of its vertices follows them.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,38 +53,5 @@ impl Skin {
                 out.normal = normal.normalize_or_zero().to_array();
             }
         }
-    }
-}
-
-impl Scene {
-    /// The scene at `time` seconds into `animation` (looped over its duration), standing still:
-    /// its instances where the animation puts their nodes, its skinned meshes posed by their
-    /// joints there. `None`: at rest.
-    pub fn posed(&self, animation: Option<&Animation>, time: f32) -> Scene {
-        let mut posed = self.clone();
-        for (instance, transform) in posed.instances.iter_mut().zip(self.pose(animation, time)) {
-            instance.transform = transform;
-        }
-        let mut morphed = Vec::new();
-        for morph in &self.morphs {
-            let Some(animation) = animation else { continue };
-            let channel = animation.weights.iter().find(|channel| channel.node == morph.node);
-            if let (Some(channel), Some(mesh)) = (channel, posed.meshes.get_mut(morph.mesh)) {
-                morph.blend_into(&channel.sample(animation.looped(time)), mesh);
-                morphed.push(morph.mesh);
-            }
-        }
-        let world = self.node_world_transforms(animation, time);
-        for skin in &self.skins {
-            let Some(mesh) = posed.meshes.get_mut(skin.mesh) else { continue };
-            if morphed.contains(&skin.mesh) {
-                // Skinned from the blend of this time (model space) rather than the bound pose.
-                let bound = mesh.primitives.iter().map(|p| p.vertices.clone()).collect();
-                Skin { bound, ..skin.clone() }.pose_into(&world, mesh);
-            } else {
-                skin.pose_into(&world, mesh);
-            }
-        }
-        posed
     }
 }
