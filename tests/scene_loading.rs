@@ -370,7 +370,7 @@ fn a_skinned_strip_is_bent_by_its_joints_at_rest_and_at_a_time() {
             );
         }
     }
-    assert!(scene.warnings.iter().any(|w| w.contains("does not play skins")), "{:?}", scene.warnings);
+    assert!(scene.warnings.is_empty(), "an animated skin loads without a warning: {:?}", scene.warnings);
     // A joint that the skin does not have, and missing weights, are refused by name.
     let mut stray = bent_strip_gltf();
     stray["skins"][0]["joints"] = json!([1]);

@@ -10,7 +10,7 @@
 //! let mut voxel_scene = VoxelScene::build_with_dynamic(&gpu, &builders, &fixed, &moving, &bounds, width, &settings)?;
 //! // every frame the objects moved:
 //! if let Some(dynamic) = voxel_scene.dynamic.as_mut() {
-//!     dynamic.place(&moving.pose(Some(animation), time))?;
+//!     dynamic.pose(Some(animation), time)?; // or place(&transforms) to move them rigidly
 //! }
 //! renderer.record_frame(&mut list, &voxel_scene, &mut lighting, &mut frame, &camera, &render_settings)?;
 //! ```
@@ -25,6 +25,16 @@
 //! boxes. The objects may have coarser voxels of their own
 //! ([`crate::gi::VoxelSettings::dynamic_resolution`]); the cones look them up at the same
 //! physical level, clamped to the coarser grid's finest.
+//!
+//! **Objects that deform** (skinned meshes, and meshes whose morph weights the animation
+//! drives: [`Scene::split_dynamic`] counts them in) are posed on the host by
+//! [`DynamicVoxels::pose`], with the same skinning and blending as [`Scene::posed`]; the frame
+//! that re-voxelizes them first copies the new vertices from a host-written buffer of its own
+//! ([`crate::gi::FrameTargets`], so frames in flight never share it) into their vertex buffer,
+//! which every pass that draws them declares as vertex input, so the copy is ordered before
+//! them. Host skinning keeps one pose for the voxels, the G-buffer, the light views and the
+//! region's bounds; it costs a copy of the objects' vertices per move (32 bytes each), sized
+//! for characters and props, not crowds.
 //!
 //! The region keeps its own dense grid, opacity lattice and radiance. Every cone and voxel-view
 //! lookup composites the two structures (`glsl/traced.glsl`: static in front,
@@ -56,8 +66,8 @@ use crate::passes::cone_trace::DynamicTraced;
 use crate::passes::dense_mips::{DenseMipBuilder, DenseMips};
 use crate::passes::radiance::{DenseRadiance, RadianceTarget};
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, Voxelizer};
-use crate::scene::{GpuScene, Scene};
-use crate::vk::{Gpu, PassList};
+use crate::scene::{Animation, GpuScene, Scene};
+use crate::vk::{Buffer, Gpu, PassList};
 
 /// The dynamic objects of a [`crate::gi::VoxelScene`] on the GPU, with the pipelines that
 /// rebuild their voxels (so a frame can, wherever it is recorded).
@@ -78,8 +88,9 @@ pub struct DynamicVoxels {
     pub(crate) region: Region,
     /// The static structure's grid, in which their region moves.
     parent: Grid,
-    /// Their meshes and instances alone (no materials or textures), for the bounds of a
-    /// placement ([`Scene::bounds_placed`]).
+    /// Their meshes, instances, nodes, skins and morphs (no materials or textures), for the
+    /// bounds of a placement ([`Scene::bounds_placed`]) and the poses of
+    /// [`DynamicVoxels::pose`]; the meshes as last deformed.
     geometry: Scene,
 }
 
@@ -99,7 +110,14 @@ impl DynamicVoxels {
         let attributes = Attributes { albedo: true, normal: false, emission: gpu_scene.max_emission > 0.0 };
         let voxels = VoxelGrid::with_output(gpu, &voxelizer, &gpu_scene, grid, mode, attributes, VoxelOutput::Dense)?;
         let mips = DenseMips::new(gpu, &pyramid, &voxels)?;
-        let geometry = Scene { meshes: scene.meshes.clone(), instances: scene.instances.clone(), ..Default::default() };
+        let geometry = Scene {
+            meshes: scene.meshes.clone(),
+            instances: scene.instances.clone(),
+            nodes: scene.nodes.clone(),
+            skins: scene.skins.clone(),
+            morphs: scene.morphs.clone(),
+            ..Default::default()
+        };
         Ok(Self { voxelizer, pyramid, scene: gpu_scene, voxels, mips, placement: 1, region, parent, geometry })
     }
 
@@ -125,12 +143,30 @@ impl DynamicVoxels {
         Ok(())
     }
 
-    /// Records their voxelization and opacity lattice, named "dynamic: …".
-    pub(crate) fn record_voxels(&self, list: &mut PassList<'_>) -> Result<()> {
+    /// Poses the objects at `time` seconds into `animation` (looped; at rest without one): their
+    /// instances where it puts their nodes, as [`DynamicVoxels::place`] does, and, for objects
+    /// that deform (skinned meshes, morph weights it drives), their vertices where
+    /// [`Scene::posed`] puts them, which the next frame copies to the GPU before it
+    /// re-voxelizes them. The placement is refused as `place` refuses it.
+    pub fn pose(&mut self, animation: Option<&Animation>, time: f32) -> Result<()> {
+        if !self.geometry.deforms() {
+            return self.place(&self.geometry.pose(animation, time));
+        }
+        let posed = self.geometry.posed(animation, time);
+        self.scene.deform(&posed.meshes)?;
+        self.geometry.meshes = posed.meshes;
+        let transforms: Vec<Mat4> = posed.instances.iter().map(|instance| instance.transform).collect();
+        self.place(&transforms)
+    }
+
+    /// Records their voxelization and opacity lattice, named "dynamic: …", after copying
+    /// `deformed` (the frame's copy of [`GpuScene::deformed_vertices`], where they deform) into
+    /// their vertex buffer.
+    pub(crate) fn record_voxels(&self, list: &mut PassList<'_>, deformed: Option<&Buffer>) -> Result<()> {
         list.set_prefix(Some("dynamic"));
-        let recorded = self
-            .voxelizer
-            .record(list, &self.scene, &self.voxels)
+        let recorded = deformed
+            .map_or(Ok(()), |staging| self.scene.record_vertex_upload(list, staging))
+            .and_then(|()| self.voxelizer.record(list, &self.scene, &self.voxels))
             .and_then(|()| self.pyramid.record(list, &self.mips, &self.voxels));
         list.set_prefix(None);
         recorded

@@ -33,6 +33,7 @@ use crate::passes::light_view::LightMaps;
 use crate::passes::radiance::{Accumulators, DenseRadiance, RadianceStorage};
 use crate::passes::sky::SkyTexture;
 use crate::passes::temporal::{HistoryImages, TemporalPush};
+use crate::scene::Vertex;
 use crate::vk::{Buffer, Gpu, Image, ImageDesc};
 
 /// The frame's constants as the shaders read them; twin of `FrameConstants` in glsl/frame.glsl.
@@ -179,6 +180,9 @@ pub struct FrameTargets {
     /// The frame's copy of the light table and the light views (uniform blocks), once a frame
     /// read light maps.
     light_tables: Option<[Buffer; 2]>,
+    /// The frame's copy of the dynamic objects' deformed vertices, once a frame re-voxelized
+    /// objects that deform.
+    pub(crate) deformed_vertices: Option<Buffer>,
     /// What this frame replaced of the scene's lighting, dropped when it is next prepared.
     retired: Vec<Retired>,
 }
@@ -208,6 +212,7 @@ impl FrameTargets {
             engine_gbuffer: false,
             engine_display: false,
             light_tables: None,
+            deformed_vertices: None,
             retired: Vec::new(),
         })
     }
@@ -371,6 +376,20 @@ impl FrameTargets {
             }
         }
         Ok(())
+    }
+
+    /// Writes the frame's copy of the dynamic objects' deformed vertices (allocated, or grown,
+    /// the first time they need more room), which the frame then copies to their vertex buffer.
+    pub(crate) fn stage_deformed_vertices(&mut self, vertices: &[Vertex]) -> Result<()> {
+        let bytes = size_of_val(vertices) as u64;
+        match &mut self.deformed_vertices {
+            Some(staging) if staging.size >= bytes => staging.write(vertices),
+            _ => {
+                let usage = vk::BufferUsageFlags::TRANSFER_SRC;
+                self.deformed_vertices = Some(Buffer::with_data(&self.gpu, "deformed vertices", vertices, usage)?);
+                Ok(())
+            }
+        }
     }
 
     /// The frame's light tables with `maps`, for the passes that read them.

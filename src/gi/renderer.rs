@@ -195,7 +195,8 @@ impl GiRenderer {
         let frame = &*frame;
         let gbuffer = frame.gbuffer.as_ref().expect("prepared");
         if let (Some(step), Some(dynamic)) = (&plan.dynamic_voxels, &scene.dynamic) {
-            step.run(list, "dynamic: voxelize", |list| dynamic.record_voxels(list))?;
+            let deformed = frame.deformed_vertices.as_ref().filter(|_| dynamic.scene.deformed_vertices().is_some());
+            step.run(list, "dynamic: voxelize", |list| dynamic.record_voxels(list, deformed))?;
             lighting.voxelized_placement = Some(dynamic.placement());
         }
         let scenes: Vec<&GpuScene> =
@@ -331,6 +332,9 @@ impl GiRenderer {
             lighting.radiance_lights = None;
             if let Some(maps) = lighting.maps.as_mut() {
                 maps.mark_moved(dynamic.voxels.grid);
+            }
+            if let Some(vertices) = dynamic.scene.deformed_vertices() {
+                frame.stage_deformed_vertices(vertices)?;
             }
         }
         let light_maps = !lights.is_empty() && (needs.direct || radiance);

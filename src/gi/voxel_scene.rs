@@ -185,9 +185,10 @@ pub struct VoxelScene {
     pub structure: VoxelStructure,
     /// What the build took.
     pub stats: BuildStats,
-    /// The scene's own lights and bounds.
+    /// The scene's own lights.
     pub lights: Vec<Light>,
-    /// See `lights`.
+    /// The scene's bounds, and with dynamic objects those given for where they go: what the
+    /// camera's depth range and the light views hold.
     pub bounds: Aabb,
     /// The objects that move, voxelized apart after every move (see [`VoxelScene::build_with_dynamic`]).
     pub dynamic: Option<DynamicVoxels>,
@@ -240,6 +241,7 @@ impl VoxelScene {
             Some(grid.region_around(&moving.bounds(), region_resolution, shift)?)
         };
         let mut voxel_scene = Self::build_in(gpu, builders, fixed, grid, settings)?;
+        voxel_scene.bounds.include(bounds);
         if let Some(region) = region {
             voxel_scene.dynamic = Some(DynamicVoxels::new(gpu, moving, grid, region, settings.mode)?);
         }

@@ -227,6 +227,7 @@ impl GBufferPass {
     ) -> Result<()> {
         let mut uses = vec![Use::image(&gbuffer.depth, Access::DepthAttachment).discard()];
         uses.extend(gbuffer.colour_targets().map(|image| Use::image(image, Access::ColorAttachment).discard()));
+        uses.extend(scenes.iter().map(|scene| Use::buffer(&scene.vertex_buffer, Access::VertexRead)));
         let device = &self.gpu.device;
         list.pass("g-buffer", &uses, |cmd| {
             let extent = vk::Extent2D { width: gbuffer.width, height: gbuffer.height };

@@ -247,6 +247,7 @@ impl LightViewPass {
             .chain(maps.injection_depth.iter())
             .map(|image| written(image, Access::DepthAttachment))
             .chain(injection.iter().map(|image| written(image, Access::ColorAttachment)))
+            .chain(scenes.iter().map(|scene| Use::buffer(&scene.vertex_buffer, Access::VertexRead)))
             .collect();
         let parts = layers.iter().filter(|area| area.texels.is_some()).count();
         let count = match (whole, parts) {

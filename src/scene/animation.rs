@@ -1,10 +1,11 @@
 //! The node hierarchy and glTF node animations (translation, rotation and scale channels with
 //! step, linear and cubic-spline interpolation), and the dynamic part of a scene: the instances
-//! under nodes named dynamic or animated, which voxgi re-voxelizes every frame.
+//! under nodes named dynamic or animated, and the skinned and morphed meshes the animation
+//! deforms, which voxgi re-voxelizes after every move.
 
 use glam::{Mat4, Quat, Vec3, Vec4};
 
-use super::{Aabb, Instance, Scene, Skin};
+use super::{Aabb, Instance, Morph, Scene, Skin};
 use crate::error::{Error, Result};
 
 /// A glTF node, for posing: its name, its parent and its rest transform.
@@ -152,7 +153,7 @@ pub struct Animation {
     pub name: String,
     /// What it drives.
     pub channels: Vec<Channel>,
-    /// The morph-target weights it drives (posed by [`Scene::posed`], not played).
+    /// The morph-target weights it drives (blended by [`Scene::posed`]).
     pub weights: Vec<WeightsChannel>,
 }
 
@@ -281,6 +282,24 @@ impl Scene {
         world_transforms(&self.nodes, &local)
     }
 
+    /// Whether posing the scene moves vertices, not only instances: it has skinned meshes or
+    /// morph weights an animation drives.
+    pub fn deforms(&self) -> bool {
+        !self.skins.is_empty() || !self.morphs.is_empty()
+    }
+
+    /// Calls `visit` with the scene at `time` into `animation` and its instances' transforms
+    /// there: the scene itself where only instances move, else the scene [`Scene::posed`].
+    fn at_time<R>(&self, animation: Option<&Animation>, time: f32, visit: impl FnOnce(&Scene, Vec<Mat4>) -> R) -> R {
+        if self.deforms() {
+            let posed = self.posed(animation, time);
+            let transforms = posed.instances.iter().map(|instance| instance.transform).collect();
+            visit(&posed, transforms)
+        } else {
+            visit(self, self.pose(animation, time))
+        }
+    }
+
     /// The bounds of the scene over `animation`, sampled at `samples` evenly spaced times of its
     /// duration (and at rest without one): where a grid must reach for the objects it moves.
     pub fn swept_bounds(&self, animation: Option<&Animation>, samples: u32) -> Aabb {
@@ -288,7 +307,9 @@ impl Scene {
         let mut bounds = Aabb::EMPTY;
         for step in 0..samples.max(1) {
             let time = duration * step as f32 / samples.max(1) as f32;
-            bounds.include(&self.bounds_placed(self.pose(animation, time).into_iter()));
+            self.at_time(animation, time, |scene, transforms| {
+                bounds.include(&scene.bounds_placed(transforms.into_iter()));
+            });
         }
         bounds
     }
@@ -302,19 +323,21 @@ impl Scene {
         let mut width = 0.0f32;
         for step in 0..samples.max(1) {
             let time = duration * step as f32 / samples.max(1) as f32;
-            let transforms = self.pose(animation, time);
-            let centre = self.bounds_placed(transforms.iter().copied()).center();
-            let mut radius = 0.0f32;
-            self.for_each_placed_vertex(transforms.into_iter(), |p| radius = radius.max(p.distance(centre)));
-            width = width.max(2.0 * radius);
+            self.at_time(animation, time, |scene, transforms| {
+                let centre = scene.bounds_placed(transforms.iter().copied()).center();
+                let mut radius = 0.0f32;
+                scene.for_each_placed_vertex(transforms.into_iter(), |p| radius = radius.max(p.distance(centre)));
+                width = width.max(2.0 * radius);
+            });
         }
         width
     }
 
     /// Splits the scene into its static part and its dynamic part: the instances under (or at) a
-    /// node named in `names` or driven by `animation`. Each part keeps only the materials and
-    /// textures it uses; the dynamic part keeps the nodes, for [`Scene::pose`]. A name that
-    /// matches no node is an error naming it.
+    /// node named in `names` or driven by `animation` (its transforms or its morph weights), and
+    /// the skinned meshes with a joint among them. Each part keeps only the materials, textures,
+    /// skins and morphs it uses; both keep the nodes, for [`Scene::pose`] and [`Scene::posed`].
+    /// A name that matches no node is an error naming it.
     pub fn split_dynamic(&self, names: &[String], animation: Option<&Animation>) -> Result<(Scene, Scene)> {
         let mut marked = vec![false; self.nodes.len()];
         for name in names {
@@ -337,6 +360,9 @@ impl Scene {
         for channel in animation.iter().flat_map(|a| &a.channels) {
             marked[channel.node] = true;
         }
+        for channel in animation.iter().flat_map(|a| &a.weights) {
+            marked[channel.node] = true;
+        }
         let under_marked = |node: usize| {
             let mut at = Some(node);
             for _ in 0..=self.nodes.len() {
@@ -348,13 +374,22 @@ impl Scene {
             }
             false
         };
-        let (dynamic, fixed): (Vec<Instance>, Vec<Instance>) =
-            self.instances.iter().partition(|instance| instance.node.is_some_and(under_marked));
+        // A skinned mesh's instance has no node: its joints place it.
+        let moving_skins: Vec<usize> = self
+            .skins
+            .iter()
+            .filter(|skin| skin.joints.iter().any(|&joint| under_marked(joint)))
+            .map(|s| s.mesh)
+            .collect();
+        let (dynamic, fixed): (Vec<Instance>, Vec<Instance>) = self
+            .instances
+            .iter()
+            .partition(|instance| instance.node.is_some_and(under_marked) || moving_skins.contains(&instance.mesh));
         Ok((self.with_instances("static", fixed), self.with_instances("dynamic", dynamic)))
     }
 
-    /// A copy holding only `instances` and what they use (meshes, materials and textures
-    /// renumbered), with the lights and cameras of the whole scene.
+    /// A copy holding only `instances` and what they use (meshes, materials, textures, skins and
+    /// morphs renumbered), with the nodes, lights and cameras of the whole scene.
     fn with_instances(&self, part: &str, instances: Vec<Instance>) -> Scene {
         let mut mesh_map = vec![None; self.meshes.len()];
         let mut material_map = vec![None; self.materials.len()];
@@ -394,6 +429,13 @@ impl Scene {
             });
             part_scene.instances.push(Instance { mesh, ..instance });
         }
+        part_scene.skins =
+            self.skins.iter().filter_map(|skin| Some(Skin { mesh: mesh_map[skin.mesh]?, ..skin.clone() })).collect();
+        part_scene.morphs = self
+            .morphs
+            .iter()
+            .filter_map(|morph| Some(Morph { mesh: mesh_map[morph.mesh]?, ..morph.clone() }))
+            .collect();
         part_scene
     }
 

@@ -7,11 +7,11 @@ use ash::vk;
 use glam::{Mat4, Vec3};
 use gpu_allocator::MemoryLocation;
 
-use super::{ColorSpace, Scene, Texture, Vertex, Wrap};
+use super::{ColorSpace, Mesh, Scene, Texture, Vertex, Wrap};
 use crate::error::{Error, Result, VkResultExt};
 use crate::gpu_constants::{ALPHA_MASK, ALPHA_OPAQUE};
 use crate::vk::pipeline::Descriptor;
-use crate::vk::{Buffer, Gpu, Image, TexelView, barrier, color_layers};
+use crate::vk::{Access, Buffer, Gpu, Image, PassList, TexelView, Use, barrier, color_layers};
 
 /// A material as the shaders read it; twin of `GpuMaterial` in glsl/material.glsl.
 #[repr(C)]
@@ -98,6 +98,8 @@ pub struct DrawCommand {
     pub material: u32,
     /// The scene instance it draws (index into `Scene::instances`).
     pub instance: usize,
+    /// The primitive it draws: (mesh, primitive of the mesh).
+    pub primitive: (usize, usize),
     /// Model to world.
     pub transform: Mat4,
     /// The largest side of any of its triangles' model-space bounding boxes: the compute
@@ -164,6 +166,11 @@ pub struct GpuScene {
     pub material_textures: Vec<MaterialTextures>,
     /// One per placed primitive.
     pub draws: Vec<DrawCommand>,
+    /// Per mesh, per primitive: its vertices, as uploaded.
+    vertex_counts: Vec<Vec<usize>>,
+    /// Every vertex as [`GpuScene::deform`] last moved them, back to back as in
+    /// `vertex_buffer`, for the frames that copy them there; `None` before the first.
+    deformed: Option<Vec<Vertex>>,
     /// The brightest emissive channel, to normalise stored emission; 0 without emitters.
     pub max_emission: f32,
     /// The smallest roughness any surface can have (see [`Scene::min_roughness`]).
@@ -179,9 +186,9 @@ impl GpuScene {
         let mut vertices = Vec::new();
         let mut indices = Vec::new();
         let mut ranges = Vec::new();
-        for mesh in &scene.meshes {
+        for (mesh_index, mesh) in scene.meshes.iter().enumerate() {
             let mut mesh_ranges = Vec::new();
-            for primitive in &mesh.primitives {
+            for (primitive_index, primitive) in mesh.primitives.iter().enumerate() {
                 let first_index = u32::try_from(indices.len()).map_err(|_| too_many("indices"))?;
                 let vertex_offset = i32::try_from(vertices.len()).map_err(|_| too_many("vertices"))?;
                 vertices.extend_from_slice(&primitive.vertices);
@@ -192,6 +199,7 @@ impl GpuScene {
                     vertex_offset,
                     primitive.material as u32,
                     max_triangle_extent(primitive),
+                    (mesh_index, primitive_index),
                 ));
             }
             ranges.push(mesh_ranges);
@@ -202,15 +210,18 @@ impl GpuScene {
             .enumerate()
             .flat_map(|(index, instance)| {
                 ranges[instance.mesh].iter().filter(|r| r.1 > 0).map(
-                    move |&(first_index, index_count, vertex_offset, material, max_triangle_extent)| DrawCommand {
-                        first_index,
-                        index_count,
-                        vertex_offset,
-                        material,
-                        instance: index,
-                        transform: instance.transform,
-                        max_triangle_extent,
-                        normal_to_world: normal_to_world(instance.transform),
+                    move |&(first_index, index_count, vertex_offset, material, max_triangle_extent, primitive)| {
+                        DrawCommand {
+                            first_index,
+                            index_count,
+                            vertex_offset,
+                            material,
+                            instance: index,
+                            primitive,
+                            transform: instance.transform,
+                            max_triangle_extent,
+                            normal_to_world: normal_to_world(instance.transform),
+                        }
                     },
                 )
             })
@@ -285,8 +296,12 @@ impl GpuScene {
                 metallic_roughness: slot(m.metallic_roughness_texture),
             })
             .collect();
+        let vertex_counts =
+            scene.meshes.iter().map(|mesh| mesh.primitives.iter().map(|p| p.vertices.len()).collect()).collect();
         Ok(Self {
             gpu: gpu.clone(),
+            vertex_counts,
+            deformed: None,
             vertex_texels,
             index_texels,
             vertex_buffer,
@@ -510,5 +525,58 @@ impl GpuScene {
             draw.normal_to_world = normal_to_world(draw.transform);
         }
         Ok(())
+    }
+
+    /// Moves the scene's vertices to those of `meshes` (the meshes it was uploaded from,
+    /// deformed: as many vertices in each primitive, the indices unchanged): the draws recorded
+    /// from now on size their voxelization by the new triangles, and a frame that copies
+    /// [`GpuScene::deformed_vertices`] into the vertex buffer
+    /// ([`GpuScene::record_vertex_upload`]) draws them. Refuses other counts and non-finite
+    /// positions, naming the primitive.
+    pub fn deform(&mut self, meshes: &[Mesh]) -> Result<()> {
+        let counts: Vec<Vec<usize>> =
+            meshes.iter().map(|mesh| mesh.primitives.iter().map(|p| p.vertices.len()).collect()).collect();
+        if counts != self.vertex_counts {
+            return Err(Error::InvalidArgument(format!(
+                "deformed meshes of {:?} vertices (per mesh, per primitive) for a scene of {:?}",
+                counts, self.vertex_counts
+            )));
+        }
+        for (m, mesh) in meshes.iter().enumerate() {
+            for (p, primitive) in mesh.primitives.iter().enumerate() {
+                if primitive.vertices.iter().any(|v| !Vec3::from(v.position).is_finite()) {
+                    return Err(Error::InvalidArgument(format!(
+                        "mesh {m} '{}', primitive {p}: a deformed position is not finite",
+                        mesh.name
+                    )));
+                }
+            }
+        }
+        for draw in &mut self.draws {
+            draw.max_triangle_extent = max_triangle_extent(&meshes[draw.primitive.0].primitives[draw.primitive.1]);
+        }
+        let vertices = meshes.iter().flat_map(|mesh| &mesh.primitives).flat_map(|p| p.vertices.iter().copied());
+        self.deformed = Some(vertices.collect());
+        Ok(())
+    }
+
+    /// The vertices [`GpuScene::deform`] last moved them to; `None` while they are as uploaded.
+    pub fn deformed_vertices(&self) -> Option<&[Vertex]> {
+        self.deformed.as_deref()
+    }
+
+    /// Records a copy of `staging` (holding [`GpuScene::deformed_vertices`], written by the host
+    /// for this frame) into the vertex buffer, as the pass "vertices".
+    pub(crate) fn record_vertex_upload(&self, list: &mut PassList<'_>, staging: &Buffer) -> Result<()> {
+        let bytes = self.vertex_buffer.size.min(staging.size);
+        let uses =
+            [Use::buffer(staging, Access::TransferRead), Use::buffer(&self.vertex_buffer, Access::TransferWrite)];
+        list.pass("vertices", &uses, |cmd| {
+            let region = [vk::BufferCopy::default().size(bytes)];
+            // SAFETY: both buffers hold at least `bytes`; the list ordered the copy after every
+            // earlier use of the vertex buffer.
+            unsafe { self.gpu.device.cmd_copy_buffer(cmd, staging.raw, self.vertex_buffer.raw, &region) };
+            Ok(())
+        })
     }
 }

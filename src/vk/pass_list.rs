@@ -17,8 +17,9 @@
 //! its descriptor (at the binding of its position) and its use come from the one declaration
 //! ([`crate::vk::pipeline::bind`]), and only what the shaders reach by buffer device address or
 //! as dispatch arguments is declared as a bare [`Use`]: the octree build's steps, which reach the
-//! tree by address, each declare what their shader reads and writes; raster passes bind only
-//! host-written uniforms and static textures, which need no barrier. Because a resource's first use waits
+//! tree by address, each declare what their shader reads and writes; raster passes declare the
+//! scenes' vertex buffers they draw (a deforming object's are copied into by a frame) and bind
+//! only host-written uniforms and static textures besides, which need no barrier. Because a resource's first use waits
 //! on all earlier commands of the queue, frames submitted one after another are ordered on the
 //! GPU without waits on the host (see [`crate::gi::FrameTargets`]).
 
@@ -55,6 +56,8 @@ pub enum Access {
     IndirectArgs,
     /// Read as the index buffer of a draw.
     IndexRead,
+    /// Read as a vertex buffer of a draw.
+    VertexRead,
     /// Source of a copy.
     TransferRead,
     /// Destination of a copy, clear or fill.
@@ -93,6 +96,7 @@ impl Access {
             ),
             Access::IndirectArgs => (S::DRAW_INDIRECT, A::INDIRECT_COMMAND_READ, false),
             Access::IndexRead => (S::INDEX_INPUT, A::INDEX_READ, false),
+            Access::VertexRead => (S::VERTEX_ATTRIBUTE_INPUT, A::VERTEX_ATTRIBUTE_READ, false),
             Access::TransferRead => (S::ALL_TRANSFER, A::TRANSFER_READ, false),
             Access::TransferWrite => (S::ALL_TRANSFER, A::TRANSFER_WRITE, true),
         };

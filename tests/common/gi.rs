@@ -43,22 +43,7 @@ impl Frame {
 
     /// The pixel whose area contains the projection of `world`.
     pub fn pixel_of(&self, world: Vec3) -> (usize, usize) {
-        let c = &self.camera;
-        let right = c.forward.cross(c.up).normalize();
-        let d = world - c.position;
-        let depth = d.dot(c.forward);
-        assert!(depth > 0.0, "{world} is behind the camera");
-        let tan = (0.5 * c.fov_y).tan();
-        let aspect = self.width() as f32 / self.height() as f32;
-        let u = d.dot(right) / (depth * tan * aspect); // -1 left .. 1 right
-        let v = d.dot(c.up) / (depth * tan); // -1 bottom .. 1 top
-        let x = ((u + 1.0) * 0.5 * self.width() as f32).floor();
-        let y = ((1.0 - v) * 0.5 * self.height() as f32).floor();
-        assert!(
-            x >= 0.0 && y >= 0.0 && (x as usize) < self.width() && (y as usize) < self.height(),
-            "{world} is off screen"
-        );
-        (x as usize, y as usize)
+        pixel_of(&self.camera, (self.width(), self.height()), world)
     }
 
     /// The output at the pixel that sees `world`, after checking with a CPU ray cast through
@@ -88,6 +73,24 @@ impl Frame {
     pub fn skip_reason(&self, name: &str) -> Option<String> {
         self.report.passes.iter().find(|p| p.name == name).and_then(|p| p.skipped.clone())
     }
+}
+
+/// The pixel of a `size` image of `camera` whose area contains the projection of `world`
+/// (row 0 at the top).
+pub fn pixel_of(camera: &Camera, (width, height): (usize, usize), world: Vec3) -> (usize, usize) {
+    let c = camera;
+    let right = c.forward.cross(c.up).normalize();
+    let d = world - c.position;
+    let depth = d.dot(c.forward);
+    assert!(depth > 0.0, "{world} is behind the camera");
+    let tan = (0.5 * c.fov_y).tan();
+    let aspect = width as f32 / height as f32;
+    let u = d.dot(right) / (depth * tan * aspect); // -1 left .. 1 right
+    let v = d.dot(c.up) / (depth * tan); // -1 bottom .. 1 top
+    let x = ((u + 1.0) * 0.5 * width as f32).floor();
+    let y = ((1.0 - v) * 0.5 * height as f32).floor();
+    assert!(x >= 0.0 && y >= 0.0 && (x as usize) < width && (y as usize) < height, "{world} is off screen");
+    (x as usize, y as usize)
 }
 
 /// The unit ray of `camera` through the centre of pixel (x, y) of a `size` image: column
@@ -125,8 +128,12 @@ pub fn recorded(passes: &[PassRecord]) -> Vec<&str> {
 
 /// The distance to the nearest triangle of `scene` along the unit ray (Möller–Trumbore).
 pub fn nearest_hit(scene: &Scene, origin: Vec3, direction: Vec3) -> Option<f32> {
-    scene
-        .world_triangles()
+    nearest_hit_of(&scene.world_triangles(), origin, direction)
+}
+
+/// The distance to the nearest of `triangles` (world space) along the unit ray.
+pub fn nearest_hit_of(triangles: &[[Vec3; 3]], origin: Vec3, direction: Vec3) -> Option<f32> {
+    triangles
         .iter()
         .filter_map(|[a, b, c]| {
             let (e1, e2) = (*b - *a, *c - *a);

@@ -107,10 +107,13 @@ impl Voxelizer {
             target.record_clear(cmd);
             split.map_or(Ok(()), |(split, _)| split.record_reset(&self.gpu, cmd, scene))
         })?;
+        // The vertices are read as vertex input by the raster passes and as texels by the
+        // compute ones.
         let written = |access: Access| -> Vec<Use> {
+            let vertices = if access == Access::ComputeWrite { Access::ComputeRead } else { Access::VertexRead };
             target
                 .dense_uses(access)
-                .chain([Use::buffer(&target.stats, access)])
+                .chain([Use::buffer(&target.stats, access), Use::buffer(&scene.vertex_buffer, vertices)])
                 .chain(target.fragments.iter().map(|fragments| Use::buffer(&fragments.buffer, access)))
                 .collect()
         };

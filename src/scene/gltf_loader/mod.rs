@@ -12,10 +12,10 @@
 //! Zstandard-supercompressed; Basis Universal is refused by name, with a warning).
 //! Morph targets are blended at load by the mesh's weights (or by a node's own, which gives that
 //! node a copy of the mesh); a node whose weights an animation drives keeps its mesh posable
-//! ([`crate::scene::Morph`]) for [`Scene::posed`], which blends them at a time (not played). A skinned mesh
-//! is posed at load by its joints at their rest transforms, in world space (its own node's
-//! transform ignored, as glTF requires), and keeps its binding ([`crate::scene::Skin`]) so that
-//! [`Scene::posed`] can pose it at a time of an animation; skins are not played (a warning).
+//! ([`crate::scene::Morph`]). A skinned mesh is posed at load by its joints at their rest
+//! transforms, in world space (its own node's transform ignored, as glTF requires), and keeps
+//! its binding ([`crate::scene::Skin`]). [`Scene::posed`] poses both at a time of an animation,
+//! and the GI's dynamic objects that deform are posed so every time they move.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -280,18 +280,6 @@ impl Loader {
             .animations()
             .map(|animation| self.animation(&animation, &buffers, nodes.len()))
             .collect::<Result<Vec<_>>>()?;
-        for skin in document.skins() {
-            let joints: Vec<usize> = skin.joints().map(|joint| joint.index()).collect();
-            let animated = animations.iter().flat_map(|a| &a.channels).any(|c| joints.contains(&c.node));
-            if animated {
-                warnings.push(format!(
-                    "{}: skin {} '{}': its joints are animated, but voxgi does not play skins: the meshes it skins stand at rest unless the scene is posed at a time",
-                    self.file.display(),
-                    skin.index(),
-                    skin.name().unwrap_or("")
-                ));
-            }
-        }
         Ok(Scene {
             name,
             meshes,

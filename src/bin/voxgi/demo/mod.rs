@@ -90,7 +90,7 @@ pub struct DemoArgs {
     #[arg(long, value_delimiter = ',')]
     dynamic: Vec<String>,
     /// Play the scene's N-th glTF animation (default: the first, if it has any); the nodes it
-    /// drives are dynamic.
+    /// drives, and the meshes it skins or morphs, are dynamic.
     #[arg(long, conflicts_with = "still")]
     animation: Option<usize>,
     /// Play no animation.
@@ -114,10 +114,8 @@ const FIXED_STEP_SECONDS: f32 = 1.0 / 30.0;
 /// Times at which an animation is sampled to fit the voxel grid around every pose.
 const SWEEP_SAMPLES: u32 = 64;
 
-/// What of the scene moves, and how.
+/// How the dynamic part of the scene moves.
 struct Motion {
-    /// The dynamic part of the scene, posed every frame.
-    scene: Scene,
     animation: Option<Animation>,
     started: Instant,
 }
@@ -282,7 +280,7 @@ impl Demo {
             );
             let voxel_scene =
                 VoxelScene::build_with_dynamic(&gpu, &builders, &fixed, &moving, &bounds, width, &voxel_settings)?;
-            (voxel_scene, Some(Motion { scene: moving, animation, started: Instant::now() }))
+            (voxel_scene, Some(Motion { animation, started: Instant::now() }))
         };
         println!("device      {}", gpu.device_name());
         println!(
@@ -542,9 +540,8 @@ impl Demo {
             Some(_) => self.frame as f32 * FIXED_STEP_SECONDS,
             None => motion.started.elapsed().as_secs_f32(),
         };
-        let poses = motion.scene.pose(Some(animation), time);
         if let Some(dynamic) = self.voxel_scene.dynamic.as_mut() {
-            dynamic.place(&poses)?;
+            dynamic.pose(Some(animation), time)?;
         }
         Ok(())
     }
