@@ -18,7 +18,7 @@ use std::path::Path;
 
 use ash::vk;
 
-use common::gi::{nearest_hit_of, pixel_of, pixel_ray};
+use common::gi::{nearest_hit_of, pixel_of, pixel_ray, record_frame, recorded};
 use common::gltf_docs::{animated_morph_gltf, bent_strip_gltf};
 use common::*;
 use glam::{Mat4, Vec3};
@@ -29,7 +29,7 @@ use voxgi::gi::{
 use voxgi::passes::voxelize::VoxelMode;
 use voxgi::reference;
 use voxgi::scene::{Animation, Camera, Instance, Material, Mesh, Scene, load_gltf_slice, shapes};
-use voxgi::vk::{Access, Buffer, Context, PassList, Profiler, Use, record_and_wait};
+use voxgi::vk::{Access, Buffer, Context, PassList, Profiler, Use};
 
 const SIZE: u32 = 96;
 /// Times an animation is sampled at to size the objects' grid.
@@ -58,7 +58,6 @@ struct Rig {
     voxel_scene: VoxelScene,
     lighting: SceneLighting,
     frame: FrameTargets,
-    profiler: Profiler,
     camera: Camera,
     animation: Animation,
     /// The dynamic part, as split (posed on the host for the expectations).
@@ -85,7 +84,6 @@ impl Rig {
             voxel_scene,
             lighting: SceneLighting::default(),
             frame: FrameTargets::new(gpu).expect("targets"),
-            profiler: Profiler::new(gpu).expect("profiler"),
             camera: Camera::framing(&bounds, 45f32.to_radians(), 1.0),
             animation,
             moving,
@@ -101,19 +99,9 @@ impl Rig {
         dynamic.pose(Some(&self.animation), time).expect("pose");
         println!("posed on the host in {:.2} ms", started.elapsed().as_secs_f64() * 1e3);
         let settings = RenderSettings { width: SIZE, height: SIZE, output: Output::Depth, ..Default::default() };
-        let ((), passes) = record_and_wait(ctx.gpu(), &mut self.profiler, |list| {
-            self.renderer.record_frame(
-                list,
-                &self.voxel_scene,
-                &mut self.lighting,
-                &mut self.frame,
-                &self.camera,
-                &settings,
-            )
-        })
-        .expect("frame");
-        let recorded = passes.iter().filter(|p| p.skipped.is_none()).map(|p| p.name.clone()).collect();
-        (self.frame.read_linear().expect("read back"), recorded)
+        let state = (&self.voxel_scene, &mut self.lighting, &mut self.frame);
+        let (passes, depth) = record_frame(ctx, &self.renderer, state, &self.camera, &settings);
+        (depth, recorded(&passes).into_iter().map(str::to_owned).collect())
     }
 
     /// Compares the objects' voxels with the exact voxelization of their mesh posed on the host
