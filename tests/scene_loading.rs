@@ -8,7 +8,7 @@ mod common;
 use std::path::Path;
 
 use common::gltf_docs::{
-    TRIANGLE, animated_morph_gltf, animated_triangle_gltf, bent_strip_gltf, morphed_triangle_gltf,
+    TRIANGLE, animated_morph_gltf, animated_triangle_gltf, bent_strip_gltf, morphed_triangle_gltf, png_data_uri,
     sparse_triangle_gltf, textured_triangle_gltf, triangle_gltf,
 };
 use glam::{Mat3, Vec3};
@@ -406,6 +406,50 @@ fn the_ktx2_sample_textures_decode() {
     assert_eq!((texture.width, texture.height), (512, 512));
     let greens: std::collections::HashSet<u8> = texture.rgba8.chunks_exact(4).map(|t| t[1]).collect();
     assert!(greens.len() > 16, "the roughness channel varies: {} values", greens.len());
+}
+
+/// `KHR_texture_basisu`: the image it names replaces the texture's `source` (the image format
+/// is told by its bytes, so a PNG stands in for the KTX2 file here; Basis Universal decoding
+/// itself is tested in the loader's KTX2 unit tests).
+#[test]
+fn a_texture_shows_the_image_its_basis_universal_extension_names() {
+    let (fallback, named) = ([200, 100, 50, 255], [10, 20, 30, 255]);
+    let mut document = textured_triangle_gltf(json!({}));
+    document["images"] = json!([{"uri": png_data_uri(fallback)}, {"uri": png_data_uri(named)}]);
+    document["textures"] = json!([{"source": 0, "extensions": {"KHR_texture_basisu": {"source": 1}}}]);
+    document["extensionsUsed"] = json!(["KHR_texture_transform", "KHR_texture_basisu"]);
+    let first_texel = |scene: &voxgi::scene::Scene| scene.textures.first().map(|t| t.rgba8[..4].to_vec());
+    let scene = load(&document).expect("loads");
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    assert_eq!(first_texel(&scene), Some(named.to_vec()), "the extension's image, not the fallback");
+    // Without a fallback, the extension required: the file loads the same.
+    document["textures"] = json!([{"extensions": {"KHR_texture_basisu": {"source": 1}}}]);
+    document["extensionsRequired"] = json!(["KHR_texture_basisu"]);
+    let scene = load(&document).expect("loads with the extension required");
+    assert_eq!(first_texel(&scene), Some(named.to_vec()));
+    // An image index beyond the file's: a warning naming the texture, the factor alone.
+    document["textures"] = json!([{"extensions": {"KHR_texture_basisu": {"source": 7}}}]);
+    let scene = load(&document).expect("loads");
+    assert_eq!(first_texel(&scene), None);
+    assert!(
+        scene.warnings.iter().any(|w| w.contains("texture 0") && w.contains("image 7 of the file's 2")),
+        "{:?}",
+        scene.warnings
+    );
+    // A texture whose only image is WebP: required, the file is refused by name; used only, the
+    // texture is left out with a warning that names what it has.
+    document["textures"] = json!([{"extensions": {"EXT_texture_webp": {"source": 1}}}]);
+    document["extensionsUsed"] = json!(["KHR_texture_transform", "EXT_texture_webp"]);
+    document["extensionsRequired"] = json!(["EXT_texture_webp"]);
+    expect_error(&document, &["test.gltf", "extensionsRequired", "EXT_texture_webp", "which voxgi does not read"]);
+    document.as_object_mut().expect("document").remove("extensionsRequired");
+    let scene = load(&document).expect("loads");
+    assert_eq!(first_texel(&scene), None);
+    assert!(
+        scene.warnings.iter().any(|w| w.contains("no image voxgi reads (its images: EXT_texture_webp)")),
+        "{:?}",
+        scene.warnings
+    );
 }
 
 #[test]

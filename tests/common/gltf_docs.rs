@@ -93,16 +93,21 @@ pub fn textured_triangle_gltf(transform: Value) -> Value {
     primitive["attributes"]["TEXCOORD_0"] = json!(2);
     primitive["attributes"]["TEXCOORD_1"] = json!(3);
     primitive["material"] = json!(0);
-    let mut png = Vec::new();
-    image::RgbaImage::from_pixel(2, 2, image::Rgba([200, 100, 50, 255]))
-        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .expect("PNG");
-    document["images"] = json!([{"uri": format!("data:image/png;base64,{}", base64_of(&png))}]);
+    document["images"] = json!([{"uri": png_data_uri([200, 100, 50, 255])}]);
     document["textures"] = json!([{"source": 0}]);
     document["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {
         "index": 0, "texCoord": 0, "extensions": {"KHR_texture_transform": transform}}}}]);
     document["extensionsUsed"] = json!(["KHR_texture_transform"]);
     document
+}
+
+/// A data URI of a 2x2 PNG of one colour.
+pub fn png_data_uri(rgba: [u8; 4]) -> String {
+    let mut png = Vec::new();
+    image::RgbaImage::from_pixel(2, 2, image::Rgba(rgba))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .expect("PNG");
+    format!("data:image/png;base64,{}", base64_of(&png))
 }
 
 fn base64_of(bytes: &[u8]) -> String {

@@ -1,15 +1,15 @@
 //! glTF 2.0 → [`Scene`]. Every failure names the file and the element; what is sensible to skip
 //! (points and lines, unusable normals) is skipped and listed in `Scene::warnings`.
 //!
-//! Extensions read: `KHR_lights_punctual`, `KHR_materials_emissive_strength` and
-//! `KHR_texture_transform`. A vertex keeps one set of texture coordinates, the base colour
+//! Extensions read: `KHR_lights_punctual`, `KHR_materials_emissive_strength`,
+//! `KHR_texture_transform` and `KHR_texture_basisu`. A vertex keeps one set of texture coordinates, the base colour
 //! texture's, moved by that texture's transform when it has one (which may also pick the set);
 //! a material's other textures are sampled with the same coordinates. Sparse accessors are read
 //! (from zeros where they have no bufferView), their indices checked to rise and stay in range.
 //! A file that requires any other extension (Draco mesh compression, say) is refused with that
 //! extension's name.
 //! Images are PNG, JPEG or KTX2 ([`ktx2_image`]: uncompressed 8-bit formats, raw or
-//! Zstandard-supercompressed; Basis Universal is refused by name, with a warning).
+//! Zstandard-supercompressed, and Basis Universal, ETC1S or UASTC, transcoded).
 //! Morph targets are blended at load by the mesh's weights (or by a node's own, which gives that
 //! node a copy of the mesh); a node whose weights an animation drives keeps its mesh posable
 //! ([`crate::scene::Morph`]). A skinned mesh is posed at load by its joints at their rest
@@ -124,16 +124,22 @@ fn asset_version(json: &gltf::json::Value) -> Option<String> {
     }
 }
 
+/// The extensions the loader reads (a file may require them).
+const READ_EXTENSIONS: [&str; 4] =
+    ["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform", "KHR_texture_basisu"];
+
 /// The first of a document's `extensionsRequired` that the loader does not read. The schema's
 /// validation reports it too, but after an error for every element the extension stores
-/// elsewhere (a Draco-compressed accessor has no bufferView).
-fn unread_required_extension(json: &gltf::json::Value) -> Option<String> {
-    let required = json.get("extensionsRequired")?.as_array()?;
-    required
-        .iter()
-        .filter_map(|name| name.as_str())
-        .find(|name| !gltf::json::extensions::ENABLED_EXTENSIONS.contains(name))
-        .map(str::to_owned)
+/// elsewhere (a Draco-compressed accessor has no bufferView); and the parser lets through
+/// texture extensions (EXT_texture_webp) it leaves to its user.
+fn unread_required_extension<'a>(required: impl IntoIterator<Item = &'a str>) -> Option<String> {
+    required.into_iter().find(|name| !READ_EXTENSIONS.contains(name)).map(str::to_owned)
+}
+
+/// A document's `extensionsRequired`, read without the schema.
+fn raw_required_extensions(json: &gltf::json::Value) -> Vec<&str> {
+    let required = json.get("extensionsRequired").and_then(|r| r.as_array());
+    required.into_iter().flatten().filter_map(|name| name.as_str()).collect()
 }
 
 /// Node hierarchies deeper than this are treated as cyclic: glTF forbids cycles, and a corrupt
@@ -153,13 +159,18 @@ pub fn load_gltf_slice(bytes: &[u8], path: &Path) -> Result<Scene> {
     // The gltf crate's validation indexes some arrays unchecked and panics on a few malformed
     // documents (found by tests/fuzz_loader.rs); a file must give an error, never a panic.
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| loader.load(bytes))).unwrap_or_else(|payload| {
-        let reason = payload
-            .downcast_ref::<&str>()
-            .map(|s| (*s).to_owned())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_default();
+        let reason = panic_reason(payload.as_ref());
         Err(Error::scene(path, "document", format!("is malformed (the glTF parser failed: {reason})")))
     })
+}
+
+/// The message a caught panic carried (empty if it carried none).
+fn panic_reason(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_default()
 }
 
 struct Loader {
@@ -190,8 +201,13 @@ impl Loader {
                 format!("is \"{version}\": glTF {version} is not supported (voxgi reads glTF 2.0)"),
             ));
         }
-        if let Some(extension) = raw.as_ref().and_then(unread_required_extension) {
-            let read = gltf::json::extensions::ENABLED_EXTENSIONS.join(", ");
+        let unread = match (&parsed, &raw) {
+            (Ok(gltf), _) => unread_required_extension(gltf.document.extensions_required()),
+            (Err(_), Some(raw)) => unread_required_extension(raw_required_extensions(raw)),
+            (Err(_), None) => None,
+        };
+        if let Some(extension) = unread {
+            let read = READ_EXTENSIONS.join(", ");
             return Err(self.error(
                 "extensionsRequired",
                 format!("names {extension}, which voxgi does not read (it reads {read})"),

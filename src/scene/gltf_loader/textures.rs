@@ -1,5 +1,7 @@
 //! The textures materials use: numbered in order of first use, decoded in parallel (PNG, JPEG,
-//! KTX2), each with its sampler's wrap modes.
+//! KTX2, Basis Universal in KTX2), each with its sampler's wrap modes. A texture's image is its
+//! `KHR_texture_basisu` one where it names one (preferred over the fallback `source`, as the
+//! extension asks of readers that decode it), else its `source`.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -37,10 +39,26 @@ impl TextureTable {
         warnings: &mut Vec<String>,
     ) -> (Vec<Texture>, Vec<Option<usize>>) {
         let gltf_textures: Vec<gltf::Texture> = document.textures().collect();
-        let mut image_indices: Vec<usize> = self.used.iter().map(|&(t, _)| gltf_textures[t].source().index()).collect();
+        let images: Vec<gltf::Image> = document.images().collect();
+        let shown: Vec<Option<usize>> = self
+            .used
+            .iter()
+            .map(|&(t, _)| {
+                let shown = image_of(&gltf_textures[t], images.len());
+                if let Err(why) = &shown {
+                    let texture = &gltf_textures[t];
+                    let element = format!("texture {t} '{}'", texture.name().unwrap_or(""));
+                    warnings.push(format!(
+                        "{}: the materials that use it take their factors alone",
+                        loader.error(element, why.clone())
+                    ));
+                }
+                shown.ok()
+            })
+            .collect();
+        let mut image_indices: Vec<usize> = shown.iter().flatten().copied().collect();
         image_indices.sort_unstable();
         image_indices.dedup();
-        let images: Vec<gltf::Image> = document.images().collect();
         let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
         let decoded: Vec<Result<(usize, DecodedImage)>> = std::thread::scope(|scope| {
             let chunks: Vec<Vec<usize>> =
@@ -73,9 +91,9 @@ impl TextureTable {
         }
         let mut kept = Vec::with_capacity(self.used.len());
         let mut textures = Vec::new();
-        for &(t, color_space) in &self.used {
+        for (&(t, color_space), shown) in self.used.iter().zip(&shown) {
             let texture = &gltf_textures[t];
-            let Some(image) = by_image.get(&texture.source().index()) else {
+            let Some(image) = shown.and_then(|i| by_image.get(&i)) else {
                 kept.push(None);
                 continue;
             };
@@ -88,7 +106,7 @@ impl TextureTable {
                     gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
                 };
                 Texture {
-                    name: texture.name().or(texture.source().name()).unwrap_or("").to_owned(),
+                    name: texture.name().or(shown.and_then(|i| images[i].name())).unwrap_or("").to_owned(),
                     width: image.width,
                     height: image.height,
                     rgba8: image.rgba8.clone(),
@@ -99,6 +117,25 @@ impl TextureTable {
             });
         }
         (textures, kept)
+    }
+}
+
+/// The image `texture` shows (see the module documentation), or why it has none voxgi reads.
+fn image_of(texture: &gltf::Texture, image_count: usize) -> std::result::Result<usize, String> {
+    let extensions = texture.extensions();
+    match extensions.and_then(|e| e.get("KHR_texture_basisu")).map(|basisu| basisu.get("source")) {
+        Some(Some(source)) => match source.as_u64().and_then(|i| usize::try_from(i).ok()) {
+            Some(index) if index < image_count => Ok(index),
+            _ => Err(format!("KHR_texture_basisu names image {source} of the file's {image_count}")),
+        },
+        Some(None) => Err("KHR_texture_basisu names no source".into()),
+        None => texture.source().map(|image| image.index()).ok_or_else(|| {
+            let named: Vec<&str> = extensions.into_iter().flat_map(|e| e.keys().map(String::as_str)).collect();
+            format!(
+                "has no image voxgi reads (its images: {})",
+                if named.is_empty() { "none".into() } else { named.join(", ") }
+            )
+        }),
     }
 }
 
