@@ -4,10 +4,14 @@
 // projected into the history's view, and the four history pixels around it count (bilinearly)
 // where their stored surface lies on this pixel's tangent plane, within
 // VOXGI_TEMPORAL_PLANE_TOLERANCE voxels: a surface uncovered since (a disocclusion, a
-// silhouette) finds none and takes this frame's value alone. With a still camera the pixel's
-// own history is taken without resampling, and the blend, history + blend * (new - history),
-// is exact where the two agree, so a still frame repeated stays the same to the bit.
-// Writes the filtered value over the frame's and into the next history, with the surface.
+// silhouette) finds none and takes this frame's value alone. The history is clamped, channel
+// by channel, into the range of this frame's values over the pixel's 3x3 neighbours that see
+// a surface, so a light that changes, or an object that moves off a surface, leaves no ghost:
+// a history the new neighbourhood cannot hold is brought to its edge. With a still camera the
+// pixel's own history is taken without resampling, and the blend, history + blend * (new -
+// history), is exact where the two agree, so a still frame repeated stays the same to the bit.
+// Writes the filtered value into the next history, with the surface (the pass then copies it
+// over the frame's: neighbours are read from the frame's image, so it is not written here).
 #extension GL_GOOGLE_include_directive : require
 #include "constants.glsl"
 #include "frame.glsl"
@@ -25,7 +29,7 @@ layout(push_constant) uniform TemporalPush {
 layout(set = 0, binding = 0) uniform Frame { FrameConstants frame; };
 layout(set = 0, binding = 1) uniform sampler2D depth_texture;
 layout(set = 0, binding = 2) uniform sampler2D normal_texture;
-layout(set = 0, binding = 3, rgba32f) uniform image2D diffuse_image;  // rgb indirect light, a AO
+layout(set = 0, binding = 3, rgba32f) uniform readonly image2D diffuse_image;  // rgb indirect light, a AO
 layout(set = 0, binding = 4, rgba32f) uniform readonly image2D history_diffuse;
 layout(set = 0, binding = 5, rgba32f) uniform readonly image2D history_surface;  // xyz world position, w 1 where seen
 layout(set = 0, binding = 6, rgba32f) uniform writeonly image2D next_diffuse;
@@ -78,10 +82,21 @@ void main() {
     // A history found with at least this much of its bilinear weight is trusted.
     vec4 filtered = current;
     if (weight > VOXGI_TEMPORAL_MIN_WEIGHT) {
-        history /= weight;
+        vec4 low = current;
+        vec4 high = current;
+        for (int neighbour = 0; neighbour < 9; ++neighbour) {
+            ivec2 q = pixel + ivec2(neighbour % 3 - 1, neighbour / 3 - 1);
+            if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size)) ||
+                !has_geometry(texelFetch(depth_texture, q, 0).r)) {
+                continue;
+            }
+            vec4 value = imageLoad(diffuse_image, q);
+            low = min(low, value);
+            high = max(high, value);
+        }
+        history = clamp(history / weight, low, high);
         filtered = history + push.blend * (current - history);
     }
-    imageStore(diffuse_image, pixel, filtered);
     imageStore(next_diffuse, pixel, filtered);
     imageStore(next_surface, pixel, vec4(p, 1.0));
 }

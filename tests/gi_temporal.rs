@@ -1,14 +1,16 @@
 //! The temporal filter (`RenderSettings::temporal_blend`, `passes::temporal`) against its
 //! closed form, on the Cornell box at 32³:
 //! - A still camera: the first frame (no history) and its repeats equal the unfiltered frame
-//!   to the bit; after the lamp moves, each pixel is its own history + blend · (new − history),
-//!   computed here from the two unfiltered frames; a frame of another output than the history's
-//!   equals its unfiltered frame.
+//!   to the bit; after the lamp moves, each pixel is its own history, clamped into the range of
+//!   the new frame's values over its 3×3 neighbours that see a surface, + blend · (new −
+//!   clamped history), computed here from the frames' AO and indirect images; the clamp takes
+//!   most of the change at once (the ghost left is far below the unclamped blend's); a frame of
+//!   another output than the history's equals its unfiltered frame.
 //! - A camera moved sideways by `SHIFT_PIXELS` pixels of the back wall, against a CPU model of
 //!   the filter on the box's walls: each wall pixel's point projected into the history's image,
 //!   the four history pixels around it weighted bilinearly where a CPU ray cast finds them on
-//!   the same wall within the plane tolerance; a pixel with history is that history blended with
-//!   the new value, one without (entering the view, uncovered beside the tall block) is the
+//!   the same wall within the plane tolerance; a pixel with history is that history, clamped as
+//!   above, blended with the new value, one without (entering the view, uncovered beside the tall block) is the
 //!   unfiltered frame to the bit; `FrameTargets::reset_history` makes the next frame stand
 //!   alone.
 //! - Leave-out and refusals: no pass and no history memory without a blend; a pass noted as
@@ -69,6 +71,31 @@ fn camera(scene: &Scene) -> Camera {
     Camera::framing(&scene.bounds(), 45f32.to_radians(), 1.0)
 }
 
+/// The frame's AO and indirect image (what the filter reads and writes), read back.
+fn diffuse_of(targets: &FrameTargets) -> Vec<[f32; 4]> {
+    targets.diffuse.as_ref().expect("a diffuse image").download().expect("read back")
+}
+
+/// `history` clamped, channel by channel, into the range of `new` over pixel `i`'s 3×3
+/// neighbours that see a surface (`seen`), as the filter clamps it.
+fn clamped(history: [f32; 4], new: &[[f32; 4]], seen: &dyn Fn(usize) -> bool, i: usize) -> [f32; 4] {
+    let size = SIZE as usize;
+    let (x, y) = ((i % size) as i64, (i / size) as i64);
+    let (mut low, mut high) = (new[i], new[i]);
+    for (dx, dy) in (-1..=1).flat_map(|dy| (-1..=1).map(move |dx| (dx, dy))) {
+        let (qx, qy) = (x + dx, y + dy);
+        if qx < 0 || qy < 0 || qx >= size as i64 || qy >= size as i64 || !seen(qy as usize * size + qx as usize) {
+            continue;
+        }
+        let value = new[qy as usize * size + qx as usize];
+        for c in 0..4 {
+            low[c] = low[c].min(value[c]);
+            high[c] = high[c].max(value[c]);
+        }
+    }
+    [0, 1, 2, 3].map(|c| history[c].clamp(low[c], high[c]))
+}
+
 fn bits(frame: &[[f32; 4]]) -> Vec<u32> {
     frame.iter().flat_map(|p| p.map(f32::to_bits)).collect()
 }
@@ -103,19 +130,37 @@ fn a_still_camera_blends_each_pixel_with_its_own_history() {
     assert_eq!(bits(&first), bits(&plain), "the first frame has no history: it is the unfiltered frame");
     let (_, again) = rig.frame(&ctx, &mut filtered, &camera, &with(&lamp, Some(BLEND)));
     assert_eq!(bits(&again), bits(&plain), "a still frame repeated through the filter");
+    let history = diffuse_of(&filtered);
 
-    let (_, after) = rig.frame(&ctx, &mut filtered, &camera, &with(&moved, Some(BLEND)));
+    rig.frame(&ctx, &mut filtered, &camera, &with(&moved, Some(BLEND)));
+    let got = diffuse_of(&filtered);
     let (_, plain_after) = rig.frame(&ctx, &mut unfiltered, &camera, &with(&moved, None));
-    let (mut checked, mut changed) = (0, 0);
-    for ((got, old), new) in after.iter().zip(&again).zip(&plain_after) {
-        if !new[0].is_finite() {
-            continue;
-        }
+    let new = diffuse_of(&unfiltered);
+    let seen = |i: usize| plain_after[i][0].is_finite();
+    let (mut checked, mut changed, mut held_in) = (0, 0, 0);
+    // The change the filter leaves for later frames, with the clamp and as the blend alone
+    // would leave it (the ghost of the old light).
+    let (mut ghost, mut unclamped_ghost, mut total) = (0.0f64, 0.0f64, 0.0f64);
+    for i in (0..new.len()).filter(|&i| seen(i)) {
         checked += 1;
-        changed += usize::from(!close(*old, *new));
-        assert!(close(*got, blended(*old, *new)), "{got:?}: history {old:?}, new {new:?}");
+        changed += usize::from(!close(history[i], new[i]));
+        let kept = clamped(history[i], &new, &seen, i);
+        held_in += usize::from(kept != history[i]);
+        assert!(close(got[i], blended(kept, new[i])), "{:?}: history {:?}, new {:?}", got[i], history[i], new[i]);
+        for c in 0..3 {
+            ghost += f64::from((got[i][c] - new[i][c]).abs());
+            unclamped_ghost += f64::from((blended(history[i], new[i])[c] - new[i][c]).abs());
+            total += f64::from(new[i][c].abs());
+        }
     }
+    println!(
+        "after the lamp moved: {changed} of {checked} pixels changed, {held_in} histories clamped; change left {:.4} of the frame's light ({:.4} by the blend alone)",
+        ghost / total,
+        unclamped_ghost / total
+    );
     assert!(checked > 1000 && changed * 2 > checked, "{changed} of {checked} pixels changed with the lamp");
+    assert!(held_in * 2 > changed, "the clamp took {held_in} of the {changed} changed pixels");
+    assert!(ghost < 0.5 * unclamped_ghost, "the clamp leaves {ghost} of the blend's {unclamped_ghost}");
 
     // Another output holds other values in the same images: its first frame stands alone.
     let ao = RenderSettings { output: Output::Ao, ..with(&moved, Some(BLEND)) };
@@ -160,9 +205,13 @@ fn a_moved_camera_takes_the_history_where_it_saw_the_same_surface() {
     let unfiltered_ao = RenderSettings { temporal_blend: None, ..ao.clone() };
     let (mut filtered, mut unfiltered) =
         (FrameTargets::new(ctx.gpu()).expect("targets"), FrameTargets::new(ctx.gpu()).expect("targets"));
-    let (_, old) = rig.frame(&ctx, &mut filtered, &before, &ao);
-    let (_, got) = rig.frame(&ctx, &mut filtered, &after, &ao);
-    let (_, new) = rig.frame(&ctx, &mut unfiltered, &after, &unfiltered_ao);
+    rig.frame(&ctx, &mut filtered, &before, &ao);
+    let old = diffuse_of(&filtered);
+    rig.frame(&ctx, &mut filtered, &after, &ao);
+    let got = diffuse_of(&filtered);
+    let (_, new_ao) = rig.frame(&ctx, &mut unfiltered, &after, &unfiltered_ao);
+    let new = diffuse_of(&unfiltered);
+    let seen_now = |i: usize| new_ao[i][0].is_finite();
 
     // The filter's model: a pixel on one of the box's walls projects into the history's image,
     // and each of the four history pixels around counts with its bilinear weight where the
@@ -199,7 +248,7 @@ fn a_moved_camera_takes_the_history_where_it_saw_the_same_surface() {
             }
             let (i, now) = (y * size + x, new[y * size + x]);
             if weight >= TEMPORAL_MIN_WEIGHT + 0.05 {
-                let expected = blended(history.map(|h| h / weight), now);
+                let expected = blended(clamped(history.map(|h| h / weight), &new, &seen_now, i), now);
                 let near = (0..4).all(|c| (got[i][c] - expected[c]).abs() <= 2e-3);
                 assert!(near, "({x}, {y}): {:?}, expected {expected:?} (history weight {weight})", got[i]);
                 taken += 1;

@@ -265,7 +265,9 @@ impl FrameTargets {
         }
         let gpu = &self.gpu;
         let image = |name: &str, format| {
-            let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
+            // Transfer destination: the temporal filter copies its result over the diffuse image.
+            let usage =
+                vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST;
             Image::with_desc(gpu, name, &ImageDesc::image_2d(width, height, format, usage))
         };
         let keep = |slot: &mut Option<Image>, needed: bool, name: &str| -> Result<()> {
