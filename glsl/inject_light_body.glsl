@@ -3,23 +3,17 @@
 // voxel holding it. Radiance is averaged by surface area: each texel stands for the area it
 // covers on the surface (d^2 cos^3(off-axis) / cos(incidence) for perspective views,
 // 1 / cos(incidence) for orthographic ones), so a voxel holds the area-weighted mean radiance of
-// the lit surface inside it, whatever the map's resolution. Sums and weights accumulate with
-// float atomics (the dense grid) or (VOXGI_FIXED_POINT_SUMS, the octree) as 64-bit fixed-point
-// integers, whose sums do not depend on their order, so a pass with VOXGI_INJECT_TAKE_BACK
+// the lit surface inside it, whatever the map's resolution. Sums and weights accumulate as
+// 64-bit fixed-point integers, whose sums do not depend on their order, so a pass with
+// VOXGI_INJECT_TAKE_BACK
 // takes a texel's contribution back out exactly, and one with VOXGI_INJECT_MARK_CHANGED grows
 // the box of changed leaves that the radiance filter then limits itself to; the resolve pass
 // divides.
 #extension GL_GOOGLE_include_directive : require
-#extension GL_EXT_shader_atomic_float : require
 #extension GL_KHR_shader_subgroup_ballot : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
-#ifdef VOXGI_FIXED_POINT_SUMS
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_EXT_shader_atomic_int64 : require
-#define VOXGI_SUM uint64_t
-#else
-#define VOXGI_SUM float
-#endif
 #include "constants.glsl"
 #include "lights.glsl"
 #include "radiance_types.glsl"
@@ -32,10 +26,10 @@ layout(set = 0, binding = 2) uniform sampler2DArray light_depth;
 layout(set = 0, binding = 3) uniform sampler2DArray light_normal;
 layout(set = 0, binding = 4) uniform sampler2DArray light_base;
 layout(set = 0, binding = 5) buffer Stats { InjectStats stats; };
-layout(set = 0, binding = 6) buffer SumRed { VOXGI_SUM sum_red[]; };
-layout(set = 0, binding = 7) buffer SumGreen { VOXGI_SUM sum_green[]; };
-layout(set = 0, binding = 8) buffer SumBlue { VOXGI_SUM sum_blue[]; };
-layout(set = 0, binding = 9) buffer SumWeight { VOXGI_SUM sum_weight[]; };
+layout(set = 0, binding = 6) buffer SumRed { uint64_t sum_red[]; };
+layout(set = 0, binding = 7) buffer SumGreen { uint64_t sum_green[]; };
+layout(set = 0, binding = 8) buffer SumBlue { uint64_t sum_blue[]; };
+layout(set = 0, binding = 9) buffer SumWeight { uint64_t sum_weight[]; };
 
 #ifdef VOXGI_STRUCTURE_OCTREE
 #include "octree_types.glsl"
@@ -54,10 +48,10 @@ uint occupied_slot(ivec3 voxel) {
     }
     return node - state.levels[push.leaf_level].first_node;
 }
-layout(set = 0, binding = 12) buffer SumLobe { VOXGI_SUM sum_lobe[]; };
+layout(set = 0, binding = 12) buffer SumLobe { uint64_t sum_lobe[]; };
 #else
 layout(set = 0, binding = 10, r32ui) uniform readonly uimage3D occupancy;
-layout(set = 0, binding = 11) buffer SumLobe { VOXGI_SUM sum_lobe[]; };
+layout(set = 0, binding = 11) buffer SumLobe { uint64_t sum_lobe[]; };
 
 const uint INVALID_NODE = 0xffffffffu;
 
@@ -73,7 +67,6 @@ uint occupied_slot(ivec3 voxel) {
 
 const float PI = 3.14159265358979;
 
-#ifdef VOXGI_FIXED_POINT_SUMS
 // `value` (of either sign: a lobe's components may be negative) in fixed-point units of
 // `scale`, its size clamped to VOXGI_FIXED_SUM_TEXEL_LIMIT (the host's scales keep every
 // contribution below it; `clamped` notes one that was not), in two's complement, negated for a
@@ -85,7 +78,6 @@ uint64_t fixed_point(float value, float scale, inout bool clamped) {
     bool negated = (units < 0.0) != ((push.flags & VOXGI_INJECT_TAKE_BACK) != 0u);
     return negated ? -q : q;
 }
-#endif
 
 void main() {
     ivec2 texel = ivec2(gl_GlobalInvocationID.xy + push.first_texel);
@@ -155,7 +147,6 @@ void main() {
     // its channels), three sums per slot.
     bool lobes = (push.flags & VOXGI_RADIANCE_LIT_SIDE_LOBES) != 0u;
     vec3 lobe = n * (channel_mean(radiance) * weight);
-#ifdef VOXGI_FIXED_POINT_SUMS
     bool clamped = false;
     if (lobes) {
         for (uint axis = 0u; axis < 3u; ++axis) {
@@ -182,15 +173,4 @@ void main() {
             atomicMax(push.changed_box.at[5], hi.z);
         }
     }
-#else
-    if (lobes) {
-        for (uint axis = 0u; axis < 3u; ++axis) {
-            atomicAdd(sum_lobe[3u * sum + axis], lobe[axis]);
-        }
-    }
-    atomicAdd(sum_red[sum], radiance.r * weight);
-    atomicAdd(sum_green[sum], radiance.g * weight);
-    atomicAdd(sum_blue[sum], radiance.b * weight);
-    atomicAdd(sum_weight[sum], weight);
-#endif
 }

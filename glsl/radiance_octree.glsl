@@ -14,12 +14,10 @@
 layout(set = 0, binding = 0) uniform State { OctreeState state; };
 // The injection sums: 64-bit fixed-point integers, whose totals do not depend on the order of
 // the atomics that add them (see inject_light_body.glsl).
-#define VOXGI_FIXED_POINT_SUMS
-#define VOXGI_SUM uint64_t
-layout(set = 0, binding = 1) readonly buffer SumRed { VOXGI_SUM sum_red[]; };
-layout(set = 0, binding = 2) readonly buffer SumGreen { VOXGI_SUM sum_green[]; };
-layout(set = 0, binding = 3) readonly buffer SumBlue { VOXGI_SUM sum_blue[]; };
-layout(set = 0, binding = 4) readonly buffer SumWeight { VOXGI_SUM sum_weight[]; };
+layout(set = 0, binding = 1) readonly buffer SumRed { uint64_t sum_red[]; };
+layout(set = 0, binding = 2) readonly buffer SumGreen { uint64_t sum_green[]; };
+layout(set = 0, binding = 3) readonly buffer SumBlue { uint64_t sum_blue[]; };
+layout(set = 0, binding = 4) readonly buffer SumWeight { uint64_t sum_weight[]; };
 #ifdef VOXGI_PACKED_RADIANCE_BRICKS
 layout(set = 0, binding = 5, r11f_g11f_b10f) uniform writeonly image3D radiance_bricks;  // alpha dropped
 // The octree's directional opacity bricks (x, y, z in red, green, blue), laid out like one face.
@@ -35,7 +33,7 @@ layout(set = 0, binding = 8, rgba32f) uniform readonly imageBuffer interior_radi
 // The lit-side lobes' injection sums (three per slot) and each leaf's lobe, where the storage
 // keeps them (RenderSettings::lit_side_lobes; placeholders otherwise): xyz the lit surface's
 // normal weighted like its radiance, in the units of the leaf's radiance.
-layout(set = 0, binding = 10) readonly buffer SumLobe { VOXGI_SUM sum_lobe[]; };
+layout(set = 0, binding = 10) readonly buffer SumLobe { uint64_t sum_lobe[]; };
 layout(set = 0, binding = 11) buffer LeafLobes { vec4 leaf_lobes[]; };
 #define VOXGI_CHILD_WORD_TEXELS
 

@@ -16,8 +16,7 @@ use voxgi::grid::Grid;
 use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};
 use voxgi::scene::{Camera, GpuScene};
 use voxgi::vk::{
-    Gpu, GpuDesc, PassList, Profiler, REQUIRED_DEVICE_EXTENSIONS, required_atomic_float_features,
-    required_device_features, required_vulkan12_features,
+    Gpu, GpuDesc, PassList, Profiler, REQUIRED_DEVICE_EXTENSIONS, required_device_features, required_vulkan12_features,
 };
 
 static ENGINE_VALIDATION_ERRORS: AtomicU32 = AtomicU32::new(0);
@@ -78,7 +77,6 @@ fn voxelizes_and_renders_on_a_device_it_did_not_create() {
         let mut features13 =
             vk::PhysicalDeviceVulkan13Features::default().synchronization2(true).dynamic_rendering(true);
         let mut features12 = required_vulkan12_features();
-        let mut atomic_float = required_atomic_float_features();
         let extensions: Vec<*const i8> = REQUIRED_DEVICE_EXTENSIONS.iter().map(|n| n.as_ptr()).collect();
         let priorities = [1.0];
         let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
@@ -90,8 +88,7 @@ fn voxelizes_and_renders_on_a_device_it_did_not_create() {
                     .enabled_features(&features)
                     .enabled_extension_names(&extensions)
                     .push_next(&mut features12)
-                    .push_next(&mut features13)
-                    .push_next(&mut atomic_float),
+                    .push_next(&mut features13),
                 None,
             )
             .expect("device");

@@ -4,9 +4,10 @@
 //! recorded and submitted while frame N may still run, each slot waited on only before it is
 //! reused — against the same frames rendered one at a time, each waited on before the next.
 //!
-//! It checks: every frame in flight equals its one-at-a-time twin (up to the float atomics'
-//! order in the ball's own grid, bound `SAME_FRAME_TOLERANCE`, while consecutive frames differ
-//! by far more, so a frame that read its neighbour's lamp or pose fails); voxgi makes no
+//! It checks: every frame in flight equals its one-at-a-time twin to the bit (every injection
+//! sum is fixed point, so the atomics' order cannot move it), while consecutive frames differ by
+//! more than `CONSECUTIVE_FRAMES_DIFFER_BY`, so a frame that read its neighbour's lamp or pose
+//! fails; voxgi makes no
 //! submit-and-wait of its own in a frame that allocates nothing (`Gpu::waited_submissions`: no
 //! queue or device wait in the frame path); and the validation
 //! layer, synchronization validation included, reports nothing. A change of light layout in
@@ -32,9 +33,10 @@ const FRAMES: u32 = 10;
 const FRAMES_IN_FLIGHT: usize = 2;
 /// Frames a second of the animation and of the lamp's circle.
 const FRAMES_PER_SECOND: f32 = 8.0;
-/// Largest difference, relative to the frame's brightest value, between a frame in flight and
-/// its twin: the dynamic grid's float injection sums may add up in another order.
-const SAME_FRAME_TOLERANCE: f32 = 1e-4;
+/// The least difference, relative to the frames' brightest value, between consecutive frames
+/// (the lamp and the ball move every frame): the control that a frame reading its neighbour's
+/// state would fail.
+const CONSECUTIVE_FRAMES_DIFFER_BY: f32 = 1e-2;
 /// At this frame the lamp becomes a spot light (one view instead of six: new light maps and
 /// injection sums, the old ones retired while the frame before may still read them); the frame
 /// after it returns to six views.
@@ -139,7 +141,7 @@ fn two_frames_in_flight_equal_the_frames_one_at_a_time() {
     };
     for index in 1..FRAMES as usize {
         let step = difference(&expected[index - 1], &expected[index]);
-        assert!(step > 100.0 * SAME_FRAME_TOLERANCE, "frames {} and {index} differ by only {step}", index - 1);
+        assert!(step > CONSECUTIVE_FRAMES_DIFFER_BY, "frames {} and {index} differ by only {step}", index - 1);
     }
 
     let device = &gpu.device;
@@ -251,7 +253,7 @@ fn two_frames_in_flight_equal_the_frames_one_at_a_time() {
     for (index, (frame, twin)) in got.iter().zip(&expected).enumerate() {
         let frame = frame.as_ref().expect("every frame read back");
         let off = difference(frame, twin);
-        assert!(off <= SAME_FRAME_TOLERANCE, "frame {index} in flight is {off} off its one-at-a-time twin");
+        assert_eq!(off, 0.0, "frame {index} in flight is off its one-at-a-time twin");
     }
     // SAFETY: every submission completed (finish waited on each slot's fence).
     unsafe {

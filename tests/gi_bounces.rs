@@ -286,17 +286,18 @@ fn bounces_spread_over_frames_reach_the_light_of_all_at_once() {
     assert_eq!(bounce_passes(&frames[2].0), ["bounces: bounce 4"]);
     assert!(bounce_passes(&frames[3].0).is_empty(), "converged: {:?}", frames[3].0);
     let peak = at_once.iter().map(|p| p[0]).fold(0.0, f32::max);
+    // Every sum is fixed point, so the order of the atomics cannot move the frame.
     let converged = largest_difference(&frames[2].1, &at_once);
-    assert!(converged <= ATOMICS_ORDER_NOISE * peak, "after 3 frames: {converged} (peak {peak})");
+    assert_eq!(converged, 0.0, "after 3 frames (peak {peak})");
     // The control: the frames before had fewer bounces, measurably less light.
     let early = largest_difference(&frames[0].1, &at_once);
-    assert!(early > 100.0 * ATOMICS_ORDER_NOISE * peak, "after 1 frame: {early}");
+    assert!(early > FEWER_BOUNCES_DARKER_BY * peak, "after 1 frame: {early}");
     assert_no_validation_errors(&ctx);
 }
 
-/// Two frames of one build may differ by the order of the filter's atomics; the octree's
-/// injection sums are fixed point (see `tests/gi_dynamic.rs`).
-const ATOMICS_ORDER_NOISE: f32 = 1e-5;
+/// A frame with fewer bounces than the converged one is darker somewhere by at least this share
+/// of the peak (the negative control).
+const FEWER_BOUNCES_DARKER_BY: f32 = 1e-3;
 
 #[test]
 fn one_bounce_records_and_keeps_nothing_and_a_new_sky_bounces_again_without_injecting() {

@@ -24,13 +24,12 @@ const BACK_RIGHT: Vec3 = Vec3::new(0.55, -0.65, -0.5);
 const BALL_GLOW: Vec3 = Vec3::new(0.1, 2.0, 0.1);
 /// AO counts occluders this close (world units): the probes lie within it of the ball.
 const AO_RADIUS: f32 = 0.6;
-/// How far apart (relative, summed over the pixels) two frames that should be the same may lie
-/// when the only difference is the order of GPU atomics: the float injection sums of the ball's
-/// grid (the static octree's are fixed point, per view or in one set). One scene built
-/// twice measured up to 2e-6 apart with lavapipe on 8 threads (LP_NUM_THREADS; near 1e-7 on 2);
-/// a light-view texel left stale or a sum left in moves the frame by far more, which each test's
-/// negative control shows.
-const ATOMICS_ORDER_NOISE: f32 = 1e-5;
+/// Two frames that should be the same are compared to the bit: every injection sum is fixed
+/// point, so the order of the GPU's atomics cannot move them (with float sums in the ball's grid
+/// one scene built twice measured up to 2e-6 apart with lavapipe on 8 threads). A move changes
+/// the frame by at least this much (relative, summed over the pixels; measured 0.9-2.9 %), the
+/// negative controls' bound: a light-view texel left stale or a sum left in would show.
+const A_MOVE_CHANGES_AT_LEAST: f32 = 1e-3;
 
 fn ball_at(centre: Vec3) -> Mat4 {
     Mat4::from_scale_rotation_translation(Vec3::splat(RADIUS), Quat::IDENTITY, centre)
@@ -342,10 +341,11 @@ fn a_ball_in_its_own_region_is_lit_as_in_the_whole_volume() {
         .count();
     assert!(skipped > 0, "{:?}", names(&passes));
     // The same texels add the same radiance to the same voxels (the region is on the volume's
-    // voxel lattice), so only the float atomics' order may differ: relative 1e-6 a sum.
+    // voxel lattice); the sums' fixed-point units follow each grid's extent, so they round
+    // differently (measured 4e-10).
     let relative = relative_difference(&a, &b, 3);
-    println!("the voxels seen, the ball in its own region against the whole volume: {:.4} %", relative * 100.0);
-    assert!(relative < 1e-4, "{relative}");
+    println!("the voxels seen, the ball in its own region against the whole volume: {:.2e}", relative);
+    assert!(relative < 1e-6, "{relative}");
     assert_no_validation_errors(&ctx);
 }
 
@@ -426,23 +426,23 @@ fn a_move_renders_again_only_the_light_views_that_see_the_ball() {
     assert_eq!(stats.sums_clamped, 0, "{stats:?}");
     let sets = |rig: &Rig| rig.lighting.radiance().expect("radiance").accumulators().sets;
     assert_eq!((sets(&moved), sets(&one_set)), (6, 1));
-    // Injecting the changed parts alone gives the frame of injecting every view again, up to the
-    // float atomics' order in the ball's grid (both static sums are fixed point, in the same units).
+    // Injecting the changed parts alone gives the frame of injecting every view again (both
+    // static sums are fixed point, in the same units).
     let relative = relative_difference(&after, &after_one_set, 3);
-    println!("sums kept per view against one set injected again: {:.5} %", relative * 100.0);
-    assert!(relative < ATOMICS_ORDER_NOISE, "{relative}");
+    println!("sums kept per view against one set injected again: {relative:e}");
+    assert_eq!(relative, 0.0);
     // The view left alone sees neither place, and the texels outside the parts drawn again see
     // the ball neither then nor now, so the maps hold what a fresh render would; the kept sums
     // are integers, whose sums do not depend on their order, so the frame is the one of the
-    // ball built where it moved to up to the float atomics' order in the ball's own grid.
+    // ball built where it moved to.
     let (fresh, _) = built_there.render(&ctx, Output::Final);
     let relative = relative_difference(&after, &fresh, 3);
-    println!("the moved ball's frame against the ball built there: {:.6} %", relative * 100.0);
-    assert!(relative < ATOMICS_ORDER_NOISE, "{relative}");
-    // Negative control: the move itself changes the frame by far more than that noise.
+    println!("the moved ball's frame against the ball built there: {relative:e}");
+    assert_eq!(relative, 0.0);
+    // Negative control: the move itself changes the frame.
     let moved_by = relative_difference(&before, &fresh, 3);
     println!("the frame before the move against the ball built there: {:.4} %", moved_by * 100.0);
-    assert!(moved_by > 100.0 * ATOMICS_ORDER_NOISE, "{moved_by}");
+    assert!(moved_by > A_MOVE_CHANGES_AT_LEAST, "{moved_by}");
     // Not moved: no view is rendered again.
     let (_, still) = moved.render(&ctx, Output::Final);
     let reason = still.iter().find(|p| p.name == "light views").and_then(|p| p.skipped.clone());
@@ -487,22 +487,19 @@ fn small_moves_update_the_static_radiance_only_where_the_ball_changed_it() {
             );
             assert!(drawn > 0 && in_part == drawn && changed_only, "{passes:?}");
             let relative = relative_difference(&after, &after_one_set, 3);
-            println!("  against one set of sums injected again whole: {:.6} %", relative * 100.0);
-            assert!(relative < ATOMICS_ORDER_NOISE, "{relative}");
+            println!("  against one set of sums injected again whole: {relative:e}");
+            assert_eq!(relative, 0.0);
         }
         let (last, _) = moved.render_with(&ctx, &kept);
         let mut built_there = Rig::with_dynamic(&ctx, &small_ball_scene(places[2]), own());
         let (fresh, _) = built_there.render_with(&ctx, &kept);
         let relative = relative_difference(&last, &fresh, 3);
-        println!(
-            "stride {injection_stride}: after both moves, against the ball built there: {:.6} %",
-            relative * 100.0
-        );
-        assert!(relative < ATOMICS_ORDER_NOISE, "{relative}");
-        // Negative control: the two small moves change the frame by far more than that noise.
+        println!("stride {injection_stride}: after both moves, against the ball built there: {relative:e}");
+        assert_eq!(relative, 0.0);
+        // Negative control: the two small moves change the frame.
         let moved_by = relative_difference(&before, &fresh, 3);
         println!("stride {injection_stride}: before the moves against the ball built there: {:.4} %", moved_by * 100.0);
-        assert!(moved_by > 100.0 * ATOMICS_ORDER_NOISE, "{moved_by}");
+        assert!(moved_by > A_MOVE_CHANGES_AT_LEAST, "{moved_by}");
     }
     assert_no_validation_errors(&ctx);
 }

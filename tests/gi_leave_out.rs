@@ -27,7 +27,7 @@ fn frame_of(ctx: &voxgi::vk::Context, scene: &Scene, output: Output) -> Frame {
     render(ctx, scene, &voxels(), &camera, &settings(output))
 }
 
-/// Asserts two frames are the same up to the order of float atomics (the dense grid's injection).
+/// Asserts two frames are the same to the bit (every injection sum is fixed point).
 fn assert_same_frame(a: &Frame, b: &Frame) {
     let peak = a.report.linear.iter().flatten().fold(0f32, |m, v| m.max(v.abs()));
     let difference = a
@@ -37,7 +37,7 @@ fn assert_same_frame(a: &Frame, b: &Frame) {
         .zip(&b.report.linear)
         .flat_map(|(a, b)| (0..4).map(move |c| (a[c] - b[c]).abs()))
         .fold(0f32, f32::max);
-    assert!(peak > 0.0 && difference <= 1e-4 * peak, "frames differ by {difference} (peak {peak})");
+    assert!(peak > 0.0 && difference == 0.0, "frames differ by {difference} (peak {peak})");
 }
 
 #[test]

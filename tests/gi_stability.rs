@@ -19,7 +19,8 @@
 //!   indirect light and the final image of the Cornell box at 64³ (the octree numbers its nodes
 //!   in Morton order, whatever order its allocating workgroups run in: `tests/octree.rs`). The
 //!   control: two different frames written the same way differ. Before the nodes were ordered,
-//!   every run of these frames differed from the one before.
+//!   every run of these frames differed from the one before. The dense grid's indirect light
+//!   likewise (its injection sums are fixed point, as the octree's).
 
 mod common;
 
@@ -88,23 +89,29 @@ fn a_still_frame_repeated_is_the_same_to_the_bit() {
 fn two_processes_render_the_same_frame_to_the_bit() {
     let dir = std::env::temp_dir().join(format!("voxgi-two-processes-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
-    let render = |output: &str, run: usize, resolution: &str| {
-        let file = dir.join(format!("{output}-{resolution}-{run}.exr"));
+    let render_on = |structure: &str, output: &str, run: usize, resolution: &str| {
+        let file = dir.join(format!("{structure}-{output}-{resolution}-{run}.exr"));
         let result = std::process::Command::new(env!("CARGO_BIN_EXE_voxgi"))
             .env("XDG_RUNTIME_DIR", std::env::temp_dir())
             .env("LP_NUM_THREADS", "8")
-            .args(["render", "--validate", "--size", "160x120", "--res", resolution, "--output", output, "--out"])
+            .args(["render", "--validate", "--size", "160x120", "--structure", structure, "--res", resolution])
+            .args(["--output", output, "--out"])
             .arg(&file)
             .output()
             .expect("voxgi runs");
         assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
         std::fs::read(&file).expect("frame written")
     };
+    let render = |output: &str, run: usize, resolution: &str| render_on("octree", output, run, resolution);
     for output in ["ao", "indirect", "final"] {
         let first = render(output, 1, "64");
         assert!(render(output, 2, "64") == first, "{output}: the second process's frame differs from the first's");
         assert!(render(output, 1, "32") != first, "{output}: the control, another grid, wrote the same file");
     }
+    // The dense grid's injection sums are fixed point too.
+    let first = render_on("dense", "indirect", 1, "64");
+    assert!(render_on("dense", "indirect", 2, "64") == first, "dense: the second process's frame differs");
+    assert!(render_on("dense", "indirect", 1, "32") != first, "dense: the control wrote the same file");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -147,7 +147,6 @@ impl Vulkan {
         let features = voxgi::vk::required_device_features();
         let mut vulkan12 = voxgi::vk::required_vulkan12_features();
         let mut vulkan13 = vk::PhysicalDeviceVulkan13Features::default().synchronization2(true).dynamic_rendering(true);
-        let mut atomic_float = voxgi::vk::required_atomic_float_features();
         let device_extensions: Vec<*const i8> =
             voxgi::vk::REQUIRED_DEVICE_EXTENSIONS.iter().map(|name| name.as_ptr()).collect();
         let device_info = vk::DeviceCreateInfo::default()
@@ -155,8 +154,7 @@ impl Vulkan {
             .enabled_features(&features)
             .enabled_extension_names(&device_extensions)
             .push_next(&mut vulkan12)
-            .push_next(&mut vulkan13)
-            .push_next(&mut atomic_float);
+            .push_next(&mut vulkan13);
         // SAFETY: the physical device supports everything requested (missing_requirements).
         let device = unsafe { instance.create_device(physical_device, &device_info, None) }?;
         // SAFETY: one queue of this family was requested.

@@ -234,8 +234,7 @@ impl RadianceUpdate {
                 self.filter.record_leaves(list, target, push)?;
                 for (light, gpu_light) in into.lighting.table.iter().enumerate() {
                     self.filter.record_clear(list, target, 0..1)?;
-                    // The octree's sums are fixed point in this light's units (the dense grid's
-                    // floats ignore the scales).
+                    // The sums are fixed point in this light's units.
                     let light_push =
                         RadiancePush { light: light as u32, sum_scale: fixed_sum_scales(gpu_light, &grid), ..push };
                     for view in gpu_light.first_view..gpu_light.first_view + gpu_light.view_count {

@@ -1,7 +1,7 @@
 //! Light injection (`glsl/inject_light_*.comp`, the body in `glsl/inject_light_body.glsl`):
 //! every texel of a light's light-view maps that sees a surface adds the radiance that surface
-//! reflects, ρ/π · E, to the finest voxel holding its world position, with atomics (64-bit
-//! fixed point into the octree, floats into the dense grid); a resolve pass divides
+//! reflects, ρ/π · E, to the finest voxel holding its world position, with 64-bit fixed-point
+//! atomics; a resolve pass divides
 //! ([`crate::passes::radiance`]).
 //!
 //! **Averaged by area**: each texel is weighted by the surface area it stands for
@@ -29,17 +29,17 @@
 //! vector. The view table is a block of `MAX_LIGHT_VIEWS` = 96 views (16,896 bytes, a device
 //! requirement above Vulkan's guaranteed 16 KiB).
 //!
-//! **Fixed-point sums** (the octree): 64-bit integers, whose totals do not depend on the order
-//! the atomics add in, so the same frame is the same to the bit on every run and device
+//! **Fixed-point sums** (both structures): 64-bit integers, whose totals do not depend on the
+//! order the atomics add in, so the same frame is the same to the bit on every run and device
 //! scheduling. Each light's scales put one texel's largest possible contribution at
 //! `FIXED_SUM_TEXEL_LIMIT` = 2³² units (radiance × weight is at most ρ/π · I, since a point
 //! light's 1/d² falls against the weight's d² and the incidence cosine against its inverse), so
 //! every map's sums stay below 2⁶². One set is injected and resolved light by light, each in its
-//! own units; scenes with dynamic objects keep one set per light view
+//! own units; an octree with dynamic objects keeps one set per light view
 //! ([`crate::gi::RenderSettings::view_sums`]), so a move can take a view's old contribution out
-//! exactly and add the new one ([`crate::gi`]'s dynamic objects). The dense grid's sums stay
-//! floats (a sum per voxel of the whole grid, where 8 bytes would double their memory), whose
-//! totals follow the atomics' order.
+//! exactly and add the new one ([`crate::gi`]'s dynamic objects). The dense grid's sums are per
+//! voxel of the whole grid: 32 bytes a voxel (56 with lit-side lobes), twice what float sums
+//! took, whose totals followed the atomics' order.
 
 use std::sync::Arc;
 

@@ -16,8 +16,8 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::gpu::{
-    Gpu, GpuDesc, REQUIRED_DEVICE_EXTENSIONS, missing_requirements, required_atomic_float_features,
-    required_device_features, required_vulkan12_features,
+    Gpu, GpuDesc, REQUIRED_DEVICE_EXTENSIONS, missing_requirements, required_device_features,
+    required_vulkan12_features,
 };
 use crate::error::{Error, Result, VkResultExt};
 
@@ -226,7 +226,6 @@ impl Context {
         let mut features13 =
             vk::PhysicalDeviceVulkan13Features::default().synchronization2(true).dynamic_rendering(true);
         let mut features12 = required_vulkan12_features();
-        let mut atomic_float = required_atomic_float_features();
         let extensions: Vec<*const i8> =
             REQUIRED_DEVICE_EXTENSIONS.iter().chain(extra_extensions).map(|name| name.as_ptr()).collect();
         let device_info = vk::DeviceCreateInfo::default()
@@ -234,8 +233,7 @@ impl Context {
             .enabled_features(&features)
             .enabled_extension_names(&extensions)
             .push_next(&mut features12)
-            .push_next(&mut features13)
-            .push_next(&mut atomic_float);
+            .push_next(&mut features13);
         // SAFETY: the physical device was enumerated from this instance and supports the features.
         let device = unsafe { instance.create_device(physical_device, &device_info, None) }.vk("vkCreateDevice")?;
         // SAFETY: the family was requested with one queue.

@@ -86,9 +86,8 @@ pub(crate) struct LayoutInterfaces {
 }
 
 /// The device features voxgi's passes use. An engine enables these (plus Vulkan 1.3's
-/// synchronization2 and dynamicRendering, [`required_vulkan12_features`],
-/// [`REQUIRED_DEVICE_EXTENSIONS`] and [`required_atomic_float_features`]) when it creates the
-/// device it hands to [`Gpu::from_raw`].
+/// synchronization2 and dynamicRendering, [`required_vulkan12_features`] and
+/// [`REQUIRED_DEVICE_EXTENSIONS`]) when it creates the device it hands to [`Gpu::from_raw`].
 pub fn required_device_features() -> vk::PhysicalDeviceFeatures {
     vk::PhysicalDeviceFeatures::default()
         .geometry_shader(true)
@@ -101,20 +100,15 @@ pub fn required_device_features() -> vk::PhysicalDeviceFeatures {
 /// Vulkan 1.2's bufferDeviceAddress: the arrays that grow with a scene (the fragment list, the
 /// octree's node values and leaf accumulators) are reached by address, so they are not bounded by
 /// maxStorageBufferRange (128 MiB on lavapipe), only by the buffer and allocation limits. And
-/// 64-bit buffer atomics: the octree's leaf accumulators add two 32-bit sums with one atomic.
+/// 64-bit buffer atomics: the octree's leaf accumulators add two 32-bit sums with one atomic,
+/// and light injection adds fixed-point radiance sums.
 pub fn required_vulkan12_features() -> vk::PhysicalDeviceVulkan12Features<'static> {
     vk::PhysicalDeviceVulkan12Features::default().buffer_device_address(true).shader_buffer_int64_atomics(true)
 }
 
 /// Device extensions voxgi's passes use: push descriptors (passes bind the resources they are
-/// given at record time) and float atomics (light injection averages radiance per voxel).
-pub const REQUIRED_DEVICE_EXTENSIONS: [&CStr; 2] =
-    [ash::khr::push_descriptor::NAME, ash::ext::shader_atomic_float::NAME];
-
-/// The VK_EXT_shader_atomic_float feature light injection uses, to chain into device creation.
-pub fn required_atomic_float_features() -> vk::PhysicalDeviceShaderAtomicFloatFeaturesEXT<'static> {
-    vk::PhysicalDeviceShaderAtomicFloatFeaturesEXT::default().shader_buffer_float32_atomic_add(true)
-}
+/// given at record time).
+pub const REQUIRED_DEVICE_EXTENSIONS: [&CStr; 1] = [ash::khr::push_descriptor::NAME];
 
 /// What of voxgi's requirements `physical_device` lacks (empty when it has them all).
 pub fn missing_requirements(instance: &ash::Instance, physical_device: vk::PhysicalDevice) -> Vec<String> {
@@ -152,15 +146,10 @@ pub fn missing_requirements(instance: &ash::Instance, physical_device: vk::Physi
         }
     }
     if missing.is_empty() {
-        let mut atomic_float = vk::PhysicalDeviceShaderAtomicFloatFeaturesEXT::default();
         let mut vulkan12 = vk::PhysicalDeviceVulkan12Features::default();
-        let mut query = vk::PhysicalDeviceFeatures2::default().push_next(&mut atomic_float).push_next(&mut vulkan12);
-        // SAFETY: the extension is supported and the device is Vulkan 1.3, so both feature
-        // structs may be chained.
+        let mut query = vk::PhysicalDeviceFeatures2::default().push_next(&mut vulkan12);
+        // SAFETY: the device is Vulkan 1.3, so the 1.2 feature struct may be chained.
         unsafe { instance.get_physical_device_features2(physical_device, &mut query) };
-        if atomic_float.shader_buffer_float32_atomic_add == vk::FALSE {
-            missing.push("shaderBufferFloat32AtomicAdd".to_owned());
-        }
         if vulkan12.buffer_device_address == vk::FALSE {
             missing.push("bufferDeviceAddress".to_owned());
         }
@@ -190,9 +179,8 @@ impl Gpu {
     /// # Safety
     /// `device` must have been created from `physical_device` of `instance` with Vulkan 1.3,
     /// [`required_device_features`], synchronization2, dynamicRendering,
-    /// [`required_vulkan12_features`], [`REQUIRED_DEVICE_EXTENSIONS`] and
-    /// [`required_atomic_float_features`] enabled; `queue` must belong to `queue_family_index` of
-    /// that device; `allocator` must allocate for that device and have been created with
+    /// [`required_vulkan12_features`] and [`REQUIRED_DEVICE_EXTENSIONS`] enabled; `queue` must
+    /// belong to `queue_family_index` of that device; `allocator` must allocate for that device and have been created with
     /// `buffer_device_address: true` (voxgi's large arrays are reached by address).
     /// All of them must outlive the returned `Gpu` and every object created through it.
     pub unsafe fn from_raw(desc: GpuDesc) -> Result<Self> {

@@ -15,8 +15,8 @@ pub mod reflect;
 pub(crate) use barrier::color_range;
 pub use context::{Context, ContextOptions, ValidationCounts};
 pub use gpu::{
-    Gpu, GpuDesc, MemoryInUse, REQUIRED_DEVICE_EXTENSIONS, missing_requirements, required_atomic_float_features,
-    required_device_features, required_vulkan12_features,
+    Gpu, GpuDesc, MemoryInUse, REQUIRED_DEVICE_EXTENSIONS, missing_requirements, required_device_features,
+    required_vulkan12_features,
 };
 pub(crate) use memory::color_layers;
 pub use memory::{Buffer, Image, ImageDesc, TexelView};

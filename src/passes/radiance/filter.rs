@@ -184,7 +184,7 @@ impl RadianceFilter {
                 accumulators.sets
             )));
         }
-        let set_bytes = accumulators.slots * if accumulators.fixed_point { 8 } else { 4 };
+        let set_bytes = accumulators.slots * SUM_BYTES;
         // The lobe sums hold three values per slot.
         let mut cleared: Vec<(&Buffer, u64)> = accumulators.buffers().map(|b| (b, set_bytes)).to_vec();
         if accumulators.lobes {

@@ -34,14 +34,17 @@ pub const ANISOTROPIC_FACES: u32 = OPACITY_FACES;
 
 pub use crate::gpu_constants::LOBED_FACES;
 
+/// Bytes of one injection sum: a 64-bit fixed-point integer.
+pub const SUM_BYTES: u64 = 8;
+
 /// Per-slot sums of injected radiance (times area weight) and of the weights, in `sets` sets of
 /// `slots` each: one set that every light's views add to in turn (cleared before each light),
 /// or one set per light view, kept between updates: only the views whose maps changed are
 /// injected again, and where a view was drawn again in part, only that part's old contributions
-/// are taken back out and its new ones added. The octree's sums are 64-bit fixed point
-/// (`fixed_point`), whose totals do not depend on the order the atomics add in, so a frame is
-/// the same to the bit on every run and a contribution taken back out leaves exactly what was
-/// there; the dense grid's are floats (four bytes a sum where its slots are every voxel).
+/// are taken back out and its new ones added. The sums are 64-bit fixed point
+/// (`SUM_BYTES` each), whose totals do not depend on the order the atomics add in, so a frame
+/// is the same to the bit on every run and a contribution taken back out leaves exactly what
+/// was there.
 pub struct Accumulators {
     /// Σ weight × red.
     pub red: Buffer,
@@ -62,8 +65,6 @@ pub struct Accumulators {
     pub sets: u32,
     /// The octree's nodes (0 for the dense grid).
     pub nodes: u64,
-    /// 64-bit fixed-point sums (the octree's) rather than floats.
-    pub fixed_point: bool,
     /// Per set kept per view, the revision of the view's maps it was injected from (0: none);
     /// the renderer keeps it.
     pub injected: Vec<u64>,
@@ -113,19 +114,12 @@ pub(super) unsafe fn forget_changes(device: &ash::Device, cmd: vk::CommandBuffer
 impl Accumulators {
     /// `kept_per_view`: the sets are the light views' (with the box of changed leaves).
     /// `nodes`: the octree's node count, which the lists of changed nodes take (0 for the dense
-    /// grid, whose sums are floats and never kept per view).
+    /// grid, whose sums are never kept per view).
     /// `lobes`: also sum lit-side lobes.
-    fn new(
-        gpu: &Arc<Gpu>,
-        (slots, sets): (u64, u32),
-        (fixed_point, kept_per_view): (bool, bool),
-        nodes: u64,
-        lobes: bool,
-    ) -> Result<Self> {
-        let element: u64 = if fixed_point { 8 } else { 4 };
-        let bytes = slots.max(1) * u64::from(sets.max(1)) * element;
+    fn new(gpu: &Arc<Gpu>, (slots, sets): (u64, u32), kept_per_view: bool, nodes: u64, lobes: bool) -> Result<Self> {
+        let bytes = slots.max(1) * u64::from(sets.max(1)) * SUM_BYTES;
         gpu.check_storage_range("radiance accumulator in bytes", bytes)?;
-        let lobe_bytes = if lobes { 3 * bytes } else { element };
+        let lobe_bytes = if lobes { 3 * bytes } else { SUM_BYTES };
         gpu.check_storage_range("lit-side lobe sums in bytes", lobe_bytes)?;
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST;
         let sized = |name: &str, bytes| Buffer::new(gpu, name, bytes, usage, MemoryLocation::GpuOnly);
@@ -139,7 +133,6 @@ impl Accumulators {
             lobes,
             slots: slots.max(1),
             sets: sets.max(1),
-            fixed_point,
             injected: vec![0; sets.max(1) as usize],
             nodes,
             changed: kept_per_view.then(|| changed_leaves(gpu, nodes)).transpose()?,
@@ -316,7 +309,7 @@ impl OctreeRadiance {
         let accumulators = Accumulators::new(
             gpu,
             (u64::from(leaves.node_count), 1),
-            (true, false),
+            false,
             u64::from(leaves.first_node + leaves.node_count),
             lit_side_lobes,
         )?;
@@ -388,7 +381,7 @@ impl DenseRadiance {
         let leaves = image("radiance leaves")?;
         let lobed = faces == LOBED_FACES;
         let lobes = lobed.then(|| image("radiance lobes")).transpose()?;
-        let accumulators = Accumulators::new(gpu, (u64::from(n).pow(3), 1), (false, false), 0, lobed)?;
+        let accumulators = Accumulators::new(gpu, (u64::from(n).pow(3), 1), false, 0, lobed)?;
         let sampler = sampler(gpu, vk::Filter::LINEAR, vk::SamplerAddressMode::CLAMP_TO_EDGE, 0.0, None)?;
         Ok(Self { gpu: gpu.clone(), faces, leaves, lobes, face_pyramids, lattice, accumulators, sampler })
     }
@@ -447,9 +440,8 @@ impl RadianceStorage {
         };
         let sets = if per_view { views.max(1) } else { 1 };
         if accumulators.sets != sets || accumulators.changed.is_some() != per_view {
-            let (lobes, fixed_point) = (accumulators.lobes, accumulators.fixed_point);
-            let new =
-                Accumulators::new(gpu, (accumulators.slots, sets), (fixed_point, per_view), accumulators.nodes, lobes)?;
+            let lobes = accumulators.lobes;
+            let new = Accumulators::new(gpu, (accumulators.slots, sets), per_view, accumulators.nodes, lobes)?;
             return Ok(Some(std::mem::replace(accumulators, new)));
         }
         Ok(None)
