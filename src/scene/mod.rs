@@ -400,9 +400,15 @@ impl Scene {
     /// width / height; `fov_y` (radians) replaces the camera's field of view, or the 45° of
     /// the overview.
     pub fn default_camera(&self, aspect: f32, fov_y: Option<f32>) -> Camera {
+        self.default_camera_over(&self.bounds(), aspect, fov_y)
+    }
+
+    /// [`Scene::default_camera`], framing `bounds` (where the scene reaches over an animation,
+    /// say) where the scene has no camera of its own.
+    pub fn default_camera_over(&self, bounds: &Aabb, aspect: f32, fov_y: Option<f32>) -> Camera {
         match self.cameras.first() {
             Some(camera) => Camera { fov_y: fov_y.unwrap_or(camera.fov_y), ..camera.clone() },
-            None => Camera::overview(&self.bounds(), fov_y.unwrap_or(DEFAULT_FOV_Y_DEGREES.to_radians()), aspect),
+            None => Camera::overview(bounds, fov_y.unwrap_or(DEFAULT_FOV_Y_DEGREES.to_radians()), aspect),
         }
     }
 

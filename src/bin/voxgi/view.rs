@@ -231,6 +231,11 @@ impl ViewArgs {
     }
 
     pub fn camera(&self, scene: &Scene) -> anyhow::Result<Camera> {
+        self.camera_framing(scene, &scene.bounds())
+    }
+
+    /// [`ViewArgs::camera`], the default view framing `bounds` instead of the scene's.
+    pub fn camera_framing(&self, scene: &Scene, bounds: &voxgi::scene::Aabb) -> anyhow::Result<Camera> {
         let aspect = self.size.0 as f32 / self.size.1.max(1) as f32;
         let fov = |default: f32| self.fov_y.map_or(default, f32::to_radians);
         let camera = match (self.camera, self.camera_pos, self.camera_target) {
@@ -247,7 +252,7 @@ impl ViewArgs {
             (None, Some(position), Some(target)) => {
                 Camera::look_at(position, target, self.camera_up, fov(DEFAULT_FOV_Y_DEGREES.to_radians()))
             }
-            _ => scene.default_camera(aspect, self.fov_y.map(f32::to_radians)),
+            _ => scene.default_camera_over(bounds, aspect, self.fov_y.map(f32::to_radians)),
         };
         if let (Some(degrees), Some(_)) = (self.fov_y, camera.orthographic) {
             bail!("--fov-y {degrees}: camera '{}' is orthographic, it has no field of view", camera.name);

@@ -177,13 +177,32 @@ struct Demo {
     context: Context,
 }
 
+/// The animation `args` ask the demo to play: --animation N, else the scene's first; none with
+/// --still.
+fn played_animation(args: &DemoArgs, scene: &Scene) -> anyhow::Result<Option<Animation>> {
+    Ok(match (args.still, args.animation) {
+        (true, _) => None,
+        (false, Some(index)) => {
+            Some(
+                scene.animations.get(index).cloned().with_context(|| {
+                    format!("--animation {index}: the scene has {} animations", scene.animations.len())
+                })?,
+            )
+        }
+        (false, None) => scene.animations.first().cloned(),
+    })
+}
+
 pub fn run(args: DemoArgs) -> anyhow::Result<()> {
     let scene = if args.ball {
         voxgi::scene::cornell::cornell_box_with_ball()
     } else {
         load_scene(args.view.scene.as_deref(), args.view.strict)?.0
     };
-    let camera = args.view.camera(&scene)?;
+    let animation = played_animation(&args, &scene)?;
+    // A played animation is framed over all it reaches (a walking figure stays in view).
+    let framed = animation.as_ref().map_or_else(|| scene.bounds(), |a| scene.swept_bounds(Some(a), SWEEP_SAMPLES));
+    let camera = args.view.camera_framing(&scene, &framed)?;
     let event_loop = EventLoop::new().context("opening the window system (is DISPLAY set?)")?;
     let display = event_loop.display_handle().context("the window system's display")?;
     let surface_extensions = ash_window::enumerate_required_extensions(display.as_raw())
@@ -199,7 +218,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     let context = Context::new(&options).context("setting up Vulkan for a window")?;
-    let mut demo = Demo::new(args, &scene, camera, context)?;
+    let mut demo = Demo::new(args, &scene, (camera, animation), context)?;
     event_loop.run_app(&mut demo).context("running the window's event loop")?;
     if let Some(error) = demo.error.take() {
         return Err(error);
@@ -220,7 +239,12 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
 }
 
 impl Demo {
-    fn new(args: DemoArgs, scene: &Scene, camera: voxgi::scene::Camera, context: Context) -> anyhow::Result<Self> {
+    fn new(
+        args: DemoArgs,
+        scene: &Scene,
+        (camera, animation): (voxgi::scene::Camera, Option<Animation>),
+        context: Context,
+    ) -> anyhow::Result<Self> {
         let gpu = context.gpu().clone();
         // The leaves keep their surfaces whatever the count, so that B can turn bounces on.
         let voxel_settings = VoxelSettings {
@@ -253,13 +277,6 @@ impl Demo {
         }
         let renderer = GiRenderer::new(&gpu)?;
         renderer.check(&camera, &base)?;
-        let animation = match (args.still, args.animation) {
-            (true, _) => None,
-            (false, Some(index)) => Some(scene.animations.get(index).cloned().with_context(|| {
-                format!("--animation {index}: the scene has {} animations", scene.animations.len())
-            })?),
-            (false, None) => scene.animations.first().cloned(),
-        };
         let started = Instant::now();
         let builders = VoxelBuilders::new(&gpu)?;
         let (voxel_scene, motion) = if args.dynamic.is_empty() && animation.is_none() {
