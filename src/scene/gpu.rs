@@ -530,9 +530,9 @@ impl GpuScene {
     /// Moves the scene's vertices to those of `meshes` (the meshes it was uploaded from,
     /// deformed: as many vertices in each primitive, the indices unchanged): the draws recorded
     /// from now on size their voxelization by the new triangles, and a frame that copies
-    /// [`GpuScene::deformed_vertices`] into the vertex buffer
-    /// ([`GpuScene::record_vertex_upload`]) draws them. Refuses other counts and non-finite
-    /// positions, naming the primitive.
+    /// [`GpuScene::deformed_vertices`] into the vertex buffer (the GI frame does, before it
+    /// re-voxelizes dynamic objects) draws them. Refuses other counts and non-finite positions,
+    /// naming the primitive.
     pub fn deform(&mut self, meshes: &[Mesh]) -> Result<()> {
         let counts: Vec<Vec<usize>> =
             meshes.iter().map(|mesh| mesh.primitives.iter().map(|p| p.vertices.len()).collect()).collect();

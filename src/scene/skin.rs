@@ -11,7 +11,7 @@ use super::{Mesh, Vertex};
 pub struct Skin {
     /// A name for messages (the glTF skin's).
     pub name: String,
-    /// The mesh in [`Scene::meshes`] that holds the posed vertices, in world space.
+    /// The mesh in [`super::Scene::meshes`] that holds the posed vertices, in world space.
     pub mesh: usize,
     /// The joints, as node indices.
     pub joints: Vec<usize>,
