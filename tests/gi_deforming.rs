@@ -10,7 +10,9 @@
 //!   pixel seeing the knee's closed-form position sees the strip at the bent pose and the wall
 //!   behind it at the straight one;
 //! - two frames recorded (their host writes made) before either is submitted each draw their
-//!   own pose: a frame's copy of the vertices is its own.
+//!   own pose: a frame's copy of the vertices is its own;
+//! - a pose that does not fit the objects' grid is refused naming it, and leaves them as they
+//!   were (the next frame re-voxelizes nothing and draws the last pose).
 
 mod common;
 
@@ -67,6 +69,12 @@ struct Rig {
 
 impl Rig {
     fn new(ctx: &Context, scene: &Scene) -> Self {
+        Self::with_width(ctx, scene, None)
+    }
+
+    /// With the objects' grid sized for objects `width` wide (default: their animation's
+    /// widest pose).
+    fn with_width(ctx: &Context, scene: &Scene, width: Option<f32>) -> Self {
         let gpu = ctx.gpu();
         let animation = scene.animations[0].clone();
         let (fixed, moving) = scene.split_dynamic(&[], Some(&animation)).expect("split");
@@ -74,7 +82,7 @@ impl Rig {
         assert_eq!(fixed.instances.len(), scene.instances.len() - 1, "the rest stays static");
         let mut bounds = fixed.bounds();
         bounds.include(&moving.swept_bounds(Some(&animation), SWEEP_SAMPLES));
-        let width = moving.placed_width(Some(&animation), SWEEP_SAMPLES);
+        let width = width.unwrap_or_else(|| moving.placed_width(Some(&animation), SWEEP_SAMPLES));
         let builders = VoxelBuilders::new(gpu).expect("builders");
         let voxels = VoxelSettings { resolution: 64, ..Default::default() };
         let voxel_scene =
@@ -98,6 +106,11 @@ impl Rig {
         let started = std::time::Instant::now();
         dynamic.pose(Some(&self.animation), time).expect("pose");
         println!("posed on the host in {:.2} ms", started.elapsed().as_secs_f64() * 1e3);
+        self.render(ctx)
+    }
+
+    /// Renders the depth as the objects stand; returns it with the names of the passes recorded.
+    fn render(&mut self, ctx: &Context) -> (Vec<[f32; 4]>, Vec<String>) {
         let settings = RenderSettings { width: SIZE, height: SIZE, output: Output::Depth, ..Default::default() };
         let state = (&self.voxel_scene, &mut self.lighting, &mut self.frame);
         let (passes, depth) = record_frame(ctx, &self.renderer, state, &self.camera, &settings);
@@ -293,5 +306,40 @@ fn two_poses_recorded_before_either_runs_each_draw_their_own() {
         device.destroy_fence(done, None);
         device.destroy_command_pool(pool, None);
     }
+    assert_no_validation_errors(&ctx);
+}
+
+#[test]
+fn a_pose_that_does_not_fit_is_refused_and_leaves_the_objects_as_they_were() {
+    let ctx = context();
+    let scene = with_wall(&bent_strip_gltf());
+    // A grid for objects 1.2 units wide (a 32-voxel region): the strip bent 90° (1.1 high)
+    // fits, straight (2 high) does not.
+    let mut rig = Rig::with_width(&ctx, &scene, Some(1.2));
+    let bent = 0.999;
+    let (before, _) = rig.pose_and_render(&ctx, bent);
+    let dynamic = rig.voxel_scene.dynamic.as_mut().expect("dynamic objects");
+    assert_eq!(dynamic.voxels.grid.resolution, 32);
+    let placement = dynamic.placement();
+    let message = dynamic.pose(Some(&rig.animation), 0.0).expect_err("straight does not fit").to_string();
+    println!("refused: {message}");
+    assert!(message.contains("do not fit the 32^3 region"), "{message}");
+    assert_eq!(dynamic.placement(), placement, "a refused pose moved the objects");
+    // The next frame is the last one again: nothing re-voxelized, the same depth, the voxels
+    // still those of the bent pose.
+    let (after, recorded) = rig.render(&ctx);
+    assert!(!recorded.iter().any(|name| name.starts_with("dynamic")), "{recorded:?}");
+    assert_eq!(
+        after.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        before.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+    assert_eq!(rig.voxels_against_host_pose(bent).0, 0);
+    // Placed again as it stands (a skinned mesh's instance stays at the identity), the strip is
+    // voxelized anew with the bent vertices, not the refused ones.
+    let dynamic = rig.voxel_scene.dynamic.as_mut().expect("dynamic objects");
+    dynamic.place(&[Mat4::IDENTITY]).expect("the bent strip fits");
+    let (_, recorded) = rig.render(&ctx);
+    assert!(recorded.iter().any(|name| name == "dynamic: vertices"), "{recorded:?}");
+    assert_eq!(rig.voxels_against_host_pose(bent).0, 0, "the refused pose's vertices were voxelized");
     assert_no_validation_errors(&ctx);
 }

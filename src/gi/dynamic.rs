@@ -126,20 +126,9 @@ impl DynamicVoxels {
     /// placement wider than the grid they were built for (or outside the static grid) is
     /// refused, naming both boxes.
     pub fn place(&mut self, transforms: &[Mat4]) -> Result<()> {
-        let placed = self.geometry.bounds_placed(transforms.iter().copied());
-        // A transform that is not finite is named by place_instances instead; a scene without
-        // vertices stays where its grid is.
-        let region = if transforms.iter().all(Mat4::is_finite) && !placed.is_empty() {
-            Some(self.parent.region_around(&placed, self.voxels.grid.resolution, self.region.shift)?)
-        } else {
-            None
-        };
+        let region = self.placed_region(&self.geometry, transforms)?;
         self.scene.place_instances(transforms)?;
-        if let Some((grid, region)) = region {
-            self.voxels.grid = grid;
-            self.region = region;
-        }
-        self.placement += 1;
+        self.moved_to(region);
         Ok(())
     }
 
@@ -147,16 +136,44 @@ impl DynamicVoxels {
     /// instances where it puts their nodes, as [`DynamicVoxels::place`] does, and, for objects
     /// that deform (skinned meshes, morph weights it drives), their vertices where
     /// [`Scene::posed`] puts them, which the next frame copies to the GPU before it
-    /// re-voxelizes them. The placement is refused as `place` refuses it.
+    /// re-voxelizes them. A pose refused (one that does not fit their grid, as `place` refuses
+    /// it, or whose positions are not finite) leaves the objects as they were.
     pub fn pose(&mut self, animation: Option<&Animation>, time: f32) -> Result<()> {
         if !self.geometry.deforms() {
             return self.place(&self.geometry.pose(animation, time));
         }
         let posed = self.geometry.posed(animation, time);
-        self.scene.deform(&posed.meshes)?;
-        self.geometry.meshes = posed.meshes;
         let transforms: Vec<Mat4> = posed.instances.iter().map(|instance| instance.transform).collect();
-        self.place(&transforms)
+        if let Some(bad) = transforms.iter().position(|t| !t.is_finite()) {
+            return Err(crate::Error::InvalidArgument(format!("instance {bad}'s posed transform is not finite")));
+        }
+        let region = self.placed_region(&posed, &transforms)?;
+        self.scene.deform(&posed.meshes)?;
+        self.scene.place_instances(&transforms)?;
+        self.geometry.meshes = posed.meshes;
+        self.moved_to(region);
+        Ok(())
+    }
+
+    /// Where their grid goes with `geometry`'s instances at `transforms` (`None`: it stays,
+    /// for a scene without vertices, or transforms that are not finite, which
+    /// `GpuScene::place_instances` then names); refused where it does not fit.
+    fn placed_region(&self, geometry: &Scene, transforms: &[Mat4]) -> Result<Option<(Grid, Region)>> {
+        let placed = geometry.bounds_placed(transforms.iter().copied());
+        if !transforms.iter().all(Mat4::is_finite) || placed.is_empty() {
+            return Ok(None);
+        }
+        self.parent.region_around(&placed, self.voxels.grid.resolution, self.region.shift).map(Some)
+    }
+
+    /// Takes the placement that `region` (from `placed_region`) came from: the next frame
+    /// re-voxelizes them there.
+    fn moved_to(&mut self, region: Option<(Grid, Region)>) {
+        if let Some((grid, region)) = region {
+            self.voxels.grid = grid;
+            self.region = region;
+        }
+        self.placement += 1;
     }
 
     /// Records their voxelization and opacity lattice, named "dynamic: …", after copying
