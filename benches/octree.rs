@@ -164,7 +164,7 @@ fn compare_with_dense(
     grid: Grid,
     octree: &voxgi::runner::OctreeReport,
 ) -> anyhow::Result<Option<DenseComparison>> {
-    use voxgi::passes::dense_mips::{DenseMipBuilder, DenseMips};
+    use voxgi::passes::dense_mips::{DenseMipBuilder, DenseMips, GridEdge};
     use voxgi::passes::sampling::VoxelSampler;
     use voxgi::passes::voxelize::{VoxelGrid, Voxelizer};
     let gpu_scene = voxgi::scene::GpuScene::upload(gpu, scene)?;
@@ -177,7 +177,7 @@ fn compare_with_dense(
         }
     };
     let builder = DenseMipBuilder::new(gpu)?;
-    let mips = DenseMips::new(gpu, &builder, &dense)?;
+    let mips = DenseMips::new(gpu, &builder, &dense, GridEdge::SceneBounds)?;
     let mut profiler = voxgi::vk::Profiler::new(gpu)?;
     let mut timings = Vec::new();
     for _ in 0..2 {

@@ -1,6 +1,7 @@
 // Fills one face of one level of a dense lattice atlas (dense_lattice.glsl): each lattice point
 // filters the 8 cells of the level below around it (composited along the face for directional
-// values, averaged for isotropic ones), cells outside the grid empty. The cells come from the
+// values, averaged for isotropic ones), cells outside the grid empty, or with LATTICE_CLAMPED
+// the nearest inside it across the face's axis. The cells come from the
 // leaves for the level just above them, else from the face's cell pyramid.
 // The includer defines LATTICE_FORMAT (the images' format qualifier), `vec4 leaf_value(ivec3)`
 // and `vec4 stored_value(vec4 texel)`, the value a texel of the cell images stands for.
@@ -25,7 +26,17 @@ layout(constant_id = 1) const uint LATTICE_FACE = 0u;
 // child from both the leaves and the cell images.
 layout(constant_id = 2) const bool LATTICE_FROM_LEAVES = false;
 
+// Whether the grid's boundary is the scene's (the static grid): a lattice point on it then
+// filters, across its face's axis, the cells inside the grid alone (each cell outside takes the
+// nearest inside it), where a dynamic objects' region is surrounded by other space, empty here.
+layout(constant_id = 3) const bool LATTICE_CLAMPED = false;
+
 vec4 cell_value(ivec3 cell, uint level) {
+    if (LATTICE_CLAMPED) {
+        int keep = filtered_axis(LATTICE_FACE, LATTICE_FACES);
+        ivec3 inside = clamp(cell, ivec3(0), ivec3((1 << level) - 1));
+        cell = ivec3(keep == 0 ? cell.x : inside.x, keep == 1 ? cell.y : inside.y, keep == 2 ? cell.z : inside.z);
+    }
     if (any(lessThan(cell, ivec3(0))) || any(greaterThanEqual(cell, ivec3(1 << level)))) {
         return vec4(0.0);
     }

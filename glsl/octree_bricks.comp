@@ -1,7 +1,8 @@
 #version 450
 // Fills the 3^3 bricks of every node of level `push.level` (above the leaves): samples at the
 // node's corners, edge and face midpoints and centre, each from the 8 cells of the level below
-// that meet there (cells the octree lacks are empty). Albedo and emission are premultiplied by
+// that meet there (cells the octree lacks are empty; for the directional opacity, cells outside
+// the grid take the nearest inside it across the axis it composites along: CLAMP_BLOCK_TO_GRID). Albedo and emission are premultiplied by
 // opacity and averaged; the normal is the opacity-weighted mean direction. Neighbouring nodes
 // compute a shared face's samples from the same 8 cells, so their bricks agree there and
 // hardware trilinear sampling shows no seams. The directional opacity bricks hold, per axis, the
@@ -51,6 +52,9 @@ void main() {
         weighted_normal_of[i] = (unpackUnorm4x8(value.y).xyz * 2.0 - 1.0) * albedo_of[i].a;
         emission_of[i] = unpackUnorm4x8(value.z);
     }
+    CLAMP_BLOCK_CHANNEL_TO_GRID(opacity_of, 0)
+    CLAMP_BLOCK_CHANNEL_TO_GRID(opacity_of, 1)
+    CLAMP_BLOCK_CHANNEL_TO_GRID(opacity_of, 2)
 
     [[unroll]] for (int i = 0; i < 27; ++i) {
         ivec3 sample_offset = ivec3(i % 3, (i / 3) % 3, i / 9);

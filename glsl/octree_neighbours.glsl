@@ -19,6 +19,11 @@ uint path[VOXGI_OCTREE_MAX_LEVELS];
 // (x + 1) + 3 (y + 1) + 9 (z + 1); 0 where the cell is missing or has no children.
 uint first_children[27];
 
+// Which outer layers of the 4^3 block lie outside the grid: layer 0 along axis a where the node
+// is on the grid's low face (block_outside_low[a]), layer 3 on its high face.
+bvec3 block_outside_low;
+bvec3 block_outside_high;
+
 void find_path(uvec3 cell) {
     uint at = 0u;
     [[unroll]] for (uint l = 0u; l < VOXGI_OCTREE_MAX_LEVELS; ++l) {
@@ -59,6 +64,8 @@ uint neighbour_node(ivec3 neighbour, uvec3 cell) {
 
 // Fills path and first_children for node `node` at cell `cell` of push.level.
 void find_neighbour_children(uint node, uvec3 cell) {
+    block_outside_low = equal(cell, uvec3(0u));
+    block_outside_high = equal(cell, uvec3((1u << push.level) - 1u));
     find_path(cell);
     [[unroll]] for (int n = 0; n < 27; ++n) {
         ivec3 offset = ivec3(n % 3, (n / 3) % 3, n / 9) - 1;
@@ -76,5 +83,45 @@ uint block_node(int i) {
     uint first_child = first_children[(parent.x + 1) + 3 * (parent.y + 1) + 9 * (parent.z + 1)];
     return first_child == 0u ? INVALID_NODE : first_child + uint(bit.x | (bit.y << 1) | (bit.z << 2));
 }
+
+// The grid's edge in a brick's filter (see lattice_edge.glsl): replaces each cell of the 4^3 block
+// `values` (indexed x | y << 2 | z << 4) that lies outside the grid, across every axis but
+// `keep` (-1: every axis), with the block's nearest cell inside it. Along `keep` a cell outside
+// stays as loaded (empty). Indices stay constants, so the block stays in registers.
+#define CLAMP_BLOCK_TO_GRID(values, keep)                                                      \
+    [[unroll]] for (int clamp_axis = 0; clamp_axis < 3; ++clamp_axis) {                        \
+        if (clamp_axis == (keep)) {                                                            \
+            continue;                                                                          \
+        }                                                                                      \
+        [[unroll]] for (int clamp_i = 0; clamp_i < 64; ++clamp_i) {                            \
+            int clamp_layer = (clamp_i >> (2 * clamp_axis)) & 3;                               \
+            int clamp_stride = 1 << (2 * clamp_axis);                                          \
+            if (clamp_layer == 0 && block_outside_low[clamp_axis]) {                           \
+                values[clamp_i] = values[clamp_i + clamp_stride];                              \
+            }                                                                                  \
+            if (clamp_layer == 3 && block_outside_high[clamp_axis]) {                          \
+                values[clamp_i] = values[clamp_i - clamp_stride];                              \
+            }                                                                                  \
+        }                                                                                      \
+    }
+
+// The same for component `channel` of a block of per-axis values (channel a filtered along
+// axis a), across every axis but `channel`.
+#define CLAMP_BLOCK_CHANNEL_TO_GRID(values, channel)                                           \
+    [[unroll]] for (int clamp_axis = 0; clamp_axis < 3; ++clamp_axis) {                        \
+        if (clamp_axis == (channel)) {                                                         \
+            continue;                                                                          \
+        }                                                                                      \
+        [[unroll]] for (int clamp_i = 0; clamp_i < 64; ++clamp_i) {                            \
+            int clamp_layer = (clamp_i >> (2 * clamp_axis)) & 3;                               \
+            int clamp_stride = 1 << (2 * clamp_axis);                                          \
+            if (clamp_layer == 0 && block_outside_low[clamp_axis]) {                           \
+                values[clamp_i][channel] = values[clamp_i + clamp_stride][channel];            \
+            }                                                                                  \
+            if (clamp_layer == 3 && block_outside_high[clamp_axis]) {                          \
+                values[clamp_i][channel] = values[clamp_i - clamp_stride][channel];            \
+            }                                                                                  \
+        }                                                                                      \
+    }
 
 #endif

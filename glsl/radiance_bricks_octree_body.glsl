@@ -4,8 +4,9 @@
 // leaves), laid out like the albedo bricks (octree_bricks.comp) with the faces side by side
 // along x: each of the 27 samples at the node's corners, edge and face midpoints and centre is
 // the value of a cell of this level centred there, filtered (filter_children) from the 8 cells
-// of the level below that meet there, so neighbouring bricks agree on shared faces (and the
-// dense lattice, dense_lattice.glsl, holds the same values).
+// of the level below that meet there (outside the grid, the nearest inside it across the face's
+// axis: CLAMP_BLOCK_TO_GRID), so neighbouring bricks agree on shared faces (and the dense
+// lattice, dense_lattice.glsl, holds the same values).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
 #include "radiance_octree.glsl"
@@ -41,6 +42,7 @@ void main() {
             value_of[i] = leaf_lobe_value(around, first_leaf, value_of[i]);  // lobed radiance
         }
     }
+    CLAMP_BLOCK_TO_GRID(value_of, filtered_axis(BRICK_FACE, BRICK_FACES))
     ivec3 origin = brick_origin(node) + ivec3(int(BRICK_FACE * VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE), 0, 0);
     [[unroll]] for (int i = 0; i < 27; ++i) {
         ivec3 sample_offset = ivec3(i % 3, (i / 3) % 3, i / 9);

@@ -68,21 +68,30 @@ vec4 composite_pair(vec4 front, vec4 back) {
     return front + (1.0 - front.a) * back;
 }
 
+// The axis along which face `face` of `faces` composites its children (filter_children), or -1
+// where it averages them.
+int filtered_axis(uint face, uint faces) {
+    if (faces == 1u || face == VOXGI_LOBE_FACE) {
+        return -1;
+    }
+    return int(faces == VOXGI_OPACITY_AXES ? face : face / 2u);
+}
+
 // The value of a cell of face `face` of `faces` from its 8 children (octant order
 // x | y << 1 | z << 2): 1 face isotropic, VOXGI_OPACITY_AXES one per axis (opacity alone, which
 // composites the same both ways), else the six directions, and with VOXGI_LOBED_FACES the lobe
 // face VOXGI_LOBE_FACE, averaged like isotropic values.
 vec4 filter_children(vec4 children[8], uint face, uint faces) {
     vec4 sum = vec4(0.0);
-    if (faces == 1u || face == VOXGI_LOBE_FACE) {
+    int axis = filtered_axis(face, faces);
+    if (axis < 0) {
         for (int c = 0; c < 8; ++c) {
             sum += children[c];
         }
         return sum / 8.0;
     }
-    uint axis = faces == VOXGI_OPACITY_AXES ? face : face / 2u;
     bool positive = faces == VOXGI_OPACITY_AXES || (face & 1u) == 0u;
-    uint bit = 1u << axis;
+    uint bit = 1u << uint(axis);
     for (uint c = 0u; c < 8u; ++c) {
         if ((c & bit) != 0u) {
             continue;  // each pair once, from its lower child

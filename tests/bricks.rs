@@ -1,7 +1,10 @@
 //! The brick pool against a CPU filter of the GPU octree's node values: every sample of every
 //! brick, hardware-trilinear lookups inside bricks, and continuity across shared brick faces;
 //! and the radiance bricks against a CPU filter of the GPU's filtered radiance, and the level
-//! above the leaves against a CPU filter of the leaves shaped by their lit-side lobes.
+//! above the leaves against a CPU filter of the leaves shaped by their lit-side lobes. The CPU
+//! filters of what cones trace (directional opacity, radiance) take a cell outside the grid as
+//! the nearest inside it, across every axis but the one a directional value composites along;
+//! the averaged attributes take it as empty. Both scenes touch the grid's boundary.
 
 mod common;
 
@@ -63,7 +66,24 @@ fn cell_values(octree: &OctreeData, attribute: BrickAttribute) -> Vec<HashMap<[u
         .collect()
 }
 
-/// The 8 cells of level `level + 1` that meet at lattice corner `q`.
+/// The cell of a level `cells` wide that a brick's filter reads for `cell`: outside the grid,
+/// the nearest cell inside it across every axis but `keep` (the axis a directional value
+/// composites along; `None` where values are averaged), along which the outside stays empty.
+fn filtered_cell(cell: [i64; 3], cells: i64, keep: Option<usize>) -> Option<[u32; 3]> {
+    let mut inside = cell;
+    for axis in (0..3).filter(|&a| Some(a) != keep) {
+        inside[axis] = inside[axis].clamp(0, cells - 1);
+    }
+    inside.iter().all(|c| (0..cells).contains(c)).then(|| inside.map(|c| c as u32))
+}
+
+/// The axis face `face` of `faces` composites its children along, `None` where it averages them.
+fn filtered_axis(face: usize, faces: usize) -> Option<usize> {
+    (faces != 1 && face != LOBE_FACE as usize).then_some(face / 2)
+}
+
+/// The 8 cells of level `level + 1` that meet at lattice corner `q` (cells outside the grid are
+/// empty to the averaged attributes).
 fn corner_cells(values: &[HashMap<[u32; 3], [f32; 4]>], level: usize, q: [i64; 3]) -> Vec<[f32; 4]> {
     (0..8)
         .filter_map(|j| {
@@ -226,16 +246,17 @@ fn opacity_bricks_composite_the_cells_meeting_at_each_sample_along_each_axis() {
     for (node, cell, level) in brick_nodes(octree) {
         for s in 0..27u32 {
             let offset = [s % 3, s / 3 % 3, s / 9];
-            let children: [[f32; 3]; 8] = std::array::from_fn(|j| {
-                let j = j as u32;
-                let corner = [j & 1, j >> 1 & 1, j >> 2];
-                let at = [0, 1, 2].map(|a| i64::from(cell[a] * 2 + offset[a] + corner[a]) - 1);
-                if at.iter().any(|&c| c < 0) {
-                    return [0.0; 3];
-                }
-                opacity[level + 1].get(&at.map(|c| c as u32)).copied().unwrap_or([0.0; 3])
+            let expected: [f32; 3] = std::array::from_fn(|axis| {
+                let children: [f32; 8] = std::array::from_fn(|j| {
+                    let j = j as u32;
+                    let corner = [j & 1, j >> 1 & 1, j >> 2];
+                    let at = [0, 1, 2].map(|a| i64::from(cell[a] * 2 + offset[a] + corner[a]) - 1);
+                    filtered_cell(at, 1 << (level + 1), Some(axis))
+                        .and_then(|inside| opacity[level + 1].get(&inside))
+                        .map_or(0.0, |o| o[axis])
+                });
+                composite_along(children, axis)
             });
-            let expected: [f32; 3] = std::array::from_fn(|axis| composite_along(children.map(|c| c[axis]), axis));
             let actual = bricks.sample(node as u32, offset);
             for axis in 0..3 {
                 assert!(
@@ -464,10 +485,10 @@ fn check_radiance_bricks(anisotropic: bool, packed_radiance: bool) {
     };
     // What the brick pass reads for a cell: the stored radiance of its node, 0 where none.
     let value = |level: usize, cell: [i64; 3], face: usize| -> [f32; 4] {
-        if cell.iter().any(|&c| c < 0) {
+        let Some(inside) = filtered_cell(cell, 1 << level, filtered_axis(face, faces)) else {
             return [0.0; 4];
-        }
-        match levels[level].get(&cell.map(|c| c as u32)) {
+        };
+        match levels[level].get(&inside) {
             None => [0.0; 4],
             Some(&node) if level == leaf_level => leaf_value(node, face),
             Some(&node) => interior_radiance[node * faces + face.min(faces - 1)],

@@ -9,7 +9,9 @@
 //!   GPU frame's first bounce lies within `FIRST_BOUNCE_TOLERANCE` of Le ρ, each further bounce
 //!   adds between `KEPT_PER_BOUNCE` ρ and ρ times what the one before added (never more: no
 //!   energy is made), and with albedo 1 eight bounces stay finite and below 8 Le; with albedo 0
-//!   bounces add nothing.
+//!   bounces add nothing. Closed form too: in the closed room no cone keeps more than
+//!   `CLOSED_ROOM_TRANSMITTANCE` of its transmittance (AO over a radius spanning the room is 0),
+//!   on either structure.
 //! - Against the ray-traced reference with the same bounces: the Cornell box with two bounces,
 //!   whose negative control is the one-bounce frame against that same reference.
 //! - Spread over frames (`bounces_per_frame`): one bounce per frame reaches the light of all at
@@ -40,12 +42,19 @@ const WIDTH: u32 = 48;
 const HEIGHT: u32 = 36;
 
 /// The furnace's first bounce (the pixels' own cones) lies this close to Le ρ. Measured
-/// (lavapipe, 64³): 9.0 % dark, the opacity the cones' first samples leave unseen.
-const FIRST_BOUNCE_TOLERANCE: f64 = 0.12;
+/// (lavapipe, 64³): 2.9 % dark; 9.0 % where the lattice's filter took the space outside the
+/// grid for empty (the grid's edge, `passes::radiance`), which this fails.
+const FIRST_BOUNCE_TOLERANCE: f64 = 0.05;
 
 /// Each further bounce keeps at least this share of ρ times the one before. Measured
-/// (lavapipe, 64³): 0.89 (every bounce's gather from the voxels is as dark as the pixels').
-const KEPT_PER_BOUNCE: f64 = 0.8;
+/// (lavapipe, 64³): 0.955 to 0.958 (every bounce's gather from the voxels is as dark as the
+/// pixels'); 0.89 with the empty outside.
+const KEPT_PER_BOUNCE: f64 = 0.93;
+
+/// What a cone keeps of its transmittance in a closed room, at most (AO over a radius that
+/// spans the room, whose closed form is 0). Measured (lavapipe, 64³): 0.019 on either
+/// structure; 0.082 with the empty outside, whose walls' meeting edges the cones passed.
+const CLOSED_ROOM_TRANSMITTANCE: f64 = 0.03;
 
 /// A closed box of side 2 about the origin whose faces look inward (a room seen from inside).
 fn room(material: usize) -> Primitive {
@@ -163,6 +172,19 @@ fn a_white_furnace_follows_the_geometric_series() {
 }
 
 #[test]
+fn a_closed_room_lets_no_cone_out_on_either_structure() {
+    let ctx = context();
+    for structure in [StructureKind::Octree, StructureKind::Dense] {
+        let voxels = VoxelSettings { structure, ..voxels() };
+        let settings = RenderSettings { output: Output::Ao, ao_radius: Some(10.0), ..settings(1) };
+        let frame = render(&ctx, &furnace(0.6, 1.0), &voxels, &inside(), &settings);
+        let left = mean_red(&frame);
+        println!("{structure:?}: the cones keep {left:.4} of their transmittance");
+        assert!((0.0..=CLOSED_ROOM_TRANSMITTANCE).contains(&left), "{structure:?}: {left}");
+    }
+}
+
+#[test]
 fn white_and_black_walls_stay_bounded() {
     // Albedo 1 keeps every bounce: 8 stay finite, below 8 Le, and well above one.
     let white = furnace_mean(1.0, 1.0, MAX_BOUNCES);
@@ -213,12 +235,12 @@ fn the_cornell_box_with_two_bounces_against_the_reference() {
     assert!(one > two + 0.1 && one_bias < two_bias - 0.2, "the control: relative MAE {one:.3}, mean {one_bias:+.3}");
 }
 
-/// Measured (lavapipe, 64³, 64 × 64 pixels): relative MAE 0.29, mean −3 %; the control, the
-/// one-bounce frame against the same reference: 0.44, −33 %. The target of 0.2 is not reached
-/// (each gather from the voxels is about 11 % dark, the furnace's `KEPT_PER_BOUNCE`).
+/// Measured (lavapipe, 64³, 64 × 64 pixels): relative MAE 0.288, mean −0.2 %; the control, the
+/// one-bounce frame against the same reference: 0.430, −32 %. The target of 0.2 is not reached:
+/// the mean is right, the light's distribution is not (`README.md`'s limits).
 const CORNELL_TWO_BOUNCE_MAE: f64 = 0.32;
 /// See [`CORNELL_TWO_BOUNCE_MAE`].
-const CORNELL_TWO_BOUNCE_BIAS: f64 = 0.12;
+const CORNELL_TWO_BOUNCE_BIAS: f64 = 0.06;
 
 /// A renderer with a built scene and its state, for frames recorded one after another.
 struct Rig {

@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use voxgi::passes::dense_mips::{DenseMipBuilder, DenseMips};
+use voxgi::passes::dense_mips::{DenseMipBuilder, DenseMips, GridEdge};
 use voxgi::passes::sampling::VoxelSampler;
 use voxgi::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, Voxelizer};
 use voxgi::runner::{OctreeRun, run_octree};
@@ -49,7 +49,7 @@ fn dense_and_octree_answer_the_same_lookups() {
     let dense =
         VoxelGrid::new(gpu, &voxelizer, &gpu_scene, grid, VoxelMode::Conservative, Attributes::ALL).expect("grid");
     let mip_builder = DenseMipBuilder::new(gpu).expect("mip builder");
-    let mips = DenseMips::new(gpu, &mip_builder, &dense).expect("mips");
+    let mips = DenseMips::new(gpu, &mip_builder, &dense, GridEdge::SceneBounds).expect("mips");
     let mut profiler = Profiler::new(gpu).expect("profiler");
     record_and_wait(gpu, &mut profiler, |list| {
         voxelizer.record(list, &gpu_scene, &dense)?;

@@ -63,7 +63,7 @@ use crate::error::Result;
 use crate::gpu_constants::OPACITY_AXES;
 use crate::grid::{Grid, Region};
 use crate::passes::cone_trace::DynamicTraced;
-use crate::passes::dense_mips::{DenseMipBuilder, DenseMips};
+use crate::passes::dense_mips::{DenseMipBuilder, DenseMips, GridEdge};
 use crate::passes::radiance::{DenseRadiance, RadianceTarget};
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, Voxelizer};
 use crate::scene::{Animation, GpuScene, Scene};
@@ -109,7 +109,7 @@ impl DynamicVoxels {
         let pyramid = DenseMipBuilder::new(gpu)?;
         let attributes = Attributes { albedo: true, normal: false, emission: gpu_scene.max_emission > 0.0 };
         let voxels = VoxelGrid::with_output(gpu, &voxelizer, &gpu_scene, grid, mode, attributes, VoxelOutput::Dense)?;
-        let mips = DenseMips::new(gpu, &pyramid, &voxels)?;
+        let mips = DenseMips::new(gpu, &pyramid, &voxels, GridEdge::Open)?;
         let geometry = Scene {
             meshes: scene.meshes.clone(),
             instances: scene.instances.clone(),

@@ -23,6 +23,7 @@ use crate::gi::voxel_scene::{VoxelScene, VoxelStructure};
 use crate::gpu_constants::{FRAME_CONE_AO_FALLOFF, FRAME_CONE_CLIP_KERNELS, FRAME_CONE_INTERLEAVED};
 use crate::passes::composite::{CompositeInputs, CompositePass, Shown};
 use crate::passes::cone_trace::{ConeTracePass, TracedStructure};
+use crate::passes::dense_mips::GridEdge;
 use crate::passes::diffuse_filter::DiffuseFilterPass;
 use crate::passes::direct_light::DirectLightPass;
 use crate::passes::display::DisplayPass;
@@ -542,7 +543,8 @@ impl GiRenderer {
                 if let Some(old) = lighting.dynamic_radiance.take() {
                     frame.retire(Retired::DynamicRadiance(old));
                 }
-                lighting.dynamic_radiance = Some(DenseRadiance::new(&self.gpu, &dynamic.voxels, directions)?);
+                lighting.dynamic_radiance =
+                    Some(DenseRadiance::new(&self.gpu, &dynamic.voxels, directions, GridEdge::Open)?);
                 lighting.radiance_lights = None;
             }
         }
@@ -627,7 +629,7 @@ impl GiRenderer {
                 RadianceStorage::Octree(OctreeRadiance::new(&self.gpu, octree, bricks, faces, options)?)
             }
             VoxelStructure::Dense { voxels, .. } => {
-                RadianceStorage::Dense(DenseRadiance::new(&self.gpu, voxels, faces)?)
+                RadianceStorage::Dense(DenseRadiance::new(&self.gpu, voxels, faces, GridEdge::SceneBounds)?)
             }
         })
     }

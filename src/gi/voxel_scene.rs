@@ -9,7 +9,7 @@ use crate::gpu_constants::{OPACITY_AXES, OPACITY_FACES};
 use crate::grid::Grid;
 use crate::passes::bricks::{BrickBuilder, BrickImages, BrickPool};
 use crate::passes::cone_trace::TracedStructure;
-use crate::passes::dense_mips::{DenseMipBuilder, DenseMips};
+use crate::passes::dense_mips::{DenseMipBuilder, DenseMips, GridEdge};
 use crate::passes::octree::{Octree, OctreeBuilder};
 use crate::passes::voxelize::{Attributes, VoxelGrid, VoxelMode, VoxelOutput, VoxelPath, VoxelizeStats, Voxelizer};
 use crate::scene::{Aabb, GpuScene, Light, Scene};
@@ -281,7 +281,7 @@ impl VoxelScene {
                     attributes,
                     output,
                 )?;
-                let mips = DenseMips::new(gpu, &builders.dense_mips, &voxels)?;
+                let mips = DenseMips::new(gpu, &builders.dense_mips, &voxels, GridEdge::SceneBounds)?;
                 let mut voxel_scene =
                     Self::new(gpu_scene, scene, grid, VoxelStructure::Dense { voxels, mips }, BuildStats::default());
                 voxel_scene.voxelizer = settings.voxelizer;

@@ -11,7 +11,9 @@
 //! Each is the mean of the 8 cells of the level below that meet at that point (premultiplied
 //! albedo and emission; the opacity-weighted mean direction for normals), so two nodes sharing a
 //! face hold the same values on it and trilinear filtering is continuous across nodes; regions
-//! the octree never subdivided read as empty. The finest bricks (level leaf − 1) interpolate
+//! the octree never subdivided read as empty, and so do cells outside the grid, except to the
+//! directional opacity, which takes the nearest cell inside the grid across the axis it
+//! composites along (the grid's edge in [`crate::passes::radiance`]). The finest bricks (level leaf − 1) interpolate
 //! between voxel corners. Corner samples instead of 2³ + borders keep a brick at 27 texels with
 //! no neighbour copy pass: shared samples are computed, not copied.
 //!

@@ -69,6 +69,18 @@ struct LatticeFace {
     faces: u32,
     face: u32,
     from_leaves: bool,
+    edge: GridEdge,
+}
+
+/// What lies beyond a dense grid's boundary, as its lattice's filter sees it at the lattice
+/// points on the boundary (see [`crate::passes::radiance`], "The grid's edge").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum GridEdge {
+    /// The scene's bounds (the static grid): nothing a cone inside can reach. A point on the
+    /// boundary filters, across its face's axis, the cells inside the grid alone.
+    SceneBounds,
+    /// Other space, empty (a dynamic objects' region inside the scene).
+    Open,
 }
 
 /// What the finest level of a dense lattice is filtered from.
@@ -131,11 +143,21 @@ pub struct DenseLattice {
     pub faces: u32,
     /// log2 of the grid resolution.
     pub leaf_level: u32,
+    /// What lies beyond the grid's boundary.
+    pub edge: GridEdge,
 }
 
 impl DenseLattice {
-    /// Allocates storage for a grid of `resolution`³ with `faces` directions.
-    pub fn new(gpu: &Arc<Gpu>, name: &str, resolution: u32, format: vk::Format, faces: u32) -> Result<Self> {
+    /// Allocates storage for a grid of `resolution`³ with `faces` directions, beyond whose
+    /// boundary lies `edge`.
+    pub fn new(
+        gpu: &Arc<Gpu>,
+        name: &str,
+        resolution: u32,
+        format: vk::Format,
+        faces: u32,
+        edge: GridEdge,
+    ) -> Result<Self> {
         if !resolution.is_power_of_two() || resolution < 2 {
             return Err(Error::InvalidArgument(format!(
                 "a lattice atlas needs a power-of-two resolution of at least 2, not {resolution}"
@@ -158,7 +180,7 @@ impl DenseLattice {
             "dense lattice atlas side in texels",
             "maxImageDimension3D of the device (faces side by side, levels stacked)",
         )?;
-        Ok(Self { image, faces, leaf_level })
+        Ok(Self { image, faces, leaf_level, edge })
     }
 
     /// GPU memory it holds.
@@ -419,7 +441,8 @@ impl LatticeFill {
         self.pipelines.get(key, || {
             let spirv =
                 if key.radiance { shaders::DENSE_LATTICE_RADIANCE_COMP } else { shaders::DENSE_LATTICE_OPACITY_COMP };
-            let constants = [key.faces, key.face, u32::from(key.from_leaves)];
+            let constants =
+                [key.faces, key.face, u32::from(key.from_leaves), u32::from(key.edge == GridEdge::SceneBounds)];
             specialized_compute_pipeline(&self.gpu, self.layout, spirv, &constants)
         })
     }
@@ -447,7 +470,13 @@ impl LatticeFill {
         for level in (0..lattice.leaf_level).rev() {
             for face in 0..lattice.faces {
                 let from_leaves = level + 1 == lattice.leaf_level;
-                let pipeline = self.pipeline(LatticeFace { radiance, faces: lattice.faces, face, from_leaves })?;
+                let pipeline = self.pipeline(LatticeFace {
+                    radiance,
+                    faces: lattice.faces,
+                    face,
+                    from_leaves,
+                    edge: lattice.edge,
+                })?;
                 let written = Bound::storage_image(&lattice.image, Access::ComputeWrite);
                 let written = if from_leaves && face == 0 { written.discard() } else { written };
                 // Above the leaves the pass reads the leaves and no cells (the binding holds any
@@ -492,8 +521,9 @@ impl LatticeFill {
 }
 
 impl DenseMips {
-    /// A pyramid over `voxels`, a dense grid with albedo and a power-of-two resolution.
-    pub fn new(gpu: &Arc<Gpu>, builder: &DenseMipBuilder, voxels: &VoxelGrid) -> Result<Self> {
+    /// A pyramid over `voxels`, a dense grid with albedo and a power-of-two resolution, beyond
+    /// whose boundary lies `edge`.
+    pub fn new(gpu: &Arc<Gpu>, builder: &DenseMipBuilder, voxels: &VoxelGrid, edge: GridEdge) -> Result<Self> {
         let albedo = voxels
             .albedo_views()
             .ok_or_else(|| Error::InvalidArgument("the dense mips need a dense grid with albedo".into()))?;
@@ -514,7 +544,8 @@ impl DenseMips {
         )?;
         let device = &gpu.device;
         let opacity = FacePyramids::new(gpu, "dense opacity", n, vk::Format::R8_UNORM, OPACITY_AXES)?;
-        let opacity_lattice = DenseLattice::new(gpu, "dense opacity lattice", n, vk::Format::R8_UNORM, OPACITY_AXES)?;
+        let opacity_lattice =
+            DenseLattice::new(gpu, "dense opacity lattice", n, vk::Format::R8_UNORM, OPACITY_AXES, edge)?;
         let mut mips = Self {
             gpu: gpu.clone(),
             leaf_level,

@@ -12,7 +12,7 @@ use crate::gpu_constants::OPACITY_FACES;
 #[cfg(doc)]
 use crate::gpu_constants::{INJECT_MARK_CHANGED, INJECT_TAKE_BACK};
 use crate::passes::bricks::BrickPool;
-use crate::passes::dense_mips::{DenseLattice, FacePyramids};
+use crate::passes::dense_mips::{DenseLattice, FacePyramids, GridEdge};
 use crate::passes::octree::Octree;
 use crate::passes::voxelize::VoxelGrid;
 use crate::vk::pipeline::sampler;
@@ -369,14 +369,14 @@ impl Drop for OctreeRadiance {
 
 impl DenseRadiance {
     /// Allocates radiance for the dense grid `voxels` with `faces` values per voxel (1, 6, or
-    /// [`LOBED_FACES`]: with lit-side lobes).
-    pub fn new(gpu: &Arc<Gpu>, voxels: &VoxelGrid, faces: u32) -> Result<Self> {
+    /// [`LOBED_FACES`]: with lit-side lobes), beyond whose boundary lies `edge`.
+    pub fn new(gpu: &Arc<Gpu>, voxels: &VoxelGrid, faces: u32, edge: GridEdge) -> Result<Self> {
         check_faces(faces)?;
         let n = voxels.grid.resolution;
         let usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_SRC;
         let cube = vk::Extent3D { width: n, height: n, depth: n };
         let face_pyramids = FacePyramids::new(gpu, "radiance pyramid", n, RADIANCE_FORMAT, faces)?;
-        let lattice = DenseLattice::new(gpu, "radiance lattice", n, RADIANCE_FORMAT, faces)?;
+        let lattice = DenseLattice::new(gpu, "radiance lattice", n, RADIANCE_FORMAT, faces, edge)?;
         let image = |name| Image::new(gpu, name, vk::ImageType::TYPE_3D, cube, RADIANCE_FORMAT, 1, usage);
         let leaves = image("radiance leaves")?;
         let lobed = faces == LOBED_FACES;
