@@ -52,9 +52,9 @@ void main() {
         weighted_normal_of[i] = (unpackUnorm4x8(value.y).xyz * 2.0 - 1.0) * albedo_of[i].a;
         emission_of[i] = unpackUnorm4x8(value.z);
     }
-    CLAMP_BLOCK_CHANNEL_TO_GRID(opacity_of, 0)
-    CLAMP_BLOCK_CHANNEL_TO_GRID(opacity_of, 1)
-    CLAMP_BLOCK_CHANNEL_TO_GRID(opacity_of, 2)
+    CLAMP_BLOCK_TO_GRID(opacity_of, 0, [0])
+    CLAMP_BLOCK_TO_GRID(opacity_of, 1, [1])
+    CLAMP_BLOCK_TO_GRID(opacity_of, 2, [2])
 
     [[unroll]] for (int i = 0; i < 27; ++i) {
         ivec3 sample_offset = ivec3(i % 3, (i / 3) % 3, i / 9);

@@ -84,11 +84,13 @@ uint block_node(int i) {
     return first_child == 0u ? INVALID_NODE : first_child + uint(bit.x | (bit.y << 1) | (bit.z << 2));
 }
 
-// The grid's edge in a brick's filter (see lattice_edge.glsl): replaces each cell of the 4^3 block
-// `values` (indexed x | y << 2 | z << 4) that lies outside the grid, across every axis but
-// `keep` (-1: every axis), with the block's nearest cell inside it. Along `keep` a cell outside
-// stays as loaded (empty). Indices stay constants, so the block stays in registers.
-#define CLAMP_BLOCK_TO_GRID(values, keep)                                                      \
+// The grid's edge in a brick's filter (the radiance module's docs): replaces `part` of each
+// cell of the 4^3 block `values` (indexed x | y << 2 | z << 4) that lies outside the grid,
+// across every axis but `keep` (-1: every axis), with the block's nearest cell inside it; along
+// `keep` a cell outside stays as loaded (empty). `part` is `.xyzw` for a whole vec4, or `[a]`
+// for component a of per-axis values (keep a). Indices stay constants, so the block stays in
+// registers.
+#define CLAMP_BLOCK_TO_GRID(values, keep, part)                                                \
     [[unroll]] for (int clamp_axis = 0; clamp_axis < 3; ++clamp_axis) {                        \
         if (clamp_axis == (keep)) {                                                            \
             continue;                                                                          \
@@ -97,29 +99,10 @@ uint block_node(int i) {
             int clamp_layer = (clamp_i >> (2 * clamp_axis)) & 3;                               \
             int clamp_stride = 1 << (2 * clamp_axis);                                          \
             if (clamp_layer == 0 && block_outside_low[clamp_axis]) {                           \
-                values[clamp_i] = values[clamp_i + clamp_stride];                              \
+                values[clamp_i] part = values[clamp_i + clamp_stride] part;                    \
             }                                                                                  \
             if (clamp_layer == 3 && block_outside_high[clamp_axis]) {                          \
-                values[clamp_i] = values[clamp_i - clamp_stride];                              \
-            }                                                                                  \
-        }                                                                                      \
-    }
-
-// The same for component `channel` of a block of per-axis values (channel a filtered along
-// axis a), across every axis but `channel`.
-#define CLAMP_BLOCK_CHANNEL_TO_GRID(values, channel)                                           \
-    [[unroll]] for (int clamp_axis = 0; clamp_axis < 3; ++clamp_axis) {                        \
-        if (clamp_axis == (channel)) {                                                         \
-            continue;                                                                          \
-        }                                                                                      \
-        [[unroll]] for (int clamp_i = 0; clamp_i < 64; ++clamp_i) {                            \
-            int clamp_layer = (clamp_i >> (2 * clamp_axis)) & 3;                               \
-            int clamp_stride = 1 << (2 * clamp_axis);                                          \
-            if (clamp_layer == 0 && block_outside_low[clamp_axis]) {                           \
-                values[clamp_i][channel] = values[clamp_i + clamp_stride][channel];            \
-            }                                                                                  \
-            if (clamp_layer == 3 && block_outside_high[clamp_axis]) {                          \
-                values[clamp_i][channel] = values[clamp_i - clamp_stride][channel];            \
+                values[clamp_i] part = values[clamp_i - clamp_stride] part;                    \
             }                                                                                  \
         }                                                                                      \
     }

@@ -42,7 +42,7 @@ void main() {
             value_of[i] = leaf_lobe_value(around, first_leaf, value_of[i]);  // lobed radiance
         }
     }
-    CLAMP_BLOCK_TO_GRID(value_of, filtered_axis(BRICK_FACE, BRICK_FACES))
+    CLAMP_BLOCK_TO_GRID(value_of, filtered_axis(BRICK_FACE, BRICK_FACES), .xyzw)
     ivec3 origin = brick_origin(node) + ivec3(int(BRICK_FACE * VOXGI_BRICK_POOL_WIDTH * VOXGI_BRICK_SIZE), 0, 0);
     [[unroll]] for (int i = 0; i < 27; ++i) {
         ivec3 sample_offset = ivec3(i % 3, (i / 3) % 3, i / 9);
