@@ -52,6 +52,11 @@ const uint OPAQUE_AXIS_OPACITY = 0x00ffffffu;
 // T = T_x^w_x T_y^w_y T_z^w_z, so a wall crossed at any angle but edge-on stays opaque (a plain
 // weighted mean of opacities would let an oblique ray see through a wall); the colour is the
 // faces' weighted mean colour at that opacity. Values are premultiplied by opacity.
+// The price: T is 0 wherever a face is wholly opaque and has any weight, so a wide sample that
+// touches a floor blocks a cone running nearly along it as fully as one aimed into it, which
+// darkens AO beside floors and walls (flooring T_f at the bricks' 8-bit step, or a weighted
+// mean, brightens AO towards the reference but darkens the indirect light gathered through the
+// same samples).
 vec4 combine_faces(vec4 faces[3], vec3 weight) {
     float transmittance = 1.0;
     float weighted_opacity = 0.0;
