@@ -1,8 +1,8 @@
 // Fills one face of one level of a dense lattice atlas (dense_lattice.glsl): each lattice point
 // filters the 8 cells of the level below around it (composited along the face for directional
 // values, averaged for isotropic ones), cells outside the grid empty, or with LATTICE_CLAMPED
-// the nearest inside it across the face's axis. The cells come from the
-// leaves for the level just above them, else from the face's cell pyramid.
+// the nearest inside it along every axis but the face's. The cells come from the leaves for the
+// level just above them, else from the face's cell pyramid.
 // The includer defines LATTICE_FORMAT (the images' format qualifier), `vec4 leaf_value(ivec3)`
 // and `vec4 stored_value(vec4 texel)`, the value a texel of the cell images stands for.
 #extension GL_GOOGLE_include_directive : require
@@ -27,8 +27,9 @@ layout(constant_id = 1) const uint LATTICE_FACE = 0u;
 layout(constant_id = 2) const bool LATTICE_FROM_LEAVES = false;
 
 // Whether the grid's boundary is the scene's (the static grid): a lattice point on it then
-// filters, across its face's axis, the cells inside the grid alone (each cell outside takes the
-// nearest inside it), where a dynamic objects' region is surrounded by other space, empty here.
+// filters the cells inside the grid alone along every axis but its face's (each cell outside
+// takes the nearest inside it), where a dynamic objects' region is surrounded by other space,
+// empty here.
 layout(constant_id = 3) const bool LATTICE_CLAMPED = false;
 
 vec4 cell_value(ivec3 cell, uint level) {

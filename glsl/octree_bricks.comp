@@ -2,8 +2,8 @@
 // Fills the 3^3 bricks of every node of level `push.level` (above the leaves): samples at the
 // node's corners, edge and face midpoints and centre, each from the 8 cells of the level below
 // that meet there (cells the octree lacks are empty; for the directional opacity, cells outside
-// the grid take the nearest inside it across the axis it composites along: CLAMP_BLOCK_TO_GRID). Albedo and emission are premultiplied by
-// opacity and averaged; the normal is the opacity-weighted mean direction. Neighbouring nodes
+// the grid take the nearest inside it along every axis but the one it composites along:
+// CLAMP_BLOCK_TO_GRID). Albedo and emission are premultiplied by opacity and averaged; the normal is the opacity-weighted mean direction. Neighbouring nodes
 // compute a shared face's samples from the same 8 cells, so their bricks agree there and
 // hardware trilinear sampling shows no seams. The directional opacity bricks hold, per axis, the
 // opacity of a cell of this level centred at the sample, composited from the same 8 cells

@@ -4,8 +4,8 @@
 // leaves), laid out like the albedo bricks (octree_bricks.comp) with the faces side by side
 // along x: each of the 27 samples at the node's corners, edge and face midpoints and centre is
 // the value of a cell of this level centred there, filtered (filter_children) from the 8 cells
-// of the level below that meet there (outside the grid, the nearest inside it across the face's
-// axis: CLAMP_BLOCK_TO_GRID), so neighbouring bricks agree on shared faces (and the dense
+// of the level below that meet there (outside the grid, the nearest inside it along every axis
+// but the face's: CLAMP_BLOCK_TO_GRID), so neighbouring bricks agree on shared faces (and the dense
 // lattice, dense_lattice.glsl, holds the same values).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require

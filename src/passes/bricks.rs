@@ -12,9 +12,9 @@
 //! albedo and emission; the opacity-weighted mean direction for normals), so two nodes sharing a
 //! face hold the same values on it and trilinear filtering is continuous across nodes; regions
 //! the octree never subdivided read as empty, and so do cells outside the grid, except to the
-//! directional opacity, which takes the nearest cell inside the grid across the axis it
-//! composites along (the grid's edge in [`crate::passes::radiance`]). The finest bricks (level leaf − 1) interpolate
-//! between voxel corners. Corner samples instead of 2³ + borders keep a brick at 27 texels with
+//! directional opacity, which takes the nearest cell inside the grid along every axis but the
+//! one it composites along (the grid's edge in [`crate::passes::radiance`]). The finest bricks
+//! (level leaf − 1) interpolate between voxel corners. Corner samples instead of 2³ + borders keep a brick at 27 texels with
 //! no neighbour copy pass: shared samples are computed, not copied.
 //!
 //! One invocation fills one brick: it finds the node's 26 same-level neighbours, each walked from

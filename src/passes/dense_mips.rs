@@ -77,7 +77,7 @@ struct LatticeFace {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum GridEdge {
     /// The scene's bounds (the static grid): nothing a cone inside can reach. A point on the
-    /// boundary filters, across its face's axis, the cells inside the grid alone.
+    /// boundary filters the cells inside the grid alone along every axis but its face's.
     SceneBounds,
     /// Other space, empty (a dynamic objects' region inside the scene).
     Open,

@@ -43,13 +43,14 @@
 //! meet, each face sees half a wall (a quarter at a corner), and the wide samples of a cone heading
 //! into a room's edges pass through both. The static grid's boundary is the scene's bounds, so
 //! there every filter of what cones trace (the directional opacity bricks, the radiance bricks, the
-//! dense lattices) takes, across the axis it composites along, the nearest cell inside the grid for
-//! each cell outside it (`CLAMP_BLOCK_TO_GRID` in `glsl/octree_neighbours.glsl`, `LATTICE_CLAMPED`
-//! in `glsl/dense_lattice_body.glsl`); along that axis the outside stays empty, so a wall on the
+//! dense lattices) takes, along every axis but the one it composites along, the nearest cell
+//! inside the grid for each cell outside it (`CLAMP_BLOCK_TO_GRID` in
+//! `glsl/octree_neighbours.glsl`, `LATTICE_CLAMPED` in `glsl/dense_lattice_body.glsl`); along
+//! that axis the outside stays empty, so a wall on the
 //! boundary is not doubled where a cone crosses it (a half-open window there passes half). Measured
 //! (lavapipe, 64³, a closed room of emissive walls, `tests/gi_bounces.rs`): with an empty outside
 //! the cones kept 8.2 % of their transmittance at the end of the march and the first bounce read
-//! 0.909 of Le ρ; with the rule 1.9 % and 0.970; taking the nearest cell along the composited axis
+//! 0.909 of Le ρ; with the rule 1.9 % and 0.971; taking the nearest cell along the composited axis
 //! too kept 0.2 % and read 0.982, by doubling boundary walls. A dynamic objects' region lies inside
 //! other space and keeps its outside empty ([`crate::passes::dense_mips::GridEdge`]).
 //!
