@@ -16,7 +16,8 @@
 // With clipped kernels (see sample_mip) the kernel may be narrower than d, near the surface the
 // cone starts from and, for AO, near near_t; where even the finest would reach below the start
 // surface, the cone takes no sample but probes the structure's leaf there (leaf_occupied,
-// cone_octree.glsl / cone_dense.glsl) and stops on an occupied one above the surface's voxels.
+// cone_octree.glsl / cone_dense.glsl) and stops on an occupied one above the surface's voxels
+// (AO passes the leaf the cone starts in, and its march goes on where only the light stopped).
 // A step is step_fraction * 2v, at least VOXGI_MIN_CONE_STEP_VOXELS, and samples at its far end;
 // the march ends at VOXGI_CONE_OPACITY_STOP opacity, at max_t, past the volume's fringe (see
 // outside_falloff), or after VOXGI_MAX_CONE_STEPS steps, whichever comes first. A cone that
@@ -157,8 +158,11 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
     // sampled where its lattice value is whole; the march then goes on through the fringe.
     float exit_t = volume_exit(origin, direction, resolution);
     float t = 0.0;
+    // What AO has seen: the opacity, less the leaf the cone starts in (see the probe below).
+    float occlusion = 0.0;
     for (uint i = 0u; i < VOXGI_MAX_CONE_STEPS; ++i) {
-        if (!(t < max_t) || result.opacity >= VOXGI_CONE_OPACITY_STOP) {
+        bool occluded = near_done || occlusion >= VOXGI_CONE_OPACITY_STOP;
+        if (!(t < max_t) || (result.opacity >= VOXGI_CONE_OPACITY_STOP && occluded)) {
             break;
         }
         // Each step samples at its far end, with the span there.
@@ -179,18 +183,25 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
             float above = kernels.height + VOXGI_CONE_SURFACE_THICKNESS + next_t * kernels.rise;
             bool inside = all(greaterThanEqual(q, vec3(0.0))) && all(lessThan(q, vec3(resolution)));
             if (above > kernels.normal_reach && inside && leaf_occupied(q, leaf_level)) {
-                vec4 s = sample_cone(q, VOXGI_CONE_FINEST_MIP, leaf_level, direction);
-                float a = clamp(s.a, 0.0, 1.0);
-                if (!near_done) {
-                    result.near_weighted += (1.0 - result.opacity) * max(1.0 - next_t / near_t, 0.0);
+                // AO passes the leaf the cone starts in (a pixel beside a crease starts inside
+                // the other wall's voxels, and every cone would stop there); the light does not.
+                if (!near_done && any(notEqual(floor(q), floor(origin)))) {
+                    result.near_weighted += (1.0 - occlusion) * max(1.0 - next_t / near_t, 0.0);
                     result.near_opacity = 1.0;
+                    occlusion = 1.0;
                     near_done = true;
                 }
-                if (a > 0.0) {
-                    result.radiance += (1.0 - result.opacity) * (s.rgb / a);
+                if (result.opacity < 1.0) {
+                    vec4 s = sample_cone(q, VOXGI_CONE_FINEST_MIP, leaf_level, direction);
+                    float a = clamp(s.a, 0.0, 1.0);
+                    if (a > 0.0) {
+                        result.radiance += (1.0 - result.opacity) * (s.rgb / a);
+                    }
+                    result.opacity = 1.0;
                 }
-                result.opacity = 1.0;
-                break;
+                if (near_done) {
+                    break;
+                }
             }
             t = next_t;
             continue;
@@ -212,9 +223,10 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
             bool last = next_t >= near_t;
             float within = last ? corrected_opacity(opacity, (near_t - t) / voxel) : corrected;
             float falloff = max(1.0 - sample_t / near_t, 0.0);
-            result.near_weighted += (1.0 - result.opacity) * falloff * within;
+            result.near_weighted += (1.0 - occlusion) * falloff * within;
+            occlusion += (1.0 - occlusion) * within;
             if (last) {
-                result.near_opacity = result.opacity + (1.0 - result.opacity) * within;
+                result.near_opacity = occlusion;
                 near_done = true;
             }
         }
@@ -225,7 +237,7 @@ ConeResult march_cone(ConeStart start, vec3 direction, float tan_half_angle, flo
         t = next_t;
     }
     if (!near_done) {
-        result.near_opacity = result.opacity;
+        result.near_opacity = occlusion;
     }
     if (result.opacity < VOXGI_CONE_OPACITY_STOP && (left_volume || !(t < max_t))) {
         result.escaped = 1.0 - result.opacity;

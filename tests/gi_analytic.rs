@@ -3,8 +3,9 @@
 //! computed here), AO of an open plane is 1 (and, the negative control, not with kernels as wide
 //! as the cone), AO of a plane under a ceiling just beyond the AO radius is 1 (not with unclipped
 //! kernels either), AO under a ceiling at half the radius (binary and with distance falloff),
-//! and AO inside a closed box much smaller than the AO
-//! radius is about 0. Both voxel structures.
+//! AO inside a closed box much smaller than the AO radius is about 0, and AO of a wall standing on
+//! a floor follows the closed form of the floor's share of its hemisphere, band by band of
+//! height down to the crease. Both voxel structures.
 
 mod common;
 
@@ -251,7 +252,7 @@ fn ao_under_a_ceiling_at_half_the_radius_follows_both_closed_forms() {
 /// tracing (each filtered level spreads a wall's opacity over its cells), and more cones leak
 /// less. Without directional opacity the same box measured 0.92 with 6 cones; without the leaf
 /// probe over a cone's skipped first steps (see `RenderSettings::cone_offset`), 0.23 with 16,
-/// the cones near each crease passing the other wall. Measured: 0.135 and 0.082.
+/// the cones near each crease passing the other wall. Measured: 0.153 and 0.074.
 const CLOSED_BOX_MAX_AO: [(u32, f32); 2] = [(6, 0.3), (16, 0.15)];
 const CLOSED_BOX_MEAN_AO: f32 = 0.2;
 
@@ -281,5 +282,77 @@ fn ao_inside_a_closed_box_much_smaller_than_the_radius_is_zero() {
                 "{structure:?}, {cones} cones: AO {highest} / {mean}"
             );
         }
+    }
+}
+
+/// AO of a wall standing on a floor, at height h above it, where the floor is the only
+/// occluder: the cosine-weighted share of the wall's hemisphere that meets the floor within the
+/// radius r is, on the unit disk of projected solid angle, the segment below the chord at
+/// c = h / r, so AO = 1 − (acos c − c √(1 − c²)) / π (0.5 at the crease, 1 from h = r).
+fn wall_on_floor_ao(height: f32, radius: f32) -> f32 {
+    let c = (height / radius).clamp(0.0, 1.0);
+    1.0 - (c.acos() - c * (1.0 - c * c).sqrt()) / PI
+}
+
+/// The wall's mean AO in each band of height must come within this of the closed form, the
+/// band within a voxel of the floor included. Measured (lavapipe, 128³, radius 0.3, voxels
+/// 1/64, both structures): worst 0.066, a voxel above the floor (0.47 against 0.54), 0.052
+/// within a voxel of it. The negative control: with every cone whose origin lies inside the
+/// floor's voxels stopping on them (the leaf probe without the exemption of the leaf a cone
+/// starts in), 0.158 within a voxel of the floor (0.35).
+const WALL_ON_FLOOR_TOLERANCE: f32 = 0.1;
+/// Height bands, leaf voxels.
+const WALL_ON_FLOOR_BAND_VOXELS: f32 = 1.0;
+
+#[test]
+fn ao_of_a_wall_on_a_floor_follows_the_closed_form_down_to_the_crease() {
+    let ctx = context();
+    let radius = 0.3;
+    let wall = [(-1.0, 0.0), (1.0, 0.0), (1.0, 2.0), (-1.0, 2.0)].map(|(x, y)| Vec3::new(x, y, -1.0));
+    let scene = Scene::from_primitives(
+        "wall on a floor",
+        vec![plane_primitive(), voxgi::scene::shapes::quad(wall, 0)],
+        vec![plane_material()],
+    );
+    let camera = Camera::look_at(Vec3::new(0.0, 0.25, -0.4), Vec3::new(0.0, 0.12, -1.0), Vec3::Y, 60f32.to_radians());
+    for structure in [StructureKind::Octree, StructureKind::Dense] {
+        let voxels = VoxelSettings { resolution: 128, ..voxels(structure) };
+        let voxel = 2.0 / voxels.resolution as f32;
+        let settings = RenderSettings { ao_radius: Some(radius), ..settings(Output::Ao, Vec::new()) };
+        let frame = render(&ctx, &scene, &voxels, &camera, &settings);
+        // Per band of height: the sums of AO and of the closed form over the wall's pixels.
+        let bands = (radius / (voxel * WALL_ON_FLOOR_BAND_VOXELS)).ceil() as usize + 1;
+        let mut sums = vec![(0.0f32, 0.0f32, 0usize); bands];
+        for y in 0..frame.height() {
+            for x in 0..frame.width() {
+                let direction = frame.ray(x, y);
+                let t = (-1.0 - frame.camera.position.z) / direction.z;
+                let p = frame.camera.position + direction * t;
+                if !(t > 0.0 && p.x.abs() < 0.5 && p.y > 0.0) {
+                    continue;
+                }
+                let band = (p.y / (voxel * WALL_ON_FLOOR_BAND_VOXELS)) as usize;
+                if band < bands {
+                    sums[band].0 += frame.at(x, y)[0];
+                    sums[band].1 += wall_on_floor_ao(p.y, radius);
+                    sums[band].2 += 1;
+                }
+            }
+        }
+        let mut worst = (0.0f32, 0usize);
+        for (band, &(ao, expected, count)) in sums.iter().enumerate() {
+            assert!(count > 0, "{structure:?}: no wall pixel in band {band}");
+            let error = (ao - expected).abs() / count as f32;
+            println!(
+                "{structure:?}: band {band}: AO {:.3}, closed form {:.3}",
+                ao / count as f32,
+                expected / count as f32
+            );
+            if error > worst.0 {
+                worst = (error, band);
+            }
+        }
+        println!("{structure:?}: worst band {} off by {:.3}", worst.1, worst.0);
+        assert!(worst.0 <= WALL_ON_FLOOR_TOLERANCE, "{structure:?}: band {} off by {}", worst.1, worst.0);
     }
 }

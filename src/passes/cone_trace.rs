@@ -46,7 +46,11 @@
 //! Over those steps it probes the leaf holding each step's end instead (the octree's nodes, the
 //! dense grid's occupancy bits) once that point is higher above the plane than the surface's
 //! voxels reach (|n|₁): an occupied leaf there is another surface, a crease's other wall, and
-//! the cone stops on it, opaque, with the radiance of its finest lookup there.
+//! the cone stops on it, opaque, with the radiance of its finest lookup there. AO passes the
+//! leaf the cone starts in: a pixel on a wall within a voxel of the floor starts every cone
+//! inside the floor's voxels, and stopping them there read that band of the wall black where
+//! the floor hides half its hemisphere (`tests/gi_analytic.rs`, a wall on a floor); the light
+//! still stops, so that the cone takes the crease's radiance.
 //! Clipped samples are finer, so their steps are shorter. An open plane's AO is then 1, and
 //! occluders just beyond the radius are not counted (`tests/gi_analytic.rs`); a concave crease
 //! still darkens, since the other wall is not the start surface.
