@@ -24,7 +24,7 @@ fn main() -> anyhow::Result<()> {
     let size = argument("--size", "160x120");
     let (width, height) = size.split_once('x').ok_or_else(|| anyhow::anyhow!("--size {size}: not WxH"))?;
     let (width, height): (u32, u32) = (width.parse()?, height.parse()?);
-    let what = argument("--what", "passes,sweep,scaling,averaging,peer");
+    let what = argument("--what", "passes,sweep,path-tracing,scaling,averaging,peer");
     let wants = |w: &str| what.split(',').any(|x| x == w);
     let max_resolution: u32 = argument("--max-res", "256").parse()?;
     let context = Context::new(&ContextOptions { validation: false, ..Default::default() })?;
@@ -45,6 +45,7 @@ fn main() -> anyhow::Result<()> {
             samples: argument("--samples", "512").parse()?,
             passes: wants("passes"),
             sweep: if wants("sweep") { standard_sweep(max_resolution) } else { Vec::new() },
+            path_tracing: wants("path-tracing") && wants("sweep"),
             scaling_max_resolution: wants("scaling").then_some(max_resolution),
             averaging_resolution: wants("averaging").then_some(128),
             peer_resolution: wants("peer").then_some(256),

@@ -1,5 +1,6 @@
 //! The benchmark harness behind `voxgi bench` and `cargo bench --bench gi`: per-pass timings,
-//! error-against-time sweeps with their Pareto front, scaling curves, flicker against the
+//! error-against-time sweeps with their Pareto front and the reference's own error against its
+//! time, scaling curves, flicker against the
 //! reference's frame-to-frame change, and the budget pick.
 
 pub mod averaging;
@@ -7,6 +8,7 @@ pub mod budget;
 pub mod dynamic;
 pub mod flicker;
 pub mod passes;
+pub mod path_tracing;
 pub mod peer;
 pub mod plot;
 pub mod provenance;
@@ -21,6 +23,7 @@ pub use budget::{BudgetChoice, choose};
 pub use dynamic::{DYNAMIC_STUDY_RESOLUTION, DynamicGridRow, DynamicGridStudy, compare_dynamic_grids};
 pub use flicker::{CREEP_VOXELS, FlickerStudy, OutputFlicker, measure_flicker};
 pub use passes::{PassRow, PassTable, Phase, Spread, pass_table};
+pub use path_tracing::{PathTracingFront, PathTracingPoint, SpeedUp, measure_path_tracing};
 pub use peer::{Agreement, PeerComparison, PeerRun, compare_with_peers};
 pub use radiance_format::{RadianceFormatStudy, StorageFormat, compare_radiance_formats};
 pub use report::{CommittedRun, committed_runs, results_block};

@@ -7,9 +7,11 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::path_tracing::PathTracingFront;
 use super::scaling::ScalingSeries;
 use super::sweep::{SweepRow, pareto_front};
 use crate::error::{Error, Result};
+use crate::reference::ReferenceOutput;
 
 /// Where the labels' TrueType font is looked for (Debian's fonts-dejavu-core) unless
 /// `VOXGI_FONT` names one.
@@ -51,27 +53,38 @@ fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
 
 /// Three panels, one point per setting, the Pareto front joined and its points labelled: AO and
 /// indirect FLIP against the time of a frame whose lights are unchanged (what a moving camera
-/// pays), and indirect FLIP against a frame whose lights changed (every pass).
-pub fn error_against_time(file: &Path, title: &str, rows: &[SweepRow], time_label: &str) -> Result<()> {
+/// pays), and indirect FLIP against a frame whose lights changed (every pass); with `paths`, the
+/// reference's renders of the same output joined, labelled by their directions per pixel.
+pub fn error_against_time(
+    file: &Path,
+    title: &str,
+    rows: &[SweepRow],
+    paths: &[PathTracingFront],
+    time_label: &str,
+) -> Result<()> {
     register_font()?;
     let root = BitMapBackend::new(file, (1800, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_error(file, e))?;
     let root = root.titled(title, (FONT_NAME, 22)).map_err(|e| plot_error(file, e))?;
     let panels = root.split_evenly((1, 3));
     type Axis = fn(&SweepRow) -> (f64, f64);
-    let outputs: [(&str, &str, Axis); 3] = [
-        ("AO, lights unchanged", "frame", |r| (r.steady_ms, r.ao.flip)),
-        ("indirect diffuse, lights unchanged", "frame", |r| (r.steady_ms, r.indirect.flip)),
-        ("indirect diffuse, lights changed", "frame with light views, injection, filter", |r| {
-            (r.frame_ms, r.indirect.flip)
-        }),
+    let outputs: [(&str, &str, Axis, ReferenceOutput); 3] = [
+        ("AO, lights unchanged", "frame", |r| (r.steady_ms, r.ao.flip), ReferenceOutput::Ao),
+        ("indirect diffuse, lights unchanged", "frame", |r| (r.steady_ms, r.indirect.flip), ReferenceOutput::Indirect),
+        (
+            "indirect diffuse, lights changed",
+            "frame with light views, injection, filter",
+            |r| (r.frame_ms, r.indirect.flip),
+            ReferenceOutput::Indirect,
+        ),
     ];
     // AO with distance falloff is another quantity than the other rows' AO: not in the AO panel.
     let binary_ao: Vec<SweepRow> = rows.iter().filter(|r| !r.setting.ao_falloff).cloned().collect();
-    for (i, (panel, (name, frame, axis))) in panels.iter().zip(outputs).enumerate() {
+    for (i, (panel, (name, frame, axis, output))) in panels.iter().zip(outputs).enumerate() {
         let rows = if i == 0 { &binary_ao[..] } else { rows };
         let points: Vec<(f64, f64)> = rows.iter().map(axis).collect();
-        panel_error_against_time(file, panel, name, rows, &points, &format!("{frame} ms, {time_label}"))?;
+        let path = paths.iter().find(|p| p.output == output);
+        panel_error_against_time(file, panel, name, rows, &points, path, &format!("{frame} ms, {time_label}"))?;
     }
     root.present().map_err(|e| plot_error(file, e))
 }
@@ -82,10 +95,12 @@ fn panel_error_against_time(
     name: &str,
     rows: &[SweepRow],
     points: &[(f64, f64)],
+    path: Option<&PathTracingFront>,
     time_label: &str,
 ) -> Result<()> {
-    let x_range = log_range(points.iter().map(|p| p.0));
-    let y_max = points.iter().map(|p| p.1).fold(0.0f64, f64::max) * 1.15 + 1e-3;
+    let path_points = path.map(PathTracingFront::flip_against_milliseconds).unwrap_or_default();
+    let x_range = log_range(points.iter().chain(&path_points).map(|p| p.0));
+    let y_max = points.iter().chain(&path_points).map(|p| p.1).fold(0.0f64, f64::max) * 1.15 + 1e-3;
     let mut chart = ChartBuilder::on(area)
         .caption(name, (FONT_NAME, 18))
         .margin(12)
@@ -119,6 +134,21 @@ fn panel_error_against_time(
                 + Text::new(rows[i].setting.label.clone(), (6, -14), (FONT_NAME, 12))
         }))
         .map_err(|e| plot_error(file, e))?;
+    if let Some(path) = path {
+        let green = RGBColor(0, 140, 60);
+        chart
+            .draw_series(LineSeries::new(path_points.iter().copied(), green.stroke_width(2)))
+            .map_err(|e| plot_error(file, e))?
+            .label("CPU path tracing (directions per pixel)")
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], green.stroke_width(2)));
+        chart
+            .draw_series(path.points.iter().zip(&path_points).map(|(p, &at)| {
+                EmptyElement::at(at)
+                    + Circle::new((0, 0), 4, green.filled())
+                    + Text::new(p.samples.to_string(), (6, 4), (FONT_NAME, 12))
+            }))
+            .map_err(|e| plot_error(file, e))?;
+    }
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))

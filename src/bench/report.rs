@@ -175,8 +175,57 @@ pub fn results_block(runs: &[CommittedRun]) -> Result<String> {
             .ok();
         }
     }
+    path_tracing_lines(&mut out, runs)?;
     writeln!(out, "{BLOCK_END}").ok();
     Ok(out)
+}
+
+/// Per run that measured it, the reference's time at the default's FLIP for each output and
+/// its ratio to the default's steady frame (see [`super::path_tracing`]).
+fn path_tracing_lines(out: &mut String, runs: &[CommittedRun]) -> Result<()> {
+    let measured: Vec<&CommittedRun> = runs.iter().filter(|run| run.report["path_tracing"].is_array()).collect();
+    if measured.is_empty() {
+        return Ok(());
+    }
+    writeln!(out).ok();
+    writeln!(
+        out,
+        "Path tracing at equal error: the CPU reference on the same cores, 1 to 1,024 directions per pixel scored \
+         against a {}-direction render; the time it takes to reach the default's FLIP, and that time over the \
+         default's steady frame:",
+        thousands(super::path_tracing::PATH_TRACING_TRUTH_SAMPLES.into())
+    )
+    .ok();
+    writeln!(out).ok();
+    for run in measured {
+        let name = &run.folder;
+        let scene = text(&run.report, &["scene"], name)?;
+        let rows = field(&run.report, &["sweep"], name)?
+            .as_array()
+            .ok_or_else(|| Error::InvalidArgument(format!("{name}/bench.json: sweep is not a list")))?;
+        let Some(default) = rows.iter().find(|row| row["setting"]["label"].as_str() == Some("default")) else {
+            return Err(Error::InvalidArgument(format!("{name}/bench.json: the sweep has no default row")));
+        };
+        let steady = number(default, &["steady_ms"], name)?;
+        let mut outputs = Vec::new();
+        for front in field(&run.report, &["path_tracing"], name)?.as_array().into_iter().flatten() {
+            let output = text(front, &["output"], name)?;
+            let flip = number(default, &[output, "flip"], name)?;
+            let speed_up = field(front, &["speed_up_at_default_flip"], name)?;
+            let reached = if let Some(v) = speed_up["equal"].as_f64() {
+                format!("{} ms ({v:.2}×)", milliseconds(v * steady))
+            } else if let Some(v) = speed_up["at_least"].as_f64() {
+                format!("beyond 1,024 directions, {} ms (more than {v:.2}×)", milliseconds(v * steady))
+            } else if let Some(v) = speed_up["at_most"].as_f64() {
+                format!("within 1 direction, {} ms (less than {v:.2}×)", milliseconds(v * steady))
+            } else {
+                "not read off".into()
+            };
+            outputs.push(format!("{output} at FLIP {flip:.3}: {reached}"));
+        }
+        writeln!(out, "- {scene} (default steady frame {} ms): {}.", milliseconds(steady), outputs.join("; ")).ok();
+    }
+    Ok(())
 }
 
 fn measures(runs: &[CommittedRun]) -> Result<String> {
@@ -219,7 +268,24 @@ mod tests {
         assert!(block.contains("| box | fast |") && block.contains("| box | best ao |"), "{block}");
         assert!(block.contains("| box | 16³ |"), "{block}");
         assert!(!block.contains("slow and worse"), "{block}");
+        assert!(!block.contains("Path tracing at equal error"), "{block}");
         assert_eq!(milliseconds(1_234_567.0), "1,234,567");
         assert_eq!(thousands(262_087.0), "262,087");
+    }
+
+    #[test]
+    fn the_block_reads_the_speed_up_of_each_output_off_the_run() {
+        let report = json!({ "device": "test device", "time_measure": "GPU timestamps", "scene": "box",
+            "triangles": 12, "width": 16, "height": 8, "commit": "0123456789abcdef", "date": "2026-12-24",
+            "reference": { "ao": { "samples_per_seed": 64 } },
+            "sweep": [{ "setting": { "label": "default" }, "frame_ms": 30.0, "steady_ms": 20.0, "build_ms": 5.0,
+                        "memory_bytes": 1u64 << 20, "ao": { "mae": 0.1, "flip": 0.05 },
+                        "indirect": { "mae": 0.2, "flip": 0.3, "relative_mean_error": 0.1 } }],
+            "path_tracing": [{ "output": "ao", "speed_up_at_default_flip": { "equal": 12.5 } },
+                             { "output": "indirect", "speed_up_at_default_flip": { "at_most": 0.5 } }] });
+        let block = results_block(&[CommittedRun { folder: "dev/box".into(), report }]).unwrap();
+        let expected = "- box (default steady frame 20 ms): ao at FLIP 0.050: 250 ms (12.50×); indirect at FLIP 0.300: \
+                        within 1 direction, 10 ms (less than 0.50×).";
+        assert!(block.contains(expected), "{block}");
     }
 }

@@ -9,6 +9,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 
+use super::path_tracing::{PathTracingFront, measure_path_tracing};
 use super::plot;
 use super::scaling::{ScalingSeries, against_resolution, against_triangles};
 use super::sweep::{References, Setting, SweepRow, measure_setting, pareto_front};
@@ -39,6 +40,9 @@ pub struct BenchOptions {
     pub passes: bool,
     /// The sweep's settings; empty skips it.
     pub sweep: Vec<Setting>,
+    /// With the sweep, the reference's own error against its run time on the same plot (see
+    /// [`super::path_tracing`]).
+    pub path_tracing: bool,
     /// Scaling up to this resolution; `None` skips it.
     pub scaling_max_resolution: Option<u32>,
     /// Exact sums against the CAS running mean on the dense grid at this resolution.
@@ -58,7 +62,7 @@ pub struct BenchOptions {
     pub flicker_temporal_blend: Option<f32>,
 }
 
-fn bar(len: u64, what: &str) -> ProgressBar {
+pub(super) fn bar(len: u64, what: &str) -> ProgressBar {
     let bar = ProgressBar::new(len);
     let template = format!("{what} {{bar:40}} {{pos}}/{{len}} {{msg}} ({{elapsed}}, eta {{eta}})");
     bar.set_style(ProgressStyle::with_template(&template).unwrap_or_else(|_| ProgressStyle::default_bar()));
@@ -256,6 +260,46 @@ fn light_description(scene: &Scene, base: &RenderSettings, reference_bounces: Re
     format!("{lights} and {sky}{bounces}")
 }
 
+/// The reference's error against its run time for AO, indirect light and, on a glossy scene,
+/// specular light, with the speed-up at the default row's error, printed.
+fn path_tracing_fronts(
+    scene: &Scene,
+    camera: &Camera,
+    options: &BenchOptions,
+    rows: &[SweepRow],
+    exposure: f32,
+    glossy: bool,
+) -> Vec<PathTracingFront> {
+    let rays = RayScene::new(scene);
+    let lights = options.base.lights.lights_on(scene);
+    let default = rows.iter().find(|r| r.setting.label == "default");
+    let mut outputs = vec![ReferenceOutput::Ao, ReferenceOutput::Indirect];
+    if glossy {
+        outputs.push(ReferenceOutput::Specular);
+    }
+    let fronts: Vec<PathTracingFront> = outputs
+        .into_iter()
+        .map(|output| {
+            let settings = reference_settings(scene, &options.base, output, 1, options.reference_bounces);
+            measure_path_tracing(&rays, camera, &lights, &settings, exposure, default)
+        })
+        .collect();
+    for front in &fronts {
+        let points: Vec<String> = front
+            .points
+            .iter()
+            .map(|p| format!("{} dirs {:.2} s FLIP {:.4}", p.samples, p.seconds, p.error.flip))
+            .collect();
+        println!(
+            "path tracing {:?}: {}; speed-up at the default's FLIP {:?}",
+            front.output,
+            points.join(", "),
+            front.speed_up
+        );
+    }
+    fronts
+}
+
 /// Runs what `options` asks for on `scene` seen by `camera` and writes it to `options.out_dir`.
 pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &BenchOptions) -> Result<Value> {
     // Every setting's display is scored at one exposure: with auto exposure, the one measured
@@ -354,6 +398,11 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
             println!("not measured: {} ({})", failure["setting"], failure["error"]);
         }
         write(&options.out_dir.join("sweep.csv"), &sweep_csv(&device, &rows, &fronts))?;
+        let path_tracing = if options.path_tracing {
+            path_tracing_fronts(scene, camera, options, &rows, exposure, glossy)
+        } else {
+            Vec::new()
+        };
         let time_label = if gpu.is_software() { "host wall clock, software device" } else { "GPU timestamps" };
         let plot_file = options.out_dir.join("error_vs_time.png");
         plot::error_against_time(
@@ -363,10 +412,14 @@ pub fn run_bench(gpu: &Arc<Gpu>, scene: &Scene, camera: &Camera, options: &Bench
                 scene.name, options.base.width, options.base.height
             ),
             &rows,
+            &path_tracing,
             time_label,
         )?;
         println!("wrote {}", plot_file.display());
         report["sweep"] = Value::Array(rows.iter().map(SweepRow::json).collect());
+        if options.path_tracing {
+            report["path_tracing"] = Value::Array(path_tracing.iter().map(PathTracingFront::json).collect());
+        }
         report["sweep_failures"] = Value::Array(failures);
     }
     if let Some(max_resolution) = options.scaling_max_resolution {

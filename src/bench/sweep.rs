@@ -228,7 +228,8 @@ impl From<&ImageError> for ErrorSummary {
 }
 
 impl ErrorSummary {
-    fn json(&self) -> Value {
+    /// As JSON, for bench.json.
+    pub fn json(&self) -> Value {
         json!({
             "mae": self.mae, "rmse": self.rmse, "relative_mean_error": self.relative_mean_error, "relative_mae": self.relative_mae,
             "correlation": self.correlation, "flip": self.flip,

@@ -25,8 +25,10 @@ pub struct BenchArgs {
     /// region, moved every frame: needs a scene with an animation, e.g. --ball; not in the
     /// default list), flicker (voxgi's frame-to-frame change against the reference's over a
     /// sequence that creeps a quarter voxel a frame: needs an animation; not in the default
-    /// list).
-    #[arg(long, value_delimiter = ',', default_value = "passes,sweep,scaling,averaging,peer")]
+    /// list), path-tracing (with the sweep: the reference's own error against its run time, 1 to
+    /// 1,024 directions per pixel against a 4,096-direction render, on the sweep's plot, and the
+    /// speed-up at the default's error).
+    #[arg(long, value_delimiter = ',', default_value = "passes,sweep,path-tracing,scaling,averaging,peer")]
     what: Vec<String>,
     /// The built-in Cornell box with a glowing ball circling the floor (a dynamic object)
     /// instead of --scene.
@@ -67,11 +69,16 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     }
     for what in &args.what {
         anyhow::ensure!(
-            ["passes", "sweep", "scaling", "averaging", "peer", "radiance", "dynamic", "flicker"]
+            ["passes", "sweep", "path-tracing", "scaling", "averaging", "peer", "radiance", "dynamic", "flicker"]
                 .contains(&what.as_str()),
-            "--what {what}: expected passes, sweep, scaling, averaging, peer, radiance, dynamic or flicker"
+            "--what {what}: expected passes, sweep, path-tracing, scaling, averaging, peer, radiance, dynamic or flicker"
         );
     }
+    let wants = |what: &str| args.what.iter().any(|w| w == what);
+    anyhow::ensure!(
+        !wants("path-tracing") || wants("sweep"),
+        "--what path-tracing is drawn on the sweep's plot: add sweep"
+    );
     let scene = if args.ball {
         voxgi::scene::cornell::cornell_box_with_ball()
     } else {
@@ -95,7 +102,6 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         },
         ..Default::default()
     };
-    let wants = |what: &str| args.what.iter().any(|w| w == what);
     let options = BenchOptions {
         out_dir: args.out_dir.clone().unwrap_or_else(|| PathBuf::from("target/voxgi-bench").join(&scene.name)),
         base,
@@ -104,6 +110,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         samples: args.samples,
         passes: wants("passes"),
         sweep: if wants("sweep") { standard_sweep(args.max_res) } else { Vec::new() },
+        path_tracing: wants("path-tracing"),
         scaling_max_resolution: wants("scaling").then_some(args.max_res),
         averaging_resolution: wants("averaging").then_some(args.peer_res.min(256)),
         peer_resolution: wants("peer").then_some(args.peer_res),
