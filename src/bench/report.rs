@@ -196,7 +196,6 @@ fn path_tracing_lines(out: &mut String, runs: &[CommittedRun]) -> Result<()> {
         thousands(super::path_tracing::PATH_TRACING_TRUTH_SAMPLES.into())
     )
     .ok();
-    writeln!(out).ok();
     for run in measured {
         let name = &run.folder;
         let scene = text(&run.report, &["scene"], name)?;

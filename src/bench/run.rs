@@ -1,6 +1,6 @@
 //! One benchmark run of a scene and view, as `voxgi bench` and `cargo bench --bench gi` do it:
-//! the references, the per-pass table, the sweep and the scaling curves, written as a table on
-//! stdout, JSON, CSV and plots.
+//! the references, the per-pass table, the sweep with the reference's own error against its
+//! time beside it, and the scaling curves, written as a table on stdout, JSON, CSV and plots.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
