@@ -11,6 +11,7 @@ pub mod passes;
 pub mod path_tracing;
 pub mod peer;
 pub mod plot;
+mod progress;
 pub mod provenance;
 pub mod radiance_format;
 pub mod report;

@@ -18,7 +18,7 @@ use std::time::Instant;
 
 use serde_json::{Value, json};
 
-use super::run::bar;
+use super::progress::bar;
 use super::sweep::{ErrorSummary, SweepRow};
 use crate::reference::{RayScene, ReferenceImage, ReferenceOutput, ReferenceSettings, compare, render};
 use crate::scene::{Camera, Light};

@@ -132,9 +132,7 @@ pub fn results_block(runs: &[CommittedRun]) -> Result<String> {
     for run in runs {
         let name = &run.folder;
         let scene = text(&run.report, &["scene"], name)?;
-        let rows = field(&run.report, &["sweep"], name)?
-            .as_array()
-            .ok_or_else(|| Error::InvalidArgument(format!("{name}/bench.json: sweep is not a list")))?;
+        let rows = sweep_rows(run)?;
         let point = |row: &Value, what: &str| -> Result<(f64, f64)> {
             Ok((number(row, &["steady_ms"], name)?, number(row, &[what, "flip"], name)?))
         };
@@ -199,9 +197,7 @@ fn path_tracing_lines(out: &mut String, runs: &[CommittedRun]) -> Result<()> {
     for run in measured {
         let name = &run.folder;
         let scene = text(&run.report, &["scene"], name)?;
-        let rows = field(&run.report, &["sweep"], name)?
-            .as_array()
-            .ok_or_else(|| Error::InvalidArgument(format!("{name}/bench.json: sweep is not a list")))?;
+        let rows = sweep_rows(run)?;
         let Some(default) = rows.iter().find(|row| row["setting"]["label"].as_str() == Some("default")) else {
             return Err(Error::InvalidArgument(format!("{name}/bench.json: the sweep has no default row")));
         };
@@ -225,6 +221,14 @@ fn path_tracing_lines(out: &mut String, runs: &[CommittedRun]) -> Result<()> {
         writeln!(out, "- {scene} (default steady frame {} ms): {}.", milliseconds(steady), outputs.join("; ")).ok();
     }
     Ok(())
+}
+
+/// The sweep's rows of a run.
+fn sweep_rows(run: &CommittedRun) -> Result<&[Value]> {
+    field(&run.report, &["sweep"], &run.folder)?
+        .as_array()
+        .map(Vec::as_slice)
+        .ok_or_else(|| Error::InvalidArgument(format!("{}/bench.json: sweep is not a list", run.folder)))
 }
 
 fn measures(runs: &[CommittedRun]) -> Result<String> {

@@ -6,11 +6,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 
 use super::path_tracing::{PathTracingFront, measure_path_tracing};
 use super::plot;
+use super::progress::bar;
 use super::scaling::{ScalingSeries, against_resolution, against_triangles};
 use super::sweep::{References, Setting, SweepRow, measure_setting, pareto_front};
 use super::{PassTable, pass_table};
@@ -60,13 +60,6 @@ pub struct BenchOptions {
     /// The flicker sequence is also drawn through the temporal filter with this blend (see
     /// [`RenderSettings::temporal_blend`]); every other study's frames stand alone.
     pub flicker_temporal_blend: Option<f32>,
-}
-
-pub(super) fn bar(len: u64, what: &str) -> ProgressBar {
-    let bar = ProgressBar::new(len);
-    let template = format!("{what} {{bar:40}} {{pos}}/{{len}} {{msg}} ({{elapsed}}, eta {{eta}})");
-    bar.set_style(ProgressStyle::with_template(&template).unwrap_or_else(|_| ProgressStyle::default_bar()));
-    bar
 }
 
 fn write(path: &Path, text: &str) -> Result<()> {
