@@ -1,5 +1,6 @@
 //! `voxgi view` in a real window under Xvfb: the presented image equals `voxgi render` of the
-//! same camera and bounces (the demo's two, spread one a frame, are done by the third), resizing while frames are in flight survives, so do minimise/restore cycles under
+//! same camera and bounces (the default four, which the demo spreads one a frame, are done by the
+//! third), resizing while frames are in flight survives, so do minimise/restore cycles under
 //! a window manager (openbox, where installed), and the per-pass table shows that
 //! a moving camera re-runs only the per-pixel passes while a moving light re-injects too; all with
 //! the validation layer on and quiet. Skipped, with the reason, where `xvfb-run` is missing
@@ -85,9 +86,9 @@ fn the_window_presents_what_render_writes() {
         args.extend(&extra);
         in_window(&args);
         let size = format!("{}x{}", SIZE.0, SIZE.1);
-        // The demo bounces the light twice, one bounce a frame: converged by the third frame.
-        let mut render =
-            voxgi(&["render", "--validate", "--runs", "0", "--size", &size, "--res", "64", "--bounces", "2"]);
+        // Both take the default bounces; the demo's, one a frame after the first (bounce 2 comes
+        // with the injection), are all done by the third frame.
+        let mut render = voxgi(&["render", "--validate", "--runs", "0", "--size", &size, "--res", "64"]);
         render.args(["--shadow-size", "256", "--output", output]).args(&extra).arg("--out").arg(&rendered);
         let result = render.output().expect("voxgi render runs");
         assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));

@@ -75,7 +75,7 @@ pub fn compare_dynamic_grids(
     let renderer = GiRenderer::new(gpu)?;
     let mut profiler = Profiler::new(gpu)?;
     let mut measure = |grid: &'static str, width: f32, view_sums: bool| -> Result<(DynamicGridRow, Vec<[f32; 4]>)> {
-        let settings = VoxelSettings { resolution, ..Default::default() };
+        let settings = VoxelSettings { resolution, leaf_surfaces: base.needs_leaf_surfaces(), ..Default::default() };
         let render = RenderSettings { view_sums, ..base.clone() };
         let mut voxel_scene =
             VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &settings)?;

@@ -123,7 +123,7 @@ pub fn measure_flicker(
     let mut bounds = fixed.bounds();
     bounds.include(&moving.swept_bounds(Some(animation), SWEEP_SAMPLES));
     let builders = VoxelBuilders::new(gpu)?;
-    let settings = VoxelSettings { resolution, ..Default::default() };
+    let settings = VoxelSettings { resolution, leaf_surfaces: base.needs_leaf_surfaces(), ..Default::default() };
     let width = moving.placed_width(Some(animation), SWEEP_SAMPLES);
     let mut voxel_scene = VoxelScene::build_with_dynamic(gpu, &builders, &fixed, &moving, &bounds, width, &settings)?;
     let step = CREEP_VOXELS * voxel_scene.grid.voxel_size;

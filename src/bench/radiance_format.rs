@@ -154,7 +154,8 @@ pub fn compare_radiance_formats(
 ) -> Result<RadianceFormatStudy> {
     let renderer = GiRenderer::new(gpu)?;
     let builders = VoxelBuilders::new(gpu)?;
-    let voxel_scene = VoxelScene::build(gpu, &builders, scene, &VoxelSettings::default())?;
+    let voxels = VoxelSettings { leaf_surfaces: base.needs_leaf_surfaces(), ..Default::default() };
+    let voxel_scene = VoxelScene::build(gpu, &builders, scene, &voxels)?;
     let mut lighting = SceneLighting::default();
     let mut frame = FrameTargets::new(gpu)?;
     let mut profiler = Profiler::new(gpu)?;

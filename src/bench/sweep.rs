@@ -93,7 +93,7 @@ impl Setting {
             resolution: self.resolution,
             structure: self.structure,
             averaging: self.averaging,
-            leaf_surfaces: render.bounces > 1,
+            leaf_surfaces: render.needs_leaf_surfaces(),
             ..Default::default()
         }
     }
@@ -183,7 +183,7 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
     }
     settings.push(Setting::varied("packed radiance", |s| s.packed_radiance = true));
     settings.push(Setting::varied("soft shadows", |s| s.soft_shadows = true));
-    for bounces in [1, 2, 4] {
+    for bounces in [1, 2, 8] {
         let label = if bounces == 1 { "1 bounce".to_string() } else { format!("{bounces} bounces") };
         settings.push(Setting::varied(&label, |s| s.bounces = Some(bounces)));
     }

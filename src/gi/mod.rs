@@ -88,7 +88,7 @@ pub use renderer::{CAMERA_NEAR_FRACTION, GiRenderer, RADIANCE_REFERENCE_FRACTION
 pub use scene_lighting::SceneLighting;
 pub use settings::{
     DEFAULT_AO_RADIUS_FRACTION, FinalTerms, LightSource, MAX_BOUNCES, MAX_INJECTION_STRIDE, MIN_SHADOW_MAP_SIZE,
-    Output, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF, SkySource,
+    Output, RECOMMENDED_BOUNCES, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF, SkySource,
 };
 pub use voxel_scene::{
     Averaging, BuildStats, OctreeCapacities, StructureKind, VoxelBuilders, VoxelScene, VoxelSettings, VoxelStructure,

@@ -30,6 +30,18 @@ pub const MAX_INJECTION_STRIDE: u32 = 8;
 /// past 8 what a bounce adds is ρ^8 of the light, under 2 % for albedos up to 0.6.
 pub const MAX_BOUNCES: u32 = 8;
 
+/// The bounces voxgi's tools use without `--bounces` (`render`, `reference`, `view`, the
+/// bench's default row), chosen by measurement: the fewest whose indirect light lies within
+/// 10 % of 8 bounces' error against the reference that follows every bounce, on both bench
+/// scenes (lavapipe, 128³, the bench's views). The built-in Cornell box, whose walls reflect
+/// most of their light, needs four (relative MAE 0.59, 0.39, 0.31, 0.28 after 1 to 4 bounces,
+/// 0.26 after 8); Sponza two (0.56, 0.50, then 0.49 from 3 to 8). Each bounce is one pass
+/// of cones from every leaf, paid when the light changes and nothing in a steady frame.
+/// [`RenderSettings::default`] keeps 1: bounces need the leaves' surfaces
+/// ([`crate::gi::VoxelSettings::leaf_surfaces`], the octree alone), which an embedding
+/// engine asks for.
+pub const RECOMMENDED_BOUNCES: u32 = 4;
+
 /// What the frame writes (its linear values and its display image).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "tools", derive(clap::ValueEnum))]
@@ -281,7 +293,8 @@ pub struct RenderSettings {
     /// radiance becomes its direct light plus ρ × what it gathered ([`crate::passes::bounce`]),
     /// recorded with the radiance update when the light, the sky or the cone settings change
     /// (steady frames pay nothing). Needs the octree built with
-    /// [`crate::gi::VoxelSettings::leaf_surfaces`].
+    /// [`crate::gi::VoxelSettings::leaf_surfaces`]. Default 1; [`RECOMMENDED_BOUNCES`] is
+    /// what the measurements ask for.
     pub bounces: u32,
     /// With `Some(k)`, the bounces after a change of the light are spread over frames, k per
     /// frame, each frame's cones seeing those done so far (the light converges in
@@ -378,6 +391,12 @@ impl Default for RenderSettings {
 }
 
 impl RenderSettings {
+    /// Whether frames with these settings need the octree's leaf surfaces
+    /// ([`crate::gi::VoxelSettings::leaf_surfaces`]): they bounce the light.
+    pub fn needs_leaf_surfaces(&self) -> bool {
+        self.bounces > 1
+    }
+
     pub(crate) fn needs_direct(&self) -> bool {
         self.output.needs_direct()
     }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 use voxgi::bench::{BenchOptions, DYNAMIC_STUDY_RESOLUTION, committed_runs, results_block, run_bench, standard_sweep};
-use voxgi::gi::RenderSettings;
+use voxgi::gi::{RECOMMENDED_BOUNCES, RenderSettings};
 use voxgi::reference::ReferenceBounces;
 use voxgi::vk::{Context, ContextOptions};
 
@@ -98,7 +98,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         sky: args.view.sky(&scene)?,
         bounces: match args.view.reference_bounces() {
             ReferenceBounces::Count(count) => count,
-            ReferenceBounces::All => RenderSettings::default().bounces,
+            ReferenceBounces::All => RECOMMENDED_BOUNCES,
         },
         ..Default::default()
     };

@@ -108,7 +108,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         camera.forward.z,
     );
     println!(
-        "settings    {}x{} {:?}, {}^3 {:?}, {} cones, offset {} voxels, step {}, exposure {}{:+} EV, shadow maps {}^2",
+        "settings    {}x{} {:?}, {}^3 {:?}, {} cones, offset {} voxels, step {}, {}, exposure {}{:+} EV, shadow maps {}^2",
         settings.width,
         settings.height,
         settings.output,
@@ -117,6 +117,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         settings.cones,
         settings.cone_offset,
         settings.step,
+        if settings.bounces == 1 { "1 bounce".to_string() } else { format!("{} bounces", settings.bounces) },
         if settings.auto_exposure { "auto " } else { "" },
         settings.exposure,
         settings.shadow_map_size

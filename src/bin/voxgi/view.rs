@@ -7,8 +7,8 @@ use anyhow::{Context as _, bail};
 
 use glam::Vec3;
 use voxgi::gi::{
-    Averaging, LightSource, MAX_BOUNCES, Output, RenderSettings, SkySource, StructureKind, VoxelSettings, default_sky,
-    default_sun,
+    Averaging, LightSource, MAX_BOUNCES, Output, RECOMMENDED_BOUNCES, RenderSettings, SkySource, StructureKind,
+    VoxelSettings, default_sky, default_sun,
 };
 use voxgi::output::read_sky;
 use voxgi::passes::voxelize::VoxelMode;
@@ -71,8 +71,9 @@ pub struct ViewArgs {
     sun: Option<Vec3>,
     /// Diffuse reflections between a light and the surfaces the cones light: 1 (the light a
     /// surface reflects directly) up to 8 on the GPU, each one more pass of cones from every
-    /// voxel, run when the light changes; `all` for the reference alone. Default 1 (`view`: 2,
-    /// one per frame).
+    /// voxel, run when the light changes; `all` for the reference alone. Default 4, the fewest
+    /// within 10 % of 8 bounces' error on the bench scenes (`view`: one a frame; the dense grid,
+    /// which has no bounces: 1).
     #[arg(long)]
     bounces: Option<ReferenceBounces>,
     /// The angular diameter in degrees of the directional lights (the scene's, or the default
@@ -85,6 +86,15 @@ pub struct ViewArgs {
     /// Default 0: points, hard shadows.
     #[arg(long, allow_hyphen_values = true)]
     light_radius: Option<f32>,
+}
+
+/// The GPU frame's bounces without `--bounces`: the measured count where the structure bounces
+/// the light.
+fn default_gpu_bounces(structure: StructureKind) -> u32 {
+    match structure {
+        StructureKind::Octree => RECOMMENDED_BOUNCES,
+        StructureKind::Dense => 1,
+    }
 }
 
 fn parse_vec3(text: &str) -> Result<Vec3, String> {
@@ -138,10 +148,11 @@ fn parse_size(text: &str) -> Result<(u32, u32), String> {
 }
 
 impl ViewArgs {
-    /// `--bounces` for the GPU frame, which takes a count (`default` without the option).
-    pub fn gpu_bounces(&self, default: u32) -> anyhow::Result<u32> {
+    /// `--bounces` for the GPU frame on `structure`, which takes a count
+    /// ([`RECOMMENDED_BOUNCES`] without the option, 1 on the dense grid).
+    pub fn gpu_bounces(&self, structure: StructureKind) -> anyhow::Result<u32> {
         match self.bounces {
-            None => Ok(default),
+            None => Ok(default_gpu_bounces(structure)),
             Some(ReferenceBounces::Count(count)) => Ok(count),
             Some(ReferenceBounces::All) => {
                 bail!("--bounces all: the GPU frame takes a count, 1 to {MAX_BOUNCES}; `all` is the reference's")
@@ -149,9 +160,9 @@ impl ViewArgs {
         }
     }
 
-    /// `--bounces` for the reference (1 without the option).
+    /// `--bounces` for the reference ([`RECOMMENDED_BOUNCES`] without the option).
     pub fn reference_bounces(&self) -> ReferenceBounces {
-        self.bounces.unwrap_or_default()
+        self.bounces.unwrap_or(ReferenceBounces::Count(RECOMMENDED_BOUNCES))
     }
 
     /// Whether `--sun-angle` or `--light-radius` gives lights a size.
@@ -402,17 +413,17 @@ impl GiArgs {
             packed_radiance: self.packed_radiance,
             view_sums: !self.no_view_sums,
             voxel_level: self.voxel_level,
-            bounces: view.gpu_bounces(RenderSettings::default().bounces)?,
+            bounces: view.gpu_bounces(self.structure)?,
             soft_shadows: self.soft_shadows,
             temporal_blend: self.temporal,
             ..Default::default()
         })
     }
 
-    /// The voxel settings; the leaves keep their surfaces where `view` asks for bounces.
+    /// The voxel settings; the leaves keep their surfaces where the frame bounces the light.
     pub fn voxel_settings(&self, view: &ViewArgs) -> VoxelSettings {
         VoxelSettings {
-            leaf_surfaces: matches!(view.bounces, Some(ReferenceBounces::Count(count)) if count > 1),
+            leaf_surfaces: view.gpu_bounces(self.structure).is_ok_and(|bounces| bounces > 1),
             resolution: self.res,
             structure: self.structure,
             mode: self.mode,

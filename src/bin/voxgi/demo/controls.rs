@@ -35,7 +35,7 @@ pub const KEY_MAP: &[(&str, &str)] = &[
     ("[ ]", "voxel level of the voxel view: coarser / finer"),
     ("1 2 3", "final image: toggle AO, indirect diffuse, specular"),
     ("K", "toggle the sky"),
-    ("B", "toggle the bounces (--bounces, default 2) against one"),
+    ("B", "toggle the bounces (--bounces, default 4, one a frame) against one"),
     ("H", "toggle cone-traced soft shadows (lights given a size: --sun-angle, --light-radius)"),
     ("T", "toggle the temporal filter of AO and indirect light (--temporal BLEND)"),
     ("P", "print the per-pass table now"),

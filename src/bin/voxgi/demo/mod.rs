@@ -40,10 +40,6 @@ use crate::view::{GiArgs, ViewArgs};
 const FRAMES_IN_FLIGHT: usize = 2;
 /// How often the window title's figures are refreshed, seconds.
 const TITLE_INTERVAL_SECONDS: f64 = 0.5;
-/// Bounces the demo starts with (without --bounces): the second bounce lights what the sun and
-/// sky reach only through another surface (Sponza's arcades, its shaded floor), and its cost,
-/// one bounce a frame after each light change, is one more cone pass over the voxels.
-const DEMO_BOUNCES: u32 = 2;
 /// The demo's temporal blend unless --temporal gives one: each frame weighs a quarter, so a
 /// change of the light settles to 5 % in 10 frames, and in the flicker study (Cornell box with
 /// the ball, 128³, 160×120) AO changes 0.95 times as much as the reference's from frame to frame
@@ -260,7 +256,6 @@ impl Demo {
         let base = RenderSettings {
             lights,
             sky,
-            bounces: args.view.gpu_bounces(DEMO_BOUNCES)?,
             // A light moved by the arrows relights the scene every frame: one bounce a frame
             // keeps those frames' cost that of one bounce.
             bounces_per_frame: Some(1),
