@@ -267,6 +267,11 @@ pub const INTERLEAVED_LAYOUTS: u32 = INTERLEAVE_EDGE * INTERLEAVE_EDGE;
 /// from both sides) has no hemisphere of its own, and keeps its direct light alone. Two faces at
 /// a right angle (an edge's leaf) give 0.71; opposite ones 0.
 pub const BOUNCE_MIN_NORMAL_LENGTH: f32 = 0.25;
+/// The leaves of one tile (2 × 2 × 2 siblings) share one bounce gather where their normals lie
+/// within this cosine (18°) of the group's first: a flat wall's leaves face the same way and
+/// share it, the leaves of an edge (45° apart) and the two sides of a thin wall do not, and on a
+/// sphere eight voxels across the normal turns about 14° over a tile.
+pub const BOUNCE_SHARED_NORMAL_COS: f32 = 0.95;
 
 /// The temporal filter takes a history pixel only where its surface lies within this many leaf
 /// voxels of the pixel's tangent plane: reprojection onto the same plane is exact whatever the
@@ -556,6 +561,7 @@ pub fn glsl_header() -> String {
         ("FIXED_SUM_TEXEL_LIMIT", FIXED_SUM_TEXEL_LIMIT),
         ("LOBE_RAMP_COSINE", LOBE_RAMP_COSINE),
         ("BOUNCE_MIN_NORMAL_LENGTH", BOUNCE_MIN_NORMAL_LENGTH),
+        ("BOUNCE_SHARED_NORMAL_COS", BOUNCE_SHARED_NORMAL_COS),
         ("EXPOSURE_BIN_STOPS", EXPOSURE_BIN_STOPS),
         ("EXPOSURE_LOG2_MIN", EXPOSURE_LOG2_MIN),
         ("EXPOSURE_LOW_FRACTION", EXPOSURE_LOW_FRACTION),

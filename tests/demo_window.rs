@@ -1,6 +1,7 @@
 //! `voxgi view` in a real window under Xvfb: the presented image equals `voxgi render` of the
-//! same camera and bounces (the default four, which the demo spreads one a frame, are done by the
-//! third), resizing while frames are in flight survives, so do minimise/restore cycles under
+//! same camera and bounces (two: the demo, one bounce a frame, does the second with the injection,
+//! so its frames are all the same and its temporal filter and exposure adaptation have nothing
+//! to converge), resizing while frames are in flight survives, so do minimise/restore cycles under
 //! a window manager (openbox, where installed), and the per-pass table shows that
 //! a moving camera re-runs only the per-pixel passes while a moving light re-injects too; all with
 //! the validation layer on and quiet. Skipped, with the reason, where `xvfb-run` is missing
@@ -82,13 +83,13 @@ fn the_window_presents_what_render_writes() {
     }
     for (output, extra) in [("final", vec![]), ("voxels", vec!["--voxel-level", "4"])] {
         let (shot, rendered) = (temp(&format!("{output}-window.png")), temp(&format!("{output}-render.png")));
-        let mut args = vec!["--frames", "3", "--output", output, "--screenshot", shot.to_str().expect("path")];
+        let mut args =
+            vec!["--frames", "3", "--bounces", "2", "--output", output, "--screenshot", shot.to_str().expect("path")];
         args.extend(&extra);
         in_window(&args);
         let size = format!("{}x{}", SIZE.0, SIZE.1);
-        // Both take the default bounces; the demo's, one a frame after the first (bounce 2 comes
-        // with the injection), are all done by the third frame.
-        let mut render = voxgi(&["render", "--validate", "--runs", "0", "--size", &size, "--res", "64"]);
+        let mut render =
+            voxgi(&["render", "--validate", "--runs", "0", "--size", &size, "--res", "64", "--bounces", "2"]);
         render.args(["--shadow-size", "256", "--output", output]).args(&extra).arg("--out").arg(&rendered);
         let result = render.output().expect("voxgi render runs");
         assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));

@@ -12,6 +12,9 @@
 //!   bounces add nothing. Closed form too: in the closed room no cone keeps more than
 //!   `CLOSED_ROOM_TRANSMITTANCE` of its transmittance (AO over a radius spanning the room is 0),
 //!   on either structure.
+//! - A tile's leaves share a gather only where they face the same way: two sealed rooms whose
+//!   walls meet in the two voxel layers of one row of tiles, one room glowing, the other's wall
+//!   leaves hold no light (a shared gather gives them a third of the lit side's).
 //! - Against the ray-traced reference with the same bounces: the Cornell box with two bounces,
 //!   whose negative control is the one-bounce frame against that same reference.
 //! - Spread over frames (`bounces_per_frame`): one bounce per frame reaches the light of all at
@@ -64,6 +67,16 @@ fn room(material: usize) -> Primitive {
     }
     for vertex in &mut room.vertices {
         vertex.normal = (-Vec3::from(vertex.normal)).to_array();
+    }
+    room
+}
+
+/// A closed box spanning `min..max` whose faces look inward.
+fn room_between(min: Vec3, max: Vec3, material: usize) -> Primitive {
+    let mut room = room(material);
+    for vertex in &mut room.vertices {
+        let unit = (Vec3::from(vertex.position) + Vec3::ONE) * 0.5;
+        vertex.position = (min + unit * (max - min)).to_array();
     }
     room
 }
@@ -170,6 +183,71 @@ fn a_white_furnace_follows_the_geometric_series() {
         assert!((KEPT_PER_BOUNCE..=1.0).contains(&kept), "bounce {} keeps {kept:.3} of ρ", k + 1);
     }
 }
+
+#[test]
+fn leaves_of_one_tile_facing_apart_gather_apart() {
+    // Two sealed rooms side by side, x from -2 to 2: the left one's walls glow, the right one's
+    // do not. Their walls meet in two one-voxel layers, the left room's face at the centre of an
+    // even voxel layer and the right room's at the next, so the tiles along them hold leaves
+    // of both rooms, facing -x and +x. Each side's leaves gather their own room's light: the
+    // dark room's see no glow but what leaks through the wall (the thin-wall leak,
+    // `tests/gi_leaking.rs`); a shared gather would give them the lit room's.
+    let ctx = context();
+    let (min, max) = (Vec3::new(-2.0, -1.0, -1.0), Vec3::new(2.0, 1.0, 1.0));
+    let grid = voxgi::grid::Grid::fit(&voxgi::scene::Aabb { min, max }, voxels().resolution).expect("grid");
+    let layer = ((0.0 - grid.origin.x) / grid.voxel_size).floor() as i64 & !1;
+    let lit_face = (grid.origin.x + (layer as f64 + 0.5) * grid.voxel_size) as f32;
+    let dark_face = lit_face + grid.voxel_size as f32;
+    let glowing = Material { base_color: Vec4::new(0.6, 0.6, 0.6, 1.0), emissive: Vec3::ONE, ..Default::default() };
+    let dark = Material { base_color: Vec4::new(0.6, 0.6, 0.6, 1.0), ..Default::default() };
+    let rooms = vec![
+        room_between(min, Vec3::new(lit_face, 1.0, 1.0), 0),
+        room_between(Vec3::new(dark_face, -1.0, -1.0), max, 1),
+    ];
+    let scene = Scene::from_primitives("two rooms", rooms, vec![glowing, dark]);
+    let mut rig = Rig::new(&ctx, &scene);
+    rig.frame(&ctx, &settings(2));
+    let VoxelStructure::Octree { octree, .. } = &rig.voxel_scene.structure else { panic!("octree") };
+    let state = octree.read_state().expect("state");
+    let leaves = state.levels[octree.leaf_level as usize].node_count as usize;
+    let words: Vec<u32> = octree.leaf_words().download().expect("leaf words");
+    let first_surface = octree.leaf_capacity as usize;
+    let Some(voxgi::passes::radiance::RadianceStorage::Octree(radiance)) = rig.lighting.radiance() else {
+        panic!("octree radiance")
+    };
+    let light: Vec<[f32; 4]> = radiance.leaf_radiance.download().expect("leaf radiance");
+    // A leaf's normal along x, from its surface word (0 where it has none).
+    let facing = |leaf: usize| {
+        let word = words[first_surface + 2 * leaf + 1];
+        if words[first_surface + 2 * leaf] == 0 { 0.0 } else { f32::from(word as u8) / 255.0 * 2.0 - 1.0 }
+    };
+    let (mut lit, mut dark_side, mut shared_tiles) = (Vec::new(), Vec::new(), 0);
+    for tile in 0..leaves / 8 {
+        let members: Vec<usize> = (8 * tile..8 * tile + 8).collect();
+        let to_lit: Vec<usize> = members.iter().copied().filter(|&l| facing(l) < -0.99).collect();
+        let to_dark: Vec<usize> = members.iter().copied().filter(|&l| facing(l) > 0.99).collect();
+        if to_lit.is_empty() || to_dark.is_empty() {
+            continue;
+        }
+        shared_tiles += 1;
+        lit.extend(to_lit.iter().map(|&l| f64::from(light[l][0])));
+        dark_side.extend(to_dark.iter().map(|&l| f64::from(light[l][0])));
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let (lit_mean, dark_mean) = (mean(&lit), mean(&dark_side));
+    println!(
+        "{shared_tiles} tiles hold both rooms' leaves: the lit side's radiance {lit_mean:.4}, the dark side's {dark_mean:.5}"
+    );
+    assert!(shared_tiles > 100, "the wall's tiles hold both rooms' leaves: {shared_tiles}");
+    assert!(dark_side.iter().all(|v| v.is_finite()) && lit_mean > 0.5, "lit {lit_mean}");
+    assert!(dark_mean <= FACING_APART_LEAK * lit_mean, "the dark side {dark_mean:.5} against {lit_mean:.4}");
+    assert_no_validation_errors(&ctx);
+}
+
+/// The dark room's wall leaves may hold at most this share of the lit room's (the light that
+/// leaks through a two-voxel wall). Measured (lavapipe, 64³): 0 in all 256 shared tiles; one
+/// gather per tile along its first leaf's normal (the negative control): 0.33.
+const FACING_APART_LEAK: f64 = 0.05;
 
 #[test]
 fn a_closed_room_lets_no_cone_out_on_either_structure() {

@@ -4,19 +4,26 @@
 //! ([`crate::passes::radiance::DirectLight`]), and each further bounce is one pass over the
 //! octree's leaves followed by the radiance filter up the levels.
 //!
-//! **A bounce.** Every occupied leaf traces the frame's diffuse cone layout (the same cones,
-//! step, offset and maximum distance as the G-buffer's pixels) from its centre, `cone_offset`
-//! voxels along its mean normal, through the filtered radiance of the bounce before, kernels
-//! clipped above its plane as the diffuse pass clips them (so a leaf never gathers its own
-//! light), the sky included where a cone leaves the volume. Its radiance becomes
-//! L = L_direct + ρ Σ_k w_k L_k: ρ/π · E of the gathered light, the Lambertian reflection the
-//! G-buffer's pixels get, with ρ and the normal the leaf's fragments' means (kept by the octree,
-//! [`crate::gi::VoxelSettings::leaf_surfaces`]). Its lit-side lobe gains the normal weighted
-//! like that light, so the reflected light faces the side it leaves from. With interleaved cones
-//! neighbouring leaves take different copies of the layout (the leaf's cell picks one), so the
-//! filter up the levels averages 16 copies as the diffuse filter does for pixels. A leaf whose
-//! fragments face opposite ways (mean normal shorter than `BOUNCE_MIN_NORMAL_LENGTH`) keeps its
-//! direct light.
+//! **A bounce.** The occupied leaves gather the light of the bounce before with the frame's
+//! diffuse cone layout (the same cones, step, offset and maximum distance as the G-buffer's
+//! pixels) through the filtered radiance, kernels clipped above their plane as the diffuse pass
+//! clips them (so a leaf never gathers its own light), the sky included where a cone leaves the
+//! volume. A leaf's radiance becomes L = L_direct + ρ Σ_k w_k L_k: ρ/π · E of the gathered
+//! light, the Lambertian reflection the G-buffer's pixels get, with ρ and the normal the leaf's
+//! fragments' means (kept by the octree, [`crate::gi::VoxelSettings::leaf_surfaces`]). Its
+//! lit-side lobe gains the normal weighted like that light, so the reflected light faces the
+//! side it leaves from. A leaf whose fragments face opposite ways (mean normal shorter than
+//! `BOUNCE_MIN_NORMAL_LENGTH`) keeps its direct light.
+//!
+//! **One gather per tile and facing.** Irradiance varies slowly along a surface, and the 8
+//! leaves of a tile (siblings, 2 voxels wide) mostly lie on one: the pass runs one invocation
+//! per node of the level above the leaves, groups its tile's leaves whose normals lie within
+//! `BOUNCE_SHARED_NORMAL_COS` of each other, and traces once per group, from `cone_offset`
+//! voxels above its frontmost leaf along its mean normal. A wall's tile traces once for its 4
+//! (or, two voxels thick, 8) leaves; an edge's or a thin wall's two sides trace apart. With
+//! interleaved cones neighbouring tiles take different copies of the layout (the tile's cell
+//! picks one), so the filter up the levels averages 16 copies as the diffuse filter does for
+//! pixels.
 //!
 //! **When it runs.** N bounces are N − 1 such passes, each with its filter, recorded with the
 //! radiance update (after a light change) and again whenever the sky or the cone settings change
@@ -173,7 +180,11 @@ impl BouncePass {
         let pipeline = self.pipelines.get(constants, || {
             specialized_compute_pipeline(&self.gpu, self.layout, shaders::BOUNCE_OCTREE_COMP, &constants)
         })?;
-        let groups = Groups::Indirect(octree.state_buffer(), OctreeState::level_dispatch_offset(octree.leaf_level));
+        // One invocation per node of the level above the leaves: each gathers for its tile.
+        let parents = octree.leaf_level.checked_sub(1).ok_or_else(|| {
+            Error::InvalidArgument("light bounced between the voxels needs an octree of two levels or more".into())
+        })?;
+        let groups = Groups::Indirect(octree.state_buffer(), OctreeState::level_dispatch_offset(parents));
         list.pass(&format!("bounces: bounce {bounce}"), &uses, |cmd| {
             dispatch(&self.gpu, cmd, (pipeline, self.layout), &descriptors, bytemuck::bytes_of(&push), groups);
             Ok(())
