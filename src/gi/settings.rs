@@ -26,7 +26,7 @@ pub const MIN_SHADOW_MAP_SIZE: u32 = 16;
 pub const MAX_INJECTION_STRIDE: u32 = 8;
 
 /// The most bounces [`RenderSettings::bounces`] takes: each is one more pass of cones from
-/// every occupied leaf and one more filter up the levels, run whenever the light changes, and
+/// the occupied leaves and one more filter up the levels, run whenever the light changes, and
 /// past 8 what a bounce adds is ρ^8 of the light, under 2 % for albedos up to 0.6.
 pub const MAX_BOUNCES: u32 = 8;
 
@@ -35,8 +35,9 @@ pub const MAX_BOUNCES: u32 = 8;
 /// 10 % of 8 bounces' error against the reference that follows every bounce, on both bench
 /// scenes (lavapipe, 128³, the bench's views). The built-in Cornell box, whose walls reflect
 /// most of their light, needs four (relative MAE 0.59, 0.39, 0.31, 0.28 after 1 to 4 bounces,
-/// 0.26 after 8); Sponza two (0.56, 0.50, then 0.49 from 3 to 8). Each bounce is one pass
-/// of cones from every leaf, paid when the light changes and nothing in a steady frame.
+/// 0.26 after 8); Sponza two (0.56, 0.50, then 0.49 from 3 to 8). Each bounce is one cone
+/// gather per tile of leaves and facing ([`crate::passes::bounce`]), paid when the light
+/// changes and not at all in a steady frame.
 /// [`RenderSettings::default`] keeps 1: bounces need the leaves' surfaces
 /// ([`crate::gi::VoxelSettings::leaf_surfaces`], the octree alone), which an embedding
 /// engine asks for.
@@ -289,8 +290,8 @@ pub struct RenderSettings {
     pub voxel_level: Option<u32>,
     /// Diffuse reflections between a light (or the sky) and the surfaces the cones light, 1 to
     /// [`MAX_BOUNCES`]: 1 gathers the light the voxels reflect directly; each more is one pass
-    /// of the diffuse cones from every occupied leaf of the octree, along its mean normal, whose
-    /// radiance becomes its direct light plus ρ × what it gathered ([`crate::passes::bounce`]),
+    /// of the diffuse cones from the occupied leaves of the octree along their mean normals (one
+    /// gather per tile of siblings facing one way), each leaf's radiance becoming its direct light plus ρ × what it gathered ([`crate::passes::bounce`]),
     /// recorded with the radiance update when the light, the sky or the cone settings change
     /// (steady frames pay nothing). Needs the octree built with
     /// [`crate::gi::VoxelSettings::leaf_surfaces`]. Default 1; [`RECOMMENDED_BOUNCES`] is
