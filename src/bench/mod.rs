@@ -30,4 +30,6 @@ pub use radiance_format::{RadianceFormatStudy, StorageFormat, compare_radiance_f
 pub use report::{CommittedRun, committed_runs, results_block};
 pub use run::{BenchOptions, reference_with_progress, run_bench};
 pub use scaling::{BuildCost, Curve, ScalingSeries, against_resolution, against_triangles, power_law_exponent};
-pub use sweep::{ErrorSummary, References, Setting, SweepRow, measure_setting, pareto_front, standard_sweep};
+pub use sweep::{
+    ErrorSummary, References, Setting, SweepRow, bounces_label, measure_setting, pareto_front, standard_sweep,
+};

@@ -12,7 +12,7 @@ use super::path_tracing::{PathTracingFront, measure_path_tracing};
 use super::plot;
 use super::progress::bar;
 use super::scaling::{ScalingSeries, against_resolution, against_triangles};
-use super::sweep::{References, Setting, SweepRow, measure_setting, pareto_front};
+use super::sweep::{References, Setting, SweepRow, bounces_label, measure_setting, pareto_front};
 use super::{PassTable, pass_table};
 use crate::error::{Error, Result};
 use crate::gi::{LightSource, RenderSettings, SPECULAR_ROUGHNESS_CUTOFF};
@@ -243,12 +243,11 @@ fn light_description(scene: &Scene, base: &RenderSettings, reference_bounces: Re
         Some(sky) => format!("the {} at {}", sky.map.name, sky.intensity),
         None => "no sky".to_string(),
     };
-    let count = |n: u32| if n == 1 { "1 bounce".to_string() } else { format!("{n} bounces") };
     let bounces = match (base.bounces, reference_bounces) {
         (1, ReferenceBounces::Count(1)) => String::new(),
-        (gpu, ReferenceBounces::Count(reference)) if gpu == reference => format!(", {}", count(gpu)),
-        (gpu, ReferenceBounces::Count(reference)) => format!(", {} (the reference {reference})", count(gpu)),
-        (gpu, ReferenceBounces::All) => format!(", {} (the reference every one)", count(gpu)),
+        (gpu, ReferenceBounces::Count(reference)) if gpu == reference => format!(", {}", bounces_label(gpu)),
+        (gpu, ReferenceBounces::Count(reference)) => format!(", {} (the reference {reference})", bounces_label(gpu)),
+        (gpu, ReferenceBounces::All) => format!(", {} (the reference every one)", bounces_label(gpu)),
     };
     format!("{lights} and {sky}{bounces}")
 }

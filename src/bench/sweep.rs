@@ -131,6 +131,11 @@ impl Setting {
     }
 }
 
+/// "1 bounce", "N bounces": a bounce count as the bench's rows and `render` name it.
+pub fn bounces_label(bounces: u32) -> String {
+    if bounces == 1 { "1 bounce".to_string() } else { format!("{bounces} bounces") }
+}
+
 /// The standard sweep: the default frame, each lever moved alone from it (the extremes included:
 /// 1 and 64 cones, 16³ voxels, a zero and a negative step; light injected from maps a half and
 /// a quarter the shadow maps' side; packed radiance bricks; cone-traced soft shadows, measured
@@ -184,8 +189,7 @@ pub fn standard_sweep(max_resolution: u32) -> Vec<Setting> {
     settings.push(Setting::varied("packed radiance", |s| s.packed_radiance = true));
     settings.push(Setting::varied("soft shadows", |s| s.soft_shadows = true));
     for bounces in [1, 2, 8] {
-        let label = if bounces == 1 { "1 bounce".to_string() } else { format!("{bounces} bounces") };
-        settings.push(Setting::varied(&label, |s| s.bounces = Some(bounces)));
+        settings.push(Setting::varied(&bounces_label(bounces), |s| s.bounces = Some(bounces)));
     }
     for (resolution, cones) in [(32, 3), (64, 3), (64, 16), (256, 16)] {
         settings.push(Setting::varied(&format!("{resolution}^3, {cones} cones"), |s| {

@@ -291,7 +291,8 @@ pub struct RenderSettings {
     /// Diffuse reflections between a light (or the sky) and the surfaces the cones light, 1 to
     /// [`MAX_BOUNCES`]: 1 gathers the light the voxels reflect directly; each more is one pass
     /// of the diffuse cones from the occupied leaves of the octree along their mean normals (one
-    /// gather per tile of siblings facing one way), each leaf's radiance becoming its direct light plus ρ × what it gathered ([`crate::passes::bounce`]),
+    /// gather per tile of siblings facing one way), each leaf's radiance becoming its direct
+    /// light plus ρ × what it gathered ([`crate::passes::bounce`]),
     /// recorded with the radiance update when the light, the sky or the cone settings change
     /// (steady frames pay nothing). Needs the octree built with
     /// [`crate::gi::VoxelSettings::leaf_surfaces`]. Default 1; [`RECOMMENDED_BOUNCES`] is

@@ -117,7 +117,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         settings.cones,
         settings.cone_offset,
         settings.step,
-        if settings.bounces == 1 { "1 bounce".to_string() } else { format!("{} bounces", settings.bounces) },
+        voxgi::bench::bounces_label(settings.bounces),
         if settings.auto_exposure { "auto " } else { "" },
         settings.exposure,
         settings.shadow_map_size
